@@ -1,0 +1,57 @@
+# sea-codegen developer entry points.  `make demo` and `make test` each create .venv first.
+#
+#   make venv       create .venv and install the package with its dev extras
+#                   (re-run only when pyproject.toml changes)
+#   make test       lint + typecheck + pytest
+#   make lint       ruff check sea_codegen tests
+#   make typecheck  mypy (strict, files from pyproject.toml)
+#   make derive     write derivations/ and print the wall time
+#   make demo       derive, then print SEFF gains as a table and as JSON
+#   make clean      remove .venv, caches and build artefacts (not derivations/, generated/)
+
+PYTHON ?= python3
+VENV   ?= .venv
+BIN    := $(VENV)/bin
+STAMP  := $(VENV)/.stamp
+
+# Demo tuning: pure spring k_des = 2k on the simulation preset (Table 1).
+DEMO_GAINS := gains --params simulation --k-des 2k --P 4000 --D 60
+
+.DEFAULT_GOAL := test
+.PHONY: venv test lint typecheck derive demo clean
+
+venv: $(STAMP)
+
+$(STAMP): pyproject.toml
+	@$(PYTHON) -c 'import sys; sys.exit(sys.version_info < (3, 11))' || { \
+	  echo "error: $(PYTHON) is $$($(PYTHON) --version 2>&1); sea-codegen needs Python >= 3.11" \
+	       "(set PYTHON=python3.11)" >&2; exit 1; }
+	$(PYTHON) -m venv $(VENV) || { rm -rf $(VENV); \
+	  echo "error: '$(PYTHON) -m venv' failed; on Debian/Ubuntu install python3-venv" \
+	       "(sudo apt-get install python3-venv)" >&2; exit 1; }
+	$(BIN)/pip install -e '.[dev]'
+	touch $@
+
+lint: $(STAMP)
+	$(BIN)/ruff check sea_codegen tests
+
+typecheck: $(STAMP)
+	$(BIN)/mypy
+
+test: $(STAMP) lint typecheck
+	$(BIN)/python -m pytest -q
+
+derive: $(STAMP)
+	@start=$$(date +%s.%N); \
+	$(BIN)/sea-codegen derive --out derivations; rc=$$?; \
+	end=$$(date +%s.%N); \
+	awk -v s="$$start" -v e="$$end" 'BEGIN { printf "make derive: wall time %.1f s\n", e - s }'; \
+	exit $$rc
+
+demo: derive
+	$(BIN)/sea-codegen $(DEMO_GAINS)
+	$(BIN)/sea-codegen $(DEMO_GAINS) --json
+
+clean:
+	rm -rf $(VENV) build dist *.egg-info .pytest_cache .mypy_cache .ruff_cache .hypothesis
+	find sea_codegen tests benchmarks -name __pycache__ -type d -prune -exec rm -rf {} + 2>/dev/null || true

@@ -1,0 +1,443 @@
+"""Command-line interface ``sea-codegen``.
+
+Subcommands
+-----------
+``derive``
+    Run the SymPy derivations and write ``derivations/`` (Markdown + LaTeX, JSON).
+``gains``
+    Print the numeric SEFF gains ``K`` of the law ``u = -K @ x_e`` for a parameter set.
+
+Every error caused by the user's input (a bad number, a bad parameter file, gains that give
+an unstable loop, ...) is reported as one line ``sea-codegen: error: ...`` on stderr with
+exit code 2; no traceback.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import math
+import sys
+import time
+from collections.abc import Callable, Sequence
+from dataclasses import dataclass
+from pathlib import Path
+from typing import TYPE_CHECKING, NoReturn
+
+from sea_codegen.errors import SeaCodegenError
+from sea_codegen.params import FIELDS, PRESETS, UNITS, SeaParams
+
+if TYPE_CHECKING:
+    from sea_codegen.gains import SeffGains
+
+PROG = "sea-codegen"
+
+GAIN_UNITS: dict[str, str] = {
+    "xdot_m": "N s/m",
+    "x_m": "N/m",
+    "xdot_l": "N s/m",
+    "x_l": "N/m",
+    "f_ext": "1",
+    "fdot_ext": "s",
+}
+"""Unit of the gain multiplying each state entry of ``x_e`` (``u = f_m`` is in N)."""
+
+STATE_UNITS: dict[str, str] = {
+    "xdot_m": "m/s",
+    "x_m": "m",
+    "xdot_l": "m/s",
+    "x_l": "m",
+    "f_ext": "N",
+    "fdot_ext": "N/s",
+}
+"""Unit of each state entry of ``x_e``."""
+
+_STIFFNESS_HELP = (
+    "in N/m (e.g. 7716), or a multiple of the spring stiffness k of --params written "
+    "like 2k, 0.5k or k (2k means 2 x k, NOT 2000 N/m)"
+)
+_DAMPING_HELP = (
+    "in N s/m (e.g. 9.866), or a multiple of the load damping B_l of --params written "
+    "like 2Bl, 0.5Bl or Bl"
+)
+_STIFFNESS_HINT = "write N/m like 7716, or a multiple of the spring stiffness k like 2k, 0.5k, k"
+_DAMPING_HINT = "write N s/m like 9.866, or a multiple of the load damping B_l like 2Bl, 0.5Bl, Bl"
+_REAL_HINT = "write a finite number like 4000 (a negative one as --P=-100)"
+
+
+class CliError(SeaCodegenError):
+    """A command line that cannot be run; the message says what to change."""
+
+
+class _UsageError(Exception):
+    """Raised by :meth:`_Parser.error` instead of printing usage and exiting."""
+
+    def __init__(self, message: str, prog: str) -> None:
+        super().__init__(message)
+        self.prog = prog
+
+
+class _Parser(argparse.ArgumentParser):
+    """An :class:`argparse.ArgumentParser` whose errors become one-line messages."""
+
+    def error(self, message: str) -> NoReturn:
+        raise _UsageError(message, self.prog)
+
+
+# ---------------------------------------------------------------------------------------
+# Values given on the command line
+# ---------------------------------------------------------------------------------------
+@dataclass(frozen=True)
+class Amount:
+    """A command-line value: either absolute (SI) or a multiple of a model parameter.
+
+    Parameters
+    ----------
+    value : float
+        The number as written: SI value if ``per`` is None, else the factor.
+    per : str or None
+        Name of the parameter in :data:`sea_codegen.params.FIELDS` (``"k"`` or ``"B_l"``)
+        that ``value`` multiplies, or None for an absolute value.
+    """
+
+    value: float
+    per: str | None = None
+
+    def resolve(self, params: SeaParams) -> float:
+        """Return the value in SI units for the parameter set ``params``."""
+        if self.per is None:
+            return self.value
+        return self.value * float(getattr(params, self.per))
+
+    def describe(self) -> str:
+        """Return a short text like ``"2 k"`` for a relative value, ``""`` otherwise."""
+        if self.per is None:
+            return ""
+        return f"{self.value:g} {self.per}"
+
+
+def _parse_number(text: str, hint: str) -> float:
+    try:
+        value = float(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"{text!r} is not a number; {hint}") from None
+    if not math.isfinite(value):
+        raise argparse.ArgumentTypeError(f"must be finite, got {text!r}; {hint}")
+    return value
+
+
+def _parse_amount(text: str, suffixes: tuple[str, ...], per: str, hint: str) -> Amount:
+    stripped = text.strip()
+    for suffix in suffixes:
+        if stripped.endswith(suffix):
+            factor_text = stripped[: -len(suffix)].strip().removesuffix("*").strip()
+            if not factor_text:
+                return Amount(1.0, per)
+            return Amount(_parse_number(factor_text, hint), per)
+    return Amount(_parse_number(stripped, hint))
+
+
+def parse_stiffness(text: str) -> Amount:
+    """Parse ``--k-des``: N/m (``7716``) or a multiple of ``k`` (``2k``, ``0.5k``, ``k``).
+
+    Parameters
+    ----------
+    text : str
+        The command-line text.
+
+    Returns
+    -------
+    Amount
+        The value; resolve it with :meth:`Amount.resolve`.
+
+    Raises
+    ------
+    argparse.ArgumentTypeError
+        If ``text`` is not a finite number > 0 with an optional ``k`` suffix.
+    """
+    amount = _parse_amount(text, ("k",), "k", _STIFFNESS_HINT)
+    if not amount.value > 0:
+        raise argparse.ArgumentTypeError(f"must be > 0, got {text!r}; {_STIFFNESS_HINT}")
+    return amount
+
+
+def parse_damping(text: str) -> Amount:
+    """Parse ``--b-des``: N s/m (``9.866``) or a multiple of ``B_l`` (``2Bl``, ``Bl``).
+
+    Parameters
+    ----------
+    text : str
+        The command-line text.
+
+    Returns
+    -------
+    Amount
+        The value; resolve it with :meth:`Amount.resolve`.
+
+    Raises
+    ------
+    argparse.ArgumentTypeError
+        If ``text`` is not a finite number >= 0 with an optional ``Bl`` suffix.
+    """
+    amount = _parse_amount(text, ("B_l", "Bl"), "B_l", _DAMPING_HINT)
+    if not amount.value >= 0:
+        raise argparse.ArgumentTypeError(f"must be >= 0, got {text!r}; {_DAMPING_HINT}")
+    return amount
+
+
+def parse_real(text: str) -> float:
+    """Parse a finite real number (``--P``, ``--D``).
+
+    Raises
+    ------
+    argparse.ArgumentTypeError
+        If ``text`` is not a finite number.
+    """
+    return _parse_number(text, _REAL_HINT)
+
+
+# ---------------------------------------------------------------------------------------
+# Parser
+# ---------------------------------------------------------------------------------------
+_MAIN_EPILOG = f"""\
+units: SI throughout - masses kg, damping N s/m, stiffness N/m, forces N.
+
+examples:
+  {PROG} derive                     # write derivations/ (Markdown, LaTeX, JSON)
+  {PROG} gains --params simulation --k-des 2k --P 4000 --D 60
+  {PROG} gains --params experiment --k-des 0.5k --b-des 0.5Bl --P 4000 --D 60 --json
+
+Run '{PROG} COMMAND --help' for the options of a command.
+"""
+
+_DERIVE_EPILOG = f"""\
+Derives every result of the paper with SymPy from the equations of motion and writes them
+to DIR (default: derivations/): Markdown + LaTeX, and JSON of the expressions. Parameters
+are symbols there (M_m, M_l in kg; B_m, B_l in N s/m; k, k_des, P in N/m; D, b_des in
+N s/m). Progress goes to stderr; the written files and the elapsed time to stdout.
+
+example:
+  {PROG} derive --out derivations
+"""
+
+_GAINS_EPILOG = f"""\
+Prints the gains K of the SEFF law  u = -K @ x_e  (u = f_m, motor force in N) with
+  x_e = [xdot_m, x_m, xdot_l, x_l, f_ext]            (pure spring, no --b-des)
+  x_e = [xdot_m, x_m, xdot_l, x_l, f_ext, fdot_ext]  (Voigt model, with --b-des)
+in m/s, m, m/s, m, N, N/s. Gain units: xdot_* N s/m, x_* N/m, f_ext 1 (N/N), fdot_ext s.
+
+--params: a preset of Table 1 ({", ".join(sorted(PRESETS))}) or a TOML file with a
+[sea] table holding exactly {", ".join(f"{n} [{UNITS[n]}]" for n in FIELDS)}.
+
+examples:
+  {PROG} gains --params simulation --k-des 2k --P 4000 --D 60
+  {PROG} gains --params simulation --k-des 7716 --P 4000 --D 60 --json
+  {PROG} gains --params my_sea.toml --k-des 0.5k --b-des 0.5Bl --P 4000 --D 60
+Negative values need '=': --P=-100.
+"""
+
+
+def build_parser() -> argparse.ArgumentParser:
+    """Return the argument parser of ``sea-codegen`` (a new one on every call)."""
+    parser = _Parser(
+        prog=PROG,
+        description="Derive, check and generate embeddable C for SEFF impedance control "
+        "of series elastic actuators.",
+        epilog=_MAIN_EPILOG,
+        formatter_class=argparse.RawDescriptionHelpFormatter,
+    )
+    sub = parser.add_subparsers(dest="command", metavar="COMMAND", parser_class=_Parser)
+
+    derive = sub.add_parser(
+        "derive",
+        help="write the SymPy derivations to derivations/",
+        description="Run the SymPy derivations and write them to a folder.",
+        epilog=_DERIVE_EPILOG,
+        formatter_class=argparse.RawDescriptionHelpFormatter,
+    )
+    derive.add_argument(
+        "--out",
+        metavar="DIR",
+        type=Path,
+        default=Path("derivations"),
+        help="output folder (default: derivations)",
+    )
+    derive.set_defaults(handler=_cmd_derive)
+
+    gains = sub.add_parser(
+        "gains",
+        help="print the SEFF gains K of u = -K @ x_e",
+        description="Print the numeric SEFF state and external-force feedback gains.",
+        epilog=_GAINS_EPILOG,
+        formatter_class=argparse.RawDescriptionHelpFormatter,
+    )
+    gains.add_argument(
+        "--params",
+        metavar="simulation|experiment|FILE.toml",
+        required=True,
+        help="actuator parameters: a preset of Table 1 or a TOML file (SI units)",
+    )
+    gains.add_argument(
+        "--k-des",
+        metavar="K",
+        type=parse_stiffness,
+        required=True,
+        help=f"desired stiffness k_des > 0, {_STIFFNESS_HELP}",
+    )
+    gains.add_argument(
+        "--b-des",
+        metavar="B",
+        type=parse_damping,
+        default=None,
+        help=f"desired damping b_des >= 0 of a Voigt model, {_DAMPING_HELP}; "
+        "omit it for a pure spring",
+    )
+    gains.add_argument(
+        "--P",
+        metavar="P",
+        type=parse_real,
+        required=True,
+        help="motor-side tuning P in N/m (same role as Lambda_P k), e.g. 4000",
+    )
+    gains.add_argument(
+        "--D",
+        metavar="D",
+        type=parse_real,
+        required=True,
+        help="motor-side tuning D in N s/m (same role as Lambda_D k), e.g. 60",
+    )
+    gains.add_argument(
+        "--json",
+        action="store_true",
+        help="print one line of JSON instead of a table",
+    )
+    gains.set_defaults(handler=_cmd_gains)
+    return parser
+
+
+# ---------------------------------------------------------------------------------------
+# Commands
+# ---------------------------------------------------------------------------------------
+def _cmd_derive(args: argparse.Namespace) -> int:
+    from sea_codegen.report import write_derivations
+
+    out_dir: Path = args.out
+    start = time.perf_counter()
+
+    def progress(message: str) -> None:
+        print(f"[{time.perf_counter() - start:6.1f} s] {message}", file=sys.stderr, flush=True)
+
+    try:
+        written = write_derivations(out_dir, progress)
+    except OSError as exc:
+        raise CliError(f"cannot write to --out {str(out_dir)!r}: {exc}") from None
+    elapsed = time.perf_counter() - start
+    for path in written:
+        print(path)
+    print(f"wrote {len(written)} file(s) to {out_dir} in {elapsed:.1f} s")
+    return 0
+
+
+def _resolve(amount: Amount, params: SeaParams, option: str, unit: str) -> float:
+    value = amount.resolve(params)
+    if not math.isfinite(value):
+        raise CliError(
+            f"{option} {amount.describe()} is too large ({value} {unit}); give a smaller value"
+        )
+    return value
+
+
+def _cmd_gains(args: argparse.Namespace) -> int:
+    params = SeaParams.load(args.params)
+    k_des = _resolve(args.k_des, params, "--k-des", "N/m")
+    b_des = None if args.b_des is None else _resolve(args.b_des, params, "--b-des", "N s/m")
+
+    from sea_codegen.gains import seff_gains
+
+    result = seff_gains(params, k_des, args.P, args.D, b_des=b_des)
+    if args.json:
+        print(json.dumps(result.as_json_dict()))
+    else:
+        print(format_gains(result, params_label=args.params))
+    return 0
+
+
+def format_gains(gains: SeffGains, params_label: str = "") -> str:
+    """Return the human-readable table printed by ``sea-codegen gains``.
+
+    Parameters
+    ----------
+    gains : SeffGains
+        Result of :func:`sea_codegen.gains.seff_gains`.
+    params_label : str
+        Where the parameters came from (preset name or file), shown in the header.
+
+    Returns
+    -------
+    str
+        Several lines, no trailing newline.
+    """
+    lines = [
+        f"law:        {gains.law}",
+        "convention: u = -K @ x_e   (u = f_m [N])",
+        "",
+        f"  {'state':<10} {'[unit]':<7} {'gain':>16}  unit",
+    ]
+    for name, value in zip(gains.state, gains.K, strict=True):
+        state_unit = f"[{STATE_UNITS.get(name, '?')}]"
+        lines.append(
+            f"  {name:<10} {state_unit:<7} {float(value):>16.10g}  {GAIN_UNITS.get(name, '?')}"
+        )
+    lines.append("")
+    lines.append(f"k_des = {gains.k_des:.10g} N/m")
+    b_des = "none (pure spring)" if gains.b_des is None else f"{gains.b_des:.10g} N s/m"
+    lines.append(f"b_des = {b_des}")
+    source = f" ({params_label})" if params_label else ""
+    lines.append(f"params{source}:")
+    for name, value in gains.params.as_dict().items():
+        lines.append(f"  {name:<4} = {value:.10g} {UNITS[name]}")
+    return "\n".join(lines)
+
+
+# ---------------------------------------------------------------------------------------
+# Entry point
+# ---------------------------------------------------------------------------------------
+def _fail(message: str) -> int:
+    print(f"{PROG}: error: {message}", file=sys.stderr)
+    return 2
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    """Run ``sea-codegen`` with ``argv`` (default: ``sys.argv[1:]``).
+
+    Parameters
+    ----------
+    argv : sequence of str, optional
+        Command-line arguments without the program name.
+
+    Returns
+    -------
+    int
+        Exit code: 0 on success (and for ``--help``), 2 on bad input.
+    """
+    parser = build_parser()
+    try:
+        args = parser.parse_args(argv)
+    except _UsageError as exc:
+        message = str(exc)
+        if "expected one argument" in message:
+            message += " (write a negative value with '=', e.g. --P=-100)"
+        return _fail(f"{message}; see '{exc.prog} --help'")
+    except SystemExit as exc:  # --help, --version
+        return exc.code if isinstance(exc.code, int) else 0
+    handler: Callable[[argparse.Namespace], int] | None = getattr(args, "handler", None)
+    if handler is None:
+        return _fail(f"choose a command: derive or gains; see '{PROG} --help'")
+    try:
+        return handler(args)
+    except SeaCodegenError as exc:
+        return _fail(" ".join(str(exc).split()))
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,137 @@
+"""BIC (Sec. 3.1) and BIC-AF (Sec. 3.2): control laws stated, rendered impedances derived.
+
+Laws (Laplace domain, reference :math:`X_{lr} = 0`):
+
+* BIC: :math:`U = C(s)\\,(F_{ref} - F_s)`, :math:`F_s = k(X_m - X_l)`,
+  :math:`F_{ref} = -I_d(s)\\,s X_l`, with :math:`C(s) = \\Lambda_P + \\Lambda_D s`.
+  ``feedforward=True`` gives the common variant :math:`U = F_s + C(s)(F_{ref} - F_s)`.
+* BIC-AF: the BIC law minus the acceleration feedforward :math:`u_{ff} = U_{ff}(s)\\,s^2 X_l`.
+
+:math:`I_d(s)` is the desired impedance: :math:`k_{des}/s` (spring) or
+:math:`k_{des}/s + b_{des}` (Voigt).
+"""
+
+from __future__ import annotations
+
+from typing import Literal
+
+import sympy as sp
+
+from sea_codegen import model as m
+from sea_codegen.derive.laplace import X_l, X_m, load_port_impedance
+
+Target = Literal["spring", "voigt"]
+
+
+def desired_impedance(target: Target = "spring") -> sp.Expr:
+    """:math:`I_k(s) = k_{des}/s` or :math:`I_V(s) = k_{des}/s + b_{des}` [N s/m]."""
+    if target == "spring":
+        return m.k_des / m.s
+    return m.k_des / m.s + m.b_des
+
+
+def force_pd(
+    lam_p: sp.Expr = m.Lambda_P, lam_d: sp.Expr = m.Lambda_D, tau: sp.Expr = sp.Integer(0)
+) -> sp.Expr:
+    """Force PD controller :math:`C(s) = \\Lambda_P + \\Lambda_D s/(\\tau s + 1)`.
+
+    ``tau = 0`` is the ideal PD of Sec. 3 (filter ignored).
+    """
+    return lam_p + lam_d * m.s / (tau * m.s + 1)
+
+
+def motor_dynamics_inverse(with_damping: bool = True) -> sp.Expr:
+    """:math:`G_m^{-1}(s) = M_m s + B_m` (or :math:`M_m s` without B_m, Remark 2)."""
+    return m.M_m * m.s + (m.B_m if with_damping else 0)
+
+
+def bic_control(
+    target: Target = "spring", C: sp.Expr | None = None, feedforward: bool = False
+) -> sp.Expr:
+    """BIC motor force U(s) (Laplace), linear in X_m, X_l."""
+    C = force_pd() if C is None else C
+    f_s = m.k * (X_m - X_l)
+    f_ref = -desired_impedance(target) * m.s * X_l
+    return (f_s if feedforward else 0) + C * (f_ref - f_s)
+
+
+def feedforward_tf(target: Target = "spring", with_damping: bool = True) -> sp.Expr:
+    """:math:`U_{ff}(s)` of (11), the factor multiplying :math:`\\ddot X_l(s)`.
+
+    .. math:: U_{ff}(s) = \\frac{G_m^{-1}(s)}{s}\\left(\\frac{s I(s)}{k} - 1\\right)
+              + \\frac{I(s)}{s}
+    """
+    Gm_inv = motor_dynamics_inverse(with_damping)
+    I_d = desired_impedance(target)
+    return Gm_inv / m.s * (m.s * I_d / m.k - 1) + I_d / m.s
+
+
+def bic_af_control(
+    target: Target = "spring", C: sp.Expr | None = None, with_damping: bool = True
+) -> sp.Expr:
+    """BIC-AF motor force: BIC law minus :math:`u_{ff} = U_{ff}(s) s^2 X_l`."""
+    return bic_control(target, C) - feedforward_tf(target, with_damping) * m.s**2 * X_l
+
+
+def rendered_impedance_bic(target: Target = "spring", feedforward: bool = False) -> sp.Expr:
+    """Load-port impedance of BIC, derived (compare (9))."""
+    return load_port_impedance(bic_control(target, feedforward=feedforward))
+
+
+def rendered_impedance_bic_af(target: Target = "spring", with_damping: bool = True) -> sp.Expr:
+    """Load-port impedance of BIC-AF, derived (compare (10)–(11), Remark 2)."""
+    return load_port_impedance(bic_af_control(target, with_damping=with_damping))
+
+
+def feedforward_time_domain(target: Target = "spring") -> dict[str, sp.Expr]:
+    """Inverse Laplace transform of :math:`u_{ff}(s) = U_{ff}(s) s^2 X_l(s)` ((12), (13)).
+
+    Returns
+    -------
+    dict
+        Coefficient of each derivative of :math:`x_l`: keys ``x_l``, ``xdot_l``,
+        ``xddot_l``, ``xdddot_l`` (jerk) [N/m, N s/m, N s²/m, N s³/m].
+    """
+    poly = sp.Poly(sp.cancel(feedforward_tf(target) * m.s**2), m.s)
+    names = ("x_l", "xdot_l", "xddot_l", "xdddot_l")
+    return {
+        name: sp.factor(poly.coeff_monomial(m.s**i)) for i, name in enumerate(names)
+    }
+
+
+def stiffness_at_dc(impedance: sp.Expr) -> sp.Expr:
+    """Rendered static stiffness :math:`\\lim_{s\\to 0} s I(s)` [N/m]."""
+    return sp.factor(sp.limit(sp.cancel(m.s * impedance), m.s, 0))
+
+
+def remark2_spring_port() -> tuple[sp.Expr, sp.Expr]:
+    """Remark 2: BIC-AF designed without B_m (spring target), plant with B_m.
+
+    Returns
+    -------
+    (spring-port impedance, real part of it at s = jω)
+        The spring-port impedance is :math:`I(s) - G_l^{-1}(s)`.
+    """
+    I_res = rendered_impedance_bic_af("spring", with_damping=False)
+    spring_port = sp.cancel(I_res - (m.M_l * m.s + m.B_l))
+    real = sp.cancel(sp.re(sp.expand_complex(spring_port.subs(m.s, sp.I * m.omega))))
+    return spring_port, sp.factor(real)
+
+
+def bic_af_state_feedback(lam_p: sp.Expr, lam_d: sp.Expr) -> sp.Matrix:
+    """BIC-AF (spring, ideal derivatives) written as :math:`u = -K x_e`.
+
+    The load acceleration is replaced by (1),
+    :math:`\\ddot x_l = (k(x_m - x_l) - B_l \\dot x_l - f_{ext})/M_l`, so the law becomes a
+    feedback of :math:`x_e = [\\dot x_m, x_m, \\dot x_l, x_l, f_{ext}]`.
+    """
+    xddot_l = (m.k * (m.xm - m.xl) - m.B_l * m.xl_d - m.f_ext) / m.M_l
+    f_s = m.k * (m.xm - m.xl)
+    f_s_dot = m.k * (m.xm_d - m.xl_d)
+    f_ref = -m.k_des * m.xl
+    f_ref_dot = -m.k_des * m.xl_d
+    ff = feedforward_time_domain("spring")
+    u_ff = ff["x_l"] * m.xl + ff["xdot_l"] * m.xl_d + ff["xddot_l"] * xddot_l
+    u = lam_p * (f_ref - f_s) + lam_d * (f_ref_dot - f_s_dot) - u_ff
+    x_e = [m.xm_d, m.xm, m.xl_d, m.xl, m.f_ext]
+    return sp.Matrix([[sp.factor(-sp.diff(u, v)) for v in x_e]])

@@ -1,0 +1,261 @@
+"""The symbolic SEA model: the one model factory shared by derivations, tests and codegen.
+
+Everything here is *derived* from the equations of motion (1) of the paper; the printed
+matrices of (2) and (8) live in :mod:`sea_codegen.paper` and are compared with these in
+:mod:`sea_codegen.crosscheck`.
+
+Conventions (SI units throughout):
+
+* plant state :math:`x = [\\dot x_m, x_m, \\dot x_l, x_l]^T` [m/s, m, m/s, m];
+* input :math:`u = f_m` [N], motor force;
+* external force :math:`f_{ext}` [N] acts on the load, positive against :math:`x_l`
+  (it appears as :math:`f_s - f_{ext}` in (1));
+* gravity acceleration :math:`a_g` [m/s²] acts on both masses.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import Literal
+
+import sympy as sp
+
+# ---------------------------------------------------------------------------------------
+# Symbols (immutable SymPy atoms; module-level constants, not mutable state)
+# ---------------------------------------------------------------------------------------
+M_m, M_l, k = sp.symbols("M_m M_l k", positive=True)
+B_m, B_l = sp.symbols("B_m B_l", nonnegative=True)
+PARAM_SYMBOLS: tuple[sp.Symbol, ...] = (M_m, B_m, M_l, B_l, k)
+"""Model parameters, in :data:`sea_codegen.params.FIELDS` order."""
+
+P, D = sp.symbols("P D", real=True)
+"""Tuning of the SEFF controller [N/m] and [N s/m] (same role as Λ_P k, Λ_D k)."""
+k_des = sp.Symbol("k_des", positive=True)
+"""Desired stiffness [N/m]."""
+b_des = sp.Symbol("b_des", nonnegative=True)
+"""Desired damping of the Voigt model [N s/m]."""
+Lambda_P, Lambda_D = sp.symbols("Lambda_P Lambda_D", real=True)
+"""Gains of the dimensionless force PD controller C(s) = Λ_P + Λ_D s of BIC / BIC-AF."""
+
+s = sp.Symbol("s")
+"""Laplace variable [1/s]."""
+omega = sp.Symbol("omega", real=True)
+"""Angular frequency [rad/s]."""
+
+# Multiplicative model errors of Sec. 5: the controller uses M_m Δ_Mm, ..., k Δ_k.
+Delta_Mm, Delta_Bm, Delta_Ml, Delta_Bl, Delta_k = sp.symbols(
+    "Delta_Mm Delta_Bm Delta_Ml Delta_Bl Delta_k", positive=True
+)
+DELTA_SYMBOLS: tuple[sp.Symbol, ...] = (Delta_Mm, Delta_Bm, Delta_Ml, Delta_Bl, Delta_k)
+"""Δ factors in :data:`PARAM_SYMBOLS` order."""
+
+# Time-domain signals (plain symbols: the model is linear, we only need coefficients).
+xm_d, xm, xl_d, xl = sp.symbols("xdot_m x_m xdot_l x_l", real=True)
+xm_dd, xl_dd = sp.symbols("xddot_m xddot_l", real=True)
+f_m, f_s, f_ext, f_ext_d, a_g = sp.symbols("f_m f_s f_ext fdot_ext a_g", real=True)
+
+STATE_NAMES: tuple[str, ...] = ("xdot_m", "x_m", "xdot_l", "x_l")
+"""Names of the plant state x, in order."""
+
+
+def equations_of_motion() -> list[sp.Eq]:
+    """Return the equations of motion (1) of the two-mass SEA.
+
+    .. math::
+
+        f_m - f_s &= M_m(\\ddot x_m + a_g) + B_m \\dot x_m \\\\
+        f_s &= k (x_m - x_l) \\\\
+        f_s - f_{ext} &= M_l(\\ddot x_l + a_g) + B_l \\dot x_l
+    """
+    return [
+        sp.Eq(f_m - f_s, M_m * (xm_dd + a_g) + B_m * xm_d),
+        sp.Eq(f_s, k * (xm - xl)),
+        sp.Eq(f_s - f_ext, M_l * (xl_dd + a_g) + B_l * xl_d),
+    ]
+
+
+def accelerations() -> tuple[sp.Expr, sp.Expr]:
+    """Solve (1) for the accelerations :math:`(\\ddot x_m, \\ddot x_l)` [m/s²]."""
+    sol = sp.solve(equations_of_motion(), [xm_dd, xl_dd, f_s], dict=True)[0]
+    return sp.expand(sol[xm_dd]), sp.expand(sol[xl_dd])
+
+
+@dataclass(frozen=True)
+class PlantModel:
+    """State-space matrices of (2), derived from (1).
+
+    .. math::
+
+        \\dot x = A x + B u + B_g a_g + B_f f_{ext}, \\qquad
+        y = C x + D_g a_g + D_f f_{ext}
+
+    with :math:`y = [x_m, \\ddot x_l]^T`.
+    """
+
+    A: sp.Matrix
+    B: sp.Matrix
+    B_g: sp.Matrix
+    B_f: sp.Matrix
+    C: sp.Matrix
+    D_g: sp.Matrix
+    D_f: sp.Matrix
+
+
+def _coefficients(exprs: list[sp.Expr], variables: list[sp.Symbol]) -> sp.Matrix:
+    """Jacobian of linear expressions: the matrix M with exprs = M @ variables."""
+    return sp.Matrix(exprs).jacobian(sp.Matrix(variables))
+
+
+def plant_model() -> PlantModel:
+    """Derive the state-space model (2) from the equations of motion (1)."""
+    acc_m, acc_l = accelerations()
+    x = [xm_d, xm, xl_d, xl]
+    xdot = [acc_m, xm_d, acc_l, xl_d]
+    y = [xm, acc_l]
+    return PlantModel(
+        A=_coefficients(xdot, x),
+        B=_coefficients(xdot, [f_m]),
+        B_g=_coefficients(xdot, [a_g]),
+        B_f=_coefficients(xdot, [f_ext]),
+        C=_coefficients(y, x),
+        D_g=_coefficients(y, [a_g]),
+        D_f=_coefficients(y, [f_ext]),
+    )
+
+
+ForceOrder = Literal[0, 1]
+Accelerometer = Literal["delta", "load"]
+Gravity = Literal["input", "state", "none"]
+
+
+@dataclass(frozen=True)
+class AugmentedModel:
+    """Continuous-time model of the Kalman filter (8) and its variants.
+
+    .. math::
+
+        \\dot x_e = A_e x_e + B_e u_e + B_w w, \\qquad y = C_e x_e + D_e u_e + v
+
+    Attributes
+    ----------
+    A_e, B_e, B_w, C_e, D_e : sympy.Matrix
+        System matrices.
+    state, inputs, outputs, process_noise, measurement_noise : tuple of str
+        Names of the entries of :math:`x_e, u_e, y, w, v`, in order.
+    force_order : int
+        0: zero-order force model (7), :math:`\\dot f_{ext} = w_{ext}`;
+        1: first-order model of Remark 1/3, :math:`\\ddot f_{ext} = w_{ext}`.
+    accelerometer : str
+        ``"delta"``: :math:`\\Delta a = a_l - a_r = \\ddot x_l + v_\\Delta` (support
+        accelerometer present, (5)); ``"load"``: :math:`a_l = \\ddot x_l + a_g + v_{al}` (4).
+    gravity : str
+        ``"input"``: :math:`a_g` a known input (as in (8)); ``"state"``: :math:`a_g` estimated
+        as a random-walk state; ``"none"``: :math:`a_g = 0`.
+    """
+
+    A_e: sp.Matrix
+    B_e: sp.Matrix
+    B_w: sp.Matrix
+    C_e: sp.Matrix
+    D_e: sp.Matrix
+    state: tuple[str, ...]
+    inputs: tuple[str, ...]
+    outputs: tuple[str, ...]
+    process_noise: tuple[str, ...]
+    measurement_noise: tuple[str, ...]
+    force_order: int
+    accelerometer: str
+    gravity: str
+
+
+def augmented_model(
+    force_order: ForceOrder = 0,
+    accelerometer: Accelerometer = "delta",
+    gravity: Gravity = "input",
+) -> AugmentedModel:
+    """Derive the augmented Kalman-filter model (8), or one of its variants.
+
+    Parameters
+    ----------
+    force_order : {0, 1}
+        Order of the stochastic external-force model: 0 is (7) (state :math:`f_{ext}`),
+        1 adds :math:`\\dot f_{ext}` as a state (Remark 1/3, needed by SEFF Voigt).
+    accelerometer : {"delta", "load"}
+        Measurement of the load acceleration: the difference :math:`\\Delta a` of the load
+        and support accelerometers (5), or the load accelerometer alone (4).
+    gravity : {"input", "state", "none"}
+        How :math:`a_g` [m/s²] enters: a known input (8), a random-walk state to estimate,
+        or absent.
+
+    Returns
+    -------
+    AugmentedModel
+        With :math:`x_e = [\\dot x_m, x_m, \\dot x_l, x_l, f_{ext}(, \\dot f_{ext})(, a_g)]`,
+        :math:`y = [x_m^{enc}, \\Delta a \\text{ or } a_l]`.
+    """
+    if force_order not in (0, 1):
+        raise ValueError(f"force_order must be 0 or 1, got {force_order!r}")
+    if accelerometer not in ("delta", "load"):
+        raise ValueError(f"accelerometer must be 'delta' or 'load', got {accelerometer!r}")
+    if gravity not in ("input", "state", "none"):
+        raise ValueError(f"gravity must be 'input', 'state' or 'none', got {gravity!r}")
+
+    acc_m, acc_l = accelerations()
+    state_syms: list[sp.Symbol] = [xm_d, xm, xl_d, xl, f_ext]
+    state = [*STATE_NAMES, "f_ext"]
+    xdot: list[sp.Expr] = [acc_m, xm_d, acc_l, xl_d]
+    w_p, w_g, w_ext = sp.symbols("w_p w_g w_ext", real=True)
+    # Process noise: w_p enters like the motor force, w_g like gravity (8).
+    noise_in = {f_m: f_m + w_p, a_g: a_g + w_g}
+    xdot = [e.subs(noise_in, simultaneous=True) for e in xdot]
+    if force_order == 0:
+        xdot.append(w_ext)
+    else:
+        state_syms.append(f_ext_d)
+        state.append("fdot_ext")
+        xdot += [f_ext_d, w_ext]
+    inputs_syms: list[sp.Symbol] = [f_m]
+    inputs = ["f_m"]
+    if gravity == "input":
+        inputs_syms.append(a_g)
+        inputs.append("a_g")
+    elif gravity == "state":
+        state_syms.append(a_g)
+        state.append("a_g")
+        xdot.append(w_g)
+    if gravity == "none":
+        xdot = [e.subs({a_g: 0, w_g: 0}) for e in xdot]
+        noise_syms = [w_p, w_ext]
+    elif gravity == "state":
+        # The random walk of a_g replaces the gravity-input noise entering the dynamics.
+        xdot = [e.subs(w_g, 0) for e in xdot[:-1]] + [w_g]
+        noise_syms = [w_p, w_g, w_ext]
+    else:
+        noise_syms = [w_p, w_g, w_ext]
+
+    load_acc = acc_l if accelerometer == "delta" else acc_l + a_g
+    if gravity == "none":
+        load_acc = load_acc.subs(a_g, 0)
+    y = [xm, sp.expand(load_acc)]
+    outputs = ["x_m_enc", "delta_a" if accelerometer == "delta" else "a_l"]
+
+    return AugmentedModel(
+        A_e=_coefficients(xdot, state_syms),
+        B_e=_coefficients(xdot, inputs_syms),
+        B_w=_coefficients(xdot, noise_syms),
+        C_e=_coefficients(y, state_syms),
+        D_e=_coefficients(y, inputs_syms),
+        state=tuple(state),
+        inputs=tuple(inputs),
+        outputs=tuple(outputs),
+        process_noise=tuple(str(n) for n in noise_syms),
+        measurement_noise=("v_m", "v_delta" if accelerometer == "delta" else "v_al"),
+        force_order=force_order,
+        accelerometer=accelerometer,
+        gravity=gravity,
+    )
+
+
+def param_subs(values: dict[str, float]) -> dict[sp.Symbol, float]:
+    """Map ``{"M_m": .., ...}`` (as :meth:`SeaParams.as_dict`) onto the model symbols."""
+    return {sym: values[sym.name] for sym in PARAM_SYMBOLS}

@@ -1,0 +1,190 @@
+"""Physical parameters of a linear series elastic actuator (SI units).
+
+The two-mass model of Sec. 2.1 of the paper has five parameters:
+
+=========  ==========================  =======
+field      meaning                     unit
+=========  ==========================  =======
+``M_m``    motor-side mass             kg
+``B_m``    motor-side viscous damping  N s/m
+``M_l``    load-side mass              kg
+``B_l``    load-side viscous damping   N s/m
+``k``      spring stiffness            N/m
+=========  ==========================  =======
+
+Presets ``simulation`` and ``experiment`` are the two columns of Table 1.
+"""
+
+from __future__ import annotations
+
+import math
+import tomllib
+from collections.abc import Mapping
+from dataclasses import asdict, dataclass
+from pathlib import Path
+from types import MappingProxyType
+from typing import Any
+
+from sea_codegen.errors import ParameterError
+
+FIELDS: tuple[str, ...] = ("M_m", "B_m", "M_l", "B_l", "k")
+"""Parameter names, in the order used everywhere (symbols, JSON, C headers)."""
+
+UNITS: dict[str, str] = {"M_m": "kg", "B_m": "N s/m", "M_l": "kg", "B_l": "N s/m", "k": "N/m"}
+
+_MAY_BE_ZERO: frozenset[str] = frozenset({"B_m", "B_l"})
+
+
+@dataclass(frozen=True)
+class SeaParams:
+    """Parameters of the two-mass SEA model (1), SI units.
+
+    Parameters
+    ----------
+    M_m : float
+        Motor-side mass [kg], finite and > 0.
+    B_m : float
+        Motor-side viscous damping [N s/m], finite and >= 0.
+    M_l : float
+        Load-side mass [kg], finite and > 0.
+    B_l : float
+        Load-side viscous damping [N s/m], finite and >= 0.
+    k : float
+        Spring stiffness [N/m], finite and > 0.
+
+    Raises
+    ------
+    ParameterError
+        If a value is not a finite real number, or is out of range; the message names
+        the field.
+    """
+
+    M_m: float
+    B_m: float
+    M_l: float
+    B_l: float
+    k: float
+
+    def __post_init__(self) -> None:
+        for name in FIELDS:
+            value = getattr(self, name)
+            if isinstance(value, bool) or not isinstance(value, (int, float)):
+                raise ParameterError(
+                    f"{name} must be a real number in {UNITS[name]}, got {value!r}"
+                )
+            value = float(value)
+            object.__setattr__(self, name, value)
+            if not math.isfinite(value):
+                raise ParameterError(f"{name} must be finite, got {value!r} {UNITS[name]}")
+            if name in _MAY_BE_ZERO:
+                if value < 0:
+                    raise ParameterError(
+                        f"{name} must be >= 0 {UNITS[name]}, got {value!r}"
+                    )
+            elif value <= 0:
+                raise ParameterError(f"{name} must be > 0 {UNITS[name]}, got {value!r}")
+
+    def as_dict(self) -> dict[str, float]:
+        """Return the parameters as ``{name: value}`` in :data:`FIELDS` order."""
+        return {name: float(v) for name, v in asdict(self).items()}
+
+    def scaled(self, **factors: float) -> SeaParams:
+        """Return a copy with some parameters multiplied by the given factors.
+
+        Used for the multiplicative model errors Δ of Sec. 5, e.g.
+        ``p.scaled(k=1.2)`` is the parameter set a controller that overestimates the
+        spring by 20 % uses.
+        """
+        unknown = set(factors) - set(FIELDS)
+        if unknown:
+            raise ParameterError(f"unknown parameter(s) {sorted(unknown)}; known: {FIELDS}")
+        values = self.as_dict()
+        for name, factor in factors.items():
+            values[name] *= factor
+        return SeaParams(**values)
+
+    @classmethod
+    def preset(cls, name: str) -> SeaParams:
+        """Return a preset from Table 1: ``"simulation"`` or ``"experiment"``."""
+        try:
+            return cls(**PRESETS[name])
+        except KeyError:
+            raise ParameterError(
+                f"unknown preset {name!r}; choose one of {sorted(PRESETS)} or give a TOML file"
+            ) from None
+
+    @classmethod
+    def from_toml(cls, path: str | Path) -> SeaParams:
+        """Load parameters from the ``[sea]`` table of a TOML file.
+
+        The table must hold exactly the keys ``M_m, B_m, M_l, B_l, k`` (SI units); a
+        missing or unknown key is an error.
+
+        Examples
+        --------
+        .. code-block:: toml
+
+            [sea]
+            M_m = 1.793   # kg
+            B_m = 2.008   # N s/m
+            M_l = 0.445   # kg
+            B_l = 4.933   # N s/m
+            k   = 3858.0  # N/m
+        """
+        path = Path(path)
+        try:
+            with path.open("rb") as fh:
+                data = tomllib.load(fh)
+        except FileNotFoundError:
+            raise ParameterError(f"parameter file {str(path)!r} does not exist") from None
+        except OSError as exc:
+            raise ParameterError(f"cannot read parameter file {str(path)!r}: {exc}") from None
+        except (tomllib.TOMLDecodeError, UnicodeDecodeError) as exc:
+            raise ParameterError(f"{path}: not valid TOML: {exc}") from None
+        return cls.from_mapping(data, source=str(path))
+
+    @classmethod
+    def from_mapping(cls, data: dict[str, Any], source: str = "input") -> SeaParams:
+        """Build parameters from a mapping holding a ``sea`` table (as read from TOML)."""
+        if "sea" not in data or not isinstance(data["sea"], dict):
+            raise ParameterError(f"{source}: needs a [sea] table with keys {', '.join(FIELDS)}")
+        table = data["sea"]
+        unknown = sorted(set(table) - set(FIELDS))
+        if unknown:
+            raise ParameterError(
+                f"{source}: unknown key(s) {', '.join(unknown)} in [sea]; "
+                f"allowed: {', '.join(FIELDS)}"
+            )
+        missing = [name for name in FIELDS if name not in table]
+        if missing:
+            raise ParameterError(f"{source}: missing key(s) {', '.join(missing)} in [sea]")
+        try:
+            return cls(**{name: table[name] for name in FIELDS})
+        except ParameterError as exc:
+            raise ParameterError(f"{source}: {exc}") from None
+
+    @classmethod
+    def load(cls, spec: str) -> SeaParams:
+        """Return a preset by name, or load a TOML file when ``spec`` is a path."""
+        if spec in PRESETS:
+            return cls.preset(spec)
+        if spec.endswith(".toml") or Path(spec).exists():
+            return cls.from_toml(spec)
+        raise ParameterError(
+            f"--params {spec!r} is neither a preset ({', '.join(sorted(PRESETS))}) "
+            "nor a .toml file"
+        )
+
+
+PRESETS: Mapping[str, Mapping[str, float]] = MappingProxyType(
+    {
+        # Table 1 of the paper, SI units.
+        "simulation": MappingProxyType(
+            {"M_m": 1.793, "B_m": 2.008, "M_l": 0.445, "B_l": 4.933, "k": 3858.0}
+        ),
+        "experiment": MappingProxyType(
+            {"M_m": 1.879, "B_m": 30.099, "M_l": 0.4617, "B_l": 13.864, "k": 5299.0}
+        ),
+    }
+)
+"""Table 1 of the paper (read-only)."""

@@ -1,0 +1,280 @@
+"""Tests of :mod:`sea_codegen.params`: presets, validation, TOML loading."""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+from pathlib import Path
+from typing import Any
+
+import pytest
+
+from sea_codegen.errors import ParameterError, SeaCodegenError
+from sea_codegen.params import FIELDS, PRESETS, UNITS, SeaParams
+
+# Table 1 of the paper, transcribed independently of params.py.
+TABLE_1: dict[str, dict[str, float]] = {
+    "simulation": {"M_m": 1.793, "B_m": 2.008, "M_l": 0.445, "B_l": 4.933, "k": 3858.0},
+    "experiment": {"M_m": 1.879, "B_m": 30.099, "M_l": 0.4617, "B_l": 13.864, "k": 5299.0},
+}
+
+GOOD_TOML = """\
+[sea]
+M_m = 1.793   # kg
+B_m = 2.008   # N s/m
+M_l = 0.445   # kg
+B_l = 4.933   # N s/m
+k   = 3858    # N/m (an integer is fine)
+"""
+
+
+def _valid(**overrides: Any) -> dict[str, Any]:
+    values: dict[str, Any] = dict(TABLE_1["simulation"])
+    values.update(overrides)
+    return values
+
+
+def _write(tmp_path: Path, text: str, name: str = "sea.toml") -> Path:
+    path = tmp_path / name
+    path.write_text(text, encoding="utf-8")
+    return path
+
+
+# ---------------------------------------------------------------------------------------
+# Presets
+# ---------------------------------------------------------------------------------------
+@pytest.mark.parametrize("name", sorted(TABLE_1))
+def test_preset_equals_table_1(name: str) -> None:
+    params = SeaParams.preset(name)
+    assert params.as_dict() == TABLE_1[name]
+    assert dict(PRESETS[name]) == TABLE_1[name]
+
+
+def test_presets_are_exactly_the_two_columns_of_table_1() -> None:
+    assert set(PRESETS) == set(TABLE_1)
+
+
+def test_fields_and_units() -> None:
+    assert FIELDS == ("M_m", "B_m", "M_l", "B_l", "k")
+    assert UNITS == {"M_m": "kg", "B_m": "N s/m", "M_l": "kg", "B_l": "N s/m", "k": "N/m"}
+    assert [f.name for f in dataclasses.fields(SeaParams)] == list(FIELDS)
+
+
+def test_presets_are_read_only() -> None:
+    with pytest.raises(TypeError):
+        PRESETS["simulation"]["k"] = 1.0  # type: ignore[index]
+    with pytest.raises(TypeError):
+        PRESETS["other"] = {}  # type: ignore[index]
+    assert SeaParams.preset("simulation").k == 3858.0
+
+
+def test_unknown_preset() -> None:
+    with pytest.raises(ParameterError, match="unknown preset 'simulaton'"):
+        SeaParams.preset("simulaton")
+
+
+def test_params_are_frozen() -> None:
+    params = SeaParams.preset("simulation")
+    with pytest.raises(dataclasses.FrozenInstanceError):
+        params.k = 1.0  # type: ignore[misc]
+
+
+def test_as_dict_order_and_types() -> None:
+    params = SeaParams(M_m=1, B_m=0, M_l=2, B_l=0, k=3)
+    values = params.as_dict()
+    assert list(values) == list(FIELDS)
+    assert all(type(v) is float for v in values.values())
+    assert all(type(getattr(params, name)) is float for name in FIELDS)
+
+
+def test_errors_are_sea_codegen_errors() -> None:
+    assert issubclass(ParameterError, SeaCodegenError)
+    assert issubclass(ParameterError, ValueError)
+
+
+# ---------------------------------------------------------------------------------------
+# Validation
+# ---------------------------------------------------------------------------------------
+BAD_VALUES: list[Any] = [-1.0, -1, math.nan, math.inf, -math.inf, "1.0", True, False, None]
+
+
+@pytest.mark.parametrize("field", FIELDS)
+@pytest.mark.parametrize("value", BAD_VALUES, ids=repr)
+def test_bad_value_names_the_field(field: str, value: Any) -> None:
+    with pytest.raises(ParameterError, match=rf"^{field} must be"):
+        SeaParams(**_valid(**{field: value}))
+
+
+@pytest.mark.parametrize("field", ["M_m", "M_l", "k"])
+@pytest.mark.parametrize("value", [0, 0.0, -0.0])
+def test_zero_mass_or_stiffness_is_rejected(field: str, value: float) -> None:
+    with pytest.raises(ParameterError, match=rf"^{field} must be > 0"):
+        SeaParams(**_valid(**{field: value}))
+
+
+@pytest.mark.parametrize("field", ["B_m", "B_l"])
+def test_zero_damping_is_allowed(field: str) -> None:
+    params = SeaParams(**_valid(**{field: 0}))
+    assert getattr(params, field) == 0.0
+
+
+def test_negative_damping_message_has_unit() -> None:
+    with pytest.raises(ParameterError, match=r"^B_l must be >= 0 N s/m"):
+        SeaParams(**_valid(B_l=-0.1))
+
+
+def test_tiny_positive_values_are_allowed() -> None:
+    params = SeaParams(M_m=1e-300, B_m=0, M_l=1e-300, B_l=0, k=1e-300)
+    assert params.k == 1e-300
+
+
+# ---------------------------------------------------------------------------------------
+# TOML
+# ---------------------------------------------------------------------------------------
+def test_from_toml_good_file(tmp_path: Path) -> None:
+    path = _write(tmp_path, GOOD_TOML)
+    assert SeaParams.from_toml(path) == SeaParams.preset("simulation")
+    assert SeaParams.from_toml(str(path)) == SeaParams.preset("simulation")
+
+
+def test_from_toml_ignores_other_tables(tmp_path: Path) -> None:
+    path = _write(tmp_path, "title = 'rig 2'\n" + GOOD_TOML + "\n[controller]\nP = 4000\n")
+    assert SeaParams.from_toml(path) == SeaParams.preset("simulation")
+
+
+@pytest.mark.parametrize("field", FIELDS)
+def test_from_toml_missing_key(tmp_path: Path, field: str) -> None:
+    lines = [ln for ln in GOOD_TOML.splitlines() if not ln.startswith(f"{field} ")]
+    path = _write(tmp_path, "\n".join(lines) + "\n")
+    with pytest.raises(ParameterError, match=rf"missing key\(s\) {field} in \[sea\]"):
+        SeaParams.from_toml(path)
+
+
+def test_from_toml_unknown_key_typo(tmp_path: Path) -> None:
+    path = _write(tmp_path, GOOD_TOML.replace("M_m =", "Mm  ="))
+    with pytest.raises(ParameterError, match=r"unknown key\(s\) Mm in \[sea\]") as info:
+        SeaParams.from_toml(path)
+    assert str(path) in str(info.value)
+    assert "allowed: M_m, B_m, M_l, B_l, k" in str(info.value)
+
+
+def test_from_toml_missing_sea_table(tmp_path: Path) -> None:
+    path = _write(tmp_path, GOOD_TOML.replace("[sea]", "[actuator]"))
+    with pytest.raises(ParameterError, match=r"needs a \[sea\] table"):
+        SeaParams.from_toml(path)
+
+
+def test_from_toml_sea_not_a_table(tmp_path: Path) -> None:
+    path = _write(tmp_path, "sea = 3\n")
+    with pytest.raises(ParameterError, match=r"needs a \[sea\] table"):
+        SeaParams.from_toml(path)
+
+
+def test_from_toml_empty_file(tmp_path: Path) -> None:
+    path = _write(tmp_path, "")
+    with pytest.raises(ParameterError, match=r"needs a \[sea\] table"):
+        SeaParams.from_toml(path)
+
+
+def test_from_toml_invalid_toml(tmp_path: Path) -> None:
+    path = _write(tmp_path, "[sea]\nM_m = = 1.793\n")
+    with pytest.raises(ParameterError, match="not valid TOML"):
+        SeaParams.from_toml(path)
+
+
+def test_from_toml_not_utf8(tmp_path: Path) -> None:
+    path = tmp_path / "latin1.toml"
+    path.write_bytes(b'[sea]\nname = "\xe9"\n')
+    with pytest.raises(ParameterError, match="not valid TOML"):
+        SeaParams.from_toml(path)
+
+
+def test_from_toml_nonexistent_file(tmp_path: Path) -> None:
+    path = tmp_path / "nope.toml"
+    with pytest.raises(ParameterError, match="does not exist"):
+        SeaParams.from_toml(path)
+
+
+def test_from_toml_directory(tmp_path: Path) -> None:
+    with pytest.raises(ParameterError, match="cannot read parameter file"):
+        SeaParams.from_toml(tmp_path)
+
+
+@pytest.mark.parametrize(
+    ("replacement", "field"),
+    [("k   = -3858", "k"), ('M_l = "0.445"', "M_l"), ("B_m = true", "B_m"), ("M_m = nan", "M_m")],
+)
+def test_from_toml_bad_value_names_file_and_field(
+    tmp_path: Path, replacement: str, field: str
+) -> None:
+    lines = [replacement if ln.startswith(f"{field} ") else ln for ln in GOOD_TOML.splitlines()]
+    path = _write(tmp_path, "\n".join(lines) + "\n")
+    with pytest.raises(ParameterError, match=rf"{field} must be") as info:
+        SeaParams.from_toml(path)
+    assert str(info.value).startswith(f"{path}: ")
+
+
+def test_from_mapping_source_in_message() -> None:
+    with pytest.raises(ParameterError, match=r"^rig\.toml: missing key"):
+        SeaParams.from_mapping({"sea": {"M_m": 1.0}}, source="rig.toml")
+
+
+# ---------------------------------------------------------------------------------------
+# scaled
+# ---------------------------------------------------------------------------------------
+def test_scaled_multiplies_only_the_given_fields() -> None:
+    base = SeaParams.preset("simulation")
+    scaled = base.scaled(k=1.2, M_l=0.5)
+    assert scaled.k == pytest.approx(3858.0 * 1.2)
+    assert scaled.M_l == pytest.approx(0.445 * 0.5)
+    assert (scaled.M_m, scaled.B_m, scaled.B_l) == (base.M_m, base.B_m, base.B_l)
+    assert base == SeaParams.preset("simulation")  # unchanged
+
+
+def test_scaled_without_factors_is_equal() -> None:
+    base = SeaParams.preset("experiment")
+    assert base.scaled() == base
+
+
+def test_scaled_unknown_field() -> None:
+    with pytest.raises(ParameterError, match=r"unknown parameter\(s\) \['K'\]"):
+        SeaParams.preset("simulation").scaled(K=2.0)
+
+
+@pytest.mark.parametrize("factor", [0.0, -1.0, math.nan, math.inf])
+def test_scaled_result_is_validated(factor: float) -> None:
+    with pytest.raises(ParameterError, match=r"^k must be"):
+        SeaParams.preset("simulation").scaled(k=factor)
+
+
+def test_scaled_damping_to_zero_is_allowed() -> None:
+    assert SeaParams.preset("simulation").scaled(B_m=0.0).B_m == 0.0
+
+
+# ---------------------------------------------------------------------------------------
+# load
+# ---------------------------------------------------------------------------------------
+@pytest.mark.parametrize("name", sorted(TABLE_1))
+def test_load_preset(name: str) -> None:
+    assert SeaParams.load(name) == SeaParams.preset(name)
+
+
+def test_load_toml_file(tmp_path: Path) -> None:
+    path = _write(tmp_path, GOOD_TOML)
+    assert SeaParams.load(str(path)) == SeaParams.preset("simulation")
+
+
+def test_load_existing_file_without_toml_suffix(tmp_path: Path) -> None:
+    path = _write(tmp_path, GOOD_TOML, name="params.cfg")
+    assert SeaParams.load(str(path)) == SeaParams.preset("simulation")
+
+
+def test_load_missing_toml_file(tmp_path: Path) -> None:
+    with pytest.raises(ParameterError, match="does not exist"):
+        SeaParams.load(str(tmp_path / "missing.toml"))
+
+
+def test_load_neither_preset_nor_file(tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> None:
+    monkeypatch.chdir(tmp_path)
+    with pytest.raises(ParameterError, match=r"--params 'simulaton' is neither a preset"):
+        SeaParams.load("simulaton")
