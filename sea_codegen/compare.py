@@ -124,8 +124,12 @@ def compare(
     sym_equal = all(d == 0 for d in symbolic_difference(A, B))
     rng = np.random.default_rng(seed)
     worst = 0.0
+    others = sorted((A.free_symbols | B.free_symbols) - {m.s}, key=lambda x: x.name)
     for i in range(n_points):
         point = sampler(rng)
+        for sym in others:  # symbols the sampler does not know (e.g. Kalman gains L_ij)
+            if sym not in point:
+                point[sym] = float(rng.normal(0.0, 10.0))
         if s_values is not None:
             s_val = s_values[i % len(s_values)]
         elif i % 2 == 0:

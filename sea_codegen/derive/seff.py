@@ -15,6 +15,7 @@ closed-loop motor-side mode :math:`M_m s^2 + (B_m + D)s + (k + P)` (the eigenval
 from __future__ import annotations
 
 from dataclasses import dataclass
+from functools import cache
 
 import sympy as sp
 
@@ -70,12 +71,13 @@ class SeffDerivation:
         Closed-loop characteristic polynomial :math:`\\det(sI - A_{cl})` times M_m M_l.
     """
 
-    gains: sp.Matrix
+    gains: sp.ImmutableMatrix
     state: tuple[str, ...]
     impedance: sp.Expr
     char_poly: sp.Expr
 
 
+@cache
 def derive_spring() -> SeffDerivation:
     """Solve for the SEFF pure-spring gains (15).
 
@@ -100,7 +102,7 @@ def derive_spring() -> SeffDerivation:
     motor_mode = m.M_m * m.s**2 + (m.B_m + m.D) * m.s + (m.k + m.P)
     eqs2 = sp.Poly(quotient.as_expr() - motor_mode, m.s).all_coeffs()
     sol2 = sp.solve(eqs2, [a_dm, a_pm], dict=True)[0]
-    gains = sp.Matrix([[sp.factor(sp.simplify(g.subs(sol2))) for g in partial]])
+    gains = sp.ImmutableMatrix([[sp.factor(sp.simplify(g.subs(sol2))) for g in partial]])
     return SeffDerivation(
         gains=gains,
         state=SPRING_STATE,
@@ -109,6 +111,7 @@ def derive_spring() -> SeffDerivation:
     )
 
 
+@cache
 def derive_voigt() -> SeffDerivation:
     """Solve for the SEFF Voigt gains (17).
 
@@ -124,7 +127,7 @@ def derive_voigt() -> SeffDerivation:
     sol = sp.solve(eqs, [a_dl, a_pl, a_f, a_df], dict=True)
     if len(sol) != 1:
         raise ArithmeticError(f"SEFF Voigt: expected one solution, got {sol}")
-    solved = sp.Matrix([[sp.factor(g.subs(sol[0])) for g in gains]])
+    solved = sp.ImmutableMatrix([[sp.factor(g.subs(sol[0])) for g in gains]])
     return SeffDerivation(
         gains=solved,
         state=VOIGT_STATE,

@@ -1,0 +1,177 @@
+"""Numeric SEFF gains for a given actuator, evaluated from the derived SymPy expressions.
+
+The formulas are not retyped: :func:`seff_gains` lambdifies the gains solved in
+:mod:`sea_codegen.derive.seff` (the corrected (15) and (17)).
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
+import sympy as sp
+
+from sea_codegen import model as m
+from sea_codegen.derive import seff
+from sea_codegen.errors import GainError
+from sea_codegen.params import SeaParams
+
+CONVENTION = "u = -K @ x_e"
+
+
+@dataclass(frozen=True)
+class SeffGains:
+    """SEFF gains for one actuator and one target impedance.
+
+    Attributes
+    ----------
+    law : str
+        ``"seff-spring"`` (target :math:`M_l s + B_l + k_{des}/s`) or ``"seff-voigt"``
+        (target :math:`M_l s + b_{des} + k_{des}/s`).
+    state : tuple of str
+        Names of :math:`x_e` in order: ``xdot_m`` [m/s], ``x_m`` [m], ``xdot_l`` [m/s],
+        ``x_l`` [m], ``f_ext`` [N] (and ``fdot_ext`` [N/s] for Voigt).
+    K : numpy.ndarray
+        Gains, :math:`u = -K x_e` [N/(unit of the state)].
+    k_des : float
+        Desired stiffness [N/m].
+    b_des : float or None
+        Desired damping [N s/m] (Voigt only).
+    params : SeaParams
+        The actuator.
+    poles : numpy.ndarray
+        Closed-loop poles of the full-state loop (free motion, :math:`f_{ext} = 0`) [1/s].
+    """
+
+    law: str
+    state: tuple[str, ...]
+    K: np.ndarray
+    k_des: float
+    b_des: float | None
+    params: SeaParams
+    poles: np.ndarray
+
+    def as_json_dict(self) -> dict[str, Any]:
+        """The JSON object printed by ``sea-codegen gains --json``."""
+        return {
+            "law": self.law,
+            "state": list(self.state),
+            "K": [float(v) for v in self.K],
+            "k_des": float(self.k_des),
+            "b_des": None if self.b_des is None else float(self.b_des),
+            "params": self.params.as_dict(),
+            "convention": CONVENTION,
+        }
+
+
+def _check_finite(name: str, value: float, minimum: float | None, strict: bool) -> float:
+    try:
+        v = float(value)
+    except (TypeError, ValueError):
+        raise GainError(f"{name} must be a number, got {value!r}") from None
+    if not math.isfinite(v):
+        raise GainError(f"{name} must be finite, got {value!r}")
+    if minimum is not None and (v <= minimum if strict else v < minimum):
+        op = ">" if strict else ">="
+        raise GainError(f"{name} must be {op} {minimum:g}, got {v:g}")
+    return v
+
+
+def gain_function(voigt: bool = False) -> Any:
+    """Lambdified gain formulas: ``f(M_m, B_m, M_l, B_l, k, k_des, P, D[, b_des]) -> K``."""
+    der = seff.derive_voigt() if voigt else seff.derive_spring()
+    args: list[sp.Symbol] = [*m.PARAM_SYMBOLS, m.k_des, m.P, m.D]
+    if voigt:
+        args.append(m.b_des)
+    return sp.lambdify(args, list(der.gains), modules="numpy")
+
+
+def seff_gains(
+    params: SeaParams, k_des: float, P: float, D: float, b_des: float | None = None
+) -> SeffGains:
+    """SEFF gains rendering a pure spring (``b_des=None``) or a Voigt model.
+
+    Parameters
+    ----------
+    params : SeaParams
+        Actuator parameters (SI).
+    k_des : float
+        Desired stiffness [N/m], > 0.
+    P : float
+        Motor-mode stiffness tuning [N/m]: the motor-side closed-loop mode is
+        :math:`M_m s^2 + (B_m + D)s + (k + P)`.
+    D : float
+        Motor-mode damping tuning [N s/m].
+    b_des : float, optional
+        Desired damping [N s/m], >= 0 (Voigt law); None for the pure spring.
+
+    Returns
+    -------
+    SeffGains
+
+    Raises
+    ------
+    GainError
+        If a value is not finite or out of range, or the closed loop is unstable (the
+        message says which mode and what to change).
+    """
+    k_des = _check_finite("k_des", k_des, 0.0, strict=True)
+    P = _check_finite("P", P, None, strict=False)
+    D = _check_finite("D", D, None, strict=False)
+    voigt = b_des is not None
+    if b_des is not None:
+        b_des = _check_finite("b_des", b_des, 0.0, strict=False)
+    p = params.as_dict()
+    args = [p[name] for name in ("M_m", "B_m", "M_l", "B_l", "k")] + [k_des, P, D]
+    if voigt:
+        args.append(b_des)
+    K = np.array(gain_function(voigt)(*args), dtype=float)
+    if not np.all(np.isfinite(K)):
+        raise GainError("gains are not finite: check the parameters and tuning")
+    if p["B_m"] + D <= 0:
+        raise GainError(
+            f"unstable motor mode: B_m + D = {p['B_m'] + D:g} N s/m must be > 0 (increase D)"
+        )
+    if p["k"] + P <= 0:
+        raise GainError(
+            f"unstable motor mode: k + P = {p['k'] + P:g} N/m must be > 0 (increase P)"
+        )
+    poles = closed_loop_poles(params, K)
+    scale = max(1.0, float(np.max(np.abs(poles))))
+    if np.max(poles.real) > 1e-9 * scale:
+        raise GainError(
+            f"closed loop unstable (pole at {poles[np.argmax(poles.real)]:.4g} 1/s): "
+            "increase P and D"
+        )
+    return SeffGains(
+        law="seff-voigt" if voigt else "seff-spring",
+        state=seff.VOIGT_STATE if voigt else seff.SPRING_STATE,
+        K=K,
+        k_des=k_des,
+        b_des=b_des,
+        params=params,
+        poles=poles,
+    )
+
+
+def closed_loop_poles(params: SeaParams, K: np.ndarray) -> np.ndarray:
+    """Poles of the full-state SEFF loop [1/s].
+
+    For the spring law these are the eigenvalues of :math:`A - BK_x` (16). For the Voigt law
+    the force feedback :math:`K_f(s) = K_5 + K_6 s` shapes the motor mode as well, and the
+    poles are those of the rendered impedance :math:`I(s) = -F(s)/(sX_l(s))` (load mode
+    :math:`M_l s^2 + b_{des}s + k_{des}`) together with the hidden motor mode
+    :math:`M_m s^2 + (B_m + K_1 + kK_6)s + (k + K_2 + kK_5)`.
+    """
+    p = params.as_dict()
+    subs = m.param_subs(p)
+    pm = m.plant_model()
+    A = np.array(pm.A.subs(subs), dtype=float)
+    B = np.array(pm.B.subs(subs), dtype=float)
+    poles = np.linalg.eigvals(A - B @ K[:4].reshape(1, 4))
+    if len(K) > 5:
+        motor = np.roots([p["M_m"], p["B_m"] + K[0] + p["k"] * K[5], p["k"] + K[1] + p["k"] * K[4]])
+        poles = np.concatenate([poles, motor])
+    return np.asarray(poles)
