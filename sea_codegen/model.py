@@ -172,6 +172,7 @@ def augmented_model(
     force_order: ForceOrder = 0,
     accelerometer: Accelerometer = "delta",
     gravity: Gravity = "input",
+    allow_unobservable: bool = False,
 ) -> AugmentedModel:
     """Derive the augmented Kalman-filter model (8), or one of its variants.
 
@@ -186,12 +187,24 @@ def augmented_model(
     gravity : {"input", "state", "none"}
         How :math:`a_g` [m/s²] enters: a known input (8), a random-walk state to estimate,
         or absent.
+    allow_unobservable : bool
+        Build the model even for the two combinations whose state is not observable
+        (see Raises); only for the tests that show why they are refused.
 
     Returns
     -------
     AugmentedModel
         With :math:`x_e = [\\dot x_m, x_m, \\dot x_l, x_l, f_{ext}(, \\dot f_{ext})(, a_g)]`,
         :math:`y = [x_m^{enc}, \\Delta a \\text{ or } a_l]`.
+
+    Raises
+    ------
+    ValueError
+        For an unknown option, and for the unobservable combinations
+        ``accelerometer="delta", gravity="state"`` (:math:`\\Delta a` removes gravity; with
+        the support accelerometer :math:`a_g = a_r` is measured: use ``gravity="input"``) and
+        ``accelerometer="load", gravity="state", force_order=1`` (a constant :math:`a_g` and
+        the force ramp cannot be told apart).
     """
     if force_order not in (0, 1):
         raise ValueError(f"force_order must be 0 or 1, got {force_order!r}")
@@ -200,6 +213,17 @@ def augmented_model(
     if gravity not in ("input", "state", "none"):
         raise ValueError(f"gravity must be 'input', 'state' or 'none', got {gravity!r}")
 
+    if gravity == "state" and not allow_unobservable:
+        if accelerometer == "delta":
+            raise ValueError(
+                "gravity='state' with accelerometer='delta' is not observable: the support "
+                "accelerometer measures a_g, so pass it as an input (gravity='input')"
+            )
+        if force_order == 1:
+            raise ValueError(
+                "gravity='state' with force_order=1 is not observable (a_g and the force "
+                "ramp cannot be told apart): use gravity='input' or force_order=0"
+            )
     acc_m, acc_l = accelerations()
     state_syms: list[sp.Symbol] = [xm_d, xm, xl_d, xl, f_ext]
     state = [*STATE_NAMES, "f_ext"]

@@ -78,6 +78,8 @@ def _section_model(doc: _Doc) -> None:
     for fo in (0, 1):
         for acc in ("delta", "load"):
             for g in ("input", "state", "none"):
+                if g == "state" and (acc == "delta" or fo == 1):
+                    continue  # not observable: refused by augmented_model
                 a = m.augmented_model(fo, acc, g)  # type: ignore[arg-type]
                 key = f"aug.{fo}.{acc}.{g}"
                 for name in ("A_e", "B_e", "B_w", "C_e", "D_e"):

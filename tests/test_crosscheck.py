@@ -1,0 +1,57 @@
+"""The verdicts of the paper cross-check (a change in any derivation shows up here)."""
+
+from __future__ import annotations
+
+import pytest
+
+from sea_codegen import crosscheck
+
+EXPECTED_DIFFERS = {
+    "eq8_C_e",
+    "eq13",
+    "remark2_real",
+    "eq15_4",
+    "seff_equals_bicaf",
+    "eq17_Lambda_Dl2",
+    "eq19",
+    "eq20",
+    "sec4_tf_0",
+    "sec4_tf_1",
+    "sec4_tf_2",
+    "sec4_tf_3",
+    "sec4_tf_4",
+    "eq22_omega_m",
+    "eq23",
+}
+
+
+@pytest.fixture(scope="module")
+def checks() -> dict[str, crosscheck.Check]:
+    return {c.key: c for _, cs in crosscheck.run_all() for c in cs}
+
+
+def test_every_printed_equation_has_the_expected_verdict(
+    checks: dict[str, crosscheck.Check],
+) -> None:
+    differs = {k for k, c in checks.items() if c.verdict != "matches"}
+    assert differs == EXPECTED_DIFFERS
+    assert len(checks) >= 50
+
+
+def test_matches_are_equal_both_ways(checks: dict[str, crosscheck.Check]) -> None:
+    for c in checks.values():
+        if c.verdict == "matches" and c.difference is not None:
+            assert c.difference.symbolic_equal and c.difference.max_rel_error < 1e-9, c.key
+
+
+def test_differences_show_numerically(checks: dict[str, crosscheck.Check]) -> None:
+    for c in checks.values():
+        if c.verdict != "matches" and c.difference is not None:
+            assert c.difference.max_rel_error > 1e-6, c.key
+
+
+def test_evidence_decides_for_the_derivation(checks: dict[str, crosscheck.Check]) -> None:
+    assert "derived < 1e-9" in checks["eq15_4"].evidence
+    assert "derived < 1e-9" in checks["eq13"].evidence
+    assert checks["eq17_Lambda_Dl2"].evidence.endswith("derived < 1e-9")
+    assert "unstable" in checks["eq25_1"].evidence

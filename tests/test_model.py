@@ -1,0 +1,103 @@
+"""The model factory: (2) from (1), the Kalman-filter model (8) and its variants."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+import sympy as sp
+
+from sea_codegen import model as m
+from sea_codegen.compare import default_sampler
+from tests import _numeric as num
+
+
+def test_plant_matrices_match_hand_written_numeric_model() -> None:
+    rng = np.random.default_rng(0)
+    pm = m.plant_model()
+    for _ in range(5):
+        point = default_sampler(rng)
+        ref = num.plant(point)
+        for name in ("A", "B", "B_f", "C", "D_f"):
+            got = np.array(getattr(pm, name).subs(point), dtype=float)
+            assert num.rel(got, ref[name]) < 1e-12 or np.allclose(got, ref[name], rtol=1e-12)
+
+
+def test_gravity_enters_both_masses_and_the_acceleration() -> None:
+    pm = m.plant_model()
+    assert pm.B_g == sp.Matrix([-1, 0, -1, 0])
+    assert pm.D_g == sp.Matrix([0, -1])
+
+
+VARIANTS = [
+    (fo, acc, g)
+    for fo in (0, 1)
+    for acc in ("delta", "load")
+    for g in ("input", "state", "none")
+]
+UNOBSERVABLE = {(0, "delta", "state"), (1, "delta", "state"), (1, "load", "state")}
+
+
+def _observability_rank(aug: m.AugmentedModel) -> int:
+    point = m.param_subs({"M_m": 1.793, "B_m": 2.008, "M_l": 0.445, "B_l": 4.933, "k": 3858.0})
+    A = np.array(aug.A_e.subs(point), dtype=float)
+    C = np.array(aug.C_e.subs(point), dtype=float)
+    n = A.shape[0]
+    return int(np.linalg.matrix_rank(np.vstack([C @ np.linalg.matrix_power(A, i)
+                                                for i in range(n)])))
+
+
+@pytest.mark.parametrize(("force_order", "accelerometer", "gravity"), VARIANTS)
+def test_augmented_variants_observable_or_refused(
+    force_order: int, accelerometer: str, gravity: str
+) -> None:
+    key = (force_order, accelerometer, gravity)
+    if key in UNOBSERVABLE:
+        with pytest.raises(ValueError, match="not observable"):
+            m.augmented_model(force_order, accelerometer, gravity)  # type: ignore[arg-type]
+        aug = m.augmented_model(
+            force_order, accelerometer, gravity, allow_unobservable=True  # type: ignore[arg-type]
+        )
+        assert _observability_rank(aug) < len(aug.state)
+        return
+    aug = m.augmented_model(force_order, accelerometer, gravity)  # type: ignore[arg-type]
+    n = len(aug.state)
+    assert aug.A_e.shape == (n, n) and aug.C_e.shape == (2, n)
+    assert aug.B_e.shape == (n, len(aug.inputs)) and aug.D_e.shape == (2, len(aug.inputs))
+    assert _observability_rank(aug) == n
+
+
+def test_load_accelerometer_sees_no_gravity_directly() -> None:
+    # a_l = xddot_l + a_g and xddot_l contains -a_g: the feedthrough of a_g cancels.
+    aug = m.augmented_model(0, "load", "input")
+    assert aug.D_e[:, 1] == sp.Matrix([0, 0])
+    delta = m.augmented_model(0, "delta", "input")
+    assert delta.D_e[:, 1] == sp.Matrix([0, -1])
+
+
+def test_first_order_force_model_integrates_fdot() -> None:
+    aug = m.augmented_model(1, "delta", "none")
+    i_f, i_fd = aug.state.index("f_ext"), aug.state.index("fdot_ext")
+    assert aug.A_e[i_f, i_fd] == 1
+    assert aug.B_w[i_fd, aug.process_noise.index("w_ext")] == 1
+
+
+def test_gravity_state_is_a_random_walk() -> None:
+    aug = m.augmented_model(0, "load", "state")
+    i_g = aug.state.index("a_g")
+    assert aug.A_e[i_g, :] == sp.zeros(1, len(aug.state))
+    assert aug.B_w[i_g, aug.process_noise.index("w_g")] == 1
+    # the gravity noise reaches the dynamics only through the a_g state
+    assert aug.B_w[0, aug.process_noise.index("w_g")] == 0
+
+
+@pytest.mark.parametrize(
+    ("kwargs", "match"),
+    [
+        ({"force_order": 2}, "force_order"),
+        ({"accelerometer": "gyro"}, "accelerometer"),
+        ({"gravity": "maybe"}, "gravity"),
+    ],
+)
+def test_bad_variant_is_rejected(kwargs: dict[str, object], match: str) -> None:
+    with pytest.raises(ValueError, match=match):
+        m.augmented_model(**kwargs)  # type: ignore[arg-type]
