@@ -58,7 +58,7 @@ def evaluate(
     """Evaluate ``expr`` (any shape) at ``point`` and ``s = s_value`` as complex numbers."""
     mat = _as_matrix(expr)
     free = sorted(mat.free_symbols, key=lambda x: x.name)
-    subs = {sym: point[sym] for sym in free if sym in point}
+    subs: dict[sp.Symbol, complex] = {sym: point[sym] for sym in free if sym in point}
     if m.s in free:
         subs[m.s] = s_value
     missing = [sym for sym in free if sym not in subs]

@@ -195,7 +195,10 @@ def checks_bic() -> list[Check]:
              paper.bic_impedance_9(paper.I_V()), bic.rendered_impedance_bic("voigt"),
              "differs", "same law with I = I_V")
     )
-    for target, I_d in (("spring", paper.I_k()), ("voigt", paper.I_V())):
+    targets: tuple[tuple[bic.Target, sp.Expr], ...] = (
+        ("spring", paper.I_k()), ("voigt", paper.I_V())
+    )
+    for target, I_d in targets:
         rows.append(
             _row(f"eq11_{target}", "(10)-(11)",
                  f"BIC-AF with u_ff of (11) renders I + G_l^-1 ({target})",
@@ -425,7 +428,8 @@ def checks_model_errors() -> list[Check]:
     for i, key in enumerate(("s2", "s1")):
         rows.append(_row(f"eq25_{i}", "(25)", f"bound on P from the {key} coefficient",
                          p25[i], c25[key], "differs from the derived coefficient condition",
-                         "equals the derived condition, but it is necessary only: the Routh-Hurwitz determinants "
+                         "equals the derived condition, but it is necessary only: "
+                         "the Routh-Hurwitz determinants "
                          "a3 a2 - a4 a1 > 0 and a3 a2 a1 - a4 a1^2 - a3^2 a0 > 0 are missing, "
                          "and a0 > 0 (P > -Δk k), a3 > 0 are not automatic",
                          evidence=ev if i == 1 else ""))

@@ -125,7 +125,7 @@ def seff_gains(
         b_des = _check_finite("b_des", b_des, 0.0, strict=False)
     p = params.as_dict()
     args = [p[name] for name in ("M_m", "B_m", "M_l", "B_l", "k")] + [k_des, P, D]
-    if voigt:
+    if b_des is not None:
         args.append(b_des)
     K = np.array(gain_function(voigt)(*args), dtype=float)
     if not np.all(np.isfinite(K)):

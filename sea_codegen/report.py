@@ -22,7 +22,8 @@ from typing import Any
 
 import sympy as sp
 
-from sea_codegen import crosscheck, model as m
+from sea_codegen import crosscheck
+from sea_codegen import model as m
 from sea_codegen.derive import bic, kfseff, modelerr, noise, seff
 
 GENERATOR = "sea_codegen.report (`sea-codegen derive` / `make derive`)"
@@ -198,7 +199,8 @@ def _section_noise(doc: _Doc, progress: Callable[[str], None]) -> None:
 
 
 def _errata(sections: list[tuple[str, list[crosscheck.Check]]]) -> str:
-    lines = [f"<!-- {BANNER_TEXT} -->", "", "# Errata: the printed equations against the derivation",
+    lines = [f"<!-- {BANNER_TEXT} -->", "",
+             "# Errata: the printed equations against the derivation",
              "",
              "Every printed equation of the paper (transcribed once in `sea_codegen/paper.py`) "
              "compared with its SymPy derivation (`sea_codegen/derive/`): symbolic difference "

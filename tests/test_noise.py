@@ -42,7 +42,7 @@ def test_bic_noise_against_numeric_loop(controller: str) -> None:
                      [-k, Ml * sv**2 + Bl * sv + k, 0.0],
                      [-Hm, -Hl, 1.0]], dtype=complex)
                 rhs = np.array([0.0, 0.0, Hm * vm + Hl * vl], dtype=complex)
-                Xm, Xl, U = np.linalg.solve(A, rhs)
+                _Xm, Xl, U = np.linalg.solve(A, rhs)
                 assert num.rel(_eval(r["u"][j], point, sv), U) < 1e-9
                 assert num.rel(_eval(r["xdot_l"][j], point, sv), sv * Xl) < 1e-9
 

@@ -31,7 +31,7 @@ def desired_impedance(target: Target = "spring") -> sp.Expr:
 
 
 def force_pd(
-    lam_p: sp.Expr = m.Lambda_P, lam_d: sp.Expr = m.Lambda_D, tau: sp.Expr = sp.Integer(0)
+    lam_p: sp.Expr = m.Lambda_P, lam_d: sp.Expr = m.Lambda_D, tau: sp.Expr | float = 0
 ) -> sp.Expr:
     """Force PD controller :math:`C(s) = \\Lambda_P + \\Lambda_D s/(\\tau s + 1)`.
 

@@ -18,7 +18,7 @@ import sympy as sp
 
 from sea_codegen import model as m
 from sea_codegen.derive import bic, kfseff, seff
-from sea_codegen.derive.laplace import U, X_l, X_m, plant_equations
+from sea_codegen.derive.laplace import U, X_l, X_m, plant_equations, transfer_to_load_velocity
 
 tau = sp.Symbol("tau", positive=True)
 """Time constant of the derivative filters [s]."""
@@ -103,7 +103,7 @@ def seff_noise() -> dict[str, sp.Matrix]:
     row = (K * adj * (-ed.L)).applyfunc(sp.expand)
     d = sp.Symbol("d")
     law = seff._law(K) + d
-    g_d = kfseff.laplace.transfer_to_load_velocity(law, d)
+    g_d = transfer_to_load_velocity(law, d)
     sens = _input_sensitivity(K)
     to_u = sp.Matrix([[sp.cancel(sens * r / det) for r in row]])
     to_v = sp.Matrix([[sp.cancel(g_d * r / det) for r in row]])

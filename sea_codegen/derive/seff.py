@@ -52,7 +52,8 @@ def closed_loop_matrices(gains: sp.Matrix) -> tuple[sp.Matrix, sp.Matrix]:
 def _impedance_identity(gains: list[sp.Expr], target: sp.Expr) -> list[sp.Expr]:
     """Coefficients (in s) of numerator(I(s) - target): all must vanish."""
     num = sp.numer(sp.together(load_port_impedance(_law(gains)) - target))
-    return sp.Poly(sp.expand(num), m.s).all_coeffs()
+    coeffs: list[sp.Expr] = sp.Poly(sp.expand(num), m.s).all_coeffs()
+    return coeffs
 
 
 @dataclass(frozen=True)
