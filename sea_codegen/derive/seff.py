@@ -69,7 +69,8 @@ class SeffDerivation:
     impedance : sympy.Expr
         Rendered load-port impedance with these gains (cancelled).
     char_poly : sympy.Expr
-        Closed-loop characteristic polynomial :math:`\\det(sI - A_{cl})` times M_m M_l.
+        Characteristic polynomial of the free-motion loop (:math:`f_{ext} = 0`),
+        :math:`\\det(sI - A + BK_x)` times M_m M_l.
     """
 
     gains: sp.ImmutableMatrix
@@ -133,7 +134,7 @@ def derive_voigt() -> SeffDerivation:
         gains=solved,
         state=VOIGT_STATE,
         impedance=load_port_impedance(_law(solved)),
-        char_poly=sp.Integer(0),  # f_ext-derivative feedback: see derive_voigt_char_poly
+        char_poly=_char_poly(solved),
     )
 
 
@@ -156,14 +157,3 @@ def _char_poly(gains: sp.Matrix) -> sp.Expr:
 def eigenvalues_spring() -> list[sp.Expr]:
     """Eigenvalues of :math:`A_{cl}` with the spring gains (after (16))."""
     return list(sp.roots(sp.Poly(derive_spring().char_poly, m.s)).keys())
-
-
-def bic_af_equivalent_gains() -> sp.Matrix:
-    """State-feedback form of BIC-AF with Λ_P = P/k, Λ_D = D/k (ideal derivatives).
-
-    Implemented in :mod:`sea_codegen.derive.bic`; re-exported here for the claim
-    "SEFF equals BIC-AF" of Sec. 3.3.
-    """
-    from sea_codegen.derive.bic import bic_af_state_feedback
-
-    return bic_af_state_feedback(m.P / m.k, m.D / m.k)
