@@ -1,0 +1,1 @@
+"""Code generation: SymPy expressions → CasADi functions → C (see :mod:`.sx`)."""
