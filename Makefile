@@ -51,6 +51,12 @@ derive: $(STAMP)
 demo: derive
 	$(BIN)/sea-codegen $(DEMO_GAINS)
 	$(BIN)/sea-codegen $(DEMO_GAINS) --json
+	@echo
+	@echo "make demo: done."
+	@echo "  derivations/derivations.md  every derived equation (LaTeX)"
+	@echo "  derivations/errata.md       the paper's printed equations checked against them"
+	@echo "  derivations/expressions.json the expressions, machine-readable (SymPy srepr)"
+	@echo "  above: SEFF gains for k_des = 2k on the paper's simulation parameters"
 
 clean:
 	rm -rf $(VENV) build dist *.egg-info .pytest_cache .mypy_cache .ruff_cache .hypothesis
