@@ -15,3 +15,7 @@ class ParameterError(SeaCodegenError, ValueError):
 
 class GainError(SeaCodegenError, ValueError):
     """Controller gains or tuning values are invalid or give an unstable loop."""
+
+
+class EstimatorError(SeaCodegenError, ValueError):
+    """Noise specification, sample time or Kalman-filter design is invalid or unstable."""

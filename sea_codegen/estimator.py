@@ -1,0 +1,482 @@
+"""Numeric, discrete-time steady-state Kalman filter for the augmented SEA model (8).
+
+Data flow::
+
+    SeaParams --numeric_model--> NumericModel --discretize(Ts, NoiseSpec)--> DiscreteModel
+              --steady_state_kalman--> KalmanGain
+
+* :func:`numeric_model` evaluates the symbolic matrices of
+  :func:`sea_codegen.model.augmented_model` (no matrix is typed here);
+* :func:`discretize` holds the inputs with a zero-order hold over ``Ts`` (as in Sec. 6 of
+  the paper, 1 ms), turns the continuous process-noise PSDs into the covariance
+  :math:`Q_d` by Van Loan's method and builds the measurement covariance :math:`R_d`;
+* :func:`steady_state_kalman` solves the discrete algebraic Riccati equation and returns
+  both the predictor and the current-estimate (filter) gains.
+
+All quantities are SI. Nothing here has side effects on import.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, fields
+from typing import Final
+
+import numpy as np
+import numpy.typing as npt
+import scipy.linalg
+import sympy as sp
+
+from sea_codegen import model as _model
+from sea_codegen.errors import EstimatorError
+from sea_codegen.params import SeaParams
+
+Array = npt.NDArray[np.float64]
+"""A float64 NumPy array."""
+
+# ---------------------------------------------------------------------------------------
+# Defaults of NoiseSpec (immutable module constants).
+#
+# Rule: the paper (Sec. 6) fixes the sensor noises (0.1 µm encoder step, 0.006 m²/s⁴
+# accelerometer variance) but tunes the process noises "by trial and error". We derive them
+# from the simulation scenario instead: a continuous white noise of PSD S acting for one
+# sample T_ref = 1 ms has the variance of a per-sample noise of standard deviation σ when
+# S = σ² T_ref. σ is the largest change per unit time that the driven quantity shows in
+# the paper's simulation:
+#
+# * f_ext is the chirp of amplitude F = 5 N up to f = 5.5 Hz, so |d f_ext/dt| <= 2π f F
+#   (zero-order model, random walk on f_ext) and |d² f_ext/dt²| <= (2π f)² F (first-order
+#   model, random walk on fdot_ext);
+# * the motor force is known up to σ_p = 0.1 N (2 % of F: friction, ripple, force constant);
+# * the gravity input is known up to σ_g = 0.01 m/s² (≈ 0.1 % of g: tilt, calibration).
+# ---------------------------------------------------------------------------------------
+_T_REF: Final = 1e-3
+"""Reference sample time of the paper [s]."""
+_CHIRP_AMPLITUDE: Final = 5.0
+"""Amplitude of the external-force chirp of Sec. 6 [N]."""
+_CHIRP_MAX_FREQ: Final = 5.5
+"""Highest frequency of the chirp of Sec. 6 [Hz]."""
+_SIGMA_MOTOR_FORCE: Final = 0.1
+"""Uncertainty of the applied motor force [N]."""
+_SIGMA_GRAVITY: Final = 0.01
+"""Uncertainty of the gravity input [m/s²]."""
+
+DEFAULT_ENCODER_STEP: Final = 1e-7
+"""Encoder quantization step of Sec. 6 [m] (0.1 µm)."""
+DEFAULT_ACCEL_VARIANCE: Final = 0.006
+"""Load-accelerometer noise variance of Sec. 6 [m²/s⁴]."""
+DEFAULT_MOTOR_FORCE_PSD: Final = _SIGMA_MOTOR_FORCE**2 * _T_REF
+"""Default PSD of w_p [N² s] (1e-5)."""
+DEFAULT_GRAVITY_PSD: Final = _SIGMA_GRAVITY**2 * _T_REF
+"""Default PSD of w_g [(m/s²)² s] (1e-7)."""
+DEFAULT_FORCE_PSD_ORDER0: Final = (2 * math.pi * _CHIRP_MAX_FREQ * _CHIRP_AMPLITUDE) ** 2 * _T_REF
+"""Default PSD of w_ext for the zero-order model [N²/s] (≈ 29.9)."""
+DEFAULT_FORCE_PSD_ORDER1: Final = (
+    (2 * math.pi * _CHIRP_MAX_FREQ) ** 2 * _CHIRP_AMPLITUDE
+) ** 2 * _T_REF
+"""Default PSD of w_ext for the first-order model [N²/s³] (≈ 3.56e4)."""
+
+_STABILITY_MARGIN: Final = 1e-9
+"""Filter poles with modulus >= 1 - this are reported as not asymptotically stable."""
+
+
+@dataclass(frozen=True)
+class NoiseSpec:
+    """Sensor and process noises of the Kalman filter.
+
+    Defaults: the sensor values of Sec. 6 of the paper; the process noises follow the rule
+    ``S = σ² · 1 ms`` with σ the largest per-second change of the driven quantity in the
+    paper's simulation (see the module source): :data:`DEFAULT_MOTOR_FORCE_PSD`,
+    :data:`DEFAULT_GRAVITY_PSD`, :data:`DEFAULT_FORCE_PSD_ORDER0`,
+    :data:`DEFAULT_FORCE_PSD_ORDER1`.
+
+    Parameters
+    ----------
+    encoder_step : float
+        Motor encoder quantization step q [m], > 0; the measurement variance is q²/12 [m²].
+        Default 1e-7 (0.1 µm).
+    accel_variance : float
+        Variance of the load accelerometer noise v_al [m²/s⁴], >= 0. Default 0.006.
+    support_accel_variance : float
+        Variance of the support accelerometer noise v_r [m²/s⁴], >= 0. Only used with
+        ``accelerometer="delta"``, where the variance of Δa is the sum of the two.
+        Default 0.
+    motor_force_psd : float
+        Two-sided PSD of the motor-force process noise w_p [N² s], >= 0. Default 1e-5.
+    gravity_psd : float
+        PSD of the gravity noise w_g [(m/s²)² s], >= 0 (a known-input error for
+        ``gravity="input"``, the random-walk intensity for ``gravity="state"``, unused for
+        ``gravity="none"``). Default 1e-7.
+    force_psd : float or None
+        PSD of w_ext, >= 0: for ``force_order=0`` the random walk of f_ext [N²/s], for
+        ``force_order=1`` the noise driving d(fdot_ext)/dt [N²/s³]. ``None`` (default)
+        picks the order's default, see :meth:`force_psd_for`.
+
+    Raises
+    ------
+    EstimatorError
+        If a field is not a finite real number, is negative, ``encoder_step`` is not > 0,
+        or every process noise is zero; the message names the field.
+    """
+
+    encoder_step: float = DEFAULT_ENCODER_STEP
+    accel_variance: float = DEFAULT_ACCEL_VARIANCE
+    support_accel_variance: float = 0.0
+    motor_force_psd: float = DEFAULT_MOTOR_FORCE_PSD
+    gravity_psd: float = DEFAULT_GRAVITY_PSD
+    force_psd: float | None = None
+
+    def __post_init__(self) -> None:
+        for f in fields(self):
+            value = getattr(self, f.name)
+            if value is None and f.name == "force_psd":
+                continue
+            if isinstance(value, bool) or not isinstance(value, (int, float)):
+                raise EstimatorError(f"{f.name} must be a real number, got {value!r}")
+            value = float(value)
+            if not math.isfinite(value):
+                raise EstimatorError(f"{f.name} must be finite, got {value!r}")
+            if value < 0:
+                raise EstimatorError(f"{f.name} must be >= 0, got {value!r}")
+            object.__setattr__(self, f.name, value)
+        if self.encoder_step <= 0:
+            raise EstimatorError(f"encoder_step must be > 0 m, got {self.encoder_step!r}")
+        if self.motor_force_psd == 0 and self.gravity_psd == 0 and self.force_psd == 0:
+            raise EstimatorError(
+                "motor_force_psd, gravity_psd and force_psd are all 0: at least one process "
+                "noise must be > 0"
+            )
+
+    def force_psd_for(self, force_order: int) -> float:
+        """Return the PSD of w_ext for a force model order.
+
+        Parameters
+        ----------
+        force_order : {0, 1}
+            Order of the external-force model.
+
+        Returns
+        -------
+        float
+            :attr:`force_psd` if set, else :data:`DEFAULT_FORCE_PSD_ORDER0` [N²/s] or
+            :data:`DEFAULT_FORCE_PSD_ORDER1` [N²/s³].
+        """
+        if force_order not in (0, 1):
+            raise EstimatorError(f"force_order must be 0 or 1, got {force_order!r}")
+        if self.force_psd is not None:
+            return self.force_psd
+        return DEFAULT_FORCE_PSD_ORDER0 if force_order == 0 else DEFAULT_FORCE_PSD_ORDER1
+
+    def process_psd(self, noise: tuple[str, ...], force_order: int) -> Array:
+        """Return the diagonal continuous PSD matrix Qc for the named process noises.
+
+        Parameters
+        ----------
+        noise : tuple of str
+            Names of the process noises (``AugmentedModel.process_noise``), from
+            ``"w_p"``, ``"w_g"``, ``"w_ext"``.
+        force_order : {0, 1}
+            Order of the external-force model (selects the default of ``force_psd``).
+
+        Returns
+        -------
+        numpy.ndarray
+            ``diag(PSD)`` in the order of ``noise``, units as the fields.
+        """
+        table = {
+            "w_p": self.motor_force_psd,
+            "w_g": self.gravity_psd,
+            "w_ext": self.force_psd_for(force_order),
+        }
+        try:
+            return np.diag([table[name] for name in noise]).astype(np.float64)
+        except KeyError as exc:
+            raise EstimatorError(f"unknown process noise {exc.args[0]!r}") from None
+
+
+@dataclass(frozen=True)
+class NumericModel:
+    """The augmented model (8) evaluated for one parameter set (continuous time).
+
+    .. math::
+
+        \\dot x_e = A x_e + B u_e + G w, \\qquad y = C x_e + D u_e + v
+
+    Attributes
+    ----------
+    A, B, G, C, D : numpy.ndarray
+        System matrices (SI units; ``G`` is ``B_w`` of (8)).
+    state, inputs, outputs, process_noise, measurement_noise : tuple of str
+        Names of the entries of :math:`x_e, u_e, y, w, v`.
+    force_order : int
+        0 or 1, see :func:`sea_codegen.model.augmented_model`.
+    accelerometer : str
+        ``"delta"`` or ``"load"``.
+    gravity : str
+        ``"input"``, ``"state"`` or ``"none"``.
+    """
+
+    A: Array
+    B: Array
+    G: Array
+    C: Array
+    D: Array
+    state: tuple[str, ...]
+    inputs: tuple[str, ...]
+    outputs: tuple[str, ...]
+    process_noise: tuple[str, ...]
+    measurement_noise: tuple[str, ...]
+    force_order: int
+    accelerometer: str
+    gravity: str
+
+
+@dataclass(frozen=True)
+class DiscreteModel:
+    """ZOH discretization of a :class:`NumericModel` with its noise covariances.
+
+    .. math::
+
+        x[k+1] = A x[k] + B u[k] + w_d[k], \\qquad y[k] = C x[k] + D u[k] + v[k],
+
+    with :math:`w_d \\sim N(0, Q)`, :math:`v \\sim N(0, R)` white and independent.
+
+    Attributes
+    ----------
+    A, B : numpy.ndarray
+        :math:`e^{A_c T_s}` and :math:`\\int_0^{T_s} e^{A_c \\tau} d\\tau \\, B_c`.
+    C, D : numpy.ndarray
+        Output matrices (unchanged by sampling).
+    Q : numpy.ndarray
+        Process-noise covariance :math:`\\int_0^{T_s} e^{A_c\\tau} G Q_c G^T
+        e^{A_c^T\\tau} d\\tau` (Van Loan), SI units of the state squared.
+    R : numpy.ndarray
+        Measurement-noise covariance ``diag(q²/12 [m²], accel variance [m²/s⁴])``.
+    Qc : numpy.ndarray
+        The continuous PSD matrix used for ``Q``.
+    G : numpy.ndarray
+        Continuous noise input matrix.
+    Ts : float
+        Sample time [s].
+    model : NumericModel
+        The continuous model.
+    """
+
+    A: Array
+    B: Array
+    C: Array
+    D: Array
+    Q: Array
+    R: Array
+    Qc: Array
+    G: Array
+    Ts: float
+    model: NumericModel
+
+
+@dataclass(frozen=True)
+class KalmanGain:
+    """Steady-state Kalman filter of a :class:`DiscreteModel`.
+
+    Two equivalent implementations, with innovation
+    :math:`e[k] = y[k] - C \\hat x[k|k-1] - D u[k]`:
+
+    * predictor form (one step): :math:`\\hat x[k+1|k] = A \\hat x[k|k-1] + B u[k] + L_p e[k]`;
+    * current-estimate (filter) form: measurement update
+      :math:`\\hat x[k|k] = \\hat x[k|k-1] + M e[k]`, then time update
+      :math:`\\hat x[k+1|k] = A \\hat x[k|k] + B u[k]`;
+
+    with :math:`M = P C^T (C P C^T + R)^{-1}` and :math:`L_p = A M`.
+
+    The 1 kHz control step should use the **current-estimate form**: the control
+    :math:`u[k]` is computed from :math:`\\hat x[k|k]`, which already contains the sample
+    :math:`y[k]` taken in the same period, so the feedback has one sample (1 ms) less delay
+    than with :math:`\\hat x[k|k-1]` of the predictor. The price is the order of the step:
+    read y[k] → measurement update → compute and apply u[k] → time update with u[k]. Note
+    that the innovation needs :math:`D u[k]`; :math:`D` only multiplies the gravity input
+    :math:`a_g` (not :math:`f_m`), so this is not an algebraic loop.
+
+    Attributes
+    ----------
+    L_p : numpy.ndarray
+        Predictor gain :math:`A M`, shape (n, p).
+    M : numpy.ndarray
+        Current-estimate (filter) gain, shape (n, p).
+    P : numpy.ndarray
+        A-priori steady-state error covariance of :math:`\\hat x[k|k-1]`.
+    P_post : numpy.ndarray
+        A-posteriori covariance of :math:`\\hat x[k|k]`, :math:`(I - M C) P`.
+    poles : numpy.ndarray
+        Eigenvalues of :math:`A - L_p C` (complex), all inside the unit circle.
+    """
+
+    L_p: Array
+    M: Array
+    P: Array
+    P_post: Array
+    poles: npt.NDArray[np.complex128]
+
+
+def numeric_model(
+    params: SeaParams,
+    force_order: _model.ForceOrder = 0,
+    accelerometer: _model.Accelerometer = "delta",
+    gravity: _model.Gravity = "input",
+) -> NumericModel:
+    """Evaluate :func:`sea_codegen.model.augmented_model` for a parameter set.
+
+    Parameters
+    ----------
+    params : SeaParams
+        Actuator parameters (SI).
+    force_order, accelerometer, gravity
+        Model variant, as :func:`sea_codegen.model.augmented_model`.
+
+    Returns
+    -------
+    NumericModel
+        Float64 matrices and the name tuples of the symbolic model.
+
+    Raises
+    ------
+    ValueError
+        From :func:`sea_codegen.model.augmented_model`, for an unknown option or an
+        unobservable combination.
+    """
+    am = _model.augmented_model(force_order, accelerometer, gravity)
+    subs = _model.param_subs(params.as_dict())
+
+    def ev(mat: sp.Matrix) -> Array:
+        return np.array(mat.subs(subs).evalf(), dtype=np.float64).reshape(mat.shape)
+
+    return NumericModel(
+        A=ev(am.A_e),
+        B=ev(am.B_e),
+        G=ev(am.B_w),
+        C=ev(am.C_e),
+        D=ev(am.D_e),
+        state=am.state,
+        inputs=am.inputs,
+        outputs=am.outputs,
+        process_noise=am.process_noise,
+        measurement_noise=am.measurement_noise,
+        force_order=am.force_order,
+        accelerometer=am.accelerometer,
+        gravity=am.gravity,
+    )
+
+
+def discretize(model: NumericModel, Ts: float, spec: NoiseSpec | None = None) -> DiscreteModel:
+    """Discretize a model with a zero-order hold and compute the noise covariances.
+
+    Parameters
+    ----------
+    model : NumericModel
+        Continuous model.
+    Ts : float
+        Sample time [s], finite and > 0 (the paper uses 1e-3).
+    spec : NoiseSpec, optional
+        Noises; default ``NoiseSpec()``.
+
+    Returns
+    -------
+    DiscreteModel
+        ``A, B`` from ``expm([[A, B], [0, 0]] Ts)``; ``Q`` by Van Loan: with
+        ``F = expm([[-A, G Qc G^T], [0, A^T]] Ts)``, ``Q = F22^T F12``; ``R`` diagonal.
+
+    Raises
+    ------
+    EstimatorError
+        If ``Ts`` is not a finite number > 0.
+    """
+    if isinstance(Ts, bool) or not isinstance(Ts, (int, float)):
+        raise EstimatorError(f"Ts must be a real number of seconds, got {Ts!r}")
+    Ts = float(Ts)
+    if not math.isfinite(Ts) or Ts <= 0:
+        raise EstimatorError(f"Ts must be finite and > 0 s, got {Ts!r}")
+    spec = NoiseSpec() if spec is None else spec
+    A, B, G = model.A, model.B, model.G
+    n, m = B.shape
+
+    zoh = np.zeros((n + m, n + m))
+    zoh[:n, :n] = A
+    zoh[:n, n:] = B
+    ezoh = np.asarray(scipy.linalg.expm(zoh * Ts), dtype=np.float64)
+    Ad, Bd = ezoh[:n, :n].copy(), ezoh[:n, n:].copy()
+
+    Qc = spec.process_psd(model.process_noise, model.force_order)
+    van = np.zeros((2 * n, 2 * n))
+    van[:n, :n] = -A
+    van[:n, n:] = G @ Qc @ G.T
+    van[n:, n:] = A.T
+    F = np.asarray(scipy.linalg.expm(van * Ts), dtype=np.float64)
+    Qd = F[n:, n:].T @ F[:n, n:]
+    Qd = 0.5 * (Qd + Qd.T)
+
+    accel = spec.accel_variance
+    if model.accelerometer == "delta":
+        accel += spec.support_accel_variance
+    Rd = np.diag([spec.encoder_step**2 / 12.0, accel]).astype(np.float64)
+
+    return DiscreteModel(
+        A=Ad, B=Bd, C=model.C.copy(), D=model.D.copy(), Q=Qd, R=Rd, Qc=Qc, G=G.copy(),
+        Ts=Ts, model=model,
+    )
+
+
+def steady_state_kalman(dm: DiscreteModel) -> KalmanGain:
+    """Design the steady-state Kalman filter of a discrete model.
+
+    Solves the filter DARE
+    :math:`P = A P A^T - A P C^T (C P C^T + R)^{-1} C P A^T + Q` with
+    :func:`scipy.linalg.solve_discrete_are` applied to the dual (transposed) problem
+    ``(A^T, C^T, Q, R)``. See :class:`KalmanGain` for the predictor and current-estimate
+    forms and for which one the 1 kHz step should use (the current-estimate one).
+
+    Parameters
+    ----------
+    dm : DiscreteModel
+        Discrete model with noise covariances.
+
+    Returns
+    -------
+    KalmanGain
+        Gains ``L_p = A M`` and ``M``, covariances and filter poles.
+
+    Raises
+    ------
+    EstimatorError
+        If ``R`` is singular, the DARE has no stabilizing solution, or the filter
+        :math:`A - L_p C` has a pole on or outside the unit circle (typically a random-walk
+        state, e.g. f_ext or a_g, whose process noise is zero: raise that PSD).
+    """
+    A, C, Q, R = dm.A, dm.C, dm.Q, dm.R
+    if np.any(np.diag(R) <= 0):
+        raise EstimatorError(
+            "measurement covariance R is singular (an accelerometer variance is 0): give "
+            "accel_variance > 0"
+        )
+    try:
+        P = np.asarray(scipy.linalg.solve_discrete_are(A.T, C.T, Q, R), dtype=np.float64)
+    except (np.linalg.LinAlgError, ValueError) as exc:
+        raise EstimatorError(
+            f"the Kalman DARE has no stabilizing solution ({exc}); every random-walk state "
+            "(f_ext, fdot_ext, a_g) needs a process noise > 0: raise force_psd / gravity_psd"
+        ) from None
+    if not np.all(np.isfinite(P)):
+        raise EstimatorError("the Kalman DARE returned a non-finite covariance")
+    P = 0.5 * (P + P.T)
+    S = C @ P @ C.T + R
+    M = np.asarray(np.linalg.solve(S, C @ P).T, dtype=np.float64)  # P C^T S^-1
+    L_p = A @ M
+    poles = np.linalg.eigvals(A - L_p @ C).astype(np.complex128)
+    rho = float(np.max(np.abs(poles)))
+    if rho >= 1.0 - _STABILITY_MARGIN:
+        raise EstimatorError(
+            f"the Kalman filter is not asymptotically stable (spectral radius of A - L_p C "
+            f"= {rho:.12g}); a random-walk state has no process noise: raise force_psd "
+            "(and gravity_psd for gravity='state')"
+        )
+    P_post = (np.eye(A.shape[0]) - M @ C) @ P
+    P_post = 0.5 * (P_post + P_post.T)
+    return KalmanGain(L_p=L_p, M=M, P=P, P_post=P_post, poles=poles)

@@ -1,0 +1,321 @@
+"""Discrete steady-state Kalman filter: ZOH, Van Loan, DARE, Monte-Carlo and bad inputs."""
+
+from __future__ import annotations
+
+import itertools
+import math
+from typing import Any
+
+import numpy as np
+import pytest
+import scipy.integrate
+import scipy.linalg
+
+from sea_codegen import estimator as est
+from sea_codegen import model as m
+from sea_codegen.errors import EstimatorError, SeaCodegenError
+from sea_codegen.params import SeaParams
+
+TS = 1e-3
+PARAMS = SeaParams.preset("simulation")
+
+# Every combination augmented_model accepts (the unobservable ones raise ValueError there
+# and are covered by test_unobservable_set_is_the_documented_one).
+_ALL = list(itertools.product((0, 1), ("delta", "load"), ("input", "state", "none")))
+
+
+def _unobservable() -> set[tuple[Any, ...]]:
+    out = set()
+    for fo, acc, grav in _ALL:
+        try:
+            m.augmented_model(fo, acc, grav)  # type: ignore[arg-type]
+        except ValueError:
+            out.add((fo, acc, grav))
+    return out
+
+
+def _variants() -> list[Any]:
+    bad = _unobservable()
+    return [pytest.param(*v, id="-".join(map(str, v))) for v in _ALL if v not in bad]
+
+
+VARIANTS = _variants()
+# Main variants of the paper: (8) and the first-order force model of Remark 1/3.
+MAIN = [pytest.param(0, id="order0"), pytest.param(1, id="order1")]
+
+
+def _dm(fo: Any = 0, acc: Any = "delta", grav: Any = "input",
+        spec: est.NoiseSpec | None = None) -> est.DiscreteModel:
+    return est.discretize(est.numeric_model(PARAMS, fo, acc, grav), TS, spec or est.NoiseSpec())
+
+
+def _scaled_err(X: np.ndarray, Y: np.ndarray, ref: np.ndarray) -> float:
+    """max |X - Y|_ij / sqrt(ref_ii ref_jj): relative error of a covariance-like matrix."""
+    d = np.sqrt(np.diag(ref))
+    return float(np.max(np.abs(X - Y) / np.outer(d, d)))
+
+
+def _sqrtm_psd(S: np.ndarray) -> np.ndarray:
+    """A factor F with F F^T = S, computed on the diagonally scaled matrix.
+
+    The entries of S span ~20 decades (x_m vs fdot_ext); an unscaled eigh would bury the
+    small-state block in rounding error.
+    """
+    d = np.sqrt(np.diag(S))
+    w, V = np.linalg.eigh(S / np.outer(d, d))
+    return np.asarray(d[:, None] * (V * np.sqrt(np.clip(w, 0.0, None))))
+
+
+# --------------------------------------------------------------------------- model / names
+
+
+def test_unobservable_set_is_the_documented_one() -> None:
+    assert _unobservable() == {(0, "delta", "state"), (1, "delta", "state"), (1, "load", "state")}
+
+
+@pytest.mark.parametrize(("fo", "acc", "grav"), VARIANTS)
+def test_numeric_model_matches_symbolic(fo: Any, acc: Any, grav: Any) -> None:
+    am = m.augmented_model(fo, acc, grav)
+    nm = est.numeric_model(PARAMS, fo, acc, grav)
+    subs = m.param_subs(PARAMS.as_dict())
+    for name, sym in (("A", am.A_e), ("B", am.B_e), ("G", am.B_w), ("C", am.C_e), ("D", am.D_e)):
+        num = getattr(nm, name)
+        assert num.dtype == np.float64 and num.shape == sym.shape
+        np.testing.assert_allclose(num, np.array(sym.subs(subs), dtype=float), rtol=1e-14)
+    assert nm.state == am.state and nm.process_noise == am.process_noise
+    assert nm.outputs == am.outputs and nm.inputs == am.inputs
+    # Spot check against (2) of the paper: A[0, 1] = -k/M_m, C[1, 3] = -k/M_l.
+    assert nm.A[0, 1] == pytest.approx(-PARAMS.k / PARAMS.M_m)
+    assert nm.C[1, 3] == pytest.approx(-PARAMS.k / PARAMS.M_l)
+
+
+# --------------------------------------------------------------------------- discretization
+
+
+def _rk4(f: Any, y0: np.ndarray, T: float, steps: int) -> np.ndarray:
+    h, y = T / steps, y0.copy()
+    for _ in range(steps):
+        k1 = f(y)
+        k2 = f(y + h / 2 * k1)
+        k3 = f(y + h / 2 * k2)
+        k4 = f(y + h * k3)
+        y = y + h / 6 * (k1 + 2 * k2 + 2 * k3 + k4)
+    return y
+
+
+@pytest.mark.parametrize("fo", MAIN)
+def test_zoh_equals_fine_rk4(fo: Any) -> None:
+    dm = _dm(fo)
+    A, B = dm.model.A, dm.model.B
+    n, nu = B.shape
+    # X' = A X, X(0) = I gives Ad; Y' = A Y + B, Y(0) = 0 (u held) gives Bd.
+    Ad = _rk4(lambda X: A @ X, np.eye(n), TS, 400)
+    Bd = _rk4(lambda Y: A @ Y + B, np.zeros((n, nu)), TS, 400)
+    np.testing.assert_allclose(dm.A, Ad, rtol=1e-10, atol=1e-12)
+    np.testing.assert_allclose(dm.B, Bd, rtol=1e-10, atol=1e-15)
+    # The result must not be the first-order (Euler) approximation I + A Ts.
+    assert np.max(np.abs(dm.A - (np.eye(n) + A * TS))) > 1e-3
+
+
+@pytest.mark.parametrize("fo", MAIN)
+def test_van_loan_equals_quadrature(fo: Any) -> None:
+    dm = _dm(fo)
+    A, GQG = dm.model.A, dm.G @ dm.Qc @ dm.G.T
+    d = 1.0 / np.sqrt(np.diag(dm.Q))  # scale so every entry is O(1)
+
+    def integrand(tau: float) -> np.ndarray:
+        E = scipy.linalg.expm(A * tau)
+        return np.asarray(d[:, None] * (E @ GQG @ E.T) * d[None, :])
+
+    Qq, _err = scipy.integrate.quad_vec(integrand, 0.0, TS, epsabs=1e-13, epsrel=1e-12)
+    np.testing.assert_allclose(d[:, None] * dm.Q * d[None, :], Qq, rtol=1e-6, atol=1e-9)
+    np.testing.assert_allclose(dm.Q, dm.Q.T, rtol=0, atol=0)
+    assert np.min(np.linalg.eigvalsh(d[:, None] * dm.Q * d[None, :])) > -1e-12
+
+
+def test_measurement_covariance_and_psd_mapping() -> None:
+    spec = est.NoiseSpec(encoder_step=2e-7, accel_variance=0.01, support_accel_variance=0.002,
+                         motor_force_psd=1.0, gravity_psd=2.0, force_psd=3.0)
+    dm = _dm(0, "delta", "input", spec)
+    np.testing.assert_allclose(dm.R, np.diag([(2e-7) ** 2 / 12, 0.012]), rtol=1e-15)
+    np.testing.assert_array_equal(dm.Qc, np.diag([1.0, 2.0, 3.0]))  # w_p, w_g, w_ext
+    dl = _dm(0, "load", "input", spec)  # the support accelerometer is not used
+    np.testing.assert_allclose(dl.R, np.diag([(2e-7) ** 2 / 12, 0.01]), rtol=1e-15)
+    dn = _dm(0, "delta", "none", spec)  # no w_g
+    assert dn.model.process_noise == ("w_p", "w_ext")
+    np.testing.assert_array_equal(dn.Qc, np.diag([1.0, 3.0]))
+
+
+def test_default_noise_rule() -> None:
+    s = est.NoiseSpec()
+    assert s.encoder_step == 1e-7 and s.accel_variance == 0.006
+    assert s.support_accel_variance == 0.0
+    assert s.motor_force_psd == pytest.approx(0.1**2 * 1e-3)
+    assert s.gravity_psd == pytest.approx(0.01**2 * 1e-3)
+    w = 2 * math.pi * 5.5
+    assert s.force_psd_for(0) == pytest.approx((w * 5.0) ** 2 * 1e-3)
+    assert s.force_psd_for(1) == pytest.approx((w**2 * 5.0) ** 2 * 1e-3)
+    assert est.NoiseSpec(force_psd=7.0).force_psd_for(1) == 7.0
+
+
+# --------------------------------------------------------------------------- Kalman gain
+
+
+def _riccati_residual(dm: est.DiscreteModel, P: np.ndarray) -> np.ndarray:
+    A, C, Q, R = dm.A, dm.C, dm.Q, dm.R
+    S = C @ P @ C.T + R
+    return np.asarray(A @ P @ A.T - A @ P @ C.T @ np.linalg.solve(S, C @ P @ A.T) + Q - P)
+
+
+@pytest.mark.parametrize(("fo", "acc", "grav"), VARIANTS)
+def test_kalman_all_variants(fo: Any, acc: Any, grav: Any) -> None:
+    dm = _dm(fo, acc, grav)
+    kg = est.steady_state_kalman(dm)
+    n, p = dm.C.shape[1], dm.C.shape[0]
+    assert kg.L_p.shape == (n, p) and kg.M.shape == (n, p) and kg.P.shape == (n, n)
+    # DARE residual ~ 0 (relative to the covariance scale of each entry).
+    assert _scaled_err(_riccati_residual(dm, kg.P), 0 * kg.P, kg.P) < 1e-8
+    # M = P C^T (C P C^T + R)^-1 and L_p = A M.
+    np.testing.assert_allclose(kg.M @ (dm.C @ kg.P @ dm.C.T + dm.R), kg.P @ dm.C.T,
+                               rtol=1e-9, atol=1e-300)
+    np.testing.assert_allclose(kg.L_p, dm.A @ kg.M, rtol=1e-12, atol=0)
+    # Stable filter, P symmetric positive definite, P_post <= P.
+    poles = np.linalg.eigvals(dm.A - kg.L_p @ dm.C)
+    assert np.max(np.abs(poles)) < 1.0
+    np.testing.assert_allclose(np.sort_complex(poles), np.sort_complex(kg.poles), rtol=1e-9)
+    np.testing.assert_array_equal(kg.P, kg.P.T)
+    d = 1.0 / np.sqrt(np.diag(kg.P))
+    assert np.min(np.linalg.eigvalsh(d[:, None] * kg.P * d[None, :])) > 0
+    assert np.all(np.diag(kg.P_post) <= np.diag(kg.P) * (1 + 1e-12))
+
+
+@pytest.mark.parametrize("fo", MAIN)
+def test_gain_is_limit_of_riccati_recursion(fo: Any) -> None:
+    dm = _dm(fo)
+    kg = est.steady_state_kalman(dm)
+    A, C, Q, R = dm.A, dm.C, dm.Q, dm.R
+    n = A.shape[0]
+    P = np.eye(n)
+    for _ in range(3000):  # slowest pole ~0.96: 0.96**3000 ~ 1e-53
+        S = C @ P @ C.T + R
+        Mk = np.linalg.solve(S, C @ P).T
+        IMC = np.eye(n) - Mk @ C
+        Ppost = IMC @ P @ IMC.T + Mk @ R @ Mk.T  # Joseph form
+        P = A @ Ppost @ A.T + Q
+        P = 0.5 * (P + P.T)
+    assert _scaled_err(P, kg.P, kg.P) < 1e-6
+    Mk = np.linalg.solve(C @ P @ C.T + R, C @ P).T
+    np.testing.assert_allclose(Mk, kg.M, rtol=1e-5, atol=1e-6 * np.max(np.abs(kg.M)))
+
+
+@pytest.mark.parametrize("fo", MAIN)
+def test_monte_carlo_error_covariance(fo: Any) -> None:
+    dm = _dm(fo)
+    kg = est.steady_state_kalman(dm)
+    A, B, C, D = dm.A, dm.B, dm.C, dm.D
+    n, nu, ny = A.shape[0], B.shape[1], C.shape[0]
+    rng = np.random.default_rng(20240611 + int(fo))
+    batch, steps = 8, 20000
+    spec = est.NoiseSpec()
+    q, sa = spec.encoder_step, math.sqrt(spec.accel_variance + spec.support_accel_variance)
+    assert ny == 2 and dm.model.outputs[0] == "x_m_enc"
+    Qh, Ph = _sqrtm_psd(dm.Q), _sqrtm_psd(kg.P)
+    # Start in steady state: x - xhat[0|-1] ~ N(0, P).
+    x = Ph @ rng.standard_normal((n, batch))
+    xp = np.zeros((n, batch))  # xhat[k|k-1], predictor form
+    xc = np.zeros((n, batch))  # xhat[k|k-1], current-estimate form
+    sum_prior = np.zeros((n, n))
+    sum_post = np.zeros((n, n))
+    for _ in range(steps):
+        u = rng.standard_normal((nu, batch)) * np.array([[5.0]] + [[1.0]] * (nu - 1))
+        # Sensors simulated from the NoiseSpec itself, not from dm.R: a real quantizer on
+        # the encoder (error ~ U(-q/2, q/2)) and white Gaussian accelerometer noise.
+        y = C @ x + D @ u
+        y[0] = q * np.round(y[0] / q)
+        y[1] += sa * rng.standard_normal(batch)
+        e_prior = x - xp
+        sum_prior += e_prior @ e_prior.T
+        # Current-estimate form: measurement update, then (u computed here), time update.
+        xf = xc + kg.M @ (y - C @ xc - D @ u)
+        e_post = x - xf
+        sum_post += e_post @ e_post.T
+        # Predictor form.
+        xp = A @ xp + B @ u + kg.L_p @ (y - C @ xp - D @ u)
+        xc = A @ xf + B @ u
+        x = A @ x + B @ u + Qh @ rng.standard_normal((n, batch))
+    # The two forms give the same one-step prediction (L_p = A M), up to the rounding
+    # accumulated over 20000 steps (states of ~1e3 N/s, gains of ~1e7 on the encoder).
+    d = np.sqrt(np.diag(kg.P))
+    assert np.max(np.abs(xp - xc) / d[:, None]) < 1e-4
+    P_emp = sum_prior / (steps * batch)
+    P_post_emp = sum_post / (steps * batch)
+    np.testing.assert_allclose(np.diag(P_emp), np.diag(kg.P), rtol=0.10)
+    np.testing.assert_allclose(np.diag(P_post_emp), np.diag(kg.P_post), rtol=0.10)
+    # The filtered estimate is better than the prediction on f_ext (uses y[k]).
+    i = dm.model.state.index("f_ext")
+    assert kg.P_post[i, i] < kg.P[i, i]
+
+
+# --------------------------------------------------------------------------- bad inputs
+
+
+@pytest.mark.parametrize(
+    ("kwargs", "match"),
+    [
+        ({"encoder_step": 0.0}, "encoder_step must be > 0"),
+        ({"encoder_step": -1e-7}, "encoder_step must be >= 0"),
+        ({"accel_variance": math.nan}, "accel_variance must be finite"),
+        ({"support_accel_variance": -1.0}, "support_accel_variance must be >= 0"),
+        ({"motor_force_psd": math.inf}, "motor_force_psd must be finite"),
+        ({"gravity_psd": "1"}, "gravity_psd must be a real number"),
+        ({"force_psd": True}, "force_psd must be a real number"),
+        ({"force_psd": -2.0}, "force_psd must be >= 0"),
+        ({"motor_force_psd": 0.0, "gravity_psd": 0.0, "force_psd": 0.0},
+         "at least one process noise"),
+    ],
+)
+def test_noise_spec_validation(kwargs: dict[str, Any], match: str) -> None:
+    with pytest.raises(EstimatorError, match=match):
+        est.NoiseSpec(**kwargs)
+
+
+def test_estimator_error_hierarchy() -> None:
+    assert issubclass(EstimatorError, SeaCodegenError)
+    assert issubclass(EstimatorError, ValueError)
+
+
+@pytest.mark.parametrize("Ts", [0.0, -1e-3, math.inf, math.nan, "1e-3", True])
+def test_bad_sample_time(Ts: Any) -> None:
+    nm = est.numeric_model(PARAMS)
+    with pytest.raises(EstimatorError, match="Ts must be"):
+        est.discretize(nm, Ts, est.NoiseSpec())
+
+
+def test_bad_force_order_for_psd() -> None:
+    with pytest.raises(EstimatorError, match="force_order must be 0 or 1"):
+        est.NoiseSpec().force_psd_for(2)
+
+
+def test_unobservable_variant_raises_value_error() -> None:
+    with pytest.raises(ValueError, match="not observable"):
+        est.numeric_model(PARAMS, 0, "delta", "state")
+
+
+@pytest.mark.parametrize(
+    ("variant", "spec"),
+    [
+        ((0, "delta", "input"), est.NoiseSpec(force_psd=0.0)),
+        ((1, "delta", "input"), est.NoiseSpec(force_psd=0.0)),
+        ((0, "load", "state"), est.NoiseSpec(gravity_psd=0.0)),
+    ],
+    ids=["fext-walk-no-noise", "fdot-walk-no-noise", "ag-walk-no-noise"],
+)
+def test_random_walk_without_noise_is_refused(variant: Any, spec: est.NoiseSpec) -> None:
+    with pytest.raises(EstimatorError, match="raise force_psd"):
+        est.steady_state_kalman(_dm(*variant, spec=spec))
+
+
+def test_zero_accelerometer_variance_is_refused() -> None:
+    dm = _dm(spec=est.NoiseSpec(accel_variance=0.0))
+    with pytest.raises(EstimatorError, match="accel_variance > 0"):
+        est.steady_state_kalman(dm)
