@@ -204,6 +204,7 @@ units: SI throughout - masses kg, damping N s/m, stiffness N/m, forces N.
 
 examples:
   {PROG} derive                     # write derivations/ (Markdown, LaTeX, JSON)
+  {PROG} generate                   # write generated/ (C of the KF + SEFF step)
   {PROG} gains --params simulation --k-des 2k --P 4000 --D 60
   {PROG} gains --params experiment --k-des 0.5k --b-des 0.5Bl --P 4000 --D 60 --json
 
@@ -218,6 +219,18 @@ N s/m). Progress goes to stderr; the written files and the elapsed time to stdou
 
 example:
   {PROG} derive --out derivations
+"""
+
+_GENERATE_EPILOG = f"""\
+Generates, with CasADi, the C of the 1 kHz Kalman-filter + SEFF step (spring and Voigt) for
+the actuator of --params (baked in, SI units) and writes it to DIR (default: generated/):
+for each law a double and a float32 variant, each <name>.c/.h (CasADi) and
+<name>_api.c/.h (init/reset/step/gains/run; arguments, units and array orders documented
+in the header). Ts is the sample time in s (default 0.001).
+
+examples:
+  {PROG} generate                                 # simulation preset into generated/
+  {PROG} generate --params my_sea.toml --out firmware/sea --Ts 0.0005
 """
 
 _GAINS_EPILOG = f"""\
@@ -263,6 +276,29 @@ def build_parser() -> argparse.ArgumentParser:
         help="output folder (default: derivations)",
     )
     derive.set_defaults(handler=_cmd_derive)
+
+    generate = sub.add_parser(
+        "generate",
+        help="write the generated C of the KF + SEFF step to generated/",
+        description="Generate the C code of the Kalman-filter + SEFF step.",
+        epilog=_GENERATE_EPILOG,
+        formatter_class=argparse.RawDescriptionHelpFormatter,
+    )
+    generate.add_argument(
+        "--params",
+        metavar="simulation|experiment|FILE.toml",
+        default="simulation",
+        help="actuator parameters: a preset of Table 1 or a TOML file (default: simulation)",
+    )
+    generate.add_argument(
+        "--Ts", metavar="SECONDS", type=parse_real, default=1e-3,
+        help="sample time in s, > 0 (default 0.001 = 1 kHz)",
+    )
+    generate.add_argument(
+        "--out", metavar="DIR", type=Path, default=Path("generated"),
+        help="output folder (default: generated)",
+    )
+    generate.set_defaults(handler=_cmd_generate)
 
     gains = sub.add_parser(
         "gains",
@@ -335,6 +371,38 @@ def _cmd_derive(args: argparse.Namespace) -> int:
     for path in written:
         print(path)
     print(f"wrote {len(written)} file(s) to {out_dir} in {elapsed:.1f} s")
+    return 0
+
+
+def _cmd_generate(args: argparse.Namespace) -> int:
+    from sea_codegen.codegen.emit import default_designs, write_generated
+    from sea_codegen.codegen.steps import design_step
+
+    if not (args.Ts > 0):
+        raise CliError(f"--Ts must be > 0 s, got {args.Ts:g}")
+    if args.Ts > 0.1:
+        raise CliError(
+            f"--Ts {args.Ts:g} s is too slow for the Kalman filter (the spring mode is "
+            "~15 Hz); give a sample time below 0.1 s, e.g. 0.001"
+        )
+    params = SeaParams.load(args.params)
+    start = time.perf_counter()
+
+    def progress(message: str) -> None:
+        print(f"[{time.perf_counter() - start:6.1f} s] {message}", file=sys.stderr, flush=True)
+
+    if args.params == "simulation" and args.Ts == 1e-3:
+        designs = default_designs(params)
+    else:
+        designs = [design_step(params, "seff-spring", args.Ts),
+                   design_step(params, "seff-voigt", args.Ts)]
+    try:
+        written = write_generated(args.out, designs, progress)
+    except OSError as exc:
+        raise CliError(f"cannot write to --out {str(args.out)!r}: {exc}") from None
+    for path in written:
+        print(path)
+    print(f"wrote {len(written)} file(s) to {args.out} in {time.perf_counter() - start:.1f} s")
     return 0
 
 
@@ -432,7 +500,7 @@ def main(argv: Sequence[str] | None = None) -> int:
         return exc.code if isinstance(exc.code, int) else 0
     handler: Callable[[argparse.Namespace], int] | None = getattr(args, "handler", None)
     if handler is None:
-        return _fail(f"choose a command: derive or gains; see '{PROG} --help'")
+        return _fail(f"choose a command: derive, generate or gains; see '{PROG} --help'")
     try:
         return handler(args)
     except SeaCodegenError as exc:
