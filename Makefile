@@ -6,6 +6,7 @@
 #   make lint       ruff check sea_codegen tests
 #   make typecheck  mypy (strict, files from pyproject.toml)
 #   make derive     write derivations/ and print the wall time
+#   make generate   write generated/ (C of the KF + SEFF step, double and float32)
 #   make demo       derive, then print SEFF gains as a table and as JSON
 #   make clean      remove .venv, caches and build artefacts (not derivations/, generated/)
 
@@ -18,7 +19,7 @@ STAMP  := $(VENV)/.stamp
 DEMO_GAINS := gains --params simulation --k-des 2k --P 4000 --D 60
 
 .DEFAULT_GOAL := test
-.PHONY: venv test lint typecheck derive demo clean
+.PHONY: venv test lint typecheck derive generate demo clean
 
 venv: $(STAMP)
 
@@ -48,7 +49,10 @@ derive: $(STAMP)
 	awk -v s="$$start" -v e="$$end" 'BEGIN { printf "make derive: wall time %.1f s\n", e - s }'; \
 	exit $$rc
 
-demo: derive
+generate: $(STAMP)
+	$(BIN)/sea-codegen generate --out generated
+
+demo: derive generate
 	$(BIN)/sea-codegen $(DEMO_GAINS)
 	$(BIN)/sea-codegen $(DEMO_GAINS) --json
 	@echo
@@ -56,6 +60,7 @@ demo: derive
 	@echo "  derivations/derivations.md  every derived equation (LaTeX)"
 	@echo "  derivations/errata.md       the paper's printed equations checked against them"
 	@echo "  derivations/expressions.json the expressions, machine-readable (SymPy srepr)"
+	@echo "  generated/                  C of the 1 kHz KF + SEFF step (double and float32)"
 	@echo "  above: SEFF gains for k_des = 2k on the paper's simulation parameters"
 
 clean:
