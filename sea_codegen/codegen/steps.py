@@ -93,7 +93,7 @@ def design_step(
     1 (:math:`f_{ext}, \\dot f_{ext}` estimated) for the Voigt law.
     """
     noise = est.NoiseSpec() if noise is None else noise
-    order = 1 if law == "seff-voigt" else 0
+    order: Literal[0, 1] = 1 if law == "seff-voigt" else 0
     nm = est.numeric_model(params, order, "load", "none")
     dm = est.discretize(nm, Ts, noise)
     kg = est.steady_state_kalman(dm)
