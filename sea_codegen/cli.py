@@ -376,7 +376,6 @@ def _cmd_derive(args: argparse.Namespace) -> int:
 
 def _cmd_generate(args: argparse.Namespace) -> int:
     from sea_codegen.codegen.emit import default_designs, write_generated
-    from sea_codegen.codegen.steps import design_step
 
     if not (args.Ts > 0):
         raise CliError(f"--Ts must be > 0 s, got {args.Ts:g}")
@@ -391,11 +390,7 @@ def _cmd_generate(args: argparse.Namespace) -> int:
     def progress(message: str) -> None:
         print(f"[{time.perf_counter() - start:6.1f} s] {message}", file=sys.stderr, flush=True)
 
-    if args.params == "simulation" and args.Ts == 1e-3:
-        designs = default_designs(params)
-    else:
-        designs = [design_step(params, "seff-spring", args.Ts),
-                   design_step(params, "seff-voigt", args.Ts)]
+    designs = default_designs(params, args.Ts)
     try:
         written = write_generated(args.out, designs, progress)
     except OSError as exc:

@@ -170,3 +170,165 @@ def build_functions(design: StepDesign, prefix: str | None = None) -> list[ca.Fu
         ["tuning"], ["K"],
     )
     return [update, predict, gain_fn]
+
+
+# =======================================================================================
+# BIC / BIC-AF: filtered derivatives of the encoders + a run-time-tunable linear law
+# =======================================================================================
+
+BIC_SIGNALS: tuple[str, ...] = (
+    "x_m", "x_l", "xdot_m_f", "xdot_l_f", "xddot_l_f", "xdddot_l_f"
+)
+"""Signals the BIC / BIC-AF law combines: the encoder positions [m] and the filtered
+derivatives :math:`(s/(\\tau s + 1))^n x` [m/s^n]."""
+
+BIC_TUNING: tuple[str, ...] = ("Lambda_P", "Lambda_D", "k_des", "b_des", "fs_ff", "af")
+"""Run-time tuning of the BIC step: Λ_P [1], Λ_D [s], k_des [N/m], b_des [N s/m] (0 for the
+spring), fs_ff (1: feed f_s forward, f_m = f_s + C(f_ref - f_s); 0: the law of (9)),
+af (1: BIC-AF, subtract the feedforward u_ff of (12)/(13); 0: BIC)."""
+
+
+@dataclass(frozen=True)
+class BicDesign:
+    """The BIC / BIC-AF step: a ZOH-discretised bank of filtered differentiators.
+
+    State z: one filter state for x_m, three chained ones for x_l (derivative orders 1..3).
+    Per tick: :math:`\\sigma = C_\\sigma z + D_\\sigma y`, :math:`u = -K_b\\sigma` (limited),
+    :math:`z^+ = A_z z + B_z y`, with :math:`y = [x_m^{enc}, x_l^{enc}]` [m].
+    """
+
+    name: str
+    params: SeaParams
+    Ts: float
+    cutoff_hz: float
+    method: str
+    A_z: np.ndarray
+    B_z: np.ndarray
+    C_sig: np.ndarray
+    D_sig: np.ndarray
+    z_rest: np.ndarray
+    """Filter state at rest for constant encoder readings y: ``z = z_rest @ y`` (n×2)."""
+
+    @property
+    def n(self) -> int:
+        """Number of filter states."""
+        return int(self.A_z.shape[0])
+
+
+def _differentiator_chain(tau: float, order: int) -> tuple[np.ndarray, ...]:
+    """Continuous state space of the chain x → (s/(τs+1))^i x, i = 1..order.
+
+    Each stage :math:`d_i = (d_{i-1} - z_i)/\\tau`, :math:`\\dot z_i = d_i`, with
+    :math:`d_0 = x`. Outputs: :math:`[d_1, \\dots, d_{order}]`.
+    """
+    A = np.zeros((order, order))
+    B = np.zeros((order, 1))
+    C = np.zeros((order, order))
+    D = np.zeros((order, 1))
+    # d_i = c_i z + e_i x, built recursively
+    c_prev, e_prev = np.zeros(order), 1.0
+    for i in range(order):
+        c = (c_prev - np.eye(order)[i]) / tau
+        e = e_prev / tau
+        A[i, :], B[i, 0] = c, e  # z_i' = d_i
+        C[i, :], D[i, 0] = c, e
+        c_prev, e_prev = c, e
+    return A, B, C, D
+
+
+def design_bic_step(
+    params: SeaParams, Ts: float = 1e-3, cutoff_hz: float = 100.0, method: str = "bilinear"
+) -> BicDesign:
+    """Discretise the filtered differentiators.
+
+    ``method="bilinear"`` (Tustin, the default) differentiates a sampled ramp without
+    bias. ``"zoh"`` (the ZOH equivalent, :math:`\frac{1}{\tau}\frac{1 - z^{-1}}{1 -
+    e^{-T_s/\tau}z^{-1}}` per stage) treats the samples as a staircase: at 100 Hz and
+    1 kHz it overestimates a ramp's slope by 35 % (:math:`(T_s/\tau)/(1 - e^{-T_s/\tau})`)
+    and its higher derivatives see the staircase's jumps. Any method of
+    :func:`scipy.signal.cont2discrete` is accepted.
+
+    Parameters
+    ----------
+    params : SeaParams
+        Actuator (its k and the BIC-AF feedforward use them at run time via the gains).
+    Ts : float
+        Sample time [s].
+    cutoff_hz : float
+        Cut-off of every first-order derivative filter, :math:`1/(2\\pi\\tau)` [Hz]
+        (100 Hz in the paper's simulations, 50 Hz in its experiments).
+    """
+    import scipy.linalg
+    import scipy.signal
+
+    tau = 1.0 / (2.0 * np.pi * cutoff_hz)
+    Am, Bm, Cm, Dm = _differentiator_chain(tau, 1)
+    Al, Bl, Cl, Dl = _differentiator_chain(tau, 3)
+    A = scipy.linalg.block_diag(Am, Al)
+    B = scipy.linalg.block_diag(Bm, Bl)  # inputs [x_m, x_l]
+    n = A.shape[0]
+    C = np.zeros((6, n))
+    Dc = np.zeros((6, 2))
+    Dc[0, 0] = Dc[1, 1] = 1.0
+    C[2, :1], Dc[2, 0] = Cm[0], Dm[0, 0]
+    C[3:6, 1:], Dc[3:6, 1] = Cl, Dl[:, 0]
+    Ad, Bd, Cd, Dd, _ = scipy.signal.cont2discrete((A, B, C, Dc), Ts, method=method)
+    z_rest = np.linalg.solve(np.eye(n) - Ad, Bd)
+    # Exactly zero in exact arithmetic (stages that differentiate a constant); the solve
+    # leaves rounding noise of ~1e-14 there.
+    z_rest[np.abs(z_rest) < 1e-9] = 0.0
+    z_rest += 0.0  # no negative zeros in the generated constants
+    return BicDesign("bic", params, Ts, cutoff_hz, method, Ad, Bd, Cd, Dd, z_rest)
+
+
+def bic_gain_expressions() -> tuple[list[sp.Symbol], sp.Matrix]:
+    """Gains :math:`K_b` on :data:`BIC_SIGNALS` (u = -K_b σ) from the SymPy laws.
+
+    :math:`u = f_{s,ff} f_s + \\Lambda_P(f_{ref} - f_s) + \\Lambda_D D(f_{ref} - f_s)
+    - a_f u_{ff}`, :math:`f_{ref} = -k_{des}x_l - b_{des}Dx_l`, :math:`f_s = k(x_m - x_l)`,
+    :math:`u_{ff}` the Voigt feedforward of :func:`sea_codegen.derive.bic.feedforward_time_domain`
+    (it reduces to (12) at :math:`b_{des} = 0`); every D a filtered derivative.
+    """
+    from sea_codegen.derive import bic
+
+    sig = sp.symbols("sig0:6", real=True)
+    xm_, xl_, dxm, dxl, d2xl, d3xl = sig
+    lp, ld, kd, bd, ff, af = sp.symbols("Lambda_P Lambda_D k_des b_des fs_ff af", real=True)
+    ffw = bic.feedforward_time_domain("voigt")
+    # the derivation uses positive symbols; here the run-time inputs are plain reals
+    ffw = {k_: v.subs({m.k_des: kd, m.b_des: bd}) for k_, v in ffw.items()}
+    f_s, df_s = m.k * (xm_ - xl_), m.k * (dxm - dxl)
+    f_ref, df_ref = -kd * xl_ - bd * dxl, -kd * dxl - bd * d2xl
+    u_ff = ffw["x_l"] * xl_ + ffw["xdot_l"] * dxl + ffw["xddot_l"] * d2xl + ffw["xdddot_l"] * d3xl
+    u = ff * f_s + lp * (f_ref - f_s) + ld * (df_ref - df_s) - af * u_ff
+    gains = sp.Matrix([[sp.expand(-sp.diff(u, x)) for x in sig]])
+    return [lp, ld, kd, bd, ff, af], gains
+
+
+def build_bic_functions(design: BicDesign, prefix: str | None = None) -> list[ca.Function]:
+    """CasADi functions ``<prefix>_update`` (z, y, K_b) → (z⁺, u) and
+    ``<prefix>_gains_eval`` (tuning) → K_b."""
+    prefix = design.name if prefix is None else prefix
+    n = design.n
+    z = sp.Matrix(sp.symbols(f"z0:{n}", real=True))
+    y = sp.Matrix(sp.symbols("y0:2", real=True))
+    Kb = sp.Matrix([sp.symbols("Kb0:6", real=True)])
+    sigma = _const(design.C_sig) * z + _const(design.D_sig) * y
+    u = -(Kb * sigma)
+    z_next = _const(design.A_z) * z + _const(design.B_z) * y
+    sx = sx_symbols([*z, *y, *Kb])
+    update = ca.Function(
+        f"{prefix}_update",
+        [ca.vertcat(*[sx[s] for s in z]), ca.vertcat(*[sx[s] for s in y]),
+         ca.vertcat(*[sx[s] for s in Kb])],
+        [matrix_to_sx(z_next, sx), matrix_to_sx(u, sx)],
+        ["z", "y", "K"], ["z_next", "u"],
+    )
+    args, gains = bic_gain_expressions()
+    subs = {k_: sp.Float(v, 17) for k_, v in m.param_subs(design.params.as_dict()).items()}
+    gsx = sx_symbols(args)
+    gain_fn = ca.Function(
+        f"{prefix}_gains_eval", [ca.vertcat(*[gsx[a] for a in args])],
+        [matrix_to_sx(gains.subs(subs).T, gsx)], ["tuning"], ["K"],
+    )
+    return [update, gain_fn]

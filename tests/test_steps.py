@@ -1,0 +1,113 @@
+"""The step definitions (before C): SEFF update/predict and the BIC filter bank + law."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+import sympy as sp
+
+from sea_codegen import model as m
+from sea_codegen.codegen import steps
+from sea_codegen.derive import bic
+from sea_codegen.derive.laplace import X_l, X_m
+from sea_codegen.gains import seff_gains
+from sea_codegen.params import SeaParams
+
+PARAMS = SeaParams.preset("simulation")
+
+
+@pytest.fixture(scope="module")
+def spring() -> steps.StepDesign:
+    return steps.design_step(PARAMS, "seff-spring")
+
+
+def test_seff_functions_match_plain_numpy(spring: steps.StepDesign) -> None:
+    update, predict, gains = steps.build_functions(spring)
+    rng = np.random.default_rng(0)
+    K = seff_gains(PARAMS, 2 * PARAMS.k, 4000.0, 60.0).K
+    assert np.allclose(np.array(gains([2 * PARAMS.k, 4000.0, 60.0])).ravel(), K, rtol=1e-14)
+    for _ in range(20):
+        xp, y = rng.normal(size=5) * 1e-3, rng.normal(size=2)
+        x_post, u = (np.array(v).ravel() for v in update(xp, y, K))
+        want = xp + spring.M @ (y - spring.C @ xp)
+        assert np.allclose(x_post, want, rtol=1e-13, atol=1e-18)
+        assert u[0] == pytest.approx(-K @ want, rel=1e-12)
+        nxt = np.array(predict(x_post, u[0])).ravel()
+        assert np.allclose(nxt, spring.A_d @ x_post + spring.B_d[:, 0] * u[0], rtol=1e-13,
+                           atol=1e-18)
+
+
+def test_current_estimate_form_uses_this_ticks_measurement(spring: steps.StepDesign) -> None:
+    """The chosen form: u_k reacts to y_k (no extra sample of delay)."""
+    update = steps.build_functions(spring)[0]
+    K = seff_gains(PARAMS, PARAMS.k, 4000.0, 60.0).K
+    xp = np.zeros(5)
+    u0 = float(update(xp, [0.0, 0.0], K)[1])
+    u1 = float(update(xp, [1e-4, 0.0], K)[1])
+    assert u0 == 0.0 and abs(u1) > 1e-3
+
+
+@pytest.mark.parametrize("order", [1, 2, 3])
+def test_differentiator_chain_is_filtered_derivative(order: int) -> None:
+    tau = 1.0 / (2 * np.pi * 100.0)
+    A, B, C, D = steps._differentiator_chain(tau, order)
+    for s in (3j, 100j + 5, 2000j):
+        g = C @ np.linalg.solve(s * np.eye(order) - A, B) + D
+        for i in range(order):
+            assert g[i, 0] == pytest.approx((s / (tau * s + 1)) ** (i + 1), rel=1e-9)
+
+
+def _ramp_signals(method: str) -> np.ndarray:
+    d = steps.design_bic_step(PARAMS, method=method)
+    z = np.zeros(d.n)
+    v = 0.02  # m/s
+    for i in range(400):
+        y = np.array([v * i * d.Ts, -v * i * d.Ts])
+        sig = d.C_sig @ z + d.D_sig @ y
+        z = d.A_z @ z + d.B_z @ y
+    return np.asarray(sig)
+
+
+def test_bic_filters_track_a_ramp() -> None:
+    sig = _ramp_signals("bilinear")
+    assert sig[2] == pytest.approx(0.02, rel=1e-6)
+    assert sig[3] == pytest.approx(-0.02, rel=1e-6)
+    assert abs(sig[4]) < 1e-6 and abs(sig[5]) < 1e-3
+
+
+def test_zoh_differentiator_is_biased_on_a_ramp() -> None:
+    sig = _ramp_signals("zoh")
+    x = 1e-3 * 2 * np.pi * 100.0  # Ts / tau
+    assert sig[2] == pytest.approx(0.02 * x / (1 - np.exp(-x)), rel=1e-6)
+
+
+def test_rest_state_is_a_fixed_point() -> None:
+    d = steps.design_bic_step(PARAMS)
+    y = np.array([0.003, -0.001])
+    z = d.z_rest @ y
+    scale = np.abs(d.A_z) @ np.abs(z) + np.abs(d.B_z) @ np.abs(y)
+    assert np.all(np.abs(d.A_z @ z + d.B_z @ y - z) <= 1e-12 * scale)
+    sig = d.C_sig @ z + d.D_sig @ y
+    sig_scale = np.abs(d.C_sig) @ np.abs(z) + np.abs(d.D_sig) @ np.abs(y)
+    assert np.all(np.abs(sig[2:]) <= 1e-12 * sig_scale[2:])
+    assert np.array_equal(sig[:2], y)
+
+
+@pytest.mark.parametrize(
+    ("ff", "af", "target"),
+    [(0, 0, "spring"), (1, 0, "spring"), (0, 1, "spring"), (0, 0, "voigt"), (0, 1, "voigt")],
+)
+def test_bic_gains_reproduce_the_derived_laws(ff: int, af: int, target: str) -> None:
+    """With ideal derivatives (D = s) the run-time gains give the laws of derive.bic."""
+    args, gains = steps.bic_gain_expressions()
+    lp, ld, kd, bd, ffs, afs = args
+    vals = {ffs: ff, afs: af, bd: (m.b_des if target == "voigt" else 0), kd: m.k_des,
+            lp: m.Lambda_P, ld: m.Lambda_D}
+    K = gains.subs(vals)
+    sig = [X_m, X_l, m.s * X_m, m.s * X_l, m.s**2 * X_l, m.s**3 * X_l]
+    u = -sum((K[i] * sig[i] for i in range(6)), sp.Integer(0))
+    if af:
+        want = bic.bic_af_control(target)  # type: ignore[arg-type]
+    else:
+        want = bic.bic_control(target, feedforward=bool(ff))  # type: ignore[arg-type]
+    assert sp.simplify(sp.expand(u - want)) == 0
