@@ -186,7 +186,7 @@ def test_gains_bad_toml_file(capsys: pytest.CaptureFixture[str], tmp_path: Path)
 
 def test_no_command(capsys: pytest.CaptureFixture[str]) -> None:
     assert main([]) == 2
-    assert "derive or gains" in _single_error_line(capsys.readouterr().err)
+    assert "derive, generate or gains" in _single_error_line(capsys.readouterr().err)
 
 
 def test_unknown_command(capsys: pytest.CaptureFixture[str]) -> None:
