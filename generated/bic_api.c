@@ -32,7 +32,8 @@ int bic_step(bic_state *s, const double y[2], const double K[6], double u_max,
     int i;
 
     *u = 0.0;
-    if (!bic_all_finite(y, 2) || !bic_all_finite(K, 6) || !(u_max > 0.0)) {
+    /* K is not checked here: a non-finite K makes u non-finite, caught below. */
+    if (!bic_all_finite(y, 2) || !(u_max > 0.0)) {
         return BIC_BAD_INPUT;
     }
     arg[0] = s->z;

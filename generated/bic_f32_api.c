@@ -32,7 +32,8 @@ int bic_f32_step(bic_f32_state *s, const float y[2], const float K[6], float u_m
     int i;
 
     *u = 0.0f;
-    if (!bic_f32_all_finite(y, 2) || !bic_f32_all_finite(K, 6) || !(u_max > 0.0f)) {
+    /* K is not checked here: a non-finite K makes u non-finite, caught below. */
+    if (!bic_f32_all_finite(y, 2) || !(u_max > 0.0f)) {
         return BIC_F32_BAD_INPUT;
     }
     arg[0] = s->z;

@@ -19,8 +19,9 @@
  *   K[6]        gains on { x_m, x_l, xdot_m_f, xdot_l_f, xddot_l_f, xdddot_l_f }, u = -sum_i K[i] sigma[i]
  *   u           motor force to apply [N], limited to [-u_max, u_max]
  *
- * Status codes: 0 ok; BIC_F32_BAD_INPUT (1): a non-finite input or u_max not > 0, the
- * state is kept and *u = 0; BIC_F32_BAD_RESULT (2): a non-finite result, state kept, *u = 0.
+ * Status codes: 0 ok; BIC_F32_BAD_INPUT (1): a non-finite y or tuning, or u_max not > 0,
+ * the state is kept and *u = 0; BIC_F32_BAD_RESULT (2): a non-finite result (also what a
+ * non-finite K gives), state kept, *u = 0.
  * No dynamic memory, no globals: re-entrant, one struct per actuator.
  */
 

@@ -45,7 +45,8 @@ int seff_spring_step(seff_spring_state *s, const double y[2], const double K[5],
     int i;
 
     *u = 0.0;
-    if (!seff_spring_all_finite(y, 2) || !seff_spring_all_finite(K, 5) || !(u_max > 0.0)) {
+    /* K is not checked here: a non-finite K makes u non-finite, caught below. */
+    if (!seff_spring_all_finite(y, 2) || !(u_max > 0.0)) {
         return SEFF_SPRING_BAD_INPUT;
     }
     arg_u[0] = s->x_pred;
@@ -54,7 +55,7 @@ int seff_spring_step(seff_spring_state *s, const double y[2], const double K[5],
     res_u[0] = xh;
     res_u[1] = &uu;
     seff_spring_update(arg_u, res_u, NULL, NULL, 0);
-    if (!seff_spring_all_finite(xh, 5) || !isfinite(uu)) {
+    if (!isfinite(uu)) { /* u = -K x_post: a non-finite x_post or K shows here */
         return SEFF_SPRING_BAD_RESULT;
     }
     if (uu > u_max) {

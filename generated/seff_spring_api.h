@@ -20,9 +20,10 @@
  *               units m/s, m, m/s, m, N (, N/s)
  *
  * Status codes (every function): 0 ok;
- *   SEFF_SPRING_BAD_INPUT  (1) a non-finite input, or u_max not > 0: the state is kept,
- *                        *u = 0 (no force), x_post is not written;
- *   SEFF_SPRING_BAD_RESULT (2) a non-finite result: the state is kept, *u = 0.
+ *   SEFF_SPRING_BAD_INPUT  (1) a non-finite y, x0 or tuning, or u_max not > 0 (NaN):
+ *                        the state is kept, *u = 0 (no force), x_post is not written;
+ *   SEFF_SPRING_BAD_RESULT (2) a non-finite result (also what a non-finite K gives): the
+ *                        state is kept, *u = 0, x_post is not written.
  *
  * No dynamic memory, no globals: the whole filter state is the struct below, so the
  * functions are re-entrant (one struct per actuator).

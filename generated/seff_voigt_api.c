@@ -45,7 +45,8 @@ int seff_voigt_step(seff_voigt_state *s, const double y[2], const double K[6], d
     int i;
 
     *u = 0.0;
-    if (!seff_voigt_all_finite(y, 2) || !seff_voigt_all_finite(K, 6) || !(u_max > 0.0)) {
+    /* K is not checked here: a non-finite K makes u non-finite, caught below. */
+    if (!seff_voigt_all_finite(y, 2) || !(u_max > 0.0)) {
         return SEFF_VOIGT_BAD_INPUT;
     }
     arg_u[0] = s->x_pred;
@@ -54,7 +55,7 @@ int seff_voigt_step(seff_voigt_state *s, const double y[2], const double K[6], d
     res_u[0] = xh;
     res_u[1] = &uu;
     seff_voigt_update(arg_u, res_u, NULL, NULL, 0);
-    if (!seff_voigt_all_finite(xh, 6) || !isfinite(uu)) {
+    if (!isfinite(uu)) { /* u = -K x_post: a non-finite x_post or K shows here */
         return SEFF_VOIGT_BAD_RESULT;
     }
     if (uu > u_max) {

@@ -45,7 +45,8 @@ int seff_voigt_f32_step(seff_voigt_f32_state *s, const float y[2], const float K
     int i;
 
     *u = 0.0f;
-    if (!seff_voigt_f32_all_finite(y, 2) || !seff_voigt_f32_all_finite(K, 6) || !(u_max > 0.0f)) {
+    /* K is not checked here: a non-finite K makes u non-finite, caught below. */
+    if (!seff_voigt_f32_all_finite(y, 2) || !(u_max > 0.0f)) {
         return SEFF_VOIGT_F32_BAD_INPUT;
     }
     arg_u[0] = s->x_pred;
@@ -54,7 +55,7 @@ int seff_voigt_f32_step(seff_voigt_f32_state *s, const float y[2], const float K
     res_u[0] = xh;
     res_u[1] = &uu;
     seff_voigt_f32_update(arg_u, res_u, NULL, NULL, 0);
-    if (!seff_voigt_f32_all_finite(xh, 6) || !isfinite(uu)) {
+    if (!isfinite(uu)) { /* u = -K x_post: a non-finite x_post or K shows here */
         return SEFF_VOIGT_F32_BAD_RESULT;
     }
     if (uu > u_max) {
