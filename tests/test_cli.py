@@ -527,3 +527,30 @@ def test_real_gains_unstable_tuning_is_a_one_line_error(
     argv = ["gains", "--params", "simulation", "--k-des", "2k", "--P", "4000", "--D=-100"]
     assert main(argv) == 2
     _single_error_line(capsys.readouterr().err)
+
+
+# --- generate ----------------------------------------------------------------------------
+
+
+def test_generate_writes_compilable_files(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
+    assert main(["generate", "--out", str(tmp_path)]) == 0
+    names = sorted(p.name for p in tmp_path.iterdir())
+    assert "seff_spring_f32_api.h" in names and "bic_api.c" in names
+    assert "wrote" in capsys.readouterr().out
+
+
+@pytest.mark.parametrize(
+    ("argv", "match"),
+    [
+        (["generate", "--Ts", "1"], "too slow"),
+        (["generate", "--Ts=-0.001"], "must be > 0"),
+        (["generate", "--Ts", "nan"], "finite"),
+        (["generate", "--params", "nosuch.toml"], "does not exist"),
+    ],
+)
+def test_generate_bad_input(
+    argv: list[str], match: str, capsys: pytest.CaptureFixture[str]
+) -> None:
+    assert main(argv) == 2
+    err = capsys.readouterr().err.strip()
+    assert len(err.splitlines()) == 1 and match in err, err
