@@ -532,7 +532,9 @@ def test_real_gains_unstable_tuning_is_a_one_line_error(
 # --- generate ----------------------------------------------------------------------------
 
 
-def test_generate_writes_compilable_files(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
+def test_generate_writes_files(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
     assert main(["generate", "--out", str(tmp_path)]) == 0
     names = sorted(p.name for p in tmp_path.iterdir())
     assert "seff_spring_f32_api.h" in names and "bic_api.c" in names
