@@ -1,0 +1,260 @@
+"""NumPy reference of the generated 1 kHz step: the specification the C is tested against.
+
+One tick of :class:`ReferenceStep.step`, in float64, with the matrices of a
+:class:`~sea_codegen.codegen.steps.StepDesign` (no formula is retyped here):
+
+1. reject the tick (status 1, ``u = 0``, state kept) unless ``y`` is finite and
+   ``u_max > 0`` (``u_max = inf`` means no limit; NaN is rejected);
+2. measurement update :math:`\\hat x = x^- + M(y - C x^-)`;
+3. control :math:`u = -K\\hat x`; status 2 (``u = 0``, state kept) if :math:`u` is not
+   finite. ``K`` is not checked on its own (the C does not either, to keep the interrupt
+   short): a non-finite ``K`` or :math:`\\hat x` makes :math:`u` non-finite (``0·inf`` is
+   NaN), so it ends here;
+4. limit :math:`u` to :math:`\\pm u_{max}`;
+5. time update :math:`x^-_{next} = A_d\\hat x + B_d u_{applied}` (the estimator is fed the
+   force actually applied); status 2 (state kept) if it is not finite.
+
+This mirrors the C API of ``templates/step_api.c.in`` one to one; ``tests/test_cbuild.py``
+checks the generated C against it.
+
+Accuracy of the float32 variant (the bound used by the tests)
+---------------------------------------------------------------
+Every output of the generated step is an expression of sums of products
+:math:`s = \\sum_{j=1}^{m} a_j v_j` (constants :math:`a_j` of :math:`[I - MC, M]`,
+:math:`K`, :math:`[A_d, B_d]`; operands :math:`v_j` the state and inputs). In float32
+(unit roundoff :math:`u = 2^{-24}`) each term carries at most :math:`m + 2` rounding
+factors :math:`(1 + \\delta)`, :math:`|\\delta| \\le u`: the rounding of the constant, of the
+operand (the float64 input cast to float32), of the product, and of up to :math:`m - 1`
+additions (any summation order). Hence (Higham, *Accuracy and Stability of Numerical
+Algorithms*, Lemma 3.1 and Sec. 3.1)
+
+.. math::
+
+    |\\mathrm{fl}(s) - s| \\le \\gamma_{m+2} \\sum_j |a_j||v_j|, \\qquad
+    \\gamma_k = \\frac{k u}{1 - k u},
+
+and an error :math:`e` already present in the operands adds :math:`\\sum_j |a_j| e_j`. Per
+tick, with :math:`N` states: :math:`\\hat x` has :math:`m = N + 2` terms,
+:math:`u` has :math:`m = N` (operands the computed :math:`\\hat x`),
+:math:`x^-_{next}` has :math:`m = N + 1`; the clamp is exact and 1-Lipschitz. The float64
+reference's own error (same form with :math:`u = 2^{-53}` on the unexpanded
+:math:`x^- + M(y - Cx^-)`) is added; it is eight orders of magnitude smaller.
+:func:`step_error_bound` evaluates this bound for one tick.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+from dataclasses import dataclass
+
+import numpy as np
+import numpy.typing as npt
+
+from sea_codegen.codegen.steps import StepDesign
+from sea_codegen.gains import seff_gains
+
+Array = npt.NDArray[np.float64]
+"""A float64 NumPy array."""
+
+OK = 0
+"""Status: the tick was computed and applied."""
+BAD_INPUT = 1
+"""Status: a non-finite ``y`` (or ``x0``), or ``u_max`` not > 0; state kept, ``u = 0``."""
+BAD_RESULT = 2
+"""Status: a non-finite result (also from a non-finite ``K``); state kept, ``u = 0``."""
+
+U_F32 = 2.0**-24
+"""Unit roundoff of IEEE float32."""
+U_F64 = 2.0**-53
+"""Unit roundoff of IEEE float64."""
+
+
+def gamma(k: int, unit: float = U_F32) -> float:
+    """Higham's :math:`\\gamma_k = k u / (1 - k u)` (dimensionless)."""
+    return k * unit / (1.0 - k * unit)
+
+
+class ReferenceStep:
+    """Float64 reference of the generated step (one actuator).
+
+    Parameters
+    ----------
+    design : StepDesign
+        The baked-in model: ``A_d``, ``B_d``, ``C``, ``M``, ``params``.
+    x0 : array_like, optional
+        Initial a-priori estimate (order ``design.state``, SI units); zero by default.
+
+    Attributes
+    ----------
+    design : StepDesign
+        As passed.
+    x_pred : numpy.ndarray
+        A-priori estimate of the next tick, shape (N,), float64, units of ``design.state``
+        (m/s, m, m/s, m, N (, N/s)).
+    """
+
+    def __init__(self, design: StepDesign, x0: npt.ArrayLike | None = None) -> None:
+        self.design = design
+        self.x_pred: Array = np.zeros(design.n)
+        if x0 is not None and self.reset(x0) != OK:
+            raise ValueError("x0 must be finite and of length N")
+
+    def reset(self, x0: npt.ArrayLike) -> int:
+        """Set the a-priori estimate; returns 1 (state kept) if ``x0`` is not finite."""
+        x = np.asarray(x0, dtype=np.float64).reshape(-1)
+        if x.shape != (self.design.n,) or not np.all(np.isfinite(x)):
+            return BAD_INPUT
+        self.x_pred = x.copy()
+        return OK
+
+    def step(self, y: npt.ArrayLike, K: npt.ArrayLike, u_max: float) -> tuple[int, float, Array]:
+        """One tick.
+
+        Parameters
+        ----------
+        y : array_like
+            ``[x_m_enc [m], a_l [m/s²]]``.
+        K : array_like
+            Gains, shape (N,), ``u = -K @ x_post`` [N/(unit of the state)].
+        u_max : float
+            Force limit [N], > 0 (``inf``: no limit).
+
+        Returns
+        -------
+        status : int
+            0 ok, 1 bad input (non-finite ``y``, ``u_max`` not > 0), 2 bad result
+            (non-finite ``u`` — also a non-finite ``K`` — or next state); the state is kept
+            unless 0.
+        u : float
+            Applied motor force [N] (0 unless status is 0).
+        x_post : numpy.ndarray
+            A-posteriori estimate, shape (N,); NaN unless status is 0 (the C leaves its
+            buffer unwritten).
+        """
+        d = self.design
+        nan = np.full(d.n, np.nan)
+        yv = np.asarray(y, dtype=np.float64).reshape(-1)
+        Kv = np.asarray(K, dtype=np.float64).reshape(-1)
+        u_lim = float(u_max)
+        with np.errstate(all="ignore"):
+            if not (np.all(np.isfinite(yv)) and u_lim > 0.0):
+                return BAD_INPUT, 0.0, nan
+            x_post = self.x_pred + d.M @ (yv - d.C @ self.x_pred)
+            u = float(-(Kv @ x_post))
+            if not np.isfinite(u):
+                return BAD_RESULT, 0.0, nan
+            u_applied = min(max(u, -u_lim), u_lim)
+            x_next = d.A_d @ x_post + d.B_d[:, 0] * u_applied
+            if not np.all(np.isfinite(x_next)):
+                return BAD_RESULT, 0.0, nan
+        self.x_pred = x_next
+        return OK, u_applied, x_post
+
+    def run(
+        self, y_seq: npt.ArrayLike, K: npt.ArrayLike, u_max: float
+    ) -> tuple[int, Array, Array]:
+        """:meth:`step` over the rows of ``y_seq`` (n × 2).
+
+        Returns
+        -------
+        bad : int
+            Number of ticks whose status was not 0.
+        u : numpy.ndarray
+            Applied forces [N], shape (n,).
+        x_post : numpy.ndarray
+            Estimates, shape (n, N) (NaN rows for rejected ticks).
+        """
+        ys = np.asarray(y_seq, dtype=np.float64).reshape(-1, 2)
+        u = np.zeros(len(ys))
+        x_post = np.full((len(ys), self.design.n), np.nan)
+        bad = 0
+        for i, yi in enumerate(ys):
+            status, u[i], x_post[i] = self.step(yi, K, u_max)
+            bad += status != OK
+        return bad, u, x_post
+
+    def gains(self, tuning: Sequence[float]) -> Array:
+        """Gains ``K`` for ``tuning = (k_des [N/m], P [N/m], D [N s/m][, b_des [N s/m]])``.
+
+        Evaluated by :func:`sea_codegen.gains.seff_gains` on ``design.params`` (which
+        raises :class:`~sea_codegen.errors.GainError` for an invalid or unstable tuning).
+        """
+        t = [float(v) for v in tuning]
+        if len(t) != len(self.design.gain_args):
+            raise ValueError(f"tuning must be {self.design.gain_args}, got {len(t)} values")
+        b_des = t[3] if len(t) == 4 else None
+        return np.asarray(seff_gains(self.design.params, t[0], t[1], t[2], b_des).K,
+                          dtype=np.float64)
+
+
+@dataclass(frozen=True)
+class StepBound:
+    """Componentwise error bounds of one float32 tick (see the module docstring).
+
+    Attributes
+    ----------
+    x_post : numpy.ndarray
+        Bound on ``|x_post_f32 - x_post_ref|``, shape (N,), units of the state.
+    u : float
+        Bound on ``|u_f32 - u_ref|`` (before and after the clamp) [N].
+    x_pred : numpy.ndarray
+        Bound on ``|x_pred_next_f32 - x_pred_next_ref|``, shape (N,).
+    """
+
+    x_post: Array
+    u: float
+    x_pred: Array
+
+
+def step_error_bound(
+    design: StepDesign,
+    x_pred: npt.ArrayLike,
+    y: npt.ArrayLike,
+    K: npt.ArrayLike,
+    x_post: npt.ArrayLike,
+    u: float,
+    unit: float = U_F32,
+) -> StepBound:
+    """Error bound of the generated step against :class:`ReferenceStep`.
+
+    ``unit`` is the unit roundoff of the C arithmetic: :data:`U_F32` for the ``_f32``
+    variants, :data:`U_F64` for the double ones (whose inputs are then exact).
+
+    Parameters
+    ----------
+    design : StepDesign
+        The baked-in model.
+    x_pred, y, K : array_like
+        The float64 inputs of the tick (the float32 step gets them rounded).
+    x_post, u : array_like, float
+        The reference outputs of the tick (``u`` before the clamp) [SI].
+    unit : float
+        Unit roundoff of the C arithmetic (dimensionless).
+
+    Returns
+    -------
+    StepBound
+    """
+    n = design.n
+    # Underflow: each operation may also add an absolute error of half the smallest
+    # subnormal (η/2), which the relative model above does not cover.
+    eta = 2.0**-149 if unit > U_F64 else 2.0**-1074
+    xp = np.abs(np.asarray(x_pred, dtype=np.float64))
+    yv = np.abs(np.asarray(y, dtype=np.float64))
+    Ka = np.abs(np.asarray(K, dtype=np.float64))
+    xh = np.abs(np.asarray(x_post, dtype=np.float64))
+    Ma, Ca = np.abs(design.M), np.abs(design.C)
+    G = np.abs(np.hstack([np.eye(n) - design.M @ design.C, design.M]))
+    v = np.concatenate([xp, yv])
+    # float64 reference's own error on x_pred + M (y - C x_pred) (m = N + 2 terms deep).
+    ref64 = gamma(n + 3, U_F64) * (xp + Ma @ (yv + Ca @ xp))
+    b_xh = gamma(n + 4, unit) * (G @ v) + ref64 + (n + 4) * eta * (1.0 + G.sum(axis=1))
+    # u = -K x_post: operands carry b_xh; their magnitude is at most |x_post| + b_xh.
+    b_u = float(Ka @ b_xh + gamma(n + 2, unit) * (Ka @ (xh + b_xh))
+                + gamma(n + 1, U_F64) * (Ka @ xh) + (n + 2) * eta * (1.0 + Ka.sum()))
+    Aa, Ba = np.abs(design.A_d), np.abs(design.B_d[:, 0])
+    ua = abs(float(u)) + b_u
+    b_xn = (Aa @ b_xh + Ba * b_u + gamma(n + 3, unit) * (Aa @ (xh + b_xh) + Ba * ua)
+            + gamma(n + 2, U_F64) * (Aa @ xh + Ba * abs(float(u)))
+            + (n + 3) * eta * (1.0 + Aa.sum(axis=1) + Ba))
+    return StepBound(x_post=b_xh, u=b_u, x_pred=b_xn)

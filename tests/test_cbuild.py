@@ -1,0 +1,631 @@
+"""The generated C (built by :mod:`sea_codegen.cbuild`) against the NumPy reference.
+
+Double variants (``seff_spring``, ``seff_voigt``). Every successful tick compared is
+checked three ways:
+
+* the rigorous float64 forward-error bound of :func:`sea_codegen.reference.step_error_bound`
+  (``unit = 2**-53``), componentwise;
+* ``scaled`` relative error < 1e-12: ``max|a - b| / max(max|b|, S, tiny)`` with ``S`` the
+  magnitude the output is computed from (``max Σ|a_j||v_j|`` of its sums, see
+  :func:`magnitudes`);
+* ``plain`` relative error ``max|a - b| / max(max|b|, tiny)``: measured and printed, not
+  asserted for single ticks. The C (CasADi) evaluates the expanded
+  :math:`(I - MC)x^- + My` and NumPy :math:`x^- + M(y - Cx^-)`: equal in exact arithmetic,
+  differently rounded; when :math:`u = -K\\hat x` nearly cancels (``|u| ≪ Σ|K_i||x_i|``)
+  the plain relative error of a correct step exceeds 1e-12 (observed 2.2e-12 on 10⁴
+  draws, while error / bound ≤ 0.12). The closed-loop trajectories do meet the plain
+  1e-12 (per signal, relative to its largest magnitude).
+
+Mutants (a constant changed by 1.3e-10, the limit at 2 u_max) must fail the comparison.
+
+Float32 variants (``*_f32``), the bounds used:
+
+* one tick: :func:`sea_codegen.reference.step_error_bound`. Every output is built from
+  sums of products :math:`\\sum_{j\\le m} a_j v_j`; in float32 each term carries at most
+  :math:`m + 2` roundings (constant, operand cast from float64, product, :math:`m - 1`
+  additions), so :math:`|\\mathrm{fl}(s) - s| \\le \\gamma_{m+2}\\sum|a_j||v_j|`,
+  :math:`\\gamma_k = ku/(1 - ku)`, :math:`u = 2^{-24}` (Higham, Lemma 3.1), with
+  :math:`m = N + 2` for :math:`\\hat x` (operands :math:`[x^-, y]`, constants
+  :math:`[I - MC, M]`, the form CasADi evaluates), :math:`m = N` for :math:`u = -K\\hat x`
+  plus :math:`|K|` times the error of :math:`\\hat x`, :math:`m = N + 1` for
+  :math:`A_d\\hat x + B_d u` plus the propagated errors; the float64 reference's own
+  rounding is added (``reference.py`` evaluates one more γ than strictly needed). The
+  observed error must be below this bound componentwise, on every draw.
+* gains: the gain formulas are polynomials in the tuning, evaluated by the C in the tree of
+  the SymPy expressions (``gain_expressions``). For such a tree the same argument gives
+  :math:`|\\mathrm{fl}(g) - g| \\le \\gamma_L\\,|g|_{abs}`, where :math:`|g|_{abs}` is the
+  tree evaluated with every constant and operand replaced by its absolute value and
+  :math:`L` is the largest number of roundings on a leaf-to-root path (leaf casts,
+  products, additions); :func:`_abs_eval` computes both. The reference
+  (:func:`sea_codegen.gains.seff_gains`) evaluates the unsubstituted formulas in double,
+  allowed 1000 float64 ulps of :math:`|g|_{abs}`, negligible next to the float32 term.
+* closed loop, 10⁵ ticks: the float32 C loop and the float64 reference loop each drive
+  their own plant with the same force and noise. Both loops are stable (spectral radius
+  < 1, checked), so the per-tick rounding perturbation is forgotten at the loop's decay
+  rate and the difference is a stationary process: its RMS over the last 10⁴ ticks must
+  not exceed 3 × the RMS over the first 10⁴ (a growing, i.e. unstable or drifting,
+  error would violate it; 3 leaves room for the non-stationary excitation of the force
+  signal, which has the same statistics in both windows).
+
+Closed loop (``test_closed_loop_trajectory``): with the true encoder quantiser and
+k_des = 2k no bound exists (the incremental loop with the encoder level frozen has spectral
+radius ≈ 1.21, see the test), so that case runs with the dithered encoder model only.
+
+The sanitizer part compiles the double and float32 steps with ASan + UBSan and runs the
+one-step check in a subprocess with ``LD_PRELOAD=libasan.so``.
+"""
+
+from __future__ import annotations
+
+import functools
+import math
+import os
+import subprocess
+import sys
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import pytest
+import scipy.linalg
+import scipy.signal
+import sympy as sp
+from hypothesis import given, settings
+from hypothesis import strategies as st
+
+from sea_codegen import model as m
+from sea_codegen.cbuild import CStep, cache_dir, load_step
+from sea_codegen.codegen.steps import StepDesign, design_step, gain_expressions
+from sea_codegen.errors import GainError
+from sea_codegen.params import SeaParams
+from sea_codegen.reference import (
+    BAD_INPUT,
+    BAD_RESULT,
+    OK,
+    U_F32,
+    U_F64,
+    ReferenceStep,
+    gamma,
+    step_error_bound,
+)
+
+REPO = Path(__file__).resolve().parent.parent
+LAWS = {"seff_spring": "seff-spring", "seff_voigt": "seff-voigt"}
+TOL = 1e-12
+TINY = 1e-280
+SANITIZE_CFLAGS = ("-fsanitize=address,undefined", "-fno-omit-frame-pointer",
+                   "-fno-sanitize-recover=all")
+SANITIZE_LDFLAGS = ("-fsanitize=address,undefined",)
+
+
+# ------------------------------------------------------------------------------ helpers
+
+
+@functools.cache
+def design(law: str) -> StepDesign:
+    """The committed design (simulation preset) of a law."""
+    return design_step(SeaParams.preset("simulation"), law)  # type: ignore[arg-type]
+
+
+def base(name: str) -> str:
+    return name.removesuffix("_f32")
+
+
+def rel(a: Any, b: Any) -> float:
+    """max|a - b| / max(max|b|, tiny)."""
+    a, b = np.asarray(a, dtype=np.float64), np.asarray(b, dtype=np.float64)
+    return float(np.max(np.abs(a - b)) / max(float(np.max(np.abs(b))), TINY))
+
+
+def random_tuning(rng: np.random.Generator, law: str) -> tuple[float, ...]:
+    k = SeaParams.preset("simulation").k
+    t = (k * rng.uniform(0.2, 3.0), rng.uniform(1000.0, 10000.0), rng.uniform(20.0, 150.0))
+    return (*t, rng.uniform(0.0, 30.0)) if law == "seff-voigt" else t
+
+
+@functools.cache
+def gain_table(law: str, count: int = 24, seed: int = 7) -> tuple[np.ndarray, np.ndarray]:
+    """``count`` random stable tunings and their gains from seff_gains (via the reference)."""
+    rng = np.random.default_rng(seed)
+    ref = ReferenceStep(design(law))
+    tunings, gains = [], []
+    while len(gains) < count:
+        t = random_tuning(rng, law)
+        try:
+            gains.append(ref.gains(t))
+        except GainError:
+            continue
+        tunings.append(t)
+    return np.array(tunings), np.array(gains)
+
+
+def random_draw(rng: np.random.Generator, n: int) -> tuple[np.ndarray, np.ndarray, float]:
+    """A state (physical scales, log-uniform magnitudes), a measurement near C x, u_max."""
+    scale = np.array([0.1, 1e-3, 0.1, 1e-3, 5.0, 100.0])[:n]
+    x = scale * rng.standard_normal(n) * 10.0 ** rng.uniform(-2, 2, n)
+    y = np.array([x[1] + 1e-5 * rng.standard_normal(), 10.0 * rng.standard_normal()])
+    y *= 10.0 ** rng.uniform(-1, 1, 2)
+    u_max = float(10.0 ** rng.uniform(-1, 3)) if rng.random() < 0.9 else math.inf
+    return x, y, u_max
+
+
+def magnitudes(d: StepDesign, x: np.ndarray, y: np.ndarray, K: np.ndarray,
+               x_post: np.ndarray, u: float) -> dict[str, float]:
+    """The magnitude each output is computed from: ``max Σ|a_j||v_j|`` of its sums."""
+    G = np.abs(np.hstack([np.eye(d.n) - d.M @ d.C, d.M]))
+    s_xh = G @ np.abs(np.concatenate([x, y]))  # per entry of x_post
+    s_u = float(np.abs(K) @ np.maximum(np.abs(x_post), s_xh))
+    s_xn = np.abs(d.A_d) @ s_xh + np.abs(d.B_d[:, 0]) * max(abs(u), s_u)
+    return {"x_post": float(np.max(s_xh)), "u": s_u, "x_pred": float(np.max(s_xn))}
+
+
+def compare_tick(d: StepDesign, c: CStep, ref: ReferenceStep, x: np.ndarray, y: Any,
+                 K: np.ndarray, u_max: float) -> dict[str, dict[str, float]] | None:
+    """One tick of the double C step and the reference from the same state ``x``.
+
+    Asserts equal status; on success asserts the rigorous float64 bound of
+    :func:`sea_codegen.reference.step_error_bound` componentwise and returns the errors:
+    ``plain`` (relative to max|ref|), ``scaled`` (relative to max(max|ref|, the magnitude
+    the output is computed from, see :func:`magnitudes`)) and ``bound`` (error / bound).
+    Returns None for a rejected tick (after checking u = 0 and the state kept).
+    """
+    assert c.reset(x) == OK and ref.reset(x) == OK
+    sc, uc, xc = c.step(y, K, u_max)
+    sr, ur, xr = ref.step(y, K, u_max)
+    assert sc == sr, (sc, sr, x, y, K, u_max)
+    if sr != OK:
+        assert uc == ur == 0.0
+        assert np.array_equal(c.state(), x) and np.array_equal(ref.x_pred, x)
+        return None
+    yv = np.asarray(y, dtype=np.float64)
+    u_raw = float(-(K @ (x + d.M @ (yv - d.C @ x))))
+    mag = magnitudes(d, x, yv, K, xr, u_raw)
+    b = step_error_bound(d, x, yv, K, xr, u_raw, unit=U_F64)
+    out: dict[str, dict[str, float]] = {"plain": {}, "scaled": {}, "bound": {}}
+    for key, a, r, bound in (("u", uc, ur, b.u), ("x_post", xc, xr, b.x_post),
+                             ("x_pred", c.state(), ref.x_pred, b.x_pred)):
+        err = np.abs(np.asarray(a) - np.asarray(r))
+        assert np.all(err <= bound), (key, err, bound, x, y, K, u_max)
+        out["plain"][key] = rel(a, r)
+        out["scaled"][key] = float(np.max(err)) / max(float(np.max(np.abs(r))), mag[key], TINY)
+        out["bound"][key] = float(np.max(err / bound))
+    return out
+
+
+def one_step_errors(name: str, draws: int, seed: int,
+                    c: CStep | None = None) -> dict[str, dict[str, float]]:
+    """Run ``draws`` one-step comparisons of the double step; return the max errors."""
+    law = LAWS[name]
+    d = design(law)
+    c = load_step(name) if c is None else c
+    ref = ReferenceStep(d)
+    _, gains = gain_table(law)
+    rng = np.random.default_rng(seed)
+    worst: dict[str, dict[str, float]] = {
+        k: {"u": 0.0, "x_post": 0.0, "x_pred": 0.0} for k in ("plain", "scaled", "bound")}
+    for i in range(draws):
+        x, y, u_max = random_draw(rng, c.n)
+        errs = compare_tick(d, c, ref, x, y, gains[i % len(gains)], u_max)
+        assert errs is not None
+        for kind, vals in errs.items():
+            for key, v in vals.items():
+                worst[kind][key] = max(worst[kind][key], v)
+    return worst
+
+
+def _asan_main() -> None:
+    """Entry of the sanitizer subprocess: one-step checks on the instrumented builds."""
+    for name in LAWS:
+        c = load_step(name, extra_cflags=SANITIZE_CFLAGS, extra_ldflags=SANITIZE_LDFLAGS)
+        worst = one_step_errors(name, 10_000, seed=11, c=c)
+        assert max(worst["scaled"].values()) < TOL, (name, worst)
+        c32 = load_step(name + "_f32", extra_cflags=SANITIZE_CFLAGS,
+                        extra_ldflags=SANITIZE_LDFLAGS)
+        _, gains = gain_table(LAWS[name])
+        bad, _, _ = c32.run(np.full((1000, 2), 1e-3), gains[0].astype(np.float32), 50.0)
+        assert bad == 0
+        c.step([math.nan, 0.0], gains[0], 1.0)
+        print(f"{name}: {worst}")
+    print("SANITIZER-OK")
+
+
+# ------------------------------------------------------------------------ closed loop
+
+
+@functools.cache
+def plant(params: SeaParams, Ts: float) -> tuple[np.ndarray, ...]:
+    """ZOH plant (2) with inputs [f_m, f_ext]: Ad, Bd (4×2), C (2×4), D_f (2,)."""
+    pm = m.plant_model()
+    subs = m.param_subs(params.as_dict())
+
+    def ev(mat: sp.Matrix) -> np.ndarray:
+        return np.array(mat.subs(subs), dtype=float)
+
+    A, B = ev(pm.A), np.hstack([ev(pm.B), ev(pm.B_f)])
+    big = np.zeros((6, 6))
+    big[:4, :4], big[:4, 4:] = A, B
+    E = scipy.linalg.expm(big * Ts)
+    return E[:4, :4], E[:4, 4:], ev(pm.C), ev(pm.D_f)[:, 0]
+
+
+def loop_spectral_radius(d: StepDesign, K: np.ndarray) -> float:
+    """Spectral radius of plant + estimator + u = -K x_post (no limit), f_ext = 0."""
+    Ad, Bd, Cp, _ = plant(d.params, d.Ts)
+    n = d.n
+    G = np.eye(n) - d.M @ d.C  # x_post = G x_pred + M Cp x
+    H = d.M @ Cp
+    top = np.hstack([Ad - Bd[:, :1] @ K[None, :] @ H, -Bd[:, :1] @ K[None, :] @ G])
+    bot = np.hstack([d.A_d @ H - d.B_d @ K[None, :] @ H, d.A_d @ G - d.B_d @ K[None, :] @ G])
+    return float(np.max(np.abs(np.linalg.eigvals(np.vstack([top, bot])))))
+
+
+def disturbances(steps: int, d: StepDesign, seed: int) -> dict[str, np.ndarray]:
+    """Stationary excitation of the closed loop, seeded.
+
+    ``f_ext`` [N]: four random sines (0.5..2 N, 0.1..5.5 Hz) plus an AR(1) process (time
+    constant 1 s, stationary std 0.3 N) started from its stationary distribution;
+    ``accel`` [m/s²]: white noise of variance 0.006; ``dither`` [m]: uniform on
+    ±q/2, the quantisation error of the encoder modelled as additive noise.
+    """
+    rng = np.random.default_rng(seed)
+    t = np.arange(steps) * d.Ts
+    f = np.zeros(steps)
+    for _ in range(4):
+        f += rng.uniform(0.5, 2.0) * np.sin(2 * np.pi * rng.uniform(0.1, 5.5) * t
+                                            + rng.uniform(0, 2 * np.pi))
+    a = 1.0 - d.Ts
+    w = rng.standard_normal(steps) * 0.3 * math.sqrt(1 - a * a)
+    w[0] = 0.3 * rng.standard_normal()
+    f += scipy.signal.lfilter([1.0], [1.0, -a], w)
+    q = d.noise.encoder_step
+    return {"f_ext": f, "accel": rng.standard_normal(steps) * math.sqrt(0.006),
+            "dither": rng.uniform(-q / 2, q / 2, steps)}
+
+
+def closed_loop(stepper: Any, d: StepDesign, K: np.ndarray, dist: dict[str, np.ndarray],
+                u_max: float, encoder: str) -> tuple[np.ndarray, np.ndarray]:
+    """Simulate plant + ``stepper``; return the applied u (n,) [N] and x_post (n × N).
+
+    ``encoder="quantised"`` rounds x_m to the 0.1 µm step; ``"dithered"`` adds the
+    precomputed quantisation-error sequence instead (same variance q²/12, but a sensor of
+    incremental gain 1).
+    """
+    Ad, Bd, Cp, Df = plant(d.params, d.Ts)
+    q = d.noise.encoder_step
+    x = np.zeros(4)
+    f_ext = dist["f_ext"]
+    us = np.zeros(len(f_ext))
+    xs = np.zeros((len(f_ext), d.n))
+    for i, f in enumerate(f_ext):
+        yt = Cp @ x + Df * f
+        enc = q * round(yt[0] / q) if encoder == "quantised" else yt[0] + dist["dither"][i]
+        status, u, xh = stepper.step((enc, yt[1] + dist["accel"][i]), K, u_max)
+        assert status == OK
+        us[i], xs[i] = u, xh
+        x = Ad @ x + Bd @ np.array([u, f])
+    return us, xs
+
+
+def frozen_encoder_radius(d: StepDesign, K: np.ndarray) -> float:
+    """Spectral radius of the loop's *incremental* dynamics while the quantised encoder
+    does not change level (its incremental gain is 0): the loop without encoder feedback."""
+    Ad, Bd, Cp, _ = plant(d.params, d.Ts)
+    Cz = Cp.copy()
+    Cz[0] = 0.0
+    n = d.n
+    G, H = np.eye(n) - d.M @ d.C, d.M @ Cz
+    BK, bK = Bd[:, :1] @ K[None, :], d.B_d @ K[None, :]
+    big = np.block([[Ad - BK @ H, -BK @ G], [d.A_d @ H - bK @ H, d.A_d @ G - bK @ G]])
+    return float(np.max(np.abs(np.linalg.eigvals(big))))
+
+
+# ------------------------------------------------------------------------------ tests
+
+
+@pytest.mark.parametrize("name", list(LAWS))
+def test_one_step_equivalence(name: str) -> None:
+    worst = one_step_errors(name, 10_000, seed=1)
+    print(name, worst)
+    assert max(worst["scaled"].values()) < TOL, worst
+
+
+@pytest.mark.parametrize("name", list(LAWS))
+@pytest.mark.parametrize("k_factor", [0.5, 1.0, 2.0])
+def test_closed_loop_trajectory(name: str, k_factor: float) -> None:
+    """10⁴ closed-loop ticks, reference vs C, each driving its own plant copy.
+
+    With the dithered encoder the incremental loop is the linear closed loop (spectral
+    radius < 1, checked), so rounding differences are damped and 1e-12 holds. With the
+    true quantiser, the two trajectories stay identical only while the incremental loop
+    with the encoder frozen is not unstable: for k_des = 0.5k and k its spectral radius is
+    1 (marginal), for k_des = 2k it is ≈ 1.21 > 1 (checked), so a 1e-16 difference grows
+    ×1.21 per tick until it reaches the quantisation level (observed ≈ 0.1 N after ≈ 200
+    ticks). No 1e-12 bound exists there (ρ^10⁴ is unbounded); that case is compared with
+    the dithered encoder only.
+    """
+    d = design(LAWS[name])
+    ref = ReferenceStep(d)
+    c = load_step(name)
+    tuning = (k_factor * d.params.k, 4000.0, 60.0) + ((5.0,) if d.law == "seff-voigt" else ())
+    K = ref.gains(tuning)
+    assert loop_spectral_radius(d, K) < 1.0
+    rho_frozen = frozen_encoder_radius(d, K)
+    encoders = ["dithered"]
+    if rho_frozen < 1.0 + 1e-9:
+        encoders.append("quantised")
+    else:
+        assert k_factor > 1.0 and rho_frozen > 1.1
+    dist = disturbances(10_000, d, seed=3)
+    for encoder in encoders:
+        u_r, x_r = closed_loop(ref, d, K, dist, 200.0, encoder)
+        u_c, x_c = closed_loop(c, d, K, dist, 200.0, encoder)
+        assert np.max(np.abs(u_r)) > 0.1  # the loop was excited
+        errs = [rel(u_c, u_r)] + [rel(x_c[:, j], x_r[:, j]) for j in range(d.n)]
+        print(name, k_factor, encoder, rho_frozen, max(errs))
+        assert max(errs) < TOL, (encoder, errs)
+
+
+_finite = st.floats(-1e3, 1e3, allow_nan=False, allow_infinity=False)
+_y = st.one_of(st.tuples(st.floats(-0.1, 0.1), _finite),
+               st.tuples(st.sampled_from([math.nan, math.inf, -math.inf, 0.0]), _finite))
+_u_max = st.one_of(st.floats(1e-3, 1e4), st.sampled_from([math.inf, 0.0, -1.0, math.nan]))
+
+
+@pytest.mark.parametrize("name", list(LAWS))
+@settings(max_examples=200, deadline=None)
+@given(seq=st.lists(st.tuples(_y, _u_max), min_size=1, max_size=30),
+       gain_index=st.integers(0, 23))
+def test_hypothesis_sequences(name: str, seq: list[Any], gain_index: int) -> None:
+    """Sequences of (y, u_max), the state carried by the reference and copied into the C
+    before every tick (so each comparison is one step)."""
+    law = LAWS[name]
+    d = design(law)
+    c = load_step(name)
+    ref = ReferenceStep(d)
+    K = gain_table(law)[1][gain_index]
+    for y, u_max in seq:  # compare_tick leaves ref at its next state (or kept)
+        errs = compare_tick(d, c, ref, ref.x_pred.copy(), y, K, u_max)
+        if errs is not None:
+            assert max(errs["scaled"].values()) < TOL, errs
+
+
+@pytest.mark.parametrize("name", list(LAWS))
+def test_float32_one_step_bound(name: str) -> None:
+    law = LAWS[name]
+    d = design(law)
+    c = load_step(name + "_f32")
+    assert c.dtype == np.float32
+    ref = ReferenceStep(d)
+    _, gains = gain_table(law)
+    rng = np.random.default_rng(5)
+    ratio = 0.0
+    for i in range(5000):
+        x, y, u_max = random_draw(rng, d.n)
+        K = gains[i % len(gains)]
+        assert c.reset(x) == OK and ref.reset(x) == OK
+        sc, uc, xc = c.step(y, K, u_max)
+        u_raw = float(-(K @ (x + d.M @ (y - d.C @ x))))
+        sr, ur, xr = ref.step(y, K, u_max)
+        assert sc == sr == OK
+        b = step_error_bound(d, x, y, K, xr, u_raw)
+        e_xh = np.abs(xc.astype(np.float64) - xr)
+        e_u = abs(uc - ur)
+        e_xn = np.abs(c.state().astype(np.float64) - ref.x_pred)
+        assert np.all(e_xh <= b.x_post), (i, e_xh, b.x_post)
+        assert e_u <= b.u, (i, e_u, b.u)
+        assert np.all(e_xn <= b.x_pred), (i, e_xn, b.x_pred)
+        ratio = max(ratio, float(np.max(e_xh / b.x_post)), e_u / b.u,
+                    float(np.max(e_xn / b.x_pred)))
+    print(name, "max observed error / bound", ratio)
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("name", list(LAWS))
+def test_float32_closed_loop_no_growth(name: str) -> None:
+    """10⁵ ticks, float32 C loop vs float64 reference loop (k_des = 2k, dithered encoder).
+
+    The loop is stable (spectral radius < 1) and the excitation stationary, so the
+    difference is a stationary response to the per-tick float32 rounding: its RMS over
+    the last 10⁴ ticks must stay below 3 × that of the first 10⁴ (10 decay-times-long
+    windows; growth, drift or a slow instability would exceed it).
+    """
+    d = design(LAWS[name])
+    ref = ReferenceStep(d)
+    c = load_step(name + "_f32")
+    tuning = (2.0 * d.params.k, 4000.0, 60.0) + ((5.0,) if d.law == "seff-voigt" else ())
+    K = ref.gains(tuning)
+    assert loop_spectral_radius(d, K) < 1.0
+    steps, window = 100_000, 10_000
+    dist = disturbances(steps, d, seed=9)
+    u_r, x_r = closed_loop(ref, d, K, dist, 200.0, "dithered")
+    u_c, x_c = closed_loop(c, d, K, dist, 200.0, "dithered")
+    rms = [float(np.sqrt(np.mean(e**2))) for e in ((u_c - u_r)[:window], (u_c - u_r)[-window:])]
+    ex = x_c.astype(np.float64) - x_r
+    rms_x = [np.sqrt(np.mean(e**2, axis=0)) for e in (ex[:window], ex[-window:])]
+    print(name, "rms u error first/last", rms, "rms u", float(np.sqrt(np.mean(u_r**2))),
+          "x ratio", rms_x[1] / rms_x[0])
+    assert rms[1] < 3.0 * rms[0], rms
+    assert np.all(rms_x[1] < 3.0 * rms_x[0]), rms_x
+
+
+def _abs_eval(e: sp.Basic, values: dict[sp.Symbol, float]) -> tuple[float, int]:
+    """|e|_abs (constants and operands by absolute value) and the roundings per path."""
+    if isinstance(e, sp.Symbol):
+        return abs(values[e]), 1
+    if isinstance(e, sp.Integer) and abs(int(e)) <= 2**24:
+        return abs(float(e)), 0
+    if isinstance(e, sp.Number):
+        return abs(float(e)), 1
+    parts = [_abs_eval(a, values) for a in e.args]
+    if isinstance(e, sp.Add):
+        return sum(p[0] for p in parts), max(p[1] for p in parts) + len(parts) - 1
+    if isinstance(e, sp.Mul):
+        return math.prod(p[0] for p in parts), sum(p[1] for p in parts) + len(parts) - 1
+    if isinstance(e, sp.Pow) and e.exp.is_Integer and int(e.exp) > 0:
+        k = int(e.exp)
+        return parts[0][0] ** k, k * parts[0][1] + k - 1
+    raise TypeError(f"unexpected node {e!r}")
+
+
+@pytest.mark.parametrize("name", list(LAWS))
+def test_gains(name: str) -> None:
+    law = LAWS[name]
+    d = design(law)
+    tunings, gains = gain_table(law)
+    c, c32 = load_step(name), load_step(name + "_f32")
+    args, exprs = gain_expressions(d)
+    worst64, ratio32 = 0.0, 0.0
+    for t, K in zip(tunings, gains, strict=True):
+        worst64 = max(worst64, rel(c.gains(t), K))
+        K32 = c32.gains(t).astype(np.float64)
+        values = dict(zip(args, t, strict=True))
+        for i, e in enumerate(exprs):
+            g_abs, depth = _abs_eval(e, values)
+            bound = gamma(depth) * g_abs + 1e3 * 2.0**-53 * (g_abs + abs(K[i]))
+            assert abs(K32[i] - K[i]) <= bound, (t, i, K32[i], K[i], bound, depth)
+            ratio32 = max(ratio32, abs(K32[i] - K[i]) / bound)
+    print(name, "double rel", worst64, "f32 error / bound", ratio32)
+    assert worst64 < TOL
+    with pytest.raises(GainError):
+        c.gains([math.nan, *tunings[0][1:]])
+
+
+@pytest.mark.parametrize("name", [*LAWS, *(n + "_f32" for n in LAWS)])
+def test_bad_inputs_keep_state(name: str) -> None:
+    d = design(LAWS[base(name)])
+    c = load_step(name)
+    ref = ReferenceStep(d)
+    K = gain_table(d.law)[1][0]
+    x0 = np.linspace(-1e-3, 2.0, d.n)
+    y, nan, inf = np.array([1e-3, 0.3]), math.nan, math.inf
+    # (y, K, u_max, status): a non-finite K is caught as a non-finite u (BAD_RESULT)
+    cases = [([nan, 0.3], K, 10.0, BAD_INPUT), ([1e-3, inf], K, 10.0, BAD_INPUT),
+             ([-inf, 0.3], K, 10.0, BAD_INPUT),
+             (y, K, nan, BAD_INPUT), (y, K, 0.0, BAD_INPUT), (y, K, -1.0, BAD_INPUT),
+             (y, K, -inf, BAD_INPUT), ([nan, 0.3], K, nan, BAD_INPUT),
+             (y, np.where(np.arange(d.n) == 2, nan, K), 10.0, BAD_RESULT),
+             (y, np.where(np.arange(d.n) == 0, inf, K), 10.0, BAD_RESULT),
+             (y, np.where(np.arange(d.n) == 1, -inf, K), math.inf, BAD_RESULT)]
+    for stepper in (c, ref):
+        stepper.reset(x0)
+        before = np.asarray(c.state() if stepper is c else ref.x_pred).copy()
+        for yy, KK, um, expected in cases:
+            status, u, x_post = stepper.step(yy, KK, um)
+            assert (status, u) == (expected, 0.0), (stepper, yy, KK, um)
+            assert np.all(np.isnan(x_post))
+            after = c.state() if stepper is c else ref.x_pred
+            assert np.array_equal(after, before)
+        assert stepper.reset(np.full(d.n, nan)) == BAD_INPUT
+        after = c.state() if stepper is c else ref.x_pred
+        assert np.array_equal(after, before)
+    # overflow: finite inputs whose result is not finite (M[4, 0] ≈ -1.4e5 scales y[0])
+    huge = {np.dtype(np.float64): 1e307, np.dtype(np.float32): 3e38}
+    for stepper in (c, ref):
+        stepper.reset(x0)
+        before = np.asarray(c.state() if stepper is c else ref.x_pred).copy()
+        big = huge[c.dtype] if stepper is c else huge[np.dtype(np.float64)]
+        status, u, _ = stepper.step([big, big], K, 10.0)
+        assert (status, u) == (BAD_RESULT, 0.0)
+        after = c.state() if stepper is c else ref.x_pred
+        assert np.array_equal(after, before)
+    # run counts the rejected ticks; the others proceed as in the reference
+    ys = np.tile([1e-4, 0.1], (50, 1))
+    ys[[3, 17, 40], 0] = [nan, inf, 1e307]
+    c.reset(x0)
+    ref.reset(x0)
+    bad_c, u_c, x_c = c.run(ys, K, 10.0)
+    bad_r, u_r, x_r = ref.run(ys, K, 10.0)
+    assert bad_c == bad_r == 3
+    assert np.array_equal(np.isnan(x_c[:, 0]), np.isnan(x_r[:, 0]))
+    assert np.all(u_c[[3, 17, 40]] == 0.0)
+    tol = TOL if c.dtype == np.float64 else 1e-4
+    assert rel(u_c, u_r) < tol
+
+
+@pytest.mark.parametrize("name", list(LAWS))
+def test_force_limit(name: str) -> None:
+    d = design(LAWS[name])
+    c = load_step(name)
+    ref = ReferenceStep(d)
+    K = gain_table(d.law)[1][0]
+    x0 = np.array([0.05, 2e-3, -0.05, 1e-3, 3.0, 50.0])[: d.n]
+    y = np.array([2.5e-3, 1.0])
+    u_free = float(-(K @ (x0 + d.M @ (y - d.C @ x0))))
+    for u_max in (abs(u_free) / 10.0, abs(u_free) * 10.0):
+        c.reset(x0)
+        ref.reset(x0)
+        sc, uc, xc = c.step(y, K, u_max)
+        sr, ur, xr = ref.step(y, K, u_max)
+        assert sc == sr == OK
+        expected = math.copysign(min(abs(u_free), u_max), u_free)
+        assert rel(uc, expected) < TOL and rel(ur, expected) < TOL
+        if u_max < abs(u_free):
+            assert abs(uc) == u_max == abs(ur)
+        assert rel(xc, xr) < TOL
+        # the estimator is fed the applied (clamped) force
+        x_next = d.A_d @ xc + d.B_d[:, 0] * uc
+        assert rel(c.state(), x_next) < TOL
+        assert rel(ref.x_pred, x_next) < TOL
+
+
+def test_cache_is_reused_and_outside_the_tree(tmp_path: Path,
+                                              monkeypatch: pytest.MonkeyPatch) -> None:
+    monkeypatch.setenv("SEA_CODEGEN_CACHE", str(tmp_path / "cache"))
+    assert cache_dir() == tmp_path / "cache"
+    c = load_step("seff_spring")
+    built = sorted((tmp_path / "cache").glob("_sea_seff_spring_*.so"))
+    assert len(built) == 1
+    mtime = built[0].stat().st_mtime_ns
+    load_step("seff_spring")
+    assert built[0].stat().st_mtime_ns == mtime  # no rebuild
+    assert not list(REPO.joinpath("generated").glob("*.so"))
+    assert c.ffi is not None and c.lib is not None
+
+
+@pytest.mark.slow
+def test_sanitizer_build() -> None:
+    libasan = subprocess.run(["gcc", "-print-file-name=libasan.so"], capture_output=True,
+                             text=True, check=True).stdout.strip()
+    if not Path(libasan).is_file():
+        pytest.fail(f"libasan.so not found ({libasan!r}); install gcc's libasan")
+    env = dict(os.environ, LD_PRELOAD=libasan, ASAN_OPTIONS="detect_leaks=0",
+               UBSAN_OPTIONS="halt_on_error=1:print_stacktrace=1",
+               SEA_CODEGEN_CACHE=str(cache_dir()))
+    proc = subprocess.run([sys.executable, "-c",
+                           "from tests.test_cbuild import _asan_main; _asan_main()"],
+                          cwd=REPO, env=env, capture_output=True, text=True, timeout=300,
+                          check=False)
+    print(proc.stdout[-2000:], proc.stderr[-4000:])
+    assert proc.returncode == 0, proc.stderr[-4000:]
+    assert "SANITIZER-OK" in proc.stdout
+
+
+def test_import_does_not_build(tmp_path: Path) -> None:
+    code = ("import sea_codegen, sea_codegen.cbuild, sea_codegen.reference, sys; "
+            "print(any(k.startswith('_sea_') for k in sys.modules))")
+    env = dict(os.environ, SEA_CODEGEN_CACHE=str(tmp_path / "c"))
+    out = subprocess.run([sys.executable, "-c", code], cwd=REPO, env=env, capture_output=True,
+                         text=True, check=True).stdout.strip()
+    assert out == "False"
+    assert not (tmp_path / "c").exists()
+    assert U_F32 == 2.0**-24
+
+
+@pytest.mark.parametrize("mutation", ["constant", "clamp"])
+def test_mutants_are_caught(tmp_path: Path, mutation: str) -> None:
+    """The comparison fails on a wrong C: one baked-in constant changed by 1.3e-10
+    (relative), or the force limit applied at 2 u_max."""
+    name = "seff_spring"
+    src = REPO / "generated"
+    for f in src.glob(f"{name}*"):
+        (tmp_path / f.name).write_text(f.read_text())
+    target, old, new = {
+        "constant": (f"{name}.c", "7.7371162936835196e+02", "7.7371162946835196e+02"),
+        "clamp": (f"{name}_api.c", "if (uu > u_max)", "if (uu > 2.0 * u_max)"),
+    }[mutation]
+    text = (tmp_path / target).read_text()
+    assert text.count(old) == 1
+    (tmp_path / target).write_text(text.replace(old, new))
+    mutant = load_step(name, generated_dir=tmp_path)
+    with pytest.raises(AssertionError):
+        one_step_errors(name, 500, seed=2, c=mutant)
