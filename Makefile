@@ -7,6 +7,8 @@
 #   make typecheck  mypy (strict, files from pyproject.toml)
 #   make derive     write derivations/ and print the wall time
 #   make generate   write generated/ (C of the KF + SEFF step, double and float32)
+#   make firmware   cross-compile the float32 steps + example firmware (Cortex-M4F) into
+#                   build/firmware (installs gcc-arm-none-eabi where missing)
 #   make demo       derive, then print SEFF gains as a table and as JSON
 #   make clean      remove .venv, caches and build artefacts (not derivations/, generated/)
 
@@ -19,7 +21,7 @@ STAMP  := $(VENV)/.stamp
 DEMO_GAINS := gains --params simulation --k-des 2k --P 4000 --D 60
 
 .DEFAULT_GOAL := test
-.PHONY: venv test lint typecheck derive generate demo clean
+.PHONY: venv test lint typecheck derive generate firmware demo clean
 
 venv: $(STAMP)
 
@@ -51,6 +53,9 @@ derive: $(STAMP)
 
 generate: $(STAMP)
 	$(BIN)/sea-codegen generate --out generated
+
+firmware:
+	bash firmware/build.sh build/firmware
 
 demo: derive generate
 	$(BIN)/sea-codegen $(DEMO_GAINS)

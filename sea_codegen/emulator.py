@@ -1,0 +1,153 @@
+"""Build the example firmware and run it on an emulated Cortex-M4 (QEMU ``mps2-an386``).
+
+The firmware (``firmware/``) runs the float32 generated step in a 1 kHz SysTick interrupt;
+on the QEMU board its sensor values come from ``fw_in.bin`` and its outputs go to
+``fw_out.bin`` through semihosting (formats in ``firmware/board_qemu.c``). QEMU runs with
+``-icount shift=0`` so that virtual time advances with the instructions executed: the tick
+interrupt can never overrun, and runs are deterministic.
+"""
+
+from __future__ import annotations
+
+import shutil
+import struct
+import subprocess
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+import numpy.typing as npt
+
+from sea_codegen.errors import SeaCodegenError
+
+ROOT = Path(__file__).resolve().parent.parent
+FIRMWARE_DIR = ROOT / "firmware"
+CONTROLLERS: tuple[str, ...] = ("seff_spring", "seff_voigt", "bic")
+"""Firmware variants built by ``firmware/build.sh`` (one ELF each)."""
+
+
+class EmulatorError(SeaCodegenError, RuntimeError):
+    """The firmware could not be built or did not run to completion."""
+
+
+def toolchain_available() -> bool:
+    """True if arm-none-eabi-gcc and qemu-system-arm are on the PATH."""
+    return shutil.which("arm-none-eabi-gcc") is not None and (
+        shutil.which("qemu-system-arm") is not None
+    )
+
+
+def build_firmware(out_dir: Path) -> dict[str, Path]:
+    """Run ``firmware/build.sh`` into ``out_dir``; return ``{controller: ELF path}``."""
+    r = subprocess.run(["bash", str(FIRMWARE_DIR / "build.sh"), str(out_dir)],
+                       capture_output=True, text=True)
+    if r.returncode != 0:
+        raise EmulatorError(f"firmware build failed:\n{r.stderr.strip()}")
+    return {name: out_dir / f"{name}.elf" for name in CONTROLLERS}
+
+
+@dataclass(frozen=True)
+class FirmwareRun:
+    """Outputs of one emulated run.
+
+    Attributes
+    ----------
+    K : numpy.ndarray
+        The gains the firmware computed at start-up (float32).
+    u : numpy.ndarray
+        Motor force per tick [N].
+    status : numpy.ndarray
+        Status code per tick.
+    x_post, x_pred : numpy.ndarray
+        Estimate after the measurement update and the state for the next tick (ticks × N;
+        empty for BIC).
+    """
+
+    K: npt.NDArray[np.float32]
+    u: npt.NDArray[np.float32]
+    status: npt.NDArray[np.int32]
+    x_post: npt.NDArray[np.float32]
+    x_pred: npt.NDArray[np.float32]
+
+
+def run_firmware(
+    elf: Path,
+    y: npt.ArrayLike,
+    tuning: npt.ArrayLike,
+    u_max: float,
+    n_state: int,
+    n_gains: int,
+    workdir: Path,
+    timeout_s: float = 120.0,
+) -> FirmwareRun:
+    """Run ``elf`` on QEMU ``mps2-an386`` with the sensor sequence ``y`` (ticks × 2).
+
+    Parameters
+    ----------
+    elf : pathlib.Path
+        Firmware image from :func:`build_firmware`.
+    y : array_like
+        Sensor values per tick: SEFF ``[x_m_enc [m], a_l [m/s²]]``, BIC
+        ``[x_m_enc, x_l_enc]`` [m].
+    tuning : array_like
+        The tuning the firmware passes to its gain function.
+    u_max : float
+        Force limit [N].
+    n_state, n_gains : int
+        Sizes of the step (the output format depends on them).
+    workdir : pathlib.Path
+        Folder for ``fw_in.bin`` / ``fw_out.bin``.
+    timeout_s : float
+        Wall-clock limit of the emulator [s].
+    """
+    if shutil.which("qemu-system-arm") is None:
+        raise EmulatorError("qemu-system-arm not found: apt-get install qemu-system-arm")
+    ys = np.ascontiguousarray(y, dtype="<f4").reshape(-1, 2)
+    tun = np.asarray(tuning, dtype="<f4").ravel()
+    workdir.mkdir(parents=True, exist_ok=True)
+    (workdir / "fw_out.bin").unlink(missing_ok=True)
+    with (workdir / "fw_in.bin").open("wb") as fh:
+        fh.write(struct.pack("<II", len(ys), len(tun)))
+        fh.write(np.array([u_max], "<f4").tobytes() + tun.tobytes() + ys.tobytes())
+    cmd = ["qemu-system-arm", "-M", "mps2-an386", "-cpu", "cortex-m4", "-nographic",
+           "-monitor", "none", "-serial", "none", "-icount", "shift=0",
+           "-semihosting-config", "enable=on,target=native", "-kernel", str(elf)]
+    try:
+        r = subprocess.run(cmd, cwd=workdir, capture_output=True, text=True,
+                           timeout=timeout_s)
+    except subprocess.TimeoutExpired:
+        raise EmulatorError(f"{elf.name} did not finish within {timeout_s:g} s") from None
+    if r.returncode != 0:
+        raise EmulatorError(f"{elf.name} exited with {r.returncode}: {r.stderr.strip()}")
+    raw = (workdir / "fw_out.bin").read_bytes()
+    K = np.frombuffer(raw[: 4 * n_gains], "<f4")
+    rec = np.dtype([("u", "<f4"), ("status", "<i4"), ("x_post", "<f4", (n_state,)),
+                    ("x_pred", "<f4", (n_state,))])
+    body = raw[4 * n_gains:]
+    if len(body) != rec.itemsize * len(ys):
+        raise EmulatorError(
+            f"{elf.name}: expected {len(ys)} ticks of output, got {len(body) / rec.itemsize:g}"
+        )
+    out = np.frombuffer(body, rec)
+    return FirmwareRun(K=K.copy(), u=out["u"].copy(), status=out["status"].copy(),
+                       x_post=out["x_post"].copy(), x_pred=out["x_pred"].copy())
+
+
+DOUBLE_HELPERS_PREFIX = "__aeabi_d"
+DOUBLE_LIBM: frozenset[str] = frozenset(
+    "sin cos tan asin acos atan atan2 sinh cosh tanh exp exp2 expm1 log log2 log10 log1p "
+    "pow sqrt cbrt hypot fabs floor ceil round trunc fmod fmin fmax fma ldexp frexp modf "
+    "__ieee754_sqrt __ieee754_pow __ieee754_exp __ieee754_log".split()
+)
+"""Double-precision libm routines (their float versions carry an ``f`` suffix)."""
+
+
+def double_precision_symbols(elf: Path) -> list[str]:
+    """Symbols of ``elf`` that are double-precision helpers or libm routines."""
+    r = subprocess.run(["arm-none-eabi-nm", "--defined-only", str(elf)], capture_output=True,
+                       text=True, check=True)
+    names = [ln.split()[-1] for ln in r.stdout.splitlines() if ln.strip()]
+    r2 = subprocess.run(["arm-none-eabi-nm", "-u", str(elf)], capture_output=True, text=True,
+                        check=True)
+    names += [ln.split()[-1] for ln in r2.stdout.splitlines() if ln.strip()]
+    return sorted({n for n in names if n.startswith(DOUBLE_HELPERS_PREFIX) or n in DOUBLE_LIBM})

@@ -1,0 +1,131 @@
+"""The embedded target: Cortex-M4F build, double-free ELF, run on QEMU mps2-an386.
+
+The firmware is fed a sensor sequence recorded from a closed-loop simulation (plant +
+float64 reference controller, quantised encoder, noisy accelerometer). Every output of
+every tick is compared with the NumPy reference started from the firmware's own state of
+the previous tick, within the float32 one-step bound of ``tests/test_cbuild.py``
+(:func:`sea_codegen.reference.step_error_bound`). A one-step comparison is used because
+the controller alone (replaying recorded sensors without the plant) is unstable for
+k_des > k, so whole trajectories of two precisions part ways by design.
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from sea_codegen import emulator
+from sea_codegen.codegen.steps import design_step
+from sea_codegen.gains import seff_gains
+from sea_codegen.params import SeaParams
+from sea_codegen.reference import OK, ReferenceStep, step_error_bound
+from tests.test_cbuild import disturbances, plant
+
+pytestmark = pytest.mark.embedded
+
+PARAMS = SeaParams.preset("simulation")
+TICKS = 2500
+U_MAX = 60.0
+
+
+@pytest.fixture(scope="module")
+def elfs(tmp_path_factory: pytest.TempPathFactory) -> dict[str, Path]:
+    if not emulator.toolchain_available():
+        pytest.fail("arm-none-eabi-gcc / qemu-system-arm missing: run `make firmware` "
+                    "(installs them) or apt-get install gcc-arm-none-eabi "
+                    "libnewlib-arm-none-eabi qemu-system-arm")
+    return emulator.build_firmware(tmp_path_factory.mktemp("fw"))
+
+
+def _record(law: str, tuning: tuple[float, ...], seed: int) -> np.ndarray:
+    """Sensor sequence of a closed-loop run with the float64 reference controller."""
+    d = design_step(PARAMS, law)  # type: ignore[arg-type]
+    K = seff_gains(PARAMS, *tuning[:3], b_des=tuning[3] if len(tuning) > 3 else None).K
+    Ad, Bd, Cp, Df = plant(PARAMS, d.Ts)
+    dist = disturbances(TICKS, d, seed)
+    ref = ReferenceStep(d)
+    q = d.noise.encoder_step
+    x = np.zeros(4)
+    ys = np.zeros((TICKS, 2))
+    for i, f in enumerate(dist["f_ext"]):
+        yt = Cp @ x + Df * f
+        ys[i] = (q * round(yt[0] / q), yt[1] + dist["accel"][i])
+        status, u, _ = ref.step(ys[i], K, U_MAX)
+        assert status == OK
+        x = Ad @ x + Bd @ np.array([u, f])
+    return ys
+
+
+@pytest.mark.parametrize("name", emulator.CONTROLLERS)
+def test_elf_has_no_double_precision(elfs: dict[str, Path], name: str) -> None:
+    assert emulator.double_precision_symbols(elfs[name]) == []
+
+
+def test_double_check_can_fail(tmp_path: Path) -> None:
+    """A double multiply on the Cortex-M4F pulls in __aeabi_dmul: the check sees it."""
+    src = tmp_path / "d.c"
+    src.write_text("double f(double a, double b) { return a * b; }\n")
+    elf = tmp_path / "d.o"
+    import subprocess
+
+    subprocess.run(["arm-none-eabi-gcc", "-mcpu=cortex-m4", "-mthumb", "-mfloat-abi=hard",
+                    "-mfpu=fpv4-sp-d16", "-O2", "-c", str(src), "-o", str(elf)], check=True)
+    assert emulator.double_precision_symbols(elf) == ["__aeabi_dmul"]
+
+
+@pytest.mark.parametrize(
+    ("name", "law", "tuning"),
+    [
+        ("seff_spring", "seff-spring", (2 * PARAMS.k, 4000.0, 60.0)),
+        ("seff_spring", "seff-spring", (0.5 * PARAMS.k, 4000.0, 60.0)),
+        ("seff_voigt", "seff-voigt", (2 * PARAMS.k, 4000.0, 60.0, 2 * PARAMS.B_l)),
+    ],
+)
+def test_firmware_matches_reference(
+    elfs: dict[str, Path], tmp_path: Path, name: str, law: str, tuning: tuple[float, ...]
+) -> None:
+    d = design_step(PARAMS, law)  # type: ignore[arg-type]
+    ys = _record(law, tuning, seed=11)
+    run = emulator.run_firmware(elfs[name], ys, tuning, U_MAX, d.n, d.n, tmp_path)
+    # the firmware's float32 gains against the float64 formulas
+    K64 = seff_gains(PARAMS, *tuning[:3], b_des=tuning[3] if len(tuning) > 3 else None).K
+    assert np.max(np.abs(run.K - K64) / np.abs(K64).max()) < 1e-5
+    assert np.all(run.status == OK)
+    K = run.K.astype(np.float64)
+    ref = ReferenceStep(d)
+    y32 = ys.astype(np.float32).astype(np.float64)  # what the firmware read
+    x_prev = np.zeros(d.n)
+    worst = 0.0
+    for i in range(TICKS):
+        ref.reset(x_prev)
+        u_raw = float(-(K @ (x_prev + d.M @ (y32[i] - d.C @ x_prev))))
+        status, u, x_post = ref.step(y32[i], K, U_MAX)
+        assert status == OK
+        b = step_error_bound(d, x_prev, y32[i], K, x_post, u_raw)
+        e_u = abs(float(run.u[i]) - u)
+        e_post = np.abs(run.x_post[i].astype(np.float64) - x_post)
+        e_pred = np.abs(run.x_pred[i].astype(np.float64) - ref.x_pred)
+        assert e_u <= b.u, (i, e_u, b.u)
+        assert np.all(e_post <= b.x_post), (i, e_post, b.x_post)
+        assert np.all(e_pred <= b.x_pred), (i, e_pred, b.x_pred)
+        worst = max(worst, e_u / b.u, float(np.max(e_post / b.x_post)),
+                    float(np.max(e_pred / b.x_pred)))
+        x_prev = run.x_pred[i].astype(np.float64)
+    print(f"{name} {tuning}: max error / float32 bound = {worst:.3f}")
+    assert np.ptp(run.u) > 1.0  # the run exercised the controller
+
+
+def test_non_finite_sensor_keeps_state(elfs: dict[str, Path], tmp_path: Path) -> None:
+    d = design_step(PARAMS, "seff-spring")
+    ys = _record("seff-spring", (PARAMS.k, 4000.0, 60.0), seed=3)[:50].copy()
+    ys[20, 1] = np.nan
+    ys[30, 0] = np.inf
+    run = emulator.run_firmware(elfs["seff_spring"], ys, (PARAMS.k, 4000.0, 60.0), U_MAX,
+                                d.n, d.n, tmp_path)
+    assert run.status[20] == 1 and run.status[30] == 1
+    assert run.u[20] == 0.0 and run.u[30] == 0.0
+    assert np.array_equal(run.x_pred[20], run.x_pred[19])
+    assert np.all(np.isfinite(run.x_pred))
+    assert np.sum(run.status != OK) == 2
