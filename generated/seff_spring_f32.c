@@ -65,32 +65,32 @@ static int casadi_f0(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   casadi_real a12, a13, a14, a15, a16, a17, a18, a19, a20, a21, a22, a23;
   casadi_real a24, a25, a26, a27, a28, a29, a30, a31, a32, a33, a34, a35;
   casadi_real a36, a37, a38;
-  a00=arg[0]? arg[0][0] : 0;
+  a00=arg[0][0];
   a01=7.7371162936835196e+02f;
-  a02=arg[1]? arg[1][0] : 0;
+  a02=arg[1][0];
   a03=(a01*a02);
   a03=(a00+a03);
   a04=-1.4108251241807079e-07f;
-  a05=arg[1]? arg[1][1] : 0;
+  a05=arg[1][1];
   a06=(a04*a05);
   a03=(a03+a06);
   a06=-3.1703935374847370e-07f;
-  a07=arg[0]? arg[0][4] : 0;
+  a07=arg[0][4];
   a08=(a06*a07);
   a03=(a03+a08);
   a08=-1.2231378267616117e-03f;
-  a09=arg[0]? arg[0][3] : 0;
+  a09=arg[0][3];
   a10=(a08*a09);
   a03=(a03+a10);
   a10=-7.7371040623052522e+02f;
-  a11=arg[0]? arg[0][1] : 0;
+  a11=arg[0][1];
   a12=(a10*a11);
   a03=(a03+a12);
   a12=-1.5639551320412207e-06f;
-  a13=arg[0]? arg[0][2] : 0;
+  a13=arg[0][2];
   a14=(a12*a13);
   a03=(a03+a14);
-  if (res[0]!=0) res[0][0]=a03;
+  res[0][0]=a03;
   a03=8.7285589977858447e-01f;
   a14=(a03*a02);
   a15=1.2714447543450089e-01f;
@@ -108,7 +108,7 @@ static int casadi_f0(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a19=-9.7255854159944360e-11f;
   a20=(a19*a07);
   a14=(a14+a20);
-  if (res[0]!=0) res[0][1]=a14;
+  res[0][1]=a14;
   a14=1.6803559022655922e+03f;
   a20=(a14*a02);
   a21=4.9836601226413673e-04f;
@@ -126,7 +126,7 @@ static int casadi_f0(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a25=-1.6846765676033788e+03f;
   a26=(a25*a11);
   a20=(a20+a26);
-  if (res[0]!=0) res[0][2]=a20;
+  res[0][2]=a20;
   a20=3.4800995819372304e+01f;
   a26=(a20*a02);
   a27=9.9990813386163879e-01f;
@@ -144,7 +144,7 @@ static int casadi_f0(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a31=-1.1746388297968471e-07f;
   a32=(a31*a13);
   a26=(a26+a32);
-  if (res[0]!=0) res[0][3]=a26;
+  res[0][3]=a26;
   a26=3.2007534054941819e-02f;
   a32=(a26*a07);
   a33=1.4277980895732428e+05f;
@@ -162,8 +162,8 @@ static int casadi_f0(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a37=-4.7751068345069720e+00f;
   a38=(a37*a13);
   a32=(a32+a38);
-  if (res[0]!=0) res[0][4]=a32;
-  a32=arg[2]? arg[2][0] : 0;
+  res[0][4]=a32;
+  a32=arg[2][0];
   a01=(a01*a02);
   a00=(a00+a01);
   a04=(a04*a05);
@@ -177,7 +177,7 @@ static int casadi_f0(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a12=(a12*a13);
   a00=(a00+a12);
   a32=(a32*a00);
-  a00=arg[2]? arg[2][1] : 0;
+  a00=arg[2][1];
   a03=(a03*a02);
   a15=(a15*a11);
   a03=(a03+a15);
@@ -191,7 +191,7 @@ static int casadi_f0(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a03=(a03+a19);
   a00=(a00*a03);
   a32=(a32+a00);
-  a00=arg[2]? arg[2][2] : 0;
+  a00=arg[2][2];
   a14=(a14*a02);
   a21=(a21*a05);
   a14=(a14+a21);
@@ -205,7 +205,7 @@ static int casadi_f0(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a14=(a14+a25);
   a00=(a00*a14);
   a32=(a32+a00);
-  a00=arg[2]? arg[2][3] : 0;
+  a00=arg[2][3];
   a20=(a20*a02);
   a27=(a27*a09);
   a20=(a20+a27);
@@ -219,7 +219,7 @@ static int casadi_f0(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a20=(a20+a31);
   a00=(a00*a20);
   a32=(a32+a00);
-  a00=arg[2]? arg[2][4] : 0;
+  a00=arg[2][4];
   a26=(a26*a07);
   a33=(a33*a11);
   a26=(a26+a33);
@@ -234,7 +234,7 @@ static int casadi_f0(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a00=(a00*a26);
   a32=(a32+a00);
   a32=(-a32);
-  if (res[1]!=0) res[1][0]=a32;
+  res[1][0]=a32;
   return 0;
 }
 
@@ -341,29 +341,29 @@ static int casadi_f1(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   (void)arg; (void)res; (void)iw; (void)w; (void)mem;
   casadi_real a0, a1, a2, a3, a4, a5, a6, a7;
   a0=1.0705200089303982e-03f;
-  a1=arg[0]? arg[0][2] : 0;
+  a1=arg[0][2];
   a0=(a0*a1);
   a2=2.1466279193827615e+00f;
-  a3=arg[0]? arg[0][3] : 0;
+  a3=arg[0][3];
   a2=(a2*a3);
   a0=(a0+a2);
   a2=5.5721251038010728e-04f;
-  a4=arg[1]? arg[1][0] : 0;
+  a4=arg[1][0];
   a2=(a2*a4);
   a0=(a0+a2);
   a2=9.9780663610745834e-01f;
-  a5=arg[0]? arg[0][0] : 0;
+  a5=arg[0][0];
   a2=(a2*a5);
   a0=(a0+a2);
   a2=-8.0299265518214609e-07f;
-  a6=arg[0]? arg[0][4] : 0;
+  a6=arg[0][4];
   a2=(a2*a6);
   a0=(a0+a2);
   a2=-2.1466279193827611e+00f;
-  a7=arg[0]? arg[0][1] : 0;
+  a7=arg[0][1];
   a2=(a2*a7);
   a0=(a0+a2);
-  if (res[0]!=0) res[0][0]=a0;
+  res[0][0]=a0;
   a0=2.7870820896443817e-07f;
   a0=(a0*a4);
   a2=9.9908203111153250e-04f;
@@ -381,7 +381,7 @@ static int casadi_f1(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a2=-2.0090681347610406e-10f;
   a2=(a2*a6);
   a0=(a0+a2);
-  if (res[0]!=0) res[0][1]=a0;
+  res[0][1]=a0;
   a0=4.3133536539600083e-03f;
   a0=(a0*a5);
   a2=8.6062375057443585e+00f;
@@ -399,7 +399,7 @@ static int casadi_f1(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a2=-2.2315540309507651e-03f;
   a2=(a2*a6);
   a0=(a0+a2);
-  if (res[0]!=0) res[0][2]=a0;
+  res[0][2]=a0;
   a0=9.9304154377309085e-04f;
   a0=(a0*a1);
   a1=4.3149660632115748e-03f;
@@ -417,8 +417,8 @@ static int casadi_f1(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a1=-1.1186472684546158e-06f;
   a1=(a1*a6);
   a0=(a0+a1);
-  if (res[0]!=0) res[0][3]=a0;
-  if (res[0]!=0) res[0][4]=a6;
+  res[0][3]=a0;
+  res[0][4]=a6;
   return 0;
 }
 
@@ -520,16 +520,16 @@ CASADI_SYMBOL_EXPORT int seff_spring_f32_predict_work_bytes(casadi_int *sz_arg, 
 static int casadi_f2(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
   (void)arg; (void)res; (void)iw; (void)w; (void)mem;
   casadi_real a0, a1, a2, a3, a4, a5, a6;
-  a0=arg[0]? arg[0][2] : 0;
-  if (res[0]!=0) res[0][0]=a0;
+  a0=arg[0][2];
+  res[0][0]=a0;
   a1=-1.5544705617977526e+04f;
   a2=4.0292134831460675e+00f;
-  a3=arg[0]? arg[0][0] : 0;
+  a3=arg[0][0];
   a4=(a2*a3);
   a1=(a1+a4);
-  a4=arg[0]? arg[0][1] : 0;
+  a4=arg[0][1];
   a1=(a1+a4);
-  if (res[0]!=0) res[0][1]=a1;
+  res[0][1]=a1;
   a1=5.8247563795644250e-04f;
   a5=3858.f;
   a5=(a5-a3);
@@ -539,7 +539,7 @@ static int casadi_f2(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a6=(a6*a0);
   a5=(a5+a6);
   a1=(a1*a5);
-  if (res[0]!=0) res[0][2]=a1;
+  res[0][2]=a1;
   a1=1.5544705617977526e+04f;
   a5=-3.0292134831460671e+00f;
   a5=(a5*a3);
@@ -549,11 +549,11 @@ static int casadi_f2(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a5=(a5*a4);
   a5=(a5*a3);
   a1=(a1+a5);
-  if (res[0]!=0) res[0][3]=a1;
+  res[0][3]=a1;
   a1=-1.0443788188559014e-03f;
   a1=(a1*a3);
   a2=(a2+a1);
-  if (res[0]!=0) res[0][4]=a2;
+  res[0][4]=a2;
   return 0;
 }
 

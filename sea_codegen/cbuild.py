@@ -2,7 +2,9 @@
 
 :func:`load_step` builds ``generated/<name>.c`` + ``generated/<name>_api.c`` on demand (never
 on import) into a cache outside the source tree and returns a :class:`CStep`, whose methods
-mirror :class:`sea_codegen.reference.ReferenceStep`.
+mirror :class:`sea_codegen.reference.ReferenceStep`. :func:`load_bic_step` does the same for
+the BIC / BIC-AF step (``bic``, ``bic_f32``) and returns a :class:`CBicStep`, mirroring
+:class:`sea_codegen.reference.BicReference`.
 
 Build
     The two generated sources are compiled by the C compiler (``$CC``, default ``cc``) with
@@ -78,12 +80,21 @@ class _Header:
     real: str
     n: int
     n_tuning: int
+    kind: str = "seff"
+    """``"seff"`` (state ``x_pred``, :func:`load_step`) or ``"bic"`` (state ``z``,
+    :func:`load_bic_step`)."""
+
+
+BIC_N_TUNING = 6
+"""Length of the BIC tuning vector (``bic_gains(const real tuning[6], ...)``)."""
 
 
 def _parse_header(text: str, name: str) -> _Header:
     up = name.upper()
-    real = re.search(r"^\s*(float|double) x_pred\[\d+\];", text, re.M)
+    real = re.search(r"^\s*(float|double) (x_pred|z)\[\d+\];", text, re.M)
     n = re.search(rf"^#define {up}_N (\d+)$", text, re.M)
+    if real is not None and real.group(2) == "z" and n is not None:
+        return _Header(real.group(1), int(n.group(1)), BIC_N_TUNING, "bic")
     ng = re.search(rf"^#define {up}_N_TUNING (\d+)$", text, re.M)
     if real is None or n is None or ng is None:
         raise BuildError(f"{name}_api.h: cannot find the state type, {up}_N or {up}_N_TUNING")
@@ -92,6 +103,15 @@ def _parse_header(text: str, name: str) -> _Header:
 
 def _cdef(name: str, h: _Header) -> str:
     r, n, ng = h.real, h.n, h.n_tuning
+    if h.kind == "bic":
+        return f"""
+typedef struct {{ {r} z[{n}]; }} {name}_state;
+void {name}_init({name}_state *s, {r} x_m0, {r} x_l0);
+int {name}_step({name}_state *s, const {r} y[2], const {r} K[6], {r} u_max, {r} *u);
+int {name}_gains(const {r} tuning[{ng}], {r} K[6]);
+long {name}_run({name}_state *s, long n_steps, const {r} *y, const {r} K[6],
+                {r} u_max, {r} *u);
+"""
     return f"""
 typedef struct {{ {r} x_pred[{n}]; }} {name}_state;
 void {name}_init({name}_state *s);
@@ -198,7 +218,32 @@ def build_module(
     return target
 
 
-class CStep:
+class _CArrays:
+    """Array marshalling shared by :class:`CStep` and :class:`CBicStep` (which set
+    ``ffi``, ``dtype`` and ``_ctype``)."""
+
+    ffi: Any
+    dtype: np.dtype[Any]
+    _ctype: str
+
+    def _ptr(self, a: npt.NDArray[Any]) -> Any:
+        return self.ffi.cast(f"{self._ctype} *", self.ffi.from_buffer(a))
+
+    def _vec(self, v: npt.ArrayLike, n: int) -> npt.NDArray[Any]:
+        with np.errstate(over="ignore"):  # > FLT_MAX becomes inf, which the C rejects
+            a = np.ascontiguousarray(np.asarray(v, dtype=np.float64).reshape(-1),
+                                     dtype=self.dtype)
+        if a.shape != (n,):
+            raise ValueError(f"expected {n} values, got shape {a.shape}")
+        return a
+
+    def _real(self, v: float) -> float:
+        """``v`` rounded to :attr:`dtype` (float32: > FLT_MAX becomes inf)."""
+        with np.errstate(over="ignore"):
+            return float(np.asarray(float(v), dtype=np.float64).astype(self.dtype))
+
+
+class CStep(_CArrays):
     """One actuator's state and the generated C functions of a step.
 
     Parameters
@@ -235,22 +280,6 @@ class CStep:
         self._fn = {f: getattr(self.lib, f"{name}_{f}")
                     for f in ("init", "reset", "step", "gains", "run")}
         self.init()
-
-    def _ptr(self, a: npt.NDArray[Any]) -> Any:
-        return self.ffi.cast(f"{self._ctype} *", self.ffi.from_buffer(a))
-
-    def _vec(self, v: npt.ArrayLike, n: int) -> npt.NDArray[Any]:
-        with np.errstate(over="ignore"):  # > FLT_MAX becomes inf, which the C rejects
-            a = np.ascontiguousarray(np.asarray(v, dtype=np.float64).reshape(-1),
-                                     dtype=self.dtype)
-        if a.shape != (n,):
-            raise ValueError(f"expected {n} values, got shape {a.shape}")
-        return a
-
-    def _real(self, v: float) -> float:
-        """``v`` rounded to :attr:`dtype` (float32: > FLT_MAX becomes inf)."""
-        with np.errstate(over="ignore"):
-            return float(np.asarray(float(v), dtype=np.float64).astype(self.dtype))
 
     def init(self) -> None:
         """Zero state (``<name>_init``)."""
@@ -346,12 +375,127 @@ def load_step(
     BuildError
         If the sources are missing or do not compile with :data:`STRICT_CFLAGS`.
     """
-    path = build_module(name, generated_dir, extra_cflags, extra_ldflags)
+    module, h = _load(name, "seff", generated_dir, extra_cflags, extra_ldflags)
+    return CStep(module, name, h.n, h.n_tuning, np.float32 if h.real == "float" else np.float64)
+
+
+def _load(name: str, kind: str, generated_dir: Path, extra_cflags: tuple[str, ...],
+          extra_ldflags: tuple[str, ...]) -> tuple[ModuleType, _Header]:
+    """Build (if needed) and import step ``name``, checking its header is of ``kind``."""
     src = Path(generated_dir).resolve()
-    h = _parse_header((src / f"{name}_api.h").read_text(encoding="utf-8"), name)
-    module = _import(path.name.split(".")[0], str(path))
-    dtype = np.float32 if h.real == "float" else np.float64
-    return CStep(module, name, h.n, h.n_tuning, dtype)
+    header = src / f"{name}_api.h"
+    if header.is_file():
+        h = _parse_header(header.read_text(encoding="utf-8"), name)
+        if h.kind != kind:
+            loader = "load_bic_step" if h.kind == "bic" else "load_step"
+            raise BuildError(f"{name} is a {h.kind} step: load it with {loader}")
+    path = build_module(name, generated_dir, extra_cflags, extra_ldflags)
+    h = _parse_header(header.read_text(encoding="utf-8"), name)
+    return _import(path.name.split(".")[0], str(path)), h
+
+
+
+class CBicStep(_CArrays):
+    """One actuator's filter state and the generated BIC / BIC-AF C functions.
+
+    Methods mirror :class:`sea_codegen.reference.BicReference`; inputs are cast to
+    :attr:`dtype` (float32 for ``bic_f32``: > FLT_MAX becomes inf, which the C rejects).
+
+    Attributes
+    ----------
+    ffi, lib
+        cffi's FFI object and the compiled library.
+    name : str
+        The C prefix, ``"bic"`` or ``"bic_f32"``.
+    n : int
+        Number of filter states (4).
+    dtype : numpy.dtype
+    """
+
+    n_tuning = BIC_N_TUNING
+
+    def __init__(self, module: ModuleType, name: str, n: int, dtype: npt.DTypeLike) -> None:
+        self.ffi: Any = module.ffi
+        self.lib: Any = module.lib
+        self.name = name
+        self.n = n
+        self.dtype = np.dtype(dtype)
+        self._ctype = "float" if self.dtype == np.float32 else "double"
+        self._s: Any = self.ffi.new(f"{name}_state *")
+        self._fn = {f: getattr(self.lib, f"{name}_{f}") for f in ("init", "step", "gains", "run")}
+        self.init(0.0, 0.0)
+
+    def init(self, x_m0: float, x_l0: float) -> None:
+        """``<name>_init``: filters at rest for encoder readings ``(x_m0, x_l0)`` [m]."""
+        self._fn["init"](self._s, self._real(x_m0), self._real(x_l0))
+
+    def state(self) -> npt.NDArray[Any]:
+        """A copy of the struct's ``z``, dtype :attr:`dtype`."""
+        return np.frombuffer(self.ffi.buffer(self._s.z), dtype=self.dtype).copy()
+
+    def set_state(self, z: npt.ArrayLike) -> None:
+        """Write ``z`` into the struct (the C API has no reset; for tests), cast to
+        :attr:`dtype`."""
+        self.ffi.memmove(self._s.z, self._vec(z, self.n).tobytes(), self.n * self.dtype.itemsize)
+
+    def step(self, y: npt.ArrayLike, K: npt.ArrayLike, u_max: float) -> tuple[int, float]:
+        """``<name>_step``: ``(status, u)``, see
+        :meth:`sea_codegen.reference.BicReference.step`."""
+        yv, Kv = self._vec(y, 2), self._vec(K, 6)
+        u = self.ffi.new(f"{self._ctype} *")
+        status = self._fn["step"](self._s, self._ptr(yv), self._ptr(Kv), self._real(u_max), u)
+        return int(status), float(u[0])
+
+    def run(self, y_seq: npt.ArrayLike, K: npt.ArrayLike,
+            u_max: float) -> tuple[int, npt.NDArray[Any]]:
+        """``<name>_run`` over the rows of ``y_seq`` (n × 2) [m]: (bad count, u (n,) [N])."""
+        with np.errstate(over="ignore"):
+            ys = np.ascontiguousarray(np.asarray(y_seq, dtype=np.float64).reshape(-1, 2),
+                                      dtype=self.dtype)
+        Kv = self._vec(K, 6)
+        u = np.zeros(len(ys), dtype=self.dtype)
+        bad = self._fn["run"](self._s, len(ys), self._ptr(ys), self._ptr(Kv),
+                              self._real(u_max), self._ptr(u))
+        return int(bad), u
+
+    def gains(self, tuning: Sequence[float]) -> npt.NDArray[Any]:
+        """``<name>_gains``: K (6,) for ``(Lambda_P, Lambda_D, k_des, b_des, fs_ff, af)``.
+
+        Raises
+        ------
+        GainError
+            If the C returns a non-zero status (non-finite tuning or result).
+        """
+        K = np.zeros(6, dtype=self.dtype)
+        status = int(self._fn["gains"](self._ptr(self._vec(tuning, self.n_tuning)),
+                                       self._ptr(K)))
+        if status != 0:
+            raise GainError(f"{self.name}_gains returned status {status}")
+        return K
+
+
+def load_bic_step(
+    name: str = "bic",
+    generated_dir: Path = DEFAULT_GENERATED_DIR,
+    extra_cflags: tuple[str, ...] = (),
+    extra_ldflags: tuple[str, ...] = (),
+) -> CBicStep:
+    """Build (if needed), load and wrap the generated BIC / BIC-AF step ``name``
+    (``bic`` or ``bic_f32``); same build, cache and flags as :func:`load_step`.
+
+    Returns
+    -------
+    CBicStep
+        A fresh state (``init(0, 0)``) on the shared loaded module.
+
+    Raises
+    ------
+    BuildError
+        If the sources are missing, do not compile with :data:`STRICT_CFLAGS`, or are not a
+        BIC step.
+    """
+    module, h = _load(name, "bic", generated_dir, extra_cflags, extra_ldflags)
+    return CBicStep(module, name, h.n, np.float32 if h.real == "float" else np.float64)
 
 
 def compiler_available() -> bool:

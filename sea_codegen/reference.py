@@ -44,14 +44,17 @@ reference's own error (same form with :math:`u = 2^{-53}` on the unexpanded
 
 from __future__ import annotations
 
-from collections.abc import Sequence
+import functools
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass
+from typing import Any
 
 import numpy as np
 import numpy.typing as npt
 
-from sea_codegen.codegen.steps import StepDesign
+from sea_codegen.codegen.steps import BIC_TUNING, BicDesign, StepDesign, bic_gain_expressions
 from sea_codegen.gains import seff_gains
+from sea_codegen.params import SeaParams
 
 Array = npt.NDArray[np.float64]
 """A float64 NumPy array."""
@@ -258,3 +261,112 @@ def step_error_bound(
             + gamma(n + 2, U_F64) * (Aa @ xh + Ba * abs(float(u)))
             + (n + 3) * eta * (1.0 + Aa.sum(axis=1) + Ba))
     return StepBound(x_post=b_xh, u=b_u, x_pred=b_xn)
+
+
+# =======================================================================================
+# BIC / BIC-AF
+# =======================================================================================
+
+
+class BicReference:
+    """Float64 reference of the generated BIC / BIC-AF step (``templates/bic_api.c.in``).
+
+    One tick of :meth:`step`, with the matrices of a
+    :class:`~sea_codegen.codegen.steps.BicDesign`:
+
+    1. reject the tick (status 1, ``u = 0``, state kept) unless ``y`` is finite and
+       ``u_max > 0`` (``inf``: no limit; NaN rejected);
+    2. signals :math:`\\sigma = C_\\sigma z + D_\\sigma y` (order
+       :data:`~sea_codegen.codegen.steps.BIC_SIGNALS`), control :math:`u = -K\\sigma`;
+    3. time update :math:`z^+ = A_z z + B_z y`; status 2 (``u = 0``, state kept) if
+       :math:`u` or :math:`z^+` is not finite (a non-finite ``K`` ends here; the C checks
+       both, :math:`z^+` can only overflow);
+    4. limit :math:`u` to :math:`\\pm u_{max}` and commit :math:`z^+`.
+
+    Parameters
+    ----------
+    design : BicDesign
+        The baked-in filters and actuator parameters.
+
+    Attributes
+    ----------
+    design : BicDesign
+    z : numpy.ndarray
+        Filter state, shape (n,) (1 stage for x_m, 3 chained for x_l) [m, m·s^-i τ^i].
+    """
+
+    def __init__(self, design: BicDesign) -> None:
+        self.design = design
+        self.z: Array = np.zeros(design.n)
+
+    def init(self, x_m0: float, x_l0: float) -> None:
+        """Filters at rest for constant readings: ``z = z_rest @ [x_m0, x_l0]`` [m]."""
+        self.z = np.asarray(self.design.z_rest @ np.array([float(x_m0), float(x_l0)]),
+                            dtype=np.float64)
+
+    def state(self) -> Array:
+        """A copy of ``z``."""
+        return self.z.copy()
+
+    def signals(self, y: npt.ArrayLike) -> Array:
+        """:math:`\\sigma = C_\\sigma z + D_\\sigma y` for the current state (no update)."""
+        yv = np.asarray(y, dtype=np.float64).reshape(-1)
+        return np.asarray(self.design.C_sig @ self.z + self.design.D_sig @ yv,
+                          dtype=np.float64)
+
+    def step(self, y: npt.ArrayLike, K: npt.ArrayLike, u_max: float) -> tuple[int, float]:
+        """One tick: ``y = [x_m_enc, x_l_enc]`` [m], ``K`` (6,) on the signals, ``u_max`` [N].
+
+        Returns ``(status, u)``: 0 ok, 1 bad input, 2 bad result (state kept and
+        ``u = 0`` unless 0); ``u`` is the applied (limited) motor force [N].
+        """
+        d = self.design
+        yv = np.asarray(y, dtype=np.float64).reshape(-1)
+        Kv = np.asarray(K, dtype=np.float64).reshape(-1)
+        if yv.shape != (2,) or Kv.shape != (6,):
+            raise ValueError("y must have 2 values and K 6")
+        u_lim = float(u_max)
+        with np.errstate(all="ignore"):
+            if not (np.all(np.isfinite(yv)) and u_lim > 0.0):
+                return BAD_INPUT, 0.0
+            sigma = d.C_sig @ self.z + d.D_sig @ yv
+            u = float(-(Kv @ sigma))
+            z_next = d.A_z @ self.z + d.B_z @ yv
+            if not (np.isfinite(u) and np.all(np.isfinite(z_next))):
+                return BAD_RESULT, 0.0
+        self.z = np.asarray(z_next, dtype=np.float64)
+        return OK, min(max(u, -u_lim), u_lim)
+
+    def run(self, y_seq: npt.ArrayLike, K: npt.ArrayLike,
+            u_max: float) -> tuple[int, Array]:
+        """:meth:`step` over the rows of ``y_seq`` (n × 2); returns (bad count, u (n,))."""
+        ys = np.asarray(y_seq, dtype=np.float64).reshape(-1, 2)
+        u = np.zeros(len(ys))
+        bad = 0
+        for i, yi in enumerate(ys):
+            status, u[i] = self.step(yi, K, u_max)
+            bad += status != OK
+        return bad, u
+
+    def gains(self, tuning: Sequence[float]) -> Array:
+        """``K`` (6,) for ``tuning`` = :data:`~sea_codegen.codegen.steps.BIC_TUNING`.
+
+        Evaluates :func:`~sea_codegen.codegen.steps.bic_gain_expressions` (lambdified, the
+        design's parameters substituted); no stability check.
+        """
+        t = [float(v) for v in tuning]
+        if len(t) != len(BIC_TUNING):
+            raise ValueError(f"tuning must be {BIC_TUNING}, got {len(t)} values")
+        return np.asarray(_bic_gain_function(self.design.params)(*t),
+                          dtype=np.float64).reshape(-1)
+
+
+@functools.cache
+def _bic_gain_function(params: SeaParams) -> Callable[..., Any]:
+    import sympy as sp
+
+    from sea_codegen import model as m
+
+    args, exprs = bic_gain_expressions()
+    subs = m.param_subs(params.as_dict())
+    return sp.lambdify(args, exprs.subs(subs), modules="numpy")  # type: ignore[no-any-return]

@@ -8,8 +8,11 @@ hand-written API wrapper filled in from ``templates/``:
   an ``f`` suffix, so no arithmetic is promoted to double).
 
 CasADi's output is post-processed only in form: a banner, unused parameters marked
-``(void)`` (so that ``-Wextra -Werror`` passes) and float literals. The arithmetic is
-CasADi's.
+``(void)`` (so that ``-Wextra -Werror`` passes), float literals, and the NULL tests of
+CasADi's calling convention removed from the evaluation functions (``arg[i]? arg[i][j] : 0``
+becomes ``arg[i][j]``; ``if (res[i]!=0)`` is dropped): the API wrapper always passes every
+argument and result, and the tests cost ~25 % of the step's instructions on a Cortex-M4.
+The arithmetic is CasADi's.
 """
 
 from __future__ import annotations
@@ -38,6 +41,8 @@ from sea_codegen.params import SeaParams
 GENERATOR = "sea_codegen.codegen.emit (`sea-codegen generate` / `make generate`)"
 
 _LITERAL = re.compile(r"(?<![\w.])(\d+\.\d*(?:[eE][+-]?\d+)?|\d+[eE][+-]?\d+)(?![\w.])")
+_ARG_READ = re.compile(r"arg\[(\d+)\]\? arg\[\1\]\[(\d+)\] : 0")
+_RES_TEST = re.compile(r"if \(res\[(\d+)\]!=0\) ")
 _FUNC_DEF = re.compile(r"^((?:static |CASADI_SYMBOL_EXPORT )?[\w ]+?\**\s*\**(\w+)\((.*)\)) \{$")
 
 
@@ -112,6 +117,7 @@ def _casadi_sources(
     if re.search(r"\*sz_i?w = [1-9]", c):
         raise RuntimeError(f"{name}: the generated code needs work arrays; the wrapper "
                            "passes none")
+    c = _RES_TEST.sub("", _ARG_READ.sub(r"arg[\1][\2]", c))
     c = _void_unused(c)
     if variant.real == "float":
         c = _float_literals(c)

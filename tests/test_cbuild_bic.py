@@ -1,0 +1,503 @@
+"""The generated BIC / BIC-AF C (``bic``, ``bic_f32``) against :class:`BicReference`.
+
+Built by :func:`sea_codegen.cbuild.load_bic_step`. The C API has no reset, so one-step
+comparisons write the struct's ``z`` through cffi (:meth:`CBicStep.set_state`).
+
+Tolerances
+----------
+* Double one tick: ``scaled`` relative error < 1e-12, ``max|a - b| / max(max|b|, S)`` with
+  ``S`` the magnitude the output is computed from (``Σ|a_j||v_j|`` of its sums of products,
+  :func:`magnitudes`), plus the rigorous bound of :func:`tick_bound` with
+  ``unit = 2**-53`` componentwise.
+* Float32 one tick (:func:`tick_bound`, ``unit = 2**-24``). Every output is a sum of
+  products. ``u = -Σ_i K_i σ_i`` with ``σ = C_σ z + D_σ y``: written out it has ``T`` terms
+  ``K_i c_ij v_j`` (``T`` = non-zeros of ``[C_σ, D_σ]``); each term carries at most 5
+  roundings (``K_i`` cast to float, constant ``c_ij``, operand ``v_j`` cast, two products)
+  plus at most ``T - 1`` additions, whatever order or nesting (σ first, then K) CasADi
+  chose, so ``|fl(u) - u| ≤ γ_{T+4} Σ_ij |K_i||c_ij||v_j|`` (Higham, Lemma 3.1). Row ``r``
+  of ``z⁺ = A_z z + B_z y`` has ``T_r`` terms of 3 roundings (constant, operand, product)
+  and ``T_r - 1`` additions: ``γ_{T_r+2} (|A_z||z| + |B_z||y|)_r``. The float64
+  reference's own error (same form, ``u = 2**-53``), underflow (``(depth) η`` per unit of
+  coefficient sum, ``η`` half the smallest subnormal) and, when the limit may act, the
+  rounding of ``u_max`` to float (``2**-24 u_max``; the clamp is 1-Lipschitz) are added.
+* Gains: polynomials in the tuning evaluated in the tree of the SymPy expressions;
+  ``|fl(g) - g| ≤ γ_L |g|_abs`` (``|g|_abs`` the tree with absolute values, ``L`` the most
+  roundings on a leaf-to-root path, :func:`tests.test_cbuild._abs_eval`), plus 1000 float64
+  ulps of ``|g|_abs`` for the double reference. Double C vs the lambdified SymPy: 1e-12.
+* Closed loop, double, 10⁴ ticks: plain relative error per signal (relative to its largest
+  magnitude) < 1e-12. The loop (plant + filters + law, no limit) has spectral radius < 1
+  (checked), so per-tick rounding differences are damped, not accumulated.
+
+Tunings of the closed loop (simulation preset, 100 Hz bilinear filters, Ts = 1 ms, encoders
+at both ends with additive quantisation dither of ±0.05 µm):
+
+=========================  ==============================================  ============
+law                        (Λ_P, Λ_D [s], k_des, b_des [N s/m], fs_ff, af)   spectral ρ
+=========================  ==============================================  ============
+BIC (9), k_des = 0.5 k     (2, 0.01, 0.5 k, 0, 0, 0)                        0.99505
+BIC (9), k_des = k         (2, 0.01, k, 0, 0, 0)                            0.99265
+BIC-AF, k_des = 2 k        (5, 0.05, 2 k, 20, 0, 1)                         0.98787
+=========================  ==============================================  ============
+
+(BIC-AF at 2k with b_des = 0 found no stable point on a Λ_P ∈ [0.05, 50], Λ_D ∈ [0, 0.1]
+grid; with the Voigt target b_des = 20 N s/m it is stable.)
+"""
+
+from __future__ import annotations
+
+import functools
+import math
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import pytest
+import scipy.linalg
+import scipy.signal
+import sympy as sp
+
+from sea_codegen import model as m
+from sea_codegen.cbuild import BuildError, CBicStep, load_bic_step, load_step
+from sea_codegen.codegen.steps import BicDesign, bic_gain_expressions, design_bic_step
+from sea_codegen.errors import GainError
+from sea_codegen.params import SeaParams
+from sea_codegen.reference import (
+    BAD_INPUT,
+    BAD_RESULT,
+    OK,
+    U_F32,
+    U_F64,
+    BicReference,
+    gamma,
+)
+from tests.test_cbuild import _abs_eval
+
+REPO = Path(__file__).resolve().parent.parent
+TOL = 1e-12
+TINY = 1e-280
+Q = 1e-7
+"""Encoder step [m] (0.1 µm)."""
+
+LOOP_TUNINGS = {
+    "bic-0.5k": (2.0, 0.01, 0.5, 0.0, 0.0, 0.0),
+    "bic-1k": (2.0, 0.01, 1.0, 0.0, 0.0, 0.0),
+    "bicaf-2k": (5.0, 0.05, 2.0, 20.0, 0.0, 1.0),
+}
+"""(Λ_P, Λ_D, k_des / k, b_des, fs_ff, af) of the closed-loop tests."""
+
+
+# ------------------------------------------------------------------------------ helpers
+
+
+@functools.cache
+def design() -> BicDesign:
+    """The committed design: simulation preset, 100 Hz bilinear filters, 1 ms."""
+    return design_bic_step(SeaParams.preset("simulation"))
+
+
+def rel(a: Any, b: Any) -> float:
+    """max|a - b| / max(max|b|, tiny)."""
+    a, b = np.asarray(a, dtype=np.float64), np.asarray(b, dtype=np.float64)
+    return float(np.max(np.abs(a - b)) / max(float(np.max(np.abs(b))), TINY))
+
+
+def tuning_of(key: str) -> tuple[float, ...]:
+    lp, ld, kf, bd, ff, af = LOOP_TUNINGS[key]
+    return (lp, ld, kf * design().params.k, bd, ff, af)
+
+
+@functools.cache
+def gain_table(count: int = 24, seed: int = 7) -> tuple[np.ndarray, np.ndarray]:
+    """Random tunings (both laws, both fs_ff) and their reference gains."""
+    rng = np.random.default_rng(seed)
+    k = design().params.k
+    ref = BicReference(design())
+    tunings = np.array([(rng.uniform(0.2, 10.0), rng.uniform(0.0, 0.05),
+                         k * rng.uniform(0.2, 3.0), rng.uniform(0.0, 30.0),
+                         float(rng.integers(0, 2)), float(i % 2)) for i in range(count)])
+    return tunings, np.array([ref.gains(t) for t in tunings])
+
+
+def random_draw(rng: np.random.Generator) -> tuple[np.ndarray, np.ndarray, float]:
+    """A filter state near rest plus log-uniform deviations, readings near it, u_max."""
+    d = design()
+    pos = 1e-3 * rng.standard_normal(2) * 10.0 ** rng.uniform(-2, 2, 2)
+    z = d.z_rest @ pos
+    z += np.array([1e-5, 1e-5, 1e-5, 1e-3]) * rng.standard_normal(4) * 10.0 ** rng.uniform(
+        -2, 2, 4)
+    y = pos + 1e-5 * rng.standard_normal(2) * 10.0 ** rng.uniform(-2, 2, 2)
+    u_max = float(10.0 ** rng.uniform(-1, 3)) if rng.random() < 0.9 else math.inf
+    return z, y, u_max
+
+
+def magnitudes(z: np.ndarray, y: np.ndarray, K: np.ndarray) -> dict[str, float]:
+    """The magnitude each output is computed from: ``Σ|a_j||v_j|`` of its sums."""
+    d = design()
+    v = np.abs(np.concatenate([z, y]))
+    s_u = float(np.abs(K) @ (np.abs(np.hstack([d.C_sig, d.D_sig])) @ v))
+    s_z = float(np.max(np.abs(np.hstack([d.A_z, d.B_z])) @ v))
+    return {"u": s_u, "z": s_z}
+
+
+def tick_bound(z: np.ndarray, y: np.ndarray, K: np.ndarray, u_max: float,
+               unit: float) -> tuple[float, np.ndarray]:
+    """Bounds on ``|u_C - u_ref|`` [N] and ``|z⁺_C - z⁺_ref|`` (componentwise), see the
+    module docstring; ``unit`` the unit roundoff of the C arithmetic."""
+    d = design()
+    eta = 2.0**-149 if unit > U_F64 else 2.0**-1074
+    v = np.abs(np.concatenate([z, y]))
+    G = np.abs(np.hstack([d.C_sig, d.D_sig]))
+    T = int(np.count_nonzero(G))
+    Ka = np.abs(np.asarray(K, dtype=np.float64))
+    s_u = float(Ka @ (G @ v))
+    coef_u = float(Ka @ G.sum(axis=1))
+    b_u = (gamma(T + 4, unit) + gamma(T + 4, U_F64)) * s_u + (T + 4) * 2 * eta * (1 + coef_u)
+    u_raw = abs(float(-(np.asarray(K) @ (d.C_sig @ z + d.D_sig @ y))))
+    if math.isfinite(u_max) and u_raw + b_u >= u_max * (1 - 2 * unit):
+        b_u += unit * u_max
+    H = np.abs(np.hstack([d.A_z, d.B_z]))
+    L = np.count_nonzero(H, axis=1) + 2
+    g = np.array([gamma(int(li), unit) + gamma(int(li), U_F64) for li in L])
+    b_z = g * (H @ v) + L * 2 * eta * (1 + H.sum(axis=1))
+    return float(b_u), b_z
+
+
+def compare_tick(c: CBicStep, ref: BicReference, z: np.ndarray, y: Any, K: np.ndarray,
+                 u_max: float) -> dict[str, float] | None:
+    """One tick of the C and the reference from the same ``z``.
+
+    Asserts equal status and (on success) the bound of :func:`tick_bound` with the C's
+    unit roundoff; returns the ``scaled`` errors (double C) or error / bound (float32), or
+    None for a rejected tick (after checking u = 0 and the state kept).
+    """
+    c.set_state(z)
+    ref.z = np.asarray(z, dtype=np.float64).copy()
+    z_c = c.state()  # float32: z rounded, the bound covers that rounding
+    sc, uc = c.step(y, K, u_max)
+    sr, ur = ref.step(y, K, u_max)
+    assert sc == sr, (sc, sr, z, y, K, u_max)
+    if sr != OK:
+        assert uc == ur == 0.0
+        assert np.array_equal(c.state(), z_c) and np.array_equal(ref.z, z)
+        return None
+    yv = np.asarray(y, dtype=np.float64)
+    unit = U_F32 if c.dtype == np.float32 else U_F64
+    b_u, b_z = tick_bound(z, yv, K, u_max, unit)
+    e_u = abs(uc - ur)
+    e_z = np.abs(c.state().astype(np.float64) - ref.z)
+    assert e_u <= b_u, (e_u, b_u, z, y, K, u_max)
+    assert np.all(e_z <= b_z), (e_z, b_z, z, y, K, u_max)
+    if unit == U_F32:
+        return {"u": e_u / b_u, "z": float(np.max(e_z / b_z))}
+    mag = magnitudes(z, yv, K)
+    return {"u": e_u / max(abs(ur), mag["u"], TINY),
+            "z": float(np.max(e_z)) / max(float(np.max(np.abs(ref.z))), mag["z"], TINY)}
+
+
+def one_step_errors(draws: int, seed: int, c: CBicStep | None = None) -> dict[str, float]:
+    """``draws`` one-tick comparisons; the max errors (see :func:`compare_tick`)."""
+    c = load_bic_step() if c is None else c
+    ref = BicReference(design())
+    _, gains = gain_table()
+    rng = np.random.default_rng(seed)
+    worst = {"u": 0.0, "z": 0.0}
+    for i in range(draws):
+        z, y, u_max = random_draw(rng)
+        errs = compare_tick(c, ref, z, y, gains[i % len(gains)], u_max)
+        assert errs is not None
+        for key, v in errs.items():
+            worst[key] = max(worst[key], v)
+    return worst
+
+
+# ------------------------------------------------------------------------ closed loop
+
+
+@functools.cache
+def plant() -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """ZOH plant (2), state [ẋ_m, x_m, ẋ_l, x_l], inputs [f_m, f_ext]; encoder matrix."""
+    d = design()
+    pm = m.plant_model()
+    subs = m.param_subs(d.params.as_dict())
+
+    def ev(mat: sp.Matrix) -> np.ndarray:
+        return np.array(mat.subs(subs), dtype=float)
+
+    big = np.zeros((6, 6))
+    big[:4, :4], big[:4, 4:] = ev(pm.A), np.hstack([ev(pm.B), ev(pm.B_f)])
+    E = scipy.linalg.expm(big * d.Ts)
+    Cy = np.zeros((2, 4))
+    Cy[0, 1] = Cy[1, 3] = 1.0
+    return E[:4, :4], E[:4, 4:], Cy
+
+
+def loop_spectral_radius(K: np.ndarray) -> float:
+    """Spectral radius of plant + filters + u = -K σ (no limit), f_ext = 0."""
+    d = design()
+    Ad, Bd, Cy = plant()
+    b = Bd[:, :1] @ K[None, :]
+    big = np.block([[Ad - b @ d.D_sig @ Cy, -b @ d.C_sig], [d.B_z @ Cy, d.A_z]])
+    return float(np.max(np.abs(np.linalg.eigvals(big))))
+
+
+def disturbances(steps: int, seed: int) -> tuple[np.ndarray, np.ndarray]:
+    """f_ext [N] (4 random sines 0.5..2 N, 0.1..5.5 Hz, plus AR(1) of std 0.3 N, 1 s) and
+    the encoder dither [m] (uniform ±Q/2 on both encoders), seeded."""
+    rng = np.random.default_rng(seed)
+    Ts = design().Ts
+    t = np.arange(steps) * Ts
+    f = np.zeros(steps)
+    for _ in range(4):
+        f += rng.uniform(0.5, 2.0) * np.sin(2 * np.pi * rng.uniform(0.1, 5.5) * t
+                                            + rng.uniform(0, 2 * np.pi))
+    a = 1.0 - Ts
+    w = rng.standard_normal(steps) * 0.3 * math.sqrt(1 - a * a)
+    w[0] = 0.3 * rng.standard_normal()
+    f += scipy.signal.lfilter([1.0], [1.0, -a], w)
+    return f, rng.uniform(-Q / 2, Q / 2, (steps, 2))
+
+
+def closed_loop(stepper: Any, K: np.ndarray, f_ext: np.ndarray, dither: np.ndarray,
+                u_max: float) -> tuple[np.ndarray, np.ndarray]:
+    """Plant + ``stepper`` from rest (``init(0, 0)``); the applied u (n,) and z (n × 4)."""
+    Ad, Bd, Cy = plant()
+    x = np.zeros(4)
+    stepper.init(0.0, 0.0)
+    us = np.zeros(len(f_ext))
+    zs = np.zeros((len(f_ext), design().n))
+    for i, f in enumerate(f_ext):
+        status, u = stepper.step(Cy @ x + dither[i], K, u_max)
+        assert status == OK
+        us[i], zs[i] = u, stepper.state()
+        x = Ad @ x + Bd @ np.array([u, f])
+    return us, zs
+
+
+# ------------------------------------------------------------------------------ tests
+
+
+def test_one_step_equivalence() -> None:
+    worst = one_step_errors(10_000, seed=1)
+    print("bic scaled", worst)
+    assert max(worst.values()) < TOL, worst
+
+
+def test_float32_one_step_bound() -> None:
+    c = load_bic_step("bic_f32")
+    assert c.dtype == np.float32
+    worst = one_step_errors(5_000, seed=5, c=c)  # asserts error <= bound on every draw
+    print("bic_f32 max observed error / bound", worst)
+
+
+@pytest.mark.parametrize("key", list(LOOP_TUNINGS))
+def test_closed_loop_trajectory(key: str) -> None:
+    """10⁴ ticks from rest, reference vs double C, each driving its own plant copy."""
+    ref = BicReference(design())
+    c = load_bic_step()
+    K = ref.gains(tuning_of(key))
+    rho = loop_spectral_radius(K)
+    print(key, "spectral radius", rho)
+    assert rho < 0.999
+    f_ext, dither = disturbances(10_000, seed=3)
+    u_r, z_r = closed_loop(ref, K, f_ext, dither, 200.0)
+    u_c, z_c = closed_loop(c, K, f_ext, dither, 200.0)
+    assert np.max(np.abs(u_r)) > 0.1  # the loop was excited
+    assert np.all(np.abs(u_r) < 200.0)  # linear: the limit never acted
+    errs = [rel(u_c, u_r)] + [rel(z_c[:, j], z_r[:, j]) for j in range(design().n)]
+    print(key, "max rel", max(errs), errs)
+    assert max(errs) < TOL, errs
+
+
+@functools.cache
+def gain_exprs() -> tuple[list[sp.Symbol], sp.Matrix]:
+    """:func:`bic_gain_expressions` with the design's parameters (17 digits) substituted."""
+    args, exprs = bic_gain_expressions()
+    subs = {k_: sp.Float(v, 17) for k_, v in m.param_subs(design().params.as_dict()).items()}
+    return args, exprs.subs(subs)
+
+
+def gain_errors(c: CBicStep) -> float:
+    """Worst componentwise ``|K_C - K_ref| / max(|K_ref|, |g|_abs)`` over the gain table
+    (each gain against the magnitude it is computed from, so that a small gain such as
+    M_m (1 - k_des/k) next to Λ_P k ≈ 10⁴ is checked at its own scale)."""
+    args, exprs = gain_exprs()
+    worst = 0.0
+    for t, K in zip(*gain_table(), strict=True):
+        Kc = c.gains(t).astype(np.float64)
+        values = dict(zip(args, t, strict=True))
+        for i, e in enumerate(exprs):
+            g_abs = _abs_eval(e, values)[0]
+            worst = max(worst, abs(Kc[i] - K[i]) / max(abs(K[i]), g_abs, TINY))
+    return worst
+
+
+def test_gains() -> None:
+    tunings, gains = gain_table()
+    c, c32 = load_bic_step(), load_bic_step("bic_f32")
+    args, exprs = gain_exprs()
+    ratio32, worst_ref = 0.0, 0.0
+    for t, K in zip(tunings, gains, strict=True):
+        values = dict(zip(args, t, strict=True))
+        # the reference itself against a 50-digit evaluation of the expressions
+        exact = np.array([float(e.evalf(50, subs=values)) for e in exprs])
+        K32 = c32.gains(t).astype(np.float64)
+        for i, e in enumerate(exprs):
+            g_abs, depth = _abs_eval(e, values)
+            worst_ref = max(worst_ref, abs(K[i] - exact[i]) / max(g_abs, TINY))
+            bound = gamma(depth) * g_abs + 1e3 * 2.0**-53 * (g_abs + abs(K[i]))
+            assert abs(K32[i] - K[i]) <= bound, (t, i, K32[i], K[i], bound, depth)
+            if bound > 0.0:  # bound 0: an identically zero gain (then K32 == K == 0)
+                ratio32 = max(ratio32, abs(K32[i] - K[i]) / bound)
+    worst64 = gain_errors(c)
+    print("bic gains: double C scaled", worst64, "reference vs exact", worst_ref,
+          "f32 error / bound", ratio32)
+    assert worst_ref < TOL
+    assert worst64 < TOL
+    for stepper in (c, c32):
+        for bad in (math.nan, math.inf):
+            with pytest.raises(GainError):
+                stepper.gains([bad, *tunings[0][1:]])
+
+
+@pytest.mark.parametrize("name", ["bic", "bic_f32"])
+def test_bad_inputs_keep_state(name: str) -> None:
+    c = load_bic_step(name)
+    ref = BicReference(design())
+    K = gain_table()[1][1]
+    y, nan, inf = np.array([1e-3, 2e-3]), math.nan, math.inf
+    cases = [([nan, 2e-3], K, 10.0, BAD_INPUT), ([1e-3, inf], K, 10.0, BAD_INPUT),
+             ([-inf, 2e-3], K, 10.0, BAD_INPUT),
+             (y, K, nan, BAD_INPUT), (y, K, 0.0, BAD_INPUT), (y, K, -1.0, BAD_INPUT),
+             (y, K, -inf, BAD_INPUT), ([nan, 2e-3], K, nan, BAD_INPUT),
+             (y, np.where(np.arange(6) == 2, nan, K), 10.0, BAD_RESULT),
+             (y, np.where(np.arange(6) == 0, inf, K), 10.0, BAD_RESULT),
+             (y, np.where(np.arange(6) == 5, -inf, K), math.inf, BAD_RESULT)]
+    # finite, but B_z ≈ 1e5 makes z⁺ overflow (the float64 reference needs more)
+    huge = 3e38 if c.dtype == np.float32 else 1e307
+    for stepper in (c, ref):
+        big = huge if stepper is c else 1e307
+        cases_s = [*cases, ([big, big], K, 10.0, BAD_RESULT), ([1.0, big], K, 10.0, BAD_RESULT)]
+        stepper.init(1e-3, 1.5e-3)
+        stepper.step([1.1e-3, 1.4e-3], K, 10.0)  # leave rest: derivative states non-zero
+        before = stepper.state()
+        assert np.count_nonzero(before[2:]) == 2
+        for yy, KK, um, expected in cases_s:
+            status, u = stepper.step(yy, KK, um)
+            assert (status, u) == (expected, 0.0), (stepper, yy, KK, um)
+            assert np.array_equal(stepper.state(), before)
+    # run counts the rejected ticks; the others proceed as in the reference
+    ys = np.tile([1e-4, 2e-4], (50, 1)) + 1e-5 * np.sin(np.arange(50))[:, None]
+    ys[[3, 17, 40], [0, 1, 0]] = [nan, inf, huge]  # for the reference 3e38 is finite:
+    ys[40, 1] = 1e307  # the float64 cast of the row overflows z⁺ in both
+    c.init(1e-4, 2e-4)
+    ref.init(1e-4, 2e-4)
+    bad_c, u_c = c.run(ys, K, 10.0)
+    bad_r, u_r = ref.run(ys, K, 10.0)
+    assert bad_c == bad_r == 3
+    assert np.all(u_c[[3, 17, 40]] == 0.0) and np.all(u_r[[3, 17, 40]] == 0.0)
+    tol = TOL if c.dtype == np.float64 else 1e-4
+    assert rel(u_c, u_r) < tol
+    assert rel(c.state(), ref.state()) < tol
+
+
+@pytest.mark.parametrize("name", ["bic", "bic_f32"])
+def test_force_limit(name: str) -> None:
+    c = load_bic_step(name)
+    ref = BicReference(design())
+    K = gain_table()[1][3]
+    z0 = design().z_rest @ np.array([1e-3, 2e-3]) + np.array([0.0, 0.0, 2e-5, 1e-3])
+    y = np.array([1.2e-3, 2.1e-3])
+    ref.z = z0.copy()
+    u_free = float(-(K @ ref.signals(y)))
+    assert abs(u_free) > 1.0
+    tol = TOL if c.dtype == np.float64 else 1e-5
+    for u_max in (abs(u_free) / 10.0, abs(u_free) * 10.0):
+        c.set_state(z0)
+        ref.z = z0.copy()
+        sc, uc = c.step(y, K, u_max)
+        sr, ur = ref.step(y, K, u_max)
+        assert sc == sr == OK
+        expected = math.copysign(min(abs(u_free), u_max), u_free)
+        assert ur == expected
+        assert rel(uc, expected) < tol
+        if u_max < abs(u_free):
+            assert abs(uc) == float(np.asarray(u_max, dtype=c.dtype)) and abs(ur) == u_max
+        # the filters are updated by the readings, whatever the limit
+        z_next = design().A_z @ z0 + design().B_z @ y
+        assert rel(ref.z, z_next) < TOL
+        assert rel(c.state(), z_next) < tol
+
+
+@pytest.mark.parametrize("name", ["bic", "bic_f32"])
+def test_init_is_rest(name: str) -> None:
+    """init(x_m0, x_l0) then constant readings: every derivative signal is zero, so u is the
+    static part -(K_0 x_m0 + K_1 x_l0) on every tick, and z does not move."""
+    check_init_is_rest(load_bic_step(name))
+
+
+def check_init_is_rest(c: CBicStep) -> None:
+    d = design()
+    ref = BicReference(d)
+    f32 = c.dtype == np.float32
+    for i, (xm, xl) in enumerate([(1e-3, 2.5e-3), (-4e-2, 3e-2), (0.0, 0.0), (0.5, -0.2)]):
+        y = np.array([xm, xl])
+        K = gain_table()[1][i]
+        if f32:
+            y = y.astype(np.float32).astype(np.float64)
+        ref.init(*y)
+        c.init(*y)
+        assert rel(c.state(), ref.state()) < (4 * U_F32 if f32 else TOL) or not y.any()
+        sig = ref.signals(y)
+        scale = np.max(np.abs(y)) / (1.0 / (2 * np.pi * d.cutoff_hz)) ** np.array([1, 1, 2, 3])
+        assert np.all(np.abs(sig[2:]) <= 1e-13 * scale) or not y.any(), sig
+        u_static = float(-(K[0] * xm + K[1] * xl))
+        bound = tick_bound(ref.state(), y, K, math.inf, U_F32 if f32 else U_F64)[0]
+        b_static = bound + float(np.abs(K[2:]) @ np.abs(sig[2:]))
+        z0 = c.state()
+        # the computed rest (z_rest rounded, 1 - 2.2e-16) may settle by rounding-level
+        # amounts, relative to the magnitude z⁺ is computed from
+        z_mag = np.abs(np.hstack([d.A_z, d.B_z])) @ np.abs(np.concatenate([z0, y]))
+        for _ in range(20):
+            sc, uc = c.step(y, K, math.inf)
+            sr, ur = ref.step(y, K, math.inf)
+            assert sc == sr == OK
+            assert abs(ur - u_static) <= b_static, (ur, u_static)
+            assert abs(uc - u_static) <= b_static, (uc, u_static, b_static)
+        drift = np.abs(c.state().astype(np.float64) - z0)
+        assert np.all(drift <= (1e-5 if f32 else TOL) * z_mag), (drift, z_mag)
+
+
+def test_loaders_check_the_kind() -> None:
+    with pytest.raises(BuildError, match="load_bic_step"):
+        load_step("bic")
+    with pytest.raises(BuildError, match="load_step"):
+        load_bic_step("seff_spring")
+
+
+@pytest.mark.parametrize("mutation", ["z_constant", "clamp", "init", "gain"])
+def test_mutants_are_caught(tmp_path: Path, mutation: str) -> None:
+    """The comparisons fail on a wrong C: a filter constant or a gain constant changed by
+    ~1e-10 (relative), the force limit applied at 2 u_max, a wrong rest state."""
+    src = REPO / "generated"
+    for f in src.glob("bic.*"):
+        (tmp_path / f.name).write_text(f.read_text())
+    for f in src.glob("bic_api.*"):
+        (tmp_path / f.name).write_text(f.read_text())
+    target, old, new = {
+        "z_constant": ("bic.c", "4.7811444722137647e-01", "4.7811444728137647e-01"),
+        "clamp": ("bic_api.c", "if (uu > u_max)", "if (uu > 2.0 * u_max)"),
+        "init": ("bic_api.c", "9.99999999999999778e-01 * x_m0", "9.99999999e-01 * x_m0"),
+        "gain": ("bic.c", "1.7929999999999999e+00", "1.7930000002e+00"),
+    }[mutation]
+    text = (tmp_path / target).read_text()
+    assert text.count(old) == 1
+    (tmp_path / target).write_text(text.replace(old, new))
+    mutant = load_bic_step(generated_dir=tmp_path)
+    with pytest.raises(AssertionError):
+        if mutation == "init":
+            check_init_is_rest(mutant)
+        elif mutation == "gain":
+            assert gain_errors(mutant) < TOL
+        else:
+            worst = one_step_errors(500, seed=2, c=mutant)
+            assert max(worst.values()) < TOL
