@@ -23,7 +23,7 @@ fi
 
 CC=arm-none-eabi-gcc
 ARCH=(-mcpu=cortex-m4 -mthumb -mfloat-abi=hard -mfpu=fpv4-sp-d16)
-CFLAGS=(-std=c99 -O2 -Wall -Wextra -Werror -pedantic -Wdouble-promotion -Wfloat-conversion
+CFLAGS=(-std=c99 -O2 -ffp-contract=fast -Wall -Wextra -Werror -pedantic -Wdouble-promotion -Wfloat-conversion
         -ffunction-sections -fdata-sections -fstack-usage)
 mkdir -p "$out"
 

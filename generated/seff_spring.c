@@ -32,7 +32,6 @@ extern "C" {
 /* Add prefix to internal symbols */
 #define casadi_f0 CASADI_PREFIX(f0)
 #define casadi_f1 CASADI_PREFIX(f1)
-#define casadi_f2 CASADI_PREFIX(f2)
 #define casadi_s0 CASADI_PREFIX(s0)
 #define casadi_s1 CASADI_PREFIX(s1)
 #define casadi_s2 CASADI_PREFIX(s2)
@@ -58,466 +57,276 @@ static const casadi_int casadi_s1[3] = {2, 1, 1};
 static const casadi_int casadi_s2[3] = {1, 1, 1};
 static const casadi_int casadi_s3[3] = {3, 1, 1};
 
-/* seff_spring_update:(x_pred[5],y[2],K[5])->(x_post[5],u) */
+/* seff_spring_tick:(x_pred[5],y[2],K[5],u_max)->(x_post[5],u_raw,u,x_pred_next[5]) */
 static int casadi_f0(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
   (void)arg; (void)res; (void)iw; (void)w; (void)mem;
-  casadi_real a00, a01, a02, a03, a04, a05, a06, a07, a08, a09, a10, a11;
-  casadi_real a12, a13, a14, a15, a16, a17, a18, a19, a20, a21, a22, a23;
-  casadi_real a24, a25, a26, a27, a28, a29, a30, a31, a32, a33, a34, a35;
-  casadi_real a36, a37, a38;
-  a00=arg[0][0];
-  a01=7.7371162936835196e+02;
-  a02=arg[1][0];
-  a03=(a01*a02);
-  a03=(a00+a03);
-  a04=-1.4108251241807079e-07;
-  a05=arg[1][1];
-  a06=(a04*a05);
-  a03=(a03+a06);
-  a06=-3.1703935374847370e-07;
-  a07=arg[0][4];
-  a08=(a06*a07);
-  a03=(a03+a08);
-  a08=-1.2231378267616117e-03;
-  a09=arg[0][3];
-  a10=(a08*a09);
-  a03=(a03+a10);
-  a10=-7.7371040623052522e+02;
-  a11=arg[0][1];
-  a12=(a10*a11);
-  a03=(a03+a12);
-  a12=-1.5639551320412207e-06;
-  a13=arg[0][2];
-  a14=(a12*a13);
-  a03=(a03+a14);
-  res[0][0]=a03;
-  a03=8.7285589977858447e-01;
-  a14=(a03*a02);
-  a15=1.2714447543450089e-01;
-  a16=(a15*a11);
-  a14=(a14+a16);
-  a16=-4.3278855101175236e-11;
-  a17=(a16*a05);
-  a14=(a14+a17);
-  a17=-3.7521308534906535e-07;
-  a18=(a17*a09);
-  a14=(a14+a18);
-  a18=-4.7976312857100547e-10;
-  a19=(a18*a13);
-  a14=(a14+a19);
-  a19=-9.7255854159944360e-11;
-  a20=(a19*a07);
-  a14=(a14+a20);
-  res[0][1]=a14;
-  a14=1.6803559022655922e+03;
-  a20=(a14*a02);
-  a21=4.9836601226413673e-04;
-  a22=(a21*a05);
-  a20=(a20+a22);
-  a22=1.0055245832325821e+00;
-  a23=(a22*a13);
-  a20=(a20+a23);
-  a23=4.3206653377866058e+00;
-  a24=(a23*a09);
-  a20=(a20+a24);
-  a24=1.1199236230654758e-03;
-  a25=(a24*a07);
-  a20=(a20+a25);
-  a25=-1.6846765676033788e+03;
-  a26=(a25*a11);
-  a20=(a20+a26);
-  res[0][2]=a20;
-  a20=3.4800995819372304e+01;
-  a26=(a20*a02);
-  a27=9.9990813386163879e-01;
-  a28=(a27*a09);
-  a26=(a26+a28);
-  a28=-1.0596275679294484e-08;
-  a29=(a28*a05);
-  a26=(a26+a29);
-  a29=-3.4800903953233941e+01;
-  a30=(a29*a11);
-  a26=(a26+a30);
-  a30=-2.3811855459088729e-08;
-  a31=(a30*a07);
-  a26=(a26+a31);
-  a31=-1.1746388297968471e-07;
-  a32=(a31*a13);
-  a26=(a26+a32);
-  res[0][3]=a26;
-  a26=3.2007534054941819e-02;
-  a32=(a26*a07);
-  a33=1.4277980895732428e+05;
-  a34=(a33*a11);
-  a32=(a32+a34);
-  a34=-4.3075664734555086e-01;
-  a35=(a34*a05);
-  a32=(a32+a35);
-  a35=-1.3904529402370824e+05;
-  a36=(a35*a02);
-  a32=(a32+a36);
-  a36=-3.7345149336160348e+03;
-  a37=(a36*a09);
-  a32=(a32+a37);
-  a37=-4.7751068345069720e+00;
-  a38=(a37*a13);
-  a32=(a32+a38);
-  res[0][4]=a32;
-  a32=arg[2][0];
-  a01=(a01*a02);
-  a00=(a00+a01);
-  a04=(a04*a05);
-  a00=(a00+a04);
-  a06=(a06*a07);
-  a00=(a00+a06);
-  a08=(a08*a09);
-  a00=(a00+a08);
-  a10=(a10*a11);
-  a00=(a00+a10);
-  a12=(a12*a13);
-  a00=(a00+a12);
-  a32=(a32*a00);
-  a00=arg[2][1];
-  a03=(a03*a02);
-  a15=(a15*a11);
-  a03=(a03+a15);
-  a16=(a16*a05);
-  a03=(a03+a16);
-  a17=(a17*a09);
-  a03=(a03+a17);
-  a18=(a18*a13);
-  a03=(a03+a18);
-  a19=(a19*a07);
-  a03=(a03+a19);
-  a00=(a00*a03);
-  a32=(a32+a00);
-  a00=arg[2][2];
-  a14=(a14*a02);
-  a21=(a21*a05);
-  a14=(a14+a21);
-  a22=(a22*a13);
-  a14=(a14+a22);
-  a23=(a23*a09);
-  a14=(a14+a23);
-  a24=(a24*a07);
-  a14=(a14+a24);
-  a25=(a25*a11);
-  a14=(a14+a25);
-  a00=(a00*a14);
-  a32=(a32+a00);
-  a00=arg[2][3];
-  a20=(a20*a02);
-  a27=(a27*a09);
-  a20=(a20+a27);
-  a28=(a28*a05);
-  a20=(a20+a28);
-  a29=(a29*a11);
-  a20=(a20+a29);
-  a30=(a30*a07);
-  a20=(a20+a30);
-  a31=(a31*a13);
-  a20=(a20+a31);
-  a00=(a00*a20);
-  a32=(a32+a00);
-  a00=arg[2][4];
-  a26=(a26*a07);
-  a33=(a33*a11);
-  a26=(a26+a33);
-  a34=(a34*a05);
-  a26=(a26+a34);
-  a35=(a35*a02);
-  a26=(a26+a35);
-  a36=(a36*a09);
-  a26=(a26+a36);
-  a37=(a37*a13);
-  a26=(a26+a37);
-  a00=(a00*a26);
-  a32=(a32+a00);
-  a32=(-a32);
-  res[1][0]=a32;
+  casadi_real a0, a1, a2, a3, a4, a5, a6, a7, a8;
+  a0=arg[0][0];
+  a1=7.7371162936835196e+02;
+  a2=arg[1][0];
+  a3=arg[0][1];
+  a2=(a2-a3);
+  a1=(a1*a2);
+  a0=(a0+a1);
+  a1=-1.4108251241807079e-07;
+  a4=arg[1][1];
+  a5=2.2471910112359552e+00;
+  a6=arg[0][4];
+  a5=(a5*a6);
+  a4=(a4+a5);
+  a5=8.6696629213483156e+03;
+  a7=arg[0][3];
+  a5=(a5*a7);
+  a4=(a4+a5);
+  a5=1.1085393258426967e+01;
+  a8=arg[0][2];
+  a5=(a5*a8);
+  a4=(a4+a5);
+  a5=-8.6696629213483156e+03;
+  a5=(a5*a3);
+  a4=(a4+a5);
+  a1=(a1*a4);
+  a0=(a0+a1);
+  res[0][0]=a0;
+  a1=8.7285589977858447e-01;
+  a1=(a1*a2);
+  a3=(a3+a1);
+  a1=-4.3278855101175236e-11;
+  a1=(a1*a4);
+  a3=(a3+a1);
+  res[0][1]=a3;
+  a1=1.6803559022655922e+03;
+  a1=(a1*a2);
+  a8=(a8+a1);
+  a1=4.9836601226413673e-04;
+  a1=(a1*a4);
+  a8=(a8+a1);
+  res[0][2]=a8;
+  a1=3.4800995819372304e+01;
+  a1=(a1*a2);
+  a7=(a7+a1);
+  a1=-1.0596275679294484e-08;
+  a1=(a1*a4);
+  a7=(a7+a1);
+  res[0][3]=a7;
+  a1=-4.3075664734555086e-01;
+  a1=(a1*a4);
+  a6=(a6+a1);
+  a1=-1.3904529402370824e+05;
+  a1=(a1*a2);
+  a6=(a6+a1);
+  res[0][4]=a6;
+  a1=arg[2][0];
+  a1=(a1*a0);
+  a2=arg[2][1];
+  a2=(a2*a3);
+  a1=(a1+a2);
+  a2=arg[2][2];
+  a2=(a2*a8);
+  a1=(a1+a2);
+  a2=arg[2][3];
+  a2=(a2*a7);
+  a1=(a1+a2);
+  a2=arg[2][4];
+  a2=(a2*a6);
+  a1=(a1+a2);
+  a1=(-a1);
+  res[1][0]=a1;
+  a2=arg[3][0];
+  a4=(a2<a1);
+  a5=(a4?a2:0);
+  a4=(!a4);
+  a4=(a4?a1:0);
+  a5=(a5+a4);
+  a2=(-a2);
+  a4=(a5<a2);
+  a2=(a4?a2:0);
+  a4=(!a4);
+  a4=(a4?a5:0);
+  a2=(a2+a4);
+  res[2][0]=a2;
+  a4=1.0705200089303982e-03;
+  a4=(a4*a8);
+  a5=2.1466279193827615e+00;
+  a5=(a5*a7);
+  a4=(a4+a5);
+  a5=5.5721251038010728e-04;
+  a5=(a5*a2);
+  a4=(a4+a5);
+  a5=9.9780663610745834e-01;
+  a5=(a5*a0);
+  a4=(a4+a5);
+  a5=-8.0299265518214609e-07;
+  a5=(a5*a6);
+  a4=(a4+a5);
+  a5=-2.1466279193827611e+00;
+  a5=(a5*a3);
+  a4=(a4+a5);
+  res[3][0]=a4;
+  a4=2.7870820896443817e-07;
+  a4=(a4*a2);
+  a5=9.9908203111153250e-04;
+  a5=(a5*a0);
+  a4=(a4+a5);
+  a5=1.0744811716984117e-03;
+  a5=(a5*a7);
+  a4=(a4+a5);
+  a5=3.5733173155606730e-07;
+  a5=(a5*a8);
+  a4=(a4+a5);
+  a5=9.9892551882830161e-01;
+  a5=(a5*a3);
+  a4=(a4+a5);
+  a5=-2.0090681347610406e-10;
+  a5=(a5*a6);
+  a4=(a4+a5);
+  res[3][1]=a4;
+  a4=4.3133536539600083e-03;
+  a4=(a4*a0);
+  a5=8.6062375057443585e+00;
+  a5=(a5*a3);
+  a4=(a4+a5);
+  a5=8.0299265518260380e-07;
+  a5=(a5*a2);
+  a4=(a4+a5);
+  a5=9.8467677790210828e-01;
+  a5=(a5*a8);
+  a4=(a4+a5);
+  a5=-8.6062375057443585e+00;
+  a5=(a5*a7);
+  a4=(a4+a5);
+  a5=-2.2315540309507651e-03;
+  a5=(a5*a6);
+  a4=(a4+a5);
+  res[3][2]=a4;
+  a4=9.9304154377309085e-04;
+  a4=(a4*a8);
+  a8=4.3149660632115748e-03;
+  a8=(a8*a3);
+  a4=(a4+a8);
+  a8=1.4397658307415910e-06;
+  a8=(a8*a0);
+  a4=(a4+a8);
+  a8=9.9568503393678887e-01;
+  a8=(a8*a7);
+  a4=(a4+a8);
+  a8=2.0090681338476352e-10;
+  a8=(a8*a2);
+  a4=(a4+a8);
+  a8=-1.1186472684546158e-06;
+  a8=(a8*a6);
+  a4=(a4+a8);
+  res[3][3]=a4;
+  res[3][4]=a6;
   return 0;
 }
 
-CASADI_SYMBOL_EXPORT int seff_spring_update(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem){
+CASADI_SYMBOL_EXPORT int seff_spring_tick(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem){
   return casadi_f0(arg, res, iw, w, mem);
 }
 
-CASADI_SYMBOL_EXPORT int seff_spring_update_alloc_mem(void) {
+CASADI_SYMBOL_EXPORT int seff_spring_tick_alloc_mem(void) {
   return 0;
 }
 
-CASADI_SYMBOL_EXPORT int seff_spring_update_init_mem(int mem) {
+CASADI_SYMBOL_EXPORT int seff_spring_tick_init_mem(int mem) {
   (void)mem;
   return 0;
 }
 
-CASADI_SYMBOL_EXPORT void seff_spring_update_free_mem(int mem) {
+CASADI_SYMBOL_EXPORT void seff_spring_tick_free_mem(int mem) {
   (void)mem;
 }
 
-CASADI_SYMBOL_EXPORT int seff_spring_update_checkout(void) {
+CASADI_SYMBOL_EXPORT int seff_spring_tick_checkout(void) {
   return 0;
 }
 
-CASADI_SYMBOL_EXPORT void seff_spring_update_release(int mem) {
+CASADI_SYMBOL_EXPORT void seff_spring_tick_release(int mem) {
   (void)mem;
 }
 
-CASADI_SYMBOL_EXPORT void seff_spring_update_incref(void) {
+CASADI_SYMBOL_EXPORT void seff_spring_tick_incref(void) {
 }
 
-CASADI_SYMBOL_EXPORT void seff_spring_update_decref(void) {
+CASADI_SYMBOL_EXPORT void seff_spring_tick_decref(void) {
 }
 
-CASADI_SYMBOL_EXPORT casadi_int seff_spring_update_n_in(void) { return 3;}
+CASADI_SYMBOL_EXPORT casadi_int seff_spring_tick_n_in(void) { return 4;}
 
-CASADI_SYMBOL_EXPORT casadi_int seff_spring_update_n_out(void) { return 2;}
+CASADI_SYMBOL_EXPORT casadi_int seff_spring_tick_n_out(void) { return 4;}
 
-CASADI_SYMBOL_EXPORT casadi_real seff_spring_update_default_in(casadi_int i) {
+CASADI_SYMBOL_EXPORT casadi_real seff_spring_tick_default_in(casadi_int i) {
   (void)i;
   switch (i) {
     default: return 0;
   }
 }
 
-CASADI_SYMBOL_EXPORT const char* seff_spring_update_name_in(casadi_int i) {
+CASADI_SYMBOL_EXPORT const char* seff_spring_tick_name_in(casadi_int i) {
   (void)i;
   switch (i) {
     case 0: return "x_pred";
     case 1: return "y";
     case 2: return "K";
+    case 3: return "u_max";
     default: return 0;
   }
 }
 
-CASADI_SYMBOL_EXPORT const char* seff_spring_update_name_out(casadi_int i) {
+CASADI_SYMBOL_EXPORT const char* seff_spring_tick_name_out(casadi_int i) {
   (void)i;
   switch (i) {
     case 0: return "x_post";
-    case 1: return "u";
+    case 1: return "u_raw";
+    case 2: return "u";
+    case 3: return "x_pred_next";
     default: return 0;
   }
 }
 
-CASADI_SYMBOL_EXPORT const casadi_int* seff_spring_update_sparsity_in(casadi_int i) {
+CASADI_SYMBOL_EXPORT const casadi_int* seff_spring_tick_sparsity_in(casadi_int i) {
   (void)i;
   switch (i) {
     case 0: return casadi_s0;
     case 1: return casadi_s1;
     case 2: return casadi_s0;
+    case 3: return casadi_s2;
     default: return 0;
   }
 }
 
-CASADI_SYMBOL_EXPORT const casadi_int* seff_spring_update_sparsity_out(casadi_int i) {
+CASADI_SYMBOL_EXPORT const casadi_int* seff_spring_tick_sparsity_out(casadi_int i) {
   (void)i;
   switch (i) {
     case 0: return casadi_s0;
     case 1: return casadi_s2;
+    case 2: return casadi_s2;
+    case 3: return casadi_s0;
     default: return 0;
   }
 }
 
-CASADI_SYMBOL_EXPORT int seff_spring_update_work(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w) {
+CASADI_SYMBOL_EXPORT int seff_spring_tick_work(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w) {
   (void)sz_arg; (void)sz_res; (void)sz_iw; (void)sz_w;
-  if (sz_arg) *sz_arg = 3;
-  if (sz_res) *sz_res = 2;
+  if (sz_arg) *sz_arg = 4;
+  if (sz_res) *sz_res = 4;
   if (sz_iw) *sz_iw = 0;
   if (sz_w) *sz_w = 0;
   return 0;
 }
 
-CASADI_SYMBOL_EXPORT int seff_spring_update_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w) {
+CASADI_SYMBOL_EXPORT int seff_spring_tick_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w) {
   (void)sz_arg; (void)sz_res; (void)sz_iw; (void)sz_w;
-  if (sz_arg) *sz_arg = 3*sizeof(const casadi_real*);
-  if (sz_res) *sz_res = 2*sizeof(casadi_real*);
-  if (sz_iw) *sz_iw = 0*sizeof(casadi_int);
-  if (sz_w) *sz_w = 0*sizeof(casadi_real);
-  return 0;
-}
-
-/* seff_spring_predict:(x_post[5],u_applied)->(x_pred[5]) */
-static int casadi_f1(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
-  (void)arg; (void)res; (void)iw; (void)w; (void)mem;
-  casadi_real a0, a1, a2, a3, a4, a5, a6, a7;
-  a0=1.0705200089303982e-03;
-  a1=arg[0][2];
-  a0=(a0*a1);
-  a2=2.1466279193827615e+00;
-  a3=arg[0][3];
-  a2=(a2*a3);
-  a0=(a0+a2);
-  a2=5.5721251038010728e-04;
-  a4=arg[1][0];
-  a2=(a2*a4);
-  a0=(a0+a2);
-  a2=9.9780663610745834e-01;
-  a5=arg[0][0];
-  a2=(a2*a5);
-  a0=(a0+a2);
-  a2=-8.0299265518214609e-07;
-  a6=arg[0][4];
-  a2=(a2*a6);
-  a0=(a0+a2);
-  a2=-2.1466279193827611e+00;
-  a7=arg[0][1];
-  a2=(a2*a7);
-  a0=(a0+a2);
-  res[0][0]=a0;
-  a0=2.7870820896443817e-07;
-  a0=(a0*a4);
-  a2=9.9908203111153250e-04;
-  a2=(a2*a5);
-  a0=(a0+a2);
-  a2=1.0744811716984117e-03;
-  a2=(a2*a3);
-  a0=(a0+a2);
-  a2=3.5733173155606730e-07;
-  a2=(a2*a1);
-  a0=(a0+a2);
-  a2=9.9892551882830161e-01;
-  a2=(a2*a7);
-  a0=(a0+a2);
-  a2=-2.0090681347610406e-10;
-  a2=(a2*a6);
-  a0=(a0+a2);
-  res[0][1]=a0;
-  a0=4.3133536539600083e-03;
-  a0=(a0*a5);
-  a2=8.6062375057443585e+00;
-  a2=(a2*a7);
-  a0=(a0+a2);
-  a2=8.0299265518260380e-07;
-  a2=(a2*a4);
-  a0=(a0+a2);
-  a2=9.8467677790210828e-01;
-  a2=(a2*a1);
-  a0=(a0+a2);
-  a2=-8.6062375057443585e+00;
-  a2=(a2*a3);
-  a0=(a0+a2);
-  a2=-2.2315540309507651e-03;
-  a2=(a2*a6);
-  a0=(a0+a2);
-  res[0][2]=a0;
-  a0=9.9304154377309085e-04;
-  a0=(a0*a1);
-  a1=4.3149660632115748e-03;
-  a1=(a1*a7);
-  a0=(a0+a1);
-  a1=1.4397658307415910e-06;
-  a1=(a1*a5);
-  a0=(a0+a1);
-  a1=9.9568503393678887e-01;
-  a1=(a1*a3);
-  a0=(a0+a1);
-  a1=2.0090681338476352e-10;
-  a1=(a1*a4);
-  a0=(a0+a1);
-  a1=-1.1186472684546158e-06;
-  a1=(a1*a6);
-  a0=(a0+a1);
-  res[0][3]=a0;
-  res[0][4]=a6;
-  return 0;
-}
-
-CASADI_SYMBOL_EXPORT int seff_spring_predict(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem){
-  return casadi_f1(arg, res, iw, w, mem);
-}
-
-CASADI_SYMBOL_EXPORT int seff_spring_predict_alloc_mem(void) {
-  return 0;
-}
-
-CASADI_SYMBOL_EXPORT int seff_spring_predict_init_mem(int mem) {
-  (void)mem;
-  return 0;
-}
-
-CASADI_SYMBOL_EXPORT void seff_spring_predict_free_mem(int mem) {
-  (void)mem;
-}
-
-CASADI_SYMBOL_EXPORT int seff_spring_predict_checkout(void) {
-  return 0;
-}
-
-CASADI_SYMBOL_EXPORT void seff_spring_predict_release(int mem) {
-  (void)mem;
-}
-
-CASADI_SYMBOL_EXPORT void seff_spring_predict_incref(void) {
-}
-
-CASADI_SYMBOL_EXPORT void seff_spring_predict_decref(void) {
-}
-
-CASADI_SYMBOL_EXPORT casadi_int seff_spring_predict_n_in(void) { return 2;}
-
-CASADI_SYMBOL_EXPORT casadi_int seff_spring_predict_n_out(void) { return 1;}
-
-CASADI_SYMBOL_EXPORT casadi_real seff_spring_predict_default_in(casadi_int i) {
-  (void)i;
-  switch (i) {
-    default: return 0;
-  }
-}
-
-CASADI_SYMBOL_EXPORT const char* seff_spring_predict_name_in(casadi_int i) {
-  (void)i;
-  switch (i) {
-    case 0: return "x_post";
-    case 1: return "u_applied";
-    default: return 0;
-  }
-}
-
-CASADI_SYMBOL_EXPORT const char* seff_spring_predict_name_out(casadi_int i) {
-  (void)i;
-  switch (i) {
-    case 0: return "x_pred";
-    default: return 0;
-  }
-}
-
-CASADI_SYMBOL_EXPORT const casadi_int* seff_spring_predict_sparsity_in(casadi_int i) {
-  (void)i;
-  switch (i) {
-    case 0: return casadi_s0;
-    case 1: return casadi_s2;
-    default: return 0;
-  }
-}
-
-CASADI_SYMBOL_EXPORT const casadi_int* seff_spring_predict_sparsity_out(casadi_int i) {
-  (void)i;
-  switch (i) {
-    case 0: return casadi_s0;
-    default: return 0;
-  }
-}
-
-CASADI_SYMBOL_EXPORT int seff_spring_predict_work(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w) {
-  (void)sz_arg; (void)sz_res; (void)sz_iw; (void)sz_w;
-  if (sz_arg) *sz_arg = 2;
-  if (sz_res) *sz_res = 1;
-  if (sz_iw) *sz_iw = 0;
-  if (sz_w) *sz_w = 0;
-  return 0;
-}
-
-CASADI_SYMBOL_EXPORT int seff_spring_predict_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w) {
-  (void)sz_arg; (void)sz_res; (void)sz_iw; (void)sz_w;
-  if (sz_arg) *sz_arg = 2*sizeof(const casadi_real*);
-  if (sz_res) *sz_res = 1*sizeof(casadi_real*);
+  if (sz_arg) *sz_arg = 4*sizeof(const casadi_real*);
+  if (sz_res) *sz_res = 4*sizeof(casadi_real*);
   if (sz_iw) *sz_iw = 0*sizeof(casadi_int);
   if (sz_w) *sz_w = 0*sizeof(casadi_real);
   return 0;
 }
 
 /* seff_spring_gains_eval:(tuning[3])->(K[5]) */
-static int casadi_f2(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
+static int casadi_f1(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
   (void)arg; (void)res; (void)iw; (void)w; (void)mem;
   casadi_real a0, a1, a2, a3, a4, a5, a6;
   a0=arg[0][2];
@@ -558,7 +367,7 @@ static int casadi_f2(const casadi_real** arg, casadi_real** res, casadi_int* iw,
 }
 
 CASADI_SYMBOL_EXPORT int seff_spring_gains_eval(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem){
-  return casadi_f2(arg, res, iw, w, mem);
+  return casadi_f1(arg, res, iw, w, mem);
 }
 
 CASADI_SYMBOL_EXPORT int seff_spring_gains_eval_alloc_mem(void) {

@@ -37,48 +37,40 @@ int seff_spring_f32_step(seff_spring_f32_state *s, const float y[2], const float
                    float *u, float x_post[5]) {
     float xh[5];
     float xp[5];
-    float uu = 0.0f;
-    const float *arg_u[3];
-    float *res_u[2];
-    const float *arg_p[2];
-    float *res_p[1];
+    float u_raw = 0.0f;
+    float sum;
+    const float *arg[4];
+    float *res[4];
     int i;
 
-    *u = 0.0f;
     /* K is not checked here: a non-finite K makes u non-finite, caught below. */
-    if (!seff_spring_f32_all_finite(y, 2) || !(u_max > 0.0f)) {
+    if (!(isfinite(y[0]) && isfinite(y[1]) && u_max > 0.0f)) {
+        *u = 0.0f;
         return SEFF_SPRING_F32_BAD_INPUT;
     }
-    arg_u[0] = s->x_pred;
-    arg_u[1] = y;
-    arg_u[2] = K;
-    res_u[0] = xh;
-    res_u[1] = &uu;
-    seff_spring_f32_update(arg_u, res_u, NULL, NULL, 0);
-    if (!isfinite(uu)) { /* u = -K x_post: a non-finite x_post or K shows here */
-        return SEFF_SPRING_F32_BAD_RESULT;
+    arg[0] = s->x_pred;
+    arg[1] = y;
+    arg[2] = K;
+    arg[3] = &u_max;
+    res[0] = x_post != NULL ? x_post : xh; /* the estimate goes straight to the caller */
+    res[1] = &u_raw;
+    res[2] = u;
+    res[3] = xp;
+    seff_spring_f32_tick(arg, res, NULL, NULL, 0);
+    /* One test for all: a NaN or an infinity anywhere makes the sum non-finite (so does a
+     * total beyond the float range, which is treated as an overflow). u before the limit
+     * is tested: the limit would turn a NaN or an infinity into +-u_max. */
+    sum = u_raw;
+    for (i = 0; i < 5; ++i) {
+        sum += xp[i];
     }
-    if (uu > u_max) {
-        uu = u_max;
-    } else if (uu < -u_max) {
-        uu = -u_max;
-    }
-    arg_p[0] = xh;
-    arg_p[1] = &uu;
-    res_p[0] = xp;
-    seff_spring_f32_predict(arg_p, res_p, NULL, NULL, 0);
-    if (!seff_spring_f32_all_finite(xp, 5)) {
+    if (!isfinite(sum)) {
+        *u = 0.0f;
         return SEFF_SPRING_F32_BAD_RESULT;
     }
     for (i = 0; i < 5; ++i) {
         s->x_pred[i] = xp[i];
     }
-    if (x_post != NULL) {
-        for (i = 0; i < 5; ++i) {
-            x_post[i] = xh[i];
-        }
-    }
-    *u = uu;
     return SEFF_SPRING_F32_OK;
 }
 

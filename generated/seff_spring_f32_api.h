@@ -23,7 +23,7 @@
  *   SEFF_SPRING_F32_BAD_INPUT  (1) a non-finite y, x0 or tuning, or u_max not > 0 (NaN):
  *                        the state is kept, *u = 0 (no force), x_post is not written;
  *   SEFF_SPRING_F32_BAD_RESULT (2) a non-finite result (also what a non-finite K gives): the
- *                        state is kept, *u = 0, x_post is not written.
+ *                        state is kept, *u = 0; x_post holds the (unusable) estimate.
  *
  * No dynamic memory, no globals: the whole filter state is the struct below, so the
  * functions are re-entrant (one struct per actuator).

@@ -32,7 +32,6 @@ extern "C" {
 /* Add prefix to internal symbols */
 #define casadi_f0 CASADI_PREFIX(f0)
 #define casadi_f1 CASADI_PREFIX(f1)
-#define casadi_f2 CASADI_PREFIX(f2)
 #define casadi_s0 CASADI_PREFIX(s0)
 #define casadi_s1 CASADI_PREFIX(s1)
 #define casadi_s2 CASADI_PREFIX(s2)
@@ -61,518 +60,303 @@ static const casadi_int casadi_s1[3] = {2, 1, 1};
 static const casadi_int casadi_s2[3] = {1, 1, 1};
 static const casadi_int casadi_s3[3] = {4, 1, 1};
 
-/* seff_voigt_f32_update:(x_pred[6],y[2],K[6])->(x_post[6],u) */
+/* seff_voigt_f32_tick:(x_pred[6],y[2],K[6],u_max)->(x_post[6],u_raw,u,x_pred_next[6]) */
 static int casadi_f0(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
   (void)arg; (void)res; (void)iw; (void)w; (void)mem;
-  casadi_real a00, a01, a02, a03, a04, a05, a06, a07, a08, a09, a10, a11;
-  casadi_real a12, a13, a14, a15, a16, a17, a18, a19, a20, a21, a22, a23;
-  casadi_real a24, a25, a26, a27, a28, a29, a30, a31, a32, a33, a34, a35;
-  casadi_real a36, a37, a38, a39, a40, a41, a42, a43, a44, a45;
-  a00=arg[0][0];
-  a01=7.6164921551799490e-07f;
-  a02=arg[1][1];
-  a03=(a01*a02);
-  a03=(a00+a03);
-  a04=7.6132356561722156e+02f;
-  a05=arg[1][0];
-  a06=(a04*a05);
-  a03=(a03+a06);
-  a06=8.4431810789893684e-06f;
-  a07=arg[0][2];
-  a08=(a06*a07);
-  a03=(a03+a08);
-  a08=6.6032419628503924e-03f;
-  a09=arg[0][3];
-  a10=(a08*a09);
-  a03=(a03+a10);
-  a10=1.7115712708269549e-06f;
-  a11=arg[0][4];
-  a12=(a10*a11);
-  a03=(a03+a12);
-  a12=-7.6133016885918437e+02f;
-  a13=arg[0][1];
-  a14=(a12*a13);
-  a03=(a03+a14);
-  res[0][0]=a03;
-  a03=3.8098855453867198e-10f;
-  a14=(a03*a02);
-  a15=8.6961577418565106e-01f;
-  a16=(a15*a05);
-  a14=(a14+a16);
-  a16=1.3038092277200419e-01f;
-  a17=(a16*a13);
-  a14=(a14+a17);
-  a17=8.5615405514308318e-10f;
-  a18=(a17*a11);
-  a14=(a14+a18);
-  a18=4.2234079540208292e-09f;
-  a19=(a18*a07);
-  a14=(a14+a19);
-  a19=3.3030423447420151e-06f;
-  a20=(a19*a09);
-  a14=(a14+a20);
-  res[0][1]=a14;
-  a14=7.4808636132029987e-04f;
-  a20=(a14*a02);
-  a21=9.6677218767325189e+02f;
-  a22=(a21*a05);
-  a20=(a20+a22);
-  a22=1.0082928315065012e+00f;
-  a23=(a22*a07);
-  a20=(a20+a23);
-  a23=6.4856565887049822e+00f;
-  a24=(a23*a09);
-  a20=(a20+a24);
-  a24=1.6810929467871909e-03f;
-  a25=(a24*a11);
-  a20=(a20+a25);
-  a25=-9.7325784426195685e+02f;
-  a26=(a25*a13);
-  a20=(a20+a26);
-  res[0][2]=a20;
-  a20=2.8094998982851876e-07f;
-  a26=(a20*a02);
-  a27=2.6208619177665408e+01f;
-  a28=(a27*a05);
-  a26=(a26+a28);
-  a28=1.0024357417095695e+00f;
-  a29=(a28*a09);
-  a26=(a26+a29);
-  a29=6.3134829174948042e-07f;
-  a30=(a29*a11);
-  a26=(a26+a30);
-  a30=3.1144411232001869e-06f;
-  a31=(a30*a07);
-  a26=(a26+a31);
-  a31=-2.6211054919374977e+01f;
-  a32=(a31*a13);
-  a26=(a26+a32);
-  res[0][3]=a26;
-  a26=5.5874021528491002e-01f;
-  a32=(a26*a11);
-  a33=1.0545002991058989e+05f;
-  a34=(a33*a13);
-  a32=(a32+a34);
-  a34=-1.9636060419821502e-01f;
-  a35=(a34*a02);
-  a32=(a32+a35);
-  a35=-1.0374764966115907e+05f;
-  a36=(a35*a05);
-  a32=(a32+a36);
-  a36=-2.1767345179995385e+00f;
-  a37=(a36*a07);
-  a32=(a32+a37);
-  a37=-1.7023802494308172e+03f;
-  a38=(a37*a09);
-  a32=(a32+a38);
-  res[0][4]=a32;
-  a32=arg[0][5];
-  a38=2.8661221360753300e+06f;
-  a39=(a38*a13);
-  a39=(a32+a39);
-  a40=-2.3621070937614152e+06f;
-  a41=(a40*a05);
-  a39=(a39+a41);
-  a41=-5.8135483107748051e+01f;
-  a42=(a41*a02);
-  a39=(a39+a42);
-  a42=-1.3064153507359114e+02f;
-  a43=(a42*a11);
-  a39=(a39+a43);
-  a43=-6.4445469251802501e+02f;
-  a44=(a43*a07);
-  a39=(a39+a44);
-  a44=-5.0401504231391463e+05f;
-  a45=(a44*a09);
-  a39=(a39+a45);
-  res[0][5]=a39;
-  a39=arg[2][0];
-  a01=(a01*a02);
-  a00=(a00+a01);
-  a04=(a04*a05);
-  a00=(a00+a04);
-  a06=(a06*a07);
-  a00=(a00+a06);
-  a08=(a08*a09);
-  a00=(a00+a08);
-  a10=(a10*a11);
-  a00=(a00+a10);
-  a12=(a12*a13);
-  a00=(a00+a12);
-  a39=(a39*a00);
-  a00=arg[2][1];
-  a03=(a03*a02);
-  a15=(a15*a05);
-  a03=(a03+a15);
-  a16=(a16*a13);
-  a03=(a03+a16);
-  a17=(a17*a11);
-  a03=(a03+a17);
-  a18=(a18*a07);
-  a03=(a03+a18);
-  a19=(a19*a09);
-  a03=(a03+a19);
-  a00=(a00*a03);
-  a39=(a39+a00);
-  a00=arg[2][2];
-  a14=(a14*a02);
-  a21=(a21*a05);
-  a14=(a14+a21);
-  a22=(a22*a07);
-  a14=(a14+a22);
-  a23=(a23*a09);
-  a14=(a14+a23);
-  a24=(a24*a11);
-  a14=(a14+a24);
-  a25=(a25*a13);
-  a14=(a14+a25);
-  a00=(a00*a14);
-  a39=(a39+a00);
-  a00=arg[2][3];
-  a20=(a20*a02);
-  a27=(a27*a05);
-  a20=(a20+a27);
-  a28=(a28*a09);
-  a20=(a20+a28);
-  a29=(a29*a11);
-  a20=(a20+a29);
-  a30=(a30*a07);
-  a20=(a20+a30);
-  a31=(a31*a13);
-  a20=(a20+a31);
-  a00=(a00*a20);
-  a39=(a39+a00);
-  a00=arg[2][4];
-  a26=(a26*a11);
-  a33=(a33*a13);
-  a26=(a26+a33);
-  a34=(a34*a02);
-  a26=(a26+a34);
-  a35=(a35*a05);
-  a26=(a26+a35);
-  a36=(a36*a07);
-  a26=(a26+a36);
-  a37=(a37*a09);
-  a26=(a26+a37);
-  a00=(a00*a26);
-  a39=(a39+a00);
-  a00=arg[2][5];
-  a38=(a38*a13);
-  a32=(a32+a38);
-  a40=(a40*a05);
-  a32=(a32+a40);
-  a41=(a41*a02);
-  a32=(a32+a41);
-  a42=(a42*a11);
-  a32=(a32+a42);
-  a43=(a43*a07);
-  a32=(a32+a43);
-  a44=(a44*a09);
-  a32=(a32+a44);
-  a00=(a00*a32);
-  a39=(a39+a00);
-  a39=(-a39);
-  res[1][0]=a39;
+  casadi_real a0, a1, a2, a3, a4, a5, a6, a7, a8, a9;
+  a0=arg[0][0];
+  a1=7.6164921551799490e-07f;
+  a2=arg[1][1];
+  a3=2.2471910112359552e+00f;
+  a4=arg[0][4];
+  a3=(a3*a4);
+  a2=(a2+a3);
+  a3=8.6696629213483156e+03f;
+  a5=arg[0][3];
+  a3=(a3*a5);
+  a2=(a2+a3);
+  a3=1.1085393258426967e+01f;
+  a6=arg[0][2];
+  a3=(a3*a6);
+  a2=(a2+a3);
+  a3=-8.6696629213483156e+03f;
+  a7=arg[0][1];
+  a3=(a3*a7);
+  a2=(a2+a3);
+  a1=(a1*a2);
+  a0=(a0+a1);
+  a1=7.6132356561722156e+02f;
+  a3=arg[1][0];
+  a3=(a3-a7);
+  a1=(a1*a3);
+  a0=(a0+a1);
+  res[0][0]=a0;
+  a1=3.8098855453867198e-10f;
+  a1=(a1*a2);
+  a7=(a7+a1);
+  a1=8.6961577418565106e-01f;
+  a1=(a1*a3);
+  a7=(a7+a1);
+  res[0][1]=a7;
+  a1=7.4808636132029987e-04f;
+  a1=(a1*a2);
+  a6=(a6+a1);
+  a1=9.6677218767325189e+02f;
+  a1=(a1*a3);
+  a6=(a6+a1);
+  res[0][2]=a6;
+  a1=2.8094998982851876e-07f;
+  a1=(a1*a2);
+  a5=(a5+a1);
+  a1=2.6208619177665408e+01f;
+  a1=(a1*a3);
+  a5=(a5+a1);
+  res[0][3]=a5;
+  a1=-1.9636060419821502e-01f;
+  a1=(a1*a2);
+  a4=(a4+a1);
+  a1=-1.0374764966115907e+05f;
+  a1=(a1*a3);
+  a4=(a4+a1);
+  res[0][4]=a4;
+  a1=arg[0][5];
+  a8=-2.3621070937614152e+06f;
+  a8=(a8*a3);
+  a1=(a1+a8);
+  a8=-5.8135483107748051e+01f;
+  a8=(a8*a2);
+  a1=(a1+a8);
+  res[0][5]=a1;
+  a8=arg[2][0];
+  a8=(a8*a0);
+  a2=arg[2][1];
+  a2=(a2*a7);
+  a8=(a8+a2);
+  a2=arg[2][2];
+  a2=(a2*a6);
+  a8=(a8+a2);
+  a2=arg[2][3];
+  a2=(a2*a5);
+  a8=(a8+a2);
+  a2=arg[2][4];
+  a2=(a2*a4);
+  a8=(a8+a2);
+  a2=arg[2][5];
+  a2=(a2*a1);
+  a8=(a8+a2);
+  a8=(-a8);
+  res[1][0]=a8;
+  a2=arg[3][0];
+  a3=(a2<a8);
+  a9=(a3?a2:0);
+  a3=(!a3);
+  a3=(a3?a8:0);
+  a9=(a9+a3);
+  a2=(-a2);
+  a3=(a9<a2);
+  a2=(a3?a2:0);
+  a3=(!a3);
+  a3=(a3?a9:0);
+  a2=(a2+a3);
+  res[2][0]=a2;
+  a3=1.0705200089303974e-03f;
+  a3=(a3*a6);
+  a9=2.1466279193827611e+00f;
+  a9=(a9*a5);
+  a3=(a3+a9);
+  a9=5.5721251038010728e-04f;
+  a9=(a9*a2);
+  a3=(a3+a9);
+  a9=9.9780663610745834e-01f;
+  a9=(a9*a0);
+  a3=(a3+a9);
+  a9=-2.0090681347614850e-10f;
+  a9=(a9*a1);
+  a3=(a3+a9);
+  a9=-2.1466279193827607e+00f;
+  a9=(a9*a7);
+  a3=(a3+a9);
+  a9=-8.0299265518225398e-07f;
+  a9=(a9*a4);
+  a3=(a3+a9);
+  res[3][0]=a3;
+  a3=2.7870820896443817e-07f;
+  a3=(a3*a2);
+  a9=1.0744811716984115e-03f;
+  a9=(a9*a5);
+  a3=(a3+a9);
+  a9=3.5733173155606704e-07f;
+  a9=(a9*a6);
+  a3=(a3+a9);
+  a9=9.9908203111153250e-04f;
+  a9=(a9*a0);
+  a3=(a3+a9);
+  a9=9.9892551882830161e-01f;
+  a9=(a9*a7);
+  a3=(a3+a9);
+  a9=-4.0201838694036851e-14f;
+  a9=(a9*a1);
+  a3=(a3+a9);
+  a9=-2.0090681347613405e-10f;
+  a9=(a9*a4);
+  a3=(a3+a9);
+  res[3][1]=a3;
+  a3=8.0299265518260370e-07f;
+  a3=(a3*a2);
+  a9=8.6062375057443568e+00f;
+  a9=(a9*a7);
+  a3=(a3+a9);
+  a9=4.3133536539600075e-03f;
+  a9=(a9*a0);
+  a3=(a3+a9);
+  a9=9.8467677790210828e-01f;
+  a9=(a9*a6);
+  a3=(a3+a9);
+  a9=-2.2315540309507647e-03f;
+  a9=(a9*a4);
+  a3=(a3+a9);
+  a9=-8.6062375057443568e+00f;
+  a9=(a9*a5);
+  a3=(a3+a9);
+  a9=-1.1186472684546410e-06f;
+  a9=(a9*a1);
+  a3=(a3+a9);
+  res[3][2]=a3;
+  a3=4.3149660632119877e-03f;
+  a3=(a3*a7);
+  a7=9.9568503393678842e-01f;
+  a7=(a7*a5);
+  a3=(a3+a7);
+  a7=9.9304154377308999e-04f;
+  a7=(a7*a6);
+  a3=(a3+a7);
+  a7=1.4397658307420247e-06f;
+  a7=(a7*a0);
+  a3=(a3+a7);
+  a7=2.0090681338476352e-10f;
+  a7=(a7*a2);
+  a3=(a3+a7);
+  a7=-1.1186472684547160e-06f;
+  a7=(a7*a4);
+  a3=(a3+a7);
+  a7=-3.7333446094269334e-10f;
+  a7=(a7*a1);
+  a3=(a3+a7);
+  res[3][3]=a3;
+  a3=1.0000000000000002e-03f;
+  a3=(a3*a1);
+  a4=(a4+a3);
+  res[3][4]=a4;
+  res[3][5]=a1;
   return 0;
 }
 
-CASADI_SYMBOL_EXPORT int seff_voigt_f32_update(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem){
+CASADI_SYMBOL_EXPORT int seff_voigt_f32_tick(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem){
   return casadi_f0(arg, res, iw, w, mem);
 }
 
-CASADI_SYMBOL_EXPORT int seff_voigt_f32_update_alloc_mem(void) {
+CASADI_SYMBOL_EXPORT int seff_voigt_f32_tick_alloc_mem(void) {
   return 0;
 }
 
-CASADI_SYMBOL_EXPORT int seff_voigt_f32_update_init_mem(int mem) {
+CASADI_SYMBOL_EXPORT int seff_voigt_f32_tick_init_mem(int mem) {
   (void)mem;
   return 0;
 }
 
-CASADI_SYMBOL_EXPORT void seff_voigt_f32_update_free_mem(int mem) {
+CASADI_SYMBOL_EXPORT void seff_voigt_f32_tick_free_mem(int mem) {
   (void)mem;
 }
 
-CASADI_SYMBOL_EXPORT int seff_voigt_f32_update_checkout(void) {
+CASADI_SYMBOL_EXPORT int seff_voigt_f32_tick_checkout(void) {
   return 0;
 }
 
-CASADI_SYMBOL_EXPORT void seff_voigt_f32_update_release(int mem) {
+CASADI_SYMBOL_EXPORT void seff_voigt_f32_tick_release(int mem) {
   (void)mem;
 }
 
-CASADI_SYMBOL_EXPORT void seff_voigt_f32_update_incref(void) {
+CASADI_SYMBOL_EXPORT void seff_voigt_f32_tick_incref(void) {
 }
 
-CASADI_SYMBOL_EXPORT void seff_voigt_f32_update_decref(void) {
+CASADI_SYMBOL_EXPORT void seff_voigt_f32_tick_decref(void) {
 }
 
-CASADI_SYMBOL_EXPORT casadi_int seff_voigt_f32_update_n_in(void) { return 3;}
+CASADI_SYMBOL_EXPORT casadi_int seff_voigt_f32_tick_n_in(void) { return 4;}
 
-CASADI_SYMBOL_EXPORT casadi_int seff_voigt_f32_update_n_out(void) { return 2;}
+CASADI_SYMBOL_EXPORT casadi_int seff_voigt_f32_tick_n_out(void) { return 4;}
 
-CASADI_SYMBOL_EXPORT casadi_real seff_voigt_f32_update_default_in(casadi_int i) {
+CASADI_SYMBOL_EXPORT casadi_real seff_voigt_f32_tick_default_in(casadi_int i) {
   (void)i;
   switch (i) {
     default: return 0;
   }
 }
 
-CASADI_SYMBOL_EXPORT const char* seff_voigt_f32_update_name_in(casadi_int i) {
+CASADI_SYMBOL_EXPORT const char* seff_voigt_f32_tick_name_in(casadi_int i) {
   (void)i;
   switch (i) {
     case 0: return "x_pred";
     case 1: return "y";
     case 2: return "K";
+    case 3: return "u_max";
     default: return 0;
   }
 }
 
-CASADI_SYMBOL_EXPORT const char* seff_voigt_f32_update_name_out(casadi_int i) {
+CASADI_SYMBOL_EXPORT const char* seff_voigt_f32_tick_name_out(casadi_int i) {
   (void)i;
   switch (i) {
     case 0: return "x_post";
-    case 1: return "u";
+    case 1: return "u_raw";
+    case 2: return "u";
+    case 3: return "x_pred_next";
     default: return 0;
   }
 }
 
-CASADI_SYMBOL_EXPORT const casadi_int* seff_voigt_f32_update_sparsity_in(casadi_int i) {
+CASADI_SYMBOL_EXPORT const casadi_int* seff_voigt_f32_tick_sparsity_in(casadi_int i) {
   (void)i;
   switch (i) {
     case 0: return casadi_s0;
     case 1: return casadi_s1;
     case 2: return casadi_s0;
+    case 3: return casadi_s2;
     default: return 0;
   }
 }
 
-CASADI_SYMBOL_EXPORT const casadi_int* seff_voigt_f32_update_sparsity_out(casadi_int i) {
+CASADI_SYMBOL_EXPORT const casadi_int* seff_voigt_f32_tick_sparsity_out(casadi_int i) {
   (void)i;
   switch (i) {
     case 0: return casadi_s0;
     case 1: return casadi_s2;
+    case 2: return casadi_s2;
+    case 3: return casadi_s0;
     default: return 0;
   }
 }
 
-CASADI_SYMBOL_EXPORT int seff_voigt_f32_update_work(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w) {
+CASADI_SYMBOL_EXPORT int seff_voigt_f32_tick_work(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w) {
   (void)sz_arg; (void)sz_res; (void)sz_iw; (void)sz_w;
-  if (sz_arg) *sz_arg = 3;
-  if (sz_res) *sz_res = 2;
+  if (sz_arg) *sz_arg = 4;
+  if (sz_res) *sz_res = 4;
   if (sz_iw) *sz_iw = 0;
   if (sz_w) *sz_w = 0;
   return 0;
 }
 
-CASADI_SYMBOL_EXPORT int seff_voigt_f32_update_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w) {
+CASADI_SYMBOL_EXPORT int seff_voigt_f32_tick_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w) {
   (void)sz_arg; (void)sz_res; (void)sz_iw; (void)sz_w;
-  if (sz_arg) *sz_arg = 3*sizeof(const casadi_real*);
-  if (sz_res) *sz_res = 2*sizeof(casadi_real*);
-  if (sz_iw) *sz_iw = 0*sizeof(casadi_int);
-  if (sz_w) *sz_w = 0*sizeof(casadi_real);
-  return 0;
-}
-
-/* seff_voigt_f32_predict:(x_post[6],u_applied)->(x_pred[6]) */
-static int casadi_f1(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
-  (void)arg; (void)res; (void)iw; (void)w; (void)mem;
-  casadi_real a0, a1, a2, a3, a4, a5, a6, a7, a8;
-  a0=1.0705200089303974e-03f;
-  a1=arg[0][2];
-  a0=(a0*a1);
-  a2=2.1466279193827611e+00f;
-  a3=arg[0][3];
-  a2=(a2*a3);
-  a0=(a0+a2);
-  a2=5.5721251038010728e-04f;
-  a4=arg[1][0];
-  a2=(a2*a4);
-  a0=(a0+a2);
-  a2=9.9780663610745834e-01f;
-  a5=arg[0][0];
-  a2=(a2*a5);
-  a0=(a0+a2);
-  a2=-2.0090681347614850e-10f;
-  a6=arg[0][5];
-  a2=(a2*a6);
-  a0=(a0+a2);
-  a2=-2.1466279193827607e+00f;
-  a7=arg[0][1];
-  a2=(a2*a7);
-  a0=(a0+a2);
-  a2=-8.0299265518225398e-07f;
-  a8=arg[0][4];
-  a2=(a2*a8);
-  a0=(a0+a2);
-  res[0][0]=a0;
-  a0=2.7870820896443817e-07f;
-  a0=(a0*a4);
-  a2=1.0744811716984115e-03f;
-  a2=(a2*a3);
-  a0=(a0+a2);
-  a2=3.5733173155606704e-07f;
-  a2=(a2*a1);
-  a0=(a0+a2);
-  a2=9.9908203111153250e-04f;
-  a2=(a2*a5);
-  a0=(a0+a2);
-  a2=9.9892551882830161e-01f;
-  a2=(a2*a7);
-  a0=(a0+a2);
-  a2=-4.0201838694036851e-14f;
-  a2=(a2*a6);
-  a0=(a0+a2);
-  a2=-2.0090681347613405e-10f;
-  a2=(a2*a8);
-  a0=(a0+a2);
-  res[0][1]=a0;
-  a0=8.0299265518260370e-07f;
-  a0=(a0*a4);
-  a2=8.6062375057443568e+00f;
-  a2=(a2*a7);
-  a0=(a0+a2);
-  a2=4.3133536539600075e-03f;
-  a2=(a2*a5);
-  a0=(a0+a2);
-  a2=9.8467677790210828e-01f;
-  a2=(a2*a1);
-  a0=(a0+a2);
-  a2=-2.2315540309507647e-03f;
-  a2=(a2*a8);
-  a0=(a0+a2);
-  a2=-8.6062375057443568e+00f;
-  a2=(a2*a3);
-  a0=(a0+a2);
-  a2=-1.1186472684546410e-06f;
-  a2=(a2*a6);
-  a0=(a0+a2);
-  res[0][2]=a0;
-  a0=4.3149660632119877e-03f;
-  a0=(a0*a7);
-  a7=9.9568503393678842e-01f;
-  a7=(a7*a3);
-  a0=(a0+a7);
-  a7=9.9304154377308999e-04f;
-  a7=(a7*a1);
-  a0=(a0+a7);
-  a7=1.4397658307420247e-06f;
-  a7=(a7*a5);
-  a0=(a0+a7);
-  a7=2.0090681338476352e-10f;
-  a7=(a7*a4);
-  a0=(a0+a7);
-  a7=-1.1186472684547160e-06f;
-  a7=(a7*a8);
-  a0=(a0+a7);
-  a7=-3.7333446094269334e-10f;
-  a7=(a7*a6);
-  a0=(a0+a7);
-  res[0][3]=a0;
-  a0=1.0000000000000002e-03f;
-  a0=(a0*a6);
-  a8=(a8+a0);
-  res[0][4]=a8;
-  res[0][5]=a6;
-  return 0;
-}
-
-CASADI_SYMBOL_EXPORT int seff_voigt_f32_predict(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem){
-  return casadi_f1(arg, res, iw, w, mem);
-}
-
-CASADI_SYMBOL_EXPORT int seff_voigt_f32_predict_alloc_mem(void) {
-  return 0;
-}
-
-CASADI_SYMBOL_EXPORT int seff_voigt_f32_predict_init_mem(int mem) {
-  (void)mem;
-  return 0;
-}
-
-CASADI_SYMBOL_EXPORT void seff_voigt_f32_predict_free_mem(int mem) {
-  (void)mem;
-}
-
-CASADI_SYMBOL_EXPORT int seff_voigt_f32_predict_checkout(void) {
-  return 0;
-}
-
-CASADI_SYMBOL_EXPORT void seff_voigt_f32_predict_release(int mem) {
-  (void)mem;
-}
-
-CASADI_SYMBOL_EXPORT void seff_voigt_f32_predict_incref(void) {
-}
-
-CASADI_SYMBOL_EXPORT void seff_voigt_f32_predict_decref(void) {
-}
-
-CASADI_SYMBOL_EXPORT casadi_int seff_voigt_f32_predict_n_in(void) { return 2;}
-
-CASADI_SYMBOL_EXPORT casadi_int seff_voigt_f32_predict_n_out(void) { return 1;}
-
-CASADI_SYMBOL_EXPORT casadi_real seff_voigt_f32_predict_default_in(casadi_int i) {
-  (void)i;
-  switch (i) {
-    default: return 0;
-  }
-}
-
-CASADI_SYMBOL_EXPORT const char* seff_voigt_f32_predict_name_in(casadi_int i) {
-  (void)i;
-  switch (i) {
-    case 0: return "x_post";
-    case 1: return "u_applied";
-    default: return 0;
-  }
-}
-
-CASADI_SYMBOL_EXPORT const char* seff_voigt_f32_predict_name_out(casadi_int i) {
-  (void)i;
-  switch (i) {
-    case 0: return "x_pred";
-    default: return 0;
-  }
-}
-
-CASADI_SYMBOL_EXPORT const casadi_int* seff_voigt_f32_predict_sparsity_in(casadi_int i) {
-  (void)i;
-  switch (i) {
-    case 0: return casadi_s0;
-    case 1: return casadi_s2;
-    default: return 0;
-  }
-}
-
-CASADI_SYMBOL_EXPORT const casadi_int* seff_voigt_f32_predict_sparsity_out(casadi_int i) {
-  (void)i;
-  switch (i) {
-    case 0: return casadi_s0;
-    default: return 0;
-  }
-}
-
-CASADI_SYMBOL_EXPORT int seff_voigt_f32_predict_work(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w) {
-  (void)sz_arg; (void)sz_res; (void)sz_iw; (void)sz_w;
-  if (sz_arg) *sz_arg = 2;
-  if (sz_res) *sz_res = 1;
-  if (sz_iw) *sz_iw = 0;
-  if (sz_w) *sz_w = 0;
-  return 0;
-}
-
-CASADI_SYMBOL_EXPORT int seff_voigt_f32_predict_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w) {
-  (void)sz_arg; (void)sz_res; (void)sz_iw; (void)sz_w;
-  if (sz_arg) *sz_arg = 2*sizeof(const casadi_real*);
-  if (sz_res) *sz_res = 1*sizeof(casadi_real*);
+  if (sz_arg) *sz_arg = 4*sizeof(const casadi_real*);
+  if (sz_res) *sz_res = 4*sizeof(casadi_real*);
   if (sz_iw) *sz_iw = 0*sizeof(casadi_int);
   if (sz_w) *sz_w = 0*sizeof(casadi_real);
   return 0;
 }
 
 /* seff_voigt_f32_gains_eval:(tuning[4])->(K[6]) */
-static int casadi_f2(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
+static int casadi_f1(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
   (void)arg; (void)res; (void)iw; (void)w; (void)mem;
   casadi_real a00, a01, a02, a03, a04, a05, a06, a07, a08, a09, a10, a11;
   casadi_real a12;
@@ -672,7 +456,7 @@ static int casadi_f2(const casadi_real** arg, casadi_real** res, casadi_int* iw,
 }
 
 CASADI_SYMBOL_EXPORT int seff_voigt_f32_gains_eval(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem){
-  return casadi_f2(arg, res, iw, w, mem);
+  return casadi_f1(arg, res, iw, w, mem);
 }
 
 CASADI_SYMBOL_EXPORT int seff_voigt_f32_gains_eval_alloc_mem(void) {

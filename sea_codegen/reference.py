@@ -20,8 +20,9 @@ checks the generated C against it.
 Accuracy of the float32 variant (the bound used by the tests)
 ---------------------------------------------------------------
 Every output of the generated step is an expression of sums of products
-:math:`s = \\sum_{j=1}^{m} a_j v_j` (constants :math:`a_j` of :math:`[I - MC, M]`,
-:math:`K`, :math:`[A_d, B_d]`; operands :math:`v_j` the state and inputs). In float32
+:math:`s = \\sum_{j=1}^{m} a_j v_j` (constants :math:`a_j` of :math:`C`, :math:`M`,
+:math:`K`, :math:`[A_d, B_d]`; operands :math:`v_j` the state, the inputs and the
+previous stage). In float32
 (unit roundoff :math:`u = 2^{-24}`) each term carries at most :math:`m + 2` rounding
 factors :math:`(1 + \\delta)`, :math:`|\\delta| \\le u`: the rounding of the constant, of the
 operand (the float64 input cast to float32), of the product, and of up to :math:`m - 1`
@@ -34,7 +35,9 @@ Algorithms*, Lemma 3.1 and Sec. 3.1)
     \\gamma_k = \\frac{k u}{1 - k u},
 
 and an error :math:`e` already present in the operands adds :math:`\\sum_j |a_j| e_j`. Per
-tick, with :math:`N` states: :math:`\\hat x` has :math:`m = N + 2` terms,
+tick, with :math:`N` states (the C evaluates in stages): the innovation
+:math:`r = y - Cx^-` has :math:`m = N + 1` terms, :math:`\\hat x = x^- + Mr` has
+:math:`m = 3` (operands :math:`x^-` and the computed :math:`r`),
 :math:`u` has :math:`m = N` (operands the computed :math:`\\hat x`),
 :math:`x^-_{next}` has :math:`m = N + 1`; the clamp is exact and 1-Lipschitz. The float64
 reference's own error (same form with :math:`u = 2^{-53}` on the unexpanded
@@ -247,11 +250,14 @@ def step_error_bound(
     Ka = np.abs(np.asarray(K, dtype=np.float64))
     xh = np.abs(np.asarray(x_post, dtype=np.float64))
     Ma, Ca = np.abs(design.M), np.abs(design.C)
-    G = np.abs(np.hstack([np.eye(n) - design.M @ design.C, design.M]))
-    v = np.concatenate([xp, yv])
     # float64 reference's own error on x_pred + M (y - C x_pred) (m = N + 2 terms deep).
     ref64 = gamma(n + 3, U_F64) * (xp + Ma @ (yv + Ca @ xp))
-    b_xh = gamma(n + 4, unit) * (G @ v) + ref64 + (n + 4) * eta * (1.0 + G.sum(axis=1))
+    # The C computes in stages: r = y - C x_pred (m = N + 1 terms), then x_pred + M r
+    # (m = 3 terms: x_pred_i, M_i0 r_0, M_i1 r_1), r carrying b_r.
+    ra = yv + Ca @ xp
+    b_r = gamma(n + 3, unit) * ra + (n + 3) * eta * (1.0 + Ca.sum(axis=1))
+    b_xh = (Ma @ b_r + gamma(5, unit) * (xp + Ma @ (ra + b_r)) + ref64
+            + 5 * eta * (1.0 + Ma.sum(axis=1)))
     # u = -K x_post: operands carry b_xh; their magnitude is at most |x_post| + b_xh.
     b_u = float(Ka @ b_xh + gamma(n + 2, unit) * (Ka @ (xh + b_xh))
                 + gamma(n + 1, U_F64) * (Ka @ xh) + (n + 2) * eta * (1.0 + Ka.sum()))

@@ -512,7 +512,8 @@ def test_bad_inputs_keep_state(name: str) -> None:
         for yy, KK, um, expected in cases:
             status, u, x_post = stepper.step(yy, KK, um)
             assert (status, u) == (expected, 0.0), (stepper, yy, KK, um)
-            assert np.all(np.isnan(x_post))
+            if expected == BAD_INPUT:  # on BAD_RESULT x_post holds the unusable estimate
+                assert np.all(np.isnan(x_post))
             after = c.state() if stepper is c else ref.x_pred
             assert np.array_equal(after, before)
         assert stepper.reset(np.full(d.n, nan)) == BAD_INPUT
@@ -536,7 +537,9 @@ def test_bad_inputs_keep_state(name: str) -> None:
     bad_c, u_c, x_c = c.run(ys, K, 10.0)
     bad_r, u_r, x_r = ref.run(ys, K, 10.0)
     assert bad_c == bad_r == 3
-    assert np.array_equal(np.isnan(x_c[:, 0]), np.isnan(x_r[:, 0]))
+    ok_rows = np.setdiff1d(np.arange(50), [3, 17, 40])
+    assert np.all(np.isnan(x_c[[3, 17], 0])) and np.all(np.isnan(x_r[[3, 17], 0]))
+    assert np.all(np.isfinite(x_c[ok_rows])) and np.all(np.isfinite(x_r[ok_rows]))
     assert np.all(u_c[[3, 17, 40]] == 0.0)
     tol = TOL if c.dtype == np.float64 else 1e-4
     assert rel(u_c, u_r) < tol
@@ -621,7 +624,7 @@ def test_mutants_are_caught(tmp_path: Path, mutation: str) -> None:
         (tmp_path / f.name).write_text(f.read_text())
     target, old, new = {
         "constant": (f"{name}.c", "7.7371162936835196e+02", "7.7371162946835196e+02"),
-        "clamp": (f"{name}_api.c", "if (uu > u_max)", "if (uu > 2.0 * u_max)"),
+        "clamp": (f"{name}.c", "=arg[3][0];", "=2.0*arg[3][0];"),
     }[mutation]
     text = (tmp_path / target).read_text()
     assert text.count(old) == 1

@@ -22,28 +22,33 @@ def spring() -> steps.StepDesign:
 
 
 def test_seff_functions_match_plain_numpy(spring: steps.StepDesign) -> None:
-    update, predict, gains = steps.build_functions(spring)
+    tick, gains = steps.build_functions(spring)
     rng = np.random.default_rng(0)
     K = seff_gains(PARAMS, 2 * PARAMS.k, 4000.0, 60.0).K
     assert np.allclose(np.array(gains([2 * PARAMS.k, 4000.0, 60.0])).ravel(), K, rtol=1e-14)
-    for _ in range(20):
-        xp, y = rng.normal(size=5) * 1e-3, rng.normal(size=2)
-        x_post, u = (np.array(v).ravel() for v in update(xp, y, K))
+    limited = 0
+    for _ in range(40):
+        xp = rng.normal(size=5) * 1e-3
+        y = rng.normal(size=2) * [1e-4, 0.3]
         want = xp + spring.M @ (y - spring.C @ xp)
+        u_max = abs(float(K @ want)) * float(rng.uniform(0.5, 1.5))
+        x_post, u_raw, u, nxt = (np.array(v).ravel() for v in tick(xp, y, K, u_max))
         assert np.allclose(x_post, want, rtol=1e-13, atol=1e-18)
-        assert u[0] == pytest.approx(-K @ want, rel=1e-12)
-        nxt = np.array(predict(x_post, u[0])).ravel()
+        assert u_raw[0] == pytest.approx(-K @ want, rel=1e-12)
+        assert u[0] == pytest.approx(np.clip(-K @ want, -u_max, u_max), rel=1e-12)
+        limited += abs(u_raw[0]) > u_max
         assert np.allclose(nxt, spring.A_d @ x_post + spring.B_d[:, 0] * u[0], rtol=1e-13,
                            atol=1e-18)
+    assert 0 < limited < 40  # both branches of the limit were exercised
 
 
 def test_current_estimate_form_uses_this_ticks_measurement(spring: steps.StepDesign) -> None:
     """The chosen form: u_k reacts to y_k (no extra sample of delay)."""
-    update = steps.build_functions(spring)[0]
+    tick = steps.build_functions(spring)[0]
     K = seff_gains(PARAMS, PARAMS.k, 4000.0, 60.0).K
     xp = np.zeros(5)
-    u0 = float(update(xp, [0.0, 0.0], K)[1])
-    u1 = float(update(xp, [1e-4, 0.0], K)[1])
+    u0 = float(tick(xp, [0.0, 0.0], K, 1e3)[1])
+    u1 = float(tick(xp, [1e-4, 0.0], K, 1e3)[1])
     assert u0 == 0.0 and abs(u1) > 1e-3
 
 

@@ -4,11 +4,13 @@ The step uses the *current-estimate* form of the steady-state Kalman filter (see
 :class:`sea_codegen.estimator.KalmanGain`): the control of tick k uses the measurement of
 tick k, one sample less delay than the predictor form. Per tick:
 
-1. ``update``: :math:`\\hat x_k = \\hat x_k^- + M(y_k - C\\hat x_k^-)`,
-   :math:`u_k = -K\\hat x_k`;
-2. the caller (the C wrapper) limits :math:`u_k` to :math:`\\pm u_{max}` and applies it;
-3. ``predict``: :math:`\\hat x_{k+1}^- = A_d\\hat x_k + B_d u_k^{applied}`, so the estimator is
+1. measurement update :math:`\\hat x_k = \\hat x_k^- + M(y_k - C\\hat x_k^-)`;
+2. control :math:`u_k = -K\\hat x_k`, limited to :math:`\\pm u_{max}`;
+3. time update :math:`\\hat x_{k+1}^- = A_d\\hat x_k + B_d u_k^{applied}`, so the estimator is
    fed the force actually applied.
+
+All three are one CasADi function ``<name>_tick`` (one call per interrupt, the estimate
+stays in registers).
 
 ``gains`` evaluates the SEFF gain formulas derived in :mod:`sea_codegen.derive.seff`
 (model parameters baked in) so that :math:`k_{des}, P, D` (and :math:`b_{des}`) can change
@@ -110,21 +112,38 @@ def _const(a: np.ndarray) -> sp.Matrix:
 
 
 def step_expressions(design: StepDesign) -> dict[str, sp.Matrix]:
-    """The step as SymPy expressions of the inputs (symbols ``xp*``, ``y*``, ``K*``, ``u``)."""
+    """The step as SymPy expressions, in stages.
+
+    Inputs: ``x_pred`` (symbols ``xp*``), ``y`` (``y0, y1``), ``K`` (``K*``), ``u_max``.
+    Each stage is written in the symbols of the previous one (``r*`` innovation, ``xh*``
+    estimate, ``u``), so that SymPy does not distribute the constant matrices over the
+    sums (which would turn :math:`A_d(x + M(y - Cx))` into a dense product of about 1.5
+    times the multiplications); :func:`build_functions` chains the stages in CasADi.
+    """
     n = design.n
     x_pred = sp.Matrix(sp.symbols(f"xp0:{n}", real=True))
     y = sp.Matrix(sp.symbols("y0:2", real=True))
     K = sp.Matrix([sp.symbols(f"K0:{n}", real=True)])
-    u_app = sp.Symbol("u_applied", real=True)
-    x_post = x_pred + _const(design.M) * (y - _const(design.C) * x_pred)
-    u = -(K * x_post)
-    x_next = _const(design.A_d) * sp.Matrix(sp.symbols(f"xh0:{n}", real=True)) + _const(
-        design.B_d
-    ) * sp.Matrix([u_app])
-    return {"x_pred": x_pred, "y": y, "K": K, "x_post": x_post, "u": u,
-            "u_applied": sp.Matrix([u_app]), "x_hat": sp.Matrix(sp.symbols(f"xh0:{n}",
-                                                                             real=True)),
-            "x_next": x_next}
+    u_max = sp.Symbol("u_max", positive=True)
+    r = sp.Matrix(sp.symbols("r0:2", real=True))
+    x_hat = sp.Matrix(sp.symbols(f"xh0:{n}", real=True))
+    u = sp.Symbol("u", real=True)
+    return {
+        "x_pred": x_pred, "y": y, "K": K, "u_max": sp.Matrix([u_max]),
+        # stage 1: innovation r = y - C x_pred
+        "r_sym": r, "r": y - _const(design.C) * x_pred,
+        # stage 2: measurement update (current estimate)
+        "x_hat_sym": x_hat, "x_post": x_pred + _const(design.M) * r,
+        # stage 3: control, and its limited value (the raw one is an output too: the limit
+        # would turn a NaN or an infinity into +-u_max, so the wrapper tests the raw one)
+        "u_raw_sym": sp.Matrix([sp.Symbol("u_raw", real=True)]),
+        "u_raw": -(K * x_hat),
+        "u_sym": sp.Matrix([u]),
+        "u": sp.Matrix([sp.Max(-u_max, sp.Min(sp.Symbol("u_raw", real=True), u_max),
+                               evaluate=False)]),
+        # stage 4: time update with the applied force
+        "x_next": _const(design.A_d) * x_hat + _const(design.B_d) * sp.Matrix([u]),
+    }
 
 
 def gain_expressions(design: StepDesign) -> tuple[list[sp.Symbol], sp.Matrix]:
@@ -137,29 +156,30 @@ def gain_expressions(design: StepDesign) -> tuple[list[sp.Symbol], sp.Matrix]:
 
 
 def build_functions(design: StepDesign, prefix: str | None = None) -> list[ca.Function]:
-    """CasADi functions ``<prefix>_update``, ``<prefix>_predict`` and ``<prefix>_gains_eval``.
+    """CasADi functions ``<prefix>_tick`` and ``<prefix>_gains_eval``.
 
     ``prefix`` defaults to ``design.name``.
     """
     prefix = design.name if prefix is None else prefix
     e = step_expressions(design)
-    syms = [*e["x_pred"], *e["y"], *e["K"], *e["x_hat"], *e["u_applied"]]
-    sx = sx_symbols(syms)
+    syms = [*e["x_pred"], *e["y"], *e["K"], *e["u_max"]]
+    sx: dict[sp.Symbol, ca.SX] = sx_symbols(syms)
 
     def vec(mat: sp.Matrix) -> ca.SX:
         return ca.vertcat(*[sx[s] for s in mat])
 
-    update = ca.Function(
-        f"{prefix}_update",
-        [vec(e["x_pred"]), vec(e["y"]), vec(e["K"].T)],
-        [matrix_to_sx(e["x_post"], sx), matrix_to_sx(e["u"], sx)],
-        ["x_pred", "y", "K"], ["x_post", "u"],
-    )
-    predict = ca.Function(
-        f"{prefix}_predict",
-        [vec(e["x_hat"]), vec(e["u_applied"])],
-        [matrix_to_sx(e["x_next"], sx)],
-        ["x_post", "u_applied"], ["x_pred"],
+    # chain the stages: each intermediate symbol stands for the SX of its stage
+    for stage, sym in (("r", "r_sym"), ("x_post", "x_hat_sym"), ("u_raw", "u_raw_sym"),
+                       ("u", "u_sym")):
+        value = matrix_to_sx(e[stage], sx)
+        for i, s in enumerate(e[sym]):
+            sx[s] = value[i]
+    tick = ca.Function(
+        f"{prefix}_tick",
+        [vec(e["x_pred"]), vec(e["y"]), vec(e["K"].T), vec(e["u_max"])],
+        [vec(e["x_hat_sym"]), vec(e["u_raw_sym"]), vec(e["u_sym"]),
+         matrix_to_sx(e["x_next"], sx)],
+        ["x_pred", "y", "K", "u_max"], ["x_post", "u_raw", "u", "x_pred_next"],
     )
     args, gains = gain_expressions(design)
     gsx = sx_symbols(args)
@@ -169,7 +189,7 @@ def build_functions(design: StepDesign, prefix: str | None = None) -> list[ca.Fu
         [matrix_to_sx(gains.T, gsx)],
         ["tuning"], ["K"],
     )
-    return [update, predict, gain_fn]
+    return [tick, gain_fn]
 
 
 # =======================================================================================

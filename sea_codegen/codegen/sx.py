@@ -2,8 +2,9 @@
 derived by SymPy (one source of truth: nothing is retyped for code generation).
 
 Supported nodes: symbols, integers, rationals, floats, ``+``, ``*``, powers (integer
-exponents become products via ``constpow``; ``1/2`` becomes ``sqrt``), and the elementary
-functions listed in :data:`FUNCTIONS`. Anything else raises :class:`ConversionError`
+exponents become products via ``constpow``; ``1/2`` becomes ``sqrt``), ``Min``/``Max``
+(as CasADi ``if_else``, which generates plain comparisons, not a libm call) and the
+elementary functions listed in :data:`FUNCTIONS`. Anything else raises :class:`ConversionError`
 naming the node, rather than generating wrong code.
 """
 
@@ -106,6 +107,14 @@ def _convert_node(
         if exp == sp.Rational(-1, 2):
             return 1 / ca.sqrt(b)
         return ca.power(b, conv(exp))
+    if isinstance(e, (sp.Min, sp.Max)):
+        # if_else without short-circuit: plain float arithmetic, no fmin/fmax (double) call
+        args = [conv(a) for a in e.args]
+        acc = args[0]
+        for a in args[1:]:
+            pick_a = acc < a if isinstance(e, sp.Min) else acc > a
+            acc = ca.if_else(pick_a, acc, a)
+        return acc
     fn = FUNCTIONS.get(type(e))
     if fn is not None:
         return fn(conv(e.args[0]))
