@@ -1,0 +1,70 @@
+/* Cortex-M4F cost benchmark: N calls of one step on a fixed input, then exit (semihosting).
+ * Compiled by benchmarks/bench_firmware.py with -DIMPL_SEFF_SPRING, -DIMPL_SEFF_VOIGT,
+ * -DIMPL_BIC or -DIMPL_BASELINE; instructions are counted from QEMU's execution trace. */
+#include "semihost.h"
+
+#define N_CALLS 64
+
+#if defined(IMPL_BASELINE)
+#include "baseline_matrices.h"
+int baseline_step(real x_pred[BL_N], const real y[2], const real K[BL_N], real u_max,
+                  real *u, real x_post[BL_N]);
+#elif defined(IMPL_SEFF_VOIGT)
+#include "seff_voigt_f32_api.h"
+#elif defined(IMPL_BIC)
+#include "bic_f32_api.h"
+#else
+#include "seff_spring_f32_api.h"
+#endif
+
+void SysTick_Handler(void);
+void Fault_Handler(void);
+void SysTick_Handler(void) {}
+void Fault_Handler(void) { sh_exit(6); }
+
+int main(void) {
+    float y[2] = {1e-5f, 0.1f};
+    float u = 0.0f;
+    float acc = 0.0f;
+    int i;
+#if defined(IMPL_BASELINE)
+    float K[BL_N] = {60.0f, 19544.7f, 42.13f, -3828.7f, -4.03f};
+    float x_pred[BL_N] = {0.0f};
+    float x_post[BL_N];
+    for (i = 0; i < N_CALLS; ++i) {
+        (void)baseline_step(x_pred, y, K, 60.0f, &u, x_post);
+        acc += u;
+    }
+#elif defined(IMPL_BIC)
+    float K[6];
+    const float tuning[6] = {2.0f, 0.01f, 1929.0f, 0.0f, 0.0f, TUNING_AF};
+    bic_f32_state s;
+    (void)bic_f32_gains(tuning, K);
+    bic_f32_init(&s, 0.0f, 0.0f);
+    for (i = 0; i < N_CALLS; ++i) {
+        (void)bic_f32_step(&s, y, K, 60.0f, &u);
+        acc += u;
+    }
+#else
+#if defined(IMPL_SEFF_VOIGT)
+#define P(x) seff_voigt_f32_##x
+#define NS SEFF_VOIGT_F32_N
+    const float tuning[4] = {7716.0f, 4000.0f, 60.0f, 9.866f};
+#else
+#define P(x) seff_spring_f32_##x
+#define NS SEFF_SPRING_F32_N
+    const float tuning[3] = {7716.0f, 4000.0f, 60.0f};
+#endif
+    float K[NS];
+    float x_post[NS];
+    P(state) s;
+    (void)P(gains)(tuning, K);
+    P(init)(&s);
+    for (i = 0; i < N_CALLS; ++i) {
+        (void)P(step)(&s, y, K, 60.0f, &u, x_post);
+        acc += u;
+    }
+#endif
+    sh_exit(acc == acc ? 0 : 1);
+    return 0;
+}
