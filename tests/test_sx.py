@@ -87,3 +87,15 @@ def test_unsupported_and_missing() -> None:
         to_sx(sp.gamma(X), sx_symbols([X]))
     with pytest.raises(ConversionError, match="complex"):
         to_sx(sp.I * X, sx_symbols([X]))
+
+
+@pytest.mark.parametrize("value", [-5.0, -0.5, 0.0, 0.7, 3.0, float("inf"), float("-inf")])
+def test_min_max_limit(value: float) -> None:
+    u, lim = sp.symbols("u lim", real=True)
+    expr = sp.Max(-lim, sp.Min(u, lim), evaluate=False)
+    sx = sx_symbols([u, lim])
+    f = ca.Function("f", [sx[u], sx[lim]], [to_sx(expr, sx)])
+    assert float(f(value, 1.5)) == min(max(value, -1.5), 1.5)
+    cg = ca.CodeGenerator("lim", {"with_header": False})
+    cg.add(f)
+    assert "fmin" not in cg.dump() and "fmax" not in cg.dump()
