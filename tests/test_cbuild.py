@@ -226,6 +226,20 @@ def _asan_main() -> None:
         assert bad == 0
         c.step([math.nan, 0.0], gains[0], 1.0)
         print(f"{name}: {worst}")
+    # the BIC / BIC-AF step too
+    from sea_codegen.cbuild import load_bic_step
+    from tests import test_cbuild_bic as tb
+
+    cb = load_bic_step("bic", extra_cflags=SANITIZE_CFLAGS, extra_ldflags=SANITIZE_LDFLAGS)
+    worst_bic = tb.one_step_errors(10_000, seed=11, c=cb)
+    assert max(worst_bic.values()) < TOL, worst_bic
+    cb32 = load_bic_step("bic_f32", extra_cflags=SANITIZE_CFLAGS,
+                         extra_ldflags=SANITIZE_LDFLAGS)
+    cb32.init(0.0, 0.0)
+    bad, _ = cb32.run(np.full((1000, 2), 1e-3), tb.gain_table()[1][0].astype(np.float32),
+                      50.0)
+    assert bad == 0
+    print(f"bic: {worst_bic}")
     print("SANITIZER-OK")
 
 
