@@ -37,7 +37,7 @@ int main(void) {
     }
 #elif defined(IMPL_BIC)
     float K[6];
-    const float tuning[6] = {2.0f, 0.01f, 1929.0f, 0.0f, 0.0f, TUNING_AF};
+    const float tuning[7] = {2.0f, 0.01f, 1929.0f, 0.0f, 0.0f, 0.0f, TUNING_AF};
     bic_f32_state s;
     (void)bic_f32_gains(tuning, K);
     bic_f32_init(&s, 0.0f, 0.0f);

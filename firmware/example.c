@@ -15,7 +15,7 @@
 #include "bic_f32_api.h"
 #define STEP_PREFIX(x) bic_f32_##x
 #define N_STATE 0
-#define N_TUNING 6
+#define N_TUNING 7
 #define N_GAINS 6
 #else
 #include "seff_spring_f32_api.h"

@@ -36,6 +36,7 @@ extern "C" {
 #define casadi_s1 CASADI_PREFIX(s1)
 #define casadi_s2 CASADI_PREFIX(s2)
 #define casadi_s3 CASADI_PREFIX(s3)
+#define casadi_s4 CASADI_PREFIX(s4)
 
 /* Symbol visibility in DLLs */
 #ifndef CASADI_SYMBOL_EXPORT
@@ -56,6 +57,7 @@ static const casadi_int casadi_s0[3] = {4, 1, 1};
 static const casadi_int casadi_s1[3] = {2, 1, 1};
 static const casadi_int casadi_s2[3] = {6, 1, 1};
 static const casadi_int casadi_s3[3] = {1, 1, 1};
+static const casadi_int casadi_s4[3] = {7, 1, 1};
 
 /* bic_update:(z[4],y[2],K[6])->(z_next[4],u) */
 static int casadi_f0(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
@@ -239,15 +241,15 @@ CASADI_SYMBOL_EXPORT int bic_update_work_bytes(casadi_int *sz_arg, casadi_int* s
   return 0;
 }
 
-/* bic_gains_eval:(tuning[6])->(K[6]) */
+/* bic_gains_eval:(tuning[7])->(K[6]) */
 static int casadi_f1(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
   (void)arg; (void)res; (void)iw; (void)w; (void)mem;
-  casadi_real a0, a1, a2, a3, a4, a5, a6;
+  casadi_real a0, a1, a2, a3, a4, a5, a6, a7;
   a0=3858.;
   a1=arg[0][0];
   a2=(a0*a1);
   a3=-3858.;
-  a4=arg[0][4];
+  a4=arg[0][5];
   a5=(a3*a4);
   a2=(a2+a5);
   res[0][0]=a2;
@@ -257,9 +259,12 @@ static int casadi_f1(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a2=arg[0][2];
   a5=(a1*a2);
   a4=(a4+a5);
-  a5=arg[0][5];
+  a5=arg[0][6];
   a6=(a5*a2);
   a4=(a4+a6);
+  a6=arg[0][4];
+  a7=(a6*a2);
+  a4=(a4+a7);
   res[0][1]=a4;
   a4=arg[0][1];
   a0=(a0*a4);
@@ -275,22 +280,24 @@ static int casadi_f1(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a3=(a3+a1);
   a1=(a5*a0);
   a3=(a3+a1);
-  a1=5.2047693105235877e-04;
-  a6=(a1*a5);
-  a6=(a6*a2);
+  a6=(a0*a6);
   a3=(a3+a6);
+  a6=5.2047693105235877e-04;
+  a1=(a6*a5);
+  a1=(a1*a2);
+  a3=(a3+a1);
   res[0][3]=a3;
   a3=-1.7929999999999999e+00;
   a3=(a3*a5);
   a4=(a4*a0);
   a3=(a3+a4);
   a4=4.6474857439087608e-04;
-  a6=(a4*a5);
-  a6=(a6*a2);
-  a3=(a3+a6);
-  a1=(a1*a5);
-  a1=(a1*a0);
+  a1=(a4*a5);
+  a1=(a1*a2);
   a3=(a3+a1);
+  a6=(a6*a5);
+  a6=(a6*a0);
+  a3=(a3+a6);
   res[0][4]=a3;
   a4=(a4*a5);
   a4=(a4*a0);
@@ -359,7 +366,7 @@ CASADI_SYMBOL_EXPORT const char* bic_gains_eval_name_out(casadi_int i) {
 CASADI_SYMBOL_EXPORT const casadi_int* bic_gains_eval_sparsity_in(casadi_int i) {
   (void)i;
   switch (i) {
-    case 0: return casadi_s2;
+    case 0: return casadi_s4;
     default: return 0;
   }
 }

@@ -57,12 +57,12 @@ int bic_step(bic_state *s, const double y[2], const double K[6], double u_max,
     return BIC_OK;
 }
 
-int bic_gains(const double tuning[6], double K[6]) {
+int bic_gains(const double tuning[7], double K[6]) {
     double k[6];
     const double *arg[1];
     double *res[1];
     int i;
-    if (!bic_all_finite(tuning, 6)) {
+    if (!bic_all_finite(tuning, 7)) {
         return BIC_BAD_INPUT;
     }
     arg[0] = tuning;

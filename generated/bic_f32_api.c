@@ -57,12 +57,12 @@ int bic_f32_step(bic_f32_state *s, const float y[2], const float K[6], float u_m
     return BIC_F32_OK;
 }
 
-int bic_f32_gains(const float tuning[6], float K[6]) {
+int bic_f32_gains(const float tuning[7], float K[6]) {
     float k[6];
     const float *arg[1];
     float *res[1];
     int i;
-    if (!bic_f32_all_finite(tuning, 6)) {
+    if (!bic_f32_all_finite(tuning, 7)) {
         return BIC_F32_BAD_INPUT;
     }
     arg[0] = tuning;

@@ -13,9 +13,11 @@
  *
  * Units (SI) and array orders
  *   y[2]        { x_m_enc [m] motor encoder, x_l_enc [m] load encoder }
- *   tuning[6]   { Lambda_P [1], Lambda_D [s], k_des [N/m], b_des [N s/m] (0: spring),
- *                 fs_ff (1: f_m = f_s + C (f_ref - f_s); 0: f_m = C (f_ref - f_s), eq. (9)),
- *                 af (1: BIC-AF, subtract u_ff of (12)/(13); 0: BIC) }
+ *   tuning[7]   { Lambda_P [1], Lambda_D [s], k_des [N/m], b_des [N s/m] (0: spring),
+ *                 ff_ref (1: f_m = f_ref + C (f_ref - f_s), static stiffness k_des),
+ *                 ff_s (1: f_m = f_s + C (f_ref - f_s)),
+ *                 af (1: BIC-AF, subtract u_ff of (12)/(13); use with ff_ref = 0) }
+ *               all switches 0: f_m = C (f_ref - f_s), the law of eq. (9)
  *   K[6]        gains on { x_m, x_l, xdot_m_f, xdot_l_f, xddot_l_f, xdddot_l_f }, u = -sum_i K[i] sigma[i]
  *   u           motor force to apply [N], limited to [-u_max, u_max]
  *
@@ -45,7 +47,7 @@ void bic_f32_init(bic_f32_state *s, float x_m0, float x_l0);
 int bic_f32_step(bic_f32_state *s, const float y[2], const float K[6], float u_max,
                    float *u);
 
-int bic_f32_gains(const float tuning[6], float K[6]);
+int bic_f32_gains(const float tuning[7], float K[6]);
 
 /* n_steps samples: y is n_steps x 2, u is n_steps. Returns the count of steps not OK. */
 long bic_f32_run(bic_f32_state *s, long n_steps, const float *y, const float K[6],

@@ -85,8 +85,8 @@ class _Header:
     :func:`load_bic_step`)."""
 
 
-BIC_N_TUNING = 6
-"""Length of the BIC tuning vector (``bic_gains(const real tuning[6], ...)``)."""
+BIC_N_TUNING = 7
+"""Length of the BIC tuning vector (``bic_gains(const real tuning[7], ...)``)."""
 
 
 def _parse_header(text: str, name: str) -> _Header:
@@ -459,7 +459,7 @@ class CBicStep(_CArrays):
         return int(bad), u
 
     def gains(self, tuning: Sequence[float]) -> npt.NDArray[Any]:
-        """``<name>_gains``: K (6,) for ``(Lambda_P, Lambda_D, k_des, b_des, fs_ff, af)``.
+        """``<name>_gains``: K (6,) for ``(Lambda_P, Lambda_D, k_des, b_des, ff_ref, ff_s, af)``.
 
         Raises
         ------

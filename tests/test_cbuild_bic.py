@@ -31,13 +31,14 @@ Tolerances
 Tunings of the closed loop (simulation preset, 100 Hz bilinear filters, Ts = 1 ms, encoders
 at both ends with additive quantisation dither of ±0.05 µm):
 
-=========================  ==============================================  ============
-law                        (Λ_P, Λ_D [s], k_des, b_des [N s/m], fs_ff, af)   spectral ρ
-=========================  ==============================================  ============
-BIC (9), k_des = 0.5 k     (2, 0.01, 0.5 k, 0, 0, 0)                        0.99505
-BIC (9), k_des = k         (2, 0.01, k, 0, 0, 0)                            0.99265
-BIC-AF, k_des = 2 k        (5, 0.05, 2 k, 20, 0, 1)                         0.98787
-=========================  ==============================================  ============
+=========================  ======================================================  ==========
+law                        (Λ_P, Λ_D [s], k_des, b_des [N s/m], ff_ref, ff_s, af)  spectral ρ
+=========================  ======================================================  ==========
+BIC (9), k_des = 0.5 k     (2, 0.01, 0.5 k, 0, 0, 0, 0)                            0.99505
+BIC (9), k_des = k         (2, 0.01, k, 0, 0, 0, 0)                                0.99265
+BIC f_ref ff, k_des = k    (2, 0.01, k, 0, 1, 0, 0)                                (tested < 1)
+BIC-AF, k_des = 2 k        (5, 0.05, 2 k, 20, 0, 0, 1)                             0.98787
+=========================  ======================================================  ==========
 
 (BIC-AF at 2k with b_des = 0 found no stable point on a Λ_P ∈ [0.05, 50], Λ_D ∈ [0, 0.1]
 grid; with the Voigt target b_des = 20 N s/m it is stable.)
@@ -79,11 +80,12 @@ Q = 1e-7
 """Encoder step [m] (0.1 µm)."""
 
 LOOP_TUNINGS = {
-    "bic-0.5k": (2.0, 0.01, 0.5, 0.0, 0.0, 0.0),
-    "bic-1k": (2.0, 0.01, 1.0, 0.0, 0.0, 0.0),
-    "bicaf-2k": (5.0, 0.05, 2.0, 20.0, 0.0, 1.0),
+    "bic-0.5k": (2.0, 0.01, 0.5, 0.0, 0.0, 0.0, 0.0),
+    "bic-1k": (2.0, 0.01, 1.0, 0.0, 0.0, 0.0, 0.0),
+    "bic-ffref-1k": (2.0, 0.01, 1.0, 0.0, 1.0, 0.0, 0.0),
+    "bicaf-2k": (5.0, 0.05, 2.0, 20.0, 0.0, 0.0, 1.0),
 }
-"""(Λ_P, Λ_D, k_des / k, b_des, fs_ff, af) of the closed-loop tests."""
+"""(Λ_P, Λ_D, k_des / k, b_des, ff_ref, ff_s, af) of the closed-loop tests."""
 
 
 # ------------------------------------------------------------------------------ helpers
@@ -102,19 +104,20 @@ def rel(a: Any, b: Any) -> float:
 
 
 def tuning_of(key: str) -> tuple[float, ...]:
-    lp, ld, kf, bd, ff, af = LOOP_TUNINGS[key]
-    return (lp, ld, kf * design().params.k, bd, ff, af)
+    lp, ld, kf, bd, fr, ff, af = LOOP_TUNINGS[key]
+    return (lp, ld, kf * design().params.k, bd, fr, ff, af)
 
 
 @functools.cache
 def gain_table(count: int = 24, seed: int = 7) -> tuple[np.ndarray, np.ndarray]:
-    """Random tunings (both laws, both fs_ff) and their reference gains."""
+    """Random tunings (both laws, all switches) and their reference gains."""
     rng = np.random.default_rng(seed)
     k = design().params.k
     ref = BicReference(design())
     tunings = np.array([(rng.uniform(0.2, 10.0), rng.uniform(0.0, 0.05),
                          k * rng.uniform(0.2, 3.0), rng.uniform(0.0, 30.0),
-                         float(rng.integers(0, 2)), float(i % 2)) for i in range(count)])
+                         float(rng.integers(0, 2)), float(rng.integers(0, 2)), float(i % 2))
+                        for i in range(count)])
     return tunings, np.array([ref.gains(t) for t in tunings])
 
 

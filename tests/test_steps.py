@@ -105,9 +105,9 @@ def test_rest_state_is_a_fixed_point() -> None:
 def test_bic_gains_reproduce_the_derived_laws(ff: int, af: int, target: str) -> None:
     """With ideal derivatives (D = s) the run-time gains give the laws of derive.bic."""
     args, gains = steps.bic_gain_expressions()
-    lp, ld, kd, bd, ffs, afs = args
-    vals = {ffs: ff, afs: af, bd: (m.b_des if target == "voigt" else 0), kd: m.k_des,
-            lp: m.Lambda_P, ld: m.Lambda_D}
+    lp, ld, kd, bd, frs, ffs, afs = args
+    vals = {frs: 0, ffs: ff, afs: af, bd: (m.b_des if target == "voigt" else 0),
+            kd: m.k_des, lp: m.Lambda_P, ld: m.Lambda_D}
     K = gains.subs(vals)
     sig = [X_m, X_l, m.s * X_m, m.s * X_l, m.s**2 * X_l, m.s**3 * X_l]
     u = -sum((K[i] * sig[i] for i in range(6)), sp.Integer(0))

@@ -29,6 +29,7 @@ import casadi as ca
 
 from sea_codegen.codegen.steps import (
     BIC_SIGNALS,
+    BIC_TUNING,
     BicDesign,
     StepDesign,
     build_bic_functions,
@@ -169,7 +170,7 @@ def _render_bic(design: BicDesign) -> dict[str, str]:
             fields = {
                 "banner": b, "prefix": name, "PREFIX": name.upper(), "real": variant.real,
                 "n": str(design.n), "Ts": f"{design.Ts:g}", "cutoff": f"{design.cutoff_hz:g}",
-                "method": design.method,
+                "method": design.method, "ng": str(len(BIC_TUNING)),
                 "zero": "0.0f" if variant.real == "float" else "0.0",
                 "params": ", ".join(f"{k} = {v:g}" for k, v in design.params.as_dict().items()),
                 "signals": ", ".join(BIC_SIGNALS),
