@@ -205,6 +205,7 @@ units: SI throughout - masses kg, damping N s/m, stiffness N/m, forces N.
 examples:
   {PROG} derive                     # write derivations/ (Markdown, LaTeX, JSON)
   {PROG} generate                   # write generated/ (C of the KF + SEFF step)
+  {PROG} simulate --table2          # reproduce Table 2 with the generated C in the loop
   {PROG} gains --params simulation --k-des 2k --P 4000 --D 60
   {PROG} gains --params experiment --k-des 0.5k --b-des 0.5Bl --P 4000 --D 60 --json
 
@@ -231,6 +232,21 @@ in the header). Ts is the sample time in s (default 0.001).
 examples:
   {PROG} generate                                 # simulation preset into generated/
   {PROG} generate --params my_sea.toml --out firmware/sea --Ts 0.0005
+"""
+
+_SIMULATE_EPILOG = f"""\
+Closed-loop simulation (Sec. 6) with the generated C in the loop: plant (1) at 0.1 ms
+sub-steps, controllers at 1 ms, 0.1 um encoders, accelerometer noise 0.006 m^2/s^4, a
+5 N chirp 0.5-5.5 Hz over 4 s. --table2 runs the paper's five cases (k_des = 0.5k, k, 2k;
+Voigt 0.5k,0.5Bl and 2k,2Bl) for BIC (k_des <= k), BIC-AF and SEFF, identifies k [N/m],
+b [N s/m] and M [kg] by least squares, and prints the % errors next to the paper's
+Table 2. Tuning: the rule of sea_codegen.simulate (motor mode placed for the largest
+stability margin of the sampled loop).
+
+examples:
+  {PROG} simulate --table2
+  {PROG} simulate --table2 --json --seed 3
+  {PROG} simulate --table2 --bic-law eq9      # BIC as in eq. (9)
 """
 
 _GAINS_EPILOG = f"""\
@@ -299,6 +315,29 @@ def build_parser() -> argparse.ArgumentParser:
         help="output folder (default: generated)",
     )
     generate.set_defaults(handler=_cmd_generate)
+
+    simulate = sub.add_parser(
+        "simulate",
+        help="closed-loop simulation; --table2 reproduces Table 2",
+        description="Simulate BIC, BIC-AF and SEFF in closed loop (generated C).",
+        epilog=_SIMULATE_EPILOG,
+        formatter_class=argparse.RawDescriptionHelpFormatter,
+    )
+    simulate.add_argument("--table2", action="store_true", required=True,
+                          help="run the five cases of the paper's Table 2")
+    simulate.add_argument(
+        "--params", metavar="simulation|experiment|FILE.toml", default="simulation",
+        help="actuator parameters (default: simulation, as the paper)",
+    )
+    simulate.add_argument("--seed", type=int, default=0, metavar="N",
+                          help="seed of the accelerometer noise (default 0)")
+    simulate.add_argument("--bic-law", choices=("ff_ref", "eq9", "ff_s"), default="ff_ref",
+                          help="BIC law: f_ref fed forward (default; what Table 2 implies), "
+                          "eq. (9) as printed, or f_s fed forward")
+    simulate.add_argument("--backend", choices=("c", "numpy"), default="c",
+                          help="controller arithmetic: generated C (default) or NumPy")
+    simulate.add_argument("--json", action="store_true", help="print one JSON object")
+    simulate.set_defaults(handler=_cmd_simulate)
 
     gains = sub.add_parser(
         "gains",
@@ -401,6 +440,37 @@ def _cmd_generate(args: argparse.Namespace) -> int:
     return 0
 
 
+def _cmd_simulate(args: argparse.Namespace) -> int:
+    from sea_codegen.paper import table2 as paper_table2
+    from sea_codegen.simulate import table2
+
+    params = SeaParams.load(args.params)
+    start = time.perf_counter()
+
+    def progress(message: str) -> None:
+        if not args.json:
+            print(f"[{time.perf_counter() - start:6.1f} s] {message}", file=sys.stderr,
+                  flush=True)
+
+    rows, _ = table2(params, seed=args.seed, backend=args.backend, bic_law=args.bic_law,
+                     progress=progress)
+    if args.json:
+        print(json.dumps({"rows": [r.as_json_dict() for r in rows]}))
+        return 0
+    paper = paper_table2() if args.params == "simulation" else {}
+    print(f"{'case':11s} {'controller':10s} {'k err %':>8s} {'b err %':>8s} {'M err %':>8s}"
+          f" {'u rms N':>8s}   paper (k, b, M) %")
+    for r in rows:
+        ref = paper.get((r.case, r.controller))
+        ref_txt = "" if ref is None else ", ".join(f"{v:.2f}" for v in ref)
+        stab = "" if r.stable else "  UNSTABLE"
+        print(f"{r.case:11s} {r.controller:10s} {r.k_err_pct:8.2f} {r.b_err_pct:8.2f} "
+              f"{r.M_err_pct:8.2f} {r.u_rms:8.3f}   {ref_txt}{stab}")
+    print(f"({len(rows)} runs of 4 s in {time.perf_counter() - start:.1f} s; errors against "
+          "k_des, the desired damping (B_l or b_des) and M_l)")
+    return 0
+
+
 def _resolve(amount: Amount, params: SeaParams, option: str, unit: str) -> float:
     value = amount.resolve(params)
     if not math.isfinite(value):
@@ -495,7 +565,7 @@ def main(argv: Sequence[str] | None = None) -> int:
         return exc.code if isinstance(exc.code, int) else 0
     handler: Callable[[argparse.Namespace], int] | None = getattr(args, "handler", None)
     if handler is None:
-        return _fail(f"choose a command: derive, generate or gains; see '{PROG} --help'")
+        return _fail(f"choose a command: derive, generate, simulate or gains; see '{PROG} --help'")
     try:
         return handler(args)
     except SeaCodegenError as exc:

@@ -6,6 +6,7 @@ The formulas are not retyped: :func:`seff_gains` lambdifies the gains solved in
 
 from __future__ import annotations
 
+import functools
 import math
 from dataclasses import dataclass
 from typing import Any
@@ -79,6 +80,7 @@ def _check_finite(name: str, value: float, minimum: float | None, strict: bool) 
     return v
 
 
+@functools.cache
 def gain_function(voigt: bool = False) -> Any:
     """Lambdified gain formulas: ``f(M_m, B_m, M_l, B_l, k, k_des, P, D[, b_des]) -> K``."""
     der = seff.derive_voigt() if voigt else seff.derive_spring()
@@ -156,6 +158,13 @@ def seff_gains(
     )
 
 
+@functools.cache
+def _numeric_AB(params: SeaParams) -> tuple[np.ndarray, np.ndarray]:
+    subs = m.param_subs(params.as_dict())
+    pm = m.plant_model()
+    return np.array(pm.A.subs(subs), dtype=float), np.array(pm.B.subs(subs), dtype=float)
+
+
 def closed_loop_poles(params: SeaParams, K: np.ndarray) -> np.ndarray:
     """Poles of the full-state SEFF loop [1/s].
 
@@ -166,10 +175,7 @@ def closed_loop_poles(params: SeaParams, K: np.ndarray) -> np.ndarray:
     :math:`M_m s^2 + (B_m + K_1 + kK_6)s + (k + K_2 + kK_5)`.
     """
     p = params.as_dict()
-    subs = m.param_subs(p)
-    pm = m.plant_model()
-    A = np.array(pm.A.subs(subs), dtype=float)
-    B = np.array(pm.B.subs(subs), dtype=float)
+    A, B = _numeric_AB(params)
     poles = np.linalg.eigvals(A - B @ K[:4].reshape(1, 4))
     if len(K) > 5:
         motor = np.roots([p["M_m"], p["B_m"] + K[0] + p["k"] * K[5], p["k"] + K[1] + p["k"] * K[4]])

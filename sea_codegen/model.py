@@ -16,6 +16,7 @@ Conventions (SI units throughout):
 from __future__ import annotations
 
 from dataclasses import dataclass
+from functools import cache
 from typing import Literal
 
 import sympy as sp
@@ -74,6 +75,7 @@ def equations_of_motion() -> list[sp.Eq]:
     ]
 
 
+@cache
 def accelerations() -> tuple[sp.Expr, sp.Expr]:
     """Solve (1) for the accelerations :math:`(\\ddot x_m, \\ddot x_l)` [m/s²]."""
     sol = sp.solve(equations_of_motion(), [xm_dd, xl_dd, f_s], dict=True)[0]
@@ -92,20 +94,21 @@ class PlantModel:
     with :math:`y = [x_m, \\ddot x_l]^T`.
     """
 
-    A: sp.Matrix
-    B: sp.Matrix
-    B_g: sp.Matrix
-    B_f: sp.Matrix
-    C: sp.Matrix
-    D_g: sp.Matrix
-    D_f: sp.Matrix
+    A: sp.ImmutableMatrix
+    B: sp.ImmutableMatrix
+    B_g: sp.ImmutableMatrix
+    B_f: sp.ImmutableMatrix
+    C: sp.ImmutableMatrix
+    D_g: sp.ImmutableMatrix
+    D_f: sp.ImmutableMatrix
 
 
-def _coefficients(exprs: list[sp.Expr], variables: list[sp.Symbol]) -> sp.Matrix:
+def _coefficients(exprs: list[sp.Expr], variables: list[sp.Symbol]) -> sp.ImmutableMatrix:
     """Jacobian of linear expressions: the matrix M with exprs = M @ variables."""
-    return sp.Matrix(exprs).jacobian(sp.Matrix(variables))
+    return sp.ImmutableMatrix(sp.Matrix(exprs).jacobian(sp.Matrix(variables)))
 
 
+@cache
 def plant_model() -> PlantModel:
     """Derive the state-space model (2) from the equations of motion (1)."""
     acc_m, acc_l = accelerations()
