@@ -68,7 +68,7 @@ class Scenario:
     substeps : int
         Plant sub-steps per sample (10: 0.1 ms).
     encoder_step, load_encoder_step : float
-        Quantisation of the motor and load encoders [m].
+        Quantisation of the motor and load encoders [m] (0: ideal encoder).
     accel_variance : float
         Load-accelerometer noise variance [m²/s⁴].
     force : callable
@@ -247,12 +247,12 @@ def simulate(spec: ControllerSpec, scenario: Scenario, backend: str = "c") -> Si
     seff = spec.kind == "SEFF"
     for i in range(n):
         xs[i] = x
-        xm_enc = q_m * round(x[1] / q_m)
+        xm_enc = q_m * round(x[1] / q_m) if q_m > 0 else x[1]
         if seff:
             a_l = float(acc_fn(*pargs, x[0], x[1], x[2], x[3], f_sub[i, 0]))
             y = (xm_enc, a_l + accel_noise[i])
         else:
-            y = (xm_enc, q_l * round(x[3] / q_l))
+            y = (xm_enc, q_l * round(x[3] / q_l) if q_l > 0 else x[3])
         out = stepper.step(y, K, spec.u_max)
         status[i], u = out[0], float(out[1])
         ys[i], us[i] = y, u
