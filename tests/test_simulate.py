@@ -11,7 +11,7 @@ import scipy.linalg
 import sympy as sp
 
 from sea_codegen import model as m
-from sea_codegen import simulate as S
+from sea_codegen import simulate as sim
 from sea_codegen.cli import main
 from sea_codegen.derive import bic
 from sea_codegen.params import SeaParams
@@ -26,24 +26,24 @@ def test_identify_recovers_a_known_impedance() -> None:
     x[:, 3], x[:, 2] = rng.normal(size=n), rng.normal(size=n)
     xdd = rng.normal(size=n)
     f = -(3000.0 * x[:, 3] + 7.0 * x[:, 2] + 0.4 * xdd)
-    res = S.SimResult(t=np.arange(n) * 1e-3, x=x, xdd_l=xdd, f_ext=f, u=np.zeros(n),
+    res = sim.SimResult(t=np.arange(n) * 1e-3, x=x, xdd_l=xdd, f_ext=f, u=np.zeros(n),
                       status=np.zeros(n, dtype=np.int64), y=np.zeros((n, 2)))
-    ident = S.identify(res)
+    ident = sim.identify(res)
     assert (ident.k, ident.b, ident.M) == pytest.approx((3000.0, 7.0, 0.4), rel=1e-10)
-    assert S.percent_errors(ident, 1500.0, 7.0, 0.4) == pytest.approx((100.0, 0.0, 0.0),
+    assert sim.percent_errors(ident, 1500.0, 7.0, 0.4) == pytest.approx((100.0, 0.0, 0.0),
                                                                       abs=1e-8)
 
 
 def test_chirp_sweeps_to_f1_at_the_sweep_time() -> None:
     t = np.array([2.0 - 1e-6, 2.0 + 1e-6])
-    phase_rate = np.diff(np.arcsin(np.clip(S.chirp(t, amplitude=1.0), -1, 1)))
+    phase_rate = np.diff(np.arcsin(np.clip(sim.chirp(t, amplitude=1.0), -1, 1)))
     # instantaneous frequency f0 + (f1 - f0) t / T = 5.5 Hz at t = T: check via the phase
-    assert S.chirp(np.array([0.0]))[0] == 0.0
+    assert sim.chirp(np.array([0.0]))[0] == 0.0
     assert abs(phase_rate[0]) <= 2 * np.pi * 5.5 * 2e-6 * 1.01
 
 
 def test_substeps_compose_to_the_sample() -> None:
-    PhiS, Gu, Gf = S._plant_substep(P, 1e-4, 10)
+    PhiS, Gu, Gf = sim._plant_substep(P, 1e-4, 10)
     pm = m.plant_model()
     subs = m.param_subs(P.as_dict())
     A = np.array(pm.A.subs(subs), dtype=float)
@@ -56,18 +56,18 @@ def test_substeps_compose_to_the_sample() -> None:
     assert Gf.shape == (10, 4)
 
 
-@pytest.mark.parametrize(("case", "kf", "bf"), S.TABLE2_CASES)
+@pytest.mark.parametrize(("case", "kf", "bf"), sim.TABLE2_CASES)
 def test_tuning_rule_is_stable_for_every_case(case: str, kf: float, bf: float | None) -> None:
-    for kind in S.CONTROLLERS:
+    for kind in sim.CONTROLLERS:
         if kind == "BIC" and kf > 1:
             continue
-        spec = S.tuned_spec(kind, P, kf * P.k, None if bf is None else bf * P.B_l)
-        assert S.spectral_radius(spec, P) < 1.0, (case, kind)
+        spec = sim.tuned_spec(kind, P, kf * P.k, None if bf is None else bf * P.B_l)
+        assert sim.spectral_radius(spec, P) < 1.0, (case, kind)
 
 
 def test_unreachable_tuning_is_refused() -> None:
-    with pytest.raises(S.SimulationError, match="cannot render"):
-        S.tuned_spec("BIC", P, 40 * P.k)
+    with pytest.raises(sim.SimulationError, match="cannot render"):
+        sim.tuned_spec("BIC", P, 40 * P.k)
 
 
 @pytest.mark.parametrize("kind", ["SEFF", "BIC-AF"])
@@ -76,18 +76,18 @@ def test_c_and_numpy_backends_agree(kind: str) -> None:
     here: with 0.1 µm a rounding difference that crosses a quantisation
     boundary flips one reading, and at k_des = 2k the loop's response to such a flip grows
     for a while (the loop with a frozen encoder is unstable), so the runs part ways."""
-    spec = S.tuned_spec(kind, P, 2 * P.k)
-    sc = S.Scenario(P, duration=1.0, encoder_step=0.0, load_encoder_step=0.0)
-    a, b = S.simulate(spec, sc, "c"), S.simulate(spec, sc, "numpy")
+    spec = sim.tuned_spec(kind, P, 2 * P.k)
+    sc = sim.Scenario(P, duration=1.0, encoder_step=0.0, load_encoder_step=0.0)
+    a, b = sim.simulate(spec, sc, "c"), sim.simulate(spec, sc, "numpy")
     assert a.stable and b.stable
     assert np.max(np.abs(a.u - b.u)) < 1e-9 * np.max(np.abs(b.u))
     assert np.max(np.abs(a.x - b.x)) < 1e-9 * np.max(np.abs(b.x))
 
 
 def test_seff_renders_twice_the_spring() -> None:
-    spec = S.tuned_spec("SEFF", P, 2 * P.k)
-    res = S.simulate(spec, S.Scenario(P))
-    k_err, _, _ = S.percent_errors(S.identify(res), 2 * P.k, P.B_l, P.M_l)
+    spec = sim.tuned_spec("SEFF", P, 2 * P.k)
+    res = sim.simulate(spec, sim.Scenario(P))
+    k_err, _, _ = sim.percent_errors(sim.identify(res), 2 * P.k, P.B_l, P.M_l)
     assert res.stable and abs(k_err) < 2.0
 
 
@@ -96,10 +96,10 @@ def test_bic_static_stiffness_follows_the_derived_law(law: str) -> None:
     """At 0.3 Hz the BIC of (9) renders Λ_P k_des/(1 + Λ_P) (derived), the f_ref
     feedforward law k_des: the simulation agrees with the derivation."""
     kd = 0.5 * P.k
-    spec = S.tuned_spec("BIC", P, kd, bic_law=law)  # type: ignore[arg-type]
-    sc = S.Scenario(P, duration=6.0, force=lambda t: 5.0 * np.sin(2 * np.pi * 0.3 * t))
-    res = S.simulate(spec, sc)
-    k_id = S.identify(res).k
+    spec = sim.tuned_spec("BIC", P, kd, bic_law=law)  # type: ignore[arg-type]
+    sc = sim.Scenario(P, duration=6.0, force=lambda t: 5.0 * np.sin(2 * np.pi * 0.3 * t))
+    res = sim.simulate(spec, sc)
+    k_id = sim.identify(res).k
     dc = bic.stiffness_at_dc(bic.rendered_impedance_bic("spring"))
     lam_p = spec.P / P.k
     want = float(dc.subs({m.Lambda_P: lam_p, m.k_des: kd})) if law == "eq9" else kd
@@ -111,7 +111,7 @@ def test_table2_rows_and_json(capsys: pytest.CaptureFixture[str]) -> None:
     assert main(["simulate", "--table2", "--json"]) == 0
     rows = json.loads(capsys.readouterr().out)["rows"]
     assert [(r["case"], r["controller"]) for r in rows] == [
-        (c, k) for c, kf, _ in S.TABLE2_CASES for k in S.CONTROLLERS
+        (c, k) for c, kf, _ in sim.TABLE2_CASES for k in sim.CONTROLLERS
         if not (k == "BIC" and kf > 1)]
     assert all(r["stable"] for r in rows)
     assert set(rows[0]) == {"case", "controller", "k_err_pct", "b_err_pct", "M_err_pct",
