@@ -428,3 +428,37 @@ def table2(params: SeaParams | None = None, seed: int = 0, backend: str = "c",
                                   u_rms=float(np.sqrt(np.mean(res.u**2))), spec=spec))
             runs[f"{case}/{kind}"] = res
     return rows, runs
+
+
+def tuning_ranges(
+    params: SeaParams | None = None,
+    freqs_hz: tuple[float, ...] = (3, 4, 6, 8, 12, 16, 24, 32),
+    zeta: float = 0.7,
+) -> dict[tuple[str, str], dict[str, tuple[float, float]]]:
+    """How much the Table-2 errors depend on the tuning: for every case and controller, the
+    range (min, max) of the k, b, M errors [%] over the motor-mode frequencies ``freqs_hz``
+    whose sampled loop is stable (the paper tuned "by trial and error" and gives no gains).
+    """
+    p = SeaParams.preset("simulation") if params is None else params
+    scenario = Scenario(p)
+    out: dict[tuple[str, str], dict[str, tuple[float, float]]] = {}
+    for case, kf, bf in TABLE2_CASES:
+        k_des, b_des = kf * p.k, None if bf is None else bf * p.B_l
+        for kind in CONTROLLERS:
+            if kind == "BIC" and kf > 1.0:
+                continue
+            errs = []
+            for f in freqs_hz:
+                P, D = default_tuning(p, f, zeta)
+                spec = ControllerSpec(kind, k_des, b_des, P, D)
+                if spectral_radius(spec, p, scenario.Ts) >= 1.0:
+                    continue
+                res = simulate(spec, scenario)
+                if res.stable:
+                    errs.append(percent_errors(identify(res), k_des,
+                                               p.B_l if b_des is None else b_des, p.M_l))
+            if errs:
+                a = np.array(errs)
+                out[(case, kind)] = {name: (float(a[:, i].min()), float(a[:, i].max()))
+                                     for i, name in enumerate(("k", "b", "M"))}
+    return out
