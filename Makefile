@@ -58,6 +58,7 @@ firmware:
 	bash firmware/build.sh build/firmware
 
 demo: derive generate
+	$(BIN)/sea-codegen simulate --table2
 	$(BIN)/sea-codegen $(DEMO_GAINS)
 	$(BIN)/sea-codegen $(DEMO_GAINS) --json
 	@echo
@@ -66,7 +67,8 @@ demo: derive generate
 	@echo "  derivations/errata.md       the paper's printed equations checked against them"
 	@echo "  derivations/expressions.json the expressions, machine-readable (SymPy srepr)"
 	@echo "  generated/                  C of the 1 kHz KF + SEFF step (double and float32)"
-	@echo "  above: SEFF gains for k_des = 2k on the paper's simulation parameters"
+	@echo "  above: Table 2 reproduced with the generated C in the loop, and the SEFF gains"
+	@echo "         for k_des = 2k on the paper's simulation parameters"
 
 clean:
 	rm -rf $(VENV) build dist *.egg-info .pytest_cache .mypy_cache .ruff_cache .hypothesis
