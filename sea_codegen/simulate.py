@@ -302,15 +302,31 @@ def _plant_output(params: SeaParams) -> Array:
     return np.array(m.plant_model().C.subs(subs), dtype=float)
 
 
-def loop_matrix(spec: ControllerSpec, params: SeaParams, Ts: float = 1e-3) -> Array:
+def loop_matrix(spec: ControllerSpec, params: SeaParams, Ts: float = 1e-3,
+                plant_params: SeaParams | None = None) -> Array:
     """State matrix of the sampled closed loop on [plant x (4), controller state].
 
     Plant ZOH-discretised at ``Ts`` (exact for the held motor force), ``f_ext = 0``; the
-    controller is the generated step's linear map (estimator + law, or filters + law).
+    controller is the generated step's linear map (estimator + law, or filters + law),
+    designed for ``params``. ``plant_params`` (default ``params``) is the true plant: give
+    it to study model errors (the controller's model off by the Δ of Sec. 5).
     """
-    PhiS, Gu, _ = _plant_substep(params, Ts / 10, 10)
+    return _loop(spec, params, Ts, plant_params)[0]
+
+
+def _loop(spec: ControllerSpec, params: SeaParams, Ts: float,
+          plant_params: SeaParams | None) -> tuple[Array, Array, Array]:
+    """(loop matrix, input matrix of f_ext per sub-step (S, n), direct f_ext input (n,)).
+
+    The f_ext input of sub-step j of a sample enters the plant through ``Gf[j]``; the
+    accelerometer reads f_ext at the sample instant directly (``D_f``), which the SEFF
+    estimator passes on: that is the third output.
+    """
+    truth = params if plant_params is None else plant_params
+    PhiS, Gu, Gf = _plant_substep(truth, Ts / 10, 10)
     Gu = Gu[:, None]
-    Cp = _plant_output(params)  # [x_m, xddot_l] with f_ext = 0
+    Cp = _plant_output(truth)  # [x_m, xddot_l] with f_ext = 0
+    Df = np.array([0.0, -1.0 / truth.M_l])
     if spec.kind == "SEFF":
         d = _seff_design(params, spec.b_des is not None, Ts)
         K = seff_gains(params, spec.k_des, spec.P, spec.D, spec.b_des).K[None, :]
@@ -318,7 +334,9 @@ def loop_matrix(spec: ControllerSpec, params: SeaParams, Ts: float = 1e-3) -> Ar
         H = d.M @ Cp  # x_post = G x_pred + H x
         top = np.hstack([PhiS - Gu @ K @ H, -Gu @ K @ G])
         bot = np.hstack([(d.A_d - d.B_d @ K) @ H, (d.A_d - d.B_d @ K) @ G])
-        return np.vstack([top, bot])
+        direct = np.concatenate([-(Gu @ (K @ d.M @ Df)), (d.A_d - d.B_d @ K) @ d.M @ Df])
+        Gf_full = np.hstack([Gf, np.zeros((Gf.shape[0], d.n))])
+        return np.vstack([top, bot]), Gf_full, direct
     from sea_codegen.reference import BicReference
 
     bd = _bic_design(params, Ts)
@@ -327,7 +345,31 @@ def loop_matrix(spec: ControllerSpec, params: SeaParams, Ts: float = 1e-3) -> Ar
     Cy[0, 1] = Cy[1, 3] = 1.0
     top = np.hstack([PhiS - Gu @ Kb @ bd.D_sig @ Cy, -Gu @ Kb @ bd.C_sig])
     bot = np.hstack([bd.B_z @ Cy, bd.A_z])
-    return np.vstack([top, bot])
+    Gf_full = np.hstack([Gf, np.zeros((Gf.shape[0], bd.n))])
+    return np.vstack([top, bot]), Gf_full, np.zeros(4 + bd.n)
+
+
+def sampled_impedance(spec: ControllerSpec, params: SeaParams, omegas: Array,
+                      Ts: float = 1e-3, plant_params: SeaParams | None = None) -> Array:
+    """Rendered load-port impedance of the implemented loop, :math:`I(j\\omega)` [N s/m].
+
+    Fine-step equivalent: the plant at 0.1 ms sub-steps with a sinusoidal
+    :math:`f_{ext} = F e^{j\\omega t}` sampled at every sub-step, the controller (the
+    generated step's linear map) at ``Ts``. The steady state at the sample instants,
+    :math:`x_k = (e^{j\\omega T_s}I - A)^{-1} b(\\omega) F e^{j\\omega kT_s}` with
+    :math:`b(\\omega) = \\sum_j G_{f,j} e^{j\\omega jh} + d`, gives
+    :math:`I = -F/\\dot X_l`. Valid up to the Nyquist frequency :math:`\\pi/T_s`.
+    """
+    A, Gf, direct = _loop(spec, params, Ts, plant_params)
+    S = Gf.shape[0]
+    h = Ts / S
+    w = np.asarray(omegas, dtype=float)
+    phase = np.exp(1j * np.outer(w, np.arange(S) * h))  # (F, S)
+    b = phase @ Gf + direct[None, :]  # (F, n)
+    n = A.shape[0]
+    M = np.exp(1j * w * Ts)[:, None, None] * np.eye(n)[None] - A[None]
+    X = np.linalg.solve(M, b[:, :, None])[:, :, 0]
+    return np.asarray(-1.0 / X[:, 2])
 
 
 def spectral_radius(spec: ControllerSpec, params: SeaParams, Ts: float = 1e-3) -> float:
