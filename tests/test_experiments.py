@@ -1,0 +1,96 @@
+"""Noise prediction vs simulation, the Sec. 7 loop, max_stable_kdes."""
+
+from __future__ import annotations
+
+import math
+from typing import Any
+
+import numpy as np
+import pytest
+
+from sea_codegen import experiments as ex
+from sea_codegen.params import SeaParams
+from sea_codegen.simulate import loop_matrix, tuned_spec
+
+SIM = SeaParams.preset("simulation")
+
+U_FACTOR = 1.25
+"""Allowed ratio measured/predicted RMS u (slow closed-loop modes: ~40 independent samples
+in 9 s, so a 10-20 % sampling error of the RMS is possible)."""
+DU_FACTOR = 1.10
+"""Allowed ratio for RMS Δu (nearly white: thousands of independent samples)."""
+
+
+def _within(a: float, b: float, factor: float) -> bool:
+    return 1.0 / factor <= a / b <= factor
+
+
+def test_linear_loop_matches_simulate_loop_matrix() -> None:
+    for kind in ("SEFF", "BIC-AF"):
+        spec = tuned_spec(kind, SIM, 2.0 * SIM.k)
+        np.testing.assert_allclose(ex.linear_loop(spec, SIM).A, loop_matrix(spec, SIM),
+                                   rtol=1e-9, atol=1e-9)
+
+
+@pytest.fixture(scope="module")
+def rows() -> list[dict[str, Any]]:
+    cases = (("k", 1.0, None), ("2k,2Bl", 2.0, 2.0))
+    return ex.noise_table(SIM, seed=1, cases=cases)
+
+
+def test_dithered_noise_matches_prediction(rows: list[dict[str, Any]]) -> None:
+    assert len(rows) == 5  # k: BIC, BIC-AF, SEFF; 2k,2Bl: BIC-AF, SEFF
+    for r in rows:
+        assert _within(r["u_rms_dith"], r["u_rms_pred"], U_FACTOR), r
+        assert _within(r["du_rms_dith"], r["du_rms_pred"], DU_FACTOR), r
+        # the bound has teeth: a prediction for twice the noise std would fail it
+        assert not _within(r["du_rms_dith"], 2.0 * r["du_rms_pred"], DU_FACTOR)
+
+
+def test_quantised_encoders_stick(rows: list[dict[str, Any]]) -> None:
+    """Quantisation of a plant at rest is not white noise: BIC / BIC-AF read a constant."""
+    for r in rows:
+        if r["controller"] in ("BIC", "BIC-AF"):
+            assert r["u_rms_meas"] == 0.0 < r["u_rms_pred"]
+        else:  # SEFF: the accelerometer noise dominates, the quantised run agrees
+            assert _within(r["du_rms_meas"], r["du_rms_pred"], DU_FACTOR)
+
+
+def _energy(x: np.ndarray, p: SeaParams, k_env: float) -> np.ndarray:
+    return np.asarray(0.5 * (p.M_m * x[:, 0] ** 2 + p.M_l * x[:, 2] ** 2
+                             + p.k * (x[:, 1] - x[:, 3]) ** 2 + k_env * x[:, 3] ** 2))
+
+
+def test_experiment_loop_controller_off_decays() -> None:
+    setup = ex.ExperimentSetup.default()
+    spec, _ = ex.tuned_experiment_spec("SEFF", setup, setup.params.k)
+    run = ex.experiment_run(spec, setup, controller_on=False, with_reference=False,
+                            x0=(0.0, 2e-3, 0.0, -1e-3), duration=3.0)
+    assert run.stable and np.all(run.u == 0.0)
+    E = _energy(run.x, setup.params, setup.env.k_env)
+    # passive plant + spring-damper environment: energy never grows, and decays
+    assert np.all(np.diff(E) <= 1e-9 * E[0])
+    assert E[-1] < 1e-6 * E[0]
+    # f_ext is the environment's force on the tick's state
+    np.testing.assert_allclose(run.f_ext, setup.env.k_env * run.x[:, 3]
+                               + setup.env.b_env * run.x[:, 2], rtol=1e-12, atol=1e-15)
+
+
+def test_experiment_run_renders_stiffness() -> None:
+    setup = ex.ExperimentSetup.default()
+    spec, rho = ex.tuned_experiment_spec("BIC-AF", setup, setup.params.k)
+    assert rho < 1.0
+    run = ex.experiment_run(spec, setup, duration=4.0)
+    assert run.stable
+    # the load follows the chirp through the soft environment: x_l ≈ k_env/(k_env+k_des)
+    ratio = np.max(np.abs(run.x[:, 3])) / np.max(np.abs(run.x_r))
+    expect = setup.env.k_env / (setup.env.k_env + setup.params.k)
+    assert 0.7 * expect < ratio < 1.3 * expect
+
+
+@pytest.mark.parametrize("kind", ["BIC", "BIC-AF", "SEFF"])
+def test_max_stable_kdes_returns_value(kind: str) -> None:
+    best, trials = ex.max_stable_kdes(kind, multiples=(1.0, 2.0), duration=1.5)  # type: ignore[arg-type]
+    assert len(trials) == 2
+    assert best in (SeaParams.preset("experiment").k, 2.0 * SeaParams.preset("experiment").k)
+    assert all(math.isfinite(t.rho) for t in trials if t.stable)
