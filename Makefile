@@ -10,6 +10,7 @@
 #   make firmware   cross-compile the float32 steps + example firmware (Cortex-M4F) into
 #                   build/firmware (installs gcc-arm-none-eabi where missing)
 #   make demo       derive, then print SEFF gains as a table and as JSON
+#   make reproduce  Table 2 + Fig. 4 + rendered-impedance Bode into results/
 #   make clean      remove .venv, caches and build artefacts (not derivations/, generated/)
 
 PYTHON ?= python3
@@ -21,7 +22,7 @@ STAMP  := $(VENV)/.stamp
 DEMO_GAINS := gains --params simulation --k-des 2k --P 4000 --D 60
 
 .DEFAULT_GOAL := test
-.PHONY: venv test lint typecheck derive generate firmware demo clean
+.PHONY: venv test lint typecheck derive generate firmware demo reproduce clean
 
 venv: $(STAMP)
 
@@ -69,6 +70,9 @@ demo: derive generate
 	@echo "  generated/                  C of the 1 kHz KF + SEFF step (double and float32)"
 	@echo "  above: Table 2 reproduced with the generated C in the loop, and the SEFF gains"
 	@echo "         for k_des = 2k on the paper's simulation parameters"
+
+reproduce: $(STAMP)
+	$(BIN)/sea-codegen reproduce --out results
 
 clean:
 	rm -rf $(VENV) build dist *.egg-info .pytest_cache .mypy_cache .ruff_cache .hypothesis

@@ -4,6 +4,8 @@ Subcommands
 -----------
 ``derive``
     Run the SymPy derivations and write ``derivations/`` (Markdown + LaTeX, JSON).
+``reproduce``
+    Run Table 2 and write it with Fig. 4 and the rendered impedance into ``results/``.
 ``gains``
     Print the numeric SEFF gains ``K`` of the law ``u = -K @ x_e`` for a parameter set.
 
@@ -206,6 +208,7 @@ examples:
   {PROG} derive                     # write derivations/ (Markdown, LaTeX, JSON)
   {PROG} generate                   # write generated/ (C of the KF + SEFF step)
   {PROG} simulate --table2          # reproduce Table 2 with the generated C in the loop
+  {PROG} reproduce --out results    # Table 2 (Markdown, JSON) + Fig. 4 + impedance Bode
   {PROG} gains --params simulation --k-des 2k --P 4000 --D 60
   {PROG} gains --params experiment --k-des 0.5k --b-des 0.5Bl --P 4000 --D 60 --json
 
@@ -247,6 +250,21 @@ examples:
   {PROG} simulate --table2
   {PROG} simulate --table2 --json --seed 3
   {PROG} simulate --table2 --bic-law eq9      # BIC as in eq. (9)
+"""
+
+_REPRODUCE_EPILOG = f"""\
+Runs Table 2 as 'simulate --table2' (simulation preset, generated C in the loop; 13 runs
+of 4 s) and writes into DIR (default: results/):
+  table2.md            our % errors of k [N/m], b [N s/m], M [kg] next to the paper's
+  table2.json          the same JSON as 'simulate --table2 --json'
+  fig4_ellipsoids.png  Fig. 4: f_ext [N] against x_l [mm] per case, desired k dashed
+  bode_impedance.png   impedance |I| [dB re 1 N s/m] and phase [deg] of the sampled loop
+                       vs the target M_l s + b + k_des/s, 0.1 Hz to Nyquist (500 Hz)
+Deterministic for a given --seed (accelerometer noise). Progress goes to stderr.
+
+examples:
+  {PROG} reproduce
+  {PROG} reproduce --out results --seed 3
 """
 
 _GAINS_EPILOG = f"""\
@@ -338,6 +356,19 @@ def build_parser() -> argparse.ArgumentParser:
                           help="controller arithmetic: generated C (default) or NumPy")
     simulate.add_argument("--json", action="store_true", help="print one JSON object")
     simulate.set_defaults(handler=_cmd_simulate)
+
+    reproduce = sub.add_parser(
+        "reproduce",
+        help="write Table 2, Fig. 4 and the rendered impedance to results/",
+        description="Reproduce Sec. 6: Table 2 (Markdown, JSON) and the figures.",
+        epilog=_REPRODUCE_EPILOG,
+        formatter_class=argparse.RawDescriptionHelpFormatter,
+    )
+    reproduce.add_argument("--out", metavar="DIR", type=Path, default=Path("results"),
+                           help="output folder (default: results)")
+    reproduce.add_argument("--seed", type=int, default=0, metavar="N",
+                           help="seed of the accelerometer noise (default 0)")
+    reproduce.set_defaults(handler=_cmd_reproduce)
 
     gains = sub.add_parser(
         "gains",
@@ -471,6 +502,27 @@ def _cmd_simulate(args: argparse.Namespace) -> int:
     return 0
 
 
+def _cmd_reproduce(args: argparse.Namespace) -> int:
+    from sea_codegen.figures import write_reproduction
+
+    out_dir: Path = args.out
+    if out_dir.exists() and not out_dir.is_dir():
+        raise CliError(f"--out {str(out_dir)!r} exists and is not a folder; give a folder")
+    start = time.perf_counter()
+
+    def progress(message: str) -> None:
+        print(f"[{time.perf_counter() - start:6.1f} s] {message}", file=sys.stderr, flush=True)
+
+    try:
+        written = write_reproduction(out_dir, seed=args.seed, progress=progress)
+    except OSError as exc:
+        raise CliError(f"cannot write to --out {str(out_dir)!r}: {exc}") from None
+    for path in written:
+        print(path)
+    print(f"wrote {len(written)} file(s) to {out_dir} in {time.perf_counter() - start:.1f} s")
+    return 0
+
+
 def _resolve(amount: Amount, params: SeaParams, option: str, unit: str) -> float:
     value = amount.resolve(params)
     if not math.isfinite(value):
@@ -565,7 +617,8 @@ def main(argv: Sequence[str] | None = None) -> int:
         return exc.code if isinstance(exc.code, int) else 0
     handler: Callable[[argparse.Namespace], int] | None = getattr(args, "handler", None)
     if handler is None:
-        return _fail(f"choose a command: derive, generate, simulate or gains; see '{PROG} --help'")
+        return _fail("choose a command: derive, generate or gains; simulate or reproduce "
+                     f"for the Sec. 6 simulations; see '{PROG} --help'")
     try:
         return handler(args)
     except SeaCodegenError as exc:

@@ -2,7 +2,7 @@
 
 The plant (1) is integrated exactly between sub-steps: it is ZOH-discretised at the
 sub-step ``h = Ts / substeps`` (default 0.1 ms), the motor force held over the sample and
-the external force evaluated at every sub-step. Controllers run at ``Ts`` through the
+the external force evaluated at every sub-step (at its midpoint). Controllers run at ``Ts`` through the
 generated C (cffi, the arithmetic the microcontroller runs) or the NumPy reference.
 
 Sensors (Sec. 6): both encoders quantised (0.1 µm), the load accelerometer with white noise
@@ -229,9 +229,13 @@ def simulate(spec: ControllerSpec, scenario: Scenario, backend: str = "c") -> Si
     n = round(scenario.duration / Ts)
     PhiS, Gu, Gf = _plant_substep(p, Ts / S, S)
     t = np.arange(n, dtype=np.float64) * Ts
-    f_sub = scenario.force((t[:, None] + np.arange(S)[None, :] * (Ts / S)).ravel()).reshape(
-        n, S)
+    # the force over each sub-step is taken at its midpoint (second-order accurate for a
+    # continuous force: holding the sub-step's first value would delay it by h/2, which a
+    # high-stiffness loop turns into a visible error of the rendered damping)
+    f_sub = scenario.force((t[:, None] + (np.arange(S)[None, :] + 0.5) * (Ts / S)).ravel()
+                           ).reshape(n, S)
     F = f_sub @ Gf  # (n, 4): the external force's contribution over each sample
+    f_now = scenario.force(t)  # at the sample instants: what the accelerometer feels
     stepper, K = make_stepper(spec, scenario, backend)
     rng = np.random.default_rng(scenario.seed)
     accel_noise = rng.normal(0.0, math.sqrt(scenario.accel_variance), n)
@@ -249,7 +253,7 @@ def simulate(spec: ControllerSpec, scenario: Scenario, backend: str = "c") -> Si
         xs[i] = x
         xm_enc = q_m * round(x[1] / q_m) if q_m > 0 else x[1]
         if seff:
-            a_l = float(acc_fn(*pargs, x[0], x[1], x[2], x[3], f_sub[i, 0]))
+            a_l = float(acc_fn(*pargs, x[0], x[1], x[2], x[3], f_now[i]))
             y = (xm_enc, a_l + accel_noise[i])
         else:
             y = (xm_enc, q_l * round(x[3] / q_l) if q_l > 0 else x[3])
@@ -261,8 +265,7 @@ def simulate(spec: ControllerSpec, scenario: Scenario, backend: str = "c") -> Si
             status[i:] = -1
             xs[i + 1:] = np.nan
             break
-    f0 = f_sub[:, 0]
-    return SimResult(t=t, x=xs, xdd_l=load_acceleration(p, xs, f0), f_ext=f0, u=us,
+    return SimResult(t=t, x=xs, xdd_l=load_acceleration(p, xs, f_now), f_ext=f_now, u=us,
                      status=status, y=ys)
 
 
@@ -349,24 +352,37 @@ def _loop(spec: ControllerSpec, params: SeaParams, Ts: float,
     return np.vstack([top, bot]), Gf_full, np.zeros(4 + bd.n)
 
 
+@functools.cache
+def _continuous_plant(params: SeaParams) -> tuple[Array, Array]:
+    subs = m.param_subs(params.as_dict())
+    pm = m.plant_model()
+    return (np.array(pm.A.subs(subs), dtype=float),
+            np.array(pm.B_f.subs(subs), dtype=float)[:, 0])
+
+
 def sampled_impedance(spec: ControllerSpec, params: SeaParams, omegas: Array,
                       Ts: float = 1e-3, plant_params: SeaParams | None = None) -> Array:
     """Rendered load-port impedance of the implemented loop, :math:`I(j\\omega)` [N s/m].
 
-    Fine-step equivalent: the plant at 0.1 ms sub-steps with a sinusoidal
-    :math:`f_{ext} = F e^{j\\omega t}` sampled at every sub-step, the controller (the
-    generated step's linear map) at ``Ts``. The steady state at the sample instants,
-    :math:`x_k = (e^{j\\omega T_s}I - A)^{-1} b(\\omega) F e^{j\\omega kT_s}` with
-    :math:`b(\\omega) = \\sum_j G_{f,j} e^{j\\omega jh} + d`, gives
-    :math:`I = -F/\\dot X_l`. Valid up to the Nyquist frequency :math:`\\pi/T_s`.
+    Sampled-data response: the continuous plant driven by
+    :math:`f_{ext} = F e^{j\\omega t}` (exactly integrated over a sample with the motor
+    force held: :math:`\\int_0^{T_s} e^{A(T_s-\\tau)}B_f e^{j\\omega\\tau}d\\tau =
+    (j\\omega I - A)^{-1}(e^{j\\omega T_s}I - e^{AT_s})B_f`), the controller (the generated
+    step's linear map, which also reads :math:`f_{ext}` through the accelerometer) at
+    ``Ts``. The steady state at the sample instants
+    :math:`x_k = (e^{j\\omega T_s}I - A_{loop})^{-1} b(\\omega) F e^{j\\omega kT_s}` gives
+    :math:`I = -F/\\dot X_l(kT_s)`. Up to the Nyquist frequency :math:`\\pi/T_s`.
     """
-    A, Gf, direct = _loop(spec, params, Ts, plant_params)
-    S = Gf.shape[0]
-    h = Ts / S
+    A, _, direct = _loop(spec, params, Ts, plant_params)
+    truth = params if plant_params is None else plant_params
+    Ac, Bf = _continuous_plant(truth)
+    PhiT = scipy.linalg.expm(Ac * Ts)
     w = np.asarray(omegas, dtype=float)
-    phase = np.exp(1j * np.outer(w, np.arange(S) * h))  # (F, S)
-    b = phase @ Gf + direct[None, :]  # (F, n)
     n = A.shape[0]
+    b = np.tile(direct.astype(complex), (len(w), 1))
+    for i, wi in enumerate(w):
+        b[i, :4] += np.linalg.solve(1j * wi * np.eye(4) - Ac,
+                                    (np.exp(1j * wi * Ts) * np.eye(4) - PhiT) @ Bf)
     M = np.exp(1j * w * Ts)[:, None, None] * np.eye(n)[None] - A[None]
     X = np.linalg.solve(M, b[:, :, None])[:, :, 0]
     return np.asarray(-1.0 / X[:, 2])

@@ -1,0 +1,237 @@
+"""Figures and files of the Sec. 6 reproduction (Table 2, Fig. 4, rendered impedance).
+
+* :func:`ellipsoid_figure` — Fig. 4: ``f_ext`` against ``x_l`` for each case and controller.
+* :func:`bode_figure` — the impedance the *implemented sampled loop* renders, against the
+  target :math:`M_l s + b + k_{des}/s`.
+* :func:`write_reproduction` — runs :func:`sea_codegen.simulate.table2` and writes
+  ``table2.md``, ``table2.json``, ``fig4_ellipsoids.png`` and ``bode_impedance.png``.
+
+The rendered impedance is computed analytically by
+:func:`sea_codegen.simulate.sampled_impedance` (the sampled closed loop driven by a
+sinusoidal force, exactly integrated), not fitted from the simulation;
+``tests/test_figures.py`` checks it against the simulation of a sine (ideal sensors).
+"""
+
+from __future__ import annotations
+
+import json
+import math
+from collections.abc import Callable, Mapping, Sequence
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import numpy.typing as npt
+
+from sea_codegen import simulate as sim
+from sea_codegen.params import SeaParams
+
+Array = npt.NDArray[np.float64]
+CArray = npt.NDArray[np.complex128]
+
+COLORS: dict[str, str] = {"BIC": "black", "BIC-AF": "red", "SEFF": "green"}
+"""Line colour of each controller (as Fig. 4 of the paper)."""
+
+CASE_TITLES: dict[str, str] = {
+    "0.5k": r"$k_{des} = 0.5k$",
+    "k": r"$k_{des} = k$",
+    "2k": r"$k_{des} = 2k$",
+    "0.5k,0.5Bl": r"$k_{des} = 0.5k,\ b_{des} = 0.5B_l$",
+    "2k,2Bl": r"$k_{des} = 2k,\ b_{des} = 2B_l$",
+}
+
+_SHORT = {"BIC": "bic", "BIC-AF": "af", "SEFF": "seff"}
+
+
+def _pyplot() -> Any:
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    return plt
+
+
+def target_impedance(spec: sim.ControllerSpec, params: SeaParams, omegas: Array) -> CArray:
+    """:math:`M_l s + b + k_{des}/s` at :math:`s = j\\omega` with ``b`` the damping Table 2
+    measures against (``b_des``, or ``B_l`` for a pure spring)."""
+    s = 1j * np.asarray(omegas, dtype=float)
+    b = params.B_l if spec.b_des is None else spec.b_des
+    return np.asarray(params.M_l * s + b + spec.k_des / s, dtype=np.complex128)
+
+
+# ---------------------------------------------------------------------------------------
+# Figures
+# ---------------------------------------------------------------------------------------
+def _case_axes(plt: Any, title: str) -> tuple[Any, list[Any]]:
+    fig, axs = plt.subplots(2, 3, figsize=(15, 8.5))
+    fig.suptitle(title)
+    return fig, list(axs.ravel())
+
+
+def ellipsoid_figure(runs: Mapping[str, sim.SimResult], params: SeaParams,
+                     path: Path) -> Path:
+    """Fig. 4: one panel per Table-2 case, ``f_ext`` [N] against ``x_l`` [mm] for BIC
+    (black), BIC-AF (red) and SEFF (green), desired stiffness dashed blue; the legend gives
+    the stiffness each run identifies (:func:`sea_codegen.simulate.identify`)."""
+    plt = _pyplot()
+    fig, axs = _case_axes(plt, "Impedance ellipsoids (Sec. 6, Fig. 4): 5 N chirp 0.5-5.5 Hz,"
+                          " 4 s; (a) pure spring, (b) Voigt model")
+    panels = [axs[0], axs[1], axs[2], axs[3], axs[4]]
+    for ax, (case, kf, bf) in zip(panels, sim.TABLE2_CASES, strict=True):
+        k_des = kf * params.k
+        xmax = 0.0
+        for kind in sim.CONTROLLERS:
+            res = runs.get(f"{case}/{kind}")
+            if res is None:
+                continue
+            ok = np.all(np.isfinite(res.x), axis=1)
+            x_mm = 1e3 * res.x[ok, 3]
+            if res.stable:
+                ident = sim.identify(res)
+                label = f"{kind}: $k_{{{_SHORT[kind]}}}$ = {ident.k:.0f} N/m"
+            else:
+                label = f"{kind}: unstable"
+            ax.plot(x_mm, res.f_ext[ok], color=COLORS[kind], lw=0.8, label=label)
+            if x_mm.size:
+                xmax = max(xmax, float(np.max(np.abs(x_mm))))
+        xmax = xmax or 1.0
+        xl = np.array([-xmax, xmax])
+        ax.plot(xl, -k_des * xl * 1e-3, "b--", lw=1.5,
+                label=f"desired: $k_{{des}}$ = {k_des:.0f} N/m")
+        title = CASE_TITLES.get(case, case)
+        if bf is not None:
+            title += f"  ($b_{{des}}$ = {bf * params.B_l:.3g} N s/m)"
+        ax.set_title(("(a) " if bf is None else "(b) ") + title)
+        ax.set_xlabel("load position $x_l$ [mm]")
+        ax.set_ylabel("external force $f_{ext}$ [N]")
+        ax.grid(True, alpha=0.3)
+        ax.legend(fontsize=8, loc="upper right")
+    axs[5].axis("off")
+    axs[5].text(0.02, 0.95, _ellipsoid_note(params), va="top", fontsize=9,
+                transform=axs[5].transAxes, family="monospace")
+    fig.tight_layout()
+    path.parent.mkdir(parents=True, exist_ok=True)
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+    return path
+
+
+def _ellipsoid_note(params: SeaParams) -> str:
+    return ("black: BIC   red: BIC-AF   green: SEFF\n"
+            "dashed blue: desired stiffness\n"
+            "             f_ext = -k_des x_l\n\n"
+            "k in the legends: least squares\n"
+            "  -f_ext = k x_l + b xdot_l + M xddot_l\n"
+            "  over the whole run (true states)\n\n"
+            f"k   = {params.k:g} N/m\n"
+            f"B_l = {params.B_l:g} N s/m\n"
+            f"M_l = {params.M_l:g} kg\n"
+            "BIC only for k_des <= k (as Table 2)")
+
+
+def bode_figure(rows: Sequence[sim.Table2Row], params: SeaParams, path: Path,
+                Ts: float = 1e-3) -> Path:
+    """Magnitude [N s/m, dB re 1 N s/m] and phase [deg] of the impedance the sampled loop
+    renders (:func:`sea_codegen.simulate.sampled_impedance`) for each case and controller, target
+    :math:`M_l s + b + k_{des}/s` dashed blue, from 0.1 Hz to the Nyquist frequency."""
+    plt = _pyplot()
+    cases = [c for c, _, _ in sim.TABLE2_CASES]
+    fig, axs = plt.subplots(2, len(cases), figsize=(19, 7.5), sharex=True)
+    f = np.logspace(-1, math.log10(0.5 / Ts), 400)
+    f[-1] = 0.5 / Ts * (1 - 1e-9)
+    w = 2 * np.pi * f
+    for j, case in enumerate(cases):
+        mag_ax, ph_ax = axs[0, j], axs[1, j]
+        spec0: sim.ControllerSpec | None = None
+        for r in rows:
+            if r.case != case:
+                continue
+            spec0 = r.spec
+            I = sim.sampled_impedance(r.spec, params, w, Ts)
+            mag_ax.semilogx(f, 20 * np.log10(np.abs(I)), color=COLORS[r.controller], lw=1.2,
+                            label=r.controller)
+            ph_ax.semilogx(f, np.degrees(np.angle(I)), color=COLORS[r.controller], lw=1.2)
+        if spec0 is None:
+            continue
+        T = target_impedance(spec0, params, w)
+        mag_ax.semilogx(f, 20 * np.log10(np.abs(T)), "b--", lw=1.5, label="target")
+        ph_ax.semilogx(f, np.degrees(np.angle(T)), "b--", lw=1.5)
+        mag_ax.set_title(CASE_TITLES.get(case, case))
+        mag_ax.set_ylabel("|I| [dB re 1 N s/m]")
+        ph_ax.set_ylabel("phase of I [deg]")
+        ph_ax.set_xlabel("frequency [Hz]")
+        ph_ax.set_ylim(-200, 200)
+        ph_ax.set_yticks([-180, -90, 0, 90, 180])
+        for ax in (mag_ax, ph_ax):
+            ax.grid(True, which="both", alpha=0.3)
+            ax.axvline(0.5 / Ts, color="gray", lw=0.8, ls=":")
+        mag_ax.legend(fontsize=8)
+    fig.suptitle("Rendered impedance I(jw) = -F_ext / (jw X_l) of the sampled loop "
+                 f"(Ts = {Ts * 1e3:g} ms, up to Nyquist {0.5 / Ts:g} Hz) vs target "
+                 "M_l s + b + k_des/s (dashed)")
+    fig.tight_layout()
+    path.parent.mkdir(parents=True, exist_ok=True)
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+    return path
+
+
+# ---------------------------------------------------------------------------------------
+# Reproduction
+# ---------------------------------------------------------------------------------------
+def _fmt(v: float) -> str:
+    return "n/a" if not math.isfinite(v) else f"{v:.2f}"
+
+
+def table2_markdown(rows: Sequence[sim.Table2Row]) -> str:
+    """Our Table 2 errors [%] next to the paper's, as a Markdown table."""
+    from sea_codegen.paper import table2 as paper_table2
+
+    paper = paper_table2()
+    lines = [
+        "# Table 2 reproduced (simulation, Sec. 6)",
+        "",
+        "Errors in % of k_des, the desired damping (B_l for a pure spring, b_des for the "
+        "Voigt model) and M_l; least squares over 4 s of a 5 N chirp, generated C in the "
+        "loop.",
+        "",
+        "| case | controller | k err % | b err % | M err % | paper k % | paper b % "
+        "| paper M % | u rms [N] | stable |",
+        "|---|---|---:|---:|---:|---:|---:|---:|---:|---|",
+    ]
+    for r in rows:
+        ref = paper.get((r.case, r.controller))
+        pk, pb, pM = ("-", "-", "-") if ref is None else tuple(f"{v:.2f}" for v in ref)
+        lines.append(f"| {r.case} | {r.controller} | {_fmt(r.k_err_pct)} | "
+                     f"{_fmt(r.b_err_pct)} | {_fmt(r.M_err_pct)} | {pk} | {pb} | {pM} | "
+                     f"{r.u_rms:.3f} | {'yes' if r.stable else 'NO'} |")
+    return "\n".join(lines) + "\n"
+
+
+def write_reproduction(out_dir: Path, seed: int = 0,
+                       progress: Callable[[str], None] | None = None) -> list[Path]:
+    """Run Table 2 (simulation preset, generated C) and write ``table2.md``,
+    ``table2.json`` (as ``sea-codegen simulate --table2 --json``), ``fig4_ellipsoids.png``
+    and ``bode_impedance.png`` into ``out_dir``; deterministic for a given ``seed``.
+
+    Returns
+    -------
+    list of Path
+        The written files.
+    """
+    params = SeaParams.preset("simulation")
+    rows, runs = sim.table2(params, seed=seed, progress=progress)
+    out_dir.mkdir(parents=True, exist_ok=True)
+    md = out_dir / "table2.md"
+    md.write_text(table2_markdown(rows), encoding="utf-8")
+    js = out_dir / "table2.json"
+    js.write_text(json.dumps({"rows": [r.as_json_dict() for r in rows]}) + "\n",
+                  encoding="utf-8")
+    if progress is not None:
+        progress("figure: fig4_ellipsoids.png")
+    fig4 = ellipsoid_figure(runs, params, out_dir / "fig4_ellipsoids.png")
+    if progress is not None:
+        progress("figure: bode_impedance.png")
+    bode = bode_figure(rows, params, out_dir / "bode_impedance.png")
+    return [md, js, fig4, bode]
