@@ -2,8 +2,9 @@
 
 The plant (1) is integrated exactly between sub-steps: it is ZOH-discretised at the
 sub-step ``h = Ts / substeps`` (default 0.1 ms), the motor force held over the sample and
-the external force evaluated at every sub-step (at its midpoint). Controllers run at ``Ts`` through the
-generated C (cffi, the arithmetic the microcontroller runs) or the NumPy reference.
+the external force evaluated at every sub-step (at its midpoint). Controllers run at
+``Ts`` through the generated C (cffi, the arithmetic the microcontroller runs) or the NumPy
+reference.
 
 Sensors (Sec. 6): both encoders quantised (0.1 µm), the load accelerometer with white noise
 of variance 0.006 m²/s⁴ per sample (band-limited to the controller's Nyquist frequency).
