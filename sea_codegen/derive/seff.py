@@ -149,9 +149,19 @@ def voigt_extra_gains(voigt: SeffDerivation, spring: SeffDerivation) -> dict[str
 
 
 def _char_poly(gains: sp.Matrix) -> sp.Expr:
-    """det(sI - (A - B K_x)) * M_m * M_l, expanded (K_x = first four gains)."""
-    A_cl, _ = closed_loop_matrices(sp.Matrix([[*list(gains)[:4], 0]]))
-    return sp.expand(sp.cancel((m.s * sp.eye(4) - A_cl).det() * m.M_m * m.M_l))
+    """det(sI - (A - B K_x)) * M_m * M_l, expanded (K_x = first four gains).
+
+    Computed as the determinant of the 2×2 Laplace-domain system of (1) under the law
+    (f_ext = 0) in (X_m, X_l), which equals :math:`M_m M_l\\det(sI - A_{cl})` and is much
+    cheaper than the 4×4 symbolic determinant; ``tests/test_seff.py`` checks it against
+    the eigenvalues of the numeric :math:`A_{cl}`.
+    """
+    from sea_codegen.derive.laplace import U, plant_equations
+
+    law = _law(sp.Matrix([[*list(gains)[:4], 0]]))
+    eqs = [e.subs(U, law).subs(F, 0) for e in plant_equations()]
+    jac = sp.Matrix(eqs).jacobian(sp.Matrix([X_m, X_l]))
+    return sp.expand(jac.det())
 
 
 def eigenvalues_spring() -> list[sp.Expr]:
