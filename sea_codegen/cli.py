@@ -187,6 +187,36 @@ def parse_damping(text: str) -> Amount:
     return amount
 
 
+def parse_uncertainty(text: str) -> dict[str, float]:
+    """``20%`` (every parameter) or ``k=10%,M_l=30%`` (per parameter) → relative errors."""
+    from sea_codegen.params import FIELDS
+
+    def pct(v: str) -> float:
+        v = v.strip()
+        if not v.endswith("%"):
+            raise argparse.ArgumentTypeError(f"{v!r}: give a percentage such as 20%")
+        try:
+            x = float(v[:-1]) / 100.0
+        except ValueError:
+            raise argparse.ArgumentTypeError(f"{v!r} is not a percentage") from None
+        if not (math.isfinite(x) and 0.0 <= x < 1.0):
+            raise argparse.ArgumentTypeError(f"{v!r}: must be in [0%, 100%)")
+        return x
+
+    if "=" not in text:
+        u = pct(text)
+        return {name: u for name in FIELDS}
+    out: dict[str, float] = {}
+    for part in text.split(","):
+        name, _, val = part.partition("=")
+        name = name.strip()
+        if name not in FIELDS:
+            raise argparse.ArgumentTypeError(
+                f"unknown parameter {name!r}; use {', '.join(FIELDS)} (e.g. k=10%,M_l=30%)")
+        out[name] = pct(val)
+    return out
+
+
 def parse_real(text: str) -> float:
     """Parse a finite real number (``--P``, ``--D``).
 
@@ -208,6 +238,8 @@ examples:
   {PROG} derive                     # write derivations/ (Markdown, LaTeX, JSON)
   {PROG} generate                   # write generated/ (C of the KF + SEFF step)
   {PROG} simulate --table2          # reproduce Table 2 with the generated C in the loop
+  {PROG} tune --params simulation --k-des k --uncertainty 5%
+  {PROG} model-errors               # the Sec. 5 conditions against the numerical truth
   {PROG} reproduce --out results    # Table 2 (Markdown, JSON) + Fig. 4 + impedance Bode
   {PROG} gains --params simulation --k-des 2k --P 4000 --D 60
   {PROG} gains --params experiment --k-des 0.5k --b-des 0.5Bl --P 4000 --D 60 --json
@@ -265,6 +297,30 @@ Deterministic for a given --seed (accelerometer noise). Progress goes to stderr.
 examples:
   {PROG} reproduce
   {PROG} reproduce --out results --seed 3
+"""
+
+_TUNE_EPILOG = f"""\
+Recommends the SEFF tuning P [N/m], D [N s/m] for k_des [N/m] that keeps the implemented
+loop (1 kHz controller + Kalman filter on the continuous plant) stable and passive
+(Re I(jw) >= 0 up to the Nyquist frequency) when the parameters the controller uses are
+off by the given relative errors (every corner of the box and the nominal point are
+checked). margin = the smallest Re I(jw) over box and frequency [N s/m]. An unreachable
+request is answered with the reason (exit code 2), not with a bad recommendation.
+
+examples:
+  {PROG} tune --params simulation --k-des k --uncertainty 5%
+  {PROG} tune --params my_sea.toml --k-des 2k --uncertainty k=10%,M_l=20% --json
+  {PROG} tune --params simulation --k-des k --uncertainty 5% --plot region.png
+"""
+
+_MODEL_ERRORS_EPILOG = f"""\
+Checks the model-error conditions of Sec. 5 ((21)-(25) as printed, and the derived full
+Routh-Hurwitz and positive-real conditions) against the numerical truth (eigenvalues,
+Re I(jw) on a dense grid) on random draws of the Delta factors, P, D, k_des and the
+actuator parameters, and prints how often each agrees, with counterexamples.
+
+example:
+  {PROG} model-errors --draws 10000 --seed 0
 """
 
 _GAINS_EPILOG = f"""\
@@ -369,6 +425,37 @@ def build_parser() -> argparse.ArgumentParser:
     reproduce.add_argument("--seed", type=int, default=0, metavar="N",
                            help="seed of the accelerometer noise (default 0)")
     reproduce.set_defaults(handler=_cmd_reproduce)
+
+    tune = sub.add_parser(
+        "tune",
+        help="recommend SEFF P, D robust to parameter errors (stable and passive)",
+        description="Recommend the SEFF tuning P, D for a k_des and a parameter uncertainty.",
+        epilog=_TUNE_EPILOG,
+        formatter_class=argparse.RawDescriptionHelpFormatter,
+    )
+    tune.add_argument("--params", metavar="simulation|experiment|FILE.toml", required=True,
+                      help="actuator parameters (SI units)")
+    tune.add_argument("--k-des", metavar="K", type=parse_stiffness, required=True,
+                      help=f"desired stiffness k_des > 0, {_STIFFNESS_HELP}")
+    tune.add_argument("--uncertainty", metavar="U", type=parse_uncertainty, default={},
+                      help="relative error of the controller's parameters: 20%% (all five) "
+                      "or per parameter k=10%%,M_l=30%% (default: none)")
+    tune.add_argument("--plot", metavar="FILE.png", type=Path, default=None,
+                      help="also draw the stable / passive region in the (P, D) plane")
+    tune.add_argument("--json", action="store_true", help="print one JSON object")
+    tune.set_defaults(handler=_cmd_tune)
+
+    merr = sub.add_parser(
+        "model-errors",
+        help="check the Sec. 5 conditions against the numerical truth",
+        description="Check the model-error conditions of Sec. 5 on random draws.",
+        epilog=_MODEL_ERRORS_EPILOG,
+        formatter_class=argparse.RawDescriptionHelpFormatter,
+    )
+    merr.add_argument("--draws", type=int, default=10_000, metavar="N",
+                      help="number of random draws (default 10000)")
+    merr.add_argument("--seed", type=int, default=0, metavar="N", help="seed (default 0)")
+    merr.set_defaults(handler=_cmd_model_errors)
 
     gains = sub.add_parser(
         "gains",
@@ -523,6 +610,49 @@ def _cmd_reproduce(args: argparse.Namespace) -> int:
     return 0
 
 
+def _cmd_tune(args: argparse.Namespace) -> int:
+    from sea_codegen.tune import region_figure, tune
+
+    params = SeaParams.load(args.params)
+    k_des = _resolve(args.k_des, params, "--k-des", "N/m")
+    start = time.perf_counter()
+
+    def progress(message: str) -> None:
+        if not args.json:
+            print(f"[{time.perf_counter() - start:6.1f} s] {message}", file=sys.stderr,
+                  flush=True)
+
+    result = tune(params, k_des, args.uncertainty, progress=progress)
+    if args.plot is not None:
+        try:
+            region_figure(params, k_des, args.uncertainty, args.plot, progress=progress)
+        except OSError as exc:
+            raise CliError(f"cannot write --plot {str(args.plot)!r}: {exc}") from None
+    if args.json:
+        print(json.dumps(result.as_json_dict()))
+        return 0 if result.passive else 2
+    if not result.passive:
+        print(f"{PROG}: {result.reason}", file=sys.stderr)
+        return 2
+    print(f"P = {result.P:.6g} N/m, D = {result.D:.6g} N s/m for k_des = {k_des:g} N/m "
+          f"(motor mode {result.f_motor_hz:g} Hz, damping {result.zeta:g})")
+    print(f"stable and passive over the box: margin min Re I = {result.margin:.4g} N s/m, "
+          f"largest spectral radius {result.rho_max:.5f}")
+    if args.plot is not None:
+        print(f"region: {args.plot}")
+    return 0
+
+
+def _cmd_model_errors(args: argparse.Namespace) -> int:
+    from sea_codegen.robust import check_conditions, format_report
+
+    if args.draws < 10:
+        raise CliError(f"--draws must be >= 10, got {args.draws}")
+    reports, summary = check_conditions(args.draws, seed=args.seed)
+    print(format_report(reports, summary))
+    return 0
+
+
 def _resolve(amount: Amount, params: SeaParams, option: str, unit: str) -> float:
     value = amount.resolve(params)
     if not math.isfinite(value):
@@ -618,7 +748,8 @@ def main(argv: Sequence[str] | None = None) -> int:
     handler: Callable[[argparse.Namespace], int] | None = getattr(args, "handler", None)
     if handler is None:
         return _fail("choose a command: derive, generate or gains; simulate or reproduce "
-                     f"for the Sec. 6 simulations; see '{PROG} --help'")
+                     "for the Sec. 6 simulations; tune or model-errors for robustness; "
+                     f"see '{PROG} --help'")
     try:
         return handler(args)
     except SeaCodegenError as exc:

@@ -381,9 +381,10 @@ def sampled_impedance(spec: ControllerSpec, params: SeaParams, omegas: Array,
     w = np.asarray(omegas, dtype=float)
     n = A.shape[0]
     b = np.tile(direct.astype(complex), (len(w), 1))
-    for i, wi in enumerate(w):
-        b[i, :4] += np.linalg.solve(1j * wi * np.eye(4) - Ac,
-                                    (np.exp(1j * wi * Ts) * np.eye(4) - PhiT) @ Bf)
+    eye4 = np.eye(4)[None]
+    lhs = 1j * w[:, None, None] * eye4 - Ac[None]
+    rhs = (np.exp(1j * w * Ts)[:, None, None] * eye4 - PhiT[None]) @ Bf
+    b[:, :4] += np.linalg.solve(lhs, rhs[:, :, None])[:, :, 0]
     M = np.exp(1j * w * Ts)[:, None, None] * np.eye(n)[None] - A[None]
     X = np.linalg.solve(M, b[:, :, None])[:, :, 0]
     return np.asarray(-1.0 / X[:, 2])

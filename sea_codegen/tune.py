@@ -63,7 +63,8 @@ class TuneResult:
     reason: str
 
     def as_json_dict(self) -> dict[str, Any]:
-        return {"P": self.P, "D": self.D, "k_des": self.k_des, "margin": self.margin,
+        margin = self.margin if math.isfinite(self.margin) else None  # JSON has no -inf
+        return {"P": self.P, "D": self.D, "k_des": self.k_des, "margin": margin,
                 "stable": self.stable, "passive": self.passive, "rho_max": self.rho_max,
                 "f_motor_hz": self.f_motor_hz, "zeta": self.zeta, "reason": self.reason}
 

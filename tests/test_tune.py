@@ -1,0 +1,62 @@
+"""The gain tuner over a box of model errors (sampled-data passivity)."""
+
+from __future__ import annotations
+
+import json
+import math
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from sea_codegen import simulate as sim
+from sea_codegen import tune
+from sea_codegen.cli import main
+from sea_codegen.errors import GainError
+from sea_codegen.params import FIELDS, SeaParams
+
+P = SeaParams.preset("simulation")
+
+
+def test_box_has_every_corner() -> None:
+    corners = tune.box_corners(P, {"k": 0.2, "M_l": 0.1})
+    assert len(corners) == 5
+    ks = sorted({c.k for c in corners})
+    assert ks == pytest.approx([0.8 * P.k, P.k, 1.2 * P.k])
+    with pytest.raises(GainError, match="unknown parameter"):
+        tune.box_corners(P, {"mass": 0.1})
+    with pytest.raises(GainError, match=r"\[0, 100\)"):
+        tune.box_corners(P, {"k": 1.5})
+
+
+def test_recommendation_is_stable_and_passive_at_every_corner() -> None:
+    unc = {n: 0.05 for n in FIELDS}
+    r = tune.tune(P, P.k, unc)
+    assert r.stable and r.passive and r.margin > 0 and r.reason == ""
+    w = np.logspace(-1, math.log10(math.pi / 1e-3), 300)  # a denser grid than the tuner's
+    for ctrl in tune.box_corners(P, unc):
+        spec = sim.ControllerSpec("SEFF", P.k, None, r.P, r.D)
+        A = sim.loop_matrix(spec, ctrl, plant_params=P)
+        assert np.max(np.abs(np.linalg.eigvals(A))) < 1
+        assert np.min(sim.sampled_impedance(spec, ctrl, w, plant_params=P).real) > 0
+
+
+def test_unreachable_request_says_why(capsys: pytest.CaptureFixture[str]) -> None:
+    assert main(["tune", "--params", "simulation", "--k-des", "2k", "--uncertainty",
+                 "20%", "--json"]) == 2
+    out = json.loads(capsys.readouterr().out)
+    assert out["stable"] is False and out["passive"] is False and out["margin"] is None
+    assert "lower k_des" in out["reason"]
+    assert {"P", "D", "k_des", "margin", "stable", "passive"} <= set(out)
+
+
+def test_cli_plot_and_bad_uncertainty(tmp_path: Path,
+                                      capsys: pytest.CaptureFixture[str]) -> None:
+    png = tmp_path / "region.png"
+    assert main(["tune", "--params", "simulation", "--k-des", "k", "--uncertainty",
+                 "k=3%", "--plot", str(png)]) == 0
+    assert png.stat().st_size > 1000
+    assert "passive over the box" in capsys.readouterr().out
+    assert main(["tune", "--params", "simulation", "--k-des", "k", "--uncertainty",
+                 "k=30"]) == 2
+    assert "percentage" in capsys.readouterr().err
