@@ -1,4 +1,6 @@
-"""Vectorised impedance evaluations per second (run: ``.venv/bin/python benchmarks/bench_impedance.py``).
+"""Vectorised impedance evaluations per second.
+
+Run: ``.venv/bin/python benchmarks/bench_impedance.py``.
 
 Two evaluators side by side:
 
