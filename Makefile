@@ -37,7 +37,7 @@ $(STAMP): pyproject.toml
 	touch $@
 
 lint: $(STAMP)
-	$(BIN)/ruff check sea_codegen tests
+	$(BIN)/ruff check sea_codegen tests benchmarks
 
 typecheck: $(STAMP)
 	$(BIN)/mypy

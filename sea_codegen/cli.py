@@ -445,6 +445,25 @@ def build_parser() -> argparse.ArgumentParser:
     tune.add_argument("--json", action="store_true", help="print one JSON object")
     tune.set_defaults(handler=_cmd_tune)
 
+    plim = sub.add_parser(
+        "passive-limit",
+        help="largest k_des each controller renders passively in the 1 kHz loop",
+        description="Largest k_des that BIC, BIC-AF and SEFF render passively (sampled loop).",
+        epilog=f"""\
+For each controller and k_des = 0.25k .. 6k, searches the motor-mode tuning grid for a
+stable 1 kHz loop whose rendered impedance has Re I(jw) >= 0 [N s/m] up to the Nyquist
+frequency (no model error; BIC and BIC-AF with 100 Hz Tustin derivative filters, SEFF with
+its Kalman filter). In continuous time SEFF and BIC-AF are passive for every k_des.
+
+example:
+  {PROG} passive-limit --params experiment
+""",
+        formatter_class=argparse.RawDescriptionHelpFormatter,
+    )
+    plim.add_argument("--params", metavar="simulation|experiment|FILE.toml",
+                      default="simulation", help="actuator parameters (default: simulation)")
+    plim.set_defaults(handler=_cmd_passive_limit)
+
     merr = sub.add_parser(
         "model-errors",
         help="check the Sec. 5 conditions against the numerical truth",
@@ -640,6 +659,20 @@ def _cmd_tune(args: argparse.Namespace) -> int:
           f"largest spectral radius {result.rho_max:.5f}")
     if args.plot is not None:
         print(f"region: {args.plot}")
+    return 0
+
+
+def _cmd_passive_limit(args: argparse.Namespace) -> int:
+    from sea_codegen.tune import max_passive_kdes
+
+    params = SeaParams.load(args.params)
+    print(f"{'controller':10s} {'max passive k_des':>18s}   min Re I(jw) [N s/m] per k_des/k")
+    for kind in ("BIC", "BIC-AF", "SEFF"):
+        k_max, trials = max_passive_kdes(kind, params)  # type: ignore[arg-type]
+        detail = "  ".join(
+            f"{t['multiple']:g}k:{t['min_re']:.3g}" if math.isfinite(t["min_re"])
+            else f"{t['multiple']:g}k:unstable" for t in trials)
+        print(f"{kind:10s} {k_max:12.6g} N/m ({k_max / params.k:g}k)   {detail}")
     return 0
 
 

@@ -178,3 +178,50 @@ def region_figure(params: SeaParams, k_des: float, uncertainty: dict[str, float]
     fig.tight_layout()
     fig.savefig(path, dpi=110)
     plt.close(fig)
+
+
+def best_nominal(kind: sim.ControllerKind, params: SeaParams, k_des: float,
+                 omegas: np.ndarray, Ts: float = 1e-3) -> tuple[float, float, float, float]:
+    """(min Re I, spectral radius, P, D) of the best motor-mode tuning of the grid for the
+    nominal loop (no model error), best = largest min Re I among the stable ones."""
+    best = (-math.inf, math.inf, math.nan, math.nan)
+    for f in FREQS_HZ:
+        for z in ZETAS:
+            P, D = sim.default_tuning(params, f, z)
+            spec = sim.ControllerSpec(kind, k_des, None, P, D)
+            try:
+                rho = sim.spectral_radius(spec, params, Ts)
+            except SeaCodegenError:
+                continue
+            if rho >= 1.0:
+                continue
+            re = float(np.min(sim.sampled_impedance(spec, params, omegas, Ts).real))
+            if re > best[0]:
+                best = (re, rho, P, D)
+    return best
+
+
+def max_passive_kdes(kind: sim.ControllerKind, params: SeaParams,
+                     multiples: tuple[float, ...] = (0.25, 0.5, 0.75, 1.0, 1.25, 1.5, 2.0,
+                                                     2.5, 3.0, 4.0, 6.0),
+                     Ts: float = 1e-3, n_freq: int = 150) -> tuple[float, list[dict[str, Any]]]:
+    """Largest ``k_des`` (a multiple of k from ``multiples``) that ``kind`` renders
+    passively in the implemented 1 kHz loop with some tuning of the grid: the loop stable
+    and :math:`\\Re\\{I(j\\omega)\\} \\ge 0` on ``n_freq`` frequencies up to Nyquist.
+
+    In continuous time (ideal derivatives, full state) SEFF and BIC-AF render
+    :math:`M_l s + B_l + k_{des}/s`, passive for every k_des; this is what sampling, the
+    filters and the Kalman filter leave of that. Returns (largest k_des [N/m] or 0, the
+    trials).
+    """
+    omegas = np.logspace(-1, math.log10(math.pi / Ts), n_freq)
+    best_k = 0.0
+    trials = []
+    for mult in multiples:
+        re, rho, P, D = best_nominal(kind, params, mult * params.k, omegas, Ts)
+        ok = math.isfinite(re) and re >= 0.0
+        trials.append({"k_des": mult * params.k, "multiple": mult, "min_re": re, "rho": rho,
+                       "P": P, "D": D, "passive": ok})
+        if ok:
+            best_k = max(best_k, mult * params.k)
+    return best_k, trials

@@ -60,3 +60,12 @@ def test_cli_plot_and_bad_uncertainty(tmp_path: Path,
     assert main(["tune", "--params", "simulation", "--k-des", "k", "--uncertainty",
                  "k=30"]) == 2
     assert "percentage" in capsys.readouterr().err
+
+
+def test_sampled_loop_limits_passivity_more_for_bic_af_than_seff() -> None:
+    """In continuous time both are passive for every k_des; in the 1 kHz loop SEFF keeps
+    passivity to a higher k_des than BIC-AF (simulation preset)."""
+    k_seff, _ = tune.max_passive_kdes("SEFF", P, multiples=(1.0, 2.0, 3.0))
+    k_af, trials = tune.max_passive_kdes("BIC-AF", P, multiples=(1.0, 2.0))
+    assert k_seff >= 2 * P.k > k_af >= P.k
+    assert trials[1]["min_re"] < 0
