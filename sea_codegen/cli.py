@@ -530,14 +530,24 @@ example:
 # ---------------------------------------------------------------------------------------
 # Commands
 # ---------------------------------------------------------------------------------------
+def _progress_printer(start: float, quiet: bool = False) -> Callable[[str], None]:
+    """Progress lines ``[  1.2 s] message`` on stderr (none when ``quiet``)."""
+
+    def progress(message: str) -> None:
+        if not quiet:
+            print(f"[{time.perf_counter() - start:6.1f} s] {message}", file=sys.stderr,
+                  flush=True)
+
+    return progress
+
+
 def _cmd_derive(args: argparse.Namespace) -> int:
     from sea_codegen.report import write_derivations
 
     out_dir: Path = args.out
     start = time.perf_counter()
 
-    def progress(message: str) -> None:
-        print(f"[{time.perf_counter() - start:6.1f} s] {message}", file=sys.stderr, flush=True)
+    progress = _progress_printer(start)
 
     try:
         written = write_derivations(out_dir, progress)
@@ -563,8 +573,7 @@ def _cmd_generate(args: argparse.Namespace) -> int:
     params = SeaParams.load(args.params)
     start = time.perf_counter()
 
-    def progress(message: str) -> None:
-        print(f"[{time.perf_counter() - start:6.1f} s] {message}", file=sys.stderr, flush=True)
+    progress = _progress_printer(start)
 
     designs = default_designs(params, args.Ts)
     try:
@@ -584,10 +593,7 @@ def _cmd_simulate(args: argparse.Namespace) -> int:
     params = SeaParams.load(args.params)
     start = time.perf_counter()
 
-    def progress(message: str) -> None:
-        if not args.json:
-            print(f"[{time.perf_counter() - start:6.1f} s] {message}", file=sys.stderr,
-                  flush=True)
+    progress = _progress_printer(start, quiet=args.json)
 
     rows, _ = table2(params, seed=args.seed, backend=args.backend, bic_law=args.bic_law,
                      progress=progress)
@@ -616,8 +622,7 @@ def _cmd_reproduce(args: argparse.Namespace) -> int:
         raise CliError(f"--out {str(out_dir)!r} exists and is not a folder; give a folder")
     start = time.perf_counter()
 
-    def progress(message: str) -> None:
-        print(f"[{time.perf_counter() - start:6.1f} s] {message}", file=sys.stderr, flush=True)
+    progress = _progress_printer(start)
 
     try:
         written = write_reproduction(out_dir, seed=args.seed, progress=progress)
@@ -636,10 +641,7 @@ def _cmd_tune(args: argparse.Namespace) -> int:
     k_des = _resolve(args.k_des, params, "--k-des", "N/m")
     start = time.perf_counter()
 
-    def progress(message: str) -> None:
-        if not args.json:
-            print(f"[{time.perf_counter() - start:6.1f} s] {message}", file=sys.stderr,
-                  flush=True)
+    progress = _progress_printer(start, quiet=args.json)
 
     result = tune(params, k_des, args.uncertainty, progress=progress)
     if args.plot is not None:

@@ -132,11 +132,8 @@ def _template(name: str) -> Template:
 
 def render(design: StepDesign | BicDesign) -> dict[str, str]:
     """All files of one design: ``{file name: text}``."""
-    if isinstance(design, BicDesign):
-        return _render_bic(design)
     files: dict[str, str] = {}
-    tuning_units = {"k_des": "k_des [N/m]", "P": "P [N/m]", "D": "D [N s/m]",
-                    "b_des": "b_des [N s/m]"}
+    template = "bic_api" if isinstance(design, BicDesign) else "step_api"
     with tempfile.TemporaryDirectory() as tmp:
         for variant in VARIANTS:
             name = design.name + variant.suffix
@@ -146,39 +143,28 @@ def render(design: StepDesign | BicDesign) -> dict[str, str]:
             files[f"{name}.h"] = f"/* {b} */\n{h}"
             fields = {
                 "banner": b, "prefix": name, "PREFIX": name.upper(), "real": variant.real,
-                "n": str(design.n), "ng": str(len(design.gain_args)), "law": design.law,
-                "Ts": f"{design.Ts:g}", "zero": "0.0f" if variant.real == "float" else "0.0",
-                "params": ", ".join(f"{k} = {v:g}" for k, v in design.params.as_dict().items()),
-                "noise": ", ".join(f"{k} = {v:g}" for k, v in _noise_fields(design).items()),
-                "tuning": ", ".join(tuning_units[a] for a in design.gain_args),
-                "state": ", ".join(design.state),
-            }
-            files[f"{name}_api.h"] = _template("step_api.h.in").substitute(fields)
-            files[f"{name}_api.c"] = _template("step_api.c.in").substitute(fields)
-    return files
-
-
-def _render_bic(design: BicDesign) -> dict[str, str]:
-    files: dict[str, str] = {}
-    with tempfile.TemporaryDirectory() as tmp:
-        for variant in VARIANTS:
-            name = design.name + variant.suffix
-            b = banner(design, variant)
-            c, h = _casadi_sources(design, variant, Path(tmp))
-            files[f"{name}.c"] = f"/* {b} */\n{c}"
-            files[f"{name}.h"] = f"/* {b} */\n{h}"
-            fields = {
-                "banner": b, "prefix": name, "PREFIX": name.upper(), "real": variant.real,
-                "n": str(design.n), "Ts": f"{design.Ts:g}", "cutoff": f"{design.cutoff_hz:g}",
-                "method": design.method, "ng": str(len(BIC_TUNING)),
+                "n": str(design.n), "Ts": f"{design.Ts:g}",
                 "zero": "0.0f" if variant.real == "float" else "0.0",
                 "params": ", ".join(f"{k} = {v:g}" for k, v in design.params.as_dict().items()),
-                "signals": ", ".join(BIC_SIGNALS),
-                "rest": _rest_lines(design, variant),
+                **_design_fields(design, variant),
             }
-            files[f"{name}_api.h"] = _template("bic_api.h.in").substitute(fields)
-            files[f"{name}_api.c"] = _template("bic_api.c.in").substitute(fields)
+            files[f"{name}_api.h"] = _template(f"{template}.h.in").substitute(fields)
+            files[f"{name}_api.c"] = _template(f"{template}.c.in").substitute(fields)
     return files
+
+
+def _design_fields(design: StepDesign | BicDesign, variant: Variant) -> dict[str, str]:
+    """The template fields that depend on the kind of step."""
+    if isinstance(design, BicDesign):
+        return {"cutoff": f"{design.cutoff_hz:g}", "method": design.method,
+                "ng": str(len(BIC_TUNING)), "signals": ", ".join(BIC_SIGNALS),
+                "rest": _rest_lines(design, variant)}
+    tuning_units = {"k_des": "k_des [N/m]", "P": "P [N/m]", "D": "D [N s/m]",
+                    "b_des": "b_des [N s/m]"}
+    return {"ng": str(len(design.gain_args)), "law": design.law,
+            "noise": ", ".join(f"{k} = {v:g}" for k, v in _noise_fields(design).items()),
+            "tuning": ", ".join(tuning_units[a] for a in design.gain_args),
+            "state": ", ".join(design.state)}
 
 
 def _rest_lines(design: BicDesign, variant: Variant) -> str:
