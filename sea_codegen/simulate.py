@@ -76,6 +76,15 @@ class Scenario:
         ``f_ext(t)`` [N], vectorised over t [s].
     seed : int
         Seed of the accelerometer noise.
+    gravity : float
+        Gravity acceleration :math:`a_g` along the axis [m/s²] (0: horizontal), acting on
+        both masses as in (1); the load accelerometer then reads
+        :math:`a_l = \\ddot x_l + a_g + v_{al}` (4).
+    support_accelerometer : bool
+        Mount the support accelerometer (3), :math:`a_r = a_g + v_r`: the SEFF step is fed
+        :math:`\\Delta a = a_l - a_r` (5) instead of :math:`a_l`, which removes gravity.
+    support_accel_variance : float
+        Support-accelerometer noise variance [m²/s⁴].
     """
 
     params: SeaParams
@@ -87,6 +96,9 @@ class Scenario:
     accel_variance: float = 0.006
     force: Callable[[Array], Array] = field(default=chirp)
     seed: int = 0
+    gravity: float = 0.0
+    support_accelerometer: bool = False
+    support_accel_variance: float = 0.006
 
 
 @dataclass(frozen=True)
@@ -140,6 +152,18 @@ class SimResult:
         """Every tick OK and the state bounded (|x_l| < 1 m)."""
         return bool(np.all(self.status == 0) and np.all(np.isfinite(self.x))
                     and np.max(np.abs(self.x[:, 3])) < 1.0)
+
+
+@functools.cache
+def _gravity_over_sample(params: SeaParams, h: float, substeps: int) -> Array:
+    """Contribution of a constant :math:`a_g` = 1 m/s² to the state over one sample."""
+    pm = m.plant_model()
+    subs = m.param_subs(params.as_dict())
+    A = np.array(pm.A.subs(subs), dtype=float)
+    Bg = np.array(pm.B_g.subs(subs), dtype=float)
+    big = np.zeros((5, 5))
+    big[:4, :4], big[:4, 4:] = A, Bg
+    return np.asarray(scipy.linalg.expm(big * h * substeps)[:4, 4])
 
 
 @functools.cache
@@ -236,10 +260,14 @@ def simulate(spec: ControllerSpec, scenario: Scenario, backend: str = "c") -> Si
     f_sub = scenario.force((t[:, None] + (np.arange(S)[None, :] + 0.5) * (Ts / S)).ravel()
                            ).reshape(n, S)
     F = f_sub @ Gf  # (n, 4): the external force's contribution over each sample
+    if scenario.gravity != 0.0:
+        F = F + scenario.gravity * _gravity_over_sample(p, Ts / S, S)[None, :]
     f_now = scenario.force(t)  # at the sample instants: what the accelerometer feels
     stepper, K = make_stepper(spec, scenario, backend)
     rng = np.random.default_rng(scenario.seed)
     accel_noise = rng.normal(0.0, math.sqrt(scenario.accel_variance), n)
+    support_noise = rng.normal(0.0, math.sqrt(scenario.support_accel_variance), n)
+    a_g = scenario.gravity
     q_m, q_l = scenario.encoder_step, scenario.load_encoder_step
     acc_fn = _acceleration_fn()
     pv = p.as_dict()
@@ -254,8 +282,12 @@ def simulate(spec: ControllerSpec, scenario: Scenario, backend: str = "c") -> Si
         xs[i] = x
         xm_enc = q_m * round(x[1] / q_m) if q_m > 0 else x[1]
         if seff:
-            a_l = float(acc_fn(*pargs, x[0], x[1], x[2], x[3], f_now[i]))
-            y = (xm_enc, a_l + accel_noise[i])
+            # (4): the load accelerometer reads xddot_l + a_g; xddot_l itself holds -a_g
+            xdd = float(acc_fn(*pargs, x[0], x[1], x[2], x[3], f_now[i])) - a_g
+            a_l = xdd + a_g + accel_noise[i]
+            if scenario.support_accelerometer:
+                a_l -= a_g + support_noise[i]  # (5): delta a = a_l - a_r
+            y = (xm_enc, a_l)
         else:
             y = (xm_enc, q_l * round(x[3] / q_l) if q_l > 0 else x[3])
         out = stepper.step(y, K, spec.u_max)
@@ -266,7 +298,7 @@ def simulate(spec: ControllerSpec, scenario: Scenario, backend: str = "c") -> Si
             status[i:] = -1
             xs[i + 1:] = np.nan
             break
-    return SimResult(t=t, x=xs, xdd_l=load_acceleration(p, xs, f_now), f_ext=f_now, u=us,
+    return SimResult(t=t, x=xs, xdd_l=load_acceleration(p, xs, f_now) - a_g, f_ext=f_now, u=us,
                      status=status, y=ys)
 
 

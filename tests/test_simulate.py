@@ -123,3 +123,23 @@ def test_table2_rows_and_json(capsys: pytest.CaptureFixture[str]) -> None:
     # SEFF renders the stiffness within a few % in every case
     assert all(abs(r["k_err_pct"]) < 5 for r in rows if r["controller"] == "SEFF")
     assert not any(math.isnan(r["k_err_pct"]) for r in rows)
+
+
+def test_gravity_needs_the_support_accelerometer() -> None:
+    """With gravity along the axis, the load accelerometer alone biases the SEFF force
+    estimate (the step has no gravity model) and the load sags; the support
+    accelerometer (Δa = a_l - a_r, (5)) removes it."""
+    spec = sim.tuned_spec("SEFF", P, P.k)
+    quiet = dict(duration=2.0, force=lambda t: 0.0 * t)
+    level = sim.simulate(spec, sim.Scenario(P, **quiet))  # type: ignore[arg-type]
+    alone = sim.simulate(spec, sim.Scenario(P, gravity=9.81, **quiet))  # type: ignore[arg-type]
+    support = sim.simulate(spec, sim.Scenario(P, gravity=9.81, support_accelerometer=True,
+                                              **quiet))  # type: ignore[arg-type]
+    sag = lambda r: float(np.mean(r.x[-500:, 3]))  # noqa: E731
+    # with Δa the rendered spring k_des carries the load's weight: sag M_l g / k_des; the
+    # motor holds both weights; without the support accelerometer the sag is far larger
+    assert abs(sag(level)) < 1e-5
+    assert sag(support) == pytest.approx(-P.M_l * 9.81 / P.k, rel=0.05)
+    assert float(np.mean(support.u[-500:])) == pytest.approx((P.M_m + P.M_l) * 9.81, rel=0.02)
+    assert abs(sag(alone)) > 5 * abs(sag(support))
+    assert all(r.stable for r in (level, alone, support))
