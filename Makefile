@@ -59,17 +59,23 @@ firmware:
 	bash firmware/build.sh build/firmware
 
 demo: derive generate
-	$(BIN)/sea-codegen simulate --table2
+	@echo "== verify: generated C (double, float32) against the NumPy reference"
+	$(BIN)/python -m pytest -q -p no:cacheprovider tests/test_cbuild.py \
+	    -k "one_step_equivalence or float32_one_step_bound or closed_loop_trajectory"
+	@echo "== simulate: Table 2 with the generated C in the loop, figures into results/"
+	$(BIN)/sea-codegen reproduce --out results
+	@cat results/table2.md
+	@echo "== SEFF gains for k_des = 2k"
 	$(BIN)/sea-codegen $(DEMO_GAINS)
 	$(BIN)/sea-codegen $(DEMO_GAINS) --json
 	@echo
 	@echo "make demo: done."
-	@echo "  derivations/derivations.md  every derived equation (LaTeX)"
-	@echo "  derivations/errata.md       the paper's printed equations checked against them"
+	@echo "  derivations/derivations.md   every derived equation (LaTeX)"
+	@echo "  derivations/errata.md        the paper's printed equations checked against them"
 	@echo "  derivations/expressions.json the expressions, machine-readable (SymPy srepr)"
-	@echo "  generated/                  C of the 1 kHz KF + SEFF step (double and float32)"
-	@echo "  above: Table 2 reproduced with the generated C in the loop, and the SEFF gains"
-	@echo "         for k_des = 2k on the paper's simulation parameters"
+	@echo "  generated/                   C of the 1 kHz steps (SEFF, BIC), double and float32"
+	@echo "  results/                     Table 2 (table2.md/.json), fig4_ellipsoids.png,"
+	@echo "                               bode_impedance.png (simulation preset)"
 
 reproduce: $(STAMP)
 	$(BIN)/sea-codegen reproduce --out results
