@@ -23,8 +23,10 @@ from __future__ import annotations
 
 import functools
 import math
+import shutil
 from collections.abc import Callable
 from dataclasses import dataclass, field
+from pathlib import Path
 from typing import Any, Literal
 
 import numpy as np
@@ -218,8 +220,41 @@ def _bic_tuning(spec: ControllerSpec, params: SeaParams) -> tuple[float, ...]:
             1.0 if spec.kind == "BIC-AF" else 0.0)
 
 
+def generated_dir_for(params: SeaParams, Ts: float) -> Path:
+    """Folder of generated C for ``params`` and ``Ts``.
+
+    The committed ``generated/`` is built for the simulation preset at 1 ms; for any other
+    actuator or sample time the C is generated (CasADi, as ``sea-codegen generate``) into
+    the build cache once, keyed by the parameters, and that is what runs.
+    """
+    from sea_codegen.cbuild import DEFAULT_GENERATED_DIR, cache_dir
+
+    if params == SeaParams.preset("simulation") and Ts == 1e-3:
+        return Path(DEFAULT_GENERATED_DIR)
+    import hashlib
+
+    key = hashlib.sha256(repr((params.as_dict(), Ts)).encode()).hexdigest()[:16]
+    folder = cache_dir() / "generated" / key
+    if not (folder / "bic_f32_api.h").exists():
+        import tempfile
+
+        from sea_codegen.codegen.emit import default_designs, write_generated
+
+        folder.parent.mkdir(parents=True, exist_ok=True)
+        tmp = Path(tempfile.mkdtemp(dir=folder.parent))
+        write_generated(tmp, default_designs(params, Ts))
+        try:
+            tmp.rename(folder)  # atomic: a concurrent process may have won the race
+        except OSError:
+            shutil.rmtree(tmp, ignore_errors=True)
+    return folder
+
+
 def make_stepper(spec: ControllerSpec, scenario: Scenario, backend: str = "c") -> Any:
-    """The controller as an object with ``step(y, K, u_max) -> (status, u, ...)``, its K."""
+    """The controller as an object with ``step(y, K, u_max) -> (status, u, ...)``, its K.
+
+    ``backend="c"`` runs the generated C built for ``scenario.params``
+    (:func:`generated_dir_for`)."""
     p, Ts = scenario.params, scenario.Ts
     if spec.kind == "SEFF":
         d = _seff_design(p, spec.b_des is not None, Ts)
@@ -227,7 +262,7 @@ def make_stepper(spec: ControllerSpec, scenario: Scenario, backend: str = "c") -
         if backend == "c":
             from sea_codegen.cbuild import load_step
 
-            return load_step(d.name), K
+            return load_step(d.name, generated_dir=generated_dir_for(p, Ts)), K
         from sea_codegen.reference import ReferenceStep
 
         return ReferenceStep(d), K
@@ -236,7 +271,7 @@ def make_stepper(spec: ControllerSpec, scenario: Scenario, backend: str = "c") -
     if backend == "c":
         from sea_codegen.cbuild import load_bic_step
 
-        c = load_bic_step(bd.name)
+        c = load_bic_step(bd.name, generated_dir=generated_dir_for(p, Ts))
         c.init(0.0, 0.0)
         return c, c.gains(tuning)
     from sea_codegen.reference import BicReference

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import json
 import math
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -143,3 +144,22 @@ def test_gravity_needs_the_support_accelerometer() -> None:
     assert float(np.mean(support.u[-500:])) == pytest.approx((P.M_m + P.M_l) * 9.81, rel=0.02)
     assert abs(sag(alone)) > 5 * abs(sag(support))
     assert all(r.stable for r in (level, alone, support))
+
+
+def test_c_backend_uses_c_generated_for_the_actuator(tmp_path: Path) -> None:
+    """For an actuator other than the preset, the C is generated for it (cached): the C
+    loop equals the NumPy loop."""
+    import os
+
+    other = SeaParams(M_m=0.9, B_m=3.0, M_l=0.25, B_l=2.0, k=2500.0)
+    os.environ["SEA_CODEGEN_CACHE"] = str(tmp_path)
+    try:
+        folder = sim.generated_dir_for(other, 1e-3)
+        assert folder.is_relative_to(tmp_path) and (folder / "seff_spring_api.h").exists()
+        assert "k=2500" in (folder / "seff_spring.c").read_text().splitlines()[0]
+        spec = sim.tuned_spec("SEFF", other, other.k)
+        sc = sim.Scenario(other, duration=0.5, encoder_step=0.0, load_encoder_step=0.0)
+        a, b = sim.simulate(spec, sc, "c"), sim.simulate(spec, sc, "numpy")
+        assert np.max(np.abs(a.u - b.u)) < 1e-9 * np.max(np.abs(b.u))
+    finally:
+        del os.environ["SEA_CODEGEN_CACHE"]
