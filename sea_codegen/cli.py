@@ -65,6 +65,10 @@ _DAMPING_HELP = (
 _STIFFNESS_HINT = "write N/m like 7716, or a multiple of the spring stiffness k like 2k, 0.5k, k"
 _DAMPING_HINT = "write N s/m like 9.866, or a multiple of the load damping B_l like 2Bl, 0.5Bl, Bl"
 _REAL_HINT = "write a finite number like 4000 (a negative one as --P=-100)"
+_TS_HINT = "write the sample time in seconds like 0.001 (1 kHz) or 0.0005"
+_MAX_TS = 0.1
+_MIN_DRAWS = 10
+_MAX_DRAWS = 1_000_000
 
 
 class CliError(SeaCodegenError):
@@ -208,6 +212,9 @@ def parse_uncertainty(text: str) -> dict[str, float]:
         return {name: u for name in FIELDS}
     out: dict[str, float] = {}
     for part in text.split(","):
+        if not part.strip():
+            raise argparse.ArgumentTypeError(
+                f"{text!r} has an empty entry; write k=10%,M_l=30% (no trailing comma)")
         name, _, val = part.partition("=")
         name = name.strip()
         if name not in FIELDS:
@@ -215,6 +222,61 @@ def parse_uncertainty(text: str) -> dict[str, float]:
                 f"unknown parameter {name!r}; use {', '.join(FIELDS)} (e.g. k=10%,M_l=30%)")
         out[name] = pct(val)
     return out
+
+
+def parse_seed(text: str) -> int:
+    """Parse ``--seed``: an integer >= 0.
+
+    Raises
+    ------
+    argparse.ArgumentTypeError
+        If ``text`` is not a non-negative integer.
+    """
+    try:
+        value = int(text.strip())
+    except ValueError:
+        raise argparse.ArgumentTypeError(
+            f"{text!r} is not an integer; write a seed >= 0 like 0 or 3") from None
+    if value < 0:
+        raise argparse.ArgumentTypeError(f"must be >= 0, got {text!r}; write a seed like 0 or 3")
+    return value
+
+
+def parse_draws(text: str) -> int:
+    """Parse ``--draws``: an integer in [10, 1000000].
+
+    Raises
+    ------
+    argparse.ArgumentTypeError
+        If ``text`` is not an integer in that range.
+    """
+    try:
+        value = int(text.strip())
+    except ValueError:
+        raise argparse.ArgumentTypeError(
+            f"{text!r} is not an integer; write a count like 10000 (not 1e4)") from None
+    if not _MIN_DRAWS <= value <= _MAX_DRAWS:
+        raise argparse.ArgumentTypeError(
+            f"must be between {_MIN_DRAWS} and {_MAX_DRAWS}, got {text!r}; e.g. 10000")
+    return value
+
+
+def parse_sample_time(text: str) -> float:
+    """Parse ``--Ts``: a sample time in s, > 0 and <= 0.1 (e.g. ``0.001`` for 1 kHz).
+
+    Raises
+    ------
+    argparse.ArgumentTypeError
+        If ``text`` is not a finite number in (0, 0.1] s.
+    """
+    value = _parse_number(text, _TS_HINT)
+    if not value > 0:
+        raise argparse.ArgumentTypeError(f"must be > 0 s, got {text!r}; {_TS_HINT}")
+    if value > _MAX_TS:
+        raise argparse.ArgumentTypeError(
+            f"{value:g} s is too slow for the Kalman filter (the spring mode is ~15 Hz); "
+            f"give a sample time of at most {_MAX_TS:g} s, e.g. 0.001")
+    return value
 
 
 def parse_real(text: str) -> float:
@@ -241,6 +303,7 @@ examples:
   {PROG} tune --params simulation --k-des k --uncertainty 5%
   {PROG} model-errors               # the Sec. 5 conditions against the numerical truth
   {PROG} reproduce --out results    # Table 2 (Markdown, JSON) + Fig. 4 + impedance Bode
+  {PROG} report                     # derivations/ as one offline HTML (MathML) file
   {PROG} gains --params simulation --k-des 2k --P 4000 --D 60
   {PROG} gains --params experiment --k-des 0.5k --b-des 0.5Bl --P 4000 --D 60 --json
 
@@ -317,10 +380,23 @@ _MODEL_ERRORS_EPILOG = f"""\
 Checks the model-error conditions of Sec. 5 ((21)-(25) as printed, and the derived full
 Routh-Hurwitz and positive-real conditions) against the numerical truth (eigenvalues,
 Re I(jw) on a dense grid) on random draws of the Delta factors, P, D, k_des and the
-actuator parameters, and prints how often each agrees, with counterexamples.
+actuator parameters, and prints how often each agrees, with counterexamples. Each draw:
+every Table-1 parameter and every Delta within a factor 2, k_des in 0.1k-4k [N/m],
+P in [-k, 5k] [N/m], D in [0, 150] N s/m.
 
 example:
   {PROG} model-errors --draws 10000 --seed 0
+"""
+
+_REPORT_EPILOG = f"""\
+Renders DIR/derivations.md and DIR/errata.md (written by 'derive'; symbols in SI units:
+masses kg, damping N s/m, stiffness N/m, forces N) into one HTML file that works offline:
+every $$...$$ and $...$ formula becomes MathML (shown natively by browsers, no script, no
+network). A formula that cannot be converted stays as LaTeX code; the counts are printed.
+
+examples:
+  {PROG} report                                   # build/derivations.html
+  {PROG} report --derivations derivations --out /tmp/derivations.html
 """
 
 _GAINS_EPILOG = f"""\
@@ -381,8 +457,8 @@ def build_parser() -> argparse.ArgumentParser:
         help="actuator parameters: a preset of Table 1 or a TOML file (default: simulation)",
     )
     generate.add_argument(
-        "--Ts", metavar="SECONDS", type=parse_real, default=1e-3,
-        help="sample time in s, > 0 (default 0.001 = 1 kHz)",
+        "--Ts", metavar="SECONDS", type=parse_sample_time, default=1e-3,
+        help="sample time in s, > 0 and <= 0.1 (default 0.001 = 1 kHz)",
     )
     generate.add_argument(
         "--out", metavar="DIR", type=Path, default=Path("generated"),
@@ -403,7 +479,7 @@ def build_parser() -> argparse.ArgumentParser:
         "--params", metavar="simulation|experiment|FILE.toml", default="simulation",
         help="actuator parameters (default: simulation, as the paper)",
     )
-    simulate.add_argument("--seed", type=int, default=0, metavar="N",
+    simulate.add_argument("--seed", type=parse_seed, default=0, metavar="N",
                           help="seed of the accelerometer noise (default 0)")
     simulate.add_argument("--bic-law", choices=("ff_ref", "eq9", "ff_s"), default="ff_ref",
                           help="BIC law: f_ref fed forward (default; what Table 2 implies), "
@@ -422,7 +498,7 @@ def build_parser() -> argparse.ArgumentParser:
     )
     reproduce.add_argument("--out", metavar="DIR", type=Path, default=Path("results"),
                            help="output folder (default: results)")
-    reproduce.add_argument("--seed", type=int, default=0, metavar="N",
+    reproduce.add_argument("--seed", type=parse_seed, default=0, metavar="N",
                            help="seed of the accelerometer noise (default 0)")
     reproduce.set_defaults(handler=_cmd_reproduce)
 
@@ -471,10 +547,25 @@ example:
         epilog=_MODEL_ERRORS_EPILOG,
         formatter_class=argparse.RawDescriptionHelpFormatter,
     )
-    merr.add_argument("--draws", type=int, default=10_000, metavar="N",
-                      help="number of random draws (default 10000)")
-    merr.add_argument("--seed", type=int, default=0, metavar="N", help="seed (default 0)")
+    merr.add_argument("--draws", type=parse_draws, default=10_000, metavar="N",
+                      help=f"number of random draws, {_MIN_DRAWS} to {_MAX_DRAWS} "
+                      "(default 10000)")
+    merr.add_argument("--seed", type=parse_seed, default=0, metavar="N", help="seed (default 0)")
     merr.set_defaults(handler=_cmd_model_errors)
+
+    report = sub.add_parser(
+        "report",
+        help="render derivations/ (Markdown + LaTeX) into one offline HTML file",
+        description="Render derivations.md and errata.md into one self-contained HTML file.",
+        epilog=_REPORT_EPILOG,
+        formatter_class=argparse.RawDescriptionHelpFormatter,
+    )
+    report.add_argument("--derivations", metavar="DIR", type=Path, default=Path("derivations"),
+                        help="folder written by 'derive' (default: derivations)")
+    report.add_argument("--out", metavar="FILE.html", type=Path,
+                        default=Path("build/derivations.html"),
+                        help="output file (default: build/derivations.html)")
+    report.set_defaults(handler=_cmd_report)
 
     gains = sub.add_parser(
         "gains",
@@ -541,10 +632,17 @@ def _progress_printer(start: float, quiet: bool = False) -> Callable[[str], None
     return progress
 
 
+def _check_out_folder(out_dir: Path) -> None:
+    """Refuse an ``--out`` folder that is an existing file (before any work is done)."""
+    if out_dir.exists() and not out_dir.is_dir():
+        raise CliError(f"--out {str(out_dir)!r} exists and is not a folder; give a folder")
+
+
 def _cmd_derive(args: argparse.Namespace) -> int:
     from sea_codegen.report import write_derivations
 
     out_dir: Path = args.out
+    _check_out_folder(out_dir)
     start = time.perf_counter()
 
     progress = _progress_printer(start)
@@ -563,13 +661,7 @@ def _cmd_derive(args: argparse.Namespace) -> int:
 def _cmd_generate(args: argparse.Namespace) -> int:
     from sea_codegen.codegen.emit import default_designs, write_generated
 
-    if not (args.Ts > 0):
-        raise CliError(f"--Ts must be > 0 s, got {args.Ts:g}")
-    if args.Ts > 0.1:
-        raise CliError(
-            f"--Ts {args.Ts:g} s is too slow for the Kalman filter (the spring mode is "
-            "~15 Hz); give a sample time below 0.1 s, e.g. 0.001"
-        )
+    _check_out_folder(args.out)
     params = SeaParams.load(args.params)
     start = time.perf_counter()
 
@@ -618,8 +710,7 @@ def _cmd_reproduce(args: argparse.Namespace) -> int:
     from sea_codegen.figures import write_reproduction
 
     out_dir: Path = args.out
-    if out_dir.exists() and not out_dir.is_dir():
-        raise CliError(f"--out {str(out_dir)!r} exists and is not a folder; give a folder")
+    _check_out_folder(out_dir)
     start = time.perf_counter()
 
     progress = _progress_printer(start)
@@ -639,6 +730,13 @@ def _cmd_tune(args: argparse.Namespace) -> int:
 
     params = SeaParams.load(args.params)
     k_des = _resolve(args.k_des, params, "--k-des", "N/m")
+    if args.plot is not None:
+        folder = args.plot.parent
+        if not folder.is_dir():
+            raise CliError(f"--plot {str(args.plot)!r}: folder {str(folder)!r} does not exist; "
+                           "create it or give another path")
+        if args.plot.is_dir():
+            raise CliError(f"--plot {str(args.plot)!r} is a folder; give a file like region.png")
     start = time.perf_counter()
 
     progress = _progress_printer(start, quiet=args.json)
@@ -681,10 +779,18 @@ def _cmd_passive_limit(args: argparse.Namespace) -> int:
 def _cmd_model_errors(args: argparse.Namespace) -> int:
     from sea_codegen.robust import check_conditions, format_report
 
-    if args.draws < 10:
-        raise CliError(f"--draws must be >= 10, got {args.draws}")
     reports, summary = check_conditions(args.draws, seed=args.seed)
     print(format_report(reports, summary))
+    return 0
+
+
+def _cmd_report(args: argparse.Namespace) -> int:
+    from sea_codegen.htmlreport import write_report
+
+    result = write_report(args.derivations, args.out)
+    print(args.out)
+    print(f"{result.converted} formula(s) converted to MathML, {result.failed} kept as LaTeX "
+          "code (not convertible)")
     return 0
 
 
