@@ -22,7 +22,7 @@ Cache
 
 The float32 variants (``*_f32``) take and return float32 arrays; their accuracy against
 the float64 reference is bounded in :mod:`sea_codegen.reference`
-(:func:`~sea_codegen.reference.float32_step_bound`).
+(:func:`~sea_codegen.reference.step_error_bound`).
 """
 
 from __future__ import annotations
