@@ -60,7 +60,6 @@ import scipy.linalg
 
 from sea_codegen import model as m
 from sea_codegen.codegen.steps import BicDesign, StepDesign, design_bic_step, design_step
-from sea_codegen.errors import SeaCodegenError
 from sea_codegen.estimator import NoiseSpec
 from sea_codegen.gains import seff_gains
 from sea_codegen.params import SeaParams
@@ -68,13 +67,11 @@ from sea_codegen.reference import BicReference, ReferenceStep
 from sea_codegen.simulate import (
     CONTROLLERS,
     TABLE2_CASES,
-    TUNING_GRID_HZ,
     ControllerKind,
     ControllerSpec,
     Scenario,
     SimulationError,
     _bic_tuning,
-    default_tuning,
     simulate,
     tuned_spec,
 )
@@ -440,21 +437,9 @@ def tuned_experiment_spec(kind: ControllerKind, setup: ExperimentSetup, k_des: f
 
     Raises SimulationError if no motor mode of the grid gives a stable loop.
     """
-    best: tuple[float, ControllerSpec] | None = None
-    for f in TUNING_GRID_HZ:
-        P, D = default_tuning(setup.params, f, zeta)
-        spec = ControllerSpec(kind, k_des, b_des, P, D)
-        try:
-            rho = experiment_loop(spec, setup).spectral_radius
-        except SeaCodegenError:
-            continue
-        if best is None or rho < best[0]:
-            best = (rho, spec)
-    if best is None or best[0] >= 1.0:
-        raise SimulationError(
-            f"{kind}: no stable motor mode for k_des = {k_des:g} N/m under Sec. 7 "
-            f"conditions (best spectral radius {'n/a' if best is None else f'{best[0]:.4f}'})")
-    return best[1], best[0]
+    spec = tuned_spec(kind, setup.params, k_des, b_des, zeta,
+                      radius=lambda sp: experiment_loop(sp, setup).spectral_radius)
+    return spec, experiment_loop(spec, setup).spectral_radius
 
 
 def experiment_run(spec: ControllerSpec, setup: ExperimentSetup, seed: int = 0,

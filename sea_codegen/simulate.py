@@ -468,22 +468,30 @@ TUNING_GRID_HZ: tuple[float, ...] = tuple(float(f) for f in range(3, 41))
 
 def tuned_spec(kind: ControllerKind, params: SeaParams, k_des: float,
                b_des: float | None = None, zeta: float = 0.7, Ts: float = 1e-3,
-               bic_law: BicLaw = "ff_ref") -> ControllerSpec:
+               bic_law: BicLaw = "ff_ref",
+               radius: Callable[[ControllerSpec], float] | None = None) -> ControllerSpec:
     """The tuning rule: the motor mode (:func:`default_tuning`) at the frequency of
     :data:`TUNING_GRID_HZ` that gives the sampled loop its smallest spectral radius
     (largest stability margin), damping ``zeta``.
+
+    ``radius`` computes the spectral radius of a candidate's loop (default: the loop of
+    :func:`spectral_radius`; :mod:`sea_codegen.experiments` passes its Sec. 7 loop).
 
     Raises
     ------
     SimulationError
         If no frequency of the grid gives a stable loop.
     """
+    if radius is None:
+        def radius(spec: ControllerSpec) -> float:
+            return spectral_radius(spec, params, Ts)
+
     best: tuple[float, ControllerSpec] | None = None
     for f in TUNING_GRID_HZ:
         P, D = default_tuning(params, f, zeta)
         spec = ControllerSpec(kind, k_des, b_des, P, D, bic_law=bic_law)
         try:
-            rho = spectral_radius(spec, params, Ts)
+            rho = radius(spec)
         except SeaCodegenError:
             continue
         if best is None or rho < best[0]:
