@@ -54,10 +54,17 @@ def _pyplot() -> Any:
 
 def target_impedance(spec: sim.ControllerSpec, params: SeaParams, omegas: Array) -> CArray:
     """:math:`M_l s + b + k_{des}/s` at :math:`s = j\\omega` with ``b`` the damping Table 2
-    measures against (``b_des``, or ``B_l`` for a pure spring)."""
-    s = 1j * np.asarray(omegas, dtype=float)
+    measures against (``b_des``, or ``B_l`` for a pure spring): the SymPy target of
+    :func:`sea_codegen.derive.seff.target_impedance`, evaluated."""
+    import sympy as sp
+
+    from sea_codegen import model as m
+    from sea_codegen.derive.seff import target_impedance as target
+
     b = params.B_l if spec.b_des is None else spec.b_des
-    return np.asarray(params.M_l * s + b + spec.k_des / s, dtype=np.complex128)
+    fn = sp.lambdify((m.M_l, m.k_des, m.b_des, m.s), target(damping=m.b_des), "numpy")
+    s = 1j * np.asarray(omegas, dtype=float)
+    return np.asarray(fn(params.M_l, spec.k_des, b, s), dtype=np.complex128)
 
 
 # ---------------------------------------------------------------------------------------
