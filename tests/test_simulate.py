@@ -36,11 +36,18 @@ def test_identify_recovers_a_known_impedance() -> None:
 
 
 def test_chirp_sweeps_to_f1_at_the_sweep_time() -> None:
-    t = np.array([2.0 - 1e-6, 2.0 + 1e-6])
-    phase_rate = np.diff(np.arcsin(np.clip(sim.chirp(t, amplitude=1.0), -1, 1)))
-    # instantaneous frequency f0 + (f1 - f0) t / T = 5.5 Hz at t = T: check via the phase
-    assert sim.chirp(np.array([0.0]))[0] == 0.0
-    assert abs(phase_rate[0]) <= 2 * np.pi * 5.5 * 2e-6 * 1.01
+    """Instantaneous frequency (phase of the analytic signal) rises linearly from 0.5 Hz to
+    5.5 Hz at the 2 s sweep time, and on at the same rate (Simulink's chirp)."""
+    import scipy.signal
+
+    fs = 20_000.0
+    t = np.arange(0.0, 4.0, 1.0 / fs)
+    phase = np.unwrap(np.angle(scipy.signal.hilbert(sim.chirp(t))))
+    f_inst = np.gradient(phase, t) / (2 * np.pi)
+    for t0, want in ((1.0, 3.0), (2.0, 5.5), (3.0, 8.0)):
+        i = int(t0 * fs)
+        assert float(np.median(f_inst[i - 200:i + 200])) == pytest.approx(want, rel=0.01)
+    assert np.max(np.abs(sim.chirp(t))) == pytest.approx(5.0, rel=1e-6)
 
 
 def test_substeps_compose_to_the_sample() -> None:
