@@ -34,7 +34,6 @@ import importlib.util
 import os
 import re
 import shlex
-import shutil
 import subprocess
 import sys
 import sysconfig
@@ -496,8 +495,3 @@ def load_bic_step(
     """
     module, h = _load(name, "bic", generated_dir, extra_cflags, extra_ldflags)
     return CBicStep(module, name, h.n, np.float32 if h.real == "float" else np.float64)
-
-
-def compiler_available() -> bool:
-    """True if the C compiler used by :func:`load_step` is on ``PATH``."""
-    return shutil.which(_compiler()[0]) is not None

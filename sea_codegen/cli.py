@@ -638,44 +638,34 @@ def _check_out_folder(out_dir: Path) -> None:
         raise CliError(f"--out {str(out_dir)!r} exists and is not a folder; give a folder")
 
 
+def _write_and_report(out_dir: Path, write: Callable[[Callable[[str], None]], list[Path]]
+                      ) -> int:
+    """Run ``write(progress)`` into ``out_dir``; print the files and the elapsed time."""
+    _check_out_folder(out_dir)
+    start = time.perf_counter()
+    try:
+        written = write(_progress_printer(start))
+    except OSError as exc:
+        raise CliError(f"cannot write to --out {str(out_dir)!r}: {exc}") from None
+    for path in written:
+        print(path)
+    print(f"wrote {len(written)} file(s) to {out_dir} in {time.perf_counter() - start:.1f} s")
+    return 0
+
+
 def _cmd_derive(args: argparse.Namespace) -> int:
     from sea_codegen.report import write_derivations
 
-    out_dir: Path = args.out
-    _check_out_folder(out_dir)
-    start = time.perf_counter()
-
-    progress = _progress_printer(start)
-
-    try:
-        written = write_derivations(out_dir, progress)
-    except OSError as exc:
-        raise CliError(f"cannot write to --out {str(out_dir)!r}: {exc}") from None
-    elapsed = time.perf_counter() - start
-    for path in written:
-        print(path)
-    print(f"wrote {len(written)} file(s) to {out_dir} in {elapsed:.1f} s")
-    return 0
+    return _write_and_report(args.out, lambda progress: write_derivations(args.out, progress))
 
 
 def _cmd_generate(args: argparse.Namespace) -> int:
     from sea_codegen.codegen.emit import default_designs, write_generated
 
     _check_out_folder(args.out)
-    params = SeaParams.load(args.params)
-    start = time.perf_counter()
-
-    progress = _progress_printer(start)
-
-    designs = default_designs(params, args.Ts)
-    try:
-        written = write_generated(args.out, designs, progress)
-    except OSError as exc:
-        raise CliError(f"cannot write to --out {str(args.out)!r}: {exc}") from None
-    for path in written:
-        print(path)
-    print(f"wrote {len(written)} file(s) to {args.out} in {time.perf_counter() - start:.1f} s")
-    return 0
+    designs = default_designs(SeaParams.load(args.params), args.Ts)
+    return _write_and_report(
+        args.out, lambda progress: write_generated(args.out, designs, progress))
 
 
 def _cmd_simulate(args: argparse.Namespace) -> int:
@@ -709,20 +699,9 @@ def _cmd_simulate(args: argparse.Namespace) -> int:
 def _cmd_reproduce(args: argparse.Namespace) -> int:
     from sea_codegen.figures import write_reproduction
 
-    out_dir: Path = args.out
-    _check_out_folder(out_dir)
-    start = time.perf_counter()
-
-    progress = _progress_printer(start)
-
-    try:
-        written = write_reproduction(out_dir, seed=args.seed, progress=progress)
-    except OSError as exc:
-        raise CliError(f"cannot write to --out {str(out_dir)!r}: {exc}") from None
-    for path in written:
-        print(path)
-    print(f"wrote {len(written)} file(s) to {out_dir} in {time.perf_counter() - start:.1f} s")
-    return 0
+    return _write_and_report(
+        args.out, lambda progress: write_reproduction(args.out, seed=args.seed,
+                                                      progress=progress))
 
 
 def _cmd_tune(args: argparse.Namespace) -> int:

@@ -5,7 +5,7 @@ Used by :mod:`sea_codegen.crosscheck` (printed vs derived) and by the tests.
 
 from __future__ import annotations
 
-from collections.abc import Callable, Iterable, Sequence
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 
 import numpy as np
@@ -140,11 +140,3 @@ def compare(
         scale = np.maximum(np.maximum(np.abs(va), np.abs(vb)), 1e-300)
         worst = max(worst, float(np.max(np.abs(va - vb) / scale)))
     return Difference(sym_equal, worst, n_points)
-
-
-def free_names(exprs: Iterable[sp.Expr | sp.MatrixBase]) -> list[str]:
-    """Sorted names of the free symbols of several expressions."""
-    names: set[str] = set()
-    for e in exprs:
-        names |= {x.name for x in _as_matrix(e).free_symbols}
-    return sorted(names)
