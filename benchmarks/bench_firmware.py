@@ -33,7 +33,7 @@ sys.path.insert(0, str(HERE))
 
 from bench_step import _matrices_header  # noqa: E402
 
-from sea_codegen.codegen.steps import design_step  # noqa: E402
+from sea_codegen.numeric.steps import design_step  # noqa: E402
 from sea_codegen.params import SeaParams  # noqa: E402
 
 FW = ROOT / "firmware"

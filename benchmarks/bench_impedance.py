@@ -5,10 +5,10 @@ Run: ``.venv/bin/python benchmarks/bench_impedance.py``.
 Two evaluators side by side:
 
 * the continuous-time model-error impedance :math:`I_\\Delta(j\\omega)` of Sec. 5 (SymPy
-  expression lambdified to NumPy, :func:`sea_codegen.robust.check_conditions`), evaluated
+  expression lambdified to NumPy, :func:`sea_codegen.analysis.modelerr.check_conditions`), evaluated
   on (parameter sets × frequency points) at once;
 * the sampled-data impedance of the implemented loop
-  (:func:`sea_codegen.simulate.sampled_impedance`, one parameter set, batched over
+  (:func:`sea_codegen.sim.run.sampled_impedance`, one parameter set, batched over
   frequencies: a 9×9 complex solve per point).
 
 Goal (issue 6): at least 10^6 evaluations per second.
@@ -20,10 +20,10 @@ import time
 
 import numpy as np
 
-from sea_codegen import robust
-from sea_codegen import simulate as sim
+from sea_codegen.analysis import modelerr as robust
 from sea_codegen.derive import modelerr
 from sea_codegen.params import SeaParams
+from sea_codegen.sim import run as sim
 
 
 def main() -> int:

@@ -24,8 +24,8 @@ from pathlib import Path
 
 import numpy as np
 
-from sea_codegen.codegen.steps import StepDesign, design_step
-from sea_codegen.gains import seff_gains
+from sea_codegen.numeric.gains import seff_gains
+from sea_codegen.numeric.steps import StepDesign, design_step
 from sea_codegen.params import SeaParams
 
 HERE = Path(__file__).resolve().parent
@@ -98,7 +98,7 @@ def _best(fn: object, repeat: int = 5) -> float:
 
 def host_timings(design: StepDesign, n_calls: int, n_batch: int) -> dict[str, float]:
     """ns per step: cffi per call, cffi batched, NumPy reference."""
-    from sea_codegen.cbuild import load_step
+    from sea_codegen.codegen.cbuild import load_step
     from sea_codegen.reference import ReferenceStep
 
     p = design.params

@@ -38,11 +38,11 @@ from pathlib import Path
 
 import numpy as np
 
-from sea_codegen import simulate as sim
 from sea_codegen.codegen.emit import write_generated
-from sea_codegen.codegen.steps import design_step
-from sea_codegen.gains import seff_gains
+from sea_codegen.numeric.gains import seff_gains
+from sea_codegen.numeric.steps import design_step
 from sea_codegen.params import SeaParams
+from sea_codegen.sim import run as sim
 
 
 @dataclass(frozen=True)

@@ -6,10 +6,10 @@ the commanded stiffness steps ``0.5k → 2k → k``: the new gains are computed 
 generated ``seff_spring_gains`` function (C, via cffi) into the spare of two gain buffers
 between two ticks, then the buffers are swapped, the pattern of ``docs/embedding.md``
 ("Changing k_des at run time"). ``P`` and ``D`` stay fixed: the tuning rule of
-:func:`sea_codegen.simulate.tuned_spec` for the stiffest command, checked stable (spectral
+:func:`sea_codegen.sim.run.tuned_spec` for the stiffest command, checked stable (spectral
 radius of the sampled loop < 1) for every commanded ``k_des``.
 
-The plant is simulated here with the pieces of :mod:`sea_codegen.simulate`: the exact ZOH
+The plant is simulated here with the pieces of :mod:`sea_codegen.sim.run`: the exact ZOH
 matrices at 0.1 ms sub-steps (``_plant_substep``), the load acceleration of (1)
 (``load_acceleration``), 0.1 µm encoder quantisation and accelerometer noise of variance
 0.006 m²/s⁴ as in Sec. 6. The external force is a slow sine (5 N, 0.5 Hz). In each window
@@ -29,9 +29,9 @@ from pathlib import Path
 
 import numpy as np
 
-from sea_codegen import simulate as sim
-from sea_codegen.cbuild import load_step
+from sea_codegen.codegen.cbuild import load_step
 from sea_codegen.params import SeaParams
+from sea_codegen.sim import run as sim
 
 SCHEDULE: tuple[float, ...] = (0.5, 2.0, 1.0)
 """Commanded ``k_des / k``, one entry per window."""
@@ -169,7 +169,7 @@ def run(params: SeaParams, k_schedule: Sequence[float], window: float, P: float,
 
 
 def window_slice(res: sim.SimResult, start: int, stop: int) -> sim.SimResult:
-    """The ticks ``start:stop`` of a run as a :class:`~sea_codegen.simulate.SimResult`.
+    """The ticks ``start:stop`` of a run as a :class:`~sea_codegen.sim.run.SimResult`.
 
     Parameters
     ----------

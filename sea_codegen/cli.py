@@ -26,11 +26,11 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import TYPE_CHECKING, NoReturn
 
-from sea_codegen.errors import SeaCodegenError
+from sea_codegen.errors import CliError, SeaCodegenError
 from sea_codegen.params import FIELDS, PRESETS, UNITS, SeaParams
 
 if TYPE_CHECKING:
-    from sea_codegen.gains import SeffGains
+    from sea_codegen.numeric.gains import SeffGains
 
 PROG = "sea-codegen"
 
@@ -69,10 +69,6 @@ _TS_HINT = "write the sample time in seconds like 0.001 (1 kHz) or 0.0005"
 _MAX_TS = 0.1
 _MIN_DRAWS = 10
 _MAX_DRAWS = 1_000_000
-
-
-class CliError(SeaCodegenError):
-    """A command line that cannot be run; the message says what to change."""
 
 
 class _UsageError(Exception):
@@ -338,7 +334,7 @@ sub-steps, controllers at 1 ms, 0.1 um encoders, accelerometer noise 0.006 m^2/s
 5 N chirp 0.5-5.5 Hz over 4 s. --table2 runs the paper's five cases (k_des = 0.5k, k, 2k;
 Voigt 0.5k,0.5Bl and 2k,2Bl) for BIC (k_des <= k), BIC-AF and SEFF, identifies k [N/m],
 b [N s/m] and M [kg] by least squares, and prints the % errors next to the paper's
-Table 2. Tuning: the rule of sea_codegen.simulate (motor mode placed for the largest
+Table 2. Tuning: the rule of sea_codegen.sim.run (motor mode placed for the largest
 stability margin of the sampled loop).
 
 examples:
@@ -654,7 +650,7 @@ def _write_and_report(out_dir: Path, write: Callable[[Callable[[str], None]], li
 
 
 def _cmd_derive(args: argparse.Namespace) -> int:
-    from sea_codegen.report import write_derivations
+    from sea_codegen.errata.writer import write_derivations
 
     return _write_and_report(args.out, lambda progress: write_derivations(args.out, progress))
 
@@ -669,8 +665,8 @@ def _cmd_generate(args: argparse.Namespace) -> int:
 
 
 def _cmd_simulate(args: argparse.Namespace) -> int:
-    from sea_codegen.paper import table2 as paper_table2
-    from sea_codegen.simulate import table2
+    from sea_codegen.derive.paper import table2 as paper_table2
+    from sea_codegen.sim.run import table2
 
     params = SeaParams.load(args.params)
     start = time.perf_counter()
@@ -697,7 +693,7 @@ def _cmd_simulate(args: argparse.Namespace) -> int:
 
 
 def _cmd_reproduce(args: argparse.Namespace) -> int:
-    from sea_codegen.figures import write_reproduction
+    from sea_codegen.analysis.figures import write_reproduction
 
     return _write_and_report(
         args.out, lambda progress: write_reproduction(args.out, seed=args.seed,
@@ -705,7 +701,7 @@ def _cmd_reproduce(args: argparse.Namespace) -> int:
 
 
 def _cmd_tune(args: argparse.Namespace) -> int:
-    from sea_codegen.tune import region_figure, tune
+    from sea_codegen.analysis.tuning import region_figure, tune
 
     params = SeaParams.load(args.params)
     k_des = _resolve(args.k_des, params, "--k-des", "N/m")
@@ -742,7 +738,7 @@ def _cmd_tune(args: argparse.Namespace) -> int:
 
 
 def _cmd_passive_limit(args: argparse.Namespace) -> int:
-    from sea_codegen.tune import max_passive_kdes
+    from sea_codegen.analysis.tuning import max_passive_kdes
 
     params = SeaParams.load(args.params)
     print(f"{'controller':10s} {'max passive k_des':>18s}   min Re I(jw) [N s/m] per k_des/k")
@@ -756,7 +752,7 @@ def _cmd_passive_limit(args: argparse.Namespace) -> int:
 
 
 def _cmd_model_errors(args: argparse.Namespace) -> int:
-    from sea_codegen.robust import check_conditions, format_report
+    from sea_codegen.analysis.modelerr import check_conditions, format_report
 
     reports, summary = check_conditions(args.draws, seed=args.seed)
     print(format_report(reports, summary))
@@ -764,7 +760,7 @@ def _cmd_model_errors(args: argparse.Namespace) -> int:
 
 
 def _cmd_report(args: argparse.Namespace) -> int:
-    from sea_codegen.htmlreport import write_report
+    from sea_codegen.errata.html import write_report
 
     result = write_report(args.derivations, args.out)
     print(args.out)
@@ -787,7 +783,7 @@ def _cmd_gains(args: argparse.Namespace) -> int:
     k_des = _resolve(args.k_des, params, "--k-des", "N/m")
     b_des = None if args.b_des is None else _resolve(args.b_des, params, "--b-des", "N s/m")
 
-    from sea_codegen.gains import seff_gains
+    from sea_codegen.numeric.gains import seff_gains
 
     result = seff_gains(params, k_des, args.P, args.D, b_des=b_des)
     if args.json:
@@ -803,7 +799,7 @@ def format_gains(gains: SeffGains, params_label: str = "") -> str:
     Parameters
     ----------
     gains : SeffGains
-        Result of :func:`sea_codegen.gains.seff_gains`.
+        Result of :func:`sea_codegen.numeric.gains.seff_gains`.
     params_label : str
         Where the parameters came from (preset name or file), shown in the header.
 

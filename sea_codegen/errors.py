@@ -1,7 +1,24 @@
 """Exception hierarchy of sea-codegen.
 
 Every error raised on bad user input derives from :class:`SeaCodegenError`, so that the CLI
-can turn it into a one-line message and exit code 2.
+can turn it into a one-line message and exit code 2. Each class also derives from the
+built-in exception that describes its kind (``ValueError`` for bad values,
+``RuntimeError`` for a failed build or run, ``TypeError`` for an unsupported expression),
+so callers that catch those keep working.
+
+=====================  ====================================================================
+class                  raised when
+=====================  ====================================================================
+``ParameterError``     an actuator parameter, a parameter file or a design file is invalid
+``GainError``          controller gains or a tuning are invalid or give an unstable loop
+``EstimatorError``     the noise specification, Ts or the Kalman design is invalid
+``SimulationError``    a simulation request cannot be run
+``ConversionError``    a SymPy expression has no CasADi counterpart
+``BuildError``         the generated C cannot be compiled or loaded
+``EmulatorError``      the firmware cannot be built or does not run to completion
+``ReportError``        the derivations cannot be read or the HTML report not written
+``CliError``           a command line that cannot be run
+=====================  ====================================================================
 """
 
 
@@ -10,7 +27,8 @@ class SeaCodegenError(Exception):
 
 
 class ParameterError(SeaCodegenError, ValueError):
-    """An actuator parameter (or a parameter file) is invalid; the message names the field."""
+    """An actuator parameter, a parameter file or a design file is invalid; the message
+    names the field (or the table and key)."""
 
 
 class GainError(SeaCodegenError, ValueError):
@@ -19,3 +37,41 @@ class GainError(SeaCodegenError, ValueError):
 
 class EstimatorError(SeaCodegenError, ValueError):
     """Noise specification, sample time or Kalman-filter design is invalid or unstable."""
+
+
+class SimulationError(SeaCodegenError, ValueError):
+    """A simulation request that cannot be run (bad option or unstable loop)."""
+
+
+class ConversionError(SeaCodegenError, TypeError):
+    """A SymPy node has no CasADi counterpart here."""
+
+
+class BuildError(SeaCodegenError, RuntimeError):
+    """The generated C could not be compiled or loaded (the message holds the output)."""
+
+
+class EmulatorError(SeaCodegenError, RuntimeError):
+    """The firmware could not be built or did not run to completion."""
+
+
+class ReportError(SeaCodegenError):
+    """The derivations folder cannot be read or the report cannot be written."""
+
+
+class CliError(SeaCodegenError):
+    """A command line that cannot be run; the message says what to change."""
+
+
+__all__ = [
+    "BuildError",
+    "CliError",
+    "ConversionError",
+    "EmulatorError",
+    "EstimatorError",
+    "GainError",
+    "ParameterError",
+    "ReportError",
+    "SeaCodegenError",
+    "SimulationError",
+]

@@ -1,8 +1,8 @@
 """The symbolic SEA model: the one model factory shared by derivations, tests and codegen.
 
 Everything here is *derived* from the equations of motion (1) of the paper; the printed
-matrices of (2) and (8) live in :mod:`sea_codegen.paper` and are compared with these in
-:mod:`sea_codegen.crosscheck`.
+matrices of (2) and (8) live in :mod:`sea_codegen.derive.paper` and are compared with these in
+:mod:`sea_codegen.errata.crosscheck`.
 
 Conventions (SI units throughout):
 

@@ -1,7 +1,7 @@
 """NumPy reference of the generated 1 kHz step: the specification the C is tested against.
 
 One tick of :class:`ReferenceStep.step`, in float64, with the matrices of a
-:class:`~sea_codegen.codegen.steps.StepDesign` (no formula is retyped here):
+:class:`~sea_codegen.codegen.functions.StepDesign` (no formula is retyped here):
 
 1. reject the tick (status 1, ``u = 0``, state kept) unless ``y`` is finite and
    ``u_max > 0`` (``u_max = inf`` means no limit; NaN is rejected);
@@ -55,8 +55,9 @@ from typing import Any
 import numpy as np
 import numpy.typing as npt
 
-from sea_codegen.codegen.steps import BIC_TUNING, BicDesign, StepDesign, bic_gain_expressions
-from sea_codegen.gains import seff_gains
+from sea_codegen.derive.bic import BIC_TUNING, bic_gain_expressions
+from sea_codegen.numeric.gains import seff_gains
+from sea_codegen.numeric.steps import BicDesign, StepDesign
 from sea_codegen.params import SeaParams
 
 Array = npt.NDArray[np.float64]
@@ -182,7 +183,7 @@ class ReferenceStep:
     def gains(self, tuning: Sequence[float]) -> Array:
         """Gains ``K`` for ``tuning = (k_des [N/m], P [N/m], D [N s/m][, b_des [N s/m]])``.
 
-        Evaluated by :func:`sea_codegen.gains.seff_gains` on ``design.params`` (which
+        Evaluated by :func:`sea_codegen.numeric.gains.seff_gains` on ``design.params`` (which
         raises :class:`~sea_codegen.errors.GainError` for an invalid or unstable tuning).
         """
         t = [float(v) for v in tuning]
@@ -278,12 +279,12 @@ class BicReference:
     """Float64 reference of the generated BIC / BIC-AF step (``templates/bic_api.c.in``).
 
     One tick of :meth:`step`, with the matrices of a
-    :class:`~sea_codegen.codegen.steps.BicDesign`:
+    :class:`~sea_codegen.codegen.functions.BicDesign`:
 
     1. reject the tick (status 1, ``u = 0``, state kept) unless ``y`` is finite and
        ``u_max > 0`` (``inf``: no limit; NaN rejected);
     2. signals :math:`\\sigma = C_\\sigma z + D_\\sigma y` (order
-       :data:`~sea_codegen.codegen.steps.BIC_SIGNALS`), control :math:`u = -K\\sigma`;
+       :data:`~sea_codegen.codegen.functions.BIC_SIGNALS`), control :math:`u = -K\\sigma`;
     3. time update :math:`z^+ = A_z z + B_z y`; status 2 (``u = 0``, state kept) if
        :math:`u` or :math:`z^+` is not finite (a non-finite ``K`` ends here; the C checks
        both, :math:`z^+` can only overflow);
@@ -355,9 +356,9 @@ class BicReference:
         return bad, u
 
     def gains(self, tuning: Sequence[float]) -> Array:
-        """``K`` (6,) for ``tuning`` = :data:`~sea_codegen.codegen.steps.BIC_TUNING`.
+        """``K`` (6,) for ``tuning`` = :data:`~sea_codegen.codegen.functions.BIC_TUNING`.
 
-        Evaluates :func:`~sea_codegen.codegen.steps.bic_gain_expressions` (lambdified, the
+        Evaluates :func:`~sea_codegen.codegen.functions.bic_gain_expressions` (lambdified, the
         design's parameters substituted); no stability check.
         """
         t = [float(v) for v in tuning]

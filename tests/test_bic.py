@@ -6,10 +6,9 @@ import numpy as np
 import sympy as sp
 
 from sea_codegen import model as m
-from sea_codegen import paper
-from sea_codegen.compare import compare, default_sampler
-from sea_codegen.crosscheck import state_feedback_impedance
-from sea_codegen.derive import bic
+from sea_codegen.derive import bic, paper
+from sea_codegen.errata.compare import compare, default_sampler
+from sea_codegen.errata.crosscheck import state_feedback_impedance
 from tests import _numeric as num
 
 

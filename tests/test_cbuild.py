@@ -1,4 +1,4 @@
-"""The generated C (built by :mod:`sea_codegen.cbuild`) against the NumPy reference.
+"""The generated C (built by :mod:`sea_codegen.codegen.cbuild`) against the NumPy reference.
 
 Double variants (``seff_spring``, ``seff_voigt``). Every successful tick compared is
 checked three ways:
@@ -37,7 +37,7 @@ Float32 variants (``*_f32``), the bounds used:
   tree evaluated with every constant and operand replaced by its absolute value and
   :math:`L` is the largest number of roundings on a leaf-to-root path (leaf casts,
   products, additions); :func:`_abs_eval` computes both. The reference
-  (:func:`sea_codegen.gains.seff_gains`) evaluates the unsubstituted formulas in double,
+  (:func:`sea_codegen.numeric.gains.seff_gains`) evaluates the unsubstituted formulas in double,
   allowed 1000 float64 ulps of :math:`|g|_{abs}`, negligible next to the float32 term.
 * closed loop, 10⁵ ticks: the float32 C loop and the float64 reference loop each drive
   their own plant with the same force and noise. Both loops are stable (spectral radius
@@ -74,9 +74,10 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from sea_codegen import model as m
-from sea_codegen.cbuild import CStep, cache_dir, load_step
-from sea_codegen.codegen.steps import StepDesign, design_step, gain_expressions
+from sea_codegen.codegen.cbuild import CStep, cache_dir, load_step
+from sea_codegen.codegen.functions import gain_expressions
 from sea_codegen.errors import GainError
+from sea_codegen.numeric.steps import StepDesign, design_step
 from sea_codegen.params import SeaParams
 from sea_codegen.reference import (
     BAD_INPUT,
@@ -227,7 +228,7 @@ def _asan_main() -> None:
         c.step([math.nan, 0.0], gains[0], 1.0)
         print(f"{name}: {worst}")
     # the BIC / BIC-AF step too
-    from sea_codegen.cbuild import load_bic_step
+    from sea_codegen.codegen.cbuild import load_bic_step
     from tests import test_cbuild_bic as tb
 
     cb = load_bic_step("bic", extra_cflags=SANITIZE_CFLAGS, extra_ldflags=SANITIZE_LDFLAGS)
@@ -618,7 +619,7 @@ def test_sanitizer_build() -> None:
 
 
 def test_import_does_not_build(tmp_path: Path) -> None:
-    code = ("import sea_codegen, sea_codegen.cbuild, sea_codegen.reference, sys; "
+    code = ("import sea_codegen, sea_codegen.codegen.cbuild, sea_codegen.reference, sys; "
             "print(any(k.startswith('_sea_') for k in sys.modules))")
     env = dict(os.environ, SEA_CODEGEN_CACHE=str(tmp_path / "c"))
     out = subprocess.run([sys.executable, "-c", code], cwd=REPO, env=env, capture_output=True,

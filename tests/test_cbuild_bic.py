@@ -1,6 +1,6 @@
 """The generated BIC / BIC-AF C (``bic``, ``bic_f32``) against :class:`BicReference`.
 
-Built by :func:`sea_codegen.cbuild.load_bic_step`. The C API has no reset, so one-step
+Built by :func:`sea_codegen.codegen.cbuild.load_bic_step`. The C API has no reset, so one-step
 comparisons write the struct's ``z`` through cffi (:meth:`CBicStep.set_state`).
 
 Tolerances
@@ -58,9 +58,10 @@ import scipy.signal
 import sympy as sp
 
 from sea_codegen import model as m
-from sea_codegen.cbuild import BuildError, CBicStep, load_bic_step, load_step
-from sea_codegen.codegen.steps import BicDesign, bic_gain_expressions, design_bic_step
-from sea_codegen.errors import GainError
+from sea_codegen.codegen.cbuild import CBicStep, load_bic_step, load_step
+from sea_codegen.derive.bic import bic_gain_expressions
+from sea_codegen.errors import BuildError, GainError
+from sea_codegen.numeric.steps import BicDesign, design_bic_step
 from sea_codegen.params import SeaParams
 from sea_codegen.reference import (
     BAD_INPUT,

@@ -5,7 +5,7 @@ Three groups:
 * parsing and error reporting, which never reaches the gains or report modules;
 * the plumbing of ``gains`` / ``derive`` with a stand-in module put in ``sys.modules``
   (always, whether or not the real one exists), to check what the CLI passes and prints;
-* ``gains`` end to end with the real :mod:`sea_codegen.gains` (no stand-in).
+* ``gains`` end to end with the real :mod:`sea_codegen.numeric.gains` (no stand-in).
 """
 
 from __future__ import annotations
@@ -279,9 +279,9 @@ class _Calls:
 
 
 def _install_gains(monkeypatch: pytest.MonkeyPatch, func: Callable[..., Any]) -> None:
-    module = types.ModuleType("sea_codegen.gains")
+    module = types.ModuleType("sea_codegen.numeric.gains")
     module.seff_gains = func  # type: ignore[attr-defined]
-    monkeypatch.setitem(sys.modules, "sea_codegen.gains", module)
+    monkeypatch.setitem(sys.modules, "sea_codegen.numeric.gains", module)
 
 
 @pytest.fixture
@@ -366,9 +366,9 @@ def test_derive_with_stand_in_report(
         path.write_text("# SEFF\n", encoding="utf-8")
         return [path]
 
-    module = types.ModuleType("sea_codegen.report")
+    module = types.ModuleType("sea_codegen.errata.writer")
     module.write_derivations = write_derivations  # type: ignore[attr-defined]
-    monkeypatch.setitem(sys.modules, "sea_codegen.report", module)
+    monkeypatch.setitem(sys.modules, "sea_codegen.errata.writer", module)
 
     out_dir = tmp_path / "deriv"
     assert main(["derive", "--out", str(out_dir)]) == 0
@@ -387,9 +387,9 @@ def test_derive_default_out_dir(monkeypatch: pytest.MonkeyPatch) -> None:
         seen.append(out_dir)
         return []
 
-    module = types.ModuleType("sea_codegen.report")
+    module = types.ModuleType("sea_codegen.errata.writer")
     module.write_derivations = write_derivations  # type: ignore[attr-defined]
-    monkeypatch.setitem(sys.modules, "sea_codegen.report", module)
+    monkeypatch.setitem(sys.modules, "sea_codegen.errata.writer", module)
     assert main(["derive"]) == 0
     assert seen == [Path("derivations")]
 
@@ -403,15 +403,15 @@ def test_derive_errors_are_one_line(
     def write_derivations(out_dir: Path, progress: Callable[[str], None]) -> list[Path]:
         raise exc
 
-    module = types.ModuleType("sea_codegen.report")
+    module = types.ModuleType("sea_codegen.errata.writer")
     module.write_derivations = write_derivations  # type: ignore[attr-defined]
-    monkeypatch.setitem(sys.modules, "sea_codegen.report", module)
+    monkeypatch.setitem(sys.modules, "sea_codegen.errata.writer", module)
     assert main(["derive", "--out", "somewhere"]) == 2
     _single_error_line(capsys.readouterr().err)
 
 
 # ---------------------------------------------------------------------------------------
-# End to end with the real sea_codegen.gains (no stand-in)
+# End to end with the real sea_codegen.numeric.gains (no stand-in)
 # ---------------------------------------------------------------------------------------
 def _gains_json(capsys: pytest.CaptureFixture[str], argv: list[str]) -> dict[str, Any]:
     assert main([*argv, "--json"]) == 0

@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import pytest
 
-from sea_codegen import crosscheck
+from sea_codegen.errata import crosscheck
 
 EXPECTED_DIFFERS = {
     "eq8_C_e",

@@ -11,9 +11,9 @@ import pytest
 import scipy.integrate
 import scipy.linalg
 
-from sea_codegen import estimator as est
 from sea_codegen import model as m
 from sea_codegen.errors import EstimatorError, SeaCodegenError
+from sea_codegen.numeric import estimator as est
 from sea_codegen.params import SeaParams
 
 TS = 1e-3

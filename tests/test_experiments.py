@@ -8,9 +8,9 @@ from typing import Any
 import numpy as np
 import pytest
 
-from sea_codegen import experiments as ex
+from sea_codegen.analysis import experiments as ex
 from sea_codegen.params import SeaParams
-from sea_codegen.simulate import loop_matrix, tuned_spec
+from sea_codegen.sim.run import loop_matrix, tuned_spec
 
 SIM = SeaParams.preset("simulation")
 

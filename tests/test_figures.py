@@ -11,11 +11,11 @@ import matplotlib.image
 import numpy as np
 import pytest
 
-from sea_codegen import figures as fg
-from sea_codegen import simulate as sim
+from sea_codegen.analysis import figures as fg
 from sea_codegen.cli import main
-from sea_codegen.paper import table2 as paper_table2
+from sea_codegen.derive.paper import table2 as paper_table2
 from sea_codegen.params import SeaParams
+from sea_codegen.sim import run as sim
 
 P = SeaParams.preset("simulation")
 FILES = ("table2.md", "table2.json", "fig4_ellipsoids.png", "bode_impedance.png")

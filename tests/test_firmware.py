@@ -16,9 +16,9 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from sea_codegen import emulator
-from sea_codegen.codegen.steps import design_step
-from sea_codegen.gains import seff_gains
+from sea_codegen.codegen import emulator
+from sea_codegen.numeric.gains import seff_gains
+from sea_codegen.numeric.steps import design_step
 from sea_codegen.params import SeaParams
 from sea_codegen.reference import OK, ReferenceStep, step_error_bound
 from tests.test_cbuild import disturbances, plant

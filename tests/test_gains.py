@@ -6,9 +6,9 @@ import numpy as np
 import pytest
 
 from sea_codegen import model as m
-from sea_codegen.crosscheck import state_feedback_impedance
+from sea_codegen.errata.crosscheck import state_feedback_impedance
 from sea_codegen.errors import GainError
-from sea_codegen.gains import seff_gains
+from sea_codegen.numeric.gains import seff_gains
 from sea_codegen.params import SeaParams
 
 

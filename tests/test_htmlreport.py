@@ -1,4 +1,4 @@
-"""Tests of :mod:`sea_codegen.htmlreport` and ``sea-codegen report``."""
+"""Tests of :mod:`sea_codegen.errata.html` and ``sea-codegen report``."""
 
 from __future__ import annotations
 
@@ -8,7 +8,7 @@ from pathlib import Path
 import pytest
 
 from sea_codegen.cli import main
-from sea_codegen.htmlreport import SOURCES, render_report
+from sea_codegen.errata.html import SOURCES, render_report
 
 DERIVATIONS = Path(__file__).resolve().parents[1] / "derivations"
 

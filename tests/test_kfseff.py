@@ -6,9 +6,8 @@ import numpy as np
 import sympy as sp
 
 from sea_codegen import model as m
-from sea_codegen import paper
-from sea_codegen.compare import default_sampler
-from sea_codegen.derive import kfseff, seff
+from sea_codegen.derive import kfseff, paper, seff
+from sea_codegen.errata.compare import default_sampler
 from tests import _numeric as num
 
 

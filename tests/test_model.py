@@ -7,7 +7,7 @@ import pytest
 import sympy as sp
 
 from sea_codegen import model as m
-from sea_codegen.compare import default_sampler
+from sea_codegen.errata.compare import default_sampler
 from tests import _numeric as num
 
 

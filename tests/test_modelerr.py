@@ -1,5 +1,5 @@
 """Sec. 5 (model errors): derived identities, checked symbolically and numerically,
-and the verdict on every printed equation (:mod:`sea_codegen.paper`)."""
+and the verdict on every printed equation (:mod:`sea_codegen.derive.paper`)."""
 
 from __future__ import annotations
 
@@ -10,10 +10,9 @@ import pytest
 import sympy as sp
 
 from sea_codegen import model as m
-from sea_codegen import paper
-from sea_codegen.compare import compare
 from sea_codegen.derive import modelerr as me
-from sea_codegen.derive import seff
+from sea_codegen.derive import paper, seff
+from sea_codegen.errata.compare import compare
 
 TOL = 1e-9
 ONES = {d: 1 for d in m.DELTA_SYMBOLS}

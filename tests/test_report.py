@@ -9,8 +9,8 @@ from pathlib import Path
 import pytest
 import sympy as sp
 
-from sea_codegen import report
 from sea_codegen.derive import seff
+from sea_codegen.errata import writer as report
 
 ROOT = Path(__file__).resolve().parent.parent
 COMMITTED = ROOT / "derivations"

@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 import sympy as sp
 
-from sea_codegen import robust
+from sea_codegen.analysis import modelerr as robust
 from sea_codegen.derive import modelerr
 
 

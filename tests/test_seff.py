@@ -7,10 +7,9 @@ import pytest
 import sympy as sp
 
 from sea_codegen import model as m
-from sea_codegen import paper
-from sea_codegen.compare import default_sampler
-from sea_codegen.crosscheck import state_feedback_impedance
-from sea_codegen.derive import bic, seff
+from sea_codegen.derive import bic, paper, seff
+from sea_codegen.errata.compare import default_sampler
+from sea_codegen.errata.crosscheck import state_feedback_impedance
 from tests import _numeric as num
 
 

@@ -12,10 +12,10 @@ import scipy.linalg
 import sympy as sp
 
 from sea_codegen import model as m
-from sea_codegen import simulate as sim
 from sea_codegen.cli import main
 from sea_codegen.derive import bic
 from sea_codegen.params import SeaParams
+from sea_codegen.sim import run as sim
 
 P = SeaParams.preset("simulation")
 

@@ -7,10 +7,11 @@ import pytest
 import sympy as sp
 
 from sea_codegen import model as m
-from sea_codegen.codegen import steps
+from sea_codegen.codegen import functions
 from sea_codegen.derive import bic
 from sea_codegen.derive.laplace import X_l, X_m
-from sea_codegen.gains import seff_gains
+from sea_codegen.numeric import steps
+from sea_codegen.numeric.gains import seff_gains
 from sea_codegen.params import SeaParams
 
 PARAMS = SeaParams.preset("simulation")
@@ -22,7 +23,7 @@ def spring() -> steps.StepDesign:
 
 
 def test_seff_functions_match_plain_numpy(spring: steps.StepDesign) -> None:
-    tick, gains = steps.build_functions(spring)
+    tick, gains = functions.build_functions(spring)
     rng = np.random.default_rng(0)
     K = seff_gains(PARAMS, 2 * PARAMS.k, 4000.0, 60.0).K
     assert np.allclose(np.array(gains([2 * PARAMS.k, 4000.0, 60.0])).ravel(), K, rtol=1e-14)
@@ -44,7 +45,7 @@ def test_seff_functions_match_plain_numpy(spring: steps.StepDesign) -> None:
 
 def test_current_estimate_form_uses_this_ticks_measurement(spring: steps.StepDesign) -> None:
     """The chosen form: u_k reacts to y_k (no extra sample of delay)."""
-    tick = steps.build_functions(spring)[0]
+    tick = functions.build_functions(spring)[0]
     K = seff_gains(PARAMS, PARAMS.k, 4000.0, 60.0).K
     xp = np.zeros(5)
     u0 = float(tick(xp, [0.0, 0.0], K, 1e3)[1])
@@ -104,7 +105,7 @@ def test_rest_state_is_a_fixed_point() -> None:
 )
 def test_bic_gains_reproduce_the_derived_laws(ff: int, af: int, target: str) -> None:
     """With ideal derivatives (D = s) the run-time gains give the laws of derive.bic."""
-    args, gains = steps.bic_gain_expressions()
+    args, gains = bic.bic_gain_expressions()
     lp, ld, kd, bd, frs, ffs, afs = args
     vals = {frs: 0, ffs: ff, afs: af, bd: (m.b_des if target == "voigt" else 0),
             kd: m.k_des, lp: m.Lambda_P, ld: m.Lambda_D}

@@ -10,8 +10,9 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from sea_codegen import model as m
-from sea_codegen.codegen.sx import ConversionError, matrix_to_sx, sx_symbols, to_sx
+from sea_codegen.codegen.sx import matrix_to_sx, sx_symbols, to_sx
 from sea_codegen.derive import seff
+from sea_codegen.errors import ConversionError
 
 X, Y, Z = sp.symbols("x y z", positive=True)
 

@@ -9,11 +9,11 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from sea_codegen import simulate as sim
-from sea_codegen import tune
+from sea_codegen.analysis import tuning as tune
 from sea_codegen.cli import main
 from sea_codegen.errors import GainError
 from sea_codegen.params import FIELDS, SeaParams
+from sea_codegen.sim import run as sim
 
 P = SeaParams.preset("simulation")
 

@@ -27,16 +27,9 @@ from string import Template
 
 import casadi as ca
 
-from sea_codegen.codegen.steps import (
-    BIC_SIGNALS,
-    BIC_TUNING,
-    BicDesign,
-    StepDesign,
-    build_bic_functions,
-    build_functions,
-    design_bic_step,
-    design_step,
-)
+from sea_codegen.codegen.functions import build_bic_functions, build_functions
+from sea_codegen.derive.bic import BIC_SIGNALS, BIC_TUNING
+from sea_codegen.numeric.steps import BicDesign, StepDesign, design_bic_step, design_step
 from sea_codegen.params import SeaParams
 
 GENERATOR = "sea_codegen.codegen.emit (`sea-codegen generate` / `make generate`)"

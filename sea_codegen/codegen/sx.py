@@ -16,12 +16,7 @@ from typing import Any
 import casadi as ca
 import sympy as sp
 
-from sea_codegen.errors import SeaCodegenError
-
-
-class ConversionError(SeaCodegenError, TypeError):
-    """A SymPy node has no CasADi counterpart here."""
-
+from sea_codegen.errors import ConversionError
 
 FUNCTIONS: Mapping[type, Callable[[Any], Any]] = {
     sp.sin: ca.sin,

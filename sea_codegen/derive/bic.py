@@ -135,3 +135,53 @@ def bic_af_state_feedback(lam_p: sp.Expr, lam_d: sp.Expr) -> sp.Matrix:
     u = lam_p * (f_ref - f_s) + lam_d * (f_ref_dot - f_s_dot) - u_ff
     x_e = [m.xm_d, m.xm, m.xl_d, m.xl, m.f_ext]
     return sp.Matrix([[sp.factor(-sp.diff(u, v)) for v in x_e]])
+
+
+# ======================================================================================
+# The run-time law of the generated BIC / BIC-AF step
+# ======================================================================================
+
+BIC_SIGNALS: tuple[str, ...] = (
+    "x_m", "x_l", "xdot_m_f", "xdot_l_f", "xddot_l_f", "xdddot_l_f"
+)
+"""Signals the BIC / BIC-AF law combines: the encoder positions [m] and the filtered
+derivatives :math:`(s/(\\tau s + 1))^n x` [m/s^n]."""
+
+BIC_TUNING: tuple[str, ...] = (
+    "Lambda_P", "Lambda_D", "k_des", "b_des", "ff_ref", "ff_s", "af"
+)
+"""Run-time tuning of the BIC step: Λ_P [1], Λ_D [s], k_des [N/m], b_des [N s/m] (0 for the
+spring), then three switches (0 or 1):
+
+* ff_ref: feed the force reference forward, :math:`f_m = f_{ref} + C(f_{ref} - f_s)`: the
+  static stiffness is then :math:`k_{des}` (the law behind Table 2, where BIC and BIC-AF at
+  :math:`k_{des} = k` coincide);
+* ff_s: feed the spring force forward, :math:`f_m = f_s + C(f_{ref} - f_s)`;
+* af: BIC-AF, subtract the feedforward :math:`u_{ff}` of (12)/(13) (which already holds
+  :math:`k_{des}x_l`, so use it with ff_ref = 0).
+
+All three 0 is the law of (9), whose static stiffness is :math:`\\Lambda_P k_{des}/(1 +
+\\Lambda_P)`."""
+
+
+
+def bic_gain_expressions() -> tuple[list[sp.Symbol], sp.Matrix]:
+    """Gains :math:`K_b` on :data:`BIC_SIGNALS` (u = -K_b σ) from the SymPy laws.
+
+    :math:`u = c_{ref} f_{ref} + c_s f_s + \\Lambda_P(f_{ref} - f_s) + \\Lambda_D D(f_{ref} - f_s)
+    - a_f u_{ff}`, :math:`f_{ref} = -k_{des}x_l - b_{des}Dx_l`, :math:`f_s = k(x_m - x_l)`,
+    :math:`u_{ff}` the Voigt feedforward of :func:`sea_codegen.derive.feedforward_time_domain`
+    (it reduces to (12) at :math:`b_{des} = 0`); every D a filtered derivative.
+    """
+    sig = sp.symbols("sig0:6", real=True)
+    xm_, xl_, dxm, dxl, d2xl, d3xl = sig
+    lp, ld, kd, bd, fr, ff, af = sp.symbols(" ".join(BIC_TUNING), real=True)
+    ffw = feedforward_time_domain("voigt")
+    # the derivation uses positive symbols; here the run-time inputs are plain reals
+    ffw = {k_: v.subs({m.k_des: kd, m.b_des: bd}) for k_, v in ffw.items()}
+    f_s, df_s = m.k * (xm_ - xl_), m.k * (dxm - dxl)
+    f_ref, df_ref = -kd * xl_ - bd * dxl, -kd * dxl - bd * d2xl
+    u_ff = ffw["x_l"] * xl_ + ffw["xdot_l"] * dxl + ffw["xddot_l"] * d2xl + ffw["xdddot_l"] * d3xl
+    u = fr * f_ref + ff * f_s + lp * (f_ref - f_s) + ld * (df_ref - df_s) - af * u_ff
+    gains = sp.Matrix([[sp.expand(-sp.diff(u, x)) for x in sig]])
+    return [lp, ld, kd, bd, fr, ff, af], gains

@@ -448,7 +448,7 @@ def _args(draws: dict[sp.Symbol, np.ndarray]) -> list[np.ndarray]:
 
 def _paper() -> Any:
     """The printed equations of Sec. 5 (imported lazily: derivations do not need them)."""
-    from sea_codegen import paper
+    from sea_codegen.derive import paper
 
     return paper
 
@@ -461,7 +461,7 @@ def find_counterexample_25(
     """Search for a draw where the printed (25) holds but the closed loop is unstable.
 
     Conditions for a hit: both printed bounds of (25) hold
-    (:mod:`sea_codegen.paper`), all five coefficients of the derived quartic (24) are
+    (:mod:`sea_codegen.derive.paper`), all five coefficients of the derived quartic (24) are
     positive, yet a root of the quartic has a positive real part (checked with
     ``np.roots`` and with the eigenvalues of the numeric :math:`A_{cl,\\Delta}`), i.e.
     :math:`\\Delta_3 = a_3a_2a_1 - a_4a_1^2 - a_3^2a_0 \\le 0`.

@@ -1,12 +1,12 @@
 """Noise sensitivity (predicted vs measured) and the experimental conditions of Sec. 7.
 
 1. :func:`noise_table` -- for each controller and Table-2 case (tuning of
-   :func:`sea_codegen.simulate.tuned_spec`), the RMS of the motor force ``u`` and of its
+   :func:`sea_codegen.sim.run.tuned_spec`), the RMS of the motor force ``u`` and of its
    tick-to-tick change ``Δu`` caused by the sensor noises, *predicted* from the linear
    sampled loop (plant ZOH at Ts, the controller's linear step, ``f_ext = 0``) by a
    discrete Lyapunov equation, and *measured* in simulation twice:
 
-   * ``*_meas``: :func:`sea_codegen.simulate.simulate` (generated C) with ``f_ext = 0``
+   * ``*_meas``: :func:`sea_codegen.sim.run.simulate` (generated C) with ``f_ext = 0``
      and quantised encoders (0.1 µm). Quantisation of a signal that barely moves is not
      white noise: the reading sticks, so for BIC / BIC-AF (encoders only, plant at rest)
      ``u`` is exactly 0 and the prediction does not apply. For SEFF the accelerometer noise
@@ -39,9 +39,9 @@
    with designs for the experiment preset (and 50 Hz filters).
 
    Tuning rule (:func:`tuned_experiment_spec`): the rule of
-   :func:`~sea_codegen.simulate.tuned_spec` -- the motor mode of
-   :func:`~sea_codegen.simulate.default_tuning` at the frequency of
-   :data:`~sea_codegen.simulate.TUNING_GRID_HZ` with damping 0.7 that minimises the
+   :func:`~sea_codegen.sim.run.tuned_spec` -- the motor mode of
+   :func:`~sea_codegen.sim.run.default_tuning` at the frequency of
+   :data:`~sea_codegen.sim.run.TUNING_GRID_HZ` with damping 0.7 that minimises the
    spectral radius -- applied to the Sec. 7 loop (50 Hz filters, experiment preset, the
    environment included in the plant).
 """
@@ -59,18 +59,18 @@ import numpy.typing as npt
 import scipy.linalg
 
 from sea_codegen import model as m
-from sea_codegen.codegen.steps import BicDesign, StepDesign, design_bic_step, design_step
-from sea_codegen.estimator import NoiseSpec
-from sea_codegen.gains import seff_gains
+from sea_codegen.errors import SimulationError
+from sea_codegen.numeric.estimator import NoiseSpec
+from sea_codegen.numeric.gains import seff_gains
+from sea_codegen.numeric.steps import BicDesign, StepDesign, design_bic_step, design_step
 from sea_codegen.params import SeaParams
 from sea_codegen.reference import BicReference, ReferenceStep
-from sea_codegen.simulate import (
+from sea_codegen.sim.run import (
     CONTROLLERS,
     TABLE2_CASES,
     ControllerKind,
     ControllerSpec,
     Scenario,
-    SimulationError,
     _bic_tuning,
     simulate,
     tuned_spec,
@@ -168,7 +168,7 @@ def linear_loop(spec: ControllerSpec, params: SeaParams, Ts: float = 1e-3, *,
                 accel_var: float = ACCEL_VARIANCE) -> LinearLoop:
     """The linear loop of ``spec`` with its noise inputs.
 
-    Designs default to those :func:`~sea_codegen.simulate.simulate` uses (100 Hz filters);
+    Designs default to those :func:`~sea_codegen.sim.run.simulate` uses (100 Hz filters);
     ``env`` adds the environment (x_r = 0) to the plant, also to the accelerometer's
     reading.
     """

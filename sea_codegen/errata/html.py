@@ -20,7 +20,7 @@ from collections.abc import Callable
 from dataclasses import dataclass
 from pathlib import Path
 
-from sea_codegen.errors import SeaCodegenError
+from sea_codegen.errors import ReportError
 
 SOURCES: tuple[str, ...] = ("derivations.md", "errata.md")
 """The files of the derivations folder rendered, in this order."""
@@ -46,10 +46,6 @@ math[display="block"] { font-size: 110%; }
 code.math-failed { color: #a00; }
 nav a { margin-right: 1em; }
 """
-
-
-class ReportError(SeaCodegenError):
-    """The derivations folder cannot be read or the report cannot be written."""
 
 
 @dataclass(frozen=True)

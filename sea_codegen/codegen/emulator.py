@@ -18,16 +18,12 @@ from pathlib import Path
 import numpy as np
 import numpy.typing as npt
 
-from sea_codegen.errors import SeaCodegenError
+from sea_codegen.errors import EmulatorError
 
-ROOT = Path(__file__).resolve().parent.parent
+ROOT = Path(__file__).resolve().parents[2]
 FIRMWARE_DIR = ROOT / "firmware"
 CONTROLLERS: tuple[str, ...] = ("seff_spring", "seff_voigt", "bic")
 """Firmware variants built by ``firmware/build.sh`` (one ELF each)."""
-
-
-class EmulatorError(SeaCodegenError, RuntimeError):
-    """The firmware could not be built or did not run to completion."""
 
 
 def toolchain_available() -> bool:

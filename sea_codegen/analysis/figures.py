@@ -3,11 +3,11 @@
 * :func:`ellipsoid_figure` — Fig. 4: ``f_ext`` against ``x_l`` for each case and controller.
 * :func:`bode_figure` — the impedance the *implemented sampled loop* renders, against the
   target :math:`M_l s + b + k_{des}/s`.
-* :func:`write_reproduction` — runs :func:`sea_codegen.simulate.table2` and writes
+* :func:`write_reproduction` — runs :func:`sea_codegen.sim.run.table2` and writes
   ``table2.md``, ``table2.json``, ``fig4_ellipsoids.png`` and ``bode_impedance.png``.
 
 The rendered impedance is computed analytically by
-:func:`sea_codegen.simulate.sampled_impedance` (the sampled closed loop driven by a
+:func:`sea_codegen.sim.run.sampled_impedance` (the sampled closed loop driven by a
 sinusoidal force, exactly integrated), not fitted from the simulation;
 ``tests/test_figures.py`` checks it against the simulation of a sine (ideal sensors).
 """
@@ -23,8 +23,8 @@ from typing import Any
 import numpy as np
 import numpy.typing as npt
 
-from sea_codegen import simulate as sim
 from sea_codegen.params import SeaParams
+from sea_codegen.sim import run as sim
 
 Array = npt.NDArray[np.float64]
 CArray = npt.NDArray[np.complex128]
@@ -80,7 +80,7 @@ def ellipsoid_figure(runs: Mapping[str, sim.SimResult], params: SeaParams,
                      path: Path) -> Path:
     """Fig. 4: one panel per Table-2 case, ``f_ext`` [N] against ``x_l`` [mm] for BIC
     (black), BIC-AF (red) and SEFF (green), desired stiffness dashed blue; the legend gives
-    the stiffness each run identifies (:func:`sea_codegen.simulate.identify`)."""
+    the stiffness each run identifies (:func:`sea_codegen.sim.run.identify`)."""
     plt = _pyplot()
     fig, axs = _case_axes(plt, "Impedance ellipsoids (Sec. 6, Fig. 4): 5 N chirp 0.5-5.5 Hz,"
                           " 4 s; (a) pure spring, (b) Voigt model")
@@ -140,7 +140,7 @@ def _ellipsoid_note(params: SeaParams) -> str:
 def bode_figure(rows: Sequence[sim.Table2Row], params: SeaParams, path: Path,
                 Ts: float = 1e-3) -> Path:
     """Magnitude [N s/m, dB re 1 N s/m] and phase [deg] of the impedance the sampled loop
-    renders (:func:`sea_codegen.simulate.sampled_impedance`) for each case and controller, target
+    renders (:func:`sea_codegen.sim.run.sampled_impedance`) for each case and controller, target
     :math:`M_l s + b + k_{des}/s` dashed blue, from 0.1 Hz to the Nyquist frequency."""
     plt = _pyplot()
     cases = [c for c, _, _ in sim.TABLE2_CASES]
@@ -193,7 +193,7 @@ def _fmt(v: float) -> str:
 
 def table2_markdown(rows: Sequence[sim.Table2Row]) -> str:
     """Our Table 2 errors [%] next to the paper's, as a Markdown table."""
-    from sea_codegen.paper import table2 as paper_table2
+    from sea_codegen.derive.paper import table2 as paper_table2
 
     paper = paper_table2()
     lines = [

@@ -10,7 +10,7 @@ built from the Δ-scaled parameters runs on the true plant. The truth is compute
   (``Re >= 0`` everywhere), its poles apart from :math:`s = 0` in the open left half-plane
   and a positive residue at :math:`s = 0`.
 
-Against it: the paper's conditions as printed (:mod:`sea_codegen.paper`) and the derived
+Against it: the paper's conditions as printed (:mod:`sea_codegen.derive.paper`) and the derived
 ones (:mod:`sea_codegen.derive.modelerr`): (25) and the full Routh–Hurwitz conditions for
 stability; (21) with the stationary-point test of (22) and the exact positive-real
 conditions for passivity. Everything is vectorised with NumPy over the draws.
@@ -28,8 +28,7 @@ import numpy.typing as npt
 import sympy as sp
 
 from sea_codegen import model as m
-from sea_codegen import paper
-from sea_codegen.derive import modelerr
+from sea_codegen.derive import modelerr, paper
 
 Array = npt.NDArray[np.float64]
 SYMBOLS: tuple[sp.Symbol, ...] = (*m.PARAM_SYMBOLS, *m.DELTA_SYMBOLS, m.k_des, m.P, m.D)

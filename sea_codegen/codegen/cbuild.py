@@ -47,7 +47,7 @@ from typing import Any
 import numpy as np
 import numpy.typing as npt
 
-from sea_codegen.errors import GainError, SeaCodegenError
+from sea_codegen.errors import BuildError, GainError
 
 STRICT_CFLAGS: tuple[str, ...] = (
     "-std=c99", "-O2", "-Wall", "-Wextra", "-Werror", "-pedantic",
@@ -55,12 +55,8 @@ STRICT_CFLAGS: tuple[str, ...] = (
 )
 """Flags every generated source must compile cleanly with."""
 
-DEFAULT_GENERATED_DIR = Path(__file__).resolve().parent.parent / "generated"
+DEFAULT_GENERATED_DIR = Path(__file__).resolve().parents[2] / "generated"
 """The committed ``generated/`` folder of the repository."""
-
-
-class BuildError(SeaCodegenError, RuntimeError):
-    """The generated C could not be compiled or loaded (the message holds the output)."""
 
 
 def cache_dir() -> Path:
@@ -336,7 +332,7 @@ class CStep(_CArrays):
         ------
         GainError
             If the C returns a non-zero status (non-finite tuning or result). Unlike
-            :func:`sea_codegen.gains.seff_gains` the C does not check stability.
+            :func:`sea_codegen.numeric.gains.seff_gains` the C does not check stability.
         """
         t = self._vec(tuning, self.n_tuning)
         K = np.zeros(self.n, dtype=self.dtype)

@@ -6,7 +6,7 @@ plant may differ by a factor :math:`\\Delta \\in [1 - u, 1 + u]` on each of
 :math:`M_m, B_m, M_l, B_l, k` (the Δ of Sec. 5). A candidate (P, D) is accepted when, at
 every corner of that box and at the nominal point, the sampled closed loop is stable
 (spectral radius < 1) and the rendered impedance of the *implemented* loop
-(:func:`sea_codegen.simulate.sampled_impedance`: 1 kHz controller + Kalman filter on the
+(:func:`sea_codegen.sim.run.sampled_impedance`: 1 kHz controller + Kalman filter on the
 continuous plant) has :math:`\\Re\\{I(j\\omega)\\} \\ge 0` on a dense grid up to the Nyquist
 frequency. Candidates place the motor mode :math:`M_m s^2 + (B_m + D)s + (k + P)` on a grid
 of natural frequencies and damping ratios; the one with the largest passivity margin
@@ -23,9 +23,9 @@ from typing import Any
 
 import numpy as np
 
-from sea_codegen import simulate as sim
 from sea_codegen.errors import GainError, SeaCodegenError
 from sea_codegen.params import FIELDS, SeaParams
+from sea_codegen.sim import run as sim
 
 FREQS_HZ: tuple[float, ...] = tuple(float(f) for f in range(3, 41, 2))
 ZETAS: tuple[float, ...] = (0.5, 0.7, 1.0, 1.5, 2.0)

@@ -1,8 +1,8 @@
 """The paper cross-check: every printed equation against its SymPy derivation.
 
-Each :class:`Check` holds the printed expression (:mod:`sea_codegen.paper`), the derived
+Each :class:`Check` holds the printed expression (:mod:`sea_codegen.derive.paper`), the derived
 one (:mod:`sea_codegen.derive`), the outcome of the comparison (symbolic difference and
-numeric evaluation at random parameters, :func:`sea_codegen.compare.compare`) and, where the
+numeric evaluation at random parameters, :func:`sea_codegen.errata.compare.compare`) and, where the
 two differ, a numeric test of which version does what the paper claims (e.g. renders the
 target impedance), evaluated with plain NumPy linear algebra on the state-space model.
 """
@@ -16,9 +16,8 @@ import numpy as np
 import sympy as sp
 
 from sea_codegen import model as m
-from sea_codegen import paper
-from sea_codegen.compare import Difference, compare, default_sampler
-from sea_codegen.derive import bic, kfseff, modelerr, seff
+from sea_codegen.derive import bic, kfseff, modelerr, paper, seff
+from sea_codegen.errata.compare import Difference, compare, default_sampler
 
 N_POINTS = 12
 """Random points per comparison (half of them on the imaginary axis)."""
@@ -43,7 +42,7 @@ class Check:
     evidence : str
         Outcome of the numeric test of the paper's claim (which version does what it says).
     difference : Difference or None
-        Outcome of :func:`sea_codegen.compare.compare` (None if not applicable).
+        Outcome of :func:`sea_codegen.errata.compare.compare` (None if not applicable).
     printed, derived : sympy objects or None
         The two expressions compared.
     """

@@ -1,7 +1,7 @@
 """The paper's printed equations, transcribed once, exactly as printed.
 
 Nothing here is derived: each function returns a printed expression in the model symbols
-of :mod:`sea_codegen.model`. :mod:`sea_codegen.crosscheck` compares each one with the
+of :mod:`sea_codegen.model`. :mod:`sea_codegen.errata.crosscheck` compares each one with the
 SymPy derivation of :mod:`sea_codegen.derive` and publishes the verdict in
 ``derivations/errata.md``; ``tests/test_crosscheck.py`` and ``tests/test_modelerr.py``
 assert the verdicts.

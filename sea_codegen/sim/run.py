@@ -16,7 +16,7 @@ closed-loop mode :math:`M_m s^2 + (B_m + D)s + (k + P)` is placed at a natural f
 ``f_motor`` (default 8 Hz) with damping ratio ``zeta`` (default 0.7):
 :math:`P = M_m\\omega^2 - k`, :math:`D = 2\\zeta M_m\\omega - B_m`. BIC and BIC-AF use the
 same mode through :math:`\\Lambda_P = P/k`, :math:`\\Lambda_D = D/k` (the equivalence of Sec.
-3.3). The Kalman filter uses :class:`sea_codegen.estimator.NoiseSpec` defaults.
+3.3). The Kalman filter uses :class:`sea_codegen.numeric.estimator.NoiseSpec` defaults.
 """
 
 from __future__ import annotations
@@ -35,18 +35,14 @@ import scipy.linalg
 import sympy as sp
 
 from sea_codegen import model as m
-from sea_codegen.codegen.steps import BicDesign, StepDesign, design_bic_step, design_step
-from sea_codegen.errors import SeaCodegenError
-from sea_codegen.gains import seff_gains
+from sea_codegen.errors import SeaCodegenError, SimulationError
+from sea_codegen.numeric.gains import seff_gains
+from sea_codegen.numeric.steps import BicDesign, StepDesign, design_bic_step, design_step
 from sea_codegen.params import SeaParams
 
 Array = npt.NDArray[np.float64]
 ControllerKind = Literal["SEFF", "BIC", "BIC-AF"]
 BicLaw = Literal["ff_ref", "eq9", "ff_s"]
-
-
-class SimulationError(SeaCodegenError, ValueError):
-    """A simulation request that cannot be run (bad option or unstable loop)."""
 
 
 def chirp(t: Array, f0: float = 0.5, f1: float = 5.5, amplitude: float = 5.0,
@@ -227,7 +223,7 @@ def generated_dir_for(params: SeaParams, Ts: float) -> Path:
     actuator or sample time the C is generated (CasADi, as ``sea-codegen generate``) into
     the build cache once, keyed by the parameters, and that is what runs.
     """
-    from sea_codegen.cbuild import DEFAULT_GENERATED_DIR, cache_dir
+    from sea_codegen.codegen.cbuild import DEFAULT_GENERATED_DIR, cache_dir
 
     if params == SeaParams.preset("simulation") and Ts == 1e-3:
         return Path(DEFAULT_GENERATED_DIR)
@@ -260,7 +256,7 @@ def make_stepper(spec: ControllerSpec, scenario: Scenario, backend: str = "c") -
         d = _seff_design(p, spec.b_des is not None, Ts)
         K = seff_gains(p, spec.k_des, spec.P, spec.D, spec.b_des).K
         if backend == "c":
-            from sea_codegen.cbuild import load_step
+            from sea_codegen.codegen.cbuild import load_step
 
             return load_step(d.name, generated_dir=generated_dir_for(p, Ts)), K
         from sea_codegen.reference import ReferenceStep
@@ -269,7 +265,7 @@ def make_stepper(spec: ControllerSpec, scenario: Scenario, backend: str = "c") -
     bd = _bic_design(p, Ts)
     tuning = _bic_tuning(spec, p)
     if backend == "c":
-        from sea_codegen.cbuild import load_bic_step
+        from sea_codegen.codegen.cbuild import load_bic_step
 
         c = load_bic_step(bd.name, generated_dir=generated_dir_for(p, Ts))
         c.init(0.0, 0.0)
@@ -475,7 +471,7 @@ def tuned_spec(kind: ControllerKind, params: SeaParams, k_des: float,
     (largest stability margin), damping ``zeta``.
 
     ``radius`` computes the spectral radius of a candidate's loop (default: the loop of
-    :func:`spectral_radius`; :mod:`sea_codegen.experiments` passes its Sec. 7 loop).
+    :func:`spectral_radius`; :mod:`sea_codegen.analysis.experiments` passes its Sec. 7 loop).
 
     Raises
     ------

@@ -1,6 +1,6 @@
 """Comparing two SymPy expressions: symbolically and numerically at random points.
 
-Used by :mod:`sea_codegen.crosscheck` (printed vs derived) and by the tests.
+Used by :mod:`sea_codegen.errata.crosscheck` (printed vs derived) and by the tests.
 """
 
 from __future__ import annotations

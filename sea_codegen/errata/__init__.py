@@ -1,0 +1,1 @@
+"""The paper checked: its printed equations against the derivations, written to derivations/."""

@@ -1,0 +1,183 @@
+"""What one generated step bakes in, computed numerically: the Kalman-filter step of SEFF
+(:class:`StepDesign`) and the filtered differentiators of BIC / BIC-AF (:class:`BicDesign`).
+
+The symbolic step (SymPy) and its CasADi functions are built from these in
+:mod:`sea_codegen.codegen.functions`; the NumPy reference (:mod:`sea_codegen.reference`) runs
+them directly.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import Literal
+
+import numpy as np
+
+from sea_codegen.numeric import estimator as est
+from sea_codegen.params import SeaParams
+
+Law = Literal["seff-spring", "seff-voigt"]
+
+
+@dataclass(frozen=True)
+class StepDesign:
+    """Everything baked into one generated step.
+
+    Attributes
+    ----------
+    name : str
+        C prefix, e.g. ``"seff_spring"``.
+    law : str
+        ``"seff-spring"`` or ``"seff-voigt"``.
+    params : SeaParams
+        Actuator parameters.
+    Ts : float
+        Sample time [s].
+    noise : NoiseSpec
+        Noise specification of the Kalman filter.
+    state : tuple of str
+        Names of the estimator state (also the order of K).
+    outputs : tuple of str
+        Names of y: ``("x_m_enc", "a_l")`` [m, m/s²].
+    A_d, B_d, C, M : numpy.ndarray
+        ZOH model, output matrix and current-estimate Kalman gain.
+    """
+
+    name: str
+    law: str
+    params: SeaParams
+    Ts: float
+    noise: est.NoiseSpec
+    state: tuple[str, ...]
+    outputs: tuple[str, ...]
+    A_d: np.ndarray
+    B_d: np.ndarray
+    C: np.ndarray
+    M: np.ndarray
+
+    @property
+    def n(self) -> int:
+        """Number of estimator states (= number of gains)."""
+        return len(self.state)
+
+    @property
+    def gain_args(self) -> tuple[str, ...]:
+        """Run-time arguments of the gain function, in order."""
+        return ("k_des", "P", "D", "b_des") if self.law == "seff-voigt" else ("k_des", "P", "D")
+
+
+def design_step(
+    params: SeaParams,
+    law: Law = "seff-spring",
+    Ts: float = 1e-3,
+    noise: est.NoiseSpec | None = None,
+) -> StepDesign:
+    """Discretise the Kalman-filter model and compute the gain for one step.
+
+    The load accelerometer is used alone without gravity (:math:`y = [x_m^{enc}, a_l]`, the
+    setting of Sec. 4 and 6); the force model is of order 0 for the spring law and of order
+    1 (:math:`f_{ext}, \\dot f_{ext}` estimated) for the Voigt law.
+    """
+    noise = est.NoiseSpec() if noise is None else noise
+    order: Literal[0, 1] = 1 if law == "seff-voigt" else 0
+    nm = est.numeric_model(params, order, "load", "none")
+    dm = est.discretize(nm, Ts, noise)
+    kg = est.steady_state_kalman(dm)
+    name = "seff_voigt" if law == "seff-voigt" else "seff_spring"
+    return StepDesign(
+        name=name, law=law, params=params, Ts=Ts, noise=noise, state=nm.state,
+        outputs=("x_m_enc", "a_l"), A_d=dm.A, B_d=dm.B[:, :1], C=dm.C, M=kg.M,
+    )
+
+
+@dataclass(frozen=True)
+class BicDesign:
+    """The BIC / BIC-AF step: a ZOH-discretised bank of filtered differentiators.
+
+    State z: one filter state for x_m, three chained ones for x_l (derivative orders 1..3).
+    Per tick: :math:`\\sigma = C_\\sigma z + D_\\sigma y`, :math:`u = -K_b\\sigma` (limited),
+    :math:`z^+ = A_z z + B_z y`, with :math:`y = [x_m^{enc}, x_l^{enc}]` [m].
+    """
+
+    name: str
+    params: SeaParams
+    Ts: float
+    cutoff_hz: float
+    method: str
+    A_z: np.ndarray
+    B_z: np.ndarray
+    C_sig: np.ndarray
+    D_sig: np.ndarray
+    z_rest: np.ndarray
+    """Filter state at rest for constant encoder readings y: ``z = z_rest @ y`` (n×2)."""
+
+    @property
+    def n(self) -> int:
+        """Number of filter states."""
+        return int(self.A_z.shape[0])
+
+
+def _differentiator_chain(tau: float, order: int) -> tuple[np.ndarray, ...]:
+    """Continuous state space of the chain x → (s/(τs+1))^i x, i = 1..order.
+
+    Each stage :math:`d_i = (d_{i-1} - z_i)/\\tau`, :math:`\\dot z_i = d_i`, with
+    :math:`d_0 = x`. Outputs: :math:`[d_1, \\dots, d_{order}]`.
+    """
+    A = np.zeros((order, order))
+    B = np.zeros((order, 1))
+    C = np.zeros((order, order))
+    D = np.zeros((order, 1))
+    # d_i = c_i z + e_i x, built recursively
+    c_prev, e_prev = np.zeros(order), 1.0
+    for i in range(order):
+        c = (c_prev - np.eye(order)[i]) / tau
+        e = e_prev / tau
+        A[i, :], B[i, 0] = c, e  # z_i' = d_i
+        C[i, :], D[i, 0] = c, e
+        c_prev, e_prev = c, e
+    return A, B, C, D
+
+
+def design_bic_step(
+    params: SeaParams, Ts: float = 1e-3, cutoff_hz: float = 100.0, method: str = "bilinear"
+) -> BicDesign:
+    """Discretise the filtered differentiators.
+
+    ``method="bilinear"`` (Tustin, the default) differentiates a sampled ramp without
+    bias. ``"zoh"`` (the ZOH equivalent, :math:`\frac{1}{\tau}\frac{1 - z^{-1}}{1 -
+    e^{-T_s/\tau}z^{-1}}` per stage) treats the samples as a staircase: at 100 Hz and
+    1 kHz it overestimates a ramp's slope by 35 % (:math:`(T_s/\tau)/(1 - e^{-T_s/\tau})`)
+    and its higher derivatives see the staircase's jumps. Any method of
+    :func:`scipy.signal.cont2discrete` is accepted.
+
+    Parameters
+    ----------
+    params : SeaParams
+        Actuator (its k and the BIC-AF feedforward use them at run time via the gains).
+    Ts : float
+        Sample time [s].
+    cutoff_hz : float
+        Cut-off of every first-order derivative filter, :math:`1/(2\\pi\\tau)` [Hz]
+        (100 Hz in the paper's simulations, 50 Hz in its experiments).
+    """
+    import scipy.linalg
+    import scipy.signal
+
+    tau = 1.0 / (2.0 * np.pi * cutoff_hz)
+    Am, Bm, Cm, Dm = _differentiator_chain(tau, 1)
+    Al, Bl, Cl, Dl = _differentiator_chain(tau, 3)
+    A = scipy.linalg.block_diag(Am, Al)
+    B = scipy.linalg.block_diag(Bm, Bl)  # inputs [x_m, x_l]
+    n = A.shape[0]
+    C = np.zeros((6, n))
+    Dc = np.zeros((6, 2))
+    Dc[0, 0] = Dc[1, 1] = 1.0
+    C[2, :1], Dc[2, 0] = Cm[0], Dm[0, 0]
+    C[3:6, 1:], Dc[3:6, 1] = Cl, Dl[:, 0]
+    Ad, Bd, Cd, Dd, _ = scipy.signal.cont2discrete((A, B, C, Dc), Ts, method=method)
+    z_rest = np.linalg.solve(np.eye(n) - Ad, Bd)
+    # Exactly zero in exact arithmetic (stages that differentiate a constant); the solve
+    # leaves rounding noise of ~1e-14 there.
+    z_rest[np.abs(z_rest) < 1e-9] = 0.0
+    z_rest += 0.0  # no negative zeros in the generated constants
+    return BicDesign("bic", params, Ts, cutoff_hz, method, Ad, Bd, Cd, Dd, z_rest)

@@ -1,0 +1,1 @@
+"""Simulation: the implemented closed loop, linear (frequency domain) and in time."""
