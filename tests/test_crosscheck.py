@@ -2,8 +2,13 @@
 
 from __future__ import annotations
 
-import pytest
+from collections.abc import Callable
 
+import pytest
+import sympy as sp
+
+from sea_codegen import model as m
+from sea_codegen.derive import bic, paper
 from sea_codegen.errata import crosscheck
 
 EXPECTED_DIFFERS = {
@@ -55,3 +60,34 @@ def test_evidence_decides_for_the_derivation(checks: dict[str, crosscheck.Check]
     assert "derived < 1e-9" in checks["eq13"].evidence
     assert checks["eq17_Lambda_Dl2"].evidence.endswith("derived < 1e-9")
     assert "unstable" in checks["eq25_1"].evidence
+
+
+def test_feedforward_11_is_checked(checks: dict[str, crosscheck.Check]) -> None:
+    for target in ("spring", "voigt"):
+        c = checks[f"eq11_uff_{target}"]
+        assert c.equation == "(11)" and c.verdict == "matches", target
+        assert c.evidence.endswith("symbolically equal, rel. error < 1e-9"), target
+
+
+_G_m_INV = m.M_m * m.s + m.B_m
+_WRONG_11: dict[str, Callable[[sp.Expr], sp.Expr]] = {
+    # plausible transcription slips of (11)
+    "without -1": lambda I: _G_m_INV / m.s * (m.s * I / m.k) + I / m.s,
+    "sign of I/s": lambda I: _G_m_INV / m.s * (m.s * I / m.k - 1) - I / m.s,
+    "k_des for k": lambda I: _G_m_INV / m.s * (m.s * I / m.k_des - 1) + I / m.s,
+    "without B_m": lambda I: m.M_m * (m.s * I / m.k - 1) + I / m.s,
+    "I for I/s": lambda I: _G_m_INV / m.s * (m.s * I / m.k - 1) + I,
+}
+
+
+@pytest.mark.parametrize("target", ["spring", "voigt"])
+@pytest.mark.parametrize("slip", sorted(_WRONG_11))
+def test_a_wrong_transcription_of_11_differs(
+    monkeypatch: pytest.MonkeyPatch, target: bic.Target, slip: str
+) -> None:
+    monkeypatch.setattr(paper, "feedforward_11", _WRONG_11[slip])
+    c = crosscheck.check_feedforward_11(target)
+    assert c.verdict == "differs"
+    assert c.difference is not None and not c.difference.symbolic_equal
+    assert c.difference.max_rel_error > 1e-6
+    assert "symbolic diff ≠ 0" in c.evidence and "< 1e-9" not in c.evidence

@@ -206,6 +206,7 @@ def checks_bic() -> list[Check]:
                  "law f_m = C(f_ref - f_s) - u_ff; in (10) 'u_ff(s)' stands for "
                  "u_ff(s)/(s X_l(s)), the transfer function, not the signal")
         )
+    rows += [check_feedforward_11(target) for target, _ in targets]
     vec = ("x_l", "xdot_l", "xddot_l", "xdddot_l")
     d12 = bic.feedforward_time_domain("spring")
     rows.append(
@@ -250,6 +251,44 @@ def checks_bic() -> list[Check]:
              "for k_des < k above it.")
     )
     return rows
+
+
+def feedforward_solving_claim(target: bic.Target = "spring") -> sp.Expr:
+    """The :math:`U_{ff}(s)` for which BIC-AF renders the claim after (11), solved for.
+
+    With the law :math:`f_m = C(s)(f_{ref} - f_s) - U_{ff}(s)\\,s^2 X_l` the load-port
+    impedance is a rational function of the unknown :math:`U_{ff}`; setting it equal to
+    :math:`I(s) + G_l^{-1}(s)` and solving gives one solution. It is independent of how
+    (11) is written (in the paper or in :func:`sea_codegen.derive.bic.feedforward_tf`).
+    """
+    from sea_codegen.derive.laplace import X_l, load_port_impedance
+
+    u_ff = sp.Symbol("U_ff")
+    I_res = load_port_impedance(bic.bic_control(target) - u_ff * m.s**2 * X_l)
+    claim = bic.desired_impedance(target) + m.M_l * m.s + m.B_l
+    sols = sp.solve(sp.numer(sp.together(I_res - claim)), u_ff)
+    if len(sols) != 1:
+        raise ValueError(f"expected one U_ff, got {sols}")
+    return sp.cancel(sols[0])
+
+
+def check_feedforward_11(target: bic.Target) -> Check:
+    """(11) as printed against :func:`sea_codegen.derive.bic.feedforward_tf`, with the
+    :math:`U_{ff}` solved from the claim :math:`I_{res} = I + G_l^{-1}` as evidence."""
+    I_d = paper.I_k() if target == "spring" else paper.I_V()
+    printed = paper.feedforward_11(I_d)
+    solved = feedforward_solving_claim(target)
+    d_solved = compare(printed, solved, n_points=N_POINTS)
+    return _row(
+        f"eq11_uff_{target}", "(11)", f"U_ff(s) = u_ff/ẍ_l, the factor of (11) ({target})",
+        printed, bic.feedforward_tf(target),
+        "the printed factor differs from G_m^-1(s)/s (s I(s)/k - 1) + I(s)/s",
+        "the factor of ẍ_l(s) in the BIC-AF law f_m = C(f_ref - f_s) - u_ff, "
+        "G_m^-1 = M_m s + B_m",
+        evidence="U_ff solved from I_res = I + G_l^-1 (one solution): printed (11) "
+        + ("symbolically equal" if d_solved.symbolic_equal else "symbolic diff ≠ 0")
+        + f", rel. error {_fmt(d_solved.max_rel_error)}",
+    )
 
 
 def _bic_af_claim_error(coeffs: dict[str, sp.Expr]) -> float:
