@@ -58,10 +58,13 @@ one-step check in a subprocess with ``LD_PRELOAD=libasan.so``.
 from __future__ import annotations
 
 import functools
+import json
 import math
 import os
+import shlex
 import subprocess
 import sys
+import sysconfig
 from pathlib import Path
 from typing import Any
 
@@ -83,7 +86,6 @@ from sea_codegen.reference import (
     BAD_INPUT,
     BAD_RESULT,
     OK,
-    U_F32,
     U_F64,
     ReferenceStep,
     gamma,
@@ -586,18 +588,89 @@ def test_force_limit(name: str) -> None:
         assert rel(ref.x_pred, x_next) < TOL
 
 
-def test_cache_is_reused_and_outside_the_tree(tmp_path: Path,
-                                              monkeypatch: pytest.MonkeyPatch) -> None:
-    monkeypatch.setenv("SEA_CODEGEN_CACHE", str(tmp_path / "cache"))
-    assert cache_dir() == tmp_path / "cache"
-    c = load_step("seff_spring")
-    built = sorted((tmp_path / "cache").glob("_sea_seff_spring_*.so"))
-    assert len(built) == 1
-    mtime = built[0].stat().st_mtime_ns
-    load_step("seff_spring")
-    assert built[0].stat().st_mtime_ns == mtime  # no rebuild
-    assert not list(REPO.joinpath("generated").glob("*.so"))
-    assert c.ffi is not None and c.lib is not None
+def _compiler_spy(tmp_path: Path) -> tuple[str, Path, Path]:
+    """A ``$CC`` that logs every call to ``cc.log`` and then runs the real compiler, or
+    fails if the file ``forbid`` exists. Returns (CC value, log, forbid)."""
+    log, forbid, spy = tmp_path / "cc.log", tmp_path / "forbid", tmp_path / "cc-spy"
+    spy.write_text(
+        "#!/bin/sh\n"
+        f"printf '%s\\n' \"$*\" >> {shlex.quote(str(log))}\n"
+        f"if [ -e {shlex.quote(str(forbid))} ]; then "
+        "echo 'cc-spy: compiler call forbidden' >&2; exit 1; fi\n"
+        f"exec {os.environ.get('CC', 'cc')} \"$@\"\n"
+    )
+    spy.chmod(0o755)
+    return shlex.quote(str(spy)), log, forbid
+
+
+def _repo_files() -> dict[str, object]:
+    """What a build could write into the repository: every file under generated/ (with
+    size and mtime) and sea_codegen/ (names), and the top-level entries."""
+    out: dict[str, object] = {}
+    for p in sorted(REPO.joinpath("generated").rglob("*")):
+        st_ = p.stat()
+        out[str(p.relative_to(REPO))] = (st_.st_size, st_.st_mtime_ns)
+    out.update((str(p.relative_to(REPO)), None) for p in REPO.joinpath("sea_codegen").rglob("*"))
+    out.update((p.name, None) for p in REPO.iterdir() if not p.name.startswith("."))
+    return out
+
+
+_STEP_CHILD = """
+import json, sys
+from sea_codegen.codegen.cbuild import load_step
+c = load_step("seff_spring")
+x0, y, K, u_max = json.loads(sys.argv[1])
+c.reset(x0)
+status, u, _ = c.step(y, K, u_max)
+print(json.dumps([status, u]))
+"""
+
+
+def test_cache_is_reused_and_outside_the_tree(tmp_path: Path) -> None:
+    """First load (a fresh process) builds one module into the cache; a second process
+    loads it without calling the compiler; nothing is written into the repository; the
+    loaded step computes the reference's u."""
+    cache = tmp_path / "cache"
+    cc, log, forbid = _compiler_spy(tmp_path)
+    env = dict(os.environ, SEA_CODEGEN_CACHE=str(cache), CC=cc, PYTHONDONTWRITEBYTECODE="1")
+    d = design("seff-spring")
+    K = gain_table(d.law)[1][0]
+    x0, y, u_max = np.array([0.05, 2e-3, -0.05, 1e-3, 3.0])[: d.n], np.array([2.5e-3, 1.0]), 1e6
+    ref = ReferenceStep(d)
+    ref.reset(x0)
+    status_ref, u_ref, _ = ref.step(y, K, u_max)
+    assert status_ref == OK and abs(u_ref) > 1.0
+    arg = json.dumps([x0.tolist(), y.tolist(), K.tolist(), u_max])
+    repo_before = _repo_files()
+
+    def load_in_new_process() -> None:
+        proc = subprocess.run([sys.executable, "-c", _STEP_CHILD, arg], cwd=REPO, env=env,
+                              capture_output=True, text=True, timeout=120, check=False)
+        assert proc.returncode == 0, proc.stderr[-3000:]
+        status, u = json.loads(proc.stdout.splitlines()[-1])
+        assert status == OK and math.isfinite(u)
+        assert rel(u, u_ref) < TOL
+
+    def cache_files() -> dict[Path, tuple[int, int, int]]:
+        return {p: (p.stat().st_ino, p.stat().st_size, p.stat().st_mtime_ns)
+                for p in cache.rglob("*")}
+
+    load_in_new_process()
+    calls = log.read_text().splitlines()
+    assert any("seff_spring.c" in c for c in calls), calls  # the spy is the compiler
+    assert any("seff_spring_api.c" in c for c in calls), calls
+    first = cache_files()
+    suffix = sysconfig.get_config_var("EXT_SUFFIX") or ".so"
+    built = [p for p in first if p.name.endswith(suffix)]
+    assert len(built) == 1 and built[0].name.startswith("_sea_seff_spring_"), first
+    assert not any(p.is_dir() for p in first), first  # no build directory left behind
+
+    log.unlink()
+    forbid.touch()  # from here on, a compiler call fails the load
+    load_in_new_process()
+    assert not log.exists()
+    assert cache_files() == first  # same inode, size and mtime: reused, not rebuilt
+    assert _repo_files() == repo_before
 
 
 @pytest.mark.slow
@@ -618,15 +691,48 @@ def test_sanitizer_build() -> None:
     assert "SANITIZER-OK" in proc.stdout
 
 
+_IMPORT_CHILD = """
+import importlib, json, os, pkgutil, sys
+SPAWN = ("subprocess.Popen", "os.system", "os.exec", "os.posix_spawn", "os.spawn",
+         "os.fork", "os.forkpty", "pty.spawn")
+spawned, names = [], []
+sys.addaudithook(lambda ev, args: spawned.append(f"{ev} {args!r}"[:300]) if ev in SPAWN
+                 else None)
+try:
+    import sea_codegen.codegen
+    names = ["sea_codegen", "sea_codegen.reference", "sea_codegen.codegen"] + [
+        m.name for m in pkgutil.walk_packages(sea_codegen.codegen.__path__,
+                                              "sea_codegen.codegen.")]
+    for name in names:
+        importlib.import_module(name)
+finally:
+    mapped = []
+    if os.path.exists("/proc/self/maps"):
+        with open("/proc/self/maps") as f:
+            mapped = sorted({ln.split()[-1] for ln in f if "/" in ln})
+    print(json.dumps({"imported": names, "spawned": spawned, "mapped": mapped,
+                      "modules": sorted(k for k in sys.modules if k.startswith("_sea_"))}))
+"""
+
+
 def test_import_does_not_build(tmp_path: Path) -> None:
-    code = ("import sea_codegen, sea_codegen.codegen.cbuild, sea_codegen.reference, sys; "
-            "print(any(k.startswith('_sea_') for k in sys.modules))")
-    env = dict(os.environ, SEA_CODEGEN_CACHE=str(tmp_path / "c"))
-    out = subprocess.run([sys.executable, "-c", code], cwd=REPO, env=env, capture_output=True,
-                         text=True, check=True).stdout.strip()
-    assert out == "False"
-    assert not (tmp_path / "c").exists()
-    assert U_F32 == 2.0**-24
+    """Importing the package and its C modules compiles nothing, starts no process, loads
+    no ``_sea_*`` extension and creates no cache folder."""
+    cc, log, forbid = _compiler_spy(tmp_path)
+    forbid.touch()
+    env = dict(os.environ, SEA_CODEGEN_CACHE=str(tmp_path / "cache"), CC=cc)
+    proc = subprocess.run([sys.executable, "-c", _IMPORT_CHILD], cwd=REPO, env=env,
+                          capture_output=True, text=True, timeout=120, check=False)
+    report = json.loads(proc.stdout.splitlines()[-1]) if proc.stdout.strip() else {}
+    assert proc.returncode == 0, (report, proc.stderr[-3000:])
+    assert "sea_codegen.codegen.cbuild" in report["imported"]
+    assert report["modules"] == []  # no _sea_* extension imported
+    loaded = [p for p in report["mapped"]
+              if Path(p).name.startswith("_sea_") or p.startswith(str(tmp_path))]
+    assert loaded == []  # ... nor mapped into the process by any other route
+    assert report["spawned"] == []  # no compiler (nor any other process) started
+    assert not log.exists()
+    assert not (tmp_path / "cache").exists()
 
 
 @pytest.mark.parametrize("mutation", ["constant", "clamp"])
