@@ -1,23 +1,122 @@
 """sea-codegen: derive, check and generate embeddable C for SEFF impedance control of SEAs.
 
-Layout, in the order the data flows:
+Layers, in the order the data flows (each imports only the ones before it):
 
-``params`` / ``model``
-    Physical parameters (SI) and the symbolic two-mass model (1)/(2) and the Kalman-filter
-    model (8) of the paper.
-``derive``
-    SymPy derivations of every result of the paper (pure functions returning SymPy objects).
-``paper``
-    The printed equations, transcribed once, and ``crosscheck`` which compares them with the
-    derivations.
-``report``
-    Writes ``derivations/`` (Markdown + LaTeX, JSON of the expressions, the errata).
-``gains``
-    Numeric controller gains, evaluated from the derived SymPy expressions.
+``params``, ``model``, ``plant``, ``errors``
+    The actuator (SI), the symbolic two-mass model (1)/(2)/(8), the numeric plant.
+``derive/``
+    SymPy derivations of every result of the paper, and ``paper``: the printed equations.
+``errata/``
+    The printed equations checked against the derivations; writes ``derivations/``.
+``numeric/``
+    The Kalman filter, the gains, the step designs and :class:`Design` (one TOML file).
+``reference``
+    The NumPy reference of the generated step.
+``codegen/``
+    SymPy → CasADi → C, compiled with cffi; the emulated Cortex-M4F.
+``sim/``
+    The implemented loop, linear (python-control) and in time.
+``analysis/``
+    Tuning, model-error checks, Table 2, the Sec. 7 experiments, figures.
+``cli/``
+    ``sea-codegen``.
+
+The public API below is importable from ``sea_codegen`` directly; the heavy modules load
+on first use (importing ``sea_codegen`` itself loads neither SymPy nor CasADi).
 """
 
-from sea_codegen.errors import GainError, ParameterError, SeaCodegenError
+from __future__ import annotations
+
+import importlib
+from typing import TYPE_CHECKING, Any
+
+from sea_codegen.errors import (
+    BuildError,
+    CliError,
+    ConversionError,
+    EmulatorError,
+    EstimatorError,
+    GainError,
+    ParameterError,
+    ReportError,
+    SeaCodegenError,
+    SimulationError,
+)
 from sea_codegen.params import SeaParams
 
-__all__ = ["GainError", "ParameterError", "SeaCodegenError", "SeaParams"]
+if TYPE_CHECKING:
+    from sea_codegen.analysis.table2 import table2
+    from sea_codegen.analysis.tuning import TuneResult, tune, tuned_design
+    from sea_codegen.codegen.backend import load_design_step
+    from sea_codegen.codegen.emit import step_designs, write_generated
+    from sea_codegen.numeric.design import Controller, Design, load_design
+    from sea_codegen.numeric.estimator import NoiseSpec
+    from sea_codegen.numeric.gains import SeffGains, seff_gains
+    from sea_codegen.sim.loop import closed_loop, rendered_impedance, sampled_impedance
+    from sea_codegen.sim.run import Scenario, SimResult, identify, simulate
+
+_LAZY: dict[str, str] = {
+    "Controller": "sea_codegen.numeric.design",
+    "Design": "sea_codegen.numeric.design",
+    "load_design": "sea_codegen.numeric.design",
+    "NoiseSpec": "sea_codegen.numeric.estimator",
+    "SeffGains": "sea_codegen.numeric.gains",
+    "seff_gains": "sea_codegen.numeric.gains",
+    "closed_loop": "sea_codegen.sim.loop",
+    "rendered_impedance": "sea_codegen.sim.loop",
+    "sampled_impedance": "sea_codegen.sim.loop",
+    "Scenario": "sea_codegen.sim.run",
+    "SimResult": "sea_codegen.sim.run",
+    "identify": "sea_codegen.sim.run",
+    "simulate": "sea_codegen.sim.run",
+    "TuneResult": "sea_codegen.analysis.tuning",
+    "tune": "sea_codegen.analysis.tuning",
+    "tuned_design": "sea_codegen.analysis.tuning",
+    "table2": "sea_codegen.analysis.table2",
+    "step_designs": "sea_codegen.codegen.emit",
+    "write_generated": "sea_codegen.codegen.emit",
+    "load_design_step": "sea_codegen.codegen.backend",
+}
+
+
+def __getattr__(name: str) -> Any:
+    module = _LAZY.get(name)
+    if module is None:
+        raise AttributeError(f"module 'sea_codegen' has no attribute {name!r}")
+    return getattr(importlib.import_module(module), name)
+
+
+__all__ = [
+    "BuildError",
+    "CliError",
+    "Controller",
+    "ConversionError",
+    "Design",
+    "EmulatorError",
+    "EstimatorError",
+    "GainError",
+    "NoiseSpec",
+    "ParameterError",
+    "ReportError",
+    "Scenario",
+    "SeaCodegenError",
+    "SeaParams",
+    "SeffGains",
+    "SimResult",
+    "SimulationError",
+    "TuneResult",
+    "closed_loop",
+    "identify",
+    "load_design",
+    "load_design_step",
+    "rendered_impedance",
+    "sampled_impedance",
+    "seff_gains",
+    "simulate",
+    "step_designs",
+    "table2",
+    "tune",
+    "tuned_design",
+    "write_generated",
+]
 __version__ = "0.1.0"

@@ -47,18 +47,14 @@ reference's own error (same form with :math:`u = 2^{-53}` on the unexpanded
 
 from __future__ import annotations
 
-import functools
-from collections.abc import Callable, Sequence
+from collections.abc import Sequence
 from dataclasses import dataclass
-from typing import Any
 
 import numpy as np
 import numpy.typing as npt
 
-from sea_codegen.derive.bic import BIC_TUNING, bic_gain_expressions
-from sea_codegen.numeric.gains import seff_gains
+from sea_codegen.numeric.gains import bic_gains, seff_gains
 from sea_codegen.numeric.steps import BicDesign, StepDesign
-from sea_codegen.params import SeaParams
 
 Array = npt.NDArray[np.float64]
 """A float64 NumPy array."""
@@ -356,24 +352,7 @@ class BicReference:
         return bad, u
 
     def gains(self, tuning: Sequence[float]) -> Array:
-        """``K`` (6,) for ``tuning`` = :data:`~sea_codegen.codegen.functions.BIC_TUNING`.
-
-        Evaluates :func:`~sea_codegen.codegen.functions.bic_gain_expressions` (lambdified, the
-        design's parameters substituted); no stability check.
-        """
-        t = [float(v) for v in tuning]
-        if len(t) != len(BIC_TUNING):
-            raise ValueError(f"tuning must be {BIC_TUNING}, got {len(t)} values")
-        return np.asarray(_bic_gain_function(self.design.params)(*t),
-                          dtype=np.float64).reshape(-1)
-
-
-@functools.cache
-def _bic_gain_function(params: SeaParams) -> Callable[..., Any]:
-    import sympy as sp
-
-    from sea_codegen import model as m
-
-    args, exprs = bic_gain_expressions()
-    subs = m.param_subs(params.as_dict())
-    return sp.lambdify(args, exprs.subs(subs), modules="numpy")  # type: ignore[no-any-return]
+        """``K`` (6,) for ``tuning`` = :data:`~sea_codegen.derive.bic.BIC_TUNING`, by
+        :func:`sea_codegen.numeric.gains.bic_gains` on ``design.params`` (no stability
+        check)."""
+        return bic_gains(self.design.params, tuning)

@@ -1,30 +1,31 @@
-"""Figures and files of the Sec. 6 reproduction (Table 2, Fig. 4, rendered impedance).
+"""Figures of the Sec. 6 reproduction (Fig. 4, the rendered impedance).
 
 * :func:`ellipsoid_figure` — Fig. 4: ``f_ext`` against ``x_l`` for each case and controller.
 * :func:`bode_figure` — the impedance the *implemented sampled loop* renders, against the
   target :math:`M_l s + b + k_{des}/s`.
-* :func:`write_reproduction` — runs :func:`sea_codegen.sim.run.table2` and writes
-  ``table2.md``, ``table2.json``, ``fig4_ellipsoids.png`` and ``bode_impedance.png``.
 
-The rendered impedance is computed analytically by
-:func:`sea_codegen.sim.run.sampled_impedance` (the sampled closed loop driven by a
+:mod:`sea_codegen.analysis.reproduce` writes them with Table 2. The rendered impedance is
+computed analytically by :func:`sea_codegen.sim.loop.sampled_impedance` (the sampled
+closed loop driven by a
 sinusoidal force, exactly integrated), not fitted from the simulation;
 ``tests/test_figures.py`` checks it against the simulation of a sine (ideal sensors).
 """
 
 from __future__ import annotations
 
-import json
 import math
-from collections.abc import Callable, Mapping, Sequence
+from collections.abc import Mapping, Sequence
 from pathlib import Path
 from typing import Any
 
 import numpy as np
 import numpy.typing as npt
 
+from sea_codegen.analysis.table2 import CONTROLLERS, TABLE2_CASES, Table2Row
+from sea_codegen.numeric.design import Design
 from sea_codegen.params import SeaParams
 from sea_codegen.sim import run as sim
+from sea_codegen.sim.loop import sampled_impedance
 
 Array = npt.NDArray[np.float64]
 CArray = npt.NDArray[np.complex128]
@@ -52,7 +53,7 @@ def _pyplot() -> Any:
     return plt
 
 
-def target_impedance(spec: sim.ControllerSpec, params: SeaParams, omegas: Array) -> CArray:
+def target_impedance(design: Design, omegas: Array) -> CArray:
     """:math:`M_l s + b + k_{des}/s` at :math:`s = j\\omega` with ``b`` the damping Table 2
     measures against (``b_des``, or ``B_l`` for a pure spring): the SymPy target of
     :func:`sea_codegen.derive.seff.target_impedance`, evaluated."""
@@ -61,10 +62,12 @@ def target_impedance(spec: sim.ControllerSpec, params: SeaParams, omegas: Array)
     from sea_codegen import model as m
     from sea_codegen.derive.seff import target_impedance as target
 
-    b = params.B_l if spec.b_des is None else spec.b_des
+    c = design.require_controller()
+    params = design.sea
+    b = params.B_l if c.b_des is None else c.b_des
     fn = sp.lambdify((m.M_l, m.k_des, m.b_des, m.s), target(damping=m.b_des), "numpy")
     s = 1j * np.asarray(omegas, dtype=float)
-    return np.asarray(fn(params.M_l, spec.k_des, b, s), dtype=np.complex128)
+    return np.asarray(fn(params.M_l, c.k_des, b, s), dtype=np.complex128)
 
 
 # ---------------------------------------------------------------------------------------
@@ -85,10 +88,10 @@ def ellipsoid_figure(runs: Mapping[str, sim.SimResult], params: SeaParams,
     fig, axs = _case_axes(plt, "Impedance ellipsoids (Sec. 6, Fig. 4): 5 N chirp 0.5-5.5 Hz,"
                           " 4 s; (a) pure spring, (b) Voigt model")
     panels = [axs[0], axs[1], axs[2], axs[3], axs[4]]
-    for ax, (case, kf, bf) in zip(panels, sim.TABLE2_CASES, strict=True):
+    for ax, (case, kf, bf) in zip(panels, TABLE2_CASES, strict=True):
         k_des = kf * params.k
         xmax = 0.0
-        for kind in sim.CONTROLLERS:
+        for kind in CONTROLLERS:
             res = runs.get(f"{case}/{kind}")
             if res is None:
                 continue
@@ -137,31 +140,32 @@ def _ellipsoid_note(params: SeaParams) -> str:
             "BIC only for k_des <= k (as Table 2)")
 
 
-def bode_figure(rows: Sequence[sim.Table2Row], params: SeaParams, path: Path,
-                Ts: float = 1e-3) -> Path:
+def bode_figure(rows: Sequence[Table2Row], path: Path) -> Path:
     """Magnitude [N s/m, dB re 1 N s/m] and phase [deg] of the impedance the sampled loop
-    renders (:func:`sea_codegen.sim.run.sampled_impedance`) for each case and controller, target
-    :math:`M_l s + b + k_{des}/s` dashed blue, from 0.1 Hz to the Nyquist frequency."""
+    renders (:func:`sea_codegen.sim.loop.sampled_impedance`) for each case and controller,
+    target :math:`M_l s + b + k_{des}/s` dashed blue, from 0.1 Hz to the Nyquist
+    frequency."""
     plt = _pyplot()
-    cases = [c for c, _, _ in sim.TABLE2_CASES]
+    Ts = rows[0].design.Ts
+    cases = [c for c, _, _ in TABLE2_CASES]
     fig, axs = plt.subplots(2, len(cases), figsize=(19, 7.5), sharex=True)
     f = np.logspace(-1, math.log10(0.5 / Ts), 400)
     f[-1] = 0.5 / Ts * (1 - 1e-9)
     w = 2 * np.pi * f
     for j, case in enumerate(cases):
         mag_ax, ph_ax = axs[0, j], axs[1, j]
-        spec0: sim.ControllerSpec | None = None
+        design0: Design | None = None
         for r in rows:
             if r.case != case:
                 continue
-            spec0 = r.spec
-            I = sim.sampled_impedance(r.spec, params, w, Ts)
+            design0 = r.design
+            I = sampled_impedance(r.design, w)
             mag_ax.semilogx(f, 20 * np.log10(np.abs(I)), color=COLORS[r.controller], lw=1.2,
                             label=r.controller)
             ph_ax.semilogx(f, np.degrees(np.angle(I)), color=COLORS[r.controller], lw=1.2)
-        if spec0 is None:
+        if design0 is None:
             continue
-        T = target_impedance(spec0, params, w)
+        T = target_impedance(design0, w)
         mag_ax.semilogx(f, 20 * np.log10(np.abs(T)), "b--", lw=1.5, label="target")
         ph_ax.semilogx(f, np.degrees(np.angle(T)), "b--", lw=1.5)
         mag_ax.set_title(CASE_TITLES.get(case, case))
@@ -182,63 +186,3 @@ def bode_figure(rows: Sequence[sim.Table2Row], params: SeaParams, path: Path,
     fig.savefig(path, dpi=110)
     plt.close(fig)
     return path
-
-
-# ---------------------------------------------------------------------------------------
-# Reproduction
-# ---------------------------------------------------------------------------------------
-def _fmt(v: float) -> str:
-    return "n/a" if not math.isfinite(v) else f"{v:.2f}"
-
-
-def table2_markdown(rows: Sequence[sim.Table2Row]) -> str:
-    """Our Table 2 errors [%] next to the paper's, as a Markdown table."""
-    from sea_codegen.derive.paper import table2 as paper_table2
-
-    paper = paper_table2()
-    lines = [
-        "# Table 2 reproduced (simulation, Sec. 6)",
-        "",
-        "Errors in % of k_des, the desired damping (B_l for a pure spring, b_des for the "
-        "Voigt model) and M_l; least squares over 4 s of a 5 N chirp, generated C in the "
-        "loop.",
-        "",
-        "| case | controller | k err % | b err % | M err % | paper k % | paper b % "
-        "| paper M % | u rms [N] | stable |",
-        "|---|---|---:|---:|---:|---:|---:|---:|---:|---|",
-    ]
-    for r in rows:
-        ref = paper.get((r.case, r.controller))
-        pk, pb, pM = ("-", "-", "-") if ref is None else tuple(f"{v:.2f}" for v in ref)
-        lines.append(f"| {r.case} | {r.controller} | {_fmt(r.k_err_pct)} | "
-                     f"{_fmt(r.b_err_pct)} | {_fmt(r.M_err_pct)} | {pk} | {pb} | {pM} | "
-                     f"{r.u_rms:.3f} | {'yes' if r.stable else 'NO'} |")
-    return "\n".join(lines) + "\n"
-
-
-def write_reproduction(out_dir: Path, seed: int = 0,
-                       progress: Callable[[str], None] | None = None) -> list[Path]:
-    """Run Table 2 (simulation preset, generated C) and write ``table2.md``,
-    ``table2.json`` (as ``sea-codegen simulate --table2 --json``), ``fig4_ellipsoids.png``
-    and ``bode_impedance.png`` into ``out_dir``; deterministic for a given ``seed``.
-
-    Returns
-    -------
-    list of Path
-        The written files.
-    """
-    params = SeaParams.preset("simulation")
-    rows, runs = sim.table2(params, seed=seed, progress=progress)
-    out_dir.mkdir(parents=True, exist_ok=True)
-    md = out_dir / "table2.md"
-    md.write_text(table2_markdown(rows), encoding="utf-8")
-    js = out_dir / "table2.json"
-    js.write_text(json.dumps({"rows": [r.as_json_dict() for r in rows]}) + "\n",
-                  encoding="utf-8")
-    if progress is not None:
-        progress("figure: fig4_ellipsoids.png")
-    fig4 = ellipsoid_figure(runs, params, out_dir / "fig4_ellipsoids.png")
-    if progress is not None:
-        progress("figure: bode_impedance.png")
-    bode = bode_figure(rows, params, out_dir / "bode_impedance.png")
-    return [md, js, fig4, bode]

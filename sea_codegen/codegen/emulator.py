@@ -97,7 +97,8 @@ def run_firmware(
         Wall-clock limit of the emulator [s].
     """
     if shutil.which("qemu-system-arm") is None:
-        raise EmulatorError("qemu-system-arm not found: apt-get install qemu-system-arm")
+        raise EmulatorError("qemu-system-arm not found: sudo apt-get install qemu-system-arm "
+                            "(or, in the repository, `make toolchain` as root)")
     ys = np.ascontiguousarray(y, dtype="<f4").reshape(-1, 2)
     tun = np.asarray(tuning, dtype="<f4").ravel()
     workdir.mkdir(parents=True, exist_ok=True)

@@ -1,13 +1,15 @@
-"""Numeric SEFF gains for a given actuator, evaluated from the derived SymPy expressions.
+"""Numeric controller gains for a given actuator, evaluated from the derived SymPy laws.
 
 The formulas are not retyped: :func:`seff_gains` lambdifies the gains solved in
-:mod:`sea_codegen.derive.seff` (the corrected (15) and (17)).
+:mod:`sea_codegen.derive.seff` (the corrected (15) and (17)); :func:`bic_gains` the BIC /
+BIC-AF run-time law of :func:`sea_codegen.derive.bic.bic_gain_expressions`.
 """
 
 from __future__ import annotations
 
 import functools
 import math
+from collections.abc import Sequence
 from dataclasses import dataclass
 from typing import Any
 
@@ -18,6 +20,7 @@ from sea_codegen import model as m
 from sea_codegen.derive import seff
 from sea_codegen.errors import GainError
 from sea_codegen.params import SeaParams
+from sea_codegen.plant import numeric_plant
 
 CONVENTION = "u = -K @ x_e"
 
@@ -158,13 +161,6 @@ def seff_gains(
     )
 
 
-@functools.cache
-def _numeric_AB(params: SeaParams) -> tuple[np.ndarray, np.ndarray]:
-    subs = m.param_subs(params.as_dict())
-    pm = m.plant_model()
-    return np.array(pm.A.subs(subs), dtype=float), np.array(pm.B.subs(subs), dtype=float)
-
-
 def closed_loop_poles(params: SeaParams, K: np.ndarray) -> np.ndarray:
     """Poles of the full-state SEFF loop [1/s].
 
@@ -175,9 +171,31 @@ def closed_loop_poles(params: SeaParams, K: np.ndarray) -> np.ndarray:
     :math:`M_m s^2 + (B_m + K_1 + kK_6)s + (k + K_2 + kK_5)`.
     """
     p = params.as_dict()
-    A, B = _numeric_AB(params)
-    poles = np.linalg.eigvals(A - B @ K[:4].reshape(1, 4))
+    plant = numeric_plant(params)
+    poles = np.linalg.eigvals(plant.A - plant.B[:, None] @ K[:4].reshape(1, 4))
     if len(K) > 5:
         motor = np.roots([p["M_m"], p["B_m"] + K[0] + p["k"] * K[5], p["k"] + K[1] + p["k"] * K[4]])
         poles = np.concatenate([poles, motor])
     return np.asarray(poles)
+
+
+@functools.cache
+def _bic_gain_function(params: SeaParams) -> Any:
+    from sea_codegen.derive.bic import bic_gain_expressions
+
+    args, exprs = bic_gain_expressions()
+    subs = m.param_subs(params.as_dict())
+    return sp.lambdify(args, exprs.subs(subs), modules="numpy")
+
+
+def bic_gains(params: SeaParams, tuning: Sequence[float]) -> np.ndarray:
+    """Gains ``K`` (6,) of the BIC / BIC-AF step on
+    :data:`~sea_codegen.derive.bic.BIC_SIGNALS` for ``tuning`` =
+    :data:`~sea_codegen.derive.bic.BIC_TUNING` (Λ_P [1], Λ_D [s], k_des [N/m],
+    b_des [N s/m], ff_ref, ff_s, af); no stability check."""
+    from sea_codegen.derive.bic import BIC_TUNING
+
+    t = [float(v) for v in tuning]
+    if len(t) != len(BIC_TUNING):
+        raise ValueError(f"tuning must be {BIC_TUNING}, got {len(t)} values")
+    return np.asarray(_bic_gain_function(params)(*t), dtype=np.float64).reshape(-1)

@@ -8,6 +8,7 @@ them directly.
 
 from __future__ import annotations
 
+import functools
 from dataclasses import dataclass
 from typing import Literal
 
@@ -66,6 +67,7 @@ class StepDesign:
         return ("k_des", "P", "D", "b_des") if self.law == "seff-voigt" else ("k_des", "P", "D")
 
 
+@functools.cache
 def design_step(
     params: SeaParams,
     law: Law = "seff-spring",
@@ -138,6 +140,7 @@ def _differentiator_chain(tau: float, order: int) -> tuple[np.ndarray, ...]:
     return A, B, C, D
 
 
+@functools.cache
 def design_bic_step(
     params: SeaParams, Ts: float = 1e-3, cutoff_hz: float = 100.0, method: str = "bilinear"
 ) -> BicDesign:

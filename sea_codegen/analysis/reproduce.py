@@ -1,0 +1,70 @@
+"""The Sec. 6 reproduction written to a folder: Table 2 (Markdown next to the paper, JSON),
+Fig. 4 and the rendered impedance (``sea-codegen reproduce`` / ``make reproduce``)."""
+
+from __future__ import annotations
+
+import json
+import math
+from collections.abc import Callable, Sequence
+from pathlib import Path
+
+from sea_codegen.analysis.figures import bode_figure, ellipsoid_figure
+from sea_codegen.analysis.table2 import Table2Row, table2
+from sea_codegen.derive.paper import table2 as paper_table2
+from sea_codegen.numeric.design import Design
+
+
+def _fmt(v: float) -> str:
+    return "n/a" if not math.isfinite(v) else f"{v:.2f}"
+
+
+def table2_markdown(rows: Sequence[Table2Row]) -> str:
+    """Our Table 2 errors [%] next to the paper's, as a Markdown table."""
+    paper = paper_table2()
+    lines = [
+        "# Table 2 reproduced (simulation, Sec. 6)",
+        "",
+        "Errors in % of k_des, the desired damping (B_l for a pure spring, b_des for the "
+        "Voigt model) and M_l; least squares over 4 s of a 5 N chirp, generated C in the "
+        "loop.",
+        "",
+        "| case | controller | k err % | b err % | M err % | paper k % | paper b % "
+        "| paper M % | u rms [N] | stable |",
+        "|---|---|---:|---:|---:|---:|---:|---:|---:|---|",
+    ]
+    for r in rows:
+        ref = paper.get((r.case, r.controller))
+        pk, pb, pM = ("-", "-", "-") if ref is None else tuple(f"{v:.2f}" for v in ref)
+        lines.append(f"| {r.case} | {r.controller} | {_fmt(r.k_err_pct)} | "
+                     f"{_fmt(r.b_err_pct)} | {_fmt(r.M_err_pct)} | {pk} | {pb} | {pM} | "
+                     f"{r.u_rms:.3f} | {'yes' if r.stable else 'NO'} |")
+    return "\n".join(lines) + "\n"
+
+
+def write_reproduction(out_dir: Path, seed: int = 0, design: Design | None = None,
+                       progress: Callable[[str], None] | None = None) -> list[Path]:
+    """Run Table 2 (``design``, default the simulation preset; generated C) and write
+    ``table2.md``,
+    ``table2.json`` (as ``sea-codegen simulate --table2 --json``), ``fig4_ellipsoids.png``
+    and ``bode_impedance.png`` into ``out_dir``; deterministic for a given ``seed``.
+
+    Returns
+    -------
+    list of Path
+        The written files.
+    """
+    rows, runs = table2(design, seed=seed, progress=progress)
+    params = rows[0].design.sea
+    out_dir.mkdir(parents=True, exist_ok=True)
+    md = out_dir / "table2.md"
+    md.write_text(table2_markdown(rows), encoding="utf-8")
+    js = out_dir / "table2.json"
+    js.write_text(json.dumps({"rows": [r.as_json_dict() for r in rows]}) + "\n",
+                  encoding="utf-8")
+    if progress is not None:
+        progress("figure: fig4_ellipsoids.png")
+    fig4 = ellipsoid_figure(runs, params, out_dir / "fig4_ellipsoids.png")
+    if progress is not None:
+        progress("figure: bode_impedance.png")
+    bode = bode_figure(rows, out_dir / "bode_impedance.png")
+    return [md, js, fig4, bode]

@@ -1,0 +1,119 @@
+"""Command-line interface ``sea-codegen``: one module per command.
+
+Commands
+--------
+``derive``         write the SymPy derivations and errata to ``derivations/``
+``report``         render ``derivations/`` into one offline HTML (MathML) file
+``gains``          print the SEFF gains ``K`` of ``u = -K @ x_e`` for a design
+``generate``       write the C of the 1 kHz steps of a design (``generated/``)
+``simulate``       closed-loop simulation; ``--table2`` reproduces Table 2
+``reproduce``      Table 2, Fig. 4 and the rendered impedance into ``results/``
+``tune``           SEFF P, D that stay stable and passive over a box of model errors
+``passive-limit``  the largest k_des each controller renders passively at 1 kHz
+``model-errors``   the Sec. 5 conditions against the numerical truth
+
+Every stage that works on an actuator takes ``--design FILE`` (TOML, see
+:mod:`sea_codegen.numeric.design`) or builds the design from its options, the options
+overriding the file. Every error caused by the user's input (a bad number, a bad file,
+gains that give an unstable loop, ...) is reported as one line ``sea-codegen: error: ...``
+on stderr with exit code 2; no traceback.
+"""
+
+from __future__ import annotations
+
+import argparse
+import sys
+from collections.abc import Callable, Sequence
+
+from sea_codegen.cli import (
+    derive,
+    gains,
+    generate,
+    model_errors,
+    passive_limit,
+    report,
+    reproduce,
+    simulate,
+    tune,
+)
+from sea_codegen.cli.options import PROG, Parser, UsageError
+from sea_codegen.errors import SeaCodegenError
+
+COMMANDS = (derive, report, gains, generate, simulate, reproduce, tune, passive_limit,
+            model_errors)
+"""The command modules, in the order of ``--help``."""
+
+_MAIN_EPILOG = f"""\
+units: SI throughout - masses kg, damping N s/m, stiffness N/m, forces N.
+
+examples:
+  {PROG} derive                     # write derivations/ (Markdown, LaTeX, JSON)
+  {PROG} generate                   # write generated/ (C of the KF + SEFF step)
+  {PROG} simulate --table2          # reproduce Table 2 with the generated C in the loop
+  {PROG} tune --params simulation --k-des k --uncertainty 5%
+  {PROG} model-errors               # the Sec. 5 conditions against the numerical truth
+  {PROG} reproduce --out results    # Table 2 (Markdown, JSON) + Fig. 4 + impedance Bode
+  {PROG} report                     # derivations/ as one offline HTML (MathML) file
+  {PROG} gains --params simulation --k-des 2k --P 4000 --D 60
+  {PROG} gains --params experiment --k-des 0.5k --b-des 0.5Bl --P 4000 --D 60 --json
+
+Run '{PROG} COMMAND --help' for the options of a command.
+"""
+
+
+def build_parser() -> argparse.ArgumentParser:
+    """Return the argument parser of ``sea-codegen`` (a new one on every call)."""
+    parser = Parser(
+        prog=PROG,
+        description="Derive, check and generate embeddable C for SEFF impedance control "
+        "of series elastic actuators.",
+        epilog=_MAIN_EPILOG,
+        formatter_class=argparse.RawDescriptionHelpFormatter,
+    )
+    sub = parser.add_subparsers(dest="command", metavar="COMMAND", parser_class=Parser)
+    for command in COMMANDS:
+        command.register(sub)
+    return parser
+
+
+def _fail(message: str) -> int:
+    print(f"{PROG}: error: {message}", file=sys.stderr)
+    return 2
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    """Run ``sea-codegen`` with ``argv`` (default: ``sys.argv[1:]``).
+
+    Parameters
+    ----------
+    argv : sequence of str, optional
+        Command-line arguments without the program name.
+
+    Returns
+    -------
+    int
+        Exit code: 0 on success (and for ``--help``), 2 on bad input.
+    """
+    parser = build_parser()
+    try:
+        args = parser.parse_args(argv)
+    except UsageError as exc:
+        message = str(exc)
+        if "expected one argument" in message:
+            message += " (write a negative value with '=', e.g. --P=-100)"
+        return _fail(f"{message}; see '{exc.prog} --help'")
+    except SystemExit as exc:  # --help, --version
+        return exc.code if isinstance(exc.code, int) else 0
+    handler: Callable[[argparse.Namespace], int] | None = getattr(args, "handler", None)
+    if handler is None:
+        return _fail("choose a command: derive or report for the derivations; gains or "
+                     "generate for a design's gains and C; simulate or reproduce for the "
+                     "Sec. 6 simulations; tune, passive-limit or model-errors for robustness; "
+                     f"see '{PROG} --help'")
+    try:
+        return handler(args)
+    except SeaCodegenError as exc:
+        return _fail(" ".join(str(exc).split()))
+
+
+__all__ = ["build_parser", "main"]

@@ -1,0 +1,159 @@
+"""``sea-codegen gains``: the SEFF gains K of u = -K @ x_e for a design."""
+
+from __future__ import annotations
+
+import argparse
+import json
+
+from sea_codegen.cli.options import (
+    DAMPING_HELP,
+    PROG,
+    STIFFNESS_HELP,
+    add_design_options,
+    design_from_args,
+    params_label,
+    parse_damping,
+    parse_real,
+    parse_stiffness,
+    resolve,
+)
+from sea_codegen.errors import CliError
+from sea_codegen.numeric.gains import SeffGains
+from sea_codegen.params import FIELDS, PRESETS, UNITS
+
+GAIN_UNITS: dict[str, str] = {
+    "xdot_m": "N s/m",
+    "x_m": "N/m",
+    "xdot_l": "N s/m",
+    "x_l": "N/m",
+    "f_ext": "1",
+    "fdot_ext": "s",
+}
+"""Unit of the gain multiplying each state entry of ``x_e`` (``u = f_m`` is in N)."""
+
+STATE_UNITS: dict[str, str] = {
+    "xdot_m": "m/s",
+    "x_m": "m",
+    "xdot_l": "m/s",
+    "x_l": "m",
+    "f_ext": "N",
+    "fdot_ext": "N/s",
+}
+"""Unit of each state entry of ``x_e``."""
+
+EPILOG = f"""\
+Prints the gains K of the SEFF law  u = -K @ x_e  (u = f_m, motor force in N) with
+  x_e = [xdot_m, x_m, xdot_l, x_l, f_ext]            (pure spring, no --b-des)
+  x_e = [xdot_m, x_m, xdot_l, x_l, f_ext, fdot_ext]  (Voigt model, with --b-des)
+in m/s, m, m/s, m, N, N/s. Gain units: xdot_* N s/m, x_* N/m, f_ext 1 (N/N), fdot_ext s.
+
+--params: a preset of Table 1 ({", ".join(sorted(PRESETS))}) or a TOML file with a
+[sea] table holding exactly {", ".join(f"{n} [{UNITS[n]}]" for n in FIELDS)}.
+
+examples:
+  {PROG} gains --params simulation --k-des 2k --P 4000 --D 60
+  {PROG} gains --params simulation --k-des 7716 --P 4000 --D 60 --json
+  {PROG} gains --params my_sea.toml --k-des 0.5k --b-des 0.5Bl --P 4000 --D 60
+  {PROG} gains --design my_design.toml             # law, k_des, P, D from [controller]
+Negative values need '=': --P=-100.
+"""
+
+
+def register(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
+    """Add the ``gains`` command."""
+    p = sub.add_parser(
+        "gains", help="print the SEFF gains K of u = -K @ x_e",
+        description="Print the numeric SEFF state and external-force feedback gains.",
+                       epilog=EPILOG, formatter_class=argparse.RawDescriptionHelpFormatter)
+    add_design_options(p, params_default=None, ts=False)
+    p.add_argument("--k-des", metavar="K", type=parse_stiffness, default=None,
+                   help=f"desired stiffness k_des > 0, {STIFFNESS_HELP}")
+    p.add_argument("--b-des", metavar="B", type=parse_damping, default=None,
+                   help=f"desired damping b_des >= 0 of a Voigt model, {DAMPING_HELP}; "
+                   "omit it for a pure spring")
+    p.add_argument("--P", metavar="P", type=parse_real, default=None,
+                   help="motor-side tuning P in N/m (same role as Lambda_P k), e.g. 4000")
+    p.add_argument("--D", metavar="D", type=parse_real, default=None,
+                   help="motor-side tuning D in N s/m (same role as Lambda_D k), e.g. 60")
+    p.add_argument("--json", action="store_true",
+                   help="print one line of JSON instead of a table")
+    p.set_defaults(handler=run)
+
+
+def run(args: argparse.Namespace) -> int:
+    """Print the gains of the design's SEFF law, options overriding its [controller]."""
+    from sea_codegen.numeric.gains import seff_gains
+
+    design = design_from_args(args)
+    params = design.sea
+    c = design.controller
+    if c is not None and not c.is_seff:
+        raise CliError(f"the design's law is {c.law}: gains prints SEFF gains (law "
+                       "seff-spring or seff-voigt)")
+    if args.k_des is not None:
+        k_des = resolve(args.k_des, params, "--k-des", "N/m")
+    elif c is not None:
+        k_des = c.k_des
+    else:
+        raise CliError("give --k-des (e.g. 2k) or a design with a [controller] table")
+    if args.b_des is not None:
+        b_des: float | None = resolve(args.b_des, params, "--b-des", "N s/m")
+    else:
+        b_des = c.b_des if c is not None and args.k_des is None else None
+    tuning = {}
+    for name in ("P", "D"):
+        value = getattr(args, name)
+        if value is None and c is not None:
+            value = getattr(c, name)
+        if value is None:
+            raise CliError(f"give --{name} (the motor-mode tuning) or a design whose "
+                           f"[controller] sets {name}")
+        tuning[name] = value
+    result = seff_gains(params, k_des, tuning["P"], tuning["D"], b_des=b_des)
+    if args.json:
+        print(json.dumps(result.as_json_dict()))
+    else:
+        print(format_gains(result, params_label=params_label(args)))
+    return 0
+
+
+def format_gains(gains: SeffGains, params_label: str = "") -> str:
+    """Return the human-readable table printed by ``sea-codegen gains``.
+
+    Parameters
+    ----------
+    gains : SeffGains
+        Result of :func:`sea_codegen.numeric.gains.seff_gains`.
+    params_label : str
+        Where the parameters came from (preset name or file), shown in the header.
+
+    Returns
+    -------
+    str
+        Several lines, no trailing newline.
+    """
+    lines = [
+        f"law:        {gains.law}",
+        "convention: u = -K @ x_e   (u = f_m [N])",
+        "",
+        f"  {'state':<10} {'[unit]':<7} {'gain':>16}  unit",
+    ]
+    for name, value in zip(gains.state, gains.K, strict=True):
+        state_unit = f"[{STATE_UNITS.get(name, '?')}]"
+        lines.append(
+            f"  {name:<10} {state_unit:<7} {float(value):>16.10g}  {GAIN_UNITS.get(name, '?')}"
+        )
+    lines.append("")
+    lines.append(f"k_des = {gains.k_des:.10g} N/m")
+    b_des = "none (pure spring)" if gains.b_des is None else f"{gains.b_des:.10g} N s/m"
+    lines.append(f"b_des = {b_des}")
+    source = f" ({params_label})" if params_label else ""
+    lines.append(f"params{source}:")
+    for name, value in gains.params.as_dict().items():
+        lines.append(f"  {name:<4} = {value:.10g} {UNITS[name]}")
+    return "\n".join(lines)
+
+
+# ---------------------------------------------------------------------------------------
+# Entry point
+# ---------------------------------------------------------------------------------------

@@ -1,0 +1,390 @@
+"""Shared pieces of the command line: value parsers, the options every stage takes
+(``--design``, ``--params``, ``--Ts``, ``--seed``, ``--json``), the design they build,
+progress lines and the write-and-report helper."""
+
+from __future__ import annotations
+
+import argparse
+import math
+import sys
+import time
+from collections.abc import Callable
+from dataclasses import dataclass
+from pathlib import Path
+from typing import NoReturn
+
+from sea_codegen.errors import CliError
+from sea_codegen.numeric.design import Design, load_design
+from sea_codegen.params import FIELDS, PRESETS, SeaParams
+
+PROG = "sea-codegen"
+
+GAIN_UNITS: dict[str, str] = {
+    "xdot_m": "N s/m",
+    "x_m": "N/m",
+    "xdot_l": "N s/m",
+    "x_l": "N/m",
+    "f_ext": "1",
+    "fdot_ext": "s",
+}
+"""Unit of the gain multiplying each state entry of ``x_e`` (``u = f_m`` is in N)."""
+
+STATE_UNITS: dict[str, str] = {
+    "xdot_m": "m/s",
+    "x_m": "m",
+    "xdot_l": "m/s",
+    "x_l": "m",
+    "f_ext": "N",
+    "fdot_ext": "N/s",
+}
+"""Unit of each state entry of ``x_e``."""
+
+STIFFNESS_HELP = (
+    "in N/m (e.g. 7716), or a multiple of the spring stiffness k of --params written "
+    "like 2k, 0.5k or k (2k means 2 x k, NOT 2000 N/m)"
+)
+DAMPING_HELP = (
+    "in N s/m (e.g. 9.866), or a multiple of the load damping B_l of --params written "
+    "like 2Bl, 0.5Bl or Bl"
+)
+_STIFFNESS_HINT = "write N/m like 7716, or a multiple of the spring stiffness k like 2k, 0.5k, k"
+_DAMPING_HINT = "write N s/m like 9.866, or a multiple of the load damping B_l like 2Bl, 0.5Bl, Bl"
+_REAL_HINT = "write a finite number like 4000 (a negative one as --P=-100)"
+_TS_HINT = "write the sample time in seconds like 0.001 (1 kHz) or 0.0005"
+_MAX_TS = 0.1
+MIN_DRAWS = 10
+MAX_DRAWS = 1_000_000
+
+
+class UsageError(Exception):
+    """Raised by :meth:`Parser.error` instead of printing usage and exiting."""
+
+    def __init__(self, message: str, prog: str) -> None:
+        super().__init__(message)
+        self.prog = prog
+
+
+class Parser(argparse.ArgumentParser):
+    """An :class:`argparse.ArgumentParser` whose errors become one-line messages."""
+
+    def error(self, message: str) -> NoReturn:
+        raise UsageError(message, self.prog)
+
+
+# ---------------------------------------------------------------------------------------
+# Values given on the command line
+# ---------------------------------------------------------------------------------------
+@dataclass(frozen=True)
+class Amount:
+    """A command-line value: either absolute (SI) or a multiple of a model parameter.
+
+    Parameters
+    ----------
+    value : float
+        The number as written: SI value if ``per`` is None, else the factor.
+    per : str or None
+        Name of the parameter in :data:`sea_codegen.params.FIELDS` (``"k"`` or ``"B_l"``)
+        that ``value`` multiplies, or None for an absolute value.
+    """
+
+    value: float
+    per: str | None = None
+
+    def resolve(self, params: SeaParams) -> float:
+        """Return the value in SI units for the parameter set ``params``."""
+        if self.per is None:
+            return self.value
+        return self.value * float(getattr(params, self.per))
+
+    def describe(self) -> str:
+        """Return a short text like ``"2 k"`` for a relative value, ``""`` otherwise."""
+        if self.per is None:
+            return ""
+        return f"{self.value:g} {self.per}"
+
+
+def _parse_number(text: str, hint: str) -> float:
+    try:
+        value = float(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"{text!r} is not a number; {hint}") from None
+    if not math.isfinite(value):
+        raise argparse.ArgumentTypeError(f"must be finite, got {text!r}; {hint}")
+    return value
+
+
+def _parse_amount(text: str, suffixes: tuple[str, ...], per: str, hint: str) -> Amount:
+    stripped = text.strip()
+    for suffix in suffixes:
+        if stripped.endswith(suffix):
+            factor_text = stripped[: -len(suffix)].strip().removesuffix("*").strip()
+            if not factor_text:
+                return Amount(1.0, per)
+            return Amount(_parse_number(factor_text, hint), per)
+    return Amount(_parse_number(stripped, hint))
+
+
+def parse_stiffness(text: str) -> Amount:
+    """Parse ``--k-des``: N/m (``7716``) or a multiple of ``k`` (``2k``, ``0.5k``, ``k``).
+
+    Parameters
+    ----------
+    text : str
+        The command-line text.
+
+    Returns
+    -------
+    Amount
+        The value; resolve it with :meth:`Amount.resolve`.
+
+    Raises
+    ------
+    argparse.ArgumentTypeError
+        If ``text`` is not a finite number > 0 with an optional ``k`` suffix.
+    """
+    amount = _parse_amount(text, ("k",), "k", _STIFFNESS_HINT)
+    if not amount.value > 0:
+        raise argparse.ArgumentTypeError(f"must be > 0, got {text!r}; {_STIFFNESS_HINT}")
+    return amount
+
+
+def parse_damping(text: str) -> Amount:
+    """Parse ``--b-des``: N s/m (``9.866``) or a multiple of ``B_l`` (``2Bl``, ``Bl``).
+
+    Parameters
+    ----------
+    text : str
+        The command-line text.
+
+    Returns
+    -------
+    Amount
+        The value; resolve it with :meth:`Amount.resolve`.
+
+    Raises
+    ------
+    argparse.ArgumentTypeError
+        If ``text`` is not a finite number >= 0 with an optional ``Bl`` suffix.
+    """
+    amount = _parse_amount(text, ("B_l", "Bl"), "B_l", _DAMPING_HINT)
+    if not amount.value >= 0:
+        raise argparse.ArgumentTypeError(f"must be >= 0, got {text!r}; {_DAMPING_HINT}")
+    return amount
+
+
+def parse_uncertainty(text: str) -> dict[str, float]:
+    """``20%`` (every parameter) or ``k=10%,M_l=30%`` (per parameter) → relative errors."""
+    def pct(v: str) -> float:
+        v = v.strip()
+        if not v.endswith("%"):
+            raise argparse.ArgumentTypeError(f"{v!r}: give a percentage such as 20%")
+        try:
+            x = float(v[:-1]) / 100.0
+        except ValueError:
+            raise argparse.ArgumentTypeError(f"{v!r} is not a percentage") from None
+        if not (math.isfinite(x) and 0.0 <= x < 1.0):
+            raise argparse.ArgumentTypeError(f"{v!r}: must be in [0%, 100%)")
+        return x
+
+    if "=" not in text:
+        u = pct(text)
+        return {name: u for name in FIELDS}
+    out: dict[str, float] = {}
+    for part in text.split(","):
+        if not part.strip():
+            raise argparse.ArgumentTypeError(
+                f"{text!r} has an empty entry; write k=10%,M_l=30% (no trailing comma)")
+        name, _, val = part.partition("=")
+        name = name.strip()
+        if name not in FIELDS:
+            raise argparse.ArgumentTypeError(
+                f"unknown parameter {name!r}; use {', '.join(FIELDS)} (e.g. k=10%,M_l=30%)")
+        out[name] = pct(val)
+    return out
+
+
+def parse_seed(text: str) -> int:
+    """Parse ``--seed``: an integer >= 0.
+
+    Raises
+    ------
+    argparse.ArgumentTypeError
+        If ``text`` is not a non-negative integer.
+    """
+    try:
+        value = int(text.strip())
+    except ValueError:
+        raise argparse.ArgumentTypeError(
+            f"{text!r} is not an integer; write a seed >= 0 like 0 or 3") from None
+    if value < 0:
+        raise argparse.ArgumentTypeError(f"must be >= 0, got {text!r}; write a seed like 0 or 3")
+    return value
+
+
+def parse_draws(text: str) -> int:
+    """Parse ``--draws``: an integer in [10, 1000000].
+
+    Raises
+    ------
+    argparse.ArgumentTypeError
+        If ``text`` is not an integer in that range.
+    """
+    try:
+        value = int(text.strip())
+    except ValueError:
+        raise argparse.ArgumentTypeError(
+            f"{text!r} is not an integer; write a count like 10000 (not 1e4)") from None
+    if not MIN_DRAWS <= value <= MAX_DRAWS:
+        raise argparse.ArgumentTypeError(
+            f"must be between {MIN_DRAWS} and {MAX_DRAWS}, got {text!r}; e.g. 10000")
+    return value
+
+
+def parse_sample_time(text: str) -> float:
+    """Parse ``--Ts``: a sample time in s, > 0 and <= 0.1 (e.g. ``0.001`` for 1 kHz).
+
+    Raises
+    ------
+    argparse.ArgumentTypeError
+        If ``text`` is not a finite number in (0, 0.1] s.
+    """
+    value = _parse_number(text, _TS_HINT)
+    if not value > 0:
+        raise argparse.ArgumentTypeError(f"must be > 0 s, got {text!r}; {_TS_HINT}")
+    if value > _MAX_TS:
+        raise argparse.ArgumentTypeError(
+            f"{value:g} s is too slow for the Kalman filter (the spring mode is ~15 Hz); "
+            f"give a sample time of at most {_MAX_TS:g} s, e.g. 0.001")
+    return value
+
+
+def parse_real(text: str) -> float:
+    """Parse a finite real number (``--P``, ``--D``).
+
+    Raises
+    ------
+    argparse.ArgumentTypeError
+        If ``text`` is not a finite number.
+    """
+    return _parse_number(text, _REAL_HINT)
+
+
+# ---------------------------------------------------------------------------------------
+# Parser
+# ---------------------------------------------------------------------------------------
+
+
+PARAMS_METAVAR = "simulation|experiment|FILE.toml"
+PARAMS_HELP = ("actuator parameters: a preset of Table 1 or a TOML file with a [sea] table "
+               "(SI units); overrides the design's [sea]")
+DESIGN_HELP = ("a design file (TOML: [sea], [controller], [estimator], [sampling]; a [sea]-only "
+               "file is one too); the other options override it")
+
+
+def add_design_options(parser: argparse.ArgumentParser, params_default: str | None,
+                       ts: bool = True) -> None:
+    """``--design FILE``, ``--params`` (default ``params_default``; None: one of the two is
+    needed) and ``--Ts``."""
+    parser.add_argument("--design", metavar="FILE.toml", type=Path, default=None,
+                        help=DESIGN_HELP)
+    default = "" if params_default is None else f" (default: {params_default})"
+    parser.add_argument("--params", metavar=PARAMS_METAVAR, default=None,
+                        help=PARAMS_HELP + default)
+    parser.set_defaults(params_default=params_default)
+    if ts:
+        parser.add_argument("--Ts", metavar="SECONDS", type=parse_sample_time, default=None,
+                            help="sample time in s, > 0 and <= 0.1; overrides the design's "
+                            "[sampling] (default 0.001 = 1 kHz)")
+
+
+def add_seed(parser: argparse.ArgumentParser, what: str = "the accelerometer noise") -> None:
+    """``--seed N`` (default 0)."""
+    parser.add_argument("--seed", type=parse_seed, default=0, metavar="N",
+                        help=f"seed of {what} (default 0)")
+
+
+def add_json(parser: argparse.ArgumentParser) -> None:
+    """``--json``: one JSON object on stdout instead of text."""
+    parser.add_argument("--json", action="store_true", help="print one JSON object")
+
+
+def design_from_args(args: argparse.Namespace) -> Design:
+    """The design of a command line: ``--design`` (or the ``--params`` actuator alone),
+    with ``--params`` and ``--Ts`` overriding the file.
+
+    Raises
+    ------
+    CliError
+        When the command needs an actuator and neither option gives one.
+    ParameterError
+        For a bad file.
+    """
+    params_spec = args.params if args.params is not None else None
+    if args.design is not None:
+        design = load_design(args.design)
+        if params_spec is not None:
+            design = design.replace(sea=SeaParams.load(params_spec))
+    else:
+        if params_spec is None:
+            params_spec = args.params_default
+        if params_spec is None:
+            raise CliError("give the actuator: --params (a preset: "
+                           f"{', '.join(sorted(PRESETS))}, or a TOML file) or --design FILE")
+        design = Design(SeaParams.load(params_spec))
+    Ts = getattr(args, "Ts", None)
+    if Ts is not None:
+        design = design.replace(Ts=Ts)
+    return design
+
+
+def params_label(args: argparse.Namespace) -> str:
+    """Where the actuator came from (preset name or file), for headers."""
+    if args.params is not None:
+        return str(args.params)
+    if args.design is not None:
+        return str(args.design)
+    return str(args.params_default or "")
+
+
+def progress_printer(start: float, quiet: bool = False) -> Callable[[str], None]:
+    """Progress lines ``[  1.2 s] message`` on stderr (none when ``quiet``)."""
+
+    def progress(message: str) -> None:
+        if not quiet:
+            print(f"[{time.perf_counter() - start:6.1f} s] {message}", file=sys.stderr,
+                  flush=True)
+
+    return progress
+
+
+def check_out_folder(out_dir: Path) -> None:
+    """Refuse an ``--out`` folder that is an existing file (before any work is done)."""
+    if out_dir.exists() and not out_dir.is_dir():
+        raise CliError(f"--out {str(out_dir)!r} exists and is not a folder; give a folder")
+
+
+def write_and_report(out_dir: Path, write: Callable[[Callable[[str], None]], list[Path]]
+                      ) -> int:
+    """Run ``write(progress)`` into ``out_dir``; print the files and the elapsed time."""
+    check_out_folder(out_dir)
+    start = time.perf_counter()
+    try:
+        written = write(progress_printer(start))
+    except OSError as exc:
+        raise CliError(f"cannot write to --out {str(out_dir)!r}: {exc}") from None
+    for path in written:
+        print(path)
+    print(f"wrote {len(written)} file(s) to {out_dir} in {time.perf_counter() - start:.1f} s")
+    return 0
+
+
+
+def resolve(amount: Amount, params: SeaParams, option: str, unit: str) -> float:
+    value = amount.resolve(params)
+    if not math.isfinite(value):
+        raise CliError(
+            f"{option} {amount.describe()} is too large ({value} {unit}); give a smaller value"
+        )
+    return value
+
+

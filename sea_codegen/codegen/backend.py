@@ -1,0 +1,73 @@
+"""The generated C of a design, compiled and loaded: what simulations run.
+
+The committed ``generated/`` folder of a source checkout holds the C of the paper's design
+(simulation preset, default estimator, 1 ms, 100 Hz Tustin filters). For any other design
+-- or for an installed package, which has no ``generated/`` next to it -- the C is
+generated (CasADi, as ``sea-codegen generate``) once into the build cache
+(:func:`sea_codegen.codegen.cbuild.cache_dir`), keyed by everything the C bakes in, and
+compiled from there.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import shutil
+import tempfile
+from pathlib import Path
+from typing import Literal
+
+from sea_codegen.codegen import cbuild
+from sea_codegen.numeric.design import Design
+from sea_codegen.params import SeaParams
+
+Precision = Literal["double", "float"]
+
+
+def _baked_in(design: Design) -> tuple[object, ...]:
+    """What the generated C of a design depends on."""
+    bic = design.bic_step()
+    return (design.sea, design.Ts, design.estimator, bic.cutoff_hz, bic.method)
+
+
+def _committed_dir() -> Path | None:
+    """The repository's ``generated/``, when this package runs from a source checkout."""
+    folder = cbuild.DEFAULT_GENERATED_DIR
+    return folder if (folder / "bic_f32_api.h").is_file() else None
+
+
+def generated_dir_for(design: Design) -> Path:
+    """Folder with the generated C of ``design`` (all three steps, both precisions).
+
+    The committed ``generated/`` for the paper's design; otherwise a folder of the build
+    cache, generated on first use (atomically: concurrent processes may race).
+    """
+    committed = _committed_dir()
+    if committed is not None and _baked_in(design) == _baked_in(
+            Design(SeaParams.preset("simulation"))):
+        return committed
+    key = hashlib.sha256(repr(_baked_in(design)).encode()).hexdigest()[:16]
+    folder = cbuild.cache_dir() / "generated" / key
+    if not (folder / "bic_f32_api.h").exists():
+        from sea_codegen.codegen.emit import step_designs, write_generated
+
+        folder.parent.mkdir(parents=True, exist_ok=True)
+        tmp = Path(tempfile.mkdtemp(dir=folder.parent))
+        write_generated(tmp, step_designs(design))
+        try:
+            tmp.rename(folder)  # atomic: a concurrent process may have won the race
+        except OSError:
+            shutil.rmtree(tmp, ignore_errors=True)
+    return folder
+
+
+def load_design_step(design: Design, precision: Precision = "double"
+                     ) -> cbuild.CStep | cbuild.CBicStep:
+    """The compiled step of ``design``'s controller (SEFF spring or Voigt, or BIC /
+    BIC-AF), a fresh state, ``precision`` ``"double"`` or ``"float"`` (the ``_f32``
+    variant the microcontroller runs)."""
+    c = design.require_controller()
+    suffix = "_f32" if precision == "float" else ""
+    folder = generated_dir_for(design)
+    if c.is_seff:
+        return cbuild.load_step(design.seff_step().name + suffix, generated_dir=folder)
+    return cbuild.load_bic_step("bic" + suffix, generated_dir=folder)

@@ -1,0 +1,412 @@
+"""One design: the actuator, the controller and its tuning, the estimator's noise
+specification and the sample time, held in one TOML file.
+
+.. code-block:: toml
+
+    [sea]            # the actuator (SI): M_m [kg], B_m [N s/m], M_l [kg], B_l [N s/m], k [N/m]
+    M_m = 1.793
+    B_m = 2.008
+    M_l = 0.445
+    B_l = 4.933
+    k = 3858.0
+
+    [controller]     # optional
+    law = "seff-spring"   # "seff-spring" | "seff-voigt" | "bic" | "bic-af"
+    k_des = 7716.0        # desired stiffness [N/m]
+    # b_des = 9.866       # desired damping [N s/m] (seff-voigt; a Voigt target for bic/bic-af)
+    P = 4000.0            # motor-mode tuning [N/m]
+    D = 60.0              # motor-mode tuning [N s/m]
+    # u_max = 50.0        # force limit [N] (default: none)
+    # cutoff_hz = 100.0   # bic/bic-af: derivative-filter cut-off [Hz]
+    # filter = "bilinear" # bic/bic-af: discretisation of the derivative filters
+    # bic_law = "ff_ref"  # bic: "ff_ref" | "eq9" | "ff_s"
+
+    [estimator]      # optional, defaults of NoiseSpec
+    encoder_step = 1e-7       # [m]
+    accel_variance = 0.006    # [m^2/s^4]
+    motor_force_psd = 1e-5    # [N^2 s]
+    force_psd = 29.86         # [N^2/s] (order-0 force model) or [N^2/s^3] (Voigt)
+
+    [sampling]       # optional
+    Ts = 0.001                # [s]
+
+A ``[sea]``-only file is a valid design (no controller). :func:`load_design` validates
+every table, key and value and raises :class:`~sea_codegen.errors.ParameterError` with a
+one-line message naming the table and key; :meth:`Design.to_toml` writes a file that
+:func:`load_design` reads back to an equal design.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+import tomllib
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any, Literal, get_args
+
+import numpy as np
+
+from sea_codegen.errors import EstimatorError, GainError, ParameterError
+from sea_codegen.numeric.estimator import NoiseSpec
+from sea_codegen.numeric.gains import bic_gains, seff_gains
+from sea_codegen.numeric.steps import BicDesign, StepDesign, design_bic_step, design_step
+from sea_codegen.params import FIELDS, SeaParams
+
+Law = Literal["seff-spring", "seff-voigt", "bic", "bic-af"]
+"""The controller laws: SEFF rendering a spring or a Voigt model, BIC, BIC-AF."""
+BicLaw = Literal["ff_ref", "eq9", "ff_s"]
+"""BIC variants: ``ff_ref`` :math:`f_m = f_{ref} + C(f_{ref} - f_s)` (static stiffness
+k_des; the law Table 2 implies), ``eq9`` :math:`f_m = C(f_{ref} - f_s)` (the law of (9)),
+``ff_s`` :math:`f_m = f_s + C(f_{ref} - f_s)`."""
+LAWS: tuple[str, ...] = get_args(Law)
+BIC_LAWS: tuple[str, ...] = get_args(BicLaw)
+FILTER_METHODS: tuple[str, ...] = ("bilinear", "zoh", "euler", "backward_diff", "foh", "impulse")
+"""Discretisations of the BIC derivative filters (:func:`scipy.signal.cont2discrete`)."""
+KINDS: dict[str, str] = {"seff-spring": "SEFF", "seff-voigt": "SEFF", "bic": "BIC",
+                         "bic-af": "BIC-AF"}
+"""Display name of each law's controller (as the paper's tables)."""
+DEFAULT_TS = 1e-3
+"""The paper's sample time [s] (1 kHz)."""
+
+
+@dataclass(frozen=True)
+class Controller:
+    """A controller law and its tuning (SI units).
+
+    Parameters
+    ----------
+    law : {"seff-spring", "seff-voigt", "bic", "bic-af"}
+        The law.
+    k_des : float
+        Desired stiffness [N/m], > 0.
+    b_des : float or None
+        Desired damping [N s/m], >= 0: required by ``seff-voigt``, refused by
+        ``seff-spring``; for BIC / BIC-AF a Voigt target when given.
+    P, D : float or None
+        Motor-mode tuning [N/m], [N s/m]: the motor-side closed-loop mode
+        :math:`M_m s^2 + (B_m + D)s + (k + P)` (BIC / BIC-AF: :math:`\\Lambda_P = P/k`,
+        :math:`\\Lambda_D = D/k`). None: not tuned yet (a tuner picks them).
+    u_max : float
+        Force limit [N], > 0 (``inf``: none).
+    cutoff_hz : float
+        BIC / BIC-AF: cut-off of every derivative filter [Hz], > 0 (100 Hz in Sec. 6).
+    filter : str
+        BIC / BIC-AF: discretisation of the derivative filters (:data:`FILTER_METHODS`).
+    bic_law : {"ff_ref", "eq9", "ff_s"}
+        BIC: the variant (:data:`BicLaw`).
+
+    Raises
+    ------
+    ParameterError
+        For a value of the wrong type, non-finite or out of range; the message names it.
+    """
+
+    law: Law
+    k_des: float
+    b_des: float | None = None
+    P: float | None = None
+    D: float | None = None
+    u_max: float = math.inf
+    cutoff_hz: float = 100.0
+    filter: str = "bilinear"
+    bic_law: BicLaw = "ff_ref"
+
+    def __post_init__(self) -> None:
+        if self.law not in LAWS:
+            raise ParameterError(f"law must be one of {', '.join(LAWS)}, got {self.law!r}")
+        _set(self, "k_des", _real("k_des", self.k_des, "N/m", lower=0.0, strict=True))
+        if self.b_des is not None:
+            _set(self, "b_des", _real("b_des", self.b_des, "N s/m", lower=0.0))
+        if self.law == "seff-voigt" and self.b_des is None:
+            raise ParameterError("law 'seff-voigt' needs b_des [N s/m] (the desired damping)")
+        if self.law == "seff-spring" and self.b_des is not None:
+            raise ParameterError("law 'seff-spring' renders a pure spring: drop b_des, or "
+                                 "use law 'seff-voigt'")
+        for name in ("P", "D"):
+            value = getattr(self, name)
+            if value is not None:
+                _set(self, name, _real(name, value, "N/m" if name == "P" else "N s/m"))
+        u_max = _real("u_max", self.u_max, "N", lower=0.0, strict=True, allow_inf=True)
+        _set(self, "u_max", u_max)
+        _set(self, "cutoff_hz", _real("cutoff_hz", self.cutoff_hz, "Hz", lower=0.0,
+                                      strict=True))
+        if self.filter not in FILTER_METHODS:
+            raise ParameterError(f"filter must be one of {', '.join(FILTER_METHODS)}, "
+                                 f"got {self.filter!r}")
+        if self.bic_law not in BIC_LAWS:
+            raise ParameterError(f"bic_law must be one of {', '.join(BIC_LAWS)}, "
+                                 f"got {self.bic_law!r}")
+
+    @property
+    def kind(self) -> str:
+        """``"SEFF"``, ``"BIC"`` or ``"BIC-AF"``."""
+        return KINDS[self.law]
+
+    @property
+    def is_seff(self) -> bool:
+        """True for the SEFF laws (the Kalman-filter step)."""
+        return self.law.startswith("seff")
+
+    @property
+    def tuned(self) -> bool:
+        """True when P and D are set."""
+        return self.P is not None and self.D is not None
+
+    def retuned(self, P: float, D: float) -> Controller:
+        """A copy with the motor-mode tuning ``P`` [N/m], ``D`` [N s/m]."""
+        return dataclasses.replace(self, P=float(P), D=float(D))
+
+    def bic_tuning(self, params: SeaParams) -> tuple[float, ...]:
+        """The run-time tuning vector of the BIC / BIC-AF step
+        (:data:`~sea_codegen.derive.bic.BIC_TUNING`) for the actuator ``params``."""
+        P, D = self._tuning()
+        law = {"ff_ref": (1.0, 0.0), "eq9": (0.0, 0.0), "ff_s": (0.0, 1.0)}[self.bic_law]
+        if self.law == "bic-af":
+            law = (0.0, 0.0)  # its u_ff already holds k_des x_l
+        return (P / params.k, D / params.k, self.k_des, self.b_des or 0.0, *law,
+                1.0 if self.law == "bic-af" else 0.0)
+
+    def _tuning(self) -> tuple[float, float]:
+        if self.P is None or self.D is None:
+            raise GainError(f"the {self.law} controller has no tuning: give P [N/m] and "
+                            "D [N s/m] (or let a tuner pick them)")
+        return self.P, self.D
+
+
+@dataclass(frozen=True)
+class Design:
+    """One design: actuator + controller + estimator noise + sample time.
+
+    Parameters
+    ----------
+    sea : SeaParams
+        The actuator the controller and the Kalman filter are built for.
+    controller : Controller or None
+        The law and its tuning; None for an actuator-only design.
+    estimator : NoiseSpec
+        Noise specification of the Kalman filter (SEFF).
+    Ts : float
+        Sample time [s], finite and > 0.
+    """
+
+    sea: SeaParams
+    controller: Controller | None = None
+    estimator: NoiseSpec = field(default_factory=NoiseSpec)
+    Ts: float = DEFAULT_TS
+
+    def __post_init__(self) -> None:
+        _set(self, "Ts", _real("Ts", self.Ts, "s", lower=0.0, strict=True))
+
+    # -- what the steps bake in -------------------------------------------------------
+    def seff_step(self, voigt: bool | None = None) -> StepDesign:
+        """The SEFF step this design generates: Kalman filter of ``estimator`` for ``sea``
+        at ``Ts``; ``voigt`` defaults to the controller's law (spring without one)."""
+        if voigt is None:
+            voigt = self.controller is not None and self.controller.law == "seff-voigt"
+        return design_step(self.sea, "seff-voigt" if voigt else "seff-spring", self.Ts,
+                           self.estimator)
+
+    def bic_step(self) -> BicDesign:
+        """The BIC / BIC-AF step: derivative filters of the controller's ``cutoff_hz``
+        and ``filter`` (100 Hz Tustin without a controller)."""
+        c = self.controller
+        cutoff, method = (100.0, "bilinear") if c is None else (c.cutoff_hz, c.filter)
+        return design_bic_step(self.sea, self.Ts, cutoff_hz=cutoff, method=method)
+
+    def gains(self) -> np.ndarray:
+        """The run-time gains ``K`` of the controller (``u = -K @ x_e`` for SEFF, on
+        :data:`~sea_codegen.derive.bic.BIC_SIGNALS` for BIC / BIC-AF).
+
+        Raises
+        ------
+        GainError
+            Without a tuned controller, or (SEFF) for an unstable tuning.
+        """
+        c = self.require_controller()
+        P, D = c._tuning()
+        if c.is_seff:
+            return np.asarray(seff_gains(self.sea, c.k_des, P, D, c.b_des).K,
+                              dtype=np.float64)
+        return bic_gains(self.sea, c.bic_tuning(self.sea))
+
+    def require_controller(self) -> Controller:
+        """The controller, or a :class:`~sea_codegen.errors.GainError` saying how to give
+        one."""
+        if self.controller is None:
+            raise GainError("the design has no controller: give a [controller] table "
+                            "(law, k_des, P, D) or the --k-des/--P/--D options")
+        return self.controller
+
+    def with_controller(self, controller: Controller | None) -> Design:
+        """A copy with another controller."""
+        return dataclasses.replace(self, controller=controller)
+
+    def replace(self, **changes: Any) -> Design:
+        """A copy with some fields changed (``sea``, ``controller``, ``estimator``,
+        ``Ts``)."""
+        return dataclasses.replace(self, **changes)
+
+    # -- TOML -------------------------------------------------------------------------
+    def to_toml(self) -> str:
+        """The design as TOML text that :func:`load_design` reads back to an equal
+        design (floats written with ``repr``, exactly)."""
+        lines = ["[sea]"]
+        lines += [f"{name} = {_num(v)}" for name, v in self.sea.as_dict().items()]
+        c = self.controller
+        if c is not None:
+            lines += ["", "[controller]", f'law = "{c.law}"', f"k_des = {_num(c.k_des)}"]
+            for name in ("b_des", "P", "D"):
+                value = getattr(c, name)
+                if value is not None:
+                    lines.append(f"{name} = {_num(value)}")
+            if math.isfinite(c.u_max):
+                lines.append(f"u_max = {_num(c.u_max)}")
+            defaults = Controller(law="bic", k_des=1.0)
+            for name in ("cutoff_hz", "filter", "bic_law"):
+                value = getattr(c, name)
+                if not c.is_seff or value != getattr(defaults, name):
+                    lines.append(f"{name} = {_num(value)}")
+        lines += ["", "[estimator]"]
+        for f in dataclasses.fields(self.estimator):
+            value = getattr(self.estimator, f.name)
+            if value is not None:
+                lines.append(f"{f.name} = {_num(value)}")
+        lines += ["", "[sampling]", f"Ts = {_num(self.Ts)}"]
+        return "\n".join(lines) + "\n"
+
+    def write(self, path: str | Path) -> Path:
+        """Write :meth:`to_toml` to ``path``; return the path."""
+        out = Path(path)
+        out.write_text(self.to_toml(), encoding="utf-8")
+        return out
+
+
+# ---------------------------------------------------------------------------------------
+# Reading
+# ---------------------------------------------------------------------------------------
+_TABLES = ("sea", "controller", "estimator", "sampling")
+_CONTROLLER_KEYS: dict[str, type | tuple[type, ...]] = {
+    "law": str, "k_des": (int, float), "b_des": (int, float), "P": (int, float),
+    "D": (int, float), "u_max": (int, float), "cutoff_hz": (int, float), "filter": str,
+    "bic_law": str,
+}
+_ESTIMATOR_KEYS = tuple(f.name for f in dataclasses.fields(NoiseSpec))
+
+
+def load_design(path: str | Path) -> Design:
+    """Read a design from a TOML file (see the module for its tables).
+
+    Raises
+    ------
+    ParameterError
+        If the file cannot be read or is not TOML, or for an unknown table or key, a
+        missing key, a value of the wrong type, non-finite or out of range; the one-line
+        message names the file, the table and the key.
+    """
+    path = Path(path)
+    try:
+        with path.open("rb") as fh:
+            data = tomllib.load(fh)
+    except FileNotFoundError:
+        raise ParameterError(f"design file {str(path)!r} does not exist") from None
+    except OSError as exc:
+        raise ParameterError(f"cannot read design file {str(path)!r}: {exc}") from None
+    except (tomllib.TOMLDecodeError, UnicodeDecodeError) as exc:
+        raise ParameterError(f"{path}: not valid TOML: {exc}") from None
+    return design_from_mapping(data, source=str(path))
+
+
+def design_from_mapping(data: dict[str, Any], source: str = "input") -> Design:
+    """Build a :class:`Design` from a mapping of tables (as read from TOML)."""
+    unknown = sorted(set(data) - set(_TABLES))
+    if unknown:
+        raise ParameterError(f"{source}: unknown table(s) {', '.join(f'[{u}]' for u in unknown)}"
+                             f"; allowed: {', '.join(f'[{t}]' for t in _TABLES)}")
+    for name in _TABLES:
+        if name in data and not isinstance(data[name], dict):
+            raise ParameterError(f"{source}: {name} must be a table [{name}], got a "
+                                 f"{type(data[name]).__name__}")
+    sea = SeaParams.from_mapping(data, source=source)
+    controller = None
+    if "controller" in data:
+        controller = _controller(data["controller"], source)
+    estimator = NoiseSpec()
+    if "estimator" in data:
+        table = data["estimator"]
+        _check_keys(table, _ESTIMATOR_KEYS, "estimator", source)
+        for key, value in table.items():
+            _check_number(value, "estimator", key, source)
+        try:
+            estimator = NoiseSpec(**table)
+        except EstimatorError as exc:
+            raise ParameterError(f"{source}: [estimator] {exc}") from None
+    Ts = DEFAULT_TS
+    if "sampling" in data:
+        table = data["sampling"]
+        _check_keys(table, ("Ts",), "sampling", source)
+        if "Ts" in table:
+            _check_number(table["Ts"], "sampling", "Ts", source)
+            Ts = table["Ts"]
+    try:
+        return Design(sea=sea, controller=controller, estimator=estimator, Ts=Ts)
+    except ParameterError as exc:
+        raise ParameterError(f"{source}: [sampling] {exc}") from None
+
+
+def _controller(table: dict[str, Any], source: str) -> Controller:
+    _check_keys(table, tuple(_CONTROLLER_KEYS), "controller", source)
+    for key in ("law", "k_des"):
+        if key not in table:
+            raise ParameterError(f"{source}: missing key {key} in [controller]")
+    for key, value in table.items():
+        want = _CONTROLLER_KEYS[key]
+        if want is str:
+            if not isinstance(value, str):
+                raise ParameterError(f"{source}: [controller] {key} must be a string, got "
+                                     f"{value!r}")
+        else:
+            _check_number(value, "controller", key, source)
+    try:
+        return Controller(**table)
+    except ParameterError as exc:
+        raise ParameterError(f"{source}: [controller] {exc}") from None
+
+
+def _check_keys(table: dict[str, Any], allowed: tuple[str, ...], name: str,
+                source: str) -> None:
+    unknown = sorted(set(table) - set(allowed))
+    if unknown:
+        raise ParameterError(f"{source}: unknown key(s) {', '.join(unknown)} in [{name}]; "
+                             f"allowed: {', '.join(allowed)}")
+
+
+def _check_number(value: Any, table: str, key: str, source: str) -> None:
+    if isinstance(value, bool) or not isinstance(value, (int, float)):
+        raise ParameterError(f"{source}: [{table}] {key} must be a number, got {value!r}")
+
+
+def _real(name: str, value: Any, unit: str, lower: float | None = None,
+          strict: bool = False, allow_inf: bool = False) -> float:
+    if isinstance(value, bool) or not isinstance(value, (int, float)):
+        raise ParameterError(f"{name} must be a real number in {unit}, got {value!r}")
+    v = float(value)
+    if math.isnan(v) or (math.isinf(v) and not (allow_inf and v > 0)):
+        raise ParameterError(f"{name} must be finite, got {value!r} {unit}")
+    if lower is not None and (v <= lower if strict else v < lower):
+        raise ParameterError(f"{name} must be {'>' if strict else '>='} {lower:g} {unit}, "
+                             f"got {v!r}")
+    return v
+
+
+def _set(obj: object, name: str, value: Any) -> None:
+    object.__setattr__(obj, name, value)
+
+
+def _num(value: Any) -> str:
+    if isinstance(value, str):
+        return f'"{value}"'
+    return repr(float(value))
+
+
+__all__ = ["FIELDS", "Controller", "Design", "design_from_mapping", "load_design"]

@@ -1,0 +1,161 @@
+"""The numeric plant: the two-mass model (2) evaluated for one actuator (SI units).
+
+Built once per actuator from :func:`sea_codegen.model.plant_model` (cached, read-only
+arrays) and used by everything numeric: the gains' stability check, the simulation, the
+closed-loop assembly, the tuner, the experiments and the cross-checks.
+
+* :func:`numeric_plant` -- the continuous matrices of (2):
+  :math:`\\dot x = Ax + Bu + B_g a_g + B_f f_{ext}`, :math:`y = [x_m, \\ddot x_l]^T
+  = Cx + D_g a_g + D_f f_{ext}`, :math:`x = [\\dot x_m, x_m, \\dot x_l, x_l]^T`;
+* :func:`zoh` -- the inputs held over a step ``h`` [s] (zero-order hold, exact);
+* :func:`held_over_sample` -- one sample of ``Ts`` integrated in ``substeps`` ZOH steps
+  with the motor force held over the sample and one external-force value per sub-step.
+"""
+
+from __future__ import annotations
+
+import functools
+from dataclasses import dataclass
+
+import numpy as np
+import numpy.typing as npt
+import scipy.linalg
+import sympy as sp
+
+from sea_codegen import model as m
+from sea_codegen.params import SeaParams
+
+Array = npt.NDArray[np.float64]
+"""A float64 NumPy array."""
+
+INPUTS: tuple[str, ...] = ("u", "f_ext", "a_g")
+"""Names of the plant inputs :func:`zoh` can hold: motor force [N], external force [N],
+gravity acceleration [m/s²]."""
+
+
+def _frozen(a: Array) -> Array:
+    a = np.array(a, dtype=np.float64)
+    a.flags.writeable = False
+    return a
+
+
+@dataclass(frozen=True)
+class NumericPlant:
+    """The matrices of (2) for one actuator (read-only float64 arrays, SI units).
+
+    Attributes
+    ----------
+    A : numpy.ndarray
+        (4, 4) state matrix.
+    B, B_f, B_g : numpy.ndarray
+        (4,) input vectors of the motor force [N], the external force [N] and gravity
+        [m/s²].
+    C : numpy.ndarray
+        (2, 4) output matrix of :math:`y = [x_m, \\ddot x_l]`.
+    D_f, D_g : numpy.ndarray
+        (2,) feedthrough of the external force and of gravity into ``y``.
+    """
+
+    A: Array
+    B: Array
+    B_f: Array
+    B_g: Array
+    C: Array
+    D_f: Array
+    D_g: Array
+
+    def input_matrix(self, inputs: tuple[str, ...]) -> Array:
+        """The columns of the named inputs (:data:`INPUTS`), shape (4, len(inputs))."""
+        cols = {"u": self.B, "f_ext": self.B_f, "a_g": self.B_g}
+        try:
+            return np.column_stack([cols[name] for name in inputs])
+        except KeyError as exc:
+            raise ValueError(f"unknown plant input {exc.args[0]!r}; use {INPUTS}") from None
+
+
+def _evaluate(mat: sp.Matrix, subs: dict[sp.Symbol, float]) -> Array:
+    return np.array(mat.subs(subs), dtype=float)
+
+
+@functools.cache
+def numeric_plant(params: SeaParams) -> NumericPlant:
+    """The continuous plant (2) of ``params``, evaluated from the derived SymPy model."""
+    pm = m.plant_model()
+    subs = m.param_subs(params.as_dict())
+    return NumericPlant(
+        A=_frozen(_evaluate(pm.A, subs)),
+        B=_frozen(_evaluate(pm.B, subs)[:, 0]),
+        B_f=_frozen(_evaluate(pm.B_f, subs)[:, 0]),
+        B_g=_frozen(_evaluate(pm.B_g, subs)[:, 0]),
+        C=_frozen(_evaluate(pm.C, subs)),
+        D_f=_frozen(_evaluate(pm.D_f, subs)[:, 0]),
+        D_g=_frozen(_evaluate(pm.D_g, subs)[:, 0]),
+    )
+
+
+def feedback_row(k_env: float, b_env: float) -> Array:
+    """The row :math:`r` of an environment :math:`f_{ext} = r x` pressing on the load: a
+    spring ``k_env`` [N/m] and damper ``b_env`` [N s/m] fixed at :math:`x_l = 0`."""
+    row = np.zeros(4)
+    row[2], row[3] = b_env, k_env
+    return row
+
+
+@functools.cache
+def zoh(params: SeaParams, h: float, inputs: tuple[str, ...] = ("u", "f_ext"),
+        environment: tuple[float, float] | None = None) -> tuple[Array, Array]:
+    """Zero-order-hold discretisation over ``h`` [s]: :math:`x^+ = \\Phi x + \\Gamma w`.
+
+    Parameters
+    ----------
+    params : SeaParams
+        The actuator.
+    h : float
+        Step [s], > 0.
+    inputs : tuple of str
+        The held inputs ``w`` (:data:`INPUTS`), in order.
+    environment : (k_env, b_env) or None
+        A spring-damper contact [N/m, N s/m] closed around the plant,
+        :math:`A + B_f r` (:func:`feedback_row`); None: free load.
+
+    Returns
+    -------
+    Phi, Gamma : numpy.ndarray
+        :math:`e^{Ah}` (4, 4) and :math:`\\int_0^h e^{A\\tau}d\\tau\\,B_w` (4, len(inputs)),
+        read-only; both from one ``expm`` of the block matrix ``[[A, B_w], [0, 0]] h``.
+    """
+    p = numeric_plant(params)
+    A = p.A if environment is None else p.A + np.outer(p.B_f, feedback_row(*environment))
+    Bw = p.input_matrix(inputs)
+    n, k = Bw.shape
+    big = np.zeros((n + k, n + k))
+    big[:n, :n], big[:n, n:] = A, Bw
+    E = scipy.linalg.expm(big * h)
+    return _frozen(E[:n, :n]), _frozen(E[:n, n:])
+
+
+@functools.cache
+def held_over_sample(params: SeaParams, Ts: float, substeps: int,
+                     environment: tuple[float, float] | None = None
+                     ) -> tuple[Array, Array, Array]:
+    """One sample ``Ts`` [s] in ``substeps`` ZOH sub-steps of ``h = Ts / substeps``.
+
+    With the motor force ``u`` held over the sample and ``f_j`` the external force over
+    sub-step ``j``:
+    :math:`x^+ = \\Phi_h^S x + \\sum_{i<S}\\Phi_h^i\\Gamma_u u +
+    \\sum_j \\Phi_h^{S-1-j}\\Gamma_f f_j`; ``environment`` as in :func:`zoh`.
+
+    Returns
+    -------
+    PhiS : numpy.ndarray
+        (4, 4) :math:`\\Phi_h^S`.
+    Gu : numpy.ndarray
+        (4,) the motor force's column over the sample.
+    Gf : numpy.ndarray
+        (S, 4): row ``j`` is the column of the sub-step-``j`` external force.
+    """
+    Phi, Gam = zoh(params, Ts / substeps, ("u", "f_ext"), environment)
+    powers = [np.linalg.matrix_power(Phi, i) for i in range(substeps + 1)]
+    Gu = sum((powers[i] @ Gam[:, :1] for i in range(substeps)), np.zeros((4, 1)))
+    Gf = np.stack([powers[substeps - 1 - j] @ Gam[:, 1] for j in range(substeps)])
+    return _frozen(powers[substeps]), _frozen(Gu[:, 0]), _frozen(Gf)

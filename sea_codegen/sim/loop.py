@@ -1,0 +1,300 @@
+"""The implemented closed loop, linear: the plant sampled at Ts with the step's linear map.
+
+One assembly (:func:`assemble_loop`) serves the simulation's stability checks, the tuner,
+the noise predictions, the experiments and the tests: the plant (1) ZOH-discretised at the
+design's ``Ts`` (exact for the held motor force; an optional spring-damper environment
+closed around it) and the generated step's linear map -- the current-estimate Kalman filter
+and :math:`u = -K\\hat x_e` for SEFF, the filtered differentiators and the linear law for
+BIC / BIC-AF -- with the force limit and the quantisers left out. Its state is
+:math:`w = [x, z]`, the plant state :math:`x = [\\dot x_m, x_m, \\dot x_l, x_l]` and the
+step's state :math:`z` (the a-priori estimate, or the filter states):
+
+.. math::
+
+    w_{k+1} = A w_k + b_f f_k + B_v v_k, \\qquad
+    u_k = C_u w_k + d_f f_k + D_u v_k,
+
+with :math:`f_k` the external force held over the sample (the accelerometer reads it at the
+sample instant: :math:`d_f`, and the ``direct`` part of :math:`b_f`) and :math:`v_k` the
+sensor noises ([motor encoder, accelerometer] for SEFF, [motor encoder, load encoder] for
+BIC / BIC-AF) of covariance :math:`V`.
+
+:func:`closed_loop` returns it as a python-control :class:`control.StateSpace`;
+:func:`sampled_impedance` / :func:`rendered_impedance` give the load-port impedance the
+sampled loop renders with the inter-sample response included.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
+import numpy.typing as npt
+import scipy.linalg
+
+from sea_codegen.numeric.design import Design
+from sea_codegen.numeric.estimator import DEFAULT_ACCEL_VARIANCE, DEFAULT_ENCODER_STEP
+from sea_codegen.params import SeaParams
+from sea_codegen.plant import feedback_row, held_over_sample, numeric_plant
+
+Array = npt.NDArray[np.float64]
+CArray = npt.NDArray[np.complex128]
+
+
+LOOP_SUBSTEPS = 10
+"""Sub-steps of the plant's sample in the loop, as in the time simulation (the same
+numbers: the sample composed of the sub-step ZOH, :func:`sea_codegen.plant.held_over_sample`)."""
+
+
+@dataclass(frozen=True)
+class Sensors:
+    """The sensors the plant carries (the truth; the Kalman filter's belief is the
+    design's ``estimator``).
+
+    Attributes
+    ----------
+    encoder_step : float
+        Motor encoder quantisation [m] (0: ideal). Default 0.1 µm (Sec. 6).
+    load_encoder_step : float
+        Load encoder quantisation [m] (BIC / BIC-AF; 0: ideal). Default 0.1 µm.
+    accel_variance : float
+        Load accelerometer noise variance [m²/s⁴] (SEFF). Default 0.006 (Sec. 6).
+    support_accel_variance : float
+        Support accelerometer noise variance [m²/s⁴]. Default 0.006.
+    """
+
+    encoder_step: float = DEFAULT_ENCODER_STEP
+    load_encoder_step: float = DEFAULT_ENCODER_STEP
+    accel_variance: float = DEFAULT_ACCEL_VARIANCE
+    support_accel_variance: float = DEFAULT_ACCEL_VARIANCE
+
+
+@dataclass(frozen=True)
+class Environment:
+    """A spring-damper contact on the load, :math:`f_{ext} = k_{env} x_l + b_{env}\\dot x_l`
+    (positive against :math:`x_l`, the convention of (1)).
+
+    Attributes
+    ----------
+    k_env : float [N/m]; b_env : float [N s/m]
+    """
+
+    k_env: float = 1000.0
+    b_env: float = 5.0
+
+    @property
+    def pair(self) -> tuple[float, float]:
+        """``(k_env, b_env)``, the key of :func:`sea_codegen.plant.zoh`."""
+        return (self.k_env, self.b_env)
+
+    @property
+    def row(self) -> Array:
+        """:math:`f_{ext} = r x` on the plant state."""
+        return feedback_row(self.k_env, self.b_env)
+
+
+@dataclass(frozen=True)
+class Loop:
+    """The sampled closed loop (see the module for the equations).
+
+    Attributes
+    ----------
+    A : numpy.ndarray
+        (n, n) on :math:`w = [x, z]`.
+    b_f : numpy.ndarray
+        (n,) external force held over the sample, ``direct`` included.
+    direct : numpy.ndarray
+        (n,) the part of ``b_f`` through the accelerometer's reading at the sample instant.
+    B_v : numpy.ndarray
+        (n, 2) sensor noises.
+    C_u : numpy.ndarray
+        (1, n) motor force.
+    d_f : float
+        Motor force per unit of the sample-instant external force [N/N].
+    D_u : numpy.ndarray
+        (1, 2) motor force per unit sensor noise.
+    V : numpy.ndarray
+        (2, 2) sensor-noise covariance.
+    Ts : float
+        Sample time [s].
+    """
+
+    A: Array
+    b_f: Array
+    direct: Array
+    B_v: Array
+    C_u: Array
+    d_f: float
+    D_u: Array
+    V: Array
+    Ts: float
+
+    @property
+    def spectral_radius(self) -> float:
+        """Largest :math:`|\\lambda(A)|` (< 1: the sampled loop is stable)."""
+        return float(np.max(np.abs(np.linalg.eigvals(self.A))))
+
+
+def assemble_loop(design: Design, plant: SeaParams | None = None,
+                  environment: Environment | None = None,
+                  sensors: Sensors | None = None) -> Loop:
+    """The linear sampled loop of ``design``'s controller on the plant ``plant``.
+
+    Parameters
+    ----------
+    design : Design
+        The controller (its Kalman filter, gains and filters are built for
+        ``design.sea``), with a tuning.
+    plant : SeaParams, optional
+        The true actuator (default ``design.sea``): give another one to study model
+        errors (the controller's model off by the Δ of Sec. 5).
+    environment : Environment, optional
+        A contact closed around the plant (also in the accelerometer's reading).
+    sensors : Sensors, optional
+        The noise covariance ``V`` (default :class:`Sensors`).
+
+    Raises
+    ------
+    GainError
+        Without a tuned controller, or for a SEFF tuning whose full-state loop is unstable.
+    """
+    c = design.require_controller()
+    truth = design.sea if plant is None else plant
+    sensors = Sensors() if sensors is None else sensors
+    env = None if environment is None else environment.pair
+    Phi, Gu_s, Gf_s = held_over_sample(truth, design.Ts, LOOP_SUBSTEPS, env)
+    Gu, Gf = Gu_s[:, None], Gf_s.sum(axis=0)
+    p = numeric_plant(truth)
+    if c.is_seff:
+        d = design.seff_step()
+        K = design.gains()[None, :]
+        Cp = np.zeros((2, 4))
+        Cp[0, 1] = 1.0
+        Cp[1] = p.C[1] if environment is None else p.C[1] + p.D_f[1] * environment.row
+        G = np.eye(d.n) - d.M @ d.C
+        H = d.M @ Cp  # x_post = G x_pred + H x + M (D_f f + v)
+        AK = d.A_d - d.B_d @ K
+        A = np.block([[Phi - Gu @ K @ H, -Gu @ K @ G], [AK @ H, AK @ G]])
+        B_v = np.vstack([-Gu @ K @ d.M, AK @ d.M])
+        C_u = np.hstack([-K @ H, -K @ G])
+        D_u = -K @ d.M
+        direct = np.concatenate([-(Gu @ (K @ d.M @ p.D_f)), AK @ d.M @ p.D_f])
+        d_f = float((-K @ d.M @ p.D_f)[0])
+        V = np.diag([sensors.encoder_step**2 / 12, sensors.accel_variance])
+    else:
+        bd = design.bic_step()
+        Kb = design.gains()[None, :]
+        Cy = np.zeros((2, 4))
+        Cy[0, 1] = Cy[1, 3] = 1.0
+        A = np.block([[Phi - Gu @ Kb @ bd.D_sig @ Cy, -Gu @ Kb @ bd.C_sig],
+                      [bd.B_z @ Cy, bd.A_z]])
+        B_v = np.vstack([-Gu @ Kb @ bd.D_sig, bd.B_z])
+        C_u = np.hstack([-Kb @ bd.D_sig @ Cy, -Kb @ bd.C_sig])
+        D_u = -Kb @ bd.D_sig
+        direct = np.zeros(A.shape[0])
+        d_f = 0.0
+        V = np.diag([sensors.encoder_step**2 / 12, sensors.load_encoder_step**2 / 12])
+    b_f = direct + np.concatenate([Gf, np.zeros(A.shape[0] - 4)])
+    return Loop(A=A, b_f=b_f, direct=direct, B_v=B_v, C_u=C_u, d_f=d_f, D_u=D_u, V=V,
+                Ts=design.Ts)
+
+
+def spectral_radius(design: Design, plant: SeaParams | None = None) -> float:
+    """Largest :math:`|\\lambda|` of the sampled loop (< 1: stable)."""
+    return assemble_loop(design, plant).spectral_radius
+
+
+def sampled_impedance(design: Design, omegas: npt.ArrayLike,
+                      plant: SeaParams | None = None) -> CArray:
+    """Rendered load-port impedance of the implemented loop, :math:`I(j\\omega)` [N s/m].
+
+    Sampled-data response: the continuous plant driven by
+    :math:`f_{ext} = F e^{j\\omega t}` (exactly integrated over a sample with the motor
+    force held: :math:`\\int_0^{T_s} e^{A(T_s-\\tau)}B_f e^{j\\omega\\tau}d\\tau =
+    (j\\omega I - A)^{-1}(e^{j\\omega T_s}I - e^{AT_s})B_f`), the controller (the generated
+    step's linear map, which also reads :math:`f_{ext}` through the accelerometer) at
+    ``Ts``. The steady state at the sample instants
+    :math:`w_k = (e^{j\\omega T_s}I - A)^{-1} b(\\omega) F e^{j\\omega kT_s}` gives
+    :math:`I = -F/\\dot X_l(kT_s)`. Up to the Nyquist frequency :math:`\\pi/T_s`.
+
+    Parameters
+    ----------
+    design : Design
+        A design with a tuned controller.
+    omegas : array_like
+        Angular frequencies [rad/s].
+    plant : SeaParams, optional
+        The true actuator (default ``design.sea``).
+    """
+    loop = assemble_loop(design, plant)
+    truth = design.sea if plant is None else plant
+    Ts = design.Ts
+    p = numeric_plant(truth)
+    Ac, Bf = p.A, p.B_f
+    PhiT = scipy.linalg.expm(Ac * Ts)
+    w = np.asarray(omegas, dtype=float)
+    n = loop.A.shape[0]
+    b = np.tile(loop.direct.astype(complex), (len(w), 1))
+    eye4 = np.eye(4)[None]
+    lhs = 1j * w[:, None, None] * eye4 - Ac[None]
+    rhs = (np.exp(1j * w * Ts)[:, None, None] * eye4 - PhiT[None]) @ Bf
+    b[:, :4] += np.linalg.solve(lhs, rhs[:, :, None])[:, :, 0]
+    M = np.exp(1j * w * Ts)[:, None, None] * np.eye(n)[None] - loop.A[None]
+    X = np.linalg.solve(M, b[:, :, None])[:, :, 0]
+    return np.asarray(-1.0 / X[:, 2])
+
+
+OUTPUTS: tuple[str, ...] = ("xdot_l", "x_l", "u")
+"""Outputs of :func:`closed_loop`: load velocity [m/s], load position [m], motor force
+[N]."""
+
+
+def closed_loop(design: Design, plant: SeaParams | None = None) -> Any:
+    """The implemented loop as a discrete python-control state space (``dt = Ts``).
+
+    Input: the external force :math:`f_{ext}` [N], held over each sample (the
+    accelerometer reads it at the sample instant). Outputs :data:`OUTPUTS`:
+    :math:`\\dot x_l` [m/s], :math:`x_l` [m] and :math:`u` [N] at the sample instants.
+    States: the plant's four, then the step's (a-priori estimate or filter states).
+
+    Returns
+    -------
+    control.StateSpace
+    """
+    import control
+
+    loop = assemble_loop(design, plant)
+    n = loop.A.shape[0]
+    C = np.zeros((3, n))
+    C[0, 2] = C[1, 3] = 1.0
+    C[2] = loop.C_u[0]
+    D = np.array([[0.0], [0.0], [loop.d_f]])
+    return control.ss(loop.A, loop.b_f[:, None], C, D, design.Ts, inputs=["f_ext"],
+                      outputs=list(OUTPUTS), name="sea_loop")
+
+
+def rendered_impedance(design: Design, f_hz: npt.ArrayLike,
+                       plant: SeaParams | None = None) -> Any:
+    """:math:`I(j\\omega)` of the sampled loop (:func:`sampled_impedance`, inter-sample
+    response included) as a python-control frequency response.
+
+    Parameters
+    ----------
+    design : Design
+        With a tuned controller.
+    f_hz : array_like
+        Frequencies [Hz], up to the Nyquist frequency ``1 / (2 Ts)``.
+    plant : SeaParams, optional
+        The true actuator (default ``design.sea``).
+
+    Returns
+    -------
+    control.FrequencyResponseData
+        Response in N s/m at ``omega = 2 pi f_hz`` [rad/s].
+    """
+    import control
+
+    w = 2 * math.pi * np.asarray(f_hz, dtype=float)
+    return control.frd(sampled_impedance(design, w, plant), w, name="impedance")
