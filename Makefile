@@ -2,13 +2,17 @@
 #
 #   make venv       create .venv and install the package with its dev extras
 #                   (re-run only when pyproject.toml changes)
-#   make test       lint + typecheck + pytest
+#   make test       toolchain + lint + typecheck + pytest
+#   make toolchain  check the embedded toolchain (arm-none-eabi-gcc, newlib, qemu-system-arm,
+#                   objdump); as root with apt-get install what is missing, otherwise stop
+#                   with the command that installs it (firmware/install-toolchain.sh)
 #   make lint       ruff check sea_codegen tests
 #   make typecheck  mypy (strict, files from pyproject.toml)
 #   make derive     write derivations/ and print the wall time
 #   make generate   write generated/ (C of the KF + SEFF step, double and float32)
 #   make firmware   cross-compile the float32 steps + example firmware (Cortex-M4F) into
-#                   build/firmware (installs gcc-arm-none-eabi where missing)
+#                   build/firmware (as root with apt-get, installs the cross compiler and
+#                   newlib where missing; not QEMU, see `make toolchain`)
 #   make demo       derive, then print SEFF gains as a table and as JSON
 #   make reproduce  Table 2 + Fig. 4 + rendered-impedance Bode into results/
 #   make clean      remove .venv, caches and build artefacts (not derivations/, generated/)
@@ -22,7 +26,7 @@ STAMP  := $(VENV)/.stamp
 DEMO_GAINS := gains --params simulation --k-des 2k --P 4000 --D 60
 
 .DEFAULT_GOAL := test
-.PHONY: venv test lint typecheck derive generate firmware demo reproduce clean
+.PHONY: venv toolchain test lint typecheck derive generate firmware demo reproduce clean
 
 venv: $(STAMP)
 
@@ -42,7 +46,11 @@ lint: $(STAMP)
 typecheck: $(STAMP)
 	$(BIN)/mypy
 
-test: $(STAMP) lint typecheck
+toolchain:
+	@bash firmware/install-toolchain.sh
+
+# toolchain first: without it make stops there (with -j: at the latest before pytest)
+test: toolchain $(STAMP) lint typecheck
 	$(BIN)/python -m pytest -q
 
 derive: $(STAMP)

@@ -1,6 +1,8 @@
 #!/usr/bin/env bash
 # Cross-compile the float32 generated steps and the example firmware for a Cortex-M4F.
-# Installs Debian's gcc-arm-none-eabi and libnewlib-arm-none-eabi when missing (as root).
+# Installs the cross compiler and newlib first where missing (firmware/install-toolchain.sh
+# cross: as root with apt-get; otherwise it names the command and the build stops). QEMU,
+# which runs the ELFs, is not needed here: `make toolchain` installs everything.
 # Usage: firmware/build.sh [OUT_DIR]   (default build/firmware)
 set -euo pipefail
 here="$(cd "$(dirname "${BASH_SOURCE[0]}")" && pwd)"
@@ -8,18 +10,8 @@ root="$(dirname "$here")"
 out="${1:-$root/build/firmware}"
 gen="$root/generated"
 
-if ! command -v arm-none-eabi-gcc >/dev/null 2>&1 || [ ! -d /usr/lib/arm-none-eabi/newlib ]; then
-    if [ "$(id -u)" -eq 0 ] && command -v apt-get >/dev/null 2>&1; then
-        echo "firmware: installing gcc-arm-none-eabi libnewlib-arm-none-eabi" >&2
-        apt-get update -qq
-        DEBIAN_FRONTEND=noninteractive apt-get install -y -qq --no-install-recommends \
-            gcc-arm-none-eabi libnewlib-arm-none-eabi >/dev/null
-    else
-        echo "firmware: arm-none-eabi-gcc missing: apt-get install gcc-arm-none-eabi" \
-             "libnewlib-arm-none-eabi" >&2
-        exit 2
-    fi
-fi
+# stdout is the list of ELF files; the installer's output goes to stderr
+bash "$here/install-toolchain.sh" cross >&2
 
 CC=arm-none-eabi-gcc
 ARCH=(-mcpu=cortex-m4 -mthumb -mfloat-abi=hard -mfpu=fpv4-sp-d16)

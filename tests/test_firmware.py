@@ -33,8 +33,8 @@ U_MAX = 60.0
 @pytest.fixture(scope="module")
 def elfs(tmp_path_factory: pytest.TempPathFactory) -> dict[str, Path]:
     if not emulator.toolchain_available():
-        pytest.fail("arm-none-eabi-gcc / qemu-system-arm missing: run `make firmware` "
-                    "(installs them) or apt-get install gcc-arm-none-eabi "
+        pytest.fail("arm-none-eabi-gcc / qemu-system-arm missing: `make toolchain` installs "
+                    "them (as root, with apt-get), or sudo apt-get install gcc-arm-none-eabi "
                     "libnewlib-arm-none-eabi qemu-system-arm")
     return emulator.build_firmware(tmp_path_factory.mktemp("fw"))
 
