@@ -26,7 +26,8 @@ import numpy as np
 import numpy.typing as npt
 import pytest
 
-from sea_codegen.cli import Amount, main, parse_damping, parse_real, parse_stiffness
+from sea_codegen.cli import main
+from sea_codegen.cli.options import Amount, parse_damping, parse_real, parse_stiffness
 from sea_codegen.errors import GainError, SeaCodegenError
 from sea_codegen.params import SeaParams
 
@@ -186,7 +187,13 @@ def test_gains_bad_toml_file(capsys: pytest.CaptureFixture[str], tmp_path: Path)
 
 def test_no_command(capsys: pytest.CaptureFixture[str]) -> None:
     assert main([]) == 2
-    assert "derive, generate or gains" in _single_error_line(capsys.readouterr().err)
+    line = _single_error_line(capsys.readouterr().err)
+    from sea_codegen.cli import COMMANDS
+
+    names = [c.__name__.rsplit(".", 1)[1].replace("_", "-") for c in COMMANDS]
+    assert len(names) == 9
+    for name in names:  # the message names every command
+        assert name in line, name
 
 
 def test_unknown_command(capsys: pytest.CaptureFixture[str]) -> None:

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import argparse
 import json
+from typing import TYPE_CHECKING
 
 from sea_codegen.cli.options import (
     DAMPING_HELP,
@@ -18,8 +19,10 @@ from sea_codegen.cli.options import (
     resolve,
 )
 from sea_codegen.errors import CliError
-from sea_codegen.numeric.gains import SeffGains
 from sea_codegen.params import FIELDS, PRESETS, UNITS
+
+if TYPE_CHECKING:
+    from sea_codegen.numeric.gains import SeffGains
 
 GAIN_UNITS: dict[str, str] = {
     "xdot_m": "N s/m",

@@ -1,0 +1,110 @@
+"""The one closed-loop assembly (sea_codegen.sim.loop) against python-control."""
+
+from __future__ import annotations
+
+import math
+
+import control
+import numpy as np
+import pytest
+
+from sea_codegen.analysis.tuning import tuned
+from sea_codegen.numeric import estimator as est
+from sea_codegen.params import SeaParams
+from sea_codegen.sim.loop import (
+    OUTPUTS,
+    assemble_loop,
+    closed_loop,
+    rendered_impedance,
+    sampled_impedance,
+)
+
+SIM = SeaParams.preset("simulation")
+CASES = [("seff-spring", 2.0, None), ("seff-voigt", 0.5, 0.5), ("bic-af", 1.0, None),
+         ("bic", 0.5, None)]
+
+
+@pytest.mark.parametrize(("force_order", "accelerometer", "gravity"),
+                         [(0, "load", "none"), (1, "load", "none"), (0, "delta", "input")])
+def test_kalman_gain_matches_python_control_dlqe(force_order: int, accelerometer: str,
+                                                 gravity: str) -> None:
+    """control.dlqe returns the predictor gain A P C^T (C P C^T + R)^-1 of
+    x[k+1|k] = A x[k|k-1] + L (y - C x[k|k-1]); ours is L_p = A M with M the
+    current-estimate gain, so M = A^-1 L_p."""
+    nm = est.numeric_model(SIM, force_order, accelerometer, gravity)  # type: ignore[arg-type]
+    dm = est.discretize(nm, 1e-3)
+    kg = est.steady_state_kalman(dm)
+    n = dm.A.shape[0]
+    L, P, _ = control.dlqe(dm.A, np.eye(n), dm.C, dm.Q, dm.R)
+    np.testing.assert_allclose(kg.L_p, L, rtol=1e-6, atol=1e-9 * np.max(np.abs(L)))
+    np.testing.assert_allclose(kg.P, P, rtol=1e-6, atol=1e-9 * np.max(np.abs(P)))
+    np.testing.assert_allclose(kg.M, np.linalg.solve(dm.A, L), rtol=1e-6,
+                               atol=1e-9 * np.max(np.abs(kg.M)))
+    # the filter (predictor) form is not the current-estimate form: they differ by A
+    assert not np.allclose(kg.M, L, rtol=1e-3)
+
+
+@pytest.mark.parametrize(("law", "kf", "bf"), CASES)
+def test_closed_loop_is_the_assembled_loop(law: str, kf: float, bf: float | None) -> None:
+    design = tuned(law, SIM, kf * SIM.k, None if bf is None else bf * SIM.B_l)  # type: ignore[arg-type]
+    sys = closed_loop(design)
+    loop = assemble_loop(design)
+    assert isinstance(sys, control.StateSpace)
+    assert sys.dt == design.Ts == 1e-3
+    assert sys.ninputs == 1 and sys.noutputs == 3
+    assert tuple(sys.output_labels) == OUTPUTS
+    np.testing.assert_array_equal(sys.A, loop.A)
+    poles = control.poles(sys)
+    assert np.max(np.abs(poles)) == pytest.approx(loop.spectral_radius, rel=1e-12)
+    assert loop.spectral_radius < 1.0
+
+
+@pytest.mark.parametrize(("law", "kf", "bf"), CASES)
+def test_frequency_response_matches_python_control(law: str, kf: float,
+                                                   bf: float | None) -> None:
+    """Our own evaluation of the loop's transfer function (a linear solve per frequency)
+    against control.frequency_response of the StateSpace."""
+    design = tuned(law, SIM, kf * SIM.k, None if bf is None else bf * SIM.B_l)  # type: ignore[arg-type]
+    loop = assemble_loop(design)
+    sys = closed_loop(design)
+    w = np.logspace(-1, math.log10(0.99 * math.pi / design.Ts), 40)
+    resp = control.frequency_response(sys, w)
+    z = np.exp(1j * w * design.Ts)
+    n = loop.A.shape[0]
+    X = np.linalg.solve(z[:, None, None] * np.eye(n)[None] - loop.A[None],
+                        np.tile(loop.b_f.astype(complex), (len(w), 1))[:, :, None])[:, :, 0]
+    ours = {"xdot_l": X[:, 2], "x_l": X[:, 3], "u": X @ loop.C_u[0] + loop.d_f}
+    for i, name in enumerate(OUTPUTS):
+        theirs = np.asarray(resp.complex[i, 0])
+        np.testing.assert_allclose(theirs, ours[name], rtol=1e-7,
+                                   atol=1e-10 * np.max(np.abs(ours[name])))
+
+
+@pytest.mark.parametrize(("law", "kf", "bf"), CASES)
+def test_rendered_impedance_is_the_sampled_one_and_the_held_input_response_at_low_f(
+        law: str, kf: float, bf: float | None) -> None:
+    design = tuned(law, SIM, kf * SIM.k, None if bf is None else bf * SIM.B_l)  # type: ignore[arg-type]
+    f = np.logspace(-1, 1, 30)
+    frd = rendered_impedance(design, f)
+    assert isinstance(frd, control.FrequencyResponseData)
+    I = sampled_impedance(design, 2 * np.pi * f)
+    np.testing.assert_array_equal(np.asarray(frd.complex).reshape(-1), I)
+    np.testing.assert_array_equal(frd.omega, 2 * np.pi * f)
+    # A force held over each sample is the sinusoid delayed by about Ts/2: the
+    # sample-instant impedance of the StateSpace agrees with the inter-sample one to
+    # O(w Ts) (measured: at most 3.3 w Ts at 0.1-10 Hz, SEFF at 2k).
+    held = -1.0 / np.asarray(control.frequency_response(closed_loop(design)[0, 0],
+                                                        2 * np.pi * f).complex).reshape(-1)
+    rel = np.abs(held - I) / np.abs(I)
+    wTs = 2 * np.pi * f * design.Ts
+    assert np.all(rel <= 5.0 * wTs), np.max(rel / wTs)
+    assert np.all(rel > 0.0)  # they are not the same computation
+
+
+def test_model_error_changes_the_loop() -> None:
+    """``plant=`` is the true actuator: a 10 % heavier motor is a different loop."""
+    design = tuned("seff-spring", SIM, 2 * SIM.k)
+    a = assemble_loop(design)
+    b = assemble_loop(design, plant=SIM.scaled(M_m=1.1))
+    assert a.A.shape == b.A.shape
+    assert np.max(np.abs(a.A - b.A)) > 1e-3
