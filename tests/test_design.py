@@ -1,0 +1,137 @@
+"""The design object: one TOML file, validated, round-tripping exactly; --design in the CLI."""
+
+from __future__ import annotations
+
+import math
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from sea_codegen import Controller, Design, NoiseSpec, load_design
+from sea_codegen.cli import build_parser, main
+from sea_codegen.cli.options import design_from_args
+from sea_codegen.errors import GainError, ParameterError
+from sea_codegen.params import SeaParams
+
+SIM = SeaParams.preset("simulation")
+SEA = "[sea]\nM_m = 1.793\nB_m = 2.008\nM_l = 0.445\nB_l = 4.933\nk = 3858.0\n"
+
+
+def _random_design(rng: np.random.Generator) -> Design:
+    sea = SeaParams(**{n: float(v * rng.uniform(0.5, 2.0)) for n, v in SIM.as_dict().items()})
+    law = str(rng.choice(["seff-spring", "seff-voigt", "bic", "bic-af"]))
+    b_des = float(rng.uniform(0, 10)) if law == "seff-voigt" or rng.random() < 0.3 else None
+    if law == "seff-spring":
+        b_des = None
+    ctrl = Controller(law=law, k_des=float(rng.uniform(100, 1e4)), b_des=b_des,  # type: ignore[arg-type]
+                      P=float(rng.normal(0, 1e4)) if rng.random() < 0.8 else None,
+                      D=float(rng.uniform(0, 500)) if rng.random() < 0.8 else None,
+                      u_max=float(rng.uniform(1, 100)) if rng.random() < 0.5 else math.inf,
+                      cutoff_hz=float(rng.uniform(10, 400)),
+                      filter=str(rng.choice(["bilinear", "zoh"])),
+                      bic_law=str(rng.choice(["ff_ref", "eq9", "ff_s"])))  # type: ignore[arg-type]
+    est = NoiseSpec(encoder_step=float(rng.uniform(1e-8, 1e-5)),
+                    accel_variance=float(rng.uniform(1e-4, 1e-1)),
+                    force_psd=float(rng.uniform(1, 100)) if rng.random() < 0.5 else None)
+    return Design(sea, ctrl if rng.random() < 0.9 else None, est,
+                  float(rng.choice([1e-3, 5e-4, 2e-3 / 3])))
+
+
+@pytest.mark.parametrize("seed", range(20))
+def test_toml_round_trips_exactly(tmp_path: Path, seed: int) -> None:
+    design = _random_design(np.random.default_rng(seed))
+    path = design.write(tmp_path / "d.toml")
+    back = load_design(path)
+    assert back == design
+    assert back.to_toml() == design.to_toml()
+
+
+def test_sea_only_file_is_a_design_and_a_parameter_file(tmp_path: Path) -> None:
+    path = tmp_path / "sea.toml"
+    path.write_text(SEA)
+    d = load_design(path)
+    assert d == Design(SIM)
+    assert d.controller is None and d.Ts == 1e-3 and d.estimator == NoiseSpec()
+    assert SeaParams.load(str(path)) == SIM
+    with pytest.raises(GainError, match=r"no controller.*\[controller\]"):
+        d.gains()
+
+
+BAD = [
+    ("[tuning]\nP = 1.0\n", r"unknown table\(s\) \[tuning\]"),
+    ("[controller]\nlaw = 'seff-spring'\nk_des = 1.0\nQ = 3.0\n", r"unknown key\(s\) Q in \[controller\]"),
+    ("[controller]\nk_des = 1.0\n", r"missing key law in \[controller\]"),
+    ("[controller]\nlaw = 'pid'\nk_des = 1.0\n", r"\[controller\] law must be one of"),
+    ("[controller]\nlaw = 'seff-spring'\nk_des = 'stiff'\n", r"\[controller\] k_des must be a number"),
+    ("[controller]\nlaw = 'seff-spring'\nk_des = -5.0\n", r"\[controller\] k_des must be > 0"),
+    ("[controller]\nlaw = 'seff-spring'\nk_des = nan\n", r"\[controller\] k_des must be finite"),
+    ("[controller]\nlaw = 'seff-spring'\nk_des = 1.0\nP = inf\n", r"\[controller\] P must be finite"),
+    ("[controller]\nlaw = 'seff-voigt'\nk_des = 1.0\n", r"seff-voigt' needs b_des"),
+    ("[controller]\nlaw = 'seff-spring'\nk_des = 1.0\nb_des = 2.0\n", r"drop b_des"),
+    ("[controller]\nlaw = 'bic'\nk_des = 1.0\nfilter = 'magic'\n", r"filter must be one of"),
+    ("[controller]\nlaw = 'bic'\nk_des = 1.0\nu_max = 0.0\n", r"u_max must be > 0"),
+    ("[estimator]\naccel_variance = -1.0\n", r"\[estimator\] accel_variance must be >= 0"),
+    ("[estimator]\nencoder_step = true\n", r"\[estimator\] encoder_step must be a number"),
+    ("[estimator]\nnoise = 1.0\n", r"unknown key\(s\) noise in \[estimator\]"),
+    ("[sampling]\nTs = 0.0\n", r"\[sampling\] Ts must be > 0"),
+    ("[sampling]\nfs = 1000.0\n", r"unknown key\(s\) fs in \[sampling\]"),
+    ("sampling = 3\n", r"sampling must be a table"),
+]
+
+
+@pytest.mark.parametrize(("extra", "message"), BAD)
+def test_bad_design_is_one_line_naming_the_key(tmp_path: Path, extra: str, message: str,
+                                               capsys: pytest.CaptureFixture[str]) -> None:
+    path = tmp_path / "bad.toml"
+    path.write_text(SEA + extra if not extra.startswith("sampling =") else extra + SEA)
+    with pytest.raises(ParameterError, match=message):
+        load_design(path)
+    assert main(["gains", "--design", str(path), "--k-des", "k", "--P", "1", "--D", "1"]) == 2
+    err = capsys.readouterr().err
+    assert len(err.splitlines()) == 1 and err.startswith("sea-codegen: error: ")
+    assert str(path) in err
+
+
+def _args(argv: list[str]) -> Design:
+    return design_from_args(build_parser().parse_args(argv))
+
+
+@pytest.mark.parametrize("command", ["gains", "generate", "simulate", "tune", "passive-limit",
+                                     "reproduce"])
+def test_every_stage_takes_a_design_and_flags_override_it(tmp_path: Path, command: str) -> None:
+    design = Design(SIM.scaled(k=1.5), Controller("seff-spring", 5000.0, P=100.0, D=50.0),
+                    NoiseSpec(accel_variance=0.001), 5e-4)
+    path = design.write(tmp_path / "mine.toml")
+    extra = ["--table2"] if command == "simulate" else []
+    assert _args([command, *extra, "--design", str(path)]) == design
+    over = _args([command, *extra, "--design", str(path), "--params", "experiment"])
+    assert over.sea == SeaParams.preset("experiment")
+    assert over.controller == design.controller and over.estimator == design.estimator
+    if command != "gains":
+        assert _args([command, *extra, "--design", str(path), "--Ts", "0.002"]).Ts == 0.002
+
+
+def test_gains_takes_the_controller_from_the_design(tmp_path: Path,
+                                                    capsys: pytest.CaptureFixture[str]) -> None:
+    design = Design(SIM, Controller("seff-voigt", 2 * SIM.k, b_des=9.0, P=4000.0, D=60.0))
+    path = design.write(tmp_path / "d.toml")
+    assert main(["gains", "--design", str(path), "--json"]) == 0
+    from_file = capsys.readouterr().out
+    assert main(["gains", "--params", "simulation", "--k-des", "2k", "--b-des", "9",
+                 "--P", "4000", "--D", "60", "--json"]) == 0
+    assert capsys.readouterr().out == from_file
+    assert main(["gains", "--design", str(path), "--P", "5000", "--json"]) == 0
+    assert capsys.readouterr().out != from_file
+
+
+def test_generate_bakes_the_design_in_and_names_it(tmp_path: Path) -> None:
+    design = Design(SIM.scaled(M_m=1.2), estimator=NoiseSpec(accel_variance=0.002), Ts=5e-4)
+    path = design.write(tmp_path / "mine.toml")
+    out = tmp_path / "c"
+    assert main(["generate", "--design", str(path), "--out", str(out)]) == 0
+    header = (out / "seff_spring_api.h").read_text()
+    banner = header.splitlines()[0]
+    assert "from design mine.toml" in banner and "accel_variance = 0.002" in banner
+    assert "Ts=0.0005 s" in banner and f"M_m={1.2 * SIM.M_m:g}" in banner
+    assert "accel_variance = 0.002" in header.split("*/", 1)[1]  # the noise baked in
