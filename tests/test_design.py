@@ -58,17 +58,18 @@ def test_sea_only_file_is_a_design_and_a_parameter_file(tmp_path: Path) -> None:
         d.gains()
 
 
+SPRING = "[controller]\nlaw = 'seff-spring'\n"
 BAD = [
     ("[tuning]\nP = 1.0\n", r"unknown table\(s\) \[tuning\]"),
-    ("[controller]\nlaw = 'seff-spring'\nk_des = 1.0\nQ = 3.0\n", r"unknown key\(s\) Q in \[controller\]"),
+    (SPRING + "k_des = 1.0\nQ = 3.0\n", r"unknown key\(s\) Q in \[controller\]"),
     ("[controller]\nk_des = 1.0\n", r"missing key law in \[controller\]"),
     ("[controller]\nlaw = 'pid'\nk_des = 1.0\n", r"\[controller\] law must be one of"),
-    ("[controller]\nlaw = 'seff-spring'\nk_des = 'stiff'\n", r"\[controller\] k_des must be a number"),
-    ("[controller]\nlaw = 'seff-spring'\nk_des = -5.0\n", r"\[controller\] k_des must be > 0"),
-    ("[controller]\nlaw = 'seff-spring'\nk_des = nan\n", r"\[controller\] k_des must be finite"),
-    ("[controller]\nlaw = 'seff-spring'\nk_des = 1.0\nP = inf\n", r"\[controller\] P must be finite"),
+    (SPRING + "k_des = 'stiff'\n", r"\[controller\] k_des must be a number"),
+    (SPRING + "k_des = -5.0\n", r"\[controller\] k_des must be > 0"),
+    (SPRING + "k_des = nan\n", r"\[controller\] k_des must be finite"),
+    (SPRING + "k_des = 1.0\nP = inf\n", r"\[controller\] P must be finite"),
     ("[controller]\nlaw = 'seff-voigt'\nk_des = 1.0\n", r"seff-voigt' needs b_des"),
-    ("[controller]\nlaw = 'seff-spring'\nk_des = 1.0\nb_des = 2.0\n", r"drop b_des"),
+    (SPRING + "k_des = 1.0\nb_des = 2.0\n", r"drop b_des"),
     ("[controller]\nlaw = 'bic'\nk_des = 1.0\nfilter = 'magic'\n", r"filter must be one of"),
     ("[controller]\nlaw = 'bic'\nk_des = 1.0\nu_max = 0.0\n", r"u_max must be > 0"),
     ("[estimator]\naccel_variance = -1.0\n", r"\[estimator\] accel_variance must be >= 0"),
