@@ -12,11 +12,12 @@ import sympy as sp
 from sea_codegen import model as m
 from sea_codegen.derive import modelerr as me
 from sea_codegen.derive import paper, seff
+from sea_codegen.errata import sec5
 from sea_codegen.errata.compare import compare
 
 TOL = 1e-9
 ONES = {d: 1 for d in m.DELTA_SYMBOLS}
-SYMS = me._ALL_SYMBOLS
+SYMS = sec5._ALL_SYMBOLS
 
 
 # ---------------------------------------------------------------------------------------
@@ -25,7 +26,7 @@ SYMS = me._ALL_SYMBOLS
 
 
 def _draws(seed: int, n: int) -> dict[sp.Symbol, np.ndarray]:
-    return me.sample_draws(np.random.default_rng(seed), n)
+    return sec5.sample_draws(np.random.default_rng(seed), n)
 
 
 def _point(draws: dict[sp.Symbol, np.ndarray], i: int) -> dict[sp.Symbol, float]:
@@ -137,7 +138,7 @@ def test_condition_21_matches_printed_and_roots() -> None:
     fn = sp.lambdify(SYMS, [st.a, st.b, st.c, st.P_min, st.damping], "numpy")
     draws = _draws(3, 400)
     draws[m.D] = np.random.default_rng(3).uniform(-30, 100, 400)  # allow D + B_m < 0
-    a, b, c, pmin, damp = (np.broadcast_to(v, (400,)) for v in fn(*me._args(draws)))
+    a, b, c, pmin, damp = (np.broadcast_to(v, (400,)) for v in fn(*sec5._args(draws)))
     predicted = (draws[m.P] > pmin) & (damp > 0)
     actual = np.array([np.max(np.roots([a[i], b[i], c[i]]).real) < 0 for i in range(400)])
     assert predicted.any() and (~predicted).any()
@@ -291,7 +292,7 @@ def test_printed_P_omega_matches() -> None:
 
 def test_eq23_reading_and_f_of_u() -> None:
     """With interpretation 5, 4B_lM_m²N(ω_m²) - printed is 2M_mM_l(D+B_m) f(u), f affine."""
-    f = me.eq23_f_of_u()
+    f = sec5.eq23_f_of_u()
     fp = sp.Poly(f, me.u_P)
     assert fp.degree() == 1
     f1 = (
@@ -308,7 +309,7 @@ def test_eq23_reading_and_f_of_u() -> None:
     assert sp.expand(fp.all_coeffs()[0] - f1) == 0
     # numeric: the identity (23) holds with this f at random draws
     st = me.stationary_point()
-    lhs = me.EQ23_NORMALISATION * st["N_min"].subs(m.P, st["P_omega"] + me.u_P)
+    lhs = sec5.EQ23_NORMALISATION * st["N_min"].subs(m.P, st["P_omega"] + me.u_P)
     rhs = paper.eq23_without_f() + 2 * m.M_m * m.M_l * (m.D + m.B_m) * f
     draws = _draws(6, 5)
     for i in range(5):
@@ -376,20 +377,20 @@ def test_eq23_whole_bracket_reading_is_impossible() -> None:
     whole = head - M_m * kd * (Q + R + L) * kd
     assert sp.expand(chosen - paper.eq23_without_f()) == 0
     st = me.stationary_point()
-    lhs = sp.expand(me.EQ23_NORMALISATION * st["N_min"].subs(m.P, st["P_omega"] + me.u_P))
+    lhs = sp.expand(sec5.EQ23_NORMALISATION * st["N_min"].subs(m.P, st["P_omega"] + me.u_P))
     assert sp.expand((lhs - chosen).subs(D, -B_m)) == 0
     assert sp.expand((lhs - whole).subs(D, -B_m)) != 0
 
 
 def test_f_u_claim_fails() -> None:
     """The claim 'f(u) positive and increasing in u' does not hold in general."""
-    res = me.check_f_u_claim(seed=0, draws=2000)
+    res = sec5.check_f_u_claim(seed=0, draws=2000)
     assert res["verdict"] == "fails"
     assert res["affine"] < 1e-9
     assert res["f"]["positive"] < 0.9
     assert res["g"]["increasing"] < 1.0
     # explicit: Δk > 1, k_des = Δk k gives f(0) = -2 B_l M_m Δ_Ml² Δk² (Δk - 1) M_l k² < 0
-    f0 = me.eq23_f_of_u().subs(me.u_P, 0).subs(m.k_des, m.Delta_k * m.k)
+    f0 = sec5.eq23_f_of_u().subs(me.u_P, 0).subs(m.k_des, m.Delta_k * m.k)
     expected = -2 * m.B_l * m.M_m * m.Delta_Ml**2 * m.Delta_k**2 * (m.Delta_k - 1) * m.M_l * m.k**2
     assert sp.expand(f0 - expected) == 0
 
@@ -443,7 +444,7 @@ def test_routh_hurwitz_agrees_with_roots() -> None:
     fa = sp.lambdify(SYMS, me.characteristic_polynomial().all_coeffs(), "numpy")
     n = 3000
     draws = _draws(8, n)
-    args = me._args(draws)
+    args = sec5._args(draws)
     vals = np.stack([np.broadcast_to(v, (n,)) for v in fc(*args)])
     coeffs = np.stack([np.broadcast_to(v, (n,)) for v in fa(*args)], axis=1)
     hurwitz = np.all(vals > 0, axis=0)
@@ -468,7 +469,7 @@ def test_conditions_25_match_printed() -> None:
 
 
 TABLE1_COUNTEREXAMPLE: dict[sp.Symbol, float] = {
-    **me.SIM_PARAMS,
+    **sec5.SIM_PARAMS,
     **{d: 1.0 for d in m.DELTA_SYMBOLS},
     m.Delta_Mm: 1.1,
     m.k_des: 0.5 * 3858.0,
@@ -494,7 +495,7 @@ def test_conditions_25_not_sufficient_table1(spring_gains: sp.Matrix) -> None:
 
 
 def test_find_counterexample_25() -> None:
-    res = me.find_counterexample_25(seed=0, draws=20000)
+    res = sec5.find_counterexample_25(seed=0, draws=20000)
     assert res is not None
     assert res["hits"] > 100
     assert res["max_real_part"] > 0
@@ -531,7 +532,7 @@ def test_passivity_conditions_numeric() -> None:
     fa = sp.lambdify(SYMS, me.characteristic_polynomial().all_coeffs(), "numpy")
     n = 300
     draws = _draws(9, n)
-    args = me._args(draws)
+    args = sec5._args(draws)
     A_n, B_n, C_n, disc, res0, pmin, damp = (np.broadcast_to(v, (n,)) for v in fc(*args))
     stable = (draws[m.P] > pmin) & (damp > 0) & (res0 > 0)
     passive = (A_n > 0) & (C_n >= 0) & ((B_n >= 0) | (disc <= 0)) & stable

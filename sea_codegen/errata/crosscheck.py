@@ -17,6 +17,7 @@ import sympy as sp
 
 from sea_codegen import model as m
 from sea_codegen.derive import bic, kfseff, modelerr, paper, seff
+from sea_codegen.errata import sec5
 from sea_codegen.errata.compare import Difference, compare, default_sampler
 
 N_POINTS = 12
@@ -435,7 +436,7 @@ def checks_model_errors() -> list[Check]:
                      "vertex at the derived value (tests/test_modelerr.py)"))
     rows.append(_row("eq22_P_omega", "(22)", "P_ω (B_n < 0)", paper.P_omega_bound(),
                      stat["P_omega"], "differs", ""))
-    f_claim = modelerr.check_f_u_claim(draws=1000)
+    f_claim = sec5.check_f_u_claim(draws=1000)
     rows.append(
         Check("eq23", "(23)", "N_I(jω_m) and the claim on f(u)", "differs",
               "(23) holds with an f(u) that is affine in u (derived); the claim that f is "
@@ -443,7 +444,7 @@ def checks_model_errors() -> list[Check]:
               f"{f_claim['draws']} random draws with a stable impedance at P = P_ω: f(u) > 0 "
               f"in {100 * f_claim['f']['positive']:.0f} %, increasing in "
               f"{100 * f_claim['f']['increasing']:.0f} %",
-              None, paper.eq23_without_f(), modelerr.eq23_f_of_u())
+              None, paper.eq23_without_f(), sec5.eq23_f_of_u())
     )
     char = modelerr.characteristic_polynomial().all_coeffs()
     printed24 = paper.char_poly_24()
@@ -452,7 +453,7 @@ def checks_model_errors() -> list[Check]:
                      "reading z^5..z^1 as s^4..s^0 of the quartic"))
     c25 = modelerr.conditions_25_derived()
     p25 = paper.conditions_25()
-    ce = modelerr.find_counterexample_25(draws=5000)
+    ce = sec5.find_counterexample_25(draws=5000)
     ev = "no counterexample found"
     if ce is not None:
         pt = ce["point"]

@@ -24,7 +24,7 @@ import sympy as sp
 
 from sea_codegen import model as m
 from sea_codegen.derive import bic, kfseff, modelerr, noise, seff
-from sea_codegen.errata import crosscheck
+from sea_codegen.errata import crosscheck, sec5
 
 GENERATOR = "sea_codegen.errata.writer (`sea-codegen derive` / `make derive`)"
 INPUTS = (
@@ -165,7 +165,7 @@ def _section_modelerr(doc: _Doc) -> None:
     stat = modelerr.stationary_point()
     doc.eq("modelerr.omega_m2", "\\omega_m^2", stat["omega_m2"])
     doc.eq("modelerr.P_omega", "P_\\omega", stat["P_omega"])
-    doc.eq("modelerr.f_of_u", "f(u)", modelerr.eq23_f_of_u())
+    doc.eq("modelerr.f_of_u", "f(u)", sec5.eq23_f_of_u())
     doc.p("Passivity holds for all $\\omega$ iff $A_n > 0$, $C_n \\ge 0$ and "
           "($B_n \\ge 0$ or $B_n^2 \\le 4A_nC_n$), with the impedance stable ((21) and "
           "$D + B_m > 0$) and a positive residue at $s = 0$ ($P > -\\Delta_k k$).")
