@@ -23,11 +23,11 @@ import sympy as sp
 from sea_codegen import model as m
 from sea_codegen.derive import paper
 from sea_codegen.derive.modelerr import (
-    _closed_loop,
-    _stationary,
     characteristic_polynomial,
+    closed_loop_matrices,
     hurwitz_quartic,
     stability_condition_21,
+    stationary_point,
     u_P,
 )
 from sea_codegen.params import PRESETS
@@ -131,10 +131,8 @@ def find_counterexample_25(
         return None
     best = confirmed[np.argmax(maxre[maxre > 0])]
     point = {x: float(a[best]) for x, a in zip(_ALL_SYMBOLS, args, strict=True)}
-    A_num = np.array(
-        sp.lambdify(_ALL_SYMBOLS, sp.Matrix(_closed_loop()[0]), modules="numpy")(*point.values()),
-        dtype=float,
-    )
+    A_cl = sp.lambdify(_ALL_SYMBOLS, sp.Matrix(closed_loop_matrices()[0]), modules="numpy")
+    A_num = np.array(A_cl(*point.values()), dtype=float)
     roots = np.roots(coeffs[best])
     return {
         "point": {x.name: v for x, v in point.items()},
@@ -155,7 +153,8 @@ EQ23_NORMALISATION = 4 * m.B_l * m.M_m**2
 
 @lru_cache(maxsize=1)
 def _f_of_u() -> sp.Expr:
-    _, P_omega, N_min, _ = _stationary()
+    stat = stationary_point()
+    P_omega, N_min = stat["P_omega"], stat["N_min"]
     lhs = sp.expand(EQ23_NORMALISATION * N_min.subs(m.P, P_omega + u_P))
     rest = sp.expand(lhs - sp.expand(paper.eq23_without_f()))
     divisor = 2 * m.M_m * m.M_l * (m.D + m.B_m)
@@ -211,7 +210,8 @@ def check_f_u_claim(
         f from an affine function of u; ``"verdict"``: ``"holds"`` if both readings hold at
         every draw, else ``"fails"``.
     """
-    _, P_omega, _, slope = _stationary()
+    stat = stationary_point()
+    P_omega, slope = stat["P_omega"], stat["dN_min_dP"]
     stab = stability_condition_21()
     f_expr = eq23_f_of_u()
     fn = sp.lambdify(
