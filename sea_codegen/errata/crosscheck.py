@@ -16,9 +16,11 @@ import numpy as np
 import sympy as sp
 
 from sea_codegen import model as m
+from sea_codegen import plant
 from sea_codegen.derive import bic, kfseff, modelerr, paper, seff
 from sea_codegen.errata import sec5
 from sea_codegen.errata.compare import Difference, compare, default_sampler
+from sea_codegen.params import SeaParams
 
 N_POINTS = 12
 """Random points per comparison (half of them on the imaginary axis)."""
@@ -66,13 +68,10 @@ class Check:
 
 
 def numeric_plant(point: dict[sp.Symbol, float]) -> dict[str, np.ndarray]:
-    """Numeric A, B, B_f, C of (2) at a parameter point (from the derived model)."""
-    pm = m.plant_model()
-    out: dict[str, np.ndarray] = {}
-    for name in ("A", "B", "B_f", "C"):
-        mat = getattr(pm, name)
-        out[name] = np.array(mat.subs(point).evalf(), dtype=float)
-    return out
+    """Numeric A, B, B_f, C of (2) at a parameter point: the one numeric plant
+    (:func:`sea_codegen.plant.numeric_plant`), input columns as (4, 1)."""
+    p = plant.numeric_plant(SeaParams(**{s.name: float(point[s]) for s in m.PARAM_SYMBOLS}))
+    return {"A": p.A, "B": p.B[:, None], "B_f": p.B_f[:, None], "C": p.C}
 
 
 def state_feedback_impedance(
