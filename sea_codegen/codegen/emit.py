@@ -201,7 +201,7 @@ def step_designs(design: Design) -> list[StepDesign | BicDesign]:
 
 
 def write_generated(
-    out_dir: Path,
+    out_dir: str | Path,
     designs: list[StepDesign | BicDesign] | None = None,
     progress: Callable[[str], None] | None = None,
     source: str | None = None,
@@ -210,6 +210,7 @@ def write_generated(
 
     ``source`` names the design file the steps come from in every banner."""
     designs = default_designs() if designs is None else designs
+    out_dir = Path(out_dir)
     out_dir.mkdir(parents=True, exist_ok=True)
     written = []
     for d in designs:

@@ -250,29 +250,31 @@ class Design:
     # -- TOML -------------------------------------------------------------------------
     def to_toml(self) -> str:
         """The design as TOML text that :func:`load_design` reads back to an equal
-        design (floats written with ``repr``, exactly)."""
-        lines = ["[sea]"]
-        lines += [f"{name} = {_num(v)}" for name, v in self.sea.as_dict().items()]
+        design (floats written with ``repr``, exactly; each value commented with its
+        unit)."""
+        lines = ["# A sea-codegen design, SI units: sea-codegen COMMAND --design FILE, or",
+                 "# sea_codegen.load_design(FILE).", "[sea]"]
+        lines += [_line(name, v) for name, v in self.sea.as_dict().items()]
         c = self.controller
         if c is not None:
-            lines += ["", "[controller]", f'law = "{c.law}"', f"k_des = {_num(c.k_des)}"]
+            lines += ["", "[controller]", _line("law", c.law), _line("k_des", c.k_des)]
             for name in ("b_des", "P", "D"):
                 value = getattr(c, name)
                 if value is not None:
-                    lines.append(f"{name} = {_num(value)}")
+                    lines.append(_line(name, value))
             if math.isfinite(c.u_max):
-                lines.append(f"u_max = {_num(c.u_max)}")
+                lines.append(_line("u_max", c.u_max))
             defaults = Controller(law="bic", k_des=1.0)
             for name in ("cutoff_hz", "filter", "bic_law"):
                 value = getattr(c, name)
                 if not c.is_seff or value != getattr(defaults, name):
-                    lines.append(f"{name} = {_num(value)}")
+                    lines.append(_line(name, value))
         lines += ["", "[estimator]"]
         for f in dataclasses.fields(self.estimator):
             value = getattr(self.estimator, f.name)
             if value is not None:
-                lines.append(f"{f.name} = {_num(value)}")
-        lines += ["", "[sampling]", f"Ts = {_num(self.Ts)}"]
+                lines.append(_line(f.name, value))
+        lines += ["", "[sampling]", _line("Ts", self.Ts)]
         return "\n".join(lines) + "\n"
 
     def write(self, path: str | Path) -> Path:
@@ -401,6 +403,23 @@ def _real(name: str, value: Any, unit: str, lower: float | None = None,
 
 def _set(obj: object, name: str, value: Any) -> None:
     object.__setattr__(obj, name, value)
+
+
+UNITS: dict[str, str] = {
+    "M_m": "kg", "B_m": "N s/m", "M_l": "kg", "B_l": "N s/m", "k": "N/m",
+    "k_des": "N/m", "b_des": "N s/m", "P": "N/m", "D": "N s/m", "u_max": "N",
+    "cutoff_hz": "Hz", "encoder_step": "m", "accel_variance": "m^2/s^4",
+    "support_accel_variance": "m^2/s^4", "motor_force_psd": "N^2 s",
+    "gravity_psd": "(m/s^2)^2 s", "force_psd": "N^2/s (order 0) or N^2/s^3 (Voigt)",
+    "Ts": "s",
+}
+"""Unit of every key of a design file (the comments :meth:`Design.to_toml` writes)."""
+
+
+def _line(key: str, value: Any) -> str:
+    text = f"{key} = {_num(value)}"
+    unit = UNITS.get(key)
+    return f"{text:<32s} # {unit}" if unit else text
 
 
 def _num(value: Any) -> str:

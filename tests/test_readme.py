@@ -1,0 +1,42 @@
+"""The README's Python API script runs as printed."""
+
+from __future__ import annotations
+
+import os
+import re
+import shutil
+import subprocess
+import sys
+from pathlib import Path
+
+REPO = Path(__file__).resolve().parent.parent
+
+
+def _api_script() -> str:
+    text = (REPO / "README.md").read_text(encoding="utf-8")
+    section = text.split("## Python API", 1)[1].split("\n## ", 1)[0]
+    blocks = re.findall(r"```python\n(.*?)```", section, re.S)
+    assert len(blocks) == 1
+    return blocks[0]
+
+
+def test_the_readme_script_is_short_and_runs(tmp_path: Path) -> None:
+    script = _api_script()
+    assert 10 <= len(script.strip().splitlines()) <= 20
+    (tmp_path / "examples").mkdir()
+    shutil.copy(REPO / "examples" / "my_design.toml", tmp_path / "examples")
+    env = dict(os.environ, PYTHONPATH=str(REPO))
+    proc = subprocess.run([sys.executable, "-c", script], cwd=tmp_path, env=env,
+                          capture_output=True, text=True, timeout=600, check=False)
+    assert proc.returncode == 0, proc.stderr
+    out = proc.stdout
+    assert "passive: True" in out
+    rho = float(re.search(r"spectral radius ([0-9.]+)", out).group(1))  # type: ignore[union-attr]
+    assert rho < 1.0
+    k = float(re.search(r"rendered stiffness ([0-9.]+) N/m", out).group(1))  # type: ignore[union-attr]
+    assert abs(k - 2500.0) / 2500.0 < 0.05  # k_des of the design
+    assert (tmp_path / "build" / "my_design_c" / "seff_spring_f32_api.c").is_file()
+    from sea_codegen import load_design
+
+    tuned = load_design(tmp_path / "build" / "my_design_tuned.toml")
+    assert tuned.sea == load_design(REPO / "examples" / "my_design.toml").sea
