@@ -8,7 +8,7 @@ Two evaluators side by side:
   expression lambdified to NumPy, :func:`sea_codegen.analysis.modelerr.check_conditions`), evaluated
   on (parameter sets × frequency points) at once;
 * the sampled-data impedance of the implemented loop
-  (:func:`sea_codegen.sim.run.sampled_impedance`, one parameter set, batched over
+  (:func:`sea_codegen.sim.loop.sampled_impedance`, one design, batched over
   frequencies: a 9×9 complex solve per point).
 
 Goal (issue 6): at least 10^6 evaluations per second.
@@ -21,15 +21,16 @@ import time
 import numpy as np
 
 from sea_codegen.analysis import modelerr as robust
-from sea_codegen.derive import modelerr
+from sea_codegen.analysis.tuning import tuned
+from sea_codegen.errata.sec5 import sample_draws
 from sea_codegen.params import SeaParams
-from sea_codegen.sim import run as sim
+from sea_codegen.sim.loop import sampled_impedance
 
 
 def main() -> int:
     rng = np.random.default_rng(0)
     n_sets, n_freq = 10_000, 500
-    draws = modelerr.sample_draws(rng, n_sets)
+    draws = sample_draws(rng, n_sets)
     args = [np.asarray(draws[s], dtype=float)[:, None] for s in robust.SYMBOLS]
     fn = robust._fns()["impedance"]
     s = 1j * np.logspace(-2, 5, n_freq)[None, :]
@@ -43,11 +44,11 @@ def main() -> int:
     print(f"{'I_Delta(jw), Sec. 5 (vectorised NumPy)':44s} {n_sets * n_freq:10d} {dt:8.3f} "
           f"{rate:14,.0f}")
     p = SeaParams.preset("simulation")
-    spec = sim.tuned_spec("SEFF", p, 2 * p.k)
-    w = np.logspace(-1, np.log10(np.pi / 1e-3), 2000)
-    sim.sampled_impedance(spec, p, w[:10])
+    design = tuned("seff-spring", p, 2 * p.k)
+    w = np.logspace(-1, np.log10(np.pi / design.Ts), 2000)
+    sampled_impedance(design, w[:10])
     t0 = time.perf_counter()
-    sim.sampled_impedance(spec, p, w)
+    sampled_impedance(design, w)
     dt2 = time.perf_counter() - t0
     print(f"{'sampled-data I(jw), implemented loop':44s} {len(w):10d} {dt2:8.3f} "
           f"{len(w) / dt2:14,.0f}")

@@ -6,7 +6,7 @@ Run: ``.venv/bin/python benchmarks/bench_table2.py``.
 and identification included, as ``sea-codegen simulate --table2``:
 
 * **cold, C**: a fresh interpreter (``sys.executable -c ...``) importing sea_codegen and
-  running :func:`sea_codegen.sim.run.table2` once — the process wall time and, inside it,
+  running :func:`sea_codegen.analysis.table2.table2` once — the process wall time and, inside it,
   the time from before the import to the end of the call;
 * **warm, C**: the second call in this process (designs, tuning caches and the compiled
   steps already loaded);
@@ -22,14 +22,15 @@ import subprocess
 import sys
 import time
 
-from sea_codegen.sim.run import table2
+from sea_codegen.analysis.table2 import table2
+from sea_codegen.sim.run import Backend
 
 GOAL_S = 5.0
 
 _COLD = """\
 import time
 t0 = time.perf_counter()
-from sea_codegen.sim.run import table2
+from sea_codegen.analysis.table2 import table2
 rows, _ = table2(backend={backend!r})
 print(time.perf_counter() - t0, len(rows))
 """
@@ -46,7 +47,7 @@ def cold(backend: str) -> tuple[float, float]:
     return wall, float(out[0])
 
 
-def warm(backend: str, repeat: int) -> float:
+def warm(backend: Backend, repeat: int) -> float:
     """Best of ``repeat`` in-process calls after a first (discarded) one [s]."""
     table2(backend=backend)
     best = float("inf")

@@ -38,6 +38,7 @@ from pathlib import Path
 
 import numpy as np
 
+from sea_codegen.analysis.tuning import tuned
 from sea_codegen.codegen.emit import write_generated
 from sea_codegen.numeric.gains import seff_gains
 from sea_codegen.numeric.steps import design_step
@@ -152,9 +153,11 @@ def main(argv: list[str] | None = None) -> int:
     print(f"  k_t = {rot.k_t:g} N m/rad   target k_des = 2 k_t = {k_des:g} N m/rad")
 
     # P, D by the simulation tuning rule (largest stability margin of the sampled loop)
-    spec = sim.tuned_spec("SEFF", params, k_des)
-    g = seff_gains(params, k_des, spec.P, spec.D)
-    print(f"tuning: P = {spec.P:.6g} N m/rad, D = {spec.D:.6g} N m s/rad")
+    design = tuned("seff-spring", params, k_des)
+    ctrl = design.require_controller()
+    assert ctrl.P is not None and ctrl.D is not None
+    g = seff_gains(params, k_des, ctrl.P, ctrl.D)
+    print(f"tuning: P = {ctrl.P:.6g} N m/rad, D = {ctrl.D:.6g} N m s/rad")
     units = ("N m s/rad", "N m/rad", "N m s/rad", "N m/rad", "1")
     names = ("thetadot_m", "theta_m", "thetadot_l", "theta_l", "tau_ext")
     print("SEFF gains, tau_m = -K @ [thetadot_m, theta_m, thetadot_l, theta_l, tau_ext]:")
@@ -170,8 +173,8 @@ def main(argv: list[str] | None = None) -> int:
             print(f"generated C: {len(files)} files ({', '.join(f.name for f in files[:2])}, "
                   "...) in a temporary folder (use --out DIR to keep them)")
 
-    scenario = sim.Scenario(params, duration=args.duration, seed=args.seed)
-    res = sim.simulate(spec, scenario, backend="numpy")
+    scenario = sim.Scenario(duration=args.duration, seed=args.seed)
+    res = sim.simulate(design, scenario, backend="numpy")
     if not res.stable:
         print("closed loop UNSTABLE", file=sys.stderr)
         return 1

@@ -6,15 +6,15 @@ the commanded stiffness steps ``0.5k → 2k → k``: the new gains are computed 
 generated ``seff_spring_gains`` function (C, via cffi) into the spare of two gain buffers
 between two ticks, then the buffers are swapped, the pattern of ``docs/embedding.md``
 ("Changing k_des at run time"). ``P`` and ``D`` stay fixed: the tuning rule of
-:func:`sea_codegen.sim.run.tuned_spec` for the stiffest command, checked stable (spectral
-radius of the sampled loop < 1) for every commanded ``k_des``.
+:func:`sea_codegen.analysis.tuning.tuned` for the stiffest command, checked stable
+(spectral radius of the sampled loop < 1) for every commanded ``k_des``.
 
 The plant is simulated here with the pieces of :mod:`sea_codegen.sim.run`: the exact ZOH
-matrices at 0.1 ms sub-steps (``_plant_substep``), the load acceleration of (1)
-(``load_acceleration``), 0.1 µm encoder quantisation and accelerometer noise of variance
-0.006 m²/s⁴ as in Sec. 6. The external force is a slow sine (5 N, 0.5 Hz). In each window
-the rendered stiffness is identified by least squares (``simulate.identify`` on that
-window of the run) and printed next to the command.
+matrices at 0.1 ms sub-steps (:func:`sea_codegen.plant.held_over_sample`), the load
+acceleration of (1) (``load_acceleration``), 0.1 µm encoder quantisation and accelerometer
+noise of variance 0.006 m²/s⁴ as in Sec. 6. The external force is a slow sine (5 N,
+0.5 Hz). In each window the rendered stiffness is identified by least squares
+(``simulate.identify`` on that window of the run) and printed next to the command.
 
 Run ``python examples/variable_impedance.py --help``.
 """
@@ -29,9 +29,13 @@ from pathlib import Path
 
 import numpy as np
 
+from sea_codegen.analysis.tuning import tuned
 from sea_codegen.codegen.cbuild import load_step
+from sea_codegen.numeric.design import Controller, Design
 from sea_codegen.params import SeaParams
+from sea_codegen.plant import held_over_sample
 from sea_codegen.sim import run as sim
+from sea_codegen.sim.loop import spectral_radius
 
 SCHEDULE: tuple[float, ...] = (0.5, 2.0, 1.0)
 """Commanded ``k_des / k``, one entry per window."""
@@ -88,12 +92,14 @@ def fixed_tuning(params: SeaParams, k_des_values: Sequence[float]) -> tuple[floa
     RuntimeError
         If the loop is unstable for one of the commands.
     """
-    spec = sim.tuned_spec("SEFF", params, max(k_des_values))
-    rho = max(sim.spectral_radius(sim.ControllerSpec("SEFF", k, None, spec.P, spec.D), params)
+    ctrl = tuned("seff-spring", params, max(k_des_values)).require_controller()
+    P, D = ctrl.P, ctrl.D
+    assert P is not None and D is not None
+    rho = max(spectral_radius(Design(params, Controller("seff-spring", k, None, P, D)))
               for k in k_des_values)
     if rho >= 1.0:
-        raise RuntimeError(f"P = {spec.P:g}, D = {spec.D:g} is unstable (rho = {rho:.4f})")
-    return spec.P, spec.D, rho
+        raise RuntimeError(f"P = {P:g}, D = {D:g} is unstable (rho = {rho:.4f})")
+    return P, D, rho
 
 
 def run(params: SeaParams, k_schedule: Sequence[float], window: float, P: float, D: float,
@@ -130,7 +136,7 @@ def run(params: SeaParams, k_schedule: Sequence[float], window: float, P: float,
     step = load_step("seff_spring")  # double variant of the committed generated C
     n_win = round(window / Ts)
     n = n_win * len(k_schedule)
-    PhiS, Gu, Gf = sim._plant_substep(params, Ts / substeps, substeps)
+    PhiS, Gu, Gf = held_over_sample(params, Ts, substeps)
     t = np.arange(n, dtype=np.float64) * Ts
 
     def force(tt: np.ndarray) -> np.ndarray:

@@ -9,8 +9,9 @@ import numpy as np
 import pytest
 
 from sea_codegen.analysis import experiments as ex
+from sea_codegen.analysis.noise import noise_table
+from sea_codegen.numeric.design import Design
 from sea_codegen.params import SeaParams
-from sea_codegen.sim.run import loop_matrix, tuned_spec
 
 SIM = SeaParams.preset("simulation")
 
@@ -25,17 +26,10 @@ def _within(a: float, b: float, factor: float) -> bool:
     return 1.0 / factor <= a / b <= factor
 
 
-def test_linear_loop_matches_simulate_loop_matrix() -> None:
-    for kind in ("SEFF", "BIC-AF"):
-        spec = tuned_spec(kind, SIM, 2.0 * SIM.k)
-        np.testing.assert_allclose(ex.linear_loop(spec, SIM).A, loop_matrix(spec, SIM),
-                                   rtol=1e-9, atol=1e-9)
-
-
 @pytest.fixture(scope="module")
 def rows() -> list[dict[str, Any]]:
     cases = (("k", 1.0, None), ("2k,2Bl", 2.0, 2.0))
-    return ex.noise_table(SIM, seed=1, cases=cases)
+    return noise_table(Design(SIM), seed=1, cases=cases)
 
 
 def test_dithered_noise_matches_prediction(rows: list[dict[str, Any]]) -> None:
@@ -63,8 +57,8 @@ def _energy(x: np.ndarray, p: SeaParams, k_env: float) -> np.ndarray:
 
 def test_experiment_loop_controller_off_decays() -> None:
     setup = ex.ExperimentSetup.default()
-    spec, _ = ex.tuned_experiment_spec("SEFF", setup, setup.params.k)
-    run = ex.experiment_run(spec, setup, controller_on=False, with_reference=False,
+    design, _ = ex.tuned_experiment_design("SEFF", setup, setup.params.k)
+    run = ex.experiment_run(design, setup, controller_on=False, with_reference=False,
                             x0=(0.0, 2e-3, 0.0, -1e-3), duration=3.0)
     assert run.stable and np.all(run.u == 0.0)
     E = _energy(run.x, setup.params, setup.env.k_env)
@@ -78,9 +72,9 @@ def test_experiment_loop_controller_off_decays() -> None:
 
 def test_experiment_run_renders_stiffness() -> None:
     setup = ex.ExperimentSetup.default()
-    spec, rho = ex.tuned_experiment_spec("BIC-AF", setup, setup.params.k)
+    design, rho = ex.tuned_experiment_design("BIC-AF", setup, setup.params.k)
     assert rho < 1.0
-    run = ex.experiment_run(spec, setup, duration=4.0)
+    run = ex.experiment_run(design, setup, duration=4.0)
     assert run.stable
     # the load follows the chirp through the soft environment: x_l ≈ k_env/(k_env+k_des)
     ratio = np.max(np.abs(run.x[:, 3])) / np.max(np.abs(run.x_r))
@@ -88,9 +82,22 @@ def test_experiment_run_renders_stiffness() -> None:
     assert 0.7 * expect < ratio < 1.3 * expect
 
 
+K_ID_REL = 0.01
+"""Allowed relative error of the stiffness a stable trial identifies against its k_des
+(measured, seed 0, 1.5 s: at most 0.24 %, BIC at 2k; 4x margin)."""
+
+
 @pytest.mark.parametrize("kind", ["BIC", "BIC-AF", "SEFF"])
 def test_max_stable_kdes_returns_value(kind: str) -> None:
-    best, trials = ex.max_stable_kdes(kind, multiples=(1.0, 2.0), duration=1.5)  # type: ignore[arg-type]
-    assert len(trials) == 2
-    assert best in (SeaParams.preset("experiment").k, 2.0 * SeaParams.preset("experiment").k)
-    assert all(math.isfinite(t.rho) for t in trials if t.stable)
+    k = SeaParams.preset("experiment").k
+    best, trials = ex.max_stable_kdes(kind, multiples=(1.0, 2.0), duration=1.5)
+    assert [t.k_multiple for t in trials] == [1.0, 2.0]
+    # the promise: the largest stable k_des of the trials (0.0 if none)
+    assert best == max((t.k_multiple * k for t in trials if t.stable), default=0.0)
+    # k_des = k is within reach of every controller
+    assert trials[0].stable, trials[0]
+    assert best in (k, 2.0 * k)
+    for t in trials:
+        if t.stable:
+            assert math.isfinite(t.u_rms) and math.isfinite(t.du_rms)
+            assert t.k_identified == pytest.approx(t.k_multiple * k, rel=K_ID_REL), t

@@ -12,10 +12,17 @@ import scipy.linalg
 import sympy as sp
 
 from sea_codegen import model as m
+from sea_codegen.analysis.table2 import CONTROLLERS, TABLE2_CASES, case_controller
+from sea_codegen.analysis.tuning import tuned, tuned_design
 from sea_codegen.cli import main
+from sea_codegen.codegen.backend import generated_dir_for
 from sea_codegen.derive import bic
+from sea_codegen.errors import SimulationError
+from sea_codegen.numeric.design import Design
 from sea_codegen.params import SeaParams
+from sea_codegen.plant import held_over_sample
 from sea_codegen.sim import run as sim
+from sea_codegen.sim.loop import Sensors, spectral_radius
 
 P = SeaParams.preset("simulation")
 
@@ -51,7 +58,7 @@ def test_chirp_sweeps_to_f1_at_the_sweep_time() -> None:
 
 
 def test_substeps_compose_to_the_sample() -> None:
-    PhiS, Gu, Gf = sim._plant_substep(P, 1e-4, 10)
+    PhiS, Gu, Gf = held_over_sample(P, 1e-3, 10)
     pm = m.plant_model()
     subs = m.param_subs(P.as_dict())
     A = np.array(pm.A.subs(subs), dtype=float)
@@ -64,37 +71,37 @@ def test_substeps_compose_to_the_sample() -> None:
     assert Gf.shape == (10, 4)
 
 
-@pytest.mark.parametrize(("case", "kf", "bf"), sim.TABLE2_CASES)
+@pytest.mark.parametrize(("case", "kf", "bf"), TABLE2_CASES)
 def test_tuning_rule_is_stable_for_every_case(case: str, kf: float, bf: float | None) -> None:
-    for kind in sim.CONTROLLERS:
+    for kind in CONTROLLERS:
         if kind == "BIC" and kf > 1:
             continue
-        spec = sim.tuned_spec(kind, P, kf * P.k, None if bf is None else bf * P.B_l)
-        assert sim.spectral_radius(spec, P) < 1.0, (case, kind)
+        design = tuned_design(Design(P, case_controller(kind, P, kf, bf)))
+        assert spectral_radius(design) < 1.0, (case, kind)
 
 
 def test_unreachable_tuning_is_refused() -> None:
-    with pytest.raises(sim.SimulationError, match="cannot render"):
-        sim.tuned_spec("BIC", P, 40 * P.k)
+    with pytest.raises(SimulationError, match="cannot render"):
+        tuned("bic", P, 40 * P.k)
 
 
-@pytest.mark.parametrize("kind", ["SEFF", "BIC-AF"])
-def test_c_and_numpy_backends_agree(kind: str) -> None:
+@pytest.mark.parametrize("law", ["seff-spring", "bic-af"])
+def test_c_and_numpy_backends_agree(law: str) -> None:
     """Same loop through the generated C and the NumPy reference. The encoders are ideal
     here: with 0.1 µm a rounding difference that crosses a quantisation
     boundary flips one reading, and at k_des = 2k the loop's response to such a flip grows
     for a while (the loop with a frozen encoder is unstable), so the runs part ways."""
-    spec = sim.tuned_spec(kind, P, 2 * P.k)
-    sc = sim.Scenario(P, duration=1.0, encoder_step=0.0, load_encoder_step=0.0)
-    a, b = sim.simulate(spec, sc, "c"), sim.simulate(spec, sc, "numpy")
+    design = tuned(law, P, 2 * P.k)  # type: ignore[arg-type]
+    sc = sim.Scenario(duration=1.0, sensors=Sensors(encoder_step=0.0, load_encoder_step=0.0))
+    a, b = sim.simulate(design, sc, "c"), sim.simulate(design, sc, "numpy")
     assert a.stable and b.stable
     assert np.max(np.abs(a.u - b.u)) < 1e-9 * np.max(np.abs(b.u))
     assert np.max(np.abs(a.x - b.x)) < 1e-9 * np.max(np.abs(b.x))
 
 
 def test_seff_renders_twice_the_spring() -> None:
-    spec = sim.tuned_spec("SEFF", P, 2 * P.k)
-    res = sim.simulate(spec, sim.Scenario(P))
+    design = tuned("seff-spring", P, 2 * P.k)
+    res = sim.simulate(design, sim.Scenario())
     k_err, _, _ = sim.percent_errors(sim.identify(res), 2 * P.k, P.B_l, P.M_l)
     assert res.stable and abs(k_err) < 2.0
 
@@ -104,12 +111,13 @@ def test_bic_static_stiffness_follows_the_derived_law(law: str) -> None:
     """At 0.3 Hz the BIC of (9) renders Λ_P k_des/(1 + Λ_P) (derived), the f_ref
     feedforward law k_des: the simulation agrees with the derivation."""
     kd = 0.5 * P.k
-    spec = sim.tuned_spec("BIC", P, kd, bic_law=law)  # type: ignore[arg-type]
-    sc = sim.Scenario(P, duration=6.0, force=lambda t: 5.0 * np.sin(2 * np.pi * 0.3 * t))
-    res = sim.simulate(spec, sc)
+    design = tuned("bic", P, kd, bic_law=law)
+    sc = sim.Scenario(duration=6.0, force=lambda t: 5.0 * np.sin(2 * np.pi * 0.3 * t))
+    res = sim.simulate(design, sc)
     k_id = sim.identify(res).k
     dc = bic.stiffness_at_dc(bic.rendered_impedance_bic("spring"))
-    lam_p = spec.P / P.k
+    assert design.controller is not None and design.controller.P is not None
+    lam_p = design.controller.P / P.k
     want = float(dc.subs({m.Lambda_P: lam_p, m.k_des: kd})) if law == "eq9" else kd
     assert k_id == pytest.approx(want, rel=0.03)
     assert sp.simplify(dc - m.Lambda_P * m.k_des / (1 + m.Lambda_P)) == 0
@@ -119,7 +127,7 @@ def test_table2_rows_and_json(capsys: pytest.CaptureFixture[str]) -> None:
     assert main(["simulate", "--table2", "--json"]) == 0
     rows = json.loads(capsys.readouterr().out)["rows"]
     assert [(r["case"], r["controller"]) for r in rows] == [
-        (c, k) for c, kf, _ in sim.TABLE2_CASES for k in sim.CONTROLLERS
+        (c, k) for c, kf, _ in TABLE2_CASES for k in CONTROLLERS
         if not (k == "BIC" and kf > 1)]
     assert all(r["stable"] for r in rows)
     assert set(rows[0]) == {"case", "controller", "k_err_pct", "b_err_pct", "M_err_pct",
@@ -137,12 +145,12 @@ def test_gravity_needs_the_support_accelerometer() -> None:
     """With gravity along the axis, the load accelerometer alone biases the SEFF force
     estimate (the step has no gravity model) and the load sags; the support
     accelerometer (Δa = a_l - a_r, (5)) removes it."""
-    spec = sim.tuned_spec("SEFF", P, P.k)
+    design = tuned("seff-spring", P, P.k)
     quiet = dict(duration=2.0, force=lambda t: 0.0 * t)
-    level = sim.simulate(spec, sim.Scenario(P, **quiet))  # type: ignore[arg-type]
-    alone = sim.simulate(spec, sim.Scenario(P, gravity=9.81, **quiet))  # type: ignore[arg-type]
-    support = sim.simulate(spec, sim.Scenario(P, gravity=9.81, support_accelerometer=True,
-                                              **quiet))  # type: ignore[arg-type]
+    level = sim.simulate(design, sim.Scenario(**quiet))  # type: ignore[arg-type]
+    alone = sim.simulate(design, sim.Scenario(gravity=9.81, **quiet))  # type: ignore[arg-type]
+    support = sim.simulate(design, sim.Scenario(gravity=9.81, support_accelerometer=True,
+                                                **quiet))  # type: ignore[arg-type]
     sag = lambda r: float(np.mean(r.x[-500:, 3]))  # noqa: E731
     # with Δa the rendered spring k_des carries the load's weight: sag M_l g / k_des; the
     # motor holds both weights; without the support accelerometer the sag is far larger
@@ -161,12 +169,12 @@ def test_c_backend_uses_c_generated_for_the_actuator(tmp_path: Path) -> None:
     other = SeaParams(M_m=0.9, B_m=3.0, M_l=0.25, B_l=2.0, k=2500.0)
     os.environ["SEA_CODEGEN_CACHE"] = str(tmp_path)
     try:
-        folder = sim.generated_dir_for(other, 1e-3)
+        folder = generated_dir_for(Design(other, Ts=1e-3))
         assert folder.is_relative_to(tmp_path) and (folder / "seff_spring_api.h").exists()
         assert "k=2500" in (folder / "seff_spring.c").read_text().splitlines()[0]
-        spec = sim.tuned_spec("SEFF", other, other.k)
-        sc = sim.Scenario(other, duration=0.5, encoder_step=0.0, load_encoder_step=0.0)
-        a, b = sim.simulate(spec, sc, "c"), sim.simulate(spec, sc, "numpy")
+        design = tuned("seff-spring", other, other.k)
+        sc = sim.Scenario(duration=0.5, sensors=Sensors(encoder_step=0.0, load_encoder_step=0.0))
+        a, b = sim.simulate(design, sc, "c"), sim.simulate(design, sc, "numpy")
         assert np.max(np.abs(a.u - b.u)) < 1e-9 * np.max(np.abs(b.u))
     finally:
         del os.environ["SEA_CODEGEN_CACHE"]

@@ -12,8 +12,9 @@ import pytest
 from sea_codegen.analysis import tuning as tune
 from sea_codegen.cli import main
 from sea_codegen.errors import GainError
+from sea_codegen.numeric.design import Controller, Design
 from sea_codegen.params import FIELDS, SeaParams
-from sea_codegen.sim import run as sim
+from sea_codegen.sim.loop import assemble_loop, sampled_impedance
 
 P = SeaParams.preset("simulation")
 
@@ -31,14 +32,14 @@ def test_box_has_every_corner() -> None:
 
 def test_recommendation_is_stable_and_passive_at_every_corner() -> None:
     unc = {n: 0.05 for n in FIELDS}
-    r = tune.tune(P, P.k, unc)
+    r = tune.tune(Design(P, Controller("seff-spring", P.k)), unc)
     assert r.stable and r.passive and r.margin > 0 and r.reason == ""
     w = np.logspace(-1, math.log10(math.pi / 1e-3), 300)  # a denser grid than the tuner's
     for ctrl in tune.box_corners(P, unc):
-        spec = sim.ControllerSpec("SEFF", P.k, None, r.P, r.D)
-        A = sim.loop_matrix(spec, ctrl, plant_params=P)
+        design = Design(ctrl, Controller("seff-spring", P.k, None, r.P, r.D))
+        A = assemble_loop(design, plant=P).A
         assert np.max(np.abs(np.linalg.eigvals(A))) < 1
-        assert np.min(sim.sampled_impedance(spec, ctrl, w, plant_params=P).real) > 0
+        assert np.min(sampled_impedance(design, w, plant=P).real) > 0
 
 
 def test_unreachable_request_says_why(capsys: pytest.CaptureFixture[str]) -> None:
@@ -65,7 +66,7 @@ def test_cli_plot_and_bad_uncertainty(tmp_path: Path,
 def test_sampled_loop_limits_passivity_more_for_bic_af_than_seff() -> None:
     """In continuous time both are passive for every k_des; in the 1 kHz loop SEFF keeps
     passivity to a higher k_des than BIC-AF (simulation preset)."""
-    k_seff, _ = tune.max_passive_kdes("SEFF", P, multiples=(1.0, 2.0, 3.0))
-    k_af, trials = tune.max_passive_kdes("BIC-AF", P, multiples=(1.0, 2.0))
+    k_seff, _ = tune.max_passive_kdes(Design(P), "seff-spring", multiples=(1.0, 2.0, 3.0))
+    k_af, trials = tune.max_passive_kdes(Design(P), "bic-af", multiples=(1.0, 2.0))
     assert k_seff >= 2 * P.k > k_af >= P.k
     assert trials[1]["min_re"] < 0

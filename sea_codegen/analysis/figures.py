@@ -1,6 +1,7 @@
 """Figures of the Sec. 6 reproduction (Fig. 4, the rendered impedance).
 
-* :func:`ellipsoid_figure` — Fig. 4: ``f_ext`` against ``x_l`` for each case and controller.
+* :func:`ellipsoid_figure` — Fig. 4: ``f_ext`` against ``x_l`` for each case and controller
+  (its legend entries: :func:`ellipsoid_labels`).
 * :func:`bode_figure` — the impedance the *implemented sampled loop* renders, against the
   target :math:`M_l s + b + k_{des}/s`.
 
@@ -79,12 +80,33 @@ def _case_axes(plt: Any, title: str) -> tuple[Any, list[Any]]:
     return fig, list(axs.ravel())
 
 
+def ellipsoid_labels(runs: Mapping[str, sim.SimResult], params: SeaParams
+                     ) -> dict[str, str]:
+    """The legend entries of :func:`ellipsoid_figure`: for each run ``"case/kind"`` of
+    ``runs`` the stiffness it identifies (:func:`sea_codegen.sim.run.identify`) or
+    ``"kind: unstable"``, and for every Table-2 case ``"case/desired"`` its k_des."""
+    labels: dict[str, str] = {}
+    for case, kf, _bf in TABLE2_CASES:
+        for kind in CONTROLLERS:
+            res = runs.get(f"{case}/{kind}")
+            if res is None:
+                continue
+            if res.stable:
+                ident = sim.identify(res)
+                labels[f"{case}/{kind}"] = f"{kind}: $k_{{{_SHORT[kind]}}}$ = {ident.k:.0f} N/m"
+            else:
+                labels[f"{case}/{kind}"] = f"{kind}: unstable"
+        labels[f"{case}/desired"] = f"desired: $k_{{des}}$ = {kf * params.k:.0f} N/m"
+    return labels
+
+
 def ellipsoid_figure(runs: Mapping[str, sim.SimResult], params: SeaParams,
                      path: Path) -> Path:
     """Fig. 4: one panel per Table-2 case, ``f_ext`` [N] against ``x_l`` [mm] for BIC
     (black), BIC-AF (red) and SEFF (green), desired stiffness dashed blue; the legend gives
-    the stiffness each run identifies (:func:`sea_codegen.sim.run.identify`)."""
+    the stiffness each run identifies (:func:`ellipsoid_labels`)."""
     plt = _pyplot()
+    labels = ellipsoid_labels(runs, params)
     fig, axs = _case_axes(plt, "Impedance ellipsoids (Sec. 6, Fig. 4): 5 N chirp 0.5-5.5 Hz,"
                           " 4 s; (a) pure spring, (b) Voigt model")
     panels = [axs[0], axs[1], axs[2], axs[3], axs[4]]
@@ -97,18 +119,13 @@ def ellipsoid_figure(runs: Mapping[str, sim.SimResult], params: SeaParams,
                 continue
             ok = np.all(np.isfinite(res.x), axis=1)
             x_mm = 1e3 * res.x[ok, 3]
-            if res.stable:
-                ident = sim.identify(res)
-                label = f"{kind}: $k_{{{_SHORT[kind]}}}$ = {ident.k:.0f} N/m"
-            else:
-                label = f"{kind}: unstable"
-            ax.plot(x_mm, res.f_ext[ok], color=COLORS[kind], lw=0.8, label=label)
+            ax.plot(x_mm, res.f_ext[ok], color=COLORS[kind], lw=0.8,
+                    label=labels[f"{case}/{kind}"])
             if x_mm.size:
                 xmax = max(xmax, float(np.max(np.abs(x_mm))))
         xmax = xmax or 1.0
         xl = np.array([-xmax, xmax])
-        ax.plot(xl, -k_des * xl * 1e-3, "b--", lw=1.5,
-                label=f"desired: $k_{{des}}$ = {k_des:.0f} N/m")
+        ax.plot(xl, -k_des * xl * 1e-3, "b--", lw=1.5, label=labels[f"{case}/desired"])
         title = CASE_TITLES.get(case, case)
         if bf is not None:
             title += f"  ($b_{{des}}$ = {bf * params.B_l:.3g} N s/m)"
