@@ -14,12 +14,13 @@ chirp :math:`x_r(t)` (0.2-3 Hz, 3 mm, 10 s):
 experimental spring (5299 N/m) and 0.09-0.38 of the rendered k_des = 0.5k..2k, so the
 controller, not the environment, sets the load's stiffness; b_env is a third of B_l.
 ``f_ext`` is evaluated at every 0.1 ms sub-step from the sub-step state (held over the
-sub-step). The generated C (``generated/``) is built for the simulation preset with
-100 Hz filters, so Sec. 7 runs the NumPy reference steps
+sub-step). Sec. 7 runs the NumPy reference steps
 (:class:`~sea_codegen.reference.ReferenceStep`, :class:`~sea_codegen.reference.BicReference`)
-with designs for the experiment preset (and 50 Hz filters).
+of the designs for the experiment preset (and 50 Hz filters): this loop evaluates the
+contact force at every sub-step from the state, which :func:`sea_codegen.sim.run.simulate`
+(a force given in time) does not.
 
-Tuning rule (:func:`tuned_experiment_spec`): the rule of
+Tuning rule (:func:`tuned_experiment_design`): the rule of
 :func:`~sea_codegen.analysis.tuning.tuned_design` -- the motor mode of
 :func:`~sea_codegen.analysis.tuning.default_tuning` at the frequency of
 :data:`~sea_codegen.analysis.tuning.TUNING_GRID_HZ` with damping 0.7 that minimises the
@@ -83,14 +84,14 @@ def chirp_position(t: Array, f0: float = 0.2, f1: float = 3.0, amplitude: float 
 
 
 def run_in_contact(kind: str, stepper: Any, K: Array, params: SeaParams, *,
-                duration: float, Ts: float = 1e-3, substeps: int = 10,
-                env: Environment | None = None,
-                reference: Callable[[Array], tuple[Array, Array]] | None = None,
-                encoder_step: float = 0.0, load_encoder_step: float = 0.0,
-                encoder_noise_var: float = 0.0, load_encoder_noise_var: float = 0.0,
-                accel_variance: float = 0.0, seed: int = 0,
-                x0: Sequence[float] = (0.0, 0.0, 0.0, 0.0),
-                controller_on: bool = True, u_max: float = math.inf) -> LoopRun:
+                   duration: float, Ts: float = 1e-3, substeps: int = 10,
+                   env: Environment | None = None,
+                   reference: Callable[[Array], tuple[Array, Array]] | None = None,
+                   encoder_step: float = 0.0, load_encoder_step: float = 0.0,
+                   encoder_noise_var: float = 0.0, load_encoder_noise_var: float = 0.0,
+                   accel_variance: float = 0.0, seed: int = 0,
+                   x0: Sequence[float] = (0.0, 0.0, 0.0, 0.0),
+                   controller_on: bool = True, u_max: float = math.inf) -> LoopRun:
     """Plant sub-stepped exactly (ZOH at ``Ts/substeps``) with ``f_ext`` from the
     environment evaluated at every sub-step from the sub-step state; the controller
     (``stepper.step(y, K, u_max)``) at every tick.
@@ -270,7 +271,12 @@ def max_stable_kdes(controller: str, params: SeaParams | None = None,
     """Highest k_des [N/m] of ``multiples`` × k rendered stably under Sec. 7 conditions
     (tuned loop's spectral radius < 1 and the chirp simulation bounded), with every
     trial. 0.0 if none is stable. The search does not stop at the first failure.
+    ``params`` (default: the experiment preset) builds the default ``setup``; give one or
+    the other.
     """
+    if setup is not None and params is not None:
+        raise SimulationError("max_stable_kdes: give params or setup, not both (the "
+                              "setup holds the actuator)")
     st = setup if setup is not None else ExperimentSetup(
         params if params is not None else SeaParams.preset("experiment"))
     trials: list[KdesTrial] = []

@@ -37,7 +37,7 @@ from sea_codegen.errors import SimulationError
 from sea_codegen.numeric.design import Design
 from sea_codegen.params import SeaParams
 from sea_codegen.sim.loop import Loop, Sensors, assemble_loop
-from sea_codegen.sim.run import Scenario, simulate
+from sea_codegen.sim.run import Backend, Scenario, simulate
 
 
 def predict_noise(loop: Loop) -> tuple[float, float]:
@@ -62,11 +62,12 @@ def predict_noise(loop: Loop) -> tuple[float, float]:
                   + loop.C_u @ loop.B_v @ loop.V @ loop.D_u.T)[0, 0])
     return math.sqrt(max(var_u, 0.0)), math.sqrt(max(2.0 * (var_u - cov1), 0.0))
 
+
 def noise_table(design: Design | None = None, seed: int = 0, duration: float = 10.0,
                 transient: float = 1.0,
                 cases: Sequence[tuple[str, float, float | None]] = TABLE2_CASES,
                 controllers: Sequence[str] = CONTROLLERS,
-                backend: str = "c") -> list[dict[str, Any]]:
+                backend: Backend = "c") -> list[dict[str, Any]]:
     """Noise-driven RMS of u and Δu [N]: predicted, measured (quantised, :func:`simulate`),
     measured with dither (``*_dith``, :func:`run_in_contact`); see the module docstring.
 
@@ -90,7 +91,7 @@ def noise_table(design: Design | None = None, seed: int = 0, duration: float = 1
             u_pred, du_pred = predict_noise(loop)
             scen = Scenario(duration=duration, force=lambda t: 0.0 * t, seed=seed,
                             sensors=sensors)
-            res = simulate(tuned, scen, backend)  # type: ignore[arg-type]
+            res = simulate(tuned, scen, backend)
             u_q = res.u[skip:]
             stepper, K = reference_stepper(tuned)
             run = run_in_contact(kind, stepper, K, p, duration=duration, Ts=tuned.Ts,
