@@ -131,17 +131,7 @@ class SeaParams:
             B_l = 4.933   # N s/m
             k   = 3858.0  # N/m
         """
-        path = Path(path)
-        try:
-            with path.open("rb") as fh:
-                data = tomllib.load(fh)
-        except FileNotFoundError:
-            raise ParameterError(f"parameter file {str(path)!r} does not exist") from None
-        except OSError as exc:
-            raise ParameterError(f"cannot read parameter file {str(path)!r}: {exc}") from None
-        except (tomllib.TOMLDecodeError, UnicodeDecodeError) as exc:
-            raise ParameterError(f"{path}: not valid TOML: {exc}") from None
-        return cls.from_mapping(data, source=str(path))
+        return cls.from_mapping(read_toml(path, "parameter file"), source=str(path))
 
     @classmethod
     def from_mapping(cls, data: dict[str, Any], source: str = "input") -> SeaParams:
@@ -174,6 +164,21 @@ class SeaParams:
             f"--params {spec!r} is neither a preset ({', '.join(sorted(PRESETS))}) "
             "nor a .toml file"
         )
+
+
+def read_toml(path: str | Path, what: str) -> dict[str, Any]:
+    """Read a TOML file; a missing, unreadable or invalid ``what`` (e.g. "design file")
+    is a :class:`~sea_codegen.errors.ParameterError` with a one-line message."""
+    path = Path(path)
+    try:
+        with path.open("rb") as fh:
+            return tomllib.load(fh)
+    except FileNotFoundError:
+        raise ParameterError(f"{what} {str(path)!r} does not exist") from None
+    except OSError as exc:
+        raise ParameterError(f"cannot read {what} {str(path)!r}: {exc}") from None
+    except (tomllib.TOMLDecodeError, UnicodeDecodeError) as exc:
+        raise ParameterError(f"{path}: not valid TOML: {exc}") from None
 
 
 PRESETS: Mapping[str, Mapping[str, float]] = MappingProxyType(

@@ -19,26 +19,6 @@ from sea_codegen.params import FIELDS, PRESETS, SeaParams
 
 PROG = "sea-codegen"
 
-GAIN_UNITS: dict[str, str] = {
-    "xdot_m": "N s/m",
-    "x_m": "N/m",
-    "xdot_l": "N s/m",
-    "x_l": "N/m",
-    "f_ext": "1",
-    "fdot_ext": "s",
-}
-"""Unit of the gain multiplying each state entry of ``x_e`` (``u = f_m`` is in N)."""
-
-STATE_UNITS: dict[str, str] = {
-    "xdot_m": "m/s",
-    "x_m": "m",
-    "xdot_l": "m/s",
-    "x_l": "m",
-    "f_ext": "N",
-    "fdot_ext": "N/s",
-}
-"""Unit of each state entry of ``x_e``."""
-
 STIFFNESS_HELP = (
     "in N/m (e.g. 7716), or a multiple of the spring stiffness k of --params written "
     "like 2k, 0.5k or k (2k means 2 x k, NOT 2000 N/m)"

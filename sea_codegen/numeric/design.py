@@ -40,7 +40,6 @@ from __future__ import annotations
 
 import dataclasses
 import math
-import tomllib
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any, Literal, get_args
@@ -51,7 +50,7 @@ from sea_codegen.errors import EstimatorError, GainError, ParameterError
 from sea_codegen.numeric.estimator import NoiseSpec
 from sea_codegen.numeric.gains import bic_gains, seff_gains
 from sea_codegen.numeric.steps import BicDesign, StepDesign, design_bic_step, design_step
-from sea_codegen.params import FIELDS, SeaParams
+from sea_codegen.params import FIELDS, SeaParams, read_toml
 
 Law = Literal["seff-spring", "seff-voigt", "bic", "bic-af"]
 """The controller laws: SEFF rendering a spring or a Voigt model, BIC, BIC-AF."""
@@ -306,17 +305,7 @@ def load_design(path: str | Path) -> Design:
         missing key, a value of the wrong type, non-finite or out of range; the one-line
         message names the file, the table and the key.
     """
-    path = Path(path)
-    try:
-        with path.open("rb") as fh:
-            data = tomllib.load(fh)
-    except FileNotFoundError:
-        raise ParameterError(f"design file {str(path)!r} does not exist") from None
-    except OSError as exc:
-        raise ParameterError(f"cannot read design file {str(path)!r}: {exc}") from None
-    except (tomllib.TOMLDecodeError, UnicodeDecodeError) as exc:
-        raise ParameterError(f"{path}: not valid TOML: {exc}") from None
-    return design_from_mapping(data, source=str(path))
+    return design_from_mapping(read_toml(path, "design file"), source=str(path))
 
 
 def design_from_mapping(data: dict[str, Any], source: str = "input") -> Design:
