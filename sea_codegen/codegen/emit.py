@@ -185,15 +185,6 @@ def _noise_fields(design: StepDesign) -> dict[str, float]:
             "motor_force_psd": n.motor_force_psd, "force_psd": n.force_psd_for(order)}
 
 
-def default_designs(
-    params: SeaParams | None = None, Ts: float = 1e-3
-) -> list[StepDesign | BicDesign]:
-    """The steps committed under ``generated/`` (simulation preset): SEFF spring, SEFF
-    Voigt, and BIC / BIC-AF with 100 Hz derivative filters."""
-    params = SeaParams.preset("simulation") if params is None else params
-    return step_designs(Design(params, Ts=Ts))
-
-
 def step_designs(design: Design) -> list[StepDesign | BicDesign]:
     """The three steps generated for a design: SEFF spring and SEFF Voigt (its actuator,
     estimator and Ts) and BIC / BIC-AF (its derivative filters)."""
@@ -209,7 +200,7 @@ def write_generated(
     """Render every step and write the files into ``out_dir``; return their paths.
 
     ``source`` names the design file the steps come from in every banner."""
-    designs = default_designs() if designs is None else designs
+    designs = step_designs(Design(SeaParams.preset("simulation"))) if designs is None else designs
     out_dir = Path(out_dir)
     out_dir.mkdir(parents=True, exist_ok=True)
     written = []
