@@ -199,9 +199,32 @@ def _seff(design: Design, k_des: float | None = None) -> Design:
 
 def tune(design: Design, uncertainty: dict[str, float], n_freq: int = 120,
          progress: Callable[[str], None] | None = None) -> TuneResult:
-    """Recommend SEFF (P, D) for the design's k_des [N/m] robust to ``uncertainty``
-    (``{"k": 0.2, ...}``: relative errors of the controller's parameters); the design's
-    estimator and Ts are kept."""
+    """Recommend SEFF (P, D) for the design's k_des, robust to model errors.
+
+    Every candidate of the motor-mode grid (:data:`FREQS_HZ` × :data:`ZETAS`) is built for
+    each corner of the uncertainty box (and the nominal point) and run on the nominal
+    plant; the one with the largest passivity margin wins.
+
+    Parameters
+    ----------
+    design : Design
+        The actuator (the true plant), estimator and Ts, with a SEFF controller whose
+        ``k_des`` [N/m] is the target (its P, D are ignored); a BIC controller or none is
+        replaced by ``seff-spring``.
+    uncertainty : dict of str to float
+        Relative errors of the controller's parameters, e.g. ``{"k": 0.05, "M_m": 0.05}``
+        (each in [0, 1)).
+    n_freq : int
+        Frequencies of the passivity check, log-spaced from 0.1 rad/s to Nyquist.
+    progress : callable, optional
+        Called with a line of text per motor-mode frequency.
+
+    Returns
+    -------
+    TuneResult
+        P [N/m], D [N s/m], margin min Re I [N s/m], stability, passivity, the reason when
+        the request cannot be met, and ``design`` with the recommended tuning.
+    """
     design = _seff(design)
     params, k_des, Ts = design.sea, design.require_controller().k_des, design.Ts
     believed = box_corners(params, uncertainty)

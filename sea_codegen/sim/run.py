@@ -157,7 +157,7 @@ def make_stepper(design: Design, backend: Backend = "c") -> tuple[Any, Array]:
 
 def simulate(design: Design, scenario: Scenario | None = None,
              backend: Backend = "c") -> SimResult:
-    """Run one closed-loop simulation of ``design``'s controller.
+    """Run one closed-loop simulation of ``design``'s controller on the plant (1).
 
     Parameters
     ----------
@@ -167,6 +167,18 @@ def simulate(design: Design, scenario: Scenario | None = None,
         What the plant sees (default :class:`Scenario`: the Sec. 6 chirp, sensors).
     backend : {"c", "numpy"}
         Generated C (default) or the NumPy reference.
+
+    Returns
+    -------
+    SimResult
+        The samples at the controller ticks (SI units).
+
+    Raises
+    ------
+    GainError
+        Without a tuned controller, or for an unstable SEFF tuning.
+    SimulationError
+        For an unknown backend.
     """
     scenario = Scenario() if scenario is None else scenario
     c = design.require_controller()
@@ -236,7 +248,20 @@ class Identified:
 
 
 def identify(res: SimResult) -> Identified:
-    """Least squares over the whole run (true plant states), as Sec. 6 does."""
+    """The impedance a run rendered: least squares over the whole run (true plant
+    states), as Sec. 6 does.
+
+    Parameters
+    ----------
+    res : SimResult
+        A run of :func:`simulate`.
+
+    Returns
+    -------
+    Identified
+        ``k`` [N/m], ``b`` [N s/m], ``M`` [kg] of
+        :math:`-f_{ext} = k x_l + b\\dot x_l + M\\ddot x_l`.
+    """
     A = np.column_stack([res.x[:, 3], res.x[:, 2], res.xdd_l])
     ok = np.all(np.isfinite(A), axis=1)
     theta, *_ = np.linalg.lstsq(A[ok], -res.f_ext[ok], rcond=None)
