@@ -60,6 +60,12 @@ def generated_dir_for(design: Design) -> Path:
     return folder
 
 
+def paper_generated_dir() -> Path:
+    """The C of the paper's design (simulation preset, defaults): the committed
+    ``generated/`` in a source checkout, else generated into the cache."""
+    return generated_dir_for(Design(SeaParams.preset("simulation")))
+
+
 def load_design_step(design: Design, precision: Precision = "double"
                      ) -> cbuild.CStep | cbuild.CBicStep:
     """The compiled step of ``design``'s controller (SEFF spring or Voigt, or BIC /

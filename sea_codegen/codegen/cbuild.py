@@ -344,7 +344,7 @@ class CStep(_CArrays):
 
 def load_step(
     name: str,
-    generated_dir: Path = DEFAULT_GENERATED_DIR,
+    generated_dir: Path | None = None,
     extra_cflags: tuple[str, ...] = (),
     extra_ldflags: tuple[str, ...] = (),
 ) -> CStep:
@@ -354,9 +354,9 @@ def load_step(
     ----------
     name : str
         ``seff_spring``, ``seff_spring_f32``, ``seff_voigt`` or ``seff_voigt_f32``.
-    generated_dir : Path
-        Folder with ``<name>.c/.h`` and ``<name>_api.c/.h``; the repository's
-        ``generated/`` by default.
+    generated_dir : Path or None
+        Folder with ``<name>.c/.h`` and ``<name>_api.c/.h``; None (default): the paper's
+        design, the repository's ``generated/`` (or, installed, generated into the cache).
     extra_cflags, extra_ldflags : tuple of str
         Added to the compile and link commands (e.g. sanitizers); part of the cache key.
 
@@ -374,9 +374,15 @@ def load_step(
     return CStep(module, name, h.n, h.n_tuning, np.float32 if h.real == "float" else np.float64)
 
 
-def _load(name: str, kind: str, generated_dir: Path, extra_cflags: tuple[str, ...],
+def _load(name: str, kind: str, generated_dir: Path | None, extra_cflags: tuple[str, ...],
           extra_ldflags: tuple[str, ...]) -> tuple[ModuleType, _Header]:
-    """Build (if needed) and import step ``name``, checking its header is of ``kind``."""
+    """Build (if needed) and import step ``name``, checking its header is of ``kind``;
+    ``generated_dir`` None: the C of the paper's design
+    (:func:`sea_codegen.codegen.backend.generated_dir_for`)."""
+    if generated_dir is None:
+        from sea_codegen.codegen.backend import paper_generated_dir
+
+        generated_dir = paper_generated_dir()
     src = Path(generated_dir).resolve()
     header = src / f"{name}_api.h"
     if header.is_file():
@@ -384,7 +390,7 @@ def _load(name: str, kind: str, generated_dir: Path, extra_cflags: tuple[str, ..
         if h.kind != kind:
             loader = "load_bic_step" if h.kind == "bic" else "load_step"
             raise BuildError(f"{name} is a {h.kind} step: load it with {loader}")
-    path = build_module(name, generated_dir, extra_cflags, extra_ldflags)
+    path = build_module(name, src, extra_cflags, extra_ldflags)
     h = _parse_header(header.read_text(encoding="utf-8"), name)
     return _import(path.name.split(".")[0], str(path)), h
 
@@ -471,7 +477,7 @@ class CBicStep(_CArrays):
 
 def load_bic_step(
     name: str = "bic",
-    generated_dir: Path = DEFAULT_GENERATED_DIR,
+    generated_dir: Path | None = None,
     extra_cflags: tuple[str, ...] = (),
     extra_ldflags: tuple[str, ...] = (),
 ) -> CBicStep:
