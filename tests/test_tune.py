@@ -70,3 +70,18 @@ def test_sampled_loop_limits_passivity_more_for_bic_af_than_seff() -> None:
     k_af, trials = tune.max_passive_kdes(Design(P), "bic-af", multiples=(1.0, 2.0))
     assert k_seff >= 2 * P.k > k_af >= P.k
     assert trials[1]["min_re"] < 0
+
+
+def test_refusal_in_text_is_one_error_line(monkeypatch: pytest.MonkeyPatch,
+                                           capsys: pytest.CaptureFixture[str]) -> None:
+    """Without --json the refusal is the CLI's one line `sea-codegen: error: ...`, exit 2."""
+    from sea_codegen.analysis import tuning
+
+    refused = tuning.TuneResult(P=1.0, D=1.0, k_des=1.0, margin=-1.0, stable=True,
+                                passive=False, rho_max=0.9, f_motor_hz=3.0, zeta=0.5,
+                                reason="stable, but not passive: lower k_des")
+    monkeypatch.setattr(tuning, "tune", lambda *a, **k: refused)
+    assert main(["tune", "--params", "simulation", "--k-des", "k"]) == 2
+    captured = capsys.readouterr()
+    assert captured.out == ""
+    assert captured.err == "sea-codegen: error: stable, but not passive: lower k_des\n"
