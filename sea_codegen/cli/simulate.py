@@ -1,56 +1,142 @@
-"""``sea-codegen simulate``: closed-loop simulation; ``--table2`` reproduces Table 2."""
+"""``sea-codegen simulate``: closed-loop simulation of one design; ``--table2`` reproduces
+Table 2."""
 
 from __future__ import annotations
 
 import argparse
 import json
+import math
 import time
+from pathlib import Path
+from typing import TYPE_CHECKING, Any
 
+import numpy as np
+
+from sea_codegen.cli.inputs import (
+    DEFAULT_AMPLITUDE,
+    DEFAULT_DURATION,
+    INPUT_HELP,
+    InputSpec,
+    check_out_file,
+    check_run,
+    controller_from_args,
+    design_dict,
+    force_signal,
+    parse_amplitude,
+    parse_duration,
+    parse_input,
+)
 from sea_codegen.cli.options import (
+    DAMPING_HELP,
     PROG,
+    STIFFNESS_HELP,
     add_design_options,
     add_json,
     add_seed,
     design_from_args,
+    params_label,
+    parse_damping,
+    parse_real,
+    parse_stiffness,
     progress_printer,
 )
+from sea_codegen.errors import CliError
+from sea_codegen.numeric.design import LAWS
+
+if TYPE_CHECKING:
+    from sea_codegen.numeric.design import Design
+    from sea_codegen.sim.run import SimResult
 
 EPILOG = f"""\
 Closed-loop simulation (Sec. 6) with the generated C in the loop: plant (1) at 0.1 ms
-sub-steps, controllers at 1 ms, 0.1 um encoders, accelerometer noise 0.006 m^2/s^4, a
-5 N chirp 0.5-5.5 Hz over 4 s. --table2 runs the paper's five cases (k_des = 0.5k, k, 2k;
-Voigt 0.5k,0.5Bl and 2k,2Bl) for BIC (k_des <= k), BIC-AF and SEFF, identifies k [N/m],
-b [N s/m] and M [kg] by least squares, and prints the % errors next to the paper's
-Table 2. Tuning: the rule of sea_codegen.sim.run (motor mode placed for the largest
-stability margin of the sampled loop).
+sub-steps, the controller at the design's Ts (1 ms), 0.1 um encoders, accelerometer noise
+0.006 m^2/s^4. It prints the rendered k [N/m], b [N s/m] and M [kg] identified by least
+squares (-f_ext = k x_l + b xdot_l + M xddot_l, true states, whole run) with their % errors
+against k_des, b_des (B_l for a pure spring) and M_l, whether the run is stable, the RMS
+and peak motor force u [N], and the design used. Without P and D (options or the design's
+[controller]) the default tuning picks them (sea_codegen.analysis.tuning.tuned_design).
+An unstable loop, BIC above k and seff-voigt without b_des are refused (exit code 2).
+
+--csv writes the traces at the controller ticks (header 't [s],f_ext [N],x_m [m],x_l [m],
+xdot_l [m/s],u [N],x_m_enc [m],a_l [m/s^2],f_ext_hat [N]'; BIC / BIC-AF: x_l_enc [m]
+instead of a_l, no f_ext_hat; docs/simulation.md).
+
+--table2 runs the paper's five cases instead (k_des = 0.5k, k, 2k; Voigt 0.5k,0.5Bl and
+2k,2Bl) for BIC (k_des <= k), BIC-AF and SEFF over the 4 s chirp, each with the default
+tuning, and prints the % errors next to the paper's Table 2.
 
 examples:
+  {PROG} simulate --design examples/my_design.toml
+  {PROG} simulate --params simulation --law seff-spring --k-des 2k --json
+  {PROG} simulate --law bic-af --k-des k --P 40000 --D 400 --input step --duration 2
+  {PROG} simulate --law seff-voigt --k-des 0.5k --b-des 0.5Bl --input sine:2 --csv run.csv
+  {PROG} simulate --design my_design.toml --input force.csv --plot run.png
   {PROG} simulate --table2
   {PROG} simulate --table2 --json --seed 3
   {PROG} simulate --table2 --bic-law eq9      # BIC as in eq. (9)
-  {PROG} simulate --table2 --design examples/my_design.toml
+Negative values need '=': --P=-100.
 """
+
+_SINGLE_OPTIONS = ("law", "k_des", "b_des", "P", "D", "input", "amplitude", "duration",
+                   "csv", "plot")
+"""Options of a one-design run (refused with --table2)."""
 
 
 def register(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
     """Add the ``simulate`` command."""
-    p = sub.add_parser("simulate", help="closed-loop simulation; --table2 reproduces Table 2",
-                       description="Simulate BIC, BIC-AF and SEFF in closed loop (generated C).",
+    p = sub.add_parser("simulate", help="closed-loop simulation of a design; --table2 "
+                       "reproduces Table 2",
+                       description="Simulate a design's controller (SEFF, BIC or BIC-AF) in "
+                       "closed loop with the generated C, or the cases of Table 2.",
                        epilog=EPILOG, formatter_class=argparse.RawDescriptionHelpFormatter)
-    p.add_argument("--table2", action="store_true", required=True,
-                   help="run the five cases of the paper's Table 2")
+    p.add_argument("--table2", action="store_true",
+                   help="run the five cases of the paper's Table 2 instead of one design")
     add_design_options(p, params_default="simulation")
+    p.add_argument("--law", choices=LAWS, default=None,
+                   help="controller law; overrides the design's")
+    p.add_argument("--k-des", metavar="K", type=parse_stiffness, default=None,
+                   help=f"desired stiffness k_des > 0, {STIFFNESS_HELP}")
+    p.add_argument("--b-des", metavar="B", type=parse_damping, default=None,
+                   help=f"desired damping b_des >= 0 (seff-voigt; a Voigt target for bic, "
+                   f"bic-af), {DAMPING_HELP}")
+    p.add_argument("--P", metavar="P", type=parse_real, default=None,
+                   help="motor-mode tuning P [N/m] (BIC: Lambda_P = P/k); with --D; "
+                   "default: the design's, else the default tuning")
+    p.add_argument("--D", metavar="D", type=parse_real, default=None,
+                   help="motor-mode tuning D [N s/m] (BIC: Lambda_D = D/k [s]); with --P")
+    p.add_argument("--input", metavar="chirp|step|sine:F_HZ|FILE.csv", type=parse_input,
+                   default=None, help=INPUT_HELP)
+    p.add_argument("--amplitude", metavar="N", type=parse_amplitude, default=None,
+                   help="force amplitude [N] of the chirp, step or sine (default 5)")
+    p.add_argument("--duration", metavar="S", type=parse_duration, default=None,
+                   help="length of the run [s] (default 4)")
     add_seed(p)
-    p.add_argument("--bic-law", choices=("ff_ref", "eq9", "ff_s"), default="ff_ref",
+    p.add_argument("--bic-law", choices=("ff_ref", "eq9", "ff_s"), default=None,
                    help="BIC law: f_ref fed forward (default; what Table 2 implies), "
-                   "eq. (9) as printed, or f_s fed forward")
+                   "eq. (9) as printed, or f_s fed forward; overrides the design's")
     p.add_argument("--backend", choices=("c", "numpy"), default="c",
                    help="controller arithmetic: generated C (default) or NumPy")
+    p.add_argument("--csv", metavar="FILE.csv", type=Path, default=None,
+                   help="write the traces at the controller ticks to this CSV file")
+    p.add_argument("--plot", metavar="FILE.png", type=Path, default=None,
+                   help="draw the time traces and the force-displacement loop (PNG)")
     add_json(p)
     p.set_defaults(handler=run)
 
 
 def run(args: argparse.Namespace) -> int:
+    """``--table2``, or one design."""
+    if args.table2:
+        given = [f"--{name.replace('_', '-')}" for name in _SINGLE_OPTIONS
+                 if getattr(args, name) is not None]
+        if given:
+            raise CliError(f"{', '.join(given)}: option(s) of a one-design run; --table2 runs "
+                           "its own cases over the Sec. 6 chirp: drop them or --table2")
+        return run_table2(args)
+    return run_one(args)
+
+
+def run_table2(args: argparse.Namespace) -> int:
     """Run Table 2 and print it next to the paper's."""
     from sea_codegen.analysis.table2 import table2
     from sea_codegen.derive.paper import table2 as paper_table2
@@ -59,20 +145,185 @@ def run(args: argparse.Namespace) -> int:
     design = design_from_args(args)
     start = time.perf_counter()
     progress = progress_printer(start, quiet=args.json)
-    rows, _ = table2(design, seed=args.seed, backend=args.backend, bic_law=args.bic_law,
-                     progress=progress)
+    rows, _ = table2(design, seed=args.seed, backend=args.backend,
+                     bic_law=args.bic_law or "ff_ref", progress=progress)
     if args.json:
         print(json.dumps({"rows": [r.as_json_dict() for r in rows]}))
         return 0
     paper = paper_table2() if design.sea == SeaParams.preset("simulation") else {}
     print(f"{'case':11s} {'controller':10s} {'k err %':>8s} {'b err %':>8s} {'M err %':>8s}"
-          f" {'u rms N':>8s}   paper (k, b, M) %")
+          f" {'u rms N':>8s} {'stable':>6s}   paper (k, b, M) %")
     for r in rows:
         ref = paper.get((r.case, r.controller))
         ref_txt = "" if ref is None else ", ".join(f"{v:.2f}" for v in ref)
-        stab = "" if r.stable else "  UNSTABLE"
         print(f"{r.case:11s} {r.controller:10s} {r.k_err_pct:8.2f} {r.b_err_pct:8.2f} "
-              f"{r.M_err_pct:8.2f} {r.u_rms:8.3f}   {ref_txt}{stab}")
+              f"{r.M_err_pct:8.2f} {r.u_rms:8.3f} {'yes' if r.stable else 'no':>6s}   "
+              f"{ref_txt}")
     print(f"({len(rows)} runs of 4 s in {time.perf_counter() - start:.1f} s; errors against "
           "k_des, the desired damping (B_l or b_des) and M_l)")
     return 0
+
+
+# ---------------------------------------------------------------------------------------
+# One design
+# ---------------------------------------------------------------------------------------
+def _pct(value: float, target: float) -> float | None:
+    if target == 0 or not math.isfinite(value):
+        return None
+    return 100.0 * (value - target) / target
+
+
+def _finite(value: float) -> float | None:
+    return value if math.isfinite(value) else None
+
+
+def run_one(args: argparse.Namespace) -> int:
+    """Simulate the design of the command line and print what it rendered."""
+    from sea_codegen.sim.loop import spectral_radius
+    from sea_codegen.sim.run import Scenario, simulate
+
+    design = design_from_args(args)
+    ctrl, source = controller_from_args(args, design)
+    design = design.with_controller(ctrl)
+    spec = args.input if args.input is not None else InputSpec("chirp")
+    amplitude = args.amplitude
+    force = force_signal(spec, amplitude)
+    duration = DEFAULT_DURATION if args.duration is None else args.duration
+    check_run(spec, duration, design.Ts, force)
+    check_out_file("--csv", args.csv)
+    check_out_file("--plot", args.plot)
+    start = time.perf_counter()
+    progress = progress_printer(start, quiet=args.json)
+    if source is None:
+        from sea_codegen.analysis.tuning import tuned_design
+
+        progress(f"simulate: default tuning of {ctrl.law}, k_des = {ctrl.k_des:g} N/m")
+        design = tuned_design(design)
+        tuning = "default"
+    else:
+        tuning = source
+    rho = spectral_radius(design)
+    if not rho < 1.0:
+        c = design.require_controller()
+        raise CliError(f"the loop of {c.law} with k_des = {c.k_des:g} N/m, P = {c.P:g} N/m, "
+                       f"D = {c.D:g} N s/m is unstable (spectral radius {rho:.4g} >= 1); "
+                       "change P, D, or drop them for the default tuning")
+    progress(f"simulate: {duration:g} s, backend {args.backend}")
+    res = simulate(design, Scenario(duration=duration, force=force, seed=args.seed),
+                   args.backend)
+    report = _report(design, res, tuning, spec, amplitude, duration, args)
+    if args.csv is not None:
+        from sea_codegen.analysis.traces import write_traces_csv
+
+        try:
+            write_traces_csv(args.csv, res, design)
+        except OSError as exc:
+            raise CliError(f"cannot write --csv {str(args.csv)!r}: {exc}") from None
+    if args.plot is not None:
+        from sea_codegen.analysis.traces import traces_figure
+
+        ident = report["identified"]
+        sub = f"input: {spec.describe()}, {_amp_text(spec, amplitude)}{duration:g} s"
+        if ident["k"] is not None:
+            sub += f"; identified k = {ident['k']:.6g} N/m"
+        try:
+            traces_figure(res, design, args.plot, subtitle=sub)
+        except OSError as exc:
+            raise CliError(f"cannot write --plot {str(args.plot)!r}: {exc}") from None
+    if args.json:
+        print(json.dumps(report))
+    else:
+        print(format_report(report, params_label(args)))
+    return 0
+
+
+def _amp_text(spec: InputSpec, amplitude: float | None) -> str:
+    if spec.kind == "csv":
+        return ""
+    return f"{DEFAULT_AMPLITUDE if amplitude is None else amplitude:g} N, "
+
+
+def _report(design: Design, res: SimResult, tuning: str, spec: InputSpec,
+            amplitude: float | None, duration: float, args: argparse.Namespace
+            ) -> dict[str, Any]:
+    from sea_codegen.sim.run import identify
+
+    c = design.require_controller()
+    p = design.sea
+    assert c.P is not None and c.D is not None
+    b_target = p.B_l if c.b_des is None else c.b_des
+    target = {"k": c.k_des, "b": b_target, "M": p.M_l}
+    stable = res.stable
+    if stable:
+        ident = identify(res)
+        identified: dict[str, float | None] = {"k": ident.k, "b": ident.b, "M": ident.M}
+        errors = {name: _pct(getattr(ident, name), target[name]) for name in target}
+    else:
+        identified = {name: None for name in target}
+        errors = {name: None for name in target}
+    u = res.u[np.isfinite(res.u)]
+    bic = not c.is_seff
+    return {
+        "law": c.law, "controller": c.kind, "k_des": c.k_des, "b_des": c.b_des,
+        "P": c.P, "D": c.D,
+        "Lambda_P": c.P / p.k if bic else None, "Lambda_D": c.D / p.k if bic else None,
+        "tuning": tuning,
+        "input": {**spec.as_json_dict(),
+                  "amplitude": None if spec.kind == "csv" else (
+                      DEFAULT_AMPLITUDE if amplitude is None else amplitude),
+                  "duration": duration, "seed": args.seed, "backend": args.backend},
+        "stable": stable, "ticks": len(res.t),
+        "identified": identified, "target": target, "error_pct": errors,
+        "u_rms": _finite(float(np.sqrt(np.mean(u**2)))) if u.size else None,
+        "u_peak": _finite(float(np.max(np.abs(u)))) if u.size else None,
+        "design": design_dict(design),
+        "csv": None if args.csv is None else str(args.csv),
+        "plot": None if args.plot is None else str(args.plot),
+    }
+
+
+_TUNING_TEXT = {"options": "from --P/--D", "design": "from the design file",
+                "default": "default tuning (sea_codegen.analysis.tuning.tuned_design)"}
+
+
+def format_report(r: dict[str, Any], source: str = "") -> str:
+    """The text ``simulate`` prints for one design (``r`` is its ``--json`` object)."""
+    d = r["design"]
+    b_des = "none (pure spring)" if r["b_des"] is None else f"{r['b_des']:.6g} N s/m"
+    lines = [
+        f"design:   {r['law']} ({r['controller']}), k_des = {r['k_des']:.6g} N/m, "
+        f"b_des = {b_des}" + (f"  [{source}]" if source else ""),
+        f"tuning:   P = {r['P']:.6g} N/m, D = {r['D']:.6g} N s/m, "
+        f"{_TUNING_TEXT[r['tuning']]}",
+    ]
+    if r["Lambda_P"] is not None:
+        lines.append(f"          Lambda_P = P/k = {r['Lambda_P']:.6g}, "
+                     f"Lambda_D = D/k = {r['Lambda_D']:.6g} s")
+    sea = ", ".join(f"{k} = {v:g}" for k, v in d["sea"].items())
+    lines.append(f"actuator: {sea} (SI), Ts = {d['Ts']:g} s")
+    inp = r["input"]
+    amp = "" if inp["amplitude"] is None else f", amplitude {inp['amplitude']:g} N"
+    what = InputSpec(inp["signal"], inp["freq_hz"],
+                     None if inp["file"] is None else Path(inp["file"])).describe()
+    lines.append(f"input:    f_ext = {what}{amp}, {inp['duration']:g} s ({r['ticks']} ticks), "
+                 f"seed {inp['seed']}, backend {inp['backend']}")
+    verdict = "stable" if r["stable"] else "UNSTABLE (a tick failed or |x_l| >= 1 m)"
+    lines.append(f"run:      {verdict}")
+    lines.append("")
+    lines.append(f"  {'':11s} {'identified':>12s} {'target':>12s} {'error':>10s}")
+    for name, unit in (("k", "N/m"), ("b", "N s/m"), ("M", "kg")):
+        value, err = r["identified"][name], r["error_pct"][name]
+        v_txt = "-" if value is None else f"{value:.6g}"
+        e_txt = ("n/a" if not r["stable"] or r["target"][name] == 0 else "-") \
+            if err is None else f"{err:+.2f} %"
+        lines.append(f"  {name} [{unit}]".ljust(13) + f" {v_txt:>12s} "
+                     f"{r['target'][name]:>12.6g} {e_txt:>10s}")
+    lines.append("")
+    rms = "-" if r["u_rms"] is None else f"{r['u_rms']:.4g}"
+    peak = "-" if r["u_peak"] is None else f"{r['u_peak']:.4g}"
+    lines.append(f"u [N]:    rms {rms}, peak {peak}")
+    for key, label in (("csv", "traces:   "), ("plot", "figure:   ")):
+        if r[key] is not None:
+            lines.append(f"{label}{r[key]}")
+    lines.append("(least squares -f_ext = k x_l + b xdot_l + M xddot_l over the run)")
+    return "\n".join(lines)

@@ -90,7 +90,11 @@ class SimResult:
     ----------
     t : (n,) [s]; x : (n, 4) true plant state [ẋ_m, x_m, ẋ_l, x_l]; xdd_l : (n,) true load
     acceleration [m/s²]; f_ext : (n,) [N]; u : (n,) applied motor force [N]; status : (n,)
-    step status codes; y : (n, 2) the sensor values the controller read.
+    step status codes; y : (n, 2) the sensor values the controller read ([x_m_enc [m],
+    a_l [m/s²]] for SEFF, [x_m_enc, x_l_enc] [m] for BIC / BIC-AF); x_hat : (n, N) or
+    None, the SEFF step's a-posteriori estimates ``x_post`` (units of its state
+    ``[ẋ_m, x_m, ẋ_l, x_l, f_ext(, ḟ_ext)]``; NaN rows for ticks the step rejected or
+    that were not run), None for BIC / BIC-AF.
     """
 
     t: Array
@@ -100,6 +104,7 @@ class SimResult:
     u: Array
     status: npt.NDArray[np.int64]
     y: Array
+    x_hat: Array | None = None
 
     @property
     def stable(self) -> bool:
@@ -213,6 +218,7 @@ def simulate(design: Design, scenario: Scenario | None = None,
     ys = np.zeros((n, 2))
     seff = c.is_seff
     u_max = c.u_max
+    x_hat = np.full((n, design.seff_step().n), np.nan) if seff else None
     for i in range(n):
         xs[i] = x
         xm_enc = q_m * round(x[1] / q_m) if q_m > 0 else x[1]
@@ -228,13 +234,15 @@ def simulate(design: Design, scenario: Scenario | None = None,
         out = stepper.step(y, K, u_max)
         status[i], u = out[0], float(out[1])
         ys[i], us[i] = y, u
+        if x_hat is not None:
+            x_hat[i] = out[2]  # NaN unless the status is 0 (both backends)
         x = PhiS @ x + Gu * u + F[i]
         if not np.all(np.abs(x) < 1e6):
             status[i:] = -1
             xs[i + 1:] = np.nan
             break
     return SimResult(t=t, x=xs, xdd_l=load_acceleration(p, xs, f_now) - a_g, f_ext=f_now, u=us,
-                     status=status, y=ys)
+                     status=status, y=ys, x_hat=x_hat)
 
 
 @dataclass(frozen=True)

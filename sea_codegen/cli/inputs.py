@@ -1,0 +1,321 @@
+"""Inputs of ``sea-codegen simulate`` for one design: the external force (``--input``,
+``--amplitude``, ``--duration``), the controller the options and the design file give, and
+the design as a JSON-able dict."""
+
+from __future__ import annotations
+
+import argparse
+import csv
+import dataclasses
+import math
+from collections.abc import Callable
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any, Literal
+
+import numpy as np
+import numpy.typing as npt
+
+from sea_codegen.cli.options import resolve
+from sea_codegen.errors import CliError
+from sea_codegen.numeric.design import Controller, Design
+
+Array = npt.NDArray[np.float64]
+Signal = Literal["chirp", "step", "sine", "csv"]
+
+STEP_TIME = 0.5
+"""[s] when ``--input step`` switches the force on."""
+DEFAULT_AMPLITUDE = 5.0
+"""[N] of the chirp, step and sine (5 N in Sec. 6)."""
+DEFAULT_DURATION = 4.0
+"""[s] of a run (4 s in Sec. 6)."""
+MAX_DURATION = 600.0
+"""[s]: the longest run (600 000 ticks at 1 kHz)."""
+MIN_TICKS = 10
+"""The fewest controller ticks a run may have (the identification fits three numbers)."""
+INPUT_HELP = ("the external force f_ext(t) [N]: chirp (the Sec. 6 chirp, 0.5-5.5 Hz over "
+              f"2 s, rising on after), step (a step at t = {STEP_TIME:g} s), sine:F_HZ "
+              "(e.g. sine:2), or FILE.csv with columns t [s] and f_ext [N] (linearly "
+              "interpolated, 0 outside); default chirp")
+_INPUT_HINT = "write chirp, step, sine:F_HZ (e.g. sine:2) or a CSV file with columns t, f_ext"
+
+
+@dataclass(frozen=True)
+class InputSpec:
+    """What ``--input`` asked for: a signal kind, the sine's frequency [Hz], the file."""
+
+    kind: Signal
+    freq_hz: float | None = None
+    path: Path | None = None
+
+    def describe(self) -> str:
+        """A short text such as ``"sine 2 Hz"`` or ``"f.csv"``."""
+        if self.kind == "chirp":
+            return "chirp 0.5-5.5 Hz (Sec. 6)"
+        if self.kind == "step":
+            return f"step at t = {STEP_TIME:g} s"
+        if self.kind == "sine":
+            return f"sine {self.freq_hz:g} Hz"
+        return f"file {self.path}"
+
+    def as_json_dict(self) -> dict[str, Any]:
+        return {"signal": self.kind, "freq_hz": self.freq_hz,
+                "file": None if self.path is None else str(self.path)}
+
+
+def parse_input(text: str) -> InputSpec:
+    """Parse ``--input``: ``chirp``, ``step``, ``sine:F_HZ`` (F > 0, finite) or a CSV path.
+
+    Raises
+    ------
+    argparse.ArgumentTypeError
+        For a malformed ``sine:`` or a value that is none of them.
+    """
+    value = text.strip()
+    if value in ("chirp", "step"):
+        return InputSpec(value)  # type: ignore[arg-type]
+    if value.lower().startswith("sine"):
+        _, sep, freq = value.partition(":")
+        if not sep or not freq.strip():
+            raise argparse.ArgumentTypeError(
+                f"{text!r}: give the sine's frequency in Hz as sine:F_HZ, e.g. sine:2")
+        try:
+            f = float(freq)
+        except ValueError:
+            raise argparse.ArgumentTypeError(
+                f"{text!r}: {freq.strip()!r} is not a frequency; write sine:F_HZ, e.g. "
+                "sine:2") from None
+        if not (math.isfinite(f) and f > 0):
+            raise argparse.ArgumentTypeError(
+                f"{text!r}: the frequency must be finite and > 0 Hz, e.g. sine:2")
+        return InputSpec("sine", freq_hz=f)
+    if value.lower().endswith(".csv"):
+        return InputSpec("csv", path=Path(value))
+    raise argparse.ArgumentTypeError(f"{text!r} is not an input; {_INPUT_HINT}")
+
+
+def _positive(text: str, what: str, unit: str, example: str) -> float:
+    try:
+        value = float(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(
+            f"{text!r} is not a number; give {what} in {unit}, e.g. {example}") from None
+    if not math.isfinite(value):
+        raise argparse.ArgumentTypeError(f"must be finite, got {text!r}; e.g. {example}")
+    if not value > 0:
+        raise argparse.ArgumentTypeError(f"must be > 0 {unit}, got {text!r}; e.g. {example}")
+    return value
+
+
+def parse_amplitude(text: str) -> float:
+    """Parse ``--amplitude``: a force in N, finite and > 0."""
+    return _positive(text, "the force amplitude", "N", "5")
+
+
+def parse_duration(text: str) -> float:
+    """Parse ``--duration``: seconds, finite, > 0 and at most :data:`MAX_DURATION`."""
+    value = _positive(text, "the duration", "s", "4")
+    if value > MAX_DURATION:
+        raise argparse.ArgumentTypeError(
+            f"{value:g} s is longer than the {MAX_DURATION:g} s a run may take; e.g. 4")
+    return value
+
+
+def read_force_csv(path: Path) -> tuple[Array, Array]:
+    """The samples (t [s], f_ext [N]) of a force file: a header line naming the columns
+    ``t`` and ``f_ext`` (units in brackets allowed, ``t [s]``; other columns ignored), then
+    at least two rows of finite numbers with t strictly increasing.
+
+    Raises
+    ------
+    CliError
+        For a missing or unreadable file, missing columns, a bad or non-finite value, or
+        t not increasing; the message names the file (and the line).
+    """
+    where = f"--input {str(path)!r}"
+    try:
+        with path.open(encoding="utf-8", newline="") as fh:
+            rows = [(line, r) for line, r in enumerate(csv.reader(fh), start=1)
+                    if r and any(v.strip() for v in r)]
+    except FileNotFoundError:
+        raise CliError(f"{where}: no such file; {_INPUT_HINT}") from None
+    except (OSError, UnicodeDecodeError, csv.Error) as exc:
+        raise CliError(f"{where}: cannot read it ({exc})") from None
+    if not rows:
+        raise CliError(f"{where} is empty; give a header line 't [s],f_ext [N]' and rows")
+    from sea_codegen.analysis.traces import column_name
+
+    header = rows[0][1]
+    names = [column_name(h)[0] for h in header]
+    missing = [c for c in ("t", "f_ext") if c not in names]
+    if missing:
+        raise CliError(f"{where} has no column {' or '.join(missing)} (its header: "
+                       f"{','.join(header)}); the first line must name the columns "
+                       "t [s] and f_ext [N]")
+    it, jf = names.index("t"), names.index("f_ext")
+    t: list[float] = []
+    f: list[float] = []
+    lines: list[int] = []
+    for line, row in rows[1:]:
+        lines.append(line)
+        if len(row) != len(names):
+            raise CliError(f"{where}: line {line} has {len(row)} fields, the header "
+                           f"{len(names)}")
+        for j, out in ((it, t), (jf, f)):
+            try:
+                v = float(row[j])
+            except ValueError:
+                raise CliError(f"{where}: line {line}: {row[j].strip()!r} is not a number"
+                               ) from None
+            if not math.isfinite(v):
+                raise CliError(f"{where}: line {line}: {names[j]} must be finite, got "
+                               f"{row[j].strip()!r}")
+            out.append(v)
+    if len(t) < 2:
+        raise CliError(f"{where} needs at least two rows (t, f_ext) to interpolate, "
+                       f"has {len(t)}")
+    ta = np.asarray(t, dtype=np.float64)
+    bad = np.flatnonzero(np.diff(ta) <= 0)
+    if bad.size:
+        raise CliError(f"{where}: t must increase strictly; line {lines[bad[0] + 1]} has t = "
+                       f"{float(ta[bad[0] + 1])!r} after {float(ta[bad[0]])!r}")
+    return ta, np.asarray(f, dtype=np.float64)
+
+
+def force_signal(spec: InputSpec, amplitude: float | None) -> Callable[[Array], Array]:
+    """``f_ext(t)`` [N] of ``spec``, vectorised over t [s] (``amplitude`` [N], default
+    :data:`DEFAULT_AMPLITUDE`; refused for a file, which gives the force itself).
+
+    Raises
+    ------
+    CliError
+        For ``--amplitude`` with a file, or a bad file (:func:`read_force_csv`).
+    """
+    if spec.kind == "csv":
+        if amplitude is not None:
+            raise CliError("--amplitude does not apply to --input FILE.csv (the file gives "
+                           "f_ext in N); drop it or scale the file")
+        assert spec.path is not None
+        ts, fs = read_force_csv(spec.path)
+        return lambda t: np.interp(t, ts, fs, left=0.0, right=0.0)
+    a = DEFAULT_AMPLITUDE if amplitude is None else amplitude
+    if spec.kind == "chirp":
+        from sea_codegen.sim.run import chirp
+
+        return lambda t: chirp(t, amplitude=a)
+    if spec.kind == "step":
+        return lambda t: np.where(np.asarray(t) >= STEP_TIME, a, 0.0)
+    assert spec.freq_hz is not None
+    w = 2 * math.pi * spec.freq_hz
+    return lambda t: a * np.sin(w * np.asarray(t))
+
+
+def check_run(spec: InputSpec, duration: float, Ts: float,
+              force: Callable[[Array], Array]) -> None:
+    """Refuse a run that is too short for its sample time, a sine above the Nyquist
+    frequency and a force that is zero over the whole run."""
+    n = round(duration / Ts)
+    if n < MIN_TICKS:
+        raise CliError(f"--duration {duration:g} s is {n} tick(s) of Ts = {Ts:g} s; give at "
+                       f"least {MIN_TICKS * Ts:g} s")
+    if spec.kind == "sine" and spec.freq_hz is not None and spec.freq_hz >= 0.5 / Ts:
+        raise CliError(f"--input sine:{spec.freq_hz:g} is at or above the Nyquist frequency "
+                       f"{0.5 / Ts:g} Hz of Ts = {Ts:g} s; give a lower frequency")
+    if not np.any(force(np.arange(n, dtype=np.float64) * Ts) != 0.0):
+        hint = (f"the step comes at t = {STEP_TIME:g} s: give --duration > {STEP_TIME:g}"
+                if spec.kind == "step" else "check the file's t column (seconds from 0)"
+                if spec.kind == "csv" else "give another input")
+        raise CliError(f"the external force is zero over the whole run of {duration:g} s, "
+                       f"so there is nothing to identify; {hint}")
+
+
+# ---------------------------------------------------------------------------------------
+# The controller of one run
+# ---------------------------------------------------------------------------------------
+def controller_from_args(args: argparse.Namespace, design: Design
+                         ) -> tuple[Controller, str | None]:
+    """The controller ``--law``, ``--k-des``, ``--b-des``, ``--P``, ``--D`` and
+    ``--bic-law`` make of the design's (options override it), and where P, D came from
+    (``"options"``, ``"design"``, or None: not tuned, the default tuning is to pick them).
+
+    ``b_des`` of the file is kept unless ``--b-des`` replaces it or the law is
+    ``seff-spring``.
+
+    Raises
+    ------
+    CliError
+        Without a law or k_des; for seff-voigt without b_des, seff-spring with one, one of
+        P, D without the other, or BIC above k (not passive, Sec. 3.1).
+    """
+    c = design.controller
+    sea = design.sea
+    law = args.law if args.law is not None else (None if c is None else c.law)
+    if law is None:
+        raise CliError("give the controller: --law (seff-spring, seff-voigt, bic, bic-af) "
+                       "and --k-des, or a design with a [controller] table; or --table2")
+    if args.k_des is not None:
+        k_des = resolve(args.k_des, sea, "--k-des", "N/m")
+    elif c is not None:
+        k_des = c.k_des
+    else:
+        raise CliError(f"give --k-des (e.g. 2k) for --law {law}")
+    b_des: float | None
+    if args.b_des is not None:
+        b_des = resolve(args.b_des, sea, "--b-des", "N s/m")
+        if law == "seff-spring":
+            raise CliError("--law seff-spring renders a pure spring: drop --b-des, or use "
+                           "--law seff-voigt")
+    else:
+        b_des = None if c is None or law == "seff-spring" else c.b_des
+    if law == "seff-voigt" and b_des is None:
+        raise CliError("--law seff-voigt needs --b-des (the desired damping in N s/m, or "
+                       "a multiple of B_l like 2Bl)")
+    if law == "bic" and k_des > sea.k:
+        raise CliError(f"BIC cannot render k_des = {k_des:g} N/m > k = {sea.k:g} N/m "
+                       "passively: above the physical spring its port is active (Sec. 3.1; "
+                       "Table 2 runs BIC only for k_des <= k); use --law bic-af or "
+                       "seff-spring, or k_des <= k")
+    P = args.P if args.P is not None else (None if c is None else c.P)
+    D = args.D if args.D is not None else (None if c is None else c.D)
+    if (P is None) != (D is None):
+        given, other = ("P", "D") if P is not None else ("D", "P")
+        raise CliError(f"{given} is given but not {other}: give both --P and --D, or "
+                       "neither for the default tuning")
+    source = None if P is None else (
+        "options" if args.P is not None or args.D is not None else "design")
+    fields: dict[str, Any] = {"law": law, "k_des": k_des, "b_des": b_des, "P": P, "D": D}
+    if args.bic_law is not None:
+        fields["bic_law"] = args.bic_law
+    ctrl = Controller(**fields) if c is None else dataclasses.replace(c, **fields)
+    return ctrl, source
+
+
+def _json_value(value: Any) -> Any:
+    if isinstance(value, float) and not math.isfinite(value):
+        return None
+    return value
+
+
+def design_dict(design: Design) -> dict[str, Any]:
+    """The whole design as JSON-able dicts: ``sea``, ``controller`` (None without one;
+    ``u_max`` None for no limit), ``estimator``, ``Ts`` [s]; SI units as the TOML file."""
+    c = design.controller
+    return {
+        "sea": design.sea.as_dict(),
+        "controller": None if c is None else {
+            k: _json_value(v) for k, v in dataclasses.asdict(c).items()},
+        "estimator": {k: _json_value(v)
+                      for k, v in dataclasses.asdict(design.estimator).items()},
+        "Ts": design.Ts,
+    }
+
+
+def check_out_file(option: str, path: Path | None) -> None:
+    """Refuse an output path whose folder does not exist or that is a folder."""
+    if path is None:
+        return
+    if not path.parent.is_dir():
+        raise CliError(f"{option} {str(path)!r}: folder {str(path.parent)!r} does not "
+                       "exist; create it or give another path")
+    if path.is_dir():
+        raise CliError(f"{option} {str(path)!r} is a folder; give a file")

@@ -1,0 +1,411 @@
+"""``sea-codegen simulate`` for one design (:mod:`sea_codegen.cli.simulate`,
+:mod:`sea_codegen.cli.inputs`), its CSV log and figure (:mod:`sea_codegen.analysis.traces`)
+and the SEFF estimates of :class:`sea_codegen.sim.run.SimResult` (``x_hat``).
+
+Every run is short (0.3 s) with a fixed tuning; the default tuning is a stand-in here
+(its choice is the tuner's business, tested in tests/test_tune.py), except where noted.
+"""
+
+from __future__ import annotations
+
+import csv
+import json
+import math
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import pytest
+
+from sea_codegen import load_design
+from sea_codegen.analysis.traces import BIC_COLUMNS, SEFF_COLUMNS, read_traces
+from sea_codegen.cli import main
+from sea_codegen.numeric.design import Controller, Design
+from sea_codegen.params import SeaParams
+from sea_codegen.reference import ReferenceStep
+from sea_codegen.sim.run import Scenario, chirp, identify, simulate
+
+SIM = SeaParams.preset("simulation")  # k = 3858 N/m, B_l = 4.933 N s/m, M_l = 0.445 kg
+Q = 1e-7  # the encoders' quantisation [m] (Sensors default)
+
+
+def motor_mode(params: SeaParams, f_hz: float, zeta: float = 0.7) -> tuple[float, float]:
+    """(P, D) placing the motor mode at ``f_hz``: a fixed, stable tuning for the tests."""
+    w = 2 * math.pi * f_hz
+    return params.M_m * w**2 - params.k, 2 * zeta * params.M_m * w - params.B_m
+
+
+P10, D10 = motor_mode(SIM, 10.0)
+FAST = ["--duration", "0.3"]
+SEFF_ARGS = ["simulate", "--law", "seff-spring", "--k-des", "2k", "--P", f"{P10!r}",
+             "--D", f"{D10!r}", *FAST]
+
+
+def run_cli(capsys: pytest.CaptureFixture[str], argv: list[str]) -> tuple[int, str, str]:
+    code = main(argv)
+    out, err = capsys.readouterr()
+    return code, out, err
+
+
+def run_json(capsys: pytest.CaptureFixture[str], argv: list[str]) -> dict[str, Any]:
+    code, out, err = run_cli(capsys, [*argv, "--json"])
+    assert code == 0, err
+    assert err == ""  # --json: no progress lines
+    result: dict[str, Any] = json.loads(out)
+    return result
+
+
+def single_error_line(err: str) -> str:
+    assert "Traceback" not in err
+    lines = err.splitlines()
+    assert len(lines) == 1, err
+    assert lines[0].startswith("sea-codegen: error: "), err
+    return lines[0]
+
+
+def header_and_rows(path: Path) -> tuple[list[str], np.ndarray]:
+    with path.open(newline="") as fh:
+        rows = list(csv.reader(fh))
+    return rows[0], np.array([[float(v) for v in r] for r in rows[1:]])
+
+
+# ---------------------------------------------------------------------------------------
+# The CSV log
+# ---------------------------------------------------------------------------------------
+def test_seff_csv_has_the_documented_columns_and_the_values_the_step_read(
+        capsys: pytest.CaptureFixture[str], tmp_path: Path) -> None:
+    path = tmp_path / "run.csv"
+    code, out, err = run_cli(capsys, [*SEFF_ARGS, "--seed", "4", "--csv", str(path)])
+    assert code == 0, err
+    assert f"traces:   {path}" in out
+    header, data = header_and_rows(path)
+    assert header == ["t [s]", "f_ext [N]", "x_m [m]", "x_l [m]", "xdot_l [m/s]", "u [N]",
+                      "x_m_enc [m]", "a_l [m/s^2]", "f_ext_hat [N]"]
+    assert header == [f"{n} [{u}]" for n, u in SEFF_COLUMNS]
+    assert data.shape == (300, 9)
+    col = {name: data[:, j] for j, (name, _) in enumerate(SEFF_COLUMNS)}
+    assert np.array_equal(col["t"], np.arange(300) * 1e-3)
+    assert np.array_equal(col["f_ext"], chirp(col["t"]))
+    assert np.array_equal(col["x_m_enc"], Q * np.round(col["x_m"] / Q))  # quantised x_m
+    # the same run through the API: a_l is what the step read, f_ext_hat its estimate
+    design = Design(SIM, Controller("seff-spring", 2 * SIM.k, P=P10, D=D10))
+    res = simulate(design, Scenario(duration=0.3, seed=4))
+    assert res.x_hat is not None
+    assert np.array_equal(col["a_l"], res.y[:, 1])
+    assert np.array_equal(col["f_ext_hat"], res.x_hat[:, 4])
+    assert np.array_equal(col["x_l"], res.x[:, 3])
+    assert np.array_equal(col["xdot_l"], res.x[:, 2])
+    assert np.array_equal(col["u"], res.u)
+    # the accelerometer: true acceleration + white noise of variance 0.006 m^2/s^4
+    noise = col["a_l"] - res.xdd_l
+    assert np.std(noise) == pytest.approx(math.sqrt(0.006), rel=0.15)
+    # the Kalman filter tracks the force
+    assert np.max(np.abs(col["f_ext_hat"][100:] - col["f_ext"][100:])) < 0.5
+    read = read_traces(path)
+    assert list(read) == [n for n, _ in SEFF_COLUMNS]
+    assert np.array_equal(read["a_l"], col["a_l"])
+
+
+def test_bic_csv_has_the_load_encoder_and_no_estimate(
+        capsys: pytest.CaptureFixture[str], tmp_path: Path) -> None:
+    path = tmp_path / "bic.csv"
+    code, _, err = run_cli(capsys, ["simulate", "--law", "bic-af", "--k-des", "k", "--P",
+                                    f"{P10!r}", "--D", f"{D10!r}", *FAST, "--backend",
+                                    "numpy", "--csv", str(path)])
+    assert code == 0, err
+    header, data = header_and_rows(path)
+    assert header == ["t [s]", "f_ext [N]", "x_m [m]", "x_l [m]", "xdot_l [m/s]", "u [N]",
+                      "x_m_enc [m]", "x_l_enc [m]"]
+    assert header == [f"{n} [{u}]" for n, u in BIC_COLUMNS]
+    col = {name: data[:, j] for j, (name, _) in enumerate(BIC_COLUMNS)}
+    assert data.shape == (300, 8)
+    assert np.array_equal(col["x_m_enc"], Q * np.round(col["x_m"] / Q))
+    assert np.array_equal(col["x_l_enc"], Q * np.round(col["x_l"] / Q))
+
+
+def test_inputs_step_sine_and_file(capsys: pytest.CaptureFixture[str], tmp_path: Path
+                                   ) -> None:
+    t = np.arange(600) * 1e-3
+    traces = {}
+    for name, extra in (("step", ["--input", "step", "--amplitude", "2"]),
+                        ("sine", ["--input", "sine:3", "--amplitude", "1.5"])):
+        path = tmp_path / f"{name}.csv"
+        code, _, err = run_cli(capsys, [*SEFF_ARGS[:-2], "--duration", "0.6", *extra,
+                                        "--backend", "numpy", "--csv", str(path)])
+        assert code == 0, err
+        traces[name] = read_traces(path)
+    assert np.array_equal(traces["step"]["f_ext"], np.where(t >= 0.5, 2.0, 0.0))
+    np.testing.assert_allclose(traces["sine"]["f_ext"], 1.5 * np.sin(2 * np.pi * 3 * t),
+                               atol=1e-12)
+    force = tmp_path / "force.csv"
+    force.write_text("t [s],f_ext [N],note\n0.1,0,a\n0.2,4,b\n0.4,-2,c\n")
+    path = tmp_path / "file.csv"
+    report = run_json(capsys, [*SEFF_ARGS[:-2], "--duration", "0.6", "--input", str(force),
+                               "--backend", "numpy", "--csv", str(path)])
+    assert report["input"] == {"signal": "csv", "freq_hz": None, "file": str(force),
+                               "amplitude": None, "duration": 0.6, "seed": 0,
+                               "backend": "numpy"}
+    expected = np.interp(t, [0.1, 0.2, 0.4], [0.0, 4.0, -2.0], left=0.0, right=0.0)
+    np.testing.assert_allclose(read_traces(path)["f_ext"], expected, atol=1e-12)
+
+
+# ---------------------------------------------------------------------------------------
+# TOML round trip: API and command line give the same numbers
+# ---------------------------------------------------------------------------------------
+@pytest.mark.parametrize("controller", [
+    Controller("seff-voigt", 0.5 * SIM.k, b_des=0.5 * SIM.B_l, P=P10, D=D10),
+    Controller("bic", 0.5 * SIM.k, P=P10, D=D10, cutoff_hz=80.0, bic_law="eq9"),
+], ids=["seff-voigt", "bic"])
+def test_design_file_round_trip_api_and_cli_agree(
+        capsys: pytest.CaptureFixture[str], tmp_path: Path, controller: Controller) -> None:
+    design = Design(SIM, controller)
+    path = design.write(tmp_path / "design.toml")
+    loaded = load_design(path)
+    assert loaded == design
+    res = simulate(loaded, Scenario(duration=0.3, seed=2))
+    ident = identify(res)
+    report = run_json(capsys, ["simulate", "--design", str(path), *FAST, "--seed", "2"])
+    assert report["stable"] is res.stable is True
+    assert report["identified"] == {"k": ident.k, "b": ident.b, "M": ident.M}
+    assert report["tuning"] == "design"
+    assert report["u_rms"] == float(np.sqrt(np.mean(res.u**2)))
+    assert report["u_peak"] == float(np.max(np.abs(res.u)))
+    b_target = controller.b_des if controller.b_des is not None else SIM.B_l
+    assert report["target"] == {"k": controller.k_des, "b": b_target, "M": SIM.M_l}
+    assert report["error_pct"]["k"] == pytest.approx(
+        100 * (ident.k - controller.k_des) / controller.k_des)
+    d = report["design"]
+    assert d["sea"] == SIM.as_dict()
+    assert d["Ts"] == design.Ts
+    assert d["controller"]["law"] == controller.law
+    assert d["controller"]["cutoff_hz"] == controller.cutoff_hz
+    assert d["controller"]["u_max"] is None  # no limit (inf is not JSON)
+    assert d["estimator"]["accel_variance"] == design.estimator.accel_variance
+    assert Controller(**{**d["controller"], "u_max": math.inf}) == controller
+    if controller.is_seff:
+        assert report["Lambda_P"] is None
+    else:
+        assert report["Lambda_P"] == P10 / SIM.k and report["Lambda_D"] == D10 / SIM.k
+    # options override the file
+    over = run_json(capsys, ["simulate", "--design", str(path), *FAST, "--seed", "2",
+                             "--k-des", "0.8k", "--P", "5000", "--D", "150"])
+    assert (over["k_des"], over["P"], over["D"]) == (0.8 * SIM.k, 5000.0, 150.0)
+    assert over["tuning"] == "options"
+    assert over["law"] == controller.law and over["b_des"] == controller.b_des
+
+
+def test_text_output_names_the_design_and_the_errors(capsys: pytest.CaptureFixture[str]
+                                                      ) -> None:
+    code, out, err = run_cli(capsys, ["simulate", "--law", "bic", "--k-des", "0.5k",
+                                      "--P", "4000", "--D", "100", *FAST])
+    assert code == 0, err
+    assert "design:   bic (BIC), k_des = 1929 N/m, b_des = none (pure spring)" in out
+    assert "P = 4000 N/m, D = 100 N s/m, from --P/--D" in out
+    assert f"Lambda_P = P/k = {4000 / SIM.k:.6g}, Lambda_D = D/k = {100 / SIM.k:.6g} s" in out
+    assert "run:      stable" in out
+    for label in ("k [N/m]", "b [N s/m]", "M [kg]", "u [N]:    rms "):
+        assert label in out
+    assert out.count(" %") == 3
+
+
+def test_default_tuning_is_tuned_design(capsys: pytest.CaptureFixture[str],
+                                        monkeypatch: pytest.MonkeyPatch) -> None:
+    import sea_codegen.analysis.tuning as tuning
+
+    seen: list[Design] = []
+
+    def stand_in(design: Design) -> Design:
+        seen.append(design)
+        return design.with_controller(design.require_controller().retuned(P10, D10))
+
+    monkeypatch.setattr(tuning, "tuned_design", stand_in)
+    report = run_json(capsys, ["simulate", "--law", "seff-spring", "--k-des", "k", *FAST])
+    assert len(seen) == 1 and seen[0].controller is not None
+    assert not seen[0].controller.tuned
+    assert (report["P"], report["D"], report["tuning"]) == (P10, D10, "default")
+
+
+def test_an_unstable_run_is_reported_not_identified(
+        capsys: pytest.CaptureFixture[str], monkeypatch: pytest.MonkeyPatch,
+        tmp_path: Path) -> None:
+    import dataclasses
+
+    import sea_codegen.sim.run as run
+
+    real = run.simulate
+
+    def diverging(*args: Any, **kw: Any) -> run.SimResult:
+        res = real(*args, **kw)
+        status, x = res.status.copy(), res.x.copy()
+        status[150:], x[151:] = -1, np.nan  # what simulate() leaves after a divergence
+        return dataclasses.replace(res, status=status, x=x)
+
+    monkeypatch.setattr(run, "simulate", diverging)
+    path = tmp_path / "diverged.csv"
+    report = run_json(capsys, [*SEFF_ARGS, "--backend", "numpy", "--csv", str(path)])
+    assert report["stable"] is False
+    assert report["identified"] == {"k": None, "b": None, "M": None}
+    assert report["error_pct"] == {"k": None, "b": None, "M": None}
+    assert np.isnan(read_traces(path)["x_l"][151:]).all()
+    code, out, err = run_cli(capsys, [*SEFF_ARGS, "--backend", "numpy",
+                                      "--plot", str(tmp_path / "diverged.png")])
+    assert code == 0, err
+    assert "run:      UNSTABLE" in out
+    assert out.count("n/a") == 3
+
+
+# ---------------------------------------------------------------------------------------
+# --plot
+# ---------------------------------------------------------------------------------------
+def test_plot_writes_a_png(capsys: pytest.CaptureFixture[str], tmp_path: Path) -> None:
+    import matplotlib.image
+
+    path = tmp_path / "run.png"
+    code, out, err = run_cli(capsys, [*SEFF_ARGS, "--backend", "numpy", "--plot", str(path)])
+    assert code == 0, err
+    assert f"figure:   {path}" in out
+    assert path.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
+    image = matplotlib.image.imread(path)
+    assert image.shape[0] > 400 and image.shape[1] > 800
+
+
+# ---------------------------------------------------------------------------------------
+# Refusals: one line, exit code 2
+# ---------------------------------------------------------------------------------------
+@pytest.mark.parametrize(("argv", "words"), [
+    (["--law", "seff-spring", "--k-des", "k", "--P=-1e9", "--D", "60"], "unstable"),
+    (["--law", "bic-af", "--k-des", "k", "--P=-1e9", "--D", "60"], "unstable"),
+    (["--law", "bic", "--k-des", "2k", "--P", "4000", "--D", "60"], "passive"),
+    (["--law", "seff-voigt", "--k-des", "k", "--P", "4000", "--D", "60"], "--b-des"),
+    (["--law", "seff-spring", "--k-des", "k", "--b-des", "Bl", "--P", "4000", "--D", "60"],
+     "pure spring"),
+    (["--law", "seff-spring", "--k-des", "k", "--P", "4000"], "both --P and --D"),
+    (["--k-des", "k"], "--law"),
+    (["--law", "bic"], "--k-des"),
+    (["--table2", "--law", "bic", "--input", "step"], "--table2"),
+], ids=["seff-unstable", "bic-af-unstable", "bic-above-k", "voigt-no-b", "spring-with-b",
+        "P-without-D", "no-law", "no-k-des", "table2-and-one-design"])
+def test_bad_designs_are_refused(capsys: pytest.CaptureFixture[str], argv: list[str],
+                                 words: str) -> None:
+    code, out, err = run_cli(capsys, ["simulate", *argv, *FAST])
+    assert code == 2
+    assert out == ""
+    assert words in single_error_line(err)
+
+
+def test_bad_design_file_is_refused(capsys: pytest.CaptureFixture[str], tmp_path: Path
+                                    ) -> None:
+    path = tmp_path / "voigt.toml"
+    path.write_text('[sea]\nM_m = 1.0\nB_m = 2.0\nM_l = 0.5\nB_l = 5.0\nk = 4000.0\n\n'
+                    '[controller]\nlaw = "seff-voigt"\nk_des = 4000.0\n')
+    code, _, err = run_cli(capsys, ["simulate", "--design", str(path), *FAST])
+    assert code == 2
+    assert "b_des" in single_error_line(err)
+
+
+def _csv(tmp_path: Path, name: str, text: str) -> str:
+    path = tmp_path / name
+    path.write_text(text)
+    return str(path)
+
+
+@pytest.mark.parametrize(("extra", "words"), [
+    (["--input", "sine:abc"], "not a frequency"),
+    (["--input", "sine:"], "sine:F_HZ"),
+    (["--input", "sine:0"], "> 0 Hz"),
+    (["--input", "sine:nan"], "finite"),
+    (["--input", "sine:600"], "Nyquist"),
+    (["--input", "square"], "not an input"),
+    (["--input", "{tmp}/missing.csv"], "no such file"),
+    (["--input", "{cols}"], "no column f_ext"),
+    (["--input", "{nonfinite}"], "finite"),
+    (["--input", "{text}"], "not a number"),
+    (["--input", "{ragged}"], "fields"),
+    (["--input", "{backwards}"], "increase"),
+    (["--input", "{one_row}"], "two rows"),
+    (["--input", "{late}"], "zero over the whole run"),
+    (["--input", "{late}", "--amplitude", "2"], "--amplitude"),
+    (["--input", "step", "--duration", "0.4"], "zero over the whole run"),
+    (["--amplitude", "inf"], "finite"),
+    (["--amplitude", "0"], "> 0"),
+    (["--amplitude", "x"], "not a number"),
+    (["--duration", "0"], "> 0"),
+    (["--duration", "-2"], "> 0"),
+    (["--duration", "nan"], "finite"),
+    (["--duration", "1e6"], "longer"),
+    (["--duration", "0.005"], "tick"),
+    (["--seed", "-1"], "seed"),
+    (["--backend", "fortran"], "invalid choice"),
+    (["--k-des", "1e400"], "finite"),
+    (["--P", "inf"], "finite"),
+    (["--csv", "{tmp}/no/such/folder/x.csv"], "does not exist"),
+    (["--plot", "{tmp}"], "is a folder"),
+])
+def test_bad_values_are_refused(capsys: pytest.CaptureFixture[str], tmp_path: Path,
+                                extra: list[str], words: str) -> None:
+    files = {
+        "tmp": str(tmp_path),
+        "cols": _csv(tmp_path, "cols.csv", "t [s],force [N]\n0,1\n1,2\n"),
+        "nonfinite": _csv(tmp_path, "nonfinite.csv", "t,f_ext\n0,1\n0.1,inf\n"),
+        "text": _csv(tmp_path, "text.csv", "t,f_ext\n0,1\n0.1,one\n"),
+        "ragged": _csv(tmp_path, "ragged.csv", "t,f_ext\n0,1\n0.1\n"),
+        "backwards": _csv(tmp_path, "backwards.csv", "t,f_ext\n0,1\n0.2,2\n0.1,3\n"),
+        "one_row": _csv(tmp_path, "one_row.csv", "t,f_ext\n0,1\n"),
+        "late": _csv(tmp_path, "late.csv", "t,f_ext\n10,1\n11,2\n"),
+    }
+    argv = [a.format(**files) for a in extra]
+    base = [a for a in SEFF_ARGS if a not in ("--duration", "0.3")]
+    if "--duration" not in argv:
+        argv += FAST
+    code, out, err = run_cli(capsys, [*base, *argv])
+    assert code == 2
+    assert out == ""
+    assert words in single_error_line(err)
+
+
+# ---------------------------------------------------------------------------------------
+# --table2 (its run is the business of tests/test_table2.py: a stand-in here)
+# ---------------------------------------------------------------------------------------
+def test_table2_text_has_a_stable_column(capsys: pytest.CaptureFixture[str],
+                                         monkeypatch: pytest.MonkeyPatch) -> None:
+    import sea_codegen.analysis.table2 as t2
+
+    design = Design(SIM, Controller("seff-spring", SIM.k, P=P10, D=D10))
+    rows = [t2.Table2Row("k", "SEFF", -0.1, 2.0, 3.0, True, 4.5, design),
+            t2.Table2Row("2k", "BIC-AF", math.nan, math.nan, math.nan, False, 9.0, design)]
+    seen: dict[str, Any] = {}
+
+    def stand_in(design: Design, **kw: Any) -> tuple[list[t2.Table2Row], dict[str, Any]]:
+        seen.update(kw)
+        return rows, {}
+
+    monkeypatch.setattr(t2, "table2", stand_in)
+    code, out, err = run_cli(capsys, ["simulate", "--table2"])
+    assert code == 0, err
+    lines = out.splitlines()
+    assert lines[0].split()[:9] == ["case", "controller", "k", "err", "%", "b", "err", "%",
+                                    "M"]
+    assert "stable" in lines[0].split()
+    assert lines[1].split()[:7] == ["k", "SEFF", "-0.10", "2.00", "3.00", "4.500", "yes"]
+    assert lines[2].split()[:7] == ["2k", "BIC-AF", "nan", "nan", "nan", "9.000", "no"]
+    assert seen["bic_law"] == "ff_ref" and seen["seed"] == 0
+
+
+# ---------------------------------------------------------------------------------------
+# SimResult.x_hat
+# ---------------------------------------------------------------------------------------
+def test_x_hat_is_the_steps_a_posteriori_estimate() -> None:
+    design = Design(SIM, Controller("seff-voigt", SIM.k, b_des=SIM.B_l, P=P10, D=D10))
+    scenario = Scenario(duration=0.2, seed=1)
+    res = simulate(design, scenario, backend="numpy")
+    assert res.x_hat is not None and res.x_hat.shape == (200, 6)
+    # replaying what the step read through a fresh reference step gives the same estimates
+    _, u, x_post = ReferenceStep(design.seff_step()).run(res.y, design.gains(), math.inf)
+    assert np.array_equal(res.x_hat, x_post)
+    assert np.array_equal(res.u, u)
+    c_res = simulate(design, scenario, backend="c")
+    assert c_res.x_hat is not None
+    np.testing.assert_allclose(c_res.x_hat, res.x_hat, rtol=1e-9, atol=1e-9)
+    bic = simulate(Design(SIM, Controller("bic-af", SIM.k, P=P10, D=D10)),
+                   Scenario(duration=0.05), backend="numpy")
+    assert bic.x_hat is None
