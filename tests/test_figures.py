@@ -4,48 +4,99 @@ from __future__ import annotations
 
 import json
 import math
+import re
+from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
 import matplotlib.figure
 import matplotlib.image
+import matplotlib.text
 import numpy as np
 import pytest
 
 from sea_codegen.analysis import figures as fg
+from sea_codegen.analysis import reproduce as rp
 from sea_codegen.analysis.reproduce import write_reproduction
-from sea_codegen.analysis.table2 import case_controller, table2
+from sea_codegen.analysis.table2 import TABLE2_CASES, Table2Row, case_controller, table2
 from sea_codegen.analysis.tuning import tuned, tuned_design
 from sea_codegen.cli import main
 from sea_codegen.derive.paper import table2 as paper_table2
 from sea_codegen.numeric.design import Controller, Design
-from sea_codegen.params import SeaParams
+from sea_codegen.params import FIELDS, SeaParams
 from sea_codegen.sim import run as sim
 from sea_codegen.sim.loop import Sensors, sampled_impedance
 
 P = SeaParams.preset("simulation")
+OTHER = P.scaled(k=1.5)  # not the preset: the paper's Table 2 does not apply
 FILES = ("table2.md", "table2.json", "fig4_ellipsoids.png", "bode_impedance.png")
+ACTUATORS = ("preset", "other")
+
+
+@dataclass
+class Reproduction:
+    """What write_reproduction wrote, the Table 2 it ran and the figures it saved."""
+
+    out: Path
+    written: list[Path]
+    rows: list[Table2Row]
+    runs: dict[str, sim.SimResult]
+    figures: dict[str, matplotlib.figure.Figure]
+
+
+def _reproduce(out: Path, design: Design | None) -> Reproduction:
+    """write_reproduction, capturing its table2 and each figure as it is saved."""
+    figures: dict[str, matplotlib.figure.Figure] = {}
+    ran: list[tuple[list[Table2Row], dict[str, sim.SimResult]]] = []
+    save = matplotlib.figure.Figure.savefig
+
+    def capture(fig: matplotlib.figure.Figure, fname: Any, *args: Any, **kwargs: Any) -> Any:
+        figures[Path(fname).name] = fig
+        return save(fig, fname, *args, **kwargs)
+
+    def run_table2(*args: Any, **kwargs: Any) -> Any:
+        ran.append(table2(*args, **kwargs))
+        return ran[-1]
+
+    messages: list[str] = []
+    with pytest.MonkeyPatch.context() as mp:
+        mp.setattr(matplotlib.figure.Figure, "savefig", capture)
+        mp.setattr(rp, "table2", run_table2)
+        written = write_reproduction(out, seed=0, design=design, progress=messages.append)
+    assert any("SEFF" in msg for msg in messages)
+    assert len(ran) == 1 and set(figures) == {"fig4_ellipsoids.png", "bode_impedance.png"}
+    return Reproduction(out, written, *ran[0], figures)
 
 
 @pytest.fixture(scope="module")
-def reproduction(tmp_path_factory: pytest.TempPathFactory) -> tuple[Path, list[Path]]:
-    out = tmp_path_factory.mktemp("results")
-    messages: list[str] = []
-    written = write_reproduction(out, seed=0, progress=messages.append)
-    assert any("SEFF" in msg for msg in messages)
-    return out, written
+def reproduction(tmp_path_factory: pytest.TempPathFactory) -> Reproduction:
+    """The simulation preset (the default design)."""
+    return _reproduce(tmp_path_factory.mktemp("results"), None)
 
 
-def test_writes_the_four_files(reproduction: tuple[Path, list[Path]]) -> None:
-    out, written = reproduction
+@pytest.fixture(scope="module")
+def other_reproduction(tmp_path_factory: pytest.TempPathFactory) -> Reproduction:
+    """Another actuator (k 1.5 times the preset's), as ``reproduce --design FILE``."""
+    return _reproduce(tmp_path_factory.mktemp("other"), Design(OTHER))
+
+
+@pytest.fixture(params=ACTUATORS)
+def any_reproduction(request: pytest.FixtureRequest) -> Reproduction:
+    name = "reproduction" if request.param == "preset" else "other_reproduction"
+    result: Reproduction = request.getfixturevalue(name)
+    return result
+
+
+def test_writes_the_four_files(any_reproduction: Reproduction) -> None:
+    out, written = any_reproduction.out, any_reproduction.written
     assert [p.name for p in written] == list(FILES)
     for name in FILES:
         assert (out / name).is_file() and (out / name).stat().st_size > 0
 
 
 @pytest.mark.parametrize("name", ["fig4_ellipsoids.png", "bode_impedance.png"])
-def test_pngs_are_valid_images(reproduction: tuple[Path, list[Path]], name: str) -> None:
-    img = matplotlib.image.imread(reproduction[0] / name)
+def test_pngs_are_valid_images(any_reproduction: Reproduction, name: str) -> None:
+    img = matplotlib.image.imread(any_reproduction.out / name)
     assert img.ndim == 3 and img.shape[2] in (3, 4)
     assert img.shape[0] > 400 and img.shape[1] > 800
     assert float(np.std(img[..., :3])) > 0.01  # not a blank canvas
@@ -57,8 +108,8 @@ def _same(a: Any, b: Any) -> bool:
     return bool(a == b)
 
 
-def test_json_rows_match_simulate_table2(reproduction: tuple[Path, list[Path]]) -> None:
-    data = json.loads((reproduction[0] / "table2.json").read_text())
+def test_json_rows_match_simulate_table2(reproduction: Reproduction) -> None:
+    data = json.loads((reproduction.out / "table2.json").read_text())
     rows, _ = table2(Design(P), seed=0)
     expected = [r.as_json_dict() for r in rows]
     assert len(data["rows"]) == len(expected) == 13
@@ -67,18 +118,160 @@ def test_json_rows_match_simulate_table2(reproduction: tuple[Path, list[Path]]) 
         assert all(_same(got[k], want[k]) for k in want), (got, want)
 
 
-def test_markdown_has_every_row_next_to_the_paper(
-        reproduction: tuple[Path, list[Path]]) -> None:
-    text = (reproduction[0] / "table2.md").read_text()
-    data = json.loads((reproduction[0] / "table2.json").read_text())
+def _markdown_rows(out: Path) -> list[list[str]]:
+    text = (out / "table2.md").read_text()
     table = [line for line in text.splitlines() if line.startswith("| ")]
+    return [[c.strip() for c in line.strip("|").split("|")] for line in table]
+
+
+def test_markdown_has_every_row_next_to_the_paper(reproduction: Reproduction) -> None:
+    table = _markdown_rows(reproduction.out)
+    data = json.loads((reproduction.out / "table2.json").read_text())
     assert len(table) == 1 + 13
-    for row, line in zip(data["rows"], table[1:], strict=True):
-        cells = [c.strip() for c in line.strip("|").split("|")]
+    assert table[0][5:8] == ["paper k %", "paper b %", "paper M %"]
+    for row, cells in zip(data["rows"], table[1:], strict=True):
         assert cells[:2] == [row["case"], row["controller"]]
         assert float(cells[2]) == pytest.approx(row["k_err_pct"], abs=0.006)
         ref = paper_table2()[(row["case"], row["controller"])]
         assert [float(c) for c in cells[5:8]] == pytest.approx(list(ref), abs=1e-9)
+    text = (reproduction.out / "table2.md").read_text()
+    assert fg.actuator_label(P).removeprefix("actuator: ") in text
+
+
+def test_markdown_of_another_actuator_has_no_paper_numbers(
+        other_reproduction: Reproduction) -> None:
+    """The paper's Table 2 is for the simulation preset: another actuator's table2.md
+    has our numbers and "-" in the paper columns, and says why."""
+    out = other_reproduction.out
+    text = (out / "table2.md").read_text()
+    table = _markdown_rows(out)
+    data = json.loads((out / "table2.json").read_text())
+    assert len(table) == 1 + len(data["rows"]) == 1 + 13
+    for row, cells in zip(data["rows"], table[1:], strict=True):
+        assert cells[:2] == [row["case"], row["controller"]]
+        assert float(cells[2]) == pytest.approx(row["k_err_pct"], abs=0.006)
+        assert cells[5:8] == ["-", "-", "-"]
+    assert "paper's Table 2 values only for the simulation preset" in text
+    assert fg.actuator_label(OTHER).removeprefix("actuator: ") in text and "k = 5787 N/m" in text
+
+
+# ---------------------------------------------------------------------------------------
+# The figures as written (captured as they are saved), for the preset and another actuator
+# ---------------------------------------------------------------------------------------
+def _by_gid(fig: matplotlib.figure.Figure, gid: str) -> Any:
+    found = [ax for ax in fig.axes if ax.get_gid() == gid]
+    assert len(found) == 1, gid
+    return found[0]
+
+
+def _lines(ax: Any, gid: str) -> list[Any]:
+    return [line for line in ax.get_lines() if line.get_gid() == gid]
+
+
+def _texts(fig: matplotlib.figure.Figure) -> list[str]:
+    """Every text of ``fig``: suptitle, titles, labels, legends, the note."""
+    out = [t.get_text() for t in fig.findobj(matplotlib.text.Text)]
+    return [t for t in out if t]
+
+
+def _gains_in(title: str, kind: str) -> tuple[float, float]:
+    """The P, D the line ``"kind: P = ... N/m, D = ... N s/m"`` of ``title`` gives."""
+    lines = [line for line in title.splitlines() if line.startswith(f"{kind}: ")]
+    assert len(lines) == 1, (kind, title)
+    m = re.fullmatch(rf"{re.escape(kind)}: P = (\S+) N/m, D = (\S+) N s/m", lines[0])
+    assert m is not None, lines[0]
+    return float(m.group(1)), float(m.group(2))
+
+
+def _rows_of(rep: Reproduction, case: str) -> list[Table2Row]:
+    rows = [r for r in rep.rows if r.case == case]
+    assert rows
+    return rows
+
+
+def test_bode_draws_the_target_below_every_measured_line(any_reproduction: Reproduction
+                                                         ) -> None:
+    fig = any_reproduction.figures["bode_impedance.png"]
+    for case, _, _ in TABLE2_CASES:
+        kinds = [r.controller for r in _rows_of(any_reproduction, case)]
+        for part in ("magnitude", "phase"):
+            ax = _by_gid(fig, f"{case}/{part}")
+            (target,) = _lines(ax, f"{case}/target")
+            measured = [line for kind in kinds for line in _lines(ax, f"{case}/{kind}")]
+            assert len(measured) == len(kinds)
+            assert all(target.get_zorder() < line.get_zorder() for line in measured)
+            order = ax.get_lines()
+            assert all(order.index(target) < order.index(line) for line in measured)
+            assert target.get_linestyle() == "--" and target.get_alpha() < 1.0
+
+
+def test_bode_names_the_nyquist_frequency(any_reproduction: Reproduction) -> None:
+    fig = any_reproduction.figures["bode_impedance.png"]
+    assert any_reproduction.rows[0].design.Ts == 1e-3
+    for case, _, _ in TABLE2_CASES:
+        ax = _by_gid(fig, f"{case}/magnitude")
+        legend = [t.get_text() for t in ax.get_legend().get_texts()]
+        assert "Nyquist 500 Hz" in legend and "target" in legend
+        (nyquist,) = _lines(ax, f"{case}/nyquist")
+        assert nyquist.get_label() == "Nyquist 500 Hz"
+        assert list(nyquist.get_xdata()) == [500.0, 500.0]
+
+
+@pytest.mark.parametrize("name", ["bode_impedance.png", "fig4_ellipsoids.png"])
+def test_titles_give_each_controllers_P_and_D(any_reproduction: Reproduction,
+                                              name: str) -> None:
+    fig = any_reproduction.figures[name]
+    for case, _, _ in TABLE2_CASES:
+        gid = f"{case}/magnitude" if name.startswith("bode") else case
+        title = _by_gid(fig, gid).get_title()
+        rows = _rows_of(any_reproduction, case)
+        assert title.count("P = ") == title.count("D = ") == len(rows)
+        for r in rows:
+            c = r.design.require_controller()
+            assert c.P is not None and c.D is not None
+            P_, D_ = _gains_in(title, r.controller)
+            assert P_ == pytest.approx(c.P, rel=1e-3, abs=0.5)
+            assert D_ == pytest.approx(c.D, rel=1e-3, abs=0.5)
+
+
+@pytest.mark.parametrize("name", ["bode_impedance.png", "fig4_ellipsoids.png"])
+def test_titles_name_the_actuator_without_reprs(any_reproduction: Reproduction,
+                                                name: str) -> None:
+    fig = any_reproduction.figures[name]
+    params = any_reproduction.rows[0].design.sea
+    suptitle = fig.get_suptitle()
+    assert fg.actuator_label(params) in suptitle
+    assert ("preset" in suptitle) == (params == P)
+    for text in _texts(fig):
+        assert not re.search(r"\b(SeaParams|Design|Controller|Table2Row|dict|mappingproxy)\("
+                             r"|\{'|': |object at|\bNone\b|\bnan\b", text), text
+
+
+def test_the_note_gives_the_actuator_of_the_design(any_reproduction: Reproduction) -> None:
+    fig = any_reproduction.figures["fig4_ellipsoids.png"]
+    params = any_reproduction.rows[0].design.sea
+    note = "\n".join(t.get_text() for t in _by_gid(fig, "note").texts)
+    for name in FIELDS:
+        assert re.search(rf"^{name} *= {getattr(params, name):g} ", note, re.M), (name, note)
+
+
+def test_ellipsoid_axes_are_scaled_to_the_data(any_reproduction: Reproduction) -> None:
+    """Each panel's limits hold the data with a small margin (at most 1.5 times its
+    range), and the desired line spans exactly the data's x range."""
+    fig = any_reproduction.figures["fig4_ellipsoids.png"]
+    for case, _, _ in TABLE2_CASES:
+        ax = _by_gid(fig, case)
+        kinds = [r.controller for r in _rows_of(any_reproduction, case)]
+        data = [line for kind in kinds for line in _lines(ax, f"{case}/{kind}")]
+        assert len(data) == len(kinds)
+        x = np.concatenate([line.get_xdata() for line in data])
+        f = np.concatenate([line.get_ydata() for line in data])
+        for (lo, hi), values in ((ax.get_xlim(), x), (ax.get_ylim(), f)):
+            assert lo < np.min(values) and np.max(values) < hi
+            assert hi - lo <= 1.5 * (np.max(values) - np.min(values))
+        (desired,) = _lines(ax, f"{case}/desired")
+        xd = desired.get_xdata()
+        assert min(xd) == pytest.approx(np.min(x)) and max(xd) == pytest.approx(np.max(x))
 
 
 def test_seff_2k_renders_the_target_at_1_hz() -> None:
@@ -131,10 +324,11 @@ def test_target_impedance_is_the_voigt_model_with_the_load_mass() -> None:
 def test_ellipsoid_figure_labels_an_unstable_run(tmp_path: Path,
                                                  monkeypatch: pytest.MonkeyPatch) -> None:
     """An unstable run is drawn (its finite part) and labelled "unstable" in its panel's
-    legend; a stable one gets the stiffness it identifies."""
+    legend, without setting the axis limits; a stable one gets the stiffness it
+    identifies."""
     n = 50
     x = np.zeros((n, 4))
-    x[:, 3] = np.linspace(-1e-3, 1e-3, n)
+    x[:, 3] = np.linspace(-1.0, 1.0, n)  # diverging: 1000 mm, before NaN
     x[25:] = np.nan
     bad = sim.SimResult(t=np.arange(n, dtype=np.float64) * 1e-3, x=x, xdd_l=np.zeros(n),
                         f_ext=np.ones(n), u=np.zeros(n), status=np.full(n, -1, dtype=np.int64),
@@ -167,6 +361,23 @@ def test_ellipsoid_figure_labels_an_unstable_run(tmp_path: Path,
     assert len(legends) == 5  # one per Table-2 case
     assert legends[1] == [labels["k/BIC"], labels["k/SEFF"], labels["k/desired"]]
     assert legends[0] == [labels["0.5k/desired"]]
+    # the limits and the desired line are the stable run's (the only one), small margins
+    assert fg.X_MARGINS == (0.05, 0.05) and fg.Y_MARGINS == (0.05, 0.25)
+    ax = _by_gid(fg.build_ellipsoid_figure(runs, P), "k")
+    x_mm = 1e3 * good_x[:, 3]
+    lo, hi = float(np.min(x_mm)), float(np.max(x_mm))
+    assert ax.get_xlim() == pytest.approx((lo - 0.05 * (hi - lo), hi + 0.05 * (hi - lo)))
+    f = good.f_ext
+    assert ax.get_ylim() == pytest.approx((np.min(f) - 0.05 * np.ptp(f),
+                                           np.max(f) + 0.25 * np.ptp(f)))
+    (desired,) = _lines(ax, "k/desired")
+    assert list(desired.get_xdata()) == pytest.approx([lo, hi])
+    assert list(desired.get_ydata()) == pytest.approx([-P.k * lo * 1e-3, -P.k * hi * 1e-3])
+    (unstable,) = _lines(ax, "k/SEFF")
+    assert len(unstable.get_xdata()) == 25  # its finite part, drawn
+    # a panel without runs: the desired line over +-1 mm, default limits
+    (empty,) = _lines(_by_gid(fg.build_ellipsoid_figure(runs, P), "2k"), "2k/desired")
+    assert list(empty.get_xdata()) == [-1.0, 1.0]
 
 
 def test_cli_reproduce_rejects_a_file_as_out(tmp_path: Path,

@@ -8,10 +8,11 @@ import math
 from collections.abc import Callable, Sequence
 from pathlib import Path
 
-from sea_codegen.analysis.figures import bode_figure, ellipsoid_figure
+from sea_codegen.analysis.figures import actuator_label, bode_figure, ellipsoid_figure
 from sea_codegen.analysis.table2 import Table2Row, table2
 from sea_codegen.derive.paper import table2 as paper_table2
 from sea_codegen.numeric.design import Design
+from sea_codegen.params import SeaParams
 
 
 def _fmt(v: float) -> str:
@@ -19,14 +20,25 @@ def _fmt(v: float) -> str:
 
 
 def table2_markdown(rows: Sequence[Table2Row]) -> str:
-    """Our Table 2 errors [%] next to the paper's, as a Markdown table."""
-    paper = paper_table2()
+    """Our Table 2 errors [%] as a Markdown table, next to the paper's when the rows'
+    actuator is the simulation preset (the paper's Table 2 is for it; for any other
+    actuator the paper columns are ``-``)."""
+    params = rows[0].design.sea if rows else SeaParams.preset("simulation")
+    is_preset = params == SeaParams.preset("simulation")
+    actuator = actuator_label(params)
+    paper = paper_table2() if is_preset else {}
     lines = [
         "# Table 2 reproduced (simulation, Sec. 6)",
+        "",
+        f"{actuator[0].upper()}{actuator[1:]}.",
         "",
         "Errors in % of k_des, the desired damping (B_l for a pure spring, b_des for the "
         "Voigt model) and M_l; least squares over 4 s of a 5 N chirp, generated C in the "
         "loop.",
+        "",
+        "Paper columns: the paper's Table 2 (the simulation preset)." if is_preset else
+        "Paper columns: the paper's Table 2 values only for the simulation preset "
+        "(Table 1); this actuator is another one, so they are \"-\".",
         "",
         "| case | controller | k err % | b err % | M err % | paper k % | paper b % "
         "| paper M % | u rms [N] | stable |",
@@ -43,8 +55,8 @@ def table2_markdown(rows: Sequence[Table2Row]) -> str:
 
 def write_reproduction(out_dir: Path, seed: int = 0, design: Design | None = None,
                        progress: Callable[[str], None] | None = None) -> list[Path]:
-    """Run Table 2 (``design``, default the simulation preset; generated C) and write
-    ``table2.md``,
+    """Run Table 2 (``design``, default the simulation preset; any actuator; generated C)
+    and write ``table2.md`` (next to the paper's numbers for the simulation preset only),
     ``table2.json`` (as ``sea-codegen simulate --table2 --json``), ``fig4_ellipsoids.png``
     and ``bode_impedance.png`` into ``out_dir``; deterministic for a given ``seed``.
 
@@ -63,7 +75,7 @@ def write_reproduction(out_dir: Path, seed: int = 0, design: Design | None = Non
                   encoding="utf-8")
     if progress is not None:
         progress("figure: fig4_ellipsoids.png")
-    fig4 = ellipsoid_figure(runs, params, out_dir / "fig4_ellipsoids.png")
+    fig4 = ellipsoid_figure(runs, params, out_dir / "fig4_ellipsoids.png", rows=rows)
     if progress is not None:
         progress("figure: bode_impedance.png")
     bode = bode_figure(rows, out_dir / "bode_impedance.png")
