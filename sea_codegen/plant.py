@@ -93,6 +93,13 @@ def numeric_plant(params: SeaParams) -> NumericPlant:
     )
 
 
+@functools.cache
+def transition(params: SeaParams, h: float) -> Array:
+    """:math:`e^{Ah}` of the free plant over ``h`` [s] (read-only), e.g. the sample's
+    homogeneous response."""
+    return _frozen(scipy.linalg.expm(numeric_plant(params).A * h))
+
+
 def feedback_row(k_env: float, b_env: float) -> Array:
     """The row :math:`r` of an environment :math:`f_{ext} = r x` pressing on the load: a
     spring ``k_env`` [N/m] and damper ``b_env`` [N s/m] fixed at :math:`x_l = 0`."""

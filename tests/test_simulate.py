@@ -130,15 +130,27 @@ def test_table2_rows_and_json(capsys: pytest.CaptureFixture[str]) -> None:
         (c, k) for c, kf, _ in TABLE2_CASES for k in CONTROLLERS
         if not (k == "BIC" and kf > 1)]
     assert all(r["stable"] for r in rows)
-    assert set(rows[0]) == {"case", "controller", "k_err_pct", "b_err_pct", "M_err_pct",
-                            "stable", "u_rms"}
+    assert {"case", "controller", "k_err_pct", "b_err_pct", "M_err_pct", "stable", "u_rms",
+            "law", "k_des", "b_des", "P", "D"} <= set(rows[0])
     by = {(r["case"], r["controller"]): r for r in rows}
     # the paper: BIC and BIC-AF coincide at k_des = k (with the f_ref feedforward law)
     for key in ("k_err_pct", "b_err_pct", "M_err_pct"):
         assert by[("k", "BIC")][key] == pytest.approx(by[("k", "BIC-AF")][key], rel=1e-9)
-    # SEFF renders the stiffness within a few % in every case
-    assert all(abs(r["k_err_pct"]) < 5 for r in rows if r["controller"] == "SEFF")
+    # the default tuning renders what was asked for (issue 11): SEFF k within 1 % in all
+    # five cases, SEFF Voigt b within 10 %, BIC-AF at k within 1 %
+    seff = [r for r in rows if r["controller"] == "SEFF"]
+    assert len(seff) == 5 and all(abs(r["k_err_pct"]) <= 1.0 for r in seff), seff
+    assert all(abs(r["b_err_pct"]) <= 10.0 for r in seff if r["b_des"] is not None)
+    assert abs(by[("k", "BIC-AF")]["k_err_pct"]) <= 1.0
     assert not any(math.isnan(r["k_err_pct"]) for r in rows)
+    # every row carries the tuning it ran with; BIC / BIC-AF also as Lambda_P, Lambda_D
+    for r in rows:
+        assert math.isfinite(r["P"]) and math.isfinite(r["D"])
+        if r["controller"] != "SEFF":
+            assert r["Lambda_P"] == pytest.approx(r["P"] / P.k, rel=1e-12)
+            assert r["Lambda_D"] == pytest.approx(r["D"] / P.k, rel=1e-12)
+        else:
+            assert "Lambda_P" not in r
 
 
 def test_gravity_needs_the_support_accelerometer() -> None:

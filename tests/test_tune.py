@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import dataclasses
 import json
 import math
 from pathlib import Path
@@ -9,6 +10,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
+from sea_codegen.analysis import passivity
 from sea_codegen.analysis import tuning as tune
 from sea_codegen.cli import main
 from sea_codegen.errors import GainError
@@ -66,8 +68,8 @@ def test_cli_plot_and_bad_uncertainty(tmp_path: Path,
 def test_sampled_loop_limits_passivity_more_for_bic_af_than_seff() -> None:
     """In continuous time both are passive for every k_des; in the 1 kHz loop SEFF keeps
     passivity to a higher k_des than BIC-AF (simulation preset)."""
-    k_seff, _ = tune.max_passive_kdes(Design(P), "seff-spring", multiples=(1.0, 2.0, 3.0))
-    k_af, trials = tune.max_passive_kdes(Design(P), "bic-af", multiples=(1.0, 2.0))
+    k_seff, _ = passivity.max_passive_kdes(Design(P), "seff-spring", multiples=(1.0, 2.0, 3.0))
+    k_af, trials = passivity.max_passive_kdes(Design(P), "bic-af", multiples=(1.0, 2.0))
     assert k_seff >= 2 * P.k > k_af >= P.k
     assert trials[1]["min_re"] < 0
 
@@ -77,11 +79,101 @@ def test_refusal_in_text_is_one_error_line(monkeypatch: pytest.MonkeyPatch,
     """Without --json the refusal is the CLI's one line `sea-codegen: error: ...`, exit 2."""
     from sea_codegen.analysis import tuning
 
-    refused = tuning.TuneResult(P=1.0, D=1.0, k_des=1.0, margin=-1.0, stable=True,
-                                passive=False, rho_max=0.9, f_motor_hz=3.0, zeta=0.5,
-                                reason="stable, but not passive: lower k_des")
+    best = tuning.tune(Design(P, Controller("seff-spring", P.k)))
+    refused = dataclasses.replace(best, passive=False,
+                                  reason="stable, but not passive: lower k_des")
     monkeypatch.setattr(tuning, "tune", lambda *a, **k: refused)
     assert main(["tune", "--params", "simulation", "--k-des", "k"]) == 2
     captured = capsys.readouterr()
     assert captured.out == ""
     assert captured.err == "sea-codegen: error: stable, but not passive: lower k_des\n"
+
+
+def test_reported_objective_is_the_recomputed_impedance_error() -> None:
+    """The worst error the tuner reports is the sampled-impedance error of the design it
+    returns, recomputed through the public loop and the figures' target."""
+    from sea_codegen.analysis.figures import target_impedance
+
+    for law, kf, bf in (("seff-spring", 2.0, None), ("seff-voigt", 0.5, 0.5), ("bic-af", 1.0,
+                                                                            None)):
+        c = Controller(law, kf * P.k, None if bf is None else bf * P.B_l)  # type: ignore[arg-type]
+        r = tune.tune(Design(P, c), band_hz=(0.2, 8.0))
+        f = np.logspace(math.log10(0.2), math.log10(8.0), 30)
+        w = 2 * np.pi * f
+        I = sampled_impedance(r.design, w)
+        T = target_impedance(r.design, w)
+        assert r.objective == pytest.approx(float(np.max(np.abs(I - T) / np.abs(T))),
+                                            rel=1e-9, abs=1e-15)
+        # a 10x denser grid finds no much larger error between the tuner's points
+        wd = 2 * np.pi * np.logspace(math.log10(0.2), math.log10(8.0), 300)
+        dense = float(np.max(np.abs(sampled_impedance(r.design, wd)
+                                    - target_impedance(r.design, wd))
+                             / np.abs(target_impedance(r.design, wd))))
+        assert r.objective <= dense <= 1.1 * r.objective
+        assert r.stable and r.passive and r.accepted
+
+
+def test_no_passive_drops_the_constraint_and_says_so(capsys: pytest.CaptureFixture[str]
+                                                     ) -> None:
+    """BIC-AF at 2k cannot be passive at 1 kHz (passive-limit: 1.25k); with --no-passive
+    the tuner answers and says that passivity was not required."""
+    assert main(["tune", "--params", "simulation", "--law", "bic-af", "--k-des", "2k"]) == 2
+    assert "Re I(jw) >= 0" in capsys.readouterr().err
+    assert main(["tune", "--params", "simulation", "--law", "bic-af", "--k-des", "2k",
+                 "--no-passive"]) == 0
+    out = capsys.readouterr().out
+    assert "passivity not required (--no-passive): NOT passive" in out
+    assert "objective: worst |I - I_target|/|I_target|" in out
+
+
+def test_answer_on_a_search_bound_is_reported(monkeypatch: pytest.MonkeyPatch) -> None:
+    monkeypatch.setattr(tune, "ZETA_BOUNDS", (0.1, 0.12))
+    r = tune.tune(Design(P, Controller("seff-spring", P.k)))
+    assert any(b.startswith("zeta") for b in r.on_boundary), r.on_boundary
+    monkeypatch.undo()
+    free = tune.tune(Design(P, Controller("seff-spring", P.k)))
+    assert free.on_boundary == () or "zeta" not in " ".join(free.on_boundary)
+
+
+def test_noise_budget_and_force_psd_search() -> None:
+    d = Design(P, Controller("seff-spring", 2 * P.k))
+    free = tune.tune(d)
+    budget = 0.5 * free.u_noise
+    tight = tune.tune(d, u_noise_max=budget)
+    assert (tight.accepted and tight.u_noise <= budget) or "noise-driven u RMS" in tight.reason
+    assert tight.objective >= free.objective  # a budget can only cost fidelity
+    psd = tune.tune(d, tune_force_psd=True)
+    lo, hi = tune.PSD_FACTOR_BOUNDS
+    default = d.estimator.force_psd_for(0)
+    assert psd.force_psd is not None and lo * default <= psd.force_psd <= hi * default
+    assert psd.objective <= free.objective * (1 + 1e-6)  # a superset of the search space
+    assert psd.design.estimator.force_psd == psd.force_psd
+
+
+@pytest.mark.slow
+def test_random_actuators_render_k_within_1pct_when_stable() -> None:
+    """Not tuned to the preset: 20 random actuators (masses 0.2-5 kg, k 1e3-3e4 N/m), SEFF
+    at k_des = 0.5k, k, 2k; whenever the tuner says stable, the simulated run (Sec. 6 chirp,
+    quantised encoder, accelerometer noise) renders k within 1 %."""
+    from sea_codegen.sim.run import Scenario, identify, simulate
+
+    rng = np.random.default_rng(2026)
+    worst, stable, total = 0.0, 0, 0
+    for _ in range(20):
+        p = SeaParams(M_m=float(np.exp(rng.uniform(np.log(0.2), np.log(5)))),
+                      B_m=float(rng.uniform(0, 30)),
+                      M_l=float(np.exp(rng.uniform(np.log(0.2), np.log(5)))),
+                      B_l=float(rng.uniform(0.5, 15)),
+                      k=float(np.exp(rng.uniform(np.log(1e3), np.log(3e4)))))
+        for kf in (0.5, 1.0, 2.0):
+            total += 1
+            r = tune.tune(Design(p, Controller("seff-spring", kf * p.k)))
+            if not r.stable:
+                continue
+            stable += 1
+            res = simulate(r.design, Scenario(), backend="numpy")
+            assert res.stable
+            err = abs(identify(res).k / (kf * p.k) - 1)
+            worst = max(worst, err)
+            assert err <= 0.01, (p, kf, r)
+    assert stable >= 0.8 * total  # measured: 59 of 60, worst 0.73 %

@@ -20,11 +20,10 @@ of the designs for the experiment preset (and 50 Hz filters): this loop evaluate
 contact force at every sub-step from the state, which :func:`sea_codegen.sim.run.simulate`
 (a force given in time) does not.
 
-Tuning rule (:func:`tuned_experiment_design`): the rule of
-:func:`~sea_codegen.analysis.tuning.tuned_design` -- the motor mode of
-:func:`~sea_codegen.analysis.tuning.default_tuning` at the frequency of
-:data:`~sea_codegen.analysis.tuning.TUNING_GRID_HZ` with damping 0.7 that minimises the
-spectral radius -- applied to the Sec. 7 loop (50 Hz filters, experiment preset, the
+Tuning (:func:`tuned_experiment_design`): the default tuning of every simulation,
+:func:`~sea_codegen.analysis.tuning.tuned_design` (the rendered impedance's fidelity,
+stable and passive), with the Sec. 7 loop stable as well (50 Hz filters, experiment
+preset, the
 environment included in the plant).
 """
 
@@ -208,16 +207,16 @@ def experiment_loop(design: Design, setup: ExperimentSetup) -> Loop:
 
 
 def tuned_experiment_design(kind: str, setup: ExperimentSetup, k_des: float,
-                            b_des: float | None = None, zeta: float = 0.7
-                            ) -> tuple[Design, float]:
-    """(design, spectral radius) by the rule of
-    :func:`~sea_codegen.analysis.tuning.tuned_design` on the Sec. 7 loop.
+                            b_des: float | None = None) -> tuple[Design, float]:
+    """(design, spectral radius of the Sec. 7 loop) by the default tuning
+    (:func:`~sea_codegen.analysis.tuning.tuned_design`, the fidelity tuner) of the design
+    under the Sec. 7 conditions, with the loop in contact stable as well.
 
-    Raises SimulationError if no motor mode of the grid gives a stable loop.
+    Raises SimulationError if no tuning gives a stable loop.
     """
     ctrl = case_controller(kind, setup.params, k_des / setup.params.k,
                            None if b_des is None else b_des / setup.params.B_l)
-    design = tuned_design(setup.design(ctrl), zeta,
+    design = tuned_design(setup.design(ctrl),
                           radius=lambda d: experiment_loop(d, setup).spectral_radius)
     return design, experiment_loop(design, setup).spectral_radius
 

@@ -23,44 +23,18 @@ encoder the same (BIC / BIC-AF); load accelerometer white, 0.006 m²/s⁴ (SEFF)
 
 from __future__ import annotations
 
-import math
 from collections.abc import Sequence
 from typing import Any
 
 import numpy as np
-import scipy.linalg
 
 from sea_codegen.analysis.experiments import reference_stepper, rms, run_in_contact
 from sea_codegen.analysis.table2 import CONTROLLERS, TABLE2_CASES, case_controller
 from sea_codegen.analysis.tuning import tuned_design
-from sea_codegen.errors import SimulationError
 from sea_codegen.numeric.design import Design
 from sea_codegen.params import SeaParams
-from sea_codegen.sim.loop import Loop, Sensors, assemble_loop
+from sea_codegen.sim.loop import Sensors, assemble_loop, predict_noise
 from sea_codegen.sim.run import Backend, Scenario, simulate
-
-
-def predict_noise(loop: Loop) -> tuple[float, float]:
-    """(RMS u, RMS Δu) [N] in steady state, from :math:`P = APA^T + B_vVB_v^T`.
-
-    :math:`\\mathrm{var}\\,u = C_uPC_u^T + D_uVD_u^T`,
-    :math:`E[u_ku_{k-1}] = C_uAPC_u^T + C_uB_vVD_u^T`,
-    :math:`\\mathrm{var}\\,\\Delta u = 2(\\mathrm{var}\\,u - E[u_ku_{k-1}])`.
-    """
-    if loop.spectral_radius >= 1.0:
-        raise SimulationError("the loop is unstable: no stationary noise")
-    # balance the states first (metres next to filter states of m/s³): the Kronecker
-    # solve is then well conditioned
-    _, (scale, _perm) = scipy.linalg.matrix_balance(loop.A, permute=False, separate=True)
-    Ti = 1.0 / scale
-    Ab = loop.A * Ti[:, None] * scale[None, :]
-    Bb = loop.B_v * Ti[:, None]
-    Pb = scipy.linalg.solve_discrete_lyapunov(Ab, Bb @ loop.V @ Bb.T)
-    P = Pb * scale[:, None] * scale[None, :]
-    var_u = float((loop.C_u @ P @ loop.C_u.T + loop.D_u @ loop.V @ loop.D_u.T)[0, 0])
-    cov1 = float((loop.C_u @ loop.A @ P @ loop.C_u.T
-                  + loop.C_u @ loop.B_v @ loop.V @ loop.D_u.T)[0, 0])
-    return math.sqrt(max(var_u, 0.0)), math.sqrt(max(2.0 * (var_u - cov1), 0.0))
 
 
 def noise_table(design: Design | None = None, seed: int = 0, duration: float = 10.0,

@@ -2,8 +2,9 @@
 
 Each case renders a pure spring (k_des = 0.5k, k, 2k) or a Voigt model (0.5k with
 0.5 B_l, 2k with 2 B_l); BIC only for k_des <= k, as the paper. Every run is the design's
-actuator, estimator and Ts with the case's controller tuned by the rule of
-:func:`sea_codegen.analysis.tuning.tuned_design`, simulated over the Sec. 6 chirp with the
+actuator, estimator and Ts with the case's controller tuned by the default tuning,
+:func:`sea_codegen.analysis.tuning.tuned_design` (fidelity of the rendered impedance,
+stable and passive where it can be), simulated over the Sec. 6 chirp with the
 generated C in the loop (:func:`sea_codegen.sim.run.simulate`), and identified by least
 squares (:func:`sea_codegen.sim.run.identify`).
 """
@@ -60,9 +61,18 @@ class Table2Row:
     design: Design
 
     def as_json_dict(self) -> dict[str, Any]:
-        return {"case": self.case, "controller": self.controller,
-                "k_err_pct": self.k_err_pct, "b_err_pct": self.b_err_pct,
-                "M_err_pct": self.M_err_pct, "stable": self.stable, "u_rms": self.u_rms}
+        """The row, with the tuning used (P [N/m], D [N s/m]; for BIC / BIC-AF also
+        Λ_P = P/k, Λ_D = D/k [s])."""
+        c = self.design.require_controller()
+        out: dict[str, Any] = {
+            "case": self.case, "controller": self.controller, "k_err_pct": self.k_err_pct,
+            "b_err_pct": self.b_err_pct, "M_err_pct": self.M_err_pct, "stable": self.stable,
+            "u_rms": self.u_rms, "law": c.law, "k_des": c.k_des, "b_des": c.b_des,
+            "P": c.P, "D": c.D}
+        if not c.is_seff and c.P is not None and c.D is not None:
+            out["Lambda_P"] = c.P / self.design.sea.k
+            out["Lambda_D"] = c.D / self.design.sea.k
+        return out
 
 
 def _cases() -> list[tuple[str, float, float | None, str]]:

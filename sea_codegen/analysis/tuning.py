@@ -1,350 +1,507 @@
-"""A gain tuner: SEFF P and D that keep the implemented loop stable and passive over a box
-of model errors (``sea-codegen tune``), and the
-tuning rule of every simulation (:func:`tuned_design`).
+"""One tuning, for fidelity: P, D that make the implemented loop render the impedance the
+user asked for (``sea-codegen tune``, and the default tuning of every simulation).
 
-The controller (Kalman filter and gains) is built from the parameters it believes; the true
-plant may differ by a factor :math:`\\Delta \\in [1 - u, 1 + u]` on each of
-:math:`M_m, B_m, M_l, B_l, k` (the Δ of Sec. 5). A candidate (P, D) is accepted when, at
-every corner of that box and at the nominal point, the sampled closed loop is stable
-(spectral radius < 1) and the rendered impedance of the *implemented* loop
-(:func:`sea_codegen.sim.loop.sampled_impedance`: 1 kHz controller + Kalman filter on the
-continuous plant) has :math:`\\Re\\{I(j\\omega)\\} \\ge 0` on a dense grid up to the Nyquist
-frequency. Candidates place the motor mode :math:`M_m s^2 + (B_m + D)s + (k + P)` on a grid
-of natural frequencies and damping ratios; the one with the largest passivity margin
-(smallest :math:`\\Re\\{I\\}` over box and frequency, N s/m) wins.
+The objective is the rendered impedance of the *implemented* loop
+(:func:`sea_codegen.sim.loop.sampled_impedance`: sampled at Ts, with the Kalman filter of
+the design's noise specification or the derivative filters of BIC / BIC-AF) against the
+target :math:`I_t(s) = M_l s + b + k_{des}/s` (``b = b_des``, or ``B_l`` for a spring):
 
-The tuning rule of the simulations (:func:`tuned_design`), a stated rule, not trial and
-error: the motor-side closed-loop mode :math:`M_m s^2 + (B_m + D)s + (k + P)` is placed
-(:func:`default_tuning`) at the natural frequency of :data:`TUNING_GRID_HZ` that gives the
-sampled loop its smallest spectral radius (largest stability margin), with damping ratio
-``zeta`` (default 0.7): :math:`P = M_m\\omega^2 - k`, :math:`D = 2\\zeta M_m\\omega - B_m`.
-BIC and BIC-AF use the same mode through :math:`\\Lambda_P = P/k`,
-:math:`\\Lambda_D = D/k` (the equivalence of Sec. 3.3).
+.. math::
+
+    J = \\max_{\\Delta \\in \\text{box}}\\ \\max_{f \\in \\text{band}}
+        \\frac{|I_\\Delta(j2\\pi f) - I_t(j2\\pi f)|}{|I_t(j2\\pi f)|}
+
+over the task band (default 0.1-10 Hz) and over the uncertainty box (the controller built
+for every corner of the relative errors, :func:`~sea_codegen.analysis.passivity.
+box_corners`, running on the nominal plant), subject to
+
+(a) stability with a margin: spectral radius <= ``rho_max`` at every point of the box;
+    by default (:func:`rho_limit`) every mode of the loop must decay at least half as fast
+    as the target's own load mode :math:`M_l s^2 + b s + k_{des}` (which the loop renders
+    and cannot beat); and a gain margin: the nominal loop stays within that limit with
+    every gain scaled by ``gain_margin`` (default 1.25) and by its inverse. Without it the
+    objective, nearly flat in the motor mode's frequency, drives the search to the edge of
+    stability, where the loop amplifies the encoder's quantisation by orders of magnitude
+    and the simulated impedance no longer follows the frequency response;
+(b) passivity up to Nyquist over the box, :math:`\\Re\\{I(j\\omega)\\} \\ge 0` (on by
+    default; ``passive=False`` drops it);
+(c) optionally, noise budgets (:func:`sea_codegen.sim.loop.noise_covariance`, nominal
+    loop, the sensors of :class:`~sea_codegen.sim.loop.Sensors`): the RMS motor force from
+    the sensor noises <= ``u_noise_max`` [N], the RMS load position they drive (the load's
+    jitter) <= ``x_noise_max`` [m]. Both are reported in any case.
+
+The search variables are the motor mode :math:`M_m s^2 + (B_m + D)s + (k + P)` -- its
+natural frequency ``f_motor`` [Hz] and damping ratio ``zeta``, which map one to one onto
+(P, D) (:func:`~sea_codegen.numeric.gains.default_tuning`) -- and, as an option, the
+estimator's ``force_psd`` (a factor on the design's). :func:`scipy.optimize.brute`
+evaluates a coarse grid in log coordinates, :func:`scipy.optimize.minimize` (bounded
+Nelder-Mead) finishes from the best grid point; the constraints enter as penalties that
+exceed any feasible objective, so a feasible design always wins. An answer within 2 % (in
+log coordinates) of a search bound is reported (``on_boundary``).
 """
 
 from __future__ import annotations
 
-import dataclasses
-import itertools
+import functools
 import math
-from collections.abc import Callable
-from dataclasses import dataclass
+from collections.abc import Callable, Sequence
+from dataclasses import dataclass, field, replace
 from typing import Any
 
 import numpy as np
+import scipy.optimize
 
+from sea_codegen.analysis.passivity import box_corners
 from sea_codegen.errors import GainError, SeaCodegenError, SimulationError
 from sea_codegen.numeric.design import Controller, Design, Law
-from sea_codegen.params import FIELDS, SeaParams
-from sea_codegen.sim.loop import assemble_loop, sampled_impedance, spectral_radius
+from sea_codegen.numeric.gains import default_tuning
+from sea_codegen.params import SeaParams
+from sea_codegen.sim.loop import (
+    Sensors,
+    assemble_loop,
+    loop_impedance,
+    predict_jitter,
+    predict_noise,
+)
 
-FREQS_HZ: tuple[float, ...] = tuple(float(f) for f in range(3, 41, 2))
-"""Motor-mode natural frequencies [Hz] :func:`tune` searches."""
-ZETAS: tuple[float, ...] = (0.5, 0.7, 1.0, 1.5, 2.0)
-"""Motor-mode damping ratios :func:`tune` searches."""
-TUNING_GRID_HZ: tuple[float, ...] = tuple(float(f) for f in range(3, 41))
-"""Motor-mode frequencies [Hz] the tuning rule of the simulations searches."""
+__all__ = ["DEFAULT_BAND_HZ", "TuneResult", "default_tuning", "target_impedance", "tune",
+           "tuned", "tuned_design", "worst_error"]
+
+DEFAULT_BAND_HZ: tuple[float, float] = (0.1, 10.0)
+"""The task band [Hz] of the objective."""
+RHO_MARGIN = 0.5
+"""Default stability margin: every loop mode decays at least this fraction as fast as the
+target's load mode (:func:`rho_limit`)."""
+GAIN_MARGIN = 1.25
+"""Default gain margin: the loop stays stable (within the spectral-radius limit) with the
+gains scaled by 1.25 and by 1/1.25."""
+ZETA_BOUNDS: tuple[float, float] = (0.1, 10.0)
+"""Search range of the motor-mode damping ratio."""
+PSD_FACTOR_BOUNDS: tuple[float, float] = (1e-3, 1e3)
+"""Search range of the factor on the estimator's force_psd (``tune_force_psd``)."""
+_N_BAND = 30
+_N_PASSIVE = 90
+_GRID = (9, 7, 5)
+_INFEASIBLE = 1e3
 
 
-def default_tuning(params: SeaParams, f_motor: float = 8.0, zeta: float = 0.7
-                   ) -> tuple[float, float]:
-    """(P [N/m], D [N s/m]) placing the motor mode at ``f_motor`` [Hz] with damping
-    ``zeta``."""
-    w = 2 * math.pi * f_motor
-    return params.M_m * w**2 - params.k, 2 * zeta * params.M_m * w - params.B_m
+def f_motor_bounds(Ts: float) -> tuple[float, float]:
+    """Search range of the motor-mode natural frequency [Hz]: 1 Hz to 0.3 of the sample
+    rate (300 Hz at 1 kHz)."""
+    return 1.0, 0.3 / Ts
 
 
-def tuned_design(design: Design, zeta: float = 0.7,
-                 radius: Callable[[Design], float] | None = None) -> Design:
-    """The tuning rule: ``design`` with its controller's P, D from the motor mode
-    (:func:`default_tuning`) at the frequency of :data:`TUNING_GRID_HZ` that gives the
-    sampled loop its smallest spectral radius (largest stability margin), damping ``zeta``.
+@functools.cache
+def _target_function() -> Callable[..., Any]:
+    import sympy as sp
 
-    ``radius`` computes the spectral radius of a candidate (default: the loop of
-    :func:`sea_codegen.sim.loop.spectral_radius`; :mod:`sea_codegen.analysis.experiments`
-    passes its Sec. 7 loop).
+    from sea_codegen import model as m
+    from sea_codegen.derive.seff import target_impedance as target
 
-    Raises
-    ------
-    SimulationError
-        If no frequency of the grid gives a stable loop.
-    """
+    fn: Callable[..., Any] = sp.lambdify((m.M_l, m.k_des, m.b_des, m.s),
+                                         target(damping=m.b_des), "numpy")
+    return fn
+
+
+def target_impedance(design: Design, omegas: np.ndarray) -> np.ndarray:
+    """The target :math:`M_l s + b + k_{des}/s` of the design's controller at
+    :math:`s = j\\omega` [N s/m], ``b = b_des`` or ``B_l`` for a spring (the SymPy target
+    of :func:`sea_codegen.derive.seff.target_impedance`, evaluated)."""
     c = design.require_controller()
-    measure = spectral_radius if radius is None else radius
-    best: tuple[float, Design] | None = None
-    for f in TUNING_GRID_HZ:
-        candidate = design.with_controller(c.retuned(*default_tuning(design.sea, f, zeta)))
+    b = design.sea.B_l if c.b_des is None else c.b_des
+    fn = _target_function()
+    return np.asarray(fn(design.sea.M_l, c.k_des, b, 1j * np.asarray(omegas, dtype=float)),
+                      dtype=np.complex128)
+
+
+@dataclass(frozen=True)
+class Evaluation:
+    """One tuning over the box: the objective and the constraint values."""
+
+    error: float
+    """Worst relative impedance error over band and box (inf: unstable somewhere)."""
+    rho: float
+    """Largest spectral radius over the box."""
+    re_min: float
+    """Smallest Re I(jw) up to Nyquist over the box [N s/m] (-inf: unstable)."""
+    u_noise: float
+    """RMS motor force from the sensor noises, nominal loop [N] (nan: not computed)."""
+    x_noise: float
+    """RMS load position the sensor noises drive, nominal loop [m] (nan: not computed)."""
+
+
+def _band(band_hz: tuple[float, float]) -> np.ndarray:
+    return 2 * math.pi * np.logspace(math.log10(band_hz[0]), math.log10(band_hz[1]), _N_BAND)
+
+
+def _nyquist_grid(Ts: float) -> np.ndarray:
+    return np.logspace(-1, math.log10(0.999 * math.pi / Ts), _N_PASSIVE)
+
+
+def rho_limit(design: Design, margin: float = RHO_MARGIN) -> float:
+    """The default largest spectral radius of a tuning: ``1 - margin (1 - rho_target)``
+    with ``rho_target`` the spectral radius of the target's load mode
+    :math:`M_l s^2 + b s + k_{des}` sampled at Ts."""
+    c = design.require_controller()
+    b = design.sea.B_l if c.b_des is None else c.b_des
+    poles = np.roots([design.sea.M_l, b, c.k_des])
+    rho_target = float(np.max(np.abs(np.exp(poles * design.Ts))))
+    return 1.0 - margin * (1.0 - min(rho_target, 1.0))
+
+
+def evaluate(design: Design, believed: Sequence[SeaParams], band_hz: tuple[float, float],
+             noise: bool = False, sensors: Sensors | None = None,
+             radius: Callable[[Design], float] | None = None,
+             gain_margin: float = 1.0) -> Evaluation:
+    """Objective and constraints of ``design``'s tuning: its controller built for each
+    believed parameter set, on the true plant ``design.sea``. ``radius`` adds the
+    spectral radius of another loop of the nominal design (e.g. a loop in contact);
+    ``gain_margin`` > 1 adds the nominal loops with the gains scaled by it and by its
+    inverse."""
+    wb = _band(band_hz)
+    wn = _nyquist_grid(design.Ts)
+    target = target_impedance(design, wb)
+    error, rho_max, re_min = 0.0, 0.0, math.inf
+    u_noise = x_noise = math.nan
+    for i, ctrl in enumerate(believed):
+        candidate = design.replace(sea=ctrl)
         try:
-            rho = measure(candidate)
+            loop = assemble_loop(candidate, plant=design.sea, sensors=sensors)
         except SeaCodegenError:
-            continue
-        if best is None or rho < best[0]:
-            best = (rho, candidate)
-    if best is None or best[0] >= 1.0:
-        raise SimulationError(
-            f"{c.kind} cannot render k_des = {c.k_des:g} N/m stably with any motor mode of "
-            f"{TUNING_GRID_HZ[0]:g}..{TUNING_GRID_HZ[-1]:g} Hz (spectral radius "
-            f"{'n/a' if best is None else f'{best[0]:.4f}'})"
-        )
-    return best[1]
+            return Evaluation(math.inf, math.inf, -math.inf, math.nan, math.nan)
+        rho = loop.spectral_radius
+        if i == 0 and radius is not None:
+            rho = max(rho, radius(candidate))
+        if i == 0 and gain_margin > 1.0:
+            for s in (gain_margin, 1.0 / gain_margin):
+                rho = max(rho, assemble_loop(candidate, plant=design.sea, sensors=sensors,
+                                             gain_scale=s).spectral_radius)
+        rho_max = max(rho_max, rho)
+        if rho >= 1.0:
+            return Evaluation(math.inf, rho_max, -math.inf, math.nan, math.nan)
+        I = loop_impedance(loop, design.sea, np.concatenate([wb, wn]))
+        error = max(error, float(np.max(np.abs(I[:len(wb)] - target) / np.abs(target))))
+        re_min = min(re_min, float(np.min(I.real)))
+        if i == 0 and noise:
+            u_noise = predict_noise(loop)[0]
+            x_noise = predict_jitter(loop)
+    return Evaluation(error, rho_max, re_min, u_noise, x_noise)
 
 
-def tuned(law: Law, params: SeaParams, k_des: float, b_des: float | None = None,
-          zeta: float = 0.7, **design: Any) -> Design:
-    """Shorthand: :func:`tuned_design` of a :class:`~sea_codegen.numeric.design.Design`
-    for ``params`` with the controller ``law``, ``k_des`` [N/m] (and ``b_des`` [N s/m]);
-    ``design`` passes ``estimator``/``Ts`` on, and ``bic_law``/``cutoff_hz``/``filter``
-    to the controller."""
-    ctrl_keys = {"bic_law", "cutoff_hz", "filter", "u_max"}
-    ctrl = {k: v for k, v in design.items() if k in ctrl_keys}
-    rest = {k: v for k, v in design.items() if k not in ctrl_keys}
-    controller = Controller(law=law, k_des=k_des, b_des=b_des, **ctrl)
-    return tuned_design(Design(params, controller, **rest), zeta)
+def worst_error(design: Design, uncertainty: dict[str, float] | None = None,
+                band_hz: tuple[float, float] = DEFAULT_BAND_HZ) -> float:
+    """The objective of a tuned design: worst :math:`|I - I_t|/|I_t|` over band and box."""
+    return evaluate(design, box_corners(design.sea, uncertainty or {}), band_hz).error
 
 
 @dataclass(frozen=True)
 class TuneResult:
-    """Outcome of :func:`tune`.
+    """Outcome of :func:`tune` (SI units).
 
     Attributes
     ----------
     P, D : float
         Recommended tuning [N/m], [N s/m] (the best candidate even if not accepted).
     k_des : float
-        [N/m]
+        Target stiffness [N/m].
+    objective : float
+        Worst relative impedance error over the band and the box (0.01 = 1 %).
+    band_hz : (float, float)
+        The task band [Hz].
     margin : float
-        Smallest :math:`\\Re\\{I(j\\omega)\\}` over the box and frequencies [N s/m].
-    stable, passive : bool
-        At every point of the box.
-    rho_max : float
-        Largest spectral radius over the box.
+        Smallest :math:`\\Re\\{I(j\\omega)\\}` up to Nyquist over the box [N s/m].
+    stable : bool
+        Spectral radius <= ``rho_limit`` at every point of the box.
+    passive : bool
+        Stable and margin >= 0.
+    passivity_required : bool
+        Whether passivity was a constraint (``passive=False`` drops it).
+    rho_max, rho_limit : float
+        Largest spectral radius over the box, and the accepted limit.
+    u_noise : float
+        RMS motor force from the sensor noises, nominal loop [N].
+    u_noise_max : float or None
+        The noise budget [N].
+    x_noise, x_noise_max : float
+        RMS load position from the sensor noises, and its limit [m] (None: no limit).
+    gain_margin : float
+        The gain margin required.
+    f_motor_hz, zeta : float
+        The motor mode of (P, D).
+    force_psd : float or None
+        The estimator's force_psd of the result (SEFF).
+    on_boundary : tuple of str
+        Search bounds the answer sits on (empty: an interior optimum).
+    evaluations : int
+        Objective evaluations.
     reason : str
         Why the request cannot be met ("" when it can).
     design : Design
-        The design with the recommended tuning (P, D) in its controller.
+        The design with the recommended tuning (and force_psd) in it.
     """
 
     P: float
     D: float
     k_des: float
+    objective: float
+    band_hz: tuple[float, float]
     margin: float
     stable: bool
     passive: bool
+    passivity_required: bool
     rho_max: float
+    rho_limit: float
+    u_noise: float
+    u_noise_max: float | None
+    x_noise: float
+    x_noise_max: float | None
+    gain_margin: float
     f_motor_hz: float
     zeta: float
+    force_psd: float | None
+    on_boundary: tuple[str, ...]
+    evaluations: int
     reason: str
-    design: Design | None = None
+    design: Design = field(repr=False)
+
+    @property
+    def accepted(self) -> bool:
+        """Every constraint holds (stability, passivity if required, noise budget)."""
+        return self.reason == ""
 
     def as_json_dict(self) -> dict[str, Any]:
-        margin = self.margin if math.isfinite(self.margin) else None  # JSON has no -inf
-        return {"P": self.P, "D": self.D, "k_des": self.k_des, "margin": margin,
-                "stable": self.stable, "passive": self.passive, "rho_max": self.rho_max,
-                "f_motor_hz": self.f_motor_hz, "zeta": self.zeta, "reason": self.reason}
+        def num(v: float | None) -> float | None:
+            return None if v is None or not math.isfinite(v) else float(v)
+
+        c = self.design.require_controller()
+        out: dict[str, Any] = {
+            "P": self.P, "D": self.D, "k_des": self.k_des, "b_des": c.b_des, "law": c.law,
+            "objective": num(self.objective), "band_hz": list(self.band_hz),
+            "margin": num(self.margin), "stable": self.stable, "passive": self.passive,
+            "passivity_required": self.passivity_required, "rho_max": num(self.rho_max),
+            "rho_limit": self.rho_limit, "u_noise": num(self.u_noise),
+            "u_noise_max": self.u_noise_max, "x_noise": num(self.x_noise),
+            "x_noise_max": self.x_noise_max, "gain_margin": self.gain_margin,
+            "f_motor_hz": self.f_motor_hz,
+            "zeta": self.zeta, "force_psd": self.force_psd,
+            "on_boundary": list(self.on_boundary), "evaluations": self.evaluations,
+            "reason": self.reason,
+        }
+        if not c.is_seff:
+            out["Lambda_P"], out["Lambda_D"] = self.P / self.design.sea.k, \
+                self.D / self.design.sea.k
+        return out
 
 
-def box_corners(params: SeaParams, uncertainty: dict[str, float]) -> list[SeaParams]:
-    """The parameter sets the controller may believe: nominal plus every corner."""
-    for name, u in uncertainty.items():
-        if name not in FIELDS:
-            raise GainError(f"unknown parameter {name!r} in the uncertainty; use {FIELDS}")
-        if not (0.0 <= u < 1.0):
-            raise GainError(f"uncertainty of {name} must be in [0, 100) %, got {100 * u:g} %")
-    names = [n for n in FIELDS if uncertainty.get(n, 0.0) > 0]
-    out = [params]
-    for signs in itertools.product((-1.0, 1.0), repeat=len(names)):
-        factors = {n: 1.0 + s * uncertainty[n] for n, s in zip(names, signs, strict=True)}
-        if any(getattr(params, n) == 0.0 for n in factors):  # B = 0 stays 0
-            factors = {n: f for n, f in factors.items() if getattr(params, n) != 0.0}
-        out.append(params.scaled(**factors))
-    return out
-
-
-def evaluate(design: Design, believed: list[SeaParams], omegas: np.ndarray,
-             stop_below: float = -math.inf) -> tuple[float, float]:
-    """(max spectral radius, min Re I [N s/m]) of ``design``'s controller built for each
-    believed parameter set, on the true plant ``design.sea``. Unstable points give
-    min Re I = -inf. The search stops early once min Re I falls below ``stop_below`` (the
-    candidate cannot win any more)."""
-    rho_max, re_min = 0.0, math.inf
-    for ctrl in believed:
-        candidate = design.replace(sea=ctrl)
-        try:
-            rho = assemble_loop(candidate, plant=design.sea).spectral_radius
-        except SeaCodegenError:
-            return math.inf, -math.inf
-        rho_max = max(rho_max, rho)
-        if rho >= 1.0:
-            return rho_max, -math.inf
-        re_min = min(re_min, float(np.min(sampled_impedance(
-            candidate, omegas, plant=design.sea).real)))
-        if re_min < stop_below:
-            return rho_max, re_min
-    return rho_max, re_min
-
-
-def _seff(design: Design, k_des: float | None = None) -> Design:
-    """``design`` with a SEFF spring controller of ``k_des`` (default: the design's)."""
+def _controller_for_tuning(design: Design) -> Controller:
     c = design.controller
-    if k_des is None:
-        if c is None:
-            raise GainError("tune needs k_des: give --k-des or a [controller] table")
-        k_des = c.k_des
-    if not (math.isfinite(k_des) and k_des > 0):
-        raise GainError(f"k_des must be finite and > 0 N/m, got {k_des!r}")
-    law = c.law if c is not None and c.is_seff else "seff-spring"
-    b_des = c.b_des if c is not None and law == "seff-voigt" else None
-    return design.with_controller(Controller(law=law, k_des=k_des, b_des=b_des))
+    if c is None:
+        raise GainError("tune needs k_des: give --k-des or a [controller] table")
+    if not (math.isfinite(c.k_des) and c.k_des > 0):
+        raise GainError(f"k_des must be finite and > 0 N/m, got {c.k_des!r}")
+    return c
 
 
-def tune(design: Design, uncertainty: dict[str, float], n_freq: int = 120,
+def tune(design: Design, uncertainty: dict[str, float] | None = None,
+         band_hz: tuple[float, float] = DEFAULT_BAND_HZ, passive: bool = True,
+         u_noise_max: float | None = None, x_noise_max: float | None = None,
+         tune_force_psd: bool = False, rho_max: float | None = None,
+         gain_margin: float = GAIN_MARGIN, radius: Callable[[Design], float] | None = None,
          progress: Callable[[str], None] | None = None) -> TuneResult:
-    """Recommend SEFF (P, D) for the design's k_des, robust to model errors.
-
-    Every candidate of the motor-mode grid (:data:`FREQS_HZ` × :data:`ZETAS`) is built for
-    each corner of the uncertainty box (and the nominal point) and run on the nominal
-    plant; the one with the largest passivity margin wins.
+    """Tune the design's controller for the impedance it asks for (see the module).
 
     Parameters
     ----------
     design : Design
-        The actuator (the true plant), estimator and Ts, with a SEFF controller whose
-        ``k_des`` [N/m] is the target (its P, D are ignored); a BIC controller or none is
-        replaced by ``seff-spring``.
-    uncertainty : dict of str to float
-        Relative errors of the controller's parameters, e.g. ``{"k": 0.05, "M_m": 0.05}``
-        (each in [0, 1)).
-    n_freq : int
-        Frequencies of the passivity check, log-spaced from 0.1 rad/s to Nyquist.
+        The actuator (the true plant), estimator and Ts, with a controller whose law and
+        target (``k_des`` [N/m], ``b_des`` [N s/m]) are kept; its P, D are ignored.
+    uncertainty : dict of str to float, optional
+        Relative errors of the controller's parameters, e.g. ``{"k": 0.05}`` (each in
+        [0, 1)); the objective and constraints hold over every corner of that box.
+    band_hz : (float, float)
+        Task band [Hz] of the objective, 0 < low < high <= Nyquist.
+    passive : bool
+        Require :math:`\\Re\\{I(j\\omega)\\} \\ge 0` up to Nyquist over the box.
+    u_noise_max : float, optional
+        Budget of the RMS motor force from the sensor noises [N].
+    x_noise_max : float, optional
+        Limit of the load's noise-driven jitter (RMS position) [m].
+    tune_force_psd : bool
+        Search the estimator's force_psd too (SEFF; a factor in 1e-3..1e3 of the design's).
+    rho_max : float, optional
+        Largest accepted spectral radius, in (0, 1); default :func:`rho_limit`.
+    gain_margin : float
+        >= 1: the nominal loop must also meet the limit with the gains scaled by it and by
+        its inverse (1: no gain margin).
+    radius : callable, optional
+        The spectral radius of another loop of a candidate that must be stable as well
+        (e.g. the loop in contact with an environment).
     progress : callable, optional
-        Called with a line of text per motor-mode frequency.
+        Called with a line of text at each stage.
 
     Returns
     -------
     TuneResult
-        P [N/m], D [N s/m], margin min Re I [N s/m], stability, passivity, the reason when
-        the request cannot be met, and ``design`` with the recommended tuning.
+        The best tuning found, accepted or not (``reason`` says why not).
+
+    Raises
+    ------
+    GainError
+        For an invalid request (no controller, a bad band, budget or limit).
     """
-    design = _seff(design)
-    params, k_des, Ts = design.sea, design.require_controller().k_des, design.Ts
-    believed = box_corners(params, uncertainty)
-    omegas = np.logspace(-1, math.log10(math.pi / Ts), n_freq)
-    best: tuple[float, float, float, float, float, float] | None = None
-    for i, f in enumerate(FREQS_HZ):
-        if progress is not None:
-            progress(f"tune: motor mode {f:g} Hz ({i + 1}/{len(FREQS_HZ)}), "
-                     f"{len(believed)} parameter sets")
-        for z in ZETAS:
-            P, D = default_tuning(params, f, z)
-            candidate = design.with_controller(design.require_controller().retuned(P, D))
-            rho, re = evaluate(candidate, believed, omegas,
-                               stop_below=-math.inf if best is None else best[0])
-            key = (re, -rho)
-            if best is None or key > (best[0], -best[1]):
-                best = (re, rho, P, D, f, z)
-    assert best is not None
-    re, rho, P, D, f, z = best
-    stable = rho < 1.0
-    passive = stable and re >= 0.0
-    reason = ""
-    unc = ", ".join(f"{n} ±{100 * u:g} %" for n, u in uncertainty.items() if u > 0) or "none"
+    c = _controller_for_tuning(design)
+    unc = uncertainty or {}
+    believed = box_corners(design.sea, unc)
+    nyq = 0.5 / design.Ts
+    lo_hz, hi_hz = (float(band_hz[0]), float(band_hz[1]))
+    if not (math.isfinite(lo_hz) and math.isfinite(hi_hz) and 0 < lo_hz < hi_hz <= nyq):
+        raise GainError(f"band must satisfy 0 < low < high <= {nyq:g} Hz (Nyquist), got "
+                        f"{lo_hz:g}-{hi_hz:g} Hz")
+    if u_noise_max is not None and not (math.isfinite(u_noise_max) and u_noise_max > 0):
+        raise GainError(f"u_noise_max must be finite and > 0 N, got {u_noise_max!r}")
+    x_limit = math.inf if x_noise_max is None else float(x_noise_max)
+    if not x_limit > 0:
+        raise GainError(f"x_noise_max must be > 0 m, got {x_noise_max!r}")
+    if not (math.isfinite(gain_margin) and gain_margin >= 1.0):
+        raise GainError(f"gain_margin must be finite and >= 1, got {gain_margin!r}")
+    limit = rho_limit(design) if rho_max is None else float(rho_max)
+    if not (0.0 < limit < 1.0):
+        raise GainError(f"rho_max must be in (0, 1), got {rho_max!r}")
+    search_psd = tune_force_psd and c.is_seff
+    order = 1 if c.law == "seff-voigt" else 0
+    psd0 = design.estimator.force_psd_for(order)
+    f_lo, f_hi = f_motor_bounds(design.Ts)
+    bounds = [(math.log10(f_lo), math.log10(f_hi)),
+              (math.log10(ZETA_BOUNDS[0]), math.log10(ZETA_BOUNDS[1]))]
+    if search_psd:
+        bounds.append((math.log10(PSD_FACTOR_BOUNDS[0]), math.log10(PSD_FACTOR_BOUNDS[1])))
+    count = [0]
+    scale = max(design.sea.B_l if c.b_des is None else c.b_des,
+                1e-3 * math.sqrt(c.k_des * design.sea.M_l))
+
+    def candidate(x: Sequence[float] | np.ndarray) -> Design:
+        P, D = default_tuning(design.sea, 10.0 ** x[0], 10.0 ** x[1])
+        d = design.with_controller(c.retuned(P, D))
+        if search_psd:
+            d = d.replace(estimator=replace(design.estimator, force_psd=psd0 * 10.0 ** x[2]))
+        return d
+
+    def penalised(x: Sequence[float] | np.ndarray) -> tuple[float, Evaluation]:
+        count[0] += 1
+        ev = evaluate(candidate(x), believed, (lo_hz, hi_hz), noise=True, radius=radius,
+                      gain_margin=gain_margin)
+        if not math.isfinite(ev.error):
+            return 10 * _INFEASIBLE + min(ev.rho, 10.0), ev
+        penalty = 0.0
+        if ev.rho > limit:
+            penalty += _INFEASIBLE * (1.0 + (ev.rho - limit) / (1.0 - limit))
+        if passive and ev.re_min < 0:
+            penalty += _INFEASIBLE * (1.0 + min(-ev.re_min / scale, 1e3))
+        if ev.x_noise > x_limit:
+            penalty += _INFEASIBLE * (1.0 + min(math.log10(ev.x_noise / x_limit), 1e3))
+        if u_noise_max is not None and ev.u_noise > u_noise_max:
+            penalty += _INFEASIBLE * (1.0 + min(math.log10(ev.u_noise / u_noise_max), 1e3))
+        return min(ev.error, _INFEASIBLE - 1.0) + penalty, ev
+
+    def objective(x: np.ndarray) -> float:
+        return penalised(x)[0]
+
+    if progress is not None:
+        progress(f"tune: grid of {math.prod(_GRID[:len(bounds)])} motor modes, "
+                 f"{len(believed)} parameter set(s)")
+    ranges = tuple(slice(lo, hi + 1e-12, (hi - lo) / (n - 1))
+                   for (lo, hi), n in zip(bounds, _GRID, strict=False))
+    x0 = np.atleast_1d(scipy.optimize.brute(objective, ranges, finish=None))
+    if progress is not None:
+        progress("tune: local search (bounded Nelder-Mead)")
+    res = scipy.optimize.minimize(objective, x0, method="Nelder-Mead", bounds=bounds,
+                                  options={"xatol": 1e-3, "fatol": 1e-6, "maxiter": 200})
+    x = res.x if res.fun <= objective(x0) else x0
+    _, ev = penalised(x)
+    best = candidate(x)
+    names = ["f_motor", "zeta", "force_psd"]
+    edge = []
+    for i, (lo, hi) in enumerate(bounds):
+        tol = 0.02 * (hi - lo)
+        if x[i] - lo < tol:
+            edge.append(f"{names[i]} lower bound")
+        elif hi - x[i] < tol:
+            edge.append(f"{names[i]} upper bound")
+    bc = best.require_controller()
+    assert bc.P is not None and bc.D is not None
+    stable = ev.rho <= limit
+    is_passive = stable and ev.re_min >= 0
+    reason = _reason(c, unc, Limits(limit, passive, x_limit, u_noise_max), stable,
+                     is_passive, ev, nyq)
+    return TuneResult(
+        P=bc.P, D=bc.D, k_des=c.k_des, objective=ev.error, band_hz=(lo_hz, hi_hz),
+        margin=ev.re_min, stable=stable, passive=is_passive, passivity_required=passive,
+        rho_max=ev.rho, rho_limit=limit, u_noise=ev.u_noise, u_noise_max=u_noise_max,
+        x_noise=ev.x_noise, x_noise_max=x_noise_max, gain_margin=gain_margin,
+        f_motor_hz=float(10.0 ** x[0]), zeta=float(10.0 ** x[1]),
+        force_psd=best.estimator.force_psd_for(order) if c.is_seff else None,
+        on_boundary=tuple(edge), evaluations=count[0], reason=reason, design=best)
+
+
+@dataclass(frozen=True)
+class Limits:
+    """The constraints of one :func:`tune` request."""
+
+    rho: float
+    passive: bool
+    x_noise: float
+    u_noise: float | None
+
+
+def _reason(c: Controller, unc: dict[str, float], lim: Limits, stable: bool,
+            is_passive: bool, ev: Evaluation, nyq: float) -> str:
+    errors = ", ".join(f"{n} ±{100 * u:g} %" for n, u in unc.items() if u > 0) or "none"
+    what = f"{c.kind} for k_des = {c.k_des:g} N/m with errors {errors}"
     if not stable:
-        reason = (f"no motor-mode tuning of {FREQS_HZ[0]:g}-{FREQS_HZ[-1]:g} Hz keeps the "
-                  f"{1e-3 / Ts:g} kHz loop stable for k_des = {k_des:g} N/m with errors {unc}: "
-                  "lower k_des or the uncertainty")
-    elif not passive:
-        reason = (f"stable, but no tuning keeps Re I(jw) >= 0 up to {1 / (2 * Ts):g} Hz for "
-                  f"k_des = {k_des:g} N/m with errors {unc}: the best reaches "
-                  f"{re:.3g} N s/m; lower k_des or the uncertainty")
-    return TuneResult(P=P, D=D, k_des=k_des, margin=re, stable=stable, passive=passive,
-                      rho_max=rho, f_motor_hz=f, zeta=z, reason=reason,
-                      design=design.with_controller(design.require_controller().retuned(P, D)))
+        rho = "unstable" if not math.isfinite(ev.rho) or ev.rho >= 1 else f"{ev.rho:.5f}"
+        return (f"no tuning keeps the sampled loop stable with spectral radius <= "
+                f"{lim.rho:.6g} and its gain margin ({what}; the best reaches {rho}): lower "
+                "k_des or the uncertainty")
+    if lim.passive and not is_passive:
+        return (f"stable, but no tuning keeps Re I(jw) >= 0 up to {nyq:g} Hz ({what}): the "
+                f"best reaches {ev.re_min:.3g} N s/m; lower k_des or the uncertainty, or "
+                "drop the passivity requirement (--no-passive)")
+    if ev.x_noise > lim.x_noise:
+        return (f"no tuning keeps the load's noise-driven jitter <= {lim.x_noise:.3g} m RMS "
+                f"({what}): the best reaches {ev.x_noise:.3g} m; raise --x-noise-max or "
+                "lower k_des")
+    if lim.u_noise is not None and ev.u_noise > lim.u_noise:
+        return (f"no tuning keeps the noise-driven u RMS <= {lim.u_noise:g} N ({what}): the "
+                f"best reaches {ev.u_noise:.3g} N; raise the budget or lower k_des")
+    return ""
 
 
-def region_figure(design: Design, uncertainty: dict[str, float], path: Any, n: int = 18,
-                  progress: Callable[[str], None] | None = None) -> None:
-    """PNG of the (P, D) plane: unstable / stable / stable and passive over the box."""
-    import matplotlib
+def tuned_design(design: Design, radius: Callable[[Design], float] | None = None,
+                 **options: Any) -> Design:
+    """The default tuning of every simulation: :func:`tune` without model errors
+    (``options`` pass on), accepted when the loop is stable -- a design that cannot be made
+    passive (e.g. BIC-AF at 2k at 1 kHz) is still simulated, with its best tuning.
 
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-
-    design = _seff(design)
-    params, Ts, k_des = design.sea, design.Ts, design.require_controller().k_des
-    believed = box_corners(params, uncertainty)
-    omegas = np.logspace(-1, math.log10(math.pi / Ts), 60)
-    Ps = np.linspace(-0.8 * params.k, 30 * params.k, n)
-    Ds = np.linspace(-0.5 * params.B_m + 1.0, 400.0, n)
-    grid = np.zeros((n, n))
-    for i, D in enumerate(Ds):
-        if progress is not None:
-            progress(f"tune --plot: row {i + 1}/{n}")
-        for j, P in enumerate(Ps):
-            candidate = design.with_controller(
-                design.require_controller().retuned(float(P), float(D)))
-            rho, re = evaluate(candidate, believed, omegas)
-            grid[i, j] = 0 if rho >= 1 else (2 if re >= 0 else 1)
-    fig, ax = plt.subplots(figsize=(6.5, 5))
-    cmap = matplotlib.colors.ListedColormap(["#d73027", "#fee08b", "#1a9850"])
-    ax.pcolormesh(Ps, Ds, grid, cmap=cmap, vmin=0, vmax=2, shading="nearest")
-    ax.set_xlabel("P [N/m]")
-    ax.set_ylabel("D [N s/m]")
-    ax.set_title(f"SEFF, k_des = {k_des:g} N/m, errors {uncertainty or 'none'}\n"
-                 "red: unstable, yellow: stable, green: stable and passive (all of the box)")
-    fig.tight_layout()
-    fig.savefig(path, dpi=110)
-    plt.close(fig)
-
-
-def best_nominal(design: Design, omegas: np.ndarray) -> tuple[float, float, float, float]:
-    """(min Re I, spectral radius, P, D) of the best motor-mode tuning of the grid for the
-    nominal loop of ``design``'s controller (no model error), best = largest min Re I
-    among the stable ones."""
-    c = design.require_controller()
-    best = (-math.inf, math.inf, math.nan, math.nan)
-    for f in FREQS_HZ:
-        for z in ZETAS:
-            P, D = default_tuning(design.sea, f, z)
-            candidate = design.with_controller(c.retuned(P, D))
-            try:
-                rho = spectral_radius(candidate)
-            except SeaCodegenError:
-                continue
-            if rho >= 1.0:
-                continue
-            re = float(np.min(sampled_impedance(candidate, omegas).real))
-            if re > best[0]:
-                best = (re, rho, P, D)
-    return best
-
-
-def max_passive_kdes(design: Design, law: Law,
-                     multiples: tuple[float, ...] = (0.25, 0.5, 0.75, 1.0, 1.25, 1.5, 2.0,
-                                                     2.5, 3.0, 4.0, 6.0),
-                     n_freq: int = 150) -> tuple[float, list[dict[str, Any]]]:
-    """Largest ``k_des`` (a multiple of k from ``multiples``) that the controller ``law``
-    renders passively in the implemented loop of ``design`` (its actuator, estimator, Ts;
-    BIC filters of its controller, if any) with some tuning of the grid: the loop stable
-    and :math:`\\Re\\{I(j\\omega)\\} \\ge 0` on ``n_freq`` frequencies up to Nyquist.
-
-    In continuous time (ideal derivatives, full state) SEFF and BIC-AF render
-    :math:`M_l s + B_l + k_{des}/s`, passive for every k_des; this is what sampling, the
-    filters and the Kalman filter leave of that. Returns (largest k_des [N/m] or 0, the
-    trials).
+    Raises
+    ------
+    SimulationError
+        If no tuning gives a stable loop.
     """
-    params, Ts = design.sea, design.Ts
-    omegas = np.logspace(-1, math.log10(math.pi / Ts), n_freq)
-    base = design.controller
-    best_k = 0.0
-    trials = []
-    for mult in multiples:
-        k_des = mult * params.k
-        ctrl = (Controller(law=law, k_des=k_des) if base is None else
-                dataclasses.replace(base, law=law, k_des=k_des, b_des=None, P=None, D=None))
-        re, rho, P, D = best_nominal(design.with_controller(ctrl), omegas)
-        ok = math.isfinite(re) and re >= 0.0
-        trials.append({"k_des": k_des, "multiple": mult, "min_re": re, "rho": rho,
-                       "P": P, "D": D, "passive": ok})
-        if ok:
-            best_k = max(best_k, k_des)
-    return best_k, trials
+    result = tune(design, radius=radius, **options)
+    if not result.stable:
+        raise SimulationError(f"{result.design.require_controller().kind} cannot render "
+                              f"k_des = {result.k_des:g} N/m stably: {result.reason}")
+    return result.design
+
+
+def tuned(law: Law, params: SeaParams, k_des: float, b_des: float | None = None,
+          **design: Any) -> Design:
+    """Shorthand: :func:`tuned_design` of a :class:`~sea_codegen.numeric.design.Design`
+    for ``params`` with the controller ``law``, ``k_des`` [N/m] (and ``b_des`` [N s/m]);
+    ``design`` passes ``estimator``/``Ts`` on, and ``bic_law``/``cutoff_hz``/``filter``/
+    ``u_max`` to the controller."""
+    ctrl_keys = {"bic_law", "cutoff_hz", "filter", "u_max"}
+    ctrl = {k: v for k, v in design.items() if k in ctrl_keys}
+    rest = {k: v for k, v in design.items() if k not in ctrl_keys}
+    controller = Controller(law=law, k_des=k_des, b_des=b_des, **ctrl)
+    return tuned_design(Design(params, controller, **rest))

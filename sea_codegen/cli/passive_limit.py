@@ -32,7 +32,7 @@ def register(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
 
 def run(args: argparse.Namespace) -> int:
     """Print one line per controller."""
-    from sea_codegen.analysis.tuning import max_passive_kdes
+    from sea_codegen.analysis.passivity import max_passive_kdes
 
     design = design_from_args(args)
     params = design.sea

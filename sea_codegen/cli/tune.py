@@ -1,57 +1,114 @@
-"""``sea-codegen tune``: SEFF P, D robust to parameter errors (stable and passive)."""
+"""``sea-codegen tune``: P, D for the impedance the user asked for (fidelity), stable and
+passive over a box of model errors."""
 
 from __future__ import annotations
 
 import argparse
+import dataclasses
 import json
 import sys
 import time
 from pathlib import Path
 
 from sea_codegen.cli.options import (
+    DAMPING_HELP,
     PROG,
     STIFFNESS_HELP,
     add_design_options,
     add_json,
     design_from_args,
+    parse_damping,
+    parse_real,
     parse_stiffness,
     parse_uncertainty,
     progress_printer,
     resolve,
 )
 from sea_codegen.errors import CliError
+from sea_codegen.numeric.design import Controller, Design
 
 EPILOG = f"""\
-Recommends the SEFF tuning P [N/m], D [N s/m] for k_des [N/m] that keeps the implemented
-loop (1 kHz controller + Kalman filter on the continuous plant) stable and passive
-(Re I(jw) >= 0 up to the Nyquist frequency) when the parameters the controller uses are
-off by the given relative errors (every corner of the box and the nominal point are
-checked). margin = the smallest Re I(jw) over box and frequency [N s/m]. An unreachable
-request is answered with the reason (exit code 2), not with a bad recommendation.
+Tunes P [N/m], D [N s/m] so that the implemented loop (the controller at Ts with its
+Kalman filter or derivative filters, on the continuous plant) renders the impedance asked
+for: it minimises the worst relative error |I - I_target| / |I_target| of the rendered
+impedance against I_target = M_l s + b + k_des/s (b = b_des, or B_l for a spring) over the
+task band (--band, default 0.1-10 Hz) and over the box of model errors (--uncertainty:
+every corner and the nominal point), subject to
+  stability   every mode decays at least half as fast as the target's load mode
+              (M_l s^2 + b s + k_des, sampled) over the box;
+  passivity   Re I(jw) >= 0 [N s/m] up to the Nyquist frequency over the box
+              (on by default; --no-passive drops it, and the output says so);
+  margin      the same with every gain scaled by 1.25 and by 1/1.25 (gain margin);
+  noise       optional budgets: the RMS motor force from the sensor noises
+              <= --u-noise-max N, the load's noise-driven jitter <= --x-noise-max m.
+The search (scipy.optimize: a coarse grid, then bounded Nelder-Mead) covers the motor
+mode M_m s^2 + (B_m + D) s + (k + P) from 1 Hz to 0.3/Ts and damping 0.1-10 (and, with
+--tune-force-psd, the estimator's force_psd over 1e-3..1e3 of the design's); an answer on
+a search bound is reported. An unreachable request is answered with the reason after
+'error:' (exit code 2), not with a bad recommendation. --out writes the tuned design
+(actuator, controller, the estimator specification it assumes, Ts) as TOML.
 
 examples:
-  {PROG} tune --params simulation --k-des k --uncertainty 5%
-  {PROG} tune --params my_sea.toml --k-des 2k --uncertainty k=10%,M_l=20% --json
-  {PROG} tune --params simulation --k-des k --uncertainty 5% --plot region.png
-  {PROG} tune --design my_design.toml --uncertainty 5% --out tuned.toml
+  {PROG} tune --params simulation --k-des 2k
+  {PROG} tune --params my_sea.toml --k-des k --uncertainty 5% --out my_design.toml
+  {PROG} tune --design my_design.toml --uncertainty k=10%,M_l=20% --json
+  {PROG} tune --params simulation --k-des 0.5k --b-des 0.5Bl --band 0.5,5 --plot region.png
 """
+
+LAWS = ("seff-spring", "seff-voigt", "bic", "bic-af")
+
+
+def parse_band(text: str) -> tuple[float, float]:
+    """``--band LOW,HIGH`` [Hz]."""
+    parts = text.split(",")
+    if len(parts) != 2:
+        raise argparse.ArgumentTypeError(f"{text!r}: write the band as LOW,HIGH in Hz, "
+                                         "e.g. 0.1,10")
+    lo, hi = (parse_real(p) for p in parts)
+    if not 0 < lo < hi:
+        raise argparse.ArgumentTypeError(f"{text!r}: need 0 < LOW < HIGH [Hz], e.g. 0.1,10")
+    return lo, hi
+
+
+def parse_budget(text: str) -> float:
+    """``--u-noise-max N``, ``--x-noise-max M``: a finite number > 0."""
+    value = parse_real(text)
+    if not value > 0:
+        raise argparse.ArgumentTypeError(f"must be > 0, got {text!r}")
+    return value
 
 
 def register(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
     """Add the ``tune`` command."""
     p = sub.add_parser(
-        "tune", help="recommend SEFF P, D robust to parameter errors (stable and passive)",
-        description="Recommend the SEFF tuning P, D for a k_des and a parameter uncertainty.",
-                       epilog=EPILOG, formatter_class=argparse.RawDescriptionHelpFormatter)
+        "tune", help="P, D rendering the asked impedance, stable and passive over errors",
+        description="Tune P, D for the fidelity of the rendered impedance (k_des, b_des), "
+        "stable and passive over a box of parameter errors.",
+        epilog=EPILOG, formatter_class=argparse.RawDescriptionHelpFormatter)
     add_design_options(p, params_default=None)
+    p.add_argument("--law", choices=LAWS, default=None,
+                   help="controller law (default: the design's, else seff-spring; "
+                   "seff-voigt with --b-des)")
     p.add_argument("--k-des", metavar="K", type=parse_stiffness, default=None,
                    help=f"desired stiffness k_des > 0, {STIFFNESS_HELP}; overrides the "
                    "design's")
+    p.add_argument("--b-des", metavar="B", type=parse_damping, default=None,
+                   help=f"desired damping b_des >= 0 (Voigt target), {DAMPING_HELP}")
     p.add_argument("--uncertainty", metavar="U", type=parse_uncertainty, default={},
                    help="relative error of the controller's parameters: 20%% (all five) "
                    "or per parameter k=10%%,M_l=30%% (default: none)")
+    p.add_argument("--band", metavar="LOW,HIGH", type=parse_band, default=(0.1, 10.0),
+                   help="task band of the objective in Hz (default 0.1,10)")
+    p.add_argument("--no-passive", dest="passive", action="store_false",
+                   help="do not require passivity (Re I >= 0 up to Nyquist)")
+    p.add_argument("--u-noise-max", metavar="N", type=parse_budget, default=None,
+                   help="budget of the RMS motor force from the sensor noises [N]")
+    p.add_argument("--x-noise-max", metavar="M", type=parse_budget, default=None,
+                   help="limit of the load's noise-driven jitter, RMS position [m]")
+    p.add_argument("--tune-force-psd", action="store_true",
+                   help="also search the estimator's force_psd (SEFF)")
     p.add_argument("--plot", metavar="FILE.png", type=Path, default=None,
-                   help="also draw the stable / passive region in the (P, D) plane")
+                   help="also draw the search region with the recommended point")
     p.add_argument("--out", metavar="FILE.toml", type=Path, default=None,
                    help="write the tuned design (TOML) to this file")
     add_json(p)
@@ -67,48 +124,78 @@ def _check_file(option: str, path: Path) -> None:
         raise CliError(f"{option} {str(path)!r} is a folder; give a file")
 
 
-def run(args: argparse.Namespace) -> int:
-    """Tune and print the recommendation (exit 2 with the reason when none is passive)."""
-    from sea_codegen.analysis.tuning import region_figure, tune
-    from sea_codegen.numeric.design import Controller
-
-    design = design_from_args(args)
-    if args.k_des is not None:
-        k_des = resolve(args.k_des, design.sea, "--k-des", "N/m")
-        c = design.controller
-        law = c.law if c is not None and c.is_seff else "seff-spring"
-        design = design.with_controller(Controller(
-            law=law, k_des=k_des, b_des=c.b_des if c is not None and law == "seff-voigt"
-            else None))
-    elif design.controller is None:
+def _controller(args: argparse.Namespace, design: Design) -> Design:
+    """The design with the controller the options ask for (law, k_des, b_des)."""
+    c = design.controller
+    k_des = (resolve(args.k_des, design.sea, "--k-des", "N/m") if args.k_des is not None
+             else None if c is None else c.k_des)
+    if k_des is None:
         raise CliError("give --k-des (e.g. 2k) or a design with a [controller] table")
+    b_des = (resolve(args.b_des, design.sea, "--b-des", "N s/m") if args.b_des is not None
+             else c.b_des if c is not None and args.k_des is None else None)
+    law = args.law or (c.law if c is not None else None)
+    if law is None or (args.law is None and law.startswith("seff")):
+        law = "seff-voigt" if b_des is not None else "seff-spring"
+    new = Controller(law=law, k_des=k_des, b_des=b_des)  # type: ignore[arg-type]
+    if c is not None:  # keep the limit and the BIC filter settings
+        new = dataclasses.replace(new, u_max=c.u_max, cutoff_hz=c.cutoff_hz, filter=c.filter,
+                                  bic_law=c.bic_law)
+    return design.with_controller(new)
+
+
+def run(args: argparse.Namespace) -> int:
+    """Tune and print the recommendation (exit 2 with the reason when refused)."""
+    from sea_codegen.analysis.region import region_figure
+    from sea_codegen.analysis.tuning import tune
+
+    design = _controller(args, design_from_args(args))
     for option, path in (("--plot", args.plot), ("--out", args.out)):
         if path is not None:
             _check_file(option, path)
     start = time.perf_counter()
     progress = progress_printer(start, quiet=args.json)
-    result = tune(design, args.uncertainty, progress=progress)
+    result = tune(design, args.uncertainty, band_hz=args.band,
+                  passive=args.passive, u_noise_max=args.u_noise_max,
+                  x_noise_max=args.x_noise_max,
+                  tune_force_psd=args.tune_force_psd, progress=progress)
     if args.plot is not None:
         try:
-            region_figure(design, args.uncertainty, args.plot, progress=progress)
+            region_figure(result, args.plot, args.uncertainty, progress=progress)
         except OSError as exc:
             raise CliError(f"cannot write --plot {str(args.plot)!r}: {exc}") from None
-    if args.out is not None and result.passive and result.design is not None:
+    if args.out is not None and result.accepted:
         try:
             result.design.write(args.out)
         except OSError as exc:
             raise CliError(f"cannot write --out {str(args.out)!r}: {exc}") from None
     if args.json:
         print(json.dumps(result.as_json_dict()))
-        return 0 if result.passive else 2
-    if not result.passive:
+        return 0 if result.accepted else 2
+    if not result.accepted:
         print(f"{PROG}: error: {result.reason}", file=sys.stderr)
         return 2
-    k_des = result.k_des
-    print(f"P = {result.P:.6g} N/m, D = {result.D:.6g} N s/m for k_des = {k_des:g} N/m "
-          f"(motor mode {result.f_motor_hz:g} Hz, damping {result.zeta:g})")
-    print(f"stable and passive over the box: margin min Re I = {result.margin:.4g} N s/m, "
-          f"largest spectral radius {result.rho_max:.5f}")
+    c = result.design.require_controller()
+    print(f"P = {result.P:.6g} N/m, D = {result.D:.6g} N s/m for {c.law}, k_des = "
+          f"{result.k_des:g} N/m" + ("" if c.b_des is None else f", b_des = {c.b_des:g} N s/m")
+          + f" (motor mode {result.f_motor_hz:.4g} Hz, damping {result.zeta:.3g})")
+    print(f"objective: worst |I - I_target|/|I_target| = {100 * result.objective:.3g} % over "
+          f"{result.band_hz[0]:g}-{result.band_hz[1]:g} Hz and the box")
+    if result.passivity_required:
+        print(f"stable and passive over the box: margin min Re I = {result.margin:.4g} N s/m, "
+              f"largest spectral radius {result.rho_max:.5f} (limit {result.rho_limit:.6g})")
+    else:
+        state = "passive" if result.passive else "NOT passive"
+        print(f"stable over the box, passivity not required (--no-passive): {state}, min Re I "
+              f"= {result.margin:.4g} N s/m, largest spectral radius {result.rho_max:.5f} "
+              f"(limit {result.rho_limit:.6g})")
+    budget_u = "" if result.u_noise_max is None else f" (budget {result.u_noise_max:g} N)"
+    budget_x = "" if result.x_noise_max is None else f" (limit {result.x_noise_max:g} m)"
+    print(f"sensor noise: u RMS {result.u_noise:.3g} N{budget_u}, load jitter "
+          f"{result.x_noise:.3g} m RMS{budget_x}; gain margin {result.gain_margin:g}")
+    if result.force_psd is not None and args.tune_force_psd:
+        print(f"estimator: force_psd = {result.force_psd:.4g}")
+    if result.on_boundary:
+        print(f"note: the answer is on the search boundary ({', '.join(result.on_boundary)})")
     if args.plot is not None:
         print(f"region: {args.plot}")
     if args.out is not None:

@@ -199,3 +199,14 @@ def bic_gains(params: SeaParams, tuning: Sequence[float]) -> np.ndarray:
     if len(t) != len(BIC_TUNING):
         raise ValueError(f"tuning must be {BIC_TUNING}, got {len(t)} values")
     return np.asarray(_bic_gain_function(params)(*t), dtype=np.float64).reshape(-1)
+
+
+def default_tuning(params: SeaParams, f_motor: float = 8.0, zeta: float = 0.7
+                   ) -> tuple[float, float]:
+    """(P [N/m], D [N s/m]) placing the motor-side closed-loop mode
+    :math:`M_m s^2 + (B_m + D)s + (k + P)` at the natural frequency ``f_motor`` [Hz] with
+    damping ratio ``zeta``: :math:`P = M_m\\omega^2 - k`, :math:`D = 2\\zeta M_m\\omega -
+    B_m`. BIC and BIC-AF use the same mode through :math:`\\Lambda_P = P/k`,
+    :math:`\\Lambda_D = D/k` (the equivalence of Sec. 3.3)."""
+    w = 2 * math.pi * f_motor
+    return params.M_m * w**2 - params.k, 2 * zeta * params.M_m * w - params.B_m

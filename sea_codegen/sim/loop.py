@@ -34,10 +34,11 @@ import numpy as np
 import numpy.typing as npt
 import scipy.linalg
 
+from sea_codegen.errors import SimulationError
 from sea_codegen.numeric.design import Design
 from sea_codegen.numeric.estimator import DEFAULT_ACCEL_VARIANCE, DEFAULT_ENCODER_STEP
 from sea_codegen.params import SeaParams
-from sea_codegen.plant import feedback_row, held_over_sample, numeric_plant
+from sea_codegen.plant import feedback_row, held_over_sample, numeric_plant, transition
 
 Array = npt.NDArray[np.float64]
 CArray = npt.NDArray[np.complex128]
@@ -139,7 +140,7 @@ class Loop:
 
 def assemble_loop(design: Design, plant: SeaParams | None = None,
                   environment: Environment | None = None,
-                  sensors: Sensors | None = None) -> Loop:
+                  sensors: Sensors | None = None, gain_scale: float = 1.0) -> Loop:
     """The linear sampled loop of ``design``'s controller on the plant ``plant``.
 
     Parameters
@@ -154,6 +155,8 @@ def assemble_loop(design: Design, plant: SeaParams | None = None,
         A contact closed around the plant (also in the accelerometer's reading).
     sensors : Sensors, optional
         The noise covariance ``V`` (default :class:`Sensors`).
+    gain_scale : float
+        A factor on the controller's gains K (1: as designed), for gain margins.
 
     Raises
     ------
@@ -169,7 +172,7 @@ def assemble_loop(design: Design, plant: SeaParams | None = None,
     p = numeric_plant(truth)
     if c.is_seff:
         d = design.seff_step()
-        K = design.gains()[None, :]
+        K = gain_scale * design.gains()[None, :]
         Cp = np.zeros((2, 4))
         Cp[0, 1] = 1.0
         Cp[1] = p.C[1] if environment is None else p.C[1] + p.D_f[1] * environment.row
@@ -185,7 +188,7 @@ def assemble_loop(design: Design, plant: SeaParams | None = None,
         V = np.diag([sensors.encoder_step**2 / 12, sensors.accel_variance])
     else:
         bd = design.bic_step()
-        Kb = design.gains()[None, :]
+        Kb = gain_scale * design.gains()[None, :]
         Cy = np.zeros((2, 4))
         Cy[0, 1] = Cy[1, 3] = 1.0
         A = np.block([[Phi - Gu @ Kb @ bd.D_sig @ Cy, -Gu @ Kb @ bd.C_sig],
@@ -229,11 +232,16 @@ def sampled_impedance(design: Design, omegas: npt.ArrayLike,
         The true actuator (default ``design.sea``).
     """
     loop = assemble_loop(design, plant)
-    truth = design.sea if plant is None else plant
-    Ts = design.Ts
-    p = numeric_plant(truth)
+    return loop_impedance(loop, design.sea if plant is None else plant, omegas)
+
+
+def loop_impedance(loop: Loop, plant: SeaParams, omegas: npt.ArrayLike) -> CArray:
+    """:func:`sampled_impedance` of an assembled ``loop`` on the true actuator ``plant``
+    (the one :func:`assemble_loop` was given), at ``omegas`` [rad/s]."""
+    Ts = loop.Ts
+    p = numeric_plant(plant)
     Ac, Bf = p.A, p.B_f
-    PhiT = scipy.linalg.expm(Ac * Ts)
+    PhiT = transition(plant, Ts)
     w = np.asarray(omegas, dtype=float)
     n = loop.A.shape[0]
     b = np.tile(loop.direct.astype(complex), (len(w), 1))
@@ -244,6 +252,47 @@ def sampled_impedance(design: Design, omegas: npt.ArrayLike,
     M = np.exp(1j * w * Ts)[:, None, None] * np.eye(n)[None] - loop.A[None]
     X = np.linalg.solve(M, b[:, :, None])[:, :, 0]
     return np.asarray(-1.0 / X[:, 2])
+
+
+def noise_covariance(loop: Loop) -> Array:
+    """Stationary covariance :math:`P = APA^T + B_vVB_v^T` of the loop's state driven by
+    the sensor noises (SI units of :math:`w`).
+
+    Raises
+    ------
+    SimulationError
+        If the loop is unstable (no stationary noise).
+    """
+    if loop.spectral_radius >= 1.0:
+        raise SimulationError("the loop is unstable: no stationary noise")
+    # balance the states first (metres next to filter states of m/s³): the Kronecker
+    # solve is then well conditioned
+    _, (scale, _perm) = scipy.linalg.matrix_balance(loop.A, permute=False, separate=True)
+    Ti = 1.0 / scale
+    Ab = loop.A * Ti[:, None] * scale[None, :]
+    Bb = loop.B_v * Ti[:, None]
+    Pb = scipy.linalg.solve_discrete_lyapunov(Ab, Bb @ loop.V @ Bb.T)
+    return np.asarray(Pb * scale[:, None] * scale[None, :])
+
+
+def predict_noise(loop: Loop) -> tuple[float, float]:
+    """(RMS u, RMS Δu) [N] in steady state, from :func:`noise_covariance` P.
+
+    :math:`\\mathrm{var}\\,u = C_uPC_u^T + D_uVD_u^T`,
+    :math:`E[u_ku_{k-1}] = C_uAPC_u^T + C_uB_vVD_u^T`,
+    :math:`\\mathrm{var}\\,\\Delta u = 2(\\mathrm{var}\\,u - E[u_ku_{k-1}])`.
+    """
+    P = noise_covariance(loop)
+    var_u = float((loop.C_u @ P @ loop.C_u.T + loop.D_u @ loop.V @ loop.D_u.T)[0, 0])
+    cov1 = float((loop.C_u @ loop.A @ P @ loop.C_u.T
+                  + loop.C_u @ loop.B_v @ loop.V @ loop.D_u.T)[0, 0])
+    return math.sqrt(max(var_u, 0.0)), math.sqrt(max(2.0 * (var_u - cov1), 0.0))
+
+
+def predict_jitter(loop: Loop) -> float:
+    """RMS of the load position [m] the sensor noises drive (the load's jitter), from
+    :func:`noise_covariance`."""
+    return math.sqrt(max(float(noise_covariance(loop)[3, 3]), 0.0))
 
 
 OUTPUTS: tuple[str, ...] = ("xdot_l", "x_l", "u")

@@ -1,0 +1,125 @@
+"""Passivity of the implemented loop: the largest k_des each controller renders passively
+(``sea-codegen passive-limit``), and the (spectral radius, min Re I) of a tuning over a box
+of model errors.
+
+The controller (Kalman filter and gains) is built from the parameters it believes; the true
+plant may differ by a factor :math:`\\Delta \\in [1 - u, 1 + u]` on each of
+:math:`M_m, B_m, M_l, B_l, k` (the Δ of Sec. 5): :func:`box_corners` lists the believed
+parameter sets, :func:`evaluate` runs a tuning on them. :func:`max_passive_kdes` searches
+the motor-mode grid (:data:`FREQS_HZ` × :data:`ZETAS`) of
+:func:`~sea_codegen.numeric.gains.default_tuning` for the largest passivity margin.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import itertools
+import math
+from typing import Any
+
+import numpy as np
+
+from sea_codegen.errors import GainError, SeaCodegenError
+from sea_codegen.numeric.design import Controller, Design, Law
+from sea_codegen.numeric.gains import default_tuning
+from sea_codegen.params import FIELDS, SeaParams
+from sea_codegen.sim.loop import assemble_loop, sampled_impedance, spectral_radius
+
+FREQS_HZ: tuple[float, ...] = tuple(float(f) for f in range(3, 41, 2))
+"""Motor-mode natural frequencies [Hz] of the passive-limit grid."""
+ZETAS: tuple[float, ...] = (0.5, 0.7, 1.0, 1.5, 2.0)
+"""Motor-mode damping ratios of the passive-limit grid."""
+
+
+def box_corners(params: SeaParams, uncertainty: dict[str, float]) -> list[SeaParams]:
+    """The parameter sets the controller may believe: nominal plus every corner."""
+    for name, u in uncertainty.items():
+        if name not in FIELDS:
+            raise GainError(f"unknown parameter {name!r} in the uncertainty; use {FIELDS}")
+        if not (0.0 <= u < 1.0):
+            raise GainError(f"uncertainty of {name} must be in [0, 100) %, got {100 * u:g} %")
+    names = [n for n in FIELDS if uncertainty.get(n, 0.0) > 0]
+    out = [params]
+    for signs in itertools.product((-1.0, 1.0), repeat=len(names)):
+        factors = {n: 1.0 + s * uncertainty[n] for n, s in zip(names, signs, strict=True)}
+        if any(getattr(params, n) == 0.0 for n in factors):  # B = 0 stays 0
+            factors = {n: f for n, f in factors.items() if getattr(params, n) != 0.0}
+        out.append(params.scaled(**factors))
+    return out
+
+
+def evaluate(design: Design, believed: list[SeaParams], omegas: np.ndarray,
+             stop_below: float = -math.inf) -> tuple[float, float]:
+    """(max spectral radius, min Re I [N s/m]) of ``design``'s controller built for each
+    believed parameter set, on the true plant ``design.sea``. Unstable points give
+    min Re I = -inf. The search stops early once min Re I falls below ``stop_below`` (the
+    candidate cannot win any more)."""
+    rho_max, re_min = 0.0, math.inf
+    for ctrl in believed:
+        candidate = design.replace(sea=ctrl)
+        try:
+            rho = assemble_loop(candidate, plant=design.sea).spectral_radius
+        except SeaCodegenError:
+            return math.inf, -math.inf
+        rho_max = max(rho_max, rho)
+        if rho >= 1.0:
+            return rho_max, -math.inf
+        re_min = min(re_min, float(np.min(sampled_impedance(
+            candidate, omegas, plant=design.sea).real)))
+        if re_min < stop_below:
+            return rho_max, re_min
+    return rho_max, re_min
+
+
+def best_nominal(design: Design, omegas: np.ndarray) -> tuple[float, float, float, float]:
+    """(min Re I, spectral radius, P, D) of the best motor-mode tuning of the grid for the
+    nominal loop of ``design``'s controller (no model error), best = largest min Re I
+    among the stable ones."""
+    c = design.require_controller()
+    best = (-math.inf, math.inf, math.nan, math.nan)
+    for f in FREQS_HZ:
+        for z in ZETAS:
+            P, D = default_tuning(design.sea, f, z)
+            candidate = design.with_controller(c.retuned(P, D))
+            try:
+                rho = spectral_radius(candidate)
+            except SeaCodegenError:
+                continue
+            if rho >= 1.0:
+                continue
+            re = float(np.min(sampled_impedance(candidate, omegas).real))
+            if re > best[0]:
+                best = (re, rho, P, D)
+    return best
+
+
+def max_passive_kdes(design: Design, law: Law,
+                     multiples: tuple[float, ...] = (0.25, 0.5, 0.75, 1.0, 1.25, 1.5, 2.0,
+                                                     2.5, 3.0, 4.0, 6.0),
+                     n_freq: int = 150) -> tuple[float, list[dict[str, Any]]]:
+    """Largest ``k_des`` (a multiple of k from ``multiples``) that the controller ``law``
+    renders passively in the implemented loop of ``design`` (its actuator, estimator, Ts;
+    BIC filters of its controller, if any) with some tuning of the grid: the loop stable
+    and :math:`\\Re\\{I(j\\omega)\\} \\ge 0` on ``n_freq`` frequencies up to Nyquist.
+
+    In continuous time (ideal derivatives, full state) SEFF and BIC-AF render
+    :math:`M_l s + B_l + k_{des}/s`, passive for every k_des; this is what sampling, the
+    filters and the Kalman filter leave of that. Returns (largest k_des [N/m] or 0, the
+    trials).
+    """
+    params, Ts = design.sea, design.Ts
+    omegas = np.logspace(-1, math.log10(math.pi / Ts), n_freq)
+    base = design.controller
+    best_k = 0.0
+    trials = []
+    for mult in multiples:
+        k_des = mult * params.k
+        ctrl = (Controller(law=law, k_des=k_des) if base is None else
+                dataclasses.replace(base, law=law, k_des=k_des, b_des=None, P=None, D=None))
+        re, rho, P, D = best_nominal(design.with_controller(ctrl), omegas)
+        ok = math.isfinite(re) and re >= 0.0
+        trials.append({"k_des": k_des, "multiple": mult, "min_re": re, "rho": rho,
+                       "P": P, "D": D, "passive": ok})
+        if ok:
+            best_k = max(best_k, k_des)
+    return best_k, trials

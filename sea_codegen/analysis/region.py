@@ -1,0 +1,105 @@
+"""The tuner's search region as a picture (``sea-codegen tune --plot``).
+
+The axes are the search variables of :func:`sea_codegen.analysis.tuning.tune` over their
+whole range: the motor mode's natural frequency [Hz] and damping ratio (each (P, D) of the
+plane is :func:`~sea_codegen.numeric.gains.default_tuning` of a point). Colour: the
+objective (worst relative impedance error over the band and the box, in %) where every
+constraint holds; grey where the loop is stable but not passive (or over the noise
+budget); red where it is unstable. The recommended tuning is marked.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Callable
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from sea_codegen.analysis.passivity import box_corners
+from sea_codegen.analysis.tuning import ZETA_BOUNDS, TuneResult, evaluate, f_motor_bounds
+from sea_codegen.numeric.gains import default_tuning
+
+
+def region_grid(result: TuneResult, uncertainty: dict[str, float] | None = None, n: int = 24
+                ) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+    """(f_motor [Hz] (n,), zeta (n,), objective [%] (n, n), class (n, n)) over the search
+    region of ``result``: class 0 unstable, 1 stable but a constraint fails, 2 accepted."""
+    design = result.design
+    c = design.require_controller()
+    believed = box_corners(design.sea, uncertainty or {})
+    f_lo, f_hi = f_motor_bounds(design.Ts)
+    fs = np.logspace(math.log10(f_lo), math.log10(f_hi), n)
+    zs = np.logspace(math.log10(ZETA_BOUNDS[0]), math.log10(ZETA_BOUNDS[1]), n)
+    err = np.full((n, n), np.nan)
+    cls = np.zeros((n, n), dtype=int)
+    noise = result.u_noise_max is not None
+    for i, z in enumerate(zs):
+        for j, f in enumerate(fs):
+            d = design.with_controller(c.retuned(*default_tuning(design.sea, f, z)))
+            ev = evaluate(d, believed, result.band_hz, noise=noise)
+            if not math.isfinite(ev.error) or ev.rho > result.rho_limit:
+                continue
+            err[i, j] = 100 * ev.error
+            ok = (not result.passivity_required or ev.re_min >= 0) and (
+                not noise or ev.u_noise <= float(result.u_noise_max or math.inf))
+            cls[i, j] = 2 if ok else 1
+    return fs, zs, err, cls
+
+
+def region_figure(result: TuneResult, path: str | Path,
+                  uncertainty: dict[str, float] | None = None, n: int = 24,
+                  progress: Callable[[str], None] | None = None) -> Any:
+    """Draw :func:`region_grid` with the recommended point to ``path`` (PNG); return the
+    matplotlib figure (closed)."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+    from matplotlib.colors import ListedColormap, LogNorm, Normalize
+    from matplotlib.patches import Patch
+
+    if progress is not None:
+        progress(f"tune --plot: {n} x {n} motor modes")
+    fs, zs, err, cls = region_grid(result, uncertainty, n)
+    c = result.design.require_controller()
+    fig, ax = plt.subplots(figsize=(7.5, 5.6))
+    ax.pcolormesh(fs, zs, np.where(cls == 0, 1.0, np.nan), cmap=ListedColormap(["#d73027"]),
+                  shading="nearest")
+    ax.pcolormesh(fs, zs, np.where(cls == 1, 1.0, np.nan), cmap=ListedColormap(["#bdbdbd"]),
+                  shading="nearest")
+    good = np.where(cls == 2, err, np.nan)
+    if np.any(np.isfinite(good)):
+        lo = max(float(np.nanmin(good)), 1e-4)
+        hi = max(float(np.nanmax(good)), 1.01 * lo)
+        norm = LogNorm(vmin=lo, vmax=hi) if hi > 10 * lo else Normalize(vmin=lo, vmax=hi)
+        mesh = ax.pcolormesh(fs, zs, good, cmap="viridis_r", shading="nearest", norm=norm)
+        fig.colorbar(mesh, ax=ax, label=f"worst |I - I_target| / |I_target| over "
+                     f"{result.band_hz[0]:g}-{result.band_hz[1]:g} Hz [%]")
+    ax.plot([result.f_motor_hz], [result.zeta], marker="*", color="white", markersize=18,
+            markeredgecolor="black", linestyle="none",
+            label=f"recommended: P = {result.P:.4g} N/m, D = {result.D:.4g} N s/m "
+            f"({100 * result.objective:.3g} %)")
+    ax.set_xscale("log")
+    ax.set_yscale("log")
+    ax.set_xlim(fs[0], fs[-1])
+    ax.set_ylim(zs[0], zs[-1])
+    ax.set_xlabel("motor-mode natural frequency [Hz]   (P = M_m w^2 - k)")
+    ax.set_ylabel("motor-mode damping ratio   (D = 2 zeta M_m w - B_m)")
+    errors = ", ".join(f"{k} ±{100 * u:g} %" for k, u in (uncertainty or {}).items()
+                       if u > 0) or "no model error"
+    target = f"k_des = {c.k_des:g} N/m" + ("" if c.b_des is None else
+                                           f", b_des = {c.b_des:g} N s/m")
+    ax.set_title(f"{c.law}, {target}, {errors}\n"
+                 f"the tuner's search region (Ts = {1e3 * result.design.Ts:g} ms)", fontsize=10)
+    handles, _ = ax.get_legend_handles_labels()
+    handles += [Patch(color="#d73027", label=f"unstable (spectral radius > "
+                      f"{result.rho_limit:g})"),
+                Patch(color="#bdbdbd", label="stable, not passive" if result.u_noise_max is None
+                      else "stable, not passive or over the noise budget")]
+    ax.legend(handles=handles, loc="lower left", fontsize=8, framealpha=0.9)
+    fig.tight_layout()
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+    return fig
