@@ -100,7 +100,7 @@ CASES: list[tuple[list[str], str]] = [
     # derive
     (["derive", "--out", "{plain_file}"], "exists and is not a folder"),
     # simulate
-    (["simulate"], "required: --table2"),
+    (["simulate"], "give the controller: --law"),
     (["simulate", "--table2", "--seed", "x"], "'x' is not an integer"),
     (["simulate", "--table2", "--seed=-1"], "must be >= 0"),
     (["simulate", "--table2", "--backend", "gpu"], "invalid choice: 'gpu'"),

@@ -283,11 +283,17 @@ def test_seff_2k_renders_the_target_at_1_hz() -> None:
 
 
 def test_bic_05k_misses_the_target_near_the_spring_mode() -> None:
-    # the data can disagree with the target: BIC at 0.5k is 30-40 % off at 8-10 Hz
-    design = tuned("bic", P, 0.5 * P.k)
-    w = 2 * np.pi * np.array([9.0])
-    ratio = sampled_impedance(design, w)[0] / fg.target_impedance(design, w)[0]
-    assert abs(abs(ratio) - 1.0) > 0.2
+    # the data can disagree with the target: BIC at 0.5k cannot render it as SEFF does
+    # (the tuner's best: about 10 % off near the spring mode, SEFF within 0.1 %)
+    bic = tuned("bic", P, 0.5 * P.k)
+    seff = tuned("seff-spring", P, 0.5 * P.k)
+    w = 2 * np.pi * np.linspace(6.0, 10.0, 9)
+
+    def worst(design: Design) -> float:
+        ratio = sampled_impedance(design, w) / fg.target_impedance(design, w)
+        return float(np.max(np.abs(ratio - 1.0)))
+
+    assert worst(bic) > 0.05 > 0.005 > worst(seff)
 
 
 @pytest.mark.parametrize(("kind", "kf", "bf"), [("SEFF", 2.0, None), ("BIC", 0.5, None),

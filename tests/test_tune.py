@@ -91,8 +91,12 @@ def test_refusal_in_text_is_one_error_line(monkeypatch: pytest.MonkeyPatch,
 
 def test_reported_objective_is_the_recomputed_impedance_error() -> None:
     """The worst error the tuner reports is the sampled-impedance error of the design it
-    returns, recomputed through the public loop and the figures' target."""
-    from sea_codegen.analysis.figures import target_impedance
+    returns, recomputed through the public loop and the target typed out here."""
+
+    def target_impedance(design: Design, w: np.ndarray) -> np.ndarray:
+        c = design.require_controller()
+        b = design.sea.B_l if c.b_des is None else c.b_des
+        return np.asarray(design.sea.M_l * 1j * w + b + c.k_des / (1j * w))
 
     for law, kf, bf in (("seff-spring", 2.0, None), ("seff-voigt", 0.5, 0.5), ("bic-af", 1.0,
                                                                             None)):

@@ -29,8 +29,9 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 import numpy.typing as npt
 
+from sea_codegen.analysis.fidelity import target_impedance
 from sea_codegen.analysis.table2 import CONTROLLERS, TABLE2_CASES, Table2Row
-from sea_codegen.numeric.design import Controller, Design
+from sea_codegen.numeric.design import Controller
 from sea_codegen.params import FIELDS, PRESETS, UNITS, SeaParams
 from sea_codegen.sim import run as sim
 from sea_codegen.sim.loop import sampled_impedance
@@ -68,23 +69,6 @@ Y_MARGINS = (0.05, 0.25)
 
 _SHORT = {"BIC": "bic", "BIC-AF": "af", "SEFF": "seff"}
 _DPI = 110
-
-
-def target_impedance(design: Design, omegas: Array) -> CArray:
-    """:math:`M_l s + b + k_{des}/s` at :math:`s = j\\omega` with ``b`` the damping Table 2
-    measures against (``b_des``, or ``B_l`` for a pure spring): the SymPy target of
-    :func:`sea_codegen.derive.seff.target_impedance`, evaluated."""
-    import sympy as sp
-
-    from sea_codegen import model as m
-    from sea_codegen.derive.seff import target_impedance as target
-
-    c = design.require_controller()
-    params = design.sea
-    b = params.B_l if c.b_des is None else c.b_des
-    fn = sp.lambdify((m.M_l, m.k_des, m.b_des, m.s), target(damping=m.b_des), "numpy")
-    s = 1j * np.asarray(omegas, dtype=float)
-    return np.asarray(fn(params.M_l, c.k_des, b, s), dtype=np.complex128)
 
 
 # ---------------------------------------------------------------------------------------

@@ -17,8 +17,9 @@ from typing import Any
 
 import numpy as np
 
+from sea_codegen.analysis.fidelity import evaluate, f_motor_bounds
 from sea_codegen.analysis.passivity import box_corners
-from sea_codegen.analysis.tuning import ZETA_BOUNDS, TuneResult, evaluate, f_motor_bounds
+from sea_codegen.analysis.tuning import ZETA_BOUNDS, TuneResult
 from sea_codegen.numeric.gains import default_tuning
 
 

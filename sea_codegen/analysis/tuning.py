@@ -30,6 +30,11 @@ box_corners`, running on the nominal plant), subject to
     the sensor noises <= ``u_noise_max`` [N], the RMS load position they drive (the load's
     jitter) <= ``x_noise_max`` [m]. Both are reported in any case.
 
+Fidelity is nearly flat in the motor mode's frequency while the noise gain grows by orders
+of magnitude, so a second stage picks, among the feasible tunings whose objective is
+within a slack of the best (``fidelity_slack``), the one with the least RMS motor force
+from the sensor noises.
+
 The search variables are the motor mode :math:`M_m s^2 + (B_m + D)s + (k + P)` -- its
 natural frequency ``f_motor`` [Hz] and damping ratio ``zeta``, which map one to one onto
 (P, D) (:func:`~sea_codegen.numeric.gains.default_tuning`) -- and, as an option, the
@@ -42,7 +47,6 @@ log coordinates) of a search bound is reported (``on_boundary``).
 
 from __future__ import annotations
 
-import functools
 import math
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field, replace
@@ -51,27 +55,27 @@ from typing import Any
 import numpy as np
 import scipy.optimize
 
+from sea_codegen.analysis.fidelity import (
+    DEFAULT_BAND_HZ,
+    Evaluation,
+    evaluate,
+    f_motor_bounds,
+    rho_limit,
+    target_impedance,
+    worst_error,
+)
 from sea_codegen.analysis.passivity import box_corners
-from sea_codegen.errors import GainError, SeaCodegenError, SimulationError
+from sea_codegen.errors import GainError, SimulationError
 from sea_codegen.numeric.design import Controller, Design, Law
 from sea_codegen.numeric.gains import default_tuning
 from sea_codegen.params import SeaParams
-from sea_codegen.sim.loop import (
-    Sensors,
-    assemble_loop,
-    loop_impedance,
-    predict_jitter,
-    predict_noise,
-)
 
 __all__ = ["DEFAULT_BAND_HZ", "TuneResult", "default_tuning", "target_impedance", "tune",
            "tuned", "tuned_design", "worst_error"]
 
-DEFAULT_BAND_HZ: tuple[float, float] = (0.1, 10.0)
-"""The task band [Hz] of the objective."""
-RHO_MARGIN = 0.5
-"""Default stability margin: every loop mode decays at least this fraction as fast as the
-target's load mode (:func:`rho_limit`)."""
+FIDELITY_SLACK = 1e-3
+"""Default fidelity slack of the noise stage: the quietest design whose objective is within
+max(10 % of the best, 0.1 % of |I_t|) of the best one is chosen."""
 GAIN_MARGIN = 1.25
 """Default gain margin: the loop stays stable (within the spectral-radius limit) with the
 gains scaled by 1.25 and by 1/1.25."""
@@ -79,119 +83,8 @@ ZETA_BOUNDS: tuple[float, float] = (0.1, 10.0)
 """Search range of the motor-mode damping ratio."""
 PSD_FACTOR_BOUNDS: tuple[float, float] = (1e-3, 1e3)
 """Search range of the factor on the estimator's force_psd (``tune_force_psd``)."""
-_N_BAND = 30
-_N_PASSIVE = 90
 _GRID = (9, 7, 5)
 _INFEASIBLE = 1e3
-
-
-def f_motor_bounds(Ts: float) -> tuple[float, float]:
-    """Search range of the motor-mode natural frequency [Hz]: 1 Hz to 0.3 of the sample
-    rate (300 Hz at 1 kHz)."""
-    return 1.0, 0.3 / Ts
-
-
-@functools.cache
-def _target_function() -> Callable[..., Any]:
-    import sympy as sp
-
-    from sea_codegen import model as m
-    from sea_codegen.derive.seff import target_impedance as target
-
-    fn: Callable[..., Any] = sp.lambdify((m.M_l, m.k_des, m.b_des, m.s),
-                                         target(damping=m.b_des), "numpy")
-    return fn
-
-
-def target_impedance(design: Design, omegas: np.ndarray) -> np.ndarray:
-    """The target :math:`M_l s + b + k_{des}/s` of the design's controller at
-    :math:`s = j\\omega` [N s/m], ``b = b_des`` or ``B_l`` for a spring (the SymPy target
-    of :func:`sea_codegen.derive.seff.target_impedance`, evaluated)."""
-    c = design.require_controller()
-    b = design.sea.B_l if c.b_des is None else c.b_des
-    fn = _target_function()
-    return np.asarray(fn(design.sea.M_l, c.k_des, b, 1j * np.asarray(omegas, dtype=float)),
-                      dtype=np.complex128)
-
-
-@dataclass(frozen=True)
-class Evaluation:
-    """One tuning over the box: the objective and the constraint values."""
-
-    error: float
-    """Worst relative impedance error over band and box (inf: unstable somewhere)."""
-    rho: float
-    """Largest spectral radius over the box."""
-    re_min: float
-    """Smallest Re I(jw) up to Nyquist over the box [N s/m] (-inf: unstable)."""
-    u_noise: float
-    """RMS motor force from the sensor noises, nominal loop [N] (nan: not computed)."""
-    x_noise: float
-    """RMS load position the sensor noises drive, nominal loop [m] (nan: not computed)."""
-
-
-def _band(band_hz: tuple[float, float]) -> np.ndarray:
-    return 2 * math.pi * np.logspace(math.log10(band_hz[0]), math.log10(band_hz[1]), _N_BAND)
-
-
-def _nyquist_grid(Ts: float) -> np.ndarray:
-    return np.logspace(-1, math.log10(0.999 * math.pi / Ts), _N_PASSIVE)
-
-
-def rho_limit(design: Design, margin: float = RHO_MARGIN) -> float:
-    """The default largest spectral radius of a tuning: ``1 - margin (1 - rho_target)``
-    with ``rho_target`` the spectral radius of the target's load mode
-    :math:`M_l s^2 + b s + k_{des}` sampled at Ts."""
-    c = design.require_controller()
-    b = design.sea.B_l if c.b_des is None else c.b_des
-    poles = np.roots([design.sea.M_l, b, c.k_des])
-    rho_target = float(np.max(np.abs(np.exp(poles * design.Ts))))
-    return 1.0 - margin * (1.0 - min(rho_target, 1.0))
-
-
-def evaluate(design: Design, believed: Sequence[SeaParams], band_hz: tuple[float, float],
-             noise: bool = False, sensors: Sensors | None = None,
-             radius: Callable[[Design], float] | None = None,
-             gain_margin: float = 1.0) -> Evaluation:
-    """Objective and constraints of ``design``'s tuning: its controller built for each
-    believed parameter set, on the true plant ``design.sea``. ``radius`` adds the
-    spectral radius of another loop of the nominal design (e.g. a loop in contact);
-    ``gain_margin`` > 1 adds the nominal loops with the gains scaled by it and by its
-    inverse."""
-    wb = _band(band_hz)
-    wn = _nyquist_grid(design.Ts)
-    target = target_impedance(design, wb)
-    error, rho_max, re_min = 0.0, 0.0, math.inf
-    u_noise = x_noise = math.nan
-    for i, ctrl in enumerate(believed):
-        candidate = design.replace(sea=ctrl)
-        try:
-            loop = assemble_loop(candidate, plant=design.sea, sensors=sensors)
-        except SeaCodegenError:
-            return Evaluation(math.inf, math.inf, -math.inf, math.nan, math.nan)
-        rho = loop.spectral_radius
-        if i == 0 and radius is not None:
-            rho = max(rho, radius(candidate))
-        if i == 0 and gain_margin > 1.0:
-            for s in (gain_margin, 1.0 / gain_margin):
-                rho = max(rho, assemble_loop(candidate, plant=design.sea, sensors=sensors,
-                                             gain_scale=s).spectral_radius)
-        rho_max = max(rho_max, rho)
-        if rho >= 1.0:
-            return Evaluation(math.inf, rho_max, -math.inf, math.nan, math.nan)
-        I = loop_impedance(loop, design.sea, np.concatenate([wb, wn]))
-        error = max(error, float(np.max(np.abs(I[:len(wb)] - target) / np.abs(target))))
-        re_min = min(re_min, float(np.min(I.real)))
-        if i == 0 and noise:
-            u_noise = predict_noise(loop)[0]
-            x_noise = predict_jitter(loop)
-    return Evaluation(error, rho_max, re_min, u_noise, x_noise)
-
-
-def worst_error(design: Design, uncertainty: dict[str, float] | None = None,
-                band_hz: tuple[float, float] = DEFAULT_BAND_HZ) -> float:
-    """The objective of a tuned design: worst :math:`|I - I_t|/|I_t|` over band and box."""
-    return evaluate(design, box_corners(design.sea, uncertainty or {}), band_hz).error
 
 
 @dataclass(frozen=True)
@@ -306,7 +199,8 @@ def tune(design: Design, uncertainty: dict[str, float] | None = None,
          band_hz: tuple[float, float] = DEFAULT_BAND_HZ, passive: bool = True,
          u_noise_max: float | None = None, x_noise_max: float | None = None,
          tune_force_psd: bool = False, rho_max: float | None = None,
-         gain_margin: float = GAIN_MARGIN, radius: Callable[[Design], float] | None = None,
+         gain_margin: float = GAIN_MARGIN, fidelity_slack: float = FIDELITY_SLACK,
+         radius: Callable[[Design], float] | None = None,
          progress: Callable[[str], None] | None = None) -> TuneResult:
     """Tune the design's controller for the impedance it asks for (see the module).
 
@@ -333,6 +227,11 @@ def tune(design: Design, uncertainty: dict[str, float] | None = None,
     gain_margin : float
         >= 1: the nominal loop must also meet the limit with the gains scaled by it and by
         its inverse (1: no gain margin).
+    fidelity_slack : float
+        The noise stage: among the feasible designs whose objective is within
+        ``max(0.1 J*, fidelity_slack)`` of the best ``J*``, the one with the smallest RMS
+        motor force from the sensor noises is chosen (0: the most faithful, however
+        noisy).
     radius : callable, optional
         The spectral radius of another loop of a candidate that must be stable as well
         (e.g. the loop in contact with an environment).
@@ -386,7 +285,14 @@ def tune(design: Design, uncertainty: dict[str, float] | None = None,
             d = d.replace(estimator=replace(design.estimator, force_psd=psd0 * 10.0 ** x[2]))
         return d
 
+    seen: list[tuple[np.ndarray, float, Evaluation]] = []
+
     def penalised(x: Sequence[float] | np.ndarray) -> tuple[float, Evaluation]:
+        total, ev = _penalised(x)
+        seen.append((np.array(x, dtype=float), total, ev))
+        return total, ev
+
+    def _penalised(x: Sequence[float] | np.ndarray) -> tuple[float, Evaluation]:
         count[0] += 1
         ev = evaluate(candidate(x), believed, (lo_hz, hi_hz), noise=True, radius=radius,
                       gain_margin=gain_margin)
@@ -417,7 +323,31 @@ def tune(design: Design, uncertainty: dict[str, float] | None = None,
     res = scipy.optimize.minimize(objective, x0, method="Nelder-Mead", bounds=bounds,
                                   options={"xatol": 1e-3, "fatol": 1e-6, "maxiter": 200})
     x = res.x if res.fun <= objective(x0) else x0
-    _, ev = penalised(x)
+    total, ev = penalised(x)
+    if total < _INFEASIBLE and fidelity_slack > 0:
+        # the quietest design whose fidelity is within the slack of the best one: the
+        # objective is nearly flat where the noise gain grows by orders of magnitude
+        tol = ev.error + max(0.1 * ev.error, fidelity_slack)
+
+        def noise(x: np.ndarray) -> float:
+            total, e = penalised(x)
+            if total >= _INFEASIBLE:
+                return total
+            over = max(e.error - tol, 0.0)
+            quiet = math.log10(max(e.u_noise, 1e-300))
+            return quiet + (_INFEASIBLE * (1.0 + over) if over > 0 else 0.0)
+
+        if progress is not None:
+            progress(f"tune: the quietest design within {100 * tol:.3g} % (bounded "
+                     "Nelder-Mead)")
+        starts = [(s[2].u_noise, s[0]) for s in seen
+                  if s[1] < _INFEASIBLE and s[2].error <= tol]
+        x1 = min(starts, key=lambda s: s[0])[1] if starts else x
+        res = scipy.optimize.minimize(noise, x1, method="Nelder-Mead", bounds=bounds,
+                                      options={"xatol": 1e-3, "fatol": 1e-4, "maxiter": 150})
+        if noise(res.x) < noise(x):
+            x = res.x
+        total, ev = penalised(x)
     best = candidate(x)
     names = ["f_motor", "zeta", "force_psd"]
     edge = []

@@ -1,0 +1,150 @@
+"""The fidelity of a tuning: the rendered impedance of the implemented loop against the
+target, over the task band and a box of model errors, with the constraint values the tuner
+(:mod:`sea_codegen.analysis.tuning`) checks.
+
+:func:`evaluate` builds the design's controller for every believed parameter set, runs it
+on the true plant, and returns the worst relative impedance error over the band, the
+largest spectral radius (with an optional gain margin), the smallest :math:`\\Re\\{I\\}` up
+to Nyquist and the noise the sensors drive (Lyapunov).
+"""
+
+from __future__ import annotations
+
+import functools
+import math
+from collections.abc import Callable, Sequence
+from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
+
+from sea_codegen.analysis.passivity import box_corners
+from sea_codegen.errors import SeaCodegenError
+from sea_codegen.numeric.design import Design
+from sea_codegen.params import SeaParams
+from sea_codegen.sim.loop import (
+    Sensors,
+    assemble_loop,
+    loop_impedance,
+    predict_jitter,
+    predict_noise,
+)
+
+DEFAULT_BAND_HZ: tuple[float, float] = (0.1, 10.0)
+"""The task band [Hz] of the objective."""
+RHO_MARGIN = 0.5
+"""Default stability margin: every loop mode decays at least this fraction as fast as the
+target's load mode (:func:`rho_limit`)."""
+_N_BAND = 30
+_N_PASSIVE = 90
+
+
+def f_motor_bounds(Ts: float) -> tuple[float, float]:
+    """Search range of the motor-mode natural frequency [Hz]: 1 Hz to 0.3 of the sample
+    rate (300 Hz at 1 kHz)."""
+    return 1.0, 0.3 / Ts
+
+
+@functools.cache
+def _target_function() -> Callable[..., Any]:
+    import sympy as sp
+
+    from sea_codegen import model as m
+    from sea_codegen.derive.seff import target_impedance as target
+
+    fn: Callable[..., Any] = sp.lambdify((m.M_l, m.k_des, m.b_des, m.s),
+                                         target(damping=m.b_des), "numpy")
+    return fn
+
+
+def target_impedance(design: Design, omegas: np.ndarray) -> np.ndarray:
+    """The target :math:`M_l s + b + k_{des}/s` of the design's controller at
+    :math:`s = j\\omega` [N s/m], ``b = b_des`` or ``B_l`` for a spring (the SymPy target
+    of :func:`sea_codegen.derive.seff.target_impedance`, evaluated)."""
+    c = design.require_controller()
+    b = design.sea.B_l if c.b_des is None else c.b_des
+    fn = _target_function()
+    return np.asarray(fn(design.sea.M_l, c.k_des, b, 1j * np.asarray(omegas, dtype=float)),
+                      dtype=np.complex128)
+
+
+@dataclass(frozen=True)
+class Evaluation:
+    """One tuning over the box: the objective and the constraint values."""
+
+    error: float
+    """Worst relative impedance error over band and box (inf: unstable somewhere)."""
+    rho: float
+    """Largest spectral radius over the box."""
+    re_min: float
+    """Smallest Re I(jw) up to Nyquist over the box [N s/m] (-inf: unstable)."""
+    u_noise: float
+    """RMS motor force from the sensor noises, nominal loop [N] (nan: not computed)."""
+    x_noise: float
+    """RMS load position the sensor noises drive, nominal loop [m] (nan: not computed)."""
+
+
+def _band(band_hz: tuple[float, float]) -> np.ndarray:
+    return 2 * math.pi * np.logspace(math.log10(band_hz[0]), math.log10(band_hz[1]), _N_BAND)
+
+
+def _nyquist_grid(Ts: float) -> np.ndarray:
+    return np.logspace(-1, math.log10(0.999 * math.pi / Ts), _N_PASSIVE)
+
+
+def rho_limit(design: Design, margin: float = RHO_MARGIN) -> float:
+    """The default largest spectral radius of a tuning: ``1 - margin (1 - rho_target)``
+    with ``rho_target`` the spectral radius of the target's load mode
+    :math:`M_l s^2 + b s + k_{des}` sampled at Ts."""
+    c = design.require_controller()
+    b = design.sea.B_l if c.b_des is None else c.b_des
+    poles = np.roots([design.sea.M_l, b, c.k_des])
+    rho_target = float(np.max(np.abs(np.exp(poles * design.Ts))))
+    return 1.0 - margin * (1.0 - min(rho_target, 1.0))
+
+
+def evaluate(design: Design, believed: Sequence[SeaParams], band_hz: tuple[float, float],
+             noise: bool = False, sensors: Sensors | None = None,
+             radius: Callable[[Design], float] | None = None,
+             gain_margin: float = 1.0) -> Evaluation:
+    """Objective and constraints of ``design``'s tuning: its controller built for each
+    believed parameter set, on the true plant ``design.sea``. ``radius`` adds the
+    spectral radius of another loop of the nominal design (e.g. a loop in contact);
+    ``gain_margin`` > 1 adds the nominal loops with the gains scaled by it and by its
+    inverse."""
+    wb = _band(band_hz)
+    wn = _nyquist_grid(design.Ts)
+    target = target_impedance(design, wb)
+    error, rho_max, re_min = 0.0, 0.0, math.inf
+    u_noise = x_noise = math.nan
+    for i, ctrl in enumerate(believed):
+        candidate = design.replace(sea=ctrl)
+        try:
+            loop = assemble_loop(candidate, plant=design.sea, sensors=sensors)
+        except SeaCodegenError:
+            return Evaluation(math.inf, math.inf, -math.inf, math.nan, math.nan)
+        rho = loop.spectral_radius
+        if i == 0 and radius is not None:
+            rho = max(rho, radius(candidate))
+        if i == 0 and gain_margin > 1.0:
+            for s in (gain_margin, 1.0 / gain_margin):
+                rho = max(rho, assemble_loop(candidate, plant=design.sea, sensors=sensors,
+                                             gain_scale=s).spectral_radius)
+        rho_max = max(rho_max, rho)
+        if rho >= 1.0:
+            return Evaluation(math.inf, rho_max, -math.inf, math.nan, math.nan)
+        I = loop_impedance(loop, design.sea, np.concatenate([wb, wn]))
+        error = max(error, float(np.max(np.abs(I[:len(wb)] - target) / np.abs(target))))
+        re_min = min(re_min, float(np.min(I.real)))
+        if i == 0 and noise:
+            u_noise = predict_noise(loop)[0]
+            x_noise = predict_jitter(loop)
+    return Evaluation(error, rho_max, re_min, u_noise, x_noise)
+
+
+def worst_error(design: Design, uncertainty: dict[str, float] | None = None,
+                band_hz: tuple[float, float] = DEFAULT_BAND_HZ) -> float:
+    """The objective of a tuned design: worst :math:`|I - I_t|/|I_t|` over band and box."""
+    return evaluate(design, box_corners(design.sea, uncertainty or {}), band_hz).error
+
+
