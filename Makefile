@@ -12,7 +12,8 @@
 #   make generate   write generated/ (C of the KF + SEFF step, double and float32)
 #   make firmware   cross-compile the float32 steps + example firmware (Cortex-M4F) into
 #                   build/firmware (as root with apt-get, installs the cross compiler and
-#                   newlib where missing; not QEMU, see `make toolchain`)
+#                   newlib where missing; not QEMU, see `make toolchain`);
+#                   GENERATED=DIR builds the C of another design (default generated/)
 #   make demo       derive, then print SEFF gains as a table and as JSON
 #   make reproduce  Table 2 + Fig. 4 + rendered-impedance Bode into results/
 #   make clean      remove .venv, caches and build artefacts (not derivations/, generated/)
@@ -63,8 +64,9 @@ derive: $(STAMP)
 generate: $(STAMP)
 	$(BIN)/sea-codegen generate --out generated
 
+GENERATED ?= generated
 firmware:
-	bash firmware/build.sh build/firmware
+	bash firmware/build.sh build/firmware $(GENERATED)
 
 demo: derive generate
 	@echo "== verify: generated C (double, float32) against the NumPy reference"

@@ -3,12 +3,27 @@
 # Installs the cross compiler and newlib first where missing (firmware/install-toolchain.sh
 # cross: as root with apt-get; otherwise it names the command and the build stops). QEMU,
 # which runs the ELFs, is not needed here: `make toolchain` installs everything.
-# Usage: firmware/build.sh [OUT_DIR]   (default build/firmware)
+# Usage: firmware/build.sh [OUT_DIR [GENERATED_DIR]]
+#   OUT_DIR        where the objects and ELFs go (default build/firmware)
+#   GENERATED_DIR  the generated C to build (default generated/, the paper's design; e.g.
+#                  the folder of `sea-codegen generate --design my_design.toml --out DIR`)
 set -euo pipefail
 here="$(cd "$(dirname "${BASH_SOURCE[0]}")" && pwd)"
 root="$(dirname "$here")"
 out="${1:-$root/build/firmware}"
-gen="$root/generated"
+gen="${2:-$root/generated}"
+if [ ! -d "$gen" ]; then
+    echo "error: $gen is not a folder; give a folder written by 'sea-codegen generate'" >&2
+    exit 2
+fi
+gen="$(cd "$gen" && pwd)"
+for f in seff_spring_f32.c seff_spring_f32_api.c seff_voigt_f32.c seff_voigt_f32_api.c \
+         bic_f32.c bic_f32_api.c; do
+    if [ ! -f "$gen/$f" ]; then
+        echo "error: $gen/$f is missing; give a folder written by 'sea-codegen generate'" >&2
+        exit 2
+    fi
+done
 
 # stdout is the list of ELF files; the installer's output goes to stderr
 bash "$here/install-toolchain.sh" cross >&2
