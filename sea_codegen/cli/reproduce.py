@@ -14,18 +14,21 @@ from sea_codegen.cli.options import (
 )
 
 EPILOG = f"""\
-Runs Table 2 as 'simulate --table2' (simulation preset, generated C in the loop; 13 runs
+Runs Table 2 as 'simulate --table2' for the design's actuator, estimator and Ts (default:
+the simulation preset; generated C in the loop, each case with the default tuning; 13 runs
 of 4 s) and writes into DIR (default: results/):
-  table2.md            our % errors of k [N/m], b [N s/m], M [kg] next to the paper's
+  table2.md            our % errors of k [N/m], b [N s/m], M [kg] (next to the paper's
+                       for the simulation preset)
   table2.json          the same JSON as 'simulate --table2 --json'
   fig4_ellipsoids.png  Fig. 4: f_ext [N] against x_l [mm] per case, desired k dashed
   bode_impedance.png   impedance |I| [dB re 1 N s/m] and phase [deg] of the sampled loop
-                       vs the target M_l s + b + k_des/s, 0.1 Hz to Nyquist (500 Hz)
+                       vs the target M_l s + b + k_des/s, 0.1 Hz to Nyquist (1/(2 Ts))
 Deterministic for a given --seed (accelerometer noise). Progress goes to stderr.
 
 examples:
   {PROG} reproduce
   {PROG} reproduce --out results --seed 3
+  {PROG} reproduce --design examples/my_design.toml --out results/my_sea
 """
 
 
