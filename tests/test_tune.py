@@ -181,3 +181,25 @@ def test_random_actuators_render_k_within_1pct_when_stable() -> None:
             worst = max(worst, err)
             assert err <= 0.01, (p, kf, r)
     assert stable >= 0.8 * total  # measured: 59 of 60, worst 0.73 %
+
+
+def test_region_plot_covers_the_search_and_marks_the_answer(tmp_path: Path) -> None:
+    from sea_codegen.analysis.region import region_figure
+    from sea_codegen.analysis.tuning import ZETA_BOUNDS, f_motor_bounds
+
+    unc = {"k": 0.03}
+    r = tune.tune(Design(P, Controller("seff-spring", P.k)), unc)
+    fig = region_figure(r, tmp_path / "r.png", unc, n=8)
+    assert (tmp_path / "r.png").stat().st_size > 1000
+    ax = fig.axes[0]
+    assert ax.get_xlim() == pytest.approx(f_motor_bounds(1e-3))
+    assert ax.get_ylim() == pytest.approx(ZETA_BOUNDS)
+    stars = [ln for ln in ax.get_lines() if ln.get_marker() == "*"]
+    assert len(stars) == 1
+    assert stars[0].get_xdata()[0] == pytest.approx(r.f_motor_hz)
+    assert stars[0].get_ydata()[0] == pytest.approx(r.zeta)
+    title = ax.get_title()
+    assert "k ±3 %" in title and "{" not in title and "':" not in title  # no dict repr
+    labels = [t.get_text() for t in ax.get_legend().get_texts()]
+    assert any(lab.startswith("recommended: P = ") for lab in labels)
+    assert any("unstable" in lab for lab in labels)
