@@ -57,22 +57,46 @@ int bic_step(bic_state *s, const double y[2], const double K[6], double u_max,
     return BIC_OK;
 }
 
+/* The tuning refused by bic_gains (see the header): k = 3858.0 N/m and
+ * B_m = 2.008 N s/m are the baked-in actuator values. Every test is written so that a
+ * NaN fails it. */
+static int bic_tuning_ok(const double tuning[7]) {
+    if (!bic_all_finite(tuning, 7)) {
+        return 0;
+    }
+    if (!(tuning[2] > 0.0)) { /* k_des > 0 */
+        return 0;
+    }
+    if (!(tuning[3] >= 0.0)) { /* b_des >= 0 */
+        return 0;
+    }
+    /* The motor mode (load held, ideal derivatives) of the law,
+     * M_m s^2 + (B_m + Lambda_D k) s + k (1 + Lambda_P - ff_s), must be stable. */
+    if (!(1.0 + tuning[0] - tuning[5] > 0.0)) { /* 1 + Lambda_P - ff_s > 0 */
+        return 0;
+    }
+    if (!(2.008 + 3858.0 * tuning[1] > 0.0)) { /* B_m + Lambda_D k > 0 */
+        return 0;
+    }
+    return 1;
+}
+
 int bic_gains(const double tuning[7], double K[6]) {
-    double k[6];
+    double g[6];
     const double *arg[1];
     double *res[1];
     int i;
-    if (!bic_all_finite(tuning, 7)) {
+    if (!bic_tuning_ok(tuning)) {
         return BIC_BAD_INPUT;
     }
     arg[0] = tuning;
-    res[0] = k;
+    res[0] = g;
     bic_gains_eval(arg, res, NULL, NULL, 0);
-    if (!bic_all_finite(k, 6)) {
+    if (!bic_all_finite(g, 6)) {
         return BIC_BAD_RESULT;
     }
     for (i = 0; i < 6; ++i) {
-        K[i] = k[i];
+        K[i] = g[i];
     }
     return BIC_OK;
 }

@@ -57,22 +57,46 @@ int bic_f32_step(bic_f32_state *s, const float y[2], const float K[6], float u_m
     return BIC_F32_OK;
 }
 
+/* The tuning refused by bic_f32_gains (see the header): k = 3858.0f N/m and
+ * B_m = 2.008f N s/m are the baked-in actuator values. Every test is written so that a
+ * NaN fails it. */
+static int bic_f32_tuning_ok(const float tuning[7]) {
+    if (!bic_f32_all_finite(tuning, 7)) {
+        return 0;
+    }
+    if (!(tuning[2] > 0.0f)) { /* k_des > 0 */
+        return 0;
+    }
+    if (!(tuning[3] >= 0.0f)) { /* b_des >= 0 */
+        return 0;
+    }
+    /* The motor mode (load held, ideal derivatives) of the law,
+     * M_m s^2 + (B_m + Lambda_D k) s + k (1 + Lambda_P - ff_s), must be stable. */
+    if (!(1.0f + tuning[0] - tuning[5] > 0.0f)) { /* 1 + Lambda_P - ff_s > 0 */
+        return 0;
+    }
+    if (!(2.008f + 3858.0f * tuning[1] > 0.0f)) { /* B_m + Lambda_D k > 0 */
+        return 0;
+    }
+    return 1;
+}
+
 int bic_f32_gains(const float tuning[7], float K[6]) {
-    float k[6];
+    float g[6];
     const float *arg[1];
     float *res[1];
     int i;
-    if (!bic_f32_all_finite(tuning, 7)) {
+    if (!bic_f32_tuning_ok(tuning)) {
         return BIC_F32_BAD_INPUT;
     }
     arg[0] = tuning;
-    res[0] = k;
+    res[0] = g;
     bic_f32_gains_eval(arg, res, NULL, NULL, 0);
-    if (!bic_f32_all_finite(k, 6)) {
+    if (!bic_f32_all_finite(g, 6)) {
         return BIC_F32_BAD_RESULT;
     }
     for (i = 0; i < 6; ++i) {
-        K[i] = k[i];
+        K[i] = g[i];
     }
     return BIC_F32_OK;
 }

@@ -21,9 +21,10 @@
  *   K[6]        gains on { x_m, x_l, xdot_m_f, xdot_l_f, xddot_l_f, xdddot_l_f }, u = -sum_i K[i] sigma[i]
  *   u           motor force to apply [N], limited to [-u_max, u_max]
  *
- * Status codes: 0 ok; BIC_F32_BAD_INPUT (1): a non-finite y or tuning, or u_max not > 0,
- * the state is kept and *u = 0; BIC_F32_BAD_RESULT (2): a non-finite result (also what a
- * non-finite K gives), state kept, *u = 0.
+ * Status codes: 0 ok; BIC_F32_BAD_INPUT (1): a non-finite y, or u_max not > 0, the state
+ * is kept and *u = 0; a tuning bic_f32_gains refuses (below), K not written;
+ * BIC_F32_BAD_RESULT (2): a non-finite result (also what a non-finite K gives), state
+ * kept, *u = 0; from bic_f32_gains a non-finite gain (overflow), K not written.
  * No dynamic memory, no globals: re-entrant, one struct per actuator.
  */
 
@@ -47,6 +48,15 @@ void bic_f32_init(bic_f32_state *s, float x_m0, float x_l0);
 int bic_f32_step(bic_f32_state *s, const float y[2], const float K[6], float u_max,
                    float *u);
 
+/* Gains for a tuning (formulas derived by SymPy, parameters baked in). Returns BAD_INPUT
+ * and leaves K untouched (a NaN fails every test) for
+ *   a value not finite;  k_des <= 0;  b_des < 0;
+ *   a motor mode (load held, ideal derivatives)
+ *   M_m s^2 + (B_m + Lambda_D k) s + k (1 + Lambda_P - ff_s) that is not stable:
+ *   1 + Lambda_P - ff_s <= 0 or B_m + Lambda_D k <= 0 (k, B_m: the baked-in values above;
+ *   with ff_s = 0 this is 1 + Lambda_P <= 0, with ff_s = 1 Lambda_P <= 0).
+ * The whole loop (load side, derivative filters) is not checked: a tuning that passes
+ * can still be unstable; check it offline (`sea-codegen simulate`). */
 int bic_f32_gains(const float tuning[7], float K[6]);
 
 /* n_steps samples: y is n_steps x 2, u is n_steps. Returns the count of steps not OK. */

@@ -74,22 +74,41 @@ int seff_spring_step(seff_spring_state *s, const double y[2], const double K[5],
     return SEFF_SPRING_OK;
 }
 
+/* The tuning refused by seff_spring_gains (see the header): k = 3858.0 N/m and
+ * B_m = 2.008 N s/m are the baked-in actuator values. Every test is written so that a
+ * NaN fails it. */
+static int seff_spring_tuning_ok(const double tuning[3]) {
+    if (!seff_spring_all_finite(tuning, 3)) {
+        return 0;
+    }
+    if (!(tuning[0] > 0.0)) { /* k_des > 0 */
+        return 0;
+    }
+    if (!(3858.0 + tuning[1] > 0.0)) { /* motor mode: k + P > 0 */
+        return 0;
+    }
+    if (!(2.008 + tuning[2] > 0.0)) { /* motor mode: B_m + D > 0 */
+        return 0;
+    }
+    return 1;
+}
+
 int seff_spring_gains(const double tuning[3], double K[5]) {
-    double k[5];
+    double g[5];
     const double *arg[1];
     double *res[1];
     int i;
-    if (!seff_spring_all_finite(tuning, 3)) {
+    if (!seff_spring_tuning_ok(tuning)) {
         return SEFF_SPRING_BAD_INPUT;
     }
     arg[0] = tuning;
-    res[0] = k;
+    res[0] = g;
     seff_spring_gains_eval(arg, res, NULL, NULL, 0);
-    if (!seff_spring_all_finite(k, 5)) {
+    if (!seff_spring_all_finite(g, 5)) {
         return SEFF_SPRING_BAD_RESULT;
     }
     for (i = 0; i < 5; ++i) {
-        K[i] = k[i];
+        K[i] = g[i];
     }
     return SEFF_SPRING_OK;
 }

@@ -20,10 +20,12 @@
  *               units m/s, m, m/s, m, N (, N/s)
  *
  * Status codes (every function): 0 ok;
- *   SEFF_SPRING_BAD_INPUT  (1) a non-finite y, x0 or tuning, or u_max not > 0 (NaN):
- *                        the state is kept, *u = 0 (no force), x_post is not written;
+ *   SEFF_SPRING_BAD_INPUT  (1) a non-finite y or x0, u_max not > 0 (NaN): the state is
+ *                        kept, *u = 0 (no force), x_post is not written; a tuning
+ *                        seff_spring_gains refuses (below): K is not written;
  *   SEFF_SPRING_BAD_RESULT (2) a non-finite result (also what a non-finite K gives): the
- *                        state is kept, *u = 0; x_post holds the (unusable) estimate.
+ *                        state is kept, *u = 0; x_post holds the (unusable) estimate;
+ *                        from seff_spring_gains a non-finite gain (overflow), K not written.
  *
  * No dynamic memory, no globals: the whole filter state is the struct below, so the
  * functions are re-entrant (one struct per actuator).
@@ -55,7 +57,13 @@ int seff_spring_step(seff_spring_state *s, const double y[2], const double K[5],
                    double *u, double x_post[5]);
 
 /* Gains for a tuning (formulas derived by SymPy, parameters baked in). Call it outside
- * the interrupt, then swap the K array the interrupt reads (see docs). */
+ * the interrupt, then swap the K array the interrupt reads (see docs).
+ * Returns BAD_INPUT and leaves K untouched for a tuning that would make the loop unstable,
+ * the tunings sea_codegen.numeric.gains.seff_gains refuses (a NaN fails every test):
+ *   a value not finite;  k_des <= 0;
+ *   a motor mode M_m s^2 + (B_m + D) s + (k + P) that is not stable: k + P <= 0 or
+ *   B_m + D <= 0 (k, B_m: the baked-in values above).
+ * Stability is checked, passivity is not (see `sea-codegen tune`). */
 int seff_spring_gains(const double tuning[3], double K[5]);
 
 /* n_steps samples: y is n_steps x 2, u is n_steps, x_post is n_steps x 5 (or NULL).

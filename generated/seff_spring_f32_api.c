@@ -74,22 +74,41 @@ int seff_spring_f32_step(seff_spring_f32_state *s, const float y[2], const float
     return SEFF_SPRING_F32_OK;
 }
 
+/* The tuning refused by seff_spring_f32_gains (see the header): k = 3858.0f N/m and
+ * B_m = 2.008f N s/m are the baked-in actuator values. Every test is written so that a
+ * NaN fails it. */
+static int seff_spring_f32_tuning_ok(const float tuning[3]) {
+    if (!seff_spring_f32_all_finite(tuning, 3)) {
+        return 0;
+    }
+    if (!(tuning[0] > 0.0f)) { /* k_des > 0 */
+        return 0;
+    }
+    if (!(3858.0f + tuning[1] > 0.0f)) { /* motor mode: k + P > 0 */
+        return 0;
+    }
+    if (!(2.008f + tuning[2] > 0.0f)) { /* motor mode: B_m + D > 0 */
+        return 0;
+    }
+    return 1;
+}
+
 int seff_spring_f32_gains(const float tuning[3], float K[5]) {
-    float k[5];
+    float g[5];
     const float *arg[1];
     float *res[1];
     int i;
-    if (!seff_spring_f32_all_finite(tuning, 3)) {
+    if (!seff_spring_f32_tuning_ok(tuning)) {
         return SEFF_SPRING_F32_BAD_INPUT;
     }
     arg[0] = tuning;
-    res[0] = k;
+    res[0] = g;
     seff_spring_f32_gains_eval(arg, res, NULL, NULL, 0);
-    if (!seff_spring_f32_all_finite(k, 5)) {
+    if (!seff_spring_f32_all_finite(g, 5)) {
         return SEFF_SPRING_F32_BAD_RESULT;
     }
     for (i = 0; i < 5; ++i) {
-        K[i] = k[i];
+        K[i] = g[i];
     }
     return SEFF_SPRING_F32_OK;
 }

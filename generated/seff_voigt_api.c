@@ -74,22 +74,58 @@ int seff_voigt_step(seff_voigt_state *s, const double y[2], const double K[6], d
     return SEFF_VOIGT_OK;
 }
 
+/* The tuning refused by seff_voigt_gains (see the header): k = 3858.0 N/m and
+ * B_m = 2.008 N s/m are the baked-in actuator values. Every test is written so that a
+ * NaN fails it. */
+static int seff_voigt_tuning_ok(const double tuning[4]) {
+    if (!seff_voigt_all_finite(tuning, 4)) {
+        return 0;
+    }
+    if (!(tuning[0] > 0.0)) { /* k_des > 0 */
+        return 0;
+    }
+    if (!(3858.0 + tuning[1] > 0.0)) { /* motor mode: k + P > 0 */
+        return 0;
+    }
+    if (!(2.008 + tuning[2] > 0.0)) { /* motor mode: B_m + D > 0 */
+        return 0;
+    }
+    if (!(tuning[3] >= 0.0)) { /* b_des >= 0 */
+        return 0;
+    }
+    /* The motor mode of the Voigt law, M_m s^2 + c1 s + c0 with r = M_m/M_l,
+     *   c1 = B_m + D + r (B_l - b_des),
+     *   c0 = k + P + (B_l - b_des)(B_m + D - r b_des)/M_l
+     * (M_m s^2 + (B_m + D) s + (k + P) only for b_des = B_l), must be stable. */
+    {
+        const double e = 4.933 - tuning[3]; /* B_l - b_des */
+        const double bd = 2.008 + tuning[2]; /* B_m + D */
+        if (!(bd + 4.0292134831460675 * e > 0.0)) { /* c1 > 0 */
+            return 0;
+        }
+        if (!(3858.0 + tuning[1] + e * (bd - 4.0292134831460675 * tuning[3]) / 0.445 > 0.0)) {
+            return 0; /* c0 > 0 */
+        }
+    }
+    return 1;
+}
+
 int seff_voigt_gains(const double tuning[4], double K[6]) {
-    double k[6];
+    double g[6];
     const double *arg[1];
     double *res[1];
     int i;
-    if (!seff_voigt_all_finite(tuning, 4)) {
+    if (!seff_voigt_tuning_ok(tuning)) {
         return SEFF_VOIGT_BAD_INPUT;
     }
     arg[0] = tuning;
-    res[0] = k;
+    res[0] = g;
     seff_voigt_gains_eval(arg, res, NULL, NULL, 0);
-    if (!seff_voigt_all_finite(k, 6)) {
+    if (!seff_voigt_all_finite(g, 6)) {
         return SEFF_VOIGT_BAD_RESULT;
     }
     for (i = 0; i < 6; ++i) {
-        K[i] = k[i];
+        K[i] = g[i];
     }
     return SEFF_VOIGT_OK;
 }

@@ -74,22 +74,58 @@ int seff_voigt_f32_step(seff_voigt_f32_state *s, const float y[2], const float K
     return SEFF_VOIGT_F32_OK;
 }
 
+/* The tuning refused by seff_voigt_f32_gains (see the header): k = 3858.0f N/m and
+ * B_m = 2.008f N s/m are the baked-in actuator values. Every test is written so that a
+ * NaN fails it. */
+static int seff_voigt_f32_tuning_ok(const float tuning[4]) {
+    if (!seff_voigt_f32_all_finite(tuning, 4)) {
+        return 0;
+    }
+    if (!(tuning[0] > 0.0f)) { /* k_des > 0 */
+        return 0;
+    }
+    if (!(3858.0f + tuning[1] > 0.0f)) { /* motor mode: k + P > 0 */
+        return 0;
+    }
+    if (!(2.008f + tuning[2] > 0.0f)) { /* motor mode: B_m + D > 0 */
+        return 0;
+    }
+    if (!(tuning[3] >= 0.0f)) { /* b_des >= 0 */
+        return 0;
+    }
+    /* The motor mode of the Voigt law, M_m s^2 + c1 s + c0 with r = M_m/M_l,
+     *   c1 = B_m + D + r (B_l - b_des),
+     *   c0 = k + P + (B_l - b_des)(B_m + D - r b_des)/M_l
+     * (M_m s^2 + (B_m + D) s + (k + P) only for b_des = B_l), must be stable. */
+    {
+        const float e = 4.933f - tuning[3]; /* B_l - b_des */
+        const float bd = 2.008f + tuning[2]; /* B_m + D */
+        if (!(bd + 4.0292134831460675f * e > 0.0f)) { /* c1 > 0 */
+            return 0;
+        }
+        if (!(3858.0f + tuning[1] + e * (bd - 4.0292134831460675f * tuning[3]) / 0.445f > 0.0f)) {
+            return 0; /* c0 > 0 */
+        }
+    }
+    return 1;
+}
+
 int seff_voigt_f32_gains(const float tuning[4], float K[6]) {
-    float k[6];
+    float g[6];
     const float *arg[1];
     float *res[1];
     int i;
-    if (!seff_voigt_f32_all_finite(tuning, 4)) {
+    if (!seff_voigt_f32_tuning_ok(tuning)) {
         return SEFF_VOIGT_F32_BAD_INPUT;
     }
     arg[0] = tuning;
-    res[0] = k;
+    res[0] = g;
     seff_voigt_f32_gains_eval(arg, res, NULL, NULL, 0);
-    if (!seff_voigt_f32_all_finite(k, 6)) {
+    if (!seff_voigt_f32_all_finite(g, 6)) {
         return SEFF_VOIGT_F32_BAD_RESULT;
     }
     for (i = 0; i < 6; ++i) {
-        K[i] = k[i];
+        K[i] = g[i];
     }
     return SEFF_VOIGT_F32_OK;
 }

@@ -20,10 +20,12 @@
  *               units m/s, m, m/s, m, N (, N/s)
  *
  * Status codes (every function): 0 ok;
- *   SEFF_VOIGT_F32_BAD_INPUT  (1) a non-finite y, x0 or tuning, or u_max not > 0 (NaN):
- *                        the state is kept, *u = 0 (no force), x_post is not written;
+ *   SEFF_VOIGT_F32_BAD_INPUT  (1) a non-finite y or x0, u_max not > 0 (NaN): the state is
+ *                        kept, *u = 0 (no force), x_post is not written; a tuning
+ *                        seff_voigt_f32_gains refuses (below): K is not written;
  *   SEFF_VOIGT_F32_BAD_RESULT (2) a non-finite result (also what a non-finite K gives): the
- *                        state is kept, *u = 0; x_post holds the (unusable) estimate.
+ *                        state is kept, *u = 0; x_post holds the (unusable) estimate;
+ *                        from seff_voigt_f32_gains a non-finite gain (overflow), K not written.
  *
  * No dynamic memory, no globals: the whole filter state is the struct below, so the
  * functions are re-entrant (one struct per actuator).
@@ -55,7 +57,17 @@ int seff_voigt_f32_step(seff_voigt_f32_state *s, const float y[2], const float K
                    float *u, float x_post[6]);
 
 /* Gains for a tuning (formulas derived by SymPy, parameters baked in). Call it outside
- * the interrupt, then swap the K array the interrupt reads (see docs). */
+ * the interrupt, then swap the K array the interrupt reads (see docs).
+ * Returns BAD_INPUT and leaves K untouched for a tuning that would make the loop unstable,
+ * the tunings sea_codegen.numeric.gains.seff_gains refuses (a NaN fails every test):
+ *   a value not finite;  k_des <= 0;
+ *   a motor mode M_m s^2 + (B_m + D) s + (k + P) that is not stable: k + P <= 0 or
+ *   B_m + D <= 0 (k, B_m: the baked-in values above);
+ *   b_des < 0; a motor mode of the Voigt law M_m s^2 + c1 s + c0 that is not stable:
+ *   c1 = B_m + D + r (B_l - b_des) <= 0 or
+ *   c0 = k + P + (B_l - b_des)(B_m + D - r b_des)/M_l <= 0, r = M_m/M_l (the mode
+ *   of the Voigt loop; it is the one above only for b_des = B_l).
+ * Stability is checked, passivity is not (see `sea-codegen tune`). */
 int seff_voigt_f32_gains(const float tuning[4], float K[6]);
 
 /* n_steps samples: y is n_steps x 2, u is n_steps, x_post is n_steps x 6 (or NULL).

@@ -47,12 +47,15 @@ reference's own error (same form with :math:`u = 2^{-53}` on the unexpanded
 
 from __future__ import annotations
 
+import math
 from collections.abc import Sequence
 from dataclasses import dataclass
 
 import numpy as np
 import numpy.typing as npt
 
+from sea_codegen.derive.bic import BIC_TUNING
+from sea_codegen.errors import GainError
 from sea_codegen.numeric.gains import bic_gains, seff_gains
 from sea_codegen.numeric.steps import BicDesign, StepDesign
 
@@ -179,8 +182,13 @@ class ReferenceStep:
     def gains(self, tuning: Sequence[float]) -> Array:
         """Gains ``K`` for ``tuning = (k_des [N/m], P [N/m], D [N s/m][, b_des [N s/m]])``.
 
-        Evaluated by :func:`sea_codegen.numeric.gains.seff_gains` on ``design.params`` (which
-        raises :class:`~sea_codegen.errors.GainError` for an invalid or unstable tuning).
+        Evaluated by :func:`sea_codegen.numeric.gains.seff_gains` on ``design.params``, which
+        raises :class:`~sea_codegen.errors.GainError` where ``<name>_gains`` returns
+        ``BAD_INPUT`` (and does not write ``K``): a value not finite, ``k_des <= 0``,
+        ``b_des < 0``, a motor mode that is not stable (``k + P <= 0`` or
+        ``B_m + D <= 0``; Voigt: also its shifted motor mode, see
+        :func:`~sea_codegen.numeric.gains.closed_loop_poles`), and where it returns
+        ``BAD_RESULT``: a gain not finite.
         """
         t = [float(v) for v in tuning]
         if len(t) != len(self.design.gain_args):
@@ -352,7 +360,41 @@ class BicReference:
         return bad, u
 
     def gains(self, tuning: Sequence[float]) -> Array:
-        """``K`` (6,) for ``tuning`` = :data:`~sea_codegen.derive.bic.BIC_TUNING`, by
-        :func:`sea_codegen.numeric.gains.bic_gains` on ``design.params`` (no stability
-        check)."""
-        return bic_gains(self.design.params, tuning)
+        """``K`` (6,) for ``tuning`` = :data:`~sea_codegen.derive.bic.BIC_TUNING`
+        (Λ_P [1], Λ_D [s], k_des [N/m], b_des [N s/m], ff_ref, ff_s, af), by
+        :func:`sea_codegen.numeric.gains.bic_gains` on ``design.params``.
+
+        Raises
+        ------
+        GainError
+            Where ``<name>_gains`` returns ``BAD_INPUT`` (``K`` not written): a value not
+            finite, ``k_des <= 0``, ``b_des < 0``, or a motor mode (load held, ideal
+            derivatives) :math:`M_m s^2 + (B_m + \\Lambda_D k)s + k(1 + \\Lambda_P - ff_s)`
+            that is not stable (``1 + Λ_P - ff_s <= 0`` or ``B_m + Λ_D k <= 0``); and where
+            it returns ``BAD_RESULT``: a gain not finite. Only this mode is checked, not the
+            whole loop.
+        """
+        t = [float(v) for v in tuning]
+        if len(t) != len(BIC_TUNING):
+            raise ValueError(f"tuning must be {BIC_TUNING}, got {len(t)} values")
+        lam_p, lam_d, k_des, b_des, _, ff_s, _ = t
+        p = self.design.params
+        for name, v in zip(BIC_TUNING, t, strict=True):
+            if not math.isfinite(v):
+                raise GainError(f"{name} must be finite, got {v!r}")
+        if not k_des > 0.0:
+            raise GainError(f"k_des must be > 0, got {k_des:g}")
+        if not b_des >= 0.0:
+            raise GainError(f"b_des must be >= 0, got {b_des:g}")
+        if not 1.0 + lam_p - ff_s > 0.0:
+            raise GainError(
+                f"unstable motor mode: k (1 + Lambda_P - ff_s) = {p.k * (1.0 + lam_p - ff_s):g} "
+                "N/m must be > 0 (increase Lambda_P)")
+        if not p.B_m + lam_d * p.k > 0.0:
+            raise GainError(
+                f"unstable motor mode: B_m + Lambda_D k = {p.B_m + lam_d * p.k:g} N s/m must be "
+                "> 0 (increase Lambda_D)")
+        K = bic_gains(p, t)
+        if not np.all(np.isfinite(K)):
+            raise GainError("gains are not finite: check the parameters and tuning")
+        return K

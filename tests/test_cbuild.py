@@ -53,6 +53,11 @@ radius ≈ 1.21, see the test), so that case runs with the dithered encoder mode
 
 The sanitizer part compiles the double and float32 steps with ASan + UBSan and runs the
 one-step check in a subprocess with ``LD_PRELOAD=libasan.so``.
+
+Refused tunings (issue 11): ``<name>_gains`` returns BAD_INPUT and leaves a pre-filled K
+unchanged for every tuning ``seff_gains`` refuses (named cases, then Hypothesis tunings
+compared with the reference on accept / refuse and on K), returns OK and the reference's K
+next to every boundary, and mutants of the checks are caught.
 """
 
 from __future__ import annotations
@@ -65,6 +70,7 @@ import shlex
 import subprocess
 import sys
 import sysconfig
+from collections.abc import Callable
 from pathlib import Path
 from typing import Any
 
@@ -73,13 +79,15 @@ import pytest
 import scipy.linalg
 import scipy.signal
 import sympy as sp
-from hypothesis import given, settings
+from hypothesis import assume, event, given, settings
 from hypothesis import strategies as st
 
 from sea_codegen import model as m
 from sea_codegen.codegen.cbuild import CStep, cache_dir, load_step
 from sea_codegen.codegen.functions import gain_expressions
+from sea_codegen.derive import seff
 from sea_codegen.errors import GainError
+from sea_codegen.numeric.gains import gain_function
 from sea_codegen.numeric.steps import StepDesign, design_step
 from sea_codegen.params import SeaParams
 from sea_codegen.reference import (
@@ -507,6 +515,281 @@ def test_gains(name: str) -> None:
         c.gains([math.nan, *tunings[0][1:]])
 
 
+# ----------------------------------------------------------- refused tunings (issue 11)
+# <name>_gains returns BAD_INPUT, K untouched, for every tuning seff_gains refuses: a value
+# not finite, k_des <= 0, b_des < 0, a motor mode that is not stable (k + P <= 0,
+# B_m + D <= 0; Voigt: its shifted motor mode M_m s^2 + (B_m + K_1 + kK_6)s + (k + K_2 +
+# kK_5) as well). K is pre-filled with sentinel values and must come back unchanged.
+
+
+def sentinel(n: int, dtype: Any) -> np.ndarray:
+    """A K pre-filled with values no gain function returns here (exact in float32)."""
+    return np.asarray(-1000.0 - 0.25 * np.arange(n), dtype=dtype)
+
+
+def raw_gains(c: Any, tuning: Any, n_gains: int) -> tuple[int, np.ndarray]:
+    """``<name>_gains`` called directly (the wrappers raise on a non-zero status): the
+    status and K, K pre-filled by :func:`sentinel`. ``c``: a CStep or CBicStep."""
+    t = c._vec(tuning, c.n_tuning)
+    K = sentinel(n_gains, c.dtype)
+    status = int(c._fn["gains"](c._ptr(t), c._ptr(K)))
+    return status, K
+
+
+def as_seen(c: Any, tuning: Any) -> tuple[float, ...]:
+    """The tuning as the C reads it (cast to its precision), in float64."""
+    return tuple(float(v) for v in c._vec(tuning, c.n_tuning).astype(np.float64))
+
+
+def refuses(gains: Callable[[Any], Any], tuning: Any) -> bool:
+    """True if ``gains(tuning)`` raises GainError (the Python side's refusal)."""
+    try:
+        gains(tuning)
+    except GainError:
+        return True
+    return False
+
+
+def assert_gains_close(Kc: np.ndarray, K_ref: np.ndarray, args: list[sp.Symbol],
+                       exprs: sp.Matrix, t: tuple[float, ...], dtype: Any, tag: Any) -> None:
+    """Componentwise, each gain against the magnitude ``|g|_abs`` it is computed from
+    (:func:`_abs_eval`; a gain such as k_des Λ_P - k ff_s + ... cancels): double within
+    TOL |g|_abs, float32 within the bound of :func:`test_gains` (γ_L |g|_abs plus 1000
+    float64 ulps)."""
+    Kc = np.asarray(Kc, dtype=np.float64)
+    values = dict(zip(args, t, strict=True))
+    for i, e in enumerate(exprs):
+        g_abs, depth = _abs_eval(e, values)
+        if np.dtype(dtype) == np.float64:
+            bound = TOL * max(g_abs, abs(K_ref[i]), TINY)
+        else:
+            bound = gamma(depth) * g_abs + 1e3 * 2.0**-53 * (g_abs + abs(K_ref[i]))
+        assert abs(Kc[i] - K_ref[i]) <= bound, (tag, i, Kc[i], K_ref[i], bound)
+
+
+@functools.cache
+def _gain_expressions(law: str) -> tuple[list[sp.Symbol], sp.Matrix]:
+    return gain_expressions(design(law))
+
+
+def _voigt_mode(p: SeaParams, t: tuple[float, ...]) -> tuple[float, float]:
+    """(B_m + K_1 + kK_6, k + K_2 + kK_5) of the Voigt law's motor mode, K from the
+    lambdified formulas (no checks), as :func:`closed_loop_poles` builds it."""
+    K = gain_function(True)(p.M_m, p.B_m, p.M_l, p.B_l, p.k, *t)
+    return p.B_m + K[0] + p.k * K[5], p.k + K[1] + p.k * K[4]
+
+
+def _solve_linear(f: Callable[[float], float], target: float) -> float:
+    """x with f(x) = target for an affine f (the Voigt mode is affine in b_des or P)."""
+    f0, f1 = f(0.0), f(1.0)
+    return (target - f0) / (f1 - f0)
+
+
+def seff_refusals(d: StepDesign) -> dict[str, tuple[float, ...]]:
+    """Tunings the C must refuse (BAD_INPUT, K untouched), each named by its reason; the
+    base tuning (2k, 4000, 60[, 2 B_l]) is valid."""
+    p = d.params
+    voigt = d.law == "seff-voigt"
+    good = (2 * p.k, 4000.0, 60.0, *((2 * p.B_l,) if voigt else ()))
+
+    def at(i: int, v: float) -> tuple[float, ...]:
+        return tuple(v if j == i else g for j, g in enumerate(good))
+
+    cases = {"k_des = 0": at(0, 0.0), "k_des = -0": at(0, -0.0), "k_des = -1": at(0, -1.0),
+             "k_des = -1e-30": at(0, -1e-30), "P = -1e9": at(1, -1e9), "k + P = 0": at(1, -p.k),
+             "k + P = -1": at(1, -p.k - 1.0), "D = -(B_m + 1)": at(2, -(p.B_m + 1.0)),
+             "B_m + D = 0": at(2, -p.B_m), "D = -1e9": at(2, -1e9)}
+    for i, name in enumerate(d.gain_args):
+        for v in (math.nan, math.inf, -math.inf):
+            cases[f"{name} = {v}"] = at(i, v)
+    if voigt:
+        cases["b_des = -1"] = at(3, -1.0)
+        cases["b_des = -1e-30"] = at(3, -1e-30)
+        # the shifted motor mode: damping B_m + K_1 + k K_6 = -1 (a large b_des)
+        b = _solve_linear(lambda b: _voigt_mode(p, (*good[:3], b))[0], -1.0)
+        cases["Voigt motor damping < 0"] = at(3, b)
+        # ... stiffness k + K_2 + k K_5 = -1 while k + P > 0 and B_m + D > 0
+        t0 = (2 * p.k, 0.0, 100.0, 10.0)
+        P = _solve_linear(lambda P: _voigt_mode(p, (t0[0], P, *t0[2:]))[1], -1.0)
+        assert p.k + P > 0.0
+        cases["Voigt motor stiffness < 0"] = (t0[0], P, *t0[2:])
+    return cases
+
+
+def seff_boundaries(d: StepDesign) -> dict[str, tuple[float, ...]]:
+    """Valid tunings next to each refusal (margins that survive the float32 cast)."""
+    p = d.params
+    voigt = d.law == "seff-voigt"
+    # Voigt: b_des = B_l, where its motor mode is M_m s^2 + (B_m + D)s + (k + P)
+    good = (2 * p.k, 4000.0, 60.0, *((p.B_l,) if voigt else ()))
+
+    def at(i: int, v: float) -> tuple[float, ...]:
+        return tuple(v if j == i else g for j, g in enumerate(good))
+
+    cases = {"k_des = 1e-3": at(0, 1e-3), "k + P = 1e-3": at(1, -p.k + 1e-3),
+             "B_m + D = 1e-4": at(2, -p.B_m + 1e-4),
+             "all three, k_des = 1e-3": (1e-3, -p.k + 1e-3, -p.B_m + 1e-4, *good[3:])}
+    if voigt:
+        cases["b_des = 0"] = at(3, 0.0)
+        b = _solve_linear(lambda b: _voigt_mode(p, (*good[:3], b))[0], 1e-2)
+        cases["Voigt motor damping = 1e-2"] = at(3, b)
+        t0 = (2 * p.k, 0.0, 100.0, 10.0)
+        P = _solve_linear(lambda P: _voigt_mode(p, (t0[0], P, *t0[2:]))[1], 1.0)
+        cases["Voigt motor stiffness = 1"] = (t0[0], P, *t0[2:])
+    return cases
+
+
+def check_gain_refusals(c: CStep, d: StepDesign) -> None:
+    """Every refused tuning: the reference raises, the C returns BAD_INPUT and leaves K
+    as it was; the wrapper raises GainError."""
+    ref = ReferenceStep(d)
+    for why, t in seff_refusals(d).items():
+        assert refuses(ref.gains, t), ("reference accepts", why, t)
+        status, K = raw_gains(c, t, c.n)
+        assert status == BAD_INPUT, (c.name, why, t, status)
+        assert np.array_equal(K, sentinel(c.n, c.dtype)), (c.name, why, K)
+        assert refuses(c.gains, t), (c.name, why)
+
+
+def check_gain_boundaries(c: CStep, d: StepDesign) -> None:
+    """Every valid tuning next to a boundary: status OK and the reference's K."""
+    ref = ReferenceStep(d)
+    args, exprs = _gain_expressions(d.law)
+    for why, t in seff_boundaries(d).items():
+        status, K = raw_gains(c, t, c.n)
+        assert status == OK, (c.name, why, t, status)
+        seen = as_seen(c, t)
+        assert_gains_close(K, ref.gains(seen), args, exprs, seen, c.dtype, (c.name, why))
+
+
+@pytest.mark.parametrize("name", [*LAWS, *(n + "_f32" for n in LAWS)])
+def test_gains_refuse_unstable_tunings(name: str) -> None:
+    d = design(LAWS[base(name)])
+    c = load_step(name)
+    check_gain_refusals(c, d)
+    check_gain_boundaries(c, d)
+    # a finite tuning whose gains overflow: BAD_RESULT, K untouched as well
+    huge = 1e300 if c.dtype == np.float64 else 1e37
+    status, K = raw_gains(c, (huge, huge, 60.0, *((10.0,) if c.n == 6 else ())), c.n)
+    assert status == BAD_RESULT and np.array_equal(K, sentinel(c.n, c.dtype))
+
+
+def _seff_margins(d: StepDesign, t: tuple[float, ...]) -> list[tuple[float, float]]:
+    """(value, magnitude it is computed from) of every condition whose sign can differ
+    between the precisions: k + P, B_m + D and the Voigt motor mode."""
+    p = d.params
+    out = [(p.k + t[1], p.k + abs(t[1])), (p.B_m + t[2], p.B_m + abs(t[2]))]
+    if d.law == "seff-voigt":
+        K = np.abs(gain_function(True)(p.M_m, p.B_m, p.M_l, p.B_l, p.k, *t))
+        c1, c0 = _voigt_mode(p, t)
+        out += [(c1, p.B_m + K[0] + p.k * K[5]), (c0, p.k + K[1] + p.k * K[4])]
+    return out
+
+
+def _nearly_marginal(d: StepDesign, t: tuple[float, ...]) -> bool:
+    """True for a loop the reference cannot judge: k_des > 0 (and b_des >= 0) and a pole
+    of the exact loop, load mode M_l s^2 + (B_l or b_des)s + k_des times the motor mode,
+    within 1e-4 max(1, max|pole|) of the imaginary axis. There numpy's eigenvalues of
+    A - BK (||A - BK|| ~ 1e4; clustered small poles err by ~(eps ||A||)^(1/m)) exceed
+    seff_gains' 1e-9 |pole| slack, and it refuses some stable loops: e.g. k_des = 1e-9 N/m
+    with k + P = 0.22 N/m (pole 1.5e-8 computed), or b_des = 0 with k_des = 3e-3 N/m and
+    k + P = 1 N/m. Every check of the C is exact; :func:`seff_boundaries` has valid
+    tunings in this region."""
+    p = d.params
+    voigt = d.law == "seff-voigt"
+    if not (t[0] > 0.0 and (not voigt or t[3] >= 0.0)):
+        return False
+    if voigt:
+        load = [p.M_l, t[3], t[0]]
+        c1, c0 = _voigt_mode(p, t)
+    else:
+        load = [p.M_l, p.B_l, t[0]]
+        c1, c0 = p.B_m + t[2], p.k + t[1]
+    poles = np.concatenate([np.roots(load), np.roots([p.M_m, c1, c0])])
+    return bool(np.min(np.abs(poles.real)) <= 1e-4 * max(1.0, float(np.max(np.abs(poles)))))
+
+
+_k = SeaParams.preset("simulation").k
+_B_m = SeaParams.preset("simulation").B_m
+
+
+@st.composite
+def _with_special(draw: Any, finite: st.SearchStrategy[tuple[float, ...]]) -> tuple[float, ...]:
+    """A finite tuple, in half the draws with one value replaced by 0, -0, NaN or ±inf."""
+    t = list(draw(finite))
+    spot = draw(st.one_of(st.none(), st.tuples(
+        st.integers(0, len(t) - 1), st.sampled_from([0.0, -0.0, math.nan, math.inf, -math.inf]))))
+    if spot is not None:
+        t[spot[0]] = spot[1]
+    return tuple(t)
+
+
+def _mostly(start: float, lo: float, hi: float, wide: st.SearchStrategy[float],
+            near: st.SearchStrategy[float]) -> st.SearchStrategy[float]:
+    """In half the draws ``start + 10**e``, e uniform in [lo, hi] (the valid side of a
+    boundary at ``start``, log-uniform), else ``wide`` or ``near`` (next to it)."""
+    valid = st.floats(lo, hi).map(lambda e: start + 10.0**e)
+    branches = (valid, valid, wide, near)  # (st.one_of would merge the two valid ones)
+    return st.integers(0, 3).flatmap(lambda i: branches[i])
+
+
+_seff_tuning = _with_special(st.tuples(
+    _mostly(0.0, -2.0, 4.5, st.floats(-1e3, 3e4), st.floats(-1.0, 0.0)),    # k_des [N/m]
+    _mostly(-_k, -1.0, 5.0, st.floats(-2 * _k, 30 * _k),
+            st.floats(-_k - 1.0, -_k + 1.0)),                                # P [N/m]
+    _mostly(-_B_m, -1.5, 2.7, st.floats(-50.0, 500.0),
+            st.floats(-_B_m - 0.1, -_B_m + 0.1)),                            # D [N s/m]
+    _mostly(0.0, -2.0, 1.6, st.floats(-5.0, 40.0), st.floats(-1e-3, 1e-3)),  # b_des (Voigt)
+))
+
+
+@pytest.mark.parametrize("name", [*LAWS, *(n + "_f32" for n in LAWS)])
+@settings(max_examples=500, deadline=None)
+@given(draw=_seff_tuning)
+def test_gains_accept_and_refuse_like_the_reference(name: str,
+                                                    draw: tuple[float, ...]) -> None:
+    """Random tunings: the C accepts exactly the tunings the reference accepts, leaves K
+    untouched when it refuses, and returns the reference's gains when it accepts. Skipped:
+    float32 sums within their rounding of 0 and values below 1e-10 (whose products
+    underflow, outside the relative gain bound), and nearly marginal loops
+    (:func:`_nearly_marginal`), where the reference's numeric pole test is not reliable."""
+    d = design(LAWS[base(name)])
+    c = load_step(name)
+    t = as_seen(c, draw[: c.n_tuning])
+    if all(math.isfinite(v) for v in t):
+        if c.dtype == np.float32:  # the sign of a sum within its rounding of 0; underflow
+            assume(all(abs(v) >= 1e-5 * s for v, s in _seff_margins(d, t)))
+            assume(all(v == 0.0 or abs(v) >= 1e-10 for v in t))
+        assume(not _nearly_marginal(d, t))
+    status, K = raw_gains(c, t, c.n)
+    ref_refuses = refuses(ReferenceStep(d).gains, t)
+    event("refused" if status != OK else "accepted")
+    assert (status != OK) == ref_refuses, (name, t, status)
+    assert status in (OK, BAD_INPUT), (name, t, status)  # no gain overflows in these ranges
+    if status != OK:
+        assert np.array_equal(K, sentinel(c.n, c.dtype))
+    else:
+        assert_gains_close(K, ReferenceStep(d).gains(t), *_gain_expressions(d.law), t,
+                           c.dtype, name)
+
+
+def test_voigt_motor_mode_is_the_derivations() -> None:
+    """The Voigt motor mode seff_voigt_gains checks in closed form (emit._voigt_checks) is
+    the derived loop's: char poly = (M_l s^2 + b_des s + k_des)(M_m s^2 + c1 s + c0), and
+    equals closed_loop_poles' M_m s^2 + (B_m + K_1 + kK_6)s + (k + K_2 + kK_5)."""
+    der = seff.derive_voigt()
+    q, r = sp.div(sp.Poly(der.char_poly, m.s),
+                  sp.Poly(m.M_l * m.s**2 + m.b_des * m.s + m.k_des, m.s))
+    assert r.is_zero
+    ratio = m.M_m / m.M_l
+    c1 = m.B_m + m.D + ratio * (m.B_l - m.b_des)
+    c0 = m.k + m.P + (m.B_l - m.b_des) * (m.B_m + m.D - ratio * m.b_des) / m.M_l
+    assert sp.simplify(q.as_expr() - (m.M_m * m.s**2 + c1 * m.s + c0)) == 0
+    K = der.gains
+    assert sp.simplify(m.B_m + K[0] + m.k * K[5] - c1) == 0
+    assert sp.simplify(m.k + K[1] + m.k * K[4] - c0) == 0
+
+
 @pytest.mark.parametrize("name", [*LAWS, *(n + "_f32" for n in LAWS)])
 def test_bad_inputs_keep_state(name: str) -> None:
     d = design(LAWS[base(name)])
@@ -753,3 +1036,30 @@ def test_mutants_are_caught(tmp_path: Path, mutation: str) -> None:
     mutant = load_step(name, generated_dir=tmp_path)
     with pytest.raises(AssertionError):
         one_step_errors(name, 500, seed=2, c=mutant)
+
+
+@pytest.mark.parametrize(("name", "old", "new"), [
+    # each refusal removed, one boundary moved (>= accepts k + P = 0), one over-refusal
+    ("seff_spring", "if (!(tuning[0] > 0.0)) {", "if (0) {"),
+    ("seff_spring_f32", "if (!(3858.0f + tuning[1] > 0.0f)) {",
+     "if (!(3858.0f + tuning[1] >= 0.0f)) {"),
+    ("seff_spring", "if (!(2.008 + tuning[2] > 0.0)) {", "if (0) {"),
+    ("seff_voigt", "if (!(tuning[3] >= 0.0)) {", "if (0) {"),
+    ("seff_voigt_f32", "if (!(bd + 4.0292134831460675f * e > 0.0f)) {", "if (0) {"),
+    ("seff_voigt", "/ 0.445 > 0.0)) {", "/ 0.445 > -1e9)) {"),
+    ("seff_spring", "if (!(3858.0 + tuning[1] > 0.0)) {", "if (!(3858.0 + tuning[1] > 1.0)) {"),
+])
+def test_refusal_mutants_are_caught(tmp_path: Path, name: str, old: str, new: str) -> None:
+    """The refusal checks fail on a C whose gains function lost a refusal, accepts a
+    boundary, or refuses a valid tuning."""
+    for f in (REPO / "generated").glob(f"{base(name)}*"):
+        (tmp_path / f.name).write_text(f.read_text())
+    target = tmp_path / f"{name}_api.c"
+    text = target.read_text()
+    assert text.count(old) == 1
+    target.write_text(text.replace(old, new))
+    mutant = load_step(name, generated_dir=tmp_path)
+    d = design(LAWS[base(name)])
+    with pytest.raises(AssertionError):
+        check_gain_refusals(mutant, d)
+        check_gain_boundaries(mutant, d)

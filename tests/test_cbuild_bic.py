@@ -42,6 +42,10 @@ BIC-AF, k_des = 2 k        (5, 0.05, 2 k, 20, 0, 0, 1)                          
 
 (BIC-AF at 2k with b_des = 0 found no stable point on a Λ_P ∈ [0.05, 50], Λ_D ∈ [0, 0.1]
 grid; with the Voigt target b_des = 20 N s/m it is stable.)
+
+Refused tunings (issue 11): ``bic_gains`` returns BAD_INPUT, K untouched, where
+:meth:`BicReference.gains` raises (named cases and Hypothesis tunings), OK with the
+reference's K next to every boundary; mutants of the checks are caught.
 """
 
 from __future__ import annotations
@@ -56,10 +60,12 @@ import pytest
 import scipy.linalg
 import scipy.signal
 import sympy as sp
+from hypothesis import assume, event, given, settings
+from hypothesis import strategies as st
 
 from sea_codegen import model as m
 from sea_codegen.codegen.cbuild import CBicStep, load_bic_step, load_step
-from sea_codegen.derive.bic import bic_gain_expressions
+from sea_codegen.derive.bic import BIC_TUNING, bic_gain_expressions
 from sea_codegen.errors import BuildError, GainError
 from sea_codegen.numeric.steps import BicDesign, design_bic_step
 from sea_codegen.params import SeaParams
@@ -72,7 +78,16 @@ from sea_codegen.reference import (
     BicReference,
     gamma,
 )
-from tests.test_cbuild import _abs_eval
+from tests.test_cbuild import (
+    _abs_eval,
+    _mostly,
+    _with_special,
+    as_seen,
+    assert_gains_close,
+    raw_gains,
+    refuses,
+    sentinel,
+)
 
 REPO = Path(__file__).resolve().parent.parent
 TOL = 1e-12
@@ -363,6 +378,126 @@ def test_gains() -> None:
                 stepper.gains([bad, *tunings[0][1:]])
 
 
+# ----------------------------------------------------------- refused tunings (issue 11)
+# bic_gains returns BAD_INPUT, K untouched, where BicReference.gains raises GainError: a
+# value not finite, k_des <= 0, b_des < 0, or a motor mode (load held) M_m s^2 +
+# (B_m + Λ_D k)s + k(1 + Λ_P - ff_s) that is not stable.
+
+GOOD = (2.0, 0.01, SeaParams.preset("simulation").k, 0.0, 1.0, 0.0, 0.0)
+"""A valid tuning (Λ_P, Λ_D, k_des = k, b_des, ff_ref, ff_s, af)."""
+
+
+def _at(t: tuple[float, ...], i: int, v: float) -> tuple[float, ...]:
+    return tuple(v if j == i else g for j, g in enumerate(t))
+
+
+def bic_refusals() -> dict[str, tuple[float, ...]]:
+    """Tunings the C must refuse, each named by its reason."""
+    p = design().params
+    cases = {"k_des = 0": _at(GOOD, 2, 0.0), "k_des = -0": _at(GOOD, 2, -0.0),
+             "k_des = -1": _at(GOOD, 2, -1.0), "b_des = -1": _at(GOOD, 3, -1.0),
+             "b_des = -1e-30": _at(GOOD, 3, -1e-30),
+             "1 + Lambda_P = 0": _at(GOOD, 0, -1.0), "Lambda_P = -2": _at(GOOD, 0, -2.0),
+             "Lambda_P = -1e9": _at(GOOD, 0, -1e9),
+             # with the spring force fed forward the mode's stiffness is k Λ_P
+             "ff_s = 1, Lambda_P = 0": (0.0, 0.01, p.k, 0.0, 0.0, 1.0, 0.0),
+             "ff_s = 1, Lambda_P = -0.5": (-0.5, 0.01, p.k, 0.0, 0.0, 1.0, 0.0),
+             "ff_s = 2, Lambda_P = 0.5": (0.5, 0.01, p.k, 0.0, 0.0, 2.0, 0.0),
+             "B_m + Lambda_D k = -1": _at(GOOD, 1, -(p.B_m + 1.0) / p.k),
+             "Lambda_D = -1": _at(GOOD, 1, -1.0),
+             "BIC-AF, 1 + Lambda_P < 0": (-1.5, 0.05, 2 * p.k, 20.0, 0.0, 0.0, 1.0)}
+    for i, name in enumerate(BIC_TUNING):
+        for v in (math.nan, math.inf, -math.inf):
+            cases[f"{name} = {v}"] = _at(GOOD, i, v)
+    return cases
+
+
+def bic_boundaries() -> dict[str, tuple[float, ...]]:
+    """Valid tunings next to each refusal (margins that survive the float32 cast)."""
+    p = design().params
+    return {"k_des = 1e-3": _at(GOOD, 2, 1e-3), "b_des = 0, BIC-AF": (5.0, 0.05, 2 * p.k, 0.0,
+                                                                      0.0, 0.0, 1.0),
+            "1 + Lambda_P = 1e-3": _at(GOOD, 0, -1.0 + 1e-3),
+            "ff_s = 1, Lambda_P = 1e-3": (1e-3, 0.01, p.k, 0.0, 0.0, 1.0, 0.0),
+            "B_m + Lambda_D k = 1e-3": _at(GOOD, 1, (-p.B_m + 1e-3) / p.k),
+            "Lambda_D = 0": _at(GOOD, 1, 0.0),
+            "all, k_des = 1e-3": (-1.0 + 1e-3, (-p.B_m + 1e-3) / p.k, 1e-3, 0.0, 0.0, 0.0,
+                                  0.0)}
+
+
+def check_bic_refusals(c: CBicStep) -> None:
+    ref = BicReference(design())
+    for why, t in bic_refusals().items():
+        assert refuses(ref.gains, t), ("reference accepts", why, t)
+        status, K = raw_gains(c, t, 6)
+        assert status == BAD_INPUT, (c.name, why, t, status)
+        assert np.array_equal(K, sentinel(6, c.dtype)), (c.name, why, K)
+        assert refuses(c.gains, t), (c.name, why)
+
+
+def check_bic_boundaries(c: CBicStep) -> None:
+    ref = BicReference(design())
+    args, exprs = gain_exprs()
+    for why, t in bic_boundaries().items():
+        status, K = raw_gains(c, t, 6)
+        assert status == OK, (c.name, why, t, status)
+        seen = as_seen(c, t)
+        assert_gains_close(K, ref.gains(seen), args, exprs, seen, c.dtype, (c.name, why))
+
+
+@pytest.mark.parametrize("name", ["bic", "bic_f32"])
+def test_gains_refuse_unstable_tunings(name: str) -> None:
+    c = load_bic_step(name)
+    check_bic_refusals(c)
+    check_bic_boundaries(c)
+    # a finite tuning whose gains overflow: BAD_RESULT, K untouched
+    huge = 1e300 if c.dtype == np.float64 else 1e37
+    status, K = raw_gains(c, (huge, 0.01, huge, 0.0, 0.0, 0.0, 0.0), 6)
+    assert status == BAD_RESULT and np.array_equal(K, sentinel(6, c.dtype))
+
+
+def _bic_margins(t: tuple[float, ...]) -> list[tuple[float, float]]:
+    p = design().params
+    return [(1.0 + t[0] - t[5], 1.0 + abs(t[0]) + abs(t[5])),
+            (p.B_m + t[1] * p.k, p.B_m + abs(t[1]) * p.k)]
+
+
+_switch = st.one_of(st.sampled_from([0.0, 1.0]), st.floats(-1.0, 3.0))
+_lam_d0 = -SeaParams.preset("simulation").B_m / SeaParams.preset("simulation").k
+_bic_tuning = _with_special(st.tuples(
+    _mostly(-1.0, -3.0, 1.5, st.floats(-3.0, 20.0), st.floats(-1.01, -0.99)),  # Λ_P [1]
+    _mostly(_lam_d0, -5.0, -0.5, st.floats(-2e-3, 0.1),
+            st.floats(_lam_d0 - 1e-5, _lam_d0 + 1e-5)),                        # Λ_D [s]
+    _mostly(0.0, -2.0, 4.5, st.floats(-1e3, 3e4), st.floats(-1e-3, 1e-3)),    # k_des [N/m]
+    _mostly(0.0, -2.0, 2.0, st.floats(-5.0, 100.0), st.floats(-1e-3, 1e-3)),  # b_des
+    _switch, _switch, _switch,                                                # ff_ref, ff_s, af
+))
+
+
+@pytest.mark.parametrize("name", ["bic", "bic_f32"])
+@settings(max_examples=400, deadline=None)
+@given(draw=_bic_tuning)
+def test_gains_accept_and_refuse_like_the_reference(name: str,
+                                                    draw: tuple[float, ...]) -> None:
+    """Random tunings: the C accepts exactly what BicReference.gains accepts (float32:
+    tunings within rounding of a boundary, or with values below 1e-10, skipped), leaves K
+    untouched when it refuses, and returns the reference's gains when it accepts."""
+    c = load_bic_step(name)
+    ref = BicReference(design())
+    t = as_seen(c, draw)
+    if c.dtype == np.float32 and all(math.isfinite(v) for v in t):
+        assume(all(abs(v) >= 1e-5 * s for v, s in _bic_margins(t)))
+        assume(all(v == 0.0 or abs(v) >= 1e-10 for v in t))  # products would underflow
+    status, K = raw_gains(c, t, 6)
+    event("refused" if status != OK else "accepted")
+    assert (status != OK) == refuses(ref.gains, t), (name, t, status)
+    assert status in (OK, BAD_INPUT), (name, t, status)  # no gain overflows in these ranges
+    if status != OK:
+        assert np.array_equal(K, sentinel(6, c.dtype))
+    else:
+        assert_gains_close(K, ref.gains(t), *gain_exprs(), t, c.dtype, name)
+
+
 @pytest.mark.parametrize("name", ["bic", "bic_f32"])
 def test_bad_inputs_keep_state(name: str) -> None:
     c = load_bic_step(name)
@@ -505,3 +640,26 @@ def test_mutants_are_caught(tmp_path: Path, mutation: str) -> None:
         else:
             worst = one_step_errors(500, seed=2, c=mutant)
             assert max(worst.values()) < TOL
+
+
+@pytest.mark.parametrize(("name", "old", "new"), [
+    ("bic", "if (!(tuning[2] > 0.0)) {", "if (0) {"),
+    ("bic_f32", "if (!(tuning[3] >= 0.0f)) {", "if (0) {"),
+    ("bic", "if (!(1.0 + tuning[0] - tuning[5] > 0.0)) {", "if (!(1.0 + tuning[0] > 0.0)) {"),
+    ("bic_f32", "if (!(2.008f + 3858.0f * tuning[1] > 0.0f)) {", "if (0) {"),
+    ("bic", "if (!(2.008 + 3858.0 * tuning[1] > 0.0)) {",
+     "if (!(2.008 + 3858.0 * tuning[1] > 0.1)) {"),
+])
+def test_refusal_mutants_are_caught(tmp_path: Path, name: str, old: str, new: str) -> None:
+    """The refusal checks fail on a C whose gains function lost a refusal, uses the motor
+    mode without ff_s (k (1 + Λ_P)), or refuses a valid tuning."""
+    for f in (REPO / "generated").glob("bic*"):
+        (tmp_path / f.name).write_text(f.read_text())
+    target = tmp_path / f"{name}_api.c"
+    text = target.read_text()
+    assert text.count(old) == 1
+    target.write_text(text.replace(old, new))
+    mutant = load_bic_step(name, generated_dir=tmp_path)
+    with pytest.raises(AssertionError):
+        check_bic_refusals(mutant)
+        check_bic_boundaries(mutant)

@@ -18,9 +18,9 @@ import pytest
 
 from sea_codegen.codegen import emulator
 from sea_codegen.numeric.gains import seff_gains
-from sea_codegen.numeric.steps import design_step
+from sea_codegen.numeric.steps import design_bic_step, design_step
 from sea_codegen.params import SeaParams
-from sea_codegen.reference import OK, ReferenceStep, step_error_bound
+from sea_codegen.reference import OK, BicReference, ReferenceStep, step_error_bound
 from tests.test_cbuild import disturbances, plant
 
 pytestmark = pytest.mark.embedded
@@ -129,3 +129,37 @@ def test_non_finite_sensor_keeps_state(elfs: dict[str, Path], tmp_path: Path) ->
     assert np.array_equal(run.x_pred[20], run.x_pred[19])
     assert np.all(np.isfinite(run.x_pred))
     assert np.sum(run.status != OK) == 2
+
+
+@pytest.mark.parametrize(
+    ("name", "good", "bad"),
+    [  # the refused tuning of issue 11 (k + P <= 0), b_des < 0, BIC with 1 + Λ_P = 0
+        ("seff_spring", (PARAMS.k, -PARAMS.k + 1e-3, 60.0), (PARAMS.k, -1e9, 60.0)),
+        ("seff_voigt", (PARAMS.k, -PARAMS.k + 1e-3, 60.0, PARAMS.B_l),
+         (PARAMS.k, 4000.0, 60.0, -1.0)),
+        ("bic", (-1.0 + 1e-3, 0.01, PARAMS.k, 0.0, 1.0, 0.0, 0.0),
+         (-1.0, 0.01, PARAMS.k, 0.0, 1.0, 0.0, 0.0)),
+    ],
+)
+def test_firmware_refuses_an_unstable_tuning(
+    elfs: dict[str, Path], tmp_path: Path, name: str, good: tuple[float, ...],
+    bad: tuple[float, ...]
+) -> None:
+    """On the target, a tuning next to a boundary is accepted (the firmware logs the
+    reference's gains and runs every tick), the refused one stops it before any: its
+    ``_gains`` returns BAD_INPUT, ``example.c``'s main returns 1 without logging gains or
+    starting the tick, and the start-up code idles (so QEMU runs into the time limit)."""
+    n_state, n_gains = {"seff_spring": (5, 5), "seff_voigt": (6, 6), "bic": (0, 6)}[name]
+    ys = np.zeros((20, 2))
+    seen = tuple(float(v) for v in np.asarray(good, np.float32))  # what the firmware reads
+    if name == "bic":
+        K_ref = BicReference(design_bic_step(PARAMS)).gains(seen)
+    else:
+        K_ref = ReferenceStep(design_step(PARAMS, name.replace("_", "-"))).gains(seen)  # type: ignore[arg-type]
+    run = emulator.run_firmware(elfs[name], ys, good, U_MAX, n_state, n_gains, tmp_path / "ok")
+    assert np.all(run.status == OK) and len(run.status) == len(ys)
+    assert np.max(np.abs(run.K - K_ref)) / np.max(np.abs(K_ref)) < 1e-5, (run.K, K_ref)
+    with pytest.raises(emulator.EmulatorError, match="did not finish"):
+        emulator.run_firmware(elfs[name], ys, bad, U_MAX, n_state, n_gains, tmp_path / "bad",
+                              timeout_s=3.0)
+    assert (tmp_path / "bad" / "fw_out.bin").stat().st_size == 0  # no gains, no tick

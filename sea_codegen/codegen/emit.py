@@ -148,6 +148,9 @@ def render(design: StepDesign | BicDesign, source: str | None = None) -> dict[st
                 "banner": b, "prefix": name, "PREFIX": name.upper(), "real": variant.real,
                 "n": str(design.n), "Ts": f"{design.Ts:g}",
                 "zero": "0.0f" if variant.real == "float" else "0.0",
+                "one": "1.0f" if variant.real == "float" else "1.0",
+                "k": _c_real(design.params.k, variant),
+                "B_m": _c_real(design.params.B_m, variant),
                 "params": ", ".join(f"{k} = {v:g}" for k, v in design.params.as_dict().items()),
                 **_design_fields(design, variant),
             }
@@ -167,7 +170,58 @@ def _design_fields(design: StepDesign | BicDesign, variant: Variant) -> dict[str
     return {"ng": str(len(design.gain_args)), "law": design.law,
             "noise": ", ".join(f"{k} = {v:g}" for k, v in _noise_fields(design).items()),
             "tuning": ", ".join(tuning_units[a] for a in design.gain_args),
-            "state": ", ".join(design.state)}
+            "state": ", ".join(design.state),
+            **_voigt_checks(design, variant)}
+
+
+def _c_real(value: float, variant: Variant) -> str:
+    """``value`` as a C literal of the variant's type: the shortest decimal that reads back
+    as the same double (``repr``), with the ``f`` suffix in the float32 variant."""
+    return repr(float(value)) + ("f" if variant.real == "float" else "")
+
+
+def _voigt_checks(design: StepDesign, variant: Variant) -> dict[str, str]:
+    """The refusals of ``<name>_gains`` only the Voigt law has (empty for the spring):
+    ``b_des < 0``, and a motor mode that is not stable. The Voigt gains keep the spring's
+    motor-side gains, so its loop factors as :math:`(M_l s^2 + b_{des}s + k_{des})
+    (M_m s^2 + c_1 s + c_0)` with (``derive_voigt().char_poly``; the mode
+    :func:`sea_codegen.numeric.gains.closed_loop_poles` tests, written in the tuning)
+
+    .. math:: c_1 = B_m + D + r(B_l - b_{des}), \\quad
+              c_0 = k + P + (B_l - b_{des})(B_m + D - r b_{des})/M_l, \\quad r = M_m/M_l,
+
+    which is :math:`M_m s^2 + (B_m + D)s + (k + P)` only for :math:`b_{des} = B_l`."""
+    if "b_des" not in design.gain_args:
+        return {"voigt_checks": "", "voigt_refusals": ""}
+    p = design.params
+    zero = "0.0f" if variant.real == "float" else "0.0"
+    k, b_m, b_l, m_l = (_c_real(v, variant) for v in (p.k, p.B_m, p.B_l, p.M_l))
+    r = _c_real(p.M_m / p.M_l, variant)
+    i = design.gain_args.index("b_des")
+    checks = (
+        f"    if (!(tuning[{i}] >= {zero})) {{ /* b_des >= 0 */\n"
+        "        return 0;\n"
+        "    }\n"
+        "    /* The motor mode of the Voigt law, M_m s^2 + c1 s + c0 with r = M_m/M_l,\n"
+        "     *   c1 = B_m + D + r (B_l - b_des),\n"
+        "     *   c0 = k + P + (B_l - b_des)(B_m + D - r b_des)/M_l\n"
+        "     * (M_m s^2 + (B_m + D) s + (k + P) only for b_des = B_l), must be stable. */\n"
+        "    {\n"
+        f"        const {variant.real} e = {b_l} - tuning[{i}]; /* B_l - b_des */\n"
+        f"        const {variant.real} bd = {b_m} + tuning[2]; /* B_m + D */\n"
+        f"        if (!(bd + {r} * e > {zero})) {{ /* c1 > 0 */\n"
+        "            return 0;\n"
+        "        }\n"
+        f"        if (!({k} + tuning[1] + e * (bd - {r} * tuning[{i}]) / {m_l} > {zero})) {{\n"
+        "            return 0; /* c0 > 0 */\n"
+        "        }\n"
+        "    }\n")
+    doc = (";\n *   b_des < 0; a motor mode of the Voigt law M_m s^2 + c1 s + c0 that is not"
+           " stable:\n"
+           " *   c1 = B_m + D + r (B_l - b_des) <= 0 or\n"
+           " *   c0 = k + P + (B_l - b_des)(B_m + D - r b_des)/M_l <= 0, r = M_m/M_l (the mode\n"
+           " *   of the Voigt loop; it is the one above only for b_des = B_l)")
+    return {"voigt_checks": checks, "voigt_refusals": doc}
 
 
 def _rest_lines(design: BicDesign, variant: Variant) -> str:
