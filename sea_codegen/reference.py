@@ -47,15 +47,12 @@ reference's own error (same form with :math:`u = 2^{-53}` on the unexpanded
 
 from __future__ import annotations
 
-import math
 from collections.abc import Sequence
 from dataclasses import dataclass
 
 import numpy as np
 import numpy.typing as npt
 
-from sea_codegen.derive.bic import BIC_TUNING
-from sea_codegen.errors import GainError
 from sea_codegen.numeric.gains import bic_gains, seff_gains
 from sea_codegen.numeric.steps import BicDesign, StepDesign
 
@@ -374,27 +371,4 @@ class BicReference:
             it returns ``BAD_RESULT``: a gain not finite. Only this mode is checked, not the
             whole loop.
         """
-        t = [float(v) for v in tuning]
-        if len(t) != len(BIC_TUNING):
-            raise ValueError(f"tuning must be {BIC_TUNING}, got {len(t)} values")
-        lam_p, lam_d, k_des, b_des, _, ff_s, _ = t
-        p = self.design.params
-        for name, v in zip(BIC_TUNING, t, strict=True):
-            if not math.isfinite(v):
-                raise GainError(f"{name} must be finite, got {v!r}")
-        if not k_des > 0.0:
-            raise GainError(f"k_des must be > 0, got {k_des:g}")
-        if not b_des >= 0.0:
-            raise GainError(f"b_des must be >= 0, got {b_des:g}")
-        if not 1.0 + lam_p - ff_s > 0.0:
-            raise GainError(
-                f"unstable motor mode: k (1 + Lambda_P - ff_s) = {p.k * (1.0 + lam_p - ff_s):g} "
-                "N/m must be > 0 (increase Lambda_P)")
-        if not p.B_m + lam_d * p.k > 0.0:
-            raise GainError(
-                f"unstable motor mode: B_m + Lambda_D k = {p.B_m + lam_d * p.k:g} N s/m must be "
-                "> 0 (increase Lambda_D)")
-        K = bic_gains(p, t)
-        if not np.all(np.isfinite(K)):
-            raise GainError("gains are not finite: check the parameters and tuning")
-        return K
+        return bic_gains(self.design.params, tuning)

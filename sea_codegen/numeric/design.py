@@ -85,7 +85,8 @@ class Controller:
     P, D : float or None
         Motor-mode tuning [N/m], [N s/m]: the motor-side closed-loop mode
         :math:`M_m s^2 + (B_m + D)s + (k + P)` (BIC / BIC-AF: :math:`\\Lambda_P = P/k`,
-        :math:`\\Lambda_D = D/k`). None: not tuned yet (a tuner picks them).
+        :math:`\\Lambda_D = D/k`, and the mode is :math:`M_m s^2 + (B_m + D)s + (k + P -
+        ff_s\\,k)`). None: not tuned yet (a tuner picks them).
     u_max : float
         Force limit [N], > 0 (``inf``: none).
     cutoff_hz : float

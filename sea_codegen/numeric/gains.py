@@ -192,13 +192,42 @@ def bic_gains(params: SeaParams, tuning: Sequence[float]) -> np.ndarray:
     """Gains ``K`` (6,) of the BIC / BIC-AF step on
     :data:`~sea_codegen.derive.bic.BIC_SIGNALS` for ``tuning`` =
     :data:`~sea_codegen.derive.bic.BIC_TUNING` (Λ_P [1], Λ_D [s], k_des [N/m],
-    b_des [N s/m], ff_ref, ff_s, af); no stability check."""
+    b_des [N s/m], ff_ref, ff_s, af).
+
+    Raises
+    ------
+    GainError
+        Where the generated ``<name>_gains`` returns ``BAD_INPUT``: a value not finite,
+        ``k_des <= 0``, ``b_des < 0``, or a motor mode (load held, ideal derivatives)
+        :math:`M_m s^2 + (B_m + \\Lambda_D k)s + k(1 + \\Lambda_P - ff_s)` that is not
+        stable; and where it returns ``BAD_RESULT``: a gain not finite. Only this mode is
+        checked, not the whole loop.
+    """
     from sea_codegen.derive.bic import BIC_TUNING
 
     t = [float(v) for v in tuning]
     if len(t) != len(BIC_TUNING):
         raise ValueError(f"tuning must be {BIC_TUNING}, got {len(t)} values")
-    return np.asarray(_bic_gain_function(params)(*t), dtype=np.float64).reshape(-1)
+    for name, v in zip(BIC_TUNING, t, strict=True):
+        if not math.isfinite(v):
+            raise GainError(f"{name} must be finite, got {v!r}")
+    lam_p, lam_d, k_des, b_des, _, ff_s, _ = t
+    if not k_des > 0.0:
+        raise GainError(f"k_des must be > 0, got {k_des:g}")
+    if not b_des >= 0.0:
+        raise GainError(f"b_des must be >= 0, got {b_des:g}")
+    if not 1.0 + lam_p - ff_s > 0.0:
+        raise GainError(
+            f"unstable motor mode: k (1 + Lambda_P - ff_s) = {params.k * (1.0 + lam_p - ff_s):g}"
+            " N/m must be > 0 (increase Lambda_P)")
+    if not params.B_m + lam_d * params.k > 0.0:
+        raise GainError(
+            f"unstable motor mode: B_m + Lambda_D k = {params.B_m + lam_d * params.k:g} N s/m "
+            "must be > 0 (increase Lambda_D)")
+    K = np.asarray(_bic_gain_function(params)(*t), dtype=np.float64).reshape(-1)
+    if not np.all(np.isfinite(K)):
+        raise GainError("gains are not finite: check the parameters and tuning")
+    return K
 
 
 def default_tuning(params: SeaParams, f_motor: float = 8.0, zeta: float = 0.7
