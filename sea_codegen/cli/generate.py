@@ -48,4 +48,5 @@ def run(args: argparse.Namespace) -> int:
     steps = step_designs(design)
     source = None if args.design is None else args.design.name
     return write_and_report(
-        args.out, lambda progress: write_generated(args.out, steps, progress, source=source))
+        args.out, lambda progress: write_generated(args.out, steps, progress, source=source,
+                                                   design=design))

@@ -167,6 +167,11 @@ class Controller:
         return (P / params.k, D / params.k, self.k_des, self.b_des or 0.0, *law,
                 1.0 if self.law == "bic-af" else 0.0)
 
+    def require_tuning(self) -> tuple[float, float]:
+        """(P [N/m], D [N s/m]), or a :class:`~sea_codegen.errors.GainError` saying how to
+        give them."""
+        return self._tuning()
+
     def _tuning(self) -> tuple[float, float]:
         if self.P is None or self.D is None:
             raise GainError(f"the {self.law} controller has no tuning: give P [N/m] and "
