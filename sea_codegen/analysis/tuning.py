@@ -99,6 +99,8 @@ class TuneResult:
         Target stiffness [N/m].
     objective : float
         Worst relative impedance error over the band and the box (0.01 = 1 %).
+    nominal_objective : float
+        The same without model error (the design on the actuator it was built for).
     band_hz : (float, float)
         The task band [Hz].
     margin : float
@@ -137,6 +139,7 @@ class TuneResult:
     D: float
     k_des: float
     objective: float
+    nominal_objective: float
     band_hz: tuple[float, float]
     margin: float
     stable: bool
@@ -169,7 +172,8 @@ class TuneResult:
         c = self.design.require_controller()
         out: dict[str, Any] = {
             "P": self.P, "D": self.D, "k_des": self.k_des, "b_des": c.b_des, "law": c.law,
-            "objective": num(self.objective), "band_hz": list(self.band_hz),
+            "objective": num(self.objective),
+            "nominal_objective": num(self.nominal_objective), "band_hz": list(self.band_hz),
             "margin": num(self.margin), "stable": self.stable, "passive": self.passive,
             "passivity_required": self.passivity_required, "rho_max": num(self.rho_max),
             "rho_limit": self.rho_limit, "u_noise": num(self.u_noise),
@@ -364,7 +368,9 @@ def tune(design: Design, uncertainty: dict[str, float] | None = None,
     reason = _reason(c, unc, Limits(limit, passive, x_limit, u_noise_max), stable,
                      is_passive, ev, nyq)
     return TuneResult(
-        P=bc.P, D=bc.D, k_des=c.k_des, objective=ev.error, band_hz=(lo_hz, hi_hz),
+        P=bc.P, D=bc.D, k_des=c.k_des, objective=ev.error,
+        nominal_objective=ev.error if len(believed) == 1 else evaluate(
+            best, believed[:1], (lo_hz, hi_hz)).error, band_hz=(lo_hz, hi_hz),
         margin=ev.re_min, stable=stable, passive=is_passive, passivity_required=passive,
         rho_max=ev.rho, rho_limit=limit, u_noise=ev.u_noise, u_noise_max=u_noise_max,
         x_noise=ev.x_noise, x_noise_max=x_noise_max, gain_margin=gain_margin,

@@ -178,8 +178,10 @@ def run(args: argparse.Namespace) -> int:
     print(f"P = {result.P:.6g} N/m, D = {result.D:.6g} N s/m for {c.law}, k_des = "
           f"{result.k_des:g} N/m" + ("" if c.b_des is None else f", b_des = {c.b_des:g} N s/m")
           + f" (motor mode {result.f_motor_hz:.4g} Hz, damping {result.zeta:.3g})")
+    box = "" if not args.uncertainty else (
+        f" over the box ({100 * result.nominal_objective:.3g} % without model error)")
     print(f"objective: worst |I - I_target|/|I_target| = {100 * result.objective:.3g} % over "
-          f"{result.band_hz[0]:g}-{result.band_hz[1]:g} Hz and the box")
+          f"{result.band_hz[0]:g}-{result.band_hz[1]:g} Hz{box}")
     if result.passivity_required:
         print(f"stable and passive over the box: margin min Re I = {result.margin:.4g} N s/m, "
               f"largest spectral radius {result.rho_max:.5f} (limit {result.rho_limit:.6g})")
