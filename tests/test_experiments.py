@@ -43,17 +43,13 @@ def test_dithered_noise_matches_prediction(rows: list[dict[str, Any]]) -> None:
 
 def test_quantised_encoders_stick(rows: list[dict[str, Any]]) -> None:
     """Quantisation of a plant at rest is not white noise: BIC / BIC-AF read a constant.
-    SEFF: where the accelerometer noise is (within 5 %) the whole prediction, the quantised
-    run agrees with it; with a fast motor mode the encoder's share grows, and its
-    quantisation is not white there (the default tuning at k: 12 % above)."""
-    accel_dominated = 0
+    SEFF moves the motor through its accelerometer-driven estimate, and the quantised run
+    agrees with the white-noise prediction."""
     for r in rows:
         if r["controller"] in ("BIC", "BIC-AF"):
             assert r["u_rms_meas"] == 0.0 < r["u_rms_pred"]
-        elif _within(r["du_rms_pred_accel"], r["du_rms_pred"], 1.05):
-            accel_dominated += 1
+        else:
             assert _within(r["du_rms_meas"], r["du_rms_pred"], DU_FACTOR)
-    assert accel_dominated >= 1
 
 
 def _energy(x: np.ndarray, p: SeaParams, k_env: float) -> np.ndarray:

@@ -23,7 +23,6 @@ encoder the same (BIC / BIC-AF); load accelerometer white, 0.006 m²/s⁴ (SEFF)
 
 from __future__ import annotations
 
-import dataclasses
 from collections.abc import Sequence
 from typing import Any
 
@@ -47,10 +46,9 @@ def noise_table(design: Design | None = None, seed: int = 0, duration: float = 1
     measured with dither (``*_dith``, :func:`run_in_contact`); see the module docstring.
 
     Keys: case, controller, u_rms_pred, u_rms_meas, du_rms_pred, du_rms_meas, u_rms_dith,
-    du_rms_dith, rho, and du_rms_pred_accel (the prediction with the accelerometer noise
-    alone: where it is the whole prediction, the quantised encoder does not matter). BIC
-    only for k_des <= k (as Table 2). RMS over the run after ``transient`` [s]. ``design``
-    (default: the simulation preset) gives the actuator, estimator and Ts.
+    du_rms_dith, rho. BIC only for k_des <= k (as Table 2). RMS over the run after
+    ``transient`` [s]. ``design`` (default: the simulation preset) gives the actuator,
+    estimator and Ts.
     """
     base = Design(SeaParams.preset("simulation")) if design is None else design
     p = base.sea
@@ -65,8 +63,6 @@ def noise_table(design: Design | None = None, seed: int = 0, duration: float = 1
             tuned = tuned_design(base.with_controller(case_controller(kind, p, kf, bf)))
             loop = assemble_loop(tuned, sensors=sensors)
             u_pred, du_pred = predict_noise(loop)
-            accel_only = dataclasses.replace(sensors, encoder_step=0.0, load_encoder_step=0.0)
-            du_accel = predict_noise(assemble_loop(tuned, sensors=accel_only))[1]
             scen = Scenario(duration=duration, force=lambda t: 0.0 * t, seed=seed,
                             sensors=sensors)
             res = simulate(tuned, scen, backend)
@@ -81,7 +77,6 @@ def noise_table(design: Design | None = None, seed: int = 0, duration: float = 1
                 "case": case, "controller": kind, "rho": loop.spectral_radius,
                 "u_rms_pred": u_pred, "u_rms_meas": rms(u_q),
                 "du_rms_pred": du_pred, "du_rms_meas": rms(np.diff(u_q)),
-                "du_rms_pred_accel": du_accel,
                 "u_rms_dith": rms(u_d), "du_rms_dith": rms(np.diff(u_d)),
             })
     return rows

@@ -333,8 +333,7 @@ class CStep(_CArrays):
         GainError
             If the C returns a non-zero status: BAD_INPUT for a tuning it refuses (not
             finite, k_des <= 0, b_des < 0, an unstable motor mode), BAD_RESULT for a gain
-            not finite. The C checks the motor mode only; ``seff_gains`` also checks the
-            whole full-state loop's poles.
+            not finite (``seff_gains`` also checks the full-state loop's poles).
         """
         t = self._vec(tuning, self.n_tuning)
         K = np.zeros(self.n, dtype=self.dtype)
