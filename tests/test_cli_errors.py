@@ -87,7 +87,7 @@ CASES: list[tuple[list[str], str]] = [
     (_with(GAINS, "--P", "-1e6"), "write a negative value with '='"),
     ([*GAINS[:-4], "--P=-1e6", "--D", "60"], "k + P = -996142 N/m must be > 0 (increase P)"),
     ([*GAINS[:-2], "--D=-1e6"], "must be > 0 (increase D)"),
-    (GAINS[:-2], "give --D"),
+    (GAINS[:-2], "give both --P and --D"),
     (["gains"], "give the actuator: --params"),
     ([*GAINS, "--frobnicate"], "unrecognized arguments: --frobnicate"),
     # generate
@@ -116,7 +116,7 @@ CASES: list[tuple[list[str], str]] = [
      "has an empty entry"),
     (["tune", "--params", "simulation", "--k-des", "k", "--uncertainty", "k=five%"],
      "is not a percentage"),
-    (["tune", "--params", "simulation", "--uncertainty", "5%"], "give --k-des"),
+    (["tune", "--params", "simulation", "--uncertainty", "5%"], "and --k-des"),
     (["tune", "--k-des", "k"], "give the actuator: --params"),
     (["tune", "--params", "simulation", "--k-des", "0"], "must be > 0"),
     (["tune", "--params", "simulation", "--k-des", "k", "--plot", "{missing_dir}/r.png"],

@@ -280,11 +280,11 @@ def test_plot_writes_a_png(capsys: pytest.CaptureFixture[str], tmp_path: Path) -
     (["--law", "seff-spring", "--k-des", "k", "--b-des", "Bl", "--P", "4000", "--D", "60"],
      "pure spring"),
     (["--law", "seff-spring", "--k-des", "k", "--P", "4000"], "both --P and --D"),
-    (["--k-des", "k"], "--law"),
+    ([], "give the controller: --law"),
     (["--law", "bic"], "--k-des"),
     (["--table2", "--law", "bic", "--input", "step"], "--table2"),
 ], ids=["seff-unstable", "bic-af-unstable", "bic-above-k", "voigt-no-b", "spring-with-b",
-        "P-without-D", "no-law", "no-k-des", "table2-and-one-design"])
+        "P-without-D", "no-controller", "no-k-des", "table2-and-one-design"])
 def test_bad_designs_are_refused(capsys: pytest.CaptureFixture[str], argv: list[str],
                                  words: str) -> None:
     code, out, err = run_cli(capsys, ["simulate", *argv, *FAST])
@@ -409,3 +409,12 @@ def test_x_hat_is_the_steps_a_posteriori_estimate() -> None:
     bic = simulate(Design(SIM, Controller("bic-af", SIM.k, P=P10, D=D10)),
                    Scenario(duration=0.05), backend="numpy")
     assert bic.x_hat is None
+
+
+def test_k_des_alone_means_seff(capsys: pytest.CaptureFixture[str]) -> None:
+    """As in gains and tune: --k-des without --law is SEFF (Voigt with --b-des), tuned by
+    the default tuning."""
+    code, out, _ = run_cli(capsys, ["simulate", "--k-des", "k", "--json", *FAST])
+    assert code == 0
+    r = json.loads(out)
+    assert r["law"] == "seff-spring" and r["tuning"] == "default" and r["stable"]

@@ -7,16 +7,12 @@ import json
 from typing import TYPE_CHECKING
 
 from sea_codegen.cli.options import (
-    DAMPING_HELP,
     PROG,
-    STIFFNESS_HELP,
+    add_controller_options,
     add_design_options,
+    controller_from_args,
     design_from_args,
     params_label,
-    parse_damping,
-    parse_real,
-    parse_stiffness,
-    resolve,
 )
 from sea_codegen.errors import CliError
 from sea_codegen.params import FIELDS, PRESETS, UNITS
@@ -69,15 +65,7 @@ def register(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
         description="Print the numeric SEFF state and external-force feedback gains.",
                        epilog=EPILOG, formatter_class=argparse.RawDescriptionHelpFormatter)
     add_design_options(p, params_default=None, ts=False)
-    p.add_argument("--k-des", metavar="K", type=parse_stiffness, default=None,
-                   help=f"desired stiffness k_des > 0, {STIFFNESS_HELP}")
-    p.add_argument("--b-des", metavar="B", type=parse_damping, default=None,
-                   help=f"desired damping b_des >= 0 of a Voigt model, {DAMPING_HELP}; "
-                   "omit it for a pure spring")
-    p.add_argument("--P", metavar="P", type=parse_real, default=None,
-                   help="motor-side tuning P in N/m (same role as Lambda_P k), e.g. 4000")
-    p.add_argument("--D", metavar="D", type=parse_real, default=None,
-                   help="motor-side tuning D in N s/m (same role as Lambda_D k), e.g. 60")
+    add_controller_options(p, law=False)
     p.add_argument("--json", action="store_true",
                    help="print one line of JSON instead of a table")
     p.set_defaults(handler=run)
@@ -88,31 +76,15 @@ def run(args: argparse.Namespace) -> int:
     from sea_codegen.numeric.gains import seff_gains
 
     design = design_from_args(args)
-    params = design.sea
-    c = design.controller
-    if c is not None and not c.is_seff:
+    c, _ = controller_from_args(args, design, refuse_bic_above_k=False)
+    if not c.is_seff:
         raise CliError(f"the design's law is {c.law}: gains prints SEFF gains (law "
                        "seff-spring or seff-voigt)")
-    if args.k_des is not None:
-        k_des = resolve(args.k_des, params, "--k-des", "N/m")
-    elif c is not None:
-        k_des = c.k_des
-    else:
-        raise CliError("give --k-des (e.g. 2k) or a design with a [controller] table")
-    if args.b_des is not None:
-        b_des: float | None = resolve(args.b_des, params, "--b-des", "N s/m")
-    else:
-        b_des = c.b_des if c is not None and args.k_des is None else None
-    tuning = {}
-    for name in ("P", "D"):
-        value = getattr(args, name)
-        if value is None and c is not None:
-            value = getattr(c, name)
-        if value is None:
-            raise CliError(f"give --{name} (the motor-mode tuning) or a design whose "
-                           f"[controller] sets {name}")
-        tuning[name] = value
-    result = seff_gains(params, k_des, tuning["P"], tuning["D"], b_des=b_des)
+    P, D = c.P, c.D
+    if P is None or D is None:
+        raise CliError("give --P and --D (the motor-mode tuning) or a design whose "
+                       "[controller] sets them")
+    result = seff_gains(design.sea, c.k_des, P, D, b_des=c.b_des)
     if args.json:
         print(json.dumps(result.as_json_dict()))
     else:

@@ -16,9 +16,8 @@ from typing import Any, Literal
 import numpy as np
 import numpy.typing as npt
 
-from sea_codegen.cli.options import resolve
 from sea_codegen.errors import CliError
-from sea_codegen.numeric.design import Controller, Design
+from sea_codegen.numeric.design import Design
 
 Array = npt.NDArray[np.float64]
 Signal = Literal["chirp", "step", "sine", "csv"]
@@ -232,64 +231,6 @@ def check_run(spec: InputSpec, duration: float, Ts: float,
 # ---------------------------------------------------------------------------------------
 # The controller of one run
 # ---------------------------------------------------------------------------------------
-def controller_from_args(args: argparse.Namespace, design: Design
-                         ) -> tuple[Controller, str | None]:
-    """The controller ``--law``, ``--k-des``, ``--b-des``, ``--P``, ``--D`` and
-    ``--bic-law`` make of the design's (options override it), and where P, D came from
-    (``"options"``, ``"design"``, or None: not tuned, the default tuning is to pick them).
-
-    ``b_des`` of the file is kept unless ``--b-des`` replaces it or the law is
-    ``seff-spring``.
-
-    Raises
-    ------
-    CliError
-        Without a law or k_des; for seff-voigt without b_des, seff-spring with one, one of
-        P, D without the other, or BIC above k (not passive, Sec. 3.1).
-    """
-    c = design.controller
-    sea = design.sea
-    law = args.law if args.law is not None else (None if c is None else c.law)
-    if law is None:
-        raise CliError("give the controller: --law (seff-spring, seff-voigt, bic, bic-af) "
-                       "and --k-des, or a design with a [controller] table; or --table2")
-    if args.k_des is not None:
-        k_des = resolve(args.k_des, sea, "--k-des", "N/m")
-    elif c is not None:
-        k_des = c.k_des
-    else:
-        raise CliError(f"give --k-des (e.g. 2k) for --law {law}")
-    b_des: float | None
-    if args.b_des is not None:
-        b_des = resolve(args.b_des, sea, "--b-des", "N s/m")
-        if law == "seff-spring":
-            raise CliError("--law seff-spring renders a pure spring: drop --b-des, or use "
-                           "--law seff-voigt")
-    else:
-        b_des = None if c is None or law == "seff-spring" else c.b_des
-    if law == "seff-voigt" and b_des is None:
-        raise CliError("--law seff-voigt needs --b-des (the desired damping in N s/m, or "
-                       "a multiple of B_l like 2Bl)")
-    if law == "bic" and k_des > sea.k:
-        raise CliError(f"BIC cannot render k_des = {k_des:g} N/m > k = {sea.k:g} N/m "
-                       "passively: above the physical spring its port is active (Sec. 3.1; "
-                       "Table 2 runs BIC only for k_des <= k); use --law bic-af or "
-                       "seff-spring, or k_des <= k")
-    P = args.P if args.P is not None else (None if c is None else c.P)
-    D = args.D if args.D is not None else (None if c is None else c.D)
-    if (P is None) != (D is None):
-        given, other = ("P", "D") if P is not None else ("D", "P")
-        raise CliError(f"{given} is given but not {other}: give both --P and --D, or "
-                       "neither for the default tuning")
-    source = None if P is None else (
-        "options" if args.P is not None or args.D is not None else "design")
-    fields: dict[str, Any] = {"law": law, "k_des": k_des, "b_des": b_des, "P": P, "D": D}
-    if args.bic_law is not None:
-        fields["bic_law"] = args.bic_law
-    ctrl = Controller(**fields) if c is None else dataclasses.replace(c, **fields)
-    return ctrl, source
-
-
 def _json_value(value: Any) -> Any:
     if isinstance(value, float) and not math.isfinite(value):
         return None

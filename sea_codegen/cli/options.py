@@ -5,16 +5,17 @@ progress lines and the write-and-report helper."""
 from __future__ import annotations
 
 import argparse
+import dataclasses
 import math
 import sys
 import time
 from collections.abc import Callable
 from dataclasses import dataclass
 from pathlib import Path
-from typing import NoReturn
+from typing import Any, NoReturn
 
 from sea_codegen.errors import CliError
-from sea_codegen.numeric.design import Design, load_design
+from sea_codegen.numeric.design import Controller, Design, load_design
 from sea_codegen.params import FIELDS, PRESETS, SeaParams
 
 PROG = "sea-codegen"
@@ -368,3 +369,95 @@ def resolve(amount: Amount, params: SeaParams, option: str, unit: str) -> float:
     return value
 
 
+LAWS: tuple[str, ...] = ("seff-spring", "seff-voigt", "bic", "bic-af")
+"""The controller laws of ``--law``."""
+
+
+def add_controller_options(parser: argparse.ArgumentParser, law: bool = True,
+                           tuning: bool = True, law_help: str = "") -> None:
+    """``--law`` (optional), ``--k-des``, ``--b-des`` and (``tuning``) ``--P``, ``--D``:
+    the controller of the design, overriding its ``[controller]``."""
+    if law:
+        parser.add_argument("--law", choices=LAWS, default=None,
+                            help="controller law; overrides the design's (default: the "
+                            "design's, else seff-spring, seff-voigt with --b-des)"
+                            + law_help)
+    parser.add_argument("--k-des", metavar="K", type=parse_stiffness, default=None,
+                        help=f"desired stiffness k_des > 0, {STIFFNESS_HELP}; overrides "
+                        "the design's")
+    parser.add_argument("--b-des", metavar="B", type=parse_damping, default=None,
+                        help=f"desired damping b_des >= 0 (seff-voigt; a Voigt target for "
+                        f"bic, bic-af), {DAMPING_HELP}")
+    if tuning:
+        parser.add_argument("--P", metavar="P", type=parse_real, default=None,
+                            help="motor-mode tuning P [N/m] (BIC: Lambda_P = P/k); with "
+                            "--D; default: the design's")
+        parser.add_argument("--D", metavar="D", type=parse_real, default=None,
+                            help="motor-mode tuning D [N s/m] (BIC: Lambda_D = D/k [s]); "
+                            "with --P")
+
+
+def controller_from_args(args: argparse.Namespace, design: Design,
+                         refuse_bic_above_k: bool = True, usage: str = ""
+                         ) -> tuple[Controller, str | None]:
+    """The controller ``--law``, ``--k-des``, ``--b-des``, ``--P``, ``--D`` and
+    ``--bic-law`` (those the command has, :func:`add_controller_options`) make of the
+    design's, options overriding it, and where P, D came from (``"options"``,
+    ``"design"``, or None: not tuned, a tuner is to pick them).
+
+    Without ``--law`` the design's law is kept; without either, ``--k-des`` means SEFF:
+    ``seff-voigt`` with ``--b-des``, else ``seff-spring``. ``b_des`` of the file is kept
+    unless ``--b-des`` replaces it or the law is ``seff-spring``.
+
+    Raises
+    ------
+    CliError
+        Without a law or k_des; for seff-voigt without b_des, seff-spring with one, one of
+        P, D without the other, or (``refuse_bic_above_k``) BIC above k (not passive,
+        Sec. 3.1). ``usage`` is appended to the first message.
+    """
+    c = design.controller
+    sea = design.sea
+    law_opt = getattr(args, "law", None)
+    law = law_opt if law_opt is not None else (None if c is None else c.law)
+    if law is None and args.k_des is not None:
+        law = "seff-voigt" if args.b_des is not None else "seff-spring"
+    if law is None:
+        raise CliError("give the controller: --law (seff-spring, seff-voigt, bic, bic-af) "
+                       f"and --k-des, or a design with a [controller] table{usage}")
+    if args.k_des is not None:
+        k_des = resolve(args.k_des, sea, "--k-des", "N/m")
+    elif c is not None:
+        k_des = c.k_des
+    else:
+        raise CliError(f"give --k-des (e.g. 2k) for the {law} controller")
+    b_des: float | None
+    if args.b_des is not None:
+        b_des = resolve(args.b_des, sea, "--b-des", "N s/m")
+        if law == "seff-spring":
+            raise CliError("--law seff-spring renders a pure spring: drop --b-des, or use "
+                           "--law seff-voigt")
+    else:
+        b_des = None if c is None or law == "seff-spring" else c.b_des
+    if law == "seff-voigt" and b_des is None:
+        raise CliError("--law seff-voigt needs --b-des (the desired damping in N s/m, or "
+                       "a multiple of B_l like 2Bl)")
+    if refuse_bic_above_k and law == "bic" and k_des > sea.k:
+        raise CliError(f"BIC cannot render k_des = {k_des:g} N/m > k = {sea.k:g} N/m "
+                       "passively: above the physical spring its port is active (Sec. 3.1; "
+                       "Table 2 runs BIC only for k_des <= k); use --law bic-af or "
+                       "seff-spring, or k_des <= k")
+    P_opt, D_opt = getattr(args, "P", None), getattr(args, "D", None)
+    P = P_opt if P_opt is not None else (None if c is None else c.P)
+    D = D_opt if D_opt is not None else (None if c is None else c.D)
+    if (P is None) != (D is None):
+        given, other = ("P", "D") if P is not None else ("D", "P")
+        raise CliError(f"{given} is given but not {other}: give both --P and --D, or "
+                       "neither (a tuner picks them)")
+    source = None if P is None else (
+        "options" if P_opt is not None or D_opt is not None else "design")
+    fields: dict[str, Any] = {"law": law, "k_des": k_des, "b_des": b_des, "P": P, "D": D}
+    if getattr(args, "bic_law", None) is not None:
+        fields["bic_law"] = args.bic_law
+    ctrl = Controller(**fields) if c is None else dataclasses.replace(c, **fields)
+    return ctrl, source

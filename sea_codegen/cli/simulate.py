@@ -19,7 +19,6 @@ from sea_codegen.cli.inputs import (
     InputSpec,
     check_out_file,
     check_run,
-    controller_from_args,
     design_dict,
     force_signal,
     parse_amplitude,
@@ -27,21 +26,17 @@ from sea_codegen.cli.inputs import (
     parse_input,
 )
 from sea_codegen.cli.options import (
-    DAMPING_HELP,
     PROG,
-    STIFFNESS_HELP,
+    add_controller_options,
     add_design_options,
     add_json,
     add_seed,
+    controller_from_args,
     design_from_args,
     params_label,
-    parse_damping,
-    parse_real,
-    parse_stiffness,
     progress_printer,
 )
 from sea_codegen.errors import CliError
-from sea_codegen.numeric.design import LAWS
 
 if TYPE_CHECKING:
     from sea_codegen.numeric.design import Design
@@ -92,18 +87,7 @@ def register(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
     p.add_argument("--table2", action="store_true",
                    help="run the five cases of the paper's Table 2 instead of one design")
     add_design_options(p, params_default="simulation")
-    p.add_argument("--law", choices=LAWS, default=None,
-                   help="controller law; overrides the design's")
-    p.add_argument("--k-des", metavar="K", type=parse_stiffness, default=None,
-                   help=f"desired stiffness k_des > 0, {STIFFNESS_HELP}")
-    p.add_argument("--b-des", metavar="B", type=parse_damping, default=None,
-                   help=f"desired damping b_des >= 0 (seff-voigt; a Voigt target for bic, "
-                   f"bic-af), {DAMPING_HELP}")
-    p.add_argument("--P", metavar="P", type=parse_real, default=None,
-                   help="motor-mode tuning P [N/m] (BIC: Lambda_P = P/k); with --D; "
-                   "default: the design's, else the default tuning")
-    p.add_argument("--D", metavar="D", type=parse_real, default=None,
-                   help="motor-mode tuning D [N s/m] (BIC: Lambda_D = D/k [s]); with --P")
+    add_controller_options(p)
     p.add_argument("--input", metavar="chirp|step|sine:F_HZ|FILE.csv", type=parse_input,
                    default=None, help=INPUT_HELP)
     p.add_argument("--amplitude", metavar="N", type=parse_amplitude, default=None,
@@ -183,7 +167,7 @@ def run_one(args: argparse.Namespace) -> int:
     from sea_codegen.sim.run import Scenario, simulate
 
     design = design_from_args(args)
-    ctrl, source = controller_from_args(args, design)
+    ctrl, source = controller_from_args(args, design, usage="; or --table2")
     design = design.with_controller(ctrl)
     spec = args.input if args.input is not None else InputSpec("chirp")
     amplitude = args.amplitude

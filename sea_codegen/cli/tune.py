@@ -4,28 +4,23 @@ passive over a box of model errors."""
 from __future__ import annotations
 
 import argparse
-import dataclasses
 import json
 import sys
 import time
 from pathlib import Path
 
 from sea_codegen.cli.options import (
-    DAMPING_HELP,
     PROG,
-    STIFFNESS_HELP,
+    add_controller_options,
     add_design_options,
     add_json,
+    controller_from_args,
     design_from_args,
-    parse_damping,
     parse_real,
-    parse_stiffness,
     parse_uncertainty,
     progress_printer,
-    resolve,
 )
 from sea_codegen.errors import CliError
-from sea_codegen.numeric.design import Controller, Design
 
 EPILOG = f"""\
 Tunes P [N/m], D [N s/m] so that the implemented loop (the controller at Ts with its
@@ -55,9 +50,6 @@ examples:
   {PROG} tune --params simulation --k-des 0.5k --b-des 0.5Bl --band 0.5,5 --plot region.png
 """
 
-LAWS = ("seff-spring", "seff-voigt", "bic", "bic-af")
-
-
 def parse_band(text: str) -> tuple[float, float]:
     """``--band LOW,HIGH`` [Hz]."""
     parts = text.split(",")
@@ -86,14 +78,7 @@ def register(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
         "stable and passive over a box of parameter errors.",
         epilog=EPILOG, formatter_class=argparse.RawDescriptionHelpFormatter)
     add_design_options(p, params_default=None)
-    p.add_argument("--law", choices=LAWS, default=None,
-                   help="controller law (default: the design's, else seff-spring; "
-                   "seff-voigt with --b-des)")
-    p.add_argument("--k-des", metavar="K", type=parse_stiffness, default=None,
-                   help=f"desired stiffness k_des > 0, {STIFFNESS_HELP}; overrides the "
-                   "design's")
-    p.add_argument("--b-des", metavar="B", type=parse_damping, default=None,
-                   help=f"desired damping b_des >= 0 (Voigt target), {DAMPING_HELP}")
+    add_controller_options(p, tuning=False)
     p.add_argument("--uncertainty", metavar="U", type=parse_uncertainty, default={},
                    help="relative error of the controller's parameters: 20%% (all five) "
                    "or per parameter k=10%%,M_l=30%% (default: none)")
@@ -124,31 +109,14 @@ def _check_file(option: str, path: Path) -> None:
         raise CliError(f"{option} {str(path)!r} is a folder; give a file")
 
 
-def _controller(args: argparse.Namespace, design: Design) -> Design:
-    """The design with the controller the options ask for (law, k_des, b_des)."""
-    c = design.controller
-    k_des = (resolve(args.k_des, design.sea, "--k-des", "N/m") if args.k_des is not None
-             else None if c is None else c.k_des)
-    if k_des is None:
-        raise CliError("give --k-des (e.g. 2k) or a design with a [controller] table")
-    b_des = (resolve(args.b_des, design.sea, "--b-des", "N s/m") if args.b_des is not None
-             else c.b_des if c is not None and args.k_des is None else None)
-    law = args.law or (c.law if c is not None else None)
-    if law is None or (args.law is None and law.startswith("seff")):
-        law = "seff-voigt" if b_des is not None else "seff-spring"
-    new = Controller(law=law, k_des=k_des, b_des=b_des)  # type: ignore[arg-type]
-    if c is not None:  # keep the limit and the BIC filter settings
-        new = dataclasses.replace(new, u_max=c.u_max, cutoff_hz=c.cutoff_hz, filter=c.filter,
-                                  bic_law=c.bic_law)
-    return design.with_controller(new)
-
-
 def run(args: argparse.Namespace) -> int:
     """Tune and print the recommendation (exit 2 with the reason when refused)."""
     from sea_codegen.analysis.region import region_figure
     from sea_codegen.analysis.tuning import tune
 
-    design = _controller(args, design_from_args(args))
+    design = design_from_args(args)
+    ctrl, _ = controller_from_args(args, design, refuse_bic_above_k=False)
+    design = design.with_controller(ctrl)
     for option, path in (("--plot", args.plot), ("--out", args.out)):
         if path is not None:
             _check_file(option, path)
