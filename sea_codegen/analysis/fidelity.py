@@ -120,16 +120,17 @@ def evaluate(design: Design, believed: Sequence[SeaParams], band_hz: tuple[float
     for i, ctrl in enumerate(believed):
         candidate = design.replace(sea=ctrl)
         try:
-            loop = assemble_loop(candidate, plant=design.sea, sensors=sensors)
+            K = candidate.gains()
+            loop = assemble_loop(candidate, plant=design.sea, sensors=sensors, gains=K)
         except SeaCodegenError:
             return Evaluation(math.inf, math.inf, -math.inf, math.nan, math.nan)
         rho = loop.spectral_radius
         if i == 0 and radius is not None:
             rho = max(rho, radius(candidate))
-        if i == 0 and gain_margin > 1.0:
+        if i == 0 and gain_margin > 1.0 and rho < 1.0:
             for s in (gain_margin, 1.0 / gain_margin):
                 rho = max(rho, assemble_loop(candidate, plant=design.sea, sensors=sensors,
-                                             gain_scale=s).spectral_radius)
+                                             gain_scale=s, gains=K).spectral_radius)
         rho_max = max(rho_max, rho)
         if rho >= 1.0:
             return Evaluation(math.inf, rho_max, -math.inf, math.nan, math.nan)

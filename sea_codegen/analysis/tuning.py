@@ -291,14 +291,18 @@ def tune(design: Design, uncertainty: dict[str, float] | None = None,
 
     seen: list[tuple[np.ndarray, float, Evaluation]] = []
 
-    def penalised(x: Sequence[float] | np.ndarray) -> tuple[float, Evaluation]:
-        total, ev = _penalised(x)
+    budgets = u_noise_max is not None or math.isfinite(x_limit)
+
+    def penalised(x: Sequence[float] | np.ndarray, noise: bool = budgets
+                  ) -> tuple[float, Evaluation]:
+        total, ev = _penalised(x, noise)
         seen.append((np.array(x, dtype=float), total, ev))
         return total, ev
 
-    def _penalised(x: Sequence[float] | np.ndarray) -> tuple[float, Evaluation]:
+    def _penalised(x: Sequence[float] | np.ndarray, noise: bool
+                   ) -> tuple[float, Evaluation]:
         count[0] += 1
-        ev = evaluate(candidate(x), believed, (lo_hz, hi_hz), noise=True, radius=radius,
+        ev = evaluate(candidate(x), believed, (lo_hz, hi_hz), noise=noise, radius=radius,
                       gain_margin=gain_margin)
         if not math.isfinite(ev.error):
             return 10 * _INFEASIBLE + min(ev.rho, 10.0), ev
@@ -334,7 +338,7 @@ def tune(design: Design, uncertainty: dict[str, float] | None = None,
         tol = ev.error + max(0.1 * ev.error, fidelity_slack)
 
         def noise(x: np.ndarray) -> float:
-            total, e = penalised(x)
+            total, e = penalised(x, True)
             if total >= _INFEASIBLE:
                 return total
             over = max(e.error - tol, 0.0)
@@ -344,14 +348,13 @@ def tune(design: Design, uncertainty: dict[str, float] | None = None,
         if progress is not None:
             progress(f"tune: the quietest design within {100 * tol:.3g} % (bounded "
                      "Nelder-Mead)")
-        starts = [(s[2].u_noise, s[0]) for s in seen
-                  if s[1] < _INFEASIBLE and s[2].error <= tol]
-        x1 = min(starts, key=lambda s: s[0])[1] if starts else x
+        near = [s[0] for s in seen if s[1] < _INFEASIBLE and s[2].error <= tol]
+        x1 = min(near, key=noise) if near else x
         res = scipy.optimize.minimize(noise, x1, method="Nelder-Mead", bounds=bounds,
                                       options={"xatol": 1e-3, "fatol": 1e-4, "maxiter": 150})
         if noise(res.x) < noise(x):
             x = res.x
-        total, ev = penalised(x)
+    total, ev = penalised(x, True)
     best = candidate(x)
     names = ["f_motor", "zeta", "force_psd"]
     edge = []

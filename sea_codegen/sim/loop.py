@@ -140,7 +140,8 @@ class Loop:
 
 def assemble_loop(design: Design, plant: SeaParams | None = None,
                   environment: Environment | None = None,
-                  sensors: Sensors | None = None, gain_scale: float = 1.0) -> Loop:
+                  sensors: Sensors | None = None, gain_scale: float = 1.0,
+                  gains: Array | None = None) -> Loop:
     """The linear sampled loop of ``design``'s controller on the plant ``plant``.
 
     Parameters
@@ -157,6 +158,8 @@ def assemble_loop(design: Design, plant: SeaParams | None = None,
         The noise covariance ``V`` (default :class:`Sensors`).
     gain_scale : float
         A factor on the controller's gains K (1: as designed), for gain margins.
+    gains : numpy.ndarray, optional
+        The controller's gains K, when already computed (``design.gains()``).
 
     Raises
     ------
@@ -172,7 +175,7 @@ def assemble_loop(design: Design, plant: SeaParams | None = None,
     p = numeric_plant(truth)
     if c.is_seff:
         d = design.seff_step()
-        K = gain_scale * design.gains()[None, :]
+        K = gain_scale * (design.gains() if gains is None else gains)[None, :]
         Cp = np.zeros((2, 4))
         Cp[0, 1] = 1.0
         Cp[1] = p.C[1] if environment is None else p.C[1] + p.D_f[1] * environment.row
@@ -188,7 +191,7 @@ def assemble_loop(design: Design, plant: SeaParams | None = None,
         V = np.diag([sensors.encoder_step**2 / 12, sensors.accel_variance])
     else:
         bd = design.bic_step()
-        Kb = gain_scale * design.gains()[None, :]
+        Kb = gain_scale * (design.gains() if gains is None else gains)[None, :]
         Cy = np.zeros((2, 4))
         Cy[0, 1] = Cy[1, 3] = 1.0
         A = np.block([[Phi - Gu @ Kb @ bd.D_sig @ Cy, -Gu @ Kb @ bd.C_sig],
