@@ -165,23 +165,41 @@ All three 0 is the law of (9), whose static stiffness is :math:`\\Lambda_P k_{de
 
 
 
-def bic_gain_expressions() -> tuple[list[sp.Symbol], sp.Matrix]:
-    """Gains :math:`K_b` on :data:`BIC_SIGNALS` (u = -K_b σ) from the SymPy laws.
+def run_time_law(reference: sp.Matrix | None = None
+                 ) -> tuple[list[sp.Symbol], list[sp.Symbol], sp.Expr]:
+    """The motor force of the run-time law on :data:`BIC_SIGNALS` (symbols ``sig0..5``).
 
     :math:`u = c_{ref} f_{ref} + c_s f_s + \\Lambda_P(f_{ref} - f_s) + \\Lambda_D D(f_{ref} - f_s)
-    - a_f u_{ff}`, :math:`f_{ref} = -k_{des}x_l - b_{des}Dx_l`, :math:`f_s = k(x_m - x_l)`,
+    - a_f u_{ff}`, :math:`f_{ref} = -k_{des}e - b_{des}De`, :math:`f_s = k(x_m - x_l)`,
     :math:`u_{ff}` the Voigt feedforward of :func:`sea_codegen.derive.feedforward_time_domain`
-    (it reduces to (12) at :math:`b_{des} = 0`); every D a filtered derivative.
+    (it reduces to (12) at :math:`b_{des} = 0`) on :math:`e`; every D a filtered derivative.
+    :math:`e = x_l` (and its filtered derivatives), less ``reference`` =
+    :math:`[x_{lr}, Dx_{lr}, D^2x_{lr}, D^3x_{lr}]` where given
+    (:mod:`sea_codegen.derive.tracking`).
+
+    Returns
+    -------
+    (tuning symbols, signal symbols, u)
+        The tuning in :data:`BIC_TUNING` order.
     """
-    sig = sp.symbols("sig0:6", real=True)
+    sig = list(sp.symbols("sig0:6", real=True))
     xm_, xl_, dxm, dxl, d2xl, d3xl = sig
+    r = [0, 0, 0, 0] if reference is None else list(reference)
+    el, del_, d2el, d3el = xl_ - r[0], dxl - r[1], d2xl - r[2], d3xl - r[3]
     lp, ld, kd, bd, fr, ff, af = sp.symbols(" ".join(BIC_TUNING), real=True)
     ffw = feedforward_time_domain("voigt")
     # the derivation uses positive symbols; here the run-time inputs are plain reals
     ffw = {k_: v.subs({m.k_des: kd, m.b_des: bd}) for k_, v in ffw.items()}
     f_s, df_s = m.k * (xm_ - xl_), m.k * (dxm - dxl)
-    f_ref, df_ref = -kd * xl_ - bd * dxl, -kd * dxl - bd * d2xl
-    u_ff = ffw["x_l"] * xl_ + ffw["xdot_l"] * dxl + ffw["xddot_l"] * d2xl + ffw["xdddot_l"] * d3xl
+    f_ref, df_ref = -kd * el - bd * del_, -kd * del_ - bd * d2el
+    u_ff = ffw["x_l"] * el + ffw["xdot_l"] * del_ + ffw["xddot_l"] * d2el + ffw["xdddot_l"] * d3el
     u = fr * f_ref + ff * f_s + lp * (f_ref - f_s) + ld * (df_ref - df_s) - af * u_ff
+    return [lp, ld, kd, bd, fr, ff, af], sig, u
+
+
+def bic_gain_expressions() -> tuple[list[sp.Symbol], sp.Matrix]:
+    """Gains :math:`K_b` on :data:`BIC_SIGNALS` (u = -K_b σ) from the SymPy law
+    :func:`run_time_law`."""
+    args, sig, u = run_time_law()
     gains = sp.Matrix([[sp.expand(-sp.diff(u, x)) for x in sig]])
-    return [lp, ld, kd, bd, fr, ff, af], gains
+    return args, gains

@@ -1,8 +1,10 @@
 """Numeric controller gains for a given actuator, evaluated from the derived SymPy laws.
 
 The formulas are not retyped: :func:`seff_gains` lambdifies the gains solved in
-:mod:`sea_codegen.derive.seff` (the corrected (15) and (17)); :func:`bic_gains` the BIC /
-BIC-AF run-time law of :func:`sea_codegen.derive.bic.bic_gain_expressions`.
+:mod:`sea_codegen.derive.seff` (the corrected (15) and (17)) and the reference gains solved in
+:mod:`sea_codegen.derive.tracking`; :func:`bic_gains` the BIC / BIC-AF run-time law of
+:func:`sea_codegen.derive.bic.bic_gain_expressions`, :func:`bic_reference_gains` its
+reference gains (:func:`sea_codegen.derive.tracking.bic_reference_gain_expressions`).
 """
 
 from __future__ import annotations
@@ -10,14 +12,14 @@ from __future__ import annotations
 import functools
 import math
 from collections.abc import Sequence
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from typing import Any
 
 import numpy as np
 import sympy as sp
 
 from sea_codegen import model as m
-from sea_codegen.derive import seff
+from sea_codegen.derive import seff, tracking
 from sea_codegen.errors import GainError
 from sea_codegen.params import SeaParams
 from sea_codegen.plant import numeric_plant
@@ -47,6 +49,13 @@ class SeffGains:
         The actuator.
     poles : numpy.ndarray
         Closed-loop poles of the full-state loop (free motion, :math:`f_{ext} = 0`) [1/s].
+    K_r : numpy.ndarray
+        Reference gains, :math:`u = -K x_e + K_r r` with :math:`r` = ``reference``
+        [N/m, N s/m, N s²/m (, N s³/m)]: the load renders the target around :math:`x_{lr}`
+        (:func:`sea_codegen.derive.tracking.seff_feedforward`).
+    reference : tuple of str
+        Names of :math:`r`: ``x_lr`` [m], ``xdot_lr`` [m/s], ``xddot_lr`` [m/s²] (and
+        ``xdddot_lr`` [m/s³] for Voigt).
     """
 
     law: str
@@ -56,6 +65,8 @@ class SeffGains:
     b_des: float | None
     params: SeaParams
     poles: np.ndarray
+    K_r: np.ndarray = field(default_factory=lambda: np.zeros(0))
+    reference: tuple[str, ...] = ()
 
     def as_json_dict(self) -> dict[str, Any]:
         """The JSON object printed by ``sea-codegen gains --json``."""
@@ -91,6 +102,16 @@ def gain_function(voigt: bool = False) -> Any:
     if voigt:
         args.append(m.b_des)
     return sp.lambdify(args, list(der.gains), modules="numpy")
+
+
+@functools.cache
+def reference_gain_function(voigt: bool = False) -> Any:
+    """Lambdified reference gains :math:`K_r`, same arguments as :func:`gain_function`."""
+    ref = tracking.seff_feedforward(voigt)
+    args: list[sp.Symbol] = [*m.PARAM_SYMBOLS, m.k_des, m.P, m.D]
+    if voigt:
+        args.append(m.b_des)
+    return sp.lambdify(args, list(ref.K_r), modules="numpy")
 
 
 def seff_gains(
@@ -150,6 +171,9 @@ def seff_gains(
             f"closed loop unstable (pole at {poles[np.argmax(poles.real)]:.4g} 1/s): "
             "increase P and D"
         )
+    K_r = np.array(reference_gain_function(voigt)(*args), dtype=float)
+    if not np.all(np.isfinite(K_r)):
+        raise GainError("reference gains are not finite: check the parameters and tuning")
     return SeffGains(
         law="seff-voigt" if voigt else "seff-spring",
         state=seff.VOIGT_STATE if voigt else seff.SPRING_STATE,
@@ -158,6 +182,8 @@ def seff_gains(
         b_des=b_des,
         params=params,
         poles=poles,
+        K_r=K_r,
+        reference=tracking.seff_feedforward(voigt).reference,
     )
 
 
@@ -180,10 +206,11 @@ def closed_loop_poles(params: SeaParams, K: np.ndarray) -> np.ndarray:
 
 
 @functools.cache
-def _bic_gain_function(params: SeaParams) -> Any:
+def _bic_gain_function(params: SeaParams, reference: bool = False) -> Any:
     from sea_codegen.derive.bic import bic_gain_expressions
 
-    args, exprs = bic_gain_expressions()
+    args, exprs = (tracking.bic_reference_gain_expressions() if reference
+                   else bic_gain_expressions())
     subs = m.param_subs(params.as_dict())
     return sp.lambdify(args, exprs.subs(subs), modules="numpy")
 
@@ -228,6 +255,26 @@ def bic_gains(params: SeaParams, tuning: Sequence[float]) -> np.ndarray:
     if not np.all(np.isfinite(K)):
         raise GainError("gains are not finite: check the parameters and tuning")
     return K
+
+
+def bic_reference_gains(params: SeaParams, tuning: Sequence[float]) -> np.ndarray:
+    """Reference gains ``K_r`` (6,) of the BIC / BIC-AF step on
+    :data:`~sea_codegen.derive.tracking.BIC_REFERENCE_SIGNALS` (``u += K_r @ rho``): the
+    reference and its filtered derivatives (the law on :math:`e = x_l - x_{lr}`), then the
+    exact :math:`\\dot x_{lr}, \\ddot x_{lr}` of the motor feedforward.
+
+    Raises
+    ------
+    GainError
+        For the tunings :func:`bic_gains` refuses (the generated ``<name>_gains`` writes
+        both or neither).
+    """
+    bic_gains(params, tuning)
+    t = [float(v) for v in tuning]
+    K_r = np.asarray(_bic_gain_function(params, True)(*t), dtype=np.float64).reshape(-1)
+    if not np.all(np.isfinite(K_r)):
+        raise GainError("reference gains are not finite: check the parameters and tuning")
+    return K_r
 
 
 def default_tuning(params: SeaParams, f_motor: float = 8.0, zeta: float = 0.7
