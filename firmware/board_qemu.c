@@ -1,6 +1,8 @@
 /* QEMU mps2-an386 board: sensors from fw_in.bin, outputs to fw_out.bin (semihosting).
  * fw_in.bin: uint32 n_ticks, uint32 n_tuning, float u_max, float tuning[n_tuning],
  *            then n_ticks x float y[2]   (little endian)
+ * fw_ref.bin (optional): n_ticks x float r[n_ref], the reference of each tick; without the
+ *            file the reference is 0
  * fw_out.bin: float K[n_gains] (the gains the firmware computed), then per tick
  *             float u, int32 status, float x_post[n], float x_pred[n] (SEFF; n = 0 for BIC). */
 #include "board.h"
@@ -8,6 +10,7 @@
 
 static int in_fd = -1;
 static int out_fd = -1;
+static int ref_fd = -1;
 static uint32_t ticks_left;
 
 void board_init(float *tuning, int n_tuning, float *u_max) {
@@ -18,6 +21,7 @@ void board_init(float *tuning, int n_tuning, float *u_max) {
         sh_exit(3);
     }
     ticks_left = head[0];
+    ref_fd = sh_open("fw_ref.bin", 1); /* -1 if there is none */
     if (sh_read(in_fd, u_max, 4) != 0 || sh_read(in_fd, tuning, 4 * n_tuning) != 0) {
         sh_exit(4);
     }
@@ -30,6 +34,17 @@ void board_read_sensors(float y[2]) {
     --ticks_left;
     if (sh_read(in_fd, y, 8) != 0) {
         sh_exit(5);
+    }
+}
+
+void board_read_reference(float *r, int n) {
+    int i;
+    if (ref_fd < 0) {
+        for (i = 0; i < n; ++i) {
+            r[i] = 0.0f;
+        }
+    } else if (sh_read(ref_fd, r, 4 * n) != 0) {
+        sh_exit(7);
     }
 }
 

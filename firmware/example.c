@@ -1,6 +1,10 @@
-/* Example SEA firmware: a 1 kHz tick reads two sensor values, calls the generated step and
- * writes the motor force. The controller is chosen at compile time:
- *   -DCTRL_SEFF_SPRING (default), -DCTRL_SEFF_VOIGT or -DCTRL_BIC (BIC / BIC-AF by gains). */
+/* Example SEA firmware: a 1 kHz tick reads two sensor values and the load position
+ * reference, calls the generated step and writes the motor force. The controller is chosen
+ * at compile time:
+ *   -DCTRL_SEFF_SPRING (default), -DCTRL_SEFF_VOIGT or -DCTRL_BIC (BIC / BIC-AF by gains).
+ * It also builds against a generated folder from before the reference input (no
+ * <STEP>_N_REF: the old step signature, no reference), which the tests use to show that
+ * the step with a zero reference is bit for bit the old one. */
 #include <stdint.h>
 
 #include "board.h"
@@ -10,19 +14,33 @@
 #define STEP_PREFIX(x) seff_voigt_f32_##x
 #define N_STATE SEFF_VOIGT_F32_N
 #define N_TUNING SEFF_VOIGT_F32_N_TUNING
-#define N_GAINS SEFF_VOIGT_F32_N
+#ifdef SEFF_VOIGT_F32_N_REF
+#define N_REF SEFF_VOIGT_F32_N_REF
+#define N_GAINS SEFF_VOIGT_F32_N_GAINS
+#endif
 #elif defined(CTRL_BIC)
 #include "bic_f32_api.h"
 #define STEP_PREFIX(x) bic_f32_##x
 #define N_STATE 0
 #define N_TUNING 7
+#ifdef BIC_F32_N_REF
+#define N_REF BIC_F32_N_REF
+#define N_GAINS BIC_F32_N_GAINS
+#else
 #define N_GAINS 6
+#endif
 #else
 #include "seff_spring_f32_api.h"
 #define STEP_PREFIX(x) seff_spring_f32_##x
 #define N_STATE SEFF_SPRING_F32_N
 #define N_TUNING SEFF_SPRING_F32_N_TUNING
-#define N_GAINS SEFF_SPRING_F32_N
+#ifdef SEFF_SPRING_F32_N_REF
+#define N_REF SEFF_SPRING_F32_N_REF
+#define N_GAINS SEFF_SPRING_F32_N_GAINS
+#endif
+#endif
+#ifndef N_GAINS
+#define N_GAINS N_STATE /* a step from before the reference: K on x_e only */
 #endif
 
 #define CORE_CLOCK_HZ 25000000u /* mps2-an386 */
@@ -41,14 +59,29 @@ void SysTick_Handler(void) {
 #if N_STATE > 0
     float x_post[N_STATE] = {0.0f};
 #endif
+#ifdef N_REF
+    float r[N_REF]; /* x_lr [m] and its derivatives, from the trajectory generator */
+#endif
     int status;
     board_read_sensors(y);
+#ifdef N_REF
+    board_read_reference(r, N_REF);
+#if N_STATE > 0
+    status = STEP_PREFIX(step)(&ctrl, y, r, gains, u_max, &u, x_post);
+#else
+    status = STEP_PREFIX(step)(&ctrl, y, r, gains, u_max, &u);
+#endif
+#else
 #if N_STATE > 0
     status = STEP_PREFIX(step)(&ctrl, y, gains, u_max, &u, x_post);
+#else
+    status = STEP_PREFIX(step)(&ctrl, y, gains, u_max, &u);
+#endif
+#endif
+#if N_STATE > 0
     board_write_motor_force(u, status, x_post, N_STATE);
     board_log(ctrl.x_pred, N_STATE); /* telemetry: the filter state for the next tick */
 #else
-    status = STEP_PREFIX(step)(&ctrl, y, gains, u_max, &u);
     board_write_motor_force(u, status, 0, 0);
 #endif
 }
@@ -62,6 +95,8 @@ int main(void) {
     board_log(gains, N_GAINS);
 #if N_STATE > 0
     STEP_PREFIX(init)(&ctrl);
+#elif defined(N_REF)
+    STEP_PREFIX(init)(&ctrl, 0.0f, 0.0f, 0.0f); /* encoders and reference at 0 */
 #else
     STEP_PREFIX(init)(&ctrl, 0.0f, 0.0f);
 #endif

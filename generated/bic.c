@@ -32,11 +32,14 @@ extern "C" {
 /* Add prefix to internal symbols */
 #define casadi_f0 CASADI_PREFIX(f0)
 #define casadi_f1 CASADI_PREFIX(f1)
+#define casadi_f2 CASADI_PREFIX(f2)
+#define casadi_f3 CASADI_PREFIX(f3)
 #define casadi_s0 CASADI_PREFIX(s0)
 #define casadi_s1 CASADI_PREFIX(s1)
 #define casadi_s2 CASADI_PREFIX(s2)
 #define casadi_s3 CASADI_PREFIX(s3)
 #define casadi_s4 CASADI_PREFIX(s4)
+#define casadi_s5 CASADI_PREFIX(s5)
 
 /* Symbol visibility in DLLs */
 #ifndef CASADI_SYMBOL_EXPORT
@@ -57,7 +60,8 @@ static const casadi_int casadi_s0[3] = {4, 1, 1};
 static const casadi_int casadi_s1[3] = {2, 1, 1};
 static const casadi_int casadi_s2[3] = {6, 1, 1};
 static const casadi_int casadi_s3[3] = {1, 1, 1};
-static const casadi_int casadi_s4[3] = {7, 1, 1};
+static const casadi_int casadi_s4[3] = {3, 1, 1};
+static const casadi_int casadi_s5[3] = {7, 1, 1};
 
 /* bic_update:(z[4],y[2],K[6])->(z_next[4],u) */
 static int casadi_f0(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
@@ -241,8 +245,182 @@ CASADI_SYMBOL_EXPORT int bic_update_work_bytes(casadi_int *sz_arg, casadi_int* s
   return 0;
 }
 
-/* bic_gains_eval:(tuning[7])->(K[6]) */
+/* bic_ref_update:(z_r[3],r[3],K_r[6])->(z_r_next[3],u_ref) */
 static int casadi_f1(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
+  (void)arg; (void)res; (void)iw; (void)w; (void)mem;
+  casadi_real a0, a1, a2, a3, a4, a5, a6, a7, a8, a9;
+  a0=5.2188555277862347e-01;
+  a1=arg[0][0];
+  a2=(a0*a1);
+  a3=4.7811444722137647e-01;
+  a4=arg[1][0];
+  a3=(a3*a4);
+  a2=(a2+a3);
+  res[0][0]=a2;
+  a2=arg[0][1];
+  a3=(a0*a2);
+  a5=2.2859342464180244e+02;
+  a5=(a5*a4);
+  a3=(a3+a5);
+  a5=-2.2859342464180244e+02;
+  a6=(a5*a1);
+  a3=(a3+a6);
+  res[0][1]=a3;
+  a3=arg[0][2];
+  a0=(a0*a3);
+  a6=1.0929381886105676e+05;
+  a6=(a6*a4);
+  a0=(a0+a6);
+  a6=-1.0929381886105676e+05;
+  a6=(a6*a1);
+  a0=(a0+a6);
+  a5=(a5*a2);
+  a0=(a0+a5);
+  res[0][2]=a0;
+  a0=arg[2][0];
+  a0=(a0*a4);
+  a5=arg[2][1];
+  a6=4.7811444722137651e+02;
+  a6=(a6*a4);
+  a7=-4.7811444722137651e+02;
+  a8=(a7*a1);
+  a6=(a6+a8);
+  a5=(a5*a6);
+  a0=(a0+a5);
+  a5=arg[2][2];
+  a6=2.2859342464180241e+05;
+  a6=(a6*a4);
+  a8=-2.2859342464180244e+05;
+  a9=(a8*a1);
+  a6=(a6+a9);
+  a9=(a7*a2);
+  a6=(a6+a9);
+  a5=(a5*a6);
+  a0=(a0+a5);
+  a5=arg[2][3];
+  a6=1.0929381886105677e+08;
+  a6=(a6*a4);
+  a8=(a8*a2);
+  a6=(a6+a8);
+  a7=(a7*a3);
+  a6=(a6+a7);
+  a7=-1.0929381886105676e+08;
+  a7=(a7*a1);
+  a6=(a6+a7);
+  a5=(a5*a6);
+  a0=(a0+a5);
+  a5=arg[2][4];
+  a6=arg[1][1];
+  a5=(a5*a6);
+  a0=(a0+a5);
+  a5=arg[2][5];
+  a6=arg[1][2];
+  a5=(a5*a6);
+  a0=(a0+a5);
+  res[1][0]=a0;
+  return 0;
+}
+
+CASADI_SYMBOL_EXPORT int bic_ref_update(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem){
+  return casadi_f1(arg, res, iw, w, mem);
+}
+
+CASADI_SYMBOL_EXPORT int bic_ref_update_alloc_mem(void) {
+  return 0;
+}
+
+CASADI_SYMBOL_EXPORT int bic_ref_update_init_mem(int mem) {
+  (void)mem;
+  return 0;
+}
+
+CASADI_SYMBOL_EXPORT void bic_ref_update_free_mem(int mem) {
+  (void)mem;
+}
+
+CASADI_SYMBOL_EXPORT int bic_ref_update_checkout(void) {
+  return 0;
+}
+
+CASADI_SYMBOL_EXPORT void bic_ref_update_release(int mem) {
+  (void)mem;
+}
+
+CASADI_SYMBOL_EXPORT void bic_ref_update_incref(void) {
+}
+
+CASADI_SYMBOL_EXPORT void bic_ref_update_decref(void) {
+}
+
+CASADI_SYMBOL_EXPORT casadi_int bic_ref_update_n_in(void) { return 3;}
+
+CASADI_SYMBOL_EXPORT casadi_int bic_ref_update_n_out(void) { return 2;}
+
+CASADI_SYMBOL_EXPORT casadi_real bic_ref_update_default_in(casadi_int i) {
+  (void)i;
+  switch (i) {
+    default: return 0;
+  }
+}
+
+CASADI_SYMBOL_EXPORT const char* bic_ref_update_name_in(casadi_int i) {
+  (void)i;
+  switch (i) {
+    case 0: return "z_r";
+    case 1: return "r";
+    case 2: return "K_r";
+    default: return 0;
+  }
+}
+
+CASADI_SYMBOL_EXPORT const char* bic_ref_update_name_out(casadi_int i) {
+  (void)i;
+  switch (i) {
+    case 0: return "z_r_next";
+    case 1: return "u_ref";
+    default: return 0;
+  }
+}
+
+CASADI_SYMBOL_EXPORT const casadi_int* bic_ref_update_sparsity_in(casadi_int i) {
+  (void)i;
+  switch (i) {
+    case 0: return casadi_s4;
+    case 1: return casadi_s4;
+    case 2: return casadi_s2;
+    default: return 0;
+  }
+}
+
+CASADI_SYMBOL_EXPORT const casadi_int* bic_ref_update_sparsity_out(casadi_int i) {
+  (void)i;
+  switch (i) {
+    case 0: return casadi_s4;
+    case 1: return casadi_s3;
+    default: return 0;
+  }
+}
+
+CASADI_SYMBOL_EXPORT int bic_ref_update_work(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w) {
+  (void)sz_arg; (void)sz_res; (void)sz_iw; (void)sz_w;
+  if (sz_arg) *sz_arg = 3;
+  if (sz_res) *sz_res = 2;
+  if (sz_iw) *sz_iw = 0;
+  if (sz_w) *sz_w = 0;
+  return 0;
+}
+
+CASADI_SYMBOL_EXPORT int bic_ref_update_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w) {
+  (void)sz_arg; (void)sz_res; (void)sz_iw; (void)sz_w;
+  if (sz_arg) *sz_arg = 3*sizeof(const casadi_real*);
+  if (sz_res) *sz_res = 2*sizeof(casadi_real*);
+  if (sz_iw) *sz_iw = 0*sizeof(casadi_int);
+  if (sz_w) *sz_w = 0*sizeof(casadi_real);
+  return 0;
+}
+
+/* bic_gains_eval:(tuning[7])->(K[6]) */
+static int casadi_f2(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
   (void)arg; (void)res; (void)iw; (void)w; (void)mem;
   casadi_real a0, a1, a2, a3, a4, a5, a6, a7;
   a0=3858.;
@@ -306,7 +484,7 @@ static int casadi_f1(const casadi_real** arg, casadi_real** res, casadi_int* iw,
 }
 
 CASADI_SYMBOL_EXPORT int bic_gains_eval(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem){
-  return casadi_f1(arg, res, iw, w, mem);
+  return casadi_f2(arg, res, iw, w, mem);
 }
 
 CASADI_SYMBOL_EXPORT int bic_gains_eval_alloc_mem(void) {
@@ -366,7 +544,7 @@ CASADI_SYMBOL_EXPORT const char* bic_gains_eval_name_out(casadi_int i) {
 CASADI_SYMBOL_EXPORT const casadi_int* bic_gains_eval_sparsity_in(casadi_int i) {
   (void)i;
   switch (i) {
-    case 0: return casadi_s4;
+    case 0: return casadi_s5;
     default: return 0;
   }
 }
@@ -389,6 +567,151 @@ CASADI_SYMBOL_EXPORT int bic_gains_eval_work(casadi_int *sz_arg, casadi_int* sz_
 }
 
 CASADI_SYMBOL_EXPORT int bic_gains_eval_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w) {
+  (void)sz_arg; (void)sz_res; (void)sz_iw; (void)sz_w;
+  if (sz_arg) *sz_arg = 1*sizeof(const casadi_real*);
+  if (sz_res) *sz_res = 1*sizeof(casadi_real*);
+  if (sz_iw) *sz_iw = 0*sizeof(casadi_int);
+  if (sz_w) *sz_w = 0*sizeof(casadi_real);
+  return 0;
+}
+
+/* bic_ref_gains_eval:(tuning[7])->(K_r[6]) */
+static int casadi_f3(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
+  (void)arg; (void)res; (void)iw; (void)w; (void)mem;
+  casadi_real a0, a1, a2, a3, a4, a5, a6;
+  a0=arg[0][0];
+  a1=arg[0][2];
+  a2=(a0*a1);
+  a3=arg[0][6];
+  a4=(a3*a1);
+  a2=(a2+a4);
+  a4=arg[0][4];
+  a5=(a4*a1);
+  a2=(a2+a5);
+  res[0][0]=a2;
+  a2=-2.0080000000000000e+00;
+  a2=(a2*a3);
+  a5=arg[0][1];
+  a6=(a5*a1);
+  a2=(a2+a6);
+  a6=arg[0][3];
+  a0=(a0*a6);
+  a2=(a2+a0);
+  a0=(a3*a6);
+  a2=(a2+a0);
+  a4=(a6*a4);
+  a2=(a2+a4);
+  a4=5.2047693105235877e-04;
+  a0=(a4*a3);
+  a0=(a0*a1);
+  a2=(a2+a0);
+  res[0][1]=a2;
+  a2=-1.7929999999999999e+00;
+  a2=(a2*a3);
+  a5=(a5*a6);
+  a2=(a2+a5);
+  a5=4.6474857439087608e-04;
+  a0=(a5*a3);
+  a0=(a0*a1);
+  a2=(a2+a0);
+  a4=(a4*a3);
+  a4=(a4*a6);
+  a2=(a2+a4);
+  res[0][2]=a2;
+  a5=(a5*a3);
+  a5=(a5*a6);
+  res[0][3]=a5;
+  a5=2.0080000000000000e+00;
+  res[0][4]=a5;
+  a5=1.7929999999999999e+00;
+  res[0][5]=a5;
+  return 0;
+}
+
+CASADI_SYMBOL_EXPORT int bic_ref_gains_eval(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem){
+  return casadi_f3(arg, res, iw, w, mem);
+}
+
+CASADI_SYMBOL_EXPORT int bic_ref_gains_eval_alloc_mem(void) {
+  return 0;
+}
+
+CASADI_SYMBOL_EXPORT int bic_ref_gains_eval_init_mem(int mem) {
+  (void)mem;
+  return 0;
+}
+
+CASADI_SYMBOL_EXPORT void bic_ref_gains_eval_free_mem(int mem) {
+  (void)mem;
+}
+
+CASADI_SYMBOL_EXPORT int bic_ref_gains_eval_checkout(void) {
+  return 0;
+}
+
+CASADI_SYMBOL_EXPORT void bic_ref_gains_eval_release(int mem) {
+  (void)mem;
+}
+
+CASADI_SYMBOL_EXPORT void bic_ref_gains_eval_incref(void) {
+}
+
+CASADI_SYMBOL_EXPORT void bic_ref_gains_eval_decref(void) {
+}
+
+CASADI_SYMBOL_EXPORT casadi_int bic_ref_gains_eval_n_in(void) { return 1;}
+
+CASADI_SYMBOL_EXPORT casadi_int bic_ref_gains_eval_n_out(void) { return 1;}
+
+CASADI_SYMBOL_EXPORT casadi_real bic_ref_gains_eval_default_in(casadi_int i) {
+  (void)i;
+  switch (i) {
+    default: return 0;
+  }
+}
+
+CASADI_SYMBOL_EXPORT const char* bic_ref_gains_eval_name_in(casadi_int i) {
+  (void)i;
+  switch (i) {
+    case 0: return "tuning";
+    default: return 0;
+  }
+}
+
+CASADI_SYMBOL_EXPORT const char* bic_ref_gains_eval_name_out(casadi_int i) {
+  (void)i;
+  switch (i) {
+    case 0: return "K_r";
+    default: return 0;
+  }
+}
+
+CASADI_SYMBOL_EXPORT const casadi_int* bic_ref_gains_eval_sparsity_in(casadi_int i) {
+  (void)i;
+  switch (i) {
+    case 0: return casadi_s5;
+    default: return 0;
+  }
+}
+
+CASADI_SYMBOL_EXPORT const casadi_int* bic_ref_gains_eval_sparsity_out(casadi_int i) {
+  (void)i;
+  switch (i) {
+    case 0: return casadi_s2;
+    default: return 0;
+  }
+}
+
+CASADI_SYMBOL_EXPORT int bic_ref_gains_eval_work(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w) {
+  (void)sz_arg; (void)sz_res; (void)sz_iw; (void)sz_w;
+  if (sz_arg) *sz_arg = 1;
+  if (sz_res) *sz_res = 1;
+  if (sz_iw) *sz_iw = 0;
+  if (sz_w) *sz_w = 0;
+  return 0;
+}
+
+CASADI_SYMBOL_EXPORT int bic_ref_gains_eval_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w) {
   (void)sz_arg; (void)sz_res; (void)sz_iw; (void)sz_w;
   if (sz_arg) *sz_arg = 1*sizeof(const casadi_real*);
   if (sz_res) *sz_res = 1*sizeof(casadi_real*);

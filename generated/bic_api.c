@@ -15,18 +15,24 @@ static int bic_all_finite(const double *v, int n) {
     return 1;
 }
 
-void bic_init(bic_state *s, double x_m0, double x_l0) {
+void bic_init(bic_state *s, double x_m0, double x_l0, double x_lr0) {
     /* The fixed point of the filters for constant readings (all derivatives zero). */
     s->z[0] = 9.99999999999999778e-01 * x_m0 + 0.00000000000000000e+00 * x_l0;
     s->z[1] = 0.00000000000000000e+00 * x_m0 + 9.99999999999999778e-01 * x_l0;
     s->z[2] = 0.00000000000000000e+00 * x_m0 + 0.00000000000000000e+00 * x_l0;
     s->z[3] = 0.00000000000000000e+00 * x_m0 + 0.00000000000000000e+00 * x_l0;
+    s->z_r[0] = 9.99999999999999778e-01 * x_lr0;
+    s->z_r[1] = 0.00000000000000000e+00 * x_lr0;
+    s->z_r[2] = 0.00000000000000000e+00 * x_lr0;
 }
 
-int bic_step(bic_state *s, const double y[2], const double K[6], double u_max,
-                   double *u) {
+int bic_step(bic_state *s, const double y[2], const double r[3],
+                   const double K[12], double u_max, double *u) {
     double zn[4];
+    double zrn[3];
+    double no_ref[3];
     double uu = 0.0;
+    double u_ref = 0.0;
     const double *arg[3];
     double *res[2];
     int i;
@@ -36,14 +42,31 @@ int bic_step(bic_state *s, const double y[2], const double K[6], double u_max,
     if (!bic_all_finite(y, 2) || !(u_max > 0.0)) {
         return BIC_BAD_INPUT;
     }
+    if (r == NULL) { /* no reference: x_lr and its derivatives 0 */
+        for (i = 0; i < 3; ++i) {
+            no_ref[i] = 0.0;
+        }
+        r = no_ref;
+    }
     arg[0] = s->z;
     arg[1] = y;
     arg[2] = K;
     res[0] = zn;
     res[1] = &uu;
-    bic_update(arg, res, NULL, NULL, 0);
-    if (!bic_all_finite(zn, 4) || !isfinite(uu)) {
-        return BIC_BAD_RESULT;
+    bic_update(arg, res, NULL, NULL, 0); /* the law of before the reference */
+    arg[0] = s->z_r;
+    arg[1] = r;
+    arg[2] = K + 6;
+    res[0] = zrn;
+    res[1] = &u_ref;
+    bic_ref_update(arg, res, NULL, NULL, 0); /* the reference's filters and term */
+    /* u + u_ref, written so that a zero u_ref (of either sign: a reference at rest at 0)
+     * leaves u exactly as the law without a reference computes it: 0 - u_ref is +0, and
+     * u - (+0) is u, also for u = -0. */
+    uu = uu - (0.0 - u_ref);
+    if (!bic_all_finite(zn, 4) || !bic_all_finite(zrn, 3) || !isfinite(uu)) {
+        /* r is tested only here: a non-finite r makes the result non-finite */
+        return bic_all_finite(r, 3) ? BIC_BAD_RESULT : BIC_BAD_INPUT;
     }
     if (uu > u_max) {
         uu = u_max;
@@ -52,6 +75,9 @@ int bic_step(bic_state *s, const double y[2], const double K[6], double u_max,
     }
     for (i = 0; i < 4; ++i) {
         s->z[i] = zn[i];
+    }
+    for (i = 0; i < 3; ++i) {
+        s->z_r[i] = zrn[i];
     }
     *u = uu;
     return BIC_OK;
@@ -81,8 +107,8 @@ static int bic_tuning_ok(const double tuning[7]) {
     return 1;
 }
 
-int bic_gains(const double tuning[7], double K[6]) {
-    double g[6];
+int bic_gains(const double tuning[7], double K[12]) {
+    double g[12];
     const double *arg[1];
     double *res[1];
     int i;
@@ -92,21 +118,24 @@ int bic_gains(const double tuning[7], double K[6]) {
     arg[0] = tuning;
     res[0] = g;
     bic_gains_eval(arg, res, NULL, NULL, 0);
-    if (!bic_all_finite(g, 6)) {
+    res[0] = g + 6;
+    bic_ref_gains_eval(arg, res, NULL, NULL, 0);
+    if (!bic_all_finite(g, 12)) {
         return BIC_BAD_RESULT;
     }
-    for (i = 0; i < 6; ++i) {
+    for (i = 0; i < 12; ++i) {
         K[i] = g[i];
     }
     return BIC_OK;
 }
 
-long bic_run(bic_state *s, long n_steps, const double *y, const double K[6],
-                   double u_max, double *u) {
+long bic_run(bic_state *s, long n_steps, const double *y, const double *r,
+                   const double K[12], double u_max, double *u) {
     long i;
     long bad = 0;
     for (i = 0; i < n_steps; ++i) {
-        if (bic_step(s, y + 2 * i, K, u_max, u + i) != BIC_OK) {
+        if (bic_step(s, y + 2 * i, r != NULL ? r + 3 * i : NULL, K, u_max, u + i)
+            != BIC_OK) {
             ++bad;
         }
     }

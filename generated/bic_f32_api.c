@@ -15,18 +15,24 @@ static int bic_f32_all_finite(const float *v, int n) {
     return 1;
 }
 
-void bic_f32_init(bic_f32_state *s, float x_m0, float x_l0) {
+void bic_f32_init(bic_f32_state *s, float x_m0, float x_l0, float x_lr0) {
     /* The fixed point of the filters for constant readings (all derivatives zero). */
     s->z[0] = 9.99999999999999778e-01f * x_m0 + 0.00000000000000000e+00f * x_l0;
     s->z[1] = 0.00000000000000000e+00f * x_m0 + 9.99999999999999778e-01f * x_l0;
     s->z[2] = 0.00000000000000000e+00f * x_m0 + 0.00000000000000000e+00f * x_l0;
     s->z[3] = 0.00000000000000000e+00f * x_m0 + 0.00000000000000000e+00f * x_l0;
+    s->z_r[0] = 9.99999999999999778e-01f * x_lr0;
+    s->z_r[1] = 0.00000000000000000e+00f * x_lr0;
+    s->z_r[2] = 0.00000000000000000e+00f * x_lr0;
 }
 
-int bic_f32_step(bic_f32_state *s, const float y[2], const float K[6], float u_max,
-                   float *u) {
+int bic_f32_step(bic_f32_state *s, const float y[2], const float r[3],
+                   const float K[12], float u_max, float *u) {
     float zn[4];
+    float zrn[3];
+    float no_ref[3];
     float uu = 0.0f;
+    float u_ref = 0.0f;
     const float *arg[3];
     float *res[2];
     int i;
@@ -36,14 +42,31 @@ int bic_f32_step(bic_f32_state *s, const float y[2], const float K[6], float u_m
     if (!bic_f32_all_finite(y, 2) || !(u_max > 0.0f)) {
         return BIC_F32_BAD_INPUT;
     }
+    if (r == NULL) { /* no reference: x_lr and its derivatives 0 */
+        for (i = 0; i < 3; ++i) {
+            no_ref[i] = 0.0f;
+        }
+        r = no_ref;
+    }
     arg[0] = s->z;
     arg[1] = y;
     arg[2] = K;
     res[0] = zn;
     res[1] = &uu;
-    bic_f32_update(arg, res, NULL, NULL, 0);
-    if (!bic_f32_all_finite(zn, 4) || !isfinite(uu)) {
-        return BIC_F32_BAD_RESULT;
+    bic_f32_update(arg, res, NULL, NULL, 0); /* the law of before the reference */
+    arg[0] = s->z_r;
+    arg[1] = r;
+    arg[2] = K + 6;
+    res[0] = zrn;
+    res[1] = &u_ref;
+    bic_f32_ref_update(arg, res, NULL, NULL, 0); /* the reference's filters and term */
+    /* u + u_ref, written so that a zero u_ref (of either sign: a reference at rest at 0)
+     * leaves u exactly as the law without a reference computes it: 0 - u_ref is +0, and
+     * u - (+0) is u, also for u = -0. */
+    uu = uu - (0.0f - u_ref);
+    if (!bic_f32_all_finite(zn, 4) || !bic_f32_all_finite(zrn, 3) || !isfinite(uu)) {
+        /* r is tested only here: a non-finite r makes the result non-finite */
+        return bic_f32_all_finite(r, 3) ? BIC_F32_BAD_RESULT : BIC_F32_BAD_INPUT;
     }
     if (uu > u_max) {
         uu = u_max;
@@ -52,6 +75,9 @@ int bic_f32_step(bic_f32_state *s, const float y[2], const float K[6], float u_m
     }
     for (i = 0; i < 4; ++i) {
         s->z[i] = zn[i];
+    }
+    for (i = 0; i < 3; ++i) {
+        s->z_r[i] = zrn[i];
     }
     *u = uu;
     return BIC_F32_OK;
@@ -81,8 +107,8 @@ static int bic_f32_tuning_ok(const float tuning[7]) {
     return 1;
 }
 
-int bic_f32_gains(const float tuning[7], float K[6]) {
-    float g[6];
+int bic_f32_gains(const float tuning[7], float K[12]) {
+    float g[12];
     const float *arg[1];
     float *res[1];
     int i;
@@ -92,21 +118,24 @@ int bic_f32_gains(const float tuning[7], float K[6]) {
     arg[0] = tuning;
     res[0] = g;
     bic_f32_gains_eval(arg, res, NULL, NULL, 0);
-    if (!bic_f32_all_finite(g, 6)) {
+    res[0] = g + 6;
+    bic_f32_ref_gains_eval(arg, res, NULL, NULL, 0);
+    if (!bic_f32_all_finite(g, 12)) {
         return BIC_F32_BAD_RESULT;
     }
-    for (i = 0; i < 6; ++i) {
+    for (i = 0; i < 12; ++i) {
         K[i] = g[i];
     }
     return BIC_F32_OK;
 }
 
-long bic_f32_run(bic_f32_state *s, long n_steps, const float *y, const float K[6],
-                   float u_max, float *u) {
+long bic_f32_run(bic_f32_state *s, long n_steps, const float *y, const float *r,
+                   const float K[12], float u_max, float *u) {
     long i;
     long bad = 0;
     for (i = 0; i < n_steps; ++i) {
-        if (bic_f32_step(s, y + 2 * i, K, u_max, u + i) != BIC_F32_OK) {
+        if (bic_f32_step(s, y + 2 * i, r != NULL ? r + 3 * i : NULL, K, u_max, u + i)
+            != BIC_F32_OK) {
             ++bad;
         }
     }

@@ -9,26 +9,40 @@
  * discretised with the bilinear method.
  *
  * Baked in: the actuator  M_m = 1.793, B_m = 2.008, M_l = 0.445, B_l = 4.933, k = 3858
- * Run-time: the gains K (from bic_f32_gains), the force limit u_max.
+ * Run-time: the reference r, the gains K (from bic_f32_gains), the force limit u_max.
  *
  * Units (SI) and array orders
  *   y[2]        { x_m_enc [m] motor encoder, x_l_enc [m] load encoder }
+ *   r[3]        { x_lr [m], xdot_lr [m/s], xddot_lr [m/s^2] }: the load position
+ *               reference, the equilibrium of the rendered impedance, and its derivatives
+ *               (NULL: all 0). The law acts on e = x_l - x_lr where it acts on the load
+ *               position (f_ref, u_ff), x_lr through the load encoder's filters, and
+ *               M_m xddot_lr + B_m xdot_lr carries the motor along. Pass a smooth
+ *               reference with its true derivatives: a jump of x_lr goes through the
+ *               derivative filters like a jump of the load encoder (a force kick, limited
+ *               to +-u_max; see the docs).
  *   tuning[7]   { Lambda_P [1], Lambda_D [s], k_des [N/m], b_des [N s/m] (0: spring),
  *                 ff_ref (1: f_m = f_ref + C (f_ref - f_s), static stiffness k_des),
  *                 ff_s (1: f_m = f_s + C (f_ref - f_s)),
  *                 af (1: BIC-AF, subtract u_ff of (12)/(13); use with ff_ref = 0) }
  *               all switches 0: f_m = C (f_ref - f_s), the law of eq. (9)
- *   K[6]        gains on { x_m, x_l, xdot_m_f, xdot_l_f, xddot_l_f, xdddot_l_f }, u = -sum_i K[i] sigma[i]
+ *   K[12]       K[0..5]: gains on sigma = { x_m, x_l, xdot_m_f, xdot_l_f, xddot_l_f, xdddot_l_f },
+ *               K[6..11]: reference gains on rho = { x_lr, xdot_lr_f, xddot_lr_f, xdddot_lr_f, xdot_lr, xddot_lr }
+ *               (_f: through the filters), u = -sum_i K[i] sigma[i] + sum_j K[6 + j] rho[j];
+ *               with r = 0 (and init's x_lr0 = 0) the step is, bit for bit, the step
+ *               without a reference
  *   u           motor force to apply [N], limited to [-u_max, u_max]
  *
- * Status codes: 0 ok; BIC_F32_BAD_INPUT (1): a non-finite y, or u_max not > 0, the state
- * is kept and *u = 0; a tuning bic_f32_gains refuses (below), K not written;
+ * Status codes: 0 ok; BIC_F32_BAD_INPUT (1): a non-finite y or r, or u_max not > 0, the
+ * state is kept and *u = 0; a tuning bic_f32_gains refuses (below), K not written;
  * BIC_F32_BAD_RESULT (2): a non-finite result (also what a non-finite K gives), state
  * kept, *u = 0; from bic_f32_gains a non-finite gain (overflow), K not written.
  * No dynamic memory, no globals: re-entrant, one struct per actuator.
  */
 
 #define BIC_F32_N 4
+#define BIC_F32_N_REF 3
+#define BIC_F32_N_GAINS 12
 #define BIC_F32_OK 0
 #define BIC_F32_BAD_INPUT 1
 #define BIC_F32_BAD_RESULT 2
@@ -39,17 +53,20 @@ extern "C" {
 
 typedef struct {
     float z[4]; /* filter states: 1 for x_m, 3 chained for x_l */
+    float z_r[3]; /* filter states of the reference x_lr (the x_l filters) */
 } bic_f32_state;
 
-/* Filters at rest for encoders reading (x_m0, x_l0) [m] (no derivative kick at start).
- * Call it with the first encoder readings before the first step. */
-void bic_f32_init(bic_f32_state *s, float x_m0, float x_l0);
+/* Filters at rest for encoders reading (x_m0, x_l0) [m] and the reference x_lr0 [m] (no
+ * derivative kick at start). Call it with the first readings before the first step. */
+void bic_f32_init(bic_f32_state *s, float x_m0, float x_l0, float x_lr0);
 
-int bic_f32_step(bic_f32_state *s, const float y[2], const float K[6], float u_max,
-                   float *u);
+/* One sample; r may be NULL (no reference). */
+int bic_f32_step(bic_f32_state *s, const float y[2], const float r[3],
+                   const float K[12], float u_max, float *u);
 
-/* Gains for a tuning (formulas derived by SymPy, parameters baked in). Returns BAD_INPUT
- * and leaves K untouched (a NaN fails every test) for
+/* Gains for a tuning (formulas derived by SymPy, parameters baked in): the 6 gains and
+ * the 6 reference gains, written together. Returns BAD_INPUT and leaves K untouched (a
+ * NaN fails every test) for
  *   a value not finite;  k_des <= 0;  b_des < 0;
  *   a motor mode (load held, ideal derivatives)
  *   M_m s^2 + (B_m + Lambda_D k) s + k (1 + Lambda_P - ff_s) that is not stable:
@@ -57,11 +74,12 @@ int bic_f32_step(bic_f32_state *s, const float y[2], const float K[6], float u_m
  *   with ff_s = 0 this is 1 + Lambda_P <= 0, with ff_s = 1 Lambda_P <= 0).
  * The whole loop (load side, derivative filters) is not checked: a tuning that passes
  * can still be unstable; check it offline (`sea-codegen simulate`). */
-int bic_f32_gains(const float tuning[7], float K[6]);
+int bic_f32_gains(const float tuning[7], float K[12]);
 
-/* n_steps samples: y is n_steps x 2, u is n_steps. Returns the count of steps not OK. */
-long bic_f32_run(bic_f32_state *s, long n_steps, const float *y, const float K[6],
-                   float u_max, float *u);
+/* n_steps samples: y is n_steps x 2, r is n_steps x 3 (or NULL), u is n_steps. Returns
+ * the count of steps not OK. */
+long bic_f32_run(bic_f32_state *s, long n_steps, const float *y, const float *r,
+                   const float K[12], float u_max, float *u);
 
 #ifdef __cplusplus
 }

@@ -33,13 +33,14 @@ int seff_spring_reset(seff_spring_state *s, const double x0[5]) {
     return SEFF_SPRING_OK;
 }
 
-int seff_spring_step(seff_spring_state *s, const double y[2], const double K[5], double u_max,
-                   double *u, double x_post[5]) {
+int seff_spring_step(seff_spring_state *s, const double y[2], const double r[3],
+                   const double K[8], double u_max, double *u, double x_post[5]) {
     double xh[5];
     double xp[5];
+    double no_ref[3];
     double u_raw = 0.0;
     double sum;
-    const double *arg[4];
+    const double *arg[5];
     double *res[4];
     int i;
 
@@ -48,10 +49,17 @@ int seff_spring_step(seff_spring_state *s, const double y[2], const double K[5],
         *u = 0.0;
         return SEFF_SPRING_BAD_INPUT;
     }
+    if (r == NULL) { /* no reference: x_lr and its derivatives 0 */
+        for (i = 0; i < 3; ++i) {
+            no_ref[i] = 0.0;
+        }
+        r = no_ref;
+    }
     arg[0] = s->x_pred;
     arg[1] = y;
     arg[2] = K;
     arg[3] = &u_max;
+    arg[4] = r;
     res[0] = x_post != NULL ? x_post : xh; /* the estimate goes straight to the caller */
     res[1] = &u_raw;
     res[2] = u;
@@ -66,7 +74,9 @@ int seff_spring_step(seff_spring_state *s, const double y[2], const double K[5],
     }
     if (!isfinite(sum)) {
         *u = 0.0;
-        return SEFF_SPRING_BAD_RESULT;
+        /* r is tested only here, off the path of a good tick: a non-finite r makes u
+         * non-finite (the reference term is part of it). */
+        return seff_spring_all_finite(r, 3) ? SEFF_SPRING_BAD_RESULT : SEFF_SPRING_BAD_INPUT;
     }
     for (i = 0; i < 5; ++i) {
         s->x_pred[i] = xp[i];
@@ -93,8 +103,8 @@ static int seff_spring_tuning_ok(const double tuning[3]) {
     return 1;
 }
 
-int seff_spring_gains(const double tuning[3], double K[5]) {
-    double g[5];
+int seff_spring_gains(const double tuning[3], double K[8]) {
+    double g[8];
     const double *arg[1];
     double *res[1];
     int i;
@@ -104,21 +114,23 @@ int seff_spring_gains(const double tuning[3], double K[5]) {
     arg[0] = tuning;
     res[0] = g;
     seff_spring_gains_eval(arg, res, NULL, NULL, 0);
-    if (!seff_spring_all_finite(g, 5)) {
+    res[0] = g + 5;
+    seff_spring_ref_gains_eval(arg, res, NULL, NULL, 0);
+    if (!seff_spring_all_finite(g, 8)) {
         return SEFF_SPRING_BAD_RESULT;
     }
-    for (i = 0; i < 5; ++i) {
+    for (i = 0; i < 8; ++i) {
         K[i] = g[i];
     }
     return SEFF_SPRING_OK;
 }
 
-long seff_spring_run(seff_spring_state *s, long n_steps, const double *y, const double K[5],
-                   double u_max, double *u, double *x_post) {
+long seff_spring_run(seff_spring_state *s, long n_steps, const double *y, const double *r,
+                   const double K[8], double u_max, double *u, double *x_post) {
     long i;
     long bad = 0;
     for (i = 0; i < n_steps; ++i) {
-        if (seff_spring_step(s, y + 2 * i, K, u_max, u + i,
+        if (seff_spring_step(s, y + 2 * i, r != NULL ? r + 3 * i : NULL, K, u_max, u + i,
                            x_post != NULL ? x_post + 5 * i : NULL) != SEFF_SPRING_OK) {
             ++bad;
         }

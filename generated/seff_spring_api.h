@@ -8,20 +8,30 @@
  *
  * Baked in: the actuator  M_m = 1.793, B_m = 2.008, M_l = 0.445, B_l = 4.933, k = 3858
  *           the ZOH model, the Kalman gain (noise specification: encoder_step = 1e-07, accel_variance = 0.006, motor_force_psd = 1e-05, force_psd = 29.8556).
- * Run-time: the gains K (from seff_spring_gains), the force limit u_max.
+ * Run-time: the reference r, the gains K (from seff_spring_gains), the force limit u_max.
  *
  * Units (SI) and array orders
  *   y[2]        { x_m_enc [m] motor encoder, a_l [m/s^2] load accelerometer }
+ *   r[3]        { x_lr [m], xdot_lr [m/s], xddot_lr [m/s^2] }: the load position reference, the equilibrium of
+ *               the rendered impedance, and its derivatives (NULL: all 0). The target is
+ *               -f_ext = M_l xddot_l + B_l xdot_l + k_des (x_l - x_lr) (the virtual spring between x_lr and
+ *               the load). Pass a smooth reference with its true derivatives: a jump of
+ *               x_lr (with zero derivatives) jumps the force by K[5] times the jump at
+ *               once, limited to +-u_max (see the docs).
  *   tuning[3]   { k_des [N/m], P [N/m], D [N s/m] }
- *   K[5]        gains on x_e = { xdot_m, x_m, xdot_l, x_l, f_ext },
- *               u = -sum_i K[i] x_e[i]; units N/(unit of the state)
+ *   K[8]        K[0..4]: gains on x_e = { xdot_m, x_m, xdot_l, x_l, f_ext },
+ *               K[5..7]: reference gains on r,
+ *               u = -sum_i K[i] x_e[i] + sum_j K[5 + j] r[j]; units N/(unit of x_e, r);
+ *               with r = 0 the step is, bit for bit, the step without a reference
  *   u           motor force to apply [N], limited to [-u_max, u_max]
  *   x_post[5]   the estimate x_e after the measurement update (same order as K);
  *               units m/s, m, m/s, m, N (, N/s)
  *
  * Status codes (every function): 0 ok;
  *   SEFF_SPRING_BAD_INPUT  (1) a non-finite y or x0, u_max not > 0 (NaN): the state is
- *                        kept, *u = 0 (no force), x_post is not written; a tuning
+ *                        kept, *u = 0 (no force), x_post is not written; a non-finite
+ *                        r: the same, but x_post holds this tick's estimate (r is
+ *                        tested only when the result is not finite); a tuning
  *                        seff_spring_gains refuses (below): K is not written;
  *   SEFF_SPRING_BAD_RESULT (2) a non-finite result (also what a non-finite K gives): the
  *                        state is kept, *u = 0; x_post holds the (unusable) estimate;
@@ -32,6 +42,8 @@
  */
 
 #define SEFF_SPRING_N 5
+#define SEFF_SPRING_N_REF 3
+#define SEFF_SPRING_N_GAINS 8
 #define SEFF_SPRING_N_TUNING 3
 #define SEFF_SPRING_OK 0
 #define SEFF_SPRING_BAD_INPUT 1
@@ -51,25 +63,27 @@ void seff_spring_init(seff_spring_state *s);
 /* Set the a-priori estimate; returns BAD_INPUT (state kept) if x0 is not finite. */
 int seff_spring_reset(seff_spring_state *s, const double x0[5]);
 
-/* One sample: measurement update with y, u = -K x_post limited to +-u_max (pass INFINITY
- * for no limit), time update with the applied u. x_post may be NULL. */
-int seff_spring_step(seff_spring_state *s, const double y[2], const double K[5], double u_max,
-                   double *u, double x_post[5]);
+/* One sample: measurement update with y, u = -K x_post + K_r r limited to +-u_max (pass
+ * INFINITY for no limit), time update with the applied u. r and x_post may be NULL. */
+int seff_spring_step(seff_spring_state *s, const double y[2], const double r[3],
+                   const double K[8], double u_max, double *u, double x_post[5]);
 
-/* Gains for a tuning (formulas derived by SymPy, parameters baked in). Call it outside
- * the interrupt, then swap the K array the interrupt reads (see docs).
+/* Gains for a tuning (formulas derived by SymPy, parameters baked in): the 5 feedback
+ * gains and the 3 reference gains, written together (one array to swap). Call it
+ * outside the interrupt, then swap the K array the interrupt reads (see docs).
  * Returns BAD_INPUT and leaves K untouched for a tuning that would make the loop unstable,
  * the tunings sea_codegen.numeric.gains.seff_gains refuses (a NaN fails every test):
  *   a value not finite;  k_des <= 0;
  *   a motor mode M_m s^2 + (B_m + D) s + (k + P) that is not stable: k + P <= 0 or
  *   B_m + D <= 0 (k, B_m: the baked-in values above).
  * Stability is checked, passivity is not (see `sea-codegen tune`). */
-int seff_spring_gains(const double tuning[3], double K[5]);
+int seff_spring_gains(const double tuning[3], double K[8]);
 
-/* n_steps samples: y is n_steps x 2, u is n_steps, x_post is n_steps x 5 (or NULL).
- * Returns the number of samples whose status was not OK. */
-long seff_spring_run(seff_spring_state *s, long n_steps, const double *y, const double K[5],
-                   double u_max, double *u, double *x_post);
+/* n_steps samples: y is n_steps x 2, r is n_steps x 3 (or NULL), u is n_steps,
+ * x_post is n_steps x 5 (or NULL). Returns the number of samples whose status was not
+ * OK. */
+long seff_spring_run(seff_spring_state *s, long n_steps, const double *y, const double *r,
+                   const double K[8], double u_max, double *u, double *x_post);
 
 #ifdef __cplusplus
 }

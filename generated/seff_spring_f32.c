@@ -32,10 +32,12 @@ extern "C" {
 /* Add prefix to internal symbols */
 #define casadi_f0 CASADI_PREFIX(f0)
 #define casadi_f1 CASADI_PREFIX(f1)
+#define casadi_f2 CASADI_PREFIX(f2)
 #define casadi_s0 CASADI_PREFIX(s0)
 #define casadi_s1 CASADI_PREFIX(s1)
 #define casadi_s2 CASADI_PREFIX(s2)
 #define casadi_s3 CASADI_PREFIX(s3)
+#define casadi_s4 CASADI_PREFIX(s4)
 
 /* Symbol visibility in DLLs */
 #ifndef CASADI_SYMBOL_EXPORT
@@ -54,10 +56,11 @@ extern "C" {
 
 static const casadi_int casadi_s0[3] = {5, 1, 1};
 static const casadi_int casadi_s1[3] = {2, 1, 1};
-static const casadi_int casadi_s2[3] = {1, 1, 1};
-static const casadi_int casadi_s3[3] = {3, 1, 1};
+static const casadi_int casadi_s2[3] = {8, 1, 1};
+static const casadi_int casadi_s3[3] = {1, 1, 1};
+static const casadi_int casadi_s4[3] = {3, 1, 1};
 
-/* seff_spring_f32_tick:(x_pred[5],y[2],K[5],u_max)->(x_post[5],u_raw,u,x_pred_next[5]) */
+/* seff_spring_f32_tick:(x_pred[5],y[2],K[8],u_max,r[3])->(x_post[5],u_raw,u,x_pred_next[5]) */
 static int casadi_f0(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
   (void)arg; (void)res; (void)iw; (void)w; (void)mem;
   casadi_real a0, a1, a2, a3, a4, a5, a6, a7, a8;
@@ -116,21 +119,32 @@ static int casadi_f0(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a1=(a1*a2);
   a6=(a6+a1);
   res[0][4]=a6;
-  a1=arg[2][0];
-  a1=(a1*a0);
-  a2=arg[2][1];
-  a2=(a2*a3);
+  a1=arg[2][5];
+  a2=arg[4][0];
+  a1=(a1*a2);
+  a2=arg[2][6];
+  a4=arg[4][1];
+  a2=(a2*a4);
   a1=(a1+a2);
-  a2=arg[2][2];
-  a2=(a2*a8);
+  a2=arg[2][7];
+  a4=arg[4][2];
+  a2=(a2*a4);
   a1=(a1+a2);
-  a2=arg[2][3];
-  a2=(a2*a7);
-  a1=(a1+a2);
-  a2=arg[2][4];
-  a2=(a2*a6);
-  a1=(a1+a2);
-  a1=(-a1);
+  a2=arg[2][0];
+  a2=(a2*a0);
+  a4=arg[2][1];
+  a4=(a4*a3);
+  a2=(a2+a4);
+  a4=arg[2][2];
+  a4=(a4*a8);
+  a2=(a2+a4);
+  a4=arg[2][3];
+  a4=(a4*a7);
+  a2=(a2+a4);
+  a4=arg[2][4];
+  a4=(a4*a6);
+  a2=(a2+a4);
+  a1=(a1-a2);
   res[1][0]=a1;
   a2=arg[3][0];
   a4=(a2<a1);
@@ -252,7 +266,7 @@ CASADI_SYMBOL_EXPORT void seff_spring_f32_tick_incref(void) {
 CASADI_SYMBOL_EXPORT void seff_spring_f32_tick_decref(void) {
 }
 
-CASADI_SYMBOL_EXPORT casadi_int seff_spring_f32_tick_n_in(void) { return 4;}
+CASADI_SYMBOL_EXPORT casadi_int seff_spring_f32_tick_n_in(void) { return 5;}
 
 CASADI_SYMBOL_EXPORT casadi_int seff_spring_f32_tick_n_out(void) { return 4;}
 
@@ -270,6 +284,7 @@ CASADI_SYMBOL_EXPORT const char* seff_spring_f32_tick_name_in(casadi_int i) {
     case 1: return "y";
     case 2: return "K";
     case 3: return "u_max";
+    case 4: return "r";
     default: return 0;
   }
 }
@@ -290,8 +305,9 @@ CASADI_SYMBOL_EXPORT const casadi_int* seff_spring_f32_tick_sparsity_in(casadi_i
   switch (i) {
     case 0: return casadi_s0;
     case 1: return casadi_s1;
-    case 2: return casadi_s0;
-    case 3: return casadi_s2;
+    case 2: return casadi_s2;
+    case 3: return casadi_s3;
+    case 4: return casadi_s4;
     default: return 0;
   }
 }
@@ -300,8 +316,8 @@ CASADI_SYMBOL_EXPORT const casadi_int* seff_spring_f32_tick_sparsity_out(casadi_
   (void)i;
   switch (i) {
     case 0: return casadi_s0;
-    case 1: return casadi_s2;
-    case 2: return casadi_s2;
+    case 1: return casadi_s3;
+    case 2: return casadi_s3;
     case 3: return casadi_s0;
     default: return 0;
   }
@@ -309,7 +325,7 @@ CASADI_SYMBOL_EXPORT const casadi_int* seff_spring_f32_tick_sparsity_out(casadi_
 
 CASADI_SYMBOL_EXPORT int seff_spring_f32_tick_work(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w) {
   (void)sz_arg; (void)sz_res; (void)sz_iw; (void)sz_w;
-  if (sz_arg) *sz_arg = 4;
+  if (sz_arg) *sz_arg = 5;
   if (sz_res) *sz_res = 4;
   if (sz_iw) *sz_iw = 0;
   if (sz_w) *sz_w = 0;
@@ -318,7 +334,7 @@ CASADI_SYMBOL_EXPORT int seff_spring_f32_tick_work(casadi_int *sz_arg, casadi_in
 
 CASADI_SYMBOL_EXPORT int seff_spring_f32_tick_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w) {
   (void)sz_arg; (void)sz_res; (void)sz_iw; (void)sz_w;
-  if (sz_arg) *sz_arg = 4*sizeof(const casadi_real*);
+  if (sz_arg) *sz_arg = 5*sizeof(const casadi_real*);
   if (sz_res) *sz_res = 4*sizeof(casadi_real*);
   if (sz_iw) *sz_iw = 0*sizeof(casadi_int);
   if (sz_w) *sz_w = 0*sizeof(casadi_real);
@@ -427,7 +443,7 @@ CASADI_SYMBOL_EXPORT const char* seff_spring_f32_gains_eval_name_out(casadi_int 
 CASADI_SYMBOL_EXPORT const casadi_int* seff_spring_f32_gains_eval_sparsity_in(casadi_int i) {
   (void)i;
   switch (i) {
-    case 0: return casadi_s3;
+    case 0: return casadi_s4;
     default: return 0;
   }
 }
@@ -450,6 +466,122 @@ CASADI_SYMBOL_EXPORT int seff_spring_f32_gains_eval_work(casadi_int *sz_arg, cas
 }
 
 CASADI_SYMBOL_EXPORT int seff_spring_f32_gains_eval_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w) {
+  (void)sz_arg; (void)sz_res; (void)sz_iw; (void)sz_w;
+  if (sz_arg) *sz_arg = 1*sizeof(const casadi_real*);
+  if (sz_res) *sz_res = 1*sizeof(casadi_real*);
+  if (sz_iw) *sz_iw = 0*sizeof(casadi_int);
+  if (sz_w) *sz_w = 0*sizeof(casadi_real);
+  return 0;
+}
+
+/* seff_spring_f32_ref_gains_eval:(tuning[3])->(K_r[3]) */
+static int casadi_f2(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
+  (void)arg; (void)res; (void)iw; (void)w; (void)mem;
+  casadi_real a0, a1, a2, a3, a4;
+  a0=2.5920165889061690e-04f;
+  a1=arg[0][0];
+  a2=(a0*a1);
+  a3=3858.f;
+  a4=arg[0][1];
+  a3=(a3+a4);
+  a2=(a2*a3);
+  res[0][0]=a2;
+  a0=(a0*a1);
+  a2=2.0080000000000000e+00f;
+  a3=arg[0][2];
+  a2=(a2+a3);
+  a0=(a0*a2);
+  res[0][1]=a0;
+  a0=4.6474857439087608e-04f;
+  a0=(a0*a1);
+  res[0][2]=a0;
+  return 0;
+}
+
+CASADI_SYMBOL_EXPORT int seff_spring_f32_ref_gains_eval(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem){
+  return casadi_f2(arg, res, iw, w, mem);
+}
+
+CASADI_SYMBOL_EXPORT int seff_spring_f32_ref_gains_eval_alloc_mem(void) {
+  return 0;
+}
+
+CASADI_SYMBOL_EXPORT int seff_spring_f32_ref_gains_eval_init_mem(int mem) {
+  (void)mem;
+  return 0;
+}
+
+CASADI_SYMBOL_EXPORT void seff_spring_f32_ref_gains_eval_free_mem(int mem) {
+  (void)mem;
+}
+
+CASADI_SYMBOL_EXPORT int seff_spring_f32_ref_gains_eval_checkout(void) {
+  return 0;
+}
+
+CASADI_SYMBOL_EXPORT void seff_spring_f32_ref_gains_eval_release(int mem) {
+  (void)mem;
+}
+
+CASADI_SYMBOL_EXPORT void seff_spring_f32_ref_gains_eval_incref(void) {
+}
+
+CASADI_SYMBOL_EXPORT void seff_spring_f32_ref_gains_eval_decref(void) {
+}
+
+CASADI_SYMBOL_EXPORT casadi_int seff_spring_f32_ref_gains_eval_n_in(void) { return 1;}
+
+CASADI_SYMBOL_EXPORT casadi_int seff_spring_f32_ref_gains_eval_n_out(void) { return 1;}
+
+CASADI_SYMBOL_EXPORT casadi_real seff_spring_f32_ref_gains_eval_default_in(casadi_int i) {
+  (void)i;
+  switch (i) {
+    default: return 0;
+  }
+}
+
+CASADI_SYMBOL_EXPORT const char* seff_spring_f32_ref_gains_eval_name_in(casadi_int i) {
+  (void)i;
+  switch (i) {
+    case 0: return "tuning";
+    default: return 0;
+  }
+}
+
+CASADI_SYMBOL_EXPORT const char* seff_spring_f32_ref_gains_eval_name_out(casadi_int i) {
+  (void)i;
+  switch (i) {
+    case 0: return "K_r";
+    default: return 0;
+  }
+}
+
+CASADI_SYMBOL_EXPORT const casadi_int* seff_spring_f32_ref_gains_eval_sparsity_in(casadi_int i) {
+  (void)i;
+  switch (i) {
+    case 0: return casadi_s4;
+    default: return 0;
+  }
+}
+
+CASADI_SYMBOL_EXPORT const casadi_int* seff_spring_f32_ref_gains_eval_sparsity_out(casadi_int i) {
+  (void)i;
+  switch (i) {
+    case 0: return casadi_s4;
+    default: return 0;
+  }
+}
+
+CASADI_SYMBOL_EXPORT int seff_spring_f32_ref_gains_eval_work(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w) {
+  (void)sz_arg; (void)sz_res; (void)sz_iw; (void)sz_w;
+  if (sz_arg) *sz_arg = 1;
+  if (sz_res) *sz_res = 1;
+  if (sz_iw) *sz_iw = 0;
+  if (sz_w) *sz_w = 0;
+  return 0;
+}
+
+CASADI_SYMBOL_EXPORT int seff_spring_f32_ref_gains_eval_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w) {
   (void)sz_arg; (void)sz_res; (void)sz_iw; (void)sz_w;
   if (sz_arg) *sz_arg = 1*sizeof(const casadi_real*);
   if (sz_res) *sz_res = 1*sizeof(casadi_real*);

@@ -32,10 +32,12 @@ extern "C" {
 /* Add prefix to internal symbols */
 #define casadi_f0 CASADI_PREFIX(f0)
 #define casadi_f1 CASADI_PREFIX(f1)
+#define casadi_f2 CASADI_PREFIX(f2)
 #define casadi_s0 CASADI_PREFIX(s0)
 #define casadi_s1 CASADI_PREFIX(s1)
 #define casadi_s2 CASADI_PREFIX(s2)
 #define casadi_s3 CASADI_PREFIX(s3)
+#define casadi_s4 CASADI_PREFIX(s4)
 #define casadi_sq CASADI_PREFIX(sq)
 
 /* Symbol visibility in DLLs */
@@ -57,10 +59,11 @@ casadi_real casadi_sq(casadi_real x) { return x*x;}
 
 static const casadi_int casadi_s0[3] = {6, 1, 1};
 static const casadi_int casadi_s1[3] = {2, 1, 1};
-static const casadi_int casadi_s2[3] = {1, 1, 1};
-static const casadi_int casadi_s3[3] = {4, 1, 1};
+static const casadi_int casadi_s2[3] = {10, 1, 1};
+static const casadi_int casadi_s3[3] = {1, 1, 1};
+static const casadi_int casadi_s4[3] = {4, 1, 1};
 
-/* seff_voigt_tick:(x_pred[6],y[2],K[6],u_max)->(x_post[6],u_raw,u,x_pred_next[6]) */
+/* seff_voigt_tick:(x_pred[6],y[2],K[10],u_max,r[4])->(x_post[6],u_raw,u,x_pred_next[6]) */
 static int casadi_f0(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
   (void)arg; (void)res; (void)iw; (void)w; (void)mem;
   casadi_real a0, a1, a2, a3, a4, a5, a6, a7, a8, a9;
@@ -127,24 +130,39 @@ static int casadi_f0(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a8=(a8*a2);
   a1=(a1+a8);
   res[0][5]=a1;
-  a8=arg[2][0];
-  a8=(a8*a0);
-  a2=arg[2][1];
-  a2=(a2*a7);
+  a8=arg[2][6];
+  a2=arg[4][0];
+  a8=(a8*a2);
+  a2=arg[2][7];
+  a3=arg[4][1];
+  a2=(a2*a3);
   a8=(a8+a2);
-  a2=arg[2][2];
-  a2=(a2*a6);
+  a2=arg[2][8];
+  a3=arg[4][2];
+  a2=(a2*a3);
   a8=(a8+a2);
-  a2=arg[2][3];
-  a2=(a2*a5);
+  a2=arg[2][9];
+  a3=arg[4][3];
+  a2=(a2*a3);
   a8=(a8+a2);
-  a2=arg[2][4];
-  a2=(a2*a4);
-  a8=(a8+a2);
-  a2=arg[2][5];
-  a2=(a2*a1);
-  a8=(a8+a2);
-  a8=(-a8);
+  a2=arg[2][0];
+  a2=(a2*a0);
+  a3=arg[2][1];
+  a3=(a3*a7);
+  a2=(a2+a3);
+  a3=arg[2][2];
+  a3=(a3*a6);
+  a2=(a2+a3);
+  a3=arg[2][3];
+  a3=(a3*a5);
+  a2=(a2+a3);
+  a3=arg[2][4];
+  a3=(a3*a4);
+  a2=(a2+a3);
+  a3=arg[2][5];
+  a3=(a3*a1);
+  a2=(a2+a3);
+  a8=(a8-a2);
   res[1][0]=a8;
   a2=arg[3][0];
   a3=(a2<a8);
@@ -282,7 +300,7 @@ CASADI_SYMBOL_EXPORT void seff_voigt_tick_incref(void) {
 CASADI_SYMBOL_EXPORT void seff_voigt_tick_decref(void) {
 }
 
-CASADI_SYMBOL_EXPORT casadi_int seff_voigt_tick_n_in(void) { return 4;}
+CASADI_SYMBOL_EXPORT casadi_int seff_voigt_tick_n_in(void) { return 5;}
 
 CASADI_SYMBOL_EXPORT casadi_int seff_voigt_tick_n_out(void) { return 4;}
 
@@ -300,6 +318,7 @@ CASADI_SYMBOL_EXPORT const char* seff_voigt_tick_name_in(casadi_int i) {
     case 1: return "y";
     case 2: return "K";
     case 3: return "u_max";
+    case 4: return "r";
     default: return 0;
   }
 }
@@ -320,8 +339,9 @@ CASADI_SYMBOL_EXPORT const casadi_int* seff_voigt_tick_sparsity_in(casadi_int i)
   switch (i) {
     case 0: return casadi_s0;
     case 1: return casadi_s1;
-    case 2: return casadi_s0;
-    case 3: return casadi_s2;
+    case 2: return casadi_s2;
+    case 3: return casadi_s3;
+    case 4: return casadi_s4;
     default: return 0;
   }
 }
@@ -330,8 +350,8 @@ CASADI_SYMBOL_EXPORT const casadi_int* seff_voigt_tick_sparsity_out(casadi_int i
   (void)i;
   switch (i) {
     case 0: return casadi_s0;
-    case 1: return casadi_s2;
-    case 2: return casadi_s2;
+    case 1: return casadi_s3;
+    case 2: return casadi_s3;
     case 3: return casadi_s0;
     default: return 0;
   }
@@ -339,7 +359,7 @@ CASADI_SYMBOL_EXPORT const casadi_int* seff_voigt_tick_sparsity_out(casadi_int i
 
 CASADI_SYMBOL_EXPORT int seff_voigt_tick_work(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w) {
   (void)sz_arg; (void)sz_res; (void)sz_iw; (void)sz_w;
-  if (sz_arg) *sz_arg = 4;
+  if (sz_arg) *sz_arg = 5;
   if (sz_res) *sz_res = 4;
   if (sz_iw) *sz_iw = 0;
   if (sz_w) *sz_w = 0;
@@ -348,7 +368,7 @@ CASADI_SYMBOL_EXPORT int seff_voigt_tick_work(casadi_int *sz_arg, casadi_int* sz
 
 CASADI_SYMBOL_EXPORT int seff_voigt_tick_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w) {
   (void)sz_arg; (void)sz_res; (void)sz_iw; (void)sz_w;
-  if (sz_arg) *sz_arg = 4*sizeof(const casadi_real*);
+  if (sz_arg) *sz_arg = 5*sizeof(const casadi_real*);
   if (sz_res) *sz_res = 4*sizeof(casadi_real*);
   if (sz_iw) *sz_iw = 0*sizeof(casadi_int);
   if (sz_w) *sz_w = 0*sizeof(casadi_real);
@@ -516,7 +536,7 @@ CASADI_SYMBOL_EXPORT const char* seff_voigt_gains_eval_name_out(casadi_int i) {
 CASADI_SYMBOL_EXPORT const casadi_int* seff_voigt_gains_eval_sparsity_in(casadi_int i) {
   (void)i;
   switch (i) {
-    case 0: return casadi_s3;
+    case 0: return casadi_s4;
     default: return 0;
   }
 }
@@ -539,6 +559,178 @@ CASADI_SYMBOL_EXPORT int seff_voigt_gains_eval_work(casadi_int *sz_arg, casadi_i
 }
 
 CASADI_SYMBOL_EXPORT int seff_voigt_gains_eval_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w) {
+  (void)sz_arg; (void)sz_res; (void)sz_iw; (void)sz_w;
+  if (sz_arg) *sz_arg = 1*sizeof(const casadi_real*);
+  if (sz_res) *sz_res = 1*sizeof(casadi_real*);
+  if (sz_iw) *sz_iw = 0*sizeof(casadi_int);
+  if (sz_w) *sz_w = 0*sizeof(casadi_real);
+  return 0;
+}
+
+/* seff_voigt_ref_gains_eval:(tuning[4])->(K_r[4]) */
+static int casadi_f2(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
+  (void)arg; (void)res; (void)iw; (void)w; (void)mem;
+  casadi_real a0, a1, a2, a3, a4, a5, a6, a7, a8;
+  a0=1.3089340178796460e-03;
+  a1=arg[0][0];
+  a0=(a0*a1);
+  a2=7.6838838148000002e+02;
+  a3=1.7929999999999999e+00;
+  a4=arg[0][3];
+  a5=casadi_sq(a4);
+  a3=(a3*a5);
+  a2=(a2+a3);
+  a3=2.1951849999999999e+00;
+  a5=arg[0][2];
+  a3=(a3*a5);
+  a2=(a2+a3);
+  a3=1.9802500000000001e-01;
+  a6=arg[0][1];
+  a3=(a3*a6);
+  a2=(a2+a3);
+  a3=-9.7384290000000000e+00;
+  a3=(a3*a4);
+  a2=(a2+a3);
+  a3=-4.4500000000000001e-01;
+  a3=(a3*a5);
+  a3=(a3*a4);
+  a2=(a2+a3);
+  a0=(a0*a2);
+  res[0][0]=a0;
+  a0=5.6723976444685194e-03;
+  a2=(a0*a1);
+  a3=1.0057696914626546e+00;
+  a3=(a3*a4);
+  a2=(a2+a3);
+  a3=2.3469186940582049e-03;
+  a7=casadi_sq(a4);
+  a7=(a4*a7);
+  a3=(a3*a7);
+  a2=(a2+a3);
+  a3=-1.2746960998805661e-02;
+  a7=casadi_sq(a4);
+  a3=(a3*a7);
+  a2=(a2+a3);
+  a3=2.8733523220391306e-03;
+  a3=(a3*a5);
+  a3=(a3*a4);
+  a2=(a2+a3);
+  a3=2.5920165889061690e-04;
+  a8=(a3*a5);
+  a8=(a8*a1);
+  a2=(a2+a8);
+  a6=(a3*a6);
+  a6=(a6*a4);
+  a2=(a2+a6);
+  a6=-1.0443788188559014e-03;
+  a8=(a6*a4);
+  a8=(a8*a1);
+  a2=(a2+a8);
+  a8=-5.8247563795644250e-04;
+  a8=(a8*a5);
+  a8=(a8*a7);
+  a2=(a2+a8);
+  res[0][1]=a2;
+  a2=4.6474857439087608e-04;
+  a1=(a2*a1);
+  a0=(a0*a4);
+  a1=(a1+a0);
+  a0=casadi_sq(a4);
+  a6=(a6*a0);
+  a1=(a1+a6);
+  a3=(a3*a5);
+  a3=(a3*a4);
+  a1=(a1+a3);
+  res[0][2]=a1;
+  a2=(a2*a4);
+  res[0][3]=a2;
+  return 0;
+}
+
+CASADI_SYMBOL_EXPORT int seff_voigt_ref_gains_eval(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem){
+  return casadi_f2(arg, res, iw, w, mem);
+}
+
+CASADI_SYMBOL_EXPORT int seff_voigt_ref_gains_eval_alloc_mem(void) {
+  return 0;
+}
+
+CASADI_SYMBOL_EXPORT int seff_voigt_ref_gains_eval_init_mem(int mem) {
+  (void)mem;
+  return 0;
+}
+
+CASADI_SYMBOL_EXPORT void seff_voigt_ref_gains_eval_free_mem(int mem) {
+  (void)mem;
+}
+
+CASADI_SYMBOL_EXPORT int seff_voigt_ref_gains_eval_checkout(void) {
+  return 0;
+}
+
+CASADI_SYMBOL_EXPORT void seff_voigt_ref_gains_eval_release(int mem) {
+  (void)mem;
+}
+
+CASADI_SYMBOL_EXPORT void seff_voigt_ref_gains_eval_incref(void) {
+}
+
+CASADI_SYMBOL_EXPORT void seff_voigt_ref_gains_eval_decref(void) {
+}
+
+CASADI_SYMBOL_EXPORT casadi_int seff_voigt_ref_gains_eval_n_in(void) { return 1;}
+
+CASADI_SYMBOL_EXPORT casadi_int seff_voigt_ref_gains_eval_n_out(void) { return 1;}
+
+CASADI_SYMBOL_EXPORT casadi_real seff_voigt_ref_gains_eval_default_in(casadi_int i) {
+  (void)i;
+  switch (i) {
+    default: return 0;
+  }
+}
+
+CASADI_SYMBOL_EXPORT const char* seff_voigt_ref_gains_eval_name_in(casadi_int i) {
+  (void)i;
+  switch (i) {
+    case 0: return "tuning";
+    default: return 0;
+  }
+}
+
+CASADI_SYMBOL_EXPORT const char* seff_voigt_ref_gains_eval_name_out(casadi_int i) {
+  (void)i;
+  switch (i) {
+    case 0: return "K_r";
+    default: return 0;
+  }
+}
+
+CASADI_SYMBOL_EXPORT const casadi_int* seff_voigt_ref_gains_eval_sparsity_in(casadi_int i) {
+  (void)i;
+  switch (i) {
+    case 0: return casadi_s4;
+    default: return 0;
+  }
+}
+
+CASADI_SYMBOL_EXPORT const casadi_int* seff_voigt_ref_gains_eval_sparsity_out(casadi_int i) {
+  (void)i;
+  switch (i) {
+    case 0: return casadi_s4;
+    default: return 0;
+  }
+}
+
+CASADI_SYMBOL_EXPORT int seff_voigt_ref_gains_eval_work(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w) {
+  (void)sz_arg; (void)sz_res; (void)sz_iw; (void)sz_w;
+  if (sz_arg) *sz_arg = 1;
+  if (sz_res) *sz_res = 1;
+  if (sz_iw) *sz_iw = 0;
+  if (sz_w) *sz_w = 0;
+  return 0;
+}
+
+CASADI_SYMBOL_EXPORT int seff_voigt_ref_gains_eval_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w) {
   (void)sz_arg; (void)sz_res; (void)sz_iw; (void)sz_w;
   if (sz_arg) *sz_arg = 1*sizeof(const casadi_real*);
   if (sz_res) *sz_res = 1*sizeof(casadi_real*);

@@ -33,13 +33,14 @@ int seff_voigt_reset(seff_voigt_state *s, const double x0[6]) {
     return SEFF_VOIGT_OK;
 }
 
-int seff_voigt_step(seff_voigt_state *s, const double y[2], const double K[6], double u_max,
-                   double *u, double x_post[6]) {
+int seff_voigt_step(seff_voigt_state *s, const double y[2], const double r[4],
+                   const double K[10], double u_max, double *u, double x_post[6]) {
     double xh[6];
     double xp[6];
+    double no_ref[4];
     double u_raw = 0.0;
     double sum;
-    const double *arg[4];
+    const double *arg[5];
     double *res[4];
     int i;
 
@@ -48,10 +49,17 @@ int seff_voigt_step(seff_voigt_state *s, const double y[2], const double K[6], d
         *u = 0.0;
         return SEFF_VOIGT_BAD_INPUT;
     }
+    if (r == NULL) { /* no reference: x_lr and its derivatives 0 */
+        for (i = 0; i < 4; ++i) {
+            no_ref[i] = 0.0;
+        }
+        r = no_ref;
+    }
     arg[0] = s->x_pred;
     arg[1] = y;
     arg[2] = K;
     arg[3] = &u_max;
+    arg[4] = r;
     res[0] = x_post != NULL ? x_post : xh; /* the estimate goes straight to the caller */
     res[1] = &u_raw;
     res[2] = u;
@@ -66,7 +74,9 @@ int seff_voigt_step(seff_voigt_state *s, const double y[2], const double K[6], d
     }
     if (!isfinite(sum)) {
         *u = 0.0;
-        return SEFF_VOIGT_BAD_RESULT;
+        /* r is tested only here, off the path of a good tick: a non-finite r makes u
+         * non-finite (the reference term is part of it). */
+        return seff_voigt_all_finite(r, 4) ? SEFF_VOIGT_BAD_RESULT : SEFF_VOIGT_BAD_INPUT;
     }
     for (i = 0; i < 6; ++i) {
         s->x_pred[i] = xp[i];
@@ -110,8 +120,8 @@ static int seff_voigt_tuning_ok(const double tuning[4]) {
     return 1;
 }
 
-int seff_voigt_gains(const double tuning[4], double K[6]) {
-    double g[6];
+int seff_voigt_gains(const double tuning[4], double K[10]) {
+    double g[10];
     const double *arg[1];
     double *res[1];
     int i;
@@ -121,21 +131,23 @@ int seff_voigt_gains(const double tuning[4], double K[6]) {
     arg[0] = tuning;
     res[0] = g;
     seff_voigt_gains_eval(arg, res, NULL, NULL, 0);
-    if (!seff_voigt_all_finite(g, 6)) {
+    res[0] = g + 6;
+    seff_voigt_ref_gains_eval(arg, res, NULL, NULL, 0);
+    if (!seff_voigt_all_finite(g, 10)) {
         return SEFF_VOIGT_BAD_RESULT;
     }
-    for (i = 0; i < 6; ++i) {
+    for (i = 0; i < 10; ++i) {
         K[i] = g[i];
     }
     return SEFF_VOIGT_OK;
 }
 
-long seff_voigt_run(seff_voigt_state *s, long n_steps, const double *y, const double K[6],
-                   double u_max, double *u, double *x_post) {
+long seff_voigt_run(seff_voigt_state *s, long n_steps, const double *y, const double *r,
+                   const double K[10], double u_max, double *u, double *x_post) {
     long i;
     long bad = 0;
     for (i = 0; i < n_steps; ++i) {
-        if (seff_voigt_step(s, y + 2 * i, K, u_max, u + i,
+        if (seff_voigt_step(s, y + 2 * i, r != NULL ? r + 4 * i : NULL, K, u_max, u + i,
                            x_post != NULL ? x_post + 6 * i : NULL) != SEFF_VOIGT_OK) {
             ++bad;
         }

@@ -33,13 +33,14 @@ int seff_voigt_f32_reset(seff_voigt_f32_state *s, const float x0[6]) {
     return SEFF_VOIGT_F32_OK;
 }
 
-int seff_voigt_f32_step(seff_voigt_f32_state *s, const float y[2], const float K[6], float u_max,
-                   float *u, float x_post[6]) {
+int seff_voigt_f32_step(seff_voigt_f32_state *s, const float y[2], const float r[4],
+                   const float K[10], float u_max, float *u, float x_post[6]) {
     float xh[6];
     float xp[6];
+    float no_ref[4];
     float u_raw = 0.0f;
     float sum;
-    const float *arg[4];
+    const float *arg[5];
     float *res[4];
     int i;
 
@@ -48,10 +49,17 @@ int seff_voigt_f32_step(seff_voigt_f32_state *s, const float y[2], const float K
         *u = 0.0f;
         return SEFF_VOIGT_F32_BAD_INPUT;
     }
+    if (r == NULL) { /* no reference: x_lr and its derivatives 0 */
+        for (i = 0; i < 4; ++i) {
+            no_ref[i] = 0.0f;
+        }
+        r = no_ref;
+    }
     arg[0] = s->x_pred;
     arg[1] = y;
     arg[2] = K;
     arg[3] = &u_max;
+    arg[4] = r;
     res[0] = x_post != NULL ? x_post : xh; /* the estimate goes straight to the caller */
     res[1] = &u_raw;
     res[2] = u;
@@ -66,7 +74,9 @@ int seff_voigt_f32_step(seff_voigt_f32_state *s, const float y[2], const float K
     }
     if (!isfinite(sum)) {
         *u = 0.0f;
-        return SEFF_VOIGT_F32_BAD_RESULT;
+        /* r is tested only here, off the path of a good tick: a non-finite r makes u
+         * non-finite (the reference term is part of it). */
+        return seff_voigt_f32_all_finite(r, 4) ? SEFF_VOIGT_F32_BAD_RESULT : SEFF_VOIGT_F32_BAD_INPUT;
     }
     for (i = 0; i < 6; ++i) {
         s->x_pred[i] = xp[i];
@@ -110,8 +120,8 @@ static int seff_voigt_f32_tuning_ok(const float tuning[4]) {
     return 1;
 }
 
-int seff_voigt_f32_gains(const float tuning[4], float K[6]) {
-    float g[6];
+int seff_voigt_f32_gains(const float tuning[4], float K[10]) {
+    float g[10];
     const float *arg[1];
     float *res[1];
     int i;
@@ -121,21 +131,23 @@ int seff_voigt_f32_gains(const float tuning[4], float K[6]) {
     arg[0] = tuning;
     res[0] = g;
     seff_voigt_f32_gains_eval(arg, res, NULL, NULL, 0);
-    if (!seff_voigt_f32_all_finite(g, 6)) {
+    res[0] = g + 6;
+    seff_voigt_f32_ref_gains_eval(arg, res, NULL, NULL, 0);
+    if (!seff_voigt_f32_all_finite(g, 10)) {
         return SEFF_VOIGT_F32_BAD_RESULT;
     }
-    for (i = 0; i < 6; ++i) {
+    for (i = 0; i < 10; ++i) {
         K[i] = g[i];
     }
     return SEFF_VOIGT_F32_OK;
 }
 
-long seff_voigt_f32_run(seff_voigt_f32_state *s, long n_steps, const float *y, const float K[6],
-                   float u_max, float *u, float *x_post) {
+long seff_voigt_f32_run(seff_voigt_f32_state *s, long n_steps, const float *y, const float *r,
+                   const float K[10], float u_max, float *u, float *x_post) {
     long i;
     long bad = 0;
     for (i = 0; i < n_steps; ++i) {
-        if (seff_voigt_f32_step(s, y + 2 * i, K, u_max, u + i,
+        if (seff_voigt_f32_step(s, y + 2 * i, r != NULL ? r + 4 * i : NULL, K, u_max, u + i,
                            x_post != NULL ? x_post + 6 * i : NULL) != SEFF_VOIGT_F32_OK) {
             ++bad;
         }

@@ -8,20 +8,30 @@
  *
  * Baked in: the actuator  M_m = 1.793, B_m = 2.008, M_l = 0.445, B_l = 4.933, k = 3858
  *           the ZOH model, the Kalman gain (noise specification: encoder_step = 1e-07, accel_variance = 0.006, motor_force_psd = 1e-05, force_psd = 35654.2).
- * Run-time: the gains K (from seff_voigt_f32_gains), the force limit u_max.
+ * Run-time: the reference r, the gains K (from seff_voigt_f32_gains), the force limit u_max.
  *
  * Units (SI) and array orders
  *   y[2]        { x_m_enc [m] motor encoder, a_l [m/s^2] load accelerometer }
+ *   r[4]        { x_lr [m], xdot_lr [m/s], xddot_lr [m/s^2], xdddot_lr [m/s^3] }: the load position reference, the equilibrium of
+ *               the rendered impedance, and its derivatives (NULL: all 0). The target is
+ *               -f_ext = M_l xddot_l + b_des (xdot_l - xdot_lr) + k_des (x_l - x_lr) (the virtual spring and damper between x_lr and
+ *               the load). Pass a smooth reference with its true derivatives: a jump of
+ *               x_lr (with zero derivatives) jumps the force by K[6] times the jump at
+ *               once, limited to +-u_max (see the docs).
  *   tuning[4]   { k_des [N/m], P [N/m], D [N s/m], b_des [N s/m] }
- *   K[6]        gains on x_e = { xdot_m, x_m, xdot_l, x_l, f_ext, fdot_ext },
- *               u = -sum_i K[i] x_e[i]; units N/(unit of the state)
+ *   K[10]        K[0..5]: gains on x_e = { xdot_m, x_m, xdot_l, x_l, f_ext, fdot_ext },
+ *               K[6..9]: reference gains on r,
+ *               u = -sum_i K[i] x_e[i] + sum_j K[6 + j] r[j]; units N/(unit of x_e, r);
+ *               with r = 0 the step is, bit for bit, the step without a reference
  *   u           motor force to apply [N], limited to [-u_max, u_max]
  *   x_post[6]   the estimate x_e after the measurement update (same order as K);
  *               units m/s, m, m/s, m, N (, N/s)
  *
  * Status codes (every function): 0 ok;
  *   SEFF_VOIGT_F32_BAD_INPUT  (1) a non-finite y or x0, u_max not > 0 (NaN): the state is
- *                        kept, *u = 0 (no force), x_post is not written; a tuning
+ *                        kept, *u = 0 (no force), x_post is not written; a non-finite
+ *                        r: the same, but x_post holds this tick's estimate (r is
+ *                        tested only when the result is not finite); a tuning
  *                        seff_voigt_f32_gains refuses (below): K is not written;
  *   SEFF_VOIGT_F32_BAD_RESULT (2) a non-finite result (also what a non-finite K gives): the
  *                        state is kept, *u = 0; x_post holds the (unusable) estimate;
@@ -32,6 +42,8 @@
  */
 
 #define SEFF_VOIGT_F32_N 6
+#define SEFF_VOIGT_F32_N_REF 4
+#define SEFF_VOIGT_F32_N_GAINS 10
 #define SEFF_VOIGT_F32_N_TUNING 4
 #define SEFF_VOIGT_F32_OK 0
 #define SEFF_VOIGT_F32_BAD_INPUT 1
@@ -51,13 +63,14 @@ void seff_voigt_f32_init(seff_voigt_f32_state *s);
 /* Set the a-priori estimate; returns BAD_INPUT (state kept) if x0 is not finite. */
 int seff_voigt_f32_reset(seff_voigt_f32_state *s, const float x0[6]);
 
-/* One sample: measurement update with y, u = -K x_post limited to +-u_max (pass INFINITY
- * for no limit), time update with the applied u. x_post may be NULL. */
-int seff_voigt_f32_step(seff_voigt_f32_state *s, const float y[2], const float K[6], float u_max,
-                   float *u, float x_post[6]);
+/* One sample: measurement update with y, u = -K x_post + K_r r limited to +-u_max (pass
+ * INFINITY for no limit), time update with the applied u. r and x_post may be NULL. */
+int seff_voigt_f32_step(seff_voigt_f32_state *s, const float y[2], const float r[4],
+                   const float K[10], float u_max, float *u, float x_post[6]);
 
-/* Gains for a tuning (formulas derived by SymPy, parameters baked in). Call it outside
- * the interrupt, then swap the K array the interrupt reads (see docs).
+/* Gains for a tuning (formulas derived by SymPy, parameters baked in): the 6 feedback
+ * gains and the 4 reference gains, written together (one array to swap). Call it
+ * outside the interrupt, then swap the K array the interrupt reads (see docs).
  * Returns BAD_INPUT and leaves K untouched for a tuning that would make the loop unstable,
  * the tunings sea_codegen.numeric.gains.seff_gains refuses (a NaN fails every test):
  *   a value not finite;  k_des <= 0;
@@ -68,12 +81,13 @@ int seff_voigt_f32_step(seff_voigt_f32_state *s, const float y[2], const float K
  *   c0 = k + P + (B_l - b_des)(B_m + D - r b_des)/M_l <= 0, r = M_m/M_l (the mode
  *   of the Voigt loop; it is the one above only for b_des = B_l).
  * Stability is checked, passivity is not (see `sea-codegen tune`). */
-int seff_voigt_f32_gains(const float tuning[4], float K[6]);
+int seff_voigt_f32_gains(const float tuning[4], float K[10]);
 
-/* n_steps samples: y is n_steps x 2, u is n_steps, x_post is n_steps x 6 (or NULL).
- * Returns the number of samples whose status was not OK. */
-long seff_voigt_f32_run(seff_voigt_f32_state *s, long n_steps, const float *y, const float K[6],
-                   float u_max, float *u, float *x_post);
+/* n_steps samples: y is n_steps x 2, r is n_steps x 4 (or NULL), u is n_steps,
+ * x_post is n_steps x 6 (or NULL). Returns the number of samples whose status was not
+ * OK. */
+long seff_voigt_f32_run(seff_voigt_f32_state *s, long n_steps, const float *y, const float *r,
+                   const float K[10], float u_max, float *u, float *x_post);
 
 #ifdef __cplusplus
 }

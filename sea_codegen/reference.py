@@ -6,9 +6,12 @@ One tick of :class:`ReferenceStep.step`, in float64, with the matrices of a
 1. reject the tick (status 1, ``u = 0``, state kept) unless ``y`` is finite and
    ``u_max > 0`` (``u_max = inf`` means no limit; NaN is rejected);
 2. measurement update :math:`\\hat x = x^- + M(y - C x^-)`;
-3. control :math:`u = -K\\hat x`; status 2 (``u = 0``, state kept) if :math:`u` is not
-   finite. ``K`` is not checked on its own (the C does not either, to keep the interrupt
-   short): a non-finite ``K`` or :math:`\\hat x` makes :math:`u` non-finite (``0·inf`` is
+3. control :math:`u = -K\\hat x + K_r r` (the reference ``r`` = ``[x_lr, xdot_lr, ...]``,
+   :mod:`sea_codegen.derive.tracking`; the sum is formed as the C forms it, the reference
+   term added to :math:`-K\\hat x`); status 2 (``u = 0``, state kept) if :math:`u` is not
+   finite, status 1 instead if ``r`` is not finite (the C tests ``r`` only then, to keep
+   the interrupt short). ``K`` is not checked on its own (the C does not either): a
+   non-finite ``K``, ``K_r`` or :math:`\\hat x` makes :math:`u` non-finite (``0·inf`` is
    NaN), so it ends here;
 4. limit :math:`u` to :math:`\\pm u_{max}`;
 5. time update :math:`x^-_{next} = A_d\\hat x + B_d u_{applied}` (the estimator is fed the
@@ -53,16 +56,21 @@ from dataclasses import dataclass
 import numpy as np
 import numpy.typing as npt
 
-from sea_codegen.numeric.gains import bic_gains, seff_gains
+from sea_codegen.numeric.gains import bic_gains, bic_reference_gains, seff_gains
 from sea_codegen.numeric.steps import BicDesign, StepDesign
 
 Array = npt.NDArray[np.float64]
 """A float64 NumPy array."""
 
+BIC_REFERENCE: tuple[str, ...] = ("x_lr", "xdot_lr", "xddot_lr")
+"""The reference input ``r`` of the BIC / BIC-AF step [m, m/s, m/s²]: ``x_lr`` goes through
+the load encoder's filters, the derivatives feed the motor forward."""
+
 OK = 0
 """Status: the tick was computed and applied."""
 BAD_INPUT = 1
-"""Status: a non-finite ``y`` (or ``x0``), or ``u_max`` not > 0; state kept, ``u = 0``."""
+"""Status: a non-finite ``y``, ``r`` (or ``x0``), or ``u_max`` not > 0; state kept,
+``u = 0``."""
 BAD_RESULT = 2
 """Status: a non-finite result (also from a non-finite ``K``); state kept, ``u = 0``."""
 
@@ -70,6 +78,34 @@ U_F32 = 2.0**-24
 """Unit roundoff of IEEE float32."""
 U_F64 = 2.0**-53
 """Unit roundoff of IEEE float64."""
+
+
+def split_gains(K: npt.ArrayLike, n: int, n_ref: int, r: npt.ArrayLike | None,
+                n_r: int | None = None) -> tuple[Array, Array, Array]:
+    """``(K_x, K_r, r)`` from the gains of a step: ``K`` holds the ``n`` feedback gains and,
+    as the C's ``K[N_GAINS]``, the ``n_ref`` reference gains after them; ``r`` has ``n_r``
+    values (default ``n_ref``; BIC: 3 inputs, 6 reference signals). ``r`` None is the
+    reference at rest at 0. A ``K`` of ``n`` gains has no reference gains: ``r`` must then
+    be None or zero.
+
+    Raises
+    ------
+    ValueError
+        For a wrong length, or a non-zero ``r`` without reference gains.
+    """
+    Kv = np.asarray(K, dtype=np.float64).reshape(-1)
+    n_r = n_ref if n_r is None else n_r
+    rv = np.zeros(n_r) if r is None else np.asarray(r, dtype=np.float64).reshape(-1)
+    if rv.shape != (n_r,):
+        raise ValueError(f"r must have {n_r} values, got shape {rv.shape}")
+    if Kv.shape == (n,):
+        if np.any(rv != 0.0):
+            raise ValueError(f"K has the {n} feedback gains only: pass the {n + n_ref} gains "
+                             "of all_gains to use a reference")
+        return Kv, np.zeros(n_ref), rv
+    if Kv.shape != (n + n_ref,):
+        raise ValueError(f"K must have {n} or {n + n_ref} values, got shape {Kv.shape}")
+    return Kv[:n], Kv[n:], rv
 
 
 def gamma(k: int, unit: float = U_F32) -> float:
@@ -110,7 +146,8 @@ class ReferenceStep:
         self.x_pred = x.copy()
         return OK
 
-    def step(self, y: npt.ArrayLike, K: npt.ArrayLike, u_max: float) -> tuple[int, float, Array]:
+    def step(self, y: npt.ArrayLike, K: npt.ArrayLike, u_max: float,
+             r: npt.ArrayLike | None = None) -> tuple[int, float, Array]:
         """One tick.
 
         Parameters
@@ -118,14 +155,18 @@ class ReferenceStep:
         y : array_like
             ``[x_m_enc [m], a_l [m/s²]]``.
         K : array_like
-            Gains, shape (N,), ``u = -K @ x_post`` [N/(unit of the state)].
+            Gains, shape (N,) or (N + N_REF,) (:meth:`all_gains`):
+            ``u = -K[:N] @ x_post + K[N:] @ r`` [N/(unit of the state), N/(unit of r)].
         u_max : float
             Force limit [N], > 0 (``inf``: no limit).
+        r : array_like, optional
+            The reference, shape (N_REF,): ``design.reference`` = ``[x_lr [m],
+            xdot_lr [m/s], xddot_lr [m/s²] (, xdddot_lr [m/s³])]``; None: 0.
 
         Returns
         -------
         status : int
-            0 ok, 1 bad input (non-finite ``y``, ``u_max`` not > 0), 2 bad result
+            0 ok, 1 bad input (non-finite ``y`` or ``r``, ``u_max`` not > 0), 2 bad result
             (non-finite ``u`` — also a non-finite ``K`` — or next state); the state is kept
             unless 0.
         u : float
@@ -137,15 +178,15 @@ class ReferenceStep:
         d = self.design
         nan = np.full(d.n, np.nan)
         yv = np.asarray(y, dtype=np.float64).reshape(-1)
-        Kv = np.asarray(K, dtype=np.float64).reshape(-1)
+        Kv, K_r, rv = split_gains(K, d.n, d.n_ref, r)
         u_lim = float(u_max)
         with np.errstate(all="ignore"):
             if not (np.all(np.isfinite(yv)) and u_lim > 0.0):
                 return BAD_INPUT, 0.0, nan
             x_post = self.x_pred + d.M @ (yv - d.C @ self.x_pred)
-            u = float(-(Kv @ x_post))
+            u = float(-(Kv @ x_post)) + float(K_r @ rv)
             if not np.isfinite(u):
-                return BAD_RESULT, 0.0, nan
+                return (BAD_RESULT if np.all(np.isfinite(rv)) else BAD_INPUT), 0.0, nan
             u_applied = min(max(u, -u_lim), u_lim)
             x_next = d.A_d @ x_post + d.B_d[:, 0] * u_applied
             if not np.all(np.isfinite(x_next)):
@@ -154,9 +195,10 @@ class ReferenceStep:
         return OK, u_applied, x_post
 
     def run(
-        self, y_seq: npt.ArrayLike, K: npt.ArrayLike, u_max: float
+        self, y_seq: npt.ArrayLike, K: npt.ArrayLike, u_max: float,
+        r_seq: npt.ArrayLike | None = None,
     ) -> tuple[int, Array, Array]:
-        """:meth:`step` over the rows of ``y_seq`` (n × 2).
+        """:meth:`step` over the rows of ``y_seq`` (n × 2) and ``r_seq`` (n × N_REF, None: 0).
 
         Returns
         -------
@@ -168,11 +210,13 @@ class ReferenceStep:
             Estimates, shape (n, N) (NaN rows for rejected ticks).
         """
         ys = np.asarray(y_seq, dtype=np.float64).reshape(-1, 2)
+        rs = (None if r_seq is None else
+              np.asarray(r_seq, dtype=np.float64).reshape(len(ys), self.design.n_ref))
         u = np.zeros(len(ys))
         x_post = np.full((len(ys), self.design.n), np.nan)
         bad = 0
         for i, yi in enumerate(ys):
-            status, u[i], x_post[i] = self.step(yi, K, u_max)
+            status, u[i], x_post[i] = self.step(yi, K, u_max, None if rs is None else rs[i])
             bad += status != OK
         return bad, u, x_post
 
@@ -187,12 +231,22 @@ class ReferenceStep:
         :func:`~sea_codegen.numeric.gains.closed_loop_poles`), and where it returns
         ``BAD_RESULT``: a gain not finite.
         """
+        return self._gains(tuning)[:self.design.n]
+
+    def all_gains(self, tuning: Sequence[float]) -> Array:
+        """What ``<name>_gains`` writes, ``K[N_GAINS]``: the N gains of :meth:`gains` then
+        the N_REF reference gains ``K_r`` (``u = -K x_e + K_r r``, ``r`` =
+        ``design.reference``); refuses the same tunings."""
+        return self._gains(tuning)
+
+    def _gains(self, tuning: Sequence[float]) -> Array:
         t = [float(v) for v in tuning]
         if len(t) != len(self.design.gain_args):
             raise ValueError(f"tuning must be {self.design.gain_args}, got {len(t)} values")
         b_des = t[3] if len(t) == 4 else None
-        return np.asarray(seff_gains(self.design.params, t[0], t[1], t[2], b_des).K,
-                          dtype=np.float64)
+        g = seff_gains(self.design.params, t[0], t[1], t[2], b_des)
+        return np.concatenate([np.asarray(g.K, dtype=np.float64),
+                               np.asarray(g.K_r, dtype=np.float64)])
 
 
 @dataclass(frozen=True)
@@ -222,6 +276,7 @@ def step_error_bound(
     x_post: npt.ArrayLike,
     u: float,
     unit: float = U_F32,
+    r: npt.ArrayLike | None = None,
 ) -> StepBound:
     """Error bound of the generated step against :class:`ReferenceStep`.
 
@@ -238,6 +293,9 @@ def step_error_bound(
         The reference outputs of the tick (``u`` before the clamp) [SI].
     unit : float
         Unit roundoff of the C arithmetic (dimensionless).
+    r : array_like, optional
+        The reference of the tick (with ``K`` of N + N_REF gains); the reference term
+        :math:`K_r r` makes :math:`u` a sum of :math:`m = N + N_{REF}` terms.
 
     Returns
     -------
@@ -249,7 +307,9 @@ def step_error_bound(
     eta = 2.0**-149 if unit > U_F64 else 2.0**-1074
     xp = np.abs(np.asarray(x_pred, dtype=np.float64))
     yv = np.abs(np.asarray(y, dtype=np.float64))
-    Ka = np.abs(np.asarray(K, dtype=np.float64))
+    Kx, Kr, rv = split_gains(K, n, design.n_ref, r)
+    m_u = n + (design.n_ref if np.size(K) > n else 0)  # terms of u
+    Ka, Kra, refa = np.abs(Kx), np.abs(Kr), np.abs(rv)
     xh = np.abs(np.asarray(x_post, dtype=np.float64))
     Ma, Ca = np.abs(design.M), np.abs(design.C)
     # float64 reference's own error on x_pred + M (y - C x_pred) (m = N + 2 terms deep).
@@ -260,9 +320,11 @@ def step_error_bound(
     b_r = gamma(n + 3, unit) * ra + (n + 3) * eta * (1.0 + Ca.sum(axis=1))
     b_xh = (Ma @ b_r + gamma(5, unit) * (xp + Ma @ (ra + b_r)) + ref64
             + 5 * eta * (1.0 + Ma.sum(axis=1)))
-    # u = -K x_post: operands carry b_xh; their magnitude is at most |x_post| + b_xh.
-    b_u = float(Ka @ b_xh + gamma(n + 2, unit) * (Ka @ (xh + b_xh))
-                + gamma(n + 1, U_F64) * (Ka @ xh) + (n + 2) * eta * (1.0 + Ka.sum()))
+    # u = -K x_post (+ K_r r): operands carry b_xh; their magnitude is at most
+    # |x_post| + b_xh; the reference adds n_ref terms to the sum.
+    b_u = float(Ka @ b_xh + gamma(m_u + 2, unit) * (Ka @ (xh + b_xh) + Kra @ refa)
+                + gamma(m_u + 1, U_F64) * (Ka @ xh + Kra @ refa)
+                + (m_u + 2) * eta * (1.0 + Ka.sum() + Kra.sum()))
     Aa, Ba = np.abs(design.A_d), np.abs(design.B_d[:, 0])
     ua = abs(float(u)) + b_u
     b_xn = (Aa @ b_xh + Ba * b_u + gamma(n + 3, unit) * (Aa @ (xh + b_xh) + Ba * ua)
@@ -285,11 +347,15 @@ class BicReference:
     1. reject the tick (status 1, ``u = 0``, state kept) unless ``y`` is finite and
        ``u_max > 0`` (``inf``: no limit; NaN rejected);
     2. signals :math:`\\sigma = C_\\sigma z + D_\\sigma y` (order
-       :data:`~sea_codegen.codegen.functions.BIC_SIGNALS`), control :math:`u = -K\\sigma`;
-    3. time update :math:`z^+ = A_z z + B_z y`; status 2 (``u = 0``, state kept) if
-       :math:`u` or :math:`z^+` is not finite (a non-finite ``K`` ends here; the C checks
-       both, :math:`z^+` can only overflow);
-    4. limit :math:`u` to :math:`\\pm u_{max}` and commit :math:`z^+`.
+       :data:`~sea_codegen.codegen.functions.BIC_SIGNALS`), :math:`u = -K\\sigma`; the
+       reference signals :math:`\\rho` (:data:`~sea_codegen.derive.tracking.
+       BIC_REFERENCE_SIGNALS`: ``x_lr``, its derivatives through the load encoder's
+       filters, ``xdot_lr``, ``xddot_lr``) add :math:`K_r\\rho`, formed as the C forms it,
+       :math:`u - (0 - K_r\\rho)` (exactly :math:`u` for a zero reference);
+    3. time update :math:`z^+ = A_z z + B_z y`, :math:`z_r^+ = A_r z_r + B_r x_{lr}`;
+       status 2 (``u = 0``, state kept) if :math:`u`, :math:`z^+` or :math:`z_r^+` is not
+       finite (a non-finite ``K`` ends here), status 1 instead if ``r`` is not finite;
+    4. limit :math:`u` to :math:`\\pm u_{max}` and commit :math:`z^+, z_r^+`.
 
     Parameters
     ----------
@@ -301,16 +367,21 @@ class BicReference:
     design : BicDesign
     z : numpy.ndarray
         Filter state, shape (n,) (1 stage for x_m, 3 chained for x_l) [m, m·s^-i τ^i].
+    z_r : numpy.ndarray
+        Filter state of the reference (3 chained stages, the load encoder's filters).
     """
 
     def __init__(self, design: BicDesign) -> None:
         self.design = design
         self.z: Array = np.zeros(design.n)
+        self.z_r: Array = np.zeros(3)
 
-    def init(self, x_m0: float, x_l0: float) -> None:
-        """Filters at rest for constant readings: ``z = z_rest @ [x_m0, x_l0]`` [m]."""
+    def init(self, x_m0: float, x_l0: float, x_lr0: float = 0.0) -> None:
+        """Filters at rest for constant readings: ``z = z_rest @ [x_m0, x_l0]`` [m], the
+        reference's at rest for ``x_lr0`` [m]."""
         self.z = np.asarray(self.design.z_rest @ np.array([float(x_m0), float(x_l0)]),
                             dtype=np.float64)
+        self.z_r = np.asarray(self.design.reference_chain[4] * float(x_lr0), dtype=np.float64)
 
     def state(self) -> Array:
         """A copy of ``z``."""
@@ -322,37 +393,54 @@ class BicReference:
         return np.asarray(self.design.C_sig @ self.z + self.design.D_sig @ yv,
                           dtype=np.float64)
 
-    def step(self, y: npt.ArrayLike, K: npt.ArrayLike, u_max: float) -> tuple[int, float]:
-        """One tick: ``y = [x_m_enc, x_l_enc]`` [m], ``K`` (6,) on the signals, ``u_max`` [N].
+    def reference_signals(self, r: npt.ArrayLike) -> Array:
+        """:math:`\\rho` (6,) for the current reference state and ``r`` =
+        :data:`BIC_REFERENCE` (no update)."""
+        rv = np.asarray(r, dtype=np.float64).reshape(-1)
+        _, _, C_r, D_r, _ = self.design.reference_chain
+        return np.concatenate([[rv[0]], C_r @ self.z_r + D_r * rv[0], rv[1:]])
+
+    def step(self, y: npt.ArrayLike, K: npt.ArrayLike, u_max: float,
+             r: npt.ArrayLike | None = None) -> tuple[int, float]:
+        """One tick: ``y = [x_m_enc, x_l_enc]`` [m], ``K`` (6,) on the signals or (12,)
+        with the reference gains after them (:meth:`all_gains`), ``u_max`` [N], ``r`` =
+        :data:`BIC_REFERENCE` [m, m/s, m/s²] (None: 0).
 
         Returns ``(status, u)``: 0 ok, 1 bad input, 2 bad result (state kept and
         ``u = 0`` unless 0); ``u`` is the applied (limited) motor force [N].
         """
         d = self.design
         yv = np.asarray(y, dtype=np.float64).reshape(-1)
-        Kv = np.asarray(K, dtype=np.float64).reshape(-1)
-        if yv.shape != (2,) or Kv.shape != (6,):
-            raise ValueError("y must have 2 values and K 6")
+        if yv.shape != (2,):
+            raise ValueError("y must have 2 values")
+        Kv, K_r, rv = split_gains(K, 6, 6, r, n_r=len(BIC_REFERENCE))
         u_lim = float(u_max)
+        A_r, B_r, _, _, _ = d.reference_chain
         with np.errstate(all="ignore"):
             if not (np.all(np.isfinite(yv)) and u_lim > 0.0):
                 return BAD_INPUT, 0.0
             sigma = d.C_sig @ self.z + d.D_sig @ yv
             u = float(-(Kv @ sigma))
+            u = u - (0.0 - float(K_r @ self.reference_signals(rv)))
             z_next = d.A_z @ self.z + d.B_z @ yv
-            if not (np.isfinite(u) and np.all(np.isfinite(z_next))):
-                return BAD_RESULT, 0.0
+            zr_next = A_r @ self.z_r + B_r * rv[0]
+            if not (np.isfinite(u) and np.all(np.isfinite(z_next))
+                    and np.all(np.isfinite(zr_next))):
+                return (BAD_RESULT if np.all(np.isfinite(rv)) else BAD_INPUT), 0.0
         self.z = np.asarray(z_next, dtype=np.float64)
+        self.z_r = np.asarray(zr_next, dtype=np.float64)
         return OK, min(max(u, -u_lim), u_lim)
 
-    def run(self, y_seq: npt.ArrayLike, K: npt.ArrayLike,
-            u_max: float) -> tuple[int, Array]:
-        """:meth:`step` over the rows of ``y_seq`` (n × 2); returns (bad count, u (n,))."""
+    def run(self, y_seq: npt.ArrayLike, K: npt.ArrayLike, u_max: float,
+            r_seq: npt.ArrayLike | None = None) -> tuple[int, Array]:
+        """:meth:`step` over the rows of ``y_seq`` (n × 2) and ``r_seq`` (n × 3, None: 0);
+        returns (bad count, u (n,))."""
         ys = np.asarray(y_seq, dtype=np.float64).reshape(-1, 2)
+        rs = None if r_seq is None else np.asarray(r_seq, dtype=np.float64).reshape(-1, 3)
         u = np.zeros(len(ys))
         bad = 0
         for i, yi in enumerate(ys):
-            status, u[i] = self.step(yi, K, u_max)
+            status, u[i] = self.step(yi, K, u_max, None if rs is None else rs[i])
             bad += status != OK
         return bad, u
 
@@ -372,3 +460,9 @@ class BicReference:
             whole loop.
         """
         return bic_gains(self.design.params, tuning)
+
+    def all_gains(self, tuning: Sequence[float]) -> Array:
+        """What ``<name>_gains`` writes, ``K[12]``: :meth:`gains`, then the reference gains
+        :func:`sea_codegen.numeric.gains.bic_reference_gains`; refuses the same tunings."""
+        return np.concatenate([self.gains(tuning),
+                               bic_reference_gains(self.design.params, tuning)])

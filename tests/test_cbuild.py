@@ -496,13 +496,15 @@ def _abs_eval(e: sp.Basic, values: dict[sp.Symbol, float]) -> tuple[float, int]:
 def test_gains(name: str) -> None:
     law = LAWS[name]
     d = design(law)
-    tunings, gains = gain_table(law)
+    tunings, _ = gain_table(law)
     c, c32 = load_step(name), load_step(name + "_f32")
     args, exprs = gain_expressions(d)
     worst64, ratio32 = 0.0, 0.0
-    for t, K in zip(tunings, gains, strict=True):
-        worst64 = max(worst64, rel(c.gains(t), K))
-        K32 = c32.gains(t).astype(np.float64)
+    ref = ReferenceStep(d)
+    for t in tunings:
+        K = ref.all_gains(t)  # the feedback gains, then the reference gains
+        worst64 = max(worst64, rel(c.all_gains(t), K))
+        K32 = c32.all_gains(t).astype(np.float64)
         values = dict(zip(args, t, strict=True))
         for i, e in enumerate(exprs):
             g_abs, depth = _abs_eval(e, values)
@@ -645,9 +647,9 @@ def check_gain_refusals(c: CStep, d: StepDesign) -> None:
     ref = ReferenceStep(d)
     for why, t in seff_refusals(d).items():
         assert refuses(ref.gains, t), ("reference accepts", why, t)
-        status, K = raw_gains(c, t, c.n)
+        status, K = raw_gains(c, t, c.n_gains)
         assert status == BAD_INPUT, (c.name, why, t, status)
-        assert np.array_equal(K, sentinel(c.n, c.dtype)), (c.name, why, K)
+        assert np.array_equal(K, sentinel(c.n_gains, c.dtype)), (c.name, why, K)
         assert refuses(c.gains, t), (c.name, why)
 
 
@@ -656,10 +658,10 @@ def check_gain_boundaries(c: CStep, d: StepDesign) -> None:
     ref = ReferenceStep(d)
     args, exprs = _gain_expressions(d.law)
     for why, t in seff_boundaries(d).items():
-        status, K = raw_gains(c, t, c.n)
+        status, K = raw_gains(c, t, c.n_gains)
         assert status == OK, (c.name, why, t, status)
         seen = as_seen(c, t)
-        assert_gains_close(K, ref.gains(seen), args, exprs, seen, c.dtype, (c.name, why))
+        assert_gains_close(K, ref.all_gains(seen), args, exprs, seen, c.dtype, (c.name, why))
 
 
 @pytest.mark.parametrize("name", [*LAWS, *(n + "_f32" for n in LAWS)])
@@ -670,8 +672,8 @@ def test_gains_refuse_unstable_tunings(name: str) -> None:
     check_gain_boundaries(c, d)
     # a finite tuning whose gains overflow: BAD_RESULT, K untouched as well
     huge = 1e300 if c.dtype == np.float64 else 1e37
-    status, K = raw_gains(c, (huge, huge, 60.0, *((10.0,) if c.n == 6 else ())), c.n)
-    assert status == BAD_RESULT and np.array_equal(K, sentinel(c.n, c.dtype))
+    status, K = raw_gains(c, (huge, huge, 60.0, *((10.0,) if c.n == 6 else ())), c.n_gains)
+    assert status == BAD_RESULT and np.array_equal(K, sentinel(c.n_gains, c.dtype))
 
 
 def _seff_margins(d: StepDesign, t: tuple[float, ...]) -> list[tuple[float, float]]:
@@ -761,15 +763,15 @@ def test_gains_accept_and_refuse_like_the_reference(name: str,
             assume(all(abs(v) >= 1e-5 * s for v, s in _seff_margins(d, t)))
             assume(all(v == 0.0 or abs(v) >= 1e-10 for v in t))
         assume(not _nearly_marginal(d, t))
-    status, K = raw_gains(c, t, c.n)
+    status, K = raw_gains(c, t, c.n_gains)
     ref_refuses = refuses(ReferenceStep(d).gains, t)
     event("refused" if status != OK else "accepted")
     assert (status != OK) == ref_refuses, (name, t, status)
     assert status in (OK, BAD_INPUT), (name, t, status)  # no gain overflows in these ranges
     if status != OK:
-        assert np.array_equal(K, sentinel(c.n, c.dtype))
+        assert np.array_equal(K, sentinel(c.n_gains, c.dtype))
     else:
-        assert_gains_close(K, ReferenceStep(d).gains(t), *_gain_expressions(d.law), t,
+        assert_gains_close(K, ReferenceStep(d).all_gains(t), *_gain_expressions(d.law), t,
                            c.dtype, name)
 
 

@@ -66,6 +66,7 @@ from hypothesis import strategies as st
 from sea_codegen import model as m
 from sea_codegen.codegen.cbuild import CBicStep, load_bic_step, load_step
 from sea_codegen.derive.bic import BIC_TUNING, bic_gain_expressions
+from sea_codegen.derive.tracking import bic_reference_gain_expressions
 from sea_codegen.errors import BuildError, GainError
 from sea_codegen.numeric.steps import BicDesign, design_bic_step
 from sea_codegen.params import SeaParams
@@ -331,8 +332,9 @@ def test_closed_loop_trajectory(key: str) -> None:
 def gain_exprs() -> tuple[list[sp.Symbol], sp.Matrix]:
     """:func:`bic_gain_expressions` with the design's parameters (17 digits) substituted."""
     args, exprs = bic_gain_expressions()
+    _, ref_exprs = bic_reference_gain_expressions()
     subs = {k_: sp.Float(v, 17) for k_, v in m.param_subs(design().params.as_dict()).items()}
-    return args, exprs.subs(subs)
+    return args, exprs.row_join(ref_exprs).subs(subs)
 
 
 def gain_errors(c: CBicStep) -> float:
@@ -341,8 +343,10 @@ def gain_errors(c: CBicStep) -> float:
     M_m (1 - k_des/k) next to Λ_P k ≈ 10⁴ is checked at its own scale)."""
     args, exprs = gain_exprs()
     worst = 0.0
-    for t, K in zip(*gain_table(), strict=True):
-        Kc = c.gains(t).astype(np.float64)
+    ref = BicReference(design())
+    for t in gain_table()[0]:
+        K = ref.all_gains(t)  # the 6 gains, then the 6 reference gains
+        Kc = c.all_gains(t).astype(np.float64)
         values = dict(zip(args, t, strict=True))
         for i, e in enumerate(exprs):
             g_abs = _abs_eval(e, values)[0]
@@ -355,11 +359,14 @@ def test_gains() -> None:
     c, c32 = load_bic_step(), load_bic_step("bic_f32")
     args, exprs = gain_exprs()
     ratio32, worst_ref = 0.0, 0.0
-    for t, K in zip(tunings, gains, strict=True):
+    ref = BicReference(design())
+    for t, K6 in zip(tunings, gains, strict=True):
+        K = ref.all_gains(t)
+        assert np.array_equal(K[:6], K6)
         values = dict(zip(args, t, strict=True))
         # the reference itself against a 50-digit evaluation of the expressions
         exact = np.array([float(e.evalf(50, subs=values)) for e in exprs])
-        K32 = c32.gains(t).astype(np.float64)
+        K32 = c32.all_gains(t).astype(np.float64)
         for i, e in enumerate(exprs):
             g_abs, depth = _abs_eval(e, values)
             worst_ref = max(worst_ref, abs(K[i] - exact[i]) / max(g_abs, TINY))
@@ -429,9 +436,9 @@ def check_bic_refusals(c: CBicStep) -> None:
     ref = BicReference(design())
     for why, t in bic_refusals().items():
         assert refuses(ref.gains, t), ("reference accepts", why, t)
-        status, K = raw_gains(c, t, 6)
+        status, K = raw_gains(c, t, c.n_gains)
         assert status == BAD_INPUT, (c.name, why, t, status)
-        assert np.array_equal(K, sentinel(6, c.dtype)), (c.name, why, K)
+        assert np.array_equal(K, sentinel(c.n_gains, c.dtype)), (c.name, why, K)
         assert refuses(c.gains, t), (c.name, why)
 
 
@@ -439,10 +446,10 @@ def check_bic_boundaries(c: CBicStep) -> None:
     ref = BicReference(design())
     args, exprs = gain_exprs()
     for why, t in bic_boundaries().items():
-        status, K = raw_gains(c, t, 6)
+        status, K = raw_gains(c, t, c.n_gains)
         assert status == OK, (c.name, why, t, status)
         seen = as_seen(c, t)
-        assert_gains_close(K, ref.gains(seen), args, exprs, seen, c.dtype, (c.name, why))
+        assert_gains_close(K, ref.all_gains(seen), args, exprs, seen, c.dtype, (c.name, why))
 
 
 @pytest.mark.parametrize("name", ["bic", "bic_f32"])
@@ -452,8 +459,8 @@ def test_gains_refuse_unstable_tunings(name: str) -> None:
     check_bic_boundaries(c)
     # a finite tuning whose gains overflow: BAD_RESULT, K untouched
     huge = 1e300 if c.dtype == np.float64 else 1e37
-    status, K = raw_gains(c, (huge, 0.01, huge, 0.0, 0.0, 0.0, 0.0), 6)
-    assert status == BAD_RESULT and np.array_equal(K, sentinel(6, c.dtype))
+    status, K = raw_gains(c, (huge, 0.01, huge, 0.0, 0.0, 0.0, 0.0), c.n_gains)
+    assert status == BAD_RESULT and np.array_equal(K, sentinel(c.n_gains, c.dtype))
 
 
 def _bic_margins(t: tuple[float, ...]) -> list[tuple[float, float]]:
@@ -488,14 +495,14 @@ def test_gains_accept_and_refuse_like_the_reference(name: str,
     if c.dtype == np.float32 and all(math.isfinite(v) for v in t):
         assume(all(abs(v) >= 1e-5 * s for v, s in _bic_margins(t)))
         assume(all(v == 0.0 or abs(v) >= 1e-10 for v in t))  # products would underflow
-    status, K = raw_gains(c, t, 6)
+    status, K = raw_gains(c, t, c.n_gains)
     event("refused" if status != OK else "accepted")
     assert (status != OK) == refuses(ref.gains, t), (name, t, status)
     assert status in (OK, BAD_INPUT), (name, t, status)  # no gain overflows in these ranges
     if status != OK:
-        assert np.array_equal(K, sentinel(6, c.dtype))
+        assert np.array_equal(K, sentinel(c.n_gains, c.dtype))
     else:
-        assert_gains_close(K, ref.gains(t), *gain_exprs(), t, c.dtype, name)
+        assert_gains_close(K, ref.all_gains(t), *gain_exprs(), t, c.dtype, name)
 
 
 @pytest.mark.parametrize("name", ["bic", "bic_f32"])
@@ -629,8 +636,10 @@ def test_mutants_are_caught(tmp_path: Path, mutation: str) -> None:
         "gain": ("bic.c", "1.7929999999999999e+00", "1.7930000002e+00"),
     }[mutation]
     text = (tmp_path / target).read_text()
-    assert text.count(old) == 1
-    (tmp_path / target).write_text(text.replace(old, new))
+    # the first occurrence: in the law's own function (the reference's filters and gains,
+    # which share constants with it, follow in their own functions)
+    assert text.count(old) >= 1
+    (tmp_path / target).write_text(text.replace(old, new, 1))
     mutant = load_bic_step(generated_dir=tmp_path)
     with pytest.raises(AssertionError):
         if mutation == "init":

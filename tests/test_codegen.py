@@ -117,6 +117,7 @@ def test_generate_design_writes_its_tuning_for_the_firmware(tmp_path: Path) -> N
 
     from sea_codegen.cli import main
     from sea_codegen.numeric.design import load_design
+    from sea_codegen.numeric.gains import seff_gains
 
     src = Path(__file__).resolve().parent.parent / "examples" / "my_design.toml"
     out = tmp_path / "c"
@@ -127,8 +128,9 @@ def test_generate_design_writes_its_tuning_for_the_firmware(tmp_path: Path) -> N
     prog.write_text('#include <stdio.h>\n#include "seff_spring_f32_api.h"\n'
                     '#include "sea_design.h"\n'
                     "int main(void) { const float t[SEA_DESIGN_N_TUNING] = SEA_DESIGN_TUNING;"
-                    " float K[SEFF_SPRING_F32_N]; int i; int s = seff_spring_f32_gains(t, K);"
-                    ' printf("%d", s); for (i = 0; i < SEFF_SPRING_F32_N; ++i)'
+                    " float K[SEFF_SPRING_F32_N_GAINS]; int i;"
+                    " int s = seff_spring_f32_gains(t, K);"
+                    ' printf("%d", s); for (i = 0; i < SEFF_SPRING_F32_N_GAINS; ++i)'
                     ' printf(" %.9g", (double)K[i]); return s; }\n')
     exe = tmp_path / "main"
     subprocess.run(["cc", "-std=c99", "-Wall", "-Wextra", "-Werror", "-I", str(out),
@@ -137,5 +139,9 @@ def test_generate_design_writes_its_tuning_for_the_firmware(tmp_path: Path) -> N
     run = subprocess.run([str(exe)], check=True, capture_output=True, text=True).stdout.split()
     assert run[0] == "0"
     K = np.array([float(v) for v in run[1:]])
-    want = load_design(src).gains()
-    np.testing.assert_allclose(K, want, rtol=1e-5, atol=1e-6 * float(np.max(np.abs(want))))
+    design = load_design(src)
+    c = design.require_controller()
+    g = seff_gains(design.sea, c.k_des, *c.require_tuning())
+    want = np.concatenate([design.gains(), g.K_r])  # the feedback, then the reference gains
+    assert K.shape == want.shape
+    np.testing.assert_allclose(K, want, rtol=1e-5, atol=1e-6 * float(np.max(np.abs(want[:5]))))

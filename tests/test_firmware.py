@@ -7,10 +7,16 @@ the previous tick, within the float32 one-step bound of ``tests/test_cbuild.py``
 (:func:`sea_codegen.reference.step_error_bound`). A one-step comparison is used because
 the controller alone (replaying recorded sensors without the plant) is unstable for
 k_des > k, so whole trajectories of two precisions part ways by design.
+
+The position reference (issue 13) reaches the firmware through ``fw_ref.bin``
+(``board_read_reference``): with a reference the same one-step comparison holds; with the
+reference at 0 every output is bit for bit the firmware built from the generated C of
+before the reference (``tests/data/pre_reference``, commit 914c4c2).
 """
 
 from __future__ import annotations
 
+import subprocess
 from pathlib import Path
 
 import numpy as np
@@ -28,6 +34,10 @@ pytestmark = pytest.mark.embedded
 PARAMS = SeaParams.preset("simulation")
 TICKS = 2500
 U_MAX = 60.0
+ROOT = Path(__file__).resolve().parent.parent
+PRE = ROOT / "tests" / "data" / "pre_reference"
+N_GAINS = {"seff_spring": 8, "seff_voigt": 10, "bic": 12}
+"""What the firmware logs of its gains: the feedback and the reference gains."""
 
 
 @pytest.fixture(scope="module")
@@ -39,10 +49,33 @@ def elfs(tmp_path_factory: pytest.TempPathFactory) -> dict[str, Path]:
     return emulator.build_firmware(tmp_path_factory.mktemp("fw"))
 
 
-def _record(law: str, tuning: tuple[float, ...], seed: int) -> np.ndarray:
-    """Sensor sequence of a closed-loop run with the float64 reference controller."""
+@pytest.fixture(scope="module")
+def pre_reference_elfs(elfs: dict[str, Path], tmp_path_factory: pytest.TempPathFactory
+                       ) -> dict[str, Path]:
+    """The example firmware built from the generated C of before the reference (its
+    ``#ifdef <STEP>_N_REF`` takes the old step signature)."""
+    out = tmp_path_factory.mktemp("fw_pre")
+    subprocess.run(["bash", str(ROOT / "firmware" / "build.sh"), str(out), str(PRE)],
+                   check=True, capture_output=True)
+    return {name: out / f"{name}.elf" for name in emulator.CONTROLLERS}
+
+
+def _reference_rows(n_ref: int, ticks: int, Ts: float) -> np.ndarray:
+    """A 2 mm, 1 Hz sine reference with its exact derivatives (ticks × n_ref)."""
+    t = np.arange(ticks) * Ts
+    w = 2 * np.pi
+    cols = [2e-3 * np.sin(w * t), 2e-3 * w * np.cos(w * t), -2e-3 * w**2 * np.sin(w * t),
+            -2e-3 * w**3 * np.cos(w * t)]
+    return np.stack(cols[:n_ref], axis=1)
+
+
+def _record(law: str, tuning: tuple[float, ...], seed: int,
+            r: np.ndarray | None = None) -> np.ndarray:
+    """Sensor sequence of a closed-loop run with the float64 reference controller (and the
+    reference rows ``r``)."""
     d = design_step(PARAMS, law)  # type: ignore[arg-type]
-    K = seff_gains(PARAMS, *tuning[:3], b_des=tuning[3] if len(tuning) > 3 else None).K
+    g = seff_gains(PARAMS, *tuning[:3], b_des=tuning[3] if len(tuning) > 3 else None)
+    K = np.concatenate([g.K, g.K_r])
     Ad, Bd, Cp, Df = plant(PARAMS, d.Ts)
     dist = disturbances(TICKS, d, seed)
     ref = ReferenceStep(d)
@@ -52,7 +85,7 @@ def _record(law: str, tuning: tuple[float, ...], seed: int) -> np.ndarray:
     for i, f in enumerate(dist["f_ext"]):
         yt = Cp @ x + Df * f
         ys[i] = (q * round(yt[0] / q), yt[1] + dist["accel"][i])
-        status, u, _ = ref.step(ys[i], K, U_MAX)
+        status, u, _ = ref.step(ys[i], K, U_MAX, None if r is None else r[i])
         assert status == OK
         x = Ad @ x + Bd @ np.array([u, f])
     return ys
@@ -76,34 +109,46 @@ def test_double_check_can_fail(tmp_path: Path) -> None:
 
 
 @pytest.mark.parametrize(
-    ("name", "law", "tuning"),
+    ("name", "law", "tuning", "with_reference"),
     [
-        ("seff_spring", "seff-spring", (2 * PARAMS.k, 4000.0, 60.0)),
-        ("seff_spring", "seff-spring", (0.5 * PARAMS.k, 4000.0, 60.0)),
-        ("seff_voigt", "seff-voigt", (2 * PARAMS.k, 4000.0, 60.0, 2 * PARAMS.B_l)),
+        ("seff_spring", "seff-spring", (2 * PARAMS.k, 4000.0, 60.0), False),
+        ("seff_spring", "seff-spring", (0.5 * PARAMS.k, 4000.0, 60.0), False),
+        ("seff_voigt", "seff-voigt", (2 * PARAMS.k, 4000.0, 60.0, 2 * PARAMS.B_l), False),
+        ("seff_spring", "seff-spring", (2 * PARAMS.k, 4000.0, 60.0), True),
+        ("seff_voigt", "seff-voigt", (2 * PARAMS.k, 4000.0, 60.0, 2 * PARAMS.B_l), True),
     ],
 )
 def test_firmware_matches_reference(
-    elfs: dict[str, Path], tmp_path: Path, name: str, law: str, tuning: tuple[float, ...]
+    elfs: dict[str, Path], tmp_path: Path, name: str, law: str, tuning: tuple[float, ...],
+    with_reference: bool,
 ) -> None:
     d = design_step(PARAMS, law)  # type: ignore[arg-type]
-    ys = _record(law, tuning, seed=11)
-    run = emulator.run_firmware(elfs[name], ys, tuning, U_MAX, d.n, d.n, tmp_path)
-    # the firmware's float32 gains against the float64 formulas
-    K64 = seff_gains(PARAMS, *tuning[:3], b_des=tuning[3] if len(tuning) > 3 else None).K
-    assert np.max(np.abs(run.K - K64) / np.abs(K64).max()) < 1e-5
+    r = _reference_rows(d.n_ref, TICKS, d.Ts) if with_reference else None
+    ys = _record(law, tuning, seed=11, r=r)
+    if r is not None:  # what board_read_reference reads, tick by tick
+        (tmp_path / "fw_ref.bin").write_bytes(np.ascontiguousarray(r, "<f4").tobytes())
+    run = emulator.run_firmware(elfs[name], ys, tuning, U_MAX, d.n, d.n + d.n_ref, tmp_path)
+    # the firmware's float32 gains against the float64 formulas: feedback, then reference
+    g = seff_gains(PARAMS, *tuning[:3], b_des=tuning[3] if len(tuning) > 3 else None)
+    K64 = np.concatenate([g.K, g.K_r])
+    assert np.max(np.abs(run.K[: d.n] - g.K) / np.abs(g.K).max()) < 1e-5
+    assert np.max(np.abs(run.K[d.n:] - g.K_r) / np.abs(g.K_r).max()) < 1e-5
     assert np.all(run.status == OK)
+    assert K64.shape == run.K.shape
     K = run.K.astype(np.float64)
     ref = ReferenceStep(d)
     y32 = ys.astype(np.float32).astype(np.float64)  # what the firmware read
+    r32 = (np.zeros((TICKS, d.n_ref)) if r is None
+           else r.astype(np.float32).astype(np.float64))
     x_prev = np.zeros(d.n)
     worst = 0.0
     for i in range(TICKS):
         ref.reset(x_prev)
-        u_raw = float(-(K @ (x_prev + d.M @ (y32[i] - d.C @ x_prev))))
-        status, u, x_post = ref.step(y32[i], K, U_MAX)
+        u_raw = float(-(K[: d.n] @ (x_prev + d.M @ (y32[i] - d.C @ x_prev)))
+                      + K[d.n:] @ r32[i])
+        status, u, x_post = ref.step(y32[i], K, U_MAX, r32[i])
         assert status == OK
-        b = step_error_bound(d, x_prev, y32[i], K, x_post, u_raw)
+        b = step_error_bound(d, x_prev, y32[i], K, x_post, u_raw, r=r32[i])
         e_u = abs(float(run.u[i]) - u)
         e_post = np.abs(run.x_post[i].astype(np.float64) - x_post)
         e_pred = np.abs(run.x_pred[i].astype(np.float64) - ref.x_pred)
@@ -123,7 +168,7 @@ def test_non_finite_sensor_keeps_state(elfs: dict[str, Path], tmp_path: Path) ->
     ys[20, 1] = np.nan
     ys[30, 0] = np.inf
     run = emulator.run_firmware(elfs["seff_spring"], ys, (PARAMS.k, 4000.0, 60.0), U_MAX,
-                                d.n, d.n, tmp_path)
+                                d.n, d.n + d.n_ref, tmp_path)
     assert run.status[20] == 1 and run.status[30] == 1
     assert run.u[20] == 0.0 and run.u[30] == 0.0
     assert np.array_equal(run.x_pred[20], run.x_pred[19])
@@ -149,13 +194,14 @@ def test_firmware_refuses_an_unstable_tuning(
     reference's gains and runs every tick), the refused one stops it before any: its
     ``_gains`` returns BAD_INPUT, ``example.c``'s main returns 1 without logging gains or
     starting the tick, and the start-up code idles (so QEMU runs into the time limit)."""
-    n_state, n_gains = {"seff_spring": (5, 5), "seff_voigt": (6, 6), "bic": (0, 6)}[name]
+    n_state = {"seff_spring": 5, "seff_voigt": 6, "bic": 0}[name]
+    n_gains = N_GAINS[name]
     ys = np.zeros((20, 2))
     seen = tuple(float(v) for v in np.asarray(good, np.float32))  # what the firmware reads
     if name == "bic":
-        K_ref = BicReference(design_bic_step(PARAMS)).gains(seen)
+        K_ref = BicReference(design_bic_step(PARAMS)).all_gains(seen)
     else:
-        K_ref = ReferenceStep(design_step(PARAMS, name.replace("_", "-"))).gains(seen)  # type: ignore[arg-type]
+        K_ref = ReferenceStep(design_step(PARAMS, name.replace("_", "-"))).all_gains(seen)  # type: ignore[arg-type]
     run = emulator.run_firmware(elfs[name], ys, good, U_MAX, n_state, n_gains, tmp_path / "ok")
     assert np.all(run.status == OK) and len(run.status) == len(ys)
     assert np.max(np.abs(run.K - K_ref)) / np.max(np.abs(K_ref)) < 1e-5, (run.K, K_ref)
@@ -163,3 +209,64 @@ def test_firmware_refuses_an_unstable_tuning(
         emulator.run_firmware(elfs[name], ys, bad, U_MAX, n_state, n_gains, tmp_path / "bad",
                               timeout_s=3.0)
     assert (tmp_path / "bad" / "fw_out.bin").stat().st_size == 0  # no gains, no tick
+
+
+@pytest.mark.parametrize(
+    ("name", "law", "tuning"),
+    [
+        ("seff_spring", "seff-spring", (2 * PARAMS.k, 4000.0, 60.0)),
+        ("seff_voigt", "seff-voigt", (2 * PARAMS.k, 4000.0, 60.0, 2 * PARAMS.B_l)),
+        ("bic", None, (1.0, 0.01, PARAMS.k, 0.0, 0.0, 0.0, 1.0)),
+        ("bic", None, (1.0, 0.01, 0.5 * PARAMS.k, 0.0, 1.0, 0.0, 0.0)),
+    ],
+)
+def test_zero_reference_firmware_is_bit_identical_to_the_one_before(
+    elfs: dict[str, Path], pre_reference_elfs: dict[str, Path], tmp_path: Path, name: str,
+    law: str | None, tuning: tuple[float, ...]
+) -> None:
+    """On the target (Cortex-M4F, -O2 -ffp-contract=fast): the firmware of the new step
+    with the reference at 0 (no fw_ref.bin) and the firmware of the old step, same sensors:
+    the gains and every tick's u, status, x_post and x_pred, byte for byte."""
+    if law is None:  # BIC: a quantised two-encoder sequence from a BIC-like motion
+        rng = np.random.default_rng(4)
+        t = np.arange(TICKS) * 1e-3
+        ys = np.stack([2e-3 * np.sin(2 * np.pi * 1.3 * t), 2e-3 * np.sin(2 * np.pi * t)], 1)
+        ys = 1e-6 * np.round((ys + rng.normal(0, 1e-6, ys.shape)) / 1e-6)
+        n_state, n_fb = 0, 6
+    else:
+        d = design_step(PARAMS, law)  # type: ignore[arg-type]
+        ys = _record(law, tuning, seed=11)
+        n_state, n_fb = d.n, d.n
+    ys[700, 1] = np.nan  # a rejected tick
+    new = emulator.run_firmware(elfs[name], ys, tuning, U_MAX, n_state, N_GAINS[name],
+                                tmp_path / "new")
+    old = emulator.run_firmware(pre_reference_elfs[name], ys, tuning, U_MAX, n_state, n_fb,
+                                tmp_path / "old")
+    assert new.K[:n_fb].tobytes() == old.K.tobytes()
+    assert new.u.tobytes() == old.u.tobytes()
+    assert new.status.tobytes() == old.status.tobytes() and new.status[700] == 1
+    assert new.x_post.tobytes() == old.x_post.tobytes()
+    assert new.x_pred.tobytes() == old.x_pred.tobytes()
+    assert np.ptp(new.u) > 0.1
+
+
+def test_bic_firmware_with_a_reference(elfs: dict[str, Path], tmp_path: Path) -> None:
+    """The BIC firmware reads the reference: its u against the float64 BicReference on the
+    same encoder and reference sequence (filters only, no plant: the replay is stable)."""
+    tuning = (1.0, 0.01, PARAMS.k, 0.0, 0.0, 0.0, 1.0)
+    t = np.arange(TICKS) * 1e-3
+    r = _reference_rows(3, TICKS, 1e-3)
+    ys = np.stack([r[:, 0] + 1e-4 * np.sin(2 * np.pi * 3 * t), 0.98 * r[:, 0]], axis=1)
+    (tmp_path / "fw_ref.bin").write_bytes(np.ascontiguousarray(r, "<f4").tobytes())
+    run = emulator.run_firmware(elfs["bic"], ys, tuning, U_MAX, 0, 12, tmp_path)
+    assert np.all(run.status == OK)
+    ref = BicReference(design_bic_step(PARAMS))
+    K = run.K.astype(np.float64)
+    ref.init(0.0, 0.0, 0.0)
+    _, u = ref.run(ys.astype(np.float32).astype(np.float64), K, U_MAX,
+                   r.astype(np.float32).astype(np.float64))
+    scale = float(np.max(np.abs(u)))
+    err = float(np.max(np.abs(run.u - u)))
+    print(f"BIC-AF with a reference on the target: max |u - u_ref| = {err:.3g} N of {scale:.3g}")
+    assert scale > 0.1
+    assert err < 1e-4 * scale

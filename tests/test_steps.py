@@ -23,20 +23,26 @@ def spring() -> steps.StepDesign:
 
 
 def test_seff_functions_match_plain_numpy(spring: steps.StepDesign) -> None:
-    tick, gains = functions.build_functions(spring)
+    tick, gains, ref_gains = functions.build_functions(spring)
     rng = np.random.default_rng(0)
-    K = seff_gains(PARAMS, 2 * PARAMS.k, 4000.0, 60.0).K
-    assert np.allclose(np.array(gains([2 * PARAMS.k, 4000.0, 60.0])).ravel(), K, rtol=1e-14)
+    g = seff_gains(PARAMS, 2 * PARAMS.k, 4000.0, 60.0)
+    K, K_r = g.K, g.K_r
+    K_all = np.concatenate([K, K_r])
+    tuning = [2 * PARAMS.k, 4000.0, 60.0]
+    assert np.allclose(np.array(gains(tuning)).ravel(), K, rtol=1e-14)
+    assert np.allclose(np.array(ref_gains(tuning)).ravel(), K_r, rtol=1e-14)
     limited = 0
-    for _ in range(40):
+    for i in range(40):
         xp = rng.normal(size=5) * 1e-3
         y = rng.normal(size=2) * [1e-4, 0.3]
+        r = rng.normal(size=3) * [1e-3, 1e-2, 1e-1] if i % 2 else np.zeros(3)
         want = xp + spring.M @ (y - spring.C @ xp)
-        u_max = abs(float(K @ want)) * float(rng.uniform(0.5, 1.5))
-        x_post, u_raw, u, nxt = (np.array(v).ravel() for v in tick(xp, y, K, u_max))
+        u_want = -K @ want + K_r @ r
+        u_max = abs(u_want) * float(rng.uniform(0.5, 1.5))
+        x_post, u_raw, u, nxt = (np.array(v).ravel() for v in tick(xp, y, K_all, u_max, r))
         assert np.allclose(x_post, want, rtol=1e-13, atol=1e-18)
-        assert u_raw[0] == pytest.approx(-K @ want, rel=1e-12)
-        assert u[0] == pytest.approx(np.clip(-K @ want, -u_max, u_max), rel=1e-12)
+        assert u_raw[0] == pytest.approx(u_want, rel=1e-12)
+        assert u[0] == pytest.approx(np.clip(u_want, -u_max, u_max), rel=1e-12)
         limited += abs(u_raw[0]) > u_max
         assert np.allclose(nxt, spring.A_d @ x_post + spring.B_d[:, 0] * u[0], rtol=1e-13,
                            atol=1e-18)
@@ -46,11 +52,35 @@ def test_seff_functions_match_plain_numpy(spring: steps.StepDesign) -> None:
 def test_current_estimate_form_uses_this_ticks_measurement(spring: steps.StepDesign) -> None:
     """The chosen form: u_k reacts to y_k (no extra sample of delay)."""
     tick = functions.build_functions(spring)[0]
-    K = seff_gains(PARAMS, PARAMS.k, 4000.0, 60.0).K
-    xp = np.zeros(5)
-    u0 = float(tick(xp, [0.0, 0.0], K, 1e3)[1])
-    u1 = float(tick(xp, [1e-4, 0.0], K, 1e3)[1])
+    g = seff_gains(PARAMS, PARAMS.k, 4000.0, 60.0)
+    K = np.concatenate([g.K, g.K_r])
+    xp, r = np.zeros(5), np.zeros(3)
+    u0 = float(tick(xp, [0.0, 0.0], K, 1e3, r)[1])
+    u1 = float(tick(xp, [1e-4, 0.0], K, 1e3, r)[1])
     assert u0 == 0.0 and abs(u1) > 1e-3
+
+
+def test_bic_functions_match_plain_numpy() -> None:
+    """The update of the BIC step: today's u on the signals, the reference term on the
+    reference's filters (the load encoder's) and the exact derivatives."""
+    d = steps.design_bic_step(PARAMS)
+    update, ref_update, gains, ref_gains = functions.build_bic_functions(d)
+    tuning = [1.5, 0.01, 2 * PARAMS.k, 2 * PARAMS.B_l, 0.0, 0.0, 1.0]
+    K = np.concatenate([np.array(gains(tuning)).ravel(), np.array(ref_gains(tuning)).ravel()])
+    assert K.shape == (12,)
+    A_r, B_r, C_r, D_r, _ = d.reference_chain
+    rng = np.random.default_rng(1)
+    for _ in range(20):
+        z, zr = rng.normal(size=4) * 1e-3, rng.normal(size=3) * 1e-3
+        y, r = rng.normal(size=2) * 1e-3, rng.normal(size=3) * [1e-3, 1e-2, 1e-1]
+        z_next, u = (np.array(v).ravel() for v in update(z, y, K[:6]))
+        zr_next, u_ref = (np.array(v).ravel() for v in ref_update(zr, r, K[6:]))
+        sigma = d.C_sig @ z + d.D_sig @ y
+        rho = np.concatenate([[r[0]], C_r @ zr + D_r * r[0], r[1:]])
+        assert u[0] == pytest.approx(-K[:6] @ sigma, rel=1e-12)
+        assert u_ref[0] == pytest.approx(K[6:] @ rho, rel=1e-12)
+        assert np.allclose(z_next, d.A_z @ z + d.B_z @ y, rtol=1e-13)
+        assert np.allclose(zr_next, A_r @ zr + B_r * r[0], rtol=1e-13)
 
 
 @pytest.mark.parametrize("order", [1, 2, 3])

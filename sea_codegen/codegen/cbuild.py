@@ -4,7 +4,7 @@
 on import) into a cache outside the source tree and returns a :class:`CStep`, whose methods
 mirror :class:`sea_codegen.reference.ReferenceStep`. :func:`load_bic_step` does the same for
 the BIC / BIC-AF step (``bic``, ``bic_f32``) and returns a :class:`CBicStep`, mirroring
-:class:`sea_codegen.reference.BicReference`.
+:class:`sea_codegen.reference.BicReference` (both wrappers: :mod:`sea_codegen.codegen.cwrap`).
 
 Build
     The two generated sources are compiled by the C compiler (``$CC``, default ``cc``) with
@@ -42,12 +42,13 @@ from collections.abc import Sequence
 from dataclasses import dataclass
 from pathlib import Path
 from types import ModuleType
-from typing import Any
 
 import numpy as np
-import numpy.typing as npt
 
-from sea_codegen.errors import BuildError, GainError
+from sea_codegen.codegen.cwrap import BIC_N_GAINS, BIC_N_REF, BIC_N_TUNING
+from sea_codegen.codegen.cwrap import CBicStep as CBicStep
+from sea_codegen.codegen.cwrap import CStep as CStep
+from sea_codegen.errors import BuildError
 
 STRICT_CFLAGS: tuple[str, ...] = (
     "-std=c99", "-O2", "-Wall", "-Wextra", "-Werror", "-pedantic",
@@ -78,43 +79,48 @@ class _Header:
     kind: str = "seff"
     """``"seff"`` (state ``x_pred``, :func:`load_step`) or ``"bic"`` (state ``z``,
     :func:`load_bic_step`)."""
-
-
-BIC_N_TUNING = 7
-"""Length of the BIC tuning vector (``bic_gains(const real tuning[7], ...)``)."""
+    n_ref: int = BIC_N_REF
+    """Length of the reference ``r``."""
 
 
 def _parse_header(text: str, name: str) -> _Header:
     up = name.upper()
     real = re.search(r"^\s*(float|double) (x_pred|z)\[\d+\];", text, re.M)
     n = re.search(rf"^#define {up}_N (\d+)$", text, re.M)
+    n_ref = re.search(rf"^#define {up}_N_REF (\d+)$", text, re.M)
+    if n_ref is None:
+        raise BuildError(f"{name}_api.h: no {up}_N_REF: a step without the reference input "
+                         "(generated before it); regenerate it (`sea-codegen generate`)")
     if real is not None and real.group(2) == "z" and n is not None:
         return _Header(real.group(1), int(n.group(1)), BIC_N_TUNING, "bic")
     ng = re.search(rf"^#define {up}_N_TUNING (\d+)$", text, re.M)
     if real is None or n is None or ng is None:
         raise BuildError(f"{name}_api.h: cannot find the state type, {up}_N or {up}_N_TUNING")
-    return _Header(real.group(1), int(n.group(1)), int(ng.group(1)))
+    return _Header(real.group(1), int(n.group(1)), int(ng.group(1)), n_ref=int(n_ref.group(1)))
 
 
 def _cdef(name: str, h: _Header) -> str:
-    r, n, ng = h.real, h.n, h.n_tuning
+    r, n, ng, nr = h.real, h.n, h.n_tuning, h.n_ref
     if h.kind == "bic":
+        kg = BIC_N_GAINS
         return f"""
-typedef struct {{ {r} z[{n}]; }} {name}_state;
-void {name}_init({name}_state *s, {r} x_m0, {r} x_l0);
-int {name}_step({name}_state *s, const {r} y[2], const {r} K[6], {r} u_max, {r} *u);
-int {name}_gains(const {r} tuning[{ng}], {r} K[6]);
-long {name}_run({name}_state *s, long n_steps, const {r} *y, const {r} K[6],
+typedef struct {{ {r} z[{n}]; {r} z_r[{nr}]; }} {name}_state;
+void {name}_init({name}_state *s, {r} x_m0, {r} x_l0, {r} x_lr0);
+int {name}_step({name}_state *s, const {r} y[2], const {r} r[{nr}], const {r} K[{kg}],
+                {r} u_max, {r} *u);
+int {name}_gains(const {r} tuning[{ng}], {r} K[{kg}]);
+long {name}_run({name}_state *s, long n_steps, const {r} *y, const {r} *r, const {r} K[{kg}],
                 {r} u_max, {r} *u);
 """
+    kg = n + nr
     return f"""
 typedef struct {{ {r} x_pred[{n}]; }} {name}_state;
 void {name}_init({name}_state *s);
 int {name}_reset({name}_state *s, const {r} x0[{n}]);
-int {name}_step({name}_state *s, const {r} y[2], const {r} K[{n}], {r} u_max,
-                {r} *u, {r} x_post[{n}]);
-int {name}_gains(const {r} tuning[{ng}], {r} K[{n}]);
-long {name}_run({name}_state *s, long n_steps, const {r} *y, const {r} K[{n}],
+int {name}_step({name}_state *s, const {r} y[2], const {r} r[{nr}], const {r} K[{kg}],
+                {r} u_max, {r} *u, {r} x_post[{n}]);
+int {name}_gains(const {r} tuning[{ng}], {r} K[{kg}]);
+long {name}_run({name}_state *s, long n_steps, const {r} *y, const {r} *r, const {r} K[{kg}],
                 {r} u_max, {r} *u, {r} *x_post);
 """
 
@@ -213,136 +219,6 @@ def build_module(
     return target
 
 
-class _CArrays:
-    """Array marshalling shared by :class:`CStep` and :class:`CBicStep` (which set
-    ``ffi``, ``dtype`` and ``_ctype``)."""
-
-    ffi: Any
-    dtype: np.dtype[Any]
-    _ctype: str
-
-    def _ptr(self, a: npt.NDArray[Any]) -> Any:
-        return self.ffi.cast(f"{self._ctype} *", self.ffi.from_buffer(a))
-
-    def _vec(self, v: npt.ArrayLike, n: int) -> npt.NDArray[Any]:
-        with np.errstate(over="ignore"):  # > FLT_MAX becomes inf, which the C rejects
-            a = np.ascontiguousarray(np.asarray(v, dtype=np.float64).reshape(-1),
-                                     dtype=self.dtype)
-        if a.shape != (n,):
-            raise ValueError(f"expected {n} values, got shape {a.shape}")
-        return a
-
-    def _real(self, v: float) -> float:
-        """``v`` rounded to :attr:`dtype` (float32: > FLT_MAX becomes inf)."""
-        with np.errstate(over="ignore"):
-            return float(np.asarray(float(v), dtype=np.float64).astype(self.dtype))
-
-
-class CStep(_CArrays):
-    """One actuator's state and the generated C functions of a step.
-
-    Parameters
-    ----------
-    module : module
-        The cffi extension (attributes ``ffi`` and ``lib``).
-    name : str
-        The C prefix, e.g. ``"seff_spring_f32"``.
-    n, n_tuning : int
-        Number of states and tuning values.
-    dtype : numpy.dtype
-        ``float64`` (double variant) or ``float32`` (``_f32``).
-
-    Attributes
-    ----------
-    ffi, lib
-        cffi's FFI object and the compiled library.
-    name : str
-    n : int
-    n_tuning : int
-    dtype : numpy.dtype
-    """
-
-    def __init__(self, module: ModuleType, name: str, n: int, n_tuning: int,
-                 dtype: npt.DTypeLike) -> None:
-        self.ffi: Any = module.ffi
-        self.lib: Any = module.lib
-        self.name = name
-        self.n = n
-        self.n_tuning = n_tuning
-        self.dtype = np.dtype(dtype)
-        self._ctype = "float" if self.dtype == np.float32 else "double"
-        self._s: Any = self.ffi.new(f"{name}_state *")
-        self._fn = {f: getattr(self.lib, f"{name}_{f}")
-                    for f in ("init", "reset", "step", "gains", "run")}
-        self.init()
-
-    def init(self) -> None:
-        """Zero state (``<name>_init``)."""
-        self._fn["init"](self._s)
-
-    def state(self) -> npt.NDArray[Any]:
-        """A copy of the struct's ``x_pred`` (units of the state), dtype :attr:`dtype`."""
-        return np.frombuffer(self.ffi.buffer(self._s.x_pred), dtype=self.dtype).copy()
-
-    def reset(self, x0: npt.ArrayLike) -> int:
-        """``<name>_reset``: set ``x_pred``; 1 (state kept) if ``x0`` is not finite."""
-        return int(self._fn["reset"](self._s, self._ptr(self._vec(x0, self.n))))
-
-    def step(self, y: npt.ArrayLike, K: npt.ArrayLike,
-             u_max: float) -> tuple[int, float, npt.NDArray[Any]]:
-        """``<name>_step``: see :meth:`sea_codegen.reference.ReferenceStep.step`.
-
-        Inputs are cast to :attr:`dtype`. ``x_post`` is NaN unless the status is 0.
-        """
-        yv, Kv = self._vec(y, 2), self._vec(K, self.n)
-        u = self.ffi.new(f"{self._ctype} *")
-        x_post = np.full(self.n, np.nan, dtype=self.dtype)
-        status = self._fn["step"](self._s, self._ptr(yv), self._ptr(Kv),
-                                  self._real(u_max), u, self._ptr(x_post))
-        return int(status), float(u[0]), x_post
-
-    def run(self, y_seq: npt.ArrayLike, K: npt.ArrayLike,
-            u_max: float) -> tuple[int, npt.NDArray[Any], npt.NDArray[Any]]:
-        """``<name>_run`` over the rows of ``y_seq`` (n × 2) [m, m/s²].
-
-        Returns
-        -------
-        bad : int
-            Number of ticks whose status was not 0.
-        u : numpy.ndarray
-            Applied forces [N], shape (n,) (0 for rejected ticks).
-        x_post : numpy.ndarray
-            Estimates, shape (n, N) (NaN rows for rejected ticks).
-        """
-        with np.errstate(over="ignore"):
-            ys = np.ascontiguousarray(np.asarray(y_seq, dtype=np.float64).reshape(-1, 2),
-                                      dtype=self.dtype)
-        Kv = self._vec(K, self.n)
-        steps = len(ys)
-        u = np.zeros(steps, dtype=self.dtype)
-        x_post = np.full((steps, self.n), np.nan, dtype=self.dtype)
-        bad = self._fn["run"](self._s, steps, self._ptr(ys), self._ptr(Kv),
-                              self._real(u_max), self._ptr(u), self._ptr(x_post))
-        return int(bad), u, x_post
-
-    def gains(self, tuning: Sequence[float]) -> npt.NDArray[Any]:
-        """``<name>_gains``: K for ``(k_des, P, D[, b_des])`` [N/m, N/m, N s/m, N s/m].
-
-        Raises
-        ------
-        GainError
-            If the C returns a non-zero status: BAD_INPUT for a tuning it refuses (not
-            finite, k_des <= 0, b_des < 0, an unstable motor mode), BAD_RESULT for a gain
-            not finite (``seff_gains`` also checks the full-state loop's poles).
-        """
-        t = self._vec(tuning, self.n_tuning)
-        K = np.zeros(self.n, dtype=self.dtype)
-        status = int(self._fn["gains"](self._ptr(t), self._ptr(K)))
-        if status != 0:
-            raise GainError(f"{self.name}_gains returned status {status}")
-        return K
-
-
 def load_step(
     name: str,
     generated_dir: Path | None = None,
@@ -372,7 +248,8 @@ def load_step(
         If the sources are missing or do not compile with :data:`STRICT_CFLAGS`.
     """
     module, h = _load(name, "seff", generated_dir, extra_cflags, extra_ldflags)
-    return CStep(module, name, h.n, h.n_tuning, np.float32 if h.real == "float" else np.float64)
+    return CStep(module, name, h.n, h.n_tuning, np.float32 if h.real == "float" else np.float64,
+                 n_ref=h.n_ref)
 
 
 def _load(name: str, kind: str, generated_dir: Path | None, extra_cflags: tuple[str, ...],
@@ -395,85 +272,6 @@ def _load(name: str, kind: str, generated_dir: Path | None, extra_cflags: tuple[
     h = _parse_header(header.read_text(encoding="utf-8"), name)
     return _import(path.name.split(".")[0], str(path)), h
 
-
-
-class CBicStep(_CArrays):
-    """One actuator's filter state and the generated BIC / BIC-AF C functions.
-
-    Methods mirror :class:`sea_codegen.reference.BicReference`; inputs are cast to
-    :attr:`dtype` (float32 for ``bic_f32``: > FLT_MAX becomes inf, which the C rejects).
-
-    Attributes
-    ----------
-    ffi, lib
-        cffi's FFI object and the compiled library.
-    name : str
-        The C prefix, ``"bic"`` or ``"bic_f32"``.
-    n : int
-        Number of filter states (4).
-    dtype : numpy.dtype
-    """
-
-    n_tuning = BIC_N_TUNING
-
-    def __init__(self, module: ModuleType, name: str, n: int, dtype: npt.DTypeLike) -> None:
-        self.ffi: Any = module.ffi
-        self.lib: Any = module.lib
-        self.name = name
-        self.n = n
-        self.dtype = np.dtype(dtype)
-        self._ctype = "float" if self.dtype == np.float32 else "double"
-        self._s: Any = self.ffi.new(f"{name}_state *")
-        self._fn = {f: getattr(self.lib, f"{name}_{f}") for f in ("init", "step", "gains", "run")}
-        self.init(0.0, 0.0)
-
-    def init(self, x_m0: float, x_l0: float) -> None:
-        """``<name>_init``: filters at rest for encoder readings ``(x_m0, x_l0)`` [m]."""
-        self._fn["init"](self._s, self._real(x_m0), self._real(x_l0))
-
-    def state(self) -> npt.NDArray[Any]:
-        """A copy of the struct's ``z``, dtype :attr:`dtype`."""
-        return np.frombuffer(self.ffi.buffer(self._s.z), dtype=self.dtype).copy()
-
-    def set_state(self, z: npt.ArrayLike) -> None:
-        """Write ``z`` into the struct (the C API has no reset; for tests), cast to
-        :attr:`dtype`."""
-        self.ffi.memmove(self._s.z, self._vec(z, self.n).tobytes(), self.n * self.dtype.itemsize)
-
-    def step(self, y: npt.ArrayLike, K: npt.ArrayLike, u_max: float) -> tuple[int, float]:
-        """``<name>_step``: ``(status, u)``, see
-        :meth:`sea_codegen.reference.BicReference.step`."""
-        yv, Kv = self._vec(y, 2), self._vec(K, 6)
-        u = self.ffi.new(f"{self._ctype} *")
-        status = self._fn["step"](self._s, self._ptr(yv), self._ptr(Kv), self._real(u_max), u)
-        return int(status), float(u[0])
-
-    def run(self, y_seq: npt.ArrayLike, K: npt.ArrayLike,
-            u_max: float) -> tuple[int, npt.NDArray[Any]]:
-        """``<name>_run`` over the rows of ``y_seq`` (n × 2) [m]: (bad count, u (n,) [N])."""
-        with np.errstate(over="ignore"):
-            ys = np.ascontiguousarray(np.asarray(y_seq, dtype=np.float64).reshape(-1, 2),
-                                      dtype=self.dtype)
-        Kv = self._vec(K, 6)
-        u = np.zeros(len(ys), dtype=self.dtype)
-        bad = self._fn["run"](self._s, len(ys), self._ptr(ys), self._ptr(Kv),
-                              self._real(u_max), self._ptr(u))
-        return int(bad), u
-
-    def gains(self, tuning: Sequence[float]) -> npt.NDArray[Any]:
-        """``<name>_gains``: K (6,) for ``(Lambda_P, Lambda_D, k_des, b_des, ff_ref, ff_s, af)``.
-
-        Raises
-        ------
-        GainError
-            If the C returns a non-zero status (non-finite tuning or result).
-        """
-        K = np.zeros(6, dtype=self.dtype)
-        status = int(self._fn["gains"](self._ptr(self._vec(tuning, self.n_tuning)),
-                                       self._ptr(K)))
-        if status != 0:
-            raise GainError(f"{self.name}_gains returned status {status}")
-        return K
 
 
 def load_bic_step(

@@ -30,6 +30,7 @@ import casadi as ca
 
 from sea_codegen.codegen.functions import build_bic_functions, build_functions
 from sea_codegen.derive.bic import BIC_SIGNALS, BIC_TUNING
+from sea_codegen.derive.tracking import BIC_REFERENCE_SIGNALS
 from sea_codegen.numeric.design import Design
 from sea_codegen.numeric.steps import BicDesign, StepDesign
 from sea_codegen.params import SeaParams
@@ -165,10 +166,20 @@ def _design_fields(design: StepDesign | BicDesign, variant: Variant) -> dict[str
     if isinstance(design, BicDesign):
         return {"cutoff": f"{design.cutoff_hz:g}", "method": design.method,
                 "ng": str(len(BIC_TUNING)), "signals": ", ".join(BIC_SIGNALS),
-                "rest": _rest_lines(design, variant)}
+                "ref_signals": ", ".join(BIC_REFERENCE_SIGNALS),
+                "rest": _rest_lines(design, variant), "rest_ref": _rest_ref_lines(design, variant)}
     tuning_units = {"k_des": "k_des [N/m]", "P": "P [N/m]", "D": "D [N s/m]",
                     "b_des": "b_des [N s/m]"}
+    units = {"x_lr": "[m]", "xdot_lr": "[m/s]", "xddot_lr": "[m/s^2]", "xdddot_lr": "[m/s^3]"}
+    voigt = design.law == "seff-voigt"
     return {"ng": str(len(design.gain_args)), "law": design.law,
+            "n_ref": str(design.n_ref), "n_gains": str(design.n + design.n_ref),
+            "nm1": str(design.n - 1), "ngm1": str(design.n + design.n_ref - 1),
+            "reference": ", ".join(f"{a} {units[a]}" for a in design.reference),
+            "own": "M_l xddot_l" + ("" if voigt else " + B_l xdot_l"),
+            "rendered": ("b_des (xdot_l - xdot_lr) + k_des (x_l - x_lr)" if voigt
+                         else "k_des (x_l - x_lr)"),
+            "damper": " and damper" if voigt else "",
             "noise": ", ".join(f"{k} = {v:g}" for k, v in _noise_fields(design).items()),
             "tuning": ", ".join(tuning_units[a] for a in design.gain_args),
             "state": ", ".join(design.state),
@@ -231,6 +242,12 @@ def _rest_lines(design: BicDesign, variant: Variant) -> str:
         f"    s->z[{i}] = {r[0]:.17e}{f} * x_m0 + {r[1]:.17e}{f} * x_l0;"
         for i, r in enumerate(design.z_rest)
     )
+
+
+def _rest_ref_lines(design: BicDesign, variant: Variant) -> str:
+    f = "f" if variant.real == "float" else ""
+    rest = design.reference_chain[4]
+    return "\n".join(f"    s->z_r[{i}] = {r:.17e}{f} * x_lr0;" for i, r in enumerate(rest))
 
 
 def _noise_fields(design: StepDesign) -> dict[str, float]:
@@ -303,8 +320,9 @@ def design_header(design: Design, source: str | None = None) -> str:
 
 /*
  * The controller of the design: pass SEA_DESIGN_TUNING to {step}_gains once at start-up
- * (it returns {step.upper()}_BAD_INPUT for a tuning it refuses) and SEA_DESIGN_U_MAX as
- * u_max to {step}_step every tick.
+ * (it writes {step.upper()}_N_GAINS gains, the feedback and the reference gains, and returns
+ * {step.upper()}_BAD_INPUT for a tuning it refuses) and SEA_DESIGN_U_MAX as u_max to
+ * {step}_step every tick.
  *   law     {c.law}
  *   tuning  {{ {", ".join(names)} }}
  */

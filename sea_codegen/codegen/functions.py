@@ -5,16 +5,20 @@ The step uses the *current-estimate* form of the steady-state Kalman filter (see
 tick k, one sample less delay than the predictor form. Per tick:
 
 1. measurement update :math:`\\hat x_k = \\hat x_k^- + M(y_k - C\\hat x_k^-)`;
-2. control :math:`u_k = -K\\hat x_k`, limited to :math:`\\pm u_{max}`;
+2. control :math:`u_k = -K\\hat x_k + K_r r_k` (``r`` the position reference and its
+   derivatives, :mod:`sea_codegen.derive.tracking`; the reference term is added to today's
+   :math:`-K\\hat x_k`, so a zero reference leaves every output as it was), limited to
+   :math:`\\pm u_{max}`;
 3. time update :math:`\\hat x_{k+1}^- = A_d\\hat x_k + B_d u_k^{applied}`, so the estimator is
    fed the force actually applied.
 
 All three are one CasADi function ``<name>_tick`` (one call per interrupt, the estimate
 stays in registers).
 
-``gains`` evaluates the SEFF gain formulas derived in :mod:`sea_codegen.derive.seff`
-(model parameters baked in) so that :math:`k_{des}, P, D` (and :math:`b_{des}`) can change
-at run time. Model parameters, :math:`A_d, B_d, C, M` are baked in as constants.
+``gains`` evaluates the SEFF gain formulas derived in :mod:`sea_codegen.derive.seff` and
+the reference gains of :mod:`sea_codegen.derive.tracking` (model parameters baked in) so that
+:math:`k_{des}, P, D` (and :math:`b_{des}`) can change at run time. Model parameters,
+:math:`A_d, B_d, C, M` are baked in as constants.
 """
 
 from __future__ import annotations
@@ -25,7 +29,7 @@ import sympy as sp
 
 from sea_codegen import model as m
 from sea_codegen.codegen.sx import matrix_to_sx, sx_symbols
-from sea_codegen.derive import seff
+from sea_codegen.derive import seff, tracking
 from sea_codegen.derive.bic import bic_gain_expressions
 from sea_codegen.numeric.steps import BicDesign, StepDesign
 
@@ -38,30 +42,40 @@ def _const(a: np.ndarray) -> sp.Matrix:
 def step_expressions(design: StepDesign) -> dict[str, sp.Matrix]:
     """The step as SymPy expressions, in stages.
 
-    Inputs: ``x_pred`` (symbols ``xp*``), ``y`` (``y0, y1``), ``K`` (``K*``), ``u_max``.
-    Each stage is written in the symbols of the previous one (``r*`` innovation, ``xh*``
-    estimate, ``u``), so that SymPy does not distribute the constant matrices over the
-    sums (which would turn :math:`A_d(x + M(y - Cx))` into a dense product of about 1.5
-    times the multiplications); :func:`build_functions` chains the stages in CasADi.
+    Inputs: ``x_pred`` (symbols ``xp*``), ``y`` (``y0, y1``), ``K`` (``K*``: the N
+    feedback gains, then the N_REF reference gains), ``u_max``, ``ref`` (``ref*``: the
+    reference ``design.reference``). Each stage is written in the symbols of the previous
+    one (``r*`` innovation, ``xh*`` estimate, ``u``), so that SymPy does not distribute the
+    constant matrices over the sums (which would turn :math:`A_d(x + M(y - Cx))` into a
+    dense product of about 1.5 times the multiplications); :func:`build_functions` chains
+    the stages in CasADi. The feedback term ``u_fb`` is today's :math:`-K\\hat x`; the
+    reference term ``u_ref`` is added to it.
     """
-    n = design.n
+    n, n_ref = design.n, design.n_ref
     x_pred = sp.Matrix(sp.symbols(f"xp0:{n}", real=True))
     y = sp.Matrix(sp.symbols("y0:2", real=True))
-    K = sp.Matrix([sp.symbols(f"K0:{n}", real=True)])
+    K_all = sp.symbols(f"K0:{n + n_ref}", real=True)
+    K = sp.Matrix([K_all[:n]])
+    K_r = sp.Matrix([K_all[n:]])
+    ref = sp.Matrix(sp.symbols(f"ref0:{n_ref}", real=True))
     u_max = sp.Symbol("u_max", positive=True)
     r = sp.Matrix(sp.symbols("r0:2", real=True))
     x_hat = sp.Matrix(sp.symbols(f"xh0:{n}", real=True))
     u = sp.Symbol("u", real=True)
+    u_fb, u_ref = sp.symbols("u_fb u_ref", real=True)
     return {
-        "x_pred": x_pred, "y": y, "K": K, "u_max": sp.Matrix([u_max]),
+        "x_pred": x_pred, "y": y, "K": sp.Matrix([K_all]), "u_max": sp.Matrix([u_max]),
+        "ref": ref,
         # stage 1: innovation r = y - C x_pred
         "r_sym": r, "r": y - _const(design.C) * x_pred,
         # stage 2: measurement update (current estimate)
         "x_hat_sym": x_hat, "x_post": x_pred + _const(design.M) * r,
         # stage 3: control, and its limited value (the raw one is an output too: the limit
         # would turn a NaN or an infinity into +-u_max, so the wrapper tests the raw one)
+        "u_fb_sym": sp.Matrix([u_fb]), "u_fb": -(K * x_hat),
+        "u_ref_sym": sp.Matrix([u_ref]), "u_ref": K_r * ref,
         "u_raw_sym": sp.Matrix([sp.Symbol("u_raw", real=True)]),
-        "u_raw": -(K * x_hat),
+        "u_raw": sp.Matrix([sp.Add(u_fb, u_ref, evaluate=False)]),
         "u_sym": sp.Matrix([u]),
         "u": sp.Matrix([sp.Max(-u_max, sp.Min(sp.Symbol("u_raw", real=True), u_max),
                                evaluate=False)]),
@@ -71,12 +85,16 @@ def step_expressions(design: StepDesign) -> dict[str, sp.Matrix]:
 
 
 def gain_expressions(design: StepDesign) -> tuple[list[sp.Symbol], sp.Matrix]:
-    """The derived gain formulas with the model parameters substituted."""
-    der = seff.derive_voigt() if design.law == "seff-voigt" else seff.derive_spring()
-    subs = m.param_subs(design.params.as_dict())
-    args = [m.k_des, m.P, m.D] + ([m.b_des] if design.law == "seff-voigt" else [])
-    gains = sp.Matrix(der.gains).subs({k: sp.Float(v, 17) for k, v in subs.items()})
-    return args, gains
+    """The derived gain formulas with the model parameters substituted: the row of the N
+    feedback gains (:mod:`sea_codegen.derive.seff`) then the N_REF reference gains
+    (:func:`sea_codegen.derive.tracking.seff_feedforward`)."""
+    voigt = design.law == "seff-voigt"
+    der = seff.derive_voigt() if voigt else seff.derive_spring()
+    subs = {k: sp.Float(v, 17) for k, v in m.param_subs(design.params.as_dict()).items()}
+    args = [m.k_des, m.P, m.D] + ([m.b_des] if voigt else [])
+    gains = sp.Matrix(der.gains).subs(subs)
+    K_r = sp.Matrix(tracking.seff_feedforward(voigt).K_r).subs(subs)
+    return args, gains.row_join(K_r)
 
 
 def build_functions(design: StepDesign, prefix: str | None = None) -> list[ca.Function]:
@@ -86,34 +104,41 @@ def build_functions(design: StepDesign, prefix: str | None = None) -> list[ca.Fu
     """
     prefix = design.name if prefix is None else prefix
     e = step_expressions(design)
-    syms = [*e["x_pred"], *e["y"], *e["K"], *e["u_max"]]
+    syms = [*e["x_pred"], *e["y"], *e["K"], *e["u_max"], *e["ref"]]
     sx: dict[sp.Symbol, ca.SX] = sx_symbols(syms)
 
     def vec(mat: sp.Matrix) -> ca.SX:
         return ca.vertcat(*[sx[s] for s in mat])
 
     # chain the stages: each intermediate symbol stands for the SX of its stage
-    for stage, sym in (("r", "r_sym"), ("x_post", "x_hat_sym"), ("u_raw", "u_raw_sym"),
-                       ("u", "u_sym")):
+    for stage, sym in (("r", "r_sym"), ("x_post", "x_hat_sym"), ("u_fb", "u_fb_sym"),
+                       ("u_ref", "u_ref_sym"), ("u_raw", "u_raw_sym"), ("u", "u_sym")):
         value = matrix_to_sx(e[stage], sx)
         for i, s in enumerate(e[sym]):
             sx[s] = value[i]
     tick = ca.Function(
         f"{prefix}_tick",
-        [vec(e["x_pred"]), vec(e["y"]), vec(e["K"].T), vec(e["u_max"])],
+        [vec(e["x_pred"]), vec(e["y"]), vec(e["K"].T), vec(e["u_max"]), vec(e["ref"])],
         [vec(e["x_hat_sym"]), vec(e["u_raw_sym"]), vec(e["u_sym"]),
          matrix_to_sx(e["x_next"], sx)],
-        ["x_pred", "y", "K", "u_max"], ["x_post", "u_raw", "u", "x_pred_next"],
+        ["x_pred", "y", "K", "u_max", "r"], ["x_post", "u_raw", "u", "x_pred_next"],
     )
     args, gains = gain_expressions(design)
+    return [tick, *_gain_functions(prefix, args, gains[:, :design.n], gains[:, design.n:])]
+
+
+def _gain_functions(prefix: str, args: list[sp.Symbol], gains: sp.Matrix,
+                    ref_gains: sp.Matrix) -> list[ca.Function]:
+    """``<prefix>_gains_eval`` (tuning → the feedback gains, the function of before the
+    reference, unchanged) and ``<prefix>_ref_gains_eval`` (tuning → the reference gains):
+    two functions, so that the compiler cannot share (and fuse differently) the
+    subexpressions the two have in common; the wrapper calls both."""
     gsx = sx_symbols(args)
-    gain_fn = ca.Function(
-        f"{prefix}_gains_eval",
-        [ca.vertcat(*[gsx[a] for a in args])],
-        [matrix_to_sx(gains.T, gsx)],
-        ["tuning"], ["K"],
-    )
-    return [tick, gain_fn]
+    tuning = ca.vertcat(*[gsx[a] for a in args])
+    return [ca.Function(f"{prefix}_gains_eval", [tuning], [matrix_to_sx(gains.T, gsx)],
+                        ["tuning"], ["K"]),
+            ca.Function(f"{prefix}_ref_gains_eval", [tuning],
+                        [matrix_to_sx(ref_gains.T, gsx)], ["tuning"], ["K_r"])]
 
 
 # =======================================================================================
@@ -122,8 +147,13 @@ def build_functions(design: StepDesign, prefix: str | None = None) -> list[ca.Fu
 
 
 def build_bic_functions(design: BicDesign, prefix: str | None = None) -> list[ca.Function]:
-    """CasADi functions ``<prefix>_update`` (z, y, K_b) → (z⁺, u) and
-    ``<prefix>_gains_eval`` (tuning) → K_b."""
+    """CasADi functions ``<prefix>_update`` (z, y, K_b) → (z⁺, u), the step of before the
+    reference, unchanged; ``<prefix>_ref_update`` (z_r, r, K_r) → (z_r⁺, u_ref), the
+    reference's filters (the load encoder's,
+    :attr:`~sea_codegen.numeric.steps.BicDesign.reference_chain`) and its term
+    ``u_ref = K_r ρ`` on :data:`~sea_codegen.derive.tracking.BIC_REFERENCE_SIGNALS`, which
+    the wrapper adds (``u - (0 - u_ref)``, exactly ``u`` for a zero reference); and the
+    gain functions (:func:`_gain_functions`): the 6 gains K_b, the 6 reference gains."""
     prefix = design.name if prefix is None else prefix
     n = design.n
     z = sp.Matrix(sp.symbols(f"z0:{n}", real=True))
@@ -140,11 +170,25 @@ def build_bic_functions(design: BicDesign, prefix: str | None = None) -> list[ca
         [matrix_to_sx(z_next, sx), matrix_to_sx(u, sx)],
         ["z", "y", "K"], ["z_next", "u"],
     )
-    args, gains = bic_gain_expressions()
-    subs = {k_: sp.Float(v, 17) for k_, v in m.param_subs(design.params.as_dict()).items()}
-    gsx = sx_symbols(args)
-    gain_fn = ca.Function(
-        f"{prefix}_gains_eval", [ca.vertcat(*[gsx[a] for a in args])],
-        [matrix_to_sx(gains.subs(subs).T, gsx)], ["tuning"], ["K"],
+    A_r, B_r, C_r, D_r, _ = design.reference_chain
+    z_r = sp.Matrix(sp.symbols("zr0:3", real=True))
+    ref = sp.Matrix(sp.symbols("ref0:3", real=True))
+    K_r = sp.Matrix([sp.symbols("Kr0:6", real=True)])
+    rho = sp.Matrix([ref[0], *(_const(C_r) * z_r + _const(D_r[:, None]) * ref[0]), ref[1],
+                     ref[2]])
+    rsx = sx_symbols([*z_r, *ref, *K_r])
+
+    def vec(syms: sp.Matrix) -> ca.SX:
+        return ca.vertcat(*[rsx[s] for s in syms])
+
+    ref_update = ca.Function(
+        f"{prefix}_ref_update", [vec(z_r), vec(ref), vec(K_r)],
+        [matrix_to_sx(_const(A_r) * z_r + _const(B_r[:, None]) * ref[0], rsx),
+         matrix_to_sx(K_r * rho, rsx)],
+        ["z_r", "r", "K_r"], ["z_r_next", "u_ref"],
     )
-    return [update, gain_fn]
+    args, gains = bic_gain_expressions()
+    _, ref_gains = tracking.bic_reference_gain_expressions()
+    subs = {k_: sp.Float(v, 17) for k_, v in m.param_subs(design.params.as_dict()).items()}
+    return [update, ref_update, *_gain_functions(prefix, args, gains.subs(subs),
+                                                 ref_gains.subs(subs))]

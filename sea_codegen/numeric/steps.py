@@ -66,6 +66,20 @@ class StepDesign:
         """Run-time arguments of the gain function, in order."""
         return ("k_des", "P", "D", "b_des") if self.law == "seff-voigt" else ("k_des", "P", "D")
 
+    @property
+    def reference(self) -> tuple[str, ...]:
+        """Names of the reference input ``r``: ``x_lr`` [m] and the derivatives the law
+        needs (:func:`sea_codegen.derive.tracking.seff_feedforward`: 2 for the spring, 3
+        for Voigt) [m/s, m/s², m/s³]."""
+        from sea_codegen.derive.tracking import seff_feedforward
+
+        return seff_feedforward(self.law == "seff-voigt").reference
+
+    @property
+    def n_ref(self) -> int:
+        """Length of ``r`` (= number of reference gains)."""
+        return len(self.reference)
+
 
 @functools.cache
 def design_step(
@@ -117,6 +131,19 @@ class BicDesign:
     def n(self) -> int:
         """Number of filter states."""
         return int(self.A_z.shape[0])
+
+    @property
+    def reference_chain(self) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray,
+                                       np.ndarray]:
+        """The filters of the reference x_lr: the load encoder's chain (the same constants,
+        so that the law sees :math:`e = x_l - x_{lr}` through the same filters).
+
+        Returns ``(A_r (3×3), B_r (3,), C_r (3×3), D_r (3,), rest (3,))``: state
+        :math:`z_r^+ = A_r z_r + B_r x_{lr}`, filtered derivatives
+        :math:`C_r z_r + D_r x_{lr}` (orders 1..3), and the state at rest for a constant
+        reference, ``rest * x_lr``."""
+        return (self.A_z[1:, 1:], self.B_z[1:, 1], self.C_sig[3:, 1:], self.D_sig[3:, 1],
+                self.z_rest[1:, 1])
 
 
 def _differentiator_chain(tau: float, order: int) -> tuple[np.ndarray, ...]:

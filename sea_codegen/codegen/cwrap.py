@@ -1,0 +1,305 @@
+"""Python wrappers of one compiled step (:mod:`sea_codegen.codegen.cbuild` builds and loads
+them): :class:`CStep` mirrors :class:`sea_codegen.reference.ReferenceStep`, :class:`CBicStep`
+mirrors :class:`sea_codegen.reference.BicReference`, method for method.
+
+Gains as the C writes them: ``<name>_gains`` fills ``K[N_GAINS]`` with the N feedback gains
+and then the N_REF reference gains (:meth:`CStep.all_gains`); :meth:`CStep.gains` returns
+the N feedback gains alone, as before the reference. ``step`` and ``run`` take either: a
+``K`` of N gains is padded with zero reference gains (and then refuses a non-zero ``r``).
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+from types import ModuleType
+from typing import Any
+
+import numpy as np
+import numpy.typing as npt
+
+from sea_codegen.errors import GainError
+
+BIC_N_TUNING = 7
+"""Length of the BIC tuning vector (``bic_gains(const real tuning[7], ...)``)."""
+BIC_N_REF = 3
+"""Length of the BIC reference ``r = [x_lr, xdot_lr, xddot_lr]``."""
+BIC_N_GAINS = 12
+"""``K[12]`` of the BIC step: 6 gains on the signals, 6 reference gains."""
+
+
+class _CArrays:
+    """Array marshalling shared by :class:`CStep` and :class:`CBicStep` (which set
+    ``ffi``, ``dtype``, ``_ctype``, ``n``, ``n_ref``, ``n_r`` and ``n_gains``)."""
+
+    ffi: Any
+    dtype: np.dtype[Any]
+    _ctype: str
+    _n_fb: int
+    """Number of feedback gains (the first ones of ``K``)."""
+    n_r: int
+    """Length of the reference input ``r``."""
+    n_gains: int
+
+    def _ptr(self, a: npt.NDArray[Any]) -> Any:
+        return self.ffi.cast(f"{self._ctype} *", self.ffi.from_buffer(a))
+
+    def _vec(self, v: npt.ArrayLike, n: int) -> npt.NDArray[Any]:
+        with np.errstate(over="ignore"):  # > FLT_MAX becomes inf, which the C rejects
+            a = np.ascontiguousarray(np.asarray(v, dtype=np.float64).reshape(-1),
+                                     dtype=self.dtype)
+        if a.shape != (n,):
+            raise ValueError(f"expected {n} values, got shape {a.shape}")
+        return a
+
+    def _mat(self, v: npt.ArrayLike, cols: int) -> npt.NDArray[Any]:
+        with np.errstate(over="ignore"):
+            return np.ascontiguousarray(np.asarray(v, dtype=np.float64).reshape(-1, cols),
+                                        dtype=self.dtype)
+
+    def _real(self, v: float) -> float:
+        """``v`` rounded to :attr:`dtype` (float32: > FLT_MAX becomes inf)."""
+        with np.errstate(over="ignore"):
+            return float(np.asarray(float(v), dtype=np.float64).astype(self.dtype))
+
+    def _gains_arg(self, K: npt.ArrayLike, r: npt.ArrayLike | None) -> npt.NDArray[Any]:
+        """``K[N_GAINS]`` for the C: all the gains, or the feedback gains padded with zero
+        reference gains (then a non-zero reference ``r`` is refused)."""
+        k = np.asarray(K, dtype=np.float64).reshape(-1)
+        if k.shape == (self._n_fb,):
+            if r is not None and bool(np.any(np.asarray(r, dtype=np.float64) != 0.0)):
+                raise ValueError(f"K has the {self._n_fb} feedback gains only: pass the "
+                                 f"{self.n_gains} gains of all_gains to use a reference")
+            k = np.concatenate([k, np.zeros(self.n_gains - self._n_fb)])
+        return self._vec(k, self.n_gains)
+
+    def _ref_arg(self, r: npt.ArrayLike | None) -> Any:
+        """The C pointer for ``r`` (NULL for None, the reference at rest at 0)."""
+        if r is None:
+            return self.ffi.NULL, None
+        a = self._vec(r, self.n_r)
+        return self._ptr(a), a
+
+    def _call_gains(self, fn: Any, tuning: Sequence[float], n_tuning: int
+                    ) -> npt.NDArray[Any]:
+        K = np.zeros(self.n_gains, dtype=self.dtype)
+        t = self._vec(tuning, n_tuning)  # alive during the call: the cast does not hold it
+        status = int(fn(self._ptr(t), self._ptr(K)))
+        if status != 0:
+            raise GainError(f"{getattr(self, 'name', 'step')}_gains returned status {status}")
+        return K
+
+
+class CStep(_CArrays):
+    """One actuator's state and the generated C functions of a SEFF step.
+
+    Parameters
+    ----------
+    module : module
+        The cffi extension (attributes ``ffi`` and ``lib``).
+    name : str
+        The C prefix, e.g. ``"seff_spring_f32"``.
+    n, n_tuning, n_ref : int
+        Number of states, tuning values and reference values.
+    dtype : numpy.dtype
+        ``float64`` (double variant) or ``float32`` (``_f32``).
+
+    Attributes
+    ----------
+    ffi, lib
+        cffi's FFI object and the compiled library.
+    name : str
+    n : int
+    n_tuning : int
+    n_ref : int
+        Length of ``r`` (``[x_lr, xdot_lr, xddot_lr(, xdddot_lr)]``).
+    n_gains : int
+        ``n + n_ref``, the length of the C's ``K``.
+    dtype : numpy.dtype
+    """
+
+    def __init__(self, module: ModuleType, name: str, n: int, n_tuning: int,
+                 dtype: npt.DTypeLike, n_ref: int = 0) -> None:
+        self.ffi: Any = module.ffi
+        self.lib: Any = module.lib
+        self.name = name
+        self.n = n
+        self.n_tuning = n_tuning
+        self.n_ref = self.n_r = n_ref
+        self.n_gains = n + n_ref
+        self._n_fb = n
+        self.dtype = np.dtype(dtype)
+        self._ctype = "float" if self.dtype == np.float32 else "double"
+        self._s: Any = self.ffi.new(f"{name}_state *")
+        self._fn = {f: getattr(self.lib, f"{name}_{f}")
+                    for f in ("init", "reset", "step", "gains", "run")}
+        self.init()
+
+    def init(self) -> None:
+        """Zero state (``<name>_init``)."""
+        self._fn["init"](self._s)
+
+    def state(self) -> npt.NDArray[Any]:
+        """A copy of the struct's ``x_pred`` (units of the state), dtype :attr:`dtype`."""
+        return np.frombuffer(self.ffi.buffer(self._s.x_pred), dtype=self.dtype).copy()
+
+    def reset(self, x0: npt.ArrayLike) -> int:
+        """``<name>_reset``: set ``x_pred``; 1 (state kept) if ``x0`` is not finite."""
+        return int(self._fn["reset"](self._s, self._ptr(self._vec(x0, self.n))))
+
+    def step(self, y: npt.ArrayLike, K: npt.ArrayLike, u_max: float,
+             r: npt.ArrayLike | None = None) -> tuple[int, float, npt.NDArray[Any]]:
+        """``<name>_step``: see :meth:`sea_codegen.reference.ReferenceStep.step`.
+
+        ``K``: the ``n_gains`` gains of :meth:`all_gains`, or the ``n`` of :meth:`gains`;
+        ``r`` (``n_ref``,) or None (passed as NULL: no reference). Inputs are cast to
+        :attr:`dtype`. ``x_post`` is NaN unless the status is 0.
+        """
+        yv, Kv = self._vec(y, 2), self._gains_arg(K, r)
+        rp, _keep = self._ref_arg(r)
+        u = self.ffi.new(f"{self._ctype} *")
+        x_post = np.full(self.n, np.nan, dtype=self.dtype)
+        status = self._fn["step"](self._s, self._ptr(yv), rp, self._ptr(Kv),
+                                  self._real(u_max), u, self._ptr(x_post))
+        return int(status), float(u[0]), x_post
+
+    def run(self, y_seq: npt.ArrayLike, K: npt.ArrayLike, u_max: float,
+            r_seq: npt.ArrayLike | None = None
+            ) -> tuple[int, npt.NDArray[Any], npt.NDArray[Any]]:
+        """``<name>_run`` over the rows of ``y_seq`` (n × 2) [m, m/s²] and ``r_seq``
+        (n × n_ref, None: NULL).
+
+        Returns
+        -------
+        bad : int
+            Number of ticks whose status was not 0.
+        u : numpy.ndarray
+            Applied forces [N], shape (n,) (0 for rejected ticks).
+        x_post : numpy.ndarray
+            Estimates, shape (n, N) (NaN rows for rejected ticks).
+        """
+        ys = self._mat(y_seq, 2)
+        steps = len(ys)
+        rs = None if r_seq is None else self._mat(r_seq, self.n_ref)
+        if rs is not None and len(rs) != steps:
+            raise ValueError(f"r_seq has {len(rs)} rows for {steps} ticks")
+        Kv = self._gains_arg(K, rs)
+        u = np.zeros(steps, dtype=self.dtype)
+        x_post = np.full((steps, self.n), np.nan, dtype=self.dtype)
+        bad = self._fn["run"](self._s, steps, self._ptr(ys),
+                              self.ffi.NULL if rs is None else self._ptr(rs), self._ptr(Kv),
+                              self._real(u_max), self._ptr(u), self._ptr(x_post))
+        return int(bad), u, x_post
+
+    def all_gains(self, tuning: Sequence[float]) -> npt.NDArray[Any]:
+        """``<name>_gains``: ``K[n_gains]`` for ``(k_des, P, D[, b_des])`` [N/m, N/m,
+        N s/m, N s/m]: the ``n`` gains on ``x_e``, then the ``n_ref`` reference gains.
+
+        Raises
+        ------
+        GainError
+            If the C returns a non-zero status: BAD_INPUT for a tuning it refuses (not
+            finite, k_des <= 0, b_des < 0, an unstable motor mode), BAD_RESULT for a gain
+            not finite. The C checks the motor mode only; ``seff_gains`` also checks the
+            whole full-state loop's poles.
+        """
+        return self._call_gains(self._fn["gains"], tuning, self.n_tuning)
+
+    def gains(self, tuning: Sequence[float]) -> npt.NDArray[Any]:
+        """The ``n`` feedback gains of :meth:`all_gains` (what ``step`` needs without a
+        reference); same refusals."""
+        return self.all_gains(tuning)[: self.n].copy()
+
+
+class CBicStep(_CArrays):
+    """One actuator's filter state and the generated BIC / BIC-AF C functions.
+
+    Methods mirror :class:`sea_codegen.reference.BicReference`; inputs are cast to
+    :attr:`dtype` (float32 for ``bic_f32``: > FLT_MAX becomes inf, which the C rejects).
+
+    Attributes
+    ----------
+    ffi, lib
+        cffi's FFI object and the compiled library.
+    name : str
+        The C prefix, ``"bic"`` or ``"bic_f32"``.
+    n : int
+        Number of filter states (4; the reference has 3 more, :meth:`reference_state`).
+    dtype : numpy.dtype
+    """
+
+    n_tuning = BIC_N_TUNING
+    n_r = BIC_N_REF
+    n_gains = BIC_N_GAINS
+    _n_fb = 6
+
+    def __init__(self, module: ModuleType, name: str, n: int, dtype: npt.DTypeLike) -> None:
+        self.ffi: Any = module.ffi
+        self.lib: Any = module.lib
+        self.name = name
+        self.n = n
+        self.dtype = np.dtype(dtype)
+        self._ctype = "float" if self.dtype == np.float32 else "double"
+        self._s: Any = self.ffi.new(f"{name}_state *")
+        self._fn = {f: getattr(self.lib, f"{name}_{f}") for f in ("init", "step", "gains", "run")}
+        self.init(0.0, 0.0)
+
+    def init(self, x_m0: float, x_l0: float, x_lr0: float = 0.0) -> None:
+        """``<name>_init``: filters at rest for encoder readings ``(x_m0, x_l0)`` and the
+        reference ``x_lr0`` [m]."""
+        self._fn["init"](self._s, self._real(x_m0), self._real(x_l0), self._real(x_lr0))
+
+    def state(self) -> npt.NDArray[Any]:
+        """A copy of the struct's ``z``, dtype :attr:`dtype`."""
+        return np.frombuffer(self.ffi.buffer(self._s.z), dtype=self.dtype).copy()
+
+    def reference_state(self) -> npt.NDArray[Any]:
+        """A copy of the struct's ``z_r`` (the reference's filters)."""
+        return np.frombuffer(self.ffi.buffer(self._s.z_r), dtype=self.dtype).copy()
+
+    def set_state(self, z: npt.ArrayLike) -> None:
+        """Write ``z`` into the struct (the C API has no reset; for tests), cast to
+        :attr:`dtype`."""
+        self.ffi.memmove(self._s.z, self._vec(z, self.n).tobytes(), self.n * self.dtype.itemsize)
+
+    def step(self, y: npt.ArrayLike, K: npt.ArrayLike, u_max: float,
+             r: npt.ArrayLike | None = None) -> tuple[int, float]:
+        """``<name>_step``: ``(status, u)``, see
+        :meth:`sea_codegen.reference.BicReference.step` (``K``: 12 or 6 gains, ``r``: 3
+        values or None)."""
+        yv = self._vec(y, 2)
+        Kv = self._gains_arg(K, r)
+        rp, _keep = self._ref_arg(r)
+        u = self.ffi.new(f"{self._ctype} *")
+        status = self._fn["step"](self._s, self._ptr(yv), rp, self._ptr(Kv), self._real(u_max),
+                                  u)
+        return int(status), float(u[0])
+
+    def run(self, y_seq: npt.ArrayLike, K: npt.ArrayLike, u_max: float,
+            r_seq: npt.ArrayLike | None = None) -> tuple[int, npt.NDArray[Any]]:
+        """``<name>_run`` over the rows of ``y_seq`` (n × 2) [m] and ``r_seq`` (n × 3, None:
+        NULL): (bad count, u (n,) [N])."""
+        ys = self._mat(y_seq, 2)
+        rs = None if r_seq is None else self._mat(r_seq, self.n_r)
+        if rs is not None and len(rs) != len(ys):
+            raise ValueError(f"r_seq has {len(rs)} rows for {len(ys)} ticks")
+        Kv = self._gains_arg(K, rs)
+        u = np.zeros(len(ys), dtype=self.dtype)
+        bad = self._fn["run"](self._s, len(ys), self._ptr(ys),
+                              self.ffi.NULL if rs is None else self._ptr(rs), self._ptr(Kv),
+                              self._real(u_max), self._ptr(u))
+        return int(bad), u
+
+    def all_gains(self, tuning: Sequence[float]) -> npt.NDArray[Any]:
+        """``<name>_gains``: K (12,) for ``(Lambda_P, Lambda_D, k_des, b_des, ff_ref, ff_s,
+        af)``: the 6 gains on the signals, then the 6 reference gains.
+
+        Raises
+        ------
+        GainError
+            If the C returns a non-zero status (a tuning it refuses, a non-finite result).
+        """
+        return self._call_gains(self._fn["gains"], tuning, self.n_tuning)
+
+    def gains(self, tuning: Sequence[float]) -> npt.NDArray[Any]:
+        """The 6 gains on the signals of :meth:`all_gains`; same refusals."""
+        return self.all_gains(tuning)[:6].copy()
