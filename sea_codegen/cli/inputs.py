@@ -1,6 +1,7 @@
 """Inputs of ``sea-codegen simulate`` for one design: the external force (``--input``,
-``--amplitude``, ``--duration``), the controller the options and the design file give, and
-the design as a JSON-able dict."""
+``--amplitude``, ``--duration``), the motor-force excitation of an identification run
+(``--excite-u``), the controller the options and the design file give, and the design as a
+JSON-able dict."""
 
 from __future__ import annotations
 
@@ -20,7 +21,7 @@ from sea_codegen.errors import CliError
 from sea_codegen.numeric.design import Design
 
 Array = npt.NDArray[np.float64]
-Signal = Literal["chirp", "step", "sine", "csv"]
+Signal = Literal["chirp", "step", "sine", "csv", "none"]
 
 STEP_TIME = 0.5
 """[s] when ``--input step`` switches the force on."""
@@ -34,9 +35,17 @@ MIN_TICKS = 10
 """The fewest controller ticks a run may have (the identification fits three numbers)."""
 INPUT_HELP = ("the external force f_ext(t) [N]: chirp (the Sec. 6 chirp, 0.5-5.5 Hz over "
               f"2 s, rising on after), step (a step at t = {STEP_TIME:g} s), sine:F_HZ "
-              "(e.g. sine:2), or FILE.csv with columns t [s] and f_ext [N] (linearly "
-              "interpolated, 0 outside); default chirp")
-_INPUT_HINT = "write chirp, step, sine:F_HZ (e.g. sine:2) or a CSV file with columns t, f_ext"
+              "(e.g. sine:2), FILE.csv with columns t [s] and f_ext [N] (linearly "
+              "interpolated, 0 outside), or none (a free load; with --excite-u); default "
+              "chirp")
+_INPUT_HINT = ("write chirp, step, sine:F_HZ (e.g. sine:2), none or a CSV file with columns "
+               "t, f_ext")
+EXCITE_HELP = ("a known motor force added to the controller's output, logged in u (an "
+               "identification run, docs/identification.md): multisine:RMS,F0-F1 (random "
+               "phases from --seed, lines F0..F1 Hz spaced 1/duration, RMS in N) or "
+               "chirp:AMPLITUDE,F0-F1 (one logarithmic sweep F0 -> F1 Hz over the run); "
+               "e.g. multisine:5,0.5-50")
+_EXCITE_HINT = "write multisine:RMS,F0-F1 or chirp:AMPLITUDE,F0-F1, e.g. multisine:5,0.5-50"
 
 
 @dataclass(frozen=True)
@@ -55,6 +64,8 @@ class InputSpec:
             return f"step at t = {STEP_TIME:g} s"
         if self.kind == "sine":
             return f"sine {self.freq_hz:g} Hz"
+        if self.kind == "none":
+            return "none (free load)"
         return f"file {self.path}"
 
     def as_json_dict(self) -> dict[str, Any]:
@@ -71,7 +82,7 @@ def parse_input(text: str) -> InputSpec:
         For a malformed ``sine:`` or a value that is none of them.
     """
     value = text.strip()
-    if value in ("chirp", "step"):
+    if value in ("chirp", "step", "none"):
         return InputSpec(value)  # type: ignore[arg-type]
     if value.lower().startswith("sine"):
         _, sep, freq = value.partition(":")
@@ -190,6 +201,11 @@ def force_signal(spec: InputSpec, amplitude: float | None) -> Callable[[Array], 
     CliError
         For ``--amplitude`` with a file, or a bad file (:func:`read_force_csv`).
     """
+    if spec.kind == "none":
+        if amplitude is not None:
+            raise CliError("--amplitude does not apply to --input none (no external force); "
+                           "drop it (--excite-u sets the motor excitation's amplitude)")
+        return lambda t: np.zeros_like(np.asarray(t, dtype=np.float64))
     if spec.kind == "csv":
         if amplitude is not None:
             raise CliError("--amplitude does not apply to --input FILE.csv (the file gives "
@@ -210,9 +226,10 @@ def force_signal(spec: InputSpec, amplitude: float | None) -> Callable[[Array], 
 
 
 def check_run(spec: InputSpec, duration: float, Ts: float,
-              force: Callable[[Array], Array]) -> None:
-    """Refuse a run that is too short for its sample time, a sine above the Nyquist
-    frequency and a force that is zero over the whole run."""
+              force: Callable[[Array], Array], excite: ExciteSpec | None = None) -> None:
+    """Refuse a run that is too short for its sample time, a sine or an excitation above
+    the Nyquist frequency and a force that is zero over the whole run (unless ``excite``
+    moves the motor)."""
     n = round(duration / Ts)
     if n < MIN_TICKS:
         raise CliError(f"--duration {duration:g} s is {n} tick(s) of Ts = {Ts:g} s; give at "
@@ -220,12 +237,109 @@ def check_run(spec: InputSpec, duration: float, Ts: float,
     if spec.kind == "sine" and spec.freq_hz is not None and spec.freq_hz >= 0.5 / Ts:
         raise CliError(f"--input sine:{spec.freq_hz:g} is at or above the Nyquist frequency "
                        f"{0.5 / Ts:g} Hz of Ts = {Ts:g} s; give a lower frequency")
+    if excite is not None:
+        if excite.f1 >= 0.5 / Ts:
+            raise CliError(f"--excite-u {excite.describe()} reaches the Nyquist frequency "
+                           f"{0.5 / Ts:g} Hz of Ts = {Ts:g} s; give F1 below it")
+        if excite.kind == "multisine" and excite.f1 < 1.0 / duration:
+            raise CliError(f"--excite-u {excite.describe()}: the multisine's lines are "
+                           f"spaced 1/duration = {1.0 / duration:g} Hz; give F1 above that "
+                           "or a longer --duration")
+        return
     if not np.any(force(np.arange(n, dtype=np.float64) * Ts) != 0.0):
         hint = (f"the step comes at t = {STEP_TIME:g} s: give --duration > {STEP_TIME:g}"
                 if spec.kind == "step" else "check the file's t column (seconds from 0)"
-                if spec.kind == "csv" else "give another input")
+                if spec.kind == "csv" else "give --excite-u to move the motor instead"
+                if spec.kind == "none" else "give another input")
         raise CliError(f"the external force is zero over the whole run of {duration:g} s, "
                        f"so there is nothing to identify; {hint}")
+
+
+# ---------------------------------------------------------------------------------------
+# The motor-force excitation of an identification run (--excite-u)
+# ---------------------------------------------------------------------------------------
+@dataclass(frozen=True)
+class ExciteSpec:
+    """What ``--excite-u`` asked for: ``multisine`` (``amplitude`` its RMS [N]) or
+    ``chirp`` (its amplitude [N]) over ``f0``-``f1`` [Hz]."""
+
+    kind: Literal["multisine", "chirp"]
+    amplitude: float
+    f0: float
+    f1: float
+
+    def describe(self) -> str:
+        """``"multisine:5,0.5-50"``: the option's text."""
+        return f"{self.kind}:{self.amplitude:g},{self.f0:g}-{self.f1:g}"
+
+    def as_json_dict(self) -> dict[str, Any]:
+        return {"signal": self.kind, "amplitude": self.amplitude, "f0_hz": self.f0,
+                "f1_hz": self.f1}
+
+
+def parse_excite(text: str) -> ExciteSpec:
+    """Parse ``--excite-u KIND:AMPLITUDE,F0-F1`` (amplitude > 0 N, 0 < F0 < F1 Hz).
+
+    Raises
+    ------
+    argparse.ArgumentTypeError
+        For another kind or a malformed or out-of-range number.
+    """
+    kind, sep, rest = text.strip().partition(":")
+    amp, comma, band = rest.partition(",")
+    lo, dash, hi = band.partition("-")
+    if kind not in ("multisine", "chirp") or not (sep and comma and dash):
+        raise argparse.ArgumentTypeError(f"{text!r} is not an excitation; {_EXCITE_HINT}")
+    try:
+        a, f0, f1 = float(amp), float(lo), float(hi)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"{text!r}: not a number; {_EXCITE_HINT}") from None
+    if not (all(math.isfinite(v) for v in (a, f0, f1)) and a > 0 and 0 < f0 < f1):
+        raise argparse.ArgumentTypeError(
+            f"{text!r}: needs an amplitude > 0 N and 0 < F0 < F1 Hz; {_EXCITE_HINT}")
+    return ExciteSpec(kind, a, f0, f1)  # type: ignore[arg-type]
+
+
+def multisine(rms: float, f0: float, f1: float, duration: float, seed: int = 0
+              ) -> Callable[[Array], Array]:
+    """A random-phase multisine [N]: equal sines at every multiple of 1/``duration`` [Hz] in
+    [f0, f1], phases uniform from ``seed``, total RMS ``rms`` [N] (peak about 3-4 x RMS).
+    Its period is the whole run, so no stretch repeats (a repeated trajectory would repeat
+    the encoder's quantisation error too, which then no longer averages out)."""
+    freqs = np.arange(math.ceil(f0 * duration), math.floor(f1 * duration) + 1) / duration
+    freqs = freqs[freqs > 0]
+    phases = np.random.default_rng(seed).uniform(0.0, 2 * math.pi, len(freqs))
+    a = rms * math.sqrt(2.0 / max(len(freqs), 1))
+
+    def r(t: Array) -> Array:
+        t = np.asarray(t, dtype=np.float64)
+        out = np.zeros_like(t)
+        for f, ph in zip(freqs, phases, strict=True):
+            out += np.sin(2 * math.pi * f * t + ph)
+        return np.asarray(a * out)
+
+    return r
+
+
+def log_sweep(amplitude: float, f0: float, f1: float, duration: float
+              ) -> Callable[[Array], Array]:
+    """One logarithmic sweep [N] from ``f0`` to ``f1`` [Hz] over ``duration`` [s], of
+    ``amplitude`` [N] (its frequency at t is :math:`f_0 (f_1/f_0)^{t/T}`)."""
+    rate = math.log(f1 / f0) / duration
+
+    def r(t: Array) -> Array:
+        t = np.asarray(t, dtype=np.float64)
+        return np.asarray(amplitude * np.sin(2 * math.pi * f0 * np.expm1(rate * t) / rate))
+
+    return r
+
+
+def excite_signal(spec: ExciteSpec, duration: float, seed: int
+                  ) -> Callable[[Array], Array]:
+    """The excitation ``r(t)`` [N] of ``spec`` for a run of ``duration`` [s]."""
+    if spec.kind == "multisine":
+        return multisine(spec.amplitude, spec.f0, spec.f1, duration, seed)
+    return log_sweep(spec.amplitude, spec.f0, spec.f1, duration)
 
 
 # ---------------------------------------------------------------------------------------

@@ -15,14 +15,17 @@ import numpy as np
 from sea_codegen.cli.inputs import (
     DEFAULT_AMPLITUDE,
     DEFAULT_DURATION,
+    EXCITE_HELP,
     INPUT_HELP,
     InputSpec,
     check_out_file,
     check_run,
     design_dict,
+    excite_signal,
     force_signal,
     parse_amplitude,
     parse_duration,
+    parse_excite,
     parse_input,
 )
 from sea_codegen.cli.options import (
@@ -56,6 +59,10 @@ An unstable loop, BIC above k and seff-voigt without b_des are refused (exit cod
 xdot_l [m/s],u [N],x_m_enc [m],a_l [m/s^2],f_ext_hat [N]'; BIC / BIC-AF: x_l_enc [m]
 instead of a_l, no f_ext_hat; docs/simulation.md).
 
+--excite-u adds a known motor force to the controller's output (u logs the sum): the log of
+an identification experiment for 'sea-codegen identify' (docs/identification.md), e.g.
+--input none --excite-u multisine:5,0.5-50 --duration 20 (a free load, 5 N RMS).
+
 --table2 runs the paper's five cases instead (k_des = 0.5k, k, 2k; Voigt 0.5k,0.5Bl and
 2k,2Bl) for BIC (k_des <= k), BIC-AF and SEFF over the 4 s chirp, each with the default
 tuning, and prints the % errors next to the paper's Table 2.
@@ -66,6 +73,8 @@ examples:
   {PROG} simulate --law bic-af --k-des k --P 40000 --D 400 --input step --duration 2
   {PROG} simulate --law seff-voigt --k-des 0.5k --b-des 0.5Bl --input sine:2 --csv run.csv
   {PROG} simulate --design my_design.toml --input force.csv --plot run.png
+  {PROG} simulate --params guess.toml --k-des k --input none \
+      --excite-u multisine:5,0.5-50 --duration 20 --csv id.csv   # then: {PROG} identify
   {PROG} simulate --table2
   {PROG} simulate --table2 --json --seed 3
   {PROG} simulate --table2 --bic-law eq9      # BIC as in eq. (9)
@@ -73,7 +82,7 @@ Negative values need '=': --P=-100.
 """
 
 _SINGLE_OPTIONS = ("law", "k_des", "b_des", "P", "D", "input", "amplitude", "duration",
-                   "csv", "plot")
+                   "excite_u", "csv", "plot")
 """Options of a one-design run (refused with --table2)."""
 
 
@@ -94,6 +103,8 @@ def register(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
                    help="force amplitude [N] of the chirp, step or sine (default 5)")
     p.add_argument("--duration", metavar="S", type=parse_duration, default=None,
                    help="length of the run [s] (default 4)")
+    p.add_argument("--excite-u", metavar="multisine:RMS,F0-F1|chirp:A,F0-F1",
+                   type=parse_excite, default=None, help=EXCITE_HELP)
     add_seed(p)
     p.add_argument("--bic-law", choices=("ff_ref", "eq9", "ff_s"), default=None,
                    help="BIC law: f_ref fed forward (default; what Table 2 implies), "
@@ -173,7 +184,7 @@ def run_one(args: argparse.Namespace) -> int:
     amplitude = args.amplitude
     force = force_signal(spec, amplitude)
     duration = DEFAULT_DURATION if args.duration is None else args.duration
-    check_run(spec, duration, design.Ts, force)
+    check_run(spec, duration, design.Ts, force, args.excite_u)
     check_out_file("--csv", args.csv)
     check_out_file("--plot", args.plot)
     start = time.perf_counter()
@@ -193,8 +204,10 @@ def run_one(args: argparse.Namespace) -> int:
                        f"D = {c.D:g} N s/m is unstable (spectral radius {rho:.4g} >= 1); "
                        "change P, D, or drop them for the default tuning")
     progress(f"simulate: {duration:g} s, backend {args.backend}")
-    res = simulate(design, Scenario(duration=duration, force=force, seed=args.seed),
-                   args.backend)
+    excite = (None if args.excite_u is None
+              else excite_signal(args.excite_u, duration, args.seed))
+    res = simulate(design, Scenario(duration=duration, force=force, seed=args.seed,
+                                    motor_force=excite), args.backend)
     report = _report(design, res, tuning, spec, amplitude, duration, args)
     if args.csv is not None:
         from sea_codegen.analysis.traces import write_traces_csv
@@ -222,7 +235,7 @@ def run_one(args: argparse.Namespace) -> int:
 
 
 def _amp_text(spec: InputSpec, amplitude: float | None) -> str:
-    if spec.kind == "csv":
+    if spec.kind in ("csv", "none"):
         return ""
     return f"{DEFAULT_AMPLITUDE if amplitude is None else amplitude:g} N, "
 
@@ -238,7 +251,7 @@ def _report(design: Design, res: SimResult, tuning: str, spec: InputSpec,
     b_target = p.B_l if c.b_des is None else c.b_des
     target = {"k": c.k_des, "b": b_target, "M": p.M_l}
     stable = res.stable
-    if stable:
+    if stable and spec.kind != "none":
         ident = identify(res)
         identified: dict[str, float | None] = {"k": ident.k, "b": ident.b, "M": ident.M}
         errors = {name: _pct(getattr(ident, name), target[name]) for name in target}
@@ -253,9 +266,10 @@ def _report(design: Design, res: SimResult, tuning: str, spec: InputSpec,
         "Lambda_P": c.P / p.k if bic else None, "Lambda_D": c.D / p.k if bic else None,
         "tuning": tuning,
         "input": {**spec.as_json_dict(),
-                  "amplitude": None if spec.kind == "csv" else (
+                  "amplitude": None if spec.kind in ("csv", "none") else (
                       DEFAULT_AMPLITUDE if amplitude is None else amplitude),
                   "duration": duration, "seed": args.seed, "backend": args.backend},
+        "excite_u": None if args.excite_u is None else args.excite_u.as_json_dict(),
         "stable": stable, "ticks": len(res.t),
         "identified": identified, "target": target, "error_pct": errors,
         "u_rms": _finite(float(np.sqrt(np.mean(u**2)))) if u.size else None,
@@ -291,6 +305,11 @@ def format_report(r: dict[str, Any], source: str = "") -> str:
                      None if inp["file"] is None else Path(inp["file"])).describe()
     lines.append(f"input:    f_ext = {what}{amp}, {inp['duration']:g} s ({r['ticks']} ticks), "
                  f"seed {inp['seed']}, backend {inp['backend']}")
+    ex = r.get("excite_u")
+    if ex is not None:
+        lines.append(f"excite:   u += {ex['signal']} {ex['amplitude']:g} N"
+                     f"{' RMS' if ex['signal'] == 'multisine' else ''}, "
+                     f"{ex['f0_hz']:g}-{ex['f1_hz']:g} Hz (logged in u)")
     verdict = "stable" if r["stable"] else "UNSTABLE (a tick failed or |x_l| >= 1 m)"
     lines.append(f"run:      {verdict}")
     lines.append("")

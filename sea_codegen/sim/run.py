@@ -70,6 +70,12 @@ class Scenario:
     support_accelerometer : bool
         Mount the support accelerometer (3), :math:`a_r = a_g + v_r`: the SEFF step is fed
         :math:`\\Delta a = a_l - a_r` (5) instead of :math:`a_l`, which removes gravity.
+    motor_force : callable or None
+        An excitation ``r(t)`` [N] added to the motor force, vectorised over t [s]: at tick
+        k the plant gets the step's command plus ``r(t_k)``, held over the sample, and
+        :attr:`SimResult.u` records the sum (the applied force). The step's estimator is
+        not told (an identification experiment, docs/identification.md). None (default):
+        no excitation.
     """
 
     plant: SeaParams | None = None
@@ -80,6 +86,7 @@ class Scenario:
     seed: int = 0
     gravity: float = 0.0
     support_accelerometer: bool = False
+    motor_force: Callable[[Array], Array] | None = None
 
 
 @dataclass(frozen=True)
@@ -201,6 +208,8 @@ def simulate(design: Design, scenario: Scenario | None = None,
     if scenario.gravity != 0.0:
         F = F + scenario.gravity * zoh(p, Ts, ("a_g",))[1][:, 0][None, :]
     f_now = scenario.force(t)  # at the sample instants: what the accelerometer feels
+    excite = (None if scenario.motor_force is None
+              else np.asarray(scenario.motor_force(t), dtype=np.float64))
     stepper, K = make_stepper(design, backend)
     sensors = scenario.sensors
     rng = np.random.default_rng(scenario.seed)
@@ -233,6 +242,8 @@ def simulate(design: Design, scenario: Scenario | None = None,
             y = (xm_enc, q_l * round(x[3] / q_l) if q_l > 0 else x[3])
         out = stepper.step(y, K, u_max)
         status[i], u = out[0], float(out[1])
+        if excite is not None:
+            u += float(excite[i])
         ys[i], us[i] = y, u
         if x_hat is not None:
             x_hat[i] = out[2]  # NaN unless the status is 0 (both backends)
