@@ -49,9 +49,9 @@ IMPLS = {
     "SEFF Voigt": ("IMPL_SEFF_VOIGT", ["seff_voigt_f32.c", "seff_voigt_f32_api.c"],
                    ("seff_voigt_f32_step", "seff_voigt_f32_tick"), "seff_voigt_f32_state"),
     "BIC": ("IMPL_BIC", ["bic_f32.c", "bic_f32_api.c"],
-            ("bic_f32_step", "bic_f32_update"), "bic_f32_state"),
+            ("bic_f32_step", "bic_f32_update", "bic_f32_ref_update"), "bic_f32_state"),
     "BIC-AF": ("IMPL_BIC", ["bic_f32.c", "bic_f32_api.c"],
-               ("bic_f32_step", "bic_f32_update"), "bic_f32_state"),
+               ("bic_f32_step", "bic_f32_update", "bic_f32_ref_update"), "bic_f32_state"),
     "baseline (hand-written)": ("IMPL_BASELINE", [str(HERE / "baseline_seff_spring.c")],
                                 ("baseline_step",), None),
 }

@@ -36,32 +36,38 @@ int main(void) {
         acc += u;
     }
 #elif defined(IMPL_BIC)
-    float K[6];
+    float K[BIC_F32_N_GAINS];
+    const float r[BIC_F32_N_REF] = {0.0f, 0.0f, 0.0f}; /* the reference at rest */
     const float tuning[7] = {2.0f, 0.01f, 1929.0f, 0.0f, 0.0f, 0.0f, TUNING_AF};
     bic_f32_state s;
     (void)bic_f32_gains(tuning, K);
-    bic_f32_init(&s, 0.0f, 0.0f);
+    bic_f32_init(&s, 0.0f, 0.0f, 0.0f);
     for (i = 0; i < N_CALLS; ++i) {
-        (void)bic_f32_step(&s, y, K, 60.0f, &u);
+        (void)bic_f32_step(&s, y, r, K, 60.0f, &u);
         acc += u;
     }
 #else
 #if defined(IMPL_SEFF_VOIGT)
 #define P(x) seff_voigt_f32_##x
 #define NS SEFF_VOIGT_F32_N
+#define NG SEFF_VOIGT_F32_N_GAINS
+#define NR SEFF_VOIGT_F32_N_REF
     const float tuning[4] = {7716.0f, 4000.0f, 60.0f, 9.866f};
 #else
 #define P(x) seff_spring_f32_##x
 #define NS SEFF_SPRING_F32_N
+#define NG SEFF_SPRING_F32_N_GAINS
+#define NR SEFF_SPRING_F32_N_REF
     const float tuning[3] = {7716.0f, 4000.0f, 60.0f};
 #endif
-    float K[NS];
+    float K[NG];
+    const float r[NR] = {0.0f}; /* the reference at rest */
     float x_post[NS];
     P(state) s;
     (void)P(gains)(tuning, K);
     P(init)(&s);
     for (i = 0; i < N_CALLS; ++i) {
-        (void)P(step)(&s, y, K, 60.0f, &u, x_post);
+        (void)P(step)(&s, y, r, K, 60.0f, &u, x_post);
         acc += u;
     }
 #endif
