@@ -195,3 +195,28 @@ def test_c_backend_uses_c_generated_for_the_actuator(tmp_path: Path) -> None:
         assert np.max(np.abs(a.u - b.u)) < 1e-9 * np.max(np.abs(b.u))
     finally:
         del os.environ["SEA_CODEGEN_CACHE"]
+
+
+def test_cache_key_changes_with_the_generator(monkeypatch: pytest.MonkeyPatch,
+                                              tmp_path: Path) -> None:
+    """A cached generated folder written by another version of the generator is not
+    reused: the key holds the generator's fingerprint."""
+    from sea_codegen.codegen import backend
+
+    monkeypatch.setenv("SEA_CODEGEN_CACHE", str(tmp_path))
+    design = Design(P.scaled(k=1.3))
+    calls: list[Path] = []
+
+    def fake_write(folder: Path, steps: object) -> list[Path]:
+        calls.append(folder)
+        (folder / "bic_f32_api.h").write_text("stub")
+        return []
+
+    import sea_codegen.codegen.emit as emit
+
+    monkeypatch.setattr(emit, "write_generated", fake_write)
+    a = backend.generated_dir_for(design)
+    assert backend.generated_dir_for(design) == a and len(calls) == 1  # reused
+    monkeypatch.setattr(backend, "generator_fingerprint", lambda: "another generator")
+    b = backend.generated_dir_for(design)
+    assert b != a and len(calls) == 2

@@ -4,12 +4,13 @@ The committed ``generated/`` folder of a source checkout holds the C of the pape
 (simulation preset, default estimator, 1 ms, 100 Hz Tustin filters). For any other design
 -- or for an installed package, which has no ``generated/`` next to it -- the C is
 generated (CasADi, as ``sea-codegen generate``) once into the build cache
-(:func:`sea_codegen.codegen.cbuild.cache_dir`), keyed by everything the C bakes in, and
-compiled from there.
+(:func:`sea_codegen.codegen.cbuild.cache_dir`), keyed by everything the C bakes in and by
+the generator itself (:func:`generator_fingerprint`), and compiled from there.
 """
 
 from __future__ import annotations
 
+import functools
 import hashlib
 import shutil
 import tempfile
@@ -21,6 +22,25 @@ from sea_codegen.numeric.design import Design
 from sea_codegen.params import SeaParams
 
 Precision = Literal["double", "float"]
+
+
+@functools.cache
+def generator_fingerprint() -> str:
+    """A hash of what writes the C: the templates, the emitter and the SymPy → CasADi
+    functions (their sources), and the CasADi and SymPy versions. Part of the cache key,
+    so a cache written by another version of the generator is not reused."""
+    import casadi
+    import sympy
+
+    h = hashlib.sha256(f"{casadi.__version__}|{sympy.__version__}".encode())
+    here = Path(__file__).resolve().parent
+    for path in sorted([*here.glob("templates/*.in"), here / "emit.py", here / "functions.py",
+                        here / "sx.py", here.parent / "numeric" / "steps.py",
+                        here.parent / "derive" / "bic.py", here.parent / "derive" / "seff.py",
+                        here.parent / "derive" / "tracking.py"]):
+        if path.is_file():
+            h.update(path.name.encode() + b"\0" + path.read_bytes())
+    return h.hexdigest()
 
 
 def _baked_in(design: Design) -> tuple[object, ...]:
@@ -45,7 +65,8 @@ def generated_dir_for(design: Design) -> Path:
     if committed is not None and _baked_in(design) == _baked_in(
             Design(SeaParams.preset("simulation"))):
         return committed
-    key = hashlib.sha256(repr(_baked_in(design)).encode()).hexdigest()[:16]
+    key = hashlib.sha256((repr(_baked_in(design)) + generator_fingerprint()).encode()
+                         ).hexdigest()[:16]
     folder = cbuild.cache_dir() / "generated" / key
     if not (folder / "bic_f32_api.h").exists():
         from sea_codegen.codegen.emit import step_designs, write_generated
