@@ -19,6 +19,9 @@ class                  raised when
 ``ReportError``        the derivations cannot be read or the HTML report not written
 ``CliError``           a command line that cannot be run
 =====================  ====================================================================
+
+``IdentificationError`` is raised when a log cannot be read or the actuator cannot be
+identified from it (bad columns or time, too little excitation; ``sea-codegen identify``).
 """
 
 
@@ -63,6 +66,12 @@ class CliError(SeaCodegenError):
     """A command line that cannot be run; the message says what to change."""
 
 
+class IdentificationError(SeaCodegenError, ValueError):
+    """A log that cannot be read, or from which the five parameters cannot be identified;
+    the message says why (a missing column, t not uniform, too narrow an excitation, a
+    load that does not move, ...) and what to change."""
+
+
 __all__ = [
     "BuildError",
     "CliError",
@@ -70,6 +79,7 @@ __all__ = [
     "EmulatorError",
     "EstimatorError",
     "GainError",
+    "IdentificationError",
     "ParameterError",
     "ReportError",
     "SeaCodegenError",

@@ -135,6 +135,8 @@ CASES: list[tuple[list[str], str]] = [
     (["report", "--out", "{dir}"], "is a folder; give a file name"),
     (["report", "--derivations", "{missing_dir}"], "run 'sea-codegen derive' first"),
     (["report", "--out", "{plain_file}/x.html"], "cannot write --out"),
+    # identify
+    (["identify", "--log", "{missing_dir}/log.csv"], "does not exist"),
     # no or unknown command
     ([], "choose a command"),
     (["frobnicate"], "invalid choice: 'frobnicate'"),

@@ -11,6 +11,7 @@ Commands
 ``tune``           SEFF P, D that stay stable and passive over a box of model errors
 ``passive-limit``  the largest k_des each controller renders passively at 1 kHz
 ``model-errors``   the Sec. 5 conditions against the numerical truth
+``identify``       M_m, B_m, M_l, B_l, k with standard errors from an excitation log
 
 Every stage that works on an actuator takes ``--design FILE`` (TOML, see
 :mod:`sea_codegen.numeric.design`) or builds the design from its options, the options
@@ -29,6 +30,7 @@ from sea_codegen.cli import (
     derive,
     gains,
     generate,
+    identify,
     model_errors,
     passive_limit,
     report,
@@ -40,7 +42,7 @@ from sea_codegen.cli.options import PROG, Parser, UsageError
 from sea_codegen.errors import SeaCodegenError
 
 COMMANDS = (derive, report, gains, generate, simulate, reproduce, tune, passive_limit,
-            model_errors)
+            model_errors, identify)
 """The command modules, in the order of ``--help``."""
 
 _MAIN_EPILOG = f"""\
@@ -56,6 +58,7 @@ examples:
   {PROG} report                     # derivations/ as one offline HTML (MathML) file
   {PROG} gains --params simulation --k-des 2k --P 4000 --D 60
   {PROG} gains --params experiment --k-des 0.5k --b-des 0.5Bl --P 4000 --D 60 --json
+  {PROG} identify --log id.csv --out identified.toml   # [sea] from an excitation log
 
 Run '{PROG} COMMAND --help' for the options of a command.
 """
@@ -109,7 +112,7 @@ def main(argv: Sequence[str] | None = None) -> int:
         return _fail("choose a command: derive or report for the derivations; gains or "
                      "generate for a design's gains and C; simulate or reproduce for the "
                      "Sec. 6 simulations; tune, passive-limit or model-errors for robustness; "
-                     f"see '{PROG} --help'")
+                     f"identify for an actuator's parameters from its logs; see '{PROG} --help'")
     try:
         return handler(args)
     except SeaCodegenError as exc:

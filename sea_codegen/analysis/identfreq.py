@@ -1,0 +1,337 @@
+"""The non-parametric side of the identification: Welch spectra of a log, its excited band,
+the checks that the data can identify the actuator, the initial guess, and the figure.
+
+* :func:`spectra` — Welch (cross-)spectral densities of the inputs ``w = [u(, f_ext)]`` and
+  the outputs (Hann window, linear detrend per segment, 50 % overlap), the multiple
+  coherence of each output with the inputs;
+* :func:`informative_bins` — the bins where the inputs carry power (within 60 dB of their
+  peak) and both ``x_m`` and ``a_l`` follow them (coherence >= 0.9); with the checks that
+  refuse a load that does not move, a motor that does not move, an excitation too narrow,
+  and an accelerometer inconsistent with the encoder (wrong units);
+* :func:`initial_guess` — the five parameters from the equation error of (1) in the
+  frequency domain: with the cross-spectra :math:`S_{\\cdot r}` of each signal with a
+  reference input r, the motor and load equations of (1), :math:`x_l = -a_l/\\omega^2`,
+
+  .. math::
+
+     Z S_{ur} = (k - M_m\\omega^2 + j\\omega B_m) S_{x_m r} + \\tfrac{k}{\\omega^2} S_{a_l r},
+     \\qquad
+     (k - M_l\\omega^2 + j\\omega B_l) S_{a_l r} + k\\omega^2 S_{x_m r} = \\omega^2 S_{fr},
+
+  are linear in the parameters (``Z`` the ZOH's response: the logged u is held over the
+  sample); solved by least squares over the informative bins, motor side first;
+* :func:`measured_response` / :func:`fit_figure` — the measured responses u → x_m and
+  u → a_l (Welch H1; with a logged f_ext the fitted model's f_ext path is taken out first)
+  against the fitted model's, magnitude and phase.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from pathlib import Path
+from typing import TYPE_CHECKING, Any
+
+import numpy as np
+import numpy.typing as npt
+import scipy.signal
+
+from sea_codegen.analysis.identlog import IdLog
+from sea_codegen.analysis.identmodel import frequency_response
+from sea_codegen.errors import IdentificationError
+
+if TYPE_CHECKING:
+    from sea_codegen.analysis.identify import Identification
+
+Array = npt.NDArray[np.float64]
+CArray = npt.NDArray[np.complex128]
+
+COHERENCE_MIN = 0.9
+"""The coherence an output needs in a bin for the bin to count as informative."""
+MOVING_MIN = 0.5
+"""The median coherence over the excited band below which an output "does not move"."""
+BAND_DB = 40.0
+"""The excited band: where the inputs' power is within this many dB of its peak."""
+MIN_BINS = 4
+MIN_SPAN = 2.0
+"""The fewest informative bins, and the least ratio of their highest to lowest frequency."""
+
+
+@dataclass(frozen=True)
+class Spectra:
+    """Welch estimates of one stretch of a log.
+
+    Attributes
+    ----------
+    f : numpy.ndarray
+        (n_f,) [Hz] the bins (DC left out).
+    inputs, outputs : tuple of str
+        ``("u",)`` or ``("u", "f_ext")``; the output names of the log.
+    S_ww : numpy.ndarray
+        (n_f, n_in, n_in) input cross-spectra [N²/Hz].
+    S_yw : numpy.ndarray
+        (n_f, n_out, n_in) output-input cross-spectra.
+    S_yy : numpy.ndarray
+        (n_f, n_out) output auto-spectra.
+    coherence : numpy.ndarray
+        (n_f, n_out) multiple coherence of each output with the inputs, in [0, 1].
+    nperseg : int
+        Samples per segment.
+    """
+
+    f: Array
+    inputs: tuple[str, ...]
+    outputs: tuple[str, ...]
+    S_ww: CArray
+    S_yw: CArray
+    S_yy: Array
+    coherence: Array
+    nperseg: int
+
+    def input_psd(self) -> Array:
+        """(n_f,) the inputs' summed power spectral density [N²/Hz]."""
+        return np.asarray(np.einsum("fii->f", self.S_ww).real)
+
+
+def _fill(v: Array) -> Array:
+    """NaN (left-out samples) replaced by linear interpolation, for the spectra only."""
+    ok = np.isfinite(v)
+    if ok.all():
+        return v
+    idx = np.arange(len(v))
+    return np.interp(idx, idx[ok], v[ok])
+
+
+def segment_length(n: int) -> int:
+    """Welch segment: the power of two nearest n/4 (about 7 averages with the overlap),
+    within [256, 16384] and <= n."""
+    return int(min(n, max(256, min(16384, 2 ** round(math.log2(max(n / 4, 1)))))))
+
+
+def spectra(log: IdLog, stop: int | None = None) -> Spectra:
+    """Welch spectra of the first ``stop`` samples of ``log`` (default all)."""
+    stop = log.n if stop is None else stop
+    w = [log.u[:stop]] + ([log.f_ext[:stop]] if log.f_ext is not None else [])
+    names = tuple(log.outputs)
+    y = [_fill(log.outputs[o][:stop]) for o in names]
+    nper = segment_length(stop)
+    fs = 1.0 / log.Ts
+
+    def csd(a: Array, b: Array) -> tuple[Array, CArray]:
+        f, s = scipy.signal.csd(a, b, fs=fs, window="hann", nperseg=nper, detrend="linear")
+        return f, s
+
+    f_all, _ = csd(w[0], w[0])
+    keep = f_all > 0
+    ni, no = len(w), len(y)
+    S_ww = np.empty((int(keep.sum()), ni, ni), dtype=np.complex128)
+    S_yw = np.empty((int(keep.sum()), no, ni), dtype=np.complex128)
+    S_yy = np.empty((int(keep.sum()), no))
+    for i in range(ni):
+        for j in range(ni):
+            S_ww[:, i, j] = csd(w[i], w[j])[1][keep]  # E[conj(W_i) W_j]
+        for o in range(no):
+            S_yw[:, o, i] = csd(w[i], y[o])[1][keep]
+    for o in range(no):
+        S_yy[:, o] = csd(y[o], y[o])[1][keep].real
+    coh = np.empty_like(S_yy)
+    for b in range(len(S_yy)):
+        inv = np.linalg.pinv(S_ww[b], rcond=1e-10)
+        for o in range(no):
+            s = S_yw[b, o]
+            coh[b, o] = float((s.conj() @ inv @ s).real) / max(S_yy[b, o], 1e-300)
+    return Spectra(f=f_all[keep], inputs=("u",) + (("f_ext",) if ni == 2 else ()),
+                   outputs=names, S_ww=S_ww, S_yw=S_yw, S_yy=S_yy,
+                   coherence=np.clip(coh, 0.0, 1.0), nperseg=nper)
+
+
+def excited(sp: Spectra, Ts: float) -> npt.NDArray[np.bool_]:
+    """The bins of the excited band: the inputs' PSD within :data:`BAND_DB` of its peak,
+    below a quarter of the sampling rate."""
+    p = sp.input_psd()
+    return np.asarray((p >= float(np.max(p)) * 10 ** (-BAND_DB / 10)) & (sp.f < 0.25 / Ts))
+
+
+def informative_bins(sp: Spectra, Ts: float) -> npt.NDArray[np.bool_]:
+    """The bins the initial guess uses (excited, both x_m and a_l coherent with the inputs,
+    :data:`COHERENCE_MIN`), after the identifiability checks.
+
+    Raises
+    ------
+    IdentificationError
+        If a_l (the load does not move) or x_m (the motor does not move) follows the inputs
+        at fewer than :data:`MIN_BINS` frequencies of the excited band, if the bins where
+        both do are fewer than that or span less than :data:`MIN_SPAN` x in frequency, or
+        if a_l disagrees with the second derivative of x_m (units).
+    """
+    band = excited(sp, Ts)
+    where = f"{sp.f[band][0]:.3g}-{sp.f[band][-1]:.3g} Hz" if band.any() else "no band"
+    coherent = {o: band & (sp.coherence[:, sp.outputs.index(o)] >= COHERENCE_MIN)
+                for o in ("x_m", "a_l")}
+    for o, what in (("a_l", "the load does not move with the excitation (is it clamped, or "
+                     "the accelerometer not mounted?); M_l, B_l and k need a moving load"),
+                    ("x_m", "x_m does not follow u (is u the force applied, in N, and x_m "
+                     "the motor's encoder?)")):
+        n = int(coherent[o].sum())
+        if n < MIN_BINS:
+            raise IdentificationError(
+                f"{what}: {o} follows the inputs (coherence >= {COHERENCE_MIN}) at {n} of the "
+                f"{int(band.sum())} frequencies of the excited band {where} (Welch bins of "
+                f"{1 / (sp.nperseg * Ts):.3g} Hz: a band only a few bins wide cannot show it "
+                "either; excite a wider band or log longer)")
+    good = coherent["x_m"] & coherent["a_l"]
+    n, span = int(good.sum()), (float(sp.f[good][-1] / sp.f[good][0]) if good.any() else 1.0)
+    if n < MIN_BINS or span < MIN_SPAN:
+        got = f"{sp.f[good][0]:.3g}-{sp.f[good][-1]:.3g} Hz" if good.any() else "no band"
+        raise IdentificationError(
+            f"excitation too narrow: x_m and a_l follow the inputs (coherence >= "
+            f"{COHERENCE_MIN}) at {n} frequencies ({got}) of the excited band {where}; the "
+            f"five parameters need a band of at least {MIN_SPAN:g}:1 around the spring mode, "
+            "e.g. a random motor force over 0.5-50 Hz (docs/identification.md)")
+    _check_units(sp, good)
+    return good
+
+
+def _check_units(sp: Spectra, good: npt.NDArray[np.bool_]) -> None:
+    """Free load: below the load mode a_l follows d²x_m/dt² (ratio 1)."""
+    if len(sp.inputs) != 1:
+        return
+    w = 2 * np.pi * sp.f
+    ratio = np.abs(sp.S_yw[:, sp.outputs.index("a_l"), 0]) / (
+        w**2 * np.abs(sp.S_yw[:, sp.outputs.index("x_m"), 0]) + 1e-300)
+    idx = np.flatnonzero(good)
+    peak = int(idx[np.argmax(ratio[idx])])
+    low = idx[sp.f[idx] < sp.f[peak] / 3][:3]
+    if low.size == 0:
+        return
+    r = float(np.median(ratio[low]))
+    if not 0.25 <= r <= 4.0:
+        raise IdentificationError(
+            f"a_l is {r:.3g} x d²x_m/dt² at {sp.f[low[0]]:.3g} Hz, where the load follows the "
+            "motor (expected about 1): check the units of x_m [m] and a_l [m/s^2] (x_m in mm "
+            "gives 0.001, a_l in g about 0.1)")
+
+
+def initial_guess(sp: Spectra, Ts: float, good: npt.NDArray[np.bool_]) -> Array:
+    """[M_m, B_m, M_l, B_l, k] from the equation error of (1) (see the module); a value
+    that comes out <= 0 is replaced by a small positive one (the fit refines it). Bins
+    below 4 cycles per Welch segment are left out when enough remain: there the window's
+    own slope spoils the derivatives of (1) (leakage)."""
+    low = sp.f < 4.0 / (sp.nperseg * Ts)
+    if int((good & ~low).sum()) >= MIN_BINS:
+        good = good & ~low
+    f = sp.f[good]
+    w = 2 * np.pi * f
+    Z = (1 - np.exp(-1j * w * Ts)) / (1j * w * Ts)
+    ix, ia = sp.outputs.index("x_m"), sp.outputs.index("a_l")
+    rows1, rhs1, rows2 = [], [], []
+    # the reference: f_ext when logged (exogenous: its cross-spectra carry no sensor noise
+    # fed back through a controller), else u
+    for r in [len(sp.inputs) - 1]:
+        Sx, Sa = sp.S_yw[good, ix, r], sp.S_yw[good, ia, r]
+        Su = sp.S_ww[good, r, 0]
+        Sf = sp.S_ww[good, r, 1] if len(sp.inputs) == 2 else np.zeros_like(Su)
+        scale = 1.0 / np.sqrt(np.abs(Su) + 1e-300)
+        rows1.append(np.column_stack([-w**2 * Sx, 1j * w * Sx, Sx + Sa / w**2]) * scale[:, None])
+        rhs1.append(Z * Su * scale)
+        rows2.append((Sa, Sx, Sf))
+    A1, b1 = np.vstack(rows1), np.concatenate(rhs1)
+    sol1 = np.linalg.lstsq(np.vstack([A1.real, A1.imag]), np.concatenate([b1.real, b1.imag]),
+                           rcond=None)[0]
+    M_m, B_m, k = (float(v) for v in sol1)
+    k = k if k > 0 else 1.0
+    A2, b2 = [], []
+    for Sa, Sx, Sf in rows2:
+        scale = 1.0 / np.sqrt(w**2 * np.abs(Sa) + 1e-300)
+        A2.append(np.column_stack([-w**2 * Sa, 1j * w * Sa]) * scale[:, None])
+        b2.append((w**2 * Sf - k * (Sa + w**2 * Sx)) * scale)
+    A2m, b2m = np.vstack(A2), np.concatenate(b2)
+    M_l, B_l = (float(v) for v in np.linalg.lstsq(np.vstack([A2m.real, A2m.imag]),
+                                                   np.concatenate([b2m.real, b2m.imag]),
+                                                   rcond=None)[0])
+    M_m = M_m if M_m > 0 else 0.1 * k / (2 * np.pi * float(f[-1])) ** 2
+    M_l = M_l if M_l > 0 else M_m
+    B_m = B_m if B_m > 0 else 0.01 * math.sqrt(k * M_m)
+    B_l = B_l if B_l > 0 else 0.01 * math.sqrt(k * M_l)
+    return np.array([M_m, B_m, M_l, B_l, k])
+
+
+def noise_levels(sp: Spectra, Ts: float, good: npt.NDArray[np.bool_]) -> Array:
+    """(n_out,) each output's noise [its unit] as white noise of the PSD the inputs do not
+    explain, :math:`S_{yy}(1 - \\gamma^2)`, median over the informative bins: the first
+    weights of the fit."""
+    floor = np.median(sp.S_yy[good] * (1.0 - sp.coherence[good]), axis=0)
+    return np.asarray(np.sqrt(np.maximum(floor, 0.0) / (2 * Ts)))
+
+
+def measured_response(sp: Spectra, ident: Identification | None = None) -> CArray:
+    """(n_f, n_out) the measured response u → each output: Welch H1, with the fitted
+    f_ext path taken out when f_ext is logged (needs ``ident``)."""
+    S_yu = sp.S_yw[:, :, 0].copy()
+    if len(sp.inputs) == 2 and ident is not None:
+        _, Gf = frequency_response(ident.theta, ident.Ts, sp.f, sp.outputs)
+        S_yu -= Gf * sp.S_ww[:, 0, 1][:, None]
+    return np.asarray(S_yu / sp.S_ww[:, 0, 0].real[:, None])
+
+
+def _pyplot() -> Any:
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    return plt
+
+
+def fit_figure(log: IdLog, ident: Identification, path: str | Path) -> Path:
+    """Draw the measured against the fitted responses u → x_m and u → a_l (magnitude in
+    dB, phase in degrees, against frequency in Hz) into ``path`` (PNG); bins outside the
+    informative band are drawn faint."""
+    plt = _pyplot()
+    sp = spectra(log, ident.n_fit)
+    good = np.zeros(len(sp.f), dtype=bool)
+    good[np.searchsorted(sp.f, ident.band_hz[0]):np.searchsorted(sp.f, ident.band_hz[1],
+                                                                 side="right")] = True
+    H = measured_response(sp, ident)
+    G_at, _ = frequency_response(ident.theta, log.Ts, sp.f, sp.outputs)
+    f_model = np.geomspace(sp.f[0], 0.5 / log.Ts, 600)
+    G, _ = frequency_response(ident.theta, log.Ts, f_model, sp.outputs)
+    fig, axes = plt.subplots(2, 2, figsize=(12, 7.5), sharex=True)
+    units = {"x_m": "m/N", "a_l": "(m/s²)/N"}
+    for col, o in enumerate(("x_m", "a_l")):
+        j = sp.outputs.index(o)
+        mag, ph = axes[0, col], axes[1, col]
+        ph_model = np.degrees(np.unwrap(np.angle(G[:, j])))
+        # the measured phase drawn next to the model's branch: model + angle(H / G)
+        ph_meas = (np.interp(np.log(sp.f), np.log(f_model), ph_model)
+                   + np.degrees(np.angle(H[:, j] / G_at[:, j])))
+        for sel, alpha, label in ((good, 1.0, "measured (Welch H1)"),
+                                  (~good, 0.25, "measured, outside the band")):
+            mag.semilogx(sp.f[sel], 20 * np.log10(np.abs(H[sel, j]) + 1e-300), ".",
+                         color="tab:blue", alpha=alpha, ms=4, label=label)
+            ph.semilogx(sp.f[sel], ph_meas[sel], ".", color="tab:blue", alpha=alpha, ms=4)
+        mag.semilogx(f_model, 20 * np.log10(np.abs(G[:, j]) + 1e-300), "-", color="tab:red",
+                     lw=1.4, label="fitted model (sampled, u held)")
+        ph.semilogx(f_model, ph_model, "-", color="tab:red", lw=1.4)
+        vaf = ident.output(o).vaf_holdout
+        mag.set_title(f"u → {o}   (held-out VAF {vaf:.2f} %)")
+        mag.set_ylabel(f"|G| [dB re 1 {units[o]}]")
+        ph.set_ylabel("phase [deg]")
+        ph.set_xlabel("frequency [Hz]")
+        for ax in (mag, ph):
+            ax.axvspan(*ident.band_hz, color="0.9", zorder=0)
+            ax.grid(True, which="both", alpha=0.3)
+        mag.legend(fontsize=8, loc="best")
+    p = ident.params.as_dict()
+    fig.suptitle(f"identified from {Path(log.path).name}: " + ", ".join(
+        f"{k} = {v:.4g} ± {1.96 * ident.stderr[k]:.2g}" for k, v in p.items())
+        + "  (95 %)", fontsize=10)
+    fig.tight_layout()
+    out = Path(path)
+    fig.savefig(out, dpi=110)
+    plt.close(fig)
+    return out
+
+
+__all__ = ["Spectra", "excited", "fit_figure", "informative_bins", "initial_guess",
+           "measured_response", "noise_levels", "segment_length", "spectra"]

@@ -1,0 +1,167 @@
+"""``sea-codegen identify``: the five parameters of the two-mass model (1) from the log of an
+excitation experiment (:mod:`sea_codegen.analysis.identify`)."""
+
+from __future__ import annotations
+
+import argparse
+import json
+import math
+import sys
+import time
+from pathlib import Path
+from typing import Any
+
+from sea_codegen.cli.inputs import check_out_file
+from sea_codegen.cli.options import PROG, add_json, progress_printer
+from sea_codegen.errors import CliError, IdentificationError
+
+EPILOG = f"""\
+The log (CSV, a header line naming the columns, one row per sample, SI units;
+docs/identification.md):
+  required  t [s, uniform], u [N, the motor force applied], x_m [m, motor encoder],
+            a_l [m/s^2, load accelerometer]
+  optional  x_l [m, load encoder], f_ext [N, load cell; absent or 0: a free load],
+            a_r [m/s^2, support accelerometer: a_l - a_r is fitted]
+A log of 'sea-codegen simulate --csv' is read as it is (x_m_enc, not the true x_m).
+Any excitation in which u is logged works, in open loop or under a stabilising controller;
+recommended: a free load and a random motor force over 0.5-50 Hz (5 N RMS, 20 s) added to a
+gentle stabilising loop, e.g.
+  {PROG} simulate --params guess.toml --k-des k --input none --excite-u multisine:5,0.5-50 \\
+      --duration 20 --csv id.csv
+
+Method: output-error fit of the sampled model (1) to x_m and a_l (and x_l) over the first
+75 % of the log (scipy.optimize.least_squares, initial guess from Welch spectra), the last
+25 % held out. It prints each estimate with its standard error and 95 % interval, the fit
+of each output (VAF and normalised RMS error, fitted and held out), and refuses (exit code
+2) a log that cannot identify the actuator, saying why; usable problems are warnings.
+
+examples:
+  {PROG} identify --log id.csv
+  {PROG} identify --log id.csv --out identified.toml --plot fit.png
+  {PROG} identify --log rig.csv --columns u=motor_force,x_m=enc0,a_l=acc1 --json
+  {PROG} tune --params identified.toml --k-des 2k --out my_design.toml
+"""
+
+
+def _columns(text: str) -> dict[str, str]:
+    from sea_codegen.analysis.identlog import parse_columns
+
+    try:
+        return parse_columns(text)
+    except IdentificationError as exc:
+        raise argparse.ArgumentTypeError(str(exc)) from None
+
+
+def _holdout(text: str) -> float:
+    try:
+        value = float(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"{text!r} is not a number; give a fraction such as "
+                                         "0.25") from None
+    if not (math.isfinite(value) and 0.0 <= value < 0.5):
+        raise argparse.ArgumentTypeError(f"must be in [0, 0.5), got {text!r}; e.g. 0.25")
+    return value
+
+
+def register(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
+    """Add the ``identify`` command."""
+    p = sub.add_parser("identify", help="identify M_m, B_m, M_l, B_l, k from the log of an "
+                       "excitation experiment",
+                       description="Estimate the five parameters of the two-mass model (1) "
+                       "with standard errors from a log of u, x_m and a_l; --out writes them "
+                       "as a [sea] file every other command takes.",
+                       epilog=EPILOG, formatter_class=argparse.RawDescriptionHelpFormatter)
+    p.add_argument("--log", metavar="FILE.csv", type=Path, required=True,
+                   help="the log: a CSV file with a header line (see below)")
+    p.add_argument("--columns", metavar="QUANTITY=HEADER,...", type=_columns, default=None,
+                   help="read quantities from other header names, e.g. "
+                   "u=motor_force,x_m=enc0,a_l=acc1 (quantities: t, u, x_m, a_l, x_l, f_ext, "
+                   "a_r)")
+    p.add_argument("--holdout", metavar="FRACTION", type=_holdout, default=None,
+                   help="the fraction of the log, at its end, kept out of the fit to judge "
+                   "it (default 0.25)")
+    p.add_argument("--out", metavar="FILE.toml", type=Path, default=None,
+                   help="write the estimates as a [sea] parameter file (--params FILE)")
+    p.add_argument("--plot", metavar="FILE.png", type=Path, default=None,
+                   help="draw the measured against the fitted frequency responses u -> x_m "
+                   "and u -> a_l (magnitude and phase)")
+    add_json(p)
+    p.set_defaults(handler=run)
+
+
+def run(args: argparse.Namespace) -> int:
+    """Identify, print, write."""
+    from sea_codegen.analysis.identify import HOLDOUT, identify_log
+    from sea_codegen.analysis.identlog import read_log
+
+    check_out_file("--out", args.out)
+    check_out_file("--plot", args.plot)
+    start = time.perf_counter()
+    progress = progress_printer(start, quiet=args.json)
+    log = read_log(args.log, args.columns)
+    result = identify_log(log, HOLDOUT if args.holdout is None else args.holdout, progress)
+    for w in result.warnings:
+        print(f"{PROG}: warning: {w}", file=sys.stderr)
+    if args.out is not None:
+        try:
+            result.write(args.out)
+        except OSError as exc:
+            raise CliError(f"cannot write --out {str(args.out)!r}: {exc}") from None
+    if args.plot is not None:
+        from sea_codegen.analysis.identfreq import fit_figure
+
+        try:
+            fit_figure(log, result, args.plot)
+        except OSError as exc:
+            raise CliError(f"cannot write --plot {str(args.plot)!r}: {exc}") from None
+    report = result.as_json_dict()
+    report["out"] = None if args.out is None else str(args.out)
+    report["plot"] = None if args.plot is None else str(args.plot)
+    if args.json:
+        print(json.dumps(report))
+    else:
+        print(format_report(report, time.perf_counter() - start))
+    return 0
+
+
+_UNITS = {"M_m": "kg", "B_m": "N s/m", "M_l": "kg", "B_l": "N s/m", "k": "N/m"}
+
+
+def format_report(r: dict[str, Any], seconds: float | None = None) -> str:
+    """The text ``identify`` prints (``r`` is its ``--json`` object)."""
+    fit = r["fit"]
+    cols = ", ".join(k if v == k else f"{k} <- {v}" for k, v in r["columns"].items())
+    lines = [f"log:      {r['log']}: {fit['fit_samples'] + fit['holdout_samples']} samples at "
+             f"Ts = {r['Ts']:g} s ({fit['fit_samples']} fitted, {fit['holdout_samples']} held "
+             "out)", f"columns:  {cols}"]
+    lines += [f"          {n}" for n in r["notes"]]
+    lo, hi = r["band_hz"]
+    lines.append(f"band:     {lo:.3g}-{hi:.3g} Hz (x_m and a_l coherent with the inputs)")
+    lines.append("")
+    lines.append(f"  {'':14s} {'estimate':>12s} {'std err':>10s}   {'95 % interval':<27s}"
+                 f" {'initial':>9s}")
+    for name, unit in _UNITS.items():
+        a, b = r["interval95"][name]
+        lines.append(f"  {name:5s} [{unit}]".ljust(16) + f" {r['params'][name]:12.6g} "
+                     f"{r['stderr'][name]:10.3g}   {f'{a:.6g} .. {b:.6g}':<27s} "
+                     f"{r['initial'][name]:9.4g}")
+    lines.append("")
+    lines.append(f"  {'output':14s} {'noise':>10s} {'VAF fit':>9s} {'held out':>9s}"
+                 f" {'NRMSE fit':>10s} {'held out':>9s}")
+    for name in ("x_m", "a_l", "x_l"):
+        o = fit.get(name)
+        if o is None:
+            continue
+        lines.append(f"  {name:5s} [{o['unit']}]".ljust(16) + f" {o['noise']:10.3g} "
+                     f"{o['vaf_fit']:8.4f}% {o['vaf_holdout']:8.4f}% "
+                     f"{o['nrmse_fit']:9.4f}% {o['nrmse_holdout']:8.4f}%")
+    nuisance = ", ".join(f"{k} = {v:.4g}" for k, v in r["nuisance"].items())
+    lines.append(f"nuisance: {nuisance} (fitted along: constant motor force [N], offsets)")
+    if r["out"] is not None:
+        lines.append(f"wrote:    {r['out']} (--params {r['out']} for tune, gains, simulate, "
+                     "generate)")
+    if r["plot"] is not None:
+        lines.append(f"figure:   {r['plot']}")
+    done = "" if seconds is None else f" in {seconds:.1f} s"
+    lines.append(f"(output-error fit of model (1){done}; ± = 1.96 std err; warnings on stderr)")
+    return "\n".join(lines)
