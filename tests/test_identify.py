@@ -1,0 +1,311 @@
+"""``sea-codegen identify`` (:mod:`sea_codegen.analysis.identify` and its helpers): round
+trips through ``simulate --csv`` with the paper's sensor models, the calibration of the
+stated intervals over random actuators, the figure, open-loop and load-driven logs, and the
+motor-force excitation ``simulate --excite-u`` added for it.
+
+The bad logs are in tests/test_identify_logs.py.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+import re
+import time
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import pytest
+
+from sea_codegen.analysis.identify import Z95, identify_file
+from sea_codegen.analysis.identmodel import NAMES, frequency_response, response
+from sea_codegen.cli import main
+from sea_codegen.cli.inputs import log_sweep, multisine
+from sea_codegen.params import SeaParams
+from sea_codegen.plant import held_over_sample
+from sea_codegen.sim.run import Scenario, simulate
+from tests._idlogs import (
+    BAND,
+    SIM,
+    excitation_run,
+    identification_design,
+    open_loop,
+    random_actuator,
+    read_columns,
+    write_log,
+    write_run,
+)
+
+
+def run_cli(capsys: pytest.CaptureFixture[str], argv: list[str]) -> tuple[int, str, str]:
+    code = main(argv)
+    out, err = capsys.readouterr()
+    return code, out, err
+
+
+def errors_pct(params: dict[str, float], true: SeaParams) -> dict[str, float]:
+    return {n: 100 * (params[n] - getattr(true, n)) / getattr(true, n) for n in NAMES}
+
+
+# ---------------------------------------------------------------------------------------
+# The round trip: simulate --csv -> identify
+# ---------------------------------------------------------------------------------------
+def test_round_trip_known_actuator(capsys: pytest.CaptureFixture[str], tmp_path: Path
+                                   ) -> None:
+    """The simulation preset under the recommended experiment, through both commands."""
+    log, toml, png = tmp_path / "id.csv", tmp_path / "identified.toml", tmp_path / "fit.png"
+    code, out, err = run_cli(capsys, [
+        "simulate", "--params", "simulation", "--k-des", "k", "--input", "none",
+        "--excite-u", "multisine:5,0.5-50", "--duration", "20", "--backend", "numpy",
+        "--csv", str(log)])
+    assert code == 0, err
+    assert "excite:   u += multisine 5 N RMS, 0.5-50 Hz (logged in u)" in out
+    start = time.perf_counter()
+    code, out, err = run_cli(capsys, ["identify", "--log", str(log), "--out", str(toml),
+                                      "--plot", str(png), "--json"])
+    seconds = time.perf_counter() - start
+    assert code == 0, err
+    assert err == ""  # --json: no progress; no warnings for a clean log
+    r: dict[str, Any] = json.loads(out)
+    assert set(r) >= {"params", "stderr", "fit"}
+    err_pct = errors_pct(r["params"], SIM)
+    print(f"known actuator: errors {err_pct} %, identify {seconds:.1f} s")
+    for name in ("M_m", "M_l"):
+        assert abs(err_pct[name]) < 2.0
+    assert abs(err_pct["k"]) < 1.0
+    for name in NAMES:  # within the stated 95 % intervals
+        lo, hi = r["interval95"][name]
+        assert lo <= getattr(SIM, name) <= hi, (name, r["params"][name], r["stderr"][name])
+        assert hi - lo == pytest.approx(2 * Z95 * r["stderr"][name])
+    for o in ("x_m", "a_l"):
+        assert r["fit"][o]["vaf_fit"] > 95.0 and r["fit"][o]["vaf_holdout"] > 95.0
+        assert r["fit"][o]["nrmse_holdout"] < 20.0
+    assert r["fit"]["fit_samples"] == 15000 and r["fit"]["holdout_samples"] == 5000
+    assert r["fit"]["x_m"]["noise"] == pytest.approx(1e-7 / math.sqrt(12), rel=0.1)
+    assert r["fit"]["a_l"]["noise"] == pytest.approx(math.sqrt(0.006), rel=0.1)
+    assert r["columns"]["x_m"] == "x_m_enc"  # the encoder, not the true position
+    assert "x_l" not in r["columns"]  # the simulator's true load position is not read
+    # --out: a [sea] file every command takes, the floats exact
+    assert SeaParams.from_toml(toml).as_dict() == r["params"]
+    code, out, err = run_cli(capsys, ["gains", "--params", str(toml), "--k-des", "2k",
+                                      "--P", "4000", "--D", "60"])
+    assert code == 0, err
+    # --plot: a PNG
+    assert png.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n" and png.stat().st_size > 20_000
+
+
+def test_cli_on_a_damaged_log_warns_fits_and_plots(capsys: pytest.CaptureFixture[str],
+                                                   tmp_path: Path) -> None:
+    """A usable but damaged log (the accelerometer clipped at 80 % of its range, NaN
+    samples of both outputs): one warning line each on stderr, the samples left out, the
+    estimates still right; the text report; --plot draws measured and fitted responses u ->
+    x_m and u -> a_l, magnitude and phase."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    cols = read_columns(write_run(tmp_path / "id.csv", SIM, duration=6.0))
+    rail = 0.8 * float(np.max(np.abs(cols["a_l"])))
+    cols["a_l"] = np.clip(cols["a_l"], -rail, rail)
+    cols["a_l"][2000:2030] = np.nan
+    cols["x_m_enc"][3000:3010] = np.nan
+    log = write_log(tmp_path / "damaged.csv", cols)
+    drawn: list[Any] = []
+    real_savefig = plt.Figure.savefig
+
+    def keep(fig: Any, *a: Any, **kw: Any) -> None:
+        drawn.append(fig)
+        real_savefig(fig, *a, **kw)
+
+    plt.Figure.savefig = keep  # type: ignore[method-assign]
+    try:
+        code, out, err = run_cli(capsys, ["identify", "--log", str(log), "--plot",
+                                          str(tmp_path / "fit.png")])
+    finally:
+        plt.Figure.savefig = real_savefig  # type: ignore[method-assign]
+    assert code == 0, err
+    warnings = [ln for ln in err.splitlines() if not ln.startswith("[")]
+    assert len(warnings) == 3 and all(w.startswith("sea-codegen: warning: ") for w in warnings)
+    assert sum("a_l is clipped at" in w for w in warnings) == 1
+    assert sum("30 sample(s) of a_l are NaN" in w for w in warnings) == 1
+    assert sum("10 sample(s) of x_m are NaN" in w for w in warnings) == 1
+    rows = [re.match(r"^\s+(\w+)\s+\[[^\]]*\]\s+(\S+)", ln) for ln in out.splitlines()]
+    values = {m[1]: float(m[2]) for m in rows if m and m[1] in NAMES}
+    assert set(values) == set(NAMES)
+    e = errors_pct(values, SIM)
+    assert abs(e["M_m"]) < 2 and abs(e["M_l"]) < 2 and abs(e["k"]) < 1, e
+    assert "VAF fit" in out and "held out" in out and "x_m <- x_m_enc" in out
+    assert f"figure:   {tmp_path / 'fit.png'}" in out
+    axes = drawn[0].axes
+    assert len(axes) == 4
+    titles = [ax.get_title() for ax in axes]
+    assert any("u → x_m" in s for s in titles) and any("u → a_l" in s for s in titles)
+    for ax in axes:  # measured points (in and outside the band) and the fitted line
+        assert len(ax.get_lines()) >= 3
+    assert "dB" in axes[0].get_ylabel() and "phase" in axes[2].get_ylabel()
+
+
+@pytest.mark.slow
+def test_intervals_are_calibrated_over_random_actuators(capsys: pytest.CaptureFixture[str],
+                                                        tmp_path: Path) -> None:
+    """20 random actuators, the recommended experiment: about 95 % of the 100 estimates
+    lie in their 95 % intervals (at least 85), and M_m, M_l, k come back within 2 % (k 1 %)."""
+    rng = np.random.default_rng(2024)
+    inside, worst = 0, {n: 0.0 for n in NAMES}
+    start = time.perf_counter()
+    for i in range(20):
+        plant, guess = random_actuator(rng)
+        path = write_run(tmp_path / f"a{i}.csv", plant, guess=guess, seed=i)
+        r = identify_file(path)
+        for n in NAMES:
+            lo, hi = r.interval(n)
+            inside += lo <= getattr(plant, n) <= hi
+            worst[n] = max(worst[n], abs(getattr(r.params, n) / getattr(plant, n) - 1) * 100)
+        path.unlink()
+    with capsys.disabled():
+        print(f"\ncalibration: {inside} of 100 true values inside their 95 % intervals "
+              f"(20 random actuators, {time.perf_counter() - start:.0f} s); largest errors "
+              + ", ".join(f"{n} {v:.3g} %" for n, v in worst.items()))
+    assert inside >= 85
+    assert worst["M_m"] < 2 and worst["M_l"] < 2 and worst["k"] < 1
+
+
+# ---------------------------------------------------------------------------------------
+# Other excitations: open loop, a load-driven closed loop, gravity with a support sensor
+# ---------------------------------------------------------------------------------------
+def test_open_loop_log_with_gravity_and_a_support_accelerometer(tmp_path: Path) -> None:
+    """Open loop (the plant's own ZOH, not the simulator), a constant gravity a_g on both
+    masses and the support accelerometer a_r: a_l - a_r is fitted, a_g absorbed."""
+    p = SeaParams.preset("experiment")
+    n, Ts = 5000, 1e-3
+    u = multisine(3.0, 2.0, 60.0, n * Ts, seed=5)(np.arange(n) * Ts)
+    cols = open_loop(p, u, Ts, seed=1, gravity=1.5)
+    path = write_log(tmp_path / "open.csv", {k: cols[k] for k in ("t", "u", "x_m", "a_l",
+                                                                  "a_r")})
+    r = identify_file(path)
+    assert "a_r: the fit uses a_l - a_r (5)" in r.notes
+    e = errors_pct(r.params.as_dict(), p)
+    assert abs(e["M_m"]) < 2 and abs(e["M_l"]) < 2 and abs(e["k"]) < 1, e
+    for name in NAMES:
+        lo, hi = r.interval(name)
+        assert lo <= getattr(p, name) <= hi, (name, e)
+
+
+def test_a_load_encoder_is_fitted_too(tmp_path: Path) -> None:
+    n, Ts = 4000, 1e-3
+    u = multisine(3.0, 1.0, 50.0, n * Ts, seed=2)(np.arange(n) * Ts)
+    cols = open_loop(SIM, u, Ts, seed=3)
+    cols["x_l"] = 1e-7 * np.round(cols["x_l"] / 1e-7) + 0.0123  # its own zero
+    r = identify_file(write_log(tmp_path / "xl.csv", cols))
+    assert [o.name for o in r.outputs] == ["x_m", "a_l", "x_l"]
+    assert r.nuisance["x_l_offset"] == pytest.approx(0.0123, abs=1e-6)
+    e = errors_pct(r.params.as_dict(), SIM)
+    assert max(abs(v) for v in e.values()) < 1.0, e
+
+
+@pytest.mark.slow
+def test_a_load_driven_closed_loop_log(tmp_path: Path) -> None:
+    """simulate's default run: the Sec. 6 chirp on the load, SEFF at 2k closing the loop,
+    f_ext logged (the fitted f_ext path takes the cubic between its samples)."""
+    design, _ = excitation_run(SIM, duration=8.0)  # only for the loop's tuning
+    c = design.require_controller()
+    design = design.with_controller(type(c)(law="seff-spring", k_des=2 * SIM.k, P=c.P,
+                                            D=c.D))
+    run = simulate(design, Scenario(duration=8.0), "numpy")
+    from sea_codegen.analysis.traces import write_traces_csv
+
+    path = write_traces_csv(tmp_path / "chirp.csv", run, design)
+    r = identify_file(path)
+    assert r.columns.get("f_ext") == "f_ext"
+    e = errors_pct(r.params.as_dict(), SIM)
+    assert abs(e["M_m"]) < 2 and abs(e["M_l"]) < 2 and abs(e["k"]) < 1, e
+
+
+# ---------------------------------------------------------------------------------------
+# The model and the figure
+# ---------------------------------------------------------------------------------------
+def test_model_response_matches_the_plant_and_its_frequency_response() -> None:
+    """The fit's sampled model against the plant's ZOH (exact), and its frequency response
+    against a sine run to steady state."""
+    p = SeaParams.preset("experiment")
+    Ts, n = 1e-3, 4000
+    u = np.random.default_rng(0).normal(size=n)
+    cols = open_loop(p, u, Ts, encoder_step=0.0, accel_variance=0.0)
+    y, basis = response([getattr(p, k) for k in NAMES], Ts, u, None, ["x_m", "a_l", "x_l"])
+    assert np.max(np.abs(y[:, 0] - cols["x_m"])) < 1e-12 * np.max(np.abs(cols["x_m"]))
+    assert np.max(np.abs(y[:, 1] - cols["a_l"])) < 1e-10 * np.max(np.abs(cols["a_l"]))
+    assert basis.shape == (n, 3, 7)
+    f = 13.0
+    t = np.arange(n) * Ts
+    ys, _ = response([getattr(p, k) for k in NAMES], Ts, np.sin(2 * np.pi * f * t), None,
+                     ["x_m"])
+    G, _ = frequency_response([getattr(p, k) for k in NAMES], Ts, np.array([f]), ["x_m"])
+    tail = t > 2.0  # the transient (and the rigid-body drift's constant) left aside
+    fitted = np.imag(G[0, 0] * np.exp(2j * np.pi * f * t[tail]))
+    resid = ys[tail, 0] - fitted
+    assert np.ptp(resid) < 1e-3 * np.ptp(fitted)
+    held = held_over_sample(p, Ts, 1)
+    assert held[0].shape == (4, 4)
+
+
+# ---------------------------------------------------------------------------------------
+# simulate --excite-u and Scenario.motor_force
+# ---------------------------------------------------------------------------------------
+def test_motor_force_is_added_to_the_command_and_logged() -> None:
+    design = identification_design(SIM)
+    base = Scenario(duration=0.5, seed=2)
+    plain = simulate(design, base, "numpy")
+    zero = simulate(design, Scenario(duration=0.5, seed=2,
+                                     motor_force=lambda t: np.zeros_like(t)), "numpy")
+    assert np.array_equal(plain.u, zero.u) and np.array_equal(plain.x, zero.x)  # bit for bit
+    r = multisine(2.0, *BAND, 0.5, seed=1)
+    ex = simulate(design, Scenario(duration=0.5, seed=2, motor_force=r), "numpy")
+    assert not np.array_equal(ex.x, plain.x)
+    # the step's own command plus r(t_k): rerun the step on the logged sensor values
+    from sea_codegen.sim.run import make_stepper
+
+    step, K = make_stepper(design, "numpy")
+    own = np.array([float(step.step(tuple(y), K, math.inf)[1]) for y in ex.y])
+    np.testing.assert_allclose(ex.u, own + r(ex.t), rtol=0, atol=1e-12)
+
+
+def test_excitation_signals() -> None:
+    T = 20.0
+    t = np.arange(20000) * 1e-3
+    r = multisine(5.0, 0.5, 50.0, T, seed=3)(t)
+    assert np.sqrt(np.mean(r**2)) == pytest.approx(5.0, rel=1e-6)
+    spec = np.abs(np.fft.rfft(r)) / len(t)
+    f = np.fft.rfftfreq(len(t), 1e-3)
+    inband = (f >= 0.5) & (f <= 50.0)
+    assert np.all(spec[~inband] < 1e-9) and np.ptp(spec[inband]) < 1e-9  # flat, no leakage
+    s = log_sweep(2.0, 1.0, 40.0, T)(t)
+    assert np.max(np.abs(s)) <= 2.0 and np.max(np.abs(s)) > 1.99
+
+
+def test_simulate_excite_u_options(capsys: pytest.CaptureFixture[str], tmp_path: Path
+                                   ) -> None:
+    base = ["simulate", "--params", "simulation", "--k-des", "k", "--P", "40000", "--D",
+            "400", "--duration", "0.5", "--backend", "numpy"]
+    code, out, err = run_cli(capsys, [*base, "--input", "none", "--excite-u",
+                                      "chirp:2,1-40", "--json"])
+    assert code == 0, err
+    r = json.loads(out)
+    assert r["excite_u"] == {"signal": "chirp", "amplitude": 2.0, "f0_hz": 1.0, "f1_hz": 40.0}
+    assert r["input"]["signal"] == "none" and r["input"]["amplitude"] is None
+    assert r["identified"] == {"k": None, "b": None, "M": None}  # no force: nothing rendered
+    code, out, err = run_cli(capsys, [*base, "--json"])
+    assert code == 0 and json.loads(out)["excite_u"] is None
+    for bad, word in ((["--input", "none"], "--excite-u"),
+                      (["--excite-u", "multisine:5,0.5-600"], "Nyquist"),
+                      (["--excite-u", "sine:5,1-2"], "multisine:RMS,F0-F1"),
+                      (["--excite-u", "multisine:-1,1-2"], "amplitude > 0"),
+                      (["--excite-u", "multisine:5,20-10"], "F0 < F1"),
+                      (["--input", "none", "--amplitude", "3", "--excite-u",
+                        "chirp:1,1-2"], "--amplitude")):
+        code, _, err = run_cli(capsys, [*base, *bad])
+        assert code == 2, bad
+        assert err.startswith("sea-codegen: error: ") and word in err, (bad, err)
+    code, _, err = run_cli(capsys, ["simulate", "--table2", "--excite-u", "chirp:1,1-2"])
+    assert code == 2 and "--excite-u" in err

@@ -1,0 +1,287 @@
+"""Bad logs for ``sea-codegen identify`` (:mod:`sea_codegen.analysis.identlog`, the checks of
+:mod:`sea_codegen.analysis.identfreq`): one test per case. A log that cannot be used is
+refused with one line saying why; a usable one gives warnings, and the fit works around the
+problem (nothing silently wrong)."""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Callable
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from sea_codegen.analysis.identify import identify_file
+from sea_codegen.analysis.identlog import clipped, parse_columns, read_log
+from sea_codegen.cli import main
+from sea_codegen.cli.inputs import multisine
+from sea_codegen.errors import IdentificationError
+from tests._idlogs import SIM, open_loop, read_columns, write_log, write_run
+
+Array = np.ndarray
+
+
+@pytest.fixture(scope="module")
+def base(tmp_path_factory: pytest.TempPathFactory) -> dict[str, Array]:
+    """The columns of a 6 s run of the recommended experiment (simulate's log format)."""
+    path = write_run(tmp_path_factory.mktemp("idlogs") / "base.csv", SIM, duration=6.0)
+    return read_columns(path)
+
+
+def variant(tmp_path: Path, base: dict[str, Array],
+            change: Callable[[dict[str, Array]], None] | None = None,
+            units: dict[str, str] | None = None, name: str = "log.csv") -> Path:
+    cols = {k: v.copy() for k, v in base.items()}
+    if change is not None:
+        change(cols)
+    return write_log(tmp_path / name, cols, units)
+
+
+def refused(path: Path, *words: str, columns: dict[str, str] | None = None,
+            fit: bool = False) -> str:
+    with pytest.raises(IdentificationError) as info:
+        if fit:
+            identify_file(path, columns)
+        else:
+            read_log(path, columns)
+    message = str(info.value)
+    assert "\n" not in message
+    for w in words:
+        assert w in message, message
+    return message
+
+
+# ---------------------------------------------------------------------------------------
+# Columns and the file
+# ---------------------------------------------------------------------------------------
+def test_missing_column(tmp_path: Path, base: dict[str, Array],
+                        capsys: pytest.CaptureFixture[str]) -> None:
+    path = variant(tmp_path, base, lambda c: c.pop("a_l"))
+    refused(path, "missing column(s) a_l", "--columns")
+    assert main(["identify", "--log", str(path)]) == 2
+    err = capsys.readouterr().err
+    assert err.count("\n") == 1 and err.startswith("sea-codegen: error: ") and "a_l" in err
+
+
+def test_other_header_names_through_columns(tmp_path: Path, base: dict[str, Array]) -> None:
+    def rename(c: dict[str, Array]) -> None:
+        c["motor_force"], c["enc0"], c["acc1"] = c.pop("u"), c.pop("x_m_enc"), c.pop("a_l")
+        c.pop("x_m")
+
+    path = variant(tmp_path, base, rename, units={"motor_force": "N", "enc0": "m",
+                                                  "acc1": "m/s^2"})
+    refused(path, "missing column(s) u, x_m, a_l")
+    log = read_log(path, parse_columns("u=motor_force,x_m=enc0,a_l=acc1"))
+    assert log.columns == {"t": "t", "u": "motor_force", "x_m": "enc0", "a_l": "acc1",
+                           "x_l": "x_l", "f_ext": "f_ext"}  # no x_m_enc: x_l is an encoder
+    assert np.array_equal(log.outputs["x_m"], base["x_m_enc"])
+    refused(path, "no column 'enc9'", columns={"x_m": "enc9"})
+    for text, word in (("u", "QUANTITY=HEADER"), ("v=motor_force", "unknown quantity"),
+                       ("u=a,u=b", "mapped twice")):
+        with pytest.raises(IdentificationError, match=word):
+            parse_columns(text)
+
+
+def test_unreadable_rows(tmp_path: Path) -> None:
+    empty = tmp_path / "empty.csv"
+    empty.write_text("")
+    refused(empty, "empty file")
+    refused(tmp_path / "none.csv", "does not exist")
+    rows = ["t [s],u [N],x_m [m],a_l [m/s^2]"] + [f"{i * 1e-3!r},0,0,0" for i in range(5)]
+    bad = tmp_path / "bad.csv"
+    bad.write_text("\n".join([*rows[:3], "0.002,1,x,0", *rows[4:]]) + "\n")
+    refused(bad, "line 4", "'x' is not a number")
+    bad.write_text("\n".join([*rows[:3], "0.002,1,0", *rows[4:]]) + "\n")
+    refused(bad, "line 4 has 3 fields, the header 4")
+
+
+# ---------------------------------------------------------------------------------------
+# Time
+# ---------------------------------------------------------------------------------------
+def test_t_not_increasing(tmp_path: Path, base: dict[str, Array]) -> None:
+    def swap(c: dict[str, Array]) -> None:
+        c["t"][[100, 101]] = c["t"][[101, 100]]
+
+    refused(variant(tmp_path, base, swap), "t must increase strictly", "line 103")
+
+
+def test_t_not_uniform(tmp_path: Path, base: dict[str, Array]) -> None:
+    def drop(c: dict[str, Array]) -> None:
+        for k in c:
+            c[k] = np.delete(c[k], np.arange(2000, 2005))
+
+    refused(variant(tmp_path, base, drop), "t is not uniform", "before line 2002",
+            "resample")
+
+
+def test_t_jitter_warns(tmp_path: Path, base: dict[str, Array]) -> None:
+    def jitter(c: dict[str, Array]) -> None:
+        c["t"] = c["t"] + np.random.default_rng(0).uniform(-1e-7, 1e-7, len(c["t"]))
+
+    log = read_log(variant(tmp_path, base, jitter))
+    assert any(w.startswith("t jitters by up to") for w in log.warnings)
+    assert log.Ts == pytest.approx(1e-3, rel=1e-6)
+
+
+def test_t_in_milliseconds(tmp_path: Path, base: dict[str, Array]) -> None:
+    def ms(c: dict[str, Array]) -> None:
+        c["t"] = 1000 * c["t"]
+
+    refused(variant(tmp_path, base, ms), "t must be in seconds")
+
+
+# ---------------------------------------------------------------------------------------
+# NaN rows, length
+# ---------------------------------------------------------------------------------------
+def test_nan_rows_in_the_motor_force(tmp_path: Path, base: dict[str, Array]) -> None:
+    def nan(c: dict[str, Array]) -> None:
+        c["u"][[4500, 4501, 4502]] = np.nan
+
+    log = read_log(variant(tmp_path, base, nan))
+    assert log.n == 4500 and log.first_line == 2
+    assert any("3 row(s) with NaN or inf in u" in w and "longest finite stretch, lines "
+               "2-4501" in w for w in log.warnings)
+
+
+def test_nan_samples_of_the_outputs_are_left_out(tmp_path: Path, base: dict[str, Array]
+                                                 ) -> None:
+    def nan(c: dict[str, Array]) -> None:
+        c["a_l"][1000:1050] = np.nan
+        c["x_m_enc"][3000:3020] = np.inf
+
+    path = variant(tmp_path, base, nan)
+    log = read_log(path)
+    assert "50 sample(s) of a_l are NaN or inf: left out of the fit" in log.warnings
+    assert "20 sample(s) of x_m are NaN or inf: left out of the fit" in log.warnings
+    assert int(np.sum(np.isnan(log.outputs["a_l"]))) == 50
+    assert int(np.sum(np.isnan(log.outputs["x_m"]))) == 20
+    assert log.n == 6000  # the inputs are whole: nothing cut
+    # the fit with such samples left out: tests/test_identify.py (the damaged log)
+
+
+def test_too_many_nan_samples(tmp_path: Path, base: dict[str, Array]) -> None:
+    def nan(c: dict[str, Array]) -> None:
+        c["a_l"][::3] = np.nan
+
+    refused(variant(tmp_path, base, nan), "samples of a_l are NaN, inf or clipped")
+
+
+def test_too_short(tmp_path: Path, base: dict[str, Array]) -> None:
+    def cut(n: int) -> Callable[[dict[str, Array]], None]:
+        def f(c: dict[str, Array]) -> None:
+            for k in c:
+                c[k] = c[k][:n]
+        return f
+
+    refused(variant(tmp_path, base, cut(800)), "too short: 800 sample(s)")
+    refused(variant(tmp_path, base, cut(1500)), "too short: 1500 usable sample(s) over 1.5 s")
+
+    def nan_early(c: dict[str, Array]) -> None:
+        c["u"][1200] = np.nan
+        c["u"][2500] = np.nan  # the longest finite stretch is 1.5 s
+
+    cols = {k: v[:4000] for k, v in base.items()}
+    refused(variant(tmp_path, cols, nan_early), "too short")
+
+
+# ---------------------------------------------------------------------------------------
+# Saturated and clipped signals
+# ---------------------------------------------------------------------------------------
+def test_saturated_motor_force_warns(tmp_path: Path, base: dict[str, Array]) -> None:
+    rail = 0.7 * float(np.max(np.abs(base["u"])))
+
+    def sat(c: dict[str, Array]) -> None:
+        c["u"] = np.clip(c["u"], -rail, rail)
+
+    log = read_log(variant(tmp_path, base, sat))
+    assert any(w.startswith("u sits at") and "saturated" in w for w in log.warnings)
+
+
+def test_clipped_encoder_samples_are_left_out(tmp_path: Path, base: dict[str, Array]) -> None:
+    top = float(np.quantile(base["x_m_enc"], 0.97))
+
+    def clip(c: dict[str, Array]) -> None:
+        c["x_m_enc"] = np.minimum(c["x_m_enc"], top)
+
+    log = read_log(variant(tmp_path, base, clip))
+    n_top = int(np.sum(base["x_m_enc"] >= top))
+    assert any(w.startswith("x_m is clipped at") for w in log.warnings)
+    assert int(np.sum(np.isnan(log.outputs["x_m"]))) == n_top
+    # a quantised signal's own extremes are not a rail
+    mask, rails = clipped(base["x_m_enc"])
+    assert not rails and not mask.any()
+
+
+# ---------------------------------------------------------------------------------------
+# Magnitudes that suggest wrong units
+# ---------------------------------------------------------------------------------------
+def test_header_units_must_be_si(tmp_path: Path, base: dict[str, Array]) -> None:
+    refused(variant(tmp_path, base, units={"x_m_enc": "mm"}), "'x_m_enc [mm]' (x_m)",
+            "divide by 1000")
+    refused(variant(tmp_path, base, units={"a_l": "g"}), "multiply by 9.81")
+    refused(variant(tmp_path, base, units={"u": "furlong"}), "unit 'furlong' is not N")
+    assert read_log(variant(tmp_path, base, units={"x_m_enc": "rad", "u": "N m"})).n == 6000
+
+
+def test_encoder_in_counts(tmp_path: Path, base: dict[str, Array]) -> None:
+    def counts(c: dict[str, Array]) -> None:
+        c["x_m_enc"] = np.round(c["x_m_enc"] / 1e-7)
+
+    refused(variant(tmp_path, base, counts, units={"x_m_enc": ""}), "encoder counts")
+
+
+def test_encoder_in_mm(tmp_path: Path, base: dict[str, Array]) -> None:
+    def mm(c: dict[str, Array]) -> None:
+        c["x_m_enc"] = 1000 * c["x_m_enc"]
+
+    refused(variant(tmp_path, base, mm, units={"x_m_enc": ""}), "x d²x_m/dt²",
+            "check the units", fit=True)
+
+
+def test_accelerometer_in_g(tmp_path: Path, base: dict[str, Array]) -> None:
+    def g(c: dict[str, Array]) -> None:
+        c["a_l"] = c["a_l"] / 9.81
+
+    refused(variant(tmp_path, base, g, units={"a_l": ""}), "check the units", fit=True)
+
+
+def test_positions_of_many_metres_warn(tmp_path: Path, base: dict[str, Array]) -> None:
+    def far(c: dict[str, Array]) -> None:
+        c["x_m_enc"] = c["x_m_enc"] + np.linspace(0.0, 20.0, len(c["t"]))
+
+    log = read_log(variant(tmp_path, base, far))
+    assert any("x_m spans" in w and "mm or counts" in w for w in log.warnings)
+
+
+# ---------------------------------------------------------------------------------------
+# Identifiability
+# ---------------------------------------------------------------------------------------
+def test_load_not_moving(tmp_path: Path, base: dict[str, Array]) -> None:
+    def clamp(c: dict[str, Array]) -> None:
+        c["a_l"] = np.random.default_rng(1).normal(0.0, math.sqrt(0.006), len(c["t"]))
+
+    refused(variant(tmp_path, base, clamp), "the load does not move", "a_l follows the "
+            "inputs", fit=True)
+
+
+def test_excitation_too_narrow(tmp_path: Path) -> None:
+    n = 6000
+    t = np.arange(n) * 1e-3
+    cols = open_loop(SIM, 2.0 * np.sin(2 * np.pi * 5.0 * t))
+    path = write_log(tmp_path / "sine.csv", {k: cols[k] for k in ("t", "u", "x_m", "a_l")})
+    refused(path, "excitation too narrow", "5", fit=True)
+
+
+@pytest.mark.slow
+def test_poorly_excited_parameter_is_refused(tmp_path: Path) -> None:
+    """Open loop, a band far below the spring mode and a noisy accelerometer: the actuator
+    moves as one mass, the split between the two is not in the data; refused with the
+    parameter and its relative error."""
+    n = 20000
+    u = multisine(1.0, 0.5, 2.0, n * 1e-3, seed=4)(np.arange(n) * 1e-3)
+    cols = open_loop(SIM, u, seed=2, accel_variance=0.06)
+    path = write_log(tmp_path / "low.csv", {k: cols[k] for k in ("t", "u", "x_m", "a_l")})
+    message = refused(path, "is not identifiable from this log", "standard error is",
+                      "excite a wider band", fit=True)
+    assert message.split()[0] in ("M_m", "B_m", "M_l", "B_l", "k")
