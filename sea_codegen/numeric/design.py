@@ -50,7 +50,7 @@ from sea_codegen.errors import EstimatorError, GainError, ParameterError
 from sea_codegen.numeric.estimator import NoiseSpec
 from sea_codegen.numeric.gains import bic_gains, seff_gains
 from sea_codegen.numeric.steps import BicDesign, StepDesign, design_bic_step, design_step
-from sea_codegen.params import FIELDS, SeaParams, read_toml
+from sea_codegen.params import SeaParams, read_toml
 
 Law = Literal["seff-spring", "seff-voigt", "bic", "bic-af"]
 """The controller laws: SEFF rendering a spring or a Voigt model, BIC, BIC-AF."""
@@ -423,4 +423,4 @@ def _num(value: Any) -> str:
     return repr(float(value))
 
 
-__all__ = ["FIELDS", "Controller", "Design", "design_from_mapping", "load_design"]
+__all__ = ["Controller", "Design", "design_from_mapping", "load_design"]
