@@ -55,8 +55,11 @@ def test_round_trip_known_actuator(capsys: pytest.CaptureFixture[str], tmp_path:
                                    ) -> None:
     """The simulation preset under the recommended experiment, through both commands."""
     log, toml, png = tmp_path / "id.csv", tmp_path / "identified.toml", tmp_path / "fit.png"
+    P, D = (identification_design(SIM).require_controller().P,
+            identification_design(SIM).require_controller().D)
     code, out, err = run_cli(capsys, [
-        "simulate", "--params", "simulation", "--k-des", "k", "--input", "none",
+        "simulate", "--params", "simulation", "--k-des", "k", "--P", repr(P), "--D", repr(D),
+        "--input", "none",
         "--excite-u", "multisine:5,0.5-50", "--duration", "20", "--backend", "numpy",
         "--csv", str(log)])
     assert code == 0, err
@@ -70,7 +73,10 @@ def test_round_trip_known_actuator(capsys: pytest.CaptureFixture[str], tmp_path:
     r: dict[str, Any] = json.loads(out)
     assert set(r) >= {"params", "stderr", "fit"}
     err_pct = errors_pct(r["params"], SIM)
-    print(f"known actuator: errors {err_pct} %, identify {seconds:.1f} s")
+    with capsys.disabled():
+        print("\nknown actuator (simulation preset): errors "
+              + ", ".join(f"{n} {v:+.4f} %" for n, v in err_pct.items())
+              + f"; identify {seconds:.1f} s")
     for name in ("M_m", "M_l"):
         assert abs(err_pct[name]) < 2.0
     assert abs(err_pct["k"]) < 1.0
@@ -106,7 +112,7 @@ def test_cli_on_a_damaged_log_warns_fits_and_plots(capsys: pytest.CaptureFixture
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
-    cols = read_columns(write_run(tmp_path / "id.csv", SIM, duration=6.0))
+    cols = read_columns(write_run(tmp_path / "id.csv", SIM, duration=5.0))
     rail = 0.8 * float(np.max(np.abs(cols["a_l"])))
     cols["a_l"] = np.clip(cols["a_l"], -rail, rail)
     cols["a_l"][2000:2030] = np.nan
@@ -179,7 +185,7 @@ def test_open_loop_log_with_gravity_and_a_support_accelerometer(tmp_path: Path) 
     """Open loop (the plant's own ZOH, not the simulator), a constant gravity a_g on both
     masses and the support accelerometer a_r: a_l - a_r is fitted, a_g absorbed."""
     p = SeaParams.preset("experiment")
-    n, Ts = 5000, 1e-3
+    n, Ts = 4000, 1e-3
     u = multisine(3.0, 2.0, 60.0, n * Ts, seed=5)(np.arange(n) * Ts)
     cols = open_loop(p, u, Ts, seed=1, gravity=1.5)
     path = write_log(tmp_path / "open.csv", {k: cols[k] for k in ("t", "u", "x_m", "a_l",

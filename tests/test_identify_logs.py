@@ -12,7 +12,12 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from sea_codegen.analysis.identify import identify_file
+from sea_codegen.analysis.identify import (
+    MAX_REL_STDERR,
+    _check_spring,
+    _refuse_unidentifiable,
+    identify_file,
+)
 from sea_codegen.analysis.identlog import clipped, parse_columns, read_log
 from sea_codegen.cli import main
 from sea_codegen.cli.inputs import multisine
@@ -235,15 +240,31 @@ def test_encoder_in_mm(tmp_path: Path, base: dict[str, Array]) -> None:
     def mm(c: dict[str, Array]) -> None:
         c["x_m_enc"] = 1000 * c["x_m_enc"]
 
-    refused(variant(tmp_path, base, mm, units={"x_m_enc": ""}), "x d²x_m/dt²",
-            "check the units", fit=True)
+    message = refused(variant(tmp_path, base, mm, units={"x_m_enc": ""}), "a_l reads 0.001",
+                      "check the units", fit=True)
+    assert "x_m in mm gives 0.001" in message
 
 
 def test_accelerometer_in_g(tmp_path: Path, base: dict[str, Array]) -> None:
     def g(c: dict[str, Array]) -> None:
         c["a_l"] = c["a_l"] / 9.81
 
-    refused(variant(tmp_path, base, g, units={"a_l": ""}), "check the units", fit=True)
+    refused(variant(tmp_path, base, g, units={"a_l": ""}), "a_l reads 0.1", "check the units",
+            fit=True)
+
+
+def test_outputs_the_model_cannot_explain(tmp_path: Path, base: dict[str, Array]) -> None:
+    """An accelerometer channel 40 ms out of step with the others: no parameters explain
+    it; refused after the first fit (a scale or sign error is caught before it)."""
+    def late(c: dict[str, Array]) -> None:
+        c["a_l"] = np.roll(c["a_l"], 40)
+
+    refused(variant(tmp_path, base, late), "the two-mass model does not explain a_l",
+            "x its noise", "check the units", fit=True)
+    def flipped(c: dict[str, Array]) -> None:
+        c["a_l"] = -c["a_l"]
+
+    refused(variant(tmp_path, base, flipped), "a_l reads -1", fit=True)
 
 
 def test_positions_of_many_metres_warn(tmp_path: Path, base: dict[str, Array]) -> None:
@@ -273,15 +294,34 @@ def test_excitation_too_narrow(tmp_path: Path) -> None:
     refused(path, "excitation too narrow", "5", fit=True)
 
 
-@pytest.mark.slow
-def test_poorly_excited_parameter_is_refused(tmp_path: Path) -> None:
-    """Open loop, a band far below the spring mode and a noisy accelerometer: the actuator
-    moves as one mass, the split between the two is not in the data; refused with the
-    parameter and its relative error."""
-    n = 20000
-    u = multisine(1.0, 0.5, 2.0, n * 1e-3, seed=4)(np.arange(n) * 1e-3)
-    cols = open_loop(SIM, u, seed=2, accel_variance=0.06)
-    path = write_log(tmp_path / "low.csv", {k: cols[k] for k in ("t", "u", "x_m", "a_l")})
-    message = refused(path, "is not identifiable from this log", "standard error is",
-                      "excite a wider band", fit=True)
-    assert message.split()[0] in ("M_m", "B_m", "M_l", "B_l", "k")
+def test_a_band_far_below_the_spring_or_a_loose_parameter_is_refused() -> None:
+    """The checks after the fit (a whole fit that ends in them takes long, as the optimiser
+    crawls where the data do not fix the parameters): a band that ends far below the
+    spring, and a standard error above half the estimate."""
+    theta = np.array([SIM.M_m, SIM.B_m, SIM.M_l, SIM.B_l, SIM.k])
+    with pytest.raises(IdentificationError, match="ends far below the spring") as info:
+        _check_spring(theta, (0.5, 2.0))  # the load mode of SIM is near 14.8 Hz
+    assert "near 14.8 Hz" in str(info.value) and "0.5-50 Hz" in str(info.value)
+    _check_spring(theta, (0.5, 50.0))
+    _check_spring(theta, (2.0, 5.0))  # the spring shows by 11 % at 5 Hz
+    rel = np.array([0.01, 0.8, 0.02, 0.1, 0.01])
+    with pytest.raises(IdentificationError, match=r"B_m is not identifiable from this log: its "
+                       r"standard error is 80 % of the estimate 2\.008 N s/m"):
+        _refuse_unidentifiable(theta, rel, (1.0, 3.0), MAX_REL_STDERR)
+    _refuse_unidentifiable(theta, rel / 2, (1.0, 3.0), MAX_REL_STDERR)
+
+
+def test_unmodelled_dynamics_warn(tmp_path: Path) -> None:
+    """A further, lightly damped mode in the accelerometer's signal (a structural
+    resonance the two-mass model lacks): the residuals are correlated, and it says so."""
+    import scipy.signal
+
+    n = 4000
+    u = multisine(3.0, 1.0, 50.0, n * 1e-3, seed=6)(np.arange(n) * 1e-3)
+    cols = open_loop(SIM, u, seed=4)
+    b, a = scipy.signal.iirpeak(80.0, 8.0, fs=1000.0)
+    cols["a_l"] = cols["a_l"] + 0.3 * scipy.signal.lfilter(b, a, u)
+    path = write_log(tmp_path / "mode.csv", {k: cols[k] for k in ("t", "u", "x_m", "a_l")})
+    r = identify_file(path)
+    assert any(w.startswith("the residuals of a_l are correlated") for w in r.warnings), \
+        r.warnings

@@ -4,13 +4,14 @@ the checks that the data can identify the actuator, the initial guess, and the f
 * :func:`spectra` — Welch (cross-)spectral densities of the inputs ``w = [u(, f_ext)]`` and
   the outputs (Hann window, linear detrend per segment, 50 % overlap), the multiple
   coherence of each output with the inputs;
-* :func:`informative_bins` — the bins where the inputs carry power (within 60 dB of their
+* :func:`informative_bins` — the bins where the inputs carry power (within 40 dB of their
   peak) and both ``x_m`` and ``a_l`` follow them (coherence >= 0.9); with the checks that
   refuse a load that does not move, a motor that does not move, an excitation too narrow,
   and an accelerometer inconsistent with the encoder (wrong units);
 * :func:`initial_guess` — the five parameters from the equation error of (1) in the
   frequency domain: with the cross-spectra :math:`S_{\\cdot r}` of each signal with a
-  reference input r, the motor and load equations of (1), :math:`x_l = -a_l/\\omega^2`,
+  reference input r (f_ext when logged: it is exogenous; else u), the motor and load
+  equations of (1), :math:`x_l = -a_l/\\omega^2`,
 
   .. math::
 
@@ -19,7 +20,9 @@ the checks that the data can identify the actuator, the initial guess, and the f
      (k - M_l\\omega^2 + j\\omega B_l) S_{a_l r} + k\\omega^2 S_{x_m r} = \\omega^2 S_{fr},
 
   are linear in the parameters (``Z`` the ZOH's response: the logged u is held over the
-  sample); solved by least squares over the informative bins, motor side first;
+  sample); solved by least squares over the informative bins, motor side first, each row
+  weighted by :math:`1/\\sqrt{|Z S_{ur}|}` (between equal weight per bin and weight by
+  power: a chirp's weak bins are spoilt by leakage from its strong ones);
 * :func:`measured_response` / :func:`fit_figure` — the measured responses u → x_m and
   u → a_l (Welch H1; with a logged f_ext the fitted model's f_ext path is taken out first)
   against the fitted model's, magnitude and phase.
@@ -193,23 +196,32 @@ def informative_bins(sp: Spectra, Ts: float) -> npt.NDArray[np.bool_]:
 
 
 def _check_units(sp: Spectra, good: npt.NDArray[np.bool_]) -> None:
-    """Free load: below the load mode a_l follows d²x_m/dt² (ratio 1)."""
+    """Free load: a_l must be the load's acceleration that x_m implies. By the load equation
+    of (1), :math:`-\\omega^2 X_m/A_l = (k - M_l\\omega^2 + j\\omega B_l)/k`, whose real part
+    is :math:`1 - (M_l/k)\\omega^2`: fitted over the informative bins, its constant is 1/c
+    for an accelerometer reading c times the acceleration (x_m in mm: c = 0.001, a_l in g:
+    c = 0.1). Refused when c is determined to 20 % and outside [0.5, 2]."""
     if len(sp.inputs) != 1:
         return
-    w = 2 * np.pi * sp.f
-    ratio = np.abs(sp.S_yw[:, sp.outputs.index("a_l"), 0]) / (
-        w**2 * np.abs(sp.S_yw[:, sp.outputs.index("x_m"), 0]) + 1e-300)
-    idx = np.flatnonzero(good)
-    peak = int(idx[np.argmax(ratio[idx])])
-    low = idx[sp.f[idx] < sp.f[peak] / 3][:3]
-    if low.size == 0:
+    w = 2 * np.pi * sp.f[good]
+    S_x, S_a = sp.S_yw[good, sp.outputs.index("x_m"), 0], sp.S_yw[good, sp.outputs.index("a_l"), 0]
+    Q = -(w**2) * S_x / S_a
+    weight = 1.0 / np.abs(Q)
+    A = np.column_stack([np.ones_like(w), w**2]) * weight[:, None]
+    b = Q.real * weight
+    sol = np.linalg.lstsq(A, b, rcond=None)[0]
+    dof = max(len(w) - 2, 1)
+    cov = np.linalg.inv(A.T @ A) * float(np.sum((A @ sol - b) ** 2)) / dof
+    alpha, se = float(sol[0]), math.sqrt(float(cov[0, 0]))
+    if alpha == 0 or se > 0.2 * abs(alpha):
         return
-    r = float(np.median(ratio[low]))
-    if not 0.25 <= r <= 4.0:
+    c = 1.0 / alpha
+    if not 0.5 <= c <= 2.0:
         raise IdentificationError(
-            f"a_l is {r:.3g} x d²x_m/dt² at {sp.f[low[0]]:.3g} Hz, where the load follows the "
-            "motor (expected about 1): check the units of x_m [m] and a_l [m/s^2] (x_m in mm "
-            "gives 0.001, a_l in g about 0.1)")
+            f"a_l reads {c:.3g} x the load acceleration x_m implies (the load equation of (1) "
+            f"fitted to a_l/x_m over {sp.f[good][0]:.3g}-{sp.f[good][-1]:.3g} Hz; expected "
+            "1): check the units of x_m [m] and a_l [m/s^2] (x_m in mm gives 0.001, a_l in g "
+            "about 0.1) and that a_l is the load's accelerometer")
 
 
 def initial_guess(sp: Spectra, Ts: float, good: npt.NDArray[np.bool_]) -> Array:
@@ -254,14 +266,6 @@ def initial_guess(sp: Spectra, Ts: float, good: npt.NDArray[np.bool_]) -> Array:
     B_m = B_m if B_m > 0 else 0.01 * math.sqrt(k * M_m)
     B_l = B_l if B_l > 0 else 0.01 * math.sqrt(k * M_l)
     return np.array([M_m, B_m, M_l, B_l, k])
-
-
-def noise_levels(sp: Spectra, Ts: float, good: npt.NDArray[np.bool_]) -> Array:
-    """(n_out,) each output's noise [its unit] as white noise of the PSD the inputs do not
-    explain, :math:`S_{yy}(1 - \\gamma^2)`, median over the informative bins: the first
-    weights of the fit."""
-    floor = np.median(sp.S_yy[good] * (1.0 - sp.coherence[good]), axis=0)
-    return np.asarray(np.sqrt(np.maximum(floor, 0.0) / (2 * Ts)))
 
 
 def measured_response(sp: Spectra, ident: Identification | None = None) -> CArray:
@@ -334,4 +338,4 @@ def fit_figure(log: IdLog, ident: Identification, path: str | Path) -> Path:
 
 
 __all__ = ["Spectra", "excited", "fit_figure", "informative_bins", "initial_guess",
-           "measured_response", "noise_levels", "segment_length", "spectra"]
+           "measured_response", "segment_length", "spectra"]

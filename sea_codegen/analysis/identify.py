@@ -14,15 +14,17 @@ The method (docs/identification.md says why):
    (:mod:`sea_codegen.analysis.identmodel`) is driven by the logged motor force (and
    f_ext) and its outputs x_m and a_l (and x_l) are fitted to the logged ones by
    :func:`scipy.optimize.least_squares` over the logarithms of the five parameters, each
-   output weighted by its residual noise; the initial state, a constant motor-side force
-   and the output offsets enter linearly and are solved for at every step (variable
-   projection);
+   output weighted by its noise (its fifth differences, then its residuals); the initial
+   state, a constant motor-side force and the output offsets enter linearly and are solved
+   for at every step (variable projection); more starts where the first fit is poor;
 4. standard errors from the Jacobian at the optimum (Gauss-Newton: :math:`s^2(J^TJ)^{-1}`
    in the logarithms, the delta method to SI), with a Newey-West correction for
    correlated residuals, never below the white-noise value;
 5. the fit quality of each output (VAF and normalised RMS error) on the fitted and on the
-   held-out part (the model run on through the held-out samples, nothing re-fitted), and
-   a refusal when a parameter's 95 % interval reaches zero.
+   held-out part (the model run on through the held-out samples, nothing re-fitted);
+   refusals of an output the model cannot explain (units), of a band that ends far below
+   the spring, of a parameter whose 95 % interval reaches zero and of a fit that does not
+   converge; warnings for correlated residuals, a poor held-out fit, implausible values.
 """
 
 from __future__ import annotations
@@ -35,16 +37,21 @@ from typing import Any
 
 import numpy as np
 import numpy.typing as npt
-import scipy.optimize
 
-from sea_codegen.analysis.identfreq import (
-    informative_bins,
-    initial_guess,
+from sea_codegen.analysis.identfit import (
+    Fit,
+    check_explained,
+    correlated,
+    covariance,
+    least_squares,
     noise_levels,
-    spectra,
+    quality,
+    quick_rel_stderr,
+    start,
 )
+from sea_codegen.analysis.identfreq import informative_bins, initial_guess, spectra
 from sea_codegen.analysis.identlog import IdLog, read_log
-from sea_codegen.analysis.identmodel import NAMES, OUTPUT_UNITS, response
+from sea_codegen.analysis.identmodel import NAMES, OUTPUT_UNITS
 from sea_codegen.errors import IdentificationError
 from sea_codegen.params import UNITS, SeaParams
 
@@ -57,8 +64,9 @@ Z95 = 1.959963984540054
 MAX_REL_STDERR = 0.5
 """A parameter whose standard error exceeds this fraction of its value (95 % interval
 reaching zero) is not identifiable from the log: refused."""
-HAC_LAGS = 20
-"""The Newey-West (Bartlett) lags of the standard errors [samples]."""
+SPRING_MIN = 0.1
+"""Somewhere in the informative band the load's response to the spring must differ from a
+rigid actuator's by this fraction (:func:`_check_spring`)."""
 _PLAUSIBLE = {"M_m": (1e-4, 1e4), "B_m": (0.0, 1e6), "M_l": (1e-4, 1e4), "B_l": (0.0, 1e6),
               "k": (1.0, 1e9)}
 
@@ -186,85 +194,21 @@ class Identification:
         return out
 
 
-class _Fit:
-    """The variable-projection residuals of the fitted part."""
-
-    def __init__(self, log: IdLog, n_fit: int) -> None:
-        self.log, self.n = log, n_fit
-        self.names = list(log.outputs)
-        Y = np.column_stack([log.outputs[o][:n_fit] for o in self.names])
-        self.valid = np.isfinite(Y)
-        self.Y = np.where(self.valid, Y, 0.0)
-        self.sigma = np.ones(len(self.names))
-
-    def solve(self, log_theta: Array, n: int | None = None) -> tuple[Array, Array, Array]:
-        """(weighted residuals (n, n_out), zero where left out; beta; model outputs over
-        ``n`` samples (default the fitted part), the nuisances solved on the fitted part)."""
-        y, basis = response(np.exp(log_theta), self.log.Ts, self.log.u, self.log.f_ext,
-                            self.names, self.n)
-        W = self.valid / self.sigma
-        if not (np.all(np.isfinite(y)) and np.all(np.isfinite(basis))):
-            # parameters whose model diverges over the log: a large, finite residual
-            return np.where(self.valid, 1e12, 0.0), np.zeros(basis.shape[2]), y
-        R = (self.Y - y) * W
-        Bw = (basis * W[:, :, None]).reshape(-1, basis.shape[2])
-        norms = np.linalg.norm(Bw, axis=0)
-        norms[norms == 0] = 1.0
-        beta = np.linalg.lstsq(Bw / norms, R.ravel(), rcond=None)[0] / norms
-        res = R - (Bw @ beta).reshape(R.shape)
-        if n is None or n == self.n:
-            return res, beta, y + basis @ beta
-        y_all, basis_all = response(np.exp(log_theta), self.log.Ts, self.log.u,
-                                    self.log.f_ext, self.names, n)
-        return res, beta, y_all + basis_all @ beta
-
-    def residuals(self, log_theta: Array) -> Array:
-        res = self.solve(log_theta)[0]
-        return np.asarray(res[self.valid])
-
-    def reweight(self, log_theta: Array) -> None:
-        """Set each output's weight from its residuals at ``log_theta``."""
-        res = self.solve(log_theta)[0] * self.sigma
-        self.sigma = np.array([math.sqrt(float(np.mean(res[self.valid[:, j], j] ** 2))) or 1.0
-                               for j in range(len(self.names))])
-
-    def jacobian(self, log_theta: Array, h: float = 1e-5) -> Array:
-        """(n, n_out, 5) central differences of the weighted residuals."""
-        cols = []
-        for i in range(len(log_theta)):
-            d = np.zeros_like(log_theta)
-            d[i] = h
-            cols.append((self.solve(log_theta + d)[0] - self.solve(log_theta - d)[0]) / (2 * h))
-        return np.stack(cols, axis=2)
-
-
-def _least_squares(fit: _Fit, x0: Array, max_nfev: int) -> Any:
-    """Levenberg-Marquardt from ``x0``; where it strays to a model that cannot be computed,
-    a trust-region run kept within a factor of 100 of ``x0``."""
-    opts: dict[str, Any] = {"ftol": 1e-10, "xtol": 1e-10, "gtol": 1e-10,
-                            "max_nfev": max_nfev}
-    with np.errstate(all="ignore"):
-        try:
-            sol = scipy.optimize.least_squares(fit.residuals, x0, method="lm", x_scale="jac",
-                                               **opts)
-            if np.all(np.isfinite(sol.x)) and math.isfinite(sol.cost):
-                return sol
-        except (np.linalg.LinAlgError, ValueError):
-            pass
-        span = math.log(100.0)
-        return scipy.optimize.least_squares(fit.residuals, x0, method="trf",
-                                            bounds=(x0 - span, x0 + span), **opts)
-
-
-def _quick_rel_stderr(sol: Any, fit: _Fit) -> Array:
-    """Relative standard errors from the optimiser's own Jacobian (white noise)."""
-    J = np.asarray(sol.jac)
-    dof = max(J.shape[0] - J.shape[1] - 7, 1)
-    info = J.T @ J
-    if not np.all(np.isfinite(info)) or np.linalg.cond(info) > 1e14:
-        return np.full(J.shape[1], np.inf)
-    return np.asarray(np.sqrt(np.clip(np.diag(np.linalg.inv(info)), 0.0, None)
-                              * 2 * sol.cost / dof))
+def _check_spring(theta: Array, band: tuple[float, float]) -> None:
+    """Refuse a band that ends far below the spring: the load's response to the spring's
+    deflection, :math:`k/(k - M_l\\omega^2 + j\\omega B_l)`, must differ from 1 (a rigid
+    actuator) by :data:`SPRING_MIN` somewhere in it."""
+    _, _, M_l, B_l, k = theta
+    w = 2 * np.pi * np.linspace(band[0], band[1], 64)
+    dev = float(np.max(np.abs(k / (k - M_l * w**2 + 1j * w * B_l) - 1.0)))
+    if dev < SPRING_MIN:
+        f_load = math.sqrt(k / M_l) / (2 * math.pi)
+        raise IdentificationError(
+            f"excitation too narrow: its band {band[0]:.3g}-{band[1]:.3g} Hz ends far below "
+            f"the spring (the load mode is near {f_load:.3g} Hz; the load follows the motor "
+            f"within {100 * dev:.2g} %), so k and the split of the mass between motor and "
+            "load are not in the data; excite up to and above the spring mode, e.g. 0.5-50 "
+            "Hz (docs/identification.md)")
 
 
 def _refuse_unidentifiable(theta: Array, rel: Array, band: tuple[float, float],
@@ -276,43 +220,6 @@ def _refuse_unidentifiable(theta: Array, rel: Array, band: tuple[float, float],
             f"{100 * rel[worst]:.0f} % of the estimate {theta[worst]:.4g} {UNITS[NAMES[worst]]}"
             f" (band {band[0]:.3g}-{band[1]:.3g} Hz); excite a wider band, longer or harder "
             "(docs/identification.md)")
-
-
-def _covariance(fit: _Fit, log_theta: Array) -> tuple[Array, Array]:
-    """(cov of log theta, white-noise cov): Gauss-Newton, and Newey-West where larger."""
-    J = fit.jacobian(log_theta)
-    res = fit.solve(log_theta)[0]
-    n_used = int(fit.valid.sum())
-    q = fit.solve(log_theta)[1].size
-    Jf = J[fit.valid]
-    info = Jf.T @ Jf
-    if not np.all(np.isfinite(info)) or np.linalg.cond(info) > 1e14:
-        raise IdentificationError("the five parameters are not identifiable from this log "
-                                  "(singular Fisher information): widen the excitation band")
-    inv = np.linalg.inv(info)
-    dof = max(n_used - len(log_theta) - q, 1)
-    s2 = float(np.sum(res**2)) / dof
-    white = s2 * inv
-    g = np.einsum("noi,no->ni", J, res)  # the scores per sample
-    S = g.T @ g
-    for lag in range(1, HAC_LAGS + 1):
-        G = g[lag:].T @ g[:-lag]
-        S += (1 - lag / (HAC_LAGS + 1)) * (G + G.T)
-    hac = inv @ S @ inv * (n_used / dof)
-    d_w, d_h = np.sqrt(np.diag(white)), np.sqrt(np.clip(np.diag(hac), 0.0, None))
-    scale = np.maximum(d_h / d_w, 1.0)
-    return (np.asarray(white * np.outer(scale, scale), dtype=np.float64),
-            np.asarray(white, dtype=np.float64))
-
-
-def _quality(y: Array, yhat: Array) -> tuple[float, float]:
-    ok = np.isfinite(y)
-    e, yv = y[ok] - yhat[ok], y[ok]
-    var = float(np.var(yv))
-    if var == 0:
-        return math.nan, math.nan
-    return (100.0 * (1 - float(np.var(e)) / var),
-            100.0 * math.sqrt(float(np.mean(e**2)) / var))
 
 
 def identify_log(log: IdLog, holdout: float = HOLDOUT,
@@ -349,37 +256,49 @@ def identify_log(log: IdLog, holdout: float = HOLDOUT,
     say(f"identify: {log.n} samples at Ts = {log.Ts:g} s, band {band[0]:.3g}-{band[1]:.3g} Hz;"
         " initial guess " + ", ".join(f"{n} = {v:.4g}" for n, v in zip(NAMES, guess,
                                                                        strict=True)))
-    fit = _Fit(log, n_fit)
+    fit = Fit(log, n_fit)
     x = np.log(guess)
-    sigma = noise_levels(sp, log.Ts, good)
+    sigma = noise_levels(fit.Y, fit.valid)
     if np.all(np.isfinite(sigma)) and np.all(sigma > 0):
         fit.sigma = sigma
     else:
         fit.reweight(x)
-    for i in range(4):  # until the weights settle (10 %: a negligible loss of efficiency)
-        sol = _least_squares(fit, x, 200 if i == 0 else 60)
-        x = sol.x
+    noise0 = fit.sigma.copy()
+    sol = start(fit, x, band[1], noise0, say)
+    check_explained(fit, sol.x, noise0)
+    _check_spring(np.exp(sol.x), band)
+    for _ in range(3):  # until the weights settle (30 %: a small loss of efficiency only)
         say(f"identify: output-error fit, cost {sol.cost:.6g} after {sol.nfev} evaluations")
         # a parameter the data do not fix makes the fit crawl (to its evaluation limit,
         # status 0): refuse it now rather than after more passes
-        _refuse_unidentifiable(np.exp(x), _quick_rel_stderr(sol, fit), band,
+        _refuse_unidentifiable(np.exp(sol.x), quick_rel_stderr(sol, fit), band,
                                MAX_REL_STDERR if sol.status == 0 else 2 * MAX_REL_STDERR)
         old = fit.sigma.copy()
-        fit.reweight(x)
-        if np.allclose(old, fit.sigma, rtol=0.1):
+        fit.reweight(sol.x)
+        if np.allclose(old, fit.sigma, rtol=0.3):
             break
-    cov, _ = _covariance(fit, x)
+        sol = least_squares(fit, sol.x, 100)
+    if sol.status == 0:  # stopped at its evaluation limit: let it finish
+        sol = least_squares(fit, sol.x, 300)
+        if sol.status == 0:
+            raise IdentificationError(
+                f"the fit did not converge (band {band[0]:.3g}-{band[1]:.3g} Hz): the log "
+                "does not pin the five parameters down; excite a wider band around the "
+                "spring mode, longer or harder (docs/identification.md)")
+    x = sol.x
+    _check_spring(np.exp(x), band)
+    cov, _ = covariance(fit, x)
     theta = np.exp(x)
     se = theta * np.sqrt(np.diag(cov))
     _refuse_unidentifiable(theta, se / theta, band, MAX_REL_STDERR)
     corr = cov / np.sqrt(np.outer(np.diag(cov), np.diag(cov)))
-    _, beta, yhat = fit.solve(x, log.n)
-    warnings = list(log.warnings)
+    res, beta, yhat = fit.solve(x, log.n)
+    warnings = list(log.warnings) + correlated(res, fit)
     outputs = []
     for j, o in enumerate(fit.names):
         y = log.outputs[o]
-        vf, nf = _quality(y[:n_fit], yhat[:n_fit, j])
-        vh, nh = _quality(y[n_fit:], yhat[n_fit:, j]) if n_fit < log.n else (math.nan,) * 2
+        vf, nf = quality(y[:n_fit], yhat[:n_fit, j])
+        vh, nh = quality(y[n_fit:], yhat[n_fit:, j]) if n_fit < log.n else (math.nan,) * 2
         outputs.append(OutputFit(o, OUTPUT_UNITS[o], float(fit.sigma[j]), vf, vh, nf, nh))
         if nh > max(3 * nf, 5.0):
             warnings.append(f"the model predicts the held-out part of {o} worse than the "

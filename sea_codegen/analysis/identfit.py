@@ -1,0 +1,257 @@
+"""The output-error fit of :mod:`sea_codegen.analysis.identify`: the variable-projection
+residuals (:class:`Fit`), the optimiser and its starts, the first noise levels, the
+standard errors, the fit quality and its checks.
+
+The residuals of output j at sample k are :math:`(y_{jk} - \\hat y_{jk}(\\theta, \\beta)) /
+\\sigma_j`, the model :math:`\\hat y` of :mod:`sea_codegen.analysis.identmodel` driven by the
+logged inputs, :math:`\\theta` the logarithms of the five parameters and :math:`\\beta`
+the linear nuisances (initial state, constant motor force, output offsets), solved for
+by least squares at every :math:`\\theta`; samples left out (NaN, clipped) count zero.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Callable
+from typing import Any
+
+import numpy as np
+import numpy.typing as npt
+import scipy.optimize
+
+from sea_codegen.analysis.identlog import IdLog
+from sea_codegen.analysis.identmodel import response
+from sea_codegen.errors import IdentificationError
+
+Array = npt.NDArray[np.float64]
+
+VAF_MIN = 50.0
+"""[%] the least variance of each output the fitted model must explain (unless the
+residuals are at its noise, :func:`check_explained`)."""
+HAC_LAGS = 20
+"""The Newey-West (Bartlett) lags of the standard errors [samples]."""
+
+
+class Fit:
+    """The variable-projection residuals of the fitted part."""
+
+    def __init__(self, log: IdLog, n_fit: int) -> None:
+        self.log, self.n = log, n_fit
+        self.names = list(log.outputs)
+        Y = np.column_stack([log.outputs[o][:n_fit] for o in self.names])
+        self.valid = np.isfinite(Y)
+        self.Y = np.where(self.valid, Y, 0.0)
+        self.sigma = np.ones(len(self.names))
+
+    def solve(self, log_theta: Array, n: int | None = None) -> tuple[Array, Array, Array]:
+        """(weighted residuals (n, n_out), zero where left out; beta; model outputs over
+        ``n`` samples (default the fitted part), the nuisances solved on the fitted part)."""
+        W = self.valid / self.sigma
+        theta = np.exp(log_theta)
+        try:
+            if not np.all((theta > 1e-300) & (theta < 1e300)):
+                raise ZeroDivisionError
+            y, basis = response(theta, self.log.Ts, self.log.u, self.log.f_ext, self.names,
+                                self.n)
+            ok = bool(np.all(np.isfinite(y)) and np.all(np.isfinite(basis)))
+        except (ZeroDivisionError, FloatingPointError, np.linalg.LinAlgError, ValueError):
+            ok = False
+        if not ok:
+            # parameters whose model cannot be run over the log: a large, finite residual
+            q = 5 + sum(o != "x_m" for o in self.names)
+            return (np.where(self.valid, 1e12, 0.0), np.zeros(q),
+                    np.full((n or self.n, len(self.names)), np.nan))
+        R = (self.Y - y) * W
+        Bw = (basis * W[:, :, None]).reshape(-1, basis.shape[2])
+        norms = np.linalg.norm(Bw, axis=0)
+        norms[norms == 0] = 1.0
+        beta = np.linalg.lstsq(Bw / norms, R.ravel(), rcond=None)[0] / norms
+        res = R - (Bw @ beta).reshape(R.shape)
+        if n is None or n == self.n:
+            return res, beta, y + basis @ beta
+        y_all, basis_all = response(np.exp(log_theta), self.log.Ts, self.log.u,
+                                    self.log.f_ext, self.names, n)
+        return res, beta, y_all + basis_all @ beta
+
+    def residuals(self, log_theta: Array) -> Array:
+        res = self.solve(log_theta)[0]
+        return np.asarray(res[self.valid])
+
+    def reweight(self, log_theta: Array) -> None:
+        """Set each output's weight from its residuals at ``log_theta``."""
+        res = self.solve(log_theta)[0] * self.sigma
+        self.sigma = np.array([math.sqrt(float(np.mean(res[self.valid[:, j], j] ** 2))) or 1.0
+                               for j in range(len(self.names))])
+
+    def jacobian(self, log_theta: Array, h: float = 1e-5) -> Array:
+        """(n, n_out, 5) central differences of the weighted residuals."""
+        cols = []
+        for i in range(len(log_theta)):
+            d = np.zeros_like(log_theta)
+            d[i] = h
+            cols.append((self.solve(log_theta + d)[0] - self.solve(log_theta - d)[0]) / (2 * h))
+        return np.stack(cols, axis=2)
+
+
+
+def start(fit: Fit, x0: Array, f_hi: float, noise: Array,
+           say: Callable[[str], None]) -> Any:
+    """The fit from the guess ``x0``; where it stops at its evaluation limit or its
+    residuals stay well above the noise (RMS over 2 x), also from short fits from starts
+    with the spring mode at 0.5, 1, 2, 4 and 8 x the band's top ``f_hi`` [Hz] and the load
+    the guess's share or a quarter of the total mass, keeping the best (a guess from a band
+    far from the spring mode can put it where the data have none). An output fitted well
+    next to one not at all is refused at once (:func:`check_explained`): no start mends
+    units that disagree."""
+    sol = least_squares(fit, x0, 200)
+    check_explained(fit, sol.x, noise, early=True)
+    m = int(fit.valid.sum())
+    if math.sqrt(2 * sol.cost / m) < 2.0 and sol.status != 0:
+        return sol
+    M_m, B_m, M_l, B_l, _ = np.exp(x0)
+    best = sol
+    for ratio in (0.5, 1.0, 2.0, 4.0, 8.0):
+        for share in (M_l / (M_m + M_l), 0.25):
+            Mm, Ml = (M_m + M_l) * (1 - share), (M_m + M_l) * share
+            k = (2 * math.pi * ratio * f_hi) ** 2 / (1 / Mm + 1 / Ml)
+            trial = least_squares(fit, np.log([Mm, B_m, Ml, B_l, k]), 24)
+            if math.isfinite(trial.cost) and trial.cost < best.cost:
+                best = trial
+    if best is sol:
+        return sol
+    say(f"identify: a better start found (cost {best.cost:.6g} against {sol.cost:.6g})")
+    return least_squares(fit, best.x, 150)
+
+
+
+def check_explained(fit: Fit, x: Array, noise: Array, early: bool = False) -> None:
+    """Refuse a fit that leaves most of an output unexplained (VAF below
+    :data:`VAF_MIN` %) with residuals well above that output's noise (3 x ``noise``, its
+    first estimate): the outputs disagree with the model, most often by their units.
+    ``early`` (a first fit, which may still be far off): only an output worse than its mean
+    (VAF < 0) next to one fitted within 1 %."""
+    res, _, yhat = fit.solve(x)
+    vafs, rmss = [], []
+    for j in range(len(fit.names)):
+        ok = fit.valid[:, j]
+        vafs.append(quality(np.where(ok, fit.Y[:, j], np.nan), yhat[:, j])[0])
+        rmss.append(math.sqrt(float(np.mean((res[ok, j] * fit.sigma[j]) ** 2))))
+    limit = 0.0 if early else VAF_MIN
+    if early and not max(vafs) > 99.0:
+        return
+    for o, vaf, rms, sd in zip(fit.names, vafs, rmss, noise, strict=True):
+        if not vaf >= limit and not rms <= 3 * sd:
+            raise IdentificationError(
+                f"the two-mass model does not explain {o} (VAF {vaf:.3g} % on the fitted "
+                f"part, residuals {rms / sd:.3g} x its noise): check the units (x_m, "
+                "x_l in m, not mm or counts; a_l in m/s^2, not g; u in N), that u is the "
+                "force applied and that the columns are the actuator's")
+
+
+
+def noise_levels(Y: Array, valid: npt.NDArray[np.bool_]) -> Array:
+    """Each output's white noise [its unit] from its fifth differences (variance 252 σ²;
+    a smooth signal sampled fast has almost none), robustly (1.4826 × the median absolute
+    deviation): the first weights of the fit."""
+    out = []
+    for j in range(Y.shape[1]):
+        d = np.diff(Y[:, j], 5)
+        ok = np.convolve(valid[:, j].astype(float), np.ones(6), "valid") == 6
+        d = d[ok]
+        out.append(1.4826 * float(np.median(np.abs(d - np.median(d)))) / math.sqrt(252.0)
+                   if d.size else math.nan)
+    return np.array(out)
+
+
+
+def least_squares(fit: Fit, x0: Array, max_nfev: int) -> Any:
+    """Levenberg-Marquardt from ``x0``; where it strays to a model that cannot be computed,
+    a trust-region run kept within a factor of 100 of ``x0``."""
+    opts: dict[str, Any] = {"ftol": 1e-10, "xtol": 1e-10, "gtol": 1e-10,
+                            "max_nfev": max_nfev}
+    with np.errstate(all="ignore"):
+        try:
+            sol = scipy.optimize.least_squares(fit.residuals, x0, method="lm", x_scale="jac",
+                                               **opts)
+            if np.all(np.isfinite(sol.x)) and math.isfinite(sol.cost):
+                return sol
+        except (np.linalg.LinAlgError, ValueError):
+            pass
+        span = math.log(100.0)
+        return scipy.optimize.least_squares(fit.residuals, x0, method="trf",
+                                            bounds=(x0 - span, x0 + span), **opts)
+
+
+
+def quick_rel_stderr(sol: Any, fit: Fit) -> Array:
+    """Relative standard errors from the optimiser's own Jacobian (white noise)."""
+    J = np.asarray(sol.jac)
+    dof = max(J.shape[0] - J.shape[1] - 7, 1)
+    info = J.T @ J
+    if not np.all(np.isfinite(info)) or np.linalg.cond(info) > 1e14:
+        return np.full(J.shape[1], np.inf)
+    return np.asarray(np.sqrt(np.clip(np.diag(np.linalg.inv(info)), 0.0, None)
+                              * 2 * sol.cost / dof))
+
+
+
+def covariance(fit: Fit, log_theta: Array) -> tuple[Array, Array]:
+    """(cov of log theta, white-noise cov): Gauss-Newton, and Newey-West where larger."""
+    J = fit.jacobian(log_theta)
+    res = fit.solve(log_theta)[0]
+    n_used = int(fit.valid.sum())
+    q = fit.solve(log_theta)[1].size
+    Jf = J[fit.valid]
+    info = Jf.T @ Jf
+    if not np.all(np.isfinite(info)) or np.linalg.cond(info) > 1e14:
+        raise IdentificationError("the five parameters are not identifiable from this log "
+                                  "(singular Fisher information): widen the excitation band")
+    inv = np.linalg.inv(info)
+    dof = max(n_used - len(log_theta) - q, 1)
+    s2 = float(np.sum(res**2)) / dof
+    white = s2 * inv
+    g = np.einsum("noi,no->ni", J, res)  # the scores per sample
+    S = g.T @ g
+    for lag in range(1, HAC_LAGS + 1):
+        G = g[lag:].T @ g[:-lag]
+        S += (1 - lag / (HAC_LAGS + 1)) * (G + G.T)
+    hac = inv @ S @ inv * (n_used / dof)
+    d_w, d_h = np.sqrt(np.diag(white)), np.sqrt(np.clip(np.diag(hac), 0.0, None))
+    scale = np.maximum(d_h / d_w, 1.0)
+    return (np.asarray(white * np.outer(scale, scale), dtype=np.float64),
+            np.asarray(white, dtype=np.float64))
+
+
+
+def correlated(res: Array, fit: Fit) -> list[str]:
+    """Warnings for outputs whose residuals are not white (lags 1..:data:`HAC_LAGS`)."""
+    out = []
+    for j, o in enumerate(fit.names):
+        e = res[fit.valid[:, j], j]
+        e = e - e.mean()
+        ee = float(e @ e)
+        if ee == 0.0:
+            continue
+        rho = np.array([float(e[lag:] @ e[:-lag]) / ee for lag in range(1, HAC_LAGS + 1)])
+        lag = int(np.argmax(np.abs(rho)))
+        if abs(rho[lag]) > max(0.1, 4 / math.sqrt(len(e))):
+            out.append(f"the residuals of {o} are correlated (autocorrelation "
+                       f"{rho[lag]:.2f} at lag {lag + 1}): the model misses part of the "
+                       "dynamics (friction, backlash, a further mode, a delay between u and "
+                       "the force); the standard errors may then be too small")
+    return out
+
+
+
+def quality(y: Array, yhat: Array) -> tuple[float, float]:
+    ok = np.isfinite(y)
+    e, yv = y[ok] - yhat[ok], y[ok]
+    var = float(np.var(yv))
+    if var == 0:
+        return math.nan, math.nan
+    return (100.0 * (1 - float(np.var(e)) / var),
+            100.0 * math.sqrt(float(np.mean(e**2)) / var))
+
+
+__all__ = ["HAC_LAGS", "VAF_MIN", "Fit", "check_explained", "correlated", "covariance",
+           "least_squares", "noise_levels", "quality", "quick_rel_stderr", "start"]
