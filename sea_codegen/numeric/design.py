@@ -48,7 +48,7 @@ import numpy as np
 
 from sea_codegen.errors import EstimatorError, GainError, ParameterError
 from sea_codegen.numeric.estimator import NoiseSpec
-from sea_codegen.numeric.gains import bic_gains, seff_gains
+from sea_codegen.numeric.gains import bic_gains, bic_reference_gains, seff_gains
 from sea_codegen.numeric.steps import BicDesign, StepDesign, design_bic_step, design_step
 from sea_codegen.params import SeaParams, read_toml
 
@@ -234,6 +234,35 @@ class Design:
             return np.asarray(seff_gains(self.sea, c.k_des, P, D, c.b_des).K,
                               dtype=np.float64)
         return bic_gains(self.sea, c.bic_tuning(self.sea))
+
+    def all_gains(self) -> np.ndarray:
+        """All the run-time gains, as the C's ``K[N_GAINS]``: :meth:`gains` (the
+        feedback gains), then the reference gains :math:`K_r` of
+        :mod:`sea_codegen.derive.tracking` (:attr:`n_ref` of them for SEFF, on ``r =
+        [x_lr, xdot_lr, xddot_lr(, xdddot_lr)]``; the six on
+        :data:`~sea_codegen.derive.tracking.BIC_REFERENCE_SIGNALS` for BIC / BIC-AF).
+
+        Raises
+        ------
+        GainError
+            As :meth:`gains`.
+        """
+        c = self.require_controller()
+        P, D = c._tuning()
+        if c.is_seff:
+            g = seff_gains(self.sea, c.k_des, P, D, c.b_des)
+            return np.concatenate([np.asarray(g.K, dtype=np.float64),
+                                   np.asarray(g.K_r, dtype=np.float64)])
+        tuning = c.bic_tuning(self.sea)
+        return np.concatenate([bic_gains(self.sea, tuning),
+                               bic_reference_gains(self.sea, tuning)])
+
+    @property
+    def n_ref(self) -> int:
+        """Length of the step's reference input ``r`` (``[x_lr, xdot_lr, xddot_lr]``, and
+        ``xdddot_lr`` for SEFF Voigt)."""
+        c = self.require_controller()
+        return self.seff_step().n_ref if c.is_seff else self.bic_step().n_ref
 
     def require_controller(self) -> Controller:
         """The controller, or a :class:`~sea_codegen.errors.GainError` saying how to give

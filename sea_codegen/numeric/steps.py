@@ -133,6 +133,20 @@ class BicDesign:
         return int(self.A_z.shape[0])
 
     @property
+    def reference(self) -> tuple[str, ...]:
+        """Names of the reference input ``r`` of the BIC / BIC-AF step: ``x_lr`` [m] and
+        the exact derivatives the motor feedforward :math:`M_m s^2 + B_m s` needs (the
+        filtered ones the step makes itself from ``x_lr``)."""
+        from sea_codegen.derive.tracking import REFERENCE
+
+        return REFERENCE[:3]
+
+    @property
+    def n_ref(self) -> int:
+        """Length of ``r``."""
+        return len(self.reference)
+
+    @property
     def reference_chain(self) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray,
                                        np.ndarray]:
         """The filters of the reference x_lr: the load encoder's chain (the same constants,

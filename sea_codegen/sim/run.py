@@ -31,7 +31,7 @@ from sea_codegen.errors import SimulationError
 from sea_codegen.numeric.design import Design
 from sea_codegen.params import SeaParams
 from sea_codegen.plant import held_over_sample, zoh
-from sea_codegen.sim.loop import Sensors
+from sea_codegen.sim.loop import Environment, Sensors
 
 Array = npt.NDArray[np.float64]
 Backend = Literal["c", "numpy"]
@@ -76,6 +76,20 @@ class Scenario:
         :attr:`SimResult.u` records the sum (the applied force). The step's estimator is
         not told (an identification experiment, docs/identification.md). None (default):
         no excitation.
+    reference : callable or None
+        The load-position reference ``t -> (n, 4)`` array ``[x_lr, ẋ_lr, ẍ_lr, x⃛_lr]``
+        [m, m/s, m/s², m/s³] (a :class:`~sea_codegen.sim.trajectory.Trajectory`): at tick k
+        the step gets the first ``n_ref`` columns at ``t_k`` as ``r`` and runs with all
+        its gains (:meth:`~sea_codegen.numeric.design.Design.all_gains`). None (default):
+        no reference (``r`` NULL, the feedback gains; the step of before the reference).
+    environment : Environment or None
+        A spring-damper between the load and the ground
+        (:class:`~sea_codegen.sim.loop.Environment`): the load presses on it, and
+        :math:`f_{ext} = k_{env} x_l + b_{env}\\dot x_l + f(t)` with ``force`` the force
+        applied on top. It is folded into the plant's exact discretisation
+        (:func:`sea_codegen.plant.held_over_sample`), so the contact is exact between
+        ticks; ``SimResult.f_ext`` is the total force at the ticks (what a load cell reads).
+        None (default): a free load, :math:`f_{ext} = f(t)`.
     """
 
     plant: SeaParams | None = None
@@ -87,6 +101,8 @@ class Scenario:
     gravity: float = 0.0
     support_accelerometer: bool = False
     motor_force: Callable[[Array], Array] | None = None
+    reference: Callable[[Array], Array] | None = None
+    environment: Environment | None = None
 
 
 @dataclass(frozen=True)
@@ -101,7 +117,8 @@ class SimResult:
     a_l [m/s²]] for SEFF, [x_m_enc, x_l_enc] [m] for BIC / BIC-AF); x_hat : (n, N) or
     None, the SEFF step's a-posteriori estimates ``x_post`` (units of its state
     ``[ẋ_m, x_m, ẋ_l, x_l, f_ext(, ḟ_ext)]``; NaN rows for ticks the step rejected or
-    that were not run), None for BIC / BIC-AF.
+    that were not run), None for BIC / BIC-AF; x_lr : (n, 4) or None, the reference
+    ``[x_lr, ẋ_lr, ẍ_lr, x⃛_lr]`` [m, m/s, m/s², m/s³] at the ticks (None without one).
     """
 
     t: Array
@@ -112,6 +129,7 @@ class SimResult:
     status: npt.NDArray[np.int64]
     y: Array
     x_hat: Array | None = None
+    x_lr: Array | None = None
 
     @property
     def stable(self) -> bool:
@@ -136,9 +154,11 @@ def load_acceleration(params: SeaParams, x: Array, f_ext: Array) -> Array:
                                          x[:, 0], x[:, 1], x[:, 2], x[:, 3], f_ext))
 
 
-def make_stepper(design: Design, backend: Backend = "c") -> tuple[Any, Array]:
-    """The design's controller step, an object with ``step(y, K, u_max) -> (status, u,
-    ...)``, and its gains ``K``.
+def make_stepper(design: Design, backend: Backend = "c", reference: bool = False
+                 ) -> tuple[Any, Array]:
+    """The design's controller step, an object with ``step(y, K, u_max, r=None) ->
+    (status, u, ...)``, and its gains ``K`` (the feedback gains; with ``reference`` all of
+    them, feedback then reference gains, as the C's ``K[N_GAINS]``).
 
     ``backend="c"`` runs the generated C built for the design
     (:func:`sea_codegen.codegen.backend.load_design_step`: the committed ``generated/``
@@ -148,7 +168,7 @@ def make_stepper(design: Design, backend: Backend = "c") -> tuple[Any, Array]:
     if backend not in ("c", "numpy"):
         raise SimulationError(f"backend must be 'c' or 'numpy', got {backend!r}")
     c = design.require_controller()
-    K = design.gains()
+    K = design.all_gains() if reference else design.gains()
     if backend == "c":
         from sea_codegen.codegen.backend import load_design_step
         from sea_codegen.codegen.cbuild import CBicStep
@@ -156,7 +176,8 @@ def make_stepper(design: Design, backend: Backend = "c") -> tuple[Any, Array]:
         step = load_design_step(design)
         if isinstance(step, CBicStep):
             step.init(0.0, 0.0)
-            K = step.gains(c.bic_tuning(design.sea))
+            tuning = c.bic_tuning(design.sea)
+            K = step.all_gains(tuning) if reference else step.gains(tuning)
         return step, K
     from sea_codegen.reference import BicReference, ReferenceStep
 
@@ -197,7 +218,8 @@ def simulate(design: Design, scenario: Scenario | None = None,
     p = design.sea if scenario.plant is None else scenario.plant
     Ts, S = design.Ts, scenario.substeps
     n = round(scenario.duration / Ts)
-    PhiS, Gu, Gf = held_over_sample(p, Ts, S)
+    env = scenario.environment
+    PhiS, Gu, Gf = held_over_sample(p, Ts, S, None if env is None else env.pair)
     t = np.arange(n, dtype=np.float64) * Ts
     # the force over each sub-step is taken at its midpoint (second-order accurate for a
     # continuous force: holding the sub-step's first value would delay it by h/2, which a
@@ -207,10 +229,15 @@ def simulate(design: Design, scenario: Scenario | None = None,
     F = f_sub @ Gf  # (n, 4): the external force's contribution over each sample
     if scenario.gravity != 0.0:
         F = F + scenario.gravity * zoh(p, Ts, ("a_g",))[1][:, 0][None, :]
-    f_now = scenario.force(t)  # at the sample instants: what the accelerometer feels
+    # at the sample instants: what the accelerometer feels (with an environment, its
+    # force on the tick's state is added in the loop)
+    f_now = np.array(scenario.force(t), dtype=np.float64)
+    env_row = None if env is None else env.row
     excite = (None if scenario.motor_force is None
               else np.asarray(scenario.motor_force(t), dtype=np.float64))
-    stepper, K = make_stepper(design, backend)
+    x_lr = None if scenario.reference is None else _reference_samples(scenario.reference, t)
+    R = None if x_lr is None else x_lr[:, :design.n_ref]
+    stepper, K = make_stepper(design, backend, reference=R is not None)
     sensors = scenario.sensors
     rng = np.random.default_rng(scenario.seed)
     accel_noise = rng.normal(0.0, math.sqrt(sensors.accel_variance), n)
@@ -230,6 +257,8 @@ def simulate(design: Design, scenario: Scenario | None = None,
     x_hat = np.full((n, design.seff_step().n), np.nan) if seff else None
     for i in range(n):
         xs[i] = x
+        if env_row is not None:
+            f_now[i] += float(env_row @ x)
         xm_enc = q_m * round(x[1] / q_m) if q_m > 0 else x[1]
         if seff:
             # (4): the load accelerometer reads xddot_l + a_g; xddot_l itself holds -a_g
@@ -240,7 +269,7 @@ def simulate(design: Design, scenario: Scenario | None = None,
             y = (xm_enc, a_l)
         else:
             y = (xm_enc, q_l * round(x[3] / q_l) if q_l > 0 else x[3])
-        out = stepper.step(y, K, u_max)
+        out = stepper.step(y, K, u_max) if R is None else stepper.step(y, K, u_max, R[i])
         status[i], u = out[0], float(out[1])
         if excite is not None:
             u += float(excite[i])
@@ -251,9 +280,22 @@ def simulate(design: Design, scenario: Scenario | None = None,
         if not np.all(np.abs(x) < 1e6):
             status[i:] = -1
             xs[i + 1:] = np.nan
+            if env_row is not None:
+                f_now[i + 1:] = np.nan
             break
     return SimResult(t=t, x=xs, xdd_l=load_acceleration(p, xs, f_now) - a_g, f_ext=f_now, u=us,
-                     status=status, y=ys, x_hat=x_hat)
+                     status=status, y=ys, x_hat=x_hat, x_lr=x_lr)
+
+
+def _reference_samples(reference: Callable[[Array], Array], t: Array) -> Array:
+    """The reference's (n, 4) samples at ``t``, checked."""
+    x_lr = np.asarray(reference(t), dtype=np.float64)
+    if x_lr.shape != (t.size, 4):
+        raise SimulationError(f"the reference must give (n, 4) samples [x_lr, xdot_lr, "
+                              f"xddot_lr, xdddot_lr] for n times, got shape {x_lr.shape}")
+    if not np.all(np.isfinite(x_lr)):
+        raise SimulationError("the reference has non-finite samples")
+    return x_lr
 
 
 @dataclass(frozen=True)
@@ -266,25 +308,77 @@ class Identified:
     M: float
 
 
-def identify(res: SimResult) -> Identified:
+def identify(res: SimResult, relative_damping: bool = False) -> Identified:
     """The impedance a run rendered: least squares over the whole run (true plant
     states), as Sec. 6 does.
+
+    Without a reference, :math:`-f_{ext} = k x_l + b\\dot x_l + M\\ddot x_l`. With one
+    (``res.x_lr``), the virtual spring sits between the reference and the load
+    (:mod:`sea_codegen.derive.tracking`):
+    :math:`-f_{ext} = k (x_l - x_{lr}) + b(\\dot x_l - c\\,\\dot x_{lr}) + M\\ddot x_l`,
+    with :math:`c = 1` when the rendered damper sits there too (``relative_damping``:
+    SEFF Voigt, whose own part :math:`M_l s` has no damper) and :math:`c = 0` when the
+    damping is the load's own :math:`B_l` (the spring laws).
 
     Parameters
     ----------
     res : SimResult
         A run of :func:`simulate`.
+    relative_damping : bool
+        With a reference: the damping acts on :math:`\\dot x_l - \\dot x_{lr}`.
 
     Returns
     -------
     Identified
-        ``k`` [N/m], ``b`` [N s/m], ``M`` [kg] of
-        :math:`-f_{ext} = k x_l + b\\dot x_l + M\\ddot x_l`.
+        ``k`` [N/m], ``b`` [N s/m], ``M`` [kg].
     """
-    A = np.column_stack([res.x[:, 3], res.x[:, 2], res.xdd_l])
-    ok = np.all(np.isfinite(A), axis=1)
+    x_l, v_l = res.x[:, 3], res.x[:, 2]
+    if res.x_lr is not None:
+        x_l = x_l - res.x_lr[:, 0]
+        if relative_damping:
+            v_l = v_l - res.x_lr[:, 1]
+    A = np.column_stack([x_l, v_l, res.xdd_l])
+    ok = np.all(np.isfinite(A), axis=1) & np.isfinite(res.f_ext)
     theta, *_ = np.linalg.lstsq(A[ok], -res.f_ext[ok], rcond=None)
     return Identified(k=float(theta[0]), b=float(theta[1]), M=float(theta[2]))
+
+
+@dataclass(frozen=True)
+class Tracking:
+    """How the load followed the reference (ticks after ``skip``).
+
+    Attributes
+    ----------
+    rms : float
+        RMS of :math:`x_l - x_{lr}` [m].
+    peak : float
+        Largest :math:`|x_l - x_{lr}|` [m].
+    reference_rms : float
+        RMS of :math:`x_{lr}` [m] (the scale of the two above).
+    """
+
+    rms: float
+    peak: float
+    reference_rms: float
+
+
+def tracking_error(res: SimResult, skip: int = 0) -> Tracking:
+    """:math:`x_l - x_{lr}` of a run with a reference, from tick ``skip`` on.
+
+    Raises
+    ------
+    SimulationError
+        For a run without a reference.
+    """
+    if res.x_lr is None:
+        raise SimulationError("tracking_error needs a run with a reference "
+                              "(Scenario.reference)")
+    e = res.x[skip:, 3] - res.x_lr[skip:, 0]
+    ok = np.isfinite(e)
+    if not np.any(ok):
+        return Tracking(math.nan, math.nan, math.nan)
+    return Tracking(rms=float(np.sqrt(np.mean(e[ok]**2))), peak=float(np.max(np.abs(e[ok]))),
+                    reference_rms=float(np.sqrt(np.mean(res.x_lr[skip:, 0][ok]**2))))
 
 
 def percent_errors(ident: Identified, k_des: float, b_target: float, M_target: float
