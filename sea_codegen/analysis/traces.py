@@ -48,7 +48,8 @@ BIC_COLUMNS: tuple[tuple[str, str], ...] = (*_COMMON, ("x_l_enc", "m"))
 
 def trace_columns(res: SimResult, design: Design) -> list[tuple[str, str, Array]]:
     """The columns of the log of ``res`` (a run of ``design``): (name, unit, values (n,))
-    in the order of :data:`SEFF_COLUMNS` or :data:`BIC_COLUMNS`."""
+    in the order of :data:`SEFF_COLUMNS` or :data:`BIC_COLUMNS`, then ``x_lr [m]`` for a
+    run with a position reference."""
     seff = design.require_controller().is_seff
     values: dict[str, Array] = {
         "t": res.t, "f_ext": res.f_ext, "x_m": res.x[:, 1], "x_l": res.x[:, 3],
@@ -61,6 +62,9 @@ def trace_columns(res: SimResult, design: Design) -> list[tuple[str, str, Array]
     else:
         values["x_l_enc"] = res.y[:, 1]
     names = SEFF_COLUMNS if seff else BIC_COLUMNS
+    if res.x_lr is not None:
+        values["x_lr"] = res.x_lr[:, 0]
+        names = (*names, ("x_lr", "m"))
     return [(name, unit, np.asarray(values[name], dtype=np.float64)) for name, unit in names]
 
 
@@ -136,7 +140,9 @@ def traces_figure(res: SimResult, design: Design, path: str | Path,
     """Draw the run ``res`` of ``design`` into ``path`` (PNG): on the left f_ext (and the
     SEFF estimate f_ext_hat) [N], x_l [mm] and u [N] against t [s]; on the right f_ext
     against x_l with the target line :math:`f_{ext} = -k_{des} x_l` over the data's x_l
-    range. ``subtitle`` is added under the title (e.g. the input and the identified k)."""
+    range (with a position reference: x_lr drawn too, and the loop against
+    :math:`x_l - x_{lr}`, the virtual spring's stretch). ``subtitle`` is added under the
+    title (e.g. the input and the identified k)."""
     plt = _pyplot()
     c = design.require_controller()
     ok = np.all(np.isfinite(res.x), axis=1)
@@ -153,6 +159,10 @@ def traces_figure(res: SimResult, design: Design, path: str | Path,
                   label=r"$\hat f_{ext}$ (Kalman filter)")
     ax_f.set_ylabel("external force [N]")
     ax_x.plot(t, x_mm, color="tab:blue", lw=1.0, label="$x_l$ (true)")
+    if res.x_lr is not None:
+        ax_x.plot(t, 1e3 * res.x_lr[ok, 0], color="tab:orange", lw=1.0, ls="--",
+                  label="$x_{lr}$ (reference)")
+        x_mm = x_mm - 1e3 * res.x_lr[ok, 0]
     ax_x.set_ylabel("load position [mm]")
     ax_u.plot(t, res.u[ok], color="tab:red", lw=0.8, label="$u = f_m$ (applied)")
     ax_u.set_ylabel("motor force [N]")
@@ -169,7 +179,8 @@ def traces_figure(res: SimResult, design: Design, path: str | Path,
         xl = np.array([lo, hi])
         ax_loop.plot(xl, -c.k_des * 1e-3 * xl, "b--", lw=1.5,
                      label=f"target $f_{{ext}} = -k_{{des}} x_l$ ({c.k_des:.6g} N/m)")
-    ax_loop.set_xlabel("load position $x_l$ [mm]")
+    ax_loop.set_xlabel("load position $x_l$ [mm]" if res.x_lr is None
+                       else "spring stretch $x_l - x_{lr}$ [mm]")
     ax_loop.set_ylabel("external force $f_{ext}$ [N]")
     ax_loop.set_title("force-displacement loop")
     ax_loop.grid(True, alpha=0.3)

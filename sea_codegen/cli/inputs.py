@@ -131,10 +131,13 @@ def parse_duration(text: str) -> float:
     return value
 
 
-def read_force_csv(path: Path) -> tuple[Array, Array]:
+def read_force_csv(path: Path, value: tuple[str, str] = ("f_ext", "N"),
+                   option: str = "--input", hint: str = _INPUT_HINT) -> tuple[Array, Array]:
     """The samples (t [s], f_ext [N]) of a force file: a header line naming the columns
     ``t`` and ``f_ext`` (units in brackets allowed, ``t [s]``; other columns ignored), then
-    at least two rows of finite numbers with t strictly increasing.
+    at least two rows of finite numbers with t strictly increasing. ``value`` (name, unit)
+    names another column (``("x_lr", "m")`` for ``--reference``), ``option`` and ``hint``
+    the option in the messages.
 
     Raises
     ------
@@ -142,27 +145,29 @@ def read_force_csv(path: Path) -> tuple[Array, Array]:
         For a missing or unreadable file, missing columns, a bad or non-finite value, or
         t not increasing; the message names the file (and the line).
     """
-    where = f"--input {str(path)!r}"
+    where = f"{option} {str(path)!r}"
+    col, unit = value
     try:
         with path.open(encoding="utf-8", newline="") as fh:
             rows = [(line, r) for line, r in enumerate(csv.reader(fh), start=1)
                     if r and any(v.strip() for v in r)]
     except FileNotFoundError:
-        raise CliError(f"{where}: no such file; {_INPUT_HINT}") from None
+        raise CliError(f"{where}: no such file; {hint}") from None
     except (OSError, UnicodeDecodeError, csv.Error) as exc:
         raise CliError(f"{where}: cannot read it ({exc})") from None
     if not rows:
-        raise CliError(f"{where} is empty; give a header line 't [s],f_ext [N]' and rows")
+        raise CliError(f"{where} is empty; give a header line 't [s],{col} [{unit}]' and "
+                       "rows")
     from sea_codegen.analysis.traces import column_name
 
     header = rows[0][1]
     names = [column_name(h)[0] for h in header]
-    missing = [c for c in ("t", "f_ext") if c not in names]
+    missing = [c for c in ("t", col) if c not in names]
     if missing:
         raise CliError(f"{where} has no column {' or '.join(missing)} (its header: "
                        f"{','.join(header)}); the first line must name the columns "
-                       "t [s] and f_ext [N]")
-    it, jf = names.index("t"), names.index("f_ext")
+                       f"t [s] and {col} [{unit}]")
+    it, jf = names.index("t"), names.index(col)
     t: list[float] = []
     f: list[float] = []
     lines: list[int] = []
@@ -182,7 +187,7 @@ def read_force_csv(path: Path) -> tuple[Array, Array]:
                                f"{row[j].strip()!r}")
             out.append(v)
     if len(t) < 2:
-        raise CliError(f"{where} needs at least two rows (t, f_ext) to interpolate, "
+        raise CliError(f"{where} needs at least two rows (t, {col}) to interpolate, "
                        f"has {len(t)}")
     ta = np.asarray(t, dtype=np.float64)
     bad = np.flatnonzero(np.diff(ta) <= 0)
@@ -226,10 +231,11 @@ def force_signal(spec: InputSpec, amplitude: float | None) -> Callable[[Array], 
 
 
 def check_run(spec: InputSpec, duration: float, Ts: float,
-              force: Callable[[Array], Array], excite: ExciteSpec | None = None) -> None:
+              force: Callable[[Array], Array], excite: ExciteSpec | None = None,
+              reference: bool = False) -> None:
     """Refuse a run that is too short for its sample time, a sine or an excitation above
     the Nyquist frequency and a force that is zero over the whole run (unless ``excite``
-    moves the motor)."""
+    moves the motor or a position ``reference`` moves the load)."""
     n = round(duration / Ts)
     if n < MIN_TICKS:
         raise CliError(f"--duration {duration:g} s is {n} tick(s) of Ts = {Ts:g} s; give at "
@@ -245,6 +251,8 @@ def check_run(spec: InputSpec, duration: float, Ts: float,
             raise CliError(f"--excite-u {excite.describe()}: the multisine's lines are "
                            f"spaced 1/duration = {1.0 / duration:g} Hz; give F1 above that "
                            "or a longer --duration")
+        return
+    if reference:
         return
     if not np.any(force(np.arange(n, dtype=np.float64) * Ts) != 0.0):
         hint = (f"the step comes at t = {STEP_TIME:g} s: give --duration > {STEP_TIME:g}"

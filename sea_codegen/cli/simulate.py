@@ -28,6 +28,16 @@ from sea_codegen.cli.inputs import (
     parse_excite,
     parse_input,
 )
+from sea_codegen.cli.motion import (
+    DEFAULT_REF_AMPLITUDE,
+    ENVIRONMENT_HELP,
+    REF_CHIRP_DURATION,
+    REFERENCE_HELP,
+    parse_environment,
+    parse_ref_amplitude,
+    parse_reference,
+    reference_trajectory,
+)
 from sea_codegen.cli.options import (
     PROG,
     add_controller_options,
@@ -44,6 +54,7 @@ from sea_codegen.errors import CliError
 if TYPE_CHECKING:
     from sea_codegen.numeric.design import Design
     from sea_codegen.sim.run import SimResult
+    from sea_codegen.sim.trajectory import Trajectory
 
 EPILOG = f"""\
 Closed-loop simulation (Sec. 6) with the generated C in the loop: plant (1) at 0.1 ms
@@ -63,6 +74,12 @@ instead of a_l, no f_ext_hat; docs/simulation.md).
 an identification experiment for 'sea-codegen identify' (docs/identification.md), e.g.
 --input none --excite-u multisine:5,0.5-50 --duration 20 (a free load, 5 N RMS).
 
+--reference moves the virtual spring's equilibrium: the step gets x_lr and its derivatives
+(r) and renders -f_ext = (M_l s + B_l) s X_l + Z(s) s (X_l - X_lr); k [and b for Voigt] are
+then identified on x_l - x_lr, and the tracking error x_l - x_lr is printed. --environment
+puts the load against a spring-damper to the ground (f_ext the contact force). Sec. 7:
+--params experiment --reference chirp --environment 1000,5 (docs/simulation.md).
+
 --table2 runs the paper's five cases instead (k_des = 0.5k, k, 2k; Voigt 0.5k,0.5Bl and
 2k,2Bl) for BIC (k_des <= k), BIC-AF and SEFF over the 4 s chirp, each with the default
 tuning, and prints the % errors next to the paper's Table 2.
@@ -75,6 +92,8 @@ examples:
   {PROG} simulate --design my_design.toml --input force.csv --plot run.png
   {PROG} simulate --params guess.toml --k-des k --input none \
       --excite-u multisine:5,0.5-50 --duration 20 --csv id.csv   # then: {PROG} identify
+  {PROG} simulate --params experiment --k-des 2k --reference chirp --environment 1000,5
+  {PROG} simulate --design my_design.toml --reference step --ref-amplitude 0.005 --plot s.png
   {PROG} simulate --table2
   {PROG} simulate --table2 --json --seed 3
   {PROG} simulate --table2 --bic-law eq9      # BIC as in eq. (9)
@@ -82,7 +101,7 @@ Negative values need '=': --P=-100.
 """
 
 _SINGLE_OPTIONS = ("law", "k_des", "b_des", "P", "D", "input", "amplitude", "duration",
-                   "excite_u", "csv", "plot")
+                   "excite_u", "reference", "ref_amplitude", "environment", "csv", "plot")
 """Options of a one-design run (refused with --table2)."""
 
 
@@ -105,6 +124,12 @@ def register(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
                    help="length of the run [s] (default 4)")
     p.add_argument("--excite-u", metavar="multisine:RMS,F0-F1|chirp:A,F0-F1",
                    type=parse_excite, default=None, help=EXCITE_HELP)
+    p.add_argument("--reference", metavar="chirp|step|sine:F_HZ|FILE.csv",
+                   type=parse_reference, default=None, help=REFERENCE_HELP)
+    p.add_argument("--ref-amplitude", metavar="M", type=parse_ref_amplitude, default=None,
+                   help="amplitude [m] of the reference chirp, step or sine (default 0.003)")
+    p.add_argument("--environment", metavar="K_ENV,B_ENV", type=parse_environment,
+                   default=None, help=ENVIRONMENT_HELP)
     add_seed(p)
     p.add_argument("--bic-law", choices=("ff_ref", "eq9", "ff_s"), default=None,
                    help="BIC law: f_ref fed forward (default; what Table 2 implies), "
@@ -180,11 +205,19 @@ def run_one(args: argparse.Namespace) -> int:
     design = design_from_args(args)
     ctrl, source = controller_from_args(args, design, usage="; or --table2")
     design = design.with_controller(ctrl)
-    spec = args.input if args.input is not None else InputSpec("chirp")
+    ref_spec = args.reference
+    if ref_spec is None and args.ref_amplitude is not None:
+        raise CliError("--ref-amplitude needs --reference (chirp, step or sine)")
+    spec = args.input if args.input is not None else InputSpec(
+        "chirp" if ref_spec is None else "none")
     amplitude = args.amplitude
     force = force_signal(spec, amplitude)
-    duration = DEFAULT_DURATION if args.duration is None else args.duration
-    check_run(spec, duration, design.Ts, force, args.excite_u)
+    duration = (args.duration if args.duration is not None
+                else REF_CHIRP_DURATION if ref_spec is not None and ref_spec.kind == "chirp"
+                else DEFAULT_DURATION)
+    check_run(spec, duration, design.Ts, force, args.excite_u, reference=ref_spec is not None)
+    reference = (None if ref_spec is None
+                 else reference_trajectory(ref_spec, args.ref_amplitude, duration, design.Ts))
     check_out_file("--csv", args.csv)
     check_out_file("--plot", args.plot)
     start = time.perf_counter()
@@ -207,8 +240,9 @@ def run_one(args: argparse.Namespace) -> int:
     excite = (None if args.excite_u is None
               else excite_signal(args.excite_u, duration, args.seed))
     res = simulate(design, Scenario(duration=duration, force=force, seed=args.seed,
-                                    motor_force=excite), args.backend)
-    report = _report(design, res, tuning, spec, amplitude, duration, args)
+                                    motor_force=excite, reference=reference,
+                                    environment=args.environment), args.backend)
+    report = _report(design, res, tuning, spec, amplitude, duration, args, reference)
     if args.csv is not None:
         from sea_codegen.analysis.traces import write_traces_csv
 
@@ -221,6 +255,8 @@ def run_one(args: argparse.Namespace) -> int:
 
         ident = report["identified"]
         sub = f"input: {spec.describe()}, {_amp_text(spec, amplitude)}{duration:g} s"
+        if reference is not None:
+            sub += f"; reference: {reference.description}"
         if ident["k"] is not None:
             sub += f"; identified k = {ident['k']:.6g} N/m"
         try:
@@ -241,9 +277,9 @@ def _amp_text(spec: InputSpec, amplitude: float | None) -> str:
 
 
 def _report(design: Design, res: SimResult, tuning: str, spec: InputSpec,
-            amplitude: float | None, duration: float, args: argparse.Namespace
-            ) -> dict[str, Any]:
-    from sea_codegen.sim.run import identify
+            amplitude: float | None, duration: float, args: argparse.Namespace,
+            reference: Trajectory | None = None) -> dict[str, Any]:
+    from sea_codegen.sim.run import identify, tracking_error
 
     c = design.require_controller()
     p = design.sea
@@ -251,8 +287,10 @@ def _report(design: Design, res: SimResult, tuning: str, spec: InputSpec,
     b_target = p.B_l if c.b_des is None else c.b_des
     target = {"k": c.k_des, "b": b_target, "M": p.M_l}
     stable = res.stable
-    if stable and spec.kind != "none":
-        ident = identify(res)
+    # a free load with no applied force carries no force: nothing to identify
+    loaded = bool(np.any(res.f_ext[np.isfinite(res.f_ext)] != 0.0))
+    if stable and loaded:
+        ident = identify(res, relative_damping=c.law == "seff-voigt")
         identified: dict[str, float | None] = {"k": ident.k, "b": ident.b, "M": ident.M}
         errors = {name: _pct(getattr(ident, name), target[name]) for name in target}
     else:
@@ -260,6 +298,12 @@ def _report(design: Design, res: SimResult, tuning: str, spec: InputSpec,
         errors = {name: None for name in target}
     u = res.u[np.isfinite(res.u)]
     bic = not c.is_seff
+    tracking = None
+    if reference is not None:
+        tr = tracking_error(res)
+        tracking = {"rms": _finite(tr.rms), "peak": _finite(tr.peak),
+                    "reference_rms": _finite(tr.reference_rms)}
+    env = args.environment
     return {
         "law": c.law, "controller": c.kind, "k_des": c.k_des, "b_des": c.b_des,
         "P": c.P, "D": c.D,
@@ -270,6 +314,12 @@ def _report(design: Design, res: SimResult, tuning: str, spec: InputSpec,
                       DEFAULT_AMPLITUDE if amplitude is None else amplitude),
                   "duration": duration, "seed": args.seed, "backend": args.backend},
         "excite_u": None if args.excite_u is None else args.excite_u.as_json_dict(),
+        "reference": None if reference is None else {
+            "signal": reference.kind, "description": reference.description,
+            "amplitude": None if reference.kind == "samples" else (
+                args.ref_amplitude if args.ref_amplitude is not None else DEFAULT_REF_AMPLITUDE)},
+        "environment": None if env is None else {"k_env": env.k_env, "b_env": env.b_env},
+        "tracking": tracking,
         "stable": stable, "ticks": len(res.t),
         "identified": identified, "target": target, "error_pct": errors,
         "u_rms": _finite(float(np.sqrt(np.mean(u**2)))) if u.size else None,
@@ -303,6 +353,8 @@ def format_report(r: dict[str, Any], source: str = "") -> str:
     amp = "" if inp["amplitude"] is None else f", amplitude {inp['amplitude']:g} N"
     what = InputSpec(inp["signal"], inp["freq_hz"],
                      None if inp["file"] is None else Path(inp["file"])).describe()
+    if inp["signal"] == "none" and r.get("environment") is not None:
+        what = "none applied (the contact's only)"
     lines.append(f"input:    f_ext = {what}{amp}, {inp['duration']:g} s ({r['ticks']} ticks), "
                  f"seed {inp['seed']}, backend {inp['backend']}")
     ex = r.get("excite_u")
@@ -310,6 +362,13 @@ def format_report(r: dict[str, Any], source: str = "") -> str:
         lines.append(f"excite:   u += {ex['signal']} {ex['amplitude']:g} N"
                      f"{' RMS' if ex['signal'] == 'multisine' else ''}, "
                      f"{ex['f0_hz']:g}-{ex['f1_hz']:g} Hz (logged in u)")
+    ref = r.get("reference")
+    if ref is not None:
+        lines.append(f"reference: x_lr = {ref['description']}")
+    env = r.get("environment")
+    if env is not None:
+        lines.append(f"contact:  spring-damper to the ground, k_env = {env['k_env']:g} N/m, "
+                     f"b_env = {env['b_env']:g} N s/m (f_ext = the contact force)")
     verdict = "stable" if r["stable"] else "UNSTABLE (a tick failed or |x_l| >= 1 m)"
     lines.append(f"run:      {verdict}")
     lines.append("")
@@ -325,8 +384,19 @@ def format_report(r: dict[str, Any], source: str = "") -> str:
     rms = "-" if r["u_rms"] is None else f"{r['u_rms']:.4g}"
     peak = "-" if r["u_peak"] is None else f"{r['u_peak']:.4g}"
     lines.append(f"u [N]:    rms {rms}, peak {peak}")
+    tr = r.get("tracking")
+    if tr is not None and tr["rms"] is not None:
+        share = (f" ({100 * tr['rms'] / tr['reference_rms']:.3g} % of the reference's rms)"
+                 if tr["reference_rms"] else "")
+        lines.append(f"tracking: x_l - x_lr rms {1e3 * tr['rms']:.4g} mm, peak "
+                     f"{1e3 * tr['peak']:.4g} mm{share}")
     for key, label in (("csv", "traces:   "), ("plot", "figure:   ")):
         if r[key] is not None:
             lines.append(f"{label}{r[key]}")
-    lines.append("(least squares -f_ext = k x_l + b xdot_l + M xddot_l over the run)")
+    if ref is None:
+        lines.append("(least squares -f_ext = k x_l + b xdot_l + M xddot_l over the run)")
+    else:
+        rel = "(xdot_l - xdot_lr)" if r["law"] == "seff-voigt" else "xdot_l"
+        lines.append(f"(least squares -f_ext = k (x_l - x_lr) + b {rel} + M xddot_l over "
+                     "the run)")
     return "\n".join(lines)

@@ -1,0 +1,130 @@
+"""The load's motion in ``sea-codegen simulate``: the position reference (``--reference``,
+``--ref-amplitude``) the step follows, and the environment (``--environment``) the load
+presses on (issue 13; :mod:`sea_codegen.sim.trajectory`, :class:`sea_codegen.sim.loop.
+Environment`)."""
+
+from __future__ import annotations
+
+import argparse
+import math
+from typing import TYPE_CHECKING
+
+from sea_codegen.cli.inputs import _INPUT_HINT, InputSpec, parse_input, read_force_csv
+from sea_codegen.errors import CliError, SimulationError
+
+if TYPE_CHECKING:
+    from sea_codegen.sim.loop import Environment
+    from sea_codegen.sim.trajectory import Trajectory
+
+DEFAULT_REF_AMPLITUDE = 3e-3
+"""[m] of the reference chirp, step and sine (3 mm in Sec. 7)."""
+REF_STEP_TIME = 0.5
+"""[s] when ``--reference step`` starts its move."""
+REF_STEP_RISE = 0.2
+"""[s]: the minimum-jerk move of ``--reference step`` (a jump would be a jump of the
+virtual spring's equilibrium, which the step must not be fed)."""
+REF_CHIRP_DURATION = 10.0
+"""[s]: the default run with ``--reference chirp`` (the Sec. 7 sweep, 0.2-3 Hz over 10 s;
+the sweep spans the run)."""
+REFERENCE_HELP = ("the load-position reference x_lr(t) the controller renders its spring "
+                  "around (the step's r: x_lr and its derivatives): chirp (Sec. 7: 0.2-3 Hz "
+                  "over the run, default 10 s), step (a minimum-jerk move at "
+                  f"t = {REF_STEP_TIME:g} s over {REF_STEP_RISE:g} s), sine:F_HZ, or FILE.csv "
+                  "with columns t [s] and x_lr [m] (a quintic spline; the file must be "
+                  "smooth); amplitude --ref-amplitude, faded in over 0.5 s; with it --input "
+                  "defaults to none")
+_REFERENCE_HINT = ("write chirp, step, sine:F_HZ (e.g. sine:1) or a CSV file with columns "
+                   "t, x_lr")
+ENVIRONMENT_HELP = ("a spring-damper between the load and the ground, K_ENV,B_ENV in N/m "
+                    "and N s/m (Sec. 7's soft environment: 1000,5): the load presses on it "
+                    "and f_ext is the contact force (plus --input)")
+
+
+def parse_reference(text: str) -> InputSpec:
+    """Parse ``--reference`` as ``--input`` (chirp, step, sine:F_HZ, FILE.csv).
+
+    Raises
+    ------
+    argparse.ArgumentTypeError
+        For ``none`` or a value that is none of them.
+    """
+    try:
+        spec = parse_input(text)
+    except argparse.ArgumentTypeError as exc:
+        raise argparse.ArgumentTypeError(str(exc).replace(_INPUT_HINT, _REFERENCE_HINT)
+                                         ) from None
+    if spec.kind == "none":
+        raise argparse.ArgumentTypeError(f"{text!r}: drop --reference for none; "
+                                         f"{_REFERENCE_HINT}")
+    return spec
+
+
+def parse_ref_amplitude(text: str) -> float:
+    """``--ref-amplitude`` [m], finite and > 0 (at most 1 m)."""
+    try:
+        value = float(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(
+            f"{text!r} is not a number; give the amplitude in metres, e.g. 0.003") from None
+    if not (math.isfinite(value) and 0 < value <= 1.0):
+        raise argparse.ArgumentTypeError(
+            f"{text!r}: the amplitude must be > 0 and at most 1 m (SI: 3 mm is 0.003)")
+    return value
+
+
+def parse_environment(text: str) -> Environment:
+    """Parse ``--environment K_ENV,B_ENV`` (k_env > 0 N/m, b_env >= 0 N s/m).
+
+    Raises
+    ------
+    argparse.ArgumentTypeError
+        For a malformed or out-of-range value.
+    """
+    from sea_codegen.sim.loop import Environment
+
+    k_txt, sep, b_txt = text.strip().partition(",")
+    hint = "write K_ENV,B_ENV in N/m and N s/m, e.g. 1000,5"
+    if not sep:
+        raise argparse.ArgumentTypeError(f"{text!r}: {hint}")
+    try:
+        k_env, b_env = float(k_txt), float(b_txt)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"{text!r}: not a number; {hint}") from None
+    if not (math.isfinite(k_env) and math.isfinite(b_env) and k_env > 0 and b_env >= 0):
+        raise argparse.ArgumentTypeError(
+            f"{text!r}: needs k_env > 0 N/m and b_env >= 0 N s/m; {hint}")
+    return Environment(k_env=k_env, b_env=b_env)
+
+
+def reference_trajectory(spec: InputSpec, amplitude: float | None, duration: float,
+                         Ts: float) -> Trajectory:
+    """The trajectory ``--reference`` asks for over a run of ``duration`` [s].
+
+    Raises
+    ------
+    CliError
+        For ``--ref-amplitude`` with a file, a sine at or above the Nyquist frequency, or a
+        bad file.
+    """
+    from sea_codegen.sim import trajectory as tj
+
+    if spec.kind == "csv":
+        if amplitude is not None:
+            raise CliError("--ref-amplitude does not apply to --reference FILE.csv (the "
+                           "file gives x_lr in m); drop it or scale the file")
+        assert spec.path is not None
+        t, x = read_force_csv(spec.path, ("x_lr", "m"), "--reference", _REFERENCE_HINT)
+        try:
+            return tj.sampled_reference(t, x, name=f"--reference {str(spec.path)!r}")
+        except SimulationError as exc:
+            raise CliError(str(exc)) from None
+    a = DEFAULT_REF_AMPLITUDE if amplitude is None else amplitude
+    if spec.kind == "chirp":
+        return tj.chirp_reference(amplitude=a, sweep_time=duration)
+    if spec.kind == "step":
+        return tj.min_jerk(0.0, a, REF_STEP_TIME, REF_STEP_RISE)
+    assert spec.freq_hz is not None
+    if spec.freq_hz >= 0.5 / Ts:
+        raise CliError(f"--reference sine:{spec.freq_hz:g} is at or above the Nyquist "
+                       f"frequency {0.5 / Ts:g} Hz of Ts = {Ts:g} s; give a lower frequency")
+    return tj.sine_reference(spec.freq_hz, amplitude=a)
