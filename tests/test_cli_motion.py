@@ -109,3 +109,22 @@ def test_table2_refuses_the_motion_options(capsys: pytest.CaptureFixture[str]) -
     code = main(["simulate", "--table2", "--environment", "1000,5"])
     _, err = capsys.readouterr()
     assert code == 2 and "--environment" in err
+
+
+def test_sec7_from_the_command_line(capsys: pytest.CaptureFixture[str]) -> None:
+    """--sec7: the ten runs (BIC up to k), every one stable and k within 1 %; BIC-AF is
+    not passive at 2k, SEFF is."""
+    r = run_json(capsys, ["simulate", "--sec7", "--backend", "numpy"])
+    rows = {(row["controller"], row["k_multiple"]): row for row in r["rows"]}
+    assert len(rows) == 10 and ("BIC", 2.0) not in rows
+    assert all(row["stable"] and abs(row["k_err_pct"]) < 1.0 for row in rows.values())
+    assert not rows[("BIC-AF", 2.0)]["passive"] and rows[("SEFF", 2.0)]["passive"]
+
+
+@pytest.mark.parametrize("extra", [["--k-des", "2k"], ["--params", "simulation"],
+                                   ["--table2"], ["--reference", "chirp"]])
+def test_sec7_refuses_one_design_options(capsys: pytest.CaptureFixture[str],
+                                         extra: list[str]) -> None:
+    code = main(["simulate", "--sec7", *extra])
+    _, err = capsys.readouterr()
+    assert code == 2 and "--sec7" in err and len(err.strip().splitlines()) == 1

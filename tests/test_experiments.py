@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import dataclasses
 import math
 from typing import Any
 
@@ -57,11 +58,14 @@ def _energy(x: np.ndarray, p: SeaParams, k_env: float) -> np.ndarray:
                              + p.k * (x[:, 1] - x[:, 3]) ** 2 + k_env * x[:, 3] ** 2))
 
 
-def test_experiment_loop_controller_off_decays() -> None:
+def test_contact_loop_controller_off_decays() -> None:
+    """run_in_contact (the noise study's loop) with the controller off: a passive plant
+    against a spring-damper loses energy."""
     setup = ex.ExperimentSetup.default()
     design, _ = ex.tuned_experiment_design("SEFF", setup, setup.params.k)
-    run = ex.experiment_run(design, setup, controller_on=False, with_reference=False,
-                            x0=(0.0, 2e-3, 0.0, -1e-3), duration=3.0)
+    stepper, K = ex.reference_stepper(design)
+    run = ex.run_in_contact("SEFF", stepper, K, setup.params, duration=3.0, env=setup.env,
+                            x0=(0.0, 2e-3, 0.0, -1e-3), controller_on=False)
     assert run.stable and np.all(run.u == 0.0)
     E = _energy(run.x, setup.params, setup.env.k_env)
     # passive plant + spring-damper environment: energy never grows, and decays
@@ -72,16 +76,49 @@ def test_experiment_loop_controller_off_decays() -> None:
                                + setup.env.b_env * run.x[:, 2], rtol=1e-12, atol=1e-15)
 
 
-def test_experiment_run_renders_stiffness() -> None:
+def test_experiment_run_follows_the_reference_through_the_contact() -> None:
+    """Sec. 7 as the paper runs it: the chirp is the step's reference, the environment is
+    fixed to the ground; the load follows x_lr as the springs share it,
+    x_l / x_lr ≈ k_des / (k_des + k_env), within what the exact target does."""
     setup = ex.ExperimentSetup.default()
     design, rho = ex.tuned_experiment_design("BIC-AF", setup, setup.params.k)
     assert rho < 1.0
-    run = ex.experiment_run(design, setup, duration=4.0)
-    assert run.stable
-    # the load follows the chirp through the soft environment: x_l ≈ k_env/(k_env+k_des)
-    ratio = np.max(np.abs(run.x[:, 3])) / np.max(np.abs(run.x_r))
-    expect = setup.env.k_env / (setup.env.k_env + setup.params.k)
-    assert 0.7 * expect < ratio < 1.3 * expect
+    run = ex.experiment_run(design, setup, duration=4.0, backend="numpy")
+    assert run.stable and run.x_lr is not None
+    ratio = np.max(np.abs(run.x[:, 3])) / np.max(np.abs(run.x_lr[:, 0]))
+    expect = setup.params.k / (setup.env.k_env + setup.params.k)
+    assert 0.95 * expect < ratio < 1.05 * expect
+    e = run.x[500:, 3] - run.x_lr[500:, 0]
+    ideal = ex.ideal_tracking_error(design, setup.env, run.t, run.x_lr[:, 0])[500:]
+    assert ex.rms(e) == pytest.approx(ex.rms(ideal), rel=0.02)
+    # the ideal error is not zero: the contact takes its share
+    assert ex.rms(ideal) > 0.1 * ex.rms(run.x_lr[500:, 0])
+
+
+def test_sec7_table_rows() -> None:
+    rows = ex.sec7_table(multiples=(1.0, 2.0), controllers=("BIC", "SEFF"), duration=2.0,
+                         backend="numpy")
+    assert [(r.controller, r.k_multiple) for r in rows] == [
+        ("BIC", 1.0), ("SEFF", 1.0), ("SEFF", 2.0)]  # BIC up to k only
+    for r in rows:
+        assert r.stable and r.passive and abs(r.k_err_pct) < 1.0, r
+        assert r.tracking_rms == pytest.approx(r.tracking_target, rel=0.05), r
+
+
+def test_bic_af_at_2k_is_destabilised_by_a_stiff_passive_environment() -> None:
+    """What 'BIC-AF cannot reach 2k' can mean: its tuned 2k loop is stable in the soft
+    contact of Sec. 7 but not passive, and a stiff wall (k_env = 1.6e5 N/m) destabilises
+    it, in the sampled loop and in time; SEFF at 2k (passive) is stable against every
+    environment of the grid."""
+    setup = ex.ExperimentSetup.default()
+    k_envs, b_envs = np.geomspace(1e2, 1e6, 21), (0.0, 1.0, 5.0)
+    af, _ = ex.tuned_experiment_design("BIC-AF", setup, 2 * setup.params.k)
+    seff, _ = ex.tuned_experiment_design("SEFF", setup, 2 * setup.params.k)
+    assert ex.environment_scan(af, k_envs, b_envs)[0][0] > 1.0
+    assert ex.environment_scan(seff, k_envs, b_envs)[0][0] < 1.0
+    wall = dataclasses.replace(setup, env=ex.Environment(k_env=1.6e5, b_env=0.0))
+    assert not ex.experiment_run(af, wall, duration=3.0, backend="numpy").stable
+    assert ex.experiment_run(seff, wall, duration=3.0, backend="numpy").stable
 
 
 K_ID_REL = 0.01

@@ -1,24 +1,29 @@
 """The experimental conditions of Sec. 7, simulated.
 
-:func:`experiment_run`, :func:`max_stable_kdes` -- the conditions of Sec. 7 simulated:
-the ``experiment`` preset of Table 1, motor encoder 0.1 µm, load encoder 1 µm, load
-accelerometer variance 0.0006 m²/s⁴ (the larger of the two ADXL335 values of Sec. 7; the
-Kalman filter is designed for it), 50 Hz derivative filters for BIC / BIC-AF. The load
-is in contact with a spring-damper environment whose far end follows the position
-chirp :math:`x_r(t)` (0.2-3 Hz, 3 mm, 10 s):
+:func:`experiment_run`, :func:`max_stable_kdes`, :func:`sec7_table` -- Sec. 7 as the
+paper describes it: the ``experiment`` preset of Table 1, motor encoder 0.1 µm, load
+encoder 1 µm, load accelerometer variance 0.0006 m²/s⁴ (the larger of the two ADXL335
+values of Sec. 7; the Kalman filter is designed for it), 50 Hz derivative filters for BIC /
+BIC-AF. The controller is commanded "to follow a chirp reference signal with frequency
+0.2-3 Hz and amplitude 3 mm, in 10 s" (:func:`~sea_codegen.sim.trajectory.chirp_reference`,
+faded in over 0.5 s: the step's reference input ``r``), "in contact with a soft
+environment": a spring-damper between the load and the ground,
 
-.. math:: f_{ext} = k_{env}(x_l - x_r) + b_{env}(\\dot x_l - \\dot x_r)
+.. math:: f_{ext} = k_{env} x_l + b_{env}\\dot x_l
 
 (:math:`f_{ext}` positive against :math:`x_l`, the convention of (1)), with
 :math:`k_{env} = 1000` N/m, :math:`b_{env} = 5` N s/m. "Soft": k_env is 0.19 k of the
 experimental spring (5299 N/m) and 0.09-0.38 of the rendered k_des = 0.5k..2k, so the
-controller, not the environment, sets the load's stiffness; b_env is a third of B_l.
-``f_ext`` is evaluated at every 0.1 ms sub-step from the sub-step state (held over the
-sub-step). Sec. 7 runs the NumPy reference steps
-(:class:`~sea_codegen.reference.ReferenceStep`, :class:`~sea_codegen.reference.BicReference`)
-of the designs for the experiment preset (and 50 Hz filters): this loop evaluates the
-contact force at every sub-step from the state, which :func:`sea_codegen.sim.run.simulate`
-(a force given in time) does not.
+controller, not the environment, sets the load's stiffness; b_env is a third of B_l. The
+run is :func:`sea_codegen.sim.run.simulate` (the generated C of each design, the contact
+folded into the plant's exact discretisation); the rendered stiffness is identified
+between the reference and the load, :math:`-f_{ext} = k(x_l - x_{lr}) + b\\dot x_l +
+M\\ddot x_l`, and the target tracking is :math:`X_l/X_{lr} = k_{des}/(k_{des} + k_{env})`
+at low frequency.
+
+:func:`run_in_contact` is the older loop in which the environment's far end follows the
+chirp (no reference in the step), with the NumPy steps, dithered encoders and a
+switch-off of the controller: the noise study (:mod:`sea_codegen.analysis.noise`) uses it.
 
 Tuning (:func:`tuned_experiment_design`): the default tuning of every simulation,
 :func:`~sea_codegen.analysis.tuning.tuned_design` (the rendered impedance's fidelity,
@@ -46,7 +51,9 @@ from sea_codegen.numeric.estimator import DEFAULT_ENCODER_STEP, NoiseSpec
 from sea_codegen.params import SeaParams
 from sea_codegen.plant import numeric_plant, zoh
 from sea_codegen.reference import BicReference, ReferenceStep
-from sea_codegen.sim.loop import Environment, Loop, Sensors, assemble_loop
+from sea_codegen.sim.loop import Environment, Loop, Sensors, assemble_loop, sampled_impedance
+from sea_codegen.sim.run import Backend, Scenario, SimResult, identify, simulate, tracking_error
+from sea_codegen.sim.trajectory import chirp_reference
 
 Array = npt.NDArray[np.float64]
 
@@ -221,21 +228,25 @@ def tuned_experiment_design(kind: str, setup: ExperimentSetup, k_des: float,
     return design, experiment_loop(design, setup).spectral_radius
 
 
+def _no_force(t: Array) -> Array:
+    return np.zeros_like(t)
+
+
 def experiment_run(design: Design, setup: ExperimentSetup, seed: int = 0,
-                   controller_on: bool = True, with_reference: bool = True,
-                   x0: Sequence[float] = (0.0, 0.0, 0.0, 0.0),
-                   duration: float | None = None) -> LoopRun:
-    """One Sec. 7 run: chirp reference through the environment, quantised encoders,
-    accelerometer noise, NumPy reference step of ``design``."""
-    stepper, K = reference_stepper(design)
-    c = design.require_controller()
-    return run_in_contact(
-        c.kind, stepper, K, setup.params,
-        duration=setup.duration if duration is None else duration, Ts=setup.Ts,
-        env=setup.env, reference=chirp_position if with_reference else None,
-        encoder_step=setup.encoder_step, load_encoder_step=setup.load_encoder_step,
-        accel_variance=setup.accel_variance if c.is_seff else 0.0,
-        seed=seed, x0=x0, controller_on=controller_on, u_max=c.u_max)
+                   duration: float | None = None, backend: Backend = "c") -> SimResult:
+    """One Sec. 7 run of ``design``: the chirp reference through the step (3 mm,
+    0.2-3 Hz over the run, ``setup.duration`` = 10 s by default), the load against the
+    environment, the setup's sensors.
+
+    Raises
+    ------
+    GainError
+        As :func:`sea_codegen.sim.run.simulate`.
+    """
+    T = setup.duration if duration is None else duration
+    return simulate(design, Scenario(
+        duration=T, sensors=setup.sensors, force=_no_force, seed=seed,
+        reference=chirp_reference(sweep_time=T), environment=setup.env), backend)
 
 
 @dataclass(frozen=True)
@@ -255,18 +266,11 @@ class KdesTrial:
         return self.rho < 1.0 and self.sim_stable
 
 
-def _identify_k(run: LoopRun, params: SeaParams, skip: int) -> float:
-    plant = numeric_plant(params)
-    xdd = run.x @ plant.A[2] + plant.B_f[2] * run.f_ext
-    X = np.column_stack([run.x[:, 3], run.x[:, 2], xdd])[skip:]
-    theta, *_ = np.linalg.lstsq(X, -run.f_ext[skip:], rcond=None)
-    return float(theta[0])
-
-
 def max_stable_kdes(controller: str, params: SeaParams | None = None,
                     multiples: Sequence[float] = KDES_MULTIPLES, seed: int = 0,
                     setup: ExperimentSetup | None = None,
-                    duration: float | None = None) -> tuple[float, list[KdesTrial]]:
+                    duration: float | None = None, backend: Backend = "c"
+                    ) -> tuple[float, list[KdesTrial]]:
     """Highest k_des [N/m] of ``multiples`` × k rendered stably under Sec. 7 conditions
     (tuned loop's spectral radius < 1 and the chirp simulation bounded), with every
     trial. 0.0 if none is stable. The search does not stop at the first failure.
@@ -287,14 +291,129 @@ def max_stable_kdes(controller: str, params: SeaParams | None = None,
         except SimulationError:
             trials.append(KdesTrial(km, math.nan, False, math.nan, math.nan, math.nan))
             continue
-        run = experiment_run(design, st, seed=seed, duration=duration)
+        run = experiment_run(design, st, seed=seed, duration=duration, backend=backend)
         skip = round(0.5 / st.Ts)
         ok = run.stable
         u = run.u[skip:]
         trial = KdesTrial(km, rho, ok, rms(u) if ok else math.nan,
                           rms(np.diff(u)) if ok else math.nan,
-                          _identify_k(run, st.params, skip) if ok else math.nan)
+                          identify(run).k if ok else math.nan)
         trials.append(trial)
         if trial.stable:
             best = max(best, k_des)
     return best, trials
+
+
+SEC7_MULTIPLES: tuple[float, ...] = (0.5, 1.0, 1.5, 2.0)
+"""k_des / k of the paper's experiments (Fig. 5, Table 3)."""
+SEC7_CONTROLLERS: tuple[str, ...] = ("BIC", "BIC-AF", "SEFF")
+
+
+@dataclass(frozen=True)
+class Sec7Row:
+    """One run of :func:`sec7_table`.
+
+    Attributes
+    ----------
+    controller : str; k_multiple : float
+        k_des / k.
+    rho : float
+        Spectral radius of the tuned loop in contact (nan: no stable tuning).
+    passive : bool
+        The tuned design's sampled loop is passive (min Re I >= 0 up to Nyquist, free
+        port).
+    re_min : float
+        That minimum [N s/m].
+    stable : bool
+        ρ < 1 and the run bounded.
+    k_err_pct : float
+        Rendered stiffness (identified on x_l - x_lr) against k_des [%].
+    tracking_rms, tracking_target : float
+        RMS of x_l - x_lr [m], and the same for the desired impedance rendered exactly
+        (:func:`ideal_tracking_error`) [m].
+    u_rms, du_rms : float
+        RMS motor force and its tick-to-tick change [N].
+    """
+
+    controller: str
+    k_multiple: float
+    rho: float
+    passive: bool
+    re_min: float
+    stable: bool
+    k_err_pct: float
+    tracking_rms: float
+    tracking_target: float
+    u_rms: float
+    du_rms: float
+
+
+def ideal_tracking_error(design: Design, env: Environment, t: Array, x_lr: Array
+                         ) -> Array:
+    """:math:`x_l - x_{lr}` [m] if the desired spring were rendered exactly between the
+    reference and the load against the environment:
+
+    .. math:: \\frac{X_l}{X_{lr}} = \\frac{k_{des}}{M_l s^2 + (B_l + b_{env})s + k_{des}
+              + k_{env}}
+
+    (python-control's ``forced_response`` of the reference samples ``x_lr`` at ``t``)."""
+    import control
+
+    p, c = design.sea, design.require_controller()
+    sys = control.tf([c.k_des], [p.M_l, p.B_l + env.b_env, c.k_des + env.k_env])
+    resp = control.forced_response(sys, T=t, U=x_lr)
+    return np.asarray(resp.outputs, dtype=np.float64) - x_lr
+
+
+def sec7_table(setup: ExperimentSetup | None = None,
+               multiples: Sequence[float] = SEC7_MULTIPLES,
+               controllers: Sequence[str] = SEC7_CONTROLLERS, seed: int = 0,
+               duration: float | None = None, backend: Backend = "c",
+               progress: Callable[[str], None] | None = None) -> list[Sec7Row]:
+    """Sec. 7 re-run (see the module): every controller at every k_des, the default
+    tuning with the loop in contact stable, one chirp-reference run each. BIC is run up
+    to k only (as in the paper)."""
+    st = setup if setup is not None else ExperimentSetup.default()
+    nyq = np.geomspace(0.1, 0.5 / st.Ts, 400) * 2 * math.pi
+    rows: list[Sec7Row] = []
+    nan = math.nan
+    for kind in controllers:
+        for km in multiples:
+            if kind == "BIC" and km > 1.0:
+                continue
+            k_des = km * st.params.k
+            if progress is not None:
+                progress(f"sec7: {kind} at {km:g}k")
+            try:
+                design, rho = tuned_experiment_design(kind, st, k_des)
+            except SimulationError:
+                rows.append(Sec7Row(kind, km, nan, False, nan, False, nan, nan, nan, nan,
+                                    nan))
+                continue
+            re_min = float(np.min(sampled_impedance(design, nyq).real))
+            run = experiment_run(design, st, seed=seed, duration=duration, backend=backend)
+            skip = round(0.5 / st.Ts)
+            ok = run.stable and rho < 1.0
+            tr = tracking_error(run, skip) if ok else None
+            assert run.x_lr is not None
+            e_ideal = ideal_tracking_error(design, st.env, run.t, run.x_lr[:, 0])[skip:]
+            u = run.u[skip:]
+            rows.append(Sec7Row(
+                kind, km, rho, re_min >= 0, re_min, ok,
+                100 * (identify(run).k - k_des) / k_des if ok else nan,
+                tr.rms if tr is not None else nan,
+                rms(e_ideal) if tr is not None else nan,
+                rms(u) if ok else nan, rms(np.diff(u)) if ok else nan))
+    return rows
+
+
+def environment_scan(design: Design, k_envs: Sequence[float], b_envs: Sequence[float]
+                     ) -> list[tuple[float, float, float]]:
+    """Spectral radius of ``design``'s sampled loop against every spring-damper
+    environment of the grid ``k_envs`` x ``b_envs`` [N/m, N s/m], as
+    ``(rho, k_env, b_env)`` sorted from the least stable. Every such environment is
+    passive, so a passive design is stable against all of them; a design that is not
+    passive may not be (BIC-AF at 2k, docs/simulation.md)."""
+    out = [(assemble_loop(design, environment=Environment(float(k), float(b))).spectral_radius,
+            float(k), float(b)) for k in k_envs for b in b_envs]
+    return sorted(out, reverse=True)

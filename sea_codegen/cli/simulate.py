@@ -80,6 +80,10 @@ then identified on x_l - x_lr, and the tracking error x_l - x_lr is printed. --e
 puts the load against a spring-damper to the ground (f_ext the contact force). Sec. 7:
 --params experiment --reference chirp --environment 1000,5 (docs/simulation.md).
 
+--sec7 re-runs Sec. 7: the experiment preset, the 3 mm 0.2-3 Hz reference chirp over 10 s,
+the soft environment, BIC (up to k), BIC-AF and SEFF at 0.5k..2k, each with the default
+tuning; it prints stability, passivity, the rendered k and the tracking error.
+
 --table2 runs the paper's five cases instead (k_des = 0.5k, k, 2k; Voigt 0.5k,0.5Bl and
 2k,2Bl) for BIC (k_des <= k), BIC-AF and SEFF over the 4 s chirp, each with the default
 tuning, and prints the % errors next to the paper's Table 2.
@@ -94,6 +98,7 @@ examples:
       --excite-u multisine:5,0.5-50 --duration 20 --csv id.csv   # then: {PROG} identify
   {PROG} simulate --params experiment --k-des 2k --reference chirp --environment 1000,5
   {PROG} simulate --design my_design.toml --reference step --ref-amplitude 0.005 --plot s.png
+  {PROG} simulate --sec7
   {PROG} simulate --table2
   {PROG} simulate --table2 --json --seed 3
   {PROG} simulate --table2 --bic-law eq9      # BIC as in eq. (9)
@@ -114,6 +119,10 @@ def register(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
                        epilog=EPILOG, formatter_class=argparse.RawDescriptionHelpFormatter)
     p.add_argument("--table2", action="store_true",
                    help="run the five cases of the paper's Table 2 instead of one design")
+    p.add_argument("--sec7", action="store_true",
+                   help="re-run the experiments of Sec. 7 instead (experiment preset, 3 mm "
+                   "0.2-3 Hz reference chirp over 10 s, soft environment 1000 N/m, 5 N s/m; "
+                   "BIC, BIC-AF, SEFF at 0.5k-2k)")
     add_design_options(p, params_default="simulation")
     add_controller_options(p)
     p.add_argument("--input", metavar="chirp|step|sine:F_HZ|FILE.csv", type=parse_input,
@@ -145,7 +154,18 @@ def register(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
 
 
 def run(args: argparse.Namespace) -> int:
-    """``--table2``, or one design."""
+    """``--table2``, ``--sec7``, or one design."""
+    if args.table2 and args.sec7:
+        raise CliError("--table2 and --sec7 are two different runs; give one")
+    if args.sec7:
+        given = [f"--{name.replace('_', '-')}" for name in _SINGLE_OPTIONS
+                 if getattr(args, name) is not None]
+        given += [f"--{name}" for name in ("design", "params", "Ts", "bic_law")
+                  if getattr(args, name) is not None]
+        if given:
+            raise CliError(f"{', '.join(given).replace('_', '-')}: --sec7 runs its own "
+                           "cases on the experiment preset at 1 kHz: drop them or --sec7")
+        return run_sec7(args)
     if args.table2:
         given = [f"--{name.replace('_', '-')}" for name in _SINGLE_OPTIONS
                  if getattr(args, name) is not None]
@@ -181,6 +201,34 @@ def run_table2(args: argparse.Namespace) -> int:
               f"{ref_txt}")
     print(f"({len(rows)} runs of 4 s in {time.perf_counter() - start:.1f} s; errors against "
           "k_des, the desired damping (B_l or b_des) and M_l)")
+    return 0
+
+
+def run_sec7(args: argparse.Namespace) -> int:
+    """Re-run Sec. 7 (:func:`sea_codegen.analysis.experiments.sec7_table`) and print it."""
+    import dataclasses
+
+    from sea_codegen.analysis.experiments import sec7_table
+
+    start = time.perf_counter()
+    progress = progress_printer(start, quiet=args.json)
+    rows = sec7_table(seed=args.seed, backend=args.backend, progress=progress)
+    if args.json:
+        print(json.dumps({"rows": [{k: (None if isinstance(v, float) and not math.isfinite(v)
+                                        else v) for k, v in dataclasses.asdict(r).items()}
+                                   for r in rows]}))
+        return 0
+    print(f"{'k_des':>6s} {'controller':10s} {'stable':>6s} {'passive':>7s} "
+          f"{'min Re I':>9s} {'k err %':>8s} {'track mm':>9s} {'ideal mm':>9s} "
+          f"{'u rms N':>8s} {'du rms N':>8s}")
+    for r in rows:
+        print(f"{r.k_multiple:5.3g}k {r.controller:10s} {'yes' if r.stable else 'no':>6s} "
+              f"{'yes' if r.passive else 'no':>7s} {r.re_min:9.3g} {r.k_err_pct:8.2f} "
+              f"{1e3 * r.tracking_rms:9.4f} {1e3 * r.tracking_target:9.4f} {r.u_rms:8.3f} "
+              f"{r.du_rms:8.4f}")
+    print(f"({len(rows)} runs of 10 s in {time.perf_counter() - start:.1f} s; k identified "
+          "on x_l - x_lr; track = RMS of x_l - x_lr, ideal = the same for the desired "
+          "spring rendered exactly; min Re I [N s/m] of the free port up to Nyquist)")
     return 0
 
 
