@@ -267,6 +267,8 @@ class _StandInGains:
     k_des: float
     b_des: float | None
     params: SeaParams
+    reference: tuple[str, ...] = ("x_lr", "xdot_lr", "xddot_lr")
+    K_r: npt.NDArray[np.float64] = field(default_factory=lambda: np.array([7.0, 8.0, 9.0]))
 
     def as_json_dict(self) -> dict[str, Any]:
         return {
@@ -466,8 +468,14 @@ OMEGA = np.logspace(-1, 3, 13)  # rad/s
 
 def test_real_gains_json_shape(capsys: pytest.CaptureFixture[str]) -> None:
     data = _gains_json(capsys, [*BASE, "--k-des", "2k"])
-    assert set(data) == {"law", "state", "K", "k_des", "b_des", "params", "convention"}
+    assert set(data) == {"law", "state", "K", "reference", "K_r", "k_des", "b_des", "params",
+                         "convention", "reference_convention"}
     assert data["law"] == "seff-spring"
+    # the reference gains are the ones the simulation and the C use
+    from sea_codegen.numeric.design import Controller, Design
+
+    d = Design(SIM, Controller("seff-spring", 7716.0, P=4000.0, D=60.0))
+    assert data["K"] + data["K_r"] == list(d.all_gains())
     assert data["state"] == list(SPRING_STATE)
     assert len(data["K"]) == len(SPRING_STATE)
     assert all(isinstance(v, float) for v in data["K"])

@@ -32,7 +32,9 @@ def test_gains_render_target(preset: str, kd_factor: float, b_factor: float | No
 def test_json_shape() -> None:
     g = seff_gains(SeaParams.preset("simulation"), 7716.0, 4000.0, 60.0)
     d = g.as_json_dict()
-    assert list(d) == ["law", "state", "K", "k_des", "b_des", "params", "convention"]
+    assert list(d) == ["law", "state", "K", "reference", "K_r", "k_des", "b_des", "params",
+                       "convention", "reference_convention"]
+    assert d["reference"] == ["x_lr", "xdot_lr", "xddot_lr"] and len(d["K_r"]) == 3
     assert d["state"] == ["xdot_m", "x_m", "xdot_l", "x_l", "f_ext"]
     assert d["b_des"] is None and d["convention"] == "u = -K @ x_e"
     assert len(d["K"]) == 5

@@ -39,12 +39,20 @@ STATE_UNITS: dict[str, str] = {
     "fdot_ext": "N/s",
 }
 """Unit of each state entry of ``x_e``."""
+REF_UNITS: dict[str, tuple[str, str]] = {
+    "x_lr": ("m", "N/m"), "xdot_lr": ("m/s", "N s/m"), "xddot_lr": ("m/s2", "kg"),
+    "xdddot_lr": ("m/s3", "kg s"),
+}
+"""(unit of the entry, unit of its gain) of each entry of the reference ``r``."""
 
 EPILOG = f"""\
 Prints the gains K of the SEFF law  u = -K @ x_e  (u = f_m, motor force in N) with
   x_e = [xdot_m, x_m, xdot_l, x_l, f_ext]            (pure spring, no --b-des)
   x_e = [xdot_m, x_m, xdot_l, x_l, f_ext, fdot_ext]  (Voigt model, with --b-des)
 in m/s, m, m/s, m, N, N/s. Gain units: xdot_* N s/m, x_* N/m, f_ext 1 (N/N), fdot_ext s.
+Then the reference gains K_r of  u += K_r @ r,  r = [x_lr, xdot_lr, xddot_lr(, xdddot_lr)]
+(the load-position reference and its derivatives, m, m/s, m/s^2, m/s^3): the step's
+position reference input (docs/embedding.md). The C's K[N_GAINS] is K then K_r.
 
 --params: a preset of Table 1 ({", ".join(sorted(PRESETS))}) or a TOML file with a
 [sea] table holding exactly {", ".join(f"{n} [{UNITS[n]}]" for n in FIELDS)}.
@@ -118,6 +126,12 @@ def format_gains(gains: SeffGains, params_label: str = "") -> str:
         lines.append(
             f"  {name:<10} {state_unit:<7} {float(value):>16.10g}  {GAIN_UNITS.get(name, '?')}"
         )
+    lines.append("")
+    lines.append("reference:  u += K_r @ r   (r = x_lr and its derivatives, the step's "
+                 "position reference; docs/embedding.md)")
+    for name, value in zip(gains.reference, gains.K_r, strict=True):
+        lines.append(f"  {name:<10} {'[' + REF_UNITS[name][0] + ']':<7} "
+                     f"{float(value):>16.10g}  {REF_UNITS[name][1]}")
     lines.append("")
     lines.append(f"k_des = {gains.k_des:.10g} N/m")
     b_des = "none (pure spring)" if gains.b_des is None else f"{gains.b_des:.10g} N s/m"

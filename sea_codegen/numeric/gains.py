@@ -25,6 +25,8 @@ from sea_codegen.params import SeaParams
 from sea_codegen.plant import numeric_plant
 
 CONVENTION = "u = -K @ x_e"
+REFERENCE_CONVENTION = "u += K_r @ r"
+"""How the reference gains add to :data:`CONVENTION` (r = ``reference``, SI units)."""
 
 
 @dataclass(frozen=True)
@@ -74,10 +76,13 @@ class SeffGains:
             "law": self.law,
             "state": list(self.state),
             "K": [float(v) for v in self.K],
+            "reference": list(self.reference),
+            "K_r": [float(v) for v in self.K_r],
             "k_des": float(self.k_des),
             "b_des": None if self.b_des is None else float(self.b_des),
             "params": self.params.as_dict(),
             "convention": CONVENTION,
+            "reference_convention": REFERENCE_CONVENTION,
         }
 
 
