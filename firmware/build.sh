@@ -3,6 +3,9 @@
 # Installs the cross compiler and newlib first where missing (firmware/install-toolchain.sh
 # cross: as root with apt-get; otherwise it names the command and the build stops). QEMU,
 # which runs the ELFs, is not needed here: `make toolchain` installs everything.
+# It also builds examples/firmware/reference_move.c (a minimum-jerk reference and a run-time
+# change of k_des) for both SEFF steps: reference_move_seff_spring.elf and
+# reference_move_seff_voigt.elf, when the generated steps have the reference input.
 # Usage: firmware/build.sh [OUT_DIR [GENERATED_DIR]]
 #   OUT_DIR        where the objects and ELFs go (default build/firmware)
 #   GENERATED_DIR  the generated C to build (default generated/, the paper's design; e.g.
@@ -53,3 +56,25 @@ for name in seff_spring seff_voigt bic; do
         -o "$out/$name.elf" "$obj"/*.o -lc -lgcc > "$out/$name.mem"
     echo "$out/$name.elf"
 done
+
+# the example of examples/firmware/ (a step from before the reference input has no N_REF:
+# the example needs it, so it is left out for such a folder)
+ex="$root/examples/firmware"
+if grep -q "_N_REF" "$gen/seff_spring_f32_api.h" && grep -q "_N_REF" "$gen/seff_voigt_f32_api.h"; then
+    for name in seff_spring seff_voigt; do
+        obj="$out/reference_move_$name"
+        mkdir -p "$obj"
+        for src in "$ex/reference_move.c" "$ex/min_jerk.c" "$here/startup_m4.c" \
+                   "$here/board_qemu.c" "$here/semihost.c" "$gen/${name}_f32.c" \
+                   "$gen/${name}_f32_api.c"; do
+            "$CC" "${ARCH[@]}" "${CFLAGS[@]}" "-D${CTRL[$name]}" -I "$gen" -I "$here" -I "$ex" \
+                -c "$src" -o "$obj/$(basename "${src%.c}").o"
+        done
+        "$CC" "${ARCH[@]}" -nostartfiles --specs=nano.specs -T "$here/mps2_an386.ld" \
+            -Wl,--gc-sections -Wl,--print-memory-usage \
+            -o "$out/reference_move_$name.elf" "$obj"/*.o -lc -lgcc > "$out/reference_move_$name.mem"
+        echo "$out/reference_move_$name.elf"
+    done
+else
+    echo "note: $gen has no reference input (no _N_REF): examples/firmware not built" >&2
+fi

@@ -1,0 +1,169 @@
+/* Example SEA firmware: a moving equilibrium and a run-time change of k_des.
+ *
+ * The 1 kHz SysTick interrupt (a) reads the sensors, (b) samples a minimum-jerk reference
+ * (min_jerk.h: two chained moves, MOVE1_A -> MOVE1_B, then -> MOVE2_B), (c) calls the
+ * generated SEFF step with that reference and the active gains, (d) writes the motor
+ * force. The main loop changes k_des while the interrupt runs (schedule below): it computes
+ * the gains with <prefix>_gains into the spare buffer, checks the status, and publishes
+ * the buffer for a given tick; the interrupt takes it at that tick. A refused tuning
+ * (status != 0) is not published: the old gains stay.
+ *
+ * The gain swap. Two buffers; three pointers-worth of shared state:
+ *   active        the gains the interrupt uses; written only by the interrupt;
+ *   pending       NULL, or a buffer of new gains; written by main (NULL -> buffer, one
+ *                 32-bit store, after the gains and pending_tick are complete) and by the
+ *                 interrupt (buffer -> NULL, when it takes it);
+ *   pending_tick  the first tick that uses the pending gains (written before pending).
+ * The interrupt reads pending once at the start of each tick, before the step; if it is
+ * set and the tick has come, active = pending, pending = NULL. Main writes only the buffer
+ * that is neither active nor pending (it waits while a request is pending), so a tick
+ * sees either the whole old K or the whole new K (feedback and reference gains together:
+ * one array), never a half-written one, and the change happens exactly at pending_tick if
+ * main published it before that tick (later: at the first tick after the publication).
+ * An aligned 32-bit store is atomic on a Cortex-M and a single core sees its own stores in
+ * program order, so no lock and no interrupt masking are needed (on a multi-core part add
+ * a memory barrier before publishing).
+ *
+ * Controller: -DCTRL_SEFF_SPRING (default) or -DCTRL_SEFF_VOIGT. Board: board.h (the QEMU
+ * board, firmware/board_qemu.c, reads the sensors from fw_in.bin and writes to fw_out.bin;
+ * tests/test_example_reference.py runs it in closed loop with a simulated plant).
+ * Per tick the board receives u, the status and x_post (board_write_motor_force), then
+ * the telemetry (board_log): x_pred[N], r[N_REF], the K[N_GAINS] of this tick, the status
+ * of the last gains request. */
+#include <stddef.h>
+#include <stdint.h>
+
+#include "board.h"
+#include "min_jerk.h"
+
+#if defined(CTRL_SEFF_VOIGT)
+#include "seff_voigt_f32_api.h"
+#define STEP_PREFIX(x) seff_voigt_f32_##x
+#define N_STATE SEFF_VOIGT_F32_N
+#define N_TUNING SEFF_VOIGT_F32_N_TUNING
+#define N_REF SEFF_VOIGT_F32_N_REF
+#define N_GAINS SEFF_VOIGT_F32_N_GAINS
+#else
+#include "seff_spring_f32_api.h"
+#define STEP_PREFIX(x) seff_spring_f32_##x
+#define N_STATE SEFF_SPRING_F32_N
+#define N_TUNING SEFF_SPRING_F32_N_TUNING
+#define N_REF SEFF_SPRING_F32_N_REF
+#define N_GAINS SEFF_SPRING_F32_N_GAINS
+#endif
+
+#define CORE_CLOCK_HZ 25000000u /* mps2-an386 */
+#define TICK_HZ 1000u
+#define TS 0.001f /* s, 1 / TICK_HZ */
+
+/* The moves (the load starts at rest at MOVE1_A = 0, where the filter starts). */
+#define MOVE1_A 0.0f     /* m */
+#define MOVE1_B 0.02f    /* m */
+#define MOVE1_T 0.4f     /* s */
+#define MOVE1_START 0.2f /* s */
+#define MOVE2_B 0.005f   /* m (from MOVE1_B) */
+#define MOVE2_T 0.5f     /* s */
+#define MOVE2_START 2.3f /* s */
+
+/* The k_des schedule: at STIFFEN_TICK k_des becomes STIFFEN_FACTOR times the start-up
+ * value (the rest of the tuning kept); at REFUSE_TICK a request for k_des = REFUSE_K_DES,
+ * which <prefix>_gains refuses (k_des <= 0), leaves the gains as they are. Main prepares
+ * each request GAINS_LEAD_TICKS ticks ahead. */
+#define STIFFEN_TICK 1500u
+#define STIFFEN_FACTOR 2.0f
+#define REFUSE_TICK 1800u
+#define REFUSE_K_DES (-1.0f) /* N/m */
+#define GAINS_LEAD_TICKS 5u
+
+static STEP_PREFIX(state) ctrl;
+static float u_max;
+static min_jerk move1, move2;
+static float gains_buf[2][N_GAINS];
+static const float *volatile active;  /* written by the interrupt only (after start-up) */
+static const float *volatile pending; /* main: NULL -> buffer; interrupt: buffer -> NULL */
+static volatile uint32_t pending_tick;
+static volatile uint32_t tick;              /* ticks done; written by the interrupt */
+static volatile int32_t last_gains_status; /* status of main's last request */
+
+void SysTick_Handler(void);
+
+void SysTick_Handler(void) {
+    const uint32_t n = tick;
+    const float *p = pending; /* read once per tick */
+    const float *K;
+    const float t = (float)n * TS; /* s; exact tick count, float32 time */
+    float y[2], r[N_REF], u;
+    float x_post[N_STATE] = {0.0f};
+    float log[N_STATE + N_REF + N_GAINS + 1];
+    int status, i;
+    if (p != NULL && n >= pending_tick) {
+        active = p;
+        pending = NULL;
+    }
+    K = active;
+    board_read_sensors(y);                                     /* (a) */
+    min_jerk_sample(t < MOVE2_START ? &move1 : &move2, t, r, N_REF); /* (b) */
+    status = STEP_PREFIX(step)(&ctrl, y, r, K, u_max, &u, x_post);  /* (c) */
+    board_write_motor_force(u, status, x_post, N_STATE);       /* (d) */
+    for (i = 0; i < N_STATE; ++i) {
+        log[i] = ctrl.x_pred[i];
+    }
+    for (i = 0; i < N_REF; ++i) {
+        log[N_STATE + i] = r[i];
+    }
+    for (i = 0; i < N_GAINS; ++i) {
+        log[N_STATE + N_REF + i] = K[i];
+    }
+    log[N_STATE + N_REF + N_GAINS] = (float)last_gains_status;
+    board_log(log, N_STATE + N_REF + N_GAINS + 1);
+    tick = n + 1u;
+}
+
+/* Main loop: new gains for `tuning`, used from tick `at` on. Returns the status of
+ * <prefix>_gains (0: published; else nothing changes). */
+static int request_gains(const float tuning[N_TUNING], uint32_t at) {
+    float *spare;
+    int status;
+    while (pending != NULL) { /* the last request's buffer is not taken yet */
+        __asm__ volatile("wfi");
+    }
+    spare = (active == gains_buf[0]) ? gains_buf[1] : gains_buf[0];
+    status = STEP_PREFIX(gains)(tuning, spare);
+    last_gains_status = status;
+    if (status == 0) {
+        pending_tick = at;
+        pending = spare; /* the publication: one 32-bit store */
+    }
+    return status;
+}
+
+static void wait_for_tick(uint32_t n) {
+    while (tick < n) {
+        __asm__ volatile("wfi");
+    }
+}
+
+int main(void) {
+    float tuning[N_TUNING];
+    board_init(tuning, N_TUNING, &u_max);
+    if (STEP_PREFIX(gains)(tuning, gains_buf[0]) != 0 ||
+        min_jerk_init(&move1, MOVE1_A, MOVE1_B, MOVE1_T, MOVE1_START) != 0 ||
+        min_jerk_init(&move2, MOVE1_B, MOVE2_B, MOVE2_T, MOVE2_START) != 0) {
+        return 1;
+    }
+    active = gains_buf[0];
+    STEP_PREFIX(init)(&ctrl);
+    board_start_tick(CORE_CLOCK_HZ, TICK_HZ);
+
+    wait_for_tick(STIFFEN_TICK - GAINS_LEAD_TICKS);
+    tuning[0] *= STIFFEN_FACTOR;
+    (void)request_gains(tuning, STIFFEN_TICK);
+
+    wait_for_tick(REFUSE_TICK - GAINS_LEAD_TICKS);
+    tuning[0] = REFUSE_K_DES;
+    (void)request_gains(tuning, REFUSE_TICK); /* refused: the gains of STIFFEN_TICK stay */
+
+    for (;;) {
+        __asm__ volatile("wfi");
+    }
+}
