@@ -5,13 +5,21 @@ on the QEMU board its sensor values come from ``fw_in.bin`` and its outputs go t
 ``fw_out.bin`` through semihosting (formats in ``firmware/board_qemu.c``). QEMU runs with
 ``-icount shift=0`` so that virtual time advances with the instructions executed: the tick
 interrupt can never overrun, and runs are deterministic.
+
+:func:`run_firmware` replays a recorded sensor sequence; :func:`run_firmware_closed_loop`
+closes the loop with a plant simulated on the host: ``fw_in.bin`` and ``fw_out.bin`` are
+named pipes, and each tick's sensor values are computed from the force of the tick before.
 """
 
 from __future__ import annotations
 
+import os
+import select
 import shutil
 import struct
 import subprocess
+import time
+from collections.abc import Callable
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -128,6 +136,125 @@ def run_firmware(
     out = np.frombuffer(body, rec)
     return FirmwareRun(K=K.copy(), u=out["u"].copy(), status=out["status"].copy(),
                        x_post=out["x_post"].copy(), x_pred=out["x_pred"].copy())
+
+
+def _qemu_cmd(elf: Path) -> list[str]:
+    return ["qemu-system-arm", "-M", "mps2-an386", "-cpu", "cortex-m4", "-nographic",
+            "-monitor", "none", "-serial", "none", "-icount", "shift=0",
+            "-semihosting-config", "enable=on,target=native", "-kernel", str(elf)]
+
+
+def run_firmware_closed_loop(
+    elf: Path,
+    tuning: npt.ArrayLike,
+    u_max: float,
+    n_ticks: int,
+    record_floats: int,
+    plant: Callable[[int, npt.NDArray[np.float32]], npt.ArrayLike],
+    y0: npt.ArrayLike,
+    workdir: Path,
+    timeout_s: float = 120.0,
+) -> npt.NDArray[np.float32]:
+    """Run ``elf`` on QEMU ``mps2-an386`` in closed loop with a plant simulated here.
+
+    The board of ``firmware/board_qemu.c`` reads ``fw_in.bin`` and writes ``fw_out.bin``;
+    both are made named pipes, so the firmware's tick ``i`` blocks in its sensor read until
+    this function has written ``y[i]``, which ``plant`` computes from the tick ``i - 1``
+    record. The firmware must not write to ``fw_out.bin`` outside its ticks.
+
+    Parameters
+    ----------
+    elf : pathlib.Path
+        A firmware image on the QEMU board (e.g. ``reference_move_seff_spring.elf`` of
+        ``firmware/build.sh``).
+    tuning : array_like
+        The tuning the firmware reads at start-up (``board_init``).
+    u_max : float
+        Force limit [N] it reads.
+    n_ticks : int
+        Ticks to run (> 0); the board exits after them.
+    record_floats : int
+        The 4-byte words the firmware writes per tick (floats; a status is an int32 word,
+        returned as its bit pattern: view the column as ``int32``).
+    plant : callable
+        ``plant(i, rec) -> y``: the sensor values [2] of tick ``i + 1`` from the record of
+        tick ``i`` (e.g. its motor force ``rec[0]`` [N]); not called after the last tick.
+    y0 : array_like
+        The sensor values [2] of tick 0.
+    workdir : pathlib.Path
+        Folder for the two pipes.
+    timeout_s : float
+        Wall-clock limit [s] of the whole run, and of the wait for any one tick.
+
+    Returns
+    -------
+    numpy.ndarray
+        (n_ticks, record_floats) float32: every tick's record.
+
+    Raises
+    ------
+    EmulatorError
+        QEMU is missing, exits early or with an error, or a tick does not come in time.
+    """
+    if shutil.which("qemu-system-arm") is None:
+        raise EmulatorError("qemu-system-arm not found: sudo apt-get install qemu-system-arm "
+                            "(or, in the repository, `make toolchain` as root)")
+    tun = np.asarray(tuning, dtype="<f4").ravel()
+    workdir.mkdir(parents=True, exist_ok=True)
+    fifo_in, fifo_out = workdir / "fw_in.bin", workdir / "fw_out.bin"
+    for f in (fifo_in, fifo_out):
+        f.unlink(missing_ok=True)
+        os.mkfifo(f)
+    # O_RDWR: the open does not wait for QEMU, and the pipe never reads end-of-file
+    fd_in = os.open(fifo_in, os.O_RDWR)
+    fd_out = os.open(fifo_out, os.O_RDWR | os.O_NONBLOCK)
+    rec_bytes = 4 * record_floats
+    out = np.zeros((n_ticks, record_floats), np.float32)
+    proc = subprocess.Popen(_qemu_cmd(elf), cwd=workdir, stdout=subprocess.DEVNULL,
+                            stderr=subprocess.PIPE)
+    deadline = time.monotonic() + timeout_s
+
+    def read_record(i: int) -> npt.NDArray[np.float32]:
+        buf = b""
+        while len(buf) < rec_bytes:
+            left = deadline - time.monotonic()
+            ready, _, _ = select.select([fd_out], [], [], max(0.0, min(left, 0.5)))
+            if ready:
+                buf += os.read(fd_out, rec_bytes - len(buf))
+            elif proc.poll() is not None:
+                err = proc.stderr.read().decode() if proc.stderr else ""
+                raise EmulatorError(f"{elf.name} exited with {proc.returncode} at tick {i} "
+                                    f"of {n_ticks}: {err.strip()}")
+            elif left <= 0:
+                raise EmulatorError(f"{elf.name} did not finish within {timeout_s:g} s "
+                                    f"(at tick {i} of {n_ticks})")
+        return np.frombuffer(buf, "<f4").copy()
+
+    try:
+        head = struct.pack("<II", n_ticks, len(tun)) + np.array([u_max], "<f4").tobytes()
+        os.write(fd_in, head + tun.tobytes())
+        y = np.asarray(y0, "<f4").reshape(2)
+        for i in range(n_ticks):
+            os.write(fd_in, y.tobytes())  # 8 bytes: one atomic pipe write
+            out[i] = read_record(i)
+            if i + 1 < n_ticks:
+                y = np.asarray(plant(i, out[i]), "<f4").reshape(2)
+        try:
+            rc = proc.wait(timeout=max(1.0, deadline - time.monotonic()))
+        except subprocess.TimeoutExpired:
+            raise EmulatorError(f"{elf.name} did not exit after its {n_ticks} ticks") from None
+        if rc != 0:
+            err = proc.stderr.read().decode() if proc.stderr else ""
+            raise EmulatorError(f"{elf.name} exited with {rc}: {err.strip()}")
+    finally:
+        if proc.poll() is None:
+            proc.kill()
+            proc.wait()
+        if proc.stderr:
+            proc.stderr.close()
+        os.close(fd_in)
+        os.close(fd_out)
+    return out
 
 
 DOUBLE_HELPERS_PREFIX = "__aeabi_d"
