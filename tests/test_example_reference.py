@@ -1,0 +1,355 @@
+"""The firmware example ``examples/firmware/reference_move.c`` (issue 13, item 5) on QEMU.
+
+The example's 1 kHz interrupt samples a minimum-jerk reference (``min_jerk.c``: two chained
+moves), calls the generated SEFF step and writes the force; its main loop changes k_des at
+run time through the two-buffer swap. Here it runs on the emulated Cortex-M4F in closed
+loop with the plant simulated on the host (:func:`emulator.run_firmware_closed_loop`: the
+exact ZOH model of the simulation preset, the 0.1 µm encoder, accelerometer noise of
+variance 0.006, and a 5 N external force pushing the load for 1.2 s). The
+example's constants (moves, ticks) are read from its source, so the test follows it.
+
+Checked: every tick's status is OK; the reference the firmware generated is the NumPy
+minimum-jerk trajectory within float32 rounding (and a wrong end, or a start one tick
+late, is not); it is exactly A before a move and exactly B after it, with no jump of
+position, velocity or acceleration; the load ends at B; the gains the interrupt used
+change exactly once, at the stated tick, from the gains of k_des to those of 2 k_des
+(NumPy gains within float32 rounding), and under the external force the load's offset
+halves; the refused request (k_des <= 0) reports status 1 from the tick it was made and
+the gains stay; each tick's u is the NumPy step's for the logged K and r within the
+float32 one-step bound (and not for the other K); the ELF has no double-precision code.
+"""
+
+from __future__ import annotations
+
+import itertools
+import re
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+import pytest
+import scipy.signal
+
+from sea_codegen.codegen import emulator
+from sea_codegen.errors import GainError
+from sea_codegen.numeric.steps import StepDesign, design_step
+from sea_codegen.params import SeaParams
+from sea_codegen.plant import numeric_plant, zoh
+from sea_codegen.reference import OK, ReferenceStep, step_error_bound
+
+pytestmark = pytest.mark.embedded
+
+ROOT = Path(__file__).resolve().parent.parent
+SOURCE = ROOT / "examples" / "firmware" / "reference_move.c"
+PARAMS = SeaParams.preset("simulation")
+U_MAX = 60.0
+TICKS = 3600
+TS = 1e-3
+F_PUSH, PUSH_ON, PUSH_OFF, RAMP = 5.0, 900, 2100, 200
+"""External force [N] on the load (host side): 0 until tick PUSH_ON, then a smooth ramp
+(the minimum-jerk shape) to F_PUSH over RAMP ticks, held, and from PUSH_OFF the same ramp
+back to 0 (the target, a spring with the load's own mass and damper, is lightly damped:
+a force step would ring for a second)."""
+EPS32 = float(np.finfo(np.float32).eps)
+LAWS = {"seff_spring": ("seff-spring", (PARAMS.k, 4000.0, 60.0)),
+        "seff_voigt": ("seff-voigt", (PARAMS.k, 4000.0, 60.0, 2 * PARAMS.B_l))}
+
+
+def _constants() -> dict[str, float]:
+    """The example's ``#define NAME value`` numbers (floats, unsigned ticks)."""
+    text = SOURCE.read_text(encoding="utf-8")
+    found = re.findall(r"^#define (\w+) \(?(-?[\d.]+)[fu]?\)?", text, re.M)
+    return {name: float(v) for name, v in found}
+
+
+C = _constants()
+
+
+def min_jerk(t: np.ndarray, a: float, b: float, T: float, t0: float) -> np.ndarray:
+    """float64 minimum-jerk move a -> b [m] over T [s] from t0 [s]: (n, 4) x, v, a, jerk."""
+    s = (t - t0) / T
+    inside = (s > 0) & (s < 1)
+    s = np.clip(s, 0.0, 1.0)
+    h = b - a
+    pos = a + h * (10 * s**3 - 15 * s**4 + 6 * s**5)
+    vel = h / T * (30 * s**2 - 60 * s**3 + 30 * s**4) * inside
+    acc = h / T**2 * (60 * s - 180 * s**2 + 120 * s**3) * inside
+    jerk = h / T**3 * (60 - 360 * s + 360 * s**2) * inside
+    return np.stack([pos, vel, acc, jerk], axis=1)
+
+
+def example_reference(t: np.ndarray, b2: float | None = None, delay: float = 0.0
+                      ) -> np.ndarray:
+    """The example's two chained moves in float64 (``b2``, ``delay``: a wrong one)."""
+    first = min_jerk(t, C["MOVE1_A"], C["MOVE1_B"], C["MOVE1_T"], C["MOVE1_START"] + delay)
+    second = min_jerk(t, C["MOVE1_B"], C["MOVE2_B"] if b2 is None else b2, C["MOVE2_T"],
+                      C["MOVE2_START"] + delay)
+    return np.where((t < C["MOVE2_START"])[:, None], first, second)
+
+
+@dataclass(frozen=True)
+class Run:
+    """One closed-loop run of the example: its records, split, and the plant's side."""
+
+    design: StepDesign
+    tuning: tuple[float, ...]
+    u: np.ndarray
+    status: np.ndarray
+    x_post: np.ndarray
+    x_pred: np.ndarray
+    r: np.ndarray
+    K: np.ndarray
+    gains_status: np.ndarray
+    y: np.ndarray
+    """(TICKS, 2) the sensor values the firmware read (float32)."""
+    x: np.ndarray
+    """(TICKS + 1, 4) plant state at each tick, [xdot_m, x_m, xdot_l, x_l]."""
+
+
+@pytest.fixture(scope="module")
+def elf_dir(tmp_path_factory: pytest.TempPathFactory) -> Path:
+    if not emulator.toolchain_available():
+        pytest.fail("arm-none-eabi-gcc / qemu-system-arm missing: `make toolchain` installs "
+                    "them")
+    out = tmp_path_factory.mktemp("fw_example")
+    emulator.build_firmware(out)
+    return out
+
+
+@pytest.fixture(scope="module", params=list(LAWS))
+def run(request: pytest.FixtureRequest, elf_dir: Path,
+        tmp_path_factory: pytest.TempPathFactory) -> Run:
+    name = request.param
+    law, tuning = LAWS[name]
+    d = design_step(PARAMS, law)  # type: ignore[arg-type]
+    n, nr, ng = d.n, d.n_ref, d.n + d.n_ref
+    Phi, Gam = zoh(PARAMS, TS)
+    pl = numeric_plant(PARAMS)
+    q = d.noise.encoder_step
+    rng = np.random.default_rng(5)
+    accel_noise = rng.normal(0.0, np.sqrt(0.006), TICKS)
+    ticks = np.arange(TICKS, dtype=float)
+    f = F_PUSH * (min_jerk(ticks, 0.0, 1.0, RAMP, PUSH_ON)[:, 0]
+                  - min_jerk(ticks, 0.0, 1.0, RAMP, PUSH_OFF)[:, 0])
+    x = np.zeros((TICKS + 1, 4))
+    y = np.zeros((TICKS, 2), np.float32)
+
+    def sensors(i: int) -> np.ndarray:
+        yt = pl.C @ x[i] + pl.D_f * f[i]
+        y[i] = (q * round(yt[0] / q), yt[1] + accel_noise[i])
+        return y[i]
+
+    def plant(i: int, rec: np.ndarray) -> np.ndarray:
+        x[i + 1] = Phi @ x[i] + Gam @ np.array([float(rec[0]), f[i]])
+        return sensors(i + 1)
+
+    rec = emulator.run_firmware_closed_loop(
+        elf_dir / f"reference_move_{name}.elf", tuning, U_MAX, TICKS, 2 + 2 * n + nr + ng + 1,
+        plant, sensors(0), tmp_path_factory.mktemp(name))
+    # the last tick's force, applied: the state after the run
+    x[TICKS] = Phi @ x[TICKS - 1] + Gam @ np.array([float(rec[-1, 0]), f[-1]])
+    cols = np.cumsum([0, 1, 1, n, n, nr, ng, 1])
+    part = [rec[:, a:b] for a, b in itertools.pairwise(cols)]
+    return Run(design=d, tuning=tuning, u=part[0][:, 0],
+               status=np.ascontiguousarray(part[1][:, 0]).view(np.int32), x_post=part[2],
+               x_pred=part[3], r=part[4], K=part[5], gains_status=part[6][:, 0], y=y, x=x)
+
+
+def test_every_tick_is_ok(run: Run) -> None:
+    assert len(run.status) == TICKS
+    assert np.all(run.status == OK)
+    assert np.all(np.isfinite(run.u)) and np.max(np.abs(run.u)) < U_MAX  # never clipped
+
+
+def _end_ticks(t: np.ndarray) -> np.ndarray:
+    """The ticks that fall on an end of a move (s = 0 or 1 exactly in float64)."""
+    ends = [C["MOVE1_START"], C["MOVE1_START"] + C["MOVE1_T"], C["MOVE2_START"],
+            C["MOVE2_START"] + C["MOVE2_T"]]
+    return np.any(np.abs(t[:, None] - np.array(ends)[None, :]) < 1e-9, axis=1)
+
+
+def test_the_reference_is_the_numpy_minimum_jerk(run: Run) -> None:
+    """Within float32 rounding: per component 16 units of float32 roundoff of its largest
+    value times (1 + t/T) (the time t = i * Ts is a float32: its rounding, amplified by
+    1/T, moves s). A start one tick late, or a second move ending 1 µm off, is caught.
+
+    The jerk (Voigt) jumps at the ends of a move, so on a tick that falls exactly on an
+    end the rounding of t decides the side: there the firmware's jerk is either 0 or the
+    jerk 60 (B - A)/T^3 of the move's ends (it is checked to be one of the two)."""
+    nr = run.design.n_ref
+    t = np.arange(TICKS) * TS
+    t_end = C["MOVE2_START"] + C["MOVE2_T"]
+    ref = example_reference(t)[:, :nr]
+    scale = np.max(np.abs(ref), axis=0) * (1 + t_end / min(C["MOVE1_T"], C["MOVE2_T"]))
+    tol = 16 * EPS32 * scale
+    ends = _end_ticks(t)
+    assert ends.sum() == 4
+    mask = np.ones_like(ref, bool)
+    if nr == 4:
+        mask[ends, 3] = False
+        side = [60 * (b - a) / T**3 for a, b, T in
+                ((C["MOVE1_A"], C["MOVE1_B"], C["MOVE1_T"]),
+                 (C["MOVE1_A"], C["MOVE1_B"], C["MOVE1_T"]),
+                 (C["MOVE1_B"], C["MOVE2_B"], C["MOVE2_T"]),
+                 (C["MOVE1_B"], C["MOVE2_B"], C["MOVE2_T"]))]
+        for jerk, inside in zip(run.r[ends, 3], side, strict=True):
+            assert jerk == 0.0 or abs(jerk - inside) <= tol[3], (jerk, inside)
+
+    def worst(other: np.ndarray) -> float:
+        return float(np.max((np.abs(run.r - other[:, :nr]) / tol)[mask]))
+
+    err = worst(ref)
+    print(f"reference: max |r_fw - r_numpy| / tolerance = {err:.3f}; tolerance {tol}")
+    assert err <= 1.0
+    assert worst(example_reference(t, delay=TS)) > 1.0
+    assert worst(example_reference(t, b2=C["MOVE2_B"] + 1e-6)) > 1.0
+
+
+def test_the_reference_is_exact_at_rest_and_continuous(run: Run) -> None:
+    """Before the first move x_lr is exactly A, between the moves exactly the first B,
+    after the second exactly its B (float32 of the constants), the derivatives exactly 0;
+    from tick to tick position, velocity and acceleration change by no more than their
+    Taylor expansion allows (Ts times the next derivative's larger value at the two ticks,
+    plus Ts^2/2 times the largest one after it, plus float32 rounding): no jump at the
+    ends (a 2 µm one fails); the jerk alone jumps."""
+    t = (np.arange(TICKS) * np.float32(TS)).astype(np.float32)
+    nr = run.design.n_ref
+    f32 = np.float32
+    before = t <= f32(C["MOVE1_START"])
+    between = (t >= f32(C["MOVE1_START"] + C["MOVE1_T"])) & (t <= f32(C["MOVE2_START"]))
+    after = t >= f32(C["MOVE2_START"] + C["MOVE2_T"])
+    for mask, pos in ((before, C["MOVE1_A"]), (between, C["MOVE1_B"]), (after, C["MOVE2_B"])):
+        assert mask.sum() > 100
+        assert np.all(run.r[mask, 0] == f32(pos))
+        assert np.all(run.r[mask, 1:] == 0.0)
+    ref = example_reference(np.arange(TICKS) * TS)
+    h_T4 = max(abs(C["MOVE1_B"] - C["MOVE1_A"]) / C["MOVE1_T"] ** 4,
+               abs(C["MOVE2_B"] - C["MOVE1_B"]) / C["MOVE2_T"] ** 4)
+    higher = np.column_stack([ref[:, 1:], np.full(TICKS, 360 * h_T4)])  # snap <= 360 h/T^4
+    for k in range(min(nr, 3)):  # Taylor: |dr_k| <= Ts max|r_k+1| (both ends) + Ts^2/2 max|r_k+2|
+        local = TS * np.maximum(np.abs(higher[:-1, k]), np.abs(higher[1:, k]))
+        bound = local + TS**2 / 2 * np.max(np.abs(higher[:, k + 1]))
+        bound += 16 * EPS32 * np.max(np.abs(ref[:, k])) * 10  # the float32 rounding
+        assert np.all(np.abs(np.diff(run.r[:, k].astype(np.float64))) <= bound), k
+    if nr == 4:  # the jerk does jump at the ends of a move, to about 60 (B - A)/T^3
+        i0 = int(np.argmax(~before))
+        jump = 60 * (C["MOVE1_B"] - C["MOVE1_A"]) / C["MOVE1_T"] ** 3
+        assert run.r[i0 - 1, 3] == 0.0
+        assert run.r[i0, 3] == pytest.approx(ref[i0, 3], rel=1e-5)
+        assert run.r[i0, 3] > 0.9 * jump
+
+
+def _target(run: Run, lo: int, hi: int, k_des: float) -> np.ndarray:
+    """The load position [m] the target impedance gives over ticks lo..hi - 1, free load,
+    from the plant's load state at lo: ``M_l xddot + B_l xdot + k_des (x - x_lr) = 0``
+    (Voigt: ``b_des (xdot - xdot_lr)`` for the damper)."""
+    t = np.arange(TICKS) * TS
+    ref = example_reference(t)
+    M, voigt = PARAMS.M_l, len(run.tuning) == 4
+    b = run.tuning[3] if voigt else PARAMS.B_l
+    A = np.array([[0.0, 1.0], [-k_des / M, -b / M]])
+    B = np.array([[0.0, 0.0], [k_des / M, b / M if voigt else 0.0]])
+    sys = scipy.signal.StateSpace(A, B, np.eye(2), np.zeros((2, 2)))
+    _, out, _ = scipy.signal.lsim(sys, ref[lo:hi, :2], t[lo:hi] - t[lo],
+                                  X0=[run.x[lo, 3], run.x[lo, 2]])
+    return np.asarray(out[:, 0])
+
+
+def test_the_load_follows_and_ends_at_b(run: Run) -> None:
+    """Free load (no external force: the first move, and from the end of the push on): the
+    load is where the target impedance driven by the firmware's reference puts it, within
+    50 µm (0.25 % of the 20 mm move; the load lags x_lr by the target's own dynamics, 0.1
+    to 0.2 mm in the first move, so x_lr itself is not within 50 µm of the load there), and
+    at the end (0.8 s after the second move) it is within 10 µm of B (a B 20 µm off fails)."""
+    x_l = run.x[:, 3]
+    r = run.r[:, 0].astype(np.float64)
+    k0 = run.tuning[0]
+    segments = ((0, PUSH_ON, k0), (PUSH_OFF + RAMP, TICKS, C["STIFFEN_FACTOR"] * k0))
+    errs = [float(np.max(np.abs(x_l[lo:hi] - _target(run, lo, hi, k)))) for lo, hi, k in
+            segments]
+    lag = float(np.max(np.abs(x_l[:PUSH_ON] - r[:PUSH_ON])))
+    end_err = float(abs(x_l[-1] - C["MOVE2_B"]))
+    print(f"|x_l - target|: {errs[0] * 1e6:.1f} µm (move 1), {errs[1] * 1e6:.1f} µm (move 2);"
+          f" |x_l - x_lr| in move 1 {lag * 1e6:.1f} µm; final position error "
+          f"{end_err * 1e6:.2f} µm")
+    assert max(errs) < 50e-6
+    assert lag > 50e-6
+    assert end_err < 10e-6
+    assert abs(x_l[-1] - (C["MOVE2_B"] + 20e-6)) > 10e-6
+
+
+def test_k_des_changes_exactly_at_the_stated_tick(run: Run) -> None:
+    """The K the interrupt passed to the step changes once, at STIFFEN_TICK, from the
+    float32 gains of k_des to those of 2 k_des (the NumPy gains within 1e-5 of the
+    largest); under the 5 N push the load's offset from the reference (its mean over the
+    100 ticks before the switch, and before the push ends) is -f/k_des before, -f/(2 k_des)
+    after (within 5 %)."""
+    at = int(C["STIFFEN_TICK"])
+    changes = np.flatnonzero(np.any(run.K[1:] != run.K[:-1], axis=1)) + 1
+    assert changes.tolist() == [at]
+    assert changes.tolist() != [at + 1] and changes.tolist() != [at - 1]
+    ref = ReferenceStep(run.design)
+    k0 = np.float32(run.tuning[0])
+    tun32 = [float(np.float32(v)) for v in run.tuning]
+    K0 = ref.all_gains(tun32)
+    K1 = ref.all_gains([float(k0 * np.float32(C["STIFFEN_FACTOR"])), *tun32[1:]])
+    for rows, want, other in ((run.K[:at], K0, K1), (run.K[at:], K1, K0)):
+        assert np.max(np.abs(rows[0] - want)) <= 1e-5 * np.max(np.abs(want))
+        assert np.max(np.abs(rows[0] - other)) > 1e-3 * np.max(np.abs(want))
+    offset = run.x[:TICKS, 3] - run.r[:, 0]
+    k_des = run.tuning[0]
+    before, after = np.mean(offset[at - 100:at]), np.mean(offset[PUSH_OFF - 100:PUSH_OFF])
+    print(f"offset under {F_PUSH:g} N: {before * 1e3:.4f} mm before the switch, "
+          f"{after * 1e3:.4f} mm after (-f/k_des: {-F_PUSH / k_des * 1e3:.4f}, "
+          f"{-F_PUSH / (2 * k_des) * 1e3:.4f})")
+    assert before == pytest.approx(-F_PUSH / k_des, rel=0.05)
+    assert after == pytest.approx(-F_PUSH / (2 * k_des), rel=0.05)
+
+
+def test_a_refused_k_des_keeps_the_gains(run: Run) -> None:
+    """The request for k_des = REFUSE_K_DES (made GAINS_LEAD_TICKS before REFUSE_TICK):
+    NumPy refuses it too; the firmware's _gains returned 1 (logged from the tick it was
+    made on, 0 before), and the K of every later tick is the K before it, bit for bit."""
+    with pytest.raises(GainError):
+        ReferenceStep(run.design).all_gains([C["REFUSE_K_DES"], *run.tuning[1:]])
+    made = int(C["REFUSE_TICK"] - C["GAINS_LEAD_TICKS"])
+    assert np.all(run.gains_status[:made] == 0.0)
+    assert np.all(run.gains_status[made:] == 1.0)
+    assert np.array_equal(run.K[made:], np.broadcast_to(run.K[made - 1], run.K[made:].shape))
+
+
+def test_each_u_is_the_numpy_step_for_the_logged_gains(run: Run) -> None:
+    """Every tick: the NumPy step from the firmware's state of the tick before, with the
+    sensors, reference and K the firmware logged, gives its u, x_post and x_pred within the
+    float32 one-step bound; at the switch tick the gains of the tick before do not."""
+    d = run.design
+    ref = ReferenceStep(d)
+    at = int(C["STIFFEN_TICK"])
+    y = run.y.astype(np.float64)
+    x_prev = np.zeros(d.n)
+    worst = 0.0
+    for i in range(TICKS):
+        K = run.K[i].astype(np.float64)
+        r = run.r[i].astype(np.float64)
+        ref.reset(x_prev)
+        u_raw = float(-(K[: d.n] @ (x_prev + d.M @ (y[i] - d.C @ x_prev))) + K[d.n:] @ r)
+        status, u, x_post = ref.step(y[i], K, U_MAX, r)
+        assert status == OK
+        b = step_error_bound(d, x_prev, y[i], K, x_post, u_raw, r=r)
+        worst = max(worst, abs(float(run.u[i]) - u) / b.u,
+                    float(np.max(np.abs(run.x_post[i] - x_post) / b.x_post)),
+                    float(np.max(np.abs(run.x_pred[i] - ref.x_pred) / b.x_pred)))
+        if i == at:  # the old gains at the switch tick: outside the bound
+            ref.reset(x_prev)
+            _, u_old, _ = ref.step(y[i], run.K[i - 1].astype(np.float64), U_MAX, r)
+            assert abs(float(run.u[i]) - u_old) > 10 * b.u
+        x_prev = run.x_pred[i].astype(np.float64)
+    print(f"{d.law}: max error / float32 one-step bound = {worst:.3f}")
+    assert worst <= 1.0
+
+
+@pytest.mark.parametrize("name", list(LAWS))
+def test_the_example_has_no_double_precision(elf_dir: Path, name: str) -> None:
+    elf = elf_dir / f"reference_move_{name}.elf"
+    assert elf.is_file()
+    assert emulator.double_precision_symbols(elf) == []
