@@ -30,22 +30,30 @@ int min_jerk_init(min_jerk *m, float a, float b, float t_move, float t_start) {
 }
 
 void min_jerk_sample(const min_jerk *m, float t, float *r, int n) {
-    float s = (t - m->t_start) * m->inv_t;
-    float out[4] = {0.0f, 0.0f, 0.0f, 0.0f};
-    int i;
+    const float s = (t - m->t_start) * m->inv_t;
+    float x, v = 0.0f, acc = 0.0f, jerk = 0.0f;
     if (!(s > 0.0f)) { /* before the start, or t NaN */
-        out[0] = m->a;
+        x = m->a;
     } else if (s >= 1.0f) {
-        out[0] = m->b;
+        x = m->b;
     } else {
         const float q = s * (1.0f - s); /* s (1 - s): 1 - s is exact for s >= 0.5 */
         const float p = s * s * s * (10.0f + s * (6.0f * s - 15.0f)); /* 0 .. 1 */
-        out[0] = (1.0f - p) * m->a + p * m->b; /* exactly A at p = 0, exactly B at p = 1 */
-        out[1] = 30.0f * m->d1 * q * q;
-        out[2] = 60.0f * m->d2 * q * (1.0f - 2.0f * s);
-        out[3] = 60.0f * m->d3 * (1.0f - 6.0f * q);
+        x = (1.0f - p) * m->a + p * m->b; /* exactly A at p = 0, exactly B at p = 1 */
+        v = 30.0f * m->d1 * q * q;
+        acc = 60.0f * m->d2 * q * (1.0f - 2.0f * s);
+        jerk = 60.0f * m->d3 * (1.0f - 6.0f * q);
     }
-    for (i = 0; i < n && i < 4; ++i) {
-        r[i] = out[i];
+    if (n > 0) {
+        r[0] = x;
+    }
+    if (n > 1) {
+        r[1] = v;
+    }
+    if (n > 2) {
+        r[2] = acc;
+    }
+    if (n > 3) {
+        r[3] = jerk;
     }
 }
