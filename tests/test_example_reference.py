@@ -59,7 +59,10 @@ def _constants() -> dict[str, float]:
     """The example's ``#define NAME value`` numbers (floats, unsigned ticks)."""
     text = SOURCE.read_text(encoding="utf-8")
     found = re.findall(r"^#define (\w+) \(?(-?[\d.]+)[fu]?\)?", text, re.M)
-    return {name: float(v) for name, v in found}
+    c = {name: float(v) for name, v in found}
+    c["MOVE1_START"] = c["MOVE1_START_TICK"] * TS  # s
+    c["MOVE2_START"] = c["MOVE2_START_TICK"] * TS
+    return c
 
 
 C = _constants()
@@ -169,19 +172,18 @@ def _end_ticks(t: np.ndarray) -> np.ndarray:
 
 
 def test_the_reference_is_the_numpy_minimum_jerk(run: Run) -> None:
-    """Within float32 rounding: per component 16 units of float32 roundoff of its largest
-    value times (1 + t/T) (the time t = i * Ts is a float32: its rounding, amplified by
-    1/T, moves s). A start one tick late, or a second move ending 1 µm off, is caught.
+    """Within float32 rounding: per component 32 units of float32 roundoff of its largest
+    value (twice 16: the firmware's time since the move's start, a float32 up to T, is
+    rounded, and 1/T carries that into s). A start one tick late, or a second move ending
+    1 µm off, is caught.
 
     The jerk (Voigt) jumps at the ends of a move, so on a tick that falls exactly on an
     end the rounding of t decides the side: there the firmware's jerk is either 0 or the
     jerk 60 (B - A)/T^3 of the move's ends (it is checked to be one of the two)."""
     nr = run.design.n_ref
     t = np.arange(TICKS) * TS
-    t_end = C["MOVE2_START"] + C["MOVE2_T"]
     ref = example_reference(t)[:, :nr]
-    scale = np.max(np.abs(ref), axis=0) * (1 + t_end / min(C["MOVE1_T"], C["MOVE2_T"]))
-    tol = 16 * EPS32 * scale
+    tol = 32 * EPS32 * np.max(np.abs(ref), axis=0)
     ends = _end_ticks(t)
     assert ends.sum() == 4
     mask = np.ones_like(ref, bool)
@@ -212,12 +214,13 @@ def test_the_reference_is_exact_at_rest_and_continuous(run: Run) -> None:
     Taylor expansion allows (Ts times the next derivative's larger value at the two ticks,
     plus Ts^2/2 times the largest one after it, plus float32 rounding): no jump at the
     ends (a 2 µm one fails); the jerk alone jumps."""
-    t = (np.arange(TICKS) * np.float32(TS)).astype(np.float32)
+    n = np.arange(TICKS)
     nr = run.design.n_ref
     f32 = np.float32
-    before = t <= f32(C["MOVE1_START"])
-    between = (t >= f32(C["MOVE1_START"] + C["MOVE1_T"])) & (t <= f32(C["MOVE2_START"]))
-    after = t >= f32(C["MOVE2_START"] + C["MOVE2_T"])
+    s1, s2 = int(C["MOVE1_START_TICK"]), int(C["MOVE2_START_TICK"])
+    e1, e2 = s1 + round(C["MOVE1_T"] / TS), s2 + round(C["MOVE2_T"] / TS)
+    # the end ticks themselves left out: s = 1 there up to float32 rounding
+    before, between, after = n <= s1, (n > e1) & (n <= s2), n > e2
     for mask, pos in ((before, C["MOVE1_A"]), (between, C["MOVE1_B"]), (after, C["MOVE2_B"])):
         assert mask.sum() > 100
         assert np.all(run.r[mask, 0] == f32(pos))

@@ -13,6 +13,13 @@
  * reads the jerk (SEFF Voigt, r[3]) turns it into a force step of K_r[3] times that.
  * Moves chain without a jump: sample the next move (its A = this move's B) from its start.
  *
+ * The clock: t and t_start are float32 seconds, so a clock of the uptime loses resolution
+ * (its rounding is 0.12 ms at t = 1000 s, a quarter of a 1 kHz tick at one hour). In a
+ * firmware that runs for long, count ticks in an integer and pass the time since the
+ * move's start: min_jerk_init(&m, a, b, T, 0.0f), then
+ * min_jerk_sample(&m, (float)(int32_t)(tick - start_tick) * Ts, r, n) (negative before
+ * the start: A).
+ *
  * Cost: one multiply-add chain, no division per sample (1/T is precomputed). */
 #ifndef MIN_JERK_H
 #define MIN_JERK_H

@@ -56,14 +56,17 @@
 #define TICK_HZ 1000u
 #define TS 0.001f /* s, 1 / TICK_HZ */
 
-/* The moves (the load starts at rest at MOVE1_A = 0, where the filter starts). */
-#define MOVE1_A 0.0f     /* m */
-#define MOVE1_B 0.02f    /* m */
-#define MOVE1_T 0.4f     /* s */
-#define MOVE1_START 0.2f /* s */
-#define MOVE2_B 0.005f   /* m (from MOVE1_B) */
-#define MOVE2_T 0.5f     /* s */
-#define MOVE2_START 2.3f /* s */
+/* The moves (the load starts at rest at MOVE1_A = 0, where the filter starts). Each is
+ * sampled at its own time since its start tick, (float)(tick - start) * TS, not at the
+ * time since boot: a float32 clock of the uptime loses resolution (its rounding is 0.12 ms
+ * at 1000 s, a quarter of a tick at one hour), an integer tick count does not. */
+#define MOVE1_A 0.0f           /* m */
+#define MOVE1_B 0.02f          /* m */
+#define MOVE1_T 0.4f           /* s */
+#define MOVE1_START_TICK 200u  /* 0.2 s */
+#define MOVE2_B 0.005f         /* m (from MOVE1_B) */
+#define MOVE2_T 0.5f           /* s */
+#define MOVE2_START_TICK 2300u /* 2.3 s */
 
 /* The k_des schedule: at STIFFEN_TICK k_des becomes STIFFEN_FACTOR times the start-up
  * value (the rest of the tuning kept); at REFUSE_TICK a request for k_des = REFUSE_K_DES,
@@ -91,7 +94,6 @@ void SysTick_Handler(void) {
     const uint32_t n = tick;
     const float *p = pending; /* read once per tick */
     const float *K;
-    const float t = (float)n * TS; /* s; exact tick count, float32 time */
     float y[2], r[N_REF], u;
     float x_post[N_STATE] = {0.0f};
     float log[N_STATE + N_REF + N_GAINS + 1];
@@ -102,7 +104,11 @@ void SysTick_Handler(void) {
     }
     K = active;
     board_read_sensors(y);                                     /* (a) */
-    min_jerk_sample(t < MOVE2_START ? &move1 : &move2, t, r, N_REF); /* (b) */
+    if (n < MOVE2_START_TICK) { /* (b): before its start the move gives A, after it B */
+        min_jerk_sample(&move1, (float)(int32_t)(n - MOVE1_START_TICK) * TS, r, N_REF);
+    } else {
+        min_jerk_sample(&move2, (float)(int32_t)(n - MOVE2_START_TICK) * TS, r, N_REF);
+    }
     status = STEP_PREFIX(step)(&ctrl, y, r, K, u_max, &u, x_post);  /* (c) */
     board_write_motor_force(u, status, x_post, N_STATE);       /* (d) */
     for (i = 0; i < N_STATE; ++i) {
@@ -147,8 +153,8 @@ int main(void) {
     float tuning[N_TUNING];
     board_init(tuning, N_TUNING, &u_max);
     if (STEP_PREFIX(gains)(tuning, gains_buf[0]) != 0 ||
-        min_jerk_init(&move1, MOVE1_A, MOVE1_B, MOVE1_T, MOVE1_START) != 0 ||
-        min_jerk_init(&move2, MOVE1_B, MOVE2_B, MOVE2_T, MOVE2_START) != 0) {
+        min_jerk_init(&move1, MOVE1_A, MOVE1_B, MOVE1_T, 0.0f) != 0 ||
+        min_jerk_init(&move2, MOVE1_B, MOVE2_B, MOVE2_T, 0.0f) != 0) {
         return 1;
     }
     active = gains_buf[0];
