@@ -356,3 +356,25 @@ def test_the_example_has_no_double_precision(elf_dir: Path, name: str) -> None:
     elf = elf_dir / f"reference_move_{name}.elf"
     assert elf.is_file()
     assert emulator.double_precision_symbols(elf) == []
+
+
+def test_closed_loop_runner_reports_a_firmware_that_stops(elf_dir: Path, tmp_path: Path
+                                                          ) -> None:
+    """A tuning of the wrong length: the board exits (code 3) before the first tick; a
+    refused start-up tuning: main returns 1 and the firmware idles without a tick. Both
+    are EmulatorErrors, not a hang."""
+    elf = elf_dir / "reference_move_seff_spring.elf"
+
+    def plant(i: int, rec: np.ndarray) -> np.ndarray:
+        return np.zeros(2)
+
+    with pytest.raises(emulator.EmulatorError, match=r"exited with .* at tick 0"):
+        emulator.run_firmware_closed_loop(elf, (PARAMS.k, 4000.0), U_MAX, 10, 24, plant,
+                                          [0.0, 0.0], tmp_path / "short", timeout_s=20.0)
+    with pytest.raises(emulator.EmulatorError, match="did not finish within 3 s"):
+        emulator.run_firmware_closed_loop(elf, (-1.0, 4000.0, 60.0), U_MAX, 10, 24, plant,
+                                          [0.0, 0.0], tmp_path / "refused", timeout_s=3.0)
+    good = emulator.run_firmware_closed_loop(elf, LAWS["seff_spring"][1], U_MAX, 10, 24,
+                                             plant, [0.0, 0.0], tmp_path / "good")
+    assert good.shape == (10, 24)
+    assert np.all(good[:, 1].view(np.int32) == OK)
