@@ -16,7 +16,9 @@ change exactly once, at the stated tick, from the gains of k_des to those of 2 k
 (NumPy gains within float32 rounding), and under the external force the load's offset
 halves; the refused request (k_des <= 0) reports status 1 from the tick it was made and
 the gains stay; each tick's u is the NumPy step's for the logged K and r within the
-float32 one-step bound (and not for the other K); the ELF has no double-precision code.
+float32 one-step bound (and not for the other K); 10 bad ticks in a row latch the motor
+off, 9 do not; the ELF has no double-precision code; the closed-loop runner reports a
+firmware that stops.
 """
 
 from __future__ import annotations
@@ -378,3 +380,34 @@ def test_closed_loop_runner_reports_a_firmware_that_stops(elf_dir: Path, tmp_pat
                                              plant, [0.0, 0.0], tmp_path / "good")
     assert good.shape == (10, 24)
     assert np.all(good[:, 1].view(np.int32) == OK)
+
+
+@pytest.mark.parametrize("bad", [9, 10])
+def test_consecutive_bad_ticks_switch_the_motor_off(elf_dir: Path, tmp_path: Path, bad: int
+                                                    ) -> None:
+    """A NaN accelerometer for ``bad`` ticks in a row from tick 100: those ticks are
+    BAD_INPUT with u = 0; after MAX_BAD_TICKS (10) of them the motor stays off (u = 0
+    exactly) through the first move although every later tick is OK; after 9 it is not."""
+    assert C["MAX_BAD_TICKS"] == 10
+    ticks, first = 500, 100
+    Phi, Gam = zoh(PARAMS, TS)
+    pl = numeric_plant(PARAMS)
+    x = np.zeros(4)
+
+    def plant(i: int, rec: np.ndarray) -> np.ndarray:
+        nonlocal x
+        x = Phi @ x + Gam @ np.array([float(rec[0]), 0.0])
+        y = pl.C @ x
+        return np.array([y[0], np.nan if first <= i + 1 < first + bad else y[1]])
+
+    rec = emulator.run_firmware_closed_loop(
+        elf_dir / "reference_move_seff_spring.elf", LAWS["seff_spring"][1], U_MAX, ticks, 24,
+        plant, [0.0, 0.0], tmp_path)
+    status, u = rec[:, 1].view(np.int32), rec[:, 0]
+    assert np.all(status[first:first + bad] == 1) and np.all(u[first:first + bad] == 0.0)
+    assert np.all(status[:first] == OK) and np.all(status[first + bad:] == OK)
+    moving = u[int(C["MOVE1_START_TICK"]):]
+    if bad >= C["MAX_BAD_TICKS"]:
+        assert np.all(u[first:] == 0.0)
+    else:
+        assert np.max(np.abs(moving)) > 0.1

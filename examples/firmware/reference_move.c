@@ -8,7 +8,11 @@
  * the buffer for a given tick; the interrupt takes it at that tick. A refused tuning
  * (status != 0) is not published: the old gains stay.
  *
- * The gain swap. Two buffers; three pointers-worth of shared state:
+ * A tick whose status is not OK applies u = 0 (what the step returns); after MAX_BAD_TICKS
+ * of them in a row the firmware latches its safe state: the motor stays off (u = 0) until
+ * reset, whatever the later ticks give.
+ *
+ * The gain swap. Two buffers and three shared variables:
  *   active        the gains the interrupt uses; written only by the interrupt;
  *   pending       NULL, or a buffer of new gains; written by main (NULL -> buffer, one
  *                 32-bit store, after the gains and pending_tick are complete) and by the
@@ -78,6 +82,8 @@
 #define REFUSE_K_DES (-1.0f) /* N/m */
 #define GAINS_LEAD_TICKS 5u
 
+#define MAX_BAD_TICKS 10u /* consecutive ticks not OK before the motor is switched off */
+
 static STEP_PREFIX(state) ctrl;
 static float u_max;
 static min_jerk move1, move2;
@@ -87,6 +93,7 @@ static const float *volatile pending; /* main: NULL -> buffer; interrupt: buffer
 static volatile uint32_t pending_tick;
 static volatile uint32_t tick;              /* ticks done; written by the interrupt */
 static volatile int32_t last_gains_status; /* status of main's last request */
+static uint32_t bad_ticks; /* consecutive ticks not OK; MAX_BAD_TICKS: latched off */
 
 void SysTick_Handler(void);
 
@@ -110,6 +117,12 @@ void SysTick_Handler(void) {
         min_jerk_sample(&move2, (float)(int32_t)(n - MOVE2_START_TICK) * TS, r, N_REF);
     }
     status = STEP_PREFIX(step)(&ctrl, y, r, K, u_max, &u, x_post);  /* (c) */
+    if (bad_ticks < MAX_BAD_TICKS) {
+        bad_ticks = (status != 0) ? bad_ticks + 1u : 0u;
+    }
+    if (bad_ticks >= MAX_BAD_TICKS) {
+        u = 0.0f; /* the safe state: motor off until reset */
+    }
     board_write_motor_force(u, status, x_post, N_STATE);       /* (d) */
     for (i = 0; i < N_STATE; ++i) {
         log[i] = ctrl.x_pred[i];
