@@ -74,6 +74,13 @@ class FirmwareRun:
     x_pred: npt.NDArray[np.float32]
 
 
+def _qemu_cmd(elf: Path) -> list[str]:
+    """The QEMU command line that runs ``elf`` on ``mps2-an386`` (semihosting, icount)."""
+    return ["qemu-system-arm", "-M", "mps2-an386", "-cpu", "cortex-m4", "-nographic",
+            "-monitor", "none", "-serial", "none", "-icount", "shift=0",
+            "-semihosting-config", "enable=on,target=native", "-kernel", str(elf)]
+
+
 def run_firmware(
     elf: Path,
     y: npt.ArrayLike,
@@ -114,11 +121,8 @@ def run_firmware(
     with (workdir / "fw_in.bin").open("wb") as fh:
         fh.write(struct.pack("<II", len(ys), len(tun)))
         fh.write(np.array([u_max], "<f4").tobytes() + tun.tobytes() + ys.tobytes())
-    cmd = ["qemu-system-arm", "-M", "mps2-an386", "-cpu", "cortex-m4", "-nographic",
-           "-monitor", "none", "-serial", "none", "-icount", "shift=0",
-           "-semihosting-config", "enable=on,target=native", "-kernel", str(elf)]
     try:
-        r = subprocess.run(cmd, cwd=workdir, capture_output=True, text=True,
+        r = subprocess.run(_qemu_cmd(elf), cwd=workdir, capture_output=True, text=True,
                            timeout=timeout_s)
     except subprocess.TimeoutExpired:
         raise EmulatorError(f"{elf.name} did not finish within {timeout_s:g} s") from None
@@ -136,12 +140,6 @@ def run_firmware(
     out = np.frombuffer(body, rec)
     return FirmwareRun(K=K.copy(), u=out["u"].copy(), status=out["status"].copy(),
                        x_post=out["x_post"].copy(), x_pred=out["x_pred"].copy())
-
-
-def _qemu_cmd(elf: Path) -> list[str]:
-    return ["qemu-system-arm", "-M", "mps2-an386", "-cpu", "cortex-m4", "-nographic",
-            "-monitor", "none", "-serial", "none", "-icount", "shift=0",
-            "-semihosting-config", "enable=on,target=native", "-kernel", str(elf)]
 
 
 def run_firmware_closed_loop(
