@@ -52,8 +52,15 @@ if TYPE_CHECKING:
     from sea_codegen.numeric.design import Controller, Design, load_design
     from sea_codegen.numeric.estimator import NoiseSpec
     from sea_codegen.numeric.gains import SeffGains, seff_gains
-    from sea_codegen.sim.loop import closed_loop, rendered_impedance, sampled_impedance
-    from sea_codegen.sim.run import Scenario, SimResult, identify, simulate
+    from sea_codegen.sim.loop import (
+        Environment,
+        closed_loop,
+        rendered_impedance,
+        sampled_impedance,
+        tracking_response,
+    )
+    from sea_codegen.sim.run import Scenario, SimResult, identify, simulate, tracking_error
+    from sea_codegen.sim.trajectory import chirp_reference, min_jerk
 
 _LAZY: dict[str, str] = {
     "Controller": "sea_codegen.numeric.design",
@@ -62,7 +69,12 @@ _LAZY: dict[str, str] = {
     "NoiseSpec": "sea_codegen.numeric.estimator",
     "SeffGains": "sea_codegen.numeric.gains",
     "seff_gains": "sea_codegen.numeric.gains",
+    "Environment": "sea_codegen.sim.loop",
     "closed_loop": "sea_codegen.sim.loop",
+    "tracking_response": "sea_codegen.sim.loop",
+    "tracking_error": "sea_codegen.sim.run",
+    "chirp_reference": "sea_codegen.sim.trajectory",
+    "min_jerk": "sea_codegen.sim.trajectory",
     "rendered_impedance": "sea_codegen.sim.loop",
     "sampled_impedance": "sea_codegen.sim.loop",
     "Scenario": "sea_codegen.sim.run",
@@ -93,6 +105,7 @@ __all__ = [
     "ConversionError",
     "Design",
     "EmulatorError",
+    "Environment",
     "EstimatorError",
     "GainError",
     "NoiseSpec",
@@ -105,16 +118,20 @@ __all__ = [
     "SimResult",
     "SimulationError",
     "TuneResult",
+    "chirp_reference",
     "closed_loop",
     "identify",
     "load_design",
     "load_design_step",
+    "min_jerk",
     "rendered_impedance",
     "sampled_impedance",
     "seff_gains",
     "simulate",
     "step_designs",
     "table2",
+    "tracking_error",
+    "tracking_response",
     "tune",
     "tuned_design",
     "write_generated",
