@@ -20,6 +20,7 @@ Goal (issue 4): SEFF spring <= 200 instructions per tick and <= 1.5 KB of flash.
 
 from __future__ import annotations
 
+import os
 import re
 import subprocess
 import sys
@@ -37,7 +38,7 @@ from sea_codegen.numeric.steps import design_step  # noqa: E402
 from sea_codegen.params import SeaParams  # noqa: E402
 
 FW = ROOT / "firmware"
-GEN = ROOT / "generated"
+GEN = Path(os.environ.get("SEA_BENCH_GENERATED", ROOT / "generated"))
 ARCH = ["-mcpu=cortex-m4", "-mthumb", "-mfloat-abi=hard", "-mfpu=fpv4-sp-d16"]
 CFLAGS = ["-std=c99", "-O2", "-ffp-contract=fast", "-Wall", "-Wextra", "-Werror",
           "-Wdouble-promotion", "-ffunction-sections", "-fdata-sections", "-fstack-usage"]

@@ -33,53 +33,172 @@ int seff_spring_reset(seff_spring_state *s, const double x0[5]) {
     return SEFF_SPRING_OK;
 }
 
+/* The reference at rest (r == NULL). */
+static const double seff_spring_no_ref[3] = {0.0};
+
+/* The step's arithmetic below is generated, statement for statement, from the SymPy
+ * expressions of sea_codegen.codegen.functions (through their CasADi SX graph,
+ * sea_codegen.codegen.straight): the measurement update, the control and its limit, the
+ * time update, each written once, in registers; the state is read once and written
+ * once. */
 int seff_spring_step(seff_spring_state *s, const double y[2], const double r[3],
                    const double K[8], double u_max, double *u, double x_post[5]) {
-    double xh[5];
-    double xp[5];
-    double no_ref[3];
-    double u_raw = 0.0;
-    double sum;
-    const double *arg[5];
-    double *res[4];
-    int i;
-
     /* K is not checked here: a non-finite K makes u non-finite, caught below. */
-    if (!(isfinite(y[0]) && isfinite(y[1]) && u_max > 0.0)) {
+    if (!(u_max > 0.0)) {
         *u = 0.0;
         return SEFF_SPRING_BAD_INPUT;
     }
     if (r == NULL) { /* no reference: x_lr and its derivatives 0 */
-        for (i = 0; i < 3; ++i) {
-            no_ref[i] = 0.0;
+        r = seff_spring_no_ref;
+    }
+    {
+        /* measurement update: x_post = x_pred + M (y - C x_pred) */
+        const double t0 = s->x_pred[0];
+        const double t2 = y[0];
+        const double t3 = s->x_pred[1];
+        const double t4 = t2 - t3;
+        const double t5 = 7.7371162936835196e+02 * t4;
+        const double t6 = t0 + t5;
+        const double t8 = y[1];
+        const double t10 = s->x_pred[4];
+        const double t11 = 2.2471910112359552e+00 * t10;
+        const double t12 = t8 + t11;
+        const double t14 = s->x_pred[3];
+        const double t15 = 8.6696629213483156e+03 * t14;
+        const double t16 = t12 + t15;
+        const double t18 = s->x_pred[2];
+        const double t19 = 1.1085393258426967e+01 * t18;
+        const double t20 = t16 + t19;
+        const double t23 = t20 - 8.6696629213483156e+03 * t3;
+        const double t25 = t6 - 1.4108251241807079e-07 * t23;
+        const double xh0 = t25;
+        const double t27 = 8.7285589977858447e-01 * t4;
+        const double t28 = t3 + t27;
+        const double t31 = t28 - 4.3278855101175236e-11 * t23;
+        const double xh1 = t31;
+        const double t33 = 1.6803559022655922e+03 * t4;
+        const double t34 = t18 + t33;
+        const double t36 = 4.9836601226413673e-04 * t23;
+        const double t37 = t34 + t36;
+        const double xh2 = t37;
+        const double t39 = 3.4800995819372304e+01 * t4;
+        const double t40 = t14 + t39;
+        const double t43 = t40 - 1.0596275679294484e-08 * t23;
+        const double xh3 = t43;
+        const double t46 = t10 - 4.3075664734555086e-01 * t23;
+        const double t49 = t46 - 1.3904529402370824e+05 * t4;
+        const double xh4 = t49;
+        /* control: u_raw = K_r r - K x_post, limited to +-u_max */
+        const double t50 = K[5];
+        const double t51 = r[0];
+        const double t52 = t50 * t51;
+        const double t53 = K[6];
+        const double t54 = r[1];
+        const double t55 = t53 * t54;
+        const double t56 = t52 + t55;
+        const double t57 = K[7];
+        const double t58 = r[2];
+        const double t59 = t57 * t58;
+        const double t60 = t56 + t59;
+        const double t61 = K[0];
+        const double t62 = t61 * t25;
+        const double t63 = K[1];
+        const double t64 = t63 * t31;
+        const double t65 = t62 + t64;
+        const double t66 = K[2];
+        const double t67 = t66 * t37;
+        const double t68 = t65 + t67;
+        const double t69 = K[3];
+        const double t70 = t69 * t43;
+        const double t71 = t68 + t70;
+        const double t72 = K[4];
+        const double t73 = t72 * t49;
+        const double t74 = t71 + t73;
+        const double t75 = t60 - t74;
+        const double u_raw = t75;
+        const double t76 = u_max;
+        const double t81 = ((t76 < t75) ? t76 : t75) + 0.;
+        const double t82 = -t76;
+        const double t87 = ((t81 < t82) ? t82 : t81) + 0.;
+        const double u_lim = t87;
+        /* time update: x_pred_next = A_d x_post + B_d u */
+        const double t89 = 1.0705200089303982e-03 * t37;
+        const double t91 = 2.1466279193827615e+00 * t43;
+        const double t92 = t89 + t91;
+        const double t94 = 5.5721251038010728e-04 * t87;
+        const double t95 = t92 + t94;
+        const double t97 = 9.9780663610745834e-01 * t25;
+        const double t98 = t95 + t97;
+        const double t101 = t98 - 8.0299265518214609e-07 * t49;
+        const double t104 = t101 - 2.1466279193827611e+00 * t31;
+        const double xn0 = t104;
+        const double t106 = 2.7870820896443817e-07 * t87;
+        const double t108 = 9.9908203111153250e-04 * t25;
+        const double t109 = t106 + t108;
+        const double t111 = 1.0744811716984117e-03 * t43;
+        const double t112 = t109 + t111;
+        const double t114 = 3.5733173155606730e-07 * t37;
+        const double t115 = t112 + t114;
+        const double t117 = 9.9892551882830161e-01 * t31;
+        const double t118 = t115 + t117;
+        const double t121 = t118 - 2.0090681347610406e-10 * t49;
+        const double xn1 = t121;
+        const double t123 = 4.3133536539600083e-03 * t25;
+        const double t125 = 8.6062375057443585e+00 * t31;
+        const double t126 = t123 + t125;
+        const double t128 = 8.0299265518260380e-07 * t87;
+        const double t129 = t126 + t128;
+        const double t131 = 9.8467677790210828e-01 * t37;
+        const double t132 = t129 + t131;
+        const double t135 = t132 - 8.6062375057443585e+00 * t43;
+        const double t138 = t135 - 2.2315540309507651e-03 * t49;
+        const double xn2 = t138;
+        const double t140 = 9.9304154377309085e-04 * t37;
+        const double t142 = 4.3149660632115748e-03 * t31;
+        const double t143 = t140 + t142;
+        const double t145 = 1.4397658307415910e-06 * t25;
+        const double t146 = t143 + t145;
+        const double t148 = 9.9568503393678887e-01 * t43;
+        const double t149 = t146 + t148;
+        const double t151 = 2.0090681338476352e-10 * t87;
+        const double t152 = t149 + t151;
+        const double t155 = t152 - 1.1186472684546158e-06 * t49;
+        const double xn3 = t155;
+        const double xn4 = t49;
+        /* One test for all: a NaN or an infinity anywhere makes the sum non-finite (so
+         * does a total beyond the float range, which is treated as an overflow). u before
+         * the limit is tested: the limit would turn a NaN or an infinity into +-u_max.
+         * A non-finite y or r always makes u_raw non-finite (each reaches it through
+         * sums and products only; checked when the code is generated), so y and r are
+         * tested only here, off the path of a good tick. */
+        const double sum = u_raw + xn0 + xn1 + xn2 + xn3 + xn4;
+        if (!isfinite(sum)) {
+            *u = 0.0;
+            if (!(isfinite(y[0]) && isfinite(y[1]))) {
+                return SEFF_SPRING_BAD_INPUT; /* x_post not written */
+            }
+            if (x_post != NULL) {
+                x_post[0] = xh0;
+                x_post[1] = xh1;
+                x_post[2] = xh2;
+                x_post[3] = xh3;
+                x_post[4] = xh4;
+            }
+            return seff_spring_all_finite(r, 3) ? SEFF_SPRING_BAD_RESULT : SEFF_SPRING_BAD_INPUT;
         }
-        r = no_ref;
-    }
-    arg[0] = s->x_pred;
-    arg[1] = y;
-    arg[2] = K;
-    arg[3] = &u_max;
-    arg[4] = r;
-    res[0] = x_post != NULL ? x_post : xh; /* the estimate goes straight to the caller */
-    res[1] = &u_raw;
-    res[2] = u;
-    res[3] = xp;
-    seff_spring_tick(arg, res, NULL, NULL, 0);
-    /* One test for all: a NaN or an infinity anywhere makes the sum non-finite (so does a
-     * total beyond the float range, which is treated as an overflow). u before the limit
-     * is tested: the limit would turn a NaN or an infinity into +-u_max. */
-    sum = u_raw;
-    for (i = 0; i < 5; ++i) {
-        sum += xp[i];
-    }
-    if (!isfinite(sum)) {
-        *u = 0.0;
-        /* r is tested only here, off the path of a good tick: a non-finite r makes u
-         * non-finite (the reference term is part of it). */
-        return seff_spring_all_finite(r, 3) ? SEFF_SPRING_BAD_RESULT : SEFF_SPRING_BAD_INPUT;
-    }
-    for (i = 0; i < 5; ++i) {
-        s->x_pred[i] = xp[i];
+        if (x_post != NULL) {
+            x_post[0] = xh0;
+            x_post[1] = xh1;
+            x_post[2] = xh2;
+            x_post[3] = xh3;
+            x_post[4] = xh4;
+        }
+        *u = u_lim;
+        s->x_pred[0] = xn0;
+        s->x_pred[1] = xn1;
+        s->x_pred[2] = xn2;
+        s->x_pred[3] = xn3;
+        s->x_pred[4] = xn4;
     }
     return SEFF_SPRING_OK;
 }

@@ -32,12 +32,8 @@ extern "C" {
 /* Add prefix to internal symbols */
 #define casadi_f0 CASADI_PREFIX(f0)
 #define casadi_f1 CASADI_PREFIX(f1)
-#define casadi_f2 CASADI_PREFIX(f2)
 #define casadi_s0 CASADI_PREFIX(s0)
 #define casadi_s1 CASADI_PREFIX(s1)
-#define casadi_s2 CASADI_PREFIX(s2)
-#define casadi_s3 CASADI_PREFIX(s3)
-#define casadi_s4 CASADI_PREFIX(s4)
 
 /* Symbol visibility in DLLs */
 #ifndef CASADI_SYMBOL_EXPORT
@@ -54,295 +50,11 @@ extern "C" {
   #endif
 #endif
 
-static const casadi_int casadi_s0[3] = {5, 1, 1};
-static const casadi_int casadi_s1[3] = {2, 1, 1};
-static const casadi_int casadi_s2[3] = {8, 1, 1};
-static const casadi_int casadi_s3[3] = {1, 1, 1};
-static const casadi_int casadi_s4[3] = {3, 1, 1};
-
-/* seff_spring_f32_tick:(x_pred[5],y[2],K[8],u_max,r[3])->(x_post[5],u_raw,u,x_pred_next[5]) */
-static int casadi_f0(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
-  (void)arg; (void)res; (void)iw; (void)w; (void)mem;
-  casadi_real a0, a1, a2, a3, a4, a5, a6, a7, a8;
-  a0=arg[0][0];
-  a1=7.7371162936835196e+02f;
-  a2=arg[1][0];
-  a3=arg[0][1];
-  a2=(a2-a3);
-  a1=(a1*a2);
-  a0=(a0+a1);
-  a1=-1.4108251241807079e-07f;
-  a4=arg[1][1];
-  a5=2.2471910112359552e+00f;
-  a6=arg[0][4];
-  a5=(a5*a6);
-  a4=(a4+a5);
-  a5=8.6696629213483156e+03f;
-  a7=arg[0][3];
-  a5=(a5*a7);
-  a4=(a4+a5);
-  a5=1.1085393258426967e+01f;
-  a8=arg[0][2];
-  a5=(a5*a8);
-  a4=(a4+a5);
-  a5=-8.6696629213483156e+03f;
-  a5=(a5*a3);
-  a4=(a4+a5);
-  a1=(a1*a4);
-  a0=(a0+a1);
-  res[0][0]=a0;
-  a1=8.7285589977858447e-01f;
-  a1=(a1*a2);
-  a3=(a3+a1);
-  a1=-4.3278855101175236e-11f;
-  a1=(a1*a4);
-  a3=(a3+a1);
-  res[0][1]=a3;
-  a1=1.6803559022655922e+03f;
-  a1=(a1*a2);
-  a8=(a8+a1);
-  a1=4.9836601226413673e-04f;
-  a1=(a1*a4);
-  a8=(a8+a1);
-  res[0][2]=a8;
-  a1=3.4800995819372304e+01f;
-  a1=(a1*a2);
-  a7=(a7+a1);
-  a1=-1.0596275679294484e-08f;
-  a1=(a1*a4);
-  a7=(a7+a1);
-  res[0][3]=a7;
-  a1=-4.3075664734555086e-01f;
-  a1=(a1*a4);
-  a6=(a6+a1);
-  a1=-1.3904529402370824e+05f;
-  a1=(a1*a2);
-  a6=(a6+a1);
-  res[0][4]=a6;
-  a1=arg[2][5];
-  a2=arg[4][0];
-  a1=(a1*a2);
-  a2=arg[2][6];
-  a4=arg[4][1];
-  a2=(a2*a4);
-  a1=(a1+a2);
-  a2=arg[2][7];
-  a4=arg[4][2];
-  a2=(a2*a4);
-  a1=(a1+a2);
-  a2=arg[2][0];
-  a2=(a2*a0);
-  a4=arg[2][1];
-  a4=(a4*a3);
-  a2=(a2+a4);
-  a4=arg[2][2];
-  a4=(a4*a8);
-  a2=(a2+a4);
-  a4=arg[2][3];
-  a4=(a4*a7);
-  a2=(a2+a4);
-  a4=arg[2][4];
-  a4=(a4*a6);
-  a2=(a2+a4);
-  a1=(a1-a2);
-  res[1][0]=a1;
-  a2=arg[3][0];
-  a4=(a2<a1);
-  a5=(a4?a2:0);
-  a4=(!a4);
-  a4=(a4?a1:0);
-  a5=(a5+a4);
-  a2=(-a2);
-  a4=(a5<a2);
-  a2=(a4?a2:0);
-  a4=(!a4);
-  a4=(a4?a5:0);
-  a2=(a2+a4);
-  res[2][0]=a2;
-  a4=1.0705200089303982e-03f;
-  a4=(a4*a8);
-  a5=2.1466279193827615e+00f;
-  a5=(a5*a7);
-  a4=(a4+a5);
-  a5=5.5721251038010728e-04f;
-  a5=(a5*a2);
-  a4=(a4+a5);
-  a5=9.9780663610745834e-01f;
-  a5=(a5*a0);
-  a4=(a4+a5);
-  a5=-8.0299265518214609e-07f;
-  a5=(a5*a6);
-  a4=(a4+a5);
-  a5=-2.1466279193827611e+00f;
-  a5=(a5*a3);
-  a4=(a4+a5);
-  res[3][0]=a4;
-  a4=2.7870820896443817e-07f;
-  a4=(a4*a2);
-  a5=9.9908203111153250e-04f;
-  a5=(a5*a0);
-  a4=(a4+a5);
-  a5=1.0744811716984117e-03f;
-  a5=(a5*a7);
-  a4=(a4+a5);
-  a5=3.5733173155606730e-07f;
-  a5=(a5*a8);
-  a4=(a4+a5);
-  a5=9.9892551882830161e-01f;
-  a5=(a5*a3);
-  a4=(a4+a5);
-  a5=-2.0090681347610406e-10f;
-  a5=(a5*a6);
-  a4=(a4+a5);
-  res[3][1]=a4;
-  a4=4.3133536539600083e-03f;
-  a4=(a4*a0);
-  a5=8.6062375057443585e+00f;
-  a5=(a5*a3);
-  a4=(a4+a5);
-  a5=8.0299265518260380e-07f;
-  a5=(a5*a2);
-  a4=(a4+a5);
-  a5=9.8467677790210828e-01f;
-  a5=(a5*a8);
-  a4=(a4+a5);
-  a5=-8.6062375057443585e+00f;
-  a5=(a5*a7);
-  a4=(a4+a5);
-  a5=-2.2315540309507651e-03f;
-  a5=(a5*a6);
-  a4=(a4+a5);
-  res[3][2]=a4;
-  a4=9.9304154377309085e-04f;
-  a4=(a4*a8);
-  a8=4.3149660632115748e-03f;
-  a8=(a8*a3);
-  a4=(a4+a8);
-  a8=1.4397658307415910e-06f;
-  a8=(a8*a0);
-  a4=(a4+a8);
-  a8=9.9568503393678887e-01f;
-  a8=(a8*a7);
-  a4=(a4+a8);
-  a8=2.0090681338476352e-10f;
-  a8=(a8*a2);
-  a4=(a4+a8);
-  a8=-1.1186472684546158e-06f;
-  a8=(a8*a6);
-  a4=(a4+a8);
-  res[3][3]=a4;
-  res[3][4]=a6;
-  return 0;
-}
-
-CASADI_SYMBOL_EXPORT int seff_spring_f32_tick(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem){
-  return casadi_f0(arg, res, iw, w, mem);
-}
-
-CASADI_SYMBOL_EXPORT int seff_spring_f32_tick_alloc_mem(void) {
-  return 0;
-}
-
-CASADI_SYMBOL_EXPORT int seff_spring_f32_tick_init_mem(int mem) {
-  (void)mem;
-  return 0;
-}
-
-CASADI_SYMBOL_EXPORT void seff_spring_f32_tick_free_mem(int mem) {
-  (void)mem;
-}
-
-CASADI_SYMBOL_EXPORT int seff_spring_f32_tick_checkout(void) {
-  return 0;
-}
-
-CASADI_SYMBOL_EXPORT void seff_spring_f32_tick_release(int mem) {
-  (void)mem;
-}
-
-CASADI_SYMBOL_EXPORT void seff_spring_f32_tick_incref(void) {
-}
-
-CASADI_SYMBOL_EXPORT void seff_spring_f32_tick_decref(void) {
-}
-
-CASADI_SYMBOL_EXPORT casadi_int seff_spring_f32_tick_n_in(void) { return 5;}
-
-CASADI_SYMBOL_EXPORT casadi_int seff_spring_f32_tick_n_out(void) { return 4;}
-
-CASADI_SYMBOL_EXPORT casadi_real seff_spring_f32_tick_default_in(casadi_int i) {
-  (void)i;
-  switch (i) {
-    default: return 0;
-  }
-}
-
-CASADI_SYMBOL_EXPORT const char* seff_spring_f32_tick_name_in(casadi_int i) {
-  (void)i;
-  switch (i) {
-    case 0: return "x_pred";
-    case 1: return "y";
-    case 2: return "K";
-    case 3: return "u_max";
-    case 4: return "r";
-    default: return 0;
-  }
-}
-
-CASADI_SYMBOL_EXPORT const char* seff_spring_f32_tick_name_out(casadi_int i) {
-  (void)i;
-  switch (i) {
-    case 0: return "x_post";
-    case 1: return "u_raw";
-    case 2: return "u";
-    case 3: return "x_pred_next";
-    default: return 0;
-  }
-}
-
-CASADI_SYMBOL_EXPORT const casadi_int* seff_spring_f32_tick_sparsity_in(casadi_int i) {
-  (void)i;
-  switch (i) {
-    case 0: return casadi_s0;
-    case 1: return casadi_s1;
-    case 2: return casadi_s2;
-    case 3: return casadi_s3;
-    case 4: return casadi_s4;
-    default: return 0;
-  }
-}
-
-CASADI_SYMBOL_EXPORT const casadi_int* seff_spring_f32_tick_sparsity_out(casadi_int i) {
-  (void)i;
-  switch (i) {
-    case 0: return casadi_s0;
-    case 1: return casadi_s3;
-    case 2: return casadi_s3;
-    case 3: return casadi_s0;
-    default: return 0;
-  }
-}
-
-CASADI_SYMBOL_EXPORT int seff_spring_f32_tick_work(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w) {
-  (void)sz_arg; (void)sz_res; (void)sz_iw; (void)sz_w;
-  if (sz_arg) *sz_arg = 5;
-  if (sz_res) *sz_res = 4;
-  if (sz_iw) *sz_iw = 0;
-  if (sz_w) *sz_w = 0;
-  return 0;
-}
-
-CASADI_SYMBOL_EXPORT int seff_spring_f32_tick_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w) {
-  (void)sz_arg; (void)sz_res; (void)sz_iw; (void)sz_w;
-  if (sz_arg) *sz_arg = 5*sizeof(const casadi_real*);
-  if (sz_res) *sz_res = 4*sizeof(casadi_real*);
-  if (sz_iw) *sz_iw = 0*sizeof(casadi_int);
-  if (sz_w) *sz_w = 0*sizeof(casadi_real);
-  return 0;
-}
+static const casadi_int casadi_s0[3] = {3, 1, 1};
+static const casadi_int casadi_s1[3] = {5, 1, 1};
 
 /* seff_spring_f32_gains_eval:(tuning[3])->(K[5]) */
-static int casadi_f1(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
+static int casadi_f0(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
   (void)arg; (void)res; (void)iw; (void)w; (void)mem;
   casadi_real a0, a1, a2, a3, a4, a5, a6;
   a0=arg[0][2];
@@ -383,7 +95,7 @@ static int casadi_f1(const casadi_real** arg, casadi_real** res, casadi_int* iw,
 }
 
 CASADI_SYMBOL_EXPORT int seff_spring_f32_gains_eval(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem){
-  return casadi_f1(arg, res, iw, w, mem);
+  return casadi_f0(arg, res, iw, w, mem);
 }
 
 CASADI_SYMBOL_EXPORT int seff_spring_f32_gains_eval_alloc_mem(void) {
@@ -443,7 +155,7 @@ CASADI_SYMBOL_EXPORT const char* seff_spring_f32_gains_eval_name_out(casadi_int 
 CASADI_SYMBOL_EXPORT const casadi_int* seff_spring_f32_gains_eval_sparsity_in(casadi_int i) {
   (void)i;
   switch (i) {
-    case 0: return casadi_s4;
+    case 0: return casadi_s0;
     default: return 0;
   }
 }
@@ -451,7 +163,7 @@ CASADI_SYMBOL_EXPORT const casadi_int* seff_spring_f32_gains_eval_sparsity_in(ca
 CASADI_SYMBOL_EXPORT const casadi_int* seff_spring_f32_gains_eval_sparsity_out(casadi_int i) {
   (void)i;
   switch (i) {
-    case 0: return casadi_s0;
+    case 0: return casadi_s1;
     default: return 0;
   }
 }
@@ -475,7 +187,7 @@ CASADI_SYMBOL_EXPORT int seff_spring_f32_gains_eval_work_bytes(casadi_int *sz_ar
 }
 
 /* seff_spring_f32_ref_gains_eval:(tuning[3])->(K_r[3]) */
-static int casadi_f2(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
+static int casadi_f1(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
   (void)arg; (void)res; (void)iw; (void)w; (void)mem;
   casadi_real a0, a1, a2, a3, a4;
   a0=2.5920165889061690e-04f;
@@ -499,7 +211,7 @@ static int casadi_f2(const casadi_real** arg, casadi_real** res, casadi_int* iw,
 }
 
 CASADI_SYMBOL_EXPORT int seff_spring_f32_ref_gains_eval(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem){
-  return casadi_f2(arg, res, iw, w, mem);
+  return casadi_f1(arg, res, iw, w, mem);
 }
 
 CASADI_SYMBOL_EXPORT int seff_spring_f32_ref_gains_eval_alloc_mem(void) {
@@ -559,7 +271,7 @@ CASADI_SYMBOL_EXPORT const char* seff_spring_f32_ref_gains_eval_name_out(casadi_
 CASADI_SYMBOL_EXPORT const casadi_int* seff_spring_f32_ref_gains_eval_sparsity_in(casadi_int i) {
   (void)i;
   switch (i) {
-    case 0: return casadi_s4;
+    case 0: return casadi_s0;
     default: return 0;
   }
 }
@@ -567,7 +279,7 @@ CASADI_SYMBOL_EXPORT const casadi_int* seff_spring_f32_ref_gains_eval_sparsity_i
 CASADI_SYMBOL_EXPORT const casadi_int* seff_spring_f32_ref_gains_eval_sparsity_out(casadi_int i) {
   (void)i;
   switch (i) {
-    case 0: return casadi_s4;
+    case 0: return casadi_s0;
     default: return 0;
   }
 }

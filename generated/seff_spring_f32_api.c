@@ -33,53 +33,172 @@ int seff_spring_f32_reset(seff_spring_f32_state *s, const float x0[5]) {
     return SEFF_SPRING_F32_OK;
 }
 
+/* The reference at rest (r == NULL). */
+static const float seff_spring_f32_no_ref[3] = {0.0f};
+
+/* The step's arithmetic below is generated, statement for statement, from the SymPy
+ * expressions of sea_codegen.codegen.functions (through their CasADi SX graph,
+ * sea_codegen.codegen.straight): the measurement update, the control and its limit, the
+ * time update, each written once, in registers; the state is read once and written
+ * once. */
 int seff_spring_f32_step(seff_spring_f32_state *s, const float y[2], const float r[3],
                    const float K[8], float u_max, float *u, float x_post[5]) {
-    float xh[5];
-    float xp[5];
-    float no_ref[3];
-    float u_raw = 0.0f;
-    float sum;
-    const float *arg[5];
-    float *res[4];
-    int i;
-
     /* K is not checked here: a non-finite K makes u non-finite, caught below. */
-    if (!(isfinite(y[0]) && isfinite(y[1]) && u_max > 0.0f)) {
+    if (!(u_max > 0.0f)) {
         *u = 0.0f;
         return SEFF_SPRING_F32_BAD_INPUT;
     }
     if (r == NULL) { /* no reference: x_lr and its derivatives 0 */
-        for (i = 0; i < 3; ++i) {
-            no_ref[i] = 0.0f;
+        r = seff_spring_f32_no_ref;
+    }
+    {
+        /* measurement update: x_post = x_pred + M (y - C x_pred) */
+        const float t0 = s->x_pred[0];
+        const float t2 = y[0];
+        const float t3 = s->x_pred[1];
+        const float t4 = t2 - t3;
+        const float t5 = 7.7371162936835196e+02f * t4;
+        const float t6 = t0 + t5;
+        const float t8 = y[1];
+        const float t10 = s->x_pred[4];
+        const float t11 = 2.2471910112359552e+00f * t10;
+        const float t12 = t8 + t11;
+        const float t14 = s->x_pred[3];
+        const float t15 = 8.6696629213483156e+03f * t14;
+        const float t16 = t12 + t15;
+        const float t18 = s->x_pred[2];
+        const float t19 = 1.1085393258426967e+01f * t18;
+        const float t20 = t16 + t19;
+        const float t23 = t20 - 8.6696629213483156e+03f * t3;
+        const float t25 = t6 - 1.4108251241807079e-07f * t23;
+        const float xh0 = t25;
+        const float t27 = 8.7285589977858447e-01f * t4;
+        const float t28 = t3 + t27;
+        const float t31 = t28 - 4.3278855101175236e-11f * t23;
+        const float xh1 = t31;
+        const float t33 = 1.6803559022655922e+03f * t4;
+        const float t34 = t18 + t33;
+        const float t36 = 4.9836601226413673e-04f * t23;
+        const float t37 = t34 + t36;
+        const float xh2 = t37;
+        const float t39 = 3.4800995819372304e+01f * t4;
+        const float t40 = t14 + t39;
+        const float t43 = t40 - 1.0596275679294484e-08f * t23;
+        const float xh3 = t43;
+        const float t46 = t10 - 4.3075664734555086e-01f * t23;
+        const float t49 = t46 - 1.3904529402370824e+05f * t4;
+        const float xh4 = t49;
+        /* control: u_raw = K_r r - K x_post, limited to +-u_max */
+        const float t50 = K[5];
+        const float t51 = r[0];
+        const float t52 = t50 * t51;
+        const float t53 = K[6];
+        const float t54 = r[1];
+        const float t55 = t53 * t54;
+        const float t56 = t52 + t55;
+        const float t57 = K[7];
+        const float t58 = r[2];
+        const float t59 = t57 * t58;
+        const float t60 = t56 + t59;
+        const float t61 = K[0];
+        const float t62 = t61 * t25;
+        const float t63 = K[1];
+        const float t64 = t63 * t31;
+        const float t65 = t62 + t64;
+        const float t66 = K[2];
+        const float t67 = t66 * t37;
+        const float t68 = t65 + t67;
+        const float t69 = K[3];
+        const float t70 = t69 * t43;
+        const float t71 = t68 + t70;
+        const float t72 = K[4];
+        const float t73 = t72 * t49;
+        const float t74 = t71 + t73;
+        const float t75 = t60 - t74;
+        const float u_raw = t75;
+        const float t76 = u_max;
+        const float t81 = ((t76 < t75) ? t76 : t75) + 0.f;
+        const float t82 = -t76;
+        const float t87 = ((t81 < t82) ? t82 : t81) + 0.f;
+        const float u_lim = t87;
+        /* time update: x_pred_next = A_d x_post + B_d u */
+        const float t89 = 1.0705200089303982e-03f * t37;
+        const float t91 = 2.1466279193827615e+00f * t43;
+        const float t92 = t89 + t91;
+        const float t94 = 5.5721251038010728e-04f * t87;
+        const float t95 = t92 + t94;
+        const float t97 = 9.9780663610745834e-01f * t25;
+        const float t98 = t95 + t97;
+        const float t101 = t98 - 8.0299265518214609e-07f * t49;
+        const float t104 = t101 - 2.1466279193827611e+00f * t31;
+        const float xn0 = t104;
+        const float t106 = 2.7870820896443817e-07f * t87;
+        const float t108 = 9.9908203111153250e-04f * t25;
+        const float t109 = t106 + t108;
+        const float t111 = 1.0744811716984117e-03f * t43;
+        const float t112 = t109 + t111;
+        const float t114 = 3.5733173155606730e-07f * t37;
+        const float t115 = t112 + t114;
+        const float t117 = 9.9892551882830161e-01f * t31;
+        const float t118 = t115 + t117;
+        const float t121 = t118 - 2.0090681347610406e-10f * t49;
+        const float xn1 = t121;
+        const float t123 = 4.3133536539600083e-03f * t25;
+        const float t125 = 8.6062375057443585e+00f * t31;
+        const float t126 = t123 + t125;
+        const float t128 = 8.0299265518260380e-07f * t87;
+        const float t129 = t126 + t128;
+        const float t131 = 9.8467677790210828e-01f * t37;
+        const float t132 = t129 + t131;
+        const float t135 = t132 - 8.6062375057443585e+00f * t43;
+        const float t138 = t135 - 2.2315540309507651e-03f * t49;
+        const float xn2 = t138;
+        const float t140 = 9.9304154377309085e-04f * t37;
+        const float t142 = 4.3149660632115748e-03f * t31;
+        const float t143 = t140 + t142;
+        const float t145 = 1.4397658307415910e-06f * t25;
+        const float t146 = t143 + t145;
+        const float t148 = 9.9568503393678887e-01f * t43;
+        const float t149 = t146 + t148;
+        const float t151 = 2.0090681338476352e-10f * t87;
+        const float t152 = t149 + t151;
+        const float t155 = t152 - 1.1186472684546158e-06f * t49;
+        const float xn3 = t155;
+        const float xn4 = t49;
+        /* One test for all: a NaN or an infinity anywhere makes the sum non-finite (so
+         * does a total beyond the float range, which is treated as an overflow). u before
+         * the limit is tested: the limit would turn a NaN or an infinity into +-u_max.
+         * A non-finite y or r always makes u_raw non-finite (each reaches it through
+         * sums and products only; checked when the code is generated), so y and r are
+         * tested only here, off the path of a good tick. */
+        const float sum = u_raw + xn0 + xn1 + xn2 + xn3 + xn4;
+        if (!isfinite(sum)) {
+            *u = 0.0f;
+            if (!(isfinite(y[0]) && isfinite(y[1]))) {
+                return SEFF_SPRING_F32_BAD_INPUT; /* x_post not written */
+            }
+            if (x_post != NULL) {
+                x_post[0] = xh0;
+                x_post[1] = xh1;
+                x_post[2] = xh2;
+                x_post[3] = xh3;
+                x_post[4] = xh4;
+            }
+            return seff_spring_f32_all_finite(r, 3) ? SEFF_SPRING_F32_BAD_RESULT : SEFF_SPRING_F32_BAD_INPUT;
         }
-        r = no_ref;
-    }
-    arg[0] = s->x_pred;
-    arg[1] = y;
-    arg[2] = K;
-    arg[3] = &u_max;
-    arg[4] = r;
-    res[0] = x_post != NULL ? x_post : xh; /* the estimate goes straight to the caller */
-    res[1] = &u_raw;
-    res[2] = u;
-    res[3] = xp;
-    seff_spring_f32_tick(arg, res, NULL, NULL, 0);
-    /* One test for all: a NaN or an infinity anywhere makes the sum non-finite (so does a
-     * total beyond the float range, which is treated as an overflow). u before the limit
-     * is tested: the limit would turn a NaN or an infinity into +-u_max. */
-    sum = u_raw;
-    for (i = 0; i < 5; ++i) {
-        sum += xp[i];
-    }
-    if (!isfinite(sum)) {
-        *u = 0.0f;
-        /* r is tested only here, off the path of a good tick: a non-finite r makes u
-         * non-finite (the reference term is part of it). */
-        return seff_spring_f32_all_finite(r, 3) ? SEFF_SPRING_F32_BAD_RESULT : SEFF_SPRING_F32_BAD_INPUT;
-    }
-    for (i = 0; i < 5; ++i) {
-        s->x_pred[i] = xp[i];
+        if (x_post != NULL) {
+            x_post[0] = xh0;
+            x_post[1] = xh1;
+            x_post[2] = xh2;
+            x_post[3] = xh3;
+            x_post[4] = xh4;
+        }
+        *u = u_lim;
+        s->x_pred[0] = xn0;
+        s->x_pred[1] = xn1;
+        s->x_pred[2] = xn2;
+        s->x_pred[3] = xn3;
+        s->x_pred[4] = xn4;
     }
     return SEFF_SPRING_F32_OK;
 }

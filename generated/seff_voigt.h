@@ -18,27 +18,6 @@ extern "C" {
 #define casadi_int int
 #endif
 
-int seff_voigt_tick(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem);
-int seff_voigt_tick_alloc_mem(void);
-int seff_voigt_tick_init_mem(int mem);
-void seff_voigt_tick_free_mem(int mem);
-int seff_voigt_tick_checkout(void);
-void seff_voigt_tick_release(int mem);
-void seff_voigt_tick_incref(void);
-void seff_voigt_tick_decref(void);
-casadi_int seff_voigt_tick_n_in(void);
-casadi_int seff_voigt_tick_n_out(void);
-casadi_real seff_voigt_tick_default_in(casadi_int i);
-const char* seff_voigt_tick_name_in(casadi_int i);
-const char* seff_voigt_tick_name_out(casadi_int i);
-const casadi_int* seff_voigt_tick_sparsity_in(casadi_int i);
-const casadi_int* seff_voigt_tick_sparsity_out(casadi_int i);
-int seff_voigt_tick_work(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w);
-int seff_voigt_tick_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w);
-#define seff_voigt_tick_SZ_ARG 5
-#define seff_voigt_tick_SZ_RES 4
-#define seff_voigt_tick_SZ_IW 0
-#define seff_voigt_tick_SZ_W 0
 int seff_voigt_gains_eval(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem);
 int seff_voigt_gains_eval_alloc_mem(void);
 int seff_voigt_gains_eval_init_mem(int mem);

@@ -33,53 +33,196 @@ int seff_voigt_reset(seff_voigt_state *s, const double x0[6]) {
     return SEFF_VOIGT_OK;
 }
 
+/* The reference at rest (r == NULL). */
+static const double seff_voigt_no_ref[4] = {0.0};
+
+/* The step's arithmetic below is generated, statement for statement, from the SymPy
+ * expressions of sea_codegen.codegen.functions (through their CasADi SX graph,
+ * sea_codegen.codegen.straight): the measurement update, the control and its limit, the
+ * time update, each written once, in registers; the state is read once and written
+ * once. */
 int seff_voigt_step(seff_voigt_state *s, const double y[2], const double r[4],
                    const double K[10], double u_max, double *u, double x_post[6]) {
-    double xh[6];
-    double xp[6];
-    double no_ref[4];
-    double u_raw = 0.0;
-    double sum;
-    const double *arg[5];
-    double *res[4];
-    int i;
-
     /* K is not checked here: a non-finite K makes u non-finite, caught below. */
-    if (!(isfinite(y[0]) && isfinite(y[1]) && u_max > 0.0)) {
+    if (!(u_max > 0.0)) {
         *u = 0.0;
         return SEFF_VOIGT_BAD_INPUT;
     }
     if (r == NULL) { /* no reference: x_lr and its derivatives 0 */
-        for (i = 0; i < 4; ++i) {
-            no_ref[i] = 0.0;
+        r = seff_voigt_no_ref;
+    }
+    {
+        /* measurement update: x_post = x_pred + M (y - C x_pred) */
+        const double t0 = s->x_pred[0];
+        const double t2 = y[1];
+        const double t4 = s->x_pred[4];
+        const double t5 = 2.2471910112359552e+00 * t4;
+        const double t6 = t2 + t5;
+        const double t8 = s->x_pred[3];
+        const double t9 = 8.6696629213483156e+03 * t8;
+        const double t10 = t6 + t9;
+        const double t12 = s->x_pred[2];
+        const double t13 = 1.1085393258426967e+01 * t12;
+        const double t14 = t10 + t13;
+        const double t16 = s->x_pred[1];
+        const double t18 = t14 - 8.6696629213483156e+03 * t16;
+        const double t19 = 7.6164921551799490e-07 * t18;
+        const double t20 = t0 + t19;
+        const double t22 = y[0];
+        const double t23 = t22 - t16;
+        const double t24 = 7.6132356561722156e+02 * t23;
+        const double t25 = t20 + t24;
+        const double xh0 = t25;
+        const double t27 = 3.8098855453867198e-10 * t18;
+        const double t28 = t16 + t27;
+        const double t30 = 8.6961577418565106e-01 * t23;
+        const double t31 = t28 + t30;
+        const double xh1 = t31;
+        const double t33 = 7.4808636132029987e-04 * t18;
+        const double t34 = t12 + t33;
+        const double t36 = 9.6677218767325189e+02 * t23;
+        const double t37 = t34 + t36;
+        const double xh2 = t37;
+        const double t39 = 2.8094998982851876e-07 * t18;
+        const double t40 = t8 + t39;
+        const double t42 = 2.6208619177665408e+01 * t23;
+        const double t43 = t40 + t42;
+        const double xh3 = t43;
+        const double t46 = t4 - 1.9636060419821502e-01 * t18;
+        const double t49 = t46 - 1.0374764966115907e+05 * t23;
+        const double xh4 = t49;
+        const double t50 = s->x_pred[5];
+        const double t53 = t50 - 2.3621070937614152e+06 * t23;
+        const double t56 = t53 - 5.8135483107748051e+01 * t18;
+        const double xh5 = t56;
+        /* control: u_raw = K_r r - K x_post, limited to +-u_max */
+        const double t57 = K[6];
+        const double t58 = r[0];
+        const double t59 = t57 * t58;
+        const double t60 = K[7];
+        const double t61 = r[1];
+        const double t62 = t60 * t61;
+        const double t63 = t59 + t62;
+        const double t64 = K[8];
+        const double t65 = r[2];
+        const double t66 = t64 * t65;
+        const double t67 = t63 + t66;
+        const double t68 = K[9];
+        const double t69 = r[3];
+        const double t70 = t68 * t69;
+        const double t71 = t67 + t70;
+        const double t72 = K[0];
+        const double t73 = t72 * t25;
+        const double t74 = K[1];
+        const double t75 = t74 * t31;
+        const double t76 = t73 + t75;
+        const double t77 = K[2];
+        const double t78 = t77 * t37;
+        const double t79 = t76 + t78;
+        const double t80 = K[3];
+        const double t81 = t80 * t43;
+        const double t82 = t79 + t81;
+        const double t83 = K[4];
+        const double t84 = t83 * t49;
+        const double t85 = t82 + t84;
+        const double t86 = K[5];
+        const double t87 = t86 * t56;
+        const double t88 = t85 + t87;
+        const double t89 = t71 - t88;
+        const double u_raw = t89;
+        const double t90 = u_max;
+        const double t95 = ((t90 < t89) ? t90 : t89) + 0.;
+        const double t96 = -t90;
+        const double t101 = ((t95 < t96) ? t96 : t95) + 0.;
+        const double u_lim = t101;
+        /* time update: x_pred_next = A_d x_post + B_d u */
+        const double t103 = 1.0705200089303974e-03 * t37;
+        const double t105 = 2.1466279193827611e+00 * t43;
+        const double t106 = t103 + t105;
+        const double t108 = 5.5721251038010728e-04 * t101;
+        const double t109 = t106 + t108;
+        const double t111 = 9.9780663610745834e-01 * t25;
+        const double t112 = t109 + t111;
+        const double t115 = t112 - 2.0090681347614850e-10 * t56;
+        const double t118 = t115 - 2.1466279193827607e+00 * t31;
+        const double t121 = t118 - 8.0299265518225398e-07 * t49;
+        const double xn0 = t121;
+        const double t123 = 2.7870820896443817e-07 * t101;
+        const double t125 = 1.0744811716984115e-03 * t43;
+        const double t126 = t123 + t125;
+        const double t128 = 3.5733173155606704e-07 * t37;
+        const double t129 = t126 + t128;
+        const double t131 = 9.9908203111153250e-04 * t25;
+        const double t132 = t129 + t131;
+        const double t134 = 9.9892551882830161e-01 * t31;
+        const double t135 = t132 + t134;
+        const double t138 = t135 - 4.0201838694036851e-14 * t56;
+        const double t141 = t138 - 2.0090681347613405e-10 * t49;
+        const double xn1 = t141;
+        const double t143 = 8.0299265518260370e-07 * t101;
+        const double t145 = 8.6062375057443568e+00 * t31;
+        const double t146 = t143 + t145;
+        const double t148 = 4.3133536539600075e-03 * t25;
+        const double t149 = t146 + t148;
+        const double t151 = 9.8467677790210828e-01 * t37;
+        const double t152 = t149 + t151;
+        const double t155 = t152 - 2.2315540309507647e-03 * t49;
+        const double t158 = t155 - 8.6062375057443568e+00 * t43;
+        const double t161 = t158 - 1.1186472684546410e-06 * t56;
+        const double xn2 = t161;
+        const double t163 = 4.3149660632119877e-03 * t31;
+        const double t165 = 9.9568503393678842e-01 * t43;
+        const double t166 = t163 + t165;
+        const double t168 = 9.9304154377308999e-04 * t37;
+        const double t169 = t166 + t168;
+        const double t171 = 1.4397658307420247e-06 * t25;
+        const double t172 = t169 + t171;
+        const double t174 = 2.0090681338476352e-10 * t101;
+        const double t175 = t172 + t174;
+        const double t178 = t175 - 1.1186472684547160e-06 * t49;
+        const double t181 = t178 - 3.7333446094269334e-10 * t56;
+        const double xn3 = t181;
+        const double t183 = 1.0000000000000002e-03 * t56;
+        const double t184 = t49 + t183;
+        const double xn4 = t184;
+        const double xn5 = t56;
+        /* One test for all: a NaN or an infinity anywhere makes the sum non-finite (so
+         * does a total beyond the float range, which is treated as an overflow). u before
+         * the limit is tested: the limit would turn a NaN or an infinity into +-u_max.
+         * A non-finite y or r always makes u_raw non-finite (each reaches it through
+         * sums and products only; checked when the code is generated), so y and r are
+         * tested only here, off the path of a good tick. */
+        const double sum = u_raw + xn0 + xn1 + xn2 + xn3 + xn4 + xn5;
+        if (!isfinite(sum)) {
+            *u = 0.0;
+            if (!(isfinite(y[0]) && isfinite(y[1]))) {
+                return SEFF_VOIGT_BAD_INPUT; /* x_post not written */
+            }
+            if (x_post != NULL) {
+                x_post[0] = xh0;
+                x_post[1] = xh1;
+                x_post[2] = xh2;
+                x_post[3] = xh3;
+                x_post[4] = xh4;
+                x_post[5] = xh5;
+            }
+            return seff_voigt_all_finite(r, 4) ? SEFF_VOIGT_BAD_RESULT : SEFF_VOIGT_BAD_INPUT;
         }
-        r = no_ref;
-    }
-    arg[0] = s->x_pred;
-    arg[1] = y;
-    arg[2] = K;
-    arg[3] = &u_max;
-    arg[4] = r;
-    res[0] = x_post != NULL ? x_post : xh; /* the estimate goes straight to the caller */
-    res[1] = &u_raw;
-    res[2] = u;
-    res[3] = xp;
-    seff_voigt_tick(arg, res, NULL, NULL, 0);
-    /* One test for all: a NaN or an infinity anywhere makes the sum non-finite (so does a
-     * total beyond the float range, which is treated as an overflow). u before the limit
-     * is tested: the limit would turn a NaN or an infinity into +-u_max. */
-    sum = u_raw;
-    for (i = 0; i < 6; ++i) {
-        sum += xp[i];
-    }
-    if (!isfinite(sum)) {
-        *u = 0.0;
-        /* r is tested only here, off the path of a good tick: a non-finite r makes u
-         * non-finite (the reference term is part of it). */
-        return seff_voigt_all_finite(r, 4) ? SEFF_VOIGT_BAD_RESULT : SEFF_VOIGT_BAD_INPUT;
-    }
-    for (i = 0; i < 6; ++i) {
-        s->x_pred[i] = xp[i];
+        if (x_post != NULL) {
+            x_post[0] = xh0;
+            x_post[1] = xh1;
+            x_post[2] = xh2;
+            x_post[3] = xh3;
+            x_post[4] = xh4;
+            x_post[5] = xh5;
+        }
+        *u = u_lim;
+        s->x_pred[0] = xn0;
+        s->x_pred[1] = xn1;
+        s->x_pred[2] = xn2;
+        s->x_pred[3] = xn3;
+        s->x_pred[4] = xn4;
+        s->x_pred[5] = xn5;
     }
     return SEFF_VOIGT_OK;
 }

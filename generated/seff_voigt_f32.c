@@ -32,12 +32,8 @@ extern "C" {
 /* Add prefix to internal symbols */
 #define casadi_f0 CASADI_PREFIX(f0)
 #define casadi_f1 CASADI_PREFIX(f1)
-#define casadi_f2 CASADI_PREFIX(f2)
 #define casadi_s0 CASADI_PREFIX(s0)
 #define casadi_s1 CASADI_PREFIX(s1)
-#define casadi_s2 CASADI_PREFIX(s2)
-#define casadi_s3 CASADI_PREFIX(s3)
-#define casadi_s4 CASADI_PREFIX(s4)
 #define casadi_sq CASADI_PREFIX(sq)
 
 /* Symbol visibility in DLLs */
@@ -57,326 +53,11 @@ extern "C" {
 
 casadi_real casadi_sq(casadi_real x) { return x*x;}
 
-static const casadi_int casadi_s0[3] = {6, 1, 1};
-static const casadi_int casadi_s1[3] = {2, 1, 1};
-static const casadi_int casadi_s2[3] = {10, 1, 1};
-static const casadi_int casadi_s3[3] = {1, 1, 1};
-static const casadi_int casadi_s4[3] = {4, 1, 1};
-
-/* seff_voigt_f32_tick:(x_pred[6],y[2],K[10],u_max,r[4])->(x_post[6],u_raw,u,x_pred_next[6]) */
-static int casadi_f0(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
-  (void)arg; (void)res; (void)iw; (void)w; (void)mem;
-  casadi_real a0, a1, a2, a3, a4, a5, a6, a7, a8, a9;
-  a0=arg[0][0];
-  a1=7.6164921551799490e-07f;
-  a2=arg[1][1];
-  a3=2.2471910112359552e+00f;
-  a4=arg[0][4];
-  a3=(a3*a4);
-  a2=(a2+a3);
-  a3=8.6696629213483156e+03f;
-  a5=arg[0][3];
-  a3=(a3*a5);
-  a2=(a2+a3);
-  a3=1.1085393258426967e+01f;
-  a6=arg[0][2];
-  a3=(a3*a6);
-  a2=(a2+a3);
-  a3=-8.6696629213483156e+03f;
-  a7=arg[0][1];
-  a3=(a3*a7);
-  a2=(a2+a3);
-  a1=(a1*a2);
-  a0=(a0+a1);
-  a1=7.6132356561722156e+02f;
-  a3=arg[1][0];
-  a3=(a3-a7);
-  a1=(a1*a3);
-  a0=(a0+a1);
-  res[0][0]=a0;
-  a1=3.8098855453867198e-10f;
-  a1=(a1*a2);
-  a7=(a7+a1);
-  a1=8.6961577418565106e-01f;
-  a1=(a1*a3);
-  a7=(a7+a1);
-  res[0][1]=a7;
-  a1=7.4808636132029987e-04f;
-  a1=(a1*a2);
-  a6=(a6+a1);
-  a1=9.6677218767325189e+02f;
-  a1=(a1*a3);
-  a6=(a6+a1);
-  res[0][2]=a6;
-  a1=2.8094998982851876e-07f;
-  a1=(a1*a2);
-  a5=(a5+a1);
-  a1=2.6208619177665408e+01f;
-  a1=(a1*a3);
-  a5=(a5+a1);
-  res[0][3]=a5;
-  a1=-1.9636060419821502e-01f;
-  a1=(a1*a2);
-  a4=(a4+a1);
-  a1=-1.0374764966115907e+05f;
-  a1=(a1*a3);
-  a4=(a4+a1);
-  res[0][4]=a4;
-  a1=arg[0][5];
-  a8=-2.3621070937614152e+06f;
-  a8=(a8*a3);
-  a1=(a1+a8);
-  a8=-5.8135483107748051e+01f;
-  a8=(a8*a2);
-  a1=(a1+a8);
-  res[0][5]=a1;
-  a8=arg[2][6];
-  a2=arg[4][0];
-  a8=(a8*a2);
-  a2=arg[2][7];
-  a3=arg[4][1];
-  a2=(a2*a3);
-  a8=(a8+a2);
-  a2=arg[2][8];
-  a3=arg[4][2];
-  a2=(a2*a3);
-  a8=(a8+a2);
-  a2=arg[2][9];
-  a3=arg[4][3];
-  a2=(a2*a3);
-  a8=(a8+a2);
-  a2=arg[2][0];
-  a2=(a2*a0);
-  a3=arg[2][1];
-  a3=(a3*a7);
-  a2=(a2+a3);
-  a3=arg[2][2];
-  a3=(a3*a6);
-  a2=(a2+a3);
-  a3=arg[2][3];
-  a3=(a3*a5);
-  a2=(a2+a3);
-  a3=arg[2][4];
-  a3=(a3*a4);
-  a2=(a2+a3);
-  a3=arg[2][5];
-  a3=(a3*a1);
-  a2=(a2+a3);
-  a8=(a8-a2);
-  res[1][0]=a8;
-  a2=arg[3][0];
-  a3=(a2<a8);
-  a9=(a3?a2:0);
-  a3=(!a3);
-  a3=(a3?a8:0);
-  a9=(a9+a3);
-  a2=(-a2);
-  a3=(a9<a2);
-  a2=(a3?a2:0);
-  a3=(!a3);
-  a3=(a3?a9:0);
-  a2=(a2+a3);
-  res[2][0]=a2;
-  a3=1.0705200089303974e-03f;
-  a3=(a3*a6);
-  a9=2.1466279193827611e+00f;
-  a9=(a9*a5);
-  a3=(a3+a9);
-  a9=5.5721251038010728e-04f;
-  a9=(a9*a2);
-  a3=(a3+a9);
-  a9=9.9780663610745834e-01f;
-  a9=(a9*a0);
-  a3=(a3+a9);
-  a9=-2.0090681347614850e-10f;
-  a9=(a9*a1);
-  a3=(a3+a9);
-  a9=-2.1466279193827607e+00f;
-  a9=(a9*a7);
-  a3=(a3+a9);
-  a9=-8.0299265518225398e-07f;
-  a9=(a9*a4);
-  a3=(a3+a9);
-  res[3][0]=a3;
-  a3=2.7870820896443817e-07f;
-  a3=(a3*a2);
-  a9=1.0744811716984115e-03f;
-  a9=(a9*a5);
-  a3=(a3+a9);
-  a9=3.5733173155606704e-07f;
-  a9=(a9*a6);
-  a3=(a3+a9);
-  a9=9.9908203111153250e-04f;
-  a9=(a9*a0);
-  a3=(a3+a9);
-  a9=9.9892551882830161e-01f;
-  a9=(a9*a7);
-  a3=(a3+a9);
-  a9=-4.0201838694036851e-14f;
-  a9=(a9*a1);
-  a3=(a3+a9);
-  a9=-2.0090681347613405e-10f;
-  a9=(a9*a4);
-  a3=(a3+a9);
-  res[3][1]=a3;
-  a3=8.0299265518260370e-07f;
-  a3=(a3*a2);
-  a9=8.6062375057443568e+00f;
-  a9=(a9*a7);
-  a3=(a3+a9);
-  a9=4.3133536539600075e-03f;
-  a9=(a9*a0);
-  a3=(a3+a9);
-  a9=9.8467677790210828e-01f;
-  a9=(a9*a6);
-  a3=(a3+a9);
-  a9=-2.2315540309507647e-03f;
-  a9=(a9*a4);
-  a3=(a3+a9);
-  a9=-8.6062375057443568e+00f;
-  a9=(a9*a5);
-  a3=(a3+a9);
-  a9=-1.1186472684546410e-06f;
-  a9=(a9*a1);
-  a3=(a3+a9);
-  res[3][2]=a3;
-  a3=4.3149660632119877e-03f;
-  a3=(a3*a7);
-  a7=9.9568503393678842e-01f;
-  a7=(a7*a5);
-  a3=(a3+a7);
-  a7=9.9304154377308999e-04f;
-  a7=(a7*a6);
-  a3=(a3+a7);
-  a7=1.4397658307420247e-06f;
-  a7=(a7*a0);
-  a3=(a3+a7);
-  a7=2.0090681338476352e-10f;
-  a7=(a7*a2);
-  a3=(a3+a7);
-  a7=-1.1186472684547160e-06f;
-  a7=(a7*a4);
-  a3=(a3+a7);
-  a7=-3.7333446094269334e-10f;
-  a7=(a7*a1);
-  a3=(a3+a7);
-  res[3][3]=a3;
-  a3=1.0000000000000002e-03f;
-  a3=(a3*a1);
-  a4=(a4+a3);
-  res[3][4]=a4;
-  res[3][5]=a1;
-  return 0;
-}
-
-CASADI_SYMBOL_EXPORT int seff_voigt_f32_tick(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem){
-  return casadi_f0(arg, res, iw, w, mem);
-}
-
-CASADI_SYMBOL_EXPORT int seff_voigt_f32_tick_alloc_mem(void) {
-  return 0;
-}
-
-CASADI_SYMBOL_EXPORT int seff_voigt_f32_tick_init_mem(int mem) {
-  (void)mem;
-  return 0;
-}
-
-CASADI_SYMBOL_EXPORT void seff_voigt_f32_tick_free_mem(int mem) {
-  (void)mem;
-}
-
-CASADI_SYMBOL_EXPORT int seff_voigt_f32_tick_checkout(void) {
-  return 0;
-}
-
-CASADI_SYMBOL_EXPORT void seff_voigt_f32_tick_release(int mem) {
-  (void)mem;
-}
-
-CASADI_SYMBOL_EXPORT void seff_voigt_f32_tick_incref(void) {
-}
-
-CASADI_SYMBOL_EXPORT void seff_voigt_f32_tick_decref(void) {
-}
-
-CASADI_SYMBOL_EXPORT casadi_int seff_voigt_f32_tick_n_in(void) { return 5;}
-
-CASADI_SYMBOL_EXPORT casadi_int seff_voigt_f32_tick_n_out(void) { return 4;}
-
-CASADI_SYMBOL_EXPORT casadi_real seff_voigt_f32_tick_default_in(casadi_int i) {
-  (void)i;
-  switch (i) {
-    default: return 0;
-  }
-}
-
-CASADI_SYMBOL_EXPORT const char* seff_voigt_f32_tick_name_in(casadi_int i) {
-  (void)i;
-  switch (i) {
-    case 0: return "x_pred";
-    case 1: return "y";
-    case 2: return "K";
-    case 3: return "u_max";
-    case 4: return "r";
-    default: return 0;
-  }
-}
-
-CASADI_SYMBOL_EXPORT const char* seff_voigt_f32_tick_name_out(casadi_int i) {
-  (void)i;
-  switch (i) {
-    case 0: return "x_post";
-    case 1: return "u_raw";
-    case 2: return "u";
-    case 3: return "x_pred_next";
-    default: return 0;
-  }
-}
-
-CASADI_SYMBOL_EXPORT const casadi_int* seff_voigt_f32_tick_sparsity_in(casadi_int i) {
-  (void)i;
-  switch (i) {
-    case 0: return casadi_s0;
-    case 1: return casadi_s1;
-    case 2: return casadi_s2;
-    case 3: return casadi_s3;
-    case 4: return casadi_s4;
-    default: return 0;
-  }
-}
-
-CASADI_SYMBOL_EXPORT const casadi_int* seff_voigt_f32_tick_sparsity_out(casadi_int i) {
-  (void)i;
-  switch (i) {
-    case 0: return casadi_s0;
-    case 1: return casadi_s3;
-    case 2: return casadi_s3;
-    case 3: return casadi_s0;
-    default: return 0;
-  }
-}
-
-CASADI_SYMBOL_EXPORT int seff_voigt_f32_tick_work(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w) {
-  (void)sz_arg; (void)sz_res; (void)sz_iw; (void)sz_w;
-  if (sz_arg) *sz_arg = 5;
-  if (sz_res) *sz_res = 4;
-  if (sz_iw) *sz_iw = 0;
-  if (sz_w) *sz_w = 0;
-  return 0;
-}
-
-CASADI_SYMBOL_EXPORT int seff_voigt_f32_tick_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w) {
-  (void)sz_arg; (void)sz_res; (void)sz_iw; (void)sz_w;
-  if (sz_arg) *sz_arg = 5*sizeof(const casadi_real*);
-  if (sz_res) *sz_res = 4*sizeof(casadi_real*);
-  if (sz_iw) *sz_iw = 0*sizeof(casadi_int);
-  if (sz_w) *sz_w = 0*sizeof(casadi_real);
-  return 0;
-}
+static const casadi_int casadi_s0[3] = {4, 1, 1};
+static const casadi_int casadi_s1[3] = {6, 1, 1};
 
 /* seff_voigt_f32_gains_eval:(tuning[4])->(K[6]) */
-static int casadi_f1(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
+static int casadi_f0(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
   (void)arg; (void)res; (void)iw; (void)w; (void)mem;
   casadi_real a00, a01, a02, a03, a04, a05, a06, a07, a08, a09, a10, a11;
   casadi_real a12;
@@ -476,7 +157,7 @@ static int casadi_f1(const casadi_real** arg, casadi_real** res, casadi_int* iw,
 }
 
 CASADI_SYMBOL_EXPORT int seff_voigt_f32_gains_eval(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem){
-  return casadi_f1(arg, res, iw, w, mem);
+  return casadi_f0(arg, res, iw, w, mem);
 }
 
 CASADI_SYMBOL_EXPORT int seff_voigt_f32_gains_eval_alloc_mem(void) {
@@ -536,7 +217,7 @@ CASADI_SYMBOL_EXPORT const char* seff_voigt_f32_gains_eval_name_out(casadi_int i
 CASADI_SYMBOL_EXPORT const casadi_int* seff_voigt_f32_gains_eval_sparsity_in(casadi_int i) {
   (void)i;
   switch (i) {
-    case 0: return casadi_s4;
+    case 0: return casadi_s0;
     default: return 0;
   }
 }
@@ -544,7 +225,7 @@ CASADI_SYMBOL_EXPORT const casadi_int* seff_voigt_f32_gains_eval_sparsity_in(cas
 CASADI_SYMBOL_EXPORT const casadi_int* seff_voigt_f32_gains_eval_sparsity_out(casadi_int i) {
   (void)i;
   switch (i) {
-    case 0: return casadi_s0;
+    case 0: return casadi_s1;
     default: return 0;
   }
 }
@@ -568,7 +249,7 @@ CASADI_SYMBOL_EXPORT int seff_voigt_f32_gains_eval_work_bytes(casadi_int *sz_arg
 }
 
 /* seff_voigt_f32_ref_gains_eval:(tuning[4])->(K_r[4]) */
-static int casadi_f2(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
+static int casadi_f1(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
   (void)arg; (void)res; (void)iw; (void)w; (void)mem;
   casadi_real a0, a1, a2, a3, a4, a5, a6, a7, a8;
   a0=1.3089340178796460e-03f;
@@ -648,7 +329,7 @@ static int casadi_f2(const casadi_real** arg, casadi_real** res, casadi_int* iw,
 }
 
 CASADI_SYMBOL_EXPORT int seff_voigt_f32_ref_gains_eval(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem){
-  return casadi_f2(arg, res, iw, w, mem);
+  return casadi_f1(arg, res, iw, w, mem);
 }
 
 CASADI_SYMBOL_EXPORT int seff_voigt_f32_ref_gains_eval_alloc_mem(void) {
@@ -708,7 +389,7 @@ CASADI_SYMBOL_EXPORT const char* seff_voigt_f32_ref_gains_eval_name_out(casadi_i
 CASADI_SYMBOL_EXPORT const casadi_int* seff_voigt_f32_ref_gains_eval_sparsity_in(casadi_int i) {
   (void)i;
   switch (i) {
-    case 0: return casadi_s4;
+    case 0: return casadi_s0;
     default: return 0;
   }
 }
@@ -716,7 +397,7 @@ CASADI_SYMBOL_EXPORT const casadi_int* seff_voigt_f32_ref_gains_eval_sparsity_in
 CASADI_SYMBOL_EXPORT const casadi_int* seff_voigt_f32_ref_gains_eval_sparsity_out(casadi_int i) {
   (void)i;
   switch (i) {
-    case 0: return casadi_s4;
+    case 0: return casadi_s0;
     default: return 0;
   }
 }

@@ -33,53 +33,196 @@ int seff_voigt_f32_reset(seff_voigt_f32_state *s, const float x0[6]) {
     return SEFF_VOIGT_F32_OK;
 }
 
+/* The reference at rest (r == NULL). */
+static const float seff_voigt_f32_no_ref[4] = {0.0f};
+
+/* The step's arithmetic below is generated, statement for statement, from the SymPy
+ * expressions of sea_codegen.codegen.functions (through their CasADi SX graph,
+ * sea_codegen.codegen.straight): the measurement update, the control and its limit, the
+ * time update, each written once, in registers; the state is read once and written
+ * once. */
 int seff_voigt_f32_step(seff_voigt_f32_state *s, const float y[2], const float r[4],
                    const float K[10], float u_max, float *u, float x_post[6]) {
-    float xh[6];
-    float xp[6];
-    float no_ref[4];
-    float u_raw = 0.0f;
-    float sum;
-    const float *arg[5];
-    float *res[4];
-    int i;
-
     /* K is not checked here: a non-finite K makes u non-finite, caught below. */
-    if (!(isfinite(y[0]) && isfinite(y[1]) && u_max > 0.0f)) {
+    if (!(u_max > 0.0f)) {
         *u = 0.0f;
         return SEFF_VOIGT_F32_BAD_INPUT;
     }
     if (r == NULL) { /* no reference: x_lr and its derivatives 0 */
-        for (i = 0; i < 4; ++i) {
-            no_ref[i] = 0.0f;
+        r = seff_voigt_f32_no_ref;
+    }
+    {
+        /* measurement update: x_post = x_pred + M (y - C x_pred) */
+        const float t0 = s->x_pred[0];
+        const float t2 = y[1];
+        const float t4 = s->x_pred[4];
+        const float t5 = 2.2471910112359552e+00f * t4;
+        const float t6 = t2 + t5;
+        const float t8 = s->x_pred[3];
+        const float t9 = 8.6696629213483156e+03f * t8;
+        const float t10 = t6 + t9;
+        const float t12 = s->x_pred[2];
+        const float t13 = 1.1085393258426967e+01f * t12;
+        const float t14 = t10 + t13;
+        const float t16 = s->x_pred[1];
+        const float t18 = t14 - 8.6696629213483156e+03f * t16;
+        const float t19 = 7.6164921551799490e-07f * t18;
+        const float t20 = t0 + t19;
+        const float t22 = y[0];
+        const float t23 = t22 - t16;
+        const float t24 = 7.6132356561722156e+02f * t23;
+        const float t25 = t20 + t24;
+        const float xh0 = t25;
+        const float t27 = 3.8098855453867198e-10f * t18;
+        const float t28 = t16 + t27;
+        const float t30 = 8.6961577418565106e-01f * t23;
+        const float t31 = t28 + t30;
+        const float xh1 = t31;
+        const float t33 = 7.4808636132029987e-04f * t18;
+        const float t34 = t12 + t33;
+        const float t36 = 9.6677218767325189e+02f * t23;
+        const float t37 = t34 + t36;
+        const float xh2 = t37;
+        const float t39 = 2.8094998982851876e-07f * t18;
+        const float t40 = t8 + t39;
+        const float t42 = 2.6208619177665408e+01f * t23;
+        const float t43 = t40 + t42;
+        const float xh3 = t43;
+        const float t46 = t4 - 1.9636060419821502e-01f * t18;
+        const float t49 = t46 - 1.0374764966115907e+05f * t23;
+        const float xh4 = t49;
+        const float t50 = s->x_pred[5];
+        const float t53 = t50 - 2.3621070937614152e+06f * t23;
+        const float t56 = t53 - 5.8135483107748051e+01f * t18;
+        const float xh5 = t56;
+        /* control: u_raw = K_r r - K x_post, limited to +-u_max */
+        const float t57 = K[6];
+        const float t58 = r[0];
+        const float t59 = t57 * t58;
+        const float t60 = K[7];
+        const float t61 = r[1];
+        const float t62 = t60 * t61;
+        const float t63 = t59 + t62;
+        const float t64 = K[8];
+        const float t65 = r[2];
+        const float t66 = t64 * t65;
+        const float t67 = t63 + t66;
+        const float t68 = K[9];
+        const float t69 = r[3];
+        const float t70 = t68 * t69;
+        const float t71 = t67 + t70;
+        const float t72 = K[0];
+        const float t73 = t72 * t25;
+        const float t74 = K[1];
+        const float t75 = t74 * t31;
+        const float t76 = t73 + t75;
+        const float t77 = K[2];
+        const float t78 = t77 * t37;
+        const float t79 = t76 + t78;
+        const float t80 = K[3];
+        const float t81 = t80 * t43;
+        const float t82 = t79 + t81;
+        const float t83 = K[4];
+        const float t84 = t83 * t49;
+        const float t85 = t82 + t84;
+        const float t86 = K[5];
+        const float t87 = t86 * t56;
+        const float t88 = t85 + t87;
+        const float t89 = t71 - t88;
+        const float u_raw = t89;
+        const float t90 = u_max;
+        const float t95 = ((t90 < t89) ? t90 : t89) + 0.f;
+        const float t96 = -t90;
+        const float t101 = ((t95 < t96) ? t96 : t95) + 0.f;
+        const float u_lim = t101;
+        /* time update: x_pred_next = A_d x_post + B_d u */
+        const float t103 = 1.0705200089303974e-03f * t37;
+        const float t105 = 2.1466279193827611e+00f * t43;
+        const float t106 = t103 + t105;
+        const float t108 = 5.5721251038010728e-04f * t101;
+        const float t109 = t106 + t108;
+        const float t111 = 9.9780663610745834e-01f * t25;
+        const float t112 = t109 + t111;
+        const float t115 = t112 - 2.0090681347614850e-10f * t56;
+        const float t118 = t115 - 2.1466279193827607e+00f * t31;
+        const float t121 = t118 - 8.0299265518225398e-07f * t49;
+        const float xn0 = t121;
+        const float t123 = 2.7870820896443817e-07f * t101;
+        const float t125 = 1.0744811716984115e-03f * t43;
+        const float t126 = t123 + t125;
+        const float t128 = 3.5733173155606704e-07f * t37;
+        const float t129 = t126 + t128;
+        const float t131 = 9.9908203111153250e-04f * t25;
+        const float t132 = t129 + t131;
+        const float t134 = 9.9892551882830161e-01f * t31;
+        const float t135 = t132 + t134;
+        const float t138 = t135 - 4.0201838694036851e-14f * t56;
+        const float t141 = t138 - 2.0090681347613405e-10f * t49;
+        const float xn1 = t141;
+        const float t143 = 8.0299265518260370e-07f * t101;
+        const float t145 = 8.6062375057443568e+00f * t31;
+        const float t146 = t143 + t145;
+        const float t148 = 4.3133536539600075e-03f * t25;
+        const float t149 = t146 + t148;
+        const float t151 = 9.8467677790210828e-01f * t37;
+        const float t152 = t149 + t151;
+        const float t155 = t152 - 2.2315540309507647e-03f * t49;
+        const float t158 = t155 - 8.6062375057443568e+00f * t43;
+        const float t161 = t158 - 1.1186472684546410e-06f * t56;
+        const float xn2 = t161;
+        const float t163 = 4.3149660632119877e-03f * t31;
+        const float t165 = 9.9568503393678842e-01f * t43;
+        const float t166 = t163 + t165;
+        const float t168 = 9.9304154377308999e-04f * t37;
+        const float t169 = t166 + t168;
+        const float t171 = 1.4397658307420247e-06f * t25;
+        const float t172 = t169 + t171;
+        const float t174 = 2.0090681338476352e-10f * t101;
+        const float t175 = t172 + t174;
+        const float t178 = t175 - 1.1186472684547160e-06f * t49;
+        const float t181 = t178 - 3.7333446094269334e-10f * t56;
+        const float xn3 = t181;
+        const float t183 = 1.0000000000000002e-03f * t56;
+        const float t184 = t49 + t183;
+        const float xn4 = t184;
+        const float xn5 = t56;
+        /* One test for all: a NaN or an infinity anywhere makes the sum non-finite (so
+         * does a total beyond the float range, which is treated as an overflow). u before
+         * the limit is tested: the limit would turn a NaN or an infinity into +-u_max.
+         * A non-finite y or r always makes u_raw non-finite (each reaches it through
+         * sums and products only; checked when the code is generated), so y and r are
+         * tested only here, off the path of a good tick. */
+        const float sum = u_raw + xn0 + xn1 + xn2 + xn3 + xn4 + xn5;
+        if (!isfinite(sum)) {
+            *u = 0.0f;
+            if (!(isfinite(y[0]) && isfinite(y[1]))) {
+                return SEFF_VOIGT_F32_BAD_INPUT; /* x_post not written */
+            }
+            if (x_post != NULL) {
+                x_post[0] = xh0;
+                x_post[1] = xh1;
+                x_post[2] = xh2;
+                x_post[3] = xh3;
+                x_post[4] = xh4;
+                x_post[5] = xh5;
+            }
+            return seff_voigt_f32_all_finite(r, 4) ? SEFF_VOIGT_F32_BAD_RESULT : SEFF_VOIGT_F32_BAD_INPUT;
         }
-        r = no_ref;
-    }
-    arg[0] = s->x_pred;
-    arg[1] = y;
-    arg[2] = K;
-    arg[3] = &u_max;
-    arg[4] = r;
-    res[0] = x_post != NULL ? x_post : xh; /* the estimate goes straight to the caller */
-    res[1] = &u_raw;
-    res[2] = u;
-    res[3] = xp;
-    seff_voigt_f32_tick(arg, res, NULL, NULL, 0);
-    /* One test for all: a NaN or an infinity anywhere makes the sum non-finite (so does a
-     * total beyond the float range, which is treated as an overflow). u before the limit
-     * is tested: the limit would turn a NaN or an infinity into +-u_max. */
-    sum = u_raw;
-    for (i = 0; i < 6; ++i) {
-        sum += xp[i];
-    }
-    if (!isfinite(sum)) {
-        *u = 0.0f;
-        /* r is tested only here, off the path of a good tick: a non-finite r makes u
-         * non-finite (the reference term is part of it). */
-        return seff_voigt_f32_all_finite(r, 4) ? SEFF_VOIGT_F32_BAD_RESULT : SEFF_VOIGT_F32_BAD_INPUT;
-    }
-    for (i = 0; i < 6; ++i) {
-        s->x_pred[i] = xp[i];
+        if (x_post != NULL) {
+            x_post[0] = xh0;
+            x_post[1] = xh1;
+            x_post[2] = xh2;
+            x_post[3] = xh3;
+            x_post[4] = xh4;
+            x_post[5] = xh5;
+        }
+        *u = u_lim;
+        s->x_pred[0] = xn0;
+        s->x_pred[1] = xn1;
+        s->x_pred[2] = xn2;
+        s->x_pred[3] = xn3;
+        s->x_pred[4] = xn4;
+        s->x_pred[5] = xn5;
     }
     return SEFF_VOIGT_F32_OK;
 }

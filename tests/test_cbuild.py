@@ -1029,8 +1029,8 @@ def test_mutants_are_caught(tmp_path: Path, mutation: str) -> None:
     for f in src.glob(f"{name}*"):
         (tmp_path / f.name).write_text(f.read_text())
     target, old, new = {
-        "constant": (f"{name}.c", "7.7371162936835196e+02", "7.7371162946835196e+02"),
-        "clamp": (f"{name}.c", "=arg[3][0];", "=2.0*arg[3][0];"),
+        "constant": (f"{name}_api.c", "7.7371162936835196e+02", "7.7371162946835196e+02"),
+        "clamp": (f"{name}_api.c", "= u_max;", "= 2.0*u_max;"),
     }[mutation]
     text = (tmp_path / target).read_text()
     assert text.count(old) == 1

@@ -282,8 +282,8 @@ def test_one_tick_with_a_reference_matches_numpy(name: str) -> None:
 
 
 @pytest.mark.parametrize(("target", "old", "new"), [
-    ("seff_spring.c", "arg[4][0]", "arg[4][1]"),  # the wrong reference entry
-    ("seff_spring_api.c", "arg[4] = r;", "arg[4] = no_ref;"),  # the reference ignored
+    ("seff_spring_api.c", "= r[0];", "= r[1];"),  # the wrong reference entry
+    ("seff_spring_api.c", "if (r == NULL) {", "if (1) {"),  # the reference ignored
 ])
 def test_reference_mutants_are_caught(tmp_path: Path, target: str, old: str, new: str) -> None:
     for f in (REPO / "generated").glob("seff_spring*"):

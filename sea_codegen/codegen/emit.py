@@ -1,7 +1,10 @@
 """Emit the generated C of every step into ``generated/`` (``make generate``).
 
 For each step design two variants are written, each a CasADi file pair plus the
-hand-written API wrapper filled in from ``templates/``:
+hand-written API wrapper filled in from ``templates/``; the SEFF step's arithmetic is
+written into the wrapper as straight-line C from the CasADi SX graph of the tick function
+(:func:`step_fields`, :mod:`sea_codegen.codegen.straight`), the CasADi files hold the gain
+functions (and BIC's update functions):
 
 * ``<name>.c/.h`` + ``<name>_api.c/.h``: ``double``;
 * ``<name>_f32.c/.h`` + ``<name>_f32_api.c/.h``: ``float`` throughout (every literal gets
@@ -29,6 +32,7 @@ from string import Template
 import casadi as ca
 
 from sea_codegen.codegen.functions import build_bic_functions, build_functions
+from sea_codegen.codegen.straight import straight_line
 from sea_codegen.derive.bic import BIC_SIGNALS, BIC_TUNING
 from sea_codegen.derive.tracking import BIC_REFERENCE_SIGNALS
 from sea_codegen.numeric.design import Design
@@ -106,7 +110,7 @@ def _casadi_sources(
 ) -> tuple[str, str]:
     name = design.name + variant.suffix
     if isinstance(design, StepDesign):
-        funcs = build_functions(design, name)
+        funcs = build_functions(design, name)[1:]  # the tick: straight-line, step_fields
     else:
         funcs = build_bic_functions(design, name)
     cg = ca.CodeGenerator(
@@ -127,6 +131,48 @@ def _casadi_sources(
     if variant.real == "float":
         c = _float_literals(c)
     return c, h
+
+
+def step_fields(design: StepDesign, variant: Variant) -> dict[str, str]:
+    """The SEFF step's arithmetic for the template: the tick function of
+    :func:`~sea_codegen.codegen.functions.build_functions` as straight-line C
+    (:func:`~sea_codegen.codegen.straight.straight_line`) reading the state, y, K, u_max
+    and r, and the sum the wrapper tests and the stores of its outputs."""
+    tick = build_functions(design, design.name + variant.suffix)[0]
+    _check_non_finite_reaches_u_raw(tick, design)
+    n, n_ref = design.n, design.n_ref
+    inputs = [[f"s->x_pred[{j}]" for j in range(n)], ["y[0]", "y[1]"],
+              [f"K[{j}]" for j in range(n + n_ref)], ["u_max"],
+              [f"r[{j}]" for j in range(n_ref)]]
+    outputs = [[f"xh{j}" for j in range(n)], ["u_raw"], ["u_lim"], [f"xn{j}" for j in range(n)]]
+    lines = straight_line(tick, inputs, outputs, variant.real, indent=" " * 8, sections=[
+        "measurement update: x_post = x_pred + M (y - C x_pred)",
+        "control: u_raw = K_r r - K x_post, limited to +-u_max", "",
+        "time update: x_pred_next = A_d x_post + B_d u"])
+    return {"tick": "\n".join(lines),
+            "sum": " + ".join(["u_raw", *(f"xn{j}" for j in range(n))]),
+            "store_post": "\n".join(f"            x_post[{j}] = xh{j};" for j in range(n)),
+            "store_post_bad": "\n".join(f"                x_post[{j}] = xh{j};"
+                                         for j in range(n)),
+            "store_state": "\n".join(f"        s->x_pred[{j}] = xn{j};" for j in range(n))}
+
+
+def _check_non_finite_reaches_u_raw(tick: ca.Function, design: StepDesign) -> None:
+    """The wrapper tests y and r only when u_raw (or the next state) is not finite: check
+    that a NaN or an infinity in any entry of y or r makes u_raw non-finite."""
+    n, n_ref = design.n, design.n_ref
+    x = [0.01 * (j + 1) for j in range(n)]
+    K = [1.0 + 0.5 * j for j in range(n + n_ref)]
+    for which, size in ((1, 2), (4, n_ref)):
+        for j in range(size):
+            for bad in (math.nan, math.inf, -math.inf):
+                args = [x, [1e-3, 0.1], K, [10.0], [1e-3] * n_ref]
+                args[which] = list(args[which])
+                args[which][j] = bad
+                u_raw = float(tick(*args)[1])
+                if math.isfinite(u_raw):
+                    raise RuntimeError(f"{tick.name()}: a non-finite input {which}[{j}] "
+                                       "leaves u_raw finite; the wrapper would miss it")
 
 
 def _template(name: str) -> Template:
@@ -183,6 +229,7 @@ def _design_fields(design: StepDesign | BicDesign, variant: Variant) -> dict[str
             "noise": ", ".join(f"{k} = {v:g}" for k, v in _noise_fields(design).items()),
             "tuning": ", ".join(tuning_units[a] for a in design.gain_args),
             "state": ", ".join(design.state),
+            **step_fields(design, variant),
             **_voigt_checks(design, variant)}
 
 

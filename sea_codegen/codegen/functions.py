@@ -12,8 +12,9 @@ tick k, one sample less delay than the predictor form. Per tick:
 3. time update :math:`\\hat x_{k+1}^- = A_d\\hat x_k + B_d u_k^{applied}`, so the estimator is
    fed the force actually applied.
 
-All three are one CasADi function ``<name>_tick`` (one call per interrupt, the estimate
-stays in registers).
+All three are one CasADi function ``<name>_tick``; :func:`sea_codegen.codegen.emit.step_fields`
+writes its SX graph as straight-line C into the API's step function (one function per
+interrupt, the estimate stays in registers, the state is read once and written once).
 
 ``gains`` evaluates the SEFF gain formulas derived in :mod:`sea_codegen.derive.seff` and
 the reference gains of :mod:`sea_codegen.derive.tracking` (model parameters baked in) so that
