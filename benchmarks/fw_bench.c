@@ -1,14 +1,39 @@
 /* Cortex-M4F cost benchmark: N calls of one step on a fixed input, then exit (semihosting).
  * Compiled by benchmarks/bench_firmware.py with -DIMPL_SEFF_SPRING, -DIMPL_SEFF_VOIGT,
- * -DIMPL_BIC or -DIMPL_BASELINE; instructions are counted from QEMU's execution trace. */
+ * -DIMPL_BIC, -DIMPL_BASELINE or -DIMPL_HAND; instructions are counted from QEMU's
+ * execution trace. With -DMOVING_REF=1 the reference moves every call (a ramp of x_lr with
+ * its velocity and a changing acceleration), otherwise it stays at 0. */
 #include "semihost.h"
 
 #define N_CALLS 64
+#ifndef MOVING_REF
+#define MOVING_REF 0
+#endif
+
+/* The reference of call i: at rest, or moving. */
+#if !defined(IMPL_BASELINE)
+static void set_ref(float *r, int n_ref, int i) {
+    int j;
+    for (j = 0; j < n_ref; ++j) {
+        r[j] = 0.0f;
+    }
+    if (MOVING_REF) {
+        r[0] = 1e-5f * (float)i;
+        r[1] = 1e-2f;
+        if (n_ref > 2) {
+            r[2] = 0.05f * (float)(i % 7) - 0.15f;
+        }
+    }
+}
+#endif
 
 #if defined(IMPL_BASELINE)
 #include "baseline_matrices.h"
 int baseline_step(real x_pred[BL_N], const real y[2], const real K[BL_N], real u_max,
                   real *u, real x_post[BL_N]);
+#elif defined(IMPL_HAND)
+#include "hand_seff_spring.h"
+#include "seff_spring_f32_api.h" /* its gains: the same K as the generated step's run */
 #elif defined(IMPL_SEFF_VOIGT)
 #include "seff_voigt_f32_api.h"
 #elif defined(IMPL_BIC)
@@ -35,14 +60,27 @@ int main(void) {
         (void)baseline_step(x_pred, y, K, 60.0f, &u, x_post);
         acc += u;
     }
+#elif defined(IMPL_HAND)
+    const float tuning[3] = {7716.0f, 4000.0f, 60.0f}; /* as the generated run below */
+    float K[HAND_N_GAINS];
+    float r[HAND_N_REF];
+    float x_post[HAND_N];
+    hand_state s = {{0.0f, 0.0f, 0.0f, 0.0f, 0.0f}};
+    (void)seff_spring_f32_gains(tuning, K);
+    for (i = 0; i < N_CALLS; ++i) {
+        set_ref(r, HAND_N_REF, i);
+        (void)hand_step(&s, y, r, K, 60.0f, &u, x_post);
+        acc += u;
+    }
 #elif defined(IMPL_BIC)
     float K[BIC_F32_N_GAINS];
-    const float r[BIC_F32_N_REF] = {0.0f, 0.0f, 0.0f}; /* the reference at rest */
+    float r[BIC_F32_N_REF];
     const float tuning[7] = {2.0f, 0.01f, 1929.0f, 0.0f, 0.0f, 0.0f, TUNING_AF};
     bic_f32_state s;
     (void)bic_f32_gains(tuning, K);
     bic_f32_init(&s, 0.0f, 0.0f, 0.0f);
     for (i = 0; i < N_CALLS; ++i) {
+        set_ref(r, BIC_F32_N_REF, i);
         (void)bic_f32_step(&s, y, r, K, 60.0f, &u);
         acc += u;
     }
@@ -61,12 +99,13 @@ int main(void) {
     const float tuning[3] = {7716.0f, 4000.0f, 60.0f};
 #endif
     float K[NG];
-    const float r[NR] = {0.0f}; /* the reference at rest */
+    float r[NR];
     float x_post[NS];
     P(state) s;
     (void)P(gains)(tuning, K);
     P(init)(&s);
     for (i = 0; i < N_CALLS; ++i) {
+        set_ref(r, NR, i);
         (void)P(step)(&s, y, r, K, 60.0f, &u, x_post);
         acc += u;
     }

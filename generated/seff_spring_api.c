@@ -186,6 +186,7 @@ int seff_spring_step(seff_spring_state *s, const double y[2], const double r[3],
             }
             return seff_spring_all_finite(r, 3) ? SEFF_SPRING_BAD_RESULT : SEFF_SPRING_BAD_INPUT;
         }
+        /* outputs: x_post, u, the next state */
         if (x_post != NULL) {
             x_post[0] = xh0;
             x_post[1] = xh1;

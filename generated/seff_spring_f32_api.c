@@ -186,6 +186,7 @@ int seff_spring_f32_step(seff_spring_f32_state *s, const float y[2], const float
             }
             return seff_spring_f32_all_finite(r, 3) ? SEFF_SPRING_F32_BAD_RESULT : SEFF_SPRING_F32_BAD_INPUT;
         }
+        /* outputs: x_post, u, the next state */
         if (x_post != NULL) {
             x_post[0] = xh0;
             x_post[1] = xh1;

@@ -208,6 +208,7 @@ int seff_voigt_step(seff_voigt_state *s, const double y[2], const double r[4],
             }
             return seff_voigt_all_finite(r, 4) ? SEFF_VOIGT_BAD_RESULT : SEFF_VOIGT_BAD_INPUT;
         }
+        /* outputs: x_post, u, the next state */
         if (x_post != NULL) {
             x_post[0] = xh0;
             x_post[1] = xh1;

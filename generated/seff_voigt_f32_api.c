@@ -208,6 +208,7 @@ int seff_voigt_f32_step(seff_voigt_f32_state *s, const float y[2], const float r
             }
             return seff_voigt_f32_all_finite(r, 4) ? SEFF_VOIGT_F32_BAD_RESULT : SEFF_VOIGT_F32_BAD_INPUT;
         }
+        /* outputs: x_post, u, the next state */
         if (x_post != NULL) {
             x_post[0] = xh0;
             x_post[1] = xh1;

@@ -1,0 +1,143 @@
+"""The hand-written fused SEFF spring step of the benchmark (``benchmarks/hand_seff_spring.c``,
+issue 15, item 2) computes the same step as the generated one: compiled on the host (the
+design's matrices in ``baseline_matrices.h``, as ``benchmarks/bench_firmware.py`` writes
+them), its outputs match the NumPy reference within the error bound the generated step is
+held to (:func:`~sea_codegen.reference.step_error_bound`: float32 and float64), and its
+status codes are the generated step's on bad inputs.
+"""
+
+from __future__ import annotations
+
+import importlib.util
+import math
+import subprocess
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import pytest
+
+from sea_codegen.codegen.cbuild import STRICT_CFLAGS, load_step
+from sea_codegen.numeric.steps import StepDesign, design_step
+from sea_codegen.params import SeaParams
+from sea_codegen.reference import BAD_INPUT, BAD_RESULT, OK, ReferenceStep
+from tests.test_cbuild_reference import SEFF, check_one_tick
+
+REPO = Path(__file__).resolve().parent.parent
+HAND = REPO / "benchmarks" / "hand_seff_spring.c"
+PARAMS = SeaParams.preset("simulation")
+TUNING = SEFF["seff_spring"][1]
+
+
+def matrices_header(design: StepDesign, real: str) -> str:
+    """``baseline_matrices.h`` as the benchmarks write it (bench_step._matrices_header)."""
+    f = "f" if real == "float" else ""
+
+    def arr(a: np.ndarray) -> str:
+        if a.ndim == 1:
+            return "{" + ", ".join(f"{v:.17e}{f}" for v in a) + "}"
+        return "{" + ", ".join(arr(r) for r in a) + "}"
+
+    n = design.n
+    return "\n".join([f"typedef {real} real;", f"#define BL_N {n}",
+                      f"static const real BL_A[{n}][{n}] = {arr(design.A_d)};",
+                      f"static const real BL_B[{n}] = {arr(design.B_d[:, 0])};",
+                      f"static const real BL_C[2][{n}] = {arr(design.C)};",
+                      f"static const real BL_M[{n}][2] = {arr(design.M)};", ""])
+
+
+class HandStep:
+    """The hand step behind the interface of :class:`~sea_codegen.codegen.cwrap.CStep`
+    that :func:`tests.test_cbuild_reference.check_one_tick` uses."""
+
+    def __init__(self, module: Any, dtype: Any) -> None:
+        self.ffi, self.lib = module.ffi, module.lib
+        self.dtype = np.dtype(dtype)
+        self.ct = "float" if self.dtype == np.float32 else "double"
+        self.s = self.ffi.new("hand_state *")
+
+    def _ptr(self, a: np.ndarray) -> Any:
+        return self.ffi.cast(f"{self.ct} *", self.ffi.from_buffer(a))
+
+    def state(self) -> np.ndarray:
+        return np.frombuffer(self.ffi.buffer(self.s.x_pred), dtype=self.dtype).copy()
+
+    def reset(self, x: Any) -> int:
+        for i, v in enumerate(np.asarray(x, dtype=self.dtype)):
+            self.s.x_pred[i] = float(v)
+        return OK
+
+    def step(self, y: Any, K: Any, u_max: float, r: Any = None) -> tuple[int, float, np.ndarray]:
+        yv = np.ascontiguousarray(y, dtype=self.dtype)
+        Kv = np.ascontiguousarray(K, dtype=self.dtype)
+        rv = None if r is None else np.ascontiguousarray(r, dtype=self.dtype)
+        u = self.ffi.new(f"{self.ct} *")
+        x_post = np.full(5, np.nan, dtype=self.dtype)
+        status = self.lib.hand_step(self.s, self._ptr(yv), self.ffi.NULL if rv is None
+                                    else self._ptr(rv), self._ptr(Kv), float(u_max), u,
+                                    self._ptr(x_post))
+        return int(status), float(u[0]), x_post.astype(np.float64)
+
+
+@pytest.fixture(scope="module")
+def hand(tmp_path_factory: pytest.TempPathFactory) -> Any:
+    import cffi
+
+    design = design_step(PARAMS, "seff-spring")
+    built = {}
+    for real in ("float", "double"):
+        work = tmp_path_factory.mktemp(f"hand_{real}")
+        (work / "baseline_matrices.h").write_text(matrices_header(design, real))
+        obj = work / "hand.o"
+        subprocess.run(["cc", *STRICT_CFLAGS, "-fPIC", "-I", str(work), "-I", str(HAND.parent),
+                        "-c", str(HAND), "-o", str(obj)], check=True)
+        modname = f"_hand_seff_spring_{real}"
+        ffi = cffi.FFI()
+        ffi.cdef(f"typedef struct {{ {real} x_pred[5]; }} hand_state;\n"
+                 f"int hand_step(hand_state *s, const {real} y[2], const {real} r[3], "
+                 f"const {real} K[8], {real} u_max, {real} *u, {real} x_post[5]);")
+        ffi.set_source(modname, '#include "hand_seff_spring.h"',
+                       include_dirs=[str(work), str(HAND.parent)], extra_objects=[str(obj)])
+        so = ffi.compile(tmpdir=str(work), verbose=False)
+        spec = importlib.util.spec_from_file_location(modname, so)
+        assert spec is not None and spec.loader is not None
+        module = importlib.util.module_from_spec(spec)
+        spec.loader.exec_module(module)
+        built[real] = module
+    return lambda dtype: HandStep(built["float" if dtype == np.float32 else "double"], dtype)
+
+
+@pytest.mark.parametrize("dtype", [np.float32, np.float64])
+def test_hand_step_matches_numpy_within_the_bound(hand: Any, dtype: Any) -> None:
+    """Random states, sensors, references, limits: u, x_post and the next state within
+    step_error_bound (the generated step's bound), status OK."""
+    d = design_step(PARAMS, "seff-spring")
+    worst = check_one_tick(hand(dtype), d, TUNING)
+    print(np.dtype(dtype).name, "hand step: u error / bound", worst)
+
+
+def test_hand_step_statuses_are_the_generated_steps(hand: Any) -> None:
+    """Bad y, r, u_max and an overflowing state: the status, u = 0 and the state kept, as
+    the generated float32 step; good ticks in between agree within float32 rounding."""
+    d = design_step(PARAMS, "seff-spring")
+    h, g = hand(np.float32), load_step("seff_spring_f32")
+    K = ReferenceStep(d).all_gains(TUNING)
+    good_y, good_r = [1e-4, 0.2], [1e-4, 1e-3, 0.0]
+    cases = [([math.nan, 0.2], good_r, 60.0, None), ([1e-4, math.inf], good_r, 60.0, None),
+             (good_y, [1e-4, math.nan, 0.0], 60.0, None), (good_y, good_r, 0.0, None),
+             (good_y, good_r, math.nan, None), (good_y, None, 60.0, None),
+             (good_y, good_r, 60.0, [1e37, 1e37, 0.0, 0.0, 0.0]), (good_y, good_r, 5.0, None)]
+    for y, r, u_max, x0 in cases:
+        for st in (h, g):
+            st.reset(np.zeros(5) if x0 is None else x0)
+        before = h.state()
+        sh, uh, xh = h.step(y, K, u_max, r)
+        sg, ug, xg = g.step(y, K, u_max, r)
+        assert sh == sg, (y, r, u_max, x0, sh, sg)
+        if sh != OK:
+            assert uh == ug == 0.0 and np.array_equal(h.state(), before)
+            assert sh in (BAD_INPUT, BAD_RESULT)
+        else:
+            assert uh == pytest.approx(ug, rel=1e-5, abs=1e-6)
+            assert np.allclose(xh, xg, rtol=1e-5, atol=1e-9)
+            assert abs(uh) <= u_max
