@@ -32,14 +32,8 @@ extern "C" {
 /* Add prefix to internal symbols */
 #define casadi_f0 CASADI_PREFIX(f0)
 #define casadi_f1 CASADI_PREFIX(f1)
-#define casadi_f2 CASADI_PREFIX(f2)
-#define casadi_f3 CASADI_PREFIX(f3)
 #define casadi_s0 CASADI_PREFIX(s0)
 #define casadi_s1 CASADI_PREFIX(s1)
-#define casadi_s2 CASADI_PREFIX(s2)
-#define casadi_s3 CASADI_PREFIX(s3)
-#define casadi_s4 CASADI_PREFIX(s4)
-#define casadi_s5 CASADI_PREFIX(s5)
 
 /* Symbol visibility in DLLs */
 #ifndef CASADI_SYMBOL_EXPORT
@@ -56,371 +50,11 @@ extern "C" {
   #endif
 #endif
 
-static const casadi_int casadi_s0[3] = {4, 1, 1};
-static const casadi_int casadi_s1[3] = {2, 1, 1};
-static const casadi_int casadi_s2[3] = {6, 1, 1};
-static const casadi_int casadi_s3[3] = {1, 1, 1};
-static const casadi_int casadi_s4[3] = {3, 1, 1};
-static const casadi_int casadi_s5[3] = {7, 1, 1};
-
-/* bic_update:(z[4],y[2],K[6])->(z_next[4],u) */
-static int casadi_f0(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
-  (void)arg; (void)res; (void)iw; (void)w; (void)mem;
-  casadi_real a00, a01, a02, a03, a04, a05, a06, a07, a08, a09, a10;
-  a00=5.2188555277862347e-01;
-  a01=arg[0][0];
-  a02=(a00*a01);
-  a03=4.7811444722137647e-01;
-  a04=arg[1][0];
-  a05=(a03*a04);
-  a02=(a02+a05);
-  res[0][0]=a02;
-  a02=arg[0][1];
-  a05=(a00*a02);
-  a06=arg[1][1];
-  a03=(a03*a06);
-  a05=(a05+a03);
-  res[0][1]=a05;
-  a05=arg[0][2];
-  a03=(a00*a05);
-  a07=2.2859342464180244e+02;
-  a07=(a07*a06);
-  a03=(a03+a07);
-  a07=-2.2859342464180244e+02;
-  a08=(a07*a02);
-  a03=(a03+a08);
-  res[0][2]=a03;
-  a03=arg[0][3];
-  a00=(a00*a03);
-  a08=1.0929381886105676e+05;
-  a08=(a08*a06);
-  a00=(a00+a08);
-  a08=-1.0929381886105676e+05;
-  a08=(a08*a02);
-  a00=(a00+a08);
-  a07=(a07*a05);
-  a00=(a00+a07);
-  res[0][3]=a00;
-  a00=arg[2][2];
-  a07=4.7811444722137651e+02;
-  a08=(a07*a04);
-  a09=-4.7811444722137651e+02;
-  a01=(a09*a01);
-  a08=(a08+a01);
-  a00=(a00*a08);
-  a08=arg[2][3];
-  a07=(a07*a06);
-  a01=(a09*a02);
-  a07=(a07+a01);
-  a08=(a08*a07);
-  a00=(a00+a08);
-  a08=arg[2][4];
-  a07=2.2859342464180241e+05;
-  a07=(a07*a06);
-  a01=-2.2859342464180244e+05;
-  a10=(a01*a02);
-  a07=(a07+a10);
-  a10=(a09*a05);
-  a07=(a07+a10);
-  a08=(a08*a07);
-  a00=(a00+a08);
-  a08=arg[2][5];
-  a07=1.0929381886105677e+08;
-  a07=(a07*a06);
-  a01=(a01*a05);
-  a07=(a07+a01);
-  a09=(a09*a03);
-  a07=(a07+a09);
-  a09=-1.0929381886105676e+08;
-  a09=(a09*a02);
-  a07=(a07+a09);
-  a08=(a08*a07);
-  a00=(a00+a08);
-  a08=arg[2][0];
-  a08=(a08*a04);
-  a00=(a00+a08);
-  a08=arg[2][1];
-  a08=(a08*a06);
-  a00=(a00+a08);
-  a00=(-a00);
-  res[1][0]=a00;
-  return 0;
-}
-
-CASADI_SYMBOL_EXPORT int bic_update(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem){
-  return casadi_f0(arg, res, iw, w, mem);
-}
-
-CASADI_SYMBOL_EXPORT int bic_update_alloc_mem(void) {
-  return 0;
-}
-
-CASADI_SYMBOL_EXPORT int bic_update_init_mem(int mem) {
-  (void)mem;
-  return 0;
-}
-
-CASADI_SYMBOL_EXPORT void bic_update_free_mem(int mem) {
-  (void)mem;
-}
-
-CASADI_SYMBOL_EXPORT int bic_update_checkout(void) {
-  return 0;
-}
-
-CASADI_SYMBOL_EXPORT void bic_update_release(int mem) {
-  (void)mem;
-}
-
-CASADI_SYMBOL_EXPORT void bic_update_incref(void) {
-}
-
-CASADI_SYMBOL_EXPORT void bic_update_decref(void) {
-}
-
-CASADI_SYMBOL_EXPORT casadi_int bic_update_n_in(void) { return 3;}
-
-CASADI_SYMBOL_EXPORT casadi_int bic_update_n_out(void) { return 2;}
-
-CASADI_SYMBOL_EXPORT casadi_real bic_update_default_in(casadi_int i) {
-  (void)i;
-  switch (i) {
-    default: return 0;
-  }
-}
-
-CASADI_SYMBOL_EXPORT const char* bic_update_name_in(casadi_int i) {
-  (void)i;
-  switch (i) {
-    case 0: return "z";
-    case 1: return "y";
-    case 2: return "K";
-    default: return 0;
-  }
-}
-
-CASADI_SYMBOL_EXPORT const char* bic_update_name_out(casadi_int i) {
-  (void)i;
-  switch (i) {
-    case 0: return "z_next";
-    case 1: return "u";
-    default: return 0;
-  }
-}
-
-CASADI_SYMBOL_EXPORT const casadi_int* bic_update_sparsity_in(casadi_int i) {
-  (void)i;
-  switch (i) {
-    case 0: return casadi_s0;
-    case 1: return casadi_s1;
-    case 2: return casadi_s2;
-    default: return 0;
-  }
-}
-
-CASADI_SYMBOL_EXPORT const casadi_int* bic_update_sparsity_out(casadi_int i) {
-  (void)i;
-  switch (i) {
-    case 0: return casadi_s0;
-    case 1: return casadi_s3;
-    default: return 0;
-  }
-}
-
-CASADI_SYMBOL_EXPORT int bic_update_work(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w) {
-  (void)sz_arg; (void)sz_res; (void)sz_iw; (void)sz_w;
-  if (sz_arg) *sz_arg = 3;
-  if (sz_res) *sz_res = 2;
-  if (sz_iw) *sz_iw = 0;
-  if (sz_w) *sz_w = 0;
-  return 0;
-}
-
-CASADI_SYMBOL_EXPORT int bic_update_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w) {
-  (void)sz_arg; (void)sz_res; (void)sz_iw; (void)sz_w;
-  if (sz_arg) *sz_arg = 3*sizeof(const casadi_real*);
-  if (sz_res) *sz_res = 2*sizeof(casadi_real*);
-  if (sz_iw) *sz_iw = 0*sizeof(casadi_int);
-  if (sz_w) *sz_w = 0*sizeof(casadi_real);
-  return 0;
-}
-
-/* bic_ref_update:(z_r[3],r[3],K_r[6])->(z_r_next[3],u_ref) */
-static int casadi_f1(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
-  (void)arg; (void)res; (void)iw; (void)w; (void)mem;
-  casadi_real a0, a1, a2, a3, a4, a5, a6, a7, a8, a9;
-  a0=5.2188555277862347e-01;
-  a1=arg[0][0];
-  a2=(a0*a1);
-  a3=4.7811444722137647e-01;
-  a4=arg[1][0];
-  a3=(a3*a4);
-  a2=(a2+a3);
-  res[0][0]=a2;
-  a2=arg[0][1];
-  a3=(a0*a2);
-  a5=2.2859342464180244e+02;
-  a5=(a5*a4);
-  a3=(a3+a5);
-  a5=-2.2859342464180244e+02;
-  a6=(a5*a1);
-  a3=(a3+a6);
-  res[0][1]=a3;
-  a3=arg[0][2];
-  a0=(a0*a3);
-  a6=1.0929381886105676e+05;
-  a6=(a6*a4);
-  a0=(a0+a6);
-  a6=-1.0929381886105676e+05;
-  a6=(a6*a1);
-  a0=(a0+a6);
-  a5=(a5*a2);
-  a0=(a0+a5);
-  res[0][2]=a0;
-  a0=arg[2][0];
-  a0=(a0*a4);
-  a5=arg[2][1];
-  a6=4.7811444722137651e+02;
-  a6=(a6*a4);
-  a7=-4.7811444722137651e+02;
-  a8=(a7*a1);
-  a6=(a6+a8);
-  a5=(a5*a6);
-  a0=(a0+a5);
-  a5=arg[2][2];
-  a6=2.2859342464180241e+05;
-  a6=(a6*a4);
-  a8=-2.2859342464180244e+05;
-  a9=(a8*a1);
-  a6=(a6+a9);
-  a9=(a7*a2);
-  a6=(a6+a9);
-  a5=(a5*a6);
-  a0=(a0+a5);
-  a5=arg[2][3];
-  a6=1.0929381886105677e+08;
-  a6=(a6*a4);
-  a8=(a8*a2);
-  a6=(a6+a8);
-  a7=(a7*a3);
-  a6=(a6+a7);
-  a7=-1.0929381886105676e+08;
-  a7=(a7*a1);
-  a6=(a6+a7);
-  a5=(a5*a6);
-  a0=(a0+a5);
-  a5=arg[2][4];
-  a6=arg[1][1];
-  a5=(a5*a6);
-  a0=(a0+a5);
-  a5=arg[2][5];
-  a6=arg[1][2];
-  a5=(a5*a6);
-  a0=(a0+a5);
-  res[1][0]=a0;
-  return 0;
-}
-
-CASADI_SYMBOL_EXPORT int bic_ref_update(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem){
-  return casadi_f1(arg, res, iw, w, mem);
-}
-
-CASADI_SYMBOL_EXPORT int bic_ref_update_alloc_mem(void) {
-  return 0;
-}
-
-CASADI_SYMBOL_EXPORT int bic_ref_update_init_mem(int mem) {
-  (void)mem;
-  return 0;
-}
-
-CASADI_SYMBOL_EXPORT void bic_ref_update_free_mem(int mem) {
-  (void)mem;
-}
-
-CASADI_SYMBOL_EXPORT int bic_ref_update_checkout(void) {
-  return 0;
-}
-
-CASADI_SYMBOL_EXPORT void bic_ref_update_release(int mem) {
-  (void)mem;
-}
-
-CASADI_SYMBOL_EXPORT void bic_ref_update_incref(void) {
-}
-
-CASADI_SYMBOL_EXPORT void bic_ref_update_decref(void) {
-}
-
-CASADI_SYMBOL_EXPORT casadi_int bic_ref_update_n_in(void) { return 3;}
-
-CASADI_SYMBOL_EXPORT casadi_int bic_ref_update_n_out(void) { return 2;}
-
-CASADI_SYMBOL_EXPORT casadi_real bic_ref_update_default_in(casadi_int i) {
-  (void)i;
-  switch (i) {
-    default: return 0;
-  }
-}
-
-CASADI_SYMBOL_EXPORT const char* bic_ref_update_name_in(casadi_int i) {
-  (void)i;
-  switch (i) {
-    case 0: return "z_r";
-    case 1: return "r";
-    case 2: return "K_r";
-    default: return 0;
-  }
-}
-
-CASADI_SYMBOL_EXPORT const char* bic_ref_update_name_out(casadi_int i) {
-  (void)i;
-  switch (i) {
-    case 0: return "z_r_next";
-    case 1: return "u_ref";
-    default: return 0;
-  }
-}
-
-CASADI_SYMBOL_EXPORT const casadi_int* bic_ref_update_sparsity_in(casadi_int i) {
-  (void)i;
-  switch (i) {
-    case 0: return casadi_s4;
-    case 1: return casadi_s4;
-    case 2: return casadi_s2;
-    default: return 0;
-  }
-}
-
-CASADI_SYMBOL_EXPORT const casadi_int* bic_ref_update_sparsity_out(casadi_int i) {
-  (void)i;
-  switch (i) {
-    case 0: return casadi_s4;
-    case 1: return casadi_s3;
-    default: return 0;
-  }
-}
-
-CASADI_SYMBOL_EXPORT int bic_ref_update_work(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w) {
-  (void)sz_arg; (void)sz_res; (void)sz_iw; (void)sz_w;
-  if (sz_arg) *sz_arg = 3;
-  if (sz_res) *sz_res = 2;
-  if (sz_iw) *sz_iw = 0;
-  if (sz_w) *sz_w = 0;
-  return 0;
-}
-
-CASADI_SYMBOL_EXPORT int bic_ref_update_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w) {
-  (void)sz_arg; (void)sz_res; (void)sz_iw; (void)sz_w;
-  if (sz_arg) *sz_arg = 3*sizeof(const casadi_real*);
-  if (sz_res) *sz_res = 2*sizeof(casadi_real*);
-  if (sz_iw) *sz_iw = 0*sizeof(casadi_int);
-  if (sz_w) *sz_w = 0*sizeof(casadi_real);
-  return 0;
-}
+static const casadi_int casadi_s0[3] = {7, 1, 1};
+static const casadi_int casadi_s1[3] = {6, 1, 1};
 
 /* bic_gains_eval:(tuning[7])->(K[6]) */
-static int casadi_f2(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
+static int casadi_f0(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
   (void)arg; (void)res; (void)iw; (void)w; (void)mem;
   casadi_real a0, a1, a2, a3, a4, a5, a6, a7;
   a0=3858.;
@@ -484,7 +118,7 @@ static int casadi_f2(const casadi_real** arg, casadi_real** res, casadi_int* iw,
 }
 
 CASADI_SYMBOL_EXPORT int bic_gains_eval(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem){
-  return casadi_f2(arg, res, iw, w, mem);
+  return casadi_f0(arg, res, iw, w, mem);
 }
 
 CASADI_SYMBOL_EXPORT int bic_gains_eval_alloc_mem(void) {
@@ -544,7 +178,7 @@ CASADI_SYMBOL_EXPORT const char* bic_gains_eval_name_out(casadi_int i) {
 CASADI_SYMBOL_EXPORT const casadi_int* bic_gains_eval_sparsity_in(casadi_int i) {
   (void)i;
   switch (i) {
-    case 0: return casadi_s5;
+    case 0: return casadi_s0;
     default: return 0;
   }
 }
@@ -552,7 +186,7 @@ CASADI_SYMBOL_EXPORT const casadi_int* bic_gains_eval_sparsity_in(casadi_int i) 
 CASADI_SYMBOL_EXPORT const casadi_int* bic_gains_eval_sparsity_out(casadi_int i) {
   (void)i;
   switch (i) {
-    case 0: return casadi_s2;
+    case 0: return casadi_s1;
     default: return 0;
   }
 }
@@ -576,7 +210,7 @@ CASADI_SYMBOL_EXPORT int bic_gains_eval_work_bytes(casadi_int *sz_arg, casadi_in
 }
 
 /* bic_ref_gains_eval:(tuning[7])->(K_r[6]) */
-static int casadi_f3(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
+static int casadi_f1(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
   (void)arg; (void)res; (void)iw; (void)w; (void)mem;
   casadi_real a0, a1, a2, a3, a4, a5, a6;
   a0=arg[0][0];
@@ -629,7 +263,7 @@ static int casadi_f3(const casadi_real** arg, casadi_real** res, casadi_int* iw,
 }
 
 CASADI_SYMBOL_EXPORT int bic_ref_gains_eval(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem){
-  return casadi_f3(arg, res, iw, w, mem);
+  return casadi_f1(arg, res, iw, w, mem);
 }
 
 CASADI_SYMBOL_EXPORT int bic_ref_gains_eval_alloc_mem(void) {
@@ -689,7 +323,7 @@ CASADI_SYMBOL_EXPORT const char* bic_ref_gains_eval_name_out(casadi_int i) {
 CASADI_SYMBOL_EXPORT const casadi_int* bic_ref_gains_eval_sparsity_in(casadi_int i) {
   (void)i;
   switch (i) {
-    case 0: return casadi_s5;
+    case 0: return casadi_s0;
     default: return 0;
   }
 }
@@ -697,7 +331,7 @@ CASADI_SYMBOL_EXPORT const casadi_int* bic_ref_gains_eval_sparsity_in(casadi_int
 CASADI_SYMBOL_EXPORT const casadi_int* bic_ref_gains_eval_sparsity_out(casadi_int i) {
   (void)i;
   switch (i) {
-    case 0: return casadi_s2;
+    case 0: return casadi_s1;
     default: return 0;
   }
 }

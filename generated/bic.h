@@ -18,48 +18,6 @@ extern "C" {
 #define casadi_int int
 #endif
 
-int bic_update(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem);
-int bic_update_alloc_mem(void);
-int bic_update_init_mem(int mem);
-void bic_update_free_mem(int mem);
-int bic_update_checkout(void);
-void bic_update_release(int mem);
-void bic_update_incref(void);
-void bic_update_decref(void);
-casadi_int bic_update_n_in(void);
-casadi_int bic_update_n_out(void);
-casadi_real bic_update_default_in(casadi_int i);
-const char* bic_update_name_in(casadi_int i);
-const char* bic_update_name_out(casadi_int i);
-const casadi_int* bic_update_sparsity_in(casadi_int i);
-const casadi_int* bic_update_sparsity_out(casadi_int i);
-int bic_update_work(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w);
-int bic_update_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w);
-#define bic_update_SZ_ARG 3
-#define bic_update_SZ_RES 2
-#define bic_update_SZ_IW 0
-#define bic_update_SZ_W 0
-int bic_ref_update(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem);
-int bic_ref_update_alloc_mem(void);
-int bic_ref_update_init_mem(int mem);
-void bic_ref_update_free_mem(int mem);
-int bic_ref_update_checkout(void);
-void bic_ref_update_release(int mem);
-void bic_ref_update_incref(void);
-void bic_ref_update_decref(void);
-casadi_int bic_ref_update_n_in(void);
-casadi_int bic_ref_update_n_out(void);
-casadi_real bic_ref_update_default_in(casadi_int i);
-const char* bic_ref_update_name_in(casadi_int i);
-const char* bic_ref_update_name_out(casadi_int i);
-const casadi_int* bic_ref_update_sparsity_in(casadi_int i);
-const casadi_int* bic_ref_update_sparsity_out(casadi_int i);
-int bic_ref_update_work(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w);
-int bic_ref_update_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w);
-#define bic_ref_update_SZ_ARG 3
-#define bic_ref_update_SZ_RES 2
-#define bic_ref_update_SZ_IW 0
-#define bic_ref_update_SZ_W 0
 int bic_gains_eval(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem);
 int bic_gains_eval_alloc_mem(void);
 int bic_gains_eval_init_mem(int mem);

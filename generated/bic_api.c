@@ -26,60 +26,161 @@ void bic_init(bic_state *s, double x_m0, double x_l0, double x_lr0) {
     s->z_r[2] = 0.00000000000000000e+00 * x_lr0;
 }
 
+/* The reference at rest (r == NULL). */
+static const double bic_no_ref[3] = {0.0};
+
+/* The arithmetic below is generated, statement for statement, from the SymPy expressions
+ * of sea_codegen.codegen.functions (through their CasADi SX graphs,
+ * sea_codegen.codegen.straight): the law of before the reference and the reference's
+ * filters and term, in registers; the state is read once and written once. */
 int bic_step(bic_state *s, const double y[2], const double r[3],
                    const double K[12], double u_max, double *u) {
-    double zn[4];
-    double zrn[3];
-    double no_ref[3];
-    double uu = 0.0;
-    double u_ref = 0.0;
-    const double *arg[3];
-    double *res[2];
-    int i;
-
     *u = 0.0;
     /* K is not checked here: a non-finite K makes u non-finite, caught below. */
-    if (!bic_all_finite(y, 2) || !(u_max > 0.0)) {
+    if (!(u_max > 0.0)) {
         return BIC_BAD_INPUT;
     }
     if (r == NULL) { /* no reference: x_lr and its derivatives 0 */
-        for (i = 0; i < 3; ++i) {
-            no_ref[i] = 0.0;
+        r = bic_no_ref;
+    }
+    {
+        /* the law: the derivative filters z and u = -K_b sigma */
+        const double t1 = s->z[0];
+        const double t2 = 5.2188555277862347e-01 * t1;
+        const double t4 = y[0];
+        const double t5 = 4.7811444722137647e-01 * t4;
+        const double t6 = t2 + t5;
+        const double zn0 = t6;
+        const double t7 = s->z[1];
+        const double t8 = 5.2188555277862347e-01 * t7;
+        const double t9 = y[1];
+        const double t10 = 4.7811444722137647e-01 * t9;
+        const double t11 = t8 + t10;
+        const double zn1 = t11;
+        const double t12 = s->z[2];
+        const double t13 = 5.2188555277862347e-01 * t12;
+        const double t15 = 2.2859342464180244e+02 * t9;
+        const double t16 = t13 + t15;
+        const double t19 = t16 - 2.2859342464180244e+02 * t7;
+        const double zn2 = t19;
+        const double t20 = s->z[3];
+        const double t21 = 5.2188555277862347e-01 * t20;
+        const double t23 = 1.0929381886105676e+05 * t9;
+        const double t24 = t21 + t23;
+        const double t27 = t24 - 1.0929381886105676e+05 * t7;
+        const double t29 = t27 - 2.2859342464180244e+02 * t12;
+        const double zn3 = t29;
+        const double t30 = K[2];
+        const double t32 = 4.7811444722137651e+02 * t4;
+        const double t35 = t32 - 4.7811444722137651e+02 * t1;
+        const double t36 = t30 * t35;
+        const double t37 = K[3];
+        const double t38 = 4.7811444722137651e+02 * t9;
+        const double t40 = t38 - 4.7811444722137651e+02 * t7;
+        const double t41 = t37 * t40;
+        const double t42 = t36 + t41;
+        const double t43 = K[4];
+        const double t45 = 2.2859342464180241e+05 * t9;
+        const double t48 = t45 - 2.2859342464180244e+05 * t7;
+        const double t50 = t48 - 4.7811444722137651e+02 * t12;
+        const double t51 = t43 * t50;
+        const double t52 = t42 + t51;
+        const double t53 = K[5];
+        const double t55 = 1.0929381886105677e+08 * t9;
+        const double t57 = t55 - 2.2859342464180244e+05 * t12;
+        const double t59 = t57 - 4.7811444722137651e+02 * t20;
+        const double t62 = t59 - 1.0929381886105676e+08 * t7;
+        const double t63 = t53 * t62;
+        const double t64 = t52 + t63;
+        const double t65 = K[0];
+        const double t66 = t65 * t4;
+        const double t67 = t64 + t66;
+        const double t68 = K[1];
+        const double t69 = t68 * t9;
+        const double t70 = t67 + t69;
+        const double t71 = -t70;
+        const double u_fb = t71;
+        /* the reference: its filters z_r and u_ref = K_r rho */
+        const double v1 = s->z_r[0];
+        const double v2 = 5.2188555277862347e-01 * v1;
+        const double v4 = r[0];
+        const double v5 = 4.7811444722137647e-01 * v4;
+        const double v6 = v2 + v5;
+        const double zrn0 = v6;
+        const double v7 = s->z_r[1];
+        const double v8 = 5.2188555277862347e-01 * v7;
+        const double v10 = 2.2859342464180244e+02 * v4;
+        const double v11 = v8 + v10;
+        const double v14 = v11 - 2.2859342464180244e+02 * v1;
+        const double zrn1 = v14;
+        const double v15 = s->z_r[2];
+        const double v16 = 5.2188555277862347e-01 * v15;
+        const double v18 = 1.0929381886105676e+05 * v4;
+        const double v19 = v16 + v18;
+        const double v22 = v19 - 1.0929381886105676e+05 * v1;
+        const double v24 = v22 - 2.2859342464180244e+02 * v7;
+        const double zrn2 = v24;
+        const double v25 = K[6];
+        const double v26 = v25 * v4;
+        const double v27 = K[7];
+        const double v29 = 4.7811444722137651e+02 * v4;
+        const double v32 = v29 - 4.7811444722137651e+02 * v1;
+        const double v33 = v27 * v32;
+        const double v34 = v26 + v33;
+        const double v35 = K[8];
+        const double v37 = 2.2859342464180241e+05 * v4;
+        const double v40 = v37 - 2.2859342464180244e+05 * v1;
+        const double v42 = v40 - 4.7811444722137651e+02 * v7;
+        const double v43 = v35 * v42;
+        const double v44 = v34 + v43;
+        const double v45 = K[9];
+        const double v47 = 1.0929381886105677e+08 * v4;
+        const double v49 = v47 - 2.2859342464180244e+05 * v7;
+        const double v51 = v49 - 4.7811444722137651e+02 * v15;
+        const double v54 = v51 - 1.0929381886105676e+08 * v1;
+        const double v55 = v45 * v54;
+        const double v56 = v44 + v55;
+        const double v57 = K[10];
+        const double v58 = r[1];
+        const double v59 = v57 * v58;
+        const double v60 = v56 + v59;
+        const double v61 = K[11];
+        const double v62 = r[2];
+        const double v63 = v61 * v62;
+        const double v64 = v60 + v63;
+        const double u_ref = v64;
+        /* u + u_ref, written so that a zero u_ref (of either sign: a reference at rest at
+         * 0) leaves u exactly as the law without a reference computes it: 0 - u_ref is
+         * +0, and u - (+0) is u, also for u = -0. */
+        const double uu = u_fb - (0.0 - u_ref);
+        /* One test for all: a NaN or an infinity anywhere makes the sum non-finite (so
+         * does a total beyond the float range, which is treated as an overflow). A
+         * non-finite y or r always makes u non-finite (each reaches it through sums and
+         * products only; checked when the code is generated), so y and r are tested only
+         * here, off the path of a good tick. */
+        const double sum = zn0 + zn1 + zn2 + zn3 + zrn0 + zrn1 + zrn2 + uu;
+        double ul = uu;
+        if (!isfinite(sum)) {
+            if (!(isfinite(y[0]) && isfinite(y[1]))) {
+                return BIC_BAD_INPUT;
+            }
+            return bic_all_finite(r, 3) ? BIC_BAD_RESULT : BIC_BAD_INPUT;
         }
-        r = no_ref;
+        /* outputs: u limited to +-u_max, the next state */
+        if (ul > u_max) {
+            ul = u_max;
+        } else if (ul < -u_max) {
+            ul = -u_max;
+        }
+        s->z[0] = zn0;
+        s->z[1] = zn1;
+        s->z[2] = zn2;
+        s->z[3] = zn3;
+        s->z_r[0] = zrn0;
+        s->z_r[1] = zrn1;
+        s->z_r[2] = zrn2;
+        *u = ul;
     }
-    arg[0] = s->z;
-    arg[1] = y;
-    arg[2] = K;
-    res[0] = zn;
-    res[1] = &uu;
-    bic_update(arg, res, NULL, NULL, 0); /* the law of before the reference */
-    arg[0] = s->z_r;
-    arg[1] = r;
-    arg[2] = K + 6;
-    res[0] = zrn;
-    res[1] = &u_ref;
-    bic_ref_update(arg, res, NULL, NULL, 0); /* the reference's filters and term */
-    /* u + u_ref, written so that a zero u_ref (of either sign: a reference at rest at 0)
-     * leaves u exactly as the law without a reference computes it: 0 - u_ref is +0, and
-     * u - (+0) is u, also for u = -0. */
-    uu = uu - (0.0 - u_ref);
-    if (!bic_all_finite(zn, 4) || !bic_all_finite(zrn, 3) || !isfinite(uu)) {
-        /* r is tested only here: a non-finite r makes the result non-finite */
-        return bic_all_finite(r, 3) ? BIC_BAD_RESULT : BIC_BAD_INPUT;
-    }
-    if (uu > u_max) {
-        uu = u_max;
-    } else if (uu < -u_max) {
-        uu = -u_max;
-    }
-    for (i = 0; i < 4; ++i) {
-        s->z[i] = zn[i];
-    }
-    for (i = 0; i < 3; ++i) {
-        s->z_r[i] = zrn[i];
-    }
-    *u = uu;
     return BIC_OK;
 }
 

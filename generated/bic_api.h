@@ -35,8 +35,9 @@
  *
  * Status codes: 0 ok; BIC_BAD_INPUT (1): a non-finite y or r, or u_max not > 0, the
  * state is kept and *u = 0; a tuning bic_gains refuses (below), K not written;
- * BIC_BAD_RESULT (2): a non-finite result (also what a non-finite K gives), state
- * kept, *u = 0; from bic_gains a non-finite gain (overflow), K not written.
+ * BIC_BAD_RESULT (2): a non-finite result (also what a non-finite K gives, and a
+ * result whose entries sum beyond the float range), state kept, *u = 0; from
+ * bic_gains a non-finite gain (overflow), K not written.
  * No dynamic memory, no globals: re-entrant, one struct per actuator.
  */
 

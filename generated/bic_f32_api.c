@@ -26,60 +26,161 @@ void bic_f32_init(bic_f32_state *s, float x_m0, float x_l0, float x_lr0) {
     s->z_r[2] = 0.00000000000000000e+00f * x_lr0;
 }
 
+/* The reference at rest (r == NULL). */
+static const float bic_f32_no_ref[3] = {0.0f};
+
+/* The arithmetic below is generated, statement for statement, from the SymPy expressions
+ * of sea_codegen.codegen.functions (through their CasADi SX graphs,
+ * sea_codegen.codegen.straight): the law of before the reference and the reference's
+ * filters and term, in registers; the state is read once and written once. */
 int bic_f32_step(bic_f32_state *s, const float y[2], const float r[3],
                    const float K[12], float u_max, float *u) {
-    float zn[4];
-    float zrn[3];
-    float no_ref[3];
-    float uu = 0.0f;
-    float u_ref = 0.0f;
-    const float *arg[3];
-    float *res[2];
-    int i;
-
     *u = 0.0f;
     /* K is not checked here: a non-finite K makes u non-finite, caught below. */
-    if (!bic_f32_all_finite(y, 2) || !(u_max > 0.0f)) {
+    if (!(u_max > 0.0f)) {
         return BIC_F32_BAD_INPUT;
     }
     if (r == NULL) { /* no reference: x_lr and its derivatives 0 */
-        for (i = 0; i < 3; ++i) {
-            no_ref[i] = 0.0f;
+        r = bic_f32_no_ref;
+    }
+    {
+        /* the law: the derivative filters z and u = -K_b sigma */
+        const float t1 = s->z[0];
+        const float t2 = 5.2188555277862347e-01f * t1;
+        const float t4 = y[0];
+        const float t5 = 4.7811444722137647e-01f * t4;
+        const float t6 = t2 + t5;
+        const float zn0 = t6;
+        const float t7 = s->z[1];
+        const float t8 = 5.2188555277862347e-01f * t7;
+        const float t9 = y[1];
+        const float t10 = 4.7811444722137647e-01f * t9;
+        const float t11 = t8 + t10;
+        const float zn1 = t11;
+        const float t12 = s->z[2];
+        const float t13 = 5.2188555277862347e-01f * t12;
+        const float t15 = 2.2859342464180244e+02f * t9;
+        const float t16 = t13 + t15;
+        const float t19 = t16 - 2.2859342464180244e+02f * t7;
+        const float zn2 = t19;
+        const float t20 = s->z[3];
+        const float t21 = 5.2188555277862347e-01f * t20;
+        const float t23 = 1.0929381886105676e+05f * t9;
+        const float t24 = t21 + t23;
+        const float t27 = t24 - 1.0929381886105676e+05f * t7;
+        const float t29 = t27 - 2.2859342464180244e+02f * t12;
+        const float zn3 = t29;
+        const float t30 = K[2];
+        const float t32 = 4.7811444722137651e+02f * t4;
+        const float t35 = t32 - 4.7811444722137651e+02f * t1;
+        const float t36 = t30 * t35;
+        const float t37 = K[3];
+        const float t38 = 4.7811444722137651e+02f * t9;
+        const float t40 = t38 - 4.7811444722137651e+02f * t7;
+        const float t41 = t37 * t40;
+        const float t42 = t36 + t41;
+        const float t43 = K[4];
+        const float t45 = 2.2859342464180241e+05f * t9;
+        const float t48 = t45 - 2.2859342464180244e+05f * t7;
+        const float t50 = t48 - 4.7811444722137651e+02f * t12;
+        const float t51 = t43 * t50;
+        const float t52 = t42 + t51;
+        const float t53 = K[5];
+        const float t55 = 1.0929381886105677e+08f * t9;
+        const float t57 = t55 - 2.2859342464180244e+05f * t12;
+        const float t59 = t57 - 4.7811444722137651e+02f * t20;
+        const float t62 = t59 - 1.0929381886105676e+08f * t7;
+        const float t63 = t53 * t62;
+        const float t64 = t52 + t63;
+        const float t65 = K[0];
+        const float t66 = t65 * t4;
+        const float t67 = t64 + t66;
+        const float t68 = K[1];
+        const float t69 = t68 * t9;
+        const float t70 = t67 + t69;
+        const float t71 = -t70;
+        const float u_fb = t71;
+        /* the reference: its filters z_r and u_ref = K_r rho */
+        const float v1 = s->z_r[0];
+        const float v2 = 5.2188555277862347e-01f * v1;
+        const float v4 = r[0];
+        const float v5 = 4.7811444722137647e-01f * v4;
+        const float v6 = v2 + v5;
+        const float zrn0 = v6;
+        const float v7 = s->z_r[1];
+        const float v8 = 5.2188555277862347e-01f * v7;
+        const float v10 = 2.2859342464180244e+02f * v4;
+        const float v11 = v8 + v10;
+        const float v14 = v11 - 2.2859342464180244e+02f * v1;
+        const float zrn1 = v14;
+        const float v15 = s->z_r[2];
+        const float v16 = 5.2188555277862347e-01f * v15;
+        const float v18 = 1.0929381886105676e+05f * v4;
+        const float v19 = v16 + v18;
+        const float v22 = v19 - 1.0929381886105676e+05f * v1;
+        const float v24 = v22 - 2.2859342464180244e+02f * v7;
+        const float zrn2 = v24;
+        const float v25 = K[6];
+        const float v26 = v25 * v4;
+        const float v27 = K[7];
+        const float v29 = 4.7811444722137651e+02f * v4;
+        const float v32 = v29 - 4.7811444722137651e+02f * v1;
+        const float v33 = v27 * v32;
+        const float v34 = v26 + v33;
+        const float v35 = K[8];
+        const float v37 = 2.2859342464180241e+05f * v4;
+        const float v40 = v37 - 2.2859342464180244e+05f * v1;
+        const float v42 = v40 - 4.7811444722137651e+02f * v7;
+        const float v43 = v35 * v42;
+        const float v44 = v34 + v43;
+        const float v45 = K[9];
+        const float v47 = 1.0929381886105677e+08f * v4;
+        const float v49 = v47 - 2.2859342464180244e+05f * v7;
+        const float v51 = v49 - 4.7811444722137651e+02f * v15;
+        const float v54 = v51 - 1.0929381886105676e+08f * v1;
+        const float v55 = v45 * v54;
+        const float v56 = v44 + v55;
+        const float v57 = K[10];
+        const float v58 = r[1];
+        const float v59 = v57 * v58;
+        const float v60 = v56 + v59;
+        const float v61 = K[11];
+        const float v62 = r[2];
+        const float v63 = v61 * v62;
+        const float v64 = v60 + v63;
+        const float u_ref = v64;
+        /* u + u_ref, written so that a zero u_ref (of either sign: a reference at rest at
+         * 0) leaves u exactly as the law without a reference computes it: 0 - u_ref is
+         * +0, and u - (+0) is u, also for u = -0. */
+        const float uu = u_fb - (0.0f - u_ref);
+        /* One test for all: a NaN or an infinity anywhere makes the sum non-finite (so
+         * does a total beyond the float range, which is treated as an overflow). A
+         * non-finite y or r always makes u non-finite (each reaches it through sums and
+         * products only; checked when the code is generated), so y and r are tested only
+         * here, off the path of a good tick. */
+        const float sum = zn0 + zn1 + zn2 + zn3 + zrn0 + zrn1 + zrn2 + uu;
+        float ul = uu;
+        if (!isfinite(sum)) {
+            if (!(isfinite(y[0]) && isfinite(y[1]))) {
+                return BIC_F32_BAD_INPUT;
+            }
+            return bic_f32_all_finite(r, 3) ? BIC_F32_BAD_RESULT : BIC_F32_BAD_INPUT;
         }
-        r = no_ref;
+        /* outputs: u limited to +-u_max, the next state */
+        if (ul > u_max) {
+            ul = u_max;
+        } else if (ul < -u_max) {
+            ul = -u_max;
+        }
+        s->z[0] = zn0;
+        s->z[1] = zn1;
+        s->z[2] = zn2;
+        s->z[3] = zn3;
+        s->z_r[0] = zrn0;
+        s->z_r[1] = zrn1;
+        s->z_r[2] = zrn2;
+        *u = ul;
     }
-    arg[0] = s->z;
-    arg[1] = y;
-    arg[2] = K;
-    res[0] = zn;
-    res[1] = &uu;
-    bic_f32_update(arg, res, NULL, NULL, 0); /* the law of before the reference */
-    arg[0] = s->z_r;
-    arg[1] = r;
-    arg[2] = K + 6;
-    res[0] = zrn;
-    res[1] = &u_ref;
-    bic_f32_ref_update(arg, res, NULL, NULL, 0); /* the reference's filters and term */
-    /* u + u_ref, written so that a zero u_ref (of either sign: a reference at rest at 0)
-     * leaves u exactly as the law without a reference computes it: 0 - u_ref is +0, and
-     * u - (+0) is u, also for u = -0. */
-    uu = uu - (0.0f - u_ref);
-    if (!bic_f32_all_finite(zn, 4) || !bic_f32_all_finite(zrn, 3) || !isfinite(uu)) {
-        /* r is tested only here: a non-finite r makes the result non-finite */
-        return bic_f32_all_finite(r, 3) ? BIC_F32_BAD_RESULT : BIC_F32_BAD_INPUT;
-    }
-    if (uu > u_max) {
-        uu = u_max;
-    } else if (uu < -u_max) {
-        uu = -u_max;
-    }
-    for (i = 0; i < 4; ++i) {
-        s->z[i] = zn[i];
-    }
-    for (i = 0; i < 3; ++i) {
-        s->z_r[i] = zrn[i];
-    }
-    *u = uu;
     return BIC_F32_OK;
 }
 

@@ -630,8 +630,8 @@ def test_mutants_are_caught(tmp_path: Path, mutation: str) -> None:
     for f in src.glob("bic_api.*"):
         (tmp_path / f.name).write_text(f.read_text())
     target, old, new = {
-        "z_constant": ("bic.c", "4.7811444722137647e-01", "4.7811444728137647e-01"),
-        "clamp": ("bic_api.c", "if (uu > u_max)", "if (uu > 2.0 * u_max)"),
+        "z_constant": ("bic_api.c", "4.7811444722137647e-01", "4.7811444728137647e-01"),
+        "clamp": ("bic_api.c", "if (ul > u_max)", "if (ul > 2.0 * u_max)"),
         "init": ("bic_api.c", "9.99999999999999778e-01 * x_m0", "9.99999999e-01 * x_m0"),
         "gain": ("bic.c", "1.7929999999999999e+00", "1.7930000002e+00"),
     }[mutation]

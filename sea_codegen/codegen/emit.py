@@ -112,7 +112,7 @@ def _casadi_sources(
     if isinstance(design, StepDesign):
         funcs = build_functions(design, name)[1:]  # the tick: straight-line, step_fields
     else:
-        funcs = build_bic_functions(design, name)
+        funcs = build_bic_functions(design, name)[2:]  # the updates: bic_step_fields
     cg = ca.CodeGenerator(
         name,
         {"casadi_real": variant.real, "casadi_int": "int", "with_header": True,
@@ -139,8 +139,10 @@ def step_fields(design: StepDesign, variant: Variant) -> dict[str, str]:
     (:func:`~sea_codegen.codegen.straight.straight_line`) reading the state, y, K, u_max
     and r, and the sum the wrapper tests and the stores of its outputs."""
     tick = build_functions(design, design.name + variant.suffix)[0]
-    _check_non_finite_reaches_u_raw(tick, design)
     n, n_ref = design.n, design.n_ref
+    _check_non_finite_reaches(tick, [[0.01 * (j + 1) for j in range(n)], [1e-3, 0.1],
+                                     [1.0 + 0.5 * j for j in range(n + n_ref)], [10.0],
+                                     [1e-3] * n_ref], (1, 4), 1)
     inputs = [[f"s->x_pred[{j}]" for j in range(n)], ["y[0]", "y[1]"],
               [f"K[{j}]" for j in range(n + n_ref)], ["u_max"],
               [f"r[{j}]" for j in range(n_ref)]]
@@ -157,22 +159,46 @@ def step_fields(design: StepDesign, variant: Variant) -> dict[str, str]:
             "store_state": "\n".join(f"        s->x_pred[{j}] = xn{j};" for j in range(n))}
 
 
-def _check_non_finite_reaches_u_raw(tick: ca.Function, design: StepDesign) -> None:
-    """The wrapper tests y and r only when u_raw (or the next state) is not finite: check
-    that a NaN or an infinity in any entry of y or r makes u_raw non-finite."""
-    n, n_ref = design.n, design.n_ref
-    x = [0.01 * (j + 1) for j in range(n)]
-    K = [1.0 + 0.5 * j for j in range(n + n_ref)]
-    for which, size in ((1, 2), (4, n_ref)):
-        for j in range(size):
+def _check_non_finite_reaches(f: ca.Function, args: list[list[float]],
+                              checked: tuple[int, ...], out: int) -> None:
+    """The wrappers test y and r only when a result is not finite: check that a NaN or an
+    infinity in any entry of the inputs ``checked`` of ``f`` (at ``args``) makes output
+    ``out`` non-finite."""
+    for which in checked:
+        for j in range(len(args[which])):
             for bad in (math.nan, math.inf, -math.inf):
-                args = [x, [1e-3, 0.1], K, [10.0], [1e-3] * n_ref]
-                args[which] = list(args[which])
-                args[which][j] = bad
-                u_raw = float(tick(*args)[1])
-                if math.isfinite(u_raw):
-                    raise RuntimeError(f"{tick.name()}: a non-finite input {which}[{j}] "
-                                       "leaves u_raw finite; the wrapper would miss it")
+                trial = [list(a) for a in args]
+                trial[which][j] = bad
+                if math.isfinite(float(f(*trial)[out])):
+                    raise RuntimeError(f"{f.name()}: a non-finite {f.name_in(which)}[{j}] "
+                                       f"leaves {f.name_out(out)} finite; the wrapper "
+                                       "would miss it")
+
+
+def bic_step_fields(design: BicDesign, variant: Variant) -> dict[str, str]:
+    """The BIC step's arithmetic for the template: ``<name>_update`` (the law of before
+    the reference) and ``<name>_ref_update`` (the reference's filters and term) of
+    :func:`~sea_codegen.codegen.functions.build_bic_functions` as straight-line C."""
+    update, ref_update = build_bic_functions(design, design.name + variant.suffix)[:2]
+    n = design.n
+    _check_non_finite_reaches(update, [[0.01] * n, [1e-3, 2e-3], [1.0] * 6], (1,), 1)
+    _check_non_finite_reaches(ref_update, [[0.01] * 3, [1e-3, 0.1, 1.0], [1.0] * 6], (1,), 1)
+    ind = " " * 8
+    law = straight_line(
+        update, [[f"s->z[{j}]" for j in range(n)], ["y[0]", "y[1]"],
+                 [f"K[{j}]" for j in range(6)]],
+        [[f"zn{j}" for j in range(n)], ["u_fb"]], variant.real, ind,
+        ["the law: the derivative filters z and u = -K_b sigma", ""])
+    ref = straight_line(
+        ref_update, [[f"s->z_r[{j}]" for j in range(3)], [f"r[{j}]" for j in range(3)],
+                     [f"K[{6 + j}]" for j in range(6)]],
+        [[f"zrn{j}" for j in range(3)], ["u_ref"]], variant.real, ind,
+        ["the reference: its filters z_r and u_ref = K_r rho", ""], temp="v")
+    return {"tick": "\n".join(law), "tick_ref": "\n".join(ref),
+            "sum": " + ".join([*(f"zn{j}" for j in range(n)), *(f"zrn{j}" for j in range(3)),
+                               "uu"]),
+            "store_state": "\n".join([*(f"        s->z[{j}] = zn{j};" for j in range(n)),
+                                      *(f"        s->z_r[{j}] = zrn{j};" for j in range(3))])}
 
 
 def _template(name: str) -> Template:
@@ -213,7 +239,8 @@ def _design_fields(design: StepDesign | BicDesign, variant: Variant) -> dict[str
         return {"cutoff": f"{design.cutoff_hz:g}", "method": design.method,
                 "ng": str(len(BIC_TUNING)), "signals": ", ".join(BIC_SIGNALS),
                 "ref_signals": ", ".join(BIC_REFERENCE_SIGNALS),
-                "rest": _rest_lines(design, variant), "rest_ref": _rest_ref_lines(design, variant)}
+                "rest": _rest_lines(design, variant), "rest_ref": _rest_ref_lines(design, variant),
+                **bic_step_fields(design, variant)}
     tuning_units = {"k_des": "k_des [N/m]", "P": "P [N/m]", "D": "D [N s/m]",
                     "b_des": "b_des [N s/m]"}
     units = {"x_lr": "[m]", "xdot_lr": "[m/s]", "xddot_lr": "[m/s^2]", "xdddot_lr": "[m/s^3]"}

@@ -92,12 +92,12 @@ def _graph(f: ca.Function, inputs: Sequence[Sequence[str]]
 
 def straight_line(f: ca.Function, inputs: Sequence[Sequence[str]],
                   outputs: Sequence[Sequence[str]], real: str, indent: str = "    ",
-                  sections: Sequence[str] | None = None) -> list[str]:
+                  sections: Sequence[str] | None = None, temp: str = "t") -> list[str]:
     """C statements computing ``f``: ``inputs[i][j]`` is the C expression of entry ``j``
     of input ``i``; entry ``j`` of output ``i`` ends in ``const <real> outputs[i][j]``.
     Statements come in the order the outputs need them (outputs in order); ``sections``
     (one per output) is written as a comment before the statements output ``i`` is the
-    first to need."""
+    first to need; the intermediate values are named ``<temp><k>``."""
     nodes, outs = _graph(f, inputs)
     for i, out_names in enumerate(outputs):
         for j in range(len(out_names)):
@@ -133,8 +133,8 @@ def straight_line(f: ca.Function, inputs: Sequence[Sequence[str]],
             return f"({text})" if n.value < 0 else text
         if a not in names:
             text = expr(n)
-            names[a] = f"t{a}"
-            lines.append(f"{indent}const {real} t{a} = {text};")
+            names[a] = f"{temp}{a}"
+            lines.append(f"{indent}const {real} {temp}{a} = {text};")
         return names[a]
 
     def cond(a: int, uses_here: int) -> str:
