@@ -74,7 +74,8 @@ def instructions_per_step(design: StepDesign, work: Path, n: int = 2000) -> dict
             f"generated {real}": [
                 f'-DAPI_HEADER="{prefix}_api.h"', f"-DSTATE_T={prefix}_state",
                 f"-DINIT={prefix}_init", f"-DSTEP={prefix}_step",
-                f"-DSTEP_N={prefix.upper()}_N", f"-Dreal={real}",
+                f"-DSTEP_N={prefix.upper()}_N", f"-DSTEP_N_GAINS={prefix.upper()}_N_GAINS",
+                f"-Dreal={real}",
                 str(GENERATED / f"{prefix}.c"), str(GENERATED / f"{prefix}_api.c"),
             ],
         }
