@@ -227,13 +227,14 @@ def sections(label: str, work: Path) -> list[tuple[str, float]]:
 
 def _section_of(lines: list[str], line: int) -> str:
     """The section of 1-based ``line``: the last comment that starts a line inside the
-    function, at or above it (its text up to a colon); before any, the entry."""
+    function, at or above it (its text up to a colon or a comma); before any, the
+    entry."""
     for i in range(line - 1, -1, -1):
         text = lines[i].strip()
         if re.match(r"^\w.*\(.*$", lines[i]) and not lines[i].startswith(" "):
             return "entry, u_max and r tests, exit"  # the function's first line
         if text.startswith("/*"):
-            label = text[2:].split(":")[0].split("*/")[0].strip().rstrip(".")
+            label = text[2:].split(":")[0].split("*/")[0].split(",")[0].strip().rstrip(".")
             return {"K is not checked here": "entry, u_max and r tests, exit",
                     "One test for all": "finiteness test"}.get(label, label)
     return "entry, u_max and r tests, exit"
@@ -254,7 +255,7 @@ def main() -> int:
             rows.append((label, counts, _flash(elf, impl.funcs + impl.data),
                          _state_bytes(work, impl), _stack(obj, impl.funcs)))
         split = [(label, sections(label, work)) for label in
-                 ("SEFF spring", "SEFF Voigt", "hand fused (SEFF spring)")
+                 ("SEFF spring", "SEFF Voigt", "BIC", "hand fused (SEFF spring)")
                  ] if "--sections" in sys.argv else []
     print("Cortex-M4F (QEMU mps2-an386), float32, -O2 -ffp-contract=fast, per step\n")
     print(f"{'step':26s} {'instr r=0':>10s} {'r moving':>10s} {'flash [B]':>10s} "
