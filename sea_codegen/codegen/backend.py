@@ -26,16 +26,17 @@ Precision = Literal["double", "float"]
 
 @functools.cache
 def generator_fingerprint() -> str:
-    """A hash of what writes the C: the templates, the emitter and the SymPy → CasADi
-    functions (their sources), and the CasADi and SymPy versions. Part of the cache key,
-    so a cache written by another version of the generator is not reused."""
+    """A hash of what writes the C: the templates, the emitter, the straight-line writer
+    and the SymPy → CasADi functions (their sources), and the CasADi and SymPy versions.
+    Part of the cache key, so a cache written by another version of the generator is not
+    reused."""
     import casadi
     import sympy
 
     h = hashlib.sha256(f"{casadi.__version__}|{sympy.__version__}".encode())
     here = Path(__file__).resolve().parent
     for path in sorted([*here.glob("templates/*.in"), here / "emit.py", here / "functions.py",
-                        here / "sx.py", here.parent / "numeric" / "steps.py",
+                        here / "sx.py", here / "straight.py", here.parent / "numeric" / "steps.py",
                         here.parent / "derive" / "bic.py", here.parent / "derive" / "seff.py",
                         here.parent / "derive" / "tracking.py"]):
         if path.is_file():
