@@ -9,9 +9,10 @@ from C expressions the wrapper names (``s->x_pred[0]``, ``y[1]``, ``K[5]``, ...)
 leaving the outputs in local variables, so that the wrapper's checks and stores sit in
 the same function as the arithmetic.
 
-The arithmetic is CasADi's, operation for operation, in the same order and with the same
-literals (``%.16e``, as CasADi prints them); two rewrites change only the form, never a
-result bit (IEEE 754, round to nearest):
+The arithmetic is CasADi's, operation for operation, each with the same operands in the
+same order and the same literals (``%.16e``, as CasADi prints them); the statements come
+in the order the outputs need them, which changes nothing (they have no side effects).
+Two rewrites change only the form, never a result bit (IEEE 754, round to nearest):
 
 * ``a + (-c) * b`` (a constant ``c > 0`` used once, in the sum) is written ``a - c * b``:
   ``(-c) * b`` is ``-(c * b)`` exactly, and so is the fused ``fma(-c, b, a)``; the
@@ -79,7 +80,7 @@ def _graph(f: ca.Function, inputs: Sequence[Sequence[str]]
         elif op == ca.OP_ASSIGN:
             slot[i_out[0]] = slot[i_in[0]]
             continue
-        elif op in _BINARY or op in (ca.OP_IF_ELSE_ZERO, ca.OP_AND, ca.OP_OR):
+        elif op in _BINARY or op == ca.OP_IF_ELSE_ZERO:
             node = _Node(op, (slot[i_in[0]], slot[i_in[1]]))
         elif op in (ca.OP_NEG, ca.OP_NOT):
             node = _Node(op, (slot[i_in[0]],))
