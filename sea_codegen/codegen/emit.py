@@ -1,7 +1,10 @@
 """Emit the generated C of every step into ``generated/`` (``make generate``).
 
 For each step design two variants are written, each a CasADi file pair plus the
-hand-written API wrapper filled in from ``templates/``:
+hand-written API wrapper filled in from ``templates/``; the SEFF step's arithmetic is
+written into the wrapper as straight-line C from the CasADi SX graph of the tick function
+(:func:`step_fields`, :mod:`sea_codegen.codegen.straight`), the CasADi files hold the gain
+functions (and BIC's update functions):
 
 * ``<name>.c/.h`` + ``<name>_api.c/.h``: ``double``;
 * ``<name>_f32.c/.h`` + ``<name>_f32_api.c/.h``: ``float`` throughout (every literal gets
@@ -29,6 +32,7 @@ from string import Template
 import casadi as ca
 
 from sea_codegen.codegen.functions import build_bic_functions, build_functions
+from sea_codegen.codegen.straight import straight_line
 from sea_codegen.derive.bic import BIC_SIGNALS, BIC_TUNING
 from sea_codegen.derive.tracking import BIC_REFERENCE_SIGNALS
 from sea_codegen.numeric.design import Design
@@ -106,9 +110,9 @@ def _casadi_sources(
 ) -> tuple[str, str]:
     name = design.name + variant.suffix
     if isinstance(design, StepDesign):
-        funcs = build_functions(design, name)
+        funcs = build_functions(design, name)[1:]  # the tick: straight-line, step_fields
     else:
-        funcs = build_bic_functions(design, name)
+        funcs = build_bic_functions(design, name)[2:]  # the updates: bic_step_fields
     cg = ca.CodeGenerator(
         name,
         {"casadi_real": variant.real, "casadi_int": "int", "with_header": True,
@@ -127,6 +131,74 @@ def _casadi_sources(
     if variant.real == "float":
         c = _float_literals(c)
     return c, h
+
+
+def step_fields(design: StepDesign, variant: Variant) -> dict[str, str]:
+    """The SEFF step's arithmetic for the template: the tick function of
+    :func:`~sea_codegen.codegen.functions.build_functions` as straight-line C
+    (:func:`~sea_codegen.codegen.straight.straight_line`) reading the state, y, K, u_max
+    and r, and the sum the wrapper tests and the stores of its outputs."""
+    tick = build_functions(design, design.name + variant.suffix)[0]
+    n, n_ref = design.n, design.n_ref
+    _check_non_finite_reaches(tick, [[0.01 * (j + 1) for j in range(n)], [1e-3, 0.1],
+                                     [1.0 + 0.5 * j for j in range(n + n_ref)], [10.0],
+                                     [1e-3] * n_ref], (1, 4), 1)
+    inputs = [[f"s->x_pred[{j}]" for j in range(n)], ["y[0]", "y[1]"],
+              [f"K[{j}]" for j in range(n + n_ref)], ["u_max"],
+              [f"r[{j}]" for j in range(n_ref)]]
+    outputs = [[f"xh{j}" for j in range(n)], ["u_raw"], ["u_lim"], [f"xn{j}" for j in range(n)]]
+    lines = straight_line(tick, inputs, outputs, variant.real, indent=" " * 8, sections=[
+        "measurement update: x_post = x_pred + M (y - C x_pred)",
+        "control: u_raw = K_r r - K x_post, limited to +-u_max", "",
+        "time update: x_pred_next = A_d x_post + B_d u"])
+    return {"tick": "\n".join(lines),
+            "sum": " + ".join(["u_raw", *(f"xn{j}" for j in range(n))]),
+            "store_post": "\n".join(f"            x_post[{j}] = xh{j};" for j in range(n)),
+            "store_post_bad": "\n".join(f"                x_post[{j}] = xh{j};"
+                                         for j in range(n)),
+            "store_state": "\n".join(f"        s->x_pred[{j}] = xn{j};" for j in range(n))}
+
+
+def _check_non_finite_reaches(f: ca.Function, args: list[list[float]],
+                              checked: tuple[int, ...], out: int) -> None:
+    """The wrappers test y and r only when a result is not finite: check that a NaN or an
+    infinity in any entry of the inputs ``checked`` of ``f`` (at ``args``) makes output
+    ``out`` non-finite."""
+    for which in checked:
+        for j in range(len(args[which])):
+            for bad in (math.nan, math.inf, -math.inf):
+                trial = [list(a) for a in args]
+                trial[which][j] = bad
+                if math.isfinite(float(f(*trial)[out])):
+                    raise RuntimeError(f"{f.name()}: a non-finite {f.name_in(which)}[{j}] "
+                                       f"leaves {f.name_out(out)} finite; the wrapper "
+                                       "would miss it")
+
+
+def bic_step_fields(design: BicDesign, variant: Variant) -> dict[str, str]:
+    """The BIC step's arithmetic for the template: ``<name>_update`` (the law of before
+    the reference) and ``<name>_ref_update`` (the reference's filters and term) of
+    :func:`~sea_codegen.codegen.functions.build_bic_functions` as straight-line C."""
+    update, ref_update = build_bic_functions(design, design.name + variant.suffix)[:2]
+    n = design.n
+    _check_non_finite_reaches(update, [[0.01] * n, [1e-3, 2e-3], [1.0] * 6], (1,), 1)
+    _check_non_finite_reaches(ref_update, [[0.01] * 3, [1e-3, 0.1, 1.0], [1.0] * 6], (1,), 1)
+    ind = " " * 8
+    law = straight_line(
+        update, [[f"s->z[{j}]" for j in range(n)], ["y[0]", "y[1]"],
+                 [f"K[{j}]" for j in range(6)]],
+        [[f"zn{j}" for j in range(n)], ["u_fb"]], variant.real, ind,
+        ["the law: the derivative filters z and u = -K_b sigma", ""])
+    ref = straight_line(
+        ref_update, [[f"s->z_r[{j}]" for j in range(3)], [f"r[{j}]" for j in range(3)],
+                     [f"K[{6 + j}]" for j in range(6)]],
+        [[f"zrn{j}" for j in range(3)], ["u_ref"]], variant.real, ind,
+        ["the reference: its filters z_r and u_ref = K_r rho", ""], temp="v")
+    return {"tick": "\n".join(law), "tick_ref": "\n".join(ref),
+            "sum": " + ".join([*(f"zn{j}" for j in range(n)), *(f"zrn{j}" for j in range(3)),
+                               "uu"]),
+            "store_state": "\n".join([*(f"        s->z[{j}] = zn{j};" for j in range(n)),
+                                      *(f"        s->z_r[{j}] = zrn{j};" for j in range(3))])}
 
 
 def _template(name: str) -> Template:
@@ -167,7 +239,8 @@ def _design_fields(design: StepDesign | BicDesign, variant: Variant) -> dict[str
         return {"cutoff": f"{design.cutoff_hz:g}", "method": design.method,
                 "ng": str(len(BIC_TUNING)), "signals": ", ".join(BIC_SIGNALS),
                 "ref_signals": ", ".join(BIC_REFERENCE_SIGNALS),
-                "rest": _rest_lines(design, variant), "rest_ref": _rest_ref_lines(design, variant)}
+                "rest": _rest_lines(design, variant), "rest_ref": _rest_ref_lines(design, variant),
+                **bic_step_fields(design, variant)}
     tuning_units = {"k_des": "k_des [N/m]", "P": "P [N/m]", "D": "D [N s/m]",
                     "b_des": "b_des [N s/m]"}
     units = {"x_lr": "[m]", "xdot_lr": "[m/s]", "xddot_lr": "[m/s^2]", "xdddot_lr": "[m/s^3]"}
@@ -183,6 +256,7 @@ def _design_fields(design: StepDesign | BicDesign, variant: Variant) -> dict[str
             "noise": ", ".join(f"{k} = {v:g}" for k, v in _noise_fields(design).items()),
             "tuning": ", ".join(tuning_units[a] for a in design.gain_args),
             "state": ", ".join(design.state),
+            **step_fields(design, variant),
             **_voigt_checks(design, variant)}
 
 
