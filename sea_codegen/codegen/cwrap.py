@@ -6,6 +6,9 @@ Gains as the C writes them: ``<name>_gains`` fills ``K[N_GAINS]`` with the N fee
 and then the N_REF reference gains (:meth:`CStep.all_gains`); :meth:`CStep.gains` returns
 the N feedback gains alone, as before the reference. ``step`` and ``run`` take either: a
 ``K`` of N gains is padded with zero reference gains (and then refuses a non-zero ``r``).
+
+Per tick in a loop, use the bound step of ``bind(K, u_max)`` (:mod:`sea_codegen.codegen.
+cfast`): the same results, bit for bit, without ``step``'s NumPy conversions.
 """
 
 from __future__ import annotations
@@ -17,6 +20,7 @@ from typing import Any
 import numpy as np
 import numpy.typing as npt
 
+from sea_codegen.codegen.cfast import BoundBicStep, BoundStep
 from sea_codegen.errors import GainError
 
 BIC_N_TUNING = 7
@@ -162,6 +166,13 @@ class CStep(_CArrays):
                                   self._real(u_max), u, self._ptr(x_post))
         return int(status), float(u[0]), x_post
 
+    def bind(self, K: npt.ArrayLike, u_max: float) -> BoundStep:
+        """The fast per-call path: this step with ``K`` (as for :meth:`step`) and
+        ``u_max`` [N] converted once; ``bound(y, r=None) -> (status, u, x_post)`` gives
+        :meth:`step`'s results bit for bit (``x_post`` a tuple) in about 0.5 µs
+        (:mod:`sea_codegen.codegen.cfast`). Shares this step's state."""
+        return BoundStep(self, K, u_max)
+
     def run(self, y_seq: npt.ArrayLike, K: npt.ArrayLike, u_max: float,
             r_seq: npt.ArrayLike | None = None
             ) -> tuple[int, npt.NDArray[Any], npt.NDArray[Any]]:
@@ -273,6 +284,12 @@ class CBicStep(_CArrays):
         status = self._fn["step"](self._s, self._ptr(yv), rp, self._ptr(Kv), self._real(u_max),
                                   u)
         return int(status), float(u[0])
+
+    def bind(self, K: npt.ArrayLike, u_max: float) -> BoundBicStep:
+        """The fast per-call path: ``bound(y, r=None) -> (status, u)``, :meth:`step` with
+        ``K`` and ``u_max`` [N] converted once (:mod:`sea_codegen.codegen.cfast`); shares
+        this step's filters."""
+        return BoundBicStep(self, K, u_max)
 
     def run(self, y_seq: npt.ArrayLike, K: npt.ArrayLike, u_max: float,
             r_seq: npt.ArrayLike | None = None) -> tuple[int, npt.NDArray[Any]]:

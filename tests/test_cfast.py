@@ -1,0 +1,221 @@
+"""The fast per-call path (:mod:`sea_codegen.codegen.cfast`) against ``step``, bit for bit.
+
+Two wrappers of the same compiled step, each with its own state, are fed the same ticks:
+one through :meth:`CStep.step` / :meth:`CBicStep.step` (the NumPy-converting path), one
+through the bound step of ``bind``. Every output (status, u, x_post) and the state after
+every tick must have the same bits, on random inputs with non-finite values, values above
+FLT_MAX (inf in float32), a force limit that is refused, gains that change (a new ``K``
+rebinds), with and without a reference; the refusals must be the same (ValueError, and
+the state untouched).
+"""
+
+from __future__ import annotations
+
+import math
+from typing import Any
+
+import numpy as np
+import pytest
+
+from sea_codegen.codegen.cbuild import CBicStep, CStep, load_bic_step, load_step
+from sea_codegen.params import SeaParams
+
+K_SPRING = SeaParams.preset("simulation").k
+SEFF = {"seff_spring": (2 * K_SPRING, 4000.0, 60.0),
+        "seff_voigt": (2 * K_SPRING, 4000.0, 60.0, 10.0)}
+BIC = {"bic": (2.0, 0.01, K_SPRING, 0.0, 0.0, 0.0, 0.0),
+       "bic_af": (5.0, 0.05, 2 * K_SPRING, 20.0, 0.0, 0.0, 1.0)}
+ODD = (math.nan, math.inf, -math.inf, 1e39, -3.5e38, 1e307, 0.0, -0.0)
+"""Values a draw may take instead of a normal one (1e39, -3.5e38: inf in float32)."""
+
+
+def bits(v: Any, dtype: Any = np.float64) -> bytes:
+    return np.asarray(v, dtype=dtype).tobytes()
+
+
+def draw(rng: np.random.Generator, scale: np.ndarray) -> list[float]:
+    """Normal values of ``scale``, one in four replaced by an odd value."""
+    v = [float(x) for x in rng.normal(0.0, 1.0, len(scale)) * scale]
+    if rng.random() < 0.25:
+        v[int(rng.integers(len(v)))] = ODD[int(rng.integers(len(ODD)))]
+    return v
+
+
+def u_max_draw(rng: np.random.Generator) -> float:
+    choices = (100.0, 100.0, 100.0, 5.0, math.inf, 0.0, -1.0, math.nan, 1e39, 1e-30)
+    return choices[int(rng.integers(len(choices)))]
+
+
+def seff_pair(name: str) -> tuple[CStep, CStep]:
+    return load_step(name), load_step(name)
+
+
+@pytest.mark.parametrize("precision", ["", "_f32"])
+@pytest.mark.parametrize("law", list(SEFF))
+@pytest.mark.parametrize("with_ref", [False, True])
+def test_seff_fast_equals_step_bit_for_bit(law: str, precision: str, with_ref: bool) -> None:
+    old, new = seff_pair(law + precision)
+    dt = old.dtype
+    K_all = old.all_gains(SEFF[law])
+    rng = np.random.default_rng(hash((law, precision, with_ref)) % 2**32)
+    K: Any = K_all
+    bound = new.bind(K, 100.0)
+    y_scale = np.array([1e-3, 1.0])
+    r_scale = np.array([1e-3, 1e-2, 1.0, 10.0][: old.n_ref])
+    x0 = np.array([0.05, 1e-3, 0.05, 1e-3, 2.0, 20.0][: old.n])
+    bad = 0
+    for i in range(3000):
+        if i % 500 == 0:  # restart from a random state (some ticks move it far)
+            x = x0 * rng.normal(size=old.n)
+            assert old.reset(x) == new.reset(x) == 0
+        if rng.random() < 0.02:  # new gains: a new object, so step rebinds
+            K = (K_all * rng.uniform(0.5, 1.5, len(K_all))).astype(
+                dt if rng.random() < 0.5 else np.float64)
+            if rng.random() < 0.1:
+                K[int(rng.integers(len(K)))] = ODD[int(rng.integers(3))]
+        u_max = u_max_draw(rng)
+        y = draw(rng, y_scale)
+        r = draw(rng, r_scale) if with_ref else None
+        form = i % 4  # the forms of y the loop may pass: tuple, list, float64/dtype row
+        with np.errstate(over="ignore"):  # 1e39 is inf in float32
+            yy: Any = (tuple(y), y, np.array(y), np.array(y).astype(dt))[form]
+        want = old.step(y, K, u_max, r)
+        got = bound.step(yy, K, u_max, None if r is None else tuple(r))
+        assert type(got[0]) is int and type(got[1]) is float and type(got[2]) is tuple
+        assert got[0] == want[0], (i, y, r, u_max)
+        assert bits(got[1]) == bits(want[1]), (i, got, want)
+        assert bits(got[2], dt) == bits(want[2], dt), (i, got, want)
+        assert old.state().tobytes() == new.state().tobytes(), i
+        bad += want[0] != 0
+    assert 200 < bad < 2000  # both good and refused ticks were compared
+
+
+@pytest.mark.parametrize("precision", ["", "_f32"])
+@pytest.mark.parametrize("law", list(BIC))
+@pytest.mark.parametrize("with_ref", [False, True])
+def test_bic_fast_equals_step_bit_for_bit(law: str, precision: str, with_ref: bool) -> None:
+    old, new = load_bic_step("bic" + precision), load_bic_step("bic" + precision)
+    dt = old.dtype
+    K_all = old.all_gains(BIC[law])
+    rng = np.random.default_rng(hash((law, precision, with_ref)) % 2**32)
+    K: Any = K_all
+    bound = new.bind(K, 100.0)
+    bad = 0
+    for i in range(3000):
+        if i % 500 == 0:
+            old.init(1e-3, 2e-3, 1e-3)
+            new.init(1e-3, 2e-3, 1e-3)
+        if rng.random() < 0.02:
+            K = (K_all * rng.uniform(0.5, 1.5, len(K_all))).astype(dt)
+        u_max = u_max_draw(rng)
+        y = draw(rng, np.array([1e-3, 1e-3]))
+        r = draw(rng, np.array([1e-3, 1e-2, 1.0])) if with_ref else None
+        yy: Any = (tuple(y), y, np.array(y))[i % 3]
+        want = old.step(y, K, u_max, r)
+        got = bound.step(yy, K, u_max, None if r is None else np.array(r))
+        assert type(got[0]) is int and type(got[1]) is float
+        assert got[0] == want[0], (i, y, r, u_max)
+        assert bits(got[1]) == bits(want[1]), (i, got, want)
+        assert old.state().tobytes() == new.state().tobytes(), i
+        assert old.reference_state().tobytes() == new.reference_state().tobytes(), i
+        bad += want[0] != 0
+    assert 200 < bad < 2000
+
+
+@pytest.mark.parametrize("name", ["seff_spring", "seff_voigt_f32", "bic", "bic_f32"])
+def test_feedback_gains_only_padding_and_refusal(name: str) -> None:
+    """A K of the feedback gains alone: padded with zero reference gains (r = 0 and r =
+    None as with all the gains), a non-zero or NaN r refused by both paths."""
+    seff = name.startswith("seff")
+    pair: tuple[Any, Any] = (seff_pair(name) if seff
+                             else (load_bic_step(name), load_bic_step(name)))
+    old, new = pair
+    tuning = SEFF[name.removesuffix("_f32")] if seff else BIC["bic"]
+    K_fb = old.gains(tuning)
+    bound = new.bind(K_fb, 50.0)
+    y = (2e-4, 0.3)
+    zero = [0.0] * old.n_r
+    for r in (None, zero, np.zeros(old.n_r)):
+        want, got = old.step(y, K_fb, 50.0, r), bound(y, r)
+        assert bits(got[:2]) == bits(want[:2])
+        if seff:
+            assert bits(got[2], old.dtype) == bits(want[2], old.dtype)
+    for r in ([0.0] * (old.n_r - 1) + [1e-3], [math.nan, *zero[1:]], np.full(old.n_r, 1e-30)):
+        before = new.state().tobytes()
+        with pytest.raises(ValueError, match="feedback gains only"):
+            old.step(y, K_fb, 50.0, r)
+        with pytest.raises(ValueError, match="feedback gains only"):
+            bound(y, r)
+        assert new.state().tobytes() == before
+    # with all the gains the same r is taken
+    full = new.bind(old.all_gains(tuning), 50.0)
+    assert full(y, [0.0] * (old.n_r - 1) + [1e-3])[0] == 0
+
+
+@pytest.mark.parametrize("name", ["seff_spring", "seff_spring_f32", "bic_f32"])
+def test_fast_path_refusals(name: str) -> None:
+    """Wrong lengths of y, r, K are refused with ValueError, as by step, and the state is
+    untouched; a failed rebind keeps the old binding."""
+    seff = name.startswith("seff")
+    c: Any = load_step(name) if seff else load_bic_step(name)
+    K = c.all_gains(SEFF["seff_spring"] if seff else BIC["bic"])
+    bound = c.bind(K, 10.0)
+    y = (1e-4, 0.2)
+    first = bound(y)
+    before = c.state().tobytes()
+    for bad_y in ((1.0,), [1.0, 2.0, 3.0], np.zeros(3), "ab"):
+        with pytest.raises(ValueError):
+            c.step(bad_y, K, 10.0)
+        with pytest.raises(ValueError):
+            bound(bad_y)
+    for bad_r in ([0.0] * (c.n_r + 1), np.zeros(c.n_r - 1)):
+        with pytest.raises(ValueError):
+            c.step(y, K, 10.0, bad_r)
+        with pytest.raises(ValueError):
+            bound(y, bad_r)
+    for bad_K in (K[:-1], np.zeros(len(K) + 1)):
+        with pytest.raises(ValueError):
+            c.step(y, bad_K, 10.0)
+        with pytest.raises(ValueError):
+            bound.step(y, bad_K, 10.0)
+        with pytest.raises(ValueError):
+            c.bind(bad_K, 10.0)
+    assert c.state().tobytes() == before
+    # shapes step takes (flattened) are taken too
+    assert bound(np.array([[1e-4, 0.2]]))[0] == bound(np.array([[1e-4], [0.2]]))[0] == 0
+    assert bound(y)[0] == first[0] == 0  # the binding survived the failed rebinds
+
+
+def test_bound_step_shares_the_state_and_rebinds_on_a_new_object() -> None:
+    c = load_step("seff_spring")
+    K = c.all_gains(SEFF["seff_spring"])
+    bound = c.bind(K, 100.0)
+    assert bound.c is c
+    x = np.array([0.01, 1e-3, 0.02, 2e-3, 1.0])
+    c.reset(x)
+    ref = load_step("seff_spring")
+    ref.reset(x)
+    y = (1e-3, 0.5)
+    assert bits(bound(y)[2]) == bits(ref.step(y, K, 100.0)[2])
+    assert c.state().tobytes() == ref.state().tobytes()
+    K2 = 1.1 * K  # another object: step converts it
+    assert bits(bound.step(y, K2, 100.0)[2]) == bits(ref.step(y, K2, 100.0)[2])
+    assert bits(bound.step(y, K2, 7.0)[1]) == bits(ref.step(y, K2, 7.0)[1])  # new u_max
+    # documented: K compared by identity, a change in place is not seen until a rebind
+    K2 *= 2.0
+    want = ref.step(y, K2 / 2.0, 7.0)
+    assert bits(bound.step(y, K2, 7.0)[1]) == bits(want[1])
+    bound.rebind(K2, 7.0)
+    assert bits(bound.step(y, K2, 7.0)[1]) == bits(ref.step(y, K2, 7.0)[1])
+
+
+def test_bic_bound_shares_the_filters() -> None:
+    c: CBicStep = load_bic_step("bic")
+    K = c.all_gains(BIC["bic"])
+    bound = c.bind(K, 100.0)
+    ref = load_bic_step("bic")
+    for s in (c, ref):
+        s.init(1e-3, 2e-3)
+    y = (1.2e-3, 2.1e-3)
+    assert bits(bound(y)) == bits(ref.step(y, K, 100.0))
+    assert c.state().tobytes() == ref.state().tobytes()
