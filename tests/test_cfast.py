@@ -219,3 +219,65 @@ def test_bic_bound_shares_the_filters() -> None:
     y = (1.2e-3, 2.1e-3)
     assert bits(bound(y)) == bits(ref.step(y, K, 100.0))
     assert c.state().tobytes() == ref.state().tobytes()
+
+
+@pytest.mark.parametrize("name", ["seff_spring", "seff_voigt_f32", "bic", "bic_f32"])
+@pytest.mark.parametrize("with_ref", [False, True])
+def test_run_equals_the_steps_bit_for_bit(name: str, with_ref: bool) -> None:
+    """``run`` (outputs not pre-filled, NaN written after the C where it leaves x_post
+    unwritten) gives the bits of ``step`` tick by tick, into new arrays or into ``out``;
+    a refused u_max gives all-NaN x_post."""
+    seff = name.startswith("seff")
+    rng = np.random.default_rng(11)
+    n_ticks = 400
+    y_scale, r_scale = np.array([1e-3, 1.0 if seff else 1e-3]), np.array([1e-3, 1e-2, 1.0, 10.0])
+    for u_max in (100.0, math.nan, 0.0):
+        c: Any = load_step(name) if seff else load_bic_step(name)
+        tick: Any = load_step(name) if seff else load_bic_step(name)
+        K = c.all_gains(SEFF[name.removesuffix("_f32")] if seff else BIC["bic"])
+        ys = np.array([draw(rng, y_scale) for _ in range(n_ticks)])
+        rs = np.array([draw(rng, r_scale[: c.n_r]) for _ in range(n_ticks)]) if with_ref else None
+        with np.errstate(over="ignore"):
+            ys_c = ys.astype(c.dtype) if name.endswith("_f32") else ys  # taken as it is
+        outs = [c.run(ys_c, K, u_max, rs)]
+        c2: Any = load_step(name) if seff else load_bic_step(name)
+        given = ((np.full(n_ticks, 7.0, c.dtype), np.full((n_ticks, c.n), 7.0, c.dtype))
+                 if seff else np.full(n_ticks, 7.0, c.dtype))
+        outs.append(c2.run(ys, K, u_max, rs, out=given))
+        if seff:
+            assert outs[1][1] is given[0] and outs[1][2] is given[1]
+        else:
+            assert outs[1][1] is given
+        steps = [tick.step(ys[i], K, u_max, None if rs is None else rs[i])
+                 for i in range(n_ticks)]
+        for got in outs:
+            assert got[0] == sum(s[0] != 0 for s in steps)
+            assert bits(got[1], c.dtype) == bits([s[1] for s in steps], c.dtype)
+            if seff:
+                assert bits(got[2], c.dtype) == bits([s[2] for s in steps], c.dtype)
+                if not u_max > 0:
+                    assert np.all(np.isnan(got[2]))
+        assert c.state().tobytes() == c2.state().tobytes() == tick.state().tobytes()
+        assert 0 < got[0] < n_ticks or not u_max > 0
+
+
+@pytest.mark.parametrize("name", ["seff_spring_f32", "bic"])
+def test_run_out_refusals(name: str) -> None:
+    seff = name.startswith("seff")
+    c: Any = load_step(name) if seff else load_bic_step(name)
+    K = c.all_gains(SEFF["seff_spring"] if seff else BIC["bic"])
+    ys = np.zeros((10, 2))
+    other = np.float64 if c.dtype == np.float32 else np.float32
+    x_ok = np.zeros((10, c.n if seff else 1), c.dtype)
+    for u in (np.zeros(9, c.dtype), np.zeros(10, other), np.zeros(20, c.dtype)[::2],
+              np.zeros((10, 1), c.dtype)):
+        with pytest.raises(ValueError, match="out"):
+            c.run(ys, K, 1.0, out=(u, x_ok) if seff else u)
+    if seff:
+        for x in (np.zeros((10, c.n + 1), c.dtype), np.zeros((c.n, 10), c.dtype).T):
+            with pytest.raises(ValueError, match="out"):
+                c.run(ys, K, 1.0, out=(np.zeros(10, c.dtype), x))
+    ro = np.zeros(10, c.dtype)
+    ro.flags.writeable = False
+    with pytest.raises(ValueError, match="out"):
+        c.run(ys, K, 1.0, out=(ro, x_ok) if seff else ro)

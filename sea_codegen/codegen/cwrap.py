@@ -56,9 +56,24 @@ class _CArrays:
         return a
 
     def _mat(self, v: npt.ArrayLike, cols: int) -> npt.NDArray[Any]:
+        if (isinstance(v, np.ndarray) and v.dtype == self.dtype and v.ndim == 2
+                and v.shape[1] == cols and v.flags.c_contiguous):
+            return v  # what the C reads already (the float64 round trip changes no value)
         with np.errstate(over="ignore"):
             return np.ascontiguousarray(np.asarray(v, dtype=np.float64).reshape(-1, cols),
                                         dtype=self.dtype)
+
+    def _out(self, a: npt.NDArray[Any] | None, shape: tuple[int, ...]) -> npt.NDArray[Any]:
+        """An output of ``run``: ``a`` when given (a writeable C-contiguous array of
+        :attr:`dtype` and ``shape``, else ValueError), else a new one, not filled (the C
+        writes it)."""
+        if a is None:
+            return np.empty(shape, dtype=self.dtype)
+        if not (isinstance(a, np.ndarray) and a.dtype == self.dtype and a.shape == shape
+                and a.flags.c_contiguous and a.flags.writeable):
+            raise ValueError(f"out: expected a writeable C-contiguous {self.dtype} array "
+                             f"of shape {shape}")
+        return a
 
     def _real(self, v: float) -> float:
         """``v`` rounded to :attr:`dtype` (float32: > FLT_MAX becomes inf)."""
@@ -174,10 +189,16 @@ class CStep(_CArrays):
         return BoundStep(self, K, u_max)
 
     def run(self, y_seq: npt.ArrayLike, K: npt.ArrayLike, u_max: float,
-            r_seq: npt.ArrayLike | None = None
+            r_seq: npt.ArrayLike | None = None, *,
+            out: tuple[npt.NDArray[Any], npt.NDArray[Any]] | None = None
             ) -> tuple[int, npt.NDArray[Any], npt.NDArray[Any]]:
         """``<name>_run`` over the rows of ``y_seq`` (n × 2) [m, m/s²] and ``r_seq``
         (n × n_ref, None: NULL).
+
+        ``out = (u, x_post)``: arrays of :attr:`dtype`, shapes (n,) and (n, N), to write
+        the results into (and return). Reusing them across long runs saves the kernel's
+        zeroing of fresh memory: over 32 MB (a million double ticks) ``numpy.empty`` maps
+        new pages on every call, which costs about a quarter of the C's time.
 
         Returns
         -------
@@ -186,7 +207,9 @@ class CStep(_CArrays):
         u : numpy.ndarray
             Applied forces [N], shape (n,) (0 for rejected ticks).
         x_post : numpy.ndarray
-            Estimates, shape (n, N) (NaN rows for rejected ticks).
+            Estimates, shape (n, N), as :meth:`step` gives them: NaN rows for the ticks
+            refused before the update (a non-finite y, u_max not > 0); a BAD_RESULT row
+            holds the unusable estimate.
         """
         ys = self._mat(y_seq, 2)
         steps = len(ys)
@@ -194,11 +217,16 @@ class CStep(_CArrays):
         if rs is not None and len(rs) != steps:
             raise ValueError(f"r_seq has {len(rs)} rows for {steps} ticks")
         Kv = self._gains_arg(K, rs)
-        u = np.zeros(steps, dtype=self.dtype)
-        x_post = np.full((steps, self.n), np.nan, dtype=self.dtype)
+        um = self._real(u_max)
+        # Not pre-filled (a pass over the memory, 10-15 % of a long run): the C writes every
+        # u, and every row of x_post but where its first test fails, set to NaN below.
+        u = self._out(None if out is None else out[0], (steps,))
+        x_post = self._out(None if out is None else out[1], (steps, self.n))
         bad = self._fn["run"](self._s, steps, self._ptr(ys),
                               self.ffi.NULL if rs is None else self._ptr(rs), self._ptr(Kv),
-                              self._real(u_max), self._ptr(u), self._ptr(x_post))
+                              um, self._ptr(u), self._ptr(x_post))
+        if bad:  # the rows the C left unwritten: a non-finite y, or u_max not > 0 (all)
+            x_post[~np.all(np.isfinite(ys), axis=1) if um > 0.0 else slice(None)] = np.nan
         return int(bad), u, x_post
 
     def all_gains(self, tuning: Sequence[float]) -> npt.NDArray[Any]:
@@ -292,15 +320,16 @@ class CBicStep(_CArrays):
         return BoundBicStep(self, K, u_max)
 
     def run(self, y_seq: npt.ArrayLike, K: npt.ArrayLike, u_max: float,
-            r_seq: npt.ArrayLike | None = None) -> tuple[int, npt.NDArray[Any]]:
+            r_seq: npt.ArrayLike | None = None, *, out: npt.NDArray[Any] | None = None
+            ) -> tuple[int, npt.NDArray[Any]]:
         """``<name>_run`` over the rows of ``y_seq`` (n × 2) [m] and ``r_seq`` (n × 3, None:
-        NULL): (bad count, u (n,) [N])."""
+        NULL): (bad count, u (n,) [N]); ``out``: an array for u, as :meth:`CStep.run`."""
         ys = self._mat(y_seq, 2)
         rs = None if r_seq is None else self._mat(r_seq, self.n_r)
         if rs is not None and len(rs) != len(ys):
             raise ValueError(f"r_seq has {len(rs)} rows for {len(ys)} ticks")
         Kv = self._gains_arg(K, rs)
-        u = np.zeros(len(ys), dtype=self.dtype)
+        u = self._out(out, (len(ys),))  # the C writes every u (0 when refused)
         bad = self._fn["run"](self._s, len(ys), self._ptr(ys),
                               self.ffi.NULL if rs is None else self._ptr(rs), self._ptr(Kv),
                               self._real(u_max), self._ptr(u))
