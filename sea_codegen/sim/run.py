@@ -142,7 +142,9 @@ def make_stepper(design: Design, backend: Backend = "c") -> tuple[Any, Array]:
 
     ``backend="c"`` runs the generated C built for the design
     (:func:`sea_codegen.codegen.backend.load_design_step`: the committed ``generated/``
-    for the paper's design, else generated into the build cache once); ``"numpy"`` the
+    for the paper's design, else generated into the build cache once), bound to ``K`` and
+    the controller's ``u_max`` (:meth:`~sea_codegen.codegen.cwrap.CStep.bind`, the wrapped
+    step its ``.c``); ``"numpy"`` the
     NumPy reference (:mod:`sea_codegen.reference`).
     """
     if backend not in ("c", "numpy"):
@@ -157,7 +159,7 @@ def make_stepper(design: Design, backend: Backend = "c") -> tuple[Any, Array]:
         if isinstance(step, CBicStep):
             step.init(0.0, 0.0)
             K = step.gains(c.bic_tuning(design.sea))
-        return step, K
+        return step.bind(K, c.u_max), K  # the fast path: K, u_max converted once
     from sea_codegen.reference import BicReference, ReferenceStep
 
     if c.is_seff:
