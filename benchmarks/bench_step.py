@@ -2,15 +2,19 @@
 
 Prints, side by side in one run:
 
-* ns per step on the host: the generated C (double, float32) per cffi call and per step
-  of the batched ``run`` call, and the NumPy reference per step;
+* ns per step on the host, for the SEFF spring step (double, float32) and the BIC step
+  (double): per cffi call the bare call on preallocated buffers (the floor), the
+  converting :meth:`CStep.step` (NumPy in and out) and the bound fast path
+  (:meth:`CStep.bind`: ``bound(y)`` and ``bound.step(y, K, u_max)``, ``y`` a tuple of
+  floats as the simulation passes it); per step of the batched ``run``, into new arrays and
+  into reused ones (``out=``); the NumPy reference per step;
 * callgrind instruction counts per step of the generated step against the hand-written
   baseline ``benchmarks/baseline_seff_spring.c`` compiled the same way (``-O2``), as
   (Ir(2N) - Ir(N)) / N so that start-up is excluded.
 
-Goals (issue 3): generated step within 1.2x of the baseline's instructions; batched
-simulation >= 5 million steps per second. Timings on a shared machine are noisy: compare
-the ratios within one run.
+Goals (issue 15): the fast per-call path <= 1 µs; the batched ``run`` >= 40 million steps
+per second (issue 3: generated step within 1.2x of the baseline's instructions). Timings
+on a shared machine are noisy: compare the ratios within one run.
 """
 
 from __future__ import annotations
@@ -20,7 +24,9 @@ import shutil
 import subprocess
 import tempfile
 import time
+from collections.abc import Callable
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 
@@ -74,7 +80,8 @@ def instructions_per_step(design: StepDesign, work: Path, n: int = 2000) -> dict
             f"generated {real}": [
                 f'-DAPI_HEADER="{prefix}_api.h"', f"-DSTATE_T={prefix}_state",
                 f"-DINIT={prefix}_init", f"-DSTEP={prefix}_step",
-                f"-DSTEP_N={prefix.upper()}_N", f"-Dreal={real}",
+                f"-DSTEP_N={prefix.upper()}_N", f"-DSTEP_NG={prefix.upper()}_N_GAINS",
+                f"-Dreal={real}",
                 str(GENERATED / f"{prefix}.c"), str(GENERATED / f"{prefix}_api.c"),
             ],
         }
@@ -87,67 +94,114 @@ def instructions_per_step(design: StepDesign, work: Path, n: int = 2000) -> dict
     return results
 
 
-def _best(fn: object, repeat: int = 5) -> float:
+def _best(fn: Callable[[], object], repeat: int = 5) -> float:
     times = []
     for _ in range(repeat):
         t0 = time.perf_counter()
-        fn()  # type: ignore[operator]
+        fn()
         times.append(time.perf_counter() - t0)
     return min(times)
 
 
-def host_timings(design: StepDesign, n_calls: int, n_batch: int) -> dict[str, float]:
-    """ns per step: cffi per call, cffi batched, NumPy reference."""
-    from sea_codegen.codegen.cbuild import load_step
+def _per_call_rows(step: Any, K: np.ndarray, ys: list[tuple[float, float]], label: str,
+                   outputs: int, repeat: int) -> dict[str, float]:
+    """ns per call of one compiled step: bare cffi call, ``step``, the bound fast path."""
+    ffi, ct = step.ffi, step._ctype
+    fn, st, null = step._fn["step"], step._s, ffi.NULL
+    yb, Kb, ub = ffi.new(f"{ct}[2]"), ffi.new(f"{ct}[{step.n_gains}]"), ffi.new(f"{ct} *")
+    Kb[0:len(K)] = K.tolist()
+    extra = (ffi.new(f"{ct}[{step.n}]"),) if outputs == 3 else ()
+    bound = step.bind(K, 100.0)
+    n = len(ys)
+
+    def bare() -> None:
+        for _ in ys:
+            fn(st, yb, null, Kb, 100.0, ub, *extra)
+
+    def old() -> None:
+        for y in ys[: n // 10]:
+            step.step(y, K, 100.0)
+
+    def fast() -> None:
+        for y in ys:
+            bound(y)
+
+    def fast_step() -> None:
+        for y in ys:
+            bound.step(y, K, 100.0)
+
+    return {f"{label}: bare cffi call": _best(bare, repeat) / n * 1e9,
+            f"{label}: step (converting)": _best(old, repeat) / (n // 10) * 1e9,
+            f"{label}: bound(y) (fast path)": _best(fast, repeat) / n * 1e9,
+            f"{label}: bound.step(y, K, u_max)": _best(fast_step, repeat) / n * 1e9}
+
+
+def _batched_rows(step: Any, y: np.ndarray, K: np.ndarray, label: str, repeat: int
+                  ) -> dict[str, float]:
+    """ns per step of ``run`` over the rows of ``y``: into new arrays, into reused ones."""
+    n = len(y)
+    reuse = (np.empty(n, step.dtype), np.empty((n, step.n), step.dtype))
+    return {f"{label}: run, new arrays": _best(lambda: step.run(y, K, 100.0), repeat) / n * 1e9,
+            f"{label}: run, out= reused": _best(lambda: step.run(y, K, 100.0, out=reuse),
+                                                repeat) / n * 1e9}
+
+
+def host_timings(design: StepDesign, n_calls: int, n_batch: int, repeat: int = 5
+                 ) -> dict[str, float]:
+    """ns per step: per cffi call (bare, converting ``step``, fast path) and batched
+    (``run`` into new arrays, into reused ones), SEFF double and float, BIC double; the
+    NumPy reference."""
+    from sea_codegen.codegen.cbuild import load_bic_step, load_step
+    from sea_codegen.numeric.gains import default_tuning
     from sea_codegen.reference import ReferenceStep
 
     p = design.params
     K = seff_gains(p, 2 * p.k, 4000.0, 60.0).K
     rng = np.random.default_rng(0)
     y = np.column_stack([rng.normal(0, 1e-4, n_batch), rng.normal(0, 0.1, n_batch)])
+    ys = [(a, b) for a, b in y[:n_calls].tolist()]  # what the simulation passes
     out: dict[str, float] = {}
     for real, suffix, dtype in (("double", "", np.float64), ("float", "_f32", np.float32)):
         step = load_step(design.name + suffix)
-        yk, Kk = y.astype(dtype), K.astype(dtype)
-
-        def per_call(step: object = step, yk: np.ndarray = yk, Kk: np.ndarray = Kk) -> None:
-            for i in range(n_calls):
-                step.step(yk[i], Kk, 100.0)  # type: ignore[attr-defined]
-
-        def batched(step: object = step, yk: np.ndarray = yk, Kk: np.ndarray = Kk) -> None:
-            step.run(yk, Kk, 100.0)  # type: ignore[attr-defined]
-
-        out[f"cffi per call, {real}"] = _best(per_call) / n_calls * 1e9
-        out[f"cffi batched, {real}"] = _best(batched) / n_batch * 1e9
+        out |= _per_call_rows(step, K.astype(dtype), ys, f"SEFF {real}", 3, repeat)
+        out |= _batched_rows(step, y.astype(dtype), K.astype(dtype), f"SEFF {real}", repeat)
+    bic = load_bic_step("bic")
+    P, D = default_tuning(p)
+    K_bic = bic.gains((P / p.k, D / p.k, p.k, 0.0, 0.0, 0.0, 0.0))
+    bic.init(0.0, 0.0)
+    ys_bic = [(a * 1e-2, a * 1e-2) for a, _ in ys]
+    out |= _per_call_rows(bic, K_bic, ys_bic, "BIC double", 2, repeat)
     ref = ReferenceStep(design)
 
     def numpy_ref() -> None:
-        for i in range(n_calls):
-            ref.step(y[i], K, 100.0)
+        for yi in ys[: n_calls // 10]:
+            ref.step(yi, K, 100.0)
 
-    out["NumPy reference"] = _best(numpy_ref, 3) / n_calls * 1e9
+    out["NumPy reference step"] = _best(numpy_ref, 3) / (n_calls // 10) * 1e9
     return out
 
 
 def main() -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("--calls", type=int, default=20000, help="steps for per-call timings")
+    ap.add_argument("--calls", type=int, default=100_000, help="steps for per-call timings")
     ap.add_argument("--batch", type=int, default=1_000_000, help="steps for the batched run")
+    ap.add_argument("--repeat", type=int, default=5, help="best of this many runs")
     ap.add_argument("--no-callgrind", action="store_true", help="skip instruction counts")
     args = ap.parse_args()
     design = design_step(SeaParams.preset("simulation"), "seff-spring")
     print(f"SEFF spring step, n = {design.n} states, simulation preset, Ts = {design.Ts} s\n")
-    t = host_timings(design, args.calls, args.batch)
-    print(f"{'host timing (best of 5)':34s} {'ns/step':>10s} {'steps/s':>14s}")
+    t = host_timings(design, args.calls, args.batch, args.repeat)
+    head = f"host timing (best of {args.repeat})"
+    print(f"{head:40s} {'ns/step':>10s} {'steps/s':>14s}")
     for label, ns in t.items():
-        print(f"{label:34s} {ns:10.1f} {1e9 / ns:14,.0f}")
+        print(f"{label:40s} {ns:10.1f} {1e9 / ns:14,.0f}")
     if not args.no_callgrind and shutil.which("valgrind"):
         with tempfile.TemporaryDirectory() as tmp:
             ir = instructions_per_step(design, Path(tmp))
-        print(f"\n{'callgrind, -O2':34s} {'instr/step':>10s} {'vs baseline':>14s}")
+        print(f"\n{'callgrind, -O2':40s} {'instr/step':>10s} {'vs baseline':>14s}")
         for label, v in ir.items():
             base = ir[f"baseline {label.split()[-1]}"]
-            print(f"{label:34s} {v:10.1f} {v / base:13.2f}x")
+            print(f"{label:40s} {v:10.1f} {v / base:13.2f}x")
     return 0
 
 
