@@ -81,7 +81,7 @@ def test_seff_fast_equals_step_bit_for_bit(law: str, precision: str, with_ref: b
             yy: Any = (tuple(y), y, np.array(y), np.array(y).astype(dt))[form]
         want = old.step(y, K, u_max, r)
         got = bound.step(yy, K, u_max, None if r is None else tuple(r))
-        assert type(got[0]) is int and type(got[1]) is float and type(got[2]) is tuple
+        assert type(got[0]) is int and type(got[1]) is float and type(got[2]) is list
         assert got[0] == want[0], (i, y, r, u_max)
         assert bits(got[1]) == bits(want[1]), (i, got, want)
         assert bits(got[2], dt) == bits(want[2], dt), (i, got, want)

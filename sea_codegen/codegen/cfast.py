@@ -9,7 +9,7 @@ and reads the outputs as Python floats: no NumPy in the hot path (about 0.5 µs 
 against 7-10 µs for :meth:`CStep.step <sea_codegen.codegen.cwrap.CStep.step>`, see
 ``benchmarks/bench_step.py``). The results are those of ``step`` bit for bit (the same
 float32 rounding of the inputs, > FLT_MAX becoming inf; the same refusals; ``x_post`` NaN
-where ``step`` gives NaN), except that ``x_post`` is a tuple of floats rather than an array.
+where ``step`` gives NaN), except that ``x_post`` is a new list of floats rather than an array.
 
 Which to use: ``step`` for a call now and then (it converts everything it is given);
 a bound step in a loop that calls the C at every tick with the same gains (the time
@@ -127,8 +127,10 @@ class BoundStep(_Bound):
         super().__init__(c, K, u_max)
         self._n = c.n
         self._xb: Any = c.ffi.new(f"{c._ctype}[{c.n}]")
+        # a NumPy view of the buffer: its tolist() reads the floats faster than cffi does
+        self._xv = np.frombuffer(c.ffi.buffer(self._xb), dtype=c.dtype)
 
-    def __call__(self, y: Any, r: Any = None) -> tuple[int, float, tuple[float, ...]]:
+    def __call__(self, y: Any, r: Any = None) -> tuple[int, float, list[float]]:
         """One tick of ``<name>_step`` with the bound ``K`` and ``u_max``.
 
         Parameters
@@ -144,7 +146,7 @@ class BoundStep(_Bound):
         status : int
         u : float
             Applied force [N].
-        x_post : tuple of float
+        x_post : list of float
             The estimate (``n`` values), all NaN where :meth:`CStep.step` gives NaN (the C
             did not write it).
 
@@ -168,14 +170,14 @@ class BoundStep(_Bound):
             # unwritten for a bad y or u_max).
             xb[0:self._n] = [math.nan] * self._n
             status = self._fn(self._s, yb, rp, self._Kb, self._um, self._ub, xb)
-        return status, self._ub[0], tuple(xb)
+        return status, self._ub[0], self._xv.tolist()
 
     def step(self, y: Any, K: npt.ArrayLike, u_max: float, r: Any = None
-             ) -> tuple[int, float, tuple[float, ...]]:
+             ) -> tuple[int, float, list[float]]:
         """:meth:`CStep.step`'s signature on the fast path: ``K`` and ``u_max`` are
         converted again only when ``K`` is another object than the bound one or
         ``u_max`` another value (so a ``K`` changed in place is not seen: pass a new
-        array, or :meth:`rebind`). ``x_post`` is a tuple of floats."""
+        array, or :meth:`rebind`). ``x_post`` is a list of floats."""
         if K is not self._K or u_max != self._u_max:
             self.rebind(K, u_max)
         return self(y, r)

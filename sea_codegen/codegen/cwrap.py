@@ -184,7 +184,7 @@ class CStep(_CArrays):
     def bind(self, K: npt.ArrayLike, u_max: float) -> BoundStep:
         """The fast per-call path: this step with ``K`` (as for :meth:`step`) and
         ``u_max`` [N] converted once; ``bound(y, r=None) -> (status, u, x_post)`` gives
-        :meth:`step`'s results bit for bit (``x_post`` a tuple) in about 0.5 µs
+        :meth:`step`'s results bit for bit (``x_post`` a list) in about 0.5 µs
         (:mod:`sea_codegen.codegen.cfast`). Shares this step's state."""
         return BoundStep(self, K, u_max)
 
