@@ -7,9 +7,11 @@ scenario (the Sec. 6 chirp, 4 s at 1 kHz, sensors) of SEFF k_des = 2k:
   :meth:`sea_codegen.codegen.cwrap.CStep.bind`), through the converting
   :meth:`~sea_codegen.codegen.cwrap.CStep.step` (the path before issue 15), and the NumPy
   reference;
-* what the loop's time is made of, per tick: the controller call, the plant update
-  ``x = PhiS @ x + Gu*u + F[i]``, the true load acceleration the accelerometer reads, and
-  the time before the loop (``simulate`` of one tick).
+* what the loop's time is made of, per tick, each part timed alone: the controller call
+  (replaying the run's readings), the plant update ``x = PhiS @ x + Gu*u + F[i]``, the
+  true load acceleration the accelerometer reads, the divergence test, the encoder
+  quantisation, the time before the loop (``simulate`` of one tick); the rest is the
+  loop's other bookkeeping (row stores, indexing).
 
 Goal (issue 15): the controller loop on the fast path. Timings on a shared machine are
 noisy: compare the ratios within one run (best of ``--repeat``).
@@ -84,13 +86,15 @@ def main() -> int:
     u_max = design.require_controller().u_max
     PhiS, Gu, _ = held_over_sample(p, design.Ts, sc.substeps)
     F = np.zeros((n, 4))
-    x, y = np.zeros(4), (1e-6, 0.1)
+    x = np.zeros(4)
+    ys = [(a, b) for a, b in a.y.tolist()]  # the run's own readings: every tick OK
     acc = run._acceleration_fn()
     pv = p.as_dict()
     pargs = (pv["M_m"], pv["B_m"], pv["M_l"], pv["B_l"], pv["k"])
 
     def controller() -> None:
-        for _ in range(n):
+        bound.c.init()
+        for y in ys:
             bound.step(y, K, u_max)
 
     def plant() -> None:
@@ -102,11 +106,23 @@ def main() -> int:
         for _ in range(n):
             float(acc(*pargs, x[0], x[1], x[2], x[3], 0.0))
 
+    def guard() -> None:
+        for _ in range(n):
+            np.all(np.abs(x) < 1e6)
+
+    q = sc.sensors.encoder_step
+
+    def encoder() -> None:
+        for _ in range(n):
+            q * round(x[1] / q)
+
     one = run.Scenario(duration=design.Ts)
     parts = {
         "controller call (bound step)": _best(controller, args.repeat),
         "plant update PhiS @ x + ...": _best(plant, args.repeat),
         "true load acceleration (SymPy fn)": _best(accel, args.repeat),
+        "divergence test np.all(|x| < 1e6)": _best(guard, args.repeat),
+        "encoder quantisation (NumPy scalar)": _best(encoder, args.repeat),
         "before the loop (1-tick simulate)": _best(lambda: run.simulate(design, one),
                                                    args.repeat),
     }
@@ -115,7 +131,7 @@ def main() -> int:
     for label, s in parts.items():
         print(f"{label:34s} {s * 1e3:8.1f} {s / n * 1e6:8.2f} {100 * s / total:5.0f}%")
     rest = total - sum(parts.values())
-    print(f"{'rest of the loop (bookkeeping)':34s} {rest * 1e3:8.1f} {rest / n * 1e6:8.2f} "
+    print(f"{'rest of the loop (row stores, ...)':34s} {rest * 1e3:8.1f} {rest / n * 1e6:8.2f} "
           f"{100 * rest / total:5.0f}%")
     return 0
 
