@@ -162,7 +162,9 @@ def make_stepper(design: Design, backend: Backend = "c", reference: bool = False
 
     ``backend="c"`` runs the generated C built for the design
     (:func:`sea_codegen.codegen.backend.load_design_step`: the committed ``generated/``
-    for the paper's design, else generated into the build cache once); ``"numpy"`` the
+    for the paper's design, else generated into the build cache once), bound to ``K`` and
+    the controller's ``u_max`` (:meth:`~sea_codegen.codegen.cwrap.CStep.bind`, the wrapped
+    step its ``.c``); ``"numpy"`` the
     NumPy reference (:mod:`sea_codegen.reference`).
     """
     if backend not in ("c", "numpy"):
@@ -178,7 +180,7 @@ def make_stepper(design: Design, backend: Backend = "c", reference: bool = False
             step.init(0.0, 0.0)
             tuning = c.bic_tuning(design.sea)
             K = step.all_gains(tuning) if reference else step.gains(tuning)
-        return step, K
+        return step.bind(K, c.u_max), K  # the fast path: K, u_max converted once
     from sea_codegen.reference import BicReference, ReferenceStep
 
     if c.is_seff:
@@ -277,7 +279,7 @@ def simulate(design: Design, scenario: Scenario | None = None,
         if x_hat is not None:
             x_hat[i] = out[2]  # NaN unless the status is 0 (both backends)
         x = PhiS @ x + Gu * u + F[i]
-        if not np.all(np.abs(x) < 1e6):
+        if not all(abs(v) < 1e6 for v in x.tolist()):  # NaN fails too, as np.all did
             status[i:] = -1
             xs[i + 1:] = np.nan
             if env_row is not None:
