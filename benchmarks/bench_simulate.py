@@ -59,8 +59,9 @@ def main() -> int:
     n = round(sc.duration / design.Ts)
     fast_make = run.make_stepper
 
-    def converting_make(d: Any, backend: Any = "c") -> tuple[Any, Any]:
-        bound, K = fast_make(d, backend)
+    def converting_make(d: Any, backend: Any = "c", reference: bool = False
+                        ) -> tuple[Any, Any]:
+        bound, K = fast_make(d, backend, reference)
         return _Converting(bound), K
 
     def converting() -> object:
@@ -108,7 +109,7 @@ def main() -> int:
 
     def guard() -> None:
         for _ in range(n):
-            np.all(np.abs(x) < 1e6)
+            all(abs(v) < 1e6 for v in x.tolist())
 
     q = sc.sensors.encoder_step
 
@@ -121,7 +122,7 @@ def main() -> int:
         "controller call (bound step)": _best(controller, args.repeat),
         "plant update PhiS @ x + ...": _best(plant, args.repeat),
         "true load acceleration (SymPy fn)": _best(accel, args.repeat),
-        "divergence test np.all(|x| < 1e6)": _best(guard, args.repeat),
+        "divergence test (plain floats)": _best(guard, args.repeat),
         "encoder quantisation (NumPy scalar)": _best(encoder, args.repeat),
         "before the loop (1-tick simulate)": _best(lambda: run.simulate(design, one),
                                                    args.repeat),
