@@ -16,6 +16,7 @@ from __future__ import annotations
 import sympy as sp
 
 from sea_codegen import model as m
+from sea_codegen.derive.rational import cancel_product, cramer
 
 X_m, X_l, F = sp.symbols("X_m X_l F_ext")
 """Laplace transforms of x_m, x_l [m s] and f_ext [N s]."""
@@ -62,8 +63,8 @@ def load_port_impedance(control: sp.Expr) -> sp.Expr:
         :math:`I(s)` as one cancelled rational function of :data:`sea_codegen.model.s`.
     """
     eqs = [e.subs(U, control) for e in plant_equations()]
-    sol = sp.solve(eqs, [X_m, F], dict=True)[0]
-    return sp.cancel(-sol[F] / (m.s * X_l))
+    num, det = cramer(eqs, [X_m, F], [X_l])
+    return cancel_product([-num[F, X_l]], [det, m.s])
 
 
 def transfer_to_load_velocity(control: sp.Expr, disturbance: sp.Symbol) -> sp.Expr:
@@ -72,5 +73,5 @@ def transfer_to_load_velocity(control: sp.Expr, disturbance: sp.Symbol) -> sp.Ex
     ``control`` must contain ``disturbance`` linearly (e.g. ``-K.x + d``); F is set to 0.
     """
     eqs = [e.subs(U, control).subs(F, 0) for e in plant_equations()]
-    sol = sp.solve(eqs, [X_m, X_l], dict=True)[0]
-    return sp.cancel(m.s * sol[X_l] / disturbance)
+    num, det = cramer(eqs, [X_m, X_l], [disturbance])
+    return cancel_product([m.s, num[X_l, disturbance]], [det])

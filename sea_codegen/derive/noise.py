@@ -19,6 +19,7 @@ import sympy as sp
 from sea_codegen import model as m
 from sea_codegen.derive import bic, kfseff, seff
 from sea_codegen.derive.laplace import U, X_l, X_m, plant_equations, transfer_to_load_velocity
+from sea_codegen.derive.rational import cancel_product, cramer, det_and_adjugate_form
 
 tau = sp.Symbol("tau", positive=True)
 """Time constant of the derivative filters [s]."""
@@ -29,8 +30,8 @@ V_m, V_l, V_a = sp.symbols("V_m V_l V_Delta")
 def _plant_from_input() -> tuple[sp.Expr, sp.Expr]:
     """Open-loop transfer functions X_m/U and X_l/U of (1) (f_ext = 0)."""
     eqs = [e.subs(sp.Symbol("F_ext"), 0) for e in plant_equations()]
-    sol = sp.solve(eqs, [X_m, X_l], dict=True)[0]
-    return sp.cancel(sol[X_m] / U), sp.cancel(sol[X_l] / U)
+    num, det = cramer(eqs, [X_m, X_l], [U])
+    return cancel_product([num[X_m, U]], [det]), cancel_product([num[X_l, U]], [det])
 
 
 def _closed_loop(control: sp.Expr, noises: list[sp.Symbol]) -> dict[str, sp.Matrix]:
@@ -98,15 +99,13 @@ def seff_noise() -> dict[str, sp.Matrix]:
     K = seff.derive_spring().gains
     ed = kfseff.error_dynamics(K)
     M = m.s * sp.eye(5) - ed.A_err
-    det = sp.expand(M.det(method="berkowitz"))
-    adj = M.adjugate(method="berkowitz")
-    row = (K * adj * (-ed.L)).applyfunc(sp.expand)
+    det, row = det_and_adjugate_form(M, sp.Matrix(K), -ed.L)
     d = sp.Symbol("d")
     law = seff._law(K) + d
     g_d = transfer_to_load_velocity(law, d)
     sens = _input_sensitivity(K)
-    to_u = sp.Matrix([[sp.cancel(sens * r / det) for r in row]])
-    to_v = sp.Matrix([[sp.cancel(g_d * r / det) for r in row]])
+    to_u = sp.Matrix([[cancel_product([sens, r], [det]) for r in row]])
+    to_v = sp.Matrix([[cancel_product([g_d, r], [det]) for r in row]])
     return {"u": to_u, "xdot_l": to_v}
 
 

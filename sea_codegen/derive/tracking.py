@@ -44,6 +44,7 @@ import sympy as sp
 from sea_codegen import model as m
 from sea_codegen.derive import bic, seff
 from sea_codegen.derive.laplace import F, U, X_l, X_m, plant_equations
+from sea_codegen.derive.rational import cancel_product, cramer
 
 X_lr = sp.Symbol("X_lr")
 """Laplace transform of the load-position reference x_lr [m s]."""
@@ -86,8 +87,8 @@ def force_map(control: sp.Expr) -> tuple[sp.Expr, sp.Expr]:
     Returns ``(a, h)``, cancelled; the load-port impedance is :math:`I(s) = -a/s`.
     """
     eqs = [e.subs(U, control) for e in plant_equations()]
-    sol = sp.solve(eqs, [X_m, F], dict=True)[0]
-    return sp.cancel(sp.diff(sol[F], X_l)), sp.cancel(sp.diff(sol[F], X_lr))
+    num, det = cramer(eqs, [X_m, F], [X_l, X_lr])
+    return cancel_product([num[F, X_l]], [det]), cancel_product([num[F, X_lr]], [det])
 
 
 def solve_feedforward(law0: sp.Expr, own: sp.Expr, Z: sp.Expr | None,

@@ -1,0 +1,171 @@
+"""Fast exact rational-function arithmetic for the derivations (same results as SymPy's).
+
+:func:`sympy.cancel` of a product of large rational functions expands the product as an
+expression and then takes one multivariate gcd of the expanded numerator and denominator:
+seconds for the noise transfer functions. :func:`cancel_product` takes the factors apart
+instead: each factor's numerator and denominator become polynomials of one ring (sparse,
+over the integers), every numerator factor is cancelled against every denominator factor
+(small gcds), and the products are formed at the end. In a unique factorisation domain,
+pairwise coprime factors have coprime products, so the result is fully reduced; it is
+normalised as :meth:`sympy.polys.rings.PolyElement.cancel` does (the denominator's leading
+coefficient positive in the same ring), hence *equal, term for term*, to
+``sympy.cancel(prod(nums) / prod(dens))``. Anything outside that case (coefficients not
+integers, generators that are not symbols) falls back to :func:`sympy.cancel`.
+
+:func:`cramer` solves a square linear system by Cramer's rule (the systems here are the
+2x2 Laplace-domain plant (1) under a law): what :func:`sympy.solve` returns up to the
+form; the callers cancel the result.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+from functools import reduce
+
+import sympy as sp
+from sympy.polys.rings import PolyElement, sring
+
+
+def _fallback(nums: Sequence[sp.Expr], dens: Sequence[sp.Expr]) -> sp.Expr:
+    return sp.cancel(sp.Mul(*nums) / sp.Mul(*dens))
+
+
+def cancel_product(nums: Sequence[sp.Expr], dens: Sequence[sp.Expr] = ()) -> sp.Expr:
+    """``sympy.cancel(prod(nums) / prod(dens))``, computed factor by factor.
+
+    Parameters
+    ----------
+    nums, dens : sequence of sympy.Expr
+        Rational functions (any form: expanded or not) multiplied, and divided by.
+
+    Returns
+    -------
+    sympy.Expr
+        :math:`P/Q` expanded, :math:`\\gcd(P, Q) = 1`, the leading coefficient of Q
+        positive: the expression :func:`sympy.cancel` returns.
+
+    Raises
+    ------
+    ZeroDivisionError
+        If a denominator factor is zero.
+    """
+    parts = [sp.sympify(f).as_numer_denom() for f in nums]
+    parts += [tuple(reversed(sp.sympify(f).as_numer_denom())) for f in dens]
+    flat = [x for nd in parts for x in nd]
+    try:
+        ring, polys = sring(flat)
+    except sp.PolynomialError:
+        return _fallback(nums, dens)
+    if ring.domain != sp.ZZ or not all(isinstance(g, sp.Symbol) for g in ring.symbols):
+        return _fallback(nums, dens)
+    top: list[PolyElement] = list(polys[0::2])
+    bottom: list[PolyElement] = list(polys[1::2])
+    if any(not q for q in bottom):
+        raise ZeroDivisionError("cancel_product: a denominator is zero")
+    if any(not p for p in top):
+        return sp.Integer(0)
+    for i in range(len(top)):
+        for j in range(len(bottom)):
+            if bottom[j] == ring.one or top[i] == ring.one:
+                continue
+            g, a, b = top[i].cofactors(bottom[j])
+            if g != ring.one:
+                top[i], bottom[j] = a, b
+    P = reduce(lambda a, b: a * b, top, ring.one)
+    Q = reduce(lambda a, b: a * b, bottom, ring.one)
+    if Q.canonical_unit() == -ring.domain.one:
+        P, Q = -P, -Q
+    return P.as_expr() / Q.as_expr()
+
+
+def _det(A: sp.Matrix) -> sp.Expr:
+    """Determinant by cofactors along the first row, the products left unexpanded (no
+    simplification in between, unlike ``Matrix.det``: the callers cancel once)."""
+    if A.rows == 1:
+        return A[0, 0]
+    return sp.Add(*[(-1) ** j * A[0, j] * _det(A.minor_submatrix(0, j))
+                    for j in range(A.cols) if A[0, j] != 0])
+
+
+def cramer(eqs: Sequence[sp.Expr], unknowns: Sequence[sp.Symbol],
+           inputs: Sequence[sp.Symbol]) -> tuple[dict[tuple[sp.Symbol, sp.Symbol], sp.Expr],
+                                                 sp.Expr]:
+    """Solve the small square linear system ``eqs = 0`` for ``unknowns`` by Cramer's rule,
+    as transfer functions from ``inputs`` (the right-hand side must be linear in them).
+
+    Returns
+    -------
+    (numerators, det)
+        :math:`\\partial\\,\\mathrm{unknown} / \\partial\\,\\mathrm{input}` =
+        ``numerators[unknown, input] / det``: ``det`` the determinant of the coefficient
+        matrix ``A``, each numerator that of ``A`` with the unknown's column replaced by
+        the input's column of the right-hand side (both unexpanded). The callers cancel
+        the ratio (:func:`cancel_product`): what :func:`sympy.solve` gives, up to the form.
+
+    Raises
+    ------
+    ValueError
+        If the system is not linear in the unknowns and inputs, or singular.
+    """
+    A = sp.Matrix(eqs).jacobian(sp.Matrix(unknowns))
+    Bm = -sp.Matrix(eqs).jacobian(sp.Matrix(inputs))
+    zero = dict.fromkeys([*unknowns, *inputs], sp.Integer(0))
+    if any(a.has(*unknowns, *inputs) for a in [*A, *Bm]) or any(
+            sp.expand(sp.sympify(e).xreplace(zero)) != 0 for e in eqs):
+        raise ValueError("cramer: the system is not linear in the unknowns and inputs")
+    det = _det(A)
+    if sp.expand(det) == 0:
+        raise ValueError("cramer: the system is singular")
+    out = {}
+    for i, x in enumerate(unknowns):
+        for j, u in enumerate(inputs):
+            Ai = A.copy()
+            Ai[:, i] = Bm[:, j]
+            out[x, u] = _det(Ai)
+    return out, det
+
+
+def det_and_adjugate_form(M: sp.Matrix, left: sp.Matrix, right: sp.Matrix
+                          ) -> tuple[sp.Expr, sp.Matrix]:
+    """:math:`\\det M` and :math:`\\mathrm{left}\\,\\mathrm{adj}(M)\\,\\mathrm{right}`,
+    expanded, for a square ``M`` of Laurent polynomials (entries such as ``k/M_l``).
+
+    The entries become polynomials of one ring (an inverse ``1/M_l`` one more generator:
+    the ring arithmetic is exact, the products of a symbol and its inverse cancel when
+    the result turns back into an expression); the determinant and the cofactors are
+    computed there (fraction-free), far faster than expanding
+    ``M.adjugate()`` as expressions.
+
+    Returns
+    -------
+    (det, form)
+        ``det`` an expression; ``form`` a ``left.rows x right.cols`` matrix.
+    """
+    from sympy.polys.matrices import DomainMatrix
+
+    n = M.rows
+    entries = [*M, *left, *right]
+    ring, polys = sring(entries)
+    dom = ring.to_domain()
+    Mr = [list(polys[i * n:(i + 1) * n]) for i in range(n)]
+    off = n * n
+    Lr = [list(polys[off + i * n:off + (i + 1) * n]) for i in range(left.rows)]
+    off += left.rows * n
+    Rr = [list(polys[off + i * right.cols:off + (i + 1) * right.cols]) for i in range(n)]
+
+    def cofactor(i: int, j: int) -> PolyElement:
+        sub = [[Mr[a][b] for b in range(n) if b != j] for a in range(n) if a != i]
+        minor: PolyElement = DomainMatrix(sub, (n - 1, n - 1), dom).det()
+        return minor if (i + j) % 2 == 0 else -minor
+
+    adj = [[cofactor(j, i) for j in range(n)] for i in range(n)]  # adj[i][j] = C_ji
+    det: PolyElement = DomainMatrix(Mr, (n, n), dom).det()
+    form = sp.zeros(left.rows, right.cols)
+    for r in range(left.rows):
+        for c in range(right.cols):
+            acc = ring.zero
+            for i in range(n):
+                for j in range(n):
+                    acc += Lr[r][i] * adj[i][j] * Rr[j][c]
+            form[r, c] = acc.as_expr()
+    return det.as_expr(), form
