@@ -13,6 +13,7 @@ Laws (Laplace domain, reference :math:`X_{lr} = 0`):
 
 from __future__ import annotations
 
+from functools import cache
 from typing import Literal
 
 import sympy as sp
@@ -90,13 +91,18 @@ def feedforward_time_domain(target: Target = "spring") -> dict[str, sp.Expr]:
     -------
     dict
         Coefficient of each derivative of :math:`x_l`: keys ``x_l``, ``xdot_l``,
-        ``xddot_l``, ``xdddot_l`` (jerk) [N/m, N s/m, N s²/m, N s³/m].
+        ``xddot_l``, ``xdddot_l`` (jerk) [N/m, N s/m, N s²/m, N s³/m]; a fresh dict of
+        the one (cached) derivation per target.
     """
+    return dict(_feedforward_time_domain(target))
+
+
+@cache
+def _feedforward_time_domain(target: Target) -> tuple[tuple[str, sp.Expr], ...]:
     poly = sp.Poly(sp.cancel(feedforward_tf(target) * m.s**2), m.s)
     names = ("x_l", "xdot_l", "xddot_l", "xdddot_l")
-    return {
-        name: sp.factor(poly.coeff_monomial(m.s**i)) for i, name in enumerate(names)
-    }
+    return tuple((name, sp.factor(poly.coeff_monomial(m.s**i)))
+                 for i, name in enumerate(names))
 
 
 def stiffness_at_dc(impedance: sp.Expr) -> sp.Expr:

@@ -78,6 +78,51 @@ def cancel_product(nums: Sequence[sp.Expr], dens: Sequence[sp.Expr] = ()) -> sp.
     return P.as_expr() / Q.as_expr()
 
 
+def _ring_fractions(terms: Sequence[sp.Expr]
+                    ) -> tuple[object, list[PolyElement], list[PolyElement]] | None:
+    """(ring, numerators, denominators) of ``terms`` in one integer polynomial ring of
+    symbols, or None where that does not hold (then the callers use SymPy)."""
+    parts = [sp.sympify(f).as_numer_denom() for f in terms]
+    try:
+        ring, polys = sring([x for nd in parts for x in nd])
+    except sp.PolynomialError:
+        return None
+    if ring.domain != sp.ZZ or not all(isinstance(g, sp.Symbol) for g in ring.symbols):
+        return None
+    return ring, list(polys[0::2]), list(polys[1::2])
+
+
+def cancel_sum(terms: Sequence[sp.Expr]) -> sp.Expr:
+    """``sympy.cancel(sum(terms))`` of rational functions, summed in one integer
+    polynomial ring over the least common multiple of the denominators (then one gcd)."""
+    fr = _ring_fractions(terms)
+    if fr is None:
+        return sp.cancel(sp.Add(*terms))
+    ring, top, bottom = fr
+    Q = reduce(lambda a, b: a.lcm(b), bottom, ring.one)  # type: ignore[attr-defined]
+    P = ring.zero  # type: ignore[attr-defined]
+    for p, q in zip(top, bottom, strict=True):
+        P += p * Q.exquo(q)
+    if not P:
+        return sp.Integer(0)
+    P, Q = P.cancel(Q)
+    return P.as_expr() / Q.as_expr()
+
+
+def is_zero(terms: Sequence[sp.Expr]) -> bool:
+    """Whether the rational functions ``terms`` sum to zero identically (exact: the
+    numerator over the product of the denominators, expanded in a polynomial ring)."""
+    fr = _ring_fractions(terms)
+    if fr is None:
+        return bool(sp.cancel(sp.Add(*terms)) == 0)
+    ring, top, bottom = fr
+    Q = reduce(lambda a, b: a.lcm(b), bottom, ring.one)  # type: ignore[attr-defined]
+    P = ring.zero  # type: ignore[attr-defined]
+    for p, q in zip(top, bottom, strict=True):
+        P += p * Q.exquo(q)
+    return not P
+
+
 def _det(A: sp.Matrix) -> sp.Expr:
     """Determinant by cofactors along the first row, the products left unexpanded (no
     simplification in between, unlike ``Matrix.det``: the callers cancel once)."""

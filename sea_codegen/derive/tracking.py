@@ -44,7 +44,7 @@ import sympy as sp
 from sea_codegen import model as m
 from sea_codegen.derive import bic, seff
 from sea_codegen.derive.laplace import F, U, X_l, X_m, plant_equations
-from sea_codegen.derive.rational import cancel_product, cramer
+from sea_codegen.derive.rational import cancel_product, cancel_sum, cramer, is_zero
 
 X_lr = sp.Symbol("X_lr")
 """Laplace transform of the load-position reference x_lr [m s]."""
@@ -109,8 +109,8 @@ def solve_feedforward(law0: sp.Expr, own: sp.Expr, Z: sp.Expr | None,
     R = sum((r * m.s**i for i, r in enumerate(rho)), sp.Integer(0))
     a, h = force_map(law0 + R * X_lr)
     if Z is None:
-        Z = sp.cancel(-a / m.s - own)
-    elif sp.cancel(a + (own + Z) * m.s) != 0:
+        Z = cancel_sum([-a / m.s, -own])
+    elif not is_zero([a, (own + Z) * m.s]):
         raise ArithmeticError("the law does not render I_o + Z at X_lr = 0")
     eqs = sp.Poly(sp.expand(sp.numer(sp.together(h - Z * m.s))), m.s).all_coeffs()
     sol = sp.solve(eqs, rho, dict=True)

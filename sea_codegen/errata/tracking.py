@@ -18,6 +18,7 @@ where :math:`T_F = X_l/F` (at :math:`X_{lr} = 0`) and :math:`T_r = X_l/X_{lr}` (
 from __future__ import annotations
 
 from dataclasses import dataclass
+from functools import cache
 from typing import Any
 
 import numpy as np
@@ -26,6 +27,7 @@ import sympy as sp
 from sea_codegen import model as m
 from sea_codegen.derive import bic, seff
 from sea_codegen.derive import tracking as tr
+from sea_codegen.derive.rational import cancel_sum, is_zero
 from sea_codegen.errata.compare import compare, default_sampler
 from sea_codegen.errata.crosscheck import N_POINTS, numeric_plant
 
@@ -99,13 +101,19 @@ def _seff_numeric(voigt: bool, n: int, seed: int) -> float:
     return worst
 
 
+@cache
+def _bic_functions() -> tuple[Any, Any]:
+    """The run-time BIC gains and reference gains, lambdified once."""
+    targs, K_expr = bic.bic_gain_expressions()
+    _, Kr_expr = tr.bic_reference_gain_expressions()
+    return (_lambdify_row([*m.PARAM_SYMBOLS, *targs], K_expr),
+            _lambdify_row([*m.PARAM_SYMBOLS, *targs], Kr_expr))
+
+
 def _bic_numeric(switches: tuple[float, float, float], voigt: bool, filtered: bool, n: int,
                  seed: int) -> float:
     """max |T_r - (1 + I_o s T_F)|/|T_r| of the run-time BIC law on (1)."""
-    targs, K_expr = bic.bic_gain_expressions()
-    _, Kr_expr = tr.bic_reference_gain_expressions()
-    K_fn = _lambdify_row([*m.PARAM_SYMBOLS, *targs], K_expr)
-    Kr_fn = _lambdify_row([*m.PARAM_SYMBOLS, *targs], Kr_expr)
+    K_fn, Kr_fn = _bic_functions()
     rng = np.random.default_rng(seed)
     worst = 0.0
     for i in range(n):
@@ -134,10 +142,12 @@ def _bic_numeric(switches: tuple[float, float, float], voigt: bool, filtered: bo
 
 
 def _identity_cancels(control: sp.Expr, own: sp.Expr, Z: sp.Expr | None) -> bool:
+    """The identity cancels symbolically (exact polynomial arithmetic: the numerator of
+    each difference over a common denominator is zero)."""
     a, h = tr.force_map(control)
     if Z is None:
-        Z = sp.cancel(-a / m.s - own)
-    return bool(sp.cancel(a + (own + Z) * m.s) == 0 and sp.cancel(h - Z * m.s) == 0)
+        Z = cancel_sum([-a / m.s, -own])
+    return is_zero([a, (own + Z) * m.s]) and is_zero([h, -Z * m.s])
 
 
 def run_checks(n: int = N_POINTS) -> list[TrackingCheck]:
