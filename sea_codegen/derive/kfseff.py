@@ -8,6 +8,7 @@ gravity (as Sec. 4 assumes), estimation error :math:`e = x_e - \\hat x_e`.
 from __future__ import annotations
 
 from dataclasses import dataclass
+from functools import cache
 
 import sympy as sp
 
@@ -77,6 +78,12 @@ def error_to_load_velocity(gains: sp.Matrix | None = None) -> sp.Matrix:
     :math:`K_i e_i` of the full-state closed loop (16) (:math:`f_{ext} = 0`).
     """
     K = seff.derive_spring().gains if gains is None else gains
+    return sp.Matrix(_error_to_load_velocity(sp.ImmutableMatrix(K)))
+
+
+@cache
+def _error_to_load_velocity(K: sp.ImmutableMatrix) -> sp.ImmutableMatrix:
+    """:func:`error_to_load_velocity`, derived once per gain row."""
     d = sp.Symbol("d")
     g_d = laplace.transfer_to_load_velocity(seff._law(K) + d, d)
-    return sp.Matrix([[sp.factor(K[i] * g_d) for i in range(K.cols)]])
+    return sp.ImmutableMatrix([[sp.factor(K[i] * g_d) for i in range(K.cols)]])

@@ -12,6 +12,7 @@ All transfer functions are with :math:`f_{ext} = 0` (noise only) and no gravity.
 
 from __future__ import annotations
 
+from functools import cache
 from typing import Literal
 
 import sympy as sp
@@ -19,7 +20,7 @@ import sympy as sp
 from sea_codegen import model as m
 from sea_codegen.derive import bic, kfseff, seff
 from sea_codegen.derive.laplace import U, X_l, X_m, plant_equations, transfer_to_load_velocity
-from sea_codegen.derive.rational import cancel_product, cramer, det_and_adjugate_form
+from sea_codegen.derive.rational import cancel_product, cancel_sum, cramer, det_and_adjugate_form
 
 tau = sp.Symbol("tau", positive=True)
 """Time constant of the derivative filters [s]."""
@@ -27,6 +28,7 @@ V_m, V_l, V_a = sp.symbols("V_m V_l V_Delta")
 """Laplace transforms of motor-encoder, load-encoder [m s] and accelerometer [m/s] noise."""
 
 
+@cache
 def _plant_from_input() -> tuple[sp.Expr, sp.Expr]:
     """Open-loop transfer functions X_m/U and X_l/U of (1) (f_ext = 0)."""
     eqs = [e.subs(sp.Symbol("F_ext"), 0) for e in plant_equations()]
@@ -43,9 +45,9 @@ def _closed_loop(control: sp.Expr, noises: list[sp.Symbol]) -> dict[str, sp.Matr
     """
     G_m, G_l = _plant_from_input()
     H_m, H_l = sp.diff(control, X_m), sp.diff(control, X_l)
-    loop = sp.cancel(1 - H_m * G_m - H_l * G_l)
-    to_u = sp.Matrix([[sp.cancel(sp.diff(control, v) / loop) for v in noises]])
-    to_v = sp.Matrix([[sp.cancel(m.s * G_l * h) for h in to_u]])
+    loop = cancel_sum([sp.Integer(1), -H_m * G_m, -H_l * G_l])
+    to_u = sp.Matrix([[cancel_product([sp.diff(control, v)], [loop]) for v in noises]])
+    to_v = sp.Matrix([[cancel_product([m.s, G_l, h]) for h in to_u]])
     return {"u": to_u, "xdot_l": to_v}
 
 

@@ -271,6 +271,7 @@ def bic_reference_gain_expressions() -> tuple[list[sp.Symbol], sp.Matrix]:
 # ======================================================================================
 
 
+@cache
 def truncation_error(R: sp.Expr, keep: int) -> sp.Expr:
     """Relative error of the rendered reference term, :math:`\\varepsilon(s) =
     (R - \\tilde R)/R`, when only :math:`x_{lr}` and its first ``keep - 1`` derivatives
@@ -285,6 +286,7 @@ def truncation_error(R: sp.Expr, keep: int) -> sp.Expr:
     return sp.factor(sp.cancel((R - kept) / R))
 
 
+@cache
 def filter_error(R: sp.Expr) -> sp.Expr:
     """:math:`\\varepsilon(s)` when every derivative of :math:`x_{lr}` is estimated by the
     filtered derivative :math:`(s/(\\tau s + 1))^n` (the BIC encoders' filters) instead of

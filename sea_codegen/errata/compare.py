@@ -12,6 +12,7 @@ import numpy as np
 import sympy as sp
 
 from sea_codegen import model as m
+from sea_codegen.derive.rational import is_zero
 
 Sampler = Callable[[np.random.Generator], dict[sp.Symbol, float]]
 
@@ -52,20 +53,38 @@ def _as_matrix(expr: sp.Expr | sp.MatrixBase) -> sp.Matrix:
     return sp.Matrix([[expr]])
 
 
+def _evaluator(expr: sp.Expr | sp.MatrixBase
+               ) -> Callable[[dict[sp.Symbol, float], complex], np.ndarray]:
+    """``expr`` (any shape) lambdified once: a function of (point, s value) returning
+    complex numbers (the same numbers as :func:`evaluate`: the same generated code)."""
+    mat = _as_matrix(expr)
+    free = sorted(mat.free_symbols, key=lambda x: x.name)
+    fn = sp.lambdify(free, mat, modules="numpy")
+
+    def at(point: dict[sp.Symbol, float], s_value: complex) -> np.ndarray:
+        missing = [sym for sym in free if sym not in point and sym != m.s]
+        if missing:
+            raise KeyError(f"no value for symbol(s) {missing}")
+        return np.asarray(fn(*[s_value if sym == m.s else point[sym] for sym in free]),
+                          dtype=complex)
+
+    return at
+
+
 def evaluate(
     expr: sp.Expr | sp.MatrixBase, point: dict[sp.Symbol, float], s_value: complex
 ) -> np.ndarray:
     """Evaluate ``expr`` (any shape) at ``point`` and ``s = s_value`` as complex numbers."""
-    mat = _as_matrix(expr)
-    free = sorted(mat.free_symbols, key=lambda x: x.name)
-    subs: dict[sp.Symbol, complex] = {sym: point[sym] for sym in free if sym in point}
-    if m.s in free:
-        subs[m.s] = s_value
-    missing = [sym for sym in free if sym not in subs]
-    if missing:
-        raise KeyError(f"no value for symbol(s) {missing}")
-    fn = sp.lambdify(list(subs), mat, modules="numpy")
-    return np.asarray(fn(*subs.values()), dtype=complex)
+    return _evaluator(expr)(point, s_value)
+
+
+def _difference_is_zero(x: sp.Expr, y: sp.Expr) -> bool:
+    """``cancel(together(x - y)) == 0``, decided exactly in a polynomial ring where the
+    entries are rational functions of symbols with integer coefficients
+    (:func:`sea_codegen.derive.rational.is_zero`), by SymPy otherwise."""
+    if not (isinstance(x, sp.Expr) and isinstance(y, sp.Expr)) or x.has(sp.I) or y.has(sp.I):
+        return bool(sp.cancel(sp.together(x - y)) == 0)
+    return is_zero([x, -y])
 
 
 @dataclass(frozen=True)
@@ -121,10 +140,11 @@ def compare(
     A, B = _as_matrix(a), _as_matrix(b)
     if A.shape != B.shape:
         return Difference(False, float("inf"), 0)
-    sym_equal = all(d == 0 for d in symbolic_difference(A, B))
+    sym_equal = all(_difference_is_zero(x, y) for x, y in zip(A, B, strict=True))
     rng = np.random.default_rng(seed)
     worst = 0.0
     others = sorted((A.free_symbols | B.free_symbols) - {m.s}, key=lambda x: x.name)
+    fa, fb = _evaluator(A), _evaluator(B)
     for i in range(n_points):
         point = sampler(rng)
         for sym in others:  # symbols the sampler does not know (e.g. Kalman gains L_ij)
@@ -136,7 +156,7 @@ def compare(
             s_val = 1j * point[m.omega]
         else:
             s_val = complex(rng.normal(0, 100), rng.normal(0, 300))
-        va, vb = evaluate(A, point, s_val), evaluate(B, point, s_val)
+        va, vb = fa(point, s_val), fb(point, s_val)
         scale = np.maximum(np.maximum(np.abs(va), np.abs(vb)), 1e-300)
         worst = max(worst, float(np.max(np.abs(va - vb) / scale)))
     return Difference(sym_equal, worst, n_points)

@@ -95,10 +95,6 @@ def state_feedback_impedance(
     return out
 
 
-def _eval_row(expr: sp.Matrix, point: dict[sp.Symbol, float]) -> np.ndarray:
-    return np.array(expr.subs(point).evalf(), dtype=float).ravel()
-
-
 def _claim_error(
     gains_expr: sp.Matrix, target: sp.Expr, seed: int = 1, n: int = 6
 ) -> float:
@@ -106,13 +102,18 @@ def _claim_error(
     space) and ``target`` over random parameters and frequencies."""
     rng = np.random.default_rng(seed)
     worst = 0.0
+    free = sorted((gains_expr.free_symbols | target.free_symbols) - {m.s},
+                  key=lambda x: x.name)
+    gains_fn = sp.lambdify(free, sp.Matrix(gains_expr), "numpy")  # once, not per point
+    tgt_fn = sp.lambdify([*free, m.s], target, "numpy")
     for _ in range(n):
         point = default_sampler(rng)
         w = np.exp(rng.uniform(np.log(0.5), np.log(5000.0), 8))
         s_vals = 1j * w
-        got = state_feedback_impedance(_eval_row(gains_expr, point), point, s_vals)
-        tgt_fn = sp.lambdify(m.s, target.subs(point), "numpy")
-        want = np.asarray(tgt_fn(s_vals), dtype=complex)
+        vals = [point[x] for x in free]
+        gains = np.asarray(gains_fn(*vals), dtype=float).ravel()
+        got = state_feedback_impedance(gains, point, s_vals)
+        want = np.broadcast_to(np.asarray(tgt_fn(*vals, s_vals), dtype=complex), s_vals.shape)
         worst = max(worst, float(np.max(np.abs(got - want) / np.abs(want))))
     return worst
 
