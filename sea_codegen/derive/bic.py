@@ -206,6 +206,11 @@ def run_time_law(reference: sp.Matrix | None = None
 def bic_gain_expressions() -> tuple[list[sp.Symbol], sp.Matrix]:
     """Gains :math:`K_b` on :data:`BIC_SIGNALS` (u = -K_b σ) from the SymPy law
     :func:`run_time_law`."""
+    args, gains = _bic_gain_expressions()
+    return list(args), sp.Matrix(gains)
+
+
+@cache
+def _bic_gain_expressions() -> tuple[tuple[sp.Symbol, ...], sp.ImmutableMatrix]:
     args, sig, u = run_time_law()
-    gains = sp.Matrix([[sp.expand(-sp.diff(u, x)) for x in sig]])
-    return args, gains
+    return tuple(args), sp.ImmutableMatrix([[sp.expand(-sp.diff(u, x)) for x in sig]])

@@ -259,11 +259,17 @@ def bic_reference_gain_expressions() -> tuple[list[sp.Symbol], sp.Matrix]:
     :math:`e = x_l - x_{lr}` through the load encoder's filters, and :math:`R(s)`
     (:func:`bic_feedforward`, filtered) on the exact :math:`\\dot x_{lr}, \\ddot x_{lr}`.
     Arguments: :data:`sea_codegen.derive.bic.BIC_TUNING`."""
+    args, gains = _bic_reference_gain_expressions()
+    return list(args), sp.Matrix(gains)
+
+
+@cache
+def _bic_reference_gain_expressions() -> tuple[tuple[sp.Symbol, ...], sp.ImmutableMatrix]:
     rho = sp.symbols("rho0:6", real=True)
     args, _, u = bic.run_time_law(sp.Matrix(rho[:4]))
     motor = coefficients(bic_feedforward("voigt", filtered=True), 3)
     u = u + motor[0] * rho[0] + motor[1] * rho[4] + motor[2] * rho[5]
-    return args, sp.Matrix([[sp.expand(sp.diff(u, r_)) for r_ in rho]])
+    return tuple(args), sp.ImmutableMatrix([[sp.expand(sp.diff(u, r_)) for r_ in rho]])
 
 
 # ======================================================================================

@@ -101,13 +101,18 @@ def _seff_numeric(voigt: bool, n: int, seed: int) -> float:
     return worst
 
 
-@cache
 def _bic_functions() -> tuple[Any, Any]:
-    """The run-time BIC gains and reference gains, lambdified once."""
+    """The run-time BIC gains and reference gains, lambdified once per expression."""
     targs, K_expr = bic.bic_gain_expressions()
     _, Kr_expr = tr.bic_reference_gain_expressions()
-    return (_lambdify_row([*m.PARAM_SYMBOLS, *targs], K_expr),
-            _lambdify_row([*m.PARAM_SYMBOLS, *targs], Kr_expr))
+    args = (*m.PARAM_SYMBOLS, *targs)
+    return (_lambdified(args, sp.ImmutableMatrix(K_expr)),
+            _lambdified(args, sp.ImmutableMatrix(Kr_expr)))
+
+
+@cache
+def _lambdified(args: tuple[sp.Symbol, ...], row: sp.ImmutableMatrix) -> Any:
+    return _lambdify_row(list(args), row)
 
 
 def _bic_numeric(switches: tuple[float, float, float], voigt: bool, filtered: bool, n: int,
