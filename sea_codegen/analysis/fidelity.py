@@ -26,8 +26,7 @@ from sea_codegen.sim.loop import (
     Sensors,
     assemble_loop,
     loop_impedance,
-    predict_jitter,
-    predict_noise,
+    predict_noise_and_jitter,
 )
 
 DEFAULT_BAND_HZ: tuple[float, float] = (0.1, 10.0)
@@ -92,6 +91,17 @@ def _nyquist_grid(Ts: float) -> np.ndarray:
     return np.logspace(-1, math.log10(0.999 * math.pi / Ts), _N_PASSIVE)
 
 
+@functools.cache
+def _grids(band_hz: tuple[float, float], Ts: float) -> tuple[np.ndarray, np.ndarray]:
+    """(task band, band + Nyquist grid) [rad/s] of :func:`evaluate`, built once
+    (read-only)."""
+    wb = _band(band_hz)
+    both = np.concatenate([wb, _nyquist_grid(Ts)])
+    wb.setflags(write=False)
+    both.setflags(write=False)
+    return wb, both
+
+
 def rho_limit(design: Design, margin: float = RHO_MARGIN) -> float:
     """The default largest spectral radius of a tuning: ``1 - margin (1 - rho_target)``
     with ``rho_target`` the spectral radius of the target's load mode
@@ -112,12 +122,17 @@ def evaluate(design: Design, believed: Sequence[SeaParams], band_hz: tuple[float
     spectral radius of another loop of the nominal design (e.g. a loop in contact);
     ``gain_margin`` > 1 adds the nominal loops with the gains scaled by it and by its
     inverse."""
-    wb = _band(band_hz)
-    wn = _nyquist_grid(design.Ts)
+    wb, grid = _grids((float(band_hz[0]), float(band_hz[1])), design.Ts)
     target = target_impedance(design, wb)
     error, rho_max, re_min = 0.0, 0.0, math.inf
     u_noise = x_noise = math.nan
+    done: set[SeaParams] = set()
     for i, ctrl in enumerate(believed):
+        if ctrl in done:
+            # the same parameter set again (box_corners without uncertainty gives the
+            # nominal set twice): its loop, radius and impedance are those already taken
+            continue
+        done.add(ctrl)
         candidate = design.replace(sea=ctrl)
         try:
             K = candidate.gains()
@@ -134,12 +149,11 @@ def evaluate(design: Design, believed: Sequence[SeaParams], band_hz: tuple[float
         rho_max = max(rho_max, rho)
         if rho >= 1.0:
             return Evaluation(math.inf, rho_max, -math.inf, math.nan, math.nan)
-        I = loop_impedance(loop, design.sea, np.concatenate([wb, wn]))
+        I = loop_impedance(loop, design.sea, grid)
         error = max(error, float(np.max(np.abs(I[:len(wb)] - target) / np.abs(target))))
         re_min = min(re_min, float(np.min(I.real)))
         if i == 0 and noise:
-            u_noise = predict_noise(loop)[0]
-            x_noise = predict_jitter(loop)
+            u_noise, _, x_noise = predict_noise_and_jitter(loop)
     return Evaluation(error, rho_max, re_min, u_noise, x_noise)
 
 

@@ -26,6 +26,7 @@ sampled loop renders with the inter-sample response included.
 
 from __future__ import annotations
 
+import functools
 import math
 from dataclasses import dataclass
 from typing import Any
@@ -182,9 +183,9 @@ def assemble_loop(design: Design, plant: SeaParams | None = None,
         G = np.eye(d.n) - d.M @ d.C
         H = d.M @ Cp  # x_post = G x_pred + H x + M (D_f f + v)
         AK = d.A_d - d.B_d @ K
-        A = np.block([[Phi - Gu @ K @ H, -Gu @ K @ G], [AK @ H, AK @ G]])
-        B_v = np.vstack([-Gu @ K @ d.M, AK @ d.M])
-        C_u = np.hstack([-K @ H, -K @ G])
+        A = _blocks(Phi - Gu @ K @ H, -Gu @ K @ G, AK @ H, AK @ G)
+        B_v = np.concatenate([-Gu @ K @ d.M, AK @ d.M])
+        C_u = np.concatenate([-K @ H, -K @ G], axis=1)
         D_u = -K @ d.M
         direct = np.concatenate([-(Gu @ (K @ d.M @ p.D_f)), AK @ d.M @ p.D_f])
         d_f = float((-K @ d.M @ p.D_f)[0])
@@ -194,10 +195,9 @@ def assemble_loop(design: Design, plant: SeaParams | None = None,
         Kb = gain_scale * (design.gains() if gains is None else gains)[None, :]
         Cy = np.zeros((2, 4))
         Cy[0, 1] = Cy[1, 3] = 1.0
-        A = np.block([[Phi - Gu @ Kb @ bd.D_sig @ Cy, -Gu @ Kb @ bd.C_sig],
-                      [bd.B_z @ Cy, bd.A_z]])
-        B_v = np.vstack([-Gu @ Kb @ bd.D_sig, bd.B_z])
-        C_u = np.hstack([-Kb @ bd.D_sig @ Cy, -Kb @ bd.C_sig])
+        A = _blocks(Phi - Gu @ Kb @ bd.D_sig @ Cy, -Gu @ Kb @ bd.C_sig, bd.B_z @ Cy, bd.A_z)
+        B_v = np.concatenate([-Gu @ Kb @ bd.D_sig, bd.B_z])
+        C_u = np.concatenate([-Kb @ bd.D_sig @ Cy, -Kb @ bd.C_sig], axis=1)
         D_u = -Kb @ bd.D_sig
         direct = np.zeros(A.shape[0])
         d_f = 0.0
@@ -205,6 +205,14 @@ def assemble_loop(design: Design, plant: SeaParams | None = None,
     b_f = direct + np.concatenate([Gf, np.zeros(A.shape[0] - 4)])
     return Loop(A=A, b_f=b_f, direct=direct, B_v=B_v, C_u=C_u, d_f=d_f, D_u=D_u, V=V,
                 Ts=design.Ts)
+
+
+def _blocks(a: Array, b: Array, c: Array, d: Array) -> Array:
+    """``np.block([[a, b], [c, d]])`` (the same numbers), without its generic checks."""
+    n, m_ = a.shape[0], a.shape[1]
+    out = np.empty((n + c.shape[0], m_ + b.shape[1]))
+    out[:n, :m_], out[:n, m_:], out[n:, :m_], out[n:, m_:] = a, b, c, d
+    return out
 
 
 def spectral_radius(design: Design, plant: SeaParams | None = None) -> float:
@@ -241,20 +249,34 @@ def sampled_impedance(design: Design, omegas: npt.ArrayLike,
 def loop_impedance(loop: Loop, plant: SeaParams, omegas: npt.ArrayLike) -> CArray:
     """:func:`sampled_impedance` of an assembled ``loop`` on the true actuator ``plant``
     (the one :func:`assemble_loop` was given), at ``omegas`` [rad/s]."""
-    Ts = loop.Ts
+    w = np.asarray(omegas, dtype=float)
+    z, forced = _sample_forcing(plant, loop.Ts, w.tobytes())
+    n = loop.A.shape[0]
+    b = np.tile(loop.direct.astype(complex), (len(w), 1))
+    b[:, :4] += forced
+    M = z[:, None, None] * np.eye(n)[None] - loop.A[None]
+    X = np.linalg.solve(M, b[:, :, None])[:, :, 0]
+    return np.asarray(-1.0 / X[:, 2])
+
+
+@functools.cache
+def _sample_forcing(plant: SeaParams, Ts: float, omegas: bytes) -> tuple[CArray, CArray]:
+    """:math:`z = e^{j\\omega T_s}` and the plant's response to the external force over one
+    sample, :math:`(j\\omega I - A)^{-1}(zI - e^{AT_s})B_f`, at the angular frequencies
+    ``omegas`` (float64 bytes) -- the controller-independent part of
+    :func:`loop_impedance`, computed once per plant, Ts and grid (read-only)."""
     p = numeric_plant(plant)
     Ac, Bf = p.A, p.B_f
     PhiT = transition(plant, Ts)
-    w = np.asarray(omegas, dtype=float)
-    n = loop.A.shape[0]
-    b = np.tile(loop.direct.astype(complex), (len(w), 1))
+    w = np.frombuffer(omegas, dtype=float)
     eye4 = np.eye(4)[None]
     lhs = 1j * w[:, None, None] * eye4 - Ac[None]
     rhs = (np.exp(1j * w * Ts)[:, None, None] * eye4 - PhiT[None]) @ Bf
-    b[:, :4] += np.linalg.solve(lhs, rhs[:, :, None])[:, :, 0]
-    M = np.exp(1j * w * Ts)[:, None, None] * np.eye(n)[None] - loop.A[None]
-    X = np.linalg.solve(M, b[:, :, None])[:, :, 0]
-    return np.asarray(-1.0 / X[:, 2])
+    forced = np.asarray(np.linalg.solve(lhs, rhs[:, :, None])[:, :, 0], dtype=np.complex128)
+    z: CArray = np.exp(1j * w * Ts)
+    forced.setflags(write=False)
+    z.setflags(write=False)
+    return z, forced
 
 
 def noise_covariance(loop: Loop) -> Array:
@@ -285,7 +307,10 @@ def predict_noise(loop: Loop) -> tuple[float, float]:
     :math:`E[u_ku_{k-1}] = C_uAPC_u^T + C_uB_vVD_u^T`,
     :math:`\\mathrm{var}\\,\\Delta u = 2(\\mathrm{var}\\,u - E[u_ku_{k-1}])`.
     """
-    P = noise_covariance(loop)
+    return _noise_from(loop, noise_covariance(loop))
+
+
+def _noise_from(loop: Loop, P: Array) -> tuple[float, float]:
     var_u = float((loop.C_u @ P @ loop.C_u.T + loop.D_u @ loop.V @ loop.D_u.T)[0, 0])
     cov1 = float((loop.C_u @ loop.A @ P @ loop.C_u.T
                   + loop.C_u @ loop.B_v @ loop.V @ loop.D_u.T)[0, 0])
@@ -295,7 +320,18 @@ def predict_noise(loop: Loop) -> tuple[float, float]:
 def predict_jitter(loop: Loop) -> float:
     """RMS of the load position [m] the sensor noises drive (the load's jitter), from
     :func:`noise_covariance`."""
-    return math.sqrt(max(float(noise_covariance(loop)[3, 3]), 0.0))
+    return _jitter(noise_covariance(loop))
+
+
+def predict_noise_and_jitter(loop: Loop) -> tuple[float, float, float]:
+    """(RMS u, RMS Δu, RMS x_l) [N, N, m]: :func:`predict_noise` and :func:`predict_jitter`
+    from one :func:`noise_covariance` (the same numbers)."""
+    P = noise_covariance(loop)
+    return (*_noise_from(loop, P), _jitter(P))
+
+
+def _jitter(P: Array) -> float:
+    return math.sqrt(max(float(P[3, 3]), 0.0))
 
 
 OUTPUTS: tuple[str, ...] = ("xdot_l", "x_l", "u")
