@@ -104,7 +104,7 @@ def derive_spring() -> SeffDerivation:
     motor_mode = m.M_m * m.s**2 + (m.B_m + m.D) * m.s + (m.k + m.P)
     eqs2 = sp.Poly(quotient.as_expr() - motor_mode, m.s).all_coeffs()
     sol2 = sp.solve(eqs2, [a_dm, a_pm], dict=True)[0]
-    gains = sp.ImmutableMatrix([[sp.factor(sp.simplify(g.subs(sol2))) for g in partial]])
+    gains = sp.ImmutableMatrix([[sp.factor(g.subs(sol2)) for g in partial]])
     return SeffDerivation(
         gains=gains,
         state=SPRING_STATE,
@@ -161,7 +161,7 @@ def _char_poly(gains: sp.Matrix) -> sp.Expr:
     law = _law(sp.Matrix([[*list(gains)[:4], 0]]))
     eqs = [e.subs(U, law).subs(F, 0) for e in plant_equations()]
     jac = sp.Matrix(eqs).jacobian(sp.Matrix([X_m, X_l]))
-    return sp.expand(jac.det())
+    return sp.expand(jac[0, 0] * jac[1, 1] - jac[0, 1] * jac[1, 0])
 
 
 def eigenvalues_spring() -> list[sp.Expr]:

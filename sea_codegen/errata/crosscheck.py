@@ -18,6 +18,7 @@ import sympy as sp
 from sea_codegen import model as m
 from sea_codegen import plant
 from sea_codegen.derive import bic, kfseff, modelerr, paper, seff
+from sea_codegen.derive.rational import is_zero
 from sea_codegen.errata import sec5
 from sea_codegen.errata.compare import Difference, compare, default_sampler
 from sea_codegen.params import SeaParams
@@ -388,8 +389,8 @@ def checks_kf() -> list[Check]:
               "printed B_f - B K_x is not conformable (4x1 minus 4x4); derived B_f - B K_f "
               "(and the input term is B K_e e, as printed as B u_err)",
               "derived block equals B_f - B K_f: "
-              + ("yes" if sp.simplify(top_right - (pm.B_f - pm.B * spring.gains[4])) ==
-                 sp.zeros(4, 1) else "no"),
+              + ("yes" if all(is_zero([e]) for e in
+                              top_right - (pm.B_f - pm.B * spring.gains[4])) else "no"),
               None, paper.true_system_20_top_right(), top_right)
     )
     printed_tf = paper.error_to_velocity_sec4()
