@@ -16,7 +16,7 @@ from __future__ import annotations
 import sympy as sp
 
 from sea_codegen import model as m
-from sea_codegen.derive.rational import cancel_product, cramer
+from sea_codegen.derive.rational import transfer_2x2
 
 X_m, X_l, F = sp.symbols("X_m X_l F_ext")
 """Laplace transforms of x_m, x_l [m s] and f_ext [N s]."""
@@ -63,8 +63,7 @@ def load_port_impedance(control: sp.Expr) -> sp.Expr:
         :math:`I(s)` as one cancelled rational function of :data:`sea_codegen.model.s`.
     """
     eqs = [e.subs(U, control) for e in plant_equations()]
-    num, det = cramer(eqs, [X_m, F], [X_l])
-    return cancel_product([-num[F, X_l]], [det, m.s])
+    return transfer_2x2(eqs, [X_m, F], [X_l], extra=-1 / m.s)[F, X_l]
 
 
 def transfer_to_load_velocity(control: sp.Expr, disturbance: sp.Symbol) -> sp.Expr:
@@ -73,5 +72,4 @@ def transfer_to_load_velocity(control: sp.Expr, disturbance: sp.Symbol) -> sp.Ex
     ``control`` must contain ``disturbance`` linearly (e.g. ``-K.x + d``); F is set to 0.
     """
     eqs = [e.subs(U, control).subs(F, 0) for e in plant_equations()]
-    num, det = cramer(eqs, [X_m, X_l], [disturbance])
-    return cancel_product([m.s, num[X_l, disturbance]], [det])
+    return transfer_2x2(eqs, [X_m, X_l], [disturbance], extra=m.s)[X_l, disturbance]

@@ -20,7 +20,12 @@ import sympy as sp
 from sea_codegen import model as m
 from sea_codegen.derive import bic, kfseff, seff
 from sea_codegen.derive.laplace import U, X_l, X_m, plant_equations, transfer_to_load_velocity
-from sea_codegen.derive.rational import cancel_product, cancel_sum, cramer, det_and_adjugate_form
+from sea_codegen.derive.rational import (
+    cancel_product,
+    cancel_sum,
+    det_and_adjugate_form,
+    transfer_2x2,
+)
 
 tau = sp.Symbol("tau", positive=True)
 """Time constant of the derivative filters [s]."""
@@ -32,8 +37,8 @@ V_m, V_l, V_a = sp.symbols("V_m V_l V_Delta")
 def _plant_from_input() -> tuple[sp.Expr, sp.Expr]:
     """Open-loop transfer functions X_m/U and X_l/U of (1) (f_ext = 0)."""
     eqs = [e.subs(sp.Symbol("F_ext"), 0) for e in plant_equations()]
-    num, det = cramer(eqs, [X_m, X_l], [U])
-    return cancel_product([num[X_m, U]], [det]), cancel_product([num[X_l, U]], [det])
+    tf = transfer_2x2(eqs, [X_m, X_l], [U])
+    return tf[X_m, U], tf[X_l, U]
 
 
 def _closed_loop(control: sp.Expr, noises: list[sp.Symbol]) -> dict[str, sp.Matrix]:

@@ -21,6 +21,7 @@ from __future__ import annotations
 
 from collections.abc import Sequence
 from functools import reduce
+from typing import Any
 
 import sympy as sp
 from sympy.polys.rings import PolyElement, sring
@@ -58,8 +59,12 @@ def cancel_product(nums: Sequence[sp.Expr], dens: Sequence[sp.Expr] = ()) -> sp.
         return _fallback(nums, dens)
     if ring.domain != sp.ZZ or not all(isinstance(g, sp.Symbol) for g in ring.symbols):
         return _fallback(nums, dens)
-    top: list[PolyElement] = list(polys[0::2])
-    bottom: list[PolyElement] = list(polys[1::2])
+    return _cancel_factors(ring, list(polys[0::2]), list(polys[1::2]))
+
+
+def _cancel_factors(ring: Any, top: list[PolyElement], bottom: list[PolyElement]) -> sp.Expr:
+    """prod(top) / prod(bottom) of one integer polynomial ring, reduced pairwise and
+    normalised as :meth:`sympy.polys.rings.PolyElement.cancel`, as an expression."""
     if any(not q for q in bottom):
         raise ZeroDivisionError("cancel_product: a denominator is zero")
     if any(not p for p in top):
@@ -76,6 +81,56 @@ def cancel_product(nums: Sequence[sp.Expr], dens: Sequence[sp.Expr] = ()) -> sp.
     if Q.canonical_unit() == -ring.domain.one:
         P, Q = -P, -Q
     return P.as_expr() / Q.as_expr()
+
+
+def transfer_2x2(eqs: Sequence[sp.Expr], unknowns: Sequence[sp.Symbol],
+                 inputs: Sequence[sp.Symbol], extra: sp.Expr = sp.S.One
+                 ) -> dict[tuple[sp.Symbol, sp.Symbol], sp.Expr]:
+    """The cancelled transfer functions ``extra * d unknown / d input`` of the 2x2 linear
+    system ``eqs = 0`` (linear in ``unknowns`` and ``inputs``): ``sympy.cancel`` of the
+    Cramer solution, term for term.
+
+    The coefficients are taken apart into numerators and denominators of one integer
+    polynomial ring; the determinants are formed there over the product of the entry
+    denominators (kept as a list of factors), and the ratio is cancelled factor by factor
+    (:func:`cancel_product`). Falls back to :func:`cramer` + :func:`cancel_product` where
+    the ring does not apply.
+    """
+    A = sp.Matrix(eqs).jacobian(sp.Matrix(unknowns))
+    Bm = -sp.Matrix(eqs).jacobian(sp.Matrix(inputs))
+    zero = dict.fromkeys([*unknowns, *inputs], sp.Integer(0))
+    if A.shape != (2, 2) or any(a.has(*unknowns, *inputs) for a in [*A, *Bm]) or any(
+            sp.expand(sp.sympify(e).xreplace(zero)) != 0 for e in eqs):
+        raise ValueError("transfer_2x2: not a 2x2 system linear in the unknowns and inputs")
+    entries = [*A, *Bm, extra]
+    fr = _ring_fractions(entries)
+    if fr is None:
+        num, det = cramer(eqs, unknowns, inputs)
+        return {key: cancel_product([extra, n], [det]) for key, n in num.items()}
+    ring, tops, bottoms = fr
+    frac = list(zip(tops, bottoms, strict=True))
+    a = [frac[0:2], frac[2:4]]  # A row by row
+    cols = len(inputs)
+    b = [frac[4 + r * cols:4 + (r + 1) * cols] for r in range(2)]
+    e_top, e_bottom = frac[-1]
+
+    def det2(m: list[list[tuple[PolyElement, PolyElement]]]
+             ) -> tuple[PolyElement, list[PolyElement]]:
+        (p00, q00), (p01, q01) = m[0]
+        (p10, q10), (p11, q11) = m[1]
+        return p00 * p11 * q01 * q10 - p01 * p10 * q00 * q11, [q00, q01, q10, q11]
+
+    d_num, d_dens = det2(a)
+    if not d_num:
+        raise ValueError("transfer_2x2: the system is singular")
+    out = {}
+    for i, x in enumerate(unknowns):
+        for j, u in enumerate(inputs):
+            m_ = [[b[r][j] if c == i else a[r][c] for c in range(2)] for r in range(2)]
+            n_num, n_dens = det2(m_)
+            out[x, u] = _cancel_factors(ring, [e_top, n_num, *d_dens],
+                                        [e_bottom, *n_dens, d_num])
+    return out
 
 
 def _ring_fractions(terms: Sequence[sp.Expr]

@@ -44,7 +44,7 @@ import sympy as sp
 from sea_codegen import model as m
 from sea_codegen.derive import bic, seff
 from sea_codegen.derive.laplace import F, U, X_l, X_m, plant_equations
-from sea_codegen.derive.rational import cancel_product, cancel_sum, cramer, is_zero
+from sea_codegen.derive.rational import cancel_sum, is_zero, transfer_2x2
 
 X_lr = sp.Symbol("X_lr")
 """Laplace transform of the load-position reference x_lr [m s]."""
@@ -87,8 +87,8 @@ def force_map(control: sp.Expr) -> tuple[sp.Expr, sp.Expr]:
     Returns ``(a, h)``, cancelled; the load-port impedance is :math:`I(s) = -a/s`.
     """
     eqs = [e.subs(U, control) for e in plant_equations()]
-    num, det = cramer(eqs, [X_m, F], [X_l, X_lr])
-    return cancel_product([num[F, X_l]], [det]), cancel_product([num[F, X_lr]], [det])
+    tf = transfer_2x2(eqs, [X_m, F], [X_l, X_lr])
+    return tf[F, X_l], tf[F, X_lr]
 
 
 def solve_feedforward(law0: sp.Expr, own: sp.Expr, Z: sp.Expr | None,
