@@ -26,6 +26,7 @@ from sea_codegen.sim.loop import (
     Sensors,
     assemble_loop,
     loop_impedance,
+    loop_radius,
     predict_noise_and_jitter,
 )
 
@@ -144,8 +145,8 @@ def evaluate(design: Design, believed: Sequence[SeaParams], band_hz: tuple[float
             rho = max(rho, radius(candidate))
         if i == 0 and gain_margin > 1.0 and rho < 1.0:
             for s in (gain_margin, 1.0 / gain_margin):
-                rho = max(rho, assemble_loop(candidate, plant=design.sea, sensors=sensors,
-                                             gain_scale=s, gains=K).spectral_radius)
+                rho = max(rho, loop_radius(candidate, plant=design.sea, gain_scale=s,
+                                           gains=K))
         rho_max = max(rho_max, rho)
         if rho >= 1.0:
             return Evaluation(math.inf, rho_max, -math.inf, math.nan, math.nan)

@@ -167,6 +167,34 @@ def _differentiator_chain(tau: float, order: int) -> tuple[np.ndarray, ...]:
     return A, B, C, D
 
 
+def _cont2discrete(a: np.ndarray, b: np.ndarray, c: np.ndarray, d: np.ndarray, dt: float,
+                   method: str) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+    """:func:`scipy.signal.cont2discrete` of a state space: the bilinear (Tustin) and ZOH
+    methods written out as SciPy computes them (the same operations, the same numbers),
+    so that a BIC design does not import :mod:`scipy.signal` (0.3-0.6 s); other methods
+    are SciPy's."""
+    import scipy.linalg
+
+    if method in ("bilinear", "tustin"):
+        alpha = 0.5
+        ima = np.eye(a.shape[0]) - alpha * dt * a
+        ad = scipy.linalg.solve(ima, np.eye(a.shape[0]) + (1.0 - alpha) * dt * a)
+        bd = scipy.linalg.solve(ima, dt * b)
+        cd = scipy.linalg.solve(ima.transpose(), c.transpose()).transpose()
+        dd = d + alpha * np.dot(c, bd)
+        return ad, bd, cd, dd
+    if method == "zoh":
+        em = np.vstack((np.hstack((a, b)),
+                        np.hstack((np.zeros((b.shape[1], a.shape[0])),
+                                   np.zeros((b.shape[1], b.shape[1]))))))
+        ms = scipy.linalg.expm(dt * em)[:a.shape[0], :]
+        return ms[:, 0:a.shape[1]], ms[:, a.shape[1]:], c, d
+    import scipy.signal
+
+    ad, bd, cd, dd, _ = scipy.signal.cont2discrete((a, b, c, d), dt, method=method)
+    return ad, bd, cd, dd
+
+
 @functools.cache
 def design_bic_step(
     params: SeaParams, Ts: float = 1e-3, cutoff_hz: float = 100.0, method: str = "bilinear"
@@ -191,7 +219,6 @@ def design_bic_step(
         (100 Hz in the paper's simulations, 50 Hz in its experiments).
     """
     import scipy.linalg
-    import scipy.signal
 
     tau = 1.0 / (2.0 * np.pi * cutoff_hz)
     Am, Bm, Cm, Dm = _differentiator_chain(tau, 1)
@@ -204,7 +231,7 @@ def design_bic_step(
     Dc[0, 0] = Dc[1, 1] = 1.0
     C[2, :1], Dc[2, 0] = Cm[0], Dm[0, 0]
     C[3:6, 1:], Dc[3:6, 1] = Cl, Dl[:, 0]
-    Ad, Bd, Cd, Dd, _ = scipy.signal.cont2discrete((A, B, C, Dc), Ts, method=method)
+    Ad, Bd, Cd, Dd = _cont2discrete(A, B, C, Dc, Ts, method)
     z_rest = np.linalg.solve(np.eye(n) - Ad, Bd)
     # Exactly zero in exact arithmetic (stages that differentiate a constant); the solve
     # leaves rounding noise of ~1e-14 there.

@@ -167,6 +167,25 @@ def assemble_loop(design: Design, plant: SeaParams | None = None,
     GainError
         Without a tuned controller, or for a SEFF tuning whose full-state loop is unstable.
     """
+    loop = _assemble(design, plant, environment, sensors, gain_scale, gains, True)
+    assert isinstance(loop, Loop)
+    return loop
+
+
+def loop_radius(design: Design, plant: SeaParams | None = None,
+                environment: Environment | None = None, gain_scale: float = 1.0,
+                gains: Array | None = None) -> float:
+    """``assemble_loop(...).spectral_radius`` (the same number) with only the loop's
+    matrix ``A`` built, e.g. for the gain margins of the tuner."""
+    A = _assemble(design, plant, environment, None, gain_scale, gains, False)
+    assert isinstance(A, np.ndarray)
+    return float(np.max(np.abs(np.linalg.eigvals(A))))
+
+
+def _assemble(design: Design, plant: SeaParams | None, environment: Environment | None,
+              sensors: Sensors | None, gain_scale: float, gains: Array | None, full: bool
+              ) -> Loop | Array:
+    """:func:`assemble_loop`; ``full=False`` returns only ``A``."""
     c = design.require_controller()
     truth = design.sea if plant is None else plant
     sensors = Sensors() if sensors is None else sensors
@@ -184,6 +203,8 @@ def assemble_loop(design: Design, plant: SeaParams | None = None,
         H = d.M @ Cp  # x_post = G x_pred + H x + M (D_f f + v)
         AK = d.A_d - d.B_d @ K
         A = _blocks(Phi - Gu @ K @ H, -Gu @ K @ G, AK @ H, AK @ G)
+        if not full:
+            return A
         B_v = np.concatenate([-Gu @ K @ d.M, AK @ d.M])
         C_u = np.concatenate([-K @ H, -K @ G], axis=1)
         D_u = -K @ d.M
@@ -196,6 +217,8 @@ def assemble_loop(design: Design, plant: SeaParams | None = None,
         Cy = np.zeros((2, 4))
         Cy[0, 1] = Cy[1, 3] = 1.0
         A = _blocks(Phi - Gu @ Kb @ bd.D_sig @ Cy, -Gu @ Kb @ bd.C_sig, bd.B_z @ Cy, bd.A_z)
+        if not full:
+            return A
         B_v = np.concatenate([-Gu @ Kb @ bd.D_sig, bd.B_z])
         C_u = np.concatenate([-Kb @ bd.D_sig @ Cy, -Kb @ bd.C_sig], axis=1)
         D_u = -Kb @ bd.D_sig
