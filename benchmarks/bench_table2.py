@@ -1,50 +1,77 @@
-"""Wall time of the whole Table 2 reproduction.
+"""Wall time of the whole Table 2 reproduction, and where a cold run spends it.
 
-Run: ``.venv/bin/python benchmarks/bench_table2.py``.
+Run: ``.venv/bin/python benchmarks/bench_table2.py [--compare DIR] [--repeat N]``.
 
 13 closed-loop runs of 4 s (4000 ticks at 1 kHz, plant at 0.1 ms sub-steps), tuning rule
 and identification included, as ``sea-codegen simulate --table2``:
 
 * **cold, C**: a fresh interpreter (``sys.executable -c ...``) importing sea_codegen and
-  running :func:`sea_codegen.analysis.table2.table2` once — the process wall time and, inside it,
-  the time from before the import to the end of the call;
+  running :func:`sea_codegen.analysis.table2.table2` once — the process wall time and, inside
+  it, the split: imports, the tunings (:func:`~sea_codegen.analysis.tuning.tuned_design`,
+  the SymPy derivations of the gain formulas they trigger included), the time simulations
+  (:func:`~sea_codegen.sim.run.simulate`, the C build/load included) and the rest; CPU time
+  of the process next to it (the steadier figure on a loaded machine);
 * **warm, C**: the second call in this process (designs, tuning caches and the compiled
   steps already loaded);
 * **warm, NumPy**: the same with the NumPy reference of the step (comparison).
 
-Goal: <= 5 s for the reproduction. Timings on a shared machine are noisy.
+``--compare DIR`` runs the cold case of another checkout's ``sea_codegen`` (e.g. ``git
+archive`` of main unpacked in DIR) alternately with this one and prints both side by side
+(best of ``--repeat``). Goal: <= 2 s cold. Timings on a shared machine are noisy.
 """
 
 from __future__ import annotations
 
 import argparse
+import json
+import os
 import subprocess
 import sys
 import time
+from pathlib import Path
 
 from sea_codegen.analysis.table2 import table2
 from sea_codegen.sim.run import Backend
 
-GOAL_S = 5.0
+GOAL_S = 2.0
+ROOT = Path(__file__).resolve().parent.parent
 
 _COLD = """\
-import time
-t0 = time.perf_counter()
-from sea_codegen.analysis.table2 import table2
-rows, _ = table2(backend={backend!r})
-print(time.perf_counter() - t0, len(rows))
+import json, time
+t0, c0 = time.perf_counter(), time.process_time()
+import sea_codegen.analysis.table2 as T
+t_import = time.perf_counter() - t0
+split = {{"tuning": 0.0, "simulation": 0.0}}
+def timed(name, fn):
+    def run(*args, **kwargs):
+        start = time.perf_counter()
+        try:
+            return fn(*args, **kwargs)
+        finally:
+            split[name] += time.perf_counter() - start
+    return run
+T.tuned_design = timed("tuning", T.tuned_design)
+T.simulate = timed("simulation", T.simulate)
+rows, _ = T.table2(backend={backend!r})
+total = time.perf_counter() - t0
+print(json.dumps({{"rows": len(rows), "inside": total, "imports": t_import, **split,
+                  "rest": total - t_import - sum(split.values()),
+                  "cpu": time.process_time() - c0}}))
 """
 
 
-def cold(backend: str) -> tuple[float, float]:
-    """(process wall time, import + table2 time inside it) [s] of a fresh interpreter."""
+def cold(backend: str, src: Path = ROOT) -> dict[str, float]:
+    """Process wall time and the split inside a fresh interpreter [s]."""
     start = time.perf_counter()
-    out = subprocess.run([sys.executable, "-c", _COLD.format(backend=backend)],
-                         check=True, capture_output=True, text=True).stdout.split()
+    env = dict(os.environ, PYTHONPATH=str(src))
+    out = subprocess.run([sys.executable, "-c", _COLD.format(backend=backend)], cwd=src,
+                         env=env, check=True, capture_output=True, text=True).stdout
     wall = time.perf_counter() - start
-    if int(out[1]) != 13:
-        raise SystemExit(f"expected 13 rows, got {out[1]}")
-    return wall, float(out[0])
+    res: dict[str, float] = json.loads(out.strip().splitlines()[-1])
+    if int(res["rows"]) != 13:
+        raise SystemExit(f"expected 13 rows, got {res['rows']}")
+    res["wall"] = wall
+    return res
 
 
 def warm(backend: Backend, repeat: int) -> float:
@@ -60,22 +87,37 @@ def warm(backend: Backend, repeat: int) -> float:
 
 def main() -> int:
     ap = argparse.ArgumentParser(description=(__doc__ or "").splitlines()[0])
-    ap.add_argument("--repeat", type=int, default=2, help="warm repetitions (best of)")
+    ap.add_argument("--repeat", type=int, default=2, help="repetitions (best of)")
+    ap.add_argument("--compare", type=Path, metavar="DIR",
+                    help="another checkout (its sea_codegen/) run cold alongside, e.g. main")
+    ap.add_argument("--no-warm", action="store_true", help="skip the in-process runs")
     ap.add_argument("--no-numpy", action="store_true", help="skip the NumPy backend")
     args = ap.parse_args()
-    results: list[tuple[str, float, str]] = []
-    wall, inner = cold("c")
-    results.append(("cold, C (fresh process, wall)", wall, "goal"))
-    results.append(("cold, C (import + table2 inside)", inner, ""))
-    results.append(("warm, C (in-process)", warm("c", args.repeat), "goal"))
-    if not args.no_numpy:
-        results.append(("warm, NumPy (in-process)", warm("numpy", args.repeat), ""))
-    print("Table 2 reproduction: 13 runs x 4 s (4000 ticks each)")
-    for label, seconds, goal in results:
-        mark = ""
-        if goal:
-            mark = "  ok (<= 5 s)" if seconds <= GOAL_S else f"  OVER the {GOAL_S:g} s goal"
-        print(f"  {label:34s} {seconds:7.2f} s{mark}")
+    checkouts = [("this", ROOT)] + ([("compare", args.compare.resolve())]
+                                    if args.compare else [])
+    best: dict[str, dict[str, float]] = {}
+    for _ in range(args.repeat):
+        for label, src in checkouts:
+            res = cold("c", src)
+            if label not in best or res["wall"] < best[label]["wall"]:
+                best[label] = res
+    labels = [label for label, _ in checkouts]
+    print("Table 2 reproduction: 13 runs x 4 s (4000 ticks each); cold, C, best of "
+          f"{args.repeat} [s]")
+    print(f"  {'':34s}" + "".join(f"{label:>10s}" for label in labels))
+    for key, name in (("wall", "fresh process, wall"), ("inside", "import + table2 inside"),
+                      ("imports", "  imports"), ("tuning", "  tuning (13 tunings)"),
+                      ("simulation", "  simulation (13 runs)"), ("rest", "  rest"),
+                      ("cpu", "process CPU time")):
+        print(f"  {name:34s}" + "".join(f"{best[label][key]:10.2f}" for label in labels))
+    for label in labels:
+        wall = best[label]["wall"]
+        mark = "ok" if wall <= GOAL_S else "OVER"
+        print(f"  {label}: {wall:.2f} s cold, {mark} (goal <= {GOAL_S:g} s)")
+    if not args.no_warm:
+        print(f"  {'warm, C (in-process)':34s}{warm('c', args.repeat):10.2f}")
+        if not args.no_numpy:
+            print(f"  {'warm, NumPy (in-process)':34s}{warm('numpy', args.repeat):10.2f}")
     return 0
 
 

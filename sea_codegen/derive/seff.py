@@ -14,6 +14,7 @@ closed-loop motor-side mode :math:`M_m s^2 + (B_m + D)s + (k + P)` (the eigenval
 
 from __future__ import annotations
 
+import functools
 from dataclasses import dataclass
 from functools import cache
 
@@ -67,16 +68,23 @@ class SeffDerivation:
     state : tuple of str
         Names of :math:`x_e`.
     impedance : sympy.Expr
-        Rendered load-port impedance with these gains (cancelled).
+        Rendered load-port impedance with these gains (cancelled; derived on first use:
+        the numeric gains need only ``gains``).
     char_poly : sympy.Expr
         Characteristic polynomial of the free-motion loop (:math:`f_{ext} = 0`),
-        :math:`\\det(sI - A + BK_x)` times M_m M_l.
+        :math:`\\det(sI - A + BK_x)` times M_m M_l (derived on first use).
     """
 
     gains: sp.ImmutableMatrix
     state: tuple[str, ...]
-    impedance: sp.Expr
-    char_poly: sp.Expr
+
+    @functools.cached_property
+    def impedance(self) -> sp.Expr:
+        return load_port_impedance(_law(self.gains))
+
+    @functools.cached_property
+    def char_poly(self) -> sp.Expr:
+        return _char_poly(self.gains)
 
 
 @cache
@@ -108,8 +116,6 @@ def derive_spring() -> SeffDerivation:
     return SeffDerivation(
         gains=gains,
         state=SPRING_STATE,
-        impedance=load_port_impedance(_law(gains)),
-        char_poly=_char_poly(gains),
     )
 
 
@@ -133,8 +139,6 @@ def derive_voigt() -> SeffDerivation:
     return SeffDerivation(
         gains=solved,
         state=VOIGT_STATE,
-        impedance=load_port_impedance(_law(solved)),
-        char_poly=_char_poly(solved),
     )
 
 
