@@ -21,9 +21,9 @@ from sea_codegen import model as m
 from sea_codegen.derive import bic, kfseff, seff
 from sea_codegen.derive.laplace import U, X_l, X_m, plant_equations, transfer_to_load_velocity
 from sea_codegen.derive.rational import (
+    adjugate_ratios,
     cancel_product,
     cancel_sum,
-    det_and_adjugate_form,
     transfer_2x2,
 )
 
@@ -106,13 +106,11 @@ def seff_noise() -> dict[str, sp.Matrix]:
     K = seff.derive_spring().gains
     ed = kfseff.error_dynamics(K)
     M = m.s * sp.eye(5) - ed.A_err
-    det, row = det_and_adjugate_form(M, sp.Matrix(K), -ed.L)
     d = sp.Symbol("d")
     law = seff._law(K) + d
     g_d = transfer_to_load_velocity(law, d)
     sens = _input_sensitivity(K)
-    to_u = sp.Matrix([[cancel_product([sens, r], [det]) for r in row]])
-    to_v = sp.Matrix([[cancel_product([g_d, r], [det]) for r in row]])
+    to_u, to_v = adjugate_ratios(M, sp.Matrix(K), -ed.L, [sens, g_d])
     return {"u": to_u, "xdot_l": to_v}
 
 

@@ -134,7 +134,7 @@ def transfer_2x2(eqs: Sequence[sp.Expr], unknowns: Sequence[sp.Symbol],
 
 
 def _ring_fractions(terms: Sequence[sp.Expr]
-                    ) -> tuple[object, list[PolyElement], list[PolyElement]] | None:
+                    ) -> tuple[Any, list[PolyElement], list[PolyElement]] | None:
     """(ring, numerators, denominators) of ``terms`` in one integer polynomial ring of
     symbols, or None where that does not hold (then the callers use SymPy)."""
     parts = [sp.sympify(f).as_numer_denom() for f in terms]
@@ -154,8 +154,8 @@ def cancel_sum(terms: Sequence[sp.Expr]) -> sp.Expr:
     if fr is None:
         return sp.cancel(sp.Add(*terms))
     ring, top, bottom = fr
-    Q = reduce(lambda a, b: a.lcm(b), bottom, ring.one)  # type: ignore[attr-defined]
-    P = ring.zero  # type: ignore[attr-defined]
+    Q = reduce(lambda a, b: a.lcm(b), bottom, ring.one)
+    P = ring.zero
     for p, q in zip(top, bottom, strict=True):
         P += p * Q.exquo(q)
     if not P:
@@ -171,8 +171,8 @@ def is_zero(terms: Sequence[sp.Expr]) -> bool:
     if fr is None:
         return bool(sp.cancel(sp.Add(*terms)) == 0)
     ring, top, bottom = fr
-    Q = reduce(lambda a, b: a.lcm(b), bottom, ring.one)  # type: ignore[attr-defined]
-    P = ring.zero  # type: ignore[attr-defined]
+    Q = reduce(lambda a, b: a.lcm(b), bottom, ring.one)
+    P = ring.zero
     for p, q in zip(top, bottom, strict=True):
         P += p * Q.exquo(q)
     return not P
@@ -225,33 +225,37 @@ def cramer(eqs: Sequence[sp.Expr], unknowns: Sequence[sp.Symbol],
     return out, det
 
 
-def det_and_adjugate_form(M: sp.Matrix, left: sp.Matrix, right: sp.Matrix
-                          ) -> tuple[sp.Expr, sp.Matrix]:
-    """:math:`\\det M` and :math:`\\mathrm{left}\\,\\mathrm{adj}(M)\\,\\mathrm{right}`,
-    expanded, for a square ``M`` of Laurent polynomials (entries such as ``k/M_l``).
+def adjugate_ratios(M: sp.Matrix, left: sp.Matrix, right: sp.Matrix,
+                    factors: Sequence[sp.Expr]) -> list[sp.Matrix]:
+    """``[cancel(f * left M^-1 right) for f in factors]`` (entrywise, each a matrix of
+    ``left.rows x right.cols``) for a square ``M`` of rational functions, term for term
+    :func:`sympy.cancel`'s form.
 
-    The entries become polynomials of one ring (an inverse ``1/M_l`` one more generator:
-    the ring arithmetic is exact, the products of a symbol and its inverse cancel when
-    the result turns back into an expression); the determinant and the cofactors are
-    computed there (fraction-free), far faster than expanding
-    ``M.adjugate()`` as expressions.
-
-    Returns
-    -------
-    (det, form)
-        ``det`` an expression; ``form`` a ``left.rows x right.cols`` matrix.
+    Everything happens in one integer polynomial ring: ``M``, ``left`` and ``right`` are
+    scaled to polynomial matrices by the lcm of their entries' denominators (``c_M``,
+    ``c_L``, ``c_R``), so that :math:`\\mathrm{left}\\,M^{-1}\\,\\mathrm{right} =
+    c_M\\,\\mathrm{left}'\\,\\mathrm{adj}(M')\\,\\mathrm{right}' /
+    (c_L c_R \\det M')`; the determinant and the cofactors of ``M'`` are computed
+    fraction-free there, and each ratio is cancelled factor by factor
+    (:func:`cancel_product`). Far faster than expanding ``M.adjugate()`` as expressions.
     """
     from sympy.polys.matrices import DomainMatrix
 
     n = M.rows
-    entries = [*M, *left, *right]
-    ring, polys = sring(entries)
+    fr = _ring_fractions([*M, *left, *right, *factors])
+    if fr is None:
+        inv = M.inv()
+        return [(f * left * inv * right).applyfunc(sp.cancel) for f in factors]
+    ring, tops, bottoms = fr
+    def scaled(lo: int, count: int) -> tuple[list[PolyElement], PolyElement]:
+        c: PolyElement = reduce(lambda a, b: a.lcm(b), bottoms[lo:lo + count], ring.one)
+        return [tops[k] * c.exquo(bottoms[k]) for k in range(lo, lo + count)], c
+
+    Mp, c_M = scaled(0, n * n)
+    Lp, c_L = scaled(n * n, left.rows * n)
+    Rp, c_R = scaled(n * n + left.rows * n, n * right.cols)
     dom = ring.to_domain()
-    Mr = [list(polys[i * n:(i + 1) * n]) for i in range(n)]
-    off = n * n
-    Lr = [list(polys[off + i * n:off + (i + 1) * n]) for i in range(left.rows)]
-    off += left.rows * n
-    Rr = [list(polys[off + i * right.cols:off + (i + 1) * right.cols]) for i in range(n)]
+    Mr = [Mp[i * n:(i + 1) * n] for i in range(n)]
 
     def cofactor(i: int, j: int) -> PolyElement:
         sub = [[Mr[a][b] for b in range(n) if b != j] for a in range(n) if a != i]
@@ -260,12 +264,16 @@ def det_and_adjugate_form(M: sp.Matrix, left: sp.Matrix, right: sp.Matrix
 
     adj = [[cofactor(j, i) for j in range(n)] for i in range(n)]  # adj[i][j] = C_ji
     det: PolyElement = DomainMatrix(Mr, (n, n), dom).det()
-    form = sp.zeros(left.rows, right.cols)
-    for r in range(left.rows):
-        for c in range(right.cols):
-            acc = ring.zero
-            for i in range(n):
-                for j in range(n):
-                    acc += Lr[r][i] * adj[i][j] * Rr[j][c]
-            form[r, c] = acc.as_expr()
-    return det.as_expr(), form
+    if not det:
+        raise ZeroDivisionError("adjugate_ratios: M is singular")
+    form = [[sum((Lp[r * n + i] * adj[i][j] * Rp[j * right.cols + c]
+                  for i in range(n) for j in range(n)), ring.zero)
+             for c in range(right.cols)] for r in range(left.rows)]
+    base = n * n + left.rows * n + n * right.cols
+    out = []
+    for k in range(len(factors)):
+        p_f, q_f = tops[base + k], bottoms[base + k]
+        out.append(sp.Matrix(left.rows, right.cols, [
+            _cancel_factors(ring, [p_f, c_M, form[r][c]], [q_f, c_L, c_R, det])
+            for r in range(left.rows) for c in range(right.cols)]))
+    return out
