@@ -40,6 +40,7 @@ import sympy as sp
 from sea_codegen import model as m
 from sea_codegen.derive import seff
 from sea_codegen.derive.laplace import load_port_impedance
+from sea_codegen.derive.rational import cancel_product, cancel_sum
 
 s = m.s
 u_P = sp.Symbol("u", nonnegative=True)
@@ -227,10 +228,10 @@ def real_part_coefficients() -> dict[str, sp.Expr]:
 @lru_cache(maxsize=1)
 def _stationary() -> tuple[sp.Expr, sp.Expr, sp.Expr, sp.Expr]:
     A_n, B_n, C_n = _re_coeffs()[:3]
-    omega_m2 = sp.cancel(-B_n / (2 * A_n))
+    omega_m2 = cancel_product([-B_n], [2 * A_n])
     # B_n is linear in P with negative slope: B_n < 0 iff P > P_omega.
     P_omega = _solve_linear_bound(-B_n)
-    N_min = sp.expand(sp.cancel(C_n - B_n**2 / (4 * A_n)))
+    N_min = sp.expand(cancel_sum([C_n, -B_n**2 / (4 * A_n)]))
     slope = sp.expand(sp.diff(N_min, m.P))
     return omega_m2, P_omega, N_min, slope
 

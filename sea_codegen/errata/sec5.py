@@ -30,6 +30,7 @@ from sea_codegen.derive.modelerr import (
     stationary_point,
     u_P,
 )
+from sea_codegen.derive.rational import cancel_product
 from sea_codegen.params import PRESETS
 
 SIM_PARAMS: dict[sp.Symbol, float] = m.param_subs(dict(PRESETS["simulation"]))
@@ -160,7 +161,7 @@ def _f_of_u() -> sp.Expr:
     divisor = 2 * m.M_m * m.M_l * (m.D + m.B_m)
     if sp.expand(rest.subs(m.D, -m.B_m)) != 0:
         raise ArithmeticError("(23): the remainder is not a multiple of 2 M_m M_l (D + B_m)")
-    f = sp.cancel(rest / divisor)
+    f = cancel_product([rest], [divisor])
     if sp.denom(f).free_symbols:
         raise ArithmeticError(f"(23): f(u) is not polynomial: denominator {sp.denom(f)}")
     return sp.expand(f)
