@@ -282,12 +282,13 @@ def loop_impedance(loop: Loop, plant: SeaParams, omegas: npt.ArrayLike) -> CArra
     return np.asarray(-1.0 / X[:, 2])
 
 
-@functools.cache
+@functools.lru_cache(maxsize=256)
 def _sample_forcing(plant: SeaParams, Ts: float, omegas: bytes) -> tuple[CArray, CArray]:
     """:math:`z = e^{j\\omega T_s}` and the plant's response to the external force over one
     sample, :math:`(j\\omega I - A)^{-1}(zI - e^{AT_s})B_f`, at the angular frequencies
     ``omegas`` (float64 bytes) -- the controller-independent part of
-    :func:`loop_impedance`, computed once per plant, Ts and grid (read-only)."""
+    :func:`loop_impedance`, computed once per plant, Ts and grid (read-only; the last 256
+    kept)."""
     p = numeric_plant(plant)
     Ac, Bf = p.A, p.B_f
     PhiT = transition(plant, Ts)
