@@ -12,9 +12,12 @@ coefficient positive in the same ring), hence *equal, term for term*, to
 ``sympy.cancel(prod(nums) / prod(dens))``. Anything outside that case (coefficients not
 integers, generators that are not symbols) falls back to :func:`sympy.cancel`.
 
-:func:`cramer` solves a square linear system by Cramer's rule (the systems here are the
-2x2 Laplace-domain plant (1) under a law): what :func:`sympy.solve` returns up to the
-form; the callers cancel the result.
+:func:`cancel_sum` and :func:`is_zero` do the same for sums (over the lcm of the
+denominators); :func:`transfer_2x2` solves the 2x2 Laplace-domain plant (1) under a law in
+that ring (what :func:`sympy.solve` + :func:`sympy.cancel` give), :func:`adjugate_ratios`
+forms :math:`\\mathrm{left}\\,M^{-1}\\,\\mathrm{right}` by fraction-free cofactors;
+:func:`cramer` is the expression-level fallback. ``tests/test_rational.py`` checks each
+against SymPy, expression for expression.
 """
 
 from __future__ import annotations
