@@ -12,6 +12,7 @@ All transfer functions are with :math:`f_{ext} = 0` (noise only) and no gravity.
 
 from __future__ import annotations
 
+from functools import cache
 from typing import Literal
 
 import sympy as sp
@@ -19,6 +20,12 @@ import sympy as sp
 from sea_codegen import model as m
 from sea_codegen.derive import bic, kfseff, seff
 from sea_codegen.derive.laplace import U, X_l, X_m, plant_equations, transfer_to_load_velocity
+from sea_codegen.derive.rational import (
+    adjugate_ratios,
+    cancel_product,
+    cancel_sum,
+    transfer_2x2,
+)
 
 tau = sp.Symbol("tau", positive=True)
 """Time constant of the derivative filters [s]."""
@@ -26,11 +33,12 @@ V_m, V_l, V_a = sp.symbols("V_m V_l V_Delta")
 """Laplace transforms of motor-encoder, load-encoder [m s] and accelerometer [m/s] noise."""
 
 
+@cache
 def _plant_from_input() -> tuple[sp.Expr, sp.Expr]:
     """Open-loop transfer functions X_m/U and X_l/U of (1) (f_ext = 0)."""
     eqs = [e.subs(sp.Symbol("F_ext"), 0) for e in plant_equations()]
-    sol = sp.solve(eqs, [X_m, X_l], dict=True)[0]
-    return sp.cancel(sol[X_m] / U), sp.cancel(sol[X_l] / U)
+    tf = transfer_2x2(eqs, [X_m, X_l], [U])
+    return tf[X_m, U], tf[X_l, U]
 
 
 def _closed_loop(control: sp.Expr, noises: list[sp.Symbol]) -> dict[str, sp.Matrix]:
@@ -42,9 +50,9 @@ def _closed_loop(control: sp.Expr, noises: list[sp.Symbol]) -> dict[str, sp.Matr
     """
     G_m, G_l = _plant_from_input()
     H_m, H_l = sp.diff(control, X_m), sp.diff(control, X_l)
-    loop = sp.cancel(1 - H_m * G_m - H_l * G_l)
-    to_u = sp.Matrix([[sp.cancel(sp.diff(control, v) / loop) for v in noises]])
-    to_v = sp.Matrix([[sp.cancel(m.s * G_l * h) for h in to_u]])
+    loop = cancel_sum([sp.Integer(1), -H_m * G_m, -H_l * G_l])
+    to_u = sp.Matrix([[cancel_product([sp.diff(control, v)], [loop]) for v in noises]])
+    to_v = sp.Matrix([[cancel_product([m.s, G_l, h]) for h in to_u]])
     return {"u": to_u, "xdot_l": to_v}
 
 
@@ -98,15 +106,11 @@ def seff_noise() -> dict[str, sp.Matrix]:
     K = seff.derive_spring().gains
     ed = kfseff.error_dynamics(K)
     M = m.s * sp.eye(5) - ed.A_err
-    det = sp.expand(M.det(method="berkowitz"))
-    adj = M.adjugate(method="berkowitz")
-    row = (K * adj * (-ed.L)).applyfunc(sp.expand)
     d = sp.Symbol("d")
     law = seff._law(K) + d
     g_d = transfer_to_load_velocity(law, d)
     sens = _input_sensitivity(K)
-    to_u = sp.Matrix([[sp.cancel(sens * r / det) for r in row]])
-    to_v = sp.Matrix([[sp.cancel(g_d * r / det) for r in row]])
+    to_u, to_v = adjugate_ratios(M, sp.Matrix(K), -ed.L, [sens, g_d])
     return {"u": to_u, "xdot_l": to_v}
 
 

@@ -14,6 +14,7 @@ closed-loop motor-side mode :math:`M_m s^2 + (B_m + D)s + (k + P)` (the eigenval
 
 from __future__ import annotations
 
+import functools
 from dataclasses import dataclass
 from functools import cache
 
@@ -67,16 +68,23 @@ class SeffDerivation:
     state : tuple of str
         Names of :math:`x_e`.
     impedance : sympy.Expr
-        Rendered load-port impedance with these gains (cancelled).
+        Rendered load-port impedance with these gains (cancelled; derived on first use:
+        the numeric gains need only ``gains``).
     char_poly : sympy.Expr
         Characteristic polynomial of the free-motion loop (:math:`f_{ext} = 0`),
-        :math:`\\det(sI - A + BK_x)` times M_m M_l.
+        :math:`\\det(sI - A + BK_x)` times M_m M_l (derived on first use).
     """
 
     gains: sp.ImmutableMatrix
     state: tuple[str, ...]
-    impedance: sp.Expr
-    char_poly: sp.Expr
+
+    @functools.cached_property
+    def impedance(self) -> sp.Expr:
+        return load_port_impedance(_law(self.gains))
+
+    @functools.cached_property
+    def char_poly(self) -> sp.Expr:
+        return _char_poly(self.gains)
 
 
 @cache
@@ -104,12 +112,10 @@ def derive_spring() -> SeffDerivation:
     motor_mode = m.M_m * m.s**2 + (m.B_m + m.D) * m.s + (m.k + m.P)
     eqs2 = sp.Poly(quotient.as_expr() - motor_mode, m.s).all_coeffs()
     sol2 = sp.solve(eqs2, [a_dm, a_pm], dict=True)[0]
-    gains = sp.ImmutableMatrix([[sp.factor(sp.simplify(g.subs(sol2))) for g in partial]])
+    gains = sp.ImmutableMatrix([[sp.factor(g.subs(sol2)) for g in partial]])
     return SeffDerivation(
         gains=gains,
         state=SPRING_STATE,
-        impedance=load_port_impedance(_law(gains)),
-        char_poly=_char_poly(gains),
     )
 
 
@@ -133,8 +139,6 @@ def derive_voigt() -> SeffDerivation:
     return SeffDerivation(
         gains=solved,
         state=VOIGT_STATE,
-        impedance=load_port_impedance(_law(solved)),
-        char_poly=_char_poly(solved),
     )
 
 
@@ -161,7 +165,7 @@ def _char_poly(gains: sp.Matrix) -> sp.Expr:
     law = _law(sp.Matrix([[*list(gains)[:4], 0]]))
     eqs = [e.subs(U, law).subs(F, 0) for e in plant_equations()]
     jac = sp.Matrix(eqs).jacobian(sp.Matrix([X_m, X_l]))
-    return sp.expand(jac.det())
+    return sp.expand(jac[0, 0] * jac[1, 1] - jac[0, 1] * jac[1, 0])
 
 
 def eigenvalues_spring() -> list[sp.Expr]:

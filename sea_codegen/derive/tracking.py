@@ -44,6 +44,7 @@ import sympy as sp
 from sea_codegen import model as m
 from sea_codegen.derive import bic, seff
 from sea_codegen.derive.laplace import F, U, X_l, X_m, plant_equations
+from sea_codegen.derive.rational import cancel_sum, is_zero, transfer_2x2
 
 X_lr = sp.Symbol("X_lr")
 """Laplace transform of the load-position reference x_lr [m s]."""
@@ -86,8 +87,8 @@ def force_map(control: sp.Expr) -> tuple[sp.Expr, sp.Expr]:
     Returns ``(a, h)``, cancelled; the load-port impedance is :math:`I(s) = -a/s`.
     """
     eqs = [e.subs(U, control) for e in plant_equations()]
-    sol = sp.solve(eqs, [X_m, F], dict=True)[0]
-    return sp.cancel(sp.diff(sol[F], X_l)), sp.cancel(sp.diff(sol[F], X_lr))
+    tf = transfer_2x2(eqs, [X_m, F], [X_l, X_lr])
+    return tf[F, X_l], tf[F, X_lr]
 
 
 def solve_feedforward(law0: sp.Expr, own: sp.Expr, Z: sp.Expr | None,
@@ -108,8 +109,8 @@ def solve_feedforward(law0: sp.Expr, own: sp.Expr, Z: sp.Expr | None,
     R = sum((r * m.s**i for i, r in enumerate(rho)), sp.Integer(0))
     a, h = force_map(law0 + R * X_lr)
     if Z is None:
-        Z = sp.cancel(-a / m.s - own)
-    elif sp.cancel(a + (own + Z) * m.s) != 0:
+        Z = cancel_sum([-a / m.s, -own])
+    elif not is_zero([a, (own + Z) * m.s]):
         raise ArithmeticError("the law does not render I_o + Z at X_lr = 0")
     eqs = sp.Poly(sp.expand(sp.numer(sp.together(h - Z * m.s))), m.s).all_coeffs()
     sol = sp.solve(eqs, rho, dict=True)
@@ -258,11 +259,17 @@ def bic_reference_gain_expressions() -> tuple[list[sp.Symbol], sp.Matrix]:
     :math:`e = x_l - x_{lr}` through the load encoder's filters, and :math:`R(s)`
     (:func:`bic_feedforward`, filtered) on the exact :math:`\\dot x_{lr}, \\ddot x_{lr}`.
     Arguments: :data:`sea_codegen.derive.bic.BIC_TUNING`."""
+    args, gains = _bic_reference_gain_expressions()
+    return list(args), sp.Matrix(gains)
+
+
+@cache
+def _bic_reference_gain_expressions() -> tuple[tuple[sp.Symbol, ...], sp.ImmutableMatrix]:
     rho = sp.symbols("rho0:6", real=True)
     args, _, u = bic.run_time_law(sp.Matrix(rho[:4]))
     motor = coefficients(bic_feedforward("voigt", filtered=True), 3)
     u = u + motor[0] * rho[0] + motor[1] * rho[4] + motor[2] * rho[5]
-    return args, sp.Matrix([[sp.expand(sp.diff(u, r_)) for r_ in rho]])
+    return tuple(args), sp.ImmutableMatrix([[sp.expand(sp.diff(u, r_)) for r_ in rho]])
 
 
 # ======================================================================================
@@ -270,6 +277,7 @@ def bic_reference_gain_expressions() -> tuple[list[sp.Symbol], sp.Matrix]:
 # ======================================================================================
 
 
+@cache
 def truncation_error(R: sp.Expr, keep: int) -> sp.Expr:
     """Relative error of the rendered reference term, :math:`\\varepsilon(s) =
     (R - \\tilde R)/R`, when only :math:`x_{lr}` and its first ``keep - 1`` derivatives
@@ -284,6 +292,7 @@ def truncation_error(R: sp.Expr, keep: int) -> sp.Expr:
     return sp.factor(sp.cancel((R - kept) / R))
 
 
+@cache
 def filter_error(R: sp.Expr) -> sp.Expr:
     """:math:`\\varepsilon(s)` when every derivative of :math:`x_{lr}` is estimated by the
     filtered derivative :math:`(s/(\\tau s + 1))^n` (the BIC encoders' filters) instead of
