@@ -1,0 +1,301 @@
+"""How much model error a SEFF design tolerates in the implemented loop, and the design
+that tolerates the most (``sea-codegen robustness``, issue 14).
+
+The controller (Kalman filter and gains) believes a parameter set within a box of relative
+errors :math:`\\pm\\delta` of the true plant on each of :math:`M_m, B_m, M_l, B_l, k`
+independently (:func:`points`: the nominal point, the 32 corners and random draws). A
+design is *robust at* :math:`\\delta` when at every point the sampled loop is stable with
+the tuner's decay margin (spectral radius <= :func:`~sea_codegen.analysis.fidelity.
+rho_limit`) and passive, :math:`\\Re\\{I(j\\omega)\\} \\ge 0` up to Nyquist, and when
+without model error it renders the stiffness asked for within 1 % (:func:`stiffness_error`,
+0.1 and 1 Hz).
+
+:func:`search` maximises the worst-case margin (the smallest :math:`\\Re I` over the
+points and the frequencies, N s/m; a large negative number for an unstable point) over
+the motor mode (``f_motor``, ``zeta``, the tuner's coordinates) and, for a family that
+allows it, the estimator's noise specification (factors on ``force_psd`` and
+``motor_force_psd``): a coarse grid in log coordinates, then bounded Nelder-Mead.
+:func:`largest_delta` brackets and bisects :math:`\\delta` and checks the answer at
+random draws not used in the search.
+"""
+
+from __future__ import annotations
+
+import itertools
+import math
+from collections.abc import Callable, Sequence
+from dataclasses import dataclass, field, replace
+from typing import Any
+
+import numpy as np
+import scipy.optimize
+
+from sea_codegen.analysis.fidelity import f_motor_bounds, rho_limit
+from sea_codegen.errors import GainError, SeaCodegenError
+from sea_codegen.numeric.design import Controller, Design
+from sea_codegen.numeric.estimator import NoiseSpec
+from sea_codegen.numeric.gains import default_tuning
+from sea_codegen.numeric.variants import Variant, variant_gains, variant_step
+from sea_codegen.params import FIELDS, SeaParams
+from sea_codegen.sim.loop import loop_impedance
+from sea_codegen.sim.variant_loop import variant_loop
+
+STIFFNESS_TOLERANCE = 0.01
+"""Largest relative error of the rendered stiffness without model error."""
+SEARCH_DRAWS = 16
+"""Random draws of the box used in the search (besides the 32 corners)."""
+CHECK_DRAWS = 200
+"""Random draws of the second check (other seeds)."""
+_UNSTABLE = -1e4
+_N_NYQ = 60
+_STIFF_HZ = (0.1, 1.0)
+
+
+@dataclass(frozen=True)
+class Family:
+    """A design family: an estimator variant, and whether its noise specification is
+    searched (``force_psd``, ``motor_force_psd`` factors in 1e-3..1e3)."""
+
+    variant: Variant = field(default_factory=Variant)
+    tune_noise: bool = False
+
+    @property
+    def name(self) -> str:
+        """Short label, e.g. ``paper+noise``."""
+        return self.variant.kind + ("+noise" if self.tune_noise else "")
+
+
+FAMILIES: dict[str, Family] = {
+    "paper": Family(),
+    "paper+noise": Family(tune_noise=True),
+    "ramp+noise": Family(Variant("ramp"), tune_noise=True),
+    "motor-disturbance+noise": Family(Variant("motor-disturbance"), tune_noise=True),
+    "load-encoder+noise": Family(Variant("load-encoder"), tune_noise=True),
+}
+"""The families :func:`largest_delta` is run on (the docs' table)."""
+
+
+def points(params: SeaParams, delta: float, draws: int = SEARCH_DRAWS, seed: int = 0
+           ) -> list[SeaParams]:
+    """The believed parameter sets: nominal, the 32 corners of :math:`\\pm\\delta` on the
+    five parameters, then ``draws`` uniform random points of the box (``seed``)."""
+    if not (math.isfinite(delta) and 0.0 <= delta < 1.0):
+        raise GainError(f"the uncertainty must be in [0, 100) %, got {100 * delta:g} %")
+    out = [params]
+    if delta == 0.0:
+        return out
+    for signs in itertools.product((-1.0, 1.0), repeat=len(FIELDS)):
+        out.append(params.scaled(**{n: 1.0 + s * delta for n, s in zip(FIELDS, signs,
+                                                                        strict=True)}))
+    rng = np.random.default_rng(seed)
+    for row in rng.uniform(1.0 - delta, 1.0 + delta, size=(draws, len(FIELDS))):
+        out.append(params.scaled(**dict(zip(FIELDS, map(float, row), strict=True))))
+    return out
+
+
+@dataclass(frozen=True)
+class Candidate:
+    """One design of a family: the motor mode and the noise specification."""
+
+    f_motor_hz: float
+    zeta: float
+    noise: NoiseSpec
+
+    def tuning(self, params: SeaParams) -> tuple[float, float]:
+        """(P [N/m], D [N s/m]) of the motor mode."""
+        return default_tuning(params, self.f_motor_hz, self.zeta)
+
+
+@dataclass(frozen=True)
+class Score:
+    """A candidate over the points: worst margin and its parts."""
+
+    margin: float
+    """min over points of min Re I [N s/m]; :data:`_UNSTABLE`-ish when a point is not
+    stable within the limit."""
+    rho: float
+    """Largest spectral radius over the points evaluated."""
+    stiffness_error: float
+    """Relative stiffness error without model error."""
+    worst: int
+    """Index of the point that set the margin."""
+
+
+def _nyquist(Ts: float) -> np.ndarray:
+    return np.logspace(-1, math.log10(0.999 * math.pi / Ts), _N_NYQ)
+
+
+def stiffness_error(I: np.ndarray, omegas: np.ndarray, M_l: float, k_des: float) -> float:
+    """Largest :math:`|k_{eff}/k_{des} - 1|` with :math:`k_{eff} = \\omega(M_l\\omega -
+    \\Im I(j\\omega))` at ``omegas`` [rad/s] (the spring the impedance ``I`` renders)."""
+    k_eff = omegas * (M_l * omegas - I.imag)
+    return float(np.max(np.abs(k_eff / k_des - 1.0)))
+
+
+def score(params: SeaParams, k_des: float, cand: Candidate, variant: Variant,
+          believed: Sequence[SeaParams], Ts: float, limit: float,
+          stop_below: float = -math.inf, first: int = 0) -> Score:
+    """Worst-case margin of ``cand`` (its filter and gains built for each believed set,
+    on the true plant ``params``); the point ``first`` is evaluated first and the loop stops
+    once the margin falls below ``stop_below``."""
+    P, D = cand.tuning(params)
+    wn = _nyquist(Ts)
+    ws = 2 * math.pi * np.asarray(_STIFF_HZ)
+    margin, rho_max, stiff, worst = math.inf, 0.0, math.nan, first
+    order = [first] + [i for i in range(len(believed)) if i != first]
+    if first != 0:
+        order.remove(0)
+        order.insert(1, 0)
+    for i in order:
+        b = believed[i]
+        try:
+            Pb, Db = cand.tuning(b)
+            step = variant_step(b, variant, Ts, cand.noise)
+            loop = variant_loop(step, variant_gains(b, variant, k_des, Pb, Db), params, Ts)
+        except SeaCodegenError:
+            return Score(_UNSTABLE * 10, math.inf, math.nan, i)
+        rho = loop.spectral_radius
+        rho_max = max(rho_max, rho)
+        if rho > limit:
+            m = _UNSTABLE * (1.0 + min(rho - limit, 10.0) / (1.0 - limit))
+        else:
+            I = loop_impedance(loop, params, np.concatenate([ws, wn]))
+            m = float(np.min(I.real))
+            if i == 0:
+                stiff = stiffness_error(I[:len(ws)], ws, params.M_l, k_des)
+        if m < margin:
+            margin, worst = m, i
+        if margin < stop_below:
+            break
+    del P, D
+    return Score(margin, rho_max, stiff, worst)
+
+
+@dataclass(frozen=True)
+class SearchResult:
+    """The best candidate of a family at one :math:`\\delta`."""
+
+    delta: float
+    candidate: Candidate
+    score: Score
+    evaluations: int
+
+    @property
+    def robust(self) -> bool:
+        """Stable and passive at every point, stiffness within tolerance."""
+        return (self.score.margin >= 0.0 and math.isfinite(self.score.stiffness_error)
+                and self.score.stiffness_error <= STIFFNESS_TOLERANCE)
+
+
+def _bounds(Ts: float, family: Family) -> list[tuple[float, float]]:
+    f_lo, f_hi = f_motor_bounds(Ts)
+    b = [(math.log10(f_lo), math.log10(f_hi)), (-1.0, 1.0)]
+    if family.tune_noise:
+        b += [(-3.0, 3.0), (-3.0, 3.0)]
+    return b
+
+
+def _candidate(x: Sequence[float], base: NoiseSpec, family: Family) -> Candidate:
+    noise = base
+    if family.tune_noise:
+        noise = replace(base, force_psd=base.force_psd_for(
+            1 if family.variant.kind == "ramp" else 0) * 10.0 ** x[2],
+            motor_force_psd=base.motor_force_psd * 10.0 ** x[3])
+    return Candidate(float(10.0 ** x[0]), float(10.0 ** x[1]), noise)
+
+
+def search(params: SeaParams, k_des: float, delta: float, family: Family,
+           noise: NoiseSpec | None = None, Ts: float = 1e-3,
+           draws: int = SEARCH_DRAWS, start: Sequence[float] | None = None,
+           progress: Callable[[str], None] | None = None) -> tuple[SearchResult, np.ndarray]:
+    """The candidate of ``family`` with the largest worst-case margin at ``delta``.
+
+    Parameters
+    ----------
+    params : SeaParams
+        The true actuator (and the nominal belief).
+    k_des : float
+        Desired stiffness [N/m].
+    delta : float
+        Relative error of each parameter, in [0, 1).
+    family : Family
+        Estimator variant and whether its noise specification is searched.
+    noise : NoiseSpec, optional
+        The base noise specification (default :class:`NoiseSpec`).
+    Ts : float
+        Sample time [s].
+    draws : int
+        Random draws besides the corners.
+    start : sequence of float, optional
+        A starting point (log coordinates, e.g. the answer at a smaller delta): the grid
+        is skipped.
+    progress : callable, optional
+        Called with a line of text.
+
+    Returns
+    -------
+    (SearchResult, numpy.ndarray)
+        The best candidate and its log coordinates.
+    """
+    base = NoiseSpec() if noise is None else noise
+    believed = points(params, delta, draws)
+    limit = rho_limit(Design(params, Controller("seff-spring", k_des), base, Ts))
+    bounds = _bounds(Ts, family)
+    count = [0]
+    best = [-math.inf]
+    hot = [0]
+
+    def objective(x: np.ndarray) -> float:
+        count[0] += 1
+        x = np.clip(x, [b[0] for b in bounds], [b[1] for b in bounds])
+        s = score(params, k_des, _candidate(x, base, family), family.variant, believed, Ts,
+                  limit, stop_below=best[0], first=hot[0])
+        value = s.margin
+        if not (math.isfinite(s.stiffness_error) and s.stiffness_error <= STIFFNESS_TOLERANCE):
+            value = min(value, 0.0) - 1e3 * (1.0 + min(
+                s.stiffness_error if math.isfinite(s.stiffness_error) else 1.0, 1.0))
+        if value > best[0]:
+            best[0] = value
+        if s.margin < 0:
+            hot[0] = s.worst
+        return -value
+
+    if start is None:
+        n = (7, 5, 4, 4)
+        grids = [np.linspace(lo, hi, k) for (lo, hi), k in zip(bounds, n, strict=False)]
+        if progress is not None:
+            progress(f"robustness: {family.name} at ±{100 * delta:.3g} %: grid of "
+                     f"{math.prod(len(g) for g in grids)} over {len(believed)} points")
+        x0 = min((np.array(x) for x in itertools.product(*grids)), key=objective)
+    else:
+        x0 = np.array(start, dtype=float)
+        best[0] = -objective(x0)
+    res = scipy.optimize.minimize(objective, x0, method="Nelder-Mead", bounds=bounds,
+                                  options={"xatol": 1e-2, "fatol": 1e-3,
+                                           "maxiter": 60 * len(bounds)})
+    x = res.x if res.fun < objective(x0) else x0
+    cand = _candidate(x, base, family)
+    full = score(params, k_des, cand, family.variant, believed, Ts, limit)
+    return SearchResult(delta, cand, full, count[0]), np.asarray(x, dtype=float)
+
+
+def check(params: SeaParams, k_des: float, result: SearchResult, family: Family,
+          Ts: float = 1e-3, draws: int = CHECK_DRAWS, seed: int = 12345) -> Score:
+    """The second check: ``result``'s candidate at the corners and ``draws`` random points
+    of another ``seed`` than the search's."""
+    believed = points(params, result.delta, draws, seed)
+    limit = rho_limit(Design(params, Controller("seff-spring", k_des), result.candidate.noise,
+                             Ts))
+    return score(params, k_des, result.candidate, family.variant, believed, Ts, limit)
+
+
+def as_json(result: SearchResult, params: SeaParams, k_des: float) -> dict[str, Any]:
+    """The result as JSON-ready numbers (SI)."""
+    P, D = result.candidate.tuning(params)
+    n = result.candidate.noise
+    return {"delta": result.delta, "k_des": k_des, "P": P, "D": D,
+            "f_motor_hz": result.candidate.f_motor_hz, "zeta": result.candidate.zeta,
+            "force_psd": n.force_psd_for(0), "motor_force_psd": n.motor_force_psd,
+            "margin": result.score.margin, "rho_max": result.score.rho,
+            "stiffness_error": result.score.stiffness_error, "robust": result.robust,
+            "evaluations": result.evaluations}

@@ -1,0 +1,227 @@
+"""Estimator and control variants of SEFF for robustness to model error (issue 14).
+
+The paper's filter (:func:`sea_codegen.numeric.steps.design_step`: motor encoder + load
+accelerometer, random-walk :math:`f_{ext}`) infers :math:`x_l, \\dot x_l, f_{ext}` through
+its model of the motor side; errors in :math:`M_m` and :math:`k` then pass through the
+large gains of a high :math:`k_{des}`. The variants here change the estimator's model (and,
+where it has a new state, the gain on it); the control law (15) is unchanged:
+
+``"paper"``
+    The paper's filter, as generated.
+``"ramp"``
+    A first-order (ramp) force model, :math:`\\ddot f_{ext} = w_{ext}` (Remark 1); the
+    gain on :math:`\\dot f_{ext}` is 0.
+``"motor-disturbance"``
+    An extra motor-side force state :math:`d` (unknown input), first-order Gauss-Markov,
+    :math:`\\dot d = -d/\\tau_d + w_d`, entering as :math:`M_m\\ddot x_m = u + d - f_s -
+    B_m\\dot x_m`; it absorbs :math:`M_m, B_m` errors. A random walk (:math:`\\tau_d =
+    \\infty`) is not observable (:math:`x_l + c`, :math:`f_{ext} - kc`, :math:`d - kc` give
+    the same measurements). With ``compensate`` the law cancels it, :math:`u = -K\\hat x
+    - \\hat d` (a disturbance observer).
+``"load-encoder"``
+    The paper's model with a load encoder added, :math:`y = [x_m^{enc}, x_l^{enc}, a_l]`
+    (not the paper's sensors: an option, reported separately).
+
+:func:`variant_step` returns the discrete model and the current-estimate Kalman gain,
+:func:`variant_gains` the run-time gains. SI units throughout.
+"""
+
+from __future__ import annotations
+
+import functools
+import math
+from dataclasses import dataclass
+from typing import Literal, get_args
+
+import numpy as np
+import numpy.typing as npt
+import scipy.linalg
+
+from sea_codegen.errors import EstimatorError
+from sea_codegen.numeric import estimator as est
+from sea_codegen.numeric.gains import seff_gains
+from sea_codegen.numeric.steps import design_step
+from sea_codegen.params import SeaParams
+from sea_codegen.plant import numeric_plant
+
+Array = npt.NDArray[np.float64]
+Kind = Literal["paper", "ramp", "motor-disturbance", "load-encoder"]
+KINDS: tuple[str, ...] = get_args(Kind)
+"""The estimator variants."""
+DEFAULT_TAU_D = 0.05
+"""Default time constant of the motor-disturbance state [s]."""
+DEFAULT_DISTURBANCE_PSD = 1.0
+"""Default PSD of the motor-disturbance noise w_d [N²/s]."""
+
+
+@dataclass(frozen=True)
+class Variant:
+    """One estimator variant (see the module).
+
+    Parameters
+    ----------
+    kind : {"paper", "ramp", "motor-disturbance", "load-encoder"}
+        The estimator model.
+    tau_d : float
+        Motor-disturbance time constant [s], > 0 (``"motor-disturbance"``).
+    disturbance_psd : float
+        PSD of its driving noise [N²/s], > 0 (``"motor-disturbance"``).
+    compensate : bool
+        Cancel the estimated motor disturbance in the law (``"motor-disturbance"``).
+    load_encoder_step : float
+        Load encoder quantisation [m], > 0 (``"load-encoder"``).
+
+    Raises
+    ------
+    EstimatorError
+        For an unknown kind or a value out of range.
+    """
+
+    kind: Kind = "paper"
+    tau_d: float = DEFAULT_TAU_D
+    disturbance_psd: float = DEFAULT_DISTURBANCE_PSD
+    compensate: bool = True
+    load_encoder_step: float = est.DEFAULT_ENCODER_STEP
+
+    def __post_init__(self) -> None:
+        if self.kind not in KINDS:
+            raise EstimatorError(f"estimator variant must be one of {', '.join(KINDS)}, "
+                                 f"got {self.kind!r}")
+        for name in ("tau_d", "disturbance_psd", "load_encoder_step"):
+            value = getattr(self, name)
+            if not (isinstance(value, (int, float)) and math.isfinite(value) and value > 0):
+                raise EstimatorError(f"{name} must be finite and > 0, got {value!r}")
+
+    @property
+    def generated(self) -> bool:
+        """True when ``sea-codegen generate`` emits this variant's step (the paper's)."""
+        return self.kind == "paper"
+
+
+@dataclass(frozen=True)
+class VariantStep:
+    """The discrete filter of a variant (current-estimate form, as the generated step).
+
+    Attributes
+    ----------
+    state, outputs : tuple of str
+        Names of the estimate and of the measurements.
+    A_d, B_d : numpy.ndarray
+        ZOH model (n, n) and motor-force column (n, 1).
+    C : numpy.ndarray
+        (p, n) measurement matrix of the filter's model.
+    M : numpy.ndarray
+        (n, p) current-estimate Kalman gain.
+    R : numpy.ndarray
+        (p, p) measurement covariance.
+    """
+
+    state: tuple[str, ...]
+    outputs: tuple[str, ...]
+    A_d: Array
+    B_d: Array
+    C: Array
+    M: Array
+    R: Array
+
+    @property
+    def n(self) -> int:
+        """Number of estimator states."""
+        return len(self.state)
+
+
+def _augmented(params: SeaParams, variant: Variant, noise: est.NoiseSpec
+               ) -> tuple[Array, Array, Array, Array, Array, tuple[str, ...],
+                          tuple[str, ...], Array]:
+    p = numeric_plant(params)
+    order = 1 if variant.kind == "ramp" else 0
+    state = ["xdot_m", "x_m", "xdot_l", "x_l", "f_ext"] + (["fdot_ext"] if order else [])
+    if variant.kind == "motor-disturbance":
+        state.append("d_m")
+    n = len(state)
+    A = np.zeros((n, n))
+    A[:4, :4] = p.A
+    A[:4, 4] = p.B_f
+    if order:
+        A[4, 5] = 1.0
+    B = np.zeros((n, 1))
+    B[:4, 0] = p.B
+    G = np.zeros((n, 2 if variant.kind != "motor-disturbance" else 3))
+    G[:4, 0] = p.B
+    G[4 + order, 1] = 1.0
+    psd = [noise.motor_force_psd, noise.force_psd_for(order)]
+    if variant.kind == "motor-disturbance":
+        A[:4, n - 1] = p.B
+        A[n - 1, n - 1] = -1.0 / variant.tau_d
+        G[n - 1, 2] = 1.0
+        psd.append(variant.disturbance_psd)
+    accel = np.zeros(n)
+    accel[:4] = p.C[1]
+    accel[4] = p.D_f[1]
+    rows = [np.eye(n)[1], accel]
+    outputs = ["x_m_enc", "a_l"]
+    r = [noise.encoder_step**2 / 12.0, noise.accel_variance]
+    if variant.kind == "load-encoder":
+        rows.insert(1, np.eye(n)[3])
+        outputs.insert(1, "x_l_enc")
+        r.insert(1, variant.load_encoder_step**2 / 12.0)
+    return (A, B, G, np.diag(psd), np.vstack(rows), tuple(state), tuple(outputs),
+            np.diag(r))
+
+
+@functools.cache
+def variant_step(params: SeaParams, variant: Variant = Variant(), Ts: float = 1e-3,
+                 noise: est.NoiseSpec | None = None) -> VariantStep:
+    """The steady-state filter of ``variant`` built for the believed ``params`` at ``Ts``
+    [s] with the noise specification ``noise`` (default :class:`NoiseSpec`).
+
+    Raises
+    ------
+    EstimatorError
+        If the Kalman DARE has no stabilising solution.
+    """
+    noise = est.NoiseSpec() if noise is None else noise
+    if variant.kind == "paper":
+        d = design_step(params, "seff-spring", Ts, noise)
+        R = np.diag([noise.encoder_step**2 / 12.0, noise.accel_variance])
+        return VariantStep(d.state, d.outputs, d.A_d, d.B_d, d.C, d.M, R)
+    A, B, G, Qc, C, state, outputs, R = _augmented(params, variant, noise)
+    nn = A.shape[0]
+    zoh = np.zeros((nn + 1, nn + 1))
+    zoh[:nn, :nn], zoh[:nn, nn:] = A, B
+    ezoh = scipy.linalg.expm(zoh * Ts)
+    van = np.zeros((2 * nn, 2 * nn))  # Q by Van Loan, as estimator.discretize
+    van[:nn, :nn] = -A
+    van[:nn, nn:] = G @ Qc @ G.T
+    van[nn:, nn:] = A.T
+    F = scipy.linalg.expm(van * Ts)
+    Q = F[nn:, nn:].T @ F[:nn, nn:]
+    model = est.NumericModel(A=A, B=B, G=G, C=C, D=np.zeros((C.shape[0], 1)), state=state,
+                             inputs=("f_m",), outputs=outputs,
+                             process_noise=("w_p", "w_ext", "w_d")[:G.shape[1]],
+                             measurement_noise=outputs, force_order=0,
+                             accelerometer="load", gravity="none")
+    dm = est.DiscreteModel(A=ezoh[:nn, :nn], B=ezoh[:nn, nn:], C=C,
+                           D=np.zeros((C.shape[0], 1)), Q=0.5 * (Q + Q.T), R=R, Qc=Qc, G=G,
+                           Ts=Ts, model=model)
+    kg = est.steady_state_kalman(dm)
+    return VariantStep(state, outputs, dm.A, dm.B, C, kg.M, R)
+
+
+def variant_gains(params: SeaParams, variant: Variant, k_des: float, P: float,
+                  D: float) -> Array:
+    """Gains ``K`` (``u = -K x_e``) of the spring law (15) built for ``params`` on the
+    variant's estimate: 0 on :math:`\\dot f_{ext}`, 1 on a compensated motor disturbance
+    (0 uncompensated).
+
+    Raises
+    ------
+    GainError
+        From :func:`~sea_codegen.numeric.gains.seff_gains`.
+    """
+    K = np.asarray(seff_gains(params, k_des, P, D).K, dtype=np.float64)
+    if variant.kind == "ramp":
+        return np.append(K, 0.0)
+    if variant.kind == "motor-disturbance":
+        return np.append(K, 1.0 if variant.compensate else 0.0)
+    return K
