@@ -58,21 +58,28 @@ class Family:
 
     variant: Variant = field(default_factory=Variant)
     tune_noise: bool = False
+    free_gains: bool = False
 
     @property
     def name(self) -> str:
         """Short label, e.g. ``paper+noise``."""
-        return self.variant.kind + ("+noise" if self.tune_noise else "")
+        return (self.variant.kind + ("+noise" if self.tune_noise else "")
+                + ("+gains" if self.free_gains else ""))
 
 
 FAMILIES: dict[str, Family] = {
     "paper": Family(),
     "paper+noise": Family(tune_noise=True),
+    "paper+gains": Family(free_gains=True),
+    "paper+noise+gains": Family(tune_noise=True, free_gains=True),
     "ramp+noise": Family(Variant("ramp"), tune_noise=True),
     "motor-disturbance+noise": Family(Variant("motor-disturbance"), tune_noise=True),
     "load-encoder+noise": Family(Variant("load-encoder"), tune_noise=True),
 }
-"""The families :func:`largest_delta` is run on (the docs' table)."""
+r"""The families :func:`largest_delta` is run on (the docs' table). ``+noise``: the
+estimator's ``force_psd`` and ``motor_force_psd`` (``disturbance_psd`` for the motor
+disturbance) are searched; ``+gains``: the gains on :math:`\dot x_l` and :math:`f_{ext}`
+are free (:func:`free_gains`), not only P, D."""
 
 
 def points(params: SeaParams, delta: float, draws: int = SEARCH_DRAWS, seed: int = 0
@@ -100,9 +107,23 @@ class Candidate:
     f_motor_hz: float
     zeta: float
     noise: NoiseSpec
+    variant: Variant = field(default_factory=Variant)
+    force_factor: float = 1.0
+    """Factor on the law's gain on f_ext (free gains; 1: the law (15))."""
+    velocity_offset: float = 0.0
+    """Added to the law's gain on xdot_l [N s/m] (free gains)."""
+
+    def gains(self, believed: SeaParams, k_des: float, P: float, D: float) -> np.ndarray:
+        """The gains of the tuning ``P`` [N/m], ``D`` [N s/m] built for ``believed``
+        (:func:`free_gains`)."""
+        K = variant_gains(believed, self.variant, k_des, P, D)
+        if self.force_factor != 1.0 or self.velocity_offset != 0.0:
+            K = free_gains(K, believed, k_des, self.force_factor, self.velocity_offset)
+        return K
 
     def tuning(self, params: SeaParams) -> tuple[float, float]:
-        """(P [N/m], D [N s/m]) of the motor mode."""
+        """(P [N/m], D [N s/m]) of the motor mode on ``params`` (the nominal actuator: the
+        design keeps these numbers whatever its model's error)."""
         return default_tuning(params, self.f_motor_hz, self.zeta)
 
 
@@ -121,6 +142,20 @@ class Score:
     """Index of the point that set the margin."""
 
 
+def free_gains(K: np.ndarray, params: SeaParams, k_des: float, force_factor: float,
+               velocity_offset: float) -> np.ndarray:
+    r"""The law's gains with the one on :math:`f_{ext}` scaled by ``force_factor`` and
+    ``velocity_offset`` [N s/m] added to the one on :math:`\dot x_l`; the gain on
+    :math:`x_l` is then set so that the static stiffness stays :math:`k_{des}`:
+    :math:`K_{x_l} = k_{des}(1 + K_{x_m}/k + K_f) - K_{x_m}` (at rest, :math:`u = f_s =
+    f_{ext}`)."""
+    K = np.array(K, dtype=float)
+    K[4] *= force_factor
+    K[2] += velocity_offset
+    K[3] = k_des * (1.0 + K[1] / params.k + K[4]) - K[1]
+    return K
+
+
 def _nyquist(Ts: float) -> np.ndarray:
     return np.logspace(-1, math.log10(0.999 * math.pi / Ts), _N_NYQ)
 
@@ -132,7 +167,7 @@ def stiffness_error(I: np.ndarray, omegas: np.ndarray, M_l: float, k_des: float)
     return float(np.max(np.abs(k_eff / k_des - 1.0)))
 
 
-def score(params: SeaParams, k_des: float, cand: Candidate, variant: Variant,
+def score(params: SeaParams, k_des: float, cand: Candidate,
           believed: Sequence[SeaParams], Ts: float, limit: float,
           stop_below: float = -math.inf, first: int = 0) -> Score:
     """Worst-case margin of ``cand`` (its filter and gains built for each believed set,
@@ -149,9 +184,8 @@ def score(params: SeaParams, k_des: float, cand: Candidate, variant: Variant,
     for i in order:
         b = believed[i]
         try:
-            Pb, Db = cand.tuning(b)
-            step = variant_step(b, variant, Ts, cand.noise)
-            loop = variant_loop(step, variant_gains(b, variant, k_des, Pb, Db), params, Ts)
+            step = variant_step(b, cand.variant, Ts, cand.noise)
+            loop = variant_loop(step, cand.gains(b, k_des, P, D), params, Ts)
         except SeaCodegenError:
             return Score(_UNSTABLE * 10, math.inf, math.nan, i)
         rho = loop.spectral_radius
@@ -167,7 +201,6 @@ def score(params: SeaParams, k_des: float, cand: Candidate, variant: Variant,
             margin, worst = m, i
         if margin < stop_below:
             break
-    del P, D
     return Score(margin, rho_max, stiff, worst)
 
 
@@ -192,21 +225,30 @@ def _bounds(Ts: float, family: Family) -> list[tuple[float, float]]:
     b = [(math.log10(f_lo), math.log10(f_hi)), (-1.0, 1.0)]
     if family.tune_noise:
         b += [(-3.0, 3.0), (-3.0, 3.0)]
+    if family.free_gains:
+        b += [(0.0, 3.0), (-300.0, 300.0)]
     return b
 
 
-def _candidate(x: Sequence[float], base: NoiseSpec, family: Family) -> Candidate:
-    noise = base
+def _candidate(x: Sequence[float] | np.ndarray, base: NoiseSpec, family: Family) -> Candidate:
+    noise, variant = base, family.variant
     if family.tune_noise:
         noise = replace(base, force_psd=base.force_psd_for(
-            1 if family.variant.kind == "ramp" else 0) * 10.0 ** x[2],
-            motor_force_psd=base.motor_force_psd * 10.0 ** x[3])
-    return Candidate(float(10.0 ** x[0]), float(10.0 ** x[1]), noise)
+            1 if variant.kind == "ramp" else 0) * 10.0 ** x[2])
+        if variant.kind == "motor-disturbance":
+            variant = replace(variant, disturbance_psd=variant.disturbance_psd * 10.0 ** x[3])
+        else:
+            noise = replace(noise, motor_force_psd=base.motor_force_psd * 10.0 ** x[3])
+    extra = {}
+    if family.free_gains:
+        i = 4 if family.tune_noise else 2
+        extra = {"force_factor": float(x[i]), "velocity_offset": float(x[i + 1])}
+    return Candidate(float(10.0 ** x[0]), float(10.0 ** x[1]), noise, variant, **extra)
 
 
 def search(params: SeaParams, k_des: float, delta: float, family: Family,
            noise: NoiseSpec | None = None, Ts: float = 1e-3,
-           draws: int = SEARCH_DRAWS, start: Sequence[float] | None = None,
+           draws: int = SEARCH_DRAWS, start: Sequence[float] | np.ndarray | None = None,
            progress: Callable[[str], None] | None = None) -> tuple[SearchResult, np.ndarray]:
     """The candidate of ``family`` with the largest worst-case margin at ``delta``.
 
@@ -248,8 +290,8 @@ def search(params: SeaParams, k_des: float, delta: float, family: Family,
     def objective(x: np.ndarray) -> float:
         count[0] += 1
         x = np.clip(x, [b[0] for b in bounds], [b[1] for b in bounds])
-        s = score(params, k_des, _candidate(x, base, family), family.variant, believed, Ts,
-                  limit, stop_below=best[0], first=hot[0])
+        s = score(params, k_des, _candidate(x, base, family), believed, Ts, limit,
+                  stop_below=best[0], first=hot[0])
         value = s.margin
         if not (math.isfinite(s.stiffness_error) and s.stiffness_error <= STIFFNESS_TOLERANCE):
             value = min(value, 0.0) - 1e3 * (1.0 + min(
@@ -261,8 +303,12 @@ def search(params: SeaParams, k_des: float, delta: float, family: Family,
         return -value
 
     if start is None:
-        n = (7, 5, 4, 4)
-        grids = [np.linspace(lo, hi, k) for (lo, hi), k in zip(bounds, n, strict=False)]
+        n = (7, 5) + ((4, 4) if family.tune_noise else ()) + ((4, 3) if family.free_gains
+                                                               else ())
+        if family.tune_noise and family.free_gains:
+            n = (7, 5, 1, 1, 4, 3)  # the noise factors start at 1
+        grids = [np.linspace(lo, hi, k) if k > 1 else np.array([0.5 * (lo + hi)])
+                 for (lo, hi), k in zip(bounds, n, strict=False)]
         if progress is not None:
             progress(f"robustness: {family.name} at ±{100 * delta:.3g} %: grid of "
                      f"{math.prod(len(g) for g in grids)} over {len(believed)} points")
@@ -275,18 +321,18 @@ def search(params: SeaParams, k_des: float, delta: float, family: Family,
                                            "maxiter": 60 * len(bounds)})
     x = res.x if res.fun < objective(x0) else x0
     cand = _candidate(x, base, family)
-    full = score(params, k_des, cand, family.variant, believed, Ts, limit)
+    full = score(params, k_des, cand, believed, Ts, limit)
     return SearchResult(delta, cand, full, count[0]), np.asarray(x, dtype=float)
 
 
-def check(params: SeaParams, k_des: float, result: SearchResult, family: Family,
+def check(params: SeaParams, k_des: float, result: SearchResult,
           Ts: float = 1e-3, draws: int = CHECK_DRAWS, seed: int = 12345) -> Score:
     """The second check: ``result``'s candidate at the corners and ``draws`` random points
     of another ``seed`` than the search's."""
     believed = points(params, result.delta, draws, seed)
     limit = rho_limit(Design(params, Controller("seff-spring", k_des), result.candidate.noise,
                              Ts))
-    return score(params, k_des, result.candidate, family.variant, believed, Ts, limit)
+    return score(params, k_des, result.candidate, believed, Ts, limit)
 
 
 def as_json(result: SearchResult, params: SeaParams, k_des: float) -> dict[str, Any]:
@@ -299,3 +345,88 @@ def as_json(result: SearchResult, params: SeaParams, k_des: float) -> dict[str, 
             "margin": result.score.margin, "rho_max": result.score.rho,
             "stiffness_error": result.score.stiffness_error, "robust": result.robust,
             "evaluations": result.evaluations}
+
+
+LADDER: tuple[float, ...] = (0.01, 0.02, 0.05, 0.1, 0.15, 0.2, 0.3, 0.4, 0.5)
+"""The uncertainties :func:`largest_delta` climbs before it bisects."""
+
+
+@dataclass(frozen=True)
+class DeltaResult:
+    """Outcome of :func:`largest_delta`."""
+
+    family: Family
+    k_des: float
+    delta: float
+    """Largest uncertainty with a robust design found (0: none, even without error)."""
+    result: SearchResult | None
+    """That design (None when there is none)."""
+    checked: Score | None
+    """The design at the corners and :data:`CHECK_DRAWS` fresh random draws."""
+    failed: SearchResult | None
+    """The best design at the first uncertainty that failed (why it fails)."""
+    trials: tuple[tuple[float, float], ...]
+    """(delta, best worst-case margin [N s/m]) of every search."""
+
+
+def largest_delta(params: SeaParams, k_des: float, family: Family,
+                  noise: NoiseSpec | None = None, Ts: float = 1e-3,
+                  resolution: float = 0.005, draws: int = SEARCH_DRAWS,
+                  ladder: Sequence[float] = LADDER,
+                  progress: Callable[[str], None] | None = None) -> DeltaResult:
+    r"""The largest :math:`\delta` at which :func:`search` finds a robust design of
+    ``family``: the :data:`LADDER` is climbed (each search starting from the last robust
+    design; a failure is searched again from the grid), then the bracket is bisected to
+    ``resolution``; the answer is checked at fresh random draws (:func:`check`), and
+    :math:`\delta` is lowered by a step of ``resolution`` while that check fails.
+
+    Raises
+    ------
+    GainError
+        For ``k_des`` not finite and > 0 or a bad resolution.
+    """
+    if not (math.isfinite(k_des) and k_des > 0):
+        raise GainError(f"k_des must be finite and > 0 N/m, got {k_des!r}")
+    if not (math.isfinite(resolution) and 0 < resolution < 0.5):
+        raise GainError(f"resolution must be in (0, 0.5), got {resolution!r}")
+    trials: list[tuple[float, float]] = []
+
+    def run(delta: float, start: np.ndarray | None) -> tuple[SearchResult, np.ndarray]:
+        r, x = search(params, k_des, delta, family, noise, Ts, draws, start,
+                      progress=progress)
+        if not r.robust and start is not None:
+            r2, x2 = search(params, k_des, delta, family, noise, Ts, draws, None,
+                            progress=progress)
+            if r2.score.margin > r.score.margin:
+                r, x = r2, x2
+        trials.append((delta, r.score.margin))
+        if progress is not None:
+            progress(f"robustness: {family.name}, ±{100 * delta:.3g} %: worst margin "
+                     f"{r.score.margin:.4g} N s/m ({'robust' if r.robust else 'not robust'})")
+        return r, x
+
+    good, x_good = run(0.0, None)
+    if not good.robust:
+        return DeltaResult(family, k_des, 0.0, None, None, good, tuple(trials))
+    bad: SearchResult | None = None
+    lo, hi = 0.0, None
+    for delta in ladder:
+        r, x = run(delta, x_good)
+        if r.robust:
+            good, x_good, lo = r, x, delta
+        else:
+            bad, hi = r, delta
+            break
+    while hi is not None and hi - lo > resolution:
+        mid = 0.5 * (lo + hi)
+        r, x = run(mid, x_good)
+        if r.robust:
+            good, x_good, lo = r, x, mid
+        else:
+            bad, hi = r, mid
+    checked = check(params, k_des, good, Ts=Ts) if lo > 0 else good.score
+    while lo > 0 and checked.margin < 0:
+        lo = max(0.0, lo - resolution)
+        good, x_good = run(lo, x_good)
+        checked = check(params, k_des, good, Ts=Ts) if lo > 0 else good.score
+    return DeltaResult(family, k_des, lo, good, checked, bad, tuple(trials))

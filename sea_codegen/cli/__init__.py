@@ -10,6 +10,7 @@ Commands
 ``reproduce``      Table 2, Fig. 4 and the rendered impedance into ``results/``
 ``tune``           SEFF P, D that stay stable and passive over a box of model errors
 ``passive-limit``  the largest k_des each controller renders passively at 1 kHz
+``robustness``     the largest model error a stable, passive SEFF design tolerates
 ``model-errors``   the Sec. 5 conditions against the numerical truth
 ``identify``       M_m, B_m, M_l, B_l, k with standard errors from an excitation log
 
@@ -35,14 +36,15 @@ from sea_codegen.cli import (
     passive_limit,
     report,
     reproduce,
+    robustness,
     simulate,
     tune,
 )
 from sea_codegen.cli.options import PROG, Parser, UsageError
 from sea_codegen.errors import SeaCodegenError
 
-COMMANDS = (derive, report, gains, generate, simulate, reproduce, tune, passive_limit,
-            model_errors, identify)
+COMMANDS = (derive, report, gains, generate, simulate, reproduce, tune, robustness,
+            passive_limit, model_errors, identify)
 """The command modules, in the order of ``--help``."""
 
 _MAIN_EPILOG = f"""\
@@ -53,6 +55,7 @@ examples:
   {PROG} generate                   # write generated/ (C of the KF + SEFF step)
   {PROG} simulate --table2          # reproduce Table 2 with the generated C in the loop
   {PROG} tune --params simulation --k-des k --uncertainty 5%
+  {PROG} robustness --params simulation --k-des 2k   # largest model error tolerated
   {PROG} model-errors               # the Sec. 5 conditions against the numerical truth
   {PROG} reproduce --out results    # Table 2 (Markdown, JSON) + Fig. 4 + impedance Bode
   {PROG} report                     # derivations/ as one offline HTML (MathML) file

@@ -70,6 +70,9 @@ class Variant:
         Cancel the estimated motor disturbance in the law (``"motor-disturbance"``).
     load_encoder_step : float
         Load encoder quantisation [m], > 0 (``"load-encoder"``).
+    spring_psd : float
+        PSD [N² s] of a white force pair the filter assumes in the spring (+ on the motor,
+        - on the load: how an error of k acts), >= 0; 0 (default) as the paper.
 
     Raises
     ------
@@ -82,6 +85,7 @@ class Variant:
     disturbance_psd: float = DEFAULT_DISTURBANCE_PSD
     compensate: bool = True
     load_encoder_step: float = est.DEFAULT_ENCODER_STEP
+    spring_psd: float = 0.0
 
     def __post_init__(self) -> None:
         if self.kind not in KINDS:
@@ -91,6 +95,10 @@ class Variant:
             value = getattr(self, name)
             if not (isinstance(value, (int, float)) and math.isfinite(value) and value > 0):
                 raise EstimatorError(f"{name} must be finite and > 0, got {value!r}")
+        if not (isinstance(self.spring_psd, (int, float)) and math.isfinite(self.spring_psd)
+                and self.spring_psd >= 0):
+            raise EstimatorError(f"spring_psd must be finite and >= 0, got "
+                                 f"{self.spring_psd!r}")
 
     @property
     def generated(self) -> bool:
@@ -146,15 +154,19 @@ def _augmented(params: SeaParams, variant: Variant, noise: est.NoiseSpec
         A[4, 5] = 1.0
     B = np.zeros((n, 1))
     B[:4, 0] = p.B
-    G = np.zeros((n, 2 if variant.kind != "motor-disturbance" else 3))
-    G[:4, 0] = p.B
-    G[4 + order, 1] = 1.0
+    cols = [np.zeros(n), np.zeros(n)]
+    cols[0][:4] = p.B
+    cols[1][4 + order] = 1.0
     psd = [noise.motor_force_psd, noise.force_psd_for(order)]
     if variant.kind == "motor-disturbance":
         A[:4, n - 1] = p.B
         A[n - 1, n - 1] = -1.0 / variant.tau_d
-        G[n - 1, 2] = 1.0
+        cols.append(np.eye(n)[n - 1])
         psd.append(variant.disturbance_psd)
+    if variant.spring_psd > 0:
+        cols.append(np.concatenate([p.B + p.B_f, np.zeros(n - 4)]))  # +1/M_m, -1/M_l
+        psd.append(variant.spring_psd)
+    G = np.column_stack(cols)
     accel = np.zeros(n)
     accel[:4] = p.C[1]
     accel[4] = p.D_f[1]
@@ -181,7 +193,7 @@ def variant_step(params: SeaParams, variant: Variant = Variant(), Ts: float = 1e
         If the Kalman DARE has no stabilising solution.
     """
     noise = est.NoiseSpec() if noise is None else noise
-    if variant.kind == "paper":
+    if variant.kind == "paper" and variant.spring_psd == 0.0:
         d = design_step(params, "seff-spring", Ts, noise)
         R = np.diag([noise.encoder_step**2 / 12.0, noise.accel_variance])
         return VariantStep(d.state, d.outputs, d.A_d, d.B_d, d.C, d.M, R)
@@ -198,7 +210,7 @@ def variant_step(params: SeaParams, variant: Variant = Variant(), Ts: float = 1e
     Q = F[nn:, nn:].T @ F[:nn, nn:]
     model = est.NumericModel(A=A, B=B, G=G, C=C, D=np.zeros((C.shape[0], 1)), state=state,
                              inputs=("f_m",), outputs=outputs,
-                             process_noise=("w_p", "w_ext", "w_d")[:G.shape[1]],
+                             process_noise=tuple(f"w{i}" for i in range(G.shape[1])),
                              measurement_noise=outputs, force_order=0,
                              accelerometer="load", gravity="none")
     dm = est.DiscreteModel(A=ezoh[:nn, :nn], B=ezoh[:nn, nn:], C=C,

@@ -1,0 +1,162 @@
+"""``sea-codegen robustness``: the largest model error a SEFF design tolerates in the
+implemented loop, and that design (issue 14)."""
+
+from __future__ import annotations
+
+import argparse
+import json
+import math
+import sys
+import time
+from pathlib import Path
+from typing import Any
+
+from sea_codegen.cli.options import (
+    PROG,
+    add_design_options,
+    add_json,
+    design_from_args,
+    parse_draws,
+    parse_stiffness,
+    progress_printer,
+    resolve,
+)
+from sea_codegen.errors import CliError
+
+FAMILY_NAMES = ("paper", "paper+noise", "paper+gains", "paper+noise+gains", "ramp+noise",
+                "motor-disturbance+noise", "load-encoder+noise")
+GENERATED = ("paper", "paper+noise")
+"""Families whose design ``generate --design`` emits as it is (the paper's step with the
+design's Kalman gain)."""
+
+EPILOG = f"""\
+The controller (Kalman filter and gains) believes parameters within +-delta of the plant,
+each of M_m, B_m, M_l, B_l, k independently; a design is robust at delta when at the 32
+corners, the nominal point and random draws of that box the sampled loop is stable (every
+mode decays at least half as fast as the target's load mode, as for tune) and passive
+(Re I(jw) >= 0 up to Nyquist), and without error it renders k_des within 1 %. The command
+searches the motor mode P, D (and, per --family, the estimator's noise specification or
+two more gains) for the largest worst-case margin, climbs delta = 1, 2, 5, 10, 15, 20, 30,
+40, 50 %, bisects to --resolution, and checks the answer at 200 fresh random draws.
+
+families (docs/robustness.md has the measured delta of each):
+  paper                    the paper's filter, P and D searched (the generated step)
+  paper+noise              also its force_psd and motor_force_psd (the generated step)
+  paper+gains              P, D and the gains on xdot_l and f_ext (analysis only)
+  ramp+noise               first-order force model (analysis only)
+  motor-disturbance+noise  extra motor-side disturbance state (analysis only)
+  load-encoder+noise       adds a load encoder: not the paper's sensors (analysis only)
+
+examples:
+  {PROG} robustness --params simulation --k-des 2k
+  {PROG} robustness --params experiment --k-des k --family paper+noise --json
+  {PROG} robustness --params simulation --k-des k --out robust.toml
+"""
+
+
+def parse_resolution(text: str) -> float:
+    """``--resolution 0.5%``: a percentage in (0, 50)."""
+    v = text.strip()
+    if not v.endswith("%"):
+        raise argparse.ArgumentTypeError(f"{text!r}: give a percentage such as 0.5%")
+    try:
+        x = float(v[:-1]) / 100.0
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"{text!r} is not a percentage") from None
+    if not (math.isfinite(x) and 0.0 < x < 0.5):
+        raise argparse.ArgumentTypeError(f"{text!r}: must be in (0%, 50%)")
+    return x
+
+
+def register(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
+    """Add the ``robustness`` command."""
+    p = sub.add_parser(
+        "robustness", help="largest model error a stable, passive SEFF design tolerates",
+        description="The largest relative error delta of the five parameters at which a "
+        "SEFF design stays stable and passive in the implemented loop, and that design.",
+        epilog=EPILOG, formatter_class=argparse.RawDescriptionHelpFormatter)
+    add_design_options(p, params_default=None)
+    p.add_argument("--k-des", metavar="K", type=parse_stiffness, required=True,
+                   help="desired stiffness: N/m or a multiple of k (2k, 0.5k)")
+    p.add_argument("--family", choices=FAMILY_NAMES, default="paper",
+                   help="design family searched (default: paper)")
+    p.add_argument("--draws", metavar="N", type=parse_draws, default=16,
+                   help="random draws of the box in the search, besides the corners "
+                   "(default 16)")
+    p.add_argument("--resolution", metavar="PCT", type=parse_resolution, default=0.005,
+                   help="resolution of delta (default 0.5%%)")
+    p.add_argument("--out", metavar="FILE.toml", type=Path, default=None,
+                   help="write the design found (paper and paper+noise families)")
+    add_json(p)
+    p.set_defaults(handler=run)
+
+
+def run(args: argparse.Namespace) -> int:
+    """Search and print the largest delta and its design."""
+    from sea_codegen.analysis.robust import FAMILIES, largest_delta
+    from sea_codegen.numeric.design import Controller
+
+    design = design_from_args(args)
+    k_des = resolve(args.k_des, design.sea, "--k-des", "N/m")
+    if args.out is not None:
+        if args.family not in GENERATED:
+            raise CliError(f"--out: the {args.family} family is analysis only (its step "
+                           f"is not generated); use --family {' or '.join(GENERATED)}")
+        if not args.out.parent.is_dir():
+            raise CliError(f"--out {str(args.out)!r}: folder {str(args.out.parent)!r} does "
+                           "not exist")
+    family = FAMILIES[args.family]
+    progress = progress_printer(time.perf_counter(), quiet=args.json)
+    res = largest_delta(design.sea, k_des, family, design.estimator, design.Ts,
+                        resolution=args.resolution, draws=args.draws, progress=progress)
+    out: dict[str, Any] = {"family": family.name, "k_des": k_des, "delta": res.delta,
+                           "trials": [list(t) for t in res.trials]}
+    if res.result is not None:
+        cand = res.result.candidate
+        P, D = cand.tuning(design.sea)
+        out.update(P=P, D=D, f_motor_hz=cand.f_motor_hz, zeta=cand.zeta,
+                   force_psd=cand.noise.force_psd_for(1 if cand.variant.kind == "ramp"
+                                                      else 0),
+                   motor_force_psd=cand.noise.motor_force_psd,
+                   force_factor=cand.force_factor, velocity_offset=cand.velocity_offset,
+                   margin=res.result.score.margin, rho_max=res.result.score.rho,
+                   stiffness_error=res.result.score.stiffness_error,
+                   checked_margin=None if res.checked is None else res.checked.margin)
+        if args.out is not None and res.delta > 0:
+            d = design.replace(estimator=cand.noise).with_controller(
+                Controller("seff-spring", k_des, P=P, D=D))
+            try:
+                d.write(args.out)
+            except OSError as exc:
+                raise CliError(f"cannot write --out {str(args.out)!r}: {exc}") from None
+    if res.failed is not None:
+        out["failed_at"] = res.failed.delta
+        out["failed_margin"] = res.failed.score.margin
+    if args.json:
+        print(json.dumps(out))
+        return 0 if res.result is not None else 2
+    if res.result is None:
+        print(f"{PROG}: error: no {family.name} design renders k_des = {k_des:g} N/m stably "
+              f"and passively even without model error (best worst-case margin "
+              f"{res.failed.score.margin if res.failed else math.nan:.4g} N s/m)",
+              file=sys.stderr)
+        return 2
+    print(f"{family.name}, k_des = {k_des:g} N/m ({k_des / design.sea.k:.3g}k): largest "
+          f"uncertainty +-{100 * res.delta:.3g} % (resolution {100 * args.resolution:g} %)")
+    print(f"design: P = {out['P']:.6g} N/m, D = {out['D']:.6g} N s/m (motor mode "
+          f"{out['f_motor_hz']:.4g} Hz, damping {out['zeta']:.3g}), force_psd = "
+          f"{out['force_psd']:.4g}, motor_force_psd = {out['motor_force_psd']:.4g}"
+          + ("" if family.name != "paper+gains" else
+             f", f_ext gain x{out['force_factor']:.3g}, xdot_l gain "
+             f"{out['velocity_offset']:+.4g} N s/m"))
+    print(f"worst-case margin min Re I = {out['margin']:.4g} N s/m over the corners and "
+          f"{args.draws} draws, {out['checked_margin']:.4g} N s/m at 200 fresh draws; "
+          f"stiffness error {100 * out['stiffness_error']:.3g} %, largest spectral radius "
+          f"{out['rho_max']:.5f}")
+    if res.failed is not None:
+        print(f"at +-{100 * res.failed.delta:.3g} % the best reaches "
+              f"{res.failed.score.margin:.4g} N s/m"
+              + (" (unstable or too slow a mode)" if res.failed.score.margin < -1e3 else ""))
+    if args.out is not None and res.delta > 0:
+        print(f"design file: {args.out}")
+    return 0

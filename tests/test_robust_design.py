@@ -1,0 +1,162 @@
+"""Robustness to model error (issue 14): the estimator variants, the worst-case margin over
+the box and the design ``sea-codegen robustness`` recommends."""
+
+from __future__ import annotations
+
+import json
+import math
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from sea_codegen.analysis import robust
+from sea_codegen.cli import main
+from sea_codegen.errors import EstimatorError, GainError
+from sea_codegen.numeric.design import Controller, Design, load_design
+from sea_codegen.numeric.estimator import NoiseSpec
+from sea_codegen.numeric.steps import design_step
+from sea_codegen.numeric.variants import Variant, variant_gains, variant_step
+from sea_codegen.params import FIELDS, SeaParams
+from sea_codegen.sim.loop import assemble_loop, loop_impedance, sampled_impedance
+from sea_codegen.sim.run import Scenario, simulate
+from sea_codegen.sim.variant_loop import variant_loop
+
+P = SeaParams.preset("simulation")
+KD = 2 * P.k
+# The paper-family design `robustness --k-des 2k` finds on the simulation preset and the
+# uncertainty it claims for it (docs/robustness.md).
+CLAIM_F_HZ, CLAIM_ZETA, CLAIM_DELTA = 12.7, 3.68, 0.015
+
+
+def _limit(k_des: float) -> float:
+    from sea_codegen.analysis.fidelity import rho_limit
+
+    return rho_limit(Design(P, Controller("seff-spring", k_des)))
+
+
+def test_paper_variant_is_the_generated_loop() -> None:
+    believed = P.scaled(M_m=1.07, k=0.93, B_l=1.2)
+    Pt, Dt = 9000.0, 80.0
+    d = Design(believed, Controller("seff-spring", KD, P=Pt, D=Dt))
+    ref = assemble_loop(d, plant=P)
+    v = Variant()
+    loop = variant_loop(variant_step(believed, v), variant_gains(believed, v, KD, Pt, Dt), P,
+                        1e-3)
+    np.testing.assert_array_equal(loop.A, ref.A)
+    np.testing.assert_array_equal(loop.b_f, ref.b_f)
+    w = np.logspace(0, 3, 7)
+    np.testing.assert_allclose(loop_impedance(loop, P, w), sampled_impedance(d, w, P),
+                               rtol=1e-12)
+
+
+def test_variant_models_reduce_to_the_paper_filter() -> None:
+    # the numeric augmented model (used by every variant) is the SymPy one of design_step
+    tiny = variant_step(P, Variant(spring_psd=1e-300))
+    ref = design_step(P, "seff-spring", 1e-3, NoiseSpec())
+    np.testing.assert_allclose(tiny.M, ref.M, rtol=1e-9, atol=1e-12)
+    np.testing.assert_allclose(tiny.A_d, ref.A_d, rtol=1e-12, atol=1e-15)
+    ramp = variant_step(P, Variant("ramp"))
+    assert ramp.state[-1] == "fdot_ext" and ramp.M.shape == (6, 2)
+    dist = variant_step(P, Variant("motor-disturbance"))
+    assert dist.state[-1] == "d_m"
+    enc = variant_step(P, Variant("load-encoder"))
+    assert enc.outputs == ("x_m_enc", "x_l_enc", "a_l") and enc.M.shape == (5, 3)
+    assert variant_gains(P, Variant("motor-disturbance"), KD, 1e4, 50.0)[-1] == 1.0
+    assert variant_gains(P, Variant("ramp"), KD, 1e4, 50.0)[-1] == 0.0
+
+
+def test_bad_variants_are_refused() -> None:
+    with pytest.raises(EstimatorError, match="must be one of"):
+        Variant("magic")  # type: ignore[arg-type]
+    with pytest.raises(EstimatorError, match="tau_d must be finite and > 0"):
+        Variant("motor-disturbance", tau_d=0.0)
+    with pytest.raises(EstimatorError, match="spring_psd"):
+        Variant(spring_psd=-1.0)
+
+
+def test_points_are_the_corners_and_draws_of_the_box() -> None:
+    pts = robust.points(P, 0.1, draws=7, seed=3)
+    assert len(pts) == 1 + 32 + 7 and pts[0] == P
+    corners = {tuple(round(getattr(p, n) / getattr(P, n), 9) for n in FIELDS)
+               for p in pts[1:33]}
+    assert len(corners) == 32 and all(set(c) == {0.9, 1.1} or set(c) <= {0.9, 1.1}
+                                      for c in corners)
+    for p in pts[33:]:
+        for n in FIELDS:
+            assert 0.9 <= getattr(p, n) / getattr(P, n) <= 1.1
+    assert robust.points(P, 0.0) == [P]
+    with pytest.raises(GainError, match=r"\[0, 100\) %"):
+        robust.points(P, 1.2)
+
+
+def test_free_gains_keep_the_static_stiffness() -> None:
+    cand = robust.Candidate(15.0, 1.0, NoiseSpec(), force_factor=2.0, velocity_offset=40.0)
+    Pt, Dt = cand.tuning(P)
+    K = cand.gains(P, KD, Pt, Dt)
+    base = variant_gains(P, Variant(), KD, Pt, Dt)
+    assert K[4] == pytest.approx(2 * base[4]) and K[2] == pytest.approx(base[2] + 40.0)
+    loop = variant_loop(variant_step(P, Variant()), K, P, 1e-3)
+    w = 2 * math.pi * np.array([0.003, 0.01])  # static: the formula holds
+    assert robust.stiffness_error(loop_impedance(loop, P, w), w, P.M_l, KD) < 1e-3
+    w = 2 * math.pi * np.array([0.1, 1.0])  # the band: the dynamics move away from it
+    assert robust.stiffness_error(loop_impedance(loop, P, w), w, P.M_l, KD) > 0.01
+
+
+def test_the_paper_law_loses_passivity_at_a_few_percent_at_2k() -> None:
+    # issue 14: at 2k the paper's design stays passive only within about 2 %
+    cand = robust.Candidate(CLAIM_F_HZ, CLAIM_ZETA, NoiseSpec())
+    far = robust.score(P, KD, cand, robust.points(P, 0.05, 0), 1e-3, _limit(KD))
+    assert far.margin < -1.0
+
+
+def test_claimed_design_is_stable_and_passive_at_fresh_draws() -> None:
+    cand = robust.Candidate(CLAIM_F_HZ, CLAIM_ZETA, NoiseSpec())
+    # the corners and 100 random draws of seeds the search never used
+    for seed in (101, 202):
+        pts = robust.points(P, CLAIM_DELTA, draws=50, seed=seed)
+        s = robust.score(P, KD, cand, pts, 1e-3, _limit(KD))
+        assert s.margin >= 0.0 and s.rho <= _limit(KD), (seed, s)
+        assert s.stiffness_error <= robust.STIFFNESS_TOLERANCE
+    # denser frequencies at the worst corner than the search's grid
+    pts = robust.points(P, CLAIM_DELTA, draws=0)
+    worst = pts[robust.score(P, KD, cand, pts, 1e-3, _limit(KD)).worst]
+    Pt, Dt = cand.tuning(P)
+    d = Design(worst, Controller("seff-spring", KD, P=Pt, D=Dt))
+    w = np.logspace(-1, math.log10(0.999 * math.pi / 1e-3), 800)
+    assert float(np.min(sampled_impedance(d, w, P).real)) >= -1e-3
+
+
+def test_claimed_design_is_stable_in_time_at_its_worst_corner() -> None:
+    cand = robust.Candidate(CLAIM_F_HZ, CLAIM_ZETA, NoiseSpec())
+    pts = robust.points(P, CLAIM_DELTA, draws=0)
+    worst = pts[robust.score(P, KD, cand, pts, 1e-3, _limit(KD)).worst]
+    Pt, Dt = cand.tuning(P)
+    d = Design(worst, Controller("seff-spring", KD, P=Pt, D=Dt))
+    res = simulate(d, Scenario(plant=P, duration=3.0), backend="numpy")
+    x_l = res.x[:, 3]
+    n = len(x_l)
+    # the chirp (5 N) on a 2k spring moves the load by ~0.65 mm; no growth at the end
+    assert np.all(np.isfinite(x_l)) and np.max(np.abs(x_l)) < 2e-3
+    assert np.max(np.abs(x_l[-n // 6:])) < 1.5 * np.max(np.abs(x_l[n // 3: n // 2]))
+    # beyond what it claims (5 %, the issue's "-13 N s/m") the worst corner is not passive
+    bad = robust.score(P, KD, cand, robust.points(P, 0.05, 0), 1e-3, _limit(KD))
+    assert bad.margin < 0
+
+
+@pytest.mark.slow
+def test_robustness_command_finds_and_writes_a_design(tmp_path: Path,
+                                                      capsys: pytest.CaptureFixture[str]
+                                                      ) -> None:
+    out = tmp_path / "robust.toml"
+    assert main(["robustness", "--params", "simulation", "--k-des", "2k", "--resolution",
+                 "1%", "--json", "--out", str(out)]) == 0
+    data = json.loads(capsys.readouterr().out)
+    assert 0.01 <= data["delta"] < 0.05 and data["margin"] >= 0
+    d = load_design(out)
+    c = d.require_controller()
+    assert c.k_des == pytest.approx(KD) and c.P == pytest.approx(data["P"])
+    cand = robust.Candidate(data["f_motor_hz"], data["zeta"], d.estimator)
+    s = robust.score(P, KD, cand, robust.points(P, data["delta"], 40, seed=9), 1e-3,
+                     _limit(KD))
+    assert s.margin >= 0
