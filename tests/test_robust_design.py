@@ -160,3 +160,23 @@ def test_robustness_command_finds_and_writes_a_design(tmp_path: Path,
     s = robust.score(P, KD, cand, robust.points(P, data["delta"], 40, seed=9), 1e-3,
                      _limit(KD))
     assert s.margin >= 0
+
+
+def test_design_carries_the_free_gains(tmp_path: Path) -> None:
+    from sea_codegen.errors import ParameterError
+
+    c = Controller("seff-spring", KD, P=12000.0, D=50.0, force_gain=2.1, velocity_gain=30.0)
+    d = Design(P, c)
+    cand = robust.Candidate(15.0, 1.0, NoiseSpec(), force_factor=2.1, velocity_offset=30.0)
+    np.testing.assert_allclose(d.gains(), cand.gains(P, KD, 12000.0, 50.0))
+    back = load_design(d.write(tmp_path / "free.toml"))
+    assert back == d
+    plain = Design(P, Controller("seff-spring", KD, P=12000.0, D=50.0))
+    assert "force_gain" not in plain.to_toml()
+    # the loop every analysis assembles uses them
+    np.testing.assert_array_equal(
+        assemble_loop(d).A, variant_loop(variant_step(P, Variant()), d.gains(), P, 1e-3).A)
+    with pytest.raises(ParameterError, match="options of law 'seff-spring'"):
+        Controller("bic", P.k, force_gain=2.0)
+    with pytest.raises(ParameterError, match="velocity_gain must be finite"):
+        Controller("seff-spring", KD, velocity_gain=math.inf)

@@ -34,7 +34,7 @@ from sea_codegen.analysis.fidelity import f_motor_bounds, rho_limit
 from sea_codegen.errors import GainError, SeaCodegenError
 from sea_codegen.numeric.design import Controller, Design
 from sea_codegen.numeric.estimator import NoiseSpec
-from sea_codegen.numeric.gains import default_tuning
+from sea_codegen.numeric.gains import default_tuning, free_gains
 from sea_codegen.numeric.variants import Variant, variant_gains, variant_step
 from sea_codegen.params import FIELDS, SeaParams
 from sea_codegen.sim.loop import loop_impedance
@@ -142,20 +142,6 @@ class Score:
     """Index of the point that set the margin."""
 
 
-def free_gains(K: np.ndarray, params: SeaParams, k_des: float, force_factor: float,
-               velocity_offset: float) -> np.ndarray:
-    r"""The law's gains with the one on :math:`f_{ext}` scaled by ``force_factor`` and
-    ``velocity_offset`` [N s/m] added to the one on :math:`\dot x_l`; the gain on
-    :math:`x_l` is then set so that the static stiffness stays :math:`k_{des}`:
-    :math:`K_{x_l} = k_{des}(1 + K_{x_m}/k + K_f) - K_{x_m}` (at rest, :math:`u = f_s =
-    f_{ext}`)."""
-    K = np.array(K, dtype=float)
-    K[4] *= force_factor
-    K[2] += velocity_offset
-    K[3] = k_des * (1.0 + K[1] / params.k + K[4]) - K[1]
-    return K
-
-
 def _nyquist(Ts: float) -> np.ndarray:
     return np.logspace(-1, math.log10(0.999 * math.pi / Ts), _N_NYQ)
 
@@ -226,8 +212,20 @@ def _bounds(Ts: float, family: Family) -> list[tuple[float, float]]:
     if family.tune_noise:
         b += [(-3.0, 3.0), (-3.0, 3.0)]
     if family.free_gains:
-        b += [(0.0, 3.0), (-300.0, 300.0)]
+        b += [(0.0, 6.0), (-1000.0, 1000.0)]
     return b
+
+
+def _simplex(x0: np.ndarray, bounds: Sequence[tuple[float, float]]) -> np.ndarray:
+    """Nelder-Mead's first simplex: a step of 10 % of each range, towards the inside
+    (scipy's default, 5 % of the value, is nothing at 0: zeta = 1, a factor of 1)."""
+    pts = [np.array(x0, dtype=float)]
+    for i, (lo, hi) in enumerate(bounds):
+        p = pts[0].copy()
+        step = 0.1 * (hi - lo)
+        p[i] = p[i] + step if p[i] + step <= hi else p[i] - step
+        pts.append(p)
+    return np.array(pts)
 
 
 def _candidate(x: Sequence[float] | np.ndarray, base: NoiseSpec, family: Family) -> Candidate:
@@ -318,7 +316,8 @@ def search(params: SeaParams, k_des: float, delta: float, family: Family,
         best[0] = -objective(x0)
     res = scipy.optimize.minimize(objective, x0, method="Nelder-Mead", bounds=bounds,
                                   options={"xatol": 1e-2, "fatol": 1e-3,
-                                           "maxiter": 60 * len(bounds)})
+                                           "maxiter": 60 * len(bounds),
+                                           "initial_simplex": _simplex(x0, bounds)})
     x = res.x if res.fun < objective(x0) else x0
     cand = _candidate(x, base, family)
     full = score(params, k_des, cand, believed, Ts, limit)

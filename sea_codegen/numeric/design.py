@@ -48,7 +48,7 @@ import numpy as np
 
 from sea_codegen.errors import EstimatorError, GainError, ParameterError
 from sea_codegen.numeric.estimator import NoiseSpec
-from sea_codegen.numeric.gains import bic_gains, seff_gains
+from sea_codegen.numeric.gains import bic_gains, free_gains, seff_gains
 from sea_codegen.numeric.steps import BicDesign, StepDesign, design_bic_step, design_step
 from sea_codegen.params import SeaParams, read_toml
 
@@ -95,6 +95,11 @@ class Controller:
         BIC / BIC-AF: discretisation of the derivative filters (:data:`FILTER_METHODS`).
     bic_law : {"ff_ref", "eq9", "ff_s"}
         BIC: the variant (:data:`BicLaw`).
+    force_gain, velocity_gain : float
+        seff-spring: a factor on the law's gain on :math:`\\hat f_{ext}` and an addition
+        [N s/m] to its gain on :math:`\\hat{\\dot x}_l`, the gain on :math:`\\hat x_l` then
+        keeping the static stiffness k_des (:func:`~sea_codegen.numeric.gains.free_gains`;
+        ``sea-codegen robustness --family paper+gains``). Defaults 1 and 0: the law (15).
 
     Raises
     ------
@@ -111,6 +116,8 @@ class Controller:
     cutoff_hz: float = 100.0
     filter: str = "bilinear"
     bic_law: BicLaw = "ff_ref"
+    force_gain: float = 1.0
+    velocity_gain: float = 0.0
 
     def __post_init__(self) -> None:
         if self.law not in LAWS:
@@ -134,6 +141,11 @@ class Controller:
         if self.filter not in FILTER_METHODS:
             raise ParameterError(f"filter must be one of {', '.join(FILTER_METHODS)}, "
                                  f"got {self.filter!r}")
+        _set(self, "force_gain", _real("force_gain", self.force_gain, "(a factor)"))
+        _set(self, "velocity_gain", _real("velocity_gain", self.velocity_gain, "N s/m"))
+        if self.free_gains and self.law != "seff-spring":
+            raise ParameterError("force_gain and velocity_gain are options of law "
+                                 f"'seff-spring', not of {self.law!r}")
         if self.bic_law not in BIC_LAWS:
             raise ParameterError(f"bic_law must be one of {', '.join(BIC_LAWS)}, "
                                  f"got {self.bic_law!r}")
@@ -147,6 +159,11 @@ class Controller:
     def is_seff(self) -> bool:
         """True for the SEFF laws (the Kalman-filter step)."""
         return self.law.startswith("seff")
+
+    @property
+    def free_gains(self) -> bool:
+        """True when force_gain or velocity_gain departs from the law (15)."""
+        return self.force_gain != 1.0 or self.velocity_gain != 0.0
 
     @property
     def tuned(self) -> bool:
@@ -231,8 +248,10 @@ class Design:
         c = self.require_controller()
         P, D = c._tuning()
         if c.is_seff:
-            return np.asarray(seff_gains(self.sea, c.k_des, P, D, c.b_des).K,
-                              dtype=np.float64)
+            K = np.asarray(seff_gains(self.sea, c.k_des, P, D, c.b_des).K, dtype=np.float64)
+            if c.free_gains:
+                K = free_gains(K, self.sea, c.k_des, c.force_gain, c.velocity_gain)
+            return K
         return bic_gains(self.sea, c.bic_tuning(self.sea))
 
     def require_controller(self) -> Controller:
@@ -269,6 +288,9 @@ class Design:
                     lines.append(_line(name, value))
             if math.isfinite(c.u_max):
                 lines.append(_line("u_max", c.u_max))
+            if c.free_gains:
+                lines += [_line("force_gain", c.force_gain),
+                          _line("velocity_gain", c.velocity_gain)]
             defaults = Controller(law="bic", k_des=1.0)
             for name in ("cutoff_hz", "filter", "bic_law"):
                 value = getattr(c, name)
@@ -296,7 +318,7 @@ _TABLES = ("sea", "controller", "estimator", "sampling")
 _CONTROLLER_KEYS: dict[str, type | tuple[type, ...]] = {
     "law": str, "k_des": (int, float), "b_des": (int, float), "P": (int, float),
     "D": (int, float), "u_max": (int, float), "cutoff_hz": (int, float), "filter": str,
-    "bic_law": str,
+    "bic_law": str, "force_gain": (int, float), "velocity_gain": (int, float),
 }
 _ESTIMATOR_KEYS = tuple(f.name for f in dataclasses.fields(NoiseSpec))
 
@@ -403,7 +425,7 @@ def _set(obj: object, name: str, value: Any) -> None:
 UNITS: dict[str, str] = {
     "M_m": "kg", "B_m": "N s/m", "M_l": "kg", "B_l": "N s/m", "k": "N/m",
     "k_des": "N/m", "b_des": "N s/m", "P": "N/m", "D": "N s/m", "u_max": "N",
-    "cutoff_hz": "Hz", "encoder_step": "m", "accel_variance": "m^2/s^4",
+    "cutoff_hz": "Hz", "velocity_gain": "N s/m", "encoder_step": "m", "accel_variance": "m^2/s^4",
     "support_accel_variance": "m^2/s^4", "motor_force_psd": "N^2 s",
     "gravity_psd": "(m/s^2)^2 s", "force_psd": "N^2/s (order 0) or N^2/s^3 (Voigt)",
     "Ts": "s",

@@ -286,3 +286,19 @@ def default_tuning(params: SeaParams, f_motor: float = 8.0, zeta: float = 0.7
     :math:`\\Lambda_D = D/k` (the equivalence of Sec. 3.3)."""
     w = 2 * math.pi * f_motor
     return params.M_m * w**2 - params.k, 2 * zeta * params.M_m * w - params.B_m
+
+
+def free_gains(K: np.ndarray, params: SeaParams, k_des: float, force_gain: float,
+               velocity_gain: float) -> np.ndarray:
+    r"""The spring law's gains ``K`` (``u = -K x_e``, :math:`x_e = [\dot x_m, x_m,
+    \dot x_l, x_l, f_{ext}]`) with the one on :math:`f_{ext}` scaled by ``force_gain``
+    and ``velocity_gain`` [N s/m] added to the one on :math:`\dot x_l`; the gain on
+    :math:`x_l` is then set so that the static stiffness stays ``k_des`` [N/m]:
+    :math:`K_{x_l} = k_{des}(1 + K_{x_m}/k + K_f) - K_{x_m}` (at rest :math:`u = f_s =
+    f_{ext}`, :math:`x_m = x_l + f_s/k`). The model-error study of issue 14
+    (``sea-codegen robustness --family paper+gains``) searches these two."""
+    out = np.array(K, dtype=np.float64)
+    out[4] *= force_gain
+    out[2] += velocity_gain
+    out[3] = k_des * (1.0 + out[1] / params.k + out[4]) - out[1]
+    return out
