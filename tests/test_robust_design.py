@@ -180,3 +180,32 @@ def test_design_carries_the_free_gains(tmp_path: Path) -> None:
         Controller("bic", P.k, force_gain=2.0)
     with pytest.raises(ParameterError, match="velocity_gain must be finite"):
         Controller("seff-spring", KD, velocity_gain=math.inf)
+
+
+FREE = Controller("seff-spring", KD, P=7893.13, D=234.0, force_gain=1.532,
+                  velocity_gain=-4.843)  # what `tune --k-des 2k --uncertainty 5%` returns
+
+
+def test_design_header_carries_the_free_gains() -> None:
+    from sea_codegen.codegen.emit import design_header
+
+    d = Design(P, FREE)
+    text = design_header(d, "free.toml")
+    line = next(x for x in text.splitlines() if x.startswith("#define SEA_DESIGN_K "))
+    values = [float(v.strip().rstrip("f")) for v in line.split("{")[1].split("}")[0].split(",")]
+    np.testing.assert_allclose(values, d.gains(), rtol=1e-15)
+    assert "SEA_DESIGN_FREE_GAINS" not in design_header(
+        Design(P, Controller("seff-spring", KD, P=7893.13, D=234.0)))
+
+
+def test_free_gains_design_runs_on_the_generated_c_as_the_reference() -> None:
+    # the generated float32/double step is unchanged; it takes the design's K at run time
+    d = Design(P.scaled(M_m=1.05, k=0.95), FREE)  # believed off by 5 %: the plant is P
+    sc = Scenario(plant=P, duration=1.0)
+    c = simulate(d, sc, backend="c")
+    ref = simulate(d, sc, backend="numpy")
+    # float32 C against the float64 reference through a 0.1 um encoder: the force differs
+    # by quantisation-sized noise (as for the law (15)); the motion agrees
+    assert np.all(np.isfinite(c.x))
+    assert np.max(np.abs(c.x[:, 3] - ref.x[:, 3])) < 1e-3 * np.max(np.abs(ref.x[:, 3]))
+    assert np.sqrt(np.mean((c.u - ref.u) ** 2)) < 0.05 * np.sqrt(np.mean(ref.u ** 2))

@@ -85,6 +85,14 @@ def run(args: argparse.Namespace) -> int:
         raise CliError("give --P and --D (the motor-mode tuning) or a design whose "
                        "[controller] sets them")
     result = seff_gains(design.sea, c.k_des, P, D, b_des=c.b_des)
+    if c.free_gains:  # the design's force_gain / velocity_gain (sea-codegen robustness)
+        import dataclasses
+
+        from sea_codegen.numeric.gains import free_gains
+
+        result = dataclasses.replace(result, K=free_gains(
+            result.K, design.sea, c.k_des, c.force_gain,
+            c.velocity_gain))
     if args.json:
         print(json.dumps(result.as_json_dict()))
     else:

@@ -7,7 +7,9 @@ import argparse
 import json
 import sys
 import time
+from dataclasses import replace
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 from sea_codegen.cli.options import (
     PROG,
@@ -21,6 +23,12 @@ from sea_codegen.cli.options import (
     progress_printer,
 )
 from sea_codegen.errors import CliError
+from sea_codegen.params import FIELDS
+
+if TYPE_CHECKING:
+    from collections.abc import Callable
+
+    from sea_codegen.numeric.design import Controller, Design
 
 EPILOG = f"""\
 Tunes P [N/m], D [N s/m] so that the implemented loop (the controller at Ts with its
@@ -92,6 +100,9 @@ def register(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
                    help="limit of the load's noise-driven jitter, RMS position [m]")
     p.add_argument("--tune-force-psd", action="store_true",
                    help="also search the estimator's force_psd (SEFF)")
+    p.add_argument("--no-robust", dest="robust", action="store_false",
+                   help="when no P, D holds over a uniform --uncertainty, do not search "
+                   "the free gains of `sea-codegen robustness --family paper+gains`")
     p.add_argument("--plot", metavar="FILE.png", type=Path, default=None,
                    help="also draw the search region with the recommended point")
     p.add_argument("--out", metavar="FILE.toml", type=Path, default=None,
@@ -131,11 +142,15 @@ def run(args: argparse.Namespace) -> int:
             region_figure(result, args.plot, args.uncertainty, progress=progress)
         except OSError as exc:
             raise CliError(f"cannot write --plot {str(args.plot)!r}: {exc}") from None
-    if args.out is not None and result.accepted:
+    if args.out is not None and result.accepted:  # (the fallback writes its own)
         try:
             result.design.write(args.out)
         except OSError as exc:
             raise CliError(f"cannot write --out {str(args.out)!r}: {exc}") from None
+    if not result.accepted and _robust_applies(args, ctrl):
+        code = _robust_fallback(args, design, result.reason, progress)
+        if code is not None:
+            return code
     if args.json:
         print(json.dumps(result.as_json_dict()))
         return 0 if result.accepted else 2
@@ -168,6 +183,76 @@ def run(args: argparse.Namespace) -> int:
         print(f"note: the answer is on the search boundary ({', '.join(result.on_boundary)})")
     if args.plot is not None:
         print(f"region: {args.plot}")
+    if args.out is not None:
+        print(f"design: {args.out}")
+    return 0
+
+
+def _robust_applies(args: argparse.Namespace, ctrl: Controller) -> bool:
+    """The fallback runs for a seff-spring request over one uncertainty on all five."""
+    unc = args.uncertainty
+    return (args.robust and ctrl.law == "seff-spring" and set(unc) == set(FIELDS)
+            and len(set(unc.values())) == 1 and next(iter(unc.values())) > 0)
+
+
+def _robust_fallback(args: argparse.Namespace, design: Design, reason: str,
+                     progress: Callable[[str], None]) -> int | None:
+    """No P, D holds over the box: search the free gains too (the robustness study's best
+    family with the paper's sensors, docs/robustness.md). Prints and returns the exit code
+    when it finds a design; otherwise prints the error with both numbers and returns 2."""
+    from sea_codegen.analysis.robust import CHECK_DRAWS, FAMILIES, check, points, search
+    from sea_codegen.numeric.design import Controller as Ctrl
+
+    c = design.require_controller()
+    delta = float(next(iter(args.uncertainty.values())))
+    progress("tune: no P, D holds over the box; searching the gains on xdot_l and f_ext "
+             "too (robustness family paper+gains)")
+    r, _ = search(design.sea, c.k_des, delta, FAMILIES["paper+gains"], design.estimator,
+                  design.Ts, progress=progress)
+    n_pts = len(points(design.sea, delta))
+    fresh = check(design.sea, c.k_des, r, Ts=design.Ts) if r.robust else r.score
+    if not r.robust or fresh.margin < 0:
+        r = replace(r, score=fresh) if r.robust else r
+        why = ("unstable or too slow a mode" if r.score.margin < -1e3
+               else f"min Re I = {r.score.margin:.3g} N s/m")
+        message = (f"{reason}. With the gains on xdot_l and f_ext free as well (family "
+                   f"paper+gains, {n_pts} points of the box) the best reaches {why}: no "
+                   f"design of the families tried holds at ±{100 * delta:g} % (see "
+                   f"`{PROG} robustness --k-des {c.k_des:g}` for the largest uncertainty "
+                   "that does, and docs/robustness.md)")
+        if args.json:
+            print(json.dumps({"accepted": False, "reason": message, "family": "paper+gains",
+                              "margin": r.score.margin}))
+        else:
+            print(f"{PROG}: error: {message}", file=sys.stderr)
+        return 2
+    cand = r.candidate
+    P, D = cand.tuning(design.sea)
+    best = design.with_controller(Ctrl("seff-spring", c.k_des, P=P, D=D, u_max=c.u_max,
+                                       force_gain=cand.force_factor,
+                                       velocity_gain=cand.velocity_offset))
+    if args.out is not None:
+        try:
+            best.write(args.out)
+        except OSError as exc:
+            raise CliError(f"cannot write --out {str(args.out)!r}: {exc}") from None
+    out = {"accepted": True, "family": "paper+gains", "P": P, "D": D, "k_des": c.k_des,
+           "force_gain": cand.force_factor, "velocity_gain": cand.velocity_offset,
+           "f_motor_hz": cand.f_motor_hz, "zeta": cand.zeta, "margin": r.score.margin,
+           "rho_max": r.score.rho, "stiffness_error": r.score.stiffness_error,
+           "uncertainty": delta, "points": n_pts, "checked_margin": fresh.margin}
+    if args.json:
+        print(json.dumps(out))
+        return 0
+    print(f"P = {P:.6g} N/m, D = {D:.6g} N s/m, force_gain = {cand.force_factor:.4g}, "
+          f"velocity_gain = {cand.velocity_offset:.4g} N s/m for seff-spring, k_des = "
+          f"{c.k_des:g} N/m (motor mode {cand.f_motor_hz:.4g} Hz, damping {cand.zeta:.3g})")
+    print(f"no P, D alone holds over ±{100 * delta:g} %; with the gains on xdot_l and f_ext "
+          f"free (family paper+gains of sea-codegen robustness): stable and passive at "
+          f"{n_pts} points of the box, margin min Re I = {r.score.margin:.4g} N s/m, "
+          f"largest spectral radius {r.score.rho:.5f}; stiffness without error within "
+          f"{100 * r.score.stiffness_error:.2g} % (the band's fidelity is not optimised); "
+          f"{fresh.margin:.4g} N s/m at the corners and {CHECK_DRAWS} fresh draws")
     if args.out is not None:
         print(f"design: {args.out}")
     return 0

@@ -330,6 +330,27 @@ def design_header(design: Design, source: str | None = None) -> str:
 #define SEA_DESIGN_N_TUNING {len(values)}
 #define SEA_DESIGN_TUNING {{ {tuning} }}
 #define SEA_DESIGN_U_MAX {limit}
-
+{_free_gains_block(design, step)}
 #endif /* SEA_DESIGN_H */
+"""
+
+
+def _free_gains_block(design: Design, step: str) -> str:
+    """For a seff-spring design with free gains (``force_gain`` / ``velocity_gain``,
+    ``sea-codegen robustness``): its feedback gains, which ``<step>_gains`` does not
+    compute (it gives those of the law (15)); empty otherwise."""
+    c = design.require_controller()
+    if not c.free_gains:
+        return ""
+    K = ", ".join(f"{float(v)!r}f" for v in design.gains())
+    return f"""
+/*
+ * Free gains (force_gain = {c.force_gain!r}, velocity_gain = {c.velocity_gain!r} N s/m): the
+ * design's feedback gains are not those of the law (15) that {step}_gains writes.
+ * After {step}_gains(SEA_DESIGN_TUNING, K), copy SEA_DESIGN_K over the first
+ * {step.upper()}_N entries of K (the feedback gains, order of the state); the reference
+ * gains that follow stay those of the law (15).
+ */
+#define SEA_DESIGN_FREE_GAINS 1
+#define SEA_DESIGN_K {{ {K} }}
 """
