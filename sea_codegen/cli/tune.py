@@ -28,6 +28,7 @@ from sea_codegen.params import FIELDS
 if TYPE_CHECKING:
     from collections.abc import Callable
 
+    from sea_codegen.analysis.tuning import TuneResult
     from sea_codegen.numeric.design import Controller, Design
 
 EPILOG = f"""\
@@ -148,7 +149,7 @@ def run(args: argparse.Namespace) -> int:
         except OSError as exc:
             raise CliError(f"cannot write --out {str(args.out)!r}: {exc}") from None
     if not result.accepted and _robust_applies(args, ctrl):
-        code = _robust_fallback(args, design, result.reason, progress)
+        code = _robust_fallback(args, design, result, progress)
         if code is not None:
             return code
     if args.json:
@@ -195,7 +196,7 @@ def _robust_applies(args: argparse.Namespace, ctrl: Controller) -> bool:
             and len(set(unc.values())) == 1 and next(iter(unc.values())) > 0)
 
 
-def _robust_fallback(args: argparse.Namespace, design: Design, reason: str,
+def _robust_fallback(args: argparse.Namespace, design: Design, result: TuneResult,
                      progress: Callable[[str], None]) -> int | None:
     """No P, D holds over the box: search the free gains too (the robustness study's best
     family with the paper's sensors, docs/robustness.md). Prints and returns the exit code
@@ -215,14 +216,16 @@ def _robust_fallback(args: argparse.Namespace, design: Design, reason: str,
         r = replace(r, score=fresh) if r.robust else r
         why = ("unstable or too slow a mode" if r.score.margin < -1e3
                else f"min Re I = {r.score.margin:.3g} N s/m")
-        message = (f"{reason}. With the gains on xdot_l and f_ext free as well (family "
+        message = (f"{result.reason}. With the gains on xdot_l and f_ext free as well (family "
                    f"paper+gains, {n_pts} points of the box) the best reaches {why}: no "
                    f"design of the families tried holds at ±{100 * delta:g} % (see "
                    f"`{PROG} robustness --k-des {c.k_des:g}` for the largest uncertainty "
                    "that does, and docs/robustness.md)")
         if args.json:
-            print(json.dumps({"accepted": False, "reason": message, "family": "paper+gains",
-                              "margin": r.score.margin}))
+            out = result.as_json_dict()
+            out.update(reason=message, robust_family="paper+gains",
+                       robust_margin=r.score.margin)
+            print(json.dumps(out))
         else:
             print(f"{PROG}: error: {message}", file=sys.stderr)
         return 2
