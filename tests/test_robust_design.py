@@ -209,3 +209,37 @@ def test_free_gains_design_runs_on_the_generated_c_as_the_reference() -> None:
     assert np.all(np.isfinite(c.x))
     assert np.max(np.abs(c.x[:, 3] - ref.x[:, 3])) < 1e-3 * np.max(np.abs(ref.x[:, 3]))
     assert np.sqrt(np.mean((c.u - ref.u) ** 2)) < 0.05 * np.sqrt(np.mean(ref.u ** 2))
+
+
+def test_generate_design_with_free_gains_compiles_and_gives_its_k(tmp_path: Path) -> None:
+    """`tune` -> design.toml -> `generate --design`: the firmware's two lines (the step's
+    _gains with SEA_DESIGN_TUNING, then SEA_DESIGN_K over the first N gains) give
+    Design.gains() in float32, with the reference gains of the law (15) after them."""
+    import subprocess
+
+    from sea_codegen.numeric.gains import seff_gains
+
+    src = Design(P, FREE).write(tmp_path / "free.toml")
+    out = tmp_path / "c"
+    assert main(["generate", "--design", str(src), "--out", str(out)]) == 0
+    prog = tmp_path / "main.c"
+    prog.write_text('#include <stdio.h>\n#include <string.h>\n'
+                    '#include "seff_spring_f32_api.h"\n#include "sea_design.h"\n'
+                    "int main(void) { const float t[SEA_DESIGN_N_TUNING] = SEA_DESIGN_TUNING;"
+                    " const float Kd[SEFF_SPRING_F32_N] = SEA_DESIGN_K;"
+                    " float K[SEFF_SPRING_F32_N_GAINS]; int i;"
+                    " int s = seff_spring_f32_gains(t, K); memcpy(K, Kd, sizeof Kd);"
+                    ' printf("%d", s); for (i = 0; i < SEFF_SPRING_F32_N_GAINS; ++i)'
+                    ' printf(" %.9g", (double)K[i]); return s; }\n')
+    exe = tmp_path / "main"
+    subprocess.run(["cc", "-std=c99", "-Wall", "-Wextra", "-Werror", "-I", str(out),
+                    str(prog), str(out / "seff_spring_f32.c"),
+                    str(out / "seff_spring_f32_api.c"), "-o", str(exe), "-lm"],
+                   check=True, capture_output=True)
+    run = subprocess.run([str(exe)], check=True, capture_output=True, text=True).stdout.split()
+    assert run[0] == "0"
+    d = load_design(src)
+    c = d.require_controller()
+    want = np.concatenate([d.gains(), seff_gains(d.sea, c.k_des, *c.require_tuning()).K_r])
+    got = np.array([float(v) for v in run[1:]])
+    np.testing.assert_allclose(got, want, rtol=1e-6, atol=1e-6 * float(np.max(np.abs(want))))
