@@ -142,19 +142,23 @@ def run(args: argparse.Namespace) -> int:
               file=sys.stderr)
         return 2
     print(f"{family.name}, k_des = {k_des:g} N/m ({k_des / design.sea.k:.3g}k): largest "
-          f"uncertainty +-{100 * res.delta:.3g} % (resolution {100 * args.resolution:g} %)")
+          f"uncertainty ±{100 * res.delta:.3g} % (resolution {100 * args.resolution:g} %)"
+          + ("; none tolerated: the design below holds without model error only"
+             if res.delta == 0 else ""))
     print(f"design: P = {out['P']:.6g} N/m, D = {out['D']:.6g} N s/m (motor mode "
           f"{out['f_motor_hz']:.4g} Hz, damping {out['zeta']:.3g}), force_psd = "
           f"{out['force_psd']:.4g}, motor_force_psd = {out['motor_force_psd']:.4g}"
           + ("" if family.name != "paper+gains" else
              f", f_ext gain x{out['force_factor']:.3g}, xdot_l gain "
              f"{out['velocity_offset']:+.4g} N s/m"))
-    print(f"worst-case margin min Re I = {out['margin']:.4g} N s/m over the corners and "
-          f"{args.draws} draws, {out['checked_margin']:.4g} N s/m at 200 fresh draws; "
+    where = ("without model error" if res.delta == 0 else
+             f"over the corners and {args.draws} draws, {out['checked_margin']:.4g} N s/m at "
+             "200 fresh draws")
+    print(f"worst-case margin min Re I = {out['margin']:.4g} N s/m {where}; "
           f"stiffness error {100 * out['stiffness_error']:.3g} %, largest spectral radius "
           f"{out['rho_max']:.5f}")
     if res.failed is not None:
-        print(f"at +-{100 * res.failed.delta:.3g} % the best reaches "
+        print(f"at ±{100 * res.failed.delta:.3g} % the best reaches "
               f"{res.failed.score.margin:.4g} N s/m"
               + (" (unstable or too slow a mode)" if res.failed.score.margin < -1e3 else ""))
     if args.out is not None and res.delta > 0:

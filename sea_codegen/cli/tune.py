@@ -219,8 +219,11 @@ def _robust_fallback(args: argparse.Namespace, design: Design, result: TuneResul
         message = (f"{result.reason}. With the gains on xdot_l and f_ext free as well (family "
                    f"paper+gains, {n_pts} points of the box) the best reaches {why}: no "
                    f"design of the families tried holds at ±{100 * delta:g} % (see "
-                   f"`{PROG} robustness --k-des {c.k_des:g}` for the largest uncertainty "
-                   "that does, and docs/robustness.md)")
+                   f"`{PROG} robustness --k-des {c.k_des:g} --family paper+gains` for the "
+                   "largest uncertainty that does; with the paper's sensors the spring force "
+                   "is inferred through the motor model, so M_m and k errors pass through "
+                   "the gains; a load encoder, --family load-encoder+noise, analysis only, "
+                   "tolerates more: docs/robustness.md)")
         if args.json:
             out = result.as_json_dict()
             out.update(reason=message, robust_family="paper+gains",
