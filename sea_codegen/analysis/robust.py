@@ -25,7 +25,6 @@ import itertools
 import math
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field, replace
-from typing import Any
 
 import numpy as np
 import scipy.optimize
@@ -332,18 +331,6 @@ def check(params: SeaParams, k_des: float, result: SearchResult,
     limit = rho_limit(Design(params, Controller("seff-spring", k_des), result.candidate.noise,
                              Ts))
     return score(params, k_des, result.candidate, believed, Ts, limit)
-
-
-def as_json(result: SearchResult, params: SeaParams, k_des: float) -> dict[str, Any]:
-    """The result as JSON-ready numbers (SI)."""
-    P, D = result.candidate.tuning(params)
-    n = result.candidate.noise
-    return {"delta": result.delta, "k_des": k_des, "P": P, "D": D,
-            "f_motor_hz": result.candidate.f_motor_hz, "zeta": result.candidate.zeta,
-            "force_psd": n.force_psd_for(0), "motor_force_psd": n.motor_force_psd,
-            "margin": result.score.margin, "rho_max": result.score.rho,
-            "stiffness_error": result.score.stiffness_error, "robust": result.robust,
-            "evaluations": result.evaluations}
 
 
 LADDER: tuple[float, ...] = (0.01, 0.02, 0.05, 0.1, 0.15, 0.2, 0.3, 0.4, 0.5)
