@@ -158,3 +158,30 @@ def test_bad_reference_is_refused(designs: dict[str, Design]) -> None:
                              reference=lambda t: np.full((t.size, 4), math.nan)))
     with pytest.raises(SimulationError, match="needs a run with a reference"):
         tracking_error(simulate(d, Scenario(duration=0.1)))
+
+
+def test_free_gains_track_with_their_own_reference_gains() -> None:
+    """A free-gains design (issue 14's robust family) renders around the reference with
+    K_r = K x_e,ref + u_ref of its own K: the load follows a free-load reference as the
+    target does (within 1 % at 0.1-5 Hz); (15)'s K_r with the free K would not."""
+    from sea_codegen.numeric.design import Controller
+    from sea_codegen.numeric.gains import seff_gains
+    from sea_codegen.sim.loop import assemble_loop
+
+    p = SeaParams.preset("simulation")
+    c = Controller("seff-spring", 2 * p.k, P=7893.13, D=234.0, force_gain=1.532,
+                   velocity_gain=-4.843)
+    d = Design(p, c)
+    f = np.geomspace(0.1, 5.0, 20)
+    s = 2j * np.pi * f
+    target = (c.k_des / s) / (p.M_l * s + p.B_l + c.k_des / s)
+    H = np.asarray(tracking_response(d, f).frdata).ravel()
+    assert np.max(np.abs(H - target) / np.abs(target)) < 0.01
+    # the same loop fed (15)'s reference gains
+    loop = assemble_loop(d)
+    K_r15 = seff_gains(p, c.k_des, 7893.13, 234.0).K_r
+    w = 2 * np.pi * f
+    rho = np.stack([(1j * w) ** i for i in range(3)], axis=1) @ K_r15
+    M = np.exp(1j * w * d.Ts)[:, None, None] * np.eye(loop.A.shape[0])[None] - loop.A[None]
+    wrong = np.linalg.solve(M, loop.b_u[None, :, None] * rho[:, None, None])[:, 3, 0]
+    assert np.max(np.abs(wrong - target) / np.abs(target)) > 0.05

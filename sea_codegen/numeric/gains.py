@@ -291,3 +291,58 @@ def default_tuning(params: SeaParams, f_motor: float = 8.0, zeta: float = 0.7
     :math:`\\Lambda_D = D/k` (the equivalence of Sec. 3.3)."""
     w = 2 * math.pi * f_motor
     return params.M_m * w**2 - params.k, 2 * zeta * params.M_m * w - params.B_m
+
+
+def free_gains(K: np.ndarray, params: SeaParams, k_des: float, force_gain: float,
+               velocity_gain: float) -> np.ndarray:
+    r"""The spring law's gains ``K`` (``u = -K x_e``, :math:`x_e = [\dot x_m, x_m,
+    \dot x_l, x_l, f_{ext}]`) with the one on :math:`f_{ext}` scaled by ``force_gain``
+    and ``velocity_gain`` [N s/m] added to the one on :math:`\dot x_l`; the gain on
+    :math:`x_l` is then set so that the static stiffness stays ``k_des`` [N/m]:
+    :math:`K_{x_l} = k_{des}(1 + K_{x_m}/k + K_f) - K_{x_m}` (at rest :math:`u = f_s =
+    f_{ext}`, :math:`x_m = x_l + f_s/k`). The model-error study of issue 14
+    (``sea-codegen robustness --family paper+gains``) searches these two."""
+    out = np.array(K, dtype=np.float64)
+    out[4] *= force_gain
+    out[2] += velocity_gain
+    out[3] = k_des * (1.0 + out[1] / params.k + out[4]) - out[1]
+    return out
+
+
+@functools.cache
+def _reference_motion_function(voigt: bool) -> Any:
+    """Lambdified ``(S, q)`` of the reference motion: :math:`x_{e,ref} = S r`,
+    :math:`u_{ref} = q r` (:func:`sea_codegen.derive.tracking.seff_reference_state`), in
+    the five parameters."""
+    x_ref, u_ref = tracking.seff_reference_state(voigt)
+    syms = tracking.ref_syms[:len(tracking.seff_feedforward(voigt).reference)]
+    S = [[sp.expand(x).coeff(v) for v in syms] for x in x_ref]
+    q = [sp.expand(u_ref).coeff(v) for v in syms]
+    return sp.lambdify(list(m.PARAM_SYMBOLS), (S, q), modules="numpy")
+
+
+def reference_gains_for(params: SeaParams, K: np.ndarray, voigt: bool = False
+                        ) -> np.ndarray:
+    """Reference gains :math:`K_r` that go with the feedback gains ``K`` (any ``K``, e.g.
+    :func:`free_gains`): :math:`u = u_{ref} - K(x_e - x_{e,ref})` on the plant's motion
+    with :math:`x_l = x_{lr}` (:func:`sea_codegen.derive.tracking.seff_reference_state`),
+    i.e. :math:`K_r = K S + q` with :math:`x_{e,ref} = S r`, :math:`u_{ref} = q r`. For the
+    gains of (15) / (17) it equals :attr:`SeffGains.K_r` (the same identity
+    ``derive/tracking`` checks symbolically).
+
+    Raises
+    ------
+    GainError
+        If ``K`` has the wrong length or the result is not finite.
+    """
+    p = params.as_dict()
+    S, q = _reference_motion_function(voigt)(*(p[n] for n in ("M_m", "B_m", "M_l", "B_l",
+                                                                 "k")))
+    Sm = np.array(S, dtype=np.float64)
+    Kv = np.asarray(K, dtype=np.float64).reshape(-1)
+    if Kv.shape != (Sm.shape[0],):
+        raise GainError(f"K must have {Sm.shape[0]} gains for this law, got {Kv.size}")
+    K_r = Kv @ Sm + np.asarray(q, dtype=np.float64)
+    if not np.all(np.isfinite(K_r)):
+        raise GainError("reference gains are not finite: check the parameters and gains")
+    return np.asarray(K_r)
