@@ -96,11 +96,10 @@ def run(args: argparse.Namespace) -> int:
     if c.free_gains:  # the design's force_gain / velocity_gain (sea-codegen robustness)
         import dataclasses
 
-        from sea_codegen.numeric.gains import free_gains
+        from sea_codegen.numeric.gains import free_gains, reference_gains_for
 
-        result = dataclasses.replace(result, K=free_gains(
-            result.K, design.sea, c.k_des, c.force_gain,
-            c.velocity_gain))
+        K = free_gains(result.K, design.sea, c.k_des, c.force_gain, c.velocity_gain)
+        result = dataclasses.replace(result, K=K, K_r=reference_gains_for(design.sea, K))
     if args.json:
         print(json.dumps(result.as_json_dict()))
     else:
