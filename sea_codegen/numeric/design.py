@@ -254,7 +254,8 @@ class Design:
         c = self.require_controller()
         P, D = c._tuning()
         if c.is_seff:
-            K = np.asarray(seff_gains(self.sea, c.k_des, P, D, c.b_des).K, dtype=np.float64)
+            K = np.asarray(seff_gains(self.sea, c.k_des, P, D, c.b_des, reference=False).K,
+                           dtype=np.float64)
             if c.free_gains:
                 K = free_gains(K, self.sea, c.k_des, c.force_gain, c.velocity_gain)
             return K

@@ -120,7 +120,8 @@ def reference_gain_function(voigt: bool = False) -> Any:
 
 
 def seff_gains(
-    params: SeaParams, k_des: float, P: float, D: float, b_des: float | None = None
+    params: SeaParams, k_des: float, P: float, D: float, b_des: float | None = None,
+    reference: bool = True,
 ) -> SeffGains:
     """SEFF gains rendering a pure spring (``b_des=None``) or a Voigt model.
 
@@ -137,6 +138,10 @@ def seff_gains(
         Motor-mode damping tuning [N s/m].
     b_des : float, optional
         Desired damping [N s/m], >= 0 (Voigt law); None for the pure spring.
+    reference : bool
+        Also the reference gains ``K_r`` (default). False leaves ``K_r`` and
+        ``reference`` empty and does not derive the feedforward (a loop without a
+        reference, e.g. the tuner's thousands of evaluations, needs only ``K``).
 
     Returns
     -------
@@ -176,6 +181,10 @@ def seff_gains(
             f"closed loop unstable (pole at {poles[np.argmax(poles.real)]:.4g} 1/s): "
             "increase P and D"
         )
+    if not reference:
+        return SeffGains(law="seff-voigt" if voigt else "seff-spring",
+                         state=seff.VOIGT_STATE if voigt else seff.SPRING_STATE, K=K,
+                         k_des=k_des, b_des=b_des, params=params, poles=poles)
     K_r = np.array(reference_gain_function(voigt)(*args), dtype=float)
     if not np.all(np.isfinite(K_r)):
         raise GainError("reference gains are not finite: check the parameters and tuning")
