@@ -149,8 +149,8 @@ def test_robustness_command_finds_and_writes_a_design(tmp_path: Path,
                                                       capsys: pytest.CaptureFixture[str]
                                                       ) -> None:
     out = tmp_path / "robust.toml"
-    assert main(["robustness", "--params", "simulation", "--k-des", "2k", "--resolution",
-                 "1%", "--json", "--out", str(out)]) == 0
+    assert main(["robustness", "--params", "simulation", "--k-des", "2k", "--family",
+                 "paper", "--resolution", "1%", "--json", "--out", str(out)]) == 0
     data = json.loads(capsys.readouterr().out)
     assert 0.01 <= data["delta"] < 0.05 and data["margin"] >= 0
     d = load_design(out)
@@ -243,3 +243,17 @@ def test_generate_design_with_free_gains_compiles_and_gives_its_k(tmp_path: Path
     want = np.concatenate([d.gains(), seff_gains(d.sea, c.k_des, *c.require_tuning()).K_r])
     got = np.array([float(v) for v in run[1:]])
     np.testing.assert_allclose(got, want, rtol=1e-6, atol=1e-6 * float(np.max(np.abs(want))))
+
+
+@pytest.mark.slow
+def test_robustness_default_family_writes_free_gains(tmp_path: Path,
+                                                     capsys: pytest.CaptureFixture[str]
+                                                     ) -> None:
+    out = tmp_path / "free.toml"
+    assert main(["robustness", "--params", "simulation", "--k-des", "3k", "--resolution",
+                 "1%", "--json", "--out", str(out)]) == 0
+    data = json.loads(capsys.readouterr().out)
+    assert data["family"] == "paper+gains" and data["delta"] >= 0.01
+    c = load_design(out).require_controller()
+    assert c.force_gain == pytest.approx(data["force_factor"])
+    assert c.velocity_gain == pytest.approx(data["velocity_offset"])

@@ -25,9 +25,9 @@ from sea_codegen.errors import CliError
 
 FAMILY_NAMES = ("paper", "paper+noise", "paper+gains", "paper+noise+gains", "ramp+noise",
                 "motor-disturbance+noise", "load-encoder+noise")
-GENERATED = ("paper", "paper+noise")
-"""Families whose design ``generate --design`` emits as it is (the paper's step with the
-design's Kalman gain)."""
+GENERATED = ("paper", "paper+noise", "paper+gains", "paper+noise+gains")
+"""Families whose design ``generate --design`` emits (the paper's step with the design's
+Kalman gain; free gains in ``sea_design.h``)."""
 
 EPILOG = f"""\
 The controller (Kalman filter and gains) believes parameters within +-delta of the plant,
@@ -42,13 +42,16 @@ two more gains) for the largest worst-case margin, climbs delta = 1, 2, 5, 10, 1
 families (docs/robustness.md has the measured delta of each):
   paper                    the paper's filter, P and D searched (the generated step)
   paper+noise              also its force_psd and motor_force_psd (the generated step)
-  paper+gains              P, D and the gains on xdot_l and f_ext (analysis only)
+  paper+gains              P, D and the gains on xdot_l and f_ext (the default; the
+                           generated step, the design's K in sea_design.h)
+  paper+noise+gains        both (slow)
   ramp+noise               first-order force model (analysis only)
   motor-disturbance+noise  extra motor-side disturbance state (analysis only)
   load-encoder+noise       adds a load encoder: not the paper's sensors (analysis only)
 
 examples:
-  {PROG} robustness --params simulation --k-des 2k
+  {PROG} robustness --params simulation --k-des 2k              # paper+gains
+  {PROG} robustness --params simulation --k-des 2k --family paper
   {PROG} robustness --params experiment --k-des k --family paper+noise --json
   {PROG} robustness --params simulation --k-des k --out robust.toml
 """
@@ -78,15 +81,16 @@ def register(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
     add_design_options(p, params_default=None)
     p.add_argument("--k-des", metavar="K", type=parse_stiffness, required=True,
                    help="desired stiffness: N/m or a multiple of k (2k, 0.5k)")
-    p.add_argument("--family", choices=FAMILY_NAMES, default="paper",
-                   help="design family searched (default: paper)")
+    p.add_argument("--family", choices=FAMILY_NAMES, default="paper+gains",
+                   help="design family searched (default: paper+gains, the best with the "
+                   "paper's sensors; paper: P, D only)")
     p.add_argument("--draws", metavar="N", type=parse_draws, default=16,
                    help="random draws of the box in the search, besides the corners "
                    "(default 16)")
     p.add_argument("--resolution", metavar="PCT", type=parse_resolution, default=0.005,
                    help="resolution of delta (default 0.5%%)")
     p.add_argument("--out", metavar="FILE.toml", type=Path, default=None,
-                   help="write the design found (paper and paper+noise families)")
+                   help="write the design found (the paper+... families)")
     add_json(p)
     p.set_defaults(handler=run)
 
@@ -124,7 +128,8 @@ def run(args: argparse.Namespace) -> int:
                    checked_margin=None if res.checked is None else res.checked.margin)
         if args.out is not None and res.delta > 0:
             d = design.replace(estimator=cand.noise).with_controller(
-                Controller("seff-spring", k_des, P=P, D=D))
+                Controller("seff-spring", k_des, P=P, D=D, force_gain=cand.force_factor,
+                           velocity_gain=cand.velocity_offset))
             try:
                 d.write(args.out)
             except OSError as exc:
