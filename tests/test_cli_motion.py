@@ -105,6 +105,19 @@ def test_bad_motion_options_are_one_line_exit_2(
     assert match in lines[0]
 
 
+def test_a_reference_that_does_not_move_is_refused(
+        capsys: pytest.CaptureFixture[str]) -> None:
+    """--reference step in a run that ends before the move, without a force: refused."""
+    code = main([*SEFF_2K, "--reference", "step", "--duration", "0.3"])
+    _, err = capsys.readouterr()
+    assert code == 2 and "does not move over the run of 0.3 s" in err
+    assert len(err.strip().splitlines()) == 1
+    # with a force the run is fine (the reference at rest is a set point)
+    assert main([*SEFF_2K, "--reference", "step", "--duration", "0.3", "--input", "chirp",
+                 "--json"]) == 0
+    capsys.readouterr()
+
+
 def test_table2_refuses_the_motion_options(capsys: pytest.CaptureFixture[str]) -> None:
     code = main(["simulate", "--table2", "--environment", "1000,5"])
     _, err = capsys.readouterr()

@@ -9,10 +9,16 @@ import argparse
 import math
 from typing import TYPE_CHECKING
 
+import numpy as np
+
 from sea_codegen.cli.inputs import _INPUT_HINT, InputSpec, parse_input, read_force_csv
 from sea_codegen.errors import CliError, SimulationError
 
 if TYPE_CHECKING:
+    from collections.abc import Callable
+
+    import numpy.typing as npt
+
     from sea_codegen.sim.loop import Environment
     from sea_codegen.sim.trajectory import Trajectory
 
@@ -128,3 +134,26 @@ def reference_trajectory(spec: InputSpec, amplitude: float | None, duration: flo
         raise CliError(f"--reference sine:{spec.freq_hz:g} is at or above the Nyquist "
                        f"frequency {0.5 / Ts:g} Hz of Ts = {Ts:g} s; give a lower frequency")
     return tj.sine_reference(spec.freq_hz, amplitude=a)
+
+
+def check_reference_moves(reference: Trajectory, duration: float, Ts: float,
+                          force: Callable[[npt.NDArray[np.float64]], npt.NDArray[np.float64]]
+                          ) -> None:
+    """Refuse a run in which neither the reference nor the force moves anything (e.g.
+    ``--reference step`` with a run that ends before the step).
+
+    Raises
+    ------
+    CliError
+        When x_lr is constant over the run and the external force is zero throughout.
+    """
+    t = np.arange(round(duration / Ts), dtype=np.float64) * Ts
+    x = reference(t)[:, 0]
+    if np.ptp(x) > 0 or np.any(force(t) != 0.0):
+        return
+    hint = (f"the step's move runs from t = {REF_STEP_TIME:g} to "
+            f"{REF_STEP_TIME + REF_STEP_RISE:g} s: give a longer --duration, e.g. 1.5"
+            if reference.kind == "min_jerk"
+            else "check the file's t column (seconds from 0)")
+    raise CliError(f"the reference does not move over the run of {duration:g} s and there "
+                   f"is no external force, so nothing happens; {hint}")

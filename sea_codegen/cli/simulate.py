@@ -33,6 +33,7 @@ from sea_codegen.cli.motion import (
     ENVIRONMENT_HELP,
     REF_CHIRP_DURATION,
     REFERENCE_HELP,
+    check_reference_moves,
     parse_environment,
     parse_ref_amplitude,
     parse_reference,
@@ -266,6 +267,8 @@ def run_one(args: argparse.Namespace) -> int:
     check_run(spec, duration, design.Ts, force, args.excite_u, reference=ref_spec is not None)
     reference = (None if ref_spec is None
                  else reference_trajectory(ref_spec, args.ref_amplitude, duration, design.Ts))
+    if reference is not None:
+        check_reference_moves(reference, duration, design.Ts, force)
     check_out_file("--csv", args.csv)
     check_out_file("--plot", args.plot)
     start = time.perf_counter()
