@@ -5,6 +5,7 @@ column, a reference file, and the refusals."""
 from __future__ import annotations
 
 import json
+import re
 from pathlib import Path
 from typing import Any
 
@@ -92,6 +93,7 @@ def test_a_reference_file_is_the_same_move(capsys: pytest.CaptureFixture[str],
     (["--environment", "1000"], "K_ENV,B_ENV"),
     (["--environment", "0,1"], "k_env > 0"),
     (["--environment", "1000,x"], "not a number"),
+    (["--environment", "1000,5,3"], "give two values"),
     (["--reference", "missing.csv"], "no such file"),
 ])
 def test_bad_motion_options_are_one_line_exit_2(
@@ -116,6 +118,28 @@ def test_a_reference_that_does_not_move_is_refused(
     assert main([*SEFF_2K, "--reference", "step", "--duration", "0.3", "--input", "chirp",
                  "--json"]) == 0
     capsys.readouterr()
+
+
+@pytest.mark.parametrize(("header", "scale", "jump", "match"), [
+    ("t [s],x_lr [mm]", 1e3, False, r"column x_lr is in \[mm\]"),
+    ("t [ms],x_lr [m]", 1.0, False, r"column t is in \[ms\]"),
+    ("t [s],x_lr [m]", 1e3, False, "more than 1 m"),
+    ("t [s],x_lr [m]", 1.0, True, "is not smooth"),
+])
+def test_bad_reference_files_are_refused(capsys: pytest.CaptureFixture[str], tmp_path: Path,
+                                         header: str, scale: float, jump: bool,
+                                         match: str) -> None:
+    """A reference file in other units, beyond 1 m, or with a jump (its spline rings)."""
+    t = np.arange(0.0, 1.5, 1e-3)
+    x = (np.where(t > 0.7, 2e-3, 0.0) if jump else min_jerk(0.0, 3e-3, 0.5, 0.2)(t)[:, 0])
+    path = tmp_path / "ref.csv"
+    rows = "".join(f"{float(a)!r},{float(b) * scale!r}\n"
+                   for a, b in zip(t, x, strict=True))
+    path.write_text(header + "\n" + rows)
+    code = main([*SEFF_2K, "--reference", str(path), "--duration", "1.5"])
+    _, err = capsys.readouterr()
+    assert code == 2 and len(err.strip().splitlines()) == 1
+    assert re.search(match, err), err
 
 
 def test_table2_refuses_the_motion_options(capsys: pytest.CaptureFixture[str]) -> None:

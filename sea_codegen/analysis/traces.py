@@ -178,7 +178,9 @@ def traces_figure(res: SimResult, design: Design, path: str | Path,
             lo, hi = lo - 1.0, hi + 1.0
         xl = np.array([lo, hi])
         ax_loop.plot(xl, -c.k_des * 1e-3 * xl, "b--", lw=1.5,
-                     label=f"target $f_{{ext}} = -k_{{des}} x_l$ ({c.k_des:.6g} N/m)")
+                     label=(f"target $f_{{ext}} = -k_{{des}} x_l$ ({c.k_des:.6g} N/m)"
+                            if res.x_lr is None else "target $f_{ext} = -k_{des}"
+                            f"(x_l - x_{{lr}})$ ({c.k_des:.6g} N/m)"))
     ax_loop.set_xlabel("load position $x_l$ [mm]" if res.x_lr is None
                        else "spring stretch $x_l - x_{lr}$ [mm]")
     ax_loop.set_ylabel("external force $f_{ext}$ [N]")

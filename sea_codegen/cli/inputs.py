@@ -168,6 +168,12 @@ def read_force_csv(path: Path, value: tuple[str, str] = ("f_ext", "N"),
                        f"{','.join(header)}); the first line must name the columns "
                        f"t [s] and {col} [{unit}]")
     it, jf = names.index("t"), names.index(col)
+    for j, want in ((it, "s"), (jf, unit)):
+        given = column_name(header[j])[1]
+        if given is not None and given.replace(" ", "") != want.replace(" ", ""):
+            raise CliError(f"{where}: column {names[j]} is in [{given}]; SI units are "
+                           f"expected, {names[j]} [{want}]: convert the column (and its "
+                           "header)")
     t: list[float] = []
     f: list[float] = []
     lines: list[int] = []

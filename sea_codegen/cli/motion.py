@@ -37,8 +37,9 @@ REFERENCE_HELP = ("the load-position reference x_lr(t) the controller renders it
                   "over the run, default 10 s), step (a minimum-jerk move at "
                   f"t = {REF_STEP_TIME:g} s over {REF_STEP_RISE:g} s), sine:F_HZ, or FILE.csv "
                   "with columns t [s] and x_lr [m] (a quintic spline; the file must be "
-                  "smooth); amplitude --ref-amplitude, faded in over 0.5 s; with it --input "
-                  "defaults to none")
+                  "smooth; x_lr holds its last value after it); amplitude --ref-amplitude; "
+                  "chirp and sine fade in over 0.5 s; with a reference --input defaults to "
+                  "none")
 _REFERENCE_HINT = ("write chirp, step, sine:F_HZ (e.g. sine:1) or a CSV file with columns "
                    "t, x_lr")
 ENVIRONMENT_HELP = ("a spring-damper between the load and the ground, K_ENV,B_ENV in N/m "
@@ -90,8 +91,8 @@ def parse_environment(text: str) -> Environment:
 
     k_txt, sep, b_txt = text.strip().partition(",")
     hint = "write K_ENV,B_ENV in N/m and N s/m, e.g. 1000,5"
-    if not sep:
-        raise argparse.ArgumentTypeError(f"{text!r}: {hint}")
+    if not sep or "," in b_txt:
+        raise argparse.ArgumentTypeError(f"{text!r}: give two values; {hint}")
     try:
         k_env, b_env = float(k_txt), float(b_txt)
     except ValueError:
@@ -120,10 +121,16 @@ def reference_trajectory(spec: InputSpec, amplitude: float | None, duration: flo
                            "file gives x_lr in m); drop it or scale the file")
         assert spec.path is not None
         t, x = read_force_csv(spec.path, ("x_lr", "m"), "--reference", _REFERENCE_HINT)
+        where = f"--reference {str(spec.path)!r}"
+        if float(np.max(np.abs(x))) > 1.0:
+            raise CliError(f"{where}: x_lr reaches {float(np.max(np.abs(x))):g} m, more "
+                           "than 1 m; give x_lr in metres (SI: 3 mm is 0.003)")
         try:
-            return tj.sampled_reference(t, x, name=f"--reference {str(spec.path)!r}")
+            traj = tj.sampled_reference(t, x, name=where)
         except SimulationError as exc:
             raise CliError(str(exc)) from None
+        _check_smooth(traj, t, x, where)
+        return traj
     a = DEFAULT_REF_AMPLITUDE if amplitude is None else amplitude
     if spec.kind == "chirp":
         return tj.chirp_reference(amplitude=a, sweep_time=duration)
@@ -134,6 +141,29 @@ def reference_trajectory(spec: InputSpec, amplitude: float | None, duration: flo
         raise CliError(f"--reference sine:{spec.freq_hz:g} is at or above the Nyquist "
                        f"frequency {0.5 / Ts:g} Hz of Ts = {Ts:g} s; give a lower frequency")
     return tj.sine_reference(spec.freq_hz, amplitude=a)
+
+
+SMOOTH_OVERSHOOT = 0.01
+"""The largest overshoot of a file's spline beyond its samples' range, as a fraction of
+that range: more is the ringing of a jump (a reference must be smooth)."""
+
+
+def _check_smooth(traj: Trajectory, t: npt.NDArray[np.float64],
+                  x: npt.NDArray[np.float64], where: str) -> None:
+    """Refuse a file whose quintic spline rings: it overshoots the samples' range by more
+    than :data:`SMOOTH_OVERSHOOT` of it (a jump, or samples too sparse for the motion)."""
+    span = float(np.ptp(x))
+    if span == 0.0:
+        return
+    tq = np.linspace(float(t[0]), float(t[-1]), 8 * t.size)
+    xq = traj(tq)[:, 0]
+    over = np.maximum(xq - float(np.max(x)), float(np.min(x)) - xq)
+    i = int(np.argmax(over))
+    if over[i] > SMOOTH_OVERSHOOT * span:
+        raise CliError(f"{where} is not smooth: the spline through it overshoots its "
+                       f"samples by {1e3 * float(over[i]):.3g} mm near t = {tq[i]:.4g} s "
+                       "(a jump in x_lr is a jump of the spring's equilibrium); smooth it, "
+                       "e.g. with a minimum-jerk move over 0.1-0.3 s, or sample it densely")
 
 
 def check_reference_moves(reference: Trajectory, duration: float, Ts: float,

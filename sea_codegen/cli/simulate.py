@@ -305,7 +305,9 @@ def run_one(args: argparse.Namespace) -> int:
         from sea_codegen.analysis.traces import traces_figure
 
         ident = report["identified"]
-        sub = f"input: {spec.describe()}, {_amp_text(spec, amplitude)}{duration:g} s"
+        what = ("none applied (contact)" if spec.kind == "none" and args.environment
+                is not None else spec.describe())
+        sub = f"input: {what}, {_amp_text(spec, amplitude)}{duration:g} s"
         if reference is not None:
             sub += f"; reference: {reference.description}"
         if ident["k"] is not None:
@@ -444,7 +446,10 @@ def format_report(r: dict[str, Any], source: str = "") -> str:
     for key, label in (("csv", "traces:   "), ("plot", "figure:   ")):
         if r[key] is not None:
             lines.append(f"{label}{r[key]}")
-    if ref is None:
+    if r["stable"] and r["identified"]["k"] is None:
+        lines.append("(no external force over the run: nothing to identify; add "
+                     "--environment or --input)")
+    elif ref is None:
         lines.append("(least squares -f_ext = k x_l + b xdot_l + M xddot_l over the run)")
     else:
         rel = "(xdot_l - xdot_lr)" if r["law"] == "seff-voigt" else "xdot_l"
