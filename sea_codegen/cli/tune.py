@@ -242,7 +242,11 @@ def _robust_fallback(args: argparse.Namespace, design: Design, result: TuneResul
             best.write(args.out)
         except OSError as exc:
             raise CliError(f"cannot write --out {str(args.out)!r}: {exc}") from None
+    from sea_codegen.analysis.fidelity import worst_error
+
+    band_error = worst_error(best, band_hz=args.band)  # nominal, as tune's objective
     out = {"accepted": True, "family": "paper+gains", "P": P, "D": D, "k_des": c.k_des,
+           "nominal_band_error": band_error, "band_hz": list(args.band),
            "force_gain": cand.force_factor, "velocity_gain": cand.velocity_offset,
            "f_motor_hz": cand.f_motor_hz, "zeta": cand.zeta, "margin": r.score.margin,
            "rho_max": r.score.rho, "stiffness_error": r.score.stiffness_error,
@@ -259,6 +263,9 @@ def _robust_fallback(args: argparse.Namespace, design: Design, result: TuneResul
           f"largest spectral radius {r.score.rho:.5f}; stiffness without error within "
           f"{100 * r.score.stiffness_error:.2g} % (the band's fidelity is not optimised); "
           f"{fresh.margin:.4g} N s/m at the corners and {CHECK_DRAWS} fresh draws")
+    print(f"fidelity without error: worst |I - I_t|/|I_t| = {100 * band_error:.3g} % over "
+          f"{args.band[0]:g}-{args.band[1]:g} Hz (robustness bought with rendered damping: "
+          "check the band you need, e.g. sea-codegen simulate --design FILE)")
     if args.out is not None:
         print(f"design: {args.out}")
     return 0
