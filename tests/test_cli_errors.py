@@ -100,7 +100,7 @@ CASES: list[tuple[list[str], str]] = [
     # derive
     (["derive", "--out", "{plain_file}"], "exists and is not a folder"),
     # simulate
-    (["simulate"], "give the controller: --law"),
+    (["simulate"], "give the controller: --k-des"),
     (["simulate", "--table2", "--seed", "x"], "'x' is not an integer"),
     (["simulate", "--table2", "--seed=-1"], "must be >= 0"),
     (["simulate", "--table2", "--backend", "gpu"], "invalid choice: 'gpu'"),
@@ -116,7 +116,7 @@ CASES: list[tuple[list[str], str]] = [
      "has an empty entry"),
     (["tune", "--params", "simulation", "--k-des", "k", "--uncertainty", "k=five%"],
      "is not a percentage"),
-    (["tune", "--params", "simulation", "--uncertainty", "5%"], "and --k-des"),
+    (["tune", "--params", "simulation", "--uncertainty", "5%"], "give the controller: --k-des"),
     (["tune", "--k-des", "k"], "give the actuator: --params"),
     (["tune", "--params", "simulation", "--k-des", "0"], "must be > 0"),
     (["tune", "--params", "simulation", "--k-des", "k", "--plot", "{missing_dir}/r.png"],

@@ -280,7 +280,7 @@ def test_plot_writes_a_png(capsys: pytest.CaptureFixture[str], tmp_path: Path) -
     (["--law", "seff-spring", "--k-des", "k", "--b-des", "Bl", "--P", "4000", "--D", "60"],
      "pure spring"),
     (["--law", "seff-spring", "--k-des", "k", "--P", "4000"], "both --P and --D"),
-    ([], "give the controller: --law"),
+    ([], "give the controller: --k-des"),
     (["--law", "bic"], "--k-des"),
     (["--table2", "--law", "bic", "--input", "step"], "--table2"),
 ], ids=["seff-unstable", "bic-af-unstable", "bic-above-k", "voigt-no-b", "spring-with-b",

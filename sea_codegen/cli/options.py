@@ -423,8 +423,9 @@ def controller_from_args(args: argparse.Namespace, design: Design,
     if law is None and args.k_des is not None:
         law = "seff-voigt" if args.b_des is not None else "seff-spring"
     if law is None:
-        raise CliError("give the controller: --law (seff-spring, seff-voigt, bic, bic-af) "
-                       f"and --k-des, or a design with a [controller] table{usage}")
+        raise CliError("give the controller: --k-des (the law defaults to seff-spring, "
+                       "seff-voigt with --b-des; --law seff-spring, seff-voigt, bic or bic-af "
+                       f"picks it), or a design with a [controller] table{usage}")
     if args.k_des is not None:
         k_des = resolve(args.k_des, sea, "--k-des", "N/m")
     elif c is not None:

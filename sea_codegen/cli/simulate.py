@@ -422,7 +422,8 @@ def format_report(r: dict[str, Any], source: str = "") -> str:
     if env is not None:
         lines.append(f"contact:  spring-damper to the ground, k_env = {env['k_env']:g} N/m, "
                      f"b_env = {env['b_env']:g} N s/m (f_ext = the contact force)")
-    verdict = "stable" if r["stable"] else "UNSTABLE (a tick failed or |x_l| >= 1 m)"
+    verdict = ("stable" if r["stable"] else
+               "UNSTABLE or out of range (a tick failed or |x_l| >= 1 m)")
     lines.append(f"run:      {verdict}")
     lines.append("")
     lines.append(f"  {'':11s} {'identified':>12s} {'target':>12s} {'error':>10s}")
