@@ -97,10 +97,12 @@ def test_the_reference_does_not_change_the_impedance(designs: dict[str, Design],
     assert np.max(np.abs(diff - only_force.x) / scale) < 1e-9
     # the reference did move the load (so the test above is not trivial)
     assert np.max(np.abs(only_ref.x[:, 3])) > 1e-3
+    # the impedance identified from the difference is the one without a reference
+    delta = dataclasses.replace(only_force, x=diff, xdd_l=both.xdd_l - only_ref.xdd_l)
+    assert identify(delta).k == pytest.approx(identify(only_force).k, rel=1e-8)
+    # in the loop, the reference enters through b_u alone: A does not see it
     loop = assemble_loop(d)
     assert np.any(loop.b_u != 0)
-    env_loop = assemble_loop(d, environment=ENV)
-    assert env_loop.A.shape == loop.A.shape
 
 
 def test_a_zero_reference_is_bit_identical_to_none(designs: dict[str, Design]) -> None:

@@ -21,9 +21,9 @@ between the reference and the load, :math:`-f_{ext} = k(x_l - x_{lr}) + b\\dot x
 M\\ddot x_l`, and the target tracking is :math:`X_l/X_{lr} = k_{des}/(k_{des} + k_{env})`
 at low frequency.
 
-:func:`run_in_contact` is the older loop in which the environment's far end follows the
-chirp (no reference in the step), with the NumPy steps, dithered encoders and a
-switch-off of the controller: the noise study (:mod:`sea_codegen.analysis.noise`) uses it.
+:func:`run_in_contact` is a plainer loop (the NumPy steps, a contact evaluated from the
+sub-step state, dithered encoders, a switch-off of the controller, a start state): the
+noise study (:mod:`sea_codegen.analysis.noise`) and the energy test use it.
 
 Tuning (:func:`tuned_experiment_design`): the default tuning of every simulation,
 :func:`~sea_codegen.analysis.tuning.tuned_design` (the rendered impedance's fidelity,
@@ -35,6 +35,7 @@ environment included in the plant).
 from __future__ import annotations
 
 import dataclasses
+import functools
 import math
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass
@@ -70,29 +71,18 @@ KDES_MULTIPLES: tuple[float, ...] = (0.5, 1.0, 1.5, 2.0, 2.5, 3.0, 4.0)
 @dataclass(frozen=True)
 class LoopRun:
     """Samples at the controller ticks: t (n,), x (n, 4) [ẋ_m, x_m, ẋ_l, x_l], u (n,) [N],
-    f_ext (n,) [N] (at the tick), x_r (n,) [m]; ``stable`` as in SimResult."""
+    f_ext (n,) [N] (at the tick); ``stable`` as in SimResult."""
 
     t: Array
     x: Array
     u: Array
     f_ext: Array
-    x_r: Array
     stable: bool
-
-
-def chirp_position(t: Array, f0: float = 0.2, f1: float = 3.0, amplitude: float = 3e-3,
-                   sweep_time: float = 10.0) -> tuple[Array, Array]:
-    """Position chirp x_r [m] and its derivative [m/s] (linear sweep f0 → f1 [Hz])."""
-    rate = (f1 - f0) / sweep_time
-    ph = 2 * np.pi * (f0 * t + 0.5 * rate * t**2)
-    return (np.asarray(amplitude * np.sin(ph)),
-            np.asarray(amplitude * np.cos(ph) * 2 * np.pi * (f0 + rate * t)))
 
 
 def run_in_contact(kind: str, stepper: Any, K: Array, params: SeaParams, *,
                    duration: float, Ts: float = 1e-3, substeps: int = 10,
                    env: Environment | None = None,
-                   reference: Callable[[Array], tuple[Array, Array]] | None = None,
                    encoder_step: float = 0.0, load_encoder_step: float = 0.0,
                    encoder_noise_var: float = 0.0, load_encoder_noise_var: float = 0.0,
                    accel_variance: float = 0.0, seed: int = 0,
@@ -114,11 +104,6 @@ def run_in_contact(kind: str, stepper: Any, K: Array, params: SeaParams, *,
     A_c, Bf = plant.A, plant.B_f
     n = round(duration / Ts)
     t = np.arange(n, dtype=np.float64) * Ts
-    ts = (t[:, None] + np.arange(substeps)[None, :] * h).ravel()
-    if reference is not None:
-        xr_s, vr_s = reference(ts)
-    else:
-        xr_s, vr_s = np.zeros_like(ts), np.zeros_like(ts)
     k_env, b_env = (env.k_env, env.b_env) if env is not None else (0.0, 0.0)
     rng = np.random.default_rng(seed)
     half_m = math.sqrt(3.0 * encoder_noise_var)
@@ -132,7 +117,7 @@ def run_in_contact(kind: str, stepper: Any, K: Array, params: SeaParams, *,
     ok = True
     for i in range(n):
         xs[i] = x
-        f = k_env * (x[3] - xr_s[i * substeps]) + b_env * (x[2] - vr_s[i * substeps])
+        f = k_env * x[3] + b_env * x[2]
         fs[i] = f  # f_ext at the tick (the first sub-step's value)
         xm = x[1] if encoder_step <= 0 else encoder_step * round(x[1] / encoder_step)
         if kind == "SEFF":
@@ -146,16 +131,14 @@ def run_in_contact(kind: str, stepper: Any, K: Array, params: SeaParams, *,
         if out[0] != 0:
             ok = False
         us[i] = u
-        for j in range(substeps):
-            s = i * substeps + j
-            f = k_env * (x[3] - xr_s[s]) + b_env * (x[2] - vr_s[s])
+        for _ in range(substeps):
+            f = k_env * x[3] + b_env * x[2]
             x = Phi @ x + Gu * u + Gf * f
         if not np.all(np.abs(x) < 1e3):
             ok = False
             break
     stable = ok and bool(np.all(np.isfinite(xs)) and np.max(np.abs(xs[:, 3])) < 1.0)
-    xr_t = xr_s[::substeps]
-    return LoopRun(t=t, x=xs, u=us, f_ext=fs, x_r=xr_t, stable=stable)
+    return LoopRun(t=t, x=xs, u=us, f_ext=fs, stable=stable)
 
 
 def rms(a: Array) -> float:
@@ -348,6 +331,23 @@ class Sec7Row:
     du_rms: float
 
 
+@functools.cache
+def _contact_tracking_coefficients() -> Callable[..., Any]:
+    """The coefficients in s (highest first) of the numerator and denominator of
+    :func:`sea_codegen.derive.tracking.contact_tracking` (the spring), lambdified in the
+    five parameters, k_des, k_env and b_env."""
+    import sympy as sp
+
+    from sea_codegen import model as m
+    from sea_codegen.derive import tracking
+
+    num, den = sp.fraction(tracking.contact_tracking("seff-spring"))
+    coeffs = [sp.Poly(e, m.s).all_coeffs() for e in (num, den)]
+    fn: Callable[..., Any] = sp.lambdify(
+        [*m.PARAM_SYMBOLS, m.k_des, tracking.k_env, tracking.b_env], coeffs, "numpy")
+    return fn
+
+
 def ideal_tracking_error(design: Design, env: Environment, t: Array, x_lr: Array
                          ) -> Array:
     """:math:`x_l - x_{lr}` [m] if the desired spring were rendered exactly between the
@@ -356,11 +356,14 @@ def ideal_tracking_error(design: Design, env: Environment, t: Array, x_lr: Array
     .. math:: \\frac{X_l}{X_{lr}} = \\frac{k_{des}}{M_l s^2 + (B_l + b_{env})s + k_{des}
               + k_{env}}
 
-    (python-control's ``forced_response`` of the reference samples ``x_lr`` at ``t``)."""
+    (:func:`sea_codegen.derive.tracking.contact_tracking`; python-control's
+    ``forced_response`` of the reference samples ``x_lr`` at ``t``)."""
     import control
 
     p, c = design.sea, design.require_controller()
-    sys = control.tf([c.k_des], [p.M_l, p.B_l + env.b_env, c.k_des + env.k_env])
+    num, den = _contact_tracking_coefficients()(p.M_m, p.B_m, p.M_l, p.B_l, p.k, c.k_des,
+                                                env.k_env, env.b_env)
+    sys = control.tf([float(v) for v in num], [float(v) for v in den])
     resp = control.forced_response(sys, T=t, U=x_lr)
     return np.asarray(resp.outputs, dtype=np.float64) - x_lr
 

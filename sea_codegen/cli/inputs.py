@@ -73,8 +73,9 @@ class InputSpec:
                 "file": None if self.path is None else str(self.path)}
 
 
-def parse_input(text: str) -> InputSpec:
-    """Parse ``--input``: ``chirp``, ``step``, ``sine:F_HZ`` (F > 0, finite) or a CSV path.
+def parse_input(text: str, hint: str = _INPUT_HINT) -> InputSpec:
+    """Parse ``--input``: ``chirp``, ``step``, ``sine:F_HZ`` (F > 0, finite) or a CSV path
+    (``hint``: what the message for none of them suggests).
 
     Raises
     ------
@@ -101,7 +102,7 @@ def parse_input(text: str) -> InputSpec:
         return InputSpec("sine", freq_hz=f)
     if value.lower().endswith(".csv"):
         return InputSpec("csv", path=Path(value))
-    raise argparse.ArgumentTypeError(f"{text!r} is not an input; {_INPUT_HINT}")
+    raise argparse.ArgumentTypeError(f"{text!r} is not an input; {hint}")
 
 
 def _positive(text: str, what: str, unit: str, example: str) -> float:

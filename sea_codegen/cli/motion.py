@@ -11,7 +11,7 @@ from typing import TYPE_CHECKING
 
 import numpy as np
 
-from sea_codegen.cli.inputs import _INPUT_HINT, InputSpec, parse_input, read_force_csv
+from sea_codegen.cli.inputs import InputSpec, parse_input, read_force_csv
 from sea_codegen.errors import CliError, SimulationError
 
 if TYPE_CHECKING:
@@ -55,11 +55,7 @@ def parse_reference(text: str) -> InputSpec:
     argparse.ArgumentTypeError
         For ``none`` or a value that is none of them.
     """
-    try:
-        spec = parse_input(text)
-    except argparse.ArgumentTypeError as exc:
-        raise argparse.ArgumentTypeError(str(exc).replace(_INPUT_HINT, _REFERENCE_HINT)
-                                         ) from None
+    spec = parse_input(text, _REFERENCE_HINT)
     if spec.kind == "none":
         raise argparse.ArgumentTypeError(f"{text!r}: drop --reference for none; "
                                          f"{_REFERENCE_HINT}")

@@ -172,6 +172,26 @@ def time_derivative(expr: sp.Expr) -> sp.Expr:
                          sp.Integer(0)))
 
 
+k_env, b_env = sp.symbols("k_env b_env", nonnegative=True)
+"""A spring-damper between the load and the ground [N/m, N s/m]:
+:math:`F_{ext} = (k_{env}/s + b_{env})\\,sX_l`."""
+
+
+def contact_tracking(law: Law = "seff-spring") -> sp.Expr:
+    """:math:`X_l/X_{lr}` of the target rendered exactly against the environment
+    :math:`k_{env}, b_{env}`: from :math:`-F_{ext} = I_o sX_l + Z s(X_l - X_{lr})` and
+    :math:`F_{ext} = (k_{env}/s + b_{env}) sX_l`,
+
+    .. math:: \\frac{X_l}{X_{lr}} = \\frac{Z}{I_o + Z + k_{env}/s + b_{env}}
+
+    (:func:`split`; BIC's rendered part is its law's, so ``law`` is a SEFF law here: the
+    desired spring or Voigt body), one rational function of s."""
+    own, Z = split(law)
+    if Z is None:
+        raise ValueError("contact_tracking: give a SEFF law (BIC's Z is what (9) renders)")
+    return sp.cancel(Z / (own + Z + k_env / m.s + b_env))
+
+
 def seff_reference_state(voigt: bool = False) -> tuple[sp.Matrix, sp.Expr]:
     """The plant's motion when the load follows the reference exactly, from (1).
 
