@@ -37,6 +37,13 @@ CFLAGS=(-std=c99 -O2 -ffp-contract=fast -Wall -Wextra -Werror -pedantic -Wdouble
         -ffunction-sections -fdata-sections -fstack-usage)
 mkdir -p "$out"
 
+# a folder of `sea-codegen generate --design` has the design's sea_design.h: the example
+# firmware then uses it (a free-gains design's SEA_DESIGN_K, firmware/example.c)
+design=()
+if [ -f "$gen/sea_design.h" ]; then
+    design=(-DSEA_DESIGN_HEADER)
+fi
+
 declare -A CTRL=([seff_spring]=CTRL_SEFF_SPRING [seff_voigt]=CTRL_SEFF_VOIGT [bic]=CTRL_BIC)
 for name in seff_spring seff_voigt bic; do
     obj="$out/$name"
@@ -48,8 +55,8 @@ for name in seff_spring seff_voigt bic; do
     done
     # the example firmware for the QEMU mps2-an386 board
     for src in example.c startup_m4.c board_qemu.c semihost.c; do
-        "$CC" "${ARCH[@]}" "${CFLAGS[@]}" "-D${CTRL[$name]}" -I "$gen" -I "$here" \
-            -c "$here/$src" -o "$obj/${src%.c}.o"
+        "$CC" "${ARCH[@]}" "${CFLAGS[@]}" "-D${CTRL[$name]}" ${design[@]+"${design[@]}"} \
+            -I "$gen" -I "$here" -c "$here/$src" -o "$obj/${src%.c}.o"
     done
     "$CC" "${ARCH[@]}" -nostartfiles --specs=nano.specs -T "$here/mps2_an386.ld" \
         -Wl,--gc-sections -Wl,--print-memory-usage \

@@ -4,10 +4,18 @@
  *   -DCTRL_SEFF_SPRING (default), -DCTRL_SEFF_VOIGT or -DCTRL_BIC (BIC / BIC-AF by gains).
  * It also builds against a generated folder from before the reference input (no
  * <STEP>_N_REF: the old step signature, no reference), which the tests use to show that
- * the step with a zero reference is bit for bit the old one. */
+ * the step with a zero reference is bit for bit the old one.
+ * Built with -DSEA_DESIGN_HEADER (firmware/build.sh does so when the generated folder has
+ * the sea_design.h of `sea-codegen generate --design`), a design with free gains
+ * (SEA_DESIGN_FREE_GAINS) copies SEA_DESIGN_K over the gains after <prefix>_gains has
+ * checked the tuning, as that header asks. */
 #include <stdint.h>
+#include <string.h>
 
 #include "board.h"
+#ifdef SEA_DESIGN_HEADER
+#include "sea_design.h"
+#endif
 
 #if defined(CTRL_SEFF_VOIGT)
 #include "seff_voigt_f32_api.h"
@@ -92,6 +100,12 @@ int main(void) {
     if (STEP_PREFIX(gains)(tuning, gains) != 0) {
         return 1;
     }
+#if defined(SEA_DESIGN_FREE_GAINS) && !defined(CTRL_SEFF_VOIGT) && !defined(CTRL_BIC)
+    {
+        static const float design_gains[N_GAINS] = SEA_DESIGN_K;
+        memcpy(gains, design_gains, sizeof design_gains);
+    }
+#endif
     board_log(gains, N_GAINS);
 #if N_STATE > 0
     STEP_PREFIX(init)(&ctrl);

@@ -24,7 +24,7 @@ import pytest
 
 from sea_codegen.codegen import emulator
 from sea_codegen.numeric.gains import seff_gains
-from sea_codegen.numeric.steps import design_bic_step, design_step
+from sea_codegen.numeric.steps import StepDesign, design_bic_step, design_step
 from sea_codegen.params import SeaParams
 from sea_codegen.reference import OK, BicReference, ReferenceStep, step_error_bound
 from tests.test_cbuild import disturbances, plant
@@ -70,12 +70,13 @@ def _reference_rows(n_ref: int, ticks: int, Ts: float) -> np.ndarray:
 
 
 def _record(law: str, tuning: tuple[float, ...], seed: int,
-            r: np.ndarray | None = None) -> np.ndarray:
+            r: np.ndarray | None = None, K: np.ndarray | None = None) -> np.ndarray:
     """Sensor sequence of a closed-loop run with the float64 reference controller (and the
-    reference rows ``r``)."""
+    reference rows ``r``); ``K``: all its gains (default: those of ``tuning``)."""
     d = design_step(PARAMS, law)  # type: ignore[arg-type]
-    g = seff_gains(PARAMS, *tuning[:3], b_des=tuning[3] if len(tuning) > 3 else None)
-    K = np.concatenate([g.K, g.K_r])
+    if K is None:
+        g = seff_gains(PARAMS, *tuning[:3], b_des=tuning[3] if len(tuning) > 3 else None)
+        K = np.concatenate([g.K, g.K_r])
     Ad, Bd, Cp, Df = plant(PARAMS, d.Ts)
     dist = disturbances(TICKS, d, seed)
     ref = ReferenceStep(d)
@@ -135,6 +136,16 @@ def test_firmware_matches_reference(
     assert np.max(np.abs(run.K[d.n:] - g.K_r) / np.abs(g.K_r).max()) < 1e-5
     assert np.all(run.status == OK)
     assert K64.shape == run.K.shape
+    worst = _one_step_errors(d, run, ys, r)
+    print(f"{name} {tuning}: max error / float32 bound = {worst:.3f}")
+    assert np.ptp(run.u) > 1.0  # the run exercised the controller
+
+
+def _one_step_errors(d: StepDesign, run: emulator.FirmwareRun, ys: np.ndarray,
+                     r: np.ndarray | None) -> float:
+    """Every tick of ``run`` against the NumPy reference started from the firmware's own
+    state of the tick before, with the firmware's float32 gains: asserts each output within
+    the float32 one-step bound; returns the largest error / bound."""
     K = run.K.astype(np.float64)
     ref = ReferenceStep(d)
     y32 = ys.astype(np.float32).astype(np.float64)  # what the firmware read
@@ -158,8 +169,7 @@ def test_firmware_matches_reference(
         worst = max(worst, e_u / b.u, float(np.max(e_post / b.x_post)),
                     float(np.max(e_pred / b.x_pred)))
         x_prev = run.x_pred[i].astype(np.float64)
-    print(f"{name} {tuning}: max error / float32 bound = {worst:.3f}")
-    assert np.ptp(run.u) > 1.0  # the run exercised the controller
+    return worst
 
 
 def test_non_finite_sensor_keeps_state(elfs: dict[str, Path], tmp_path: Path) -> None:
@@ -270,3 +280,36 @@ def test_bic_firmware_with_a_reference(elfs: dict[str, Path], tmp_path: Path) ->
     print(f"BIC-AF with a reference on the target: max |u - u_ref| = {err:.3g} N of {scale:.3g}")
     assert scale > 0.1
     assert err < 1e-4 * scale
+
+
+def test_free_gains_design_firmware_matches_reference(tmp_path: Path) -> None:
+    """A free-gains design (issue 14: what `tune --k-des 2k --uncertainty 5%` returns)
+    through `generate --design` and firmware/build.sh: the example firmware copies the
+    header's SEA_DESIGN_K after <step>_gains checked the tuning, logs exactly those
+    float32 gains (not (15)'s), and every tick of a closed-loop sensor record with a moving
+    reference agrees with the NumPy reference within the float32 one-step bound."""
+    from sea_codegen.cli import main
+    from sea_codegen.numeric.design import Controller, Design
+
+    design = Design(PARAMS, Controller("seff-spring", 2 * PARAMS.k, P=7893.13, D=234.0,
+                                       force_gain=1.532, velocity_gain=-4.843))
+    src = design.write(tmp_path / "free.toml")
+    gen, out = tmp_path / "gen", tmp_path / "fw"
+    assert main(["generate", "--design", str(src), "--out", str(gen)]) == 0
+    elfs = subprocess.run(["bash", str(ROOT / "firmware" / "build.sh"), str(out), str(gen)],
+                          check=True, capture_output=True, text=True).stdout.split()
+    elf = next(Path(e) for e in elfs if Path(e).name == "seff_spring.elf")
+    d = design.seff_step()
+    K64 = design.all_gains()
+    tuning = (2 * PARAMS.k, 7893.13, 234.0)
+    g15 = seff_gains(PARAMS, *tuning)
+    assert np.max(np.abs(K64[: d.n] - g15.K)) > 0.1 * np.max(np.abs(g15.K[2:4]))  # free
+    r = _reference_rows(d.n_ref, TICKS, d.Ts)
+    ys = _record("seff-spring", tuning, seed=5, r=r, K=K64)
+    (tmp_path / "fw_ref.bin").write_bytes(np.ascontiguousarray(r, "<f4").tobytes())
+    run = emulator.run_firmware(elf, ys, tuning, U_MAX, d.n, d.n + d.n_ref, tmp_path)
+    assert np.array_equal(run.K, K64.astype(np.float32))  # SEA_DESIGN_K, bit for bit
+    assert np.all(run.status == OK)
+    worst = _one_step_errors(d, run, ys, r)
+    print(f"free-gains design: max error / float32 bound = {worst:.3f}")
+    assert np.ptp(run.u) > 1.0
