@@ -260,3 +260,37 @@ def test_robustness_default_family_writes_free_gains(tmp_path: Path,
     c = load_design(out).require_controller()
     assert c.force_gain == pytest.approx(data["force_factor"])
     assert c.velocity_gain == pytest.approx(data["velocity_offset"])
+
+
+def test_band_error_is_the_tuners_objective_without_error() -> None:
+    """The robust search's nominal band error (variant loop) and the tuner's objective
+    (analysis/fidelity.worst_error, assemble_loop) are one number: two analyses agree."""
+    from sea_codegen.analysis.fidelity import worst_error
+
+    cand = robust.Candidate(17.2, 0.51, NoiseSpec(), force_factor=1.532,
+                            velocity_offset=-4.843)
+    for band in ((0.1, 10.0), (0.5, 5.0)):
+        s = robust.score(P, KD, cand, [P], 1e-3, _limit(KD), band_hz=band)
+        Pt, Dt = cand.tuning(P)
+        d = Design(P, Controller("seff-spring", KD, P=Pt, D=Dt, force_gain=1.532,
+                                 velocity_gain=-4.843))
+        assert s.band_error == pytest.approx(worst_error(d, band_hz=band), rel=1e-9)
+    # the law (15) tuned for fidelity renders the band far better than the free gains
+    plain = robust.score(P, KD, robust.Candidate(12.7, 3.68, NoiseSpec()), [P], 1e-3,
+                         _limit(KD), band_hz=(0.1, 10.0))
+    assert plain.band_error < s.band_error
+    assert math.isnan(robust.score(P, KD, cand, [P], 1e-3, _limit(KD)).band_error)
+
+
+def test_band_requirement_decides_robust() -> None:
+    cand = robust.Candidate(17.2, 0.51, NoiseSpec())
+    s = robust.Score(margin=1.0, rho=0.99, stiffness_error=0.001, worst=0, band_error=0.2)
+    assert robust.SearchResult(0.05, cand, s, 1).robust  # no band requirement
+    assert not robust.SearchResult(0.05, cand, s, 1, robust.BandFidelity(0.1)).robust
+    assert robust.SearchResult(0.05, cand, s, 1, robust.BandFidelity(0.25)).robust
+    nan = robust.Score(1.0, 0.99, 0.001, 0)  # a score without the band: not robust for it
+    assert not robust.SearchResult(0.05, cand, nan, 1, robust.BandFidelity(0.25)).robust
+    with pytest.raises(GainError, match="band tolerance must be finite and > 0"):
+        robust.BandFidelity(0.0)
+    with pytest.raises(GainError, match="0 < low < high"):
+        robust.BandFidelity(0.1, (5.0, 1.0))

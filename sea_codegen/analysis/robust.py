@@ -29,7 +29,12 @@ from dataclasses import dataclass, field, replace
 import numpy as np
 import scipy.optimize
 
-from sea_codegen.analysis.fidelity import f_motor_bounds, rho_limit
+from sea_codegen.analysis.fidelity import (
+    DEFAULT_BAND_HZ,
+    f_motor_bounds,
+    rho_limit,
+    target_impedance,
+)
 from sea_codegen.errors import GainError, SeaCodegenError
 from sea_codegen.numeric.design import Controller, Design
 from sea_codegen.numeric.estimator import NoiseSpec
@@ -139,6 +144,9 @@ class Score:
     """Relative stiffness error without model error."""
     worst: int
     """Index of the point that set the margin."""
+    band_error: float = math.nan
+    """Worst :math:`|I - I_t|/|I_t|` over the task band without model error (nan: not
+    asked for)."""
 
 
 def _nyquist(Ts: float) -> np.ndarray:
@@ -154,14 +162,18 @@ def stiffness_error(I: np.ndarray, omegas: np.ndarray, M_l: float, k_des: float)
 
 def score(params: SeaParams, k_des: float, cand: Candidate,
           believed: Sequence[SeaParams], Ts: float, limit: float,
-          stop_below: float = -math.inf, first: int = 0) -> Score:
+          stop_below: float = -math.inf, first: int = 0,
+          band_hz: tuple[float, float] | None = None) -> Score:
     """Worst-case margin of ``cand`` (its filter and gains built for each believed set,
     on the true plant ``params``); the point ``first`` is evaluated first and the loop stops
-    once the margin falls below ``stop_below``."""
+    once the margin falls below ``stop_below``. ``band_hz`` [Hz]: also the nominal band
+    error against the target (:attr:`Score.band_error`, 30 frequencies)."""
     P, D = cand.tuning(params)
     wn = _nyquist(Ts)
     ws = 2 * math.pi * np.asarray(_STIFF_HZ)
-    margin, rho_max, stiff, worst = math.inf, 0.0, math.nan, first
+    wb = (np.zeros(0) if band_hz is None
+          else 2 * math.pi * np.logspace(math.log10(band_hz[0]), math.log10(band_hz[1]), 30))
+    margin, rho_max, stiff, worst, band = math.inf, 0.0, math.nan, first, math.nan
     order = [first] + [i for i in range(len(believed)) if i != first]
     if first != 0:
         order.remove(0)
@@ -178,15 +190,51 @@ def score(params: SeaParams, k_des: float, cand: Candidate,
         if rho > limit:
             m = _UNSTABLE * (1.0 + min(rho - limit, 10.0) / (1.0 - limit))
         else:
-            I = loop_impedance(loop, params, np.concatenate([ws, wn]))
-            m = float(np.min(I.real))
+            I = loop_impedance(loop, params, np.concatenate([ws, wn] if i else [ws, wn, wb]))
+            m = float(np.min(I[:len(ws) + len(wn)].real))
             if i == 0:
                 stiff = stiffness_error(I[:len(ws)], ws, params.M_l, k_des)
+                if band_hz is not None:
+                    band = band_error(I[len(ws) + len(wn):], wb, params, k_des)
         if m < margin:
             margin, worst = m, i
         if margin < stop_below:
             break
-    return Score(margin, rho_max, stiff, worst)
+    return Score(margin, rho_max, stiff, worst, band)
+
+
+def band_error(I: np.ndarray, omegas: np.ndarray, params: SeaParams, k_des: float) -> float:
+    """Worst :math:`|I - I_t|/|I_t|` at ``omegas`` [rad/s] against the spring target
+    :math:`M_l s + B_l + k_{des}/s` (:func:`~sea_codegen.analysis.fidelity.
+    target_impedance`, the tuner's objective without model error)."""
+    target = target_impedance(Design(params, Controller("seff-spring", k_des)), omegas)
+    return float(np.max(np.abs(I - target) / np.abs(target)))
+
+
+@dataclass(frozen=True)
+class BandFidelity:
+    """A requirement on the rendered impedance without model error: the worst
+    :math:`|I - I_t|/|I_t|` over ``band_hz`` [Hz] at most ``tolerance`` (0.1 = 10 %), the
+    tuner's objective (:func:`~sea_codegen.analysis.fidelity.worst_error`) used as a
+    constraint."""
+
+    tolerance: float
+    band_hz: tuple[float, float] = DEFAULT_BAND_HZ
+
+    def __post_init__(self) -> None:
+        if not (math.isfinite(self.tolerance) and self.tolerance > 0):
+            raise GainError(f"the band tolerance must be finite and > 0, got "
+                            f"{self.tolerance!r}")
+        lo, hi = self.band_hz
+        if not (math.isfinite(lo) and math.isfinite(hi) and 0 < lo < hi):
+            raise GainError(f"the band must satisfy 0 < low < high Hz, got {self.band_hz!r}")
+
+
+def _fidelity_ok(s: Score, fidelity: BandFidelity | None) -> bool:
+    ok = math.isfinite(s.stiffness_error) and s.stiffness_error <= STIFFNESS_TOLERANCE
+    if fidelity is not None:
+        ok = ok and math.isfinite(s.band_error) and s.band_error <= fidelity.tolerance
+    return ok
 
 
 @dataclass(frozen=True)
@@ -197,12 +245,14 @@ class SearchResult:
     candidate: Candidate
     score: Score
     evaluations: int
+    fidelity: BandFidelity | None = None
+    """The band requirement the search was held to (None: the stiffness alone)."""
 
     @property
     def robust(self) -> bool:
-        """Stable and passive at every point, stiffness within tolerance."""
-        return (self.score.margin >= 0.0 and math.isfinite(self.score.stiffness_error)
-                and self.score.stiffness_error <= STIFFNESS_TOLERANCE)
+        """Stable and passive at every point, stiffness (and band, when asked for)
+        within tolerance."""
+        return self.score.margin >= 0.0 and _fidelity_ok(self.score, self.fidelity)
 
 
 def _bounds(Ts: float, family: Family) -> list[tuple[float, float]]:
@@ -246,7 +296,8 @@ def _candidate(x: Sequence[float] | np.ndarray, base: NoiseSpec, family: Family)
 def search(params: SeaParams, k_des: float, delta: float, family: Family,
            noise: NoiseSpec | None = None, Ts: float = 1e-3,
            draws: int = SEARCH_DRAWS, start: Sequence[float] | np.ndarray | None = None,
-           progress: Callable[[str], None] | None = None) -> tuple[SearchResult, np.ndarray]:
+           progress: Callable[[str], None] | None = None,
+           fidelity: BandFidelity | None = None) -> tuple[SearchResult, np.ndarray]:
     """The candidate of ``family`` with the largest worst-case margin at ``delta``.
 
     Parameters
@@ -270,6 +321,8 @@ def search(params: SeaParams, k_des: float, delta: float, family: Family,
         is skipped.
     progress : callable, optional
         Called with a line of text.
+    fidelity : BandFidelity, optional
+        Also require the nominal band error within its tolerance.
 
     Returns
     -------
@@ -280,6 +333,7 @@ def search(params: SeaParams, k_des: float, delta: float, family: Family,
     believed = points(params, delta, draws)
     limit = rho_limit(Design(params, Controller("seff-spring", k_des), base, Ts))
     bounds = _bounds(Ts, family)
+    band_hz = None if fidelity is None else fidelity.band_hz
     count = [0]
     best = [-math.inf]
     hot = [0]
@@ -288,11 +342,15 @@ def search(params: SeaParams, k_des: float, delta: float, family: Family,
         count[0] += 1
         x = np.clip(x, [b[0] for b in bounds], [b[1] for b in bounds])
         s = score(params, k_des, _candidate(x, base, family), believed, Ts, limit,
-                  stop_below=best[0], first=hot[0])
+                  stop_below=best[0], first=hot[0], band_hz=band_hz)
         value = s.margin
         if not (math.isfinite(s.stiffness_error) and s.stiffness_error <= STIFFNESS_TOLERANCE):
             value = min(value, 0.0) - 1e3 * (1.0 + min(
                 s.stiffness_error if math.isfinite(s.stiffness_error) else 1.0, 1.0))
+        elif fidelity is not None and not _fidelity_ok(s, fidelity):
+            # graded (the band error is continuous in the design), below any feasible one
+            value = min(value, 0.0) - 1e2 * (1.0 + min(
+                s.band_error if math.isfinite(s.band_error) else 10.0, 10.0))
         if value > best[0]:
             best[0] = value
         if s.margin < 0:
@@ -319,18 +377,20 @@ def search(params: SeaParams, k_des: float, delta: float, family: Family,
                                            "initial_simplex": _simplex(x0, bounds)})
     x = res.x if res.fun < objective(x0) else x0
     cand = _candidate(x, base, family)
-    full = score(params, k_des, cand, believed, Ts, limit)
-    return SearchResult(delta, cand, full, count[0]), np.asarray(x, dtype=float)
+    full = score(params, k_des, cand, believed, Ts, limit, band_hz=band_hz)
+    return SearchResult(delta, cand, full, count[0], fidelity), np.asarray(x, dtype=float)
 
 
 def check(params: SeaParams, k_des: float, result: SearchResult,
           Ts: float = 1e-3, draws: int = CHECK_DRAWS, seed: int = 12345) -> Score:
     """The second check: ``result``'s candidate at the corners and ``draws`` random points
-    of another ``seed`` than the search's."""
+    of another ``seed`` than the search's (and the band error, when the search had a
+    band requirement)."""
     believed = points(params, result.delta, draws, seed)
     limit = rho_limit(Design(params, Controller("seff-spring", k_des), result.candidate.noise,
                              Ts))
-    return score(params, k_des, result.candidate, believed, Ts, limit)
+    return score(params, k_des, result.candidate, believed, Ts, limit,
+                 band_hz=None if result.fidelity is None else result.fidelity.band_hz)
 
 
 LADDER: tuple[float, ...] = (0.01, 0.02, 0.05, 0.1, 0.15, 0.2, 0.3, 0.4, 0.5)
@@ -359,12 +419,14 @@ def largest_delta(params: SeaParams, k_des: float, family: Family,
                   noise: NoiseSpec | None = None, Ts: float = 1e-3,
                   resolution: float = 0.005, draws: int = SEARCH_DRAWS,
                   ladder: Sequence[float] = LADDER,
-                  progress: Callable[[str], None] | None = None) -> DeltaResult:
+                  progress: Callable[[str], None] | None = None,
+                  fidelity: BandFidelity | None = None) -> DeltaResult:
     r"""The largest :math:`\delta` at which :func:`search` finds a robust design of
     ``family``: the :data:`LADDER` is climbed (each search starting from the last robust
     design; a failure is searched again from the grid), then the bracket is bisected to
     ``resolution``; the answer is checked at fresh random draws (:func:`check`), and
     :math:`\delta` is lowered by a step of ``resolution`` while that check fails.
+    ``fidelity``: every design is also held to that band requirement.
 
     Raises
     ------
@@ -379,10 +441,10 @@ def largest_delta(params: SeaParams, k_des: float, family: Family,
 
     def run(delta: float, start: np.ndarray | None) -> tuple[SearchResult, np.ndarray]:
         r, x = search(params, k_des, delta, family, noise, Ts, draws, start,
-                      progress=progress)
+                      progress=progress, fidelity=fidelity)
         if not r.robust and start is not None:
             r2, x2 = search(params, k_des, delta, family, noise, Ts, draws, None,
-                            progress=progress)
+                            progress=progress, fidelity=fidelity)
             if r2.score.margin > r.score.margin:
                 r, x = r2, x2
         trials.append((delta, r.score.margin))
@@ -411,7 +473,7 @@ def largest_delta(params: SeaParams, k_des: float, family: Family,
         else:
             bad, hi = r, mid
     checked = check(params, k_des, good, Ts=Ts) if lo > 0 else good.score
-    while lo > 0 and checked.margin < 0:
+    while lo > 0 and (checked.margin < 0 or not _fidelity_ok(checked, fidelity)):
         lo = max(0.0, lo - resolution)
         good, x_good = run(lo, x_good)
         checked = check(params, k_des, good, Ts=Ts) if lo > 0 else good.score

@@ -262,6 +262,32 @@ DESIGN_HELP = ("a design file (TOML: [sea], [controller], [estimator], [sampling
                "file is one too); the other options override it")
 
 
+def parse_band(text: str) -> tuple[float, float]:
+    """``--band LOW,HIGH`` [Hz]."""
+    parts = text.split(",")
+    if len(parts) != 2:
+        raise argparse.ArgumentTypeError(f"{text!r}: write the band as LOW,HIGH in Hz, "
+                                         "e.g. 0.1,10")
+    lo, hi = (parse_real(p) for p in parts)
+    if not 0 < lo < hi:
+        raise argparse.ArgumentTypeError(f"{text!r}: need 0 < LOW < HIGH [Hz], e.g. 0.1,10")
+    return lo, hi
+
+
+def parse_tolerance(text: str) -> float:
+    """``--band-tolerance 10%``: a relative error as a percentage, > 0."""
+    v = text.strip()
+    if not v.endswith("%"):
+        raise argparse.ArgumentTypeError(f"{text!r}: give a percentage such as 10%")
+    try:
+        x = float(v[:-1]) / 100.0
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"{text!r} is not a percentage") from None
+    if not (math.isfinite(x) and x > 0.0):
+        raise argparse.ArgumentTypeError(f"{text!r}: must be a percentage > 0%")
+    return x
+
+
 def add_design_options(parser: argparse.ArgumentParser, params_default: str | None,
                        ts: bool = True) -> None:
     """``--design FILE``, ``--params`` (default ``params_default``; None: one of the two is

@@ -16,8 +16,10 @@ from sea_codegen.cli.options import (
     add_design_options,
     add_json,
     design_from_args,
+    parse_band,
     parse_draws,
     parse_stiffness,
+    parse_tolerance,
     progress_printer,
     resolve,
 )
@@ -89,6 +91,11 @@ def register(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
                    "(default 16)")
     p.add_argument("--resolution", metavar="PCT", type=parse_resolution, default=0.005,
                    help="resolution of delta (default 0.5%%)")
+    p.add_argument("--band-tolerance", metavar="PCT", type=parse_tolerance, default=None,
+                   help="also require the worst |I - I_t|/|I_t| over --band without model "
+                   "error within PCT (default: only the stiffness within 1 %%)")
+    p.add_argument("--band", metavar="LOW,HIGH", type=parse_band, default=(0.1, 10.0),
+                   help="task band of --band-tolerance in Hz (default 0.1,10)")
     p.add_argument("--out", metavar="FILE.toml", type=Path, default=None,
                    help="write the design found (the paper+... families)")
     add_json(p)
@@ -97,7 +104,7 @@ def register(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
 
 def run(args: argparse.Namespace) -> int:
     """Search and print the largest delta and its design."""
-    from sea_codegen.analysis.robust import FAMILIES, largest_delta
+    from sea_codegen.analysis.robust import FAMILIES, BandFidelity, largest_delta
     from sea_codegen.numeric.design import Controller
 
     design = design_from_args(args)
@@ -111,8 +118,11 @@ def run(args: argparse.Namespace) -> int:
                            "not exist")
     family = FAMILIES[args.family]
     progress = progress_printer(time.perf_counter(), quiet=args.json)
+    fidelity = (None if args.band_tolerance is None
+                else BandFidelity(args.band_tolerance, args.band))
     res = largest_delta(design.sea, k_des, family, design.estimator, design.Ts,
-                        resolution=args.resolution, draws=args.draws, progress=progress)
+                        resolution=args.resolution, draws=args.draws, progress=progress,
+                        fidelity=fidelity)
     out: dict[str, Any] = {"family": family.name, "k_des": k_des, "delta": res.delta,
                            "trials": [list(t) for t in res.trials]}
     if res.result is not None:
@@ -125,6 +135,8 @@ def run(args: argparse.Namespace) -> int:
                    force_factor=cand.force_factor, velocity_offset=cand.velocity_offset,
                    margin=res.result.score.margin, rho_max=res.result.score.rho,
                    stiffness_error=res.result.score.stiffness_error,
+                   band_error=(None if math.isnan(res.result.score.band_error)
+                               else res.result.score.band_error),
                    checked_margin=None if res.checked is None else res.checked.margin)
         if args.out is not None and res.delta > 0:
             d = design.replace(estimator=cand.noise).with_controller(
@@ -161,7 +173,10 @@ def run(args: argparse.Namespace) -> int:
              "200 fresh draws")
     print(f"worst-case margin min Re I = {out['margin']:.4g} N s/m {where}; "
           f"stiffness error {100 * out['stiffness_error']:.3g} %, largest spectral radius "
-          f"{out['rho_max']:.5f}")
+          f"{out['rho_max']:.5f}"
+          + ("" if fidelity is None else
+             f"; band error {100 * out['band_error']:.3g} % over {args.band[0]:g}-"
+             f"{args.band[1]:g} Hz (tolerance {100 * args.band_tolerance:g} %)"))
     if res.failed is not None:
         print(f"at ±{100 * res.failed.delta:.3g} % the best reaches "
               f"{res.failed.score.margin:.4g} N s/m"

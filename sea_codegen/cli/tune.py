@@ -18,7 +18,9 @@ from sea_codegen.cli.options import (
     add_json,
     controller_from_args,
     design_from_args,
+    parse_band,
     parse_real,
+    parse_tolerance,
     parse_uncertainty,
     progress_printer,
 )
@@ -59,24 +61,16 @@ examples:
   {PROG} tune --params simulation --k-des 0.5k --b-des 0.5Bl --band 0.5,5 --plot region.png
 """
 
-def parse_band(text: str) -> tuple[float, float]:
-    """``--band LOW,HIGH`` [Hz]."""
-    parts = text.split(",")
-    if len(parts) != 2:
-        raise argparse.ArgumentTypeError(f"{text!r}: write the band as LOW,HIGH in Hz, "
-                                         "e.g. 0.1,10")
-    lo, hi = (parse_real(p) for p in parts)
-    if not 0 < lo < hi:
-        raise argparse.ArgumentTypeError(f"{text!r}: need 0 < LOW < HIGH [Hz], e.g. 0.1,10")
-    return lo, hi
-
-
 def parse_budget(text: str) -> float:
     """``--u-noise-max N``, ``--x-noise-max M``: a finite number > 0."""
     value = parse_real(text)
     if not value > 0:
         raise argparse.ArgumentTypeError(f"must be > 0, got {text!r}")
     return value
+
+
+ROBUST_BAND_TOLERANCE = 0.1
+"""Default ``--band-tolerance`` of the free-gains fallback: 10 % over the task band."""
 
 
 def register(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
@@ -104,6 +98,12 @@ def register(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
     p.add_argument("--no-robust", dest="robust", action="store_false",
                    help="when no P, D holds over a uniform --uncertainty, do not search "
                    "the free gains of `sea-codegen robustness --family paper+gains`")
+    p.add_argument("--band-tolerance", metavar="PCT", type=parse_tolerance,
+                   default=ROBUST_BAND_TOLERANCE,
+                   help="largest worst |I - I_t|/|I_t| over --band without model error that "
+                   "the free-gains fallback may render (default "
+                   f"{100 * ROBUST_BAND_TOLERANCE:g}%%; the search buys robustness with "
+                   "rendered damping)")
     p.add_argument("--plot", metavar="FILE.png", type=Path, default=None,
                    help="also draw the search region with the recommended point")
     p.add_argument("--out", metavar="FILE.toml", type=Path, default=None,
@@ -201,21 +201,36 @@ def _robust_fallback(args: argparse.Namespace, design: Design, result: TuneResul
     """No P, D holds over the box: search the free gains too (the robustness study's best
     family with the paper's sensors, docs/robustness.md). Prints and returns the exit code
     when it finds a design; otherwise prints the error with both numbers and returns 2."""
-    from sea_codegen.analysis.robust import CHECK_DRAWS, FAMILIES, check, points, search
+    from sea_codegen.analysis.robust import (
+        CHECK_DRAWS,
+        FAMILIES,
+        BandFidelity,
+        check,
+        points,
+        search,
+    )
     from sea_codegen.numeric.design import Controller as Ctrl
 
     c = design.require_controller()
     delta = float(next(iter(args.uncertainty.values())))
     progress("tune: no P, D holds over the box; searching the gains on xdot_l and f_ext "
              "too (robustness family paper+gains)")
+    fidelity = BandFidelity(args.band_tolerance, args.band)
     r, _ = search(design.sea, c.k_des, delta, FAMILIES["paper+gains"], design.estimator,
-                  design.Ts, progress=progress)
+                  design.Ts, progress=progress, fidelity=fidelity)
     n_pts = len(points(design.sea, delta))
     fresh = check(design.sea, c.k_des, r, Ts=design.Ts) if r.robust else r.score
     if not r.robust or fresh.margin < 0:
         r = replace(r, score=fresh) if r.robust else r
-        why = ("unstable or too slow a mode" if r.score.margin < -1e3
-               else f"min Re I = {r.score.margin:.3g} N s/m")
+        band = (f"{100 * r.score.band_error:.3g} % off the target over "
+                f"{args.band[0]:g}-{args.band[1]:g} Hz (--band-tolerance "
+                f"{100 * args.band_tolerance:g} %)")
+        if r.score.margin < -1e3:
+            why = "unstable or too slow a mode"
+        elif r.score.margin >= 0:  # passive over the box, but not the impedance asked for
+            why = f"min Re I = {r.score.margin:.3g} N s/m, but renders {band}"
+        else:
+            why = f"min Re I = {r.score.margin:.3g} N s/m ({band})"
         message = (f"{result.reason}. With the gains on xdot_l and f_ext free as well (family "
                    f"paper+gains, {n_pts} points of the box) the best reaches {why}: no "
                    f"design of the families tried holds at ±{100 * delta:g} % (see "
@@ -247,6 +262,7 @@ def _robust_fallback(args: argparse.Namespace, design: Design, result: TuneResul
     band_error = worst_error(best, band_hz=args.band)  # nominal, as tune's objective
     out = {"accepted": True, "family": "paper+gains", "P": P, "D": D, "k_des": c.k_des,
            "nominal_band_error": band_error, "band_hz": list(args.band),
+           "band_tolerance": args.band_tolerance,
            "force_gain": cand.force_factor, "velocity_gain": cand.velocity_offset,
            "f_motor_hz": cand.f_motor_hz, "zeta": cand.zeta, "margin": r.score.margin,
            "rho_max": r.score.rho, "stiffness_error": r.score.stiffness_error,
@@ -261,11 +277,13 @@ def _robust_fallback(args: argparse.Namespace, design: Design, result: TuneResul
           f"free (family paper+gains of sea-codegen robustness): stable and passive at "
           f"{n_pts} points of the box, margin min Re I = {r.score.margin:.4g} N s/m, "
           f"largest spectral radius {r.score.rho:.5f}; stiffness without error within "
-          f"{100 * r.score.stiffness_error:.2g} % (the band's fidelity is not optimised); "
+          f"{100 * r.score.stiffness_error:.2g} %; "
           f"{fresh.margin:.4g} N s/m at the corners and {CHECK_DRAWS} fresh draws")
     print(f"fidelity without error: worst |I - I_t|/|I_t| = {100 * band_error:.3g} % over "
-          f"{args.band[0]:g}-{args.band[1]:g} Hz (robustness bought with rendered damping: "
-          "check the band you need, e.g. sea-codegen simulate --design FILE)")
+          f"{args.band[0]:g}-{args.band[1]:g} Hz (held to --band-tolerance "
+          f"{100 * args.band_tolerance:g} %; the P, D tuner reaches far less without model "
+          "error: robustness is bought with rendered damping; check the band you need, e.g. "
+          "sea-codegen simulate --design FILE)")
     if args.out is not None:
         print(f"design: {args.out}")
     return 0
