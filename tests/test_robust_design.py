@@ -294,3 +294,26 @@ def test_band_requirement_decides_robust() -> None:
         robust.BandFidelity(0.0)
     with pytest.raises(GainError, match="0 < low < high"):
         robust.BandFidelity(0.1, (5.0, 1.0))
+
+
+def test_filter_factors_scale_the_filter_gain() -> None:
+    step = variant_step(P)
+    plain = robust.Candidate(17.2, 0.51, NoiseSpec(), force_factor=1.5)
+    assert plain.filter(step) is step
+    ones = robust.Candidate(17.2, 0.51, NoiseSpec(), force_factor=1.5,
+                            filter_log_factors=(0.0,) * step.M.size)
+    np.testing.assert_array_equal(ones.filter(step).M, step.M)
+    theta = np.linspace(-1.0, 1.0, step.M.size)
+    got = robust.Candidate(17.2, 0.51, NoiseSpec(), filter_log_factors=tuple(theta))
+    np.testing.assert_allclose(got.filter(step).M, step.M * np.exp(theta).reshape(5, 2))
+    pts = robust.points(P, 0.05, 0)
+    a = robust.score(P, KD, plain, pts, 1e-3, _limit(KD))
+    b = robust.score(P, KD, ones, pts, 1e-3, _limit(KD))
+    # factors of 1: the paper+gains candidate (to rounding: a new array of M)
+    assert (b.margin, b.rho, b.worst) == (pytest.approx(a.margin, rel=1e-9),
+                                          pytest.approx(a.rho, rel=1e-12), a.worst)
+    c = robust.score(P, KD, got, pts, 1e-3, _limit(KD))
+    assert c.margin != a.margin  # the factors reach the loop
+    with pytest.raises(GainError, match="3 filter factors for a filter gain of 5 x 2"):
+        robust.Candidate(17.2, 0.51, NoiseSpec(), filter_log_factors=(0.0,) * 3).filter(step)
+    assert robust.FAMILIES["paper+gains+filter"].name == "paper+gains+filter"

@@ -24,11 +24,18 @@ from __future__ import annotations
 import itertools
 import math
 from collections.abc import Callable, Sequence
-from dataclasses import dataclass, field, replace
+from dataclasses import dataclass, replace
 
 import numpy as np
 import scipy.optimize
 
+from sea_codegen.analysis.families import (
+    FAMILIES,
+    SEARCH_DRAWS,
+    Candidate,
+    Family,
+    points,
+)
 from sea_codegen.analysis.fidelity import (
     DEFAULT_BAND_HZ,
     f_motor_bounds,
@@ -38,97 +45,20 @@ from sea_codegen.analysis.fidelity import (
 from sea_codegen.errors import GainError, SeaCodegenError
 from sea_codegen.numeric.design import Controller, Design
 from sea_codegen.numeric.estimator import NoiseSpec
-from sea_codegen.numeric.gains import default_tuning, free_gains
-from sea_codegen.numeric.variants import Variant, variant_gains, variant_step
-from sea_codegen.params import FIELDS, SeaParams
+from sea_codegen.numeric.variants import variant_step
+from sea_codegen.params import SeaParams
 from sea_codegen.sim.loop import loop_impedance
 from sea_codegen.sim.variant_loop import variant_loop
 
 STIFFNESS_TOLERANCE = 0.01
 """Largest relative error of the rendered stiffness without model error."""
-SEARCH_DRAWS = 16
-"""Random draws of the box used in the search (besides the 32 corners)."""
 CHECK_DRAWS = 200
 """Random draws of the second check (other seeds)."""
 _UNSTABLE = -1e4
+_FILTER_LOG_BOUND = 8.0
+"""Bound of the filter factors' logarithms (a factor of e^-8 is a gain of about 0)."""
 _N_NYQ = 60
 _STIFF_HZ = (0.1, 1.0)
-
-
-@dataclass(frozen=True)
-class Family:
-    """A design family: an estimator variant, and whether its noise specification is
-    searched (``force_psd``, ``motor_force_psd`` factors in 1e-3..1e3)."""
-
-    variant: Variant = field(default_factory=Variant)
-    tune_noise: bool = False
-    free_gains: bool = False
-
-    @property
-    def name(self) -> str:
-        """Short label, e.g. ``paper+noise``."""
-        return (self.variant.kind + ("+noise" if self.tune_noise else "")
-                + ("+gains" if self.free_gains else ""))
-
-
-FAMILIES: dict[str, Family] = {
-    "paper": Family(),
-    "paper+noise": Family(tune_noise=True),
-    "paper+gains": Family(free_gains=True),
-    "paper+noise+gains": Family(tune_noise=True, free_gains=True),
-    "ramp+noise": Family(Variant("ramp"), tune_noise=True),
-    "motor-disturbance+noise": Family(Variant("motor-disturbance"), tune_noise=True),
-    "load-encoder+noise": Family(Variant("load-encoder"), tune_noise=True),
-}
-r"""The families :func:`largest_delta` is run on (the docs' table). ``+noise``: the
-estimator's ``force_psd`` and ``motor_force_psd`` (``disturbance_psd`` for the motor
-disturbance) are searched; ``+gains``: the gains on :math:`\dot x_l` and :math:`f_{ext}`
-are free (:func:`free_gains`), not only P, D."""
-
-
-def points(params: SeaParams, delta: float, draws: int = SEARCH_DRAWS, seed: int = 0
-           ) -> list[SeaParams]:
-    """The believed parameter sets: nominal, the 32 corners of :math:`\\pm\\delta` on the
-    five parameters, then ``draws`` uniform random points of the box (``seed``)."""
-    if not (math.isfinite(delta) and 0.0 <= delta < 1.0):
-        raise GainError(f"the uncertainty must be in [0, 100) %, got {100 * delta:g} %")
-    out = [params]
-    if delta == 0.0:
-        return out
-    for signs in itertools.product((-1.0, 1.0), repeat=len(FIELDS)):
-        out.append(params.scaled(**{n: 1.0 + s * delta for n, s in zip(FIELDS, signs,
-                                                                        strict=True)}))
-    rng = np.random.default_rng(seed)
-    for row in rng.uniform(1.0 - delta, 1.0 + delta, size=(draws, len(FIELDS))):
-        out.append(params.scaled(**dict(zip(FIELDS, map(float, row), strict=True))))
-    return out
-
-
-@dataclass(frozen=True)
-class Candidate:
-    """One design of a family: the motor mode and the noise specification."""
-
-    f_motor_hz: float
-    zeta: float
-    noise: NoiseSpec
-    variant: Variant = field(default_factory=Variant)
-    force_factor: float = 1.0
-    """Factor on the law's gain on f_ext (free gains; 1: the law (15))."""
-    velocity_offset: float = 0.0
-    """Added to the law's gain on xdot_l [N s/m] (free gains)."""
-
-    def gains(self, believed: SeaParams, k_des: float, P: float, D: float) -> np.ndarray:
-        """The gains of the tuning ``P`` [N/m], ``D`` [N s/m] built for ``believed``
-        (:func:`free_gains`)."""
-        K = variant_gains(believed, self.variant, k_des, P, D)
-        if self.force_factor != 1.0 or self.velocity_offset != 0.0:
-            K = free_gains(K, believed, k_des, self.force_factor, self.velocity_offset)
-        return K
-
-    def tuning(self, params: SeaParams) -> tuple[float, float]:
-        """(P [N/m], D [N s/m]) of the motor mode on ``params`` (the nominal actuator: the
-        design keeps these numbers whatever its model's error)."""
-        return default_tuning(params, self.f_motor_hz, self.zeta)
 
 
 @dataclass(frozen=True)
@@ -181,7 +111,7 @@ def score(params: SeaParams, k_des: float, cand: Candidate,
     for i in order:
         b = believed[i]
         try:
-            step = variant_step(b, cand.variant, Ts, cand.noise)
+            step = cand.filter(variant_step(b, cand.variant, Ts, cand.noise))
             loop = variant_loop(step, cand.gains(b, k_des, P, D), params, Ts)
         except SeaCodegenError:
             return Score(_UNSTABLE * 10, math.inf, math.nan, i)
@@ -255,13 +185,15 @@ class SearchResult:
         return self.score.margin >= 0.0 and _fidelity_ok(self.score, self.fidelity)
 
 
-def _bounds(Ts: float, family: Family) -> list[tuple[float, float]]:
+def _bounds(Ts: float, family: Family, filter_size: int = 0) -> list[tuple[float, float]]:
     f_lo, f_hi = f_motor_bounds(Ts)
     b = [(math.log10(f_lo), math.log10(f_hi)), (-1.0, 1.0)]
     if family.tune_noise:
         b += [(-3.0, 3.0), (-3.0, 3.0)]
     if family.free_gains:
         b += [(0.0, 6.0), (-1000.0, 1000.0)]
+    if family.free_filter:
+        b += [(-_FILTER_LOG_BOUND, _FILTER_LOG_BOUND)] * filter_size
     return b
 
 
@@ -286,11 +218,14 @@ def _candidate(x: Sequence[float] | np.ndarray, base: NoiseSpec, family: Family)
             variant = replace(variant, disturbance_psd=variant.disturbance_psd * 10.0 ** x[3])
         else:
             noise = replace(noise, motor_force_psd=base.motor_force_psd * 10.0 ** x[3])
-    extra = {}
+    i = 4 if family.tune_noise else 2
+    force, velocity = 1.0, 0.0
     if family.free_gains:
-        i = 4 if family.tune_noise else 2
-        extra = {"force_factor": float(x[i]), "velocity_offset": float(x[i + 1])}
-    return Candidate(float(10.0 ** x[0]), float(10.0 ** x[1]), noise, variant, **extra)
+        force, velocity = float(x[i]), float(x[i + 1])
+        i += 2
+    theta = tuple(float(v) for v in x[i:]) if family.free_filter else ()
+    return Candidate(float(10.0 ** x[0]), float(10.0 ** x[1]), noise, variant, force,
+                     velocity, theta)
 
 
 def search(params: SeaParams, k_des: float, delta: float, family: Family,
@@ -332,7 +267,7 @@ def search(params: SeaParams, k_des: float, delta: float, family: Family,
     base = NoiseSpec() if noise is None else noise
     believed = points(params, delta, draws)
     limit = rho_limit(Design(params, Controller("seff-spring", k_des), base, Ts))
-    bounds = _bounds(Ts, family)
+    bounds = _bounds(Ts, family, variant_step(params, family.variant, Ts, base).M.size)
     band_hz = None if fidelity is None else fidelity.band_hz
     count = [0]
     best = [-math.inf]
@@ -362,6 +297,7 @@ def search(params: SeaParams, k_des: float, delta: float, family: Family,
                                                                else ())
         if family.tune_noise and family.free_gains:
             n = (7, 5, 1, 1, 4, 3)  # the noise factors start at 1
+        n = n + (1,) * (len(bounds) - len(n))  # the filter factors start at 1
         grids = [np.linspace(lo, hi, k) if k > 1 else np.array([0.5 * (lo + hi)])
                  for (lo, hi), k in zip(bounds, n, strict=False)]
         if progress is not None:
@@ -478,3 +414,9 @@ def largest_delta(params: SeaParams, k_des: float, family: Family,
         good, x_good = run(lo, x_good)
         checked = check(params, k_des, good, Ts=Ts) if lo > 0 else good.score
     return DeltaResult(family, k_des, lo, good, checked, bad, tuple(trials))
+
+
+__all__ = ["CHECK_DRAWS", "FAMILIES", "LADDER", "SEARCH_DRAWS", "STIFFNESS_TOLERANCE",
+           "BandFidelity", "Candidate", "DeltaResult", "Family", "Score", "SearchResult",
+           "band_error", "check", "largest_delta", "points", "score", "search",
+           "stiffness_error"]

@@ -25,8 +25,9 @@ from sea_codegen.cli.options import (
 )
 from sea_codegen.errors import CliError
 
-FAMILY_NAMES = ("paper", "paper+noise", "paper+gains", "paper+noise+gains", "ramp+noise",
-                "motor-disturbance+noise", "load-encoder+noise")
+FAMILY_NAMES = ("paper", "paper+noise", "paper+gains", "paper+noise+gains",
+                "paper+gains+filter", "ramp+noise", "motor-disturbance+noise",
+                "load-encoder+noise")
 GENERATED = ("paper", "paper+noise", "paper+gains", "paper+noise+gains")
 """Families whose design ``generate --design`` emits (the paper's step with the design's
 Kalman gain; free gains in ``sea_design.h``)."""
@@ -47,6 +48,8 @@ families (docs/robustness.md has the measured delta of each):
   paper+gains              P, D and the gains on xdot_l and f_ext (the default; the
                            generated step, the design's K in sea_design.h)
   paper+noise+gains        both (slow)
+  paper+gains+filter       paper+gains and a factor on every entry of the filter's gain
+                           (the most general static filter gain; slow, analysis only)
   ramp+noise               first-order force model (analysis only)
   motor-disturbance+noise  extra motor-side disturbance state (analysis only)
   load-encoder+noise       adds a load encoder: not the paper's sensors (analysis only)
@@ -133,6 +136,7 @@ def run(args: argparse.Namespace) -> int:
                                                       else 0),
                    motor_force_psd=cand.noise.motor_force_psd,
                    force_factor=cand.force_factor, velocity_offset=cand.velocity_offset,
+                   filter_log_factors=list(cand.filter_log_factors),
                    margin=res.result.score.margin, rho_max=res.result.score.rho,
                    stiffness_error=res.result.score.stiffness_error,
                    band_error=(None if math.isnan(res.result.score.band_error)
@@ -165,7 +169,7 @@ def run(args: argparse.Namespace) -> int:
     print(f"design: P = {out['P']:.6g} N/m, D = {out['D']:.6g} N s/m (motor mode "
           f"{out['f_motor_hz']:.4g} Hz, damping {out['zeta']:.3g}), force_psd = "
           f"{out['force_psd']:.4g}, motor_force_psd = {out['motor_force_psd']:.4g}"
-          + ("" if family.name != "paper+gains" else
+          + ("" if not family.free_gains else
              f", f_ext gain x{out['force_factor']:.3g}, xdot_l gain "
              f"{out['velocity_offset']:+.4g} N s/m"))
     where = ("without model error" if res.delta == 0 else
