@@ -1,8 +1,11 @@
 """Numeric controller gains for a given actuator, evaluated from the derived SymPy laws.
 
-The formulas are not retyped: :func:`seff_gains` lambdifies the gains solved in
-:mod:`sea_codegen.derive.seff` (the corrected (15) and (17)) and the reference gains solved in
-:mod:`sea_codegen.derive.tracking`; :func:`bic_gains` the BIC / BIC-AF run-time law of
+The formulas are not retyped: :func:`seff_gains` evaluates the gains solved in
+:mod:`sea_codegen.derive.seff` (the corrected (15) and (17)) through their generated module
+:mod:`sea_codegen.derive.seff_formulas` (:mod:`sea_codegen.derive.formulas`: the lambdified
+expressions, printed once and committed, so that no process solves them again) and
+lambdifies the reference gains solved in :mod:`sea_codegen.derive.tracking`;
+:func:`bic_gains` the BIC / BIC-AF run-time law of
 :func:`sea_codegen.derive.bic.bic_gain_expressions`, :func:`bic_reference_gains` its
 reference gains (:func:`sea_codegen.derive.tracking.bic_reference_gain_expressions`).
 """
@@ -11,7 +14,7 @@ from __future__ import annotations
 
 import functools
 import math
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
 from typing import Any
 
@@ -19,7 +22,7 @@ import numpy as np
 import sympy as sp
 
 from sea_codegen import model as m
-from sea_codegen.derive import seff, tracking
+from sea_codegen.derive import seff, seff_formulas, tracking
 from sea_codegen.errors import GainError
 from sea_codegen.params import SeaParams
 from sea_codegen.plant import numeric_plant
@@ -99,14 +102,13 @@ def _check_finite(name: str, value: float, minimum: float | None, strict: bool) 
     return v
 
 
-@functools.cache
-def gain_function(voigt: bool = False) -> Any:
-    """Lambdified gain formulas: ``f(M_m, B_m, M_l, B_l, k, k_des, P, D[, b_des]) -> K``."""
-    der = seff.derive_voigt() if voigt else seff.derive_spring()
-    args: list[sp.Symbol] = [*m.PARAM_SYMBOLS, m.k_des, m.P, m.D]
-    if voigt:
-        args.append(m.b_des)
-    return sp.lambdify(args, list(der.gains), modules="numpy")
+def gain_function(voigt: bool = False) -> Callable[..., list[float]]:
+    """The gain formulas ``f(M_m, B_m, M_l, B_l, k, k_des, P, D[, b_des]) -> K`` (15) / (17):
+    the generated :func:`~sea_codegen.derive.seff_formulas.spring_gains` /
+    :func:`~sea_codegen.derive.seff_formulas.voigt_gains`, the same numbers as
+    ``sympy.lambdify`` of :func:`sea_codegen.derive.seff.derive_spring` /
+    :func:`~sea_codegen.derive.seff.derive_voigt` (``tests/test_formulas.py``)."""
+    return seff_formulas.voigt_gains if voigt else seff_formulas.spring_gains
 
 
 @functools.cache
