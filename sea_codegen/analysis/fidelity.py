@@ -13,7 +13,7 @@ from __future__ import annotations
 import functools
 import math
 from collections.abc import Callable, Sequence
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from typing import Any
 
 import numpy as np
@@ -23,6 +23,7 @@ from sea_codegen.errors import SeaCodegenError
 from sea_codegen.numeric.design import Design
 from sea_codegen.params import SeaParams
 from sea_codegen.sim.loop import (
+    Loop,
     Sensors,
     assemble_loop,
     loop_impedance,
@@ -122,11 +123,21 @@ def evaluate(design: Design, believed: Sequence[SeaParams], band_hz: tuple[float
     believed parameter set, on the true plant ``design.sea``. ``radius`` adds the
     spectral radius of another loop of the nominal design (e.g. a loop in contact);
     ``gain_margin`` > 1 adds the nominal loops with the gains scaled by it and by its
-    inverse."""
+    inverse; ``noise`` the noise of the nominal loop (:func:`with_noise`)."""
+    ev, loop = evaluate_loop(design, believed, band_hz, sensors, radius, gain_margin)
+    return with_noise(ev, loop) if noise else ev
+
+
+def evaluate_loop(design: Design, believed: Sequence[SeaParams],
+                  band_hz: tuple[float, float], sensors: Sensors | None = None,
+                  radius: Callable[[Design], float] | None = None,
+                  gain_margin: float = 1.0) -> tuple[Evaluation, Loop | None]:
+    """:func:`evaluate` without the noise, and the nominal loop (``believed[0]``'s) when
+    every loop was stable (None otherwise: then there is no noise to add)."""
     wb, grid = _grids((float(band_hz[0]), float(band_hz[1])), design.Ts)
     target = target_impedance(design, wb)
     error, rho_max, re_min = 0.0, 0.0, math.inf
-    u_noise = x_noise = math.nan
+    nominal: Loop | None = None
     done: set[SeaParams] = set()
     for i, ctrl in enumerate(believed):
         if ctrl in done:
@@ -139,7 +150,7 @@ def evaluate(design: Design, believed: Sequence[SeaParams], band_hz: tuple[float
             K = candidate.gains()
             loop = assemble_loop(candidate, plant=design.sea, sensors=sensors, gains=K)
         except SeaCodegenError:
-            return Evaluation(math.inf, math.inf, -math.inf, math.nan, math.nan)
+            return Evaluation(math.inf, math.inf, -math.inf, math.nan, math.nan), None
         rho = loop.spectral_radius
         if i == 0 and radius is not None:
             rho = max(rho, radius(candidate))
@@ -149,13 +160,23 @@ def evaluate(design: Design, believed: Sequence[SeaParams], band_hz: tuple[float
                                            gains=K))
         rho_max = max(rho_max, rho)
         if rho >= 1.0:
-            return Evaluation(math.inf, rho_max, -math.inf, math.nan, math.nan)
+            return Evaluation(math.inf, rho_max, -math.inf, math.nan, math.nan), None
         I = loop_impedance(loop, design.sea, grid)
         error = max(error, float(np.max(np.abs(I[:len(wb)] - target) / np.abs(target))))
         re_min = min(re_min, float(np.min(I.real)))
-        if i == 0 and noise:
-            u_noise, _, x_noise = predict_noise_and_jitter(loop)
-    return Evaluation(error, rho_max, re_min, u_noise, x_noise)
+        if i == 0:
+            nominal = loop
+    return Evaluation(error, rho_max, re_min, math.nan, math.nan), nominal
+
+
+def with_noise(ev: Evaluation, nominal: Loop | None) -> Evaluation:
+    """``ev`` (of :func:`evaluate_loop`) with the RMS motor force and load jitter the sensor
+    noises drive in the ``nominal`` loop (:func:`~sea_codegen.sim.loop.
+    predict_noise_and_jitter`); ``ev`` itself without a loop."""
+    if nominal is None:
+        return ev
+    u_noise, _, x_noise = predict_noise_and_jitter(nominal)
+    return replace(ev, u_noise=u_noise, x_noise=x_noise)
 
 
 def worst_error(design: Design, uncertainty: dict[str, float] | None = None,

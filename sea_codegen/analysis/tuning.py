@@ -59,9 +59,11 @@ from sea_codegen.analysis.fidelity import (
     DEFAULT_BAND_HZ,
     Evaluation,
     evaluate,
+    evaluate_loop,
     f_motor_bounds,
     rho_limit,
     target_impedance,
+    with_noise,
     worst_error,
 )
 from sea_codegen.analysis.passivity import box_corners
@@ -69,6 +71,7 @@ from sea_codegen.errors import GainError, SimulationError
 from sea_codegen.numeric.design import Controller, Design, Law
 from sea_codegen.numeric.gains import default_tuning
 from sea_codegen.params import SeaParams
+from sea_codegen.sim.loop import Loop
 
 __all__ = ["DEFAULT_BAND_HZ", "TuneResult", "default_tuning", "target_impedance", "tune",
            "tuned", "tuned_design", "worst_error"]
@@ -128,7 +131,8 @@ class TuneResult:
     on_boundary : tuple of str
         Search bounds the answer sits on (empty: an interior optimum).
     evaluations : int
-        Objective evaluations.
+        Objective evaluations (calls: a point met again is taken from the search's memo,
+        its nominal loop kept for the noise stage).
     reason : str
         Why the request cannot be met ("" when it can).
     design : Design
@@ -299,11 +303,27 @@ def tune(design: Design, uncertainty: dict[str, float] | None = None,
         seen.append((np.array(x, dtype=float), total, ev))
         return total, ev
 
+    # the evaluations of this search by point (the same x comes back: brute's best as
+    # Nelder-Mead's start, the noise stage's candidates), with the nominal loop for the
+    # noise a point evaluated without it may need later (the same numbers as afresh)
+    memo: dict[bytes, tuple[Evaluation, Loop | None, list[Evaluation]]] = {}
+
+    def evaluation(x: Sequence[float] | np.ndarray, noise: bool) -> Evaluation:
+        key = np.array(x, dtype=float).tobytes()
+        if key not in memo:
+            memo[key] = (*evaluate_loop(candidate(x), believed, (lo_hz, hi_hz),
+                                        radius=radius, gain_margin=gain_margin), [])
+        ev, loop, noisy = memo[key]
+        if not noise:
+            return ev
+        if not noisy:
+            noisy.append(with_noise(ev, loop))
+        return noisy[0]
+
     def _penalised(x: Sequence[float] | np.ndarray, noise: bool
                    ) -> tuple[float, Evaluation]:
         count[0] += 1
-        ev = evaluate(candidate(x), believed, (lo_hz, hi_hz), noise=noise, radius=radius,
-                      gain_margin=gain_margin)
+        ev = evaluation(x, noise)
         if not math.isfinite(ev.error):
             return 10 * _INFEASIBLE + min(ev.rho, 10.0), ev
         penalty = 0.0
