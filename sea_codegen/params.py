@@ -20,7 +20,7 @@ from __future__ import annotations
 import math
 import tomllib
 from collections.abc import Mapping
-from dataclasses import asdict, dataclass
+from dataclasses import dataclass
 from pathlib import Path
 from types import MappingProxyType
 from typing import Any
@@ -86,7 +86,7 @@ class SeaParams:
 
     def as_dict(self) -> dict[str, float]:
         """Return the parameters as ``{name: value}`` in :data:`FIELDS` order."""
-        return {name: float(v) for name, v in asdict(self).items()}
+        return {name: float(getattr(self, name)) for name in FIELDS}
 
     def scaled(self, **factors: float) -> SeaParams:
         """Return a copy with some parameters multiplied by the given factors.

@@ -145,7 +145,8 @@ def evaluate_loop(design: Design, believed: Sequence[SeaParams],
             # nominal set twice): its loop, radius and impedance are those already taken
             continue
         done.add(ctrl)
-        candidate = design.replace(sea=ctrl)
+        # (the design itself for its own parameters: the same numbers, one copy less)
+        candidate = design if ctrl == design.sea else design.replace(sea=ctrl)
         try:
             K = candidate.gains()
             loop = assemble_loop(candidate, plant=design.sea, sensors=sensors, gains=K)

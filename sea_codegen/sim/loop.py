@@ -208,8 +208,8 @@ def _assemble(design: Design, plant: SeaParams | None, environment: Environment 
         Cp[1] = p.C[1] if environment is None else p.C[1] + p.D_f[1] * environment.row
         G = np.eye(d.n) - d.M @ d.C
         H = d.M @ Cp  # x_post = G x_pred + H x + M (D_f f + v)
-        AK = d.A_d - d.B_d @ K
-        A = _blocks(Phi - Gu @ K @ H, -Gu @ K @ G, AK @ H, AK @ G)
+        AK, GuK = d.A_d - d.B_d @ K, Gu @ K  # Gu @ K @ H is (Gu @ K) @ H
+        A = _blocks(Phi - GuK @ H, -GuK @ G, AK @ H, AK @ G)
         if not full:
             return A
         B_v = np.concatenate([-Gu @ K @ d.M, AK @ d.M])
@@ -284,7 +284,8 @@ def loop_impedance(loop: Loop, plant: SeaParams, omegas: npt.ArrayLike) -> CArra
     w = np.asarray(omegas, dtype=float)
     z, forced = _sample_forcing(plant, loop.Ts, w.tobytes())
     n = loop.A.shape[0]
-    b = np.tile(loop.direct.astype(complex), (len(w), 1))
+    b = np.empty((len(w), n), dtype=complex)
+    b[:] = loop.direct
     b[:, :4] += forced
     M = z[:, None, None] * np.eye(n)[None] - loop.A[None]
     X = np.linalg.solve(M, b[:, :, None])[:, :, 0]
