@@ -257,20 +257,23 @@ def simulate(design: Design, scenario: Scenario | None = None,
     seff = c.is_seff
     u_max = c.u_max
     x_hat = np.full((n, design.seff_step().n), np.nan) if seff else None
+    # the tick's arithmetic on Python floats (the same IEEE operations as on NumPy's
+    # scalars, without their overhead): the state as a list, the noises as lists
+    xv, a_noise, s_noise = x.tolist(), accel_noise.tolist(), support_noise.tolist()
     for i in range(n):
         xs[i] = x
         if env_row is not None:
             f_now[i] += float(env_row @ x)
-        xm_enc = q_m * round(x[1] / q_m) if q_m > 0 else x[1]
+        xm_enc = q_m * round(xv[1] / q_m) if q_m > 0 else xv[1]
         if seff:
             # (4): the load accelerometer reads xddot_l + a_g; xddot_l itself holds -a_g
-            xdd = float(acc_fn(*pargs, x[0], x[1], x[2], x[3], f_now[i])) - a_g
-            a_l = xdd + a_g + accel_noise[i]
+            xdd = float(acc_fn(*pargs, *xv, float(f_now[i]))) - a_g
+            a_l = xdd + a_g + a_noise[i]
             if scenario.support_accelerometer:
-                a_l -= a_g + support_noise[i]  # (5): delta a = a_l - a_r
+                a_l -= a_g + s_noise[i]  # (5): delta a = a_l - a_r
             y = (xm_enc, a_l)
         else:
-            y = (xm_enc, q_l * round(x[3] / q_l) if q_l > 0 else x[3])
+            y = (xm_enc, q_l * round(xv[3] / q_l) if q_l > 0 else xv[3])
         out = stepper.step(y, K, u_max) if R is None else stepper.step(y, K, u_max, R[i])
         status[i], u = out[0], float(out[1])
         if excite is not None:
@@ -279,7 +282,9 @@ def simulate(design: Design, scenario: Scenario | None = None,
         if x_hat is not None:
             x_hat[i] = out[2]  # NaN unless the status is 0 (both backends)
         x = PhiS @ x + Gu * u + F[i]
-        if not all(abs(v) < 1e6 for v in x.tolist()):  # NaN fails too, as np.all did
+        xv = x.tolist()
+        if not (abs(xv[0]) < 1e6 and abs(xv[1]) < 1e6 and abs(xv[2]) < 1e6
+                and abs(xv[3]) < 1e6):  # NaN fails too, as np.all did
             status[i:] = -1
             xs[i + 1:] = np.nan
             if env_row is not None:
