@@ -8,9 +8,11 @@ and identification included, as ``sea-codegen simulate --table2``:
 * **cold, C**: a fresh interpreter (``sys.executable -c ...``) importing sea_codegen and
   running :func:`sea_codegen.analysis.table2.table2` once — the process wall time and, inside
   it, the split: imports, the tunings (:func:`~sea_codegen.analysis.tuning.tuned_design`,
-  the SymPy derivations of the gain formulas they trigger included), the time simulations
-  (:func:`~sea_codegen.sim.run.simulate`, the C build/load included) and the rest; CPU time
-  of the process next to it (the steadier figure on a loaded machine);
+  the SymPy derivations they still trigger at first use included: the plant, the Kalman
+  filter's model, the BIC law; the SEFF gains (15)/(17) come from the generated
+  ``derive/seff_formulas.py``), the time simulations (:func:`~sea_codegen.sim.run.simulate`,
+  the C build/load included) and the rest; CPU time of the process next to it (the
+  steadier figure on a loaded machine);
 * **warm, C**: the second call in this process (designs, tuning caches and the compiled
   steps already loaded);
 * **warm, NumPy**: the same with the NumPy reference of the step (comparison).
@@ -18,6 +20,13 @@ and identification included, as ``sea-codegen simulate --table2``:
 ``--compare DIR`` runs the cold case of another checkout's ``sea_codegen`` (e.g. ``git
 archive`` of main unpacked in DIR) alternately with this one and prints both side by side
 (best of ``--repeat``). Goal: <= 2 s cold. Timings on a shared machine are noisy.
+
+Where a cold run goes (issue 15, after the generated gains, the tuner's memo of its
+points and the cheaper tick; best of 3 side by side on a loaded 2-core machine, base =
+1284b03): wall 4.74 s vs 5.95 s, imports 0.97 vs 0.91, tunings 3.14 vs 4.21, simulations
+0.42 vs 0.62. Of the tunings about half is LAPACK the numbers depend on bit for bit (the
+impedance's 120 complex solves per candidate, the eigenvalues, the Lyapunov solves of the
+noise stage), the rest NumPy overhead per candidate and the first-use SymPy above.
 """
 
 from __future__ import annotations
