@@ -245,15 +245,20 @@ int seff_spring_gains(const double tuning[3], double K[8]) {
     return SEFF_SPRING_OK;
 }
 
+/* The state is a local copy over the run (written back at the end): inlined, the step
+ * keeps it in registers instead of storing and reloading it through s every tick (the
+ * store-to-load latency sits on the loop-carried chain). */
 long seff_spring_run(seff_spring_state *s, long n_steps, const double *y, const double *r,
                    const double K[8], double u_max, double *u, double *x_post) {
+    seff_spring_state st = *s;
     long i;
     long bad = 0;
     for (i = 0; i < n_steps; ++i) {
-        if (seff_spring_step(s, y + 2 * i, r != NULL ? r + 3 * i : NULL, K, u_max, u + i,
-                           x_post != NULL ? x_post + 5 * i : NULL) != SEFF_SPRING_OK) {
+        if (seff_spring_step(&st, y + 2 * i, r != NULL ? r + 3 * i : NULL, K, u_max,
+                           u + i, x_post != NULL ? x_post + 5 * i : NULL) != SEFF_SPRING_OK) {
             ++bad;
         }
     }
+    *s = st;
     return bad;
 }

@@ -245,15 +245,20 @@ int seff_spring_f32_gains(const float tuning[3], float K[8]) {
     return SEFF_SPRING_F32_OK;
 }
 
+/* The state is a local copy over the run (written back at the end): inlined, the step
+ * keeps it in registers instead of storing and reloading it through s every tick (the
+ * store-to-load latency sits on the loop-carried chain). */
 long seff_spring_f32_run(seff_spring_f32_state *s, long n_steps, const float *y, const float *r,
                    const float K[8], float u_max, float *u, float *x_post) {
+    seff_spring_f32_state st = *s;
     long i;
     long bad = 0;
     for (i = 0; i < n_steps; ++i) {
-        if (seff_spring_f32_step(s, y + 2 * i, r != NULL ? r + 3 * i : NULL, K, u_max, u + i,
-                           x_post != NULL ? x_post + 5 * i : NULL) != SEFF_SPRING_F32_OK) {
+        if (seff_spring_f32_step(&st, y + 2 * i, r != NULL ? r + 3 * i : NULL, K, u_max,
+                           u + i, x_post != NULL ? x_post + 5 * i : NULL) != SEFF_SPRING_F32_OK) {
             ++bad;
         }
     }
+    *s = st;
     return bad;
 }

@@ -286,15 +286,20 @@ int seff_voigt_gains(const double tuning[4], double K[10]) {
     return SEFF_VOIGT_OK;
 }
 
+/* The state is a local copy over the run (written back at the end): inlined, the step
+ * keeps it in registers instead of storing and reloading it through s every tick (the
+ * store-to-load latency sits on the loop-carried chain). */
 long seff_voigt_run(seff_voigt_state *s, long n_steps, const double *y, const double *r,
                    const double K[10], double u_max, double *u, double *x_post) {
+    seff_voigt_state st = *s;
     long i;
     long bad = 0;
     for (i = 0; i < n_steps; ++i) {
-        if (seff_voigt_step(s, y + 2 * i, r != NULL ? r + 4 * i : NULL, K, u_max, u + i,
-                           x_post != NULL ? x_post + 6 * i : NULL) != SEFF_VOIGT_OK) {
+        if (seff_voigt_step(&st, y + 2 * i, r != NULL ? r + 4 * i : NULL, K, u_max,
+                           u + i, x_post != NULL ? x_post + 6 * i : NULL) != SEFF_VOIGT_OK) {
             ++bad;
         }
     }
+    *s = st;
     return bad;
 }
