@@ -8,17 +8,17 @@ the BIC / BIC-AF step (``bic``, ``bic_f32``) and returns a :class:`CBicStep`, mi
 
 Build
     The two generated sources are compiled by the C compiler (``$CC``, default ``cc``) with
-    :data:`STRICT_CFLAGS` plus ``extra_cflags``, so any warning in the generated code fails
-    the build. cffi's own glue module is compiled with its default flags plus
-    ``extra_cflags`` (Python's headers are not ``-pedantic`` clean) and linked with the
-    objects and ``extra_ldflags``.
+    :data:`STRICT_CFLAGS`, :data:`HOST_CFLAGS` (``-O3``; results unchanged) and
+    ``extra_cflags``, so any warning in the generated code fails the build. cffi's own
+    glue module is compiled with its default flags plus ``extra_cflags`` (Python's headers
+    are not ``-pedantic`` clean) and linked with the objects and ``extra_ldflags``.
 Cache
     ``$SEA_CODEGEN_CACHE``, else ``$XDG_CACHE_HOME/sea-codegen``, else
     ``~/.cache/sea-codegen``. The module is named ``_sea_<name>_<hash8>``, the hash covering
-    the C sources and headers, every flag, the compiler, the Python and cffi versions; a
-    rebuild happens only when one of them changes. Builds hold an exclusive ``flock`` on
-    ``<module>.lock`` and publish the shared object by an atomic rename, so concurrent
-    test processes neither collide nor see a half-written file.
+    the C sources and headers, every flag (the fixed ones too), the compiler, the Python and
+    cffi versions; a rebuild happens only when one of them changes. Builds hold an exclusive
+    ``flock`` on ``<module>.lock`` and publish the shared object by an atomic rename, so
+    concurrent test processes neither collide nor see a half-written file.
 
 The float32 variants (``*_f32``) take and return float32 arrays; their accuracy against
 the float64 reference is bounded in :mod:`sea_codegen.reference`
@@ -55,6 +55,16 @@ STRICT_CFLAGS: tuple[str, ...] = (
     "-Wdouble-promotion", "-Wfloat-conversion",
 )
 """Flags every generated source must compile cleanly with."""
+
+HOST_CFLAGS: tuple[str, ...] = ("-O3", "-fno-semantic-interposition", "-ffp-contract=off")
+"""Added for the host build of the generated sources (after :data:`STRICT_CFLAGS`, before
+``extra_cflags``). None changes a result bit: no ``-ffast-math``, no ``-march`` (the same
+IEEE operations in the same order, on any CPU of the architecture the cache is copied
+to), and ``-ffp-contract=off`` says what GCC's ``-std=c99`` already implies, for compilers
+that would otherwise fuse ``a - c * b`` where the CPU has an FMA (clang on AArch64).
+``-fno-semantic-interposition`` lets ``<name>_run`` inline ``<name>_step`` under ``-fPIC``,
+so that the state stays in registers over the run (with ``-O3`` about 5 % less time per
+tick of ``run``, ``benchmarks/bench_step.py``)."""
 
 DEFAULT_GENERATED_DIR = Path(__file__).resolve().parents[2] / "generated"
 """The committed ``generated/`` folder of the repository."""
@@ -134,7 +144,8 @@ def _build_key(name: str, files: Sequence[Path], cflags: Sequence[str],
     import cffi
 
     h = hashlib.sha256()
-    for part in (name, *cflags, "|", *ldflags, "|", *_compiler(), sys.version,
+    for part in (name, *STRICT_CFLAGS, *HOST_CFLAGS, "|", *cflags, "|", *ldflags, "|",
+                 *_compiler(), sys.version,
                  cffi.__version__, str(sysconfig.get_config_var("EXT_SUFFIX"))):
         h.update(part.encode() + b"\0")
     for f in files:
@@ -158,7 +169,8 @@ def _build(name: str, modname: str, src_dir: Path, h: _Header, target: Path,
         objects = []
         for stem in (name, f"{name}_api"):
             obj = work / f"{stem}.o"
-            _run([*_compiler(), *STRICT_CFLAGS, *cflags, "-fPIC", "-I", str(src_dir), "-c",
+            _run([*_compiler(), *STRICT_CFLAGS, *HOST_CFLAGS, *cflags, "-fPIC", "-I",
+                  str(src_dir), "-c",
                   str(src_dir / f"{stem}.c"), "-o", str(obj)], work)
             objects.append(str(obj))
         ffi = cffi.FFI()
