@@ -117,7 +117,7 @@ int seff_spring_step(seff_spring_state *s, const double y[2], const double r[3],
         const double t75 = t60 - t74;
         const double u_raw = t75;
         const double t76 = u_max;
-        const double t81 = ((t76 < t75) ? t76 : t75);
+        const double t81 = ((t76 < t75) ? t76 : t75) + 0.;
         const double t82 = -t76;
         const double t87 = ((t81 < t82) ? t82 : t81) + 0.;
         const double u_lim = t87;

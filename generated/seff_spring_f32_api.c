@@ -117,7 +117,7 @@ int seff_spring_f32_step(seff_spring_f32_state *s, const float y[2], const float
         const float t75 = t60 - t74;
         const float u_raw = t75;
         const float t76 = u_max;
-        const float t81 = ((t76 < t75) ? t76 : t75);
+        const float t81 = ((t76 < t75) ? t76 : t75) + 0.f;
         const float t82 = -t76;
         const float t87 = ((t81 < t82) ? t82 : t81) + 0.f;
         const float u_lim = t87;

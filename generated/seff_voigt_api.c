@@ -131,7 +131,7 @@ int seff_voigt_step(seff_voigt_state *s, const double y[2], const double r[4],
         const double t89 = t71 - t88;
         const double u_raw = t89;
         const double t90 = u_max;
-        const double t95 = ((t90 < t89) ? t90 : t89);
+        const double t95 = ((t90 < t89) ? t90 : t89) + 0.;
         const double t96 = -t90;
         const double t101 = ((t95 < t96) ? t96 : t95) + 0.;
         const double u_lim = t101;

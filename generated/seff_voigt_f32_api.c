@@ -131,7 +131,7 @@ int seff_voigt_f32_step(seff_voigt_f32_state *s, const float y[2], const float r
         const float t89 = t71 - t88;
         const float u_raw = t89;
         const float t90 = u_max;
-        const float t95 = ((t90 < t89) ? t90 : t89);
+        const float t95 = ((t90 < t89) ? t90 : t89) + 0.f;
         const float t96 = -t90;
         const float t101 = ((t95 < t96) ? t96 : t95) + 0.f;
         const float u_lim = t101;

@@ -1,8 +1,7 @@
 """Straight-line C from an SX function (``sea_codegen.codegen.straight``), tested on its own:
 compiled next to CasADi's own C of the same function, both give the same bits for every
 input, including signed zeros, infinities and NaN (the form-only rewrites: ``a - c*b`` for
-``a + (-c)*b``, ``(p ? a : b) + 0`` for CasADi's ``if_else``, without the ``+ 0`` where the
-select only feeds comparisons and selects that keep theirs)."""
+``a + (-c)*b``, ``(p ? a : b) + 0`` for CasADi's ``if_else``)."""
 
 from __future__ import annotations
 
@@ -25,21 +24,16 @@ from sea_codegen.errors import ConversionError
 def _function() -> ca.Function:
     """Every construct the steps use: products with negative constants (used once and
     twice), a limit written as in the steps (SymPy Max/Min -> if_else), a comparison used
-    as a value, negation, subtraction, division, a shared subexpression; a Min that also
-    feeds a product (keeps its ``+ 0``), three nested selects (the middle one drops it)."""
+    as a value, negation, subtraction, division, a shared subexpression."""
     a, b, c, m = sp.symbols("a b c m", real=True)
     sx = sx_symbols([a, b, c, m])
     s = to_sx(a + sp.Float(-2.5) * b + sp.Float(0.3) * c, sx)
     lim = to_sx(sp.Max(-m, sp.Min(a - b, m), evaluate=False), sx)
     neg_twice = ca.SX(-1.75) * sx[b]
-    shared = to_sx(sp.Min(a, c, evaluate=False), sx)
-    nested = to_sx(sp.Max(-m, sp.Min(sp.Max(a, b, evaluate=False), m, evaluate=False),
-                          evaluate=False), sx)
     out = ca.vertcat(
         s, lim, s * lim, -sx[c] + neg_twice, sx[a] + neg_twice, sx[a] / sx[c],
         ca.if_else(sx[a] < sx[b], sx[c], s) + ca.SX(-3.0) * sx[m],
         (sx[a] < sx[b]) * sx[c],
-        ca.if_else(shared < -sx[m], -sx[m], shared), shared * sx[b], nested,
     )
     return ca.Function("f", [ca.vertcat(*[sx[v] for v in (a, b, c, m)])], [out])
 
@@ -95,13 +89,9 @@ def test_straight_line_is_casadis_arithmetic_bit_for_bit(tmp_path: Path, real: s
 def test_the_rewrites_are_used() -> None:
     f = _function()
     text = "\n".join(straight_line(f, [[f"in[{j}]" for j in range(4)]],
-                                   [[f"o{j}" for j in range(f.size1_out(0))]], "double"))
+                                   [[f"o{j}" for j in range(8)]], "double"))
     assert "- 2.5000000000000000e+00 *" in text or "- 2.5 *" in text  # a + (-c) b -> a - c b
-    selects = [line for line in text.splitlines() if " ? " in line and "1. : 0." not in line]
-    bare = [line for line in selects if not line.endswith(") + 0.;")]
-    # the limit's outer select keeps (p ? a : b) + 0, its inner one (only compared and
-    # selected by it) does not; so does the middle of three; the shared Min keeps it
-    assert len(selects) == 8 and len(bare) == 2, text
+    assert ") + 0." in text  # the limit: (p ? a : b) + 0
     assert "(-2.5" not in text
 
 

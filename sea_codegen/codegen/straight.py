@@ -19,12 +19,7 @@ Two rewrites change only the form, never a result bit (IEEE 754, round to neares
   constant ``c`` then is the one a neighbouring ``+ c * x`` loads;
 * CasADi's limit ``if_else_zero(p, a) + if_else_zero(!p, b)`` is written
   ``(p ? a : b) + 0``: the same value (including ``+0`` for ``b = -0``) with one select
-  instead of two and a sum;
-* the ``+ 0`` of such a select is left out when its value goes nowhere but into
-  comparisons and the branches of selects that keep theirs (the inner one of the force
-  limit ``max(min(u, u_max), -u_max)``): ``-0`` and ``+0`` compare equal, and the outer
-  ``+ 0`` turns the ``-0`` it may pass on into ``+0`` (a NaN stays the same NaN), so no
-  result bit changes and the loop-carried chain of a tick is one sum shorter.
+  instead of two and a sum.
 
 Unused intermediate values are not written (so that ``-Wunused`` passes).
 """
@@ -130,24 +125,6 @@ def straight_line(f: ca.Function, inputs: Sequence[Sequence[str]],
                 and nodes[b.args[0]].args[0] == a.args[0] and uses[b.args[0]] == 1
                 and uses[n.args[0]] == 1 and uses[n.args[1]] == 1)
 
-    users: list[list[int]] = [[] for _ in nodes]
-    for k, n in enumerate(nodes):
-        for a in n.args:
-            users[a].append(k)
-    pair_of = {b: k for k, n in enumerate(nodes) if n.op == ca.OP_ADD and select_pair(n)
-               for b in n.args}  # a branch (if_else_zero) of a select -> the select
-    out_nodes = set(outs.values())
-
-    def bare(k: int) -> bool:
-        """Select ``k`` can be written without its ``+ 0`` (see the module's docstring)."""
-        if k in out_nodes or not users[k]:
-            return False
-        for m in users[k]:
-            branch = m in pair_of and nodes[m].args[1] == k != nodes[m].args[0]
-            if not (nodes[m].op in _COMPARE or (branch and not bare(pair_of[m]))):
-                return False
-        return True
-
     def value(a: int) -> str:
         """The C expression of node ``a``: a literal, or the name of its statement
         (written first, after the statements of its arguments)."""
@@ -156,7 +133,7 @@ def straight_line(f: ca.Function, inputs: Sequence[Sequence[str]],
             text = literal(n.value, real)
             return f"({text})" if n.value < 0 else text
         if a not in names:
-            text = expr(a)
+            text = expr(n)
             names[a] = f"{temp}{a}"
             lines.append(f"{indent}const {real} {temp}{a} = {text};")
         return names[a]
@@ -168,15 +145,13 @@ def straight_line(f: ca.Function, inputs: Sequence[Sequence[str]],
             return f"({value(n.args[0])} {_BINARY[n.op]} {value(n.args[1])})"
         return f"({value(a)} != {zero})"
 
-    def expr(a: int) -> str:
-        n = nodes[a]
+    def expr(n: _Node) -> str:
         if n.op == ca.OP_INPUT:
             return n.source
         if n.op == ca.OP_ADD and select_pair(n):
             sel, other = nodes[n.args[0]], nodes[n.args[1]]
             test = cond(sel.args[0], 2)
-            pick = f"({test} ? {value(sel.args[1])} : {value(other.args[1])})"
-            return pick if bare(a) else f"{pick} + {zero}"
+            return f"({test} ? {value(sel.args[1])} : {value(other.args[1])}) + {zero}"
         for keep, prod in ((0, 1), (1, 0)):
             if n.op == ca.OP_ADD and neg_const_product(n.args[prod]):
                 c, b = nodes[n.args[prod]].args
