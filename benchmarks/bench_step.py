@@ -15,6 +15,19 @@ Prints, side by side in one run:
 Goals (issue 15): the fast per-call path <= 1 µs; the batched ``run`` >= 40 million steps
 per second (issue 3: generated step within 1.2x of the baseline's instructions). Timings
 on a shared machine are noisy: compare the ratios within one run.
+
+Figures (issue 15 item 3; AMD EPYC Zen 3 at about 3.2 GHz, 2 cores shared with other
+work, a million ticks, best of 5): SEFF spring double ``run`` about 19-20 ns a tick into
+reused arrays (``out=``, 50 M/s) and 23-25 ns into new ones (40-43 M/s); float32 21-22
+ns either way; ``bound(y)`` about 0.85 µs. Under load from the other core all of these
+rise by up to half. The tick is latency-bound (the chain from the state through ``u`` to
+the next state, in CasADi's order, which the bits fix: each sum added to it costs 0.85
+ns), so compiler flags and the inlined ``run`` (``HOST_CFLAGS``, 10 % fewer instructions)
+change its time by a few per cent at most. New outputs cost the kernel's zeroing of 48
+fresh bytes a tick (u and x_post, transparent huge pages): ``numpy.empty`` plus one write
+of the same 48 MB takes 4.4-4.6 ns a tick more than writing reused arrays, which is the
+gap between the two ``run`` rows; a thread populating the pages ahead
+(``MADV_POPULATE_WRITE``) was slower, not faster.
 """
 
 from __future__ import annotations

@@ -62,9 +62,11 @@ HOST_CFLAGS: tuple[str, ...] = ("-O3", "-fno-semantic-interposition", "-ffp-cont
 IEEE operations in the same order, on any CPU of the architecture the cache is copied
 to), and ``-ffp-contract=off`` says what GCC's ``-std=c99`` already implies, for compilers
 that would otherwise fuse ``a - c * b`` where the CPU has an FMA (clang on AArch64).
-``-fno-semantic-interposition`` lets ``<name>_run`` inline ``<name>_step`` under ``-fPIC``,
-so that the state stays in registers over the run (with ``-O3`` about 5 % less time per
-tick of ``run``, ``benchmarks/bench_step.py``)."""
+``-fno-semantic-interposition`` lets ``<name>_run`` inline ``<name>_step`` under ``-fPIC``
+(instead of calling it through the PLT), so that the state stays in registers over the run:
+10 % fewer instructions a tick (callgrind, SEFF spring double: 205 -> 184), 0-8 % less
+time depending on the data and the memory layout (the tick is latency-bound, about 60
+cycles; ``benchmarks/bench_step.py``)."""
 
 DEFAULT_GENERATED_DIR = Path(__file__).resolve().parents[2] / "generated"
 """The committed ``generated/`` folder of the repository."""
