@@ -17,9 +17,11 @@ per second (issue 3: generated step within 1.2x of the baseline's instructions).
 on a shared machine are noisy: compare the ratios within one run.
 
 Figures (issue 15 item 3; AMD EPYC Zen 3 at about 3.2 GHz, 2 cores shared with other
-work, a million ticks, best of 5): SEFF spring double ``run`` about 19-20 ns a tick into
-reused arrays (``out=``, 50 M/s) and 23-25 ns into new ones (40-43 M/s); float32 21-22
-ns either way; ``bound(y)`` about 0.85 µs. Under load from the other core all of these
+work, a million ticks, best of 5): SEFF spring double ``run`` about 19.5-20 ns a tick
+into reused arrays (``out=``, 50 M/s) and 24.5 ns into new ones (40-41 M/s); float32 19
+ns either way (52 M/s; its 24 MB of outputs stay under glibc's 32 MB mmap threshold, so
+freed memory is reused); ``bound(y)`` about 0.84 µs. Under load from the other core all
+of these
 rise by up to half. The tick is latency-bound (the chain from the state through ``u`` to
 the next state, in CasADi's order, which the bits fix: each sum added to it costs 0.85
 ns), so compiler flags and the inlined ``run`` (``HOST_CFLAGS``, 10 % fewer instructions)
