@@ -21,10 +21,9 @@ work, a million ticks, best of 5): SEFF spring double ``run`` about 19.5-20 ns a
 into reused arrays (``out=``, 50 M/s) and 24.5 ns into new ones (40-41 M/s); float32 19
 ns either way (52 M/s; its 24 MB of outputs stay under glibc's 32 MB mmap threshold, so
 freed memory is reused); ``bound(y)`` about 0.84 µs. Under load from the other core all
-of these
-rise by up to half. The tick is latency-bound (the chain from the state through ``u`` to
-the next state, in CasADi's order, which the bits fix: each sum added to it costs 0.85
-ns), so compiler flags and the inlined ``run`` (``HOST_CFLAGS``, 10 % fewer instructions)
+of these rise by up to half. The tick is latency-bound (the chain from the state through
+``u`` to the next state, in CasADi's order, which the bits fix: each sum added to it
+costs 0.85 ns), so compiler flags and the inlined ``run`` (``HOST_CFLAGS``, 10 % fewer instructions)
 change its time by a few per cent at most. New outputs cost the kernel's zeroing of 48
 fresh bytes a tick (u and x_post, transparent huge pages): ``numpy.empty`` plus one write
 of the same 48 MB takes 4.4-4.6 ns a tick more than writing reused arrays, which is the
