@@ -17,11 +17,11 @@ static int bic_all_finite(const double *v, int n) {
 
 void bic_init(bic_state *s, double x_m0, double x_l0, double x_lr0) {
     /* The fixed point of the filters for constant readings (all derivatives zero). */
-    s->z[0] = 9.99999999999999778e-01 * x_m0 + 0.00000000000000000e+00 * x_l0;
-    s->z[1] = 0.00000000000000000e+00 * x_m0 + 9.99999999999999778e-01 * x_l0;
+    s->z[0] = 9.99999999999999889e-01 * x_m0 + 0.00000000000000000e+00 * x_l0;
+    s->z[1] = 0.00000000000000000e+00 * x_m0 + 9.99999999999999889e-01 * x_l0;
     s->z[2] = 0.00000000000000000e+00 * x_m0 + 0.00000000000000000e+00 * x_l0;
     s->z[3] = 0.00000000000000000e+00 * x_m0 + 0.00000000000000000e+00 * x_l0;
-    s->z_r[0] = 9.99999999999999778e-01 * x_lr0;
+    s->z_r[0] = 9.99999999999999889e-01 * x_lr0;
     s->z_r[1] = 0.00000000000000000e+00 * x_lr0;
     s->z_r[2] = 0.00000000000000000e+00 * x_lr0;
 }
@@ -65,9 +65,9 @@ int bic_step(bic_state *s, const double y[2], const double r[3],
         const double zn2 = t19;
         const double t20 = s->z[3];
         const double t21 = 5.2188555277862347e-01 * t20;
-        const double t23 = 1.0929381886105676e+05 * t9;
+        const double t23 = 1.0929381886105677e+05 * t9;
         const double t24 = t21 + t23;
-        const double t27 = t24 - 1.0929381886105676e+05 * t7;
+        const double t27 = t24 - 1.0929381886105677e+05 * t7;
         const double t29 = t27 - 2.2859342464180244e+02 * t12;
         const double zn3 = t29;
         const double t30 = K[2];
@@ -80,7 +80,7 @@ int bic_step(bic_state *s, const double y[2], const double r[3],
         const double t41 = t37 * t40;
         const double t42 = t36 + t41;
         const double t43 = K[4];
-        const double t45 = 2.2859342464180241e+05 * t9;
+        const double t45 = 2.2859342464180244e+05 * t9;
         const double t48 = t45 - 2.2859342464180244e+05 * t7;
         const double t50 = t48 - 4.7811444722137651e+02 * t12;
         const double t51 = t43 * t50;
@@ -115,9 +115,9 @@ int bic_step(bic_state *s, const double y[2], const double r[3],
         const double zrn1 = v14;
         const double v15 = s->z_r[2];
         const double v16 = 5.2188555277862347e-01 * v15;
-        const double v18 = 1.0929381886105676e+05 * v4;
+        const double v18 = 1.0929381886105677e+05 * v4;
         const double v19 = v16 + v18;
-        const double v22 = v19 - 1.0929381886105676e+05 * v1;
+        const double v22 = v19 - 1.0929381886105677e+05 * v1;
         const double v24 = v22 - 2.2859342464180244e+02 * v7;
         const double zrn2 = v24;
         const double v25 = K[6];
@@ -128,7 +128,7 @@ int bic_step(bic_state *s, const double y[2], const double r[3],
         const double v33 = v27 * v32;
         const double v34 = v26 + v33;
         const double v35 = K[8];
-        const double v37 = 2.2859342464180241e+05 * v4;
+        const double v37 = 2.2859342464180244e+05 * v4;
         const double v40 = v37 - 2.2859342464180244e+05 * v1;
         const double v42 = v40 - 4.7811444722137651e+02 * v7;
         const double v43 = v35 * v42;

@@ -17,11 +17,11 @@ static int bic_f32_all_finite(const float *v, int n) {
 
 void bic_f32_init(bic_f32_state *s, float x_m0, float x_l0, float x_lr0) {
     /* The fixed point of the filters for constant readings (all derivatives zero). */
-    s->z[0] = 9.99999999999999778e-01f * x_m0 + 0.00000000000000000e+00f * x_l0;
-    s->z[1] = 0.00000000000000000e+00f * x_m0 + 9.99999999999999778e-01f * x_l0;
+    s->z[0] = 9.99999999999999889e-01f * x_m0 + 0.00000000000000000e+00f * x_l0;
+    s->z[1] = 0.00000000000000000e+00f * x_m0 + 9.99999999999999889e-01f * x_l0;
     s->z[2] = 0.00000000000000000e+00f * x_m0 + 0.00000000000000000e+00f * x_l0;
     s->z[3] = 0.00000000000000000e+00f * x_m0 + 0.00000000000000000e+00f * x_l0;
-    s->z_r[0] = 9.99999999999999778e-01f * x_lr0;
+    s->z_r[0] = 9.99999999999999889e-01f * x_lr0;
     s->z_r[1] = 0.00000000000000000e+00f * x_lr0;
     s->z_r[2] = 0.00000000000000000e+00f * x_lr0;
 }
@@ -65,9 +65,9 @@ int bic_f32_step(bic_f32_state *s, const float y[2], const float r[3],
         const float zn2 = t19;
         const float t20 = s->z[3];
         const float t21 = 5.2188555277862347e-01f * t20;
-        const float t23 = 1.0929381886105676e+05f * t9;
+        const float t23 = 1.0929381886105677e+05f * t9;
         const float t24 = t21 + t23;
-        const float t27 = t24 - 1.0929381886105676e+05f * t7;
+        const float t27 = t24 - 1.0929381886105677e+05f * t7;
         const float t29 = t27 - 2.2859342464180244e+02f * t12;
         const float zn3 = t29;
         const float t30 = K[2];
@@ -80,7 +80,7 @@ int bic_f32_step(bic_f32_state *s, const float y[2], const float r[3],
         const float t41 = t37 * t40;
         const float t42 = t36 + t41;
         const float t43 = K[4];
-        const float t45 = 2.2859342464180241e+05f * t9;
+        const float t45 = 2.2859342464180244e+05f * t9;
         const float t48 = t45 - 2.2859342464180244e+05f * t7;
         const float t50 = t48 - 4.7811444722137651e+02f * t12;
         const float t51 = t43 * t50;
@@ -115,9 +115,9 @@ int bic_f32_step(bic_f32_state *s, const float y[2], const float r[3],
         const float zrn1 = v14;
         const float v15 = s->z_r[2];
         const float v16 = 5.2188555277862347e-01f * v15;
-        const float v18 = 1.0929381886105676e+05f * v4;
+        const float v18 = 1.0929381886105677e+05f * v4;
         const float v19 = v16 + v18;
-        const float v22 = v19 - 1.0929381886105676e+05f * v1;
+        const float v22 = v19 - 1.0929381886105677e+05f * v1;
         const float v24 = v22 - 2.2859342464180244e+02f * v7;
         const float zrn2 = v24;
         const float v25 = K[6];
@@ -128,7 +128,7 @@ int bic_f32_step(bic_f32_state *s, const float y[2], const float r[3],
         const float v33 = v27 * v32;
         const float v34 = v26 + v33;
         const float v35 = K[8];
-        const float v37 = 2.2859342464180241e+05f * v4;
+        const float v37 = 2.2859342464180244e+05f * v4;
         const float v40 = v37 - 2.2859342464180244e+05f * v1;
         const float v42 = v40 - 4.7811444722137651e+02f * v7;
         const float v43 = v35 * v42;

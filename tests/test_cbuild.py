@@ -376,7 +376,9 @@ def test_closed_loop_trajectory(name: str, k_factor: float) -> None:
     assert loop_spectral_radius(d, K) < 1.0
     rho_frozen = frozen_encoder_radius(d, K)
     encoders = ["dithered"]
-    if rho_frozen < 1.0 + 1e-9:
+    # marginal: a double eigenvalue 1 (the frozen encoder and the position), which
+    # eigvals returns as 1 +- ~1e-8 (the square root of the rounding)
+    if rho_frozen < 1.0 + 1e-6:
         encoders.append("quantised")
     else:
         assert k_factor > 1.0 and rho_frozen > 1.1
@@ -1029,7 +1031,7 @@ def test_mutants_are_caught(tmp_path: Path, mutation: str) -> None:
     for f in src.glob(f"{name}*"):
         (tmp_path / f.name).write_text(f.read_text())
     target, old, new = {
-        "constant": (f"{name}_api.c", "7.7371162936835196e+02", "7.7371162946835196e+02"),
+        "constant": (f"{name}_api.c", "7.7371162968189424e+02", "7.7371162978189424e+02"),
         "clamp": (f"{name}_api.c", "= u_max;", "= 2.0*u_max;"),
     }[mutation]
     text = (tmp_path / target).read_text()

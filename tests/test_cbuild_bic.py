@@ -600,7 +600,7 @@ def check_init_is_rest(c: CBicStep) -> None:
         bound = tick_bound(ref.state(), y, K, math.inf, U_F32 if f32 else U_F64)[0]
         b_static = bound + float(np.abs(K[2:]) @ np.abs(sig[2:]))
         z0 = c.state()
-        # the computed rest (z_rest rounded, 1 - 2.2e-16) may settle by rounding-level
+        # the computed rest (z_rest rounded) may settle by rounding-level
         # amounts, relative to the magnitude z⁺ is computed from
         z_mag = np.abs(np.hstack([d.A_z, d.B_z])) @ np.abs(np.concatenate([z0, y]))
         for _ in range(20):
@@ -632,7 +632,7 @@ def test_mutants_are_caught(tmp_path: Path, mutation: str) -> None:
     target, old, new = {
         "z_constant": ("bic_api.c", "4.7811444722137647e-01", "4.7811444728137647e-01"),
         "clamp": ("bic_api.c", "if (ul > u_max)", "if (ul > 2.0 * u_max)"),
-        "init": ("bic_api.c", "9.99999999999999778e-01 * x_m0", "9.99999999e-01 * x_m0"),
+        "init": ("bic_api.c", "9.99999999999999889e-01 * x_m0", "9.99999999e-01 * x_m0"),
         "gain": ("bic.c", "1.7929999999999999e+00", "1.7930000002e+00"),
     }[mutation]
     text = (tmp_path / target).read_text()

@@ -29,6 +29,7 @@ import sympy as sp
 
 from sea_codegen import model as _model
 from sea_codegen.errors import EstimatorError
+from sea_codegen.numeric import exact
 from sea_codegen.params import SeaParams
 
 Array = npt.NDArray[np.float64]
@@ -401,17 +402,16 @@ def discretize(model: NumericModel, Ts: float, spec: NoiseSpec | None = None) ->
     zoh = np.zeros((n + m, n + m))
     zoh[:n, :n] = A
     zoh[:n, n:] = B
-    ezoh = np.asarray(scipy.linalg.expm(zoh * Ts), dtype=np.float64)
+    ezoh = exact.expm(zoh * Ts)  # the same doubles on every machine (the C prints them)
     Ad, Bd = ezoh[:n, :n].copy(), ezoh[:n, n:].copy()
 
     Qc = spec.process_psd(model.process_noise, model.force_order)
     van = np.zeros((2 * n, 2 * n))
     van[:n, :n] = -A
-    van[:n, n:] = G @ Qc @ G.T
+    van[:n, n:] = exact.matmul(G, Qc, G.T)
     van[n:, n:] = A.T
-    F = np.asarray(scipy.linalg.expm(van * Ts), dtype=np.float64)
-    Qd = F[n:, n:].T @ F[:n, n:]
-    Qd = 0.5 * (Qd + Qd.T)
+    F = exact.expm(van * Ts)
+    Qd = exact.symmetric_product(F[n:, n:].T, F[:n, n:])
 
     accel = spec.accel_variance
     if model.accelerometer == "delta":
@@ -465,9 +465,9 @@ def steady_state_kalman(dm: DiscreteModel) -> KalmanGain:
         ) from None
     if not np.all(np.isfinite(P)):
         raise EstimatorError("the Kalman DARE returned a non-finite covariance")
-    P = 0.5 * (P + P.T)
-    S = C @ P @ C.T + R
-    M = np.asarray(np.linalg.solve(S, C @ P).T, dtype=np.float64)  # P C^T S^-1
+    # P and M = P C^T (C P C^T + R)^-1 refined to the same doubles on every machine (the
+    # generated C prints M): exact.refine_filter_dare
+    P, M = exact.refine_filter_dare(A, C, Q, R, 0.5 * (P + P.T))
     L_p = A @ M
     poles = np.linalg.eigvals(A - L_p @ C).astype(np.complex128)
     rho = float(np.max(np.abs(poles)))

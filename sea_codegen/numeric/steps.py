@@ -15,6 +15,7 @@ from typing import Literal
 import numpy as np
 
 from sea_codegen.numeric import estimator as est
+from sea_codegen.numeric import exact
 from sea_codegen.params import SeaParams
 
 Law = Literal["seff-spring", "seff-voigt"]
@@ -184,24 +185,23 @@ def _differentiator_chain(tau: float, order: int) -> tuple[np.ndarray, ...]:
 def _cont2discrete(a: np.ndarray, b: np.ndarray, c: np.ndarray, d: np.ndarray, dt: float,
                    method: str) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
     """:func:`scipy.signal.cont2discrete` of a state space: the bilinear (Tustin) and ZOH
-    methods written out as SciPy computes them (the same operations, the same numbers),
-    so that a BIC design does not import :mod:`scipy.signal` (0.3-0.6 s); other methods
+    methods written out as SciPy computes them, with the solves and the exponential of
+    :mod:`sea_codegen.numeric.exact` (the same doubles on every machine: the generated C
+    prints them) and without importing :mod:`scipy.signal` (0.3-0.6 s); other methods
     are SciPy's."""
-    import scipy.linalg
-
     if method in ("bilinear", "tustin"):
         alpha = 0.5
         ima = np.eye(a.shape[0]) - alpha * dt * a
-        ad = scipy.linalg.solve(ima, np.eye(a.shape[0]) + (1.0 - alpha) * dt * a)
-        bd = scipy.linalg.solve(ima, dt * b)
-        cd = scipy.linalg.solve(ima.transpose(), c.transpose()).transpose()
-        dd = d + alpha * np.dot(c, bd)
+        ad = exact.solve(ima, np.eye(a.shape[0]) + (1.0 - alpha) * dt * a)
+        bd = exact.solve(ima, dt * b)
+        cd = exact.solve(ima.transpose(), c.transpose()).transpose()
+        dd = d + alpha * exact.matmul(c, bd)
         return ad, bd, cd, dd
     if method == "zoh":
         em = np.vstack((np.hstack((a, b)),
                         np.hstack((np.zeros((b.shape[1], a.shape[0])),
                                    np.zeros((b.shape[1], b.shape[1]))))))
-        ms = scipy.linalg.expm(dt * em)[:a.shape[0], :]
+        ms = exact.expm(dt * em)[:a.shape[0], :]
         return ms[:, 0:a.shape[1]], ms[:, a.shape[1]:], c, d
     import scipy.signal
 
@@ -246,7 +246,7 @@ def design_bic_step(
     C[2, :1], Dc[2, 0] = Cm[0], Dm[0, 0]
     C[3:6, 1:], Dc[3:6, 1] = Cl, Dl[:, 0]
     Ad, Bd, Cd, Dd = _cont2discrete(A, B, C, Dc, Ts, method)
-    z_rest = np.linalg.solve(np.eye(n) - Ad, Bd)
+    z_rest = exact.solve(np.eye(n) - Ad, Bd)
     # Exactly zero in exact arithmetic (stages that differentiate a constant); the solve
     # leaves rounding noise of ~1e-14 there.
     z_rest[np.abs(z_rest) < 1e-9] = 0.0

@@ -17,8 +17,8 @@ static int bic_all_finite(const double *v, int n) {
 
 void bic_init(bic_state *s, double x_m0, double x_l0) {
     /* The fixed point of the filters for constant readings (all derivatives zero). */
-    s->z[0] = 9.99999999999999778e-01 * x_m0 + 0.00000000000000000e+00 * x_l0;
-    s->z[1] = 0.00000000000000000e+00 * x_m0 + 9.99999999999999778e-01 * x_l0;
+    s->z[0] = 9.99999999999999889e-01 * x_m0 + 0.00000000000000000e+00 * x_l0;
+    s->z[1] = 0.00000000000000000e+00 * x_m0 + 9.99999999999999889e-01 * x_l0;
     s->z[2] = 0.00000000000000000e+00 * x_m0 + 0.00000000000000000e+00 * x_l0;
     s->z[3] = 0.00000000000000000e+00 * x_m0 + 0.00000000000000000e+00 * x_l0;
 }

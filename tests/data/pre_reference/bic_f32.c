@@ -88,10 +88,10 @@ static int casadi_f0(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   res[0][2]=a03;
   a03=arg[0][3];
   a00=(a00*a03);
-  a08=1.0929381886105676e+05f;
+  a08=1.0929381886105677e+05f;
   a08=(a08*a06);
   a00=(a00+a08);
-  a08=-1.0929381886105676e+05f;
+  a08=-1.0929381886105677e+05f;
   a08=(a08*a02);
   a00=(a00+a08);
   a07=(a07*a05);
@@ -111,7 +111,7 @@ static int casadi_f0(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a08=(a08*a07);
   a00=(a00+a08);
   a08=arg[2][4];
-  a07=2.2859342464180241e+05f;
+  a07=2.2859342464180244e+05f;
   a07=(a07*a06);
   a01=-2.2859342464180244e+05f;
   a10=(a01*a02);

@@ -17,8 +17,8 @@ static int bic_f32_all_finite(const float *v, int n) {
 
 void bic_f32_init(bic_f32_state *s, float x_m0, float x_l0) {
     /* The fixed point of the filters for constant readings (all derivatives zero). */
-    s->z[0] = 9.99999999999999778e-01f * x_m0 + 0.00000000000000000e+00f * x_l0;
-    s->z[1] = 0.00000000000000000e+00f * x_m0 + 9.99999999999999778e-01f * x_l0;
+    s->z[0] = 9.99999999999999889e-01f * x_m0 + 0.00000000000000000e+00f * x_l0;
+    s->z[1] = 0.00000000000000000e+00f * x_m0 + 9.99999999999999889e-01f * x_l0;
     s->z[2] = 0.00000000000000000e+00f * x_m0 + 0.00000000000000000e+00f * x_l0;
     s->z[3] = 0.00000000000000000e+00f * x_m0 + 0.00000000000000000e+00f * x_l0;
 }
