@@ -317,3 +317,62 @@ def test_filter_factors_scale_the_filter_gain() -> None:
     with pytest.raises(GainError, match="3 filter factors for a filter gain of 5 x 2"):
         robust.Candidate(17.2, 0.51, NoiseSpec(), filter_log_factors=(0.0,) * 3).filter(step)
     assert robust.FAMILIES["paper+gains+filter"].name == "paper+gains+filter"
+
+
+@pytest.mark.slow
+def test_tune_fallback_holds_the_band_tolerance(capsys: pytest.CaptureFixture[str]) -> None:
+    """`tune --k-des 2k --uncertainty 5%`: no P, D holds; the free gains do only by
+    rendering the band 16 % off (robustness bought with damping), so the default
+    --band-tolerance 10 % refuses with both numbers, and 20 % accepts that design; its
+    band error is the tuner's objective without model error (fidelity.worst_error)."""
+    from sea_codegen.analysis.fidelity import worst_error
+
+    args = ["tune", "--params", "simulation", "--k-des", "2k", "--uncertainty", "5%",
+            "--json"]
+    assert main(args) == 2
+    refused = json.loads(capsys.readouterr().out)
+    assert "--band-tolerance 10 %" in refused["reason"]
+    assert main([*args, "--band-tolerance", "20%"]) == 0
+    out = json.loads(capsys.readouterr().out)
+    assert out["family"] == "paper+gains" and out["margin"] >= 0
+    assert out["checked_margin"] >= 0 and out["stiffness_error"] <= 0.01
+    assert 0.1 < out["nominal_band_error"] <= 0.2
+    d = Design(P, Controller("seff-spring", KD, P=out["P"], D=out["D"],
+                             force_gain=out["force_gain"],
+                             velocity_gain=out["velocity_gain"]))
+    assert out["nominal_band_error"] == pytest.approx(worst_error(d), rel=1e-12)
+
+
+# The free-filter-gain designs of docs/robustness.md (family paper+gains+filter, found by a
+# continuation search from the paper+gains design): log10 f_motor, log10 zeta, the f_ext
+# gain factor, the xdot_l gain offset [N s/m], then the 10 log factors on M.
+FILTER_DESIGNS = {
+    (2.0, 0.0925): [1.2425566899031173, -0.3625302602377809, 2.0170597507158226,
+                    -18.78334979322952, 0.2794677753605266, 6.500347548287323,
+                    0.43458784106358017, 4.2361923135876225, 0.11315204290389441,
+                    -0.35743544038951214, 0.317197139670514, -257.6662018014366,
+                    1.0045777343767073, 0.13798234784729502],
+    (1.0, 0.25): [1.1490297343828009, 0.19422709805737448, 1.3355778340723217,
+                  112.01419432711069, 0.4201733547315276, 2.355623534500678,
+                  -0.9965548938842368, 3.661262866360043, -0.7150006766575994,
+                  -0.5239131350489692, 1.0695020331145297, -29.630152301195388,
+                  -2.5043997742400492, 0.15960263323617258],
+}
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize(("k_factor", "delta"), list(FILTER_DESIGNS))
+def test_free_filter_gain_designs_hold_what_the_docs_claim(k_factor: float,
+                                                           delta: float) -> None:
+    x = FILTER_DESIGNS[(k_factor, delta)]
+    cand = robust.Candidate(10.0 ** x[0], 10.0 ** x[1], NoiseSpec(), force_factor=x[2],
+                            velocity_offset=x[3], filter_log_factors=tuple(x[4:]))
+    kd = k_factor * P.k
+    for pts in (robust.points(P, delta, 16), robust.points(P, delta, 50, seed=777)):
+        s = robust.score(P, kd, cand, pts, 1e-3, _limit(kd))
+        assert s.margin >= 0.0 and s.stiffness_error <= robust.STIFFNESS_TOLERANCE, s
+    # ... and not with the Kalman gain: the filter factors carry it
+    plain = robust.Candidate(10.0 ** x[0], 10.0 ** x[1], NoiseSpec(), force_factor=x[2],
+                             velocity_offset=x[3])
+    assert robust.score(P, kd, plain, robust.points(P, delta, 0), 1e-3,
+                        _limit(kd)).margin < 0

@@ -223,8 +223,8 @@ def _robust_fallback(args: argparse.Namespace, design: Design, result: TuneResul
     if not r.robust or fresh.margin < 0:
         r = replace(r, score=fresh) if r.robust else r
         band = (f"{100 * r.score.band_error:.3g} % off the target over "
-                f"{args.band[0]:g}-{args.band[1]:g} Hz (--band-tolerance "
-                f"{100 * args.band_tolerance:g} %)")
+                f"{args.band[0]:g}-{args.band[1]:g} Hz; --band-tolerance "
+                f"{100 * args.band_tolerance:g} %")
         if r.score.margin < -1e3:
             why = "unstable or too slow a mode"
         elif r.score.margin >= 0:  # passive over the box, but not the impedance asked for
