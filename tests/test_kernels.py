@@ -67,4 +67,9 @@ def test_cont2discrete_is_scipys(method: str, Ts: float, cutoff: float) -> None:
     C = np.hstack([C, np.zeros((3, 1))])
     want = scipy.signal.cont2discrete((A, B, C, D), Ts, method=method)[:4]
     got = steps._cont2discrete(A, B, C, D, Ts, method)
-    assert all(np.array_equal(g, w_) for g, w_ in zip(got, want, strict=True))
+    if method == "foh":  # SciPy's own
+        assert all(np.array_equal(g, w_) for g, w_ in zip(got, want, strict=True))
+    else:  # the machine-independent solves and exponential (numeric/exact.py): SciPy's
+        # numbers to its rounding
+        for g, w_ in zip(got, want, strict=True):
+            np.testing.assert_allclose(g, w_, rtol=1e-12, atol=1e-12 * np.max(np.abs(w_)))

@@ -376,3 +376,17 @@ def test_free_filter_gain_designs_hold_what_the_docs_claim(k_factor: float,
                              velocity_offset=x[3])
     assert robust.score(P, kd, plain, robust.points(P, delta, 0), 1e-3,
                         _limit(kd)).margin < 0
+
+
+def test_coordinates_invert_the_candidate() -> None:
+    base = NoiseSpec()
+    for name in ("paper", "paper+noise", "paper+gains", "paper+gains+filter",
+                 "motor-disturbance+noise", "ramp+noise"):
+        fam = robust.FAMILIES[name]
+        n_filter = 10 if fam.free_filter else 0
+        x = np.array([1.2, -0.3] + ([0.5, -1.0] if fam.tune_noise else [])
+                     + ([2.0, -12.5] if fam.free_gains else [])
+                     + list(np.linspace(-1, 1, n_filter)))
+        cand = robust._candidate(x, base, fam)
+        np.testing.assert_allclose(robust._coordinates(cand, fam, base), x, rtol=1e-12,
+                                   atol=1e-12)

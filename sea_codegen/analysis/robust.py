@@ -209,6 +209,26 @@ def _simplex(x0: np.ndarray, bounds: Sequence[tuple[float, float]]) -> np.ndarra
     return np.array(pts)
 
 
+def _filter_size(params: SeaParams, Ts: float, family: Family, noise: NoiseSpec | None
+                 ) -> int:
+    return int(variant_step(params, family.variant, Ts, noise).M.size)
+
+
+def _coordinates(cand: Candidate, family: Family, base: NoiseSpec) -> np.ndarray:
+    """The search coordinates of ``cand`` (the inverse of :func:`_candidate`)."""
+    x = [math.log10(cand.f_motor_hz), math.log10(cand.zeta)]
+    if family.tune_noise:
+        order = 1 if family.variant.kind == "ramp" else 0
+        x.append(math.log10(cand.noise.force_psd_for(order) / base.force_psd_for(order)))
+        if family.variant.kind == "motor-disturbance":
+            x.append(math.log10(cand.variant.disturbance_psd / family.variant.disturbance_psd))
+        else:
+            x.append(math.log10(cand.noise.motor_force_psd / base.motor_force_psd))
+    if family.free_gains:
+        x += [cand.force_factor, cand.velocity_offset]
+    return np.array(x + list(cand.filter_log_factors), dtype=float)
+
+
 def _candidate(x: Sequence[float] | np.ndarray, base: NoiseSpec, family: Family) -> Candidate:
     noise, variant = base, family.variant
     if family.tune_noise:
@@ -267,7 +287,7 @@ def search(params: SeaParams, k_des: float, delta: float, family: Family,
     base = NoiseSpec() if noise is None else noise
     believed = points(params, delta, draws)
     limit = rho_limit(Design(params, Controller("seff-spring", k_des), base, Ts))
-    bounds = _bounds(Ts, family, variant_step(params, family.variant, Ts, base).M.size)
+    bounds = _bounds(Ts, family, _filter_size(params, Ts, family, base))
     band_hz = None if fidelity is None else fidelity.band_hz
     count = [0]
     best = [-math.inf]
@@ -389,11 +409,26 @@ def largest_delta(params: SeaParams, k_des: float, family: Family,
                      f"{r.score.margin:.4g} N s/m ({'robust' if r.robust else 'not robust'})")
         return r, x
 
-    good, x_good = run(0.0, None)
-    if not good.robust:
-        return DeltaResult(family, k_des, 0.0, None, None, good, tuple(trials))
+    if family.free_filter:
+        # 14 dimensions: a search from the grid is too local; continue from the family
+        # without the filter factors, at its largest delta, in steps of the resolution
+        first = largest_delta(params, k_des, replace(family, free_filter=False), noise, Ts,
+                              resolution, draws, ladder, progress, fidelity)
+        if first.result is None:
+            return replace(first, family=family)
+        good = replace(first.result, candidate=replace(
+            first.result.candidate, filter_log_factors=(0.0,) * _filter_size(params, Ts,
+                                                                            family, noise)))
+        x_good = _coordinates(good.candidate, family, NoiseSpec() if noise is None else noise)
+        trials.extend(first.trials)
+        ladder = tuple(first.delta + resolution * i for i in range(1, int(0.99 / resolution))
+                       if first.delta + resolution * i < 1.0)
+    else:
+        good, x_good = run(0.0, None)
+        if not good.robust:
+            return DeltaResult(family, k_des, 0.0, None, None, good, tuple(trials))
     bad: SearchResult | None = None
-    lo, hi = 0.0, None
+    lo, hi = (first.delta if family.free_filter else 0.0), None
     for delta in ladder:
         r, x = run(delta, x_good)
         if r.robust:

@@ -465,18 +465,23 @@ def steady_state_kalman(dm: DiscreteModel) -> KalmanGain:
         ) from None
     if not np.all(np.isfinite(P)):
         raise EstimatorError("the Kalman DARE returned a non-finite covariance")
-    # P and M = P C^T (C P C^T + R)^-1 refined to the same doubles on every machine (the
-    # generated C prints M): exact.refine_filter_dare
-    P, M = exact.refine_filter_dare(A, C, Q, R, 0.5 * (P + P.T))
-    L_p = A @ M
-    poles = np.linalg.eigvals(A - L_p @ C).astype(np.complex128)
-    rho = float(np.max(np.abs(poles)))
-    if rho >= 1.0 - _STABILITY_MARGIN:
-        raise EstimatorError(
-            f"the Kalman filter is not asymptotically stable (spectral radius of A - L_p C "
-            f"= {rho:.12g}); a random-walk state has no process noise: raise force_psd "
-            "(and gravity_psd for gravity='state')"
-        )
+    P = 0.5 * (P + P.T)
+    for refined in (False, True):
+        if refined:
+            # P and M = P C^T (C P C^T + R)^-1 refined to the same doubles on every
+            # machine (the generated C prints M): exact.refine_filter_dare
+            P, M = exact.refine_filter_dare(A, C, Q, R, P)
+        else:
+            M = np.asarray(np.linalg.solve(C @ P @ C.T + R, C @ P).T, dtype=np.float64)
+        L_p = A @ M
+        poles = np.linalg.eigvals(A - L_p @ C).astype(np.complex128)
+        rho = float(np.max(np.abs(poles))) if np.all(np.isfinite(poles)) else math.inf
+        if rho >= 1.0 - _STABILITY_MARGIN:
+            raise EstimatorError(
+                f"the Kalman filter is not asymptotically stable (spectral radius of A - "
+                f"L_p C = {rho:.12g}); a random-walk state has no process noise: raise "
+                "force_psd (and gravity_psd for gravity='state')"
+            )
     P_post = (np.eye(A.shape[0]) - M @ C) @ P
     P_post = 0.5 * (P_post + P_post.T)
     return KalmanGain(L_p=L_p, M=M, P=P, P_post=P_post, poles=poles)
