@@ -145,3 +145,17 @@ def test_generate_design_writes_its_tuning_for_the_firmware(tmp_path: Path) -> N
     want = np.concatenate([design.gains(), g.K_r])  # the feedback, then the reference gains
     assert K.shape == want.shape
     np.testing.assert_allclose(K, want, rtol=1e-5, atol=1e-6 * float(np.max(np.abs(want[:5]))))
+
+
+def test_banner_says_how_to_regenerate_this_design() -> None:
+    from sea_codegen.numeric.steps import design_step
+    from sea_codegen.params import SeaParams
+
+    preset = SeaParams.preset("simulation")
+    v = emit.VARIANTS[1]
+    assert "run `make generate`." in emit.banner(design_step(preset), v)
+    other = design_step(preset.scaled(k=1.1))
+    assert "run `sea-codegen generate` with these inputs." in emit.banner(other, v)
+    assert "run `make generate`" not in emit.banner(design_step(preset, Ts=5e-4), v)
+    assert ("run `sea-codegen generate --design mine.toml`."
+            in emit.banner(other, v, source="mine.toml"))
