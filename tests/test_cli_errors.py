@@ -132,6 +132,8 @@ CASES: list[tuple[list[str], str]] = [
      "'x%' is not a percentage"),
     (["robustness", "--params", "simulation", "--k-des", "k", "--band-tolerance", "5%",
       "--band", "5,1"], "need 0 < LOW < HIGH"),
+    (["robustness", "--params", "simulation", "--k-des", "k", "--band-tolerance", "5%",
+      "--band", "0.1,2000"], "must end at or below Nyquist, 500 Hz"),
     (["robustness", "--k-des", "k"], "give the actuator: --params"),
     (["robustness", "--params", "simulation", "--k-des", "0"], "must be > 0"),
     (["robustness", "--params", "simulation", "--k-des", "2k", "--family", "magic"],

@@ -331,7 +331,10 @@ def test_tune_fallback_holds_the_band_tolerance(capsys: pytest.CaptureFixture[st
             "--json"]
     assert main(args) == 2
     refused = json.loads(capsys.readouterr().out)
-    assert "--band-tolerance 10 %" in refused["reason"]
+    assert "held to --band-tolerance 10 %" in refused["reason"]
+    # the hint is a command that runs as printed (the actuator, the band requirement)
+    assert ("robustness --params simulation --k-des 7716 --band-tolerance 10% "
+            "--resolution 1%") in refused["reason"]
     assert main([*args, "--band-tolerance", "20%"]) == 0
     out = json.loads(capsys.readouterr().out)
     assert out["family"] == "paper+gains" and out["margin"] >= 0

@@ -443,6 +443,9 @@ def largest_delta(params: SeaParams, k_des: float, family: Family,
             good, x_good, lo = r, x, mid
         else:
             bad, hi = r, mid
+    if progress is not None and lo > 0:
+        progress(f"robustness: checking ±{100 * lo:.3g} % at the corners and {CHECK_DRAWS} "
+                 "fresh draws")
     checked = check(params, k_des, good, Ts=Ts) if lo > 0 else good.score
     while lo > 0 and (checked.margin < 0 or not _fidelity_ok(checked, fidelity)):
         lo = max(0.0, lo - resolution)

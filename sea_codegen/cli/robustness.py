@@ -121,6 +121,10 @@ def run(args: argparse.Namespace) -> int:
                            "not exist")
     family = FAMILIES[args.family]
     progress = progress_printer(time.perf_counter(), quiet=args.json)
+    nyquist = 0.5 / design.Ts
+    if args.band[1] > nyquist:
+        raise CliError(f"--band {args.band[0]:g},{args.band[1]:g}: the band must end at or "
+                       f"below Nyquist, {nyquist:g} Hz")
     fidelity = (None if args.band_tolerance is None
                 else BandFidelity(args.band_tolerance, args.band))
     res = largest_delta(design.sea, k_des, family, design.estimator, design.Ts,

@@ -231,14 +231,19 @@ def _robust_fallback(args: argparse.Namespace, design: Design, result: TuneResul
             why = f"min Re I = {r.score.margin:.3g} N s/m, but renders {band}"
         else:
             why = f"min Re I = {r.score.margin:.3g} N s/m ({band})"
+        where = (f"--design {args.design}" if args.design is not None
+                 else f"--params {args.params}")
         message = (f"{result.reason}. With the gains on xdot_l and f_ext free as well (family "
-                   f"paper+gains, {n_pts} points of the box) the best reaches {why}: no "
-                   f"design of the families tried holds at ±{100 * delta:g} % (see "
-                   f"`{PROG} robustness --k-des {c.k_des:g} --family paper+gains` for the "
-                   "largest uncertainty that does; with the paper's sensors the spring force "
-                   "is inferred through the motor model, so M_m and k errors pass through "
-                   "the gains; a load encoder, --family load-encoder+noise, analysis only, "
-                   "tolerates more: docs/robustness.md)")
+                   f"paper+gains, {n_pts} points of the box, held to --band-tolerance "
+                   f"{100 * args.band_tolerance:g} %) the best reaches {why}: no design of "
+                   f"the families tried holds at ±{100 * delta:g} % within that band "
+                   "tolerance. A larger --band-tolerance (e.g. 20%) trades the rendered "
+                   "band for robustness; the largest uncertainty a design tolerates: "
+                   f"`{PROG} robustness {where} --k-des {c.k_des:g} --band-tolerance "
+                   f"{100 * args.band_tolerance:g}% --resolution 1%` (minutes). With the "
+                   "paper's sensors the spring force is inferred through the motor model, so "
+                   "M_m and k errors pass through the gains; a load encoder, --family "
+                   "load-encoder+noise, analysis only, tolerates more: docs/robustness.md")
         if args.json:
             out = result.as_json_dict()
             out.update(reason=message, robust_family="paper+gains",
@@ -281,9 +286,10 @@ def _robust_fallback(args: argparse.Namespace, design: Design, result: TuneResul
           f"{fresh.margin:.4g} N s/m at the corners and {CHECK_DRAWS} fresh draws")
     print(f"fidelity without error: worst |I - I_t|/|I_t| = {100 * band_error:.3g} % over "
           f"{args.band[0]:g}-{args.band[1]:g} Hz (held to --band-tolerance "
-          f"{100 * args.band_tolerance:g} %; the P, D tuner reaches far less without model "
-          "error: robustness is bought with rendered damping; check the band you need, e.g. "
-          "sea-codegen simulate --design FILE)")
+          f"{100 * args.band_tolerance:g} %; the P, D tuning of the first stage renders "
+          f"{100 * result.nominal_objective:.3g} % without model error: robustness is bought "
+          "with rendered damping; check the band you need, e.g. sea-codegen simulate "
+          "--design FILE)")
     if args.out is not None:
         print(f"design: {args.out}")
     return 0
