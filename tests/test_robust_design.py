@@ -338,6 +338,7 @@ def test_tune_fallback_holds_the_band_tolerance(capsys: pytest.CaptureFixture[st
     assert main([*args, "--band-tolerance", "20%"]) == 0
     out = json.loads(capsys.readouterr().out)
     assert out["family"] == "paper+gains" and out["margin"] >= 0
+    assert out["law"] == "seff-spring" and out["stable"] and out["passive"]  # as tune's
     assert out["checked_margin"] >= 0 and out["stiffness_error"] <= 0.01
     assert 0.1 < out["nominal_band_error"] <= 0.2
     d = Design(P, Controller("seff-spring", KD, P=out["P"], D=out["D"],

@@ -14,12 +14,14 @@ from sea_codegen.cli.options import (
 )
 
 EPILOG = f"""\
-Generates, with CasADi, the C of the 1 kHz Kalman-filter + SEFF step (spring and Voigt) for
-the actuator, estimator and Ts of --design or --params (baked in, SI units) and writes it
-to DIR (default: generated/):
-for each law a double and a float32 variant, each <name>.c/.h (CasADi) and
-<name>_api.c/.h (init/reset/step/gains/run; arguments, units and array orders documented
-in the header). Ts is the sample time in s (default 0.001).
+Generates, with CasADi, the C of the 1 kHz steps for the actuator, estimator and Ts of
+--design or --params (baked in, SI units) and writes it to DIR (default: generated/):
+the Kalman-filter + SEFF step (spring and Voigt) and the BIC / BIC-AF step, each in a
+double and a float32 variant, each <name>.c/.h (CasADi) and <name>_api.c/.h
+(init/reset/step/gains/run; arguments, units and array orders documented in the header).
+A --design with a tuned controller also gets sea_design.h (its tuning, u_max and, for free
+gains, SEA_DESIGN_K; firmware/build.sh then builds the example firmware with it). Ts is
+the sample time in s (default 0.001).
 
 examples:
   {PROG} generate                                 # simulation preset into generated/
@@ -31,7 +33,8 @@ examples:
 def register(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
     """Add the ``generate`` command."""
     p = sub.add_parser("generate", help="write the generated C of the KF + SEFF step to generated/",
-                       description="Generate the C code of the Kalman-filter + SEFF step.",
+                       description="Generate the C code of the Kalman-filter + SEFF and the "
+                       "BIC steps.",
                        epilog=EPILOG, formatter_class=argparse.RawDescriptionHelpFormatter)
     add_design_options(p, params_default="simulation")
     p.add_argument("--out", metavar="DIR", type=Path, default=Path("generated"),

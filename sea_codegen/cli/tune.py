@@ -265,7 +265,8 @@ def _robust_fallback(args: argparse.Namespace, design: Design, result: TuneResul
     from sea_codegen.analysis.fidelity import worst_error
 
     band_error = worst_error(best, band_hz=args.band)  # nominal, as tune's objective
-    out = {"accepted": True, "family": "paper+gains", "P": P, "D": D, "k_des": c.k_des,
+    out = {"accepted": True, "family": "paper+gains", "law": "seff-spring", "stable": True,
+           "passive": True, "P": P, "D": D, "k_des": c.k_des,
            "nominal_band_error": band_error, "band_hz": list(args.band),
            "band_tolerance": args.band_tolerance,
            "force_gain": cand.force_factor, "velocity_gain": cand.velocity_offset,
