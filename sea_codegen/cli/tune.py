@@ -216,8 +216,22 @@ def _robust_fallback(args: argparse.Namespace, design: Design, result: TuneResul
     progress("tune: no P, D holds over the box; searching the gains on xdot_l and f_ext "
              "too (robustness family paper+gains)")
     fidelity = BandFidelity(args.band_tolerance, args.band)
-    r, _ = search(design.sea, c.k_des, delta, FAMILIES["paper+gains"], design.estimator,
-                  design.Ts, progress=progress, fidelity=fidelity)
+    family = FAMILIES["paper+gains"]
+    r, _ = search(design.sea, c.k_des, delta, family, design.estimator, design.Ts,
+                  progress=progress, fidelity=fidelity)
+    if not r.robust:
+        # the search from the grid is local: continue from smaller boxes, each search
+        # starting from the design robust at the one before (as robustness's ladder)
+        progress("tune: none from the grid; continuing from ±25, 50, 75 % of the box")
+        start = None
+        for frac in (0.25, 0.5, 0.75, 1.0):
+            r2, x2 = search(design.sea, c.k_des, frac * delta, family, design.estimator,
+                            design.Ts, start=start, progress=progress, fidelity=fidelity)
+            if frac == 1.0 and r2.score.margin > r.score.margin:
+                r = r2
+            if not r2.robust:
+                break
+            start = x2
     n_pts = len(points(design.sea, delta))
     fresh = check(design.sea, c.k_des, r, Ts=design.Ts) if r.robust else r.score
     if not r.robust or fresh.margin < 0:
