@@ -306,19 +306,20 @@ def tune(design: Design, uncertainty: dict[str, float] | None = None,
     # the evaluations of this search by point (the same x comes back: brute's best as
     # Nelder-Mead's start, the noise stage's candidates), with the nominal loop for the
     # noise a point evaluated without it may need later (the same numbers as afresh)
-    memo: dict[bytes, tuple[Evaluation, Loop | None, list[Evaluation]]] = {}
+    memo: dict[bytes, tuple[Evaluation, Loop | None]] = {}
+    noisy: dict[bytes, Evaluation] = {}
 
     def evaluation(x: Sequence[float] | np.ndarray, noise: bool) -> Evaluation:
         key = np.array(x, dtype=float).tobytes()
         if key not in memo:
-            memo[key] = (*evaluate_loop(candidate(x), believed, (lo_hz, hi_hz),
-                                        radius=radius, gain_margin=gain_margin), [])
-        ev, loop, noisy = memo[key]
+            memo[key] = evaluate_loop(candidate(x), believed, (lo_hz, hi_hz),
+                                      radius=radius, gain_margin=gain_margin)
+        ev, loop = memo[key]
         if not noise:
             return ev
-        if not noisy:
-            noisy.append(with_noise(ev, loop))
-        return noisy[0]
+        if key not in noisy:
+            noisy[key] = with_noise(ev, loop)
+        return noisy[key]
 
     def _penalised(x: Sequence[float] | np.ndarray, noise: bool
                    ) -> tuple[float, Evaluation]:

@@ -227,8 +227,8 @@ def _robust_fallback(args: argparse.Namespace, design: Design, result: TuneResul
         for frac in (0.25, 0.5, 0.75, 1.0):
             r2, x2 = search(design.sea, c.k_des, frac * delta, family, design.estimator,
                             design.Ts, start=start, progress=progress, fidelity=fidelity)
-            if frac == 1.0 and r2.score.margin > r.score.margin:
-                r = r2
+            if frac == 1.0 and (r2.robust or r2.score.margin > r.score.margin):
+                r = r2  # robust, or the better failure to report
             if not r2.robust:
                 break
             start = x2

@@ -121,10 +121,10 @@ def refine_filter_dare(A: Array, C: Array, Q: Array, R: Array, P0: Array
         # covariance spans ~13 decades (x_m in m^2 to f_ext in N^2)
         d = np.exp2(np.round(np.log2(np.sqrt(np.abs(np.diag(P0))) + 1e-300)))
         for _ in range(_NEWTON_STEPS):
-            s = c * p * c.T + r
-            m = p * c.T * mpmath.inverse(s)
+            s_inv = mpmath.inverse(c * p * c.T + r)
+            m = p * c.T * s_inv
             ap = a * p
-            resid = ap * a.T - ap * c.T * mpmath.inverse(s) * c * p * a.T + q - p
+            resid = ap * a.T - ap * c.T * s_inv * c * p * a.T + q - p
             resid = (resid + resid.T) / 2
             F = _float(a * (mpmath.eye(a.rows) - m * c), A.shape)
             W = _float(resid, P0.shape) / np.outer(d, d)
