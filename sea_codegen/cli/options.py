@@ -153,17 +153,27 @@ def parse_damping(text: str) -> Amount:
     return amount
 
 
+def parse_percent(text: str, example: str) -> float:
+    """``12.5%`` → 0.125 (any finite value; the caller checks its range); ``example`` is the
+    percentage the message suggests."""
+    v = text.strip()
+    if not v.endswith("%"):
+        raise argparse.ArgumentTypeError(f"{v!r}: give a percentage such as {example}")
+    try:
+        x = float(v[:-1]) / 100.0
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"{v!r} is not a percentage") from None
+    if not math.isfinite(x):
+        raise argparse.ArgumentTypeError(f"{v!r} is not a finite percentage")
+    return x
+
+
 def parse_uncertainty(text: str) -> dict[str, float]:
     """``20%`` (every parameter) or ``k=10%,M_l=30%`` (per parameter) → relative errors."""
     def pct(v: str) -> float:
         v = v.strip()
-        if not v.endswith("%"):
-            raise argparse.ArgumentTypeError(f"{v!r}: give a percentage such as 20%")
-        try:
-            x = float(v[:-1]) / 100.0
-        except ValueError:
-            raise argparse.ArgumentTypeError(f"{v!r} is not a percentage") from None
-        if not (math.isfinite(x) and 0.0 <= x < 1.0):
+        x = parse_percent(v, "20%")
+        if not 0.0 <= x < 1.0:
             raise argparse.ArgumentTypeError(f"{v!r}: must be in [0%, 100%)")
         return x
 
@@ -276,14 +286,8 @@ def parse_band(text: str) -> tuple[float, float]:
 
 def parse_tolerance(text: str) -> float:
     """``--band-tolerance 10%``: a relative error as a percentage, > 0."""
-    v = text.strip()
-    if not v.endswith("%"):
-        raise argparse.ArgumentTypeError(f"{text!r}: give a percentage such as 10%")
-    try:
-        x = float(v[:-1]) / 100.0
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"{text!r} is not a percentage") from None
-    if not (math.isfinite(x) and x > 0.0):
+    x = parse_percent(text, "10%")
+    if not x > 0.0:
         raise argparse.ArgumentTypeError(f"{text!r}: must be a percentage > 0%")
     return x
 

@@ -18,6 +18,7 @@ from sea_codegen.cli.options import (
     design_from_args,
     parse_band,
     parse_draws,
+    parse_percent,
     parse_stiffness,
     parse_tolerance,
     progress_printer,
@@ -64,14 +65,8 @@ examples:
 
 def parse_resolution(text: str) -> float:
     """``--resolution 0.5%``: a percentage in (0, 50)."""
-    v = text.strip()
-    if not v.endswith("%"):
-        raise argparse.ArgumentTypeError(f"{text!r}: give a percentage such as 0.5%")
-    try:
-        x = float(v[:-1]) / 100.0
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"{text!r} is not a percentage") from None
-    if not (math.isfinite(x) and 0.0 < x < 0.5):
+    x = parse_percent(text, "0.5%")
+    if not 0.0 < x < 0.5:
         raise argparse.ArgumentTypeError(f"{text!r}: must be in (0%, 50%)")
     return x
 
