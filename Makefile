@@ -57,8 +57,8 @@ test: toolchain $(STAMP) lint typecheck
 
 derive: $(STAMP)
 	@start=$$(date +%s.%N); \
-	$(BIN)/sea-codegen derive --out derivations && \
-	$(BIN)/python -m sea_codegen.derive.formulas; rc=$$?; \
+	$(BIN)/sea-codegen derive --out derivations --formulas sea_codegen/derive/seff_formulas.py; \
+	rc=$$?; \
 	end=$$(date +%s.%N); \
 	awk -v s="$$start" -v e="$$end" 'BEGIN { printf "make derive: wall time %.1f s\n", e - s }'; \
 	exit $$rc

@@ -1,17 +1,25 @@
-"""Wall time of ``sea-codegen derive``, per section and in total, from cold.
+"""Wall time of ``make derive``, per section and in total, from cold.
 
 Run: ``.venv/bin/python benchmarks/bench_derive.py [--repeat N] [--compare DIR]``.
 
-Each run is a fresh interpreter (no state from earlier runs: "cold") that imports
-:mod:`sea_codegen.errata.writer` and calls
-:func:`~sea_codegen.errata.writer.write_derivations` into a temporary folder; the
-progress lines it reports (one per section) are timestamped, so a section's time is the
-gap to the next line. The written files are compared byte for byte with the committed
-``derivations/``.
+Two figures per run, each a fresh interpreter (no state from earlier runs: "cold"):
+
+* **make derive**: the whole command ``make derive`` runs (since issue 15: ``sea-codegen
+  derive --out D --formulas F``, one process; before: ``sea-codegen derive`` and then
+  ``python -m sea_codegen.derive.formulas F``, two), from process start to exit;
+* **sections**: a process that imports :mod:`sea_codegen.errata.writer` and calls
+  :func:`~sea_codegen.errata.writer.write_derivations` into a temporary folder; the
+  progress lines it reports (one per section) are timestamped, so a section's time is the
+  gap to the next line. Since the split of issue 15 these are the first process's
+  sections; the second process's CPU time is given apart (``derive: waiting ...`` is the
+  first process waiting for it).
+
+The written files are compared byte for byte with the committed ``derivations/`` and
+``sea_codegen/derive/seff_formulas.py``.
 
 ``--compare DIR`` runs another checkout's ``sea_codegen`` (e.g. ``git archive`` of main
 unpacked in DIR) in the same session, alternating with this one, and prints both side by
-side (best of ``--repeat`` runs each). Goal: <= 15 s in total. Timings on a shared
+side (best of ``--repeat`` runs each). Goal: ``make derive`` <= 15 s. Timings on a shared
 machine are noisy: take the best.
 """
 
@@ -25,6 +33,7 @@ import os
 import subprocess
 import sys
 import tempfile
+import time
 from pathlib import Path
 
 GOAL_S = 15.0
@@ -40,7 +49,9 @@ from sea_codegen.errata.writer import write_derivations
 mark("import")
 write_derivations(__import__("pathlib").Path(sys.argv[1]), mark)
 mark("end")
-print(json.dumps(marks))
+import os
+times = os.times()
+print(json.dumps(marks + [["children", times.children_user + times.children_system, 0.0]]))
 """
 
 Sections = dict[str, tuple[float, float]]
@@ -53,18 +64,38 @@ def run_once(src: Path, out: Path) -> tuple[float, float, Sections]:
     proc = subprocess.run([sys.executable, "-c", _CHILD, str(out)], cwd=src, env=env,
                           check=True, capture_output=True, text=True)
     marks = json.loads(proc.stdout.strip().splitlines()[-1])
+    children = marks.pop()[1]
     sections: Sections = {"import": (marks[0][1], marks[0][2])}
     for (name, t, c), (_, t_next, c_next) in itertools.pairwise(marks[1:]):
         w0, c0 = sections.get(name, (0.0, 0.0))
         sections[name] = (w0 + t_next - t, c0 + c_next - c)
-    return marks[-1][1], marks[-1][2], sections
+    sections["(second process, CPU)"] = (float("nan"), children)
+    return marks[-1][1], marks[-1][2] + children, sections
+
+
+def run_make_derive(src: Path, out: Path) -> float:
+    """Wall time [s] of what ``make derive`` runs in ``src``, writing into ``out``."""
+    env = dict(os.environ, PYTHONPATH=str(src))
+    cli = [sys.executable, "-m", "sea_codegen.cli", "derive", "--out", str(out)]
+    formulas = out / "seff_formulas.py"
+    one_process = "--formulas" in (src / "sea_codegen/cli/derive.py").read_text()
+    commands = ([[*cli, "--formulas", str(formulas)]] if one_process else
+                [cli, [sys.executable, "-m", "sea_codegen.derive.formulas", str(formulas)]])
+    start = time.perf_counter()
+    for command in commands:
+        subprocess.run(command, cwd=src, env=env, check=True, capture_output=True)
+    return time.perf_counter() - start
 
 
 def identical(out: Path, ref: Path) -> bool:
-    """Every file of ``ref`` present in ``out`` with the same bytes."""
+    """Every file of ``ref`` present in ``out`` with the same bytes (and the gain module,
+    if ``out`` has one)."""
     names = sorted(p.name for p in ref.iterdir() if p.is_file())
     match, mismatch, errors = filecmp.cmpfiles(ref, out, names, shallow=False)
-    return not mismatch and not errors and len(match) == len(names)
+    formulas = out / "seff_formulas.py"
+    same_formulas = not formulas.exists() or filecmp.cmp(
+        formulas, ROOT / "sea_codegen/derive/seff_formulas.py", shallow=False)
+    return not mismatch and not errors and len(match) == len(names) and same_formulas
 
 
 def main() -> int:
@@ -76,6 +107,7 @@ def main() -> int:
     checkouts = [("this", ROOT)] + ([("compare", args.compare.resolve())]
                                     if args.compare else [])
     best: dict[str, tuple[float, float, Sections]] = {}
+    whole: dict[str, float] = {}
     same: dict[str, bool] = {}
     with tempfile.TemporaryDirectory() as tmp:
         for i in range(args.repeat):
@@ -85,6 +117,10 @@ def main() -> int:
                 same[label] = same.get(label, True) and identical(out, ROOT / "derivations")
                 if label not in best or run[0] < best[label][0]:
                     best[label] = run
+                out = Path(tmp) / f"make-{label}{i}"
+                wall = run_make_derive(src, out)
+                same[label] = same[label] and identical(out, ROOT / "derivations")
+                whole[label] = min(wall, whole.get(label, wall))
     labels = [label for label, _ in checkouts]
     names = list(best["this"][2])
     for label in labels[1:]:
@@ -97,13 +133,17 @@ def main() -> int:
         cells = "".join("{:9.2f} /{:5.2f}".format(*best[label][2].get(name, nan))
                         for label in labels)
         print(f"  {name[:54]:54s}{cells}")
-    print(f"  {'total':54s}" + "".join(f"{best[label][0]:9.2f} /{best[label][1]:5.2f}"
-                                       for label in labels))
+    print(f"  {'write_derivations, total':54s}"
+          + "".join(f"{best[label][0]:9.2f} /{best[label][1]:5.2f}" for label in labels))
+    print(f"  {'make derive (the whole command), wall':54s}"
+          + "".join(f"{whole[label]:16.2f}" for label in labels))
     for label in labels:
-        total = best[label][0]
+        total = whole[label]
         verdict = "ok (<= 15 s)" if total <= GOAL_S else f"OVER the {GOAL_S:g} s goal"
-        print(f"  {label}: {total:.2f} s wall, {best[label][1]:.2f} s CPU, {verdict}; output "
-              f"{'byte-identical to' if same[label] else 'DIFFERS from'} derivations/")
+        print(f"  {label}: make derive {total:.2f} s wall ({best[label][0]:.2f} s in "
+              f"write_derivations, {best[label][1]:.2f} s CPU of all processes), {verdict}; "
+              f"output {'byte-identical to' if same[label] else 'DIFFERS from'} "
+              "derivations/ and seff_formulas.py")
     return 0
 
 

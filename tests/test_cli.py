@@ -389,6 +389,25 @@ def test_derive_with_stand_in_report(
     assert out.splitlines()[-1].endswith(" s")
 
 
+def test_derive_formulas_writes_the_gain_module(
+    capsys: pytest.CaptureFixture[str], monkeypatch: pytest.MonkeyPatch, tmp_path: Path
+) -> None:
+    from sea_codegen.derive import formulas
+
+    def write_derivations(out_dir: Path, progress: Callable[[str], None]) -> list[Path]:
+        return []
+
+    module = types.ModuleType("sea_codegen.errata.writer")
+    module.write_derivations = write_derivations  # type: ignore[attr-defined]
+    monkeypatch.setitem(sys.modules, "sea_codegen.errata.writer", module)
+    path = tmp_path / "seff_formulas.py"
+    assert main(["derive", "--out", str(tmp_path / "d"), "--formulas", str(path)]) == 0
+    assert path.read_text(encoding="utf-8") == formulas.GENERATED.read_text(encoding="utf-8")
+    out, err = capsys.readouterr()
+    assert str(path) in out.splitlines() and "gain module" in err
+    assert out.splitlines()[-1].startswith("wrote 1 file(s)")
+
+
 def test_derive_default_out_dir(monkeypatch: pytest.MonkeyPatch) -> None:
     seen: list[Path] = []
 

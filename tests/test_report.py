@@ -49,3 +49,14 @@ def test_expressions_read_back(regenerated: Path) -> None:
     exprs = report.load_expressions(regenerated / "expressions.json")
     assert sp.simplify(exprs["seff.spring.gains"] - seff.derive_spring().gains) == sp.zeros(1, 5)
     assert len(exprs) > 100
+
+
+def test_second_process_titles_exist() -> None:
+    """Every name of the second process's share is a section or a cross-check (a typo would
+    silently move it back into the first process)."""
+    from sea_codegen.errata import crosscheck
+
+    titles = {t for t, _ in report._SECTIONS} | {t for t, _ in crosscheck.SECTIONS}
+    assert report._SECOND <= titles
+    assert {t for t, _ in report._SECTIONS} - report._SECOND  # both processes have work
+

@@ -12,7 +12,8 @@ function's (the same arithmetic in the same order, hence the same bits), and
 ``tests/test_formulas.py`` regenerates the module and compares it byte for byte
 (``pytest --update-golden`` or ``make derive`` rewrites it).
 
-Run ``python -m sea_codegen.derive.formulas [PATH]`` to (re)write it.
+Run ``python -m sea_codegen.derive.formulas [PATH]`` to (re)write it, or ``sea-codegen derive
+--formulas PATH`` (what ``make derive`` runs), which reuses that run's derivation.
 """
 
 from __future__ import annotations

@@ -11,12 +11,22 @@ Files (all deterministic, each starting with a banner):
     Machine-readable: ``{"key": srepr(expr)}``; ``sympy.parse_expr`` / ``eval`` with
     ``from sympy import *`` (or :func:`load_expressions`) reads it back with the symbols'
     assumptions intact.
+
+The work is split in two parts of about equal time that share few derivations
+(:data:`_SECOND` and the rest): the second (Sections 4-6 and their cross-checks) runs in a
+second process (``spawn``, so the usual ``if __name__ == "__main__":`` guard applies to a
+script that calls :func:`write_derivations`), the first in this one, and the text is
+assembled in the document's order: the output does not depend on which process did what.
 """
 
 from __future__ import annotations
 
+import dataclasses
 import json
+import multiprocessing
 from collections.abc import Callable
+from concurrent.futures import ProcessPoolExecutor
+from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
@@ -62,7 +72,8 @@ class _Doc:
                            "`expressions.json` only.", ""]
 
 
-def _section_model(doc: _Doc) -> None:
+def _section_model(doc: _Doc, progress: Callable[[str], None]) -> None:
+    progress("derive: model")
     doc.h(2, "1. Model (1), (2) and the Kalman-filter model (8)")
     doc.p("State $x = [\\dot x_m, x_m, \\dot x_l, x_l]^T$, input $u = f_m$, "
           "$y = [x_m, \\ddot x_l]^T$; matrices obtained from (1) by taking coefficients.")
@@ -92,7 +103,8 @@ def _section_model(doc: _Doc) -> None:
     doc.lines += [*rows, ""]
 
 
-def _section_bic(doc: _Doc) -> None:
+def _section_bic(doc: _Doc, progress: Callable[[str], None]) -> None:
+    progress("derive: BIC / BIC-AF")
     doc.h(2, "2. BIC (9) and BIC-AF (10)–(13)")
     doc.p("BIC law (Laplace): $U = C(s)(F_{ref} - F_s)$, $F_s = k(X_m - X_l)$, "
           "$F_{ref} = -I(s)sX_l$, $C(s) = \\Lambda_P + \\Lambda_D s$. Rendered load-port "
@@ -118,7 +130,8 @@ def _section_bic(doc: _Doc) -> None:
     doc.eq("remark2.real_part", "\\Re\\{I_S(j\\omega)\\}", re)
 
 
-def _section_seff(doc: _Doc) -> None:
+def _section_seff(doc: _Doc, progress: Callable[[str], None]) -> None:
+    progress("derive: SEFF")
     doc.h(2, "3. SEFF (15)–(17)")
     spring = seff.derive_spring()
     doc.p("Gains solved from $I(s) = M_l s + B_l + k_{des}/s$; $P, D$ set the motor mode "
@@ -142,7 +155,8 @@ def _section_seff(doc: _Doc) -> None:
     doc.eq("seff.voigt.impedance", "I_V(s)", sp.factor(voigt.impedance))
 
 
-def _section_kf(doc: _Doc) -> None:
+def _section_kf(doc: _Doc, progress: Callable[[str], None]) -> None:
+    progress("derive: KF-SEFF")
     doc.h(2, "4. KF-SEFF (18)–(20), Sec. 4")
     ed = kfseff.error_dynamics()
     doc.p("Error $e = x_e - \\hat x_e$, $L = [L_1; L_2]$ (rows 1–4 and 5):")
@@ -152,7 +166,8 @@ def _section_kf(doc: _Doc) -> None:
     doc.eq("kf.error_to_xdot_l", "\\dot X_l(s)/E(s)", kfseff.error_to_load_velocity())
 
 
-def _section_modelerr(doc: _Doc) -> None:
+def _section_modelerr(doc: _Doc, progress: Callable[[str], None]) -> None:
+    progress("derive: model errors")
     doc.h(2, "5. Model errors (Sec. 5)")
     doc.p("Controller (15) (corrected) with parameters $M_m\\Delta_{M_m}, \\dots, k\\Delta_k$ "
           "on the true plant.")
@@ -333,17 +348,73 @@ def _errata(sections: list[tuple[str, list[crosscheck.Check]]]) -> str:
     return "\n".join(lines)
 
 
+@dataclass
+class _Part:
+    """What one process writes: Markdown lines per section, the expressions, and the
+    cross-checks with their SymPy objects already in ``exprs`` (plain data: it is pickled
+    from the second process)."""
+
+    sections: dict[str, list[str]] = field(default_factory=dict)
+    exprs: dict[str, str] = field(default_factory=dict)
+    checks: dict[str, list[crosscheck.Check]] = field(default_factory=dict)
+
+
+_SECTIONS: tuple[tuple[str, Callable[[_Doc, Callable[[str], None]], None]], ...] = (
+    ("model", _section_model), ("BIC / BIC-AF", _section_bic), ("SEFF", _section_seff),
+    ("KF-SEFF", _section_kf), ("model errors", _section_modelerr),
+    ("noise sensitivity", _section_noise), ("reference", _section_reference),
+)
+"""The sections of ``derivations.md`` in the document's order; each reports its own
+progress."""
+_SECOND: frozenset[str] = frozenset({"KF-SEFF", "model errors", "noise sensitivity",
+                                     "KF-SEFF (19)-(20), Sec. 4", "Model errors, Sec. 5"})
+"""The sections and cross-checks (titles of :data:`crosscheck.SECTIONS`) of the second
+process; the rest stays in this one. About 8.5 s each on a 2-core machine
+(``benchmarks/bench_derive.py``): Sections 4-6 share the Kalman filter's derivations, the
+cross-checks of KF-SEFF and Sec. 5 the model-error ones."""
+
+
+def _write_part(second: bool, progress: Callable[[str], None]) -> _Part:
+    """Derive the sections and cross-checks of one part (:data:`_SECOND` or the rest)."""
+    part = _Part()
+    for title, fn in _SECTIONS:
+        if (title in _SECOND) == second:
+            doc = _Doc()
+            fn(doc, progress)
+            part.sections[title] = doc.lines
+            part.exprs.update(doc.exprs)
+    for title, check_fn in crosscheck.SECTIONS:
+        if (title in _SECOND) == second:
+            progress(f"cross-check: {title}")
+            checks = []
+            for c in check_fn():
+                for side in ("printed", "derived"):
+                    val = getattr(c, side)
+                    if isinstance(val, (sp.Basic, sp.MatrixBase)):
+                        part.exprs[f"check.{c.key}.{side}"] = sp.srepr(val)
+                checks.append(dataclasses.replace(c, printed=None, derived=None, extra={}))
+            part.checks[title] = checks
+    return part
+
+
+def _write_second_part() -> _Part:
+    return _write_part(True, lambda _msg: None)
+
+
 def write_derivations(
     out_dir: Path, progress: Callable[[str], None] | None = None
 ) -> list[Path]:
     """Derive everything and write ``derivations.md``, ``errata.md``, ``expressions.json``.
+
+    Sections 4-6 and their cross-checks are derived in a second process meanwhile (see the
+    module's docstring).
 
     Parameters
     ----------
     out_dir : pathlib.Path
         Target folder (created if missing).
     progress : callable, optional
-        Receives one line per step (the CLI prints them to stderr).
+        Receives one line per step of this process (the CLI prints them to stderr).
 
     Returns
     -------
@@ -351,30 +422,29 @@ def write_derivations(
         The files written.
     """
     say = progress if progress is not None else (lambda _msg: None)
-    doc = _Doc()
-    doc.lines = [f"<!-- {BANNER_TEXT} -->", "", "# Derived equations",
-                 "", "Every result below is derived by SymPy; `errata.md` compares them with "
-                 "the printed equations. Symbols: SI units; $s$ Laplace variable.", ""]
-    for title, fn in (("model", _section_model), ("BIC / BIC-AF", _section_bic),
-                      ("SEFF", _section_seff), ("KF-SEFF", _section_kf),
-                      ("model errors", _section_modelerr)):
-        say(f"derive: {title}")
-        fn(doc)
-    _section_noise(doc, say)
-    _section_reference(doc, say)
-    sections = crosscheck.run_all(say)
-    for _, checks in sections:
-        for c in checks:
-            for side in ("printed", "derived"):
-                val = getattr(c, side)
-                if isinstance(val, (sp.Basic, sp.MatrixBase)):
-                    doc.exprs[f"check.{c.key}.{side}"] = sp.srepr(val)
+    with ProcessPoolExecutor(1, mp_context=multiprocessing.get_context("spawn")) as pool:
+        second = pool.submit(_write_second_part)
+        say("derive: KF-SEFF, model errors, noise sensitivity and their cross-checks, in a "
+            "second process")
+        first = _write_part(False, say)
+        say("derive: waiting for the second process")
+        parts = (first, second.result())
+    lines = [f"<!-- {BANNER_TEXT} -->", "", "# Derived equations",
+             "", "Every result below is derived by SymPy; `errata.md` compares them with "
+             "the printed equations. Symbols: SI units; $s$ Laplace variable.", ""]
+    exprs: dict[str, str] = {}
+    for part in parts:
+        exprs.update(part.exprs)
+    for title, _ in _SECTIONS:
+        lines += next(p.sections[title] for p in parts if title in p.sections)
+    sections = [(title, next(p.checks[title] for p in parts if title in p.checks))
+                for title, _ in crosscheck.SECTIONS]
     out_dir.mkdir(parents=True, exist_ok=True)
     files = {
-        "derivations.md": "\n".join(doc.lines).rstrip() + "\n",
+        "derivations.md": "\n".join(lines).rstrip() + "\n",
         "errata.md": _errata(sections).rstrip() + "\n",
         "expressions.json": json.dumps(
-            {"_banner": BANNER_TEXT, "expressions": dict(sorted(doc.exprs.items()))},
+            {"_banner": BANNER_TEXT, "expressions": dict(sorted(exprs.items()))},
             indent=1, ensure_ascii=False,
         ) + "\n",
     }
