@@ -5,28 +5,32 @@ Run: ``.venv/bin/python benchmarks/bench_table2.py [--compare DIR] [--repeat N]`
 13 closed-loop runs of 4 s (4000 ticks at 1 kHz, plant at 0.1 ms sub-steps), tuning rule
 and identification included, as ``sea-codegen simulate --table2``:
 
+* **the command**: ``sea-codegen simulate --table2`` as a whole process (``python -m
+  sea_codegen.cli``), from start to exit: the goal's figure;
 * **cold, C**: a fresh interpreter (``sys.executable -c ...``) importing sea_codegen and
-  running :func:`sea_codegen.analysis.table2.table2` once — the process wall time and, inside
-  it, the split: imports, the tunings (:func:`~sea_codegen.analysis.tuning.tuned_design`,
-  the SymPy derivations they still trigger at first use included: the plant, the Kalman
-  filter's model, the BIC law; the SEFF gains (15)/(17) come from the generated
-  ``derive/seff_formulas.py``), the time simulations (:func:`~sea_codegen.sim.run.simulate`,
-  the C build/load included) and the rest; CPU time of the process next to it (the
-  steadier figure on a loaded machine);
+  running :func:`sea_codegen.analysis.table2.table2` once, with its default worker
+  processes (:func:`~sea_codegen.analysis.table2.default_jobs`) and with ``jobs=1`` (all
+  rows in one process; a checkout without ``jobs`` runs so anyway): the process wall time
+  and, for the one-process run, the split inside it: imports, the tunings
+  (:func:`~sea_codegen.analysis.tuning.tuned_design`, the SymPy derivations they still
+  trigger at first use included: the plant, the Kalman filter's model, the BIC law), the
+  time simulations (:func:`~sea_codegen.sim.run.simulate`, the C build/load included) and
+  the rest; the CPU time of the process and its workers next to it (the steadier figure
+  on a loaded machine);
 * **warm, C**: the second call in this process (designs, tuning caches and the compiled
   steps already loaded);
 * **warm, NumPy**: the same with the NumPy reference of the step (comparison).
 
-``--compare DIR`` runs the cold case of another checkout's ``sea_codegen`` (e.g. ``git
+``--compare DIR`` runs the cold cases of another checkout's ``sea_codegen`` (e.g. ``git
 archive`` of main unpacked in DIR) alternately with this one and prints both side by side
-(best of ``--repeat``). Goal: <= 2 s cold. Timings on a shared machine are noisy.
+(best of ``--repeat``). Goal: ``simulate --table2`` <= 2 s cold. Timings on a shared
+machine are noisy.
 
-Where a cold run goes (issue 15, after the generated gains, the tuner's memo of its
-points and the cheaper tick; best of 3 side by side on a loaded 2-core machine, base =
-1284b03): wall 4.74 s vs 5.95 s, imports 0.97 vs 0.91, tunings 3.14 vs 4.21, simulations
-0.42 vs 0.62. Of the tunings about half is LAPACK the numbers depend on bit for bit (the
-impedance's 120 complex solves per candidate, the eigenvalues, the Lyapunov solves of the
-noise stage), the rest NumPy overhead per candidate and the first-use SymPy above.
+Where a one-process cold run went in session 4 (best of 3 side by side on a loaded 2-core
+machine, base = 1284b03): wall 4.74 s vs 5.95 s, imports 0.97 vs 0.91, tunings 3.14 vs
+4.21, simulations 0.42 vs 0.62. Of the tunings about half is LAPACK the numbers depend on
+(the impedance's 120 complex solves per candidate, the eigenvalues, the Lyapunov solves of
+the noise stage), the rest NumPy overhead per candidate and the first-use SymPy above.
 """
 
 from __future__ import annotations
@@ -61,19 +65,34 @@ def timed(name, fn):
     return run
 T.tuned_design = timed("tuning", T.tuned_design)
 T.simulate = timed("simulation", T.simulate)
-rows, _ = T.table2(backend={backend!r})
+import inspect, os
+jobs = {{"jobs": {jobs!r}}} if "jobs" in inspect.signature(T.table2).parameters else {{}}
+rows, _ = T.table2(backend={backend!r}, **jobs)
 total = time.perf_counter() - t0
+times = os.times()
 print(json.dumps({{"rows": len(rows), "inside": total, "imports": t_import, **split,
                   "rest": total - t_import - sum(split.values()),
-                  "cpu": time.process_time() - c0}}))
+                  "cpu": time.process_time() - c0
+                         + times.children_user + times.children_system}}))
 """
 
 
-def cold(backend: str, src: Path = ROOT) -> dict[str, float]:
-    """Process wall time and the split inside a fresh interpreter [s]."""
+def command(src: Path = ROOT) -> float:
+    """Wall time [s] of ``sea-codegen simulate --table2`` run from ``src``, start to exit."""
+    env = dict(os.environ, PYTHONPATH=str(src))
+    start = time.perf_counter()
+    subprocess.run([sys.executable, "-m", "sea_codegen.cli", "simulate", "--table2"],
+                   cwd=src, env=env, check=True, capture_output=True)
+    return time.perf_counter() - start
+
+
+def cold(backend: str, src: Path = ROOT, jobs: int | None = None) -> dict[str, float]:
+    """Process wall time and the split inside a fresh interpreter [s] (``jobs`` worker
+    processes; None: the default)."""
     start = time.perf_counter()
     env = dict(os.environ, PYTHONPATH=str(src))
-    out = subprocess.run([sys.executable, "-c", _COLD.format(backend=backend)], cwd=src,
+    code = _COLD.format(backend=backend, jobs=jobs)
+    out = subprocess.run([sys.executable, "-c", code], cwd=src,
                          env=env, check=True, capture_output=True, text=True).stdout
     wall = time.perf_counter() - start
     res: dict[str, float] = json.loads(out.strip().splitlines()[-1])
@@ -105,24 +124,35 @@ def main() -> int:
     checkouts = [("this", ROOT)] + ([("compare", args.compare.resolve())]
                                     if args.compare else [])
     best: dict[str, dict[str, float]] = {}
+    one: dict[str, dict[str, float]] = {}
+    whole: dict[str, float] = {}
     for _ in range(args.repeat):
         for label, src in checkouts:
-            res = cold("c", src)
-            if label not in best or res["wall"] < best[label]["wall"]:
-                best[label] = res
+            wall = command(src)
+            whole[label] = min(wall, whole.get(label, wall))
+            for table, jobs in ((best, None), (one, 1)):
+                res = cold("c", src, jobs)
+                if label not in table or res["wall"] < table[label]["wall"]:
+                    table[label] = res
     labels = [label for label, _ in checkouts]
     print("Table 2 reproduction: 13 runs x 4 s (4000 ticks each); cold, C, best of "
           f"{args.repeat} [s]")
     print(f"  {'':34s}" + "".join(f"{label:>10s}" for label in labels))
-    for key, name in (("wall", "fresh process, wall"), ("inside", "import + table2 inside"),
-                      ("imports", "  imports"), ("tuning", "  tuning (13 tunings)"),
-                      ("simulation", "  simulation (13 runs)"), ("rest", "  rest"),
-                      ("cpu", "process CPU time")):
+    print(f"  {'sea-codegen simulate --table2':34s}"
+          + "".join(f"{whole[label]:10.2f}" for label in labels))
+    for key, name in (("wall", "table2(), default jobs, wall"),
+                      ("cpu", "  CPU time, all processes")):
         print(f"  {name:34s}" + "".join(f"{best[label][key]:10.2f}" for label in labels))
+    for key, name in (("wall", "table2(jobs=1), wall"),
+                      ("inside", "  import + table2 inside"),
+                      ("imports", "    imports"), ("tuning", "    tuning (13 tunings)"),
+                      ("simulation", "    simulation (13 runs)"), ("rest", "    rest"),
+                      ("cpu", "  CPU time")):
+        print(f"  {name:34s}" + "".join(f"{one[label][key]:10.2f}" for label in labels))
     for label in labels:
-        wall = best[label]["wall"]
+        wall = whole[label]
         mark = "ok" if wall <= GOAL_S else "OVER"
-        print(f"  {label}: {wall:.2f} s cold, {mark} (goal <= {GOAL_S:g} s)")
+        print(f"  {label}: simulate --table2 {wall:.2f} s cold, {mark} (goal <= {GOAL_S:g} s)")
     if not args.no_warm:
         print(f"  {'warm, C (in-process)':34s}{warm('c', args.repeat):10.2f}")
         if not args.no_numpy:

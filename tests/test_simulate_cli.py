@@ -283,8 +283,12 @@ def test_plot_writes_a_png(capsys: pytest.CaptureFixture[str], tmp_path: Path) -
     ([], "give the controller: --k-des"),
     (["--law", "bic"], "--k-des"),
     (["--table2", "--law", "bic", "--input", "step"], "--table2"),
+    (["--law", "seff-spring", "--k-des", "k", "--jobs", "2"], "--jobs sets the worker"),
+    (["--table2", "--jobs", "0"], "must be >= 1"),
+    (["--table2", "--jobs", "two"], "is not an integer"),
 ], ids=["seff-unstable", "bic-af-unstable", "bic-above-k", "voigt-no-b", "spring-with-b",
-        "P-without-D", "no-controller", "no-k-des", "table2-and-one-design"])
+        "P-without-D", "no-controller", "no-k-des", "table2-and-one-design",
+        "jobs-without-table2", "jobs-zero", "jobs-not-a-number"])
 def test_bad_designs_are_refused(capsys: pytest.CaptureFixture[str], argv: list[str],
                                  words: str) -> None:
     code, out, err = run_cli(capsys, ["simulate", *argv, *FAST])

@@ -1,10 +1,17 @@
-"""Table 2 helpers: how much the errors depend on the tuning (:func:`tuning_ranges`)."""
+"""Table 2 helpers: how much the errors depend on the tuning (:func:`tuning_ranges`), and
+the rows run in worker processes against the same rows in this one."""
 
 from __future__ import annotations
 
-import numpy as np
+import dataclasses
+import multiprocessing
 
+import numpy as np
+import pytest
+
+from sea_codegen.analysis import table2 as t2
 from sea_codegen.analysis.table2 import case_controller, tuning_ranges
+from sea_codegen.errors import SimulationError
 from sea_codegen.analysis.tuning import default_tuning
 from sea_codegen.numeric.design import Design
 from sea_codegen.params import SeaParams
@@ -40,3 +47,33 @@ def test_tuning_ranges_span_the_direct_runs() -> None:
         assert (lo, hi) == (a[:, i].min(), a[:, i].max())
     # the two tunings give different errors: the range is not a single run repeated
     assert got["b"][0] < got["b"][1]
+
+
+def test_worker_processes_give_the_same_table(monkeypatch: pytest.MonkeyPatch) -> None:
+    """Two rows (a BIC-AF and a SEFF Voigt one) in two worker processes and in this one: the
+    same tunings, errors and traces, bit for bit, in the table's order; progress counts the
+    rows as they finish."""
+    if "fork" not in multiprocessing.get_all_start_methods():
+        pytest.skip("no fork: table2 runs in one process here")
+    cases = [("2k,2Bl", 2.0, 2.0, "SEFF"), ("k", 1.0, None, "BIC-AF")]
+    monkeypatch.setattr(t2, "_cases", lambda: cases)
+    seen: list[str] = []
+    rows1, runs1 = t2.table2(jobs=1)
+    rows2, runs2 = t2.table2(jobs=2, progress=seen.append)
+    assert [(r.case, r.controller) for r in rows2] == [(c[0], c[3]) for c in cases]
+    for a, b in zip(rows1, rows2, strict=True):
+        assert dataclasses.astuple(a)[:7] == dataclasses.astuple(b)[:7]
+        assert a.design == b.design
+    assert list(runs1) == list(runs2) == ["2k,2Bl/SEFF", "k/BIC-AF"]
+    for key in runs1:
+        np.testing.assert_array_equal(runs1[key].u, runs2[key].u)
+        np.testing.assert_array_equal(runs1[key].x, runs2[key].x)
+    assert sorted(seen[i][-5:] for i in range(2)) == ["(1/2)", "(2/2)"]
+
+
+def test_jobs_must_be_positive() -> None:
+    with pytest.raises(SimulationError, match="jobs must be >= 1"):
+        t2.table2(jobs=0)
+    assert 1 <= t2.default_jobs() <= 13
+    assert t2.default_jobs(1) == 1
+

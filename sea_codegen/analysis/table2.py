@@ -7,19 +7,28 @@ actuator, estimator and Ts with the case's controller tuned by the default tunin
 stable and passive where it can be), simulated over the Sec. 6 chirp with the
 generated C in the loop (:func:`sea_codegen.sim.run.simulate`), and identified by least
 squares (:func:`sea_codegen.sim.run.identify`).
+
+The 13 rows are independent: :func:`table2` runs them in up to :func:`default_jobs`
+worker processes (``fork``, so a worker starts with this process's imports and caches; one
+process where the platform has no ``fork``). Each row is the same computation wherever it
+runs, so the table does not depend on the number of processes (``tests/test_table2.py``).
 """
 
 from __future__ import annotations
 
 import dataclasses
 import math
+import multiprocessing
+import os
 from collections.abc import Callable
+from concurrent.futures import ProcessPoolExecutor, as_completed
 from dataclasses import dataclass
 from typing import Any
 
 import numpy as np
 
 from sea_codegen.analysis.tuning import default_tuning, tuned_design
+from sea_codegen.errors import SimulationError
 from sea_codegen.numeric.design import BicLaw, Controller, Design, Law
 from sea_codegen.params import SeaParams
 from sea_codegen.sim.loop import spectral_radius
@@ -75,37 +84,83 @@ class Table2Row:
         return out
 
 
-def _cases() -> list[tuple[str, float, float | None, str]]:
+def _cases() -> list[Case]:
     return [(case, kf, bf, kind) for case, kf, bf in TABLE2_CASES for kind in CONTROLLERS
             if not (kind == "BIC" and kf > 1.0)]
 
 
+Case = tuple[str, float, float | None, str]
+"""(case, k_des / k, b_des / B_l or None, controller) of one row."""
+
+
+def default_jobs(rows: int = 13) -> int:
+    """Worker processes :func:`table2` uses by default: the CPUs this process may run on,
+    at most ``rows``; 1 (no workers) where the platform cannot ``fork``."""
+    if "fork" not in multiprocessing.get_all_start_methods():
+        return 1
+    cpus = len(os.sched_getaffinity(0)) if hasattr(os, "sched_getaffinity") else os.cpu_count()
+    return max(1, min(rows, cpus or 1))
+
+
 def table2(design: Design | None = None, seed: int = 0, backend: Backend = "c",
            bic_law: BicLaw = "ff_ref",
-           progress: Callable[[str], None] | None = None
+           progress: Callable[[str], None] | None = None, jobs: int | None = None
            ) -> tuple[list[Table2Row], dict[str, SimResult]]:
     """Run the five cases of Sec. 6 for BIC (k_des <= k only), BIC-AF and SEFF on
     ``design`` (default: the simulation preset); its controller, if any, gives the BIC
-    filter settings, the cases give the laws and targets."""
+    filter settings, the cases give the laws and targets.
+
+    ``jobs`` worker processes run the rows (default :func:`default_jobs`; 1: all in this
+    process); ``progress`` gets a line as each row is done.
+
+    Raises
+    ------
+    SimulationError
+        If ``jobs`` < 1, or a case cannot be tuned stably.
+    """
     base = Design(SeaParams.preset("simulation")) if design is None else design
-    p = base.sea
-    scenario = Scenario(seed=seed)
-    rows: list[Table2Row] = []
-    runs: dict[str, SimResult] = {}
-    for case, kf, bf, kind in _cases():
+    cases = _cases()
+    n_jobs = default_jobs(len(cases)) if jobs is None else jobs
+    if n_jobs < 1:
+        raise SimulationError(f"jobs must be >= 1, got {jobs!r}")
+    done: dict[int, tuple[Table2Row, SimResult]] = {}
+
+    def report(i: int) -> None:
         if progress is not None:
-            progress(f"table 2: {case:10s} {kind}")
-        tuned = tuned_design(base.with_controller(_case(base, kind, kf, bf, bic_law)))
-        res = simulate(tuned, scenario, backend)
-        c = tuned.require_controller()
-        b_target = p.B_l if c.b_des is None else c.b_des
-        ok = res.stable
-        errs = percent_errors(identify(res), c.k_des, b_target, p.M_l) if ok else (
-            math.nan, math.nan, math.nan)
-        rows.append(Table2Row(case, kind, *errs, stable=ok,
-                              u_rms=float(np.sqrt(np.mean(res.u**2))), design=tuned))
-        runs[f"{case}/{kind}"] = res
+            case, _, _, kind = cases[i]
+            progress(f"table 2: {case:10s} {kind:6s} ({len(done)}/{len(cases)})")
+
+    if n_jobs == 1 or "fork" not in multiprocessing.get_all_start_methods():
+        for i, case in enumerate(cases):
+            done[i] = _row(base, seed, backend, bic_law, case)
+            report(i)
+    else:
+        context = multiprocessing.get_context("fork")
+        with ProcessPoolExecutor(min(n_jobs, len(cases)), mp_context=context) as pool:
+            futures = {pool.submit(_row, base, seed, backend, bic_law, case): i
+                       for i, case in enumerate(cases)}
+            for future in as_completed(futures):
+                done[futures[future]] = future.result()
+                report(futures[future])
+    rows = [done[i][0] for i in range(len(cases))]
+    runs = {f"{case}/{kind}": done[i][1] for i, (case, _, _, kind) in enumerate(cases)}
     return rows, runs
+
+
+def _row(base: Design, seed: int, backend: Backend, bic_law: BicLaw, case: Case
+         ) -> tuple[Table2Row, SimResult]:
+    """One row: the case's controller tuned, simulated and identified."""
+    name, kf, bf, kind = case
+    p = base.sea
+    tuned = tuned_design(base.with_controller(_case(base, kind, kf, bf, bic_law)))
+    res = simulate(tuned, Scenario(seed=seed), backend)
+    c = tuned.require_controller()
+    b_target = p.B_l if c.b_des is None else c.b_des
+    ok = res.stable
+    errs = percent_errors(identify(res), c.k_des, b_target, p.M_l) if ok else (
+        math.nan, math.nan, math.nan)
+    return Table2Row(name, kind, *errs, stable=ok, u_rms=float(np.sqrt(np.mean(res.u**2))),
+                     design=tuned), res
 
 
 def _case(base: Design, kind: str, kf: float, bf: float | None, bic_law: BicLaw

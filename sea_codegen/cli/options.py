@@ -212,6 +212,25 @@ def parse_seed(text: str) -> int:
     return value
 
 
+def parse_jobs(text: str) -> int:
+    """Parse ``--jobs``: an integer >= 1 (worker processes).
+
+    Raises
+    ------
+    argparse.ArgumentTypeError
+        If ``text`` is not a positive integer.
+    """
+    try:
+        value = int(text.strip())
+    except ValueError:
+        raise argparse.ArgumentTypeError(
+            f"{text!r} is not an integer; write a number of processes like 1 or 2") from None
+    if value < 1:
+        raise argparse.ArgumentTypeError(f"must be >= 1, got {text!r}; 1 runs everything in "
+                                         "this process")
+    return value
+
+
 def parse_draws(text: str) -> int:
     """Parse ``--draws``: an integer in [10, 1000000].
 

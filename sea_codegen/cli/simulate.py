@@ -48,6 +48,7 @@ from sea_codegen.cli.options import (
     controller_from_args,
     design_from_args,
     params_label,
+    parse_jobs,
     progress_printer,
 )
 from sea_codegen.errors import CliError
@@ -87,7 +88,8 @@ tuning; it prints stability, passivity, the rendered k and the tracking error.
 
 --table2 runs the paper's five cases instead (k_des = 0.5k, k, 2k; Voigt 0.5k,0.5Bl and
 2k,2Bl) for BIC (k_des <= k), BIC-AF and SEFF over the 4 s chirp, each with the default
-tuning, and prints the % errors next to the paper's Table 2.
+tuning, and prints the % errors next to the paper's Table 2. Its 13 rows run in --jobs
+worker processes (default: one per CPU; 1: all in this process; the table is the same).
 
 examples:
   {PROG} simulate --design examples/my_design.toml
@@ -124,6 +126,8 @@ def register(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
                    help="re-run the experiments of Sec. 7 instead (experiment preset, 3 mm "
                    "0.2-3 Hz reference chirp over 10 s, soft environment 1000 N/m, 5 N s/m; "
                    "BIC, BIC-AF, SEFF at 0.5k-2k)")
+    p.add_argument("--jobs", metavar="N", type=parse_jobs, default=None,
+                   help="--table2: worker processes for its rows (default: one per CPU)")
     add_design_options(p, params_default="simulation")
     add_controller_options(p)
     p.add_argument("--input", metavar="chirp|step|sine:F_HZ|FILE.csv", type=parse_input,
@@ -158,6 +162,9 @@ def run(args: argparse.Namespace) -> int:
     """``--table2``, ``--sec7``, or one design."""
     if args.table2 and args.sec7:
         raise CliError("--table2 and --sec7 are two different runs; give one")
+    if args.jobs is not None and not args.table2:
+        raise CliError("--jobs sets the worker processes of --table2; give --table2 or drop "
+                       "--jobs")
     if args.sec7:
         given = [f"--{name.replace('_', '-')}" for name in _SINGLE_OPTIONS
                  if getattr(args, name) is not None]
@@ -187,7 +194,7 @@ def run_table2(args: argparse.Namespace) -> int:
     start = time.perf_counter()
     progress = progress_printer(start, quiet=args.json)
     rows, _ = table2(design, seed=args.seed, backend=args.backend,
-                     bic_law=args.bic_law or "ff_ref", progress=progress)
+                     bic_law=args.bic_law or "ff_ref", progress=progress, jobs=args.jobs)
     if args.json:
         print(json.dumps({"rows": [r.as_json_dict() for r in rows]}))
         return 0

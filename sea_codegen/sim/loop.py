@@ -140,9 +140,10 @@ class Loop:
     Ts: float
     b_u: Array
 
-    @property
+    @functools.cached_property
     def spectral_radius(self) -> float:
-        """Largest :math:`|\\lambda(A)|` (< 1: the sampled loop is stable)."""
+        """Largest :math:`|\\lambda(A)|` (< 1: the sampled loop is stable); computed once
+        (the tuner asks for it again in the noise stage; ``A`` is not changed in place)."""
         return float(np.max(np.abs(np.linalg.eigvals(self.A))))
 
 
