@@ -126,6 +126,8 @@ CASES: list[tuple[list[str], str]] = [
      "give a percentage such as 10%"),
     (["tune", "--params", "simulation", "--k-des", "k", "--band-tolerance", "0%"],
      "must be a percentage > 0%"),
+    (["tune", "--params", "simulation", "--k-des", "k", "--band-tolerance", "20%",
+      "--no-robust"], "which --no-robust turns off"),
     # robustness
     (["robustness", "--params", "simulation"], "required: --k-des"),
     (["robustness", "--params", "simulation", "--k-des", "k", "--band-tolerance", "x%"],

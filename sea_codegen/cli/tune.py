@@ -98,8 +98,7 @@ def register(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
     p.add_argument("--no-robust", dest="robust", action="store_false",
                    help="when no P, D holds over a uniform --uncertainty, do not search "
                    "the free gains of `sea-codegen robustness --family paper+gains`")
-    p.add_argument("--band-tolerance", metavar="PCT", type=parse_tolerance,
-                   default=ROBUST_BAND_TOLERANCE,
+    p.add_argument("--band-tolerance", metavar="PCT", type=parse_tolerance, default=None,
                    help="largest worst |I - I_t|/|I_t| over --band without model error that "
                    "the free-gains fallback may render (default "
                    f"{100 * ROBUST_BAND_TOLERANCE:g}%%; the search buys robustness with "
@@ -126,6 +125,11 @@ def run(args: argparse.Namespace) -> int:
     from sea_codegen.analysis.region import region_figure
     from sea_codegen.analysis.tuning import tune
 
+    if args.band_tolerance is not None and not args.robust:
+        raise CliError("--band-tolerance holds the free-gains fallback, which --no-robust "
+                       "turns off: drop one of them")
+    if args.band_tolerance is None:
+        args.band_tolerance = ROBUST_BAND_TOLERANCE
     design = design_from_args(args)
     ctrl, _ = controller_from_args(args, design, refuse_bic_above_k=False)
     design = design.with_controller(ctrl)
