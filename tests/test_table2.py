@@ -11,8 +11,8 @@ import pytest
 
 from sea_codegen.analysis import table2 as t2
 from sea_codegen.analysis.table2 import case_controller, tuning_ranges
-from sea_codegen.errors import SimulationError
 from sea_codegen.analysis.tuning import default_tuning
+from sea_codegen.errors import SimulationError
 from sea_codegen.numeric.design import Design
 from sea_codegen.params import SeaParams
 from sea_codegen.sim import run as sim

@@ -231,23 +231,39 @@ def parse_jobs(text: str) -> int:
     return value
 
 
+def _draws(text: str, low: int) -> int:
+    try:
+        value = int(text.strip())
+    except ValueError:
+        raise argparse.ArgumentTypeError(
+            f"{text!r} is not an integer; write a count like 10000 (not 1e4)") from None
+    if not low <= value <= MAX_DRAWS:
+        raise argparse.ArgumentTypeError(
+            f"must be between {low} and {MAX_DRAWS}, got {text!r}; e.g. 10000")
+    return value
+
+
 def parse_draws(text: str) -> int:
-    """Parse ``--draws``: an integer in [10, 1000000].
+    """Parse ``--draws`` of a Monte Carlo estimate: an integer in [10, 1000000].
 
     Raises
     ------
     argparse.ArgumentTypeError
         If ``text`` is not an integer in that range.
     """
-    try:
-        value = int(text.strip())
-    except ValueError:
-        raise argparse.ArgumentTypeError(
-            f"{text!r} is not an integer; write a count like 10000 (not 1e4)") from None
-    if not MIN_DRAWS <= value <= MAX_DRAWS:
-        raise argparse.ArgumentTypeError(
-            f"must be between {MIN_DRAWS} and {MAX_DRAWS}, got {text!r}; e.g. 10000")
-    return value
+    return _draws(text, MIN_DRAWS)
+
+
+def parse_search_draws(text: str) -> int:
+    """Parse ``--draws`` of a search over a box, besides its corners: an integer in
+    [0, 1000000] (0: the corners and the nominal point only).
+
+    Raises
+    ------
+    argparse.ArgumentTypeError
+        If ``text`` is not an integer in that range.
+    """
+    return _draws(text, 0)
 
 
 def parse_sample_time(text: str) -> float:

@@ -17,8 +17,8 @@ from sea_codegen.cli.options import (
     add_json,
     design_from_args,
     parse_band,
-    parse_draws,
     parse_percent,
+    parse_search_draws,
     parse_stiffness,
     parse_tolerance,
     progress_printer,
@@ -84,9 +84,9 @@ def register(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
     p.add_argument("--family", choices=FAMILY_NAMES, default="paper+gains",
                    help="design family searched (default: paper+gains, the best with the "
                    "paper's sensors; paper: P, D only)")
-    p.add_argument("--draws", metavar="N", type=parse_draws, default=16,
+    p.add_argument("--draws", metavar="N", type=parse_search_draws, default=16,
                    help="random draws of the box in the search, besides the corners "
-                   "(default 16)")
+                   "(default 16; 0: the corners only)")
     p.add_argument("--resolution", metavar="PCT", type=parse_resolution, default=0.005,
                    help="resolution of delta (default 0.5%%)")
     p.add_argument("--band-tolerance", metavar="PCT", type=parse_tolerance, default=None,
