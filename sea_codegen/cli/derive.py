@@ -13,7 +13,8 @@ Derives every result of the paper with SymPy from the equations of motion and wr
 to DIR (default: derivations/): Markdown + LaTeX, and JSON of the expressions. Parameters
 are symbols there (M_m, M_l in kg; B_m, B_l in N s/m; k, k_des, P in N/m; D, b_des in
 N s/m). Progress goes to stderr; the written files and the elapsed time to stdout.
-Section 6 (noise sensitivity) runs in a second process, alongside the rest.
+Sections 4-6 (KF-SEFF, model errors, noise sensitivity) and their cross-checks run in a
+second process, alongside the rest (about 10 s in all on 2 cores).
 
 --formulas PATH also writes the SEFF gain formulas (15)/(17) as a Python module (the
 committed sea_codegen/derive/seff_formulas.py that the tuner imports; `make derive` passes
