@@ -77,3 +77,17 @@ def test_jobs_must_be_positive() -> None:
     assert 1 <= t2.default_jobs() <= 13
     assert t2.default_jobs(1) == 1
 
+
+
+def test_a_failing_row_stops_the_table(monkeypatch: pytest.MonkeyPatch) -> None:
+    """A row that cannot be tuned stably raises its SimulationError, from the worker, in
+    this process."""
+    if "fork" not in multiprocessing.get_all_start_methods():
+        pytest.skip("no fork: table2 runs in one process here")
+
+    def fail(design: object) -> object:
+        raise SimulationError("SEFF cannot render k_des = 1 N/m stably")
+
+    monkeypatch.setattr(t2, "tuned_design", fail)
+    with pytest.raises(SimulationError, match="cannot render"):
+        t2.table2(jobs=2)

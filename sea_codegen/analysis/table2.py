@@ -139,9 +139,14 @@ def table2(design: Design | None = None, seed: int = 0, backend: Backend = "c",
         with ProcessPoolExecutor(min(n_jobs, len(cases)), mp_context=context) as pool:
             futures = {pool.submit(_row, base, seed, backend, bic_law, case): i
                        for i, case in enumerate(cases)}
-            for future in as_completed(futures):
-                done[futures[future]] = future.result()
-                report(futures[future])
+            try:
+                for future in as_completed(futures):
+                    done[futures[future]] = future.result()
+                    report(futures[future])
+            except BaseException:
+                # a row failed (or Ctrl-C): the rows not started are not run
+                pool.shutdown(wait=True, cancel_futures=True)
+                raise
     rows = [done[i][0] for i in range(len(cases))]
     runs = {f"{case}/{kind}": done[i][1] for i, (case, _, _, kind) in enumerate(cases)}
     return rows, runs
