@@ -11,6 +11,7 @@ import time
 from pathlib import Path
 from typing import Any
 
+from sea_codegen.cli.counts import parse_search_draws
 from sea_codegen.cli.options import (
     PROG,
     add_design_options,
@@ -18,7 +19,6 @@ from sea_codegen.cli.options import (
     design_from_args,
     parse_band,
     parse_percent,
-    parse_search_draws,
     parse_stiffness,
     parse_tolerance,
     progress_printer,

@@ -12,6 +12,7 @@ from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
+from sea_codegen.cli.counts import parse_jobs
 from sea_codegen.cli.inputs import (
     DEFAULT_AMPLITUDE,
     DEFAULT_DURATION,
@@ -48,7 +49,6 @@ from sea_codegen.cli.options import (
     controller_from_args,
     design_from_args,
     params_label,
-    parse_jobs,
     progress_printer,
 )
 from sea_codegen.errors import CliError

@@ -142,8 +142,7 @@ class Loop:
 
     @functools.cached_property
     def spectral_radius(self) -> float:
-        """Largest :math:`|\\lambda(A)|` (< 1: the sampled loop is stable); computed once
-        (the tuner asks for it again in the noise stage; ``A`` is not changed in place)."""
+        """Largest :math:`|\\lambda(A)|` (< 1: the sampled loop is stable); computed once."""
         return float(np.max(np.abs(np.linalg.eigvals(self.A))))
 
 
