@@ -9,6 +9,21 @@ MIN_DRAWS = 10
 MAX_DRAWS = 1_000_000
 
 
+def _integer(text: str, low: int, high: int | None, example: str) -> int:
+    """``text`` as an integer in [low, high] (no upper bound: None); ``example`` ends the
+    messages ("write a seed like 0 or 3")."""
+    try:
+        value = int(text.strip())
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"{text!r} is not an integer; {example}") from None
+    if high is None and value < low:
+        raise argparse.ArgumentTypeError(f"must be >= {low}, got {text!r}; {example}")
+    if high is not None and not low <= value <= high:
+        raise argparse.ArgumentTypeError(
+            f"must be between {low} and {high}, got {text!r}; {example}")
+    return value
+
+
 def parse_seed(text: str) -> int:
     """Parse ``--seed``: an integer >= 0.
 
@@ -17,45 +32,18 @@ def parse_seed(text: str) -> int:
     argparse.ArgumentTypeError
         If ``text`` is not a non-negative integer.
     """
-    try:
-        value = int(text.strip())
-    except ValueError:
-        raise argparse.ArgumentTypeError(
-            f"{text!r} is not an integer; write a seed >= 0 like 0 or 3") from None
-    if value < 0:
-        raise argparse.ArgumentTypeError(f"must be >= 0, got {text!r}; write a seed like 0 or 3")
-    return value
+    return _integer(text, 0, None, "write a seed like 0 or 3")
 
 
 def parse_jobs(text: str) -> int:
-    """Parse ``--jobs``: an integer >= 1 (worker processes).
+    """Parse ``--jobs``: an integer >= 1 (worker processes; 1: all in this process).
 
     Raises
     ------
     argparse.ArgumentTypeError
         If ``text`` is not a positive integer.
     """
-    try:
-        value = int(text.strip())
-    except ValueError:
-        raise argparse.ArgumentTypeError(
-            f"{text!r} is not an integer; write a number of processes like 1 or 2") from None
-    if value < 1:
-        raise argparse.ArgumentTypeError(f"must be >= 1, got {text!r}; 1 runs everything in "
-                                         "this process")
-    return value
-
-
-def _draws(text: str, low: int) -> int:
-    try:
-        value = int(text.strip())
-    except ValueError:
-        raise argparse.ArgumentTypeError(
-            f"{text!r} is not an integer; write a count like 10000 (not 1e4)") from None
-    if not low <= value <= MAX_DRAWS:
-        raise argparse.ArgumentTypeError(
-            f"must be between {low} and {MAX_DRAWS}, got {text!r}; e.g. 10000")
-    return value
+    return _integer(text, 1, None, "write a number of processes like 2 (1: this process only)")
 
 
 def parse_draws(text: str) -> int:
@@ -66,7 +54,7 @@ def parse_draws(text: str) -> int:
     argparse.ArgumentTypeError
         If ``text`` is not an integer in that range.
     """
-    return _draws(text, MIN_DRAWS)
+    return _integer(text, MIN_DRAWS, MAX_DRAWS, "write a count like 10000 (not 1e4)")
 
 
 def parse_search_draws(text: str) -> int:
@@ -78,4 +66,4 @@ def parse_search_draws(text: str) -> int:
     argparse.ArgumentTypeError
         If ``text`` is not an integer in that range.
     """
-    return _draws(text, 0)
+    return _integer(text, 0, MAX_DRAWS, "write a count like 16 (0: the corners only)")
