@@ -5,16 +5,18 @@ from __future__ import annotations
 import dataclasses
 import json
 import math
+import shlex
 from pathlib import Path
 
 import numpy as np
 import pytest
 
+from sea_codegen import __version__
 from sea_codegen.analysis import passivity
 from sea_codegen.analysis import tuning as tune
 from sea_codegen.cli import main
 from sea_codegen.errors import GainError
-from sea_codegen.numeric.design import Controller, Design
+from sea_codegen.numeric.design import Controller, Design, load_design
 from sea_codegen.params import FIELDS, SeaParams
 from sea_codegen.sim.loop import assemble_loop, sampled_impedance
 
@@ -55,11 +57,18 @@ def test_unreachable_request_says_why(capsys: pytest.CaptureFixture[str]) -> Non
 
 def test_cli_plot_and_bad_uncertainty(tmp_path: Path,
                                       capsys: pytest.CaptureFixture[str]) -> None:
-    png = tmp_path / "region.png"
-    assert main(["tune", "--params", "simulation", "--k-des", "k", "--uncertainty",
-                 "k=3%", "--plot", str(png)]) == 0
+    png, toml = tmp_path / "region.png", tmp_path / "tuned.toml"
+    argv = ["tune", "--params", "simulation", "--k-des", "k", "--uncertainty", "k=3%",
+            "--plot", str(png), "--out", str(toml)]
+    assert main(argv) == 0
     assert png.stat().st_size > 1000
     assert "passive over the box" in capsys.readouterr().out
+    # the design file says how it was made, and reads back to the design tune recommends
+    text = toml.read_text(encoding="utf-8")
+    made = [line for line in text.splitlines() if line.startswith("# Made by: ")]
+    assert made[0] == f"# Made by: sea-codegen {shlex.join(argv)} (sea-codegen {__version__})"
+    assert "objective" in made[1] and "margin min Re I" in made[1]
+    assert load_design(toml).require_controller().P is not None
     assert main(["tune", "--params", "simulation", "--k-des", "k", "--uncertainty",
                  "k=30"]) == 2
     assert "percentage" in capsys.readouterr().err

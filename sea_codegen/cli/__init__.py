@@ -110,6 +110,7 @@ def main(argv: Sequence[str] | None = None) -> int:
         return _fail(f"{message}; see '{exc.prog} --help'")
     except SystemExit as exc:  # --help, --version
         return exc.code if isinstance(exc.code, int) else 0
+    args.argv = list(sys.argv[1:] if argv is None else argv)  # the provenance of --out files
     handler: Callable[[argparse.Namespace], int] | None = getattr(args, "handler", None)
     if handler is None:
         return _fail("choose a command: derive or report for the derivations; gains or "

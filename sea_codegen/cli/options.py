@@ -7,6 +7,7 @@ from __future__ import annotations
 import argparse
 import dataclasses
 import math
+import shlex
 import sys
 import time
 from collections.abc import Callable
@@ -334,6 +335,19 @@ def check_out_folder(out_dir: Path) -> None:
     """Refuse an ``--out`` folder that is an existing file (before any work is done)."""
     if out_dir.exists() and not out_dir.is_dir():
         raise CliError(f"--out {str(out_dir)!r} exists and is not a folder; give a folder")
+
+
+def write_design(design: Design, path: Path, args: argparse.Namespace,
+                 what: str = "") -> None:
+    """Write ``design`` to ``--out`` ``path``, commented with the command that made it
+    (``args.argv``) and ``what`` (e.g. its figures of merit)."""
+    from sea_codegen import __version__
+
+    command = f"{PROG} {shlex.join(getattr(args, 'argv', []))} (sea-codegen {__version__})"
+    try:
+        design.write(path, made_by=command + (f"\n{what}" if what else ""))
+    except OSError as exc:
+        raise CliError(f"cannot write --out {str(path)!r}: {exc}") from None
 
 
 def write_and_report(out_dir: Path, write: Callable[[Callable[[str], None]], list[Path]]

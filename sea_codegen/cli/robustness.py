@@ -23,6 +23,7 @@ from sea_codegen.cli.options import (
     parse_tolerance,
     progress_printer,
     resolve,
+    write_design,
 )
 from sea_codegen.errors import CliError
 
@@ -145,10 +146,9 @@ def run(args: argparse.Namespace) -> int:
             d = design.replace(estimator=cand.noise).with_controller(
                 Controller("seff-spring", k_des, P=P, D=D, force_gain=cand.force_factor,
                            velocity_gain=cand.velocity_offset))
-            try:
-                d.write(args.out)
-            except OSError as exc:
-                raise CliError(f"cannot write --out {str(args.out)!r}: {exc}") from None
+            write_design(d, args.out, args, f"family {args.family}: largest uncertainty "
+                         f"±{100 * res.delta:g} %, worst-case margin "
+                         f"{res.result.score.margin:.4g} N s/m")
     if res.failed is not None:
         out["failed_at"] = res.failed.delta
         out["failed_margin"] = res.failed.score.margin

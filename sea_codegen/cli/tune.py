@@ -23,6 +23,7 @@ from sea_codegen.cli.options import (
     parse_tolerance,
     parse_uncertainty,
     progress_printer,
+    write_design,
 )
 from sea_codegen.errors import CliError
 from sea_codegen.params import FIELDS
@@ -148,10 +149,10 @@ def run(args: argparse.Namespace) -> int:
         except OSError as exc:
             raise CliError(f"cannot write --plot {str(args.plot)!r}: {exc}") from None
     if args.out is not None and result.accepted:  # (the fallback writes its own)
-        try:
-            result.design.write(args.out)
-        except OSError as exc:
-            raise CliError(f"cannot write --out {str(args.out)!r}: {exc}") from None
+        write_design(result.design, args.out, args,
+                     f"objective {100 * result.objective:.4g} % over "
+                     f"{result.band_hz[0]:g}-{result.band_hz[1]:g} Hz, margin min Re I "
+                     f"{result.margin:.4g} N s/m, spectral radius {result.rho_max:.6f}")
     if not result.accepted and _robust_applies(args, ctrl):
         code = _robust_fallback(args, design, result, progress)
         if code is not None:
@@ -276,10 +277,8 @@ def _robust_fallback(args: argparse.Namespace, design: Design, result: TuneResul
                                        force_gain=cand.force_factor,
                                        velocity_gain=cand.velocity_offset))
     if args.out is not None:
-        try:
-            best.write(args.out)
-        except OSError as exc:
-            raise CliError(f"cannot write --out {str(args.out)!r}: {exc}") from None
+        write_design(best, args.out, args, "free gains on xdot_l and f_ext (robustness "
+                     f"family paper+gains), worst-case margin {r.score.margin:.4g} N s/m")
     from sea_codegen.analysis.fidelity import worst_error
 
     band_error = worst_error(best, band_hz=args.band)  # nominal, as tune's objective

@@ -314,12 +314,14 @@ class Design:
         return dataclasses.replace(self, **changes)
 
     # -- TOML -------------------------------------------------------------------------
-    def to_toml(self) -> str:
+    def to_toml(self, made_by: str | None = None) -> str:
         """The design as TOML text that :func:`load_design` reads back to an equal
         design (floats written with ``repr``, exactly; each value commented with its
-        unit)."""
+        unit); ``made_by`` (e.g. the command that wrote it) is added as a comment."""
         lines = ["# A sea-codegen design, SI units: sea-codegen COMMAND --design FILE, or",
-                 "# sea_codegen.load_design(FILE).", "[sea]"]
+                 "# sea_codegen.load_design(FILE)."]
+        lines += [f"# Made by: {line}" for line in (made_by or "").splitlines()]
+        lines.append("[sea]")
         lines += [_line(name, v) for name, v in self.sea.as_dict().items()]
         c = self.controller
         if c is not None:
@@ -346,10 +348,10 @@ class Design:
         lines += ["", "[sampling]", _line("Ts", self.Ts)]
         return "\n".join(lines) + "\n"
 
-    def write(self, path: str | Path) -> Path:
-        """Write :meth:`to_toml` to ``path``; return the path."""
+    def write(self, path: str | Path, made_by: str | None = None) -> Path:
+        """Write :meth:`to_toml` (with ``made_by``) to ``path``; return the path."""
         out = Path(path)
-        out.write_text(self.to_toml(), encoding="utf-8")
+        out.write_text(self.to_toml(made_by), encoding="utf-8")
         return out
 
 
