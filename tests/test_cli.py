@@ -590,3 +590,12 @@ def test_generate_bad_input(
     assert main(argv) == 2
     err = capsys.readouterr().err.strip()
     assert len(err.splitlines()) == 1 and match in err, err
+
+
+def test_version(capsys: pytest.CaptureFixture[str]) -> None:
+    """``--version`` prints the installed version, the one ``sea_codegen.__version__`` and
+    the design files' provenance give (pyproject.toml and the package must agree)."""
+    import sea_codegen
+
+    assert main(["--version"]) == 0
+    assert capsys.readouterr().out.strip() == f"sea-codegen {sea_codegen.__version__}"

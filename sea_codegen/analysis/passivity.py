@@ -1,11 +1,11 @@
 """Passivity of the implemented loop: the largest k_des each controller renders passively
-(``sea-codegen passive-limit``), and the (spectral radius, min Re I) of a tuning over a box
-of model errors.
+(``sea-codegen passive-limit``), and the box of model errors the tuner
+(:mod:`sea_codegen.analysis.fidelity`) evaluates a tuning over.
 
 The controller (Kalman filter and gains) is built from the parameters it believes; the true
 plant may differ by a factor :math:`\\Delta \\in [1 - u, 1 + u]` on each of
 :math:`M_m, B_m, M_l, B_l, k` (the Δ of Sec. 5): :func:`box_corners` lists the believed
-parameter sets, :func:`evaluate` runs a tuning on them. :func:`max_passive_kdes` searches
+parameter sets. :func:`max_passive_kdes` searches
 the motor-mode grid (:data:`FREQS_HZ` × :data:`ZETAS`) of
 :func:`~sea_codegen.numeric.gains.default_tuning` for the largest passivity margin.
 """
@@ -23,7 +23,7 @@ from sea_codegen.errors import GainError, SeaCodegenError
 from sea_codegen.numeric.design import Controller, Design, Law
 from sea_codegen.numeric.gains import default_tuning
 from sea_codegen.params import FIELDS, SeaParams
-from sea_codegen.sim.loop import assemble_loop, sampled_impedance, spectral_radius
+from sea_codegen.sim.loop import sampled_impedance, spectral_radius
 
 FREQS_HZ: tuple[float, ...] = tuple(float(f) for f in range(3, 41, 2))
 """Motor-mode natural frequencies [Hz] of the passive-limit grid."""
@@ -46,29 +46,6 @@ def box_corners(params: SeaParams, uncertainty: dict[str, float]) -> list[SeaPar
             factors = {n: f for n, f in factors.items() if getattr(params, n) != 0.0}
         out.append(params.scaled(**factors))
     return out
-
-
-def evaluate(design: Design, believed: list[SeaParams], omegas: np.ndarray,
-             stop_below: float = -math.inf) -> tuple[float, float]:
-    """(max spectral radius, min Re I [N s/m]) of ``design``'s controller built for each
-    believed parameter set, on the true plant ``design.sea``. Unstable points give
-    min Re I = -inf. The search stops early once min Re I falls below ``stop_below`` (the
-    candidate cannot win any more)."""
-    rho_max, re_min = 0.0, math.inf
-    for ctrl in believed:
-        candidate = design.replace(sea=ctrl)
-        try:
-            rho = assemble_loop(candidate, plant=design.sea).spectral_radius
-        except SeaCodegenError:
-            return math.inf, -math.inf
-        rho_max = max(rho_max, rho)
-        if rho >= 1.0:
-            return rho_max, -math.inf
-        re_min = min(re_min, float(np.min(sampled_impedance(
-            candidate, omegas, plant=design.sea).real)))
-        if re_min < stop_below:
-            return rho_max, re_min
-    return rho_max, re_min
 
 
 def best_nominal(design: Design, omegas: np.ndarray) -> tuple[float, float, float, float]:

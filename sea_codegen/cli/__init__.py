@@ -40,7 +40,7 @@ from sea_codegen.cli import (
     simulate,
     tune,
 )
-from sea_codegen.cli.options import PROG, Parser, UsageError
+from sea_codegen.cli.options import PROG, Parser, UsageError, package_version
 from sea_codegen.errors import SeaCodegenError
 
 COMMANDS = (derive, report, gains, generate, simulate, reproduce, tune, robustness,
@@ -76,6 +76,8 @@ def build_parser() -> argparse.ArgumentParser:
         epilog=_MAIN_EPILOG,
         formatter_class=argparse.RawDescriptionHelpFormatter,
     )
+    parser.add_argument("--version", action="version",
+                        version=f"{PROG} {package_version()}")
     sub = parser.add_subparsers(dest="command", metavar="COMMAND", parser_class=Parser)
     for command in COMMANDS:
         command.register(sub)

@@ -6,6 +6,7 @@ from __future__ import annotations
 
 import argparse
 import dataclasses
+import importlib.metadata
 import math
 import shlex
 import sys
@@ -337,13 +338,21 @@ def check_out_folder(out_dir: Path) -> None:
         raise CliError(f"--out {str(out_dir)!r} exists and is not a folder; give a folder")
 
 
+def package_version() -> str:
+    """The installed sea-codegen's version (``"not installed"`` when run from a source
+    tree that pip has not installed)."""
+    try:
+        return importlib.metadata.version("sea-codegen")
+    except importlib.metadata.PackageNotFoundError:
+        return "not installed"
+
+
 def write_design(design: Design, path: Path, args: argparse.Namespace,
                  what: str = "") -> None:
     """Write ``design`` to ``--out`` ``path``, commented with the command that made it
     (``args.argv``) and ``what`` (e.g. its figures of merit)."""
-    from sea_codegen import __version__
-
-    command = f"{PROG} {shlex.join(getattr(args, 'argv', []))} (sea-codegen {__version__})"
+    command = (f"{PROG} {shlex.join(getattr(args, 'argv', []))} "
+               f"(sea-codegen {package_version()})")
     try:
         design.write(path, made_by=command + (f"\n{what}" if what else ""))
     except OSError as exc:
