@@ -65,9 +65,9 @@ def test_cli_plot_and_bad_uncertainty(tmp_path: Path,
     assert "passive over the box" in capsys.readouterr().out
     # the design file says how it was made, and reads back to the design tune recommends
     text = toml.read_text(encoding="utf-8")
-    made = [line for line in text.splitlines() if line.startswith("# Made by: ")]
-    assert made[0] == f"# Made by: sea-codegen {shlex.join(argv)} (sea-codegen {__version__})"
-    assert "objective" in made[1] and "margin min Re I" in made[1]
+    lines = text.splitlines()
+    assert lines[2] == f"# Made by: sea-codegen {shlex.join(argv)} (sea-codegen {__version__})"
+    assert lines[3].startswith("#   which reported: objective") and "margin min Re I" in lines[3]
     assert load_design(toml).require_controller().P is not None
     assert main(["tune", "--params", "simulation", "--k-des", "k", "--uncertainty",
                  "k=30"]) == 2

@@ -354,7 +354,7 @@ def write_design(design: Design, path: Path, args: argparse.Namespace,
     command = (f"{PROG} {shlex.join(getattr(args, 'argv', []))} "
                f"(sea-codegen {package_version()})")
     try:
-        design.write(path, made_by=command + (f"\n{what}" if what else ""))
+        design.write(path, made_by=command + (f"\nwhich reported: {what}" if what else ""))
     except OSError as exc:
         raise CliError(f"cannot write --out {str(path)!r}: {exc}") from None
 

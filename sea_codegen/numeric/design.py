@@ -320,7 +320,8 @@ class Design:
         unit); ``made_by`` (e.g. the command that wrote it) is added as a comment."""
         lines = ["# A sea-codegen design, SI units: sea-codegen COMMAND --design FILE, or",
                  "# sea_codegen.load_design(FILE)."]
-        lines += [f"# Made by: {line}" for line in (made_by or "").splitlines()]
+        lines += [("# Made by: " if i == 0 else "#   ") + line
+                  for i, line in enumerate((made_by or "").splitlines())]
         lines.append("[sea]")
         lines += [_line(name, v) for name, v in self.sea.as_dict().items()]
         c = self.controller
