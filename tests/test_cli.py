@@ -405,7 +405,12 @@ def test_derive_formulas_writes_the_gain_module(
     assert path.read_text(encoding="utf-8") == formulas.GENERATED.read_text(encoding="utf-8")
     out, err = capsys.readouterr()
     assert str(path) in out.splitlines() and "gain module" in err
-    assert out.splitlines()[-1].startswith("wrote 1 file(s)")
+    assert out.splitlines()[-1].startswith("wrote 0 file(s) to ")
+    assert " and 1 elsewhere in " in out.splitlines()[-1]
+    # a --formulas path in a missing folder is refused before any work
+    assert main(["derive", "--out", str(tmp_path / "d"), "--formulas",
+                 str(tmp_path / "missing" / "f.py")]) == 2
+    assert "--formulas" in capsys.readouterr().err
 
 
 def test_derive_default_out_dir(monkeypatch: pytest.MonkeyPatch) -> None:

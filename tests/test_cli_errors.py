@@ -159,6 +159,8 @@ CASES: list[tuple[list[str], str]] = [
     # reproduce
     (["reproduce", "--out", "{plain_file}"], "exists and is not a folder"),
     (["reproduce", "--seed", "1.5"], "is not an integer"),
+    (["reproduce", "--jobs", "0"], "must be >= 1"),
+    (["reproduce", "--jobs-of", "2"], "see 'sea-codegen reproduce --help'"),
     # report
     (["report", "--out", "{dir}"], "is a folder; give a file name"),
     (["report", "--derivations", "{missing_dir}"], "run 'sea-codegen derive' first"),

@@ -422,3 +422,18 @@ def test_k_des_alone_means_seff(capsys: pytest.CaptureFixture[str]) -> None:
     assert code == 0
     r = json.loads(out)
     assert r["law"] == "seff-spring" and r["tuning"] == "default" and r["stable"]
+
+
+def test_free_gains_are_shown(capsys: pytest.CaptureFixture[str], tmp_path: Path) -> None:
+    """A design with free gains (robustness family paper+gains) says so in the text, not
+    only in --json; a plain one does not."""
+    P = SeaParams.preset("simulation")
+    free = Design(P, Controller("seff-spring", 2 * P.k, P=7893.13, D=234.0, force_gain=1.5,
+                                velocity_gain=-4.8)).write(tmp_path / "free.toml")
+    code, out, _ = run_cli(capsys, ["simulate", "--design", str(free), *FAST])
+    assert code == 0
+    assert "free gains: f_ext gain x1.5, xdot_l gain -4.8 N s/m" in out
+    plain = Design(P, Controller("seff-spring", 2 * P.k, P=7893.13, D=234.0)).write(
+        tmp_path / "plain.toml")
+    code, out, _ = run_cli(capsys, ["simulate", "--design", str(plain), *FAST])
+    assert code == 0 and "free gains" not in out

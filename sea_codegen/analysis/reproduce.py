@@ -54,18 +54,20 @@ def table2_markdown(rows: Sequence[Table2Row]) -> str:
 
 
 def write_reproduction(out_dir: Path, seed: int = 0, design: Design | None = None,
-                       progress: Callable[[str], None] | None = None) -> list[Path]:
+                       progress: Callable[[str], None] | None = None,
+                       jobs: int | None = None) -> list[Path]:
     """Run Table 2 (``design``, default the simulation preset; any actuator; generated C)
     and write ``table2.md`` (next to the paper's numbers for the simulation preset only),
     ``table2.json`` (as ``sea-codegen simulate --table2 --json``), ``fig4_ellipsoids.png``
-    and ``bode_impedance.png`` into ``out_dir``; deterministic for a given ``seed``.
+    and ``bode_impedance.png`` into ``out_dir``; deterministic for a given ``seed``
+    (``jobs``: the worker processes of :func:`~sea_codegen.analysis.table2.table2`).
 
     Returns
     -------
     list of Path
         The written files.
     """
-    rows, runs = table2(design, seed=seed, progress=progress)
+    rows, runs = table2(design, seed=seed, progress=progress, jobs=jobs)
     params = rows[0].design.sea
     out_dir.mkdir(parents=True, exist_ok=True)
     md = out_dir / "table2.md"

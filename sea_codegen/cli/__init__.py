@@ -103,16 +103,22 @@ def main(argv: Sequence[str] | None = None) -> int:
         Exit code: 0 on success (and for ``--help``), 2 on bad input.
     """
     parser = build_parser()
+    words = list(sys.argv[1:] if argv is None else argv)
     try:
-        args = parser.parse_args(argv)
+        args = parser.parse_args(words)
     except UsageError as exc:
         message = str(exc)
         if "expected one argument" in message:
             message += " (write a negative value with '=', e.g. --P=-100)"
-        return _fail(f"{message}; see '{exc.prog} --help'")
+        prog = exc.prog
+        commands = next(a.choices for a in parser._actions
+                        if isinstance(a, argparse._SubParsersAction))
+        if prog == PROG and words and words[0] in commands:  # an option the command lacks
+            prog = f"{PROG} {words[0]}"
+        return _fail(f"{message}; see '{prog} --help'")
     except SystemExit as exc:  # --help, --version
         return exc.code if isinstance(exc.code, int) else 0
-    args.argv = list(sys.argv[1:] if argv is None else argv)  # the provenance of --out files
+    args.argv = words  # the provenance of --out files
     handler: Callable[[argparse.Namespace], int] | None = getattr(args, "handler", None)
     if handler is None:
         return _fail("choose a command: derive or report for the derivations; gains or "

@@ -6,6 +6,7 @@ import argparse
 from collections.abc import Callable
 from pathlib import Path
 
+from sea_codegen.cli.inputs import check_out_file
 from sea_codegen.cli.options import PROG, write_and_report
 
 EPILOG = f"""\
@@ -14,7 +15,7 @@ to DIR (default: derivations/): Markdown + LaTeX, and JSON of the expressions. P
 are symbols there (M_m, M_l in kg; B_m, B_l in N s/m; k, k_des, P in N/m; D, b_des in
 N s/m). Progress goes to stderr; the written files and the elapsed time to stdout.
 Sections 4-6 (KF-SEFF, model errors, noise sensitivity) and their cross-checks run in a
-second process, alongside the rest (about 10 s in all on 2 cores).
+second process, alongside the rest (about 10 s in all on 2 quiet cores).
 
 --formulas PATH also writes the SEFF gain formulas (15)/(17) as a Python module (the
 committed sea_codegen/derive/seff_formulas.py that the tuner imports; `make derive` passes
@@ -41,6 +42,8 @@ def register(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
 def run(args: argparse.Namespace) -> int:
     """Write ``derivations/``."""
     from sea_codegen.errata.writer import write_derivations
+
+    check_out_file("--formulas", args.formulas)
 
     def write(progress: Callable[[str], None]) -> list[Path]:
         written = write_derivations(args.out, progress)

@@ -370,7 +370,9 @@ def write_and_report(out_dir: Path, write: Callable[[Callable[[str], None]], lis
         raise CliError(f"cannot write to --out {str(out_dir)!r}: {exc}") from None
     for path in written:
         print(path)
-    print(f"wrote {len(written)} file(s) to {out_dir} in {time.perf_counter() - start:.1f} s")
+    inside = sum(path.parent == out_dir for path in written)
+    more = "" if inside == len(written) else f" and {len(written) - inside} elsewhere"
+    print(f"wrote {inside} file(s) to {out_dir}{more} in {time.perf_counter() - start:.1f} s")
     return 0
 
 

@@ -5,6 +5,7 @@ from __future__ import annotations
 import argparse
 from pathlib import Path
 
+from sea_codegen.cli.counts import parse_jobs
 from sea_codegen.cli.options import (
     PROG,
     add_design_options,
@@ -42,6 +43,8 @@ def register(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
     p.add_argument("--out", metavar="DIR", type=Path, default=Path("results"),
                    help="output folder (default: results)")
     add_seed(p)
+    p.add_argument("--jobs", metavar="N", type=parse_jobs, default=None,
+                   help="worker processes for Table 2's rows (default: one per CPU)")
     p.set_defaults(handler=run)
 
 
@@ -52,4 +55,4 @@ def run(args: argparse.Namespace) -> int:
     design = design_from_args(args)
     return write_and_report(
         args.out, lambda progress: write_reproduction(args.out, seed=args.seed, design=design,
-                                                      progress=progress))
+                                                      progress=progress, jobs=args.jobs))

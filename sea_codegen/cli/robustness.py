@@ -12,6 +12,7 @@ from pathlib import Path
 from typing import Any
 
 from sea_codegen.cli.counts import parse_search_draws
+from sea_codegen.cli.inputs import check_out_file
 from sea_codegen.cli.options import (
     PROG,
     add_design_options,
@@ -96,7 +97,8 @@ def register(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
     p.add_argument("--band", metavar="LOW,HIGH", type=parse_band, default=(0.1, 10.0),
                    help="task band of --band-tolerance in Hz (default 0.1,10)")
     p.add_argument("--out", metavar="FILE.toml", type=Path, default=None,
-                   help="write the design found (the paper+... families)")
+                   help="write the design found (the families whose step is generated: "
+                   f"{', '.join(GENERATED)})")
     add_json(p)
     p.set_defaults(handler=run)
 
@@ -112,9 +114,7 @@ def run(args: argparse.Namespace) -> int:
         if args.family not in GENERATED:
             raise CliError(f"--out: the {args.family} family is analysis only (its step "
                            f"is not generated); use --family {' or '.join(GENERATED)}")
-        if not args.out.parent.is_dir():
-            raise CliError(f"--out {str(args.out)!r}: folder {str(args.out.parent)!r} does "
-                           "not exist")
+        check_out_file("--out", args.out)
     family = FAMILIES[args.family]
     progress = progress_printer(time.perf_counter(), quiet=args.json)
     nyquist = 0.5 / design.Ts
@@ -172,7 +172,8 @@ def run(args: argparse.Namespace) -> int:
              f", f_ext gain x{out['force_factor']:.3g}, xdot_l gain "
              f"{out['velocity_offset']:+.4g} N s/m"))
     where = ("without model error" if res.delta == 0 else
-             f"over the corners and {args.draws} draws, {out['checked_margin']:.4g} N s/m at "
+             f"over the corners {'only' if args.draws == 0 else f'and {args.draws} draws'}, "
+             f"{out['checked_margin']:.4g} N s/m at "
              "200 fresh draws")
     print(f"worst-case margin min Re I = {out['margin']:.4g} N s/m {where}; "
           f"stiffness error {100 * out['stiffness_error']:.3g} %, largest spectral radius "
@@ -185,5 +186,5 @@ def run(args: argparse.Namespace) -> int:
               f"{res.failed.score.margin:.4g} N s/m"
               + (" (unstable or too slow a mode)" if res.failed.score.margin < -1e3 else ""))
     if args.out is not None and res.delta > 0:
-        print(f"design file: {args.out}")
+        print(f"design: {args.out}")
     return 0

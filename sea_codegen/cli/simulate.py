@@ -127,7 +127,8 @@ def register(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
                    "0.2-3 Hz reference chirp over 10 s, soft environment 1000 N/m, 5 N s/m; "
                    "BIC, BIC-AF, SEFF at 0.5k-2k)")
     p.add_argument("--jobs", metavar="N", type=parse_jobs, default=None,
-                   help="--table2: worker processes for its rows (default: one per CPU)")
+                   help="--table2: worker processes for its rows (default: one per CPU; at "
+                   "most 13, one per row)")
     add_design_options(p, params_default="simulation")
     add_controller_options(p)
     p.add_argument("--input", metavar="chirp|step|sine:F_HZ|FILE.csv", type=parse_input,
@@ -407,6 +408,10 @@ def format_report(r: dict[str, Any], source: str = "") -> str:
     if r["Lambda_P"] is not None:
         lines.append(f"          Lambda_P = P/k = {r['Lambda_P']:.6g}, "
                      f"Lambda_D = D/k = {r['Lambda_D']:.6g} s")
+    ctrl = d["controller"] or {}
+    if ctrl.get("force_gain", 1.0) != 1.0 or ctrl.get("velocity_gain", 0.0) != 0.0:
+        lines.append(f"          free gains: f_ext gain x{ctrl['force_gain']:.4g}, xdot_l gain "
+                     f"{ctrl['velocity_gain']:+.4g} N s/m (not (15)'s)")
     sea = ", ".join(f"{k} = {v:g}" for k, v in d["sea"].items())
     lines.append(f"actuator: {sea} (SI), Ts = {d['Ts']:g} s")
     inp = r["input"]

@@ -11,6 +11,7 @@ from dataclasses import replace
 from pathlib import Path
 from typing import TYPE_CHECKING
 
+from sea_codegen.cli.inputs import check_out_file
 from sea_codegen.cli.options import (
     PROG,
     add_controller_options,
@@ -112,15 +113,6 @@ def register(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
     p.set_defaults(handler=run)
 
 
-def _check_file(option: str, path: Path) -> None:
-    folder = path.parent
-    if not folder.is_dir():
-        raise CliError(f"{option} {str(path)!r}: folder {str(folder)!r} does not exist; "
-                       "create it or give another path")
-    if path.is_dir():
-        raise CliError(f"{option} {str(path)!r} is a folder; give a file")
-
-
 def run(args: argparse.Namespace) -> int:
     """Tune and print the recommendation (exit 2 with the reason when refused)."""
     from sea_codegen.analysis.region import region_figure
@@ -135,8 +127,7 @@ def run(args: argparse.Namespace) -> int:
     ctrl, _ = controller_from_args(args, design, refuse_bic_above_k=False)
     design = design.with_controller(ctrl)
     for option, path in (("--plot", args.plot), ("--out", args.out)):
-        if path is not None:
-            _check_file(option, path)
+        check_out_file(option, path)
     start = time.perf_counter()
     progress = progress_printer(start, quiet=args.json)
     result = tune(design, args.uncertainty, band_hz=args.band,
