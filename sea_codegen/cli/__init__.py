@@ -67,6 +67,15 @@ Run '{PROG} COMMAND --help' for the options of a command.
 """
 
 
+class _Version(argparse.Action):
+    """``--version``: looked up only when asked for (importlib.metadata costs ~70 ms)."""
+
+    def __call__(self, parser: argparse.ArgumentParser, namespace: argparse.Namespace,
+                 values: object, option_string: str | None = None) -> None:
+        print(f"{PROG} {package_version()}")
+        parser.exit()
+
+
 def build_parser() -> argparse.ArgumentParser:
     """Return the argument parser of ``sea-codegen`` (a new one on every call)."""
     parser = Parser(
@@ -76,8 +85,8 @@ def build_parser() -> argparse.ArgumentParser:
         epilog=_MAIN_EPILOG,
         formatter_class=argparse.RawDescriptionHelpFormatter,
     )
-    parser.add_argument("--version", action="version",
-                        version=f"{PROG} {package_version()}")
+    parser.add_argument("--version", action=_Version, nargs=0,
+                        help="print the installed version and exit")
     sub = parser.add_subparsers(dest="command", metavar="COMMAND", parser_class=Parser)
     for command in COMMANDS:
         command.register(sub)

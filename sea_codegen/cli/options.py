@@ -6,7 +6,6 @@ from __future__ import annotations
 
 import argparse
 import dataclasses
-import importlib.metadata
 import math
 import shlex
 import sys
@@ -341,6 +340,8 @@ def check_out_folder(out_dir: Path) -> None:
 def package_version() -> str:
     """The installed sea-codegen's version (``"not installed"`` when run from a source
     tree that pip has not installed)."""
+    import importlib.metadata
+
     try:
         return importlib.metadata.version("sea-codegen")
     except importlib.metadata.PackageNotFoundError:
