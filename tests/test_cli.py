@@ -604,3 +604,15 @@ def test_version(capsys: pytest.CaptureFixture[str]) -> None:
 
     assert main(["--version"]) == 0
     assert capsys.readouterr().out.strip() == f"sea-codegen {sea_codegen.__version__}"
+
+
+def test_help_loads_no_sympy_or_scipy() -> None:
+    """``sea-codegen --help`` (importing the CLI) loads neither SymPy, SciPy nor CasADi: a
+    command imports what it needs when it runs."""
+    import subprocess
+
+    code = ("import sys, sea_codegen.cli as c; c.main(['--help']); "
+            "print(sorted(m for m in ('sympy', 'scipy', 'casadi', 'control') if m in sys.modules))")
+    out = subprocess.run([sys.executable, "-c", code], check=True, capture_output=True,
+                         text=True).stdout
+    assert out.strip().splitlines()[-1] == "[]"

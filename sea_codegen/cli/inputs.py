@@ -12,13 +12,15 @@ import math
 from collections.abc import Callable
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Any, Literal
+from typing import TYPE_CHECKING, Any, Literal
 
 import numpy as np
 import numpy.typing as npt
 
 from sea_codegen.errors import CliError
-from sea_codegen.numeric.design import Design
+
+if TYPE_CHECKING:
+    from sea_codegen.numeric.design import Design
 
 Array = npt.NDArray[np.float64]
 Signal = Literal["chirp", "step", "sine", "csv", "none"]

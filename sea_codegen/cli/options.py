@@ -13,12 +13,14 @@ import time
 from collections.abc import Callable
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Any, NoReturn
+from typing import TYPE_CHECKING, Any, NoReturn
 
 from sea_codegen.cli.counts import parse_seed
 from sea_codegen.errors import CliError
-from sea_codegen.numeric.design import Controller, Design, load_design
 from sea_codegen.params import FIELDS, PRESETS, SeaParams
+
+if TYPE_CHECKING:  # the design (SymPy, SciPy) loads when a command runs, not for --help
+    from sea_codegen.numeric.design import Controller, Design
 
 PROG = "sea-codegen"
 
@@ -293,6 +295,8 @@ def design_from_args(args: argparse.Namespace) -> Design:
     ParameterError
         For a bad file.
     """
+    from sea_codegen.numeric.design import Design, load_design
+
     params_spec = args.params if args.params is not None else None
     if args.design is not None:
         design = load_design(args.design)
@@ -434,6 +438,8 @@ def controller_from_args(args: argparse.Namespace, design: Design,
         P, D without the other, or (``refuse_bic_above_k``) BIC above k (not passive,
         Sec. 3.1). ``usage`` is appended to the first message.
     """
+    from sea_codegen.numeric.design import Controller
+
     c = design.controller
     sea = design.sea
     law_opt = getattr(args, "law", None)
