@@ -68,7 +68,8 @@ Run '{PROG} COMMAND --help' for the options of a command.
 
 
 class _Version(argparse.Action):
-    """``--version``: looked up only when asked for (importlib.metadata costs ~70 ms)."""
+    """``--version``: looked up only when asked for (the first importlib.metadata lookup
+    takes about 40 ms, a fifth of ``--help``)."""
 
     def __call__(self, parser: argparse.ArgumentParser, namespace: argparse.Namespace,
                  values: object, option_string: str | None = None) -> None:
