@@ -188,7 +188,7 @@ def run(args: argparse.Namespace) -> int:
 def run_table2(args: argparse.Namespace) -> int:
     """Run Table 2 and print it next to the paper's."""
     from sea_codegen.analysis.table2 import table2
-    from sea_codegen.derive.paper import table2 as paper_table2
+    from sea_codegen.derive.tables import table2 as paper_table2
     from sea_codegen.params import SeaParams
 
     design = design_from_args(args)
