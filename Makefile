@@ -8,8 +8,9 @@
 #                   with the command that installs it (firmware/install-toolchain.sh)
 #   make lint       ruff check sea_codegen tests
 #   make typecheck  mypy (strict, files from pyproject.toml)
-#   make derive     write derivations/ and sea_codegen/derive/seff_formulas.py (the gain
-#                   formulas (15)/(17) as generated Python), and print the wall time
+#   make derive     write derivations/ and the generated formula modules of sea_codegen/
+#                   (model_formulas.py, derive/seff_formulas.py, derive/law_formulas.py:
+#                   what the numeric code evaluates, without SymPy), and print the wall time
 #   make generate   write generated/ (C of the KF + SEFF step, double and float32)
 #   make firmware   cross-compile the float32 steps + example firmware (Cortex-M4F) into
 #                   build/firmware (as root with apt-get, installs the cross compiler and
@@ -57,7 +58,7 @@ test: toolchain $(STAMP) lint typecheck
 
 derive: $(STAMP)
 	@start=$$(date +%s.%N); \
-	$(BIN)/sea-codegen derive --out derivations --formulas sea_codegen/derive/seff_formulas.py; \
+	$(BIN)/sea-codegen derive --out derivations --formulas sea_codegen; \
 	rc=$$?; \
 	end=$$(date +%s.%N); \
 	awk -v s="$$start" -v e="$$end" 'BEGIN { printf "make derive: wall time %.1f s\n", e - s }'; \

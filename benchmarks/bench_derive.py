@@ -6,7 +6,9 @@ Two figures per run, each a fresh interpreter (no state from earlier runs: "cold
 
 * **make derive**: the whole command ``make derive`` runs (since issue 15: ``sea-codegen
   derive --out D --formulas F``, one process; before: ``sea-codegen derive`` and then
-  ``python -m sea_codegen.derive.formulas F``, two), from process start to exit;
+  ``python -m sea_codegen.derive.formulas F``, two; since the run-time formula modules,
+  ``--formulas DIR`` writes three modules into a package folder), from process start to
+  exit;
 * **sections**: a process that imports :mod:`sea_codegen.errata.writer` and calls
   :func:`~sea_codegen.errata.writer.write_derivations` into a temporary folder; the
   progress lines it reports (one per section) are timestamped, so a section's time is the
@@ -15,7 +17,8 @@ Two figures per run, each a fresh interpreter (no state from earlier runs: "cold
   first process waiting for it).
 
 The written files are compared byte for byte with the committed ``derivations/`` and
-``sea_codegen/derive/seff_formulas.py``.
+generated formula modules (``sea_codegen/derive/seff_formulas.py``, and
+``model_formulas.py``, ``derive/law_formulas.py`` where the checkout writes them).
 
 ``--compare DIR`` runs another checkout's ``sea_codegen`` (e.g. ``git archive`` of main
 unpacked in DIR) in the same session, alternating with this one, and prints both side by
@@ -78,9 +81,14 @@ def run_make_derive(src: Path, out: Path) -> float:
     env = dict(os.environ, PYTHONPATH=str(src))
     cli = [sys.executable, "-m", "sea_codegen.cli", "derive", "--out", str(out)]
     formulas = out / "seff_formulas.py"
-    one_process = "--formulas" in (src / "sea_codegen/cli/derive.py").read_text()
-    commands = ([[*cli, "--formulas", str(formulas)]] if one_process else
-                [cli, [sys.executable, "-m", "sea_codegen.derive.formulas", str(formulas)]])
+    source = (src / "sea_codegen/cli/derive.py").read_text()
+    if "write_modules" in source:  # --formulas DIR: a package folder
+        (out / "pkg" / "derive").mkdir(parents=True)
+        commands = [[*cli, "--formulas", str(out / "pkg")]]
+    elif "--formulas" in source:
+        commands = [[*cli, "--formulas", str(formulas)]]
+    else:
+        commands = [cli, [sys.executable, "-m", "sea_codegen.derive.formulas", str(formulas)]]
     start = time.perf_counter()
     for command in commands:
         subprocess.run(command, cwd=src, env=env, check=True, capture_output=True)
@@ -92,9 +100,11 @@ def identical(out: Path, ref: Path) -> bool:
     if ``out`` has one)."""
     names = sorted(p.name for p in ref.iterdir() if p.is_file())
     match, mismatch, errors = filecmp.cmpfiles(ref, out, names, shallow=False)
-    formulas = out / "seff_formulas.py"
-    same_formulas = not formulas.exists() or filecmp.cmp(
-        formulas, ROOT / "sea_codegen/derive/seff_formulas.py", shallow=False)
+    written = [(out / "seff_formulas.py", "derive/seff_formulas.py")] + [
+        (out / "pkg" / rel, rel) for rel in ("model_formulas.py", "derive/seff_formulas.py",
+                                             "derive/law_formulas.py")]
+    same_formulas = all(filecmp.cmp(path, ROOT / "sea_codegen" / rel, shallow=False)
+                        for path, rel in written if path.exists())
     return not mismatch and not errors and len(match) == len(names) and same_formulas
 
 

@@ -1,6 +1,7 @@
 """The numeric plant: the two-mass model (2) evaluated for one actuator (SI units).
 
-Built once per actuator from :func:`sea_codegen.model.plant_model` (cached, read-only
+Built once per actuator from :func:`sea_codegen.model.plant_model` (its matrices
+generated into :mod:`sea_codegen.model_formulas`: no SymPy at run time; cached, read-only
 arrays) and used by everything numeric: the gains' stability check, the simulation, the
 closed-loop assembly, the tuner, the experiments and the cross-checks.
 
@@ -20,9 +21,8 @@ from dataclasses import dataclass
 import numpy as np
 import numpy.typing as npt
 import scipy.linalg
-import sympy as sp
 
-from sea_codegen import model as m
+from sea_codegen import model_formulas
 from sea_codegen.params import SeaParams
 
 Array = npt.NDArray[np.float64]
@@ -73,24 +73,17 @@ class NumericPlant:
             raise ValueError(f"unknown plant input {exc.args[0]!r}; use {INPUTS}") from None
 
 
-def _evaluate(mat: sp.Matrix, subs: dict[sp.Symbol, float]) -> Array:
-    return np.array(mat.subs(subs), dtype=float)
-
-
 @functools.cache
 def numeric_plant(params: SeaParams) -> NumericPlant:
-    """The continuous plant (2) of ``params``, evaluated from the derived SymPy model."""
-    pm = m.plant_model()
-    subs = m.param_subs(params.as_dict())
-    return NumericPlant(
-        A=_frozen(_evaluate(pm.A, subs)),
-        B=_frozen(_evaluate(pm.B, subs)[:, 0]),
-        B_f=_frozen(_evaluate(pm.B_f, subs)[:, 0]),
-        B_g=_frozen(_evaluate(pm.B_g, subs)[:, 0]),
-        C=_frozen(_evaluate(pm.C, subs)),
-        D_f=_frozen(_evaluate(pm.D_f, subs)[:, 0]),
-        D_g=_frozen(_evaluate(pm.D_g, subs)[:, 0]),
-    )
+    """The continuous plant (2) of ``params``: the derived SymPy model
+    (:func:`sea_codegen.model.plant_model`) evaluated by its generated
+    :func:`sea_codegen.model_formulas.plant_matrices`."""
+    A, B, B_f, B_g, C, D_f, D_g = (
+        np.array(mat, dtype=np.float64)
+        for mat in model_formulas.plant_matrices(*params.as_dict().values()))
+    return NumericPlant(A=_frozen(A), B=_frozen(B[:, 0]), B_f=_frozen(B_f[:, 0]),
+                        B_g=_frozen(B_g[:, 0]), C=_frozen(C), D_f=_frozen(D_f[:, 0]),
+                        D_g=_frozen(D_g[:, 0]))
 
 
 @functools.cache

@@ -228,7 +228,24 @@ def test_process_exit_code_and_no_traceback() -> None:
 
 def test_console_script_is_declared() -> None:
     scripts = {ep.name: ep.value for ep in entry_points(group="console_scripts")}
-    assert scripts.get("sea-codegen") == "sea_codegen.cli:main"
+    assert scripts.get("sea-codegen") == "sea_codegen.cli:run"
+
+
+def test_console_script_exits_with_mains_code(monkeypatch: pytest.MonkeyPatch,
+                                              capsys: pytest.CaptureFixture[str]) -> None:
+    import gc
+
+    from sea_codegen.cli import run
+
+    for argv, code in ((["sea-codegen", "--version"], 0), (["sea-codegen", "nope"], 2)):
+        monkeypatch.setattr(sys, "argv", argv)
+        try:
+            with pytest.raises(SystemExit) as exc:
+                run()
+        finally:
+            gc.unfreeze()  # run() freezes the heap for the shutdown that follows it
+        assert exc.value.code == code
+    assert "sea-codegen" in capsys.readouterr().out
 
 
 # ---------------------------------------------------------------------------------------
@@ -400,16 +417,21 @@ def test_derive_formulas_writes_the_gain_module(
     module = types.ModuleType("sea_codegen.errata.writer")
     module.write_derivations = write_derivations  # type: ignore[attr-defined]
     monkeypatch.setitem(sys.modules, "sea_codegen.errata.writer", module)
-    path = tmp_path / "seff_formulas.py"
-    assert main(["derive", "--out", str(tmp_path / "d"), "--formulas", str(path)]) == 0
-    assert path.read_text(encoding="utf-8") == formulas.GENERATED.read_text(encoding="utf-8")
+    package = tmp_path / "pkg"
+    (package / "derive").mkdir(parents=True)
+    assert main(["derive", "--out", str(tmp_path / "d"), "--formulas", str(package)]) == 0
     out, err = capsys.readouterr()
-    assert str(path) in out.splitlines() and "gain module" in err
+    for mod in formulas.MODULES:
+        path = package / mod.path
+        assert path.read_text(encoding="utf-8") == (
+            formulas.PACKAGE / mod.path).read_text(encoding="utf-8")
+        assert str(path) in out.splitlines()
+    assert "formula modules" in err
     assert out.splitlines()[-1].startswith("wrote 0 file(s) to ")
-    assert " and 1 elsewhere in " in out.splitlines()[-1]
-    # a --formulas path in a missing folder is refused before any work
+    assert f" and {len(formulas.MODULES)} elsewhere in " in out.splitlines()[-1]
+    # a --formulas folder that is not a package folder is refused before any work
     assert main(["derive", "--out", str(tmp_path / "d"), "--formulas",
-                 str(tmp_path / "missing" / "f.py")]) == 2
+                 str(tmp_path / "missing")]) == 2
     assert "--formulas" in capsys.readouterr().err
 
 

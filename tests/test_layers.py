@@ -1,6 +1,6 @@
 """The folders show the layers, and imports point one way (down).
 
-model (errors, params, model, plant) → derive/ → errata/ → numeric/ → reference →
+model (errors, params, model, model_formulas, plant) → derive/ → errata/ → numeric/ → reference →
 codegen/ → sim/ → analysis/ → cli/. A module may import its own layer and the layers
 below; every import counts, also one inside a function (a lazy import is still a
 dependency). The package face ``sea_codegen/__init__.py`` re-exports the public API and
@@ -16,7 +16,8 @@ import pytest
 
 PACKAGE = Path(__file__).resolve().parent.parent / "sea_codegen"
 LAYERS: tuple[tuple[str, ...], ...] = (
-    ("sea_codegen.errors", "sea_codegen.params", "sea_codegen.model", "sea_codegen.plant"),
+    ("sea_codegen.errors", "sea_codegen.params", "sea_codegen.model", "sea_codegen.model_formulas",
+     "sea_codegen.plant"),
     ("sea_codegen.derive",),
     ("sea_codegen.errata",),
     ("sea_codegen.numeric",),

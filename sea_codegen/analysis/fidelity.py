@@ -19,6 +19,7 @@ from typing import Any
 import numpy as np
 
 from sea_codegen.analysis.passivity import box_corners
+from sea_codegen.derive import law_formulas
 from sea_codegen.errors import SeaCodegenError
 from sea_codegen.numeric.design import Design
 from sea_codegen.params import SeaParams
@@ -46,16 +47,11 @@ def f_motor_bounds(Ts: float) -> tuple[float, float]:
     return 1.0, 0.3 / Ts
 
 
-@functools.cache
 def _target_function() -> Callable[..., Any]:
-    import sympy as sp
-
-    from sea_codegen import model as m
-    from sea_codegen.derive.seff import target_impedance as target
-
-    fn: Callable[..., Any] = sp.lambdify((m.M_l, m.k_des, m.b_des, m.s),
-                                         target(damping=m.b_des), "numpy")
-    return fn
+    """The target impedance of :func:`sea_codegen.derive.seff.target_impedance` in
+    ``(M_l, k_des, b_des, s)`` (the generated
+    :func:`sea_codegen.derive.law_formulas.target_impedance`)."""
+    return law_formulas.target_impedance
 
 
 def target_impedance(design: Design, omegas: np.ndarray) -> np.ndarray:

@@ -24,6 +24,7 @@ on stderr with exit code 2; no traceback.
 from __future__ import annotations
 
 import argparse
+import gc
 import sys
 from collections.abc import Callable, Sequence
 
@@ -141,4 +142,19 @@ def main(argv: Sequence[str] | None = None) -> int:
         return _fail(" ".join(str(exc).split()))
 
 
-__all__ = ["build_parser", "main"]
+def run() -> None:
+    """The ``sea-codegen`` console script (and ``python -m sea_codegen.cli``): :func:`main`
+    on ``sys.argv``, then exit with its code.
+
+    The heap is frozen (:func:`gc.freeze`) before the interpreter shuts down: the garbage
+    collections of the shutdown would otherwise walk every object a command leaves
+    behind, about 0.2 s after ``simulate --table2`` (measured; 0.05 s frozen). Frozen
+    objects are still freed, and exit handlers still run.
+    """
+    code = main()
+    sys.stdout.flush()
+    gc.freeze()
+    sys.exit(code)
+
+
+__all__ = ["build_parser", "main", "run"]

@@ -1,7 +1,5 @@
 """``python -m sea_codegen.cli``."""
 
-import sys
+from sea_codegen.cli import run
 
-from sea_codegen.cli import main
-
-sys.exit(main())
+run()

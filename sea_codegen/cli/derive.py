@@ -6,8 +6,8 @@ import argparse
 from collections.abc import Callable
 from pathlib import Path
 
-from sea_codegen.cli.inputs import check_out_file
 from sea_codegen.cli.options import PROG, write_and_report
+from sea_codegen.errors import CliError
 
 EPILOG = f"""\
 Derives every result of the paper with SymPy from the equations of motion and writes them
@@ -17,13 +17,16 @@ N s/m). Progress goes to stderr; the written files and the elapsed time to stdou
 Sections 4-6 (KF-SEFF, model errors, noise sensitivity) and their cross-checks run in a
 second process, alongside the rest (about 10 s in all on 2 quiet cores).
 
---formulas PATH also writes the SEFF gain formulas (15)/(17) as a Python module (the
-committed sea_codegen/derive/seff_formulas.py that the tuner imports; `make derive` passes
-it), from the derivation this run made.
+--formulas DIR also writes the derived formulas the numeric code evaluates as Python
+modules into the package folder DIR, from the derivation this run made: model_formulas.py
+(the model's matrices), derive/seff_formulas.py (the SEFF gains (15)/(17)) and
+derive/law_formulas.py (reference gains, BIC / BIC-AF gains, target impedance). They are
+committed in sea_codegen/, so that simulating and tuning run without SymPy; `make derive`
+passes --formulas sea_codegen.
 
 example:
   {PROG} derive --out derivations
-  {PROG} derive --out derivations --formulas sea_codegen/derive/seff_formulas.py
+  {PROG} derive --out derivations --formulas sea_codegen
 """
 
 
@@ -34,8 +37,9 @@ def register(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
                        epilog=EPILOG, formatter_class=argparse.RawDescriptionHelpFormatter)
     p.add_argument("--out", metavar="DIR", type=Path, default=Path("derivations"),
                    help="output folder (default: derivations)")
-    p.add_argument("--formulas", metavar="PATH", type=Path, default=None,
-                   help="also write the SEFF gain module (15)/(17) to PATH")
+    p.add_argument("--formulas", metavar="DIR", type=Path, default=None,
+                   help="also write the generated formula modules into the package folder "
+                   "DIR (model_formulas.py, derive/seff_formulas.py, derive/law_formulas.py)")
     p.set_defaults(handler=run)
 
 
@@ -43,15 +47,17 @@ def run(args: argparse.Namespace) -> int:
     """Write ``derivations/``."""
     from sea_codegen.errata.writer import write_derivations
 
-    check_out_file("--formulas", args.formulas)
+    if args.formulas is not None and not (args.formulas / "derive").is_dir():
+        raise CliError(f"--formulas {str(args.formulas)!r}: not a package folder (no "
+                       "derive/ in it); give the sea_codegen source folder")
 
     def write(progress: Callable[[str], None]) -> list[Path]:
         written = write_derivations(args.out, progress)
         if args.formulas is not None:
             from sea_codegen.derive import formulas
 
-            progress("derive: the SEFF gain module (15)/(17)")
-            written.append(formulas.write_module(args.formulas))
+            progress("derive: the generated formula modules")
+            written += formulas.write_modules(args.formulas)
         return written
 
     return write_and_report(args.out, write)

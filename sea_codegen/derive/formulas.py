@@ -1,106 +1,344 @@
-"""The SEFF gain formulas (15) and (17) as a generated, committed Python module.
+"""The derived formulas the numeric layers evaluate, as generated, committed Python modules.
 
-Solving for the gains (:func:`sea_codegen.derive.seff.derive_spring`,
-:func:`~sea_codegen.derive.seff.derive_voigt`) takes about a second of SymPy; every
-process that evaluates a SEFF gain (the tuner, ``sea-codegen simulate --table2``) paid it at
-start. :func:`module_source` prints the solved expressions once, with the printer of
-``sympy.lambdify(..., modules="numpy")``, into :data:`GENERATED`
-(``sea_codegen/derive/seff_formulas.py``, committed like the C of ``generated/``), which
-:mod:`sea_codegen.numeric.gains` imports instead of lambdifying at run time. No formula is
-typed by hand: each returned expression is the abstract syntax tree of the lambdified
-function's (the same arithmetic in the same order, hence the same bits), and
-``tests/test_formulas.py`` regenerates the module and compares it byte for byte
-(``pytest --update-golden`` or ``make derive`` rewrites it).
+The numeric layers (the plant, the Kalman filter's model, the gains, the tuner's target,
+the simulation) evaluate expressions that SymPy derives: the model matrices of (2) and (8),
+the SEFF gains (15)/(17) and their reference gains, the BIC / BIC-AF run-time law, the
+target impedance. Deriving them costs SymPy seconds, and importing SymPy alone a third of
+a second: every process that simulated or tuned paid both at start. :func:`module_source`
+prints each derived expression once, with the printer of ``sympy.lambdify(...,
+modules="numpy")``, into the modules of :data:`MODULES` (committed like the C of
+``generated/``):
 
-Run ``python -m sea_codegen.derive.formulas [PATH]`` to (re)write it, or ``sea-codegen derive
---formulas PATH`` (what ``make derive`` runs), which reuses that run's derivation.
+* ``sea_codegen/model_formulas.py`` -- the plant (2), the augmented models (8) and their
+  variants, the load's acceleration from (1) (:mod:`sea_codegen.model`);
+* ``sea_codegen/derive/seff_formulas.py`` -- the SEFF gains (15) and (17)
+  (:mod:`sea_codegen.derive.seff`);
+* ``sea_codegen/derive/law_formulas.py`` -- the SEFF reference gains and reference motion
+  (:mod:`sea_codegen.derive.tracking`), the BIC / BIC-AF gains and reference gains
+  (:mod:`sea_codegen.derive.bic`), the target impedance, and the names of states, signals
+  and tunings.
+
+No formula is typed by hand: each returned expression is the abstract syntax tree of the
+lambdified function's (the same arithmetic in the same order, hence the same bits), and
+``tests/test_formulas.py`` regenerates the modules and compares them byte for byte
+(``pytest --update-golden`` or ``make derive`` rewrites them), checks the bits against
+``sympy.lambdify`` and the values against SymPy's own substitution.
+
+Run ``python -m sea_codegen.derive.formulas [PACKAGE_DIR]`` to (re)write them, or
+``sea-codegen derive --formulas PACKAGE_DIR`` (what ``make derive`` runs), which reuses
+that run's derivation.
 """
 
 from __future__ import annotations
 
 import ast
 import inspect
+import itertools
 import sys
+from collections.abc import Callable
+from dataclasses import dataclass
 from pathlib import Path
+from typing import Any
 
 import sympy as sp
 
 from sea_codegen import model as m
-from sea_codegen.derive import seff
+from sea_codegen.derive import bic, seff, tracking
 
-GENERATED = Path(__file__).with_name("seff_formulas.py")
-"""The committed generated module."""
+PACKAGE = Path(__file__).resolve().parent.parent
+"""The ``sea_codegen`` source folder the modules are written into by default."""
+GENERATED = PACKAGE / "derive" / "seff_formulas.py"
+"""The committed SEFF gain module (15)/(17)."""
 FUNCTIONS: tuple[tuple[str, bool], ...] = (("spring_gains", False), ("voigt_gains", True))
-"""(name, voigt) of the generated functions: the pure-spring gains (15), the Voigt (17)."""
-_DOC = {
-    False: "The SEFF pure-spring gains (15), ``u = -K x_e`` on ``derive.seff.SPRING_STATE``.",
-    True: "The SEFF Voigt gains (17), ``u = -K x_e`` on ``derive.seff.VOIGT_STATE``.",
-}
+"""(name, voigt) of the SEFF gain functions: the pure-spring gains (15), the Voigt (17)."""
+
+
+@dataclass(frozen=True)
+class Formula:
+    """One generated function: ``name(*args) -> exprs`` (nested lists / tuples)."""
+
+    name: str
+    args: Callable[[], list[sp.Symbol]]
+    exprs: Callable[[], Any]
+    doc: str
+    returns: str = "list[float]"
+    arg_type: str = "float"
+    printer: str = "math"
+    """The lambdify module whose printer prints it: ``"math"`` (``1/x``), or ``"numpy"``
+    (``x**(-1.0)``; the SEFF gains, generated so before)."""
+
+
+@dataclass(frozen=True)
+class Constant:
+    """One generated constant ``name: annotation = repr(value())``."""
+
+    name: str
+    annotation: str
+    value: Callable[[], object]
+    doc: str
+
+
+@dataclass(frozen=True)
+class Module:
+    """One generated module: its path in the package, banner, docstring and items."""
+
+    path: str
+    banner: tuple[str, ...]
+    doc: str
+    items: tuple[Formula | Constant, ...]
+
+    @property
+    def formulas(self) -> tuple[Formula, ...]:
+        """Its functions."""
+        return tuple(i for i in self.items if isinstance(i, Formula))
 
 
 def formula_args(voigt: bool) -> list[sp.Symbol]:
-    """Arguments of the gain formulas: ``M_m, B_m, M_l, B_l, k, k_des, P, D[, b_des]``."""
+    """Arguments of the SEFF gain formulas: ``M_m, B_m, M_l, B_l, k, k_des, P, D[, b_des]``."""
     return [*m.PARAM_SYMBOLS, m.k_des, m.P, m.D, *([m.b_des] if voigt else [])]
 
 
-def lambdified(voigt: bool) -> sp.FunctionClass:
-    """``sympy.lambdify`` of the derived gains (what the generated function reproduces)."""
-    der = seff.derive_voigt() if voigt else seff.derive_spring()
-    return sp.lambdify(formula_args(voigt), list(der.gains), modules="numpy")
+def _params() -> list[sp.Symbol]:
+    return list(m.PARAM_SYMBOLS)
 
 
-def returned_expressions(voigt: bool) -> list[ast.expr]:
-    """The elements of the list the lambdified gains return, as Python syntax trees.
+def _matrix(mat: sp.MatrixBase) -> list[list[sp.Expr]]:
+    return [list(row) for row in mat.tolist()]
+
+
+def _plant() -> tuple[list[list[sp.Expr]], ...]:
+    pm = m.plant_model()
+    return tuple(_matrix(getattr(pm, n)) for n in ("A", "B", "B_f", "B_g", "C", "D_f", "D_g"))
+
+
+VARIANTS: tuple[tuple[int, str, str], ...] = tuple(
+    v for v in itertools.product((0, 1), ("delta", "load"), ("input", "state", "none"))
+    if not (v[2] == "state" and (v[1] == "delta" or v[0] == 1)))
+"""(force_order, accelerometer, gravity) of the observable augmented models (8)."""
+
+
+def augmented_name(variant: tuple[int, str, str]) -> str:
+    """Name of the generated function of one augmented model."""
+    return "augmented_{}_{}_{}".format(*variant)
+
+
+def _augmented(variant: tuple[int, str, str]) -> tuple[list[list[sp.Expr]], ...]:
+    am = m.augmented_model(*variant)  # type: ignore[arg-type]
+    return tuple(_matrix(getattr(am, n)) for n in ("A_e", "B_e", "B_w", "C_e", "D_e"))
+
+
+def _augmented_names() -> dict[tuple[int, str, str], tuple[tuple[str, ...], ...]]:
+    out: dict[tuple[int, str, str], tuple[tuple[str, ...], ...]] = {}
+    for v in VARIANTS:
+        am = m.augmented_model(*v)  # type: ignore[arg-type]
+        out[v] = (am.state, am.inputs, am.outputs, am.process_noise, am.measurement_noise)
+    return out
+
+
+def _acceleration_args() -> list[sp.Symbol]:
+    return [*m.PARAM_SYMBOLS, m.xm_d, m.xm, m.xl_d, m.xl, m.f_ext]
+
+
+def _seff_gains(voigt: bool) -> list[sp.Expr]:
+    return list((seff.derive_voigt() if voigt else seff.derive_spring()).gains)
+
+
+def _reference_motion(voigt: bool) -> tuple[list[list[sp.Expr]], list[sp.Expr]]:
+    """``(S, q)``: :math:`x_{e,ref} = S r`, :math:`u_{ref} = q r` of
+    :func:`sea_codegen.derive.tracking.seff_reference_state`."""
+    x_ref, u_ref = tracking.seff_reference_state(voigt)
+    syms = tracking.ref_syms[:len(tracking.seff_feedforward(voigt).reference)]
+    S = [[sp.expand(x).coeff(v) for v in syms] for x in x_ref]
+    return S, [sp.expand(u_ref).coeff(v) for v in syms]
+
+
+def _bic_args() -> list[sp.Symbol]:
+    return [*m.PARAM_SYMBOLS, *bic.bic_gain_expressions()[0]]
+
+
+_PARAMS_DOC = "(arguments in SI units: ``M_m, B_m, M_l, B_l, k``)"
+_M = "list[list[float]]"
+
+MODULES: tuple[Module, ...] = (
+    Module(
+        "model_formulas.py",
+        ("# Generated by sea_codegen.derive.formulas (`make derive`) with SymPy {sympy} "
+         "from model.py", "# (plant_model: (2), augmented_model: (8) and variants, "
+         "accelerations: (1)), printed as sympy.lambdify prints them."),
+        "The model's matrices and the load's acceleration of :mod:`sea_codegen.model`, "
+        "generated by\n:mod:`sea_codegen.derive.formulas` " + _PARAMS_DOC + ".",
+        (Formula("plant_matrices", _params, _plant,
+                 "``A, B, B_f, B_g, C, D_f, D_g`` of (2) (:func:`sea_codegen.model.plant_model`"
+                 ").", f"tuple[{_M}, ...]"),
+         *(Formula(augmented_name(v), _params, lambda v=v: _augmented(v),  # type: ignore[misc]
+                   "``A_e, B_e, B_w, C_e, D_e`` of :func:`sea_codegen.model.augmented_model`"
+                   f"{v}.", f"tuple[{_M}, ...]") for v in VARIANTS),
+         Constant("AUGMENTED_NAMES", "dict[tuple[int, str, str], tuple[tuple[str, ...], "
+                  "...]]", _augmented_names,
+                  "(force_order, accelerometer, gravity) -> the names of the state, inputs, "
+                  "outputs, process noise and measurement noise."),
+         Formula("load_acceleration", _acceleration_args,
+                 lambda: m.accelerations()[1].subs(m.a_g, 0),
+                 ":math:`\\ddot x_l` [m/s²] of (1) without gravity.", "Any", "Any"))),
+    Module(
+        "derive/seff_formulas.py",
+        ("# Generated by sea_codegen.derive.formulas (`make derive`) with SymPy {sympy} "
+         "from derive/seff.py", "# (derive_spring: (15), derive_voigt: (17)), printed as "
+         "sympy.lambdify prints them."),
+        "The SEFF gain formulas (15) and (17) of :mod:`sea_codegen.derive.seff`, generated "
+        "by\n:mod:`sea_codegen.derive.formulas` (arguments in SI units: ``M_m, B_m, M_l, "
+        "B_l, k, k_des,\nP, D[, b_des]``).",
+        tuple(Formula(name, lambda v=voigt: formula_args(v),  # type: ignore[misc]
+                      lambda v=voigt: _seff_gains(v),  # type: ignore[misc]
+                      ("The SEFF Voigt gains (17), ``u = -K x_e`` on "
+                       "``derive.seff.VOIGT_STATE``." if voigt else
+                       "The SEFF pure-spring gains (15), ``u = -K x_e`` on "
+                       "``derive.seff.SPRING_STATE``."), printer="numpy")
+              for name, voigt in FUNCTIONS)),
+    Module(
+        "derive/law_formulas.py",
+        ("# Generated by sea_codegen.derive.formulas (`make derive`) with SymPy {sympy} "
+         "from derive/tracking.py,", "# derive/bic.py and derive/seff.py, printed as "
+         "sympy.lambdify prints them."),
+        "The control laws' formulas and names, generated by "
+        ":mod:`sea_codegen.derive.formulas`: the SEFF\nreference gains and reference "
+        "motion (:mod:`sea_codegen.derive.tracking`), the BIC / BIC-AF gains\nand "
+        "reference gains (:mod:`sea_codegen.derive.bic`), the target impedance "
+        "(:mod:`sea_codegen.derive.seff`)\n(SI units).",
+        (Constant("SPRING_STATE", "tuple[str, ...]", lambda: seff.SPRING_STATE,
+                  "The SEFF pure-spring estimator state."),
+         Constant("VOIGT_STATE", "tuple[str, ...]", lambda: seff.VOIGT_STATE,
+                  "The SEFF Voigt estimator state."),
+         Constant("REFERENCE", "tuple[str, ...]", lambda: tracking.REFERENCE,
+                  "The reference and its derivatives [m, m/s, m/s², m/s³]."),
+         Constant("SPRING_REFERENCE", "tuple[str, ...]",
+                  lambda: tracking.seff_feedforward(False).reference,
+                  "The reference input of the SEFF pure-spring law."),
+         Constant("VOIGT_REFERENCE", "tuple[str, ...]",
+                  lambda: tracking.seff_feedforward(True).reference,
+                  "The reference input of the SEFF Voigt law."),
+         Constant("BIC_SIGNALS", "tuple[str, ...]", lambda: bic.BIC_SIGNALS,
+                  "The signals of the BIC / BIC-AF law."),
+         Constant("BIC_TUNING", "tuple[str, ...]", lambda: bic.BIC_TUNING,
+                  "The run-time tuning of the BIC / BIC-AF step."),
+         Constant("BIC_REFERENCE_SIGNALS", "tuple[str, ...]",
+                  lambda: tracking.BIC_REFERENCE_SIGNALS,
+                  "What the reference contributes to the BIC / BIC-AF step."),
+         *(Formula(f"{name}_reference_gains", lambda v=voigt: formula_args(v),  # type: ignore[misc]
+                   lambda v=voigt: list(tracking.seff_feedforward(v).K_r),  # type: ignore[misc]
+                   f"SEFF {name} reference gains ``K_r`` (``u += K_r r``).")
+           for name, voigt in (("spring", False), ("voigt", True))),
+         *(Formula(f"{name}_reference_motion", _params,
+                   lambda v=voigt: _reference_motion(v),  # type: ignore[misc]
+                   f"``(S, q)`` of the SEFF {name} law's reference motion, "
+                   ":math:`x_{e,ref} = S r`, :math:`u_{ref} = q r`.",
+                   "tuple[list[list[float]], list[float]]")
+           for name, voigt in (("spring", False), ("voigt", True))),
+         Formula("bic_gains", _bic_args, lambda: _matrix(bic.bic_gain_expressions()[1]),
+                 "BIC / BIC-AF gains on ``BIC_SIGNALS`` (``u = -K_b sigma``), the params "
+                 "then ``BIC_TUNING``.", _M),
+         Formula("bic_reference_gains", _bic_args,
+                 lambda: _matrix(tracking.bic_reference_gain_expressions()[1]),
+                 "BIC / BIC-AF reference gains on ``BIC_REFERENCE_SIGNALS``, the params then "
+                 "``BIC_TUNING``.", _M),
+         Formula("target_impedance", lambda: [m.M_l, m.k_des, m.b_des, m.s],
+                 lambda: seff.target_impedance(damping=m.b_des),
+                 "The target :math:`M_l s + b_{des} + k_{des}/s` [N s/m].", "Any", "Any"))),
+)
+"""The generated modules, in the order :func:`write_modules` writes them."""
+
+
+def lambdified(formula: Formula | bool) -> Callable[..., Any]:
+    """``sympy.lambdify`` of a formula (what the generated function reproduces); a bool:
+    the SEFF gains (``True``: Voigt)."""
+    if isinstance(formula, bool):
+        formula = MODULES[1].formulas[int(formula)]
+    fn: Callable[..., Any] = sp.lambdify(formula.args(), formula.exprs(),
+                                         modules=formula.printer)
+    return fn
+
+
+def returned_expression(formula: Formula) -> ast.expr:
+    """What the lambdified formula returns, as a Python syntax tree.
 
     Raises
     ------
     ValueError
-        If the lambdified function is not one ``return [...]`` of arithmetic on its
-        arguments (then the generated module would need lambdify's namespace).
+        If the lambdified function is not one ``return`` of arithmetic on its arguments
+        (then the generated module would need lambdify's namespace).
     """
-    fn = lambdified(voigt)
+    fn = lambdified(formula)
     code = fn.__code__
     if code.co_names:
-        raise ValueError(f"the lambdified gains use globals {code.co_names}")
-    tree = ast.parse(inspect.getsource(fn))
-    body = tree.body[0]
+        raise ValueError(f"{formula.name}: the lambdified expressions use globals "
+                         f"{code.co_names}")
+    body = ast.parse(inspect.getsource(fn)).body[0]
     if not (isinstance(body, ast.FunctionDef) and len(body.body) == 1
-            and isinstance(body.body[0], ast.Return)
-            and isinstance(body.body[0].value, ast.List)):
-        raise ValueError("the lambdified gains are not one `return [...]`")
-    return list(body.body[0].value.elts)
+            and isinstance(body.body[0], ast.Return) and body.body[0].value is not None):
+        raise ValueError(f"{formula.name}: the lambdified function is not one `return`")
+    return body.body[0].value
 
 
-def _function(name: str, voigt: bool) -> str:
-    args = ", ".join(f"{a.name}: float" for a in formula_args(voigt))
-    items = "".join(f"        {ast.unparse(e)},\n" for e in returned_expressions(voigt))
-    return (f"def {name}({args}) -> list[float]:\n"
-            f'    """{_DOC[voigt]}"""\n'
-            f"    return [\n{items}    ]\n")
+def returned_expressions(voigt: bool) -> list[ast.expr]:
+    """The elements of the list the lambdified SEFF gains return (``True``: Voigt)."""
+    ret = returned_expression(MODULES[1].formulas[int(voigt)])
+    assert isinstance(ret, ast.List)
+    return list(ret.elts)
 
 
-def module_source() -> str:
-    """The text of :data:`GENERATED` (banner, then one function per :data:`FUNCTIONS`)."""
-    banner = (f"# Generated by sea_codegen.derive.formulas (`make derive`) with SymPy "
-              f"{sp.__version__} from derive/seff.py\n"
-              "# (derive_spring: (15), derive_voigt: (17)), printed as sympy.lambdify "
-              "prints them.\n"
-              "# Do not edit: run `make derive` (tests/test_formulas.py checks it is "
-              "current).\n"
-              "# ruff: noqa: E501\n")
-    doc = ('"""The SEFF gain formulas (15) and (17) of :mod:`sea_codegen.derive.seff`, '
-           "generated by\n:mod:`sea_codegen.derive.formulas` (arguments in SI units: "
-           "``M_m, B_m, M_l, B_l, k, k_des,\nP, D[, b_des]``).\n"
-           '"""\n')
-    functions = "\n\n".join(_function(name, voigt) for name, voigt in FUNCTIONS)
-    return f"{banner}{doc}\n\n{functions}"
+def _indented(node: ast.expr) -> str:
+    """The returned value, one element per line for a list or tuple."""
+    if isinstance(node, (ast.List, ast.Tuple)) and node.elts:
+        open_, close = ("[", "]") if isinstance(node, ast.List) else ("(", ")")
+        items = "".join(f"        {ast.unparse(e)},\n" for e in node.elts)
+        return f"{open_}\n{items}    {close}"
+    return ast.unparse(node)
+
+
+def _function(f: Formula) -> str:
+    args = ", ".join(f"{a.name}: {f.arg_type}" for a in f.args())
+    raw = "r" if "\\" in f.doc else ""
+    return (f"def {f.name}({args}) -> {f.returns}:\n"
+            f'    {raw}"""{f.doc}"""\n'
+            f"    return {_indented(returned_expression(f))}\n")
+
+
+def _constant(c: Constant) -> str:
+    return f'{c.name}: {c.annotation} = {c.value()!r}\n"""{c.doc}"""\n'
+
+
+def module_source(module: Module | None = None) -> str:
+    """The text of one generated module (default: the SEFF gains, :data:`GENERATED`)."""
+    mod = MODULES[1] if module is None else module
+    banner = "".join(line.format(sympy=sp.__version__) + "\n" for line in mod.banner)
+    banner += ("# Do not edit: run `make derive` (tests/test_formulas.py checks it is "
+               "current).\n# ruff: noqa: E501\n")
+    typing = ("\nfrom typing import Any\n" if any("Any" in (f.returns, f.arg_type)
+                                                  for f in mod.formulas) else "")
+    consts = "".join(_constant(c) for c in mod.items if isinstance(c, Constant))
+    head = f'{banner}"""{mod.doc}\n"""\n{typing}'
+    if consts:
+        head += f"\n{consts}"
+    functions = "\n\n".join(_function(f) for f in mod.formulas)
+    return f"{head}\n\n{functions}"
 
 
 def write_module(path: Path = GENERATED) -> Path:
-    """Write :func:`module_source` to ``path`` (default :data:`GENERATED`); returns it."""
+    """Write the SEFF gain module to ``path`` (default :data:`GENERATED`); returns it."""
     path.write_text(module_source(), encoding="utf-8")
     return path
 
 
+def write_modules(package: Path = PACKAGE) -> list[Path]:
+    """Write every module of :data:`MODULES` into the package folder ``package``."""
+    out = []
+    for mod in MODULES:
+        path = package / mod.path
+        path.write_text(module_source(mod), encoding="utf-8")
+        out.append(path)
+    return out
+
+
 if __name__ == "__main__":
-    print(write_module(Path(sys.argv[1]) if len(sys.argv) > 1 else GENERATED))
+    for written in write_modules(Path(sys.argv[1]) if len(sys.argv) > 1 else PACKAGE):
+        print(written)

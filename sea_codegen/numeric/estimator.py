@@ -20,17 +20,19 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass, fields
-from typing import Final
+from typing import TYPE_CHECKING, Final
 
 import numpy as np
 import numpy.typing as npt
 import scipy.linalg
-import sympy as sp
 
-from sea_codegen import model as _model
+from sea_codegen import model_formulas
 from sea_codegen.errors import EstimatorError
 from sea_codegen.numeric import exact
 from sea_codegen.params import SeaParams
+
+if TYPE_CHECKING:
+    from sea_codegen import model as _model
 
 Array = npt.NDArray[np.float64]
 """A float64 NumPy array."""
@@ -324,7 +326,9 @@ def numeric_model(
     accelerometer: _model.Accelerometer = "delta",
     gravity: _model.Gravity = "input",
 ) -> NumericModel:
-    """Evaluate :func:`sea_codegen.model.augmented_model` for a parameter set.
+    """Evaluate :func:`sea_codegen.model.augmented_model` for a parameter set (by its
+    generated ``sea_codegen.model_formulas.augmented_<force_order>_<accelerometer>_<gravity>``:
+    no SymPy at run time).
 
     Parameters
     ----------
@@ -344,26 +348,33 @@ def numeric_model(
         From :func:`sea_codegen.model.augmented_model`, for an unknown option or an
         unobservable combination.
     """
-    am = _model.augmented_model(force_order, accelerometer, gravity)
-    subs = _model.param_subs(params.as_dict())
+    variant = (force_order, accelerometer, gravity)
+    try:
+        names = model_formulas.AUGMENTED_NAMES.get(variant)  # type: ignore[call-overload]
+    except TypeError:  # an unhashable option
+        names = None
+    if names is None:  # the derivation's own message for an unknown or unobservable one
+        from sea_codegen import model as _model
 
-    def ev(mat: sp.Matrix) -> Array:
-        return np.array(mat.subs(subs).evalf(), dtype=np.float64).reshape(mat.shape)
-
+        _model.augmented_model(force_order, accelerometer, gravity)
+        raise ValueError(f"no generated augmented model {variant!r}: run `make derive`")
+    fn = getattr(model_formulas, "augmented_{}_{}_{}".format(*variant))
+    A, B, G, C, D = (np.array(mat, dtype=np.float64) for mat in fn(*params.as_dict().values()))
+    state, inputs, outputs, process_noise, measurement_noise = names
     return NumericModel(
-        A=ev(am.A_e),
-        B=ev(am.B_e),
-        G=ev(am.B_w),
-        C=ev(am.C_e),
-        D=ev(am.D_e),
-        state=am.state,
-        inputs=am.inputs,
-        outputs=am.outputs,
-        process_noise=am.process_noise,
-        measurement_noise=am.measurement_noise,
-        force_order=am.force_order,
-        accelerometer=am.accelerometer,
-        gravity=am.gravity,
+        A=A,
+        B=B,
+        G=G,
+        C=C,
+        D=D,
+        state=state,
+        inputs=inputs,
+        outputs=outputs,
+        process_noise=process_noise,
+        measurement_noise=measurement_noise,
+        force_order=int(force_order),
+        accelerometer=str(accelerometer),
+        gravity=str(gravity),
     )
 
 

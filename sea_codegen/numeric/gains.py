@@ -1,13 +1,14 @@
 """Numeric controller gains for a given actuator, evaluated from the derived SymPy laws.
 
-The formulas are not retyped: :func:`seff_gains` evaluates the gains solved in
-:mod:`sea_codegen.derive.seff` (the corrected (15) and (17)) through their generated module
-:mod:`sea_codegen.derive.seff_formulas` (:mod:`sea_codegen.derive.formulas`: the lambdified
-expressions, printed once and committed, so that no process solves them again) and
-lambdifies the reference gains solved in :mod:`sea_codegen.derive.tracking`;
-:func:`bic_gains` the BIC / BIC-AF run-time law of
+The formulas are not retyped, and no SymPy runs here: they come from the generated modules
+of :mod:`sea_codegen.derive.formulas` (the lambdified expressions, printed once and
+committed, so that no process derives them again). :func:`seff_gains` evaluates the gains
+solved in :mod:`sea_codegen.derive.seff` (the corrected (15) and (17);
+:mod:`sea_codegen.derive.seff_formulas`) and the reference gains solved in
+:mod:`sea_codegen.derive.tracking`; :func:`bic_gains` the BIC / BIC-AF run-time law of
 :func:`sea_codegen.derive.bic.bic_gain_expressions`, :func:`bic_reference_gains` its
-reference gains (:func:`sea_codegen.derive.tracking.bic_reference_gain_expressions`).
+reference gains (:func:`sea_codegen.derive.tracking.bic_reference_gain_expressions`; both
+:mod:`sea_codegen.derive.law_formulas`).
 """
 
 from __future__ import annotations
@@ -19,10 +20,8 @@ from dataclasses import dataclass, field
 from typing import Any
 
 import numpy as np
-import sympy as sp
 
-from sea_codegen import model as m
-from sea_codegen.derive import seff, seff_formulas, tracking
+from sea_codegen.derive import law_formulas, seff_formulas
 from sea_codegen.errors import GainError
 from sea_codegen.params import SeaParams
 from sea_codegen.plant import numeric_plant
@@ -111,14 +110,13 @@ def gain_function(voigt: bool = False) -> Callable[..., list[float]]:
     return seff_formulas.voigt_gains if voigt else seff_formulas.spring_gains
 
 
-@functools.cache
-def reference_gain_function(voigt: bool = False) -> Any:
-    """Lambdified reference gains :math:`K_r`, same arguments as :func:`gain_function`."""
-    ref = tracking.seff_feedforward(voigt)
-    args: list[sp.Symbol] = [*m.PARAM_SYMBOLS, m.k_des, m.P, m.D]
-    if voigt:
-        args.append(m.b_des)
-    return sp.lambdify(args, list(ref.K_r), modules="numpy")
+def reference_gain_function(voigt: bool = False) -> Callable[..., list[float]]:
+    """The reference gains :math:`K_r` of :func:`sea_codegen.derive.tracking.seff_feedforward`,
+    same arguments as :func:`gain_function` (the generated
+    :func:`~sea_codegen.derive.law_formulas.spring_reference_gains` /
+    :func:`~sea_codegen.derive.law_formulas.voigt_reference_gains`)."""
+    return (law_formulas.voigt_reference_gains if voigt
+            else law_formulas.spring_reference_gains)
 
 
 def seff_gains(
@@ -185,22 +183,26 @@ def seff_gains(
         )
     if not reference:
         return SeffGains(law="seff-voigt" if voigt else "seff-spring",
-                         state=seff.VOIGT_STATE if voigt else seff.SPRING_STATE, K=K,
+                         state=_state(voigt), K=K,
                          k_des=k_des, b_des=b_des, params=params, poles=poles)
     K_r = np.array(reference_gain_function(voigt)(*args), dtype=float)
     if not np.all(np.isfinite(K_r)):
         raise GainError("reference gains are not finite: check the parameters and tuning")
     return SeffGains(
         law="seff-voigt" if voigt else "seff-spring",
-        state=seff.VOIGT_STATE if voigt else seff.SPRING_STATE,
+        state=_state(voigt),
         K=K,
         k_des=k_des,
         b_des=b_des,
         params=params,
         poles=poles,
         K_r=K_r,
-        reference=tracking.seff_feedforward(voigt).reference,
+        reference=law_formulas.VOIGT_REFERENCE if voigt else law_formulas.SPRING_REFERENCE,
     )
+
+
+def _state(voigt: bool) -> tuple[str, ...]:
+    return law_formulas.VOIGT_STATE if voigt else law_formulas.SPRING_STATE
 
 
 def closed_loop_poles(params: SeaParams, K: np.ndarray) -> np.ndarray:
@@ -221,14 +223,12 @@ def closed_loop_poles(params: SeaParams, K: np.ndarray) -> np.ndarray:
     return np.asarray(poles)
 
 
-@functools.cache
-def _bic_gain_function(params: SeaParams, reference: bool = False) -> Any:
-    from sea_codegen.derive.bic import bic_gain_expressions
-
-    args, exprs = (tracking.bic_reference_gain_expressions() if reference
-                   else bic_gain_expressions())
-    subs = m.param_subs(params.as_dict())
-    return sp.lambdify(args, exprs.subs(subs), modules="numpy")
+def _bic_gain_function(params: SeaParams, reference: bool = False
+                       ) -> Callable[..., list[list[float]]]:
+    """The generated BIC / BIC-AF (reference) gains of ``params``, a function of
+    :data:`~sea_codegen.derive.law_formulas.BIC_TUNING`."""
+    fn = law_formulas.bic_reference_gains if reference else law_formulas.bic_gains
+    return functools.partial(fn, *params.as_dict().values())
 
 
 def bic_gains(params: SeaParams, tuning: Sequence[float]) -> np.ndarray:
@@ -246,12 +246,10 @@ def bic_gains(params: SeaParams, tuning: Sequence[float]) -> np.ndarray:
         stable; and where it returns ``BAD_RESULT``: a gain not finite. Only this mode is
         checked, not the whole loop.
     """
-    from sea_codegen.derive.bic import BIC_TUNING
-
     t = [float(v) for v in tuning]
-    if len(t) != len(BIC_TUNING):
-        raise ValueError(f"tuning must be {BIC_TUNING}, got {len(t)} values")
-    for name, v in zip(BIC_TUNING, t, strict=True):
+    if len(t) != len(law_formulas.BIC_TUNING):
+        raise ValueError(f"tuning must be {law_formulas.BIC_TUNING}, got {len(t)} values")
+    for name, v in zip(law_formulas.BIC_TUNING, t, strict=True):
         if not math.isfinite(v):
             raise GainError(f"{name} must be finite, got {v!r}")
     lam_p, lam_d, k_des, b_des, _, ff_s, _ = t
@@ -320,16 +318,13 @@ def free_gains(K: np.ndarray, params: SeaParams, k_des: float, force_gain: float
     return out
 
 
-@functools.cache
-def _reference_motion_function(voigt: bool) -> Any:
-    """Lambdified ``(S, q)`` of the reference motion: :math:`x_{e,ref} = S r`,
-    :math:`u_{ref} = q r` (:func:`sea_codegen.derive.tracking.seff_reference_state`), in
-    the five parameters."""
-    x_ref, u_ref = tracking.seff_reference_state(voigt)
-    syms = tracking.ref_syms[:len(tracking.seff_feedforward(voigt).reference)]
-    S = [[sp.expand(x).coeff(v) for v in syms] for x in x_ref]
-    q = [sp.expand(u_ref).coeff(v) for v in syms]
-    return sp.lambdify(list(m.PARAM_SYMBOLS), (S, q), modules="numpy")
+def _reference_motion_function(voigt: bool) -> Callable[..., Any]:
+    """``(S, q)`` of the reference motion: :math:`x_{e,ref} = S r`, :math:`u_{ref} = q r`
+    (:func:`sea_codegen.derive.tracking.seff_reference_state`), in the five parameters
+    (the generated :func:`~sea_codegen.derive.law_formulas.spring_reference_motion` /
+    :func:`~sea_codegen.derive.law_formulas.voigt_reference_motion`)."""
+    return (law_formulas.voigt_reference_motion if voigt
+            else law_formulas.spring_reference_motion)
 
 
 def reference_gains_for(params: SeaParams, K: np.ndarray, voigt: bool = False

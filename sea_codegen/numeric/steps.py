@@ -72,9 +72,10 @@ class StepDesign:
         """Names of the reference input ``r``: ``x_lr`` [m] and the derivatives the law
         needs (:func:`sea_codegen.derive.tracking.seff_feedforward`: 2 for the spring, 3
         for Voigt) [m/s, m/s², m/s³]."""
-        from sea_codegen.derive.tracking import seff_feedforward
+        from sea_codegen.derive import law_formulas
 
-        return seff_feedforward(self.law == "seff-voigt").reference
+        return (law_formulas.VOIGT_REFERENCE if self.law == "seff-voigt"
+                else law_formulas.SPRING_REFERENCE)
 
     @property
     def n_ref(self) -> int:
@@ -138,7 +139,7 @@ class BicDesign:
         """Names of the reference input ``r`` of the BIC / BIC-AF step: ``x_lr`` [m] and
         the exact derivatives the motor feedforward :math:`M_m s^2 + B_m s` needs (the
         filtered ones the step makes itself from ``x_lr``)."""
-        from sea_codegen.derive.tracking import REFERENCE
+        from sea_codegen.derive.law_formulas import REFERENCE
 
         return REFERENCE[:3]
 

@@ -16,7 +16,6 @@ from the quantised encoders through the filtered differentiators of the generate
 
 from __future__ import annotations
 
-import functools
 import math
 from collections.abc import Callable
 from dataclasses import dataclass, field
@@ -24,9 +23,8 @@ from typing import Any, Literal
 
 import numpy as np
 import numpy.typing as npt
-import sympy as sp
 
-from sea_codegen import model as m
+from sea_codegen import model_formulas
 from sea_codegen.errors import SimulationError
 from sea_codegen.numeric.design import Design
 from sea_codegen.params import SeaParams
@@ -138,13 +136,10 @@ class SimResult:
                     and np.max(np.abs(self.x[:, 3])) < 1.0)
 
 
-@functools.cache
 def _acceleration_fn() -> Callable[..., Any]:
-    acc_l = m.accelerations()[1].subs(m.a_g, 0)
-    fn: Callable[..., Any] = sp.lambdify(
-        [*m.PARAM_SYMBOLS, m.xm_d, m.xm, m.xl_d, m.xl, m.f_ext], acc_l, "numpy"
-    )
-    return fn
+    """:math:`\\ddot x_l` of (1) without gravity, in the parameters, the plant state and
+    f_ext (the generated :func:`sea_codegen.model_formulas.load_acceleration`)."""
+    return model_formulas.load_acceleration
 
 
 def load_acceleration(params: SeaParams, x: Array, f_ext: Array) -> Array:
