@@ -13,7 +13,7 @@ from __future__ import annotations
 import functools
 import math
 from collections.abc import Callable, Sequence
-from dataclasses import dataclass, replace
+from dataclasses import dataclass
 from typing import Any
 
 import numpy as np
@@ -104,6 +104,21 @@ def _grids(band_hz: tuple[float, float], Ts: float) -> tuple[np.ndarray, np.ndar
     return wb, both
 
 
+@functools.lru_cache(maxsize=64)
+def _band_target(M_l: float, k_des: float, b: float, band_hz: tuple[float, float], Ts: float
+                 ) -> tuple[np.ndarray, np.ndarray]:
+    """(:math:`I_t`, :math:`|I_t|`) on the task band of :func:`_grids` (read-only; the
+    target of every candidate of one tuning, computed once)."""
+    wb, _ = _grids(band_hz, Ts)
+    fn = _target_function()
+    target = np.asarray(fn(M_l, k_des, b, 1j * np.asarray(wb, dtype=float)),
+                        dtype=np.complex128)
+    mag = np.abs(target)
+    target.setflags(write=False)
+    mag.setflags(write=False)
+    return target, mag
+
+
 def rho_limit(design: Design, margin: float = RHO_MARGIN) -> float:
     """The default largest spectral radius of a tuning: ``1 - margin (1 - rho_target)``
     with ``rho_target`` the spectral radius of the target's load mode
@@ -134,8 +149,13 @@ def evaluate_loop(design: Design, believed: Sequence[SeaParams],
                   gain_margin: float = 1.0) -> tuple[Evaluation, Loop | None]:
     """:func:`evaluate` without the noise, and the nominal loop (``believed[0]``'s) when
     every loop was stable (None otherwise: then there is no noise to add)."""
-    wb, grid = _grids((float(band_hz[0]), float(band_hz[1])), design.Ts)
-    target = target_impedance(design, wb)
+    band = (float(band_hz[0]), float(band_hz[1]))
+    wb, grid = _grids(band, design.Ts)
+    c = design.require_controller()
+    # target_impedance(design, wb) and its magnitude
+    target, target_mag = _band_target(design.sea.M_l, c.k_des,
+                                      design.sea.B_l if c.b_des is None else c.b_des, band,
+                                      design.Ts)
     error, rho_max, re_min = 0.0, 0.0, math.inf
     nominal: Loop | None = None
     done: set[SeaParams] = set()
@@ -163,7 +183,7 @@ def evaluate_loop(design: Design, believed: Sequence[SeaParams],
         if rho >= 1.0:
             return Evaluation(math.inf, rho_max, -math.inf, math.nan, math.nan), None
         I = loop_impedance(loop, design.sea, grid)
-        error = max(error, float(np.max(np.abs(I[:len(wb)] - target) / np.abs(target))))
+        error = max(error, float(np.max(np.abs(I[:len(wb)] - target) / target_mag)))
         re_min = min(re_min, float(np.min(I.real)))
         if i == 0:
             nominal = loop
@@ -177,7 +197,7 @@ def with_noise(ev: Evaluation, nominal: Loop | None) -> Evaluation:
     if nominal is None:
         return ev
     u_noise, _, x_noise = predict_noise_and_jitter(nominal)
-    return replace(ev, u_noise=u_noise, x_noise=x_noise)
+    return Evaluation(ev.error, ev.rho, ev.re_min, u_noise, x_noise)
 
 
 def worst_error(design: Design, uncertainty: dict[str, float] | None = None,

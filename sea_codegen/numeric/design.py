@@ -177,8 +177,12 @@ class Controller:
         return self.P is not None and self.D is not None
 
     def retuned(self, P: float, D: float) -> Controller:
-        """A copy with the motor-mode tuning ``P`` [N/m], ``D`` [N s/m]."""
-        return dataclasses.replace(self, P=float(P), D=float(D))
+        """A copy with the motor-mode tuning ``P`` [N/m], ``D`` [N s/m]: ``replace(self,
+        P=float(P), D=float(D))`` without checking the other (valid) fields again."""
+        P, D = float(P), float(D)
+        new = object.__new__(Controller)
+        new.__dict__.update(self.__dict__, P=_real("P", P, "N/m"), D=_real("D", D, "N s/m"))
+        return new
 
     def bic_tuning(self, params: SeaParams) -> tuple[float, ...]:
         """The run-time tuning vector of the BIC / BIC-AF step
@@ -305,8 +309,10 @@ class Design:
         return self.controller
 
     def with_controller(self, controller: Controller | None) -> Design:
-        """A copy with another controller."""
-        return dataclasses.replace(self, controller=controller)
+        """A copy with another controller (``replace`` without checking Ts again)."""
+        new = object.__new__(Design)
+        new.__dict__.update(self.__dict__, controller=controller)
+        return new
 
     def replace(self, **changes: Any) -> Design:
         """A copy with some fields changed (``sea``, ``controller``, ``estimator``,

@@ -24,6 +24,7 @@ import sympy as sp
 from sea_codegen import model as m
 from sea_codegen.derive import seff, seff_formulas, tracking
 from sea_codegen.errors import GainError
+from sea_codegen.numeric import fastlinalg
 from sea_codegen.params import SeaParams
 from sea_codegen.plant import numeric_plant
 
@@ -214,7 +215,7 @@ def closed_loop_poles(params: SeaParams, K: np.ndarray) -> np.ndarray:
     """
     p = params.as_dict()
     plant = numeric_plant(params)
-    poles = np.linalg.eigvals(plant.A - plant.B[:, None] @ K[:4].reshape(1, 4))
+    poles = fastlinalg.eigvals(plant.A - plant.B[:, None] @ K[:4].reshape(1, 4))
     if len(K) > 5:
         motor = np.roots([p["M_m"], p["B_m"] + K[0] + p["k"] * K[5], p["k"] + K[1] + p["k"] * K[4]])
         poles = np.concatenate([poles, motor])

@@ -33,21 +33,23 @@ from typing import Any
 
 import numpy as np
 import numpy.typing as npt
-import scipy.linalg
 
 from sea_codegen.errors import SimulationError
+from sea_codegen.numeric import fastlinalg
 from sea_codegen.numeric.design import Design
 from sea_codegen.numeric.estimator import DEFAULT_ACCEL_VARIANCE, DEFAULT_ENCODER_STEP
 from sea_codegen.params import SeaParams
-from sea_codegen.plant import feedback_row, held_over_sample, numeric_plant, transition
+from sea_codegen.plant import feedback_row, numeric_plant, transition
+from sea_codegen.sim.frames import LOOP_SUBSTEPS, SeffFrame, blocks, loop_frame
+
+__all__ = ["LOOP_SUBSTEPS", "OUTPUTS", "Environment", "Loop", "Sensors", "assemble_loop",
+           "closed_loop", "loop_impedance", "loop_radius", "loop_tracking", "noise_covariance",
+           "predict_jitter", "predict_noise", "predict_noise_and_jitter",
+           "reference_feedforward", "rendered_impedance", "sampled_impedance",
+           "spectral_radius", "tracking_response"]
 
 Array = npt.NDArray[np.float64]
 CArray = npt.NDArray[np.complex128]
-
-
-LOOP_SUBSTEPS = 10
-"""Sub-steps of the plant's sample in the loop, as in the time simulation (the same
-numbers: the sample composed of the sub-step ZOH, :func:`sea_codegen.plant.held_over_sample`)."""
 
 
 @dataclass(frozen=True)
@@ -143,7 +145,7 @@ class Loop:
     @functools.cached_property
     def spectral_radius(self) -> float:
         """Largest :math:`|\\lambda(A)|` (< 1: the sampled loop is stable); computed once."""
-        return float(np.max(np.abs(np.linalg.eigvals(self.A))))
+        return fastlinalg.spectral_radius(self.A)
 
 
 def assemble_loop(design: Design, plant: SeaParams | None = None,
@@ -186,32 +188,25 @@ def loop_radius(design: Design, plant: SeaParams | None = None,
     matrix ``A`` built, e.g. for the gain margins of the tuner."""
     A = _assemble(design, plant, environment, None, gain_scale, gains, False)
     assert isinstance(A, np.ndarray)
-    return float(np.max(np.abs(np.linalg.eigvals(A))))
+    return fastlinalg.spectral_radius(A)
 
 
 def _assemble(design: Design, plant: SeaParams | None, environment: Environment | None,
               sensors: Sensors | None, gain_scale: float, gains: Array | None, full: bool
               ) -> Loop | Array:
-    """:func:`assemble_loop`; ``full=False`` returns only ``A``."""
-    c = design.require_controller()
+    """:func:`assemble_loop`; ``full=False`` returns only ``A``. The blocks without the
+    gains come from the design's cached :func:`~sea_codegen.sim.frames.loop_frame`."""
     truth = design.sea if plant is None else plant
-    sensors = Sensors() if sensors is None else sensors
-    env = None if environment is None else environment.pair
-    Phi, Gu_s, Gf_s = held_over_sample(truth, design.Ts, LOOP_SUBSTEPS, env)
-    Gu, Gf = Gu_s[:, None], Gf_s.sum(axis=0)
-    p = numeric_plant(truth)
-    if c.is_seff:
-        d = design.seff_step()
+    f = loop_frame(design, truth, None if environment is None else environment.pair)
+    Phi, Gu = f.Phi, f.Gu
+    if isinstance(f, SeffFrame):
+        d, p, G, H = f.step, f.plant, f.G, f.H
         K = gain_scale * (design.gains() if gains is None else gains)[None, :]
-        Cp = np.zeros((2, 4))
-        Cp[0, 1] = 1.0
-        Cp[1] = p.C[1] if environment is None else p.C[1] + p.D_f[1] * environment.row
-        G = np.eye(d.n) - d.M @ d.C
-        H = d.M @ Cp  # x_post = G x_pred + H x + M (D_f f + v)
         AK, GuK = d.A_d - d.B_d @ K, Gu @ K  # Gu @ K @ H is (Gu @ K) @ H
-        A = _blocks(Phi - GuK @ H, -GuK @ G, AK @ H, AK @ G)
+        A = blocks(Phi - GuK @ H, -GuK @ G, AK @ H, AK @ G)
         if not full:
             return A
+        sensors = Sensors() if sensors is None else sensors
         B_v = np.concatenate([-Gu @ K @ d.M, AK @ d.M])
         C_u = np.concatenate([-K @ H, -K @ G], axis=1)
         D_u = -K @ d.M
@@ -220,13 +215,12 @@ def _assemble(design: Design, plant: SeaParams | None, environment: Environment 
         V = np.diag([sensors.encoder_step**2 / 12, sensors.accel_variance])
         b_u = np.concatenate([Gu[:, 0], d.B_d[:, 0]])
     else:
-        bd = design.bic_step()
+        bd, Cy = f.step, f.Cy
         Kb = gain_scale * (design.gains() if gains is None else gains)[None, :]
-        Cy = np.zeros((2, 4))
-        Cy[0, 1] = Cy[1, 3] = 1.0
-        A = _blocks(Phi - Gu @ Kb @ bd.D_sig @ Cy, -Gu @ Kb @ bd.C_sig, bd.B_z @ Cy, bd.A_z)
+        A = blocks(Phi - Gu @ Kb @ bd.D_sig @ Cy, -Gu @ Kb @ bd.C_sig, f.BzCy, bd.A_z)
         if not full:
             return A
+        sensors = Sensors() if sensors is None else sensors
         B_v = np.concatenate([-Gu @ Kb @ bd.D_sig, bd.B_z])
         C_u = np.concatenate([-Kb @ bd.D_sig @ Cy, -Kb @ bd.C_sig], axis=1)
         D_u = -Kb @ bd.D_sig
@@ -234,17 +228,9 @@ def _assemble(design: Design, plant: SeaParams | None, environment: Environment 
         d_f = 0.0
         V = np.diag([sensors.encoder_step**2 / 12, sensors.load_encoder_step**2 / 12])
         b_u = np.concatenate([Gu[:, 0], np.zeros(bd.n)])
-    b_f = direct + np.concatenate([Gf, np.zeros(A.shape[0] - 4)])
+    b_f = direct + np.concatenate([f.Gf, np.zeros(A.shape[0] - 4)])
     return Loop(A=A, b_f=b_f, direct=direct, B_v=B_v, C_u=C_u, d_f=d_f, D_u=D_u, V=V,
                 Ts=design.Ts, b_u=b_u)
-
-
-def _blocks(a: Array, b: Array, c: Array, d: Array) -> Array:
-    """``np.block([[a, b], [c, d]])`` (the same numbers), without its generic checks."""
-    n, m_ = a.shape[0], a.shape[1]
-    out = np.empty((n + c.shape[0], m_ + b.shape[1]))
-    out[:n, :m_], out[:n, m_:], out[n:, :m_], out[n:, m_:] = a, b, c, d
-    return out
 
 
 def spectral_radius(design: Design, plant: SeaParams | None = None) -> float:
@@ -282,13 +268,14 @@ def loop_impedance(loop: Loop, plant: SeaParams, omegas: npt.ArrayLike) -> CArra
     """:func:`sampled_impedance` of an assembled ``loop`` on the true actuator ``plant``
     (the one :func:`assemble_loop` was given), at ``omegas`` [rad/s]."""
     w = np.asarray(omegas, dtype=float)
-    z, forced = _sample_forcing(plant, loop.Ts, w.tobytes())
+    key = w.tobytes()
+    _, forced = _sample_forcing(plant, loop.Ts, key)
     n = loop.A.shape[0]
     b = np.empty((len(w), n), dtype=complex)
     b[:] = loop.direct
     b[:, :4] += forced
-    M = z[:, None, None] * np.eye(n)[None] - loop.A[None]
-    X = np.linalg.solve(M, b[:, :, None])[:, :, 0]
+    M = _shifted_identity(plant, loop.Ts, key, n) - loop.A[None]
+    X = fastlinalg.solve(M, b[:, :, None])[:, :, 0]
     return np.asarray(-1.0 / X[:, 2])
 
 
@@ -313,6 +300,16 @@ def _sample_forcing(plant: SeaParams, Ts: float, omegas: bytes) -> tuple[CArray,
     return z, forced
 
 
+@functools.lru_cache(maxsize=16)
+def _shifted_identity(plant: SeaParams, Ts: float, omegas: bytes, n: int) -> CArray:
+    """:math:`zI` (len(omegas), n, n) of :func:`_sample_forcing`'s ``z`` (read-only; the
+    last 16 kept)."""
+    z, _ = _sample_forcing(plant, Ts, omegas)
+    zI: CArray = z[:, None, None] * np.eye(n)[None]
+    zI.setflags(write=False)
+    return zI
+
+
 def noise_covariance(loop: Loop) -> Array:
     """Stationary covariance :math:`P = APA^T + B_vVB_v^T` of the loop's state driven by
     the sensor noises (SI units of :math:`w`).
@@ -326,11 +323,11 @@ def noise_covariance(loop: Loop) -> Array:
         raise SimulationError("the loop is unstable: no stationary noise")
     # balance the states first (metres next to filter states of m/s³): the Kronecker
     # solve is then well conditioned
-    _, (scale, _perm) = scipy.linalg.matrix_balance(loop.A, permute=False, separate=True)
+    scale = fastlinalg.balance_scaling(loop.A)  # scipy.linalg.matrix_balance's
     Ti = 1.0 / scale
     Ab = loop.A * Ti[:, None] * scale[None, :]
     Bb = loop.B_v * Ti[:, None]
-    Pb = scipy.linalg.solve_discrete_lyapunov(Ab, Bb @ loop.V @ Bb.T)
+    Pb = fastlinalg.discrete_lyapunov(Ab, Bb @ loop.V @ Bb.T)  # SciPy's solution
     return np.asarray(Pb * scale[:, None] * scale[None, :])
 
 

@@ -1,0 +1,142 @@
+"""The controller-independent blocks of the implemented loop
+(:func:`sea_codegen.sim.loop.assemble_loop`), built once per design and true plant: the
+plant sampled at Ts and the step's matrices that do not involve the gains.
+
+The tuner assembles three loops of every candidate (the nominal one and the two of the
+gain margin) and thousands of candidates of one design: only the gains change. A frame
+holds what they share, computed by the same expressions as the assembly did each time (so
+the same arrays, read-only), and is cached per (design without its tuning, plant,
+environment).
+"""
+
+from __future__ import annotations
+
+import functools
+from dataclasses import dataclass
+
+import numpy as np
+import numpy.typing as npt
+
+from sea_codegen.numeric.design import Design
+from sea_codegen.numeric.estimator import NoiseSpec
+from sea_codegen.numeric.steps import BicDesign, StepDesign, design_bic_step, design_step
+from sea_codegen.params import SeaParams
+from sea_codegen.plant import NumericPlant, feedback_row, held_over_sample, numeric_plant
+
+Array = npt.NDArray[np.float64]
+
+LOOP_SUBSTEPS = 10
+"""Sub-steps of the plant's sample in the loop, as in the time simulation (the same
+numbers: the sample composed of the sub-step ZOH, :func:`sea_codegen.plant.held_over_sample`)."""
+
+
+@dataclass(frozen=True)
+class SeffFrame:
+    """What the loops of a SEFF design on one plant share (read-only arrays).
+
+    Attributes
+    ----------
+    Phi : numpy.ndarray
+        (4, 4) the plant over the sample.
+    Gu : numpy.ndarray
+        (4, 1) the held motor force's column over the sample.
+    Gf : numpy.ndarray
+        (4,) the external force's column over the sample (the sub-steps' summed).
+    plant : NumericPlant
+        The true plant's continuous matrices.
+    step : StepDesign
+        The Kalman-filter step the design generates.
+    G, H : numpy.ndarray
+        :math:`x_{post} = G x_{pred} + H x + M(D_f f + v)`: ``G = I - M C``, ``H = M C_p``
+        with :math:`C_p` the sensors' rows on the plant state (the environment included).
+    """
+
+    Phi: Array
+    Gu: Array
+    Gf: Array
+    plant: NumericPlant
+    step: StepDesign
+    G: Array
+    H: Array
+
+
+@dataclass(frozen=True)
+class BicFrame:
+    """What the loops of a BIC / BIC-AF design on one plant share (read-only arrays).
+
+    Attributes
+    ----------
+    Phi, Gu, Gf : numpy.ndarray
+        As :class:`SeffFrame`.
+    step : BicDesign
+        The derivative filters.
+    Cy : numpy.ndarray
+        (2, 4) the encoders' rows on the plant state.
+    BzCy : numpy.ndarray
+        ``B_z @ Cy``: the filter states driven by the plant.
+    """
+
+    Phi: Array
+    Gu: Array
+    Gf: Array
+    step: BicDesign
+    Cy: Array
+    BzCy: Array
+
+
+def loop_frame(design: Design, truth: SeaParams, environment: tuple[float, float] | None
+               ) -> SeffFrame | BicFrame:
+    """The frame of ``design``'s loop on the plant ``truth`` with an ``environment``
+    ``(k_env, b_env)`` (None: free load); cached (the last 64).
+
+    Raises
+    ------
+    GainError
+        Without a controller.
+    """
+    c = design.require_controller()
+    if c.is_seff:
+        return _seff_frame(design.sea, design.Ts, design.estimator, c.law == "seff-voigt",
+                           truth, environment)
+    return _bic_frame(design.sea, design.Ts, c.cutoff_hz, c.filter, truth, environment)
+
+
+def _frozen(a: Array) -> Array:
+    a.setflags(write=False)
+    return a
+
+
+@functools.lru_cache(maxsize=64)
+def _seff_frame(sea: SeaParams, Ts: float, estimator: NoiseSpec, voigt: bool,
+                truth: SeaParams, environment: tuple[float, float] | None) -> SeffFrame:
+    Phi, Gu_s, Gf_s = held_over_sample(truth, Ts, LOOP_SUBSTEPS, environment)
+    p = numeric_plant(truth)
+    # the step of Design.seff_step()
+    d = design_step(sea, "seff-voigt" if voigt else "seff-spring", Ts, estimator)
+    Cp = np.zeros((2, 4))
+    Cp[0, 1] = 1.0
+    Cp[1] = p.C[1] if environment is None else p.C[1] + p.D_f[1] * feedback_row(*environment)
+    G = np.eye(d.n) - d.M @ d.C
+    H = d.M @ Cp
+    return SeffFrame(Phi=Phi, Gu=Gu_s[:, None], Gf=_frozen(Gf_s.sum(axis=0)), plant=p,
+                     step=d, G=_frozen(G), H=_frozen(H))
+
+
+@functools.lru_cache(maxsize=64)
+def _bic_frame(sea: SeaParams, Ts: float, cutoff_hz: float, method: str, truth: SeaParams,
+               environment: tuple[float, float] | None) -> BicFrame:
+    Phi, Gu_s, Gf_s = held_over_sample(truth, Ts, LOOP_SUBSTEPS, environment)
+    # the step of Design.bic_step()
+    bd = design_bic_step(sea, Ts, cutoff_hz=cutoff_hz, method=method)
+    Cy = np.zeros((2, 4))
+    Cy[0, 1] = Cy[1, 3] = 1.0
+    return BicFrame(Phi=Phi, Gu=Gu_s[:, None], Gf=_frozen(Gf_s.sum(axis=0)), step=bd,
+                    Cy=_frozen(Cy), BzCy=_frozen(bd.B_z @ Cy))
+
+
+def blocks(a: Array, b: Array, c: Array, d: Array) -> Array:
+    """``np.block([[a, b], [c, d]])`` (the same numbers), without its generic checks."""
+    n, m_ = a.shape[0], a.shape[1]
+    out = np.empty((n + c.shape[0], m_ + b.shape[1]))
+    out[:n, :m_], out[:n, m_:], out[n:, :m_], out[n:, m_:] = a, b, c, d
+    return out
