@@ -136,14 +136,18 @@ def test_the_cached_frames_give_the_plain_assembly(law: str, kf: float, bf: floa
                                                     env: lp.Environment | None) -> None:
     d = _design(law, kf, bf)
     for plant in (SIM, SIM.scaled(k=1.1, M_l=0.9)):
+        radii = []
         for s in (1.0, 1.25, 0.8):
             want = _plain_assemble(d, plant, env, s)
+            radii.append(float(np.max(np.abs(np.linalg.eigvals(want.A)))))
             got = lp.assemble_loop(d, plant, env, gain_scale=s)
             for name in ("A", "b_f", "direct", "B_v", "C_u", "D_u", "V", "b_u"):
                 assert np.array_equal(getattr(got, name), getattr(want, name)), name
             assert got.d_f == want.d_f and got.Ts == want.Ts
             assert got.spectral_radius == float(np.max(np.abs(np.linalg.eigvals(want.A))))
             assert lp.loop_radius(d, plant, env, gain_scale=s) == got.spectral_radius
+        # the loops of several gain scales as one stack: each one's numbers
+        assert lp.loop_radii(d, plant, env, (1.0, 1.25, 0.8)) == radii
     # the frame is built once per design and plant, and read-only
     f = frames.loop_frame(d, SIM, None)
     assert frames.loop_frame(d.with_controller(d.require_controller().retuned(1.0, 2.0)),
@@ -163,6 +167,8 @@ def test_fast_linear_algebra_is_numpys_and_scipys(law: str, kf: float, bf: float
         got = fastlinalg.eigvals(a)
         assert got.dtype == want.dtype and np.array_equal(got, want)
         assert fastlinalg.spectral_radius(a) == float(np.max(np.abs(want)))
+        assert fastlinalg.spectral_radii(np.stack([a, 0.5 * a, a.T])) == [
+            float(np.max(np.abs(np.linalg.eigvals(m)))) for m in (a, 0.5 * a, a.T)]
         _, (scale, _) = scipy.linalg.matrix_balance(a, permute=False, separate=True)
         assert np.array_equal(fastlinalg.balance_scaling(a), scale)
     with pytest.raises(np.linalg.LinAlgError, match="infs or NaNs"):

@@ -27,7 +27,7 @@ from sea_codegen.sim.loop import (
     Sensors,
     assemble_loop,
     loop_impedance,
-    loop_radius,
+    loop_radii,
     predict_noise_and_jitter,
 )
 
@@ -176,15 +176,15 @@ def evaluate_loop(design: Design, believed: Sequence[SeaParams],
         if i == 0 and radius is not None:
             rho = max(rho, radius(candidate))
         if i == 0 and gain_margin > 1.0 and rho < 1.0:
-            for s in (gain_margin, 1.0 / gain_margin):
-                rho = max(rho, loop_radius(candidate, plant=design.sea, gain_scale=s,
-                                           gains=K))
+            for r in loop_radii(candidate, design.sea, None,
+                                (gain_margin, 1.0 / gain_margin), K):
+                rho = max(rho, r)
         rho_max = max(rho_max, rho)
         if rho >= 1.0:
             return Evaluation(math.inf, rho_max, -math.inf, math.nan, math.nan), None
         I = loop_impedance(loop, design.sea, grid)
-        error = max(error, float(np.max(np.abs(I[:len(wb)] - target) / target_mag)))
-        re_min = min(re_min, float(np.min(I.real)))
+        error = max(error, float((np.abs(I[:len(wb)] - target) / target_mag).max()))
+        re_min = min(re_min, float(I.real.min()))
         if i == 0:
             nominal = loop
     return Evaluation(error, rho_max, re_min, math.nan, math.nan), nominal

@@ -3,8 +3,9 @@ LAPACK routines on the same arrays, so the same doubles, for the small matrices 
 meets thousands of times (``tests/test_kernels.py`` checks them against the public
 functions bit for bit).
 
-* :func:`eigvals`, :func:`spectral_radius`: :func:`numpy.linalg.eigvals` (its gufunc,
-  LAPACK ``dgeev``), the finiteness check and the error state kept;
+* :func:`eigvals`, :func:`spectral_radius`, :func:`spectral_radii`:
+  :func:`numpy.linalg.eigvals` (its gufunc, LAPACK ``dgeev``), the finiteness check and
+  the error state kept;
 * :func:`solve`: :func:`numpy.linalg.solve` of a stack of complex systems (``zgesv``);
 * :func:`balance_scaling`: the scaling of :func:`scipy.linalg.matrix_balance`
   (``permute=False``: LAPACK ``dgebal`` directly);
@@ -59,6 +60,26 @@ def eigvals(a: Array) -> np.ndarray:
 def spectral_radius(a: Array) -> float:
     """Largest :math:`|\\lambda(a)|`: ``float(np.max(np.abs(np.linalg.eigvals(a))))``."""
     return float(np.max(np.abs(eigvals(a))))
+
+
+def spectral_radii(a: Array) -> list[float]:
+    """:func:`spectral_radius` of each matrix of the stack ``a`` (s, n, n) (the same
+    numbers: one gufunc call for the stack).
+
+    Raises
+    ------
+    numpy.linalg.LinAlgError
+        As :func:`eigvals`.
+    """
+    if a.dtype != np.float64 or a.ndim != 3 or a.shape[1] != a.shape[2]:
+        return [spectral_radius(m) for m in a]
+    if not np.isfinite(a).all():
+        raise LinAlgError("Array must not contain infs or NaNs")
+    with np.errstate(call=_not_converged, invalid="call", over="ignore", divide="ignore",
+                     under="ignore"):
+        w: CArray = _gufuncs.eigvals(a, signature="d->D")
+    # each matrix's eigenvalues real when theirs are (eigvals of that matrix alone)
+    return [float(np.abs(wi.real if not wi.imag.any() else wi).max()) for wi in w]
 
 
 def solve(a: CArray, b: CArray) -> CArray:

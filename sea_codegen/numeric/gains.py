@@ -167,7 +167,7 @@ def seff_gains(
     if b_des is not None:
         args.append(b_des)
     K = np.array(gain_function(voigt)(*args), dtype=float)
-    if not np.all(np.isfinite(K)):
+    if not np.isfinite(K).all():
         raise GainError("gains are not finite: check the parameters and tuning")
     if p["B_m"] + D <= 0:
         raise GainError(
@@ -178,8 +178,8 @@ def seff_gains(
             f"unstable motor mode: k + P = {p['k'] + P:g} N/m must be > 0 (increase P)"
         )
     poles = closed_loop_poles(params, K)
-    scale = max(1.0, float(np.max(np.abs(poles))))
-    if np.max(poles.real) > 1e-9 * scale:
+    scale = max(1.0, float(np.abs(poles).max()))
+    if poles.real.max() > 1e-9 * scale:
         raise GainError(
             f"closed loop unstable (pole at {poles[np.argmax(poles.real)]:.4g} 1/s): "
             "increase P and D"
@@ -213,10 +213,10 @@ def closed_loop_poles(params: SeaParams, K: np.ndarray) -> np.ndarray:
     :math:`M_l s^2 + b_{des}s + k_{des}`) together with the hidden motor mode
     :math:`M_m s^2 + (B_m + K_1 + kK_6)s + (k + K_2 + kK_5)`.
     """
-    p = params.as_dict()
     plant = numeric_plant(params)
     poles = fastlinalg.eigvals(plant.A - plant.B[:, None] @ K[:4].reshape(1, 4))
     if len(K) > 5:
+        p = params.as_dict()
         motor = np.roots([p["M_m"], p["B_m"] + K[0] + p["k"] * K[5], p["k"] + K[1] + p["k"] * K[4]])
         poles = np.concatenate([poles, motor])
     return np.asarray(poles)

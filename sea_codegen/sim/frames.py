@@ -1,12 +1,12 @@
-"""The controller-independent blocks of the implemented loop
-(:func:`sea_codegen.sim.loop.assemble_loop`), built once per design and true plant: the
-plant sampled at Ts and the step's matrices that do not involve the gains.
+"""The controller-independent parts of the implemented loop (:mod:`sea_codegen.sim.loop`),
+built once: the plant sampled at Ts and the step's matrices that do not involve the gains
+(:func:`loop_frame`, per design and true plant), and the plant's forced response over a
+sample on a frequency grid (:func:`sample_forcing`, per plant, Ts and grid).
 
 The tuner assembles three loops of every candidate (the nominal one and the two of the
 gain margin) and thousands of candidates of one design: only the gains change. A frame
 holds what they share, computed by the same expressions as the assembly did each time (so
-the same arrays, read-only), and is cached per (design without its tuning, plant,
-environment).
+the same arrays, read-only).
 """
 
 from __future__ import annotations
@@ -21,9 +21,16 @@ from sea_codegen.numeric.design import Design
 from sea_codegen.numeric.estimator import NoiseSpec
 from sea_codegen.numeric.steps import BicDesign, StepDesign, design_bic_step, design_step
 from sea_codegen.params import SeaParams
-from sea_codegen.plant import NumericPlant, feedback_row, held_over_sample, numeric_plant
+from sea_codegen.plant import (
+    NumericPlant,
+    feedback_row,
+    held_over_sample,
+    numeric_plant,
+    transition,
+)
 
 Array = npt.NDArray[np.float64]
+CArray = npt.NDArray[np.complex128]
 
 LOOP_SUBSTEPS = 10
 """Sub-steps of the plant's sample in the loop, as in the time simulation (the same
@@ -135,8 +142,40 @@ def _bic_frame(sea: SeaParams, Ts: float, cutoff_hz: float, method: str, truth: 
 
 
 def blocks(a: Array, b: Array, c: Array, d: Array) -> Array:
-    """``np.block([[a, b], [c, d]])`` (the same numbers), without its generic checks."""
-    n, m_ = a.shape[0], a.shape[1]
-    out = np.empty((n + c.shape[0], m_ + b.shape[1]))
-    out[:n, :m_], out[:n, m_:], out[n:, :m_], out[n:, m_:] = a, b, c, d
+    """``np.block([[a, b], [c, d]])`` (the same numbers) of matrices or of stacks of them
+    (``a`` 3-D: each block broadcast over its stack), without the generic checks."""
+    n, m_ = a.shape[-2], a.shape[-1]
+    out = np.empty((*a.shape[:-2], n + c.shape[-2], m_ + b.shape[-1]))
+    out[..., :n, :m_], out[..., :n, m_:], out[..., n:, :m_], out[..., n:, m_:] = a, b, c, d
     return out
+
+
+@functools.lru_cache(maxsize=256)
+def sample_forcing(plant: SeaParams, Ts: float, omegas: bytes) -> tuple[CArray, CArray]:
+    """:math:`z = e^{j\\omega T_s}` and the plant's response to the external force over one
+    sample, :math:`(j\\omega I - A)^{-1}(zI - e^{AT_s})B_f`, at the angular frequencies
+    ``omegas`` (float64 bytes) -- the controller-independent part of
+    :func:`~sea_codegen.sim.loop.loop_impedance`, computed once per plant, Ts and grid
+    (read-only; the last 256 kept)."""
+    p = numeric_plant(plant)
+    Ac, Bf = p.A, p.B_f
+    PhiT = transition(plant, Ts)
+    w = np.frombuffer(omegas, dtype=float)
+    eye4 = np.eye(4)[None]
+    lhs = 1j * w[:, None, None] * eye4 - Ac[None]
+    rhs = (np.exp(1j * w * Ts)[:, None, None] * eye4 - PhiT[None]) @ Bf
+    forced = np.asarray(np.linalg.solve(lhs, rhs[:, :, None])[:, :, 0], dtype=np.complex128)
+    z: CArray = np.exp(1j * w * Ts)
+    forced.setflags(write=False)
+    z.setflags(write=False)
+    return z, forced
+
+
+@functools.lru_cache(maxsize=16)
+def shifted_identity(plant: SeaParams, Ts: float, omegas: bytes, n: int) -> CArray:
+    """:math:`zI` (len(omegas), n, n) of :func:`sample_forcing`'s ``z`` (read-only; the
+    last 16 kept)."""
+    z, _ = sample_forcing(plant, Ts, omegas)
+    zI: CArray = z[:, None, None] * np.eye(n)[None]
+    zI.setflags(write=False)
+    return zI

@@ -39,11 +39,19 @@ from sea_codegen.numeric import fastlinalg
 from sea_codegen.numeric.design import Design
 from sea_codegen.numeric.estimator import DEFAULT_ACCEL_VARIANCE, DEFAULT_ENCODER_STEP
 from sea_codegen.params import SeaParams
-from sea_codegen.plant import feedback_row, numeric_plant, transition
-from sea_codegen.sim.frames import LOOP_SUBSTEPS, SeffFrame, blocks, loop_frame
+from sea_codegen.plant import feedback_row
+from sea_codegen.sim.frames import (
+    LOOP_SUBSTEPS,
+    SeffFrame,
+    blocks,
+    loop_frame,
+    sample_forcing,
+    shifted_identity,
+)
 
 __all__ = ["LOOP_SUBSTEPS", "OUTPUTS", "Environment", "Loop", "Sensors", "assemble_loop",
-           "closed_loop", "loop_impedance", "loop_radius", "loop_tracking", "noise_covariance",
+           "closed_loop", "loop_impedance", "loop_radii", "loop_radius", "loop_tracking",
+           "noise_covariance",
            "predict_jitter", "predict_noise", "predict_noise_and_jitter",
            "reference_feedforward", "rendered_impedance", "sampled_impedance",
            "spectral_radius", "tracking_response"]
@@ -176,7 +184,7 @@ def assemble_loop(design: Design, plant: SeaParams | None = None,
     GainError
         Without a tuned controller, or for a SEFF tuning whose full-state loop is unstable.
     """
-    loop = _assemble(design, plant, environment, sensors, gain_scale, gains, True)
+    loop = _assemble(design, plant, environment, sensors, (gain_scale,), gains, True)
     assert isinstance(loop, Loop)
     return loop
 
@@ -186,44 +194,62 @@ def loop_radius(design: Design, plant: SeaParams | None = None,
                 gains: Array | None = None) -> float:
     """``assemble_loop(...).spectral_radius`` (the same number) with only the loop's
     matrix ``A`` built, e.g. for the gain margins of the tuner."""
-    A = _assemble(design, plant, environment, None, gain_scale, gains, False)
+    return loop_radii(design, plant, environment, (gain_scale,), gains)[0]
+
+
+def loop_radii(design: Design, plant: SeaParams | None = None,
+               environment: Environment | None = None,
+               gain_scales: tuple[float, ...] = (1.0,), gains: Array | None = None
+               ) -> list[float]:
+    """:func:`loop_radius` for each of ``gain_scales`` (the same numbers), the loops
+    assembled and their eigenvalues computed as one stack."""
+    A = _assemble(design, plant, environment, None, gain_scales, gains, False)
     assert isinstance(A, np.ndarray)
-    return fastlinalg.spectral_radius(A)
+    return fastlinalg.spectral_radii(A)
 
 
 def _assemble(design: Design, plant: SeaParams | None, environment: Environment | None,
-              sensors: Sensors | None, gain_scale: float, gains: Array | None, full: bool
-              ) -> Loop | Array:
-    """:func:`assemble_loop`; ``full=False`` returns only ``A``. The blocks without the
-    gains come from the design's cached :func:`~sea_codegen.sim.frames.loop_frame`."""
+              sensors: Sensors | None, scales: tuple[float, ...], gains: Array | None,
+              full: bool) -> Loop | Array:
+    """:func:`assemble_loop` of ``scales[0]``; ``full=False`` returns only the ``A`` of
+    every gain scale (stacked). The blocks without the gains come from the design's
+    cached :func:`~sea_codegen.sim.frames.loop_frame`; a stack of one gives the numbers
+    of the loop alone (NumPy's matmul and eigvals loop over a stack with the same
+    kernel)."""
     truth = design.sea if plant is None else plant
     f = loop_frame(design, truth, None if environment is None else environment.pair)
     Phi, Gu = f.Phi, f.Gu
+    K0 = (design.gains() if gains is None else gains)[None, None, :]
     if isinstance(f, SeffFrame):
         d, p, G, H = f.step, f.plant, f.G, f.H
-        K = gain_scale * (design.gains() if gains is None else gains)[None, :]
+        K = np.array(scales, dtype=np.float64)[:, None, None] * K0
         AK, GuK = d.A_d - d.B_d @ K, Gu @ K  # Gu @ K @ H is (Gu @ K) @ H
         A = blocks(Phi - GuK @ H, -GuK @ G, AK @ H, AK @ G)
         if not full:
             return A
+        A, K, AK = A[0], K[0], AK[0]
         sensors = Sensors() if sensors is None else sensors
-        B_v = np.concatenate([-Gu @ K @ d.M, AK @ d.M])
-        C_u = np.concatenate([-K @ H, -K @ G], axis=1)
-        D_u = -K @ d.M
-        direct = np.concatenate([-(Gu @ (K @ d.M @ p.D_f)), AK @ d.M @ p.D_f])
-        d_f = float((-K @ d.M @ p.D_f)[0])
+        nK = -K
+        AKM, D_u = AK @ d.M, nK @ d.M  # -K @ d.M is (-K) @ d.M
+        B_v = np.concatenate([-Gu @ K @ d.M, AKM])
+        C_u = np.concatenate([nK @ H, nK @ G], axis=1)
+        direct = np.concatenate([-(Gu @ (K @ d.M @ p.D_f)), AKM @ p.D_f])
+        d_f = float((D_u @ p.D_f)[0])
         V = np.diag([sensors.encoder_step**2 / 12, sensors.accel_variance])
         b_u = np.concatenate([Gu[:, 0], d.B_d[:, 0]])
     else:
         bd, Cy = f.step, f.Cy
-        Kb = gain_scale * (design.gains() if gains is None else gains)[None, :]
-        A = blocks(Phi - Gu @ Kb @ bd.D_sig @ Cy, -Gu @ Kb @ bd.C_sig, f.BzCy, bd.A_z)
+        Kb = np.array(scales, dtype=np.float64)[:, None, None] * K0
+        nGuKb = -Gu @ Kb  # -Gu @ Kb @ X is ((-Gu) @ Kb) @ X
+        A = blocks(Phi - Gu @ Kb @ bd.D_sig @ Cy, nGuKb @ bd.C_sig, f.BzCy, bd.A_z)
         if not full:
             return A
+        A, Kb, nGuKb = A[0], Kb[0], nGuKb[0]
         sensors = Sensors() if sensors is None else sensors
-        B_v = np.concatenate([-Gu @ Kb @ bd.D_sig, bd.B_z])
-        C_u = np.concatenate([-Kb @ bd.D_sig @ Cy, -Kb @ bd.C_sig], axis=1)
-        D_u = -Kb @ bd.D_sig
+        nKb = -Kb
+        D_u = nKb @ bd.D_sig
+        B_v = np.concatenate([nGuKb @ bd.D_sig, bd.B_z])
+        C_u = np.concatenate([D_u @ Cy, nKb @ bd.C_sig], axis=1)
         direct = np.zeros(A.shape[0])
         d_f = 0.0
         V = np.diag([sensors.encoder_step**2 / 12, sensors.load_encoder_step**2 / 12])
@@ -269,45 +295,14 @@ def loop_impedance(loop: Loop, plant: SeaParams, omegas: npt.ArrayLike) -> CArra
     (the one :func:`assemble_loop` was given), at ``omegas`` [rad/s]."""
     w = np.asarray(omegas, dtype=float)
     key = w.tobytes()
-    _, forced = _sample_forcing(plant, loop.Ts, key)
+    _, forced = sample_forcing(plant, loop.Ts, key)
     n = loop.A.shape[0]
     b = np.empty((len(w), n), dtype=complex)
     b[:] = loop.direct
     b[:, :4] += forced
-    M = _shifted_identity(plant, loop.Ts, key, n) - loop.A[None]
+    M = shifted_identity(plant, loop.Ts, key, n) - loop.A[None]
     X = fastlinalg.solve(M, b[:, :, None])[:, :, 0]
     return np.asarray(-1.0 / X[:, 2])
-
-
-@functools.lru_cache(maxsize=256)
-def _sample_forcing(plant: SeaParams, Ts: float, omegas: bytes) -> tuple[CArray, CArray]:
-    """:math:`z = e^{j\\omega T_s}` and the plant's response to the external force over one
-    sample, :math:`(j\\omega I - A)^{-1}(zI - e^{AT_s})B_f`, at the angular frequencies
-    ``omegas`` (float64 bytes) -- the controller-independent part of
-    :func:`loop_impedance`, computed once per plant, Ts and grid (read-only; the last 256
-    kept)."""
-    p = numeric_plant(plant)
-    Ac, Bf = p.A, p.B_f
-    PhiT = transition(plant, Ts)
-    w = np.frombuffer(omegas, dtype=float)
-    eye4 = np.eye(4)[None]
-    lhs = 1j * w[:, None, None] * eye4 - Ac[None]
-    rhs = (np.exp(1j * w * Ts)[:, None, None] * eye4 - PhiT[None]) @ Bf
-    forced = np.asarray(np.linalg.solve(lhs, rhs[:, :, None])[:, :, 0], dtype=np.complex128)
-    z: CArray = np.exp(1j * w * Ts)
-    forced.setflags(write=False)
-    z.setflags(write=False)
-    return z, forced
-
-
-@functools.lru_cache(maxsize=16)
-def _shifted_identity(plant: SeaParams, Ts: float, omegas: bytes, n: int) -> CArray:
-    """:math:`zI` (len(omegas), n, n) of :func:`_sample_forcing`'s ``z`` (read-only; the
-    last 16 kept)."""
-    z, _ = _sample_forcing(plant, Ts, omegas)
-    zI: CArray = z[:, None, None] * np.eye(n)[None]
-    zI.setflags(write=False)
-    return zI
 
 
 def noise_covariance(loop: Loop) -> Array:
