@@ -13,7 +13,7 @@ from __future__ import annotations
 import functools
 import math
 from collections.abc import Callable, Sequence
-from dataclasses import dataclass, replace
+from dataclasses import dataclass
 from typing import Any
 
 import numpy as np
@@ -28,7 +28,7 @@ from sea_codegen.sim.loop import (
     Sensors,
     assemble_loop,
     loop_impedance,
-    loop_radius,
+    loop_radii,
     predict_noise_and_jitter,
 )
 
@@ -100,6 +100,21 @@ def _grids(band_hz: tuple[float, float], Ts: float) -> tuple[np.ndarray, np.ndar
     return wb, both
 
 
+@functools.lru_cache(maxsize=64)
+def _band_target(M_l: float, k_des: float, b: float, band_hz: tuple[float, float], Ts: float
+                 ) -> tuple[np.ndarray, np.ndarray]:
+    """(:math:`I_t`, :math:`|I_t|`) on the task band of :func:`_grids` (read-only; the
+    target of every candidate of one tuning, computed once)."""
+    wb, _ = _grids(band_hz, Ts)
+    fn = _target_function()
+    target = np.asarray(fn(M_l, k_des, b, 1j * np.asarray(wb, dtype=float)),
+                        dtype=np.complex128)
+    mag = np.abs(target)
+    target.setflags(write=False)
+    mag.setflags(write=False)
+    return target, mag
+
+
 def rho_limit(design: Design, margin: float = RHO_MARGIN) -> float:
     """The default largest spectral radius of a tuning: ``1 - margin (1 - rho_target)``
     with ``rho_target`` the spectral radius of the target's load mode
@@ -130,8 +145,13 @@ def evaluate_loop(design: Design, believed: Sequence[SeaParams],
                   gain_margin: float = 1.0) -> tuple[Evaluation, Loop | None]:
     """:func:`evaluate` without the noise, and the nominal loop (``believed[0]``'s) when
     every loop was stable (None otherwise: then there is no noise to add)."""
-    wb, grid = _grids((float(band_hz[0]), float(band_hz[1])), design.Ts)
-    target = target_impedance(design, wb)
+    band = (float(band_hz[0]), float(band_hz[1]))
+    wb, grid = _grids(band, design.Ts)
+    c = design.require_controller()
+    # target_impedance(design, wb) and its magnitude
+    target, target_mag = _band_target(design.sea.M_l, c.k_des,
+                                      design.sea.B_l if c.b_des is None else c.b_des, band,
+                                      design.Ts)
     error, rho_max, re_min = 0.0, 0.0, math.inf
     nominal: Loop | None = None
     done: set[SeaParams] = set()
@@ -152,15 +172,15 @@ def evaluate_loop(design: Design, believed: Sequence[SeaParams],
         if i == 0 and radius is not None:
             rho = max(rho, radius(candidate))
         if i == 0 and gain_margin > 1.0 and rho < 1.0:
-            for s in (gain_margin, 1.0 / gain_margin):
-                rho = max(rho, loop_radius(candidate, plant=design.sea, gain_scale=s,
-                                           gains=K))
+            for r in loop_radii(candidate, design.sea, None,
+                                (gain_margin, 1.0 / gain_margin), K):
+                rho = max(rho, r)
         rho_max = max(rho_max, rho)
         if rho >= 1.0:
             return Evaluation(math.inf, rho_max, -math.inf, math.nan, math.nan), None
         I = loop_impedance(loop, design.sea, grid)
-        error = max(error, float(np.max(np.abs(I[:len(wb)] - target) / np.abs(target))))
-        re_min = min(re_min, float(np.min(I.real)))
+        error = max(error, float((np.abs(I[:len(wb)] - target) / target_mag).max()))
+        re_min = min(re_min, float(I.real.min()))
         if i == 0:
             nominal = loop
     return Evaluation(error, rho_max, re_min, math.nan, math.nan), nominal
@@ -173,7 +193,7 @@ def with_noise(ev: Evaluation, nominal: Loop | None) -> Evaluation:
     if nominal is None:
         return ev
     u_noise, _, x_noise = predict_noise_and_jitter(nominal)
-    return replace(ev, u_noise=u_noise, x_noise=x_noise)
+    return Evaluation(ev.error, ev.rho, ev.re_min, u_noise, x_noise)
 
 
 def worst_error(design: Design, uncertainty: dict[str, float] | None = None,

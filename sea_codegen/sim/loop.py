@@ -33,21 +33,31 @@ from typing import Any
 
 import numpy as np
 import numpy.typing as npt
-import scipy.linalg
 
 from sea_codegen.errors import SimulationError
+from sea_codegen.numeric import fastlinalg
 from sea_codegen.numeric.design import Design
 from sea_codegen.numeric.estimator import DEFAULT_ACCEL_VARIANCE, DEFAULT_ENCODER_STEP
 from sea_codegen.params import SeaParams
-from sea_codegen.plant import feedback_row, held_over_sample, numeric_plant, transition
+from sea_codegen.plant import feedback_row
+from sea_codegen.sim.frames import (
+    LOOP_SUBSTEPS,
+    SeffFrame,
+    blocks,
+    loop_frame,
+    sample_forcing,
+    shifted_identity,
+)
+
+__all__ = ["LOOP_SUBSTEPS", "OUTPUTS", "Environment", "Loop", "Sensors", "assemble_loop",
+           "closed_loop", "loop_impedance", "loop_radii", "loop_radius", "loop_tracking",
+           "noise_covariance",
+           "predict_jitter", "predict_noise", "predict_noise_and_jitter",
+           "reference_feedforward", "rendered_impedance", "sampled_impedance",
+           "spectral_radius", "tracking_response"]
 
 Array = npt.NDArray[np.float64]
 CArray = npt.NDArray[np.complex128]
-
-
-LOOP_SUBSTEPS = 10
-"""Sub-steps of the plant's sample in the loop, as in the time simulation (the same
-numbers: the sample composed of the sub-step ZOH, :func:`sea_codegen.plant.held_over_sample`)."""
 
 
 @dataclass(frozen=True)
@@ -143,7 +153,7 @@ class Loop:
     @functools.cached_property
     def spectral_radius(self) -> float:
         """Largest :math:`|\\lambda(A)|` (< 1: the sampled loop is stable); computed once."""
-        return float(np.max(np.abs(np.linalg.eigvals(self.A))))
+        return fastlinalg.spectral_radius(self.A)
 
 
 def assemble_loop(design: Design, plant: SeaParams | None = None,
@@ -174,7 +184,7 @@ def assemble_loop(design: Design, plant: SeaParams | None = None,
     GainError
         Without a tuned controller, or for a SEFF tuning whose full-state loop is unstable.
     """
-    loop = _assemble(design, plant, environment, sensors, gain_scale, gains, True)
+    loop = _assemble(design, plant, environment, sensors, (gain_scale,), gains, True)
     assert isinstance(loop, Loop)
     return loop
 
@@ -184,67 +194,69 @@ def loop_radius(design: Design, plant: SeaParams | None = None,
                 gains: Array | None = None) -> float:
     """``assemble_loop(...).spectral_radius`` (the same number) with only the loop's
     matrix ``A`` built, e.g. for the gain margins of the tuner."""
-    A = _assemble(design, plant, environment, None, gain_scale, gains, False)
+    return loop_radii(design, plant, environment, (gain_scale,), gains)[0]
+
+
+def loop_radii(design: Design, plant: SeaParams | None = None,
+               environment: Environment | None = None,
+               gain_scales: tuple[float, ...] = (1.0,), gains: Array | None = None
+               ) -> list[float]:
+    """:func:`loop_radius` for each of ``gain_scales`` (the same numbers), the loops
+    assembled and their eigenvalues computed as one stack."""
+    A = _assemble(design, plant, environment, None, gain_scales, gains, False)
     assert isinstance(A, np.ndarray)
-    return float(np.max(np.abs(np.linalg.eigvals(A))))
+    return fastlinalg.spectral_radii(A)
 
 
 def _assemble(design: Design, plant: SeaParams | None, environment: Environment | None,
-              sensors: Sensors | None, gain_scale: float, gains: Array | None, full: bool
-              ) -> Loop | Array:
-    """:func:`assemble_loop`; ``full=False`` returns only ``A``."""
-    c = design.require_controller()
+              sensors: Sensors | None, scales: tuple[float, ...], gains: Array | None,
+              full: bool) -> Loop | Array:
+    """:func:`assemble_loop` of ``scales[0]``; ``full=False`` returns only the ``A`` of
+    every gain scale (stacked). The blocks without the gains come from the design's
+    cached :func:`~sea_codegen.sim.frames.loop_frame`; a stack of one gives the numbers
+    of the loop alone (NumPy's matmul and eigvals loop over a stack with the same
+    kernel)."""
     truth = design.sea if plant is None else plant
-    sensors = Sensors() if sensors is None else sensors
-    env = None if environment is None else environment.pair
-    Phi, Gu_s, Gf_s = held_over_sample(truth, design.Ts, LOOP_SUBSTEPS, env)
-    Gu, Gf = Gu_s[:, None], Gf_s.sum(axis=0)
-    p = numeric_plant(truth)
-    if c.is_seff:
-        d = design.seff_step()
-        K = gain_scale * (design.gains() if gains is None else gains)[None, :]
-        Cp = np.zeros((2, 4))
-        Cp[0, 1] = 1.0
-        Cp[1] = p.C[1] if environment is None else p.C[1] + p.D_f[1] * environment.row
-        G = np.eye(d.n) - d.M @ d.C
-        H = d.M @ Cp  # x_post = G x_pred + H x + M (D_f f + v)
+    f = loop_frame(design, truth, None if environment is None else environment.pair)
+    Phi, Gu = f.Phi, f.Gu
+    K0 = (design.gains() if gains is None else gains)[None, None, :]
+    if isinstance(f, SeffFrame):
+        d, p, G, H = f.step, f.plant, f.G, f.H
+        K = np.array(scales, dtype=np.float64)[:, None, None] * K0
         AK, GuK = d.A_d - d.B_d @ K, Gu @ K  # Gu @ K @ H is (Gu @ K) @ H
-        A = _blocks(Phi - GuK @ H, -GuK @ G, AK @ H, AK @ G)
+        A = blocks(Phi - GuK @ H, -GuK @ G, AK @ H, AK @ G)
         if not full:
             return A
-        B_v = np.concatenate([-Gu @ K @ d.M, AK @ d.M])
-        C_u = np.concatenate([-K @ H, -K @ G], axis=1)
-        D_u = -K @ d.M
-        direct = np.concatenate([-(Gu @ (K @ d.M @ p.D_f)), AK @ d.M @ p.D_f])
-        d_f = float((-K @ d.M @ p.D_f)[0])
+        A, K, AK = A[0], K[0], AK[0]
+        sensors = Sensors() if sensors is None else sensors
+        nK = -K
+        AKM, D_u = AK @ d.M, nK @ d.M  # -K @ d.M is (-K) @ d.M
+        B_v = np.concatenate([-Gu @ K @ d.M, AKM])
+        C_u = np.concatenate([nK @ H, nK @ G], axis=1)
+        direct = np.concatenate([-(Gu @ (K @ d.M @ p.D_f)), AKM @ p.D_f])
+        d_f = float((D_u @ p.D_f)[0])
         V = np.diag([sensors.encoder_step**2 / 12, sensors.accel_variance])
         b_u = np.concatenate([Gu[:, 0], d.B_d[:, 0]])
     else:
-        bd = design.bic_step()
-        Kb = gain_scale * (design.gains() if gains is None else gains)[None, :]
-        Cy = np.zeros((2, 4))
-        Cy[0, 1] = Cy[1, 3] = 1.0
-        A = _blocks(Phi - Gu @ Kb @ bd.D_sig @ Cy, -Gu @ Kb @ bd.C_sig, bd.B_z @ Cy, bd.A_z)
+        bd, Cy = f.step, f.Cy
+        Kb = np.array(scales, dtype=np.float64)[:, None, None] * K0
+        nGuKb = -Gu @ Kb  # -Gu @ Kb @ X is ((-Gu) @ Kb) @ X
+        A = blocks(Phi - Gu @ Kb @ bd.D_sig @ Cy, nGuKb @ bd.C_sig, f.BzCy, bd.A_z)
         if not full:
             return A
-        B_v = np.concatenate([-Gu @ Kb @ bd.D_sig, bd.B_z])
-        C_u = np.concatenate([-Kb @ bd.D_sig @ Cy, -Kb @ bd.C_sig], axis=1)
-        D_u = -Kb @ bd.D_sig
+        A, Kb, nGuKb = A[0], Kb[0], nGuKb[0]
+        sensors = Sensors() if sensors is None else sensors
+        nKb = -Kb
+        D_u = nKb @ bd.D_sig
+        B_v = np.concatenate([nGuKb @ bd.D_sig, bd.B_z])
+        C_u = np.concatenate([D_u @ Cy, nKb @ bd.C_sig], axis=1)
         direct = np.zeros(A.shape[0])
         d_f = 0.0
         V = np.diag([sensors.encoder_step**2 / 12, sensors.load_encoder_step**2 / 12])
         b_u = np.concatenate([Gu[:, 0], np.zeros(bd.n)])
-    b_f = direct + np.concatenate([Gf, np.zeros(A.shape[0] - 4)])
+    b_f = direct + np.concatenate([f.Gf, np.zeros(A.shape[0] - 4)])
     return Loop(A=A, b_f=b_f, direct=direct, B_v=B_v, C_u=C_u, d_f=d_f, D_u=D_u, V=V,
                 Ts=design.Ts, b_u=b_u)
-
-
-def _blocks(a: Array, b: Array, c: Array, d: Array) -> Array:
-    """``np.block([[a, b], [c, d]])`` (the same numbers), without its generic checks."""
-    n, m_ = a.shape[0], a.shape[1]
-    out = np.empty((n + c.shape[0], m_ + b.shape[1]))
-    out[:n, :m_], out[:n, m_:], out[n:, :m_], out[n:, m_:] = a, b, c, d
-    return out
 
 
 def spectral_radius(design: Design, plant: SeaParams | None = None) -> float:
@@ -282,35 +294,15 @@ def loop_impedance(loop: Loop, plant: SeaParams, omegas: npt.ArrayLike) -> CArra
     """:func:`sampled_impedance` of an assembled ``loop`` on the true actuator ``plant``
     (the one :func:`assemble_loop` was given), at ``omegas`` [rad/s]."""
     w = np.asarray(omegas, dtype=float)
-    z, forced = _sample_forcing(plant, loop.Ts, w.tobytes())
+    key = w.tobytes()
+    _, forced = sample_forcing(plant, loop.Ts, key)
     n = loop.A.shape[0]
     b = np.empty((len(w), n), dtype=complex)
     b[:] = loop.direct
     b[:, :4] += forced
-    M = z[:, None, None] * np.eye(n)[None] - loop.A[None]
-    X = np.linalg.solve(M, b[:, :, None])[:, :, 0]
+    M = shifted_identity(plant, loop.Ts, key, n) - loop.A[None]
+    X = fastlinalg.solve(M, b[:, :, None])[:, :, 0]
     return np.asarray(-1.0 / X[:, 2])
-
-
-@functools.lru_cache(maxsize=256)
-def _sample_forcing(plant: SeaParams, Ts: float, omegas: bytes) -> tuple[CArray, CArray]:
-    """:math:`z = e^{j\\omega T_s}` and the plant's response to the external force over one
-    sample, :math:`(j\\omega I - A)^{-1}(zI - e^{AT_s})B_f`, at the angular frequencies
-    ``omegas`` (float64 bytes) -- the controller-independent part of
-    :func:`loop_impedance`, computed once per plant, Ts and grid (read-only; the last 256
-    kept)."""
-    p = numeric_plant(plant)
-    Ac, Bf = p.A, p.B_f
-    PhiT = transition(plant, Ts)
-    w = np.frombuffer(omegas, dtype=float)
-    eye4 = np.eye(4)[None]
-    lhs = 1j * w[:, None, None] * eye4 - Ac[None]
-    rhs = (np.exp(1j * w * Ts)[:, None, None] * eye4 - PhiT[None]) @ Bf
-    forced = np.asarray(np.linalg.solve(lhs, rhs[:, :, None])[:, :, 0], dtype=np.complex128)
-    z: CArray = np.exp(1j * w * Ts)
-    forced.setflags(write=False)
-    z.setflags(write=False)
-    return z, forced
 
 
 def noise_covariance(loop: Loop) -> Array:
@@ -326,11 +318,11 @@ def noise_covariance(loop: Loop) -> Array:
         raise SimulationError("the loop is unstable: no stationary noise")
     # balance the states first (metres next to filter states of m/s³): the Kronecker
     # solve is then well conditioned
-    _, (scale, _perm) = scipy.linalg.matrix_balance(loop.A, permute=False, separate=True)
+    scale = fastlinalg.balance_scaling(loop.A)  # scipy.linalg.matrix_balance's
     Ti = 1.0 / scale
     Ab = loop.A * Ti[:, None] * scale[None, :]
     Bb = loop.B_v * Ti[:, None]
-    Pb = scipy.linalg.solve_discrete_lyapunov(Ab, Bb @ loop.V @ Bb.T)
+    Pb = fastlinalg.discrete_lyapunov(Ab, Bb @ loop.V @ Bb.T)  # SciPy's solution
     return np.asarray(Pb * scale[:, None] * scale[None, :])
 
 
