@@ -147,7 +147,8 @@ def test_law_formulas_are_sympys_values() -> None:
         for voigt in (False, True):
             extra = [m.k_des, m.P, m.D, *([m.b_des] if voigt else [])]
             more = dict(zip(extra, rng.uniform(10.0, 1e3, len(extra)).tolist(), strict=True))
-            fn = law_formulas.voigt_reference_gains if voigt else law_formulas.spring_reference_gains
+            fn = (law_formulas.voigt_reference_gains if voigt
+                  else law_formulas.spring_reference_gains)
             np.testing.assert_allclose(
                 np.array(fn(*values.values(), *more.values()), float),
                 _subs(tracking.seff_feedforward(voigt).K_r, {**values, **more})[0], rtol=1e-13)
