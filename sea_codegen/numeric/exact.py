@@ -4,101 +4,422 @@ LAPACK and BLAS (OpenBLAS picks its kernels by CPU) return the matrix exponentia
 Riccati solution to about 1e-13 relative, with last digits that differ from one CPU to
 another; the generated C prints those numbers, so ``make generate`` would write other
 bytes on another machine (and the C would not be the one the NumPy reference checks).
-The functions here give the same doubles on every machine: they compute in
-:mod:`mpmath` at :data:`DPS` significant digits (pure Python, the same operations
-everywhere) and round once to double at the end, so that the result is the correctly
-rounded exact value but for a cancellation far below that precision.
+The functions here give the same doubles on every machine: they take the inputs' exact
+values and compute in integers only (Python ints, and NumPy int64 arrays whose sums are
+bounded below 2**63, so exact whatever the order of the operations), then round once to
+double (Python's int / int is correctly rounded). So the result is the correctly
+rounded exact value, but for an error below 10**-:data:`DPS` relative in
+:func:`expm` and :func:`refine_filter_dare` (checked, see there).
 
-* :func:`expm`: :math:`e^{A}` of a small matrix (mpmath's scaling and squaring).
+* :func:`matmul`, :func:`symmetric_product`: exact integer products;
+  :func:`solve`: :math:`A^{-1}B` exactly (fraction-free Gaussian elimination, Bareiss):
+  these three are correctly rounded.
+* :func:`expm`: :math:`e^{A}` by scaling and squaring of the Taylor series in binary fixed
+  point, of :math:`A` balanced by a power-of-two diagonal similarity (exact). The
+  precision is chosen from the spread of the entries' magnitudes and raised if an error
+  bound checked afterwards allows an entry more than 10**-DPS relative error. The
+  fixed-point numbers are int64 limbs of ~26 bits, so that a matrix product is one int64
+  matrix product of the limbs (no BLAS: NumPy multiplies integers itself).
 * :func:`refine_filter_dare`: the stabilising solution of the filter DARE from a
-  LAPACK solution by Newton steps whose residuals are evaluated at :data:`DPS` digits
-  (each step squares the error; the Stein equation of the correction is solved in
-  double, which is enough: the correction is ~1e-13 of the solution).
-* :func:`solve`: :math:`A^{-1}B` (Gaussian elimination with partial pivoting);
-  :func:`matmul`, :func:`symmetric_product`: products.
+  LAPACK solution by Newton steps whose residuals are evaluated in fixed point (Python
+  ints, ~230 bits, coordinates balanced by powers of two; each step squares the error;
+  the Stein equation of the correction is solved in double, which is enough: the
+  correction is ~1e-13 of the solution).
 
-The inputs are doubles, taken exactly. SI units are the callers'.
+This module computed in mpmath at 34 digits before, 10-20 times slower, with the same
+doubles (``benchmarks/bench_exact.py`` compares the two). SI units are the callers'.
 """
 
 from __future__ import annotations
 
-from collections.abc import Callable
-from typing import Any
+import functools
+import math
 
-import mpmath
 import numpy as np
 import numpy.typing as npt
 import scipy.linalg
 
 Array = npt.NDArray[np.float64]
+_Ints = npt.NDArray[np.object_]  # Python ints
+_Limbs = npt.NDArray[np.int64]
 DPS = 34
-"""Working precision [significant decimal digits]."""
+"""Precision [significant decimal digits]: :func:`expm` and :func:`refine_filter_dare`
+are within 10**-DPS relative of the exact value, entry by entry, before the rounding to
+double (the other functions are exact)."""
+_REL_BITS = math.ceil(DPS * math.log2(10))
 _NEWTON_STEPS = 3
+_DARE_BITS = 2 * _REL_BITS
+_NEG = -(1 << 40)  # log2 of 0 in the magnitude estimates
 
 
-def _mp(a: npt.ArrayLike) -> Any:
-    arr = np.atleast_2d(np.asarray(a, dtype=np.float64))
-    return mpmath.matrix([[mpmath.mpf(float(v)) for v in row] for row in arr])
+def _split(a: Array) -> tuple[_Limbs, _Limbs]:
+    """``a == mant * 2**expo`` exactly, integers with ``|mant| < 2**53``."""
+    if not np.all(np.isfinite(a)):
+        raise ValueError("exact: the matrices must be finite")
+    m, e = np.frexp(a)
+    return (m * 2.0**53).astype(np.int64), e.astype(np.int64) - 53
 
 
-def _float(m: Any, shape: tuple[int, ...]) -> Array:
-    out = np.array([[float(m[i, j]) for j in range(m.cols)] for i in range(m.rows)],
-                   dtype=np.float64)
-    return out.reshape(shape) + 0.0  # no negative zeros
+def _ints(a: Array, shift: npt.ArrayLike) -> _Ints:
+    """``floor(a * 2**shift)`` entrywise, as Python ints (``shift`` broadcasts)."""
+    mant, ex = _split(a)
+    sh = ex + np.asarray(shift, dtype=np.int64)
+    out: _Ints = ((mant.astype(object) << np.maximum(sh, 0).astype(object))
+                  >> np.maximum(-sh, 0).astype(object))
+    return out
 
 
-def _at_precision(fn: Callable[[], Array]) -> Array:
-    with mpmath.workdps(DPS):
-        return fn()
-
-
-def expm(a: npt.ArrayLike) -> Array:
-    """:math:`e^{A}` of a square matrix ``a``, the same doubles on every machine."""
+def _exact(a: npt.ArrayLike) -> tuple[_Ints, int]:
+    """``a == ints * 2**e`` exactly, with one exponent ``e`` for the matrix."""
     arr = np.asarray(a, dtype=np.float64)
-    return _at_precision(lambda: _float(mpmath.expm(_mp(arr)), arr.shape))
+    mant, ex = _split(arr)
+    e = int(ex[mant != 0].min()) if np.any(mant != 0) else 0
+    return _ints(arr, -e), e
+
+
+def _ratio(num: int, den: int) -> float:
+    try:
+        return num / den
+    except OverflowError:
+        return math.copysign(math.inf, num) * math.copysign(1, den)
+
+
+_RATIO = np.frompyfunc(_ratio, 2, 1)
+
+
+def _round(v: _Ints, k: npt.ArrayLike, den: int = 1) -> Array:
+    """``v * 2**k / den`` (``k`` broadcasts, ``den > 0``) rounded once to double."""
+    kk = np.broadcast_to(np.asarray(k, dtype=np.int64), v.shape)
+    num = v << np.maximum(kk, 0).astype(object)
+    d = np.left_shift(den, np.maximum(-kk, 0).astype(object))
+    return np.asarray(_RATIO(num, d), dtype=np.float64).reshape(v.shape) + 0.0
+
+
+def _bareiss(a: _Ints, b: _Ints) -> tuple[_Ints, int]:
+    """``(x, den)``, ``den > 0``, with ``a @ x == den * b`` exactly: fraction-free Gaussian
+    elimination (Bareiss) with row exchanges; every division is exact."""
+    n = a.shape[0]
+    m = np.concatenate([a, b], axis=1)
+    prev = 1
+    for k in range(n):
+        nz = np.flatnonzero(m[k:, k] != 0)
+        if nz.size == 0:
+            raise ZeroDivisionError("matrix is singular")
+        if nz[0]:
+            m[[k, k + nz[0]]] = m[[k + nz[0], k]]
+        piv = m[k, k]
+        m[k + 1:, k + 1:] = (piv * m[k + 1:, k + 1:]
+                             - np.outer(m[k + 1:, k], m[k, k + 1:])) // prev
+        prev = piv
+    den = m[n - 1, n - 1]
+    x = np.zeros((n, b.shape[1]), dtype=object)
+    for i in range(n - 1, -1, -1):
+        x[i] = (den * m[i, n:] - m[i, i + 1:n] @ x[i + 1:]) // m[i, i]
+    return (-x, -den) if den < 0 else (x, den)
 
 
 def matmul(*mats: npt.ArrayLike) -> Array:
-    """The product of 2-D matrices, rounded once to double (the same on every machine)."""
-    arrs = [np.asarray(m, dtype=np.float64) for m in mats]
+    """The product of 2-D matrices, rounded once to double (the same on every machine).
 
-    def run() -> Array:
-        out = _mp(arrs[0])
-        for m in arrs[1:]:
-            out = out * _mp(m)
-        return _float(out, (arrs[0].shape[0], arrs[-1].shape[1]))
+    Parameters
+    ----------
+    *mats : array_like
+        Finite matrices of chaining shapes.
 
-    return _at_precision(run)
+    Returns
+    -------
+    numpy.ndarray
+        The correctly rounded exact product (no negative zeros).
+    """
+    v, e = _exact(mats[0])
+    for m in mats[1:]:
+        w, f = _exact(m)
+        v, e = v @ w, e + f
+    return _round(v, e)
 
 
 def symmetric_product(a: npt.ArrayLike, b: npt.ArrayLike) -> Array:
-    """:math:`(AB + (AB)^T)/2`, rounded once to double (the same on every machine)."""
-    A, B = np.asarray(a, dtype=np.float64), np.asarray(b, dtype=np.float64)
+    """:math:`(AB + (AB)^T)/2`, rounded once to double (the same on every machine).
 
-    def run() -> Array:
-        p = _mp(A) * _mp(B)
-        return _float((p + p.T) / 2, (A.shape[0], B.shape[1]))
+    Parameters
+    ----------
+    a, b : array_like
+        Finite matrices with ``a @ b`` square.
 
-    return _at_precision(run)
+    Returns
+    -------
+    numpy.ndarray
+        The correctly rounded exact symmetric part of ``a @ b``.
+    """
+    v, e = _exact(a)
+    w, f = _exact(b)
+    p = v @ w
+    return _round(p + p.T, e + f - 1)
 
 
 def solve(a: npt.ArrayLike, b: npt.ArrayLike) -> Array:
     """:math:`A^{-1} B` for a square ``a`` and a matrix ``b``, the same doubles on every
-    machine."""
-    A = np.asarray(a, dtype=np.float64)
+    machine.
+
+    Parameters
+    ----------
+    a : array_like
+        Finite square matrix (n, n).
+    b : array_like
+        Finite right-hand side, shape (n,) or (n, k).
+
+    Returns
+    -------
+    numpy.ndarray
+        The correctly rounded exact solution, shaped as ``b``.
+
+    Raises
+    ------
+    ZeroDivisionError
+        If ``a`` is singular (exactly).
+    """
     B = np.asarray(b, dtype=np.float64)
-    B2 = B.reshape(B.shape[0], -1)
+    ia, ea = _exact(a)
+    ib, eb = _exact(B.reshape(B.shape[0], -1))
+    x, den = _bareiss(ia, ib)
+    return _round(x, eb - ea, den).reshape(B.shape)
 
-    def run() -> Array:
-        lhs = _mp(A)
-        cols = [mpmath.lu_solve(lhs, _mp(B2[:, j:j + 1])) for j in range(B2.shape[1])]
-        out = mpmath.matrix(B2.shape[0], B2.shape[1])
-        for j, c in enumerate(cols):
-            for i in range(B2.shape[0]):
-                out[i, j] = c[i]
-        return _float(out, B.shape)
 
-    return _at_precision(run)
+class _Fixed:
+    """Binary fixed point with ``F = f * B`` fraction bits, held as int64 limbs ``x`` of
+    shape (K, ...): the value is :math:`\\sum_l x_l 2^{Bl - F}`. The limbs below the top
+    one are in [-1, 2**B] (carried three times: exact, not unique), the top one is
+    signed, |top| < 2**(B-1), and f < K <= kmax. ``B`` is the widest limb for which the
+    limb products of a product of ``n``-column matrices, summed, stay below 2**62."""
+
+    def __init__(self, n: int, bits: int, extra: int = 8) -> None:
+        B = 27
+        while (n * (-(-bits // B) + extra)).bit_length() + 2 * B > 62:
+            B -= 1
+        self.B, self.f = B, -(-bits // B)
+        self.F, self.kmax = self.f * B, self.f + extra
+        self.coef_bits = 59 - B  # |c * limb| summed 8 times < 2**62
+
+    def norm(self, z: _Limbs, kmin: int = 0, rounds: int = 3) -> _Limbs:
+        """Carry ``z`` (limbs of any sign, |limb| < 2**62) to the form above, keeping at
+        least ``kmin`` (and f + 1) limbs."""
+        B, mask, half = self.B, (1 << self.B) - 1, 1 << (self.B - 1)
+        for _ in range(rounds):
+            carry = z[:-1] >> B
+            z[:-1] &= mask
+            z[1:] += carry
+        while np.abs(z[-1]).max() >= half:
+            if len(z) >= self.kmax:
+                raise OverflowError("the fixed point's integer part is full")
+            z = np.concatenate([z, z[-1:] >> B])
+            z[-2] &= mask
+        while len(z) > max(kmin, self.f + 1):
+            top = z[-2] + (z[-1] << B)
+            if np.abs(top).max() >= half:
+                break
+            z = z[:-1]
+            z[-1] = top
+        return z
+
+    def mul(self, x: _Limbs, y: _Limbs) -> _Limbs:
+        """``x @ y``: the exact product (one int64 product of the limbs) to F bits by
+        dropping the limbs below (its floor but for a carry left there: within 1 unit)."""
+        K1, n, m = x.shape
+        K2, _, p = y.shape
+        g = x.reshape(K1 * n, m) @ y.transpose(1, 0, 2).reshape(m, K2 * p)
+        h = np.zeros((K1, K1 + K2, n, p), dtype=np.int64)
+        st = h.strides
+        skew = np.lib.stride_tricks.as_strided(h, (K1, K2, n, p),
+                                               (st[0] + st[1], st[1], st[2], st[3]))
+        skew[...] = g.reshape(K1, n, K2, p).transpose(0, 2, 1, 3)  # h[k, k + l] = x_k y_l
+        z = self.norm(h.sum(axis=0)[:K1 + K2 - 1], 2 * self.f + 1)
+        return self.norm(z[self.f:], rounds=0)
+
+    def add(self, x: _Limbs, y: _Limbs) -> _Limbs:
+        z = np.zeros((max(len(x), len(y)), *x.shape[1:]), dtype=np.int64)
+        z[:len(x)] += x
+        z[:len(y)] += y
+        return self.norm(z)
+
+    def div(self, x: _Limbs, d: npt.ArrayLike) -> _Limbs:
+        """``floor(x / d)`` exactly, for integers ``0 < d < 2**coef_bits`` (broadcast over
+        ``x[k]``): long division from the top limb."""
+        z = np.empty_like(x)
+        r = np.zeros(x.shape[1:], dtype=np.int64)
+        for k in range(len(x) - 1, -1, -1):
+            z[k], r = np.divmod(x[k] + (r << self.B), d)
+        return self.norm(z, rounds=0)
+
+    def eye(self, n: int) -> _Limbs:
+        z = np.zeros((self.f + 1, n, n), dtype=np.int64)
+        z[self.f] = np.eye(n, dtype=np.int64)
+        return z
+
+    def place(self, mant: _Limbs, pos: _Limbs) -> _Limbs:
+        """``floor(mant * 2**pos)`` (``|mant| < 2**53``, in units of 2**-F) as limbs."""
+        B, mask = self.B, (1 << self.B) - 1
+        w = np.where(pos < 0, mant >> np.clip(-pos, 0, 63), mant)
+        pos = np.where((pos < 0) | (mant == 0), 0, pos)
+        li, sh = pos // B, pos % B
+        z = np.zeros((max(self.f + 1, int(li.max()) + 4), *mant.shape), dtype=np.int64)
+        if len(z) > self.kmax:
+            raise OverflowError("the fixed point's integer part is full")
+        idx = np.indices(mant.shape)
+        for k, part in enumerate((w & mask, (w >> B) & mask, w >> (2 * B))):
+            z[(li + k, *idx)] += part << sh
+        return self.norm(z)
+
+    def ints(self, z: _Limbs) -> _Ints:
+        """The values times 2**F, as Python ints."""
+        B, K = self.B, len(z)
+        pairs = [z[k] + (z[k + 1] << B) if k + 1 < K else z[k] for k in range(0, K, 2)]
+        v: _Ints = pairs[-1].astype(object)
+        for pair in reversed(pairs[:-1]):
+            v = (v << 2 * B) + pair.astype(object)
+        return v
+
+    def bound(self, z: _Limbs) -> float:
+        """An upper bound of the inf-norm of the value."""
+        top = np.abs((z[-1] << self.B) + z[-2]) + 2
+        rows = int(top.sum(axis=1).max())
+        return math.ldexp(float(rows) * (1 + 2.0**-40), self.B * (len(z) - 2) - self.F)
+
+
+def _magnitudes(a: Array) -> tuple[_Limbs, _Limbs]:
+    """(d, est): a power-of-two balancing ``D = diag(2**d)`` that brings the largest
+    entries of each row and column of :math:`D^{-1}AD` closer (three Jacobi sweeps of
+    max-plus balancing, integers only) and an estimate of log2 of the entries of
+    :math:`e^{D^{-1}AD}` from the heaviest path between two indices (``_NEG`` where no
+    path leads: that entry is exactly zero)."""
+    n = a.shape[0]
+    lg = np.frexp(np.abs(a))[1].astype(np.int64) - 1  # floor(log2 |a|)
+    w = np.where((a != 0) & ~np.eye(n, dtype=bool), lg, _NEG)
+    d = np.zeros(n, dtype=np.int64)
+    for _ in range(3):
+        row = (w + d[None, :]).max(axis=1)
+        col = (w - d[:, None]).max(axis=0)
+        both = (row > _NEG // 2) & (col > _NEG // 2)
+        d = np.clip(np.where(both, (d + (row - col) // 2) // 2, d), -512, 512)
+    wb = np.where(w > _NEG // 2, w + d[None, :] - d[:, None], _NEG)
+    est = np.where(np.eye(n, dtype=bool), 0, _NEG)
+    cur = wb.copy()
+    for k in range(2, n + 1):
+        est = np.maximum(est, cur)
+        cur = np.maximum((cur[:, :, None] + wb[None, :, :]).max(axis=1)
+                         - (k - 1).bit_length(), _NEG)
+    return d, est
+
+
+@functools.cache
+def _plan(logn: int, bits: int, coef_bits: int) -> tuple[int, int, int]:
+    """(s, N, q): squarings, Taylor degree and block size that need the fewest matrix
+    products for :math:`\\|A\\|_\\infty < 2^{logn}` and a truncation error below
+    2**-(bits + 1) (exact integer tests)."""
+    best = (math.inf, 0, 0, 0)
+    for s in range(max(0, logn), max(0, logn) + 12):
+        j = s - logn  # ||A / 2**s|| < 2**-j
+        N, fact = 1, 2
+        while fact << (j * (N + 1)) < 1 << (bits + 2):  # fact = (N + 1)!
+            N += 1
+            fact *= N + 1
+        for q in range(1, 9):
+            if N**q >= 1 << coef_bits:
+                break
+            cost = s + min(q, N) - 1 + 1.3 * (N // q)
+            if cost < best[0]:
+                best = (cost, s, N, q)
+    return best[1], best[2], best[3]
+
+
+def _taylor(fx: _Fixed, x: _Limbs, N: int, q: int) -> _Limbs:
+    """:math:`\\sum_{k \\le N} X^k / k!` by Horner's rule in :math:`X^q` over blocks of
+    ``q`` terms (Paterson-Stockmeyer): :math:`R_j = B_j + U_j R_{j+1}` with
+    :math:`B_j = \\sum_i X^i (jq)!/(jq+i)!` and :math:`U_j = X^q (jq)!/(jq+q)!` (each a
+    combination with integer coefficients and one integer division, all at once)."""
+    n = x.shape[1]
+    pw = [fx.eye(n), x]
+    for _ in range(2, min(q, N) + 1):
+        pw.append(fx.mul(pw[-1], x))
+    m = N // q
+    coef = np.zeros((2 * m + 1, len(pw)), dtype=np.int64)
+    den = np.zeros((2 * m + 1, 1, 1), dtype=np.int64)
+    for j in range(m + 1):
+        hi = min(j * q + q - 1, N)
+        for i in range(hi - j * q + 1):
+            coef[j, i] = math.prod(range(j * q + i + 1, hi + 1))
+        den[j] = math.prod(range(j * q + 1, hi + 1))
+    for j in range(m):
+        coef[m + 1 + j, q] = 1
+        den[m + 1 + j] = math.prod(range(j * q + 1, j * q + q + 1))
+    K = max(len(p) for p in pw)
+    stack = np.zeros((len(pw), K, n, n), dtype=np.int64)
+    for i, p in enumerate(pw):
+        stack[i, :len(p)] = p
+    terms = fx.div(fx.norm(np.tensordot(coef, stack, axes=(1, 0)).transpose(1, 0, 2, 3)),
+                   den)
+    r = fx.norm(terms[:, m], rounds=0)
+    for j in range(m - 1, -1, -1):
+        r = fx.add(terms[:, j], fx.mul(fx.norm(terms[:, m + 1 + j], rounds=0), r))
+    return r
+
+
+def expm(a: npt.ArrayLike) -> Array:
+    """:math:`e^{A}` of a square matrix ``a``, the same doubles on every machine.
+
+    Parameters
+    ----------
+    a : array_like
+        Finite square matrix.
+
+    Returns
+    -------
+    numpy.ndarray
+        :math:`e^{A}`, each entry within 10**-:data:`DPS` relative of the exact value
+        before its rounding to double (so correctly rounded but within 10**-DPS of a tie),
+        or exactly 0 where no path of nonzero entries of ``a`` leads; an entry that
+        cancels to (nearly) zero gets the fixed point's absolute accuracy only.
+
+    Raises
+    ------
+    OverflowError
+        If entries of :math:`e^{A}` (or of its square roots) are far beyond double range.
+    """
+    arr = np.asarray(a, dtype=np.float64)
+    n = arr.shape[0]
+    d, est = _magnitudes(arr)
+    if not np.any(arr):
+        return np.eye(n)
+    scale = d[None, :] - d[:, None]
+    logn = math.frexp(max(math.fsum(r) for r in np.abs(np.ldexp(arr, scale)).tolist()))[1]
+    reach = est > _NEG // 2
+    # the spread of magnitudes, the error bound's factor and ~1 bit lost per squaring
+    bits = (_REL_BITS + int(est.max() - est[reach].min()) + (256 * n).bit_length() + 4
+            + max(0, logn + 1))
+    mant, ex = _split(arr)
+    extra, tries = 8, 0
+    while True:
+        try:
+            fx = _Fixed(n, bits, extra)
+            s, N, q = _plan(logn, fx.F, fx.coef_bits)
+            y = _taylor(fx, fx.place(mant, ex + scale + fx.F - s), N, q)
+            err = 16.0 * n * (q + N // q + 2)  # in units of 2**-F, inf-norm (generous)
+            for _ in range(s):
+                err = 2 * (fx.bound(y) + math.ldexp(err, -fx.F)) * err + 2 * n
+                y = fx.mul(y, y)
+        except OverflowError:  # the integer part needs more limbs
+            if extra > 256:
+                raise
+            extra *= 4
+            continue
+        v = fx.ints(y)
+        need = math.ldexp(err, _REL_BITS)
+        small = [m for m, r in zip(np.abs(v).ravel().tolist(), reach.ravel().tolist(),
+                                   strict=True) if r and m < need]
+        tries += 1
+        if not small or tries == 3 or bits > 1000:
+            break
+        bits = fx.F + 8 + math.ceil(math.log2(need / max(1, min(small))))
+    return _round(v, -scale - fx.F)
 
 
 def refine_filter_dare(A: Array, C: Array, Q: Array, R: Array, P0: Array
@@ -108,33 +429,52 @@ def refine_filter_dare(A: Array, C: Array, Q: Array, R: Array, P0: Array
     gain :math:`M = P C^T (C P C^T + R)^{-1}`, refined from a LAPACK solution ``P0``; both
     the same doubles on every machine.
 
-    Each Newton step evaluates the residual at :data:`DPS` digits, solves the Stein
-    equation of the correction :math:`\\Delta = F \\Delta F^T + \\mathcal{R}(P)` with the
-    closed-loop filter matrix :math:`F = A (I - M C)` in double, and adds it at
-    :data:`DPS` digits.
+    Each Newton step evaluates the residual in fixed point (:data:`_DARE_BITS` fraction
+    bits, Python ints; states and outputs scaled by powers of two near the square roots
+    of the diagonals of ``P0`` and ``R``, exactly), solves the Stein equation of the
+    correction :math:`\\Delta = F \\Delta F^T + \\mathcal{R}(P)` with the closed-loop
+    filter matrix :math:`F = A (I - M C)` in double, and adds it in fixed point.
+
+    Parameters
+    ----------
+    A, C, Q, R : numpy.ndarray
+        Discrete model (n, n), (p, n) and noise covariances (n, n), (p, p).
+    P0 : numpy.ndarray
+        Approximate stabilising solution (n, n), e.g. from
+        :func:`scipy.linalg.solve_discrete_are` of the dual problem.
+
+    Returns
+    -------
+    P, M : numpy.ndarray
+        The a-priori covariance (n, n) and the filter gain (n, p), each entry within
+        10**-:data:`DPS` relative of the exact solution before its rounding to double.
     """
+    F = _DARE_BITS
+    dx = np.frexp(np.abs(np.diag(P0)))[1].astype(np.int64) // 2
+    dy = np.frexp(np.abs(np.diag(R)))[1].astype(np.int64) // 2
 
-    def run() -> Array:
-        a, c, q, r = _mp(A), _mp(C), _mp(Q), _mp(R)
-        p = _mp(P0)
-        # the Stein equations in double, balanced by powers of two (exact scalings): the
-        # covariance spans ~13 decades (x_m in m^2 to f_ext in N^2)
-        d = np.exp2(np.round(np.log2(np.sqrt(np.abs(np.diag(P0))) + 1e-300)))
-        for _ in range(_NEWTON_STEPS):
-            s_inv = mpmath.inverse(c * p * c.T + r)
-            m = p * c.T * s_inv
-            ap = a * p
-            resid = ap * a.T - ap * c.T * s_inv * c * p * a.T + q - p
-            resid = (resid + resid.T) / 2
-            F = _float(a * (mpmath.eye(a.rows) - m * c), A.shape)
-            W = _float(resid, P0.shape) / np.outer(d, d)
-            X = scipy.linalg.solve_discrete_lyapunov(F / d[:, None] * d[None, :], W)
-            p = p + _mp(0.5 * (X + X.T) * np.outer(d, d))
-        s = c * p * c.T + r
-        m = p * c.T * mpmath.inverse(s)
-        return np.concatenate([_float(p, P0.shape), _float(m, (A.shape[0], C.shape[0]))],
-                              axis=1)
+    def fixed(x: Array, r: _Limbs, c: _Limbs) -> _Ints:  # x_ij 2**(F - r_i - c_j)
+        return _ints(np.asarray(x, dtype=np.float64), F - r[:, None] - c[None, :])
 
-    both = _at_precision(run)
-    n = A.shape[0]
-    return both[:, :n].copy(), both[:, n:].copy()
+    a, c, q = fixed(A, dx, -dx), fixed(C, dy, -dx), fixed(Q, dx, dx)
+    r, p = fixed(R, dy, dy), fixed(P0, dx, dx)
+
+    def mul(x: _Ints, y: _Ints) -> _Ints:
+        out: _Ints = (x @ y) >> F
+        return out
+
+    def gain(p: _Ints) -> tuple[_Ints, _Ints]:
+        cp = mul(c, p)
+        num, den = _bareiss((mul(cp, c.T) + r).T.copy(), cp)  # S^T M^T = C P
+        return cp, ((num << F) // den).T
+
+    for _ in range(_NEWTON_STEPS):
+        cp, m = gain(p)
+        resid = mul(mul(a, p - mul(m, cp)), a.T) + q - p
+        fd = _round(a - mul(mul(a, m), c), -F)
+        wd = _round((resid + resid.T) >> 1, -F)
+        X = scipy.linalg.solve_discrete_lyapunov(fd, wd)
+        p = p + _ints(0.5 * (X + X.T), F)
+    _, m = gain(p)
+    return (_round(p, dx[:, None] + dx[None, :] - F),
+            _round(m, dx[:, None] - dy[None, :] - F))
