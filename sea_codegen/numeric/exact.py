@@ -37,7 +37,6 @@ import math
 
 import numpy as np
 import numpy.typing as npt
-import scipy.linalg
 
 Array = npt.NDArray[np.float64]
 _Ints = npt.NDArray[np.object_]  # Python ints
@@ -63,10 +62,11 @@ def _split(a: Array) -> tuple[_Limbs, _Limbs]:
 def _ints(a: Array, shift: npt.ArrayLike) -> _Ints:
     """``floor(a * 2**shift)`` entrywise, as Python ints (``shift`` broadcasts)."""
     mant, ex = _split(a)
-    sh = ex + np.asarray(shift, dtype=np.int64)
-    out: _Ints = ((mant.astype(object) << np.maximum(sh, 0).astype(object))
-                  >> np.maximum(-sh, 0).astype(object))
-    return out
+    sh = (ex + np.asarray(shift, dtype=np.int64)).ravel().tolist()
+    out = np.empty(mant.size, dtype=object)
+    out[:] = [m << k if k >= 0 else m >> -k for m, k in zip(mant.ravel().tolist(), sh,
+                                                            strict=True)]
+    return out.reshape(mant.shape)
 
 
 def _exact(a: npt.ArrayLike) -> tuple[_Ints, int]:
@@ -81,41 +81,43 @@ def _ratio(num: int, den: int) -> float:
     try:
         return num / den
     except OverflowError:
-        return math.copysign(math.inf, num) * math.copysign(1, den)
-
-
-_RATIO = np.frompyfunc(_ratio, 2, 1)
+        return math.copysign(math.inf, num)
 
 
 def _round(v: _Ints, k: npt.ArrayLike, den: int = 1) -> Array:
     """``v * 2**k / den`` (``k`` broadcasts, ``den > 0``) rounded once to double."""
-    kk = np.broadcast_to(np.asarray(k, dtype=np.int64), v.shape)
-    num = v << np.maximum(kk, 0).astype(object)
-    d = np.left_shift(den, np.maximum(-kk, 0).astype(object))
-    return np.asarray(_RATIO(num, d), dtype=np.float64).reshape(v.shape) + 0.0
+    ks = np.broadcast_to(np.asarray(k, dtype=np.int64), v.shape).ravel().tolist()
+    out = [_ratio(x << k, den) if k >= 0 else _ratio(x, den << -k)
+           for x, k in zip(v.ravel().tolist(), ks, strict=True)]
+    return np.array(out, dtype=np.float64).reshape(v.shape) + 0.0
 
 
 def _bareiss(a: _Ints, b: _Ints) -> tuple[_Ints, int]:
     """``(x, den)``, ``den > 0``, with ``a @ x == den * b`` exactly: fraction-free Gaussian
     elimination (Bareiss) with row exchanges; every division is exact."""
-    n = a.shape[0]
-    m = np.concatenate([a, b], axis=1)
+    n, cols = len(a), b.shape[1]
+    m = [ra + rb for ra, rb in zip(a.tolist(), b.tolist(), strict=True)]
     prev = 1
     for k in range(n):
-        nz = np.flatnonzero(m[k:, k] != 0)
-        if nz.size == 0:
+        piv = next((i for i in range(k, n) if m[i][k]), None)
+        if piv is None:
             raise ZeroDivisionError("matrix is singular")
-        if nz[0]:
-            m[[k, k + nz[0]]] = m[[k + nz[0], k]]
-        piv = m[k, k]
-        m[k + 1:, k + 1:] = (piv * m[k + 1:, k + 1:]
-                             - np.outer(m[k + 1:, k], m[k, k + 1:])) // prev
-        prev = piv
-    den = m[n - 1, n - 1]
-    x = np.zeros((n, b.shape[1]), dtype=object)
+        m[k], m[piv] = m[piv], m[k]
+        rk = m[k]
+        for i in range(k + 1, n):
+            ri, f = m[i], m[i][k]
+            m[i] = ri[:k + 1] + [(rk[k] * x - f * y) // prev
+                                 for x, y in zip(ri[k + 1:], rk[k + 1:], strict=True)]
+        prev = rk[k]
+    den = m[n - 1][n - 1]
+    x: list[list[int]] = [[]] * n
     for i in range(n - 1, -1, -1):
-        x[i] = (den * m[i, n:] - m[i, i + 1:n] @ x[i + 1:]) // m[i, i]
-    return (-x, -den) if den < 0 else (x, den)
+        ri = m[i]
+        x[i] = [(den * ri[n + j] - sum(ri[t] * x[t][j] for t in range(i + 1, n))) // ri[i]
+                for j in range(cols)]
+    out = np.empty((n, cols), dtype=object)
+    out[:] = x
+    return (-out, -den) if den < 0 else (out, den)
 
 
 def matmul(*mats: npt.ArrayLike) -> Array:
@@ -433,7 +435,9 @@ def refine_filter_dare(A: Array, C: Array, Q: Array, R: Array, P0: Array
     bits, Python ints; states and outputs scaled by powers of two near the square roots
     of the diagonals of ``P0`` and ``R``, exactly), solves the Stein equation of the
     correction :math:`\\Delta = F \\Delta F^T + \\mathcal{R}(P)` with the closed-loop
-    filter matrix :math:`F = A (I - M C)` in double, and adds it in fixed point.
+    filter matrix :math:`F = A (I - M C)` in double (LAPACK: as
+    :func:`scipy.linalg.solve_discrete_lyapunov`, the Kronecker form), and adds it in
+    fixed point.
 
     Parameters
     ----------
@@ -449,7 +453,7 @@ def refine_filter_dare(A: Array, C: Array, Q: Array, R: Array, P0: Array
         The a-priori covariance (n, n) and the filter gain (n, p), each entry within
         10**-:data:`DPS` relative of the exact solution before its rounding to double.
     """
-    F = _DARE_BITS
+    F, n = _DARE_BITS, A.shape[0]
     dx = np.frexp(np.abs(np.diag(P0)))[1].astype(np.int64) // 2
     dy = np.frexp(np.abs(np.diag(R)))[1].astype(np.int64) // 2
 
@@ -473,7 +477,7 @@ def refine_filter_dare(A: Array, C: Array, Q: Array, R: Array, P0: Array
         resid = mul(mul(a, p - mul(m, cp)), a.T) + q - p
         fd = _round(a - mul(mul(a, m), c), -F)
         wd = _round((resid + resid.T) >> 1, -F)
-        X = scipy.linalg.solve_discrete_lyapunov(fd, wd)
+        X = np.linalg.solve(np.eye(n * n) - np.kron(fd, fd), wd.ravel()).reshape(n, n)
         p = p + _ints(0.5 * (X + X.T), F)
     _, m = gain(p)
     return (_round(p, dx[:, None] + dx[None, :] - F),
