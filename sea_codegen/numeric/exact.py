@@ -5,26 +5,24 @@ Riccati solution to about 1e-13 relative, with last digits that differ from one 
 another; the generated C prints those numbers, so ``make generate`` would write other
 bytes on another machine (and the C would not be the one the NumPy reference checks).
 The functions here give the same doubles on every machine: they take the inputs' exact
-values and compute in integers only (Python ints, and NumPy int64 arrays whose sums are
-bounded below 2**63, so exact whatever the order of the operations), then round once to
-double (Python's int / int is correctly rounded). So the result is the correctly
-rounded exact value, but for an error below 10**-:data:`DPS` relative in
-:func:`expm` and :func:`refine_filter_dare` (checked, see there).
+values, compute in integers only (Python ints, and NumPy int64 arrays whose sums stay
+below 2**63: exact in any order of the operations, no BLAS) and round once to double
+(Python's int / int is correctly rounded). The result is the correctly rounded exact
+value, but for an error below 10**-:data:`DPS` relative in :func:`expm` and
+:func:`refine_filter_dare` (checked, see there).
 
-* :func:`matmul`, :func:`symmetric_product`: exact integer products;
-  :func:`solve`: :math:`A^{-1}B` exactly (fraction-free Gaussian elimination, Bareiss):
-  these three are correctly rounded.
+* :func:`matmul`, :func:`symmetric_product`: exact integer products; :func:`solve`:
+  :math:`A^{-1}B` exactly (fraction-free Gaussian elimination, Bareiss).
 * :func:`expm`: :math:`e^{A}` by scaling and squaring of the Taylor series in binary fixed
   point, of :math:`A` balanced by a power-of-two diagonal similarity (exact). The
-  precision is chosen from the spread of the entries' magnitudes and raised if an error
+  precision comes from the spread of the entries' magnitudes and is raised if an error
   bound checked afterwards allows an entry more than 10**-DPS relative error. The
-  fixed-point numbers are int64 limbs of ~26 bits, so that a matrix product is one int64
-  matrix product of the limbs (no BLAS: NumPy multiplies integers itself).
-* :func:`refine_filter_dare`: the stabilising solution of the filter DARE from a
-  LAPACK solution by Newton steps whose residuals are evaluated in fixed point (Python
-  ints, ~230 bits, coordinates balanced by powers of two; each step squares the error;
-  the Stein equation of the correction is solved in double, which is enough: the
-  correction is ~1e-13 of the solution).
+  numbers are int64 limbs of up to 27 bits, so that a matrix product is one int64
+  matrix product of the limbs.
+* :func:`refine_filter_dare`: the stabilising solution of the filter DARE from a LAPACK
+  solution by Newton steps whose residuals are evaluated in fixed point (Python ints);
+  the Stein equation of each correction is solved in double, which is enough: the
+  correction is ~1e-8..1e-13 of the solution, and each step gains ~15 digits.
 
 This module computed in mpmath at 34 digits before, 10-20 times slower, with the same
 doubles (``benchmarks/bench_exact.py`` compares the two). SI units are the callers'.
@@ -86,7 +84,7 @@ def _ratio(num: int, den: int) -> float:
 
 def _round(v: _Ints, k: npt.ArrayLike, den: int = 1) -> Array:
     """``v * 2**k / den`` (``k`` broadcasts, ``den > 0``) rounded once to double."""
-    ks = np.broadcast_to(np.asarray(k, dtype=np.int64), v.shape).ravel().tolist()
+    ks = (np.zeros(v.shape, dtype=np.int64) + np.asarray(k, dtype=np.int64)).ravel().tolist()
     out = [_ratio(x << k, den) if k >= 0 else _ratio(x, den << -k)
            for x, k in zip(v.ravel().tolist(), ks, strict=True)]
     return np.array(out, dtype=np.float64).reshape(v.shape) + 0.0
@@ -153,8 +151,7 @@ def symmetric_product(a: npt.ArrayLike, b: npt.ArrayLike) -> Array:
     numpy.ndarray
         The correctly rounded exact symmetric part of ``a @ b``.
     """
-    v, e = _exact(a)
-    w, f = _exact(b)
+    (v, e), (w, f) = _exact(a), _exact(b)
     p = v @ w
     return _round(p + p.T, e + f - 1)
 
@@ -202,20 +199,28 @@ class _Fixed:
         self.F, self.kmax = self.f * B, self.f + extra
         self.coef_bits = 59 - B  # |c * limb| summed 8 times < 2**62
 
-    def norm(self, z: _Limbs, kmin: int = 0, rounds: int = 3) -> _Limbs:
-        """Carry ``z`` (limbs of any sign, |limb| < 2**62) to the form above, keeping at
-        least ``kmin`` (and f + 1) limbs."""
-        B, mask, half = self.B, (1 << self.B) - 1, 1 << (self.B - 1)
-        for _ in range(rounds):
+    def carry(self, z: _Limbs) -> _Limbs:
+        """Three carries: from limbs of any sign, |limb| < 2**62, to the lower limbs'
+        range above (in place)."""
+        B, mask = self.B, (1 << self.B) - 1
+        for _ in range(3):
             carry = z[:-1] >> B
             z[:-1] &= mask
             z[1:] += carry
+        return z
+
+    def norm(self, z: _Limbs, carried: bool = False) -> _Limbs:
+        """``z`` (limbs of any sign, |limb| < 2**62, or ``carried``) in the form above,
+        with as few limbs as it allows."""
+        B, mask, half = self.B, (1 << self.B) - 1, 1 << (self.B - 1)
+        if not carried:
+            self.carry(z)
         while np.abs(z[-1]).max() >= half:
             if len(z) >= self.kmax:
                 raise OverflowError("the fixed point's integer part is full")
             z = np.concatenate([z, z[-1:] >> B])
             z[-2] &= mask
-        while len(z) > max(kmin, self.f + 1):
+        while len(z) > self.f + 1:
             top = z[-2] + (z[-1] << B)
             if np.abs(top).max() >= half:
                 break
@@ -223,25 +228,21 @@ class _Fixed:
             z[-1] = top
         return z
 
-    def mul(self, x: _Limbs, y: _Limbs) -> _Limbs:
-        """``x @ y``: the exact product (one int64 product of the limbs) to F bits by
-        dropping the limbs below (its floor but for a carry left there: within 1 unit)."""
+    def mul(self, x: _Limbs, y: _Limbs, add: _Limbs | None = None) -> _Limbs:
+        """``x @ y (+ add)``: the exact product (one int64 product of the limbs) to F bits
+        by dropping the limbs below (its floor but for a carry left there: within 1
+        unit)."""
         K1, n, m = x.shape
         K2, _, p = y.shape
-        g = x.reshape(K1 * n, m) @ y.transpose(1, 0, 2).reshape(m, K2 * p)
+        T, f = K1 + K2 - 1, self.f
         h = np.zeros((K1, K1 + K2, n, p), dtype=np.int64)
-        st = h.strides
-        skew = np.lib.stride_tricks.as_strided(h, (K1, K2, n, p),
-                                               (st[0] + st[1], st[1], st[2], st[3]))
-        skew[...] = g.reshape(K1, n, K2, p).transpose(0, 2, 1, 3)  # h[k, k + l] = x_k y_l
-        z = self.norm(h.sum(axis=0)[:K1 + K2 - 1], 2 * self.f + 1)
-        return self.norm(z[self.f:], rounds=0)
-
-    def add(self, x: _Limbs, y: _Limbs) -> _Limbs:
-        z = np.zeros((max(len(x), len(y)), *x.shape[1:]), dtype=np.int64)
-        z[:len(x)] += x
-        z[:len(y)] += y
-        return self.norm(z)
+        h[:, :K2] = (x.reshape(K1 * n, m) @ y.transpose(1, 0, 2).reshape(m, K2 * p)
+                     ).reshape(K1, n, K2, p).transpose(0, 2, 1, 3)
+        # row k shifted by k: z[t] = sum of x_k y_l over k + l = t
+        z = h.reshape(-1, n, p)[:K1 * T].reshape(K1, T, n, p).sum(axis=0)
+        if add is not None:  # (shorter than the product: terms of _taylor)
+            z[f:f + len(add)] += add
+        return self.norm(self.carry(z)[f:], carried=True)
 
     def div(self, x: _Limbs, d: npt.ArrayLike) -> _Limbs:
         """``floor(x / d)`` exactly, for integers ``0 < d < 2**coef_bits`` (broadcast over
@@ -250,26 +251,22 @@ class _Fixed:
         r = np.zeros(x.shape[1:], dtype=np.int64)
         for k in range(len(x) - 1, -1, -1):
             z[k], r = np.divmod(x[k] + (r << self.B), d)
-        return self.norm(z, rounds=0)
-
-    def eye(self, n: int) -> _Limbs:
-        z = np.zeros((self.f + 1, n, n), dtype=np.int64)
-        z[self.f] = np.eye(n, dtype=np.int64)
-        return z
+        return self.norm(z, carried=True)
 
     def place(self, mant: _Limbs, pos: _Limbs) -> _Limbs:
         """``floor(mant * 2**pos)`` (``|mant| < 2**53``, in units of 2**-F) as limbs."""
         B, mask = self.B, (1 << self.B) - 1
-        w = np.where(pos < 0, mant >> np.clip(-pos, 0, 63), mant)
-        pos = np.where((pos < 0) | (mant == 0), 0, pos)
-        li, sh = pos // B, pos % B
-        z = np.zeros((max(self.f + 1, int(li.max()) + 4), *mant.shape), dtype=np.int64)
-        if len(z) > self.kmax:
+        w = (mant >> np.clip(-pos, 0, 63)).ravel()  # the floor where pos < 0
+        li, sh = np.divmod((np.maximum(pos, 0) * (mant != 0)).ravel(), B)
+        K = max(self.f + 1, int(li.max()) + 4)
+        if K > self.kmax:
             raise OverflowError("the fixed point's integer part is full")
-        idx = np.indices(mant.shape)
-        for k, part in enumerate((w & mask, (w >> B) & mask, w >> (2 * B))):
-            z[(li + k, *idx)] += part << sh
-        return self.norm(z)
+        z = np.zeros((K, mant.size), dtype=np.int64)
+        e = np.arange(mant.size)
+        z[li, e] = (w & mask) << sh
+        z[li + 1, e] = ((w >> B) & mask) << sh
+        z[li + 2, e] = (w >> 2 * B) << sh
+        return self.norm(z.reshape(K, *mant.shape))
 
     def ints(self, z: _Limbs) -> _Ints:
         """The values times 2**F, as Python ints."""
@@ -298,17 +295,15 @@ def _magnitudes(a: Array) -> tuple[_Limbs, _Limbs]:
     w = np.where((a != 0) & ~np.eye(n, dtype=bool), lg, _NEG)
     d = np.zeros(n, dtype=np.int64)
     for _ in range(3):
-        row = (w + d[None, :]).max(axis=1)
-        col = (w - d[:, None]).max(axis=0)
-        both = (row > _NEG // 2) & (col > _NEG // 2)
-        d = np.clip(np.where(both, (d + (row - col) // 2) // 2, d), -512, 512)
-    wb = np.where(w > _NEG // 2, w + d[None, :] - d[:, None], _NEG)
-    est = np.where(np.eye(n, dtype=bool), 0, _NEG)
-    cur = wb.copy()
-    for k in range(2, n + 1):
+        row, col = (w + d).max(axis=1), (w - d[:, None]).max(axis=0)
+        d = np.where((row > _NEG // 2) & (col > _NEG // 2),
+                     np.clip((d + (row - col) // 2) // 2, -512, 512), d)
+    wb = w + d - d[:, None]  # < _NEG // 2 where a is 0
+    est = np.where(np.eye(n, dtype=bool), 0, wb)
+    cur = wb
+    for k in range(2, n):  # the heaviest paths of k steps, less log2(k!)
+        cur = (cur[:, :, None] + wb[None, :, :]).max(axis=1) - (k - 1).bit_length()
         est = np.maximum(est, cur)
-        cur = np.maximum((cur[:, :, None] + wb[None, :, :]).max(axis=1)
-                         - (k - 1).bit_length(), _NEG)
     return d, est
 
 
@@ -333,17 +328,12 @@ def _plan(logn: int, bits: int, coef_bits: int) -> tuple[int, int, int]:
     return best[1], best[2], best[3]
 
 
-def _taylor(fx: _Fixed, x: _Limbs, N: int, q: int) -> _Limbs:
-    """:math:`\\sum_{k \\le N} X^k / k!` by Horner's rule in :math:`X^q` over blocks of
-    ``q`` terms (Paterson-Stockmeyer): :math:`R_j = B_j + U_j R_{j+1}` with
-    :math:`B_j = \\sum_i X^i (jq)!/(jq+i)!` and :math:`U_j = X^q (jq)!/(jq+q)!` (each a
-    combination with integer coefficients and one integer division, all at once)."""
-    n = x.shape[1]
-    pw = [fx.eye(n), x]
-    for _ in range(2, min(q, N) + 1):
-        pw.append(fx.mul(pw[-1], x))
+@functools.cache
+def _horner(N: int, q: int) -> tuple[npt.NDArray[np.int64], npt.NDArray[np.int64]]:
+    """The integer coefficients of the powers :math:`X^0..X^q` in the terms of
+    :func:`_taylor`, and the divisors: rows ``B_0..B_m``, then ``U_0..U_{m-1}``."""
     m = N // q
-    coef = np.zeros((2 * m + 1, len(pw)), dtype=np.int64)
+    coef = np.zeros((2 * m + 1, min(q, N) + 1), dtype=np.int64)
     den = np.zeros((2 * m + 1, 1, 1), dtype=np.int64)
     for j in range(m + 1):
         hi = min(j * q + q - 1, N)
@@ -353,15 +343,30 @@ def _taylor(fx: _Fixed, x: _Limbs, N: int, q: int) -> _Limbs:
     for j in range(m):
         coef[m + 1 + j, q] = 1
         den[m + 1 + j] = math.prod(range(j * q + 1, j * q + q + 1))
-    K = max(len(p) for p in pw)
-    stack = np.zeros((len(pw), K, n, n), dtype=np.int64)
+    coef.flags.writeable = den.flags.writeable = False
+    return coef, den
+
+
+def _taylor(fx: _Fixed, x: _Limbs, N: int, q: int) -> _Limbs:
+    """:math:`\\sum_{k \\le N} X^k / k!` by Horner's rule in :math:`X^q` over blocks of
+    ``q`` terms (Paterson-Stockmeyer): :math:`R_j = B_j + U_j R_{j+1}` with
+    :math:`B_j = \\sum_i X^i (jq)!/(jq+i)!` and :math:`U_j = X^q (jq)!/(jq+q)!` (each a
+    combination with integer coefficients and one integer division, all at once)."""
+    n = x.shape[1]
+    pw = [np.zeros((fx.f + 1, n, n), dtype=np.int64), x]
+    pw[0][fx.f] = np.eye(n, dtype=np.int64)
+    for _ in range(2, min(q, N) + 1):
+        pw.append(fx.mul(pw[-1], x))
+    coef, den = _horner(N, q)
+    stack = np.zeros((len(pw), max(len(p) for p in pw), n, n), dtype=np.int64)
     for i, p in enumerate(pw):
         stack[i, :len(p)] = p
-    terms = fx.div(fx.norm(np.tensordot(coef, stack, axes=(1, 0)).transpose(1, 0, 2, 3)),
-                   den)
-    r = fx.norm(terms[:, m], rounds=0)
+    comb = (coef @ stack.reshape(len(pw), -1)).reshape(len(coef), *stack.shape[1:])
+    terms = fx.div(fx.carry(comb.transpose(1, 0, 2, 3)), den)
+    m = N // q
+    r = fx.norm(terms[:, m], carried=True)
     for j in range(m - 1, -1, -1):
-        r = fx.add(terms[:, j], fx.mul(fx.norm(terms[:, m + 1 + j], rounds=0), r))
+        r = fx.mul(fx.norm(terms[:, m + 1 + j], carried=True), r, add=terms[:, j])
     return r
 
 
@@ -388,9 +393,9 @@ def expm(a: npt.ArrayLike) -> Array:
     """
     arr = np.asarray(a, dtype=np.float64)
     n = arr.shape[0]
-    d, est = _magnitudes(arr)
     if not np.any(arr):
         return np.eye(n)
+    d, est = _magnitudes(arr)
     scale = d[None, :] - d[:, None]
     logn = math.frexp(max(math.fsum(r) for r in np.abs(np.ldexp(arr, scale)).tolist()))[1]
     reach = est > _NEG // 2
@@ -435,9 +440,11 @@ def refine_filter_dare(A: Array, C: Array, Q: Array, R: Array, P0: Array
     bits, Python ints; states and outputs scaled by powers of two near the square roots
     of the diagonals of ``P0`` and ``R``, exactly), solves the Stein equation of the
     correction :math:`\\Delta = F \\Delta F^T + \\mathcal{R}(P)` with the closed-loop
-    filter matrix :math:`F = A (I - M C)` in double (LAPACK: as
-    :func:`scipy.linalg.solve_discrete_lyapunov`, the Kronecker form), and adds it in
-    fixed point.
+    filter matrix :math:`F = A (I - M C)` in double (LAPACK, the Kronecker form as
+    :func:`scipy.linalg.solve_discrete_lyapunov`), and adds it in fixed point. The steps
+    converge linearly, each correction ~1e-15 of the one before (the double solve): from
+    the third step on, they stop when the largest correction relative to its entry,
+    times its ratio to the one before, is below 10**-DPS / 256.
 
     Parameters
     ----------
@@ -451,7 +458,8 @@ def refine_filter_dare(A: Array, C: Array, Q: Array, R: Array, P0: Array
     -------
     P, M : numpy.ndarray
         The a-priori covariance (n, n) and the filter gain (n, p), each entry within
-        10**-:data:`DPS` relative of the exact solution before its rounding to double.
+        10**-:data:`DPS` relative of the exact solution before its rounding to double
+        (after at most 8 steps).
     """
     F, n = _DARE_BITS, A.shape[0]
     dx = np.frexp(np.abs(np.diag(P0)))[1].astype(np.int64) // 2
@@ -469,16 +477,23 @@ def refine_filter_dare(A: Array, C: Array, Q: Array, R: Array, P0: Array
 
     def gain(p: _Ints) -> tuple[_Ints, _Ints]:
         cp = mul(c, p)
-        num, den = _bareiss((mul(cp, c.T) + r).T.copy(), cp)  # S^T M^T = C P
+        num, den = _bareiss((mul(cp, c.T) + r).T, cp)  # S^T M^T = C P
         return cp, ((num << F) // den).T
 
-    for _ in range(_NEWTON_STEPS):
+    last = math.inf
+    for step in range(1, 9):
         cp, m = gain(p)
         resid = mul(mul(a, p - mul(m, cp)), a.T) + q - p
         fd = _round(a - mul(mul(a, m), c), -F)
         wd = _round((resid + resid.T) >> 1, -F)
         X = np.linalg.solve(np.eye(n * n) - np.kron(fd, fd), wd.ravel()).reshape(n, n)
-        p = p + _ints(0.5 * (X + X.T), F)
+        dp = _ints(0.5 * (X + X.T), F)
+        p = p + dp
+        rel = max(abs(x) / abs(y) if y else math.inf
+                  for x, y in zip(dp.ravel().tolist(), p.ravel().tolist(), strict=True))
+        if step >= _NEWTON_STEPS and rel * rel <= last * 2.0**-(_REL_BITS + 8):
+            break  # the error left, about rel times the last ratio, is below 10**-DPS
+        last = rel
     _, m = gain(p)
     return (_round(p, dx[:, None] + dx[None, :] - F),
             _round(m, dx[:, None] - dy[None, :] - F))
