@@ -51,7 +51,7 @@ _NEG = -(1 << 40)  # log2 of 0 in the magnitude estimates
 
 def _split(a: Array) -> tuple[_Limbs, _Limbs]:
     """``a == mant * 2**expo`` exactly, integers with ``|mant| < 2**53``."""
-    if not np.all(np.isfinite(a)):
+    if not np.isfinite(a).all():
         raise ValueError("exact: the matrices must be finite")
     m, e = np.frexp(a)
     return (m * 2.0**53).astype(np.int64), e.astype(np.int64) - 53
@@ -84,10 +84,19 @@ def _ratio(num: int, den: int) -> float:
 
 def _round(v: _Ints, k: npt.ArrayLike, den: int = 1) -> Array:
     """``v * 2**k / den`` (``k`` broadcasts, ``den > 0``) rounded once to double."""
-    ks = (np.zeros(v.shape, dtype=np.int64) + np.asarray(k, dtype=np.int64)).ravel().tolist()
-    out = [_ratio(x << k, den) if k >= 0 else _ratio(x, den << -k)
-           for x, k in zip(v.ravel().tolist(), ks, strict=True)]
-    return np.array(out, dtype=np.float64).reshape(v.shape) + 0.0
+    ks = np.zeros(v.shape, dtype=np.int64) + np.asarray(k, dtype=np.int64)
+    if den == 1:  # float(int) is correctly rounded, the scaling exact: but for subnormals
+        with np.errstate(over="ignore"):
+            try:
+                out = np.ldexp(v.astype(np.float64), ks)
+                if np.all(np.isfinite(out) & ((np.abs(out) >= 2.0**-1022) | (out == 0))):
+                    return out + 0.0
+            except OverflowError:
+                pass
+    pairs = list(zip(v.ravel().tolist(), ks.ravel().tolist(), strict=True))
+    out = np.array([_ratio(x << k, den) if k >= 0 else _ratio(x, den << -k)
+                    for x, k in pairs], dtype=np.float64)
+    return out.reshape(v.shape) + 0.0
 
 
 def _bareiss(a: _Ints, b: _Ints) -> tuple[_Ints, int]:
@@ -187,9 +196,9 @@ def solve(a: npt.ArrayLike, b: npt.ArrayLike) -> Array:
 class _Fixed:
     """Binary fixed point with ``F = f * B`` fraction bits, held as int64 limbs ``x`` of
     shape (K, ...): the value is :math:`\\sum_l x_l 2^{Bl - F}`. The limbs below the top
-    one are in [-1, 2**B] (carried three times: exact, not unique), the top one is
-    signed, |top| < 2**(B-1), and f < K <= kmax. ``B`` is the widest limb for which the
-    limb products of a product of ``n``-column matrices, summed, stay below 2**62."""
+    one are within 2**(62-2B) of [0, 2**B) (carried twice: exact, not unique), the top
+    one is signed, |top| < 2**(B-1), and f < K <= kmax. ``B`` is the widest limb for which
+    the limb products of a product of ``n``-column matrices, summed, stay below 2**62."""
 
     def __init__(self, n: int, bits: int, extra: int = 8) -> None:
         B = 27
@@ -200,10 +209,10 @@ class _Fixed:
         self.coef_bits = 59 - B  # |c * limb| summed 8 times < 2**62
 
     def carry(self, z: _Limbs) -> _Limbs:
-        """Three carries: from limbs of any sign, |limb| < 2**62, to the lower limbs'
-        range above (in place)."""
+        """Two carries: from limbs of any sign, |limb| < 2**62, to the lower limbs' range
+        above (in place)."""
         B, mask = self.B, (1 << self.B) - 1
-        for _ in range(3):
+        for _ in range(2):
             carry = z[:-1] >> B
             z[:-1] &= mask
             z[1:] += carry
@@ -284,15 +293,14 @@ class _Fixed:
         return math.ldexp(float(rows) * (1 + 2.0**-40), self.B * (len(z) - 2) - self.F)
 
 
-def _magnitudes(a: Array) -> tuple[_Limbs, _Limbs]:
+def _magnitudes(mant: _Limbs, ex: _Limbs) -> tuple[_Limbs, _Limbs]:
     """(d, est): a power-of-two balancing ``D = diag(2**d)`` that brings the largest
     entries of each row and column of :math:`D^{-1}AD` closer (three Jacobi sweeps of
     max-plus balancing, integers only) and an estimate of log2 of the entries of
     :math:`e^{D^{-1}AD}` from the heaviest path between two indices (``_NEG`` where no
     path leads: that entry is exactly zero)."""
-    n = a.shape[0]
-    lg = np.frexp(np.abs(a))[1].astype(np.int64) - 1  # floor(log2 |a|)
-    w = np.where((a != 0) & ~np.eye(n, dtype=bool), lg, _NEG)
+    n = len(mant)  # A = mant * 2**ex, |mant| in [2**52, 2**53)
+    w = np.where((mant != 0) & ~np.eye(n, dtype=bool), ex + 52, _NEG)  # floor(log2 |A|)
     d = np.zeros(n, dtype=np.int64)
     for _ in range(3):
         row, col = (w + d).max(axis=1), (w - d[:, None]).max(axis=0)
@@ -364,9 +372,9 @@ def _taylor(fx: _Fixed, x: _Limbs, N: int, q: int) -> _Limbs:
     comb = (coef @ stack.reshape(len(pw), -1)).reshape(len(coef), *stack.shape[1:])
     terms = fx.div(fx.carry(comb.transpose(1, 0, 2, 3)), den)
     m = N // q
-    r = fx.norm(terms[:, m], carried=True)
+    r = terms[:, m]
     for j in range(m - 1, -1, -1):
-        r = fx.mul(fx.norm(terms[:, m + 1 + j], carried=True), r, add=terms[:, j])
+        r = fx.mul(terms[:, m + 1 + j], r, add=terms[:, j])
     return r
 
 
@@ -395,14 +403,14 @@ def expm(a: npt.ArrayLike) -> Array:
     n = arr.shape[0]
     if not np.any(arr):
         return np.eye(n)
-    d, est = _magnitudes(arr)
+    mant, ex = _split(arr)
+    d, est = _magnitudes(mant, ex)
     scale = d[None, :] - d[:, None]
     logn = math.frexp(max(math.fsum(r) for r in np.abs(np.ldexp(arr, scale)).tolist()))[1]
     reach = est > _NEG // 2
     # the spread of magnitudes, the error bound's factor and ~1 bit lost per squaring
     bits = (_REL_BITS + int(est.max() - est[reach].min()) + (256 * n).bit_length() + 4
             + max(0, logn + 1))
-    mant, ex = _split(arr)
     extra, tries = 8, 0
     while True:
         try:
@@ -482,11 +490,12 @@ def refine_filter_dare(A: Array, C: Array, Q: Array, R: Array, P0: Array
 
     last = math.inf
     for step in range(1, 9):
-        cp, m = gain(p)
-        resid = mul(mul(a, p - mul(m, cp)), a.T) + q - p
-        fd = _round(a - mul(mul(a, m), c), -F)
-        wd = _round((resid + resid.T) >> 1, -F)
-        X = np.linalg.solve(np.eye(n * n) - np.kron(fd, fd), wd.ravel()).reshape(n, n)
+        _, m = gain(p)
+        f = a - mul(mul(a, m), c)  # A (I - M C)
+        resid = mul(mul(f, p), a.T) + q - p  # A (P - M C P) A^T + Q - P
+        fd, wd = _round(f, -F), _round((resid + resid.T) >> 1, -F)
+        kron = (fd[:, None, :, None] * fd[None, :, None, :]).reshape(n * n, n * n)
+        X = np.linalg.solve(np.eye(n * n) - kron, wd.ravel()).reshape(n, n)
         dp = _ints(0.5 * (X + X.T), F)
         p = p + dp
         rel = max(abs(x) / abs(y) if y else math.inf
