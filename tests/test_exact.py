@@ -111,6 +111,18 @@ def test_expm_gives_the_correctly_rounded_doubles(monkeypatch: pytest.MonkeyPatc
         assert np.array_equal(got, ref), (m.shape, np.argwhere(got != ref))
 
 
+@pytest.mark.parametrize("a", [
+    [[800.0]],  # beyond double range: inf
+    [[-700.0]],  # 1e-304: the precision raised until the entry has its digits
+    [[1.0, -1.0], [1.0, -1.0]],  # nilpotent part: an entry cancels to exactly 0
+    [[-50.0, 1.0], [0.0, 1.0]],  # entries 2e-22 and 2.7 from one exponential
+    [[0.0, 1e10], [-1e-10, 0.0]],  # balanced to a rotation
+    [[1.0, 1e300], [0.0, 1.0]],  # norm beyond 2**32 even balanced: mpmath, as before
+])
+def test_expm_of_extreme_matrices(a: list[list[float]]) -> None:
+    assert np.array_equal(exact.expm(np.array(a)), _mp_expm(np.array(a)))
+
+
 def test_refined_dare_gives_the_correctly_rounded_doubles(monkeypatch: pytest.MonkeyPatch
                                                           ) -> None:
     for dm, _ in _random_designs(11, 4, monkeypatch):

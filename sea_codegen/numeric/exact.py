@@ -4,21 +4,19 @@ LAPACK and BLAS (OpenBLAS picks its kernels by CPU) return the matrix exponentia
 Riccati solution to about 1e-13 relative, with last digits that differ from one CPU to
 another; the generated C prints those numbers, so ``make generate`` would write other
 bytes on another machine (and the C would not be the one the NumPy reference checks).
-The functions here give the same doubles on every machine: they take the inputs' exact
-values, compute in integers only (Python ints, and NumPy int64 arrays whose sums stay
-below 2**63: exact in any order of the operations, no BLAS) and round once to double
-(Python's int / int is correctly rounded). The result is the correctly rounded exact
-value, but for an error below 10**-:data:`DPS` relative in :func:`expm` and
-:func:`refine_filter_dare` (checked, see there).
+The functions here give the same doubles on every machine: from the inputs' exact values
+they compute in integers only (Python ints, and NumPy int64 arrays whose sums stay below
+2**63: exact in any order, no BLAS) and round once to double (Python's int to float
+conversions round correctly): the correctly rounded exact value, but for an error below
+10**-:data:`DPS` relative in :func:`expm` and :func:`refine_filter_dare` (checked).
 
 * :func:`matmul`, :func:`symmetric_product`: exact integer products; :func:`solve`:
   :math:`A^{-1}B` exactly (fraction-free Gaussian elimination, Bareiss).
-* :func:`expm`: :math:`e^{A}` by scaling and squaring of the Taylor series in binary fixed
-  point, of :math:`A` balanced by a power-of-two diagonal similarity (exact). The
-  precision comes from the spread of the entries' magnitudes and is raised if an error
-  bound checked afterwards allows an entry more than 10**-DPS relative error. The
-  numbers are int64 limbs of up to 27 bits, so that a matrix product is one int64
-  matrix product of the limbs.
+* :func:`expm`: scaling and squaring of the Taylor series in binary fixed point, of
+  :math:`A` balanced by a power-of-two diagonal similarity (exact); the precision comes
+  from the spread of the entries' magnitudes, raised if an error bound checked afterwards
+  allows an entry more than 10**-DPS relative error; the numbers are int64 limbs of up to
+  27 bits, so that a matrix product is one int64 matrix product of the limbs.
 * :func:`refine_filter_dare`: the stabilising solution of the filter DARE from a LAPACK
   solution by Newton steps whose residuals are evaluated in fixed point (Python ints);
   the Stein equation of each correction is solved in double, which is enough: the
@@ -30,6 +28,7 @@ doubles (``benchmarks/bench_exact.py`` compares the two). SI units are the calle
 
 from __future__ import annotations
 
+import contextlib
 import functools
 import math
 
@@ -41,8 +40,7 @@ _Ints = npt.NDArray[np.object_]  # Python ints
 _Limbs = npt.NDArray[np.int64]
 DPS = 34
 """Precision [significant decimal digits]: :func:`expm` and :func:`refine_filter_dare`
-are within 10**-DPS relative of the exact value, entry by entry, before the rounding to
-double (the other functions are exact)."""
+are within 10**-DPS relative of the exact value, entry by entry, before the rounding."""
 _REL_BITS = math.ceil(DPS * math.log2(10))
 _NEWTON_STEPS = 3
 _DARE_BITS = 2 * _REL_BITS
@@ -61,16 +59,14 @@ def _ints(a: Array, shift: npt.ArrayLike) -> _Ints:
     """``floor(a * 2**shift)`` entrywise, as Python ints (``shift`` broadcasts)."""
     mant, ex = _split(a)
     sh = (ex + np.asarray(shift, dtype=np.int64)).ravel().tolist()
-    out = np.empty(mant.size, dtype=object)
-    out[:] = [m << k if k >= 0 else m >> -k for m, k in zip(mant.ravel().tolist(), sh,
-                                                            strict=True)]
+    out = np.array([m << k if k >= 0 else m >> -k
+                    for m, k in zip(mant.ravel().tolist(), sh, strict=True)], dtype=object)
     return out.reshape(mant.shape)
 
 
 def _exact(a: npt.ArrayLike) -> tuple[_Ints, int]:
     """``a == ints * 2**e`` exactly, with one exponent ``e`` for the matrix."""
-    arr = np.asarray(a, dtype=np.float64)
-    mant, ex = _split(arr)
+    mant, ex = _split(arr := np.asarray(a, dtype=np.float64))
     e = int(ex[mant != 0].min()) if np.any(mant != 0) else 0
     return _ints(arr, -e), e
 
@@ -79,23 +75,19 @@ def _ratio(num: int, den: int) -> float:
     try:
         return num / den
     except OverflowError:
-        return math.copysign(math.inf, num)
+        return math.inf if num > 0 else -math.inf
 
 
 def _round(v: _Ints, k: npt.ArrayLike, den: int = 1) -> Array:
     """``v * 2**k / den`` (``k`` broadcasts, ``den > 0``) rounded once to double."""
     ks = np.zeros(v.shape, dtype=np.int64) + np.asarray(k, dtype=np.int64)
-    if den == 1:  # float(int) is correctly rounded, the scaling exact: but for subnormals
-        with np.errstate(over="ignore"):
-            try:
-                out = np.ldexp(v.astype(np.float64), ks)
-                if np.all(np.isfinite(out) & ((np.abs(out) >= 2.0**-1022) | (out == 0))):
-                    return out + 0.0
-            except OverflowError:
-                pass
-    pairs = list(zip(v.ravel().tolist(), ks.ravel().tolist(), strict=True))
-    out = np.array([_ratio(x << k, den) if k >= 0 else _ratio(x, den << -k)
-                    for x, k in pairs], dtype=np.float64)
+    if den == 1:  # float(int) rounds correctly, the scaling is exact: but to subnormals
+        with np.errstate(over="ignore"), contextlib.suppress(OverflowError):  # or inf
+            out = np.ldexp(v.astype(np.float64), ks)
+            if np.all((out == 0) | ((abs(out) >= 2.0**-1022) & (abs(out) < 2**1024))):
+                return out + 0.0
+    out = np.array([_ratio(x << k, den) if k >= 0 else _ratio(x, den << -k) for x, k
+                    in zip(v.ravel().tolist(), ks.ravel().tolist(), strict=True)])
     return out.reshape(v.shape) + 0.0
 
 
@@ -122,8 +114,7 @@ def _bareiss(a: _Ints, b: _Ints) -> tuple[_Ints, int]:
         ri = m[i]
         x[i] = [(den * ri[n + j] - sum(ri[t] * x[t][j] for t in range(i + 1, n))) // ri[i]
                 for j in range(cols)]
-    out = np.empty((n, cols), dtype=object)
-    out[:] = x
+    out = np.array(x, dtype=object).reshape(n, cols)
     return (-out, -den) if den < 0 else (out, den)
 
 
@@ -209,8 +200,7 @@ class _Fixed:
         self.coef_bits = 59 - B  # |c * limb| summed 8 times < 2**62
 
     def carry(self, z: _Limbs) -> _Limbs:
-        """Two carries: from limbs of any sign, |limb| < 2**62, to the lower limbs' range
-        above (in place)."""
+        """Two carries, in place: limbs of any sign below 2**62 to the range above."""
         B, mask = self.B, (1 << self.B) - 1
         for _ in range(2):
             carry = z[:-1] >> B
@@ -219,8 +209,7 @@ class _Fixed:
         return z
 
     def norm(self, z: _Limbs, carried: bool = False) -> _Limbs:
-        """``z`` (limbs of any sign, |limb| < 2**62, or ``carried``) in the form above,
-        with as few limbs as it allows."""
+        """``z`` (as for :meth:`carry`, or ``carried``) in the form above, fewest limbs."""
         B, mask, half = self.B, (1 << self.B) - 1, 1 << (self.B - 1)
         if not carried:
             self.carry(z)
@@ -238,9 +227,8 @@ class _Fixed:
         return z
 
     def mul(self, x: _Limbs, y: _Limbs, add: _Limbs | None = None) -> _Limbs:
-        """``x @ y (+ add)``: the exact product (one int64 product of the limbs) to F bits
-        by dropping the limbs below (its floor but for a carry left there: within 1
-        unit)."""
+        """``x @ y (+ add)``: the exact product (one int64 product of the limbs) to F bits by
+        dropping the limbs below (its floor but for a carry left there: within 1 unit)."""
         K1, n, m = x.shape
         K2, _, p = y.shape
         T, f = K1 + K2 - 1, self.f
@@ -286,19 +274,17 @@ class _Fixed:
             v = (v << 2 * B) + pair.astype(object)
         return v
 
-    def bound(self, z: _Limbs) -> float:
-        """An upper bound of the inf-norm of the value."""
+    def bound(self, z: _Limbs) -> int:
+        """An upper bound of the inf-norm of the value, in units of 2**-F."""
         top = np.abs((z[-1] << self.B) + z[-2]) + 2
-        rows = int(top.sum(axis=1).max())
-        return math.ldexp(float(rows) * (1 + 2.0**-40), self.B * (len(z) - 2) - self.F)
+        return int(top.sum(axis=1).max()) << self.B * (len(z) - 2)
 
 
 def _magnitudes(mant: _Limbs, ex: _Limbs) -> tuple[_Limbs, _Limbs]:
-    """(d, est): a power-of-two balancing ``D = diag(2**d)`` that brings the largest
-    entries of each row and column of :math:`D^{-1}AD` closer (three Jacobi sweeps of
-    max-plus balancing, integers only) and an estimate of log2 of the entries of
-    :math:`e^{D^{-1}AD}` from the heaviest path between two indices (``_NEG`` where no
-    path leads: that entry is exactly zero)."""
+    """(d, est): a power-of-two balancing ``D = diag(2**d)`` bringing the largest entries
+    of each row and column of :math:`D^{-1}AD` closer (three Jacobi sweeps of max-plus
+    balancing, in integers) and an estimate of log2 of the entries of :math:`e^{D^{-1}AD}`
+    from the heaviest path between two indices (``_NEG`` where none leads: exactly 0)."""
     n = len(mant)  # A = mant * 2**ex, |mant| in [2**52, 2**53)
     w = np.where((mant != 0) & ~np.eye(n, dtype=bool), ex + 52, _NEG)  # floor(log2 |A|)
     d = np.zeros(n, dtype=np.int64)
@@ -317,9 +303,8 @@ def _magnitudes(mant: _Limbs, ex: _Limbs) -> tuple[_Limbs, _Limbs]:
 
 @functools.cache
 def _plan(logn: int, bits: int, coef_bits: int) -> tuple[int, int, int]:
-    """(s, N, q): squarings, Taylor degree and block size that need the fewest matrix
-    products for :math:`\\|A\\|_\\infty < 2^{logn}` and a truncation error below
-    2**-(bits + 1) (exact integer tests)."""
+    """(s, N, q): squarings, Taylor degree and block size that need the fewest products
+    for :math:`\\|A\\|_\\infty < 2^{logn}`, the series' tail below 2**-(bits + 1)."""
     best = (math.inf, 0, 0, 0)
     for s in range(max(0, logn), max(0, logn) + 12):
         j = s - logn  # ||A / 2**s|| < 2**-j
@@ -357,9 +342,9 @@ def _horner(N: int, q: int) -> tuple[npt.NDArray[np.int64], npt.NDArray[np.int64
 
 def _taylor(fx: _Fixed, x: _Limbs, N: int, q: int) -> _Limbs:
     """:math:`\\sum_{k \\le N} X^k / k!` by Horner's rule in :math:`X^q` over blocks of
-    ``q`` terms (Paterson-Stockmeyer): :math:`R_j = B_j + U_j R_{j+1}` with
-    :math:`B_j = \\sum_i X^i (jq)!/(jq+i)!` and :math:`U_j = X^q (jq)!/(jq+q)!` (each a
-    combination with integer coefficients and one integer division, all at once)."""
+    ``q`` terms (Paterson-Stockmeyer): :math:`R_j = B_j + U_j R_{j+1}`, the terms
+    :math:`B_j = \\sum_i X^i (jq)!/(jq+i)!` and :math:`U_j = X^q (jq)!/(jq+q)!` each a
+    combination with integer coefficients and one integer division, all at once."""
     n = x.shape[1]
     pw = [np.zeros((fx.f + 1, n, n), dtype=np.int64), x]
     pw[0][fx.f] = np.eye(n, dtype=np.int64)
@@ -378,6 +363,13 @@ def _taylor(fx: _Fixed, x: _Limbs, N: int, q: int) -> _Limbs:
     return r
 
 
+def _mp_expm(a: Array) -> Array:
+    import mpmath  # (pure Python: the same doubles everywhere too)
+
+    with mpmath.workdps(DPS):
+        return np.array(mpmath.expm(mpmath.matrix(a.tolist())).tolist(), dtype=float) + 0.0
+
+
 def expm(a: npt.ArrayLike) -> Array:
     """:math:`e^{A}` of a square matrix ``a``, the same doubles on every machine.
 
@@ -392,12 +384,9 @@ def expm(a: npt.ArrayLike) -> Array:
         :math:`e^{A}`, each entry within 10**-:data:`DPS` relative of the exact value
         before its rounding to double (so correctly rounded but within 10**-DPS of a tie),
         or exactly 0 where no path of nonzero entries of ``a`` leads; an entry that
-        cancels to (nearly) zero gets the fixed point's absolute accuracy only.
-
-    Raises
-    ------
-    OverflowError
-        If entries of :math:`e^{A}` (or of its square roots) are far beyond double range.
+        cancels to (nearly) zero gets the fixed point's absolute accuracy only. (If the
+        balanced ``a`` has a norm beyond 2**32 or :math:`e^{A}` is far beyond double
+        range: mpmath's scaling and squaring at DPS digits, as before.)
     """
     arr = np.asarray(a, dtype=np.float64)
     n = arr.shape[0]
@@ -406,7 +395,11 @@ def expm(a: npt.ArrayLike) -> Array:
     mant, ex = _split(arr)
     d, est = _magnitudes(mant, ex)
     scale = d[None, :] - d[:, None]
-    logn = math.frexp(max(math.fsum(r) for r in np.abs(np.ldexp(arr, scale)).tolist()))[1]
+    with np.errstate(over="ignore"):
+        norm = max(math.fsum(r) for r in np.abs(np.ldexp(arr, scale)).tolist())
+    if not norm < 2.0**32:
+        return _mp_expm(arr)
+    logn = math.frexp(norm)[1]
     reach = est > _NEG // 2
     # the spread of magnitudes, the error bound's factor and ~1 bit lost per squaring
     bits = (_REL_BITS + int(est.max() - est[reach].min()) + (256 * n).bit_length() + 4
@@ -417,23 +410,24 @@ def expm(a: npt.ArrayLike) -> Array:
             fx = _Fixed(n, bits, extra)
             s, N, q = _plan(logn, fx.F, fx.coef_bits)
             y = _taylor(fx, fx.place(mant, ex + scale + fx.F - s), N, q)
-            err = 16.0 * n * (q + N // q + 2)  # in units of 2**-F, inf-norm (generous)
+            err = 16 * n * (q + N // q + 2)  # in units of 2**-F, inf-norm (generous)
             for _ in range(s):
-                err = 2 * (fx.bound(y) + math.ldexp(err, -fx.F)) * err + 2 * n
+                err = ((2 * fx.bound(y) + err) * err >> fx.F) + 2 * n + 1
                 y = fx.mul(y, y)
         except OverflowError:  # the integer part needs more limbs
             if extra > 256:
-                raise
+                return _mp_expm(arr)
             extra *= 4
             continue
         v = fx.ints(y)
-        need = math.ldexp(err, _REL_BITS)
+        need = err << _REL_BITS
         small = [m for m, r in zip(np.abs(v).ravel().tolist(), reach.ravel().tolist(),
                                    strict=True) if r and m < need]
         tries += 1
-        if not small or tries == 3 or bits > 1000:
-            break
-        bits = fx.F + 8 + math.ceil(math.log2(need / max(1, min(small))))
+        if not small or tries == 5 or bits > 2000:
+            break  # else more bits: what the smallest lacks (twice as many for a 0)
+        least = min(small)
+        bits = fx.F + 9 + need.bit_length() - least.bit_length() if least else 2 * fx.F
     return _round(v, -scale - fx.F)
 
 
@@ -448,19 +442,17 @@ def refine_filter_dare(A: Array, C: Array, Q: Array, R: Array, P0: Array
     bits, Python ints; states and outputs scaled by powers of two near the square roots
     of the diagonals of ``P0`` and ``R``, exactly), solves the Stein equation of the
     correction :math:`\\Delta = F \\Delta F^T + \\mathcal{R}(P)` with the closed-loop
-    filter matrix :math:`F = A (I - M C)` in double (LAPACK, the Kronecker form as
-    :func:`scipy.linalg.solve_discrete_lyapunov`), and adds it in fixed point. The steps
-    converge linearly, each correction ~1e-15 of the one before (the double solve): from
-    the third step on, they stop when the largest correction relative to its entry,
-    times its ratio to the one before, is below 10**-DPS / 256.
+    filter matrix :math:`F = A (I - M C)` in double (the Kronecker form, as SciPy's
+    ``solve_discrete_lyapunov``) and adds it in fixed point. Each correction is ~1e-15 of
+    the one before (the double solve): from the third step on, the steps stop when the
+    largest correction relative to its entry, times that ratio, is below 10**-DPS/256.
 
     Parameters
     ----------
     A, C, Q, R : numpy.ndarray
         Discrete model (n, n), (p, n) and noise covariances (n, n), (p, p).
     P0 : numpy.ndarray
-        Approximate stabilising solution (n, n), e.g. from
-        :func:`scipy.linalg.solve_discrete_are` of the dual problem.
+        Approximate stabilising solution (n, n), e.g. SciPy's ``solve_discrete_are``.
 
     Returns
     -------
