@@ -84,7 +84,7 @@ def _round(v: _Ints, k: npt.ArrayLike, den: int = 1) -> Array:
     if den == 1:  # float(int) rounds correctly, the scaling is exact: but to subnormals
         with np.errstate(over="ignore"), contextlib.suppress(OverflowError):  # or inf
             out = np.ldexp(v.astype(np.float64), ks)
-            if np.all((out == 0) | ((abs(out) >= 2.0**-1022) & (abs(out) < 2**1024))):
+            if np.all((out == 0) | ((abs(out) >= 2.0**-1022) & (abs(out) < math.inf))):
                 return out + 0.0
     out = np.array([_ratio(x << k, den) if k >= 0 else _ratio(x, den << -k) for x, k
                     in zip(v.ravel().tolist(), ks.ravel().tolist(), strict=True)])
