@@ -58,8 +58,8 @@ def _mp_expm(a: np.ndarray) -> np.ndarray:
 
 def _mp_dare(A: np.ndarray, C: np.ndarray, Q: np.ndarray, R: np.ndarray, P0: np.ndarray
              ) -> tuple[np.ndarray, np.ndarray]:
-    """The filter DARE's P and M at 60 digits: the Newton steps of the mpmath version
-    (the corrections' Stein equations in double), two more than exact.py takes."""
+    """The filter DARE's P and M at 60 digits: five Newton steps of the mpmath version
+    (the corrections' Stein equations in double; exact.py takes three)."""
     d = np.sqrt(np.abs(np.diag(P0)))
     with mpmath.workdps(60):
         a, c, q, r, p = (_mp(x) for x in (A, C, Q, R, P0))
@@ -76,9 +76,9 @@ def _mp_dare(A: np.ndarray, C: np.ndarray, Q: np.ndarray, R: np.ndarray, P0: np.
 def _random_designs(seed: int, count: int, monkeypatch: pytest.MonkeyPatch
                     ) -> list[tuple[est.DiscreteModel, list[np.ndarray]]]:
     """Discrete models of random plants (each parameter of the simulation preset times
-    10**U(-1, 1): entries of A from ~1e-1 to ~1e5 [1/s, 1/s²]), random noises (PSDs over
-    seven decades), both force orders, Ts of 0.5, 1 or 2 ms; with the matrices
-    discretize gave expm (its ZOH and Van Loan blocks)."""
+    10**U(-1, 1): nonzero entries of A from ~0.3 to ~1e5 [1/s, 1/s²]), random noises
+    (PSDs over seven decades: Q from ~1e-25 to ~1), both force orders, Ts of 0.5, 1 or
+    2 ms; with the matrices discretize gave expm (its ZOH and Van Loan blocks)."""
     rng = np.random.default_rng(seed)
     seen: list[np.ndarray] = []
     expm = exact.expm
@@ -98,8 +98,7 @@ def _random_designs(seed: int, count: int, monkeypatch: pytest.MonkeyPatch
 
 def test_expm_gives_the_correctly_rounded_doubles(monkeypatch: pytest.MonkeyPatch) -> None:
     """The doubles nearest to e^A (mpmath at 60 digits) on the matrices discretize makes
-    for random plants and noises, and on random ones (whose error bound asks for more
-    bits than the first guess: the precision is raised)."""
+    for random plants and noises, and on random dense ones (norms 1.5 to 10: squared)."""
     designs = _random_designs(7, 4, monkeypatch)
     mats = [m for _, seen in designs for m in seen]
     assert [m.shape for m in mats] == [(6, 6), (10, 10), (7, 7), (12, 12)] * 2
