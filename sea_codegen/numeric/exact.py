@@ -472,29 +472,29 @@ def refine_filter_dare(A: Array, C: Array, Q: Array, R: Array, P0: Array
     r, p = fixed(R, dy, dy), fixed(P0, dx, dx)
 
     def mul(x: _Ints, y: _Ints) -> _Ints:
-        out: _Ints = (x @ y) >> F
-        return out
+        return np.asarray((x @ y) >> F)
 
-    def gain(p: _Ints) -> tuple[_Ints, _Ints]:
+    def gain(p: _Ints) -> _Ints:
         cp = mul(c, p)
         num, den = _bareiss((mul(cp, c.T) + r).T, cp)  # S^T M^T = C P
-        return cp, ((num << F) // den).T
+        return np.asarray(((num << F) // den).T)
 
     last = math.inf
     for step in range(1, 9):
-        _, m = gain(p)
-        f = a - mul(mul(a, m), c)  # A (I - M C)
+        f = a - mul(mul(a, gain(p)), c)  # A (I - M C)
         resid = mul(mul(f, p), a.T) + q - p  # A (P - M C P) A^T + Q - P
-        fd, wd = _round(f, -F), _round((resid + resid.T) >> 1, -F)
+        fd = np.ldexp(f.astype(np.float64), -F)  # (the same doubles everywhere)
+        wd = np.ldexp(((resid + resid.T) >> 1).astype(np.float64), -F)
         kron = (fd[:, None, :, None] * fd[None, :, None, :]).reshape(n * n, n * n)
         X = np.linalg.solve(np.eye(n * n) - kron, wd.ravel()).reshape(n, n)
         dp = _ints(0.5 * (X + X.T), F)
         p = p + dp
-        rel = max(abs(x) / abs(y) if y else math.inf
-                  for x, y in zip(dp.ravel().tolist(), p.ravel().tolist(), strict=True))
-        if step >= _NEWTON_STEPS and rel * rel <= last * 2.0**-(_REL_BITS + 8):
-            break  # the error left, about rel times the last ratio, is below 10**-DPS
-        last = rel
-    _, m = gain(p)
+        if step >= _NEWTON_STEPS - 1:
+            rel = max(abs(x) / abs(y) if y else math.inf
+                      for x, y in zip(dp.ravel().tolist(), p.ravel().tolist(), strict=True))
+            if step >= _NEWTON_STEPS and rel * rel <= last * 2.0**-(_REL_BITS + 8):
+                break  # the error left, about rel times the last ratio, is below 10**-DPS
+            last = rel
+    m = gain(p)
     return (_round(p, dx[:, None] + dx[None, :] - F),
             _round(m, dx[:, None] - dy[None, :] - F))
