@@ -18,10 +18,21 @@ default 0ff4220: mpmath at 34 digits) loaded as a module and this checkout's:
   :func:`~sea_codegen.numeric.steps.design_step` for seff-spring then seff-voigt
   (simulation preset), once with the old module put in place of the new one: the time of
   each call and, inside it, of ``discretize`` + ``steady_state_kalman`` (the rest is the
-  model's SymPy evaluation, the same for both).
+  model's SymPy evaluation, the same for both) and of that, the calls of exact.py (the
+  rest is SciPy's DARE and NumPy).
 
 Goal: 10x or more on expm and refine_filter_dare, the same doubles. Timings on a shared
 machine are noisy: take the best of several.
+
+Figures (2 cores shared with other work, best of 9, base 0ff4220), warm, old -> new: expm
+ZOH 6x6 9.1 -> 0.93 ms (9.8x), 7x7 12.1 -> 1.09 ms (11x); Van Loan 10x10 28.9 -> 1.73 ms
+(17x), 12x12 45 -> 2.3 ms (19.5x); refine_filter_dare 5x5 10.3 -> 1.00 ms (10x), 6x6
+14.2 -> 1.28 ms (11x); matmul and symmetric_product 2-5x (they were cheap already).
+Cold (best of 5): exact.py's share of design_step 68 -> 6 ms (seff-spring) and 122 -> 10
+ms (seff-voigt); discretize + steady_state_kalman 82 -> 20 and 137 -> 29 ms, the rest
+being mostly SciPy's solve_discrete_are, whose tiny LAPACK calls wait for OpenBLAS's
+threads on the loaded cores: with ``OPENBLAS_NUM_THREADS=1`` the new figures are 8 and 7
+ms (of which exact.py 6 and 6 ms).
 """
 
 from __future__ import annotations
@@ -61,22 +72,26 @@ from sea_codegen.numeric import estimator as est
 from sea_codegen.numeric import steps
 from sea_codegen.params import SeaParams
 out = {"import": time.perf_counter() - t0}
-inner = [0.0]
-for name in ("discretize", "steady_state_kalman"):
-    fn = getattr(est, name)
-    def timed(*a, _fn=fn, **k):
+inner = [0.0, 0.0]
+def timer(mod, name, slot):
+    fn = getattr(mod, name)
+    def timed(*a, **k):
         t = time.perf_counter()
         try:
-            return _fn(*a, **k)
+            return fn(*a, **k)
         finally:
-            inner[0] += time.perf_counter() - t
-    setattr(est, name, timed)
+            inner[slot] += time.perf_counter() - t
+    setattr(mod, name, timed)
+for name in ("discretize", "steady_state_kalman"):
+    timer(est, name, 0)
+for name in ("expm", "matmul", "symmetric_product", "refine_filter_dare"):
+    timer(est.exact, name, 1)
 p = SeaParams.preset("simulation")
 for law in ("seff-spring", "seff-voigt"):
-    inner[0] = 0.0
+    inner[:] = [0.0, 0.0]
     t = time.perf_counter()
     d = steps.design_step(p, law)
-    out[law] = (time.perf_counter() - t, inner[0])
+    out[law] = (time.perf_counter() - t, *inner)
     out[law + " M"] = d.M.tolist()
 print(json.dumps(out))
 """
@@ -180,7 +195,8 @@ def main() -> int:
     for law in ("seff-spring", "seff-voigt"):
         rows += [(f"design_step {law}", lambda r, law=law: r[law][0]),
                  ("  of which discretize + steady_state_kalman",
-                  lambda r, law=law: r[law][1])]
+                  lambda r, law=law: r[law][1]),
+                 ("    of which in exact.py", lambda r, law=law: r[law][2])]
     for label, get in rows:
         t_old, t_new = (min(get(r) for r in runs[w]) for w in ("old", "new"))
         print(f"  {label:44s}{t_old * 1e3:9.1f}{t_new * 1e3:9.1f}{t_old / t_new:9.1f}x")
