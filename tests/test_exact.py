@@ -58,8 +58,8 @@ def _mp_expm(a: np.ndarray) -> np.ndarray:
 
 def _mp_dare(A: np.ndarray, C: np.ndarray, Q: np.ndarray, R: np.ndarray, P0: np.ndarray
              ) -> tuple[np.ndarray, np.ndarray]:
-    """The filter DARE's P and M at 60 digits: the Newton steps of the mpmath version
-    (the corrections' Stein equations in double), two more than exact.py takes."""
+    """The filter DARE's P and M at 60 digits: five Newton steps of the mpmath version
+    (the corrections' Stein equations in double; exact.py takes three)."""
     d = np.sqrt(np.abs(np.diag(P0)))
     with mpmath.workdps(60):
         a, c, q, r, p = (_mp(x) for x in (A, C, Q, R, P0))
@@ -76,9 +76,9 @@ def _mp_dare(A: np.ndarray, C: np.ndarray, Q: np.ndarray, R: np.ndarray, P0: np.
 def _random_designs(seed: int, count: int, monkeypatch: pytest.MonkeyPatch
                     ) -> list[tuple[est.DiscreteModel, list[np.ndarray]]]:
     """Discrete models of random plants (each parameter of the simulation preset times
-    10**U(-1, 1): entries of A from ~1e-1 to ~1e5 [1/s, 1/s²]), random noises (PSDs over
-    seven decades), both force orders, Ts of 0.5, 1 or 2 ms; with the matrices
-    discretize gave expm (its ZOH and Van Loan blocks)."""
+    10**U(-1, 1): nonzero entries of A from ~0.3 to ~1e5 [1/s, 1/s²]), random noises
+    (PSDs over seven decades: Q from ~1e-25 to ~1), both force orders, Ts of 0.5, 1 or
+    2 ms; with the matrices discretize gave expm (its ZOH and Van Loan blocks)."""
     rng = np.random.default_rng(seed)
     seen: list[np.ndarray] = []
     expm = exact.expm
@@ -98,8 +98,7 @@ def _random_designs(seed: int, count: int, monkeypatch: pytest.MonkeyPatch
 
 def test_expm_gives_the_correctly_rounded_doubles(monkeypatch: pytest.MonkeyPatch) -> None:
     """The doubles nearest to e^A (mpmath at 60 digits) on the matrices discretize makes
-    for random plants and noises, and on random ones (whose error bound asks for more
-    bits than the first guess: the precision is raised)."""
+    for random plants and noises, and on random dense ones (norms 1.5 to 10: squared)."""
     designs = _random_designs(7, 4, monkeypatch)
     mats = [m for _, seen in designs for m in seen]
     assert [m.shape for m in mats] == [(6, 6), (10, 10), (7, 7), (12, 12)] * 2
@@ -109,6 +108,18 @@ def test_expm_gives_the_correctly_rounded_doubles(monkeypatch: pytest.MonkeyPatc
         got = exact.expm(m)
         ref = _mp_expm(m)
         assert np.array_equal(got, ref), (m.shape, np.argwhere(got != ref))
+
+
+@pytest.mark.parametrize("a", [
+    [[800.0]],  # beyond double range: inf
+    [[-700.0]],  # 1e-304: the precision raised until the entry has its digits
+    [[1.0, -1.0], [1.0, -1.0]],  # nilpotent part: an entry cancels to exactly 0
+    [[-50.0, 1.0], [0.0, 1.0]],  # entries 2e-22 and 2.7 from one exponential
+    [[0.0, 1e10], [-1e-10, 0.0]],  # balanced to a rotation
+    [[1.0, 1e300], [0.0, 1.0]],  # norm beyond 2**32 even balanced: mpmath, as before
+])
+def test_expm_of_extreme_matrices(a: list[list[float]]) -> None:
+    assert np.array_equal(exact.expm(np.array(a)), _mp_expm(np.array(a)))
 
 
 def test_refined_dare_gives_the_correctly_rounded_doubles(monkeypatch: pytest.MonkeyPatch
