@@ -11,6 +11,12 @@ CPU time per evaluation (best of the repeats, the steadier figure on a shared ma
 and a warm ``table2(jobs=1)``. ``--compare DIR`` runs another checkout's
 ``sea_codegen`` (e.g. ``git archive`` of a base commit unpacked in DIR) alternately with
 this one, ``--rounds`` times, and prints the best of each.
+
+Measured on the shared 2-core machine (best of 3 x 3, alternately): 0.478 ms per
+evaluation against 0.666 at 0ff4220 (13 tunings 1.80 s against 2.51, table2(jobs=1)
+2.26 against 2.83); on top of main's generated formulas (22f4811) 0.468 against 0.622.
+What is left is mostly LAPACK: the impedance's 120 complex solves (about 40 %), the
+three eigenvalue problems and the Lyapunov solve.
 """
 
 from __future__ import annotations
