@@ -255,36 +255,51 @@ def simulate(design: Design, scenario: Scenario | None = None,
     # the tick's arithmetic on Python floats (the same IEEE operations as on NumPy's
     # scalars, without their overhead): the state as a list, the noises as lists
     xv, a_noise, s_noise = x.tolist(), accel_noise.tolist(), support_noise.tolist()
+    # per tick only Python lists (the same numbers; into the arrays after the loop)
+    f_list, F_rows = f_now.tolist(), list(F)
+    x_rows, y_rows, u_list, st_list = [], [], [], []
+    support = scenario.support_accelerometer
     for i in range(n):
-        xs[i] = x
+        x_rows.append(x)
         if env_row is not None:
-            f_now[i] += float(env_row @ x)
+            f_list[i] += float(env_row @ x)
         xm_enc = q_m * round(xv[1] / q_m) if q_m > 0 else xv[1]
         if seff:
             # (4): the load accelerometer reads xddot_l + a_g; xddot_l itself holds -a_g
-            xdd = float(acc_fn(*pargs, *xv, float(f_now[i]))) - a_g
+            xdd = float(acc_fn(*pargs, *xv, f_list[i])) - a_g
             a_l = xdd + a_g + a_noise[i]
-            if scenario.support_accelerometer:
+            if support:
                 a_l -= a_g + s_noise[i]  # (5): delta a = a_l - a_r
             y = (xm_enc, a_l)
         else:
             y = (xm_enc, q_l * round(xv[3] / q_l) if q_l > 0 else xv[3])
         out = stepper.step(y, K, u_max) if R is None else stepper.step(y, K, u_max, R[i])
-        status[i], u = out[0], float(out[1])
+        u = float(out[1])
         if excite is not None:
             u += float(excite[i])
-        ys[i], us[i] = y, u
+        st_list.append(out[0])
+        y_rows.append(y)
+        u_list.append(u)
         if x_hat is not None:
             x_hat[i] = out[2]  # NaN unless the status is 0 (both backends)
-        x = PhiS @ x + Gu * u + F[i]
+        x = PhiS @ x + Gu * u + F_rows[i]
         xv = x.tolist()
         if not (abs(xv[0]) < 1e6 and abs(xv[1]) < 1e6 and abs(xv[2]) < 1e6
                 and abs(xv[3]) < 1e6):  # NaN fails too, as np.all did
-            status[i:] = -1
-            xs[i + 1:] = np.nan
-            if env_row is not None:
-                f_now[i + 1:] = np.nan
+            diverged = True
             break
+    else:
+        diverged = False
+    m = len(u_list)
+    if m:
+        xs[:m], ys[:m], us[:m], status[:m] = x_rows, y_rows, u_list, st_list
+    if env_row is not None:
+        f_now[:m] = f_list[:m]
+    if diverged:  # from the tick that left the bounds on
+        status[m - 1:] = -1
+        xs[m:] = np.nan
+        if env_row is not None:
+            f_now[m:] = np.nan
     return SimResult(t=t, x=xs, xdd_l=load_acceleration(p, xs, f_now) - a_g, f_ext=f_now, u=us,
                      status=status, y=ys, x_hat=x_hat, x_lr=x_lr)
 
