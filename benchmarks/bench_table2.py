@@ -6,7 +6,10 @@ Run: ``.venv/bin/python benchmarks/bench_table2.py [--compare DIR] [--repeat N]`
 and identification included, as ``sea-codegen simulate --table2``:
 
 * **the command**: ``sea-codegen simulate --table2`` as a whole process (``python -m
-  sea_codegen.cli``), from start to exit: the goal's figure;
+  sea_codegen.cli``), from start to exit: the goal's figure; in the environment as it is
+  (this machine sets ``PYTHONDONTWRITEBYTECODE=1``: every process compiles sea_codegen's
+  sources again, about 0.08 s) and with the bytecode cached, as on a usual installation
+  (``PYTHONPYCACHEPREFIX``, warmed by an untimed first run);
 * **cold, C**: a fresh interpreter (``sys.executable -c ...``) importing sea_codegen and
   running :func:`sea_codegen.analysis.table2.table2` once, with its default worker
   processes (:func:`~sea_codegen.analysis.table2.default_jobs`) and with ``jobs=1`` (all
@@ -40,6 +43,7 @@ import json
 import os
 import subprocess
 import sys
+import tempfile
 import time
 from pathlib import Path
 
@@ -77,9 +81,14 @@ print(json.dumps({{"rows": len(rows), "inside": total, "imports": t_import, **sp
 """
 
 
-def command(src: Path = ROOT) -> float:
-    """Wall time [s] of ``sea-codegen simulate --table2`` run from ``src``, start to exit."""
+def command(src: Path = ROOT, pycache: Path | None = None) -> float:
+    """Wall time [s] of ``sea-codegen simulate --table2`` run from ``src``, start to exit;
+    with ``pycache``, bytecode is cached there (``PYTHONPYCACHEPREFIX``, and
+    ``PYTHONDONTWRITEBYTECODE`` unset) as it is on a usual installation."""
     env = dict(os.environ, PYTHONPATH=str(src))
+    if pycache is not None:
+        env.pop("PYTHONDONTWRITEBYTECODE", None)
+        env["PYTHONPYCACHEPREFIX"] = str(pycache)
     start = time.perf_counter()
     subprocess.run([sys.executable, "-m", "sea_codegen.cli", "simulate", "--table2"],
                    cwd=src, env=env, check=True, capture_output=True)
@@ -126,20 +135,29 @@ def main() -> int:
     best: dict[str, dict[str, float]] = {}
     one: dict[str, dict[str, float]] = {}
     whole: dict[str, float] = {}
-    for _ in range(args.repeat):
+    cached: dict[str, float] = {}
+    with tempfile.TemporaryDirectory(prefix="bench_table2_pyc_") as tmp:
+        caches = Path(tmp)
         for label, src in checkouts:
-            wall = command(src)
-            whole[label] = min(wall, whole.get(label, wall))
-            for table, jobs in ((best, None), (one, 1)):
-                res = cold("c", src, jobs)
-                if label not in table or res["wall"] < table[label]["wall"]:
-                    table[label] = res
+            command(src, caches / label)  # writes the bytecode cache (not timed)
+        for _ in range(args.repeat):
+            for label, src in checkouts:
+                wall = command(src)
+                whole[label] = min(wall, whole.get(label, wall))
+                wall = command(src, caches / label)
+                cached[label] = min(wall, cached.get(label, wall))
+                for table, jobs in ((best, None), (one, 1)):
+                    res = cold("c", src, jobs)
+                    if label not in table or res["wall"] < table[label]["wall"]:
+                        table[label] = res
     labels = [label for label, _ in checkouts]
     print("Table 2 reproduction: 13 runs x 4 s (4000 ticks each); cold, C, best of "
           f"{args.repeat} [s]")
     print(f"  {'':34s}" + "".join(f"{label:>10s}" for label in labels))
     print(f"  {'sea-codegen simulate --table2':34s}"
           + "".join(f"{whole[label]:10.2f}" for label in labels))
+    print(f"  {'  the same, bytecode cached':34s}"
+          + "".join(f"{cached[label]:10.2f}" for label in labels))
     for key, name in (("wall", "table2(), default jobs, wall"),
                       ("cpu", "  CPU time, all processes")):
         print(f"  {name:34s}" + "".join(f"{best[label][key]:10.2f}" for label in labels))
@@ -152,7 +170,8 @@ def main() -> int:
     for label in labels:
         wall = whole[label]
         mark = "ok" if wall <= GOAL_S else "OVER"
-        print(f"  {label}: simulate --table2 {wall:.2f} s cold, {mark} (goal <= {GOAL_S:g} s)")
+        print(f"  {label}: simulate --table2 {wall:.2f} s cold, {mark} (goal <= {GOAL_S:g} s)"
+              f"; {cached[label]:.2f} s with cached bytecode")
     if not args.no_warm:
         print(f"  {'warm, C (in-process)':34s}{warm('c', args.repeat):10.2f}")
         if not args.no_numpy:
