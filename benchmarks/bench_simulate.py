@@ -27,6 +27,7 @@ from unittest import mock
 
 import numpy as np
 
+from sea_codegen import model_formulas
 from sea_codegen.analysis.tuning import tuned
 from sea_codegen.params import SeaParams
 from sea_codegen.plant import held_over_sample
@@ -89,7 +90,7 @@ def main() -> int:
     F = np.zeros((n, 4))
     x = np.zeros(4)
     ys = [(a, b) for a, b in a.y.tolist()]  # the run's own readings: every tick OK
-    acc = run._acceleration_fn()
+    acc = model_formulas.load_acceleration
     pv = p.as_dict()
     pargs = (pv["M_m"], pv["B_m"], pv["M_l"], pv["B_l"], pv["k"])
 

@@ -52,8 +52,8 @@ def test_banner(path: str) -> None:
     assert "Do not edit" in lines[2]
 
 
-def test_seff_module_is_the_default() -> None:
-    assert formulas.module_source() == formulas.GENERATED.read_text(encoding="utf-8")
+def test_seff_module_is_the_gain_module() -> None:
+    assert formulas.PACKAGE / MODULES["derive/seff_formulas.py"].path == formulas.GENERATED
     assert [f.name for f in MODULES["derive/seff_formulas.py"].formulas] == [
         name for name, _ in formulas.FUNCTIONS]
 

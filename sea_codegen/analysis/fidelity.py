@@ -14,7 +14,6 @@ import functools
 import math
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass
-from typing import Any
 
 import numpy as np
 
@@ -47,20 +46,13 @@ def f_motor_bounds(Ts: float) -> tuple[float, float]:
     return 1.0, 0.3 / Ts
 
 
-def _target_function() -> Callable[..., Any]:
-    """The target impedance of :func:`sea_codegen.derive.seff.target_impedance` in
-    ``(M_l, k_des, b_des, s)`` (the generated
-    :func:`sea_codegen.derive.law_formulas.target_impedance`)."""
-    return law_formulas.target_impedance
-
-
 def target_impedance(design: Design, omegas: np.ndarray) -> np.ndarray:
     """The target :math:`M_l s + b + k_{des}/s` of the design's controller at
     :math:`s = j\\omega` [N s/m], ``b = b_des`` or ``B_l`` for a spring (the SymPy target
     of :func:`sea_codegen.derive.seff.target_impedance`, evaluated)."""
     c = design.require_controller()
     b = design.sea.B_l if c.b_des is None else c.b_des
-    fn = _target_function()
+    fn = law_formulas.target_impedance  # generated from derive.seff.target_impedance
     return np.asarray(fn(design.sea.M_l, c.k_des, b, 1j * np.asarray(omegas, dtype=float)),
                       dtype=np.complex128)
 
@@ -106,8 +98,7 @@ def _band_target(M_l: float, k_des: float, b: float, band_hz: tuple[float, float
     """(:math:`I_t`, :math:`|I_t|`) on the task band of :func:`_grids` (read-only; the
     target of every candidate of one tuning, computed once)."""
     wb, _ = _grids(band_hz, Ts)
-    fn = _target_function()
-    target = np.asarray(fn(M_l, k_des, b, 1j * np.asarray(wb, dtype=float)),
+    target = np.asarray(law_formulas.target_impedance(M_l, k_des, b, 1j * wb),
                         dtype=np.complex128)
     mag = np.abs(target)
     target.setflags(write=False)

@@ -248,11 +248,8 @@ MODULES: tuple[Module, ...] = (
 """The generated modules, in the order :func:`write_modules` writes them."""
 
 
-def lambdified(formula: Formula | bool) -> Callable[..., Any]:
-    """``sympy.lambdify`` of a formula (what the generated function reproduces); a bool:
-    the SEFF gains (``True``: Voigt)."""
-    if isinstance(formula, bool):
-        formula = MODULES[1].formulas[int(formula)]
+def lambdified(formula: Formula) -> Callable[..., Any]:
+    """``sympy.lambdify`` of a formula (what the generated function reproduces)."""
     fn: Callable[..., Any] = sp.lambdify(formula.args(), formula.exprs(),
                                          modules=formula.printer)
     return fn
@@ -279,13 +276,6 @@ def returned_expression(formula: Formula) -> ast.expr:
     return body.body[0].value
 
 
-def returned_expressions(voigt: bool) -> list[ast.expr]:
-    """The elements of the list the lambdified SEFF gains return (``True``: Voigt)."""
-    ret = returned_expression(MODULES[1].formulas[int(voigt)])
-    assert isinstance(ret, ast.List)
-    return list(ret.elts)
-
-
 def _indented(node: ast.expr) -> str:
     """The returned value, one element per line for a list or tuple."""
     if isinstance(node, (ast.List, ast.Tuple)) and node.elts:
@@ -307,9 +297,8 @@ def _constant(c: Constant) -> str:
     return f'{c.name}: {c.annotation} = {c.value()!r}\n"""{c.doc}"""\n'
 
 
-def module_source(module: Module | None = None) -> str:
-    """The text of one generated module (default: the SEFF gains, :data:`GENERATED`)."""
-    mod = MODULES[1] if module is None else module
+def module_source(mod: Module) -> str:
+    """The text of one generated module of :data:`MODULES`."""
     banner = "".join(line.format(sympy=sp.__version__) + "\n" for line in mod.banner)
     banner += ("# Do not edit: run `make derive` (tests/test_formulas.py checks it is "
                "current).\n# ruff: noqa: E501\n")
@@ -321,12 +310,6 @@ def module_source(module: Module | None = None) -> str:
         head += f"\n{consts}"
     functions = "\n\n".join(_function(f) for f in mod.formulas)
     return f"{head}\n\n{functions}"
-
-
-def write_module(path: Path = GENERATED) -> Path:
-    """Write the SEFF gain module to ``path`` (default :data:`GENERATED`); returns it."""
-    path.write_text(module_source(), encoding="utf-8")
-    return path
 
 
 def write_modules(package: Path = PACKAGE) -> list[Path]:

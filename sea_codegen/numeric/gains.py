@@ -319,15 +319,6 @@ def free_gains(K: np.ndarray, params: SeaParams, k_des: float, force_gain: float
     return out
 
 
-def _reference_motion_function(voigt: bool) -> Callable[..., Any]:
-    """``(S, q)`` of the reference motion: :math:`x_{e,ref} = S r`, :math:`u_{ref} = q r`
-    (:func:`sea_codegen.derive.tracking.seff_reference_state`), in the five parameters
-    (the generated :func:`~sea_codegen.derive.law_formulas.spring_reference_motion` /
-    :func:`~sea_codegen.derive.law_formulas.voigt_reference_motion`)."""
-    return (law_formulas.voigt_reference_motion if voigt
-            else law_formulas.spring_reference_motion)
-
-
 def reference_gains_for(params: SeaParams, K: np.ndarray, voigt: bool = False
                         ) -> np.ndarray:
     """Reference gains :math:`K_r` that go with the feedback gains ``K`` (any ``K``, e.g.
@@ -342,9 +333,10 @@ def reference_gains_for(params: SeaParams, K: np.ndarray, voigt: bool = False
     GainError
         If ``K`` has the wrong length or the result is not finite.
     """
-    p = params.as_dict()
-    S, q = _reference_motion_function(voigt)(*(p[n] for n in ("M_m", "B_m", "M_l", "B_l",
-                                                                 "k")))
+    # x_e,ref = S r, u_ref = q r of derive.tracking.seff_reference_state (generated)
+    motion = (law_formulas.voigt_reference_motion if voigt
+              else law_formulas.spring_reference_motion)
+    S, q = motion(*params.as_dict().values())
     Sm = np.array(S, dtype=np.float64)
     Kv = np.asarray(K, dtype=np.float64).reshape(-1)
     if Kv.shape != (Sm.shape[0],):

@@ -14,6 +14,7 @@ from typing import Literal
 
 import numpy as np
 
+from sea_codegen.derive import law_formulas
 from sea_codegen.numeric import estimator as est
 from sea_codegen.numeric import exact
 from sea_codegen.params import SeaParams
@@ -72,8 +73,6 @@ class StepDesign:
         """Names of the reference input ``r``: ``x_lr`` [m] and the derivatives the law
         needs (:func:`sea_codegen.derive.tracking.seff_feedforward`: 2 for the spring, 3
         for Voigt) [m/s, m/s², m/s³]."""
-        from sea_codegen.derive import law_formulas
-
         return (law_formulas.VOIGT_REFERENCE if self.law == "seff-voigt"
                 else law_formulas.SPRING_REFERENCE)
 
@@ -139,9 +138,7 @@ class BicDesign:
         """Names of the reference input ``r`` of the BIC / BIC-AF step: ``x_lr`` [m] and
         the exact derivatives the motor feedforward :math:`M_m s^2 + B_m s` needs (the
         filtered ones the step makes itself from ``x_lr``)."""
-        from sea_codegen.derive.law_formulas import REFERENCE
-
-        return REFERENCE[:3]
+        return law_formulas.REFERENCE[:3]
 
     @property
     def n_ref(self) -> int:

@@ -136,17 +136,11 @@ class SimResult:
                     and np.max(np.abs(self.x[:, 3])) < 1.0)
 
 
-def _acceleration_fn() -> Callable[..., Any]:
-    """:math:`\\ddot x_l` of (1) without gravity, in the parameters, the plant state and
-    f_ext (the generated :func:`sea_codegen.model_formulas.load_acceleration`)."""
-    return model_formulas.load_acceleration
-
-
 def load_acceleration(params: SeaParams, x: Array, f_ext: Array) -> Array:
     """True :math:`\\ddot x_l` [m/s²] from (1) (no gravity) for states ``x`` (n, 4)."""
-    p = params.as_dict()
-    return np.asarray(_acceleration_fn()(p["M_m"], p["B_m"], p["M_l"], p["B_l"], p["k"],
-                                         x[:, 0], x[:, 1], x[:, 2], x[:, 3], f_ext))
+    p = params
+    return np.asarray(model_formulas.load_acceleration(
+        p.M_m, p.B_m, p.M_l, p.B_l, p.k, x[:, 0], x[:, 1], x[:, 2], x[:, 3], f_ext))
 
 
 def make_stepper(design: Design, backend: Backend = "c", reference: bool = False
@@ -241,7 +235,8 @@ def simulate(design: Design, scenario: Scenario | None = None,
     support_noise = rng.normal(0.0, math.sqrt(sensors.support_accel_variance), n)
     a_g = scenario.gravity
     q_m, q_l = sensors.encoder_step, sensors.load_encoder_step
-    acc_fn = _acceleration_fn()
+    # generated from model.accelerations; called with the state as a list
+    acc_fn: Callable[..., Any] = model_formulas.load_acceleration
     pv = p.as_dict()
     pargs = (pv["M_m"], pv["B_m"], pv["M_l"], pv["B_l"], pv["k"])
     x = np.zeros(4)
