@@ -169,7 +169,8 @@ def test_write_modules(tmp_path: Path) -> None:
 
 def test_a_table2_row_runs_without_sympy() -> None:
     """Tuning and simulating (the C step of the committed generated/) load neither SymPy
-    nor CasADi: the numeric layers evaluate only the generated modules."""
+    nor CasADi: the numeric layers evaluate only the generated modules. Nor
+    scipy.optimize (0.2 s of imports): the tuner's search is numeric/search.py."""
     code = ("import sys\n"
             "from sea_codegen.analysis.table2 import _cases, _row\n"
             "from sea_codegen.numeric.design import Design\n"
@@ -177,7 +178,8 @@ def test_a_table2_row_runs_without_sympy() -> None:
             "base = Design(SeaParams.preset('simulation'))\n"
             "for case in _cases()[:3]:\n"
             "    _row(base, 0, 'c', 'ff_ref', case)\n"
-            "print(sorted(m for m in ('sympy', 'casadi', 'mpmath') if m in sys.modules))\n")
+            "print(sorted(m for m in ('sympy', 'casadi', 'mpmath', 'scipy.optimize')\n"
+            "             if m in sys.modules))\n")
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
                          check=True, cwd=formulas.PACKAGE.parent).stdout
-    assert "sympy" not in out and "casadi" not in out, out
+    assert "sympy" not in out and "casadi" not in out and "scipy.optimize" not in out, out

@@ -27,7 +27,6 @@ from collections.abc import Callable, Sequence
 from dataclasses import dataclass, replace
 
 import numpy as np
-import scipy.optimize
 
 from sea_codegen.analysis.families import (
     FAMILIES,
@@ -45,6 +44,7 @@ from sea_codegen.analysis.fidelity import (
 from sea_codegen.errors import GainError, SeaCodegenError
 from sea_codegen.numeric.design import Controller, Design
 from sea_codegen.numeric.estimator import NoiseSpec
+from sea_codegen.numeric.search import minimize_nelder_mead
 from sea_codegen.numeric.variants import variant_step
 from sea_codegen.params import SeaParams
 from sea_codegen.sim.loop import loop_impedance
@@ -327,10 +327,8 @@ def search(params: SeaParams, k_des: float, delta: float, family: Family,
     else:
         x0 = np.array(start, dtype=float)
         best[0] = -objective(x0)
-    res = scipy.optimize.minimize(objective, x0, method="Nelder-Mead", bounds=bounds,
-                                  options={"xatol": 1e-2, "fatol": 1e-3,
-                                           "maxiter": 60 * len(bounds),
-                                           "initial_simplex": _simplex(x0, bounds)})
+    res = minimize_nelder_mead(objective, x0, bounds, xatol=1e-2, fatol=1e-3,
+                               maxiter=60 * len(bounds), initial_simplex=_simplex(x0, bounds))
     x = res.x if res.fun < objective(x0) else x0
     cand = _candidate(x, base, family)
     full = score(params, k_des, cand, believed, Ts, limit, band_hz=band_hz)

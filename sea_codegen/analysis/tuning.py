@@ -38,11 +38,13 @@ from the sensor noises.
 The search variables are the motor mode :math:`M_m s^2 + (B_m + D)s + (k + P)` -- its
 natural frequency ``f_motor`` [Hz] and damping ratio ``zeta``, which map one to one onto
 (P, D) (:func:`~sea_codegen.numeric.gains.default_tuning`) -- and, as an option, the
-estimator's ``force_psd`` (a factor on the design's). :func:`scipy.optimize.brute`
-evaluates a coarse grid in log coordinates, :func:`scipy.optimize.minimize` (bounded
-Nelder-Mead) finishes from the best grid point; the constraints enter as penalties that
-exceed any feasible objective, so a feasible design always wins. An answer within 2 % (in
-log coordinates) of a search bound is reported (``on_boundary``).
+estimator's ``force_psd`` (a factor on the design's). A coarse grid in log coordinates
+(:func:`~sea_codegen.numeric.search.minimize_on_grid`), then bounded Nelder-Mead from its
+best point (:func:`~sea_codegen.numeric.search.minimize_nelder_mead`; both give the
+iterates of :mod:`scipy.optimize`'s brute and minimize, bit for bit); the constraints
+enter as penalties that exceed any feasible objective, so a feasible design always wins.
+An answer within 2 % (in log coordinates) of a search bound is reported
+(``on_boundary``).
 """
 
 from __future__ import annotations
@@ -53,7 +55,6 @@ from dataclasses import dataclass, field, replace
 from typing import Any
 
 import numpy as np
-import scipy.optimize
 
 from sea_codegen.analysis.fidelity import (
     DEFAULT_BAND_HZ,
@@ -70,6 +71,7 @@ from sea_codegen.analysis.passivity import box_corners
 from sea_codegen.errors import GainError, SimulationError
 from sea_codegen.numeric.design import Controller, Design, Law
 from sea_codegen.numeric.gains import default_tuning
+from sea_codegen.numeric.search import minimize_nelder_mead, minimize_on_grid
 from sea_codegen.params import SeaParams
 from sea_codegen.sim.loop import Loop
 
@@ -346,11 +348,10 @@ def tune(design: Design, uncertainty: dict[str, float] | None = None,
                  f"{len(believed)} parameter set(s)")
     ranges = tuple(slice(lo, hi + 1e-12, (hi - lo) / (n - 1))
                    for (lo, hi), n in zip(bounds, _GRID, strict=False))
-    x0 = np.atleast_1d(scipy.optimize.brute(objective, ranges, finish=None))
+    x0 = minimize_on_grid(objective, ranges).x
     if progress is not None:
         progress("tune: local search (bounded Nelder-Mead)")
-    res = scipy.optimize.minimize(objective, x0, method="Nelder-Mead", bounds=bounds,
-                                  options={"xatol": 1e-3, "fatol": 1e-6, "maxiter": 200})
+    res = minimize_nelder_mead(objective, x0, bounds, xatol=1e-3, fatol=1e-6, maxiter=200)
     x = res.x if res.fun <= objective(x0) else x0
     total, ev = penalised(x)
     if total < _INFEASIBLE and fidelity_slack > 0:
@@ -371,8 +372,7 @@ def tune(design: Design, uncertainty: dict[str, float] | None = None,
                      "Nelder-Mead)")
         near = [s[0] for s in seen if s[1] < _INFEASIBLE and s[2].error <= tol]
         x1 = min(near, key=noise) if near else x
-        res = scipy.optimize.minimize(noise, x1, method="Nelder-Mead", bounds=bounds,
-                                      options={"xatol": 1e-3, "fatol": 1e-4, "maxiter": 150})
+        res = minimize_nelder_mead(noise, x1, bounds, xatol=1e-3, fatol=1e-4, maxiter=150)
         if noise(res.x) < noise(x):
             x = res.x
     total, ev = penalised(x, True)

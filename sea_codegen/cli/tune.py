@@ -49,7 +49,7 @@ every corner and the nominal point), subject to
   margin      the same with every gain scaled by 1.25 and by 1/1.25 (gain margin);
   noise       optional budgets: the RMS motor force from the sensor noises
               <= --u-noise-max N, the load's noise-driven jitter <= --x-noise-max m.
-The search (scipy.optimize: a coarse grid, then bounded Nelder-Mead) covers the motor
+The search (a coarse grid, then bounded Nelder-Mead) covers the motor
 mode M_m s^2 + (B_m + D) s + (k + P) from 1 Hz to 0.3/Ts and damping 0.1-10 (and, with
 --tune-force-psd, the estimator's force_psd over 1e-3..1e3 of the design's); an answer on
 a search bound is reported. An unreachable request is answered with the reason after
