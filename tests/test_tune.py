@@ -99,30 +99,32 @@ def test_refusal_in_text_is_one_error_line(monkeypatch: pytest.MonkeyPatch,
 
 
 def test_reported_objective_is_the_recomputed_impedance_error() -> None:
-    """The worst error the tuner reports is the sampled-impedance error of the design it
-    returns, recomputed through the public loop and the target typed out here."""
+    """The worst error and the margin the tuner reports are the sampled-impedance error and
+    Re I of the design it returns, recomputed through the public loop and the target typed
+    out here: at the frequency it names, and no grid, however dense, finds them worse."""
 
     def target_impedance(design: Design, w: np.ndarray) -> np.ndarray:
         c = design.require_controller()
         b = design.sea.B_l if c.b_des is None else c.b_des
         return np.asarray(design.sea.M_l * 1j * w + b + c.k_des / (1j * w))
 
+    def error(design: Design, w: np.ndarray) -> np.ndarray:
+        T = target_impedance(design, w)
+        return np.asarray(np.abs(sampled_impedance(design, w) - T) / np.abs(T))
+
     for law, kf, bf in (("seff-spring", 2.0, None), ("seff-voigt", 0.5, 0.5), ("bic-af", 1.0,
                                                                             None)):
         c = Controller(law, kf * P.k, None if bf is None else bf * P.B_l)  # type: ignore[arg-type]
         r = tune.tune(Design(P, c), band_hz=(0.2, 8.0))
-        f = np.logspace(math.log10(0.2), math.log10(8.0), 30)
-        w = 2 * np.pi * f
-        I = sampled_impedance(r.design, w)
-        T = target_impedance(r.design, w)
-        assert r.objective == pytest.approx(float(np.max(np.abs(I - T) / np.abs(T))),
-                                            rel=1e-9, abs=1e-15)
-        # a 10x denser grid finds no much larger error between the tuner's points
-        wd = 2 * np.pi * np.logspace(math.log10(0.2), math.log10(8.0), 300)
-        dense = float(np.max(np.abs(sampled_impedance(r.design, wd)
-                                    - target_impedance(r.design, wd))
-                             / np.abs(target_impedance(r.design, wd))))
-        assert r.objective <= dense <= 1.1 * r.objective
+        assert r.objective == pytest.approx(float(error(r.design, np.array(
+            [2 * np.pi * r.objective_hz]))[0]), rel=1e-9, abs=1e-15)
+        assert r.margin == pytest.approx(float(sampled_impedance(
+            r.design, np.array([2 * np.pi * r.margin_hz]))[0].real), rel=1e-9, abs=1e-12)
+        for n in (30, 300, 3000):  # the tuner's grid, and denser ones
+            wd = 2 * np.pi * np.logspace(math.log10(0.2), math.log10(8.0), n)
+            assert float(np.max(error(r.design, wd))) <= r.objective * (1 + 1e-12)
+        wn = np.logspace(-1, math.log10(0.999 * math.pi / r.design.Ts), 20000)
+        assert float(np.min(sampled_impedance(r.design, wn).real)) >= r.margin - 1e-12
         assert r.stable and r.passive and r.accepted
 
 
@@ -212,3 +214,58 @@ def test_region_plot_covers_the_search_and_marks_the_answer(tmp_path: Path) -> N
     labels = [t.get_text() for t in ax.get_legend().get_texts()]
     assert any(lab.startswith("recommended: P = ") for lab in labels)
     assert any("unstable" in lab for lab in labels)
+
+
+# an actuator whose target resonance sqrt(k_des/M_l) = 9.19 Hz lies inside the 0.1-10 Hz
+# band, between the tuner's 30 grid points (a new user's, whose report found the error
+# there and a Re I < 0 between the passivity grid's points)
+MINE = SeaParams(M_m=0.5, B_m=20.0, M_l=1.2, B_l=3.0, k=8000.0)
+
+
+def test_verify_finds_the_extremes_between_the_grid_points() -> None:
+    from sea_codegen.analysis.fidelity import target_resonance, verify
+
+    d = Design(MINE, Controller("seff-spring", 4000.0, P=20000.0, D=60.0))
+    v = verify(d, [MINE], (0.1, 10.0))
+    w = 2 * np.pi * np.logspace(-1, 1, 50000)
+    T = MINE.M_l * 1j * w + MINE.B_l + 4000.0 / (1j * w)
+    err = np.abs(sampled_impedance(d, w) - T) / np.abs(T)
+    assert float(err.max()) <= v.error * (1 + 1e-9)
+    assert v.error == pytest.approx(float(err.max()), rel=1e-4)
+    assert v.error_hz == pytest.approx(target_resonance(d) / (2 * np.pi), rel=0.05)
+    wn = np.logspace(-1, math.log10(0.999 * math.pi / d.Ts), 50000)
+    re = sampled_impedance(d, wn).real
+    assert float(re.min()) >= v.re_min - 1e-12
+    assert v.re_min == pytest.approx(float(re.min()), rel=1e-4, abs=1e-9)
+
+
+def test_tune_reports_the_error_at_the_targets_resonance() -> None:
+    r = tune.tune(Design(MINE, Controller("seff-spring", 4000.0)))
+    w = 2 * np.pi * np.logspace(-1, 1, 20000)
+    T = MINE.M_l * 1j * w + MINE.B_l + 4000.0 / (1j * w)
+    dense = float(np.max(np.abs(sampled_impedance(r.design, w) - T) / np.abs(T)))
+    assert dense <= r.objective * (1 + 1e-9) and r.objective == pytest.approx(dense, rel=1e-3)
+    assert 8.5 < r.objective_hz < 10.0
+    wn = np.logspace(-1, math.log10(0.999 * math.pi / r.design.Ts), 20000)
+    assert float(np.min(sampled_impedance(r.design, wn).real)) >= r.margin - 1e-12
+    assert r.passive == (r.margin >= 0)
+
+
+def test_refusal_names_the_whole_request() -> None:
+    r = tune.tune(Design(MINE, Controller("seff-voigt", 4000.0, 400.0)))
+    assert not r.accepted
+    assert "k_des = 4000 N/m, b_des = 400 N s/m, no model error" in r.reason
+    assert "lower k_des or b_des" in r.reason and "uncertainty" not in r.reason
+
+
+def test_u_max_option_goes_into_the_design_and_the_run(
+        tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
+    out = tmp_path / "d.toml"
+    assert main(["tune", "--params", "simulation", "--k-des", "k", "--u-max", "20",
+                 "--out", str(out)]) == 0
+    assert load_design(out).require_controller().u_max == 20.0
+    capsys.readouterr()
+    assert main(["simulate", "--design", str(out), "--u-max", "2"]) == 0
+    assert "at the limit u_max = 2 N in " in capsys.readouterr().out
+    assert main(["simulate", "--design", str(out), "--u-max", "-1"]) == 2
+    assert "--u-max: must be a force > 0 in N or 'none'" in capsys.readouterr().err

@@ -81,29 +81,46 @@ def _nyquist_grid(Ts: float) -> np.ndarray:
     return np.logspace(-1, math.log10(0.999 * math.pi / Ts), _N_PASSIVE)
 
 
+def _merged(grid: np.ndarray, extra: Sequence[float], lo: float, hi: float) -> np.ndarray:
+    """``grid`` with the ``extra`` frequencies inside [lo, hi] added (sorted)."""
+    inside = [w for w in extra if lo <= w <= hi]
+    return np.unique(np.concatenate([grid, inside])) if inside else grid
+
+
 @functools.cache
-def _grids(band_hz: tuple[float, float], Ts: float) -> tuple[np.ndarray, np.ndarray]:
-    """(task band, band + Nyquist grid) [rad/s] of :func:`evaluate`, built once
+def _grids(band_hz: tuple[float, float], Ts: float, extra: tuple[float, ...] = ()
+           ) -> tuple[np.ndarray, np.ndarray]:
+    """(task band, band + Nyquist grid) [rad/s] of :func:`evaluate`, with the ``extra``
+    frequencies [rad/s] of the tuner (in the band, or up to Nyquist), built once
     (read-only)."""
     wb = _band(band_hz)
-    both = np.concatenate([wb, _nyquist_grid(Ts)])
+    wb = _merged(wb, extra, wb[0], wb[-1])
+    wn = _nyquist_grid(Ts)
+    both = np.concatenate([wb, _merged(wn, extra, wn[0], wn[-1])])
     wb.setflags(write=False)
     both.setflags(write=False)
     return wb, both
 
 
 @functools.lru_cache(maxsize=64)
-def _band_target(M_l: float, k_des: float, b: float, band_hz: tuple[float, float], Ts: float
-                 ) -> tuple[np.ndarray, np.ndarray]:
+def _band_target(M_l: float, k_des: float, b: float, band_hz: tuple[float, float], Ts: float,
+                 extra: tuple[float, ...] = ()) -> tuple[np.ndarray, np.ndarray]:
     """(:math:`I_t`, :math:`|I_t|`) on the task band of :func:`_grids` (read-only; the
     target of every candidate of one tuning, computed once)."""
-    wb, _ = _grids(band_hz, Ts)
+    wb, _ = _grids(band_hz, Ts, extra)
     target = np.asarray(law_formulas.target_impedance(M_l, k_des, b, 1j * wb),
                         dtype=np.complex128)
     mag = np.abs(target)
     target.setflags(write=False)
     mag.setflags(write=False)
     return target, mag
+
+
+def target_resonance(design: Design) -> float:
+    """The angular frequency [rad/s] where the target's magnitude is least,
+    :math:`\\sqrt{k_{des}/M_l}`: there :math:`|I_t| = b`, and the relative error of a
+    rendered impedance is largest."""
+    return math.sqrt(design.require_controller().k_des / design.sea.M_l)
 
 
 def rho_limit(design: Design, margin: float = RHO_MARGIN) -> float:
@@ -120,29 +137,33 @@ def rho_limit(design: Design, margin: float = RHO_MARGIN) -> float:
 def evaluate(design: Design, believed: Sequence[SeaParams], band_hz: tuple[float, float],
              noise: bool = False, sensors: Sensors | None = None,
              radius: Callable[[Design], float] | None = None,
-             gain_margin: float = 1.0) -> Evaluation:
+             gain_margin: float = 1.0, extra: tuple[float, ...] = ()) -> Evaluation:
     """Objective and constraints of ``design``'s tuning: its controller built for each
     believed parameter set, on the true plant ``design.sea``. ``radius`` adds the
     spectral radius of another loop of the nominal design (e.g. a loop in contact);
     ``gain_margin`` > 1 adds the nominal loops with the gains scaled by it and by its
-    inverse; ``noise`` the noise of the nominal loop (:func:`with_noise`)."""
-    ev, loop = evaluate_loop(design, believed, band_hz, sensors, radius, gain_margin)
+    inverse; ``noise`` the noise of the nominal loop (:func:`with_noise`); ``extra``
+    frequencies [rad/s] join the grids."""
+    ev, loop = evaluate_loop(design, believed, band_hz, sensors, radius, gain_margin, extra)
     return with_noise(ev, loop) if noise else ev
 
 
 def evaluate_loop(design: Design, believed: Sequence[SeaParams],
                   band_hz: tuple[float, float], sensors: Sensors | None = None,
                   radius: Callable[[Design], float] | None = None,
-                  gain_margin: float = 1.0) -> tuple[Evaluation, Loop | None]:
+                  gain_margin: float = 1.0, extra: tuple[float, ...] = ()
+                  ) -> tuple[Evaluation, Loop | None]:
     """:func:`evaluate` without the noise, and the nominal loop (``believed[0]``'s) when
-    every loop was stable (None otherwise: then there is no noise to add)."""
+    every loop was stable (None otherwise: then there is no noise to add). The grids are
+    :data:`_N_BAND` points over the band and :data:`_N_PASSIVE` up to Nyquist, with
+    ``extra`` [rad/s]: :func:`verify` checks an answer densely."""
     band = (float(band_hz[0]), float(band_hz[1]))
-    wb, grid = _grids(band, design.Ts)
+    wb, grid = _grids(band, design.Ts, extra)
     c = design.require_controller()
     # target_impedance(design, wb) and its magnitude
     target, target_mag = _band_target(design.sea.M_l, c.k_des,
                                       design.sea.B_l if c.b_des is None else c.b_des, band,
-                                      design.Ts)
+                                      design.Ts, extra)
     error, rho_max, re_min = 0.0, 0.0, math.inf
     nominal: Loop | None = None
     done: set[SeaParams] = set()
@@ -175,6 +196,106 @@ def evaluate_loop(design: Design, believed: Sequence[SeaParams],
         if i == 0:
             nominal = loop
     return Evaluation(error, rho_max, re_min, math.nan, math.nan), nominal
+
+
+_N_CHECK_BAND = 400
+_N_CHECK = 1500
+_ZOOMS, _ZOOM_POINTS, _MINIMA = 4, 17, 3
+
+
+@dataclass(frozen=True)
+class Verified:
+    """A tuning checked on dense grids with the extremes refined (:func:`verify`)."""
+
+    error: float
+    """Worst relative impedance error over band and box (inf: unstable somewhere)."""
+    error_hz: float
+    """Where it is [Hz] (nan: unstable)."""
+    re_min: float
+    """Smallest Re I(jw) up to Nyquist over the box [N s/m] (-inf: unstable)."""
+    re_min_hz: float
+    """Where it is [Hz] (nan: unstable)."""
+
+
+def _least(f: Callable[[np.ndarray], np.ndarray], w: np.ndarray, v: np.ndarray
+           ) -> tuple[float, float]:
+    """The least value of ``f`` [rad/s -> values] near the smallest local minima of its
+    samples ``v`` on the grid ``w``: each bracket zoomed in :data:`_ZOOMS` times."""
+    inner = np.flatnonzero((v[1:-1] <= v[:-2]) & (v[1:-1] <= v[2:])) + 1
+    starts = np.concatenate([inner, [0, len(v) - 1]])
+    best = int(np.argmin(v))
+    w_best, v_best = float(w[best]), float(v[best])
+    for i in starts[np.argsort(v[starts], kind="stable")[:_MINIMA]]:
+        lo, hi = w[max(i - 1, 0)], w[min(i + 1, len(w) - 1)]
+        for _ in range(_ZOOMS):
+            pts = np.linspace(lo, hi, _ZOOM_POINTS)
+            vals = f(pts)
+            j = int(np.argmin(vals))
+            if vals[j] < v_best:
+                w_best, v_best = float(pts[j]), float(vals[j])
+            lo, hi = pts[max(j - 1, 0)], pts[min(j + 1, _ZOOM_POINTS - 1)]
+    return w_best, v_best
+
+
+def verify(design: Design, believed: Sequence[SeaParams], band_hz: tuple[float, float],
+           sensors: Sensors | None = None) -> Verified:
+    """The objective and the passivity margin of :func:`evaluate`, checked densely.
+
+    The tuner's grids (:data:`_N_BAND` points over the band, :data:`_N_PASSIVE` up to
+    Nyquist) can step over a narrow extreme: the target's own resonance
+    (:func:`target_resonance`), a lightly damped loop mode. Here each loop is evaluated on
+    :data:`_N_CHECK_BAND` log points over the band (and the target's resonance) and
+    :data:`_N_CHECK` up to Nyquist, and the smallest local minima of
+    :math:`\\Re\\{I\\}` and of :math:`-|I - I_t|/|I_t|` are refined by zooming into their
+    brackets, to about 1e-5 of a grid step.
+
+    Parameters
+    ----------
+    design : Design
+        With a tuned controller; ``design.sea`` is the true plant.
+    believed : sequence of SeaParams
+        The parameter sets the controller is built for (the box).
+    band_hz : (float, float)
+        The task band [Hz].
+    sensors : Sensors, optional
+        As :func:`evaluate` (the loop's sensors; default the paper's).
+
+    Returns
+    -------
+    Verified
+        The worst error and the least Re I over the box, and where they are.
+    """
+    c = design.require_controller()
+    b = design.sea.B_l if c.b_des is None else c.b_des
+    lo, hi = 2 * math.pi * float(band_hz[0]), 2 * math.pi * float(band_hz[1])
+    wb = _merged(np.logspace(math.log10(lo), math.log10(hi), _N_CHECK_BAND),
+                 [target_resonance(design)], lo, hi)
+    wn = np.logspace(-1, math.log10(0.999 * math.pi / design.Ts), _N_CHECK)
+    error, error_w, re_min, re_w = 0.0, math.nan, math.inf, math.nan
+    for ctrl in dict.fromkeys(believed):
+        candidate = design if ctrl == design.sea else design.replace(sea=ctrl)
+        try:
+            loop = assemble_loop(candidate, plant=design.sea, sensors=sensors)
+        except SeaCodegenError:
+            return Verified(math.inf, math.nan, -math.inf, math.nan)
+        if loop.spectral_radius >= 1.0:
+            return Verified(math.inf, math.nan, -math.inf, math.nan)
+
+        def re(w: np.ndarray, loop: Loop = loop) -> np.ndarray:
+            return loop_impedance(loop, design.sea, w).real
+
+        def neg_error(w: np.ndarray, loop: Loop = loop) -> np.ndarray:
+            target = np.asarray(law_formulas.target_impedance(design.sea.M_l, c.k_des, b,
+                                                              1j * w), dtype=np.complex128)
+            return -np.abs(loop_impedance(loop, design.sea, w) - target) / np.abs(target)
+
+        w, v = _least(re, wn, re(wn))
+        if v < re_min:
+            re_min, re_w = v, w
+        w, v = _least(neg_error, wb, neg_error(wb))
+        if -v > error:
+            error, error_w = -v, w
+    return Verified(error, error_w / (2 * math.pi), re_min, re_w / (2 * math.pi))
 
 
 def with_noise(ev: Evaluation, nominal: Loop | None) -> Evaluation:

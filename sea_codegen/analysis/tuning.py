@@ -51,7 +51,7 @@ from __future__ import annotations
 
 import math
 from collections.abc import Callable, Sequence
-from dataclasses import dataclass, field, replace
+from dataclasses import replace
 from typing import Any
 
 import numpy as np
@@ -64,10 +64,13 @@ from sea_codegen.analysis.fidelity import (
     f_motor_bounds,
     rho_limit,
     target_impedance,
+    target_resonance,
+    verify,
     with_noise,
     worst_error,
 )
 from sea_codegen.analysis.passivity import box_corners
+from sea_codegen.analysis.tuneresult import Limits, TuneResult, refusal_reason
 from sea_codegen.errors import GainError, SimulationError
 from sea_codegen.numeric.design import Controller, Design, Law
 from sea_codegen.numeric.gains import default_tuning
@@ -90,110 +93,16 @@ PSD_FACTOR_BOUNDS: tuple[float, float] = (1e-3, 1e3)
 """Search range of the factor on the estimator's force_psd (``tune_force_psd``)."""
 _GRID = (9, 7, 5)
 _INFEASIBLE = 1e3
-
-
-@dataclass(frozen=True)
-class TuneResult:
-    """Outcome of :func:`tune` (SI units).
-
-    Attributes
-    ----------
-    P, D : float
-        Recommended tuning [N/m], [N s/m] (the best candidate even if not accepted).
-    k_des : float
-        Target stiffness [N/m].
-    objective : float
-        Worst relative impedance error over the band and the box (0.01 = 1 %).
-    nominal_objective : float
-        The same without model error (the design on the actuator it was built for).
-    band_hz : (float, float)
-        The task band [Hz].
-    margin : float
-        Smallest :math:`\\Re\\{I(j\\omega)\\}` up to Nyquist over the box [N s/m].
-    stable : bool
-        Spectral radius <= ``rho_limit`` at every point of the box.
-    passive : bool
-        Stable and margin >= 0.
-    passivity_required : bool
-        Whether passivity was a constraint (``passive=False`` drops it).
-    rho_max, rho_limit : float
-        Largest spectral radius over the box, and the accepted limit.
-    u_noise : float
-        RMS motor force from the sensor noises, nominal loop [N].
-    u_noise_max : float or None
-        The noise budget [N].
-    x_noise, x_noise_max : float
-        RMS load position from the sensor noises, and its limit [m] (None: no limit).
-    gain_margin : float
-        The gain margin required.
-    f_motor_hz, zeta : float
-        The motor mode of (P, D).
-    force_psd : float or None
-        The estimator's force_psd of the result (SEFF).
-    on_boundary : tuple of str
-        Search bounds the answer sits on (empty: an interior optimum).
-    evaluations : int
-        Objective evaluations (calls: a point met again is taken from the search's memo,
-        its nominal loop kept for the noise stage).
-    reason : str
-        Why the request cannot be met ("" when it can).
-    design : Design
-        The design with the recommended tuning (and force_psd) in it.
-    """
-
-    P: float
-    D: float
-    k_des: float
-    objective: float
-    nominal_objective: float
-    band_hz: tuple[float, float]
-    margin: float
-    stable: bool
-    passive: bool
-    passivity_required: bool
-    rho_max: float
-    rho_limit: float
-    u_noise: float
-    u_noise_max: float | None
-    x_noise: float
-    x_noise_max: float | None
-    gain_margin: float
-    f_motor_hz: float
-    zeta: float
-    force_psd: float | None
-    on_boundary: tuple[str, ...]
-    evaluations: int
-    reason: str
-    design: Design = field(repr=False)
-
-    @property
-    def accepted(self) -> bool:
-        """Every constraint holds (stability, passivity if required, noise budget)."""
-        return self.reason == ""
-
-    def as_json_dict(self) -> dict[str, Any]:
-        def num(v: float | None) -> float | None:
-            return None if v is None or not math.isfinite(v) else float(v)
-
-        c = self.design.require_controller()
-        out: dict[str, Any] = {
-            "P": self.P, "D": self.D, "k_des": self.k_des, "b_des": c.b_des, "law": c.law,
-            "objective": num(self.objective),
-            "nominal_objective": num(self.nominal_objective), "band_hz": list(self.band_hz),
-            "margin": num(self.margin), "stable": self.stable, "passive": self.passive,
-            "passivity_required": self.passivity_required, "rho_max": num(self.rho_max),
-            "rho_limit": self.rho_limit, "u_noise": num(self.u_noise),
-            "u_noise_max": self.u_noise_max, "x_noise": num(self.x_noise),
-            "x_noise_max": self.x_noise_max, "gain_margin": self.gain_margin,
-            "f_motor_hz": self.f_motor_hz,
-            "zeta": self.zeta, "force_psd": self.force_psd,
-            "on_boundary": list(self.on_boundary), "evaluations": self.evaluations,
-            "reason": self.reason,
-        }
-        if not c.is_seff:
-            out["Lambda_P"], out["Lambda_D"] = self.P / self.design.sea.k, \
-                self.D / self.design.sea.k
-        return out
+_EXCHANGES = 3
+"""At most this many searches again with the frequencies the dense check adds."""
+_MISSED = 1e-2
+"""The dense check's error counts as missed above (1 + this) times the grids'."""
+_CLUSTER = (1.0, *(1 + sign * d for d in (0.04, 0.02, 0.01, 0.005, 0.0025)
+                   for sign in (-1, 1)))
+"""The frequencies a missed extreme adds, relative to it (up to ±4 %)."""
+_FLOOR = 1e-4
+"""After the dense check found Re I < 0 between the grid points, the grids' least Re I must
+be at least this fraction of the target's damping."""
 
 
 def _controller_for_tuning(design: Design) -> Controller:
@@ -310,12 +219,18 @@ def tune(design: Design, uncertainty: dict[str, float] | None = None,
     # noise a point evaluated without it may need later (the same numbers as afresh)
     memo: dict[bytes, tuple[Evaluation, Loop | None]] = {}
     noisy: dict[bytes, Evaluation] = {}
+    # frequencies [rad/s] the grids add: the target's resonance (in the band), then the
+    # extremes the dense check finds between the grid points
+    w_r = target_resonance(design)
+    floor = [0.0]  # the least Re I on the grids a passive candidate needs [N s/m]
+    extra: list[float] = [w_r] if 2 * math.pi * lo_hz < w_r < 2 * math.pi * hi_hz else []
 
     def evaluation(x: Sequence[float] | np.ndarray, noise: bool) -> Evaluation:
         key = np.array(x, dtype=float).tobytes()
         if key not in memo:
             memo[key] = evaluate_loop(candidate(x), believed, (lo_hz, hi_hz),
-                                      radius=radius, gain_margin=gain_margin)
+                                      radius=radius, gain_margin=gain_margin,
+                                      extra=tuple(extra))
         ev, loop = memo[key]
         if not noise:
             return ev
@@ -332,8 +247,8 @@ def tune(design: Design, uncertainty: dict[str, float] | None = None,
         penalty = 0.0
         if ev.rho > limit:
             penalty += _INFEASIBLE * (1.0 + (ev.rho - limit) / (1.0 - limit))
-        if passive and ev.re_min < 0:
-            penalty += _INFEASIBLE * (1.0 + min(-ev.re_min / scale, 1e3))
+        if passive and ev.re_min < floor[0]:
+            penalty += _INFEASIBLE * (1.0 + min((floor[0] - ev.re_min) / scale, 1e3))
         if ev.x_noise > x_limit:
             penalty += _INFEASIBLE * (1.0 + min(math.log10(ev.x_noise / x_limit), 1e3))
         if u_noise_max is not None and ev.u_noise > u_noise_max:
@@ -343,40 +258,71 @@ def tune(design: Design, uncertainty: dict[str, float] | None = None,
     def objective(x: np.ndarray) -> float:
         return penalised(x)[0]
 
+    def local(x0: np.ndarray) -> np.ndarray:
+        """Nelder-Mead from x0, then the noise stage."""
+        if progress is not None:
+            progress("tune: local search (bounded Nelder-Mead)")
+        res = minimize_nelder_mead(objective, x0, bounds, xatol=1e-3, fatol=1e-6, maxiter=200)
+        x = res.x if res.fun <= objective(x0) else x0
+        total, ev = penalised(x)
+        if total < _INFEASIBLE and fidelity_slack > 0:
+            # the quietest design whose fidelity is within the slack of the best one: the
+            # objective is nearly flat where the noise gain grows by orders of magnitude
+            tol = ev.error + max(0.1 * ev.error, fidelity_slack)
+
+            def noise(x: np.ndarray) -> float:
+                total, e = penalised(x, True)
+                if total >= _INFEASIBLE:
+                    return total
+                over = max(e.error - tol, 0.0)
+                quiet = math.log10(max(e.u_noise, 1e-300))
+                return quiet + (_INFEASIBLE * (1.0 + over) if over > 0 else 0.0)
+
+            if progress is not None:
+                progress(f"tune: the quietest design within {100 * tol:.3g} % (bounded "
+                         "Nelder-Mead)")
+            near = [s[0] for s in seen if s[1] < _INFEASIBLE and s[2].error <= tol]
+            x1 = min(near, key=noise) if near else x
+            res = minimize_nelder_mead(noise, x1, bounds, xatol=1e-3, fatol=1e-4,
+                                       maxiter=150)
+            if noise(res.x) < noise(x):
+                x = res.x
+        return x
+
     if progress is not None:
         progress(f"tune: grid of {math.prod(_GRID[:len(bounds)])} motor modes, "
                  f"{len(believed)} parameter set(s)")
     ranges = tuple(slice(lo, hi + 1e-12, (hi - lo) / (n - 1))
                    for (lo, hi), n in zip(bounds, _GRID, strict=False))
-    x0 = minimize_on_grid(objective, ranges).x
-    if progress is not None:
-        progress("tune: local search (bounded Nelder-Mead)")
-    res = minimize_nelder_mead(objective, x0, bounds, xatol=1e-3, fatol=1e-6, maxiter=200)
-    x = res.x if res.fun <= objective(x0) else x0
-    total, ev = penalised(x)
-    if total < _INFEASIBLE and fidelity_slack > 0:
-        # the quietest design whose fidelity is within the slack of the best one: the
-        # objective is nearly flat where the noise gain grows by orders of magnitude
-        tol = ev.error + max(0.1 * ev.error, fidelity_slack)
-
-        def noise(x: np.ndarray) -> float:
-            total, e = penalised(x, True)
-            if total >= _INFEASIBLE:
-                return total
-            over = max(e.error - tol, 0.0)
-            quiet = math.log10(max(e.u_noise, 1e-300))
-            return quiet + (_INFEASIBLE * (1.0 + over) if over > 0 else 0.0)
-
+    x = minimize_on_grid(objective, ranges).x
+    for exchange in range(_EXCHANGES + 1):
+        x = local(x)
+        ev = penalised(x, True)[1]
+        best = candidate(x)
+        # the grids can step over a narrow extreme: check densely; where the check finds
+        # the error or the passivity margin worse, its frequency joins the grids and the
+        # local search runs again (at most _EXCHANGES times)
+        checked = verify(best, believed, (lo_hz, hi_hz))
+        missed = []
+        if checked.error > ev.error * (1 + _MISSED):
+            missed.append((checked.error_hz, f"an error of {100 * checked.error:.3g} %"))
+        if passive and checked.re_min < 0 <= ev.re_min:
+            missed.append((checked.re_min_hz, f"Re I = {checked.re_min:.3g} N s/m"))
+        if not missed or exchange == _EXCHANGES or not math.isfinite(checked.error):
+            break
         if progress is not None:
-            progress(f"tune: the quietest design within {100 * tol:.3g} % (bounded "
-                     "Nelder-Mead)")
-        near = [s[0] for s in seen if s[1] < _INFEASIBLE and s[2].error <= tol]
-        x1 = min(near, key=noise) if near else x
-        res = minimize_nelder_mead(noise, x1, bounds, xatol=1e-3, fatol=1e-4, maxiter=150)
-        if noise(res.x) < noise(x):
-            x = res.x
-    total, ev = penalised(x, True)
-    best = candidate(x)
+            progress("tune: the dense check finds " + " and ".join(
+                f"{what} at {f:.4g} Hz" for f, what in missed)
+                + ", between the grid points: the search again, with it")
+        if passive and checked.re_min < 0 <= ev.re_min:
+            # Re I can sit at 0 over a broad band: keep a margin on the grids
+            floor[0] = _FLOOR * scale
+        # the extreme moves with the tuning: its neighbourhood joins, not the point alone
+        extra += [2 * math.pi * f * r for f, _ in missed for r in _CLUSTER]
+        memo.clear()
+        noisy.clear()
+        seen.clear()
+    ev = replace(ev, error=max(ev.error, checked.error), re_min=min(ev.re_min, checked.re_min))
     names = ["f_motor", "zeta", "force_psd"]
     edge = []
     for i, (lo, hi) in enumerate(bounds):
@@ -389,51 +335,20 @@ def tune(design: Design, uncertainty: dict[str, float] | None = None,
     assert bc.P is not None and bc.D is not None
     stable = ev.rho <= limit
     is_passive = stable and ev.re_min >= 0
-    reason = _reason(c, unc, Limits(limit, passive, x_limit, u_noise_max), stable,
-                     is_passive, ev, nyq)
+    reason = refusal_reason(c, unc, Limits(limit, passive, x_limit, u_noise_max), stable,
+                            is_passive, ev, nyq)
+    nominal = ev.error if len(believed) == 1 else max(
+        evaluate(best, believed[:1], (lo_hz, hi_hz), extra=tuple(extra)).error,
+        verify(best, believed[:1], (lo_hz, hi_hz)).error)
     return TuneResult(
-        P=bc.P, D=bc.D, k_des=c.k_des, objective=ev.error,
-        nominal_objective=ev.error if len(believed) == 1 else evaluate(
-            best, believed[:1], (lo_hz, hi_hz)).error, band_hz=(lo_hz, hi_hz),
-        margin=ev.re_min, stable=stable, passive=is_passive, passivity_required=passive,
+        P=bc.P, D=bc.D, k_des=c.k_des, objective=ev.error, nominal_objective=nominal,
+        band_hz=(lo_hz, hi_hz), objective_hz=checked.error_hz, margin=ev.re_min,
+        margin_hz=checked.re_min_hz, stable=stable, passive=is_passive, passivity_required=passive,
         rho_max=ev.rho, rho_limit=limit, u_noise=ev.u_noise, u_noise_max=u_noise_max,
         x_noise=ev.x_noise, x_noise_max=x_noise_max, gain_margin=gain_margin,
         f_motor_hz=float(10.0 ** x[0]), zeta=float(10.0 ** x[1]),
         force_psd=best.estimator.force_psd_for(order) if c.is_seff else None,
         on_boundary=tuple(edge), evaluations=count[0], reason=reason, design=best)
-
-
-@dataclass(frozen=True)
-class Limits:
-    """The constraints of one :func:`tune` request."""
-
-    rho: float
-    passive: bool
-    x_noise: float
-    u_noise: float | None
-
-
-def _reason(c: Controller, unc: dict[str, float], lim: Limits, stable: bool,
-            is_passive: bool, ev: Evaluation, nyq: float) -> str:
-    errors = ", ".join(f"{n} ±{100 * u:g} %" for n, u in unc.items() if u > 0) or "none"
-    what = f"{c.kind} for k_des = {c.k_des:g} N/m with errors {errors}"
-    if not stable:
-        rho = "unstable" if not math.isfinite(ev.rho) or ev.rho >= 1 else f"{ev.rho:.5f}"
-        return (f"no tuning keeps the sampled loop stable with spectral radius <= "
-                f"{lim.rho:.6g} and its gain margin ({what}; the best reaches {rho}): lower "
-                "k_des or the uncertainty")
-    if lim.passive and not is_passive:
-        return (f"stable, but no tuning keeps Re I(jw) >= 0 up to {nyq:g} Hz ({what}): the "
-                f"best reaches {ev.re_min:.3g} N s/m; lower k_des or the uncertainty, or "
-                "drop the passivity requirement (--no-passive)")
-    if ev.x_noise > lim.x_noise:
-        return (f"no tuning keeps the load's noise-driven jitter <= {lim.x_noise:.3g} m RMS "
-                f"({what}): the best reaches {ev.x_noise:.3g} m; raise --x-noise-max or "
-                "lower k_des")
-    if lim.u_noise is not None and ev.u_noise > lim.u_noise:
-        return (f"no tuning keeps the noise-driven u RMS <= {lim.u_noise:g} N ({what}): the "
-                f"best reaches {ev.u_noise:.3g} N; raise the budget or lower k_des")
-    return ""
 
 
 def tuned_design(design: Design, radius: Callable[[Design], float] | None = None,

@@ -1,9 +1,10 @@
 """Integer options of the CLI: ``--seed``, ``--draws`` (of a Monte Carlo estimate or of a
-search over a box) and ``--jobs`` (worker processes)."""
+search over a box) and ``--jobs`` (worker processes); and the force limit ``--u-max``."""
 
 from __future__ import annotations
 
 import argparse
+import math
 
 MIN_DRAWS = 10
 MAX_DRAWS = 1_000_000
@@ -67,3 +68,16 @@ def parse_search_draws(text: str) -> int:
         If ``text`` is not an integer in that range.
     """
     return _integer(text, 0, MAX_DRAWS, "write a count like 16 (0: the corners only)")
+
+
+def parse_force_limit(text: str) -> float:
+    """``--u-max N``: a finite force limit > 0 [N], or ``none`` (no limit: inf)."""
+    if text.strip().lower() == "none":
+        return math.inf
+    try:
+        value = float(text)
+    except ValueError:
+        value = math.nan
+    if not (math.isfinite(value) and value > 0):
+        raise argparse.ArgumentTypeError(f"must be a force > 0 in N or 'none', got {text!r}")
+    return value

@@ -15,7 +15,7 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import TYPE_CHECKING, Any, NoReturn
 
-from sea_codegen.cli.counts import parse_seed
+from sea_codegen.cli.counts import parse_force_limit, parse_seed
 from sea_codegen.errors import CliError
 from sea_codegen.params import FIELDS, PRESETS, SeaParams
 
@@ -396,9 +396,11 @@ LAWS: tuple[str, ...] = ("seff-spring", "seff-voigt", "bic", "bic-af")
 
 
 def add_controller_options(parser: argparse.ArgumentParser, law: bool = True,
-                           tuning: bool = True, law_help: str = "") -> None:
-    """``--law`` (optional), ``--k-des``, ``--b-des`` and (``tuning``) ``--P``, ``--D``:
-    the controller of the design, overriding its ``[controller]``."""
+                           tuning: bool = True, law_help: str = "",
+                           u_max: bool = True) -> None:
+    """``--law`` (optional), ``--k-des``, ``--b-des``, (``tuning``) ``--P``, ``--D`` and
+    (``u_max``) ``--u-max``: the controller of the design, overriding its
+    ``[controller]``."""
     if law:
         parser.add_argument("--law", choices=LAWS, default=None,
                             help="controller law; overrides the design's (default: the "
@@ -417,12 +419,17 @@ def add_controller_options(parser: argparse.ArgumentParser, law: bool = True,
         parser.add_argument("--D", metavar="D", type=parse_real, default=None,
                             help="motor-mode tuning D [N s/m] (BIC: Lambda_D = D/k [s]); "
                             "with --P")
+    if u_max:
+        parser.add_argument("--u-max", metavar="N", type=parse_force_limit, default=None,
+                            help="the drive's force limit [N] the step saturates u at (or "
+                            "none); overrides the design's u_max, and goes into the design "
+                            "and sea_design.h")
 
 
 def controller_from_args(args: argparse.Namespace, design: Design,
                          refuse_bic_above_k: bool = True, usage: str = ""
                          ) -> tuple[Controller, str | None]:
-    """The controller ``--law``, ``--k-des``, ``--b-des``, ``--P``, ``--D`` and
+    """The controller ``--law``, ``--k-des``, ``--b-des``, ``--P``, ``--D``, ``--u-max`` and
     ``--bic-law`` (those the command has, :func:`add_controller_options`) make of the
     design's, options overriding it, and where P, D came from (``"options"``,
     ``"design"``, or None: not tuned, a tuner is to pick them).
@@ -484,5 +491,7 @@ def controller_from_args(args: argparse.Namespace, design: Design,
     fields: dict[str, Any] = {"law": law, "k_des": k_des, "b_des": b_des, "P": P, "D": D}
     if getattr(args, "bic_law", None) is not None:
         fields["bic_law"] = args.bic_law
+    if getattr(args, "u_max", None) is not None:
+        fields["u_max"] = args.u_max
     ctrl = Controller(**fields) if c is None else dataclasses.replace(c, **fields)
     return ctrl, source

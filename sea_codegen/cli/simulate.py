@@ -385,6 +385,10 @@ def _report(design: Design, res: SimResult, tuning: str, spec: InputSpec,
         "identified": identified, "target": target, "error_pct": errors,
         "u_rms": _finite(float(np.sqrt(np.mean(u**2)))) if u.size else None,
         "u_peak": _finite(float(np.max(np.abs(u)))) if u.size else None,
+        # ticks the step's output sat at the design's u_max (None: no limit, or an
+        # excitation added to u hides it)
+        "u_at_limit_ticks": (int(np.sum(np.abs(u) >= c.u_max * (1 - 1e-7)))
+                             if math.isfinite(c.u_max) and args.excite_u is None else None),
         "design": design_dict(design),
         "csv": None if args.csv is None else str(args.csv),
         "plot": None if args.plot is None else str(args.plot),
@@ -449,7 +453,12 @@ def format_report(r: dict[str, Any], source: str = "") -> str:
     lines.append("")
     rms = "-" if r["u_rms"] is None else f"{r['u_rms']:.4g}"
     peak = "-" if r["u_peak"] is None else f"{r['u_peak']:.4g}"
-    lines.append(f"u [N]:    rms {rms}, peak {peak}")
+    at_limit = r.get("u_at_limit_ticks")
+    limit = "" if at_limit is None else (
+        f"; at the limit u_max = {r['design']['controller']['u_max']:g} N in {at_limit} of "
+        f"{r['ticks']} ticks" + (" (the rendered impedance is not the linear loop's)"
+                                 if at_limit else ""))
+    lines.append(f"u [N]:    rms {rms}, peak {peak}{limit}")
     tr = r.get("tracking")
     if tr is not None and tr["rms"] is not None:
         share = (f" ({100 * tr['rms'] / tr['reference_rms']:.3g} % of the reference's rms)"

@@ -143,7 +143,7 @@ def run(args: argparse.Namespace) -> int:
         write_design(result.design, args.out, args,
                      f"objective {100 * result.objective:.4g} % over "
                      f"{result.band_hz[0]:g}-{result.band_hz[1]:g} Hz, margin min Re I "
-                     f"{result.margin:.4g} N s/m, spectral radius {result.rho_max:.6f}")
+                     f"{result.margin:.4g} N s/m, spectral radius {result.rho_max:.7f}")
     if not result.accepted and _robust_applies(args, ctrl):
         code = _robust_fallback(args, design, result, progress)
         if code is not None:
@@ -160,16 +160,18 @@ def run(args: argparse.Namespace) -> int:
           + f" (motor mode {result.f_motor_hz:.4g} Hz, damping {result.zeta:.3g})")
     box = "" if not args.uncertainty else (
         f" over the box ({100 * result.nominal_objective:.3g} % without model error)")
-    print(f"objective: worst |I - I_target|/|I_target| = {100 * result.objective:.3g} % over "
-          f"{result.band_hz[0]:g}-{result.band_hz[1]:g} Hz{box}")
+    print(f"objective: worst |I - I_target|/|I_target| = {100 * result.objective:.3g} % "
+          f"(at {result.objective_hz:.4g} Hz) over {result.band_hz[0]:g}-"
+          f"{result.band_hz[1]:g} Hz{box}")
+    # the radius with the digits that tell it from its limit (a design on the limit shows it)
+    rho = f"largest spectral radius {result.rho_max:.7f} (limit {result.rho_limit:.7f})"
     if result.passivity_required:
-        print(f"stable and passive over the box: margin min Re I = {result.margin:.4g} N s/m, "
-              f"largest spectral radius {result.rho_max:.5f} (limit {result.rho_limit:.6g})")
+        print(f"stable and passive over the box: margin min Re I = {result.margin:.4g} N s/m "
+              f"(at {result.margin_hz:.4g} Hz), {rho}")
     else:
         state = "passive" if result.passive else "NOT passive"
         print(f"stable over the box, passivity not required (--no-passive): {state}, min Re I "
-              f"= {result.margin:.4g} N s/m, largest spectral radius {result.rho_max:.5f} "
-              f"(limit {result.rho_limit:.6g})")
+              f"= {result.margin:.4g} N s/m (at {result.margin_hz:.4g} Hz), {rho}")
     budget_u = "" if result.u_noise_max is None else f" (budget {result.u_noise_max:g} N)"
     budget_x = "" if result.x_noise_max is None else f" (limit {result.x_noise_max:g} m)"
     print(f"sensor noise: u RMS {result.u_noise:.3g} N{budget_u}, load jitter "
