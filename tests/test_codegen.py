@@ -3,6 +3,8 @@
 from __future__ import annotations
 
 import difflib
+import math
+import re
 import shutil
 import subprocess
 from pathlib import Path
@@ -159,3 +161,45 @@ def test_banner_says_how_to_regenerate_this_design() -> None:
     assert "run `make generate`" not in emit.banner(design_step(preset, Ts=5e-4), v)
     assert ("run `sea-codegen generate --design mine.toml`."
             in emit.banner(other, v, source="mine.toml"))
+
+
+def test_float_literal_is_always_a_c_floating_constant() -> None:
+    """Integer-valued numbers get a ``.0`` (``10f`` is not C), an exponent is already
+    floating, non-finite values and float overflow have no literal."""
+    from sea_codegen.errors import ConversionError
+
+    lit = emit.c_float_literal
+    assert lit(10.0, ".9g") == "10.0f" and lit(10.0) == "10.0f"
+    assert lit(1e20, ".9g") == "1e+20f" and lit(1e-5) == "1e-05f"
+    assert lit(-3.0, suffix="") == "-3.0" and lit(2.5) == "2.5f"
+    for bad in (math.inf, -math.inf, math.nan, 1e39):
+        with pytest.raises(ConversionError):
+            lit(bad)
+
+
+def test_design_header_with_integer_values_compiles(tmp_path: Path) -> None:
+    """A design whose tuning and u_max are integer-valued (u_max = 10.0 was written
+    ``10f``) gives a sea_design.h that compiles and holds those values."""
+    from sea_codegen.numeric.design import load_design
+
+    src = (ROOT / "examples" / "my_design.toml").read_text()
+    src = re.sub(r"(?m)^P = .*$", "P = -588.0", src)
+    src = re.sub(r"(?m)^D = .*$", "D = 80.0\nu_max = 10.0", src)
+    path = tmp_path / "int_design.toml"
+    path.write_text(src)
+    header = emit.design_header(load_design(path), "int_design.toml")
+    assert "#define SEA_DESIGN_U_MAX 10.0f" in header
+    assert "{ 2500.0f, -588.0f, 80.0f }" in header
+    (tmp_path / "sea_design.h").write_text(header)
+    prog = tmp_path / "main.c"
+    prog.write_text('#include <stdio.h>\n#include "sea_design.h"\n'
+                    "int main(void) { const float t[SEA_DESIGN_N_TUNING] = SEA_DESIGN_TUNING;"
+                    " const float u = SEA_DESIGN_U_MAX;"
+                    ' printf("%.9g %.9g %.9g %.9g", (double)t[0], (double)t[1], (double)t[2],'
+                    " (double)u); return 0; }\n")
+    exe = tmp_path / "main"
+    r = subprocess.run(["gcc", *STRICT, "-I", str(tmp_path), str(prog), "-o", str(exe)],
+                       capture_output=True, text=True)
+    assert r.returncode == 0, r.stderr
+    out = subprocess.run([str(exe)], check=True, capture_output=True, text=True).stdout
+    assert out.split() == ["2500", "-588", "80", "10"]
