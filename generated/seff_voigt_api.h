@@ -25,7 +25,7 @@
  *               with r = 0 the step is, bit for bit, the step without a reference
  *   u           motor force to apply [N], limited to [-u_max, u_max]
  *   x_post[6]   the estimate x_e after the measurement update (same order as K);
- *               units m/s, m, m/s, m, N (, N/s)
+ *               units m/s, m, m/s, m, N, N/s
  *
  * Status codes (every function): 0 ok;
  *   SEFF_VOIGT_BAD_INPUT  (1) a non-finite y or x0, u_max not > 0 (NaN): the state is

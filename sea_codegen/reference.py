@@ -129,7 +129,7 @@ class ReferenceStep:
         As passed.
     x_pred : numpy.ndarray
         A-priori estimate of the next tick, shape (N,), float64, units of ``design.state``
-        (m/s, m, m/s, m, N (, N/s)).
+        (m/s, m, m/s, m, N; the Voigt step also N/s).
     """
 
     def __init__(self, design: StepDesign, x0: npt.ArrayLike | None = None) -> None:

@@ -203,3 +203,15 @@ def test_design_header_with_integer_values_compiles(tmp_path: Path) -> None:
     assert r.returncode == 0, r.stderr
     out = subprocess.run([str(exe)], check=True, capture_output=True, text=True).stdout
     assert out.split() == ["2500", "-588", "80", "10"]
+
+
+
+def test_x_post_units_follow_the_state(regenerated: Path) -> None:
+    """The x_post units of each header are those of its own state (the spring header said
+    "N (, N/s)", left over from the Voigt one)."""
+    for name, units in (("seff_spring", "m/s, m, m/s, m, N"),
+                        ("seff_voigt", "m/s, m, m/s, m, N, N/s")):
+        for variant in ("", "_f32"):
+            text = (regenerated / f"{name}{variant}_api.h").read_text()
+            assert f" *               units {units}\n" in text, name + variant
+            assert "(, N/s)" not in text

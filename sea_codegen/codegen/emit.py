@@ -263,10 +263,13 @@ def _design_fields(design: StepDesign | BicDesign, variant: Variant) -> dict[str
             "noise": ", ".join(f"{k} = {v:g}" for k, v in _noise_fields(design).items()),
             "tuning": ", ".join(tuning_units[a] for a in design.gain_args),
             "state": ", ".join(design.state),
+            "state_units": ", ".join(_STATE_UNITS[x] for x in design.state),
             **step_fields(design, variant),
             **_voigt_checks(design, variant)}
 
 
+_STATE_UNITS = {"xdot_m": "m/s", "x_m": "m", "xdot_l": "m/s", "x_l": "m", "f_ext": "N",
+                "fdot_ext": "N/s"}
 FLT_MAX = 3.4028234663852886e38
 
 
