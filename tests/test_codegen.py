@@ -205,6 +205,23 @@ def test_design_header_with_integer_values_compiles(tmp_path: Path) -> None:
     assert out.split() == ["2500", "-588", "80", "10"]
 
 
+@pytest.mark.parametrize("flag", ["-ffast-math", "-Ofast", "-ffinite-math-only"])
+def test_api_refuses_fast_math(regenerated: Path, tmp_path: Path, flag: str) -> None:
+    """Under -ffast-math (and -Ofast, -ffinite-math-only) gcc may drop the isfinite tests
+    (a NaN encoder reading gave u = inf instead of status 1): every api .c stops the build
+    with an #error that says why; the normal flags still compile it (test above)."""
+    for src in sorted(regenerated.glob("*_api.c")):
+        r = subprocess.run(["gcc", *STRICT, "-O2", flag, "-I", str(regenerated), "-c",
+                            str(src), "-o", str(tmp_path / "x.o")], capture_output=True,
+                           text=True)
+        assert r.returncode != 0, f"{src.name} compiled with {flag}"
+        assert "non-finite input checks need IEEE semantics" in r.stderr, r.stderr
+        assert "-ffast-math" in r.stderr and src.name in r.stderr
+    ok = subprocess.run(["gcc", *STRICT, "-O2", "-ffp-contract=fast", "-fno-fast-math",
+                         "-I", str(regenerated), "-c", str(regenerated / "seff_spring_f32_api.c"),
+                         "-o", str(tmp_path / "ok.o")], capture_output=True, text=True)
+    assert ok.returncode == 0, ok.stderr
+
 
 def test_x_post_units_follow_the_state(regenerated: Path) -> None:
     """The x_post units of each header are those of its own state (the spring header said
