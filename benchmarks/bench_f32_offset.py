@@ -1,0 +1,106 @@
+"""float32 precision of the generated SEFF spring step against the absolute position
+(run: ``.venv/bin/python benchmarks/bench_f32_offset.py [--ticks N]``).
+
+The committed ``generated/`` step (the paper's design, simulation preset) with the paper's
+tuning ``{k_des = 2k, P = 4000, D = 60}``, float32 and double (both through cffi,
+:func:`sea_codegen.codegen.cbuild.load_step`), holds the load around an offset ``X``: the
+plant starts at rest at ``x_m = x_l = X``, the reference is ``r = (X, 0, 0)``, the
+estimators start from ``x0 = (0, X, 0, X, 0)``. The plant is the design's own ZOH model
+(``A_d``, ``B_d``, ``C`` with ``f_ext`` as the held fifth state), driven by a small external
+force (two sines of 1 N and 0.5 N at 1.3 and 4.1 Hz); the accelerometer gets white noise
+of variance 0.006 m^2/s^4 and the encoder its 0.1 um quantisation as additive uniform noise
+(dithered: with the true quantiser two loops at k_des = 2k part by the quantisation level
+whatever the precision, ``tests/test_cbuild.py``). The same noise sequences go into every
+run. Printed per offset, over the run:
+
+* ``one-step``: max |u_f32 - u_f64| with the float32 step restarted each tick from the
+  double loop's state (the per-tick rounding; the tests' bound is on this), and the
+  largest :func:`sea_codegen.reference.step_error_bound` on ``u`` over the ticks;
+* ``closed loop``: max |u_f32 - u_f64| with each step in its own loop (what a firmware
+  sees against a double one), and max |x_l,f32 - x_l,f64| of the plants.
+
+The rendered dynamics do not depend on the offset (``A_d e = e``, ``C e = (1, 0)`` and
+``K e = K_r[0]`` for ``e`` the common shift of ``x_m`` and ``x_l``, checked below), so the
+growth is the float32 rounding of the positions alone (docs/embedding.md).
+"""
+
+from __future__ import annotations
+
+import argparse
+import math
+
+import numpy as np
+
+from sea_codegen.codegen.cbuild import load_step
+from sea_codegen.numeric.design import Design
+from sea_codegen.params import SeaParams
+from sea_codegen.reference import OK, step_error_bound
+
+OFFSETS = (0.0, 0.01, 0.1, 0.5, 1.0, 5.0, 10.0)
+"""Absolute positions [m] the loop is held at."""
+
+
+def _noise(ticks: int, Ts: float, q: float) -> dict[str, np.ndarray]:
+    rng = np.random.default_rng(7)
+    t = np.arange(ticks) * Ts
+    return {"f_ext": np.sin(2 * np.pi * 1.3 * t) + 0.5 * np.sin(2 * np.pi * 4.1 * t + 1.0),
+            "accel": rng.standard_normal(ticks) * math.sqrt(0.006),
+            "dither": rng.uniform(-q / 2, q / 2, ticks)}
+
+
+def measure(X: float, ticks: int) -> dict[str, float]:
+    """The four figures of the table for the offset ``X`` [m]."""
+    d = Design(SeaParams.preset("simulation")).seff_step(voigt=False)
+    f32, f64, one = (load_step(n) for n in ("seff_spring_f32", "seff_spring", "seff_spring_f32"))
+    tuning = (2.0 * d.params.k, 4000.0, 60.0)
+    K = f64.all_gains(tuning)
+    e = np.array([0.0, 1.0, 0.0, 1.0, 0.0])
+    assert np.allclose(d.A_d @ e, e) and np.allclose(d.C @ e, [1.0, 0.0])
+    assert math.isclose(float(K[: d.n] @ e), float(K[d.n]), rel_tol=1e-12)
+    noise = _noise(ticks, d.Ts, d.noise.encoder_step)
+    x0 = X * e
+    plants = {"f32": x0.copy(), "f64": x0.copy()}
+    assert f32.reset(x0) == OK and f64.reset(x0) == OK
+    r = np.array([X, 0.0, 0.0])
+    out = {"one_u": 0.0, "bound_u": 0.0, "loop_u": 0.0, "loop_xl": 0.0}
+    for i in range(ticks):
+        ys = {}
+        for key, x in plants.items():
+            x[4] = noise["f_ext"][i]
+            yt = d.C @ x
+            ys[key] = np.array([yt[0] + noise["dither"][i], yt[1] + noise["accel"][i]])
+        x_pred = f64.state()
+        assert one.reset(x_pred) == OK
+        s1, u1, _ = one.step(ys["f64"], K, math.inf, r)
+        s64, u64, xh = f64.step(ys["f64"], K, math.inf, r)
+        s32, u32, _ = f32.step(ys["f32"], K, math.inf, r)
+        assert s1 == s64 == s32 == OK
+        b = step_error_bound(d, x_pred, ys["f64"], K, xh, u64, r=r)
+        out["one_u"] = max(out["one_u"], abs(u1 - u64))
+        out["bound_u"] = max(out["bound_u"], float(b.u))
+        out["loop_u"] = max(out["loop_u"], abs(u32 - u64))
+        for key, u in (("f32", u32), ("f64", u64)):
+            plants[key] = d.A_d @ plants[key] + d.B_d[:, 0] * u
+        out["loop_xl"] = max(out["loop_xl"], abs(plants["f32"][3] - plants["f64"][3]))
+    return out
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--ticks", type=int, default=2000, help="ticks per offset (1 kHz)")
+    args = ap.parse_args()
+    print(f"SEFF spring float32 vs double, generated/ (paper design), k_des = 2k, P = 4000, "
+          f"D = 60, {args.ticks} ticks per offset\n")
+    print(f"{'offset [m]':>10s} {'one-step |du| [N]':>18s} {'bound on u [N]':>15s} "
+          f"{'loop |du| [N]':>14s} {'loop |dx_l| [m]':>16s} {'float32 ulp [m]':>16s}")
+    for X in OFFSETS:
+        m = measure(X, args.ticks)
+        ulp = f"{float(np.spacing(np.float32(X))):16.3g}" if X else f"{'-':>16s}"
+        print(f"{X:10.2f} {m['one_u']:18.3g} {m['bound_u']:15.3g} {m['loop_u']:14.3g} "
+              f"{m['loop_xl']:16.3g} {ulp}")
+    print("\n(float32 ulp: the spacing of float32 numbers at the offset; the encoder step "
+          "is 1e-07 m)")
+
+
+if __name__ == "__main__":
+    main()
