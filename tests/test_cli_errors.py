@@ -105,6 +105,8 @@ CASES: list[tuple[list[str], str]] = [
     (["simulate", "--table2", "--seed=-1"], "must be >= 0"),
     (["simulate", "--table2", "--backend", "gpu"], "invalid choice: 'gpu'"),
     (["simulate", "--table2", "--bic-law", "eq99"], "invalid choice: 'eq99'"),
+    (["simulate", "--params", "simulation", "--k-des", "k", "--plot", "{dir}/x.txt"],
+     "extension '.txt' is not a figure format; give one of"),
     # tune
     (["tune", "--params", "simulation", "--k-des", "k", "--uncertainty", "150%"],
      "must be in [0%, 100%)"),
@@ -122,6 +124,10 @@ CASES: list[tuple[list[str], str]] = [
     (["tune", "--params", "simulation", "--k-des", "k", "--plot", "{missing_dir}/r.png"],
      "does not exist; create it"),
     (["tune", "--params", "simulation", "--k-des", "k", "--plot", "{dir}"], "is a folder"),
+    (["tune", "--params", "simulation", "--k-des", "k", "--plot", "{dir}/r.bmpx"],
+     "extension '.bmpx' is not a figure format; give one of"),
+    (["tune", "--params", "simulation", "--k-des", "k", "--plot", "{dir}/region"],
+     "no extension is not a figure format"),
     (["tune", "--params", "simulation", "--k-des", "k", "--band-tolerance", "10"],
      "give a percentage such as 10%"),
     (["tune", "--params", "simulation", "--k-des", "k", "--band-tolerance", "0%"],
@@ -167,6 +173,8 @@ CASES: list[tuple[list[str], str]] = [
     (["report", "--out", "{plain_file}/x.html"], "cannot write --out"),
     # identify
     (["identify", "--log", "{missing_dir}/log.csv"], "does not exist"),
+    (["identify", "--log", "{missing_dir}/log.csv", "--plot", "{dir}/fit.TXT"],
+     "extension '.txt' is not a figure format"),
     # no or unknown command
     ([], "choose a command"),
     (["frobnicate"], "invalid choice: 'frobnicate'"),

@@ -11,7 +11,7 @@ import time
 from pathlib import Path
 from typing import Any
 
-from sea_codegen.cli.inputs import check_out_file
+from sea_codegen.cli.inputs import check_out_file, check_plot_file
 from sea_codegen.cli.options import PROG, add_json, progress_printer
 from sea_codegen.errors import CliError, IdentificationError
 
@@ -95,7 +95,7 @@ def run(args: argparse.Namespace) -> int:
     from sea_codegen.analysis.identlog import read_log
 
     check_out_file("--out", args.out)
-    check_out_file("--plot", args.plot)
+    check_plot_file(args.plot)
     start = time.perf_counter()
     progress = progress_printer(start, quiet=args.json)
     log = read_log(args.log, args.columns)

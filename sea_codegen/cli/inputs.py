@@ -391,3 +391,20 @@ def check_out_file(option: str, path: Path | None) -> None:
                        "exist; create it or give another path")
     if path.is_dir():
         raise CliError(f"{option} {str(path)!r} is a folder; give a file")
+
+
+def check_plot_file(path: Path | None, option: str = "--plot") -> None:
+    """:func:`check_out_file`, and refuse a figure file whose extension matplotlib cannot
+    write (it would fail only after all the work, with a traceback). matplotlib is
+    imported only when a figure is asked for."""
+    check_out_file(option, path)
+    if path is None:
+        return
+    from matplotlib.backend_bases import FigureCanvasBase
+
+    formats = sorted(FigureCanvasBase.get_supported_filetypes())
+    ext = path.suffix[1:].lower()
+    if ext not in formats:
+        what = f"extension '.{ext}'" if ext else "no extension"
+        raise CliError(f"{option} {str(path)!r}: {what} is not a figure format; give one of "
+                       f"{', '.join('.' + f for f in formats)} (e.g. {path.stem}.png)")

@@ -20,6 +20,7 @@ from sea_codegen.cli.inputs import (
     INPUT_HELP,
     InputSpec,
     check_out_file,
+    check_plot_file,
     check_run,
     design_dict,
     excite_signal,
@@ -278,7 +279,7 @@ def run_one(args: argparse.Namespace) -> int:
     if reference is not None:
         check_reference_moves(reference, duration, design.Ts, force)
     check_out_file("--csv", args.csv)
-    check_out_file("--plot", args.plot)
+    check_plot_file(args.plot)
     start = time.perf_counter()
     progress = progress_printer(start, quiet=args.json)
     if source is None:

@@ -11,7 +11,7 @@ from dataclasses import replace
 from pathlib import Path
 from typing import TYPE_CHECKING
 
-from sea_codegen.cli.inputs import check_out_file
+from sea_codegen.cli.inputs import check_out_file, check_plot_file
 from sea_codegen.cli.options import (
     PROG,
     add_controller_options,
@@ -126,8 +126,8 @@ def run(args: argparse.Namespace) -> int:
     design = design_from_args(args)
     ctrl, _ = controller_from_args(args, design, refuse_bic_above_k=False)
     design = design.with_controller(ctrl)
-    for option, path in (("--plot", args.plot), ("--out", args.out)):
-        check_out_file(option, path)
+    check_plot_file(args.plot)
+    check_out_file("--out", args.out)
     start = time.perf_counter()
     progress = progress_printer(start, quiet=args.json)
     result = tune(design, args.uncertainty, band_hz=args.band,
