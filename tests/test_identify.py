@@ -144,6 +144,7 @@ def test_cli_on_a_damaged_log_warns_fits_and_plots(capsys: pytest.CaptureFixture
     assert abs(e["M_m"]) < 2 and abs(e["M_l"]) < 2 and abs(e["k"]) < 1, e
     assert "VAF fit" in out and "held out" in out and "x_m <- x_m_enc" in out
     assert f"figure:   {tmp_path / 'fit.png'}" in out
+    assert "; 3 warnings on stderr)" in out
     axes = drawn[0].axes
     assert len(axes) == 4
     titles = [ax.get_title() for ax in axes]
@@ -315,3 +316,22 @@ def test_simulate_excite_u_options(capsys: pytest.CaptureFixture[str], tmp_path:
         assert err.startswith("sea-codegen: error: ") and word in err, (bad, err)
     code, _, err = run_cli(capsys, ["simulate", "--table2", "--excite-u", "chirp:1,1-2"])
     assert code == 2 and "--excite-u" in err
+
+
+def test_report_mentions_warnings_only_when_there_are_some() -> None:
+    """The text report's last line says "warnings on stderr" only when some were printed
+    (it said so for a clean log, whose --json has "warnings": [])."""
+    from sea_codegen.cli.identify import format_report
+
+    names = ("M_m", "B_m", "M_l", "B_l", "k")
+    fit = {"fit_samples": 10, "holdout_samples": 5}
+    r: dict[str, Any] = {
+        "fit": fit, "columns": {"x_m": "x_m_enc"}, "notes": [], "Ts": 1e-3,
+        "log": "id.csv", "band_hz": [0.5, 50.0], "interval95": {n: [0.9, 1.1] for n in names},
+        "params": dict.fromkeys(names, 1.0), "stderr": dict.fromkeys(names, 0.05),
+        "initial": dict.fromkeys(names, 1.0), "nuisance": {}, "out": None, "plot": None,
+        "warnings": []}
+    last = format_report(r, 1.0).splitlines()[-1]
+    assert last == "(output-error fit of model (1) in 1.0 s; ± = 1.96 std err)"
+    r["warnings"] = ["a_l is clipped"]
+    assert format_report(r).splitlines()[-1].endswith("std err; 1 warning on stderr)")

@@ -163,5 +163,7 @@ def format_report(r: dict[str, Any], seconds: float | None = None) -> str:
     if r["plot"] is not None:
         lines.append(f"figure:   {r['plot']}")
     done = "" if seconds is None else f" in {seconds:.1f} s"
-    lines.append(f"(output-error fit of model (1){done}; ± = 1.96 std err; warnings on stderr)")
+    n_warn = len(r.get("warnings", []))
+    warned = "" if not n_warn else f"; {n_warn} warning{'s' if n_warn > 1 else ''} on stderr"
+    lines.append(f"(output-error fit of model (1){done}; ± = 1.96 std err{warned})")
     return "\n".join(lines)
