@@ -232,3 +232,38 @@ def test_x_post_units_follow_the_state(regenerated: Path) -> None:
             text = (regenerated / f"{name}{variant}_api.h").read_text()
             assert f" *               units {units}\n" in text, name + variant
             assert "(, N/s)" not in text
+
+
+def test_embedding_doc_handler_compiles_with_sea_design(tmp_path: Path) -> None:
+    """docs/embedding.md's interrupt handler and set_stiffness, which take the tuning and
+    u_max from sea_design.h, compile strictly and run (stub drivers, the committed float32
+    step, the sea_design.h of examples/my_design.toml)."""
+    from sea_codegen.numeric.design import load_design
+
+    doc = (ROOT / "docs" / "embedding.md").read_text(encoding="utf-8")
+    section = doc[doc.index("## An interrupt handler"):doc.index("## Keep positions near zero")]
+    blocks = re.findall(r"```c\n(.*?)```", section, re.S)
+    assert len(blocks) == 2 and "SEA_DESIGN_TUNING" in blocks[0] + blocks[1]
+    header = emit.design_header(load_design(ROOT / "examples" / "my_design.toml"))
+    (tmp_path / "sea_design.h").write_text(header)
+    stubs = ("static int fault_count;\n"
+             "static float encoder_read_m(void) { return 1e-4f; }\n"
+             "static float accelerometer_read_mps2(void) { return 0.0f; }\n"
+             "static void trajectory_sample(float r[3]) { r[0] = r[1] = r[2] = 0.0f; }\n"
+             "static float applied;\n"
+             "static void motor_set_force_N(float u) { applied = u; }\n")
+    code = blocks[0]
+    at = code.index("static seff_spring_f32_state")
+    code = code[:at] + stubs + code[at:] + blocks[1] + (
+        "int main(void) { if (control_init() != 0) return 1; SysTick_Handler();"
+        " set_stiffness(2000.0f); SysTick_Handler();"
+        " return fault_count != 0 || !(applied == applied) || gains != gains_b; }\n")
+    prog = tmp_path / "handler.c"
+    prog.write_text(code)
+    exe = tmp_path / "handler"
+    r = subprocess.run(["gcc", *STRICT, "-O2", "-I", str(tmp_path), "-I", str(COMMITTED),
+                        str(prog), str(COMMITTED / "seff_spring_f32.c"),
+                        str(COMMITTED / "seff_spring_f32_api.c"), "-o", str(exe), "-lm"],
+                       capture_output=True, text=True)
+    assert r.returncode == 0, r.stderr
+    assert subprocess.run([str(exe)]).returncode == 0

@@ -2,12 +2,15 @@
 
 from __future__ import annotations
 
+import json
 import os
 import re
 import shutil
 import subprocess
 import sys
 from pathlib import Path
+
+import pytest
 
 REPO = Path(__file__).resolve().parent.parent
 
@@ -40,3 +43,18 @@ def test_the_readme_script_is_short_and_runs(tmp_path: Path) -> None:
 
     tuned = load_design(tmp_path / "build" / "my_design_tuned.toml")
     assert tuned.sea == load_design(REPO / "examples" / "my_design.toml").sea
+
+
+def test_the_readme_gains_json_example_is_what_the_command_prints(
+        capsys: pytest.CaptureFixture[str]) -> None:
+    """The README's `gains --json` example is the command's output, every key of it (it
+    lacked "reference" and "K_r" once these were added)."""
+    from sea_codegen.cli import main
+
+    text = (REPO / "README.md").read_text(encoding="utf-8")
+    section = text.split("### `sea-codegen gains`", 1)[1].split("\n## ", 1)[0]
+    command = re.search(r"^sea-codegen (gains .* --json)$", section, re.M)
+    example = re.findall(r"```json\n(.*?)\n```", section, re.S)
+    assert command is not None and len(example) == 1
+    assert main(command.group(1).split()) == 0
+    assert json.loads(capsys.readouterr().out) == json.loads(example[0])
