@@ -3,6 +3,8 @@
 from __future__ import annotations
 
 import difflib
+import math
+import re
 import shutil
 import subprocess
 from pathlib import Path
@@ -159,3 +161,109 @@ def test_banner_says_how_to_regenerate_this_design() -> None:
     assert "run `make generate`" not in emit.banner(design_step(preset, Ts=5e-4), v)
     assert ("run `sea-codegen generate --design mine.toml`."
             in emit.banner(other, v, source="mine.toml"))
+
+
+def test_float_literal_is_always_a_c_floating_constant() -> None:
+    """Integer-valued numbers get a ``.0`` (``10f`` is not C), an exponent is already
+    floating, non-finite values and float overflow have no literal."""
+    from sea_codegen.errors import ConversionError
+
+    lit = emit.c_float_literal
+    assert lit(10.0, ".9g") == "10.0f" and lit(10.0) == "10.0f"
+    assert lit(1e20, ".9g") == "1e+20f" and lit(1e-5) == "1e-05f"
+    assert lit(-3.0, suffix="") == "-3.0" and lit(2.5) == "2.5f"
+    for bad in (math.inf, -math.inf, math.nan, 1e39):
+        with pytest.raises(ConversionError):
+            lit(bad)
+
+
+def test_design_header_with_integer_values_compiles(tmp_path: Path) -> None:
+    """A design whose tuning and u_max are integer-valued (u_max = 10.0 was written
+    ``10f``) gives a sea_design.h that compiles and holds those values."""
+    from sea_codegen.numeric.design import load_design
+
+    src = (ROOT / "examples" / "my_design.toml").read_text()
+    src = re.sub(r"(?m)^P = .*$", "P = -588.0", src)
+    src = re.sub(r"(?m)^D = .*$", "D = 80.0\nu_max = 10.0", src)
+    path = tmp_path / "int_design.toml"
+    path.write_text(src)
+    header = emit.design_header(load_design(path), "int_design.toml")
+    assert "#define SEA_DESIGN_U_MAX 10.0f" in header
+    assert "{ 2500.0f, -588.0f, 80.0f }" in header
+    (tmp_path / "sea_design.h").write_text(header)
+    prog = tmp_path / "main.c"
+    prog.write_text('#include <stdio.h>\n#include "sea_design.h"\n'
+                    "int main(void) { const float t[SEA_DESIGN_N_TUNING] = SEA_DESIGN_TUNING;"
+                    " const float u = SEA_DESIGN_U_MAX;"
+                    ' printf("%.9g %.9g %.9g %.9g", (double)t[0], (double)t[1], (double)t[2],'
+                    " (double)u); return 0; }\n")
+    exe = tmp_path / "main"
+    r = subprocess.run(["gcc", *STRICT, "-I", str(tmp_path), str(prog), "-o", str(exe)],
+                       capture_output=True, text=True)
+    assert r.returncode == 0, r.stderr
+    out = subprocess.run([str(exe)], check=True, capture_output=True, text=True).stdout
+    assert out.split() == ["2500", "-588", "80", "10"]
+
+
+@pytest.mark.parametrize("flag", ["-ffast-math", "-Ofast", "-ffinite-math-only"])
+def test_api_refuses_fast_math(regenerated: Path, tmp_path: Path, flag: str) -> None:
+    """Under -ffast-math (and -Ofast, -ffinite-math-only) gcc may drop the isfinite tests
+    (a NaN encoder reading gave u = inf instead of status 1): every api .c stops the build
+    with an #error that says why; the normal flags still compile it (test above)."""
+    for src in sorted(regenerated.glob("*_api.c")):
+        r = subprocess.run(["gcc", *STRICT, "-O2", flag, "-I", str(regenerated), "-c",
+                            str(src), "-o", str(tmp_path / "x.o")], capture_output=True,
+                           text=True)
+        assert r.returncode != 0, f"{src.name} compiled with {flag}"
+        assert "non-finite input checks need IEEE semantics" in r.stderr, r.stderr
+        assert "-ffast-math" in r.stderr and src.name in r.stderr
+    ok = subprocess.run(["gcc", *STRICT, "-O2", "-ffp-contract=fast", "-fno-fast-math",
+                         "-I", str(regenerated), "-c", str(regenerated / "seff_spring_f32_api.c"),
+                         "-o", str(tmp_path / "ok.o")], capture_output=True, text=True)
+    assert ok.returncode == 0, ok.stderr
+
+
+def test_x_post_units_follow_the_state(regenerated: Path) -> None:
+    """The x_post units of each header are those of its own state (the spring header said
+    "N (, N/s)", left over from the Voigt one)."""
+    for name, units in (("seff_spring", "m/s, m, m/s, m, N"),
+                        ("seff_voigt", "m/s, m, m/s, m, N, N/s")):
+        for variant in ("", "_f32"):
+            text = (regenerated / f"{name}{variant}_api.h").read_text()
+            assert f" *               units {units}\n" in text, name + variant
+            assert "(, N/s)" not in text
+
+
+def test_embedding_doc_handler_compiles_with_sea_design(tmp_path: Path) -> None:
+    """docs/embedding.md's interrupt handler and set_stiffness, which take the tuning and
+    u_max from sea_design.h, compile strictly and run (stub drivers, the committed float32
+    step, the sea_design.h of examples/my_design.toml)."""
+    from sea_codegen.numeric.design import load_design
+
+    doc = (ROOT / "docs" / "embedding.md").read_text(encoding="utf-8")
+    section = doc[doc.index("## An interrupt handler"):doc.index("## Keep positions near zero")]
+    blocks = re.findall(r"```c\n(.*?)```", section, re.S)
+    assert len(blocks) == 2 and "SEA_DESIGN_TUNING" in blocks[0] + blocks[1]
+    header = emit.design_header(load_design(ROOT / "examples" / "my_design.toml"))
+    (tmp_path / "sea_design.h").write_text(header)
+    stubs = ("static int fault_count;\n"
+             "static float encoder_read_m(void) { return 1e-4f; }\n"
+             "static float accelerometer_read_mps2(void) { return 0.0f; }\n"
+             "static void trajectory_sample(float r[3]) { r[0] = r[1] = r[2] = 0.0f; }\n"
+             "static float applied;\n"
+             "static void motor_set_force_N(float u) { applied = u; }\n")
+    code = blocks[0]
+    at = code.index("static seff_spring_f32_state")
+    code = code[:at] + stubs + code[at:] + blocks[1] + (
+        "int main(void) { if (control_init() != 0) return 1; SysTick_Handler();"
+        " set_stiffness(2000.0f); SysTick_Handler();"
+        " return fault_count != 0 || !(applied == applied) || gains != gains_b; }\n")
+    prog = tmp_path / "handler.c"
+    prog.write_text(code)
+    exe = tmp_path / "handler"
+    r = subprocess.run(["gcc", *STRICT, "-O2", "-I", str(tmp_path), "-I", str(COMMITTED),
+                        str(prog), str(COMMITTED / "seff_spring_f32.c"),
+                        str(COMMITTED / "seff_spring_f32_api.c"), "-o", str(exe), "-lm"],
+                       capture_output=True, text=True)
+    assert r.returncode == 0, r.stderr
+    assert subprocess.run([str(exe)]).returncode == 0

@@ -11,7 +11,7 @@ import time
 from pathlib import Path
 from typing import Any
 
-from sea_codegen.cli.inputs import check_out_file
+from sea_codegen.cli.inputs import check_out_file, check_plot_file
 from sea_codegen.cli.options import PROG, add_json, progress_printer
 from sea_codegen.errors import CliError, IdentificationError
 
@@ -95,7 +95,7 @@ def run(args: argparse.Namespace) -> int:
     from sea_codegen.analysis.identlog import read_log
 
     check_out_file("--out", args.out)
-    check_out_file("--plot", args.plot)
+    check_plot_file(args.plot)
     start = time.perf_counter()
     progress = progress_printer(start, quiet=args.json)
     log = read_log(args.log, args.columns)
@@ -163,5 +163,7 @@ def format_report(r: dict[str, Any], seconds: float | None = None) -> str:
     if r["plot"] is not None:
         lines.append(f"figure:   {r['plot']}")
     done = "" if seconds is None else f" in {seconds:.1f} s"
-    lines.append(f"(output-error fit of model (1){done}; ± = 1.96 std err; warnings on stderr)")
+    n_warn = len(r.get("warnings", []))
+    warned = "" if not n_warn else f"; {n_warn} warning{'s' if n_warn > 1 else ''} on stderr"
+    lines.append(f"(output-error fit of model (1){done}; ± = 1.96 std err{warned})")
     return "\n".join(lines)
