@@ -263,14 +263,15 @@ def test_robustness_default_family_writes_free_gains(tmp_path: Path,
 
 
 def test_band_error_is_the_tuners_objective_without_error() -> None:
-    """The robust search's nominal band error (variant loop) and the tuner's objective
-    (analysis/fidelity.worst_error, assemble_loop) are one number: two analyses agree."""
+    """The robust search's nominal band error (variant loop), checked densely as its second
+    check does, and the tuner's objective (analysis/fidelity.worst_error, assemble_loop)
+    are one number: two analyses agree."""
     from sea_codegen.analysis.fidelity import worst_error
 
     cand = robust.Candidate(17.2, 0.51, NoiseSpec(), force_factor=1.532,
                             velocity_offset=-4.843)
     for band in ((0.1, 10.0), (0.5, 5.0)):
-        s = robust.score(P, KD, cand, [P], 1e-3, _limit(KD), band_hz=band)
+        s = robust.score(P, KD, cand, [P], 1e-3, _limit(KD), band_hz=band, dense=True)
         Pt, Dt = cand.tuning(P)
         d = Design(P, Controller("seff-spring", KD, P=Pt, D=Dt, force_gain=1.532,
                                  velocity_gain=-4.843))

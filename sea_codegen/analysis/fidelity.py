@@ -267,11 +267,8 @@ def verify(design: Design, believed: Sequence[SeaParams], band_hz: tuple[float, 
     """
     c = design.require_controller()
     b = design.sea.B_l if c.b_des is None else c.b_des
-    lo, hi = 2 * math.pi * float(band_hz[0]), 2 * math.pi * float(band_hz[1])
-    wb = _merged(np.logspace(math.log10(lo), math.log10(hi), _N_CHECK_BAND),
-                 [target_resonance(design)], lo, hi)
-    wn = np.logspace(-1, math.log10(0.999 * math.pi / design.Ts), _N_CHECK)
-    error, error_w, re_min, re_w = 0.0, math.nan, math.inf, math.nan
+    wb, wn = dense_grids(band_hz, design.Ts, target_resonance(design))
+    out = Verified(0.0, math.nan, math.inf, math.nan)
     for ctrl in dict.fromkeys(believed):
         candidate = design if ctrl == design.sea else design.replace(sea=ctrl)
         try:
@@ -280,22 +277,40 @@ def verify(design: Design, believed: Sequence[SeaParams], band_hz: tuple[float, 
             return Verified(math.inf, math.nan, -math.inf, math.nan)
         if loop.spectral_radius >= 1.0:
             return Verified(math.inf, math.nan, -math.inf, math.nan)
+        v = verify_loop(loop, design.sea, c.k_des, b, wb, wn)
+        out = Verified(*max((out.error, out.error_hz), (v.error, v.error_hz)),
+                       *min((out.re_min, out.re_min_hz), (v.re_min, v.re_min_hz)))
+    return out
 
-        def re(w: np.ndarray, loop: Loop = loop) -> np.ndarray:
-            return loop_impedance(loop, design.sea, w).real
 
-        def neg_error(w: np.ndarray, loop: Loop = loop) -> np.ndarray:
-            target = np.asarray(law_formulas.target_impedance(design.sea.M_l, c.k_des, b,
-                                                              1j * w), dtype=np.complex128)
-            return -np.abs(loop_impedance(loop, design.sea, w) - target) / np.abs(target)
+def dense_grids(band_hz: tuple[float, float], Ts: float, resonance: float
+                ) -> tuple[np.ndarray, np.ndarray]:
+    """(band, up to Nyquist) [rad/s] of :func:`verify`: :data:`_N_CHECK_BAND` log points
+    over the band with the target's ``resonance`` [rad/s] when inside it, and
+    :data:`_N_CHECK` log points from 0.1 rad/s to 0.999 of Nyquist."""
+    lo, hi = 2 * math.pi * float(band_hz[0]), 2 * math.pi * float(band_hz[1])
+    wb = _merged(np.logspace(math.log10(lo), math.log10(hi), _N_CHECK_BAND), [resonance],
+                 lo, hi)
+    return wb, np.logspace(-1, math.log10(0.999 * math.pi / Ts), _N_CHECK)
 
-        w, v = _least(re, wn, re(wn))
-        if v < re_min:
-            re_min, re_w = v, w
-        w, v = _least(neg_error, wb, neg_error(wb))
-        if -v > error:
-            error, error_w = -v, w
-    return Verified(error, error_w / (2 * math.pi), re_min, re_w / (2 * math.pi))
+
+def verify_loop(loop: Loop, plant: SeaParams, k_des: float, b: float, wb: np.ndarray,
+                wn: np.ndarray) -> Verified:
+    """:func:`verify` of one stable loop on ``plant``, against the target
+    :math:`M_l s + b + k_{des}/s`, on the grids ``wb`` (band) and ``wn`` (up to Nyquist)
+    [rad/s] (:func:`dense_grids`) with the extremes refined."""
+
+    def re(w: np.ndarray) -> np.ndarray:
+        return loop_impedance(loop, plant, w).real
+
+    def neg_error(w: np.ndarray) -> np.ndarray:
+        target = np.asarray(law_formulas.target_impedance(plant.M_l, k_des, b, 1j * w),
+                            dtype=np.complex128)
+        return -np.abs(loop_impedance(loop, plant, w) - target) / np.abs(target)
+
+    re_w, re_min = _least(re, wn, re(wn))
+    error_w, neg = _least(neg_error, wb, neg_error(wb))
+    return Verified(-neg, error_w / (2 * math.pi), re_min, re_w / (2 * math.pi))
 
 
 def with_noise(ev: Evaluation, nominal: Loop | None) -> Evaluation:
@@ -310,7 +325,8 @@ def with_noise(ev: Evaluation, nominal: Loop | None) -> Evaluation:
 
 def worst_error(design: Design, uncertainty: dict[str, float] | None = None,
                 band_hz: tuple[float, float] = DEFAULT_BAND_HZ) -> float:
-    """The objective of a tuned design: worst :math:`|I - I_t|/|I_t|` over band and box."""
-    return evaluate(design, box_corners(design.sea, uncertainty or {}), band_hz).error
-
-
+    """The objective of a tuned design: worst :math:`|I - I_t|/|I_t|` over band and box,
+    on the tuner's grid and checked densely (:func:`verify`), the larger."""
+    believed = box_corners(design.sea, uncertainty or {})
+    return max(evaluate(design, believed, band_hz).error,
+               verify(design, believed, band_hz).error)

@@ -37,9 +37,11 @@ from sea_codegen.analysis.families import (
 )
 from sea_codegen.analysis.fidelity import (
     DEFAULT_BAND_HZ,
+    dense_grids,
     f_motor_bounds,
     rho_limit,
     target_impedance,
+    verify_loop,
 )
 from sea_codegen.errors import GainError, SeaCodegenError
 from sea_codegen.numeric.design import Controller, Design
@@ -93,11 +95,13 @@ def stiffness_error(I: np.ndarray, omegas: np.ndarray, M_l: float, k_des: float)
 def score(params: SeaParams, k_des: float, cand: Candidate,
           believed: Sequence[SeaParams], Ts: float, limit: float,
           stop_below: float = -math.inf, first: int = 0,
-          band_hz: tuple[float, float] | None = None) -> Score:
+          band_hz: tuple[float, float] | None = None, dense: bool = False) -> Score:
     """Worst-case margin of ``cand`` (its filter and gains built for each believed set,
     on the true plant ``params``); the point ``first`` is evaluated first and the loop stops
     once the margin falls below ``stop_below``. ``band_hz`` [Hz]: also the nominal band
-    error against the target (:attr:`Score.band_error`, 30 frequencies)."""
+    error against the target (:attr:`Score.band_error`, 30 frequencies). ``dense``: the
+    margin and the band error checked on dense grids with the extremes refined
+    (:func:`~sea_codegen.analysis.fidelity.verify_loop`), as :func:`check` does."""
     P, D = cand.tuning(params)
     wn = _nyquist(Ts)
     ws = 2 * math.pi * np.asarray(_STIFF_HZ)
@@ -122,10 +126,17 @@ def score(params: SeaParams, k_des: float, cand: Candidate,
         else:
             I = loop_impedance(loop, params, np.concatenate([ws, wn] if i else [ws, wn, wb]))
             m = float(np.min(I[:len(ws) + len(wn)].real))
+            checked = None
+            if dense:
+                checked = verify_loop(loop, params, k_des, params.B_l, *dense_grids(
+                    band_hz or _STIFF_HZ, Ts, math.sqrt(k_des / params.M_l)))
+                m = min(m, checked.re_min)
             if i == 0:
                 stiff = stiffness_error(I[:len(ws)], ws, params.M_l, k_des)
                 if band_hz is not None:
                     band = band_error(I[len(ws) + len(wn):], wb, params, k_des)
+                    if checked is not None:
+                        band = max(band, checked.error)
         if m < margin:
             margin, worst = m, i
         if margin < stop_below:
@@ -339,12 +350,13 @@ def check(params: SeaParams, k_des: float, result: SearchResult,
           Ts: float = 1e-3, draws: int = CHECK_DRAWS, seed: int = 12345) -> Score:
     """The second check: ``result``'s candidate at the corners and ``draws`` random points
     of another ``seed`` than the search's (and the band error, when the search had a
-    band requirement)."""
+    band requirement), on dense frequency grids (``score(dense=True)``)."""
     believed = points(params, result.delta, draws, seed)
     limit = rho_limit(Design(params, Controller("seff-spring", k_des), result.candidate.noise,
                              Ts))
     return score(params, k_des, result.candidate, believed, Ts, limit,
-                 band_hz=None if result.fidelity is None else result.fidelity.band_hz)
+                 band_hz=None if result.fidelity is None else result.fidelity.band_hz,
+                 dense=True)
 
 
 LADDER: tuple[float, ...] = (0.01, 0.02, 0.05, 0.1, 0.15, 0.2, 0.3, 0.4, 0.5)
