@@ -97,9 +97,8 @@ _EXCHANGES = 3
 """At most this many searches again with the frequencies the dense check adds."""
 _MISSED = 1e-2
 """The dense check's error counts as missed above (1 + this) times the grids'."""
-_CLUSTER = (1.0, *(1 + sign * d for d in (0.04, 0.02, 0.01, 0.005, 0.0025)
-                   for sign in (-1, 1)))
-"""The frequencies a missed extreme adds, relative to it (up to ±4 %)."""
+_CLUSTER = tuple(1 + 0.005 * i for i in range(-10, 11))
+"""The frequencies a missed extreme adds, relative to it (±5 % in steps of 0.5 %)."""
 _FLOOR = 1e-4
 """After the dense check found Re I < 0 between the grid points, the grids' least Re I must
 be at least this fraction of the target's damping."""
