@@ -18,6 +18,8 @@ class                  raised when
 ``EmulatorError``      the firmware cannot be built or does not run to completion
 ``ReportError``        the derivations cannot be read or the HTML report not written
 ``CliError``           a command line that cannot be run
+``NumericalError``     a computation on accepted inputs fails numerically (non-finite
+                       matrices, a singular system): the inputs are extreme together
 =====================  ====================================================================
 
 ``IdentificationError`` is raised when a log cannot be read or the actuator cannot be
@@ -66,6 +68,12 @@ class CliError(SeaCodegenError):
     """A command line that cannot be run; the message says what to change."""
 
 
+class NumericalError(SeaCodegenError, ValueError):
+    """A computation on inputs that passed the checks failed numerically (a non-finite
+    matrix, a singular system); the message names the step. Typically the actuator
+    parameters or the sample time are far from a real actuator's (check their units)."""
+
+
 class IdentificationError(SeaCodegenError, ValueError):
     """A log that cannot be read, or from which the five parameters cannot be identified;
     the message says why (a missing column, t not uniform, too narrow an excitation, a
@@ -80,6 +88,7 @@ __all__ = [
     "EstimatorError",
     "GainError",
     "IdentificationError",
+    "NumericalError",
     "ParameterError",
     "ReportError",
     "SeaCodegenError",

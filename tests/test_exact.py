@@ -15,6 +15,7 @@ import numpy as np
 import pytest
 import scipy.linalg
 
+from sea_codegen.errors import NumericalError
 from sea_codegen.numeric import estimator as est
 from sea_codegen.numeric import exact
 from sea_codegen.params import FIELDS, SeaParams
@@ -172,8 +173,11 @@ def test_products_and_solve_are_exact_then_rounded() -> None:
         a = a + np.diag(10.0 ** rng.uniform(-20, 20, n))  # nonsingular
         assert np.array_equal(exact.solve(a, b),
                               np.array(_fsolve(_fractions(a), fb), dtype=float))
-    with pytest.raises(ZeroDivisionError):
+    # typed (a one-line CLI message, not a traceback)
+    with pytest.raises(NumericalError, match="exact: the matrix is singular"):
         exact.solve(np.ones((2, 2)), np.ones(2))
+    with pytest.raises(NumericalError, match="exact: the matrices must be finite"):
+        exact.symmetric_product(np.full((2, 2), np.inf), np.eye(2))
 
 
 def test_fixed_point_limbs_compute_in_exact_integers() -> None:

@@ -18,7 +18,7 @@ import scipy.signal
 from sea_codegen.analysis import fidelity
 from sea_codegen.analysis.passivity import box_corners
 from sea_codegen.analysis.tuning import default_tuning
-from sea_codegen.errors import ParameterError
+from sea_codegen.errors import NumericalError, ParameterError
 from sea_codegen.numeric import fastlinalg, steps
 from sea_codegen.numeric.design import Controller, Design
 from sea_codegen.params import SeaParams
@@ -173,6 +173,8 @@ def test_fast_linear_algebra_is_numpys_and_scipys(law: str, kf: float, bf: float
         assert np.array_equal(fastlinalg.balance_scaling(a), scale)
     with pytest.raises(np.linalg.LinAlgError, match="infs or NaNs"):
         fastlinalg.eigvals(np.array([[1.0, np.nan], [0.0, 1.0]]))
+    with pytest.raises(NumericalError, match="infs or NaNs"):  # and typed (the CLI's line)
+        fastlinalg.spectral_radii(np.full((2, 2, 2), np.nan))
     # the impedance's stacked complex solve
     n = loop.A.shape[0]
     z = np.exp(1j * np.linspace(0.01, 3.0, 20))

@@ -35,6 +35,8 @@ import math
 import numpy as np
 import numpy.typing as npt
 
+from sea_codegen.errors import NumericalError
+
 Array = npt.NDArray[np.float64]
 _Ints = npt.NDArray[np.object_]  # Python ints
 _Limbs = npt.NDArray[np.int64]
@@ -50,7 +52,7 @@ _NEG = -(1 << 40)  # log2 of 0 in the magnitude estimates
 def _split(a: Array) -> tuple[_Limbs, _Limbs]:
     """``a == mant * 2**expo`` exactly, integers with ``|mant| < 2**53``."""
     if not np.isfinite(a).all():
-        raise ValueError("exact: the matrices must be finite")
+        raise NumericalError("exact: the matrices must be finite (overflow: extreme inputs)")
     m, e = np.frexp(a)
     return (m * 2.0**53).astype(np.int64), e.astype(np.int64) - 53
 
@@ -100,7 +102,7 @@ def _bareiss(a: _Ints, b: _Ints) -> tuple[_Ints, int]:
     for k in range(n):
         piv = next((i for i in range(k, n) if m[i][k]), None)
         if piv is None:
-            raise ZeroDivisionError("matrix is singular")
+            raise NumericalError("exact: the matrix is singular")
         m[k], m[piv] = m[piv], m[k]
         rk = m[k]
         for i in range(k + 1, n):
@@ -174,12 +176,11 @@ def solve(a: npt.ArrayLike, b: npt.ArrayLike) -> Array:
 
     Raises
     ------
-    ZeroDivisionError
-        If ``a`` is singular (exactly).
+    NumericalError
+        If ``a`` is singular (exactly), or an input is not finite.
     """
     B = np.asarray(b, dtype=np.float64)
-    ia, ea = _exact(a)
-    ib, eb = _exact(B.reshape(B.shape[0], -1))
+    (ia, ea), (ib, eb) = _exact(a), _exact(B.reshape(B.shape[0], -1))
     x, den = _bareiss(ia, ib)
     return _round(x, eb - ea, den).reshape(B.shape)
 
@@ -229,8 +230,7 @@ class _Fixed:
     def mul(self, x: _Limbs, y: _Limbs, add: _Limbs | None = None) -> _Limbs:
         """``x @ y (+ add)``: the exact product (one int64 product of the limbs) to F bits by
         dropping the limbs below (its floor but for a carry left there: within 1 unit)."""
-        K1, n, m = x.shape
-        K2, _, p = y.shape
+        (K1, n, m), (K2, _, p) = x.shape, y.shape
         T, f = K1 + K2 - 1, self.f
         h = np.zeros((K1, K1 + K2, n, p), dtype=np.int64)
         h[:, :K2] = (x.reshape(K1 * n, m) @ y.transpose(1, 0, 2).reshape(m, K2 * p)

@@ -23,11 +23,17 @@ from __future__ import annotations
 import numpy as np
 import numpy.typing as npt
 import scipy.linalg
-from numpy.linalg import LinAlgError
 from numpy.linalg import _umath_linalg as _gufuncs
+
+from sea_codegen.errors import NumericalError
 
 Array = npt.NDArray[np.float64]
 CArray = npt.NDArray[np.complex128]
+
+
+class LinAlgError(NumericalError, np.linalg.LinAlgError):
+    """The errors raised here: a :class:`numpy.linalg.LinAlgError` with NumPy's message,
+    and a :class:`~sea_codegen.errors.NumericalError` (the CLI's one-line message)."""
 
 
 def _not_converged(err: str, flag: int) -> None:
@@ -113,7 +119,7 @@ def balance_scaling(a: Array) -> Array:
         _, (scale, _perm) = scipy.linalg.matrix_balance(a, permute=False, separate=True)
         return np.asarray(scale, dtype=np.float64)
     if not np.isfinite(a).all():
-        raise ValueError("array must not contain infs or NaNs")
+        raise NumericalError("array must not contain infs or NaNs")
     _, lo, hi, ps, info = scipy.linalg.lapack.dgebal(a, scale=True, permute=False)
     if info < 0:
         raise ValueError("xGEBAL exited with the internal error "
