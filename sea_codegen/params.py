@@ -34,6 +34,11 @@ UNITS: dict[str, str] = {"M_m": "kg", "B_m": "N s/m", "M_l": "kg", "B_l": "N s/m
 
 _MAY_BE_ZERO: frozenset[str] = frozenset({"B_m", "B_l"})
 
+MAX_DECAY_PER_SAMPLE = 20.0
+"""Largest ``Ts B/M`` of either side (:meth:`SeaParams.check_sampling`): the ZOH model
+and the Van Loan noise covariance of the Kalman filter lose about ``2 Ts B/M / ln 10``
+digits (1e-9 relative at 20, nothing left at 50, checked against quadrature)."""
+
 
 @dataclass(frozen=True)
 class SeaParams:
@@ -83,6 +88,28 @@ class SeaParams:
                     )
             elif value <= 0:
                 raise ParameterError(f"{name} must be > 0 {UNITS[name]}, got {value!r}")
+
+    def check_sampling(self, Ts: float) -> None:
+        """Check that both sides' time constants ``M/B`` are at least ``Ts /``
+        :data:`MAX_DECAY_PER_SAMPLE` (50 us at 1 kHz; a real actuator's are milliseconds
+        or more), so that the model sampled at ``Ts`` [s] is accurate.
+
+        Raises
+        ------
+        ParameterError
+            Naming the mass and the damping and the range of each that would do.
+        """
+        for mass, damping, side in (("M_m", "B_m", "motor"), ("M_l", "B_l", "load")):
+            m, b = getattr(self, mass), getattr(self, damping)
+            if b * Ts > MAX_DECAY_PER_SAMPLE * m:
+                lim = MAX_DECAY_PER_SAMPLE
+                raise ParameterError(
+                    f"[sea] {mass} = {m:g} {UNITS[mass]} is too small for {damping} = {b:g} "
+                    f"{UNITS[damping]} at Ts = {Ts:g} s: the {side} side's time constant "
+                    f"{mass}/{damping} = {m / b:.3g} s must be >= Ts/{lim:g} = {Ts / lim:.3g} s "
+                    f"for an accurate sampled model, i.e. {mass} >= {b * Ts / lim:.3g} "
+                    f"{UNITS[mass]} or {damping} <= {lim * m / Ts:.3g} {UNITS[damping]} (a real "
+                    "actuator's is milliseconds or more): check the values and their units")
 
     def as_dict(self) -> dict[str, float]:
         """Return the parameters as ``{name: value}`` in :data:`FIELDS` order."""

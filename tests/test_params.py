@@ -123,6 +123,34 @@ def test_negative_damping_message_has_unit() -> None:
         SeaParams(**_valid(B_l=-0.1))
 
 
+def test_check_sampling_refuses_a_time_constant_far_below_Ts() -> None:
+    """M_m = 5e-9 kg was accepted and ended in a traceback (the Van Loan exponential of
+    the Kalman filter overflowed); at Ts B/M = 50 it gave a covariance 800x wrong without
+    an error. The message names the mass, the damping and the range."""
+    tiny = SeaParams(**_valid(M_m=5e-9, B_m=20.0))
+    with pytest.raises(ParameterError, match=r"^\[sea\] M_m = 5e-09 kg is too small for "
+                       r"B_m = 20 N s/m at Ts = 0.001 s: .* M_m/B_m = 2.5e-10 s must be >= "
+                       r"Ts/20 = 5e-05 s.* M_m >= 0.001 kg or B_m <= 0.0001 N s/m"):
+        tiny.check_sampling(1e-3)
+    with pytest.raises(ParameterError, match=r"M_l = 1e-06 kg .* load side"):
+        SeaParams(**_valid(M_l=1e-6)).check_sampling(1e-3)
+    tiny.check_sampling(2.5e-10 * 20)  # the limit itself is fine
+    SeaParams(**_valid(B_m=0.0, B_l=0.0)).check_sampling(0.1)  # no damping: no decay
+    for name in PRESETS:  # the slowest sampling the CLI takes
+        SeaParams.preset(name).check_sampling(0.1)
+
+
+def test_design_checks_sampling(tmp_path: Path) -> None:
+    from sea_codegen.numeric.design import Design, load_design
+
+    path = _write(tmp_path, GOOD_TOML.replace("M_m = 1.793", "M_m = 5e-9"))
+    with pytest.raises(ParameterError, match=r"sea.toml: \[sea\] M_m = 5e-09 kg is too small"):
+        load_design(path)
+    design = Design(SeaParams(**_valid(M_m=1e-3)), Ts=1e-4)
+    with pytest.raises(ParameterError, match=r"at Ts = 0.01 s"):
+        design.replace(Ts=1e-2)
+
+
 def test_tiny_positive_values_are_allowed() -> None:
     params = SeaParams(M_m=1e-300, B_m=0, M_l=1e-300, B_l=0, k=1e-300)
     assert params.k == 1e-300

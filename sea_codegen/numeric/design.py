@@ -142,8 +142,7 @@ class Controller:
                 _set(self, name, _real(name, value, "N/m" if name == "P" else "N s/m"))
         u_max = _real("u_max", self.u_max, "N", lower=0.0, strict=True, allow_inf=True)
         _set(self, "u_max", u_max)
-        _set(self, "cutoff_hz", _real("cutoff_hz", self.cutoff_hz, "Hz", lower=0.0,
-                                      strict=True))
+        _set(self, "cutoff_hz", _real("cutoff_hz", self.cutoff_hz, "Hz", lower=0.0, strict=True))
         if self.filter not in FILTER_METHODS:
             raise ParameterError(f"filter must be one of {', '.join(FILTER_METHODS)}, "
                                  f"got {self.filter!r}")
@@ -229,6 +228,7 @@ class Design:
 
     def __post_init__(self) -> None:
         _set(self, "Ts", _real("Ts", self.Ts, "s", lower=0.0, strict=True))
+        self.sea.check_sampling(self.Ts)
 
     # -- what the steps bake in -------------------------------------------------------
     def seff_step(self, voigt: bool | None = None) -> StepDesign:
@@ -421,7 +421,8 @@ def design_from_mapping(data: dict[str, Any], source: str = "input") -> Design:
     try:
         return Design(sea=sea, controller=controller, estimator=estimator, Ts=Ts)
     except ParameterError as exc:
-        raise ParameterError(f"{source}: [sampling] {exc}") from None
+        where = "" if str(exc).startswith("[") else "[sampling] "  # [sea] check_sampling's
+        raise ParameterError(f"{source}: {where}{exc}") from None
 
 
 def _controller(table: dict[str, Any], source: str) -> Controller:
