@@ -37,6 +37,9 @@ def files(tmp_path: Path) -> dict[str, str]:
         "string_value": GOOD_TOML.replace("M_m = 1.793", 'M_m = "1.793"'),
         "nan_value": GOOD_TOML.replace("M_m = 1.793", "M_m = nan"),
         "broken_toml": "[sea\nM_m = 1\n",
+        "tiny_motor_mass": GOOD_TOML.replace("M_m = 1.793", "M_m = 5e-9"),
+        "zero_damping": GOOD_TOML.replace("B_m = 2.008", "B_m = 0").replace("B_l = 4.933",
+                                                                              "B_l = 0"),
     }
     paths: dict[str, str] = {}
     for name, text in texts.items():
@@ -72,6 +75,15 @@ CASES: list[tuple[list[str], str]] = [
     (["tune", "--params", "{no_sea_table}", "--k-des", "k"], "needs a [sea] table"),
     (["passive-limit", "--params", "{missing}"], "does not exist"),
     (["passive-limit", "--params", "nope"], "neither a preset"),
+    # non-physical actuators: a time constant far below Ts (a traceback before), an undamped
+    # load under the tuner (an internal "rho_max ... got None" before)
+    (["simulate", "--params", "{tiny_motor_mass}", "--k-des", "k"],
+     "[sea] M_m = 5e-09 kg is too small for B_m = 2.008 N s/m at Ts = 0.001 s"),
+    (["passive-limit", "--params", "{tiny_motor_mass}"], "M_m >= 0.0001 kg or B_m <= 0.0001 N s/m"),
+    (["simulate", "--table2", "--params", "{tiny_motor_mass}"], "M_m/B_m = 2.49e-09 s"),
+    (["tune", "--params", "{zero_damping}", "--k-des", "k"],
+     "the target M_l s^2 + b s + k_des has no damping (b = 0 N s/m"),
+    (["robustness", "--params", "{zero_damping}", "--k-des", "k"], "give the load damping"),
     # gains: values
     (_with(GAINS, "--k-des", "0"), "must be > 0, got '0'"),
     (_with(GAINS, "--k-des", "-1"), "must be > 0, got '-1'"),

@@ -212,3 +212,17 @@ def test_region_plot_covers_the_search_and_marks_the_answer(tmp_path: Path) -> N
     labels = [t.get_text() for t in ax.get_legend().get_texts()]
     assert any(lab.startswith("recommended: P = ") for lab in labels)
     assert any("unstable" in lab for lab in labels)
+
+
+def test_an_undamped_spring_target_is_refused_with_its_cause() -> None:
+    """B_l = 0 and a spring target: the default decay margin was 1 and the tuner said
+    "rho_max must be in (0, 1), got None" (an option nobody passed); robustness divided
+    by zero. A Voigt target damps it and tunes."""
+    from sea_codegen.analysis.fidelity import rho_limit
+
+    bare = SeaParams(M_m=0.5, B_m=0.0, M_l=1.2, B_l=0.0, k=8000.0)
+    spring = Design(bare, Controller("seff-spring", 4000.0))
+    with pytest.raises(GainError, match=r"has no damping \(b = 0 N s/m, the load damping B_l\)"
+                       r".*give the load damping B_l > 0 .*a damped target \(b_des > 0\)"):
+        tune.tune(spring)
+    assert 0.99 < rho_limit(Design(bare, Controller("seff-voigt", 4000.0, b_des=20.0))) < 1.0

@@ -19,7 +19,7 @@ import numpy as np
 
 from sea_codegen.analysis.passivity import box_corners
 from sea_codegen.derive import law_formulas
-from sea_codegen.errors import SeaCodegenError
+from sea_codegen.errors import GainError, SeaCodegenError
 from sea_codegen.numeric.design import Design
 from sea_codegen.params import SeaParams
 from sea_codegen.sim.loop import (
@@ -114,6 +114,12 @@ def rho_limit(design: Design, margin: float = RHO_MARGIN) -> float:
     b = design.sea.B_l if c.b_des is None else c.b_des
     poles = np.roots([design.sea.M_l, b, c.k_des])
     rho_target = float(np.max(np.abs(np.exp(poles * design.Ts))))
+    if rho_target >= 1.0:  # an undamped target: no decay to keep a fraction of
+        raise GainError(f"the target M_l s^2 + b s + k_des has no damping (b = {b:g} N s/m"
+                        f"{', the load damping B_l' if c.b_des is None else ''}), so the "
+                        "tuner's stability margin (every mode decaying at least half as fast "
+                        "as the target's) is void: give the load damping B_l > 0 (a real load "
+                        "has some: identify it), a damped target (b_des > 0), or P and D")
     return 1.0 - margin * (1.0 - min(rho_target, 1.0))
 
 
