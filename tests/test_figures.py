@@ -400,3 +400,25 @@ def test_cli_reproduce_help_has_units_and_an_example(
     assert main(["reproduce", "--help"]) == 0
     out = capsys.readouterr().out
     assert "N s/m" in out and "sea-codegen reproduce --out results" in out
+
+
+def test_a_row_not_tuned_is_marked_in_the_markdown_and_left_out_of_the_bode() -> None:
+    """A Table-2 row that could not be tuned (no run, P and D unset): table2.md says "not
+    tunable" and gives its reason below the table; the Bode figure, which needs a tuning
+    (it raised a GainError), leaves the row out and its title says so; so does Fig. 4's."""
+    ok = tuned_design(Design(P, case_controller("SEFF", P, 2.0, None)))
+    untuned = Design(P, case_controller("BIC-AF", P, 2.0, None))
+    nan = math.nan
+    why = "BIC-AF cannot render k_des = 7716 N/m stably: no tuning keeps it stable"
+    rows = [Table2Row("2k", "BIC-AF", nan, nan, nan, False, nan, untuned, reason=why),
+            Table2Row("2k", "SEFF", -0.1, 1.0, 0.5, True, 2.6, ok)]
+    md = rp.table2_markdown(rows)
+    assert ("| 2k | BIC-AF | n/a | n/a | n/a | 5.97 | 26.43 | -12.10 | n/a | not tunable |"
+            in md)
+    assert "| 2k | SEFF | -0.10 | 1.00 | 0.50 | -0.62 | -14.00 | -13.21 | 2.600 | yes |" in md
+    assert md.endswith(f"\n\n- 2k BIC-AF: not tunable, not simulated: {why}\n")
+    mag = _by_gid(fg.build_bode_figure(rows), "2k/magnitude")
+    assert _lines(mag, "2k/SEFF") and not _lines(mag, "2k/BIC-AF")
+    assert "BIC-AF: not tunable" in mag.get_title()
+    ax = _by_gid(fg.build_ellipsoid_figure({}, P, rows), "2k")
+    assert "BIC-AF: not tunable" in ax.get_title()

@@ -376,7 +376,9 @@ def test_table2_text_has_a_stable_column(capsys: pytest.CaptureFixture[str],
 
     design = Design(SIM, Controller("seff-spring", SIM.k, P=P10, D=D10))
     rows = [t2.Table2Row("k", "SEFF", -0.1, 2.0, 3.0, True, 4.5, design),
-            t2.Table2Row("2k", "BIC-AF", math.nan, math.nan, math.nan, False, 9.0, design)]
+            t2.Table2Row("2k", "BIC-AF", math.nan, math.nan, math.nan, False, 9.0, design),
+            t2.Table2Row("2k", "BIC", math.nan, math.nan, math.nan, False, math.nan,
+                         design, reason="BIC cannot render k_des = 7716 N/m stably: why")]
     seen: dict[str, Any] = {}
 
     def stand_in(design: Design, **kw: Any) -> tuple[list[t2.Table2Row], dict[str, Any]]:
@@ -392,6 +394,11 @@ def test_table2_text_has_a_stable_column(capsys: pytest.CaptureFixture[str],
     assert "stable" in lines[0].split()
     assert lines[1].split()[:7] == ["k", "SEFF", "-0.10", "2.00", "3.00", "4.500", "yes"]
     assert lines[2].split()[:7] == ["2k", "BIC-AF", "nan", "nan", "nan", "9.000", "no"]
+    # a row that could not be tuned: n/a, not stable, and its reason below the table
+    assert lines[3].split() == ["2k", "BIC", "n/a", "n/a", "n/a", "n/a", "no"]
+    assert lines[4] == ("2k BIC: not tunable, not simulated: BIC cannot render k_des = "
+                        "7716 N/m stably: why")
+    assert lines[5].startswith("(2 runs of 4 s in ") and ", 1 row(s) not tunable; " in lines[5]
     assert seen["bic_law"] == "ff_ref" and seen["seed"] == 0
 
 

@@ -4,7 +4,10 @@ the rows run in worker processes against the same rows in this one."""
 from __future__ import annotations
 
 import dataclasses
+import json
+import math
 import multiprocessing
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -12,6 +15,7 @@ import pytest
 from sea_codegen.analysis import table2 as t2
 from sea_codegen.analysis.table2 import case_controller, tuning_ranges
 from sea_codegen.analysis.tuning import default_tuning
+from sea_codegen.cli import main
 from sea_codegen.errors import SimulationError
 from sea_codegen.numeric.design import Design
 from sea_codegen.params import SeaParams
@@ -79,15 +83,89 @@ def test_jobs_must_be_positive() -> None:
 
 
 
-def test_a_failing_row_stops_the_table(monkeypatch: pytest.MonkeyPatch) -> None:
-    """A row that cannot be tuned stably raises its SimulationError, from the worker, in
-    this process."""
+def _untunable_bic_af(monkeypatch: pytest.MonkeyPatch) -> None:
+    """tuned_design failing for BIC-AF as when no tuning is stable (in the workers too)."""
+    real = t2.tuned_design
+
+    def tuned_or_fail(design: Design) -> Design:
+        c = design.require_controller()
+        if c.law == "bic-af":
+            raise SimulationError(f"BIC-AF cannot render k_des = {c.k_des:g} N/m stably: no "
+                                  "tuning keeps the sampled loop stable")
+        return real(design)
+
+    monkeypatch.setattr(t2, "tuned_design", tuned_or_fail)
+
+
+def test_a_row_that_cannot_be_tuned_is_reported_and_not_run(
+        monkeypatch: pytest.MonkeyPatch) -> None:
+    """One row no tuning makes stable aborted the whole table (BIC-AF at 2k on a user's
+    actuator). Now it carries its reason, NaN numbers (null in JSON, strict JSON), stable
+    False and its untuned controller, has no run; the other rows are as before."""
+    if "fork" not in multiprocessing.get_all_start_methods():
+        pytest.skip("no fork: table2 runs in one process here")
+    cases = [("2k", 2.0, None, "BIC-AF"), ("k", 1.0, None, "SEFF")]
+    monkeypatch.setattr(t2, "_cases", lambda: cases)
+    alone, _ = t2.table2(jobs=1)
+    _untunable_bic_af(monkeypatch)
+    seen: list[str] = []
+    rows, runs = t2.table2(jobs=2, progress=seen.append)
+    bad, good = rows
+    assert (bad.case, bad.controller, bad.tuned, bad.stable) == ("2k", "BIC-AF", False, False)
+    assert bad.reason.startswith("BIC-AF cannot render k_des = 7716 N/m stably")
+    assert all(math.isnan(v) for v in (bad.k_err_pct, bad.b_err_pct, bad.M_err_pct,
+                                       bad.u_rms))
+    assert not bad.design.require_controller().tuned
+
+    def no_nan(name: str) -> None:
+        raise AssertionError(f"{name} in the JSON")
+
+    js = json.loads(json.dumps(bad.as_json_dict()), parse_constant=no_nan)
+    assert js["reason"] == bad.reason and js["stable"] is False
+    assert [js[k] for k in ("k_err_pct", "b_err_pct", "M_err_pct", "u_rms", "P", "D")] == [
+        None] * 6
+    assert dataclasses.astuple(good)[:8] == dataclasses.astuple(alone[1])[:8]
+    assert good.tuned and "reason" not in good.as_json_dict()
+    assert list(runs) == ["k/SEFF"]
+    assert len(seen) == 2 and sum(m.endswith(": not tunable") for m in seen) == 1
+
+
+def test_a_table_without_a_tunable_row_is_an_error(monkeypatch: pytest.MonkeyPatch) -> None:
+    """Every row untunable: the actuator is at fault, one error with the first reason."""
+    monkeypatch.setattr(t2, "_cases", lambda: [("2k", 2.0, None, "BIC-AF")])
+    _untunable_bic_af(monkeypatch)
+    with pytest.raises(SimulationError, match="no row of Table 2 can be tuned on this "
+                       "actuator: BIC-AF cannot render k_des = 7716 N/m stably"):
+        t2.table2(jobs=1)
+
+
+def test_a_failing_run_stops_the_table(monkeypatch: pytest.MonkeyPatch) -> None:
+    """An error after the tuning (here the simulation) is not a row's verdict: it is
+    raised, from the worker, in this process."""
     if "fork" not in multiprocessing.get_all_start_methods():
         pytest.skip("no fork: table2 runs in one process here")
 
-    def fail(design: object) -> object:
-        raise SimulationError("SEFF cannot render k_des = 1 N/m stably")
+    def fail(*args: object) -> object:
+        raise SimulationError("the run broke")
 
-    monkeypatch.setattr(t2, "tuned_design", fail)
-    with pytest.raises(SimulationError, match="cannot render"):
+    monkeypatch.setattr(t2, "_cases", lambda: [("k", 1.0, None, "BIC-AF"),
+                                               ("k", 1.0, None, "SEFF")])
+    monkeypatch.setattr(t2, "simulate", fail)
+    with pytest.raises(SimulationError, match="the run broke"):
         t2.table2(jobs=2)
+
+
+def test_table2_on_an_actuator_where_bic_af_2k_has_no_stable_tuning(
+        tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
+    """The user's actuator of the report: every row but BIC-AF at 2k runs (stable), that
+    one is null with its reason (simulate --table2 --design FILE --json, ~2-6 s)."""
+    path = tmp_path / "sea.toml"
+    path.write_text("[sea]\nM_m = 0.5\nB_m = 20\nM_l = 1.2\nB_l = 3\nk = 8000\n")
+    assert main(["simulate", "--table2", "--design", str(path), "--json"]) == 0
+    rows = json.loads(capsys.readouterr().out)["rows"]
+    assert len(rows) == 13
+    bad = [r for r in rows if "reason" in r]
+    assert [(r["case"], r["controller"]) for r in bad] == [("2k", "BIC-AF")]
+    assert bad[0]["k_err_pct"] is None and bad[0]["stable"] is False
+    assert "BIC-AF cannot render k_des = 16000 N/m stably" in bad[0]["reason"]
+    assert all(r["stable"] and math.isfinite(r["k_err_pct"]) for r in rows if r not in bad)

@@ -102,8 +102,8 @@ def gains_label(kind: str, controller: Controller | None) -> str:
 
 
 def _case_gains(rows: Sequence[Table2Row] | None, case: str) -> list[str]:
-    return [gains_label(r.controller, r.design.controller) for r in rows or ()
-            if r.case == case]
+    return [gains_label(r.controller, r.design.controller) if r.tuned
+            else f"{r.controller}: not tunable" for r in rows or () if r.case == case]
 
 
 def ellipsoid_labels(runs: Mapping[str, sim.SimResult], params: SeaParams
@@ -273,7 +273,7 @@ def build_bode_figure(rows: Sequence[Table2Row]) -> Figure:
         mag_ax, ph_ax = axs[0, j], axs[1, j]
         mag_ax.set_gid(f"{case}/magnitude")
         ph_ax.set_gid(f"{case}/phase")
-        case_rows = [r for r in rows if r.case == case]
+        case_rows = [r for r in rows if r.case == case and r.tuned]
         if not case_rows:
             mag_ax.set_title(CASE_TITLES.get(case, case) + "\n(no run)", fontsize=10)
             continue

@@ -15,8 +15,8 @@ from sea_codegen.numeric.design import Design
 from sea_codegen.params import SeaParams
 
 
-def _fmt(v: float) -> str:
-    return "n/a" if not math.isfinite(v) else f"{v:.2f}"
+def _fmt(v: float, digits: int = 2) -> str:
+    return "n/a" if not math.isfinite(v) else f"{v:.{digits}f}"
 
 
 def table2_markdown(rows: Sequence[Table2Row]) -> str:
@@ -49,7 +49,11 @@ def table2_markdown(rows: Sequence[Table2Row]) -> str:
         pk, pb, pM = ("-", "-", "-") if ref is None else tuple(f"{v:.2f}" for v in ref)
         lines.append(f"| {r.case} | {r.controller} | {_fmt(r.k_err_pct)} | "
                      f"{_fmt(r.b_err_pct)} | {_fmt(r.M_err_pct)} | {pk} | {pb} | {pM} | "
-                     f"{r.u_rms:.3f} | {'yes' if r.stable else 'NO'} |")
+                     f"{_fmt(r.u_rms, 3)} | "
+                     f"{('yes' if r.stable else 'NO') if r.tuned else 'not tunable'} |")
+    notes = [f"- {r.case} {r.controller}: not tunable, not simulated: {r.reason}"
+             for r in rows if not r.tuned]
+    lines += ["", *notes] if notes else []
     return "\n".join(lines) + "\n"
 
 

@@ -6,7 +6,9 @@ actuator, estimator and Ts with the case's controller tuned by the default tunin
 :func:`sea_codegen.analysis.tuning.tuned_design` (fidelity of the rendered impedance,
 stable and passive where it can be), simulated over the Sec. 6 chirp with the
 generated C in the loop (:func:`sea_codegen.sim.run.simulate`), and identified by least
-squares (:func:`sea_codegen.sim.run.identify`).
+squares (:func:`sea_codegen.sim.run.identify`). A row whose controller no tuning makes
+stable on the actuator (e.g. BIC-AF at 2k on a stiff, well damped one) is not simulated: it
+is reported with its reason (:attr:`Table2Row.reason`), the other rows as before.
 
 The 13 rows are independent: :func:`table2` runs them in up to :func:`default_jobs`
 worker processes (``fork``, so a worker starts with this process's imports and caches; one
@@ -28,7 +30,7 @@ from typing import Any
 import numpy as np
 
 from sea_codegen.analysis.tuning import default_tuning, tuned_design
-from sea_codegen.errors import SimulationError
+from sea_codegen.errors import GainError, SimulationError
 from sea_codegen.numeric.design import BicLaw, Controller, Design, Law
 from sea_codegen.params import SeaParams
 from sea_codegen.sim.loop import spectral_radius
@@ -58,7 +60,9 @@ def case_controller(kind: str, params: SeaParams, kf: float, bf: float | None,
 
 @dataclass(frozen=True)
 class Table2Row:
-    """One row of the reproduced Table 2 (errors in %) and the design that ran."""
+    """One row of the reproduced Table 2 (errors in %) and the design that ran; a row that
+    could not be tuned has ``reason`` (why), NaN errors and u_rms, ``stable`` False and
+    its untuned design."""
 
     case: str
     controller: str
@@ -68,10 +72,17 @@ class Table2Row:
     stable: bool
     u_rms: float
     design: Design
+    reason: str = ""
+    """Why no tuning could be simulated ("": the row was tuned and ran)."""
+
+    @property
+    def tuned(self) -> bool:
+        """True when the row was tuned and simulated."""
+        return not self.reason
 
     def as_json_dict(self) -> dict[str, Any]:
         """The row, with the tuning used (P [N/m], D [N s/m]; for BIC / BIC-AF also
-        Λ_P = P/k, Λ_D = D/k [s])."""
+        Λ_P = P/k, Λ_D = D/k [s]); a row not tuned has null numbers and ``"reason"``."""
         c = self.design.require_controller()
         out: dict[str, Any] = {
             "case": self.case, "controller": self.controller, "k_err_pct": self.k_err_pct,
@@ -81,6 +92,10 @@ class Table2Row:
         if not c.is_seff and c.P is not None and c.D is not None:
             out["Lambda_P"] = c.P / self.design.sea.k
             out["Lambda_D"] = c.D / self.design.sea.k
+        if not self.tuned:  # (a tuned row keeps its bytes: Table 2 as before)
+            out = {k: None if isinstance(v, float) and not math.isfinite(v) else v
+                   for k, v in out.items()}
+            out["reason"] = self.reason
         return out
 
 
@@ -111,24 +126,27 @@ def table2(design: Design | None = None, seed: int = 0, backend: Backend = "c",
     filter settings, the cases give the laws and targets.
 
     ``jobs`` worker processes run the rows (default :func:`default_jobs`; 1: all in this
-    process); ``progress`` gets a line as each row is done.
+    process); ``progress`` gets a line as each row is done. A row that cannot be tuned
+    stably is returned with its :attr:`~Table2Row.reason` and has no run.
 
     Raises
     ------
     SimulationError
-        If ``jobs`` < 1, or a case cannot be tuned stably.
+        If ``jobs`` < 1, or no row at all can be tuned (the actuator's fault: the first
+        row's reason).
     """
     base = Design(SeaParams.preset("simulation")) if design is None else design
     cases = _cases()
     n_jobs = default_jobs(len(cases)) if jobs is None else jobs
     if n_jobs < 1:
         raise SimulationError(f"jobs must be >= 1, got {jobs!r}")
-    done: dict[int, tuple[Table2Row, SimResult]] = {}
+    done: dict[int, tuple[Table2Row, SimResult | None]] = {}
 
     def report(i: int) -> None:
         if progress is not None:
             case, _, _, kind = cases[i]
-            progress(f"table 2: {case:10s} {kind:6s} ({len(done)}/{len(cases)})")
+            note = "" if done[i][0].tuned else ": not tunable"
+            progress(f"table 2: {case:10s} {kind:6s} ({len(done)}/{len(cases)}){note}")
 
     if n_jobs == 1 or "fork" not in multiprocessing.get_all_start_methods():
         for i, case in enumerate(cases):
@@ -148,16 +166,27 @@ def table2(design: Design | None = None, seed: int = 0, backend: Backend = "c",
                 pool.shutdown(wait=True, cancel_futures=True)
                 raise
     rows = [done[i][0] for i in range(len(cases))]
-    runs = {f"{case}/{kind}": done[i][1] for i, (case, _, _, kind) in enumerate(cases)}
+    if not any(r.tuned for r in rows):
+        raise SimulationError(f"no row of Table 2 can be tuned on this actuator: "
+                              f"{rows[0].reason}")
+    runs = {f"{case}/{kind}": res for i, (case, _, _, kind) in enumerate(cases)
+            if (res := done[i][1]) is not None}
     return rows, runs
 
 
 def _row(base: Design, seed: int, backend: Backend, bic_law: BicLaw, case: Case
-         ) -> tuple[Table2Row, SimResult]:
-    """One row: the case's controller tuned, simulated and identified."""
+         ) -> tuple[Table2Row, SimResult | None]:
+    """One row: the case's controller tuned, simulated and identified (not simulated, with
+    the reason, when no tuning is stable)."""
     name, kf, bf, kind = case
     p = base.sea
-    tuned = tuned_design(base.with_controller(_case(base, kind, kf, bf, bic_law)))
+    untuned = base.with_controller(_case(base, kind, kf, bf, bic_law))
+    try:
+        tuned = tuned_design(untuned)
+    except (SimulationError, GainError) as exc:  # no stable tuning: the row says why
+        nan = math.nan
+        return Table2Row(name, kind, nan, nan, nan, stable=False, u_rms=nan, design=untuned,
+                         reason=str(exc)), None
     res = simulate(tuned, Scenario(seed=seed), backend)
     c = tuned.require_controller()
     b_target = p.B_l if c.b_des is None else c.b_des

@@ -88,8 +88,9 @@ tuning; it prints stability, passivity, the rendered k and the tracking error.
 
 --table2 runs the paper's five cases instead (k_des = 0.5k, k, 2k; Voigt 0.5k,0.5Bl and
 2k,2Bl) for BIC (k_des <= k), BIC-AF and SEFF over the 4 s chirp, each with the default
-tuning, and prints the % errors next to the paper's Table 2. Its 13 rows run in --jobs
-worker processes (default: one per CPU; 1: all in this process; the table is the same).
+tuning, and prints the % errors next to the paper's Table 2 (a row with no stable tuning
+on the actuator: n/a and the reason). Its 13 rows run in --jobs worker processes (default:
+one per CPU; 1: all in this process; the table is the same).
 
 examples:
   {PROG} simulate --design examples/my_design.toml
@@ -205,11 +206,16 @@ def run_table2(args: argparse.Namespace) -> int:
     for r in rows:
         ref = paper.get((r.case, r.controller))
         ref_txt = "" if ref is None else ", ".join(f"{v:.2f}" for v in ref)
-        print(f"{r.case:11s} {r.controller:10s} {r.k_err_pct:8.2f} {r.b_err_pct:8.2f} "
-              f"{r.M_err_pct:8.2f} {r.u_rms:8.3f} {'yes' if r.stable else 'no':>6s}   "
+        nums = (f"{r.k_err_pct:8.2f} {r.b_err_pct:8.2f} {r.M_err_pct:8.2f} {r.u_rms:8.3f}"
+                if r.tuned else " ".join(f"{'n/a':>8s}" for _ in range(4)))
+        print(f"{r.case:11s} {r.controller:10s} {nums} {'yes' if r.stable else 'no':>6s}   "
               f"{ref_txt}")
-    print(f"({len(rows)} runs of 4 s in {time.perf_counter() - start:.1f} s; errors against "
-          "k_des, the desired damping (B_l or b_des) and M_l)")
+    untuned = [r for r in rows if not r.tuned]
+    for r in untuned:
+        print(f"{r.case} {r.controller}: not tunable, not simulated: {r.reason}")
+    note = f", {len(untuned)} row(s) not tunable" if untuned else ""
+    print(f"({len(rows) - len(untuned)} runs of 4 s in {time.perf_counter() - start:.1f} s"
+          f"{note}; errors against k_des, the desired damping (B_l or b_des) and M_l)")
     return 0
 
 
