@@ -180,7 +180,8 @@ def main(argv: list[str] | None = None) -> int:
         return 1
     ident = sim.identify(res)
     err = 100.0 * (ident.k - k_des) / k_des
-    print(f"closed loop ({args.duration:g} s, 5 N m chirp 0.5-5.5 Hz, NumPy reference): stable, "
+    label = sim.chirp_label(args.duration).split(" (")[0]  # e.g. chirp 0.5-10.5 Hz
+    print(f"closed loop ({args.duration:g} s, 5 N m {label}, NumPy reference): stable, "
           f"max |theta_l| = {np.max(np.abs(res.x[:, 3])) * 1e3:.3g} mrad")
     print(f"identified rendered stiffness: {ident.k:.1f} N m/rad "
           f"(target {k_des:g} N m/rad, error {err:+.2f} %)")

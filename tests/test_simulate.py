@@ -56,6 +56,11 @@ def test_chirp_sweeps_to_f1_at_the_sweep_time() -> None:
         i = int(t0 * fs)
         assert float(np.median(f_inst[i - 200:i + 200])) == pytest.approx(want, rel=0.01)
     assert np.max(np.abs(sim.chirp(t))) == pytest.approx(5.0, rel=1e-6)
+    # the label simulate prints gives what the run applies (it said 0.5-5.5 Hz for any run)
+    assert sim.chirp_label(4.0) == ("chirp 0.5-10.5 Hz (Sec. 6: 0.5-5.5 Hz in 2 s, rising "
+                                    "on at 2.5 Hz/s)")
+    assert sim.chirp_label(20.0).startswith("chirp 0.5-50.5 Hz (")
+    assert sim.chirp_label(1.0).startswith("chirp 0.5-3 Hz (")
 
 
 def test_substeps_compose_to_the_sample() -> None:

@@ -203,6 +203,9 @@ def test_text_output_names_the_design_and_the_errors(capsys: pytest.CaptureFixtu
     assert "P = 4000 N/m, D = 100 N s/m, from --P/--D" in out
     assert f"Lambda_P = P/k = {4000 / SIM.k:.6g}, Lambda_D = D/k = {100 / SIM.k:.6g} s" in out
     assert "run:      stable" in out
+    # the frequencies the run applies (it said "chirp 0.5-5.5 Hz (Sec. 6)" for any duration)
+    assert ("input:    f_ext = chirp 0.5-1.25 Hz (Sec. 6: 0.5-5.5 Hz in 2 s, rising on at "
+            "2.5 Hz/s), amplitude 5 N, 0.3 s (300 ticks)") in out
     for label in ("k [N/m]", "b [N s/m]", "M [kg]", "u [N]:    rms "):
         assert label in out
     assert out.count(" %") == 3

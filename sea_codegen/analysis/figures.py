@@ -173,8 +173,10 @@ def build_ellipsoid_figure(runs: Mapping[str, sim.SimResult], params: SeaParams,
     labels = ellipsoid_labels(runs, params)
     fig = _new_figure((15, 10))
     axs = list(fig.subplots(2, 3).ravel())
-    fig.suptitle("Impedance ellipsoids (Sec. 6, Fig. 4): 5 N chirp 0.5-5.5 Hz, 4 s; "
-                 "(a) pure spring, (b) Voigt model\n" + actuator_label(params))
+    duration = sim.Scenario().duration  # the runs of table2
+    fig.suptitle("Impedance ellipsoids (Sec. 6, Fig. 4): (a) pure spring, (b) Voigt model\n"
+                 f"f_ext = 5 N {sim.chirp_label(duration)}, {duration:g} s\n"
+                 + actuator_label(params))
     for ax, (case, kf, bf) in zip(axs[:5], TABLE2_CASES, strict=True):
         ax.set_gid(case)
         k_des = kf * params.k

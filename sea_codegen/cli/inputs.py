@@ -36,7 +36,8 @@ MAX_DURATION = 600.0
 MIN_TICKS = 10
 """The fewest controller ticks a run may have (the identification fits three numbers)."""
 INPUT_HELP = ("the external force f_ext(t) [N]: chirp (the Sec. 6 chirp, 0.5-5.5 Hz over "
-              f"2 s, rising on after), step (a step at t = {STEP_TIME:g} s), sine:F_HZ "
+              "2 s, rising on at the same 2.5 Hz/s after: 10.5 Hz at 4 s), step (a step at "
+              f"t = {STEP_TIME:g} s), sine:F_HZ "
               "(e.g. sine:2), FILE.csv with columns t [s] and f_ext [N] (linearly "
               "interpolated, 0 outside), or none (a free load; with --excite-u); default "
               "chirp")
@@ -58,10 +59,14 @@ class InputSpec:
     freq_hz: float | None = None
     path: Path | None = None
 
-    def describe(self) -> str:
-        """A short text such as ``"sine 2 Hz"`` or ``"f.csv"``."""
+    def describe(self, duration: float) -> str:
+        """A short text such as ``"sine 2 Hz"`` or ``"f.csv"``; the chirp's gives the
+        frequencies it reaches over a run of ``duration`` [s]
+        (:func:`~sea_codegen.sim.run.chirp_label`)."""
         if self.kind == "chirp":
-            return "chirp 0.5-5.5 Hz (Sec. 6)"
+            from sea_codegen.sim.run import chirp_label
+
+            return chirp_label(duration)
         if self.kind == "step":
             return f"step at t = {STEP_TIME:g} s"
         if self.kind == "sine":

@@ -320,7 +320,7 @@ def run_one(args: argparse.Namespace) -> int:
 
         ident = report["identified"]
         what = ("none applied (contact)" if spec.kind == "none" and args.environment
-                is not None else spec.describe())
+                is not None else spec.describe(duration))
         sub = f"input: {what}, {_amp_text(spec, amplitude)}{duration:g} s"
         if reference is not None:
             sub += f"; reference: {reference.description}"
@@ -423,7 +423,8 @@ def format_report(r: dict[str, Any], source: str = "") -> str:
     inp = r["input"]
     amp = "" if inp["amplitude"] is None else f", amplitude {inp['amplitude']:g} N"
     what = InputSpec(inp["signal"], inp["freq_hz"],
-                     None if inp["file"] is None else Path(inp["file"])).describe()
+                     None if inp["file"] is None else Path(inp["file"])
+                     ).describe(inp["duration"])
     if inp["signal"] == "none" and r.get("environment") is not None:
         what = "none applied (the contact's only)"
     lines.append(f"input:    f_ext = {what}{amp}, {inp['duration']:g} s ({r['ticks']} ticks), "

@@ -43,6 +43,16 @@ def chirp(t: Array, f0: float = 0.5, f1: float = 5.5, amplitude: float = 5.0,
     return np.asarray(amplitude * np.sin(2 * np.pi * (f0 * t + 0.5 * rate * t**2)))
 
 
+def chirp_label(duration: float, f0: float = 0.5, f1: float = 5.5, sweep_time: float = 2.0
+                ) -> str:
+    """What :func:`chirp` applies over a run of ``duration`` [s], e.g. ``"chirp 0.5-10.5 Hz
+    (Sec. 6: 0.5-5.5 Hz in 2 s, rising on at 2.5 Hz/s)"`` for 4 s: its instantaneous
+    frequency ``f0 + (f1 - f0) t / sweep_time`` at t = 0 and at the end of the run."""
+    rate = (f1 - f0) / sweep_time
+    return (f"chirp {f0:g}-{f0 + rate * duration:.4g} Hz (Sec. 6: {f0:g}-{f1:g} Hz in "
+            f"{sweep_time:g} s, rising on at {rate:g} Hz/s)")
+
+
 @dataclass(frozen=True)
 class Scenario:
     """What the plant sees: the true actuator, duration, sensors, external force.
