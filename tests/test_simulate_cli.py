@@ -203,6 +203,9 @@ def test_text_output_names_the_design_and_the_errors(capsys: pytest.CaptureFixtu
     assert "P = 4000 N/m, D = 100 N s/m, from --P/--D" in out
     assert f"Lambda_P = P/k = {4000 / SIM.k:.6g}, Lambda_D = D/k = {100 / SIM.k:.6g} s" in out
     assert "run:      stable" in out
+    # the frequencies the run applies (it said "chirp 0.5-5.5 Hz (Sec. 6)" for any duration)
+    assert ("input:    f_ext = chirp 0.5-1.25 Hz (Sec. 6: 0.5-5.5 Hz in 2 s, rising on at "
+            "2.5 Hz/s), amplitude 5 N, 0.3 s (300 ticks)") in out
     for label in ("k [N/m]", "b [N s/m]", "M [kg]", "u [N]:    rms "):
         assert label in out
     assert out.count(" %") == 3
@@ -376,7 +379,9 @@ def test_table2_text_has_a_stable_column(capsys: pytest.CaptureFixture[str],
 
     design = Design(SIM, Controller("seff-spring", SIM.k, P=P10, D=D10))
     rows = [t2.Table2Row("k", "SEFF", -0.1, 2.0, 3.0, True, 4.5, design),
-            t2.Table2Row("2k", "BIC-AF", math.nan, math.nan, math.nan, False, 9.0, design)]
+            t2.Table2Row("2k", "BIC-AF", math.nan, math.nan, math.nan, False, 9.0, design),
+            t2.Table2Row("2k", "BIC", math.nan, math.nan, math.nan, False, math.nan,
+                         design, reason="BIC cannot render k_des = 7716 N/m stably: why")]
     seen: dict[str, Any] = {}
 
     def stand_in(design: Design, **kw: Any) -> tuple[list[t2.Table2Row], dict[str, Any]]:
@@ -392,6 +397,11 @@ def test_table2_text_has_a_stable_column(capsys: pytest.CaptureFixture[str],
     assert "stable" in lines[0].split()
     assert lines[1].split()[:7] == ["k", "SEFF", "-0.10", "2.00", "3.00", "4.500", "yes"]
     assert lines[2].split()[:7] == ["2k", "BIC-AF", "nan", "nan", "nan", "9.000", "no"]
+    # a row that could not be tuned: n/a, not stable, and its reason below the table
+    assert lines[3].split() == ["2k", "BIC", "n/a", "n/a", "n/a", "n/a", "no"]
+    assert lines[4] == ("2k BIC: not tunable, not simulated: BIC cannot render k_des = "
+                        "7716 N/m stably: why")
+    assert lines[5].startswith("(2 runs of 4 s in ") and ", 1 row(s) not tunable; " in lines[5]
     assert seen["bic_law"] == "ff_ref" and seen["seed"] == 0
 
 

@@ -269,3 +269,17 @@ def test_u_max_option_goes_into_the_design_and_the_run(
     assert "at the limit u_max = 2 N in " in capsys.readouterr().out
     assert main(["simulate", "--design", str(out), "--u-max", "-1"]) == 2
     assert "--u-max: must be a force > 0 in N or 'none'" in capsys.readouterr().err
+
+
+def test_an_undamped_spring_target_is_refused_with_its_cause() -> None:
+    """B_l = 0 and a spring target: the default decay margin was 1 and the tuner said
+    "rho_max must be in (0, 1), got None" (an option nobody passed); robustness divided
+    by zero. A Voigt target damps it and tunes."""
+    from sea_codegen.analysis.fidelity import rho_limit
+
+    bare = SeaParams(M_m=0.5, B_m=0.0, M_l=1.2, B_l=0.0, k=8000.0)
+    spring = Design(bare, Controller("seff-spring", 4000.0))
+    with pytest.raises(GainError, match=r"has no damping \(b = 0 N s/m, the load damping B_l\)"
+                       r".*give the load damping B_l > 0 .*a damped target \(b_des > 0\)"):
+        tune.tune(spring)
+    assert 0.99 < rho_limit(Design(bare, Controller("seff-voigt", 4000.0, b_des=20.0))) < 1.0

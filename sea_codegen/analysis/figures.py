@@ -102,8 +102,8 @@ def gains_label(kind: str, controller: Controller | None) -> str:
 
 
 def _case_gains(rows: Sequence[Table2Row] | None, case: str) -> list[str]:
-    return [gains_label(r.controller, r.design.controller) for r in rows or ()
-            if r.case == case]
+    return [gains_label(r.controller, r.design.controller) if r.tuned
+            else f"{r.controller}: not tunable" for r in rows or () if r.case == case]
 
 
 def ellipsoid_labels(runs: Mapping[str, sim.SimResult], params: SeaParams
@@ -173,8 +173,10 @@ def build_ellipsoid_figure(runs: Mapping[str, sim.SimResult], params: SeaParams,
     labels = ellipsoid_labels(runs, params)
     fig = _new_figure((15, 10))
     axs = list(fig.subplots(2, 3).ravel())
-    fig.suptitle("Impedance ellipsoids (Sec. 6, Fig. 4): 5 N chirp 0.5-5.5 Hz, 4 s; "
-                 "(a) pure spring, (b) Voigt model\n" + actuator_label(params))
+    duration = sim.Scenario().duration  # the runs of table2
+    fig.suptitle("Impedance ellipsoids (Sec. 6, Fig. 4): (a) pure spring, (b) Voigt model\n"
+                 f"f_ext = 5 N {sim.chirp_label(duration)}, {duration:g} s\n"
+                 + actuator_label(params))
     for ax, (case, kf, bf) in zip(axs[:5], TABLE2_CASES, strict=True):
         ax.set_gid(case)
         k_des = kf * params.k
@@ -273,7 +275,7 @@ def build_bode_figure(rows: Sequence[Table2Row]) -> Figure:
         mag_ax, ph_ax = axs[0, j], axs[1, j]
         mag_ax.set_gid(f"{case}/magnitude")
         ph_ax.set_gid(f"{case}/phase")
-        case_rows = [r for r in rows if r.case == case]
+        case_rows = [r for r in rows if r.case == case and r.tuned]
         if not case_rows:
             mag_ax.set_title(CASE_TITLES.get(case, case) + "\n(no run)", fontsize=10)
             continue
