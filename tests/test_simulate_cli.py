@@ -447,3 +447,31 @@ def test_free_gains_are_shown(capsys: pytest.CaptureFixture[str], tmp_path: Path
         tmp_path / "plain.toml")
     code, out, _ = run_cli(capsys, ["simulate", "--design", str(plain), *FAST])
     assert code == 0 and "free gains" not in out
+
+
+def test_plant_option_runs_the_controller_on_another_actuator(
+        tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
+    """--plant: the controller built for the design's actuator, the run on another one;
+    the same as Scenario(plant=...) bit for bit, and different from the design's own run."""
+    true = SeaParams(M_m=1.9, B_m=2.2, M_l=0.6, B_l=4.5, k=3700.0)
+    f = tmp_path / "true.toml"
+    f.write_text("[sea]\n" + "".join(f"{k} = {v!r}\n" for k, v in true.as_dict().items()))
+    args = ["simulate", "--params", "simulation", "--k-des", "k", "--P", "7716", "--D",
+            "60", "--duration", "0.5"]
+    assert main([*args, "--plant", str(f), "--json"]) == 0
+    out = json.loads(capsys.readouterr().out)
+    assert out["plant"] == true.as_dict() and out["stable"]
+    d = Design(SIM, Controller("seff-spring", SIM.k, P=7716.0, D=60.0))
+    ref = simulate(d, Scenario(duration=0.5, plant=true))
+    assert out["u_rms"] == float(np.sqrt(np.mean(ref.u ** 2)))
+    own = simulate(d, Scenario(duration=0.5))
+    assert out["u_rms"] != float(np.sqrt(np.mean(own.u ** 2)))
+    assert main([*args, "--plant", str(f)]) == 0
+    assert "plant:    M_m = 1.9, B_m = 2.2, M_l = 0.6" in capsys.readouterr().out
+    assert main(["simulate", "--table2", "--plant", str(f)]) == 2
+    assert "--plant: option(s) of a one-design run" in capsys.readouterr().err
+    unstable = tmp_path / "far.toml"
+    unstable.write_text("[sea]\nM_m = 6.0\nB_m = 2.0\nM_l = 0.445\nB_l = 4.9\nk = 3858.0\n")
+    assert main([*args, "--plant", str(unstable)]) == 2
+    err = capsys.readouterr().err
+    assert "unstable on the --plant actuator" in err and "--uncertainty" in err

@@ -8,9 +8,7 @@ import json
 import math
 import time
 from pathlib import Path
-from typing import TYPE_CHECKING, Any
-
-import numpy as np
+from typing import TYPE_CHECKING
 
 from sea_codegen.cli.counts import parse_jobs
 from sea_codegen.cli.inputs import (
@@ -22,7 +20,6 @@ from sea_codegen.cli.inputs import (
     check_out_file,
     check_plot_file,
     check_run,
-    design_dict,
     excite_signal,
     force_signal,
     parse_amplitude,
@@ -31,7 +28,6 @@ from sea_codegen.cli.inputs import (
     parse_input,
 )
 from sea_codegen.cli.motion import (
-    DEFAULT_REF_AMPLITUDE,
     ENVIRONMENT_HELP,
     REF_CHIRP_DURATION,
     REFERENCE_HELP,
@@ -42,6 +38,7 @@ from sea_codegen.cli.motion import (
     reference_trajectory,
 )
 from sea_codegen.cli.options import (
+    PARAMS_METAVAR,
     PROG,
     add_controller_options,
     add_design_options,
@@ -52,12 +49,11 @@ from sea_codegen.cli.options import (
     params_label,
     progress_printer,
 )
+from sea_codegen.cli.simreport import format_report, simulation_report
 from sea_codegen.errors import CliError
 
 if TYPE_CHECKING:
-    from sea_codegen.numeric.design import Design
-    from sea_codegen.sim.run import SimResult
-    from sea_codegen.sim.trajectory import Trajectory
+    pass
 
 EPILOG = f"""\
 Closed-loop simulation (Sec. 6) with the generated C in the loop: plant (1) at 0.1 ms
@@ -110,8 +106,9 @@ examples:
 Negative values need '=': --P=-100.
 """
 
-_SINGLE_OPTIONS = ("law", "k_des", "b_des", "P", "D", "input", "amplitude", "duration",
-                   "excite_u", "reference", "ref_amplitude", "environment", "csv", "plot")
+_SINGLE_OPTIONS = ("law", "k_des", "b_des", "P", "D", "u_max", "plant", "input", "amplitude",
+                   "duration", "excite_u", "reference", "ref_amplitude", "environment", "csv",
+                   "plot")
 """Options of a one-design run (refused with --table2)."""
 
 
@@ -151,6 +148,10 @@ def register(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
     p.add_argument("--bic-law", choices=("ff_ref", "eq9", "ff_s"), default=None,
                    help="BIC law: f_ref fed forward (default; what Table 2 implies), "
                    "eq. (9) as printed, or f_s fed forward; overrides the design's")
+    p.add_argument("--plant", metavar=PARAMS_METAVAR, default=None,
+                   help="the actuator the run simulates, when it is not the one the controller "
+                   "is built (and tuned) for: a model error, or a simulated identification "
+                   "experiment (default: the design's actuator)")
     p.add_argument("--backend", choices=("c", "numpy"), default="c",
                    help="controller arithmetic: generated C (default) or NumPy")
     p.add_argument("--csv", metavar="FILE.csv", type=Path, default=None,
@@ -251,22 +252,14 @@ def run_sec7(args: argparse.Namespace) -> int:
 # ---------------------------------------------------------------------------------------
 # One design
 # ---------------------------------------------------------------------------------------
-def _pct(value: float, target: float) -> float | None:
-    if target == 0 or not math.isfinite(value):
-        return None
-    return 100.0 * (value - target) / target
-
-
-def _finite(value: float) -> float | None:
-    return value if math.isfinite(value) else None
-
-
 def run_one(args: argparse.Namespace) -> int:
     """Simulate the design of the command line and print what it rendered."""
+    from sea_codegen.params import SeaParams
     from sea_codegen.sim.loop import spectral_radius
     from sea_codegen.sim.run import Scenario, simulate
 
     design = design_from_args(args)
+    plant = None if args.plant is None else SeaParams.load(args.plant)
     ctrl, source = controller_from_args(args, design, usage="; or --table2")
     design = design.with_controller(ctrl)
     ref_spec = args.reference
@@ -296,19 +289,24 @@ def run_one(args: argparse.Namespace) -> int:
         tuning = "default"
     else:
         tuning = source
-    rho = spectral_radius(design)
+    rho = spectral_radius(design, plant)
     if not rho < 1.0:
         c = design.require_controller()
+        on, fix = (("", "change P, D, or drop them for the default tuning") if plant is None
+                   else (" on the --plant actuator", "the controller's model is too far from "
+                         "it: tune for the error (sea-codegen tune --uncertainty) or "
+                         "identify the actuator (sea-codegen identify)"))
         raise CliError(f"the loop of {c.law} with k_des = {c.k_des:g} N/m, P = {c.P:g} N/m, "
-                       f"D = {c.D:g} N s/m is unstable (spectral radius {rho:.4g} >= 1); "
-                       "change P, D, or drop them for the default tuning")
+                       f"D = {c.D:g} N s/m is unstable{on} (spectral radius {rho:.4g} >= 1); "
+                       f"{fix}")
     progress(f"simulate: {duration:g} s, backend {args.backend}")
     excite = (None if args.excite_u is None
               else excite_signal(args.excite_u, duration, args.seed))
     res = simulate(design, Scenario(duration=duration, force=force, seed=args.seed,
                                     motor_force=excite, reference=reference,
-                                    environment=args.environment), args.backend)
-    report = _report(design, res, tuning, spec, amplitude, duration, args, reference)
+                                    environment=args.environment, plant=plant), args.backend)
+    report = simulation_report(design, res, tuning, spec, amplitude, duration, args,
+                               reference, plant)
     if args.csv is not None:
         from sea_codegen.analysis.traces import write_traces_csv
 
@@ -342,147 +340,3 @@ def _amp_text(spec: InputSpec, amplitude: float | None) -> str:
     if spec.kind in ("csv", "none"):
         return ""
     return f"{DEFAULT_AMPLITUDE if amplitude is None else amplitude:g} N, "
-
-
-def _report(design: Design, res: SimResult, tuning: str, spec: InputSpec,
-            amplitude: float | None, duration: float, args: argparse.Namespace,
-            reference: Trajectory | None = None) -> dict[str, Any]:
-    from sea_codegen.sim.run import identify, tracking_error
-
-    c = design.require_controller()
-    p = design.sea
-    assert c.P is not None and c.D is not None
-    b_target = p.B_l if c.b_des is None else c.b_des
-    target = {"k": c.k_des, "b": b_target, "M": p.M_l}
-    stable = res.stable
-    # a free load with no applied force carries no force: nothing to identify
-    loaded = bool(np.any(res.f_ext[np.isfinite(res.f_ext)] != 0.0))
-    if stable and loaded:
-        ident = identify(res, relative_damping=c.law == "seff-voigt")
-        identified: dict[str, float | None] = {"k": ident.k, "b": ident.b, "M": ident.M}
-        errors = {name: _pct(getattr(ident, name), target[name]) for name in target}
-    else:
-        identified = {name: None for name in target}
-        errors = {name: None for name in target}
-    u = res.u[np.isfinite(res.u)]
-    bic = not c.is_seff
-    tracking = None
-    if reference is not None:
-        tr = tracking_error(res)
-        tracking = {"rms": _finite(tr.rms), "peak": _finite(tr.peak),
-                    "reference_rms": _finite(tr.reference_rms)}
-    env = args.environment
-    return {
-        "law": c.law, "controller": c.kind, "k_des": c.k_des, "b_des": c.b_des,
-        "P": c.P, "D": c.D,
-        "Lambda_P": c.P / p.k if bic else None, "Lambda_D": c.D / p.k if bic else None,
-        "tuning": tuning,
-        "input": {**spec.as_json_dict(),
-                  "amplitude": None if spec.kind in ("csv", "none") else (
-                      DEFAULT_AMPLITUDE if amplitude is None else amplitude),
-                  "duration": duration, "seed": args.seed, "backend": args.backend},
-        "excite_u": None if args.excite_u is None else args.excite_u.as_json_dict(),
-        "reference": None if reference is None else {
-            "signal": reference.kind, "description": reference.description,
-            "amplitude": None if reference.kind == "samples" else (
-                args.ref_amplitude if args.ref_amplitude is not None else DEFAULT_REF_AMPLITUDE)},
-        "environment": None if env is None else {"k_env": env.k_env, "b_env": env.b_env},
-        "tracking": tracking,
-        "stable": stable, "ticks": len(res.t),
-        "identified": identified, "target": target, "error_pct": errors,
-        "u_rms": _finite(float(np.sqrt(np.mean(u**2)))) if u.size else None,
-        "u_peak": _finite(float(np.max(np.abs(u)))) if u.size else None,
-        # ticks the step's output sat at the design's u_max (None: no limit, or an
-        # excitation added to u hides it)
-        "u_at_limit_ticks": (int(np.sum(np.abs(u) >= c.u_max * (1 - 1e-7)))
-                             if math.isfinite(c.u_max) and args.excite_u is None else None),
-        "design": design_dict(design),
-        "csv": None if args.csv is None else str(args.csv),
-        "plot": None if args.plot is None else str(args.plot),
-    }
-
-
-_TUNING_TEXT = {"options": "from --P/--D", "design": "from the design file",
-                "default": "default tuning (sea_codegen.analysis.tuning.tuned_design)"}
-
-
-def format_report(r: dict[str, Any], source: str = "") -> str:
-    """The text ``simulate`` prints for one design (``r`` is its ``--json`` object)."""
-    d = r["design"]
-    b_des = "none (pure spring)" if r["b_des"] is None else f"{r['b_des']:.6g} N s/m"
-    lines = [
-        f"design:   {r['law']} ({r['controller']}), k_des = {r['k_des']:.6g} N/m, "
-        f"b_des = {b_des}" + (f"  [{source}]" if source else ""),
-        f"tuning:   P = {r['P']:.6g} N/m, D = {r['D']:.6g} N s/m, "
-        f"{_TUNING_TEXT[r['tuning']]}",
-    ]
-    if r["Lambda_P"] is not None:
-        lines.append(f"          Lambda_P = P/k = {r['Lambda_P']:.6g}, "
-                     f"Lambda_D = D/k = {r['Lambda_D']:.6g} s")
-    ctrl = d["controller"] or {}
-    if ctrl.get("force_gain", 1.0) != 1.0 or ctrl.get("velocity_gain", 0.0) != 0.0:
-        lines.append(f"          free gains: f_ext gain x{ctrl['force_gain']:.4g}, xdot_l gain "
-                     f"{ctrl['velocity_gain']:+.4g} N s/m (not (15)'s)")
-    sea = ", ".join(f"{k} = {v:g}" for k, v in d["sea"].items())
-    lines.append(f"actuator: {sea} (SI), Ts = {d['Ts']:g} s")
-    inp = r["input"]
-    amp = "" if inp["amplitude"] is None else f", amplitude {inp['amplitude']:g} N"
-    what = InputSpec(inp["signal"], inp["freq_hz"],
-                     None if inp["file"] is None else Path(inp["file"])
-                     ).describe(inp["duration"])
-    if inp["signal"] == "none" and r.get("environment") is not None:
-        what = "none applied (the contact's only)"
-    lines.append(f"input:    f_ext = {what}{amp}, {inp['duration']:g} s ({r['ticks']} ticks), "
-                 f"seed {inp['seed']}, backend {inp['backend']}")
-    ex = r.get("excite_u")
-    if ex is not None:
-        lines.append(f"excite:   u += {ex['signal']} {ex['amplitude']:g} N"
-                     f"{' RMS' if ex['signal'] == 'multisine' else ''}, "
-                     f"{ex['f0_hz']:g}-{ex['f1_hz']:g} Hz (logged in u)")
-    ref = r.get("reference")
-    if ref is not None:
-        lines.append(f"reference: x_lr = {ref['description']}")
-    env = r.get("environment")
-    if env is not None:
-        lines.append(f"contact:  spring-damper to the ground, k_env = {env['k_env']:g} N/m, "
-                     f"b_env = {env['b_env']:g} N s/m (f_ext = the contact force)")
-    verdict = ("stable" if r["stable"] else
-               "UNSTABLE or out of range (a tick failed or |x_l| >= 1 m)")
-    lines.append(f"run:      {verdict}")
-    lines.append("")
-    lines.append(f"  {'':11s} {'identified':>12s} {'target':>12s} {'error':>10s}")
-    for name, unit in (("k", "N/m"), ("b", "N s/m"), ("M", "kg")):
-        value, err = r["identified"][name], r["error_pct"][name]
-        v_txt = "-" if value is None else f"{value:.6g}"
-        e_txt = ("n/a" if not r["stable"] or r["target"][name] == 0 else "-") \
-            if err is None else f"{err:+.2f} %"
-        lines.append(f"  {name} [{unit}]".ljust(13) + f" {v_txt:>12s} "
-                     f"{r['target'][name]:>12.6g} {e_txt:>10s}")
-    lines.append("")
-    rms = "-" if r["u_rms"] is None else f"{r['u_rms']:.4g}"
-    peak = "-" if r["u_peak"] is None else f"{r['u_peak']:.4g}"
-    at_limit = r.get("u_at_limit_ticks")
-    limit = "" if at_limit is None else (
-        f"; at the limit u_max = {r['design']['controller']['u_max']:g} N in {at_limit} of "
-        f"{r['ticks']} ticks" + (" (the rendered impedance is not the linear loop's)"
-                                 if at_limit else ""))
-    lines.append(f"u [N]:    rms {rms}, peak {peak}{limit}")
-    tr = r.get("tracking")
-    if tr is not None and tr["rms"] is not None:
-        share = (f" ({100 * tr['rms'] / tr['reference_rms']:.3g} % of the reference's rms)"
-                 if tr["reference_rms"] else "")
-        lines.append(f"tracking: x_l - x_lr rms {1e3 * tr['rms']:.4g} mm, peak "
-                     f"{1e3 * tr['peak']:.4g} mm{share}")
-    for key, label in (("csv", "traces:   "), ("plot", "figure:   ")):
-        if r[key] is not None:
-            lines.append(f"{label}{r[key]}")
-    if r["stable"] and r["identified"]["k"] is None:
-        lines.append("(no external force over the run: nothing to identify; add "
-                     "--environment or --input)")
-    elif ref is None:
-        lines.append("(least squares -f_ext = k x_l + b xdot_l + M xddot_l over the run)")
-    else:
-        rel = "(xdot_l - xdot_lr)" if r["law"] == "seff-voigt" else "xdot_l"
-        lines.append(f"(least squares -f_ext = k (x_l - x_lr) + b {rel} + M xddot_l over "
-                     "the run)")
-    return "\n".join(lines)

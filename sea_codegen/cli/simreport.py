@@ -1,0 +1,181 @@
+"""What ``sea-codegen simulate`` reports of one run: its ``--json`` object
+(:func:`simulation_report`) and the text it prints (:func:`format_report`)."""
+
+from __future__ import annotations
+
+import argparse
+import math
+from pathlib import Path
+from typing import TYPE_CHECKING, Any
+
+import numpy as np
+
+from sea_codegen.cli.inputs import DEFAULT_AMPLITUDE, InputSpec, design_dict
+from sea_codegen.cli.motion import DEFAULT_REF_AMPLITUDE
+
+if TYPE_CHECKING:
+    from sea_codegen.numeric.design import Design
+    from sea_codegen.params import SeaParams
+    from sea_codegen.sim.run import SimResult
+    from sea_codegen.sim.trajectory import Trajectory
+
+
+def _pct(value: float, target: float) -> float | None:
+    if target == 0 or not math.isfinite(value):
+        return None
+    return 100.0 * (value - target) / target
+
+
+def _finite(value: float) -> float | None:
+    return value if math.isfinite(value) else None
+
+
+def simulation_report(design: Design, res: SimResult, tuning: str, spec: InputSpec,
+            amplitude: float | None, duration: float, args: argparse.Namespace,
+            reference: Trajectory | None = None, plant: SeaParams | None = None
+            ) -> dict[str, Any]:
+    from sea_codegen.sim.run import identify, tracking_error
+
+    c = design.require_controller()
+    p = design.sea
+    assert c.P is not None and c.D is not None
+    b_target = p.B_l if c.b_des is None else c.b_des
+    target = {"k": c.k_des, "b": b_target, "M": p.M_l}
+    stable = res.stable
+    # a free load with no applied force carries no force: nothing to identify
+    loaded = bool(np.any(res.f_ext[np.isfinite(res.f_ext)] != 0.0))
+    if stable and loaded:
+        ident = identify(res, relative_damping=c.law == "seff-voigt")
+        identified: dict[str, float | None] = {"k": ident.k, "b": ident.b, "M": ident.M}
+        errors = {name: _pct(getattr(ident, name), target[name]) for name in target}
+    else:
+        identified = {name: None for name in target}
+        errors = {name: None for name in target}
+    u = res.u[np.isfinite(res.u)]
+    bic = not c.is_seff
+    tracking = None
+    if reference is not None:
+        tr = tracking_error(res)
+        tracking = {"rms": _finite(tr.rms), "peak": _finite(tr.peak),
+                    "reference_rms": _finite(tr.reference_rms)}
+    env = args.environment
+    return {
+        "law": c.law, "controller": c.kind, "k_des": c.k_des, "b_des": c.b_des,
+        "P": c.P, "D": c.D,
+        "Lambda_P": c.P / p.k if bic else None, "Lambda_D": c.D / p.k if bic else None,
+        "tuning": tuning,
+        "input": {**spec.as_json_dict(),
+                  "amplitude": None if spec.kind in ("csv", "none") else (
+                      DEFAULT_AMPLITUDE if amplitude is None else amplitude),
+                  "duration": duration, "seed": args.seed, "backend": args.backend},
+        "excite_u": None if args.excite_u is None else args.excite_u.as_json_dict(),
+        "reference": None if reference is None else {
+            "signal": reference.kind, "description": reference.description,
+            "amplitude": None if reference.kind == "samples" else (
+                args.ref_amplitude if args.ref_amplitude is not None else DEFAULT_REF_AMPLITUDE)},
+        "environment": None if env is None else {"k_env": env.k_env, "b_env": env.b_env},
+        "tracking": tracking,
+        "stable": stable, "ticks": len(res.t),
+        "identified": identified, "target": target, "error_pct": errors,
+        "u_rms": _finite(float(np.sqrt(np.mean(u**2)))) if u.size else None,
+        "u_peak": _finite(float(np.max(np.abs(u)))) if u.size else None,
+        # ticks the step's output sat at the design's u_max (None: no limit, or an
+        # excitation added to u hides it)
+        "u_at_limit_ticks": (int(np.sum(np.abs(u) >= c.u_max * (1 - 1e-7)))
+                             if math.isfinite(c.u_max) and args.excite_u is None else None),
+        "design": design_dict(design),
+        # the actuator simulated when it is not the design's (--plant)
+        "plant": None if plant is None else plant.as_dict(),
+        "csv": None if args.csv is None else str(args.csv),
+        "plot": None if args.plot is None else str(args.plot),
+    }
+
+
+_TUNING_TEXT = {"options": "from --P/--D", "design": "from the design file",
+                "default": "default tuning (sea_codegen.analysis.tuning.tuned_design)"}
+
+
+def format_report(r: dict[str, Any], source: str = "") -> str:
+    """The text ``simulate`` prints for one design (``r`` is its ``--json`` object)."""
+    d = r["design"]
+    b_des = "none (pure spring)" if r["b_des"] is None else f"{r['b_des']:.6g} N s/m"
+    lines = [
+        f"design:   {r['law']} ({r['controller']}), k_des = {r['k_des']:.6g} N/m, "
+        f"b_des = {b_des}" + (f"  [{source}]" if source else ""),
+        f"tuning:   P = {r['P']:.6g} N/m, D = {r['D']:.6g} N s/m, "
+        f"{_TUNING_TEXT[r['tuning']]}",
+    ]
+    if r["Lambda_P"] is not None:
+        lines.append(f"          Lambda_P = P/k = {r['Lambda_P']:.6g}, "
+                     f"Lambda_D = D/k = {r['Lambda_D']:.6g} s")
+    ctrl = d["controller"] or {}
+    if ctrl.get("force_gain", 1.0) != 1.0 or ctrl.get("velocity_gain", 0.0) != 0.0:
+        lines.append(f"          free gains: f_ext gain x{ctrl['force_gain']:.4g}, xdot_l gain "
+                     f"{ctrl['velocity_gain']:+.4g} N s/m (not (15)'s)")
+    sea = ", ".join(f"{k} = {v:g}" for k, v in d["sea"].items())
+    lines.append(f"actuator: {sea} (SI), Ts = {d['Ts']:g} s")
+    if r.get("plant") is not None:
+        run_on = ", ".join(f"{k} = {v:g}" for k, v in r["plant"].items())
+        lines.append(f"plant:    {run_on} (SI): the run's actuator, not the one the "
+                     "controller is built for")
+    inp = r["input"]
+    amp = "" if inp["amplitude"] is None else f", amplitude {inp['amplitude']:g} N"
+    what = InputSpec(inp["signal"], inp["freq_hz"],
+                     None if inp["file"] is None else Path(inp["file"])
+                     ).describe(inp["duration"])
+    if inp["signal"] == "none" and r.get("environment") is not None:
+        what = "none applied (the contact's only)"
+    lines.append(f"input:    f_ext = {what}{amp}, {inp['duration']:g} s ({r['ticks']} ticks), "
+                 f"seed {inp['seed']}, backend {inp['backend']}")
+    ex = r.get("excite_u")
+    if ex is not None:
+        lines.append(f"excite:   u += {ex['signal']} {ex['amplitude']:g} N"
+                     f"{' RMS' if ex['signal'] == 'multisine' else ''}, "
+                     f"{ex['f0_hz']:g}-{ex['f1_hz']:g} Hz (logged in u)")
+    ref = r.get("reference")
+    if ref is not None:
+        lines.append(f"reference: x_lr = {ref['description']}")
+    env = r.get("environment")
+    if env is not None:
+        lines.append(f"contact:  spring-damper to the ground, k_env = {env['k_env']:g} N/m, "
+                     f"b_env = {env['b_env']:g} N s/m (f_ext = the contact force)")
+    verdict = ("stable" if r["stable"] else
+               "UNSTABLE or out of range (a tick failed or |x_l| >= 1 m)")
+    lines.append(f"run:      {verdict}")
+    lines.append("")
+    lines.append(f"  {'':11s} {'identified':>12s} {'target':>12s} {'error':>10s}")
+    for name, unit in (("k", "N/m"), ("b", "N s/m"), ("M", "kg")):
+        value, err = r["identified"][name], r["error_pct"][name]
+        v_txt = "-" if value is None else f"{value:.6g}"
+        e_txt = ("n/a" if not r["stable"] or r["target"][name] == 0 else "-") \
+            if err is None else f"{err:+.2f} %"
+        lines.append(f"  {name} [{unit}]".ljust(13) + f" {v_txt:>12s} "
+                     f"{r['target'][name]:>12.6g} {e_txt:>10s}")
+    lines.append("")
+    rms = "-" if r["u_rms"] is None else f"{r['u_rms']:.4g}"
+    peak = "-" if r["u_peak"] is None else f"{r['u_peak']:.4g}"
+    at_limit = r.get("u_at_limit_ticks")
+    limit = "" if at_limit is None else (
+        f"; at the limit u_max = {r['design']['controller']['u_max']:g} N in {at_limit} of "
+        f"{r['ticks']} ticks" + (" (the rendered impedance is not the linear loop's)"
+                                 if at_limit else ""))
+    lines.append(f"u [N]:    rms {rms}, peak {peak}{limit}")
+    tr = r.get("tracking")
+    if tr is not None and tr["rms"] is not None:
+        share = (f" ({100 * tr['rms'] / tr['reference_rms']:.3g} % of the reference's rms)"
+                 if tr["reference_rms"] else "")
+        lines.append(f"tracking: x_l - x_lr rms {1e3 * tr['rms']:.4g} mm, peak "
+                     f"{1e3 * tr['peak']:.4g} mm{share}")
+    for key, label in (("csv", "traces:   "), ("plot", "figure:   ")):
+        if r[key] is not None:
+            lines.append(f"{label}{r[key]}")
+    if r["stable"] and r["identified"]["k"] is None:
+        lines.append("(no external force over the run: nothing to identify; add "
+                     "--environment or --input)")
+    elif ref is None:
+        lines.append("(least squares -f_ext = k x_l + b xdot_l + M xddot_l over the run)")
+    else:
+        rel = "(xdot_l - xdot_lr)" if r["law"] == "seff-voigt" else "xdot_l"
+        lines.append(f"(least squares -f_ext = k (x_l - x_lr) + b {rel} + M xddot_l over "
+                     "the run)")
+    return "\n".join(lines)
