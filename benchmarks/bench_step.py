@@ -24,7 +24,10 @@ freed memory is reused); ``bound(y)`` about 0.84 µs. Under load from the other 
 of these rise by up to half. The tick is latency-bound (the chain from the state through
 ``u`` to the next state, in CasADi's order, which the bits fix: each sum added to it
 costs 0.85 ns), so compiler flags and the inlined ``run`` (``HOST_CFLAGS``, 10 % fewer instructions)
-change its time by a few per cent at most. New outputs cost the kernel's zeroing of 48
+change its time by a few per cent at most; except GCC's SLP vectoriser, which on the host
+of 2026-12-18 made the float32 ``run`` 27.3 ns a tick (36.6 M/s, also at the commit of the
+figures above) until ``HOST_CFLAGS`` got ``-fno-tree-vectorize``: 19.5 ns (51 M/s), the
+double step's time, the same bits. New outputs cost the kernel's zeroing of 48
 fresh bytes a tick (u and x_post, transparent huge pages): ``numpy.empty`` plus one write
 of the same 48 MB takes 4.4-4.6 ns a tick more than writing reused arrays, which is the
 gap between the two ``run`` rows; a thread populating the pages ahead

@@ -56,7 +56,8 @@ STRICT_CFLAGS: tuple[str, ...] = (
 )
 """Flags every generated source must compile cleanly with."""
 
-HOST_CFLAGS: tuple[str, ...] = ("-O3", "-fno-semantic-interposition", "-ffp-contract=off")
+HOST_CFLAGS: tuple[str, ...] = ("-O3", "-fno-semantic-interposition", "-ffp-contract=off",
+                                "-fno-tree-vectorize")
 """Added for the host build of the generated sources (after :data:`STRICT_CFLAGS`, before
 ``extra_cflags``). None changes a result bit: no ``-ffast-math``, no ``-march`` (the same
 IEEE operations in the same order, on any CPU of the architecture the cache is copied
@@ -66,7 +67,11 @@ that would otherwise fuse ``a - c * b`` where the CPU has an FMA (clang on AArch
 (instead of calling it through the PLT), so that the state stays in registers over the run:
 10 % fewer instructions a tick (callgrind, SEFF spring double: 205 -> 184), 0-8 % less
 time depending on the data and the memory layout (the tick is latency-bound, about 60
-cycles; ``benchmarks/bench_step.py``)."""
+cycles; ``benchmarks/bench_step.py``). ``-fno-tree-vectorize``: GCC's SLP vectoriser packs
+the float32 step's independent products into SSE vectors, and the shuffles lengthen the
+latency-bound chain: 27.3 ns a tick of ``run`` against 19.4 ns without it, the double
+step's time (which it leaves alone); vectors of independent IEEE operations round as the
+scalars do, so no bit changes either way."""
 
 DEFAULT_GENERATED_DIR = Path(__file__).resolve().parents[2] / "generated"
 """The committed ``generated/`` folder of the repository."""
