@@ -475,3 +475,7 @@ def test_plant_option_runs_the_controller_on_another_actuator(
     assert main([*args, "--plant", str(unstable)]) == 2
     err = capsys.readouterr().err
     assert "unstable on the --plant actuator" in err and "--uncertainty" in err
+    tiny = tmp_path / "tiny.toml"
+    tiny.write_text("[sea]\nM_m = 5e-9\nB_m = 20.0\nM_l = 0.445\nB_l = 4.9\nk = 3858.0\n")
+    assert main([*args, "--plant", str(tiny)]) == 2
+    assert f"--plant {tiny}: [sea] M_m = 5e-09 kg is too small" in capsys.readouterr().err

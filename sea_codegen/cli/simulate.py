@@ -50,7 +50,7 @@ from sea_codegen.cli.options import (
     progress_printer,
 )
 from sea_codegen.cli.simreport import format_report, simulation_report
-from sea_codegen.errors import CliError
+from sea_codegen.errors import CliError, ParameterError
 
 if TYPE_CHECKING:
     pass
@@ -260,6 +260,11 @@ def run_one(args: argparse.Namespace) -> int:
 
     design = design_from_args(args)
     plant = None if args.plant is None else SeaParams.load(args.plant)
+    if plant is not None:
+        try:
+            plant.check_sampling(design.Ts)
+        except ParameterError as exc:
+            raise CliError(f"--plant {args.plant}: {exc}") from None
     ctrl, source = controller_from_args(args, design, usage="; or --table2")
     design = design.with_controller(ctrl)
     ref_spec = args.reference
