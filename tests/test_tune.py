@@ -283,3 +283,16 @@ def test_an_undamped_spring_target_is_refused_with_its_cause() -> None:
                        r".*give the load damping B_l > 0 .*a damped target \(b_des > 0\)"):
         tune.tune(spring)
     assert 0.99 < rho_limit(Design(bare, Controller("seff-voigt", 4000.0, b_des=20.0))) < 1.0
+
+
+def test_passive_limit_margins_are_the_dense_minimum() -> None:
+    """passive-limit's margin of a passive trial is the least Re I of its tuning on any
+    grid, however dense (the 150-point grid's alone overstates it between its points)."""
+    _, trials = passivity.max_passive_kdes(Design(P), "bic-af", multiples=(0.25, 1.0))
+    wn = np.logspace(-1, math.log10(0.999 * math.pi / 1e-3), 40000)
+    for t in trials:
+        assert t["passive"]
+        d = Design(P, Controller("bic-af", t["k_des"], P=t["P"], D=t["D"]))
+        dense = float(np.min(sampled_impedance(d, wn).real))
+        assert t["min_re"] <= dense + 1e-6 * abs(dense)
+        assert t["min_re"] == pytest.approx(dense, rel=1e-4)

@@ -77,7 +77,8 @@ def max_passive_kdes(design: Design, law: Law,
     """Largest ``k_des`` (a multiple of k from ``multiples``) that the controller ``law``
     renders passively in the implemented loop of ``design`` (its actuator, estimator, Ts;
     BIC filters of its controller, if any) with some tuning of the grid: the loop stable
-    and :math:`\\Re\\{I(j\\omega)\\} \\ge 0` on ``n_freq`` frequencies up to Nyquist.
+    and :math:`\\Re\\{I(j\\omega)\\} \\ge 0` on ``n_freq`` frequencies up to Nyquist, the
+    best tuning's then checked densely (:func:`~sea_codegen.analysis.fidelity.verify`).
 
     In continuous time (ideal derivatives, full state) SEFF and BIC-AF render
     :math:`M_l s + B_l + k_{des}/s`, passive for every k_des; this is what sampling, the
@@ -94,6 +95,13 @@ def max_passive_kdes(design: Design, law: Law,
         ctrl = (Controller(law=law, k_des=k_des) if base is None else
                 dataclasses.replace(base, law=law, k_des=k_des, b_des=None, P=None, D=None))
         re, rho, P, D = best_nominal(design.with_controller(ctrl), omegas)
+        if math.isfinite(re) and re >= 0.0:
+            # the grid's answer checked densely, the minimum refined (a dip between the
+            # grid's points would make the claim a grid artefact)
+            from sea_codegen.analysis.fidelity import DEFAULT_BAND_HZ, verify
+
+            tuned = design.with_controller(ctrl.retuned(P, D))
+            re = min(re, verify(tuned, [params], DEFAULT_BAND_HZ).re_min)
         ok = math.isfinite(re) and re >= 0.0
         trials.append({"k_des": k_des, "multiple": mult, "min_re": re, "rho": rho,
                        "P": P, "D": D, "passive": ok})
