@@ -296,3 +296,13 @@ def test_passive_limit_margins_are_the_dense_minimum() -> None:
         dense = float(np.min(sampled_impedance(d, wn).real))
         assert t["min_re"] <= dense + 1e-6 * abs(dense)
         assert t["min_re"] == pytest.approx(dense, rel=1e-4)
+
+
+def test_band_tolerance_unused_is_said(capsys: pytest.CaptureFixture[str]) -> None:
+    """--band-tolerance holds only the free-gains fallback: when P, D hold, a note says the
+    option was not used (it was silently accepted)."""
+    assert main(["tune", "--params", "simulation", "--k-des", "k",
+                 "--band-tolerance", "20%"]) == 0
+    assert "note: --band-tolerance not used" in capsys.readouterr().out
+    assert main(["tune", "--params", "simulation", "--k-des", "k"]) == 0
+    assert "--band-tolerance" not in capsys.readouterr().out

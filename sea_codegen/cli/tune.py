@@ -121,6 +121,7 @@ def run(args: argparse.Namespace) -> int:
     if args.band_tolerance is not None and not args.robust:
         raise CliError("--band-tolerance holds the free-gains fallback, which --no-robust "
                        "turns off: drop one of them")
+    tolerance_given = args.band_tolerance is not None
     if args.band_tolerance is None:
         args.band_tolerance = ROBUST_BAND_TOLERANCE
     design = design_from_args(args)
@@ -180,6 +181,9 @@ def run(args: argparse.Namespace) -> int:
         print(f"estimator: force_psd = {result.force_psd:.4g}")
     if result.on_boundary:
         print(f"note: the answer is on the search boundary ({', '.join(result.on_boundary)})")
+    if tolerance_given:
+        print("note: --band-tolerance not used: it holds the free-gains fallback, which runs "
+              "only when no P, D tuning holds")
     if args.plot is not None:
         print(f"region: {args.plot}")
     if args.out is not None:
