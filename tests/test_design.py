@@ -133,6 +133,6 @@ def test_generate_bakes_the_design_in_and_names_it(tmp_path: Path) -> None:
     assert main(["generate", "--design", str(path), "--out", str(out)]) == 0
     header = (out / "seff_spring_api.h").read_text()
     banner = header.splitlines()[0]
-    assert "from design mine.toml" in banner and "accel_variance = 0.002" in banner
+    assert f"from design {path} (" in banner and "accel_variance = 0.002" in banner
     assert "Ts=0.0005 s" in banner and f"M_m={1.2 * SIM.M_m:g}" in banner
     assert "accel_variance = 0.002" in header.split("*/", 1)[1]  # the noise baked in

@@ -49,7 +49,8 @@ def run(args: argparse.Namespace) -> int:
     check_out_folder(args.out)
     design = design_from_args(args)
     steps = step_designs(design)
-    source = None if args.design is None else args.design.name
+    # the path as given: the banner's command then runs from where this one ran
+    source = None if args.design is None else str(args.design)
     return write_and_report(
         args.out, lambda progress: write_generated(args.out, steps, progress, source=source,
                                                    design=design))
