@@ -108,3 +108,32 @@ def test_model_error_changes_the_loop() -> None:
     b = assemble_loop(design, plant=SIM.scaled(M_m=1.1))
     assert a.A.shape == b.A.shape
     assert np.max(np.abs(a.A - b.A)) > 1e-3
+
+
+def test_the_sensors_are_the_designs_estimators() -> None:
+    """A design's [estimator] describes its sensors: the loop's noise (tune's u RMS
+    prediction) and the simulation's quantisation and accelerometer noise use them, not
+    the paper's (a new user's 17-bit rotary encoder got the paper's 0.1 µm: u RMS 31x
+    low). The paper's NoiseSpec gives the paper's Sensors()."""
+    from sea_codegen.numeric.design import Controller, Design
+    from sea_codegen.sim.loop import Sensors, assemble_loop
+    from sea_codegen.sim.run import Scenario, simulate
+
+    sim = SeaParams.preset("simulation")
+    assert Sensors.of(Design(sim)) == Sensors()
+    noisy = est.NoiseSpec(encoder_step=5e-5, accel_variance=0.5)
+    c = Controller("seff-spring", sim.k, P=7716.0, D=60.0)
+    d, paper = Design(sim, c, estimator=noisy), Design(sim, c)
+    s = Sensors.of(d)
+    assert (s.encoder_step, s.load_encoder_step, s.accel_variance) == (5e-5, 5e-5, 0.5)
+    loop = assemble_loop(d)
+    assert np.array_equal(loop.V, np.diag([5e-5**2 / 12, 0.5]))
+    assert np.array_equal(loop.A, assemble_loop(d, sensors=s).A)
+    quiet = Scenario(duration=1.0, force=lambda t: 0.0 * t)
+    u_noisy = simulate(d, quiet).u[200:]
+    assert np.array_equal(u_noisy, simulate(d, Scenario(duration=1.0, force=lambda t: 0.0 * t,
+                                                        sensors=s)).u[200:])
+    u_paper = simulate(d, Scenario(duration=1.0, force=lambda t: 0.0 * t,
+                                   sensors=Sensors())).u[200:]
+    assert np.std(u_noisy) > 10 * np.std(u_paper)
+    assert not np.array_equal(assemble_loop(paper).V, loop.V)

@@ -52,7 +52,7 @@ def noise_table(design: Design | None = None, seed: int = 0, duration: float = 1
     """
     base = Design(SeaParams.preset("simulation")) if design is None else design
     p = base.sea
-    sensors = Sensors()
+    sensors = Sensors.of(base)
     var_q = sensors.encoder_step**2 / 12
     rows: list[dict[str, Any]] = []
     skip = round(transient / base.Ts)

@@ -82,6 +82,16 @@ class Sensors:
     accel_variance: float = DEFAULT_ACCEL_VARIANCE
     support_accel_variance: float = DEFAULT_ACCEL_VARIANCE
 
+    @classmethod
+    def of(cls, design: Design) -> Sensors:
+        """The sensors the design's ``estimator`` describes, taken as the truth: its
+        encoder step for the motor and the load encoder, its accelerometer variance, its
+        support accelerometer's when it has one (else the default). The paper's
+        (:class:`NoiseSpec` defaults) give ``Sensors()``."""
+        e = design.estimator
+        return cls(e.encoder_step, e.encoder_step, e.accel_variance,
+                   e.support_accel_variance or DEFAULT_ACCEL_VARIANCE)
+
 
 @dataclass(frozen=True)
 class Environment:
@@ -228,7 +238,7 @@ def _assemble(design: Design, plant: SeaParams | None, environment: Environment 
         if not full:
             return A
         A, K, AK = A[0], K[0], AK[0]
-        sensors = Sensors() if sensors is None else sensors
+        sensors = Sensors.of(design) if sensors is None else sensors
         nK = -K
         AKM, D_u = AK @ d.M, nK @ d.M  # -K @ d.M is (-K) @ d.M
         B_v = np.concatenate([-Gu @ K @ d.M, AKM])
@@ -245,7 +255,7 @@ def _assemble(design: Design, plant: SeaParams | None, environment: Environment 
         if not full:
             return A
         A, Kb, nGuKb = A[0], Kb[0], nGuKb[0]
-        sensors = Sensors() if sensors is None else sensors
+        sensors = Sensors.of(design) if sensors is None else sensors
         nKb = -Kb
         D_u = nKb @ bd.D_sig
         B_v = np.concatenate([nGuKb @ bd.D_sig, bd.B_z])

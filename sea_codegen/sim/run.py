@@ -65,8 +65,9 @@ class Scenario:
         [s] (4 s in Sec. 6).
     substeps : int
         Plant sub-steps per sample (10: 0.1 ms at 1 kHz).
-    sensors : Sensors
-        Encoders and accelerometers (:class:`~sea_codegen.sim.loop.Sensors`).
+    sensors : Sensors or None
+        Encoders and accelerometers (:class:`~sea_codegen.sim.loop.Sensors`; None: those
+        the design's estimator describes, :meth:`~sea_codegen.sim.loop.Sensors.of`).
     force : callable
         ``f_ext(t)`` [N], vectorised over t [s].
     seed : int
@@ -103,7 +104,7 @@ class Scenario:
     plant: SeaParams | None = None
     duration: float = 4.0
     substeps: int = 10
-    sensors: Sensors = field(default_factory=Sensors)
+    sensors: Sensors | None = None
     force: Callable[[Array], Array] = field(default=chirp)
     seed: int = 0
     gravity: float = 0.0
@@ -239,7 +240,7 @@ def simulate(design: Design, scenario: Scenario | None = None,
     x_lr = None if scenario.reference is None else _reference_samples(scenario.reference, t)
     R = None if x_lr is None else x_lr[:, :design.n_ref]
     stepper, K = make_stepper(design, backend, reference=R is not None)
-    sensors = scenario.sensors
+    sensors = Sensors.of(design) if scenario.sensors is None else scenario.sensors
     rng = np.random.default_rng(scenario.seed)
     accel_noise = rng.normal(0.0, math.sqrt(sensors.accel_variance), n)
     support_noise = rng.normal(0.0, math.sqrt(sensors.support_accel_variance), n)
