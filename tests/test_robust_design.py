@@ -395,3 +395,34 @@ def test_coordinates_invert_the_candidate() -> None:
         cand = robust._candidate(x, base, fam)
         np.testing.assert_allclose(robust._coordinates(cand, fam, base), x, rtol=1e-12,
                                    atol=1e-12)
+
+
+def test_a_failed_check_steps_down_to_a_delta_found_robust(
+        monkeypatch: pytest.MonkeyPatch) -> None:
+    """The search finds robust designs up to ±2.75 % (ladder 1, 2 %, then bisection), the
+    fresh check fails at 2.75 % and passes at 2 %: the answer is 2 % with the design found
+    there, not 1.75 % (one resolution below 2.75 %, skipping the 2 % already found robust:
+    a new user's report)."""
+    searched: list[float] = []
+
+    def score(margin: float) -> robust.Score:
+        return robust.Score(margin, 0.5, 0.0, 0)
+
+    def fake_search(params: SeaParams, k_des: float, delta: float, *args: object,
+                    **kwargs: object) -> tuple[robust.SearchResult, np.ndarray]:
+        searched.append(delta)
+        cand = robust.Candidate(10.0 + delta, 1.0, NoiseSpec())
+        return (robust.SearchResult(delta, cand, score(1.0 if delta <= 0.0275 else -1.0), 1),
+                np.array([delta]))
+
+    def fake_check(params: SeaParams, k_des: float, result: robust.SearchResult,
+                   **kwargs: object) -> robust.Score:
+        return score(-1.0 if result.delta > 0.02 else 0.5)
+
+    monkeypatch.setattr(robust, "search", fake_search)
+    monkeypatch.setattr(robust, "check", fake_check)
+    out = robust.largest_delta(P, KD, robust.FAMILIES["paper"], resolution=0.01,
+                               ladder=(0.01, 0.02, 0.05))
+    assert out.delta == 0.02
+    assert out.result is not None and out.result.candidate.f_motor_hz == 10.02
+    assert 0.0175 not in searched and out.checked is not None and out.checked.margin == 0.5

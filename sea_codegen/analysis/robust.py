@@ -391,7 +391,8 @@ def largest_delta(params: SeaParams, k_des: float, family: Family,
     ``family``: the :data:`LADDER` is climbed (each search starting from the last robust
     design; a failure is searched again from the grid), then the bracket is bisected to
     ``resolution``; the answer is checked at fresh random draws (:func:`check`), and
-    :math:`\delta` is lowered by a step of ``resolution`` while that check fails.
+    :math:`\delta` is lowered while that check fails: by a step of ``resolution``, or to
+    the largest smaller :math:`\delta` the search found robust when that is larger.
     ``fidelity``: every design is also held to that band requirement.
 
     Raises
@@ -404,6 +405,7 @@ def largest_delta(params: SeaParams, k_des: float, family: Family,
     if not (math.isfinite(resolution) and 0 < resolution < 0.5):
         raise GainError(f"resolution must be in (0, 0.5), got {resolution!r}")
     trials: list[tuple[float, float]] = []
+    robust_at: dict[float, tuple[SearchResult, np.ndarray]] = {}
 
     def run(delta: float, start: np.ndarray | None) -> tuple[SearchResult, np.ndarray]:
         r, x = search(params, k_des, delta, family, noise, Ts, draws, start,
@@ -414,6 +416,8 @@ def largest_delta(params: SeaParams, k_des: float, family: Family,
             if r2.score.margin > r.score.margin:
                 r, x = r2, x2
         trials.append((delta, r.score.margin))
+        if r.robust:
+            robust_at[delta] = (r, x)
         if progress is not None:
             progress(f"robustness: {family.name}, ±{100 * delta:.3g} %: worst margin "
                      f"{r.score.margin:.4g} N s/m ({'robust' if r.robust else 'not robust'})")
@@ -458,8 +462,16 @@ def largest_delta(params: SeaParams, k_des: float, family: Family,
                  "fresh draws")
     checked = check(params, k_des, good, Ts=Ts) if lo > 0 else good.score
     while lo > 0 and (checked.margin < 0 or not _fidelity_ok(checked, fidelity)):
-        lo = max(0.0, lo - resolution)
-        good, x_good = run(lo, x_good)
+        # down by the resolution, or to a smaller delta the search already found robust
+        # if that is larger (its design is checked again, not searched for again)
+        below = [d for d in robust_at if d < lo]
+        step = max(0.0, lo - resolution)
+        if below and max(below) >= step:
+            lo = max(below)
+            good, x_good = robust_at[lo]
+        else:
+            lo = step
+            good, x_good = run(lo, x_good)
         checked = check(params, k_des, good, Ts=Ts) if lo > 0 else good.score
     return DeltaResult(family, k_des, lo, good, checked, bad, tuple(trials))
 
