@@ -412,12 +412,12 @@ def test_a_failed_check_steps_down_to_a_delta_found_robust(
                     **kwargs: object) -> tuple[robust.SearchResult, np.ndarray]:
         searched.append(delta)
         cand = robust.Candidate(10.0 + delta, 1.0, NoiseSpec())
-        return (robust.SearchResult(delta, cand, score(1.0 if delta <= 0.0275 else -1.0), 1),
+        return (robust.SearchResult(delta, cand, score(1.0 if delta <= 0.028 else -1.0), 1),
                 np.array([delta]))
 
     def fake_check(params: SeaParams, k_des: float, result: robust.SearchResult,
                    **kwargs: object) -> robust.Score:
-        return score(-1.0 if result.delta > 0.02 else 0.5)
+        return score(-1.0 if result.delta > 0.021 else 0.5)
 
     monkeypatch.setattr(robust, "search", fake_search)
     monkeypatch.setattr(robust, "check", fake_check)
@@ -425,4 +425,5 @@ def test_a_failed_check_steps_down_to_a_delta_found_robust(
                                ladder=(0.01, 0.02, 0.05))
     assert out.delta == 0.02
     assert out.result is not None and out.result.candidate.f_motor_hz == 10.02
-    assert 0.0175 not in searched and out.checked is not None and out.checked.margin == 0.5
+    assert 0.0275 < max(searched) and not any(0.0 < d < 0.02 and d != 0.01 for d in searched)
+    assert out.checked is not None and out.checked.margin == 0.5
