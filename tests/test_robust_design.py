@@ -342,6 +342,9 @@ def test_tune_fallback_holds_the_band_tolerance(capsys: pytest.CaptureFixture[st
     assert out["law"] == "seff-spring" and out["stable"] and out["passive"]  # as tune's
     assert out["checked_margin"] >= 0 and out["stiffness_error"] <= 0.01
     assert 0.1 < out["nominal_band_error"] <= 0.2
+    # the error over the box is reported too (a new user took the nominal one for it)
+    assert out["band_error"] >= out["nominal_band_error"]
+    assert 0 <= out["margin"] <= out["checked_margin"]  # the least of the two checks
     d = Design(P, Controller("seff-spring", KD, P=out["P"], D=out["D"],
                              force_gain=out["force_gain"],
                              velocity_gain=out["velocity_gain"]))

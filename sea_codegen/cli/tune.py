@@ -273,18 +273,23 @@ def _robust_fallback(args: argparse.Namespace, design: Design, result: TuneResul
     best = design.with_controller(Ctrl("seff-spring", c.k_des, P=P, D=D, u_max=c.u_max,
                                        force_gain=cand.force_factor,
                                        velocity_gain=cand.velocity_offset))
-    if args.out is not None:
-        write_design(best, args.out, args, "free gains on xdot_l and f_ext (robustness "
-                     f"family paper+gains), worst-case margin {r.score.margin:.4g} N s/m")
     from sea_codegen.analysis.fidelity import worst_error
 
+    # the margin the dense second check found (at the corners and fresh draws), the least
+    margin = min(r.score.margin, fresh.margin)
     band_error = worst_error(best, band_hz=args.band)  # nominal, as tune's objective
+    box_error = worst_error(best, args.uncertainty, args.band)  # over the box, as tune's
+    if args.out is not None:
+        write_design(best, args.out, args, "free gains on xdot_l and f_ext (robustness "
+                     f"family paper+gains), worst-case margin {margin:.4g} N s/m, "
+                     f"objective {100 * box_error:.4g} % over the box")
     out = {"accepted": True, "family": "paper+gains", "law": "seff-spring", "stable": True,
            "passive": True, "P": P, "D": D, "k_des": c.k_des,
-           "nominal_band_error": band_error, "band_hz": list(args.band),
+           "nominal_band_error": band_error, "band_error": box_error,
+           "band_hz": list(args.band),
            "band_tolerance": args.band_tolerance,
            "force_gain": cand.force_factor, "velocity_gain": cand.velocity_offset,
-           "f_motor_hz": cand.f_motor_hz, "zeta": cand.zeta, "margin": r.score.margin,
+           "f_motor_hz": cand.f_motor_hz, "zeta": cand.zeta, "margin": margin,
            "rho_max": r.score.rho, "stiffness_error": r.score.stiffness_error,
            "uncertainty": delta, "points": n_pts, "checked_margin": fresh.margin}
     if args.json:
@@ -295,12 +300,13 @@ def _robust_fallback(args: argparse.Namespace, design: Design, result: TuneResul
           f"{c.k_des:g} N/m (motor mode {cand.f_motor_hz:.4g} Hz, damping {cand.zeta:.3g})")
     print(f"no P, D alone holds over ±{100 * delta:g} %; with the gains on xdot_l and f_ext "
           f"free (family paper+gains of sea-codegen robustness): stable and passive at "
-          f"{n_pts} points of the box, margin min Re I = {r.score.margin:.4g} N s/m, "
+          f"{n_pts} points of the box, margin min Re I = {margin:.4g} N s/m, "
           f"largest spectral radius {r.score.rho:.5f}; stiffness without error within "
           f"{100 * r.score.stiffness_error:.2g} %; "
           f"{fresh.margin:.4g} N s/m at the corners and {CHECK_DRAWS} fresh draws")
-    print(f"fidelity without error: worst |I - I_t|/|I_t| = {100 * band_error:.3g} % over "
-          f"{args.band[0]:g}-{args.band[1]:g} Hz (held to --band-tolerance "
+    print(f"fidelity: worst |I - I_t|/|I_t| = {100 * box_error:.3g} % over the box, "
+          f"{100 * band_error:.3g} % without error, over "
+          f"{args.band[0]:g}-{args.band[1]:g} Hz (the latter held to --band-tolerance "
           f"{100 * args.band_tolerance:g} %; the P, D tuning of the first stage renders "
           f"{100 * result.nominal_objective:.3g} % without model error: robustness is bought "
           "with rendered damping; check the band you need, e.g. sea-codegen simulate "
