@@ -306,3 +306,20 @@ def test_band_tolerance_unused_is_said(capsys: pytest.CaptureFixture[str]) -> No
     assert "note: --band-tolerance not used" in capsys.readouterr().out
     assert main(["tune", "--params", "simulation", "--k-des", "k"]) == 0
     assert "--band-tolerance" not in capsys.readouterr().out
+
+
+def test_a_stable_but_slow_best_is_said_so_and_rho_max_relaxes_it(
+        capsys: pytest.CaptureFixture[str]) -> None:
+    """A stiff Voigt target on a light actuator (a new user's rotary joint in linear form):
+    the best tuning is stable but a mode decays slower than the default margin asks. The
+    refusal said 'no tuning keeps the sampled loop stable'; now it says stable but slower,
+    with the --rho-max that accepts it; with that, the next constraint (passivity) speaks."""
+    rot = SeaParams(M_m=0.012, B_m=0.4, M_l=0.03, B_l=0.08, k=350.0)
+    r = tune.tune(Design(rot, Controller("seff-voigt", 150.0, 1.5)))
+    assert not r.stable and r.rho_max < 1.0
+    assert "the best is stable but slower" in r.reason and "--rho-max 0.98" in r.reason
+    args = ["tune", "--params", "simulation", "--k-des", "k", "--json"]
+    assert main([*args, "--rho-max", "0.999"]) == 0
+    assert json.loads(capsys.readouterr().out)["rho_limit"] == 0.999
+    assert main([*args, "--rho-max", "1.5"]) == 2
+    assert "--rho-max: must be in (0, 1)" in capsys.readouterr().err

@@ -149,10 +149,14 @@ def refusal_reason(c: Controller, unc: dict[str, float], lim: Limits, stable: bo
     if errors:
         lower += " or the uncertainty"
     if not stable:
-        best = ("is unstable" if not math.isfinite(ev.rho) or ev.rho >= 1
-                else f"reaches spectral radius {ev.rho:.7f}")
-        return (f"no tuning keeps the sampled loop stable with spectral radius <= "
-                f"{lim.rho:.7f} and its gain margin ({what}; the best {best}): lower "
+        if not math.isfinite(ev.rho) or ev.rho >= 1:
+            return (f"no tuning keeps the sampled loop stable with spectral radius <= "
+                    f"{lim.rho:.7f} and its gain margin ({what}; the best is unstable): "
+                    f"lower {lower}")
+        return (f"no tuning keeps every mode of the loop within the decay margin, spectral "
+                f"radius <= {lim.rho:.7f} with its gain margin ({what}): the best is stable "
+                f"but slower, spectral radius {ev.rho:.7f}; accept it with --rho-max "
+                f"{math.ceil(ev.rho * 1e7) / 1e7:.7f} (tune; rho_max in Python), or lower "
                 f"{lower}")
     if lim.passive and not is_passive:
         return (f"stable, but no tuning keeps Re I(jw) >= 0 up to {nyq:g} Hz ({what}): the "

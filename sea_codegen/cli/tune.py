@@ -71,6 +71,14 @@ def parse_budget(text: str) -> float:
     return value
 
 
+def parse_radius(text: str) -> float:
+    """``--rho-max R``: a spectral radius in (0, 1)."""
+    value = parse_real(text)
+    if not 0.0 < value < 1.0:
+        raise argparse.ArgumentTypeError(f"must be in (0, 1), got {text!r}")
+    return value
+
+
 ROBUST_BAND_TOLERANCE = 0.1
 """Default ``--band-tolerance`` of the free-gains fallback: 10 % over the task band."""
 
@@ -95,6 +103,9 @@ def register(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
                    help="budget of the RMS motor force from the sensor noises [N]")
     p.add_argument("--x-noise-max", metavar="M", type=parse_budget, default=None,
                    help="limit of the load's noise-driven jitter, RMS position [m]")
+    p.add_argument("--rho-max", metavar="R", type=parse_radius, default=None,
+                   help="largest spectral radius accepted, in (0, 1) (default: every mode "
+                   "decays at least half as fast as the target's own load mode)")
     p.add_argument("--tune-force-psd", action="store_true",
                    help="also search the estimator's force_psd (SEFF)")
     p.add_argument("--no-robust", dest="robust", action="store_false",
@@ -133,8 +144,8 @@ def run(args: argparse.Namespace) -> int:
     progress = progress_printer(start, quiet=args.json)
     result = tune(design, args.uncertainty, band_hz=args.band,
                   passive=args.passive, u_noise_max=args.u_noise_max,
-                  x_noise_max=args.x_noise_max,
-                  tune_force_psd=args.tune_force_psd, progress=progress)
+                  x_noise_max=args.x_noise_max, tune_force_psd=args.tune_force_psd,
+                  rho_max=args.rho_max, progress=progress)
     if args.plot is not None:
         try:
             region_figure(result, args.plot, args.uncertainty, progress=progress)
