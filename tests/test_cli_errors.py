@@ -93,6 +93,10 @@ CASES: list[tuple[list[str], str]] = [
     ([*GAINS, "--b-des", "-1Bl"], "write a negative value with '='"),
     ([*GAINS, "--b-des=-1"], "must be >= 0"),
     ([*GAINS, "--b-des", "2kg"], "is not a number; write N s/m"),
+    # the message quotes what was typed, not the part before the suffix
+    (_with(GAINS, "--k-des", "0.5kk"), "'0.5kk' is not a number"),
+    (_with(GAINS, "--k-des", "nank"), "must be finite, got 'nank'"),
+    ([*GAINS, "--b-des", "2BlBl"], "'2BlBl' is not a number"),
     (_with(GAINS, "--P", "nan"), "must be finite, got 'nan'"),
     (_with(GAINS, "--P", "inf"), "must be finite"),
     (_with(GAINS, "--D", "abc"), "'abc' is not a number"),

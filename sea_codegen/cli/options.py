@@ -86,13 +86,16 @@ class Amount:
         return f"{self.value:g} {self.per}"
 
 
-def _parse_number(text: str, hint: str) -> float:
+def _parse_number(text: str, hint: str, typed: str | None = None) -> float:
+    """``float(text)``, finite; a message quotes ``typed`` (what the user wrote, of which
+    ``text`` may be the number part) or, without it, ``text``."""
+    shown = text if typed is None else typed
     try:
         value = float(text)
     except ValueError:
-        raise argparse.ArgumentTypeError(f"{text!r} is not a number; {hint}") from None
+        raise argparse.ArgumentTypeError(f"{shown!r} is not a number; {hint}") from None
     if not math.isfinite(value):
-        raise argparse.ArgumentTypeError(f"must be finite, got {text!r}; {hint}")
+        raise argparse.ArgumentTypeError(f"must be finite, got {shown!r}; {hint}")
     return value
 
 
@@ -103,8 +106,8 @@ def _parse_amount(text: str, suffixes: tuple[str, ...], per: str, hint: str) -> 
             factor_text = stripped[: -len(suffix)].strip().removesuffix("*").strip()
             if not factor_text:
                 return Amount(1.0, per)
-            return Amount(_parse_number(factor_text, hint), per)
-    return Amount(_parse_number(stripped, hint))
+            return Amount(_parse_number(factor_text, hint, typed=text), per)
+    return Amount(_parse_number(stripped, hint, typed=text))
 
 
 def parse_stiffness(text: str) -> Amount:
