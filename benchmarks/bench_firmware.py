@@ -1,4 +1,6 @@
-"""Cost per tick on an emulated Cortex-M4F (run: ``.venv/bin/python benchmarks/bench_firmware.py``).
+"""Cost per tick on an emulated Cortex-M4F (run: ``.venv/bin/python benchmarks/bench_firmware.py``;
+``--generated DIR`` measures another ``sea-codegen generate`` folder, ``--help`` lists the
+options).
 
 For SEFF spring, SEFF Voigt, BIC and BIC-AF (float32 generated code), the old hand-written
 baseline ``benchmarks/baseline_seff_spring.c`` (dense loops, no reference, no checks) and
@@ -30,6 +32,7 @@ gains and the reference (at 0 and moving), the float32 error bound of the tests,
 
 from __future__ import annotations
 
+import argparse
 import os
 import re
 import subprocess
@@ -52,6 +55,7 @@ from sea_codegen.params import SeaParams  # noqa: E402
 
 FW = ROOT / "firmware"
 GEN = Path(os.environ.get("SEA_BENCH_GENERATED", ROOT / "generated"))
+"""The default generated folder (``--generated`` overrides it)."""
 ARCH = ["-mcpu=cortex-m4", "-mthumb", "-mfloat-abi=hard", "-mfpu=fpv4-sp-d16"]
 CFLAGS = ["-std=c99", "-O2", "-ffp-contract=fast", "-Wall", "-Wextra", "-Werror",
           "-Wdouble-promotion", "-ffunction-sections", "-fdata-sections", "-fstack-usage"]
@@ -63,7 +67,7 @@ FLASH_GOAL = 1536
 @dataclass(frozen=True)
 class Impl:
     define: str
-    sources: tuple[str, ...]  # in generated/, or paths
+    sources: tuple[str, ...]  # in the generated folder, or paths
     funcs: tuple[str, ...]  # the step's functions (instructions, flash, stack)
     data: tuple[str, ...]  # its constants outside the functions (flash)
     struct: str | None  # the state struct and its header
@@ -115,7 +119,8 @@ def check_hand_structure(design: StepDesign) -> None:
         raise SystemExit(f"hand_seff_spring.c does not fit this design: {bad}")
 
 
-def _build(label: str, work: Path, moving: bool, debug: bool = False) -> tuple[Path, Path]:
+def _build(label: str, work: Path, moving: bool, gen: Path,
+           debug: bool = False) -> tuple[Path, Path]:
     impl = IMPLS[label]
     obj = work / (re.sub(r"\W+", "_", label) + ("_mov" if moving else "_rest")
                   + ("_g" if debug else ""))
@@ -123,12 +128,12 @@ def _build(label: str, work: Path, moving: bool, debug: bool = False) -> tuple[P
     extra = ["-DTUNING_AF=1.0f" if label == "BIC-AF" else "-DTUNING_AF=0.0f",
              f"-DMOVING_REF={int(moving)}"] + (["-g"] if debug else [])
     srcs = [HERE / "fw_bench.c", FW / "startup_m4.c", FW / "semihost.c"]
-    srcs += [GEN / s if "/" not in s else Path(s) for s in impl.sources]
+    srcs += [gen / s if "/" not in s else Path(s) for s in impl.sources]
     objs = []
     for src in srcs:
         o = obj / (src.stem + ".o")
         subprocess.run(["arm-none-eabi-gcc", *ARCH, *CFLAGS, f"-D{impl.define}", *extra,
-                        "-I", str(GEN), "-I", str(FW), "-I", str(work), "-I", str(HERE),
+                        "-I", str(gen), "-I", str(FW), "-I", str(work), "-I", str(HERE),
                         "-c", str(src), "-o", str(o)], check=True, cwd=obj)
         objs.append(o)
     elf = work / f"{obj.name}.elf"
@@ -180,21 +185,21 @@ def _stack(obj: Path, funcs: tuple[str, ...]) -> int:
     return sum(usage.get(f, 0) for f in funcs)
 
 
-def _state_bytes(work: Path, impl: Impl) -> int:
+def _state_bytes(work: Path, impl: Impl, gen: Path) -> int:
     if impl.struct is None:
         return 4 * 5  # the old baseline keeps x_pred[5] in the caller
     src = work / "sz.c"
     src.write_text(f'#include "{impl.header}"\nint s = sizeof({impl.struct});\n')
-    subprocess.run(["arm-none-eabi-gcc", *ARCH, "-O2", "-I", str(GEN), "-I", str(work),
+    subprocess.run(["arm-none-eabi-gcc", *ARCH, "-O2", "-I", str(gen), "-I", str(work),
                     "-S", str(src), "-o", str(work / "sz.s")], check=True)
     m = re.search(r"\.word\s+(\d+)", (work / "sz.s").read_text())
     return int(m.group(1)) if m else -1
 
 
-def sections(label: str, work: Path) -> list[tuple[str, float]]:
+def sections(label: str, work: Path, gen: Path = GEN) -> list[tuple[str, float]]:
     """Instructions per tick of ``label`` (reference moving) per section of its source:
     the last comment line at or above each executed instruction's source line."""
-    elf, _ = _build(label, work, moving=True, debug=True)
+    elf, _ = _build(label, work, moving=True, gen=gen, debug=True)
     funcs = IMPLS[label].funcs
     pcs: Counter[int] = Counter()
     with _trace(elf, work).open() as fh:
@@ -240,7 +245,35 @@ def _section_of(lines: list[str], line: int) -> str:
     return "entry, u_max and r tests, exit"
 
 
-def main() -> int:
+def _parser() -> argparse.ArgumentParser:
+    parser = argparse.ArgumentParser(
+        prog="bench_firmware.py",
+        description="Instructions per step, flash, state and stack of the float32 steps "
+        "(SEFF spring, SEFF Voigt, BIC, BIC-AF) on QEMU's Cortex-M4F (mps2-an386), next to "
+        "the old loop baseline and the hand-written fused SEFF spring step. Needs "
+        "arm-none-eabi-gcc and qemu-system-arm; takes a few seconds.",
+        epilog="The old baseline and the hand-written step always use the matrices of the "
+        "simulation preset (they are written for it); only the generated steps come from "
+        "--generated.")
+    parser.add_argument("--generated", metavar="DIR", type=Path, default=GEN,
+                        help="the folder written by 'sea-codegen generate' to measure "
+                        f"(default: {os.path.relpath(GEN, Path.cwd())}, the committed "
+                        "generated/ unless SEA_BENCH_GENERATED says otherwise)")
+    parser.add_argument("--sections", action="store_true",
+                        help="also split the instructions of the SEFF, BIC and hand steps "
+                        "by section of their source")
+    return parser
+
+
+def main(argv: list[str] | None = None) -> int:
+    parser = _parser()
+    args = parser.parse_args(argv)
+    gen: Path = args.generated.resolve()
+    needed = sorted({s for impl in IMPLS.values() for s in impl.sources if "/" not in s})
+    missing = [s for s in needed if not (gen / s).is_file()]
+    if missing:
+        parser.error(f"{args.generated} has no {', '.join(missing)}; give a folder written "
+                     "by 'sea-codegen generate'")
     design = design_step(SeaParams.preset("simulation"), "seff-spring")
     check_hand_structure(design)
     rows = []
@@ -250,13 +283,14 @@ def main() -> int:
         for label, impl in IMPLS.items():
             counts = []
             for moving in (False, True) if impl.reference else (False,):
-                elf, obj = _build(label, work, moving)
+                elf, obj = _build(label, work, moving, gen)
                 counts.append(_instructions(elf, impl.funcs, work))
             rows.append((label, counts, _flash(elf, impl.funcs + impl.data),
-                         _state_bytes(work, impl), _stack(obj, impl.funcs)))
-        split = [(label, sections(label, work)) for label in
+                         _state_bytes(work, impl, gen), _stack(obj, impl.funcs)))
+        split = [(label, sections(label, work, gen)) for label in
                  ("SEFF spring", "SEFF Voigt", "BIC", "hand fused (SEFF spring)")
-                 ] if "--sections" in sys.argv else []
+                 ] if args.sections else []
+    print(f"generated steps from {gen}")
     print("Cortex-M4F (QEMU mps2-an386), float32, -O2 -ffp-contract=fast, per step\n")
     print(f"{'step':26s} {'instr r=0':>10s} {'r moving':>10s} {'flash [B]':>10s} "
           f"{'state [B]':>10s} {'stack [B]':>10s}")
