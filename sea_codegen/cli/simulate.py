@@ -71,7 +71,8 @@ instead of a_l, no f_ext_hat; docs/simulation.md).
 
 --excite-u adds a known motor force to the controller's output (u logs the sum): the log of
 an identification experiment for 'sea-codegen identify' (docs/identification.md), e.g.
---input none --excite-u multisine:5,0.5-50 --duration 20 (a free load, 5 N RMS).
+--input none --excite-u multisine:5,0.5-50 --duration 20 (a free load, 5 N RMS), with
+--plant the actuator to be identified (without it the log only gives back --params).
 
 --reference moves the virtual spring's equilibrium: the step gets x_lr and its derivatives
 (r) and renders -f_ext = (M_l s + B_l) s X_l + Z(s) s (X_l - X_lr); k [and b for Voigt] are
@@ -95,8 +96,9 @@ examples:
   {PROG} simulate --law bic-af --k-des k --P 40000 --D 400 --input step --duration 2
   {PROG} simulate --law seff-voigt --k-des 0.5k --b-des 0.5Bl --input sine:2 --csv run.csv
   {PROG} simulate --design my_design.toml --input force.csv --plot run.png
-  {PROG} simulate --params guess.toml --k-des k --input none \
+  {PROG} simulate --params guess.toml --k-des k --input none --plant true.toml \\
       --excite-u multisine:5,0.5-50 --duration 20 --csv id.csv   # then: {PROG} identify
+  {PROG} simulate --design my_design.toml --plant true.toml   # on another actuator
   {PROG} simulate --params experiment --k-des 2k --reference chirp --environment 1000,5
   {PROG} simulate --design my_design.toml --reference step --ref-amplitude 0.005 --plot s.png
   {PROG} simulate --sec7
