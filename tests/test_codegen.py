@@ -238,7 +238,9 @@ def test_x_post_units_follow_the_state(regenerated: Path) -> None:
 def test_embedding_doc_handler_compiles_with_sea_design(tmp_path: Path) -> None:
     """docs/embedding.md's interrupt handler and set_stiffness, which take the tuning and
     u_max from sea_design.h, compile strictly and run (stub drivers, the committed float32
-    step, the sea_design.h of examples/my_design.toml)."""
+    step, the sea_design.h of examples/my_design.toml); the handler counts consecutive
+    rejections only (a good tick restarts the count) and latches the safe state (drive
+    off, u = 0) after MAX_REJECTED of them."""
     from sea_codegen.numeric.design import load_design
 
     doc = (ROOT / "docs" / "embedding.md").read_text(encoding="utf-8")
@@ -247,8 +249,10 @@ def test_embedding_doc_handler_compiles_with_sea_design(tmp_path: Path) -> None:
     assert len(blocks) == 2 and "SEA_DESIGN_TUNING" in blocks[0] + blocks[1]
     header = emit.design_header(load_design(ROOT / "examples" / "my_design.toml"))
     (tmp_path / "sea_design.h").write_text(header)
-    stubs = ("static int fault_count;\n"
-             "static float encoder_read_m(void) { return 1e-4f; }\n"
+    stubs = ("static int disabled;\n"
+             "static void motor_disable(void) { disabled = 1; }\n"
+             "static float enc = 1e-4f;\n"
+             "static float encoder_read_m(void) { return enc; }\n"
              "static float accelerometer_read_mps2(void) { return 0.0f; }\n"
              "static void trajectory_sample(float r[3]) { r[0] = r[1] = r[2] = 0.0f; }\n"
              "static float applied;\n"
@@ -258,7 +262,16 @@ def test_embedding_doc_handler_compiles_with_sea_design(tmp_path: Path) -> None:
     code = code[:at] + stubs + code[at:] + blocks[1] + (
         "int main(void) { if (control_init() != 0) return 1; SysTick_Handler();"
         " set_stiffness(2000.0f); SysTick_Handler();"
-        " return fault_count != 0 || !(applied == applied) || gains != gains_b; }\n")
+        " if (rejected != 0 || disabled || !drive_enabled || !(applied == applied)"
+        " || gains != gains_b) return 1;"
+        # two rejected ticks, a good one (the count restarts), then MAX_REJECTED in a row
+        " enc = __builtin_nanf(\"\"); SysTick_Handler(); SysTick_Handler();"
+        " if (rejected != 2u || disabled) return 2;"
+        " enc = 1e-4f; SysTick_Handler(); if (rejected != 0u) return 3;"
+        " enc = __builtin_nanf(\"\"); for (unsigned i = 0; i < MAX_REJECTED; ++i)"
+        " SysTick_Handler();"
+        " enc = 1e-4f; SysTick_Handler();"
+        " return !disabled || drive_enabled || applied != 0.0f ? 4 : 0; }\n")
     prog = tmp_path / "handler.c"
     prog.write_text(code)
     exe = tmp_path / "handler"
@@ -267,4 +280,4 @@ def test_embedding_doc_handler_compiles_with_sea_design(tmp_path: Path) -> None:
                         str(COMMITTED / "seff_spring_f32_api.c"), "-o", str(exe), "-lm"],
                        capture_output=True, text=True)
     assert r.returncode == 0, r.stderr
-    assert subprocess.run([str(exe)]).returncode == 0
+    assert subprocess.run([str(exe)]).returncode == 0  # 2, 3, 4: the fault handling
