@@ -186,6 +186,19 @@ def test_non_finite_sensor_keeps_state(elfs: dict[str, Path], tmp_path: Path) ->
     assert np.sum(run.status != OK) == 2
 
 
+def test_run_firmware_takes_a_relative_elf_path(elfs: dict[str, Path], tmp_path: Path,
+                                                monkeypatch: pytest.MonkeyPatch) -> None:
+    """QEMU runs in the work folder: an ELF path relative to the caller's folder worked only
+    when absolute (a user running the firmware from the docs)."""
+    d = design_step(PARAMS, "seff-spring")
+    ys = _record("seff-spring", (PARAMS.k, 4000.0, 60.0), seed=3)[:10].copy()
+    elf = elfs["seff_spring"]
+    monkeypatch.chdir(elf.parent)
+    run = emulator.run_firmware(Path(elf.name), ys, (PARAMS.k, 4000.0, 60.0), U_MAX, d.n,
+                                d.n + d.n_ref, tmp_path / "work")
+    assert np.all(run.status == OK) and run.u.shape == (10,)
+
+
 @pytest.mark.parametrize(
     ("name", "good", "bad"),
     [  # the refused tuning of issue 11 (k + P <= 0), b_des < 0, BIC with 1 + Λ_P = 0

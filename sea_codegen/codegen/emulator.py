@@ -78,7 +78,8 @@ def _qemu_cmd(elf: Path) -> list[str]:
     """The QEMU command line that runs ``elf`` on ``mps2-an386`` (semihosting, icount)."""
     return ["qemu-system-arm", "-M", "mps2-an386", "-cpu", "cortex-m4", "-nographic",
             "-monitor", "none", "-serial", "none", "-icount", "shift=0",
-            "-semihosting-config", "enable=on,target=native", "-kernel", str(elf)]
+            "-semihosting-config", "enable=on,target=native", "-kernel",
+            str(Path(elf).resolve())]  # QEMU runs in the work folder: a relative path too
 
 
 def run_firmware(
