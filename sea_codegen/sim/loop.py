@@ -84,10 +84,8 @@ class Sensors:
 
     @classmethod
     def of(cls, design: Design) -> Sensors:
-        """The sensors the design's ``estimator`` describes, taken as the truth: its
-        encoder step for the motor and the load encoder, its accelerometer variance, its
-        support accelerometer's when it has one (else the default). The paper's
-        (:class:`NoiseSpec` defaults) give ``Sensors()``."""
+        """The sensors the design's ``estimator`` describes, as the truth: its encoder
+        step (both encoders), its accelerometers' variances (support: the default if 0)."""
         e = design.estimator
         return cls(e.encoder_step, e.encoder_step, e.accel_variance,
                    e.support_accel_variance or DEFAULT_ACCEL_VARIANCE)
