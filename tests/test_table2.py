@@ -169,3 +169,35 @@ def test_table2_on_an_actuator_where_bic_af_2k_has_no_stable_tuning(
     assert bad[0]["k_err_pct"] is None and bad[0]["stable"] is False
     assert "BIC-AF cannot render k_des = 16000 N/m stably" in bad[0]["reason"]
     assert all(r["stable"] and math.isfinite(r["k_err_pct"]) for r in rows if r not in bad)
+
+
+def test_compare_runs_the_three_controllers_at_the_designs_target(
+        capsys: pytest.CaptureFixture[str]) -> None:
+    """simulate --compare: BIC, BIC-AF and SEFF at the design's own k_des (and b_des), the
+    Table 2 computation with other cases; at k_des = k its rows are Table 2's k rows bit
+    for bit (a second path to the same numbers)."""
+    from sea_codegen.numeric.design import Controller
+
+    p = SeaParams.preset("simulation")
+    d = Design(p, Controller("seff-spring", p.k))
+    cases = t2.design_cases(d)
+    assert [c[3] for c in cases] == ["BIC", "BIC-AF", "SEFF"] and cases[0][1] == 1.0
+    assert [c[3] for c in t2.design_cases(d.with_controller(
+        Controller("seff-voigt", 2 * p.k, 3.0)))] == ["BIC-AF", "SEFF"]
+    assert main(["simulate", "--compare", "--params", "simulation", "--k-des", "k",
+                 "--json", "--jobs", "1"]) == 0
+    rows = json.loads(capsys.readouterr().out)["rows"]
+    assert main(["simulate", "--table2", "--json", "--jobs", "1"]) == 0
+    table = {(r["case"], r["controller"]): r for r in json.loads(capsys.readouterr().out)["rows"]}
+    for r in rows:
+        ref = table[("k", r["controller"])]
+        assert {k: v for k, v in r.items() if k != "case"} == \
+            {k: v for k, v in ref.items() if k != "case"}
+    for bad, says in ((["--table2"], "--table2 and --compare are two different runs"),
+                      (["--sec7"], "--compare and --sec7 are two different runs"),
+                      (["--P", "1", "--D", "1"], "--P, --D: option(s) of a one-design run")):
+        assert main(["simulate", "--compare", "--params", "simulation", "--k-des", "k",
+                     *bad]) == 2
+        assert says in capsys.readouterr().err
+    with pytest.raises(SimulationError, match="needs the design's target"):
+        t2.design_cases(Design(p))

@@ -22,7 +22,7 @@ import dataclasses
 import math
 import multiprocessing
 import os
-from collections.abc import Callable
+from collections.abc import Callable, Sequence
 from concurrent.futures import ProcessPoolExecutor, as_completed
 from dataclasses import dataclass
 from typing import Any
@@ -117,13 +117,38 @@ def default_jobs(rows: int = 13) -> int:
     return max(1, min(rows, cpus or 1))
 
 
+def design_cases(design: Design) -> list[Case]:
+    """The rows that compare BIC (k_des <= k only), BIC-AF and SEFF at the design's own
+    target (its controller's ``k_des`` and ``b_des``), for :func:`table2`'s ``cases``.
+
+    Raises
+    ------
+    SimulationError
+        Without a controller, or for a Voigt target on an actuator with ``B_l = 0`` (the
+        cases state b_des as a multiple of B_l).
+    """
+    c = design.controller
+    if c is None:
+        raise SimulationError("comparing the controllers needs the design's target: a "
+                              "[controller] table or --k-des (and --b-des)")
+    p = design.sea
+    if c.b_des is not None and c.b_des > 0 and p.B_l == 0:
+        raise SimulationError("B_l = 0: a Voigt target cannot be stated as a multiple of it")
+    bf = None if c.b_des is None else (c.b_des / p.B_l if p.B_l else 0.0)
+    name = f"{c.k_des:g}" + ("" if c.b_des is None else f",{c.b_des:g}")
+    return [(name, c.k_des / p.k, bf, kind) for kind in CONTROLLERS
+            if not (kind == "BIC" and c.k_des > p.k)]
+
+
 def table2(design: Design | None = None, seed: int = 0, backend: Backend = "c",
            bic_law: BicLaw = "ff_ref",
-           progress: Callable[[str], None] | None = None, jobs: int | None = None
+           progress: Callable[[str], None] | None = None, jobs: int | None = None,
+           cases: Sequence[Case] | None = None
            ) -> tuple[list[Table2Row], dict[str, SimResult]]:
     """Run the five cases of Sec. 6 for BIC (k_des <= k only), BIC-AF and SEFF on
     ``design`` (default: the simulation preset); its controller, if any, gives the BIC
-    filter settings, the cases give the laws and targets.
+    filter settings, the cases give the laws and targets (``cases``: other rows, e.g.
+    :func:`design_cases`).
 
     ``jobs`` worker processes run the rows (default :func:`default_jobs`; 1: all in this
     process); ``progress`` gets a line as each row is done. A row that cannot be tuned
@@ -136,7 +161,7 @@ def table2(design: Design | None = None, seed: int = 0, backend: Backend = "c",
         row's reason).
     """
     base = Design(SeaParams.preset("simulation")) if design is None else design
-    cases = _cases()
+    cases = _cases() if cases is None else list(cases)
     n_jobs = default_jobs(len(cases)) if jobs is None else jobs
     if n_jobs < 1:
         raise SimulationError(f"jobs must be >= 1, got {jobs!r}")

@@ -123,6 +123,10 @@ def register(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
                        epilog=EPILOG, formatter_class=argparse.RawDescriptionHelpFormatter)
     p.add_argument("--table2", action="store_true",
                    help="run the five cases of the paper's Table 2 instead of one design")
+    p.add_argument("--compare", action="store_true",
+                   help="BIC (k_des <= k), BIC-AF and SEFF at the design's own target "
+                   "(--k-des, --b-des or its [controller]), each tuned by the default tuning, "
+                   "in Table 2's columns")
     p.add_argument("--sec7", action="store_true",
                    help="re-run the experiments of Sec. 7 instead (experiment preset, 3 mm "
                    "0.2-3 Hz reference chirp over 10 s, soft environment 1000 N/m, 5 N s/m; "
@@ -166,11 +170,12 @@ def register(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
 
 def run(args: argparse.Namespace) -> int:
     """``--table2``, ``--sec7``, or one design."""
-    if args.table2 and args.sec7:
-        raise CliError("--table2 and --sec7 are two different runs; give one")
-    if args.jobs is not None and not args.table2:
-        raise CliError("--jobs sets the worker processes of --table2; give --table2 or drop "
-                       "--jobs")
+    if args.sec7 and (args.table2 or args.compare):
+        raise CliError(f"{'--table2' if args.table2 else '--compare'} and --sec7 are two "
+                       "different runs; give one")
+    if args.jobs is not None and not (args.table2 or args.compare):
+        raise CliError("--jobs sets the worker processes of --table2 / --compare; give one "
+                       "or drop --jobs")
     if args.sec7:
         given = [f"--{name.replace('_', '-')}" for name in _SINGLE_OPTIONS
                  if getattr(args, name) is not None]
@@ -180,31 +185,43 @@ def run(args: argparse.Namespace) -> int:
             raise CliError(f"{', '.join(given).replace('_', '-')}: --sec7 runs its own "
                            "cases on the experiment preset at 1 kHz: drop them or --sec7")
         return run_sec7(args)
-    if args.table2:
+    if args.table2 or args.compare:
+        if args.table2 and args.compare:
+            raise CliError("--table2 and --compare are two different runs; give one")
+        target = ("k_des", "b_des") if args.compare else ()
         given = [f"--{name.replace('_', '-')}" for name in _SINGLE_OPTIONS
-                 if getattr(args, name) is not None]
+                 if getattr(args, name) is not None and name not in target]
         if given:
-            raise CliError(f"{', '.join(given)}: option(s) of a one-design run; --table2 runs "
-                           "its own cases over the Sec. 6 chirp: drop them or --table2")
-        return run_table2(args)
+            what = "--compare" if args.compare else "--table2"
+            raise CliError(f"{', '.join(given)}: option(s) of a one-design run; {what} runs "
+                           f"its own rows over the Sec. 6 chirp: drop them or {what}")
+        return run_table2(args, compare=args.compare)
     return run_one(args)
 
 
-def run_table2(args: argparse.Namespace) -> int:
-    """Run Table 2 and print it next to the paper's."""
-    from sea_codegen.analysis.table2 import table2
+def run_table2(args: argparse.Namespace, compare: bool = False) -> int:
+    """Run Table 2 and print it next to the paper's; ``compare``: the three controllers at
+    the design's own target instead (:func:`~sea_codegen.analysis.table2.design_cases`)."""
+    from sea_codegen.analysis.table2 import design_cases, table2
     from sea_codegen.derive.tables import table2 as paper_table2
     from sea_codegen.params import SeaParams
 
     design = design_from_args(args)
+    cases = None
+    if compare:
+        ctrl, _ = controller_from_args(args, design, refuse_bic_above_k=False)
+        design = design.with_controller(ctrl)
+        cases = design_cases(design)
     start = time.perf_counter()
     progress = progress_printer(start, quiet=args.json)
     rows, _ = table2(design, seed=args.seed, backend=args.backend,
-                     bic_law=args.bic_law or "ff_ref", progress=progress, jobs=args.jobs)
+                     bic_law=args.bic_law or "ff_ref", progress=progress, jobs=args.jobs,
+                     cases=cases)
     if args.json:
         print(json.dumps({"rows": [r.as_json_dict() for r in rows]}))
         return 0
-    paper = paper_table2() if design.sea == SeaParams.preset("simulation") else {}
+    paper = ({} if compare or design.sea != SeaParams.preset("simulation")
+             else paper_table2())
     print(f"{'case':11s} {'controller':10s} {'k err %':>8s} {'b err %':>8s} {'M err %':>8s}"
           f" {'u rms N':>8s} {'stable':>6s}   paper (k, b, M) %")
     for r in rows:
