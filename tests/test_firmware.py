@@ -309,9 +309,7 @@ def test_free_gains_design_firmware_matches_reference(tmp_path: Path) -> None:
     src = design.write(tmp_path / "free.toml")
     gen, out = tmp_path / "gen", tmp_path / "fw"
     assert main(["generate", "--design", str(src), "--out", str(gen)]) == 0
-    elfs = subprocess.run(["bash", str(ROOT / "firmware" / "build.sh"), str(out), str(gen)],
-                          check=True, capture_output=True, text=True).stdout.split()
-    elf = next(Path(e) for e in elfs if Path(e).name == "seff_spring.elf")
+    elf = emulator.build_firmware(out, gen)["seff_spring"]  # the design's C, not generated/
     d = design.seff_step()
     K64 = design.all_gains()
     tuning = (2 * PARAMS.k, 7893.13, 234.0)

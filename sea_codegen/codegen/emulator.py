@@ -41,9 +41,12 @@ def toolchain_available() -> bool:
     )
 
 
-def build_firmware(out_dir: Path) -> dict[str, Path]:
-    """Run ``firmware/build.sh`` into ``out_dir``; return ``{controller: ELF path}``."""
-    r = subprocess.run(["bash", str(FIRMWARE_DIR / "build.sh"), str(out_dir)],
+def build_firmware(out_dir: Path, generated_dir: Path | None = None) -> dict[str, Path]:
+    """Run ``firmware/build.sh`` into ``out_dir`` on the generated C of ``generated_dir``
+    (default the committed ``generated/``, the paper's design; e.g. the folder of
+    ``sea-codegen generate --design FILE --out DIR``); return ``{controller: ELF path}``."""
+    extra = [] if generated_dir is None else [str(generated_dir)]
+    r = subprocess.run(["bash", str(FIRMWARE_DIR / "build.sh"), str(out_dir), *extra],
                        capture_output=True, text=True)
     if r.returncode != 0:
         raise EmulatorError(f"firmware build failed:\n{r.stderr.strip()}")
