@@ -116,7 +116,7 @@ def test_the_sensors_are_the_designs_estimators() -> None:
     the paper's (a new user's 17-bit rotary encoder got the paper's 0.1 µm: u RMS 31x
     low). The paper's NoiseSpec gives the paper's Sensors()."""
     from sea_codegen.numeric.design import Controller, Design
-    from sea_codegen.sim.loop import Sensors, assemble_loop
+    from sea_codegen.sim.loop import Sensors, assemble_loop, predict_noise_and_jitter
     from sea_codegen.sim.run import Scenario, simulate
 
     sim = SeaParams.preset("simulation")
@@ -128,7 +128,11 @@ def test_the_sensors_are_the_designs_estimators() -> None:
     assert (s.encoder_step, s.load_encoder_step, s.accel_variance) == (5e-5, 5e-5, 0.5)
     loop = assemble_loop(d)
     assert np.array_equal(loop.V, np.diag([5e-5**2 / 12, 0.5]))
-    assert np.array_equal(loop.A, assemble_loop(d, sensors=s).A)
+    # tune's noise figures: the loop without sensors predicts what the explicit ones do
+    assert predict_noise_and_jitter(loop) == predict_noise_and_jitter(
+        assemble_loop(d, sensors=s))
+    assert predict_noise_and_jitter(loop)[0] > 10 * predict_noise_and_jitter(
+        assemble_loop(d, sensors=Sensors()))[0]
     quiet = Scenario(duration=1.0, force=lambda t: 0.0 * t)
     u_noisy = simulate(d, quiet).u[200:]
     assert np.array_equal(u_noisy, simulate(d, Scenario(duration=1.0, force=lambda t: 0.0 * t,

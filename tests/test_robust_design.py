@@ -428,5 +428,6 @@ def test_a_failed_check_steps_down_to_a_delta_found_robust(
                                ladder=(0.01, 0.02, 0.05))
     assert out.delta == 0.02
     assert out.result is not None and out.result.candidate.f_motor_hz == 10.02
-    assert 0.0275 < max(searched) and not any(0.0 < d < 0.02 and d != 0.01 for d in searched)
+    # 2 % searched once (the ladder; its design reused), nothing between 1 % and 2 %
+    assert searched.count(0.02) == 1 and not any(0.01 < d < 0.02 for d in searched)
     assert out.checked is not None and out.checked.margin == 0.5

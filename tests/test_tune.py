@@ -232,7 +232,8 @@ def test_verify_finds_the_extremes_between_the_grid_points() -> None:
     err = np.abs(sampled_impedance(d, w) - T) / np.abs(T)
     assert float(err.max()) <= v.error * (1 + 1e-9)
     assert v.error == pytest.approx(float(err.max()), rel=1e-4)
-    assert v.error_hz == pytest.approx(target_resonance(d) / (2 * np.pi), rel=0.05)
+    assert v.error_hz == pytest.approx(target_resonance(MINE.M_l, 4000.0) / (2 * np.pi),
+                                       rel=0.05)
     wn = np.logspace(-1, math.log10(0.999 * math.pi / d.Ts), 50000)
     re = sampled_impedance(d, wn).real
     assert float(re.min()) >= v.re_min - 1e-12

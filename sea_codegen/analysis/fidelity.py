@@ -87,7 +87,7 @@ def _merged(grid: np.ndarray, extra: Sequence[float], lo: float, hi: float) -> n
     return np.unique(np.concatenate([grid, inside])) if inside else grid
 
 
-@functools.cache
+@functools.lru_cache(maxsize=64)
 def _grids(band_hz: tuple[float, float], Ts: float, extra: tuple[float, ...] = ()
            ) -> tuple[np.ndarray, np.ndarray]:
     """(task band, band + Nyquist grid) [rad/s] of :func:`evaluate`, with the ``extra``
@@ -116,11 +116,11 @@ def _band_target(M_l: float, k_des: float, b: float, band_hz: tuple[float, float
     return target, mag
 
 
-def target_resonance(design: Design) -> float:
+def target_resonance(M_l: float, k_des: float) -> float:
     """The angular frequency [rad/s] where the target's magnitude is least,
-    :math:`\\sqrt{k_{des}/M_l}`: there :math:`|I_t| = b`, and the relative error of a
-    rendered impedance is largest."""
-    return math.sqrt(design.require_controller().k_des / design.sea.M_l)
+    :math:`\\sqrt{k_{des}/M_l}` (``M_l`` [kg], ``k_des`` [N/m]): there :math:`|I_t| = b`,
+    and the relative error of a rendered impedance is largest."""
+    return math.sqrt(k_des / M_l)
 
 
 def rho_limit(design: Design, margin: float = RHO_MARGIN) -> float:
@@ -273,7 +273,7 @@ def verify(design: Design, believed: Sequence[SeaParams], band_hz: tuple[float, 
     """
     c = design.require_controller()
     b = design.sea.B_l if c.b_des is None else c.b_des
-    wb, wn = dense_grids(band_hz, design.Ts, target_resonance(design))
+    wb, wn = dense_grids(band_hz, design.Ts, design.sea.M_l, c.k_des)
     out = Verified(0.0, math.nan, math.inf, math.nan)
     for ctrl in dict.fromkeys(believed):
         candidate = design if ctrl == design.sea else design.replace(sea=ctrl)
@@ -289,22 +289,27 @@ def verify(design: Design, believed: Sequence[SeaParams], band_hz: tuple[float, 
     return out
 
 
-def dense_grids(band_hz: tuple[float, float], Ts: float, resonance: float
+def dense_grids(band_hz: tuple[float, float] | None, Ts: float, M_l: float, k_des: float
                 ) -> tuple[np.ndarray, np.ndarray]:
     """(band, up to Nyquist) [rad/s] of :func:`verify`: :data:`_N_CHECK_BAND` log points
-    over the band with the target's ``resonance`` [rad/s] when inside it, and
+    over the band (none for ``band_hz`` None) with the target's resonance
+    (:func:`target_resonance` of ``M_l`` [kg], ``k_des`` [N/m]) when inside it, and
     :data:`_N_CHECK` log points from 0.1 rad/s to 0.999 of Nyquist."""
+    wn = np.logspace(-1, math.log10(0.999 * math.pi / Ts), _N_CHECK)
+    if band_hz is None:
+        return np.zeros(0), wn
     lo, hi = 2 * math.pi * float(band_hz[0]), 2 * math.pi * float(band_hz[1])
-    wb = _merged(np.logspace(math.log10(lo), math.log10(hi), _N_CHECK_BAND), [resonance],
-                 lo, hi)
-    return wb, np.logspace(-1, math.log10(0.999 * math.pi / Ts), _N_CHECK)
+    wb = _merged(np.logspace(math.log10(lo), math.log10(hi), _N_CHECK_BAND),
+                 [target_resonance(M_l, k_des)], lo, hi)
+    return wb, wn
 
 
 def verify_loop(loop: Loop, plant: SeaParams, k_des: float, b: float, wb: np.ndarray,
                 wn: np.ndarray) -> Verified:
     """:func:`verify` of one stable loop on ``plant``, against the target
     :math:`M_l s + b + k_{des}/s`, on the grids ``wb`` (band) and ``wn`` (up to Nyquist)
-    [rad/s] (:func:`dense_grids`) with the extremes refined."""
+    [rad/s] (:func:`dense_grids`) with the extremes refined (an empty ``wb``: the error is
+    nan)."""
 
     def re(w: np.ndarray) -> np.ndarray:
         return loop_impedance(loop, plant, w).real
@@ -315,6 +320,8 @@ def verify_loop(loop: Loop, plant: SeaParams, k_des: float, b: float, wb: np.nda
         return -np.abs(loop_impedance(loop, plant, w) - target) / np.abs(target)
 
     re_w, re_min = _least(re, wn, re(wn))
+    if not wb.size:  # no band: the margin alone
+        return Verified(math.nan, math.nan, re_min, re_w / (2 * math.pi))
     error_w, neg = _least(neg_error, wb, neg_error(wb))
     return Verified(-neg, error_w / (2 * math.pi), re_min, re_w / (2 * math.pi))
 

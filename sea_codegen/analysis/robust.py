@@ -128,8 +128,8 @@ def score(params: SeaParams, k_des: float, cand: Candidate,
             m = float(np.min(I[:len(ws) + len(wn)].real))
             checked = None
             if dense:
-                checked = verify_loop(loop, params, k_des, params.B_l, *dense_grids(
-                    band_hz or _STIFF_HZ, Ts, math.sqrt(k_des / params.M_l)))
+                checked = verify_loop(loop, params, k_des, params.B_l,
+                                      *dense_grids(band_hz, Ts, params.M_l, k_des))
                 m = min(m, checked.re_min)
             if i == 0:
                 stiff = stiffness_error(I[:len(ws)], ws, params.M_l, k_des)

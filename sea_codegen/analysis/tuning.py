@@ -101,7 +101,8 @@ _CLUSTER = tuple(1 + 0.005 * i for i in range(-10, 11))
 """The frequencies a missed extreme adds, relative to it (±5 % in steps of 0.5 %)."""
 _FLOOR = 1e-4
 """After the dense check found Re I < 0 between the grid points, the grids' least Re I must
-be at least this fraction of the target's damping."""
+be at least this fraction of the penalties' scale (the target's damping b, at least
+1e-3 sqrt(k_des M_l))."""
 
 
 def _controller_for_tuning(design: Design) -> Controller:
@@ -220,7 +221,7 @@ def tune(design: Design, uncertainty: dict[str, float] | None = None,
     noisy: dict[bytes, Evaluation] = {}
     # frequencies [rad/s] the grids add: the target's resonance (in the band), then the
     # extremes the dense check finds between the grid points
-    w_r = target_resonance(design)
+    w_r = target_resonance(design.sea.M_l, c.k_des)
     floor = [0.0]  # the least Re I on the grids a passive candidate needs [N s/m]
     extra: list[float] = [w_r] if 2 * math.pi * lo_hz < w_r < 2 * math.pi * hi_hz else []
 
