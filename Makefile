@@ -1,8 +1,8 @@
 # sea-codegen developer entry points.  `make demo` and `make test` each create .venv first.
 #
-#   make venv       create .venv and install the package with its dev extras
-#                   (re-run only when pyproject.toml changes)
-#   make test       toolchain + lint + typecheck + pytest
+#   make venv       create .venv and install the package with its dev extras at the exact
+#                   versions of constraints.txt (re-run when it or pyproject.toml changes)
+#   make test       toolchain + lint + typecheck + pytest (on every core; JOBS=1: serial)
 #   make toolchain  check the embedded toolchain (arm-none-eabi-gcc, newlib, qemu-system-arm,
 #                   objdump); as root with apt-get install what is missing, otherwise stop
 #                   with the command that installs it (firmware/install-toolchain.sh)
@@ -33,14 +33,22 @@ DEMO_GAINS := gains --params simulation --k-des 2k --P 4000 --D 60
 
 venv: $(STAMP)
 
-$(STAMP): pyproject.toml
+$(STAMP): pyproject.toml constraints.txt
 	@$(PYTHON) -c 'import sys; sys.exit(sys.version_info < (3, 11))' || { \
 	  echo "error: $(PYTHON) is $$($(PYTHON) --version 2>&1); sea-codegen needs Python >= 3.11" \
 	       "(set PYTHON=python3.11)" >&2; exit 1; }
 	$(PYTHON) -m venv $(VENV) || { rm -rf $(VENV); \
 	  echo "error: '$(PYTHON) -m venv' failed; on Debian/Ubuntu install python3-venv" \
 	       "(sudo apt-get install python3-venv)" >&2; exit 1; }
-	$(BIN)/pip install -e '.[dev]'
+	@echo "venv: pip and sea-codegen[dev] at the versions of constraints.txt (pip -q)"
+	$(BIN)/python -m pip install -q -c constraints.txt pip setuptools
+	@# built with the venv's pinned setuptools (build isolation would fetch the newest one
+	@# [build-system] allows); setuptools' one notice on editable installs is not printed
+	PYTHONWARNINGS=ignore::UserWarning:setuptools.command.editable_wheel \
+	  $(BIN)/python -m pip install -q -c constraints.txt --no-build-isolation -e '.[dev]'
+	@echo "venv: $$($(BIN)/python -m pip freeze --exclude-editable | wc -l) distributions," \
+	      "$$($(BIN)/mypy --version | cut -d' ' -f1-2), $$($(BIN)/ruff --version)," \
+	      "pytest $$($(BIN)/python -c 'import pytest; print(pytest.__version__)')"
 	touch $@
 
 lint: $(STAMP)
@@ -53,8 +61,10 @@ toolchain:
 	@bash firmware/install-toolchain.sh
 
 # toolchain first: without it make stops there (with -j: at the latest before pytest)
+# pytest on every core (pytest-xdist; JOBS=1 runs it in this process), slowest tests first
+JOBS ?= auto
 test: toolchain $(STAMP) lint typecheck
-	$(BIN)/python -m pytest -q
+	$(BIN)/python -m pytest -q -n $(JOBS)
 
 derive: $(STAMP)
 	@start=$$(date +%s.%N); \

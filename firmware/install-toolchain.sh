@@ -36,9 +36,11 @@ read -r -a need <<<"$(missing_packages)"
 ((${#need[@]})) || exit 0
 
 if [[ $EUID -eq 0 ]] && command -v apt-get >/dev/null 2>&1; then
+    quietly="$(dirname "${BASH_SOURCE[0]}")/../.ci/quietly"
     echo "toolchain: installing ${need[*]} (apt-get)" >&2
-    apt-get update
-    DEBIAN_FRONTEND=noninteractive apt-get install -y --no-install-recommends "${need[@]}"
+    "$quietly" "toolchain: apt-get update" apt-get update
+    "$quietly" "toolchain: apt-get install" env DEBIAN_FRONTEND=noninteractive \
+        apt-get install -y --no-install-recommends "${need[@]}"
     read -r -a still <<<"$(missing_packages)"
     if ((${#still[@]})); then
         echo "error: still missing after apt-get install: ${still[*]}" >&2

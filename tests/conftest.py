@@ -1,8 +1,24 @@
-"""Shared pytest configuration: the ``--update-golden`` option."""
+"""Shared pytest configuration: the ``--update-golden`` option, and the slow tests first.
+
+``make test`` runs the suite on every core (pytest-xdist, ``-n auto``), which hands the tests
+out in the order collected: a test of a minute handed out last keeps one core busy after the
+others have finished. :func:`pytest_collection_modifyitems` therefore moves the tests marked
+``slow`` to the front (in their collected order; the rest keep theirs), so they start at
+once, side by side, and the short ones fill the gaps.
+
+OpenBLAS runs one thread a process here (``OPENBLAS_NUM_THREADS=1`` unless set): the
+workers already fill the cores, and its threads on the suite's small matrices only add
+synchronisation (the identification tests took 1.6x as long with two threads as with one,
+even alone). Set before any test module imports NumPy; the workers inherit it.
+"""
 
 from __future__ import annotations
 
+import os
+
 import pytest
+
+os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")
 
 
 def pytest_addoption(parser: pytest.Parser) -> None:
@@ -19,3 +35,9 @@ def pytest_addoption(parser: pytest.Parser) -> None:
 def update_golden(request: pytest.FixtureRequest) -> bool:
     """Return True when pytest runs with ``--update-golden``."""
     return bool(request.config.getoption("--update-golden"))
+
+
+def pytest_collection_modifyitems(config: pytest.Config, items: list[pytest.Item]) -> None:
+    """Reorder ``items`` in place: the ``slow``-marked tests first, each group in its
+    collected order (deterministic, so every xdist worker collects the same order)."""
+    items.sort(key=lambda item: item.get_closest_marker("slow") is None)

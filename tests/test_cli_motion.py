@@ -148,6 +148,7 @@ def test_table2_refuses_the_motion_options(capsys: pytest.CaptureFixture[str]) -
     assert code == 2 and "--environment" in err
 
 
+@pytest.mark.slow
 def test_sec7_from_the_command_line(capsys: pytest.CaptureFixture[str]) -> None:
     """--sec7: the ten runs (BIC up to k), every one stable and k within 1 %; BIC-AF is
     not passive at 2k, SEFF is."""

@@ -4,10 +4,10 @@ The wheel must hold every module of ``sea_codegen/``, the C templates of
 ``sea_codegen.codegen`` and ``py.typed``, the ``sea-codegen`` console script, and nothing of
 the repository around the package (tests, ``generated/``, compiled cffi modules). The slow
 test installs that wheel into a fresh virtual environment (no system site-packages; the
-dependencies come from the package index) and runs ``sea-codegen`` from empty folders, away
-from the checkout: ``generate`` must write the committed C, and ``simulate --table2`` must
-run, although no ``generated/`` lies next to an installed package (the C backend then
-generates into the cache, ``$SEA_CODEGEN_CACHE``).
+dependencies come from the package index, at the versions of ``constraints.txt``) and runs
+``sea-codegen`` from empty folders, away from the checkout: ``generate`` must write the
+committed C, and ``simulate --table2`` must run, although no ``generated/`` lies next to an
+installed package (the C backend then generates into the cache, ``$SEA_CODEGEN_CACHE``).
 
 The wheel is built from a copy of the checkout, without its ``build/``: setuptools copies
 the modules into ``build/lib`` and packs all it finds there, stale ones included.
@@ -121,8 +121,10 @@ def test_installed_console_script(wheel: Path, tmp_path: Path) -> None:
     env = {k: v for k, v in os.environ.items()
            if k not in {"PYTHONPATH", "PYTHONHOME", "PYTHONSTARTUP", "VIRTUAL_ENV"}}
     env["SEA_CODEGEN_CACHE"] = str(tmp_path / "cache")
-    _run([py, "-m", "pip", "install", "--no-input", wheel], cwd=tmp_path, timeout=900,
-         env=env)
+    # at the versions make venv installs (constraints.txt narrows pyproject's ranges), so
+    # that a failure here can be reproduced
+    _run([py, "-m", "pip", "install", "--no-input", "-q", "-c", ROOT / "constraints.txt",
+          wheel], cwd=tmp_path, timeout=900, env=env)
 
     empty = tmp_path / "empty"
     empty.mkdir()

@@ -46,6 +46,7 @@ def test_recommendation_is_stable_and_passive_at_every_corner() -> None:
         assert np.min(sampled_impedance(design, w, plant=P).real) > 0
 
 
+@pytest.mark.slow
 def test_unreachable_request_says_why(capsys: pytest.CaptureFixture[str]) -> None:
     assert main(["tune", "--params", "simulation", "--k-des", "2k", "--uncertainty",
                  "20%", "--json"]) == 2

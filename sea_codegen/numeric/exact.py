@@ -367,7 +367,7 @@ def _mp_expm(a: Array) -> Array:
     import mpmath  # (pure Python: the same doubles everywhere too)
 
     with mpmath.workdps(DPS):
-        return np.array(mpmath.expm(mpmath.matrix(a.tolist())).tolist(), dtype=float) + 0.0
+        return np.array(mpmath.expm(mpmath.matrix(a.tolist())).tolist(), dtype=np.float64) + 0.0
 
 
 def expm(a: npt.ArrayLike) -> Array:
