@@ -61,10 +61,13 @@ toolchain:
 	@bash firmware/install-toolchain.sh
 
 # toolchain first: without it make stops there (with -j: at the latest before pytest)
-# pytest on every core (pytest-xdist; JOBS=1 runs it in this process), slowest tests first
+# pytest on every core (pytest-xdist; JOBS=1 runs it in this process). The slow tests come
+# first (tests/conftest.py) and go out one at a time (--maxschedchunk=1): xdist's default
+# hands each worker a first chunk of an eighth of the suite, which put every slow test on
+# one worker (343 s busy against the other's 261 s)
 JOBS ?= auto
 test: toolchain $(STAMP) lint typecheck
-	$(BIN)/python -m pytest -q -n $(JOBS)
+	$(BIN)/python -m pytest -q -n $(JOBS) --maxschedchunk=1
 
 derive: $(STAMP)
 	@start=$$(date +%s.%N); \

@@ -31,6 +31,11 @@ FIELDS: tuple[str, ...] = ("M_m", "B_m", "M_l", "B_l", "k")
 """Parameter names, in the order used everywhere (symbols, JSON, C headers)."""
 
 UNITS: dict[str, str] = {"M_m": "kg", "B_m": "N s/m", "M_l": "kg", "B_l": "N s/m", "k": "N/m"}
+SPRING_MODE_MAX_NYQUIST = 0.5
+"""The highest spring mode :meth:`SeaParams.plausibility` accepts without a warning, as a
+fraction of the Nyquist frequency (250 Hz at 1 kHz; the presets' are 16.6 and 19.0 Hz)."""
+SPRING_MODE_MIN_HZ = 0.3
+"""[Hz] the lowest spring mode :meth:`SeaParams.plausibility` accepts without a warning."""
 
 _MAY_BE_ZERO: frozenset[str] = frozenset({"B_m", "B_l"})
 
@@ -110,6 +115,30 @@ class SeaParams:
                     f"for an accurate sampled model, i.e. {mass} >= {b * Ts / lim:.3g} "
                     f"{UNITS[mass]} or {damping} <= {lim * m / Ts:.3g} {UNITS[damping]} (a real "
                     "actuator's is milliseconds or more): check the values and their units")
+
+    def spring_mode_hz(self) -> float:
+        r"""The free actuator's spring mode [Hz], :math:`\frac{1}{2\pi}\sqrt{k (1/M_m +
+        1/M_l)}` (the two masses against each other, dampings left out)."""
+        return math.sqrt(self.k * (1 / self.M_m + 1 / self.M_l)) / (2 * math.pi)
+
+    def plausibility(self, Ts: float) -> list[str]:
+        """Warnings (empty when none) for an actuator whose spring mode lies where no SEA
+        of the sampled loop at ``Ts`` [s] has it: above :data:`SPRING_MODE_MAX_NYQUIST` of
+        the Nyquist frequency (masses in g rather than kg, or k in N/mm as N/m x 1000?) or
+        below :data:`SPRING_MODE_MIN_HZ` (masses in g as kg, or k in N/mm?). The values
+        are accepted: a warning, not an error."""
+        f, nyquist = self.spring_mode_hz(), 0.5 / Ts
+        units = "; check the units: masses in kg, k in N/m, dampings in N s/m"
+        if f > SPRING_MODE_MAX_NYQUIST * nyquist:
+            return [f"the actuator's spring mode sqrt(k (1/M_m + 1/M_l))/2pi = {f:.4g} Hz is "
+                    f"above {SPRING_MODE_MAX_NYQUIST:g} x the Nyquist frequency "
+                    f"{nyquist:g} Hz of Ts = {Ts:g} s, where no sampled loop can control it "
+                    f"(masses typed in g?){units}"]
+        if f < SPRING_MODE_MIN_HZ:
+            return [f"the actuator's spring mode sqrt(k (1/M_m + 1/M_l))/2pi = {f:.4g} Hz is "
+                    f"below {SPRING_MODE_MIN_HZ:g} Hz, softer than any series elastic "
+                    f"actuator's (k typed in N/mm, or masses in kg x 1000?){units}"]
+        return []
 
     def as_dict(self) -> dict[str, float]:
         """Return the parameters as ``{name: value}`` in :data:`FIELDS` order."""

@@ -224,11 +224,18 @@ def one_step_errors(name: str, draws: int, seed: int,
     return worst
 
 
+SANITIZER_DRAWS = 2_000
+"""One-step draws per step under ASan/UBSan (random_draw: about 200 without a force limit,
+the others with one from 0.1 N to 1 kN, so the limit's both paths are taken hundreds of
+times; the non-finite path by the NaN tick after them). The accuracy itself is
+test_one_step_equivalence's (10 000 draws, uninstrumented); 10 000 here took 11 s more."""
+
+
 def _asan_main() -> None:
     """Entry of the sanitizer subprocess: one-step checks on the instrumented builds."""
     for name in LAWS:
         c = load_step(name, extra_cflags=SANITIZE_CFLAGS, extra_ldflags=SANITIZE_LDFLAGS)
-        worst = one_step_errors(name, 10_000, seed=11, c=c)
+        worst = one_step_errors(name, SANITIZER_DRAWS, seed=11, c=c)
         assert max(worst["scaled"].values()) < TOL, (name, worst)
         c32 = load_step(name + "_f32", extra_cflags=SANITIZE_CFLAGS,
                         extra_ldflags=SANITIZE_LDFLAGS)
@@ -242,7 +249,7 @@ def _asan_main() -> None:
     from tests import test_cbuild_bic as tb
 
     cb = load_bic_step("bic", extra_cflags=SANITIZE_CFLAGS, extra_ldflags=SANITIZE_LDFLAGS)
-    worst_bic = tb.one_step_errors(10_000, seed=11, c=cb)
+    worst_bic = tb.one_step_errors(SANITIZER_DRAWS, seed=11, c=cb)
     assert max(worst_bic.values()) < TOL, worst_bic
     cb32 = load_bic_step("bic_f32", extra_cflags=SANITIZE_CFLAGS,
                          extra_ldflags=SANITIZE_LDFLAGS)

@@ -74,6 +74,9 @@ CASES: list[tuple[list[str], str]] = [
     (["simulate", "--table2", "--params", "{negative_mass}"], "M_m must be > 0 kg"),
     (["tune", "--params", "{no_sea_table}", "--k-des", "k"], "needs a [sea] table"),
     (["passive-limit", "--params", "{missing}"], "does not exist"),
+    (["impedance", "--params", "simulation", "--k-des", "2k"], "the design has no tuning"),
+    (["impedance", "--params", "simulation", "--k-des", "2k", "--P", "4000", "--D", "60",
+      "--uncertainty", "120%"], "must be in [0%, 100%)"),
     (["passive-limit", "--params", "nope"], "neither a preset"),
     # non-physical actuators: a time constant far below Ts (a traceback before), an undamped
     # load under the tuner (an internal "rho_max ... got None" before)
@@ -248,3 +251,21 @@ def test_main_help_mentions_units_and_examples(capsys: pytest.CaptureFixture[str
     for command in SUBCOMMANDS:
         if command != "passive-limit":
             assert f"sea-codegen {command}" in text, command
+
+
+def test_a_closed_pipe_ends_quietly() -> None:
+    """`sea-codegen ... | head`: the reader gone before the first write is no traceback."""
+    import os
+    import subprocess
+    import sys
+
+    r, w = os.pipe()
+    os.close(r)  # every write to w now fails with EPIPE
+    try:
+        proc = subprocess.run([sys.executable, "-c", "from sea_codegen.cli import run; run()",
+                               "impedance", "--params", "simulation", "--k-des", "2k",
+                               "--P", "4000", "--D", "60"], stdout=w, stderr=subprocess.PIPE,
+                              text=True, timeout=120, check=False)
+    finally:
+        os.close(w)
+    assert proc.returncode == 1 and proc.stderr == "", proc.stderr

@@ -122,8 +122,11 @@ def test_gains_takes_the_controller_from_the_design(tmp_path: Path,
     assert main(["gains", "--params", "simulation", "--k-des", "2k", "--b-des", "9",
                  "--P", "4000", "--D", "60", "--json"]) == 0
     assert capsys.readouterr().out == from_file
-    assert main(["gains", "--design", str(path), "--P", "5000", "--json"]) == 0
+    assert main(["gains", "--design", str(path), "--P", "5000", "--D", "60", "--json"]) == 0
     assert capsys.readouterr().out != from_file
+    # --P alone is not paired with the file's D (the two were tuned together; issue 24)
+    assert main(["gains", "--design", str(path), "--P", "5000", "--json"]) == 2
+    assert "--P is given but not --D" in capsys.readouterr().err
 
 
 def test_generate_bakes_the_design_in_and_names_it(tmp_path: Path) -> None:

@@ -335,3 +335,68 @@ def test_report_mentions_warnings_only_when_there_are_some() -> None:
     assert last == "(output-error fit of model (1) in 1.0 s; ± = 1.96 std err)"
     r["warnings"] = ["a_l is clipped"]
     assert format_report(r).splitlines()[-1].endswith("std err; 1 warning on stderr)")
+
+
+def test_out_never_replaces_a_design(capsys: pytest.CaptureFixture[str], tmp_path: Path
+                                     ) -> None:
+    """identify --out onto a full design file (or a non-TOML file) is refused before any
+    work, and the file is left as it was; an earlier [sea]-only file is replaced (issue 24)."""
+    from sea_codegen.numeric.design import Controller, Design
+
+    design = Design(SIM, Controller("seff-spring", 2 * SIM.k, P=4000.0, D=60.0)).write(
+        tmp_path / "design.toml")
+    notes = tmp_path / "notes.toml"
+    notes.write_text("my notes, not TOML\n", encoding="utf-8")
+    for path, why in ((design, "holds a design ([controller]"),
+                      (notes, "is not an actuator file")):
+        before = path.read_bytes()
+        code = main(["identify", "--log", str(tmp_path / "missing.csv"), "--out", str(path)])
+        err = capsys.readouterr().err
+        assert code == 2 and why in err and len(err.splitlines()) == 1, err
+        assert path.read_bytes() == before
+    sea_only = tmp_path / "sea.toml"
+    sea_only.write_text("[sea]\nM_m = 1.0\nB_m = 1.0\nM_l = 1.0\nB_l = 1.0\nk = 1000.0\n",
+                        encoding="utf-8")
+    code = main(["identify", "--log", str(tmp_path / "missing.csv"), "--out", str(sea_only)])
+    assert code == 2 and "missing.csv" in capsys.readouterr().err  # got as far as the log
+
+
+def test_a_log_without_excitation_says_so(capsys: pytest.CaptureFixture[str],
+                                          tmp_path: Path) -> None:
+    """An all-zero u column (the wrong column logged while the motor was driven): the
+    refusal names the missing excitation, not a clamped load or a missing accelerometer
+    (issue 24)."""
+    from tests._idlogs import open_loop, write_log
+
+    n = 4000
+    cols = open_loop(SIM, multisine(3.0, 1.0, 50.0, n * 1e-3, seed=2)(np.arange(n) * 1e-3))
+    cols["u"] = np.zeros(n)
+    path = write_log(tmp_path / "zero.csv", {k: cols[k] for k in ("t", "u", "x_m", "a_l")})
+    assert main(["identify", "--log", str(path)]) == 2
+    err = capsys.readouterr().err
+    assert "no excitation: u is constant over the log" in err and "clamped" not in err, err
+
+
+def test_long_fits_report_progress(monkeypatch: pytest.MonkeyPatch) -> None:
+    """The fit's residuals, wrapped, say how far it got at most every every_s seconds
+    (issue 24: 42 s without a line); they return the same numbers."""
+    from sea_codegen.analysis import identfit
+
+    clock = iter([0.0, 1.0, 6.0, 7.0, 12.5])
+    monkeypatch.setattr(identfit.time, "perf_counter", lambda: next(clock))
+    said: list[str] = []
+    r = identfit.Reporting(lambda x: 2 * x, said.append, every_s=5.0)
+    outs = [r(np.array([1.0, 2.0])) for _ in range(4)]
+    assert all(np.array_equal(o, [2.0, 4.0]) for o in outs)
+    assert said == ["identify: fitting, 2 model evaluations, cost 10",
+                    "identify: fitting, 4 model evaluations, cost 10"]
+
+
+def test_help_recipe_simulates_the_actuator_to_be_found(capsys: pytest.CaptureFixture[str]
+                                                        ) -> None:
+    """identify --help's simulated experiment runs on --plant (docs/identification.md: the
+    log of the controller's own model identifies nothing new; issue 24)."""
+    assert main(["identify", "--help"]) == 0
+    text = capsys.readouterr().out
+    recipe = text[text.index("simulate --params guess.toml"):].split("--csv id.csv")[0]
+    assert "--plant true.toml" in recipe, recipe

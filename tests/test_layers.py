@@ -27,7 +27,8 @@ LAYERS: tuple[tuple[str, ...], ...] = (
     ("sea_codegen.analysis",),
     ("sea_codegen.cli",),
 )
-MAX_LINES = 500
+MAX_BODY_LINES = 80
+"""The longest function body without a ``# long: <reason>`` comment above its ``def``."""
 """No module over about 500 lines, except the transcriptions in derive/paper.py."""
 
 
@@ -108,9 +109,56 @@ def test_the_checker_catches_an_upward_import() -> None:
         "sea_codegen.sim.loop -> sea_codegen.analysis.tuning"]
 
 
+def long_functions(source: str, limit: int = MAX_BODY_LINES) -> list[tuple[str, int]]:
+    """(name, lines) of each function of ``source`` whose body, from its first statement
+    after the docstring to its last line (comments and blank lines inside count), is longer
+    than ``limit`` lines and has no ``# long: <reason>`` comment in the comment block right
+    above its ``def`` (or above its decorators). Docstrings do not count: docs are never shortened
+    to fit a size rule."""
+    lines = source.splitlines()
+    out = []
+    for node in ast.walk(ast.parse(source)):
+        if not isinstance(node, ast.FunctionDef | ast.AsyncFunctionDef):
+            continue
+        body = node.body
+        if (isinstance(body[0], ast.Expr) and isinstance(body[0].value, ast.Constant)
+                and isinstance(body[0].value.value, str)):
+            body = body[1:]
+        if not body:
+            continue
+        n = (body[-1].end_lineno or body[-1].lineno) - body[0].lineno + 1
+        above = min([node.lineno, *(d.lineno for d in node.decorator_list)]) - 2
+        comments = []  # the block of comment lines right above, nearest first
+        while above >= 0 and lines[above].strip().startswith("#"):
+            comments.append(lines[above].strip())
+            above -= 1
+        if n > limit and not any(c.startswith("# long: ") for c in comments):
+            out.append((node.name, n))
+    return out
+
+
 @pytest.mark.parametrize("path", MODULES, ids=lambda p: str(p.relative_to(PACKAGE)))
-def test_module_size(path: Path) -> None:
-    if path.name == "paper.py":
-        return
-    n = len(path.read_text(encoding="utf-8").splitlines())
-    assert n <= MAX_LINES, f"{path.relative_to(PACKAGE)} has {n} lines: split it"
+def test_function_size(path: Path) -> None:
+    """No function body over MAX_BODY_LINES lines without a reason beside it (the module
+    size is free: a module is split where its content has a seam, not at a line count)."""
+    found = long_functions(path.read_text(encoding="utf-8"))
+    assert not found, (f"{path.relative_to(PACKAGE)}: {found} longer than "
+                       f"{MAX_BODY_LINES} lines: split, or say why above the def "
+                       "('# long: <reason>')")
+
+
+def test_the_size_checker_counts_the_body_not_the_docs() -> None:
+    doc = '    """' + "\n".join(["doc"] * 50) + '"""\n'
+
+    def fn(n_body: int, above: str = "", deco: str = "") -> str:
+        return f"{above}{deco}def f():\n{doc}" + "    x = 1\n" * n_body
+
+    assert long_functions(fn(80)) == []
+    assert long_functions(fn(81)) == [("f", 81)]
+    assert long_functions(fn(81, "# long: one table, row by row\n")) == []
+    assert long_functions(fn(81, "# long: why\n", "@cache\n")) == []
+    assert long_functions(fn(81, "# a comment, not a reason\n")) == [("f", 81)]
+    assert long_functions(fn(81, "# long: a reason\n# on two lines\n")) == []
+    assert long_functions(fn(81, "# long: too far up\n\n# a comment\n")) == [("f", 81)]
+    assert long_functions("class C:\n" + fn(90).replace("\n", "\n    ").replace(
+        "def", "    def", 1)) == [("f", 90)]

@@ -141,3 +141,17 @@ def test_the_sensors_are_the_designs_estimators() -> None:
                                    sensors=Sensors())).u[200:]
     assert np.std(u_noisy) > 10 * np.std(u_paper)
     assert not np.array_equal(assemble_loop(paper).V, loop.V)
+
+
+def test_closed_loop_holds_f_ext_so_its_impedance_is_not_the_rendered_one() -> None:
+    """closed_loop's docstring (issue 24): -1/H(f_ext -> xdot_l) of the held-force system
+    differs from rendered_impedance in the real part (17.5 against 4.3 N s/m at 1 Hz on the
+    simulation preset at 2k), while the imaginary parts agree within 0.3 %."""
+    d = tuned("seff-spring", SIM, 2 * SIM.k)
+    loop = closed_loop(d)
+    w = 2 * math.pi * 1.0
+    held = -1 / complex(loop[0, 0](np.exp(1j * w * d.Ts)))
+    rendered = complex(rendered_impedance(d, [1.0]).complex[0])
+    assert held.real == pytest.approx(17.5, abs=0.05)
+    assert rendered.real == pytest.approx(4.3, abs=0.05)
+    assert held.imag == pytest.approx(rendered.imag, rel=3e-3)

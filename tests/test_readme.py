@@ -25,15 +25,18 @@ def _api_script() -> str:
 
 def test_the_readme_script_is_short_and_runs(tmp_path: Path) -> None:
     script = _api_script()
-    assert 10 <= len(script.strip().splitlines()) <= 20
+    assert 10 <= len(script.strip().splitlines()) <= 22
     (tmp_path / "examples").mkdir()
     shutil.copy(REPO / "examples" / "my_design.toml", tmp_path / "examples")
     env = dict(os.environ, PYTHONPATH=str(REPO))
-    proc = subprocess.run([sys.executable, "-c", script], cwd=tmp_path, env=env,
+    # python-control's deprecations are errors: the README shows the current accessors
+    proc = subprocess.run([sys.executable, "-W", "error::FutureWarning", "-c", script],
+                          cwd=tmp_path, env=env,
                           capture_output=True, text=True, timeout=600, check=False)
     assert proc.returncode == 0, proc.stderr
     out = proc.stdout
     assert "passive: True" in out
+    assert re.search(r"Re I \[N s/m\] \[[-0-9. e]+\] at \[", out), out
     rho = float(re.search(r"spectral radius ([0-9.]+)", out).group(1))  # type: ignore[union-attr]
     assert rho < 1.0
     k = float(re.search(r"rendered stiffness ([0-9.]+) N/m", out).group(1))  # type: ignore[union-attr]

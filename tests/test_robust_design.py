@@ -6,6 +6,7 @@ from __future__ import annotations
 import json
 import math
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 import pytest
@@ -321,11 +322,14 @@ def test_filter_factors_scale_the_filter_gain() -> None:
 
 
 @pytest.mark.slow
-def test_tune_fallback_holds_the_band_tolerance(capsys: pytest.CaptureFixture[str]) -> None:
+def test_tune_fallback_holds_the_band_tolerance(capsys: pytest.CaptureFixture[str],
+                                                monkeypatch: pytest.MonkeyPatch,
+                                                tmp_path: Path) -> None:
     """`tune --k-des 2k --uncertainty 5%`: no P, D holds; the free gains do only by
     rendering the band 16 % off (robustness bought with damping), so the default
     --band-tolerance 10 % refuses with both numbers, and 20 % accepts that design; its
     band error is the tuner's objective without model error (fidelity.worst_error)."""
+    from sea_codegen.analysis import region
     from sea_codegen.analysis.fidelity import worst_error
 
     args = ["tune", "--params", "simulation", "--k-des", "2k", "--uncertainty", "5%",
@@ -336,8 +340,21 @@ def test_tune_fallback_holds_the_band_tolerance(capsys: pytest.CaptureFixture[st
     # the hint is a command that runs as printed (the actuator, the band requirement)
     assert ("robustness --params simulation --k-des 7716 --band-tolerance 10% "
             "--resolution 1%") in refused["reason"]
-    assert main([*args, "--band-tolerance", "20%"]) == 0
+    marked: list[Any] = []
+    real = region.region_figure
+
+    def spy(*a: Any, **k: Any) -> Any:
+        marked.append(real(*a, **k, n=6))
+        return marked[-1]
+
+    monkeypatch.setattr(region, "region_figure", spy)
+    png = tmp_path / "region.png"
+    assert main([*args, "--band-tolerance", "20%", "--plot", str(png)]) == 0
     out = json.loads(capsys.readouterr().out)
+    # the figure marks the design returned (free gains), not the refused P, D (issue 24)
+    (star,) = [ln for ln in marked[0].axes[0].get_lines() if ln.get_marker() == "*"]
+    assert f"P = {out['P']:.4g} N/m, D = {out['D']:.4g} N s/m" in star.get_label()
+    assert "force_gain" in star.get_label() and png.stat().st_size > 1000
     assert out["family"] == "paper+gains" and out["margin"] >= 0
     assert out["law"] == "seff-spring" and out["stable"] and out["passive"]  # as tune's
     assert out["checked_margin"] >= 0 and out["stiffness_error"] <= 0.01
@@ -431,3 +448,21 @@ def test_a_failed_check_steps_down_to_a_delta_found_robust(
     # 2 % searched once (the ladder; its design reused), nothing between 1 % and 2 %
     assert searched.count(0.02) == 1 and not any(0.01 < d < 0.02 for d in searched)
     assert out.checked is not None and out.checked.margin == 0.5
+
+
+def test_the_refusal_suggests_a_tolerance_larger_than_the_one_given() -> None:
+    """After --band-tolerance 20 % the advice is not 'e.g. 20%' again (issue 24)."""
+    from types import SimpleNamespace
+
+    from sea_codegen.cli import tune as cli_tune
+
+    assert [cli_tune._larger(t) for t in (10, 20, 7.5, 35)] == ["20", "40", "15", "70"]
+    score = SimpleNamespace(margin=-0.5, band_error=0.3)
+    found = cli_tune._Found(SimpleNamespace(score=score), score, 33, 0.05)
+    for tol, hint in ((0.1, "e.g. 20%"), (0.2, "e.g. 40%")):
+        args = SimpleNamespace(band_tolerance=tol, band=(0.1, 10.0), design=None,
+                               params="simulation")
+        message = cli_tune._refusal(args, Design(P, Controller("seff-spring", KD)),
+                                    SimpleNamespace(reason="no P, D"), found)
+        assert f"A larger --band-tolerance ({hint})" in message, message
+        assert f"--band-tolerance {100 * tol:g}% --resolution 1%" in message

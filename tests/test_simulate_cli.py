@@ -479,3 +479,41 @@ def test_plant_option_runs_the_controller_on_another_actuator(
     tiny.write_text("[sea]\nM_m = 5e-9\nB_m = 20.0\nM_l = 0.445\nB_l = 4.9\nk = 3858.0\n")
     assert main([*args, "--plant", str(tiny)]) == 2
     assert f"--plant {tiny}: [sea] M_m = 5e-09 kg is too small" in capsys.readouterr().err
+
+
+def test_a_new_target_keeps_no_tuning_silently(capsys: pytest.CaptureFixture[str],
+                                               tmp_path: Path) -> None:
+    """Options that change the design's target (issue 24): its free gains, tuned for its
+    k_des only, are refused; its P, D are kept with a warning naming both targets (and the
+    b_des --law seff-spring drops); --P alone is refused, not paired with the file's D."""
+    free = Design(SIM, Controller("seff-spring", 2 * SIM.k, P=7893.13, D=234.0,
+                                  force_gain=1.5, velocity_gain=-4.8)).write(
+        tmp_path / "spring2.toml")
+    code, out, err = run_cli(capsys, ["simulate", "--design", str(free), "--k-des", "1.5k",
+                                      *FAST])
+    assert code == 2 and out == "" and len(err.splitlines()) == 1
+    assert "free gains (force_gain = 1.5, velocity_gain = -4.8 N s/m) were tuned for " \
+           "seff-spring k_des = 7716 N/m only" in err
+    assert f"tune --design {free} --k-des 5787 --uncertainty 5%" in err
+    code, _, err = run_cli(capsys, ["simulate", "--design", str(free), "--P", "4000", *FAST])
+    assert code == 2 and "--P is given but not --D" in err
+    code, _, err = run_cli(capsys, ["simulate", "--design", str(free), "--D", "60", *FAST])
+    assert code == 2 and "--D is given but not --P" in err
+    # the same target again: no word
+    code, _, err = run_cli(capsys, ["simulate", "--design", str(free), "--k-des", "7716",
+                                    *FAST])
+    assert code == 0 and "warning" not in err
+    voigt = Design(SIM, Controller("seff-voigt", 1.5 * SIM.k, b_des=2 * SIM.B_l, P=P10,
+                                   D=D10)).write(tmp_path / "voigt15.toml")
+    code, out, err = run_cli(capsys, ["simulate", "--design", str(voigt), "--law",
+                                      "seff-spring", *FAST])
+    assert code == 0 and "pure spring" in out
+    (warning,) = [ln for ln in err.splitlines() if "warning" in ln]
+    assert "are the design's, tuned for seff-voigt k_des = 5787 N/m, b_des = 9.866 N s/m; " \
+           "the options ask for seff-spring k_des = 5787 N/m; b_des is dropped" in warning
+    assert "--law seff-spring --uncertainty 5%" in warning
+    # with its own --P/--D the user has chosen the tuning: no warning
+    code, _, err = run_cli(capsys, ["simulate", "--design", str(voigt), "--law",
+                                    "seff-spring", "--P", f"{P10!r}", "--D", f"{D10!r}",
+                                    *FAST])
+    assert code == 0 and "warning" not in err

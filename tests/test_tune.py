@@ -63,7 +63,9 @@ def test_cli_plot_and_bad_uncertainty(tmp_path: Path,
             "--plot", str(png), "--out", str(toml)]
     assert main(argv) == 0
     assert png.stat().st_size > 1000
-    assert "passive over the box" in capsys.readouterr().out
+    out = capsys.readouterr().out
+    assert "passive over the box" in out
+    assert out.splitlines()[-2:] == [f"figure: {png}", f"design: {toml}"]
     # the design file says how it was made, and reads back to the design tune recommends
     text = toml.read_text(encoding="utf-8")
     lines = text.splitlines()
@@ -195,6 +197,16 @@ def test_random_actuators_render_k_within_1pct_when_stable() -> None:
     assert stable >= 0.8 * total  # measured: 59 of 60, worst 0.73 %
 
 
+def test_without_uncertainty_nothing_is_said_of_a_box(capsys: pytest.CaptureFixture[str]
+                                                      ) -> None:
+    """No --uncertainty: the report says the design holds without model error, not 'over
+    the box' (a new user read a box into it)."""
+    assert main(["tune", "--params", "simulation", "--k-des", "k"]) == 0
+    out = capsys.readouterr().out
+    assert "box" not in out.replace("--uncertainty: over a box", "")
+    assert "stable and passive without model error (--uncertainty: over a box)" in out
+
+
 def test_region_plot_covers_the_search_and_marks_the_answer(tmp_path: Path) -> None:
     from sea_codegen.analysis.region import region_figure
     from sea_codegen.analysis.tuning import ZETA_BOUNDS, f_motor_bounds
@@ -215,6 +227,38 @@ def test_region_plot_covers_the_search_and_marks_the_answer(tmp_path: Path) -> N
     labels = [t.get_text() for t in ax.get_legend().get_texts()]
     assert any(lab.startswith("recommended: P = ") for lab in labels)
     assert any("unstable" in lab for lab in labels)
+    assert not [ln for ln in ax.get_lines() if ln.get_marker() == "o"]  # no second mark
+
+
+def test_region_plot_marks_a_free_gains_design_and_says_so(tmp_path: Path) -> None:
+    """The star is the design the command returns: a free-gains one (the tune fallback's)
+    sits at its own motor mode, with a label saying the plane cannot show its law, and
+    the P, D tuner's best is marked hollow beside it; a refusal draws no star."""
+    from sea_codegen.analysis.region import motor_mode, region_figure
+
+    r = tune.tune(Design(P, Controller("seff-spring", P.k)), {"k": 0.03})
+    free = r.design.with_controller(Controller("seff-spring", P.k, P=30000.0, D=4000.0,
+                                               force_gain=0.7, velocity_gain=12.0))
+    fig = region_figure(r, tmp_path / "f.png", {"k": 0.03}, n=6, returned=free,
+                        note="free-gains fallback")
+    ax = fig.axes[0]
+    (star,) = [ln for ln in ax.get_lines() if ln.get_marker() == "*"]
+    (hollow,) = [ln for ln in ax.get_lines() if ln.get_marker() == "o"]
+    f, z = motor_mode(free)
+    assert (star.get_xdata()[0], star.get_ydata()[0]) == pytest.approx((f, z))
+    w = 2 * np.pi * f  # the inverse of default_tuning
+    assert (P.M_m * w**2 - P.k, 2 * z * P.M_m * w - P.B_m) == pytest.approx((30000, 4000))
+    assert (hollow.get_xdata()[0], hollow.get_ydata()[0]) == pytest.approx((r.f_motor_hz,
+                                                                            r.zeta))
+    assert star.get_label().startswith("recommended: P = 3e+04 N/m, D = 4000 N s/m "
+                                       "(free-gains fallback)")
+    assert "force_gain = 0.7" in star.get_label() and "cannot show" in star.get_label()
+    assert hollow.get_label().startswith("best P, D alone: P = ")
+    fig = region_figure(dataclasses.replace(r, reason="stable, but not passive: lower it"),
+                        tmp_path / "g.png", n=4, returned=None)
+    lines = fig.axes[0].get_lines()
+    assert [ln.get_marker() for ln in lines] == ["o"]
+    assert lines[0].get_label().startswith("best P, D alone (stable, but not passive): P = ")
 
 
 # an actuator whose target resonance sqrt(k_des/M_l) = 9.19 Hz lies inside the 0.1-10 Hz
@@ -325,3 +369,35 @@ def test_a_stable_but_slow_best_is_said_so_and_rho_max_relaxes_it(
     assert json.loads(capsys.readouterr().out)["rho_limit"] == 0.999
     assert main([*args, "--rho-max", "1.5"]) == 2
     assert "--rho-max: must be in (0, 1)" in capsys.readouterr().err
+
+
+def test_values_far_from_the_actuator_get_a_warning(capsys: pytest.CaptureFixture[str],
+                                                    tmp_path: Path) -> None:
+    """Issue 24: `--k-des 1.5` (meant 1.5k) and masses typed in grams are used as given,
+    with one warning line each naming the likely slip; plain values get none."""
+    assert main(["gains", "--params", "simulation", "--k-des", "1.5", "--P", "4000",
+                 "--D", "60"]) == 0
+    err = capsys.readouterr().err
+    assert err.startswith("sea-codegen: warning: --k-des 1.5 is k_des = 1.5 N/m, 0.000389 x "
+                          "the spring's k = 3858 N/m: meant 1.5k (a multiple of k)?"), err
+    for k_des, warned in (("38.6", False), ("38.5", True), ("385800", False),
+                          ("385900", True), ("1.5k", False)):
+        assert main(["gains", "--params", "simulation", "--k-des", k_des, "--P", "4000",
+                     "--D", "60"]) == 0
+        assert ("warning" in capsys.readouterr().err) == warned, k_des
+    # the actuator's spring mode (16.56 Hz here) against 250 Hz (half of Nyquist) and 0.3 Hz
+    assert P.plausibility(1e-3) == [] and SeaParams.preset("experiment").plausibility(1e-3) == []
+    assert P.scaled(M_m=0.0044, M_l=0.0044).plausibility(1e-3) == []  # 249.6 Hz
+    (fast,) = P.scaled(M_m=0.0043, M_l=0.0043).plausibility(1e-3)  # 252.5 Hz
+    assert "spring mode sqrt(k (1/M_m + 1/M_l))/2pi = 252.5 Hz is above 0.5 x" in fast
+    assert "(masses typed in g?)" in fast
+    assert P.scaled(M_m=3000, M_l=3000).plausibility(1e-3) == []  # 0.3023 Hz
+    (slow,) = P.scaled(M_m=3100, M_l=3100).plausibility(1e-3)  # 0.2974 Hz
+    assert "= 0.2974 Hz is below 0.3 Hz" in slow
+    grams = tmp_path / "grams.toml"
+    grams.write_text("[sea]\nM_m = 1.793e-3\nB_m = 2.008e-3\nM_l = 0.445e-3\n"
+                     "B_l = 4.933e-3\nk = 3858\n", encoding="utf-8")
+    assert main(["gains", "--params", str(grams), "--k-des", "k", "--P", "4000",
+                 "--D", "60"]) == 0
+    (line,) = capsys.readouterr().err.splitlines()
+    assert line.startswith("sea-codegen: warning: the actuator's spring mode") and "523.6" in line

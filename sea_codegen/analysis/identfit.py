@@ -12,6 +12,7 @@ by least squares at every :math:`\\theta`; samples left out (NaN, clipped) count
 from __future__ import annotations
 
 import math
+import time
 from collections.abc import Callable
 from typing import Any
 
@@ -30,6 +31,8 @@ VAF_MIN = 50.0
 residuals are at its noise, :func:`check_explained`)."""
 HAC_LAGS = 20
 """The Newey-West (Bartlett) lags of the standard errors [samples]."""
+PROGRESS_EVERY_S = 5.0
+"""[s] the longest silence of a fit that reports progress (:class:`Reporting`)."""
 
 
 class Fit:
@@ -103,7 +106,7 @@ def start(fit: Fit, x0: Array, f_hi: float, noise: Array,
     far from the spring mode can put it where the data have none). An output fitted well
     next to one not at all is refused at once (:func:`check_explained`): no start mends
     units that disagree."""
-    sol = least_squares(fit, x0, 200)
+    sol = least_squares(fit, x0, 200, say)
     check_explained(fit, sol.x, noise, early=True)
     m = int(fit.valid.sum())
     if math.sqrt(2 * sol.cost / m) < 2.0 and sol.status != 0:
@@ -114,13 +117,13 @@ def start(fit: Fit, x0: Array, f_hi: float, noise: Array,
         for share in (M_l / (M_m + M_l), 0.25):
             Mm, Ml = (M_m + M_l) * (1 - share), (M_m + M_l) * share
             k = (2 * math.pi * ratio * f_hi) ** 2 / (1 / Mm + 1 / Ml)
-            trial = least_squares(fit, np.log([Mm, B_m, Ml, B_l, k]), 24)
+            trial = least_squares(fit, np.log([Mm, B_m, Ml, B_l, k]), 24, say)
             if math.isfinite(trial.cost) and trial.cost < best.cost:
                 best = trial
     if best is sol:
         return sol
     say(f"identify: a better start found (cost {best.cost:.6g} against {sol.cost:.6g})")
-    return least_squares(fit, best.x, 150)
+    return least_squares(fit, best.x, 150, say)
 
 
 
@@ -164,21 +167,46 @@ def noise_levels(Y: Array, valid: npt.NDArray[np.bool_]) -> Array:
 
 
 
-def least_squares(fit: Fit, x0: Array, max_nfev: int) -> Any:
+class Reporting:
+    r"""``residuals`` that calls ``say`` with the count of evaluations and the cost
+    :math:`\frac{1}{2}\lVert r \rVert^2` at most every ``every_s`` seconds (the long fits
+    of a long log then show they are alive)."""
+
+    def __init__(self, residuals: Callable[[Array], Array], say: Callable[[str], None],
+                 every_s: float = PROGRESS_EVERY_S) -> None:
+        self.residuals, self.say, self.every_s = residuals, say, every_s
+        self.evaluations = 0
+        self.last = time.perf_counter()
+
+    def __call__(self, x: Array) -> Array:
+        r = self.residuals(x)
+        self.evaluations += 1
+        now = time.perf_counter()
+        if now - self.last >= self.every_s:
+            self.last = now
+            self.say(f"identify: fitting, {self.evaluations} model evaluations, cost "
+                     f"{0.5 * float(np.dot(r, r)):.6g}")
+        return r
+
+
+def least_squares(fit: Fit, x0: Array, max_nfev: int,
+                  say: Callable[[str], None] | None = None) -> Any:
     """Levenberg-Marquardt from ``x0``; where it strays to a model that cannot be computed,
-    a trust-region run kept within a factor of 100 of ``x0``."""
+    a trust-region run kept within a factor of 100 of ``x0``. ``say``: progress lines
+    while it runs (:class:`Reporting`)."""
     opts: dict[str, Any] = {"ftol": 1e-10, "xtol": 1e-10, "gtol": 1e-10,
                             "max_nfev": max_nfev}
+    residuals = fit.residuals if say is None else Reporting(fit.residuals, say)
     with np.errstate(all="ignore"):
         try:
-            sol = scipy.optimize.least_squares(fit.residuals, x0, method="lm", x_scale="jac",
+            sol = scipy.optimize.least_squares(residuals, x0, method="lm", x_scale="jac",
                                                **opts)
             if np.all(np.isfinite(sol.x)) and math.isfinite(sol.cost):
                 return sol
         except (np.linalg.LinAlgError, ValueError):
             pass
         span = math.log(100.0)
-        return scipy.optimize.least_squares(fit.residuals, x0, method="trf",
+        return scipy.optimize.least_squares(residuals, x0, method="trf",
                                             bounds=(x0 - span, x0 + span), **opts)
 
 

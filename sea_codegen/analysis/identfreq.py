@@ -162,11 +162,19 @@ def informative_bins(sp: Spectra, Ts: float) -> npt.NDArray[np.bool_]:
     Raises
     ------
     IdentificationError
-        If a_l (the load does not move) or x_m (the motor does not move) follows the inputs
-        at fewer than :data:`MIN_BINS` frequencies of the excited band, if the bins where
-        both do are fewer than that or span less than :data:`MIN_SPAN` x in frequency, or
-        if a_l disagrees with the second derivative of x_m (units).
+        If the inputs are constant (no excitation); if a_l (the load does not move) or x_m
+        (the motor does not move) follows the inputs at fewer than :data:`MIN_BINS`
+        frequencies of the excited band, if the bins where both do are fewer than that or
+        span less than :data:`MIN_SPAN` x in frequency, or if a_l disagrees with the second
+        derivative of x_m (units).
     """
+    p = sp.input_psd()
+    if not float(np.max(p, initial=0.0)) > 0:  # all zero, or NaN
+        inputs = " and ".join(sp.inputs)
+        raise IdentificationError(
+            f"no excitation: {inputs} {'is' if len(sp.inputs) == 1 else 'are'} constant over "
+            "the log (an all-zero u column?); identification needs the motor force to vary, "
+            "e.g. a random motor force over 0.5-50 Hz (docs/identification.md)")
     band = excited(sp, Ts)
     where = f"{sp.f[band][0]:.3g}-{sp.f[band][-1]:.3g} Hz" if band.any() else "no band"
     coherent = {o: band & (sp.coherence[:, sp.outputs.index(o)] >= COHERENCE_MIN)

@@ -277,9 +277,9 @@ def identify_log(log: IdLog, holdout: float = HOLDOUT,
         fit.reweight(sol.x)
         if np.allclose(old, fit.sigma, rtol=0.3):
             break
-        sol = least_squares(fit, sol.x, 100)
+        sol = least_squares(fit, sol.x, 100, say)
     if sol.status == 0:  # stopped at its evaluation limit: let it finish
-        sol = least_squares(fit, sol.x, 300)
+        sol = least_squares(fit, sol.x, 300, say)
         if sol.status == 0:
             raise IdentificationError(
                 f"the fit did not converge (band {band[0]:.3g}-{band[1]:.3g} Hz): the log "

@@ -5,7 +5,9 @@ whole range: the motor mode's natural frequency [Hz] and damping ratio (each (P,
 plane is :func:`~sea_codegen.numeric.gains.default_tuning` of a point). Colour: the
 objective (worst relative impedance error over the band and the box, in %) where every
 constraint holds; grey where the loop is stable but not passive (or over the noise
-budget); red where it is unstable. The recommended tuning is marked.
+budget); red where it is unstable. The design the command returns is marked with a star,
+also when it is the free-gains fallback's, whose law the plane cannot show (its label
+says so, and the tuner's best P, D is then marked hollow).
 """
 
 from __future__ import annotations
@@ -20,6 +22,7 @@ import numpy as np
 from sea_codegen.analysis.fidelity import evaluate, f_motor_bounds
 from sea_codegen.analysis.passivity import box_corners
 from sea_codegen.analysis.tuning import ZETA_BOUNDS, TuneResult
+from sea_codegen.numeric.design import Design
 from sea_codegen.numeric.gains import default_tuning
 
 
@@ -49,11 +52,59 @@ def region_grid(result: TuneResult, uncertainty: dict[str, float] | None = None,
     return fs, zs, err, cls
 
 
+def motor_mode(design: Design) -> tuple[float, float]:
+    r"""(natural frequency [Hz], damping ratio) of the motor-side mode
+    :math:`M_m s^2 + (B_m + D)s + (k + P)` of ``design``'s P, D: the inverse of
+    :func:`~sea_codegen.numeric.gains.default_tuning` (NaN where :math:`k + P \le 0`)."""
+    c, sea = design.require_controller(), design.sea
+    stiffness = sea.k + float(c.P if c.P is not None else math.nan)
+    if not stiffness > 0:
+        return math.nan, math.nan
+    w = math.sqrt(stiffness / sea.M_m)
+    return w / (2 * math.pi), (sea.B_m + float(c.D if c.D is not None else math.nan)) / (
+        2 * sea.M_m * w)
+
+
+def _mark(ax: Any, result: TuneResult, returned: Design | None, note: str) -> None:
+    """The star: the design the command returns. When that is not the P, D tuner's answer
+    (the free-gains fallback, or none), the tuner's best P, D is a second, hollow mark."""
+    if returned is None or returned.require_controller().free_gains:
+        best = "best P, D alone" + (" (" + result.reason.split(":")[0] + ")"
+                                    if result.reason else "")
+        ax.plot([result.f_motor_hz], [result.zeta], marker="o", color="none", markersize=12,
+                markeredgecolor="black", markeredgewidth=1.5, linestyle="none",
+                label=f"{best}: P = {result.P:.4g} N/m, D = {result.D:.4g} N s/m")
+    if returned is None:
+        return
+    c = returned.require_controller()
+    f, z = motor_mode(returned)
+    label = (f"recommended: P = {float(c.P or 0):.4g} N/m, D = {float(c.D or 0):.4g} N s/m"
+             + (f" ({note})" if note else ""))
+    if c.free_gains:
+        label += (f"\n  with free gains force_gain = {c.force_gain:.4g}, velocity_gain = "
+                  f"{c.velocity_gain:.4g} N s/m: a law this plane (P, D alone) cannot show")
+    ax.plot([f], [z], marker="*", color="white", markersize=18, markeredgecolor="black",
+            linestyle="none", label=label)
+
+
 def region_figure(result: TuneResult, path: str | Path,
                   uncertainty: dict[str, float] | None = None, n: int = 24,
-                  progress: Callable[[str], None] | None = None) -> Any:
-    """Draw :func:`region_grid` with the recommended point to ``path`` (PNG); return the
-    matplotlib figure (closed)."""
+                  progress: Callable[[str], None] | None = None,
+                  returned: Design | str | None = "tuner", note: str | None = None) -> Any:
+    """Draw :func:`region_grid` with the design the command returns to ``path`` (PNG);
+    return the matplotlib figure (closed).
+
+    Parameters
+    ----------
+    returned : Design, None or ``"tuner"``
+        The design to mark with the star: ``"tuner"`` (default) is ``result.design`` when
+        accepted, else none; the free-gains fallback of ``tune`` passes its own (labelled
+        with its free gains, which the P-D plane cannot show), ``None`` a refusal. Unless
+        the star is the tuner's own answer, the tuner's best P, D is marked too (hollow).
+    note : str, optional
+        Appended to the star's label (default: the tuner's objective, in %, when the star
+        is its answer).
+    """
     import matplotlib
 
     matplotlib.use("Agg")
@@ -78,10 +129,10 @@ def region_figure(result: TuneResult, path: str | Path,
         mesh = ax.pcolormesh(fs, zs, good, cmap="viridis_r", shading="nearest", norm=norm)
         fig.colorbar(mesh, ax=ax, label=f"worst |I - I_target| / |I_target| over "
                      f"{result.band_hz[0]:g}-{result.band_hz[1]:g} Hz [%]")
-    ax.plot([result.f_motor_hz], [result.zeta], marker="*", color="white", markersize=18,
-            markeredgecolor="black", linestyle="none",
-            label=f"recommended: P = {result.P:.4g} N/m, D = {result.D:.4g} N s/m "
-            f"({100 * result.objective:.3g} %)")
+    if isinstance(returned, str):
+        returned = result.design if result.accepted else None
+        note = f"{100 * result.objective:.3g} %" if note is None else note
+    _mark(ax, result, returned, note or "")
     ax.set_xscale("log")
     ax.set_yscale("log")
     ax.set_xlim(fs[0], fs[-1])

@@ -114,6 +114,8 @@ def _controller_for_tuning(design: Design) -> Controller:
     return c
 
 
+# long: six stages (grid, local search, dense check, retries) sharing one memo of the
+# evaluated points; issue 25 makes it a tuner object with a method per stage
 def tune(design: Design, uncertainty: dict[str, float] | None = None,
          band_hz: tuple[float, float] = DEFAULT_BAND_HZ, passive: bool = True,
          u_noise_max: float | None = None, x_noise_max: float | None = None,

@@ -25,6 +25,7 @@ from __future__ import annotations
 
 import argparse
 import gc
+import os
 import sys
 from collections.abc import Callable, Sequence
 
@@ -33,6 +34,7 @@ from sea_codegen.cli import (
     gains,
     generate,
     identify,
+    impedance,
     model_errors,
     passive_limit,
     report,
@@ -45,7 +47,7 @@ from sea_codegen.cli.options import PROG, Parser, UsageError, package_version
 from sea_codegen.errors import SeaCodegenError
 
 COMMANDS = (derive, report, gains, generate, simulate, reproduce, tune, robustness,
-            passive_limit, model_errors, identify)
+            passive_limit, model_errors, identify, impedance)
 """The command modules, in the order of ``--help``."""
 
 _MAIN_EPILOG = f"""\
@@ -63,6 +65,7 @@ examples:
   {PROG} gains --params simulation --k-des 2k --P 4000 --D 60
   {PROG} gains --params experiment --k-des 0.5k --b-des 0.5Bl --P 4000 --D 60 --json
   {PROG} identify --log id.csv --out identified.toml   # [sea] from an excitation log
+  {PROG} impedance --design my_design.toml --plot bode.png   # I(jw) vs target, Re I
 
 Run '{PROG} COMMAND --help' for the options of a command.
 """
@@ -135,7 +138,8 @@ def main(argv: Sequence[str] | None = None) -> int:
         return _fail("choose a command: derive or report for the derivations; gains or "
                      "generate for a design's gains and C; simulate or reproduce for the "
                      "Sec. 6 simulations; tune, passive-limit or model-errors for robustness; "
-                     f"identify for an actuator's parameters from its logs; see '{PROG} --help'")
+                     "impedance for a design's rendered impedance; identify for an "
+                     f"actuator's parameters from its logs; see '{PROG} --help'")
     try:
         return handler(args)
     except SeaCodegenError as exc:
@@ -149,10 +153,15 @@ def run() -> None:
     The heap is frozen (:func:`gc.freeze`) before the interpreter shuts down: the garbage
     collections of the shutdown would otherwise walk every object a command leaves
     behind, about 0.2 s after ``simulate --table2`` (measured; 0.05 s frozen). Frozen
-    objects are still freed, and exit handlers still run.
+    objects are still freed, and exit handlers still run. A closed stdout (the reader of a
+    pipe gone, as ``| head`` does) ends the command quietly with exit code 1.
     """
-    code = main()
-    sys.stdout.flush()
+    try:
+        code = main()
+        sys.stdout.flush()
+    except BrokenPipeError:  # `sea-codegen ... | head`: the reader left; no traceback
+        os.dup2(os.open(os.devnull, os.O_WRONLY), sys.stdout.fileno())
+        code = 1
     gc.freeze()
     sys.exit(code)
 

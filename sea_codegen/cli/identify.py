@@ -25,9 +25,10 @@ docs/identification.md):
 A log of 'sea-codegen simulate --csv' is read as it is (x_m_enc, not the true x_m).
 Any excitation in which u is logged works, in open loop or under a stabilising controller;
 recommended: a free load and a random motor force over 0.5-50 Hz (5 N RMS, 20 s) added to a
-gentle stabilising loop, e.g.
+gentle stabilising loop. On the rig that is your loop, logged; simulated, --plant is the
+actuator to be found (without it the log is of guess.toml itself, the controller's model):
   {PROG} simulate --params guess.toml --k-des k --input none --excite-u multisine:5,0.5-50 \\
-      --duration 20 --csv id.csv
+      --duration 20 --plant true.toml --csv id.csv
 
 Method: output-error fit of the sampled model (1) to x_m and a_l (and x_l) over the first
 75 % of the log (scipy.optimize.least_squares, initial guess from Welch spectra), the last
@@ -81,12 +82,34 @@ def register(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
                    help="the fraction of the log, at its end, kept out of the fit to judge "
                    "it (default 0.25)")
     p.add_argument("--out", metavar="FILE.toml", type=Path, default=None,
-                   help="write the estimates as a [sea] parameter file (--params FILE)")
+                   help="write the estimates as a [sea] parameter file (--params FILE); an "
+                   "existing file holding more (a design) is never replaced")
     p.add_argument("--plot", metavar="FILE.png", type=Path, default=None,
                    help="draw the measured against the fitted frequency responses u -> x_m "
                    "and u -> a_l (magnitude and phase)")
     add_json(p)
     p.set_defaults(handler=run)
+
+
+def _check_replaceable(path: Path | None) -> None:
+    """Refuse an existing ``--out`` that holds more than an actuator's ``[sea]`` table (a
+    design: controller, estimator, ...) or is not TOML: identify writes ``[sea]`` only and
+    would lose the rest. A ``[sea]``-only file (an earlier identification) is replaced."""
+    import tomllib
+
+    if path is None or not path.is_file():
+        return
+    try:
+        tables = set(tomllib.loads(path.read_text(encoding="utf-8")))
+    except (OSError, UnicodeDecodeError, tomllib.TOMLDecodeError):
+        raise CliError(f"--out {str(path)!r} exists and is not an actuator file (TOML with "
+                       "[sea]); identify would replace it: give another path") from None
+    extra = sorted(tables - {"sea"})
+    if extra:
+        held = ", ".join(f"[{t}]" for t in extra)
+        raise CliError(f"--out {str(path)!r} holds a design ({held}) that identify's "
+                       "[sea]-only file would replace: give another path (then `sea-codegen "
+                       "tune --params NEW.toml ...`), or remove that file first")
 
 
 def run(args: argparse.Namespace) -> int:
@@ -95,6 +118,7 @@ def run(args: argparse.Namespace) -> int:
     from sea_codegen.analysis.identlog import read_log
 
     check_out_file("--out", args.out)
+    _check_replaceable(args.out)
     check_plot_file(args.plot)
     start = time.perf_counter()
     progress = progress_printer(start, quiet=args.json)

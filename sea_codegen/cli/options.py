@@ -315,7 +315,14 @@ def design_from_args(args: argparse.Namespace) -> Design:
     Ts = getattr(args, "Ts", None)
     if Ts is not None:
         design = design.replace(Ts=Ts)
+    for message in design.sea.plausibility(design.Ts):
+        warn(message)
     return design
+
+
+def warn(message: str) -> None:
+    """One warning line on stderr, ``sea-codegen: warning: ...`` (the work goes on)."""
+    print(f"{PROG}: warning: {message}", file=sys.stderr)
 
 
 def params_label(args: argparse.Namespace) -> str:
@@ -429,13 +436,54 @@ def add_controller_options(parser: argparse.ArgumentParser, law: bool = True,
                             "and sea_design.h")
 
 
+K_DES_RATIO = 100.0
+"""An absolute --k-des more than this factor away from the spring's k gets a warning."""
+
+
+def _target(law: str, k_des: float, b_des: float | None) -> str:
+    return f"{law} k_des = {k_des:g} N/m" + ("" if b_des is None else
+                                             f", b_des = {b_des:g} N s/m")
+
+
+def _check_target(c: Controller, law: str, k_des: float, b_des: float | None,
+                  own_tuning: bool, design_name: str) -> None:
+    """Options that change the design's target (law, k_des, b_des) while its gains, tuned
+    for that target, would stay: refused for free gains (force_gain, velocity_gain), which
+    hold for the design's k_des only; a warning on stderr for its P, D."""
+    if (law, k_des, b_des) == (c.law, c.k_des, c.b_des):
+        return
+    old, new = _target(c.law, c.k_des, c.b_des), _target(law, k_des, b_des)
+    dropped = ("; b_des is dropped (seff-spring renders a pure spring)"
+               if c.b_des is not None and b_des is None else "")
+    retune = (f"re-tune for it: {PROG} tune --design {design_name} "
+              + " ".join(_target_options(c, law, k_des, b_des)))
+    if c.free_gains:
+        raise CliError(f"the design's free gains (force_gain = {c.force_gain:g}, "
+                       f"velocity_gain = {c.velocity_gain:g} N s/m) were tuned for {old} "
+                       f"only; the options ask for {new}{dropped}: {retune}")
+    if c.P is not None and not own_tuning:
+        warn(f"P = {c.P:g} N/m, D = {c.D:g} N s/m are the design's, tuned for {old}; the "
+             f"options ask for {new}{dropped}: give --P/--D, or {retune}")
+
+
+def _target_options(c: Controller, law: str, k_des: float, b_des: float | None) -> list[str]:
+    """The options of ``tune`` that ask for the new target."""
+    out = [] if law == c.law else [f"--law {law}"]
+    out += [] if k_des == c.k_des else [f"--k-des {k_des:g}"]
+    out += [] if b_des in (None, c.b_des) else [f"--b-des {b_des:g}"]
+    return [*out, "--uncertainty 5%"]
+
+
 def controller_from_args(args: argparse.Namespace, design: Design,
-                         refuse_bic_above_k: bool = True, usage: str = ""
-                         ) -> tuple[Controller, str | None]:
+                         refuse_bic_above_k: bool = True, usage: str = "",
+                         retunes: bool = False) -> tuple[Controller, str | None]:
     """The controller ``--law``, ``--k-des``, ``--b-des``, ``--P``, ``--D``, ``--u-max`` and
     ``--bic-law`` (those the command has, :func:`add_controller_options`) make of the
     design's, options overriding it, and where P, D came from (``"options"``,
-    ``"design"``, or None: not tuned, a tuner is to pick them).
+    ``"design"``, or None: not tuned, a tuner is to pick them). Unless the caller
+    ``retunes`` (``tune``; ``simulate --compare``), options that change the design's
+    target keep none of its tuning silently: free gains are refused, P, D kept with a
+    warning on stderr.
 
     Without ``--law`` the design's law is kept; without either, ``--k-des`` means SEFF:
     ``seff-voigt`` with ``--b-des``, else ``seff-spring``. ``b_des`` of the file is kept
@@ -445,8 +493,9 @@ def controller_from_args(args: argparse.Namespace, design: Design,
     ------
     CliError
         Without a law or k_des; for seff-voigt without b_des, seff-spring with one, one of
-        P, D without the other, or (``refuse_bic_above_k``) BIC above k (not passive,
-        Sec. 3.1). ``usage`` is appended to the first message.
+        P, D without the other (``--P`` without ``--D``), or (``refuse_bic_above_k``) BIC
+        above k (not passive, Sec. 3.1); for a new target with the design's free gains.
+        ``usage`` is appended to the first message.
     """
     from sea_codegen.numeric.design import Controller
 
@@ -462,6 +511,11 @@ def controller_from_args(args: argparse.Namespace, design: Design,
                        f"picks it), or a design with a [controller] table{usage}")
     if args.k_des is not None:
         k_des = resolve(args.k_des, sea, "--k-des", "N/m")
+        ratio = k_des / sea.k
+        if args.k_des.per is None and not 1 / K_DES_RATIO <= ratio <= K_DES_RATIO:
+            warn(f"--k-des {args.k_des.value:g} is k_des = {k_des:g} N/m, {ratio:.3g} x the "
+                 f"spring's k = {sea.k:g} N/m: meant {args.k_des.value:g}k (a multiple of "
+                 "k)? The value is used as given")
     elif c is not None:
         k_des = c.k_des
     else:
@@ -483,6 +537,13 @@ def controller_from_args(args: argparse.Namespace, design: Design,
                        "Table 2 runs BIC only for k_des <= k); use --law bic-af or "
                        "seff-spring, or k_des <= k")
     P_opt, D_opt = getattr(args, "P", None), getattr(args, "D", None)
+    if (P_opt is None) != (D_opt is None):
+        given, other = ("--P", "--D") if P_opt is not None else ("--D", "--P")
+        raise CliError(f"{given} is given but not {other}: give both --P and --D (a tuning "
+                       "is a pair: the design's were tuned together), or neither")
+    if c is not None and not retunes:
+        where = shlex.quote(str(getattr(args, "design", None) or "FILE.toml"))
+        _check_target(c, law, k_des, b_des, P_opt is not None, where)
     P = P_opt if P_opt is not None else (None if c is None else c.P)
     D = D_opt if D_opt is not None else (None if c is None else c.D)
     if (P is None) != (D is None):

@@ -103,6 +103,8 @@ def register(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
     p.set_defaults(handler=run)
 
 
+# long: parse, search and report in one; moves into the library with tune's fallback
+# ladder (issue 25)
 def run(args: argparse.Namespace) -> int:
     """Search and print the largest delta and its design."""
     from sea_codegen.analysis.robust import FAMILIES, BandFidelity, largest_delta

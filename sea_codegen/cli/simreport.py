@@ -95,6 +95,7 @@ _TUNING_TEXT = {"options": "from --P/--D", "design": "from the design file",
                 "default": "default tuning (sea_codegen.analysis.tuning.tuned_design)"}
 
 
+# long: the report's lines in the order printed, one f-string each
 def format_report(r: dict[str, Any], source: str = "") -> str:
     """The text ``simulate`` prints for one design (``r`` is its ``--json`` object)."""
     d = r["design"]

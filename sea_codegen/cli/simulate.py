@@ -209,7 +209,7 @@ def run_table2(args: argparse.Namespace, compare: bool = False) -> int:
     design = design_from_args(args)
     cases = None
     if compare:
-        ctrl, _ = controller_from_args(args, design, refuse_bic_above_k=False)
+        ctrl, _ = controller_from_args(args, design, refuse_bic_above_k=False, retunes=True)
         design = design.with_controller(ctrl)
         cases = design_cases(design)
     start = time.perf_counter()
@@ -271,6 +271,8 @@ def run_sec7(args: argparse.Namespace) -> int:
 # ---------------------------------------------------------------------------------------
 # One design
 # ---------------------------------------------------------------------------------------
+# long: the command line's checks in the order of --help, then one run; issue 25 thins
+# the CLI
 def run_one(args: argparse.Namespace) -> int:
     """Simulate the design of the command line and print what it rendered."""
     from sea_codegen.params import SeaParams

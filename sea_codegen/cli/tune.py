@@ -5,11 +5,12 @@ from __future__ import annotations
 
 import argparse
 import json
+import math
 import sys
 import time
-from dataclasses import replace
+from dataclasses import dataclass, replace
 from pathlib import Path
-from typing import TYPE_CHECKING
+from typing import TYPE_CHECKING, Any
 
 from sea_codegen.cli.inputs import check_out_file, check_plot_file
 from sea_codegen.cli.options import (
@@ -117,7 +118,8 @@ def register(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
                    f"{100 * ROBUST_BAND_TOLERANCE:g}%%; the search buys robustness with "
                    "rendered damping)")
     p.add_argument("--plot", metavar="FILE.png", type=Path, default=None,
-                   help="also draw the search region with the recommended point")
+                   help="also draw the search region (PNG) with the design returned marked "
+                   "(the free-gains fallback's too, labelled: its law is not in the plane)")
     p.add_argument("--out", metavar="FILE.toml", type=Path, default=None,
                    help="write the tuned design (TOML) to this file")
     add_json(p)
@@ -126,7 +128,6 @@ def register(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
 
 def run(args: argparse.Namespace) -> int:
     """Tune and print the recommendation (exit 2 with the reason when refused)."""
-    from sea_codegen.analysis.region import region_figure
     from sea_codegen.analysis.tuning import tune
 
     if args.band_tolerance is not None and not args.robust:
@@ -136,7 +137,7 @@ def run(args: argparse.Namespace) -> int:
     if args.band_tolerance is None:
         args.band_tolerance = ROBUST_BAND_TOLERANCE
     design = design_from_args(args)
-    ctrl, _ = controller_from_args(args, design, refuse_bic_above_k=False)
+    ctrl, _ = controller_from_args(args, design, refuse_bic_above_k=False, retunes=True)
     design = design.with_controller(ctrl)
     check_plot_file(args.plot)
     check_out_file("--out", args.out)
@@ -146,43 +147,72 @@ def run(args: argparse.Namespace) -> int:
                   passive=args.passive, u_noise_max=args.u_noise_max,
                   x_noise_max=args.x_noise_max, tune_force_psd=args.tune_force_psd,
                   rho_max=args.rho_max, progress=progress)
+    if result.accepted or not _robust_applies(args, ctrl):
+        _draw(args, result, result.design if result.accepted else None, None, progress)
+        if args.out is not None and result.accepted:
+            write_design(result.design, args.out, args,
+                         f"objective {100 * result.objective:.4g} % over "
+                         f"{result.band_hz[0]:g}-{result.band_hz[1]:g} Hz, margin min Re I "
+                         f"{result.margin:.4g} N s/m, spectral radius {result.rho_max:.7f}")
+        return _report(args, result, tolerance_given)
+    found = _robust_search(args, design, result, progress)
+    note = None if found.best is None else (
+        f"free-gains fallback, {100 * found.band_error:.3g} % without model error")
+    _draw(args, result, found.best, note, progress)
+    return _report_fallback(args, design, result, found)
+
+
+def _draw(args: argparse.Namespace, result: TuneResult, returned: Design | None,
+          note: str | None, progress: Callable[[str], None]) -> None:
+    """``--plot``: the search region with the design the command returns marked."""
+    from sea_codegen.analysis.region import region_figure
+
+    if args.plot is None:
+        return
+    try:
+        region_figure(result, args.plot, args.uncertainty, progress=progress,
+                      returned=returned, note=note)
+    except OSError as exc:
+        raise CliError(f"cannot write --plot {str(args.plot)!r}: {exc}") from None
+
+
+def _files(args: argparse.Namespace) -> None:
+    """The closing ``figure:`` and ``design:`` lines (what was written)."""
     if args.plot is not None:
-        try:
-            region_figure(result, args.plot, args.uncertainty, progress=progress)
-        except OSError as exc:
-            raise CliError(f"cannot write --plot {str(args.plot)!r}: {exc}") from None
-    if args.out is not None and result.accepted:  # (the fallback writes its own)
-        write_design(result.design, args.out, args,
-                     f"objective {100 * result.objective:.4g} % over "
-                     f"{result.band_hz[0]:g}-{result.band_hz[1]:g} Hz, margin min Re I "
-                     f"{result.margin:.4g} N s/m, spectral radius {result.rho_max:.7f}")
-    if not result.accepted and _robust_applies(args, ctrl):
-        code = _robust_fallback(args, design, result, progress)
-        if code is not None:
-            return code
+        print(f"figure: {args.plot}")
+    if args.out is not None:
+        print(f"design: {args.out}")
+
+
+def _report(args: argparse.Namespace, result: TuneResult, tolerance_given: bool) -> int:
+    """Print the P, D tuner's answer (or its refusal); return the exit code."""
     if args.json:
         print(json.dumps(result.as_json_dict()))
         return 0 if result.accepted else 2
     if not result.accepted:
+        if args.plot is not None:
+            print(f"figure: {args.plot}")
         print(f"{PROG}: error: {result.reason}", file=sys.stderr)
         return 2
     c = result.design.require_controller()
     print(f"P = {result.P:.6g} N/m, D = {result.D:.6g} N s/m for {c.law}, k_des = "
           f"{result.k_des:g} N/m" + ("" if c.b_des is None else f", b_des = {c.b_des:g} N s/m")
           + f" (motor mode {result.f_motor_hz:.4g} Hz, damping {result.zeta:.3g})")
-    box = "" if not args.uncertainty else (
+    boxed = any(v > 0 for v in args.uncertainty.values())
+    box = "" if not boxed else (
         f" over the box ({100 * result.nominal_objective:.3g} % without model error)")
     print(f"objective: worst |I - I_target|/|I_target| = {100 * result.objective:.3g} % "
           f"(at {result.objective_hz:.4g} Hz) over {result.band_hz[0]:g}-"
           f"{result.band_hz[1]:g} Hz{box}")
     # the radius with the digits that tell it from its limit (a design on the limit shows it)
     rho = f"largest spectral radius {result.rho_max:.7f} (limit {result.rho_limit:.7f})"
+    where = "over the box" if boxed else "without model error (--uncertainty: over a box)"
     if result.passivity_required:
-        print(f"stable and passive over the box: margin min Re I = {result.margin:.4g} N s/m "
+        print(f"stable and passive {where}: margin min Re I = {result.margin:.4g} N s/m "
               f"(at {result.margin_hz:.4g} Hz), {rho}")
     else:
         state = "passive" if result.passive else "NOT passive"
-        print(f"stable over the box, passivity not required (--no-passive): {state}, min Re I "
+        print(f"stable {where}, passivity not required (--no-passive): {state}, min Re I "
               f"= {result.margin:.4g} N s/m (at {result.margin_hz:.4g} Hz), {rho}")
     budget_u = "" if result.u_noise_max is None else f" (budget {result.u_noise_max:g} N)"
     budget_x = "" if result.x_noise_max is None else f" (limit {result.x_noise_max:g} m)"
@@ -195,10 +225,7 @@ def run(args: argparse.Namespace) -> int:
     if tolerance_given:
         print("note: --band-tolerance not used: it holds the free-gains fallback, which runs "
               "only when no P, D tuning holds")
-    if args.plot is not None:
-        print(f"region: {args.plot}")
-    if args.out is not None:
-        print(f"design: {args.out}")
+    _files(args)
     return 0
 
 
@@ -209,19 +236,29 @@ def _robust_applies(args: argparse.Namespace, ctrl: Controller) -> bool:
             and len(set(unc.values())) == 1 and next(iter(unc.values())) > 0)
 
 
-def _robust_fallback(args: argparse.Namespace, design: Design, result: TuneResult,
-                     progress: Callable[[str], None]) -> int | None:
+@dataclass(frozen=True)
+class _Found:
+    """What the free-gains fallback found: the search's result ``r`` (a
+    :class:`~sea_codegen.analysis.robust.SearchResult`), its dense second check ``fresh``,
+    the number of box points, and, when it holds, the design ``best`` with its worst-case
+    ``margin`` [N s/m] and band errors (nominal, over the box)."""
+
+    r: Any
+    fresh: Any
+    n_pts: int
+    delta: float
+    best: Design | None = None
+    margin: float = math.nan
+    band_error: float = math.nan
+    box_error: float = math.nan
+
+
+def _robust_search(args: argparse.Namespace, design: Design, result: TuneResult,
+                   progress: Callable[[str], None]) -> _Found:
     """No P, D holds over the box: search the free gains too (the robustness study's best
-    family with the paper's sensors, docs/robustness.md). Prints and returns the exit code
-    when it finds a design; otherwise prints the error with both numbers and returns 2."""
-    from sea_codegen.analysis.robust import (
-        CHECK_DRAWS,
-        FAMILIES,
-        BandFidelity,
-        check,
-        points,
-        search,
-    )
+    family with the paper's sensors, docs/robustness.md)."""
+    from sea_codegen.analysis.fidelity import worst_error
+    from sea_codegen.analysis.robust import FAMILIES, BandFidelity, check, points, search
     from sea_codegen.numeric.design import Controller as Ctrl
 
     c = design.require_controller()
@@ -248,80 +285,109 @@ def _robust_fallback(args: argparse.Namespace, design: Design, result: TuneResul
     n_pts = len(points(design.sea, delta))
     fresh = check(design.sea, c.k_des, r, Ts=design.Ts) if r.robust else r.score
     if not r.robust or fresh.margin < 0:
-        r = replace(r, score=fresh) if r.robust else r
-        band = (f"{100 * r.score.band_error:.3g} % off the target over "
-                f"{args.band[0]:g}-{args.band[1]:g} Hz; --band-tolerance "
-                f"{100 * args.band_tolerance:g} %")
-        if r.score.margin < -1e3:
-            why = "unstable or too slow a mode"
-        elif r.score.margin >= 0:  # passive over the box, but not the impedance asked for
-            why = f"min Re I = {r.score.margin:.3g} N s/m, but renders {band}"
-        else:
-            why = f"min Re I = {r.score.margin:.3g} N s/m ({band})"
-        where = (f"--design {args.design}" if args.design is not None
-                 else f"--params {args.params}")
-        message = (f"{result.reason}. With the gains on xdot_l and f_ext free as well (family "
-                   f"paper+gains, {n_pts} points of the box, held to --band-tolerance "
-                   f"{100 * args.band_tolerance:g} %) the best reaches {why}: no design of "
-                   f"the families tried holds at ±{100 * delta:g} % within that band "
-                   "tolerance. A larger --band-tolerance (e.g. 20%) trades the rendered "
-                   "band for robustness; the largest uncertainty a design tolerates: "
-                   f"`{PROG} robustness {where} --k-des {c.k_des:g} --band-tolerance "
-                   f"{100 * args.band_tolerance:g}% --resolution 1%` (minutes). With the "
-                   "paper's sensors the spring force is inferred through the motor model, so "
-                   "M_m and k errors pass through the gains; a load encoder, --family "
-                   "load-encoder+noise, analysis only, tolerates more: docs/robustness.md")
+        return _Found(replace(r, score=fresh) if r.robust else r, fresh, n_pts, delta)
+    cand = r.candidate
+    P, D = cand.tuning(design.sea)
+    best = design.with_controller(Ctrl("seff-spring", c.k_des, P=P, D=D, u_max=c.u_max,
+                                       force_gain=cand.force_factor,
+                                       velocity_gain=cand.velocity_offset))
+    # the margin the dense second check found (at the corners and fresh draws), the least
+    return _Found(r, fresh, n_pts, delta, best, min(r.score.margin, fresh.margin),
+                  worst_error(best, band_hz=args.band),  # nominal, as tune's objective
+                  worst_error(best, args.uncertainty, args.band))  # over the box, as tune's
+
+
+def _refusal(args: argparse.Namespace, design: Design, result: TuneResult,
+             found: _Found) -> str:
+    """The error message when no free-gains design holds either."""
+    r, tol = found.r, 100 * args.band_tolerance
+    band = (f"{100 * r.score.band_error:.3g} % off the target over "
+            f"{args.band[0]:g}-{args.band[1]:g} Hz; --band-tolerance {tol:g} %")
+    if r.score.margin < -1e3:
+        why = "unstable or too slow a mode"
+    elif r.score.margin >= 0:  # passive over the box, but not the impedance asked for
+        why = f"min Re I = {r.score.margin:.3g} N s/m, but renders {band}"
+    else:
+        why = f"min Re I = {r.score.margin:.3g} N s/m ({band})"
+    where = (f"--design {args.design}" if args.design is not None
+             else f"--params {args.params}")
+    k_des = design.require_controller().k_des
+    return (f"{result.reason}. With the gains on xdot_l and f_ext free as well (family "
+            f"paper+gains, {found.n_pts} points of the box, held to --band-tolerance "
+            f"{tol:g} %) the best reaches {why}: no design of the families tried holds at "
+            f"±{100 * found.delta:g} % within that band tolerance. A larger --band-tolerance "
+            f"(e.g. {_larger(tol)}%) trades the rendered band for robustness; the largest "
+            f"uncertainty a design tolerates: `{PROG} robustness {where} --k-des {k_des:g} "
+            f"--band-tolerance {tol:g}% --resolution 1%` (minutes). With the paper's sensors "
+            "the spring force is inferred through the motor model, so M_m and k errors pass "
+            "through the gains; a load encoder, --family load-encoder+noise, analysis only, "
+            "tolerates more: docs/robustness.md")
+
+
+def _larger(tolerance_pct: float) -> str:
+    """A --band-tolerance [%] to suggest above ``tolerance_pct``: twice it, rounded to two
+    significant digits (10 -> 20, 20 -> 40, 7.5 -> 15)."""
+    return f"{float(f'{2 * tolerance_pct:.2g}'):g}"
+
+
+def _report_fallback(args: argparse.Namespace, design: Design, result: TuneResult,
+                     found: _Found) -> int:
+    """Print (and with --out write) the free-gains design, or the refusal; the exit code."""
+    from sea_codegen.analysis.robust import CHECK_DRAWS
+
+    r, best = found.r, found.best
+    if best is None:
+        message = _refusal(args, design, result, found)
         if args.json:
             out = result.as_json_dict()
             out.update(reason=message, robust_family="paper+gains",
                        robust_margin=r.score.margin)
             print(json.dumps(out))
         else:
+            if args.plot is not None:
+                print(f"figure: {args.plot}")
             print(f"{PROG}: error: {message}", file=sys.stderr)
         return 2
-    cand = r.candidate
-    P, D = cand.tuning(design.sea)
-    best = design.with_controller(Ctrl("seff-spring", c.k_des, P=P, D=D, u_max=c.u_max,
-                                       force_gain=cand.force_factor,
-                                       velocity_gain=cand.velocity_offset))
-    from sea_codegen.analysis.fidelity import worst_error
-
-    # the margin the dense second check found (at the corners and fresh draws), the least
-    margin = min(r.score.margin, fresh.margin)
-    band_error = worst_error(best, band_hz=args.band)  # nominal, as tune's objective
-    box_error = worst_error(best, args.uncertainty, args.band)  # over the box, as tune's
+    c, cand = best.require_controller(), r.candidate
+    P, D, delta = float(c.P or 0.0), float(c.D or 0.0), found.delta
     if args.out is not None:
         write_design(best, args.out, args, "free gains on xdot_l and f_ext (robustness "
-                     f"family paper+gains), worst-case margin {margin:.4g} N s/m, "
-                     f"objective {100 * box_error:.4g} % over the box")
-    out = {"accepted": True, "family": "paper+gains", "law": "seff-spring", "stable": True,
-           "passive": True, "P": P, "D": D, "k_des": c.k_des,
-           "nominal_band_error": band_error, "band_error": box_error,
-           "band_hz": list(args.band),
-           "band_tolerance": args.band_tolerance,
-           "force_gain": cand.force_factor, "velocity_gain": cand.velocity_offset,
-           "f_motor_hz": cand.f_motor_hz, "zeta": cand.zeta, "margin": margin,
-           "rho_max": r.score.rho, "stiffness_error": r.score.stiffness_error,
-           "uncertainty": delta, "points": n_pts, "checked_margin": fresh.margin}
+                     f"family paper+gains), worst-case margin {found.margin:.4g} N s/m, "
+                     f"objective {100 * found.box_error:.4g} % over the box")
     if args.json:
-        print(json.dumps(out))
+        print(json.dumps(_fallback_json(args, found)))
         return 0
     print(f"P = {P:.6g} N/m, D = {D:.6g} N s/m, force_gain = {cand.force_factor:.4g}, "
           f"velocity_gain = {cand.velocity_offset:.4g} N s/m for seff-spring, k_des = "
           f"{c.k_des:g} N/m (motor mode {cand.f_motor_hz:.4g} Hz, damping {cand.zeta:.3g})")
     print(f"no P, D alone holds over ±{100 * delta:g} %; with the gains on xdot_l and f_ext "
           f"free (family paper+gains of sea-codegen robustness): stable and passive at "
-          f"{n_pts} points of the box, margin min Re I = {margin:.4g} N s/m, "
+          f"{found.n_pts} points of the box, margin min Re I = {found.margin:.4g} N s/m, "
           f"largest spectral radius {r.score.rho:.5f}; stiffness without error within "
           f"{100 * r.score.stiffness_error:.2g} %; "
-          f"{fresh.margin:.4g} N s/m at the corners and {CHECK_DRAWS} fresh draws")
-    print(f"fidelity: worst |I - I_t|/|I_t| = {100 * box_error:.3g} % over the box, "
-          f"{100 * band_error:.3g} % without error, over "
+          f"{found.fresh.margin:.4g} N s/m at the corners and {CHECK_DRAWS} fresh draws")
+    print(f"fidelity: worst |I - I_t|/|I_t| = {100 * found.box_error:.3g} % over the box, "
+          f"{100 * found.band_error:.3g} % without error, over "
           f"{args.band[0]:g}-{args.band[1]:g} Hz (the latter held to --band-tolerance "
           f"{100 * args.band_tolerance:g} %; the P, D tuning of the first stage renders "
           f"{100 * result.nominal_objective:.3g} % without model error: robustness is bought "
           "with rendered damping; check the band you need, e.g. sea-codegen simulate "
           "--design FILE)")
-    if args.out is not None:
-        print(f"design: {args.out}")
+    _files(args)
     return 0
+
+
+def _fallback_json(args: argparse.Namespace, found: _Found) -> dict[str, Any]:
+    """The ``--json`` answer of a free-gains design."""
+    assert found.best is not None
+    c, r = found.best.require_controller(), found.r
+    cand = r.candidate
+    return {"accepted": True, "family": "paper+gains", "law": "seff-spring", "stable": True,
+            "passive": True, "P": c.P, "D": c.D, "k_des": c.k_des,
+            "nominal_band_error": found.band_error, "band_error": found.box_error,
+            "band_hz": list(args.band), "band_tolerance": args.band_tolerance,
+            "force_gain": cand.force_factor, "velocity_gain": cand.velocity_offset,
+            "f_motor_hz": cand.f_motor_hz, "zeta": cand.zeta, "margin": found.margin,
+            "rho_max": r.score.rho, "stiffness_error": r.score.stiffness_error,
+            "uncertainty": found.delta, "points": found.n_pts,
+            "checked_margin": found.fresh.margin}

@@ -215,6 +215,7 @@ def _section_noise(doc: _Doc, progress: Callable[[str], None]) -> None:
         doc.eq(f"noise.SEFF.{out}", out, r[out], show=False)
 
 
+# long: one section of derivations.md, paragraph by paragraph
 def _section_reference(doc: _Doc, progress: Callable[[str], None]) -> None:
     doc.h(2, "7. A position reference: the impedance around a moving equilibrium")
     doc.p("The paper takes $X_{lr} = 0$ (Sec. 3). Each target is split into the load's own "

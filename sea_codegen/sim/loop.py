@@ -381,6 +381,15 @@ def closed_loop(design: Design, plant: SeaParams | None = None) -> Any:
     :math:`\\dot x_l` [m/s], :math:`x_l` [m] and :math:`u` [N] at the sample instants.
     States: the plant's four, then the step's (a-priori estimate or filter states).
 
+    Because :math:`f_{ext}` is held here, :math:`-1/H_{f_{ext} \\to \\dot x_l}(e^{j\\omega
+    T_s})` of this system is *not* the rendered impedance: that is
+    :func:`rendered_impedance` (:func:`sampled_impedance`), in which the environment's
+    force is a continuous sinusoid and the load's response between the samples counts.
+    The two differ most in the real part, the one passivity reads (on the simulation
+    preset at k_des = 2k, default tuning: Re 17.5 against 4.3 N s/m at 1 Hz;
+    ``tests/test_loop.py``). Use this system for poles, time responses to a sampled force
+    and the motor force; use :func:`rendered_impedance` for the impedance and passivity.
+
     Returns
     -------
     control.StateSpace

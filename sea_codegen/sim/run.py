@@ -194,6 +194,8 @@ def make_stepper(design: Design, backend: Backend = "c", reference: bool = False
     return r, K
 
 
+# long: the set-up of the tick loop (plant, sensors, controller, reference) in one place,
+# then the loop; split with the bench actuator of issue 26
 def simulate(design: Design, scenario: Scenario | None = None,
              backend: Backend = "c") -> SimResult:
     """Run one closed-loop simulation of ``design``'s controller on the plant (1).
