@@ -50,6 +50,7 @@ reference's own error (same form with :math:`u = 2^{-53}` on the unexpanded
 
 from __future__ import annotations
 
+import math
 from collections.abc import Sequence
 from dataclasses import dataclass
 
@@ -176,21 +177,28 @@ class ReferenceStep:
             buffer unwritten).
         """
         d = self.design
-        nan = np.full(d.n, np.nan)
         yv = np.asarray(y, dtype=np.float64).reshape(-1)
-        Kv, K_r, rv = split_gains(K, d.n, d.n_ref, r)
+        if r is None and isinstance(K, np.ndarray) and K.dtype == np.float64 and K.shape == (
+                d.n,):
+            # the common case of a simulation (no reference, the n feedback gains): what
+            # split_gains returns, without its checks and copies; K_r @ r is then 0.0
+            Kv, ref = K, None
+        else:
+            Kv, K_r, rv = split_gains(K, d.n, d.n_ref, r)
+            ref = (K_r, rv)
         u_lim = float(u_max)
         with np.errstate(all="ignore"):
-            if not (np.all(np.isfinite(yv)) and u_lim > 0.0):
-                return BAD_INPUT, 0.0, nan
+            if not (np.isfinite(yv).all() and u_lim > 0.0):
+                return BAD_INPUT, 0.0, np.full(d.n, np.nan)
             x_post = self.x_pred + d.M @ (yv - d.C @ self.x_pred)
-            u = float(-(Kv @ x_post)) + float(K_r @ rv)
-            if not np.isfinite(u):
-                return (BAD_RESULT if np.all(np.isfinite(rv)) else BAD_INPUT), 0.0, nan
+            u = float(-(Kv @ x_post)) + (0.0 if ref is None else float(ref[0] @ ref[1]))
+            if not math.isfinite(u):
+                bad = BAD_RESULT if ref is None or np.isfinite(ref[1]).all() else BAD_INPUT
+                return bad, 0.0, np.full(d.n, np.nan)
             u_applied = min(max(u, -u_lim), u_lim)
             x_next = d.A_d @ x_post + d.B_d[:, 0] * u_applied
-            if not np.all(np.isfinite(x_next)):
-                return BAD_RESULT, 0.0, nan
+            if not np.isfinite(x_next).all():
+                return BAD_RESULT, 0.0, np.full(d.n, np.nan)
         self.x_pred = x_next
         return OK, u_applied, x_post
 

@@ -10,6 +10,10 @@ OpenBLAS runs one thread a process here (``OPENBLAS_NUM_THREADS=1`` unless set):
 workers already fill the cores, and its threads on the suite's small matrices only add
 synchronisation (the identification tests took 1.6x as long with two threads as with one,
 even alone). Set before any test module imports NumPy; the workers inherit it.
+
+Under xdist each worker builds its own module fixtures: an expensive one shared by several
+tests is built on every worker that runs one of them (tests/test_report.py's regenerated
+derivations/, 16 s, was built twice), so such checks are one test.
 """
 
 from __future__ import annotations
@@ -41,3 +45,4 @@ def pytest_collection_modifyitems(config: pytest.Config, items: list[pytest.Item
     """Reorder ``items`` in place: the ``slow``-marked tests first, each group in its
     collected order (deterministic, so every xdist worker collects the same order)."""
     items.sort(key=lambda item: item.get_closest_marker("slow") is None)
+

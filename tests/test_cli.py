@@ -191,7 +191,7 @@ def test_no_command(capsys: pytest.CaptureFixture[str]) -> None:
     from sea_codegen.cli import COMMANDS
 
     names = [c.__name__.rsplit(".", 1)[1].replace("_", "-") for c in COMMANDS]
-    assert len(names) == 11
+    assert len(names) == 12
     for name in names:  # the message names every command
         assert name in line, name
 

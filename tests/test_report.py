@@ -16,39 +16,43 @@ ROOT = Path(__file__).resolve().parent.parent
 COMMITTED = ROOT / "derivations"
 
 
-@pytest.fixture(scope="module")
-def regenerated(tmp_path_factory: pytest.TempPathFactory) -> Path:
-    out = tmp_path_factory.mktemp("derivations")
-    report.write_derivations(out)
-    return out
+GOLDEN = ("derivations.md", "errata.md", "expressions.json")
 
 
-@pytest.mark.parametrize("name", ["derivations.md", "errata.md", "expressions.json"])
-def test_derivations_are_up_to_date(regenerated: Path, name: str, update_golden: bool) -> None:
-    new = (regenerated / name).read_text(encoding="utf-8")
-    path = COMMITTED / name
+@pytest.mark.slow
+def test_derivations_are_up_to_date(tmp_path: Path, update_golden: bool) -> None:
+    """derivations/ regenerated (16 s; one test, so that the xdist workers do not each
+    derive it): each file byte for byte, the banners first, the expressions read back."""
+    report.write_derivations(tmp_path)
     if update_golden:
         COMMITTED.mkdir(exist_ok=True)
-        shutil.copyfile(regenerated / name, path)
+        for name in GOLDEN:
+            shutil.copyfile(tmp_path / name, COMMITTED / name)
         return
-    assert path.exists(), f"{path} missing: run `make derive` or pytest --update-golden"
-    old = path.read_text(encoding="utf-8")
-    if old != new:
-        diff = "".join(list(difflib.unified_diff(
-            old.splitlines(True), new.splitlines(True), str(path), "regenerated", n=1))[:80])
-        pytest.fail(f"{path} is stale (run `make derive` or pytest --update-golden):\n{diff}")
-
-
-def test_banner_first(regenerated: Path) -> None:
+    stale = [_stale(tmp_path, name) for name in GOLDEN]
+    stale = [s for s in stale if s]
+    assert not stale, "\n".join(stale)
     for name in ("derivations.md", "errata.md"):
-        first = (regenerated / name).read_text(encoding="utf-8").splitlines()[0]
+        first = (tmp_path / name).read_text(encoding="utf-8").splitlines()[0]
         assert "Do not edit" in first and "sea-codegen derive" in first
-
-
-def test_expressions_read_back(regenerated: Path) -> None:
-    exprs = report.load_expressions(regenerated / "expressions.json")
+    exprs = report.load_expressions(tmp_path / "expressions.json")
     assert sp.simplify(exprs["seff.spring.gains"] - seff.derive_spring().gains) == sp.zeros(1, 5)
     assert len(exprs) > 100
+
+
+def _stale(regenerated: Path, name: str) -> str:
+    """The empty string if ``derivations/name`` is the regenerated file, else what
+    differs."""
+    new = (regenerated / name).read_text(encoding="utf-8")
+    path = COMMITTED / name
+    if not path.exists():
+        return f"{path} missing: run `make derive` or pytest --update-golden"
+    old = path.read_text(encoding="utf-8")
+    if old == new:
+        return ""
+    diff = "".join(list(difflib.unified_diff(
+        old.splitlines(True), new.splitlines(True), str(path), "regenerated", n=1))[:80])
+    return f"{path} is stale (run `make derive` or pytest --update-golden):\n{diff}"
 
 
 def test_second_process_titles_exist() -> None:

@@ -344,7 +344,7 @@ def test_tune_fallback_holds_the_band_tolerance(capsys: pytest.CaptureFixture[st
     real = region.region_figure
 
     def spy(*a: Any, **k: Any) -> Any:
-        marked.append(real(*a, **k, n=6))
+        marked.append(real(*a, **k, n=3))  # a coarse region: the marks are the point
         return marked[-1]
 
     monkeypatch.setattr(region, "region_figure", spy)
