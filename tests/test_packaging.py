@@ -3,11 +3,13 @@
 The wheel must hold every module of ``sea_codegen/``, the C templates of
 ``sea_codegen.codegen`` and ``py.typed``, the ``sea-codegen`` console script, and nothing of
 the repository around the package (tests, ``generated/``, compiled cffi modules). The slow
-test installs that wheel into a fresh virtual environment (no system site-packages; the
-dependencies come from the package index, at the versions of ``constraints.txt``) and runs
-``sea-codegen`` from empty folders, away from the checkout: ``generate`` must write the
-committed C, and ``simulate --table2`` must run, although no ``generated/`` lies next to an
-installed package (the C backend then generates into the cache, ``$SEA_CODEGEN_CACHE``).
+test installs that wheel (not editable, offline, into a folder of its own, on this venv's
+interpreter and dependencies) and runs ``sea-codegen`` from empty folders, away from the
+checkout: ``generate`` must write the committed C, and ``simulate --table2`` must run,
+although no ``generated/`` lies next to an installed package (the C backend then
+generates into the cache, ``$SEA_CODEGEN_CACHE``). Two fast tests stand in for resolving
+the dependencies from the index: the wheel's requirements accept the pinned versions, and
+every third-party module the package imports is a declared dependency.
 
 The wheel is built from a copy of the checkout, without its ``build/``: setuptools copies
 the modules into ``build/lib`` and packs all it finds there, stale ones included.
@@ -114,23 +116,30 @@ def _expected_generated() -> set[str]:
 
 @pytest.mark.slow
 def test_installed_console_script(wheel: Path, tmp_path: Path) -> None:
-    """``pip install <wheel>`` into a fresh venv; ``sea-codegen`` run from empty folders."""
-    venv = tmp_path / "venv"
-    _run([sys.executable, "-m", "venv", venv], cwd=tmp_path, timeout=120)
-    py, exe = venv / "bin" / "python", venv / "bin" / "sea-codegen"
+    """``pip install <wheel>`` (not editable) into a folder of its own; ``sea-codegen`` run
+    from there and from empty folders, away from the checkout.
+
+    Offline: the wheel goes in with ``--no-deps --no-index --target`` and runs on this
+    venv's interpreter, so its dependencies are this venv's, at the versions of
+    ``constraints.txt``; :func:`test_declared_requirements_are_met_by_the_pins` checks
+    that the wheel's ``Requires-Dist`` accepts them and
+    :func:`test_every_third_party_import_is_declared` that nothing imported is left out.
+    (Installing from the index into a fresh venv took 40-70 s of downloads on a fresh
+    machine and made the suite depend on the index being up.)"""
+    target = tmp_path / "site"
     env = {k: v for k, v in os.environ.items()
-           if k not in {"PYTHONPATH", "PYTHONHOME", "PYTHONSTARTUP", "VIRTUAL_ENV"}}
+           if k not in {"PYTHONPATH", "PYTHONHOME", "PYTHONSTARTUP"}}
     env["SEA_CODEGEN_CACHE"] = str(tmp_path / "cache")
-    # at the versions make venv installs (constraints.txt narrows pyproject's ranges), so
-    # that a failure here can be reproduced
-    _run([py, "-m", "pip", "install", "--no-input", "-q", "-c", ROOT / "constraints.txt",
-          wheel], cwd=tmp_path, timeout=900, env=env)
+    _run([sys.executable, "-m", "pip", "install", "--no-input", "-q", "--no-deps",
+          "--no-index", "--target", target, wheel], cwd=tmp_path, timeout=300, env=env)
+    env["PYTHONPATH"] = str(target)  # ahead of site-packages (and the editable checkout)
+    py, exe = sys.executable, target / "bin" / "sea-codegen"
 
     empty = tmp_path / "empty"
     empty.mkdir()
     where = _run([py, "-c", "import sea_codegen; print(sea_codegen.__file__)"], cwd=empty,
                  timeout=60, env=env).stdout.strip()
-    assert Path(where).is_relative_to(venv), where
+    assert Path(where).is_relative_to(target), where
 
     # generate: the committed C, byte for byte (the templates came with the wheel)
     gen_cwd = tmp_path / "gen"
@@ -169,3 +178,56 @@ def test_toolchain_installer_names_the_command(tmp_path: Path) -> None:
         assert command[:3] == ["sudo", "apt-get", "install"], lines[0]
         assert set(packages) <= set(command[3:]), lines[0]
         assert ("qemu-system-arm" in command) == (what == "all"), lines[0]
+
+
+def test_declared_requirements_are_met_by_the_pins(wheel: Path) -> None:
+    """The wheel's ``Requires-Dist`` (pyproject's ranges) accepts every pinned version of
+    ``constraints.txt`` that make test runs with, and names only distributions it pins."""
+    from packaging.requirements import Requirement
+
+    from tests.test_pins import CONSTRAINTS, parse_pins
+
+    pins = parse_pins(CONSTRAINTS.read_text(encoding="utf-8"))
+    with zipfile.ZipFile(wheel) as zf:
+        (meta,) = [n for n in zf.namelist() if n.endswith(".dist-info/METADATA")]
+        lines = zf.read(meta).decode().splitlines()
+    reqs = [Requirement(ln.split(":", 1)[1].strip()) for ln in lines
+            if ln.startswith("Requires-Dist:")]
+    runtime = [r for r in reqs if r.marker is None]
+    assert {r.name.lower() for r in runtime} == {
+        d.split("=")[0].split(">")[0].split("<")[0].strip().lower()
+        for d in PYPROJECT["project"]["dependencies"]}
+    for r in runtime:
+        name = r.name.lower().replace("_", "-")
+        assert name in pins, f"{r.name} is required but not pinned in constraints.txt"
+        assert r.specifier.contains(pins[name]), f"{r} does not accept the pin {pins[name]}"
+
+
+def _third_party_imports() -> set[str]:
+    """Top-level names of the modules ``sea_codegen`` imports that are neither its own nor
+    the standard library's (every import, also one inside a function)."""
+    import ast
+
+    found: set[str] = set()
+    for path in (ROOT / "sea_codegen").rglob("*.py"):
+        for node in ast.walk(ast.parse(path.read_text(encoding="utf-8"))):
+            if isinstance(node, ast.Import):
+                found |= {a.name.split(".")[0] for a in node.names}
+            elif isinstance(node, ast.ImportFrom) and node.level == 0 and node.module:
+                found.add(node.module.split(".")[0])
+    return {n for n in found if n not in sys.stdlib_module_names and n != "sea_codegen"}
+
+
+def test_every_third_party_import_is_declared() -> None:
+    """Each third-party module the package imports comes from a distribution pyproject's
+    dependencies name (what the index install of a fresh venv used to catch)."""
+    from importlib.metadata import packages_distributions
+
+    declared = {d.split("=")[0].split(">")[0].split("<")[0].strip().lower()
+                for d in PYPROJECT["project"]["dependencies"]}
+    owners = packages_distributions()
+    imports = _third_party_imports()
+    assert {"numpy", "sympy", "casadi", "control", "cffi"} <= imports
+    missing = {m: owners.get(m) for m in imports
+               if not {o.lower() for o in owners.get(m, [])} & declared}
+    assert not missing, f"imported but not in [project] dependencies: {missing}"
