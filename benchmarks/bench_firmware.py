@@ -253,8 +253,10 @@ def _parser() -> argparse.ArgumentParser:
         "the old loop baseline and the hand-written fused SEFF spring step. Needs "
         "arm-none-eabi-gcc and qemu-system-arm; takes a few seconds.",
         epilog="The old baseline and the hand-written step always use the matrices of the "
-        "simulation preset (they are written for it); only the generated steps come from "
-        "--generated.")
+        "simulation preset (they are written for it); the generated steps come from "
+        "--generated, and so do the hand-written step's gains K (seff_spring_f32_gains of "
+        "that folder, the K of the generated run): with the reference moving, how often u "
+        "meets the limit, hence the hand step's count, follows the folder's design too.")
     parser.add_argument("--generated", metavar="DIR", type=Path, default=GEN,
                         help="the folder written by 'sea-codegen generate' to measure "
                         f"(default: {os.path.relpath(GEN, Path.cwd())}, the committed "

@@ -38,3 +38,22 @@ def test_a_folder_without_the_generated_steps_is_refused(
         _bench().main(["--generated", str(tmp_path)])
     assert exc.value.code == 2
     assert "has no bic_f32.c" in capsys.readouterr().err
+
+
+def test_the_hand_step_takes_its_gains_from_the_folder_measured(
+        capsys: pytest.CaptureFixture[str]) -> None:
+    """The hand-written step links the --generated folder's SEFF spring API (its K), so its
+    moving-reference count follows that design; --help and docs/embedding.md say so
+    (issue 24: they said only the generated rows change)."""
+    bench = _bench()
+    hand = bench.IMPLS["hand fused (SEFF spring)"]
+    assert set(bench.SPRING) <= set(hand.sources)
+    fw = (BENCH.parent / "fw_bench.c").read_text(encoding="utf-8")
+    assert "seff_spring_f32_gains(tuning, K)" in fw.split("IMPL_HAND", 2)[2]
+    with pytest.raises(SystemExit):
+        bench.main(["--help"])
+    text = " ".join(capsys.readouterr().out.split())
+    assert "so do the hand-written step's gains K" in text
+    docs = (BENCH.parent.parent / "docs" / "embedding.md").read_text(encoding="utf-8")
+    assert "Only the generated rows change" not in docs
+    assert "takes its gains K from the\nfolder's `seff_spring_f32_gains`" in docs

@@ -459,6 +459,14 @@ def test_the_refusal_suggests_a_tolerance_larger_than_the_one_given() -> None:
     assert [cli_tune._larger(t) for t in (10, 20, 7.5, 35)] == ["20", "40", "15", "70"]
     score = SimpleNamespace(margin=-0.5, band_error=0.3)
     found = cli_tune._Found(SimpleNamespace(score=score), score, 33, 0.05)
+    unstable = SimpleNamespace(margin=-1e4, band_error=math.inf)
+    message = cli_tune._refusal(
+        SimpleNamespace(band_tolerance=0.1, band=(0.1, 10.0), design=Path("d.toml"),
+                        params=None), Design(P, Controller("seff-spring", KD)),
+        SimpleNamespace(reason="no P, D"), cli_tune._Found(SimpleNamespace(score=unstable),
+                                                           unstable, 33, 0.2))
+    assert "the best reaches unstable or too slow a mode" in message
+    assert "holds at ±20 %" in message and "robustness --design d.toml" in message
     for tol, hint in ((0.1, "e.g. 20%"), (0.2, "e.g. 40%")):
         args = SimpleNamespace(band_tolerance=tol, band=(0.1, 10.0), design=None,
                                params="simulation")

@@ -46,10 +46,11 @@ def test_recommendation_is_stable_and_passive_at_every_corner() -> None:
         assert np.min(sampled_impedance(design, w, plant=P).real) > 0
 
 
-@pytest.mark.slow
 def test_unreachable_request_says_why(capsys: pytest.CaptureFixture[str]) -> None:
+    """The P, D stage's refusal (the free-gains fallback's own, which takes 13 s more here,
+    is tests/test_robust_design.py's)."""
     assert main(["tune", "--params", "simulation", "--k-des", "2k", "--uncertainty",
-                 "20%", "--json"]) == 2
+                 "20%", "--json", "--no-robust"]) == 2
     out = json.loads(capsys.readouterr().out)
     assert out["stable"] is False and out["passive"] is False and out["margin"] is None
     assert "lower k_des" in out["reason"]
