@@ -402,3 +402,20 @@ def test_values_far_from_the_actuator_get_a_warning(capsys: pytest.CaptureFixtur
                  "--D", "60"]) == 0
     (line,) = capsys.readouterr().err.splitlines()
     assert line.startswith("sea-codegen: warning: the actuator's spring mode") and "523.6" in line
+
+
+def test_a_new_target_drops_the_designs_free_gains_with_a_warning(
+        capsys: pytest.CaptureFixture[str], tmp_path: Path) -> None:
+    """tune --design FREE --k-des OTHER: the free gains, tuned for the design's k_des only,
+    are not carried into the new tuning silently (issue 24, item 4); for the design's own
+    target they stay."""
+    free = Design(P, Controller("seff-spring", 2 * P.k, P=7893.13, D=234.0, force_gain=1.5,
+                                velocity_gain=-4.8)).write(tmp_path / "free.toml")
+    out = tmp_path / "k.toml"
+    assert main(["tune", "--design", str(free), "--k-des", "k", "--out", str(out)]) == 0
+    err = capsys.readouterr().err
+    assert ("warning: the design's free gains (force_gain = 1.5, velocity_gain = -4.8 N s/m) "
+            "were tuned for seff-spring k_des = 7716 N/m only: tuning seff-spring k_des = "
+            "3858 N/m from the law (15) without them") in err
+    c = load_design(out).require_controller()
+    assert (c.k_des, c.force_gain, c.velocity_gain) == (P.k, 1.0, 0.0)

@@ -483,7 +483,7 @@ def controller_from_args(args: argparse.Namespace, design: Design,
     ``"design"``, or None: not tuned, a tuner is to pick them). Unless the caller
     ``retunes`` (``tune``; ``simulate --compare``), options that change the design's
     target keep none of its tuning silently: free gains are refused, P, D kept with a
-    warning on stderr.
+    warning on stderr; a caller that retunes drops the free gains, with a warning.
 
     Without ``--law`` the design's law is kept; without either, ``--k-des`` means SEFF:
     ``seff-voigt`` with ``--b-des``, else ``seff-spring``. ``b_des`` of the file is kept
@@ -541,6 +541,7 @@ def controller_from_args(args: argparse.Namespace, design: Design,
         given, other = ("--P", "--D") if P_opt is not None else ("--D", "--P")
         raise CliError(f"{given} is given but not {other}: give both --P and --D (a tuning "
                        "is a pair: the design's were tuned together), or neither")
+    new_target = c is not None and (law, k_des, b_des) != (c.law, c.k_des, c.b_des)
     if c is not None and not retunes:
         where = shlex.quote(str(getattr(args, "design", None) or "FILE.toml"))
         _check_target(c, law, k_des, b_des, P_opt is not None, where)
@@ -553,6 +554,12 @@ def controller_from_args(args: argparse.Namespace, design: Design,
     source = None if P is None else (
         "options" if P_opt is not None or D_opt is not None else "design")
     fields: dict[str, Any] = {"law": law, "k_des": k_des, "b_des": b_des, "P": P, "D": D}
+    if retunes and new_target and c is not None and c.free_gains:
+        # a tuner searches P, D: the design's free gains, for its own target only, go
+        warn(f"the design's free gains (force_gain = {c.force_gain:g}, velocity_gain = "
+             f"{c.velocity_gain:g} N s/m) were tuned for {_target(c.law, c.k_des, c.b_des)} "
+             f"only: tuning {_target(law, k_des, b_des)} from the law (15) without them")
+        fields |= {"force_gain": 1.0, "velocity_gain": 0.0}
     if getattr(args, "bic_law", None) is not None:
         fields["bic_law"] = args.bic_law
     if getattr(args, "u_max", None) is not None:
