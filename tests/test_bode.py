@@ -88,3 +88,18 @@ def test_untuned_or_unwritable_is_one_line(capsys: pytest.CaptureFixture[str],
 def test_grid_is_increasing_and_unique() -> None:
     f = frequencies(DESIGN, (0.1, 10.0))
     assert np.all(np.diff(f) > 0) and len(f) >= 1200
+
+
+def test_what_impedance_reports_is_what_tune_promised() -> None:
+    """Two analyses of one design: tune's margin (min Re I over the box, refined at the
+    extremes) and objective (worst band error over the box) are impedance's, found on its
+    own grid: the margin to 1e-6 (tune's refined one the lower), the error to 1e-9."""
+    from sea_codegen.analysis import tuning
+
+    unc = {"k": 0.03}
+    r = tuning.tune(Design(SIM, Controller("seff-spring", SIM.k)), unc)
+    c = impedance_curves(r.design, unc)
+    low = min(c.min_real(x)[0] for x in c.curves)
+    assert r.margin <= low <= r.margin * (1 + 1e-6), (r.margin, low)
+    err = max(c.band_error(x)[0] for x in c.curves)
+    assert err == pytest.approx(r.objective, rel=1e-9)
