@@ -24,24 +24,42 @@ from sea_codegen.params import SeaParams
 Precision = Literal["double", "float"]
 
 
+GENERATOR_PACKAGES = ("codegen", "numeric", "derive")
+"""The subpackages whose every module (with the package's top-level modules: model,
+model_formulas, params, plant, ...) takes part in writing the C: :func:`generator_sources`."""
+
+
+def generator_sources(package: Path) -> list[Path]:
+    """Every file of the package ``package`` (its folder) that decides the generated C,
+    sorted: the top-level modules, every module of :data:`GENERATOR_PACKAGES` (the
+    estimator's A_d and M come from ``numeric/estimator.py`` and ``numeric/exact.py``,
+    the model from ``model_formulas.py``: a hand-picked list missed them) and the C
+    templates. More files than needed only cost a cache miss; fewer reuse stale C."""
+    files = [*package.glob("*.py"), *package.glob("codegen/templates/*.in")]
+    for sub in GENERATOR_PACKAGES:
+        files += (package / sub).rglob("*.py")
+    return sorted(f for f in files if f.is_file() and "__pycache__" not in f.parts)
+
+
+def fingerprint(package: Path, versions: str) -> str:
+    """SHA-256 of ``versions`` and of :func:`generator_sources` (relative names and bytes)."""
+    h = hashlib.sha256(versions.encode())
+    for path in generator_sources(package):
+        h.update(path.relative_to(package).as_posix().encode() + b"\0" + path.read_bytes()
+                 + b"\0")
+    return h.hexdigest()
+
+
 @functools.cache
 def generator_fingerprint() -> str:
-    """A hash of what writes the C: the templates, the emitter, the straight-line writer
-    and the SymPy → CasADi functions (their sources), and the CasADi and SymPy versions.
-    Part of the cache key, so a cache written by another version of the generator is not
-    reused."""
+    """A hash of what writes the C (:func:`generator_sources`: the generator subpackages'
+    modules and the templates) and of the CasADi and SymPy versions. Part of the cache
+    key, so a cache written by another version of the generator is not reused."""
     import casadi
     import sympy
 
-    h = hashlib.sha256(f"{casadi.__version__}|{sympy.__version__}".encode())
-    here = Path(__file__).resolve().parent
-    for path in sorted([*here.glob("templates/*.in"), here / "emit.py", here / "functions.py",
-                        here / "sx.py", here / "straight.py", here.parent / "numeric" / "steps.py",
-                        here.parent / "derive" / "bic.py", here.parent / "derive" / "seff.py",
-                        here.parent / "derive" / "tracking.py"]):
-        if path.is_file():
-            h.update(path.name.encode() + b"\0" + path.read_bytes())
-    return h.hexdigest()
+    return fingerprint(Path(__file__).resolve().parents[1],
+                       f"{casadi.__version__}|{sympy.__version__}")
 
 
 def _baked_in(design: Design) -> tuple[object, ...]:
