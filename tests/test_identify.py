@@ -400,3 +400,21 @@ def test_help_recipe_simulates_the_actuator_to_be_found(capsys: pytest.CaptureFi
     text = capsys.readouterr().out
     recipe = text[text.index("simulate --params guess.toml"):].split("--csv id.csv")[0]
     assert "--plant true.toml" in recipe, recipe
+
+
+def test_a_decimated_log_is_refused_not_fitted_wrongly(capsys: pytest.CaptureFixture[str],
+                                                       tmp_path: Path) -> None:
+    """A 500 Hz log of a 1 kHz loop (every other row): u is not held over the log's
+    samples, and the fit put every estimate outside its interval (B_m +594 %) with only a
+    warning; it is refused now with the residuals' evidence and the likely cause (issue
+    24, item 10). The same log at its own 1 kHz is identified."""
+    full = write_run(tmp_path / "full.csv", SIM, guess=SIM.scaled(M_m=1.05, k=0.95), seed=3)
+    head, *rows = full.read_text(encoding="utf-8").splitlines()
+    half = tmp_path / "half.csv"
+    half.write_text("\n".join([head, *rows[::2]]) + "\n", encoding="utf-8")
+    assert main(["identify", "--log", str(half)]) == 2
+    err = capsys.readouterr().err
+    assert "the model does not fit this log: the residuals are correlated (x_m 1.00 at lag 1"\
+        in err and "(Ts = 0.002 s)" in err and "decimated" in err, err
+    r = identify_file(full)
+    assert all(r.interval(n)[0] <= getattr(SIM, n) <= r.interval(n)[1] for n in NAMES)

@@ -31,6 +31,11 @@ VAF_MIN = 50.0
 residuals are at its noise, :func:`check_explained`)."""
 HAC_LAGS = 20
 """The Newey-West (Bartlett) lags of the standard errors [samples]."""
+MISFIT_AUTOCORR = 0.9
+"""The residual autocorrelation (any lag of :data:`HAC_LAGS`) from which a fit is refused
+(:func:`check_white_enough`); from 0.1 it is a warning (:func:`correlated`). A 500 Hz log
+decimated from a 1 kHz loop gave 1.00 on x_m with every estimate outside its interval
+(B_m +594 %); the recommended experiment's logs give none."""
 PROGRESS_EVERY_S = 5.0
 """[s] the longest silence of a fit that reports progress (:class:`Reporting`)."""
 
@@ -251,9 +256,10 @@ def covariance(fit: Fit, log_theta: Array) -> tuple[Array, Array]:
 
 
 
-def correlated(res: Array, fit: Fit) -> list[str]:
-    """Warnings for outputs whose residuals are not white (lags 1..:data:`HAC_LAGS`)."""
-    out = []
+def residual_autocorrelation(res: Array, fit: Fit) -> dict[str, tuple[float, int]]:
+    """Per output, the residuals' autocorrelation of largest magnitude over the lags
+    1..:data:`HAC_LAGS` and its lag [samples] (outputs with zero residuals left out)."""
+    out = {}
     for j, o in enumerate(fit.names):
         e = res[fit.valid[:, j], j]
         e = e - e.mean()
@@ -262,9 +268,41 @@ def correlated(res: Array, fit: Fit) -> list[str]:
             continue
         rho = np.array([float(e[lag:] @ e[:-lag]) / ee for lag in range(1, HAC_LAGS + 1)])
         lag = int(np.argmax(np.abs(rho)))
-        if abs(rho[lag]) > max(0.1, 4 / math.sqrt(len(e))):
+        out[o] = (float(rho[lag]), lag + 1)
+    return out
+
+
+def check_white_enough(res: Array, fit: Fit, Ts: float) -> None:
+    """Refuse a fit whose residuals are correlated by :data:`MISFIT_AUTOCORR` or more (as
+    good as a deterministic misfit: the model (1) with u held over each sample does not
+    describe the log, and the standard errors, hence the intervals, mean nothing).
+
+    Raises
+    ------
+    IdentificationError
+        Naming the outputs, their autocorrelation, and the usual causes.
+    """
+    bad = {o: v for o, v in residual_autocorrelation(res, fit).items()
+           if abs(v[0]) >= MISFIT_AUTOCORR}
+    if not bad:
+        return
+    which = ", ".join(f"{o} {rho:.2f} at lag {lag}" for o, (rho, lag) in bad.items())
+    raise IdentificationError(
+        f"the model does not fit this log: the residuals are correlated ({which}; white "
+        f"noise would give about 0), so no estimate or interval could be trusted. The fit "
+        f"holds u constant over each of the log's samples (Ts = {Ts:g} s): a log recorded "
+        "slower than the loop ran (decimated) breaks that, so log every tick; other causes "
+        "are a delay between u and the force, friction or backlash, or a further mode")
+
+
+def correlated(res: Array, fit: Fit) -> list[str]:
+    """Warnings for outputs whose residuals are not white (lags 1..:data:`HAC_LAGS`)."""
+    out = []
+    for o, (rho, lag) in residual_autocorrelation(res, fit).items():
+        e_len = int(fit.valid[:, fit.names.index(o)].sum())
+        if abs(rho) > max(0.1, 4 / math.sqrt(e_len)):
             out.append(f"the residuals of {o} are correlated (autocorrelation "
-                       f"{rho[lag]:.2f} at lag {lag + 1}): the model misses part of the "
+                       f"{rho:.2f} at lag {lag}): the model misses part of the "
                        "dynamics (friction, backlash, a further mode, a delay between u and "
                        "the force); the standard errors may then be too small")
     return out
@@ -281,5 +319,7 @@ def quality(y: Array, yhat: Array) -> tuple[float, float]:
             100.0 * math.sqrt(float(np.mean(e**2)) / var))
 
 
-__all__ = ["HAC_LAGS", "VAF_MIN", "Fit", "check_explained", "correlated", "covariance",
-           "least_squares", "noise_levels", "quality", "quick_rel_stderr", "start"]
+__all__ = ["HAC_LAGS", "MISFIT_AUTOCORR", "VAF_MIN", "Fit", "check_explained",
+           "check_white_enough", "correlated", "covariance", "least_squares",
+           "noise_levels", "quality", "quick_rel_stderr", "residual_autocorrelation",
+           "start"]

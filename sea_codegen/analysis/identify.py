@@ -41,6 +41,7 @@ import numpy.typing as npt
 from sea_codegen.analysis.identfit import (
     Fit,
     check_explained,
+    check_white_enough,
     correlated,
     covariance,
     least_squares,
@@ -293,6 +294,7 @@ def identify_log(log: IdLog, holdout: float = HOLDOUT,
     _refuse_unidentifiable(theta, se / theta, band, MAX_REL_STDERR)
     corr = cov / np.sqrt(np.outer(np.diag(cov), np.diag(cov)))
     res, beta, yhat = fit.solve(x, log.n)
+    check_white_enough(res, fit, log.Ts)
     warnings = list(log.warnings) + correlated(res, fit)
     outputs = []
     for j, o in enumerate(fit.names):
