@@ -158,8 +158,11 @@ def register(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
                    help="the actuator the run simulates, when it is not the one the controller "
                    "is built (and tuned) for: a model error, or a simulated identification "
                    "experiment (default: the design's actuator)")
-    p.add_argument("--backend", choices=("c", "numpy"), default="c",
-                   help="controller arithmetic: generated C (default) or NumPy")
+    p.add_argument("--backend", choices=("c", "c32", "numpy", "qemu"), default="c",
+                   help="controller arithmetic: generated C (default; c32 its float32 step), "
+                   "NumPy, or qemu: the design's float32 firmware on the emulated Cortex-M4F "
+                   "in closed loop with the simulated plant, compared tick by tick with the "
+                   "host's C (SEFF; needs the ARM toolchain and QEMU)")
     p.add_argument("--csv", metavar="FILE.csv", type=Path, default=None,
                    help="write the traces at the controller ticks to this CSV file")
     p.add_argument("--plot", metavar="FILE.png", type=Path, default=None,
@@ -328,11 +331,17 @@ def run_one(args: argparse.Namespace) -> int:
     progress(f"simulate: {duration:g} s, backend {args.backend}")
     excite = (None if args.excite_u is None
               else excite_signal(args.excite_u, duration, args.seed))
-    res = simulate(design, Scenario(duration=duration, force=force, seed=args.seed,
-                                    motor_force=excite, reference=reference,
-                                    environment=args.environment, plant=plant), args.backend)
+    scenario = Scenario(duration=duration, force=force, seed=args.seed, motor_force=excite,
+                        reference=reference, environment=args.environment, plant=plant)
+    res = simulate(design, scenario, args.backend)
     report = simulation_report(design, res, tuning, spec, amplitude, duration, args,
                                reference, plant)
+    if args.backend == "qemu":  # the firmware against the host's steps, tick by tick
+        from sea_codegen.sim.run import tick_differences
+
+        progress("simulate: the same run on the host (float32 and double C) to compare")
+        report["firmware"] = {name: tick_differences(res, simulate(design, scenario, name))
+                              for name in ("c32", "c")}
     if args.csv is not None:
         from sea_codegen.analysis.traces import write_traces_csv
 
@@ -359,6 +368,13 @@ def run_one(args: argparse.Namespace) -> int:
         print(json.dumps(report))
     else:
         print(format_report(report, params_label(args)))
+        for name, d in report.get("firmware", {}).items():
+            host = {"c32": "host float32 C", "c": "host double C"}[name]
+            same = ("bit for bit" if d["first_tick"] is None else
+                    f"first difference at tick {d['first_tick']}")
+            print(f"firmware on QEMU vs {host}, {d['ticks']} ticks: {same}; max |du| = "
+                  f"{d['max_du']:.3g} N (RMS {d['rms_du']:.3g} N, u RMS {d['rms_u']:.3g} N), "
+                  f"max |dx_l| = {d['max_dx_l']:.3g} m")
     return 0
 
 

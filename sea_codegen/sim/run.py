@@ -17,8 +17,10 @@ from the quantised encoders through the filtered differentiators of the generate
 from __future__ import annotations
 
 import math
+import shutil
 from collections.abc import Callable
 from dataclasses import dataclass, field
+from pathlib import Path
 from typing import Any, Literal
 
 import numpy as np
@@ -32,7 +34,7 @@ from sea_codegen.plant import held_over_sample, zoh
 from sea_codegen.sim.loop import Environment, Sensors
 
 Array = npt.NDArray[np.float64]
-Backend = Literal["c", "numpy"]
+Backend = Literal["c", "c32", "numpy", "qemu"]
 
 
 CHIRP_SWEEP: tuple[float, float, float] = (0.5, 5.5, 2.0)
@@ -164,22 +166,23 @@ def make_stepper(design: Design, backend: Backend = "c", reference: bool = False
     (status, u, ...)``, and its gains ``K`` (the feedback gains; with ``reference`` all of
     them, feedback then reference gains, as the C's ``K[N_GAINS]``).
 
-    ``backend="c"`` runs the generated C built for the design
+    ``backend="c"`` runs the generated C built for the design (``"c32"`` its float32 step)
     (:func:`sea_codegen.codegen.backend.load_design_step`: the committed ``generated/``
     for the paper's design, else generated into the build cache once), bound to ``K`` and
     the controller's ``u_max`` (:meth:`~sea_codegen.codegen.cwrap.CStep.bind`, the wrapped
     step its ``.c``); ``"numpy"`` the
     NumPy reference (:mod:`sea_codegen.reference`).
     """
-    if backend not in ("c", "numpy"):
-        raise SimulationError(f"backend must be 'c' or 'numpy', got {backend!r}")
+    if backend not in ("c", "c32", "numpy"):
+        raise SimulationError(f"backend must be 'c', 'c32', 'numpy' or 'qemu', got "
+                              f"{backend!r}")
     c = design.require_controller()
     K = design.all_gains() if reference else design.gains()
-    if backend == "c":
+    if backend in ("c", "c32"):
         from sea_codegen.codegen.backend import load_design_step
         from sea_codegen.codegen.cbuild import CBicStep
 
-        step = load_design_step(design)
+        step = load_design_step(design, "float" if backend == "c32" else "double")
         if isinstance(step, CBicStep):
             step.init(0.0, 0.0)
             tuning = c.bic_tuning(design.sea)
@@ -194,6 +197,50 @@ def make_stepper(design: Design, backend: Backend = "c", reference: bool = False
     return r, K
 
 
+def tick_differences(a: SimResult, b: SimResult) -> dict[str, Any]:
+    """Run ``a`` against run ``b`` of the same scenario, tick by tick: the number of ticks,
+    the first tick whose motor force differs (None: bit for bit), max and RMS of
+    :math:`|u_a - u_b|` [N], RMS of :math:`u_b` [N] and max :math:`|x_{l,a} - x_{l,b}|` [m]."""
+    du = np.abs(a.u - b.u)
+    differ = np.flatnonzero(du != 0)
+    return {"ticks": len(du), "first_tick": int(differ[0]) if len(differ) else None,
+            "max_du": float(du.max()), "rms_du": float(np.sqrt(np.mean(du**2))),
+            "rms_u": float(np.sqrt(np.mean(b.u**2))),
+            "max_dx_l": float(np.max(np.abs(a.x[:, 3] - b.x[:, 3])))}
+
+
+def qemu_stepper(design: Design, n_ticks: int, reference: Array | None) -> tuple[Any, Array]:
+    """The design's firmware on the emulated Cortex-M4F as the step of ``n_ticks`` ticks
+    (:class:`sea_codegen.codegen.qemu_step.QemuStep`, built by ``design_firmware`` into a
+    temporary folder, removed when the step closes), and the host's gains (the firmware
+    uses its own: read back as ``step.K``).
+
+    Raises
+    ------
+    SimulationError
+        For a BIC design (its firmware takes no telemetry the loop needs yet).
+    EmulatorError
+        Without the toolchain, or when the firmware build fails.
+    """
+    import tempfile
+
+    from sea_codegen.codegen.qemu_step import QemuStep, design_firmware, firmware_tuning
+
+    c = design.require_controller()
+    if not c.is_seff:
+        raise SimulationError("backend 'qemu' runs SEFF designs (seff-spring, seff-voigt); "
+                              "use backend 'c' for BIC and BIC-AF")
+    K = design.all_gains()
+    build = Path(tempfile.mkdtemp(prefix="sea-fw-"))
+    try:
+        elf = design_firmware(design, build)
+        step = QemuStep(elf, firmware_tuning(design), c.u_max, design.seff_step().n, len(K),
+                        n_ticks, reference)
+    finally:
+        shutil.rmtree(build, ignore_errors=True)  # QEMU has loaded the image by now
+    return step, (K if reference is not None else design.gains())
+
+
 # long: the set-up of the tick loop (plant, sensors, controller, reference) in one place,
 # then the loop; split with the bench actuator of issue 26
 def simulate(design: Design, scenario: Scenario | None = None,
@@ -206,8 +253,10 @@ def simulate(design: Design, scenario: Scenario | None = None,
         With a tuned controller.
     scenario : Scenario, optional
         What the plant sees (default :class:`Scenario`: the Sec. 6 chirp, sensors).
-    backend : {"c", "numpy"}
-        Generated C (default) or the NumPy reference.
+    backend : {"c", "c32", "numpy", "qemu"}
+        Generated C (default; ``"c32"``: its float32 variant, on the host), the NumPy
+        reference, or the design's float32 firmware on the emulated Cortex-M4F
+        (:func:`qemu_stepper`; SEFF designs).
 
     Returns
     -------
@@ -245,7 +294,10 @@ def simulate(design: Design, scenario: Scenario | None = None,
               else np.asarray(scenario.motor_force(t), dtype=np.float64))
     x_lr = None if scenario.reference is None else _reference_samples(scenario.reference, t)
     R = None if x_lr is None else x_lr[:, :design.n_ref]
-    stepper, K = make_stepper(design, backend, reference=R is not None)
+    if backend == "qemu":
+        stepper, K = qemu_stepper(design, n, R)
+    else:
+        stepper, K = make_stepper(design, backend, reference=R is not None)
     sensors = Sensors.of(design) if scenario.sensors is None else scenario.sensors
     rng = np.random.default_rng(scenario.seed)
     accel_noise = rng.normal(0.0, math.sqrt(sensors.accel_variance), n)
@@ -271,6 +323,7 @@ def simulate(design: Design, scenario: Scenario | None = None,
     f_list, F_rows = f_now.tolist(), list(F)
     x_rows, y_rows, u_list, st_list = [], [], [], []
     support = scenario.support_accelerometer
+    closing = stepper if backend == "qemu" else None
     for i in range(n):
         x_rows.append(x)
         if env_row is not None:
@@ -302,6 +355,8 @@ def simulate(design: Design, scenario: Scenario | None = None,
             break
     else:
         diverged = False
+    if closing is not None:
+        closing.close()  # (on an exception the process ends QEMU with its pipes)
     m = len(u_list)
     if m:
         xs[:m], ys[:m], us[:m], status[:m] = x_rows, y_rows, u_list, st_list

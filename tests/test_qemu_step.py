@@ -1,0 +1,71 @@
+"""``simulate(..., backend="qemu")`` / ``sea-codegen simulate --backend qemu``: the design's
+float32 firmware on the emulated Cortex-M4F in closed loop with the simulated plant,
+compared tick by tick with the host's steps (:mod:`sea_codegen.codegen.qemu_step`;
+issue 24, item 12)."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from sea_codegen.cli import main
+from sea_codegen.codegen import qemu_step
+from sea_codegen.errors import SimulationError
+from sea_codegen.numeric.design import Controller, Design
+from sea_codegen.params import SeaParams
+from sea_codegen.sim.run import Scenario, identify, simulate, tick_differences
+
+pytestmark = pytest.mark.embedded
+
+SIM = SeaParams.preset("simulation")
+FREE = Design(SIM, Controller("seff-spring", 2 * SIM.k, P=7893.13, D=234.0, force_gain=1.5,
+                              velocity_gain=-4.8))
+
+
+def test_the_firmware_of_a_free_gains_design_runs_the_designs_loop(
+        monkeypatch: pytest.MonkeyPatch) -> None:
+    """Every tick OK; the gains the firmware uses are the design's free gains (its
+    SEA_DESIGN_K, not the law (15) its <step>_gains computes), in float32; its run is the
+    host float32 step's within a few percent of the force and renders the same k."""
+    used: list[np.ndarray] = []
+    real = qemu_step.QemuStep.__init__
+
+    def spy(self: qemu_step.QemuStep, *a: object, **k: object) -> None:
+        real(self, *a, **k)  # type: ignore[arg-type]
+        used.append(self.K)
+
+    monkeypatch.setattr(qemu_step.QemuStep, "__init__", spy)
+    scenario = Scenario(duration=2.0)
+    fw = simulate(FREE, scenario, backend="qemu")
+    host = simulate(FREE, scenario, backend="c32")
+    assert np.all(fw.status == 0) and len(fw.u) == 2000
+    np.testing.assert_array_equal(used[0], FREE.all_gains().astype(np.float32))
+    law = Design(SIM, Controller("seff-spring", 2 * SIM.k, P=7893.13, D=234.0)).all_gains()
+    assert not np.allclose(used[0], law, rtol=1e-3)
+    d = tick_differences(fw, host)
+    assert d["ticks"] == 2000 and d["rms_du"] < 0.05 * d["rms_u"], d
+    assert identify(fw).k == pytest.approx(identify(host).k, rel=5e-3)
+
+
+def test_tick_differences_of_identical_runs_is_bit_for_bit() -> None:
+    run = simulate(FREE, Scenario(duration=0.2), backend="c32")
+    d = tick_differences(run, run)
+    assert d["first_tick"] is None and d["max_du"] == 0.0 and d["ticks"] == 200
+
+
+def test_bic_is_refused_with_the_backend_that_runs_it() -> None:
+    with pytest.raises(SimulationError, match="use backend 'c' for BIC"):
+        simulate(Design(SIM, Controller("bic", SIM.k, P=4000.0, D=60.0)),
+                 Scenario(duration=0.1), backend="qemu")
+
+
+def test_the_command_compares_tick_by_tick(capsys: pytest.CaptureFixture[str],
+                                           tmp_path: Path) -> None:
+    path = FREE.write(tmp_path / "free.toml")
+    assert main(["simulate", "--design", str(path), "--backend", "qemu", "--duration",
+                 "0.5"]) == 0
+    out = capsys.readouterr().out.splitlines()
+    assert out[-2].startswith("firmware on QEMU vs host float32 C, 500 ticks: ")
+    assert out[-1].startswith("firmware on QEMU vs host double C, 500 ticks: ")
