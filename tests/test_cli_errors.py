@@ -123,6 +123,8 @@ CASES: list[tuple[list[str], str]] = [
     (["simulate", "--table2", "--seed", "x"], "'x' is not an integer"),
     (["simulate", "--table2", "--seed=-1"], "must be >= 0"),
     (["simulate", "--table2", "--backend", "gpu"], "invalid choice: 'gpu'"),
+    (["simulate", "--table2", "--backend", "qemu"], "--backend qemu runs one SEFF design"),
+    (["simulate", "--sec7", "--backend", "qemu"], "--sec7 runs many"),
     (["simulate", "--table2", "--bic-law", "eq99"], "invalid choice: 'eq99'"),
     (["simulate", "--params", "simulation", "--k-des", "k", "--plot", "{dir}/x.txt"],
      "extension '.txt' is not a figure format; give one of"),

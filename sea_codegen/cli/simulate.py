@@ -176,6 +176,11 @@ def run(args: argparse.Namespace) -> int:
     if args.sec7 and (args.table2 or args.compare):
         raise CliError(f"{'--table2' if args.table2 else '--compare'} and --sec7 are two "
                        "different runs; give one")
+    many = "--sec7" if args.sec7 else "--table2" if args.table2 else "--compare" if (
+        args.compare) else None
+    if args.backend == "qemu" and many is not None:
+        raise CliError(f"--backend qemu runs one SEFF design's firmware; {many} runs many "
+                       "(BIC too): use --backend c, c32 or numpy for it")
     if args.jobs is not None and not (args.table2 or args.compare):
         raise CliError("--jobs sets the worker processes of --table2 / --compare; give one "
                        "or drop --jobs")
