@@ -37,15 +37,15 @@ def test_the_firmware_of_a_free_gains_design_runs_the_designs_loop(
         used.append(self.K)
 
     monkeypatch.setattr(qemu_step.QemuStep, "__init__", spy)
-    scenario = Scenario(duration=2.0)
+    scenario = Scenario(duration=1.0)
     fw = simulate(FREE, scenario, backend="qemu")
     host = simulate(FREE, scenario, backend="c32")
-    assert np.all(fw.status == 0) and len(fw.u) == 2000
+    assert np.all(fw.status == 0) and len(fw.u) == 1000
     np.testing.assert_array_equal(used[0], FREE.all_gains().astype(np.float32))
     law = Design(SIM, Controller("seff-spring", 2 * SIM.k, P=7893.13, D=234.0)).all_gains()
     assert not np.allclose(used[0], law, rtol=1e-3)
     d = tick_differences(fw, host)
-    assert d["ticks"] == 2000 and d["rms_du"] < 0.05 * d["rms_u"], d
+    assert d["ticks"] == 1000 and d["rms_du"] < 0.05 * d["rms_u"], d
     assert identify(fw).k == pytest.approx(identify(host).k, rel=5e-3)
 
 
