@@ -33,6 +33,10 @@ pytestmark = pytest.mark.embedded
 
 PARAMS = SeaParams.preset("simulation")
 TICKS = 2500
+BIT_TICKS = 1200
+"""Ticks of the old-against-new firmware comparisons (two QEMU runs each): the start, the
+rejected tick 700 and the 500 ticks of recovery after it (all 2500 took 11 s more over the
+four cases)."""
 U_MAX = 60.0
 ROOT = Path(__file__).resolve().parent.parent
 PRE = ROOT / "tests" / "data" / "pre_reference"
@@ -260,6 +264,7 @@ def test_zero_reference_firmware_is_bit_identical_to_the_one_before(
         d = design_step(PARAMS, law)  # type: ignore[arg-type]
         ys = _record(law, tuning, seed=11)
         n_state, n_fb = d.n, d.n
+    ys = ys[:BIT_TICKS].copy()
     ys[700, 1] = np.nan  # a rejected tick
     new = emulator.run_firmware(elfs[name], ys, tuning, U_MAX, n_state, N_GAINS[name],
                                 tmp_path / "new")
