@@ -474,6 +474,39 @@ def _target_options(c: Controller, law: str, k_des: float, b_des: float | None) 
     return [*out, "--uncertainty 5%"]
 
 
+def _tuning_fields(args: argparse.Namespace, c: Controller | None,
+                   target: tuple[str, float, float | None], retunes: bool
+                   ) -> tuple[dict[str, Any], str | None]:
+    """The Controller fields of the tuning (P, D; the free gains dropped for a caller that
+    retunes a new target) and where P, D came from (:func:`controller_from_args`)."""
+    law, k_des, b_des = target
+    P_opt, D_opt = getattr(args, "P", None), getattr(args, "D", None)
+    if (P_opt is None) != (D_opt is None):
+        given, other = ("--P", "--D") if P_opt is not None else ("--D", "--P")
+        raise CliError(f"{given} is given but not {other}: give both --P and --D (a tuning "
+                       "is a pair: the design's were tuned together), or neither")
+    new_target = c is not None and target != (c.law, c.k_des, c.b_des)
+    if c is not None and not retunes:
+        where = shlex.quote(str(getattr(args, "design", None) or "FILE.toml"))
+        _check_target(c, law, k_des, b_des, P_opt is not None, where)
+    P = P_opt if P_opt is not None else (None if c is None else c.P)
+    D = D_opt if D_opt is not None else (None if c is None else c.D)
+    if (P is None) != (D is None):
+        given, other = ("P", "D") if P is not None else ("D", "P")
+        raise CliError(f"{given} is given but not {other}: give both --P and --D, or "
+                       "neither (a tuner picks them)")
+    source = None if P is None else (
+        "options" if P_opt is not None or D_opt is not None else "design")
+    fields: dict[str, Any] = {"P": P, "D": D}
+    if retunes and new_target and c is not None and c.free_gains:
+        # a tuner searches P, D: the design's free gains, for its own target only, go
+        warn(f"the design's free gains (force_gain = {c.force_gain:g}, velocity_gain = "
+             f"{c.velocity_gain:g} N s/m) were tuned for {_target(c.law, c.k_des, c.b_des)} "
+             f"only: tuning {_target(law, k_des, b_des)} from the law (15) without them")
+        fields |= {"force_gain": 1.0, "velocity_gain": 0.0}
+    return fields, source
+
+
 def controller_from_args(args: argparse.Namespace, design: Design,
                          refuse_bic_above_k: bool = True, usage: str = "",
                          retunes: bool = False) -> tuple[Controller, str | None]:
@@ -536,30 +569,8 @@ def controller_from_args(args: argparse.Namespace, design: Design,
                        "passively: above the physical spring its port is active (Sec. 3.1; "
                        "Table 2 runs BIC only for k_des <= k); use --law bic-af or "
                        "seff-spring, or k_des <= k")
-    P_opt, D_opt = getattr(args, "P", None), getattr(args, "D", None)
-    if (P_opt is None) != (D_opt is None):
-        given, other = ("--P", "--D") if P_opt is not None else ("--D", "--P")
-        raise CliError(f"{given} is given but not {other}: give both --P and --D (a tuning "
-                       "is a pair: the design's were tuned together), or neither")
-    new_target = c is not None and (law, k_des, b_des) != (c.law, c.k_des, c.b_des)
-    if c is not None and not retunes:
-        where = shlex.quote(str(getattr(args, "design", None) or "FILE.toml"))
-        _check_target(c, law, k_des, b_des, P_opt is not None, where)
-    P = P_opt if P_opt is not None else (None if c is None else c.P)
-    D = D_opt if D_opt is not None else (None if c is None else c.D)
-    if (P is None) != (D is None):
-        given, other = ("P", "D") if P is not None else ("D", "P")
-        raise CliError(f"{given} is given but not {other}: give both --P and --D, or "
-                       "neither (a tuner picks them)")
-    source = None if P is None else (
-        "options" if P_opt is not None or D_opt is not None else "design")
-    fields: dict[str, Any] = {"law": law, "k_des": k_des, "b_des": b_des, "P": P, "D": D}
-    if retunes and new_target and c is not None and c.free_gains:
-        # a tuner searches P, D: the design's free gains, for its own target only, go
-        warn(f"the design's free gains (force_gain = {c.force_gain:g}, velocity_gain = "
-             f"{c.velocity_gain:g} N s/m) were tuned for {_target(c.law, c.k_des, c.b_des)} "
-             f"only: tuning {_target(law, k_des, b_des)} from the law (15) without them")
-        fields |= {"force_gain": 1.0, "velocity_gain": 0.0}
+    tuning, source = _tuning_fields(args, c, (law, k_des, b_des), retunes)
+    fields: dict[str, Any] = {"law": law, "k_des": k_des, "b_des": b_des, **tuning}
     if getattr(args, "bic_law", None) is not None:
         fields["bic_law"] = args.bic_law
     if getattr(args, "u_max", None) is not None:
