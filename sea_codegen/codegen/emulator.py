@@ -146,6 +146,26 @@ def run_firmware(
                        x_post=out["x_post"].copy(), x_pred=out["x_pred"].copy())
 
 
+def read_floats(fd: int, n_bytes: int, proc: subprocess.Popen[bytes], deadline: float,
+                exited: str, late: str) -> npt.NDArray[np.float32]:
+    """``n_bytes`` from the non-blocking pipe ``fd`` that the QEMU process ``proc`` writes,
+    as little-endian float32. Raises :class:`EmulatorError` with ``exited`` (``{rc}``
+    becomes the exit code) and QEMU's stderr when it exits first, or ``late`` when the
+    monotonic clock passes ``deadline`` [s]."""
+    buf = b""
+    while len(buf) < n_bytes:
+        left = deadline - time.monotonic()
+        ready, _, _ = select.select([fd], [], [], max(0.0, min(left, 0.5)))
+        if ready:
+            buf += os.read(fd, n_bytes - len(buf))
+        elif proc.poll() is not None:
+            err = proc.stderr.read().decode() if proc.stderr else ""
+            raise EmulatorError(f"{exited.format(rc=proc.returncode)}: {err.strip()}")
+        elif left <= 0:
+            raise EmulatorError(late)
+    return np.frombuffer(buf, "<f4").copy()
+
+
 def run_firmware_closed_loop(
     elf: Path,
     tuning: npt.ArrayLike,
@@ -217,20 +237,10 @@ def run_firmware_closed_loop(
     deadline = time.monotonic() + timeout_s
 
     def read_record(i: int) -> npt.NDArray[np.float32]:
-        buf = b""
-        while len(buf) < rec_bytes:
-            left = deadline - time.monotonic()
-            ready, _, _ = select.select([fd_out], [], [], max(0.0, min(left, 0.5)))
-            if ready:
-                buf += os.read(fd_out, rec_bytes - len(buf))
-            elif proc.poll() is not None:
-                err = proc.stderr.read().decode() if proc.stderr else ""
-                raise EmulatorError(f"{elf.name} exited with {proc.returncode} at tick {i} "
-                                    f"of {n_ticks}: {err.strip()}")
-            elif left <= 0:
-                raise EmulatorError(f"{elf.name} did not finish within {timeout_s:g} s "
-                                    f"(at tick {i} of {n_ticks})")
-        return np.frombuffer(buf, "<f4").copy()
+        return read_floats(fd_out, rec_bytes, proc, deadline,
+                           f"{elf.name} exited with {{rc}} at tick {i} of {n_ticks}",
+                           f"{elf.name} did not finish within {timeout_s:g} s (at tick {i} "
+                           f"of {n_ticks})")
 
     try:
         head = struct.pack("<II", n_ticks, len(tun)) + np.array([u_max], "<f4").tobytes()

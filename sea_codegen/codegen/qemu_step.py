@@ -16,7 +16,6 @@ and noise of a host simulation and the two can be compared tick by tick
 from __future__ import annotations
 
 import os
-import select
 import shutil
 import struct
 import subprocess
@@ -28,7 +27,12 @@ from types import TracebackType
 import numpy as np
 import numpy.typing as npt
 
-from sea_codegen.codegen.emulator import _qemu_cmd, build_firmware, toolchain_available
+from sea_codegen.codegen.emulator import (
+    _qemu_cmd,
+    build_firmware,
+    read_floats,
+    toolchain_available,
+)
 from sea_codegen.errors import EmulatorError
 from sea_codegen.numeric.design import Design
 
@@ -112,24 +116,14 @@ class QemuStep:
         tun = np.asarray(tuning, "<f4")
         os.write(self._in, struct.pack("<II", n_ticks, len(tun))
                  + np.array([limit], "<f4").tobytes() + tun.tobytes())
-        self.K: F32 = self._read(4 * n_gains, "its gains")
         self.ticks = 0
+        self.K: F32 = self._read(4 * n_gains, "its gains")
 
     def _read(self, n_bytes: int, what: str) -> F32:
-        buf, deadline = b"", time.monotonic() + self.timeout_s
-        while len(buf) < n_bytes:
-            left = deadline - time.monotonic()
-            ready, _, _ = select.select([self._out], [], [], max(0.0, min(left, 0.5)))
-            if ready:
-                buf += os.read(self._out, n_bytes - len(buf))
-            elif self._proc.poll() is not None:
-                err = self._proc.stderr.read().decode() if self._proc.stderr else ""
-                raise EmulatorError(f"the firmware exited with {self._proc.returncode} before "
-                                    f"{what} (tick {self.ticks}): {err.strip()}")
-            elif left <= 0:
-                raise EmulatorError(f"the firmware sent no {what} within {self.timeout_s:g} s "
-                                    f"(tick {self.ticks})")
-        return np.frombuffer(buf, "<f4").copy()
+        return read_floats(self._out, n_bytes, self._proc, time.monotonic() + self.timeout_s,
+                           f"the firmware exited with {{rc}} before {what} (tick "
+                           f"{self.ticks})", f"the firmware sent no {what} within "
+                           f"{self.timeout_s:g} s (tick {self.ticks})")
 
     def step(self, y: npt.ArrayLike, K: npt.ArrayLike | None = None, u_max: float = 0.0,
              r: npt.ArrayLike | None = None) -> tuple[int, float, F32]:
