@@ -139,6 +139,10 @@ class ReferenceStep:
         if x0 is not None and self.reset(x0) != OK:
             raise ValueError("x0 must be finite and of length N")
 
+    def state(self) -> Array:
+        """A copy of ``x_pred``, the state the next tick starts from."""
+        return self.x_pred.copy()
+
     def reset(self, x0: npt.ArrayLike) -> int:
         """Set the a-priori estimate; returns 1 (state kept) if ``x0`` is not finite."""
         x = np.asarray(x0, dtype=np.float64).reshape(-1)

@@ -87,6 +87,7 @@ from sea_codegen.codegen.cbuild import CStep, cache_dir, load_step
 from sea_codegen.codegen.functions import gain_expressions
 from sea_codegen.derive import seff
 from sea_codegen.errors import GainError
+from sea_codegen.laws import law_named
 from sea_codegen.numeric.gains import gain_function
 from sea_codegen.numeric.steps import StepDesign, design_step
 from sea_codegen.params import SeaParams
@@ -131,7 +132,7 @@ def rel(a: Any, b: Any) -> float:
 def random_tuning(rng: np.random.Generator, law: str) -> tuple[float, ...]:
     k = SeaParams.preset("simulation").k
     t = (k * rng.uniform(0.2, 3.0), rng.uniform(1000.0, 10000.0), rng.uniform(20.0, 150.0))
-    return (*t, rng.uniform(0.0, 30.0)) if law == "seff-voigt" else t
+    return (*t, rng.uniform(0.0, 30.0)) if law_named(law).voigt else t
 
 
 @functools.cache
@@ -378,7 +379,7 @@ def test_closed_loop_trajectory(name: str, k_factor: float) -> None:
     d = design(LAWS[name])
     ref = ReferenceStep(d)
     c = load_step(name)
-    tuning = (k_factor * d.params.k, 4000.0, 60.0) + ((5.0,) if d.law == "seff-voigt" else ())
+    tuning = (k_factor * d.params.k, 4000.0, 60.0) + ((5.0,) if d.law.voigt else ())
     K = ref.gains(tuning)
     assert loop_spectral_radius(d, K) < 1.0
     rho_frozen = frozen_encoder_radius(d, K)
@@ -466,7 +467,7 @@ def test_float32_closed_loop_no_growth(name: str) -> None:
     d = design(LAWS[name])
     ref = ReferenceStep(d)
     c = load_step(name + "_f32")
-    tuning = (2.0 * d.params.k, 4000.0, 60.0) + ((5.0,) if d.law == "seff-voigt" else ())
+    tuning = (2.0 * d.params.k, 4000.0, 60.0) + ((5.0,) if d.law.voigt else ())
     K = ref.gains(tuning)
     assert loop_spectral_radius(d, K) < 1.0
     steps, window = 100_000, 10_000
@@ -600,7 +601,7 @@ def seff_refusals(d: StepDesign) -> dict[str, tuple[float, ...]]:
     """Tunings the C must refuse (BAD_INPUT, K untouched), each named by its reason; the
     base tuning (2k, 4000, 60[, 2 B_l]) is valid."""
     p = d.params
-    voigt = d.law == "seff-voigt"
+    voigt = d.law.voigt
     good = (2 * p.k, 4000.0, 60.0, *((2 * p.B_l,) if voigt else ()))
 
     def at(i: int, v: float) -> tuple[float, ...]:
@@ -630,7 +631,7 @@ def seff_refusals(d: StepDesign) -> dict[str, tuple[float, ...]]:
 def seff_boundaries(d: StepDesign) -> dict[str, tuple[float, ...]]:
     """Valid tunings next to each refusal (margins that survive the float32 cast)."""
     p = d.params
-    voigt = d.law == "seff-voigt"
+    voigt = d.law.voigt
     # Voigt: b_des = B_l, where its motor mode is M_m s^2 + (B_m + D)s + (k + P)
     good = (2 * p.k, 4000.0, 60.0, *((p.B_l,) if voigt else ()))
 
@@ -690,7 +691,7 @@ def _seff_margins(d: StepDesign, t: tuple[float, ...]) -> list[tuple[float, floa
     between the precisions: k + P, B_m + D and the Voigt motor mode."""
     p = d.params
     out = [(p.k + t[1], p.k + abs(t[1])), (p.B_m + t[2], p.B_m + abs(t[2]))]
-    if d.law == "seff-voigt":
+    if d.law.voigt:
         K = np.abs(gain_function(True)(p.M_m, p.B_m, p.M_l, p.B_l, p.k, *t))
         c1, c0 = _voigt_mode(p, t)
         out += [(c1, p.B_m + K[0] + p.k * K[5]), (c0, p.k + K[1] + p.k * K[4])]
@@ -707,7 +708,7 @@ def _nearly_marginal(d: StepDesign, t: tuple[float, ...]) -> bool:
     k + P = 1 N/m. Every check of the C is exact; :func:`seff_boundaries` has valid
     tunings in this region."""
     p = d.params
-    voigt = d.law == "seff-voigt"
+    voigt = d.law.voigt
     if not (t[0] > 0.0 and (not voigt or t[3] >= 0.0)):
         return False
     if voigt:

@@ -20,7 +20,7 @@ def test_gains_render_target(preset: str, kd_factor: float, b_factor: float | No
     kd = kd_factor * p.k
     b = None if b_factor is None else b_factor * p.B_l
     g = seff_gains(p, kd, P=4000.0, D=60.0, b_des=b)
-    assert g.law == ("seff-spring" if b is None else "seff-voigt")
+    assert g.law.name == ("seff-spring" if b is None else "seff-voigt")
     point = m.param_subs(p.as_dict())
     w = 1j * np.logspace(-1, 3.5, 25)
     got = state_feedback_impedance(g.K, point, w)

@@ -1,7 +1,7 @@
 """The folders show the layers, and imports point one way (down).
 
-model (errors, params, model, model_formulas, plant) → derive/ → errata/ → numeric/ → reference →
-codegen/ → sim/ → analysis/ → cli/. A module may import its own layer and the layers
+model (errors, params, model, model_formulas, laws, plant) → derive/ → errata/ → numeric/ →
+reference → codegen/ → sim/ → analysis/ → cli/. A module may import its own layer and the layers
 below; every import counts, also one inside a function (a lazy import is still a
 dependency). The package face ``sea_codegen/__init__.py`` re-exports the public API and
 sits above everything.
@@ -17,6 +17,7 @@ import pytest
 PACKAGE = Path(__file__).resolve().parent.parent / "sea_codegen"
 LAYERS: tuple[tuple[str, ...], ...] = (
     ("sea_codegen.errors", "sea_codegen.params", "sea_codegen.model", "sea_codegen.model_formulas",
+     "sea_codegen.laws",
      "sea_codegen.plant"),
     ("sea_codegen.derive",),
     ("sea_codegen.errata",),

@@ -177,7 +177,7 @@ def test_design_file_round_trip_api_and_cli_agree(
     d = report["design"]
     assert d["sea"] == SIM.as_dict()
     assert d["Ts"] == design.Ts
-    assert d["controller"]["law"] == controller.law
+    assert d["controller"]["law"] == controller.law.name
     assert d["controller"]["cutoff_hz"] == controller.cutoff_hz
     assert d["controller"]["u_max"] is None  # no limit (inf is not JSON)
     assert d["estimator"]["accel_variance"] == design.estimator.accel_variance
@@ -191,7 +191,7 @@ def test_design_file_round_trip_api_and_cli_agree(
                              "--k-des", "0.8k", "--P", "5000", "--D", "150"])
     assert (over["k_des"], over["P"], over["D"]) == (0.8 * SIM.k, 5000.0, 150.0)
     assert over["tuning"] == "options"
-    assert over["law"] == controller.law and over["b_des"] == controller.b_des
+    assert over["law"] == controller.law.name and over["b_des"] == controller.b_des
 
 
 def test_text_output_names_the_design_and_the_errors(capsys: pytest.CaptureFixture[str]

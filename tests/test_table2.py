@@ -89,7 +89,7 @@ def _untunable_bic_af(monkeypatch: pytest.MonkeyPatch) -> None:
 
     def tuned_or_fail(design: Design) -> Design:
         c = design.require_controller()
-        if c.law == "bic-af":
+        if c.law.acceleration_feedforward:
             raise SimulationError(f"BIC-AF cannot render k_des = {c.k_des:g} N/m stably: no "
                                   "tuning keeps the sampled loop stable")
         return real(design)

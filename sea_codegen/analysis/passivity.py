@@ -20,7 +20,8 @@ from typing import Any
 import numpy as np
 
 from sea_codegen.errors import GainError, SeaCodegenError
-from sea_codegen.numeric.design import Controller, Design, Law
+from sea_codegen.laws import Law, law_named
+from sea_codegen.numeric.design import Controller, Design
 from sea_codegen.numeric.gains import default_tuning
 from sea_codegen.params import FIELDS, SeaParams
 from sea_codegen.sim.loop import sampled_impedance, spectral_radius
@@ -70,7 +71,7 @@ def best_nominal(design: Design, omegas: np.ndarray) -> tuple[float, float, floa
     return best
 
 
-def max_passive_kdes(design: Design, law: Law,
+def max_passive_kdes(design: Design, law: Law | str,
                      multiples: tuple[float, ...] = (0.25, 0.5, 0.75, 1.0, 1.25, 1.5, 2.0,
                                                      2.5, 3.0, 4.0, 6.0),
                      n_freq: int = 150) -> tuple[float, list[dict[str, Any]]]:
@@ -90,10 +91,11 @@ def max_passive_kdes(design: Design, law: Law,
     base = design.controller
     best_k = 0.0
     trials = []
+    the_law = law_named(law)
     for mult in multiples:
         k_des = mult * params.k
-        ctrl = (Controller(law=law, k_des=k_des) if base is None else
-                dataclasses.replace(base, law=law, k_des=k_des, b_des=None, P=None, D=None))
+        ctrl = (Controller(law=the_law, k_des=k_des) if base is None else
+                dataclasses.replace(base, law=the_law, k_des=k_des, b_des=None, P=None, D=None))
         re, rho, P, D = best_nominal(design.with_controller(ctrl), omegas)
         if math.isfinite(re) and re >= 0.0:
             # the grid's answer checked densely, the minimum refined (a dip between the

@@ -44,6 +44,7 @@ from sea_codegen.analysis.fidelity import (
     verify_loop,
 )
 from sea_codegen.errors import GainError, SeaCodegenError
+from sea_codegen.laws import SEFF_SPRING
 from sea_codegen.numeric.design import Controller, Design
 from sea_codegen.numeric.estimator import NoiseSpec
 from sea_codegen.numeric.search import minimize_nelder_mead
@@ -148,7 +149,7 @@ def band_error(I: np.ndarray, omegas: np.ndarray, params: SeaParams, k_des: floa
     """Worst :math:`|I - I_t|/|I_t|` at ``omegas`` [rad/s] against the spring target
     :math:`M_l s + B_l + k_{des}/s` (:func:`~sea_codegen.analysis.fidelity.
     target_impedance`, the tuner's objective without model error)."""
-    target = target_impedance(Design(params, Controller("seff-spring", k_des)), omegas)
+    target = target_impedance(Design(params, Controller(SEFF_SPRING, k_des)), omegas)
     return float(np.max(np.abs(I - target) / np.abs(target)))
 
 
@@ -297,7 +298,7 @@ def search(params: SeaParams, k_des: float, delta: float, family: Family,
     """
     base = NoiseSpec() if noise is None else noise
     believed = points(params, delta, draws)
-    limit = rho_limit(Design(params, Controller("seff-spring", k_des), base, Ts))
+    limit = rho_limit(Design(params, Controller(SEFF_SPRING, k_des), base, Ts))
     bounds = _bounds(Ts, family, _filter_size(params, Ts, family, base))
     band_hz = None if fidelity is None else fidelity.band_hz
     count = [0]
@@ -352,7 +353,7 @@ def check(params: SeaParams, k_des: float, result: SearchResult,
     of another ``seed`` than the search's (and the band error, when the search had a
     band requirement), on dense frequency grids (``score(dense=True)``)."""
     believed = points(params, result.delta, draws, seed)
-    limit = rho_limit(Design(params, Controller("seff-spring", k_des), result.candidate.noise,
+    limit = rho_limit(Design(params, Controller(SEFF_SPRING, k_des), result.candidate.noise,
                              Ts))
     return score(params, k_des, result.candidate, believed, Ts, limit,
                  band_hz=None if result.fidelity is None else result.fidelity.band_hz,

@@ -31,7 +31,8 @@ import numpy as np
 
 from sea_codegen.analysis.tuning import default_tuning, tuned_design
 from sea_codegen.errors import GainError, SimulationError
-from sea_codegen.numeric.design import BicLaw, Controller, Design, Law
+from sea_codegen.laws import BIC, BIC_AF, Law, seff_law
+from sea_codegen.numeric.design import BicLaw, Controller, Design
 from sea_codegen.params import SeaParams
 from sea_codegen.sim.loop import spectral_radius
 from sea_codegen.sim.run import Backend, Scenario, SimResult, identify, percent_errors, simulate
@@ -52,9 +53,9 @@ def case_controller(kind: str, params: SeaParams, kf: float, bf: float | None,
     b_des = None if bf is None else bf * params.B_l
     law: Law
     if kind == "SEFF":
-        law = "seff-spring" if b_des is None else "seff-voigt"
+        law = seff_law(b_des is not None)
     else:
-        law = "bic" if kind == "BIC" else "bic-af"
+        law = BIC if kind == "BIC" else BIC_AF
     return Controller(law=law, k_des=kf * params.k, b_des=b_des, bic_law=bic_law)
 
 
@@ -87,7 +88,7 @@ class Table2Row:
         out: dict[str, Any] = {
             "case": self.case, "controller": self.controller, "k_err_pct": self.k_err_pct,
             "b_err_pct": self.b_err_pct, "M_err_pct": self.M_err_pct, "stable": self.stable,
-            "u_rms": self.u_rms, "law": c.law, "k_des": c.k_des, "b_des": c.b_des,
+            "u_rms": self.u_rms, "law": c.law.name, "k_des": c.k_des, "b_des": c.b_des,
             "P": c.P, "D": c.D}
         if not c.is_seff and c.P is not None and c.D is not None:
             out["Lambda_P"] = c.P / self.design.sea.k

@@ -106,7 +106,7 @@ class TuneResult:
 
         c = self.design.require_controller()
         out: dict[str, Any] = {
-            "P": self.P, "D": self.D, "k_des": self.k_des, "b_des": c.b_des, "law": c.law,
+            "P": self.P, "D": self.D, "k_des": self.k_des, "b_des": c.b_des, "law": c.law.name,
             "objective": num(self.objective),
             "nominal_objective": num(self.nominal_objective), "band_hz": list(self.band_hz),
             "objective_hz": num(self.objective_hz), "margin": num(self.margin),

@@ -72,7 +72,8 @@ from sea_codegen.analysis.fidelity import (
 from sea_codegen.analysis.passivity import box_corners
 from sea_codegen.analysis.tuneresult import Limits, TuneResult, refusal_reason
 from sea_codegen.errors import GainError, SimulationError
-from sea_codegen.numeric.design import Controller, Design, Law
+from sea_codegen.laws import Law, law_named
+from sea_codegen.numeric.design import Controller, Design
 from sea_codegen.numeric.gains import default_tuning
 from sea_codegen.numeric.search import minimize_nelder_mead, minimize_on_grid
 from sea_codegen.params import SeaParams
@@ -188,7 +189,7 @@ def tune(design: Design, uncertainty: dict[str, float] | None = None,
     if not (0.0 < limit < 1.0):
         raise GainError(f"rho_max must be in (0, 1), got {rho_max!r}")
     search_psd = tune_force_psd and c.is_seff
-    order = 1 if c.law == "seff-voigt" else 0
+    order = c.law.force_order
     psd0 = design.estimator.force_psd_for(order)
     f_lo, f_hi = f_motor_bounds(design.Ts)
     bounds = [(math.log10(f_lo), math.log10(f_hi)),
@@ -371,7 +372,7 @@ def tuned_design(design: Design, radius: Callable[[Design], float] | None = None
     return result.design
 
 
-def tuned(law: Law, params: SeaParams, k_des: float, b_des: float | None = None,
+def tuned(law: Law | str, params: SeaParams, k_des: float, b_des: float | None = None,
           **design: Any) -> Design:
     """Shorthand: :func:`tuned_design` of a :class:`~sea_codegen.numeric.design.Design`
     for ``params`` with the controller ``law``, ``k_des`` [N/m] (and ``b_des`` [N s/m]);
@@ -380,5 +381,5 @@ def tuned(law: Law, params: SeaParams, k_des: float, b_des: float | None = None,
     ctrl_keys = {"bic_law", "cutoff_hz", "filter", "u_max"}
     ctrl = {k: v for k, v in design.items() if k in ctrl_keys}
     rest = {k: v for k, v in design.items() if k not in ctrl_keys}
-    controller = Controller(law=law, k_des=k_des, b_des=b_des, **ctrl)
+    controller = Controller(law=law_named(law), k_des=k_des, b_des=b_des, **ctrl)
     return tuned_design(Design(params, controller, **rest))

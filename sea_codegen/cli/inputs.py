@@ -18,6 +18,7 @@ import numpy as np
 import numpy.typing as npt
 
 from sea_codegen.errors import CliError
+from sea_codegen.laws import Law
 
 if TYPE_CHECKING:
     from sea_codegen.numeric.design import Design
@@ -370,7 +371,7 @@ def excite_signal(spec: ExciteSpec, duration: float, seed: int
 def _json_value(value: Any) -> Any:
     if isinstance(value, float) and not math.isfinite(value):
         return None
-    return value
+    return value.name if isinstance(value, Law) else value
 
 
 def design_dict(design: Design) -> dict[str, Any]:
@@ -380,7 +381,7 @@ def design_dict(design: Design) -> dict[str, Any]:
     return {
         "sea": design.sea.as_dict(),
         "controller": None if c is None else {
-            k: _json_value(v) for k, v in dataclasses.asdict(c).items()},
+            f.name: _json_value(getattr(c, f.name)) for f in dataclasses.fields(c)},
         "estimator": {k: _json_value(v)
                       for k, v in dataclasses.asdict(design.estimator).items()},
         "Ts": design.Ts,

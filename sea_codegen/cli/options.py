@@ -17,6 +17,7 @@ from typing import TYPE_CHECKING, Any, NoReturn
 
 from sea_codegen.cli.counts import parse_force_limit, parse_seed
 from sea_codegen.errors import CliError
+from sea_codegen.laws import BIC, LAW_NAMES, Law, law_named, seff_law
 from sea_codegen.params import FIELDS, PRESETS, SeaParams
 
 if TYPE_CHECKING:  # the design (SymPy, SciPy) loads when a command runs, not for --help
@@ -401,8 +402,6 @@ def resolve(amount: Amount, params: SeaParams, option: str, unit: str) -> float:
     return value
 
 
-LAWS: tuple[str, ...] = ("seff-spring", "seff-voigt", "bic", "bic-af")
-"""The controller laws of ``--law``."""
 
 
 def add_controller_options(parser: argparse.ArgumentParser, law: bool = True,
@@ -412,7 +411,7 @@ def add_controller_options(parser: argparse.ArgumentParser, law: bool = True,
     (``u_max``) ``--u-max``: the controller of the design, overriding its
     ``[controller]``."""
     if law:
-        parser.add_argument("--law", choices=LAWS, default=None,
+        parser.add_argument("--law", choices=LAW_NAMES, default=None,
                             help="controller law; overrides the design's (default: the "
                             "design's, else seff-spring, seff-voigt with --b-des)"
                             + law_help)
@@ -440,12 +439,12 @@ K_DES_RATIO = 100.0
 """An absolute --k-des more than this factor away from the spring's k gets a warning."""
 
 
-def _target(law: str, k_des: float, b_des: float | None) -> str:
+def _target(law: Law, k_des: float, b_des: float | None) -> str:
     return f"{law} k_des = {k_des:g} N/m" + ("" if b_des is None else
                                              f", b_des = {b_des:g} N s/m")
 
 
-def _check_target(c: Controller, law: str, k_des: float, b_des: float | None,
+def _check_target(c: Controller, law: Law, k_des: float, b_des: float | None,
                   own_tuning: bool, design_name: str) -> None:
     """Options that change the design's target (law, k_des, b_des) while its gains, tuned
     for that target, would stay: refused for free gains (force_gain, velocity_gain), which
@@ -466,7 +465,7 @@ def _check_target(c: Controller, law: str, k_des: float, b_des: float | None,
              f"options ask for {new}{dropped}: give --P/--D, or {retune}")
 
 
-def _target_options(c: Controller, law: str, k_des: float, b_des: float | None) -> list[str]:
+def _target_options(c: Controller, law: Law, k_des: float, b_des: float | None) -> list[str]:
     """The options of ``tune`` that ask for the new target."""
     out = [] if law == c.law else [f"--law {law}"]
     out += [] if k_des == c.k_des else [f"--k-des {k_des:g}"]
@@ -475,7 +474,7 @@ def _target_options(c: Controller, law: str, k_des: float, b_des: float | None) 
 
 
 def _tuning_fields(args: argparse.Namespace, c: Controller | None,
-                   target: tuple[str, float, float | None], retunes: bool
+                   target: tuple[Law, float, float | None], retunes: bool
                    ) -> tuple[dict[str, Any], str | None]:
     """The Controller fields of the tuning (P, D; the free gains dropped for a caller that
     retunes a new target) and where P, D came from (:func:`controller_from_args`)."""
@@ -535,9 +534,9 @@ def controller_from_args(args: argparse.Namespace, design: Design,
     c = design.controller
     sea = design.sea
     law_opt = getattr(args, "law", None)
-    law = law_opt if law_opt is not None else (None if c is None else c.law)
+    law = law_named(law_opt) if law_opt is not None else (None if c is None else c.law)
     if law is None and args.k_des is not None:
-        law = "seff-voigt" if args.b_des is not None else "seff-spring"
+        law = seff_law(args.b_des is not None)
     if law is None:
         raise CliError("give the controller: --k-des (the law defaults to seff-spring, "
                        "seff-voigt with --b-des; --law seff-spring, seff-voigt, bic or bic-af "
@@ -556,15 +555,15 @@ def controller_from_args(args: argparse.Namespace, design: Design,
     b_des: float | None
     if args.b_des is not None:
         b_des = resolve(args.b_des, sea, "--b-des", "N s/m")
-        if law == "seff-spring":
-            raise CliError("--law seff-spring renders a pure spring: drop --b-des, or use "
-                           "--law seff-voigt")
+        if law.b_des == "refused":
+            raise CliError(f"--law {law} renders a pure spring: drop --b-des, or use "
+                           f"--law {seff_law(True)}")
     else:
-        b_des = None if c is None or law == "seff-spring" else c.b_des
-    if law == "seff-voigt" and b_des is None:
-        raise CliError("--law seff-voigt needs --b-des (the desired damping in N s/m, or "
+        b_des = None if c is None or law.b_des == "refused" else c.b_des
+    if law.b_des == "required" and b_des is None:
+        raise CliError(f"--law {law} needs --b-des (the desired damping in N s/m, or "
                        "a multiple of B_l like 2Bl)")
-    if refuse_bic_above_k and law == "bic" and k_des > sea.k:
+    if refuse_bic_above_k and law is BIC and k_des > sea.k:
         raise CliError(f"BIC cannot render k_des = {k_des:g} N/m > k = {sea.k:g} N/m "
                        "passively: above the physical spring its port is active (Sec. 3.1; "
                        "Table 2 runs BIC only for k_des <= k); use --law bic-af or "

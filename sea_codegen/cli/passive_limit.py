@@ -6,6 +6,7 @@ import argparse
 import math
 
 from sea_codegen.cli.options import PROG, add_design_options, design_from_args
+from sea_codegen.laws import BIC, BIC_AF, SEFF_SPRING
 
 EPILOG = f"""\
 For each controller and k_des = 0.25k .. 6k, searches the motor-mode tuning grid for a
@@ -37,8 +38,9 @@ def run(args: argparse.Namespace) -> int:
     design = design_from_args(args)
     params = design.sea
     print(f"{'controller':10s} {'max passive k_des':>18s}   min Re I(jw) [N s/m] per k_des/k")
-    for kind, law in (("BIC", "bic"), ("BIC-AF", "bic-af"), ("SEFF", "seff-spring")):
-        k_max, trials = max_passive_kdes(design, law)  # type: ignore[arg-type]
+    for law in (BIC, BIC_AF, SEFF_SPRING):
+        kind = law.kind
+        k_max, trials = max_passive_kdes(design, law)
         detail = "  ".join(
             f"{t['multiple']:g}k:{t['min_re']:.3g}" if math.isfinite(t["min_re"])
             else f"{t['multiple']:g}k:unstable" for t in trials)

@@ -27,6 +27,7 @@ from sea_codegen.cli.options import (
     write_design,
 )
 from sea_codegen.errors import CliError
+from sea_codegen.laws import SEFF_SPRING
 
 FAMILY_NAMES = ("paper", "paper+noise", "paper+gains", "paper+noise+gains",
                 "paper+gains+filter", "ramp+noise", "motor-disturbance+noise",
@@ -146,7 +147,7 @@ def run(args: argparse.Namespace) -> int:
                    checked_margin=None if res.checked is None else res.checked.margin)
         if args.out is not None and res.delta > 0:
             d = design.replace(estimator=cand.noise).with_controller(
-                Controller("seff-spring", k_des, P=P, D=D, force_gain=cand.force_factor,
+                Controller(SEFF_SPRING, k_des, P=P, D=D, force_gain=cand.force_factor,
                            velocity_gain=cand.velocity_offset))
             write_design(d, args.out, args, f"family {args.family}: largest uncertainty "
                          f"±{100 * res.delta:g} %, worst-case margin "

@@ -12,6 +12,7 @@ import numpy as np
 
 from sea_codegen.cli.inputs import DEFAULT_AMPLITUDE, InputSpec, design_dict
 from sea_codegen.cli.motion import DEFAULT_REF_AMPLITUDE
+from sea_codegen.laws import law_named
 
 if TYPE_CHECKING:
     from sea_codegen.numeric.design import Design
@@ -45,7 +46,7 @@ def simulation_report(design: Design, res: SimResult, tuning: str, spec: InputSp
     # a free load with no applied force carries no force: nothing to identify
     loaded = bool(np.any(res.f_ext[np.isfinite(res.f_ext)] != 0.0))
     if stable and loaded:
-        ident = identify(res, relative_damping=c.law == "seff-voigt")
+        ident = identify(res, relative_damping=c.law.voigt)
         identified: dict[str, float | None] = {"k": ident.k, "b": ident.b, "M": ident.M}
         errors = {name: _pct(getattr(ident, name), target[name]) for name in target}
     else:
@@ -60,7 +61,7 @@ def simulation_report(design: Design, res: SimResult, tuning: str, spec: InputSp
                     "reference_rms": _finite(tr.reference_rms)}
     env = args.environment
     return {
-        "law": c.law, "controller": c.kind, "k_des": c.k_des, "b_des": c.b_des,
+        "law": c.law.name, "controller": c.kind, "k_des": c.k_des, "b_des": c.b_des,
         "P": c.P, "D": c.D,
         "Lambda_P": c.P / p.k if bic else None, "Lambda_D": c.D / p.k if bic else None,
         "tuning": tuning,
@@ -176,7 +177,7 @@ def format_report(r: dict[str, Any], source: str = "") -> str:
     elif ref is None:
         lines.append("(least squares -f_ext = k x_l + b xdot_l + M xddot_l over the run)")
     else:
-        rel = "(xdot_l - xdot_lr)" if r["law"] == "seff-voigt" else "xdot_l"
+        rel = "(xdot_l - xdot_lr)" if law_named(r["law"]).voigt else "xdot_l"
         lines.append(f"(least squares -f_ext = k (x_l - x_lr) + b {rel} + M xddot_l over "
                      "the run)")
     return "\n".join(lines)

@@ -28,6 +28,7 @@ from sea_codegen.cli.options import (
     write_design,
 )
 from sea_codegen.errors import CliError
+from sea_codegen.laws import SEFF_SPRING
 from sea_codegen.params import FIELDS
 
 if TYPE_CHECKING:
@@ -232,7 +233,7 @@ def _report(args: argparse.Namespace, result: TuneResult, tolerance_given: bool)
 def _robust_applies(args: argparse.Namespace, ctrl: Controller) -> bool:
     """The fallback runs for a seff-spring request over one uncertainty on all five."""
     unc = args.uncertainty
-    return (args.robust and ctrl.law == "seff-spring" and set(unc) == set(FIELDS)
+    return (args.robust and ctrl.law is SEFF_SPRING and set(unc) == set(FIELDS)
             and len(set(unc.values())) == 1 and next(iter(unc.values())) > 0)
 
 
@@ -288,7 +289,7 @@ def _robust_search(args: argparse.Namespace, design: Design, result: TuneResult,
         return _Found(replace(r, score=fresh) if r.robust else r, fresh, n_pts, delta)
     cand = r.candidate
     P, D = cand.tuning(design.sea)
-    best = design.with_controller(Ctrl("seff-spring", c.k_des, P=P, D=D, u_max=c.u_max,
+    best = design.with_controller(Ctrl(SEFF_SPRING, c.k_des, P=P, D=D, u_max=c.u_max,
                                        force_gain=cand.force_factor,
                                        velocity_gain=cand.velocity_offset))
     # the margin the dense second check found (at the corners and fresh draws), the least
@@ -382,7 +383,7 @@ def _fallback_json(args: argparse.Namespace, found: _Found) -> dict[str, Any]:
     assert found.best is not None
     c, r = found.best.require_controller(), found.r
     cand = r.candidate
-    return {"accepted": True, "family": "paper+gains", "law": "seff-spring", "stable": True,
+    return {"accepted": True, "family": "paper+gains", "law": SEFF_SPRING.name, "stable": True,
             "passive": True, "P": c.P, "D": c.D, "k_des": c.k_des,
             "nominal_band_error": found.band_error, "band_error": found.box_error,
             "band_hz": list(args.band), "band_tolerance": args.band_tolerance,

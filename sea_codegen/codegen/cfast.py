@@ -85,6 +85,10 @@ class _Bound:
         self._um = um
         self._K, self._u_max = K, u_max
 
+    def state(self) -> npt.NDArray[Any]:
+        """The wrapped step's state (:meth:`CStep.state`, :meth:`CBicStep.state`)."""
+        return self.c.state()
+
     def _ref(self, r: Any) -> Any:
         """The C pointer for ``r`` (None: NULL), after the refusals of ``step``."""
         if r is None:

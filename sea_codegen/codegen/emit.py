@@ -251,8 +251,8 @@ def _design_fields(design: StepDesign | BicDesign, variant: Variant) -> dict[str
     tuning_units = {"k_des": "k_des [N/m]", "P": "P [N/m]", "D": "D [N s/m]",
                     "b_des": "b_des [N s/m]"}
     units = {"x_lr": "[m]", "xdot_lr": "[m/s]", "xddot_lr": "[m/s^2]", "xdddot_lr": "[m/s^3]"}
-    voigt = design.law == "seff-voigt"
-    return {"ng": str(len(design.gain_args)), "law": design.law,
+    voigt = design.law.voigt
+    return {"ng": str(len(design.gain_args)), "law": design.law.name,
             "n_ref": str(design.n_ref), "n_gains": str(design.n + design.n_ref),
             "nm1": str(design.n - 1), "ngm1": str(design.n + design.n_ref - 1),
             "reference": ", ".join(f"{a} {units[a]}" for a in design.reference),
@@ -356,7 +356,7 @@ def _rest_ref_lines(design: BicDesign, variant: Variant) -> str:
 
 def _noise_fields(design: StepDesign) -> dict[str, float]:
     n = design.noise
-    order = 1 if design.law == "seff-voigt" else 0
+    order = design.law.force_order
     return {"encoder_step": n.encoder_step, "accel_variance": n.accel_variance,
             "motor_force_psd": n.motor_force_psd, "force_psd": n.force_psd_for(order)}
 
@@ -403,11 +403,11 @@ def design_header(design: Design, source: str | None = None) -> str:
     limit -- so that the firmware starts with the tuning the design was checked with."""
     c = design.require_controller()
     if c.is_seff:
-        step = ("seff_voigt" if c.law == "seff-voigt" else "seff_spring") + "_f32"
+        step = c.law.c_prefix + "_f32"
         names = ["k_des [N/m]", "P [N/m]", "D [N s/m]"] + (
-            ["b_des [N s/m]"] if c.law == "seff-voigt" else [])
+            ["b_des [N s/m]"] if c.law.voigt else [])
         values = [c.k_des, *c.require_tuning()] + (
-            [c.b_des] if c.b_des is not None and c.law == "seff-voigt" else [])
+            [c.b_des] if c.b_des is not None and c.law.voigt else [])
     else:
         step = "bic_f32"
         names = ["Lambda_P [1]", "Lambda_D [s]", "k_des [N/m]", "b_des [N s/m]", "ff_ref",

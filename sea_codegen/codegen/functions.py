@@ -89,7 +89,7 @@ def gain_expressions(design: StepDesign) -> tuple[list[sp.Symbol], sp.Matrix]:
     """The derived gain formulas with the model parameters substituted: the row of the N
     feedback gains (:mod:`sea_codegen.derive.seff`) then the N_REF reference gains
     (:func:`sea_codegen.derive.tracking.seff_feedforward`)."""
-    voigt = design.law == "seff-voigt"
+    voigt = design.law.voigt
     der = seff.derive_voigt() if voigt else seff.derive_spring()
     subs = {k: sp.Float(v, 17) for k, v in m.param_subs(design.params.as_dict()).items()}
     args = [m.k_des, m.P, m.D] + ([m.b_des] if voigt else [])

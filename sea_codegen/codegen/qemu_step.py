@@ -46,7 +46,7 @@ def firmware_tuning(design: Design) -> list[float]:
     if not c.is_seff:
         return [float(v) for v in c.bic_tuning(design.sea)]
     values = [c.k_des, *c.require_tuning()]
-    return [float(v) for v in values + ([c.b_des] if c.law == "seff-voigt" and
+    return [float(v) for v in values + ([c.b_des] if c.law.voigt and
                                         c.b_des is not None else [])]
 
 
@@ -67,7 +67,7 @@ def design_firmware(design: Design, out_dir: Path) -> Path:
     gen = out_dir / "generated"
     write_generated(gen, step_designs(design), design=design)
     c = design.require_controller()
-    name = ("seff_voigt" if c.law == "seff-voigt" else "seff_spring") if c.is_seff else "bic"
+    name = c.law.c_prefix
     return build_firmware(out_dir / "firmware", gen)[name]
 
 

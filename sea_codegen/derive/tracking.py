@@ -67,10 +67,13 @@ derivatives :math:`(s/(\\tau s + 1))^n x_{lr}` (the filters of the load encoder,
 law sees :math:`e = x_l - x_{lr}` through the same filters), and the exact
 :math:`\\dot x_{lr}, \\ddot x_{lr}` of the motor feedforward."""
 
-Law = Literal["seff-spring", "seff-voigt", "bic-spring", "bic-voigt"]
+TrackingCase = Literal["seff-spring", "seff-voigt", "bic-spring", "bic-voigt"]
+"""A controller and its target, as the tracking derivations distinguish them: the two SEFF
+laws (:data:`sea_codegen.laws.SEFF_SPRING`, :data:`~sea_codegen.laws.SEFF_VOIGT`) and BIC /
+BIC-AF with a spring or a Voigt target (their tracking does not tell BIC from BIC-AF)."""
 
 
-def split(law: Law) -> tuple[sp.Expr, sp.Expr | None]:
+def split(law: TrackingCase) -> tuple[sp.Expr, sp.Expr | None]:
     """(own part :math:`I_o(s)`, rendered part :math:`Z(s)`) [N s/m]; ``Z`` None for BIC,
     whose rendered part is what its law renders (:func:`bic_feedforward`)."""
     own = m.M_l * m.s + (0 if law == "seff-voigt" else m.B_l)
@@ -177,7 +180,7 @@ k_env, b_env = sp.symbols("k_env b_env", nonnegative=True)
 :math:`F_{ext} = (k_{env}/s + b_{env})\\,sX_l`."""
 
 
-def contact_tracking(law: Law = "seff-spring") -> sp.Expr:
+def contact_tracking(law: TrackingCase = "seff-spring") -> sp.Expr:
     """:math:`X_l/X_{lr}` of the target rendered exactly against the environment
     :math:`k_{env}, b_{env}`: from :math:`-F_{ext} = I_o sX_l + Z s(X_l - X_{lr})` and
     :math:`F_{ext} = (k_{env}/s + b_{env}) sX_l`,

@@ -47,6 +47,7 @@ from typing import Any, Literal, get_args
 import numpy as np
 
 from sea_codegen.errors import EstimatorError, GainError, ParameterError
+from sea_codegen.laws import Law, law_named, seff_law
 from sea_codegen.numeric.estimator import NoiseSpec
 from sea_codegen.numeric.gains import (
     bic_gains,
@@ -58,19 +59,13 @@ from sea_codegen.numeric.gains import (
 from sea_codegen.numeric.steps import BicDesign, StepDesign, design_bic_step, design_step
 from sea_codegen.params import SeaParams, read_toml
 
-Law = Literal["seff-spring", "seff-voigt", "bic", "bic-af"]
-"""The controller laws: SEFF rendering a spring or a Voigt model, BIC, BIC-AF."""
 BicLaw = Literal["ff_ref", "eq9", "ff_s"]
 """BIC variants: ``ff_ref`` :math:`f_m = f_{ref} + C(f_{ref} - f_s)` (static stiffness
 k_des; the law Table 2 implies), ``eq9`` :math:`f_m = C(f_{ref} - f_s)` (the law of (9)),
 ``ff_s`` :math:`f_m = f_s + C(f_{ref} - f_s)`."""
-LAWS: tuple[str, ...] = get_args(Law)
 BIC_LAWS: tuple[str, ...] = get_args(BicLaw)
 FILTER_METHODS: tuple[str, ...] = ("bilinear", "zoh", "euler", "backward_diff", "foh", "impulse")
 """Discretisations of the BIC derivative filters (:func:`scipy.signal.cont2discrete`)."""
-KINDS: dict[str, str] = {"seff-spring": "SEFF", "seff-voigt": "SEFF", "bic": "BIC",
-                         "bic-af": "BIC-AF"}
-"""Display name of each law's controller (as the paper's tables)."""
 DEFAULT_TS = 1e-3
 """The paper's sample time [s] (1 kHz)."""
 
@@ -81,8 +76,9 @@ class Controller:
 
     Parameters
     ----------
-    law : {"seff-spring", "seff-voigt", "bic", "bic-af"}
-        The law.
+    law : Law or {"seff-spring", "seff-voigt", "bic", "bic-af"}
+        The law (:mod:`sea_codegen.laws`); a name is read with
+        :func:`~sea_codegen.laws.law_named`.
     k_des : float
         Desired stiffness [N/m], > 0.
     b_des : float or None
@@ -126,16 +122,15 @@ class Controller:
     velocity_gain: float = 0.0
 
     def __post_init__(self) -> None:
-        if self.law not in LAWS:
-            raise ParameterError(f"law must be one of {', '.join(LAWS)}, got {self.law!r}")
+        _set(self, "law", law_named(self.law))
         _set(self, "k_des", _real("k_des", self.k_des, "N/m", lower=0.0, strict=True))
         if self.b_des is not None:
             _set(self, "b_des", _real("b_des", self.b_des, "N s/m", lower=0.0))
-        if self.law == "seff-voigt" and self.b_des is None:
-            raise ParameterError("law 'seff-voigt' needs b_des [N s/m] (the desired damping)")
-        if self.law == "seff-spring" and self.b_des is not None:
-            raise ParameterError("law 'seff-spring' renders a pure spring: drop b_des, or "
-                                 "use law 'seff-voigt'")
+        if self.law.b_des == "required" and self.b_des is None:
+            raise ParameterError(f"law '{self.law}' needs b_des [N s/m] (the desired damping)")
+        if self.law.b_des == "refused" and self.b_des is not None:
+            raise ParameterError(f"law '{self.law}' renders a pure spring: drop b_des, or "
+                                 f"use law '{seff_law(True)}'")
         for name in ("P", "D"):
             value = getattr(self, name)
             if value is not None:
@@ -148,9 +143,9 @@ class Controller:
                                  f"got {self.filter!r}")
         _set(self, "force_gain", _real("force_gain", self.force_gain, "(a factor)"))
         _set(self, "velocity_gain", _real("velocity_gain", self.velocity_gain, "N s/m"))
-        if self.free_gains and self.law != "seff-spring":
+        if self.free_gains and not self.law.free_gains:
             raise ParameterError("force_gain and velocity_gain are options of law "
-                                 f"'seff-spring', not of {self.law!r}")
+                                 f"'{seff_law(False)}', not of {self.law.name!r}")
         if self.bic_law not in BIC_LAWS:
             raise ParameterError(f"bic_law must be one of {', '.join(BIC_LAWS)}, "
                                  f"got {self.bic_law!r}")
@@ -158,12 +153,12 @@ class Controller:
     @property
     def kind(self) -> str:
         """``"SEFF"``, ``"BIC"`` or ``"BIC-AF"``."""
-        return KINDS[self.law]
+        return self.law.kind
 
     @property
     def is_seff(self) -> bool:
-        """True for the SEFF laws (the Kalman-filter step)."""
-        return self.law.startswith("seff")
+        """True for the SEFF laws (the Kalman-filter step): ``law.estimator``."""
+        return self.law.estimator
 
     @property
     def free_gains(self) -> bool:
@@ -188,10 +183,11 @@ class Controller:
         (:data:`~sea_codegen.derive.bic.BIC_TUNING`) for the actuator ``params``."""
         P, D = self._tuning()
         law = {"ff_ref": (1.0, 0.0), "eq9": (0.0, 0.0), "ff_s": (0.0, 1.0)}[self.bic_law]
-        if self.law == "bic-af":
+        af = self.law.acceleration_feedforward
+        if af:
             law = (0.0, 0.0)  # its u_ff already holds k_des x_l
         return (P / params.k, D / params.k, self.k_des, self.b_des or 0.0, *law,
-                1.0 if self.law == "bic-af" else 0.0)
+                1.0 if af else 0.0)
 
     def require_tuning(self) -> tuple[float, float]:
         """(P [N/m], D [N s/m]), or a :class:`~sea_codegen.errors.GainError` saying how to
@@ -235,9 +231,8 @@ class Design:
         """The SEFF step this design generates: Kalman filter of ``estimator`` for ``sea``
         at ``Ts``; ``voigt`` defaults to the controller's law (spring without one)."""
         if voigt is None:
-            voigt = self.controller is not None and self.controller.law == "seff-voigt"
-        return design_step(self.sea, "seff-voigt" if voigt else "seff-spring", self.Ts,
-                           self.estimator)
+            voigt = self.controller is not None and self.controller.law.voigt
+        return design_step(self.sea, seff_law(voigt), self.Ts, self.estimator)
 
     def bic_step(self) -> BicDesign:
         """The BIC / BIC-AF step: derivative filters of the controller's ``cutoff_hz``
@@ -285,8 +280,7 @@ class Design:
                 # the reference gains of the free K: K_r = K x_e,ref + u_ref on the
                 # reference motion (derive/tracking.seff_reference_state), not (15)'s
                 K = self.gains()
-                return np.concatenate([K, reference_gains_for(self.sea, K,
-                                                              c.law == "seff-voigt")])
+                return np.concatenate([K, reference_gains_for(self.sea, K, c.law.voigt)])
             return np.concatenate([np.asarray(g.K, dtype=np.float64),
                                    np.asarray(g.K_r, dtype=np.float64)])
         tuning = c.bic_tuning(self.sea)
@@ -332,7 +326,7 @@ class Design:
         lines += [_line(name, v) for name, v in self.sea.as_dict().items()]
         c = self.controller
         if c is not None:
-            lines += ["", "[controller]", _line("law", c.law), _line("k_des", c.k_des)]
+            lines += ["", "[controller]", _line("law", c.law.name), _line("k_des", c.k_des)]
             for name in ("b_des", "P", "D"):
                 value = getattr(c, name)
                 if value is not None:
@@ -342,10 +336,9 @@ class Design:
             if c.free_gains:
                 lines += [_line("force_gain", c.force_gain),
                           _line("velocity_gain", c.velocity_gain)]
-            defaults = Controller(law="bic", k_des=1.0)
             for name in ("cutoff_hz", "filter", "bic_law"):
                 value = getattr(c, name)
-                if not c.is_seff or value != getattr(defaults, name):
+                if not c.is_seff or value != _CONTROLLER_DEFAULTS[name]:
                     lines.append(_line(name, value))
         lines += ["", "[estimator]"]
         for f in dataclasses.fields(self.estimator):
@@ -371,6 +364,7 @@ _CONTROLLER_KEYS: dict[str, type | tuple[type, ...]] = {
     "D": (int, float), "u_max": (int, float), "cutoff_hz": (int, float), "filter": str,
     "bic_law": str, "force_gain": (int, float), "velocity_gain": (int, float),
 }
+_CONTROLLER_DEFAULTS: dict[str, Any] = {f.name: f.default for f in dataclasses.fields(Controller)}
 _ESTIMATOR_KEYS = tuple(f.name for f in dataclasses.fields(NoiseSpec))
 
 

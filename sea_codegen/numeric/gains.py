@@ -23,6 +23,7 @@ import numpy as np
 
 from sea_codegen.derive import law_formulas, seff_formulas
 from sea_codegen.errors import GainError
+from sea_codegen.laws import Law, seff_law
 from sea_codegen.numeric import fastlinalg
 from sea_codegen.params import SeaParams
 from sea_codegen.plant import numeric_plant
@@ -38,9 +39,9 @@ class SeffGains:
 
     Attributes
     ----------
-    law : str
-        ``"seff-spring"`` (target :math:`M_l s + B_l + k_{des}/s`) or ``"seff-voigt"``
-        (target :math:`M_l s + b_{des} + k_{des}/s`).
+    law : Law
+        :data:`~sea_codegen.laws.SEFF_SPRING` (target :math:`M_l s + B_l + k_{des}/s`) or
+        :data:`~sea_codegen.laws.SEFF_VOIGT` (target :math:`M_l s + b_{des} + k_{des}/s`).
     state : tuple of str
         Names of :math:`x_e` in order: ``xdot_m`` [m/s], ``x_m`` [m], ``xdot_l`` [m/s],
         ``x_l`` [m], ``f_ext`` [N] (and ``fdot_ext`` [N/s] for Voigt).
@@ -63,7 +64,7 @@ class SeffGains:
         ``xdddot_lr`` [m/s³] for Voigt).
     """
 
-    law: str
+    law: Law
     state: tuple[str, ...]
     K: np.ndarray
     k_des: float
@@ -76,7 +77,7 @@ class SeffGains:
     def as_json_dict(self) -> dict[str, Any]:
         """The JSON object printed by ``sea-codegen gains --json``."""
         return {
-            "law": self.law,
+            "law": self.law.name,
             "state": list(self.state),
             "K": [float(v) for v in self.K],
             "reference": list(self.reference),
@@ -183,14 +184,13 @@ def seff_gains(
             "increase P and D"
         )
     if not reference:
-        return SeffGains(law="seff-voigt" if voigt else "seff-spring",
-                         state=_state(voigt), K=K,
+        return SeffGains(law=seff_law(voigt), state=_state(voigt), K=K,
                          k_des=k_des, b_des=b_des, params=params, poles=poles)
     K_r = np.array(reference_gain_function(voigt)(*args), dtype=float)
     if not np.all(np.isfinite(K_r)):
         raise GainError("reference gains are not finite: check the parameters and tuning")
     return SeffGains(
-        law="seff-voigt" if voigt else "seff-spring",
+        law=seff_law(voigt),
         state=_state(voigt),
         K=K,
         k_des=k_des,

@@ -15,11 +15,11 @@ from typing import Literal
 import numpy as np
 
 from sea_codegen.derive import law_formulas
+from sea_codegen.errors import ParameterError
+from sea_codegen.laws import SEFF_SPRING, Law, law_named
 from sea_codegen.numeric import estimator as est
 from sea_codegen.numeric import exact
 from sea_codegen.params import SeaParams
-
-Law = Literal["seff-spring", "seff-voigt"]
 
 
 @dataclass(frozen=True)
@@ -30,8 +30,8 @@ class StepDesign:
     ----------
     name : str
         C prefix, e.g. ``"seff_spring"``.
-    law : str
-        ``"seff-spring"`` or ``"seff-voigt"``.
+    law : Law
+        :data:`~sea_codegen.laws.SEFF_SPRING` or :data:`~sea_codegen.laws.SEFF_VOIGT`.
     params : SeaParams
         Actuator parameters.
     Ts : float
@@ -47,7 +47,7 @@ class StepDesign:
     """
 
     name: str
-    law: str
+    law: Law
     params: SeaParams
     Ts: float
     noise: est.NoiseSpec
@@ -66,15 +66,14 @@ class StepDesign:
     @property
     def gain_args(self) -> tuple[str, ...]:
         """Run-time arguments of the gain function, in order."""
-        return ("k_des", "P", "D", "b_des") if self.law == "seff-voigt" else ("k_des", "P", "D")
+        return self.law.tuning
 
     @property
     def reference(self) -> tuple[str, ...]:
         """Names of the reference input ``r``: ``x_lr`` [m] and the derivatives the law
         needs (:func:`sea_codegen.derive.tracking.seff_feedforward`: 2 for the spring, 3
         for Voigt) [m/s, m/s², m/s³]."""
-        return (law_formulas.VOIGT_REFERENCE if self.law == "seff-voigt"
-                else law_formulas.SPRING_REFERENCE)
+        return law_formulas.VOIGT_REFERENCE if self.law.voigt else law_formulas.SPRING_REFERENCE
 
     @property
     def n_ref(self) -> int:
@@ -82,10 +81,9 @@ class StepDesign:
         return len(self.reference)
 
 
-@functools.cache
 def design_step(
     params: SeaParams,
-    law: Law = "seff-spring",
+    law: Law | str = SEFF_SPRING,
     Ts: float = 1e-3,
     noise: est.NoiseSpec | None = None,
 ) -> StepDesign:
@@ -93,16 +91,30 @@ def design_step(
 
     The load accelerometer is used alone without gravity (:math:`y = [x_m^{enc}, a_l]`, the
     setting of Sec. 4 and 6); the force model is of order 0 for the spring law and of order
-    1 (:math:`f_{ext}, \\dot f_{ext}` estimated) for the Voigt law.
+    1 (:math:`f_{ext}, \\dot f_{ext}` estimated) for the Voigt law (``law``: a SEFF
+    :class:`~sea_codegen.laws.Law` or its name). Cached: one design gives one object.
+
+    Raises
+    ------
+    ParameterError
+        For a law that is no SEFF law.
     """
-    noise = est.NoiseSpec() if noise is None else noise
-    order: Literal[0, 1] = 1 if law == "seff-voigt" else 0
+    the_law = law_named(law)
+    if not the_law.estimator:
+        raise ParameterError(f"a Kalman-filter step is made for a SEFF law, not for "
+                             f"{the_law}: see design_bic_step")
+    return _design_step(params, the_law, float(Ts), est.NoiseSpec() if noise is None else noise)
+
+
+@functools.cache
+def _design_step(params: SeaParams, the_law: Law, Ts: float, noise: est.NoiseSpec
+                 ) -> StepDesign:
+    order: Literal[0, 1] = 1 if the_law.voigt else 0
     nm = est.numeric_model(params, order, "load", "none")
     dm = est.discretize(nm, Ts, noise)
     kg = est.steady_state_kalman(dm)
-    name = "seff_voigt" if law == "seff-voigt" else "seff_spring"
     return StepDesign(
-        name=name, law=law, params=params, Ts=Ts, noise=noise, state=nm.state,
+        name=the_law.c_prefix, law=the_law, params=params, Ts=Ts, noise=noise, state=nm.state,
         outputs=("x_m_enc", "a_l"), A_d=dm.A, B_d=dm.B[:, :1], C=dm.C, M=kg.M,
     )
 

@@ -38,6 +38,7 @@ import numpy.typing as npt
 import scipy.linalg
 
 from sea_codegen.errors import EstimatorError
+from sea_codegen.laws import SEFF_SPRING
 from sea_codegen.numeric import estimator as est
 from sea_codegen.numeric.gains import seff_gains
 from sea_codegen.numeric.steps import design_step
@@ -194,7 +195,7 @@ def variant_step(params: SeaParams, variant: Variant = Variant(), Ts: float = 1e
     """
     noise = est.NoiseSpec() if noise is None else noise
     if variant.kind == "paper" and variant.spring_psd == 0.0:
-        d = design_step(params, "seff-spring", Ts, noise)
+        d = design_step(params, SEFF_SPRING, Ts, noise)
         R = np.diag([noise.encoder_step**2 / 12.0, noise.accel_variance])
         return VariantStep(d.state, d.outputs, d.A_d, d.B_d, d.C, d.M, R)
     A, B, G, Qc, C, state, outputs, R = _augmented(params, variant, noise)

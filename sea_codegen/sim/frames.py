@@ -17,6 +17,7 @@ from dataclasses import dataclass
 import numpy as np
 import numpy.typing as npt
 
+from sea_codegen.laws import seff_law
 from sea_codegen.numeric.design import Design
 from sea_codegen.numeric.estimator import NoiseSpec
 from sea_codegen.numeric.steps import BicDesign, StepDesign, design_bic_step, design_step
@@ -103,7 +104,7 @@ def loop_frame(design: Design, truth: SeaParams, environment: tuple[float, float
     """
     c = design.require_controller()
     if c.is_seff:
-        return _seff_frame(design.sea, design.Ts, design.estimator, c.law == "seff-voigt",
+        return _seff_frame(design.sea, design.Ts, design.estimator, c.law.voigt,
                            truth, environment)
     return _bic_frame(design.sea, design.Ts, c.cutoff_hz, c.filter, truth, environment)
 
@@ -119,7 +120,7 @@ def _seff_frame(sea: SeaParams, Ts: float, estimator: NoiseSpec, voigt: bool,
     Phi, Gu_s, Gf_s = held_over_sample(truth, Ts, LOOP_SUBSTEPS, environment)
     p = numeric_plant(truth)
     # the step of Design.seff_step()
-    d = design_step(sea, "seff-voigt" if voigt else "seff-spring", Ts, estimator)
+    d = design_step(sea, seff_law(voigt), Ts, estimator)
     Cp = np.zeros((2, 4))
     Cp[0, 1] = 1.0
     Cp[1] = p.C[1] if environment is None else p.C[1] + p.D_f[1] * feedback_row(*environment)

@@ -28,6 +28,7 @@ import numpy.typing as npt
 
 from sea_codegen import model_formulas
 from sea_codegen.errors import SimulationError
+from sea_codegen.laws import Step
 from sea_codegen.numeric.design import Design
 from sea_codegen.params import SeaParams
 from sea_codegen.plant import held_over_sample, zoh
@@ -161,7 +162,7 @@ def load_acceleration(params: SeaParams, x: Array, f_ext: Array) -> Array:
 
 
 def make_stepper(design: Design, backend: Backend = "c", reference: bool = False
-                 ) -> tuple[Any, Array]:
+                 ) -> tuple[Step, Array]:
     """The design's controller step, an object with ``step(y, K, u_max, r=None) ->
     (status, u, ...)``, and its gains ``K`` (the feedback gains; with ``reference`` all of
     them, feedback then reference gains, as the C's ``K[N_GAINS]``).
