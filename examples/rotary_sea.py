@@ -44,6 +44,7 @@ from sea_codegen.numeric.gains import seff_gains
 from sea_codegen.numeric.steps import design_step
 from sea_codegen.params import SeaParams
 from sea_codegen.sim import run as sim
+from sea_codegen.sim.signals import chirp_label
 
 
 @dataclass(frozen=True)
@@ -180,7 +181,7 @@ def main(argv: list[str] | None = None) -> int:
         return 1
     ident = sim.identify(res)
     err = 100.0 * (ident.k - k_des) / k_des
-    label = sim.chirp_label(args.duration).split(" (")[0]  # e.g. chirp 0.5-10.5 Hz
+    label = chirp_label(args.duration).split(" (")[0]  # e.g. chirp 0.5-10.5 Hz
     print(f"closed loop ({args.duration:g} s, 5 N m {label}, NumPy reference): stable, "
           f"max |theta_l| = {np.max(np.abs(res.x[:, 3])) * 1e3:.3g} mrad")
     print(f"identified rendered stiffness: {ident.k:.1f} N m/rad "

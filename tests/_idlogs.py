@@ -11,13 +11,13 @@ import numpy as np
 import numpy.typing as npt
 
 from sea_codegen.analysis.traces import write_traces_csv
-from sea_codegen.cli.inputs import multisine
 from sea_codegen.numeric.design import Controller, Design
 from sea_codegen.numeric.gains import default_tuning
 from sea_codegen.params import FIELDS, SeaParams
 from sea_codegen.plant import numeric_plant, zoh
 from sea_codegen.sim.loop import spectral_radius
 from sea_codegen.sim.run import Scenario, SimResult, simulate
+from sea_codegen.sim.signals import multisine
 
 Array = npt.NDArray[np.float64]
 SIM = SeaParams.preset("simulation")

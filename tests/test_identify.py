@@ -21,10 +21,10 @@ import pytest
 from sea_codegen.analysis.identify import Z95, identify_file
 from sea_codegen.analysis.identmodel import NAMES, frequency_response, response
 from sea_codegen.cli import main
-from sea_codegen.cli.inputs import log_sweep, multisine
 from sea_codegen.params import SeaParams
 from sea_codegen.plant import held_over_sample
 from sea_codegen.sim.run import Scenario, simulate
+from sea_codegen.sim.signals import log_sweep, multisine
 from tests._idlogs import (
     BAND,
     SIM,

@@ -20,8 +20,8 @@ from sea_codegen.analysis.identify import (
 )
 from sea_codegen.analysis.identlog import clipped, parse_columns, read_log
 from sea_codegen.cli import main
-from sea_codegen.cli.inputs import multisine
 from sea_codegen.errors import IdentificationError
+from sea_codegen.sim.signals import multisine
 from tests._idlogs import SIM, open_loop, read_columns, write_log, write_run
 
 Array = np.ndarray

@@ -23,6 +23,7 @@ from sea_codegen.numeric.gains import default_tuning
 from sea_codegen.params import SeaParams
 from sea_codegen.plant import held_over_sample
 from sea_codegen.sim import run as sim
+from sea_codegen.sim import signals
 from sea_codegen.sim.loop import Sensors, spectral_radius
 
 P = SeaParams.preset("simulation")
@@ -50,17 +51,17 @@ def test_chirp_sweeps_to_f1_at_the_sweep_time() -> None:
 
     fs = 20_000.0
     t = np.arange(0.0, 4.0, 1.0 / fs)
-    phase = np.unwrap(np.angle(scipy.signal.hilbert(sim.chirp(t))))
+    phase = np.unwrap(np.angle(scipy.signal.hilbert(signals.chirp(t))))
     f_inst = np.gradient(phase, t) / (2 * np.pi)
     for t0, want in ((1.0, 3.0), (2.0, 5.5), (3.0, 8.0)):
         i = int(t0 * fs)
         assert float(np.median(f_inst[i - 200:i + 200])) == pytest.approx(want, rel=0.01)
-    assert np.max(np.abs(sim.chirp(t))) == pytest.approx(5.0, rel=1e-6)
+    assert np.max(np.abs(signals.chirp(t))) == pytest.approx(5.0, rel=1e-6)
     # the label simulate prints gives what the run applies (it said 0.5-5.5 Hz for any run)
-    assert sim.chirp_label(4.0) == ("chirp 0.5-10.5 Hz (Sec. 6: 0.5-5.5 Hz in 2 s, rising "
-                                    "on at 2.5 Hz/s)")
-    assert sim.chirp_label(20.0).startswith("chirp 0.5-50.5 Hz (")
-    assert sim.chirp_label(1.0).startswith("chirp 0.5-3 Hz (")
+    assert signals.chirp_label(4.0) == ("chirp 0.5-10.5 Hz (Sec. 6: 0.5-5.5 Hz in 2 s, "
+                                        "rising on at 2.5 Hz/s)")
+    assert signals.chirp_label(20.0).startswith("chirp 0.5-50.5 Hz (")
+    assert signals.chirp_label(1.0).startswith("chirp 0.5-3 Hz (")
 
 
 def test_substeps_compose_to_the_sample() -> None:

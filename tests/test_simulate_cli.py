@@ -23,7 +23,8 @@ from sea_codegen.cli import main
 from sea_codegen.numeric.design import Controller, Design
 from sea_codegen.params import SeaParams
 from sea_codegen.reference import ReferenceStep
-from sea_codegen.sim.run import Scenario, chirp, identify, simulate
+from sea_codegen.sim.run import Scenario, identify, simulate
+from sea_codegen.sim.signals import chirp
 
 SIM = SeaParams.preset("simulation")  # k = 3858 N/m, B_l = 4.933 N s/m, M_l = 0.445 kg
 Q = 1e-7  # the encoders' quantisation [m] (Sensors default)

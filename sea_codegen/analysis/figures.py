@@ -35,6 +35,7 @@ from sea_codegen.numeric.design import Controller
 from sea_codegen.params import FIELDS, PRESETS, UNITS, SeaParams
 from sea_codegen.sim import run as sim
 from sea_codegen.sim.loop import sampled_impedance
+from sea_codegen.sim.signals import chirp_label
 
 if TYPE_CHECKING:
     from matplotlib.figure import Figure
@@ -175,7 +176,7 @@ def build_ellipsoid_figure(runs: Mapping[str, sim.SimResult], params: SeaParams,
     axs = list(fig.subplots(2, 3).ravel())
     duration = sim.Scenario().duration  # the runs of table2
     fig.suptitle("Impedance ellipsoids (Sec. 6, Fig. 4): (a) pure spring, (b) Voigt model\n"
-                 f"f_ext = 5 N {sim.chirp_label(duration)}, {duration:g} s\n"
+                 f"f_ext = 5 N {chirp_label(duration)}, {duration:g} s\n"
                  + actuator_label(params))
     for ax, (case, kf, bf) in zip(axs[:5], TABLE2_CASES, strict=True):
         ax.set_gid(case)

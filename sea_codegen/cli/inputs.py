@@ -19,6 +19,7 @@ import numpy.typing as npt
 
 from sea_codegen.errors import CliError
 from sea_codegen.laws import Law
+from sea_codegen.sim import signals
 
 if TYPE_CHECKING:
     from sea_codegen.numeric.design import Design
@@ -63,9 +64,9 @@ class InputSpec:
     def describe(self, duration: float) -> str:
         """A short text such as ``"sine 2 Hz"`` or ``"f.csv"``; the chirp's gives the
         frequencies it reaches over a run of ``duration`` [s]
-        (:func:`~sea_codegen.sim.run.chirp_label`)."""
+        (:func:`~sea_codegen.sim.signals.chirp_label`)."""
         if self.kind == "chirp":
-            from sea_codegen.sim.run import chirp_label
+            from sea_codegen.sim.signals import chirp_label
 
             return chirp_label(duration)
         if self.kind == "step":
@@ -235,14 +236,11 @@ def force_signal(spec: InputSpec, amplitude: float | None) -> Callable[[Array], 
         return lambda t: np.interp(t, ts, fs, left=0.0, right=0.0)
     a = DEFAULT_AMPLITUDE if amplitude is None else amplitude
     if spec.kind == "chirp":
-        from sea_codegen.sim.run import chirp
-
-        return lambda t: chirp(t, amplitude=a)
+        return lambda t: signals.chirp(t, amplitude=a)
     if spec.kind == "step":
-        return lambda t: np.where(np.asarray(t) >= STEP_TIME, a, 0.0)
+        return signals.step(a, STEP_TIME)
     assert spec.freq_hz is not None
-    w = 2 * math.pi * spec.freq_hz
-    return lambda t: a * np.sin(w * np.asarray(t))
+    return signals.sine(a, spec.freq_hz)
 
 
 def check_run(spec: InputSpec, duration: float, Ts: float,
@@ -323,46 +321,12 @@ def parse_excite(text: str) -> ExciteSpec:
     return ExciteSpec(kind, a, f0, f1)  # type: ignore[arg-type]
 
 
-def multisine(rms: float, f0: float, f1: float, duration: float, seed: int = 0
-              ) -> Callable[[Array], Array]:
-    """A random-phase multisine [N]: equal sines at every multiple of 1/``duration`` [Hz] in
-    [f0, f1], phases uniform from ``seed``, total RMS ``rms`` [N] (peak about 3-4 x RMS).
-    Its period is the whole run, so no stretch repeats (a repeated trajectory would repeat
-    the encoder's quantisation error too, which then no longer averages out)."""
-    freqs = np.arange(math.ceil(f0 * duration), math.floor(f1 * duration) + 1) / duration
-    freqs = freqs[freqs > 0]
-    phases = np.random.default_rng(seed).uniform(0.0, 2 * math.pi, len(freqs))
-    a = rms * math.sqrt(2.0 / max(len(freqs), 1))
-
-    def r(t: Array) -> Array:
-        t = np.asarray(t, dtype=np.float64)
-        out = np.zeros_like(t)
-        for f, ph in zip(freqs, phases, strict=True):
-            out += np.sin(2 * math.pi * f * t + ph)
-        return np.asarray(a * out)
-
-    return r
-
-
-def log_sweep(amplitude: float, f0: float, f1: float, duration: float
-              ) -> Callable[[Array], Array]:
-    """One logarithmic sweep [N] from ``f0`` to ``f1`` [Hz] over ``duration`` [s], of
-    ``amplitude`` [N] (its frequency at t is :math:`f_0 (f_1/f_0)^{t/T}`)."""
-    rate = math.log(f1 / f0) / duration
-
-    def r(t: Array) -> Array:
-        t = np.asarray(t, dtype=np.float64)
-        return np.asarray(amplitude * np.sin(2 * math.pi * f0 * np.expm1(rate * t) / rate))
-
-    return r
-
-
 def excite_signal(spec: ExciteSpec, duration: float, seed: int
                   ) -> Callable[[Array], Array]:
     """The excitation ``r(t)`` [N] of ``spec`` for a run of ``duration`` [s]."""
     if spec.kind == "multisine":
-        return multisine(spec.amplitude, spec.f0, spec.f1, duration, seed)
-    return log_sweep(spec.amplitude, spec.f0, spec.f1, duration)
+        return signals.multisine(spec.amplitude, spec.f0, spec.f1, duration, seed)
+    return signals.log_sweep(spec.amplitude, spec.f0, spec.f1, duration)
 
 
 # ---------------------------------------------------------------------------------------

@@ -33,31 +33,10 @@ from sea_codegen.numeric.design import Design
 from sea_codegen.params import SeaParams
 from sea_codegen.plant import held_over_sample, zoh
 from sea_codegen.sim.loop import Environment, Sensors
+from sea_codegen.sim.signals import chirp
 
 Array = npt.NDArray[np.float64]
 Backend = Literal["c", "c32", "numpy", "qemu"]
-
-
-CHIRP_SWEEP: tuple[float, float, float] = (0.5, 5.5, 2.0)
-"""The Sec. 6 chirp's sweep: from f0 [Hz] at t = 0 to f1 [Hz] at sweep_time [s]."""
-
-
-def chirp(t: Array, f0: float = CHIRP_SWEEP[0], f1: float = CHIRP_SWEEP[1],
-          amplitude: float = 5.0, sweep_time: float = CHIRP_SWEEP[2]) -> Array:
-    """Linear chirp [N]: frequency f0 at t = 0 rising to f1 [Hz] at ``sweep_time`` [s] (and
-    on at the same rate after it, as Simulink's chirp block)."""
-    rate = (f1 - f0) / sweep_time
-    return np.asarray(amplitude * np.sin(2 * np.pi * (f0 * t + 0.5 * rate * t**2)))
-
-
-def chirp_label(duration: float, f0: float = CHIRP_SWEEP[0], f1: float = CHIRP_SWEEP[1],
-                sweep_time: float = CHIRP_SWEEP[2]) -> str:
-    """What :func:`chirp` applies over a run of ``duration`` [s], e.g. ``"chirp 0.5-10.5 Hz
-    (Sec. 6: 0.5-5.5 Hz in 2 s, rising on at 2.5 Hz/s)"`` for 4 s: its instantaneous
-    frequency ``f0 + (f1 - f0) t / sweep_time`` at t = 0 and at the end of the run."""
-    rate = (f1 - f0) / sweep_time
-    return (f"chirp {f0:g}-{f0 + rate * duration:.4g} Hz (Sec. 6: {f0:g}-{f1:g} Hz in "
-            f"{sweep_time:g} s, rising on at {rate:g} Hz/s)")
 
 
 @dataclass(frozen=True)
