@@ -4,8 +4,8 @@ from __future__ import annotations
 
 import argparse
 
-from sea_codegen.cli.counts import MAX_DRAWS, MIN_DRAWS, parse_draws
 from sea_codegen.cli.options import PROG, add_seed
+from sea_codegen.cli.types import MAX_DRAWS, MIN_DRAWS, parse_draws
 
 EPILOG = f"""\
 Checks the model-error conditions of Sec. 5 ((21)-(25) as printed, and the derived full

@@ -15,7 +15,7 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import TYPE_CHECKING, Any, NoReturn
 
-from sea_codegen.cli.counts import parse_force_limit, parse_seed
+from sea_codegen.cli.types import parse_force_limit, parse_seed
 from sea_codegen.errors import CliError
 from sea_codegen.laws import BIC, LAW_NAMES, Law, law_named, seff_law
 from sea_codegen.params import FIELDS, PRESETS, SeaParams

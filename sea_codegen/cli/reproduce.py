@@ -5,7 +5,6 @@ from __future__ import annotations
 import argparse
 from pathlib import Path
 
-from sea_codegen.cli.counts import parse_jobs
 from sea_codegen.cli.options import (
     PROG,
     add_design_options,
@@ -13,6 +12,7 @@ from sea_codegen.cli.options import (
     design_from_args,
     write_and_report,
 )
+from sea_codegen.cli.types import parse_jobs
 
 EPILOG = f"""\
 Runs Table 2 as 'simulate --table2' for the design's actuator, estimator and Ts (default:

@@ -11,7 +11,6 @@ import time
 from pathlib import Path
 from typing import Any
 
-from sea_codegen.cli.counts import parse_search_draws
 from sea_codegen.cli.inputs import check_out_file
 from sea_codegen.cli.options import (
     PROG,
@@ -26,6 +25,7 @@ from sea_codegen.cli.options import (
     resolve,
     write_design,
 )
+from sea_codegen.cli.types import parse_search_draws
 from sea_codegen.errors import CliError
 from sea_codegen.laws import SEFF_SPRING
 

@@ -10,7 +10,6 @@ import time
 from pathlib import Path
 from typing import TYPE_CHECKING
 
-from sea_codegen.cli.counts import parse_jobs
 from sea_codegen.cli.inputs import (
     DEFAULT_AMPLITUDE,
     DEFAULT_DURATION,
@@ -50,6 +49,7 @@ from sea_codegen.cli.options import (
     progress_printer,
 )
 from sea_codegen.cli.simreport import format_report, simulation_report
+from sea_codegen.cli.types import parse_jobs
 from sea_codegen.errors import CliError, ParameterError
 
 if TYPE_CHECKING:
