@@ -27,7 +27,7 @@ import numpy.typing as npt
 import pytest
 
 from sea_codegen.cli import main
-from sea_codegen.cli.options import Amount, parse_damping, parse_real, parse_stiffness
+from sea_codegen.cli.types import Amount, parse_damping, parse_real, parse_stiffness
 from sea_codegen.errors import GainError, SeaCodegenError
 from sea_codegen.params import SeaParams
 

@@ -5,7 +5,6 @@ from __future__ import annotations
 
 import argparse
 import json
-import math
 import sys
 import time
 from pathlib import Path
@@ -13,7 +12,8 @@ from typing import Any
 
 from sea_codegen.cli.inputs import check_out_file, check_plot_file
 from sea_codegen.cli.options import PROG, add_json, progress_printer
-from sea_codegen.errors import CliError, IdentificationError
+from sea_codegen.cli.types import parse_holdout, parse_log_columns
+from sea_codegen.errors import CliError
 
 EPILOG = f"""\
 The log (CSV, a header line naming the columns, one row per sample, SI units;
@@ -44,26 +44,6 @@ examples:
 """
 
 
-def _columns(text: str) -> dict[str, str]:
-    from sea_codegen.analysis.identlog import parse_columns
-
-    try:
-        return parse_columns(text)
-    except IdentificationError as exc:
-        raise argparse.ArgumentTypeError(str(exc)) from None
-
-
-def _holdout(text: str) -> float:
-    try:
-        value = float(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"{text!r} is not a number; give a fraction such as "
-                                         "0.25") from None
-    if not (math.isfinite(value) and 0.0 <= value < 0.5):
-        raise argparse.ArgumentTypeError(f"must be in [0, 0.5), got {text!r}; e.g. 0.25")
-    return value
-
-
 def register(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
     """Add the ``identify`` command."""
     p = sub.add_parser("identify", help="identify M_m, B_m, M_l, B_l, k from the log of an "
@@ -74,11 +54,12 @@ def register(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
                        epilog=EPILOG, formatter_class=argparse.RawDescriptionHelpFormatter)
     p.add_argument("--log", metavar="FILE.csv", type=Path, required=True,
                    help="the log: a CSV file with a header line (see below)")
-    p.add_argument("--columns", metavar="QUANTITY=HEADER,...", type=_columns, default=None,
+    p.add_argument("--columns", metavar="QUANTITY=HEADER,...", type=parse_log_columns,
+                   default=None,
                    help="read quantities from other header names, e.g. "
                    "u=motor_force,x_m=enc0,a_l=acc1 (quantities: t, u, x_m, a_l, x_l, f_ext, "
                    "a_r)")
-    p.add_argument("--holdout", metavar="FRACTION", type=_holdout, default=None,
+    p.add_argument("--holdout", metavar="FRACTION", type=parse_holdout, default=None,
                    help="the fraction of the log, at its end, kept out of the fit to judge "
                    "it (default 0.25)")
     p.add_argument("--out", metavar="FILE.toml", type=Path, default=None,

@@ -16,9 +16,8 @@ from sea_codegen.cli.options import (
     add_json,
     controller_from_args,
     design_from_args,
-    parse_band,
-    parse_uncertainty,
 )
+from sea_codegen.cli.types import parse_band, parse_uncertainty
 from sea_codegen.errors import CliError
 
 EPILOG = f"""\

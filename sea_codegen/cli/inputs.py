@@ -1,11 +1,11 @@
-"""Inputs of ``sea-codegen simulate`` for one design: the external force (``--input``,
-``--amplitude``, ``--duration``), the motor-force excitation of an identification run
-(``--excite-u``), the controller the options and the design file give, and the design as a
-JSON-able dict."""
+"""Inputs of ``sea-codegen simulate`` for one design: what ``--input`` and ``--excite-u``
+asked for (:class:`InputSpec`, :class:`ExciteSpec`; their parsers are
+:mod:`sea_codegen.cli.types`) and the signals they become (:mod:`sea_codegen.sim.signals`),
+a force file, the checks of a run, the design as a JSON-able dict and the output files'
+checks."""
 
 from __future__ import annotations
 
-import argparse
 import csv
 import dataclasses
 import math
@@ -33,8 +33,6 @@ DEFAULT_AMPLITUDE = 5.0
 """[N] of the chirp, step and sine (5 N in Sec. 6)."""
 DEFAULT_DURATION = 4.0
 """[s] of a run (4 s in Sec. 6)."""
-MAX_DURATION = 600.0
-"""[s]: the longest run (600 000 ticks at 1 kHz)."""
 MIN_TICKS = 10
 """The fewest controller ticks a run may have (the identification fits three numbers)."""
 INPUT_HELP = ("the external force f_ext(t) [N]: chirp (the Sec. 6 chirp, 0.5-5.5 Hz over "
@@ -43,14 +41,13 @@ INPUT_HELP = ("the external force f_ext(t) [N]: chirp (the Sec. 6 chirp, 0.5-5.5
               "(e.g. sine:2), FILE.csv with columns t [s] and f_ext [N] (linearly "
               "interpolated, 0 outside), or none (a free load; with --excite-u); default "
               "chirp")
-_INPUT_HINT = ("write chirp, step, sine:F_HZ (e.g. sine:2), none or a CSV file with columns "
+INPUT_HINT = ("write chirp, step, sine:F_HZ (e.g. sine:2), none or a CSV file with columns "
                "t, f_ext")
 EXCITE_HELP = ("a known motor force added to the controller's output, logged in u (an "
                "identification run, docs/identification.md): multisine:RMS,F0-F1 (random "
                "phases from --seed, lines F0..F1 Hz spaced 1/duration, RMS in N) or "
                "chirp:AMPLITUDE,F0-F1 (one logarithmic sweep F0 -> F1 Hz over the run); "
                "e.g. multisine:5,0.5-50")
-_EXCITE_HINT = "write multisine:RMS,F0-F1 or chirp:AMPLITUDE,F0-F1, e.g. multisine:5,0.5-50"
 
 
 @dataclass(frozen=True)
@@ -82,67 +79,8 @@ class InputSpec:
                 "file": None if self.path is None else str(self.path)}
 
 
-def parse_input(text: str, hint: str = _INPUT_HINT) -> InputSpec:
-    """Parse ``--input``: ``chirp``, ``step``, ``sine:F_HZ`` (F > 0, finite) or a CSV path
-    (``hint``: what the message for none of them suggests).
-
-    Raises
-    ------
-    argparse.ArgumentTypeError
-        For a malformed ``sine:`` or a value that is none of them.
-    """
-    value = text.strip()
-    if value in ("chirp", "step", "none"):
-        return InputSpec(value)  # type: ignore[arg-type]
-    if value.lower().startswith("sine"):
-        _, sep, freq = value.partition(":")
-        if not sep or not freq.strip():
-            raise argparse.ArgumentTypeError(
-                f"{text!r}: give the sine's frequency in Hz as sine:F_HZ, e.g. sine:2")
-        try:
-            f = float(freq)
-        except ValueError:
-            raise argparse.ArgumentTypeError(
-                f"{text!r}: {freq.strip()!r} is not a frequency; write sine:F_HZ, e.g. "
-                "sine:2") from None
-        if not (math.isfinite(f) and f > 0):
-            raise argparse.ArgumentTypeError(
-                f"{text!r}: the frequency must be finite and > 0 Hz, e.g. sine:2")
-        return InputSpec("sine", freq_hz=f)
-    if value.lower().endswith(".csv"):
-        return InputSpec("csv", path=Path(value))
-    raise argparse.ArgumentTypeError(f"{text!r} is not an input; {hint}")
-
-
-def _positive(text: str, what: str, unit: str, example: str) -> float:
-    try:
-        value = float(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(
-            f"{text!r} is not a number; give {what} in {unit}, e.g. {example}") from None
-    if not math.isfinite(value):
-        raise argparse.ArgumentTypeError(f"must be finite, got {text!r}; e.g. {example}")
-    if not value > 0:
-        raise argparse.ArgumentTypeError(f"must be > 0 {unit}, got {text!r}; e.g. {example}")
-    return value
-
-
-def parse_amplitude(text: str) -> float:
-    """Parse ``--amplitude``: a force in N, finite and > 0."""
-    return _positive(text, "the force amplitude", "N", "5")
-
-
-def parse_duration(text: str) -> float:
-    """Parse ``--duration``: seconds, finite, > 0 and at most :data:`MAX_DURATION`."""
-    value = _positive(text, "the duration", "s", "4")
-    if value > MAX_DURATION:
-        raise argparse.ArgumentTypeError(
-            f"{value:g} s is longer than the {MAX_DURATION:g} s a run may take; e.g. 4")
-    return value
-
-
 def read_force_csv(path: Path, value: tuple[str, str] = ("f_ext", "N"),
-                   option: str = "--input", hint: str = _INPUT_HINT) -> tuple[Array, Array]:
+                   option: str = "--input", hint: str = INPUT_HINT) -> tuple[Array, Array]:
     """The samples (t [s], f_ext [N]) of a force file: a header line naming the columns
     ``t`` and ``f_ext`` (units in brackets allowed, ``t [s]``; other columns ignored), then
     at least two rows of finite numbers with t strictly increasing. ``value`` (name, unit)
@@ -296,29 +234,6 @@ class ExciteSpec:
     def as_json_dict(self) -> dict[str, Any]:
         return {"signal": self.kind, "amplitude": self.amplitude, "f0_hz": self.f0,
                 "f1_hz": self.f1}
-
-
-def parse_excite(text: str) -> ExciteSpec:
-    """Parse ``--excite-u KIND:AMPLITUDE,F0-F1`` (amplitude > 0 N, 0 < F0 < F1 Hz).
-
-    Raises
-    ------
-    argparse.ArgumentTypeError
-        For another kind or a malformed or out-of-range number.
-    """
-    kind, sep, rest = text.strip().partition(":")
-    amp, comma, band = rest.partition(",")
-    lo, dash, hi = band.partition("-")
-    if kind not in ("multisine", "chirp") or not (sep and comma and dash):
-        raise argparse.ArgumentTypeError(f"{text!r} is not an excitation; {_EXCITE_HINT}")
-    try:
-        a, f0, f1 = float(amp), float(lo), float(hi)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"{text!r}: not a number; {_EXCITE_HINT}") from None
-    if not (all(math.isfinite(v) for v in (a, f0, f1)) and a > 0 and 0 < f0 < f1):
-        raise argparse.ArgumentTypeError(
-            f"{text!r}: needs an amplitude > 0 N and 0 < F0 < F1 Hz; {_EXCITE_HINT}")
-    return ExciteSpec(kind, a, f0, f1)  # type: ignore[arg-type]
 
 
 def excite_signal(spec: ExciteSpec, duration: float, seed: int

@@ -5,13 +5,11 @@ Environment`)."""
 
 from __future__ import annotations
 
-import argparse
-import math
 from typing import TYPE_CHECKING
 
 import numpy as np
 
-from sea_codegen.cli.inputs import InputSpec, parse_input, read_force_csv
+from sea_codegen.cli.inputs import InputSpec, read_force_csv
 from sea_codegen.errors import CliError, SimulationError
 
 if TYPE_CHECKING:
@@ -19,7 +17,6 @@ if TYPE_CHECKING:
 
     import numpy.typing as npt
 
-    from sea_codegen.sim.loop import Environment
     from sea_codegen.sim.trajectory import Trajectory
 
 DEFAULT_REF_AMPLITUDE = 3e-3
@@ -40,63 +37,11 @@ REFERENCE_HELP = ("the load-position reference x_lr(t) the controller renders it
                   "smooth; x_lr holds its last value after it); amplitude --ref-amplitude; "
                   "chirp and sine fade in over 0.5 s; with a reference --input defaults to "
                   "none")
-_REFERENCE_HINT = ("write chirp, step, sine:F_HZ (e.g. sine:1) or a CSV file with columns "
+REFERENCE_HINT = ("write chirp, step, sine:F_HZ (e.g. sine:1) or a CSV file with columns "
                    "t, x_lr")
 ENVIRONMENT_HELP = ("a spring-damper between the load and the ground, K_ENV,B_ENV in N/m "
                     "and N s/m (Sec. 7's soft environment: 1000,5): the load presses on it "
                     "and f_ext is the contact force (plus --input)")
-
-
-def parse_reference(text: str) -> InputSpec:
-    """Parse ``--reference`` as ``--input`` (chirp, step, sine:F_HZ, FILE.csv).
-
-    Raises
-    ------
-    argparse.ArgumentTypeError
-        For ``none`` or a value that is none of them.
-    """
-    spec = parse_input(text, _REFERENCE_HINT)
-    if spec.kind == "none":
-        raise argparse.ArgumentTypeError(f"{text!r}: drop --reference for none; "
-                                         f"{_REFERENCE_HINT}")
-    return spec
-
-
-def parse_ref_amplitude(text: str) -> float:
-    """``--ref-amplitude`` [m], finite and > 0 (at most 1 m)."""
-    try:
-        value = float(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(
-            f"{text!r} is not a number; give the amplitude in metres, e.g. 0.003") from None
-    if not (math.isfinite(value) and 0 < value <= 1.0):
-        raise argparse.ArgumentTypeError(
-            f"{text!r}: the amplitude must be > 0 and at most 1 m (SI: 3 mm is 0.003)")
-    return value
-
-
-def parse_environment(text: str) -> Environment:
-    """Parse ``--environment K_ENV,B_ENV`` (k_env > 0 N/m, b_env >= 0 N s/m).
-
-    Raises
-    ------
-    argparse.ArgumentTypeError
-        For a malformed or out-of-range value.
-    """
-    from sea_codegen.sim.loop import Environment
-
-    k_txt, sep, b_txt = text.strip().partition(",")
-    hint = "write K_ENV,B_ENV in N/m and N s/m, e.g. 1000,5"
-    if not sep or "," in b_txt:
-        raise argparse.ArgumentTypeError(f"{text!r}: give two values; {hint}")
-    try:
-        k_env, b_env = float(k_txt), float(b_txt)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"{text!r}: not a number; {hint}") from None
-    if not (math.isfinite(k_env) and math.isfinite(b_env) and k_env > 0 and b_env >= 0):
-        raise argparse.ArgumentTypeError(
-            f"{text!r}: needs k_env > 0 N/m and b_env >= 0 N s/m; {hint}")
-    return Environment(k_env=k_env, b_env=b_env)
 
 
 def reference_trajectory(spec: InputSpec, amplitude: float | None, duration: float,
@@ -116,7 +61,7 @@ def reference_trajectory(spec: InputSpec, amplitude: float | None, duration: flo
             raise CliError("--ref-amplitude does not apply to --reference FILE.csv (the "
                            "file gives x_lr in m); drop it or scale the file")
         assert spec.path is not None
-        t, x = read_force_csv(spec.path, ("x_lr", "m"), "--reference", _REFERENCE_HINT)
+        t, x = read_force_csv(spec.path, ("x_lr", "m"), "--reference", REFERENCE_HINT)
         where = f"--reference {str(spec.path)!r}"
         if float(np.max(np.abs(x))) > 1.0:
             raise CliError(f"{where}: x_lr reaches {float(np.max(np.abs(x))):g} m, more "

@@ -1,4 +1,4 @@
-"""Shared pieces of the command line: value parsers, the options every stage takes
+"""Shared pieces of the command line: the options every stage takes
 (``--design``, ``--params``, ``--Ts``, ``--seed``, ``--json``), the design they build,
 progress lines and the write-and-report helper."""
 
@@ -11,14 +11,26 @@ import shlex
 import sys
 import time
 from collections.abc import Callable
-from dataclasses import dataclass
 from pathlib import Path
 from typing import TYPE_CHECKING, Any, NoReturn
 
-from sea_codegen.cli.types import parse_force_limit, parse_seed
+# parse_band, parse_real, parse_tolerance, parse_uncertainty: re-exported for cli/tune.py,
+# which imports them from here (the value types are all in cli.types)
+from sea_codegen.cli.types import (
+    Amount,
+    parse_damping,
+    parse_force_limit,
+    parse_sample_time,
+    parse_seed,
+    parse_stiffness,
+)
+from sea_codegen.cli.types import parse_band as parse_band
+from sea_codegen.cli.types import parse_real as parse_real
+from sea_codegen.cli.types import parse_tolerance as parse_tolerance
+from sea_codegen.cli.types import parse_uncertainty as parse_uncertainty
 from sea_codegen.errors import CliError
 from sea_codegen.laws import BIC, LAW_NAMES, Law, law_named, seff_law
-from sea_codegen.params import FIELDS, PRESETS, SeaParams
+from sea_codegen.params import PRESETS, SeaParams
 
 if TYPE_CHECKING:  # the design (SymPy, SciPy) loads when a command runs, not for --help
     from sea_codegen.numeric.design import Controller, Design
@@ -33,11 +45,6 @@ DAMPING_HELP = (
     "in N s/m (e.g. 9.866), or a multiple of the load damping B_l of --params written "
     "like 2Bl, 0.5Bl or Bl"
 )
-_STIFFNESS_HINT = "write N/m like 7716, or a multiple of the spring stiffness k like 2k, 0.5k, k"
-_DAMPING_HINT = "write N s/m like 9.866, or a multiple of the load damping B_l like 2Bl, 0.5Bl, Bl"
-_REAL_HINT = "write a finite number like 4000 (a negative one as --P=-100)"
-_TS_HINT = "write the sample time in seconds like 0.001 (1 kHz) or 0.0005"
-_MAX_TS = 0.1
 
 
 class UsageError(Exception):
@@ -58,177 +65,6 @@ class Parser(argparse.ArgumentParser):
 # ---------------------------------------------------------------------------------------
 # Values given on the command line
 # ---------------------------------------------------------------------------------------
-@dataclass(frozen=True)
-class Amount:
-    """A command-line value: either absolute (SI) or a multiple of a model parameter.
-
-    Parameters
-    ----------
-    value : float
-        The number as written: SI value if ``per`` is None, else the factor.
-    per : str or None
-        Name of the parameter in :data:`sea_codegen.params.FIELDS` (``"k"`` or ``"B_l"``)
-        that ``value`` multiplies, or None for an absolute value.
-    """
-
-    value: float
-    per: str | None = None
-
-    def resolve(self, params: SeaParams) -> float:
-        """Return the value in SI units for the parameter set ``params``."""
-        if self.per is None:
-            return self.value
-        return self.value * float(getattr(params, self.per))
-
-    def describe(self) -> str:
-        """Return a short text like ``"2 k"`` for a relative value, ``""`` otherwise."""
-        if self.per is None:
-            return ""
-        return f"{self.value:g} {self.per}"
-
-
-def _parse_number(text: str, hint: str, typed: str | None = None) -> float:
-    """``float(text)``, finite; a message quotes ``typed`` (what the user wrote, of which
-    ``text`` may be the number part) or, without it, ``text``."""
-    shown = text if typed is None else typed
-    try:
-        value = float(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"{shown!r} is not a number; {hint}") from None
-    if not math.isfinite(value):
-        raise argparse.ArgumentTypeError(f"must be finite, got {shown!r}; {hint}")
-    return value
-
-
-def _parse_amount(text: str, suffixes: tuple[str, ...], per: str, hint: str) -> Amount:
-    stripped = text.strip()
-    for suffix in suffixes:
-        if stripped.endswith(suffix):
-            factor_text = stripped[: -len(suffix)].strip().removesuffix("*").strip()
-            if not factor_text:
-                return Amount(1.0, per)
-            return Amount(_parse_number(factor_text, hint, typed=text), per)
-    return Amount(_parse_number(stripped, hint, typed=text))
-
-
-def parse_stiffness(text: str) -> Amount:
-    """Parse ``--k-des``: N/m (``7716``) or a multiple of ``k`` (``2k``, ``0.5k``, ``k``).
-
-    Parameters
-    ----------
-    text : str
-        The command-line text.
-
-    Returns
-    -------
-    Amount
-        The value; resolve it with :meth:`Amount.resolve`.
-
-    Raises
-    ------
-    argparse.ArgumentTypeError
-        If ``text`` is not a finite number > 0 with an optional ``k`` suffix.
-    """
-    amount = _parse_amount(text, ("k",), "k", _STIFFNESS_HINT)
-    if not amount.value > 0:
-        raise argparse.ArgumentTypeError(f"must be > 0, got {text!r}; {_STIFFNESS_HINT}")
-    return amount
-
-
-def parse_damping(text: str) -> Amount:
-    """Parse ``--b-des``: N s/m (``9.866``) or a multiple of ``B_l`` (``2Bl``, ``Bl``).
-
-    Parameters
-    ----------
-    text : str
-        The command-line text.
-
-    Returns
-    -------
-    Amount
-        The value; resolve it with :meth:`Amount.resolve`.
-
-    Raises
-    ------
-    argparse.ArgumentTypeError
-        If ``text`` is not a finite number >= 0 with an optional ``Bl`` suffix.
-    """
-    amount = _parse_amount(text, ("B_l", "Bl"), "B_l", _DAMPING_HINT)
-    if not amount.value >= 0:
-        raise argparse.ArgumentTypeError(f"must be >= 0, got {text!r}; {_DAMPING_HINT}")
-    return amount
-
-
-def parse_percent(text: str, example: str) -> float:
-    """``12.5%`` → 0.125 (any finite value; the caller checks its range); ``example`` is the
-    percentage the message suggests."""
-    v = text.strip()
-    if not v.endswith("%"):
-        raise argparse.ArgumentTypeError(f"{v!r}: give a percentage such as {example}")
-    try:
-        x = float(v[:-1]) / 100.0
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"{v!r} is not a percentage") from None
-    if not math.isfinite(x):
-        raise argparse.ArgumentTypeError(f"{v!r} is not a finite percentage")
-    return x
-
-
-def parse_uncertainty(text: str) -> dict[str, float]:
-    """``20%`` (every parameter) or ``k=10%,M_l=30%`` (per parameter) → relative errors."""
-    def pct(v: str) -> float:
-        v = v.strip()
-        x = parse_percent(v, "20%")
-        if not 0.0 <= x < 1.0:
-            raise argparse.ArgumentTypeError(f"{v!r}: must be in [0%, 100%)")
-        return x
-
-    if "=" not in text:
-        u = pct(text)
-        return {name: u for name in FIELDS}
-    out: dict[str, float] = {}
-    for part in text.split(","):
-        if not part.strip():
-            raise argparse.ArgumentTypeError(
-                f"{text!r} has an empty entry; write k=10%,M_l=30% (no trailing comma)")
-        name, _, val = part.partition("=")
-        name = name.strip()
-        if name not in FIELDS:
-            raise argparse.ArgumentTypeError(
-                f"unknown parameter {name!r}; use {', '.join(FIELDS)} (e.g. k=10%,M_l=30%)")
-        out[name] = pct(val)
-    return out
-
-
-def parse_sample_time(text: str) -> float:
-    """Parse ``--Ts``: a sample time in s, > 0 and <= 0.1 (e.g. ``0.001`` for 1 kHz).
-
-    Raises
-    ------
-    argparse.ArgumentTypeError
-        If ``text`` is not a finite number in (0, 0.1] s.
-    """
-    value = _parse_number(text, _TS_HINT)
-    if not value > 0:
-        raise argparse.ArgumentTypeError(f"must be > 0 s, got {text!r}; {_TS_HINT}")
-    if value > _MAX_TS:
-        raise argparse.ArgumentTypeError(
-            f"{value:g} s is too slow for the Kalman filter (the spring mode is ~15 Hz); "
-            f"give a sample time of at most {_MAX_TS:g} s, e.g. 0.001")
-    return value
-
-
-def parse_real(text: str) -> float:
-    """Parse a finite real number (``--P``, ``--D``).
-
-    Raises
-    ------
-    argparse.ArgumentTypeError
-        If ``text`` is not a finite number.
-    """
-    return _parse_number(text, _REAL_HINT)
-
-
 # ---------------------------------------------------------------------------------------
 # Parser
 # ---------------------------------------------------------------------------------------
@@ -239,26 +75,6 @@ PARAMS_HELP = ("actuator parameters: a preset of Table 1 or a TOML file with a [
                "(SI units); overrides the design's [sea]")
 DESIGN_HELP = ("a design file (TOML: [sea], [controller], [estimator], [sampling]; a [sea]-only "
                "file is one too); the other options override it")
-
-
-def parse_band(text: str) -> tuple[float, float]:
-    """``--band LOW,HIGH`` [Hz]."""
-    parts = text.split(",")
-    if len(parts) != 2:
-        raise argparse.ArgumentTypeError(f"{text!r}: write the band as LOW,HIGH in Hz, "
-                                         "e.g. 0.1,10")
-    lo, hi = (parse_real(p) for p in parts)
-    if not 0 < lo < hi:
-        raise argparse.ArgumentTypeError(f"{text!r}: need 0 < LOW < HIGH [Hz], e.g. 0.1,10")
-    return lo, hi
-
-
-def parse_tolerance(text: str) -> float:
-    """``--band-tolerance 10%``: a relative error as a percentage, > 0."""
-    x = parse_percent(text, "10%")
-    if not x > 0.0:
-        raise argparse.ArgumentTypeError(f"{text!r}: must be a percentage > 0%")
-    return x
 
 
 def add_design_options(parser: argparse.ArgumentParser, params_default: str | None,

@@ -17,15 +17,17 @@ from sea_codegen.cli.options import (
     add_design_options,
     add_json,
     design_from_args,
-    parse_band,
-    parse_percent,
-    parse_stiffness,
-    parse_tolerance,
     progress_printer,
     resolve,
     write_design,
 )
-from sea_codegen.cli.types import parse_search_draws
+from sea_codegen.cli.types import (
+    parse_band,
+    parse_resolution,
+    parse_search_draws,
+    parse_stiffness,
+    parse_tolerance,
+)
 from sea_codegen.errors import CliError
 from sea_codegen.laws import SEFF_SPRING
 
@@ -64,14 +66,6 @@ examples:
   {PROG} robustness --params experiment --k-des k --family paper+noise --json
   {PROG} robustness --params simulation --k-des k --out robust.toml
 """
-
-
-def parse_resolution(text: str) -> float:
-    """``--resolution 0.5%``: a percentage in (0, 50)."""
-    x = parse_percent(text, "0.5%")
-    if not 0.0 < x < 0.5:
-        raise argparse.ArgumentTypeError(f"{text!r}: must be in (0%, 50%)")
-    return x
 
 
 def register(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:

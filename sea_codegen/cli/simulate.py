@@ -21,19 +21,12 @@ from sea_codegen.cli.inputs import (
     check_run,
     excite_signal,
     force_signal,
-    parse_amplitude,
-    parse_duration,
-    parse_excite,
-    parse_input,
 )
 from sea_codegen.cli.motion import (
     ENVIRONMENT_HELP,
     REF_CHIRP_DURATION,
     REFERENCE_HELP,
     check_reference_moves,
-    parse_environment,
-    parse_ref_amplitude,
-    parse_reference,
     reference_trajectory,
 )
 from sea_codegen.cli.options import (
@@ -49,7 +42,16 @@ from sea_codegen.cli.options import (
     progress_printer,
 )
 from sea_codegen.cli.simreport import format_report, simulation_report
-from sea_codegen.cli.types import parse_jobs
+from sea_codegen.cli.types import (
+    parse_amplitude,
+    parse_duration,
+    parse_environment,
+    parse_excite,
+    parse_input,
+    parse_jobs,
+    parse_ref_amplitude,
+    parse_reference,
+)
 from sea_codegen.errors import CliError, ParameterError
 
 if TYPE_CHECKING:
