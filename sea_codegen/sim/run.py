@@ -221,11 +221,13 @@ def qemu_stepper(design: Design, n_ticks: int, reference: Array | None) -> tuple
     return step, (K if reference is not None else design.gains())
 
 
-# long: the set-up of the tick loop (plant, sensors, controller, reference) in one place,
-# then the loop; split with the bench actuator of issue 26
 def simulate(design: Design, scenario: Scenario | None = None,
              backend: Backend = "c") -> SimResult:
     """Run one closed-loop simulation of ``design``'s controller on the plant (1).
+
+    The run is set up (:func:`set_up_run`: the plant's discretisation, the forces and the
+    sensor noise at the ticks, the step), ticked (:func:`run_ticks`) and its samples
+    gathered (:func:`gather_result`).
 
     Parameters
     ----------
@@ -251,6 +253,81 @@ def simulate(design: Design, scenario: Scenario | None = None,
         For an unknown backend.
     """
     scenario = Scenario() if scenario is None else scenario
+    design.require_controller()
+    run = set_up_run(design, scenario, backend)
+    ticks = run_ticks(run)
+    if backend == "qemu":
+        run.stepper.close()  # (on an exception the process ends QEMU with its pipes)
+    return gather_result(run, ticks)
+
+
+@dataclass(frozen=True)
+class RunSetUp:
+    """One run before its first tick (:func:`set_up_run`): what the tick loop reads.
+
+    Attributes
+    ----------
+    plant : SeaParams
+        The simulated actuator.
+    t : (n,) array
+        The tick instants [s].
+    PhiS, Gu : (4, 4), (4,) arrays
+        The plant over one sample with the motor force held
+        (:func:`sea_codegen.plant.held_over_sample`): state, motor force [N] to state.
+    F : (n, 4) array
+        The external force's (and gravity's) contribution to the state over each sample.
+    f_now : (n,) array
+        The external force [N] at the ticks (the environment's part is added in the loop).
+    env_row : (4,) array or None
+        The environment's force [N] on the state (None: a free load).
+    excite : (n,) array or None
+        The motor-force excitation [N] at the ticks.
+    x_lr, R : (n, 4), (n, n_ref) arrays or None
+        The reference at the ticks, and the columns of it the step gets.
+    stepper, K
+        The step (``step(y, K, u_max[, r])``) and its gains.
+    sensors : Sensors
+        The encoders and accelerometers.
+    accel_noise, support_noise : (n,) arrays
+        The load and support accelerometers' noise [m/s²] at the ticks.
+    gravity : float
+        [m/s²] along the axis.
+    support_accelerometer : bool
+        The SEFF step is fed :math:`\\Delta a = a_l - a_r` (5).
+    seff : bool
+        A SEFF controller (its step reads the accelerometer and gives ``x_post``).
+    u_max : float
+        The controller's force limit [N].
+    n_hat : int
+        The SEFF step's state size (0 for BIC / BIC-AF).
+    """
+
+    plant: SeaParams
+    t: Array
+    PhiS: Array
+    Gu: Array
+    F: Array
+    f_now: Array
+    env_row: Array | None
+    excite: Array | None
+    x_lr: Array | None
+    R: Array | None
+    stepper: Any
+    K: Array
+    sensors: Sensors
+    accel_noise: Array
+    support_noise: Array
+    gravity: float
+    support_accelerometer: bool
+    seff: bool
+    u_max: float
+    n_hat: int
+
+
+def set_up_run(design: Design, scenario: Scenario, backend: Backend) -> RunSetUp:
+    """The plant's exact discretisation, the forces at the sub-steps and ticks, the
+    reference and the excitation at the ticks, the step (:func:`make_stepper` or
+    :func:`qemu_stepper`) and the accelerometers' noise of one run (:func:`simulate`)."""
     c = design.require_controller()
     p = design.sea if scenario.plant is None else scenario.plant
     Ts, S = design.Ts, scenario.substeps
@@ -269,7 +346,6 @@ def simulate(design: Design, scenario: Scenario | None = None,
     # at the sample instants: what the accelerometer feels (with an environment, its
     # force on the tick's state is added in the loop)
     f_now = np.array(scenario.force(t), dtype=np.float64)
-    env_row = None if env is None else env.row
     excite = (None if scenario.motor_force is None
               else np.asarray(scenario.motor_force(t), dtype=np.float64))
     x_lr = None if scenario.reference is None else _reference_samples(scenario.reference, t)
@@ -282,28 +358,69 @@ def simulate(design: Design, scenario: Scenario | None = None,
     rng = np.random.default_rng(scenario.seed)
     accel_noise = rng.normal(0.0, math.sqrt(sensors.accel_variance), n)
     support_noise = rng.normal(0.0, math.sqrt(sensors.support_accel_variance), n)
-    a_g = scenario.gravity
+    return RunSetUp(plant=p, t=t, PhiS=PhiS, Gu=Gu, F=F, f_now=f_now,
+                    env_row=None if env is None else env.row, excite=excite, x_lr=x_lr, R=R,
+                    stepper=stepper, K=K, sensors=sensors, accel_noise=accel_noise,
+                    support_noise=support_noise, gravity=scenario.gravity,
+                    support_accelerometer=scenario.support_accelerometer, seff=c.is_seff,
+                    u_max=c.u_max, n_hat=design.seff_step().n if c.is_seff else 0)
+
+
+@dataclass(frozen=True)
+class Ticks:
+    """What :func:`run_ticks` recorded, one entry per tick run (``m`` of the ``n``).
+
+    Attributes
+    ----------
+    x, y, u, status : lists
+        The plant state before the tick, the sensor values the step read, the applied
+        motor force [N] and the step's status.
+    f : list of float
+        The external force [N] at every tick (of all ``n``; with an environment, its
+        contact force included for the ticks run).
+    x_hat : (n, n_hat) array or None
+        The SEFF step's ``x_post`` (NaN rows for ticks it rejected or that were not run).
+    diverged : bool
+        The loop stopped at the tick whose state left the bounds (|x| >= 1e6 or NaN).
+    """
+
+    x: list[Array]
+    y: list[tuple[float, float]]
+    u: list[float]
+    status: list[Any]
+    f: list[float]
+    x_hat: Array | None
+    diverged: bool
+
+
+def run_ticks(run: RunSetUp) -> Ticks:
+    """Run the ticks of a set-up run: read the sensors (quantised encoders, accelerometer
+    with noise and gravity (4), (5)), step the controller, add the excitation, and advance
+    the plant over the sample; stop at a tick whose state leaves the bounds. Its state is
+    in locals (Python floats and lists, not NumPy scalars): the loop's speed is its cost."""
+    n = run.t.size
+    p, sensors, stepper, K, R = run.plant, run.sensors, run.stepper, run.K, run.R
+    env_row, excite, PhiS, Gu = run.env_row, run.excite, run.PhiS, run.Gu
+    a_g = run.gravity
     q_m, q_l = sensors.encoder_step, sensors.load_encoder_step
     # generated from model.accelerations; called with the state as a list
     acc_fn: Callable[..., Any] = model_formulas.load_acceleration
     pv = p.as_dict()
     pargs = (pv["M_m"], pv["B_m"], pv["M_l"], pv["B_l"], pv["k"])
     x = np.zeros(4)
-    xs = np.zeros((n, 4))
-    us = np.zeros(n)
-    status = np.zeros(n, dtype=np.int64)
-    ys = np.zeros((n, 2))
-    seff = c.is_seff
-    u_max = c.u_max
-    x_hat = np.full((n, design.seff_step().n), np.nan) if seff else None
+    seff = run.seff
+    u_max = run.u_max
+    x_hat = np.full((n, run.n_hat), np.nan) if seff else None
     # the tick's arithmetic on Python floats (the same IEEE operations as on NumPy's
     # scalars, without their overhead): the state as a list, the noises as lists
-    xv, a_noise, s_noise = x.tolist(), accel_noise.tolist(), support_noise.tolist()
+    xv, a_noise, s_noise = x.tolist(), run.accel_noise.tolist(), run.support_noise.tolist()
     # per tick only Python lists (the same numbers; into the arrays after the loop)
-    f_list, F_rows = f_now.tolist(), list(F)
-    x_rows, y_rows, u_list, st_list = [], [], [], []
-    support = scenario.support_accelerometer
-    closing = stepper if backend == "qemu" else None
+    f_list, F_rows = run.f_now.tolist(), list(run.F)
+    x_rows: list[Array] = []
+    y_rows: list[tuple[float, float]] = []
+    u_list: list[float] = []
+    st_list: list[Any] = []
+    support = run.support_accelerometer
     for i in range(n):
         x_rows.append(x)
         if env_row is not None:
@@ -335,20 +452,31 @@ def simulate(design: Design, scenario: Scenario | None = None,
             break
     else:
         diverged = False
-    if closing is not None:
-        closing.close()  # (on an exception the process ends QEMU with its pipes)
-    m = len(u_list)
+    return Ticks(x=x_rows, y=y_rows, u=u_list, status=st_list, f=f_list, x_hat=x_hat,
+                 diverged=diverged)
+
+
+def gather_result(run: RunSetUp, ticks: Ticks) -> SimResult:
+    """The samples of a run (:class:`SimResult`) from what its ticks recorded; after a
+    divergence the status is -1 from the tick that left the bounds on, the state NaN."""
+    n = run.t.size
+    xs = np.zeros((n, 4))
+    us = np.zeros(n)
+    status = np.zeros(n, dtype=np.int64)
+    ys = np.zeros((n, 2))
+    f_now = run.f_now
+    m = len(ticks.u)
     if m:
-        xs[:m], ys[:m], us[:m], status[:m] = x_rows, y_rows, u_list, st_list
-    if env_row is not None:
-        f_now[:m] = f_list[:m]
-    if diverged:  # from the tick that left the bounds on
+        xs[:m], ys[:m], us[:m], status[:m] = ticks.x, ticks.y, ticks.u, ticks.status
+    if run.env_row is not None:
+        f_now[:m] = ticks.f[:m]
+    if ticks.diverged:  # from the tick that left the bounds on
         status[m - 1:] = -1
         xs[m:] = np.nan
-        if env_row is not None:
+        if run.env_row is not None:
             f_now[m:] = np.nan
-    return SimResult(t=t, x=xs, xdd_l=load_acceleration(p, xs, f_now) - a_g, f_ext=f_now, u=us,
-                     status=status, y=ys, x_hat=x_hat, x_lr=x_lr)
+    return SimResult(t=run.t, x=xs, xdd_l=load_acceleration(run.plant, xs, f_now) - run.gravity,
+                     f_ext=f_now, u=us, status=status, y=ys, x_hat=ticks.x_hat, x_lr=run.x_lr)
 
 
 def _reference_samples(reference: Callable[[Array], Array], t: Array) -> Array:
