@@ -7,8 +7,9 @@ import argparse
 import json
 import math
 import time
+from dataclasses import dataclass
 from pathlib import Path
-from typing import TYPE_CHECKING
+from typing import TYPE_CHECKING, Any
 
 from sea_codegen.cli.inputs import (
     DEFAULT_AMPLITUDE,
@@ -55,7 +56,17 @@ from sea_codegen.cli.types import (
 from sea_codegen.errors import CliError, ParameterError
 
 if TYPE_CHECKING:
-    pass
+    from collections.abc import Callable
+
+    import numpy as np
+    import numpy.typing as npt
+
+    from sea_codegen.numeric.design import Design
+    from sea_codegen.params import SeaParams
+    from sea_codegen.sim.run import SimResult
+    from sea_codegen.sim.trajectory import Trajectory
+
+    Array = npt.NDArray[np.float64]
 
 EPILOG = f"""\
 Closed-loop simulation (Sec. 6) with the generated C in the loop: plant (1) at 0.1 ms
@@ -281,13 +292,59 @@ def run_sec7(args: argparse.Namespace) -> int:
 # ---------------------------------------------------------------------------------------
 # One design
 # ---------------------------------------------------------------------------------------
-# long: the command line's checks in the order of --help, then one run; issue 25 thins
-# the CLI
 def run_one(args: argparse.Namespace) -> int:
     """Simulate the design of the command line and print what it rendered."""
+    from sea_codegen.sim.run import Scenario, host_differences, simulate
+
+    design, plant, source = _one_design(args)
+    run = _one_run(args, design)
+    check_out_file("--csv", args.csv)
+    check_plot_file(args.plot)
+    start = time.perf_counter()
+    progress = progress_printer(start, quiet=args.json)
+    if source is None:
+        from sea_codegen.analysis.tuning import tuned_design
+
+        c = design.require_controller()
+        progress(f"simulate: default tuning of {c.law}, k_des = {c.k_des:g} N/m")
+        design = tuned_design(design)
+    _check_stable(design, plant)
+    progress(f"simulate: {run.duration:g} s, backend {args.backend}")
+    excite = (None if args.excite_u is None
+              else excite_signal(args.excite_u, run.duration, args.seed))
+    scenario = Scenario(duration=run.duration, force=run.force, seed=args.seed,
+                        motor_force=excite, reference=run.reference,
+                        environment=args.environment, plant=plant)
+    res = simulate(design, scenario, args.backend)
+    report = simulation_report(design, res, "default" if source is None else source,
+                               run.spec, run.amplitude, run.duration, args, run.reference,
+                               plant)
+    if args.backend == "qemu":  # the firmware against the host's steps, tick by tick
+        progress("simulate: the same run on the host (float32 and double C) to compare")
+        report["firmware"] = host_differences(design, scenario, res)
+    _write_outputs(args, res, design, run, report["identified"]["k"])
+    _print_one(args, report)
+    return 0
+
+
+@dataclass(frozen=True)
+class _OneRun:
+    """What the command line asks one run to apply: the input (``spec``, ``amplitude``
+    [N] or None for the default), the force ``f_ext(t)`` [N] it gives, the run's
+    ``duration`` [s] and the load-position reference."""
+
+    spec: InputSpec
+    amplitude: float | None
+    force: Callable[[Array], Array]
+    duration: float
+    reference: Trajectory | None
+
+
+def _one_design(args: argparse.Namespace) -> tuple[Design, SeaParams | None, str | None]:
+    """The design of the command line with its controller, the ``--plant`` actuator
+    (None: the design's) and where the controller's tuning came from (None: the default
+    tuning is to pick it)."""
     from sea_codegen.params import SeaParams
-    from sea_codegen.sim.loop import spectral_radius
-    from sea_codegen.sim.run import Scenario, simulate
 
     design = design_from_args(args)
     plant = None if args.plant is None else SeaParams.load(args.plant)
@@ -297,14 +354,18 @@ def run_one(args: argparse.Namespace) -> int:
         except ParameterError as exc:
             raise CliError(f"--plant {args.plant}: {exc}") from None
     ctrl, source = controller_from_args(args, design, usage="; or --table2")
-    design = design.with_controller(ctrl)
+    return design.with_controller(ctrl), plant, source
+
+
+def _one_run(args: argparse.Namespace, design: Design) -> _OneRun:
+    """The input, duration and reference of the command line, checked against the
+    design's sample time ``Ts`` [s] (:func:`~sea_codegen.cli.inputs.check_run`)."""
     ref_spec = args.reference
     if ref_spec is None and args.ref_amplitude is not None:
         raise CliError("--ref-amplitude needs --reference (chirp, step or sine)")
     spec = args.input if args.input is not None else InputSpec(
         "chirp" if ref_spec is None else "none")
-    amplitude = args.amplitude
-    force = force_signal(spec, amplitude)
+    force = force_signal(spec, args.amplitude)
     duration = (args.duration if args.duration is not None
                 else REF_CHIRP_DURATION if ref_spec is not None and ref_spec.kind == "chirp"
                 else DEFAULT_DURATION)
@@ -313,42 +374,30 @@ def run_one(args: argparse.Namespace) -> int:
                  else reference_trajectory(ref_spec, args.ref_amplitude, duration, design.Ts))
     if reference is not None:
         check_reference_moves(reference, duration, design.Ts, force)
-    check_out_file("--csv", args.csv)
-    check_plot_file(args.plot)
-    start = time.perf_counter()
-    progress = progress_printer(start, quiet=args.json)
-    if source is None:
-        from sea_codegen.analysis.tuning import tuned_design
+    return _OneRun(spec, args.amplitude, force, duration, reference)
 
-        progress(f"simulate: default tuning of {ctrl.law}, k_des = {ctrl.k_des:g} N/m")
-        design = tuned_design(design)
-        tuning = "default"
-    else:
-        tuning = source
+
+def _check_stable(design: Design, plant: SeaParams | None) -> None:
+    """Refuse a loop whose spectral radius is >= 1 (on ``plant``, None: the design's)."""
+    from sea_codegen.sim.loop import spectral_radius
+
     rho = spectral_radius(design, plant)
-    if not rho < 1.0:
-        c = design.require_controller()
-        on, fix = (("", "change P, D, or drop them for the default tuning") if plant is None
-                   else (" on the --plant actuator", "the controller's model is too far from "
-                         "it: tune for the error (sea-codegen tune --uncertainty) or "
-                         "identify the actuator (sea-codegen identify)"))
-        raise CliError(f"the loop of {c.law} with k_des = {c.k_des:g} N/m, P = {c.P:g} N/m, "
-                       f"D = {c.D:g} N s/m is unstable{on} (spectral radius {rho:.4g} >= 1); "
-                       f"{fix}")
-    progress(f"simulate: {duration:g} s, backend {args.backend}")
-    excite = (None if args.excite_u is None
-              else excite_signal(args.excite_u, duration, args.seed))
-    scenario = Scenario(duration=duration, force=force, seed=args.seed, motor_force=excite,
-                        reference=reference, environment=args.environment, plant=plant)
-    res = simulate(design, scenario, args.backend)
-    report = simulation_report(design, res, tuning, spec, amplitude, duration, args,
-                               reference, plant)
-    if args.backend == "qemu":  # the firmware against the host's steps, tick by tick
-        from sea_codegen.sim.run import tick_differences
+    if rho < 1.0:
+        return
+    c = design.require_controller()
+    on, fix = (("", "change P, D, or drop them for the default tuning") if plant is None
+               else (" on the --plant actuator", "the controller's model is too far from "
+                     "it: tune for the error (sea-codegen tune --uncertainty) or "
+                     "identify the actuator (sea-codegen identify)"))
+    raise CliError(f"the loop of {c.law} with k_des = {c.k_des:g} N/m, P = {c.P:g} N/m, "
+                   f"D = {c.D:g} N s/m is unstable{on} (spectral radius {rho:.4g} >= 1); "
+                   f"{fix}")
 
-        progress("simulate: the same run on the host (float32 and double C) to compare")
-        report["firmware"] = {name: tick_differences(res, simulate(design, scenario, name))
-                              for name in ("c32", "c")}
+
+def _write_outputs(args: argparse.Namespace, res: SimResult, design: Design, run: _OneRun,
+                   k_identified: float | None) -> None:
+    """``--csv`` (the traces) and ``--plot`` (their figure, its subtitle the input, the
+    reference and the identified ``k`` [N/m])."""
     if args.csv is not None:
         from sea_codegen.analysis.traces import write_traces_csv
 
@@ -356,33 +405,37 @@ def run_one(args: argparse.Namespace) -> int:
             write_traces_csv(args.csv, res, design)
         except OSError as exc:
             raise CliError(f"cannot write --csv {str(args.csv)!r}: {exc}") from None
-    if args.plot is not None:
-        from sea_codegen.analysis.traces import traces_figure
+    if args.plot is None:
+        return
+    from sea_codegen.analysis.traces import traces_figure
 
-        ident = report["identified"]
-        what = ("none applied (contact)" if spec.kind == "none" and args.environment
-                is not None else spec.describe(duration))
-        sub = f"input: {what}, {_amp_text(spec, amplitude)}{duration:g} s"
-        if reference is not None:
-            sub += f"; reference: {reference.description}"
-        if ident["k"] is not None:
-            sub += f"; identified k = {ident['k']:.6g} N/m"
-        try:
-            traces_figure(res, design, args.plot, subtitle=sub)
-        except OSError as exc:
-            raise CliError(f"cannot write --plot {str(args.plot)!r}: {exc}") from None
+    spec, duration = run.spec, run.duration
+    what = ("none applied (contact)" if spec.kind == "none" and args.environment
+            is not None else spec.describe(duration))
+    sub = f"input: {what}, {_amp_text(spec, run.amplitude)}{duration:g} s"
+    if run.reference is not None:
+        sub += f"; reference: {run.reference.description}"
+    if k_identified is not None:
+        sub += f"; identified k = {k_identified:.6g} N/m"
+    try:
+        traces_figure(res, design, args.plot, subtitle=sub)
+    except OSError as exc:
+        raise CliError(f"cannot write --plot {str(args.plot)!r}: {exc}") from None
+
+
+def _print_one(args: argparse.Namespace, report: dict[str, Any]) -> None:
+    """The report of one run: one JSON object, or the text and the firmware's comparison."""
     if args.json:
         print(json.dumps(report))
-    else:
-        print(format_report(report, params_label(args)))
-        for name, d in report.get("firmware", {}).items():
-            host = {"c32": "host float32 C", "c": "host double C"}[name]
-            same = ("bit for bit" if d["first_tick"] is None else
-                    f"first difference at tick {d['first_tick']}")
-            print(f"firmware on QEMU vs {host}, {d['ticks']} ticks: {same}; max |du| = "
-                  f"{d['max_du']:.3g} N (RMS {d['rms_du']:.3g} N, u RMS {d['rms_u']:.3g} N), "
-                  f"max |dx_l| = {d['max_dx_l']:.3g} m")
-    return 0
+        return
+    print(format_report(report, params_label(args)))
+    for name, d in report.get("firmware", {}).items():
+        host = {"c32": "host float32 C", "c": "host double C"}[name]
+        same = ("bit for bit" if d["first_tick"] is None else
+                f"first difference at tick {d['first_tick']}")
+        print(f"firmware on QEMU vs {host}, {d['ticks']} ticks: {same}; max |du| = "
+              f"{d['max_du']:.3g} N (RMS {d['rms_du']:.3g} N, u RMS {d['rms_u']:.3g} N), "
+              f"max |dx_l| = {d['max_dx_l']:.3g} m")
 
 
 def _amp_text(spec: InputSpec, amplitude: float | None) -> str:

@@ -189,6 +189,14 @@ def tick_differences(a: SimResult, b: SimResult) -> dict[str, Any]:
             "max_dx_l": float(np.max(np.abs(a.x[:, 3] - b.x[:, 3])))}
 
 
+def host_differences(design: Design, scenario: Scenario, firmware: SimResult
+                     ) -> dict[str, dict[str, Any]]:
+    """A firmware run (backend ``"qemu"``) against the same run on the host, tick by tick
+    (:func:`tick_differences`): ``{"c32": ..., "c": ...}``, the float32 and the double C."""
+    return {name: tick_differences(firmware, simulate(design, scenario, name))
+            for name in ("c32", "c")}
+
+
 def qemu_stepper(design: Design, n_ticks: int, reference: Array | None) -> tuple[Any, Array]:
     """The design's firmware on the emulated Cortex-M4F as the step of ``n_ticks`` ticks
     (:class:`sea_codegen.codegen.qemu_step.QemuStep`, built by ``design_firmware`` into a
