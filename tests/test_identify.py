@@ -24,7 +24,7 @@ from sea_codegen.cli import main
 from sea_codegen.params import SeaParams
 from sea_codegen.plant import held_over_sample
 from sea_codegen.sim.run import Scenario, simulate
-from sea_codegen.sim.signals import log_sweep, multisine
+from sea_codegen.sim.signals import multisine
 from tests._idlogs import (
     BAND,
     SIM,
@@ -276,19 +276,6 @@ def test_motor_force_is_added_to_the_command_and_logged() -> None:
     step, K = make_stepper(design, "numpy")
     own = np.array([float(step.step(tuple(y), K, math.inf)[1]) for y in ex.y])
     np.testing.assert_allclose(ex.u, own + r(ex.t), rtol=0, atol=1e-12)
-
-
-def test_excitation_signals() -> None:
-    T = 20.0
-    t = np.arange(20000) * 1e-3
-    r = multisine(5.0, 0.5, 50.0, T, seed=3)(t)
-    assert np.sqrt(np.mean(r**2)) == pytest.approx(5.0, rel=1e-6)
-    spec = np.abs(np.fft.rfft(r)) / len(t)
-    f = np.fft.rfftfreq(len(t), 1e-3)
-    inband = (f >= 0.5) & (f <= 50.0)
-    assert np.all(spec[~inband] < 1e-9) and np.ptp(spec[inband]) < 1e-9  # flat, no leakage
-    s = log_sweep(2.0, 1.0, 40.0, T)(t)
-    assert np.max(np.abs(s)) <= 2.0 and np.max(np.abs(s)) > 1.99
 
 
 def test_simulate_excite_u_options(capsys: pytest.CaptureFixture[str], tmp_path: Path

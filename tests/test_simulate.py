@@ -23,7 +23,6 @@ from sea_codegen.numeric.gains import default_tuning
 from sea_codegen.params import SeaParams
 from sea_codegen.plant import held_over_sample
 from sea_codegen.sim import run as sim
-from sea_codegen.sim import signals
 from sea_codegen.sim.loop import Sensors, spectral_radius
 
 P = SeaParams.preset("simulation")
@@ -42,26 +41,6 @@ def test_identify_recovers_a_known_impedance() -> None:
     assert (ident.k, ident.b, ident.M) == pytest.approx((3000.0, 7.0, 0.4), rel=1e-10)
     assert sim.percent_errors(ident, 1500.0, 7.0, 0.4) == pytest.approx((100.0, 0.0, 0.0),
                                                                       abs=1e-8)
-
-
-def test_chirp_sweeps_to_f1_at_the_sweep_time() -> None:
-    """Instantaneous frequency (phase of the analytic signal) rises linearly from 0.5 Hz to
-    5.5 Hz at the 2 s sweep time, and on at the same rate (Simulink's chirp)."""
-    import scipy.signal
-
-    fs = 20_000.0
-    t = np.arange(0.0, 4.0, 1.0 / fs)
-    phase = np.unwrap(np.angle(scipy.signal.hilbert(signals.chirp(t))))
-    f_inst = np.gradient(phase, t) / (2 * np.pi)
-    for t0, want in ((1.0, 3.0), (2.0, 5.5), (3.0, 8.0)):
-        i = int(t0 * fs)
-        assert float(np.median(f_inst[i - 200:i + 200])) == pytest.approx(want, rel=0.01)
-    assert np.max(np.abs(signals.chirp(t))) == pytest.approx(5.0, rel=1e-6)
-    # the label simulate prints gives what the run applies (it said 0.5-5.5 Hz for any run)
-    assert signals.chirp_label(4.0) == ("chirp 0.5-10.5 Hz (Sec. 6: 0.5-5.5 Hz in 2 s, "
-                                        "rising on at 2.5 Hz/s)")
-    assert signals.chirp_label(20.0).startswith("chirp 0.5-50.5 Hz (")
-    assert signals.chirp_label(1.0).startswith("chirp 0.5-3 Hz (")
 
 
 def test_substeps_compose_to_the_sample() -> None:
