@@ -1,4 +1,4 @@
-"""``sea-codegen identify`` (:mod:`sea_codegen.analysis.identify` and its helpers): round
+"""``sea-codegen identify`` (:mod:`sea_codegen.analysis.identify` and its modules): round
 trips through ``simulate --csv`` with the paper's sensor models, the calibration of the
 stated intervals over random actuators, the figure, open-loop and load-driven logs, and the
 motor-force excitation ``simulate --excite-u`` added for it.
@@ -18,8 +18,9 @@ from typing import Any
 import numpy as np
 import pytest
 
-from sea_codegen.analysis.identify import Z95, identify_file
-from sea_codegen.analysis.identmodel import NAMES, frequency_response, response
+from sea_codegen.analysis.identify.actuator import identify_file
+from sea_codegen.analysis.identify.model import NAMES, frequency_response, response
+from sea_codegen.analysis.identify.result import Z95
 from sea_codegen.cli import main
 from sea_codegen.params import SeaParams
 from sea_codegen.plant import held_over_sample
@@ -367,7 +368,7 @@ def test_a_log_without_excitation_says_so(capsys: pytest.CaptureFixture[str],
 def test_long_fits_report_progress(monkeypatch: pytest.MonkeyPatch) -> None:
     """The fit's residuals, wrapped, say how far it got at most every every_s seconds
     (issue 24: 42 s without a line); they return the same numbers."""
-    from sea_codegen.analysis import identfit
+    from sea_codegen.analysis.identify import fit as identfit
 
     clock = iter([0.0, 1.0, 6.0, 7.0, 12.5])
     monkeypatch.setattr(identfit.time, "perf_counter", lambda: next(clock))

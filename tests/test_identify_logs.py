@@ -1,5 +1,5 @@
-"""Bad logs for ``sea-codegen identify`` (:mod:`sea_codegen.analysis.identlog`, the checks of
-:mod:`sea_codegen.analysis.identfreq`): one test per case. A log that cannot be used is
+"""Bad logs for ``sea-codegen identify`` (:mod:`sea_codegen.analysis.identify.log`, the checks of
+:mod:`sea_codegen.analysis.identify.spectra`): one test per case. A log that cannot be used is
 refused with one line saying why; a usable one gives warnings, and the fit works around the
 problem (nothing silently wrong)."""
 
@@ -12,13 +12,13 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from sea_codegen.analysis.identify import (
+from sea_codegen.analysis.identify.actuator import (
     MAX_REL_STDERR,
     _check_spring,
     _refuse_unidentifiable,
     identify_file,
 )
-from sea_codegen.analysis.identlog import clipped, parse_columns, read_log
+from sea_codegen.analysis.identify.log import clipped, parse_columns, read_log
 from sea_codegen.cli import main
 from sea_codegen.errors import IdentificationError
 from sea_codegen.sim.signals import multisine

@@ -95,8 +95,8 @@ def _check_replaceable(path: Path | None) -> None:
 
 def run(args: argparse.Namespace) -> int:
     """Identify, print, write."""
-    from sea_codegen.analysis.identify import HOLDOUT, identify_log
-    from sea_codegen.analysis.identlog import read_log
+    from sea_codegen.analysis.identify.actuator import HOLDOUT, identify_log
+    from sea_codegen.analysis.identify.log import read_log
 
     check_out_file("--out", args.out)
     _check_replaceable(args.out)
@@ -113,7 +113,7 @@ def run(args: argparse.Namespace) -> int:
         except OSError as exc:
             raise CliError(f"cannot write --out {str(args.out)!r}: {exc}") from None
     if args.plot is not None:
-        from sea_codegen.analysis.identfreq import fit_figure
+        from sea_codegen.analysis.identify.figure import fit_figure
 
         try:
             fit_figure(log, result, args.plot)

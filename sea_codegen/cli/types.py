@@ -453,14 +453,14 @@ def parse_environment(text: str) -> Environment:
 # ---------------------------------------------------------------------------------------
 def parse_log_columns(text: str) -> dict[str, str]:
     """Parse ``identify --columns QUANTITY=HEADER,...``
-    (:func:`sea_codegen.analysis.identlog.parse_columns`): the log's column of each quantity.
+    (:func:`sea_codegen.analysis.identify.log.parse_columns`): the log's column of each quantity.
 
     Raises
     ------
     argparse.ArgumentTypeError
         With the message of the :class:`~sea_codegen.errors.IdentificationError` it raises.
     """
-    from sea_codegen.analysis.identlog import parse_columns
+    from sea_codegen.analysis.identify.log import parse_columns
 
     try:
         return parse_columns(text)

@@ -3,15 +3,15 @@ identify``.
 
 The method (docs/identification.md says why):
 
-1. the log is read and checked (:mod:`sea_codegen.analysis.identlog`); the last
+1. the log is read and checked (:mod:`sea_codegen.analysis.identify.log`); the last
    ``holdout`` part (default 25 %) is kept out of the fit, to judge the fit on data it has
    not seen;
 2. Welch spectra of the fitted part give the excited band, refuse a log that cannot
    identify the actuator (load or motor not moving, too narrow an excitation, units that
    disagree) and an initial guess from the equation error of (1)
-   (:mod:`sea_codegen.analysis.identfreq`);
+   (:mod:`sea_codegen.analysis.identify.spectra`);
 3. an **output-error fit in the time domain**: the sampled model
-   (:mod:`sea_codegen.analysis.identmodel`) is driven by the logged motor force (and
+   (:mod:`sea_codegen.analysis.identify.model`) is driven by the logged motor force (and
    f_ext) and its outputs x_m and a_l (and x_l) are fitted to the logged ones by
    :func:`scipy.optimize.least_squares` over the logarithms of the five parameters, each
    output weighted by its noise (its fifth differences, then its residuals); the initial
@@ -25,20 +25,22 @@ The method (docs/identification.md says why):
    refusals of an output the model cannot explain (units), of a band that ends far below
    the spring, of a parameter whose 95 % interval reaches zero and of a fit that does not
    converge; warnings for correlated residuals, a poor held-out fit, implausible values.
+
+The fit itself is :mod:`sea_codegen.analysis.identify.fit`; what it returns,
+:class:`~sea_codegen.analysis.identify.result.Identification`, is
+:mod:`sea_codegen.analysis.identify.result`.
 """
 
 from __future__ import annotations
 
 import math
 from collections.abc import Callable, Mapping
-from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Any
 
 import numpy as np
 import numpy.typing as npt
 
-from sea_codegen.analysis.identfit import (
+from sea_codegen.analysis.identify.fit import (
     Fit,
     check_explained,
     check_white_enough,
@@ -50,9 +52,10 @@ from sea_codegen.analysis.identfit import (
     quick_rel_stderr,
     start,
 )
-from sea_codegen.analysis.identfreq import informative_bins, initial_guess, spectra
-from sea_codegen.analysis.identlog import IdLog, read_log
-from sea_codegen.analysis.identmodel import NAMES, OUTPUT_UNITS
+from sea_codegen.analysis.identify.log import IdLog, read_log
+from sea_codegen.analysis.identify.model import NAMES, OUTPUT_UNITS
+from sea_codegen.analysis.identify.result import Identification, OutputFit
+from sea_codegen.analysis.identify.spectra import informative_bins, initial_guess, spectra
 from sea_codegen.errors import IdentificationError
 from sea_codegen.params import UNITS, SeaParams
 
@@ -60,8 +63,6 @@ Array = npt.NDArray[np.float64]
 
 HOLDOUT = 0.25
 """The fraction of the log, at its end, kept out of the fit."""
-Z95 = 1.959963984540054
-"""The two-sided 95 % quantile of the normal distribution."""
 MAX_REL_STDERR = 0.5
 """A parameter whose standard error exceeds this fraction of its value (95 % interval
 reaching zero) is not identifiable from the log: refused."""
@@ -70,129 +71,6 @@ SPRING_MIN = 0.1
 rigid actuator's by this fraction (:func:`_check_spring`)."""
 _PLAUSIBLE = {"M_m": (1e-4, 1e4), "B_m": (0.0, 1e6), "M_l": (1e-4, 1e4), "B_l": (0.0, 1e6),
               "k": (1.0, 1e9)}
-
-
-@dataclass(frozen=True)
-class OutputFit:
-    """How well the fitted model reproduces one output.
-
-    Attributes
-    ----------
-    name, unit : str
-        ``"x_m"`` [m], ``"a_l"`` [m/s²] or ``"x_l"`` [m].
-    noise : float
-        [unit] RMS residual on the fitted part (the noise the weights assume).
-    vaf_fit, vaf_holdout : float
-        [%] variance accounted for, :math:`100(1 - var(y - \\hat y)/var(y))`.
-    nrmse_fit, nrmse_holdout : float
-        [%] :math:`100\\,rms(y - \\hat y) / rms(y - mean(y))`.
-    """
-
-    name: str
-    unit: str
-    noise: float
-    vaf_fit: float
-    vaf_holdout: float
-    nrmse_fit: float
-    nrmse_holdout: float
-
-    def as_json_dict(self) -> dict[str, float | str]:
-        return {"unit": self.unit, "noise": self.noise, "vaf_fit": self.vaf_fit,
-                "vaf_holdout": self.vaf_holdout, "nrmse_fit": self.nrmse_fit,
-                "nrmse_holdout": self.nrmse_holdout}
-
-
-@dataclass(frozen=True)
-class Identification:
-    """The result of :func:`identify_log` (SI units throughout).
-
-    Attributes
-    ----------
-    params : SeaParams
-        The estimates.
-    stderr : dict of str to float
-        Their standard errors (same units); the 95 % interval is ``± 1.96 stderr``.
-    initial : dict of str to float
-        The initial guess of the equation-error fit.
-    correlation : numpy.ndarray
-        (5, 5) the estimates' correlation matrix, order :data:`NAMES`.
-    outputs : tuple of OutputFit
-        The fit quality of each output.
-    nuisance : dict of str to float
-        The constant motor-side force ``u_offset`` [N] and the offsets of a_l [m/s²]
-        and x_l [m] that were fitted along.
-    Ts : float
-        [s] sample time.
-    n_fit, n_holdout : int
-        Samples fitted and held out.
-    band_hz : (float, float)
-        [Hz] the informative band of the fitted part.
-    log : str
-        The log's path.
-    columns : dict of str to str
-        The header each quantity was read from.
-    notes, warnings : tuple of str
-        From reading the log and from the fit.
-    """
-
-    params: SeaParams
-    stderr: dict[str, float]
-    initial: dict[str, float]
-    correlation: Array
-    outputs: tuple[OutputFit, ...]
-    nuisance: dict[str, float]
-    Ts: float
-    n_fit: int
-    n_holdout: int
-    band_hz: tuple[float, float]
-    log: str
-    columns: dict[str, str]
-    notes: tuple[str, ...] = ()
-    warnings: tuple[str, ...] = field(default=())
-
-    @property
-    def theta(self) -> Array:
-        """[M_m, B_m, M_l, B_l, k]."""
-        return np.array([getattr(self.params, n) for n in NAMES])
-
-    def output(self, name: str) -> OutputFit:
-        """The fit of output ``name``."""
-        return next(o for o in self.outputs if o.name == name)
-
-    def interval(self, name: str) -> tuple[float, float]:
-        """The 95 % interval of parameter ``name``."""
-        v, s = float(getattr(self.params, name)), self.stderr[name]
-        return v - Z95 * s, v + Z95 * s
-
-    def as_json_dict(self) -> dict[str, Any]:
-        """``{"params", "stderr", "interval95", "fit", ...}`` as ``identify --json``."""
-        return {
-            "params": self.params.as_dict(), "stderr": dict(self.stderr),
-            "interval95": {n: list(self.interval(n)) for n in NAMES},
-            "fit": {**{o.name: o.as_json_dict() for o in self.outputs},
-                    "fit_samples": self.n_fit, "holdout_samples": self.n_holdout},
-            "initial": dict(self.initial), "nuisance": dict(self.nuisance),
-            "correlation": self.correlation.tolist(), "band_hz": list(self.band_hz),
-            "Ts": self.Ts, "log": self.log, "columns": dict(self.columns),
-            "notes": list(self.notes), "warnings": list(self.warnings),
-        }
-
-    def to_toml(self) -> str:
-        """A ``[sea]``-only parameter file of the estimates (floats exact), commented with
-        the standard errors; every command takes it (``--params FILE``)."""
-        lines = [f"# Identified by sea-codegen identify from {self.log}",
-                 f"# ({self.n_fit} samples fitted, {self.n_holdout} held out; "
-                 "± is one standard error). SI units.", "[sea]"]
-        for n in NAMES:
-            text = f"{n} = {float(getattr(self.params, n))!r}"
-            lines.append(f"{text:<28s} # {UNITS[n]}, ± {self.stderr[n]:.3g}")
-        return "\n".join(lines) + "\n"
-
-    def write(self, path: str | Path) -> Path:
-        """Write :meth:`to_toml` to ``path``; return it."""
-        out = Path(path)
-        out.write_text(self.to_toml(), encoding="utf-8")
-        return out
 
 
 def _check_spring(theta: Array, band: tuple[float, float]) -> None:
@@ -230,7 +108,7 @@ def identify_log(log: IdLog, holdout: float = HOLDOUT,
     Parameters
     ----------
     log : IdLog
-        From :func:`sea_codegen.analysis.identlog.read_log`.
+        From :func:`sea_codegen.analysis.identify.log.read_log`.
     holdout : float
         Fraction of the log, at its end, not fitted (0 <= holdout < 0.5).
     progress : callable, optional
@@ -326,9 +204,9 @@ def identify_log(log: IdLog, holdout: float = HOLDOUT,
 def identify_file(path: str | Path, columns: Mapping[str, str] | None = None,
                   holdout: float = HOLDOUT,
                   progress: Callable[[str], None] | None = None) -> Identification:
-    """:func:`identify_log` of :func:`~sea_codegen.analysis.identlog.read_log` ``(path,
+    """:func:`identify_log` of :func:`~sea_codegen.analysis.identify.log.read_log` ``(path,
     columns)``."""
     return identify_log(read_log(path, columns), holdout, progress)
 
 
-__all__ = ["HOLDOUT", "Identification", "OutputFit", "identify_file", "identify_log"]
+__all__ = ["HOLDOUT", "identify_file", "identify_log"]

@@ -1,9 +1,9 @@
-"""The output-error fit of :mod:`sea_codegen.analysis.identify`: the variable-projection
+"""The output-error fit of :mod:`sea_codegen.analysis.identify.actuator`: the variable-projection
 residuals (:class:`Fit`), the optimiser and its starts, the first noise levels, the
 standard errors, the fit quality and its checks.
 
 The residuals of output j at sample k are :math:`(y_{jk} - \\hat y_{jk}(\\theta, \\beta)) /
-\\sigma_j`, the model :math:`\\hat y` of :mod:`sea_codegen.analysis.identmodel` driven by the
+\\sigma_j`, the model :math:`\\hat y` of :mod:`sea_codegen.analysis.identify.model` driven by the
 logged inputs, :math:`\\theta` the logarithms of the five parameters and :math:`\\beta`
 the linear nuisances (initial state, constant motor force, output offsets), solved for
 by least squares at every :math:`\\theta`; samples left out (NaN, clipped) count zero.
@@ -20,8 +20,8 @@ import numpy as np
 import numpy.typing as npt
 import scipy.optimize
 
-from sea_codegen.analysis.identlog import IdLog
-from sea_codegen.analysis.identmodel import response
+from sea_codegen.analysis.identify.log import IdLog
+from sea_codegen.analysis.identify.model import response
 from sea_codegen.errors import IdentificationError
 
 Array = npt.NDArray[np.float64]

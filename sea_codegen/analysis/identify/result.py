@@ -1,0 +1,149 @@
+"""The result of an identification (:mod:`sea_codegen.analysis.identify.actuator`): the
+estimates with their standard errors, the fit quality of each output, and the parameter
+file written from them. A module of its own so that the fit and the figure can both name
+the result without importing each other.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import numpy.typing as npt
+
+from sea_codegen.analysis.identify.model import NAMES
+from sea_codegen.params import UNITS, SeaParams
+
+Array = npt.NDArray[np.float64]
+
+Z95 = 1.959963984540054
+"""The two-sided 95 % quantile of the normal distribution."""
+
+
+@dataclass(frozen=True)
+class OutputFit:
+    """How well the fitted model reproduces one output.
+
+    Attributes
+    ----------
+    name, unit : str
+        ``"x_m"`` [m], ``"a_l"`` [m/s²] or ``"x_l"`` [m].
+    noise : float
+        [unit] RMS residual on the fitted part (the noise the weights assume).
+    vaf_fit, vaf_holdout : float
+        [%] variance accounted for, :math:`100(1 - var(y - \\hat y)/var(y))`.
+    nrmse_fit, nrmse_holdout : float
+        [%] :math:`100\\,rms(y - \\hat y) / rms(y - mean(y))`.
+    """
+
+    name: str
+    unit: str
+    noise: float
+    vaf_fit: float
+    vaf_holdout: float
+    nrmse_fit: float
+    nrmse_holdout: float
+
+    def as_json_dict(self) -> dict[str, float | str]:
+        return {"unit": self.unit, "noise": self.noise, "vaf_fit": self.vaf_fit,
+                "vaf_holdout": self.vaf_holdout, "nrmse_fit": self.nrmse_fit,
+                "nrmse_holdout": self.nrmse_holdout}
+
+
+@dataclass(frozen=True)
+class Identification:
+    """The result of :func:`~sea_codegen.analysis.identify.actuator.identify_log` (SI units
+    throughout).
+
+    Attributes
+    ----------
+    params : SeaParams
+        The estimates.
+    stderr : dict of str to float
+        Their standard errors (same units); the 95 % interval is ``± 1.96 stderr``.
+    initial : dict of str to float
+        The initial guess of the equation-error fit.
+    correlation : numpy.ndarray
+        (5, 5) the estimates' correlation matrix, order :data:`NAMES`.
+    outputs : tuple of OutputFit
+        The fit quality of each output.
+    nuisance : dict of str to float
+        The constant motor-side force ``u_offset`` [N] and the offsets of a_l [m/s²]
+        and x_l [m] that were fitted along.
+    Ts : float
+        [s] sample time.
+    n_fit, n_holdout : int
+        Samples fitted and held out.
+    band_hz : (float, float)
+        [Hz] the informative band of the fitted part.
+    log : str
+        The log's path.
+    columns : dict of str to str
+        The header each quantity was read from.
+    notes, warnings : tuple of str
+        From reading the log and from the fit.
+    """
+
+    params: SeaParams
+    stderr: dict[str, float]
+    initial: dict[str, float]
+    correlation: Array
+    outputs: tuple[OutputFit, ...]
+    nuisance: dict[str, float]
+    Ts: float
+    n_fit: int
+    n_holdout: int
+    band_hz: tuple[float, float]
+    log: str
+    columns: dict[str, str]
+    notes: tuple[str, ...] = ()
+    warnings: tuple[str, ...] = field(default=())
+
+    @property
+    def theta(self) -> Array:
+        """[M_m, B_m, M_l, B_l, k]."""
+        return np.array([getattr(self.params, n) for n in NAMES])
+
+    def output(self, name: str) -> OutputFit:
+        """The fit of output ``name``."""
+        return next(o for o in self.outputs if o.name == name)
+
+    def interval(self, name: str) -> tuple[float, float]:
+        """The 95 % interval of parameter ``name``."""
+        v, s = float(getattr(self.params, name)), self.stderr[name]
+        return v - Z95 * s, v + Z95 * s
+
+    def as_json_dict(self) -> dict[str, Any]:
+        """``{"params", "stderr", "interval95", "fit", ...}`` as ``identify --json``."""
+        return {
+            "params": self.params.as_dict(), "stderr": dict(self.stderr),
+            "interval95": {n: list(self.interval(n)) for n in NAMES},
+            "fit": {**{o.name: o.as_json_dict() for o in self.outputs},
+                    "fit_samples": self.n_fit, "holdout_samples": self.n_holdout},
+            "initial": dict(self.initial), "nuisance": dict(self.nuisance),
+            "correlation": self.correlation.tolist(), "band_hz": list(self.band_hz),
+            "Ts": self.Ts, "log": self.log, "columns": dict(self.columns),
+            "notes": list(self.notes), "warnings": list(self.warnings),
+        }
+
+    def to_toml(self) -> str:
+        """A ``[sea]``-only parameter file of the estimates (floats exact), commented with
+        the standard errors; every command takes it (``--params FILE``)."""
+        lines = [f"# Identified by sea-codegen identify from {self.log}",
+                 f"# ({self.n_fit} samples fitted, {self.n_holdout} held out; "
+                 "± is one standard error). SI units.", "[sea]"]
+        for n in NAMES:
+            text = f"{n} = {float(getattr(self.params, n))!r}"
+            lines.append(f"{text:<28s} # {UNITS[n]}, ± {self.stderr[n]:.3g}")
+        return "\n".join(lines) + "\n"
+
+    def write(self, path: str | Path) -> Path:
+        """Write :meth:`to_toml` to ``path``; return it."""
+        out = Path(path)
+        out.write_text(self.to_toml(), encoding="utf-8")
+        return out
+
+
+__all__ = ["Z95", "Identification", "OutputFit"]
