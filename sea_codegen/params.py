@@ -17,6 +17,7 @@ Presets ``simulation`` and ``experiment`` are the two columns of Table 1.
 
 from __future__ import annotations
 
+import itertools
 import math
 import tomllib
 from collections.abc import Mapping
@@ -25,7 +26,7 @@ from pathlib import Path
 from types import MappingProxyType
 from typing import Any
 
-from sea_codegen.errors import ParameterError
+from sea_codegen.errors import GainError, ParameterError
 
 FIELDS: tuple[str, ...] = ("M_m", "B_m", "M_l", "B_l", "k")
 """Parameter names, in the order used everywhere (symbols, JSON, C headers)."""
@@ -220,6 +221,45 @@ class SeaParams:
             f"--params {spec!r} is neither a preset ({', '.join(sorted(PRESETS))}) "
             "nor a .toml file"
         )
+
+
+def box_corners(params: SeaParams, uncertainty: Mapping[str, float]) -> list[SeaParams]:
+    """The parameter sets a controller may believe: nominal plus every corner of the box
+    of multiplicative model errors :math:`\\Delta \\in [1 - u, 1 + u]` (the Δ of Sec. 5).
+
+    Parameters
+    ----------
+    params : SeaParams
+        The nominal parameters (SI units).
+    uncertainty : mapping of str to float
+        The relative uncertainty ``u`` of each uncertain parameter (a fraction, 0 <= u < 1;
+        0.2 is ± 20 %); parameters not named are exact.
+
+    Returns
+    -------
+    list of SeaParams
+        ``params`` first, then the :math:`2^n` corners of the ``n`` uncertain parameters
+        (each scaled by 1 - u or 1 + u; a damping of 0 stays 0). With no uncertainty the
+        nominal set is listed twice.
+
+    Raises
+    ------
+    GainError
+        If a name is not a parameter or an uncertainty is outside [0, 1).
+    """
+    for name, u in uncertainty.items():
+        if name not in FIELDS:
+            raise GainError(f"unknown parameter {name!r} in the uncertainty; use {FIELDS}")
+        if not (0.0 <= u < 1.0):
+            raise GainError(f"uncertainty of {name} must be in [0, 100) %, got {100 * u:g} %")
+    names = [n for n in FIELDS if uncertainty.get(n, 0.0) > 0]
+    out = [params]
+    for signs in itertools.product((-1.0, 1.0), repeat=len(names)):
+        factors = {n: 1.0 + s * uncertainty[n] for n, s in zip(names, signs, strict=True)}
+        if any(getattr(params, n) == 0.0 for n in factors):  # B = 0 stays 0
+            factors = {n: f for n, f in factors.items() if getattr(params, n) != 0.0}
+        out.append(params.scaled(**factors))
+    return out
 
 
 def read_toml(path: str | Path, what: str) -> dict[str, Any]:

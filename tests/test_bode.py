@@ -13,10 +13,9 @@ import pytest
 
 from sea_codegen.analysis.bode import frequencies, impedance_curves
 from sea_codegen.analysis.fidelity import target_impedance
-from sea_codegen.analysis.passivity import box_corners
 from sea_codegen.cli import main
 from sea_codegen.numeric.design import Controller, Design
-from sea_codegen.params import SeaParams
+from sea_codegen.params import SeaParams, box_corners
 from sea_codegen.sim.loop import rendered_impedance, sampled_impedance
 
 SIM = SeaParams.preset("simulation")

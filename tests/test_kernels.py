@@ -16,12 +16,11 @@ import scipy.linalg
 import scipy.signal
 
 from sea_codegen.analysis import fidelity
-from sea_codegen.analysis.passivity import box_corners
 from sea_codegen.analysis.tuning import default_tuning
 from sea_codegen.errors import NumericalError, ParameterError
 from sea_codegen.numeric import fastlinalg, steps
 from sea_codegen.numeric.design import Controller, Design
-from sea_codegen.params import SeaParams
+from sea_codegen.params import SeaParams, box_corners
 from sea_codegen.plant import numeric_plant, transition
 from sea_codegen.sim import frames
 from sea_codegen.sim import loop as lp

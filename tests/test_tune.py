@@ -17,21 +17,21 @@ from sea_codegen.analysis import tuning as tune
 from sea_codegen.cli import main
 from sea_codegen.errors import GainError
 from sea_codegen.numeric.design import Controller, Design, load_design
-from sea_codegen.params import FIELDS, SeaParams
+from sea_codegen.params import FIELDS, SeaParams, box_corners
 from sea_codegen.sim.loop import assemble_loop, sampled_impedance
 
 P = SeaParams.preset("simulation")
 
 
 def test_box_has_every_corner() -> None:
-    corners = tune.box_corners(P, {"k": 0.2, "M_l": 0.1})
+    corners = box_corners(P, {"k": 0.2, "M_l": 0.1})
     assert len(corners) == 5
     ks = sorted({c.k for c in corners})
     assert ks == pytest.approx([0.8 * P.k, P.k, 1.2 * P.k])
     with pytest.raises(GainError, match="unknown parameter"):
-        tune.box_corners(P, {"mass": 0.1})
+        box_corners(P, {"mass": 0.1})
     with pytest.raises(GainError, match=r"\[0, 100\)"):
-        tune.box_corners(P, {"k": 1.5})
+        box_corners(P, {"k": 1.5})
 
 
 def test_recommendation_is_stable_and_passive_at_every_corner() -> None:
@@ -39,7 +39,7 @@ def test_recommendation_is_stable_and_passive_at_every_corner() -> None:
     r = tune.tune(Design(P, Controller("seff-spring", P.k)), unc)
     assert r.stable and r.passive and r.margin > 0 and r.reason == ""
     w = np.logspace(-1, math.log10(math.pi / 1e-3), 300)  # a denser grid than the tuner's
-    for ctrl in tune.box_corners(P, unc):
+    for ctrl in box_corners(P, unc):
         design = Design(ctrl, Controller("seff-spring", P.k, None, r.P, r.D))
         A = assemble_loop(design, plant=P).A
         assert np.max(np.abs(np.linalg.eigvals(A))) < 1

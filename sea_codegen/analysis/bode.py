@@ -23,9 +23,9 @@ import numpy as np
 import numpy.typing as npt
 
 from sea_codegen.analysis.fidelity import DEFAULT_BAND_HZ, target_impedance
-from sea_codegen.analysis.passivity import box_corners
 from sea_codegen.errors import GainError
 from sea_codegen.numeric.design import Design
+from sea_codegen.params import box_corners
 from sea_codegen.sim.loop import sampled_impedance
 
 Array = npt.NDArray[np.float64]
@@ -114,7 +114,7 @@ def frequencies(design: Design, band_hz: tuple[float, float], n: int = N_POINTS)
 def impedance_curves(design: Design, uncertainty: dict[str, float] | None = None,
                      band_hz: tuple[float, float] = DEFAULT_BAND_HZ) -> ImpedanceCurves:
     """The curves of ``design``'s loop, and with ``uncertainty`` (relative, per parameter,
-    as :func:`~sea_codegen.analysis.passivity.box_corners`) of every corner's.
+    as :func:`~sea_codegen.params.box_corners`) of every corner's.
 
     Raises
     ------

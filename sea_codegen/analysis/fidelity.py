@@ -17,11 +17,10 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from sea_codegen.analysis.passivity import box_corners
 from sea_codegen.derive import law_formulas
 from sea_codegen.errors import GainError, SeaCodegenError
 from sea_codegen.numeric.design import Design
-from sea_codegen.params import SeaParams
+from sea_codegen.params import SeaParams, box_corners
 from sea_codegen.sim.loop import (
     Loop,
     Sensors,

@@ -1,11 +1,11 @@
 """Passivity of the implemented loop: the largest k_des each controller renders passively
-(``sea-codegen passive-limit``), and the box of model errors the tuner
-(:mod:`sea_codegen.analysis.fidelity`) evaluates a tuning over.
+(``sea-codegen passive-limit``).
 
 The controller (Kalman filter and gains) is built from the parameters it believes; the true
 plant may differ by a factor :math:`\\Delta \\in [1 - u, 1 + u]` on each of
-:math:`M_m, B_m, M_l, B_l, k` (the Δ of Sec. 5): :func:`box_corners` lists the believed
-parameter sets. :func:`max_passive_kdes` searches
+:math:`M_m, B_m, M_l, B_l, k` (the Δ of Sec. 5): :func:`~sea_codegen.params.box_corners`
+lists the believed parameter sets (the box the tuner, :mod:`sea_codegen.analysis.fidelity`,
+evaluates a tuning over). :func:`max_passive_kdes` searches
 the motor-mode grid (:data:`FREQS_HZ` × :data:`ZETAS`) of
 :func:`~sea_codegen.numeric.gains.default_tuning` for the largest passivity margin.
 """
@@ -13,40 +13,22 @@ the motor-mode grid (:data:`FREQS_HZ` × :data:`ZETAS`) of
 from __future__ import annotations
 
 import dataclasses
-import itertools
 import math
 from typing import Any
 
 import numpy as np
 
-from sea_codegen.errors import GainError, SeaCodegenError
+from sea_codegen.analysis.fidelity import DEFAULT_BAND_HZ, verify
+from sea_codegen.errors import SeaCodegenError
 from sea_codegen.laws import Law, law_named
 from sea_codegen.numeric.design import Controller, Design
 from sea_codegen.numeric.gains import default_tuning
-from sea_codegen.params import FIELDS, SeaParams
 from sea_codegen.sim.loop import sampled_impedance, spectral_radius
 
 FREQS_HZ: tuple[float, ...] = tuple(float(f) for f in range(3, 41, 2))
 """Motor-mode natural frequencies [Hz] of the passive-limit grid."""
 ZETAS: tuple[float, ...] = (0.5, 0.7, 1.0, 1.5, 2.0)
 """Motor-mode damping ratios of the passive-limit grid."""
-
-
-def box_corners(params: SeaParams, uncertainty: dict[str, float]) -> list[SeaParams]:
-    """The parameter sets the controller may believe: nominal plus every corner."""
-    for name, u in uncertainty.items():
-        if name not in FIELDS:
-            raise GainError(f"unknown parameter {name!r} in the uncertainty; use {FIELDS}")
-        if not (0.0 <= u < 1.0):
-            raise GainError(f"uncertainty of {name} must be in [0, 100) %, got {100 * u:g} %")
-    names = [n for n in FIELDS if uncertainty.get(n, 0.0) > 0]
-    out = [params]
-    for signs in itertools.product((-1.0, 1.0), repeat=len(names)):
-        factors = {n: 1.0 + s * uncertainty[n] for n, s in zip(names, signs, strict=True)}
-        if any(getattr(params, n) == 0.0 for n in factors):  # B = 0 stays 0
-            factors = {n: f for n, f in factors.items() if getattr(params, n) != 0.0}
-        out.append(params.scaled(**factors))
-    return out
 
 
 def best_nominal(design: Design, omegas: np.ndarray) -> tuple[float, float, float, float]:
@@ -100,8 +82,6 @@ def max_passive_kdes(design: Design, law: Law | str,
         if math.isfinite(re) and re >= 0.0:
             # the grid's answer checked densely, the minimum refined (a dip between the
             # grid's points would make the claim a grid artefact)
-            from sea_codegen.analysis.fidelity import DEFAULT_BAND_HZ, verify
-
             tuned = design.with_controller(ctrl.retuned(P, D))
             re = min(re, verify(tuned, [params], DEFAULT_BAND_HZ).re_min)
         ok = math.isfinite(re) and re >= 0.0

@@ -20,10 +20,10 @@ from typing import Any
 import numpy as np
 
 from sea_codegen.analysis.fidelity import evaluate, f_motor_bounds
-from sea_codegen.analysis.passivity import box_corners
 from sea_codegen.analysis.tuning import ZETA_BOUNDS, TuneResult
 from sea_codegen.numeric.design import Design
 from sea_codegen.numeric.gains import default_tuning
+from sea_codegen.params import box_corners
 
 
 def region_grid(result: TuneResult, uncertainty: dict[str, float] | None = None, n: int = 24

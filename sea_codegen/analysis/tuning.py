@@ -69,14 +69,13 @@ from sea_codegen.analysis.fidelity import (
     with_noise,
     worst_error,
 )
-from sea_codegen.analysis.passivity import box_corners
 from sea_codegen.analysis.tuneresult import Limits, TuneResult, refusal_reason
 from sea_codegen.errors import GainError, SimulationError
 from sea_codegen.laws import Law, law_named
 from sea_codegen.numeric.design import Controller, Design
 from sea_codegen.numeric.gains import default_tuning
 from sea_codegen.numeric.search import minimize_nelder_mead, minimize_on_grid
-from sea_codegen.params import SeaParams
+from sea_codegen.params import SeaParams, box_corners
 from sea_codegen.sim.loop import Loop
 
 __all__ = ["DEFAULT_BAND_HZ", "TuneResult", "default_tuning", "target_impedance", "tune",
