@@ -179,7 +179,7 @@ def main(argv: list[str] | None = None) -> int:
     if not res.stable:
         print("closed loop UNSTABLE", file=sys.stderr)
         return 1
-    ident = sim.identify(res)
+    ident = sim.fit_impedance(res)
     err = 100.0 * (ident.k - k_des) / k_des
     label = chirp_label(args.duration).split(" (")[0]  # e.g. chirp 0.5-10.5 Hz
     print(f"closed loop ({args.duration:g} s, 5 N m {label}, NumPy reference): stable, "

@@ -14,7 +14,7 @@ matrices at 0.1 ms sub-steps (:func:`sea_codegen.plant.held_over_sample`), the l
 acceleration of (1) (``load_acceleration``), 0.1 µm encoder quantisation and accelerometer
 noise of variance 0.006 m²/s⁴ as in Sec. 6. The external force is a slow sine (5 N,
 0.5 Hz). In each window the rendered stiffness is identified by least squares
-(``simulate.identify`` on that window of the run) and printed next to the command.
+(``sim.fit_impedance`` on that window of the run) and printed next to the command.
 
 Run ``python examples/variable_impedance.py --help``.
 """
@@ -259,7 +259,7 @@ def main(argv: list[str] | None = None) -> int:
     print(f"{'window':>12s}  {'k_des':>9s}  {'identified k':>12s}  {'error':>7s}")
     k_id = []
     for j, (w, kc) in enumerate(zip(windows, k_cmd, strict=True)):
-        ident = sim.identify(w)
+        ident = sim.fit_impedance(w)
         k_id.append(ident.k)
         label = "k" if SCHEDULE[j] == 1.0 else f"{SCHEDULE[j]:g}k"
         print(f"{w.t[0]:5.1f}-{w.t[-1] + 1e-3:4.1f} s  {kc:7.1f} N/m  {ident.k:8.1f} N/m  "

@@ -37,6 +37,7 @@ from sea_codegen.errors import (
     EmulatorError,
     EstimatorError,
     GainError,
+    IdentificationError,
     NumericalError,
     ParameterError,
     ReportError,
@@ -60,7 +61,7 @@ if TYPE_CHECKING:
         sampled_impedance,
         tracking_response,
     )
-    from sea_codegen.sim.run import Scenario, SimResult, identify, simulate, tracking_error
+    from sea_codegen.sim.run import Scenario, SimResult, fit_impedance, simulate, tracking_error
     from sea_codegen.sim.trajectory import chirp_reference, min_jerk
 
 _LAZY: dict[str, str] = {
@@ -80,7 +81,7 @@ _LAZY: dict[str, str] = {
     "sampled_impedance": "sea_codegen.sim.loop",
     "Scenario": "sea_codegen.sim.run",
     "SimResult": "sea_codegen.sim.run",
-    "identify": "sea_codegen.sim.run",
+    "fit_impedance": "sea_codegen.sim.run",
     "simulate": "sea_codegen.sim.run",
     "TuneResult": "sea_codegen.analysis.tuning",
     "tune": "sea_codegen.analysis.tuning",
@@ -109,6 +110,7 @@ __all__ = [
     "Environment",
     "EstimatorError",
     "GainError",
+    "IdentificationError",
     "NoiseSpec",
     "NumericalError",
     "ParameterError",
@@ -122,7 +124,7 @@ __all__ = [
     "TuneResult",
     "chirp_reference",
     "closed_loop",
-    "identify",
+    "fit_impedance",
     "load_design",
     "load_design_step",
     "min_jerk",

@@ -15,7 +15,7 @@ from sea_codegen.codegen import qemu_step
 from sea_codegen.errors import SimulationError
 from sea_codegen.numeric.design import Controller, Design
 from sea_codegen.params import SeaParams
-from sea_codegen.sim.run import Scenario, identify, simulate, tick_differences
+from sea_codegen.sim.run import Scenario, fit_impedance, simulate, tick_differences
 
 pytestmark = pytest.mark.embedded
 
@@ -46,7 +46,7 @@ def test_the_firmware_of_a_free_gains_design_runs_the_designs_loop(
     assert not np.allclose(used[0], law, rtol=1e-3)
     d = tick_differences(fw, host)
     assert d["ticks"] == 1000 and d["rms_du"] < 0.05 * d["rms_u"], d
-    assert identify(fw).k == pytest.approx(identify(host).k, rel=5e-3)
+    assert fit_impedance(fw).k == pytest.approx(fit_impedance(host).k, rel=5e-3)
 
 
 def test_tick_differences_of_identical_runs_is_bit_for_bit() -> None:

@@ -37,7 +37,7 @@ def test_identify_recovers_a_known_impedance() -> None:
     f = -(3000.0 * x[:, 3] + 7.0 * x[:, 2] + 0.4 * xdd)
     res = sim.SimResult(t=np.arange(n) * 1e-3, x=x, xdd_l=xdd, f_ext=f, u=np.zeros(n),
                       status=np.zeros(n, dtype=np.int64), y=np.zeros((n, 2)))
-    ident = sim.identify(res)
+    ident = sim.fit_impedance(res)
     assert (ident.k, ident.b, ident.M) == pytest.approx((3000.0, 7.0, 0.4), rel=1e-10)
     assert sim.percent_errors(ident, 1500.0, 7.0, 0.4) == pytest.approx((100.0, 0.0, 0.0),
                                                                       abs=1e-8)
@@ -88,7 +88,7 @@ def test_c_and_numpy_backends_agree(law: str) -> None:
 def test_seff_renders_twice_the_spring() -> None:
     design = tuned("seff-spring", P, 2 * P.k)
     res = sim.simulate(design, sim.Scenario())
-    k_err, _, _ = sim.percent_errors(sim.identify(res), 2 * P.k, P.B_l, P.M_l)
+    k_err, _, _ = sim.percent_errors(sim.fit_impedance(res), 2 * P.k, P.B_l, P.M_l)
     assert res.stable and abs(k_err) < 2.0
 
 
@@ -100,7 +100,7 @@ def test_bic_static_stiffness_follows_the_derived_law(law: str) -> None:
     design = tuned("bic", P, kd, bic_law=law)
     sc = sim.Scenario(duration=6.0, force=lambda t: 5.0 * np.sin(2 * np.pi * 0.3 * t))
     res = sim.simulate(design, sc)
-    k_id = sim.identify(res).k
+    k_id = sim.fit_impedance(res).k
     dc = bic.stiffness_at_dc(bic.rendered_impedance_bic("spring"))
     assert design.controller is not None and design.controller.P is not None
     lam_p = design.controller.P / P.k

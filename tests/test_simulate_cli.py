@@ -23,7 +23,7 @@ from sea_codegen.cli import main
 from sea_codegen.numeric.design import Controller, Design
 from sea_codegen.params import SeaParams
 from sea_codegen.reference import ReferenceStep
-from sea_codegen.sim.run import Scenario, identify, simulate
+from sea_codegen.sim.run import Scenario, fit_impedance, simulate
 from sea_codegen.sim.signals import chirp
 
 SIM = SeaParams.preset("simulation")  # k = 3858 N/m, B_l = 4.933 N s/m, M_l = 0.445 kg
@@ -164,7 +164,7 @@ def test_design_file_round_trip_api_and_cli_agree(
     loaded = load_design(path)
     assert loaded == design
     res = simulate(loaded, Scenario(duration=0.3, seed=2))
-    ident = identify(res)
+    ident = fit_impedance(res)
     report = run_json(capsys, ["simulate", "--design", str(path), *FAST, "--seed", "2"])
     assert report["stable"] is res.stable is True
     assert report["identified"] == {"k": ident.k, "b": ident.b, "M": ident.M}

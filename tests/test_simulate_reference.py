@@ -16,7 +16,7 @@ from sea_codegen.errors import SimulationError
 from sea_codegen.numeric.design import Design
 from sea_codegen.params import SeaParams
 from sea_codegen.sim.loop import Environment, Sensors, assemble_loop, tracking_response
-from sea_codegen.sim.run import Scenario, identify, simulate, tracking_error
+from sea_codegen.sim.run import Scenario, fit_impedance, simulate, tracking_error
 from sea_codegen.sim.trajectory import chirp_reference, min_jerk, sine_reference
 
 IDEAL = Sensors(encoder_step=0.0, load_encoder_step=0.0, accel_variance=0.0,
@@ -99,7 +99,7 @@ def test_the_reference_does_not_change_the_impedance(designs: dict[str, Design],
     assert np.max(np.abs(only_ref.x[:, 3])) > 1e-3
     # the impedance identified from the difference is the one without a reference
     delta = dataclasses.replace(only_force, x=diff, xdd_l=both.xdd_l - only_ref.xdd_l)
-    assert identify(delta).k == pytest.approx(identify(only_force).k, rel=1e-8)
+    assert fit_impedance(delta).k == pytest.approx(fit_impedance(only_force).k, rel=1e-8)
     # in the loop, the reference enters through b_u alone: A does not see it
     loop = assemble_loop(d)
     assert np.any(loop.b_u != 0)
@@ -140,14 +140,14 @@ def test_sec7_run_renders_k_des_and_tracks(designs: dict[str, Design]) -> None:
     res = simulate(d, Scenario(duration=10.0, force=_zero, environment=ENV,
                                reference=chirp_reference()))
     k_des = d.require_controller().k_des
-    ident = identify(res)
+    ident = fit_impedance(res)
     assert ident.k == pytest.approx(k_des, rel=0.01)
     tr = tracking_error(res, skip=500)
     share = ENV.k_env / (k_des + ENV.k_env)
     assert tr.rms / tr.reference_rms == pytest.approx(share, rel=0.1)
     # identified on the absolute position, the stiffness is not k_des: the reference
     # columns matter
-    absolute = identify(dataclasses.replace(res, x_lr=None))
+    absolute = fit_impedance(dataclasses.replace(res, x_lr=None))
     assert abs(absolute.k - k_des) > 0.5 * k_des
 
 

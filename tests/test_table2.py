@@ -42,7 +42,7 @@ def test_tuning_ranges_span_the_direct_runs() -> None:
         assert spectral_radius(design) < 1.0, f
         res = sim.simulate(design)
         assert res.stable, f
-        errs.append(sim.percent_errors(sim.identify(res), 2.0 * P.k, P.B_l, P.M_l))
+        errs.append(sim.percent_errors(sim.fit_impedance(res), 2.0 * P.k, P.B_l, P.M_l))
     a = np.array(errs)
     for i, name in enumerate(("k", "b", "M")):
         lo, hi = got[name]

@@ -174,7 +174,7 @@ def test_random_actuators_render_k_within_1pct_when_stable() -> None:
     """Not tuned to the preset: 20 random actuators (masses 0.2-5 kg, k 1e3-3e4 N/m), SEFF
     at k_des = 0.5k, k, 2k; whenever the tuner says stable, the simulated run (Sec. 6 chirp,
     quantised encoder, accelerometer noise) renders k within 1 %."""
-    from sea_codegen.sim.run import Scenario, identify, simulate
+    from sea_codegen.sim.run import Scenario, fit_impedance, simulate
 
     rng = np.random.default_rng(2026)
     worst, stable, total = 0.0, 0, 0
@@ -192,7 +192,7 @@ def test_random_actuators_render_k_within_1pct_when_stable() -> None:
             stable += 1
             res = simulate(r.design, Scenario(), backend="numpy")
             assert res.stable
-            err = abs(identify(res).k / (kf * p.k) - 1)
+            err = abs(fit_impedance(res).k / (kf * p.k) - 1)
             worst = max(worst, err)
             assert err <= 0.01, (p, kf, r)
     assert stable >= 0.8 * total  # measured: 59 of 60, worst 0.73 %

@@ -53,7 +53,14 @@ from sea_codegen.params import SeaParams
 from sea_codegen.plant import numeric_plant, zoh
 from sea_codegen.reference import BicReference, ReferenceStep
 from sea_codegen.sim.loop import Environment, Loop, Sensors, assemble_loop, sampled_impedance
-from sea_codegen.sim.run import Backend, Scenario, SimResult, identify, simulate, tracking_error
+from sea_codegen.sim.run import (
+    Backend,
+    Scenario,
+    SimResult,
+    fit_impedance,
+    simulate,
+    tracking_error,
+)
 from sea_codegen.sim.trajectory import chirp_reference
 
 Array = npt.NDArray[np.float64]
@@ -280,7 +287,7 @@ def max_stable_kdes(controller: str, params: SeaParams | None = None,
         u = run.u[skip:]
         trial = KdesTrial(km, rho, ok, rms(u) if ok else math.nan,
                           rms(np.diff(u)) if ok else math.nan,
-                          identify(run).k if ok else math.nan)
+                          fit_impedance(run).k if ok else math.nan)
         trials.append(trial)
         if trial.stable:
             best = max(best, k_des)
@@ -403,7 +410,7 @@ def sec7_table(setup: ExperimentSetup | None = None,
             u = run.u[skip:]
             rows.append(Sec7Row(
                 kind, km, rho, re_min >= 0, re_min, ok,
-                100 * (identify(run).k - k_des) / k_des if ok else nan,
+                100 * (fit_impedance(run).k - k_des) / k_des if ok else nan,
                 tr.rms if tr is not None else nan,
                 rms(e_ideal) if tr is not None else nan,
                 rms(u) if ok else nan, rms(np.diff(u)) if ok else nan))

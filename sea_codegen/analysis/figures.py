@@ -110,7 +110,7 @@ def _case_gains(rows: Sequence[Table2Row] | None, case: str) -> list[str]:
 def ellipsoid_labels(runs: Mapping[str, sim.SimResult], params: SeaParams
                      ) -> dict[str, str]:
     """The legend entries of :func:`ellipsoid_figure`: for each run ``"case/kind"`` of
-    ``runs`` the stiffness it identifies (:func:`sea_codegen.sim.run.identify`) or
+    ``runs`` the stiffness it identifies (:func:`sea_codegen.sim.run.fit_impedance`) or
     ``"kind: unstable"``, and for every Table-2 case ``"case/desired"`` its k_des."""
     labels: dict[str, str] = {}
     for case, kf, _bf in TABLE2_CASES:
@@ -119,7 +119,7 @@ def ellipsoid_labels(runs: Mapping[str, sim.SimResult], params: SeaParams
             if res is None:
                 continue
             if res.stable:
-                ident = sim.identify(res)
+                ident = sim.fit_impedance(res)
                 labels[f"{case}/{kind}"] = f"{kind}: $k_{{{_SHORT[kind]}}}$ = {ident.k:.0f} N/m"
             else:
                 labels[f"{case}/{kind}"] = f"{kind}: unstable"

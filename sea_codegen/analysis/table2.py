@@ -6,7 +6,7 @@ actuator, estimator and Ts with the case's controller tuned by the default tunin
 :func:`sea_codegen.analysis.tuning.tuned_design` (fidelity of the rendered impedance,
 stable and passive where it can be), simulated over the Sec. 6 chirp with the
 generated C in the loop (:func:`sea_codegen.sim.run.simulate`), and identified by least
-squares (:func:`sea_codegen.sim.run.identify`). A row whose controller no tuning makes
+squares (:func:`sea_codegen.sim.run.fit_impedance`). A row whose controller no tuning makes
 stable on the actuator (e.g. BIC-AF at 2k on a stiff, well damped one) is not simulated: it
 is reported with its reason (:attr:`Table2Row.reason`), the other rows as before.
 
@@ -35,7 +35,14 @@ from sea_codegen.laws import BIC, BIC_AF, Law, seff_law
 from sea_codegen.numeric.design import BicLaw, Controller, Design
 from sea_codegen.params import SeaParams
 from sea_codegen.sim.loop import spectral_radius
-from sea_codegen.sim.run import Backend, Scenario, SimResult, identify, percent_errors, simulate
+from sea_codegen.sim.run import (
+    Backend,
+    Scenario,
+    SimResult,
+    fit_impedance,
+    percent_errors,
+    simulate,
+)
 
 TABLE2_CASES: tuple[tuple[str, float, float | None], ...] = (
     ("0.5k", 0.5, None), ("k", 1.0, None), ("2k", 2.0, None),
@@ -217,7 +224,7 @@ def _row(base: Design, seed: int, backend: Backend, bic_law: BicLaw, case: Case
     c = tuned.require_controller()
     b_target = p.B_l if c.b_des is None else c.b_des
     ok = res.stable
-    errs = percent_errors(identify(res), c.k_des, b_target, p.M_l) if ok else (
+    errs = percent_errors(fit_impedance(res), c.k_des, b_target, p.M_l) if ok else (
         math.nan, math.nan, math.nan)
     return Table2Row(name, kind, *errs, stable=ok, u_rms=float(np.sqrt(np.mean(res.u**2))),
                      design=tuned), res
@@ -259,7 +266,7 @@ def tuning_ranges(
                 res = simulate(candidate)
                 if res.stable:
                     b_target = p.B_l if ctrl.b_des is None else ctrl.b_des
-                    errs.append(percent_errors(identify(res), ctrl.k_des, b_target, p.M_l))
+                    errs.append(percent_errors(fit_impedance(res), ctrl.k_des, b_target, p.M_l))
             if errs:
                 a = np.array(errs)
                 out[(case, kind)] = {name: (float(a[:, i].min()), float(a[:, i].max()))

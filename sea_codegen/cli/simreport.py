@@ -35,7 +35,7 @@ def simulation_report(design: Design, res: SimResult, tuning: str, spec: InputSp
             amplitude: float | None, duration: float, args: argparse.Namespace,
             reference: Trajectory | None = None, plant: SeaParams | None = None
             ) -> dict[str, Any]:
-    from sea_codegen.sim.run import identify, tracking_error
+    from sea_codegen.sim.run import fit_impedance, tracking_error
 
     c = design.require_controller()
     p = design.sea
@@ -46,7 +46,7 @@ def simulation_report(design: Design, res: SimResult, tuning: str, spec: InputSp
     # a free load with no applied force carries no force: nothing to identify
     loaded = bool(np.any(res.f_ext[np.isfinite(res.f_ext)] != 0.0))
     if stable and loaded:
-        ident = identify(res, relative_damping=c.law.voigt)
+        ident = fit_impedance(res, relative_damping=c.law.voigt)
         identified: dict[str, float | None] = {"k": ident.k, "b": ident.b, "M": ident.M}
         errors = {name: _pct(getattr(ident, name), target[name]) for name in target}
     else:

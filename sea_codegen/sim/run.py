@@ -508,7 +508,7 @@ class Identified:
     M: float
 
 
-def identify(res: SimResult, relative_damping: bool = False) -> Identified:
+def fit_impedance(res: SimResult, relative_damping: bool = False) -> Identified:
     """The impedance a run rendered: least squares over the whole run (true plant
     states), as Sec. 6 does.
 
