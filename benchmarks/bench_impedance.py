@@ -22,7 +22,7 @@ import numpy as np
 
 from sea_codegen.analysis import modelerr as robust
 from sea_codegen.analysis.tuning import tuned
-from sea_codegen.errata.sec5 import sample_draws
+from sea_codegen.derive.modelerr import sample_draws
 from sea_codegen.params import SeaParams
 from sea_codegen.sim.loop import sampled_impedance
 

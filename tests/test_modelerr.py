@@ -26,7 +26,7 @@ SYMS = sec5._ALL_SYMBOLS
 
 
 def _draws(seed: int, n: int) -> dict[sp.Symbol, np.ndarray]:
-    return sec5.sample_draws(np.random.default_rng(seed), n)
+    return me.sample_draws(np.random.default_rng(seed), n)
 
 
 def _point(draws: dict[sp.Symbol, np.ndarray], i: int) -> dict[sp.Symbol, float]:
@@ -469,7 +469,7 @@ def test_conditions_25_match_printed() -> None:
 
 
 TABLE1_COUNTEREXAMPLE: dict[sp.Symbol, float] = {
-    **sec5.SIM_PARAMS,
+    **me.SIM_PARAMS,
     **{d: 1.0 for d in m.DELTA_SYMBOLS},
     m.Delta_Mm: 1.1,
     m.k_des: 0.5 * 3858.0,

@@ -29,7 +29,6 @@ import sympy as sp
 
 from sea_codegen import model as m
 from sea_codegen.derive import modelerr, paper
-from sea_codegen.errata import sec5
 
 Array = npt.NDArray[np.float64]
 SYMBOLS: tuple[sp.Symbol, ...] = (*m.PARAM_SYMBOLS, *m.DELTA_SYMBOLS, m.k_des, m.P, m.D)
@@ -99,12 +98,12 @@ def check_conditions(n: int = 10_000, seed: int = 0, n_freq: int = 1500
                      ) -> tuple[list[ConditionReport], dict[str, Any]]:
     """Evaluate every condition and the truth on ``n`` random draws.
 
-    Draws: :func:`sea_codegen.derive.sec5.sample_draws` (Table-1 parameters and Δ
+    Draws: :func:`sea_codegen.derive.modelerr.sample_draws` (Table-1 parameters and Δ
     within a factor 2, :math:`k_{des}` in 0.1k–4k, P in [-k, 5k], D in [0, 150] N s/m).
     ``n_freq`` log-spaced frequencies from 0.01 to 1e5 rad/s decide the passivity truth.
     """
     rng = np.random.default_rng(seed)
-    draws = sec5.sample_draws(rng, n)
+    draws = modelerr.sample_draws(rng, n)
     args = [np.asarray(draws[s], dtype=float) for s in SYMBOLS]
     P = args[SYMBOLS.index(m.P)]
     k = args[SYMBOLS.index(m.k)]

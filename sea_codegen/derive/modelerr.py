@@ -21,9 +21,12 @@ derived from that closed loop:
   positivity condition of the quartic numerator;
 * :func:`characteristic_polynomial`, :func:`routh_hurwitz_conditions`,
   :func:`conditions_25_derived` -- (24), (25) and the full Routh--Hurwitz test (Sec. 5.2);
+* :func:`sample_draws` -- random points of that space (actuators, Δ and tunings around
+  Table 1), vectorised, to evaluate the expressions above on.
 
-The numeric checks of the paper's claims (counterexamples to (25), :math:`f(u)` of (23))
-are in :mod:`sea_codegen.errata.sec5`.
+The numeric checks of the paper's claims (counterexamples to
+(25), :math:`f(u)` of (23)) are in :mod:`sea_codegen.errata.sec5`, the numeric model-error
+analysis in :mod:`sea_codegen.analysis.modelerr`.
 
 All symbolic functions are pure and cached (each derivation runs once per process); they
 return fresh SymPy objects (matrices are copied).
@@ -35,12 +38,14 @@ from dataclasses import dataclass
 from functools import lru_cache
 from typing import Any
 
+import numpy as np
 import sympy as sp
 
 from sea_codegen import model as m
 from sea_codegen.derive import seff
 from sea_codegen.derive.laplace import load_port_impedance
 from sea_codegen.derive.rational import cancel_product, cancel_sum
+from sea_codegen.params import PRESETS
 
 s = m.s
 u_P = sp.Symbol("u", nonnegative=True)
@@ -398,3 +403,43 @@ def conditions_25_derived() -> dict[str, sp.Expr]:
     """
     coeffs = characteristic_polynomial().all_coeffs()
     return {"s2": _solve_linear_bound(coeffs[2]), "s1": _solve_linear_bound(coeffs[3])}
+
+
+SIM_PARAMS: dict[sp.Symbol, float] = m.param_subs(dict(PRESETS["simulation"]))
+"""Table 1, simulation column."""
+
+
+def sample_draws(rng: np.random.Generator, n: int) -> dict[sp.Symbol, np.ndarray]:
+    """Random parameter draws for the numeric checks (vectorised, ``n`` draws), of
+    :mod:`sea_codegen.errata.sec5` and :mod:`sea_codegen.analysis.modelerr`.
+
+    Ranges: each Table-1 simulation parameter times a log-uniform factor in [0.5, 2];
+    each Δ log-uniform in [0.5, 2]; :math:`k_{des} = k \\cdot` log-uniform [0.1, 4];
+    :math:`P` uniform in [-k, 5k] [N/m]; :math:`D` uniform in [0, 150] N s/m.
+
+    Parameters
+    ----------
+    rng : numpy.random.Generator
+        The generator the draws come from.
+    n : int
+        Number of draws.
+
+    Returns
+    -------
+    dict of sympy.Symbol to numpy.ndarray
+        ``(n,)`` values of each of :data:`sea_codegen.model.PARAM_SYMBOLS` (SI units),
+        :data:`sea_codegen.model.DELTA_SYMBOLS` (factors), :math:`k_{des}` and :math:`P`
+        [N/m], :math:`D` [N s/m].
+    """
+
+    def logu(lo: float, hi: float) -> np.ndarray:
+        return np.exp(rng.uniform(np.log(lo), np.log(hi), n))
+
+    draws: dict[sp.Symbol, np.ndarray] = {p: v * logu(0.5, 2.0) for p, v in SIM_PARAMS.items()}
+    for d in m.DELTA_SYMBOLS:
+        draws[d] = logu(0.5, 2.0)
+    kv = draws[m.k]
+    draws[m.k_des] = kv * logu(0.1, 4.0)
+    draws[m.P] = rng.uniform(-1.0, 5.0, n) * kv
+    draws[m.D] = rng.uniform(0.0, 150.0, n)
+    return draws

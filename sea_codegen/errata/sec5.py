@@ -1,7 +1,9 @@
 """The claims of Sec. 5 checked: the printed (23) and (25) against the derivation, on random
 draws.
 
-* :func:`sample_draws` -- random actuators, Δ factors and tunings around Table 1;
+* :func:`~sea_codegen.derive.modelerr.sample_draws` -- random actuators, Δ factors and
+  tunings around Table 1 (in :mod:`sea_codegen.derive.modelerr`, beside the expressions
+  they are evaluated on: :mod:`sea_codegen.analysis.modelerr` draws them too);
 * :func:`find_counterexample_25` -- a draw where the printed (25) holds but the closed loop
   is unstable (the Routh--Hurwitz determinant the paper leaves out);
 * :func:`eq23_f_of_u`, :func:`check_f_u_claim` -- the :math:`f(u)` that makes the printed
@@ -26,15 +28,12 @@ from sea_codegen.derive.modelerr import (
     characteristic_polynomial,
     closed_loop_matrices,
     hurwitz_quartic,
+    sample_draws,
     stability_condition_21,
     stationary_point,
     u_P,
 )
 from sea_codegen.derive.rational import cancel_product
-from sea_codegen.params import PRESETS
-
-SIM_PARAMS: dict[sp.Symbol, float] = m.param_subs(dict(PRESETS["simulation"]))
-"""Table 1, simulation column."""
 
 _ALL_SYMBOLS: tuple[sp.Symbol, ...] = (
     *m.PARAM_SYMBOLS,
@@ -47,27 +46,6 @@ _ALL_SYMBOLS: tuple[sp.Symbol, ...] = (
 
 def _lambdify(exprs: list[sp.Expr]) -> Callable[..., Any]:
     return sp.lambdify(_ALL_SYMBOLS, exprs, modules="numpy")  # type: ignore[no-any-return]
-
-
-def sample_draws(rng: np.random.Generator, n: int) -> dict[sp.Symbol, np.ndarray]:
-    """Random parameter draws for the numeric checks (vectorised, ``n`` draws).
-
-    Ranges: each Table-1 simulation parameter times a log-uniform factor in [0.5, 2];
-    each Δ log-uniform in [0.5, 2]; :math:`k_{des} = k \\cdot` log-uniform [0.1, 4];
-    :math:`P` uniform in [-k, 5k] [N/m]; :math:`D` uniform in [0, 150] N s/m.
-    """
-
-    def logu(lo: float, hi: float) -> np.ndarray:
-        return np.exp(rng.uniform(np.log(lo), np.log(hi), n))
-
-    draws: dict[sp.Symbol, np.ndarray] = {p: v * logu(0.5, 2.0) for p, v in SIM_PARAMS.items()}
-    for d in m.DELTA_SYMBOLS:
-        draws[d] = logu(0.5, 2.0)
-    kv = draws[m.k]
-    draws[m.k_des] = kv * logu(0.1, 4.0)
-    draws[m.P] = rng.uniform(-1.0, 5.0, n) * kv
-    draws[m.D] = rng.uniform(0.0, 150.0, n)
-    return draws
 
 
 def _args(draws: dict[sp.Symbol, np.ndarray]) -> list[np.ndarray]:
@@ -92,9 +70,11 @@ def find_counterexample_25(
     seed : int
         Seed of the NumPy generator.
     draws : int
-        Number of random draws (see :func:`sample_draws` for the ranges).
+        Number of random draws (see :func:`~sea_codegen.derive.modelerr.sample_draws` for the
+        ranges).
     sampler : callable
-        ``(rng, n) -> {symbol: array}``; default :func:`sample_draws`.
+        ``(rng, n) -> {symbol: array}``; default
+        :func:`~sea_codegen.derive.modelerr.sample_draws`.
 
     Returns
     -------
