@@ -15,7 +15,10 @@ The modules, in the order the method uses them:
 * :mod:`~sea_codegen.analysis.identify.figure` — the measured against the fitted responses
   (:func:`fit_figure`).
 
-This package hands on the public names of its modules.
+This package hands on the public names of its modules. The command over it is
+:mod:`sea_codegen.cli.identify`: the same thing at two levels, the method here and its
+options and printing there. (The impedance a simulated run renders is fitted by
+:func:`sea_codegen.sim.run.fit_impedance`, not here.)
 """
 
 from __future__ import annotations
