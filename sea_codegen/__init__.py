@@ -54,13 +54,8 @@ if TYPE_CHECKING:
     from sea_codegen.numeric.design import Controller, Design, load_design
     from sea_codegen.numeric.estimator import NoiseSpec
     from sea_codegen.numeric.gains import SeffGains, seff_gains
-    from sea_codegen.sim.loop import (
-        Environment,
-        closed_loop,
-        rendered_impedance,
-        sampled_impedance,
-        tracking_response,
-    )
+    from sea_codegen.sim.loop import Environment, closed_loop, rendered_impedance, sampled_impedance
+    from sea_codegen.sim.loop_tracking import tracking_response
     from sea_codegen.sim.run import Scenario, SimResult, fit_impedance, simulate, tracking_error
     from sea_codegen.sim.trajectory import chirp_reference, min_jerk
 
@@ -73,7 +68,7 @@ _LAZY: dict[str, str] = {
     "seff_gains": "sea_codegen.numeric.gains",
     "Environment": "sea_codegen.sim.loop",
     "closed_loop": "sea_codegen.sim.loop",
-    "tracking_response": "sea_codegen.sim.loop",
+    "tracking_response": "sea_codegen.sim.loop_tracking",
     "tracking_error": "sea_codegen.sim.run",
     "chirp_reference": "sea_codegen.sim.trajectory",
     "min_jerk": "sea_codegen.sim.trajectory",

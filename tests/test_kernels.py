@@ -24,6 +24,7 @@ from sea_codegen.params import SeaParams, box_corners
 from sea_codegen.plant import numeric_plant, transition
 from sea_codegen.sim import frames
 from sea_codegen.sim import loop as lp
+from sea_codegen.sim import loop_noise as ln
 
 SIM = SeaParams.preset("simulation")
 CASES = [("seff-spring", 2.0, None), ("seff-voigt", 0.5, 0.5), ("bic-af", 1.0, None),
@@ -44,8 +45,8 @@ def test_fast_paths_give_the_same_numbers(law: str, kf: float, bf: float | None)
         assert lp.loop_radius(d, gain_scale=s, gains=K) == lp.assemble_loop(
             d, gain_scale=s, gains=K).spectral_radius
     loop = lp.assemble_loop(d, gains=K)
-    assert lp.predict_noise_and_jitter(loop) == (*lp.predict_noise(loop),
-                                                 lp.predict_jitter(loop))
+    assert ln.predict_noise_and_jitter(loop) == (*ln.predict_noise(loop),
+                                                 ln.predict_jitter(loop))
     # the forced response, cached, against the formula computed afresh
     w = np.logspace(-1, 3, 40)
     p = numeric_plant(SIM)

@@ -15,7 +15,8 @@ from sea_codegen.analysis.tuning import tuned
 from sea_codegen.errors import SimulationError
 from sea_codegen.numeric.design import Design
 from sea_codegen.params import SeaParams
-from sea_codegen.sim.loop import Environment, Sensors, assemble_loop, tracking_response
+from sea_codegen.sim.loop import Environment, Sensors, assemble_loop
+from sea_codegen.sim.loop_tracking import tracking_response
 from sea_codegen.sim.run import Scenario, fit_impedance, simulate, tracking_error
 from sea_codegen.sim.trajectory import chirp_reference, min_jerk, sine_reference
 

@@ -21,14 +21,8 @@ from sea_codegen.derive import law_formulas
 from sea_codegen.errors import GainError, SeaCodegenError
 from sea_codegen.numeric.design import Design
 from sea_codegen.params import SeaParams, box_corners
-from sea_codegen.sim.loop import (
-    Loop,
-    Sensors,
-    assemble_loop,
-    loop_impedance,
-    loop_radii,
-    predict_noise_and_jitter,
-)
+from sea_codegen.sim.loop import Loop, Sensors, assemble_loop, loop_impedance, loop_radii
+from sea_codegen.sim.loop_noise import predict_noise_and_jitter
 
 DEFAULT_BAND_HZ: tuple[float, float] = (0.1, 10.0)
 """The task band [Hz] of the objective."""

@@ -33,7 +33,8 @@ from sea_codegen.analysis.table2 import CONTROLLERS, TABLE2_CASES, case_controll
 from sea_codegen.analysis.tuning import tuned_design
 from sea_codegen.numeric.design import Design
 from sea_codegen.params import SeaParams
-from sea_codegen.sim.loop import Sensors, assemble_loop, predict_noise
+from sea_codegen.sim.loop import Sensors, assemble_loop
+from sea_codegen.sim.loop_noise import predict_noise
 from sea_codegen.sim.run import Backend, Scenario, simulate
 
 

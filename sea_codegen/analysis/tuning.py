@@ -25,7 +25,7 @@ box_corners`, running on the nominal plant), subject to
     and the simulated impedance no longer follows the frequency response;
 (b) passivity up to Nyquist over the box, :math:`\\Re\\{I(j\\omega)\\} \\ge 0` (on by
     default; ``passive=False`` drops it);
-(c) optionally, noise budgets (:func:`sea_codegen.sim.loop.noise_covariance`, nominal
+(c) optionally, noise budgets (:func:`sea_codegen.sim.loop_noise.noise_covariance`, nominal
     loop, the sensors of :class:`~sea_codegen.sim.loop.Sensors`): the RMS motor force from
     the sensor noises <= ``u_noise_max`` [N], the RMS load position they drive (the load's
     jitter) <= ``x_noise_max`` [m]. Both are reported in any case.

@@ -21,7 +21,9 @@ BIC / BIC-AF) of covariance :math:`V`.
 
 :func:`closed_loop` returns it as a python-control :class:`control.StateSpace`;
 :func:`sampled_impedance` / :func:`rendered_impedance` give the load-port impedance the
-sampled loop renders with the inter-sample response included.
+sampled loop renders with the inter-sample response included. What the sensor noises do to
+this loop is :mod:`sea_codegen.sim.loop_noise`; how its load follows a reference,
+:mod:`sea_codegen.sim.loop_tracking`.
 """
 
 from __future__ import annotations
@@ -34,7 +36,6 @@ from typing import Any
 import numpy as np
 import numpy.typing as npt
 
-from sea_codegen.errors import SimulationError
 from sea_codegen.numeric import fastlinalg
 from sea_codegen.numeric.design import Design
 from sea_codegen.numeric.estimator import DEFAULT_ACCEL_VARIANCE, DEFAULT_ENCODER_STEP
@@ -50,11 +51,8 @@ from sea_codegen.sim.frames import (
 )
 
 __all__ = ["LOOP_SUBSTEPS", "OUTPUTS", "Environment", "Loop", "Sensors", "assemble_loop",
-           "closed_loop", "loop_impedance", "loop_radii", "loop_radius", "loop_tracking",
-           "noise_covariance",
-           "predict_jitter", "predict_noise", "predict_noise_and_jitter",
-           "reference_feedforward", "rendered_impedance", "sampled_impedance",
-           "spectral_radius", "tracking_response"]
+           "closed_loop", "loop_impedance", "loop_radii", "loop_radius", "rendered_impedance",
+           "sampled_impedance", "spectral_radius"]
 
 Array = npt.NDArray[np.float64]
 CArray = npt.NDArray[np.complex128]
@@ -313,61 +311,6 @@ def loop_impedance(loop: Loop, plant: SeaParams, omegas: npt.ArrayLike) -> CArra
     return np.asarray(-1.0 / X[:, 2])
 
 
-def noise_covariance(loop: Loop) -> Array:
-    """Stationary covariance :math:`P = APA^T + B_vVB_v^T` of the loop's state driven by
-    the sensor noises (SI units of :math:`w`).
-
-    Raises
-    ------
-    SimulationError
-        If the loop is unstable (no stationary noise).
-    """
-    if loop.spectral_radius >= 1.0:
-        raise SimulationError("the loop is unstable: no stationary noise")
-    # balance the states first (metres next to filter states of m/s³): the Kronecker
-    # solve is then well conditioned
-    scale = fastlinalg.balance_scaling(loop.A)  # scipy.linalg.matrix_balance's
-    Ti = 1.0 / scale
-    Ab = loop.A * Ti[:, None] * scale[None, :]
-    Bb = loop.B_v * Ti[:, None]
-    Pb = fastlinalg.discrete_lyapunov(Ab, Bb @ loop.V @ Bb.T)  # SciPy's solution
-    return np.asarray(Pb * scale[:, None] * scale[None, :])
-
-
-def predict_noise(loop: Loop) -> tuple[float, float]:
-    """(RMS u, RMS Δu) [N] in steady state, from :func:`noise_covariance` P.
-
-    :math:`\\mathrm{var}\\,u = C_uPC_u^T + D_uVD_u^T`,
-    :math:`E[u_ku_{k-1}] = C_uAPC_u^T + C_uB_vVD_u^T`,
-    :math:`\\mathrm{var}\\,\\Delta u = 2(\\mathrm{var}\\,u - E[u_ku_{k-1}])`.
-    """
-    return _noise_from(loop, noise_covariance(loop))
-
-
-def _noise_from(loop: Loop, P: Array) -> tuple[float, float]:
-    var_u = float((loop.C_u @ P @ loop.C_u.T + loop.D_u @ loop.V @ loop.D_u.T)[0, 0])
-    cov1 = float((loop.C_u @ loop.A @ P @ loop.C_u.T
-                  + loop.C_u @ loop.B_v @ loop.V @ loop.D_u.T)[0, 0])
-    return math.sqrt(max(var_u, 0.0)), math.sqrt(max(2.0 * (var_u - cov1), 0.0))
-
-
-def predict_jitter(loop: Loop) -> float:
-    """RMS of the load position [m] the sensor noises drive (the load's jitter), from
-    :func:`noise_covariance`."""
-    return _jitter(noise_covariance(loop))
-
-
-def predict_noise_and_jitter(loop: Loop) -> tuple[float, float, float]:
-    """(RMS u, RMS Δu, RMS x_l) [N, N, m]: :func:`predict_noise` and :func:`predict_jitter`
-    from one :func:`noise_covariance` (the same numbers)."""
-    P = noise_covariance(loop)
-    return (*_noise_from(loop, P), _jitter(P))
-
-
-def _jitter(P: Array) -> float:
-    return math.sqrt(max(float(P[3, 3]), 0.0))
-
-
 OUTPUTS: tuple[str, ...] = ("xdot_l", "x_l", "u")
 """Outputs of :func:`closed_loop`: load velocity [m/s], load position [m], motor force
 [N]."""
@@ -429,81 +372,3 @@ def rendered_impedance(design: Design, f_hz: npt.ArrayLike,
 
     w = 2 * math.pi * np.asarray(f_hz, dtype=float)
     return control.frd(sampled_impedance(design, w, plant), w, name="impedance")
-
-
-def reference_feedforward(design: Design, omegas: npt.ArrayLike) -> CArray:
-    """The step's reference term :math:`K_r r` [N] for the reference
-    :math:`x_{lr} = e^{j\\omega t}` [m] sampled at the ticks, per unit of :math:`x_{lr}`.
-
-    SEFF: :math:`r = [1, j\\omega, (j\\omega)^2(, (j\\omega)^3)]` (the exact derivatives).
-    BIC / BIC-AF: the signals :data:`~sea_codegen.derive.tracking.BIC_REFERENCE_SIGNALS`,
-    the filtered derivatives through the step's reference filters at
-    :math:`z = e^{j\\omega T_s}`.
-
-    Raises
-    ------
-    GainError
-        Without a tuned controller, or for a tuning the gains refuse.
-    """
-    w = np.asarray(omegas, dtype=float)
-    c = design.require_controller()
-    K_all = design.all_gains()
-    jw = 1j * w
-    if c.is_seff:
-        n = design.seff_step().n
-        rho = np.stack([jw**i for i in range(design.n_ref)], axis=1)
-        return np.asarray(rho @ K_all[n:])
-    A_r, B_r, C_r, D_r, _ = design.bic_step().reference_chain
-    z = np.exp(jw * design.Ts)
-    M = z[:, None, None] * np.eye(A_r.shape[0])[None] - A_r[None]
-    zr = np.linalg.solve(M, np.broadcast_to(B_r.astype(complex), (len(w), B_r.size))[:, :, None])
-    filt = (C_r[None] @ zr)[:, :, 0] + D_r[None]
-    rho = np.column_stack([np.ones_like(jw), filt, jw, jw**2])
-    return np.asarray(rho @ K_all[-rho.shape[1]:])
-
-
-def loop_tracking(loop: Loop, design: Design, omegas: npt.ArrayLike) -> CArray:
-    """:math:`X_l/X_{lr}` at the ticks of an assembled ``loop`` of ``design``, at
-    ``omegas`` [rad/s] (see :func:`tracking_response`)."""
-    w = np.asarray(omegas, dtype=float)
-    n = loop.A.shape[0]
-    M = np.exp(1j * w * loop.Ts)[:, None, None] * np.eye(n)[None] - loop.A[None]
-    b = loop.b_u[None, :, None] * reference_feedforward(design, w)[:, None, None]
-    return np.asarray(np.linalg.solve(M, b)[:, 3, 0])
-
-
-def tracking_response(design: Design, f_hz: npt.ArrayLike, plant: SeaParams | None = None,
-                      environment: Environment | None = None) -> Any:
-    """How the load follows the reference in the implemented loop:
-    :math:`X_l(kT_s)/X_{lr}(kT_s)` for :math:`x_{lr} = e^{j\\omega t}`, as a
-    python-control frequency response.
-
-    The reference enters the loop only through the step's feedforward :math:`K_r r`
-    (:func:`reference_feedforward`, the column :attr:`Loop.b_u`); the loop itself (``A``)
-    is the one of :func:`assemble_loop`, so the reference changes neither stability nor
-    the impedance. With the target rendered exactly,
-    :math:`X_l/X_{lr} = Z/(I_o + Z + Z_{env})` (:mod:`sea_codegen.derive.tracking`;
-    :math:`Z_{env} = k_{env}/s + b_{env}`): 1 for a free load at low frequency, less in
-    contact.
-
-    Parameters
-    ----------
-    design : Design
-        With a tuned controller.
-    f_hz : array_like
-        Frequencies [Hz], up to the Nyquist frequency.
-    plant : SeaParams, optional
-        The true actuator (default ``design.sea``).
-    environment : Environment, optional
-        A spring-damper between the load and the ground.
-
-    Returns
-    -------
-    control.FrequencyResponseData
-        Dimensionless [m/m] at ``omega = 2 pi f_hz`` [rad/s].
-    """
-    import control
-
-    w = 2 * math.pi * np.asarray(f_hz, dtype=float)
-    loop = assemble_loop(design, plant, environment)
-    return control.frd(loop_tracking(loop, design, w), w, name="tracking")
