@@ -1,4 +1,4 @@
-"""Machine-independent numbers (numeric/exact.py): the generated C's constants do not
+"""Machine-independent numbers (the package numeric/exact/): the generated C's constants do not
 depend on the CPU's BLAS kernels."""
 
 from __future__ import annotations
@@ -18,6 +18,7 @@ import scipy.linalg
 from sea_codegen.errors import NumericalError
 from sea_codegen.numeric import estimator as est
 from sea_codegen.numeric import exact
+from sea_codegen.numeric.exact import fixed_expm
 from sea_codegen.params import FIELDS, SeaParams
 
 ROOT = Path(__file__).resolve().parent.parent
@@ -185,7 +186,7 @@ def test_fixed_point_limbs_compute_in_exact_integers() -> None:
     2**-F); a product is the exact one floored to F bits (within one unit: a carry may
     stay in the dropped limbs), a division the exact floor."""
     rng = np.random.default_rng(2)
-    fx = exact._Fixed(4, 150)
+    fx = fixed_expm._Fixed(4, 150)
     mant = rng.integers(-(2**53) + 1, 2**53, size=(2, 4, 4))
     pos = rng.integers(-60, fx.F + 30, size=(2, 4, 4))
     x, y = fx.place(mant[0], pos[0]), fx.place(mant[1], pos[1])

@@ -32,7 +32,7 @@ model_formulas, params, plant, ...) takes part in writing the C: :func:`generato
 def generator_sources(package: Path) -> list[Path]:
     """Every file of the package ``package`` (its folder) that decides the generated C,
     sorted: the top-level modules, every module of :data:`GENERATOR_PACKAGES` (the
-    estimator's A_d and M come from ``numeric/estimator.py`` and ``numeric/exact.py``,
+    estimator's A_d and M come from ``numeric/estimator.py`` and ``numeric/exact/``,
     the model from ``model_formulas.py``: a hand-picked list missed them) and the C
     templates. More files than needed only cost a cache miss; fewer reuse stale C."""
     files = [*package.glob("*.py"), *package.glob("codegen/templates/*.in")]

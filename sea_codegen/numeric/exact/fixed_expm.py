@@ -1,188 +1,27 @@
-"""Machine-independent numbers for what the generated C bakes in.
-
-LAPACK and BLAS (OpenBLAS picks its kernels by CPU) return the matrix exponential and the
-Riccati solution to about 1e-13 relative, with last digits that differ from one CPU to
-another; the generated C prints those numbers, so ``make generate`` would write other
-bytes on another machine (and the C would not be the one the NumPy reference checks).
-The functions here give the same doubles on every machine: from the inputs' exact values
-they compute in integers only (Python ints, and NumPy int64 arrays whose sums stay below
-2**63: exact in any order, no BLAS) and round once to double (Python's int to float
-conversions round correctly): the correctly rounded exact value, but for an error below
-10**-:data:`DPS` relative in :func:`expm` and :func:`refine_filter_dare` (checked).
-
-* :func:`matmul`, :func:`symmetric_product`: exact integer products; :func:`solve`:
-  :math:`A^{-1}B` exactly (fraction-free Gaussian elimination, Bareiss).
-* :func:`expm`: scaling and squaring of the Taylor series in binary fixed point, of
-  :math:`A` balanced by a power-of-two diagonal similarity (exact); the precision comes
-  from the spread of the entries' magnitudes, raised if an error bound checked afterwards
-  allows an entry more than 10**-DPS relative error; the numbers are int64 limbs of up to
-  27 bits, so that a matrix product is one int64 matrix product of the limbs.
-* :func:`refine_filter_dare`: the stabilising solution of the filter DARE from a LAPACK
-  solution by Newton steps whose residuals are evaluated in fixed point (Python ints);
-  the Stein equation of each correction is solved in double, which is enough: the
-  correction is ~1e-8..1e-13 of the solution, and each step gains ~15 digits.
-
-This module computed in mpmath at 34 digits before, 10-20 times slower, with the same
-doubles (``benchmarks/bench_exact.py`` compares the two). SI units are the callers'.
+"""The matrix exponential in binary fixed point, the same doubles on every machine:
+scaling and squaring of the Taylor series of :math:`A` balanced by a power-of-two diagonal
+similarity, the numbers int64 limbs (:class:`_Fixed`), the precision raised until an error
+bound checked afterwards allows no entry more than 10**-DPS relative error.
 """
 
 from __future__ import annotations
 
-import contextlib
 import functools
 import math
 
 import numpy as np
 import numpy.typing as npt
 
-from sea_codegen.errors import NumericalError
-
-Array = npt.NDArray[np.float64]
-_Ints = npt.NDArray[np.object_]  # Python ints
-_Limbs = npt.NDArray[np.int64]
-DPS = 34
-"""Precision [significant decimal digits]: :func:`expm` and :func:`refine_filter_dare`
-are within 10**-DPS relative of the exact value, entry by entry, before the rounding."""
-_REL_BITS = math.ceil(DPS * math.log2(10))
-_NEWTON_STEPS = 3
-_DARE_BITS = 2 * _REL_BITS
-_NEG = -(1 << 40)  # log2 of 0 in the magnitude estimates
-
-
-def _split(a: Array) -> tuple[_Limbs, _Limbs]:
-    """``a == mant * 2**expo`` exactly, integers with ``|mant| < 2**53``."""
-    if not np.isfinite(a).all():
-        raise NumericalError("exact: the matrices must be finite (overflow: extreme inputs)")
-    m, e = np.frexp(a)
-    return (m * 2.0**53).astype(np.int64), e.astype(np.int64) - 53
-
-
-def _ints(a: Array, shift: npt.ArrayLike) -> _Ints:
-    """``floor(a * 2**shift)`` entrywise, as Python ints (``shift`` broadcasts)."""
-    mant, ex = _split(a)
-    sh = (ex + np.asarray(shift, dtype=np.int64)).ravel().tolist()
-    out = np.array([m << k if k >= 0 else m >> -k
-                    for m, k in zip(mant.ravel().tolist(), sh, strict=True)], dtype=object)
-    return out.reshape(mant.shape)
-
-
-def _exact(a: npt.ArrayLike) -> tuple[_Ints, int]:
-    """``a == ints * 2**e`` exactly, with one exponent ``e`` for the matrix."""
-    mant, ex = _split(arr := np.asarray(a, dtype=np.float64))
-    e = int(ex[mant != 0].min()) if np.any(mant != 0) else 0
-    return _ints(arr, -e), e
-
-
-def _ratio(num: int, den: int) -> float:
-    try:
-        return num / den
-    except OverflowError:
-        return math.inf if num > 0 else -math.inf
-
-
-def _round(v: _Ints, k: npt.ArrayLike, den: int = 1) -> Array:
-    """``v * 2**k / den`` (``k`` broadcasts, ``den > 0``) rounded once to double."""
-    ks = np.zeros(v.shape, dtype=np.int64) + np.asarray(k, dtype=np.int64)
-    if den == 1:  # float(int) rounds correctly, the scaling is exact: but to subnormals
-        with np.errstate(over="ignore"), contextlib.suppress(OverflowError):  # or inf
-            out = np.ldexp(v.astype(np.float64), ks)
-            if np.all((out == 0) | ((abs(out) >= 2.0**-1022) & (abs(out) < math.inf))):
-                return out + 0.0
-    out = np.array([_ratio(x << k, den) if k >= 0 else _ratio(x, den << -k) for x, k
-                    in zip(v.ravel().tolist(), ks.ravel().tolist(), strict=True)])
-    return out.reshape(v.shape) + 0.0
-
-
-def _bareiss(a: _Ints, b: _Ints) -> tuple[_Ints, int]:
-    """``(x, den)``, ``den > 0``, with ``a @ x == den * b`` exactly: fraction-free Gaussian
-    elimination (Bareiss) with row exchanges; every division is exact."""
-    n, cols = len(a), b.shape[1]
-    m = [ra + rb for ra, rb in zip(a.tolist(), b.tolist(), strict=True)]
-    prev = 1
-    for k in range(n):
-        piv = next((i for i in range(k, n) if m[i][k]), None)
-        if piv is None:
-            raise NumericalError("exact: the matrix is singular")
-        m[k], m[piv] = m[piv], m[k]
-        rk = m[k]
-        for i in range(k + 1, n):
-            ri, f = m[i], m[i][k]
-            m[i] = ri[:k + 1] + [(rk[k] * x - f * y) // prev
-                                 for x, y in zip(ri[k + 1:], rk[k + 1:], strict=True)]
-        prev = rk[k]
-    den = m[n - 1][n - 1]
-    x: list[list[int]] = [[]] * n
-    for i in range(n - 1, -1, -1):
-        ri = m[i]
-        x[i] = [(den * ri[n + j] - sum(ri[t] * x[t][j] for t in range(i + 1, n))) // ri[i]
-                for j in range(cols)]
-    out = np.array(x, dtype=object).reshape(n, cols)
-    return (-out, -den) if den < 0 else (out, den)
-
-
-def matmul(*mats: npt.ArrayLike) -> Array:
-    """The product of 2-D matrices, rounded once to double (the same on every machine).
-
-    Parameters
-    ----------
-    *mats : array_like
-        Finite matrices of chaining shapes.
-
-    Returns
-    -------
-    numpy.ndarray
-        The correctly rounded exact product (no negative zeros).
-    """
-    v, e = _exact(mats[0])
-    for m in mats[1:]:
-        w, f = _exact(m)
-        v, e = v @ w, e + f
-    return _round(v, e)
-
-
-def symmetric_product(a: npt.ArrayLike, b: npt.ArrayLike) -> Array:
-    """:math:`(AB + (AB)^T)/2`, rounded once to double (the same on every machine).
-
-    Parameters
-    ----------
-    a, b : array_like
-        Finite matrices with ``a @ b`` square.
-
-    Returns
-    -------
-    numpy.ndarray
-        The correctly rounded exact symmetric part of ``a @ b``.
-    """
-    (v, e), (w, f) = _exact(a), _exact(b)
-    p = v @ w
-    return _round(p + p.T, e + f - 1)
-
-
-def solve(a: npt.ArrayLike, b: npt.ArrayLike) -> Array:
-    """:math:`A^{-1} B` for a square ``a`` and a matrix ``b``, the same doubles on every
-    machine.
-
-    Parameters
-    ----------
-    a : array_like
-        Finite square matrix (n, n).
-    b : array_like
-        Finite right-hand side, shape (n,) or (n, k).
-
-    Returns
-    -------
-    numpy.ndarray
-        The correctly rounded exact solution, shaped as ``b``.
-
-    Raises
-    ------
-    NumericalError
-        If ``a`` is singular (exactly), or an input is not finite.
-    """
-    B = np.asarray(b, dtype=np.float64)
-    (ia, ea), (ib, eb) = _exact(a), _exact(B.reshape(B.shape[0], -1))
-    x, den = _bareiss(ia, ib)
-    return _round(x, eb - ea, den).reshape(B.shape)
+from sea_codegen.numeric.exact.linalg import (
+    _NEG,
+    _REL_BITS,
+    DPS,
+    Array,
+    _Ints,
+    _Limbs,
+    _round,
+    _split,
+)
 
 
 class _Fixed:
@@ -363,6 +202,7 @@ def _taylor(fx: _Fixed, x: _Limbs, N: int, q: int) -> _Limbs:
     return r
 
 
+
 def _mp_expm(a: Array) -> Array:
     import mpmath  # (pure Python: the same doubles everywhere too)
 
@@ -429,72 +269,3 @@ def expm(a: npt.ArrayLike) -> Array:
         least = min(small)
         bits = fx.F + 9 + need.bit_length() - least.bit_length() if least else 2 * fx.F
     return _round(v, -scale - fx.F)
-
-
-def refine_filter_dare(A: Array, C: Array, Q: Array, R: Array, P0: Array
-                       ) -> tuple[Array, Array]:
-    """The stabilising solution ``P`` of the filter DARE
-    :math:`P = A P A^T - A P C^T (C P C^T + R)^{-1} C P A^T + Q` and the current-estimate
-    gain :math:`M = P C^T (C P C^T + R)^{-1}`, refined from a LAPACK solution ``P0``; both
-    the same doubles on every machine.
-
-    Each Newton step evaluates the residual in fixed point (:data:`_DARE_BITS` fraction
-    bits, Python ints; states and outputs scaled by powers of two near the square roots
-    of the diagonals of ``P0`` and ``R``, exactly), solves the Stein equation of the
-    correction :math:`\\Delta = F \\Delta F^T + \\mathcal{R}(P)` with the closed-loop
-    filter matrix :math:`F = A (I - M C)` in double (the Kronecker form, as SciPy's
-    ``solve_discrete_lyapunov``) and adds it in fixed point. Each correction is ~1e-15 of
-    the one before (the double solve): from the third step on, the steps stop when the
-    largest correction relative to its entry, times that ratio, is below 10**-DPS/256.
-
-    Parameters
-    ----------
-    A, C, Q, R : numpy.ndarray
-        Discrete model (n, n), (p, n) and noise covariances (n, n), (p, p).
-    P0 : numpy.ndarray
-        Approximate stabilising solution (n, n), e.g. SciPy's ``solve_discrete_are``.
-
-    Returns
-    -------
-    P, M : numpy.ndarray
-        The a-priori covariance (n, n) and the filter gain (n, p), each entry within
-        10**-:data:`DPS` relative of the exact solution before its rounding to double
-        (after at most 8 steps).
-    """
-    F, n = _DARE_BITS, A.shape[0]
-    dx = np.frexp(np.abs(np.diag(P0)))[1].astype(np.int64) // 2
-    dy = np.frexp(np.abs(np.diag(R)))[1].astype(np.int64) // 2
-
-    def fixed(x: Array, r: _Limbs, c: _Limbs) -> _Ints:  # x_ij 2**(F - r_i - c_j)
-        return _ints(np.asarray(x, dtype=np.float64), F - r[:, None] - c[None, :])
-
-    a, c, q = fixed(A, dx, -dx), fixed(C, dy, -dx), fixed(Q, dx, dx)
-    r, p = fixed(R, dy, dy), fixed(P0, dx, dx)
-
-    def mul(x: _Ints, y: _Ints) -> _Ints:
-        return np.asarray((x @ y) >> F)
-
-    def gain(p: _Ints) -> _Ints:
-        cp = mul(c, p)
-        num, den = _bareiss((mul(cp, c.T) + r).T, cp)  # S^T M^T = C P
-        return np.asarray(((num << F) // den).T)
-
-    last = math.inf
-    for step in range(1, 9):
-        f = a - mul(mul(a, gain(p)), c)  # A (I - M C)
-        resid = mul(mul(f, p), a.T) + q - p  # A (P - M C P) A^T + Q - P
-        fd = np.ldexp(f.astype(np.float64), -F)  # (the same doubles everywhere)
-        wd = np.ldexp(((resid + resid.T) >> 1).astype(np.float64), -F)
-        kron = (fd[:, None, :, None] * fd[None, :, None, :]).reshape(n * n, n * n)
-        X = np.linalg.solve(np.eye(n * n) - kron, wd.ravel()).reshape(n, n)
-        dp = _ints(0.5 * (X + X.T), F)
-        p = p + dp
-        if step >= _NEWTON_STEPS - 1:
-            rel = max(abs(x) / abs(y) if y else math.inf
-                      for x, y in zip(dp.ravel().tolist(), p.ravel().tolist(), strict=True))
-            if step >= _NEWTON_STEPS and rel * rel <= last * 2.0**-(_REL_BITS + 8):
-                break  # the error left, about rel times the last ratio, is below 10**-DPS
-            last = rel
-    m = gain(p)
-    return (_round(p, dx[:, None] + dx[None, :] - F),
-            _round(m, dx[:, None] - dy[None, :] - F))
