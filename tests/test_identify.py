@@ -19,7 +19,7 @@ import numpy as np
 import pytest
 
 from sea_codegen.analysis.identify.actuator import identify_file
-from sea_codegen.analysis.identify.model import NAMES, frequency_response, response
+from sea_codegen.analysis.identify.response import NAMES, frequency_response, response
 from sea_codegen.analysis.identify.result import Z95
 from sea_codegen.cli import main
 from sea_codegen.params import SeaParams

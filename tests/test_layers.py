@@ -163,3 +163,37 @@ def test_the_size_checker_counts_the_body_not_the_docs() -> None:
     assert long_functions(fn(81, "# long: too far up\n\n# a comment\n")) == [("f", 81)]
     assert long_functions("class C:\n" + fn(90).replace("\n", "\n    ").replace(
         "def", "    def", 1)) == [("f", 90)]
+
+
+
+def namesakes(paths: list[Path]) -> dict[str, list[Path]]:
+    """Modules of one file name in different folders (``__init__`` aside)."""
+    by_name: dict[str, list[Path]] = {}
+    for p in paths:
+        if p.name != "__init__.py":
+            by_name.setdefault(p.stem, []).append(p)
+    return {k: v for k, v in by_name.items() if len(v) > 1}
+
+
+def unexplained(docs: dict[str, str]) -> list[str]:
+    """For one group of namesakes (module -> its docstring): the modules whose docstring
+    does not name every other one (``sea_codegen.x.name``). Two modules of one name are
+    the same thing at two levels, and each says so."""
+    return [f"{m} does not name {other}" for m, doc in docs.items() for other in docs
+            if other != m and other not in doc]
+
+
+def test_namesakes_say_they_are_one_thing_at_two_levels() -> None:
+    found = [line for group in namesakes(MODULES).values() for line in unexplained({
+        module_name(p): ast.get_docstring(ast.parse(p.read_text(encoding="utf-8"))) or ""
+        for p in group})]
+    assert found == []
+
+
+def test_the_namesake_checker_catches_a_silent_pair() -> None:
+    a, b = PACKAGE / "numeric" / "gains.py", PACKAGE / "cli" / "gains.py"
+    assert namesakes([a, b, PACKAGE / "laws.py"]) == {"gains": [a, b]}
+    both = {"sea_codegen.x.m": "as sea_codegen.y.m", "sea_codegen.y.m": "as sea_codegen.x.m"}
+    assert unexplained(both) == []
+    assert unexplained({**both, "sea_codegen.y.m": "silent"}) == [
+        "sea_codegen.y.m does not name sea_codegen.x.m"]

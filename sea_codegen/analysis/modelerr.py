@@ -14,6 +14,9 @@ Against it: the paper's conditions as printed (:mod:`sea_codegen.derive.paper`) 
 ones (:mod:`sea_codegen.derive.modelerr`): (25) and the full Routh–Hurwitz conditions for
 stability; (21) with the stationary-point test of (22) and the exact positive-real
 conditions for passivity. Everything is vectorised with NumPy over the draws.
+
+The same thing as :mod:`sea_codegen.derive.modelerr` one level up: the conditions derived
+there, evaluated and checked here.
 """
 
 from __future__ import annotations

@@ -19,6 +19,9 @@ Lyapunov equation (:func:`predict_noise`), and *measured* in simulation twice:
 
 Noise model of the prediction: motor encoder white, variance ``q²/12`` (q = 0.1 µm); load
 encoder the same (BIC / BIC-AF); load accelerometer white, 0.006 m²/s⁴ (SEFF).
+
+The same thing as :mod:`sea_codegen.derive.noise` one level up: the transfer functions
+derived there, predicted and measured here in the sampled loop.
 """
 
 from __future__ import annotations

@@ -1,5 +1,9 @@
 """The Sec. 6 reproduction written to a folder: Table 2 (Markdown next to the paper, JSON),
-Fig. 4 and the rendered impedance (``sea-codegen reproduce`` / ``make reproduce``)."""
+Fig. 4 and the rendered impedance (``sea-codegen reproduce`` / ``make reproduce``).
+
+The same thing as :mod:`sea_codegen.cli.reproduce` one level down: that module is the
+command that writes this reproduction.
+"""
 
 from __future__ import annotations
 

@@ -1,4 +1,8 @@
-"""``sea-codegen gains``: the SEFF gains K of u = -K @ x_e for a design."""
+"""``sea-codegen gains``: the SEFF gains K of u = -K @ x_e for a design.
+
+The same thing as :mod:`sea_codegen.numeric.gains` one level up: the command that prints
+what that module computes.
+"""
 
 from __future__ import annotations
 

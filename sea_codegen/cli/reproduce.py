@@ -1,4 +1,8 @@
-"""``sea-codegen reproduce``: Table 2, Fig. 4 and the rendered impedance into results/."""
+"""``sea-codegen reproduce``: Table 2, Fig. 4 and the rendered impedance into results/.
+
+The same thing as :mod:`sea_codegen.analysis.reproduce` one level up: the command that
+writes what that module makes.
+"""
 
 from __future__ import annotations
 

@@ -30,6 +30,9 @@ analysis in :mod:`sea_codegen.analysis.modelerr`.
 
 All symbolic functions are pure and cached (each derivation runs once per process); they
 return fresh SymPy objects (matrices are copied).
+
+The same thing as :mod:`sea_codegen.analysis.modelerr` one level down: the conditions
+derived here are evaluated and checked there.
 """
 
 from __future__ import annotations

@@ -8,6 +8,9 @@
   derivative :math:`s/(\\tau s + 1)` (first order per derivative, :math:`\\tau = 1/(2\\pi f_c)`).
 
 All transfer functions are with :math:`f_{ext} = 0` (noise only) and no gravity.
+
+The same thing as :mod:`sea_codegen.analysis.noise` one level down: the transfer
+functions derived here are predicted and measured there in the sampled loop.
 """
 
 from __future__ import annotations

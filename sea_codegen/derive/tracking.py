@@ -31,6 +31,9 @@ number of derivatives of :math:`x_{lr}` the law needs.
   on the load position (:math:`f_{ref}`, :math:`u_{ff}`), and the motor feedforward
   :math:`R(s) = M_m s^2 + B_m s` (solved) carries the motor along; the same :math:`R` for
   ideal and for filtered derivatives (:func:`bic_feedforward`).
+
+The same thing as :mod:`sea_codegen.errata.tracking` one level down: the derivation
+here is checked there.
 """
 
 from __future__ import annotations

@@ -13,6 +13,9 @@ Laplace domain with the filtered signals of the step. Both check
 where :math:`T_F = X_l/F` (at :math:`X_{lr} = 0`) and :math:`T_r = X_l/X_{lr}` (at
 :math:`F = 0`), which is the identity above for any rendered :math:`Z`; SEFF also checks
 :math:`T_F = -1/((I_o + Z)s)` (the impedance of today's law, unchanged).
+
+The same thing as :mod:`sea_codegen.derive.tracking` one level up: the derivation there,
+checked here.
 """
 
 from __future__ import annotations

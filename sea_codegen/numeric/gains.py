@@ -9,6 +9,9 @@ solved in :mod:`sea_codegen.derive.seff` (the corrected (15) and (17);
 :func:`sea_codegen.derive.bic.bic_gain_expressions`, :func:`bic_reference_gains` its
 reference gains (:func:`sea_codegen.derive.tracking.bic_reference_gain_expressions`; both
 :mod:`sea_codegen.derive.law_formulas`).
+
+The same thing as :mod:`sea_codegen.cli.gains` one level down: that module is the command
+that prints these gains.
 """
 
 from __future__ import annotations

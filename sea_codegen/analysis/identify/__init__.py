@@ -4,7 +4,8 @@ two-mass model (1), with standard errors and the fit quality (docs/identificatio
 The modules, in the order the method uses them:
 
 * :mod:`~sea_codegen.analysis.identify.log` — read a log and check it (:func:`read_log`);
-* :mod:`~sea_codegen.analysis.identify.model` — the sampled two-mass model the fit drives;
+* :mod:`~sea_codegen.analysis.identify.response` — the response of the sampled two-mass
+  model the fit drives;
 * :mod:`~sea_codegen.analysis.identify.spectra` — Welch spectra, the informative band, the
   checks that the data can identify the actuator, the initial guess;
 * :mod:`~sea_codegen.analysis.identify.fit` — the output-error fit and its statistics;

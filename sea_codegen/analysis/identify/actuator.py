@@ -11,7 +11,7 @@ The method (docs/identification.md says why):
    disagree) and an initial guess from the equation error of (1)
    (:mod:`sea_codegen.analysis.identify.spectra`);
 3. an **output-error fit in the time domain**: the sampled model
-   (:mod:`sea_codegen.analysis.identify.model`) is driven by the logged motor force (and
+   (:mod:`sea_codegen.analysis.identify.response`) is driven by the logged motor force (and
    f_ext) and its outputs x_m and a_l (and x_l) are fitted to the logged ones by
    :func:`scipy.optimize.least_squares` over the logarithms of the five parameters, each
    output weighted by its noise (its fifth differences, then its residuals); the initial
@@ -53,7 +53,7 @@ from sea_codegen.analysis.identify.fit import (
     start,
 )
 from sea_codegen.analysis.identify.log import IdLog, read_log
-from sea_codegen.analysis.identify.model import NAMES, OUTPUT_UNITS
+from sea_codegen.analysis.identify.response import NAMES, OUTPUT_UNITS
 from sea_codegen.analysis.identify.result import Identification, OutputFit
 from sea_codegen.analysis.identify.spectra import informative_bins, initial_guess, spectra
 from sea_codegen.errors import IdentificationError

@@ -13,7 +13,7 @@ import numpy as np
 import numpy.typing as npt
 
 from sea_codegen.analysis.identify.log import IdLog
-from sea_codegen.analysis.identify.model import frequency_response
+from sea_codegen.analysis.identify.response import frequency_response
 from sea_codegen.analysis.identify.result import Identification
 from sea_codegen.analysis.identify.spectra import Spectra, spectra
 

@@ -3,7 +3,7 @@ residuals (:class:`Fit`), the optimiser and its starts, the first noise levels, 
 standard errors, the fit quality and its checks.
 
 The residuals of output j at sample k are :math:`(y_{jk} - \\hat y_{jk}(\\theta, \\beta)) /
-\\sigma_j`, the model :math:`\\hat y` of :mod:`sea_codegen.analysis.identify.model` driven by the
+\\sigma_j`, the model :math:`\\hat y` of :mod:`sea_codegen.analysis.identify.response` driven by the
 logged inputs, :math:`\\theta` the logarithms of the five parameters and :math:`\\beta`
 the linear nuisances (initial state, constant motor force, output offsets), solved for
 by least squares at every :math:`\\theta`; samples left out (NaN, clipped) count zero.
@@ -21,7 +21,7 @@ import numpy.typing as npt
 import scipy.optimize
 
 from sea_codegen.analysis.identify.log import IdLog
-from sea_codegen.analysis.identify.model import response
+from sea_codegen.analysis.identify.response import response
 from sea_codegen.errors import IdentificationError
 
 Array = npt.NDArray[np.float64]

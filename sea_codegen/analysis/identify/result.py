@@ -13,7 +13,7 @@ from typing import Any
 import numpy as np
 import numpy.typing as npt
 
-from sea_codegen.analysis.identify.model import NAMES
+from sea_codegen.analysis.identify.response import NAMES
 from sea_codegen.params import UNITS, SeaParams
 
 Array = npt.NDArray[np.float64]
