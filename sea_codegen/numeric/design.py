@@ -171,17 +171,14 @@ class Controller:
         return self.P is not None and self.D is not None
 
     def retuned(self, P: float, D: float) -> Controller:
-        """A copy with the motor-mode tuning ``P`` [N/m], ``D`` [N s/m]: ``replace(self,
-        P=float(P), D=float(D))`` without checking the other (valid) fields again."""
-        P, D = float(P), float(D)
-        new = object.__new__(Controller)
-        new.__dict__.update(self.__dict__, P=_real("P", P, "N/m"), D=_real("D", D, "N s/m"))
-        return new
+        """A copy with the motor-mode tuning ``P`` [N/m], ``D`` [N s/m], validated as any
+        :class:`Controller` (about 10 µs: nothing a tuner notices)."""
+        return dataclasses.replace(self, P=float(P), D=float(D))
 
     def bic_tuning(self, params: SeaParams) -> tuple[float, ...]:
         """The run-time tuning vector of the BIC / BIC-AF step
         (:data:`~sea_codegen.derive.bic.BIC_TUNING`) for the actuator ``params``."""
-        P, D = self._tuning()
+        P, D = self.require_tuning()
         law = {"ff_ref": (1.0, 0.0), "eq9": (0.0, 0.0), "ff_s": (0.0, 1.0)}[self.bic_law]
         af = self.law.acceleration_feedforward
         if af:
@@ -192,9 +189,6 @@ class Controller:
     def require_tuning(self) -> tuple[float, float]:
         """(P [N/m], D [N s/m]), or a :class:`~sea_codegen.errors.GainError` saying how to
         give them."""
-        return self._tuning()
-
-    def _tuning(self) -> tuple[float, float]:
         if self.P is None or self.D is None:
             raise GainError(f"the {self.law} controller has no tuning: give P [N/m] and "
                             "D [N s/m] (or let a tuner pick them)")
@@ -251,7 +245,7 @@ class Design:
             Without a tuned controller, or (SEFF) for an unstable tuning.
         """
         c = self.require_controller()
-        P, D = c._tuning()
+        P, D = c.require_tuning()
         if c.is_seff:
             K = np.asarray(seff_gains(self.sea, c.k_des, P, D, c.b_des, reference=False).K,
                            dtype=np.float64)
@@ -273,7 +267,7 @@ class Design:
             As :meth:`gains`.
         """
         c = self.require_controller()
-        P, D = c._tuning()
+        P, D = c.require_tuning()
         if c.is_seff:
             g = seff_gains(self.sea, c.k_des, P, D, c.b_des)
             if c.free_gains:
@@ -303,10 +297,8 @@ class Design:
         return self.controller
 
     def with_controller(self, controller: Controller | None) -> Design:
-        """A copy with another controller (``replace`` without checking Ts again)."""
-        new = object.__new__(Design)
-        new.__dict__.update(self.__dict__, controller=controller)
-        return new
+        """A copy with another controller (validated: ``replace(controller=...)``)."""
+        return dataclasses.replace(self, controller=controller)
 
     def replace(self, **changes: Any) -> Design:
         """A copy with some fields changed (``sea``, ``controller``, ``estimator``,
