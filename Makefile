@@ -8,9 +8,9 @@
 #                   with the command that installs it (firmware/install-toolchain.sh)
 #   make lint       ruff check sea_codegen tests
 #   make typecheck  mypy (strict, files from pyproject.toml)
-#   make derive     write derivations/ and the generated formula modules of sea_codegen/
-#                   (model_formulas.py, derive/seff_formulas.py, derive/law_formulas.py:
-#                   what the numeric code evaluates, without SymPy), and print the wall time
+#   make derive     write derivations/ and the generated formula modules of sea_codegen/gen/
+#                   (model_formulas.py, seff_formulas.py, law_formulas.py: what the
+#                   numeric code evaluates, without SymPy), and print the wall time
 #   make generate   write generated/ (C of the KF + SEFF step, double and float32)
 #   make firmware   cross-compile the float32 steps + example firmware (Cortex-M4F) into
 #                   build/firmware (as root with apt-get, installs the cross compiler and

@@ -17,8 +17,8 @@ Two figures per run, each a fresh interpreter (no state from earlier runs: "cold
   first process waiting for it).
 
 The written files are compared byte for byte with the committed ``derivations/`` and
-generated formula modules (``sea_codegen/derive/seff_formulas.py``, and
-``model_formulas.py``, ``derive/law_formulas.py`` where the checkout writes them).
+generated formula modules (``sea_codegen/gen/model_formulas.py``, ``gen/seff_formulas.py``
+and ``gen/law_formulas.py``; an older checkout wrote them elsewhere, or only the SEFF one).
 
 ``--compare DIR`` runs another checkout's ``sea_codegen`` (e.g. ``git archive`` of main
 unpacked in DIR) in the same session, alternating with this one, and prints both side by
@@ -83,7 +83,8 @@ def run_make_derive(src: Path, out: Path) -> float:
     formulas = out / "seff_formulas.py"
     source = (src / "sea_codegen/cli/derive.py").read_text()
     if "write_modules" in source:  # --formulas DIR: a package folder
-        (out / "pkg" / "derive").mkdir(parents=True)
+        for sub in ("derive", "gen"):  # the folder older checkouts wrote into, and gen/
+            (out / "pkg" / sub).mkdir(parents=True)
         commands = [[*cli, "--formulas", str(out / "pkg")]]
     elif "--formulas" in source:
         commands = [[*cli, "--formulas", str(formulas)]]
@@ -100,9 +101,9 @@ def identical(out: Path, ref: Path) -> bool:
     if ``out`` has one)."""
     names = sorted(p.name for p in ref.iterdir() if p.is_file())
     match, mismatch, errors = filecmp.cmpfiles(ref, out, names, shallow=False)
-    written = [(out / "seff_formulas.py", "derive/seff_formulas.py")] + [
-        (out / "pkg" / rel, rel) for rel in ("model_formulas.py", "derive/seff_formulas.py",
-                                             "derive/law_formulas.py")]
+    written = [(out / "seff_formulas.py", "gen/seff_formulas.py")] + [
+        (out / "pkg" / rel, rel) for rel in ("gen/model_formulas.py", "gen/seff_formulas.py",
+                                             "gen/law_formulas.py")]
     same_formulas = all(filecmp.cmp(path, ROOT / "sea_codegen" / rel, shallow=False)
                         for path, rel in written if path.exists())
     return not mismatch and not errors and len(match) == len(names) and same_formulas

@@ -27,8 +27,8 @@ from unittest import mock
 
 import numpy as np
 
-from sea_codegen import model_formulas
 from sea_codegen.analysis.tuning import tuned
+from sea_codegen.gen import model_formulas
 from sea_codegen.params import SeaParams
 from sea_codegen.plant import held_over_sample
 from sea_codegen.sim import run

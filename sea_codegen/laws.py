@@ -26,8 +26,8 @@ from typing import Any, Literal, Protocol, runtime_checkable
 
 import numpy.typing as npt
 
-from sea_codegen import model_formulas
 from sea_codegen.errors import ParameterError
+from sea_codegen.gen import model_formulas
 
 Damping = Literal["required", "refused", "optional"]
 """What a law does with ``b_des``: needs it (a Voigt target), refuses it (a pure spring),

@@ -1,7 +1,7 @@
 """The numeric plant: the two-mass model (2) evaluated for one actuator (SI units).
 
 Built once per actuator from :func:`sea_codegen.model.plant_model` (its matrices
-generated into :mod:`sea_codegen.model_formulas`: no SymPy at run time; cached, read-only
+generated into :mod:`sea_codegen.gen.model_formulas`: no SymPy at run time; cached, read-only
 arrays) and used by everything numeric: the gains' stability check, the simulation, the
 closed-loop assembly, the tuner, the experiments and the cross-checks.
 
@@ -22,7 +22,7 @@ import numpy as np
 import numpy.typing as npt
 import scipy.linalg
 
-from sea_codegen import model_formulas
+from sea_codegen.gen import model_formulas
 from sea_codegen.params import SeaParams
 
 Array = npt.NDArray[np.float64]
@@ -77,7 +77,7 @@ class NumericPlant:
 def numeric_plant(params: SeaParams) -> NumericPlant:
     """The continuous plant (2) of ``params``: the derived SymPy model
     (:func:`sea_codegen.model.plant_model`) evaluated by its generated
-    :func:`sea_codegen.model_formulas.plant_matrices`."""
+    :func:`sea_codegen.gen.model_formulas.plant_matrices`."""
     A, B, B_f, B_g, C, D_f, D_g = (
         np.array(mat, dtype=np.float64)
         for mat in model_formulas.plant_matrices(*params.as_dict().values()))

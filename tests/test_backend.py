@@ -15,7 +15,7 @@ PACKAGE = Path(backend.__file__).resolve().parents[1]
 def test_the_sources_hold_what_bakes_the_constants_in() -> None:
     names = {p.relative_to(PACKAGE).as_posix() for p in backend.generator_sources(PACKAGE)}
     assert {"numeric/estimator.py", "numeric/exact/fixed_expm.py", "numeric/exact/dare.py",
-            "numeric/exact/linalg.py", "model_formulas.py", "model.py", "laws.py",
+            "numeric/exact/linalg.py", "gen/model_formulas.py", "model.py", "laws.py",
             "params.py", "codegen/emit.py", "numeric/steps.py", "derive/seff.py",
             "codegen/templates/step_api.c.in"} <= names
     assert not any(n.startswith(("sim/", "analysis/", "cli/")) for n in names)
@@ -28,7 +28,7 @@ def test_a_change_to_the_estimator_changes_the_key(tmp_path: Path) -> None:
     assert backend.fingerprint(copy, "v") == before  # deterministic
     assert backend.fingerprint(copy, "w") != before  # the tool versions count
     for name in ("numeric/estimator.py", "numeric/exact/fixed_expm.py", "numeric/exact/dare.py",
-                 "laws.py", "model_formulas.py"):
+                 "laws.py", "gen/model_formulas.py"):
         path = copy / name
         text = path.read_text(encoding="utf-8")
         path.write_text(text + "\n# changed\n", encoding="utf-8")

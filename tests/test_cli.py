@@ -418,7 +418,7 @@ def test_derive_formulas_writes_the_gain_module(
     module.write_derivations = write_derivations  # type: ignore[attr-defined]
     monkeypatch.setitem(sys.modules, "sea_codegen.errata.writer", module)
     package = tmp_path / "pkg"
-    (package / "derive").mkdir(parents=True)
+    (package / "gen").mkdir(parents=True)
     assert main(["derive", "--out", str(tmp_path / "d"), "--formulas", str(package)]) == 0
     out, err = capsys.readouterr()
     for mod in formulas.MODULES:

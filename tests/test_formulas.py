@@ -1,5 +1,5 @@
-"""The generated formula modules (derive/formulas.py): current, the lambdified bits, SymPy's
-values, and a run-time path without SymPy."""
+"""The generated formula modules of gen/ (written by derive/formulas.py): current, the
+lambdified bits, SymPy's values, and a run-time path without SymPy."""
 
 from __future__ import annotations
 
@@ -16,7 +16,8 @@ import pytest
 import sympy as sp
 
 from sea_codegen import model as m
-from sea_codegen.derive import bic, formulas, law_formulas, seff_formulas, tracking
+from sea_codegen.derive import bic, formulas, tracking
+from sea_codegen.gen import law_formulas, seff_formulas
 from sea_codegen.numeric.gains import gain_function
 
 MODULES = {mod.path: mod for mod in formulas.MODULES}
@@ -45,6 +46,15 @@ def test_generated_module_is_up_to_date(path: str, update_golden: bool) -> None:
     assert old == new, "stale (run `make derive` or pytest --update-golden):\n" + diff
 
 
+def test_gen_holds_the_generated_modules_only() -> None:
+    """Every module of gen/ but its hand-written ``__init__.py`` is one of MODULES (and so
+    regenerated and compared above), and MODULES writes into gen/ only."""
+    gen = formulas.PACKAGE / "gen"
+    found = {p.relative_to(formulas.PACKAGE).as_posix() for p in gen.glob("*.py")}
+    assert found - {"gen/__init__.py"} == set(MODULES)
+    assert "Generated Python" in (gen / "__init__.py").read_text(encoding="utf-8")
+
+
 @pytest.mark.parametrize("path", list(MODULES))
 def test_banner(path: str) -> None:
     lines = (formulas.PACKAGE / path).read_text(encoding="utf-8").splitlines()
@@ -53,8 +63,8 @@ def test_banner(path: str) -> None:
 
 
 def test_seff_module_is_the_gain_module() -> None:
-    assert formulas.PACKAGE / MODULES["derive/seff_formulas.py"].path == formulas.GENERATED
-    assert [f.name for f in MODULES["derive/seff_formulas.py"].formulas] == [
+    assert formulas.PACKAGE / MODULES["gen/seff_formulas.py"].path == formulas.GENERATED
+    assert [f.name for f in MODULES["gen/seff_formulas.py"].formulas] == [
         name for name, _ in formulas.FUNCTIONS]
 
 
@@ -109,7 +119,7 @@ def _params(rng: np.random.Generator) -> dict[sp.Symbol, float]:
 def test_model_matrices_are_sympys_values() -> None:
     """The second route: the generated matrices against SymPy's substitution into the
     derived model, correctly rounded (within an ulp or two)."""
-    from sea_codegen import model_formulas
+    from sea_codegen.gen import model_formulas
 
     rng = np.random.default_rng(3)
     for _ in range(20):
@@ -159,7 +169,7 @@ def test_law_formulas_are_sympys_values() -> None:
 
 
 def test_write_modules(tmp_path: Path) -> None:
-    (tmp_path / "derive").mkdir()
+    (tmp_path / "gen").mkdir()
     written = formulas.write_modules(tmp_path)
     assert [p.relative_to(tmp_path).as_posix() for p in written] == list(MODULES)
     for path in written:

@@ -14,8 +14,8 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from sea_codegen.derive import law_formulas
 from sea_codegen.errors import ParameterError
+from sea_codegen.gen import law_formulas
 from sea_codegen.laws import (
     BIC,
     BIC_AF,

@@ -1,8 +1,9 @@
 """The folders show the layers, and imports point one way (down).
 
-model (errors, params, model, model_formulas, laws, plant) → derive/ → errata/ → numeric/ →
-reference → codegen/ → sim/ → analysis/ → cli/. A module may import its own layer and the layers
-below; every import counts, also one inside a function (a lazy import is still a
+model (errors, params, model, gen/, laws, plant) → derive/ → errata/ → numeric/ →
+reference → codegen/ → sim/ → analysis/ → cli/. ``gen/`` (the generated formula modules) is
+ground: it imports nothing of the package above it. A module may import its own layer and
+the layers below; every import counts, also one inside a function (a lazy import is still a
 dependency). The package face ``sea_codegen/__init__.py`` re-exports the public API and
 sits above everything.
 """
@@ -16,7 +17,7 @@ import pytest
 
 PACKAGE = Path(__file__).resolve().parent.parent / "sea_codegen"
 LAYERS: tuple[tuple[str, ...], ...] = (
-    ("sea_codegen.errors", "sea_codegen.params", "sea_codegen.model", "sea_codegen.model_formulas",
+    ("sea_codegen.errors", "sea_codegen.params", "sea_codegen.model", "sea_codegen.gen",
      "sea_codegen.laws",
      "sea_codegen.plant"),
     ("sea_codegen.derive",),
@@ -95,6 +96,15 @@ def test_every_module_is_in_a_layer() -> None:
     assert len(names) > 40
     for name in names:
         rank(name)
+
+
+def test_generated_python_imports_nothing_of_the_package() -> None:
+    """gen/ (the generated formula modules) is evaluated by every layer: it imports no
+    ``sea_codegen`` module at all, not even one of its own ground layer."""
+    gen = sorted((PACKAGE / "gen").glob("*.py"))
+    assert len(gen) >= 4
+    for path in gen:
+        assert imports(path.read_text(encoding="utf-8"), module_name(path)) == [], path
 
 
 def test_the_checker_catches_an_upward_import() -> None:

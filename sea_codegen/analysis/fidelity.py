@@ -17,8 +17,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from sea_codegen.derive import law_formulas
 from sea_codegen.errors import GainError, SeaCodegenError
+from sea_codegen.gen import law_formulas
 from sea_codegen.numeric.design import Design
 from sea_codegen.params import SeaParams, box_corners
 from sea_codegen.sim.loop import Loop, Sensors, assemble_loop, loop_impedance, loop_radii

@@ -18,11 +18,11 @@ Sections 4-6 (KF-SEFF, model errors, noise sensitivity) and their cross-checks r
 second process, alongside the rest (about 10 s in all on 2 quiet cores).
 
 --formulas DIR also writes the derived formulas the numeric code evaluates as Python
-modules into the package folder DIR, from the derivation this run made: model_formulas.py
-(the model's matrices), derive/seff_formulas.py (the SEFF gains (15)/(17)) and
-derive/law_formulas.py (reference gains, BIC / BIC-AF gains, target impedance). They are
-committed in sea_codegen/, so that simulating and tuning run without SymPy; `make derive`
-passes --formulas sea_codegen.
+modules into the subpackage gen/ of the package folder DIR, from the derivation this run
+made: gen/model_formulas.py (the model's matrices), gen/seff_formulas.py (the SEFF gains
+(15)/(17)) and gen/law_formulas.py (reference gains, BIC / BIC-AF gains, target
+impedance). They are committed in sea_codegen/gen/, so that simulating and tuning run
+without SymPy; `make derive` passes --formulas sea_codegen.
 
 example:
   {PROG} derive --out derivations
@@ -39,7 +39,7 @@ def register(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
                    help="output folder (default: derivations)")
     p.add_argument("--formulas", metavar="DIR", type=Path, default=None,
                    help="also write the generated formula modules into the package folder "
-                   "DIR (model_formulas.py, derive/seff_formulas.py, derive/law_formulas.py)")
+                   "DIR (gen/model_formulas.py, gen/seff_formulas.py, gen/law_formulas.py)")
     p.set_defaults(handler=run)
 
 
@@ -47,9 +47,9 @@ def run(args: argparse.Namespace) -> int:
     """Write ``derivations/``."""
     from sea_codegen.errata.writer import write_derivations
 
-    if args.formulas is not None and not (args.formulas / "derive").is_dir():
+    if args.formulas is not None and not (args.formulas / "gen").is_dir():
         raise CliError(f"--formulas {str(args.formulas)!r}: not a package folder (no "
-                       "derive/ in it); give the sea_codegen source folder")
+                       "gen/ in it); give the sea_codegen source folder")
 
     def write(progress: Callable[[str], None]) -> list[Path]:
         written = write_derivations(args.out, progress)

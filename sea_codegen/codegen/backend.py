@@ -24,16 +24,17 @@ from sea_codegen.params import SeaParams
 Precision = Literal["double", "float"]
 
 
-GENERATOR_PACKAGES = ("codegen", "numeric", "derive")
+GENERATOR_PACKAGES = ("codegen", "numeric", "derive", "gen")
 """The subpackages whose every module (with the package's top-level modules: model,
-model_formulas, params, plant, ...) takes part in writing the C: :func:`generator_sources`."""
+params, plant, reference, ...) takes part in writing the C: :func:`generator_sources`
+(``gen/``: the generated formula modules the numeric layer evaluates)."""
 
 
 def generator_sources(package: Path) -> list[Path]:
     """Every file of the package ``package`` (its folder) that decides the generated C,
     sorted: the top-level modules, every module of :data:`GENERATOR_PACKAGES` (the
     estimator's A_d and M come from ``numeric/estimator.py`` and ``numeric/exact/``,
-    the model from ``model_formulas.py``: a hand-picked list missed them) and the C
+    the model from ``gen/model_formulas.py``: a hand-picked list missed them) and the C
     templates. More files than needed only cost a cache miss; fewer reuse stale C."""
     files = [*package.glob("*.py"), *package.glob("codegen/templates/*.in")]
     for sub in GENERATOR_PACKAGES:

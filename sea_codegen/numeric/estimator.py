@@ -26,8 +26,8 @@ import numpy as np
 import numpy.typing as npt
 import scipy.linalg
 
-from sea_codegen import model_formulas
 from sea_codegen.errors import EstimatorError
+from sea_codegen.gen import model_formulas
 from sea_codegen.numeric import exact
 from sea_codegen.params import SeaParams
 
@@ -327,7 +327,7 @@ def numeric_model(
     gravity: _model.Gravity = "input",
 ) -> NumericModel:
     """Evaluate :func:`sea_codegen.model.augmented_model` for a parameter set (by its
-    generated ``sea_codegen.model_formulas.augmented_<force_order>_<accelerometer>_<gravity>``:
+    generated ``sea_codegen.gen.model_formulas.augmented_<force_order>_<accelerometer>_<gravity>``:
     no SymPy at run time).
 
     Parameters

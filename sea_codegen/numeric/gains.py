@@ -4,11 +4,11 @@ The formulas are not retyped, and no SymPy runs here: they come from the generat
 of :mod:`sea_codegen.derive.formulas` (the lambdified expressions, printed once and
 committed, so that no process derives them again). :func:`seff_gains` evaluates the gains
 solved in :mod:`sea_codegen.derive.seff` (the corrected (15) and (17);
-:mod:`sea_codegen.derive.seff_formulas`) and the reference gains solved in
+:mod:`sea_codegen.gen.seff_formulas`) and the reference gains solved in
 :mod:`sea_codegen.derive.tracking`; :func:`bic_gains` the BIC / BIC-AF run-time law of
 :func:`sea_codegen.derive.bic.bic_gain_expressions`, :func:`bic_reference_gains` its
 reference gains (:func:`sea_codegen.derive.tracking.bic_reference_gain_expressions`; both
-:mod:`sea_codegen.derive.law_formulas`).
+:mod:`sea_codegen.gen.law_formulas`).
 
 The same thing as :mod:`sea_codegen.cli.gains` one level down: that module is the command
 that prints these gains.
@@ -24,8 +24,8 @@ from typing import Any
 
 import numpy as np
 
-from sea_codegen.derive import law_formulas, seff_formulas
 from sea_codegen.errors import GainError
+from sea_codegen.gen import law_formulas, seff_formulas
 from sea_codegen.laws import Law, seff_law
 from sea_codegen.numeric import fastlinalg
 from sea_codegen.params import SeaParams
@@ -108,8 +108,8 @@ def _check_finite(name: str, value: float, minimum: float | None, strict: bool) 
 
 def gain_function(voigt: bool = False) -> Callable[..., list[float]]:
     """The gain formulas ``f(M_m, B_m, M_l, B_l, k, k_des, P, D[, b_des]) -> K`` (15) / (17):
-    the generated :func:`~sea_codegen.derive.seff_formulas.spring_gains` /
-    :func:`~sea_codegen.derive.seff_formulas.voigt_gains`, the same numbers as
+    the generated :func:`~sea_codegen.gen.seff_formulas.spring_gains` /
+    :func:`~sea_codegen.gen.seff_formulas.voigt_gains`, the same numbers as
     ``sympy.lambdify`` of :func:`sea_codegen.derive.seff.derive_spring` /
     :func:`~sea_codegen.derive.seff.derive_voigt` (``tests/test_formulas.py``)."""
     return seff_formulas.voigt_gains if voigt else seff_formulas.spring_gains
@@ -118,8 +118,8 @@ def gain_function(voigt: bool = False) -> Callable[..., list[float]]:
 def reference_gain_function(voigt: bool = False) -> Callable[..., list[float]]:
     """The reference gains :math:`K_r` of :func:`sea_codegen.derive.tracking.seff_feedforward`,
     same arguments as :func:`gain_function` (the generated
-    :func:`~sea_codegen.derive.law_formulas.spring_reference_gains` /
-    :func:`~sea_codegen.derive.law_formulas.voigt_reference_gains`)."""
+    :func:`~sea_codegen.gen.law_formulas.spring_reference_gains` /
+    :func:`~sea_codegen.gen.law_formulas.voigt_reference_gains`)."""
     return (law_formulas.voigt_reference_gains if voigt
             else law_formulas.spring_reference_gains)
 
@@ -230,7 +230,7 @@ def closed_loop_poles(params: SeaParams, K: np.ndarray) -> np.ndarray:
 def _bic_gain_function(params: SeaParams, reference: bool = False
                        ) -> Callable[..., list[list[float]]]:
     """The generated BIC / BIC-AF (reference) gains of ``params``, a function of
-    :data:`~sea_codegen.derive.law_formulas.BIC_TUNING`."""
+    :data:`~sea_codegen.gen.law_formulas.BIC_TUNING`."""
     fn = law_formulas.bic_reference_gains if reference else law_formulas.bic_gains
     return functools.partial(fn, *params.as_dict().values())
 

@@ -14,8 +14,8 @@ from typing import Literal
 
 import numpy as np
 
-from sea_codegen.derive import law_formulas
 from sea_codegen.errors import ParameterError
+from sea_codegen.gen import law_formulas
 from sea_codegen.laws import SEFF_SPRING, Law, law_named
 from sea_codegen.numeric import estimator as est
 from sea_codegen.numeric import exact

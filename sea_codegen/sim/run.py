@@ -26,8 +26,8 @@ from typing import Any, Literal
 import numpy as np
 import numpy.typing as npt
 
-from sea_codegen import model_formulas
 from sea_codegen.errors import SimulationError
+from sea_codegen.gen import model_formulas
 from sea_codegen.laws import Step
 from sea_codegen.numeric.design import Design
 from sea_codegen.params import SeaParams
