@@ -7,6 +7,8 @@ from __future__ import annotations
 import shutil
 from pathlib import Path
 
+import pytest
+
 from sea_codegen.codegen import backend
 
 PACKAGE = Path(backend.__file__).resolve().parents[1]
@@ -37,3 +39,55 @@ def test_a_change_to_the_estimator_changes_the_key(tmp_path: Path) -> None:
     assert backend.fingerprint(copy, "v") == before
     (copy / "sim" / "loop.py").write_text("# not the generator\n", encoding="utf-8")
     assert backend.fingerprint(copy, "v") == before
+
+
+def _module_path(module: str) -> Path:
+    path = PACKAGE.parent / (module.replace(".", "/") + ".py")
+    return path if path.exists() else PACKAGE.parent / module.replace(".", "/") / "__init__.py"
+
+
+def test_the_sources_hold_every_module_the_generator_imports() -> None:
+    """Every module that writing the C imports, at any depth (also lazily, inside a
+    function: the static imports of tests/test_layers.py), is a fingerprinted source: a
+    module added to a new folder (as gen/ was) cannot be left out of the key unseen."""
+    from tests.test_layers import imports
+
+    sources = {p.resolve() for p in backend.generator_sources(PACKAGE)}
+    seen: set[str] = set()
+    todo = ["sea_codegen.codegen.emit", "sea_codegen.codegen.backend"]
+    while todo:
+        module = todo.pop()
+        if module not in seen:
+            seen.add(module)
+            todo += imports(_module_path(module).read_text(encoding="utf-8"), module)
+    assert {"sea_codegen.numeric.estimator", "sea_codegen.gen.model_formulas"} <= seen
+    assert sorted(m for m in seen if _module_path(m).resolve() not in sources) == []
+
+
+def test_the_cache_key_is_the_fingerprint_of_the_package(monkeypatch: pytest.MonkeyPatch
+                                                          ) -> None:
+    """:func:`generator_fingerprint` (the part of the cache key of a design's C) is
+    :func:`fingerprint` of the installed package: a changed byte of
+    ``numeric/estimator.py`` there (seen through a patched ``read_bytes``) changes it."""
+    import casadi
+    import sympy
+
+    versions = f"{casadi.__version__}|{sympy.__version__}"
+    backend.generator_fingerprint.cache_clear()
+    try:
+        key = backend.generator_fingerprint()
+        assert key == backend.fingerprint(PACKAGE, versions)
+        estimator = (PACKAGE / "numeric" / "estimator.py").resolve()
+        read_bytes = Path.read_bytes
+
+        def changed(path: Path) -> bytes:
+            data = read_bytes(path)
+            return data.replace(b"def ", b"def  ", 1) if path.resolve() == estimator else data
+
+        monkeypatch.setattr(Path, "read_bytes", changed)
+        backend.generator_fingerprint.cache_clear()
+        assert backend.generator_fingerprint() != key
+    finally:
+        monkeypatch.undo()
+        backend.generator_fingerprint.cache_clear()
+    assert backend.generator_fingerprint() == key
