@@ -186,7 +186,7 @@ def test_cache_key_changes_with_the_generator(monkeypatch: pytest.MonkeyPatch,
                                               tmp_path: Path) -> None:
     """A cached generated folder written by another version of the generator is not
     reused: the key holds the generator's fingerprint."""
-    from sea_codegen.codegen import backend
+    from sea_codegen.codegen import backend, paths
 
     monkeypatch.setenv("SEA_CODEGEN_CACHE", str(tmp_path))
     design = Design(P.scaled(k=1.3))
@@ -202,6 +202,6 @@ def test_cache_key_changes_with_the_generator(monkeypatch: pytest.MonkeyPatch,
     monkeypatch.setattr(emit, "write_generated", fake_write)
     a = backend.generated_dir_for(design)
     assert backend.generated_dir_for(design) == a and len(calls) == 1  # reused
-    monkeypatch.setattr(backend, "generator_fingerprint", lambda: "another generator")
+    monkeypatch.setattr(paths, "generator_fingerprint", lambda: "another generator")
     b = backend.generated_dir_for(design)
     assert b != a and len(calls) == 2

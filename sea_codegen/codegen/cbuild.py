@@ -14,11 +14,12 @@ Build
     are not ``-pedantic`` clean) and linked with the objects and ``extra_ldflags``.
 Cache
     ``$SEA_CODEGEN_CACHE``, else ``$XDG_CACHE_HOME/sea-codegen``, else
-    ``~/.cache/sea-codegen``. The module is named ``_sea_<name>_<hash8>``, the hash covering
-    the C sources and headers, every flag (the fixed ones too), the compiler, the Python and
-    cffi versions; a rebuild happens only when one of them changes. Builds hold an exclusive
-    ``flock`` on ``<module>.lock`` and publish the shared object by an atomic rename, so
-    concurrent test processes neither collide nor see a half-written file.
+    ``~/.cache/sea-codegen`` (:func:`sea_codegen.codegen.paths.cache_dir`). The module is
+    named ``_sea_<name>_<hash8>``, the hash covering the C sources and headers, every flag
+    (the fixed ones too), the compiler, the Python and cffi versions; a rebuild happens
+    only when one of them changes. Builds hold an exclusive ``flock`` on ``<module>.lock``
+    and publish the shared object by an atomic rename, so concurrent test processes
+    neither collide nor see a half-written file.
 
 The float32 variants (``*_f32``) take and return float32 arrays; their accuracy against
 the float64 reference is bounded in :mod:`sea_codegen.reference`
@@ -48,6 +49,9 @@ import numpy as np
 from sea_codegen.codegen.cwrap import BIC_N_GAINS, BIC_N_REF, BIC_N_TUNING
 from sea_codegen.codegen.cwrap import CBicStep as CBicStep
 from sea_codegen.codegen.cwrap import CStep as CStep
+from sea_codegen.codegen.paths import DEFAULT_GENERATED_DIR as DEFAULT_GENERATED_DIR
+from sea_codegen.codegen.paths import cache_dir as cache_dir
+from sea_codegen.codegen.paths import paper_generated_dir
 from sea_codegen.errors import BuildError
 
 STRICT_CFLAGS: tuple[str, ...] = (
@@ -72,21 +76,6 @@ the float32 step's independent products into SSE vectors, and the shuffles lengt
 latency-bound chain: 27.3 ns a tick of ``run`` against 19.4 ns without it, the double
 step's time (which it leaves alone); vectors of independent IEEE operations round as the
 scalars do, so no bit changes either way."""
-
-DEFAULT_GENERATED_DIR = Path(__file__).resolve().parents[2] / "generated"
-"""The committed ``generated/`` folder of the repository."""
-
-
-def cache_dir() -> Path:
-    """The build cache: ``$SEA_CODEGEN_CACHE``, ``$XDG_CACHE_HOME/sea-codegen`` or
-    ``~/.cache/sea-codegen`` (not created here)."""
-    env = os.environ.get("SEA_CODEGEN_CACHE")
-    if env:
-        return Path(env)
-    xdg = os.environ.get("XDG_CACHE_HOME")
-    base = Path(xdg) if xdg else Path.home() / ".cache"
-    return base / "sea-codegen"
-
 
 @dataclass(frozen=True)
 class _Header:
@@ -275,10 +264,8 @@ def _load(name: str, kind: str, generated_dir: Path | None, extra_cflags: tuple[
           extra_ldflags: tuple[str, ...]) -> tuple[ModuleType, _Header]:
     """Build (if needed) and import step ``name``, checking its header is of ``kind``;
     ``generated_dir`` None: the C of the paper's design
-    (:func:`sea_codegen.codegen.backend.generated_dir_for`)."""
+    (:func:`sea_codegen.codegen.paths.paper_generated_dir`)."""
     if generated_dir is None:
-        from sea_codegen.codegen.backend import paper_generated_dir
-
         generated_dir = paper_generated_dir()
     src = Path(generated_dir).resolve()
     header = src / f"{name}_api.h"
