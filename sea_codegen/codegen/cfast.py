@@ -15,18 +15,45 @@ Which to use: ``step`` for a call now and then (it converts everything it is giv
 a bound step in a loop that calls the C at every tick with the same gains (the time
 simulation, :func:`sea_codegen.sim.run.simulate`); ``run`` for a whole sequence of
 measurements known beforehand (one C call).
+
+The bound steps are constructed in one direction only: ``bind`` of
+:mod:`sea_codegen.codegen.cwrap` builds them, and this module does not import cwrap; what a
+bound step reads of the step it wraps is the protocol :class:`_Wrapped` (the bound step is
+generic in it, so ``BoundStep[CStep].c`` is a ``CStep``).
 """
 
 from __future__ import annotations
 
 import math
-from typing import TYPE_CHECKING, Any
+from typing import Any, Generic, Protocol, TypeVar
 
 import numpy as np
 import numpy.typing as npt
 
-if TYPE_CHECKING:
-    from sea_codegen.codegen.cwrap import CBicStep, CStep
+
+class _Wrapped(Protocol):
+    """What a bound step reads of the compiled step it wraps (:class:`CStep
+    <sea_codegen.codegen.cwrap.CStep>` and :class:`CBicStep
+    <sea_codegen.codegen.cwrap.CBicStep>` have it): the cffi object, the C state and
+    functions, the sizes, and the conversions of ``step``."""
+
+    ffi: Any
+    dtype: np.dtype[Any]
+    n: int
+    n_r: int
+    n_gains: int
+    _n_fb: int
+    _ctype: str
+    _s: Any
+    _fn: dict[str, Any]
+
+    def _gains_arg(self, K: npt.ArrayLike, r: npt.ArrayLike | None) -> npt.NDArray[Any]: ...
+
+    def _real(self, v: float) -> float: ...
+
+
+S = TypeVar("S", bound=_Wrapped)
+"""The wrapped step's type (``CStep`` or ``CBicStep``)."""
 
 
 def _write(buf: Any, n: int, v: Any) -> None:
@@ -45,11 +72,11 @@ def _write(buf: Any, n: int, v: Any) -> None:
     buf[0:n] = a.tolist()
 
 
-class _Bound:
+class _Bound(Generic[S]):
     """What :class:`BoundStep` and :class:`BoundBicStep` share: the buffers, the binding
     of ``K`` and ``u_max``, the reference and the delegation to the wrapped step."""
 
-    def __init__(self, c: CStep | CBicStep, K: npt.ArrayLike, u_max: float) -> None:
+    def __init__(self, c: S, K: npt.ArrayLike, u_max: float) -> None:
         ffi, ct = c.ffi, c._ctype
         self.c = c
         self._fn: Any = c._fn["step"]
@@ -104,7 +131,7 @@ class _Bound:
         return rb
 
 
-class BoundStep(_Bound):
+class BoundStep(_Bound[S]):
     """A SEFF step (:class:`~sea_codegen.codegen.cwrap.CStep`) with ``K`` and ``u_max``
     bound: ``bound(y, r=None) -> (status, u, x_post)`` at about 0.5 µs a call.
 
@@ -127,7 +154,7 @@ class BoundStep(_Bound):
         access, which would double the cost of a call.
     """
 
-    def __init__(self, c: CStep, K: npt.ArrayLike, u_max: float) -> None:
+    def __init__(self, c: S, K: npt.ArrayLike, u_max: float) -> None:
         super().__init__(c, K, u_max)
         self._n = c.n
         self._xb: Any = c.ffi.new(f"{c._ctype}[{c.n}]")
@@ -187,7 +214,7 @@ class BoundStep(_Bound):
         return self(y, r)
 
 
-class BoundBicStep(_Bound):
+class BoundBicStep(_Bound[S]):
     """A BIC / BIC-AF step (:class:`~sea_codegen.codegen.cwrap.CBicStep`) with ``K`` and
     ``u_max`` bound: ``bound(y, r=None) -> (status, u)``; shares the step's filters.
 

@@ -181,7 +181,7 @@ class CStep(_CArrays):
                                   self._real(u_max), u, self._ptr(x_post))
         return int(status), float(u[0]), x_post
 
-    def bind(self, K: npt.ArrayLike, u_max: float) -> BoundStep:
+    def bind(self, K: npt.ArrayLike, u_max: float) -> BoundStep[CStep]:
         """The fast per-call path: this step with ``K`` (as for :meth:`step`) and
         ``u_max`` [N] converted once; ``bound(y, r=None) -> (status, u, x_post)`` gives
         :meth:`step`'s results bit for bit (``x_post`` a list) in about 0.5 µs
@@ -313,7 +313,7 @@ class CBicStep(_CArrays):
                                   u)
         return int(status), float(u[0])
 
-    def bind(self, K: npt.ArrayLike, u_max: float) -> BoundBicStep:
+    def bind(self, K: npt.ArrayLike, u_max: float) -> BoundBicStep[CBicStep]:
         """The fast per-call path: ``bound(y, r=None) -> (status, u)``, :meth:`step` with
         ``K`` and ``u_max`` [N] converted once (:mod:`sea_codegen.codegen.cfast`); shares
         this step's filters."""
