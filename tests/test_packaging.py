@@ -99,7 +99,8 @@ def test_wheel_contents(wheel: Path) -> None:
     assert {"sea_codegen/derive/__init__.py", "sea_codegen/errata/__init__.py",
             "sea_codegen/numeric/__init__.py", "sea_codegen/codegen/__init__.py",
             "sea_codegen/sim/__init__.py", "sea_codegen/analysis/__init__.py",
-            "sea_codegen/cli/__init__.py"} <= modules
+            "sea_codegen/cli/__init__.py", "sea_codegen/gen/__init__.py",
+            "sea_codegen/gen/model_formulas.py"} <= modules
     missing_data = [n for n in [*TEMPLATES, "sea_codegen/py.typed"] if n not in names]
     assert not missing_data, f"package data not in the wheel: {missing_data}"
     # the console script, pointing at a module the wheel holds
