@@ -35,7 +35,7 @@ class _Wrapped(Protocol):
     """What a bound step reads of the compiled step it wraps (:class:`CStep
     <sea_codegen.codegen.cwrap.CStep>` and :class:`CBicStep
     <sea_codegen.codegen.cwrap.CBicStep>` have it): the cffi object, the C state and
-    functions, the sizes, and the conversions of ``step``."""
+    functions, the sizes, the conversions of ``step``, and its ``state``."""
 
     ffi: Any
     dtype: np.dtype[Any]
@@ -50,6 +50,8 @@ class _Wrapped(Protocol):
     def _gains_arg(self, K: npt.ArrayLike, r: npt.ArrayLike | None) -> npt.NDArray[Any]: ...
 
     def _real(self, v: float) -> float: ...
+
+    def state(self) -> npt.NDArray[Any]: ...
 
 
 S = TypeVar("S", bound=_Wrapped)
