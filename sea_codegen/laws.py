@@ -27,7 +27,7 @@ from typing import Any, Literal, Protocol, runtime_checkable
 import numpy.typing as npt
 
 from sea_codegen.errors import ParameterError
-from sea_codegen.gen import model_formulas
+from sea_codegen.gen import law_formulas, model_formulas
 
 Damping = Literal["required", "refused", "optional"]
 """What a law does with ``b_des``: needs it (a Voigt target), refuses it (a pure spring),
@@ -100,6 +100,15 @@ class Law:
         if not self.estimator:
             return ()
         return model_formulas.AUGMENTED_NAMES[(self.force_order, "load", "none")][0]
+
+    @property
+    def reference(self) -> tuple[str, ...]:
+        """The names of the step's reference input ``r``: ``x_lr`` [m] and the derivatives
+        the law's feedforward needs (SEFF: 2 for the spring, 3 for Voigt; BIC / BIC-AF: the
+        2 of the motor feedforward, the step filters ``x_lr`` itself) [m/s, m/s², m/s³]."""
+        if not self.estimator:
+            return law_formulas.REFERENCE[:3]
+        return law_formulas.VOIGT_REFERENCE if self.voigt else law_formulas.SPRING_REFERENCE
 
     @property
     def tuning(self) -> tuple[str, ...]:

@@ -156,3 +156,11 @@ def test_a_law_compared_with_a_name_is_refused() -> None:
         _ = "bic" == BIC
     assert SEFF_VOIGT != BIC and SEFF_VOIGT == law_named("seff-voigt")
     assert len({SEFF_SPRING, SEFF_VOIGT, BIC, BIC_AF, law_named("bic")}) == 4
+
+
+@pytest.mark.parametrize("law", list(LAWS.values()))
+def test_reference_is_the_steps(law: Law) -> None:
+    step = design_step(SEA, law) if law.estimator else design_bic_step(SEA, 1e-3)
+    assert law.reference == step.reference
+    header = (GENERATED / f"{law.c_prefix}_api.h").read_text(encoding="utf-8")
+    assert f"{law.c_prefix.upper()}_N_REF {len(law.reference)}\n" in header

@@ -201,7 +201,7 @@ def seff_gains(
         params=params,
         poles=poles,
         K_r=K_r,
-        reference=law_formulas.VOIGT_REFERENCE if voigt else law_formulas.SPRING_REFERENCE,
+        reference=seff_law(voigt).reference,
     )
 
 

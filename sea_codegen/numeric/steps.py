@@ -73,7 +73,7 @@ class StepDesign:
         """Names of the reference input ``r``: ``x_lr`` [m] and the derivatives the law
         needs (:func:`sea_codegen.derive.tracking.seff_feedforward`: 2 for the spring, 3
         for Voigt) [m/s, m/s², m/s³]."""
-        return law_formulas.VOIGT_REFERENCE if self.law.voigt else law_formulas.SPRING_REFERENCE
+        return self.law.reference
 
     @property
     def n_ref(self) -> int:
