@@ -11,7 +11,7 @@ from typing import Any
 import numpy as np
 import pytest
 
-from sea_codegen.analysis import robust
+from sea_codegen.analysis.tuning import robust
 from sea_codegen.cli import main
 from sea_codegen.errors import EstimatorError, GainError
 from sea_codegen.numeric.design import Controller, Design, load_design
@@ -329,8 +329,8 @@ def test_tune_fallback_holds_the_band_tolerance(capsys: pytest.CaptureFixture[st
     rendering the band 16 % off (robustness bought with damping), so the default
     --band-tolerance 10 % refuses with both numbers, and 20 % accepts that design; its
     band error is the tuner's objective without model error (fidelity.worst_error)."""
-    from sea_codegen.analysis import region
     from sea_codegen.analysis.fidelity import worst_error
+    from sea_codegen.analysis.tuning import region
 
     args = ["tune", "--params", "simulation", "--k-des", "2k", "--uncertainty", "5%",
             "--json"]

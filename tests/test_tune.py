@@ -146,7 +146,7 @@ def test_no_passive_drops_the_constraint_and_says_so(capsys: pytest.CaptureFixtu
 
 
 def test_answer_on_a_search_bound_is_reported(monkeypatch: pytest.MonkeyPatch) -> None:
-    monkeypatch.setattr(tune, "ZETA_BOUNDS", (0.1, 0.12))
+    monkeypatch.setattr(tune.tuner, "ZETA_BOUNDS", (0.1, 0.12))
     r = tune.tune(Design(P, Controller("seff-spring", P.k)))
     assert any(b.startswith("zeta") for b in r.on_boundary), r.on_boundary
     monkeypatch.undo()
@@ -209,8 +209,8 @@ def test_without_uncertainty_nothing_is_said_of_a_box(capsys: pytest.CaptureFixt
 
 
 def test_region_plot_covers_the_search_and_marks_the_answer(tmp_path: Path) -> None:
-    from sea_codegen.analysis.region import region_figure
     from sea_codegen.analysis.tuning import ZETA_BOUNDS, f_motor_bounds
+    from sea_codegen.analysis.tuning.region import region_figure
 
     unc = {"k": 0.03}
     r = tune.tune(Design(P, Controller("seff-spring", P.k)), unc)
@@ -235,7 +235,7 @@ def test_region_plot_marks_a_free_gains_design_and_says_so(tmp_path: Path) -> No
     """The star is the design the command returns: a free-gains one (the tune fallback's)
     sits at its own motor mode, with a label saying the plane cannot show its law, and
     the P, D tuner's best is marked hollow beside it; a refusal draws no star."""
-    from sea_codegen.analysis.region import motor_mode, region_figure
+    from sea_codegen.analysis.tuning.region import motor_mode, region_figure
 
     r = tune.tune(Design(P, Controller("seff-spring", P.k)), {"k": 0.03})
     free = r.design.with_controller(Controller("seff-spring", P.k, P=30000.0, D=4000.0,

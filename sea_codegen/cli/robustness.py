@@ -102,7 +102,7 @@ def register(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
 # ladder (issue 25)
 def run(args: argparse.Namespace) -> int:
     """Search and print the largest delta and its design."""
-    from sea_codegen.analysis.robust import FAMILIES, BandFidelity, largest_delta
+    from sea_codegen.analysis.tuning.robust import FAMILIES, BandFidelity, largest_delta
     from sea_codegen.numeric.design import Controller
 
     design = design_from_args(args)

@@ -166,7 +166,7 @@ def run(args: argparse.Namespace) -> int:
 def _draw(args: argparse.Namespace, result: TuneResult, returned: Design | None,
           note: str | None, progress: Callable[[str], None]) -> None:
     """``--plot``: the search region with the design the command returns marked."""
-    from sea_codegen.analysis.region import region_figure
+    from sea_codegen.analysis.tuning.region import region_figure
 
     if args.plot is None:
         return
@@ -240,7 +240,7 @@ def _robust_applies(args: argparse.Namespace, ctrl: Controller) -> bool:
 @dataclass(frozen=True)
 class _Found:
     """What the free-gains fallback found: the search's result ``r`` (a
-    :class:`~sea_codegen.analysis.robust.SearchResult`), its dense second check ``fresh``,
+    :class:`~sea_codegen.analysis.tuning.robust.SearchResult`), its dense second check ``fresh``,
     the number of box points, and, when it holds, the design ``best`` with its worst-case
     ``margin`` [N s/m] and band errors (nominal, over the box)."""
 
@@ -259,7 +259,7 @@ def _robust_search(args: argparse.Namespace, design: Design, result: TuneResult,
     """No P, D holds over the box: search the free gains too (the robustness study's best
     family with the paper's sensors, docs/robustness.md)."""
     from sea_codegen.analysis.fidelity import worst_error
-    from sea_codegen.analysis.robust import FAMILIES, BandFidelity, check, points, search
+    from sea_codegen.analysis.tuning.robust import FAMILIES, BandFidelity, check, points, search
     from sea_codegen.numeric.design import Controller as Ctrl
 
     c = design.require_controller()
@@ -334,7 +334,7 @@ def _larger(tolerance_pct: float) -> str:
 def _report_fallback(args: argparse.Namespace, design: Design, result: TuneResult,
                      found: _Found) -> int:
     """Print (and with --out write) the free-gains design, or the refusal; the exit code."""
-    from sea_codegen.analysis.robust import CHECK_DRAWS
+    from sea_codegen.analysis.tuning.robust import CHECK_DRAWS
 
     r, best = found.r, found.best
     if best is None:

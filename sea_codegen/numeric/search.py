@@ -1,6 +1,6 @@
 """Derivative-free search: a grid's best point and bounded Nelder-Mead.
 
-The tuners (:mod:`sea_codegen.analysis.tuning`, :mod:`sea_codegen.analysis.robust`) search
+The tuners (:mod:`sea_codegen.analysis.tuning`, :mod:`sea_codegen.analysis.tuning.robust`) search
 two to a dozen log-coordinates with a coarse grid and then Nelder-Mead. These are the
 iterates of :func:`scipy.optimize.brute` (``finish=None``) and of
 :func:`scipy.optimize.minimize` (``method="Nelder-Mead"`` with bounds, the standard

@@ -28,13 +28,6 @@ from dataclasses import dataclass, replace
 
 import numpy as np
 
-from sea_codegen.analysis.families import (
-    FAMILIES,
-    SEARCH_DRAWS,
-    Candidate,
-    Family,
-    points,
-)
 from sea_codegen.analysis.fidelity import (
     DEFAULT_BAND_HZ,
     dense_grids,
@@ -42,6 +35,13 @@ from sea_codegen.analysis.fidelity import (
     rho_limit,
     target_impedance,
     verify_loop,
+)
+from sea_codegen.analysis.tuning.families import (
+    FAMILIES,
+    SEARCH_DRAWS,
+    Candidate,
+    Family,
+    points,
 )
 from sea_codegen.errors import GainError, SeaCodegenError
 from sea_codegen.laws import SEFF_SPRING

@@ -69,7 +69,7 @@ from sea_codegen.analysis.fidelity import (
     with_noise,
     worst_error,
 )
-from sea_codegen.analysis.tuneresult import Limits, TuneResult, refusal_reason
+from sea_codegen.analysis.tuning.result import Limits, TuneResult, refusal_reason
 from sea_codegen.errors import GainError, SimulationError
 from sea_codegen.laws import Law, law_named
 from sea_codegen.numeric.design import Controller, Design

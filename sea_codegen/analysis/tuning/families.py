@@ -1,4 +1,4 @@
-"""What the robustness search (:mod:`sea_codegen.analysis.robust`) searches: the design
+"""What the robustness search (:mod:`sea_codegen.analysis.tuning.robust`) searches: the design
 families, one candidate design of a family, and the believed parameter sets of a box of
 model errors (issue 14)."""
 

@@ -1,0 +1,45 @@
+"""Tuning: the P, D (and, when no P, D holds over a box of model errors, the free gains)
+that make the implemented loop render the impedance asked for (``sea-codegen tune``,
+``sea-codegen robustness``, and the default tuning of every simulation).
+
+The subpackage, by what each module does:
+
+- :mod:`~sea_codegen.analysis.tuning.tuner`: the fidelity tuner, :func:`tune`,
+  :func:`tuned_design`, :func:`tuned`;
+- :mod:`~sea_codegen.analysis.tuning.result`: what one tuning returns
+  (:class:`TuneResult`) and the sentence of a refusal;
+- :mod:`~sea_codegen.analysis.tuning.robust` and
+  :mod:`~sea_codegen.analysis.tuning.families`: the robustness search (``sea-codegen
+  robustness``), its design families and the believed parameter sets of a box;
+- :mod:`~sea_codegen.analysis.tuning.region`: the tuner's search region as a picture
+  (``tune --plot``; imports Matplotlib when drawn).
+
+This face re-exports the tuner's public names (``sea_codegen.analysis.tuning.tune`` and
+the others as before the subpackage).
+"""
+
+from __future__ import annotations
+
+from sea_codegen.analysis.fidelity import (
+    DEFAULT_BAND_HZ,
+    f_motor_bounds,
+    target_impedance,
+    worst_error,
+)
+from sea_codegen.analysis.tuning.result import Limits, TuneResult, refusal_reason
+from sea_codegen.analysis.tuning.tuner import (
+    FIDELITY_SLACK,
+    GAIN_MARGIN,
+    PSD_FACTOR_BOUNDS,
+    ZETA_BOUNDS,
+    tune,
+    tuned,
+    tuned_design,
+)
+from sea_codegen.numeric.gains import default_tuning
+from sea_codegen.params import box_corners
+
+__all__ = ["DEFAULT_BAND_HZ", "FIDELITY_SLACK", "GAIN_MARGIN", "PSD_FACTOR_BOUNDS",
+           "ZETA_BOUNDS", "Limits", "TuneResult", "box_corners", "default_tuning",
+           "f_motor_bounds", "refusal_reason", "target_impedance", "tune", "tuned",
+           "tuned_design", "worst_error"]
