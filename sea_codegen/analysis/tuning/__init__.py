@@ -4,8 +4,10 @@ that make the implemented loop render the impedance asked for (``sea-codegen tun
 
 The subpackage, by what each module does:
 
-- :mod:`~sea_codegen.analysis.tuning.tuner`: the fidelity tuner, :func:`tune`,
-  :func:`tuned_design`, :func:`tuned`;
+- :mod:`~sea_codegen.analysis.tuning.tuner`: the fidelity tuner, a
+  :class:`~sea_codegen.analysis.tuning.tuner.Tuner` with a method per stage (grid, local
+  search, noise stage, dense check), and :func:`tune`, :func:`tuned_design`,
+  :func:`tuned` over it;
 - :mod:`~sea_codegen.analysis.tuning.result`: what one tuning returns
   (:class:`TuneResult`) and the sentence of a refusal;
 - :mod:`~sea_codegen.analysis.tuning.robust` and
@@ -32,6 +34,9 @@ from sea_codegen.analysis.tuning.tuner import (
     GAIN_MARGIN,
     PSD_FACTOR_BOUNDS,
     ZETA_BOUNDS,
+    NoiseBudget,
+    TuneOptions,
+    Tuner,
     tune,
     tuned,
     tuned_design,
@@ -40,6 +45,6 @@ from sea_codegen.numeric.gains import default_tuning
 from sea_codegen.params import box_corners
 
 __all__ = ["DEFAULT_BAND_HZ", "FIDELITY_SLACK", "GAIN_MARGIN", "PSD_FACTOR_BOUNDS",
-           "ZETA_BOUNDS", "Limits", "TuneResult", "box_corners", "default_tuning",
-           "f_motor_bounds", "refusal_reason", "target_impedance", "tune", "tuned",
-           "tuned_design", "worst_error"]
+           "ZETA_BOUNDS", "Limits", "NoiseBudget", "TuneOptions", "TuneResult", "Tuner",
+           "box_corners", "default_tuning", "f_motor_bounds", "refusal_reason",
+           "target_impedance", "tune", "tuned", "tuned_design", "worst_error"]

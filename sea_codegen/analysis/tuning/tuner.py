@@ -51,7 +51,7 @@ from __future__ import annotations
 
 import math
 from collections.abc import Callable, Sequence
-from dataclasses import replace
+from dataclasses import dataclass, field, replace
 from typing import Any
 
 import numpy as np
@@ -59,6 +59,7 @@ import numpy as np
 from sea_codegen.analysis.fidelity import (
     DEFAULT_BAND_HZ,
     Evaluation,
+    Verified,
     evaluate,
     evaluate_loop,
     f_motor_bounds,
@@ -78,8 +79,9 @@ from sea_codegen.numeric.search import minimize_nelder_mead, minimize_on_grid
 from sea_codegen.params import SeaParams, box_corners
 from sea_codegen.sim.loop import Loop
 
-__all__ = ["DEFAULT_BAND_HZ", "TuneResult", "default_tuning", "target_impedance", "tune",
-           "tuned", "tuned_design", "worst_error"]
+__all__ = ["DEFAULT_BAND_HZ", "NoiseBudget", "TuneOptions", "TuneResult", "Tuner",
+           "default_tuning", "target_impedance", "tune", "tuned", "tuned_design",
+           "worst_error"]
 
 FIDELITY_SLACK = 1e-3
 """Default fidelity slack of the noise stage: the quietest design whose objective is within
@@ -114,8 +116,332 @@ def _controller_for_tuning(design: Design) -> Controller:
     return c
 
 
-# long: six stages (grid, local search, dense check, retries) sharing one memo of the
-# evaluated points; issue 25 makes it a tuner object with a method per stage
+@dataclass(frozen=True)
+class NoiseBudget:
+    """The optional noise budgets of a tuning (:func:`sea_codegen.sim.loop.
+    noise_covariance`, nominal loop).
+
+    Attributes
+    ----------
+    u_max : float or None
+        Budget of the RMS motor force from the sensor noises [N] (None: none).
+    x_max : float or None
+        Limit of the load's noise-driven jitter, RMS position [m] (None: none).
+    """
+
+    u_max: float | None = None
+    x_max: float | None = None
+
+
+@dataclass(frozen=True)
+class TuneOptions:
+    """The constraints and knobs of a tuning besides the design, band, box and noise
+    budgets (the parameters of :func:`tune` of the same names).
+
+    Attributes
+    ----------
+    passive : bool
+        Require :math:`\\Re\\{I(j\\omega)\\} \\ge 0` [N s/m] up to Nyquist over the box.
+    tune_force_psd : bool
+        Search the estimator's force_psd too (SEFF).
+    rho_max : float or None
+        Largest accepted spectral radius, in (0, 1); None: :func:`rho_limit`.
+    gain_margin : float
+        >= 1: the nominal loop meets the limit with the gains scaled by it and its inverse.
+    fidelity_slack : float
+        The noise stage's slack on the objective (relative, 0.001 = 0.1 %).
+    radius : callable or None
+        The spectral radius of another loop of a candidate that must be stable as well.
+    progress : callable or None
+        Called with a line of text at each stage.
+    """
+
+    passive: bool = True
+    tune_force_psd: bool = False
+    rho_max: float | None = None
+    gain_margin: float = GAIN_MARGIN
+    fidelity_slack: float = FIDELITY_SLACK
+    radius: Callable[[Design], float] | None = None
+    progress: Callable[[str], None] | None = None
+
+
+_Seen = tuple[np.ndarray, float, Evaluation]
+_Missed = list[tuple[float, str]]
+
+
+@dataclass(eq=False)
+class Tuner:
+    """One tuning problem (see the module) and the state of its search.
+
+    The problem is the typed parts given; :meth:`run` solves it, a method per stage:
+    :meth:`grid` (the coarse grid), :meth:`local` (bounded Nelder-Mead, then
+    :meth:`quietest`, the noise stage), :meth:`check` (the dense check over the box) and
+    :meth:`widen` (the frequencies the check adds to the grids), :meth:`result`. A
+    Tuner is used for one :meth:`run` (its state is the search's).
+
+    Attributes
+    ----------
+    design : Design
+        The actuator (the true plant), estimator and Ts, with a controller whose law and
+        target (``k_des`` [N/m], ``b_des`` [N s/m]) are kept; its P, D are ignored.
+    band_hz : (float, float)
+        Task band [Hz] of the objective, 0 < low < high <= Nyquist.
+    uncertainty : dict of str to float
+        Relative errors of the controller's parameters (each in [0, 1)).
+    noise : NoiseBudget
+        The noise budgets [N], [m].
+    options : TuneOptions
+        The other constraints and knobs.
+    evaluations : int
+        Objective evaluations so far.
+    floor : float
+        The least Re I on the grids a passive candidate needs [N s/m] (0, or a margin
+        after the dense check found Re I < 0 between the grid points).
+    extra : list of float
+        Frequencies [rad/s] the grids add: the target's resonance (in the band), then the
+        extremes the dense check finds between the grid points.
+    """
+
+    design: Design
+    band_hz: tuple[float, float] = DEFAULT_BAND_HZ
+    uncertainty: dict[str, float] = field(default_factory=dict)
+    noise: NoiseBudget = field(default_factory=NoiseBudget)
+    options: TuneOptions = field(default_factory=TuneOptions)
+    evaluations: int = field(init=False, default=0)
+    floor: float = field(init=False, default=0.0)
+    extra: list[float] = field(init=False, default_factory=list)
+
+    def __post_init__(self) -> None:
+        """Check the request (the order of the messages is the tuner's) and set up the
+        search: the box, the limit, the bounds, the memo."""
+        o = self.options
+        self.controller = c = _controller_for_tuning(self.design)
+        self.believed = box_corners(self.design.sea, self.uncertainty)
+        self.nyq = 0.5 / self.design.Ts
+        lo_hz, hi_hz = (float(self.band_hz[0]), float(self.band_hz[1]))
+        if not (math.isfinite(lo_hz) and math.isfinite(hi_hz) and 0 < lo_hz < hi_hz <= self.nyq):
+            raise GainError(f"band must satisfy 0 < low < high <= {self.nyq:g} Hz (Nyquist), "
+                            f"got {lo_hz:g}-{hi_hz:g} Hz")
+        self.band_hz = (lo_hz, hi_hz)
+        u_max, x_max = self.noise.u_max, self.noise.x_max
+        if u_max is not None and not (math.isfinite(u_max) and u_max > 0):
+            raise GainError(f"u_noise_max must be finite and > 0 N, got {u_max!r}")
+        self.x_limit = math.inf if x_max is None else float(x_max)
+        if not self.x_limit > 0:
+            raise GainError(f"x_noise_max must be > 0 m, got {x_max!r}")
+        if not (math.isfinite(o.gain_margin) and o.gain_margin >= 1.0):
+            raise GainError(f"gain_margin must be finite and >= 1, got {o.gain_margin!r}")
+        self.limit = rho_limit(self.design) if o.rho_max is None else float(o.rho_max)
+        if not (0.0 < self.limit < 1.0):
+            raise GainError(f"rho_max must be in (0, 1), got {o.rho_max!r}")
+        self.search_psd = o.tune_force_psd and c.is_seff
+        self.order = c.law.force_order
+        self.psd0 = self.design.estimator.force_psd_for(self.order)
+        f_lo, f_hi = f_motor_bounds(self.design.Ts)
+        self.bounds = [(math.log10(f_lo), math.log10(f_hi)),
+                       (math.log10(ZETA_BOUNDS[0]), math.log10(ZETA_BOUNDS[1]))]
+        if self.search_psd:
+            self.bounds.append((math.log10(PSD_FACTOR_BOUNDS[0]),
+                                math.log10(PSD_FACTOR_BOUNDS[1])))
+        self.scale = max(self.design.sea.B_l if c.b_des is None else c.b_des,
+                         1e-3 * math.sqrt(c.k_des * self.design.sea.M_l))
+        self.budgets = u_max is not None or math.isfinite(self.x_limit)
+        # the evaluations of this search by point (the same x comes back: brute's best as
+        # Nelder-Mead's start, the noise stage's candidates), with the nominal loop for the
+        # noise a point evaluated without it may need later (the same numbers as afresh)
+        self.memo: dict[bytes, tuple[Evaluation, Loop | None]] = {}
+        self.noisy: dict[bytes, Evaluation] = {}
+        self.seen: list[_Seen] = []
+        w_r = target_resonance(self.design.sea.M_l, c.k_des)
+        if 2 * math.pi * lo_hz < w_r < 2 * math.pi * hi_hz:
+            self.extra.append(w_r)
+
+    def _progress(self, line: str) -> None:
+        if self.options.progress is not None:
+            self.options.progress(line)
+
+    def candidate(self, x: Sequence[float] | np.ndarray) -> Design:
+        """The design at search point ``x`` (log10 f_motor [Hz], log10 zeta[, log10 of the
+        force_psd factor])."""
+        d0 = self.design
+        P, D = default_tuning(d0.sea, 10.0 ** x[0], 10.0 ** x[1])
+        d = d0.with_controller(self.controller.retuned(P, D))
+        if self.search_psd:
+            d = d.replace(estimator=replace(d0.estimator, force_psd=self.psd0 * 10.0 ** x[2]))
+        return d
+
+    def evaluation(self, x: Sequence[float] | np.ndarray, noise: bool) -> Evaluation:
+        """The evaluation of ``x`` over the box (from the memo when met before), with the
+        sensor noises when ``noise``."""
+        key = np.array(x, dtype=float).tobytes()
+        if key not in self.memo:
+            self.memo[key] = evaluate_loop(self.candidate(x), self.believed, self.band_hz,
+                                           radius=self.options.radius,
+                                           gain_margin=self.options.gain_margin,
+                                           extra=tuple(self.extra))
+        ev, loop = self.memo[key]
+        if not noise:
+            return ev
+        if key not in self.noisy:
+            self.noisy[key] = with_noise(ev, loop)
+        return self.noisy[key]
+
+    def penalised(self, x: Sequence[float] | np.ndarray, noise: bool | None = None
+                  ) -> tuple[float, Evaluation]:
+        """(objective with the constraints' penalties, the evaluation) at ``x``; ``noise``
+        defaults to whether there are noise budgets. Every call counts and is remembered
+        (:attr:`seen`, for the noise stage)."""
+        self.evaluations += 1
+        ev = self.evaluation(x, self.budgets if noise is None else noise)
+        total = self._penalty(ev)
+        self.seen.append((np.array(x, dtype=float), total, ev))
+        return total, ev
+
+    def _penalty(self, ev: Evaluation) -> float:
+        if not math.isfinite(ev.error):
+            return 10 * _INFEASIBLE + min(ev.rho, 10.0)
+        limit, u_max = self.limit, self.noise.u_max
+        penalty = 0.0
+        if ev.rho > limit:
+            penalty += _INFEASIBLE * (1.0 + (ev.rho - limit) / (1.0 - limit))
+        if self.options.passive and ev.re_min < self.floor:
+            penalty += _INFEASIBLE * (1.0 + min((self.floor - ev.re_min) / self.scale, 1e3))
+        if ev.x_noise > self.x_limit:
+            penalty += _INFEASIBLE * (1.0 + min(math.log10(ev.x_noise / self.x_limit), 1e3))
+        if u_max is not None and ev.u_noise > u_max:
+            penalty += _INFEASIBLE * (1.0 + min(math.log10(ev.u_noise / u_max), 1e3))
+        return min(ev.error, _INFEASIBLE - 1.0) + penalty
+
+    def objective(self, x: np.ndarray) -> float:
+        """The penalised objective at ``x`` (what the searches minimise)."""
+        return self.penalised(x)[0]
+
+    def grid(self) -> np.ndarray:
+        """The search stage: the best point of a coarse grid in log coordinates."""
+        self._progress(f"tune: grid of {math.prod(_GRID[:len(self.bounds)])} motor modes, "
+                       f"{len(self.believed)} parameter set(s)")
+        ranges = tuple(slice(lo, hi + 1e-12, (hi - lo) / (n - 1))
+                       for (lo, hi), n in zip(self.bounds, _GRID, strict=False))
+        return minimize_on_grid(self.objective, ranges).x
+
+    def local(self, x0: np.ndarray) -> np.ndarray:
+        """The refine stage: bounded Nelder-Mead from ``x0``, then :meth:`quietest`."""
+        self._progress("tune: local search (bounded Nelder-Mead)")
+        res = minimize_nelder_mead(self.objective, x0, self.bounds, xatol=1e-3, fatol=1e-6,
+                                   maxiter=200)
+        x = res.x if res.fun <= self.objective(x0) else x0
+        total, ev = self.penalised(x)
+        if total < _INFEASIBLE and self.options.fidelity_slack > 0:
+            x = self.quietest(x, ev)
+        return x
+
+    def quietest(self, x: np.ndarray, ev: Evaluation) -> np.ndarray:
+        """The noise stage: the quietest design whose fidelity is within the slack of the
+        best one ``x`` (the objective is nearly flat where the noise gain grows by orders of
+        magnitude)."""
+        tol = ev.error + max(0.1 * ev.error, self.options.fidelity_slack)
+
+        def noise(x: np.ndarray) -> float:
+            total, e = self.penalised(x, True)
+            if total >= _INFEASIBLE:
+                return total
+            over = max(e.error - tol, 0.0)
+            quiet = math.log10(max(e.u_noise, 1e-300))
+            return quiet + (_INFEASIBLE * (1.0 + over) if over > 0 else 0.0)
+
+        self._progress(f"tune: the quietest design within {100 * tol:.3g} % (bounded "
+                       "Nelder-Mead)")
+        near = [s[0] for s in self.seen if s[1] < _INFEASIBLE and s[2].error <= tol]
+        x1 = min(near, key=noise) if near else x
+        res = minimize_nelder_mead(noise, x1, self.bounds, xatol=1e-3, fatol=1e-4,
+                                   maxiter=150)
+        return res.x if noise(res.x) < noise(x) else x
+
+    def check(self, x: np.ndarray) -> tuple[Evaluation, Design, Verified, _Missed]:
+        """The dense check of ``x`` over the box: (its evaluation with the noises, its
+        design, the check, what the grids stepped over: (frequency [Hz], what) pairs)."""
+        ev = self.penalised(x, True)[1]
+        best = self.candidate(x)
+        checked = verify(best, self.believed, self.band_hz)
+        missed = []
+        if checked.error > ev.error * (1 + _MISSED):
+            missed.append((checked.error_hz, f"an error of {100 * checked.error:.3g} %"))
+        if self.options.passive and checked.re_min < 0 <= ev.re_min:
+            missed.append((checked.re_min_hz, f"Re I = {checked.re_min:.3g} N s/m"))
+        return ev, best, checked, missed
+
+    def widen(self, missed: _Missed, ev: Evaluation, checked: Verified) -> None:
+        """After the dense check found ``missed`` extremes: their neighbourhoods join the
+        grids (the extreme moves with the tuning), a passivity margin is kept on them when
+        Re I < 0 was missed, and the search's memo starts afresh."""
+        self._progress("tune: the dense check finds " + " and ".join(
+            f"{what} at {f:.4g} Hz" for f, what in missed)
+            + ", between the grid points: the search again, with it")
+        if self.options.passive and checked.re_min < 0 <= ev.re_min:
+            # Re I can sit at 0 over a broad band: keep a margin on the grids
+            self.floor = _FLOOR * self.scale
+        self.extra += [2 * math.pi * f * r for f, _ in missed for r in _CLUSTER]
+        self.memo.clear()
+        self.noisy.clear()
+        self.seen.clear()
+
+    def run(self) -> TuneResult:
+        """Solve the problem: the grid, then the local search and the dense check until the
+        check finds nothing the grids missed (at most ``_EXCHANGES`` searches again)."""
+        x = self.grid()
+        for exchange in range(_EXCHANGES + 1):
+            x = self.local(x)
+            # the grids can step over a narrow extreme: check densely; where the check
+            # finds the error or the passivity margin worse, its frequency joins the grids
+            # and the local search runs again (at most _EXCHANGES times)
+            ev, best, checked, missed = self.check(x)
+            if not missed or exchange == _EXCHANGES or not math.isfinite(checked.error):
+                break
+            self.widen(missed, ev, checked)
+        return self.result(x, ev, best, checked)
+
+    def result(self, x: np.ndarray, ev: Evaluation, best: Design, checked: Verified
+               ) -> TuneResult:
+        """The :class:`TuneResult` of the point ``x`` found (``ev`` its evaluation,
+        ``best`` its design, ``checked`` its dense check)."""
+        c, band, passive = self.controller, self.band_hz, self.options.passive
+        ev = replace(ev, error=max(ev.error, checked.error),
+                     re_min=min(ev.re_min, checked.re_min))
+        bc = best.require_controller()
+        assert bc.P is not None and bc.D is not None
+        stable = ev.rho <= self.limit
+        is_passive = stable and ev.re_min >= 0
+        limits = Limits(self.limit, passive, self.x_limit, self.noise.u_max)
+        reason = refusal_reason(c, self.uncertainty, limits, stable, is_passive, ev,
+                                self.nyq)
+        nominal = ev.error if len(self.believed) == 1 else max(
+            evaluate(best, self.believed[:1], band, extra=tuple(self.extra)).error,
+            verify(best, self.believed[:1], band).error)
+        return TuneResult(
+            P=bc.P, D=bc.D, k_des=c.k_des, objective=ev.error, nominal_objective=nominal,
+            band_hz=band, objective_hz=checked.error_hz, margin=ev.re_min,
+            margin_hz=checked.re_min_hz, stable=stable, passive=is_passive,
+            passivity_required=passive, rho_max=ev.rho, rho_limit=self.limit,
+            u_noise=ev.u_noise, u_noise_max=self.noise.u_max, x_noise=ev.x_noise,
+            x_noise_max=self.noise.x_max, gain_margin=self.options.gain_margin,
+            f_motor_hz=float(10.0 ** x[0]), zeta=float(10.0 ** x[1]),
+            force_psd=best.estimator.force_psd_for(self.order) if c.is_seff else None,
+            on_boundary=self.on_boundary(x), evaluations=self.evaluations, reason=reason,
+            design=best)
+
+    def on_boundary(self, x: np.ndarray) -> tuple[str, ...]:
+        """The search bounds ``x`` is within 2 % (in log coordinates) of."""
+        names = ["f_motor", "zeta", "force_psd"]
+        edge = []
+        for i, (lo, hi) in enumerate(self.bounds):
+            tol = 0.02 * (hi - lo)
+            if x[i] - lo < tol:
+                edge.append(f"{names[i]} lower bound")
+            elif hi - x[i] < tol:
+                edge.append(f"{names[i]} upper bound")
+        return tuple(edge)
+
+
 def tune(design: Design, uncertainty: dict[str, float] | None = None,
          band_hz: tuple[float, float] = DEFAULT_BAND_HZ, passive: bool = True,
          u_noise_max: float | None = None, x_noise_max: float | None = None,
@@ -123,7 +449,8 @@ def tune(design: Design, uncertainty: dict[str, float] | None = None,
          gain_margin: float = GAIN_MARGIN, fidelity_slack: float = FIDELITY_SLACK,
          radius: Callable[[Design], float] | None = None,
          progress: Callable[[str], None] | None = None) -> TuneResult:
-    """Tune the design's controller for the impedance it asks for (see the module).
+    """Tune the design's controller for the impedance it asks for (see the module): the
+    :meth:`Tuner.run` of these parts.
 
     Parameters
     ----------
@@ -169,188 +496,11 @@ def tune(design: Design, uncertainty: dict[str, float] | None = None,
     GainError
         For an invalid request (no controller, a bad band, budget or limit).
     """
-    c = _controller_for_tuning(design)
-    unc = uncertainty or {}
-    believed = box_corners(design.sea, unc)
-    nyq = 0.5 / design.Ts
-    lo_hz, hi_hz = (float(band_hz[0]), float(band_hz[1]))
-    if not (math.isfinite(lo_hz) and math.isfinite(hi_hz) and 0 < lo_hz < hi_hz <= nyq):
-        raise GainError(f"band must satisfy 0 < low < high <= {nyq:g} Hz (Nyquist), got "
-                        f"{lo_hz:g}-{hi_hz:g} Hz")
-    if u_noise_max is not None and not (math.isfinite(u_noise_max) and u_noise_max > 0):
-        raise GainError(f"u_noise_max must be finite and > 0 N, got {u_noise_max!r}")
-    x_limit = math.inf if x_noise_max is None else float(x_noise_max)
-    if not x_limit > 0:
-        raise GainError(f"x_noise_max must be > 0 m, got {x_noise_max!r}")
-    if not (math.isfinite(gain_margin) and gain_margin >= 1.0):
-        raise GainError(f"gain_margin must be finite and >= 1, got {gain_margin!r}")
-    limit = rho_limit(design) if rho_max is None else float(rho_max)
-    if not (0.0 < limit < 1.0):
-        raise GainError(f"rho_max must be in (0, 1), got {rho_max!r}")
-    search_psd = tune_force_psd and c.is_seff
-    order = c.law.force_order
-    psd0 = design.estimator.force_psd_for(order)
-    f_lo, f_hi = f_motor_bounds(design.Ts)
-    bounds = [(math.log10(f_lo), math.log10(f_hi)),
-              (math.log10(ZETA_BOUNDS[0]), math.log10(ZETA_BOUNDS[1]))]
-    if search_psd:
-        bounds.append((math.log10(PSD_FACTOR_BOUNDS[0]), math.log10(PSD_FACTOR_BOUNDS[1])))
-    count = [0]
-    scale = max(design.sea.B_l if c.b_des is None else c.b_des,
-                1e-3 * math.sqrt(c.k_des * design.sea.M_l))
-
-    def candidate(x: Sequence[float] | np.ndarray) -> Design:
-        P, D = default_tuning(design.sea, 10.0 ** x[0], 10.0 ** x[1])
-        d = design.with_controller(c.retuned(P, D))
-        if search_psd:
-            d = d.replace(estimator=replace(design.estimator, force_psd=psd0 * 10.0 ** x[2]))
-        return d
-
-    seen: list[tuple[np.ndarray, float, Evaluation]] = []
-
-    budgets = u_noise_max is not None or math.isfinite(x_limit)
-
-    def penalised(x: Sequence[float] | np.ndarray, noise: bool = budgets
-                  ) -> tuple[float, Evaluation]:
-        total, ev = _penalised(x, noise)
-        seen.append((np.array(x, dtype=float), total, ev))
-        return total, ev
-
-    # the evaluations of this search by point (the same x comes back: brute's best as
-    # Nelder-Mead's start, the noise stage's candidates), with the nominal loop for the
-    # noise a point evaluated without it may need later (the same numbers as afresh)
-    memo: dict[bytes, tuple[Evaluation, Loop | None]] = {}
-    noisy: dict[bytes, Evaluation] = {}
-    # frequencies [rad/s] the grids add: the target's resonance (in the band), then the
-    # extremes the dense check finds between the grid points
-    w_r = target_resonance(design.sea.M_l, c.k_des)
-    floor = [0.0]  # the least Re I on the grids a passive candidate needs [N s/m]
-    extra: list[float] = [w_r] if 2 * math.pi * lo_hz < w_r < 2 * math.pi * hi_hz else []
-
-    def evaluation(x: Sequence[float] | np.ndarray, noise: bool) -> Evaluation:
-        key = np.array(x, dtype=float).tobytes()
-        if key not in memo:
-            memo[key] = evaluate_loop(candidate(x), believed, (lo_hz, hi_hz),
-                                      radius=radius, gain_margin=gain_margin,
-                                      extra=tuple(extra))
-        ev, loop = memo[key]
-        if not noise:
-            return ev
-        if key not in noisy:
-            noisy[key] = with_noise(ev, loop)
-        return noisy[key]
-
-    def _penalised(x: Sequence[float] | np.ndarray, noise: bool
-                   ) -> tuple[float, Evaluation]:
-        count[0] += 1
-        ev = evaluation(x, noise)
-        if not math.isfinite(ev.error):
-            return 10 * _INFEASIBLE + min(ev.rho, 10.0), ev
-        penalty = 0.0
-        if ev.rho > limit:
-            penalty += _INFEASIBLE * (1.0 + (ev.rho - limit) / (1.0 - limit))
-        if passive and ev.re_min < floor[0]:
-            penalty += _INFEASIBLE * (1.0 + min((floor[0] - ev.re_min) / scale, 1e3))
-        if ev.x_noise > x_limit:
-            penalty += _INFEASIBLE * (1.0 + min(math.log10(ev.x_noise / x_limit), 1e3))
-        if u_noise_max is not None and ev.u_noise > u_noise_max:
-            penalty += _INFEASIBLE * (1.0 + min(math.log10(ev.u_noise / u_noise_max), 1e3))
-        return min(ev.error, _INFEASIBLE - 1.0) + penalty, ev
-
-    def objective(x: np.ndarray) -> float:
-        return penalised(x)[0]
-
-    def local(x0: np.ndarray) -> np.ndarray:
-        """Nelder-Mead from x0, then the noise stage."""
-        if progress is not None:
-            progress("tune: local search (bounded Nelder-Mead)")
-        res = minimize_nelder_mead(objective, x0, bounds, xatol=1e-3, fatol=1e-6, maxiter=200)
-        x = res.x if res.fun <= objective(x0) else x0
-        total, ev = penalised(x)
-        if total < _INFEASIBLE and fidelity_slack > 0:
-            # the quietest design whose fidelity is within the slack of the best one: the
-            # objective is nearly flat where the noise gain grows by orders of magnitude
-            tol = ev.error + max(0.1 * ev.error, fidelity_slack)
-
-            def noise(x: np.ndarray) -> float:
-                total, e = penalised(x, True)
-                if total >= _INFEASIBLE:
-                    return total
-                over = max(e.error - tol, 0.0)
-                quiet = math.log10(max(e.u_noise, 1e-300))
-                return quiet + (_INFEASIBLE * (1.0 + over) if over > 0 else 0.0)
-
-            if progress is not None:
-                progress(f"tune: the quietest design within {100 * tol:.3g} % (bounded "
-                         "Nelder-Mead)")
-            near = [s[0] for s in seen if s[1] < _INFEASIBLE and s[2].error <= tol]
-            x1 = min(near, key=noise) if near else x
-            res = minimize_nelder_mead(noise, x1, bounds, xatol=1e-3, fatol=1e-4,
-                                       maxiter=150)
-            if noise(res.x) < noise(x):
-                x = res.x
-        return x
-
-    if progress is not None:
-        progress(f"tune: grid of {math.prod(_GRID[:len(bounds)])} motor modes, "
-                 f"{len(believed)} parameter set(s)")
-    ranges = tuple(slice(lo, hi + 1e-12, (hi - lo) / (n - 1))
-                   for (lo, hi), n in zip(bounds, _GRID, strict=False))
-    x = minimize_on_grid(objective, ranges).x
-    for exchange in range(_EXCHANGES + 1):
-        x = local(x)
-        ev = penalised(x, True)[1]
-        best = candidate(x)
-        # the grids can step over a narrow extreme: check densely; where the check finds
-        # the error or the passivity margin worse, its frequency joins the grids and the
-        # local search runs again (at most _EXCHANGES times)
-        checked = verify(best, believed, (lo_hz, hi_hz))
-        missed = []
-        if checked.error > ev.error * (1 + _MISSED):
-            missed.append((checked.error_hz, f"an error of {100 * checked.error:.3g} %"))
-        if passive and checked.re_min < 0 <= ev.re_min:
-            missed.append((checked.re_min_hz, f"Re I = {checked.re_min:.3g} N s/m"))
-        if not missed or exchange == _EXCHANGES or not math.isfinite(checked.error):
-            break
-        if progress is not None:
-            progress("tune: the dense check finds " + " and ".join(
-                f"{what} at {f:.4g} Hz" for f, what in missed)
-                + ", between the grid points: the search again, with it")
-        if passive and checked.re_min < 0 <= ev.re_min:
-            # Re I can sit at 0 over a broad band: keep a margin on the grids
-            floor[0] = _FLOOR * scale
-        # the extreme moves with the tuning: its neighbourhood joins, not the point alone
-        extra += [2 * math.pi * f * r for f, _ in missed for r in _CLUSTER]
-        memo.clear()
-        noisy.clear()
-        seen.clear()
-    ev = replace(ev, error=max(ev.error, checked.error), re_min=min(ev.re_min, checked.re_min))
-    names = ["f_motor", "zeta", "force_psd"]
-    edge = []
-    for i, (lo, hi) in enumerate(bounds):
-        tol = 0.02 * (hi - lo)
-        if x[i] - lo < tol:
-            edge.append(f"{names[i]} lower bound")
-        elif hi - x[i] < tol:
-            edge.append(f"{names[i]} upper bound")
-    bc = best.require_controller()
-    assert bc.P is not None and bc.D is not None
-    stable = ev.rho <= limit
-    is_passive = stable and ev.re_min >= 0
-    reason = refusal_reason(c, unc, Limits(limit, passive, x_limit, u_noise_max), stable,
-                            is_passive, ev, nyq)
-    nominal = ev.error if len(believed) == 1 else max(
-        evaluate(best, believed[:1], (lo_hz, hi_hz), extra=tuple(extra)).error,
-        verify(best, believed[:1], (lo_hz, hi_hz)).error)
-    return TuneResult(
-        P=bc.P, D=bc.D, k_des=c.k_des, objective=ev.error, nominal_objective=nominal,
-        band_hz=(lo_hz, hi_hz), objective_hz=checked.error_hz, margin=ev.re_min,
-        margin_hz=checked.re_min_hz, stable=stable, passive=is_passive, passivity_required=passive,
-        rho_max=ev.rho, rho_limit=limit, u_noise=ev.u_noise, u_noise_max=u_noise_max,
-        x_noise=ev.x_noise, x_noise_max=x_noise_max, gain_margin=gain_margin,
-        f_motor_hz=float(10.0 ** x[0]), zeta=float(10.0 ** x[1]),
-        force_psd=best.estimator.force_psd_for(order) if c.is_seff else None,
-        on_boundary=tuple(edge), evaluations=count[0], reason=reason, design=best)
+    options = TuneOptions(passive=passive, tune_force_psd=tune_force_psd, rho_max=rho_max,
+                          gain_margin=gain_margin, fidelity_slack=fidelity_slack,
+                          radius=radius, progress=progress)
+    return Tuner(design, band_hz, uncertainty or {}, NoiseBudget(u_noise_max, x_noise_max),
+                 options).run()
 
 
 def tuned_design(design: Design, radius: Callable[[Design], float] | None = None,
