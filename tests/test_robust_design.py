@@ -454,23 +454,19 @@ def test_the_refusal_suggests_a_tolerance_larger_than_the_one_given() -> None:
     """After --band-tolerance 20 % the advice is not 'e.g. 20%' again (issue 24)."""
     from types import SimpleNamespace
 
-    from sea_codegen.cli import tune as cli_tune
+    from sea_codegen.analysis.tuning.fallback import BAND_TOLERANCE, Fallback, larger
+    from sea_codegen.cli.tune import ROBUST_BAND_TOLERANCE
 
-    assert [cli_tune._larger(t) for t in (10, 20, 7.5, 35)] == ["20", "40", "15", "70"]
+    assert ROBUST_BAND_TOLERANCE == BAND_TOLERANCE  # the help text's is the library's
+    assert [larger(t) for t in (10, 20, 7.5, 35)] == ["20", "40", "15", "70"]
     score = SimpleNamespace(margin=-0.5, band_error=0.3)
-    found = cli_tune._Found(SimpleNamespace(score=score), score, 33, 0.05)
     unstable = SimpleNamespace(margin=-1e4, band_error=math.inf)
-    message = cli_tune._refusal(
-        SimpleNamespace(band_tolerance=0.1, band=(0.1, 10.0), design=Path("d.toml"),
-                        params=None), Design(P, Controller("seff-spring", KD)),
-        SimpleNamespace(reason="no P, D"), cli_tune._Found(SimpleNamespace(score=unstable),
-                                                           unstable, 33, 0.2))
+    message = Fallback(SimpleNamespace(score=unstable), unstable, 33, 0.2, (0.1, 10.0), 0.1,
+                       KD).refusal("no P, D", "sea-codegen", "--design d.toml")
     assert "the best reaches unstable or too slow a mode" in message
     assert "holds at ±20 %" in message and "robustness --design d.toml" in message
     for tol, hint in ((0.1, "e.g. 20%"), (0.2, "e.g. 40%")):
-        args = SimpleNamespace(band_tolerance=tol, band=(0.1, 10.0), design=None,
-                               params="simulation")
-        message = cli_tune._refusal(args, Design(P, Controller("seff-spring", KD)),
-                                    SimpleNamespace(reason="no P, D"), found)
+        found = Fallback(SimpleNamespace(score=score), score, 33, 0.05, (0.1, 10.0), tol, KD)
+        message = found.refusal("no P, D", "sea-codegen", "--params simulation")
         assert f"A larger --band-tolerance ({hint})" in message, message
         assert f"--band-tolerance {100 * tol:g}% --resolution 1%" in message

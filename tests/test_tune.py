@@ -7,6 +7,7 @@ import json
 import math
 import shlex
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 import pytest
@@ -95,11 +96,42 @@ def test_refusal_in_text_is_one_error_line(monkeypatch: pytest.MonkeyPatch,
     best = tuning.tune(Design(P, Controller("seff-spring", P.k)))
     refused = dataclasses.replace(best, passive=False,
                                   reason="stable, but not passive: lower k_des")
-    monkeypatch.setattr(tuning, "tune", lambda *a, **k: refused)
+    monkeypatch.setattr(tuning.Tuner, "run", lambda self: refused)
     assert main(["tune", "--params", "simulation", "--k-des", "k"]) == 2
     captured = capsys.readouterr()
     assert captured.out == ""
     assert captured.err == "sea-codegen: error: stable, but not passive: lower k_des\n"
+
+
+def test_the_command_does_not_change_its_arguments(monkeypatch: pytest.MonkeyPatch) -> None:
+    """`tune`'s handler reads its Namespace and writes nothing into it (issue 25): the
+    --band-tolerance default is a value passed on to the one library call, and the
+    parsed options reach it as given."""
+    import copy
+
+    from sea_codegen.cli import build_parser
+    from sea_codegen.cli.tune import run
+
+    class CalledError(Exception):
+        pass
+
+    seen: dict[str, Any] = {}
+
+    def stand_in(*args: Any, **kwargs: Any) -> None:
+        seen.update(kwargs, args=args)
+        raise CalledError
+
+    monkeypatch.setattr(tune, "tune_request", stand_in)
+    args = build_parser().parse_args(["tune", "--params", "simulation", "--k-des", "k",
+                                      "--uncertainty", "5%", "--u-noise-max", "0.5"])
+    before = copy.deepcopy(vars(args))
+    with pytest.raises(CalledError):
+        run(args)
+    assert vars(args) == before
+    assert seen["band_tolerance"] == 0.1 and seen["robust"] is True
+    _, uncertainty, band, noise, options = seen["args"]
+    assert uncertainty == dict.fromkeys(FIELDS, 0.05) and band == (0.1, 10.0)
+    assert noise == tune.NoiseBudget(0.5, None) and options.passive
 
 
 def test_reported_objective_is_the_recomputed_impedance_error() -> None:

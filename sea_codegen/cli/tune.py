@@ -5,12 +5,10 @@ from __future__ import annotations
 
 import argparse
 import json
-import math
 import sys
 import time
-from dataclasses import dataclass, replace
 from pathlib import Path
-from typing import TYPE_CHECKING, Any
+from typing import TYPE_CHECKING
 
 from sea_codegen.cli.inputs import check_out_file, check_plot_file
 from sea_codegen.cli.options import (
@@ -28,14 +26,13 @@ from sea_codegen.cli.options import (
     write_design,
 )
 from sea_codegen.errors import CliError
-from sea_codegen.laws import SEFF_SPRING
-from sea_codegen.params import FIELDS
 
 if TYPE_CHECKING:
     from collections.abc import Callable
 
     from sea_codegen.analysis.tuning import TuneResult
-    from sea_codegen.numeric.design import Controller, Design
+    from sea_codegen.analysis.tuning.fallback import Fallback
+    from sea_codegen.numeric.design import Design
 
 EPILOG = f"""\
 Tunes P [N/m], D [N s/m] so that the implemented loop (the controller at Ts with its
@@ -82,7 +79,9 @@ def parse_radius(text: str) -> float:
 
 
 ROBUST_BAND_TOLERANCE = 0.1
-"""Default ``--band-tolerance`` of the free-gains fallback: 10 % over the task band."""
+"""Default ``--band-tolerance`` of the free-gains fallback: 10 % over the task band (the
+library's :data:`sea_codegen.analysis.tuning.fallback.BAND_TOLERANCE`, written here for
+the help text without importing the analysis)."""
 
 
 def register(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
@@ -129,14 +128,13 @@ def register(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
 
 def run(args: argparse.Namespace) -> int:
     """Tune and print the recommendation (exit 2 with the reason when refused)."""
-    from sea_codegen.analysis.tuning import tune
+    from sea_codegen.analysis.tuning import NoiseBudget, TuneOptions, tune_request
 
     if args.band_tolerance is not None and not args.robust:
         raise CliError("--band-tolerance holds the free-gains fallback, which --no-robust "
                        "turns off: drop one of them")
     tolerance_given = args.band_tolerance is not None
-    if args.band_tolerance is None:
-        args.band_tolerance = ROBUST_BAND_TOLERANCE
+    tolerance = ROBUST_BAND_TOLERANCE if args.band_tolerance is None else args.band_tolerance
     design = design_from_args(args)
     ctrl, _ = controller_from_args(args, design, refuse_bic_above_k=False, retunes=True)
     design = design.with_controller(ctrl)
@@ -144,23 +142,24 @@ def run(args: argparse.Namespace) -> int:
     check_out_file("--out", args.out)
     start = time.perf_counter()
     progress = progress_printer(start, quiet=args.json)
-    result = tune(design, args.uncertainty, band_hz=args.band,
-                  passive=args.passive, u_noise_max=args.u_noise_max,
-                  x_noise_max=args.x_noise_max, tune_force_psd=args.tune_force_psd,
-                  rho_max=args.rho_max, progress=progress)
-    if result.accepted or not _robust_applies(args, ctrl):
-        _draw(args, result, result.design if result.accepted else None, None, progress)
+    options = TuneOptions(passive=args.passive, tune_force_psd=args.tune_force_psd,
+                          rho_max=args.rho_max, progress=progress)
+    answer = tune_request(design, args.uncertainty, args.band,
+                          NoiseBudget(args.u_noise_max, args.x_noise_max), options,
+                          robust=args.robust, band_tolerance=tolerance)
+    result, found = answer.result, answer.fallback
+    if found is None:
+        _draw(args, result, answer.design, None, progress)
         if args.out is not None and result.accepted:
             write_design(result.design, args.out, args,
                          f"objective {100 * result.objective:.4g} % over "
                          f"{result.band_hz[0]:g}-{result.band_hz[1]:g} Hz, margin min Re I "
                          f"{result.margin:.4g} N s/m, spectral radius {result.rho_max:.7f}")
         return _report(args, result, tolerance_given)
-    found = _robust_search(args, design, result, progress)
     note = None if found.best is None else (
         f"free-gains fallback, {100 * found.band_error:.3g} % without model error")
     _draw(args, result, found.best, note, progress)
-    return _report_fallback(args, design, result, found)
+    return _report_fallback(args, result, found)
 
 
 def _draw(args: argparse.Namespace, result: TuneResult, returned: Design | None,
@@ -230,118 +229,18 @@ def _report(args: argparse.Namespace, result: TuneResult, tolerance_given: bool)
     return 0
 
 
-def _robust_applies(args: argparse.Namespace, ctrl: Controller) -> bool:
-    """The fallback runs for a seff-spring request over one uncertainty on all five."""
-    unc = args.uncertainty
-    return (args.robust and ctrl.law is SEFF_SPRING and set(unc) == set(FIELDS)
-            and len(set(unc.values())) == 1 and next(iter(unc.values())) > 0)
-
-
-@dataclass(frozen=True)
-class _Found:
-    """What the free-gains fallback found: the search's result ``r`` (a
-    :class:`~sea_codegen.analysis.tuning.robust.SearchResult`), its dense second check ``fresh``,
-    the number of box points, and, when it holds, the design ``best`` with its worst-case
-    ``margin`` [N s/m] and band errors (nominal, over the box)."""
-
-    r: Any
-    fresh: Any
-    n_pts: int
-    delta: float
-    best: Design | None = None
-    margin: float = math.nan
-    band_error: float = math.nan
-    box_error: float = math.nan
-
-
-def _robust_search(args: argparse.Namespace, design: Design, result: TuneResult,
-                   progress: Callable[[str], None]) -> _Found:
-    """No P, D holds over the box: search the free gains too (the robustness study's best
-    family with the paper's sensors, docs/robustness.md)."""
-    from sea_codegen.analysis.fidelity import worst_error
-    from sea_codegen.analysis.tuning.robust import FAMILIES, BandFidelity, check, points, search
-    from sea_codegen.numeric.design import Controller as Ctrl
-
-    c = design.require_controller()
-    delta = float(next(iter(args.uncertainty.values())))
-    progress("tune: no P, D holds over the box; searching the gains on xdot_l and f_ext "
-             "too (robustness family paper+gains)")
-    fidelity = BandFidelity(args.band_tolerance, args.band)
-    family = FAMILIES["paper+gains"]
-    r, _ = search(design.sea, c.k_des, delta, family, design.estimator, design.Ts,
-                  progress=progress, fidelity=fidelity)
-    if not r.robust:
-        # the search from the grid is local: continue from smaller boxes, each search
-        # starting from the design robust at the one before (as robustness's ladder)
-        progress("tune: none from the grid; continuing from ±25, 50, 75 % of the box")
-        start = None
-        for frac in (0.25, 0.5, 0.75, 1.0):
-            r2, x2 = search(design.sea, c.k_des, frac * delta, family, design.estimator,
-                            design.Ts, start=start, progress=progress, fidelity=fidelity)
-            if frac == 1.0 and (r2.robust or r2.score.margin > r.score.margin):
-                r = r2  # robust, or the better failure to report
-            if not r2.robust:
-                break
-            start = x2
-    n_pts = len(points(design.sea, delta))
-    fresh = check(design.sea, c.k_des, r, Ts=design.Ts) if r.robust else r.score
-    if not r.robust or fresh.margin < 0:
-        return _Found(replace(r, score=fresh) if r.robust else r, fresh, n_pts, delta)
-    cand = r.candidate
-    P, D = cand.tuning(design.sea)
-    best = design.with_controller(Ctrl(SEFF_SPRING, c.k_des, P=P, D=D, u_max=c.u_max,
-                                       force_gain=cand.force_factor,
-                                       velocity_gain=cand.velocity_offset))
-    # the margin the dense second check found (at the corners and fresh draws), the least
-    return _Found(r, fresh, n_pts, delta, best, min(r.score.margin, fresh.margin),
-                  worst_error(best, band_hz=args.band),  # nominal, as tune's objective
-                  worst_error(best, args.uncertainty, args.band))  # over the box, as tune's
-
-
-def _refusal(args: argparse.Namespace, design: Design, result: TuneResult,
-             found: _Found) -> str:
-    """The error message when no free-gains design holds either."""
-    r, tol = found.r, 100 * args.band_tolerance
-    band = (f"{100 * r.score.band_error:.3g} % off the target over "
-            f"{args.band[0]:g}-{args.band[1]:g} Hz; --band-tolerance {tol:g} %")
-    if r.score.margin < -1e3:
-        why = "unstable or too slow a mode"
-    elif r.score.margin >= 0:  # passive over the box, but not the impedance asked for
-        why = f"min Re I = {r.score.margin:.3g} N s/m, but renders {band}"
-    else:
-        why = f"min Re I = {r.score.margin:.3g} N s/m ({band})"
-    where = (f"--design {args.design}" if args.design is not None
-             else f"--params {args.params}")
-    k_des = design.require_controller().k_des
-    return (f"{result.reason}. With the gains on xdot_l and f_ext free as well (family "
-            f"paper+gains, {found.n_pts} points of the box, held to --band-tolerance "
-            f"{tol:g} %) the best reaches {why}: no design of the families tried holds at "
-            f"±{100 * found.delta:g} % within that band tolerance. A larger --band-tolerance "
-            f"(e.g. {_larger(tol)}%) trades the rendered band for robustness; the largest "
-            f"uncertainty a design tolerates: `{PROG} robustness {where} --k-des {k_des:g} "
-            f"--band-tolerance {tol:g}% --resolution 1%` (minutes). With the paper's sensors "
-            "the spring force is inferred through the motor model, so M_m and k errors pass "
-            "through the gains; a load encoder, --family load-encoder+noise, analysis only, "
-            "tolerates more: docs/robustness.md")
-
-
-def _larger(tolerance_pct: float) -> str:
-    """A --band-tolerance [%] to suggest above ``tolerance_pct``: twice it, rounded to two
-    significant digits (10 -> 20, 20 -> 40, 7.5 -> 15)."""
-    return f"{float(f'{2 * tolerance_pct:.2g}'):g}"
-
-
-def _report_fallback(args: argparse.Namespace, design: Design, result: TuneResult,
-                     found: _Found) -> int:
+def _report_fallback(args: argparse.Namespace, result: TuneResult, found: Fallback) -> int:
     """Print (and with --out write) the free-gains design, or the refusal; the exit code."""
-    from sea_codegen.analysis.tuning.robust import CHECK_DRAWS
+    from sea_codegen.analysis.tuning.fallback import CHECK_DRAWS, FAMILY
 
     r, best = found.r, found.best
     if best is None:
-        message = _refusal(args, design, result, found)
+        where = (f"--design {args.design}" if args.design is not None
+                 else f"--params {args.params}")
+        message = found.refusal(result.reason, PROG, where)
         if args.json:
             out = result.as_json_dict()
-            out.update(reason=message, robust_family="paper+gains",
+            out.update(reason=message, robust_family=FAMILY,
                        robust_margin=r.score.margin)
             print(json.dumps(out))
         else:
@@ -356,7 +255,7 @@ def _report_fallback(args: argparse.Namespace, design: Design, result: TuneResul
                      f"family paper+gains), worst-case margin {found.margin:.4g} N s/m, "
                      f"objective {100 * found.box_error:.4g} % over the box")
     if args.json:
-        print(json.dumps(_fallback_json(args, found)))
+        print(json.dumps(found.as_json_dict()))
         return 0
     print(f"P = {P:.6g} N/m, D = {D:.6g} N s/m, force_gain = {cand.force_factor:.4g}, "
           f"velocity_gain = {cand.velocity_offset:.4g} N s/m for seff-spring, k_des = "
@@ -370,25 +269,9 @@ def _report_fallback(args: argparse.Namespace, design: Design, result: TuneResul
     print(f"fidelity: worst |I - I_t|/|I_t| = {100 * found.box_error:.3g} % over the box, "
           f"{100 * found.band_error:.3g} % without error, over "
           f"{args.band[0]:g}-{args.band[1]:g} Hz (the latter held to --band-tolerance "
-          f"{100 * args.band_tolerance:g} %; the P, D tuning of the first stage renders "
+          f"{100 * found.band_tolerance:g} %; the P, D tuning of the first stage renders "
           f"{100 * result.nominal_objective:.3g} % without model error: robustness is bought "
           "with rendered damping; check the band you need, e.g. sea-codegen simulate "
           "--design FILE)")
     _files(args)
     return 0
-
-
-def _fallback_json(args: argparse.Namespace, found: _Found) -> dict[str, Any]:
-    """The ``--json`` answer of a free-gains design."""
-    assert found.best is not None
-    c, r = found.best.require_controller(), found.r
-    cand = r.candidate
-    return {"accepted": True, "family": "paper+gains", "law": SEFF_SPRING.name, "stable": True,
-            "passive": True, "P": c.P, "D": c.D, "k_des": c.k_des,
-            "nominal_band_error": found.band_error, "band_error": found.box_error,
-            "band_hz": list(args.band), "band_tolerance": args.band_tolerance,
-            "force_gain": cand.force_factor, "velocity_gain": cand.velocity_offset,
-            "f_motor_hz": cand.f_motor_hz, "zeta": cand.zeta, "margin": found.margin,
-            "rho_max": r.score.rho, "stiffness_error": r.score.stiffness_error,
-            "uncertainty": found.delta, "points": found.n_pts,
-            "checked_margin": found.fresh.margin}

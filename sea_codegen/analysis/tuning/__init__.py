@@ -6,10 +6,13 @@ The subpackage, by what each module does:
 
 - :mod:`~sea_codegen.analysis.tuning.tuner`: the fidelity tuner, a
   :class:`~sea_codegen.analysis.tuning.tuner.Tuner` with a method per stage (grid, local
-  search, noise stage, dense check), and :func:`tune`, :func:`tuned_design`,
-  :func:`tuned` over it;
+  search, noise stage, dense check, free-gains fallback), :func:`tune`,
+  :func:`tuned_design`, :func:`tuned` over it, and :func:`tune_request`, the one call of
+  ``sea-codegen tune``;
 - :mod:`~sea_codegen.analysis.tuning.result`: what one tuning returns
   (:class:`TuneResult`) and the sentence of a refusal;
+- :mod:`~sea_codegen.analysis.tuning.fallback`: the free-gains fallback of
+  ``sea-codegen tune`` (the robustness search continued from smaller boxes);
 - :mod:`~sea_codegen.analysis.tuning.robust` and
   :mod:`~sea_codegen.analysis.tuning.families`: the robustness search (``sea-codegen
   robustness``), its design families and the believed parameter sets of a box;
@@ -35,9 +38,11 @@ from sea_codegen.analysis.tuning.tuner import (
     PSD_FACTOR_BOUNDS,
     ZETA_BOUNDS,
     NoiseBudget,
+    TuneAnswer,
     TuneOptions,
     Tuner,
     tune,
+    tune_request,
     tuned,
     tuned_design,
 )
@@ -45,6 +50,7 @@ from sea_codegen.numeric.gains import default_tuning
 from sea_codegen.params import box_corners
 
 __all__ = ["DEFAULT_BAND_HZ", "FIDELITY_SLACK", "GAIN_MARGIN", "PSD_FACTOR_BOUNDS",
-           "ZETA_BOUNDS", "Limits", "NoiseBudget", "TuneOptions", "TuneResult", "Tuner",
-           "box_corners", "default_tuning", "f_motor_bounds", "refusal_reason",
-           "target_impedance", "tune", "tuned", "tuned_design", "worst_error"]
+           "ZETA_BOUNDS", "Limits", "NoiseBudget", "TuneAnswer", "TuneOptions", "TuneResult",
+           "Tuner", "box_corners", "default_tuning", "f_motor_bounds", "refusal_reason",
+           "target_impedance", "tune", "tune_request", "tuned", "tuned_design",
+           "worst_error"]

@@ -70,18 +70,19 @@ from sea_codegen.analysis.fidelity import (
     with_noise,
     worst_error,
 )
+from sea_codegen.analysis.tuning.fallback import BAND_TOLERANCE, Fallback, free_gains
 from sea_codegen.analysis.tuning.result import Limits, TuneResult, refusal_reason
 from sea_codegen.errors import GainError, SimulationError
-from sea_codegen.laws import Law, law_named
+from sea_codegen.laws import SEFF_SPRING, Law, law_named
 from sea_codegen.numeric.design import Controller, Design
 from sea_codegen.numeric.gains import default_tuning
 from sea_codegen.numeric.search import minimize_nelder_mead, minimize_on_grid
-from sea_codegen.params import SeaParams, box_corners
+from sea_codegen.params import FIELDS, SeaParams, box_corners
 from sea_codegen.sim.loop import Loop
 
-__all__ = ["DEFAULT_BAND_HZ", "NoiseBudget", "TuneOptions", "TuneResult", "Tuner",
-           "default_tuning", "target_impedance", "tune", "tuned", "tuned_design",
-           "worst_error"]
+__all__ = ["DEFAULT_BAND_HZ", "NoiseBudget", "TuneAnswer", "TuneOptions", "TuneResult",
+           "Tuner", "default_tuning", "target_impedance", "tune", "tune_request", "tuned",
+           "tuned_design", "worst_error"]
 
 FIDELITY_SLACK = 1e-3
 """Default fidelity slack of the noise stage: the quietest design whose objective is within
@@ -176,8 +177,9 @@ class Tuner:
     The problem is the typed parts given; :meth:`run` solves it, a method per stage:
     :meth:`grid` (the coarse grid), :meth:`local` (bounded Nelder-Mead, then
     :meth:`quietest`, the noise stage), :meth:`check` (the dense check over the box) and
-    :meth:`widen` (the frequencies the check adds to the grids), :meth:`result`. A
-    Tuner is used for one :meth:`run` (its state is the search's).
+    :meth:`widen` (the frequencies the check adds to the grids), :meth:`result`; the
+    free-gains fallback of ``sea-codegen tune`` is :meth:`fallback`. A Tuner is used for
+    one :meth:`run` (its state is the search's).
 
     Attributes
     ----------
@@ -441,6 +443,20 @@ class Tuner:
                 edge.append(f"{names[i]} upper bound")
         return tuple(edge)
 
+    def fallback_applies(self) -> bool:
+        """The free-gains fallback runs for a seff-spring request over one uncertainty on
+        all five parameters (:mod:`~sea_codegen.analysis.tuning.fallback`)."""
+        unc = self.uncertainty
+        return (self.controller.law is SEFF_SPRING and set(unc) == set(FIELDS)
+                and len(set(unc.values())) == 1 and next(iter(unc.values())) > 0)
+
+    def fallback(self, band_tolerance: float = BAND_TOLERANCE) -> Fallback:
+        """The fallback ladder: no P, D holds over the box, so search the free gains too
+        (:func:`~sea_codegen.analysis.tuning.fallback.free_gains`), the design's
+        rendered band held to ``band_tolerance`` (relative, 0.1 = 10 %)."""
+        return free_gains(self.design, self.uncertainty, self.band_hz, band_tolerance,
+                          self._progress)
+
 
 def tune(design: Design, uncertainty: dict[str, float] | None = None,
          band_hz: tuple[float, float] = DEFAULT_BAND_HZ, passive: bool = True,
@@ -501,6 +517,69 @@ def tune(design: Design, uncertainty: dict[str, float] | None = None,
                           radius=radius, progress=progress)
     return Tuner(design, band_hz, uncertainty or {}, NoiseBudget(u_noise_max, x_noise_max),
                  options).run()
+
+
+@dataclass(frozen=True)
+class TuneAnswer:
+    """The answer of :func:`tune_request`.
+
+    Attributes
+    ----------
+    result : TuneResult
+        The P, D tuner's.
+    fallback : Fallback or None
+        The free-gains fallback's, when it ran (no P, D held over a uniform box).
+    """
+
+    result: TuneResult
+    fallback: Fallback | None = None
+
+    @property
+    def design(self) -> Design | None:
+        """The design the request returns: the tuner's when accepted, else the
+        fallback's (None when neither holds)."""
+        if self.fallback is not None:
+            return self.fallback.best
+        return self.result.design if self.result.accepted else None
+
+
+def tune_request(design: Design, uncertainty: dict[str, float],
+                 band_hz: tuple[float, float] = DEFAULT_BAND_HZ,
+                 noise: NoiseBudget | None = None, options: TuneOptions | None = None,
+                 robust: bool = True, band_tolerance: float = BAND_TOLERANCE) -> TuneAnswer:
+    """What ``sea-codegen tune`` computes: :meth:`Tuner.run`, then, when it is refused for a
+    seff-spring request over one uncertainty on all five parameters and ``robust``, the
+    free-gains fallback (:meth:`Tuner.fallback`, the band held to ``band_tolerance``,
+    relative).
+
+    Parameters
+    ----------
+    design : Design
+        The actuator, estimator and Ts with the controller whose target is kept.
+    uncertainty : dict of str to float
+        Relative errors of the controller's parameters (each in [0, 1)).
+    band_hz : (float, float)
+        Task band [Hz].
+    noise : NoiseBudget, optional
+        The noise budgets [N], [m] (default: none).
+    options : TuneOptions, optional
+        The other constraints and knobs (default :class:`TuneOptions`).
+    robust : bool
+        Whether the free-gains fallback may run.
+    band_tolerance : float
+        The fallback's largest worst relative error over the band without model error.
+
+    Returns
+    -------
+    TuneAnswer
+        The tuner's result and the fallback's, if it ran.
+    """
+    tuner = Tuner(design, band_hz, uncertainty, noise or NoiseBudget(),
+                  options or TuneOptions())
+    result = tuner.run()
+    if result.accepted or not (robust and tuner.fallback_applies()):
+        return TuneAnswer(result)
+    return TuneAnswer(result, tuner.fallback(band_tolerance))
 
 
 def tuned_design(design: Design, radius: Callable[[Design], float] | None = None,
