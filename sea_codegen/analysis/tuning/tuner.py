@@ -12,8 +12,8 @@ target :math:`I_t(s) = M_l s + b + k_{des}/s` (``b = b_des``, or ``B_l`` for a s
         \\frac{|I_\\Delta(j2\\pi f) - I_t(j2\\pi f)|}{|I_t(j2\\pi f)|}
 
 over the task band (default 0.1-10 Hz) and over the uncertainty box (the controller built
-for every corner of the relative errors, :func:`~sea_codegen.analysis.passivity.
-box_corners`, running on the nominal plant), subject to
+for every corner of the relative errors, :func:`~sea_codegen.params.box_corners`,
+running on the nominal plant), subject to
 
 (a) stability with a margin: spectral radius <= ``rho_max`` at every point of the box;
     by default (:func:`rho_limit`) every mode of the loop must decay at least half as fast
