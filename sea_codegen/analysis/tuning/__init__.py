@@ -9,7 +9,7 @@ The subpackage, by what each module does:
   search, noise stage, dense check, free-gains fallback), :func:`tune`,
   :func:`tuned_design`, :func:`tuned` over it, and :func:`tune_request`, the one call of
   ``sea-codegen tune``;
-- :mod:`~sea_codegen.analysis.tuning.result`: what one tuning returns
+- :mod:`~sea_codegen.analysis.tuning.outcome`: what one tuning returns
   (:class:`TuneResult`) and the sentence of a refusal;
 - :mod:`~sea_codegen.analysis.tuning.fallback`: the free-gains fallback of
   ``sea-codegen tune`` (the robustness search continued from smaller boxes);
@@ -31,7 +31,7 @@ from sea_codegen.analysis.fidelity import (
     target_impedance,
     worst_error,
 )
-from sea_codegen.analysis.tuning.result import Limits, TuneResult, refusal_reason
+from sea_codegen.analysis.tuning.outcome import Limits, TuneResult, refusal_reason
 from sea_codegen.analysis.tuning.tuner import (
     FIDELITY_SLACK,
     GAIN_MARGIN,

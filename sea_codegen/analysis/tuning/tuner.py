@@ -71,7 +71,7 @@ from sea_codegen.analysis.fidelity import (
     worst_error,
 )
 from sea_codegen.analysis.tuning.fallback import BAND_TOLERANCE, Fallback, free_gains
-from sea_codegen.analysis.tuning.result import Limits, TuneResult, refusal_reason
+from sea_codegen.analysis.tuning.outcome import Limits, TuneResult, refusal_reason
 from sea_codegen.errors import GainError, SimulationError
 from sea_codegen.laws import SEFF_SPRING, Law, law_named
 from sea_codegen.numeric.design import Controller, Design
