@@ -18,7 +18,8 @@ import dataclasses
 
 import numpy as np
 
-from sea_codegen.numeric.design import Controller, Design, load_design
+from sea_codegen.design import Controller, Design
+from sea_codegen.designfile import load_design
 from sea_codegen.params import SeaParams
 from sea_codegen.sim.loop import Loop, assemble_loop, loop_impedance, sampled_impedance
 

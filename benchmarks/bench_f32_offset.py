@@ -32,7 +32,8 @@ import math
 import numpy as np
 
 from sea_codegen.codegen.cbuild import load_step
-from sea_codegen.numeric.design import Design
+from sea_codegen.design import Design
+from sea_codegen.numeric import baked
 from sea_codegen.params import SeaParams
 from sea_codegen.reference import OK, step_error_bound
 
@@ -50,7 +51,7 @@ def _noise(ticks: int, Ts: float, q: float) -> dict[str, np.ndarray]:
 
 def measure(X: float, ticks: int) -> dict[str, float]:
     """The four figures of the table for the offset ``X`` [m]."""
-    d = Design(SeaParams.preset("simulation")).seff_step(voigt=False)
+    d = baked.seff_step(Design(SeaParams.preset("simulation")), voigt=False)
     f32, f64, one = (load_step(n) for n in ("seff_spring_f32", "seff_spring", "seff_spring_f32"))
     tuning = (2.0 * d.params.k, 4000.0, 60.0)
     K = f64.all_gains(tuning)

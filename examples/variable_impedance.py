@@ -31,7 +31,7 @@ import numpy as np
 
 from sea_codegen.analysis.tuning import tuned
 from sea_codegen.codegen.cbuild import load_step
-from sea_codegen.numeric.design import Controller, Design
+from sea_codegen.design import Controller, Design
 from sea_codegen.params import SeaParams
 from sea_codegen.plant import held_over_sample
 from sea_codegen.sim import run as sim

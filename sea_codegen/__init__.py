@@ -2,14 +2,15 @@
 
 Layers, in the order the data flows (each imports only the ones before it):
 
-``params``, ``model``, ``plant``, ``errors``
-    The actuator (SI), the symbolic two-mass model (1)/(2)/(8), the numeric plant.
+``params``, ``laws``, ``design``, ``designfile``, ``model``, ``plant``, ``errors``, ``gen/``
+    The actuator (SI), the laws, the design as a value and its TOML file, the symbolic
+    two-mass model (1)/(2)/(8), the generated formulas, the numeric plant.
 ``derive/``
     SymPy derivations of every result of the paper, and ``paper``: the printed equations.
 ``errata/``
     The printed equations checked against the derivations; writes ``derivations/``.
 ``numeric/``
-    The Kalman filter, the gains, the step designs and :class:`Design` (one TOML file).
+    The Kalman filter, the gains, the step designs, what a design bakes in (``baked``).
 ``reference``
     The NumPy reference of the generated step.
 ``codegen/``
@@ -51,8 +52,8 @@ if TYPE_CHECKING:
     from sea_codegen.analysis.tuning import TuneResult, tune, tuned_design
     from sea_codegen.codegen.backend import load_design_step
     from sea_codegen.codegen.emit import step_designs, write_generated
-    from sea_codegen.numeric.design import Controller, Design, load_design
-    from sea_codegen.numeric.estimator import NoiseSpec
+    from sea_codegen.design import Controller, Design, NoiseSpec
+    from sea_codegen.designfile import load_design, save_design
     from sea_codegen.numeric.gains import SeffGains, seff_gains
     from sea_codegen.sim.loop import Environment, closed_loop, rendered_impedance, sampled_impedance
     from sea_codegen.sim.loop_tracking import tracking_response
@@ -60,10 +61,11 @@ if TYPE_CHECKING:
     from sea_codegen.sim.trajectory import chirp_reference, min_jerk
 
 _LAZY: dict[str, str] = {
-    "Controller": "sea_codegen.numeric.design",
-    "Design": "sea_codegen.numeric.design",
-    "load_design": "sea_codegen.numeric.design",
-    "NoiseSpec": "sea_codegen.numeric.estimator",
+    "Controller": "sea_codegen.design",
+    "Design": "sea_codegen.design",
+    "load_design": "sea_codegen.designfile",
+    "save_design": "sea_codegen.designfile",
+    "NoiseSpec": "sea_codegen.design",
     "SeffGains": "sea_codegen.numeric.gains",
     "seff_gains": "sea_codegen.numeric.gains",
     "Environment": "sea_codegen.sim.loop",
@@ -125,6 +127,7 @@ __all__ = [
     "min_jerk",
     "rendered_impedance",
     "sampled_impedance",
+    "save_design",
     "seff_gains",
     "simulate",
     "step_designs",

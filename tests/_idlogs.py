@@ -11,7 +11,7 @@ import numpy as np
 import numpy.typing as npt
 
 from sea_codegen.analysis.traces import write_traces_csv
-from sea_codegen.numeric.design import Controller, Design
+from sea_codegen.design import Controller, Design
 from sea_codegen.numeric.gains import default_tuning
 from sea_codegen.params import FIELDS, SeaParams
 from sea_codegen.plant import numeric_plant, zoh

@@ -11,10 +11,11 @@ import control
 import numpy as np
 import pytest
 
+from sea_codegen import designfile
 from sea_codegen.analysis.bode import frequencies, impedance_curves
 from sea_codegen.analysis.fidelity import target_impedance
 from sea_codegen.cli import main
-from sea_codegen.numeric.design import Controller, Design
+from sea_codegen.design import Controller, Design
 from sea_codegen.params import SeaParams, box_corners
 from sea_codegen.sim.loop import rendered_impedance, sampled_impedance
 
@@ -51,7 +52,7 @@ def test_curves_are_the_sampled_loops_impedance_and_its_target() -> None:
 
 
 def test_command_prints_and_draws(capsys: pytest.CaptureFixture[str], tmp_path: Path) -> None:
-    path = DESIGN.write(tmp_path / "d.toml")
+    path = designfile.save(DESIGN, tmp_path / "d.toml")
     png = tmp_path / "bode.png"
     assert main(["impedance", "--design", str(path), "--uncertainty", "5%", "--plot",
                  str(png)]) == 0

@@ -29,6 +29,7 @@ import pytest
 from sea_codegen.cli import main
 from sea_codegen.cli.types import Amount, parse_damping, parse_real, parse_stiffness
 from sea_codegen.errors import GainError, SeaCodegenError
+from sea_codegen.numeric import baked
 from sea_codegen.params import SeaParams
 
 SIM = SeaParams.preset("simulation")  # k = 3858 N/m, B_l = 4.933 N s/m
@@ -518,10 +519,10 @@ def test_real_gains_json_shape(capsys: pytest.CaptureFixture[str]) -> None:
                          "convention", "reference_convention"}
     assert data["law"] == "seff-spring"
     # the reference gains are the ones the simulation and the C use
-    from sea_codegen.numeric.design import Controller, Design
+    from sea_codegen.design import Controller, Design
 
     d = Design(SIM, Controller("seff-spring", 7716.0, P=4000.0, D=60.0))
-    assert data["K"] + data["K_r"] == list(d.all_gains())
+    assert data["K"] + data["K_r"] == list(baked.all_gains(d))
     assert data["state"] == list(SPRING_STATE)
     assert len(data["K"]) == len(SPRING_STATE)
     assert all(isinstance(v, float) for v in data["K"])

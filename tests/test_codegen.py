@@ -12,6 +12,7 @@ from pathlib import Path
 import pytest
 
 from sea_codegen.codegen import emit
+from sea_codegen.numeric import baked
 
 ROOT = Path(__file__).resolve().parent.parent
 COMMITTED = ROOT / "generated"
@@ -118,7 +119,7 @@ def test_generate_design_writes_its_tuning_for_the_firmware(tmp_path: Path) -> N
     import numpy as np
 
     from sea_codegen.cli import main
-    from sea_codegen.numeric.design import load_design
+    from sea_codegen.designfile import load_design
     from sea_codegen.numeric.gains import seff_gains
 
     src = Path(__file__).resolve().parent.parent / "examples" / "my_design.toml"
@@ -145,7 +146,7 @@ def test_generate_design_writes_its_tuning_for_the_firmware(tmp_path: Path) -> N
     design = load_design(src)
     c = design.require_controller()
     g = seff_gains(design.sea, c.k_des, *c.require_tuning())
-    want = np.concatenate([design.gains(), g.K_r])  # the feedback, then the reference gains
+    want = np.concatenate([baked.gains(design), g.K_r])  # the feedback, then the reference gains
     assert K.shape == want.shape
     np.testing.assert_allclose(K, want, rtol=1e-5, atol=1e-6 * float(np.max(np.abs(want[:5]))))
 
@@ -181,7 +182,7 @@ def test_float_literal_is_always_a_c_floating_constant() -> None:
 def test_design_header_with_integer_values_compiles(tmp_path: Path) -> None:
     """A design whose tuning and u_max are integer-valued (u_max = 10.0 was written
     ``10f``) gives a sea_design.h that compiles and holds those values."""
-    from sea_codegen.numeric.design import load_design
+    from sea_codegen.designfile import load_design
 
     src = (ROOT / "examples" / "my_design.toml").read_text()
     src = re.sub(r"(?m)^P = .*$", "P = -588.0", src)
@@ -241,7 +242,7 @@ def test_embedding_doc_handler_compiles_with_sea_design(tmp_path: Path) -> None:
     step, the sea_design.h of examples/my_design.toml); the handler counts consecutive
     rejections only (a good tick restarts the count) and latches the safe state (drive
     off, u = 0) after MAX_REJECTED of them."""
-    from sea_codegen.numeric.design import load_design
+    from sea_codegen.designfile import load_design
 
     doc = (ROOT / "docs" / "embedding.md").read_text(encoding="utf-8")
     section = doc[doc.index("## An interrupt handler"):doc.index("## Keep positions near zero")]

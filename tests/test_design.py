@@ -8,10 +8,11 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from sea_codegen import Controller, Design, NoiseSpec, load_design
+from sea_codegen import Controller, Design, NoiseSpec, designfile, load_design
 from sea_codegen.cli import build_parser, main
 from sea_codegen.cli.options import design_from_args
 from sea_codegen.errors import GainError, ParameterError
+from sea_codegen.numeric import baked
 from sea_codegen.params import SeaParams
 
 SIM = SeaParams.preset("simulation")
@@ -41,10 +42,10 @@ def _random_design(rng: np.random.Generator) -> Design:
 @pytest.mark.parametrize("seed", range(20))
 def test_toml_round_trips_exactly(tmp_path: Path, seed: int) -> None:
     design = _random_design(np.random.default_rng(seed))
-    path = design.write(tmp_path / "d.toml")
+    path = designfile.save(design, tmp_path / "d.toml")
     back = load_design(path)
     assert back == design
-    assert back.to_toml() == design.to_toml()
+    assert designfile.dumps(back) == designfile.dumps(design)
 
 
 def test_sea_only_file_is_a_design_and_a_parameter_file(tmp_path: Path) -> None:
@@ -55,7 +56,7 @@ def test_sea_only_file_is_a_design_and_a_parameter_file(tmp_path: Path) -> None:
     assert d.controller is None and d.Ts == 1e-3 and d.estimator == NoiseSpec()
     assert SeaParams.load(str(path)) == SIM
     with pytest.raises(GainError, match=r"no controller.*\[controller\]"):
-        d.gains()
+        baked.gains(d)
 
 
 SPRING = "[controller]\nlaw = 'seff-spring'\n"
@@ -103,7 +104,7 @@ def _args(argv: list[str]) -> Design:
 def test_every_stage_takes_a_design_and_flags_override_it(tmp_path: Path, command: str) -> None:
     design = Design(SIM.scaled(k=1.5), Controller("seff-spring", 5000.0, P=100.0, D=50.0),
                     NoiseSpec(accel_variance=0.001), 5e-4)
-    path = design.write(tmp_path / "mine.toml")
+    path = designfile.save(design, tmp_path / "mine.toml")
     extra = ["--table2"] if command == "simulate" else []
     assert _args([command, *extra, "--design", str(path)]) == design
     over = _args([command, *extra, "--design", str(path), "--params", "experiment"])
@@ -116,7 +117,7 @@ def test_every_stage_takes_a_design_and_flags_override_it(tmp_path: Path, comman
 def test_gains_takes_the_controller_from_the_design(tmp_path: Path,
                                                     capsys: pytest.CaptureFixture[str]) -> None:
     design = Design(SIM, Controller("seff-voigt", 2 * SIM.k, b_des=9.0, P=4000.0, D=60.0))
-    path = design.write(tmp_path / "d.toml")
+    path = designfile.save(design, tmp_path / "d.toml")
     assert main(["gains", "--design", str(path), "--json"]) == 0
     from_file = capsys.readouterr().out
     assert main(["gains", "--params", "simulation", "--k-des", "2k", "--b-des", "9",
@@ -131,7 +132,7 @@ def test_gains_takes_the_controller_from_the_design(tmp_path: Path,
 
 def test_generate_bakes_the_design_in_and_names_it(tmp_path: Path) -> None:
     design = Design(SIM.scaled(M_m=1.2), estimator=NoiseSpec(accel_variance=0.002), Ts=5e-4)
-    path = design.write(tmp_path / "mine.toml")
+    path = designfile.save(design, tmp_path / "mine.toml")
     out = tmp_path / "c"
     assert main(["generate", "--design", str(path), "--out", str(out)]) == 0
     header = (out / "seff_spring_api.h").read_text()

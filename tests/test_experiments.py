@@ -11,7 +11,7 @@ import pytest
 
 from sea_codegen.analysis import experiments as ex
 from sea_codegen.analysis.noise import noise_table
-from sea_codegen.numeric.design import Design
+from sea_codegen.design import Design
 from sea_codegen.params import SeaParams
 
 SIM = SeaParams.preset("simulation")

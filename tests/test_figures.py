@@ -22,7 +22,7 @@ from sea_codegen.analysis.table2 import TABLE2_CASES, Table2Row, case_controller
 from sea_codegen.analysis.tuning import tuned, tuned_design
 from sea_codegen.cli import main
 from sea_codegen.derive.paper import table2 as paper_table2
-from sea_codegen.numeric.design import Controller, Design
+from sea_codegen.design import Controller, Design
 from sea_codegen.params import FIELDS, SeaParams
 from sea_codegen.sim import run as sim
 from sea_codegen.sim.loop import Sensors, sampled_impedance

@@ -22,7 +22,9 @@ from pathlib import Path
 import numpy as np
 import pytest
 
+from sea_codegen import designfile
 from sea_codegen.codegen import emulator
+from sea_codegen.numeric import baked
 from sea_codegen.numeric.gains import seff_gains
 from sea_codegen.numeric.steps import StepDesign, design_bic_step, design_step
 from sea_codegen.params import SeaParams
@@ -307,16 +309,16 @@ def test_free_gains_design_firmware_matches_reference(tmp_path: Path) -> None:
     float32 gains (not (15)'s), and every tick of a closed-loop sensor record with a moving
     reference agrees with the NumPy reference within the float32 one-step bound."""
     from sea_codegen.cli import main
-    from sea_codegen.numeric.design import Controller, Design
+    from sea_codegen.design import Controller, Design
 
     design = Design(PARAMS, Controller("seff-spring", 2 * PARAMS.k, P=7893.13, D=234.0,
                                        force_gain=1.532, velocity_gain=-4.843))
-    src = design.write(tmp_path / "free.toml")
+    src = designfile.save(design, tmp_path / "free.toml")
     gen, out = tmp_path / "gen", tmp_path / "fw"
     assert main(["generate", "--design", str(src), "--out", str(gen)]) == 0
     elf = emulator.build_firmware(out, gen)["seff_spring"]  # the design's C, not generated/
-    d = design.seff_step()
-    K64 = design.all_gains()
+    d = baked.seff_step(design)
+    K64 = baked.all_gains(design)
     tuning = (2 * PARAMS.k, 7893.13, 234.0)
     g15 = seff_gains(PARAMS, *tuning)
     assert np.max(np.abs(K64[: d.n] - g15.K)) > 0.1 * np.max(np.abs(g15.K[2:4]))  # free

@@ -183,7 +183,7 @@ def test_a_table2_row_runs_without_sympy() -> None:
     scipy.optimize (0.2 s of imports): the tuner's search is numeric/search.py."""
     code = ("import sys\n"
             "from sea_codegen.analysis.table2 import _cases, _row\n"
-            "from sea_codegen.numeric.design import Design\n"
+            "from sea_codegen.design import Design\n"
             "from sea_codegen.params import SeaParams\n"
             "base = Design(SeaParams.preset('simulation'))\n"
             "for case in _cases()[:3]:\n"

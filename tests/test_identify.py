@@ -18,6 +18,7 @@ from typing import Any
 import numpy as np
 import pytest
 
+from sea_codegen import designfile
 from sea_codegen.analysis.identify.actuator import identify_file
 from sea_codegen.analysis.identify.response import NAMES, frequency_response, response
 from sea_codegen.analysis.identify.result import Z95
@@ -329,9 +330,9 @@ def test_out_never_replaces_a_design(capsys: pytest.CaptureFixture[str], tmp_pat
                                      ) -> None:
     """identify --out onto a full design file (or a non-TOML file) is refused before any
     work, and the file is left as it was; an earlier [sea]-only file is replaced (issue 24)."""
-    from sea_codegen.numeric.design import Controller, Design
+    from sea_codegen.design import Controller, Design
 
-    design = Design(SIM, Controller("seff-spring", 2 * SIM.k, P=4000.0, D=60.0)).write(
+    design = designfile.save(Design(SIM, Controller("seff-spring", 2 * SIM.k, P=4000.0, D=60.0)),
         tmp_path / "design.toml")
     notes = tmp_path / "notes.toml"
     notes.write_text("my notes, not TOML\n", encoding="utf-8")

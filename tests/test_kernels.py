@@ -17,9 +17,9 @@ import scipy.signal
 
 from sea_codegen.analysis import fidelity
 from sea_codegen.analysis.tuning import default_tuning
+from sea_codegen.design import Controller, Design
 from sea_codegen.errors import NumericalError, ParameterError
-from sea_codegen.numeric import fastlinalg, steps
-from sea_codegen.numeric.design import Controller, Design
+from sea_codegen.numeric import baked, fastlinalg, steps
 from sea_codegen.params import SeaParams, box_corners
 from sea_codegen.plant import numeric_plant, transition
 from sea_codegen.sim import frames
@@ -40,7 +40,7 @@ def _design(law: str, kf: float, bf: float | None) -> Design:
 @pytest.mark.parametrize(("law", "kf", "bf"), CASES)
 def test_fast_paths_give_the_same_numbers(law: str, kf: float, bf: float | None) -> None:
     d = _design(law, kf, bf)
-    K = d.gains()
+    K = baked.gains(d)
     for s in (1.0, 2.0, 0.5):
         assert lp.loop_radius(d, gain_scale=s, gains=K) == lp.assemble_loop(
             d, gain_scale=s, gains=K).spectral_radius
@@ -95,8 +95,8 @@ def _plain_assemble(design: Design, plant: SeaParams, environment: lp.Environmen
     Gu, Gf = Gu_s[:, None], Gf_s.sum(axis=0)
     p = numeric_plant(plant)
     if c.is_seff:
-        d = design.seff_step()
-        K = gain_scale * design.gains()[None, :]
+        d = baked.seff_step(design)
+        K = gain_scale * baked.gains(design)[None, :]
         Cp = np.zeros((2, 4))
         Cp[0, 1] = 1.0
         Cp[1] = p.C[1] if environment is None else p.C[1] + p.D_f[1] * environment.row
@@ -112,8 +112,8 @@ def _plain_assemble(design: Design, plant: SeaParams, environment: lp.Environmen
         V = np.diag([sensors.encoder_step**2 / 12, sensors.accel_variance])
         b_u = np.concatenate([Gu[:, 0], d.B_d[:, 0]])
     else:
-        bd = design.bic_step()
-        Kb = gain_scale * design.gains()[None, :]
+        bd = baked.bic_step(design)
+        Kb = gain_scale * baked.gains(design)[None, :]
         Cy = np.zeros((2, 4))
         Cy[0, 1] = Cy[1, 3] = 1.0
         A = np.block([[Phi - Gu @ Kb @ bd.D_sig @ Cy, -Gu @ Kb @ bd.C_sig],

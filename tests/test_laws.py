@@ -14,6 +14,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
+from sea_codegen.design import Controller, Design
 from sea_codegen.errors import ParameterError
 from sea_codegen.gen import law_formulas
 from sea_codegen.laws import (
@@ -29,7 +30,7 @@ from sea_codegen.laws import (
     law_named,
     seff_law,
 )
-from sea_codegen.numeric.design import Controller, Design
+from sea_codegen.numeric import baked
 from sea_codegen.numeric.gains import seff_gains
 from sea_codegen.numeric.steps import design_bic_step, design_step
 from sea_codegen.params import SeaParams
@@ -145,8 +146,8 @@ def test_an_object_without_state_is_no_step() -> None:
 
 def test_design_gains_follow_the_law() -> None:
     d = Design(SEA, Controller("seff-voigt", 2 * SEA.k, b_des=SEA.B_l, P=4000.0, D=60.0))
-    assert len(d.gains()) == len(SEFF_VOIGT.state)
-    assert d.seff_step().law is SEFF_VOIGT
+    assert len(baked.gains(d)) == len(SEFF_VOIGT.state)
+    assert baked.seff_step(d).law is SEFF_VOIGT
 
 
 def test_a_law_compared_with_a_name_is_refused() -> None:

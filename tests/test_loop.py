@@ -115,7 +115,7 @@ def test_the_sensors_are_the_designs_estimators() -> None:
     prediction) and the simulation's quantisation and accelerometer noise use them, not
     the paper's (a new user's 17-bit rotary encoder got the paper's 0.1 µm: u RMS 31x
     low). The paper's NoiseSpec gives the paper's Sensors()."""
-    from sea_codegen.numeric.design import Controller, Design
+    from sea_codegen.design import Controller, Design
     from sea_codegen.sim.loop import Sensors, assemble_loop
     from sea_codegen.sim.loop_noise import predict_noise_and_jitter
     from sea_codegen.sim.run import Scenario, simulate

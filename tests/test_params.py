@@ -141,7 +141,8 @@ def test_check_sampling_refuses_a_time_constant_far_below_Ts() -> None:
 
 
 def test_design_checks_sampling(tmp_path: Path) -> None:
-    from sea_codegen.numeric.design import Design, load_design
+    from sea_codegen.design import Design
+    from sea_codegen.designfile import load_design
 
     path = _write(tmp_path, GOOD_TOML.replace("M_m = 1.793", "M_m = 5e-9"))
     with pytest.raises(ParameterError, match=r"sea.toml: \[sea\] M_m = 5e-09 kg is too small"):

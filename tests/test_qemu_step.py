@@ -10,10 +10,12 @@ from pathlib import Path
 import numpy as np
 import pytest
 
+from sea_codegen import designfile
 from sea_codegen.cli import main
 from sea_codegen.codegen import qemu_step
+from sea_codegen.design import Controller, Design
 from sea_codegen.errors import SimulationError
-from sea_codegen.numeric.design import Controller, Design
+from sea_codegen.numeric import baked
 from sea_codegen.params import SeaParams
 from sea_codegen.sim.run import Scenario, fit_impedance, simulate, tick_differences
 
@@ -41,8 +43,8 @@ def test_the_firmware_of_a_free_gains_design_runs_the_designs_loop(
     fw = simulate(FREE, scenario, backend="qemu")
     host = simulate(FREE, scenario, backend="c32")
     assert np.all(fw.status == 0) and len(fw.u) == 1000
-    np.testing.assert_array_equal(used[0], FREE.all_gains().astype(np.float32))
-    law = Design(SIM, Controller("seff-spring", 2 * SIM.k, P=7893.13, D=234.0)).all_gains()
+    np.testing.assert_array_equal(used[0], baked.all_gains(FREE).astype(np.float32))
+    law = baked.all_gains(Design(SIM, Controller("seff-spring", 2 * SIM.k, P=7893.13, D=234.0)))
     assert not np.allclose(used[0], law, rtol=1e-3)
     d = tick_differences(fw, host)
     assert d["ticks"] == 1000 and d["rms_du"] < 0.05 * d["rms_u"], d
@@ -63,7 +65,7 @@ def test_bic_is_refused_with_the_backend_that_runs_it() -> None:
 
 def test_the_command_compares_tick_by_tick(capsys: pytest.CaptureFixture[str],
                                            tmp_path: Path) -> None:
-    path = FREE.write(tmp_path / "free.toml")
+    path = designfile.save(FREE, tmp_path / "free.toml")
     assert main(["simulate", "--design", str(path), "--backend", "qemu", "--duration",
                  "0.5"]) == 0
     out = capsys.readouterr().out.splitlines()

@@ -11,11 +11,13 @@ from typing import Any
 import numpy as np
 import pytest
 
+from sea_codegen import designfile
 from sea_codegen.analysis.tuning import robust
 from sea_codegen.cli import main
+from sea_codegen.design import Controller, Design, NoiseSpec
+from sea_codegen.designfile import load_design
 from sea_codegen.errors import EstimatorError, GainError
-from sea_codegen.numeric.design import Controller, Design, load_design
-from sea_codegen.numeric.estimator import NoiseSpec
+from sea_codegen.numeric import baked
 from sea_codegen.numeric.steps import design_step
 from sea_codegen.numeric.variants import Variant, variant_gains, variant_step
 from sea_codegen.params import FIELDS, SeaParams
@@ -169,14 +171,14 @@ def test_design_carries_the_free_gains(tmp_path: Path) -> None:
     c = Controller("seff-spring", KD, P=12000.0, D=50.0, force_gain=2.1, velocity_gain=30.0)
     d = Design(P, c)
     cand = robust.Candidate(15.0, 1.0, NoiseSpec(), force_factor=2.1, velocity_offset=30.0)
-    np.testing.assert_allclose(d.gains(), cand.gains(P, KD, 12000.0, 50.0))
-    back = load_design(d.write(tmp_path / "free.toml"))
+    np.testing.assert_allclose(baked.gains(d), cand.gains(P, KD, 12000.0, 50.0))
+    back = load_design(designfile.save(d, tmp_path / "free.toml"))
     assert back == d
     plain = Design(P, Controller("seff-spring", KD, P=12000.0, D=50.0))
-    assert "force_gain" not in plain.to_toml()
+    assert "force_gain" not in designfile.dumps(plain)
     # the loop every analysis assembles uses them
     np.testing.assert_array_equal(
-        assemble_loop(d).A, variant_loop(variant_step(P, Variant()), d.gains(), P, 1e-3).A)
+        assemble_loop(d).A, variant_loop(variant_step(P, Variant()), baked.gains(d), P, 1e-3).A)
     with pytest.raises(ParameterError, match="options of law 'seff-spring'"):
         Controller("bic", P.k, force_gain=2.0)
     with pytest.raises(ParameterError, match="velocity_gain must be finite"):
@@ -194,7 +196,7 @@ def test_design_header_carries_the_free_gains() -> None:
     text = design_header(d, "free.toml")
     line = next(x for x in text.splitlines() if x.startswith("#define SEA_DESIGN_K "))
     values = [float(v.strip().rstrip("f")) for v in line.split("{")[1].split("}")[0].split(",")]
-    np.testing.assert_allclose(values, d.all_gains(), rtol=1e-15)
+    np.testing.assert_allclose(values, baked.all_gains(d), rtol=1e-15)
     assert "SEA_DESIGN_FREE_GAINS" not in design_header(
         Design(P, Controller("seff-spring", KD, P=7893.13, D=234.0)))
 
@@ -220,7 +222,7 @@ def test_generate_design_with_free_gains_compiles_and_gives_its_k(tmp_path: Path
 
     from sea_codegen.numeric.gains import seff_gains
 
-    src = Design(P, FREE).write(tmp_path / "free.toml")
+    src = designfile.save(Design(P, FREE), tmp_path / "free.toml")
     out = tmp_path / "c"
     assert main(["generate", "--design", str(src), "--out", str(out)]) == 0
     prog = tmp_path / "main.c"
@@ -241,7 +243,7 @@ def test_generate_design_with_free_gains_compiles_and_gives_its_k(tmp_path: Path
     assert run[0] == "0"
     d = load_design(src)
     c = d.require_controller()
-    want = d.all_gains()
+    want = baked.all_gains(d)
     # ... which are not (15)'s reference gains: those would not track with the free K
     K_r15 = seff_gains(d.sea, c.k_des, *c.require_tuning()).K_r
     assert np.max(np.abs(want[5:] - K_r15)) > 1e-3 * np.max(np.abs(K_r15))
@@ -428,21 +430,21 @@ def test_a_failed_check_steps_down_to_a_delta_found_robust(
     def score(margin: float) -> robust.Score:
         return robust.Score(margin, 0.5, 0.0, 0)
 
-    def fake_search(params: SeaParams, k_des: float, delta: float, *args: object,
+    def fake_search(design: Design, delta: float, *args: object,
                     **kwargs: object) -> tuple[robust.SearchResult, np.ndarray]:
         searched.append(delta)
         cand = robust.Candidate(10.0 + delta, 1.0, NoiseSpec())
         return (robust.SearchResult(delta, cand, score(1.0 if delta <= 0.028 else -1.0), 1),
                 np.array([delta]))
 
-    def fake_check(params: SeaParams, k_des: float, result: robust.SearchResult,
+    def fake_check(design: Design, result: robust.SearchResult,
                    **kwargs: object) -> robust.Score:
         return score(-1.0 if result.delta > 0.021 else 0.5)
 
     monkeypatch.setattr(robust, "search", fake_search)
     monkeypatch.setattr(robust, "check", fake_check)
-    out = robust.largest_delta(P, KD, robust.FAMILIES["paper"], resolution=0.01,
-                               ladder=(0.01, 0.02, 0.05))
+    out = robust.largest_delta(Design(P, Controller("seff-spring", KD)), robust.FAMILIES["paper"],
+                               resolution=0.01, ladder=(0.01, 0.02, 0.05))
     assert out.delta == 0.02
     assert out.result is not None and out.result.candidate.f_motor_hz == 10.02
     # 2 % searched once (the ladder; its design reused), nothing between 1 % and 2 %

@@ -17,8 +17,8 @@ from sea_codegen.analysis.tuning import tuned, tuned_design
 from sea_codegen.cli import main
 from sea_codegen.codegen.backend import generated_dir_for
 from sea_codegen.derive import bic
+from sea_codegen.design import Design
 from sea_codegen.errors import SimulationError
-from sea_codegen.numeric.design import Design
 from sea_codegen.numeric.gains import default_tuning
 from sea_codegen.params import SeaParams
 from sea_codegen.plant import held_over_sample

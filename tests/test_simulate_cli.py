@@ -17,10 +17,11 @@ from typing import Any
 import numpy as np
 import pytest
 
-from sea_codegen import load_design
+from sea_codegen import designfile, load_design
 from sea_codegen.analysis.traces import BIC_COLUMNS, SEFF_COLUMNS, read_traces
 from sea_codegen.cli import main
-from sea_codegen.numeric.design import Controller, Design
+from sea_codegen.design import Controller, Design
+from sea_codegen.numeric import baked
 from sea_codegen.params import SeaParams
 from sea_codegen.reference import ReferenceStep
 from sea_codegen.sim.run import Scenario, fit_impedance, simulate
@@ -160,7 +161,7 @@ def test_inputs_step_sine_and_file(capsys: pytest.CaptureFixture[str], tmp_path:
 def test_design_file_round_trip_api_and_cli_agree(
         capsys: pytest.CaptureFixture[str], tmp_path: Path, controller: Controller) -> None:
     design = Design(SIM, controller)
-    path = design.write(tmp_path / "design.toml")
+    path = designfile.save(design, tmp_path / "design.toml")
     loaded = load_design(path)
     assert loaded == design
     res = simulate(loaded, Scenario(duration=0.3, seed=2))
@@ -415,7 +416,7 @@ def test_x_hat_is_the_steps_a_posteriori_estimate() -> None:
     res = simulate(design, scenario, backend="numpy")
     assert res.x_hat is not None and res.x_hat.shape == (200, 6)
     # replaying what the step read through a fresh reference step gives the same estimates
-    _, u, x_post = ReferenceStep(design.seff_step()).run(res.y, design.gains(), math.inf)
+    _, u, x_post = ReferenceStep(baked.seff_step(design)).run(res.y, baked.gains(design), math.inf)
     assert np.array_equal(res.x_hat, x_post)
     assert np.array_equal(res.u, u)
     c_res = simulate(design, scenario, backend="c")
@@ -439,12 +440,13 @@ def test_free_gains_are_shown(capsys: pytest.CaptureFixture[str], tmp_path: Path
     """A design with free gains (robustness family paper+gains) says so in the text, not
     only in --json; a plain one does not."""
     P = SeaParams.preset("simulation")
-    free = Design(P, Controller("seff-spring", 2 * P.k, P=7893.13, D=234.0, force_gain=1.5,
-                                velocity_gain=-4.8)).write(tmp_path / "free.toml")
+    free = designfile.save(Design(P, Controller("seff-spring", 2 * P.k, P=7893.13, D=234.0,
+                                                force_gain=1.5, velocity_gain=-4.8)),
+                           tmp_path / "free.toml")
     code, out, _ = run_cli(capsys, ["simulate", "--design", str(free), *FAST])
     assert code == 0
     assert "free gains: f_ext gain x1.5, xdot_l gain -4.8 N s/m" in out
-    plain = Design(P, Controller("seff-spring", 2 * P.k, P=7893.13, D=234.0)).write(
+    plain = designfile.save(Design(P, Controller("seff-spring", 2 * P.k, P=7893.13, D=234.0)),
         tmp_path / "plain.toml")
     code, out, _ = run_cli(capsys, ["simulate", "--design", str(plain), *FAST])
     assert code == 0 and "free gains" not in out
@@ -487,8 +489,8 @@ def test_a_new_target_keeps_no_tuning_silently(capsys: pytest.CaptureFixture[str
     """Options that change the design's target (issue 24): its free gains, tuned for its
     k_des only, are refused; its P, D are kept with a warning naming both targets (and the
     b_des --law seff-spring drops); --P alone is refused, not paired with the file's D."""
-    free = Design(SIM, Controller("seff-spring", 2 * SIM.k, P=7893.13, D=234.0,
-                                  force_gain=1.5, velocity_gain=-4.8)).write(
+    free = designfile.save(Design(SIM, Controller("seff-spring", 2 * SIM.k, P=7893.13, D=234.0,
+                                  force_gain=1.5, velocity_gain=-4.8)),
         tmp_path / "spring2.toml")
     code, out, err = run_cli(capsys, ["simulate", "--design", str(free), "--k-des", "1.5k",
                                       *FAST])
@@ -504,8 +506,8 @@ def test_a_new_target_keeps_no_tuning_silently(capsys: pytest.CaptureFixture[str
     code, _, err = run_cli(capsys, ["simulate", "--design", str(free), "--k-des", "7716",
                                     *FAST])
     assert code == 0 and "warning" not in err
-    voigt = Design(SIM, Controller("seff-voigt", 1.5 * SIM.k, b_des=2 * SIM.B_l, P=P10,
-                                   D=D10)).write(tmp_path / "voigt15.toml")
+    voigt = designfile.save(Design(SIM, Controller("seff-voigt", 1.5 * SIM.k, b_des=2 * SIM.B_l,
+                                                   P=P10, D=D10)), tmp_path / "voigt15.toml")
     code, out, err = run_cli(capsys, ["simulate", "--design", str(voigt), "--law",
                                       "seff-spring", *FAST])
     assert code == 0 and "pure spring" in out

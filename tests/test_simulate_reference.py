@@ -12,8 +12,8 @@ import numpy as np
 import pytest
 
 from sea_codegen.analysis.tuning import tuned
+from sea_codegen.design import Design
 from sea_codegen.errors import SimulationError
-from sea_codegen.numeric.design import Design
 from sea_codegen.params import SeaParams
 from sea_codegen.sim.loop import Environment, Sensors, assemble_loop
 from sea_codegen.sim.loop_tracking import tracking_response
@@ -167,7 +167,7 @@ def test_free_gains_track_with_their_own_reference_gains() -> None:
     """A free-gains design (issue 14's robust family) renders around the reference with
     K_r = K x_e,ref + u_ref of its own K: the load follows a free-load reference as the
     target does (within 1 % at 0.1-5 Hz); (15)'s K_r with the free K would not."""
-    from sea_codegen.numeric.design import Controller
+    from sea_codegen.design import Controller
     from sea_codegen.numeric.gains import seff_gains
     from sea_codegen.sim.loop import assemble_loop
 

@@ -16,8 +16,8 @@ from sea_codegen.analysis import table2 as t2
 from sea_codegen.analysis.table2 import case_controller, tuning_ranges
 from sea_codegen.analysis.tuning import default_tuning
 from sea_codegen.cli import main
+from sea_codegen.design import Design
 from sea_codegen.errors import SimulationError
-from sea_codegen.numeric.design import Design
 from sea_codegen.params import SeaParams
 from sea_codegen.sim import run as sim
 from sea_codegen.sim.loop import spectral_radius
@@ -176,7 +176,7 @@ def test_compare_runs_the_three_controllers_at_the_designs_target(
     """simulate --compare: BIC, BIC-AF and SEFF at the design's own k_des (and b_des), the
     Table 2 computation with other cases; at k_des = k its rows are Table 2's k rows bit
     for bit (a second path to the same numbers)."""
-    from sea_codegen.numeric.design import Controller
+    from sea_codegen.design import Controller
 
     p = SeaParams.preset("simulation")
     d = Design(p, Controller("seff-spring", p.k))

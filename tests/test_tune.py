@@ -12,12 +12,13 @@ from typing import Any
 import numpy as np
 import pytest
 
-from sea_codegen import __version__
+from sea_codegen import __version__, designfile
 from sea_codegen.analysis import passivity
 from sea_codegen.analysis import tuning as tune
 from sea_codegen.cli import main
+from sea_codegen.design import Controller, Design
+from sea_codegen.designfile import load_design
 from sea_codegen.errors import GainError
-from sea_codegen.numeric.design import Controller, Design, load_design
 from sea_codegen.params import FIELDS, SeaParams, box_corners
 from sea_codegen.sim.loop import assemble_loop, sampled_impedance
 
@@ -441,8 +442,9 @@ def test_a_new_target_drops_the_designs_free_gains_with_a_warning(
     """tune --design FREE --k-des OTHER: the free gains, tuned for the design's k_des only,
     are not carried into the new tuning silently (issue 24, item 4); for the design's own
     target they stay."""
-    free = Design(P, Controller("seff-spring", 2 * P.k, P=7893.13, D=234.0, force_gain=1.5,
-                                velocity_gain=-4.8)).write(tmp_path / "free.toml")
+    free = designfile.save(Design(P, Controller("seff-spring", 2 * P.k, P=7893.13, D=234.0,
+                                                force_gain=1.5, velocity_gain=-4.8)),
+                           tmp_path / "free.toml")
     out = tmp_path / "k.toml"
     assert main(["tune", "--design", str(free), "--k-des", "k", "--out", str(out)]) == 0
     err = capsys.readouterr().err

@@ -23,8 +23,8 @@ import numpy as np
 import numpy.typing as npt
 
 from sea_codegen.analysis.fidelity import DEFAULT_BAND_HZ, target_impedance
+from sea_codegen.design import Design
 from sea_codegen.errors import GainError
-from sea_codegen.numeric.design import Design
 from sea_codegen.params import box_corners
 from sea_codegen.sim.loop import sampled_impedance
 

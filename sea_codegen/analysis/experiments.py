@@ -46,9 +46,9 @@ import numpy.typing as npt
 
 from sea_codegen.analysis.table2 import case_controller
 from sea_codegen.analysis.tuning import tuned_design
+from sea_codegen.design import DEFAULT_ENCODER_STEP, Controller, Design, NoiseSpec
 from sea_codegen.errors import SimulationError
-from sea_codegen.numeric.design import Controller, Design
-from sea_codegen.numeric.estimator import DEFAULT_ENCODER_STEP, NoiseSpec
+from sea_codegen.numeric import baked
 from sea_codegen.params import SeaParams
 from sea_codegen.plant import numeric_plant, zoh
 from sea_codegen.reference import BicReference, ReferenceStep
@@ -157,10 +157,10 @@ def reference_stepper(design: Design) -> tuple[Any, Array]:
     """NumPy reference step of ``design``'s controller and its gains."""
     c = design.require_controller()
     if c.is_seff:
-        return ReferenceStep(design.seff_step()), design.gains()
-    r = BicReference(design.bic_step())
+        return ReferenceStep(baked.seff_step(design)), baked.gains(design)
+    r = BicReference(baked.bic_step(design))
     r.init(0.0, 0.0)
-    return r, design.gains()
+    return r, baked.gains(design)
 
 
 @dataclass(frozen=True)

@@ -17,9 +17,10 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from sea_codegen.design import Design
 from sea_codegen.errors import GainError, SeaCodegenError
 from sea_codegen.gen import law_formulas
-from sea_codegen.numeric.design import Design
+from sea_codegen.numeric import baked
 from sea_codegen.params import SeaParams, box_corners
 from sea_codegen.sim.loop import Loop, Sensors, assemble_loop, loop_impedance, loop_radii
 from sea_codegen.sim.loop_noise import predict_noise_and_jitter
@@ -175,7 +176,7 @@ def evaluate_loop(design: Design, believed: Sequence[SeaParams],
         # (the design itself for its own parameters: the same numbers, one copy less)
         candidate = design if ctrl == design.sea else design.replace(sea=ctrl)
         try:
-            K = candidate.gains()
+            K = baked.gains(candidate)
             loop = assemble_loop(candidate, plant=design.sea, sensors=sensors, gains=K)
         except SeaCodegenError:
             return Evaluation(math.inf, math.inf, -math.inf, math.nan, math.nan), None

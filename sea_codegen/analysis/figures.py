@@ -31,7 +31,7 @@ import numpy.typing as npt
 
 from sea_codegen.analysis.fidelity import target_impedance
 from sea_codegen.analysis.table2 import CONTROLLERS, TABLE2_CASES, Table2Row
-from sea_codegen.numeric.design import Controller
+from sea_codegen.design import Controller
 from sea_codegen.params import FIELDS, PRESETS, UNITS, SeaParams
 from sea_codegen.sim import run as sim
 from sea_codegen.sim.loop import sampled_impedance

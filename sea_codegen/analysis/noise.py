@@ -34,7 +34,7 @@ import numpy as np
 from sea_codegen.analysis.experiments import reference_stepper, rms, run_in_contact
 from sea_codegen.analysis.table2 import CONTROLLERS, TABLE2_CASES, case_controller
 from sea_codegen.analysis.tuning import tuned_design
-from sea_codegen.numeric.design import Design
+from sea_codegen.design import Design
 from sea_codegen.params import SeaParams
 from sea_codegen.sim.loop import Sensors, assemble_loop
 from sea_codegen.sim.loop_noise import predict_noise

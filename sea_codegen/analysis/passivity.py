@@ -19,9 +19,9 @@ from typing import Any
 import numpy as np
 
 from sea_codegen.analysis.fidelity import DEFAULT_BAND_HZ, verify
+from sea_codegen.design import Controller, Design
 from sea_codegen.errors import SeaCodegenError
 from sea_codegen.laws import Law, law_named
-from sea_codegen.numeric.design import Controller, Design
 from sea_codegen.numeric.gains import default_tuning
 from sea_codegen.sim.loop import sampled_impedance, spectral_radius
 

@@ -15,7 +15,7 @@ from pathlib import Path
 from sea_codegen.analysis.figures import actuator_label, bode_figure, ellipsoid_figure
 from sea_codegen.analysis.table2 import Table2Row, table2
 from sea_codegen.derive.tables import table2 as paper_table2
-from sea_codegen.numeric.design import Design
+from sea_codegen.design import Design
 from sea_codegen.params import SeaParams
 
 

@@ -30,9 +30,9 @@ from typing import Any
 import numpy as np
 
 from sea_codegen.analysis.tuning import default_tuning, tuned_design
+from sea_codegen.design import BicLaw, Controller, Design
 from sea_codegen.errors import GainError, SimulationError
 from sea_codegen.laws import BIC, BIC_AF, Law, seff_law
-from sea_codegen.numeric.design import BicLaw, Controller, Design
 from sea_codegen.params import SeaParams
 from sea_codegen.sim.loop import spectral_radius
 from sea_codegen.sim.run import (

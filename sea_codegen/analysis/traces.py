@@ -31,7 +31,7 @@ from typing import Any
 import numpy as np
 import numpy.typing as npt
 
-from sea_codegen.numeric.design import Design
+from sea_codegen.design import Design
 from sea_codegen.sim.run import SimResult
 
 Array = npt.NDArray[np.float64]

@@ -15,7 +15,7 @@ Commands
 ``identify``       M_m, B_m, M_l, B_l, k with standard errors from an excitation log
 
 Every stage that works on an actuator takes ``--design FILE`` (TOML, see
-:mod:`sea_codegen.numeric.design`) or builds the design from its options, the options
+:mod:`sea_codegen.design`) or builds the design from its options, the options
 overriding the file. Every error caused by the user's input (a bad number, a bad file,
 gains that give an unstable loop, ...) is reported as one line ``sea-codegen: error: ...``
 on stderr with exit code 2; no traceback.

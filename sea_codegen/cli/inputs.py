@@ -22,7 +22,7 @@ from sea_codegen.laws import Law
 from sea_codegen.sim import signals
 
 if TYPE_CHECKING:
-    from sea_codegen.numeric.design import Design
+    from sea_codegen.design import Design
 
 Array = npt.NDArray[np.float64]
 Signal = Literal["chirp", "step", "sine", "csv", "none"]

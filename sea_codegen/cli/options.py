@@ -33,7 +33,7 @@ from sea_codegen.laws import BIC, LAW_NAMES, Law, law_named, seff_law
 from sea_codegen.params import PRESETS, SeaParams
 
 if TYPE_CHECKING:  # the design (SymPy, SciPy) loads when a command runs, not for --help
-    from sea_codegen.numeric.design import Controller, Design
+    from sea_codegen.design import Controller, Design
 
 PROG = "sea-codegen"
 
@@ -115,7 +115,8 @@ def design_from_args(args: argparse.Namespace) -> Design:
     ParameterError
         For a bad file.
     """
-    from sea_codegen.numeric.design import Design, load_design
+    from sea_codegen.design import Design
+    from sea_codegen.designfile import load_design
 
     params_spec = args.params if args.params is not None else None
     if args.design is not None:
@@ -185,8 +186,11 @@ def write_design(design: Design, path: Path, args: argparse.Namespace,
     (``args.argv``) and ``what`` (e.g. its figures of merit)."""
     command = (f"{PROG} {shlex.join(getattr(args, 'argv', []))} "
                f"(sea-codegen {package_version()})")
+    from sea_codegen import designfile
+
+    made_by = command + (f"\nwhich reported: {what}" if what else "")
     try:
-        design.write(path, made_by=command + (f"\nwhich reported: {what}" if what else ""))
+        designfile.save(design, path, made_by=made_by)
     except OSError as exc:
         raise CliError(f"cannot write --out {str(path)!r}: {exc}") from None
 
@@ -345,7 +349,7 @@ def controller_from_args(args: argparse.Namespace, design: Design,
         above k (not passive, Sec. 3.1); for a new target with the design's free gains.
         ``usage`` is appended to the first message.
     """
-    from sea_codegen.numeric.design import Controller
+    from sea_codegen.design import Controller
 
     c = design.controller
     sea = design.sea

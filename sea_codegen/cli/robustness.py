@@ -103,7 +103,7 @@ def register(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
 def run(args: argparse.Namespace) -> int:
     """Search and print the largest delta and its design."""
     from sea_codegen.analysis.tuning.robust import FAMILIES, BandFidelity, largest_delta
-    from sea_codegen.numeric.design import Controller
+    from sea_codegen.design import Controller
 
     design = design_from_args(args)
     k_des = resolve(args.k_des, design.sea, "--k-des", "N/m")
@@ -120,9 +120,9 @@ def run(args: argparse.Namespace) -> int:
                        f"below Nyquist, {nyquist:g} Hz")
     fidelity = (None if args.band_tolerance is None
                 else BandFidelity(args.band_tolerance, args.band))
-    res = largest_delta(design.sea, k_des, family, design.estimator, design.Ts,
-                        resolution=args.resolution, draws=args.draws, progress=progress,
-                        fidelity=fidelity)
+    spring = design.with_controller(Controller(SEFF_SPRING, k_des))
+    res = largest_delta(spring, family, resolution=args.resolution, draws=args.draws,
+                        progress=progress, fidelity=fidelity)
     out: dict[str, Any] = {"family": family.name, "k_des": k_des, "delta": res.delta,
                            "trials": [list(t) for t in res.trials]}
     if res.result is not None:

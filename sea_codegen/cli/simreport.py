@@ -15,7 +15,7 @@ from sea_codegen.cli.motion import DEFAULT_REF_AMPLITUDE
 from sea_codegen.laws import law_named
 
 if TYPE_CHECKING:
-    from sea_codegen.numeric.design import Design
+    from sea_codegen.design import Design
     from sea_codegen.params import SeaParams
     from sea_codegen.sim.run import SimResult
     from sea_codegen.sim.trajectory import Trajectory

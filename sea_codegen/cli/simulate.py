@@ -61,7 +61,7 @@ if TYPE_CHECKING:
     import numpy as np
     import numpy.typing as npt
 
-    from sea_codegen.numeric.design import Design
+    from sea_codegen.design import Design
     from sea_codegen.params import SeaParams
     from sea_codegen.sim.run import SimResult
     from sea_codegen.sim.trajectory import Trajectory

@@ -32,7 +32,7 @@ if TYPE_CHECKING:
 
     from sea_codegen.analysis.tuning import TuneResult
     from sea_codegen.analysis.tuning.fallback import Fallback
-    from sea_codegen.numeric.design import Design
+    from sea_codegen.design import Design
 
 EPILOG = f"""\
 Tunes P [N/m], D [N s/m] so that the implemented loop (the controller at Ts with its

@@ -19,7 +19,8 @@ from sea_codegen.codegen.paths import generated_dir_for as generated_dir_for
 from sea_codegen.codegen.paths import generator_fingerprint as generator_fingerprint
 from sea_codegen.codegen.paths import generator_sources as generator_sources
 from sea_codegen.codegen.paths import paper_generated_dir as paper_generated_dir
-from sea_codegen.numeric.design import Design
+from sea_codegen.design import Design
+from sea_codegen.numeric import baked
 
 Precision = Literal["double", "float"]
 
@@ -33,5 +34,5 @@ def load_design_step(design: Design, precision: Precision = "double"
     suffix = "_f32" if precision == "float" else ""
     folder = generated_dir_for(design)
     if c.is_seff:
-        return cbuild.load_step(design.seff_step().name + suffix, generated_dir=folder)
+        return cbuild.load_step(baked.seff_step(design).name + suffix, generated_dir=folder)
     return cbuild.load_bic_step("bic" + suffix, generated_dir=folder)

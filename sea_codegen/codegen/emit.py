@@ -35,8 +35,9 @@ from sea_codegen.codegen.functions import build_bic_functions, build_functions
 from sea_codegen.codegen.straight import straight_line
 from sea_codegen.derive.bic import BIC_SIGNALS, BIC_TUNING
 from sea_codegen.derive.tracking import BIC_REFERENCE_SIGNALS
+from sea_codegen.design import Design
 from sea_codegen.errors import ConversionError
-from sea_codegen.numeric.design import Design
+from sea_codegen.numeric import baked
 from sea_codegen.numeric.steps import BicDesign, StepDesign
 from sea_codegen.params import SeaParams
 
@@ -364,7 +365,8 @@ def _noise_fields(design: StepDesign) -> dict[str, float]:
 def step_designs(design: Design) -> list[StepDesign | BicDesign]:
     """The three steps generated for a design: SEFF spring and SEFF Voigt (its actuator,
     estimator and Ts) and BIC / BIC-AF (its derivative filters)."""
-    return [design.seff_step(voigt=False), design.seff_step(voigt=True), design.bic_step()]
+    return [baked.seff_step(design, voigt=False), baked.seff_step(design, voigt=True),
+            baked.bic_step(design)]
 
 
 def write_generated(
@@ -448,7 +450,7 @@ def _free_gains_block(design: Design, step: str) -> str:
     c = design.require_controller()
     if not c.free_gains:
         return ""
-    K = ", ".join(c_float_literal(v) for v in design.all_gains())
+    K = ", ".join(c_float_literal(v) for v in baked.all_gains(design))
     return f"""
 /*
  * Free gains (force_gain = {c.force_gain!r}, velocity_gain = {c.velocity_gain!r} N s/m): the

@@ -24,7 +24,7 @@ from pathlib import Path
 from typing import TYPE_CHECKING
 
 if TYPE_CHECKING:
-    from sea_codegen.numeric.design import Design
+    from sea_codegen.design import Design
 
 DEFAULT_GENERATED_DIR = Path(__file__).resolve().parents[2] / "generated"
 """The committed ``generated/`` folder of the repository."""
@@ -84,7 +84,7 @@ def _paper_design() -> Design:
     """The paper's design: the simulation preset with the defaults. The design layer is
     imported on use, so that importing :mod:`sea_codegen.codegen.cbuild` (which imports
     this module) loads no SciPy, as before."""
-    from sea_codegen.numeric.design import Design
+    from sea_codegen.design import Design
     from sea_codegen.params import SeaParams
 
     return Design(SeaParams.preset("simulation"))
@@ -92,7 +92,9 @@ def _paper_design() -> Design:
 
 def _baked_in(design: Design) -> tuple[object, ...]:
     """What the generated C of a design depends on."""
-    bic = design.bic_step()
+    from sea_codegen.numeric import baked  # on use, as above
+
+    bic = baked.bic_step(design)
     return (design.sea, design.Ts, design.estimator, bic.cutoff_hz, bic.method)
 
 

@@ -33,8 +33,8 @@ from sea_codegen.codegen.emulator import (
     read_floats,
     toolchain_available,
 )
+from sea_codegen.design import Design
 from sea_codegen.errors import EmulatorError
-from sea_codegen.numeric.design import Design
 
 F32 = npt.NDArray[np.float32]
 

@@ -19,13 +19,16 @@ All quantities are SI. Nothing here has side effects on import.
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass, fields
+from dataclasses import dataclass
 from typing import TYPE_CHECKING, Final
 
 import numpy as np
 import numpy.typing as npt
 import scipy.linalg
 
+from sea_codegen.design import (  # the noise specification is a part of a design
+    NoiseSpec,
+)
 from sea_codegen.errors import EstimatorError
 from sea_codegen.gen import model_formulas
 from sea_codegen.numeric import exact
@@ -37,164 +40,8 @@ if TYPE_CHECKING:
 Array = npt.NDArray[np.float64]
 """A float64 NumPy array."""
 
-# ---------------------------------------------------------------------------------------
-# Defaults of NoiseSpec (immutable module constants).
-#
-# Rule: the paper (Sec. 6) fixes the sensor noises (0.1 µm encoder step, 0.006 m²/s⁴
-# accelerometer variance) but tunes the process noises "by trial and error". We derive them
-# from the simulation scenario instead: a continuous white noise of PSD S acting for one
-# sample T_ref = 1 ms has the variance of a per-sample noise of standard deviation σ when
-# S = σ² T_ref. σ is the largest change per unit time that the driven quantity shows in
-# the paper's simulation:
-#
-# * f_ext is the chirp of amplitude F = 5 N up to f = 5.5 Hz, so |d f_ext/dt| <= 2π f F
-#   (zero-order model, random walk on f_ext) and |d² f_ext/dt²| <= (2π f)² F (first-order
-#   model, random walk on fdot_ext);
-# * the motor force is known up to σ_p = 0.1 N (2 % of F: friction, ripple, force constant);
-# * the gravity input is known up to σ_g = 0.01 m/s² (≈ 0.1 % of g: tilt, calibration).
-# ---------------------------------------------------------------------------------------
-_T_REF: Final = 1e-3
-"""Reference sample time of the paper [s]."""
-_CHIRP_AMPLITUDE: Final = 5.0
-"""Amplitude of the external-force chirp of Sec. 6 [N]."""
-_CHIRP_MAX_FREQ: Final = 5.5
-"""Highest frequency of the chirp of Sec. 6 [Hz]."""
-_SIGMA_MOTOR_FORCE: Final = 0.1
-"""Uncertainty of the applied motor force [N]."""
-_SIGMA_GRAVITY: Final = 0.01
-"""Uncertainty of the gravity input [m/s²]."""
-
-DEFAULT_ENCODER_STEP: Final = 1e-7
-"""Encoder quantization step of Sec. 6 [m] (0.1 µm)."""
-DEFAULT_ACCEL_VARIANCE: Final = 0.006
-"""Load-accelerometer noise variance of Sec. 6 [m²/s⁴]."""
-DEFAULT_MOTOR_FORCE_PSD: Final = _SIGMA_MOTOR_FORCE**2 * _T_REF
-"""Default PSD of w_p [N² s] (1e-5)."""
-DEFAULT_GRAVITY_PSD: Final = _SIGMA_GRAVITY**2 * _T_REF
-"""Default PSD of w_g [(m/s²)² s] (1e-7)."""
-DEFAULT_FORCE_PSD_ORDER0: Final = (2 * math.pi * _CHIRP_MAX_FREQ * _CHIRP_AMPLITUDE) ** 2 * _T_REF
-"""Default PSD of w_ext for the zero-order model [N²/s] (≈ 29.9)."""
-DEFAULT_FORCE_PSD_ORDER1: Final = (
-    (2 * math.pi * _CHIRP_MAX_FREQ) ** 2 * _CHIRP_AMPLITUDE
-) ** 2 * _T_REF
-"""Default PSD of w_ext for the first-order model [N²/s³] (≈ 3.56e4)."""
-
 _STABILITY_MARGIN: Final = 1e-9
 """Filter poles with modulus >= 1 - this are reported as not asymptotically stable."""
-
-
-@dataclass(frozen=True)
-class NoiseSpec:
-    """Sensor and process noises of the Kalman filter.
-
-    Defaults: the sensor values of Sec. 6 of the paper; the process noises follow the rule
-    ``S = σ² · 1 ms`` with σ the largest per-second change of the driven quantity in the
-    paper's simulation (see the module source): :data:`DEFAULT_MOTOR_FORCE_PSD`,
-    :data:`DEFAULT_GRAVITY_PSD`, :data:`DEFAULT_FORCE_PSD_ORDER0`,
-    :data:`DEFAULT_FORCE_PSD_ORDER1`.
-
-    Parameters
-    ----------
-    encoder_step : float
-        Motor encoder quantization step q [m], > 0; the measurement variance is q²/12 [m²].
-        Default 1e-7 (0.1 µm).
-    accel_variance : float
-        Variance of the load accelerometer noise v_al [m²/s⁴], >= 0. Default 0.006.
-    support_accel_variance : float
-        Variance of the support accelerometer noise v_r [m²/s⁴], >= 0. Only used with
-        ``accelerometer="delta"``, where the variance of Δa is the sum of the two.
-        Default 0.
-    motor_force_psd : float
-        Two-sided PSD of the motor-force process noise w_p [N² s], >= 0. Default 1e-5.
-    gravity_psd : float
-        PSD of the gravity noise w_g [(m/s²)² s], >= 0 (a known-input error for
-        ``gravity="input"``, the random-walk intensity for ``gravity="state"``, unused for
-        ``gravity="none"``). Default 1e-7.
-    force_psd : float or None
-        PSD of w_ext, >= 0: for ``force_order=0`` the random walk of f_ext [N²/s], for
-        ``force_order=1`` the noise driving d(fdot_ext)/dt [N²/s³]. ``None`` (default)
-        picks the order's default, see :meth:`force_psd_for`.
-
-    Raises
-    ------
-    EstimatorError
-        If a field is not a finite real number, is negative, ``encoder_step`` is not > 0,
-        or every process noise is zero; the message names the field.
-    """
-
-    encoder_step: float = DEFAULT_ENCODER_STEP
-    accel_variance: float = DEFAULT_ACCEL_VARIANCE
-    support_accel_variance: float = 0.0
-    motor_force_psd: float = DEFAULT_MOTOR_FORCE_PSD
-    gravity_psd: float = DEFAULT_GRAVITY_PSD
-    force_psd: float | None = None
-
-    def __post_init__(self) -> None:
-        for f in fields(self):
-            value = getattr(self, f.name)
-            if value is None and f.name == "force_psd":
-                continue
-            if isinstance(value, bool) or not isinstance(value, (int, float)):
-                raise EstimatorError(f"{f.name} must be a real number, got {value!r}")
-            value = float(value)
-            if not math.isfinite(value):
-                raise EstimatorError(f"{f.name} must be finite, got {value!r}")
-            if value < 0:
-                raise EstimatorError(f"{f.name} must be >= 0, got {value!r}")
-            object.__setattr__(self, f.name, value)
-        if self.encoder_step <= 0:
-            raise EstimatorError(f"encoder_step must be > 0 m, got {self.encoder_step!r}")
-        if self.motor_force_psd == 0 and self.gravity_psd == 0 and self.force_psd == 0:
-            raise EstimatorError(
-                "motor_force_psd, gravity_psd and force_psd are all 0: at least one process "
-                "noise must be > 0"
-            )
-
-    def force_psd_for(self, force_order: int) -> float:
-        """Return the PSD of w_ext for a force model order.
-
-        Parameters
-        ----------
-        force_order : {0, 1}
-            Order of the external-force model.
-
-        Returns
-        -------
-        float
-            :attr:`force_psd` if set, else :data:`DEFAULT_FORCE_PSD_ORDER0` [N²/s] or
-            :data:`DEFAULT_FORCE_PSD_ORDER1` [N²/s³].
-        """
-        if force_order not in (0, 1):
-            raise EstimatorError(f"force_order must be 0 or 1, got {force_order!r}")
-        if self.force_psd is not None:
-            return self.force_psd
-        return DEFAULT_FORCE_PSD_ORDER0 if force_order == 0 else DEFAULT_FORCE_PSD_ORDER1
-
-    def process_psd(self, noise: tuple[str, ...], force_order: int) -> Array:
-        """Return the diagonal continuous PSD matrix Qc for the named process noises.
-
-        Parameters
-        ----------
-        noise : tuple of str
-            Names of the process noises (``AugmentedModel.process_noise``), from
-            ``"w_p"``, ``"w_g"``, ``"w_ext"``.
-        force_order : {0, 1}
-            Order of the external-force model (selects the default of ``force_psd``).
-
-        Returns
-        -------
-        numpy.ndarray
-            ``diag(PSD)`` in the order of ``noise``, units as the fields.
-        """
-        table = {
-            "w_p": self.motor_force_psd,
-            "w_g": self.gravity_psd,
-            "w_ext": self.force_psd_for(force_order),
-        }
-        try:
-            return np.diag([table[name] for name in noise]).astype(np.float64)
-        except KeyError as exc:
-            raise EstimatorError(f"unknown process noise {exc.args[0]!r}") from None
 
 
 @dataclass(frozen=True)

@@ -14,6 +14,7 @@ from typing import Literal
 
 import numpy as np
 
+from sea_codegen.design import NoiseSpec
 from sea_codegen.errors import ParameterError
 from sea_codegen.gen import law_formulas
 from sea_codegen.laws import SEFF_SPRING, Law, law_named
@@ -50,7 +51,7 @@ class StepDesign:
     law: Law
     params: SeaParams
     Ts: float
-    noise: est.NoiseSpec
+    noise: NoiseSpec
     state: tuple[str, ...]
     outputs: tuple[str, ...]
     A_d: np.ndarray
@@ -85,7 +86,7 @@ def design_step(
     params: SeaParams,
     law: Law | str = SEFF_SPRING,
     Ts: float = 1e-3,
-    noise: est.NoiseSpec | None = None,
+    noise: NoiseSpec | None = None,
 ) -> StepDesign:
     """Discretise the Kalman-filter model and compute the gain for one step.
 
@@ -103,11 +104,11 @@ def design_step(
     if not the_law.estimator:
         raise ParameterError(f"a Kalman-filter step is made for a SEFF law, not for "
                              f"{the_law}: see design_bic_step")
-    return _design_step(params, the_law, float(Ts), est.NoiseSpec() if noise is None else noise)
+    return _design_step(params, the_law, float(Ts), NoiseSpec() if noise is None else noise)
 
 
 @functools.cache
-def _design_step(params: SeaParams, the_law: Law, Ts: float, noise: est.NoiseSpec
+def _design_step(params: SeaParams, the_law: Law, Ts: float, noise: NoiseSpec
                  ) -> StepDesign:
     order: Literal[0, 1] = 1 if the_law.voigt else 0
     nm = est.numeric_model(params, order, "load", "none")

@@ -37,6 +37,7 @@ import numpy as np
 import numpy.typing as npt
 import scipy.linalg
 
+from sea_codegen.design import DEFAULT_ENCODER_STEP, NoiseSpec
 from sea_codegen.errors import EstimatorError
 from sea_codegen.laws import SEFF_SPRING
 from sea_codegen.numeric import estimator as est
@@ -85,7 +86,7 @@ class Variant:
     tau_d: float = DEFAULT_TAU_D
     disturbance_psd: float = DEFAULT_DISTURBANCE_PSD
     compensate: bool = True
-    load_encoder_step: float = est.DEFAULT_ENCODER_STEP
+    load_encoder_step: float = DEFAULT_ENCODER_STEP
     spring_psd: float = 0.0
 
     def __post_init__(self) -> None:
@@ -139,7 +140,7 @@ class VariantStep:
         return len(self.state)
 
 
-def _augmented(params: SeaParams, variant: Variant, noise: est.NoiseSpec
+def _augmented(params: SeaParams, variant: Variant, noise: NoiseSpec
                ) -> tuple[Array, Array, Array, Array, Array, tuple[str, ...],
                           tuple[str, ...], Array]:
     p = numeric_plant(params)
@@ -184,7 +185,7 @@ def _augmented(params: SeaParams, variant: Variant, noise: est.NoiseSpec
 
 @functools.cache
 def variant_step(params: SeaParams, variant: Variant = Variant(), Ts: float = 1e-3,
-                 noise: est.NoiseSpec | None = None) -> VariantStep:
+                 noise: NoiseSpec | None = None) -> VariantStep:
     """The steady-state filter of ``variant`` built for the believed ``params`` at ``Ts``
     [s] with the noise specification ``noise`` (default :class:`NoiseSpec`).
 
@@ -193,7 +194,7 @@ def variant_step(params: SeaParams, variant: Variant = Variant(), Ts: float = 1e
     EstimatorError
         If the Kalman DARE has no stabilising solution.
     """
-    noise = est.NoiseSpec() if noise is None else noise
+    noise = NoiseSpec() if noise is None else noise
     if variant.kind == "paper" and variant.spring_psd == 0.0:
         d = design_step(params, SEFF_SPRING, Ts, noise)
         R = np.diag([noise.encoder_step**2 / 12.0, noise.accel_variance])

@@ -17,9 +17,8 @@ from dataclasses import dataclass
 import numpy as np
 import numpy.typing as npt
 
+from sea_codegen.design import Design, NoiseSpec
 from sea_codegen.laws import seff_law
-from sea_codegen.numeric.design import Design
-from sea_codegen.numeric.estimator import NoiseSpec
 from sea_codegen.numeric.steps import BicDesign, StepDesign, design_bic_step, design_step
 from sea_codegen.params import SeaParams
 from sea_codegen.plant import (

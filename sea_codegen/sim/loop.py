@@ -36,9 +36,8 @@ from typing import Any
 import numpy as np
 import numpy.typing as npt
 
-from sea_codegen.numeric import fastlinalg
-from sea_codegen.numeric.design import Design
-from sea_codegen.numeric.estimator import DEFAULT_ACCEL_VARIANCE, DEFAULT_ENCODER_STEP
+from sea_codegen.design import DEFAULT_ACCEL_VARIANCE, DEFAULT_ENCODER_STEP, Design
+from sea_codegen.numeric import baked, fastlinalg
 from sea_codegen.params import SeaParams
 from sea_codegen.plant import feedback_row
 from sea_codegen.sim.frames import (
@@ -225,7 +224,7 @@ def _assemble(design: Design, plant: SeaParams | None, environment: Environment 
     truth = design.sea if plant is None else plant
     f = loop_frame(design, truth, None if environment is None else environment.pair)
     Phi, Gu = f.Phi, f.Gu
-    K0 = (design.gains() if gains is None else gains)[None, None, :]
+    K0 = (baked.gains(design) if gains is None else gains)[None, None, :]
     if isinstance(f, SeffFrame):
         d, p, G, H = f.step, f.plant, f.G, f.H
         K = np.array(scales, dtype=np.float64)[:, None, None] * K0

@@ -13,7 +13,8 @@ from typing import Any
 import numpy as np
 import numpy.typing as npt
 
-from sea_codegen.numeric.design import Design
+from sea_codegen.design import Design
+from sea_codegen.numeric import baked
 from sea_codegen.params import SeaParams
 from sea_codegen.sim.loop import Environment, Loop, assemble_loop
 
@@ -38,13 +39,13 @@ def reference_feedforward(design: Design, omegas: npt.ArrayLike) -> CArray:
     """
     w = np.asarray(omegas, dtype=float)
     c = design.require_controller()
-    K_all = design.all_gains()
+    K_all = baked.all_gains(design)
     jw = 1j * w
     if c.is_seff:
-        n = design.seff_step().n
-        rho = np.stack([jw**i for i in range(design.n_ref)], axis=1)
+        n = baked.seff_step(design).n
+        rho = np.stack([jw**i for i in range(baked.n_ref(design))], axis=1)
         return np.asarray(rho @ K_all[n:])
-    A_r, B_r, C_r, D_r, _ = design.bic_step().reference_chain
+    A_r, B_r, C_r, D_r, _ = baked.bic_step(design).reference_chain
     z = np.exp(jw * design.Ts)
     M = z[:, None, None] * np.eye(A_r.shape[0])[None] - A_r[None]
     zr = np.linalg.solve(M, np.broadcast_to(B_r.astype(complex), (len(w), B_r.size))[:, :, None])

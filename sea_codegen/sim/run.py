@@ -26,10 +26,11 @@ from typing import Any, Literal
 import numpy as np
 import numpy.typing as npt
 
+from sea_codegen.design import Design
 from sea_codegen.errors import SimulationError
 from sea_codegen.gen import model_formulas
 from sea_codegen.laws import Step
-from sea_codegen.numeric.design import Design
+from sea_codegen.numeric import baked
 from sea_codegen.params import SeaParams
 from sea_codegen.plant import held_over_sample, zoh
 from sea_codegen.sim.loop import Environment, Sensors
@@ -75,7 +76,7 @@ class Scenario:
         The load-position reference ``t -> (n, 4)`` array ``[x_lr, ẋ_lr, ẍ_lr, x⃛_lr]``
         [m, m/s, m/s², m/s³] (a :class:`~sea_codegen.sim.trajectory.Trajectory`): at tick k
         the step gets the first ``n_ref`` columns at ``t_k`` as ``r`` and runs with all
-        its gains (:meth:`~sea_codegen.numeric.design.Design.all_gains`). None (default):
+        its gains (:meth:`~sea_codegen.numeric.baked.all_gains`). None (default):
         no reference (``r`` NULL, the feedback gains; the step of before the reference).
     environment : Environment or None
         A spring-damper between the load and the ground
@@ -157,7 +158,7 @@ def make_stepper(design: Design, backend: Backend = "c", reference: bool = False
         raise SimulationError(f"backend must be 'c', 'c32', 'numpy' or 'qemu', got "
                               f"{backend!r}")
     c = design.require_controller()
-    K = design.all_gains() if reference else design.gains()
+    K = baked.all_gains(design) if reference else baked.gains(design)
     if backend in ("c", "c32"):
         from sea_codegen.codegen.backend import load_design_step
         from sea_codegen.codegen.cbuild import CBicStep
@@ -171,8 +172,8 @@ def make_stepper(design: Design, backend: Backend = "c", reference: bool = False
     from sea_codegen.reference import BicReference, ReferenceStep
 
     if c.is_seff:
-        return ReferenceStep(design.seff_step()), K
-    r = BicReference(design.bic_step())
+        return ReferenceStep(baked.seff_step(design)), K
+    r = BicReference(baked.bic_step(design))
     r.init(0.0, 0.0)
     return r, K
 
@@ -218,15 +219,15 @@ def qemu_stepper(design: Design, n_ticks: int, reference: Array | None) -> tuple
     if not c.is_seff:
         raise SimulationError("backend 'qemu' runs SEFF designs (seff-spring, seff-voigt); "
                               "use backend 'c' for BIC and BIC-AF")
-    K = design.all_gains()
+    K = baked.all_gains(design)
     build = Path(tempfile.mkdtemp(prefix="sea-fw-"))
     try:
         elf = design_firmware(design, build)
-        step = QemuStep(elf, firmware_tuning(design), c.u_max, design.seff_step().n, len(K),
+        step = QemuStep(elf, firmware_tuning(design), c.u_max, baked.seff_step(design).n, len(K),
                         n_ticks, reference)
     finally:
         shutil.rmtree(build, ignore_errors=True)  # QEMU has loaded the image by now
-    return step, (K if reference is not None else design.gains())
+    return step, (K if reference is not None else baked.gains(design))
 
 
 def simulate(design: Design, scenario: Scenario | None = None,
@@ -357,7 +358,7 @@ def set_up_run(design: Design, scenario: Scenario, backend: Backend) -> RunSetUp
     excite = (None if scenario.motor_force is None
               else np.asarray(scenario.motor_force(t), dtype=np.float64))
     x_lr = None if scenario.reference is None else _reference_samples(scenario.reference, t)
-    R = None if x_lr is None else x_lr[:, :design.n_ref]
+    R = None if x_lr is None else x_lr[:, :baked.n_ref(design)]
     if backend == "qemu":
         stepper, K = qemu_stepper(design, n, R)
     else:
@@ -371,7 +372,7 @@ def set_up_run(design: Design, scenario: Scenario, backend: Backend) -> RunSetUp
                     stepper=stepper, K=K, sensors=sensors, accel_noise=accel_noise,
                     support_noise=support_noise, gravity=scenario.gravity,
                     support_accelerometer=scenario.support_accelerometer, seff=c.is_seff,
-                    u_max=c.u_max, n_hat=design.seff_step().n if c.is_seff else 0)
+                    u_max=c.u_max, n_hat=baked.seff_step(design).n if c.is_seff else 0)
 
 
 @dataclass(frozen=True)

@@ -12,7 +12,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from sea_codegen.numeric.estimator import DEFAULT_ACCEL_VARIANCE
+from sea_codegen.design import DEFAULT_ACCEL_VARIANCE
 from sea_codegen.numeric.variants import Array, VariantStep
 from sea_codegen.params import SeaParams
 from sea_codegen.plant import held_over_sample, numeric_plant

@@ -22,8 +22,8 @@ from sea_codegen.analysis.tuning.robust import (
     points,
     search,
 )
+from sea_codegen.design import Controller, Design
 from sea_codegen.laws import SEFF_SPRING
-from sea_codegen.numeric.design import Controller, Design
 
 __all__ = ["BAND_TOLERANCE", "CHECK_DRAWS", "FAMILY", "LADDER", "Fallback", "free_gains",
            "larger"]
@@ -128,17 +128,16 @@ def _ladder(design: Design, delta: float, fidelity: BandFidelity,
             progress: Callable[[str], None]) -> SearchResult:
     """The search at ±``delta`` from the grid, then, when it finds none, the ladder of
     smaller boxes: the result to report."""
-    c, family = design.require_controller(), FAMILIES[FAMILY]
-    r, _ = search(design.sea, c.k_des, delta, family, design.estimator, design.Ts,
-                  progress=progress, fidelity=fidelity)
+    family = FAMILIES[FAMILY]
+    r, _ = search(design, delta, family, progress=progress, fidelity=fidelity)
     if not r.robust:
         # the search from the grid is local: continue from smaller boxes, each search
         # starting from the design robust at the one before (as robustness's ladder)
         progress("tune: none from the grid; continuing from ±25, 50, 75 % of the box")
         start = None
         for frac in LADDER:
-            r2, x2 = search(design.sea, c.k_des, frac * delta, family, design.estimator,
-                            design.Ts, start=start, progress=progress, fidelity=fidelity)
+            r2, x2 = search(design, frac * delta, family, start=start, progress=progress,
+                            fidelity=fidelity)
             if frac == 1.0 and (r2.robust or r2.score.margin > r.score.margin):
                 r = r2  # robust, or the better failure to report
             if not r2.robust:
@@ -165,7 +164,7 @@ def free_gains(design: Design, uncertainty: dict[str, float], band_hz: tuple[flo
     r = _ladder(design, delta, BandFidelity(band_tolerance, band_hz), progress)
     robust = r.robust
     n_pts = len(points(design.sea, delta))
-    fresh = check(design.sea, c.k_des, r, Ts=design.Ts) if robust else r.score
+    fresh = check(design, r) if robust else r.score
     found = Fallback(r, fresh, n_pts, delta, band_hz, band_tolerance, c.k_des)
     if not robust or fresh.margin < 0:
         return replace(found, r=replace(r, score=fresh) if robust else r)

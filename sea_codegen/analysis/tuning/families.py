@@ -10,8 +10,8 @@ from dataclasses import dataclass, field, replace
 
 import numpy as np
 
+from sea_codegen.design import NoiseSpec
 from sea_codegen.errors import GainError
-from sea_codegen.numeric.estimator import NoiseSpec
 from sea_codegen.numeric.gains import default_tuning, free_gains
 from sea_codegen.numeric.variants import Variant, VariantStep, variant_gains
 from sea_codegen.params import FIELDS, SeaParams

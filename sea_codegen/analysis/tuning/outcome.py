@@ -8,7 +8,7 @@ from dataclasses import dataclass, field
 from typing import Any
 
 from sea_codegen.analysis.fidelity import Evaluation
-from sea_codegen.numeric.design import Controller, Design
+from sea_codegen.design import Controller, Design
 
 __all__ = ["Limits", "TuneResult", "refusal_reason"]
 

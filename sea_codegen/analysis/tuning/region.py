@@ -22,7 +22,7 @@ import numpy as np
 from sea_codegen.analysis.fidelity import evaluate, f_motor_bounds
 from sea_codegen.analysis.tuning.outcome import TuneResult
 from sea_codegen.analysis.tuning.tuner import ZETA_BOUNDS
-from sea_codegen.numeric.design import Design
+from sea_codegen.design import Design
 from sea_codegen.numeric.gains import default_tuning
 from sea_codegen.params import box_corners
 

@@ -43,10 +43,9 @@ from sea_codegen.analysis.tuning.families import (
     Family,
     points,
 )
+from sea_codegen.design import Controller, Design, NoiseSpec
 from sea_codegen.errors import GainError, SeaCodegenError
 from sea_codegen.laws import SEFF_SPRING
-from sea_codegen.numeric.design import Controller, Design
-from sea_codegen.numeric.estimator import NoiseSpec
 from sea_codegen.numeric.search import minimize_nelder_mead
 from sea_codegen.numeric.variants import variant_step
 from sea_codegen.params import SeaParams
@@ -260,8 +259,13 @@ def _candidate(x: Sequence[float] | np.ndarray, base: NoiseSpec, family: Family)
                      velocity, theta)
 
 
-def search(params: SeaParams, k_des: float, delta: float, family: Family,
-           noise: NoiseSpec | None = None, Ts: float = 1e-3,
+def _parts(design: Design) -> tuple[SeaParams, float, NoiseSpec, float]:
+    """(the actuator, k_des [N/m], the base noise specification, Ts [s]) of a design with a
+    controller: the problem the searches below solve for its k_des (a SEFF spring)."""
+    return design.sea, design.require_controller().k_des, design.estimator, design.Ts
+
+
+def search(design: Design, delta: float, family: Family,
            draws: int = SEARCH_DRAWS, start: Sequence[float] | np.ndarray | None = None,
            progress: Callable[[str], None] | None = None,
            fidelity: BandFidelity | None = None) -> tuple[SearchResult, np.ndarray]:
@@ -269,18 +273,14 @@ def search(params: SeaParams, k_des: float, delta: float, family: Family,
 
     Parameters
     ----------
-    params : SeaParams
-        The true actuator (and the nominal belief).
-    k_des : float
-        Desired stiffness [N/m].
+    design : Design
+        The true actuator (and the nominal belief) ``sea``, the desired stiffness of its
+        controller ``k_des`` [N/m] (a spring: the families are SEFF seff-spring's), the base
+        noise specification ``estimator`` (the noise factors multiply it) and ``Ts`` [s].
     delta : float
         Relative error of each parameter, in [0, 1).
     family : Family
         Estimator variant and whether its noise specification is searched.
-    noise : NoiseSpec, optional
-        The base noise specification (default :class:`NoiseSpec`).
-    Ts : float
-        Sample time [s].
     draws : int
         Random draws besides the corners.
     start : sequence of float, optional
@@ -296,7 +296,7 @@ def search(params: SeaParams, k_des: float, delta: float, family: Family,
     (SearchResult, numpy.ndarray)
         The best candidate and its log coordinates.
     """
-    base = NoiseSpec() if noise is None else noise
+    params, k_des, base, Ts = _parts(design)
     believed = points(params, delta, draws)
     limit = rho_limit(Design(params, Controller(SEFF_SPRING, k_des), base, Ts))
     bounds = _bounds(Ts, family, _filter_size(params, Ts, family, base))
@@ -347,11 +347,13 @@ def search(params: SeaParams, k_des: float, delta: float, family: Family,
     return SearchResult(delta, cand, full, count[0], fidelity), np.asarray(x, dtype=float)
 
 
-def check(params: SeaParams, k_des: float, result: SearchResult,
-          Ts: float = 1e-3, draws: int = CHECK_DRAWS, seed: int = 12345) -> Score:
-    """The second check: ``result``'s candidate at the corners and ``draws`` random points
-    of another ``seed`` than the search's (and the band error, when the search had a
-    band requirement), on dense frequency grids (``score(dense=True)``)."""
+def check(design: Design, result: SearchResult, draws: int = CHECK_DRAWS,
+          seed: int = 12345) -> Score:
+    """The second check: ``result``'s candidate (searched for ``design``, as
+    :func:`search`) at the corners and ``draws`` random points of another ``seed`` than the
+    search's (and the band error, when the search had a band requirement), on dense
+    frequency grids (``score(dense=True)``)."""
+    params, k_des, _, Ts = _parts(design)
     believed = points(params, result.delta, draws, seed)
     limit = rho_limit(Design(params, Controller(SEFF_SPRING, k_des), result.candidate.noise,
                              Ts))
@@ -382,8 +384,7 @@ class DeltaResult:
     """(delta, best worst-case margin [N s/m]) of every search."""
 
 
-def largest_delta(params: SeaParams, k_des: float, family: Family,
-                  noise: NoiseSpec | None = None, Ts: float = 1e-3,
+def largest_delta(design: Design, family: Family,
                   resolution: float = 0.005, draws: int = SEARCH_DRAWS,
                   ladder: Sequence[float] = LADDER,
                   progress: Callable[[str], None] | None = None,
@@ -394,26 +395,26 @@ def largest_delta(params: SeaParams, k_des: float, family: Family,
     ``resolution``; the answer is checked at fresh random draws (:func:`check`), and
     :math:`\delta` is lowered while that check fails: by a step of ``resolution``, or to
     the largest smaller :math:`\delta` the search found robust when that is larger.
-    ``fidelity``: every design is also held to that band requirement.
+    ``fidelity``: every design is also held to that band requirement. ``design``: as
+    :func:`search` (its actuator, its controller's k_des, its noise specification, Ts).
 
     Raises
     ------
     GainError
-        For ``k_des`` not finite and > 0 or a bad resolution.
+        For a design without a controller, or a bad resolution.
     """
-    if not (math.isfinite(k_des) and k_des > 0):
-        raise GainError(f"k_des must be finite and > 0 N/m, got {k_des!r}")
+    params, k_des, noise, Ts = _parts(design)
     if not (math.isfinite(resolution) and 0 < resolution < 0.5):
         raise GainError(f"resolution must be in (0, 0.5), got {resolution!r}")
     trials: list[tuple[float, float]] = []
     robust_at: dict[float, tuple[SearchResult, np.ndarray]] = {}
 
     def run(delta: float, start: np.ndarray | None) -> tuple[SearchResult, np.ndarray]:
-        r, x = search(params, k_des, delta, family, noise, Ts, draws, start,
-                      progress=progress, fidelity=fidelity)
+        r, x = search(design, delta, family, draws, start, progress=progress,
+                      fidelity=fidelity)
         if not r.robust and start is not None:
-            r2, x2 = search(params, k_des, delta, family, noise, Ts, draws, None,
-                            progress=progress, fidelity=fidelity)
+            r2, x2 = search(design, delta, family, draws, None, progress=progress,
+                            fidelity=fidelity)
             if r2.score.margin > r.score.margin:
                 r, x = r2, x2
         trials.append((delta, r.score.margin))
@@ -427,8 +428,8 @@ def largest_delta(params: SeaParams, k_des: float, family: Family,
     if family.free_filter:
         # 14 dimensions: a search from the grid is too local; continue from the family
         # without the filter factors, at its largest delta, in steps of the resolution
-        first = largest_delta(params, k_des, replace(family, free_filter=False), noise, Ts,
-                              resolution, draws, ladder, progress, fidelity)
+        first = largest_delta(design, replace(family, free_filter=False), resolution, draws,
+                              ladder, progress, fidelity)
         if first.result is None:
             return replace(first, family=family)
         good = replace(first.result, candidate=replace(
@@ -461,7 +462,7 @@ def largest_delta(params: SeaParams, k_des: float, family: Family,
     if progress is not None and lo > 0:
         progress(f"robustness: checking ±{100 * lo:.3g} % at the corners and {CHECK_DRAWS} "
                  "fresh draws")
-    checked = check(params, k_des, good, Ts=Ts) if lo > 0 else good.score
+    checked = check(design, good) if lo > 0 else good.score
     while lo > 0 and (checked.margin < 0 or not _fidelity_ok(checked, fidelity)):
         # down by the resolution, or to a smaller delta the search already found robust
         # if that is larger (its design is checked again, not searched for again)
@@ -473,7 +474,7 @@ def largest_delta(params: SeaParams, k_des: float, family: Family,
         else:
             lo = step
             good, x_good = run(lo, x_good)
-        checked = check(params, k_des, good, Ts=Ts) if lo > 0 else good.score
+        checked = check(design, good) if lo > 0 else good.score
     return DeltaResult(family, k_des, lo, good, checked, bad, tuple(trials))
 
 

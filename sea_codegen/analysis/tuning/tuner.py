@@ -72,9 +72,9 @@ from sea_codegen.analysis.fidelity import (
 )
 from sea_codegen.analysis.tuning.fallback import BAND_TOLERANCE, Fallback, free_gains
 from sea_codegen.analysis.tuning.outcome import Limits, TuneResult, refusal_reason
+from sea_codegen.design import Controller, Design
 from sea_codegen.errors import GainError, SimulationError
 from sea_codegen.laws import SEFF_SPRING, Law, law_named
-from sea_codegen.numeric.design import Controller, Design
 from sea_codegen.numeric.gains import default_tuning
 from sea_codegen.numeric.search import minimize_nelder_mead, minimize_on_grid
 from sea_codegen.params import FIELDS, SeaParams, box_corners
@@ -602,7 +602,7 @@ def tuned_design(design: Design, radius: Callable[[Design], float] | None = None
 
 def tuned(law: Law | str, params: SeaParams, k_des: float, b_des: float | None = None,
           **design: Any) -> Design:
-    """Shorthand: :func:`tuned_design` of a :class:`~sea_codegen.numeric.design.Design`
+    """Shorthand: :func:`tuned_design` of a :class:`~sea_codegen.design.Design`
     for ``params`` with the controller ``law``, ``k_des`` [N/m] (and ``b_des`` [N s/m]);
     ``design`` passes ``estimator``/``Ts`` on, and ``bic_law``/``cutoff_hz``/``filter``/
     ``u_max`` to the controller."""

@@ -1,0 +1,384 @@
+"""One design as a value: the actuator, the controller and its tuning, the estimator's
+noise specification and the sample time.
+
+:class:`Design` holds its typed parts -- :class:`~sea_codegen.params.SeaParams` (the
+actuator), :class:`Controller` (the law, :class:`~sea_codegen.laws.Law`, and its tuning),
+:class:`NoiseSpec` (the Kalman filter's noises), ``Ts`` -- each validated when made: a
+value of the wrong type, non-finite or out of range raises a typed error naming it, and
+every copy (``dataclasses.replace``, :meth:`Design.with_controller`,
+:meth:`Controller.retuned`) is validated again. Nothing here computes a step: what a design
+bakes into its step and its gains is :mod:`sea_codegen.numeric.baked`; its TOML file is
+read and written by :mod:`sea_codegen.designfile`.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+from dataclasses import dataclass, field, fields
+from typing import Any, Final, Literal, get_args
+
+import numpy as np
+import numpy.typing as npt
+
+from sea_codegen.errors import EstimatorError, GainError, ParameterError
+from sea_codegen.laws import Law, law_named, seff_law
+from sea_codegen.params import SeaParams
+
+Array = npt.NDArray[np.float64]
+"""A float64 NumPy array."""
+
+# ---------------------------------------------------------------------------------------
+# Defaults of NoiseSpec (immutable module constants).
+#
+# Rule: the paper (Sec. 6) fixes the sensor noises (0.1 µm encoder step, 0.006 m²/s⁴
+# accelerometer variance) but tunes the process noises "by trial and error". We derive them
+# from the simulation scenario instead: a continuous white noise of PSD S acting for one
+# sample T_ref = 1 ms has the variance of a per-sample noise of standard deviation σ when
+# S = σ² T_ref. σ is the largest change per unit time that the driven quantity shows in
+# the paper's simulation:
+#
+# * f_ext is the chirp of amplitude F = 5 N up to f = 5.5 Hz, so |d f_ext/dt| <= 2π f F
+#   (zero-order model, random walk on f_ext) and |d² f_ext/dt²| <= (2π f)² F (first-order
+#   model, random walk on fdot_ext);
+# * the motor force is known up to σ_p = 0.1 N (2 % of F: friction, ripple, force constant);
+# * the gravity input is known up to σ_g = 0.01 m/s² (≈ 0.1 % of g: tilt, calibration).
+# ---------------------------------------------------------------------------------------
+_T_REF: Final = 1e-3
+"""Reference sample time of the paper [s]."""
+_CHIRP_AMPLITUDE: Final = 5.0
+"""Amplitude of the external-force chirp of Sec. 6 [N]."""
+_CHIRP_MAX_FREQ: Final = 5.5
+"""Highest frequency of the chirp of Sec. 6 [Hz]."""
+_SIGMA_MOTOR_FORCE: Final = 0.1
+"""Uncertainty of the applied motor force [N]."""
+_SIGMA_GRAVITY: Final = 0.01
+"""Uncertainty of the gravity input [m/s²]."""
+
+DEFAULT_ENCODER_STEP: Final = 1e-7
+"""Encoder quantization step of Sec. 6 [m] (0.1 µm)."""
+DEFAULT_ACCEL_VARIANCE: Final = 0.006
+"""Load-accelerometer noise variance of Sec. 6 [m²/s⁴]."""
+DEFAULT_MOTOR_FORCE_PSD: Final = _SIGMA_MOTOR_FORCE**2 * _T_REF
+"""Default PSD of w_p [N² s] (1e-5)."""
+DEFAULT_GRAVITY_PSD: Final = _SIGMA_GRAVITY**2 * _T_REF
+"""Default PSD of w_g [(m/s²)² s] (1e-7)."""
+DEFAULT_FORCE_PSD_ORDER0: Final = (2 * math.pi * _CHIRP_MAX_FREQ * _CHIRP_AMPLITUDE) ** 2 * _T_REF
+"""Default PSD of w_ext for the zero-order model [N²/s] (≈ 29.9)."""
+DEFAULT_FORCE_PSD_ORDER1: Final = (
+    (2 * math.pi * _CHIRP_MAX_FREQ) ** 2 * _CHIRP_AMPLITUDE
+) ** 2 * _T_REF
+"""Default PSD of w_ext for the first-order model [N²/s³] (≈ 3.56e4)."""
+
+
+@dataclass(frozen=True)
+class NoiseSpec:
+    """Sensor and process noises of the Kalman filter.
+
+    Defaults: the sensor values of Sec. 6 of the paper; the process noises follow the rule
+    ``S = σ² · 1 ms`` with σ the largest per-second change of the driven quantity in the
+    paper's simulation (see the module source): :data:`DEFAULT_MOTOR_FORCE_PSD`,
+    :data:`DEFAULT_GRAVITY_PSD`, :data:`DEFAULT_FORCE_PSD_ORDER0`,
+    :data:`DEFAULT_FORCE_PSD_ORDER1`.
+
+    Parameters
+    ----------
+    encoder_step : float
+        Motor encoder quantization step q [m], > 0; the measurement variance is q²/12 [m²].
+        Default 1e-7 (0.1 µm).
+    accel_variance : float
+        Variance of the load accelerometer noise v_al [m²/s⁴], >= 0. Default 0.006.
+    support_accel_variance : float
+        Variance of the support accelerometer noise v_r [m²/s⁴], >= 0. Only used with
+        ``accelerometer="delta"``, where the variance of Δa is the sum of the two.
+        Default 0.
+    motor_force_psd : float
+        Two-sided PSD of the motor-force process noise w_p [N² s], >= 0. Default 1e-5.
+    gravity_psd : float
+        PSD of the gravity noise w_g [(m/s²)² s], >= 0 (a known-input error for
+        ``gravity="input"``, the random-walk intensity for ``gravity="state"``, unused for
+        ``gravity="none"``). Default 1e-7.
+    force_psd : float or None
+        PSD of w_ext, >= 0: for ``force_order=0`` the random walk of f_ext [N²/s], for
+        ``force_order=1`` the noise driving d(fdot_ext)/dt [N²/s³]. ``None`` (default)
+        picks the order's default, see :meth:`force_psd_for`.
+
+    Raises
+    ------
+    EstimatorError
+        If a field is not a finite real number, is negative, ``encoder_step`` is not > 0,
+        or every process noise is zero; the message names the field.
+    """
+
+    encoder_step: float = DEFAULT_ENCODER_STEP
+    accel_variance: float = DEFAULT_ACCEL_VARIANCE
+    support_accel_variance: float = 0.0
+    motor_force_psd: float = DEFAULT_MOTOR_FORCE_PSD
+    gravity_psd: float = DEFAULT_GRAVITY_PSD
+    force_psd: float | None = None
+
+    def __post_init__(self) -> None:
+        for f in fields(self):
+            value = getattr(self, f.name)
+            if value is None and f.name == "force_psd":
+                continue
+            if isinstance(value, bool) or not isinstance(value, (int, float)):
+                raise EstimatorError(f"{f.name} must be a real number, got {value!r}")
+            value = float(value)
+            if not math.isfinite(value):
+                raise EstimatorError(f"{f.name} must be finite, got {value!r}")
+            if value < 0:
+                raise EstimatorError(f"{f.name} must be >= 0, got {value!r}")
+            object.__setattr__(self, f.name, value)
+        if self.encoder_step <= 0:
+            raise EstimatorError(f"encoder_step must be > 0 m, got {self.encoder_step!r}")
+        if self.motor_force_psd == 0 and self.gravity_psd == 0 and self.force_psd == 0:
+            raise EstimatorError(
+                "motor_force_psd, gravity_psd and force_psd are all 0: at least one process "
+                "noise must be > 0"
+            )
+
+    def force_psd_for(self, force_order: int) -> float:
+        """Return the PSD of w_ext for a force model order.
+
+        Parameters
+        ----------
+        force_order : {0, 1}
+            Order of the external-force model.
+
+        Returns
+        -------
+        float
+            :attr:`force_psd` if set, else :data:`DEFAULT_FORCE_PSD_ORDER0` [N²/s] or
+            :data:`DEFAULT_FORCE_PSD_ORDER1` [N²/s³].
+        """
+        if force_order not in (0, 1):
+            raise EstimatorError(f"force_order must be 0 or 1, got {force_order!r}")
+        if self.force_psd is not None:
+            return self.force_psd
+        return DEFAULT_FORCE_PSD_ORDER0 if force_order == 0 else DEFAULT_FORCE_PSD_ORDER1
+
+    def process_psd(self, noise: tuple[str, ...], force_order: int) -> Array:
+        """Return the diagonal continuous PSD matrix Qc for the named process noises.
+
+        Parameters
+        ----------
+        noise : tuple of str
+            Names of the process noises (``AugmentedModel.process_noise``), from
+            ``"w_p"``, ``"w_g"``, ``"w_ext"``.
+        force_order : {0, 1}
+            Order of the external-force model (selects the default of ``force_psd``).
+
+        Returns
+        -------
+        numpy.ndarray
+            ``diag(PSD)`` in the order of ``noise``, units as the fields.
+        """
+        table = {
+            "w_p": self.motor_force_psd,
+            "w_g": self.gravity_psd,
+            "w_ext": self.force_psd_for(force_order),
+        }
+        try:
+            return np.diag([table[name] for name in noise]).astype(np.float64)
+        except KeyError as exc:
+            raise EstimatorError(f"unknown process noise {exc.args[0]!r}") from None
+
+
+BicLaw = Literal["ff_ref", "eq9", "ff_s"]
+"""BIC variants: ``ff_ref`` :math:`f_m = f_{ref} + C(f_{ref} - f_s)` (static stiffness
+k_des; the law Table 2 implies), ``eq9`` :math:`f_m = C(f_{ref} - f_s)` (the law of (9)),
+``ff_s`` :math:`f_m = f_s + C(f_{ref} - f_s)`."""
+BIC_LAWS: tuple[str, ...] = get_args(BicLaw)
+FILTER_METHODS: tuple[str, ...] = ("bilinear", "zoh", "euler", "backward_diff", "foh", "impulse")
+"""Discretisations of the BIC derivative filters (:func:`scipy.signal.cont2discrete`)."""
+DEFAULT_TS = 1e-3
+"""The paper's sample time [s] (1 kHz)."""
+
+
+@dataclass(frozen=True)
+class Controller:
+    """A controller law and its tuning (SI units).
+
+    Parameters
+    ----------
+    law : Law or {"seff-spring", "seff-voigt", "bic", "bic-af"}
+        The law (:mod:`sea_codegen.laws`); a name is read with
+        :func:`~sea_codegen.laws.law_named`.
+    k_des : float
+        Desired stiffness [N/m], > 0.
+    b_des : float or None
+        Desired damping [N s/m], >= 0: required by ``seff-voigt``, refused by
+        ``seff-spring``; for BIC / BIC-AF a Voigt target when given.
+    P, D : float or None
+        Motor-mode tuning [N/m], [N s/m]: the motor-side closed-loop mode
+        :math:`M_m s^2 + (B_m + D)s + (k + P)` (BIC / BIC-AF: :math:`\\Lambda_P = P/k`,
+        :math:`\\Lambda_D = D/k`, and the mode is :math:`M_m s^2 + (B_m + D)s + (k + P -
+        ff_s\\,k)`). None: not tuned yet (a tuner picks them).
+    u_max : float
+        Force limit [N], > 0 (``inf``: none).
+    cutoff_hz : float
+        BIC / BIC-AF: cut-off of every derivative filter [Hz], > 0 (100 Hz in Sec. 6).
+    filter : str
+        BIC / BIC-AF: discretisation of the derivative filters (:data:`FILTER_METHODS`).
+    bic_law : {"ff_ref", "eq9", "ff_s"}
+        BIC: the variant (:data:`BicLaw`).
+    force_gain, velocity_gain : float
+        seff-spring: a factor on the law's gain on :math:`\\hat f_{ext}` and an addition
+        [N s/m] to its gain on :math:`\\hat{\\dot x}_l`, the gain on :math:`\\hat x_l` then
+        keeping the static stiffness k_des (:func:`~sea_codegen.numeric.gains.free_gains`;
+        ``sea-codegen robustness --family paper+gains``). Defaults 1 and 0: the law (15).
+
+    Raises
+    ------
+    ParameterError
+        For a value of the wrong type, non-finite or out of range; the message names it.
+    """
+
+    law: Law
+    k_des: float
+    b_des: float | None = None
+    P: float | None = None
+    D: float | None = None
+    u_max: float = math.inf
+    cutoff_hz: float = 100.0
+    filter: str = "bilinear"
+    bic_law: BicLaw = "ff_ref"
+    force_gain: float = 1.0
+    velocity_gain: float = 0.0
+
+    def __post_init__(self) -> None:
+        _set(self, "law", law_named(self.law))
+        _set(self, "k_des", _real("k_des", self.k_des, "N/m", lower=0.0, strict=True))
+        if self.b_des is not None:
+            _set(self, "b_des", _real("b_des", self.b_des, "N s/m", lower=0.0))
+        if self.law.b_des == "required" and self.b_des is None:
+            raise ParameterError(f"law '{self.law}' needs b_des [N s/m] (the desired damping)")
+        if self.law.b_des == "refused" and self.b_des is not None:
+            raise ParameterError(f"law '{self.law}' renders a pure spring: drop b_des, or "
+                                 f"use law '{seff_law(True)}'")
+        for name in ("P", "D"):
+            value = getattr(self, name)
+            if value is not None:
+                _set(self, name, _real(name, value, "N/m" if name == "P" else "N s/m"))
+        u_max = _real("u_max", self.u_max, "N", lower=0.0, strict=True, allow_inf=True)
+        _set(self, "u_max", u_max)
+        _set(self, "cutoff_hz", _real("cutoff_hz", self.cutoff_hz, "Hz", lower=0.0, strict=True))
+        if self.filter not in FILTER_METHODS:
+            raise ParameterError(f"filter must be one of {', '.join(FILTER_METHODS)}, "
+                                 f"got {self.filter!r}")
+        _set(self, "force_gain", _real("force_gain", self.force_gain, "(a factor)"))
+        _set(self, "velocity_gain", _real("velocity_gain", self.velocity_gain, "N s/m"))
+        if self.free_gains and not self.law.free_gains:
+            raise ParameterError("force_gain and velocity_gain are options of law "
+                                 f"'{seff_law(False)}', not of {self.law.name!r}")
+        if self.bic_law not in BIC_LAWS:
+            raise ParameterError(f"bic_law must be one of {', '.join(BIC_LAWS)}, "
+                                 f"got {self.bic_law!r}")
+
+    @property
+    def kind(self) -> str:
+        """``"SEFF"``, ``"BIC"`` or ``"BIC-AF"``."""
+        return self.law.kind
+
+    @property
+    def is_seff(self) -> bool:
+        """True for the SEFF laws (the Kalman-filter step): ``law.estimator``."""
+        return self.law.estimator
+
+    @property
+    def free_gains(self) -> bool:
+        """True when force_gain or velocity_gain departs from the law (15)."""
+        return self.force_gain != 1.0 or self.velocity_gain != 0.0
+
+    @property
+    def tuned(self) -> bool:
+        """True when P and D are set."""
+        return self.P is not None and self.D is not None
+
+    def retuned(self, P: float, D: float) -> Controller:
+        """A copy with the motor-mode tuning ``P`` [N/m], ``D`` [N s/m], validated as any
+        :class:`Controller` (about 10 µs: nothing a tuner notices)."""
+        return dataclasses.replace(self, P=float(P), D=float(D))
+
+    def bic_tuning(self, params: SeaParams) -> tuple[float, ...]:
+        """The run-time tuning vector of the BIC / BIC-AF step
+        (:data:`~sea_codegen.derive.bic.BIC_TUNING`) for the actuator ``params``."""
+        P, D = self.require_tuning()
+        law = {"ff_ref": (1.0, 0.0), "eq9": (0.0, 0.0), "ff_s": (0.0, 1.0)}[self.bic_law]
+        af = self.law.acceleration_feedforward
+        if af:
+            law = (0.0, 0.0)  # its u_ff already holds k_des x_l
+        return (P / params.k, D / params.k, self.k_des, self.b_des or 0.0, *law,
+                1.0 if af else 0.0)
+
+    def require_tuning(self) -> tuple[float, float]:
+        """(P [N/m], D [N s/m]), or a :class:`~sea_codegen.errors.GainError` saying how to
+        give them."""
+        if self.P is None or self.D is None:
+            raise GainError(f"the {self.law} controller has no tuning: give P [N/m] and "
+                            "D [N s/m] (or let a tuner pick them)")
+        return self.P, self.D
+
+
+@dataclass(frozen=True)
+class Design:
+    """One design: actuator + controller + estimator noise + sample time.
+
+    Parameters
+    ----------
+    sea : SeaParams
+        The actuator the controller and the Kalman filter are built for.
+    controller : Controller or None
+        The law and its tuning; None for an actuator-only design.
+    estimator : NoiseSpec
+        Noise specification of the Kalman filter (SEFF).
+    Ts : float
+        Sample time [s], finite and > 0.
+    """
+
+    sea: SeaParams
+    controller: Controller | None = None
+    estimator: NoiseSpec = field(default_factory=NoiseSpec)
+    Ts: float = DEFAULT_TS
+
+    def __post_init__(self) -> None:
+        _set(self, "Ts", _real("Ts", self.Ts, "s", lower=0.0, strict=True))
+        self.sea.check_sampling(self.Ts)
+
+    def require_controller(self) -> Controller:
+        """The controller, or a :class:`~sea_codegen.errors.GainError` saying how to give
+        one."""
+        if self.controller is None:
+            raise GainError("the design has no controller: give a [controller] table "
+                            "(law, k_des, P, D) or the --k-des/--P/--D options")
+        return self.controller
+
+    def with_controller(self, controller: Controller | None) -> Design:
+        """A copy with another controller (validated: ``replace(controller=...)``)."""
+        return dataclasses.replace(self, controller=controller)
+
+    def replace(self, **changes: Any) -> Design:
+        """A copy with some fields changed (``sea``, ``controller``, ``estimator``,
+        ``Ts``)."""
+        return dataclasses.replace(self, **changes)
+
+
+def _real(name: str, value: Any, unit: str, lower: float | None = None,
+          strict: bool = False, allow_inf: bool = False) -> float:
+    if isinstance(value, bool) or not isinstance(value, (int, float)):
+        raise ParameterError(f"{name} must be a real number in {unit}, got {value!r}")
+    v = float(value)
+    if math.isnan(v) or (math.isinf(v) and not (allow_inf and v > 0)):
+        raise ParameterError(f"{name} must be finite, got {value!r} {unit}")
+    if lower is not None and (v <= lower if strict else v < lower):
+        raise ParameterError(f"{name} must be {'>' if strict else '>='} {lower:g} {unit}, "
+                             f"got {v!r}")
+    return v
+
+
+def _set(obj: object, name: str, value: Any) -> None:
+    object.__setattr__(obj, name, value)
+
+
+__all__ = ["Controller", "Design", "NoiseSpec"]

@@ -1,0 +1,216 @@
+"""A design's TOML file (:class:`~sea_codegen.design.Design`), read and written in one
+place.
+
+.. code-block:: toml
+
+    [sea]            # the actuator (SI): M_m [kg], B_m [N s/m], M_l [kg], B_l [N s/m], k [N/m]
+    M_m = 1.793
+    B_m = 2.008
+    M_l = 0.445
+    B_l = 4.933
+    k = 3858.0
+
+    [controller]     # optional
+    law = "seff-spring"   # "seff-spring" | "seff-voigt" | "bic" | "bic-af"
+    k_des = 7716.0        # desired stiffness [N/m]
+    # b_des = 9.866       # desired damping [N s/m] (seff-voigt; a Voigt target for bic/bic-af)
+    P = 4000.0            # motor-mode tuning [N/m]
+    D = 60.0              # motor-mode tuning [N s/m]
+    # u_max = 50.0        # force limit [N] (default: none)
+    # cutoff_hz = 100.0   # bic/bic-af: derivative-filter cut-off [Hz]
+    # filter = "bilinear" # bic/bic-af: discretisation of the derivative filters
+    # bic_law = "ff_ref"  # bic: "ff_ref" | "eq9" | "ff_s"
+
+    [estimator]      # optional, defaults of NoiseSpec
+    encoder_step = 1e-7       # [m]
+    accel_variance = 0.006    # [m^2/s^4]
+    motor_force_psd = 1e-5    # [N^2 s]
+    force_psd = 29.86         # [N^2/s] (order-0 force model) or [N^2/s^3] (Voigt)
+
+    [sampling]       # optional
+    Ts = 0.001                # [s]
+
+A ``[sea]``-only file is a valid design (no controller). :func:`load_design` validates
+every table, key and value and raises :class:`~sea_codegen.errors.ParameterError` with a
+one-line message naming the table and key; :meth:`Design.to_toml` writes a file that
+:func:`load_design` reads back to an equal design.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+from pathlib import Path
+from typing import Any
+
+from sea_codegen.design import DEFAULT_TS, Controller, Design, NoiseSpec
+from sea_codegen.errors import EstimatorError, ParameterError
+from sea_codegen.params import SeaParams, read_toml
+
+# ---------------------------------------------------------------------------------------
+# Reading
+# ---------------------------------------------------------------------------------------
+_TABLES = ("sea", "controller", "estimator", "sampling")
+_CONTROLLER_KEYS: dict[str, type | tuple[type, ...]] = {
+    "law": str, "k_des": (int, float), "b_des": (int, float), "P": (int, float),
+    "D": (int, float), "u_max": (int, float), "cutoff_hz": (int, float), "filter": str,
+    "bic_law": str, "force_gain": (int, float), "velocity_gain": (int, float),
+}
+_CONTROLLER_DEFAULTS: dict[str, Any] = {f.name: f.default
+                                        for f in dataclasses.fields(Controller)}
+_ESTIMATOR_KEYS = tuple(f.name for f in dataclasses.fields(NoiseSpec))
+
+
+def load_design(path: str | Path) -> Design:
+    """Read a design from a TOML file (see the module for its tables).
+
+    Raises
+    ------
+    ParameterError
+        If the file cannot be read or is not TOML, or for an unknown table or key, a
+        missing key, a value of the wrong type, non-finite or out of range; the one-line
+        message names the file, the table and the key.
+    """
+    return design_from_mapping(read_toml(path, "design file"), source=str(path))
+
+
+def design_from_mapping(data: dict[str, Any], source: str = "input") -> Design:
+    """Build a :class:`Design` from a mapping of tables (as read from TOML)."""
+    unknown = sorted(set(data) - set(_TABLES))
+    if unknown:
+        raise ParameterError(f"{source}: unknown table(s) {', '.join(f'[{u}]' for u in unknown)}"
+                             f"; allowed: {', '.join(f'[{t}]' for t in _TABLES)}")
+    for name in _TABLES:
+        if name in data and not isinstance(data[name], dict):
+            raise ParameterError(f"{source}: {name} must be a table [{name}], got a "
+                                 f"{type(data[name]).__name__}")
+    sea = SeaParams.from_mapping(data, source=source)
+    controller = None
+    if "controller" in data:
+        controller = _controller(data["controller"], source)
+    estimator = NoiseSpec()
+    if "estimator" in data:
+        table = data["estimator"]
+        _check_keys(table, _ESTIMATOR_KEYS, "estimator", source)
+        for key, value in table.items():
+            _check_number(value, "estimator", key, source)
+        try:
+            estimator = NoiseSpec(**table)
+        except EstimatorError as exc:
+            raise ParameterError(f"{source}: [estimator] {exc}") from None
+    Ts = DEFAULT_TS
+    if "sampling" in data:
+        table = data["sampling"]
+        _check_keys(table, ("Ts",), "sampling", source)
+        if "Ts" in table:
+            _check_number(table["Ts"], "sampling", "Ts", source)
+            Ts = table["Ts"]
+    try:
+        return Design(sea=sea, controller=controller, estimator=estimator, Ts=Ts)
+    except ParameterError as exc:
+        where = "" if str(exc).startswith("[") else "[sampling] "  # [sea] check_sampling's
+        raise ParameterError(f"{source}: {where}{exc}") from None
+
+
+def _controller(table: dict[str, Any], source: str) -> Controller:
+    _check_keys(table, tuple(_CONTROLLER_KEYS), "controller", source)
+    for key in ("law", "k_des"):
+        if key not in table:
+            raise ParameterError(f"{source}: missing key {key} in [controller]")
+    for key, value in table.items():
+        want = _CONTROLLER_KEYS[key]
+        if want is str:
+            if not isinstance(value, str):
+                raise ParameterError(f"{source}: [controller] {key} must be a string, got "
+                                     f"{value!r}")
+        else:
+            _check_number(value, "controller", key, source)
+    try:
+        return Controller(**table)
+    except ParameterError as exc:
+        raise ParameterError(f"{source}: [controller] {exc}") from None
+
+
+def _check_keys(table: dict[str, Any], allowed: tuple[str, ...], name: str,
+                source: str) -> None:
+    unknown = sorted(set(table) - set(allowed))
+    if unknown:
+        raise ParameterError(f"{source}: unknown key(s) {', '.join(unknown)} in [{name}]; "
+                             f"allowed: {', '.join(allowed)}")
+
+
+def _check_number(value: Any, table: str, key: str, source: str) -> None:
+    if isinstance(value, bool) or not isinstance(value, (int, float)):
+        raise ParameterError(f"{source}: [{table}] {key} must be a number, got {value!r}")
+
+
+UNITS: dict[str, str] = {
+    "M_m": "kg", "B_m": "N s/m", "M_l": "kg", "B_l": "N s/m", "k": "N/m",
+    "k_des": "N/m", "b_des": "N s/m", "P": "N/m", "D": "N s/m", "u_max": "N",
+    "cutoff_hz": "Hz", "velocity_gain": "N s/m", "encoder_step": "m", "accel_variance": "m^2/s^4",
+    "support_accel_variance": "m^2/s^4", "motor_force_psd": "N^2 s",
+    "gravity_psd": "(m/s^2)^2 s", "force_psd": "N^2/s (order 0) or N^2/s^3 (Voigt)",
+    "Ts": "s",
+}
+"""Unit of every key of a design file (the comments :func:`dumps` writes)."""
+
+
+def _line(key: str, value: Any) -> str:
+    text = f"{key} = {_num(value)}"
+    unit = UNITS.get(key)
+    return f"{text:<32s} # {unit}" if unit else text
+
+
+def _num(value: Any) -> str:
+    if isinstance(value, str):
+        return f'"{value}"'
+    return repr(float(value))
+
+
+def dumps(design: Design, made_by: str | None = None) -> str:
+    """``design`` as TOML text that :func:`load_design` reads back to an equal
+    design (floats written with ``repr``, exactly; each value commented with its
+    unit); ``made_by`` (e.g. the command that wrote it) is added as a comment."""
+    lines = ["# A sea-codegen design, SI units: sea-codegen COMMAND --design FILE, or",
+             "# sea_codegen.load_design(FILE)."]
+    lines += [("# Made by: " if i == 0 else "#   ") + line
+              for i, line in enumerate((made_by or "").splitlines())]
+    lines.append("[sea]")
+    lines += [_line(name, v) for name, v in design.sea.as_dict().items()]
+    c = design.controller
+    if c is not None:
+        lines += ["", "[controller]", _line("law", c.law.name), _line("k_des", c.k_des)]
+        for name in ("b_des", "P", "D"):
+            value = getattr(c, name)
+            if value is not None:
+                lines.append(_line(name, value))
+        if math.isfinite(c.u_max):
+            lines.append(_line("u_max", c.u_max))
+        if c.free_gains:
+            lines += [_line("force_gain", c.force_gain),
+                      _line("velocity_gain", c.velocity_gain)]
+        for name in ("cutoff_hz", "filter", "bic_law"):
+            value = getattr(c, name)
+            if not c.is_seff or value != _CONTROLLER_DEFAULTS[name]:
+                lines.append(_line(name, value))
+    lines += ["", "[estimator]"]
+    for f in dataclasses.fields(design.estimator):
+        value = getattr(design.estimator, f.name)
+        if value is not None:
+            lines.append(_line(f.name, value))
+    lines += ["", "[sampling]", _line("Ts", design.Ts)]
+    return "\n".join(lines) + "\n"
+
+
+def save(design: Design, path: str | Path, made_by: str | None = None) -> Path:
+    """Write :func:`dumps` of ``design`` (with ``made_by``) to ``path``; return the path.
+    (It writes what it is given: refusing to overwrite a user's file is the caller's.)"""
+    out = Path(path)
+    out.write_text(dumps(design, made_by), encoding="utf-8")
+    return out
+
+
+save_design = save
+"""The package face's name of :func:`save` (``sea_codegen.save_design``)."""
+
+__all__ = ["design_from_mapping", "dumps", "load_design", "save", "save_design"]
