@@ -11,7 +11,8 @@ paper and :func:`law_named` reads one from a name.
 :class:`Step` is what the NumPy references (:mod:`sea_codegen.reference`), the cffi-loaded C
 steps and their bound fast paths (:mod:`sea_codegen.codegen`) have in common: one tick of
 ``step(y, K, u_max, r)`` returning the status and the applied force first, and the state;
-a :class:`TunableStep` also computes the gains of a run-time tuning.
+a :class:`TunableStep` also computes the gains of a run-time tuning. :class:`BakedStep` is
+what the two step designs (SEFF's and BIC's) have in common.
 
 Adding a law: a :class:`Law` here, then one place per layer (the derivation in
 ``derive/``, the gains in ``numeric/gains.py``, the step design in ``numeric/steps.py``, the
@@ -28,6 +29,7 @@ import numpy.typing as npt
 
 from sea_codegen.errors import ParameterError
 from sea_codegen.gen import law_formulas, model_formulas
+from sea_codegen.params import SeaParams
 
 Damping = Literal["required", "refused", "optional"]
 """What a law does with ``b_des``: needs it (a Voigt target), refuses it (a pure spring),
@@ -153,6 +155,44 @@ def law_named(law: Law | str) -> Law:
 def seff_law(voigt: bool) -> Law:
     """:data:`SEFF_VOIGT` if ``voigt`` else :data:`SEFF_SPRING`."""
     return SEFF_VOIGT if voigt else SEFF_SPRING
+
+
+@runtime_checkable
+class BakedStep(Protocol):
+    """What one generated step bakes in, as its C prefix, actuator and sample time, its
+    state and its reference: :class:`~sea_codegen.numeric.steps.StepDesign` (the SEFF
+    Kalman-filter step) and :class:`~sea_codegen.numeric.steps.BicDesign` (the BIC / BIC-AF
+    filters) both are one."""
+
+    @property
+    def name(self) -> str:
+        """The C prefix of the step (``seff_spring``, ``seff_voigt``, ``bic``)."""
+        ...
+
+    @property
+    def params(self) -> SeaParams:
+        """The actuator the step is built for (SI)."""
+        ...
+
+    @property
+    def Ts(self) -> float:
+        """The sample time [s]."""
+        ...
+
+    @property
+    def n(self) -> int:
+        """The length of the step's state."""
+        ...
+
+    @property
+    def reference(self) -> tuple[str, ...]:
+        """The names of the reference input ``r``."""
+        ...
+
+    @property
+    def n_ref(self) -> int:
+        """The length of ``r``."""
+        ...
 
 
 @runtime_checkable

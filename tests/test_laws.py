@@ -24,6 +24,7 @@ from sea_codegen.laws import (
     LAWS,
     SEFF_SPRING,
     SEFF_VOIGT,
+    BakedStep,
     Law,
     Step,
     TunableStep,
@@ -165,3 +166,11 @@ def test_reference_is_the_steps(law: Law) -> None:
     assert law.reference == step.reference
     header = (GENERATED / f"{law.c_prefix}_api.h").read_text(encoding="utf-8")
     assert f"{law.c_prefix.upper()}_N_REF {len(law.reference)}\n" in header
+
+
+def test_both_step_designs_are_baked_steps() -> None:
+    for d in (design_step(SEA, SEFF_SPRING), design_step(SEA, SEFF_VOIGT),
+              design_bic_step(SEA, 1e-3)):
+        assert isinstance(d, BakedStep)
+        assert d.n_ref == len(d.reference) and d.params == SEA and d.Ts == 1e-3
+    assert not isinstance(SEA, BakedStep)
