@@ -98,11 +98,23 @@ def register(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
     p.set_defaults(handler=run)
 
 
-# long: parse, search and report in one; moves into the library with tune's fallback
-# ladder (issue 25)
+def _fidelity(args: argparse.Namespace, Ts: float) -> Any:
+    """The band requirement of ``--band`` / ``--band-tolerance`` (None without a
+    tolerance), refused above Nyquist."""
+    from sea_codegen.analysis.tuning.robust import BandFidelity
+
+    nyquist = 0.5 / Ts
+    if args.band[1] > nyquist:
+        raise CliError(f"--band {args.band[0]:g},{args.band[1]:g}: the band must end at or "
+                       f"below Nyquist, {nyquist:g} Hz")
+    return (None if args.band_tolerance is None
+            else BandFidelity(args.band_tolerance, args.band))
+
+
 def run(args: argparse.Namespace) -> int:
-    """Search and print the largest delta and its design."""
-    from sea_codegen.analysis.tuning.robust import FAMILIES, BandFidelity, largest_delta
+    """Search and print the largest delta and its design: parse, call
+    :func:`~sea_codegen.analysis.tuning.robust.largest_delta`, write, print."""
+    from sea_codegen.analysis.tuning.robust import FAMILIES, largest_delta
     from sea_codegen.design import Controller
 
     design = design_from_args(args)
@@ -114,41 +126,16 @@ def run(args: argparse.Namespace) -> int:
         check_out_file("--out", args.out)
     family = FAMILIES[args.family]
     progress = progress_printer(time.perf_counter(), quiet=args.json)
-    nyquist = 0.5 / design.Ts
-    if args.band[1] > nyquist:
-        raise CliError(f"--band {args.band[0]:g},{args.band[1]:g}: the band must end at or "
-                       f"below Nyquist, {nyquist:g} Hz")
-    fidelity = (None if args.band_tolerance is None
-                else BandFidelity(args.band_tolerance, args.band))
-    spring = design.with_controller(Controller(SEFF_SPRING, k_des))
-    res = largest_delta(spring, family, resolution=args.resolution, draws=args.draws,
-                        progress=progress, fidelity=fidelity)
-    out: dict[str, Any] = {"family": family.name, "k_des": k_des, "delta": res.delta,
-                           "trials": [list(t) for t in res.trials]}
-    if res.result is not None:
-        cand = res.result.candidate
-        P, D = cand.tuning(design.sea)
-        out.update(P=P, D=D, f_motor_hz=cand.f_motor_hz, zeta=cand.zeta,
-                   force_psd=cand.noise.force_psd_for(1 if cand.variant.kind == "ramp"
-                                                      else 0),
-                   motor_force_psd=cand.noise.motor_force_psd,
-                   force_factor=cand.force_factor, velocity_offset=cand.velocity_offset,
-                   filter_log_factors=list(cand.filter_log_factors),
-                   margin=res.result.score.margin, rho_max=res.result.score.rho,
-                   stiffness_error=res.result.score.stiffness_error,
-                   band_error=(None if math.isnan(res.result.score.band_error)
-                               else res.result.score.band_error),
-                   checked_margin=None if res.checked is None else res.checked.margin)
-        if args.out is not None and res.delta > 0:
-            d = design.replace(estimator=cand.noise).with_controller(
-                Controller(SEFF_SPRING, k_des, P=P, D=D, force_gain=cand.force_factor,
-                           velocity_gain=cand.velocity_offset))
-            write_design(d, args.out, args, f"family {args.family}: largest uncertainty "
-                         f"±{100 * res.delta:g} %, worst-case margin "
-                         f"{res.result.score.margin:.4g} N s/m")
-    if res.failed is not None:
-        out["failed_at"] = res.failed.delta
-        out["failed_margin"] = res.failed.score.margin
+    fidelity = _fidelity(args, design.Ts)
+    res = largest_delta(design.with_controller(Controller(SEFF_SPRING, k_des)), family,
+                        resolution=args.resolution, draws=args.draws, progress=progress,
+                        fidelity=fidelity)
+    out = res.as_json_dict(design.sea)
+    found = res.design(design)
+    if args.out is not None and found is not None and res.result is not None:
+        write_design(found, args.out, args, f"family {args.family}: largest uncertainty "
+                     f"±{100 * res.delta:g} %, worst-case margin "
+                     f"{res.result.score.margin:.4g} N s/m")
     if args.json:
         print(json.dumps(out))
         return 0 if res.result is not None else 2
@@ -158,30 +145,38 @@ def run(args: argparse.Namespace) -> int:
               f"{res.failed.score.margin if res.failed else math.nan:.4g} N s/m)",
               file=sys.stderr)
         return 2
-    print(f"{family.name}, k_des = {k_des:g} N/m ({k_des / design.sea.k:.3g}k): largest "
-          f"uncertainty ±{100 * res.delta:.3g} % (resolution {100 * args.resolution:g} %)"
+    _print_text(out, args, design.sea.k, family.free_gains, fidelity is not None)
+    return 0
+
+
+def _print_text(out: dict[str, Any], args: argparse.Namespace, k: float, free_gains: bool,
+                with_band: bool) -> None:
+    """The text report of a found design (``out``: the JSON dict; ``k`` [N/m] the spring's
+    stiffness)."""
+    delta, k_des = out["delta"], out["k_des"]
+    print(f"{out['family']}, k_des = {k_des:g} N/m ({k_des / k:.3g}k): largest "
+          f"uncertainty ±{100 * delta:.3g} % (resolution {100 * args.resolution:g} %)"
           + ("; none tolerated: the design below holds without model error only"
-             if res.delta == 0 else ""))
+             if delta == 0 else ""))
     print(f"design: P = {out['P']:.6g} N/m, D = {out['D']:.6g} N s/m (motor mode "
           f"{out['f_motor_hz']:.4g} Hz, damping {out['zeta']:.3g}), force_psd = "
           f"{out['force_psd']:.4g}, motor_force_psd = {out['motor_force_psd']:.4g}"
-          + ("" if not family.free_gains else
+          + ("" if not free_gains else
              f", f_ext gain x{out['force_factor']:.3g}, xdot_l gain "
              f"{out['velocity_offset']:+.4g} N s/m"))
-    where = ("without model error" if res.delta == 0 else
+    where = ("without model error" if delta == 0 else
              f"over the corners {'only' if args.draws == 0 else f'and {args.draws} draws'}, "
              f"{out['checked_margin']:.4g} N s/m at "
              "200 fresh draws")
     print(f"worst-case margin min Re I = {out['margin']:.4g} N s/m {where}; "
           f"stiffness error {100 * out['stiffness_error']:.3g} %, largest spectral radius "
           f"{out['rho_max']:.5f}"
-          + ("" if fidelity is None else
+          + ("" if not with_band else
              f"; band error {100 * out['band_error']:.3g} % over {args.band[0]:g}-"
              f"{args.band[1]:g} Hz (tolerance {100 * args.band_tolerance:g} %)"))
-    if res.failed is not None:
-        print(f"at ±{100 * res.failed.delta:.3g} % the best reaches "
-              f"{res.failed.score.margin:.4g} N s/m"
-              + (" (unstable or too slow a mode)" if res.failed.score.margin < -1e3 else ""))
-    if args.out is not None and res.delta > 0:
+    if "failed_at" in out:
+        print(f"at ±{100 * out['failed_at']:.3g} % the best reaches "
+              f"{out['failed_margin']:.4g} N s/m"
+              + (" (unstable or too slow a mode)" if out["failed_margin"] < -1e3 else ""))
+    if args.out is not None and delta > 0:
         print(f"design: {args.out}")
-    return 0

@@ -25,6 +25,7 @@ import itertools
 import math
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass, replace
+from typing import Any
 
 import numpy as np
 
@@ -382,6 +383,42 @@ class DeltaResult:
     """The best design at the first uncertainty that failed (why it fails)."""
     trials: tuple[tuple[float, float], ...]
     """(delta, best worst-case margin [N s/m]) of every search."""
+
+    def as_json_dict(self, params: SeaParams) -> dict[str, Any]:
+        """What ``sea-codegen robustness --json`` prints for the actuator ``params``: the
+        family, k_des [N/m], the largest delta and the trials; the design found (P [N/m],
+        D [N s/m], its motor mode, noise specification, free gains and filter factors) and
+        its figures (margin [N s/m], spectral radius, stiffness and band errors, the fresh
+        check's margin); where the search failed."""
+        out: dict[str, Any] = {"family": self.family.name, "k_des": self.k_des,
+                               "delta": self.delta, "trials": [list(t) for t in self.trials]}
+        if self.result is not None:
+            cand, sc = self.result.candidate, self.result.score
+            P, D = cand.tuning(params)
+            out.update(P=P, D=D, f_motor_hz=cand.f_motor_hz, zeta=cand.zeta,
+                       force_psd=cand.noise.force_psd_for(1 if cand.variant.kind == "ramp"
+                                                          else 0),
+                       motor_force_psd=cand.noise.motor_force_psd,
+                       force_factor=cand.force_factor, velocity_offset=cand.velocity_offset,
+                       filter_log_factors=list(cand.filter_log_factors),
+                       margin=sc.margin, rho_max=sc.rho, stiffness_error=sc.stiffness_error,
+                       band_error=None if math.isnan(sc.band_error) else sc.band_error,
+                       checked_margin=None if self.checked is None else self.checked.margin)
+        if self.failed is not None:
+            out["failed_at"] = self.failed.delta
+            out["failed_margin"] = self.failed.score.margin
+        return out
+
+    def design(self, base: Design) -> Design | None:
+        """``base`` with the design found (its noise specification, a seff-spring
+        controller of P, D and the free gains), or None when none tolerates an error."""
+        if self.result is None or self.delta <= 0:
+            return None
+        cand = self.result.candidate
+        P, D = cand.tuning(base.sea)
+        return base.replace(estimator=cand.noise).with_controller(
+            Controller(SEFF_SPRING, self.k_des, P=P, D=D, force_gain=cand.force_factor,
+                       velocity_gain=cand.velocity_offset))
 
 
 def largest_delta(design: Design, family: Family,
