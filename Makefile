@@ -62,12 +62,14 @@ toolchain:
 
 # toolchain first: without it make stops there (with -j: at the latest before pytest)
 # pytest on every core (pytest-xdist; JOBS=1 runs it in this process). The slow tests come
-# first (tests/conftest.py) and go out one at a time (--maxschedchunk=1): xdist's default
-# hands each worker a first chunk of an eighth of the suite, which put every slow test on
-# one worker (343 s busy against the other's 261 s)
+# first (tests/conftest.py) and go out one at a time: xdist's default hands each worker a
+# first chunk of an eighth of the suite, which put every slow test on one worker (343 s busy
+# against the other's 261 s). --dist loadgroup keeps the modules whose module fixture serves
+# many tests on one worker (conftest's SHARED_FIXTURES), --no-loadscope-reorder the order
+# (benchmarks/bench_suite.py: wall 0.97, CPU 0.99 of one test at a time, measured)
 JOBS ?= auto
 test: toolchain $(STAMP) lint typecheck
-	$(BIN)/python -m pytest -q -n $(JOBS) --maxschedchunk=1
+	$(BIN)/python -m pytest -q -n $(JOBS) --dist loadgroup --no-loadscope-reorder
 
 derive: $(STAMP)
 	@start=$$(date +%s.%N); \

@@ -13,7 +13,12 @@ even alone). Set before any test module imports NumPy; the workers inherit it.
 
 Under xdist each worker builds its own module fixtures: an expensive one shared by several
 tests is built on every worker that runs one of them (tests/test_report.py's regenerated
-derivations/, 16 s, was built twice), so such checks are one test.
+derivations/, 16 s, was built twice, so it is one test). The modules of
+:data:`SHARED_FIXTURES` build such a fixture for many tests: their tests get one
+``xdist_group`` each, and ``make test`` runs ``--dist loadgroup --no-loadscope-reorder``, so
+that a module goes to one worker, built once, while the other tests are handed out one by
+one in the order above (the measured duplicates: test_figures' two reproductions, 40 s on
+two workers; test_example_reference's firmware runs, 20 s; test_crosscheck's checks, 7 s).
 """
 
 from __future__ import annotations
@@ -41,8 +46,19 @@ def update_golden(request: pytest.FixtureRequest) -> bool:
     return bool(request.config.getoption("--update-golden"))
 
 
+SHARED_FIXTURES: frozenset[str] = frozenset({
+    "test_figures.py", "test_example_reference.py", "test_crosscheck.py",
+    "test_experiments.py",
+})
+"""Test modules whose module fixture (seconds to build) serves many of their tests."""
+
+
 def pytest_collection_modifyitems(config: pytest.Config, items: list[pytest.Item]) -> None:
     """Reorder ``items`` in place: the ``slow``-marked tests first, each group in its
-    collected order (deterministic, so every xdist worker collects the same order)."""
+    collected order (deterministic, so every xdist worker collects the same order); the
+    tests of :data:`SHARED_FIXTURES` marked ``xdist_group`` by module."""
     items.sort(key=lambda item: item.get_closest_marker("slow") is None)
+    for item in items:
+        if item.path.name in SHARED_FIXTURES:
+            item.add_marker(pytest.mark.xdist_group(item.path.stem))
 
