@@ -21,14 +21,14 @@ template in ``codegen/templates/``); ``docs/architecture.md`` has the checklist.
 
 from __future__ import annotations
 
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 from typing import Any, Literal, Protocol, runtime_checkable
 
 import numpy.typing as npt
 
 from sea_codegen.errors import ParameterError
-from sea_codegen.gen import law_formulas, model_formulas
+from sea_codegen.gen import law_formulas, model_formulas, seff_formulas
 from sea_codegen.params import SeaParams
 
 Damping = Literal["required", "refused", "optional"]
@@ -111,6 +111,18 @@ class Law:
         if not self.estimator:
             return law_formulas.REFERENCE[:3]
         return law_formulas.VOIGT_REFERENCE if self.voigt else law_formulas.SPRING_REFERENCE
+
+    @property
+    def gain_formula(self) -> Callable[..., Any]:
+        """Its gains, the generated formula (``gen/``, from the derivation; no checks:
+        :mod:`sea_codegen.numeric.gains` validates the tuning and the loop around it):
+        SEFF :math:`K(M_m, B_m, M_l, B_l, k, k_{des}, P, D[, b_{des}])` of (15) / (17); BIC
+        / BIC-AF the gains on the signals of the run-time law, of
+        :math:`(M_m, B_m, M_l, B_l, k, \\Lambda_P, \\Lambda_D, k_{des}, b_{des}, ff_{ref},
+        ff_s, af)`."""
+        if not self.estimator:
+            return law_formulas.bic_gains
+        return seff_formulas.voigt_gains if self.voigt else seff_formulas.spring_gains
 
     @property
     def tuning(self) -> tuple[str, ...]:

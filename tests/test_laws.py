@@ -174,3 +174,18 @@ def test_both_step_designs_are_baked_steps() -> None:
         assert isinstance(d, BakedStep)
         assert d.n_ref == len(d.reference) and d.params == SEA and d.Ts == 1e-3
     assert not isinstance(SEA, BakedStep)
+
+
+@pytest.mark.parametrize("law", list(LAWS.values()))
+def test_gain_formula_is_what_the_gains_evaluate(law: Law) -> None:
+    p = list(SEA.as_dict().values())
+    if law.estimator:
+        b_des = [SEA.B_l] if law.voigt else []
+        K = law.gain_formula(*p, 2 * SEA.k, 4000.0, 60.0, *b_des)
+        g = seff_gains(SEA, 2 * SEA.k, 4000.0, 60.0, *b_des)
+        assert np.array_equal(np.asarray(K, dtype=float), g.K)
+    else:
+        c = Controller(law, SEA.k, P=4000.0, D=60.0)
+        tuning = c.bic_tuning(SEA)
+        K = np.asarray(law.gain_formula(*p, *tuning), dtype=float).reshape(-1)
+        assert np.array_equal(K, baked.gains(Design(SEA, c)))

@@ -25,8 +25,8 @@ from typing import Any
 import numpy as np
 
 from sea_codegen.errors import GainError
-from sea_codegen.gen import law_formulas, seff_formulas
-from sea_codegen.laws import Law, seff_law
+from sea_codegen.gen import law_formulas
+from sea_codegen.laws import BIC, Law, seff_law
 from sea_codegen.numeric import fastlinalg
 from sea_codegen.params import SeaParams
 from sea_codegen.plant import numeric_plant
@@ -112,7 +112,7 @@ def gain_function(voigt: bool = False) -> Callable[..., list[float]]:
     :func:`~sea_codegen.gen.seff_formulas.voigt_gains`, the same numbers as
     ``sympy.lambdify`` of :func:`sea_codegen.derive.seff.derive_spring` /
     :func:`~sea_codegen.derive.seff.derive_voigt` (``tests/test_formulas.py``)."""
-    return seff_formulas.voigt_gains if voigt else seff_formulas.spring_gains
+    return seff_law(voigt).gain_formula
 
 
 def reference_gain_function(voigt: bool = False) -> Callable[..., list[float]]:
@@ -231,7 +231,7 @@ def _bic_gain_function(params: SeaParams, reference: bool = False
                        ) -> Callable[..., list[list[float]]]:
     """The generated BIC / BIC-AF (reference) gains of ``params``, a function of
     :data:`~sea_codegen.gen.law_formulas.BIC_TUNING`."""
-    fn = law_formulas.bic_reference_gains if reference else law_formulas.bic_gains
+    fn = law_formulas.bic_reference_gains if reference else BIC.gain_formula
     return functools.partial(fn, *params.as_dict().values())
 
 
