@@ -24,7 +24,7 @@ from __future__ import annotations
 import itertools
 import math
 from collections.abc import Callable, Sequence
-from dataclasses import dataclass, replace
+from dataclasses import dataclass, field, replace
 from typing import Any
 
 import numpy as np
@@ -443,25 +443,8 @@ def largest_delta(design: Design, family: Family,
     params, k_des, noise, Ts = _parts(design)
     if not (math.isfinite(resolution) and 0 < resolution < 0.5):
         raise GainError(f"resolution must be in (0, 0.5), got {resolution!r}")
-    trials: list[tuple[float, float]] = []
-    robust_at: dict[float, tuple[SearchResult, np.ndarray]] = {}
-
-    def run(delta: float, start: np.ndarray | None) -> tuple[SearchResult, np.ndarray]:
-        r, x = search(design, delta, family, draws, start, progress=progress,
-                      fidelity=fidelity)
-        if not r.robust and start is not None:
-            r2, x2 = search(design, delta, family, draws, None, progress=progress,
-                            fidelity=fidelity)
-            if r2.score.margin > r.score.margin:
-                r, x = r2, x2
-        trials.append((delta, r.score.margin))
-        if r.robust:
-            robust_at[delta] = (r, x)
-        if progress is not None:
-            progress(f"robustness: {family.name}, ±{100 * delta:.3g} %: worst margin "
-                     f"{r.score.margin:.4g} N s/m ({'robust' if r.robust else 'not robust'})")
-        return r, x
-
+    climb = _Climb(design, family, draws, progress, fidelity)
+    lo = 0.0
     if family.free_filter:
         # 14 dimensions: a search from the grid is too local; continue from the family
         # without the filter factors, at its largest delta, in steps of the resolution
@@ -473,47 +456,96 @@ def largest_delta(design: Design, family: Family,
             first.result.candidate, filter_log_factors=(0.0,) * _filter_size(params, Ts,
                                                                             family, noise)))
         x_good = _coordinates(good.candidate, family, NoiseSpec() if noise is None else noise)
-        trials.extend(first.trials)
+        climb.trials.extend(first.trials)
+        lo = first.delta
         ladder = tuple(first.delta + resolution * i for i in range(1, int(0.99 / resolution))
                        if first.delta + resolution * i < 1.0)
     else:
-        good, x_good = run(0.0, None)
+        good, x_good = climb.run(0.0, None)
         if not good.robust:
-            return DeltaResult(family, k_des, 0.0, None, None, good, tuple(trials))
-    bad: SearchResult | None = None
-    lo, hi = (first.delta if family.free_filter else 0.0), None
-    for delta in ladder:
-        r, x = run(delta, x_good)
-        if r.robust:
-            good, x_good, lo = r, x, delta
-        else:
-            bad, hi = r, delta
-            break
-    while hi is not None and hi - lo > resolution:
-        mid = 0.5 * (lo + hi)
-        r, x = run(mid, x_good)
-        if r.robust:
-            good, x_good, lo = r, x, mid
-        else:
-            bad, hi = r, mid
-    if progress is not None and lo > 0:
-        progress(f"robustness: checking ±{100 * lo:.3g} % at the corners and {CHECK_DRAWS} "
-                 "fresh draws")
-    checked = check(design, good) if lo > 0 else good.score
-    while lo > 0 and (checked.margin < 0 or not _fidelity_ok(checked, fidelity)):
-        # down by the resolution, or to a smaller delta the search already found robust
-        # if that is larger (its design is checked again, not searched for again)
-        below = [d for d in robust_at if d < lo]
-        step = max(0.0, lo - resolution)
-        if below and max(below) >= step:
-            lo = max(below)
-            good, x_good = robust_at[lo]
-        else:
-            lo = step
-            good, x_good = run(lo, x_good)
-        checked = check(design, good) if lo > 0 else good.score
-    return DeltaResult(family, k_des, lo, good, checked, bad, tuple(trials))
+            return DeltaResult(family, k_des, 0.0, None, None, good, tuple(climb.trials))
+    (good, x_good, lo), bad = climb.bracket((good, x_good, lo), ladder, resolution)
+    lo, good, checked = climb.descend(lo, good, x_good, resolution)
+    return DeltaResult(family, k_des, lo, good, checked, bad, tuple(climb.trials))
 
+
+@dataclass
+class _Climb:
+    """The state of one :func:`largest_delta`: its problem (the design, the family, the
+    draws, the band requirement), the searches made (``trials``) and the designs found
+    robust at each delta (``robust_at``)."""
+
+    design: Design
+    family: Family
+    draws: int
+    progress: Callable[[str], None] | None
+    fidelity: BandFidelity | None
+    trials: list[tuple[float, float]] = field(default_factory=list)
+    robust_at: dict[float, tuple[SearchResult, np.ndarray]] = field(default_factory=dict)
+
+    def run(self, delta: float, start: np.ndarray | None) -> tuple[SearchResult, np.ndarray]:
+        """The search at ``delta`` from ``start`` (again from the grid when that fails)."""
+        r, x = search(self.design, delta, self.family, self.draws, start,
+                      progress=self.progress, fidelity=self.fidelity)
+        if not r.robust and start is not None:
+            r2, x2 = search(self.design, delta, self.family, self.draws, None,
+                            progress=self.progress, fidelity=self.fidelity)
+            if r2.score.margin > r.score.margin:
+                r, x = r2, x2
+        self.trials.append((delta, r.score.margin))
+        if r.robust:
+            self.robust_at[delta] = (r, x)
+        if self.progress is not None:
+            self.progress(f"robustness: {self.family.name}, ±{100 * delta:.3g} %: worst margin "
+                          f"{r.score.margin:.4g} N s/m "
+                          f"({'robust' if r.robust else 'not robust'})")
+        return r, x
+
+    def bracket(self, found: tuple[SearchResult, np.ndarray, float], ladder: Sequence[float],
+                resolution: float
+                ) -> tuple[tuple[SearchResult, np.ndarray, float], SearchResult | None]:
+        """Climb ``ladder`` from the robust design ``found`` (result, coordinates, delta)
+        to the first failure, then bisect to ``resolution``: the largest robust one, and
+        the design of the smallest failure (None: none failed)."""
+        good, x_good, lo = found
+        bad: SearchResult | None = None
+        hi: float | None = None
+        for delta in ladder:
+            r, x = self.run(delta, x_good)
+            if r.robust:
+                good, x_good, lo = r, x, delta
+            else:
+                bad, hi = r, delta
+                break
+        while hi is not None and hi - lo > resolution:
+            mid = 0.5 * (lo + hi)
+            r, x = self.run(mid, x_good)
+            if r.robust:
+                good, x_good, lo = r, x, mid
+            else:
+                bad, hi = r, mid
+        return (good, x_good, lo), bad
+
+    def descend(self, lo: float, good: SearchResult, x_good: np.ndarray, resolution: float
+                ) -> tuple[float, SearchResult, Score]:
+        """The fresh check of the design at ``lo``, and ``lo`` lowered while it fails: by
+        ``resolution``, or to a smaller delta the search already found robust if that is
+        larger (its design checked again, not searched for again)."""
+        if self.progress is not None and lo > 0:
+            self.progress(f"robustness: checking ±{100 * lo:.3g} % at the corners and "
+                          f"{CHECK_DRAWS} fresh draws")
+        checked = check(self.design, good) if lo > 0 else good.score
+        while lo > 0 and (checked.margin < 0 or not _fidelity_ok(checked, self.fidelity)):
+            below = [d for d in self.robust_at if d < lo]
+            step = max(0.0, lo - resolution)
+            if below and max(below) >= step:
+                lo = max(below)
+                good, x_good = self.robust_at[lo]
+            else:
+                lo = step
+                good, x_good = self.run(lo, x_good)
+            checked = check(self.design, good) if lo > 0 else good.score
+        return lo, good, checked
 
 __all__ = ["CHECK_DRAWS", "FAMILIES", "LADDER", "SEARCH_DRAWS", "STIFFNESS_TOLERANCE",
            "BandFidelity", "Candidate", "DeltaResult", "Family", "Score", "SearchResult",
