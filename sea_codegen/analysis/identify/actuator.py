@@ -136,14 +136,22 @@ def identify_log(log: IdLog, holdout: float = HOLDOUT,
         " initial guess " + ", ".join(f"{n} = {v:.4g}" for n, v in zip(NAMES, guess,
                                                                        strict=True)))
     fit = Fit(log, n_fit)
-    x = np.log(guess)
+    x = _output_error_fit(fit, np.log(guess), band, say)
+    return _identification(log, fit, x, guess, band)
+
+
+def _output_error_fit(fit: Fit, x0: Array, band: tuple[float, float],
+                      say: Callable[[str], None]) -> Array:
+    """The output-error fit from the log-parameters ``x0``: weighted by the noise levels,
+    reweighted until the weights settle, refused where the data do not pin a parameter
+    down or the fit does not converge; returns the fitted log-parameters."""
     sigma = noise_levels(fit.Y, fit.valid)
     if np.all(np.isfinite(sigma)) and np.all(sigma > 0):
         fit.sigma = sigma
     else:
-        fit.reweight(x)
+        fit.reweight(x0)
     noise0 = fit.sigma.copy()
-    sol = start(fit, x, band[1], noise0, say)
+    sol = start(fit, x0, band[1], noise0, say)
     check_explained(fit, sol.x, noise0)
     _check_spring(np.exp(sol.x), band)
     for _ in range(3):  # until the weights settle (30 %: a small loss of efficiency only)
@@ -164,8 +172,17 @@ def identify_log(log: IdLog, holdout: float = HOLDOUT,
                 f"the fit did not converge (band {band[0]:.3g}-{band[1]:.3g} Hz): the log "
                 "does not pin the five parameters down; excite a wider band around the "
                 "spring mode, longer or harder (docs/identification.md)")
-    x = sol.x
+    x: Array = sol.x
     _check_spring(np.exp(x), band)
+    return x
+
+
+def _identification(log: IdLog, fit: Fit, x: Array, guess: Array,
+                    band: tuple[float, float]) -> Identification:
+    """The result of the fit ``x`` (log-parameters): estimates, standard errors and
+    correlations (refused where a parameter is not pinned down), the fit quality of each
+    output on the fitted and held-out parts, the nuisance offsets, the warnings."""
+    n_fit = fit.n
     cov, _ = covariance(fit, x)
     theta = np.exp(x)
     se = theta * np.sqrt(np.diag(cov))
