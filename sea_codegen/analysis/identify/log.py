@@ -343,7 +343,28 @@ def read_log(path: str | Path, columns: Mapping[str, str] | None = None) -> IdLo
     if f is not None and not np.any(np.abs(f[np.isfinite(f)]) > 0):
         notes.append("f_ext: zero throughout: a free load")
         f = None
-    inputs = [("u", raw["u"])] + ([("f_ext", f)] if f is not None else [])
+    start, stop = _usable_stretch(raw["u"], f, lines, Ts, path, warnings)
+    n = stop - start
+    cut = {key: v[start:stop].copy() for key, v in raw.items()}
+    if f is not None:
+        f = cut["f_ext"]
+    _check_positions(cut, header, chosen, path, warnings)
+    umask, urails = clipped(cut["u"])
+    if urails:
+        warnings.append(f"u sits at {', '.join(f'{r:.6g}' for r in urails)} N on "
+                        f"{int(np.sum(umask))} samples (saturated?); the fit takes the logged "
+                        "u as the force applied: log the limited force, not the command")
+    outputs = _outputs(cut, n, path, notes, warnings)
+    return IdLog(path=str(path), Ts=Ts, t=cut["t"], u=cut["u"], f_ext=f, outputs=outputs,
+                 columns={key: names[i] for key, i in chosen.items()},
+                 first_line=lines[start], notes=tuple(notes), warnings=tuple(warnings))
+
+
+def _usable_stretch(u: Array, f: Array | None, lines: list[int], Ts: float, path: Path,
+                    warnings: list[str]) -> tuple[int, int]:
+    """The longest stretch [start, stop) of rows where the inputs (``u`` [N], ``f`` [N])
+    are finite, with a warning when rows are left out; refused when too short."""
+    inputs = [("u", u)] + ([("f_ext", f)] if f is not None else [])
     ok = np.logical_and.reduce([np.isfinite(v) for _, v in inputs])
     start, stop = _finite_stretch(ok)
     if stop - start < len(ok):
@@ -357,9 +378,13 @@ def read_log(path: str | Path, columns: Mapping[str, str] | None = None) -> IdLo
             f"{path}: too short: {n} usable sample(s) over {n * Ts:.3g} s; a log needs at "
             f"least {MIN_SAMPLES} samples and {MIN_DURATION:g} s (20 s or more recommended, "
             "docs/identification.md)")
-    cut = {key: v[start:stop].copy() for key, v in raw.items()}
-    if f is not None:
-        f = cut["f_ext"]
+    return start, stop
+
+
+def _check_positions(cut: dict[str, Array], header: list[str], chosen: dict[str, int],
+                     path: Path, warnings: list[str]) -> None:
+    """Encoder counts (integers up to 100 or more) refused, a span over 10 m warned, for
+    ``x_m`` and ``x_l`` [m]."""
     for key in ("x_m", "x_l"):
         v = cut.get(key)
         if v is None:
@@ -373,11 +398,13 @@ def read_log(path: str | Path, columns: Mapping[str, str] | None = None) -> IdLo
         if fin.size and float(np.ptp(fin)) > 10.0:
             warnings.append(f"{key} spans {float(np.ptp(fin)):.4g} m: metres (or rad) "
                             "expected; is it in mm or counts?")
-    umask, urails = clipped(cut["u"])
-    if urails:
-        warnings.append(f"u sits at {', '.join(f'{r:.6g}' for r in urails)} N on "
-                        f"{int(np.sum(umask))} samples (saturated?); the fit takes the logged "
-                        "u as the force applied: log the limited force, not the command")
+
+
+def _outputs(cut: dict[str, Array], n: int, path: Path, notes: list[str],
+             warnings: list[str]) -> dict[str, Array]:
+    """The fitted outputs (``x_m`` [m], ``a_l`` [m/s²] or ``a_l - a_r``, ``x_l`` [m]) with
+    NaN where a sample is not finite or clipped (warned); refused when more than
+    ``MAX_EXCLUDED`` of one output is left out."""
     outputs: dict[str, Array] = {"x_m": cut["x_m"], "a_l": cut["a_l"]}
     if "a_r" in cut:
         outputs["a_l"] = cut["a_l"] - cut["a_r"]
@@ -402,9 +429,6 @@ def read_log(path: str | Path, columns: Mapping[str, str] | None = None) -> IdLo
                 f"{path}: {excluded} of {n} samples of {key} are NaN, inf or clipped (more "
                 f"than {100 * MAX_EXCLUDED:g} %); record it again within the sensor's range")
         outputs[key] = v
-    return IdLog(path=str(path), Ts=Ts, t=cut["t"], u=cut["u"], f_ext=f, outputs=outputs,
-                 columns={key: names[i] for key, i in chosen.items()},
-                 first_line=lines[start], notes=tuple(notes), warnings=tuple(warnings))
-
+    return outputs
 
 __all__ = ["OPTIONAL", "REQUIRED", "IdLog", "clipped", "parse_columns", "read_log"]
