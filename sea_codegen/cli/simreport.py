@@ -99,6 +99,12 @@ _TUNING_TEXT = {"options": "from --P/--D", "design": "from the design file",
 # long: the report's lines in the order printed, one f-string each
 def format_report(r: dict[str, Any], source: str = "") -> str:
     """The text ``simulate`` prints for one design (``r`` is its ``--json`` object)."""
+    lines = _design_lines(r, source) + _run_lines(r) + _result_lines(r)
+    return "\n".join(lines)
+
+
+def _design_lines(r: dict[str, Any], source: str) -> list[str]:
+    """The design, its tuning, the actuator and the plant of the run."""
     d = r["design"]
     b_des = "none (pure spring)" if r["b_des"] is None else f"{r['b_des']:.6g} N s/m"
     lines = [
@@ -120,6 +126,12 @@ def format_report(r: dict[str, Any], source: str = "") -> str:
         run_on = ", ".join(f"{k} = {v:g}" for k, v in r["plant"].items())
         lines.append(f"plant:    {run_on} (SI): the run's actuator, not the one the "
                      "controller is built for")
+    return lines
+
+
+def _run_lines(r: dict[str, Any]) -> list[str]:
+    """The input, the excitation, the reference and the contact of the run."""
+    lines: list[str] = []
     inp = r["input"]
     amp = "" if inp["amplitude"] is None else f", amplitude {inp['amplitude']:g} N"
     what = InputSpec(inp["signal"], inp["freq_hz"],
@@ -141,6 +153,13 @@ def format_report(r: dict[str, Any], source: str = "") -> str:
     if env is not None:
         lines.append(f"contact:  spring-damper to the ground, k_env = {env['k_env']:g} N/m, "
                      f"b_env = {env['b_env']:g} N s/m (f_ext = the contact force)")
+    return lines
+
+
+def _result_lines(r: dict[str, Any]) -> list[str]:
+    """The verdict, the identified impedance against its target, the force, the tracking,
+    the files written and how the impedance was fitted."""
+    lines: list[str] = []
     verdict = ("stable" if r["stable"] else
                "UNSTABLE or out of range (a tick failed or |x_l| >= 1 m)")
     lines.append(f"run:      {verdict}")
@@ -174,10 +193,10 @@ def format_report(r: dict[str, Any], source: str = "") -> str:
     if r["stable"] and r["identified"]["k"] is None:
         lines.append("(no external force over the run: nothing to identify; add "
                      "--environment or --input)")
-    elif ref is None:
+    elif r.get("reference") is None:
         lines.append("(least squares -f_ext = k x_l + b xdot_l + M xddot_l over the run)")
     else:
         rel = "(xdot_l - xdot_lr)" if law_named(r["law"]).voigt else "xdot_l"
         lines.append(f"(least squares -f_ext = k (x_l - x_lr) + b {rel} + M xddot_l over "
                      "the run)")
-    return "\n".join(lines)
+    return lines
