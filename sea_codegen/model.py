@@ -209,6 +209,33 @@ def augmented_model(
         ``accelerometer="load", gravity="state", force_order=1`` (a constant :math:`a_g` and
         the force ramp cannot be told apart).
     """
+    _check_variant(force_order, accelerometer, gravity, allow_unobservable)
+    acc_m, acc_l = accelerations()
+    xdot, state_syms, state, inputs_syms, inputs, noise_syms = _dynamics(
+        acc_m, acc_l, force_order, gravity)
+    y, outputs = _measurement(acc_l, accelerometer, gravity)
+
+    return AugmentedModel(
+        A_e=_coefficients(xdot, state_syms),
+        B_e=_coefficients(xdot, inputs_syms),
+        B_w=_coefficients(xdot, noise_syms),
+        C_e=_coefficients(y, state_syms),
+        D_e=_coefficients(y, inputs_syms),
+        state=tuple(state),
+        inputs=tuple(inputs),
+        outputs=tuple(outputs),
+        process_noise=tuple(str(n) for n in noise_syms),
+        measurement_noise=("v_m", "v_delta" if accelerometer == "delta" else "v_al"),
+        force_order=force_order,
+        accelerometer=accelerometer,
+        gravity=gravity,
+    )
+
+
+def _check_variant(force_order: int, accelerometer: str, gravity: str,
+                   allow_unobservable: bool) -> None:
+    """Refuse an unknown option and (unless ``allow_unobservable``) the two unobservable
+    combinations of :func:`augmented_model`."""
     if force_order not in (0, 1):
         raise ValueError(f"force_order must be 0 or 1, got {force_order!r}")
     if accelerometer not in ("delta", "load"):
@@ -227,7 +254,13 @@ def augmented_model(
                 "gravity='state' with force_order=1 is not observable (a_g and the force "
                 "ramp cannot be told apart): use gravity='input' or force_order=0"
             )
-    acc_m, acc_l = accelerations()
+
+
+def _dynamics(acc_m: sp.Expr, acc_l: sp.Expr, force_order: int, gravity: str
+              ) -> tuple[list[sp.Expr], list[sp.Symbol], list[str], list[sp.Symbol], list[str],
+                         list[sp.Symbol]]:
+    """The augmented dynamics of :func:`augmented_model`: (the derivatives of the state,
+    the state's symbols and names, the inputs' symbols and names, the process noises)."""
     state_syms: list[sp.Symbol] = [xm_d, xm, xl_d, xl, f_ext]
     state = [*STATE_NAMES, "f_ext"]
     xdot: list[sp.Expr] = [acc_m, xm_d, acc_l, xl_d]
@@ -259,28 +292,19 @@ def augmented_model(
         noise_syms = [w_p, w_g, w_ext]
     else:
         noise_syms = [w_p, w_g, w_ext]
+    return xdot, state_syms, state, inputs_syms, inputs, noise_syms
 
+
+def _measurement(acc_l: sp.Expr, accelerometer: str, gravity: str
+                 ) -> tuple[list[sp.Expr], list[str]]:
+    """The outputs of :func:`augmented_model` (the motor encoder, and :math:`\\Delta a` or
+    :math:`a_l`) and their names."""
     load_acc = acc_l if accelerometer == "delta" else acc_l + a_g
     if gravity == "none":
         load_acc = load_acc.subs(a_g, 0)
     y = [xm, sp.expand(load_acc)]
     outputs = ["x_m_enc", "delta_a" if accelerometer == "delta" else "a_l"]
-
-    return AugmentedModel(
-        A_e=_coefficients(xdot, state_syms),
-        B_e=_coefficients(xdot, inputs_syms),
-        B_w=_coefficients(xdot, noise_syms),
-        C_e=_coefficients(y, state_syms),
-        D_e=_coefficients(y, inputs_syms),
-        state=tuple(state),
-        inputs=tuple(inputs),
-        outputs=tuple(outputs),
-        process_noise=tuple(str(n) for n in noise_syms),
-        measurement_noise=("v_m", "v_delta" if accelerometer == "delta" else "v_al"),
-        force_order=force_order,
-        accelerometer=accelerometer,
-        gravity=gravity,
-    )
+    return y, outputs
 
 
 def param_subs(values: dict[str, float]) -> dict[sp.Symbol, float]:
