@@ -227,6 +227,14 @@ def _section_reference(doc: _Doc, progress: Callable[[str], None]) -> None:
           "today's law plus $R(s)X_{lr}$ with $R$ a polynomial of generic coefficients, "
           "solved from the identity; $X_{lr} = 0$ is today's law. The degree of the whole "
           "reference term is the number of derivatives of $x_{lr}$ the law needs.")
+    _reference_seff(doc, progress)
+    _reference_bic(doc, progress)
+    _reference_errors(doc)
+    _reference_checks(doc, progress)
+
+
+def _reference_seff(doc: _Doc, progress: Callable[[str], None]) -> None:
+    """Sec. 7 of derivations.md: the SEFF laws' reference term and gains."""
     progress("derive: reference (SEFF)")
     for voigt in (False, True):
         name = "voigt" if voigt else "spring"
@@ -248,6 +256,10 @@ def _section_reference(doc: _Doc, progress: Callable[[str], None]) -> None:
           "spring law needs $\\ddot x_{lr}$ (the mode is of second order: the motor mass is "
           "accelerated with the reference) and the Voigt law $\\dddot x_{lr}$ ($b_{des}s$ one "
           "more).")
+
+
+def _reference_bic(doc: _Doc, progress: Callable[[str], None]) -> None:
+    """Sec. 7: the BIC / BIC-AF reference term, its whole polynomial and gains."""
     progress("derive: reference (BIC / BIC-AF)")
     doc.p("BIC / BIC-AF: the law acts on the load's error $e = X_l - X_{lr}$ wherever it acts "
           "on the load position, $f_{ref} = -(k_{des} + b_{des}\\delta)e$ and $u_{ff}(e)$, "
@@ -277,6 +289,10 @@ def _section_reference(doc: _Doc, progress: Callable[[str], None]) -> None:
           "step's, `u += K_r·ρ`):")
     _, Kr = tr.bic_reference_gain_expressions()
     doc.eq("tracking.bic.K_r", "K_{r,BIC}", Kr)
+
+
+def _reference_errors(doc: _Doc) -> None:
+    """Sec. 7: what is left when the reference's derivatives are dropped or filtered."""
     doc.p("**What is left when derivatives are dropped or estimated.** The reference reaches "
           "$F_{ext}$ as $T(s)R_{tot}(s)X_{lr}$ (T fixed by the feedback), so feeding "
           "$\\tilde R$ instead renders $-F = I_o sX_l + Zs(X_l - (1 - \\varepsilon)X_{lr})$, "
@@ -308,6 +324,10 @@ def _section_reference(doc: _Doc, progress: Callable[[str], None]) -> None:
           "x_{lr}$), limited to $\\pm u_{max}$, and the load then follows the rendered "
           "impedance to the new equilibrium; the generated steps leave shaping the reference "
           "to the caller (see docs/embedding.md).")
+
+
+def _reference_checks(doc: _Doc, progress: Callable[[str], None]) -> None:
+    """Sec. 7: the symbolic and numeric checks of the reference laws."""
     progress("derive: reference checks (symbolic and numeric)")
     doc.p("**Checks.** Symbolic: the solved law put back into (1), the identity cancelled; "
           "numeric: the run-time gains at random parameters, tunings and $s$, plain linear "
@@ -319,7 +339,6 @@ def _section_reference(doc: _Doc, progress: Callable[[str], None]) -> None:
         rows.append(f"| {c.what} | {'zero' if c.symbolic else '**not zero**'} | "
                     f"{crosscheck._fmt(c.max_rel_error)} | {c.points} |")
     doc.lines += [*rows, ""]
-
 
 def _errata(sections: list[tuple[str, list[crosscheck.Check]]]) -> str:
     lines = [f"<!-- {BANNER_TEXT} -->", "",
