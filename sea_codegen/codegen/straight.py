@@ -110,50 +110,73 @@ def straight_line(f: ca.Function, inputs: Sequence[Sequence[str]],
             uses[a] += 1
     for node in outs.values():
         uses[node] += 1
-    zero = literal(0.0, real)
-    names: dict[int, str] = {}
-    lines: list[str] = []
+    p = _Printer(f.name(), nodes, uses, real, indent, temp)
+    for (i, j), node in sorted(outs.items()):
+        if sections is not None and j == 0 and sections[i]:
+            p.lines.append(f"{indent}/* {sections[i]} */")
+        text = p.value(node)
+        p.lines.append(f"{indent}const {real} {outputs[i][j]} = {text};")
+    return p.lines
 
-    def neg_const_product(a: int) -> bool:
+
+class _Printer:
+    """The C text of the nodes of one graph (:func:`straight_line`): each node's expression
+    (:meth:`value`), its statement written once, before its first use, into ``lines``."""
+
+    def __init__(self, name: str, nodes: list[_Node], uses: list[int], real: str,
+                 indent: str, temp: str) -> None:
+        self.name, self.nodes, self.uses = name, nodes, uses
+        self.real, self.indent, self.temp = real, indent, temp
+        self.zero = literal(0.0, real)
+        self.names: dict[int, str] = {}
+        self.lines: list[str] = []
+
+    def neg_const_product(self, a: int) -> bool:
+        """Node ``a`` is a product by a negative constant used once (``x - c * y``)."""
+        nodes = self.nodes
         n = nodes[a]
-        return (uses[a] == 1 and n.op == ca.OP_MUL and nodes[n.args[0]].op == ca.OP_CONST
+        return (self.uses[a] == 1 and n.op == ca.OP_MUL and nodes[n.args[0]].op == ca.OP_CONST
                 and nodes[n.args[0]].value < 0)
 
-    def select_pair(n: _Node) -> bool:
+    def select_pair(self, n: _Node) -> bool:
+        """``n`` adds ``if_else_zero(c, x)`` and ``if_else_zero(!c, y)``: a selection."""
+        nodes, uses = self.nodes, self.uses
         a, b = (nodes[x] for x in n.args)
         return (a.op == b.op == ca.OP_IF_ELSE_ZERO and nodes[b.args[0]].op == ca.OP_NOT
                 and nodes[b.args[0]].args[0] == a.args[0] and uses[b.args[0]] == 1
                 and uses[n.args[0]] == 1 and uses[n.args[1]] == 1)
 
-    def value(a: int) -> str:
+    def value(self, a: int) -> str:
         """The C expression of node ``a``: a literal, or the name of its statement
         (written first, after the statements of its arguments)."""
-        n = nodes[a]
+        n = self.nodes[a]
         if n.op == ca.OP_CONST:
-            text = literal(n.value, real)
+            text = literal(n.value, self.real)
             return f"({text})" if n.value < 0 else text
-        if a not in names:
-            text = expr(n)
-            names[a] = f"{temp}{a}"
-            lines.append(f"{indent}const {real} {temp}{a} = {text};")
-        return names[a]
+        if a not in self.names:
+            text = self.expr(n)
+            self.names[a] = f"{self.temp}{a}"
+            self.lines.append(f"{self.indent}const {self.real} {self.temp}{a} = {text};")
+        return self.names[a]
 
-    def cond(a: int, uses_here: int) -> str:
+    def cond(self, a: int, uses_here: int) -> str:
         """Node ``a`` as a condition: a comparison used only here is written in place."""
-        n = nodes[a]
-        if uses[a] == uses_here and n.op in _BINARY and n.op in _COMPARE:
-            return f"({value(n.args[0])} {_BINARY[n.op]} {value(n.args[1])})"
-        return f"({value(a)} != {zero})"
+        n = self.nodes[a]
+        if self.uses[a] == uses_here and n.op in _BINARY and n.op in _COMPARE:
+            return f"({self.value(n.args[0])} {_BINARY[n.op]} {self.value(n.args[1])})"
+        return f"({self.value(a)} != {self.zero})"
 
-    def expr(n: _Node) -> str:
+    def expr(self, n: _Node) -> str:
+        """The C expression of the operation of ``n`` on its arguments' values."""
+        nodes, value, zero, real = self.nodes, self.value, self.zero, self.real
         if n.op == ca.OP_INPUT:
             return n.source
-        if n.op == ca.OP_ADD and select_pair(n):
+        if n.op == ca.OP_ADD and self.select_pair(n):
             sel, other = nodes[n.args[0]], nodes[n.args[1]]
-            test = cond(sel.args[0], 2)
+            test = self.cond(sel.args[0], 2)
             return f"({test} ? {value(sel.args[1])} : {value(other.args[1])}) + {zero}"
         for keep, prod in ((0, 1), (1, 0)):
-            if n.op == ca.OP_ADD and neg_const_product(n.args[prod]):
+            if n.op == ca.OP_ADD and self.neg_const_product(n.args[prod]):
                 c, b = nodes[n.args[prod]].args
                 return (f"{value(n.args[keep])} - {literal(-nodes[c].value, real)}"
                         f" * {value(b)}")
@@ -167,12 +190,5 @@ def straight_line(f: ca.Function, inputs: Sequence[Sequence[str]],
         if n.op == ca.OP_NEG:
             return f"-{value(n.args[0])}"
         if n.op == ca.OP_IF_ELSE_ZERO:
-            return f"{cond(n.args[0], 1)} ? {value(n.args[1])} : {zero}"
-        raise ConversionError(f"{f.name()}: operation {n.op} has no straight-line form")
-
-    for (i, j), node in sorted(outs.items()):
-        if sections is not None and j == 0 and sections[i]:
-            lines.append(f"{indent}/* {sections[i]} */")
-        text = value(node)
-        lines.append(f"{indent}const {real} {outputs[i][j]} = {text};")
-    return lines
+            return f"{self.cond(n.args[0], 1)} ? {value(n.args[1])} : {zero}"
+        raise ConversionError(f"{self.name}: operation {n.op} has no straight-line form")
