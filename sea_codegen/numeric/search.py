@@ -105,22 +105,8 @@ def minimize_nelder_mead(func: Objective, x0: Sequence[float] | np.ndarray,
     ValueError
         If a lower bound exceeds its upper bound, or the shapes do not agree.
     """
-    lb = np.array([b[0] for b in bounds], dtype=float)
-    ub = np.array([b[1] for b in bounds], dtype=float)
-    x = np.asarray(x0, dtype=float).ravel()
-    if lb.size != x.size or (lb > ub).any():
-        raise ValueError(f"bounds {list(bounds)} do not give a box for a start of size "
-                         f"{x.size}: one (lower, upper) pair per coordinate, lower <= upper")
-    x = np.clip(x, lb, ub)
-    n = x.size
-    if initial_simplex is None:
-        sim = _first_simplex(x)
-    else:
-        sim = np.array(initial_simplex, dtype=float)
-        if sim.shape != (n + 1, n):
-            raise ValueError(f"initial_simplex has shape {sim.shape}; it needs "
-                             f"{(n + 1, n)}, one vertex per row")
-    sim = np.clip(np.where(sim > ub, 2 * ub - sim, sim), lb, ub)
+    lb, ub, sim = _box_and_simplex(x0, bounds, initial_simplex)
+    n = sim.shape[1]
     nfev = [0]
 
     def f(p: np.ndarray) -> float:
@@ -137,35 +123,67 @@ def minimize_nelder_mead(func: Objective, x0: Sequence[float] | np.ndarray,
             if (np.max(np.ravel(np.abs(sim[1:] - sim[0]))) <= xatol
                     and np.max(np.abs(fsim[0] - fsim[1:])) <= fatol):
                 break
-        xbar = np.add.reduce(sim[:-1], 0) / n
-        xr = np.clip((1 + _REFLECT) * xbar - _REFLECT * sim[-1], lb, ub)
-        fxr = f(xr)
-        if fxr < fsim[0]:
-            xe = np.clip((1 + _REFLECT * _EXPAND) * xbar - _REFLECT * _EXPAND * sim[-1],
-                         lb, ub)
-            fxe = f(xe)
-            sim[-1], fsim[-1] = (xe, fxe) if fxe < fxr else (xr, fxr)
-        elif fxr < fsim[-2]:
-            sim[-1], fsim[-1] = xr, fxr
-        else:
-            if fxr < fsim[-1]:  # outside contraction
-                xc = np.clip((1 + _CONTRACT * _REFLECT) * xbar
-                             - _CONTRACT * _REFLECT * sim[-1], lb, ub)
-                fxc = f(xc)
-                shrink = not fxc <= fxr
-                if not shrink:
-                    sim[-1], fsim[-1] = xc, fxc
-            else:  # inside contraction
-                xcc = np.clip((1 - _CONTRACT) * xbar + _CONTRACT * sim[-1], lb, ub)
-                fxcc = f(xcc)
-                shrink = not fxcc < fsim[-1]
-                if not shrink:
-                    sim[-1], fsim[-1] = xcc, fxcc
-            if shrink:
-                for j in range(1, n + 1):
-                    sim[j] = np.clip(sim[0] + _SHRINK * (sim[j] - sim[0]), lb, ub)
-                    fsim[j] = f(sim[j])
+        _iterate(sim, fsim, f, lb, ub, n)
         nit += 1
         order = np.argsort(fsim)
         sim, fsim = np.take(sim, order, 0), np.take(fsim, order, 0)
     return SearchResult(sim[0], float(np.min(fsim)), nfev[0], nit)
+
+
+def _box_and_simplex(x0: Sequence[float] | np.ndarray, bounds: Sequence[tuple[float, float]],
+                     initial_simplex: np.ndarray | None
+                     ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """(lower bounds, upper bounds, the first simplex reflected into the box) of
+    :func:`minimize_nelder_mead`, the shapes checked."""
+    lb = np.array([b[0] for b in bounds], dtype=float)
+    ub = np.array([b[1] for b in bounds], dtype=float)
+    x = np.asarray(x0, dtype=float).ravel()
+    if lb.size != x.size or (lb > ub).any():
+        raise ValueError(f"bounds {list(bounds)} do not give a box for a start of size "
+                         f"{x.size}: one (lower, upper) pair per coordinate, lower <= upper")
+    x = np.clip(x, lb, ub)
+    n = x.size
+    if initial_simplex is None:
+        sim = _first_simplex(x)
+    else:
+        sim = np.array(initial_simplex, dtype=float)
+        if sim.shape != (n + 1, n):
+            raise ValueError(f"initial_simplex has shape {sim.shape}; it needs "
+                             f"{(n + 1, n)}, one vertex per row")
+    return lb, ub, np.clip(np.where(sim > ub, 2 * ub - sim, sim), lb, ub)
+
+
+def _iterate(sim: np.ndarray, fsim: np.ndarray, f: Objective, lb: np.ndarray,
+             ub: np.ndarray, n: int) -> None:
+    """One Nelder-Mead iteration on the sorted simplex ``sim`` (values ``fsim``), in
+    place: reflect the worst vertex through the centroid of the others, expand, contract
+    outside or inside, or shrink towards the best; every point clipped to the box."""
+    xbar = np.add.reduce(sim[:-1], 0) / n
+    xr = np.clip((1 + _REFLECT) * xbar - _REFLECT * sim[-1], lb, ub)
+    fxr = f(xr)
+    if fxr < fsim[0]:
+        xe = np.clip((1 + _REFLECT * _EXPAND) * xbar - _REFLECT * _EXPAND * sim[-1],
+                     lb, ub)
+        fxe = f(xe)
+        sim[-1], fsim[-1] = (xe, fxe) if fxe < fxr else (xr, fxr)
+        return
+    if fxr < fsim[-2]:
+        sim[-1], fsim[-1] = xr, fxr
+        return
+    if fxr < fsim[-1]:  # outside contraction
+        xc = np.clip((1 + _CONTRACT * _REFLECT) * xbar
+                     - _CONTRACT * _REFLECT * sim[-1], lb, ub)
+        fxc = f(xc)
+        shrink = not fxc <= fxr
+        if not shrink:
+            sim[-1], fsim[-1] = xc, fxc
+    else:  # inside contraction
+        xcc = np.clip((1 - _CONTRACT) * xbar + _CONTRACT * sim[-1], lb, ub)
+        fxcc = f(xcc)
+        shrink = not fxcc < fsim[-1]
+        if not shrink:
+            sim[-1], fsim[-1] = xcc, fxcc
+    if shrink:
+        for j in range(1, n + 1):
+            sim[j] = np.clip(sim[0] + _SHRINK * (sim[j] - sim[0]), lb, ub)
+            fsim[j] = f(sim[j])
