@@ -3,7 +3,8 @@
 # Installs the cross compiler and newlib first where missing (firmware/install-toolchain.sh
 # cross: as root with apt-get; otherwise it names the command and the build stops). QEMU,
 # which runs the ELFs, is not needed here: `make toolchain` installs everything.
-# It also builds examples/firmware/reference_move.c (a minimum-jerk reference and a run-time
+# It also builds firmware/self_test.c (self_test.elf: the known-answer self-test of the three
+# steps) and examples/firmware/reference_move.c (a minimum-jerk reference and a run-time
 # change of k_des) for both SEFF steps: reference_move_seff_spring.elf and
 # reference_move_seff_voigt.elf, when the generated steps have the reference input.
 # Usage: firmware/build.sh [OUT_DIR [GENERATED_DIR]]
@@ -63,6 +64,22 @@ for name in seff_spring seff_voigt bic; do
         -o "$out/$name.elf" "$obj"/*.o -lc -lgcc > "$out/$name.mem"
     echo "$out/$name.elf"
 done
+
+# the start-up self-test of the three steps (firmware/self_test.c), for steps that have it
+if grep -q "_self_test(void);" "$gen/seff_spring_f32_api.h"; then
+    obj="$out/self_test"
+    mkdir -p "$obj"
+    for src in "$here/self_test.c" "$here/startup_m4.c" "$here/semihost.c" \
+               "$gen/seff_spring_f32.c" "$gen/seff_spring_f32_api.c" "$gen/seff_voigt_f32.c" \
+               "$gen/seff_voigt_f32_api.c" "$gen/bic_f32.c" "$gen/bic_f32_api.c"; do
+        "$CC" "${ARCH[@]}" "${CFLAGS[@]}" -I "$gen" -I "$here" -c "$src" \
+            -o "$obj/$(basename "${src%.c}").o"
+    done
+    "$CC" "${ARCH[@]}" -nostartfiles --specs=nano.specs -T "$here/mps2_an386.ld" \
+        -Wl,--gc-sections -Wl,--print-memory-usage \
+        -o "$out/self_test.elf" "$obj"/*.o -lc -lgcc > "$out/self_test.mem"
+    echo "$out/self_test.elf"
+fi
 
 # the example of examples/firmware/ (a step from before the reference input has no N_REF:
 # the example needs it, so it is left out for such a folder)

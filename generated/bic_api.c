@@ -248,3 +248,59 @@ long bic_run(bic_state *s, long n_steps, const double *y, const double *r,
     }
     return bad;
 }
+
+/* The known-answer vector (generated: the NumPy reference, sea_codegen.reference,
+ * fed these inputs as double holds them) and the self-test that runs it; see the header. */
+static const double kat_tuning[7] = {1.0, 0.01, 3858.0, 2.4665, 0.0, 0.0, 1.0};
+static const double kat_y[8][2] = {
+    {0.001, 0.0009000000000000001},
+    {0.0016, 0.0012},
+    {0.0007, 0.0011},
+    {-0.0004, 0.0006},
+    {-0.0011, -0.0002},
+    {0.0002, -0.0005},
+    {0.0013000000000000002, 0.0003},
+    {0.0005, 0.0008}
+};
+static const double kat_r[8][3] = {
+    {0.0005, 0.01, 0.1},
+    {0.00055, 0.012, 0.05},
+    {0.0006, 0.014, 0.0},
+    {0.0006500000000000001, 0.016, -0.05000000000000002},
+    {0.0007, 0.018000000000000002, -0.1},
+    {0.00075, 0.02, -0.15},
+    {0.0008, 0.022, -0.20000000000000004},
+    {0.0008500000000000001, 0.024, -0.25}
+};
+static const double kat_u[8] = {-3.2728200000000376, -49.983468456360775, 43.20961119408831, 113.05367997771653, 122.58496328512757, -36.68557984025661, -163.7441562168468, -77.55385127909014};
+static const double kat_tol[8] = {1.1387580000000075e-08, 7.390052759404907e-08, 5.736523580309072e-08, 1.1786257997771653e-07, 1.2560905109074052e-07, 6.362826285317755e-08, 2.3516066395743376e-07, 9.794843513747529e-08};
+static const double kat_state[7] = {0.0005394928188925853, 0.00044136896416012417, 0.10715904301100862, 132.49769431190128, 0.0007959980218361615, 0.04770825286229147, 3.091542947445646};
+static const double kat_state_tol[7] = {5.394928188925853e-13, 4.413689641601242e-13, 2.5859043641587534e-10, 1.571580304870418e-07, 7.959980218361615e-13, 3.890097788905784e-10, 1.8734526353751937e-07};
+
+int bic_self_test(void) {
+    bic_state s;
+    double K[12];
+    double u;
+    int i;
+    if (bic_gains(kat_tuning, K) != BIC_OK) {
+        return BIC_SELF_TEST_FAILED;
+    }
+    bic_init(&s, 0.001, 0.0009, 0.0005);
+    for (i = 0; i < 8; ++i) {
+        double d;
+        if (bic_step(&s, kat_y[i], kat_r[i], K, 163.7441562168468, &u) != BIC_OK) {
+            return BIC_SELF_TEST_FAILED;
+        }
+        d = u - kat_u[i];
+        if (!(d <= kat_tol[i] && -d <= kat_tol[i])) { /* also false for a NaN */
+            return BIC_SELF_TEST_FAILED;
+        }
+    }
+    for (i = 0; i < 7; ++i) { /* the state after the last tick */
+        const double d = (i < 4 ? s.z[i] : s.z_r[i - 4]) - kat_state[i];
+        if (!(d <= kat_state_tol[i] && -d <= kat_state_tol[i])) {
+            return BIC_SELF_TEST_FAILED;
+        }
+    }
+    return BIC_OK;
+}

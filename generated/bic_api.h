@@ -48,6 +48,20 @@
 #define BIC_BAD_INPUT 1
 #define BIC_BAD_RESULT 2
 
+/* Identity (docs/embedding.md, "Identity and self-test"): compare these in the
+ * firmware, e.g. _Static_assert(SEA_DESIGN_HASH == BIC_DESIGN_HASH, ...). */
+#define BIC_API_VERSION 1
+#define BIC_GENERATOR_VERSION "0.1.0"
+#define BIC_DESIGN_HASH 0x46fc4635UL
+#define BIC_TS_S 0.001
+#define BIC_M_M_KG 1.793
+#define BIC_B_M_NS_PER_M 2.008
+#define BIC_M_L_KG 0.445
+#define BIC_B_L_NS_PER_M 4.933
+#define BIC_K_N_PER_M 3858.0
+#define BIC_CUTOFF_HZ 100.0
+#define BIC_SELF_TEST_FAILED 15
+
 #ifdef __cplusplus
 extern "C" {
 #endif
@@ -81,6 +95,14 @@ int bic_gains(const double tuning[7], double K[12]);
  * the count of steps not OK. */
 long bic_run(bic_state *s, long n_steps, const double *y, const double *r,
                    const double K[12], double u_max, double *u);
+
+/* Known-answer self-test: runs the generated vector (the gains of a tuning, a few ticks
+ * from _init, the NumPy reference's u) on a local state; touches no caller state. Returns
+ * OK, or BIC_SELF_TEST_FAILED if the gains or a tick are not OK, or a tick's u or
+ * the state after the last tick is off by more than the generated tolerance (float32:
+ * 2^-12 of the magnitude of the terms of each; double: 1e-9). Call it at start-up before
+ * enabling the drive, not in the interrupt (it computes the gains and runs 8 ticks). */
+int bic_self_test(void);
 
 #ifdef __cplusplus
 }

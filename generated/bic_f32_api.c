@@ -248,3 +248,59 @@ long bic_f32_run(bic_f32_state *s, long n_steps, const float *y, const float *r,
     }
     return bad;
 }
+
+/* The known-answer vector (generated: the NumPy reference, sea_codegen.reference,
+ * fed these inputs as float holds them) and the self-test that runs it; see the header. */
+static const float kat_tuning[7] = {1.0f, 0.01f, 3858.0f, 2.4665f, 0.0f, 0.0f, 1.0f};
+static const float kat_y[8][2] = {
+    {0.001f, 0.0009f},
+    {0.0016f, 0.0012f},
+    {0.0007f, 0.0011f},
+    {-0.0004f, 0.0006f},
+    {-0.0011f, -0.0002f},
+    {0.0002f, -0.0005f},
+    {0.0013f, 0.0003f},
+    {0.0005f, 0.0008f}
+};
+static const float kat_r[8][3] = {
+    {0.0005f, 0.01f, 0.1f},
+    {0.00055f, 0.012f, 0.05f},
+    {0.0006f, 0.014f, 0.0f},
+    {0.00065f, 0.016f, -0.05f},
+    {0.0007f, 0.018f, -0.1f},
+    {0.00075f, 0.02f, -0.15f},
+    {0.0008f, 0.022f, -0.2f},
+    {0.00085f, 0.024f, -0.25f}
+};
+static const float kat_u[8] = {-3.27282f, -49.983482f, 43.20963f, 113.05367f, 122.58496f, -36.68557f, -163.74417f, -77.55384f};
+static const float kat_tol[8] = {0.0027801709f, 0.018042123f, 0.014005189f, 0.028775042f, 0.030666273f, 0.015534242f, 0.057412274f, 0.02391319f};
+static const float kat_state[7] = {0.0005394928f, 0.00044136896f, 0.10715904f, 132.4977f, 0.000795998f, 0.047708254f, 3.0915463f};
+static const float kat_state_tol[7] = {1.3171211e-07f, 1.07756094e-07f, 6.313243e-05f, 0.03836866f, 1.9433546e-07f, 9.497309e-05f, 0.04573859f};
+
+int bic_f32_self_test(void) {
+    bic_f32_state s;
+    float K[12];
+    float u;
+    int i;
+    if (bic_f32_gains(kat_tuning, K) != BIC_F32_OK) {
+        return BIC_F32_SELF_TEST_FAILED;
+    }
+    bic_f32_init(&s, 0.001f, 0.0009f, 0.0005f);
+    for (i = 0; i < 8; ++i) {
+        float d;
+        if (bic_f32_step(&s, kat_y[i], kat_r[i], K, 163.74417f, &u) != BIC_F32_OK) {
+            return BIC_F32_SELF_TEST_FAILED;
+        }
+        d = u - kat_u[i];
+        if (!(d <= kat_tol[i] && -d <= kat_tol[i])) { /* also false for a NaN */
+            return BIC_F32_SELF_TEST_FAILED;
+        }
+    }
+    for (i = 0; i < 7; ++i) { /* the state after the last tick */
+        const float d = (i < 4 ? s.z[i] : s.z_r[i - 4]) - kat_state[i];
+        if (!(d <= kat_state_tol[i] && -d <= kat_state_tol[i])) {
+            return BIC_F32_SELF_TEST_FAILED;
+        }
+    }
+    return BIC_F32_OK;
+}

@@ -268,3 +268,59 @@ long seff_spring_run(seff_spring_state *s, long n_steps, const double *y, const 
     *s = st;
     return bad;
 }
+
+/* The known-answer vector (generated: the NumPy reference, sea_codegen.reference,
+ * fed these inputs as double holds them) and the self-test that runs it; see the header. */
+static const double kat_tuning[3] = {7716.0, 4000.0, 60.0};
+static const double kat_y[8][2] = {
+    {0.001, 0.3},
+    {0.0016, -0.2},
+    {0.0007, 0.5},
+    {-0.0004, 0.1},
+    {-0.0011, -0.6},
+    {0.0002, 0.4},
+    {0.0013000000000000002, -0.1},
+    {0.0005, 0.2}
+};
+static const double kat_r[8][3] = {
+    {0.0005, 0.01, 0.1},
+    {0.00055, 0.012, 0.05},
+    {0.0006, 0.014, 0.0},
+    {0.0006500000000000001, 0.016, -0.05000000000000002},
+    {0.0007, 0.018000000000000002, -0.1},
+    {0.00075, 0.02, -0.15},
+    {0.0008, 0.022, -0.20000000000000004},
+    {0.0008500000000000001, 0.024, -0.25}
+};
+static const double kat_u[8] = {-552.3496136082988, -598.6639070767983, 155.76516934202567, 497.55608204746216, 386.92656492187876, -707.0831184047565, -759.1367154611291, -95.48035986879516};
+static const double kat_tol[8] = {8.377486444063852e-07, 9.175502992596584e-07, 2.3981850883060435e-07, 7.11169024617845e-07, 5.548768205109597e-07, 1.083218588227867e-06, 1.5455319319023056e-06, 2.6810433240469087e-07};
+static const double kat_state[5] = {-0.5267669904608878, 0.00020111099110308703, 0.23447109107475902, 0.010741345540405055, -38.954110560970435};
+static const double kat_state_tol[5] = {5.724379361774817e-10, 1.2453382011789866e-12, 4.1971540745236803e-10, 1.074281203166852e-11, 3.8954110560970434e-08};
+
+int seff_spring_self_test(void) {
+    seff_spring_state s;
+    double K[8];
+    double u;
+    int i;
+    if (seff_spring_gains(kat_tuning, K) != SEFF_SPRING_OK) {
+        return SEFF_SPRING_SELF_TEST_FAILED;
+    }
+    seff_spring_init(&s);
+    for (i = 0; i < 8; ++i) {
+        double d;
+        if (seff_spring_step(&s, kat_y[i], kat_r[i], K, 759.1367154611291, &u, NULL) != SEFF_SPRING_OK) {
+            return SEFF_SPRING_SELF_TEST_FAILED;
+        }
+        d = u - kat_u[i];
+        if (!(d <= kat_tol[i] && -d <= kat_tol[i])) { /* also false for a NaN */
+            return SEFF_SPRING_SELF_TEST_FAILED;
+        }
+    }
+    for (i = 0; i < 5; ++i) { /* the state after the last tick */
+        const double d = s.x_pred[i] - kat_state[i];
+        if (!(d <= kat_state_tol[i] && -d <= kat_state_tol[i])) {
+            return SEFF_SPRING_SELF_TEST_FAILED;
+        }
+    }
+    return SEFF_SPRING_OK;
+}

@@ -268,3 +268,59 @@ long seff_spring_f32_run(seff_spring_f32_state *s, long n_steps, const float *y,
     *s = st;
     return bad;
 }
+
+/* The known-answer vector (generated: the NumPy reference, sea_codegen.reference,
+ * fed these inputs as float holds them) and the self-test that runs it; see the header. */
+static const float kat_tuning[3] = {7716.0f, 4000.0f, 60.0f};
+static const float kat_y[8][2] = {
+    {0.001f, 0.3f},
+    {0.0016f, -0.2f},
+    {0.0007f, 0.5f},
+    {-0.0004f, 0.1f},
+    {-0.0011f, -0.6f},
+    {0.0002f, 0.4f},
+    {0.0013f, -0.1f},
+    {0.0005f, 0.2f}
+};
+static const float kat_r[8][3] = {
+    {0.0005f, 0.01f, 0.1f},
+    {0.00055f, 0.012f, 0.05f},
+    {0.0006f, 0.014f, 0.0f},
+    {0.00065f, 0.016f, -0.05f},
+    {0.0007f, 0.018f, -0.1f},
+    {0.00075f, 0.02f, -0.15f},
+    {0.0008f, 0.022f, -0.2f},
+    {0.00085f, 0.024f, -0.25f}
+};
+static const float kat_u[8] = {-552.3497f, -598.6639f, 155.76518f, 497.55606f, 386.92657f, -707.0831f, -759.1367f, -95.48037f};
+static const float kat_tol[8] = {0.20452848f, 0.22401129f, 0.05854944f, 0.17362525f, 0.13546798f, 0.26445767f, 0.37732714f, 0.06545516f};
+static const float kat_state[5] = {-0.52676696f, 0.00020111103f, 0.23447113f, 0.0107413465f, -38.954113f};
+static const float kat_state_tol[5] = {0.00013975536f, 3.0403766e-07f, 0.000102469596f, 2.6227572e-06f, 0.0095102815f};
+
+int seff_spring_f32_self_test(void) {
+    seff_spring_f32_state s;
+    float K[8];
+    float u;
+    int i;
+    if (seff_spring_f32_gains(kat_tuning, K) != SEFF_SPRING_F32_OK) {
+        return SEFF_SPRING_F32_SELF_TEST_FAILED;
+    }
+    seff_spring_f32_init(&s);
+    for (i = 0; i < 8; ++i) {
+        float d;
+        if (seff_spring_f32_step(&s, kat_y[i], kat_r[i], K, 759.1367f, &u, NULL) != SEFF_SPRING_F32_OK) {
+            return SEFF_SPRING_F32_SELF_TEST_FAILED;
+        }
+        d = u - kat_u[i];
+        if (!(d <= kat_tol[i] && -d <= kat_tol[i])) { /* also false for a NaN */
+            return SEFF_SPRING_F32_SELF_TEST_FAILED;
+        }
+    }
+    for (i = 0; i < 5; ++i) { /* the state after the last tick */
+        const float d = s.x_pred[i] - kat_state[i];
+        if (!(d <= kat_state_tol[i] && -d <= kat_state_tol[i])) {
+            return SEFF_SPRING_F32_SELF_TEST_FAILED;
+        }
+    }
+    return SEFF_SPRING_F32_OK;
+}

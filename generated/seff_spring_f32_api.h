@@ -49,6 +49,19 @@
 #define SEFF_SPRING_F32_BAD_INPUT 1
 #define SEFF_SPRING_F32_BAD_RESULT 2
 
+/* Identity (docs/embedding.md, "Identity and self-test"): compare these in the
+ * firmware, e.g. _Static_assert(SEA_DESIGN_HASH == SEFF_SPRING_F32_DESIGN_HASH, ...). */
+#define SEFF_SPRING_F32_API_VERSION 1
+#define SEFF_SPRING_F32_GENERATOR_VERSION "0.1.0"
+#define SEFF_SPRING_F32_DESIGN_HASH 0xd9f8b94cUL
+#define SEFF_SPRING_F32_TS_S 0.001f
+#define SEFF_SPRING_F32_M_M_KG 1.793f
+#define SEFF_SPRING_F32_B_M_NS_PER_M 2.008f
+#define SEFF_SPRING_F32_M_L_KG 0.445f
+#define SEFF_SPRING_F32_B_L_NS_PER_M 4.933f
+#define SEFF_SPRING_F32_K_N_PER_M 3858.0f
+#define SEFF_SPRING_F32_SELF_TEST_FAILED 15
+
 #ifdef __cplusplus
 extern "C" {
 #endif
@@ -84,6 +97,14 @@ int seff_spring_f32_gains(const float tuning[3], float K[8]);
  * OK. */
 long seff_spring_f32_run(seff_spring_f32_state *s, long n_steps, const float *y, const float *r,
                    const float K[8], float u_max, float *u, float *x_post);
+
+/* Known-answer self-test: runs the generated vector (the gains of a tuning, a few ticks
+ * from _init, the NumPy reference's u) on a local state; touches no caller state. Returns
+ * OK, or SEFF_SPRING_F32_SELF_TEST_FAILED if the gains or a tick are not OK, or a tick's u or
+ * the state after the last tick is off by more than the generated tolerance (float32:
+ * 2^-12 of the magnitude of the terms of each; double: 1e-9). Call it at start-up before
+ * enabling the drive, not in the interrupt (it computes the gains and runs 8 ticks). */
+int seff_spring_f32_self_test(void);
 
 #ifdef __cplusplus
 }

@@ -309,3 +309,59 @@ long seff_voigt_run(seff_voigt_state *s, long n_steps, const double *y, const do
     *s = st;
     return bad;
 }
+
+/* The known-answer vector (generated: the NumPy reference, sea_codegen.reference,
+ * fed these inputs as double holds them) and the self-test that runs it; see the header. */
+static const double kat_tuning[4] = {7716.0, 4000.0, 60.0, 7.3995};
+static const double kat_y[8][2] = {
+    {0.001, 0.3},
+    {0.0016, -0.2},
+    {0.0007, 0.5},
+    {-0.0004, 0.1},
+    {-0.0011, -0.6},
+    {0.0002, 0.4},
+    {0.0013000000000000002, -0.1},
+    {0.0005, 0.2}
+};
+static const double kat_r[8][4] = {
+    {0.0005, 0.01, 0.1, 1.0},
+    {0.00055, 0.012, 0.05, 0.75},
+    {0.0006, 0.014, 0.0, 0.5},
+    {0.0006500000000000001, 0.016, -0.05000000000000002, 0.25},
+    {0.0007, 0.018000000000000002, -0.1, 0.0},
+    {0.00075, 0.02, -0.15, -0.25},
+    {0.0008, 0.022, -0.20000000000000004, -0.5},
+    {0.0008500000000000001, 0.024, -0.25, -0.75}
+};
+static const double kat_u[8] = {-398.9747058995975, -423.14746936818517, 162.76473682967548, 448.1719170316531, 371.2113468649617, -439.44577713934217, -493.6657518493481, 59.41001941780125};
+static const double kat_tol[8] = {6.368528700989113e-07, 6.824721582235457e-07, 2.650720877462189e-07, 6.694697654760855e-07, 5.574215177257723e-07, 7.124979987159167e-07, 1.0534226951831552e-06, 1.0267800069396576e-07};
+static const double kat_state[6] = {-0.37008922450683035, 0.0003479900317631603, -0.1454092854535496, -0.0016720223407264928, 9.300903035047348, 414.71225292078543};
+static const double kat_state_tol[6] = {4.362972366298783e-10, 1.148756968380579e-12, 1.843982596016208e-10, 1.678368523261737e-12, 9.300903035047349e-09, 4.1471225292078543e-07};
+
+int seff_voigt_self_test(void) {
+    seff_voigt_state s;
+    double K[10];
+    double u;
+    int i;
+    if (seff_voigt_gains(kat_tuning, K) != SEFF_VOIGT_OK) {
+        return SEFF_VOIGT_SELF_TEST_FAILED;
+    }
+    seff_voigt_init(&s);
+    for (i = 0; i < 8; ++i) {
+        double d;
+        if (seff_voigt_step(&s, kat_y[i], kat_r[i], K, 493.6657518493481, &u, NULL) != SEFF_VOIGT_OK) {
+            return SEFF_VOIGT_SELF_TEST_FAILED;
+        }
+        d = u - kat_u[i];
+        if (!(d <= kat_tol[i] && -d <= kat_tol[i])) { /* also false for a NaN */
+            return SEFF_VOIGT_SELF_TEST_FAILED;
+        }
+    }
+    for (i = 0; i < 6; ++i) { /* the state after the last tick */
+        const double d = s.x_pred[i] - kat_state[i];
+        if (!(d <= kat_state_tol[i] && -d <= kat_state_tol[i])) {
+            return SEFF_VOIGT_SELF_TEST_FAILED;
+        }
+    }
+    return SEFF_VOIGT_OK;
+}

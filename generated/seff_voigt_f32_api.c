@@ -309,3 +309,59 @@ long seff_voigt_f32_run(seff_voigt_f32_state *s, long n_steps, const float *y, c
     *s = st;
     return bad;
 }
+
+/* The known-answer vector (generated: the NumPy reference, sea_codegen.reference,
+ * fed these inputs as float holds them) and the self-test that runs it; see the header. */
+static const float kat_tuning[4] = {7716.0f, 4000.0f, 60.0f, 7.3995f};
+static const float kat_y[8][2] = {
+    {0.001f, 0.3f},
+    {0.0016f, -0.2f},
+    {0.0007f, 0.5f},
+    {-0.0004f, 0.1f},
+    {-0.0011f, -0.6f},
+    {0.0002f, 0.4f},
+    {0.0013f, -0.1f},
+    {0.0005f, 0.2f}
+};
+static const float kat_r[8][4] = {
+    {0.0005f, 0.01f, 0.1f, 1.0f},
+    {0.00055f, 0.012f, 0.05f, 0.75f},
+    {0.0006f, 0.014f, 0.0f, 0.5f},
+    {0.00065f, 0.016f, -0.05f, 0.25f},
+    {0.0007f, 0.018f, -0.1f, 0.0f},
+    {0.00075f, 0.02f, -0.15f, -0.25f},
+    {0.0008f, 0.022f, -0.2f, -0.5f},
+    {0.00085f, 0.024f, -0.25f, -0.75f}
+};
+static const float kat_u[8] = {-398.97473f, -423.14743f, 162.76474f, 448.1719f, 371.21133f, -439.44577f, -493.66574f, 59.41001f};
+static const float kat_tol[8] = {0.15548167f, 0.16661917f, 0.064714864f, 0.16344476f, 0.13608924f, 0.1739497f, 0.25718328f, 0.025067868f};
+static const float kat_state[6] = {-0.3700892f, 0.00034799008f, -0.14540927f, -0.0016720218f, 9.3009f, 414.71222f};
+static const float kat_state_tol[6] = {0.00010651787f, 2.8045824e-07f, 4.50191e-05f, 4.097578e-07f, 0.0022707277f, 0.1012481f};
+
+int seff_voigt_f32_self_test(void) {
+    seff_voigt_f32_state s;
+    float K[10];
+    float u;
+    int i;
+    if (seff_voigt_f32_gains(kat_tuning, K) != SEFF_VOIGT_F32_OK) {
+        return SEFF_VOIGT_F32_SELF_TEST_FAILED;
+    }
+    seff_voigt_f32_init(&s);
+    for (i = 0; i < 8; ++i) {
+        float d;
+        if (seff_voigt_f32_step(&s, kat_y[i], kat_r[i], K, 493.66574f, &u, NULL) != SEFF_VOIGT_F32_OK) {
+            return SEFF_VOIGT_F32_SELF_TEST_FAILED;
+        }
+        d = u - kat_u[i];
+        if (!(d <= kat_tol[i] && -d <= kat_tol[i])) { /* also false for a NaN */
+            return SEFF_VOIGT_F32_SELF_TEST_FAILED;
+        }
+    }
+    for (i = 0; i < 6; ++i) { /* the state after the last tick */
+        const float d = s.x_pred[i] - kat_state[i];
+        if (!(d <= kat_state_tol[i] && -d <= kat_state_tol[i])) {
+            return SEFF_VOIGT_F32_SELF_TEST_FAILED;
+        }
+    }
+    return SEFF_VOIGT_F32_OK;
+}

@@ -87,6 +87,8 @@ class _Header:
     :func:`load_bic_step`)."""
     n_ref: int = BIC_N_REF
     """Length of the reference ``r``."""
+    self_test: bool = False
+    """The header declares ``<name>_self_test`` (generated since API version 1)."""
 
 
 def _parse_header(text: str, name: str) -> _Header:
@@ -97,15 +99,21 @@ def _parse_header(text: str, name: str) -> _Header:
     if n_ref is None:
         raise BuildError(f"{name}_api.h: no {up}_N_REF: a step without the reference input "
                          "(generated before it); regenerate it (`sea-codegen generate`)")
+    st = re.search(rf"^int {name}_self_test\(void\);$", text, re.M) is not None
     if real is not None and real.group(2) == "z" and n is not None:
-        return _Header(real.group(1), int(n.group(1)), BIC_N_TUNING, "bic")
+        return _Header(real.group(1), int(n.group(1)), BIC_N_TUNING, "bic", self_test=st)
     ng = re.search(rf"^#define {up}_N_TUNING (\d+)$", text, re.M)
     if real is None or n is None or ng is None:
         raise BuildError(f"{name}_api.h: cannot find the state type, {up}_N or {up}_N_TUNING")
-    return _Header(real.group(1), int(n.group(1)), int(ng.group(1)), n_ref=int(n_ref.group(1)))
+    return _Header(real.group(1), int(n.group(1)), int(ng.group(1)), n_ref=int(n_ref.group(1)),
+                   self_test=st)
 
 
 def _cdef(name: str, h: _Header) -> str:
+    return _cdef_step(name, h) + (f"int {name}_self_test(void);\n" if h.self_test else "")
+
+
+def _cdef_step(name: str, h: _Header) -> str:
     r, n, ng, nr = h.real, h.n, h.n_tuning, h.n_ref
     if h.kind == "bic":
         kg = BIC_N_GAINS

@@ -153,6 +153,11 @@ class CStep(_CArrays):
                     for f in ("init", "reset", "step", "gains", "run")}
         self.init()
 
+    def self_test(self) -> int:
+        """``<name>_self_test()``: its status (``AttributeError`` for a step generated
+        before it)."""
+        return int(getattr(self.lib, f"{self.name}_self_test")())
+
     def init(self) -> None:
         """Zero state (``<name>_init``)."""
         self._fn["init"](self._s)
@@ -281,6 +286,11 @@ class CBicStep(_CArrays):
         self._s: Any = self.ffi.new(f"{name}_state *")
         self._fn = {f: getattr(self.lib, f"{name}_{f}") for f in ("init", "step", "gains", "run")}
         self.init(0.0, 0.0)
+
+    def self_test(self) -> int:
+        """``<name>_self_test()``: its status (``AttributeError`` for a step generated
+        before it)."""
+        return int(getattr(self.lib, f"{self.name}_self_test")())
 
     def init(self, x_m0: float, x_l0: float, x_lr0: float = 0.0) -> None:
         """``<name>_init``: filters at rest for encoder readings ``(x_m0, x_l0)`` and the

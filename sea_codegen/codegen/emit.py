@@ -31,6 +31,7 @@ from string import Template
 
 import casadi as ca
 
+from sea_codegen.codegen import identity
 from sea_codegen.codegen.functions import build_bic_functions, build_functions
 from sea_codegen.codegen.straight import straight_line
 from sea_codegen.derive.bic import BIC_SIGNALS, BIC_TUNING
@@ -234,6 +235,8 @@ def render(design: StepDesign | BicDesign, source: str | None = None) -> dict[st
                 "k": _c_real(design.params.k, variant),
                 "B_m": _c_real(design.params.B_m, variant),
                 "params": ", ".join(f"{k} = {v:g}" for k, v in design.params.as_dict().items()),
+                "identity": identity.header_macros(design, name, variant.real),
+                "self_test": identity.self_test_source(design, name, variant.real),
                 **_design_fields(design, variant),
             }
             files[f"{name}_api.h"] = _template(f"{template}.h.in").substitute(fields)
@@ -404,6 +407,7 @@ def design_header(design: Design, source: str | None = None) -> str:
     step -- which step, its tuning vector (the argument of ``<step>_gains``) and the force
     limit -- so that the firmware starts with the tuning the design was checked with."""
     c = design.require_controller()
+    baked_step = baked.seff_step(design, voigt=c.law.voigt) if c.is_seff else baked.bic_step(design)
     if c.is_seff:
         step = c.law.c_prefix + "_f32"
         names = ["k_des [N/m]", "P [N/m]", "D [N s/m]"] + (
@@ -435,6 +439,15 @@ def design_header(design: Design, source: str | None = None) -> str:
  *   tuning  {{ {", ".join(names)} }}
  */
 #define SEA_DESIGN_LAW "{c.law}"
+#define SEA_DESIGN_STEP "{step}"
+
+/* Identity: the same values as in {step}_api.h when the two come from one generation, e.g.
+ *   _Static_assert(SEA_DESIGN_HASH == {step.upper()}_DESIGN_HASH, "design and step differ");
+ */
+#define SEA_DESIGN_API_VERSION {identity.API_VERSION}
+#define SEA_DESIGN_GENERATOR_VERSION "{identity.generator_version()}"
+#define SEA_DESIGN_HASH 0x{identity.design_hash(baked_step):08x}UL
+#define SEA_DESIGN_TS_S {identity.lit(design.Ts, "float")}
 #define SEA_DESIGN_N_TUNING {len(values)}
 #define SEA_DESIGN_TUNING {{ {tuning} }}
 #define SEA_DESIGN_U_MAX {limit}

@@ -1,0 +1,322 @@
+"""The identity of a generated step (issue 30, item 8): what every ``<prefix>_api.h`` and
+``sea_design.h`` says about itself, and the known-answer vector of ``<prefix>_self_test``.
+
+* :data:`API_VERSION` (``<PREFIX>_API_VERSION``): an integer the firmware compares; raised
+  whenever the C API (a signature, a status code, a struct) changes. The package version
+  (``<PREFIX>_GENERATOR_VERSION``) is the string next to it.
+* :func:`design_hash` (``<PREFIX>_DESIGN_HASH``, ``SEA_DESIGN_HASH``): the first 32 bits of a
+  SHA-256 of exactly what the step bakes in -- the step (its law), the actuator, Ts, and
+  for SEFF the noise specification the Kalman gain is computed from, for BIC the filter
+  (cut-off, method) -- as exact hexadecimal floats (:meth:`float.hex`). The same for the
+  double and the float32 variant of a step; inputs that a step does not use (BIC: the
+  noise; SEFF: the BIC filter) do not enter it.
+* :func:`known_answer`: a few ticks of inputs and the outputs the NumPy reference
+  (:mod:`sea_codegen.reference`, float64, fed the inputs and the tuning as the variant's C
+  type sees them) computes; ``<prefix>_self_test`` runs them on a local state and compares
+  ``u`` of every tick and the state after the last within tolerances (:data:`TOL_REL`).
+"""
+
+from __future__ import annotations
+
+import hashlib
+import importlib.metadata
+import json
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+from sea_codegen.errors import GainError
+from sea_codegen.numeric.steps import BicDesign, StepDesign
+from sea_codegen.reference import BicReference, ReferenceStep
+
+API_VERSION = 1
+"""The version of the generated C API: ``<PREFIX>_API_VERSION`` in every header. 1: the API
+with the reference input ``r``, ``K[N_GAINS]`` and ``<prefix>_self_test``."""
+
+SELF_TEST_FAILED = 15
+"""``<PREFIX>_SELF_TEST_FAILED``: what ``<prefix>_self_test`` returns when a tick of the
+known-answer vector is not OK or its ``u`` is off (not a status of a tick)."""
+
+TOL_REL = {"double": 1e-9, "float": 2.0**-12}
+"""The self-test's tolerance, relative to the magnitude of the terms of what it checks:
+``u`` of every tick against ``sum_i |K_i x_post_i| + sum_j |K_r,j r_j|`` of the reference
+(BIC: ``|K| |[sigma, rho]|``), the state after the last tick against the terms of its update
+(``|A_d| |x_post| + |B_d| |u|``; BIC ``|A_z| |z| + |B_z| |y|`` and the reference's
+filters); a tolerance relative to ``|u|`` alone would fail on the cancellation of those
+terms. float32: 2^-12 = 2.4e-4, about 19 times the largest deviation measured on the host
+(SEFF Voigt's state: 0.054 of the tolerance; u: 0.009) and passed on the emulated M4F
+(built with ``-ffp-contract=fast``: FMA contraction rounds otherwise and still passes);
+another compiler or summation order may differ by some ulp times the condition of the
+sums, which this covers; ``-ffast-math`` is refused by the C anyway. A 1 % error of a
+baked-in constant fails it for 39 of the 52 constants of the SEFF spring step (the
+others: coupling terms of A_d, B_d below 1e-6 and B_m in the gain formulas, whose 1 %
+moves no output by 2^-12 of its terms in 8 ticks); ``tests/test_identity.py``. double:
+1e-9 (deviation measured: 1e-5 of it; every constant of the spring and BIC steps
+caught)."""
+
+PARAM_MACROS: dict[str, str] = {"M_m": "M_M_KG", "B_m": "B_M_NS_PER_M", "M_l": "M_L_KG",
+                                "B_l": "B_L_NS_PER_M", "k": "K_N_PER_M"}
+"""The actuator macros ``<PREFIX>_<name>`` (SI units in the name)."""
+
+TICKS = 8
+"""Ticks of the known-answer vector."""
+
+
+def generator_version() -> str:
+    """The installed package's version (``<PREFIX>_GENERATOR_VERSION``)."""
+    return importlib.metadata.version("sea-codegen")
+
+
+def hash_inputs(design: StepDesign | BicDesign) -> dict[str, object]:
+    """What :func:`design_hash` covers, as exact hexadecimal floats: the step, the actuator,
+    Ts, and the noise specification (SEFF; the values the Kalman gain is computed from) or
+    the filter (BIC)."""
+    out: dict[str, object] = {
+        "step": design.name, "Ts": float(design.Ts).hex(),
+        "actuator": {k: float(v).hex() for k, v in design.params.as_dict().items()}}
+    if isinstance(design, BicDesign):
+        out["filter"] = {"cutoff_hz": float(design.cutoff_hz).hex(), "method": design.method}
+    else:
+        n = design.noise
+        noise = {"encoder_step": n.encoder_step, "accel_variance": n.accel_variance,
+                 "motor_force_psd": n.motor_force_psd,
+                 "force_psd": n.force_psd_for(design.law.force_order)}
+        out["noise"] = {k: float(v).hex() for k, v in noise.items()}
+    return out
+
+
+def design_hash(design: StepDesign | BicDesign) -> int:
+    """32 bits (the first 4 bytes, big-endian) of the SHA-256 of :func:`hash_inputs` as
+    canonical JSON."""
+    text = json.dumps(hash_inputs(design), sort_keys=True, separators=(",", ":"))
+    return int.from_bytes(hashlib.sha256(text.encode("utf-8")).digest()[:4], "big")
+
+
+def lit(value: float, real: str) -> str:
+    """``value`` as a literal of the C type ``real``: rounded to float32 and printed as the
+    shortest decimal that reads back as that float, with ``f``; a double by ``repr`` (the
+    shortest that reads back as the double)."""
+    v = float(value)
+    if real == "float":
+        text, suffix = str(np.float32(v)), "f"
+    else:
+        text, suffix = repr(v), ""
+    if not math.isfinite(v) or not math.isfinite(float(text)):
+        raise ValueError(f"{v!r} has no C literal")
+    if not any(ch in text for ch in ".eE"):
+        text += ".0"
+    return text + suffix
+
+
+@dataclass(frozen=True)
+class KnownAnswer:
+    """The known-answer vector of one step variant (SI units).
+
+    Attributes
+    ----------
+    tuning : tuple of float
+        Passed to ``<prefix>_gains``.
+    init : tuple of float
+        BIC: ``(x_m0, x_l0, x_lr0)`` [m] of ``bic_init``; SEFF: empty (``_init``, zero).
+    y, r : numpy.ndarray
+        Per tick the sensor values (ticks × 2) and the reference (ticks × N_REF).
+    u_max : float
+        The force limit [N] (the largest tick is clamped to it).
+    u, tol : numpy.ndarray
+        Per tick the expected force and the tolerance on it [N].
+    state, state_tol : numpy.ndarray
+        The state after the last tick (SEFF ``x_pred``; BIC ``z`` then ``z_r``) and the
+        tolerance on each entry (units of the state).
+    """
+
+    tuning: tuple[float, ...]
+    init: tuple[float, ...]
+    y: np.ndarray
+    r: np.ndarray
+    u_max: float
+    u: np.ndarray
+    tol: np.ndarray
+    state: np.ndarray
+    state_tol: np.ndarray
+
+
+def _as_c(values: np.ndarray | list[float] | tuple[float, ...], real: str) -> np.ndarray:
+    """The values as the C type sees them (float32-rounded for ``float``), in float64."""
+    a = np.asarray(values, dtype=np.float64)
+    return a.astype(np.float32).astype(np.float64) if real == "float" else a
+
+
+def _tuning(design: StepDesign | BicDesign) -> tuple[float, ...]:
+    p = design.params
+    if isinstance(design, BicDesign):
+        return (1.0, 0.01, p.k, 0.5 * p.B_l, 0.0, 0.0, 1.0)  # BIC-AF
+    base = (2.0 * p.k, 4000.0, 60.0)
+    if len(design.gain_args) == 3:
+        return base
+    for b_des in (1.5 * p.B_l, p.B_l):  # a b_des the Voigt checks accept
+        try:
+            ReferenceStep(design).all_gains((*base, b_des))
+            return (*base, b_des)
+        except GainError:
+            continue
+    return (*base, p.B_l)
+
+
+def _inputs(design: StepDesign | BicDesign) -> tuple[np.ndarray, np.ndarray]:
+    """Sensor values and references of the ticks (a fixed table, no libm call, so that
+    every machine generates the same literals): millimetres of both signs, tenths of m/s²,
+    a moving reference (every entry non-zero, so that every constant of the tick is
+    used)."""
+    x_m = 1e-3 * np.array([1.0, 1.6, 0.7, -0.4, -1.1, 0.2, 1.3, 0.5])
+    a_l = np.array([0.3, -0.2, 0.5, 0.1, -0.6, 0.4, -0.1, 0.2])
+    x_l = 1e-3 * np.array([0.9, 1.2, 1.1, 0.6, -0.2, -0.5, 0.3, 0.8])
+    t = np.arange(TICKS, dtype=np.float64)
+    ref = [0.5e-3 * (1.0 + 0.1 * t), 0.01 + 0.002 * t, 0.1 - 0.05 * t, 1.0 - 0.25 * t]
+    second = x_l if isinstance(design, BicDesign) else a_l
+    return np.column_stack([x_m, second]), np.column_stack(ref[:design.n_ref])
+
+
+@dataclass(frozen=True)
+class _Run:
+    u: np.ndarray
+    """u per tick [N]."""
+    u_scale: np.ndarray
+    """The magnitude of u's terms per tick [N]."""
+    state: np.ndarray
+    """The state after the last tick (SEFF x_pred; BIC z then z_r)."""
+    state_scale: np.ndarray
+    """The magnitude of the terms of the last tick's state update (units of the state)."""
+
+
+def _run(design: StepDesign | BicDesign, K: np.ndarray, init: np.ndarray, y: np.ndarray,
+         r: np.ndarray, u_max: float) -> _Run:
+    """The reference's ticks: u, the state after the last, and the term magnitudes."""
+    us, scale = [], []
+    xs = np.zeros(0)
+    if isinstance(design, BicDesign):
+        bic = BicReference(design)
+        bic.init(*(float(v) for v in init))
+        A_r, B_r = design.reference_chain[:2]
+        for yi, ri in zip(y, r, strict=True):
+            sig = np.concatenate([bic.signals(yi), bic.reference_signals(ri)])
+            scale.append(float(np.abs(K) @ np.abs(sig)))
+            xs = np.concatenate([np.abs(design.A_z) @ np.abs(bic.z)
+                                 + np.abs(design.B_z) @ np.abs(yi),
+                                 np.abs(A_r) @ np.abs(bic.z_r) + np.abs(B_r) * abs(ri[0])])
+            status, u = bic.step(yi, K, u_max, ri)
+            assert status == 0
+            us.append(u)
+        state = np.concatenate([bic.z, bic.z_r])
+    else:
+        step = ReferenceStep(design)
+        n = design.n
+        for yi, ri in zip(y, r, strict=True):
+            status, u, x_post = step.step(yi, K, u_max, ri)
+            assert status == 0
+            scale.append(float(np.abs(K[:n]) @ np.abs(x_post) + np.abs(K[n:]) @ np.abs(ri)))
+            xs = np.abs(design.A_d) @ np.abs(x_post) + np.abs(design.B_d[:, 0]) * abs(u)
+            us.append(u)
+        state = step.state()
+    return _Run(np.asarray(us), np.asarray(scale), state, xs)
+
+
+def known_answer(design: StepDesign | BicDesign, real: str) -> KnownAnswer:
+    """The known-answer vector of the step ``design`` in the C type ``real``
+    (``"float"``/``"double"``): the reference run with the tuning, the inputs and the
+    limit as that type holds them, ``u_max`` 0.75 of the largest ``|u|`` (one tick or more
+    is clamped), the tolerances :data:`TOL_REL` times the magnitude of the terms of ``u``
+    and of the last state update."""
+    tuning = tuple(float(v) for v in _as_c(_tuning(design), real))
+    if isinstance(design, BicDesign):
+        K = BicReference(design).all_gains(tuning)
+        init = _as_c([1e-3, 0.9e-3, 0.5e-3], real)
+    else:
+        K = ReferenceStep(design).all_gains(tuning)
+        init = np.zeros(0)
+    y_raw, r_raw = _inputs(design)
+    y, r = _as_c(y_raw, real), _as_c(r_raw, real)
+    free = _run(design, K, init, y, r, math.inf)
+    u_max = float(_as_c([0.75 * float(np.max(np.abs(free.u)))], real)[0])
+    run = _run(design, K, init, y, r, u_max)
+    return KnownAnswer(tuning=tuning, init=tuple(float(v) for v in init), y=y, r=r,
+                       u_max=u_max, u=run.u, tol=TOL_REL[real] * run.u_scale,
+                       state=run.state, state_tol=TOL_REL[real] * run.state_scale)
+
+
+def header_macros(design: StepDesign | BicDesign, prefix: str, real: str) -> str:
+    """The identity block of ``<prefix>_api.h``: API and generator version, design hash,
+    Ts, the actuator (and BIC's filter cut-off), the self-test's failure status."""
+    up = prefix.upper()
+    lines = [
+        "/* Identity (docs/embedding.md, \"Identity and self-test\"): compare these in the",
+        " * firmware, e.g. _Static_assert(SEA_DESIGN_HASH == " + up + "_DESIGN_HASH, ...). */",
+        f"#define {up}_API_VERSION {API_VERSION}",
+        f"#define {up}_GENERATOR_VERSION \"{generator_version()}\"",
+        f"#define {up}_DESIGN_HASH 0x{design_hash(design):08x}UL",
+        f"#define {up}_TS_S {lit(design.Ts, real)}",
+    ]
+    lines += [f"#define {up}_{PARAM_MACROS[k]} {lit(v, real)}"
+              for k, v in design.params.as_dict().items()]
+    if isinstance(design, BicDesign):
+        lines.append(f"#define {up}_CUTOFF_HZ {lit(design.cutoff_hz, real)}")
+    lines.append(f"#define {up}_SELF_TEST_FAILED {SELF_TEST_FAILED}")
+    return "\n".join(lines)
+
+
+def _c_array(values: np.ndarray, real: str) -> str:
+    """A C initializer of a vector or (one row a line) of a matrix."""
+    a = np.atleast_2d(values)
+    rows = ["{" + ", ".join(lit(v, real) for v in row) + "}" for row in a]
+    return ("{\n    " + ",\n    ".join(rows) + "\n}") if np.ndim(values) == 2 else rows[0]
+
+
+def self_test_source(design: StepDesign | BicDesign, prefix: str, real: str) -> str:
+    """``<prefix>_self_test``: the known-answer vector and the function that runs it."""
+    ka = known_answer(design, real)
+    up, n_ref = prefix.upper(), design.n_ref
+    bic = isinstance(design, BicDesign)
+    n_gains = 12 if bic else design.n + n_ref
+    init = (f"{prefix}_init(&s, {', '.join(lit(v, real) for v in ka.init)});" if bic
+            else f"{prefix}_init(&s);")
+    step = (f"{prefix}_step(&s, kat_y[i], kat_r[i], K, {lit(ka.u_max, real)}, &u)" if bic
+            else f"{prefix}_step(&s, kat_y[i], kat_r[i], K, {lit(ka.u_max, real)}, &u, NULL)")
+    state = (f"(i < {design.n} ? s.z[i] : s.z_r[i - {design.n}])" if bic else "s.x_pred[i]")
+    return f"""/* The known-answer vector (generated: the NumPy reference, sea_codegen.reference,
+ * fed these inputs as {real} holds them) and the self-test that runs it; see the header. */
+static const {real} kat_tuning[{len(ka.tuning)}] = {_c_array(np.asarray(ka.tuning), real)};
+static const {real} kat_y[{TICKS}][2] = {_c_array(ka.y, real)};
+static const {real} kat_r[{TICKS}][{n_ref}] = {_c_array(ka.r, real)};
+static const {real} kat_u[{TICKS}] = {_c_array(ka.u, real)};
+static const {real} kat_tol[{TICKS}] = {_c_array(ka.tol, real)};
+static const {real} kat_state[{len(ka.state)}] = {_c_array(ka.state, real)};
+static const {real} kat_state_tol[{len(ka.state)}] = {_c_array(ka.state_tol, real)};
+
+int {prefix}_self_test(void) {{
+    {prefix}_state s;
+    {real} K[{n_gains}];
+    {real} u;
+    int i;
+    if ({prefix}_gains(kat_tuning, K) != {up}_OK) {{
+        return {up}_SELF_TEST_FAILED;
+    }}
+    {init}
+    for (i = 0; i < {TICKS}; ++i) {{
+        {real} d;
+        if ({step} != {up}_OK) {{
+            return {up}_SELF_TEST_FAILED;
+        }}
+        d = u - kat_u[i];
+        if (!(d <= kat_tol[i] && -d <= kat_tol[i])) {{ /* also false for a NaN */
+            return {up}_SELF_TEST_FAILED;
+        }}
+    }}
+    for (i = 0; i < {len(ka.state)}; ++i) {{ /* the state after the last tick */
+        const {real} d = {state} - kat_state[i];
+        if (!(d <= kat_state_tol[i] && -d <= kat_state_tol[i])) {{
+            return {up}_SELF_TEST_FAILED;
+        }}
+    }}
+    return {up}_OK;
+}}
+"""
