@@ -54,6 +54,7 @@
 #define BIC_GENERATOR_VERSION "0.1.0"
 #define BIC_DESIGN_HASH 0x46fc4635UL
 #define BIC_TS_S 0.001
+#define BIC_TS_NS 1000000L /* Ts [ns], for #if and static asserts */
 #define BIC_M_M_KG 1.793
 #define BIC_B_M_NS_PER_M 2.008
 #define BIC_M_L_KG 0.445

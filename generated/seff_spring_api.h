@@ -55,6 +55,7 @@
 #define SEFF_SPRING_GENERATOR_VERSION "0.1.0"
 #define SEFF_SPRING_DESIGN_HASH 0xd9f8b94cUL
 #define SEFF_SPRING_TS_S 0.001
+#define SEFF_SPRING_TS_NS 1000000L /* Ts [ns], for #if and static asserts */
 #define SEFF_SPRING_M_M_KG 1.793
 #define SEFF_SPRING_B_M_NS_PER_M 2.008
 #define SEFF_SPRING_M_L_KG 0.445

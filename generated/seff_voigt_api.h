@@ -55,6 +55,7 @@
 #define SEFF_VOIGT_GENERATOR_VERSION "0.1.0"
 #define SEFF_VOIGT_DESIGN_HASH 0xff61b7d3UL
 #define SEFF_VOIGT_TS_S 0.001
+#define SEFF_VOIGT_TS_NS 1000000L /* Ts [ns], for #if and static asserts */
 #define SEFF_VOIGT_M_M_KG 1.793
 #define SEFF_VOIGT_B_M_NS_PER_M 2.008
 #define SEFF_VOIGT_M_L_KG 0.445

@@ -55,6 +55,7 @@
 #define SEFF_VOIGT_F32_GENERATOR_VERSION "0.1.0"
 #define SEFF_VOIGT_F32_DESIGN_HASH 0xff61b7d3UL
 #define SEFF_VOIGT_F32_TS_S 0.001f
+#define SEFF_VOIGT_F32_TS_NS 1000000L /* Ts [ns], for #if and static asserts */
 #define SEFF_VOIGT_F32_M_M_KG 1.793f
 #define SEFF_VOIGT_F32_B_M_NS_PER_M 2.008f
 #define SEFF_VOIGT_F32_M_L_KG 0.445f

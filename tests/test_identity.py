@@ -63,6 +63,7 @@ def test_header_macros_agree_with_the_design(prefix: str, real: str) -> None:
     assert m["DESIGN_HASH"] == f"0x{identity.design_hash(design):08x}UL"
     cast = (lambda v: float(np.float32(v))) if real == "float" else float
     assert c_real(m["TS_S"], real) == cast(design.Ts) == cast(1e-3)
+    assert m["TS_NS"].startswith("1000000L ")  # then its comment
     for name, value in design.params.as_dict().items():
         assert c_real(m[identity.PARAM_MACROS[name]], real) == cast(value), name
     assert c_real(m["M_L_KG"], real) == cast(SIM.M_l)
@@ -153,6 +154,7 @@ def test_sea_design_h_carries_the_hash_of_its_step(tmp_path: Path) -> None:
     assert sea["API_VERSION"] == step["API_VERSION"]
     assert sea["GENERATOR_VERSION"] == step["GENERATOR_VERSION"]
     assert c_real(sea["TS_S"], "float") == c_real(step["TS_S"], "float")
+    assert sea["TS_NS"] == "1000000L" and step["TS_NS"].startswith("1000000L ")
     prog = tmp_path / "check.c"
     prog.write_text('#include "seff_spring_f32_api.h"\n#include "sea_design.h"\n'
                     "_Static_assert(SEA_DESIGN_HASH == SEFF_SPRING_F32_DESIGN_HASH, \"one"
@@ -257,3 +259,34 @@ def test_self_test_on_the_emulated_m4f(tmp_path: Path) -> None:
     emulator.build_firmware(tmp_path / "fw_bad", bad)
     assert _run_self_test(tmp_path / "fw_bad" / "self_test.elf", tmp_path / "run_bad") == [
         0, identity.SELF_TEST_FAILED, 0]
+
+
+def test_the_docs_identity_checks_compile_and_run(tmp_path: Path) -> None:
+    """docs/embedding.md "Identity and self-test": its static assertions compile (C11,
+    strict) with the step and the sea_design.h of one `generate --design`, and its start-up
+    call of the self-test passes; with a sea_design.h of another design they do not
+    compile."""
+    doc = (ROOT / "docs" / "embedding.md").read_text(encoding="utf-8")
+    section = doc[doc.index("## Identity and self-test"):doc.index("## Build fragments")]
+    blocks = re.findall(r"```c\n(.*?)```", section, re.S)
+    assert len(blocks) == 2
+    out = tmp_path / "c"
+    assert main(["generate", "--design", str(ROOT / "examples" / "my_design.toml"),
+                 "--out", str(out)]) == 0
+    prog = tmp_path / "start.c"
+    prog.write_text(blocks[0] + "static int failed;\n"
+                    "static void fault(const char *why) { (void)why; failed = 1; }\n"
+                    "int main(void) {\n" + blocks[1] + "return failed;\n}\n")
+    exe = tmp_path / "start"
+    cmd = ["cc", "-std=c11", "-O2", "-Wall", "-Wextra", "-Werror", "-pedantic", "-I",
+           str(out), str(prog), str(out / "seff_spring_f32.c"),
+           str(out / "seff_spring_f32_api.c"), "-o", str(exe), "-lm"]
+    r = subprocess.run(cmd, capture_output=True, text=True)
+    assert r.returncode == 0, r.stderr
+    assert subprocess.run([str(exe)]).returncode == 0
+    mixed = tmp_path / "mixed"  # the committed step (the paper's design), my_design's header
+    shutil.copytree(GENERATED, mixed)
+    shutil.copy(out / "sea_design.h", mixed)
+    cmd = [str(mixed) if a == str(out) else a.replace(str(out), str(mixed)) for a in cmd]
+    r = subprocess.run(cmd, capture_output=True, text=True)
+    assert r.returncode != 0 and "different generations" in r.stderr

@@ -448,6 +448,7 @@ def design_header(design: Design, source: str | None = None) -> str:
 #define SEA_DESIGN_GENERATOR_VERSION "{identity.generator_version()}"
 #define SEA_DESIGN_HASH 0x{identity.design_hash(baked_step):08x}UL
 #define SEA_DESIGN_TS_S {identity.lit(design.Ts, "float")}
+#define SEA_DESIGN_TS_NS {identity.ts_ns(design.Ts)}L
 #define SEA_DESIGN_N_TUNING {len(values)}
 #define SEA_DESIGN_TUNING {{ {tuning} }}
 #define SEA_DESIGN_U_MAX {limit}

@@ -93,6 +93,13 @@ def design_hash(design: StepDesign | BicDesign) -> int:
     return int.from_bytes(hashlib.sha256(text.encode("utf-8")).digest()[:4], "big")
 
 
+def ts_ns(Ts: float) -> int:
+    """The sample time in whole nanoseconds (rounded), an integer constant the
+    preprocessor and ``_Static_assert`` can compare (a floating comparison is not an
+    integer constant expression in C)."""
+    return round(float(Ts) * 1e9)
+
+
 def lit(value: float, real: str) -> str:
     """``value`` as a literal of the C type ``real``: rounded to float32 and printed as the
     shortest decimal that reads back as that float, with ``f``; a double by ``repr`` (the
@@ -246,7 +253,8 @@ def known_answer(design: StepDesign | BicDesign, real: str) -> KnownAnswer:
 
 def header_macros(design: StepDesign | BicDesign, prefix: str, real: str) -> str:
     """The identity block of ``<prefix>_api.h``: API and generator version, design hash,
-    Ts, the actuator (and BIC's filter cut-off), the self-test's failure status."""
+    Ts (in s, and in whole ns), the actuator (and BIC's filter cut-off), the self-test's
+    failure status."""
     up = prefix.upper()
     lines = [
         "/* Identity (docs/embedding.md, \"Identity and self-test\"): compare these in the",
@@ -255,6 +263,7 @@ def header_macros(design: StepDesign | BicDesign, prefix: str, real: str) -> str
         f"#define {up}_GENERATOR_VERSION \"{generator_version()}\"",
         f"#define {up}_DESIGN_HASH 0x{design_hash(design):08x}UL",
         f"#define {up}_TS_S {lit(design.Ts, real)}",
+        f"#define {up}_TS_NS {ts_ns(design.Ts)}L /* Ts [ns], for #if and static asserts */",
     ]
     lines += [f"#define {up}_{PARAM_MACROS[k]} {lit(v, real)}"
               for k, v in design.params.as_dict().items()]
