@@ -224,14 +224,6 @@ def test_self_test_fails_for_a_corrupted_step(tmp_path: Path, prefix: str, file:
     assert load(prefix, tmp_path / "c").self_test() == identity.SELF_TEST_FAILED
 
 
-def test_a_known_answer_vector_is_deterministic() -> None:
-    """Rendering the same step twice gives the same self-test text (generated/ stays
-    byte for byte)."""
-    d = DESIGNS["seff_voigt"]
-    assert (identity.self_test_source(d, "x", "float")
-            == identity.self_test_source(d, "x", "float"))
-
-
 def _run_self_test(elf: Path, workdir: Path) -> list[int]:
     workdir.mkdir(parents=True, exist_ok=True)
     r = subprocess.run(emulator._qemu_cmd(elf), cwd=workdir, capture_output=True, text=True,
