@@ -57,10 +57,23 @@ from dataclasses import dataclass
 import numpy as np
 import numpy.typing as npt
 
+from sea_codegen.numeric import exact
 from sea_codegen.numeric.gains import bic_gains, bic_reference_gains, seff_gains
 from sea_codegen.numeric.steps import BicDesign, StepDesign
 
 Array = npt.NDArray[np.float64]
+
+def exact_matmul(a: npt.ArrayLike, b: npt.ArrayLike) -> Array:
+    """``a @ b`` (matrices or vectors) correctly rounded, the same on every machine
+    (:func:`sea_codegen.numeric.exact.matmul`): what a reference built with
+    ``exact=True`` multiplies with, where its numbers are printed (the generated
+    known-answer vectors) and BLAS's last digits must not reach them."""
+    av, bv = np.asarray(a, dtype=np.float64), np.asarray(b, dtype=np.float64)
+    out = exact.matmul(av if av.ndim == 2 else av[None, :], bv if bv.ndim == 2 else bv[:, None])
+    if av.ndim == 1:
+        out = out[0]
+    return np.asarray(out[..., 0] if bv.ndim == 1 else out, dtype=np.float64)
+
 """A float64 NumPy array."""
 
 BIC_REFERENCE: tuple[str, ...] = ("x_lr", "xdot_lr", "xddot_lr")
@@ -133,8 +146,10 @@ class ReferenceStep:
         (m/s, m, m/s, m, N; the Voigt step also N/s).
     """
 
-    def __init__(self, design: StepDesign, x0: npt.ArrayLike | None = None) -> None:
+    def __init__(self, design: StepDesign, x0: npt.ArrayLike | None = None,
+                 exact: bool = False) -> None:
         self.design = design
+        self._mm = exact_matmul if exact else np.matmul
         self.x_pred: Array = np.zeros(design.n)
         if x0 is not None and self.reset(x0) != OK:
             raise ValueError("x0 must be finite and of length N")
@@ -194,13 +209,14 @@ class ReferenceStep:
         with np.errstate(all="ignore"):
             if not (np.isfinite(yv).all() and u_lim > 0.0):
                 return BAD_INPUT, 0.0, np.full(d.n, np.nan)
-            x_post = self.x_pred + d.M @ (yv - d.C @ self.x_pred)
-            u = float(-(Kv @ x_post)) + (0.0 if ref is None else float(ref[0] @ ref[1]))
+            mm = self._mm
+            x_post = self.x_pred + mm(d.M, yv - mm(d.C, self.x_pred))
+            u = float(-mm(Kv, x_post)) + (0.0 if ref is None else float(mm(ref[0], ref[1])))
             if not math.isfinite(u):
                 bad = BAD_RESULT if ref is None or np.isfinite(ref[1]).all() else BAD_INPUT
                 return bad, 0.0, np.full(d.n, np.nan)
             u_applied = min(max(u, -u_lim), u_lim)
-            x_next = d.A_d @ x_post + d.B_d[:, 0] * u_applied
+            x_next = mm(d.A_d, x_post) + d.B_d[:, 0] * u_applied
             if not np.isfinite(x_next).all():
                 return BAD_RESULT, 0.0, np.full(d.n, np.nan)
         self.x_pred = x_next
@@ -383,15 +399,16 @@ class BicReference:
         Filter state of the reference (3 chained stages, the load encoder's filters).
     """
 
-    def __init__(self, design: BicDesign) -> None:
+    def __init__(self, design: BicDesign, exact: bool = False) -> None:
         self.design = design
+        self._mm = exact_matmul if exact else np.matmul
         self.z: Array = np.zeros(design.n)
         self.z_r: Array = np.zeros(3)
 
     def init(self, x_m0: float, x_l0: float, x_lr0: float = 0.0) -> None:
         """Filters at rest for constant readings: ``z = z_rest @ [x_m0, x_l0]`` [m], the
         reference's at rest for ``x_lr0`` [m]."""
-        self.z = np.asarray(self.design.z_rest @ np.array([float(x_m0), float(x_l0)]),
+        self.z = np.asarray(self._mm(self.design.z_rest, np.array([float(x_m0), float(x_l0)])),
                             dtype=np.float64)
         self.z_r = np.asarray(self.design.reference_chain[4] * float(x_lr0), dtype=np.float64)
 
@@ -402,7 +419,7 @@ class BicReference:
     def signals(self, y: npt.ArrayLike) -> Array:
         """:math:`\\sigma = C_\\sigma z + D_\\sigma y` for the current state (no update)."""
         yv = np.asarray(y, dtype=np.float64).reshape(-1)
-        return np.asarray(self.design.C_sig @ self.z + self.design.D_sig @ yv,
+        return np.asarray(self._mm(self.design.C_sig, self.z) + self._mm(self.design.D_sig, yv),
                           dtype=np.float64)
 
     def reference_signals(self, r: npt.ArrayLike) -> Array:
@@ -410,7 +427,7 @@ class BicReference:
         :data:`BIC_REFERENCE` (no update)."""
         rv = np.asarray(r, dtype=np.float64).reshape(-1)
         _, _, C_r, D_r, _ = self.design.reference_chain
-        return np.concatenate([[rv[0]], C_r @ self.z_r + D_r * rv[0], rv[1:]])
+        return np.concatenate([[rv[0]], self._mm(C_r, self.z_r) + D_r * rv[0], rv[1:]])
 
     def step(self, y: npt.ArrayLike, K: npt.ArrayLike, u_max: float,
              r: npt.ArrayLike | None = None) -> tuple[int, float]:
@@ -431,11 +448,12 @@ class BicReference:
         with np.errstate(all="ignore"):
             if not (np.all(np.isfinite(yv)) and u_lim > 0.0):
                 return BAD_INPUT, 0.0
-            sigma = d.C_sig @ self.z + d.D_sig @ yv
-            u = float(-(Kv @ sigma))
-            u = u - (0.0 - float(K_r @ self.reference_signals(rv)))
-            z_next = d.A_z @ self.z + d.B_z @ yv
-            zr_next = A_r @ self.z_r + B_r * rv[0]
+            mm = self._mm
+            sigma = mm(d.C_sig, self.z) + mm(d.D_sig, yv)
+            u = float(-mm(Kv, sigma))
+            u = u - (0.0 - float(mm(K_r, self.reference_signals(rv))))
+            z_next = mm(d.A_z, self.z) + mm(d.B_z, yv)
+            zr_next = mm(A_r, self.z_r) + B_r * rv[0]
             if not (np.isfinite(u) and np.all(np.isfinite(z_next))
                     and np.all(np.isfinite(zr_next))):
                 return (BAD_RESULT if np.all(np.isfinite(rv)) else BAD_INPUT), 0.0

@@ -282,3 +282,31 @@ def test_the_docs_identity_checks_compile_and_run(tmp_path: Path) -> None:
     cmd = [str(mixed) if a == str(out) else a.replace(str(out), str(mixed)) for a in cmd]
     r = subprocess.run(cmd, capture_output=True, text=True)
     assert r.returncode != 0 and "different generations" in r.stderr
+
+
+def test_the_exact_references_agree_with_the_plain_ones() -> None:
+    """The known-answer vectors come from references whose products are correctly rounded
+    (``exact=True``: BLAS's last digits must not reach the printed numbers, see
+    test_exact's BLAS test); they are the same steps, to rounding."""
+    from sea_codegen.numeric.steps import design_bic_step, design_step
+    from sea_codegen.params import SeaParams
+    from sea_codegen.reference import BicReference, ReferenceStep
+
+    sea = SeaParams.preset("simulation")
+    rng = np.random.default_rng(3)
+    y = np.column_stack([1e-3 * rng.normal(size=50), rng.normal(size=50)])
+    seff = design_step(sea, "seff-spring")
+    K = ReferenceStep(seff).all_gains((2 * sea.k, 4000.0, 60.0))
+    r = 1e-3 * rng.normal(size=(50, seff.n_ref))
+    plain, exact = ReferenceStep(seff), ReferenceStep(seff, exact=True)
+    for yi, ri in zip(y, r, strict=True):
+        a, b = plain.step(yi, K, 50.0, ri), exact.step(yi, K, 50.0, ri)
+        assert a[0] == b[0] == 0 and abs(a[1] - b[1]) <= 1e-9 * (1 + abs(a[1]))
+    bic = design_bic_step(sea, 1e-3)
+    Kb = BicReference(bic).all_gains((1.0, 0.01, sea.k, 0.0, 1.0, 0.0, 0.0))
+    plain_b, exact_b = BicReference(bic), BicReference(bic, exact=True)
+    for yi in y:
+        yb = np.array([yi[0], 0.9 * yi[0]])
+        a, b = plain_b.step(yb, Kb, 50.0), exact_b.step(yb, Kb, 50.0)
+        assert a[0] == b[0] == 0 and abs(a[1] - b[1]) <= 1e-9 * (1 + abs(a[1]))
+    assert np.allclose(plain.state(), exact.state(), rtol=1e-9, atol=1e-15)

@@ -28,7 +28,7 @@ import numpy as np
 
 from sea_codegen.errors import GainError
 from sea_codegen.numeric.steps import BicDesign, StepDesign
-from sea_codegen.reference import BicReference, ReferenceStep
+from sea_codegen.reference import BicReference, ReferenceStep, exact_matmul
 
 API_VERSION = 1
 """The version of the generated C API: ``<PREFIX>_API_VERSION`` in every header. 1: the API
@@ -201,28 +201,30 @@ def _run(design: StepDesign | BicDesign, K: np.ndarray, init: np.ndarray, y: np.
     """The reference's ticks: u, the state after the last, and the term magnitudes."""
     us, scale = [], []
     xs = np.zeros(0)
+    mm = exact_matmul  # the same digits on every machine: they are printed
     if isinstance(design, BicDesign):
-        bic = BicReference(design)
+        bic = BicReference(design, exact=True)
         bic.init(*(float(v) for v in init))
         A_r, B_r = design.reference_chain[:2]
         for yi, ri in zip(y, r, strict=True):
             sig = np.concatenate([bic.signals(yi), bic.reference_signals(ri)])
-            scale.append(float(np.abs(K) @ np.abs(sig)))
-            xs = np.concatenate([np.abs(design.A_z) @ np.abs(bic.z)
-                                 + np.abs(design.B_z) @ np.abs(yi),
-                                 np.abs(A_r) @ np.abs(bic.z_r) + np.abs(B_r) * abs(ri[0])])
+            scale.append(float(mm(np.abs(K), np.abs(sig))))
+            xs = np.concatenate([mm(np.abs(design.A_z), np.abs(bic.z))
+                                 + mm(np.abs(design.B_z), np.abs(yi)),
+                                 mm(np.abs(A_r), np.abs(bic.z_r)) + np.abs(B_r) * abs(ri[0])])
             status, u = bic.step(yi, K, u_max, ri)
             assert status == 0
             us.append(u)
         state = np.concatenate([bic.z, bic.z_r])
     else:
-        step = ReferenceStep(design)
+        step = ReferenceStep(design, exact=True)
         n = design.n
         for yi, ri in zip(y, r, strict=True):
             status, u, x_post = step.step(yi, K, u_max, ri)
             assert status == 0
-            scale.append(float(np.abs(K[:n]) @ np.abs(x_post) + np.abs(K[n:]) @ np.abs(ri)))
-            xs = np.abs(design.A_d) @ np.abs(x_post) + np.abs(design.B_d[:, 0]) * abs(u)
+            scale.append(float(mm(np.abs(K[:n]), np.abs(x_post))
+                               + mm(np.abs(K[n:]), np.abs(ri))))
+            xs = mm(np.abs(design.A_d), np.abs(x_post)) + np.abs(design.B_d[:, 0]) * abs(u)
             us.append(u)
         state = step.state()
     return _Run(np.asarray(us), np.asarray(scale), state, xs)
