@@ -12,6 +12,7 @@
  *   - rows 0 and 2 of A_d act on the deflection too (A01 = -A03, A21 = -A23 in float32);
  *   - f_ext is a random walk (row 4 of A_d is the unit vector, B_4 = 0): no arithmetic;
  *   - u = K_r r - K x_post with the run-time gains, limited to +-u_max;
+ *   - the generated step's NULL checks of s, y, K and u (BAD_INPUT, nothing written);
  *   - one finiteness test on the good path (u before the limit and the next state); y
  *     and r are looked at only when it fails.
  * bench_firmware.py checks these structural facts on the design before it builds;
@@ -26,6 +27,11 @@ static const real hand_no_ref[HAND_N_REF] = {0};
 
 int hand_step(hand_state *s, const real y[2], const real r[HAND_N_REF],
               const real K[HAND_N_GAINS], real u_max, real *u, real x_post[HAND_N]) {
+    /* NULL checks: as the generated step */
+    if (s == NULL || y == NULL || K == NULL || u == NULL) {
+        return HAND_BAD_INPUT;
+    }
+    /* K is not checked here: a non-finite K makes u non-finite, caught below. */
     if (!(u_max > 0)) {
         *u = 0;
         return HAND_BAD_INPUT;

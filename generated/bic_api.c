@@ -23,6 +23,9 @@ static int bic_all_finite(const double *v, int n) {
 
 void bic_init(bic_state *s, double x_m0, double x_l0, double x_lr0) {
     /* The fixed point of the filters for constant readings (all derivatives zero). */
+    if (s == NULL) {
+        return;
+    }
     s->z[0] = 9.99999999999999889e-01 * x_m0 + 0.00000000000000000e+00 * x_l0;
     s->z[1] = 0.00000000000000000e+00 * x_m0 + 9.99999999999999889e-01 * x_l0;
     s->z[2] = 0.00000000000000000e+00 * x_m0 + 0.00000000000000000e+00 * x_l0;
@@ -30,6 +33,17 @@ void bic_init(bic_state *s, double x_m0, double x_l0, double x_lr0) {
     s->z_r[0] = 9.99999999999999889e-01 * x_lr0;
     s->z_r[1] = 0.00000000000000000e+00 * x_lr0;
     s->z_r[2] = 0.00000000000000000e+00 * x_lr0;
+}
+
+/* _init from the first readings, checked: the SEFF steps' _start, with the load encoder
+ * giving x_l. */
+int bic_start(bic_state *s, const double y0[2], const double r0[3]) {
+    if (s == NULL || y0 == NULL || !bic_all_finite(y0, 2)
+        || (r0 != NULL && !bic_all_finite(r0, 3))) {
+        return BIC_BAD_INPUT;
+    }
+    bic_init(s, y0[0], y0[1], r0 != NULL ? r0[0] : 0.0);
+    return BIC_OK;
 }
 
 /* The reference at rest (r == NULL). */
@@ -41,8 +55,13 @@ static const double bic_no_ref[3] = {0.0};
  * filters and term, in registers; the state is read once and written once. */
 int bic_step(bic_state *s, const double y[2], const double r[3],
                    const double K[12], double u_max, double *u) {
-    *u = 0.0;
+    /* NULL checks: a NULL s, y, K or u (address 0 is readable on a Cortex-M: the step
+     * would run on the vector table) returns BAD_INPUT and writes nothing. */
+    if (s == NULL || y == NULL || K == NULL || u == NULL) {
+        return BIC_BAD_INPUT;
+    }
     /* K is not checked here: a non-finite K makes u non-finite, caught below. */
+    *u = 0.0;
     if (!(u_max > 0.0)) {
         return BIC_BAD_INPUT;
     }
@@ -219,7 +238,7 @@ int bic_gains(const double tuning[7], double K[12]) {
     const double *arg[1];
     double *res[1];
     int i;
-    if (!bic_tuning_ok(tuning)) {
+    if (tuning == NULL || K == NULL || !bic_tuning_ok(tuning)) {
         return BIC_BAD_INPUT;
     }
     arg[0] = tuning;
@@ -240,6 +259,9 @@ long bic_run(bic_state *s, long n_steps, const double *y, const double *r,
                    const double K[12], double u_max, double *u) {
     long i;
     long bad = 0;
+    if (s == NULL || y == NULL || K == NULL || u == NULL) {
+        return n_steps > 0 ? n_steps : 0; /* every sample refused, nothing written */
+    }
     for (i = 0; i < n_steps; ++i) {
         if (bic_step(s, y + 2 * i, r != NULL ? r + 3 * i : NULL, K, u_max, u + i)
             != BIC_OK) {

@@ -23,6 +23,9 @@ static int bic_f32_all_finite(const float *v, int n) {
 
 void bic_f32_init(bic_f32_state *s, float x_m0, float x_l0, float x_lr0) {
     /* The fixed point of the filters for constant readings (all derivatives zero). */
+    if (s == NULL) {
+        return;
+    }
     s->z[0] = 9.99999999999999889e-01f * x_m0 + 0.00000000000000000e+00f * x_l0;
     s->z[1] = 0.00000000000000000e+00f * x_m0 + 9.99999999999999889e-01f * x_l0;
     s->z[2] = 0.00000000000000000e+00f * x_m0 + 0.00000000000000000e+00f * x_l0;
@@ -30,6 +33,17 @@ void bic_f32_init(bic_f32_state *s, float x_m0, float x_l0, float x_lr0) {
     s->z_r[0] = 9.99999999999999889e-01f * x_lr0;
     s->z_r[1] = 0.00000000000000000e+00f * x_lr0;
     s->z_r[2] = 0.00000000000000000e+00f * x_lr0;
+}
+
+/* _init from the first readings, checked: the SEFF steps' _start, with the load encoder
+ * giving x_l. */
+int bic_f32_start(bic_f32_state *s, const float y0[2], const float r0[3]) {
+    if (s == NULL || y0 == NULL || !bic_f32_all_finite(y0, 2)
+        || (r0 != NULL && !bic_f32_all_finite(r0, 3))) {
+        return BIC_F32_BAD_INPUT;
+    }
+    bic_f32_init(s, y0[0], y0[1], r0 != NULL ? r0[0] : 0.0f);
+    return BIC_F32_OK;
 }
 
 /* The reference at rest (r == NULL). */
@@ -41,8 +55,13 @@ static const float bic_f32_no_ref[3] = {0.0f};
  * filters and term, in registers; the state is read once and written once. */
 int bic_f32_step(bic_f32_state *s, const float y[2], const float r[3],
                    const float K[12], float u_max, float *u) {
-    *u = 0.0f;
+    /* NULL checks: a NULL s, y, K or u (address 0 is readable on a Cortex-M: the step
+     * would run on the vector table) returns BAD_INPUT and writes nothing. */
+    if (s == NULL || y == NULL || K == NULL || u == NULL) {
+        return BIC_F32_BAD_INPUT;
+    }
     /* K is not checked here: a non-finite K makes u non-finite, caught below. */
+    *u = 0.0f;
     if (!(u_max > 0.0f)) {
         return BIC_F32_BAD_INPUT;
     }
@@ -219,7 +238,7 @@ int bic_f32_gains(const float tuning[7], float K[12]) {
     const float *arg[1];
     float *res[1];
     int i;
-    if (!bic_f32_tuning_ok(tuning)) {
+    if (tuning == NULL || K == NULL || !bic_f32_tuning_ok(tuning)) {
         return BIC_F32_BAD_INPUT;
     }
     arg[0] = tuning;
@@ -240,6 +259,9 @@ long bic_f32_run(bic_f32_state *s, long n_steps, const float *y, const float *r,
                    const float K[12], float u_max, float *u) {
     long i;
     long bad = 0;
+    if (s == NULL || y == NULL || K == NULL || u == NULL) {
+        return n_steps > 0 ? n_steps : 0; /* every sample refused, nothing written */
+    }
     for (i = 0; i < n_steps; ++i) {
         if (bic_f32_step(s, y + 2 * i, r != NULL ? r + 3 * i : NULL, K, u_max, u + i)
             != BIC_F32_OK) {

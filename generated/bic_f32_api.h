@@ -33,8 +33,9 @@
  *               without a reference
  *   u           motor force to apply [N], limited to [-u_max, u_max]
  *
- * Status codes: 0 ok; BIC_F32_BAD_INPUT (1): a non-finite y or r, or u_max not > 0, the
- * state is kept and *u = 0; a tuning bic_f32_gains refuses (below), K not written;
+ * Status codes: 0 ok; BIC_F32_BAD_INPUT (1): a NULL s, y, K or u (tuning or K in
+ * _gains, y0 in _start): nothing written (_run: returns n_steps; r may be NULL); a
+ * non-finite y or r, or u_max not > 0, the state is kept and *u = 0; a tuning bic_f32_gains refuses (below), K not written;
  * BIC_F32_BAD_RESULT (2): a non-finite result (also what a non-finite K gives, and a
  * result whose entries sum beyond the float range), state kept, *u = 0; from
  * bic_f32_gains a non-finite gain (overflow), K not written.
@@ -75,6 +76,13 @@ typedef struct {
 /* Filters at rest for encoders reading (x_m0, x_l0) [m] and the reference x_lr0 [m] (no
  * derivative kick at start). Call it with the first readings before the first step. */
 void bic_f32_init(bic_f32_state *s, float x_m0, float x_l0, float x_lr0);
+
+/* The same from the first readings y0 = { x_m_enc, x_l_enc } [m] (the y of the first step)
+ * and the reference r0 of the first step (NULL: 0; its x_lr sets the reference's filters),
+ * the shape of the SEFF steps' _start; unlike _init it checks them: BAD_INPUT, state not
+ * written, for a non-finite y0 or r0 (a NaN through _init would stay in the filters).
+ * r0 = { y0[1], 0, 0 } (the reference at the load's position) starts with no force. */
+int bic_f32_start(bic_f32_state *s, const float y0[2], const float r0[3]);
 
 /* One sample; r may be NULL (no reference). */
 int bic_f32_step(bic_f32_state *s, const float y[2], const float r[3],

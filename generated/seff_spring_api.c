@@ -23,6 +23,9 @@ static int seff_spring_all_finite(const double *v, int n) {
 
 void seff_spring_init(seff_spring_state *s) {
     int i;
+    if (s == NULL) {
+        return;
+    }
     for (i = 0; i < 5; ++i) {
         s->x_pred[i] = 0.0;
     }
@@ -30,12 +33,30 @@ void seff_spring_init(seff_spring_state *s) {
 
 int seff_spring_reset(seff_spring_state *s, const double x0[5]) {
     int i;
-    if (!seff_spring_all_finite(x0, 5)) {
+    if (s == NULL || x0 == NULL || !seff_spring_all_finite(x0, 5)) {
         return SEFF_SPRING_BAD_INPUT;
     }
     for (i = 0; i < 5; ++i) {
         s->x_pred[i] = x0[i];
     }
+    return SEFF_SPRING_OK;
+}
+
+/* The actuator at rest where the motor encoder reads: x_m = x_l = y0[0] (no load encoder;
+ * at rest with no external force the spring is relaxed, so the load is where the motor
+ * is), velocities 0, f_ext 0. y0[1] (the accelerometer) is checked, not used:
+ * at rest it reads 0, and the first step's measurement update takes what it reads. r0 is
+ * checked, not stored (the step keeps no state of the reference). */
+int seff_spring_start(seff_spring_state *s, const double y0[2], const double r0[3]) {
+    if (s == NULL || y0 == NULL || !seff_spring_all_finite(y0, 2)
+        || (r0 != NULL && !seff_spring_all_finite(r0, 3))) {
+        return SEFF_SPRING_BAD_INPUT;
+    }
+    s->x_pred[0] = 0.0; /* xdot_m */
+    s->x_pred[1] = y0[0]; /* x_m */
+    s->x_pred[2] = 0.0; /* xdot_l */
+    s->x_pred[3] = y0[0]; /* x_l */
+    s->x_pred[4] = 0.0; /* f_ext */
     return SEFF_SPRING_OK;
 }
 
@@ -49,6 +70,11 @@ static const double seff_spring_no_ref[3] = {0.0};
  * once. */
 int seff_spring_step(seff_spring_state *s, const double y[2], const double r[3],
                    const double K[8], double u_max, double *u, double x_post[5]) {
+    /* NULL checks: a NULL s, y, K or u (address 0 is readable on a Cortex-M: the step
+     * would run on the vector table) returns BAD_INPUT and writes nothing. */
+    if (s == NULL || y == NULL || K == NULL || u == NULL) {
+        return SEFF_SPRING_BAD_INPUT;
+    }
     /* K is not checked here: a non-finite K makes u non-finite, caught below. */
     if (!(u_max > 0.0)) {
         *u = 0.0;
@@ -234,7 +260,7 @@ int seff_spring_gains(const double tuning[3], double K[8]) {
     const double *arg[1];
     double *res[1];
     int i;
-    if (!seff_spring_tuning_ok(tuning)) {
+    if (tuning == NULL || K == NULL || !seff_spring_tuning_ok(tuning)) {
         return SEFF_SPRING_BAD_INPUT;
     }
     arg[0] = tuning;
@@ -256,9 +282,13 @@ int seff_spring_gains(const double tuning[3], double K[8]) {
  * store-to-load latency sits on the loop-carried chain). */
 long seff_spring_run(seff_spring_state *s, long n_steps, const double *y, const double *r,
                    const double K[8], double u_max, double *u, double *x_post) {
-    seff_spring_state st = *s;
+    seff_spring_state st;
     long i;
     long bad = 0;
+    if (s == NULL || y == NULL || K == NULL || u == NULL) {
+        return n_steps > 0 ? n_steps : 0; /* every sample refused, nothing written */
+    }
+    st = *s;
     for (i = 0; i < n_steps; ++i) {
         if (seff_spring_step(&st, y + 2 * i, r != NULL ? r + 3 * i : NULL, K, u_max,
                            u + i, x_post != NULL ? x_post + 5 * i : NULL) != SEFF_SPRING_OK) {

@@ -28,6 +28,9 @@
  *               units m/s, m, m/s, m, N
  *
  * Status codes (every function): 0 ok;
+ *   SEFF_SPRING_F32_BAD_INPUT  (1) a NULL s, y, K or u (tuning or K in _gains, y0 in _start,
+ *                        x0 in _reset): nothing is read through it or written at all
+ *                        (_run: returns n_steps); r and x_post may be NULL;
  *   SEFF_SPRING_F32_BAD_INPUT  (1) a non-finite y or x0, u_max not > 0 (NaN): the state is
  *                        kept, *u = 0 (no force), x_post is not written; a non-finite
  *                        r: the same, but x_post holds this tick's estimate (r is
@@ -76,6 +79,14 @@ void seff_spring_f32_init(seff_spring_f32_state *s);
 
 /* Set the a-priori estimate; returns BAD_INPUT (state kept) if x0 is not finite. */
 int seff_spring_f32_reset(seff_spring_f32_state *s, const float x0[5]);
+
+/* Start-up from the first readings y0 (the y of the first step): the actuator at rest
+ * where the motor encoder reads, x_m = x_l = y0[0], velocities 0, f_ext 0. r0 is the
+ * reference the first step will get (NULL: 0); pass r0 = { y0[0], 0, ... } (the
+ * reference at the current position) and the first step commands no force (at 1 mm
+ * _init gives about -546 N). Returns BAD_INPUT, state not written, for a non-finite y0
+ * or r0. See docs/embedding.md, "Start-up". */
+int seff_spring_f32_start(seff_spring_f32_state *s, const float y0[2], const float r0[3]);
 
 /* One sample: measurement update with y, u = -K x_post + K_r r limited to +-u_max (pass
  * INFINITY for no limit), time update with the applied u. r and x_post may be NULL. */

@@ -166,6 +166,36 @@ class ReferenceStep:
         self.x_pred = x.copy()
         return OK
 
+    def start(self, y0: npt.ArrayLike, r0: npt.ArrayLike | None = None) -> int:
+        """Start-up from the first readings (``<name>_start``): the actuator at rest where
+        the motor encoder reads.
+
+        Parameters
+        ----------
+        y0 : array_like
+            The first readings ``[x_m_enc [m], a_l [m/s²]]`` (the ``y`` of the first tick).
+        r0 : array_like, optional
+            The reference of the first tick, shape (N_REF,); None: 0. Checked, not
+            stored (the step keeps no state of the reference); ``[y0[0], 0, ...]`` (the
+            reference at the current position) makes the first tick command no force.
+
+        Returns
+        -------
+        int
+            0, with ``x_m = x_l = y0[0]`` and every other state 0 (velocities, ``f_ext``;
+            the load is taken where the motor is: there is no load encoder, and at rest
+            with no external force the spring is relaxed); 1 (state kept) if ``y0`` or
+            ``r0`` is not finite (or of the wrong length).
+        """
+        d = self.design
+        y = np.asarray(y0, dtype=np.float64).reshape(-1)
+        r = None if r0 is None else np.asarray(r0, dtype=np.float64).reshape(-1)
+        if (y.shape != (2,) or not np.all(np.isfinite(y))
+                or (r is not None and (r.shape != (d.n_ref,) or not np.all(np.isfinite(r))))):
+            return BAD_INPUT
+        self.x_pred = np.array([y[0] if x in ("x_m", "x_l") else 0.0 for x in d.state])
+        return OK
+
     def step(self, y: npt.ArrayLike, K: npt.ArrayLike, u_max: float,
              r: npt.ArrayLike | None = None) -> tuple[int, float, Array]:
         """One tick.
@@ -411,6 +441,33 @@ class BicReference:
         self.z = np.asarray(self._mm(self.design.z_rest, np.array([float(x_m0), float(x_l0)])),
                             dtype=np.float64)
         self.z_r = np.asarray(self.design.reference_chain[4] * float(x_lr0), dtype=np.float64)
+
+    def start(self, y0: npt.ArrayLike, r0: npt.ArrayLike | None = None) -> int:
+        """:meth:`init` from the first readings, checked (``<name>_start``, the shape of
+        :meth:`ReferenceStep.start`).
+
+        Parameters
+        ----------
+        y0 : array_like
+            The first readings ``[x_m_enc [m], x_l_enc [m]]``.
+        r0 : array_like, optional
+            The reference of the first tick ``[x_lr [m], xdot_lr [m/s], xddot_lr
+            [m/s²]]``; None: 0. Its ``x_lr`` sets the reference's filters.
+
+        Returns
+        -------
+        int
+            0 (``init(y0[0], y0[1], r0[0])``), or 1, state kept, if ``y0`` or ``r0`` is
+            not finite (or of the wrong length): a NaN through :meth:`init` would stay
+            in the filters.
+        """
+        y = np.asarray(y0, dtype=np.float64).reshape(-1)
+        r = np.zeros(3) if r0 is None else np.asarray(r0, dtype=np.float64).reshape(-1)
+        if (y.shape != (2,) or r.shape != (3,) or not np.all(np.isfinite(y))
+                or not np.all(np.isfinite(r))):
+            return BAD_INPUT
+        self.init(float(y[0]), float(y[1]), float(r[0]))
+        return OK
 
     def state(self) -> Array:
         """A copy of ``z``."""

@@ -89,6 +89,9 @@ class _Header:
     """Length of the reference ``r``."""
     self_test: bool = False
     """The header declares ``<name>_self_test`` (generated since API version 1)."""
+    has_start: bool = True
+    """Whether the header declares ``<name>_start`` (a folder generated before it does
+    not)."""
 
 
 def _parse_header(text: str, name: str) -> _Header:
@@ -100,13 +103,15 @@ def _parse_header(text: str, name: str) -> _Header:
         raise BuildError(f"{name}_api.h: no {up}_N_REF: a step without the reference input "
                          "(generated before it); regenerate it (`sea-codegen generate`)")
     st = re.search(rf"^int {name}_self_test\(void\);$", text, re.M) is not None
+    has_start = re.search(rf"^int {name}_start\(", text, re.M) is not None
     if real is not None and real.group(2) == "z" and n is not None:
-        return _Header(real.group(1), int(n.group(1)), BIC_N_TUNING, "bic", self_test=st)
+        return _Header(real.group(1), int(n.group(1)), BIC_N_TUNING, "bic", self_test=st,
+                       has_start=has_start)
     ng = re.search(rf"^#define {up}_N_TUNING (\d+)$", text, re.M)
     if real is None or n is None or ng is None:
         raise BuildError(f"{name}_api.h: cannot find the state type, {up}_N or {up}_N_TUNING")
     return _Header(real.group(1), int(n.group(1)), int(ng.group(1)), n_ref=int(n_ref.group(1)),
-                   self_test=st)
+                   self_test=st, has_start=has_start)
 
 
 def _cdef(name: str, h: _Header) -> str:
@@ -115,12 +120,14 @@ def _cdef(name: str, h: _Header) -> str:
 
 def _cdef_step(name: str, h: _Header) -> str:
     r, n, ng, nr = h.real, h.n, h.n_tuning, h.n_ref
+    start = (f"int {name}_start({name}_state *s, const {r} y0[2], const {r} r0[{nr}]);\n"
+             if h.has_start else "")
     if h.kind == "bic":
         kg = BIC_N_GAINS
         return f"""
 typedef struct {{ {r} z[{n}]; {r} z_r[{nr}]; }} {name}_state;
 void {name}_init({name}_state *s, {r} x_m0, {r} x_l0, {r} x_lr0);
-int {name}_step({name}_state *s, const {r} y[2], const {r} r[{nr}], const {r} K[{kg}],
+{start}int {name}_step({name}_state *s, const {r} y[2], const {r} r[{nr}], const {r} K[{kg}],
                 {r} u_max, {r} *u);
 int {name}_gains(const {r} tuning[{ng}], {r} K[{kg}]);
 long {name}_run({name}_state *s, long n_steps, const {r} *y, const {r} *r, const {r} K[{kg}],
@@ -131,7 +138,7 @@ long {name}_run({name}_state *s, long n_steps, const {r} *y, const {r} *r, const
 typedef struct {{ {r} x_pred[{n}]; }} {name}_state;
 void {name}_init({name}_state *s);
 int {name}_reset({name}_state *s, const {r} x0[{n}]);
-int {name}_step({name}_state *s, const {r} y[2], const {r} r[{nr}], const {r} K[{kg}],
+{start}int {name}_step({name}_state *s, const {r} y[2], const {r} r[{nr}], const {r} K[{kg}],
                 {r} u_max, {r} *u, {r} x_post[{n}]);
 int {name}_gains(const {r} tuning[{ng}], {r} K[{kg}]);
 long {name}_run({name}_state *s, long n_steps, const {r} *y, const {r} *r, const {r} K[{kg}],

@@ -36,6 +36,10 @@ class _CArrays:
     ``ffi``, ``dtype``, ``_ctype``, ``n``, ``n_ref``, ``n_r`` and ``n_gains``)."""
 
     ffi: Any
+    lib: Any
+    name: str
+    _s: Any
+    """The C state struct (``<name>_state *``)."""
     dtype: np.dtype[Any]
     _ctype: str
     _n_fb: int
@@ -97,6 +101,16 @@ class _CArrays:
             return self.ffi.NULL, None
         a = self._vec(r, self.n_r)
         return self._ptr(a), a
+
+    def start(self, y0: npt.ArrayLike, r0: npt.ArrayLike | None = None) -> int:
+        """``<name>_start``: the state from the first readings ``y0`` [SI, as ``y``] and
+        the first reference ``r0`` (None: NULL); 1 (state kept) for a non-finite one. See
+        :meth:`sea_codegen.reference.ReferenceStep.start` and
+        :meth:`sea_codegen.reference.BicReference.start`."""
+        fn = getattr(self.lib, f"{self.name}_start")
+        y = self._vec(y0, 2)
+        rp, _keep = self._ref_arg(r0)
+        return int(fn(self._s, self._ptr(y), rp))
 
     def _call_gains(self, fn: Any, tuning: Sequence[float], n_tuning: int
                     ) -> npt.NDArray[Any]:

@@ -269,7 +269,19 @@ def _design_fields(design: StepDesign | BicDesign, variant: Variant) -> dict[str
             "state": ", ".join(design.state),
             "state_units": ", ".join(_STATE_UNITS[x] for x in design.state),
             **step_fields(design, variant),
+            **_start_fields(design, variant),
             **_voigt_checks(design, variant)}
+
+
+def _start_fields(design: StepDesign, variant: Variant) -> dict[str, str]:
+    """``<name>_start``'s stores: the actuator at rest where the motor encoder reads,
+    ``x_m = x_l = y0[0]`` [m], every other state (velocities, ``f_ext``, ``fdot_ext``) 0."""
+    zero = "0.0f" if variant.real == "float" else "0.0"
+    lines = [f"    s->x_pred[{i}] = {'y0[0]' if x in ('x_m', 'x_l') else zero}; /* {x} */"
+             for i, x in enumerate(design.state)]
+    rest = [x for x in design.state if x not in ("xdot_m", "x_m", "xdot_l", "x_l", "f_ext")]
+    return {"start_lines": "\n".join(lines),
+            "start_rest_note": "".join(f", {x} 0" for x in rest)}
 
 
 _STATE_UNITS = {"xdot_m": "m/s", "x_m": "m", "xdot_l": "m/s", "x_l": "m", "f_ext": "N",
