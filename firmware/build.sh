@@ -82,8 +82,9 @@ if grep -q "_self_test(void);" "$gen/seff_spring_f32_api.h"; then
 fi
 
 # the example of examples/firmware/ (a step from before the reference input has no N_REF:
-# the example needs it, so it is left out for such a folder)
-ex="$root/examples/firmware"
+# the example needs it, so it is left out for such a folder); SEA_EXAMPLE_DIR: another
+# copy of that folder (the tests build a changed example this way)
+ex="${SEA_EXAMPLE_DIR:-$root/examples/firmware}"
 if grep -q "_N_REF" "$gen/seff_spring_f32_api.h" && grep -q "_N_REF" "$gen/seff_voigt_f32_api.h"; then
     for name in seff_spring seff_voigt; do
         obj="$out/reference_move_$name"

@@ -8,7 +8,14 @@
  * Built with -DSEA_DESIGN_HEADER (firmware/build.sh does so when the generated folder has
  * the sea_design.h of `sea-codegen generate --design`), a design with free gains
  * (SEA_DESIGN_FREE_GAINS) copies SEA_DESIGN_K over the gains after <prefix>_gains has
- * checked the tuning, as that header asks. */
+ * checked the tuning, as that header asks.
+ *
+ * The enable sequence (docs/embedding.md, "Start-up"): the first tick starts the filter from
+ * its readings (<prefix>_start, with the board's reference of that tick: a trajectory
+ * should start at the current position), and the force limit ramps in over RAMP_TICKS
+ * ticks, u_max (k + 1) / RAMP_TICKS on the k-th tick from the start (none for
+ * u_max = FLT_MAX, "none"). A step from before the reference has no _start: its filter
+ * starts as it did, _init (SEFF at 0; BIC at the first readings). */
 #include <stdint.h>
 #include <string.h>
 
@@ -53,13 +60,40 @@
 
 #define CORE_CLOCK_HZ 25000000u /* mps2-an386 */
 #define TICK_HZ 1000u
+#define RAMP_TICKS 64u /* force ramp-in [ticks]; a power of two: its limits are exact */
+#define BAD_INPUT 1    /* the status of a tick before the start (the steps' BAD_INPUT) */
 
 /* The application's state (the generated code itself has none). */
 static STEP_PREFIX(state) ctrl;
 static float gains[N_GAINS];
 static float u_max;
+static uint32_t ticks_started; /* ticks since the start; 0: not started */
 
 void SysTick_Handler(void);
+
+/* The force limit of the k-th tick from the start [N]: u_max (k + 1) / RAMP_TICKS, then
+ * u_max. */
+static float ramp_limit(uint32_t k) {
+    return (k < RAMP_TICKS) ? u_max * ((float)(k + 1u) * (1.0f / (float)RAMP_TICKS)) : u_max;
+}
+
+/* The start from the first readings y [SI] and the first reference r (0: started). */
+#ifdef N_REF
+static int enable(const float y[2], const float *r) {
+    return STEP_PREFIX(start)(&ctrl, y, r);
+}
+#else /* a step from before the reference (and _start) */
+static int enable(const float y[2], const float *r) {
+    (void)r;
+#if N_STATE > 0
+    (void)y;
+    STEP_PREFIX(init)(&ctrl);
+#else
+    STEP_PREFIX(init)(&ctrl, y[0], y[1]);
+#endif
+    return 0;
+}
+#endif
 
 void SysTick_Handler(void) {
     float y[2];
@@ -71,21 +105,36 @@ void SysTick_Handler(void) {
     float r[N_REF]; /* x_lr [m] and its derivatives, from the trajectory generator */
 #endif
     int status;
+    float limit;
     board_read_sensors(y);
 #ifdef N_REF
     board_read_reference(r, N_REF);
+#define REF r
+#else
+#define REF 0
+#endif
+    if (ticks_started == 0u && enable(y, REF) != 0) {
+        u = 0.0f; /* not started (a non-finite first reading): no force, next tick again */
+        status = BAD_INPUT;
+    } else {
+        limit = ramp_limit(ticks_started);
+        if (ticks_started < RAMP_TICKS) {
+            ++ticks_started;
+        }
+#ifdef N_REF
 #if N_STATE > 0
-    status = STEP_PREFIX(step)(&ctrl, y, r, gains, u_max, &u, x_post);
+        status = STEP_PREFIX(step)(&ctrl, y, r, gains, limit, &u, x_post);
 #else
-    status = STEP_PREFIX(step)(&ctrl, y, r, gains, u_max, &u);
+        status = STEP_PREFIX(step)(&ctrl, y, r, gains, limit, &u);
 #endif
 #else
 #if N_STATE > 0
-    status = STEP_PREFIX(step)(&ctrl, y, gains, u_max, &u, x_post);
+        status = STEP_PREFIX(step)(&ctrl, y, gains, limit, &u, x_post);
 #else
-    status = STEP_PREFIX(step)(&ctrl, y, gains, u_max, &u);
+        status = STEP_PREFIX(step)(&ctrl, y, gains, limit, &u);
 #endif
 #endif
+    }
 #if N_STATE > 0
     board_write_motor_force(u, status, x_post, N_STATE);
     board_log(ctrl.x_pred, N_STATE); /* telemetry: the filter state for the next tick */
@@ -107,13 +156,7 @@ int main(void) {
     }
 #endif
     board_log(gains, N_GAINS);
-#if N_STATE > 0
-    STEP_PREFIX(init)(&ctrl);
-#elif defined(N_REF)
-    STEP_PREFIX(init)(&ctrl, 0.0f, 0.0f, 0.0f); /* encoders and reference at 0 */
-#else
-    STEP_PREFIX(init)(&ctrl, 0.0f, 0.0f);
-#endif
+    /* the filter starts at the first tick, from its readings (enable) */
     board_start_tick(CORE_CLOCK_HZ, TICK_HZ);
     for (;;) {
         __asm__ volatile("wfi");

@@ -239,7 +239,8 @@ def test_x_post_units_follow_the_state(regenerated: Path) -> None:
 def test_embedding_doc_handler_compiles_with_sea_design(tmp_path: Path) -> None:
     """docs/embedding.md's interrupt handler and set_stiffness, which take the tuning and
     u_max from sea_design.h, compile strictly and run (stub drivers, the committed float32
-    step, the sea_design.h of examples/my_design.toml); the handler counts consecutive
+    step, the sea_design.h of examples/my_design.toml); the handler starts from the first
+    reading with the reference there (|u| < 1 mN at 0.1 mm), counts consecutive
     rejections only (a good tick restarts the count) and latches the safe state (drive
     off, u = 0) after MAX_REJECTED of them."""
     from sea_codegen.designfile import load_design
@@ -255,13 +256,18 @@ def test_embedding_doc_handler_compiles_with_sea_design(tmp_path: Path) -> None:
              "static float enc = 1e-4f;\n"
              "static float encoder_read_m(void) { return enc; }\n"
              "static float accelerometer_read_mps2(void) { return 0.0f; }\n"
-             "static void trajectory_sample(float r[3]) { r[0] = r[1] = r[2] = 0.0f; }\n"
+             "static float traj0 = -1.0f;\n"  # the planner's start, from enable
+             "static void trajectory_start_at(float x) { traj0 = x; }\n"
+             "static void trajectory_sample(float r[3]) { r[0] = traj0; r[1] = r[2] = 0.0f; }\n"
              "static float applied;\n"
              "static void motor_set_force_N(float u) { applied = u; }\n")
     code = blocks[0]
     at = code.index("static seff_spring_f32_state")
     code = code[:at] + stubs + code[at:] + blocks[1] + (
         "int main(void) { if (control_init() != 0) return 1; SysTick_Handler();"
+        # the start (Start-up): from the reading, the reference there, no force
+        " if (!started || traj0 != 1e-4f || ramp_k != 1u || !(applied * applied < 1e-6f))"
+        " return 5;"
         " set_stiffness(2000.0f); SysTick_Handler();"
         " if (rejected != 0 || disabled || !drive_enabled || !(applied == applied)"
         " || gains != gains_b) return 1;"

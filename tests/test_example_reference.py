@@ -24,7 +24,9 @@ firmware that stops.
 from __future__ import annotations
 
 import itertools
+import os
 import re
+import subprocess
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -63,11 +65,18 @@ def _constants() -> dict[str, float]:
     found = re.findall(r"^#define (\w+) \(?(-?[\d.]+)[fu]?\)?", text, re.M)
     c = {name: float(v) for name, v in found}
     c["MOVE1_START"] = c["MOVE1_START_TICK"] * TS  # s
+    c["MOVE1_A"] = 0.0  # the first move starts where the load is at the start: the plant's 0
     c["MOVE2_START"] = c["MOVE2_START_TICK"] * TS
     return c
 
 
 C = _constants()
+
+
+def ramp_limit(i: int, u_max: float = U_MAX) -> float:
+    """The force limit [N] of the example's tick ``i`` from the start (its ramp-in,
+    ``RAMP_TICKS``): ``u_max (i + 1) / RAMP_TICKS``, then ``u_max``."""
+    return u_max * min(1.0, (i + 1) / C["RAMP_TICKS"])
 
 
 def min_jerk(t: np.ndarray, a: float, b: float, T: float, t0: float) -> np.ndarray:
@@ -338,7 +347,7 @@ def test_each_u_is_the_numpy_step_for_the_logged_gains(run: Run) -> None:
         r = run.r[i].astype(np.float64)
         ref.reset(x_prev)
         u_raw = float(-(K[: d.n] @ (x_prev + d.M @ (y[i] - d.C @ x_prev))) + K[d.n:] @ r)
-        status, u, x_post = ref.step(y[i], K, U_MAX, r)
+        status, u, x_post = ref.step(y[i], K, ramp_limit(i), r)
         assert status == OK
         b = step_error_bound(d, x_prev, y[i], K, x_post, u_raw, r=r)
         worst = max(worst, abs(float(run.u[i]) - u) / b.u,
@@ -346,7 +355,7 @@ def test_each_u_is_the_numpy_step_for_the_logged_gains(run: Run) -> None:
                     float(np.max(np.abs(run.x_pred[i] - ref.x_pred) / b.x_pred)))
         if i == at:  # the old gains at the switch tick: outside the bound
             ref.reset(x_prev)
-            _, u_old, _ = ref.step(y[i], run.K[i - 1].astype(np.float64), U_MAX, r)
+            _, u_old, _ = ref.step(y[i], run.K[i - 1].astype(np.float64), ramp_limit(i), r)
             assert abs(float(run.u[i]) - u_old) > 10 * b.u
         x_prev = run.x_pred[i].astype(np.float64)
     print(f"{d.law}: max error / float32 one-step bound = {worst:.3f}")
@@ -411,3 +420,78 @@ def test_consecutive_bad_ticks_switch_the_motor_off(elf_dir: Path, tmp_path: Pat
         assert np.all(u[first:] == 0.0)
     else:
         assert np.max(np.abs(moving)) > 0.1
+
+
+def _power_up(elf: Path, x0: float, u_max: float, ticks: int, workdir: Path) -> np.ndarray:
+    """The example on QEMU in closed loop, the plant at rest at ``x0`` [m] (motor and load,
+    the spring relaxed), no external force, no noise: its records (ticks × 24)."""
+    Phi, Gam = zoh(PARAMS, TS)
+    pl = numeric_plant(PARAMS)
+    q = design_step(PARAMS, "seff-spring").noise.encoder_step
+    x = np.array([0.0, x0, 0.0, x0])
+
+    def sensors() -> np.ndarray:
+        yt = pl.C @ x
+        return np.array([q * round(yt[0] / q), yt[1]])
+
+    def plant(i: int, rec: np.ndarray) -> np.ndarray:
+        nonlocal x
+        x = Phi @ x + Gam @ np.array([float(rec[0]), 0.0])
+        return sensors()
+
+    return emulator.run_firmware_closed_loop(elf, LAWS["seff_spring"][1], u_max, ticks, 24,
+                                             plant, sensors(), workdir)
+
+
+@pytest.fixture(scope="module")
+def init_elf(tmp_path_factory: pytest.TempPathFactory) -> Path:
+    """The example with its start replaced by ``_init`` (the zero state, as before issue
+    30): the mutant the power-up test must tell apart."""
+    ex = tmp_path_factory.mktemp("init_example")
+    for f in SOURCE.parent.iterdir():
+        (ex / f.name).write_bytes(f.read_bytes())
+    text = SOURCE.read_text(encoding="utf-8")
+    call = "STEP_PREFIX(start)(&ctrl, y, r0) != 0"
+    assert text.count(call) == 1
+    mutant = "((void)r0, STEP_PREFIX(init)(&ctrl), 0) != 0"
+    (ex / SOURCE.name).write_text(text.replace(call, mutant), encoding="utf-8")
+    out = tmp_path_factory.mktemp("init_fw")
+    r = subprocess.run(["bash", str(ROOT / "firmware" / "build.sh"), str(out)],
+                       env={**os.environ, "SEA_EXAMPLE_DIR": str(ex)}, capture_output=True,
+                       text=True)
+    assert r.returncode == 0, r.stderr
+    return out / "reference_move_seff_spring.elf"
+
+
+START_BOUND = 1e-3
+"""|u| [N] at power-up after ``_start``, plus :data:`START_BOUND_PER_M` times the position
+(float32 rounding of the gains; measured on QEMU: see the test's output)."""
+START_BOUND_PER_M = 0.1
+"""N/m; see :data:`START_BOUND`."""
+FLT_MAX = float(np.finfo(np.float32).max)
+
+
+@pytest.mark.parametrize("x0", [1e-3, 1e-2])
+def test_power_up_away_from_zero_gives_no_force_step(elf_dir: Path, init_elf: Path,
+                                                     tmp_path: Path, x0: float) -> None:
+    """Powered up at rest at x0 (1 mm, 10 mm) with no force limit (u_max = FLT_MAX: the
+    ramp-in is inert), the example starts the filter from the first readings and the
+    reference there: |u| at tick 0, and over the 200 ticks at rest before the first move,
+    is within the bound, every tick OK, the reference starts at x0; the same firmware
+    with ``_init`` commands 176 N per millimetre at tick 0 (k_des = k; the bound fails
+    for it). With u_max = 60 N the ramp-in holds that mutant's tick 0 to 60/64 N."""
+    bound = START_BOUND + START_BOUND_PER_M * x0
+    rec = _power_up(elf_dir / "reference_move_seff_spring.elf", x0, FLT_MAX, 200,
+                    tmp_path / "start")
+    u, status = rec[:, 0], rec[:, 1].view(np.int32)
+    r0 = rec[0, 2 + 10]  # after u, status, x_post[5], x_pred[5]: the reference
+    bad = _power_up(init_elf, x0, FLT_MAX, 5, tmp_path / "init")
+    held = _power_up(init_elf, x0, U_MAX, 5, tmp_path / "ramp")
+    print(f"power-up at {x0 * 1e3:g} mm: |u| at tick 0 = {abs(u[0]):.3g} N with _start "
+          f"(max over 200 ticks {np.max(np.abs(u)):.3g} N), {bad[0, 0]:.1f} N with _init, "
+          f"{held[0, 0]:.4g} N with _init and the ramp-in at u_max = {U_MAX:g} N")
+    assert np.all(status == OK)
+    assert r0 == np.float32(x0)
+    assert abs(u[0]) <= bound and np.max(np.abs(u)) <= bound
+    assert abs(bad[0, 0]) > 100.0 * x0 / 1e-3 > bound  # k_des = k: 176 N per mm
+    assert abs(held[0, 0]) == U_MAX / C["RAMP_TICKS"]

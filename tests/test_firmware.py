@@ -16,6 +16,7 @@ before the reference (``tests/data/pre_reference``, commit 914c4c2).
 
 from __future__ import annotations
 
+import re
 import subprocess
 from pathlib import Path
 
@@ -44,6 +45,15 @@ ROOT = Path(__file__).resolve().parent.parent
 PRE = ROOT / "tests" / "data" / "pre_reference"
 N_GAINS = {"seff_spring": 8, "seff_voigt": 10, "bic": 12}
 """What the firmware logs of its gains: the feedback and the reference gains."""
+RAMP_TICKS = int(re.search(r"^#define RAMP_TICKS (\d+)u", (ROOT / "firmware" / "example.c")
+                           .read_text(encoding="utf-8"), re.M).group(1))  # type: ignore[union-attr]
+"""The example firmware's force ramp-in [ticks] (its ``RAMP_TICKS``)."""
+
+
+def ramp_limit(i: int, u_max: float = U_MAX) -> float:
+    """The force limit [N] the example firmware passes at its tick ``i`` from the start:
+    ``u_max (i + 1) / RAMP_TICKS``, then ``u_max`` (exact in float32 for these values)."""
+    return u_max * min(1.0, (i + 1) / RAMP_TICKS)
 
 
 @pytest.fixture(scope="module")
@@ -163,7 +173,7 @@ def _one_step_errors(d: StepDesign, run: emulator.FirmwareRun, ys: np.ndarray,
         ref.reset(x_prev)
         u_raw = float(-(K[: d.n] @ (x_prev + d.M @ (y32[i] - d.C @ x_prev)))
                       + K[d.n:] @ r32[i])
-        status, u, x_post = ref.step(y32[i], K, U_MAX, r32[i])
+        status, u, x_post = ref.step(y32[i], K, ramp_limit(i), r32[i])
         assert status == OK
         b = step_error_bound(d, x_prev, y32[i], K, x_post, u_raw, r=r32[i])
         e_u = abs(float(run.u[i]) - u)
@@ -292,9 +302,9 @@ def test_bic_firmware_with_a_reference(elfs: dict[str, Path], tmp_path: Path) ->
     assert np.all(run.status == OK)
     ref = BicReference(design_bic_step(PARAMS))
     K = run.K.astype(np.float64)
-    ref.init(0.0, 0.0, 0.0)
-    _, u = ref.run(ys.astype(np.float32).astype(np.float64), K, U_MAX,
-                   r.astype(np.float32).astype(np.float64))
+    y32, r32 = ys.astype(np.float32).astype(np.float64), r.astype(np.float32).astype(np.float64)
+    assert ref.start(y32[0], r32[0]) == OK  # what the firmware's first tick does
+    u = np.array([ref.step(y32[i], K, ramp_limit(i), r32[i])[1] for i in range(TICKS)])
     scale = float(np.max(np.abs(u)))
     err = float(np.max(np.abs(run.u - u)))
     print(f"BIC-AF with a reference on the target: max |u - u_ref| = {err:.3g} N of {scale:.3g}")

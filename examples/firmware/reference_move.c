@@ -1,7 +1,14 @@
 /* Example SEA firmware: a moving equilibrium and a run-time change of k_des.
  *
+ * The enable sequence (docs/embedding.md, "Start-up"): the first tick whose readings are
+ * finite starts the filter from them (<prefix>_start: the actuator at rest where the motor
+ * encoder reads) with the reference at that position (the first move starts there), and
+ * the force limit ramps in, u_max (k + 1) / RAMP_TICKS on the k-th tick from the start,
+ * the full u_max from RAMP_TICKS on (the step's limit: the filter's time update gets the
+ * force the limit lets through). Until the start the force is 0.
+ *
  * The 1 kHz SysTick interrupt (a) reads the sensors, (b) samples a minimum-jerk reference
- * (min_jerk.h: two chained moves, MOVE1_A -> MOVE1_B, then -> MOVE2_B), (c) calls the
+ * (min_jerk.h: two chained moves, from the start position -> MOVE1_B, then -> MOVE2_B), (c) calls the
  * generated SEFF step with that reference and the active gains, (d) writes the motor
  * force. The main loop changes k_des while the interrupt runs (schedule below): it computes
  * the gains with <prefix>_gains into the spare buffer, checks the status, and publishes
@@ -24,9 +31,17 @@
  * sees either the whole old K or the whole new K (feedback and reference gains together:
  * one array), never a half-written one, and the change happens exactly at pending_tick if
  * main published it before that tick (later: at the first tick after the publication).
- * An aligned 32-bit store is atomic on a Cortex-M and a single core sees its own stores in
- * program order, so no lock and no interrupt masking are needed (on a multi-core part add
- * a memory barrier before publishing).
+ * Why this is race-free, and under which conditions (docs/embedding.md, "Changing k_des at
+ * run time"): one writer of a request (main, at a lower priority than the interrupt; two
+ * writers would need a lock); an aligned 32-bit store is atomic on a Cortex-M; the
+ * compiler barrier before the publishing store keeps the stores of <prefix>_gains into the
+ * buffer before it (without it the compiler may move non-volatile stores past a volatile
+ * one, e.g. once link-time optimisation inlines <prefix>_gains; C11:
+ * atomic_signal_fence(memory_order_release)); a single core sees its own stores in
+ * program order, so no DMB is needed. On a multi-core part, or when another bus master
+ * (DMA) reads the gains, use a DMB there instead (dmb ish: __DMB() of CMSIS). The tick
+ * test (int32_t)(n - pending_tick) >= 0 stays right across the wrap of the 32-bit tick
+ * count (49.7 days at 1 kHz) for requests less than 2^31 ticks ahead.
  *
  * Controller: -DCTRL_SEFF_SPRING (default) or -DCTRL_SEFF_VOIGT. Board: board.h (the QEMU
  * board, firmware/board_qemu.c, reads the sensors from fw_in.bin and writes to fw_out.bin;
@@ -60,11 +75,11 @@
 #define TICK_HZ 1000u
 #define TS 0.001f /* s, 1 / TICK_HZ */
 
-/* The moves (the load starts at rest at MOVE1_A = 0, where the filter starts). Each is
+/* The moves (the first starts where the load is at the start, the position the motor
+ * encoder reads: no jump of the reference at power-up, wherever that is). Each is
  * sampled at its own time since its start tick, (float)(tick - start) * TS, not at the
  * time since boot: a float32 clock of the uptime loses resolution (its rounding is 0.12 ms
  * at 1000 s, a quarter of a tick at one hour), an integer tick count does not. */
-#define MOVE1_A 0.0f           /* m */
 #define MOVE1_B 0.02f          /* m */
 #define MOVE1_T 0.4f           /* s */
 #define MOVE1_START_TICK 200u  /* 0.2 s */
@@ -83,6 +98,8 @@
 #define GAINS_LEAD_TICKS 5u
 
 #define MAX_BAD_TICKS 10u /* consecutive ticks not OK before the motor is switched off */
+#define RAMP_TICKS 64u    /* force ramp-in [ticks]; a power of two: its limits are exact */
+#define BAD_INPUT 1       /* the status of a tick before the start (the steps' BAD_INPUT) */
 
 static STEP_PREFIX(state) ctrl;
 static float u_max;
@@ -94,6 +111,28 @@ static volatile uint32_t pending_tick;
 static volatile uint32_t tick;              /* ticks done; written by the interrupt */
 static volatile int32_t last_gains_status; /* status of main's last request */
 static uint32_t bad_ticks; /* consecutive ticks not OK; MAX_BAD_TICKS: latched off */
+static int started;          /* 0 until <prefix>_start accepted the readings */
+static uint32_t start_tick;  /* the tick of the start */
+
+/* The force limit of the k-th tick from the start [N]: u_max (k + 1) / RAMP_TICKS, then
+ * u_max (a ramp from u_max / RAMP_TICKS; no ramp for u_max = FLT_MAX, "none"). */
+static float ramp_limit(uint32_t k) {
+    return (k < RAMP_TICKS) ? u_max * ((float)(k + 1u) * (1.0f / (float)RAMP_TICKS)) : u_max;
+}
+
+/* The start from this tick's readings y [SI] (0: started): the filter at rest where the
+ * motor encoder reads, the reference at that position, the first move from there. */
+static int enable(const float y[2], uint32_t n) {
+    float r0[N_REF] = {0.0f};
+    r0[0] = y[0];
+    if (STEP_PREFIX(start)(&ctrl, y, r0) != 0 ||
+        min_jerk_init(&move1, y[0], MOVE1_B, MOVE1_T, 0.0f) != 0) {
+        return BAD_INPUT; /* a non-finite reading: try again at the next tick */
+    }
+    started = 1;
+    start_tick = n;
+    return 0;
+}
 
 void SysTick_Handler(void);
 
@@ -105,18 +144,27 @@ void SysTick_Handler(void) {
     float x_post[N_STATE] = {0.0f};
     float log[N_STATE + N_REF + N_GAINS + 1];
     int status, i;
-    if (p != NULL && n >= pending_tick) {
+    if (p != NULL && (int32_t)(n - pending_tick) >= 0) { /* wrap-safe: n >= pending_tick */
         active = p;
         pending = NULL;
     }
     K = active;
     board_read_sensors(y);                                     /* (a) */
-    if (n < MOVE2_START_TICK) { /* (b): before its start the move gives A, after it B */
-        min_jerk_sample(&move1, (float)(int32_t)(n - MOVE1_START_TICK) * TS, r, N_REF);
+    if (!started && enable(y, n) != 0) {
+        for (i = 0; i < N_REF; ++i) {
+            r[i] = 0.0f;
+        }
+        u = 0.0f; /* not started: no force */
+        status = BAD_INPUT;
     } else {
-        min_jerk_sample(&move2, (float)(int32_t)(n - MOVE2_START_TICK) * TS, r, N_REF);
+        if (n < MOVE2_START_TICK) { /* (b): before its start the move gives A, after it B */
+            min_jerk_sample(&move1, (float)(int32_t)(n - MOVE1_START_TICK) * TS, r, N_REF);
+        } else {
+            min_jerk_sample(&move2, (float)(int32_t)(n - MOVE2_START_TICK) * TS, r, N_REF);
+        }
+        status = STEP_PREFIX(step)(&ctrl, y, r, K, ramp_limit(n - start_tick), &u,
+                                   x_post);                    /* (c) */
     }
-    status = STEP_PREFIX(step)(&ctrl, y, r, K, u_max, &u, x_post);  /* (c) */
     if (bad_ticks < MAX_BAD_TICKS) {
         bad_ticks = (status != 0) ? bad_ticks + 1u : 0u;
     }
@@ -151,13 +199,16 @@ static int request_gains(const float tuning[N_TUNING], uint32_t at) {
     last_gains_status = status;
     if (status == 0) {
         pending_tick = at;
+        /* release: the buffer's stores before the publishing one (a compiler barrier;
+         * C11 atomic_signal_fence(memory_order_release); a multi-core part: a DMB) */
+        __asm__ volatile("" ::: "memory");
         pending = spare; /* the publication: one 32-bit store */
     }
     return status;
 }
 
 static void wait_for_tick(uint32_t n) {
-    while (tick < n) {
+    while ((int32_t)(tick - n) < 0) { /* wrap-safe: tick < n */
         __asm__ volatile("wfi");
     }
 }
@@ -166,12 +217,10 @@ int main(void) {
     float tuning[N_TUNING];
     board_init(tuning, N_TUNING, &u_max);
     if (STEP_PREFIX(gains)(tuning, gains_buf[0]) != 0 ||
-        min_jerk_init(&move1, MOVE1_A, MOVE1_B, MOVE1_T, 0.0f) != 0 ||
         min_jerk_init(&move2, MOVE1_B, MOVE2_B, MOVE2_T, 0.0f) != 0) {
         return 1;
     }
-    active = gains_buf[0];
-    STEP_PREFIX(init)(&ctrl);
+    active = gains_buf[0]; /* the filter starts at the first tick (enable) */
     board_start_tick(CORE_CLOCK_HZ, TICK_HZ);
 
     wait_for_tick(STIFFEN_TICK - GAINS_LEAD_TICKS);
