@@ -18,7 +18,10 @@ halves; the refused request (k_des <= 0) reports status 1 from the tick it was m
 the gains stay; each tick's u is the NumPy step's for the logged K and r within the
 float32 one-step bound (and not for the other K); 10 bad ticks in a row latch the motor
 off, 9 do not; the ELF has no double-precision code; the closed-loop runner reports a
-firmware that stops.
+firmware that stops. Issue 30: powered up at rest at 1 mm and 10 mm the first tick's force
+is within a small bound where the example with ``_init`` gives -176 N and -1763 N, and the
+ramp-in holds that mutant to u_max / RAMP_TICKS; with the tick count starting just before
+its wrap the run is byte for byte the run from 0 (the old ``n >= pending_tick`` is not).
 """
 
 from __future__ import annotations
@@ -443,24 +446,34 @@ def _power_up(elf: Path, x0: float, u_max: float, ticks: int, workdir: Path) -> 
                                              plant, sensors(), workdir)
 
 
-@pytest.fixture(scope="module")
-def init_elf(tmp_path_factory: pytest.TempPathFactory) -> Path:
-    """The example with its start replaced by ``_init`` (the zero state, as before issue
-    30): the mutant the power-up test must tell apart."""
-    ex = tmp_path_factory.mktemp("init_example")
+def _mutant_elf(tmp_path_factory: pytest.TempPathFactory, label: str,
+                edits: list[tuple[str, str]]) -> Path:
+    """``reference_move_seff_spring.elf`` built (``firmware/build.sh``, its
+    ``SEA_EXAMPLE_DIR``) from a copy of ``examples/firmware`` whose ``reference_move.c`` has
+    each ``old`` (found exactly once) replaced by ``new``."""
+    ex = tmp_path_factory.mktemp(f"{label}_example")
     for f in SOURCE.parent.iterdir():
         (ex / f.name).write_bytes(f.read_bytes())
     text = SOURCE.read_text(encoding="utf-8")
-    call = "STEP_PREFIX(start)(&ctrl, y, r0) != 0"
-    assert text.count(call) == 1
-    mutant = "((void)r0, STEP_PREFIX(init)(&ctrl), 0) != 0"
-    (ex / SOURCE.name).write_text(text.replace(call, mutant), encoding="utf-8")
-    out = tmp_path_factory.mktemp("init_fw")
+    for old, new in edits:
+        assert text.count(old) == 1, old
+        text = text.replace(old, new)
+    (ex / SOURCE.name).write_text(text, encoding="utf-8")
+    out = tmp_path_factory.mktemp(f"{label}_fw")
     r = subprocess.run(["bash", str(ROOT / "firmware" / "build.sh"), str(out)],
                        env={**os.environ, "SEA_EXAMPLE_DIR": str(ex)}, capture_output=True,
                        text=True)
     assert r.returncode == 0, r.stderr
     return out / "reference_move_seff_spring.elf"
+
+
+@pytest.fixture(scope="module")
+def init_elf(tmp_path_factory: pytest.TempPathFactory) -> Path:
+    """The example with its start replaced by ``_init`` (the zero state, as before issue
+    30): the mutant the power-up test must tell apart."""
+    return _mutant_elf(tmp_path_factory, "init", [(
+        "STEP_PREFIX(start)(&ctrl, y, r0) != 0",
+        "((void)r0, STEP_PREFIX(init)(&ctrl), 0) != 0")])
 
 
 START_BOUND = 1e-3
@@ -495,3 +508,37 @@ def test_power_up_away_from_zero_gives_no_force_step(elf_dir: Path, init_elf: Pa
     assert abs(u[0]) <= bound and np.max(np.abs(u)) <= bound
     assert abs(bad[0, 0]) > 100.0 * x0 / 1e-3 > bound  # k_des = k: 176 N per mm
     assert abs(held[0, 0]) == U_MAX / C["RAMP_TICKS"]
+
+
+WRAP_TICK0 = 2**32 - 1498
+"""A tick count at boot that wraps between the k_des request (published 5 ticks ahead, at
+boot + 1495) and its tick (boot + 1500)."""
+
+
+@pytest.mark.parametrize("wrap_safe", [True, False])
+def test_the_gain_swap_is_exact_across_the_tick_wrap(
+        elf_dir: Path, tmp_path_factory: pytest.TempPathFactory, tmp_path: Path,
+        wrap_safe: bool) -> None:
+    """The example with its tick count starting at 2^32 - 1498 (so that it wraps between
+    the k_des request and its tick): every record of 1600 ticks is byte for byte the run
+    from 0, the K switch at tick 1500. With the old test ``n >= pending_tick`` the same
+    start switches at 1495, when the request is published (the wrapped pending_tick is
+    small): the test tells it apart."""
+    edits = [("#define TICK0 0u", f"#define TICK0 {WRAP_TICK0}u")]
+    if not wrap_safe:
+        edits.append(("&& (int32_t)(n - pending_tick) >= 0", "&& n >= pending_tick"))
+    elf = _mutant_elf(tmp_path_factory, f"wrap{int(wrap_safe)}", edits)
+    ticks, k_col = 1600, 2 + 5 + 5 + 3  # after u, status, x_post, x_pred, r: K
+    base = _power_up(elf_dir / "reference_move_seff_spring.elf", 0.0, U_MAX, ticks,
+                     tmp_path / "base")
+    wrapped = _power_up(elf, 0.0, U_MAX, ticks, tmp_path / "wrap")
+
+    def switch(rec: np.ndarray) -> list[int]:
+        K = rec[:, k_col:k_col + 8]
+        return [int(i) for i in np.flatnonzero(np.any(K[1:] != K[:-1], axis=1)) + 1]
+
+    assert switch(base) == [int(C["STIFFEN_TICK"])]
+    if wrap_safe:
+        assert wrapped.tobytes() == base.tobytes()
+    else:
+        assert switch(wrapped) == [int(C["STIFFEN_TICK"] - C["GAINS_LEAD_TICKS"])]

@@ -12,6 +12,10 @@ The position reference (issue 13) reaches the firmware through ``fw_ref.bin``
 (``board_read_reference``): with a reference the same one-step comparison holds; with the
 reference at 0 every output is bit for bit the firmware built from the generated C of
 before the reference (``tests/data/pre_reference``, commit 914c4c2).
+
+The example starts its filter from the first tick's readings (``<prefix>_start``) and
+ramps the force limit in over its ``RAMP_TICKS`` (issue 30): the NumPy step of each tick
+gets that tick's limit, :func:`ramp_limit`.
 """
 
 from __future__ import annotations

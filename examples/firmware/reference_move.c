@@ -97,6 +97,12 @@
 #define REFUSE_K_DES (-1.0f) /* N/m */
 #define GAINS_LEAD_TICKS 5u
 
+/* The tick count at boot: 0 (another value starts the count elsewhere, e.g. just before
+ * its wrap at 2^32; every tick below is counted from it, every comparison of ticks is
+ * wrap-safe: (int32_t)(a - b) < 0 for a before b). */
+#define TICK0 0u
+#define AT(t) (TICK0 + (t)) /* the tick count at `t` ticks from boot */
+
 #define MAX_BAD_TICKS 10u /* consecutive ticks not OK before the motor is switched off */
 #define RAMP_TICKS 64u    /* force ramp-in [ticks]; a power of two: its limits are exact */
 #define BAD_INPUT 1       /* the status of a tick before the start (the steps' BAD_INPUT) */
@@ -108,7 +114,7 @@ static float gains_buf[2][N_GAINS];
 static const float *volatile active;  /* written by the interrupt only (after start-up) */
 static const float *volatile pending; /* main: NULL -> buffer; interrupt: buffer -> NULL */
 static volatile uint32_t pending_tick;
-static volatile uint32_t tick;              /* ticks done; written by the interrupt */
+static volatile uint32_t tick = TICK0;      /* the tick count; written by the interrupt */
 static volatile int32_t last_gains_status; /* status of main's last request */
 static uint32_t bad_ticks; /* consecutive ticks not OK; MAX_BAD_TICKS: latched off */
 static int started;          /* 0 until <prefix>_start accepted the readings */
@@ -157,10 +163,10 @@ void SysTick_Handler(void) {
         u = 0.0f; /* not started: no force */
         status = BAD_INPUT;
     } else {
-        if (n < MOVE2_START_TICK) { /* (b): before its start the move gives A, after it B */
-            min_jerk_sample(&move1, (float)(int32_t)(n - MOVE1_START_TICK) * TS, r, N_REF);
+        if ((int32_t)(n - AT(MOVE2_START_TICK)) < 0) { /* (b): A before its start, B after */
+            min_jerk_sample(&move1, (float)(int32_t)(n - AT(MOVE1_START_TICK)) * TS, r, N_REF);
         } else {
-            min_jerk_sample(&move2, (float)(int32_t)(n - MOVE2_START_TICK) * TS, r, N_REF);
+            min_jerk_sample(&move2, (float)(int32_t)(n - AT(MOVE2_START_TICK)) * TS, r, N_REF);
         }
         status = STEP_PREFIX(step)(&ctrl, y, r, K, ramp_limit(n - start_tick), &u,
                                    x_post);                    /* (c) */
@@ -223,13 +229,13 @@ int main(void) {
     active = gains_buf[0]; /* the filter starts at the first tick (enable) */
     board_start_tick(CORE_CLOCK_HZ, TICK_HZ);
 
-    wait_for_tick(STIFFEN_TICK - GAINS_LEAD_TICKS);
+    wait_for_tick(AT(STIFFEN_TICK - GAINS_LEAD_TICKS));
     tuning[0] *= STIFFEN_FACTOR;
-    (void)request_gains(tuning, STIFFEN_TICK);
+    (void)request_gains(tuning, AT(STIFFEN_TICK));
 
-    wait_for_tick(REFUSE_TICK - GAINS_LEAD_TICKS);
+    wait_for_tick(AT(REFUSE_TICK - GAINS_LEAD_TICKS));
     tuning[0] = REFUSE_K_DES;
-    (void)request_gains(tuning, REFUSE_TICK); /* refused: the gains of STIFFEN_TICK stay */
+    (void)request_gains(tuning, AT(REFUSE_TICK)); /* refused: the gains of STIFFEN_TICK stay */
 
     for (;;) {
         __asm__ volatile("wfi");
