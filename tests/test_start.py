@@ -211,3 +211,56 @@ def test_null_arguments_return_bad_input_and_write_nothing(name: str) -> None:
     else:
         getattr(lib, f"{name}_init")(N, 0.0, 0.0, 0.0)
     assert _raw(c) == after
+
+
+def _powered_up_under_a_push(c: CStep, K: np.ndarray, f: float, u_max: float, ramp: int,
+                             ticks: int = 300) -> np.ndarray:
+    """The enable sequence on the exact ZOH plant: at rest at 1 mm with a static push ``f``
+    [N] on the load (held by the spring: ``x_l = x_m - f/k``), ``_start`` from the first
+    readings, the reference there, the limit ``u_max (k + 1)/ramp`` then ``u_max``
+    (``ramp = 1``: none); the forces [N] of every tick."""
+    from sea_codegen.plant import numeric_plant, zoh
+
+    Phi, Gam = zoh(PARAMS, 1e-3)
+    pl = numeric_plant(PARAMS)
+    q = design_step(PARAMS, "seff-spring").noise.encoder_step
+    x = np.array([0.0, 1e-3, 0.0, 1e-3 - f / PARAMS.k])
+    us = np.zeros(ticks)
+    r0: list[float] = []
+    for i in range(ticks):
+        yt = pl.C @ x + pl.D_f * f
+        y = [q * round(float(yt[0]) / q), float(yt[1])]
+        if i == 0:
+            r0 = at_rest(c, y[0])
+            assert c.start(y, r0) == OK
+        status, us[i], _ = c.step(y, K, u_max * min(1.0, (i + 1) / ramp), r0)
+        assert status == OK
+        x = Phi @ x + Gam @ np.array([us[i], f])
+    return us
+
+
+def test_a_push_at_power_up_is_ramped_in() -> None:
+    """Powered up under a static 20 N push (not observable at tick 0: the accelerometer
+    reads 0, there is no force sensor), the reference held at the start position: tick 0
+    commands nothing; then the filter finds the push and the 2k design answers it as any
+    push, the force peaking at 56.1 N (tick 12); the examples' ramp-in (64 ticks at
+    u_max = 60 N) lowers the peak to 52.5 N and delays it to tick 55: a small effect here.
+    The examples' RAMP_TICKS is this one."""
+    import re
+
+    from tests.test_cbuild import REPO
+
+    ramp = 64
+    for src in ("firmware/example.c", "examples/firmware/reference_move.c"):
+        text = (REPO / src).read_text(encoding="utf-8")
+        assert re.search(rf"^#define RAMP_TICKS {ramp}u", text, re.M), src
+    c, _, K = seff("seff_spring_f32")
+    free = _powered_up_under_a_push(c, K, 20.0, 1e9, 1)
+    ramped = _powered_up_under_a_push(c, K, 20.0, 60.0, ramp)
+    peak_free, peak_ramped = float(np.max(np.abs(free))), float(np.max(np.abs(ramped)))
+    print(f"20 N push at power-up: peak |u| {peak_free:.3g} N at tick "
+          f"{np.argmax(np.abs(free))} without the ramp-in, {peak_ramped:.3g} N at tick "
+          f"{np.argmax(np.abs(ramped))} with it")
+    assert abs(free[0]) < start_bound(1e-3) and abs(ramped[0]) < start_bound(1e-3)
+    assert 50.0 < peak_free < 60.0 and np.argmax(np.abs(free)) < ramp
+    assert peak_ramped < peak_free - 3.0 and np.argmax(np.abs(ramped)) > 40
