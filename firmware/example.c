@@ -29,6 +29,7 @@
 #define STEP_PREFIX(x) seff_voigt_f32_##x
 #define N_STATE SEFF_VOIGT_F32_N
 #define N_TUNING SEFF_VOIGT_F32_N_TUNING
+#define STEP_BAD_INPUT SEFF_VOIGT_F32_BAD_INPUT
 #ifdef SEFF_VOIGT_F32_N_REF
 #define N_REF SEFF_VOIGT_F32_N_REF
 #define N_GAINS SEFF_VOIGT_F32_N_GAINS
@@ -38,6 +39,7 @@
 #define STEP_PREFIX(x) bic_f32_##x
 #define N_STATE 0
 #define N_TUNING 7
+#define STEP_BAD_INPUT BIC_F32_BAD_INPUT
 #ifdef BIC_F32_N_REF
 #define N_REF BIC_F32_N_REF
 #define N_GAINS BIC_F32_N_GAINS
@@ -49,6 +51,7 @@
 #define STEP_PREFIX(x) seff_spring_f32_##x
 #define N_STATE SEFF_SPRING_F32_N
 #define N_TUNING SEFF_SPRING_F32_N_TUNING
+#define STEP_BAD_INPUT SEFF_SPRING_F32_BAD_INPUT
 #ifdef SEFF_SPRING_F32_N_REF
 #define N_REF SEFF_SPRING_F32_N_REF
 #define N_GAINS SEFF_SPRING_F32_N_GAINS
@@ -61,7 +64,6 @@
 #define CORE_CLOCK_HZ 25000000u /* mps2-an386 */
 #define TICK_HZ 1000u
 #define RAMP_TICKS 64u /* force ramp-in [ticks]; a power of two: its limits are exact */
-#define BAD_INPUT 1    /* the status of a tick before the start (the steps' BAD_INPUT) */
 
 /* The application's state (the generated code itself has none). */
 static STEP_PREFIX(state) ctrl;
@@ -115,7 +117,7 @@ void SysTick_Handler(void) {
 #endif
     if (ticks_started == 0u && enable(y, REF) != 0) {
         u = 0.0f; /* not started (a non-finite first reading): no force, next tick again */
-        status = BAD_INPUT;
+        status = STEP_BAD_INPUT;
     } else {
         limit = ramp_limit(ticks_started);
         if (ticks_started < RAMP_TICKS) {

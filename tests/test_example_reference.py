@@ -425,25 +425,27 @@ def test_consecutive_bad_ticks_switch_the_motor_off(elf_dir: Path, tmp_path: Pat
         assert np.max(np.abs(moving)) > 0.1
 
 
-def _power_up(elf: Path, x0: float, u_max: float, ticks: int, workdir: Path) -> np.ndarray:
+def _power_up(elf: Path, x0: float, u_max: float, ticks: int, workdir: Path,
+              bad_first: int = 0) -> np.ndarray:
     """The example on QEMU in closed loop, the plant at rest at ``x0`` [m] (motor and load,
-    the spring relaxed), no external force, no noise: its records (ticks × 24)."""
+    the spring relaxed), no external force, no noise, the accelerometer NaN on the first
+    ``bad_first`` ticks: its records (ticks × 24)."""
     Phi, Gam = zoh(PARAMS, TS)
     pl = numeric_plant(PARAMS)
     q = design_step(PARAMS, "seff-spring").noise.encoder_step
     x = np.array([0.0, x0, 0.0, x0])
 
-    def sensors() -> np.ndarray:
+    def sensors(i: int) -> np.ndarray:
         yt = pl.C @ x
-        return np.array([q * round(yt[0] / q), yt[1]])
+        return np.array([q * round(yt[0] / q), np.nan if i < bad_first else yt[1]])
 
     def plant(i: int, rec: np.ndarray) -> np.ndarray:
         nonlocal x
         x = Phi @ x + Gam @ np.array([float(rec[0]), 0.0])
-        return sensors()
+        return sensors(i + 1)
 
     return emulator.run_firmware_closed_loop(elf, LAWS["seff_spring"][1], u_max, ticks, 24,
-                                             plant, sensors(), workdir)
+                                             plant, sensors(0), workdir)
 
 
 def _mutant_elf(tmp_path_factory: pytest.TempPathFactory, label: str,
@@ -542,3 +544,18 @@ def test_the_gain_swap_is_exact_across_the_tick_wrap(
         assert wrapped.tobytes() == base.tobytes()
     else:
         assert switch(wrapped) == [int(C["STIFFEN_TICK"] - C["GAINS_LEAD_TICKS"])]
+
+
+def test_a_bad_first_reading_delays_the_start(elf_dir: Path, tmp_path: Path) -> None:
+    """The accelerometer NaN on the first 3 ticks at 1 mm: ``_start`` refuses them, so
+    those ticks apply 0 N with status 1 (BAD_INPUT) and the filter starts at tick 3, from
+    its readings: no force there, the reference at 1 mm, every later tick OK (the
+    consecutive-bad count of the safe state, 10, is not reached)."""
+    x0, bad = 1e-3, 3
+    rec = _power_up(elf_dir / "reference_move_seff_spring.elf", x0, FLT_MAX, 50, tmp_path,
+                    bad_first=bad)
+    u, status = rec[:, 0], rec[:, 1].view(np.int32)
+    assert np.all(status[:bad] == 1) and np.all(u[:bad] == 0.0)
+    assert np.all(status[bad:] == OK)
+    assert rec[bad, 2 + 10] == np.float32(x0)
+    assert np.max(np.abs(u[bad:])) <= START_BOUND + START_BOUND_PER_M * x0

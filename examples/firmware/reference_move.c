@@ -60,6 +60,7 @@
 #define STEP_PREFIX(x) seff_voigt_f32_##x
 #define N_STATE SEFF_VOIGT_F32_N
 #define N_TUNING SEFF_VOIGT_F32_N_TUNING
+#define STEP_BAD_INPUT SEFF_VOIGT_F32_BAD_INPUT
 #define N_REF SEFF_VOIGT_F32_N_REF
 #define N_GAINS SEFF_VOIGT_F32_N_GAINS
 #else
@@ -67,6 +68,7 @@
 #define STEP_PREFIX(x) seff_spring_f32_##x
 #define N_STATE SEFF_SPRING_F32_N
 #define N_TUNING SEFF_SPRING_F32_N_TUNING
+#define STEP_BAD_INPUT SEFF_SPRING_F32_BAD_INPUT
 #define N_REF SEFF_SPRING_F32_N_REF
 #define N_GAINS SEFF_SPRING_F32_N_GAINS
 #endif
@@ -105,7 +107,6 @@
 
 #define MAX_BAD_TICKS 10u /* consecutive ticks not OK before the motor is switched off */
 #define RAMP_TICKS 64u    /* force ramp-in [ticks]; a power of two: its limits are exact */
-#define BAD_INPUT 1       /* the status of a tick before the start (the steps' BAD_INPUT) */
 
 static STEP_PREFIX(state) ctrl;
 static float u_max;
@@ -133,7 +134,7 @@ static int enable(const float y[2], uint32_t n) {
     r0[0] = y[0];
     if (STEP_PREFIX(start)(&ctrl, y, r0) != 0 ||
         min_jerk_init(&move1, y[0], MOVE1_B, MOVE1_T, 0.0f) != 0) {
-        return BAD_INPUT; /* a non-finite reading: try again at the next tick */
+        return STEP_BAD_INPUT; /* a non-finite reading: try again at the next tick */
     }
     started = 1;
     start_tick = n;
@@ -161,7 +162,7 @@ void SysTick_Handler(void) {
             r[i] = 0.0f;
         }
         u = 0.0f; /* not started: no force */
-        status = BAD_INPUT;
+        status = STEP_BAD_INPUT;
     } else {
         if ((int32_t)(n - AT(MOVE2_START_TICK)) < 0) { /* (b): A before its start, B after */
             min_jerk_sample(&move1, (float)(int32_t)(n - AT(MOVE1_START_TICK)) * TS, r, N_REF);
