@@ -345,3 +345,96 @@ def test_free_gains_design_firmware_matches_reference(tmp_path: Path) -> None:
     worst = _one_step_errors(d, run, ys, r)
     print(f"free-gains design: max error / float32 bound = {worst:.3f}")
     assert np.ptp(run.u) > 1.0
+
+
+NULL_MAIN = r"""
+#include <stddef.h>
+#include <stdint.h>
+#include <string.h>
+#include "semihost.h"
+#include "STEP_api.h"
+void SysTick_Handler(void);
+void SysTick_Handler(void) {}
+void Fault_Handler(void);
+void Fault_Handler(void) { sh_exit(6); }
+/* Case i (0: K, 1: y, 2: u, 3: s NULL; K first: a mutant writing through s = NULL may
+ * break the rest): null_out.bin gets int32 { status, written } per case, written as it
+ * goes (written: the state or *u changed). */
+int main(void) {
+    static STEP_state s, before;
+    float K[N_GAINS], y[2] = {1e-3f, 0.2f}, u = 123.0f;
+    const float tuning[N_TUNING] = TUNING;
+    int32_t out[2];
+    int i, fd = sh_open("null_out.bin", 5);
+    if (fd < 0 || STEP_gains(tuning, K) != 0) sh_exit(2);
+    INIT;
+    before = s;
+    for (i = 0; i < 4; ++i) {
+        out[0] = CALL(i == 3 ? NULL : &s, i == 1 ? NULL : y, i == 0 ? NULL : K,
+                      i == 2 ? NULL : &u);
+        out[1] = memcmp(&s, &before, sizeof s) != 0 || u != 123.0f;
+        (void)sh_write(fd, out, sizeof out);
+    }
+    sh_exit(0);
+    return 0;
+}
+"""
+
+
+@pytest.mark.parametrize("name", ["seff_spring", "seff_voigt", "bic"])
+def test_null_arguments_on_the_target(tmp_path: Path, name: str) -> None:
+    """On the Cortex-M4F (QEMU), where address 0 is readable (the vector table): a NULL
+    ``s``, ``y``, ``K`` or ``u`` of ``<name>_f32_step`` returns BAD_INPUT and writes
+    nothing. The same program on the step with its NULL checks removed (a mutant of the
+    generated ``_api.c``) gets status 0 for ``K = NULL`` and a force computed from the
+    vector table, so the test tells the two apart."""
+    import shutil
+
+    if not emulator.toolchain_available():
+        pytest.fail("arm-none-eabi-gcc / qemu-system-arm missing: `make toolchain`")
+    gen = ROOT / "generated"
+    step = f"{name}_f32"
+    tuning = {"seff_spring": "{3858.0f, 4000.0f, 60.0f}",
+              "seff_voigt": "{3858.0f, 4000.0f, 60.0f, 9.866f}",
+              "bic": "{1.0f, 0.01f, 3858.0f, 0.0f, 0.0f, 0.0f, 0.0f}"}[name]
+    if name == "bic":
+        defs = {"N_GAINS": "12", "N_TUNING": "7", "INIT": "bic_f32_init(&s, 1e-3f, 2e-3f, 0.0f)",
+                "CALL(s_, y_, K_, u_)": "bic_f32_step(s_, y_, NULL, K_, 10.0f, u_)"}
+    else:
+        up = step.upper()
+        defs = {"N_GAINS": f"{up}_N_GAINS", "N_TUNING": f"{up}_N_TUNING",
+                "INIT": f"{step}_start(&s, y, NULL)",
+                "CALL(s_, y_, K_, u_)": f"{step}_step(s_, y_, NULL, K_, 10.0f, u_, NULL)"}
+    main = NULL_MAIN.replace("STEP_", f"{step}_").replace("TUNING;", f"{tuning};", 1)
+    main = "".join(f"#define {k} {v}\n" for k, v in defs.items()) + main
+    fw = ROOT / "firmware"
+    arch = ["-mcpu=cortex-m4", "-mthumb", "-mfloat-abi=hard", "-mfpu=fpv4-sp-d16"]
+    codes: dict[str, tuple[int, list[list[int]]]] = {}
+    for variant in ("checked", "mutant"):
+        src = tmp_path / variant
+        src.mkdir()
+        for f in (f"{step}.c", f"{step}.h", f"{step}_api.h"):
+            shutil.copy(gen / f, src / f)
+        api = (gen / f"{step}_api.c").read_text(encoding="utf-8")
+        check = "    if (s == NULL || y == NULL || K == NULL || u == NULL) {\n"
+        if variant == "mutant":  # the step's NULL test gone (the others stay)
+            assert check in api
+            api = api.replace(check, "    if (0) {\n", 1)
+        (src / f"{step}_api.c").write_text(api, encoding="utf-8")
+        (src / "main.c").write_text(main, encoding="utf-8")
+        elf = src / "null.elf"
+        r = subprocess.run(
+            ["arm-none-eabi-gcc", *arch, "-std=c99", "-O2", "-ffp-contract=fast",
+             "-ffunction-sections", "-fdata-sections", "-I", str(src), "-I", str(fw),
+             str(src / "main.c"), str(src / f"{step}.c"), str(src / f"{step}_api.c"),
+             str(fw / "startup_m4.c"), str(fw / "semihost.c"), "-nostartfiles",
+             "--specs=nano.specs", "-T", str(fw / "mps2_an386.ld"), "-Wl,--gc-sections",
+             "-o", str(elf), "-lc", "-lgcc"], capture_output=True, text=True)
+        assert r.returncode == 0, r.stderr
+        run = subprocess.run(emulator._qemu_cmd(elf), cwd=src, capture_output=True,
+                             timeout=60)
+        out = np.frombuffer((src / "null_out.bin").read_bytes(), "<i4").reshape(-1, 2)
+        codes[variant] = (run.returncode, out.tolist())
+    print(name, codes)
+    assert codes["checked"] == (0, [[1, 0]] * 4), codes  # BAD_INPUT, nothing written
+    assert codes["mutant"][1][0] == [0, 1], codes  # K = NULL: status 0, a force from flash
