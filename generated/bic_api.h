@@ -51,7 +51,7 @@
 
 /* Identity (docs/embedding.md, "Identity and self-test"): compare these in the
  * firmware, e.g. _Static_assert(SEA_DESIGN_HASH == BIC_DESIGN_HASH, ...). */
-#define BIC_API_VERSION 1
+#define BIC_API_VERSION 2
 #define BIC_GENERATOR_VERSION "0.1.0"
 #define BIC_DESIGN_HASH 0x46fc4635UL
 #define BIC_TS_S 0.001

@@ -54,7 +54,7 @@
 
 /* Identity (docs/embedding.md, "Identity and self-test"): compare these in the
  * firmware, e.g. _Static_assert(SEA_DESIGN_HASH == SEFF_VOIGT_F32_DESIGN_HASH, ...). */
-#define SEFF_VOIGT_F32_API_VERSION 1
+#define SEFF_VOIGT_F32_API_VERSION 2
 #define SEFF_VOIGT_F32_GENERATOR_VERSION "0.1.0"
 #define SEFF_VOIGT_F32_DESIGN_HASH 0xff61b7d3UL
 #define SEFF_VOIGT_F32_TS_S 0.001f

@@ -30,9 +30,11 @@ from sea_codegen.errors import GainError
 from sea_codegen.numeric.steps import BicDesign, StepDesign
 from sea_codegen.reference import BicReference, ReferenceStep, exact_matmul
 
-API_VERSION = 1
+API_VERSION = 2
 """The version of the generated C API: ``<PREFIX>_API_VERSION`` in every header. 1: the API
-with the reference input ``r``, ``K[N_GAINS]`` and ``<prefix>_self_test``."""
+with the reference input ``r``, ``K[N_GAINS]`` and ``<prefix>_self_test``; 2: and
+``<prefix>_start`` (the start-up from the first readings), and BAD_INPUT for a NULL
+pointer argument of every function (issue 30)."""
 
 SELF_TEST_FAILED = 15
 """``<PREFIX>_SELF_TEST_FAILED``: what ``<prefix>_self_test`` returns when a tick of the
