@@ -222,14 +222,7 @@ def run_firmware_closed_loop(
         raise EmulatorError("qemu-system-arm not found: sudo apt-get install qemu-system-arm "
                             "(or, in the repository, `make toolchain` as root)")
     tun = np.asarray(tuning, dtype="<f4").ravel()
-    workdir.mkdir(parents=True, exist_ok=True)
-    fifo_in, fifo_out = workdir / "fw_in.bin", workdir / "fw_out.bin"
-    for f in (fifo_in, fifo_out):
-        f.unlink(missing_ok=True)
-        os.mkfifo(f)
-    # O_RDWR: the open does not wait for QEMU, and the pipe never reads end-of-file
-    fd_in = os.open(fifo_in, os.O_RDWR)
-    fd_out = os.open(fifo_out, os.O_RDWR | os.O_NONBLOCK)
+    fd_in, fd_out = _board_pipes(workdir)
     rec_bytes = 4 * record_floats
     out = np.zeros((n_ticks, record_floats), np.float32)
     proc = subprocess.Popen(_qemu_cmd(elf), cwd=workdir, stdout=subprocess.DEVNULL,
@@ -251,13 +244,7 @@ def run_firmware_closed_loop(
             out[i] = read_record(i)
             if i + 1 < n_ticks:
                 y = np.asarray(plant(i, out[i]), "<f4").reshape(2)
-        try:
-            rc = proc.wait(timeout=max(1.0, deadline - time.monotonic()))
-        except subprocess.TimeoutExpired:
-            raise EmulatorError(f"{elf.name} did not exit after its {n_ticks} ticks") from None
-        if rc != 0:
-            err = proc.stderr.read().decode() if proc.stderr else ""
-            raise EmulatorError(f"{elf.name} exited with {rc}: {err.strip()}")
+        _wait_exit(proc, elf, n_ticks, deadline)
     finally:
         if proc.poll() is None:
             proc.kill()
@@ -267,6 +254,33 @@ def run_firmware_closed_loop(
         os.close(fd_in)
         os.close(fd_out)
     return out
+
+
+def _board_pipes(workdir: Path) -> tuple[int, int]:
+    """The board's ``fw_in.bin`` and ``fw_out.bin`` in ``workdir`` made named pipes and
+    opened: (the file descriptor to write the inputs to, the one to read the records
+    from)."""
+    workdir.mkdir(parents=True, exist_ok=True)
+    fifo_in, fifo_out = workdir / "fw_in.bin", workdir / "fw_out.bin"
+    for f in (fifo_in, fifo_out):
+        f.unlink(missing_ok=True)
+        os.mkfifo(f)
+    # O_RDWR: the open does not wait for QEMU, and the pipe never reads end-of-file
+    return os.open(fifo_in, os.O_RDWR), os.open(fifo_out, os.O_RDWR | os.O_NONBLOCK)
+
+
+def _wait_exit(proc: subprocess.Popen[bytes], elf: Path, n_ticks: int,
+               deadline: float) -> None:
+    """Wait for QEMU to exit after the firmware's ``n_ticks`` ticks, by ``deadline``
+    (``time.monotonic``); an :class:`EmulatorError` if it does not, or exits with an
+    error."""
+    try:
+        rc = proc.wait(timeout=max(1.0, deadline - time.monotonic()))
+    except subprocess.TimeoutExpired:
+        raise EmulatorError(f"{elf.name} did not exit after its {n_ticks} ticks") from None
+    if rc != 0:
+        err = proc.stderr.read().decode() if proc.stderr else ""
+        raise EmulatorError(f"{elf.name} exited with {rc}: {err.strip()}")
 
 
 DOUBLE_HELPERS_PREFIX = "__aeabi_d"
