@@ -238,12 +238,7 @@ def run_firmware_closed_loop(
     try:
         head = struct.pack("<II", n_ticks, len(tun)) + np.array([u_max], "<f4").tobytes()
         os.write(fd_in, head + tun.tobytes())
-        y = np.asarray(y0, "<f4").reshape(2)
-        for i in range(n_ticks):
-            os.write(fd_in, y.tobytes())  # 8 bytes: one atomic pipe write
-            out[i] = read_record(i)
-            if i + 1 < n_ticks:
-                y = np.asarray(plant(i, out[i]), "<f4").reshape(2)
+        _ticks(fd_in, read_record, plant, y0, out)
         _wait_exit(proc, elf, n_ticks, deadline)
     finally:
         if proc.poll() is None:
@@ -254,6 +249,20 @@ def run_firmware_closed_loop(
         os.close(fd_in)
         os.close(fd_out)
     return out
+
+
+def _ticks(fd_in: int, read_record: Callable[[int], npt.NDArray[np.float32]],
+           plant: Callable[[int, npt.NDArray[np.float32]], npt.ArrayLike], y0: npt.ArrayLike,
+           out: npt.NDArray[np.float32]) -> None:
+    """The closed loop: per tick, the sensor values written (tick 0: ``y0``, then
+    ``plant``'s of the last record), the record read into ``out``."""
+    n_ticks = len(out)
+    y = np.asarray(y0, "<f4").reshape(2)
+    for i in range(n_ticks):
+        os.write(fd_in, y.tobytes())  # 8 bytes: one atomic pipe write
+        out[i] = read_record(i)
+        if i + 1 < n_ticks:
+            y = np.asarray(plant(i, out[i]), "<f4").reshape(2)
 
 
 def _board_pipes(workdir: Path) -> tuple[int, int]:
