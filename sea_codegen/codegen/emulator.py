@@ -115,9 +115,7 @@ def run_firmware(
     timeout_s : float
         Wall-clock limit of the emulator [s].
     """
-    if shutil.which("qemu-system-arm") is None:
-        raise EmulatorError("qemu-system-arm not found: sudo apt-get install qemu-system-arm "
-                            "(or, in the repository, `make toolchain` as root)")
+    _require_qemu()
     ys = np.ascontiguousarray(y, dtype="<f4").reshape(-1, 2)
     tun = np.asarray(tuning, dtype="<f4").ravel()
     workdir.mkdir(parents=True, exist_ok=True)
@@ -218,9 +216,7 @@ def run_firmware_closed_loop(
     EmulatorError
         QEMU is missing, exits early or with an error, or a tick does not come in time.
     """
-    if shutil.which("qemu-system-arm") is None:
-        raise EmulatorError("qemu-system-arm not found: sudo apt-get install qemu-system-arm "
-                            "(or, in the repository, `make toolchain` as root)")
+    _require_qemu()
     tun = np.asarray(tuning, dtype="<f4").ravel()
     fd_in, fd_out = _board_pipes(workdir)
     rec_bytes = 4 * record_floats
@@ -241,14 +237,26 @@ def run_firmware_closed_loop(
         _ticks(fd_in, read_record, plant, y0, out)
         _wait_exit(proc, elf, n_ticks, deadline)
     finally:
-        if proc.poll() is None:
-            proc.kill()
-            proc.wait()
-        if proc.stderr:
-            proc.stderr.close()
-        os.close(fd_in)
-        os.close(fd_out)
+        _close(proc, fd_in, fd_out)
     return out
+
+
+def _require_qemu() -> None:
+    """An :class:`EmulatorError` saying how to install QEMU where it is missing."""
+    if shutil.which("qemu-system-arm") is None:
+        raise EmulatorError("qemu-system-arm not found: sudo apt-get install qemu-system-arm "
+                            "(or, in the repository, `make toolchain` as root)")
+
+
+def _close(proc: subprocess.Popen[bytes], fd_in: int, fd_out: int) -> None:
+    """QEMU stopped (killed if it still runs), its stderr and the two pipes closed."""
+    if proc.poll() is None:
+        proc.kill()
+        proc.wait()
+    if proc.stderr:
+        proc.stderr.close()
+    os.close(fd_in)
+    os.close(fd_out)
 
 
 def _ticks(fd_in: int, read_record: Callable[[int], npt.NDArray[np.float32]],
