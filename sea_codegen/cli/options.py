@@ -14,20 +14,15 @@ from collections.abc import Callable
 from pathlib import Path
 from typing import TYPE_CHECKING, Any, NoReturn
 
-# parse_band, parse_real, parse_tolerance, parse_uncertainty: re-exported for cli/tune.py,
-# which imports them from here (the value types are all in cli.types)
 from sea_codegen.cli.types import (
     Amount,
     parse_damping,
     parse_force_limit,
+    parse_real,
     parse_sample_time,
     parse_seed,
     parse_stiffness,
 )
-from sea_codegen.cli.types import parse_band as parse_band
-from sea_codegen.cli.types import parse_real as parse_real
-from sea_codegen.cli.types import parse_tolerance as parse_tolerance
-from sea_codegen.cli.types import parse_uncertainty as parse_uncertainty
 from sea_codegen.errors import CliError
 from sea_codegen.laws import BIC, LAW_NAMES, Law, law_named, seff_law
 from sea_codegen.params import PRESETS, SeaParams

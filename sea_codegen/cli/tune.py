@@ -18,12 +18,15 @@ from sea_codegen.cli.options import (
     add_json,
     controller_from_args,
     design_from_args,
-    parse_band,
-    parse_real,
-    parse_tolerance,
-    parse_uncertainty,
     progress_printer,
     write_design,
+)
+from sea_codegen.cli.types import (
+    parse_band,
+    parse_budget,
+    parse_radius,
+    parse_tolerance,
+    parse_uncertainty,
 )
 from sea_codegen.errors import CliError
 
@@ -61,22 +64,6 @@ examples:
   {PROG} tune --design my_design.toml --uncertainty k=10%,M_l=20% --json
   {PROG} tune --params simulation --k-des 0.5k --b-des 0.5Bl --band 0.5,5 --plot region.png
 """
-
-def parse_budget(text: str) -> float:
-    """``--u-noise-max N``, ``--x-noise-max M``: a finite number > 0."""
-    value = parse_real(text)
-    if not value > 0:
-        raise argparse.ArgumentTypeError(f"must be > 0, got {text!r}")
-    return value
-
-
-def parse_radius(text: str) -> float:
-    """``--rho-max R``: a spectral radius in (0, 1)."""
-    value = parse_real(text)
-    if not 0.0 < value < 1.0:
-        raise argparse.ArgumentTypeError(f"must be in (0, 1), got {text!r}")
-    return value
-
 
 ROBUST_BAND_TOLERANCE = 0.1
 """Default ``--band-tolerance`` of the free-gains fallback: 10 % over the task band (the

@@ -492,3 +492,19 @@ def parse_resolution(text: str) -> float:
     if not 0.0 < x < 0.5:
         raise argparse.ArgumentTypeError(f"{text!r}: must be in (0%, 50%)")
     return x
+
+
+def parse_budget(text: str) -> float:
+    """``--u-noise-max N``, ``--x-noise-max M``: a finite number > 0."""
+    value = parse_real(text)
+    if not value > 0:
+        raise argparse.ArgumentTypeError(f"must be > 0, got {text!r}")
+    return value
+
+
+def parse_radius(text: str) -> float:
+    """``--rho-max R``: a spectral radius in (0, 1)."""
+    value = parse_real(text)
+    if not 0.0 < value < 1.0:
+        raise argparse.ArgumentTypeError(f"must be in (0, 1), got {text!r}")
+    return value
