@@ -324,7 +324,8 @@ N_API = 16
 
 def api_costs(work: Path, gen: Path = GEN) -> dict[str, dict[str, float]]:
     """Instructions per call of ``_gains`` (with everything it calls: the gain functions,
-    the sampled-loop test), ``_blend`` and ``_shift`` of each step (``fw_api_bench.c``, the
+    the sampled-loop test), ``_blend``, ``_shift``, ``_applied`` and ``_predict`` (with the
+    helpers they call) of each step (``fw_api_bench.c``, the
     instructions of the QEMU trace by the function they run in); ``loop test``: what
     ``_gains`` costs more than the same step with the test taken out (the compiler inlines
     it into ``_gains``)."""
@@ -368,9 +369,15 @@ def _api_run(work: Path, define: str, prefix: str, gen: Path, tag: str) -> dict[
             counts[line.rsplit(None, 1)[-1]] += 1
     gains = (f"{prefix}_gains", f"{prefix}_gains_eval", f"{prefix}_ref_gains_eval",
              f"{prefix}_loop_stable", f"{prefix}_all_finite")
+    # _applied and _predict with the static helpers they call (GCC may inline some)
+    applied = (f"{prefix}_applied", f"{prefix}_correct")
+    predict = (f"{prefix}_predict", f"{prefix}_time_update", f"{prefix}_count_rejected",
+               f"{prefix}_latch", f"{prefix}_history")
     return {"gains": sum(counts[f] for f in gains) / N_API,
             "blend": counts[f"{prefix}_blend"] / N_API,
-            "shift": counts[f"{prefix}_shift"] / N_API}
+            "shift": counts[f"{prefix}_shift"] / N_API,
+            "applied": sum(counts[f] for f in applied) / N_API,
+            "predict": sum(counts[f] for f in predict) / N_API}
 
 
 def _parser() -> argparse.ArgumentParser:
@@ -392,7 +399,7 @@ def _parser() -> argparse.ArgumentParser:
                         "generated/ unless SEA_BENCH_GENERATED says otherwise)")
     parser.add_argument("--api", action="store_true",
                         help="also count the instructions of _gains (with its sampled-loop "
-                        "test), _blend and _shift (issue 30) per call")
+                        "test), _blend, _shift, _applied and _predict (issue 30) per call")
     parser.add_argument("--sections", action="store_true",
                         help="also split the instructions of the SEFF, BIC and hand steps "
                         "by section of their source")
@@ -482,10 +489,10 @@ def main(argv: list[str] | None = None) -> int:
         print("\nAPI functions (issue 30), instructions per call (the loop test: what _gains "
               "costs more than without it)")
         print(f"{'step':14s} {'_gains':>8s} {'of it the loop test':>20s} {'_blend':>8s} "
-              f"{'_shift':>8s}")
+              f"{'_shift':>8s} {'_applied':>9s} {'_predict':>9s}")
         for label, c in api.items():
             print(f"{label:14s} {c['gains']:8.1f} {c['loop test']:20.1f} {c['blend']:8.1f} "
-                  f"{c['shift']:8.1f}")
+                  f"{c['shift']:8.1f} {c['applied']:9.1f} {c['predict']:9.1f}")
     for label, parts in split:
         print(f"\n{label}: instructions per tick by section (r moving)")
         for name, n in parts:

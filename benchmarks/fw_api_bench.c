@@ -51,6 +51,16 @@ int main(void) {
     for (i = 0; i < N_API; ++i) {
         bad += P(shift)(&s, 1e-3f * (float)(i & 3));
     }
+    for (i = 0; i < N_API; ++i) { /* the force the plant got (issue 30, item 1) */
+        bad += P(applied)(&s, 0.25f * (float)(i & 3));
+    }
+    for (i = 0; i < N_API; ++i) { /* a tick without a reading (item 4); a start every 8:
+                                   * the fault latches on the 10th in a row */
+        if ((i & 7) == 0) {
+            INIT(s);
+        }
+        bad += P(predict)(&s, 0.5f);
+    }
     sh_exit(bad == 0 ? 0 : 1);
     return 0;
 }

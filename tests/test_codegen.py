@@ -241,9 +241,10 @@ def test_embedding_doc_handler_compiles_with_sea_design(tmp_path: Path) -> None:
     """docs/embedding.md's interrupt handler and set_stiffness, which take the tuning and
     u_max from sea_design.h, compile strictly and run (stub drivers, the committed float32
     step, the sea_design.h of examples/my_design.toml); the handler starts from the first
-    reading with the reference there (|u| < 1 mN at 0.1 mm), counts consecutive
-    rejections only (a good tick restarts the count) and latches the safe state (drive
-    off, u = 0) after MAX_REJECTED of them."""
+    reading with the reference there (|u| < 1 mN at 0.1 mm); a rejected tick (a NaN
+    encoder) applies the held force and the step counts it (n_rej; a good tick restarts
+    the count); FAULT_TICKS of them in a row latch the step's FAULT and the handler's safe
+    state (drive off, u = 0), which a good reading does not undo (issue 30)."""
     from sea_codegen.designfile import load_design
 
     doc = (ROOT / "docs" / "embedding.md").read_text(encoding="utf-8")
@@ -270,14 +271,17 @@ def test_embedding_doc_handler_compiles_with_sea_design(tmp_path: Path) -> None:
         " if (!started || traj0 != 1e-4f || ramp_k != 1u || !(applied * applied < 1e-6f))"
         " return 5;"
         " set_stiffness(2000.0f); SysTick_Handler();"
-        " if (rejected != 0 || disabled || !drive_enabled || !(applied == applied)"
+        " if (ctrl.n_rej != 0u || disabled || !drive_enabled || !(applied == applied)"
         " || gains != gains_b) return 1;"
-        # two rejected ticks, a good one (the count restarts), then MAX_REJECTED in a row
+        # two rejected ticks (the held force), a good one (the count restarts), then
+        # FAULT_TICKS in a row: the step's fault, the safe state
+        " { const float held = applied;"
         " enc = __builtin_nanf(\"\"); SysTick_Handler(); SysTick_Handler();"
-        " if (rejected != 2u || disabled) return 2;"
-        " enc = 1e-4f; SysTick_Handler(); if (rejected != 0u) return 3;"
-        " enc = __builtin_nanf(\"\"); for (unsigned i = 0; i < MAX_REJECTED; ++i)"
+        " if (ctrl.n_rej != 2u || disabled || applied != held) return 2; }"
+        " enc = 1e-4f; SysTick_Handler(); if (ctrl.n_rej != 0u) return 3;"
+        " enc = __builtin_nanf(\"\"); for (unsigned i = 0; i < SEFF_SPRING_F32_FAULT_TICKS; ++i)"
         " SysTick_Handler();"
+        " if (ctrl.fault == 0u) return 6;"
         " enc = 1e-4f; SysTick_Handler();"
         " return !disabled || drive_enabled || applied != 0.0f ? 4 : 0; }\n")
     prog = tmp_path / "handler.c"
