@@ -13,9 +13,13 @@
  * The enable sequence (docs/embedding.md, "Start-up"): the first tick starts the filter from
  * its readings (<prefix>_start, with the board's reference of that tick: a trajectory
  * should start at the current position), and the force limit ramps in over RAMP_TICKS
- * ticks, u_max (k + 1) / RAMP_TICKS on the k-th tick from the start (none for
- * u_max = FLT_MAX, "none"). A step from before the reference has no _start: its filter
- * starts as it did, _init (SEFF at 0; BIC at the first readings). */
+ * ticks, u_max (k + 1) / RAMP_TICKS on the k-th tick from the start (u_max: the drive's
+ * limit, which a design generated for firmware has). A step from before the reference has
+ * no _start: its filter starts as it did, _init (SEFF at 0; BIC at the first readings).
+ *
+ * Before the tick starts, main runs the step's known-answer self-test (<prefix>_self_test,
+ * docs/embedding.md "Identity and self-test") and stays with the drive off (returns 1)
+ * unless it passes; a step from before the reference has no self-test. */
 #include <stdint.h>
 #include <string.h>
 
@@ -27,6 +31,7 @@
 #if defined(CTRL_SEFF_VOIGT)
 #include "seff_voigt_f32_api.h"
 #define STEP_PREFIX(x) seff_voigt_f32_##x
+#define STEP_OK SEFF_VOIGT_F32_OK
 #define N_STATE SEFF_VOIGT_F32_N
 #define N_TUNING SEFF_VOIGT_F32_N_TUNING
 #define STEP_BAD_INPUT SEFF_VOIGT_F32_BAD_INPUT
@@ -37,6 +42,7 @@
 #elif defined(CTRL_BIC)
 #include "bic_f32_api.h"
 #define STEP_PREFIX(x) bic_f32_##x
+#define STEP_OK BIC_F32_OK
 #define N_STATE 0
 #define N_TUNING 7
 #define STEP_BAD_INPUT BIC_F32_BAD_INPUT
@@ -49,6 +55,7 @@
 #else
 #include "seff_spring_f32_api.h"
 #define STEP_PREFIX(x) seff_spring_f32_##x
+#define STEP_OK SEFF_SPRING_F32_OK
 #define N_STATE SEFF_SPRING_F32_N
 #define N_TUNING SEFF_SPRING_F32_N_TUNING
 #define STEP_BAD_INPUT SEFF_SPRING_F32_BAD_INPUT
@@ -147,6 +154,11 @@ void SysTick_Handler(void) {
 
 int main(void) {
     float tuning[N_TUNING];
+#ifdef N_REF
+    if (STEP_PREFIX(self_test)() != STEP_OK) {
+        return 1; /* the step is not the one generated (flash, build): the drive stays off */
+    }
+#endif
     board_init(tuning, N_TUNING, &u_max);
     if (STEP_PREFIX(gains)(tuning, gains) != 0) {
         return 1;

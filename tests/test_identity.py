@@ -279,6 +279,19 @@ def test_self_test_on_the_emulated_m4f(tmp_path: Path) -> None:
     emulator.build_firmware(tmp_path / "fw_bad", bad)
     assert _run_self_test(tmp_path / "fw_bad" / "self_test.elf", tmp_path / "run_bad") == [
         0, identity.SELF_TEST_FAILED, 0]
+    # firmware/example.c runs the self-test before anything else: built from the corrupted
+    # step its main returns 1 (no gains logged, no tick, the start-up code idles); the
+    # same example from the good step runs every tick
+    voigt = (SeaParams.preset("simulation").k, 4000.0, 60.0, SeaParams.preset("simulation").B_l)
+    ys = np.zeros((5, 2))
+    good = emulator.run_firmware(tmp_path / "fw_off" / "seff_voigt.elf", ys, voigt, 50.0, 6,
+                                 10, tmp_path / "ex_good")
+    assert len(good.status) == len(ys)
+    with pytest.raises(emulator.EmulatorError, match="did not finish"):
+        emulator.run_firmware(tmp_path / "fw_bad" / "seff_voigt.elf", ys, voigt, 50.0, 6, 10,
+                              tmp_path / "ex_bad", timeout_s=3.0)
+    out = tmp_path / "ex_bad" / "fw_out.bin"
+    assert not out.exists() or out.stat().st_size == 0
 
 
 def test_the_docs_identity_checks_compile_and_run(tmp_path: Path) -> None:
