@@ -61,3 +61,22 @@ def test_the_readme_gains_json_example_is_what_the_command_prints(
     assert command is not None and len(example) == 1
     assert main(command.group(1).split()) == 0
     assert json.loads(capsys.readouterr().out) == json.loads(example[0])
+
+
+def _slug(heading: str) -> str:
+    """GitHub's anchor of a Markdown heading: lower case, punctuation but ``-`` and ``_``
+    dropped, spaces as ``-``."""
+    return re.sub(r"[^\w\- ]", "", heading.strip().lower()).replace(" ", "-")
+
+
+def test_every_in_page_link_of_the_docs_names_a_heading() -> None:
+    """Each ``](#anchor)`` of README.md and docs/*.md (embedding.md's integration guide
+    links every step to its section) is the anchor of a heading of the same page."""
+    pages = [REPO / "README.md", *sorted((REPO / "docs").glob("*.md"))]
+    broken = []
+    for page in pages:
+        text = page.read_text(encoding="utf-8")
+        heads = {_slug(h) for h in re.findall(r"^#{1,6} (.*)$", text, re.M)}
+        broken += [f"{page.name}#{a}" for a in re.findall(r"\]\(#([^)\s]+)\)", text)
+                   if a not in heads]
+    assert broken == []
