@@ -69,17 +69,17 @@ reference's own error (same form with :math:`u = 2^{-53}` on the unexpanded
 
 from __future__ import annotations
 
+import functools
 import math
 from collections.abc import Sequence
 from dataclasses import dataclass
 
 import numpy as np
 import numpy.typing as npt
-import sympy as sp
 
 from sea_codegen.numeric import exact, rebase, stability
 from sea_codegen.numeric.gains import bic_gains, bic_reference_gains, seff_gains
-from sea_codegen.numeric.gate import bic_bound_expressions
+from sea_codegen.numeric.gate import bic_bound
 from sea_codegen.numeric.steps import BicDesign, StepDesign
 
 Array = npt.NDArray[np.float64]
@@ -736,8 +736,7 @@ class BicReference(_Supervised):
         self._mm = exact_matmul if exact else np.matmul
         self._gate = design.gate.bound
         p = design.params
-        syms, exprs = bic_bound_expressions(design.gate, p.k, p.B_m, p.B_l, design.Ts)
-        self._bound = sp.lambdify(syms, exprs, modules="math")
+        self._bound = functools.partial(bic_bound, design.gate, p.k, p.B_m, p.B_l, design.Ts)
         self._sat_ticks = design.safety.saturation_ticks
         self._fault_ticks = design.safety.fault_ticks
         self.du_max = 0.0
@@ -831,7 +830,7 @@ class BicReference(_Supervised):
             dd = (yv - self.y1) - self.d1
             ok = np.abs(dd) <= self._gate
             if not ok.all():
-                full = self._bound(self.u_prev, self.u_prev2, *self.y1, *self.d1)
+                full = self._bound((self.u_prev, self.u_prev2, *self.y1, *self.d1))
                 ok |= np.abs(dd) <= np.asarray(full)
         bits = (0 if ok[0] else REJECT_Y0) | (0 if ok[1] else REJECT_Y1)
         return bits, np.where(ok, yv, self.y1 + self.d1)

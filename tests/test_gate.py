@@ -18,7 +18,7 @@ import pytest
 
 from sea_codegen.design import Design, SafetySpec
 from sea_codegen.numeric import baked
-from sea_codegen.numeric.gate import bic_gate, ceil_significant
+from sea_codegen.numeric.gate import bic_bound, bic_bound_expressions, bic_gate, ceil_significant
 from sea_codegen.numeric.steps import StepDesign, design_bic_step
 from sea_codegen.params import SeaParams
 from sea_codegen.reference import REJECT_Y0, REJECT_Y1, REJECTED, BicReference, ReferenceStep
@@ -169,3 +169,26 @@ def test_the_bic_check_rejects_a_glitch_and_passes_motion() -> None:
         ref.init(0.0, 0.0)
         st = [ref.step([0.0, glitch if i == 5 else 0.0], K, 50.0)[0] for i in range(8)]
         assert (st[5] == REJECT_Y1) == rejected and not any(st[:5])
+
+
+def test_bic_bound_in_floats_is_the_sympy_expression() -> None:
+    """The NumPy reference's full BIC bound (floats, no SymPy) and the SymPy expressions the
+    C is generated from are one formula: equal to rounding at random histories, and both
+    move with each history value (a term dropped from either would show)."""
+    import sympy as sp
+
+    d = design_bic_step(SeaParams.preset("simulation"))
+    p = d.params
+    syms, exprs = bic_bound_expressions(d.gate, p.k, p.B_m, p.B_l, d.Ts)
+    f = sp.lambdify(syms, exprs, modules="math")
+    rng = np.random.default_rng(30)
+    for _ in range(200):
+        h = np.concatenate([rng.normal(0, 50, 2), rng.normal(0, 1e-2, 2),
+                            rng.normal(0, 1e-4, 2)])
+        got, want = bic_bound(d.gate, p.k, p.B_m, p.B_l, d.Ts, h), f(*h)
+        np.testing.assert_allclose(got, want, rtol=1e-14, atol=0.0)
+    base = bic_bound(d.gate, p.k, p.B_m, p.B_l, d.Ts, np.zeros(6))
+    for i in range(6):
+        h = np.zeros(6)
+        h[i] = 1e-3
+        assert bic_bound(d.gate, p.k, p.B_m, p.B_l, d.Ts, h) != base

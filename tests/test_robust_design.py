@@ -197,7 +197,7 @@ def test_design_carries_the_free_gains(tmp_path: Path) -> None:
 
 
 FREE = Controller("seff-spring", KD, P=7893.13, D=234.0, force_gain=1.532,
-                  velocity_gain=-4.843)  # what `tune --k-des 2k --uncertainty 5%` returns
+                  velocity_gain=-4.843, u_max=60.0)  # `tune --k-des 2k --uncertainty 5%`
 
 
 def test_design_header_carries_the_free_gains() -> None:
@@ -209,7 +209,7 @@ def test_design_header_carries_the_free_gains() -> None:
     values = [float(v.strip().rstrip("f")) for v in line.split("{")[1].split("}")[0].split(",")]
     np.testing.assert_allclose(values, baked.all_gains(d), rtol=1e-15)
     assert "SEA_DESIGN_FREE_GAINS" not in design_header(
-        Design(P, Controller("seff-spring", KD, P=7893.13, D=234.0)))
+        Design(P, Controller("seff-spring", KD, P=7893.13, D=234.0, u_max=60.0)))
 
 
 def test_free_gains_design_runs_on_the_generated_c_as_the_reference() -> None:

@@ -51,7 +51,7 @@ from sea_codegen.errors import SimulationError
 from sea_codegen.numeric import baked
 from sea_codegen.params import SeaParams
 from sea_codegen.plant import numeric_plant, zoh
-from sea_codegen.reference import BicReference, ReferenceStep
+from sea_codegen.reference import REJECTED, BicReference, ReferenceStep
 from sea_codegen.sim.loop import Environment, Loop, Sensors, assemble_loop, sampled_impedance
 from sea_codegen.sim.run import (
     Backend,
@@ -102,7 +102,8 @@ def run_in_contact(kind: str, stepper: Any, K: Array, params: SeaParams, *,
     Sensors: encoders quantised with ``*_step`` (0: none) plus additive uniform white
     noise of variance ``*_noise_var`` (the dither of the noise check); accelerometer the
     true load acceleration (from the tick's state and f_ext) plus Gaussian white noise of
-    ``accel_variance``. ``controller_on=False`` applies u = 0 (the controller still runs).
+    ``accel_variance``. ``controller_on=False`` applies u = 0 (the controller still runs,
+    told that force by its ``applied``).
     """
     h = Ts / substeps
     Phi, Gam = zoh(params, h, ("u", "f_ext"))
@@ -134,9 +135,12 @@ def run_in_contact(kind: str, stepper: Any, K: Array, params: SeaParams, *,
                 x[3] / load_encoder_step)
             y = (xm + n_m[i], xl + n_l[i])
         out = stepper.step(y, K, u_max)
-        u = float(out[1]) if controller_on else 0.0
-        if out[0] != 0:
-            ok = False
+        u = float(out[1])
+        if not controller_on:  # the plant gets no force: the filter is told so
+            u = 0.0
+            stepper.applied(u)
+        elif out[0] & REJECTED:  # (off, its statuses do not reach the plant: a start
+            ok = False           # away from its state is gated, and that is all)
         us[i] = u
         for _ in range(substeps):
             f = k_env * x[3] + b_env * x[2]

@@ -41,12 +41,16 @@ change, the measured spring force and its change, the damping).
 
 from __future__ import annotations
 
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 from decimal import ROUND_CEILING, Decimal
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 import numpy.typing as npt
-import sympy as sp
+
+if TYPE_CHECKING:  # SymPy only where the BIC bound's expressions are built (not on import:
+    import sympy as sp  # the numeric layers evaluate the generated modules alone)
 
 from sea_codegen.design import SafetySpec
 from sea_codegen.numeric import exact
@@ -185,6 +189,23 @@ BIC_HISTORY: tuple[str, ...] = ("u1", "u2", "y1_m", "y1_l", "d_m", "d_l")
 ``d_m``, ``d_l`` [m]."""
 
 
+def _bic_bounds(gate: BicGate, k: float, B_m: float, B_l: float, Ts: float,
+                hist: Sequence[Any], absf: Callable[[Any], Any],
+                num: Callable[[float], Any]) -> tuple[Any, Any]:
+    """The bounds of :func:`bic_bound_expressions` in the history ``hist`` (the values or
+    the symbols of :data:`BIC_HISTORY`), with ``absf`` the absolute value and ``num`` the
+    constants of the arithmetic (one formula for SymPy and for floats)."""
+    u1, u2, y1m, y1l, dm, dl = hist
+    spring = num(k) * (absf(y1m - y1l) + 2 * absf(dm) + 2 * absf(dl))
+    rounding = num(8.0 * 2.0**-24)
+    pn = [num(float(v)) for v in gate.per_newton]
+    g = [num(float(v)) for v in gate.bound]
+    motor = absf(u1) + absf(u1 - u2) + spring + num(2.0 * B_m / Ts) * absf(dm)
+    load = spring + num(2.0 * B_l / Ts) * absf(dl)
+    return (g[0] + pn[0] * motor + rounding * absf(y1m),
+            g[1] + pn[1] * load + rounding * absf(y1l))
+
+
 def bic_bound_expressions(gate: BicGate, k: float, B_m: float, B_l: float, Ts: float
                           ) -> tuple[tuple[sp.Symbol, ...], tuple[sp.Expr, sp.Expr]]:
     """The full bound of the BIC reading check on the second differences of the motor and
@@ -200,13 +221,17 @@ def bic_bound_expressions(gate: BicGate, k: float, B_m: float, B_l: float, Ts: f
     readings and of the differences, :math:`8 \\cdot 2^{-24}|y_1|` (also in the double
     step, so that the two decide alike).
     """
-    u1, u2, y1m, y1l, dm, dl = syms = tuple(sp.symbols(" ".join(BIC_HISTORY), real=True))
-    spring = sp.Float(k, 17) * (sp.Abs(y1m - y1l) + 2 * sp.Abs(dm) + 2 * sp.Abs(dl))
-    rounding = sp.Float(8.0 * 2.0**-24, 17)
-    pn = [sp.Float(float(v), 17) for v in gate.per_newton]
-    g = [sp.Float(float(v), 17) for v in gate.bound]
-    motor = (sp.Abs(u1) + sp.Abs(u1 - u2) + spring
-             + sp.Float(2.0 * B_m / Ts, 17) * sp.Abs(dm))
-    load = spring + sp.Float(2.0 * B_l / Ts, 17) * sp.Abs(dl)
-    return syms, (g[0] + pn[0] * motor + rounding * sp.Abs(y1m),
-                  g[1] + pn[1] * load + rounding * sp.Abs(y1l))
+    import sympy as sp
+
+    syms = tuple(sp.symbols(" ".join(BIC_HISTORY), real=True))
+    return syms, _bic_bounds(gate, k, B_m, B_l, Ts, syms, sp.Abs,
+                             lambda v: sp.Float(v, 17))
+
+
+def bic_bound(gate: BicGate, k: float, B_m: float, B_l: float, Ts: float,
+              hist: Sequence[float]) -> tuple[float, float]:
+    """The full bounds of :func:`bic_bound_expressions` [m] at the history ``hist`` (the
+    values of :data:`BIC_HISTORY`, [N] and [m]) in double arithmetic, without SymPy (the
+    NumPy reference's)."""
+    lo, hi = _bic_bounds(gate, k, B_m, B_l, Ts, [float(v) for v in hist], abs, float)
+    return float(lo), float(hi)
