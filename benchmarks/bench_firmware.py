@@ -27,7 +27,7 @@ compiled the same way (``-mcpu=cortex-m4 -mthumb -mfloat-abi=hard -mfpu=fpv4-sp-
   deepest chain of its callees' (no recursion, no call through a pointer);
 * the same for the SEFF steps with ``-ffp-contract=fast``: GCC then fuses a multiply and
   an add into ``VFMA`` (3 cycles against 1 + 1), fewer instructions but more cycles;
-* ``--sections``: where the instructions of the SEFF steps go, per section of the source
+* ``--sections``: where the instructions and cycles of the SEFF steps go, per section of the source
   (the last comment line at or above each instruction's line, from ``objdump -l`` of a
   ``-g`` build), from the same QEMU trace.
 
@@ -266,22 +266,71 @@ def _state_bytes(work: Path, impl: Impl, gen: Path) -> int:
     return int(m.group(1)) if m else -1
 
 
-def sections(label: str, work: Path, gen: Path = GEN) -> list[tuple[str, float]]:
-    """Instructions per tick of ``label`` (reference moving) per section of its source:
-    the last comment line at or above each executed instruction's source line."""
+KINDS = ("constant loads (literal pool)", "loads of the state, y, r, K", "FPU arithmetic",
+         "stores", "compares, moves, IT, integer", "branches", "push, pop (saves, return)")
+"""The kinds of instruction :func:`sections` also splits the cycles by."""
+
+
+def _kind(insn: m4cycles.Insn) -> str:
+    """The :data:`KINDS` entry of ``insn``."""
+    base = insn.base
+    if base in ("vldr", "ldr") and "[pc" in insn.operands:
+        return KINDS[0]
+    if base in ("vldr", "ldr", "ldrb", "ldrh", "ldrd"):
+        return KINDS[1]
+    if base.startswith("v") and base not in ("vstr", "vcmp", "vcmpe", "vmov", "vmrs",
+                                             "vpush", "vpop", "vldmia", "vstmia"):
+        return KINDS[2]
+    if base in ("str", "strb", "strh", "strd", "vstr", "vstmia", "stm", "stmia"):
+        return KINDS[3]
+    if base in ("b", "bl", "bx", "cbz", "cbnz", "blx"):
+        return KINDS[5]
+    if base in ("push", "pop", "vpush", "vpop", "ldm", "ldmia"):
+        return KINDS[6]
+    return KINDS[4]
+
+
+def sections(label: str, work: Path, gen: Path = GEN
+             ) -> tuple[list[tuple[str, float, float]], list[tuple[str, float, float]]]:
+    """Instructions and cycles (the model, each instruction in its traced context) per
+    tick of ``label`` (reference moving) per section of its source (the last comment line
+    at or above each executed instruction's source line), and per kind of instruction
+    (:data:`KINDS`)."""
     elf, _ = _build(label, work, moving=True, gen=gen, debug=True)
     funcs = IMPLS[label].funcs
-    pcs: Counter[int] = Counter()
+    insns = m4cycles.disassemble(elf)
+    addrs: list[int] = []
+    mine: list[bool] = []
     with _trace(elf, work).open() as fh:
         for line in fh:
-            if _ours(line.rsplit(None, 1)[-1], funcs):
-                m = re.search(r"/([0-9a-f]{8})/", line)
-                if m:
-                    pcs[int(m.group(1), 16)] += 1
+            m = re.search(r"/([0-9a-f]{8})/", line)
+            if m is not None and int(m.group(1), 16) in insns:
+                addrs.append(int(m.group(1), 16))
+                mine.append(_ours(line.rsplit(None, 1)[-1], funcs))
+    pcs: Counter[int] = Counter()
+    cyc: Counter[int] = Counter()
+    kind_n: Counter[str] = Counter()
+    kind_c: Counter[str] = Counter()
+    for a, ours, c in zip(addrs, mine, m4cycles.trace_costs(addrs, insns, mine),
+                          strict=True):
+        if ours:
+            pcs[a] += 1
+            cyc[a] += c
+            kind_n[_kind(insns[a])] += 1
+            kind_c[_kind(insns[a])] += c
+    kinds = [(k, kind_n[k] / N_CALLS, kind_c[k] / N_CALLS) for k in KINDS if kind_n[k]]
+    return _by_section(elf, pcs, cyc), kinds
+
+
+def _by_section(elf: Path, pcs: Counter[int], cyc: Counter[int]
+                ) -> list[tuple[str, float, float]]:
+    """:func:`sections`' split by section of the executed instructions ``pcs`` (counts)
+    and their cycles ``cyc``, by address."""
     dis = subprocess.run(["arm-none-eabi-objdump", "-d", "-l", "--no-show-raw-insn", str(elf)],
                          capture_output=True, text=True, check=True).stdout
     where: tuple[str, int] | None = None
     per_line: Counter[tuple[str, int]] = Counter()
+    cyc_line: Counter[tuple[str, int]] = Counter()
     for ln in dis.splitlines():
         m = re.match(r"^(/\S+):(\d+)", ln)
         if m:
@@ -290,14 +339,18 @@ def sections(label: str, work: Path, gen: Path = GEN) -> list[tuple[str, float]]
         m = re.match(r"^\s+([0-9a-f]+):\s", ln)
         if m and where is not None and int(m.group(1), 16) in pcs:
             per_line[where] += pcs[int(m.group(1), 16)]
+            cyc_line[where] += cyc[int(m.group(1), 16)]
     out: Counter[str] = Counter()
+    out_c: Counter[str] = Counter()
     texts: dict[str, list[str]] = {}
     for (path, lineno), n in per_line.items():
         lines = texts.setdefault(path, Path(path).read_text().splitlines())
         out[_section_of(lines, lineno)] += n
+        out_c[_section_of(lines, lineno)] += cyc_line[(path, lineno)]
     order = {name: i for i, name in enumerate(dict.fromkeys(
         _section_of(texts[p], ln) for p, ln in sorted(per_line)))}
-    return sorted(((k, v / N_CALLS) for k, v in out.items()), key=lambda kv: order[kv[0]])
+    return sorted(((k, v / N_CALLS, out_c[k] / N_CALLS) for k, v in out.items()),
+                  key=lambda kv: order[kv[0]])
 
 
 def _section_of(lines: list[str], line: int) -> str:
@@ -493,11 +546,14 @@ def main(argv: list[str] | None = None) -> int:
         for label, c in api.items():
             print(f"{label:14s} {c['gains']:8.1f} {c['loop test']:20.1f} {c['blend']:8.1f} "
                   f"{c['shift']:8.1f} {c['applied']:9.1f} {c['predict']:9.1f}")
-    for label, parts in split:
-        print(f"\n{label}: instructions per tick by section (r moving)")
-        for name, n in parts:
-            print(f"  {name:48s} {n:6.1f}")
-        print(f"  {'total':48s} {sum(n for _, n in parts):6.1f}")
+    for label, (parts, kinds) in split:
+        for title, rows_ in (("section", parts), ("kind of instruction", kinds)):
+            print(f"\n{label}: per tick by {title} (r moving){'':{max(0, 24 - len(title))}s}"
+                  f"instructions  cycles (model)")
+            for name, n, cy in rows_:
+                print(f"  {name:48s} {n:6.1f} {cy:8.1f}")
+            print(f"  {'total':48s} {sum(p[1] for p in rows_):6.1f} "
+                  f"{sum(p[2] for p in rows_):8.1f}")
     return 0
 
 

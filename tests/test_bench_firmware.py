@@ -87,3 +87,19 @@ def test_the_worst_stack_is_the_deepest_chain_of_frames() -> None:
     frames["f0"], calls["f0"] = 4, {"gains"}
     with pytest.raises(ValueError, match="recursion through gains"):
         bench.worst_stack("gains", frames, calls)
+
+
+@pytest.mark.parametrize(("mnemonic", "operands", "kind"), [
+    ("vldr", "s1, [pc, #940]", 0), ("ldr", "r5, [pc, #176]", 0), ("vldr", "s9, [r5]", 1),
+    ("ldrd", "r6, r2, [sp, #24]", 1), ("vmul.f32", "s1, s12, s1", 2),
+    ("vabs.f32", "s17, s5", 2), ("vstr", "s6, [r2]", 3), ("str", "r0, [r4, #28]", 3),
+    ("vcmpe.f32", "s0, #0.0", 4), ("vmrs", "APSR_nzcv, fpscr", 4), ("ite", "pl", 4),
+    ("vmovpl.f32", "s11, s9", 4), ("beq.w", "36a", 5), ("cbz", "r2, 2fc", 5),
+    ("vpush", "{d8}", 6), ("pop", "{r4, r5, r6, pc}", 6),
+])
+def test_the_kinds_of_instruction(mnemonic: str, operands: str, kind: int) -> None:
+    """--sections' split of the cycles by kind: a literal-pool load is a constant's, a load
+    from a register the state's or an input's."""
+    bench = _bench()
+    insn = bench.m4cycles.Insn(0, 4, mnemonic, operands)
+    assert bench._kind(insn) == bench.KINDS[kind]

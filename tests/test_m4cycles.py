@@ -119,3 +119,17 @@ def test_object_code_is_read_back(tmp_path: Path) -> None:
     # cmp 1, vldr 2 + 1, vmul 1, vadd 1 + 1 stall, vfma 3 + 1 (its addend), vstr 2 + 1,
     # bx 1 + REFILL
     assert c.cycles == 15 + m4cycles.REFILL and c.stalls == 3
+
+
+def test_the_cost_of_each_traced_instruction_sums_to_the_total() -> None:
+    """trace_costs: each counted instruction's cycles in its context (the stall of a
+    result read next, a pipelined load, a taken branch), 0 for one not counted; their sum
+    is trace_cycles' total."""
+    s = seq("vldr s0, [r0]", "vldr s1, [r0, #4]", "vmul.f32 s2, s0, s1",
+            "vadd.f32 s3, s2, s0", "bx lr")
+    insns = {i.address: i for i in s}
+    addrs = [i.address for i in s] + [0x100]  # the branch taken back to the start
+    counted = [True, True, True, True, True, False]
+    costs = m4cycles.trace_costs(addrs, insns, counted)
+    assert costs == [2, 1, 1, 2, 1 + m4cycles.REFILL, 0]
+    assert sum(costs) == m4cycles.trace_cycles(addrs, insns, counted).cycles

@@ -307,6 +307,17 @@ def _sum(seq: Sequence[Insn], taken: Sequence[bool], counted: Sequence[bool]) ->
     return Cycles(total, n, stalls, loads, by_base)
 
 
+def trace_costs(addresses: Sequence[int], insns: Mapping[int, Insn],
+                counted: Sequence[bool]) -> list[int]:
+    """The cycles of each executed instruction of ``addresses`` (in order, e.g. a QEMU
+    trace) whose ``counted`` flag is set, in its context (the one before, where a branch
+    went), 0 for the others [cycles]; their sum is :func:`trace_cycles`' total."""
+    seq = [insns[a] for a in addresses]
+    return [cost(insn, seq[i - 1] if i else None,
+                 i + 1 >= len(seq) or addresses[i + 1] != insn.address + insn.size)[0]
+            if counted[i] else 0 for i, insn in enumerate(seq)]
+
+
 def trace_cycles(addresses: Sequence[int], insns: Mapping[int, Insn],
                  counted: Sequence[bool]) -> Cycles:
     """The estimate of the executed ``addresses`` (in order, e.g. a QEMU trace) whose
