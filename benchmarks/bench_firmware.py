@@ -147,21 +147,24 @@ def check_hand_structure(design: StepDesign) -> None:
 
 
 def _build(label: str, work: Path, moving: bool, gen: Path, debug: bool = False,
-           contract: str = CONTRACT) -> tuple[Path, Path]:
+           contract: str = CONTRACT, bench: Path = HERE,
+           cflags: tuple[str, ...] = tuple(CFLAGS)) -> tuple[Path, Path]:
+    """The ELF of ``label``'s ``fw_bench.c`` (from the folder ``bench``) and its objects'
+    folder."""
     impl = IMPLS[label]
     obj = work / (re.sub(r"\W+", "_", label) + ("_mov" if moving else "_rest")
                   + ("_g" if debug else "") + f"_{contract}")
     obj.mkdir()
     extra = ["-DTUNING_AF=1.0f" if label == "BIC-AF" else "-DTUNING_AF=0.0f",
              f"-DMOVING_REF={int(moving)}"] + (["-g"] if debug else [])
-    srcs = [HERE / "fw_bench.c", FW / "startup_m4.c", FW / "semihost.c"]
+    srcs = [bench / "fw_bench.c", FW / "startup_m4.c", FW / "semihost.c"]
     srcs += [gen / s if "/" not in s else Path(s) for s in impl.sources]
     objs = []
     for src in srcs:
         o = obj / (src.stem + ".o")
-        subprocess.run(["arm-none-eabi-gcc", *ARCH, *CFLAGS, f"-ffp-contract={contract}",
+        subprocess.run(["arm-none-eabi-gcc", *ARCH, *cflags, f"-ffp-contract={contract}",
                         f"-D{impl.define}", *extra,
-                        "-I", str(gen), "-I", str(FW), "-I", str(work), "-I", str(HERE),
+                        "-I", str(gen), "-I", str(FW), "-I", str(work), "-I", str(bench),
                         "-c", str(src), "-o", str(o)], check=True, cwd=obj)
         objs.append(o)
     elf = work / f"{obj.name}.elf"
