@@ -551,8 +551,8 @@ def main(argv: list[str] | None = None) -> int:
                   f"{c['shift']:8.1f} {c['applied']:9.1f} {c['predict']:9.1f}")
     for label, (parts, kinds) in split:
         for title, rows_ in (("section", parts), ("kind of instruction", kinds)):
-            print(f"\n{label}: per tick by {title} (r moving){'':{max(0, 24 - len(title))}s}"
-                  f"instructions  cycles (model)")
+            print(f"\n{label}: per tick by {title} (r moving)")
+            print(f"  {'':48s} {'instr.':>6s} {'cycles':>8s}")
             for name, n, cy in rows_:
                 print(f"  {name:48s} {n:6.1f} {cy:8.1f}")
             print(f"  {'total':48s} {sum(p[1] for p in rows_):6.1f} "
