@@ -34,6 +34,8 @@ compiled the same way (``-mcpu=cortex-m4 -mthumb -mfloat-abi=hard -mfpu=fpv4-sp-
 Goals (issue 29): SEFF spring <= 150 cycles per call and Voigt <= 175, with run-time gains
 and the reference (at 0 and moving), the float32 error bound of the tests, and <= 1.5 KB
 of flash each; the generated step against the hand-written one as a ratio.
+``bench_realisation.py`` measures what another realisation of the filter and the
+supervision's share give (docs/embedding.md, "The issue-29 goal").
 """
 
 from __future__ import annotations
