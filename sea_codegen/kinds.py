@@ -255,4 +255,12 @@ def kind_named(name: str) -> ActuatorKind:
                          f"got {name!r}") from None
 
 
-__all__ = ["KINDS", "LINEAR", "PARAMETERS", "ROTARY", "ActuatorKind", "kind_named"]
+def unit_help(quantity: str) -> str:
+    """The unit of a quantity (an attribute of :class:`ActuatorKind`: ``"stiffness"``,
+    ``"force"``, ...) in both kinds, for a help text written before the actuator's kind is
+    known: ``unit_help("stiffness")`` is ``"N/m (N m/rad for a rotary joint)"``."""
+    return f"{getattr(LINEAR, quantity)} ({getattr(ROTARY, quantity)} for a rotary joint)"
+
+
+__all__ = ["KINDS", "LINEAR", "PARAMETERS", "ROTARY", "ActuatorKind", "kind_named",
+           "unit_help"]

@@ -279,6 +279,30 @@ def test_gains_help(capsys: pytest.CaptureFixture[str]) -> None:
     assert "sea-codegen gains --params simulation --k-des 2k --P 4000 --D 60" in out
 
 
+@pytest.mark.parametrize("command", ["tune", "simulate", "impedance", "robustness"])
+def test_help_speaks_both_kinds_units(command: str) -> None:
+    """The options are parsed before the actuator's kind is known: an option's help with a
+    unit gives the rotary joint's beside the linear one (issue 28), and no linear unit
+    alone (the external force's [N] is followed by the torque's [N m])."""
+    import argparse
+
+    from sea_codegen.cli import build_parser
+
+    sub = next(a for a in build_parser()._actions if isinstance(a, argparse._SubParsersAction))
+    helps = " ".join(" ".join(str(a.help).split()) for a in sub.choices[command]._actions)
+    assert "N/m (N m/rad for a rotary joint)" in helps
+    if command != "robustness":
+        assert "N s/m (N m s/rad for a rotary joint)" in helps
+    if command in ("tune", "simulate"):
+        assert "[N (N m for a rotary joint)]" in helps
+        assert "[m (rad for a rotary joint)]" in helps
+    rest = helps.replace("f_ext(t) [N] (a rotary joint's torque tau_ext(t) [N m])", "")
+    rest = rest.replace("f_ext [N] (tau_ext [N m])", "").replace(
+        "x_lr [m] (a rotary joint's theta_lr [rad])", "")
+    for alone in ("[N]", "[m]", "[N/m]", "[N s/m]", "in N)", "in N/m and"):
+        assert alone not in rest, alone
+
+
 def test_derive_help(capsys: pytest.CaptureFixture[str]) -> None:
     assert main(["derive", "--help"]) == 0
     out = capsys.readouterr().out

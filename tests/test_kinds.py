@@ -6,7 +6,7 @@ import math
 
 import pytest
 
-from sea_codegen.kinds import KINDS, LINEAR, PARAMETERS, ROTARY, kind_named
+from sea_codegen.kinds import KINDS, LINEAR, PARAMETERS, ROTARY, kind_named, unit_help
 from sea_codegen.params import UNITS
 
 
@@ -67,3 +67,9 @@ def test_kinds_pickle_and_copy_to_themselves() -> None:
     # and through the dataclass helpers that copy every field (Table 2 rows compare so)
     assert copy.deepcopy(joint) == joint
     assert dataclasses.astuple(joint)[:5] == tuple(joint.as_dict().values())
+
+
+def test_unit_help_gives_both_kinds() -> None:
+    assert unit_help("stiffness") == "N/m (N m/rad for a rotary joint)"
+    assert unit_help("force") == "N (N m for a rotary joint)"
+    assert unit_help("position") == "m (rad for a rotary joint)"

@@ -18,7 +18,7 @@ import numpy as np
 import numpy.typing as npt
 
 from sea_codegen.errors import CliError
-from sea_codegen.kinds import LINEAR, ActuatorKind
+from sea_codegen.kinds import LINEAR, ActuatorKind, unit_help
 from sea_codegen.laws import Law
 from sea_codegen.sim import signals
 
@@ -36,17 +36,20 @@ DEFAULT_DURATION = 4.0
 """[s] of a run (4 s in Sec. 6)."""
 MIN_TICKS = 10
 """The fewest controller ticks a run may have (the identification fits three numbers)."""
-INPUT_HELP = ("the external force f_ext(t) [N]: chirp (the Sec. 6 chirp, 0.5-5.5 Hz over "
-              "2 s, rising on at the same 2.5 Hz/s after: 10.5 Hz at 4 s), step (a step at "
+INPUT_HELP = ("the external force f_ext(t) [N] (a rotary joint's torque tau_ext(t) [N m]): "
+              "chirp (the Sec. 6 chirp, 0.5-5.5 Hz over 2 s, rising on at the same 2.5 Hz/s "
+              "after: 10.5 Hz at 4 s), step (a step at "
               f"t = {STEP_TIME:g} s), sine:F_HZ "
-              "(e.g. sine:2), FILE.csv with columns t [s] and f_ext [N] (linearly "
+              "(e.g. sine:2), FILE.csv with columns t [s] and f_ext [N] (tau_ext [N m]) "
+              "(linearly "
               "interpolated, 0 outside), or none (a free load; with --excite-u); default "
               "chirp")
 INPUT_HINT = ("write chirp, step, sine:F_HZ (e.g. sine:2), none or a CSV file with columns "
                "t, f_ext")
 EXCITE_HELP = ("a known motor force added to the controller's output, logged in u (an "
                "identification run, docs/identification.md): multisine:RMS,F0-F1 (random "
-               "phases from --seed, lines F0..F1 Hz spaced 1/duration, RMS in N) or "
+               "phases from --seed, lines F0..F1 Hz spaced 1/duration, RMS in "
+               f"{unit_help('force')}) or "
                "chirp:AMPLITUDE,F0-F1 (one logarithmic sweep F0 -> F1 Hz over the run); "
                "e.g. multisine:5,0.5-50")
 

@@ -11,7 +11,7 @@ import numpy as np
 
 from sea_codegen.cli.inputs import InputSpec, read_force_csv
 from sea_codegen.errors import CliError, SimulationError
-from sea_codegen.kinds import LINEAR, ActuatorKind
+from sea_codegen.kinds import LINEAR, ActuatorKind, unit_help
 
 if TYPE_CHECKING:
     from collections.abc import Callable
@@ -34,14 +34,16 @@ REFERENCE_HELP = ("the load-position reference x_lr(t) the controller renders it
                   "around (the step's r: x_lr and its derivatives): chirp (Sec. 7: 0.2-3 Hz "
                   "over the run, default 10 s), step (a minimum-jerk move at "
                   f"t = {REF_STEP_TIME:g} s over {REF_STEP_RISE:g} s), sine:F_HZ, or FILE.csv "
-                  "with columns t [s] and x_lr [m] (a quintic spline; the file must be "
+                  "with columns t [s] and x_lr [m] (a rotary joint's theta_lr [rad]) (a "
+                  "quintic spline; the file must be "
                   "smooth; x_lr holds its last value after it); amplitude --ref-amplitude; "
                   "chirp and sine fade in over 0.5 s; with a reference --input defaults to "
                   "none")
 REFERENCE_HINT = ("write chirp, step, sine:F_HZ (e.g. sine:1) or a CSV file with columns "
                    "t, x_lr")
-ENVIRONMENT_HELP = ("a spring-damper between the load and the ground, K_ENV,B_ENV in N/m "
-                    "and N s/m (Sec. 7's soft environment: 1000,5): the load presses on it "
+ENVIRONMENT_HELP = ("a spring-damper between the load and the ground, K_ENV,B_ENV in "
+                    f"{unit_help('stiffness')} and {unit_help('damping')} (Sec. 7's soft "
+                    "environment: 1000,5): the load presses on it "
                     "and f_ext is the contact force (plus --input)")
 
 

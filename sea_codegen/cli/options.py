@@ -27,7 +27,7 @@ from sea_codegen.cli.types import (
     parse_stiffness,
 )
 from sea_codegen.errors import CliError
-from sea_codegen.kinds import LINEAR, ActuatorKind
+from sea_codegen.kinds import LINEAR, ActuatorKind, unit_help
 from sea_codegen.laws import BIC, LAW_NAMES, Law, law_named, seff_law
 from sea_codegen.params import SeaParams, preset_names
 
@@ -37,13 +37,14 @@ if TYPE_CHECKING:  # the design (SymPy, SciPy) loads when a command runs, not fo
 
 PROG = "sea-codegen"
 
+
 STIFFNESS_HELP = (
-    "in N/m (e.g. 7716), or a multiple of the spring stiffness k of --params written "
-    "like 2k, 0.5k or k (2k means 2 x k, NOT 2000 N/m)"
+    f"in {unit_help('stiffness')} (e.g. 7716), or a multiple of the spring stiffness k of "
+    "--params written like 2k, 0.5k or k (2k means 2 x k, NOT 2000 N/m)"
 )
 DAMPING_HELP = (
-    "in N s/m (e.g. 9.866), or a multiple of the load damping B_l of --params written "
-    "like 2Bl, 0.5Bl or Bl"
+    f"in {unit_help('damping')} (e.g. 9.866), or a multiple of the load damping B_l of "
+    "--params written like 2Bl, 0.5Bl or Bl"
 )
 
 
@@ -323,16 +324,16 @@ def add_controller_options(parser: argparse.ArgumentParser, law: bool = True,
                         f"bic, bic-af), {DAMPING_HELP}")
     if tuning:
         parser.add_argument("--P", metavar="P", type=parse_real, default=None,
-                            help="motor-mode tuning P [N/m] (BIC: Lambda_P = P/k); with "
-                            "--D; default: the design's")
+                            help=f"motor-mode tuning P [{unit_help('stiffness')}] (BIC: "
+                            "Lambda_P = P/k); with --D; default: the design's")
         parser.add_argument("--D", metavar="D", type=parse_real, default=None,
-                            help="motor-mode tuning D [N s/m] (BIC: Lambda_D = D/k [s]); "
-                            "with --P")
+                            help=f"motor-mode tuning D [{unit_help('damping')}] (BIC: "
+                            "Lambda_D = D/k [s]); with --P")
     if u_max:
         parser.add_argument("--u-max", metavar="N", type=parse_force_limit, default=None,
-                            help="the drive's force limit [N] the step saturates u at (or "
-                            "none); overrides the design's u_max, and goes into the design "
-                            "and sea_design.h")
+                            help=f"the drive's force (torque) limit [{unit_help('force')}] "
+                            "the step saturates u at (or none); overrides the design's "
+                            "u_max, and goes into the design and sea_design.h")
 
 
 K_DES_RATIO = 100.0

@@ -29,7 +29,7 @@ from sea_codegen.cli.types import (
     parse_tolerance,
 )
 from sea_codegen.errors import CliError
-from sea_codegen.kinds import LINEAR, ActuatorKind
+from sea_codegen.kinds import LINEAR, ActuatorKind, unit_help
 from sea_codegen.laws import SEFF_SPRING
 
 FAMILY_NAMES = ("paper", "paper+noise", "paper+gains", "paper+noise+gains",
@@ -84,7 +84,8 @@ def register(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
         epilog=EPILOG, formatter_class=argparse.RawDescriptionHelpFormatter)
     add_design_options(p, params_default=None)
     p.add_argument("--k-des", metavar="K", type=parse_stiffness, required=True,
-                   help="desired stiffness: N/m or a multiple of k (2k, 0.5k)")
+                   help=f"desired stiffness: {unit_help('stiffness')} or a multiple of k "
+                   "(2k, 0.5k)")
     p.add_argument("--family", choices=FAMILY_NAMES, default="paper+gains",
                    help="design family searched (default: paper+gains, the best with the "
                    "paper's sensors; paper: P, D only)")

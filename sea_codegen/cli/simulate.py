@@ -61,6 +61,7 @@ from sea_codegen.cli.types import (
     parse_reference,
 )
 from sea_codegen.errors import CliError, ParameterError
+from sea_codegen.kinds import unit_help
 
 if TYPE_CHECKING:
     from collections.abc import Callable
@@ -84,6 +85,8 @@ against k_des, b_des (B_l for a pure spring) and M_l, whether the run is stable,
 and peak motor force u [N], and the design used. Without P and D (options or the design's
 [controller]) the default tuning picks them (sea_codegen.analysis.tuning.tuned_design).
 An unstable loop, BIC above k and seff-voigt without b_des are refused (exit code 2).
+A rotary joint ([sea] kind = "rotary") is reported in its own names and units: k
+[N m/rad], b [N m s/rad], J [kg m^2], tau_ext [N m], theta_l [rad].
 
 --csv writes the traces at the controller ticks (header 't [s],f_ext [N],x_m [m],x_l [m],
 xdot_l [m/s],u [N],x_m_enc [m],a_l [m/s^2],f_ext_hat [N]'; BIC / BIC-AF: x_l_enc [m]
@@ -159,7 +162,8 @@ def register(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
     p.add_argument("--input", metavar="chirp|step|sine:F_HZ|FILE.csv", type=parse_input,
                    default=None, help=INPUT_HELP)
     p.add_argument("--amplitude", metavar="N", type=parse_amplitude, default=None,
-                   help="force amplitude [N] of the chirp, step or sine (default 5)")
+                   help=f"force (torque) amplitude [{unit_help('force')}] of the chirp, "
+                   "step or sine (default 5)")
     p.add_argument("--duration", metavar="S", type=parse_duration, default=None,
                    help="length of the run [s] (default 4)")
     p.add_argument("--excite-u", metavar="multisine:RMS,F0-F1|chirp:A,F0-F1",
@@ -167,7 +171,8 @@ def register(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
     p.add_argument("--reference", metavar="chirp|step|sine:F_HZ|FILE.csv",
                    type=parse_reference, default=None, help=REFERENCE_HELP)
     p.add_argument("--ref-amplitude", metavar="M", type=parse_ref_amplitude, default=None,
-                   help="amplitude [m] of the reference chirp, step or sine (default 0.003)")
+                   help=f"amplitude [{unit_help('position')}] of the reference chirp, step "
+                   "or sine (default 0.003)")
     p.add_argument("--environment", metavar="K_ENV,B_ENV", type=parse_environment,
                    default=None, help=ENVIRONMENT_HELP)
     add_seed(p)

@@ -31,6 +31,7 @@ from sea_codegen.cli.types import (
     parse_uncertainty,
 )
 from sea_codegen.errors import CliError
+from sea_codegen.kinds import unit_help
 
 if TYPE_CHECKING:
     from collections.abc import Callable
@@ -91,9 +92,11 @@ def register(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
     p.add_argument("--no-passive", dest="passive", action="store_false",
                    help="do not require passivity (Re I >= 0 up to Nyquist)")
     p.add_argument("--u-noise-max", metavar="N", type=parse_budget, default=None,
-                   help="budget of the RMS motor force from the sensor noises [N]")
+                   help="budget of the RMS motor force (torque) from the sensor noises "
+                   f"[{unit_help('force')}]")
     p.add_argument("--x-noise-max", metavar="M", type=parse_budget, default=None,
-                   help="limit of the load's noise-driven jitter, RMS position [m]")
+                   help="limit of the load's noise-driven jitter, RMS position "
+                   f"[{unit_help('position')}]")
     p.add_argument("--rho-max", metavar="R", type=parse_radius, default=None,
                    help="largest spectral radius accepted, in (0, 1) (default: every mode "
                    "decays at least half as fast as the target's own load mode)")
