@@ -10,9 +10,9 @@ from typing import Any
 
 AUGMENTED_NAMES: dict[tuple[int, str, str], tuple[tuple[str, ...], ...]] = {(0, 'delta', 'input'): (('xdot_m', 'x_m', 'xdot_l', 'x_l', 'f_ext'), ('f_m', 'a_g'), ('x_m_enc', 'delta_a'), ('w_p', 'w_g', 'w_ext'), ('v_m', 'v_delta')), (0, 'delta', 'none'): (('xdot_m', 'x_m', 'xdot_l', 'x_l', 'f_ext'), ('f_m',), ('x_m_enc', 'delta_a'), ('w_p', 'w_ext'), ('v_m', 'v_delta')), (0, 'load', 'input'): (('xdot_m', 'x_m', 'xdot_l', 'x_l', 'f_ext'), ('f_m', 'a_g'), ('x_m_enc', 'a_l'), ('w_p', 'w_g', 'w_ext'), ('v_m', 'v_al')), (0, 'load', 'state'): (('xdot_m', 'x_m', 'xdot_l', 'x_l', 'f_ext', 'a_g'), ('f_m',), ('x_m_enc', 'a_l'), ('w_p', 'w_g', 'w_ext'), ('v_m', 'v_al')), (0, 'load', 'none'): (('xdot_m', 'x_m', 'xdot_l', 'x_l', 'f_ext'), ('f_m',), ('x_m_enc', 'a_l'), ('w_p', 'w_ext'), ('v_m', 'v_al')), (1, 'delta', 'input'): (('xdot_m', 'x_m', 'xdot_l', 'x_l', 'f_ext', 'fdot_ext'), ('f_m', 'a_g'), ('x_m_enc', 'delta_a'), ('w_p', 'w_g', 'w_ext'), ('v_m', 'v_delta')), (1, 'delta', 'none'): (('xdot_m', 'x_m', 'xdot_l', 'x_l', 'f_ext', 'fdot_ext'), ('f_m',), ('x_m_enc', 'delta_a'), ('w_p', 'w_ext'), ('v_m', 'v_delta')), (1, 'load', 'input'): (('xdot_m', 'x_m', 'xdot_l', 'x_l', 'f_ext', 'fdot_ext'), ('f_m', 'a_g'), ('x_m_enc', 'a_l'), ('w_p', 'w_g', 'w_ext'), ('v_m', 'v_al')), (1, 'load', 'none'): (('xdot_m', 'x_m', 'xdot_l', 'x_l', 'f_ext', 'fdot_ext'), ('f_m',), ('x_m_enc', 'a_l'), ('w_p', 'w_ext'), ('v_m', 'v_al'))}
 """(force_order, accelerometer, gravity) -> the names of the state, inputs, outputs, process noise and measurement noise."""
-MEASUREMENT_NAMES: dict[tuple[int, str, str], tuple[tuple[str, ...], ...]] = {(0, 'delta', 'input'): (('motor_encoder', 'load_accel', 'load_encoder', 'spring_torque'), ('x_m_enc', 'delta_a', 'x_l_enc', 'tau_s'), ('v_m', 'v_delta', 'v_l', 'v_s')), (0, 'delta', 'none'): (('motor_encoder', 'load_accel', 'load_encoder', 'spring_torque'), ('x_m_enc', 'delta_a', 'x_l_enc', 'tau_s'), ('v_m', 'v_delta', 'v_l', 'v_s')), (0, 'load', 'input'): (('motor_encoder', 'load_accel', 'load_encoder', 'spring_torque'), ('x_m_enc', 'a_l', 'x_l_enc', 'tau_s'), ('v_m', 'v_al', 'v_l', 'v_s')), (0, 'load', 'state'): (('motor_encoder', 'load_accel', 'load_encoder', 'spring_torque'), ('x_m_enc', 'a_l', 'x_l_enc', 'tau_s'), ('v_m', 'v_al', 'v_l', 'v_s')), (0, 'load', 'none'): (('motor_encoder', 'load_accel', 'load_encoder', 'spring_torque'), ('x_m_enc', 'a_l', 'x_l_enc', 'tau_s'), ('v_m', 'v_al', 'v_l', 'v_s')), (1, 'delta', 'input'): (('motor_encoder', 'load_accel', 'load_encoder', 'spring_torque'), ('x_m_enc', 'delta_a', 'x_l_enc', 'tau_s'), ('v_m', 'v_delta', 'v_l', 'v_s')), (1, 'delta', 'none'): (('motor_encoder', 'load_accel', 'load_encoder', 'spring_torque'), ('x_m_enc', 'delta_a', 'x_l_enc', 'tau_s'), ('v_m', 'v_delta', 'v_l', 'v_s')), (1, 'load', 'input'): (('motor_encoder', 'load_accel', 'load_encoder', 'spring_torque'), ('x_m_enc', 'a_l', 'x_l_enc', 'tau_s'), ('v_m', 'v_al', 'v_l', 'v_s')), (1, 'load', 'none'): (('motor_encoder', 'load_accel', 'load_encoder', 'spring_torque'), ('x_m_enc', 'a_l', 'x_l_enc', 'tau_s'), ('v_m', 'v_al', 'v_l', 'v_s'))}
+MEASUREMENT_NAMES: dict[tuple[int, str, str], tuple[tuple[str, ...], ...]] = {(0, 'delta', 'input'): (('motor_encoder', 'load_accel', 'load_encoder', 'spring_torque', 'load_gyro'), ('x_m_enc', 'delta_a', 'x_l_enc', 'tau_s', 'xdot_l_gyro'), ('v_m', 'v_delta', 'v_l', 'v_s', 'v_w')), (0, 'delta', 'none'): (('motor_encoder', 'load_accel', 'load_encoder', 'spring_torque', 'load_gyro'), ('x_m_enc', 'delta_a', 'x_l_enc', 'tau_s', 'xdot_l_gyro'), ('v_m', 'v_delta', 'v_l', 'v_s', 'v_w')), (0, 'load', 'input'): (('motor_encoder', 'load_accel', 'load_encoder', 'spring_torque', 'load_gyro'), ('x_m_enc', 'a_l', 'x_l_enc', 'tau_s', 'xdot_l_gyro'), ('v_m', 'v_al', 'v_l', 'v_s', 'v_w')), (0, 'load', 'state'): (('motor_encoder', 'load_accel', 'load_encoder', 'spring_torque', 'load_gyro'), ('x_m_enc', 'a_l', 'x_l_enc', 'tau_s', 'xdot_l_gyro'), ('v_m', 'v_al', 'v_l', 'v_s', 'v_w')), (0, 'load', 'none'): (('motor_encoder', 'load_accel', 'load_encoder', 'spring_torque', 'load_gyro'), ('x_m_enc', 'a_l', 'x_l_enc', 'tau_s', 'xdot_l_gyro'), ('v_m', 'v_al', 'v_l', 'v_s', 'v_w')), (1, 'delta', 'input'): (('motor_encoder', 'load_accel', 'load_encoder', 'spring_torque', 'load_gyro'), ('x_m_enc', 'delta_a', 'x_l_enc', 'tau_s', 'xdot_l_gyro'), ('v_m', 'v_delta', 'v_l', 'v_s', 'v_w')), (1, 'delta', 'none'): (('motor_encoder', 'load_accel', 'load_encoder', 'spring_torque', 'load_gyro'), ('x_m_enc', 'delta_a', 'x_l_enc', 'tau_s', 'xdot_l_gyro'), ('v_m', 'v_delta', 'v_l', 'v_s', 'v_w')), (1, 'load', 'input'): (('motor_encoder', 'load_accel', 'load_encoder', 'spring_torque', 'load_gyro'), ('x_m_enc', 'a_l', 'x_l_enc', 'tau_s', 'xdot_l_gyro'), ('v_m', 'v_al', 'v_l', 'v_s', 'v_w')), (1, 'load', 'none'): (('motor_encoder', 'load_accel', 'load_encoder', 'spring_torque', 'load_gyro'), ('x_m_enc', 'a_l', 'x_l_enc', 'tau_s', 'xdot_l_gyro'), ('v_m', 'v_al', 'v_l', 'v_s', 'v_w'))}
 """(force_order, accelerometer, gravity) -> the sensors of the rows of ``measurement_*``, their outputs and their measurement noises."""
-UNOBSERVABLE: dict[tuple[str, ...], tuple[tuple[str, ...], ...]] = {('load_accel',): (('0', '1', '0', '1', '0'), ('-1/(B_l + B_m)', 'B_m/(k*(B_l + B_m))', '-1/(B_l + B_m)', '0', '1')), ('spring_torque',): (('0', '1', '0', '1', '0'),), ('load_accel', 'spring_torque'): (('0', '1', '0', '1', '0'),)}
+UNOBSERVABLE: dict[tuple[str, ...], tuple[tuple[str, ...], ...]] = {('load_accel',): (('0', '1', '0', '1', '0'), ('-1/(B_l + B_m)', 'B_m/(k*(B_l + B_m))', '-1/(B_l + B_m)', '0', '1')), ('spring_torque',): (('0', '1', '0', '1', '0'),), ('load_gyro',): (('0', '1', '0', '1', '0'),), ('load_accel', 'spring_torque'): (('0', '1', '0', '1', '0'),), ('load_accel', 'load_gyro'): (('0', '1', '0', '1', '0'),), ('spring_torque', 'load_gyro'): (('0', '1', '0', '1', '0'),), ('load_accel', 'spring_torque', 'load_gyro'): (('0', '1', '0', '1', '0'),)}
 """Sensor sets that cannot see the whole state (the load accelerometer, no gravity, force model (7)) -> a basis of the states they miss (:func:`sea_codegen.model.unobservable_directions`, one entry per state)."""
 
 
@@ -131,72 +131,72 @@ def augmented_1_load_none(M_m: float, B_m: float, M_l: float, B_l: float, k: flo
 def measurement_0_delta_input(M_m: float, B_m: float, M_l: float, B_l: float, k: float) -> tuple[list[list[float]], ...]:
     """``C, D`` rows of every sensor (``MEASUREMENT_NAMES``) of :func:`sea_codegen.model.augmented_model`(0, 'delta', 'input')."""
     return (
-        [[0, 1, 0, 0, 0], [0, k / M_l, -B_l / M_l, -k / M_l, -1 / M_l], [0, 0, 0, 1, 0], [0, k, 0, -k, 0]],
-        [[0, 0], [0, -1], [0, 0], [0, 0]],
+        [[0, 1, 0, 0, 0], [0, k / M_l, -B_l / M_l, -k / M_l, -1 / M_l], [0, 0, 0, 1, 0], [0, k, 0, -k, 0], [0, 0, 1, 0, 0]],
+        [[0, 0], [0, -1], [0, 0], [0, 0], [0, 0]],
     )
 
 
 def measurement_0_delta_none(M_m: float, B_m: float, M_l: float, B_l: float, k: float) -> tuple[list[list[float]], ...]:
     """``C, D`` rows of every sensor (``MEASUREMENT_NAMES``) of :func:`sea_codegen.model.augmented_model`(0, 'delta', 'none')."""
     return (
-        [[0, 1, 0, 0, 0], [0, k / M_l, -B_l / M_l, -k / M_l, -1 / M_l], [0, 0, 0, 1, 0], [0, k, 0, -k, 0]],
-        [[0], [0], [0], [0]],
+        [[0, 1, 0, 0, 0], [0, k / M_l, -B_l / M_l, -k / M_l, -1 / M_l], [0, 0, 0, 1, 0], [0, k, 0, -k, 0], [0, 0, 1, 0, 0]],
+        [[0], [0], [0], [0], [0]],
     )
 
 
 def measurement_0_load_input(M_m: float, B_m: float, M_l: float, B_l: float, k: float) -> tuple[list[list[float]], ...]:
     """``C, D`` rows of every sensor (``MEASUREMENT_NAMES``) of :func:`sea_codegen.model.augmented_model`(0, 'load', 'input')."""
     return (
-        [[0, 1, 0, 0, 0], [0, k / M_l, -B_l / M_l, -k / M_l, -1 / M_l], [0, 0, 0, 1, 0], [0, k, 0, -k, 0]],
-        [[0, 0], [0, 0], [0, 0], [0, 0]],
+        [[0, 1, 0, 0, 0], [0, k / M_l, -B_l / M_l, -k / M_l, -1 / M_l], [0, 0, 0, 1, 0], [0, k, 0, -k, 0], [0, 0, 1, 0, 0]],
+        [[0, 0], [0, 0], [0, 0], [0, 0], [0, 0]],
     )
 
 
 def measurement_0_load_state(M_m: float, B_m: float, M_l: float, B_l: float, k: float) -> tuple[list[list[float]], ...]:
     """``C, D`` rows of every sensor (``MEASUREMENT_NAMES``) of :func:`sea_codegen.model.augmented_model`(0, 'load', 'state')."""
     return (
-        [[0, 1, 0, 0, 0, 0], [0, k / M_l, -B_l / M_l, -k / M_l, -1 / M_l, 0], [0, 0, 0, 1, 0, 0], [0, k, 0, -k, 0, 0]],
-        [[0], [0], [0], [0]],
+        [[0, 1, 0, 0, 0, 0], [0, k / M_l, -B_l / M_l, -k / M_l, -1 / M_l, 0], [0, 0, 0, 1, 0, 0], [0, k, 0, -k, 0, 0], [0, 0, 1, 0, 0, 0]],
+        [[0], [0], [0], [0], [0]],
     )
 
 
 def measurement_0_load_none(M_m: float, B_m: float, M_l: float, B_l: float, k: float) -> tuple[list[list[float]], ...]:
     """``C, D`` rows of every sensor (``MEASUREMENT_NAMES``) of :func:`sea_codegen.model.augmented_model`(0, 'load', 'none')."""
     return (
-        [[0, 1, 0, 0, 0], [0, k / M_l, -B_l / M_l, -k / M_l, -1 / M_l], [0, 0, 0, 1, 0], [0, k, 0, -k, 0]],
-        [[0], [0], [0], [0]],
+        [[0, 1, 0, 0, 0], [0, k / M_l, -B_l / M_l, -k / M_l, -1 / M_l], [0, 0, 0, 1, 0], [0, k, 0, -k, 0], [0, 0, 1, 0, 0]],
+        [[0], [0], [0], [0], [0]],
     )
 
 
 def measurement_1_delta_input(M_m: float, B_m: float, M_l: float, B_l: float, k: float) -> tuple[list[list[float]], ...]:
     """``C, D`` rows of every sensor (``MEASUREMENT_NAMES``) of :func:`sea_codegen.model.augmented_model`(1, 'delta', 'input')."""
     return (
-        [[0, 1, 0, 0, 0, 0], [0, k / M_l, -B_l / M_l, -k / M_l, -1 / M_l, 0], [0, 0, 0, 1, 0, 0], [0, k, 0, -k, 0, 0]],
-        [[0, 0], [0, -1], [0, 0], [0, 0]],
+        [[0, 1, 0, 0, 0, 0], [0, k / M_l, -B_l / M_l, -k / M_l, -1 / M_l, 0], [0, 0, 0, 1, 0, 0], [0, k, 0, -k, 0, 0], [0, 0, 1, 0, 0, 0]],
+        [[0, 0], [0, -1], [0, 0], [0, 0], [0, 0]],
     )
 
 
 def measurement_1_delta_none(M_m: float, B_m: float, M_l: float, B_l: float, k: float) -> tuple[list[list[float]], ...]:
     """``C, D`` rows of every sensor (``MEASUREMENT_NAMES``) of :func:`sea_codegen.model.augmented_model`(1, 'delta', 'none')."""
     return (
-        [[0, 1, 0, 0, 0, 0], [0, k / M_l, -B_l / M_l, -k / M_l, -1 / M_l, 0], [0, 0, 0, 1, 0, 0], [0, k, 0, -k, 0, 0]],
-        [[0], [0], [0], [0]],
+        [[0, 1, 0, 0, 0, 0], [0, k / M_l, -B_l / M_l, -k / M_l, -1 / M_l, 0], [0, 0, 0, 1, 0, 0], [0, k, 0, -k, 0, 0], [0, 0, 1, 0, 0, 0]],
+        [[0], [0], [0], [0], [0]],
     )
 
 
 def measurement_1_load_input(M_m: float, B_m: float, M_l: float, B_l: float, k: float) -> tuple[list[list[float]], ...]:
     """``C, D`` rows of every sensor (``MEASUREMENT_NAMES``) of :func:`sea_codegen.model.augmented_model`(1, 'load', 'input')."""
     return (
-        [[0, 1, 0, 0, 0, 0], [0, k / M_l, -B_l / M_l, -k / M_l, -1 / M_l, 0], [0, 0, 0, 1, 0, 0], [0, k, 0, -k, 0, 0]],
-        [[0, 0], [0, 0], [0, 0], [0, 0]],
+        [[0, 1, 0, 0, 0, 0], [0, k / M_l, -B_l / M_l, -k / M_l, -1 / M_l, 0], [0, 0, 0, 1, 0, 0], [0, k, 0, -k, 0, 0], [0, 0, 1, 0, 0, 0]],
+        [[0, 0], [0, 0], [0, 0], [0, 0], [0, 0]],
     )
 
 
 def measurement_1_load_none(M_m: float, B_m: float, M_l: float, B_l: float, k: float) -> tuple[list[list[float]], ...]:
     """``C, D`` rows of every sensor (``MEASUREMENT_NAMES``) of :func:`sea_codegen.model.augmented_model`(1, 'load', 'none')."""
     return (
-        [[0, 1, 0, 0, 0, 0], [0, k / M_l, -B_l / M_l, -k / M_l, -1 / M_l, 0], [0, 0, 0, 1, 0, 0], [0, k, 0, -k, 0, 0]],
-        [[0], [0], [0], [0]],
+        [[0, 1, 0, 0, 0, 0], [0, k / M_l, -B_l / M_l, -k / M_l, -1 / M_l, 0], [0, 0, 0, 1, 0, 0], [0, k, 0, -k, 0, 0], [0, 0, 1, 0, 0, 0]],
+        [[0], [0], [0], [0], [0]],
     )
 
 
