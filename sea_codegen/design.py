@@ -68,6 +68,10 @@ DEFAULT_TORQUE_VARIANCE: Final = 2.5e-3
 """Spring torque (force) sensor noise variance [N²]: σ = 0.05 N, 1 % of the 5 N chirp of
 Sec. 6 (a strain-gauge sensor's noise, docs/sensors.md; written as the decimal the design
 file holds)."""
+DEFAULT_GYRO_VARIANCE: Final = 4e-6
+"""Load gyroscope noise variance [(rad/s)²; m²/s² for a linear actuator's velocity
+sensor]: σ = 2 mrad/s (0.11 °/s), a MEMS gyroscope's 0.005 °/s/√Hz over the 500 Hz of a
+1 kHz sample (docs/sensors.md)."""
 DEFAULT_MOTOR_FORCE_PSD: Final = _SIGMA_MOTOR_FORCE**2 * _T_REF
 """Default PSD of w_p [N² s] (1e-5)."""
 DEFAULT_GRAVITY_PSD: Final = _SIGMA_GRAVITY**2 * _T_REF
@@ -120,6 +124,10 @@ class NoiseSpec:
     torque_variance : float
         Variance of the spring torque (force) sensor's noise [N²], >= 0 (the
         ``spring_torque`` sensor). Default :data:`DEFAULT_TORQUE_VARIANCE`.
+    gyro_variance : float
+        Variance of the load gyroscope's noise [m²/s²; a rotary joint's (rad/s)²], >= 0
+        (the ``load_gyro`` sensor). Default :data:`DEFAULT_GYRO_VARIANCE`. Its bias is not
+        estimated (docs/sensors.md measures what it costs).
 
     Raises
     ------
@@ -138,6 +146,7 @@ class NoiseSpec:
     sensors: SensorSet = PAPER_SENSORS
     load_encoder_step: float = DEFAULT_ENCODER_STEP
     torque_variance: float = DEFAULT_TORQUE_VARIANCE
+    gyro_variance: float = DEFAULT_GYRO_VARIANCE
 
     def __post_init__(self) -> None:
         if not isinstance(self.sensors, SensorSet):

@@ -29,6 +29,7 @@ place.
     force_psd = 29.86         # [N^2/s] (order-0 force model) or [N^2/s^3] (Voigt)
     # load_encoder_step = 1e-7  # [m]   (load_encoder)
     # torque_variance = 0.0025  # [N^2] (spring_torque)
+    # gyro_variance = 4e-6      # [(m/s)^2] (load_gyro; a rotary joint's (rad/s)^2)
 
     [sampling]       # optional
     Ts = 0.001                # [s]
@@ -222,6 +223,7 @@ def units(kind: ActuatorKind = LINEAR) -> dict[str, str]:
         "u_max": k.force, "cutoff_hz": "Hz", "velocity_gain": k.damping,
         "encoder_step": k.position, "load_encoder_step": k.position,
         "accel_variance": f"{k.position}^2/s^4", "torque_variance": f2,
+        "gyro_variance": f"({k.velocity})^2",
         "support_accel_variance": f"{k.position}^2/s^4", "motor_force_psd": f"{f2} s",
         "gravity_psd": f"({k.acceleration})^2 s",
         "force_psd": f"{f2}/s (order 0) or {f2}/s^3 (Voigt)", "Ts": "s",
@@ -268,7 +270,7 @@ def _estimator_lines(noise: NoiseSpec, unit_of: dict[str, str] = UNITS) -> list[
         value = getattr(noise, f.name)
         if f.name == "sensors" or value is None:
             continue
-        optional = f.name in ("load_encoder_step", "torque_variance")
+        optional = f.name in ("load_encoder_step", "torque_variance", "gyro_variance")
         if optional and f.name not in held and value == _NOISE_DEFAULTS[f.name]:
             continue
         lines.append(_line(f.name, value, unit_of))

@@ -198,7 +198,7 @@ _ROTARY_NAMES: tuple[tuple[str, str], ...] = tuple({
     "M_m": "J_m", "B_m": "b_m", "M_l": "J_l", "B_l": "b_l",
     "x_m": "theta_m", "x_l": "theta_l", "xdot_m": "omega_m", "xdot_l": "omega_l",
     "xddot_l": "alpha_l", "a_l": "alpha_l", "a_r": "alpha_r",
-    "x_m_enc": "theta_m_enc", "x_l_enc": "theta_l_enc",
+    "x_m_enc": "theta_m_enc", "x_l_enc": "theta_l_enc", "xdot_l_gyro": "omega_l_gyro",
     "f_ext": "tau_ext", "fdot_ext": "taudot_ext", "f_ext_hat": "tau_ext_hat",
     "f_m": "tau_m", "f_s": "tau_s",
     "x_lr": "theta_lr", "xdot_lr": "omega_lr", "xddot_lr": "alpha_lr",

@@ -328,12 +328,13 @@ def sensor_outputs(acc_l: sp.Expr, accelerometer: str, gravity: str,
     """What each sensor of ``sensors`` reads (noise-free), its ``y`` name and its noise's
     name: the motor encoder :math:`x_m`; the load accelerometer :math:`\\Delta a` (5) or
     :math:`a_l = \\ddot x_l + a_g` (4) with ``acc_l`` the load acceleration of (1); the
-    load encoder :math:`x_l`; the spring torque sensor :math:`f_s` (:func:`spring_force`)."""
+    load encoder :math:`x_l`; the spring torque sensor :math:`f_s` (:func:`spring_force`);
+    the load gyroscope :math:`\\dot x_l` (a rotary joint's :math:`\\dot\\theta_l`)."""
     load_acc = acc_l if accelerometer == "delta" else acc_l + a_g
     if gravity == "none":
         load_acc = load_acc.subs(a_g, 0)
     reads = {"motor_encoder": xm, "load_accel": sp.expand(load_acc), "load_encoder": xl,
-             "spring_torque": spring_force()}
+             "spring_torque": spring_force(), "load_gyro": xl_d}
     y, outputs, noises = [], [], []
     for name in sensors:
         s = sensor_named(name)

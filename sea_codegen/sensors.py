@@ -1,24 +1,29 @@
 """The sensors an SEA carries, and the set of them a design's Kalman filter reads (issue 27).
 
-A sensor is one entry of the measurement vector ``y`` of the SEFF step. Four are known
+A sensor is one entry of the measurement vector ``y`` of the SEFF step. Five are known
 (:data:`SENSORS`, in the order they take in ``y``; what each reads is derived in
 :func:`sea_codegen.model.sensor_outputs`):
 
-=================  ============  =====  ===========================  =====================
-name               ``y`` entry   unit   what it reads                its noise setting
-=================  ============  =====  ===========================  =====================
-``motor_encoder``  ``x_m_enc``   m      the motor position x_m       ``encoder_step``
-``load_accel``     ``a_l``       m/s²   the load acceleration (4)    ``accel_variance``
-``load_encoder``   ``x_l_enc``   m      the load position x_l        ``load_encoder_step``
-``spring_torque``  ``tau_s``     N      the spring force k(x_m-x_l)  ``torque_variance``
-=================  ============  =====  ===========================  =====================
+=================  ===============  ====  ===========================  =====================
+name               ``y`` entry      unit  what it reads                its noise setting
+=================  ===============  ====  ===========================  =====================
+``motor_encoder``  ``x_m_enc``      m     the motor position x_m       ``encoder_step``
+``load_accel``     ``a_l``          m/s²  the load acceleration (4)    ``accel_variance``
+``load_encoder``   ``x_l_enc``      m     the load position x_l        ``load_encoder_step``
+``spring_torque``  ``tau_s``        N     the spring force k(x_m-x_l)  ``torque_variance``
+``load_gyro``      ``xdot_l_gyro``  m/s   the load velocity ẋ_l        ``gyro_variance``
+=================  ===============  ====  ===========================  =====================
 
 (the settings are fields of :class:`~sea_codegen.design.NoiseSpec`).
 An encoder's setting is its quantisation step ``q`` (variance ``q²/12``), the others' their
-noise variance. A rotary SEA reads the same with M → J, x → θ, f → τ (docs/sensors.md).
+noise variance. A rotary SEA reads the same with M → J, x → θ, f → τ (docs/sensors.md): its
+``load_gyro`` is a gyroscope on the link, θ̇_l [rad/s] (``omega_l_gyro``), and its
+``load_accel`` the angular acceleration θ̈_l [rad/s²] unless the design gives the
+accelerometer's mounting radius (:class:`AccelMount`: a MEMS accelerometer's tangential
+axis, r θ̈_l plus gravity, in m/s²).
 
 :class:`SensorSet` is the set, a validated value: it holds the motor encoder (every set
-does: the paper's estimator and every SEA read the motor's position) and any of the three
+does: the paper's estimator and every SEA read the motor's position) and any of the four
 others; :data:`PAPER_SENSORS` is the paper's (motor encoder + load accelerometer, Sec. 4),
 the default everywhere. A set without the motor encoder is refused, with the state the
 remaining sensors cannot see when there is one (derived in SymPy:
@@ -60,7 +65,8 @@ class Sensor:
     label : str
         In words, for messages and headers.
     quantity : str
-        What it reads: ``"position"``, ``"acceleration"`` or ``"force"`` (the attribute of
+        What it reads: ``"position"``, ``"velocity"``, ``"acceleration"`` or ``"force"``
+        (the attribute of
         an :class:`~sea_codegen.kinds.ActuatorKind` that gives its unit, ``unit`` being the
         linear one).
     """
@@ -88,6 +94,8 @@ SENSORS: tuple[Sensor, ...] = (
            "position"),
     Sensor("spring_torque", "tau_s", "N", "v_s", "torque_variance", False,
            "spring torque (force) sensor", "force"),
+    Sensor("load_gyro", "xdot_l_gyro", "m/s", "v_w", "gyro_variance", False,
+           "load gyroscope", "velocity"),
 )
 """The known sensors, in the order of their entries of ``y``."""
 SENSOR_NAMES: tuple[str, ...] = tuple(s.name for s in SENSORS)

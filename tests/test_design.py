@@ -34,13 +34,15 @@ def _random_design(rng: np.random.Generator) -> Design:
                       filter=str(rng.choice(["bilinear", "zoh"])),
                       bic_law=str(rng.choice(["ff_ref", "eq9", "ff_s"])))  # type: ignore[arg-type]
     sets = [("motor_encoder", "load_accel"), ("motor_encoder",),
-            ("spring_torque", "motor_encoder", "load_encoder")]
+            ("spring_torque", "motor_encoder", "load_encoder"),
+            ("load_gyro", "motor_encoder", "load_accel")]
     est = NoiseSpec(encoder_step=float(rng.uniform(1e-8, 1e-5)),
                     accel_variance=float(rng.uniform(1e-4, 1e-1)),
                     force_psd=float(rng.uniform(1, 100)) if rng.random() < 0.5 else None,
-                    sensors=sets[int(rng.integers(3))],
+                    sensors=sets[int(rng.integers(4))],
                     load_encoder_step=float(rng.choice([1e-7, rng.uniform(1e-8, 1e-5)])),
-                    torque_variance=float(rng.choice([0.0025, rng.uniform(1e-4, 1.0)])))
+                    torque_variance=float(rng.choice([0.0025, rng.uniform(1e-4, 1.0)])),
+                    gyro_variance=float(rng.choice([4e-6, rng.uniform(1e-7, 1e-3)])))
     Ts = float(rng.choice([1e-3, 5e-4, 2e-3 / 3]))
     hardware = Hardware()
     if rng.random() < 0.5:

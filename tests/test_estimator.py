@@ -325,14 +325,15 @@ def test_zero_accelerometer_variance_is_refused() -> None:
 SETS = [pytest.param(s, id="+".join(s)) for s in (
     ("motor_encoder",), ("motor_encoder", "load_encoder"), ("motor_encoder", "spring_torque"),
     ("motor_encoder", "load_accel", "load_encoder"),
-    ("motor_encoder", "load_accel", "load_encoder", "spring_torque"))]
+    ("motor_encoder", "load_accel", "load_encoder", "spring_torque"),
+    ("motor_encoder", "load_gyro"), ("motor_encoder", "load_accel", "load_gyro"))]
 
 
 @pytest.mark.parametrize(("fo", "acc", "grav"), VARIANTS)
 def test_every_sensors_rows_are_the_symbolic_ones(fo: Any, acc: Any, grav: Any) -> None:
     # issue 27: the rows of every sensor, derived in SymPy, evaluated by the generated
     # measurement_* of each variant; the paper's set gives the rows of (8) as before
-    names = ("motor_encoder", "load_accel", "load_encoder", "spring_torque")
+    names = ("motor_encoder", "load_accel", "load_encoder", "spring_torque", "load_gyro")
     am = m.augmented_model(fo, acc, grav, sensors=names)
     nm = est.numeric_model(PARAMS, fo, acc, grav, est.SensorSet(names))
     subs = m.param_subs(PARAMS.as_dict())
@@ -340,10 +341,12 @@ def test_every_sensors_rows_are_the_symbolic_ones(fo: Any, acc: Any, grav: Any) 
         np.testing.assert_allclose(getattr(nm, name), np.array(sym.subs(subs), dtype=float),
                                    rtol=1e-14)
     assert nm.outputs == am.outputs and nm.measurement_noise == am.measurement_noise
-    assert nm.outputs[2:] == ("x_l_enc", "tau_s")
+    assert nm.outputs[2:] == ("x_l_enc", "tau_s", "xdot_l_gyro")
     k = PARAMS.k
     np.testing.assert_array_equal(nm.C[2, :4], [0.0, 0.0, 0.0, 1.0])
     np.testing.assert_array_equal(nm.C[3, :4], [0.0, k, 0.0, -k])  # f_s = k (x_m - x_l)
+    np.testing.assert_array_equal(nm.C[4], np.eye(nm.A.shape[0])[2])  # the gyro: xdot_l
+    np.testing.assert_array_equal(nm.D[4], 0.0)
     paper = est.numeric_model(PARAMS, fo, acc, grav)
     np.testing.assert_array_equal(paper.C, nm.C[:2])
     np.testing.assert_array_equal(paper.A, nm.A)
@@ -355,7 +358,7 @@ def test_kalman_gain_of_each_set(sensors: tuple[str, ...], fo: Any) -> None:
     spec = est.NoiseSpec(sensors=sensors, load_encoder_step=3e-7, torque_variance=0.04)
     dm = est.discretize(est.numeric_model(PARAMS, fo, "load", "none", spec.sensors), TS, spec)
     q = {"motor_encoder": 1e-14 / 12, "load_accel": 0.006, "load_encoder": 9e-14 / 12,
-         "spring_torque": 0.04}
+         "spring_torque": 0.04, "load_gyro": 4e-6}
     np.testing.assert_allclose(np.diag(dm.R), [q[s] for s in spec.sensors.names], rtol=1e-15)
     kg = est.steady_state_kalman(dm)
     assert kg.M.shape == (len(dm.model.state), len(sensors))
@@ -375,7 +378,8 @@ def test_a_sensor_more_never_makes_the_estimate_worse() -> None:
 
     chain = [("motor_encoder",), ("motor_encoder", "load_accel"),
              ("motor_encoder", "load_accel", "load_encoder"),
-             ("motor_encoder", "load_accel", "load_encoder", "spring_torque")]
+             ("motor_encoder", "load_accel", "load_encoder", "spring_torque"),
+             ("motor_encoder", "load_accel", "load_encoder", "spring_torque", "load_gyro")]
     for fewer, more in itertools.pairwise(chain):
         a, b = post(fewer), post(more)
         d = 1.0 / np.sqrt(np.diag(a))
@@ -383,6 +387,10 @@ def test_a_sensor_more_never_makes_the_estimate_worse() -> None:
     # the load encoder sees x_l: its variance falls by orders of magnitude
     i = 3
     assert post(chain[2])[i, i] < 1e-3 * post(chain[1])[i, i]
+    # the gyroscope sees xdot_l: beside the motor encoder and the accelerometer its
+    # variance falls to 0.61 of it at the default 2 mrad/s
+    gyro = post(("motor_encoder", "load_accel", "load_gyro"))[2, 2]
+    assert gyro < 0.7 * post(chain[1])[2, 2]
 
 
 def test_zero_torque_variance_is_refused_naming_the_sensor() -> None:

@@ -38,9 +38,9 @@ def test_a_set_is_kept_in_the_order_of_y() -> None:
 def test_variances_follow_each_sensors_setting() -> None:
     s = SensorSet(SENSOR_NAMES)
     values = {"encoder_step": 2e-7, "accel_variance": 0.5, "load_encoder_step": 4e-7,
-              "torque_variance": 0.25}
-    assert s.variances(values) == [2e-7**2 / 12, 0.5, 4e-7**2 / 12, 0.25]
-    assert [x.quantised for x in SENSORS] == [True, False, True, False]
+              "torque_variance": 0.25, "gyro_variance": 3e-6}
+    assert s.variances(values) == [2e-7**2 / 12, 0.5, 4e-7**2 / 12, 0.25, 3e-6]
+    assert [x.quantised for x in SENSORS] == [True, False, True, False, False]
 
 
 @pytest.mark.parametrize(("names", "match"), [
@@ -69,9 +69,14 @@ def test_a_set_without_the_motor_encoder_is_refused_with_what_it_misses() -> Non
 
 
 def test_the_unobservable_sets_are_those_sympy_derives() -> None:
-    every = {names for r in range(1, 5) for names in itertools.combinations(SENSOR_NAMES, r)}
+    every = {names for r in range(1, len(SENSOR_NAMES) + 1)
+             for names in itertools.combinations(SENSOR_NAMES, r)}
+    # the gyroscope reads a velocity: with it, as with the accelerometer and the torque
+    # sensor, the common shift of both positions stays unseen
+    blind = ("load_accel", "spring_torque", "load_gyro")
     assert set(model_formulas.UNOBSERVABLE) == {
-        ("load_accel",), ("spring_torque",), ("load_accel", "spring_torque")}
+        names for r in range(1, 4) for names in itertools.combinations(blind, r)}
+    assert model_formulas.UNOBSERVABLE[("load_gyro",)] == (("0", "1", "0", "1", "0"),)
     assert set(model_formulas.UNOBSERVABLE) < every
     # each direction is one the sensors cannot see: O v = 0 (O the observability matrix)
     subs = m.param_subs(PARAMS.as_dict())

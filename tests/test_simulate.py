@@ -233,6 +233,26 @@ def test_the_simulated_sensors_follow_the_designs_set() -> None:
     assert paper.outputs == ("x_m_enc", "a_l") and paper.y.shape == (200, 2)
 
 
+def test_the_simulated_gyroscope_reads_the_load_velocity_with_its_bias() -> None:
+    """Issue 28: a set with the load gyroscope reads xdot_l plus white noise of its
+    variance and the truth's bias (Sensors.gyro_bias; the design's filter knows none)."""
+    import dataclasses
+
+    from sea_codegen.design import Controller, NoiseSpec
+
+    names = ("motor_encoder", "load_accel", "load_gyro")
+    d = Design(P, Controller("seff-spring", P.k, P=8000.0, D=80.0),
+               NoiseSpec(sensors=names, gyro_variance=1e-4))
+    s = Sensors.of(d)
+    assert (s.gyro_variance, s.gyro_bias) == (1e-4, 0.0)
+    biased = dataclasses.replace(s, gyro_bias=0.05)
+    res = sim.simulate(d, sim.Scenario(duration=2.0, sensors=biased), "numpy")
+    assert res.stable and res.outputs == ("x_m_enc", "a_l", "xdot_l_gyro")
+    noise = res.y[:, 2] - res.x[:, 2]
+    assert np.std(noise) == pytest.approx(0.01, rel=0.05)
+    assert np.mean(noise) == pytest.approx(0.05, abs=0.001)
+
+
 def test_a_set_without_generated_c_says_so(capsys: pytest.CaptureFixture[str]) -> None:
     from sea_codegen.design import Controller, NoiseSpec
 

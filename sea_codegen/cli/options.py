@@ -80,7 +80,8 @@ DESIGN_HELP = ("a design file (TOML: [sea], [controller], [estimator], [sampling
 
 
 SENSORS_HELP = ("the sensors the SEFF step's Kalman filter reads, a comma-separated list of "
-                "motor_encoder (always), load_accel, load_encoder, spring_torque; overrides "
+                "motor_encoder (always), load_accel, load_encoder, spring_torque, load_gyro; "
+                "overrides "
                 "the design's [estimator] sensors (default: motor_encoder,load_accel, the "
                 "paper's); their noises are the design's [estimator] settings "
                 "(docs/sensors.md)")

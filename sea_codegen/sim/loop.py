@@ -40,6 +40,7 @@ import numpy.typing as npt
 from sea_codegen.design import (
     DEFAULT_ACCEL_VARIANCE,
     DEFAULT_ENCODER_STEP,
+    DEFAULT_GYRO_VARIANCE,
     DEFAULT_TORQUE_VARIANCE,
     Design,
     Hardware,
@@ -85,6 +86,12 @@ class Sensors:
     torque_variance : float
         Spring torque (force) sensor noise variance [N²] (SEFF with a ``spring_torque``).
         Default :data:`~sea_codegen.design.DEFAULT_TORQUE_VARIANCE`.
+    gyro_variance : float
+        Load gyroscope noise variance [m²/s²; (rad/s)²] (SEFF with a ``load_gyro``).
+        Default :data:`~sea_codegen.design.DEFAULT_GYRO_VARIANCE`.
+    gyro_bias : float
+        The load gyroscope's constant bias [m/s; rad/s] in a time simulation (the filter
+        does not estimate it; 0 by default, the linear analyses take none).
     """
 
     encoder_step: float = DEFAULT_ENCODER_STEP
@@ -92,17 +99,20 @@ class Sensors:
     accel_variance: float = DEFAULT_ACCEL_VARIANCE
     support_accel_variance: float = DEFAULT_ACCEL_VARIANCE
     torque_variance: float = DEFAULT_TORQUE_VARIANCE
+    gyro_variance: float = DEFAULT_GYRO_VARIANCE
+    gyro_bias: float = 0.0
 
     @classmethod
     def of(cls, design: Design) -> Sensors:
         """The sensors the design's ``estimator`` describes, as the truth: its encoder
         steps (the load encoder's when its set holds one, else the motor encoder's, as
         BIC reads it), its accelerometers' variances (support: the default if 0), its
-        torque sensor's variance."""
+        torque sensor's and gyroscope's variances (no gyroscope bias)."""
         e = design.estimator
         load_step = e.load_encoder_step if e.sensors.has("load_encoder") else e.encoder_step
         return cls(e.encoder_step, load_step, e.accel_variance,
-                   e.support_accel_variance or DEFAULT_ACCEL_VARIANCE, e.torque_variance)
+                   e.support_accel_variance or DEFAULT_ACCEL_VARIANCE, e.torque_variance,
+                   e.gyro_variance)
 
     def variances(self, sensors: SensorSet) -> list[float]:
         """The noise variances of the readings of ``sensors``, in the order of ``y``: a
@@ -110,7 +120,8 @@ class Sensors:
         return sensors.variances({"encoder_step": self.encoder_step,
                                   "load_encoder_step": self.load_encoder_step,
                                   "accel_variance": self.accel_variance,
-                                  "torque_variance": self.torque_variance})
+                                  "torque_variance": self.torque_variance,
+                                  "gyro_variance": self.gyro_variance})
 
 
 @dataclass(frozen=True)

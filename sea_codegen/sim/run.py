@@ -329,6 +329,8 @@ class RunSetUp:
         The load and support accelerometers' noise [m/s²] at the ticks.
     torque_noise : (n,) array
         The spring torque sensor's noise [N] at the ticks (zeros without one).
+    gyro_noise : (n,) array
+        The load gyroscope's noise plus its bias [m/s] at the ticks (zeros without one).
     outputs : tuple of str
         The names of the step's readings ``y``, in order.
     rows : (n_y, 4) array
@@ -364,6 +366,7 @@ class RunSetUp:
     accel_noise: Array
     support_noise: Array
     torque_noise: Array
+    gyro_noise: Array
     outputs: tuple[str, ...]
     rows: Array
     gravity: float
@@ -419,12 +422,15 @@ def set_up_run(design: Design, scenario: Scenario, backend: Backend) -> RunSetUp
     chosen = design.estimator.sensors
     torque_noise = (rng.normal(0.0, math.sqrt(sensors.torque_variance), n)
                     if c.is_seff and chosen.has("spring_torque") else np.zeros(n))
+    gyro_noise = (rng.normal(sensors.gyro_bias, math.sqrt(sensors.gyro_variance), n)
+                  if c.is_seff and chosen.has("load_gyro") else np.zeros(n))
     outputs = chosen.outputs if c.is_seff else ("x_m_enc", "x_l_enc")
     return RunSetUp(plant=p, t=t, PhiS=PhiS, Gu=Gu, G_old=G_old, stepped=stepped, F=F,
                     f_now=f_now,
                     env_row=None if env is None else env.row, excite=excite, x_lr=x_lr, R=R,
                     stepper=stepper, K=K, sensors=sensors, accel_noise=accel_noise,
-                    support_noise=support_noise, torque_noise=torque_noise, outputs=outputs,
+                    support_noise=support_noise, torque_noise=torque_noise,
+                    gyro_noise=gyro_noise, outputs=outputs,
                     rows=sensor_rows(p, chosen)[0] if c.is_seff else np.zeros((2, 4)),
                     gravity=scenario.gravity,
                     support_accelerometer=scenario.support_accelerometer, seff=c.is_seff,
@@ -537,11 +543,13 @@ def run_ticks(run: RunSetUp) -> Ticks:
 def _reader(run: RunSetUp) -> Callable[[float, float, list[float], int], tuple[float, ...]]:
     """The readings of a SEFF step whose sensors are not the paper's: ``read(x_m_enc, a_l,
     x, i)`` -> ``y`` in the order of ``run.outputs``, the load encoder quantised like the
-    motor's (``Sensors.load_encoder_step``), the torque sensor its row of the plant state
-    (the spring's force) plus its noise at tick ``i``."""
+    motor's (``Sensors.load_encoder_step``), the torque sensor and the gyroscope their row
+    of the plant state (the spring's force, the load's velocity) plus their noise (and the
+    gyroscope's bias) at tick ``i``."""
     q_l = run.sensors.load_encoder_step
     rows = [r.tolist() for r in run.rows]
     t_noise = run.torque_noise.tolist()
+    g_noise = run.gyro_noise.tolist()
 
     def dot(row: list[float], x: list[float]) -> float:
         return row[0] * x[0] + row[1] * x[1] + row[2] * x[2] + row[3] * x[3]
@@ -554,6 +562,8 @@ def _reader(run: RunSetUp) -> Callable[[float, float, list[float], int], tuple[f
         if name == "x_l_enc":
             return (lambda xm_enc, a_l, x, i: q_l * round(dot(rows[j], x) / q_l)) if q_l > 0 \
                 else (lambda xm_enc, a_l, x, i: dot(rows[j], x))
+        if name == "xdot_l_gyro":
+            return lambda xm_enc, a_l, x, i: dot(rows[j], x) + g_noise[i]
         return lambda xm_enc, a_l, x, i: dot(rows[j], x) + t_noise[i]
 
     parts = [one(j, name) for j, name in enumerate(run.outputs)]
