@@ -6,6 +6,7 @@
 :mod:`sea_codegen.derive.formulas` (arguments in SI units: ``M_m, B_m, M_l, B_l, k``).
 """
 
+from math import cos, sin
 from typing import Any
 
 AUGMENTED_NAMES: dict[tuple[int, str, str], tuple[tuple[str, ...], ...]] = {(0, 'delta', 'input'): (('xdot_m', 'x_m', 'xdot_l', 'x_l', 'f_ext'), ('f_m', 'a_g'), ('x_m_enc', 'delta_a'), ('w_p', 'w_g', 'w_ext'), ('v_m', 'v_delta')), (0, 'delta', 'none'): (('xdot_m', 'x_m', 'xdot_l', 'x_l', 'f_ext'), ('f_m',), ('x_m_enc', 'delta_a'), ('w_p', 'w_ext'), ('v_m', 'v_delta')), (0, 'load', 'input'): (('xdot_m', 'x_m', 'xdot_l', 'x_l', 'f_ext'), ('f_m', 'a_g'), ('x_m_enc', 'a_l'), ('w_p', 'w_g', 'w_ext'), ('v_m', 'v_al')), (0, 'load', 'state'): (('xdot_m', 'x_m', 'xdot_l', 'x_l', 'f_ext', 'a_g'), ('f_m',), ('x_m_enc', 'a_l'), ('w_p', 'w_g', 'w_ext'), ('v_m', 'v_al')), (0, 'load', 'none'): (('xdot_m', 'x_m', 'xdot_l', 'x_l', 'f_ext'), ('f_m',), ('x_m_enc', 'a_l'), ('w_p', 'w_ext'), ('v_m', 'v_al')), (1, 'delta', 'input'): (('xdot_m', 'x_m', 'xdot_l', 'x_l', 'f_ext', 'fdot_ext'), ('f_m', 'a_g'), ('x_m_enc', 'delta_a'), ('w_p', 'w_g', 'w_ext'), ('v_m', 'v_delta')), (1, 'delta', 'none'): (('xdot_m', 'x_m', 'xdot_l', 'x_l', 'f_ext', 'fdot_ext'), ('f_m',), ('x_m_enc', 'delta_a'), ('w_p', 'w_ext'), ('v_m', 'v_delta')), (1, 'load', 'input'): (('xdot_m', 'x_m', 'xdot_l', 'x_l', 'f_ext', 'fdot_ext'), ('f_m', 'a_g'), ('x_m_enc', 'a_l'), ('w_p', 'w_g', 'w_ext'), ('v_m', 'v_al')), (1, 'load', 'none'): (('xdot_m', 'x_m', 'xdot_l', 'x_l', 'f_ext', 'fdot_ext'), ('f_m',), ('x_m_enc', 'a_l'), ('w_p', 'w_ext'), ('v_m', 'v_al'))}
@@ -203,3 +204,36 @@ def measurement_1_load_none(M_m: float, B_m: float, M_l: float, B_l: float, k: f
 def load_acceleration(M_m: Any, B_m: Any, M_l: Any, B_l: Any, k: Any, xdot_m: Any, x_m: Any, xdot_l: Any, x_l: Any, f_ext: Any) -> Any:
     r""":math:`\ddot x_l` [m/s²] of (1) without gravity."""
     return -B_l * xdot_l / M_l - f_ext / M_l - k * x_l / M_l + k * x_m / M_l
+
+
+def tangential_0_load_none(M_m: float, B_m: float, M_l: float, B_l: float, k: float, r_a: float, g_a: float, theta_g: float, theta_0: float) -> tuple[list[list[float]], list[list[float]], float]:
+    """``C, D, c0`` of a mounted accelerometer's reading [m/s²] linearised about ``theta_0`` (:func:`sea_codegen.model.tangential_row`, order 0; ``g_a = 0``: the reading without its gravity term)."""
+    return (
+        [[0, k * r_a / M_l, -B_l * r_a / M_l, -g_a * sin(theta_0 - theta_g) - k * r_a / M_l, -r_a / M_l]],
+        [[0]],
+        g_a * theta_0 * sin(theta_0 - theta_g) + g_a * cos(theta_0 - theta_g),
+    )
+
+
+def tangential_1_load_none(M_m: float, B_m: float, M_l: float, B_l: float, k: float, r_a: float, g_a: float, theta_g: float, theta_0: float) -> tuple[list[list[float]], list[list[float]], float]:
+    """``C, D, c0`` of a mounted accelerometer's reading [m/s²] linearised about ``theta_0`` (:func:`sea_codegen.model.tangential_row`, order 1; ``g_a = 0``: the reading without its gravity term)."""
+    return (
+        [[0, k * r_a / M_l, -B_l * r_a / M_l, -g_a * sin(theta_0 - theta_g) - k * r_a / M_l, -r_a / M_l, 0]],
+        [[0]],
+        g_a * theta_0 * sin(theta_0 - theta_g) + g_a * cos(theta_0 - theta_g),
+    )
+
+
+def tangential_reading(r_a: float, g_a: float, theta_g: float, xddot_l: float, x_l: float) -> float:
+    """A mounted accelerometer's tangential axis [m/s²] (:func:`sea_codegen.model.tangential_acceleration`)."""
+    return g_a * cos(theta_g - x_l) + r_a * xddot_l
+
+
+def radial_reading(r_a: float, g_a: float, theta_g: float, xdot_l: float, x_l: float) -> float:
+    """Its radial axis [m/s²] (:func:`sea_codegen.model.radial_acceleration`)."""
+    return -g_a * sin(theta_g - x_l) - r_a * xdot_l ** 2
+
+
+def tangential_gravity(g_a: float, theta_g: float, x_l: float) -> float:
+    """The gravity term of :func:`tangential_reading` [m/s²] (what the caller compensates)."""
+    return g_a * cos(theta_g - x_l)
