@@ -28,7 +28,7 @@ from sea_codegen.errors import EstimatorError, GainError, ParameterError
 from sea_codegen.kinds import LINEAR, ActuatorKind
 from sea_codegen.laws import Law, law_named, seff_law
 from sea_codegen.params import SeaParams
-from sea_codegen.sensors import PAPER_SENSORS, SensorSet
+from sea_codegen.sensors import PAPER_SENSORS, STANDARD_GRAVITY, AccelMount, SensorSet
 
 Array = npt.NDArray[np.float64]
 """A float64 NumPy array."""
@@ -84,6 +84,12 @@ DEFAULT_FORCE_PSD_ORDER1: Final = (
 """Default PSD of w_ext for the first-order model [N²/s³] (≈ 3.56e4)."""
 
 
+_OPTIONAL = ("force_psd", "accel_radius", "operating_angle")
+"""The :class:`NoiseSpec` fields that may be None."""
+_ANGLES = ("gravity_angle", "operating_angle")
+"""The :class:`NoiseSpec` fields that may be negative (checked by the mount)."""
+
+
 @dataclass(frozen=True)
 class NoiseSpec:
     """Sensor and process noises of the Kalman filter.
@@ -128,6 +134,21 @@ class NoiseSpec:
         Variance of the load gyroscope's noise [m²/s²; a rotary joint's (rad/s)²], >= 0
         (the ``load_gyro`` sensor). Default :data:`DEFAULT_GYRO_VARIANCE`. Its bias is not
         estimated (docs/sensors.md measures what it costs).
+    accel_radius : float or None
+        A rotary joint's load accelerometer on the link at this radius r [m], > 0, its
+        axis tangential: it reads :math:`a_t = r\\ddot\\theta_l + g\\cos(\\theta_l -
+        \\theta_g)` [m/s²] (``y`` entry ``a_t``; :class:`~sea_codegen.sensors.AccelMount`,
+        which says how the filter takes the gravity term). None (default): the load
+        accelerometer reads the model's load acceleration (4) (a rotary joint's
+        :math:`\\ddot\\theta_l` [rad/s²], an idealised sensor).
+    accel_gravity : float
+        g [m/s²] >= 0 for the mounted accelerometer. Default 9.80665.
+    gravity_angle : float
+        :math:`\\theta_g` [rad]: the link angle at which gravity lies along the mounted
+        accelerometer's tangential axis (the link horizontal). Default 0.
+    operating_angle : float or None
+        :math:`\\theta_0` [rad]: the filter linearises the gravity term about it; None
+        (default): the caller compensates it with the estimated angle.
 
     Raises
     ------
@@ -147,13 +168,29 @@ class NoiseSpec:
     load_encoder_step: float = DEFAULT_ENCODER_STEP
     torque_variance: float = DEFAULT_TORQUE_VARIANCE
     gyro_variance: float = DEFAULT_GYRO_VARIANCE
+    accel_radius: float | None = None
+    accel_gravity: float = STANDARD_GRAVITY
+    gravity_angle: float = 0.0
+    operating_angle: float | None = None
 
     def __post_init__(self) -> None:
         if not isinstance(self.sensors, SensorSet):
             object.__setattr__(self, "sensors", SensorSet(self.sensors))
+        mount = None
+        if self.accel_radius is not None:
+            mount = AccelMount(self.accel_radius, self.accel_gravity, self.gravity_angle,
+                               self.operating_angle)
+        elif self.operating_angle is not None:
+            raise EstimatorError("operating_angle is given without accel_radius: the "
+                                 "mounted accelerometer's radius")
+        if mount != self.sensors.accel:  # the fields are the one source of the mount
+            object.__setattr__(self, "sensors", SensorSet(self.sensors.names, mount))
         for f in fields(self):
             value = getattr(self, f.name)
-            if (value is None and f.name == "force_psd") or f.name == "sensors":
+            if (value is None and f.name in _OPTIONAL) or f.name == "sensors":
+                continue
+            if f.name in _ANGLES:
+                object.__setattr__(self, f.name, float(value))
                 continue
             if isinstance(value, bool) or not isinstance(value, (int, float)):
                 raise EstimatorError(f"{f.name} must be a real number, got {value!r}")
@@ -613,6 +650,11 @@ class Design:
         if not isinstance(self.hardware, Hardware):
             raise ParameterError(f"hardware must be a Hardware, got {self.hardware!r}")
         self.hardware.check_sampling(self.Ts)
+        if self.estimator.sensors.accel is not None and self.sea.kind.linear:
+            raise ParameterError("[estimator] accel_radius is a rotary joint's: the mounted "
+                                 "accelerometer reads r theta_l'' plus gravity through the "
+                                 "link angle; a linear actuator's reads its acceleration: "
+                                 "drop accel_radius (or give [sea] kind = \"rotary\")")
         c = self.controller
         if c is not None:
             if c.actuator != self.sea.kind:

@@ -30,6 +30,10 @@ place.
     # load_encoder_step = 1e-7  # [m]   (load_encoder)
     # torque_variance = 0.0025  # [N^2] (spring_torque)
     # gyro_variance = 4e-6      # [(m/s)^2] (load_gyro; a rotary joint's (rad/s)^2)
+    # accel_radius = 0.3        # [m] a rotary joint's accelerometer on the link (a_t)
+    # accel_gravity = 9.80665   # [m/s^2]
+    # gravity_angle = 0.0       # [rad] link angle with gravity along the tangential axis
+    # operating_angle = 0.0     # [rad] linearise gravity about it (absent: compensated)
 
     [sampling]       # optional
     Ts = 0.001                # [s]
@@ -223,7 +227,8 @@ def units(kind: ActuatorKind = LINEAR) -> dict[str, str]:
         "u_max": k.force, "cutoff_hz": "Hz", "velocity_gain": k.damping,
         "encoder_step": k.position, "load_encoder_step": k.position,
         "accel_variance": f"{k.position}^2/s^4", "torque_variance": f2,
-        "gyro_variance": f"({k.velocity})^2",
+        "gyro_variance": f"({k.velocity})^2", "accel_radius": "m",
+        "accel_gravity": "m/s^2", "gravity_angle": "rad", "operating_angle": "rad",
         "support_accel_variance": f"{k.position}^2/s^4", "motor_force_psd": f"{f2} s",
         "gravity_psd": f"({k.acceleration})^2 s",
         "force_psd": f"{f2}/s (order 0) or {f2}/s^3 (Voigt)", "Ts": "s",
@@ -266,6 +271,8 @@ def _estimator_lines(noise: NoiseSpec, unit_of: dict[str, str] = UNITS) -> list[
     s = noise.sensors
     lines = [] if s.is_paper else [_line("sensors", s.names, unit_of)]
     held = {sensor_named(n).setting for n in s.names}
+    if s.accel is not None:  # a mounted accelerometer reads m/s^2, whatever the kind
+        unit_of = {**unit_of, "accel_variance": "m^2/s^4"}
     for f in dataclasses.fields(noise):
         value = getattr(noise, f.name)
         if f.name == "sensors" or value is None:
@@ -273,8 +280,14 @@ def _estimator_lines(noise: NoiseSpec, unit_of: dict[str, str] = UNITS) -> list[
         optional = f.name in ("load_encoder_step", "torque_variance", "gyro_variance")
         if optional and f.name not in held and value == _NOISE_DEFAULTS[f.name]:
             continue
+        if f.name in _MOUNT and s.accel is None:
+            continue
         lines.append(_line(f.name, value, unit_of))
     return lines
+
+
+_MOUNT = ("accel_gravity", "gravity_angle")
+"""The mounted accelerometer's settings written only with its ``accel_radius``."""
 
 
 def dumps(design: Design, made_by: str | None = None) -> str:

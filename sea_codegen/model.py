@@ -58,6 +58,11 @@ xm_d, xm, xl_d, xl = sp.symbols("xdot_m x_m xdot_l x_l", real=True)
 xm_dd, xl_dd = sp.symbols("xddot_m xddot_l", real=True)
 f_m, f_s, f_ext, f_ext_d, a_g = sp.symbols("f_m f_s f_ext fdot_ext a_g", real=True)
 
+# A rotary joint's load accelerometer on the link (sensors.AccelMount): its radius, g, the
+# link angle at which gravity lies along its tangential axis, the operating angle.
+r_a, g_a = sp.symbols("r_a g_a", positive=True)
+theta_g, theta_0 = sp.symbols("theta_g theta_0", real=True)
+
 STATE_NAMES: tuple[str, ...] = ("xdot_m", "x_m", "xdot_l", "x_l")
 """Names of the plant state x, in order."""
 
@@ -343,6 +348,62 @@ def sensor_outputs(acc_l: sp.Expr, accelerometer: str, gravity: str,
         outputs.append("delta_a" if delta else s.output)
         noises.append("v_delta" if delta else s.noise)
     return y, outputs, noises
+
+
+def tangential_acceleration() -> sp.Expr:
+    r"""What a MEMS accelerometer on a rotary joint's link reads along its tangential axis
+    [m/s²] (noise-free; :class:`~sea_codegen.sensors.AccelMount`): the specific force
+    :math:`\ddot{\vec p} - \vec g` at :math:`\vec p = r_a (\cos\theta, \sin\theta)`,
+    :math:`\theta = \theta_l - \theta_g` measured from the link horizontal, gravity
+    :math:`\vec g = (0, -g_a)`, projected on the tangent :math:`(-\sin\theta,
+    \cos\theta)`: :math:`r_a\ddot\theta_l + g_a\cos(\theta_l - \theta_g)` (``x_l``
+    the link angle, ``xddot_l`` its acceleration)."""
+    return _link_specific_force()[0]
+
+
+def radial_acceleration() -> sp.Expr:
+    r"""The same accelerometer's radial axis (outwards along the link) [m/s²]:
+    :math:`-r_a\dot\theta_l^2 + g_a\sin(\theta_l - \theta_g)` -- the centripetal term
+    and gravity's radial part, which the step's model has not (an error when a misaligned
+    sensor mixes it into :func:`tangential_acceleration`)."""
+    return _link_specific_force()[1]
+
+
+@cache
+def _link_specific_force() -> tuple[sp.Expr, sp.Expr]:
+    """(tangential, radial) specific force of a point of the link at the radius ``r_a``,
+    derived from its position: :func:`tangential_acceleration`."""
+    t = sp.Symbol("t", real=True)
+    th = sp.Function("theta")(t)
+    angle = th - theta_g
+    pos = sp.Matrix([r_a * sp.cos(angle), r_a * sp.sin(angle)])
+    force = pos.diff(t, 2) - sp.Matrix([0, -g_a])
+    tangent = sp.Matrix([-sp.sin(angle), sp.cos(angle)])
+    radial = sp.Matrix([sp.cos(angle), sp.sin(angle)])
+    subs = {th.diff(t, 2): xl_dd, th.diff(t): xl_d, th: xl}
+    return tuple(sp.simplify(sp.expand((force.T * d)[0]).subs(subs)) for d in (tangent, radial))
+
+
+def tangential_row(force_order: ForceOrder = 0) -> tuple[sp.Matrix, sp.Matrix, sp.Expr]:
+    r"""The mounted accelerometer's row of the augmented model (load accelerometer (4), no
+    gravity input): :func:`tangential_acceleration` with :math:`\ddot x_l` of (1),
+    linearised in :math:`x_l` about :math:`\theta_0`: ``(C, D, c0)`` with the reading
+    :math:`\approx C x_e + D u_e + c_0`. With ``g_a = 0`` it is :math:`r_a` times the load
+    accelerometer's row (the gravity term compensated by the caller)."""
+    am = augmented_model(force_order, "load", "none", sensors=("load_accel",))
+    syms = {"xdot_m": xm_d, "x_m": xm, "xdot_l": xl_d, "x_l": xl, "f_ext": f_ext,
+            "fdot_ext": f_ext_d}
+    state = [syms[n] for n in am.state]
+    inputs = [f_m]
+    acc = (am.C_e * sp.Matrix(state) + am.D_e * sp.Matrix(inputs))[0]
+    exact = tangential_acceleration().subs(xl_dd, acc)
+    gravity = exact - r_a * acc  # g cos(x_l - theta_g): the one term in x_l not linear
+    linear = r_a * acc + gravity.subs(xl, theta_0) + gravity.diff(xl).subs(xl, theta_0) * (
+        xl - theta_0)
+    C = _coefficients([linear], state)
+    D = _coefficients([linear], inputs)
+    c0 = sp.expand(linear - (C * sp.Matrix(state) + D * sp.Matrix(inputs))[0])
+    return C, D, c0
 
 
 def unobservable_directions(sensors: Iterable[str], force_order: ForceOrder = 0

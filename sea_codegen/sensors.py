@@ -102,6 +102,8 @@ SENSOR_NAMES: tuple[str, ...] = tuple(s.name for s in SENSORS)
 """Their names."""
 REQUIRED = "motor_encoder"
 """The sensor every set holds."""
+TANGENTIAL = "a_t"
+"""The ``y`` entry of a mounted load accelerometer (:class:`AccelMount`) [m/s²]."""
 
 
 def sensor_named(name: str) -> Sensor:
@@ -119,6 +121,87 @@ def sensor_named(name: str) -> Sensor:
                          f"{', '.join(SENSOR_NAMES)}")
 
 
+STANDARD_GRAVITY = 9.80665
+"""g [m/s²], the default of :attr:`AccelMount.gravity`."""
+
+
+@dataclass(frozen=True)
+class AccelMount:
+    r"""Where a rotary joint's load accelerometer sits: a MEMS accelerometer on the link at
+    the radius ``radius`` from the joint's axis, its axis tangential (issue 28). It reads
+    (derived in :func:`sea_codegen.model.tangential_acceleration`)
+
+    .. math:: a_t = r\,\ddot\theta_l + g\cos(\theta_l - \theta_g) \quad [m/s^2],
+
+    with :math:`\theta_g` the link angle at which gravity lies along the tangential axis
+    (the link horizontal, the axis pointing up: the sensor at rest reads +g). The gravity
+    term depends on the state; the filter takes it one of two ways:
+
+    * ``operating_angle`` None (the default): **compensated by the caller**. The step is
+      fed :math:`a_t - g\cos(\hat\theta_l - \theta_g)` with :math:`\hat\theta_l` the
+      estimate (the previous tick's, advanced by one sample:
+      :func:`sea_codegen.reference.compensated_tangential`); its row is
+      :math:`r\,\ddot\theta_l`'s.
+    * ``operating_angle`` :math:`\theta_0` [rad]: **linearised about it**. The step is fed
+      :math:`a_t - c_0` with the constant :math:`c_0 = g\cos(\theta_0 - \theta_g) +
+      g\sin(\theta_0 - \theta_g)\,\theta_0`, and its row has the entry
+      :math:`-g\sin(\theta_0 - \theta_g)` on :math:`\theta_l` (the accelerometer an
+      inclinometer too); away from :math:`\theta_0` the rest of the cosine is an error.
+
+    What remains of either, and of the radial axis' :math:`-r\dot\theta_l^2 + g\sin(
+    \theta_l - \theta_g)` on a misaligned sensor, is measured in docs/sensors.md
+    (:mod:`sea_codegen.sim.link`).
+
+    Parameters
+    ----------
+    radius : float
+        r [m], finite and > 0.
+    gravity : float
+        g [m/s²], finite and >= 0 (0: a joint whose axis is vertical). Default
+        :data:`STANDARD_GRAVITY`.
+    gravity_angle : float
+        :math:`\theta_g` [rad], finite. Default 0.
+    operating_angle : float or None
+        :math:`\theta_0` [rad], finite: linearised about it; None: compensated.
+
+    Raises
+    ------
+    EstimatorError
+        For a value out of range, naming its ``[estimator]`` key.
+    """
+
+    radius: float
+    gravity: float = STANDARD_GRAVITY
+    gravity_angle: float = 0.0
+    operating_angle: float | None = None
+
+    def __post_init__(self) -> None:
+        for key, value, low in (("accel_radius", self.radius, "> 0"),
+                                ("accel_gravity", self.gravity, ">= 0"),
+                                ("gravity_angle", self.gravity_angle, None),
+                                ("operating_angle", self.operating_angle, None)):
+            if value is None and key == "operating_angle":
+                continue
+            if isinstance(value, bool) or not isinstance(value, (int, float)) or not \
+                    math.isfinite(value):
+                raise EstimatorError(f"{key} must be a finite number, got {value!r}")
+            if (low == "> 0" and value <= 0) or (low == ">= 0" and value < 0):
+                raise EstimatorError(f"{key} must be {low}, got {value!r}")
+
+    @property
+    def linearised(self) -> bool:
+        """True when the filter is linearised about :attr:`operating_angle`."""
+        return self.operating_angle is not None
+
+    @property
+    def text(self) -> str:
+        """In words, for ``y``'s documentation."""
+        how = (f"linearised about {self.operating_angle:g} rad" if self.linearised
+               else "gravity compensated by the caller")
+        return (f"at r = {self.radius:g} m, g = {self.gravity:g} m/s^2, theta_g = "
+                f"{self.gravity_angle:g} rad, {how}")
+
+
 @dataclass(frozen=True)
 class SensorSet:
     """The sensors a design's Kalman filter reads, in the order of ``y``.
@@ -128,16 +211,20 @@ class SensorSet:
     names : iterable of str
         Sensor names (:data:`SENSOR_NAMES`), in any order, each at most once; kept in the
         order of :data:`SENSORS`. Default: the paper's, motor encoder + load accelerometer.
+    accel : AccelMount or None
+        A rotary joint's load accelerometer at a radius (its ``y`` entry ``a_t`` [m/s²]);
+        None: the load accelerometer reads the model's load acceleration (4).
 
     Raises
     ------
     EstimatorError
-        For a name that is no sensor, a name given twice, or a set without the motor
+        For a name that is no sensor, a name given twice, a set without the motor
         encoder (the message names what the other sensors cannot see, when they cannot
-        see the whole state).
+        see the whole state), or a mount without the load accelerometer.
     """
 
     names: tuple[str, ...] = ("motor_encoder", "load_accel")
+    accel: AccelMount | None = None
 
     def __post_init__(self) -> None:
         given: Any = self.names
@@ -156,6 +243,9 @@ class SensorSet:
         ordered = tuple(n for n in SENSOR_NAMES if n in names)
         if REQUIRED not in ordered:
             raise EstimatorError(_without_motor_encoder(ordered))
+        if self.accel is not None and "load_accel" not in ordered:
+            raise EstimatorError(f"accel_radius is given but the sensors [{', '.join(ordered)}"
+                                 "] hold no load_accel: add it, or drop accel_radius")
         object.__setattr__(self, "names", ordered)
 
     @classmethod
@@ -170,8 +260,10 @@ class SensorSet:
 
     @property
     def outputs(self) -> tuple[str, ...]:
-        """The names of the entries of ``y``, e.g. ``("x_m_enc", "a_l")``."""
-        return tuple(s.output for s in self.sensors)
+        """The names of the entries of ``y``, e.g. ``("x_m_enc", "a_l")``; a mounted
+        accelerometer's is ``a_t``."""
+        return tuple(TANGENTIAL if s.name == "load_accel" and self.accel is not None
+                     else s.output for s in self.sensors)
 
     @property
     def n_y(self) -> int:
@@ -180,8 +272,9 @@ class SensorSet:
 
     @property
     def is_paper(self) -> bool:
-        """True for the paper's set (:data:`PAPER_SENSORS`)."""
-        return self.names == PAPER_SENSORS.names
+        """True for the paper's set (:data:`PAPER_SENSORS`; not with a mounted
+        accelerometer, whose ``y[1]`` the templates do not document)."""
+        return self.names == PAPER_SENSORS.names and self.accel is None
 
     def has(self, name: str) -> bool:
         """True when the set holds the sensor ``name``."""
@@ -204,7 +297,10 @@ class SensorSet:
     def y_doc(self) -> str:
         """``y`` in words, e.g. ``"x_m_enc [m] motor encoder, a_l [m/s^2] load
         accelerometer"``."""
-        return ", ".join(f"{s.output} [{s.unit}] {s.label}" for s in self.sensors)
+        return ", ".join(
+            f"{TANGENTIAL} [m/s^2] tangential load accelerometer {self.accel.text}"
+            if s.name == "load_accel" and self.accel is not None
+            else f"{s.output} [{s.unit}] {s.label}" for s in self.sensors)
 
     def variances(self, values: dict[str, float]) -> list[float]:
         """The measurement variances, in the order of ``y``, of the noise settings
@@ -248,5 +344,5 @@ def _direction(vector: tuple[str, ...]) -> str:
     return "a change of " + ", ".join(f"{name} by {v}" for name, v in moved)
 
 
-__all__ = ["PAPER_SENSORS", "REQUIRED", "SENSORS", "SENSOR_NAMES", "Sensor", "SensorSet",
-           "sensor_named"]
+__all__ = ["PAPER_SENSORS", "REQUIRED", "SENSORS", "SENSOR_NAMES", "STANDARD_GRAVITY",
+           "TANGENTIAL", "AccelMount", "Sensor", "SensorSet", "sensor_named"]

@@ -39,7 +39,7 @@ import numpy.typing as npt
 
 from sea_codegen.design import Design
 from sea_codegen.kinds import LINEAR, ActuatorKind
-from sea_codegen.sensors import PAPER_SENSORS, SENSORS
+from sea_codegen.sensors import PAPER_SENSORS, SENSORS, TANGENTIAL
 from sea_codegen.sim.run import SimResult
 
 Array = npt.NDArray[np.float64]
@@ -56,7 +56,9 @@ def columns(kind: ActuatorKind, seff: bool, outputs: tuple[str, ...] = PAPER_SEN
               ("xdot_l", k.velocity), ("u", k.force))
     if seff:
         quantity = {s.output: s.quantity for s in SENSORS}
-        return (*common, *((o, getattr(k, quantity[o])) for o in outputs),
+        unit = {o: LINEAR.acceleration if o == TANGENTIAL else getattr(k, quantity[o])
+                for o in outputs}  # a mounted accelerometer reads m/s^2 (AccelMount)
+        return (*common, *((o, unit[o]) for o in outputs),
                 ("f_ext_hat", k.force))
     return (*common, ("x_m_enc", k.position), ("x_l_enc", k.position))
 

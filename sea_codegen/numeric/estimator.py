@@ -33,7 +33,7 @@ from sea_codegen.errors import EstimatorError
 from sea_codegen.gen import model_formulas
 from sea_codegen.numeric import exact
 from sea_codegen.params import SeaParams
-from sea_codegen.sensors import PAPER_SENSORS, SensorSet
+from sea_codegen.sensors import PAPER_SENSORS, TANGENTIAL, AccelMount, SensorSet
 
 if TYPE_CHECKING:
     from sea_codegen import model as _model
@@ -245,9 +245,41 @@ def _measurement(variant: tuple[int, str, str], values: Any, sensors: SensorSet
     every, outputs, noises = model_formulas.MEASUREMENT_NAMES[variant]  # type: ignore[index]
     rows = [every.index(name) for name in sensors.names]
     C_all, D_all = getattr(model_formulas, "measurement_{}_{}_{}".format(*variant))(*values)
-    return (np.array([C_all[i] for i in rows], dtype=np.float64),
-            np.array([D_all[i] for i in rows], dtype=np.float64),
-            tuple(outputs[i] for i in rows), tuple(noises[i] for i in rows))
+    C = np.array([C_all[i] for i in rows], dtype=np.float64)
+    D = np.array([D_all[i] for i in rows], dtype=np.float64)
+    names = [outputs[i] for i in rows]
+    if sensors.accel is not None:  # a rotary joint's accelerometer at a radius
+        j = sensors.index("load_accel")
+        C[j], D[j] = tangential_row(variant, values, sensors.accel)[:2]
+        names[j] = TANGENTIAL
+    return C, D, tuple(names), tuple(noises[i] for i in rows)
+
+
+def tangential_row(variant: tuple[int, str, str], values: Any, mount: AccelMount
+                   ) -> tuple[Array, Array, float]:
+    """A mounted accelerometer's row (C, D) of the augmented model ``variant`` and the
+    constant ``c0`` [m/s²] the caller subtracts from its reading (the generated
+    ``tangential_<order>_load_none``, :func:`sea_codegen.model.tangential_row`): linearised
+    about the operating angle, or, compensated by the caller, its gravity term left out
+    (``g = 0``: :math:`r` times the load accelerometer's row, ``c0 = 0``).
+
+    Raises
+    ------
+    EstimatorError
+        For a variant other than the load accelerometer (4) without a gravity input (the
+        mounted sensor's gravity enters through the link angle).
+    """
+    order, accelerometer, gravity = variant
+    if (accelerometer, gravity) != ("load", "none"):
+        raise EstimatorError(f"a mounted accelerometer (accel_radius) is the load "
+                             f"accelerometer (4) with gravity through the link angle: the "
+                             f"model variant {variant!r} is not one for it")
+    g = mount.gravity if mount.linearised else 0.0
+    theta_0 = mount.operating_angle if mount.operating_angle is not None else 0.0
+    fn = getattr(model_formulas, f"tangential_{order}_load_none")
+    C, D, c0 = fn(*values, mount.radius, g, mount.gravity_angle, theta_0)
+    return (np.array(C[0], dtype=np.float64), np.array(D[0], dtype=np.float64),
+            float(c0))
 
 
 def discretize(model: NumericModel, Ts: float, spec: NoiseSpec | None = None) -> DiscreteModel:

@@ -37,6 +37,7 @@ from sea_codegen.numeric import baked
 from sea_codegen.params import SeaParams
 from sea_codegen.plant import actuated_over_sample, held_over_sample, zoh
 from sea_codegen.reference import REJECTED
+from sea_codegen.sensors import PAPER_SENSORS, TANGENTIAL, SensorSet
 from sea_codegen.sim.frames import sensor_rows
 from sea_codegen.sim.friction import SteppedPlant
 from sea_codegen.sim.loop import Environment, Sensors
@@ -346,6 +347,9 @@ class RunSetUp:
         The controller's force limit [N].
     n_hat : int
         The SEFF step's state size (0 for BIC / BIC-AF).
+    sensors_set : SensorSet
+        The design's sensor set (a mounted accelerometer's :class:`~sea_codegen.sensors.
+        AccelMount` with it).
     """
 
     plant: SeaParams
@@ -374,6 +378,7 @@ class RunSetUp:
     seff: bool
     u_max: float
     n_hat: int
+    sensors_set: SensorSet = PAPER_SENSORS
 
 
 def set_up_run(design: Design, scenario: Scenario, backend: Backend) -> RunSetUp:
@@ -434,7 +439,8 @@ def set_up_run(design: Design, scenario: Scenario, backend: Backend) -> RunSetUp
                     rows=sensor_rows(p, chosen)[0] if c.is_seff else np.zeros((2, 4)),
                     gravity=scenario.gravity,
                     support_accelerometer=scenario.support_accelerometer, seff=c.is_seff,
-                    u_max=c.u_max, n_hat=baked.seff_step(design).n if c.is_seff else 0)
+                    u_max=c.u_max, n_hat=baked.seff_step(design).n if c.is_seff else 0,
+                    sensors_set=chosen)
 
 
 @dataclass(frozen=True)
@@ -495,7 +501,7 @@ def run_ticks(run: RunSetUp) -> Ticks:
     st_list: list[Any] = []
     support = run.support_accelerometer
     read = None if run.outputs == ("x_m_enc", "a_l") else _reader(run)
-    accel = "a_l" in run.outputs
+    accel = "a_l" in run.outputs or TANGENTIAL in run.outputs
     for i in range(n):
         x_rows.append(x[:4])
         if env_row is not None:
@@ -550,6 +556,7 @@ def _reader(run: RunSetUp) -> Callable[[float, float, list[float], int], tuple[f
     rows = [r.tolist() for r in run.rows]
     t_noise = run.torque_noise.tolist()
     g_noise = run.gyro_noise.tolist()
+    a_noise = run.accel_noise.tolist()
 
     def dot(row: list[float], x: list[float]) -> float:
         return row[0] * x[0] + row[1] * x[1] + row[2] * x[2] + row[3] * x[3]
@@ -564,10 +571,26 @@ def _reader(run: RunSetUp) -> Callable[[float, float, list[float], int], tuple[f
                 else (lambda xm_enc, a_l, x, i: dot(rows[j], x))
         if name == "xdot_l_gyro":
             return lambda xm_enc, a_l, x, i: dot(rows[j], x) + g_noise[i]
+        if name == TANGENTIAL:
+            r, slope = _tangential_terms(run, j)
+            return lambda xm_enc, a_l, x, i: (r * (a_l - a_noise[i]) + a_noise[i]
+                                              + slope * x[3])
         return lambda xm_enc, a_l, x, i: dot(rows[j], x) + t_noise[i]
 
     parts = [one(j, name) for j, name in enumerate(run.outputs)]
     return lambda xm_enc, a_l, x, i: tuple(f(xm_enc, a_l, x, i) for f in parts)
+
+
+def _tangential_terms(run: RunSetUp, j: int) -> tuple[float, float]:
+    """(r [m], slope [m/s² per rad]) of the mounted accelerometer, ``y[j]``: the step reads
+    ``r a_l + slope x_l`` plus the accelerometer's noise [m/s²] -- the linear model of its
+    reading exactly (the gravity term compensated without error, or linearised; what the
+    full cosine and a misaligned axis do is :mod:`sea_codegen.sim.link`'s), the slope the
+    mounted row's on ``x_l`` less ``r`` times the load accelerometer's."""
+    mount = run.sensors_set.accel
+    assert mount is not None
+    plain = sensor_rows(run.plant, SensorSet(run.sensors_set.names))[0]
+    return mount.radius, float(run.rows[j][3] - mount.radius * plain[j][3])
 
 
 def gather_result(run: RunSetUp, ticks: Ticks) -> SimResult:
