@@ -140,7 +140,7 @@ class AccelMount:
     * ``operating_angle`` None (the default): **compensated by the caller**. The step is
       fed :math:`a_t - g\cos(\hat\theta_l - \theta_g)` with :math:`\hat\theta_l` the
       estimate (the previous tick's, advanced by one sample:
-      :func:`sea_codegen.reference.compensated_tangential`); its row is
+      :func:`sea_codegen.sim.link.fed_reading`); its row is
       :math:`r\,\ddot\theta_l`'s.
     * ``operating_angle`` :math:`\theta_0` [rad]: **linearised about it**. The step is fed
       :math:`a_t - c_0` with the constant :math:`c_0 = g\cos(\theta_0 - \theta_g) +

@@ -301,3 +301,25 @@ def test_drive_limit_is_the_default_u_max_and_a_ceiling(tmp_path: Path) -> None:
     # the file leaves u_max to the drive when it is the drive's, and keeps a lower one
     assert "u_max" not in designfile.dumps(free)
     assert "u_max = 36.24" in designfile.dumps(lower)
+
+
+# --------------------------------------------------------- a mounted accelerometer (issue 28)
+def test_a_mounted_accelerometer_is_a_rotary_joints(tmp_path: Path) -> None:
+    """accel_radius on a linear actuator is refused (it reads its acceleration); a rotary
+    joint's design with it round-trips, accel_variance written in m^2/s^4 and the mount's
+    settings only with it; operating_angle alone is refused."""
+    joint = SeaParams.preset("walkman-2300")
+    with pytest.raises(ParameterError, match="accel_radius is a rotary joint's"):
+        Design(SeaParams.preset("simulation"), estimator=NoiseSpec(accel_radius=0.3))
+    with pytest.raises(EstimatorError, match="operating_angle is given without accel_radius"):
+        NoiseSpec(operating_angle=0.0)
+    d = Design(joint, estimator=NoiseSpec(accel_radius=0.25, gravity_angle=-0.5,
+                                          operating_angle=-1.5))
+    path = designfile.save(d, tmp_path / "j.toml")
+    text = path.read_text()
+    assert "accel_radius = 0.25" in text and "operating_angle = -1.5" in text
+    assert "accel_variance = 0.006           # m^2/s^4" in text
+    assert load_design(path) == d
+    plain = designfile.dumps(Design(joint))
+    assert "accel_gravity" not in plain and "gravity_angle" not in plain
+    assert "accel_variance = 0.006           # rad^2/s^4" in plain

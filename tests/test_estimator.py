@@ -411,3 +411,44 @@ def test_zero_torque_variance_is_refused_naming_the_sensor() -> None:
 def test_sensor_settings_are_validated(kwargs: dict[str, Any], match: str) -> None:
     with pytest.raises(EstimatorError, match=match):
         est.NoiseSpec(**kwargs)
+
+
+# ----------------------------------------------------------- a mounted accelerometer (issue 28)
+JOINT = SeaParams.rotary(J_m=0.52, b_m=1.55, J_l=0.25, b_l=2.0, k=2300.0)
+
+
+@pytest.mark.parametrize("fo", [0, 1])
+def test_a_mounted_accelerometers_row(fo: Any) -> None:
+    """Compensated: r times the load accelerometer's row, c0 = 0; linearised about
+    theta_0: the entry -g sin(theta_0 - theta_g) on theta_l more, c0 the cosine's rest
+    (the generated row against SymPy's)."""
+    plain = est.numeric_model(JOINT, fo, "load", "none", est.SensorSet())
+    comp = est.SensorSet(accel=est.AccelMount(0.3))
+    nm = est.numeric_model(JOINT, fo, "load", "none", comp)
+    assert nm.outputs == ("x_m_enc", "a_t")
+    np.testing.assert_allclose(nm.C[1], 0.3 * plain.C[1], rtol=1e-15)
+    np.testing.assert_array_equal(nm.C[0], plain.C[0])
+    mount = est.AccelMount(0.3, 9.8, 0.2, -1.4)
+    lin = est.numeric_model(JOINT, fo, "load", "none", est.SensorSet(accel=mount))
+    slope = -9.8 * math.sin(-1.4 - 0.2)
+    expect = 0.3 * plain.C[1] + slope * np.eye(plain.C.shape[1])[3]
+    np.testing.assert_allclose(lin.C[1], expect, rtol=1e-14)
+    c0 = est.tangential_row((fo, "load", "none"), JOINT.as_dict().values(), mount)[2]
+    assert c0 == pytest.approx(9.8 * math.cos(-1.6) + 9.8 * math.sin(-1.6) * -1.4, rel=1e-14)
+    C, _, c0_sym = m.tangential_row(fo)
+    subs = {**m.param_subs(JOINT.as_dict()), m.r_a: 0.3, m.g_a: 9.8, m.theta_g: 0.2,
+            m.theta_0: -1.4}
+    np.testing.assert_allclose(lin.C[1], np.array(C.subs(subs), dtype=float)[0], rtol=1e-14)
+    assert float(c0_sym.subs(subs)) == pytest.approx(c0, rel=1e-14)
+    # the filter of each builds and is stable
+    for sensors in (comp, est.SensorSet(accel=mount)):
+        spec = est.NoiseSpec(sensors=sensors)
+        kg = est.steady_state_kalman(est.discretize(
+            est.numeric_model(JOINT, fo, "load", "none", spec.sensors), TS, spec))
+        assert np.max(np.abs(kg.poles)) < 1.0
+
+
+def test_a_mounted_accelerometer_is_the_load_accelerometer_without_gravity_input() -> None:
+    mount = est.AccelMount(0.3)
+    with pytest.raises(EstimatorError, match=r"mounted accelerometer .* model variant"):
+        est.numeric_model(JOINT, 0, "delta", "input", est.SensorSet(accel=mount))

@@ -101,3 +101,36 @@ def test_gravity_state_is_a_random_walk() -> None:
 def test_bad_variant_is_rejected(kwargs: dict[str, object], match: str) -> None:
     with pytest.raises(ValueError, match=match):
         m.augmented_model(**kwargs)  # type: ignore[arg-type]
+
+
+# --------------------------------------------------------------------- mounted accelerometer
+def test_a_mounted_accelerometer_reads_the_tangential_specific_force() -> None:
+    """Issue 28: derived from the link point's position, the tangential axis reads
+    r theta_l'' + g cos(theta_l - theta_g) and the radial one -r theta_l'^2 + g sin(...)
+    (at theta_l = theta_g, the link horizontal, the sensor at rest reads +g tangentially)."""
+    th = m.xl - m.theta_g
+    assert sp.simplify(m.tangential_acceleration()
+                       - (m.r_a * m.xl_dd + m.g_a * sp.cos(th))) == 0
+    assert sp.simplify(m.radial_acceleration()
+                       - (-m.r_a * m.xl_d**2 + m.g_a * sp.sin(th))) == 0
+    at_rest = m.tangential_acceleration().subs({m.xl_dd: 0, m.xl: m.theta_g})
+    assert at_rest == m.g_a
+
+
+@pytest.mark.parametrize("order", [0, 1])
+def test_the_mounted_row_is_the_reading_linearised(order: int) -> None:
+    """C x + D u + c0 has the exact reading's value and slope in theta_l at theta_0 (and no
+    second derivative); with g = 0 it is r times the load accelerometer's row."""
+    C, D, c0 = m.tangential_row(order)  # type: ignore[arg-type]
+    am = m.augmented_model(order, "load", "none", sensors=("load_accel",))  # type: ignore[arg-type]
+    assert sp.simplify(C.subs(m.g_a, 0) - m.r_a * am.C_e) == sp.zeros(1, C.shape[1])
+    assert c0.subs(m.g_a, 0) == 0 and D == sp.zeros(1, 1)
+    state = [{"xdot_m": m.xm_d, "x_m": m.xm, "xdot_l": m.xl_d, "x_l": m.xl, "f_ext": m.f_ext,
+              "fdot_ext": m.f_ext_d}[n] for n in am.state]
+    linear = (C * sp.Matrix(state))[0] + c0
+    exact = m.tangential_acceleration().subs(m.xl_dd, (am.C_e * sp.Matrix(state))[0])
+    at = {m.xl: m.theta_0}
+    assert sp.simplify((linear - exact).subs(at)) == 0
+    assert sp.simplify((linear - exact).diff(m.xl).subs(at)) == 0
+    assert sp.simplify((exact - linear).diff(m.xl, 2).subs(at)
+                       + m.g_a * sp.cos(m.theta_0 - m.theta_g)) == 0

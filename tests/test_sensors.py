@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import itertools
+import math
 from typing import Any
 
 import numpy as np
@@ -13,7 +14,14 @@ from sea_codegen import model as m
 from sea_codegen.errors import EstimatorError
 from sea_codegen.gen import model_formulas
 from sea_codegen.params import SeaParams
-from sea_codegen.sensors import PAPER_SENSORS, SENSOR_NAMES, SENSORS, SensorSet, sensor_named
+from sea_codegen.sensors import (
+    PAPER_SENSORS,
+    SENSOR_NAMES,
+    SENSORS,
+    AccelMount,
+    SensorSet,
+    sensor_named,
+)
 
 PARAMS = SeaParams.preset("simulation")
 
@@ -104,3 +112,31 @@ def test_sensor_named() -> None:
     assert sensor_named("spring_torque").output == "tau_s"
     with pytest.raises(EstimatorError, match="the sensors are motor_encoder, load_accel"):
         sensor_named("x")
+
+
+# --------------------------------------------------------- a mounted accelerometer (issue 28)
+@pytest.mark.parametrize(("kwargs", "match"), [
+    ({"radius": 0.0}, "accel_radius must be > 0"),
+    ({"radius": -0.1}, "accel_radius must be > 0"),
+    ({"radius": math.inf}, "accel_radius must be a finite number"),
+    ({"radius": 0.3, "gravity": -1e-9}, "accel_gravity must be >= 0"),
+    ({"radius": 0.3, "gravity_angle": math.nan}, "gravity_angle must be a finite number"),
+    ({"radius": 0.3, "operating_angle": math.inf}, "operating_angle must be a finite"),
+    ({"radius": True}, "accel_radius must be a finite number"),
+])
+def test_a_mount_out_of_range_is_refused(kwargs: dict[str, Any], match: str) -> None:
+    with pytest.raises(EstimatorError, match=match):
+        AccelMount(**kwargs)
+
+
+def test_a_mount_at_the_boundaries_and_its_set() -> None:
+    AccelMount(1e-300, 0.0, -7.0, 3.0)  # the smallest radius, no gravity, any angles
+    mount = AccelMount(0.3)
+    assert not mount.linearised and AccelMount(0.3, operating_angle=0.0).linearised
+    s = SensorSet(("motor_encoder", "load_accel"), mount)
+    assert s.outputs == ("x_m_enc", "a_t") and not s.is_paper
+    assert "a_t [m/s^2] tangential load accelerometer at r = 0.3 m" in s.y_doc()
+    assert "gravity compensated by the caller" in s.y_doc()
+    with pytest.raises(EstimatorError, match="accel_radius is given but the sensors "
+                       r"\[motor_encoder, load_gyro\] hold no load_accel"):
+        SensorSet(("motor_encoder", "load_gyro"), mount)
