@@ -79,7 +79,8 @@ def test_other_header_names_through_columns(tmp_path: Path, base: dict[str, Arra
     refused(path, "missing column(s) u, x_m;")  # (x_l is a load-side sensor: no a_l needed)
     log = read_log(path, parse_columns("u=motor_force,x_m=enc0,a_l=acc1"))
     assert log.columns == {"t": "t", "u": "motor_force", "x_m": "enc0", "a_l": "acc1",
-                           "x_l": "x_l", "f_ext": "f_ext"}  # no x_m_enc: x_l is an encoder
+                           "x_l": "x_l", "xdot_l": "xdot_l", "f_ext": "f_ext"}
+    # (no x_m_enc: x_l is an encoder, xdot_l a velocity sensor, issue 28's gyroscope)
     assert np.array_equal(log.outputs["x_m"], base["x_m_enc"])
     refused(path, "no column 'enc9'", columns={"x_m": "enc9"})
     for text, word in (("u", "QUANTITY=HEADER"), ("v=motor_force", "unknown quantity"),
@@ -351,8 +352,9 @@ def test_rotary_log_is_read_in_the_joints_names(joint_log: Path) -> None:
     assert any("theta_m: read theta_m_enc (the encoder)" in n for n in log.notes)
     # the linear kind asked for explicitly does not find the joint's columns
     with pytest.raises(IdentificationError, match=r"missing column\(s\) x_m, a_l or x_l or "
-                       r"tau_s; .* A log needs t \[s\], u \[N\], x_m \[m\] and a load-side "
-                       r"sensor: a_l \[m/s\^2\] or x_l \[m\] or tau_s \[N\]"):
+                       r"tau_s or xdot_l or a_t; .* A log needs t \[s\], u \[N\], x_m \[m\] and "
+                       r"a load-side sensor: a_l \[m/s\^2\] or x_l \[m\] or tau_s \[N\] or "
+                       r"xdot_l \[m/s\] or a_t \[m/s\^2\]"):
         read_log(joint_log, kind=LINEAR)
     assert parse_columns("theta_m=enc0,alpha_l=acc1") == {"x_m": "enc0", "a_l": "acc1"}
 
@@ -387,3 +389,60 @@ def test_rotary_log_identifies_a_rotary_joint(joint_log: Path, tmp_path: Path,
     assert p.kind.name == "rotary"
     for name, value in SIM.as_dict().items():
         assert getattr(p, name) == pytest.approx(value, rel=0.02)
+
+
+def _rotary_variant(joint_log: Path, tmp_path: Path, name: str, radius: float = 0.3,
+                    theta_g: float = -1.2, g: float = 9.81) -> Path:
+    """The joint's log with alpha_l replaced by a real accelerometer's a_t at ``radius``
+    (gravity at the true load angle, theta_g) and the true omega_l with a gyroscope's noise
+    as omega_gyro."""
+    cols = read_columns(joint_log)
+    alpha, theta = cols.pop("alpha_l"), cols["theta_l"]
+    cols["a_t"] = radius * alpha + g * np.cos(theta - theta_g)
+    rng = np.random.default_rng(5)  # a gyroscope's 2 mrad/s of white noise
+    cols["omega_gyro"] = cols.pop("omega_l") + rng.normal(0.0, 2e-3, len(theta))
+    units = {"t": "s", "tau_ext": "N m", "theta_m": "rad", "theta_l": "rad", "u": "N m",
+             "theta_m_enc": "rad", "tau_ext_hat": "N m", "a_t": "m/s^2", "omega_gyro": "rad/s"}
+    return write_log(tmp_path / name, cols, {n: units.get(n, "") for n in cols})
+
+
+def test_a_rotary_log_with_a_tangential_accelerometer_and_a_gyro(
+        joint_log: Path, tmp_path: Path) -> None:
+    """Issue 28: a_t with the accelerometer's radius is read as alpha_l, its gravity term
+    removed at the motor angle (no load encoder logged), and identifies the joint as
+    alpha_l does; a gyroscope's column (omega_l, here mapped) is fitted as well; a_t
+    without the radius is refused, and the simulator's true omega_l is not a gyroscope."""
+    from sea_codegen.sensors import AccelMount
+
+    path = _rotary_variant(joint_log, tmp_path, "at.csv")
+    refused(path, "a_t (a rotary joint's accelerometer at a radius) needs its radius")
+    mount = AccelMount(0.3, 9.81, -1.2)
+    log = read_log(path, accel=mount)
+    assert log.kind.name == "rotary" and "a_l" in log.outputs and "xdot_l" not in log.outputs
+    assert any("motor angle (no theta_l logged)" in n for n in log.notes)
+    alpha = read_columns(joint_log)["alpha_l"]
+    # the motor angle is off by the deflection: g d / r, within 0.1 rad/s^2 here
+    assert np.max(np.abs(log.outputs["a_l"] - alpha)) < 0.1
+    assert np.max(np.abs(log.outputs["a_l"] - alpha)) > 1e-6
+    both = read_log(path, {"xdot_l": "omega_gyro"}, accel=mount)
+    assert set(both.outputs) == {"x_m", "a_l", "xdot_l"}
+    assert any("simulator's true load velocity" in n for n in read_log(joint_log).notes)
+
+
+def test_a_rotary_log_with_a_t_and_a_gyro_identifies_the_joint(
+        joint_log: Path, tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
+    """identify --accel-radius (and the gyroscope's column mapped): the joint within 2 %."""
+    from sea_codegen.params import SeaParams
+
+    path = _rotary_variant(joint_log, tmp_path, "at.csv")
+    out = tmp_path / "joint.toml"
+    assert main(["identify", "--log", str(path), "--accel-radius", "0.3", "--gravity-angle",
+                 "-1.2", "--accel-gravity", "9.81", "--columns", "xdot_l=omega_gyro",
+                 "--out", str(out)]) == 0
+    text, _ = capsys.readouterr()
+    assert "omega_l" in text and "a_t: read as alpha_l" in text
+    p = SeaParams.from_toml(out)
+    for name, value in SIM.as_dict().items():
+        assert getattr(p, name) == pytest.approx(value, rel=0.02)
+    assert main(["identify", "--log", str(path), "--accel-radius", "0"]) == 2
+    assert "accel_radius must be > 0" in capsys.readouterr().err

@@ -18,9 +18,11 @@ from sea_codegen.cli.types import (
     parse_force_bandwidth,
     parse_holdout,
     parse_log_columns,
+    parse_real,
 )
 from sea_codegen.errors import CliError
 from sea_codegen.kinds import kind_named
+from sea_codegen.sensors import STANDARD_GRAVITY, AccelMount
 
 EPILOG = f"""\
 The log (CSV, a header line naming the columns, one row per sample, SI units;
@@ -32,8 +34,10 @@ docs/identification.md):
   optional  f_ext [N, load cell; absent or 0: a free load],
             a_r [m/s^2, support accelerometer: a_l - a_r is fitted]
 A rotary joint's log (--kind rotary, or found from its header) has t [s], u [N m, the
-torque at the joint], theta_m [rad], alpha_l [rad/s^2] and optionally theta_l [rad],
-tau_ext [N m], alpha_r [rad/s^2]; the estimates are then J_m, b_m, J_l, b_l, k.
+torque at the joint], theta_m [rad], alpha_l [rad/s^2] or a_t [m/s^2, an accelerometer on
+the link at --accel-radius, its gravity term removed at the logged angle] and optionally
+theta_l [rad], omega_l [rad/s, a gyroscope], tau_ext [N m], alpha_r [rad/s^2]; the
+estimates are then J_m, b_m, J_l, b_l, k.
 A log of 'sea-codegen simulate --csv' is read as it is (x_m_enc, not the true x_m).
 Any excitation in which u is logged works, in open loop or under a stabilising controller;
 recommended: a free load and a random motor force over 0.5-50 Hz (5 N RMS, 20 s) added to a
@@ -78,10 +82,20 @@ def register(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
                    default=None,
                    help="read quantities from other header names, e.g. "
                    "u=motor_force,x_m=enc0,a_l=acc1 (quantities: t, u, x_m, a_l, x_l, tau_s, "
-                   "f_ext, a_r)")
+                   "xdot_l, a_t, f_ext, a_r)")
     p.add_argument("--kind", choices=("linear", "rotary"), default=None,
                    help="the actuator's kind, whose names and units the log uses (default: "
-                   "rotary when the header has theta_m and alpha_l, else linear)")
+                   "rotary when the header has theta_m and alpha_l, a_t or omega_l, else "
+                   "linear)")
+    p.add_argument("--accel-radius", metavar="R", type=parse_real, default=None,
+                   help="a rotary joint's accelerometer on the link: its radius [m] from the "
+                   "axis, its axis tangential; the log's a_t [m/s^2] is read (docs/sensors.md)")
+    p.add_argument("--gravity-angle", metavar="RAD", type=parse_real, default=0.0,
+                   help="with --accel-radius: the link angle [rad] at which gravity lies "
+                   "along the accelerometer's axis (the link horizontal; default 0)")
+    p.add_argument("--accel-gravity", metavar="G", type=parse_real, default=STANDARD_GRAVITY,
+                   help="with --accel-radius: g [m/s^2] (0: a joint whose axis is vertical; "
+                   f"default {STANDARD_GRAVITY:g})")
     p.add_argument("--holdout", metavar="FRACTION", type=parse_holdout, default=None,
                    help="the fraction of the log, at its end, kept out of the fit to judge "
                    "it (default 0.25)")
@@ -144,8 +158,10 @@ def run(args: argparse.Namespace) -> int:
     check_plot_file(args.plot)
     start = time.perf_counter()
     progress = progress_printer(start, quiet=args.json)
+    accel = None if args.accel_radius is None else AccelMount(
+        args.accel_radius, args.accel_gravity, args.gravity_angle)
     log = read_log(args.log, args.columns,
-                   None if args.kind is None else kind_named(args.kind))
+                   None if args.kind is None else kind_named(args.kind), accel)
     if args.force_bandwidth is not None and "force_bandwidth" in args.estimate:
         raise CliError("--force-bandwidth gives the force loop and --estimate "
                        "force_bandwidth fits it: give one of the two")

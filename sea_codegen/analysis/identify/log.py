@@ -5,30 +5,39 @@ A log is a CSV file: one header line naming the columns (``name`` or ``name [uni
 one row per sample. The columns read (:data:`REQUIRED`, :data:`OPTIONAL`), SI units (the
 rotary units of the same model are accepted too: rad, N m, rad/s²):
 
-=========  ==========  ====================================================================
-column     unit        what
-=========  ==========  ====================================================================
-``t``      s           time, uniform and strictly increasing
-``u``      N           the motor force applied (the commanded force, if the drive follows it)
-``x_m``    m           the motor encoder (``x_m_enc`` is read instead where both exist)
-``a_l``    m/s²        the load accelerometer
-``x_l``    m           a load encoder (``x_l_enc`` where both exist)
-``tau_s``  N           a spring torque (force) sensor, :math:`k(x_m - x_l)`
-``f_ext``  N           optional: a load cell (absent or all zero: the load is free)
-``a_r``    m/s²        optional: the support accelerometer; ``a_l - a_r`` (5) is then fitted
-=========  ==========  ====================================================================
+==========  ==========  ====================================================================
+column      unit        what
+==========  ==========  ====================================================================
+``t``       s           time, uniform and strictly increasing
+``u``       N           the motor force applied (the commanded force, if the drive follows it)
+``x_m``     m           the motor encoder (``x_m_enc`` is read instead where both exist)
+``a_l``     m/s²        the load accelerometer
+``x_l``     m           a load encoder (``x_l_enc`` where both exist)
+``tau_s``   N           a spring torque (force) sensor, :math:`k(x_m - x_l)`
+``xdot_l``  m/s         a load velocity sensor (a rotary joint's gyroscope ``omega_l``)
+``a_t``     m/s²        a rotary joint's accelerometer at a radius (with ``accel``)
+``f_ext``   N           optional: a load cell (absent or all zero: the load is free)
+``a_r``     m/s²        optional: the support accelerometer; ``a_l - a_r`` (5) is then fitted
+==========  ==========  ====================================================================
 
 A log needs ``t``, ``u``, ``x_m`` and at least one load-side sensor (:data:`LOAD`: the
-accelerometer, a load encoder or a torque sensor, the sensor sets of docs/sensors.md); each
+accelerometer, a load encoder, a torque sensor, a gyroscope, the sensor sets of
+docs/sensors.md); each
 of them present is fitted.
 
 A rotary joint's log (:data:`~sea_codegen.kinds.ROTARY`) names its columns in the joint's
 names and units: ``t`` [s], ``u`` [N m] (the torque at the joint), ``theta_m`` [rad]
 (``theta_m_enc``), ``alpha_l`` [rad/s²] (the load's angular acceleration: the stand-in the
-model (1) measures), optionally ``theta_l`` [rad], ``tau_ext`` [N m], ``alpha_r``
-[rad/s²]. :func:`read_log` reads a log as rotary when its kind is given, or when the header
-has ``theta_m`` (or ``theta_m_enc``) and ``alpha_l`` but not ``x_m`` and ``a_l``; the
-identified actuator is then a rotary joint.
+model (1) measures) or ``a_t`` [m/s²], optionally ``theta_l`` [rad], ``omega_l``
+[rad/s] (a gyroscope), ``tau_ext`` [N m], ``alpha_r`` [rad/s²]. ``a_t`` is a real
+accelerometer on the link, its axis tangential at the radius r
+(:class:`~sea_codegen.sensors.AccelMount`, ``identify --accel-radius``): it is read as
+:math:`\\alpha_l = (a_t - g\\cos(\\theta - \\theta_g)) / r`, the gravity term taken at the
+logged load angle ``theta_l``, or at ``theta_m`` without one (off by the spring's
+deflection: :math:`g\\,\\delta` at most, 0.02 m/s² per 2 mrad). :func:`read_log` reads a
+log as rotary when its kind is given, or when the header has ``theta_m`` (or
+``theta_m_enc``) and one of ``alpha_l``, ``a_t``, ``omega_l`` but not ``x_m`` and ``a_l``;
+the identified actuator is then a rotary joint.
 
 A log of ``sea-codegen simulate --csv`` is read as it is: its encoder columns end in
 ``_enc`` and its plain ``x_m``, ``x_l`` are the simulator's true positions, which a real
@@ -56,18 +65,21 @@ import numpy.typing as npt
 
 from sea_codegen.analysis.traces import column_name
 from sea_codegen.errors import IdentificationError
+from sea_codegen.gen import model_formulas
 from sea_codegen.kinds import LINEAR, ROTARY, ActuatorKind
+from sea_codegen.sensors import AccelMount
 
 Array = npt.NDArray[np.float64]
 
 REQUIRED: tuple[str, ...] = ("t", "u", "x_m")
 """The columns every log needs (and one of :data:`LOAD`)."""
-LOAD: tuple[str, ...] = ("a_l", "x_l", "tau_s")
+LOAD: tuple[str, ...] = ("a_l", "x_l", "tau_s", "xdot_l", "a_t")
 """The load-side sensors, at least one in every log (each present is fitted)."""
 OPTIONAL: tuple[str, ...] = (*LOAD, "f_ext", "a_r")
 """The columns used when present."""
 UNITS: dict[str, str] = {"t": "s", "u": "N", "x_m": "m", "a_l": "m/s^2", "x_l": "m",
-                         "tau_s": "N", "f_ext": "N", "a_r": "m/s^2"}
+                         "tau_s": "N", "xdot_l": "m/s", "a_t": "m/s^2", "f_ext": "N",
+                         "a_r": "m/s^2"}
 """The SI unit of each column (a linear actuator's; :func:`units_for`)."""
 
 
@@ -75,8 +87,8 @@ def units_for(kind: ActuatorKind) -> dict[str, str]:
     """The SI unit of each column of a log of an actuator of ``kind``."""
     k = kind
     return {"t": "s", "u": k.force, "x_m": k.position, "a_l": k.acceleration,
-            "x_l": k.position, "tau_s": k.force, "f_ext": k.force,
-            "a_r": k.acceleration}
+            "x_l": k.position, "tau_s": k.force, "xdot_l": k.velocity, "a_t": "m/s^2",
+            "f_ext": k.force, "a_r": k.acceleration}
 
 
 _ACCEPTED: dict[str, frozenset[str]] = {
@@ -86,6 +98,8 @@ _ACCEPTED: dict[str, frozenset[str]] = {
     "s": frozenset({"s", "sec"}),
     "N": frozenset({"n", "nm", "n m", "n*m", "n.m"}),
     "m": frozenset({"m", "rad"}),
+    "rad/s": frozenset({"rad/s", "rad s^-1", "rad s-1"}),
+    "m/s": frozenset({"m/s", "m s^-1", "m s-1", "rad/s"}),
     "m/s^2": frozenset({"m/s^2", "m/s²", "m/s2", "m s^-2", "m s-2", "rad/s^2", "rad/s²",
                         "rad/s2"}),
 }
@@ -229,7 +243,7 @@ def _kind_of(names: list[str]) -> ActuatorKind:
     """A rotary joint's log has ``theta_m`` (or ``theta_m_enc``) and ``alpha_l`` but not
     ``x_m`` (``x_m_enc``) and ``a_l``; every other log is read as a linear actuator's."""
     has = set(names)
-    rotary = {"theta_m", "theta_m_enc"} & has and "alpha_l" in has
+    rotary = {"theta_m", "theta_m_enc"} & has and {"alpha_l", "a_t", "omega_l"} & has
     linear = {"x_m", "x_m_enc"} & has or "a_l" in has
     return ROTARY if rotary and not linear else LINEAR
 
@@ -271,6 +285,11 @@ def _select(header: list[str], names: list[str], columns: Mapping[str, str],
                 notes.append(kind.words(
                     "x_l: not read: next to x_m_enc it is the simulator's true load "
                     "position, not a load encoder (--columns x_l=x_l reads it)"))
+                continue
+            if key == "xdot_l" and simulator:
+                notes.append(kind.words(
+                    "xdot_l: not read: next to x_m_enc it is the simulator's true load "
+                    "velocity, not a gyroscope (--columns xdot_l=xdot_l reads it)"))
                 continue
             chosen[key] = plain
     missing = [nm(k) for k in REQUIRED if k not in chosen]
@@ -371,7 +390,7 @@ def clipped(v: Array) -> tuple[npt.NDArray[np.bool_], list[float]]:
 
 
 def read_log(path: str | Path, columns: Mapping[str, str] | None = None,
-             kind: ActuatorKind | None = None) -> IdLog:
+             kind: ActuatorKind | None = None, accel: AccelMount | None = None) -> IdLog:
     """Read and check the log at ``path`` (see the module).
 
     Parameters
@@ -383,6 +402,9 @@ def read_log(path: str | Path, columns: Mapping[str, str] | None = None,
     kind : ActuatorKind, optional
         The actuator's kind, whose names and units the header uses; None: rotary when the
         header has a rotary joint's names (see the module), else linear.
+    accel : AccelMount, optional
+        A rotary joint's accelerometer on the link: its ``a_t`` column is read (as the
+        load's angular acceleration, its gravity term removed: see the module).
 
     Returns
     -------
@@ -420,11 +442,36 @@ def read_log(path: str | Path, columns: Mapping[str, str] | None = None,
                         f"{int(np.sum(umask))} samples (saturated?); the fit takes the logged "
                         f"u as the {kind.force_word} applied: log the limited "
                         f"{kind.force_word}, not the command")
+    _tangential(cut, accel, kind, path, notes)
     outputs = _outputs(cut, n, path, notes, warnings)
     return IdLog(path=str(path), Ts=Ts, t=cut["t"], u=cut["u"], f_ext=f, outputs=outputs,
                  columns={key: names[i] for key, i in chosen.items()},
                  first_line=lines[start], notes=tuple(map(kind.words, notes)),
                  warnings=tuple(map(kind.words, warnings)), kind=kind)
+
+
+def _tangential(cut: dict[str, Array], accel: AccelMount | None, kind: ActuatorKind,
+                path: Path, notes: list[str]) -> None:
+    """A rotary joint's accelerometer at a radius: ``a_t`` [m/s²] replaced in ``cut`` by
+    the load's angular acceleration ``a_l`` [rad/s²] it shows, its gravity term (the
+    generated ``tangential_gravity``) at the logged load angle, else the motor's."""
+    if "a_t" not in cut:
+        return
+    a_t = cut.pop("a_t")
+    if accel is None or kind.linear:
+        raise IdentificationError(f"{path}: a_t (a rotary joint's accelerometer at a radius) "
+                                  "needs its radius: --accel-radius R (and --gravity-angle)")
+    if "a_l" in cut:
+        notes.append("a_t: not read beside alpha_l (the load's angular acceleration)")
+        return
+    angle = cut["x_l"] if "x_l" in cut else cut["x_m"]
+    g = np.array([model_formulas.tangential_gravity(accel.gravity, accel.gravity_angle, a)
+                  for a in angle.tolist()])
+    cut["a_l"] = (a_t - g) / accel.radius
+    notes.append(f"a_t: read as alpha_l = (a_t - g cos(theta - theta_g)) / r, r = "
+                 f"{accel.radius:g} m, g = {accel.gravity:g} m/s^2, theta_g = "
+                 f"{accel.gravity_angle:g} rad, theta the logged "
+                 + ("load angle" if "x_l" in cut else "motor angle (no theta_l logged)"))
 
 
 def _usable_stretch(u: Array, f: Array | None, lines: list[int], Ts: float, path: Path,
@@ -485,7 +532,7 @@ def _outputs(cut: dict[str, Array], n: int, path: Path, notes: list[str],
             notes.append("a_r: the fit uses a_l - a_r (5)")
     elif "a_r" in cut:
         notes.append("a_r: not used without a_l (the support accelerometer corrects a_l)")
-    for key in ("x_l", "tau_s"):
+    for key in ("x_l", "tau_s", "xdot_l"):
         if key in cut:
             outputs[key] = cut[key]
     for key in list(outputs):

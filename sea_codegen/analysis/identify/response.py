@@ -53,10 +53,12 @@ Theta = Sequence[float] | npt.NDArray[np.float64]
 
 NAMES: tuple[str, ...] = ("M_m", "B_m", "M_l", "B_l", "k")
 """The parameters, in the order of :math:`\\theta`."""
-OUTPUT_UNITS: dict[str, str] = {"x_m": "m", "a_l": "m/s^2", "x_l": "m", "tau_s": "N"}
+OUTPUT_UNITS: dict[str, str] = {"x_m": "m", "a_l": "m/s^2", "x_l": "m", "tau_s": "N",
+                                "xdot_l": "m/s"}
 """The outputs the model has, and their units."""
 SENSOR_OF: dict[str, str] = {"x_m": "motor_encoder", "a_l": "load_accel",
-                             "x_l": "load_encoder", "tau_s": "spring_torque"}
+                             "x_l": "load_encoder", "tau_s": "spring_torque",
+                             "xdot_l": "load_gyro"}
 """The sensor (:data:`sea_codegen.sensors.SENSOR_NAMES`) each output is read by."""
 FRICTION_COLUMNS: tuple[str, ...] = ("mean", "slope")
 """A friction force over a sample :math:`[t_k, t_k + T_s)` as the model takes it:

@@ -152,8 +152,8 @@ def excited(sp: Spectra, Ts: float) -> npt.NDArray[np.bool_]:
 def load_output(sp: Spectra) -> str:
     """The load-side output the checks and the initial guess read: the accelerometer's
     ``a_l`` when logged, else the load encoder's ``x_l``, else the torque sensor's
-    ``tau_s``."""
-    return next(o for o in ("a_l", "x_l", "tau_s") if o in sp.outputs)
+    ``tau_s``, else the gyroscope's ``xdot_l``."""
+    return next(o for o in ("a_l", "x_l", "tau_s", "xdot_l") if o in sp.outputs)
 
 
 def informative_bins(sp: Spectra, Ts: float) -> npt.NDArray[np.bool_]:
