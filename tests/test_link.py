@@ -58,7 +58,7 @@ def test_the_compensated_gravity_leaves_no_error_at_45_degrees() -> None:
 def test_the_linearised_gravity_is_good_for_small_swings_only() -> None:
     """Linearised about the hanging pose: at ±5° the torque error is the ideal reading's
     within 3 %; at ±45° the cosine's rest (g (A - sin A) on the tangential axis: up to
-    1.0 m/s², 0.8 N m through J_l / r) makes it over 8 times larger."""
+    0.77 m/s²) makes it over 8 times larger (13.6 times in the docs' 8 s run)."""
     lin = joint(HANGING)
     small = Swing(math.radians(5.0), center=HANGING, **SHORT)
     assert swing(lin, small).torque_rms == pytest.approx(
@@ -71,21 +71,24 @@ def test_the_linearised_gravity_is_good_for_small_swings_only() -> None:
 
 def test_a_misaligned_sensor_reads_gravitys_radial_part() -> None:
     """2° towards the radial axis at the hanging pose, where gravity lies along the link:
-    sin 2° g = 0.34 m/s² of a_r leaks in, 0.34 / r J_l = 0.29 N m of torque error at the
-    least, as the runs show (over 0.25 N m RMS against under 0.1 aligned)."""
+    sin 2° g = 0.34 m/s² of a_r leaks in; the torque error is over 0.5 N m RMS (0.68 in the
+    docs' run) against under 0.1 aligned."""
     run = Swing(math.radians(5.0), center=HANGING, misalignment=math.radians(2.0), **SHORT)
-    assert swing(joint(), run).torque_rms > 0.25
+    assert swing(joint(), run).torque_rms > 0.5
     assert swing(joint(), dataclasses.replace(run, misalignment=0.0)).torque_rms < 0.1
 
 
 def test_a_gyroscope_bias_is_an_error_of_the_torque() -> None:
-    """The gyroscope's bias is not estimated: 0.05 rad/s of it costs the motor encoder +
-    gyroscope set more torque error than none does."""
-    d = joint(None, ("motor_encoder", "load_gyro"))
+    """The gyroscope's bias is not estimated: 0.01 rad/s of it beside the mounted
+    accelerometer raises the torque error from 0.06 to over 0.4 N m RMS (0.52 in the docs'
+    run) and the stiffness error past 1.5 %; without a bias the set is as quiet as the
+    accelerometer alone."""
+    d = joint(None, ("motor_encoder", "load_accel", "load_gyro"))
     run = Swing(math.radians(20.0), center=HANGING, **SHORT)
-    clean, biased = swing(d, run), swing(d, dataclasses.replace(run, gyro_bias=0.05))
+    clean, biased = swing(d, run), swing(d, dataclasses.replace(run, gyro_bias=0.01))
     assert clean.stable and biased.stable
-    assert biased.torque_rms > clean.torque_rms
+    assert clean.torque_rms < 0.08 < 0.4 < biased.torque_rms
+    assert biased.k_error < -0.015
 
 
 def test_swing_refuses_what_it_does_not_simulate() -> None:
