@@ -423,7 +423,7 @@ def test_a_mounted_accelerometers_row(fo: Any) -> None:
     theta_0: the entry -g sin(theta_0 - theta_g) on theta_l more, c0 the cosine's rest
     (the generated row against SymPy's)."""
     plain = est.numeric_model(JOINT, fo, "load", "none", est.SensorSet())
-    comp = est.SensorSet(accel=est.AccelMount(0.3))
+    comp = est.SensorSet(accel=est.AccelMount(0.3, 9.8, 0.2))  # gravity's slope left out
     nm = est.numeric_model(JOINT, fo, "load", "none", comp)
     assert nm.outputs == ("x_m_enc", "a_t")
     np.testing.assert_allclose(nm.C[1], 0.3 * plain.C[1], rtol=1e-15)
