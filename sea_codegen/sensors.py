@@ -41,6 +41,7 @@ from typing import Any
 
 from sea_codegen.errors import EstimatorError
 from sea_codegen.gen import model_formulas
+from sea_codegen.kinds import LINEAR, ActuatorKind
 
 
 @dataclass(frozen=True)
@@ -294,13 +295,14 @@ class SensorSet:
         """The names, comma-separated (what :meth:`parse` reads)."""
         return ",".join(self.names)
 
-    def y_doc(self) -> str:
-        """``y`` in words, e.g. ``"x_m_enc [m] motor encoder, a_l [m/s^2] load
-        accelerometer"``."""
+    def y_doc(self, kind: ActuatorKind = LINEAR) -> str:
+        """``y`` in words, in the names and units of an actuator of ``kind``, e.g.
+        ``"x_m_enc [m] motor encoder, a_l [m/s^2] load accelerometer"``."""
         return ", ".join(
             f"{TANGENTIAL} [m/s^2] tangential load accelerometer {self.accel.text}"
             if s.name == "load_accel" and self.accel is not None
-            else f"{s.output} [{s.unit}] {s.label}" for s in self.sensors)
+            else f"{kind.name_of(s.output)} [{getattr(kind, s.quantity)}] {s.label}"
+            for s in self.sensors)
 
     def variances(self, values: dict[str, float]) -> list[float]:
         """The measurement variances, in the order of ``y``, of the noise settings

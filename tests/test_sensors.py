@@ -140,3 +140,15 @@ def test_a_mount_at_the_boundaries_and_its_set() -> None:
     with pytest.raises(EstimatorError, match="accel_radius is given but the sensors "
                        r"\[motor_encoder, load_gyro\] hold no load_accel"):
         SensorSet(("motor_encoder", "load_gyro"), mount)
+
+
+def test_y_doc_in_each_kinds_names_and_units() -> None:
+    from sea_codegen.kinds import ROTARY
+
+    s = SensorSet(("motor_encoder", "load_encoder", "load_gyro"))
+    assert s.y_doc() == ("x_m_enc [m] motor encoder, x_l_enc [m] load encoder, "
+                         "xdot_l_gyro [m/s] load gyroscope")
+    assert s.y_doc(ROTARY) == ("theta_m_enc [rad] motor encoder, theta_l_enc [rad] load "
+                               "encoder, omega_l_gyro [rad/s] load gyroscope")
+    assert SensorSet(("motor_encoder", "spring_torque")).y_doc(ROTARY).endswith(
+        "tau_s [N m] spring torque (force) sensor")

@@ -14,7 +14,7 @@ from sea_codegen.cli.inputs import DEFAULT_AMPLITUDE, InputSpec, design_dict
 from sea_codegen.cli.motion import DEFAULT_REF_AMPLITUDE
 from sea_codegen.kinds import LINEAR, ActuatorKind, kind_named
 from sea_codegen.laws import law_named
-from sea_codegen.sensors import PAPER_SENSORS, SensorSet
+from sea_codegen.sensors import PAPER_SENSORS, AccelMount, SensorSet
 
 if TYPE_CHECKING:
     from sea_codegen.design import Design
@@ -192,8 +192,12 @@ def _design_lines(r: dict[str, Any], source: str) -> list[str]:
                              f"xdot_l gain {ctrl['velocity_gain']:+.4g} {u.damping} "
                              "(not (15)'s)"))
     sensors = d["estimator"]["sensors"]
-    if r["controller"] == "SEFF" and tuple(sensors) != PAPER_SENSORS.names:
-        lines.append(f"sensors:  y = [{SensorSet(sensors).y_doc()}]")
+    mount = d["estimator"].get("accel_radius")
+    if r["controller"] == "SEFF" and (tuple(sensors) != PAPER_SENSORS.names or mount):
+        e = d["estimator"]
+        accel = None if mount is None else AccelMount(
+            mount, e["accel_gravity"], e["gravity_angle"], e["operating_angle"])
+        lines.append(f"sensors:  y = [{SensorSet(tuple(sensors), accel).y_doc(u)}]")
     sea = ", ".join(f"{k} = {v:g}" for k, v in d["sea"].items() if k != "kind")
     kind = "" if u.linear else f"{u.name} joint: "
     lines.append(f"actuator: {kind}{sea} (SI), Ts = {d['Ts']:g} s")

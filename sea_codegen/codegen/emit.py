@@ -311,7 +311,8 @@ def check_renderable(design: StepDesign | BicDesign) -> None:
     if isinstance(design, StepDesign) and not design.noise.sensors.is_paper:
         raise BuildError(
             f"the C of the sensor set {design.noise.sensors.text} (y = "
-            f"[{design.noise.sensors.y_doc()}], N_Y = {design.n_y}) is not generated yet: "
+            f"[{design.noise.sensors.y_doc(design.params.kind)}], N_Y = {design.n_y}) is "
+            "not generated yet: "
             "the step's C templates read the paper's y[2] (issue 27, item 3); the NumPy "
             "reference runs it (simulate --backend numpy)")
 
