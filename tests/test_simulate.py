@@ -253,6 +253,26 @@ def test_the_simulated_gyroscope_reads_the_load_velocity_with_its_bias() -> None
     assert np.mean(noise) == pytest.approx(0.05, abs=0.001)
 
 
+@pytest.mark.parametrize("operating_angle", [None, -math.pi / 2])
+def test_the_simulated_mounted_accelerometer_reads_the_steps_model(
+        operating_angle: float | None) -> None:
+    """Issue 28: a rotary joint's accelerometer at r = 0.3 m reads, as the step's model
+    says, r alpha_l [m/s^2] plus its noise (0.006 m^2/s^4), and linearised about the
+    hanging pose also g theta_l (the slope -g sin(theta_0 - theta_g) = g)."""
+    from sea_codegen.design import Controller, NoiseSpec
+
+    joint = SeaParams.rotary(J_l=0.25, b_l=2.0, k=2300.0,
+                             drive=SeaParams.preset("walkman-2300").drive)
+    d = Design(joint, Controller("seff-spring", 4600.0, P=78824.7, D=148.611),
+               NoiseSpec(accel_radius=0.3, operating_angle=operating_angle))
+    res = sim.simulate(d, sim.Scenario(duration=1.0), "numpy")
+    assert res.stable and res.outputs == ("x_m_enc", "a_t")
+    slope = 0.0 if operating_angle is None else 9.80665
+    noise = res.y[:, 1] - (0.3 * res.xdd_l + slope * res.x[:, 3])
+    assert np.std(noise) == pytest.approx(math.sqrt(0.006), rel=0.05)
+    assert abs(np.mean(noise)) < 0.01
+
+
 def test_a_set_without_generated_c_says_so(capsys: pytest.CaptureFixture[str]) -> None:
     from sea_codegen.design import Controller, NoiseSpec
 
