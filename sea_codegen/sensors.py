@@ -275,7 +275,13 @@ class SensorSet:
     def is_paper(self) -> bool:
         """True for the paper's set (:data:`PAPER_SENSORS`; not with a mounted
         accelerometer, whose ``y[1]`` the templates do not document)."""
-        return self.names == PAPER_SENSORS.names and self.accel is None
+        return self.is_paper_names and self.accel is None
+
+    @property
+    def is_paper_names(self) -> bool:
+        """True for the paper's sensors, mounted or not (:attr:`is_paper` without the
+        mount)."""
+        return self.names == PAPER_SENSORS.names
 
     def has(self, name: str) -> bool:
         """True when the set holds the sensor ``name``."""

@@ -208,12 +208,16 @@ def default_backend(args: argparse.Namespace) -> str:
     sensors = args.sensors
     if args.sec7 or (args.design is None and sensors is None):
         return "c"
-    if sensors is None:
-        sensors = load_design(args.design).estimator.sensors
+    if args.design is not None:  # the design's set, or --sensors with its mount
+        estimator = load_design(args.design).estimator
+        sensors = (estimator if sensors is None
+                   else dataclasses.replace(estimator, sensors=sensors)).sensors
     if sensors.is_paper:
         return "c"
-    print(f"{PROG}: note: the C of the sensor set {sensors.text} is not generated yet: "
-          "backend numpy (the NumPy reference of the step)", file=sys.stderr)
+    what = ("the paper's set with the accelerometer at a radius (a_t)"
+            if sensors.is_paper_names else f"the sensor set {sensors.text}")
+    print(f"{PROG}: note: the C of {what} is not generated yet: backend numpy (the NumPy "
+          "reference of the step)", file=sys.stderr)
     return "numpy"
 
 
