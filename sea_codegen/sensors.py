@@ -293,8 +293,11 @@ class SensorSet:
 
     @property
     def label(self) -> str:
-        """In words, e.g. ``"motor encoder + load accelerometer"``."""
-        return " + ".join(s.label for s in self.sensors)
+        """In words, e.g. ``"motor encoder + load accelerometer"`` (a mounted one's
+        ``"load accelerometer at r = 0.3 m"``)."""
+        return " + ".join(f"{s.label} at r = {self.accel.radius:g} m"
+                          if s.name == "load_accel" and self.accel is not None else s.label
+                          for s in self.sensors)
 
     @property
     def text(self) -> str:

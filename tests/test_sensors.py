@@ -137,6 +137,7 @@ def test_a_mount_at_the_boundaries_and_its_set() -> None:
     assert s.outputs == ("x_m_enc", "a_t") and not s.is_paper
     assert "a_t [m/s^2] tangential load accelerometer at r = 0.3 m" in s.y_doc()
     assert "gravity compensated by the caller" in s.y_doc()
+    assert s.label == "motor encoder + load accelerometer at r = 0.3 m"
     with pytest.raises(EstimatorError, match="accel_radius is given but the sensors "
                        r"\[motor_encoder, load_gyro\] hold no load_accel"):
         SensorSet(("motor_encoder", "load_gyro"), mount)
