@@ -527,3 +527,31 @@ def test_with_half_a_tick_of_delay_tune_holds_1_5k_over_4_percent(
     out = json.loads(capsys.readouterr().out)
     assert out["passive"] and 0 < out["margin"] < 0.01
     assert out["load_damping"]["needs_B_l"] is True
+
+
+def test_a_rotary_joint_with_a_gyroscope_tunes_like_the_other_sets() -> None:
+    """Issue 28: the joint of examples/my_joint.toml at 2k with the motor encoder, the
+    accelerometer at 0.3 m and a gyroscope: the tuner's loop on that set's filter, stable
+    and passive (min Re I 0.41 N m s/rad), the gyroscope's noise in the loop's predicted u
+    noise (the same filter, a gyroscope 100 times noisier: over 1.5 times the RMS u)."""
+    from sea_codegen.analysis.tuning import tune
+    from sea_codegen.design import Controller, NoiseSpec
+    from sea_codegen.laws import SEFF_SPRING
+
+    base = designfile.load_design(Path(__file__).resolve().parent.parent / "examples"
+                                  / "my_joint.toml")
+    names = ("motor_encoder", "load_accel", "load_gyro")
+    d = dataclasses.replace(base, estimator=NoiseSpec(sensors=names, accel_radius=0.3),
+                            controller=Controller(SEFF_SPRING, 2 * base.sea.k,
+                                                  actuator=base.sea.kind))
+    r = tune(d)
+    assert r.stable and r.passive and r.margin > 0.3
+    assert r.design.estimator.sensors.names == names
+    from sea_codegen.sim.loop import Sensors, assemble_loop
+    from sea_codegen.sim.loop_noise import predict_noise
+
+    truth = Sensors.of(r.design)
+    assert truth.gyro_variance == 4e-6
+    louder = dataclasses.replace(truth, gyro_variance=4e-4)  # the same filter, a noisier gyro
+    assert predict_noise(assemble_loop(r.design, sensors=louder))[0] > 1.5 * predict_noise(
+        assemble_loop(r.design, sensors=truth))[0]
