@@ -547,6 +547,9 @@ def test_a_rotary_joint_with_a_gyroscope_tunes_like_the_other_sets() -> None:
     r = tune(d)
     assert r.stable and r.passive and r.margin > 0.3
     assert r.design.estimator.sensors.names == names
+    # without the gyroscope the margin is a hundredth of it (docs/sensors.md: 0.004)
+    pair = tune(dataclasses.replace(d, estimator=NoiseSpec(accel_radius=0.3)))
+    assert pair.passive and pair.margin < 0.05 * r.margin
     from sea_codegen.sim.loop import Sensors, assemble_loop
     from sea_codegen.sim.loop_noise import predict_noise
 
