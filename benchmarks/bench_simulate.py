@@ -32,6 +32,7 @@ from sea_codegen.gen import model_formulas
 from sea_codegen.params import SeaParams
 from sea_codegen.plant import held_over_sample
 from sea_codegen.sim import run
+from sea_codegen.sim.loop import Sensors
 
 
 def _best(fn: Callable[[], object], repeat: int) -> float:
@@ -48,6 +49,58 @@ class _Converting:
 
     def __init__(self, bound: Any) -> None:
         self.step = bound.c.step
+
+
+def _parts_of_a_tick(design: Any, sc: Any, a: Any, repeat: int) -> dict[str, float]:
+    """The parts of one tick of the fast simulate, each timed alone over the run's ticks
+    [s] (best of ``repeat``; ``a``: the run, whose readings the controller is fed)."""
+    p = design.sea
+    n = round(sc.duration / design.Ts)
+    bound, K = run.make_stepper(design, "c")
+    u_max = design.require_controller().u_max
+    PhiS, Gu, _ = held_over_sample(p, design.Ts, sc.substeps)
+    F = np.zeros((n, 4))
+    x = np.zeros(4)
+    ys = [(a, b) for a, b in a.y.tolist()]  # the run's own readings: every tick OK
+    acc = model_formulas.load_acceleration
+    pv = p.as_dict()
+    pargs = (pv["M_m"], pv["B_m"], pv["M_l"], pv["B_l"], pv["k"])
+
+    def controller() -> None:
+        bound.c.init()
+        for y in ys:
+            bound.step(y, K, u_max)
+
+    def plant() -> None:
+        xx = x
+        for i in range(n):
+            xx = PhiS @ xx + Gu * 0.5 + F[i]
+
+    def accel() -> None:
+        for _ in range(n):
+            float(acc(*pargs, x[0], x[1], x[2], x[3], 0.0))
+
+    def guard() -> None:
+        for _ in range(n):
+            all(abs(v) < 1e6 for v in x.tolist())
+
+    q = (Sensors.of(design) if sc.sensors is None else sc.sensors).encoder_step
+
+    def encoder() -> None:
+        for _ in range(n):
+            q * round(x[1] / q)
+
+    one = run.Scenario(duration=design.Ts)
+    parts = {
+        "controller call (bound step)": _best(controller, repeat),
+        "plant update PhiS @ x + ...": _best(plant, repeat),
+        "true load acceleration (SymPy fn)": _best(accel, repeat),
+        "divergence test (plain floats)": _best(guard, repeat),
+        "encoder quantisation (NumPy scalar)": _best(encoder, repeat),
+        "before the loop (1-tick simulate)": _best(lambda: run.simulate(design, one),
+                                                   repeat),
+    }
+    return parts
 
 
 def main() -> int:
@@ -83,51 +136,7 @@ def main() -> int:
     for label, s in rows.items():
         print(f"{label:34s} {s * 1e3:8.1f} {s / n * 1e6:8.2f}")
 
-    # the parts of one tick, each timed alone over n ticks
-    bound, K = fast_make(design, "c")
-    u_max = design.require_controller().u_max
-    PhiS, Gu, _ = held_over_sample(p, design.Ts, sc.substeps)
-    F = np.zeros((n, 4))
-    x = np.zeros(4)
-    ys = [(a, b) for a, b in a.y.tolist()]  # the run's own readings: every tick OK
-    acc = model_formulas.load_acceleration
-    pv = p.as_dict()
-    pargs = (pv["M_m"], pv["B_m"], pv["M_l"], pv["B_l"], pv["k"])
-
-    def controller() -> None:
-        bound.c.init()
-        for y in ys:
-            bound.step(y, K, u_max)
-
-    def plant() -> None:
-        xx = x
-        for i in range(n):
-            xx = PhiS @ xx + Gu * 0.5 + F[i]
-
-    def accel() -> None:
-        for _ in range(n):
-            float(acc(*pargs, x[0], x[1], x[2], x[3], 0.0))
-
-    def guard() -> None:
-        for _ in range(n):
-            all(abs(v) < 1e6 for v in x.tolist())
-
-    q = sc.sensors.encoder_step
-
-    def encoder() -> None:
-        for _ in range(n):
-            q * round(x[1] / q)
-
-    one = run.Scenario(duration=design.Ts)
-    parts = {
-        "controller call (bound step)": _best(controller, args.repeat),
-        "plant update PhiS @ x + ...": _best(plant, args.repeat),
-        "true load acceleration (SymPy fn)": _best(accel, args.repeat),
-        "divergence test (plain floats)": _best(guard, args.repeat),
-        "encoder quantisation (NumPy scalar)": _best(encoder, args.repeat),
-        "before the loop (1-tick simulate)": _best(lambda: run.simulate(design, one),
-                                                   args.repeat),
-    }
+    parts = _parts_of_a_tick(design, sc, a, args.repeat)
     total = rows["C, bound fast path (simulate)"]
     print(f"\n{'parts of the fast simulate':34s} {'ms':>8s} {'µs/tick':>8s} {'share':>6s}")
     for label, s in parts.items():

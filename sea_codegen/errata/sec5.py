@@ -163,6 +163,24 @@ def eq23_f_of_u() -> sp.Expr:
     return _f_of_u()
 
 
+def _claim_verdict(vals: np.ndarray, skip_zero: bool, args: list[Any]) -> dict[str, Any]:
+    """Of :func:`check_f_u_claim`: the fractions of draws (rows of ``vals``, one column per
+    u factor) where the values are positive (``skip_zero``: but at u = 0) and increasing in
+    u, and the first draw that fails (symbol name -> value of ``args``) or None."""
+    v = vals[:, 1:] if skip_zero else vals
+    pos = np.all(v > 0, axis=1)
+    inc = np.all(np.diff(vals, axis=1) > 0, axis=1)
+    bad = np.flatnonzero(~(pos & inc))
+    example = None
+    if bad.size:
+        example = {x.name: float(a[bad[0]]) for x, a in zip(_ALL_SYMBOLS, args, strict=True)}
+    return {
+        "positive": float(np.mean(pos)),
+        "increasing": float(np.mean(inc)),
+        "example": example,
+    }
+
+
 def check_f_u_claim(
     seed: int = 0,
     draws: int = 2000,
@@ -219,22 +237,8 @@ def check_f_u_claim(
     scale = np.maximum(np.max(np.abs(f_vals), axis=1), 1e-300)
     affine = float(np.max(np.abs(f_vals - f_vals[:, :1] - f1[:, None] * uu) / scale[:, None]))
 
-    def verdict(vals: np.ndarray, skip_zero: bool) -> dict[str, Any]:
-        v = vals[:, 1:] if skip_zero else vals
-        pos = np.all(v > 0, axis=1)
-        inc = np.all(np.diff(vals, axis=1) > 0, axis=1)
-        bad = np.flatnonzero(~(pos & inc))
-        example = None
-        if bad.size:
-            example = {x.name: float(a[bad[0]]) for x, a in zip(_ALL_SYMBOLS, args, strict=True)}
-        return {
-            "positive": float(np.mean(pos)),
-            "increasing": float(np.mean(inc)),
-            "example": example,
-        }
-
-    res_f = verdict(f_vals, skip_zero=False)
-    res_g = verdict(g_vals, skip_zero=True)
+    res_f = _claim_verdict(f_vals, False, args)
+    res_g = _claim_verdict(g_vals, True, args)
     ok = res_f["example"] is None and res_g["example"] is None
     return {
         "f": res_f,

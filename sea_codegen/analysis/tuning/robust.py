@@ -291,6 +291,21 @@ def _start_grids(bounds: Sequence[tuple[float, float]], family: Family) -> list[
             for (lo, hi), k in zip(bounds, n, strict=False)]
 
 
+def _penalised(s: Score, fidelity: BandFidelity | None) -> float:
+    """The search's objective of a scored candidate: its worst-case margin [N s/m], pushed
+    below every feasible candidate's where the stiffness error exceeds
+    ``STIFFNESS_TOLERANCE`` or (with ``fidelity``) the band error its tolerance, graded by
+    how far (both errors are continuous in the design)."""
+    value = s.margin
+    if not (math.isfinite(s.stiffness_error) and s.stiffness_error <= STIFFNESS_TOLERANCE):
+        return min(value, 0.0) - 1e3 * (1.0 + min(
+            s.stiffness_error if math.isfinite(s.stiffness_error) else 1.0, 1.0))
+    if fidelity is not None and not _fidelity_ok(s, fidelity):
+        return min(value, 0.0) - 1e2 * (1.0 + min(
+            s.band_error if math.isfinite(s.band_error) else 10.0, 10.0))
+    return value
+
+
 def search(design: Design, delta: float, family: Family,
            draws: int = SEARCH_DRAWS, start: Sequence[float] | np.ndarray | None = None,
            progress: Callable[[str], None] | None = None,
@@ -341,14 +356,7 @@ def search(design: Design, delta: float, family: Family,
         x = np.clip(x, [b[0] for b in bounds], [b[1] for b in bounds])
         s = score(params, k_des, _candidate(x, base, family), believed, Ts, limit,
                   stop_below=best[0], first=hot[0], band_hz=band_hz, hardware=actuators)
-        value = s.margin
-        if not (math.isfinite(s.stiffness_error) and s.stiffness_error <= STIFFNESS_TOLERANCE):
-            value = min(value, 0.0) - 1e3 * (1.0 + min(
-                s.stiffness_error if math.isfinite(s.stiffness_error) else 1.0, 1.0))
-        elif fidelity is not None and not _fidelity_ok(s, fidelity):
-            # graded (the band error is continuous in the design), below any feasible one
-            value = min(value, 0.0) - 1e2 * (1.0 + min(
-                s.band_error if math.isfinite(s.band_error) else 10.0, 10.0))
+        value = _penalised(s, fidelity)
         if value > best[0]:
             best[0] = value
         if s.margin < 0:
