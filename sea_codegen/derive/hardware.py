@@ -16,6 +16,20 @@ the row of the motor force in the numeric discretisation of
 :func:`held_force_over_sample` is the ideal force source's :math:`\\int_0^{T_s} f_m\\,dt`
 split the same way: the impulse the plant receives, which the plant's columns
 :math:`G_{old}, G_{new}` carry to its states.
+
+:func:`delayed_input_split` is the same split for a linear model
+:math:`\\dot x = Ax + Bu` (the Kalman filter's, which the delay-aware step advances with):
+the variation of constants over the two pieces of the sample,
+
+.. math::
+
+    x_{k+1} = e^{AT_s}x_k + \\underbrace{e^{A(T_s-\\tau)}\\Gamma(\\tau)}_{B_{old}}u_{k-1}
+    + \\underbrace{\\Gamma(T_s-\\tau)}_{B_{new}}u_k, \\qquad
+    \\Gamma(h) = \\int_0^h e^{As}ds\\,B,
+
+integrated by SymPy for a model whose exponential it can take (the motor alone, the
+scalar model; ``tests/test_hardware.py``); the numeric discretisation,
+:func:`sea_codegen.numeric.estimator.split_input`, evaluates the two factored forms.
 """
 
 from __future__ import annotations
@@ -63,4 +77,31 @@ def held_force_over_sample() -> tuple[sp.Expr, sp.Expr]:
     return sp.simplify(impulse.coeff(u_old)), sp.simplify(impulse.coeff(u_new))
 
 
-__all__ = ["force_over_sample", "held_force_over_sample"]
+def delayed_input_split(A: sp.Matrix, B: sp.Matrix) -> tuple[sp.Matrix, sp.Matrix]:
+    """:math:`(B_{old}, B_{new})` of :math:`\\dot x = Ax + Bu` over the sample with the
+    command :math:`u_{k-1}` until :math:`\\tau` (``tau_d``) and :math:`u_k` after it: the
+    integrals :math:`\\int_0^{\\tau} e^{A(T_s-t)}dt\\,B` and
+    :math:`\\int_{\\tau}^{T_s} e^{A(T_s-t)}dt\\,B` of the variation of constants, by SymPy
+    (``A`` a matrix SymPy can exponentiate). Units: those of :math:`x` per unit of
+    :math:`u`."""
+    kernel = (A * (T_s - t)).exp() * B
+    old = kernel.applyfunc(lambda e: sp.integrate(e, (t, 0, tau_d)))
+    new = kernel.applyfunc(lambda e: sp.integrate(e, (t, tau_d, T_s)))
+    return old.applyfunc(sp.simplify), new.applyfunc(sp.simplify)
+
+
+def factored_split(A: sp.Matrix, B: sp.Matrix) -> tuple[sp.Matrix, sp.Matrix]:
+    """The factored forms :func:`~sea_codegen.numeric.estimator.split_input` evaluates,
+    :math:`(e^{A(T_s-\\tau)}\\Gamma(\\tau), \\Gamma(T_s-\\tau))`, :math:`\\Gamma(h) =
+    \\int_0^h e^{As}ds\\,B`, for comparison with :func:`delayed_input_split`."""
+    s = sp.Symbol("s", nonnegative=True)
+
+    def gamma(h: sp.Expr) -> sp.Matrix:
+        return ((A * s).exp() * B).applyfunc(lambda e: sp.integrate(e, (s, 0, h)))
+
+    return ((A * (T_s - tau_d)).exp() * gamma(tau_d)).applyfunc(sp.simplify), \
+        gamma(T_s - tau_d).applyfunc(sp.simplify)
+
+
+__all__ = ["delayed_input_split", "factored_split", "force_over_sample",
+           "held_force_over_sample"]

@@ -23,10 +23,12 @@ from sea_codegen.numeric.steps import BicDesign, StepDesign, design_bic_step, de
 def seff_step(design: Design, voigt: bool | None = None) -> StepDesign:
     """The SEFF step this design generates: Kalman filter of ``estimator`` for ``sea``
     at ``Ts``, with the gate and counts of ``safety``; ``voigt`` defaults to the
-    controller's law (spring without one)."""
+    controller's law (spring without one); the delay of its ``[hardware]`` (the step
+    knows it: :attr:`~sea_codegen.numeric.steps.StepDesign.split`)."""
     if voigt is None:
         voigt = design.controller is not None and design.controller.law.voigt
-    return design_step(design.sea, seff_law(voigt), design.Ts, design.estimator, design.safety)
+    return design_step(design.sea, seff_law(voigt), design.Ts, design.estimator, design.safety,
+                       design.hardware.delay)
 
 
 def check_estimator(design: Design) -> None:

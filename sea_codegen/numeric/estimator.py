@@ -400,3 +400,67 @@ def steady_state_kalman(dm: DiscreteModel) -> KalmanGain:
     P_post = (np.eye(A.shape[0]) - M @ C) @ P
     P_post = 0.5 * (P_post + P_post.T)
     return KalmanGain(L_p=L_p, M=M, P=P, P_post=P_post, poles=poles)
+
+
+@dataclass(frozen=True)
+class DelayedInput:
+    """The input of a :class:`DiscreteModel` split by a delay :math:`\\tau` from the
+    sample to the force acting (:func:`split_input`): over the sample the previous tick's
+    :math:`u_{k-1}` acts until :math:`\\tau`, then :math:`u_k`,
+
+    .. math::
+
+        x_{k+1} = A_d x_k + B_{old} u_{k-1} + B_{new} u_k, \\qquad
+        x(t_k + \\tau) = A_\\tau x_k + \\Gamma_\\tau u_{k-1},
+
+    :math:`B_{new} = \\Gamma(T_s - \\tau)`, :math:`B_{old} = e^{A(T_s-\\tau)}\\Gamma(\\tau)`,
+    :math:`\\Gamma(h) = \\int_0^h e^{As}ds\\,B` (the exact ZOH split of the sample, derived in
+    :func:`sea_codegen.derive.hardware.delayed_input_split`; :math:`B_{old} + B_{new} =
+    B_d`).
+
+    Attributes
+    ----------
+    delay : float
+        :math:`\\tau` [s], 0 <= delay <= Ts.
+    A_tau, G_tau : numpy.ndarray
+        :math:`e^{A\\tau}` (n, n) and :math:`\\Gamma(\\tau)` (n, m): the state at the
+        instant the new force acts (the step's prediction).
+    B_new, B_old : numpy.ndarray
+        (n, m) the columns of :math:`u_k` and :math:`u_{k-1}` over the sample.
+    """
+
+    delay: float
+    A_tau: Array
+    G_tau: Array
+    B_new: Array
+    B_old: Array
+
+
+def split_input(dm: DiscreteModel, delay: float) -> DelayedInput:
+    """The input of ``dm`` split by ``delay`` [s] (:class:`DelayedInput`), from the
+    continuous model by the block exponential of :func:`discretize` over ``delay`` and
+    over ``Ts - delay`` (:mod:`sea_codegen.numeric.exact`: the same doubles on every
+    machine). ``delay = 0`` gives ``B_new = B_d``, ``B_old = 0``, ``A_tau = I``; ``delay
+    = Ts`` gives ``B_new = 0``, ``B_old = B_d``, ``A_tau = A_d`` exactly (the step
+    predicts a whole tick ahead).
+
+    Raises
+    ------
+    EstimatorError
+        For a delay outside ``[0, Ts]`` (or not finite).
+    """
+    tau = float(delay)
+    if not 0.0 <= tau <= dm.Ts:
+        raise EstimatorError(f"the delay must be within 0 <= delay <= Ts = {dm.Ts:g} s, "
+                             f"got {delay!r}")
+    n, m = dm.B.shape
+    if tau == 0.0:
+        return DelayedInput(0.0, np.eye(n), np.zeros((n, m)), dm.B.copy(), np.zeros((n, m)))
+    if tau == dm.Ts:
+        return DelayedInput(tau, dm.A.copy(), dm.B.copy(), np.zeros((n, m)), dm.B.copy())
+    big = np.zeros((n + m, n + m))
+    big[:n, :n], big[:n, n:] = dm.model.A, dm.model.B
+    early = exact.expm(big * tau)  # [e^{A tau}, Gamma(tau)]
+    late = exact.expm(big * (dm.Ts - tau))  # [e^{A (Ts - tau)}, Gamma(Ts - tau)]
+    return DelayedInput(tau, early[:n, :n].copy(), early[:n, n:].copy(),
+                        late[:n, n:].copy(), exact.matmul(late[:n, :n], early[:n, n:]))

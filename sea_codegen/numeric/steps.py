@@ -56,6 +56,15 @@ class StepDesign:
         innovation gate's noise term, :attr:`gate`).
     safety : SafetySpec
         The gate's budgets, the saturation and fault counts.
+    delay : float
+        The delay [s] from the sample to the force acting that the filter's model and
+        the step know (the design's ``[hardware] delay``), 0 <= delay <= Ts; 0: the
+        paper's step.
+    split : DelayedInput
+        The sample's input split by ``delay`` (:func:`~sea_codegen.numeric.estimator.
+        split_input`): the delay-aware step predicts the state at the instant its force
+        acts, :math:`x_\\tau = A_\\tau\\hat x_k + \\Gamma_\\tau u_{k-1}`, computes the force
+        from it and advances with :math:`A_d\\hat x_k + B_{old}u_{k-1} + B_{new}u_k`.
     """
 
     name: str
@@ -73,6 +82,31 @@ class StepDesign:
     P: np.ndarray = field(repr=False)
     R: np.ndarray = field(repr=False)
     safety: SafetySpec = field(default_factory=SafetySpec)
+    delay: float = 0.0
+    split: est.DelayedInput | None = field(default=None, repr=False)
+
+    @property
+    def delayed(self) -> bool:
+        """The step knows a delay (``delay > 0``): it predicts, and keeps ``u_prev`` in
+        its model."""
+        return self.delay > 0.0
+
+    @property
+    def full_tick(self) -> bool:
+        """The delay is a whole tick (``delay == Ts``): the force computed in tick k acts
+        from tick k + 1 on, and the tick's prediction is the next a-priori state."""
+        return self.delay == self.Ts
+
+    @property
+    def B_new(self) -> np.ndarray:
+        """(n, 1) the column of this tick's force over the sample (``B_d`` without a
+        delay)."""
+        return self.B_d if self.split is None else self.split.B_new[:, :1]
+
+    @property
+    def B_old(self) -> np.ndarray:
+        """(n, 1) the column of the previous tick's force (0 without a delay)."""
+        return np.zeros_like(self.B_d) if self.split is None else self.split.B_old[:, :1]
 
     @property
     def n(self) -> int:
@@ -115,6 +149,7 @@ def design_step(
     Ts: float = 1e-3,
     noise: NoiseSpec | None = None,
     safety: SafetySpec | None = None,
+    delay: float = 0.0,
 ) -> StepDesign:
     """Discretise the Kalman-filter model and compute the gain for one step.
 
@@ -123,6 +158,10 @@ def design_step(
     alone, without gravity; the force model is of order 0 for the spring law and of order
     1 (:math:`f_{ext}, \\dot f_{ext}` estimated) for the Voigt law (``law``: a SEFF
     :class:`~sea_codegen.laws.Law` or its name). Cached: one design gives one object.
+
+    ``delay`` [s] (0 <= delay <= Ts): the force acts that long after the sample
+    (:attr:`StepDesign.split`). The Kalman gain does not change with it (the previous
+    tick's force is a known input: the covariance recursion is the same).
 
     Raises
     ------
@@ -134,12 +173,12 @@ def design_step(
         raise ParameterError(f"a Kalman-filter step is made for a SEFF law, not for "
                              f"{the_law}: see design_bic_step")
     return _design_step(params, the_law, float(Ts), NoiseSpec() if noise is None else noise,
-                        SafetySpec() if safety is None else safety)
+                        SafetySpec() if safety is None else safety, float(delay))
 
 
 @functools.cache
 def _design_step(params: SeaParams, the_law: Law, Ts: float, noise: NoiseSpec,
-                 safety: SafetySpec) -> StepDesign:
+                 safety: SafetySpec, delay: float = 0.0) -> StepDesign:
     order: Literal[0, 1] = 1 if the_law.voigt else 0
     nm = est.numeric_model(params, order, "load", "none", noise.sensors)
     dm = est.discretize(nm, Ts, noise)
@@ -148,6 +187,7 @@ def _design_step(params: SeaParams, the_law: Law, Ts: float, noise: NoiseSpec,
         name=the_law.c_prefix, law=the_law, params=params, Ts=Ts, noise=noise, state=nm.state,
         outputs=nm.outputs, A_d=dm.A, B_d=dm.B[:, :1], C=dm.C, M=kg.M,
         rest=rest_map(params, nm.state, dm.C, dm.R), P=kg.P, R=dm.R, safety=safety,
+        delay=delay, split=est.split_input(dm, delay) if delay > 0.0 else None,
     )
 
 
