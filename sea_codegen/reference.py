@@ -456,17 +456,39 @@ class ReferenceStep(_Supervised):
             if bits:
                 return (*self._reject(bits, u_lim), nan)
             x_post = self.x_pred + mm(d.M, nu)
-            u = float(-mm(Kv, x_post)) + (0.0 if ref is None else float(mm(ref[0], ref[1])))
+            x_u = x_post if d.split is None else self._ahead(x_post)
+            u = float(-mm(Kv, x_u)) + (0.0 if ref is None else float(mm(ref[0], ref[1])))
             u_applied = min(max(u, -u_lim), u_lim)
-            x_next = mm(d.A_d, x_post) + d.B_d[:, 0] * u_applied
+            x_next = self._advance(x_post, x_u, u_applied)
             if not (math.isfinite(u) and np.isfinite(x_next).all()):
                 bad = BAD_RESULT if ref is None or np.isfinite(ref[1]).all() else BAD_INPUT
                 return (*self._reject(bad, u_lim), nan)
             u_out = self._slewed(u_applied, u_lim)
             if u_out != u_applied:  # the time update is linear in u
-                x_next = x_next + d.B_d[:, 0] * (u_out - u_applied)
+                x_next = x_next + d.B_new[:, 0] * (u_out - u_applied)
         self.x_pred = x_next
         return self._good(u_out, u), u_out, x_post
+
+    def _ahead(self, x_post: Array) -> Array:
+        """The delay-aware step's prediction, the state when this tick's force acts:
+        :math:`x_\\tau = A_\\tau\\hat x + \\Gamma_\\tau u_{prev}` (a whole tick: the next
+        a-priori state)."""
+        sp_ = self.design.split
+        assert sp_ is not None
+        return np.asarray(self._mm(sp_.A_tau, x_post) + sp_.G_tau[:, 0] * self.u_prev,
+                          dtype=np.float64)
+
+    def _advance(self, x_hat: Array, x_u: Array, u: float) -> Array:
+        """The time update from the estimate ``x_hat`` with the force ``u`` [N]:
+        :math:`A_d\\hat x + B_d u`; with a delay :math:`A_d\\hat x + B_{old}u_{prev} +
+        B_{new}u` (a whole tick: ``x_u``, the prediction, which ``u`` does not reach)."""
+        d = self.design
+        if d.split is None:
+            return np.asarray(self._mm(d.A_d, x_hat) + d.B_d[:, 0] * u, dtype=np.float64)
+        if d.full_tick:
+            return x_u
+        return np.asarray(self._mm(d.A_d, x_hat) + d.B_old[:, 0] * self.u_prev
+                          + d.B_new[:, 0] * u, dtype=np.float64)
 
     def _reject(self, status: int, u_max: float) -> tuple[int, float]:
         """A rejected tick: predict with the held force; ``(status, u)``."""
@@ -476,10 +498,16 @@ class ReferenceStep(_Supervised):
         return self._latch(status | BAD_RESULT), 0.0
 
     def _predict(self, u: float) -> bool:
-        """``x_pred <- A_d x_pred + B_d u``; False (state kept) if it is not finite."""
+        """``x_pred <- A_d x_pred + B_d u`` (with a delay ``+ B_old u_prev``, ``B_new``
+        for ``B_d``); False (state kept) if it is not finite."""
         d = self.design
         with np.errstate(all="ignore"):
-            x_next = self._mm(d.A_d, self.x_pred) + d.B_d[:, 0] * u
+            if d.split is None:
+                x_next = self._mm(d.A_d, self.x_pred) + d.B_d[:, 0] * u
+            else:
+                x_next = self._mm(d.A_d, self.x_pred) + d.B_old[:, 0] * self.u_prev
+                if not d.full_tick:
+                    x_next = x_next + d.B_new[:, 0] * u
         if not np.isfinite(x_next).all():
             return False
         self.x_pred = x_next
@@ -521,7 +549,7 @@ class ReferenceStep(_Supervised):
             return self.fault
         u = float(u_applied)
         with np.errstate(all="ignore"):
-            x_next = self.x_pred + self.design.B_d[:, 0] * (u - self.u_prev)
+            x_next = self.x_pred + self.design.B_new[:, 0] * (u - self.u_prev)
         if not (math.isfinite(u) and np.isfinite(x_next).all()):
             return BAD_INPUT
         self.x_pred = x_next
@@ -615,6 +643,7 @@ def step_error_bound(
     u: float,
     unit: float = U_F32,
     r: npt.ArrayLike | None = None,
+    u_prev: float = 0.0,
 ) -> StepBound:
     """Error bound of the generated step against :class:`ReferenceStep`.
 
@@ -634,6 +663,9 @@ def step_error_bound(
     r : array_like, optional
         The reference of the tick (with ``K`` of N + N_REF gains); the reference term
         :math:`K_r r` makes :math:`u` a sum of :math:`m = N + N_{REF}` terms.
+    u_prev : float
+        The state's ``u_prev`` [N] (a delay-aware step's prediction and time update read
+        it: :func:`_delayed_bound`).
 
     Returns
     -------
@@ -659,6 +691,9 @@ def step_error_bound(
     b_r = gamma(n + 3, unit) * ra + (n + 3) * eta * (1.0 + Ca.sum(axis=1))
     b_xh = (Ma @ b_r + gamma(m_x + 2, unit) * (xp + Ma @ (ra + b_r)) + ref64
             + (m_x + 2) * eta * (1.0 + Ma.sum(axis=1)))
+    if design.split is not None:
+        return _delayed_bound(design, xh, b_xh, abs(float(u_prev)), (Ka, Kra, refa, m_u),
+                              float(u), unit, eta)
     # u = -K x_post (+ K_r r): operands carry b_xh; their magnitude is at most
     # |x_post| + b_xh; the reference adds n_ref terms to the sum.
     b_u = float(Ka @ b_xh + gamma(m_u + 2, unit) * (Ka @ (xh + b_xh) + Kra @ refa)
@@ -669,6 +704,36 @@ def step_error_bound(
     b_xn = (Aa @ b_xh + Ba * b_u + gamma(n + 3, unit) * (Aa @ (xh + b_xh) + Ba * ua)
             + gamma(n + 2, U_F64) * (Aa @ xh + Ba * abs(float(u)))
             + (n + 3) * eta * (1.0 + Aa.sum(axis=1) + Ba))
+    return StepBound(x_post=b_xh, u=b_u, x_pred=b_xn)
+
+
+def _delayed_bound(design: StepDesign, xh: Array, b_xh: Array, up: float,
+                   law: tuple[Array, Array, Array, int], u: float, unit: float,
+                   eta: float) -> StepBound:
+    """:func:`step_error_bound` after the measurement update for a delay-aware step: the
+    prediction :math:`x_\\tau = A_\\tau\\hat x + \\Gamma_\\tau u_{prev}` (:math:`m = N + 1`
+    terms), :math:`u` from it, the time update :math:`A_d\\hat x + B_{old}u_{prev} +
+    B_{new}u` (:math:`m = N + 2`; a whole tick: :math:`x_\\tau` itself). ``up`` is
+    :math:`|u_{prev}|` [N], ``law`` ``(|K|, |K_r|, |r|, m_u)``."""
+    n = design.n
+    Ka, Kra, refa, m_u = law
+    split = design.split
+    assert split is not None
+    At, Gt = np.abs(split.A_tau), np.abs(split.G_tau[:, 0])
+    xta = At @ xh + Gt * up
+    b_xt = (At @ b_xh + gamma(n + 3, unit) * (At @ (xh + b_xh) + Gt * up)
+            + gamma(n + 2, U_F64) * xta + (n + 3) * eta * (1.0 + At.sum(axis=1) + Gt))
+    b_u = float(Ka @ b_xt + gamma(m_u + 2, unit) * (Ka @ (xta + b_xt) + Kra @ refa)
+                + gamma(m_u + 1, U_F64) * (Ka @ xta + Kra @ refa)
+                + (m_u + 2) * eta * (1.0 + Ka.sum() + Kra.sum()))
+    if design.full_tick:
+        return StepBound(x_post=b_xh, u=b_u, x_pred=b_xt)
+    Aa, Bo, Bn = (np.abs(design.A_d), np.abs(design.B_old[:, 0]),
+                  np.abs(design.B_new[:, 0]))
+    ua = abs(u) + b_u
+    b_xn = (Aa @ b_xh + Bn * b_u + gamma(n + 4, unit) * (Aa @ (xh + b_xh) + Bo * up + Bn * ua)
+            + gamma(n + 3, U_F64) * (Aa @ xh + Bo * up + Bn * abs(u))
+            + (n + 4) * eta * (1.0 + Aa.sum(axis=1) + Bo + Bn))
     return StepBound(x_post=b_xh, u=b_u, x_pred=b_xn)
 
 

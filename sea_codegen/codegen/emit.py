@@ -211,27 +211,30 @@ def step_fields(design: StepDesign, variant: Variant) -> dict[str, str]:
     and r, and the sum the wrapper tests and the stores of its outputs."""
     tick = build_functions(design, design.name + variant.suffix)[0]
     n, n_ref = design.n, design.n_ref
+    delayed = design.split is not None
+    extra = [[0.5]] if delayed else []
     _check_non_finite_reaches(tick, [[0.01 * (j + 1) for j in range(n)], [1e-3, 0.1],
                                      [1.0 + 0.5 * j for j in range(n + n_ref)], [10.0],
-                                     [1e-3] * n_ref], (1, 4), 1)
+                                     [1e-3] * n_ref, *extra], (1, 4), 1)
     inputs = [[f"s->x_pred[{j}]" for j in range(n)], ["y[0]", "y[1]"],
               [f"K[{j}]" for j in range(n + n_ref)], ["u_max"],
-              [f"r[{j}]" for j in range(n_ref)]]
+              [f"r[{j}]" for j in range(n_ref)], *([["s->u_prev"]] if delayed else [])]
     outputs = [[f"xh{j}" for j in range(n)], ["u_raw"], ["u_lim"], [f"xn{j}" for j in range(n)],
                ["nu0", "nu1"]]
-    lines = straight_line(tick, inputs, outputs, variant.real, indent=" " * 8, sections=[
-        "measurement update: x_post = x_pred + M (y - C x_pred)",
-        "control: u_raw = K_r r - K x_post, limited to +-u_max", "",
-        "time update: x_pred_next = A_d x_post + B_d u",
-        "the innovation nu = y - C x_pred (the gate)"])
+    lines = straight_line(tick, inputs, outputs, variant.real, indent=" " * 8,
+                          sections=_tick_sections(design))
     time_update, correct = build_supervision_functions(design, design.name + variant.suffix)
     state = [f"s->x_pred[{j}]" for j in range(n)]
-    pred = straight_line(time_update, [state, ["u"]], [[f"xn{j}" for j in range(n)]],
-                         variant.real, indent=" " * 4,
-                         sections=["time update only: x_pred_next = A_d x_pred + B_d u"])
+    pred = straight_line(time_update, [state, ["u"], *([["s->u_prev"]] if delayed else [])],
+                         [[f"xn{j}" for j in range(n)]], variant.real, indent=" " * 4,
+                         sections=[_time_update_section(design)])
     corr = straight_line(correct, [state, ["du"]], [[f"xn{j}" for j in range(n)]],
                          variant.real, indent=" " * 4,
-                         sections=["x_pred_next = x_pred + B_d du"])
+                         sections=["x_pred_next = x_pred + B_new du" if delayed else
+                                   "x_pred_next = x_pred + B_d du"])
+    if design.full_tick:  # the force of this tick does not act within the sample
+        pred = [*pred, "    (void)u; /* acts from the next tick on: B_new = 0 */"]
+        corr = [*corr, "    (void)du; /* B_new = 0 */"]
     xn_sum = " + ".join(f"xn{j}" for j in range(n))
     return {"tick": "\n".join(lines),
             "time_update": "\n".join(pred), "correct": "\n".join(corr), "xn_sum": xn_sum,
@@ -239,6 +242,31 @@ def step_fields(design: StepDesign, variant: Variant) -> dict[str, str]:
             "sum": " + ".join(["u_raw", *(f"xn{j}" for j in range(n))]),
             "store_post": "\n".join(f"            x_post[{j}] = xh{j};" for j in range(n)),
             "store_state": "\n".join(f"        s->x_pred[{j}] = xn{j};" for j in range(n))}
+
+
+def _tick_sections(design: StepDesign) -> list[str]:
+    """The comments of the tick's stages (the outputs of ``<name>_tick`` in order)."""
+    if design.split is None:
+        return ["measurement update: x_post = x_pred + M (y - C x_pred)",
+                "control: u_raw = K_r r - K x_post, limited to +-u_max", "",
+                "time update: x_pred_next = A_d x_post + B_d u",
+                "the innovation nu = y - C x_pred (the gate)"]
+    return ["measurement update: x_post = x_pred + M (y - C x_pred); the state when this "
+            "tick's force acts, x_tau = A_tau x_post + G_tau u_prev",
+            "control: u_raw = K_r r - K x_tau, limited to +-u_max", "",
+            _time_update_section(design).replace("x_pred +", "x_post +").replace(
+                "A_d x_pred", "A_d x_post"),
+            "the innovation nu = y - C x_pred (the gate)"]
+
+
+def _time_update_section(design: StepDesign) -> str:
+    """The comment of the time update alone."""
+    if design.split is None:
+        return "time update only: x_pred_next = A_d x_pred + B_d u"
+    if design.full_tick:
+        return ("time update: x_pred_next = A_d x_pred + B_d u_prev (a whole tick's delay: "
+                "u acts from the next tick on)")
+    return "time update: x_pred_next = A_d x_pred + B_old u_prev + B_new u"
 
 
 def _check_non_finite_reaches(f: ca.Function, args: list[list[float]],

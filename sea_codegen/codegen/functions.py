@@ -93,6 +93,34 @@ def step_expressions(design: StepDesign) -> dict[str, sp.Matrix]:
     }
 
 
+def delayed_step_expressions(design: StepDesign) -> dict[str, sp.Matrix]:
+    """:func:`step_expressions` of a delay-aware step (``design.split``; the paper's step
+    has none): one more input, ``u_prev`` (the force of the tick before, acting for the
+    part of the sample before the delay), and one more stage between the measurement
+    update and the control, the prediction ``x_tau`` (symbols ``xt*``) of the state at
+    the instant this tick's force acts,
+    :math:`x_\\tau = A_\\tau\\hat x + \\Gamma_\\tau u_{prev}`, from which the force is
+    computed; the time update is :math:`A_d\\hat x + B_{old}u_{prev} + B_{new}u` (a
+    whole-tick delay: :math:`x_\\tau` itself, which the force does not reach)."""
+    split = design.split
+    if split is None:
+        raise ValueError(f"{design.name}: the step has no delay")
+    e = step_expressions(design)
+    u_prev = sp.Symbol("u_prev", real=True)
+    x_tau = sp.Matrix(sp.symbols(f"xt0:{design.n}", real=True))
+    K = sp.Matrix([list(e["K"])[:design.n]])
+    u = e["u_sym"]
+    e["u_prev"] = sp.Matrix([u_prev])
+    e["x_tau_sym"] = x_tau
+    e["x_tau"] = (_const(split.A_tau) * e["x_hat_sym"]
+                  + _const(split.G_tau[:, :1]) * sp.Matrix([u_prev]))
+    e["u_fb"] = -(K * x_tau)
+    e["x_next"] = (x_tau if design.full_tick else
+                   _const(design.A_d) * e["x_hat_sym"]
+                   + _const(design.B_old) * sp.Matrix([u_prev]) + _const(design.B_new) * u)
+    return e
+
+
 def gain_expressions(design: StepDesign) -> tuple[list[sp.Symbol], sp.Matrix]:
     """The derived gain formulas with the model parameters substituted: the row of the N
     feedback gains (:mod:`sea_codegen.derive.seff`) then the N_REF reference gains
@@ -112,25 +140,31 @@ def build_functions(design: StepDesign, prefix: str | None = None) -> list[ca.Fu
     ``prefix`` defaults to ``design.name``.
     """
     prefix = design.name if prefix is None else prefix
-    e = step_expressions(design)
-    syms = [*e["x_pred"], *e["y"], *e["K"], *e["u_max"], *e["ref"]]
+    delayed = design.split is not None
+    e = delayed_step_expressions(design) if delayed else step_expressions(design)
+    extra = [*e["u_prev"]] if delayed else []
+    syms = [*e["x_pred"], *e["y"], *e["K"], *e["u_max"], *e["ref"], *extra]
     sx: dict[sp.Symbol, ca.SX] = sx_symbols(syms)
 
     def vec(mat: sp.Matrix) -> ca.SX:
         return ca.vertcat(*[sx[s] for s in mat])
 
     # chain the stages: each intermediate symbol stands for the SX of its stage
-    for stage, sym in (("r", "r_sym"), ("x_post", "x_hat_sym"), ("u_fb", "u_fb_sym"),
-                       ("u_ref", "u_ref_sym"), ("u_raw", "u_raw_sym"), ("u", "u_sym")):
+    stages = (("r", "r_sym"), ("x_post", "x_hat_sym"),
+              *((("x_tau", "x_tau_sym"),) if delayed else ()), ("u_fb", "u_fb_sym"),
+              ("u_ref", "u_ref_sym"), ("u_raw", "u_raw_sym"), ("u", "u_sym"))
+    for stage, sym in stages:
         value = matrix_to_sx(e[stage], sx)
         for i, s in enumerate(e[sym]):
             sx[s] = value[i]
+    ins = [vec(e["x_pred"]), vec(e["y"]), vec(e["K"].T), vec(e["u_max"]), vec(e["ref"])]
+    names = ["x_pred", "y", "K", "u_max", "r"]
     tick = ca.Function(
-        f"{prefix}_tick",
-        [vec(e["x_pred"]), vec(e["y"]), vec(e["K"].T), vec(e["u_max"]), vec(e["ref"])],
+        f"{prefix}_tick", ins + ([vec(e["u_prev"])] if delayed else []),
         [vec(e["x_hat_sym"]), vec(e["u_raw_sym"]), vec(e["u_sym"]),
          matrix_to_sx(e["x_next"], sx), vec(e["r_sym"])],
-        ["x_pred", "y", "K", "u_max", "r"], ["x_post", "u_raw", "u", "x_pred_next", "innovation"],
+        names + (["u_prev"] if delayed else []),
+        ["x_post", "u_raw", "u", "x_pred_next", "innovation"],
     )
     args, gains = gain_expressions(design)
     return [tick, *_gain_functions(prefix, args, gains[:, :design.n], gains[:, design.n:])]
@@ -146,12 +180,22 @@ def build_supervision_functions(design: StepDesign, prefix: str | None = None
     prefix = design.name if prefix is None else prefix
     e = step_expressions(design)
     du = sp.Symbol("du", real=True)
-    x_next = e["x_next"].subs(dict(zip(e["x_hat_sym"], e["x_pred"], strict=True)))
-    correct = e["x_pred"] + _const(design.B_d) * sp.Matrix([du])
-    sx = sx_symbols([*e["x_pred"], *e["u_sym"], du])
+    if design.split is None:
+        x_next = e["x_next"].subs(dict(zip(e["x_hat_sym"], e["x_pred"], strict=True)))
+        correct = e["x_pred"] + _const(design.B_d) * sp.Matrix([du])
+        sx = sx_symbols([*e["x_pred"], *e["u_sym"], du])
+        extra, names = [], ["x_pred", "u"]
+    else:  # with the force of the tick before: A_d x + B_old u_prev + B_new u
+        u_prev = sp.Symbol("u_prev", real=True)
+        x_next = _const(design.A_d) * e["x_pred"] + _const(design.B_old) * sp.Matrix([u_prev])
+        if not design.full_tick:
+            x_next += _const(design.B_new) * e["u_sym"]
+        correct = e["x_pred"] + _const(design.B_new) * sp.Matrix([du])
+        sx = sx_symbols([*e["x_pred"], *e["u_sym"], du, u_prev])
+        extra, names = [sx[u_prev]], ["x_pred", "u", "u_prev"]
     x_in = ca.vertcat(*[sx[s] for s in e["x_pred"]])
-    return [ca.Function(f"{prefix}_time_update", [x_in, sx[e["u_sym"][0]]],
-                        [matrix_to_sx(x_next, sx)], ["x_pred", "u"], ["x_pred_next"]),
+    return [ca.Function(f"{prefix}_time_update", [x_in, sx[e["u_sym"][0]], *extra],
+                        [matrix_to_sx(x_next, sx)], names, ["x_pred_next"]),
             ca.Function(f"{prefix}_correct", [x_in, sx[du]], [matrix_to_sx(correct, sx)],
                         ["x_pred", "du"], ["x_pred_next"])]
 

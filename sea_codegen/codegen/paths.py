@@ -95,7 +95,8 @@ def _baked_in(design: Design) -> tuple[object, ...]:
     from sea_codegen.numeric import baked  # on use, as above
 
     bic = baked.bic_step(design)
-    return (design.sea, design.Ts, design.estimator, bic.cutoff_hz, bic.method)
+    return (design.sea, design.Ts, design.estimator, bic.cutoff_hz, bic.method,
+            design.hardware.delay)
 
 
 def _committed_dir() -> Path | None:

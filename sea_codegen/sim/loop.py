@@ -59,9 +59,8 @@ from sea_codegen.sim.frames import (
 )
 
 __all__ = ["LOOP_SUBSTEPS", "OUTPUTS", "Environment", "Loop", "Sensors", "actuated_loop",
-           "assemble_loop",
-           "closed_loop", "loop_impedance", "loop_radii", "loop_radius", "rendered_impedance",
-           "sampled_impedance", "spectral_radius"]
+           "assemble_loop", "closed_loop", "delay_aware_loop", "loop_impedance", "loop_radii",
+           "loop_radius", "rendered_impedance", "sampled_impedance", "spectral_radius"]
 
 Array = npt.NDArray[np.float64]
 CArray = npt.NDArray[np.complex128]
@@ -231,9 +230,72 @@ def assemble_loop(design: Design, plant: SeaParams | None = None,
     loop = _assemble(design, plant, environment, sensors, (gain_scale,), gains, True)
     assert isinstance(loop, Loop)
     hw = design.hardware if hardware is None else hardware
+    truth = design.sea if plant is None else plant
+    if _knows_delay(design):
+        return delay_aware_loop(design, loop, truth, hw, environment, gain_scale, gains)
     if hw.linear_ideal:
         return loop
-    return actuated_loop(loop, design.sea if plant is None else plant, hw, environment)
+    return actuated_loop(loop, truth, hw, environment)
+
+
+def _knows_delay(design: Design) -> bool:
+    """The design's step knows a delay (a SEFF controller, ``[hardware] delay > 0``)."""
+    c = design.controller
+    return design.hardware.delay > 0.0 and c is not None and c.is_seff
+
+
+def delay_aware_loop(design: Design, ideal: Loop, plant: SeaParams, hardware: Hardware,
+                     environment: Environment | None = None, gain_scale: float = 1.0,
+                     gains: Array | None = None) -> Loop:
+    """The loop of the delay-aware SEFF step (the design declares ``[hardware] delay``:
+    :attr:`~sea_codegen.numeric.steps.StepDesign.split`) on the true actuator ``plant``
+    with ``hardware``'s delay and force loop (:func:`sea_codegen.plant.actuated_over_sample`;
+    the declared delay and the true one may differ). ``ideal`` is the design's loop on an
+    ideal actuator (:func:`assemble_loop` without hardware: its noise covariance and
+    external-force columns).
+
+    State :math:`\\tilde w = [\\tilde x, z, u_{k-1}]`, the plant's (with :math:`f_m` of a
+    force loop), the a-priori estimate and the force of the tick before, which the step
+    keeps (``u_prev``) and the plant gets for the part of the sample before the delay:
+
+    .. math::
+
+        \\hat x = Hx + Gz + M(D_f f + v), \\quad
+        u_k = -K(A_\\tau\\hat x + \\Gamma_\\tau u_{k-1}), \\quad
+        z^+ = A_d\\hat x + B_{old}u_{k-1} + B_{new}u_k, \\quad
+        \\tilde x^+ = \\tilde\\Phi\\tilde x + G_{new}u_k + G_{old}u_{k-1} + G_f f.
+    """
+    f = loop_frame(design, plant, None if environment is None else environment.pair)
+    assert isinstance(f, SeffFrame)
+    d = baked.seff_step(design)
+    assert d.split is not None
+    env = None if environment is None else environment.pair
+    Phi, g_new, g_old = actuated_over_sample(plant, ideal.Ts, hardware.delay,
+                                             hardware.omega_c, env)
+    n_p, n = Phi.shape[0], d.n
+    m = n_p + n + 1
+    K = gain_scale * (baked.gains(design) if gains is None else gains)
+    K_tau = K @ d.split.A_tau
+    z, last = slice(n_p, n_p + n), m - 1
+    C_u = np.zeros((1, m))
+    C_u[0, :4], C_u[0, z] = -K_tau @ f.H, -K_tau @ f.G
+    C_u[0, last] = -float(K @ d.split.G_tau[:, 0])
+    D_u = -(K_tau @ d.M)[None, :]
+    d_f = float(D_u[0] @ f.D_f)
+    bu = np.concatenate([g_new, d.B_new[:, 0], [1.0]])
+    A = np.zeros((m, m))
+    A[:n_p, :n_p], A[:n_p, last] = Phi, g_old
+    A[z, :4], A[z, z], A[z, last] = d.A_d @ f.H, d.A_d @ f.G, d.B_old[:, 0]
+    A += np.outer(bu, C_u[0])
+    AM = d.A_d @ d.M
+    direct = bu * d_f
+    direct[z] += AM @ f.D_f
+    B_v = np.outer(bu, D_u[0])
+    B_v[z] += AM
+    b_f = direct.copy()
+    b_f[:4] += ideal.b_f[:4] - ideal.direct[:4]
+    return Loop(A=A, b_f=b_f, direct=direct, B_v=B_v, C_u=C_u, d_f=d_f, D_u=D_u, V=ideal.V,
+                Ts=ideal.Ts, b_u=bu)
 
 
 def actuated_loop(loop: Loop, plant: SeaParams, hardware: Hardware,
@@ -303,7 +365,7 @@ def loop_radii(design: Design, plant: SeaParams | None = None,
     assembled and their eigenvalues computed as one stack (one by one through
     :func:`actuated_loop` for an actuator with a delay or a force loop)."""
     hw = design.hardware if hardware is None else hardware
-    if not hw.linear_ideal:
+    if not hw.linear_ideal or _knows_delay(design):
         return [assemble_loop(design, plant, environment, None, g, gains, hw).spectral_radius
                 for g in gain_scales]
     A = _assemble(design, plant, environment, None, gain_scales, gains, False)
