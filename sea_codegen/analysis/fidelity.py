@@ -167,6 +167,10 @@ def _loops(candidate: Design, design: Design, hardware: Sequence[Hardware],
     """The loops of ``candidate``'s controller on the true plant ``design.sea`` with each
     true actuator of ``hardware``: the ideal loop assembled once, then
     :func:`~sea_codegen.sim.loop.actuated_loop` (the ideal actuator: that loop)."""
+    if candidate.hardware.delay > 0.0 and candidate.require_controller().is_seff:
+        # a step that knows the delay: its loop on each actuator (sim.loop.delay_aware_loop)
+        return [assemble_loop(candidate, plant=design.sea, sensors=sensors, gains=gains,
+                              hardware=hw) for hw in hardware]
     loop = assemble_loop(candidate, plant=design.sea, sensors=sensors, gains=gains,
                          hardware=Hardware())
     return [actuated_loop(loop, design.sea, hw) for hw in hardware]

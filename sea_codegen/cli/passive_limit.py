@@ -50,7 +50,12 @@ def run(args: argparse.Namespace) -> int:
     u = params.kind
     bench = actuator_text(design.hardware)
     if bench:
-        print(f"actuator: {bench} (the controller does not model it)")
+        print(f"actuator: {bench} (" + (
+            "the SEFF step predicts over the delay, BIC / BIC-AF do not model it"
+            if design.hardware.delay > 0 and design.hardware.force_bandwidth is None else
+            "the controller does not model it" if design.hardware.delay == 0 else
+            "the SEFF step predicts over the delay; the force loop no controller models")
+              + ")")
     sensors = design.estimator.sensors
     if not sensors.is_paper:
         print(f"sensors: SEFF reads {sensors.label}; BIC and BIC-AF their two encoders")

@@ -148,18 +148,18 @@ def run(args: argparse.Namespace) -> int:
     if args.json:
         print(json.dumps(out))
         return 0 if res.result is not None else 2
-    from sea_codegen.analysis.tuning.outcome import actuator_text
+    from sea_codegen.analysis.tuning.outcome import bench_clause
 
-    bench = actuator_text(design.hardware)
+    bench = bench_clause(design.hardware, seff=True)  # the families are SEFF's
     if res.result is None:
-        on = "" if not bench else f" on an actuator with {bench} the controller does not model"
+        on = "" if not bench else f" on an actuator with {bench}"
         print(f"{PROG}: error: no {family.name} design renders k_des = {k_des:g} "
               f"{u.stiffness} stably and passively even without model error{on} (best "
               f"worst-case margin {res.failed.score.margin if res.failed else math.nan:.4g} "
               f"{u.damping})", file=sys.stderr)
         return 2
     if bench:
-        print(f"actuator: {bench} (the controller does not model it)")
+        print(f"actuator: {bench}")
     _print_text(out, args, design.sea.k, family.free_gains, fidelity is not None, u)
     return 0
 

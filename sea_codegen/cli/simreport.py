@@ -209,7 +209,10 @@ def _design_lines(r: dict[str, Any], source: str) -> list[str]:
                          f", u_max = {ctrl['u_max']:g} {u.force} at the joint"))
     bench = bench_text(d["hardware"], u)
     if bench:
-        lines.append(f"bench:    {bench} ([hardware]; the controller does not model it)")
+        knows = r["controller"] == "SEFF" and d["hardware"]["delay"]
+        lines.append(f"bench:    {bench} ([hardware]; " + (
+            "the SEFF step predicts over the delay, the rest the controller does not model)"
+            if knows else "the controller does not model it)"))
     if r.get("plant") is not None:
         run_on = ", ".join(f"{k} = {v:g}" for k, v in r["plant"].items())
         lines.append(f"plant:    {run_on} (SI): the run's actuator, not the one the "

@@ -129,6 +129,9 @@ class VariantStep:
         (p, p) measurement covariance.
     sensors : SensorSet
         The sensors of the measurements.
+    split : DelayedInput or None
+        The sample split by a delay the step knows (:func:`~sea_codegen.numeric.
+        estimator.split_input`; None: no delay).
     """
 
     state: tuple[str, ...]
@@ -139,6 +142,7 @@ class VariantStep:
     M: Array
     R: Array
     sensors: SensorSet
+    split: est.DelayedInput | None = None
 
     @property
     def n(self) -> int:
@@ -186,9 +190,10 @@ def _augmented(params: SeaParams, variant: Variant, noise: NoiseSpec
 
 @functools.cache
 def variant_step(params: SeaParams, variant: Variant = Variant(), Ts: float = 1e-3,
-                 noise: NoiseSpec | None = None) -> VariantStep:
+                 noise: NoiseSpec | None = None, delay: float = 0.0) -> VariantStep:
     """The steady-state filter of ``variant`` built for the believed ``params`` at ``Ts``
-    [s] with the noise specification ``noise`` (default :class:`NoiseSpec`).
+    [s] with the noise specification ``noise`` (default :class:`NoiseSpec`); with a
+    ``delay`` [s] it knows (0 < delay <= Ts) its sample split by it (``split``).
 
     Raises
     ------
@@ -197,9 +202,10 @@ def variant_step(params: SeaParams, variant: Variant = Variant(), Ts: float = 1e
     """
     noise = NoiseSpec() if noise is None else noise
     if variant.kind == "paper" and variant.spring_psd == 0.0:
-        d = design_step(params, SEFF_SPRING, Ts, noise)
+        d = design_step(params, SEFF_SPRING, Ts, noise, delay=delay)
         R = np.diag(noise.measurement_variances())
-        return VariantStep(d.state, d.outputs, d.A_d, d.B_d, d.C, d.M, R, noise.sensors)
+        return VariantStep(d.state, d.outputs, d.A_d, d.B_d, d.C, d.M, R, noise.sensors,
+                           d.split)
     A, B, G, Qc, C, state, outputs, R = _augmented(params, variant, noise)
     nn = A.shape[0]
     zoh = np.zeros((nn + 1, nn + 1))
@@ -220,7 +226,8 @@ def variant_step(params: SeaParams, variant: Variant = Variant(), Ts: float = 1e
                            D=np.zeros((C.shape[0], 1)), Q=0.5 * (Q + Q.T), R=R, Qc=Qc, G=G,
                            Ts=Ts, model=model)
     kg = est.steady_state_kalman(dm)
-    return VariantStep(state, outputs, dm.A, dm.B, C, kg.M, R, noise.sensors)
+    return VariantStep(state, outputs, dm.A, dm.B, C, kg.M, R, noise.sensors,
+                       est.split_input(dm, delay) if delay > 0.0 else None)
 
 
 def variant_gains(params: SeaParams, variant: Variant, k_des: float, P: float,

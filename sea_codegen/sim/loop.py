@@ -46,6 +46,7 @@ from sea_codegen.design import (
     Hardware,
 )
 from sea_codegen.numeric import baked, fastlinalg
+from sea_codegen.numeric.estimator import DelayedInput
 from sea_codegen.params import SeaParams
 from sea_codegen.plant import actuated_over_sample, feedback_row
 from sea_codegen.sensors import SensorSet
@@ -58,9 +59,10 @@ from sea_codegen.sim.frames import (
     shifted_identity,
 )
 
-__all__ = ["LOOP_SUBSTEPS", "OUTPUTS", "Environment", "Loop", "Sensors", "actuated_loop",
-           "assemble_loop", "closed_loop", "delay_aware_loop", "loop_impedance", "loop_radii",
-           "loop_radius", "rendered_impedance", "sampled_impedance", "spectral_radius"]
+__all__ = ["LOOP_SUBSTEPS", "OUTPUTS", "Environment", "Loop", "PredictedStep", "Sensors",
+           "actuated_loop", "assemble_loop", "closed_loop", "delay_aware_loop",
+           "loop_impedance", "loop_radii", "loop_radius", "predicted_loop",
+           "rendered_impedance", "sampled_impedance", "spectral_radius"]
 
 Array = npt.NDArray[np.float64]
 CArray = npt.NDArray[np.complex128]
@@ -249,10 +251,42 @@ def delay_aware_loop(design: Design, ideal: Loop, plant: SeaParams, hardware: Ha
                      gains: Array | None = None) -> Loop:
     """The loop of the delay-aware SEFF step (the design declares ``[hardware] delay``:
     :attr:`~sea_codegen.numeric.steps.StepDesign.split`) on the true actuator ``plant``
-    with ``hardware``'s delay and force loop (:func:`sea_codegen.plant.actuated_over_sample`;
-    the declared delay and the true one may differ). ``ideal`` is the design's loop on an
-    ideal actuator (:func:`assemble_loop` without hardware: its noise covariance and
-    external-force columns).
+    with ``hardware``'s delay and force loop (the declared delay and the true one may
+    differ); ``ideal`` is the design's loop on an ideal actuator (:func:`assemble_loop`
+    without hardware: its noise covariance and external-force columns).
+    :func:`predicted_loop` of the design's step and gains."""
+    f = loop_frame(design, plant, None if environment is None else environment.pair)
+    assert isinstance(f, SeffFrame)
+    d = baked.seff_step(design)
+    assert d.split is not None
+    K = gain_scale * (baked.gains(design) if gains is None else gains)
+    return predicted_loop(ideal, plant, hardware, environment,
+                          PredictedStep(d.A_d, d.M, d.split, K, f.H, f.G, f.D_f))
+
+
+@dataclass(frozen=True)
+class PredictedStep:
+    """What :func:`predicted_loop` needs of a delay-aware step on one plant: its model
+    ``A_d`` (n, n), Kalman gain ``M`` (n, n_y) and split sample ``split``
+    (:class:`~sea_codegen.numeric.estimator.DelayedInput`), its gains ``K`` (n,), and
+    the measurement update on the plant, :math:`\\hat x = Hx + Gz + M(D_f f + v)`
+    (``H`` (n, 4), ``G`` (n, n), ``D_f`` (n_y,))."""
+
+    A_d: Array
+    M: Array
+    split: DelayedInput
+    K: Array
+    H: Array
+    G: Array
+    D_f: Array
+
+
+def predicted_loop(ideal: Loop, plant: SeaParams, hardware: Hardware,
+                   environment: Environment | None, step: PredictedStep) -> Loop:
+    """The loop of a delay-aware step ``step`` on the true actuator ``plant`` with
+    ``hardware``'s delay and force loop (:func:`sea_codegen.plant.actuated_over_sample`);
+    ``ideal``: the loop of the same controller on an ideal actuator (its ``V`` and its
+    external force's plant columns).
 
     State :math:`\\tilde w = [\\tilde x, z, u_{k-1}]`, the plant's (with :math:`f_m` of a
     force loop), the a-priori estimate and the force of the tick before, which the step
@@ -265,31 +299,26 @@ def delay_aware_loop(design: Design, ideal: Loop, plant: SeaParams, hardware: Ha
         z^+ = A_d\\hat x + B_{old}u_{k-1} + B_{new}u_k, \\quad
         \\tilde x^+ = \\tilde\\Phi\\tilde x + G_{new}u_k + G_{old}u_{k-1} + G_f f.
     """
-    f = loop_frame(design, plant, None if environment is None else environment.pair)
-    assert isinstance(f, SeffFrame)
-    d = baked.seff_step(design)
-    assert d.split is not None
     env = None if environment is None else environment.pair
     Phi, g_new, g_old = actuated_over_sample(plant, ideal.Ts, hardware.delay,
                                              hardware.omega_c, env)
-    n_p, n = Phi.shape[0], d.n
+    sp_, n_p, n = step.split, Phi.shape[0], step.A_d.shape[0]
     m = n_p + n + 1
-    K = gain_scale * (baked.gains(design) if gains is None else gains)
-    K_tau = K @ d.split.A_tau
+    K_tau = step.K @ sp_.A_tau
     z, last = slice(n_p, n_p + n), m - 1
     C_u = np.zeros((1, m))
-    C_u[0, :4], C_u[0, z] = -K_tau @ f.H, -K_tau @ f.G
-    C_u[0, last] = -float(K @ d.split.G_tau[:, 0])
-    D_u = -(K_tau @ d.M)[None, :]
-    d_f = float(D_u[0] @ f.D_f)
-    bu = np.concatenate([g_new, d.B_new[:, 0], [1.0]])
+    C_u[0, :4], C_u[0, z] = -K_tau @ step.H, -K_tau @ step.G
+    C_u[0, last] = -float(step.K @ sp_.G_tau[:, 0])
+    D_u = -(K_tau @ step.M)[None, :]
+    d_f = float(D_u[0] @ step.D_f)
+    bu = np.concatenate([g_new, sp_.B_new[:, 0], [1.0]])
     A = np.zeros((m, m))
     A[:n_p, :n_p], A[:n_p, last] = Phi, g_old
-    A[z, :4], A[z, z], A[z, last] = d.A_d @ f.H, d.A_d @ f.G, d.B_old[:, 0]
+    A[z, :4], A[z, z], A[z, last] = step.A_d @ step.H, step.A_d @ step.G, sp_.B_old[:, 0]
     A += np.outer(bu, C_u[0])
-    AM = d.A_d @ d.M
+    AM = step.A_d @ step.M
     direct = bu * d_f
-    direct[z] += AM @ f.D_f
+    direct[z] += AM @ step.D_f
     B_v = np.outer(bu, D_u[0])
     B_v[z] += AM
     b_f = direct.copy()

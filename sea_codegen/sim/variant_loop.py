@@ -12,11 +12,12 @@ from __future__ import annotations
 
 import numpy as np
 
+from sea_codegen.design import Hardware
 from sea_codegen.numeric.variants import Array, VariantStep
 from sea_codegen.params import SeaParams
 from sea_codegen.plant import held_over_sample
 from sea_codegen.sim.frames import sensor_rows
-from sea_codegen.sim.loop import LOOP_SUBSTEPS, Loop, Sensors
+from sea_codegen.sim.loop import LOOP_SUBSTEPS, Loop, PredictedStep, Sensors, predicted_loop
 
 
 def variant_loop(step: VariantStep, K: Array, plant: SeaParams, Ts: float,
@@ -55,3 +56,18 @@ def variant_loop(step: VariantStep, K: Array, plant: SeaParams, Ts: float,
                 C_u=np.hstack([-Kr @ H, -Kr @ G]), d_f=float((-Kr @ step.M @ Df)[0]),
                 D_u=-Kr @ step.M, V=V, Ts=Ts,
                 b_u=np.concatenate([Gu[:, 0], step.B_d[:, 0]]))
+
+
+def delayed_variant_loop(step: VariantStep, K: Array, plant: SeaParams, hardware: Hardware,
+                         ideal: Loop) -> Loop:
+    """The loop of a delay-aware variant ``step`` (its ``split``) with gains ``K`` on the
+    true ``plant`` with ``hardware``'s delay and force loop
+    (:func:`sea_codegen.sim.loop.predicted_loop`); ``ideal`` is :func:`variant_loop` of
+    the same step and gains (its noise covariance and external-force columns)."""
+    if step.split is None:
+        raise ValueError("the variant step knows no delay: use variant_loop")
+    Cp, Df = sensor_rows(plant, step.sensors)
+    G = np.eye(step.n) - step.M @ step.C
+    return predicted_loop(ideal, plant, hardware, None,
+                          PredictedStep(step.A_d, step.M, step.split,
+                                        np.asarray(K, dtype=float), step.M @ Cp, G, Df))

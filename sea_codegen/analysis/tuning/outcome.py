@@ -4,13 +4,13 @@ request cannot be met, the sentence that says why and what to change."""
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from typing import Any
 
 from sea_codegen.analysis.fidelity import Evaluation
 from sea_codegen.design import Controller, Design, Hardware
 
-__all__ = ["Limits", "TuneResult", "actuator_text", "refusal_reason"]
+__all__ = ["Limits", "TuneResult", "actuator_text", "bench_clause", "refusal_reason"]
 
 
 @dataclass(frozen=True)
@@ -147,6 +147,19 @@ def actuator_text(hardware: Hardware) -> str:
     return " and ".join(parts)
 
 
+def bench_clause(hardware: Hardware, seff: bool) -> str:
+    """The bench's actuator in words with what the controller makes of it: a SEFF step
+    knows a declared delay (it predicts over it: :attr:`~sea_codegen.numeric.steps.
+    StepDesign.split`); the force loop, and BIC's delay, no controller models (``"a delay
+    of 1 ms the step predicts over and a 500 Hz force loop the controller does not
+    model"``; "" for an ideal actuator)."""
+    known = (f"a delay of {1e3 * hardware.delay:g} ms the step predicts over"
+             if seff and hardware.delay > 0 else "")
+    unknown = actuator_text(replace(hardware, delay=0.0) if seff else hardware)
+    return " and ".join(p for p in (known, unknown and f"{unknown} the controller does not "
+                                    "model") if p)
+
+
 def refusal_reason(c: Controller, unc: dict[str, float], lim: Limits, stable: bool,
                    is_passive: bool, ev: Evaluation, nyq: float,
                    hardware: Hardware | None = None) -> str:
@@ -159,9 +172,9 @@ def refusal_reason(c: Controller, unc: dict[str, float], lim: Limits, stable: bo
         "" if c.b_des is None else f", b_des = {c.b_des:g} {k.damping}")
     what = f"{c.kind} for {target}, " + (f"model errors {errors}" if errors
                                           else "no model error")
-    bench = "" if hardware is None else actuator_text(hardware)
+    bench = "" if hardware is None else bench_clause(hardware, c.is_seff)
     if bench:
-        what += f", {bench} the controller does not model"
+        what += f", {bench}"
     lower = "k_des" if c.b_des is None else "k_des or b_des"
     if errors:
         lower += " or the uncertainty"

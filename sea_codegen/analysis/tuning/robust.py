@@ -51,7 +51,7 @@ from sea_codegen.numeric.search import minimize_nelder_mead
 from sea_codegen.numeric.variants import variant_step
 from sea_codegen.params import SeaParams
 from sea_codegen.sim.loop import actuated_loop, loop_impedance
-from sea_codegen.sim.variant_loop import variant_loop
+from sea_codegen.sim.variant_loop import delayed_variant_loop, variant_loop
 
 STIFFNESS_TOLERANCE = 0.01
 """Largest relative error of the rendered stiffness without model error."""
@@ -97,7 +97,8 @@ def score(params: SeaParams, k_des: float, cand: Candidate,
           believed: Sequence[SeaParams], Ts: float, limit: float,
           stop_below: float = -math.inf, first: int = 0,
           band_hz: tuple[float, float] | None = None, dense: bool = False,
-          hardware: Sequence[Hardware] = (Hardware(),)) -> Score:
+          hardware: Sequence[Hardware] = (Hardware(),), declared_delay: float = 0.0
+          ) -> Score:
     """Worst-case margin of ``cand`` (its filter and gains built for each believed set,
     on the true plant ``params`` with each true actuator of ``hardware``: its delay and
     force loop, :func:`~sea_codegen.sim.loop.actuated_loop`); the point ``first`` is
@@ -105,7 +106,9 @@ def score(params: SeaParams, k_des: float, cand: Candidate,
     ``band_hz`` [Hz]: also the nominal band error against the target
     (:attr:`Score.band_error`, 30 frequencies). ``dense``: the margin and the band error
     checked on dense grids with the extremes refined
-    (:func:`~sea_codegen.analysis.fidelity.verify_loop`), as :func:`check` does."""
+    (:func:`~sea_codegen.analysis.fidelity.verify_loop`), as :func:`check` does.
+    ``declared_delay`` [s]: the delay the design declares, which its step knows
+    (:func:`~sea_codegen.sim.variant_loop.delayed_variant_loop`)."""
     P, D = cand.tuning(params)
     wn = _nyquist(Ts)
     ws = 2 * math.pi * np.asarray(_STIFF_HZ)
@@ -119,12 +122,14 @@ def score(params: SeaParams, k_des: float, cand: Candidate,
     for i in order:
         b = believed[i]
         try:
-            step = cand.filter(variant_step(b, cand.variant, Ts, cand.noise))
-            ideal = variant_loop(step, cand.gains(b, k_des, P, D), params, Ts)
+            step = cand.filter(variant_step(b, cand.variant, Ts, cand.noise, declared_delay))
+            K = cand.gains(b, k_des, P, D)
+            ideal = variant_loop(step, K, params, Ts)
         except SeaCodegenError:
             return Score(_UNSTABLE * 10, math.inf, math.nan, i)
         for j, hw in enumerate(hardware):
-            loop = actuated_loop(ideal, params, hw)
+            loop = (actuated_loop(ideal, params, hw) if step.split is None
+                    else delayed_variant_loop(step, K, params, hw, ideal))
             rho = loop.spectral_radius
             rho_max = max(rho_max, rho)
             if rho > limit:
@@ -355,7 +360,8 @@ def search(design: Design, delta: float, family: Family,
         count[0] += 1
         x = np.clip(x, [b[0] for b in bounds], [b[1] for b in bounds])
         s = score(params, k_des, _candidate(x, base, family), believed, Ts, limit,
-                  stop_below=best[0], first=hot[0], band_hz=band_hz, hardware=actuators)
+                  stop_below=best[0], first=hot[0], band_hz=band_hz, hardware=actuators,
+                  declared_delay=design.hardware.delay)
         value = _penalised(s, fidelity)
         if value > best[0]:
             best[0] = value
@@ -377,7 +383,7 @@ def search(design: Design, delta: float, family: Family,
     x = res.x if res.fun < objective(x0) else x0
     cand = _candidate(x, base, family)
     full = score(params, k_des, cand, believed, Ts, limit, band_hz=band_hz,
-                 hardware=actuators)
+                 hardware=actuators, declared_delay=design.hardware.delay)
     return SearchResult(delta, cand, full, count[0], fidelity), np.asarray(x, dtype=float)
 
 
@@ -394,7 +400,8 @@ def check(design: Design, result: SearchResult, draws: int = CHECK_DRAWS,
                              Ts))
     return score(params, k_des, result.candidate, believed, Ts, limit,
                  band_hz=None if result.fidelity is None else result.fidelity.band_hz,
-                 dense=True, hardware=(design.hardware,) if hardware is None else hardware)
+                 dense=True, hardware=(design.hardware,) if hardware is None else hardware,
+                 declared_delay=design.hardware.delay)
 
 
 LADDER: tuple[float, ...] = (0.01, 0.02, 0.05, 0.1, 0.15, 0.2, 0.3, 0.4, 0.5)
