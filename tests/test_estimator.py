@@ -452,3 +452,89 @@ def test_a_mounted_accelerometer_is_the_load_accelerometer_without_gravity_input
     mount = est.AccelMount(0.3)
     with pytest.raises(EstimatorError, match=r"mounted accelerometer .* model variant"):
         est.numeric_model(JOINT, 0, "delta", "input", est.SensorSet(accel=mount))
+
+
+# ---------------------------------------------------------------------------------------
+# The sample split by a delay (issue 26 item 3): the delay-aware step's model
+# ---------------------------------------------------------------------------------------
+
+
+@pytest.mark.parametrize("delay", [1e-4, 4e-4, 9.3e-4])
+def test_the_split_sample_is_the_sympy_derivation(delay: float) -> None:
+    """est.split_sample against derive.hardware.delayed_input_split on the motor alone
+    (M_m xddot_m = u - B_m xdot_m, the model SymPy exponentiates): the variation of
+    constants over the two pieces of the sample, and its factored form, both symbolic."""
+    import sympy as sp
+
+    from sea_codegen.derive import hardware as act
+
+    M, B = sp.symbols("M_m B_m", positive=True)
+    A_s, B_s = sp.Matrix([[-B / M, 0], [1, 0]]), sp.Matrix([1 / M, 0])
+    old, new = act.delayed_input_split(A_s, B_s)
+    f_old, f_new = act.factored_split(A_s, B_s)
+    assert sp.simplify(old - f_old) == sp.zeros(2, 1)
+    assert sp.simplify(new - f_new) == sp.zeros(2, 1)
+    # both pieces together are the ZOH of the whole sample (the impulse moves, not grows)
+    whole = ((A_s * (act.T_s - act.t)).exp() * B_s).applyfunc(
+        lambda e: sp.integrate(e, (act.t, 0, act.T_s)))
+    assert sp.simplify(old + new - whole) == sp.zeros(2, 1)
+    vals = {s: sp.Float(v, 40) for s, v in  # 40 digits: the closed forms cancel
+            ((M, PARAMS.M_m), (B, PARAMS.B_m), (act.T_s, TS), (act.tau_d, delay))}
+    A = np.array([[-PARAMS.B_m / PARAMS.M_m, 0.0], [1.0, 0.0]])
+    split = est.split_sample(A, np.array([[1 / PARAMS.M_m], [0.0]]), TS, delay)
+    np.testing.assert_allclose(split.B_old[:, 0], [float(e.evalf(40, subs=vals)) for e in old],
+                               rtol=1e-12)
+    np.testing.assert_allclose(split.B_new[:, 0], [float(e.evalf(40, subs=vals)) for e in new],
+                               rtol=1e-12)
+
+
+def _augmented(voigt: bool) -> est.DiscreteModel:
+    nm = est.numeric_model(PARAMS, 1 if voigt else 0, "load", "none")
+    return est.discretize(nm, TS)
+
+
+@pytest.mark.parametrize(("voigt", "delay", "k"), [(False, 4e-4, 4), (True, 7e-4, 7),
+                                                   (False, 1e-4, 1)])
+def test_the_split_sample_is_the_substepped_simulation(voigt: bool, delay: float,
+                                                       k: int) -> None:
+    """The filter's model split by the delay against a simulation of the sample in ten
+    ZOH sub-steps (the delay on the k-th boundary): u_old over the first k, u_new over the
+    rest; the prediction is the state after the first k."""
+    dm = _augmented(voigt)
+    split = est.split_input(dm, delay)
+    n = dm.A.shape[0]
+    rng = np.random.default_rng(3)
+    x0 = rng.normal(size=n) * np.r_[0.01, 1e-3, 0.01, 1e-3, 2.0, 20.0][:n]
+    u_old, u_new = 3.0, -7.0
+    big = np.zeros((n + 1, n + 1))
+    big[:n, :n], big[:n, n:] = dm.model.A, dm.model.B
+    E = scipy.linalg.expm(big * TS / 10)
+    x, at_tau = x0.copy(), None
+    for j in range(10):
+        x = E[:n, :n] @ x + E[:n, n] * (u_old if j < k else u_new)
+        if j == k - 1:
+            at_tau = x.copy()
+    model = dm.A @ x0 + split.B_old[:, 0] * u_old + split.B_new[:, 0] * u_new
+    scale = np.abs(dm.A) @ np.abs(x0) + np.abs(dm.B[:, 0]) * 7.0
+    assert np.all(np.abs(model - x) <= 1e-12 * scale)
+    ahead = split.A_tau @ x0 + split.G_tau[:, 0] * u_old
+    assert at_tau is not None and np.all(np.abs(ahead - at_tau) <= 1e-12 * scale)
+    # a delay a sub-step off is seen (the test can fail)
+    wrong = est.split_input(dm, delay + TS / 10)
+    assert np.max(np.abs(dm.A @ x0 + wrong.B_old[:, 0] * u_old + wrong.B_new[:, 0] * u_new
+                         - x) / scale) > 1e-4
+    np.testing.assert_allclose(split.B_old + split.B_new, dm.B, rtol=1e-12, atol=1e-20)
+
+
+def test_the_ends_of_the_split_are_exact() -> None:
+    """No delay: B_new is B_d, nothing of the tick before; a whole tick: B_old is B_d and
+    the prediction is the time update (A_tau = A_d), bit for bit."""
+    dm = _augmented(False)
+    none, whole = est.split_input(dm, 0.0), est.split_input(dm, TS)
+    assert np.array_equal(none.B_new, dm.B) and not none.B_old.any()
+    assert np.array_equal(none.A_tau, np.eye(5)) and not none.G_tau.any()
+    assert np.array_equal(whole.B_old, dm.B) and not whole.B_new.any()
+    assert np.array_equal(whole.A_tau, dm.A) and np.array_equal(whole.G_tau, dm.B)
+    for bad in (-1e-6, TS * 1.001, math.nan):
+        with pytest.raises(EstimatorError, match="delay"):
+            est.split_input(dm, bad)

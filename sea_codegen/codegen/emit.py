@@ -23,6 +23,7 @@ from __future__ import annotations
 import math
 import re
 import tempfile
+import textwrap
 from collections.abc import Callable
 from dataclasses import dataclass
 from importlib import resources
@@ -41,7 +42,7 @@ from sea_codegen.codegen.functions import (
 from sea_codegen.codegen.straight import straight_line
 from sea_codegen.derive.bic import BIC_SIGNALS, BIC_TUNING
 from sea_codegen.derive.tracking import BIC_REFERENCE_SIGNALS
-from sea_codegen.design import Design
+from sea_codegen.design import Design, Hardware
 from sea_codegen.errors import BuildError, ConversionError, ParameterError
 from sea_codegen.kinds import ActuatorKind
 from sea_codegen.numeric import baked
@@ -345,9 +346,12 @@ def check_renderable(design: StepDesign | BicDesign) -> None:
             "reference runs it (simulate --backend numpy)")
 
 
-def render(design: StepDesign | BicDesign, source: str | None = None) -> dict[str, str]:
+def render(design: StepDesign | BicDesign, source: str | None = None,
+           hardware: Hardware | None = None) -> dict[str, str]:
     """All files of one step: ``{file name: text}`` (``source``: the design file named in
-    the banner)."""
+    the banner; ``hardware``: the design's ``[hardware]``, whose delay a SEFF step knows
+    and whose force loop and friction the header says it does not model,
+    :func:`timing_notes`)."""
     files: dict[str, str] = {}
     template = "bic_api" if isinstance(design, BicDesign) else "step_api"
     check_renderable(design)
@@ -374,9 +378,55 @@ def render(design: StepDesign | BicDesign, source: str | None = None) -> dict[st
                 **supervision_fields(design, name, variant),
                 **_design_fields(design, variant),
             }
+            notes = timing_notes(design, name, hardware)
+            if notes:
+                fields["supervision_macros"] += "\n" + notes
             files[f"{name}_api.h"] = _template(f"{template}.h.in").substitute(fields)
             files[f"{name}_api.c"] = _template(f"{template}.c.in").substitute(fields)
     return files
+
+
+def timing_notes(design: StepDesign | BicDesign, prefix: str,
+                 hardware: Hardware | None = None) -> str:
+    """The header's lines on the actuator the step assumes ("" for the paper's step on an
+    ideal actuator, whose header is unchanged): a delay-aware SEFF step's
+    ``<PREFIX>_DELAY_S`` and its timing contract (docs/embedding.md "Timing"); the
+    ``hardware`` the step does not model (a force loop, friction; a BIC step's delay)."""
+    up, lines = prefix.upper(), []
+    delayed = isinstance(design, StepDesign) and design.split is not None
+    if isinstance(design, StepDesign) and delayed:
+        text = (f"Timing: the force *u acts {up}_DELAY_S after the sample of y (the design's "
+                "[hardware] delay). The step knows it: its model has the force of the tick "
+                "before (s->u_prev) act until then, and it computes *u from the state "
+                "predicted to the instant *u acts (docs/embedding.md, Timing). " + (
+                    "A whole tick: the *u of tick k acts from tick k+1 on; write it so that "
+                    "it takes effect at the next sample (the PWM's preload register, loaded "
+                    "at the timer's update event), and pass the r of that instant."
+                    if design.full_tick else "Write *u so that it takes effect that long "
+                    "after the sample, the same every tick."))
+        lines += _comment(text)
+        lines.append(f"#define {up}_DELAY_S {design.delay!r} /* [s] from the sample to the "
+                     "force acting */")
+    if hardware is not None:
+        missing = [] if delayed or hardware.delay == 0.0 else [
+            f"a delay of {hardware.delay:g} s"]
+        if hardware.force_bandwidth is not None:
+            missing.append(f"a {hardware.force_bandwidth:g} Hz force loop")
+        if not hardware.frictionless:
+            missing.append("Coulomb friction")
+        if missing:
+            text = (f"Not modelled by this step: {', '.join(missing)} of the design's "
+                    "[hardware] (its model: the force acts as commanded, viscous friction "
+                    "only); the loop analysis (tune, robustness, passive-limit) counts a delay "
+                    "and a force loop as the plant's, simulate also the friction.")
+            lines += _comment(text)
+    return "\n".join(lines)
+
+
+def _comment(text: str) -> list[str]:
+    """``text`` as a C block comment, wrapped to 90 columns."""
+    wrapped = textwrap.wrap(text, 86)
+    return [f"/* {wrapped[0]}", *(f" * {w}" for w in wrapped[1:]), " */"]
 
 
 _SENSORS = {"x_m_enc": "the motor encoder", "a_l": "the load accelerometer",
@@ -558,7 +608,8 @@ def write_generated(
     for d in designs:
         if progress is not None:
             progress(f"generate: {d.name}")
-        for fname, text in render(d, source).items():
+        for fname, text in render(d, source,
+                                  None if design is None else design.hardware).items():
             path = out_dir / fname
             path.write_text(text, encoding="utf-8")
             written.append(path)

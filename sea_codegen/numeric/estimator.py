@@ -458,9 +458,18 @@ def split_input(dm: DiscreteModel, delay: float) -> DelayedInput:
         return DelayedInput(0.0, np.eye(n), np.zeros((n, m)), dm.B.copy(), np.zeros((n, m)))
     if tau == dm.Ts:
         return DelayedInput(tau, dm.A.copy(), dm.B.copy(), np.zeros((n, m)), dm.B.copy())
+    return split_sample(dm.model.A, dm.model.B, dm.Ts, tau)
+
+
+def split_sample(A: Array, B: Array, Ts: float, delay: float) -> DelayedInput:
+    """:class:`DelayedInput` of the continuous model :math:`\\dot x = Ax + Bu` (``A``
+    (n, n), ``B`` (n, m), SI) over ``Ts`` [s] split by ``delay`` [s], 0 < delay < Ts: the
+    block exponentials ``expm([[A, B], [0, 0]] h)`` over ``delay`` and ``Ts - delay``
+    (:mod:`sea_codegen.numeric.exact`: the same doubles on every machine)."""
+    n, m = B.shape
     big = np.zeros((n + m, n + m))
-    big[:n, :n], big[:n, n:] = dm.model.A, dm.model.B
-    early = exact.expm(big * tau)  # [e^{A tau}, Gamma(tau)]
-    late = exact.expm(big * (dm.Ts - tau))  # [e^{A (Ts - tau)}, Gamma(Ts - tau)]
-    return DelayedInput(tau, early[:n, :n].copy(), early[:n, n:].copy(),
+    big[:n, :n], big[:n, n:] = A, B
+    early = exact.expm(big * delay)  # [e^{A tau}, Gamma(tau)]
+    late = exact.expm(big * (Ts - delay))  # [e^{A (Ts - tau)}, Gamma(Ts - tau)]
+    return DelayedInput(float(delay), early[:n, :n].copy(), early[:n, n:].copy(),
                         late[:n, n:].copy(), exact.matmul(late[:n, :n], early[:n, n:]))
