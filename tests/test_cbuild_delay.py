@@ -18,6 +18,7 @@ import pytest
 from sea_codegen.codegen.backend import load_design_step
 from sea_codegen.codegen.paths import generated_dir_for, paper_generated_dir
 from sea_codegen.design import Controller, Design, Hardware
+from sea_codegen.laws import SEFF_SPRING, SEFF_VOIGT
 from sea_codegen.numeric import baked
 from sea_codegen.params import SeaParams
 from sea_codegen.reference import OK, REJECT_Y1, ReferenceStep, step_error_bound
@@ -28,14 +29,15 @@ TS = 1e-3
 
 @functools.cache
 def design(delay: float, voigt: bool = False) -> Design:
-    law = "seff-voigt" if voigt else "seff-spring"
+    law = SEFF_VOIGT if voigt else SEFF_SPRING
     return Design(SIM, Controller(law, 2 * SIM.k, P=4000.0, D=60.0,
                                   b_des=9.866 if voigt else None),
                   hardware=Hardware(delay=delay))
 
 
 def _state(rng: np.random.Generator, n: int) -> np.ndarray:
-    return rng.normal(size=n) * np.r_[0.01, 1e-3, 0.01, 1e-3, 2.0, 20.0][:n]
+    return np.asarray(rng.normal(size=n) * np.r_[0.01, 1e-3, 0.01, 1e-3, 2.0, 20.0][:n],
+                      dtype=np.float64)
 
 
 @pytest.mark.parametrize(("delay", "voigt"), [(4e-4, False), (TS, False), (7e-4, True)])
