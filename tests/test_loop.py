@@ -224,9 +224,15 @@ def test_the_design_declares_its_hardware_and_every_loop_function_uses_it() -> N
     design = load_design(BENCH_2K)
     late = design.replace(hardware=Hardware(delay=5e-4, force_bandwidth=800.0))
     w = 2 * np.pi * np.array([1.0, 90.0])
-    np.testing.assert_array_equal(sampled_impedance(late, w),
-                                  sampled_impedance(design, w, hardware=late.hardware))
-    assert not np.allclose(sampled_impedance(late, w), sampled_impedance(design, w))
+    # a force loop declared is the plant's alone (no step models it) ...
+    lag = design.replace(hardware=Hardware(force_bandwidth=800.0))
+    np.testing.assert_array_equal(sampled_impedance(lag, w),
+                                  sampled_impedance(design, w, hardware=lag.hardware))
+    assert not np.allclose(sampled_impedance(lag, w), sampled_impedance(design, w))
+    # ... a delay declared the step knows too (it predicts over it): not the same loop as
+    # the delay on the plant alone
+    assert not np.allclose(sampled_impedance(late, w),
+                           sampled_impedance(design, w, hardware=late.hardware), rtol=1e-3)
     sys = closed_loop(late)
     assert sys.nstates == assemble_loop(design).A.shape[0] + 2  # f_m and u_{k-1}
     np.testing.assert_array_equal(sys.A, assemble_loop(late).A)
@@ -258,8 +264,54 @@ def test_the_loop_on_the_bench_is_the_simulated_sine(law: str, kf: float, hardwa
     ideal = sampled_impedance(base, np.array([2 * np.pi * fr]))[0]
     assert abs(measured - analytic) < 5e-5 * abs(analytic)  # (1e-6 to 2e-5 measured)
     assert abs(ideal - analytic) > 100 * abs(measured - analytic)  # the hardware is seen
-    if law == "seff-spring":  # active at that frequency in time as in the loop
-        assert measured.real < -2.0 and ideal.real > 3.0
+    if law == "seff-spring":  # the bench costs damping there, in time as in the loop
+        assert measured.real < ideal.real - 2.5
+
+
+@pytest.mark.parametrize("delay", [4e-4, 1e-3])
+def test_the_step_that_knows_the_delay_is_stable_by_separation(delay: float) -> None:
+    """Issue 26 item 3: the 2k design is unstable one tick late when its step does not
+    know the delay (1.0307); declared, the step predicts the state to the instant its
+    force acts, and on the nominal plant the loop's eigenvalues are the ideal loop's and a
+    zero (u_prev): the state at t_k + delay evolves as the ideal loop's state at t_k
+    (separation). Not passive, though: the external force the step cannot predict acts
+    unanswered for the delay (min Re I -24.2 N s/m at one tick, at 0.1 Hz)."""
+    design = load_design(BENCH_2K)
+    late = design.replace(hardware=Hardware(delay=delay))
+    ideal = np.sort(np.abs(np.linalg.eigvals(assemble_loop(design).A)))
+    knows = np.sort(np.abs(np.linalg.eigvals(assemble_loop(late).A)))
+    assert knows.shape == (ideal.size + 1,) and knows[0] < 1e-9
+    np.testing.assert_allclose(knows[1:], ideal, rtol=1e-7)
+    unaware = assemble_loop(design, hardware=late.hardware).spectral_radius
+    assert unaware == pytest.approx({4e-4: 0.9860372, 1e-3: 1.0307495}[delay], abs=1e-6)
+    if delay == 1e-3:
+        rho, re_min = _margin(late, late.hardware)
+        assert rho < 0.99 and re_min == pytest.approx(-24.224, abs=2e-3)
+
+
+@pytest.mark.parametrize(("delay", "fr"), [(1e-3, 5.0), (1e-3, 68.0), (4e-4, 90.0)])
+def test_the_c_step_that_knows_the_delay_renders_the_analysed_impedance(delay: float,
+                                                                        fr: float) -> None:
+    """The generated C step of a design that declares the delay, in closed loop with the
+    delayed plant (``simulate(backend="c")``: the exact split sample, ideal sensors, a
+    sine on the load): the impedance it renders is the sampled loop's of the delay-aware
+    step (measured within 1e-5), not the loop of the step that does not know the delay
+    (at 68 Hz one tick late: -0.86 + 166j against -101 + 442j N s/m)."""
+    base = load_design(BENCH_2K)
+    design = base.replace(hardware=Hardware(delay=delay))
+    scenario = Scenario(duration=2.0, substeps=100,
+                        sensors=Sensors(encoder_step=0.0, load_encoder_step=0.0,
+                                        accel_variance=0.0),
+                        force=lambda t: np.sin(2 * np.pi * fr * t))
+    res = simulate(design, scenario, backend="c")
+    half = len(res.t) // 2
+    e = np.exp(-2j * np.pi * fr * res.t[half:])
+    measured = -np.mean(res.f_ext[half:] * e) / np.mean(res.x[half:, 2] * e)
+    w = np.array([2 * np.pi * fr])
+    analytic = sampled_impedance(design, w)[0]
+    unaware = sampled_impedance(base, w, hardware=design.hardware)[0]
+    assert abs(measured - analytic) < 5e-5 * abs(analytic)
+    assert abs(unaware - analytic) > 100 * abs(measured - analytic)
 
 
 def test_the_papers_design_one_tick_late() -> None:

@@ -92,15 +92,18 @@ def test_tunes_first_line_says_the_design_needs_the_load_damping(
 
 
 def test_passive_limit_on_the_bench(capsys: pytest.CaptureFixture[str]) -> None:
-    """With a 0.5 ms delay SEFF's limit falls from 3k to 1.5k (docs/hardware.md)."""
+    """With a 0.5 ms delay declared SEFF's limit falls from 3k to 2k (the step predicts
+    over the delay; 1.5k when it did not, issue 26 item 3)."""
     assert main(["passive-limit", "--params", "simulation", "--delay", "0.5ms"]) == 0
     lines = capsys.readouterr().out.splitlines()
-    assert lines[0] == "actuator: a delay of 0.5 ms (the controller does not model it)"
-    assert lines[4].startswith("SEFF               5787 N/m (1.5k)   ")
+    assert lines[0] == ("actuator: a delay of 0.5 ms (the SEFF step predicts over the delay, "
+                        "BIC / BIC-AF do not model it)")
+    assert lines[4].startswith("SEFF               7716 N/m (2k)   ")
 
 
 @pytest.mark.parametrize(("hardware", "multiple"), [
-    (Hardware(delay=1e-4), 2.5), (Hardware(delay=2e-4), 2.0), (Hardware(delay=1e-3), 1.5),
+    # a declared delay: the SEFF step predicts over it (before it did not: 2.5, 2, 1.5)
+    (Hardware(delay=1e-4), 3.0), (Hardware(delay=2e-4), 2.5), (Hardware(delay=1e-3), 1.5),
     (Hardware(force_bandwidth=1000.0), 2.5), (Hardware(force_bandwidth=500.0), 2.0),
     (Hardware(force_bandwidth=300.0), 1.5), (Hardware(delay=2e-4, force_bandwidth=1000.0), 2.0),
 ])
