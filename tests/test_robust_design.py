@@ -511,7 +511,7 @@ def test_robustness_names_the_bench_it_searched_on(capsys: pytest.CaptureFixture
     err = capsys.readouterr().err.splitlines()[-1]
     assert err.startswith("sea-codegen: error: no paper design renders k_des = 7716 N/m "
                           "stably and passively even without model error on an actuator "
-                          "with a delay of 1 ms the controller does not model (best ")
+                          "with a delay of 1 ms the step predicts over (best ")
 
 
 @pytest.mark.parametrize(("name", "preset", "sensors", "least"), [

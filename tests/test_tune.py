@@ -466,8 +466,10 @@ def test_a_new_target_drops_the_designs_free_gains_with_a_warning(
 # ---------------------------------------------------------------------------------------
 def test_a_declared_delay_is_tuned_for() -> None:
     """The tuning of the ideal actuator at 2k is unstable with 0.5 ms between sampling and
-    the force acting; told the delay, the tuner finds a passive one (no model error), which
-    in turn is active without the delay."""
+    the force acting; told the delay, the step predicts over it and the tuner finds a
+    passive one (no model error; margin 0.34 N s/m), whose gains need the step's
+    prediction: on the same bench with a step not told the delay the loop is unstable
+    (spectral radius 1.94)."""
     from sea_codegen.analysis.fidelity import verify
     from sea_codegen.design import Hardware
 
@@ -478,13 +480,13 @@ def test_a_declared_delay_is_tuned_for() -> None:
     assert assemble_loop(ideal.design, hardware=bench).spectral_radius > 1.0
     late = tune.tune(base.replace(hardware=bench))
     assert late.accepted and late.design.hardware == bench
-    assert late.margin > 0.05
+    assert late.margin > 0.3
     assert assemble_loop(late.design).spectral_radius < late.rho_limit
     assert verify(late.design, [P], late.band_hz).re_min == pytest.approx(late.margin,
                                                                            abs=1e-6)
-    # ... a tuning that needs the delay: on the ideal actuator it is active (its motor mode
-    # at the search's lowest damping): the delay declared must be the bench's (box it)
-    assert verify(late.design.replace(hardware=Hardware()), [P], late.band_hz).re_min < -1.0
+    # ... a tuning that needs the step to know the delay: declared, not only on the plant
+    unaware = late.design.replace(hardware=Hardware())
+    assert assemble_loop(unaware, hardware=bench).spectral_radius > 1.5
 
 
 def test_the_box_covers_the_delay_and_the_refusal_names_it() -> None:
@@ -498,10 +500,11 @@ def test_the_box_covers_the_delay_and_the_refusal_names_it() -> None:
     r = tune.tune(design, {"delay": 0.2})
     assert not r.accepted and r.margin < -0.1
     assert ("(SEFF for k_des = 7716 N/m, model errors delay ±20 %, a delay of 0.5 ms the "
-            "controller does not model)") in r.reason
+            "step predicts over)") in r.reason
     assert "shorten the delay" in r.reason
-    # the box's margin is the least of its actuators'
-    parts = [evaluate(r.design.replace(hardware=h), [P], r.band_hz).re_min for h in hardware]
+    # the box's margin is the least of its actuators' (the step knows the declared delay,
+    # the plant has each of the box's)
+    parts = [evaluate(r.design, [P], r.band_hz, hardware=[h]).re_min for h in hardware]
     whole = evaluate(r.design, [P], r.band_hz, hardware=hardware).re_min
     assert whole == min(parts) < max(parts)
     with pytest.raises(GainError, match="uncertainty of B_l"):
@@ -516,7 +519,7 @@ def test_tune_takes_the_delay_on_the_command_line(capsys: pytest.CaptureFixture[
     assert err[0].endswith("tune: grid of 63 motor modes, 2 parameter set(s) on 3 actuators "
                            "(delay, force loop)")
     assert err[-1].startswith("sea-codegen: error: stable, but no tuning keeps Re I(jw) >= 0 ")
-    assert "a delay of 0.5 ms the controller does not model" in err[-1]
+    assert "a delay of 0.5 ms the step predicts over" in err[-1]
 
 
 def test_with_half_a_tick_of_delay_tune_holds_1_5k_over_4_percent(
