@@ -198,3 +198,35 @@ def test_no_library_call(compiler: str, tmp_path: Path) -> None:
                              text=True, check=True).stdout.split()
         step = src.stem.removesuffix("_api")
         assert [s for s in out if s != "U" and not s.startswith(step)] == [], src.name
+
+
+@pytest.mark.parametrize("delay", [4e-4, 1e-3])
+def test_a_declared_delay_is_in_the_step_and_its_header(delay: float, tmp_path: Path) -> None:
+    """Issue 26 item 3: ``generate`` of a design with ``[hardware] delay`` emits the
+    delay-aware step (it reads s->u_prev in its tick and time update), says in its header
+    what it assumes (``<PREFIX>_DELAY_S``, the timing contract; a force loop and friction
+    not modelled; BIC's header that it does not model the delay), and the files compile
+    clean under the wide warnings (a whole tick: the force of the tick is unused in the
+    time update, cast to void)."""
+    from sea_codegen.design import Controller, Design, Hardware
+    from sea_codegen.params import SeaParams
+
+    design = Design(SeaParams.preset("simulation"),
+                    Controller("seff-spring", 7716.0, P=4000.0, D=60.0, u_max=50.0),
+                    hardware=Hardware(delay=delay, force_bandwidth=800.0, coulomb_m=0.3))
+    emit.write_generated(tmp_path, emit.step_designs(design), design=design)
+    h = (tmp_path / "seff_spring_f32_api.h").read_text(encoding="utf-8")
+    assert f"#define SEFF_SPRING_F32_DELAY_S {delay!r} /* [s]" in h
+    assert ("next sample (the PWM's preload register" in h) == (delay == 1e-3)
+    assert "Not modelled by this step: a 800 Hz force loop, Coulomb friction" in h
+    c = (tmp_path / "seff_spring_f32_api.c").read_text(encoding="utf-8")
+    assert c.count("s->u_prev;") >= 2  # read by the tick and by the time update
+    assert ("(void)u; /* acts from the next tick on" in c) == (delay == 1e-3)
+    bic = (tmp_path / "bic_f32_api.h").read_text(encoding="utf-8")
+    assert f"Not modelled by this step: a delay of {delay:g} s, a 800 Hz" in bic
+    assert "DELAY_S" not in bic
+    paper = (GENERATED / "seff_spring_f32_api.h").read_text(encoding="utf-8")
+    assert "DELAY_S" not in paper and "Not modelled" not in paper
+    _need("gcc")
+    for name in ("seff_spring_f32_api.c", "seff_voigt_api.c"):
+        _compile(["gcc", "-std=c99"], tmp_path / name, tmp_path / (name + ".o"), *WARNINGS)
