@@ -249,6 +249,9 @@ def test_embedding_doc_handler_compiles_with_sea_design(tmp_path: Path) -> None:
 
     doc = (ROOT / "docs" / "embedding.md").read_text(encoding="utf-8")
     section = doc[doc.index("## An interrupt handler"):doc.index("## Keep positions near zero")]
+    # (the Timing section between them has its own sketch of a handler, for a PWM)
+    section = (section[:section.index("## Timing")]
+               + section[section.index("## Changing k_des at run time"):])
     blocks = re.findall(r"```c\n(.*?)```", section, re.S)
     assert len(blocks) == 2 and "SEA_DESIGN_TUNING" in blocks[0] + blocks[1]
     header = emit.design_header(load_design(ROOT / "examples" / "my_design.toml"))
