@@ -25,7 +25,7 @@ from sea_codegen.sim.loop import (
     rendered_impedance,
     sampled_impedance,
 )
-from sea_codegen.sim.run import Scenario, simulate
+from sea_codegen.sim.run import Backend, Scenario, simulate
 
 SIM = SeaParams.preset("simulation")
 CASES = [("seff-spring", 2.0, None), ("seff-voigt", 0.5, 0.5), ("bic-af", 1.0, None),
@@ -241,6 +241,19 @@ def test_the_design_declares_its_hardware_and_every_loop_function_uses_it() -> N
     assert loop_radii(late, gain_scales=(1.0,)) == [assemble_loop(late).spectral_radius]
 
 
+def _sine_impedance(design: Design, fr: float, backend: Backend) -> complex:
+    """The impedance a 2 s time run of ``design`` renders to a 1 N sine of ``fr`` [Hz] on
+    the load (ideal sensors, 10 µs sub-steps; the second second) [N s/m]."""
+    scenario = Scenario(duration=2.0, substeps=100,
+                        sensors=Sensors(encoder_step=0.0, load_encoder_step=0.0,
+                                        accel_variance=0.0),
+                        force=lambda t: np.sin(2 * np.pi * fr * t))
+    res = simulate(design, scenario, backend=backend)
+    half = len(res.t) // 2
+    e = np.exp(-2j * np.pi * fr * res.t[half:])
+    return complex(-np.mean(res.f_ext[half:] * e) / np.mean(res.x[half:, 2] * e))
+
+
 @pytest.mark.parametrize(("law", "kf", "hardware", "fr"), [
     ("seff-spring", 2.0, Hardware(delay=5e-4), 90.0),
     ("seff-spring", 2.0, Hardware(force_bandwidth=500.0), 100.0),
@@ -252,14 +265,7 @@ def test_the_loop_on_the_bench_is_the_simulated_sine(law: str, kf: float, hardwa
     sine (ideal sensors, NumPy step, 10 µs sub-steps), where the delay costs most."""
     base = load_design(BENCH_2K) if law == "seff-spring" else tuned(law, SIM, kf * SIM.k)  # type: ignore[arg-type]
     design = base.replace(hardware=hardware)
-    scenario = Scenario(duration=2.0, substeps=100,
-                        sensors=Sensors(encoder_step=0.0, load_encoder_step=0.0,
-                                        accel_variance=0.0),
-                        force=lambda t: np.sin(2 * np.pi * fr * t))
-    res = simulate(design, scenario, backend="numpy")
-    half = len(res.t) // 2
-    e = np.exp(-2j * np.pi * fr * res.t[half:])
-    measured = -np.mean(res.f_ext[half:] * e) / np.mean(res.x[half:, 2] * e)
+    measured = _sine_impedance(design, fr, "numpy")
     analytic = sampled_impedance(design, np.array([2 * np.pi * fr]))[0]
     ideal = sampled_impedance(base, np.array([2 * np.pi * fr]))[0]
     assert abs(measured - analytic) < 5e-5 * abs(analytic)  # (1e-6 to 2e-5 measured)
@@ -299,14 +305,7 @@ def test_the_c_step_that_knows_the_delay_renders_the_analysed_impedance(delay: f
     (at 68 Hz one tick late: -0.86 + 166j against -101 + 442j N s/m)."""
     base = load_design(BENCH_2K)
     design = base.replace(hardware=Hardware(delay=delay))
-    scenario = Scenario(duration=2.0, substeps=100,
-                        sensors=Sensors(encoder_step=0.0, load_encoder_step=0.0,
-                                        accel_variance=0.0),
-                        force=lambda t: np.sin(2 * np.pi * fr * t))
-    res = simulate(design, scenario, backend="c")
-    half = len(res.t) // 2
-    e = np.exp(-2j * np.pi * fr * res.t[half:])
-    measured = -np.mean(res.f_ext[half:] * e) / np.mean(res.x[half:, 2] * e)
+    measured = _sine_impedance(design, fr, "c")
     w = np.array([2 * np.pi * fr])
     analytic = sampled_impedance(design, w)[0]
     unaware = sampled_impedance(base, w, hardware=design.hardware)[0]
