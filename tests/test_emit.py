@@ -230,3 +230,12 @@ def test_a_declared_delay_is_in_the_step_and_its_header(delay: float, tmp_path: 
     _need("gcc")
     for name in ("seff_spring_f32_api.c", "seff_voigt_api.c"):
         _compile(["gcc", "-std=c99"], tmp_path / name, tmp_path / (name + ".o"), *WARNINGS)
+    _need("arm-none-eabi-gcc")  # float32-clean on the Cortex-M4F: no call out of the step
+    for src in sorted(tmp_path.glob("seff_*_f32*.c")):
+        obj = tmp_path / (src.stem + ".m4.o")
+        _compile(COMPILERS["arm-none-eabi-gcc"], src, obj, "-std=c99", "-O2",
+                 "-ffp-contract=off", *WARNINGS)
+        out = subprocess.run(["arm-none-eabi-nm", "--undefined-only", str(obj)],
+                             capture_output=True, text=True, check=True).stdout.split()
+        step = src.stem.removesuffix("_api")
+        assert [s for s in out if s != "U" and not s.startswith(step)] == [], src.name

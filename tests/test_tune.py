@@ -489,6 +489,22 @@ def test_a_declared_delay_is_tuned_for() -> None:
     assert assemble_loop(unaware, hardware=bench).spectral_radius > 1.5
 
 
+def test_one_tick_declared_at_2k_over_4_percent_is_refused_stable() -> None:
+    """Issue 26 item 3: the 2k request over ±4 % one tick late, the delay declared: the
+    tuner's P, D loops are stable (the step predicts a tick ahead; not told, the issue's
+    free-gains design is unstable there) but none is passive, and the refusal says so and
+    that the step predicts over the delay (docs/embedding.md "Timing": the external force
+    the step cannot predict)."""
+    from sea_codegen.design import Hardware
+
+    design = Design(P, Controller("seff-spring", 2 * P.k), hardware=Hardware(delay=1e-3))
+    r = tune.tune(design, dict.fromkeys(("M_m", "B_m", "M_l", "B_l", "k"), 0.04))
+    assert not r.accepted and r.rho_max < r.rho_limit
+    assert r.reason.startswith("stable, but no tuning keeps Re I(jw) >= 0 up to 500 Hz")
+    assert "a delay of 1 ms the step predicts over)" in r.reason
+    assert -9.0 < r.margin < -7.0  # (-8.21 N s/m)
+
+
 def test_the_box_covers_the_delay_and_the_refusal_names_it() -> None:
     from sea_codegen.analysis.fidelity import box, evaluate
     from sea_codegen.design import Hardware
