@@ -587,3 +587,19 @@ def test_rotary_reference_spans_turns_where_a_linear_one_is_capped(
     assert code == 2 and "at most 1 m" in single_error_line(err) and "10 turns" in err
     code, _, err = run_cli(capsys, [*JOINT_ARGS, "--plant", "simulation"])
     assert code == 2 and "a linear actuator, the design's a rotary one" in err
+
+
+def test_the_report_says_the_seff_step_predicts_over_the_declared_delay(
+        capsys: pytest.CaptureFixture[str]) -> None:
+    """Issue 26 item 3: with a delay declared the SEFF step knows it, and the report's
+    bench line says so (a force loop it still does not model); BIC's does not."""
+    code, out, err = run_cli(capsys, [*SEFF_ARGS, "--delay", "0.5ms", "--backend", "numpy"])
+    assert code == 0, err
+    bench = [line for line in out.splitlines() if line.startswith("bench:")]
+    assert bench == ["bench:    delay 0.5 ms ([hardware]; the SEFF step predicts over the "
+                     "delay, the rest the controller does not model)"]
+    code, out, err = run_cli(capsys, ["simulate", "--law", "bic", "--k-des", "k", *FAST,
+                                      "--delay", "0.5ms", "--backend", "numpy"])
+    assert code == 0, err
+    assert ("bench:    delay 0.5 ms ([hardware]; the controller does not model it)"
+            in out.splitlines())
