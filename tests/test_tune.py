@@ -502,6 +502,7 @@ def test_one_tick_declared_at_2k_over_4_percent_is_refused_stable() -> None:
     assert not r.accepted and r.rho_max < r.rho_limit
     assert r.reason.startswith("stable, but no tuning keeps Re I(jw) >= 0 up to 500 Hz")
     assert "a delay of 1 ms the step predicts over)" in r.reason
+    assert "the step predicts the state over the delay, not the external force" in r.reason
     assert -9.0 < r.margin < -7.0  # (-8.21 N s/m)
 
 

@@ -193,8 +193,11 @@ def refusal_reason(c: Controller, unc: dict[str, float], lim: Limits, stable: bo
                 f"{math.ceil(ev.rho * 1e7) / 1e7:.7f} (tune; rho_max in Python), or lower "
                 f"{lower}")
     if lim.passive and not is_passive:
+        why = ("; the step predicts the state over the delay, not the external force, which "
+               "acts unanswered for that long (docs/embedding.md, Timing)"
+               if c.is_seff and hardware is not None and hardware.delay > 0 else "")
         return (f"stable, but no tuning keeps Re I(jw) >= 0 up to {nyq:g} Hz ({what}): the "
-                f"best reaches {ev.re_min:.3g} {k.damping}; lower {lower}, or drop the "
+                f"best reaches {ev.re_min:.3g} {k.damping}{why}; lower {lower}, or drop the "
                 "passivity "
                 "requirement (--no-passive)")
     if ev.x_noise > lim.x_noise:
