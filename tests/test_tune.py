@@ -578,3 +578,26 @@ def test_a_rotary_joint_with_a_gyroscope_tunes_like_the_other_sets() -> None:
     louder = dataclasses.replace(truth, gyro_variance=4e-4)  # the same filter, a noisier gyro
     assert predict_noise(assemble_loop(r.design, sensors=louder))[0] > 1.5 * predict_noise(
         assemble_loop(r.design, sensors=truth))[0]
+
+
+def test_one_tick_declared_tune_holds_1_5k_over_4_percent(tmp_path: Path,
+                                                          capsys: pytest.CaptureFixture[str]
+                                                          ) -> None:
+    """Issue 26 item 3: one tick late, the delay declared, the tuner returns a design
+    stable and passive over ±4 % at 1.5k (margin 0.0005 N s/m; refused while the step did
+    not know the delay: best -0.73 N s/m); on the same bench its gains with a step not
+    told are not passive."""
+    from sea_codegen.design import Hardware
+    from sea_codegen.sim.loop import loop_impedance
+
+    out = tmp_path / "late.toml"
+    assert main(["tune", "--params", "simulation", "--k-des", "1.5k", "--uncertainty", "4%",
+                 "--delay", "1ms", "--json", "--out", str(out)]) == 0
+    r = json.loads(capsys.readouterr().out)
+    assert r["passive"] and 0 < r["margin"] < 0.01
+    late = designfile.load_design(out)
+    assert late.hardware.delay == 1e-3
+    unaware = assemble_loop(late.replace(hardware=Hardware()), hardware=late.hardware)
+    f = np.geomspace(0.1, 499.5, 2000)
+    assert unaware.spectral_radius >= 1.0 or loop_impedance(
+        unaware, late.sea, 2 * np.pi * f).real.min() < -1.0
