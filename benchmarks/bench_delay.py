@@ -9,8 +9,9 @@ so the plant gets ``u_k`` over ``[t_{k+1}, t_{k+2})``: the tools' loop with ``de
 (``tests/test_loop.py`` holds the two to each other, matrix for matrix). The estimator is
 left as generated: it is fed the ``u_k`` it computed, as the firmware would be. The
 script prints the spectral radius and min Re I (0.1 Hz to Nyquist, 20000 points) with
-and without the delay. The paper's design (simulation preset, SEFF spring 2k, P = 4000,
-D = 60) is always printed.
+and without the delay, and with the delay declared (``[hardware] delay = Ts``: the
+delay-aware step, which predicts a tick ahead; docs/embedding.md "Timing"). The paper's
+design (simulation preset, SEFF spring 2k, P = 4000, D = 60) is always printed.
 """
 
 from __future__ import annotations
@@ -20,7 +21,7 @@ import dataclasses
 
 import numpy as np
 
-from sea_codegen.design import Controller, Design
+from sea_codegen.design import Controller, Design, Hardware
 from sea_codegen.designfile import load_design
 from sea_codegen.params import SeaParams
 from sea_codegen.sim.loop import Loop, assemble_loop, loop_impedance, sampled_impedance
@@ -45,10 +46,13 @@ def report(name: str, design: Design) -> None:
     f = np.geomspace(0.1, 0.999 * 0.5 / design.Ts, 20000)
     w = 2 * np.pi * f
     late = delayed(loop)
+    knows = assemble_loop(design.replace(hardware=Hardware(delay=design.Ts)))
     I0, I1 = loop_impedance(loop, design.sea, w), loop_impedance(late, design.sea, w)
+    I2 = loop_impedance(knows, design.sea, w)
     assert np.allclose(I0, sampled_impedance(design, w))  # the rebuilt loop is the tools'
     print(name)
-    for label, lp, imp in (("no delay", loop, I0), ("one tick late", late, I1)):
+    for label, lp, imp in (("no delay", loop, I0), ("one tick late", late, I1),
+                           ("declared", knows, I2)):
         rho = float(np.abs(np.linalg.eigvals(lp.A)).max())
         i = int(np.argmin(imp.real))
         verdict = "unstable" if rho >= 1 else ("passive" if imp.real[i] >= 0 else "not passive")

@@ -495,6 +495,9 @@ class Hardware:
     friction is viscous only. ``delay`` and ``force_bandwidth`` enter the linear sampled
     loop (:func:`sea_codegen.sim.loop.assemble_loop`); the Coulomb friction is not
     linear and enters the time simulation only (:func:`sea_codegen.sim.run.simulate`).
+    A SEFF design's step knows its ``delay`` (it predicts over it:
+    :attr:`sea_codegen.numeric.steps.StepDesign.split`); no step models the force loop
+    or the friction.
 
     Parameters
     ----------
