@@ -295,6 +295,18 @@ def test_the_step_that_knows_the_delay_is_stable_by_separation(delay: float) -> 
         assert rho < 0.99 and re_min == pytest.approx(-24.224, abs=2e-3)
 
 
+def test_the_voigt_step_that_knows_the_delay_is_stable_by_separation() -> None:
+    """The same separation for the Voigt step (its filter also estimates fdot_ext):
+    0.6 ms declared, the ideal loop's eigenvalues and a zero."""
+    design = Design(SIM, Controller("seff-voigt", 0.5 * SIM.k, P=4000.0, D=60.0,
+                                    b_des=10.0))
+    late = design.replace(hardware=Hardware(delay=6e-4))
+    ideal = np.sort(np.abs(np.linalg.eigvals(assemble_loop(design).A)))
+    knows = np.sort(np.abs(np.linalg.eigvals(assemble_loop(late).A)))
+    assert knows[0] < 1e-9
+    np.testing.assert_allclose(knows[1:], ideal, rtol=1e-9)
+
+
 @pytest.mark.parametrize(("delay", "fr"), [(1e-3, 5.0), (1e-3, 68.0), (4e-4, 90.0)])
 def test_the_c_step_that_knows_the_delay_renders_the_analysed_impedance(delay: float,
                                                                         fr: float) -> None:
