@@ -79,8 +79,8 @@ def test_the_delay_aware_firmware_one_tick_late_is_the_host_step() -> None:
     """Issue 26 item 3 on the emulated Cortex-M4F: the firmware of a design that declares
     a whole tick of delay (its step predicts a tick ahead), in closed loop with the plant
     that gets each force one tick late: every tick OK, bit for bit the host's float32
-    step, within float32 rounding of the double one, and it renders the k of the host's
-    run (the sampled loop's rendering: tests/test_loop.py)."""
+    step, within float32 rounding of the double one and of the NumPy reference, and it
+    renders their k (the sampled loop's rendering: tests/test_loop.py)."""
     from sea_codegen.design import Hardware
 
     late = FREE.replace(hardware=Hardware(delay=1e-3))
@@ -91,6 +91,7 @@ def test_the_delay_aware_firmware_one_tick_late_is_the_host_step() -> None:
     assert np.all(fw.status == 0) and len(fw.u) == 1000
     d = tick_differences(fw, host)
     assert d["max_du"] == 0.0 and d["max_dx_l"] == 0.0, d
-    d = tick_differences(fw, double)
-    assert d["rms_du"] < 0.05 * d["rms_u"], d
-    assert fit_impedance(fw).k == pytest.approx(fit_impedance(double).k, rel=5e-3)
+    for other in (double, simulate(late, scenario, backend="numpy")):  # and the reference
+        d = tick_differences(fw, other)
+        assert d["rms_du"] < 0.05 * d["rms_u"], d
+        assert fit_impedance(fw).k == pytest.approx(fit_impedance(other).k, rel=5e-3)
