@@ -138,6 +138,14 @@ def test_a_rejected_tick_applied_and_predict_know_the_delay(delay: float) -> Non
         ref.x_pred, sd.A_d @ before + sd.B_old[:, 0] * -1.0 + sd.B_new[:, 0] * 2.0,
         rtol=1e-12, atol=1e-15)
     np.testing.assert_allclose(c.state(), ref.x_pred, rtol=1e-12, atol=1e-15)
+    # a good tick through the slew limit: the time update corrected by B_new du
+    assert ref.slew(0.5) == c.slew(0.5) == OK
+    y = sd.C @ ref.x_pred
+    s_ref, u_ref, _ = ref.step(y, K, 1e3)
+    s_c, u_c, _ = c.step(y, K, 1e3)
+    assert s_ref == s_c == OK and u_ref == u_c
+    assert abs(u_ref - 2.0) == pytest.approx(0.5)  # u_prev (2 N, _predict's) +- du_max
+    np.testing.assert_allclose(c.state(), ref.x_pred, rtol=1e-12, atol=1e-15)
     if delay == TS:  # a whole tick: the force of this tick does not act within it
         assert not sd.B_new.any()
 
