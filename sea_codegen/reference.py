@@ -12,8 +12,10 @@ One tick of :class:`ReferenceStep.step`, in float64, with the matrices of a
 4. time update :math:`x^-_{next} = A_d\\hat x + B_d u` with the limited ``u``;
 5. the tick is **rejected** when ``u_max`` is not > 0 (NaN; :data:`BAD_INPUT`), when a
    sensor's innovation is outside the design's gate :math:`|\\nu_j| \\le g_j`
-   (:attr:`StepDesign.gate`, a NaN or an infinity is outside it; :data:`REJECT_Y0` for the
-   encoder, :data:`REJECT_Y1` for the accelerometer, both bits for both), or else when
+   (:attr:`StepDesign.gate`, a NaN or an infinity is outside it; each sensor its own bit,
+   :data:`REJECT_BITS` in the order of ``y``: :data:`REJECT_Y0` for the motor encoder,
+   :data:`REJECT_Y1` for the paper's accelerometer, all bits of the sensors outside), or
+   else when
    :math:`u` or :math:`x^-_{next}` is not finite (:data:`BAD_INPUT` if ``r`` is not
    finite, else :data:`BAD_RESULT`: a non-finite ``K`` ends here; ``K`` is not checked on
    its own, the C does not either). A rejected tick applies the **held force**, the last
@@ -112,9 +114,16 @@ REJECT_Y0 = 4
 """Status bit: the first sensor's reading (the motor encoder ``x_m_enc``) is not one the
 model explains (outside the gate, or not finite); rejected."""
 REJECT_Y1 = 8
-"""Status bit: a load-side sensor's reading (SEFF the accelerometer ``a_l``, or any sensor
-after the motor encoder of another sensor set; BIC the load encoder ``x_l_enc``);
-rejected."""
+"""Status bit: the second sensor's reading (SEFF the paper's accelerometer ``a_l``, or the
+second entry of ``y`` of another sensor set; BIC the load encoder ``x_l_enc``); rejected."""
+REJECT_Y2 = 64
+"""Status bit: the third sensor's reading (SEFF, a set of three or four sensors: the third
+entry of ``y``); rejected. (Past :data:`SATURATED` and :data:`FAULT`, whose values are the
+paper's step's.)"""
+REJECT_Y3 = 128
+"""Status bit: the fourth sensor's reading (SEFF, the set of all four sensors); rejected."""
+REJECT_BITS: tuple[int, ...] = (REJECT_Y0, REJECT_Y1, REJECT_Y2, REJECT_Y3)
+"""The status bit of each entry of ``y``, in order (the C's ``<PREFIX>_REJECT_<OUTPUT>``)."""
 SATURATED = 16
 """Status: a good tick (``u`` applied, the state advanced) after ``saturation_ticks``
 consecutive ticks whose force was limited (the limit or the slew limit active)."""
@@ -122,8 +131,22 @@ FAULT = 32
 """Status bit: the latched fault (``fault_ticks`` rejected ticks in a row, a state that
 cannot advance, a non-finite start); ``u = 0``, nothing changes until a start or reset. The
 other bits say what latched it."""
-REJECTED = BAD_INPUT | BAD_RESULT | REJECT_Y0 | REJECT_Y1 | FAULT
+REJECTED = BAD_INPUT | BAD_RESULT | REJECT_Y0 | REJECT_Y1 | REJECT_Y2 | REJECT_Y3 | FAULT
 """The bits of a tick that did not apply the law (every status but OK and SATURATED)."""
+
+
+def reject_bit(j: int) -> int:
+    """The status bit of the reading ``y[j]`` (:data:`REJECT_BITS`)."""
+    return REJECT_BITS[j]
+
+
+def reject_bits(outside: npt.ArrayLike) -> int:
+    """The status bits of the readings ``outside`` says are outside the gate (one bool per
+    entry of ``y``)."""
+    return sum(bit for bit, out in zip(REJECT_BITS, np.asarray(outside).reshape(-1),
+                                       strict=False) if out)
+
+
 COUNT_MAX = 2**32 - 1
 """The counts saturate here (``uint32_t`` in the C)."""
 
@@ -450,9 +473,7 @@ class ReferenceStep(_Supervised):
             mm = self._mm
             nu = yv - mm(d.C, self.x_pred)
             outside = ~(np.abs(nu) <= self._gate)  # NaN: outside
-            # the motor encoder (always the first sensor), then a load-side sensor
-            bits = ((REJECT_Y0 if outside[0] else 0)
-                    | (REJECT_Y1 if bool(np.any(outside[1:])) else 0))
+            bits = reject_bits(outside)  # each sensor's own bit
             if bits:
                 return (*self._reject(bits, u_lim), nan)
             x_post = self.x_pred + mm(d.M, nu)
@@ -527,7 +548,8 @@ class ReferenceStep(_Supervised):
         int
             0; 1 (nothing changed) for a non-finite ``u_applied``; the latched fault if
             there is one, or if this call is the ``fault_ticks``-th rejected tick in a row
-            (``FAULT | REJECT_Y0 | REJECT_Y1``: no reading) or the state cannot advance.
+            (``FAULT`` and every sensor's bit, e.g. ``REJECT_Y0 | REJECT_Y1``: no reading)
+            or the state cannot advance.
         """
         if self.fault:
             return self.fault
@@ -536,7 +558,7 @@ class ReferenceStep(_Supervised):
             return BAD_INPUT
         if not self._predict(u):
             return self._latch(BAD_RESULT)
-        status, _ = self._rejected(REJECT_Y0 | REJECT_Y1, u)
+        status, _ = self._rejected(reject_bits([True] * self.design.n_y), u)
         return status if status & FAULT else OK
 
     def applied(self, u_applied: float) -> int:

@@ -190,9 +190,6 @@ CASES: list[tuple[list[str], str]] = [
     (["simulate", "--sensors", "motor_encoder,load_encoder,motor_encoder"],
      "motor_encoder given twice"),
     (["passive-limit", "--sensors", ""], "every sensor set holds motor_encoder"),
-    (["generate", "--sensors", "motor_encoder,load_encoder", "--out", "{dir}/c"],
-     "the C of the sensor set motor_encoder,load_encoder (y = [x_m_enc [m] motor encoder, "
-     "x_l_enc [m] load encoder], N_Y = 2) is not generated yet"),
     (["robustness", "--params", "simulation", "--k-des", "2k", "--out",
       "{missing_dir}/d.toml"], "does not exist"),
     # model-errors

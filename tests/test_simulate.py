@@ -273,17 +273,19 @@ def test_the_simulated_mounted_accelerometer_reads_the_steps_model(
     assert abs(np.mean(noise)) < 0.01
 
 
-def test_a_set_without_generated_c_says_so(capsys: pytest.CaptureFixture[str]) -> None:
+def test_a_set_runs_on_its_generated_c(capsys: pytest.CaptureFixture[str]) -> None:
+    """Another sensor set than the paper's runs on its own generated C by default (issue
+    27, item 3), and that C gives the NumPy reference's run."""
     from sea_codegen.design import Controller, NoiseSpec
 
     d = Design(P, Controller("seff-spring", P.k, P=8000.0, D=80.0),
                NoiseSpec(sensors=("motor_encoder", "load_encoder")))
-    from sea_codegen.errors import BuildError
-
-    with pytest.raises(BuildError, match=r"motor_encoder,load_encoder .* is not generated yet"):
-        sim.simulate(d, sim.Scenario(duration=0.1), "c")
+    c = sim.simulate(d, sim.Scenario(duration=0.1), "c")
+    ref = sim.simulate(d, sim.Scenario(duration=0.1), "numpy")
+    assert c.outputs == ("x_m_enc", "x_l_enc") and c.y.shape == (100, 2)
+    np.testing.assert_allclose(c.u, ref.u, rtol=0.0, atol=1e-9 * float(np.max(np.abs(ref.u))))
     assert main(["simulate", "--sensors", "motor_encoder,load_encoder", "--k-des", "k",
                  "--P", "8000", "--D", "80", "--duration", "0.5", "--json"]) == 0
     out = capsys.readouterr()
-    assert "backend numpy" in out.err and json.loads(out.out)["input"]["backend"] == "numpy"
+    assert "not generated" not in out.err and json.loads(out.out)["input"]["backend"] == "c"
 

@@ -215,7 +215,7 @@ def test_the_start_map_finds_the_rest_state_the_readings_show(names: tuple[str, 
 
 
 def test_the_reference_step_reads_n_y_readings() -> None:
-    from sea_codegen.reference import BAD_INPUT, OK, REJECT_Y1, ReferenceStep
+    from sea_codegen.reference import BAD_INPUT, OK, REJECT_Y1, REJECT_Y2, ReferenceStep
 
     names = ("motor_encoder", "load_encoder", "spring_torque")
     d = steps.design_step(PARAMS, "seff-spring", 1e-3, steps.NoiseSpec(sensors=names))
@@ -228,7 +228,8 @@ def test_the_reference_step_reads_n_y_readings() -> None:
     status, _, x_post = ref.step(y0, K, 50.0)
     assert status == OK and np.all(np.isfinite(x_post))
     np.testing.assert_array_equal(x_post, x_pred + d.M @ (y0 - d.C @ x_pred))
-    assert ref.step(np.append(y0[:2], np.nan), K, 50.0)[0] == REJECT_Y1  # a load-side one
+    assert ref.step(np.append(y0[:2], np.nan), K, 50.0)[0] == REJECT_Y2  # the third's own
+    assert ref.step([y0[0], np.nan, np.nan], K, 50.0)[0] == REJECT_Y1 | REJECT_Y2
     again = ReferenceStep(d)
     assert again.start(y0) == OK  # from the readings (from 0 they are outside the gate)
     bad, us, _ = again.run(np.tile(y0, (5, 1)), K, 50.0)

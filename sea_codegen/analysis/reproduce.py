@@ -76,7 +76,8 @@ def write_reproduction(out_dir: Path, seed: int = 0, design: Design | None = Non
                        progress: Callable[[str], None] | None = None,
                        jobs: int | None = None) -> list[Path]:
     """Run Table 2 (``design``, default the simulation preset; any actuator; generated C,
-    or the NumPy reference for a sensor set whose C is not generated yet) and write
+    of the design's sensor set; the NumPy reference for a set whose C is not generated yet,
+    the gyroscope's or a mounted accelerometer's) and write
     ``table2.md`` (next to the paper's numbers for the simulation preset only),
     ``table2.json`` (as ``sea-codegen simulate --table2 --json``), ``fig4_ellipsoids.png``
     and ``bode_impedance.png`` into ``out_dir``; deterministic for a given ``seed``
@@ -87,8 +88,10 @@ def write_reproduction(out_dir: Path, seed: int = 0, design: Design | None = Non
     list of Path
         The written files.
     """
+    from sea_codegen.codegen.emit import c_generated
+
     sensors = PAPER_SENSORS if design is None else design.estimator.sensors
-    backend: Backend = "c" if sensors.is_paper else "numpy"  # (no C of the set yet)
+    backend: Backend = "c" if c_generated(sensors) else "numpy"  # (issue 28's: no C yet)
     rows, runs = table2(design, seed=seed, progress=progress, jobs=jobs, backend=backend)
     params = rows[0].design.sea
     out_dir.mkdir(parents=True, exist_ok=True)

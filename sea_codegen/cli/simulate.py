@@ -187,8 +187,8 @@ def register(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
                    help="controller arithmetic: generated C (default; c32 its float32 step), "
                    "NumPy, or qemu: the design's float32 firmware on the emulated Cortex-M4F "
                    "in closed loop with the simulated plant, compared tick by tick with the "
-                   "host's C (SEFF; needs the ARM toolchain and QEMU). A sensor set whose C "
-                   "is not generated yet (any but the paper's) runs on NumPy by default")
+                   "host's C (SEFF; needs the ARM toolchain and QEMU); every sensor set has "
+                   "its generated C")
     p.add_argument("--csv", metavar="FILE.csv", type=Path, default=None,
                    help="write the traces at the controller ticks to this CSV file")
     p.add_argument("--plot", metavar="FILE.png", type=Path, default=None,
@@ -198,9 +198,11 @@ def register(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
 
 
 def default_backend(args: argparse.Namespace) -> str:
-    """``--backend``, or by default the generated C (``"c"``) for the paper's sensor set and
-    NumPy for another (its C is not generated yet, docs/sensors.md), with a note on
-    stderr."""
+    """``--backend``, or by default the generated C (``"c"``) for every sensor set that has
+    its C (issue 27: all of the motor encoder, load accelerometer, load encoder and torque
+    sensor) and NumPy for one that has not yet (the load gyroscope, an accelerometer at a
+    radius: issue 28; docs/sensors.md), with a note on stderr."""
+    from sea_codegen.codegen.emit import c_generated
     from sea_codegen.designfile import load_design
 
     if args.backend is not None:
@@ -212,7 +214,7 @@ def default_backend(args: argparse.Namespace) -> str:
         estimator = load_design(args.design).estimator
         sensors = (estimator if sensors is None
                    else dataclasses.replace(estimator, sensors=sensors)).sensors
-    if sensors.is_paper:
+    if c_generated(sensors):
         return "c"
     what = ("the paper's set with the accelerometer at a radius (a_t)"
             if sensors.is_paper_names else f"the sensor set {sensors.text}")

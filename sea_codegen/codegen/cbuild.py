@@ -98,6 +98,10 @@ class _Header:
     """Whether the state holds the supervision (API version 3: the held force, the slew
     setting, the counts and the fault) and the header declares ``<name>_predict``,
     ``_applied`` and ``_slew``."""
+    n_y: int = 2
+    """Length of ``y`` (``<NAME>_N_Y``; a header without it, the paper's sensors and BIC: 2)."""
+    rejects: tuple[str, ...] = ()
+    """The sensors' status bits the header defines (``REJECT_X_M_ENC``, ...), in order."""
 
 
 def _parse_header(text: str, name: str) -> _Header:
@@ -112,15 +116,19 @@ def _parse_header(text: str, name: str) -> _Header:
     has_start = re.search(rf"^int {name}_start\(", text, re.M) is not None
     has_runtime = re.search(rf"^int {name}_shift\(", text, re.M) is not None
     sup = re.search(rf"^int {name}_applied\(", text, re.M) is not None
+    n_y = re.search(rf"^#define {up}_N_Y (\d+)", text, re.M)
+    rejects = tuple(re.findall(rf"^#define {up}_(REJECT_\w+) \d+", text, re.M))
     if real is not None and real.group(2) == "z" and n is not None:
         return _Header(real.group(1), int(n.group(1)), BIC_N_TUNING, "bic", self_test=st,
-                       has_start=has_start, has_runtime=has_runtime, supervised=sup)
+                       has_start=has_start, has_runtime=has_runtime, supervised=sup,
+                       rejects=rejects)
     ng = re.search(rf"^#define {up}_N_TUNING (\d+)$", text, re.M)
     if real is None or n is None or ng is None:
         raise BuildError(f"{name}_api.h: cannot find the state type, {up}_N or {up}_N_TUNING")
     return _Header(real.group(1), int(n.group(1)), int(ng.group(1)), n_ref=int(n_ref.group(1)),
                    self_test=st, has_start=has_start, has_runtime=has_runtime,
-                   supervised=sup)
+                   supervised=sup, n_y=2 if n_y is None else int(n_y.group(1)),
+                   rejects=rejects)
 
 
 def _cdef(name: str, h: _Header) -> str:
@@ -149,16 +157,15 @@ def _supervision(name: str, h: _Header) -> tuple[str, str]:
                     for f, a in (("predict", "u_applied"), ("applied", "u_applied"),
                                  ("slew", "du_max")))
     up = name.upper()
-    second = "X_L_ENC" if h.kind == "bic" else "A_L"
     funcs += "".join(f"#define {up}_{m} ...\n" for m in (
-        "REJECT_X_M_ENC", f"REJECT_{second}", "SATURATED", "FAULT", "REJECTED",
-        "SATURATION_TICKS", "FAULT_TICKS"))
+        *h.rejects, "SATURATED", "FAULT", "REJECTED", "SATURATION_TICKS", "FAULT_TICKS"))
     return fields, funcs
 
 
 def _cdef_step(name: str, h: _Header) -> str:
     r, n, ng, nr = h.real, h.n, h.n_tuning, h.n_ref
-    start = (f"int {name}_start({name}_state *s, const {r} y0[2], const {r} r0[{nr}]);\n"
+    ny = h.n_y
+    start = (f"int {name}_start({name}_state *s, const {r} y0[{ny}], const {r} r0[{nr}]);\n"
              if h.has_start else "")
     fields, funcs = _supervision(name, h)
     start += funcs
@@ -178,7 +185,7 @@ long {name}_run({name}_state *s, long n_steps, const {r} *y, const {r} *r, const
 typedef struct {{ {r} x_pred[{n}];{fields} }} {name}_state;
 void {name}_init({name}_state *s);
 int {name}_reset({name}_state *s, const {r} x0[{n}]);
-{start}int {name}_step({name}_state *s, const {r} y[2], const {r} r[{nr}], const {r} K[{kg}],
+{start}int {name}_step({name}_state *s, const {r} y[{ny}], const {r} r[{nr}], const {r} K[{kg}],
                 {r} u_max, {r} *u, {r} x_post[{n}]);
 int {name}_gains(const {r} tuning[{ng}], {r} K[{kg}]);
 long {name}_run({name}_state *s, long n_steps, const {r} *y, const {r} *r, const {r} K[{kg}],
@@ -313,7 +320,7 @@ def load_step(
     """
     module, h = _load(name, "seff", generated_dir, extra_cflags, extra_ldflags)
     return CStep(module, name, h.n, h.n_tuning, np.float32 if h.real == "float" else np.float64,
-                 n_ref=h.n_ref)
+                 n_ref=h.n_ref, n_y=h.n_y)
 
 
 def _load(name: str, kind: str, generated_dir: Path | None, extra_cflags: tuple[str, ...],

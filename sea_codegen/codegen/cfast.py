@@ -41,6 +41,7 @@ class _Wrapped(Protocol):
     n: int
     n_r: int
     n_gains: int
+    n_y: int
     _n_fb: int
     _ctype: str
     _s: Any
@@ -83,7 +84,8 @@ class _Bound(Generic[S]):
         self._fn: Any = c._fn["step"]
         self._s: Any = c._s
         self._null: Any = ffi.NULL
-        self._yb: Any = ffi.new(f"{ct}[2]")
+        self._n_y: int = c.n_y
+        self._yb: Any = ffi.new(f"{ct}[{c.n_y}]")
         self._rb: Any = ffi.new(f"{ct}[{c.n_r}]") if c.n_r else ffi.NULL
         self._Kb: Any = ffi.new(f"{ct}[{c.n_gains}]")
         self._ub: Any = ffi.new(f"{ct} *")
@@ -167,9 +169,9 @@ class BoundStep(_Bound[S]):
 
         Parameters
         ----------
-        y : sequence of 2 float
-            ``[x_m_enc [m], a_l [m/s²]]`` (a tuple or list of floats is the fast case; an
-            array is converted).
+        y : sequence of N_Y float
+            The readings (``design.outputs``; the paper's ``[x_m_enc [m], a_l [m/s²]]``;
+            a tuple or list of floats is the fast case, an array is converted).
         r : sequence of float, optional
             The reference (``n_ref`` values), None: NULL (no reference).
 
@@ -189,9 +191,12 @@ class BoundStep(_Bound[S]):
         """
         yb = self._yb
         try:
-            yb[0], yb[1] = y
+            if self._n_y == 2:
+                yb[0], yb[1] = y
+            else:
+                yb[0:self._n_y] = y
         except (TypeError, ValueError):
-            _write(yb, 2, y)
+            _write(yb, self._n_y, y)
         rp = self._null if r is None else self._ref(r)
         xb = self._xb
         status: int = self._fn(self._s, yb, rp, self._Kb, self._um, self._ub, xb)

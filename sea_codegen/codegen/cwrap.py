@@ -46,6 +46,8 @@ class _CArrays:
     """Number of feedback gains (the first ones of ``K``)."""
     n_r: int
     """Length of the reference input ``r``."""
+    n_y: int = 2
+    """Length of ``y`` (BIC and the paper's SEFF sensors: 2)."""
     n_gains: int
 
     def _ptr(self, a: npt.NDArray[Any]) -> Any:
@@ -108,7 +110,7 @@ class _CArrays:
         :meth:`sea_codegen.reference.ReferenceStep.start` and
         :meth:`sea_codegen.reference.BicReference.start`."""
         fn = getattr(self.lib, f"{self.name}_start")
-        y = self._vec(y0, 2)
+        y = self._vec(y0, self.n_y)
         rp, _keep = self._ref_arg(r0)
         return int(fn(self._s, self._ptr(y), rp))
 
@@ -196,6 +198,8 @@ class CStep(_CArrays):
         Number of states, tuning values and reference values.
     dtype : numpy.dtype
         ``float64`` (double variant) or ``float32`` (``_f32``).
+    n_y : int
+        Length of ``y`` (the design's sensor set's ``N_Y``; 2 for the paper's).
 
     Attributes
     ----------
@@ -208,11 +212,13 @@ class CStep(_CArrays):
         Length of ``r`` (``[x_lr, xdot_lr, xddot_lr(, xdddot_lr)]``).
     n_gains : int
         ``n + n_ref``, the length of the C's ``K``.
+    n_y : int
+        Length of ``y``.
     dtype : numpy.dtype
     """
 
     def __init__(self, module: ModuleType, name: str, n: int, n_tuning: int,
-                 dtype: npt.DTypeLike, n_ref: int = 0) -> None:
+                 dtype: npt.DTypeLike, n_ref: int = 0, n_y: int = 2) -> None:
         self.ffi: Any = module.ffi
         self.lib: Any = module.lib
         self.name = name
@@ -220,6 +226,7 @@ class CStep(_CArrays):
         self.n_tuning = n_tuning
         self.n_ref = self.n_r = n_ref
         self.n_gains = n + n_ref
+        self.n_y = n_y
         self._n_fb = n
         self.dtype = np.dtype(dtype)
         self._ctype = "float" if self.dtype == np.float32 else "double"
@@ -253,7 +260,7 @@ class CStep(_CArrays):
         ``r`` (``n_ref``,) or None (passed as NULL: no reference). Inputs are cast to
         :attr:`dtype`. ``x_post`` is NaN on a rejected tick (the C writes it so).
         """
-        yv, Kv = self._vec(y, 2), self._gains_arg(K, r)
+        yv, Kv = self._vec(y, self.n_y), self._gains_arg(K, r)
         rp, _keep = self._ref_arg(r)
         u = self.ffi.new(f"{self._ctype} *")
         x_post = np.full(self.n, np.nan, dtype=self.dtype)
@@ -272,7 +279,7 @@ class CStep(_CArrays):
             r_seq: npt.ArrayLike | None = None, *,
             out: tuple[npt.NDArray[Any], npt.NDArray[Any]] | None = None
             ) -> tuple[int, npt.NDArray[Any], npt.NDArray[Any]]:
-        """``<name>_run`` over the rows of ``y_seq`` (n × 2) [m, m/s²] and ``r_seq``
+        """``<name>_run`` over the rows of ``y_seq`` (n × N_Y) [m, m/s², ...] and ``r_seq``
         (n × n_ref, None: NULL).
 
         ``out = (u, x_post)``: arrays of :attr:`dtype`, shapes (n,) and (n, N), to write
@@ -290,7 +297,7 @@ class CStep(_CArrays):
             Estimates, shape (n, N), as :meth:`step` gives them: NaN rows for the rejected
             ticks.
         """
-        ys = self._mat(y_seq, 2)
+        ys = self._mat(y_seq, self.n_y)
         steps = len(ys)
         rs = None if r_seq is None else self._mat(r_seq, self.n_ref)
         if rs is not None and len(rs) != steps:

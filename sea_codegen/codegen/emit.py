@@ -32,7 +32,7 @@ from string import Template
 
 import casadi as ca
 
-from sea_codegen.codegen import checks, identity, runtime
+from sea_codegen.codegen import checks, identity, runtime, sensorc
 from sea_codegen.codegen.functions import (
     build_bic_functions,
     build_bic_supervision_functions,
@@ -48,6 +48,8 @@ from sea_codegen.kinds import ActuatorKind
 from sea_codegen.numeric import baked
 from sea_codegen.numeric.steps import BicDesign, StepDesign
 from sea_codegen.params import SeaParams
+from sea_codegen.reference import REJECT_BITS, reject_bit
+from sea_codegen.sensors import SensorSet
 
 GENERATOR = "sea_codegen.codegen.emit (`sea-codegen generate` / `make generate`)"
 
@@ -211,17 +213,18 @@ def step_fields(design: StepDesign, variant: Variant) -> dict[str, str]:
     (:func:`~sea_codegen.codegen.straight.straight_line`) reading the state, y, K, u_max
     and r, and the sum the wrapper tests and the stores of its outputs."""
     tick = build_functions(design, design.name + variant.suffix)[0]
-    n, n_ref = design.n, design.n_ref
+    n, n_ref, n_y = design.n, design.n_ref, design.n_y
     delayed = design.split is not None
     extra = [[0.5]] if delayed else []
-    _check_non_finite_reaches(tick, [[0.01 * (j + 1) for j in range(n)], [1e-3, 0.1],
+    _check_non_finite_reaches(tick, [[0.01 * (j + 1) for j in range(n)],
+                                     [1e-3, 0.1, 2e-3, 0.5][:n_y],
                                      [1.0 + 0.5 * j for j in range(n + n_ref)], [10.0],
                                      [1e-3] * n_ref, *extra], (1, 4), 1)
-    inputs = [[f"s->x_pred[{j}]" for j in range(n)], ["y[0]", "y[1]"],
+    inputs = [[f"s->x_pred[{j}]" for j in range(n)], [f"y[{j}]" for j in range(n_y)],
               [f"K[{j}]" for j in range(n + n_ref)], ["u_max"],
               [f"r[{j}]" for j in range(n_ref)], *([["s->u_prev"]] if delayed else [])]
     outputs = [[f"xh{j}" for j in range(n)], ["u_raw"], ["u_lim"], [f"xn{j}" for j in range(n)],
-               ["nu0", "nu1"]]
+               [f"nu{j}" for j in range(n_y)]]
     lines = straight_line(tick, inputs, outputs, variant.real, indent=" " * 8,
                           sections=_tick_sections(design))
     time_update, correct = build_supervision_functions(design, design.name + variant.suffix)
@@ -329,21 +332,38 @@ def _template(name: str) -> Template:
 
 
 def check_renderable(design: StepDesign | BicDesign) -> None:
-    """Refuse a step the templates cannot write: a SEFF step on another sensor set than the
-    paper's (the templates read ``y[2]``, the motor encoder and the accelerometer).
+    """Refuse a step the templates cannot write: a SEFF step whose sensor set holds a
+    sensor of issue 28 (the load gyroscope, an accelerometer at a radius: their C is not
+    generated yet, :func:`c_generated`), or more sensors than the status has bits for.
+    Every set of the motor encoder, load accelerometer, load encoder and torque sensor has
+    its C (:mod:`sea_codegen.codegen.sensorc`).
 
     Raises
     ------
     BuildError
         Naming the set, its ``y`` and ``N_Y``, and what runs it meanwhile.
     """
-    if isinstance(design, StepDesign) and not design.noise.sensors.is_paper:
+    if not isinstance(design, StepDesign):
+        return
+    s = design.noise.sensors
+    if not c_generated(s):
         raise BuildError(
-            f"the C of the sensor set {design.noise.sensors.text} (y = "
-            f"[{design.noise.sensors.y_doc(design.params.kind)}], N_Y = {design.n_y}) is "
-            "not generated yet: "
-            "the step's C templates read the paper's y[2] (issue 27, item 3); the NumPy "
-            "reference runs it (simulate --backend numpy)")
+            f"the C of the sensor set {s.label} (y = [{s.y_doc(design.params.kind)}], "
+            f"N_Y = {design.n_y}) is not generated yet: the load gyroscope and an "
+            "accelerometer at a radius (issue 28) have no C step (issue 27 gave the C of "
+            "motor_encoder, load_accel, load_encoder, spring_torque); the NumPy reference "
+            "runs it (simulate --backend numpy)")
+    if design.n_y > len(REJECT_BITS):
+        raise BuildError(f"{design.name}: {design.n_y} sensors; the step's status has bits "
+                         f"for {len(REJECT_BITS)}")
+
+
+def c_generated(sensors: SensorSet) -> bool:
+    """True when the SEFF step of the sensor set ``sensors`` has its generated C: a set of
+    the sensors of issue 27 (motor encoder, load accelerometer at the load's centre, load
+    encoder, torque sensor); not one with the load gyroscope or an accelerometer at a
+    radius (issue 28)."""
+    return sensors.accel is None and not sensors.has("load_gyro")
 
 
 def render(design: StepDesign | BicDesign, source: str | None = None,
@@ -444,15 +464,20 @@ def supervision_fields(design: StepDesign | BicDesign, prefix: str, variant: Var
     what = ("the constant part of the bound on the second difference of" if
             isinstance(design, BicDesign) else "the gate on the innovation of")
     kind = design.params.kind
-    units = {"x_m_enc": kind.position, "x_l_enc": kind.position, "a_l": kind.acceleration}
-    lines = [f"#define {up}_REJECT_{o.upper()} {4 << i} /* {_SENSORS[o]}'s reading rejected */"
-             for i, o in enumerate(outputs)]
+
+    def unit(o: str) -> str:
+        return (kind.position if isinstance(design, BicDesign)
+                else sensorc.output_unit(design, o))
+
+    lines = [f"#define {up}_REJECT_{o.upper()} {reject_bit(i)} /* "
+             f"{sensorc.sensor_label(o)}'s reading rejected */" for i, o in enumerate(outputs)]
+    rejected = 1 | 2 | 32 | sum(reject_bit(i) for i in range(len(outputs)))
     lines += [f"#define {up}_SATURATED 16 /* a good tick, the force limited for long */",
               f"#define {up}_FAULT 32 /* latched */",
-              f"#define {up}_REJECTED 47 /* the bits of a rejected tick: BAD_INPUT | "
+              f"#define {up}_REJECTED {rejected} /* the bits of a rejected tick: BAD_INPUT | "
               f"BAD_RESULT | REJECT_* | FAULT */"]
     lines += [f"#define {up}_GATE_{o.upper()} {c_float_literal(float(g), suffix=suffix)} "
-              f"/* [{units[o]}] {what} {_SENSORS[o]} */"
+              f"/* [{unit(o)}] {what} {sensorc.sensor_label(o)} */"
               for o, g in zip(outputs, gate, strict=True)]
     lines += [f"#define {up}_SATURATION_TICKS {design.safety.saturation_ticks}u",
               f"#define {up}_FAULT_TICKS {design.safety.fault_ticks}u"]
@@ -484,7 +509,7 @@ def _design_fields(design: StepDesign | BicDesign, variant: Variant) -> dict[str
             "state": ", ".join(design.state),
             "state_units": ", ".join(u.state_unit(x) for x in design.state),
             **step_fields(design, variant),
-            **_start_fields(design, variant),
+            **sensorc.sensor_fields(design, design.name + variant.suffix, variant.real),
             **_b_des_fields(design, variant)}
 
 
@@ -498,17 +523,6 @@ def _b_des_fields(design: StepDesign, variant: Variant) -> dict[str, str]:
     i = design.gain_args.index("b_des")
     return {"b_des_check": f" || !(tuning[{i}] >= {zero})",
             "b_des_refusal": ", b_des < 0", "voigt_refusals": ";  b_des < 0"}
-
-
-def _start_fields(design: StepDesign, variant: Variant) -> dict[str, str]:
-    """``<name>_start``'s stores: the actuator at rest where the motor encoder reads,
-    ``x_m = x_l = y0[0]`` [m], every other state (velocities, ``f_ext``, ``fdot_ext``) 0."""
-    zero = "0.0f" if variant.real == "float" else "0.0"
-    lines = [f"    s->x_pred[{i}] = {'y0[0]' if x in ('x_m', 'x_l') else zero}; /* {x} */"
-             for i, x in enumerate(design.state)]
-    rest = [x for x in design.state if x not in ("xdot_m", "x_m", "xdot_l", "x_l", "f_ext")]
-    return {"start_lines": "\n".join(lines),
-            "start_rest_note": "".join(f", {x} 0" for x in rest)}
 
 
 def unit_fields(kind: ActuatorKind) -> dict[str, str]:
@@ -566,8 +580,11 @@ def _rest_ref_lines(design: BicDesign, variant: Variant) -> str:
 def _noise_fields(design: StepDesign) -> dict[str, float]:
     n = design.noise
     order = design.law.force_order
-    return {"encoder_step": n.encoder_step, "accel_variance": n.accel_variance,
-            "motor_force_psd": n.motor_force_psd, "force_psd": n.force_psd_for(order)}
+    sensors = {"encoder_step": n.encoder_step, "accel_variance": n.accel_variance}
+    if not n.sensors.is_paper:  # the set's own (the paper's: the text of before the sets)
+        sensors = {s.setting: float(getattr(n, s.setting)) for s in n.sensors.sensors}
+    return {**sensors, "motor_force_psd": n.motor_force_psd,
+            "force_psd": n.force_psd_for(order)}
 
 
 def step_designs(design: Design) -> list[StepDesign | BicDesign]:

@@ -165,7 +165,8 @@ class KnownAnswer:
         BIC: ``(x_m0, x_l0, x_lr0)`` [m] of ``bic_init``; SEFF: the state ``x0`` of
         ``_reset`` (:func:`_start_state`).
     y, r : numpy.ndarray
-        Per tick the sensor values (ticks × 2) and the reference (ticks × N_REF).
+        Per tick the sensor values (ticks × N_Y; BIC ticks × 2) and the reference
+        (ticks × N_REF).
     u_max : float
         The force limit [N] (the largest tick is clamped to it).
     status : numpy.ndarray
@@ -266,20 +267,29 @@ def _start_state(design: StepDesign, K: np.ndarray) -> np.ndarray:
 def _deviation(design: StepDesign | BicDesign, i: int) -> np.ndarray:
     """Tick ``i``'s readings minus the model's prediction: the table within the gate
     (no libm call: the same literals on every machine); the last tick's encoder ten
-    gates off."""
+    gates off. A SEFF step of another sensor set than the paper's: each reading after the
+    first from the table's second column (the third and fourth sensors' from the first
+    and the second, the sign turned), the accelerometer in m/s², the others in 5 % of
+    their gate."""
     g = design.gate.bound
+    n_y = len(g)
     if i == GOOD_TICKS:
-        return np.array([10.0 * float(g[0]), 0.0])
+        return np.array([10.0 * float(g[0]), *([0.0] * (n_y - 1))])
     dev: np.ndarray = _TABLE[i] * np.array([0.5 * float(g[0]), 100.0])
     if isinstance(design, BicDesign):
         dev[1] = _TABLE[i, 1] * 0.5 * float(g[1])
+    elif n_y != 2 or design.outputs[1] != "a_l":
+        dev = np.array([dev[0], *(
+            _TABLE[i, 1 - j % 2] * (-1.0 if j >= 2 else 1.0)
+            * (100.0 if design.outputs[j] == "a_l" else 0.5 * float(g[j]))
+            for j in range(1, n_y))])
     return dev
 
 
 @dataclass(frozen=True)
 class _Run:
     y: np.ndarray
-    """The readings of the ticks (ticks × 2), as the C type holds them."""
+    """The readings of the ticks (ticks × N_Y), as the C type holds them."""
     status: np.ndarray
     """The status per tick."""
     u: np.ndarray
@@ -454,7 +464,7 @@ def self_test_source(design: StepDesign | BicDesign, prefix: str, real: str) -> 
  * One exit; a NaN fails every comparison. */
 int {prefix}_self_test(void) {{
     static const {real} kat_tuning[{len(ka.tuning)}] = {_c_array(np.asarray(ka.tuning), real)};
-    static const {real} kat_y[{TICKS}][2] = {_c_array(ka.y, real)};
+    static const {real} kat_y[{TICKS}][{ka.y.shape[1]}] = {_c_array(ka.y, real)};
     static const {real} kat_r[{TICKS}][{n_ref}] = {_c_array(ka.r, real)};
     static const int kat_status[{TICKS}] = {{{", ".join(str(int(v)) for v in ka.status)}}};
     static const {real} kat_u[{TICKS}] = {_c_array(ka.u, real)};

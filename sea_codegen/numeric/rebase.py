@@ -6,7 +6,8 @@ motor and load positions, of the encoder readings and of the reference leaves ev
 the same, because the step's model, its measurement and its gains are invariant under it.
 For SEFF, with :math:`e` the state of a shift by 1 m (``x_m`` and ``x_l`` 1, the rest 0):
 :math:`A_d e = e` (a rigid translation), :math:`C e = (1, 0)` (the encoder reads it, the
-accelerometer does not) and :math:`K e = K_r[0]` (the gains on the two positions add up to
+accelerometer does not; with another sensor set each encoder reads 1, an accelerometer or
+a torque sensor 0) and :math:`K e = K_r[0]` (the gains on the two positions add up to
 the reference's); for BIC the filters at rest for constant readings, ``z_rest``, give the
 filter state of the shift (1 on the position stages, 0 on the derivative stages) and the
 position gains add up to the reference's likewise. :func:`seff_shift` and
@@ -38,12 +39,14 @@ def seff_shift(design: StepDesign) -> Array:
     Raises
     ------
     ParameterError
-        If the step's model is not invariant under it (``A_d e = e``, ``C e = (1, 0)``
-        within 1e-12).
+        If the step's model is not invariant under it (``A_d e = e``, ``C e`` 1 for each
+        position sensor, the encoders, and 0 for the others, e.g. ``(1, 0)`` for the
+        paper's set, within 1e-12).
     """
     e = np.array([1.0 if x in ("x_m", "x_l") else 0.0 for x in design.state])
+    read = [1.0 if s.quantity == "position" else 0.0 for s in design.noise.sensors.sensors]
     if not (np.allclose(design.A_d @ e, e, rtol=0.0, atol=1e-12)
-            and np.allclose(design.C @ e, [1.0, 0.0], rtol=0.0, atol=1e-12)):
+            and np.allclose(design.C @ e, read, rtol=0.0, atol=1e-12)):
         raise ParameterError(f"{design.name}: the model is not invariant under a common "
                              "shift of the positions; no re-basing")
     return e
