@@ -9,7 +9,7 @@
 void board_init(float *tuning, int n_tuning, float *u_max);
 /* y[0] = x_m_enc [m] (motor encoder), y[1] = a_l [m/s^2] (load accelerometer) or, for BIC,
  * x_l_enc [m] (load encoder). */
-void board_read_sensors(float y[2]);
+void board_read_sensors(float *y, int n);
 /* The load position reference of this tick and its n - 1 derivatives: r = { x_lr [m],
  * xdot_lr [m/s], xddot_lr [m/s^2] (, xdddot_lr [m/s^3]) } (QEMU: from fw_ref.bin if the
  * file exists, else 0; on a real board: the application's trajectory generator). */

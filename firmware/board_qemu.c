@@ -1,6 +1,7 @@
 /* QEMU mps2-an386 board: sensors from fw_in.bin, outputs to fw_out.bin (semihosting).
  * fw_in.bin: uint32 n_ticks, uint32 n_tuning, float u_max, float tuning[n_tuning],
- *            then n_ticks x float y[2]   (little endian)
+ *            then n_ticks x float y[n]   (little endian; n = N_Y of the step, 2 for the
+ *            paper's sensors and BIC)
  * fw_ref.bin (optional): n_ticks x float r[n_ref], the reference of each tick; without the
  *            file the reference is 0
  * fw_out.bin: float K[n_gains] (the gains the firmware computed), then per tick
@@ -27,12 +28,12 @@ void board_init(float *tuning, int n_tuning, float *u_max) {
     }
 }
 
-void board_read_sensors(float y[2]) {
+void board_read_sensors(float *y, int n) {
     if (ticks_left == 0u) {
         sh_exit(0);
     }
     --ticks_left;
-    if (sh_read(in_fd, y, 8) != 0) {
+    if (sh_read(in_fd, y, 4 * n) != 0) {
         sh_exit(5);
     }
 }

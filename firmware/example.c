@@ -1,4 +1,5 @@
-/* Example SEA firmware: a 1 kHz tick reads two sensor values and the load position
+/* Example SEA firmware: a 1 kHz tick reads the sensor values (N_Y: the step's y, two for the
+ * paper's sensors, for two encoders and for BIC) and the load position
  * reference, calls the generated step and writes the motor force. The controller is chosen
  * at compile time:
  *   -DCTRL_SEFF_SPRING (default), -DCTRL_SEFF_VOIGT or -DCTRL_BIC (BIC / BIC-AF by gains).
@@ -39,6 +40,9 @@
 #define N_REF SEFF_VOIGT_F32_N_REF
 #define N_GAINS SEFF_VOIGT_F32_N_GAINS
 #endif
+#ifdef SEFF_VOIGT_F32_N_Y
+#define N_Y SEFF_VOIGT_F32_N_Y
+#endif
 #elif defined(CTRL_BIC)
 #include "bic_f32_api.h"
 #define STEP_PREFIX(x) bic_f32_##x
@@ -63,9 +67,15 @@
 #define N_REF SEFF_SPRING_F32_N_REF
 #define N_GAINS SEFF_SPRING_F32_N_GAINS
 #endif
+#ifdef SEFF_SPRING_F32_N_Y /* a design of another sensor set, e.g. two encoders */
+#define N_Y SEFF_SPRING_F32_N_Y
+#endif
 #endif
 #ifndef N_GAINS
 #define N_GAINS N_STATE /* a step from before the reference: K on x_e only */
+#endif
+#ifndef N_Y
+#define N_Y 2 /* the paper's sensors (x_m_enc, a_l), BIC's two encoders */
 #endif
 
 #define CORE_CLOCK_HZ 25000000u /* mps2-an386 */
@@ -88,11 +98,11 @@ static float ramp_limit(uint32_t k) {
 
 /* The start from the first readings y [SI] and the first reference r (0: started). */
 #ifdef N_REF
-static int enable(const float y[2], const float *r) {
+static int enable(const float y[N_Y], const float *r) {
     return STEP_PREFIX(start)(&ctrl, y, r);
 }
 #else /* a step from before the reference (and _start) */
-static int enable(const float y[2], const float *r) {
+static int enable(const float y[N_Y], const float *r) {
     (void)r;
 #if N_STATE > 0
     (void)y;
@@ -105,7 +115,7 @@ static int enable(const float y[2], const float *r) {
 #endif
 
 void SysTick_Handler(void) {
-    float y[2];
+    float y[N_Y]; /* the readings, in the order of the step's y */
     float u;
 #if N_STATE > 0
     float x_post[N_STATE] = {0.0f};
@@ -115,7 +125,7 @@ void SysTick_Handler(void) {
 #endif
     int status;
     float limit;
-    board_read_sensors(y);
+    board_read_sensors(y, N_Y);
 #ifdef N_REF
     board_read_reference(r, N_REF);
 #define REF r

@@ -160,7 +160,7 @@ void SysTick_Handler(void) {
         pending = NULL;
     }
     K = active;
-    board_read_sensors(y);                                     /* (a) */
+    board_read_sensors(y, 2);                                     /* (a) */
     if (!started && enable(y, n) != 0) {
         for (i = 0; i < N_REF; ++i) {
             r[i] = 0.0f;

@@ -98,15 +98,16 @@ def run_firmware(
     workdir: Path,
     timeout_s: float = 120.0,
 ) -> FirmwareRun:
-    """Run ``elf`` on QEMU ``mps2-an386`` with the sensor sequence ``y`` (ticks × 2).
+    """Run ``elf`` on QEMU ``mps2-an386`` with the sensor sequence ``y`` (ticks × N_Y).
 
     Parameters
     ----------
     elf : pathlib.Path
         Firmware image from :func:`build_firmware`.
     y : array_like
-        Sensor values per tick: SEFF ``[x_m_enc [m], a_l [m/s²]]``, BIC
-        ``[x_m_enc, x_l_enc]`` [m].
+        Sensor values per tick (ticks × N_Y; a flat sequence: pairs): SEFF the design's
+        ``outputs`` (the paper's ``[x_m_enc [m], a_l [m/s²]]``), BIC ``[x_m_enc, x_l_enc]``
+        [m].
     tuning : array_like
         The tuning the firmware passes to its gain function.
     u_max : float
@@ -119,7 +120,8 @@ def run_firmware(
         Wall-clock limit of the emulator [s].
     """
     _require_qemu()
-    ys = np.ascontiguousarray(y, dtype="<f4").reshape(-1, 2)
+    ys = np.ascontiguousarray(y, dtype="<f4")
+    ys = ys.reshape(-1, 2) if ys.ndim == 1 else ys
     tun = np.asarray(tuning, dtype="<f4").ravel()
     workdir.mkdir(parents=True, exist_ok=True)
     (workdir / "fw_out.bin").unlink(missing_ok=True)
@@ -200,10 +202,10 @@ def run_firmware_closed_loop(
         The 4-byte words the firmware writes per tick (floats; a status is an int32 word,
         returned as its bit pattern: view the column as ``int32``).
     plant : callable
-        ``plant(i, rec) -> y``: the sensor values [2] of tick ``i + 1`` from the record of
+        ``plant(i, rec) -> y``: the sensor values [N_Y] of tick ``i + 1`` from the record of
         tick ``i`` (e.g. its motor force ``rec[0]`` [N]); not called after the last tick.
     y0 : array_like
-        The sensor values [2] of tick 0.
+        The sensor values [N_Y] of tick 0.
     workdir : pathlib.Path
         Folder for the two pipes.
     timeout_s : float
@@ -268,12 +270,12 @@ def _ticks(fd_in: int, read_record: Callable[[int], npt.NDArray[np.float32]],
     """The closed loop: per tick, the sensor values written (tick 0: ``y0``, then
     ``plant``'s of the last record), the record read into ``out``."""
     n_ticks = len(out)
-    y = np.asarray(y0, "<f4").reshape(2)
+    y = np.asarray(y0, "<f4").reshape(-1)
     for i in range(n_ticks):
         os.write(fd_in, y.tobytes())  # 8 bytes: one atomic pipe write
         out[i] = read_record(i)
         if i + 1 < n_ticks:
-            y = np.asarray(plant(i, out[i]), "<f4").reshape(2)
+            y = np.asarray(plant(i, out[i]), "<f4").reshape(-1)
 
 
 def _board_pipes(workdir: Path) -> tuple[int, int]:

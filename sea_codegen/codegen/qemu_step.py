@@ -127,10 +127,12 @@ class QemuStep:
 
     def step(self, y: npt.ArrayLike, K: npt.ArrayLike | None = None, u_max: float = 0.0,
              r: npt.ArrayLike | None = None) -> tuple[int, float, F32]:
-        """One tick on the emulated board: ``y`` [x_m_enc [m], a_l or x_l_enc] in, the
-        tick's (status, u [N], x_post) out. ``K``, ``u_max`` and ``r`` are the firmware's
-        own (read at start-up, from ``fw_ref.bin``); accepted for the host steps' interface."""
-        os.write(self._in, np.asarray(y, "<f4").reshape(2).tobytes())  # one atomic write
+        """One tick on the emulated board: ``y`` (the step's N_Y readings: SEFF
+        ``design.outputs``, e.g. [x_m_enc [m], a_l] or [x_m_enc, x_l_enc]; BIC [x_m_enc,
+        x_l_enc]) in, the tick's (status, u [N], x_post) out. ``K``, ``u_max`` and ``r`` are
+        the firmware's own (read at start-up, from ``fw_ref.bin``); accepted for the host
+        steps' interface."""
+        os.write(self._in, np.asarray(y, "<f4").reshape(-1).tobytes())  # one atomic write
         n = self.n_state
         rec = self._read(4 * (2 + 2 * n), f"the record of tick {self.ticks}")
         self.ticks += 1
