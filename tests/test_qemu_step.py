@@ -95,3 +95,25 @@ def test_the_delay_aware_firmware_one_tick_late_is_the_host_step() -> None:
         d = tick_differences(fw, other)
         assert d["rms_du"] < 0.05 * d["rms_u"], d
         assert fit_impedance(fw).k == pytest.approx(fit_impedance(other).k, rel=5e-3)
+
+
+def test_a_two_encoder_design_runs_on_the_emulated_m4f() -> None:
+    """The firmware example built on a motor + load encoder design's C (issue 27, item 3:
+    y[N_Y] = {x_m_enc, x_l_enc}) in closed loop with the simulated plant and its two
+    quantised encoders: every tick OK, the host float32 step's forces (the firmware
+    computes its gains in float32, the host takes the float64 ones: 0.03 % RMS, 0.15 % at
+    most, of the RMS force) and the same rendered stiffness."""
+    from sea_codegen.design import NoiseSpec
+    from sea_codegen.laws import SEFF_SPRING
+    from sea_codegen.sensors import SensorSet
+
+    two = Design(SIM, Controller(SEFF_SPRING, SIM.k, P=4000.0, D=60.0, u_max=1e4),
+                 NoiseSpec(sensors=SensorSet(("motor_encoder", "load_encoder"))))
+    scenario = Scenario(duration=0.6)
+    fw = simulate(two, scenario, backend="qemu")
+    host = simulate(two, scenario, backend="c32")
+    assert fw.outputs == ("x_m_enc", "x_l_enc") and np.all(fw.status == 0)
+    d = tick_differences(fw, host)
+    assert d["ticks"] == 600 and d["rms_du"] < 1e-3 * d["rms_u"], d
+    assert d["max_du"] < 5e-3 * d["rms_u"], d
+    assert fit_impedance(fw).k == pytest.approx(fit_impedance(host).k, rel=1e-4)

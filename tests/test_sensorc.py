@@ -19,6 +19,7 @@ import pytest
 from sea_codegen.codegen import cbuild, emit
 from sea_codegen.codegen.cwrap import CStep
 from sea_codegen.design import Controller, Design, NoiseSpec
+from sea_codegen.laws import SEFF_SPRING
 from sea_codegen.numeric import baked
 from sea_codegen.numeric.steps import StepDesign
 from sea_codegen.params import SeaParams
@@ -32,21 +33,22 @@ from sea_codegen.reference import (
     reject_bits,
     step_error_bound,
 )
+from sea_codegen.sensors import SensorSet
 from tests.test_emit import ARM, COMPILERS, WARNINGS, _compile, _need
 
 SIM = SeaParams.preset("simulation")
 SETS = {"ME+LE": ("motor_encoder", "load_encoder"), "ME": ("motor_encoder",),
         "ME+LA+LE": ("motor_encoder", "load_accel", "load_encoder"),
         "all": ("motor_encoder", "load_accel", "load_encoder", "spring_torque")}
-TWO_ENCODERS = Design(SIM, Controller("seff-spring", 2 * SIM.k, P=4000.0, D=60.0, u_max=60.0),
-                      NoiseSpec(sensors=SETS["ME+LE"]))
+TWO_ENCODERS = Design(SIM, Controller(SEFF_SPRING, 2 * SIM.k, P=4000.0, D=60.0, u_max=60.0),
+                      NoiseSpec(sensors=SensorSet(SETS["ME+LE"])))
 """A two-encoder design (generated in full: the firmware build takes all three steps)."""
 
 
 def design_of(key: str) -> Design:
     return TWO_ENCODERS if key == "ME+LE" else Design(
-        SIM, Controller("seff-spring", 2 * SIM.k, P=4000.0, D=60.0, u_max=60.0),
-        NoiseSpec(sensors=SETS[key]))
+        SIM, Controller(SEFF_SPRING, 2 * SIM.k, P=4000.0, D=60.0, u_max=60.0),
+        NoiseSpec(sensors=SensorSet(SETS[key])))
 
 
 @pytest.fixture(scope="module")
@@ -87,7 +89,7 @@ def test_the_header_documents_the_set(folders: dict[str, Path], key: str) -> Non
 
 def test_the_paper_header_has_no_n_y() -> None:
     """The paper's files stay as they were (the golden test holds them byte for byte)."""
-    h = (emit.GENERATOR and Path(__file__).resolve().parent.parent / "generated"
+    h = (Path(__file__).resolve().parent.parent / "generated"
          / "seff_spring_f32_api.h").read_text()
     assert "_N_Y" not in h and "REJECT_A_L 8 " in h
 
