@@ -573,3 +573,32 @@ def test_the_load_encoder_family_is_the_designs_set_with_a_load_encoder() -> Non
     written = res.design(d)
     assert written is not None
     assert written.estimator.sensors.names == ("motor_encoder", "load_accel", "load_encoder")
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize(("name", "preset"), [("sensors_2k_design.toml", "simulation"),
+                                              ("sensors_2k_experiment_design.toml",
+                                               "experiment")])
+def test_the_goal_holds_with_the_generated_c_on_every_corner_plant(name: str,
+                                                                   preset: str) -> None:
+    """Issue 27, item 5, verified by the generated C (item 3): the design's own C step
+    (host, cffi; double), built once, in closed loop with each of the 32 corner plants of
+    ±20 % (the Sec. 6 chirp, 2 s, the design's sensors simulated): every tick OK, stable,
+    the load port never gives back more energy than it took in (least running energy 0),
+    the rendered stiffness off by the k error only (within 25 % of k_des). About 7 s for
+    the 32 runs once the C is built (the build, about 40 s, is cached)."""
+    from sea_codegen.designfile import load_design
+    from sea_codegen.params import box_corners
+    from sea_codegen.sim.run import Scenario, fit_impedance, port_energy, simulate
+
+    d = load_design(Path(__file__).resolve().parent.parent / "examples" / name)
+    p = SeaParams.preset(preset)
+    assert d.sea == p and not d.estimator.sensors.is_paper
+    k_des = d.require_controller().k_des
+    corners = box_corners(p, {f: 0.2 for f in FIELDS})[1:]
+    assert len(corners) == 32
+    for c in corners:
+        res = simulate(d, Scenario(plant=c, duration=2.0), "c")
+        assert res.stable and np.all(res.status == 0), c
+        assert port_energy(res).least >= 0.0, c
+        assert abs(fit_impedance(res).k / k_des - 1.0) < 0.25, c
