@@ -122,6 +122,9 @@ int main(void) {
     for (i = 0; i < N_CALLS; ++i) {
         set_ref(r, NR, i);
         y[0] = s.x_pred[1] + 1e-6f;
+#if defined(SEFF_SPRING_F32_REJECT_X_L_ENC) || defined(SEFF_VOIGT_F32_REJECT_X_L_ENC)
+        y[1] = s.x_pred[3] - 1e-6f; /* two encoders: the load's, near x_l (within its gate) */
+#endif
         st = P(step)(&s, y, r, K, 60.0f, &u, x_post);
         bad |= st != 0 && st != 16;
         acc += u;
