@@ -27,9 +27,10 @@ compiled the same way (``-mcpu=cortex-m4 -mthumb -mfloat-abi=hard -mfpu=fpv4-sp-
   deepest chain of its callees' (no recursion, no call through a pointer);
 * the same for the SEFF steps with ``-ffp-contract=fast``: GCC then fuses a multiply and
   an add into ``VFMA`` (3 cycles against 1 + 1), fewer instructions but more cycles;
-* ``--two-encoders``: the SEFF steps of a motor + load encoder design (issue 27), generated
-  from the simulation preset (``y = {x_m_enc, x_l_enc}``; ``fw_bench.c`` reads the load
-  encoder near the state's ``x_l``, so every tick passes the gate);
+* ``--sensors SET ...``: the SEFF steps of other sensor sets (issue 27), e.g.
+  ``motor_encoder,load_encoder`` (``y = {x_m_enc, x_l_enc}``), generated from the
+  simulation preset (``fw_bench.c`` gives each reading near its prediction, so every tick
+  passes the gate);
 * ``--sections``: where the instructions and cycles of the SEFF steps go, per section of the source
   (the last comment line at or above each instruction's line, from ``objdump -l`` of a
   ``-g`` build), from the same QEMU trace.
@@ -64,6 +65,7 @@ from bench_step import _matrices_header  # noqa: E402
 from sea_codegen.codegen import m4cycles  # noqa: E402
 from sea_codegen.numeric.steps import StepDesign, design_step  # noqa: E402
 from sea_codegen.params import SeaParams  # noqa: E402
+from sea_codegen.sensors import SensorSet  # noqa: E402
 
 FW = ROOT / "firmware"
 GEN = Path(os.environ.get("SEA_BENCH_GENERATED", ROOT / "generated"))
@@ -461,10 +463,11 @@ def _parser() -> argparse.ArgumentParser:
     parser.add_argument("--api", action="store_true",
                         help="also count the instructions of _gains (with its sampled-loop "
                         "test), _blend, _shift, _applied and _predict (issue 30) per call")
-    parser.add_argument("--two-encoders", action="store_true",
-                        help="also measure the SEFF steps of a motor + load encoder design "
-                        "(the simulation preset, y = {x_m_enc, x_l_enc}; issue 27), generated "
-                        "into a temporary folder")
+    parser.add_argument("--sensors", metavar="SET", nargs="+", default=[],
+                        help="also measure the SEFF steps of the simulation preset with these "
+                        "sensor sets (each a comma-separated list, e.g. "
+                        "motor_encoder,load_encoder; issue 27), generated into a temporary "
+                        "folder")
     parser.add_argument("--sections", action="store_true",
                         help="also split the instructions of the SEFF, BIC and hand steps "
                         "by section of their source")
@@ -497,27 +500,26 @@ def _measure_impl(label: str, work: Path, gen: Path, contract: str) -> Row:
                _stack(obj, impl.gains))
 
 
-TWO_ENCODERS = ("motor_encoder", "load_encoder")
-"""The sensor set of ``--two-encoders``."""
+SHORT = {"motor_encoder": "ME", "load_accel": "LA", "load_encoder": "LE",
+         "spring_torque": "ST"}
+"""The sensors' short names (docs/sensors.md)."""
 
 
-def two_encoder_rows(work: Path) -> list[Row]:
-    """The SEFF steps of the simulation preset with a motor and a load encoder (issue 27),
+def sensor_set_rows(work: Path, sensors: SensorSet) -> list[Row]:
+    """The SEFF steps of the simulation preset with the sensor set ``sensors`` (issue 27),
     generated into ``work`` and measured as the others: rows ``SEFF spring (ME+LE)``,
-    ``SEFF Voigt (ME+LE)``."""
+    ``SEFF Voigt (ME+LE)``, ... (``fw_bench.c`` gives each reading near its prediction,
+    so that every tick passes the gate)."""
     from dataclasses import replace
 
     from sea_codegen.codegen.emit import step_designs, write_generated
     from sea_codegen.design import Design, NoiseSpec
-    from sea_codegen.sensors import SensorSet
 
-    gen = work / "two_encoders"
-    design = Design(SeaParams.preset("simulation"),
-                    estimator=NoiseSpec(sensors=SensorSet(TWO_ENCODERS)))
+    gen = work / "generated"
+    design = Design(SeaParams.preset("simulation"), estimator=NoiseSpec(sensors=sensors))
     write_generated(gen, step_designs(design))
-    builds = work / "two"  # (the builds' folders are named by the label, as the others')
-    builds.mkdir()
-    return [replace(_measure_impl(label, builds, gen, CONTRACT), label=f"{label} (ME+LE)")
+    tag = "+".join(SHORT[n] for n in sensors.names)
+    return [replace(_measure_impl(label, work, gen, CONTRACT), label=f"{label} ({tag})")
             for label in ("SEFF spring", "SEFF Voigt")]
 
 
@@ -555,8 +557,8 @@ def main(argv: list[str] | None = None) -> int:
         split = [(label, sections(label, work, gen)) for label in
                  ("SEFF spring", "SEFF Voigt", "BIC", HAND)] if args.sections else []
         api = api_costs(work, gen) if args.api else {}
-        if args.two_encoders:
-            rows += two_encoder_rows(work)
+        for i, text in enumerate(args.sensors):
+            rows += sensor_set_rows(work / f"set{i}", SensorSet.parse(text))
     print(f"generated steps from {gen}")
     print(f"Cortex-M4F (QEMU mps2-an386), float32, -O2 -ffp-contract={CONTRACT}, per call; "
           f"cycles: the TRM timing model (sea_codegen.codegen.m4cycles, zero wait states, "

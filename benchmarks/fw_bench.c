@@ -51,7 +51,7 @@ void SysTick_Handler(void) {}
 void Fault_Handler(void) { sh_exit(6); }
 
 int main(void) {
-    float y[2] = {1e-5f, 0.1f};
+    float y[4] = {1e-5f, 0.1f, 0.0f, 0.0f}; /* the paper's two; up to four of a sensor set */
     float u = 0.0f;
     float acc = 0.0f;
     int i;
@@ -103,12 +103,20 @@ int main(void) {
 #define NS SEFF_VOIGT_F32_N
 #define NG SEFF_VOIGT_F32_N_GAINS
 #define NR SEFF_VOIGT_F32_N_REF
+#ifdef SEFF_VOIGT_F32_N_Y
+#define NY SEFF_VOIGT_F32_N_Y
+#define KS SEFF_VOIGT_F32_K_N_PER_M
+#endif
     const float tuning[4] = {7716.0f, 4000.0f, 60.0f, 9.866f};
 #else
 #define P(x) seff_spring_f32_##x
 #define NS SEFF_SPRING_F32_N
 #define NG SEFF_SPRING_F32_N_GAINS
 #define NR SEFF_SPRING_F32_N_REF
+#ifdef SEFF_SPRING_F32_N_Y
+#define NY SEFF_SPRING_F32_N_Y
+#define KS SEFF_SPRING_F32_K_N_PER_M
+#endif
     const float tuning[3] = {7716.0f, 4000.0f, 60.0f};
 #endif
     float K[NG];
@@ -122,8 +130,20 @@ int main(void) {
     for (i = 0; i < N_CALLS; ++i) {
         set_ref(r, NR, i);
         y[0] = s.x_pred[1] + 1e-6f;
+#ifdef NY /* another sensor set than the paper's: each reading near its prediction */
+        {
+            int j = 1;
+#if defined(SEFF_SPRING_F32_REJECT_A_L) || defined(SEFF_VOIGT_F32_REJECT_A_L)
+            y[j++] = 0.1f; /* the accelerometer [m/s^2] */
+#endif
 #if defined(SEFF_SPRING_F32_REJECT_X_L_ENC) || defined(SEFF_VOIGT_F32_REJECT_X_L_ENC)
-        y[1] = s.x_pred[3] - 1e-6f; /* two encoders: the load's, near x_l (within its gate) */
+            y[j++] = s.x_pred[3] - 1e-6f; /* the load encoder, near x_l [m] */
+#endif
+#if defined(SEFF_SPRING_F32_REJECT_TAU_S) || defined(SEFF_VOIGT_F32_REJECT_TAU_S)
+            y[j++] = KS * (s.x_pred[1] - s.x_pred[3]); /* the spring force [N] */
+#endif
+            (void)j;
+        }
 #endif
         st = P(step)(&s, y, r, K, 60.0f, &u, x_post);
         bad |= st != 0 && st != 16;
