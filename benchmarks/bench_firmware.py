@@ -505,22 +505,25 @@ SHORT = {"motor_encoder": "ME", "load_accel": "LA", "load_encoder": "LE",
 """The sensors' short names (docs/sensors.md)."""
 
 
-def sensor_set_rows(work: Path, sensors: SensorSet) -> list[Row]:
-    """The SEFF steps of the simulation preset with the sensor set ``sensors`` (issue 27),
-    generated into ``work`` and measured as the others: rows ``SEFF spring (ME+LE)``,
-    ``SEFF Voigt (ME+LE)``, ... (``fw_bench.c`` gives each reading near its prediction,
-    so that every tick passes the gate)."""
+def sensor_set_rows(work: Path, sensors: SensorSet, params: SeaParams | None = None,
+                    laws: tuple[str, ...] = ("SEFF spring", "SEFF Voigt")) -> list[Row]:
+    """The SEFF steps (``laws``) of the actuator ``params`` (default: the simulation
+    preset) with the sensor set ``sensors`` (issue 27), generated into ``work`` (a new
+    folder) and measured as the others: rows ``SEFF spring (ME+LE)``, ... (``fw_bench.c``
+    gives each reading near its prediction, so that every tick passes the gate). The
+    count does not depend on the tuning (the gains are run-time inputs)."""
     from dataclasses import replace
 
     from sea_codegen.codegen.emit import step_designs, write_generated
     from sea_codegen.design import Design, NoiseSpec
 
     gen = work / "generated"
-    design = Design(SeaParams.preset("simulation"), estimator=NoiseSpec(sensors=sensors))
+    design = Design(SeaParams.preset("simulation") if params is None else params,
+                    estimator=NoiseSpec(sensors=sensors))
     write_generated(gen, step_designs(design))
     tag = "+".join(SHORT[n] for n in sensors.names)
     return [replace(_measure_impl(label, work, gen, CONTRACT), label=f"{label} ({tag})")
-            for label in ("SEFF spring", "SEFF Voigt")]
+            for label in laws]
 
 
 def _print_rows(rows: list[Row]) -> None:
@@ -558,6 +561,7 @@ def main(argv: list[str] | None = None) -> int:
                  ("SEFF spring", "SEFF Voigt", "BIC", HAND)] if args.sections else []
         api = api_costs(work, gen) if args.api else {}
         for i, text in enumerate(args.sensors):
+            (work / f"set{i}").mkdir()
             rows += sensor_set_rows(work / f"set{i}", SensorSet.parse(text))
     print(f"generated steps from {gen}")
     print(f"Cortex-M4F (QEMU mps2-an386), float32, -O2 -ffp-contract={CONTRACT}, per call; "

@@ -112,8 +112,30 @@ def _tune_text(c: dict[str, Any]) -> str:
     return f"n/p ({t0.get('margin', math.nan):.2g}) | n/p | -"
 
 
-def table(cells: list[dict[str, Any]]) -> str:
-    """The markdown table of the cells (in their order)."""
+def instruction_counts(presets: list[str], sets: list[str]) -> dict[tuple[str, str], float]:
+    """The instructions per tick of the generated float32 SEFF spring step (reference at 0)
+    on the emulated Cortex-M4F for each preset and sensor set
+    (``bench_firmware.sensor_set_rows``; needs the ARM toolchain and QEMU): the C of a
+    design does not depend on k_des (its gains are run-time inputs)."""
+    import tempfile
+
+    from bench_firmware import sensor_set_rows
+
+    out = {}
+    with tempfile.TemporaryDirectory() as tmp:
+        for i, (preset, sensors) in enumerate((p, s) for p in presets for s in sets):
+            work = Path(tmp) / f"c{i}"
+            work.mkdir()
+            row = sensor_set_rows(work, SensorSet.parse(sensors), SeaParams.preset(preset),
+                                  laws=("SEFF spring",))[0]
+            out[(preset, sensors)] = row.instructions[0]
+    return out
+
+
+def table(cells: list[dict[str, Any]],
+          instructions: dict[tuple[str, str], float] | None = None) -> str:
+    """The markdown table of the cells (in their order); ``instructions``: the count of
+    each preset and set (:func:`instruction_counts`; None: the column says where)."""
     lines = ["| preset | k_des | sensors | tolerable δ | band error, nominal | "
              "band error, ±5 % | u noise RMS [N] | instructions / tick |",
              "|---|---|---|---|---|---|---|---|"]
@@ -121,8 +143,8 @@ def table(cells: list[dict[str, Any]]) -> str:
         names = "+".join(SHORT[n] for n in c["sensors"].split(","))
         delta = (f"{100 * c['delta']:.3g} %" if c["delta"] > 0 else
                  f"0 (n/p: {c['delta_failed_margin']:.2g} N s/m)")
-        instr = ("the paper's C: docs/embedding.md" if c["sensors"] == "motor_encoder,load_accel"
-                 else "(no C yet)")
+        instr = ("bench_firmware.py --sensors" if instructions is None
+                 else f"{instructions[(c['preset'], c['sensors'])]:.0f}")
         lines.append(f"| {c['preset']} | {c['multiple']:g}k | {names} | {delta} | "
                      f"{_tune_text(c)} | {instr} |")
     return "\n".join(lines)
@@ -231,6 +253,9 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--goal", type=Path, default=None)
     ap.add_argument("--delta", type=float, default=0.2)
     ap.add_argument("--torque", action="store_true")
+    ap.add_argument("--instructions", action="store_true",
+                    help="measure the instructions per tick of each set's C on QEMU (the "
+                    "ARM toolchain and QEMU; about 10 s a set and preset)")
     args = ap.parse_args(argv)
     if args.torque:
         print(torque_study(tuple(float(v) for v in args.multiples.split(","))))
@@ -256,7 +281,9 @@ def main(argv: list[str] | None = None) -> int:
                         with args.json.open("a", encoding="utf-8") as fh:
                             fh.write(json.dumps(done[key]) + "\n")
                 cells.append(done[key])
-    print(table(cells))
+    counts = (instruction_counts(args.presets.split(","), args.sets.split(";"))
+              if args.instructions else None)
+    print(table(cells, counts))
     print()
     print(recommendation(cells))
     return 0
