@@ -268,3 +268,26 @@ def test_a_two_encoder_builds_misra_findings_are_recorded(folders: dict[str, Pat
     record = recorded(RECORD.read_text(encoding="utf-8"))
     more = {k: v - record[k] for k, v in found.items() if v > record[k]}
     assert found and more == {"2.5": 4}, more
+
+
+def test_generate_refuses_a_set_that_cannot_see_the_state(tmp_path: Path,
+                                                          capsys: pytest.CaptureFixture[str]
+                                                          ) -> None:
+    """Item 6 at design time: a design file whose set loses observability (a torque sensor
+    and an accelerometer without the motor encoder: a common shift of x_m and x_l gives the
+    same readings) is refused by `generate --design` with the reason, one line, exit code
+    2, nothing written; the same file with the motor encoder generates."""
+    from sea_codegen import designfile
+    from sea_codegen.cli import main
+
+    path = designfile.save(TWO_ENCODERS, tmp_path / "d.toml")
+    text = path.read_text()
+    assert 'sensors = ["motor_encoder", "load_encoder"]' in text
+    path.write_text(text.replace('sensors = ["motor_encoder", "load_encoder"]',
+                                 'sensors = ["load_accel", "spring_torque"]'))
+    out = tmp_path / "c"
+    assert main(["generate", "--design", str(path), "--out", str(out)]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and "cannot see the whole state (not observable: x_m and x_l " \
+        "shifted together give the same readings): add motor_encoder" in err[0], err
+    assert not out.exists()
