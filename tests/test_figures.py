@@ -425,9 +425,8 @@ def test_a_row_not_tuned_is_marked_in_the_markdown_and_left_out_of_the_bode() ->
 
 
 def test_the_markdown_names_a_sensor_set_and_its_loop() -> None:
-    """Issue 27: reproduce --design of a design on another sensor set runs the NumPy
-    reference (no C of the set yet) and table2.md says so, with the set; the paper's set
-    keeps the text of before."""
+    """Issue 27: table2.md of a design on another sensor set names the set (and, run on the
+    NumPy reference, says so); the paper's set keeps the text of before."""
     from sea_codegen.design import NoiseSpec
 
     est = NoiseSpec(sensors=("motor_encoder", "load_encoder"))
