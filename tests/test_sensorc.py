@@ -87,6 +87,16 @@ def test_the_header_documents_the_set(folders: dict[str, Path], key: str) -> Non
     assert len(re.findall(r"^#define SEFF_SPRING_F32_REJECT_\w+ \d+", h, re.M)) == d.n_y
 
 
+def test_the_status_bits_are_distinct() -> None:
+    """Each sensor's bit is a bit of its own, none of them the other statuses' (BAD_INPUT 1,
+    BAD_RESULT 2, SATURATED 16, FAULT 32), the paper's two as before (4, 8)."""
+    from sea_codegen.reference import BAD_INPUT, BAD_RESULT, FAULT, SATURATED
+
+    bits = [BAD_INPUT, BAD_RESULT, SATURATED, FAULT, *REJECT_BITS]
+    assert all(b & (b - 1) == 0 for b in bits) and len(set(bits)) == len(bits)
+    assert REJECT_BITS[:2] == (4, 8) and REJECTED == sum(bits) - SATURATED
+
+
 def test_the_paper_header_has_no_n_y() -> None:
     """The paper's files stay as they were (the golden test holds them byte for byte)."""
     h = (Path(__file__).resolve().parent.parent / "generated"
