@@ -28,7 +28,7 @@ def test_help_prints_the_options_and_runs_nothing(capsys: pytest.CaptureFixture[
         _bench().main(["--help"])
     assert exc.value.code == 0
     out = capsys.readouterr().out
-    assert "--generated DIR" in out and "--sections" in out
+    assert "--generated DIR" in out and "--sections" in out and "--sensors SET" in out
     assert "instr r=0" not in out
 
 
