@@ -301,3 +301,17 @@ def test_generate_refuses_a_set_that_cannot_see_the_state(tmp_path: Path,
     assert len(err) == 1 and "cannot see the whole state (not observable: x_m and x_l " \
         "shifted together give the same readings): add motor_encoder" in err[0], err
     assert not out.exists()
+
+
+def test_the_sensors_of_issue_28_have_no_c_yet() -> None:
+    """The load gyroscope and an accelerometer at a radius (issue 28) are refused by the
+    generator with what runs them (the NumPy reference); every set of issue 27's four
+    sensors renders."""
+    from sea_codegen.errors import BuildError
+
+    assert all(emit.c_generated(SensorSet(s)) for s in SETS.values())
+    gyro = Design(SIM, estimator=NoiseSpec(sensors=SensorSet(("motor_encoder", "load_gyro"))))
+    assert not emit.c_generated(gyro.estimator.sensors)
+    with pytest.raises(BuildError, match=r"is not generated yet: the load gyroscope .* "
+                       r"simulate --backend numpy"):
+        emit.check_renderable(baked.seff_step(gyro))
