@@ -312,6 +312,6 @@ def test_the_sensors_of_issue_28_have_no_c_yet() -> None:
     assert all(emit.c_generated(SensorSet(s)) for s in SETS.values())
     gyro = Design(SIM, estimator=NoiseSpec(sensors=SensorSet(("motor_encoder", "load_gyro"))))
     assert not emit.c_generated(gyro.estimator.sensors)
-    with pytest.raises(BuildError, match=r"is not generated yet: the load gyroscope .* "
-                       r"simulate --backend numpy"):
+    with pytest.raises(BuildError, match=r"is not generated yet: the load gyroscope .*"
+                       r"\(simulate --backend numpy\)"):
         emit.check_renderable(baked.seff_step(gyro))
