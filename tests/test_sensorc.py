@@ -303,15 +303,109 @@ def test_generate_refuses_a_set_that_cannot_see_the_state(tmp_path: Path,
     assert not out.exists()
 
 
-def test_the_sensors_of_issue_28_have_no_c_yet() -> None:
-    """The load gyroscope and an accelerometer at a radius (issue 28) are refused by the
-    generator with what runs them (the NumPy reference); every set of issue 27's four
-    sensors renders."""
+JOINT = SeaParams.preset("walkman-2300")
+ROTARY = {  # issue 28's sensors on a rotary joint (k_des = k, P = D = 0: a stable loop)
+    "gyro": NoiseSpec(sensors=SensorSet(("motor_encoder", "load_accel", "load_gyro"))),
+    "mounted": NoiseSpec(accel_radius=0.25, gravity_angle=-0.5),  # compensated by the caller
+}
+
+
+def rotary_design(key: str) -> Design:
+    return Design(JOINT, Controller(SEFF_SPRING, JOINT.k, P=0.0, D=0.0, u_max=50.0),
+                  ROTARY[key])
+
+
+@pytest.fixture(scope="module")
+def rotary_folders(tmp_path_factory: pytest.TempPathFactory) -> dict[str, Path]:
+    out = {}
+    for key in ROTARY:
+        folder = tmp_path_factory.mktemp(f"rotary_{key}")
+        emit.write_generated(folder, emit.step_designs(rotary_design(key))[:1])
+        out[key] = folder
+    return out
+
+
+@pytest.mark.parametrize("suffix", ["", "_f32"])
+@pytest.mark.parametrize("key", sorted(ROTARY))
+def test_the_sensors_of_issue_28_have_their_c(rotary_folders: dict[str, Path], key: str,
+                                              suffix: str) -> None:
+    """The load gyroscope and an accelerometer at a radius (compensated by the caller) on a
+    rotary joint: the header documents their entries of y in the joint's units (the
+    header's names are the package's, as for every joint: xdot_l_gyro [rad/s]; a_t in
+    m/s^2, a linear acceleration on any joint), the self-test passes, and 200 ticks from
+    the same state give the reference's status, u, x_post and next state within the
+    rigorous bound of the C type."""
+    d = baked.seff_step(rotary_design(key))
+    h = (rotary_folders[key] / f"seff_spring{suffix}_api.h").read_text()
+    doc = h.split("Units (SI)")[1].split("r[")[0]
+    assert ("xdot_l_gyro [rad/s]" in doc) if key == "gyro" else ("a_t [m/s^2]" in doc), doc
+    c = cbuild.load_step("seff_spring" + suffix, generated_dir=rotary_folders[key])
+    f32 = suffix == "_f32"
+    assert c.n_y == d.n_y and c.self_test() == OK
+    ref = ReferenceStep(d)
+    K = _as_seen(ref.all_gains((JOINT.k, 0.0, 0.0)), f32)
+    rng = np.random.default_rng(28)
+    scale = np.array([0.1, 1e-3, 0.1, 1e-3, 5.0])
+    for _ in range(200):
+        x = _as_seen(scale * rng.standard_normal(d.n), f32)
+        y = _as_seen(d.C @ x + d.gate.bound * rng.uniform(-0.9, 0.9, d.n_y), f32)
+        assert c.reset(x) == OK and ref.reset(x) == OK
+        sc, uc, xc = c.step(y, K, 40.0)
+        sr, ur, xr = ref.step(y, K, 40.0)
+        assert sc == sr, (sc, sr)
+        b = step_error_bound(d, x, y, K[: d.n], xr, float(-(K[: d.n] @ xr)),
+                             unit=U_F32 if f32 else U_F64)
+        assert abs(uc - ur) <= b.u and np.all(np.abs(xc - xr) <= b.x_post)
+        assert np.all(np.abs(c.state() - ref.state()) <= b.x_pred)
+
+
+@pytest.mark.embedded
+@pytest.mark.parametrize("key", sorted(ROTARY))
+def test_the_sensors_of_issue_28_run_on_the_emulated_m4f(key: str) -> None:
+    """The example firmware built on the rotary joint's design of each set (y[3] with the
+    gyroscope, a_t of the mounted accelerometer) in closed loop with the simulated joint:
+    every tick OK, bit for bit the host's float32 step."""
+    from sea_codegen.sim.run import Scenario, simulate
+
+    d, sc = rotary_design(key), Scenario(duration=0.3)
+    fw, host = simulate(d, sc, backend="qemu"), simulate(d, sc, backend="c32")
+    assert len(fw.u) == 300 and np.all(fw.status == OK)
+    assert fw.outputs == host.outputs and len(fw.outputs) == (3 if key == "gyro" else 2)
+    assert np.array_equal(fw.u, host.u) and np.max(np.abs(host.u)) > 0.1
+
+
+def test_a_linearised_mount_is_refused() -> None:
+    """An accelerometer at a radius linearised about an operating angle (its row has a term
+    in the absolute link angle: no exact _shift or _start) is refused by the generator,
+    saying why and what to do; compensated, the same mount renders."""
     from sea_codegen.errors import BuildError
 
+    lin = Design(JOINT, estimator=NoiseSpec(accel_radius=0.25, gravity_angle=-0.5,
+                                            operating_angle=-1.5))
+    assert not emit.c_generated(lin.estimator.sensors)
+    assert emit.c_generated(ROTARY["mounted"].sensors)
     assert all(emit.c_generated(SensorSet(s)) for s in SETS.values())
-    gyro = Design(SIM, estimator=NoiseSpec(sensors=SensorSet(("motor_encoder", "load_gyro"))))
-    assert not emit.c_generated(gyro.estimator.sensors)
-    with pytest.raises(BuildError, match=r"is not generated yet: the load gyroscope .*"
-                       r"\(simulate --backend numpy\)"):
-        emit.check_renderable(baked.seff_step(gyro))
+    with pytest.raises(BuildError, match=r"linearised about an operating angle .*drop "
+                       r"operating_angle .*\(simulate --backend numpy\)"):
+        emit.check_renderable(baked.seff_step(lin))
+
+
+def test_simulate_runs_a_linearised_mount_on_the_reference_with_a_note(
+        tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
+    """`simulate --design` picks the generated C for the compensated mount and the NumPy
+    reference, with a one-line note saying why, for the linearised one."""
+    import argparse
+
+    from sea_codegen import designfile
+    from sea_codegen.cli.simulate import default_backend
+
+    picked = {}
+    for name, noise in (("mounted", ROTARY["mounted"]),
+                        ("linearised", NoiseSpec(accel_radius=0.25, gravity_angle=-0.5,
+                                                 operating_angle=-1.5))):
+        path = designfile.save(Design(JOINT, estimator=noise), tmp_path / f"{name}.toml")
+        args = argparse.Namespace(backend=None, sensors=None, sec7=False, design=path)
+        picked[name] = default_backend(args)
+    assert picked == {"mounted": "c", "linearised": "numpy"}
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and "linearised about an operating angle is not generated" in err[0]

@@ -77,6 +77,13 @@
 #define N_REF SEFF_SPRING_F32_N_REF
 #define N_GAINS SEFF_SPRING_F32_N_GAINS
 #endif
+#if defined(CTRL_SEFF_VOIGT) && defined(SEFF_VOIGT_F32_N_Y)
+#define N_Y SEFF_VOIGT_F32_N_Y
+#elif !defined(CTRL_SEFF_VOIGT) && defined(SEFF_SPRING_F32_N_Y)
+#define N_Y SEFF_SPRING_F32_N_Y /* a design of another sensor set */
+#else
+#define N_Y 2 /* the paper's sensors (x_m_enc, a_l) */
+#endif
 
 #define CORE_CLOCK_HZ 25000000u /* mps2-an386 */
 #define TICK_HZ 1000u
@@ -133,7 +140,7 @@ static float ramp_limit(uint32_t k) {
 
 /* The start from this tick's readings y [SI] (0: started): the filter at rest where the
  * motor encoder reads, the reference at that position, the first move from there. */
-static int enable(const float y[2], uint32_t n) {
+static int enable(const float y[N_Y], uint32_t n) {
     float r0[N_REF] = {0.0f};
     r0[0] = y[0];
     if (STEP_PREFIX(start)(&ctrl, y, r0) != 0 ||
@@ -151,7 +158,7 @@ void SysTick_Handler(void) {
     const uint32_t n = tick;
     const float *p = pending; /* read once per tick */
     const float *K;
-    float y[2], r[N_REF], u;
+    float y[N_Y], r[N_REF], u; /* y: the readings, in the order of the step's y */
     float x_post[N_STATE] = {0.0f};
     float log[N_STATE + N_REF + N_GAINS + 1];
     int status, i;
@@ -160,7 +167,7 @@ void SysTick_Handler(void) {
         pending = NULL;
     }
     K = active;
-    board_read_sensors(y, 2);                                     /* (a) */
+    board_read_sensors(y, N_Y);                                   /* (a) */
     if (!started && enable(y, n) != 0) {
         for (i = 0; i < N_REF; ++i) {
             r[i] = 0.0f;

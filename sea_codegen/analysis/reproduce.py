@@ -76,8 +76,8 @@ def write_reproduction(out_dir: Path, seed: int = 0, design: Design | None = Non
                        progress: Callable[[str], None] | None = None,
                        jobs: int | None = None) -> list[Path]:
     """Run Table 2 (``design``, default the simulation preset; any actuator; generated C,
-    of the design's sensor set; the NumPy reference for a set whose C is not generated yet,
-    the gyroscope's or a mounted accelerometer's) and write
+    of the design's sensor set; the NumPy reference for a set whose C is not generated, an
+    accelerometer at a radius linearised about an operating angle) and write
     ``table2.md`` (next to the paper's numbers for the simulation preset only),
     ``table2.json`` (as ``sea-codegen simulate --table2 --json``), ``fig4_ellipsoids.png``
     and ``bode_impedance.png`` into ``out_dir``; deterministic for a given ``seed``
@@ -91,7 +91,7 @@ def write_reproduction(out_dir: Path, seed: int = 0, design: Design | None = Non
     from sea_codegen.codegen.emit import c_generated
 
     sensors = PAPER_SENSORS if design is None else design.estimator.sensors
-    backend: Backend = "c" if c_generated(sensors) else "numpy"  # (issue 28's: no C yet)
+    backend: Backend = "c" if c_generated(sensors) else "numpy"  # (a linearised mount)
     rows, runs = table2(design, seed=seed, progress=progress, jobs=jobs, backend=backend)
     params = rows[0].design.sea
     out_dir.mkdir(parents=True, exist_ok=True)

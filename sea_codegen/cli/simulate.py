@@ -199,9 +199,9 @@ def register(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
 
 def default_backend(args: argparse.Namespace) -> str:
     """``--backend``, or by default the generated C (``"c"``) for every sensor set that has
-    its C (issue 27: all of the motor encoder, load accelerometer, load encoder and torque
-    sensor) and NumPy for one that has not yet (the load gyroscope, an accelerometer at a
-    radius: issue 28; docs/sensors.md), with a note on stderr."""
+    its C (all but one whose accelerometer at a radius is linearised about an operating
+    angle: :func:`~sea_codegen.codegen.emit.c_generated`) and NumPy for that one, with a
+    note on stderr."""
     from sea_codegen.codegen.emit import c_generated
     from sea_codegen.designfile import load_design
 
@@ -218,8 +218,8 @@ def default_backend(args: argparse.Namespace) -> str:
         return "c"
     what = ("the paper's set with the accelerometer at a radius (a_t)"
             if sensors.is_paper_names else f"the sensor set {sensors.text}")
-    print(f"{PROG}: note: the C of {what} is not generated yet: backend numpy (the NumPy "
-          "reference of the step)", file=sys.stderr)
+    print(f"{PROG}: note: the C of {what} linearised about an operating angle is not "
+          "generated: backend numpy (the NumPy reference of the step)", file=sys.stderr)
     return "numpy"
 
 

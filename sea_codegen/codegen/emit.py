@@ -332,16 +332,17 @@ def _template(name: str) -> Template:
 
 
 def check_renderable(design: StepDesign | BicDesign) -> None:
-    """Refuse a step the templates cannot write: a SEFF step whose sensor set holds a
-    sensor of issue 28 (the load gyroscope, an accelerometer at a radius: their C is not
-    generated yet, :func:`c_generated`), or more sensors than the status has bits for.
-    Every set of the motor encoder, load accelerometer, load encoder and torque sensor has
-    its C (:mod:`sea_codegen.codegen.sensorc`).
+    """Refuse a step the templates cannot write: a SEFF step whose accelerometer at a
+    radius is linearised about an operating angle (:func:`c_generated`), or with more
+    sensors than the status has bits for. Every other set of the motor encoder, the load
+    accelerometer (at the load, or at a radius compensated by the caller), the load
+    encoder, the torque sensor and the load gyroscope has its C
+    (:mod:`sea_codegen.codegen.sensorc`).
 
     Raises
     ------
     BuildError
-        Naming the set, its ``y`` and ``N_Y``, and what runs it meanwhile.
+        Naming the set, its ``y`` and ``N_Y``, the reason and what runs it.
     """
     if not isinstance(design, StepDesign):
         return
@@ -349,21 +350,21 @@ def check_renderable(design: StepDesign | BicDesign) -> None:
     if not c_generated(s):
         raise BuildError(
             f"the C of the sensor set {s.label} (y = [{s.y_doc(design.params.kind)}], "
-            f"N_Y = {design.n_y}) is not generated yet: the load gyroscope and an "
-            "accelerometer at a radius (issue 28) have no C step (issue 27 gave the C of "
-            "motor_encoder, load_accel, load_encoder, spring_torque); the NumPy reference "
-            "runs it (simulate --backend numpy)")
+            f"N_Y = {design.n_y}) is not generated: an accelerometer linearised about an "
+            "operating angle makes the step's model depend on the absolute link angle, "
+            "which the step's re-basing (_shift) and its start-up cannot keep exact; drop "
+            "operating_angle (the default: the caller subtracts gravity from a_t, "
+            "docs/sensors.md) or run it on the NumPy reference (simulate --backend numpy)")
     if design.n_y > len(REJECT_BITS):
         raise BuildError(f"{design.name}: {design.n_y} sensors; the step's status has bits "
                          f"for {len(REJECT_BITS)}")
 
 
 def c_generated(sensors: SensorSet) -> bool:
-    """True when the SEFF step of the sensor set ``sensors`` has its generated C: a set of
-    the sensors of issue 27 (motor encoder, load accelerometer at the load's centre, load
-    encoder, torque sensor); not one with the load gyroscope or an accelerometer at a
-    radius (issue 28)."""
-    return sensors.accel is None and not sensors.has("load_gyro")
+    """True when the SEFF step of the sensor set ``sensors`` has its generated C: every
+    set but one whose accelerometer at a radius is linearised about an operating angle
+    (its row has a term in the absolute link angle: no exact re-basing)."""
+    return sensors.accel is None or sensors.accel.operating_angle is None
 
 
 def render(design: StepDesign | BicDesign, source: str | None = None,

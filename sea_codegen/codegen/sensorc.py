@@ -28,6 +28,10 @@ _WIDTH = 92
 def output_unit(design: StepDesign, output: str) -> str:
     """The unit of the reading ``output`` (``x_m_enc``, ``a_l``, ...) for the design's kind
     of actuator (m or rad, m/s² or rad/s², N or N m)."""
+    from sea_codegen.sensors import TANGENTIAL
+
+    if output == TANGENTIAL:  # a mounted accelerometer reads m/s^2 on any joint
+        return "m/s^2"
     kind = design.params.kind
     quantity = next(s.quantity for s in design.noise.sensors.sensors if s.output == output)
     return str(getattr(kind, quantity))
@@ -35,8 +39,10 @@ def output_unit(design: StepDesign, output: str) -> str:
 
 def sensor_label(output: str) -> str:
     """``"the motor encoder"`` for ``x_m_enc``, ... (the sensor's label)."""
-    from sea_codegen.sensors import SENSORS
+    from sea_codegen.sensors import SENSORS, TANGENTIAL
 
+    if output == TANGENTIAL:
+        return "the tangential load accelerometer"
     return "the " + next(s.label for s in SENSORS if s.output == output)
 
 
