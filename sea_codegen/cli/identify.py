@@ -251,6 +251,7 @@ def format_report(r: dict[str, Any], seconds: float | None = None) -> str:
     done = "" if seconds is None else f" in {seconds:.1f} s"
     n_warn = len(r.get("warnings", []))
     warned = "" if not n_warn else f"; {n_warn} warning{'s' if n_warn > 1 else ''} on stderr"
-    bench = " with the bench's delay" if r.get("hardware") else ""
-    lines.append(f"(output-error fit of model (1){bench}{done}; ± = 1.96 std err{warned})")
+    bench = ", ".join(r.get("hardware", {}))
+    also = f" with {bench}" if bench else ""
+    lines.append(f"(output-error fit of model (1){also}{done}; ± = 1.96 std err{warned})")
     return "\n".join(lines)

@@ -58,7 +58,11 @@ from sea_codegen.analysis.identify.fit import (
     quick_rel_stderr,
     start,
 )
-from sea_codegen.analysis.identify.friction import fit_with_friction, sign_profile
+from sea_codegen.analysis.identify.friction import (
+    fit_with_friction,
+    friction_first,
+    sign_profile,
+)
 from sea_codegen.analysis.identify.log import IdLog, read_log, units_for
 from sea_codegen.analysis.identify.misfit import (
     check_white_enough,
@@ -155,9 +159,8 @@ def _output_error_fit(fit: Fit, x0: Array, band: tuple[float, float],
     try:
         return _fit(fit, x0, band, noise0, state, say)
     except IdentificationError as exc:
-        x = state.get("x")
-        raise instead(fit, x, noise0, exc,
-                      blames_data="check the units" not in str(exc)) from None
+        raise instead(fit, state.get("x"), noise0, exc,
+                      blames_data="check the units" not in str(exc), starts=(x0,)) from None
 
 
 def _fit(fit: Fit, x0: Array, band: tuple[float, float], noise0: Array,
@@ -168,8 +171,8 @@ def _fit(fit: Fit, x0: Array, band: tuple[float, float], noise0: Array,
     not converge; returns the fitted coordinates (``state["x"]``: the latest, for the
     misfit's evidence)."""
     if fit.space.fit_coulomb:  # the friction first: without it the residuals are huge
-        x0 = _friction_first(fit, x0, say)
-    sol = start(fit, x0, band[1], noise0, say)
+        x0 = friction_first(fit, x0, say)
+    sol = start(fit, x0, band[1], noise0, say, state)
     state["x"] = sol.x
     check_explained(fit, sol.x, noise0)
     check_spring(fit.space.theta(sol.x), band)
@@ -200,18 +203,6 @@ def _fit(fit: Fit, x0: Array, band: tuple[float, float], noise0: Array,
     x: Array = sol.x
     state["x"] = x
     check_spring(fit.space.theta(x), band)
-    return x
-
-
-def _friction_first(fit: Fit, x0: Array, say: Callable[[str], None]) -> Array:
-    """A first estimate with Coulomb friction: from the fit with the friction of the
-    logged velocity's sign, the model's own friction (:func:`~sea_codegen.analysis.
-    identify.friction.fit_with_friction`) under weights from the residuals, reweighted
-    until they settle. The weights matter: the sign's friction is wrong by an impulse at
-    every reversal, which x_m integrates and a_l does not, so the first weights lean on
-    a_l, and x_m gains weight as the model's friction comes right."""
-    sol = fit_with_friction(fit, least_squares(fit, x0, 40, say), say, reweight=True)
-    x: Array = sol.x
     return x
 
 

@@ -21,7 +21,7 @@ import numpy.typing as npt
 import scipy.optimize
 
 from sea_codegen.analysis.identify.log import IdLog
-from sea_codegen.analysis.identify.response import response
+from sea_codegen.analysis.identify.response import N_INITIAL, response
 from sea_codegen.analysis.identify.space import Space
 from sea_codegen.errors import IdentificationError
 
@@ -75,7 +75,7 @@ class Fit:
             ok = False
         if not ok:
             # parameters whose model cannot be run over the log: a large, finite residual
-            q = self.space.bench(x).n_state + 1 + sum(o != "x_m" for o in self.names)
+            q = N_INITIAL + 1 + sum(o != "x_m" for o in self.names)
             return (np.where(self.valid, 1e12, 0.0), np.zeros(q),
                     np.full((n or self.n, len(self.names)), np.nan))
         R = (self.Y - y) * W
@@ -91,10 +91,10 @@ class Fit:
 
     def nuisance(self, x: Array, beta: Array) -> dict[str, float]:
         """The fitted constant motor force [N] and output offsets of ``beta`` at ``x``."""
-        nx = self.space.bench(x).n_state
+        q = N_INITIAL
         offsets = [o for o in self.names if o != "x_m"]
-        return {"u_offset": float(beta[nx])} | {f"{o}_offset": float(beta[nx + 1 + i])
-                                                for i, o in enumerate(offsets)}
+        return {"u_offset": float(beta[q])} | {f"{o}_offset": float(beta[q + 1 + i])
+                                               for i, o in enumerate(offsets)}
 
     def residuals(self, x: Array) -> Array:
         res = self.solve(x)[0]
@@ -118,7 +118,7 @@ class Fit:
 
 
 def start(fit: Fit, x0: Array, f_hi: float, noise: Array,
-           say: Callable[[str], None]) -> Any:
+          say: Callable[[str], None], state: dict[str, Array] | None = None) -> Any:
     """The fit from the guess ``x0``; where it stops at its evaluation limit or its
     residuals stay well above the noise (RMS over 2 x), also from short fits from starts
     with the spring mode at 0.5, 1, 2, 4 and 8 x the band's top ``f_hi`` [Hz] and the load
@@ -127,6 +127,8 @@ def start(fit: Fit, x0: Array, f_hi: float, noise: Array,
     next to one not at all is refused at once (:func:`check_explained`): no start mends
     units that disagree."""
     sol = least_squares(fit, x0, 200, say)
+    if state is not None:  # (for the misfit's evidence, should a check refuse it)
+        state["x"] = sol.x
     check_explained(fit, sol.x, noise, early=True)
     m = int(fit.valid.sum())
     if math.sqrt(2 * sol.cost / m) < 2.0 and sol.status != 0:

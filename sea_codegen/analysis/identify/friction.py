@@ -35,12 +35,12 @@ from typing import Any
 
 import numpy as np
 import numpy.typing as npt
-import scipy.linalg
 import scipy.signal
 
 from sea_codegen.analysis.identify.fit import Fit, least_squares
 from sea_codegen.analysis.identify.response import (
     _CUBIC,
+    N_INITIAL,
     Bench,
     _stencil,
     drive,
@@ -59,7 +59,6 @@ ROUNDS = 40
 """The most rounds of :func:`fit_with_friction`."""
 STEPS = 2
 """The Levenberg-Marquardt iterations (of forward-difference Jacobians) of a round."""
-OBSERVER_FORCE = 0.01
 SETTLED = 0.05
 """The alternation stops when no fitted coordinate moves by more than this many of its
 standard errors."""
@@ -111,82 +110,81 @@ def _sub_forces(f: Array | None, n: int) -> Array:
     return np.asarray(coeff @ np.vstack([s**j for j in range(4)]))
 
 
-def karnopp_profile(fit: Fit, x: Array, beta: Array, n: int, observe: bool = False
-                    ) -> Array:
+def karnopp_profile(fit: Fit, x: Array, beta: Array, n: int) -> Array:
     """(n, 2) the motor friction of the model at ``x`` over its Coulomb level, per
-    sample (mean and slope): the model from the fitted initial state and constant force
-    (``beta``), driven by the logged command and external force, with Coulomb friction
-    of the fitted level on the motor (see the module). ``observe``: the model's state
-    pulled toward the logged x_m after every sample (:func:`observer_gain`), so that its
-    friction follows the log's motion while the parameters are still far off."""
+    sample (mean and slope): the model from its state after the first sample (which the
+    fitted initial state and nuisances, ``beta``, fix whatever the command before the log
+    was), driven by the logged command and external force, with Coulomb friction of the
+    fitted level on the motor (see the module). The first sample keeps the friction the
+    fit had (the sign's, before any)."""
     space, log = fit.space, fit.log
     theta = space.theta(x)
     b = space.bench(x)
-    level = abs(b.coulomb)
-    s = sampled(theta, log.Ts, (), Bench(delay=b.delay, lag=b.lag))
-    nx = s.Phi.shape[0]
-    w = drive(s, Bench(delay=b.delay, lag=b.lag), log.u, None if log.f_ext is None
-              else _stencil(log.f_ext, n), n) + float(beta[nx]) * s.G_u
-    if level == 0.0:  # no friction: the sign of the model's sliding, for the Jacobian
-        level = 1e-12
+    level = abs(b.coulomb) or 1e-12  # none: the sign of the model's sliding, for c's column
+    plain = Bench(delay=b.delay, lag=b.lag)
+    s = sampled(theta, log.Ts, (), plain)
+    q = N_INITIAL
+    u0 = float(beta[q])
+    w = drive(s, plain, log.u, None if log.f_ext is None else _stencil(log.f_ext, n),
+              n) + u0 * s.G_u
+    before = fit.friction if fit.friction is not None else sign_profile(log.outputs["x_m"],
+                                                                        log.Ts)
+    x0 = np.zeros(s.Phi.shape[0])  # a force loop's initial force: zero (N_INITIAL)
+    x0[:q] = beta[:q]
+    x1 = s.Phi @ x0 + w[0] + b.coulomb * (s.G_r @ before[0])
     rest = b.delay - s.shift * log.Ts
     stepped = SteppedPlant(
         plant_of(theta),
         Hardware(delay=min(max(rest, 0.0), log.Ts), coulomb_m=level,
                  force_bandwidth=None if b.lag is None else 1.0 / (2 * math.pi * b.lag)),
         _sub_forces(log.f_ext, n), 0.0, log.Ts)
-    u0 = float(beta[nx])
     u_new, u_old = shifted(log.u, s.shift, n) + u0, shifted(log.u, s.shift + 1, n) + u0
-    pull = None
-    if observe:
-        j = fit.names.index("x_m")
-        pull = (observer_gain(s.Phi, s.G_r[:, 0] * level, float(fit.sigma[j])),
-                log.outputs["x_m"][:n])
-    return _simulate(s.Phi, w, s.G_r[:, 0] * level, np.asarray(beta[:nx], dtype=np.float64),
-                     stepped, u_new, u_old, pull) / level
-
-
-def observer_gain(Phi: Array, g: Array, noise: float) -> Array:
-    """(n,) the steady-state Kalman gain of the model's state (transition ``Phi``) on
-    x_m (noise ``noise`` [m]), for a white motor force of the friction's size (column
-    ``g``: the friction level held over a sample)."""
-    C = np.zeros((1, Phi.shape[0]))
-    C[0, 1] = 1.0
-    Q = OBSERVER_FORCE**2 * np.outer(g, g) + 1e-30 * np.eye(Phi.shape[0])
-    P = scipy.linalg.solve_discrete_are(Phi.T, C.T, Q, np.array([[noise**2]]))
-    return np.asarray((P @ C.T / (C @ P @ C.T + noise**2))[:, 0])
+    out = np.empty((n, 2))
+    out[0] = before[0]
+    out[1:] = _simulate(s.Phi, w, s.G_r[:, 0] * level, x1, stepped, u_new, u_old) / level
+    return out
 
 
 def _simulate(Phi: Array, w: Array, g: Array, x: Array, stepped: SteppedPlant,
-              u_new: Array, u_old: Array, pull: tuple[Array, Array] | None = None) -> Array:
-    """The friction per sample [N] (mean, slope) of the state recursion ``x+ = Phi x + w_k
-    + friction``: a whole sample with the kinetic friction (column ``g`` per unit of
-    :math:`-\\mathrm{sgn}\\,v`) where the motor's velocity keeps its sign and stays away
-    from zero, else ``stepped`` (sub-steps, sticking). ``pull``: (gain, logged x_m), the
-    state corrected by ``gain (x_m - x[1])`` at every sample (a filter's update)."""
+              u_new: Array, u_old: Array) -> Array:
+    """The friction per sample [N] (mean, slope) of samples 1.. of the state recursion
+    ``x+ = Phi x + w_k + friction`` from ``x`` at sample 1: a whole sample with the
+    kinetic friction (column ``g`` per unit of :math:`-\\mathrm{sgn}\\,v`) where the
+    motor's velocity keeps its sign and stays away from zero, else ``stepped`` (sub-steps,
+    sticking)."""
     n = len(w)
-    out = np.zeros((n, 2))
+    out = np.zeros((n - 1, 2))
     Ts = stepped.Ts
-    # a sub-step's friction could stop the motor only below this speed (twice the change
-    # the friction makes over a sub-step): above it at both ends of a sample, with the
-    # velocity's change over the sample below five times the slower end's (no dip to
-    # zero inside), every sub-step slides
-    margin = 2 * abs(g[0]) / SUBSTEPS + 1e-9
-    for k in range(n):
-        if pull is not None and math.isfinite(pull[1][k]):
-            x = x + pull[0] * (pull[1][k] - x[1])
+    # a sub-step's friction could stop the motor only near rest: where the parabola
+    # through the velocities at the sample before, this one and the next stays above
+    # twice the change the friction makes over a whole sample, every sub-step slides
+    margin = 2 * abs(g[0]) + 1e-9
+    v_before = math.nan
+    for k in range(1, n):
         v = x[0]
         if abs(v) > margin:
             sgn = 1.0 if v > 0 else -1.0
             nxt = Phi @ x + w[k] - sgn * g
-            v1 = nxt[0]
-            if v1 * sgn > margin and abs(v1 - v) < 5 * min(abs(v), abs(v1)):
-                x = nxt
-                out[k, 0] = -sgn * stepped.hardware.coulomb_m
+            if sgn * _least(v_before, v, nxt[0]) > margin:
+                v_before, x = v, nxt
+                out[k - 1, 0] = -sgn * stepped.hardware.coulomb_m
                 continue
+        v_before = v
         x = stepped.advance(x, float(u_old[k]), float(u_new[k]), k)
-        out[k] = line(stepped.last, Ts)
+        out[k - 1] = line(stepped.last, Ts)
     return out
+
+
+def _least(v_before: float, v: float, v_next: float) -> float:
+    """The least of the parabola through ``v_before``, ``v``, ``v_next`` (at -1, 0, 1)
+    over [0, 1], in the direction of ``v`` (NaN ``v_before``: NaN)."""
+    sgn = 1.0 if v > 0 else -1.0
+    a = (v_before - 2 * v + v_next) / 2
+    b = (v_next - v_before) / 2
+    lo = min(sgn * v, sgn * v_next)
+    if sgn * a > 0 and 0.0 < -b / (2 * a) < 1.0:
+        lo = min(lo, sgn * (v - b * b / (4 * a)))
+    return sgn * lo if math.isfinite(a) else math.nan
 
 
 def fit_with_friction(fit: Fit, sol: Any, say: Callable[[str], None],
@@ -198,7 +196,6 @@ def fit_with_friction(fit: Fit, sol: Any, say: Callable[[str], None],
     (at most :data:`ROUNDS` rounds); returns the last result."""
     from sea_codegen.analysis.identify.fit import quick_rel_stderr
 
-    observe = False
     for i in range(ROUNDS):
         if reweight:
             old = fit.sigma.copy()
@@ -207,7 +204,7 @@ def fit_with_friction(fit: Fit, sol: Any, say: Callable[[str], None],
         else:
             settled = True
         _, beta, _ = fit.solve(sol.x)
-        fit.friction = karnopp_profile(fit, sol.x, beta, fit.log.n, observe)
+        fit.friction = karnopp_profile(fit, sol.x, beta, fit.log.n)
         before = 0.5 * float(np.sum(fit.residuals(sol.x) ** 2))
         new = least_squares(fit, sol.x, STEPS * (len(sol.x) + 1), say)
         sd = quick_rel_stderr(new, fit)
@@ -217,11 +214,29 @@ def fit_with_friction(fit: Fit, sol: Any, say: Callable[[str], None],
             "standard errors")
         sol = new
         if settled and moved < SETTLED and abs(gain) < 1e-3:
-            if not observe:
-                break
-            observe = False  # settled on the log's motion: now the model's own
+            break
     return sol
 
 
-__all__ = ["ROUNDS", "SETTLED", "STEPS", "SUBSTEPS", "fit_with_friction", "karnopp_profile", "line",
+def friction_first(fit: Fit, x0: Array, say: Callable[[str], None]) -> Array:
+    """A first estimate with Coulomb friction, from ``x0``: the fit with the friction of
+    the logged velocity's sign, then the model's own friction (:func:`fit_with_friction`)
+    under weights from the residuals, reweighted until they settle. The weights matter:
+    the sign's friction is wrong by an impulse at every reversal, which x_m integrates and
+    a_l does not, so the first weights lean on a_l, and x_m gains weight as the model's
+    friction comes right. A fitted force loop is held meanwhile at its start (the sign's
+    misfit would otherwise trade it for the delay, down to a time constant of zero, where
+    nothing moves it again)."""
+    space = fit.space
+    held, x = space.holding_lag(x0)
+    fit.space = held
+    try:
+        sol = fit_with_friction(fit, least_squares(fit, x, 40, say), say, reweight=True)
+    finally:
+        fit.space = space
+    return space.releasing_lag(held, sol.x)
+
+
+__all__ = ["ROUNDS", "SETTLED", "STEPS", "SUBSTEPS", "fit_with_friction", "friction_first",
+           "karnopp_profile", "line",
            "sign_profile", "velocity"]

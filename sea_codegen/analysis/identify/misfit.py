@@ -11,23 +11,24 @@ which a model that describes the log passes (white measurement noise):
   :math:`\\ell` = 1..:data:`~sea_codegen.analysis.identify.fit.HAC_LAGS` (a force the model
   delivers wrongly; in closed loop u depends on the noise of the same and earlier ticks,
   never on later ones, so these lags stay clean);
-* **the Coulomb signature**: the share of the residuals' variance that the model's
-  response to :math:`-\\mathrm{sgn}(v_m)` on the motor explains
-  (:func:`~sea_codegen.analysis.identify.friction.sign_profile`), and the friction level
-  that share implies.
+* **the Coulomb signature**: the share of the residuals' variance that a friction
+  :math:`-F_c\\,\\mathrm{sgn}(v_m)` on the motor explains in a short refit
+  (:func:`~sea_codegen.analysis.identify.friction.sign_profile`), and its level
+  :math:`F_c`.
 """
 
 from __future__ import annotations
 
+import dataclasses
 import math
 from dataclasses import dataclass
+from typing import Any
 
 import numpy as np
 import numpy.typing as npt
 
-from sea_codegen.analysis.identify.fit import HAC_LAGS, Fit
+from sea_codegen.analysis.identify.fit import HAC_LAGS, Fit, least_squares
 from sea_codegen.analysis.identify.friction import sign_profile
-from sea_codegen.analysis.identify.response import Bench, response
 from sea_codegen.errors import IdentificationError
 
 Array = npt.NDArray[np.float64]
@@ -37,9 +38,11 @@ MISFIT_AUTOCORR = 0.9
 (:func:`check_white_enough`); from 0.1 it is a warning (:func:`correlated`). A 500 Hz log
 decimated from a 1 kHz loop gave 1.00 on x_m with every estimate outside its interval
 (B_m +594 %); the recommended experiment's logs give none."""
-COULOMB_SHARE = 0.3
-"""The share of the residuals' variance the Coulomb signature must explain for the misfit
-to be put down to friction on the motor."""
+COULOMB_SHARE = 0.5
+"""The share of the residuals' variance (weighted by the fit's residuals) the Coulomb
+signature must explain for the misfit to be put down to friction on the motor."""
+SIGNATURE_EVALUATIONS = 60
+"""The model evaluations of the short fit that looks for the Coulomb signature."""
 MISFIT_RMS = 3.0
 """Residuals above this many times the noise (any output) are a misfit."""
 
@@ -129,41 +132,45 @@ def cross_correlation(res: Array, fit: Fit) -> dict[str, tuple[float, int]]:
     return out
 
 
-def coulomb_signature(fit: Fit, x: Array, res: Array) -> tuple[float, float]:
-    """(share of the weighted residuals' variance, level [N]) that the model's response
-    to :math:`-\\mathrm{sgn}(v_m)` on the motor explains, with the fit's nuisances
-    projected out of it."""
-    b = fit.space.bench(x, fit.friction)
-    profile = sign_profile(fit.log.outputs["x_m"][:fit.n], fit.log.Ts)
-    probe = Bench(delay=b.delay, lag=b.lag, coulomb=1.0, friction=profile)
-    try:
-        col, basis = response(fit.space.theta(x), fit.log.Ts, np.zeros(fit.n), None,
-                              fit.names, fit.n, probe)
-    except (ValueError, ZeroDivisionError, FloatingPointError, np.linalg.LinAlgError):
+def coulomb_signature(fit: Fit, x: Array, starts: tuple[Array, ...] = ()
+                      ) -> tuple[float, float]:
+    """(share of the residuals' variance, level [N]) that a Coulomb friction on the motor
+    explains: short fits from ``x`` (and from each of ``starts``, e.g. the initial guess
+    where the fit at ``x`` went astray) with :math:`-F_c\\,\\mathrm{sgn}(v_m)`
+    (:func:`~sea_codegen.analysis.identify.friction.sign_profile`) added, weighted by the
+    residuals of the fit at ``x`` (the sign's friction is wrong at every reversal, which
+    x_m integrates: its weight drops); the best counts."""
+    if fit.space.fit_coulomb:
         return 0.0, 0.0
-    W = fit.valid / fit.sigma
-    c = (col * W).ravel()
-    Bw = (basis * W[:, :, None]).reshape(-1, basis.shape[2])
-    if not (np.all(np.isfinite(c)) and np.all(np.isfinite(Bw))):
+    probe = Fit(fit.log, fit.n, dataclasses.replace(fit.space, fit_coulomb=True))
+    probe.friction = sign_profile(fit.log.outputs["x_m"], fit.log.Ts)
+    probe.sigma = fit.sigma.copy()
+    probe.reweight(np.append(x, 0.0))  # (zero friction: the fit's own residuals)
+    before = float(np.sum(probe.residuals(np.append(x, 0.0)) ** 2))
+    best: Any = None
+    for x0 in (x, *starts):
+        sol = least_squares(probe, np.append(x0, 0.0), SIGNATURE_EVALUATIONS)
+        if math.isfinite(sol.cost) and (best is None or sol.cost < best.cost):
+            best = sol
+    if best is None or not before > 0:
         return 0.0, 0.0
-    c = c - Bw @ np.linalg.lstsq(Bw, c, rcond=None)[0]
-    r = res.ravel()
-    cc, rr = float(c @ c), float(r @ r)
-    if cc == 0.0 or rr == 0.0:
-        return 0.0, 0.0
-    level = float(c @ r) / cc
-    return min(level**2 * cc / rr, 1.0), level
+    share = min(max(1.0 - 2 * float(best.cost) / before, 0.0), 1.0)
+    return share, probe.space.values(best.x)["coulomb_m"]
 
 
-def evidence(fit: Fit, x: Array, noise: Array) -> Evidence:
+def evidence(fit: Fit, x: Array, noise: Array, starts: tuple[Array, ...] = ()) -> Evidence:
     """The residual :class:`Evidence` of the fit at ``x`` (``noise`` per output: the
-    levels the fit started from)."""
+    levels the fit started from); the Coulomb signature (:func:`coulomb_signature`, also
+    from ``starts``) only where the residuals are above the noise or correlated (it takes
+    short fits)."""
     res = fit.solve(x)[0]
     rms = {o: math.sqrt(float(np.mean((res[fit.valid[:, j], j] * fit.sigma[j]) ** 2)))
            / float(noise[j]) for j, o in enumerate(fit.names)}
-    share, level = coulomb_signature(fit, x, res)
-    return Evidence(residual_autocorrelation(res, fit), cross_correlation(res, fit), rms,
-                    share, level)
+    auto = residual_autocorrelation(res, fit)
+    suspect = (max(rms.values(), default=0.0) > MISFIT_RMS
+               or any(abs(r) >= 0.1 for r, _ in auto.values()))
+    share, level = coulomb_signature(fit, x, starts) if suspect else (0.0, 0.0)
+    return Evidence(auto, cross_correlation(res, fit), rms, share, level)
 
 
 def friction_refusal(ev: Evidence) -> IdentificationError:
@@ -216,14 +223,14 @@ def correlated(res: Array, fit: Fit) -> list[str]:
 
 
 def instead(fit: Fit, x: Array | None, noise: Array, exc: IdentificationError,
-            blames_data: bool) -> IdentificationError:
-    """The refusal to raise in place of ``exc`` (a refusal of the fit at ``x``): the
-    friction's where the residuals carry its signature and it is not fitted; where the
-    refusal blames the excitation (``blames_data``), the misfit's, with its evidence,
-    when the residuals are not white; else ``exc`` itself."""
+            blames_data: bool, starts: tuple[Array, ...] = ()) -> IdentificationError:
+    """The refusal to raise in place of ``exc`` (a refusal of the fit at ``x``; ``starts``:
+    where the fit began): the friction's where the residuals carry its signature and it is
+    not fitted; where the refusal blames the excitation (``blames_data``), the misfit's,
+    with its evidence, when the residuals are not white; else ``exc`` itself."""
     if x is None:
         return exc
-    ev = evidence(fit, x, noise)
+    ev = evidence(fit, x, noise, starts)
     if ev.friction and not fit.space.fit_coulomb:
         return friction_refusal(ev)
     if blames_data and not ev.fits:
@@ -234,6 +241,6 @@ def instead(fit: Fit, x: Array | None, noise: Array, exc: IdentificationError,
     return exc
 
 
-__all__ = ["COULOMB_SHARE", "MISFIT_AUTOCORR", "MISFIT_RMS", "Evidence",
+__all__ = ["COULOMB_SHARE", "MISFIT_AUTOCORR", "MISFIT_RMS", "SIGNATURE_EVALUATIONS", "Evidence",
            "check_white_enough", "correlated", "coulomb_signature", "cross_correlation",
            "evidence", "friction_refusal", "instead", "residual_autocorrelation"]

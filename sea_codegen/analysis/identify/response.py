@@ -25,7 +25,7 @@ continuous state matrix (each mode a first-order recursion run by
 matrix (a critically damped spring mode).
 
 Beside the model's response to the logged inputs, :func:`response` returns the responses
-that are linear nuisances of the fit: the initial state (one column per state), a constant
+that are linear nuisances of the fit: the initial state (:data:`N_INITIAL`), a constant
 motor-side force (friction offset, the force of gravity: with the free initial state it
 also absorbs a constant :math:`a_g`) and a constant offset of each output but ``x_m``
 (accelerometer bias, the load encoder's zero).
@@ -65,6 +65,10 @@ FRICTION_COLUMNS: tuple[str, ...] = ("mean", "slope")
 :math:`f(t) = a_k + b_k\\,((t - t_k)/T_s - 1/2)` (its mean and slope; the least-squares
 line through a force that changes within the sample, e.g. where the motor reverses)."""
 _MAX_COND = 1e8
+N_INITIAL = 4
+"""The initial state's nuisances: :math:`[\\dot x_m, x_m, \\dot x_l, x_l]`. A force loop's
+initial force is not among them: it acts for a time constant, like an initial motor
+velocity, which is (the two would be all but collinear); it starts at zero."""
 
 
 @dataclass(frozen=True)
@@ -245,17 +249,17 @@ def response(theta: Theta, Ts: float, u: Array, f: Array | None,
     y : numpy.ndarray
         (n, n_out) the response to ``u``, ``f`` and the friction from a zero state.
     basis : numpy.ndarray
-        (n, n_out, n_state + 1 + n_offsets): the responses to a unit initial state (one
-        column per state), to a unit constant motor force, and a unit offset of each output
-        but ``x_m``.
+        (n, n_out, 4 + 1 + n_offsets): the responses to a unit initial state
+        (:data:`N_INITIAL`), to a unit constant motor force, and a unit offset of each
+        output but ``x_m``.
     """
     n = len(u) if n is None else n
     s = sampled(theta, Ts, outputs, bench)
     nx = s.Phi.shape[0]
     offsets = [o for o in outputs if o != "x_m"]
-    basis = np.zeros((n, len(outputs), nx + 1 + len(offsets)))
+    basis = np.zeros((n, len(outputs), N_INITIAL + 1 + len(offsets)))
     for j, o in enumerate(offsets):
-        basis[:, list(outputs).index(o), nx + 1 + j] = 1.0
+        basis[:, list(outputs).index(o), N_INITIAL + 1 + j] = 1.0
     F = None if f is None else _stencil(f, n)
     w_in = drive(s, bench, u, F, n)
     lam, V = np.linalg.eig(continuous(theta, outputs, bench.lag)[0])
@@ -278,8 +282,8 @@ def response(theta: Theta, Ts: float, u: Array, f: Array | None,
         y = y + np.outer(F[:, 1], s.D_f)
     powers = np.exp(np.outer(np.arange(n), x))
     for j in range(len(outputs)):
-        basis[:, j, :nx] = _mul_real(powers, CV[j][:, None] * Vi)
-    basis[:, :, nx] = _mul_real(zc, CV.T)
+        basis[:, j, :N_INITIAL] = _mul_real(powers, CV[j][:, None] * Vi[:, :N_INITIAL])
+    basis[:, :, N_INITIAL] = _mul_real(zc, CV.T)
     return np.asarray(y, dtype=np.float64), basis
 
 
@@ -315,18 +319,19 @@ def _response_loop(s: Sampled, drive_: Array, F: Array | None, basis: Array
                    ) -> tuple[Array, Array]:
     """:func:`response` by the plain state recursion (a nearly defective A)."""
     n, nx = drive_.shape
-    # the states of: the inputs, x0 = e_1..e_nx, the constant force
-    X = np.zeros((n, nx, nx + 2))
-    state = np.zeros((nx, nx + 2))
-    state[:, 1:nx + 1] = np.eye(nx)
+    q = N_INITIAL
+    # the states of: the inputs, x0 = e_1..e_4, the constant force
+    X = np.zeros((n, nx, q + 2))
+    state = np.zeros((nx, q + 2))
+    state[:, 1:q + 1] = np.eye(nx)[:, :q]
     for i in range(n):
         X[i] = state
         state = s.Phi @ state
         state[:, 0] += drive_[i]
-        state[:, nx + 1] += s.G_u
+        state[:, q + 1] += s.G_u
     Y = np.einsum("oj,njc->noc", s.C, X)
     y = Y[:, :, 0] + (0.0 if F is None else np.outer(F[:, 1], s.D_f))
-    basis[:, :, :nx + 1] = Y[:, :, 1:]
+    basis[:, :, :q + 1] = Y[:, :, 1:]
     return np.asarray(y, dtype=np.float64), basis
 
 
@@ -350,6 +355,6 @@ def frequency_response(theta: Theta, Ts: float, f_hz: Array,
     return Gu, Gf
 
 
-__all__ = ["FRICTION_COLUMNS", "IDEAL", "NAMES", "OUTPUT_UNITS", "SENSOR_OF", "Bench",
+__all__ = ["FRICTION_COLUMNS", "IDEAL", "NAMES", "N_INITIAL", "OUTPUT_UNITS", "SENSOR_OF", "Bench",
            "Sampled", "continuous", "drive", "frequency_response", "plant_of", "response",
            "sampled", "shifted", "states"]

@@ -19,6 +19,7 @@ from the drive's data sheet.
 
 from __future__ import annotations
 
+import dataclasses
 import math
 from dataclasses import dataclass
 
@@ -115,6 +116,26 @@ class Space:
                  "force_bandwidth": math.log((0.1 * self.Ts if lag is None else lag) / self.Ts),
                  "coulomb_m": coulomb / self.u_scale}
         return np.concatenate([np.log(theta), [extra[n] for n in self.bench_names]])
+
+    def holding_lag(self, x: Array) -> tuple[Space, Array]:
+        """This space with the force loop held at its value at ``x`` (given, not fitted)
+        and ``x`` without its coordinate (itself when the loop is not fitted)."""
+        if not self.fit_lag:
+            return self, x
+        lag = self.lag(x)
+        assert lag is not None
+        held = dataclasses.replace(self, fit_lag=False,
+                                   force_bandwidth=1.0 / (2 * math.pi * lag))
+        return held, np.delete(x, self.index("force_bandwidth"))
+
+    def releasing_lag(self, held: Space, x: Array) -> Array:
+        """``x`` of ``held`` (:meth:`holding_lag`) as this space's vector, the force loop's
+        coordinate back at the value held."""
+        if not self.fit_lag:
+            return x
+        lag = held.lag(x)
+        assert lag is not None
+        return np.insert(x, self.index("force_bandwidth"), math.log(lag / self.Ts))
 
     def values(self, x: Array) -> dict[str, float]:
         """Every fitted quantity of ``x`` in SI units (a force loop in Hz)."""
