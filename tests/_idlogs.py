@@ -11,7 +11,7 @@ import numpy as np
 import numpy.typing as npt
 
 from sea_codegen.analysis.traces import write_traces_csv
-from sea_codegen.design import Controller, Design
+from sea_codegen.design import Controller, Design, Hardware
 from sea_codegen.numeric.gains import default_tuning
 from sea_codegen.params import FIELDS, SeaParams
 from sea_codegen.plant import numeric_plant, zoh
@@ -34,10 +34,14 @@ def identification_design(guess: SeaParams) -> Design:
 
 def excitation_run(plant: SeaParams, guess: SeaParams | None = None,
                    duration: float = DURATION, rms: float = RMS,
-                   band: tuple[float, float] = BAND, seed: int = 0) -> tuple[Design, SimResult]:
+                   band: tuple[float, float] = BAND, seed: int = 0,
+                   hardware: Hardware | None = None) -> tuple[Design, SimResult]:
     """The recommended experiment on ``plant`` (free load, a random-phase multisine added to
-    the motor force of the loop built from ``guess``), NumPy backend."""
+    the motor force of the loop built from ``guess``), NumPy backend; ``hardware``: the
+    bench's delay, force loop and friction (the design's ``[hardware]``, simulated)."""
     design = identification_design(plant if guess is None else guess)
+    if hardware is not None:
+        design = design.replace(hardware=hardware)
     scenario = Scenario(plant=plant, duration=duration, force=lambda t: np.zeros_like(t),
                         motor_force=multisine(rms, *band, duration, seed), seed=seed)
     return design, simulate(design, scenario, "numpy")

@@ -59,6 +59,8 @@ ROUNDS = 40
 """The most rounds of :func:`fit_with_friction`."""
 STEPS = 2
 """The Levenberg-Marquardt iterations (of forward-difference Jacobians) of a round."""
+RELAX = 0.5
+"""The share of the model's new friction a round of :func:`fit_with_friction` takes."""
 SETTLED = 0.05
 """The alternation stops when no fitted coordinate moves by more than this many of its
 standard errors."""
@@ -204,7 +206,11 @@ def fit_with_friction(fit: Fit, sol: Any, say: Callable[[str], None],
         else:
             settled = True
         _, beta, _ = fit.solve(sol.x)
-        fit.friction = karnopp_profile(fit, sol.x, beta, fit.log.n)
+        new_friction = karnopp_profile(fit, sol.x, beta, fit.log.n)
+        # half of the step from the friction before: the plain alternation can swing
+        # between two frictions (and estimates) for ever; the fixed point is the same
+        fit.friction = (new_friction if fit.friction is None or i == 0
+                        else RELAX * new_friction + (1 - RELAX) * fit.friction)
         before = 0.5 * float(np.sum(fit.residuals(sol.x) ** 2))
         new = least_squares(fit, sol.x, STEPS * (len(sol.x) + 1), say)
         sd = quick_rel_stderr(new, fit)
@@ -237,6 +243,6 @@ def friction_first(fit: Fit, x0: Array, say: Callable[[str], None]) -> Array:
     return space.releasing_lag(held, sol.x)
 
 
-__all__ = ["ROUNDS", "SETTLED", "STEPS", "SUBSTEPS", "fit_with_friction", "friction_first",
+__all__ = ["RELAX", "ROUNDS", "SETTLED", "STEPS", "SUBSTEPS", "fit_with_friction", "friction_first",
            "karnopp_profile", "line",
            "sign_profile", "velocity"]

@@ -96,8 +96,10 @@ class Evidence:
         cross = ", ".join(f"{o} {r:.2f} with u {lag} sample(s) before" for o, (r, lag) in
                           self.cross.items())
         rms = ", ".join(f"{o} {v:.3g}" for o, v in self.rms.items())
-        return (f"residuals {rms} x the noise; autocorrelation {auto}; correlation {cross}; "
-                f"sgn(v_m) explains {100 * self.coulomb_share:.0f} % of them")
+        text = f"residuals {rms} x the noise; autocorrelation {auto}; correlation {cross}"
+        if self.coulomb_share > 0:
+            text += f"; sgn(v_m) explains {100 * self.coulomb_share:.0f} % of them"
+        return text
 
 
 def residual_autocorrelation(res: Array, fit: Fit) -> dict[str, tuple[float, int]]:
@@ -234,10 +236,16 @@ def instead(fit: Fit, x: Array | None, noise: Array, exc: IdentificationError,
     if ev.friction and not fit.space.fit_coulomb:
         return friction_refusal(ev)
     if blames_data and not ev.fits:
+        look = ("the friction's fit may have stopped at a wrong friction (a weakly damped "
+                "actuator drifts far on a wrong stick), or friction that is not Coulomb's "
+                "(stiction, load-side), backlash, a further mode or a decimated log"
+                if fit.space.fit_coulomb else "friction (--estimate coulomb_m), backlash, "
+                "a further mode or a decimated log")
+        with_ = " with Coulomb friction" if fit.space.fit_coulomb else ""
         return IdentificationError(
-            f"the model does not fit this log ({ev.describe()}): its estimates cannot be "
-            "trusted, whatever the excitation; look for friction (--estimate coulomb_m), "
-            "backlash, a further mode or a decimated log (docs/identification.md)")
+            f"the model{with_} does not fit this log ({ev.describe()}): its estimates "
+            f"cannot be trusted, whatever the excitation; look for {look} "
+            "(docs/identification.md)")
     return exc
 
 

@@ -1,0 +1,214 @@
+"""``sea-codegen identify`` on a bench's log (issue 26, item 5): the delay fitted with the
+five parameters, the force loop and the motor's Coulomb friction on request
+(:mod:`sea_codegen.analysis.identify.space`, ``friction``, ``misfit``), the model against
+the plant and ``simulate``'s friction, the issue's three measured cases, the calibration
+over random benches, and the command's options and file.
+
+The ideal actuator's round trips and calibration are in tests/test_identify.py.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from sea_codegen.analysis.identify import friction as fr
+from sea_codegen.analysis.identify.actuator import identify_file
+from sea_codegen.analysis.identify.response import (
+    Bench,
+    frequency_response,
+    response,
+    sampled,
+    states,
+)
+from sea_codegen.cli import main
+from sea_codegen.design import Hardware
+from sea_codegen.designfile import load_design
+from sea_codegen.errors import IdentificationError
+from sea_codegen.params import SeaParams
+from sea_codegen.plant import actuated_over_sample
+from sea_codegen.sim.friction import SteppedPlant
+from tests._idlogs import SIM, excitation_run, random_actuator, write_run
+
+NAMES = ("M_m", "B_m", "M_l", "B_l", "k")
+ACTUATOR = random_actuator(np.random.default_rng(1))
+"""The issue's random actuator (M_m 1.25 kg, B_m 25.3 N s/m, M_l 0.197 kg, B_l 13.1 N s/m,
+k 2528 N/m) and the guess its experiment's loop is built from."""
+SECONDS = 10.0
+"""The logs' length (the issue measured 30 s; a third keeps the tests short)."""
+
+
+def theta(p: SeaParams) -> list[float]:
+    return [getattr(p, n) for n in NAMES]
+
+
+def inside(r: object, plant: SeaParams, hw: Hardware) -> dict[str, bool]:
+    """Which true values lie in their 95 % intervals (the five and the fitted bench's)."""
+    out = {}
+    for n in NAMES:
+        lo, hi = r.interval(n)  # type: ignore[attr-defined]
+        out[n] = lo <= getattr(plant, n) <= hi
+    for n in r.bench:  # type: ignore[attr-defined]
+        lo, hi = r.bench_interval[n]  # type: ignore[attr-defined]
+        out[n] = lo <= getattr(hw, n) <= hi
+    return out
+
+
+# ---------------------------------------------------------------------------------------
+# The model: delay, force loop, friction
+# ---------------------------------------------------------------------------------------
+def test_response_with_a_delay_and_a_force_loop_is_the_plants_split_sample() -> None:
+    """The fitted model's response with a delay (a whole tick and a part) and a force loop
+    against the state recursion of :func:`sea_codegen.plant.actuated_over_sample` (the
+    loop's own sample), and its frequency response against a sine run to steady state."""
+    p, Ts, n = SIM, 1e-3, 5000
+    u = np.random.default_rng(0).normal(size=n)
+    lag = 1 / (2 * math.pi * 700.0)
+    Phi, G_new, G_old = actuated_over_sample(p, Ts, 0.3e-3, 1 / lag)
+    x = np.zeros(5)
+    x_m = np.empty(n)
+    for k in range(n):  # the command of tick k acts 1.3 ticks later: u[k - 1] is "new"
+        x_m[k] = x[1]
+        x = Phi @ x + G_new * (u[k - 1] if k >= 1 else u[0]) + G_old * (
+            u[k - 2] if k >= 2 else u[0])
+    y, basis = response(theta(p), Ts, u, None, ["x_m", "a_l"], bench=Bench(1.3e-3, lag))
+    assert np.max(np.abs(y[:, 0] - x_m)) < 1e-12 * np.max(np.abs(x_m))
+    assert basis.shape == (n, 2, 6)  # 4 initial states (not the loop's force), u0, a_l's
+    X = states(theta(p), Ts, u, None, np.zeros(5), 0.0, bench=Bench(1.3e-3, lag))
+    assert np.max(np.abs(X[:, 1] - x_m)) < 1e-12 * np.max(np.abs(x_m))
+    f, t = 23.0, np.arange(n) * Ts
+    ys, _ = response(theta(p), Ts, np.sin(2 * np.pi * f * t), None, ["x_m"],
+                     bench=Bench(1.3e-3, lag))
+    G, _ = frequency_response(theta(p), Ts, np.array([f]), ["x_m"], Bench(1.3e-3, lag))
+    tail = t > 3.5  # the transient and the rigid-body drift (0.3 s) left aside
+    fitted = np.imag(G[0, 0] * np.exp(2j * np.pi * f * t[tail]))
+    assert np.ptp(ys[tail, 0] - fitted) < 1e-3 * np.ptp(fitted)
+    G0, _ = frequency_response(theta(p), Ts, np.array([f]), ["x_m"])
+    # against the ideal actuator's: the phase of the delay, w 1.3 ms, and the loop's lag,
+    # atan(w T_c), and the loop's magnitude (to 3e-6 at 23 Hz: the sampling's own share)
+    w = 2 * np.pi * f
+    assert np.angle(G0[0, 0] / G[0, 0]) == pytest.approx(w * 1.3e-3 + math.atan(w * lag),
+                                                         abs=1e-5)
+    assert abs(G[0, 0] / G0[0, 0]) == pytest.approx(1 / math.hypot(1, w * lag), abs=1e-5)
+
+
+def test_the_models_friction_is_simulates() -> None:
+    """The fit's friction (:func:`~sea_codegen.analysis.identify.friction.karnopp_profile`'s
+    recursion: whole samples where the motor slides, ``simulate``'s sub-steps near rest)
+    replays a simulated run with a delay, a force loop and Coulomb friction state for state,
+    and the linear model driven by that friction (its mean and slope over each sample)
+    gives back x_m to 1e-9 m (the encoder's noise is 3e-8 m)."""
+    plant, guess = ACTUATOR
+    hw = Hardware(delay=0.3e-3, force_bandwidth=1000.0, coulomb_m=0.3)
+    design, res = excitation_run(plant, guess, duration=4.0, hardware=hw)
+    lag = 1 / (2 * math.pi * 1000.0)
+    bench = Bench(delay=hw.delay, lag=lag)
+    s = sampled(theta(plant), design.Ts, (), bench)
+    n = len(res.u)
+    u_before = np.concatenate([[0.0], res.u])  # the command before the run: zero
+    from sea_codegen.analysis.identify.response import drive
+
+    w = drive(s, bench, u_before, None, n + 1)[1:]
+    stepped = SteppedPlant(plant, hw, np.zeros((n, fr.SUBSTEPS)), 0.0, design.Ts)
+    x1 = stepped.advance(np.zeros(5), 0.0, float(res.u[0]), 0)
+    profile = np.vstack([fr.line(stepped.last, design.Ts),
+                         fr._simulate(s.Phi, w, s.G_r[:, 0] * 0.3, x1, stepped, res.u,
+                                      u_before[:-1])])
+    assert 0.5 * n < int(np.sum(profile[:, 0] == np.round(profile[:, 0], 12))), \
+        "most samples slide whole"
+    y, _ = response(theta(plant), design.Ts, u_before, None, ["x_m"], n + 1,
+                    Bench(delay=hw.delay, lag=lag, coulomb=1.0,
+                          friction=np.vstack([[0.0, 0.0], profile])))
+    assert np.max(np.abs(y[1:, 0] - res.x[:, 1])) < 1e-9
+    # the sign of the logged velocity is a poor friction: wrong by an impulse at every
+    # reversal, which x_m integrates
+    sign = fr.sign_profile(res.x[:, 1], design.Ts)
+    y_sign, _ = response(theta(plant), design.Ts, u_before, None, ["x_m"], n + 1,
+                         Bench(delay=hw.delay, lag=lag, coulomb=0.3,
+                               friction=np.vstack([[0.0, 0.0], sign])))
+    assert np.max(np.abs(y_sign[1:, 0] - res.x[:, 1])) > 1e-6
+
+
+def test_line_of_a_force_held_in_pieces() -> None:
+    """The mean and slope of a force held in pieces: a step from -1 to +1 at mid-sample is
+    the line 0 + 3 (t/Ts - 1/2) (least squares), a constant its own mean."""
+    assert fr.line([(0.5e-3, -1.0), (0.5e-3, 1.0)], 1e-3) == pytest.approx((0.0, 3.0))
+    assert fr.line([(0.25e-3, 2.0)] * 4, 1e-3) == pytest.approx((2.0, 0.0))
+    t = np.arange(200) * 1e-3  # x_m = sin: up until 0.5 pi, then down
+    sign = fr.sign_profile(1e-3 * np.sin(2 * np.pi * (t + 0.37e-3) / 0.2), 1e-3)
+    assert np.all(sign[10:45, 0] == -1.0) and np.all(sign[55:95, 0] == 1.0)
+    turn = int(np.argmax(sign[:, 0] > -1.0))  # against the motion both ways, the sample
+    assert turn == 49 and -1.0 < sign[turn, 0] < 1.0 and sign[turn, 1] > 0  # of the turn
+
+
+# ---------------------------------------------------------------------------------------
+# The issue's measured cases (its random actuator, a free load, the recommended
+# excitation; 10 s logs instead of 30 s)
+# ---------------------------------------------------------------------------------------
+@pytest.fixture(scope="module")
+def logs(tmp_path_factory: pytest.TempPathFactory) -> dict[str, tuple[Path, Hardware]]:
+    """The issue's logs: Coulomb friction on the motor of 10 % of the RMS motor force, a
+    0.4 ms delay of u, a 4 kHz force loop (each alone)."""
+    plant, guess = ACTUATOR
+    where = tmp_path_factory.mktemp("bench")
+    _, ideal = excitation_run(plant, guess, duration=SECONDS)
+    u_rms = float(np.sqrt(np.mean(ideal.u ** 2)))
+    cases = {"coulomb": Hardware(coulomb_m=0.1 * u_rms), "delay": Hardware(delay=0.4e-3),
+             "loop": Hardware(force_bandwidth=4000.0)}
+    return {name: (write_run(where / f"{name}.csv", plant, guess=guess, duration=SECONDS,
+                             hardware=hw), hw) for name, hw in cases.items()}
+
+
+def test_coulomb_friction_is_named_not_the_excitation(
+        logs: dict[str, tuple[Path, Hardware]]) -> None:
+    """Friction of 10 % of the RMS motor force: refused before with "excite a wider band,
+    longer or harder"; now refused as friction, its level named, and identified with
+    ``--estimate coulomb_m``: every true value inside its interval."""
+    path, hw = logs["coulomb"]
+    with pytest.raises(IdentificationError) as info:
+        identify_file(path)
+    message = str(info.value)
+    assert message.startswith("the model does not fit this log: Coulomb friction on the "
+                              "motor, about "), message
+    level = float(message.split("about ")[1].split(" N")[0])
+    assert level == pytest.approx(hw.coulomb_m, rel=0.05), message
+    assert "--estimate coulomb_m" in message and "excite" not in message
+    r = identify_file(path, estimate=("coulomb_m",))
+    assert set(r.bench) == {"delay", "coulomb_m"}
+    assert all(inside(r, ACTUATOR[0], hw).values()), (inside(r, ACTUATOR[0], hw), r.bench)
+    assert r.bench["coulomb_m"] == pytest.approx(hw.coulomb_m, rel=1e-3)
+    assert r.hardware().coulomb_m == r.bench["coulomb_m"]
+
+
+def test_a_delay_of_u_is_fitted(logs: dict[str, tuple[Path, Hardware]]) -> None:
+    """A 0.4 ms delay of u: accepted before with B_l -94 % and intervals excluding the
+    truth; now the delay is fitted, to 1e-7 s, and B_l comes back within 0.1 % (-0.014 %,
+    2.4 standard errors: one log; the intervals' coverage is the calibration's)."""
+    path, _ = logs["delay"]
+    r = identify_file(path)
+    lo, hi = r.interval("delay")
+    assert lo <= 0.4e-3 <= hi and hi - lo < 1e-6, (lo, hi)
+    plant = ACTUATOR[0]
+    for n in NAMES:  # each within 4 standard errors
+        assert abs(getattr(r.params, n) - getattr(plant, n)) < 4 * r.stderr[n], n
+    assert abs(r.params.B_l / plant.B_l - 1) < 1e-3
+    assert r.hardware() == Hardware(delay=r.bench["delay"])
+
+
+def test_a_fast_force_loop_is_taken_as_a_delay_or_fitted(
+        logs: dict[str, tuple[Path, Hardware]]) -> None:
+    """A 4 kHz force loop: B_l was -8.7 % with an interval of ±0.5 %. Below the band's
+    top the loop's lag is a delay of its time constant, 39.8 us: the fitted delay is that,
+    and B_l comes back within 0.1 %. With ``--estimate force_bandwidth`` the loop and the
+    delay are fitted apart, each true value inside its interval."""
+    path, hw = logs["loop"]
+    plant = ACTUATOR[0]
+    r = identify_file(path)
+    assert r.bench["delay"] == pytest.approx(1 / (2 * math.pi * 4000.0), rel=0.02)
+    assert abs(r.params.B_l / plant.B_l - 1) < 1e-3
+    both = identify_file(path, estimate=("force_bandwidth",))
+    assert all(inside(both, plant, hw).values()), (inside(both, plant, hw), both.bench)
