@@ -5,6 +5,7 @@ from __future__ import annotations
 
 import argparse
 import json
+import math
 import sys
 import time
 from pathlib import Path
@@ -221,11 +222,11 @@ def format_report(r: dict[str, Any], seconds: float | None = None) -> str:
                      f"{r['stderr'][name]:10.3g}   {f'{a:.6g} .. {b:.6g}':<27s} "
                      f"{r['initial'][name]:9.4g}")
     for name, e in r.get("hardware", {}).items():
-        a, b = e["interval95"]
+        a, b, v, s = (math.inf if q is None else q
+                      for q in (*e["interval95"], e["estimate"], e["stderr"]))
         label = "force_bw" if name == "force_bandwidth" else name
         lines.append(f"  {label:{wide}s} [{e['unit']}]".ljust(pad + 2)
-                     + f" {e['estimate']:12.6g} {e['stderr']:10.3g}   "
-                     f"{f'{a:.6g} .. {b:.6g}':<27s} {'':>9s}".rstrip())
+                     + f" {v:12.6g} {s:10.3g}   {f'{a:.6g} .. {b:.6g}':<27s}".rstrip())
     for name, v in r.get("given", {}).items():
         unit = "s" if name == "delay" else "Hz"
         lines.append(f"  {name} = {v:.6g} {unit} given (not fitted)")

@@ -171,7 +171,7 @@ def _fit(fit: Fit, x0: Array, band: tuple[float, float], noise0: Array,
     not converge; returns the fitted coordinates (``state["x"]``: the latest, for the
     misfit's evidence)."""
     if fit.space.fit_coulomb:  # the friction first: without it the residuals are huge
-        x0 = friction_first(fit, x0, say)
+        x0 = friction_first(fit, x0, noise0, say)
     sol = start(fit, x0, band[1], noise0, say, state)
     state["x"] = sol.x
     check_explained(fit, sol.x, noise0)

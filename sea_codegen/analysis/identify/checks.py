@@ -24,11 +24,9 @@ Array = npt.NDArray[np.float64]
 
 MAX_REL_STDERR = 0.5
 """A parameter whose standard error exceeds this fraction of its value (95 % interval
-reaching zero) is not identifiable from the log: refused. The same holds for the force
-loop's time constant; a delay is refused when its standard error exceeds
-:data:`MAX_DELAY_STDERR` samples."""
+reaching zero) is not identifiable from the log: refused."""
 MAX_DELAY_STDERR = 0.5
-"""[samples] the largest standard error of a fitted delay."""
+"""[samples] the largest standard error of a fitted delay or force loop time constant."""
 SPRING_MIN = 0.1
 """Somewhere in the informative band the load's response to the spring must differ from a
 rigid actuator's by this fraction (:func:`check_spring`)."""
@@ -71,14 +69,13 @@ def refuse_unidentifiable(theta: Array, rel: Array, band: tuple[float, float],
 
 
 def refuse_bench_unidentifiable(space: Space, x: Array, sd: Array,
-                                band: tuple[float, float], limit: float = MAX_REL_STDERR
-                                ) -> None:
-    """Refuse a fitted delay whose standard error ``sd`` (of the coordinates ``x``)
-    exceeds :data:`MAX_DELAY_STDERR` samples, and a fitted force loop whose time
-    constant's relative standard error exceeds ``limit``: below the band's top a force
-    loop's lag and a delay look alike (the phase :math:`\\omega(\\tau + T_c)`, the
-    magnitude differing only by :math:`(\\omega T_c)^2/2`). A Coulomb friction is not
-    refused: an interval reaching zero says the log holds little of it."""
+                                band: tuple[float, float]) -> None:
+    """Refuse a fitted delay or force loop time constant whose standard error (``sd``, of
+    the coordinates ``x``) exceeds :data:`MAX_DELAY_STDERR` samples: below the band's top
+    a force loop's lag and a delay look alike (the phase :math:`\\omega(\\tau + T_c)`,
+    the magnitude differing only by :math:`(\\omega T_c)^2/2`). A time constant near
+    zero with a small error is an answer (an ideal force source, or a loop faster than
+    the interval's lower end), as is a Coulomb friction whose interval reaches zero."""
     v = space.values(x)
     if "delay" in space.bench_names:
         s = float(sd[space.index("delay")])
@@ -89,13 +86,12 @@ def refuse_bench_unidentifiable(space: Space, x: Array, sd: Array,
                 f"{band[1]:.3g} Hz); excite a wider band, or give the delay measured on the "
                 "bench (--delay, docs/hardware.md)")
     if "force_bandwidth" in space.bench_names:
-        s = float(sd[space.index("force_bandwidth")])
-        if s > limit:
-            lag = 1.0 / (2 * math.pi * v["force_bandwidth"])
+        s = space.lag_stderr(sd) / space.Ts
+        if s > MAX_DELAY_STDERR:
             raise IdentificationError(
                 f"force_bandwidth is not identifiable from this log: the standard error of "
-                f"its time constant is {100 * s:.0f} % of the estimate {lag:.3g} s "
-                f"({v['force_bandwidth']:.4g} Hz; band {band[0]:.3g}-{band[1]:.3g} Hz): "
+                f"its time constant is {s:.3g} samples (estimate "
+                f"{v['force_bandwidth']:.4g} Hz; band {band[0]:.3g}-{band[1]:.3g} Hz): "
                 "below the band's top a force loop looks like a delay of its time constant. "
                 "Give the delay measured on the bench (--delay) and excite up to a quarter "
                 "of the sampling rate, or leave the force loop to the fitted delay (without "

@@ -190,21 +190,25 @@ def _least(v_before: float, v: float, v_next: float) -> float:
 
 
 def fit_with_friction(fit: Fit, sol: Any, say: Callable[[str], None],
-                      reweight: bool = False) -> Any:
+                      reweight: bool = False, toward: Array | None = None) -> Any:
     """From the optimiser's result ``sol``, rounds of: the model's friction at the current
     estimate (:func:`karnopp_profile`), then a few Levenberg-Marquardt steps of the linear
-    model with it (and, with ``reweight``, first the weights from the residuals), until no
-    coordinate moves by more than :data:`SETTLED` standard errors and the cost by 0.1 %
-    (at most :data:`ROUNDS` rounds); returns the last result."""
+    model with it, until no coordinate moves by more than :data:`SETTLED` standard errors
+    and the cost by 0.1 % (at most :data:`ROUNDS` rounds); returns the last result. The
+    weights: as they are, or with ``reweight`` first from the residuals of each round
+    (until they settle within 30 %), or ``toward`` the noise levels given, a quarter of
+    the way down each round (x_m's weight grows as its residuals would not let it)."""
     from sea_codegen.analysis.identify.fit import quick_rel_stderr
 
     for i in range(ROUNDS):
+        settled = True
         if reweight:
             old = fit.sigma.copy()
             fit.reweight(sol.x)
             settled = bool(np.allclose(old, fit.sigma, rtol=0.3))
-        else:
-            settled = True
+        elif toward is not None:
+            fit.sigma = np.maximum(toward, fit.sigma / 4)
+            settled = bool(np.all(fit.sigma == toward))
         _, beta, _ = fit.solve(sol.x)
         new_friction = karnopp_profile(fit, sol.x, beta, fit.log.n)
         # half of the step from the friction before: the plain alternation can swing
@@ -224,15 +228,18 @@ def fit_with_friction(fit: Fit, sol: Any, say: Callable[[str], None],
     return sol
 
 
-def friction_first(fit: Fit, x0: Array, say: Callable[[str], None]) -> Array:
+def friction_first(fit: Fit, x0: Array, noise: Array, say: Callable[[str], None]
+                   ) -> Array:
     """A first estimate with Coulomb friction, from ``x0``: the fit with the friction of
     the logged velocity's sign, then the model's own friction (:func:`fit_with_friction`)
-    under weights from the residuals, reweighted until they settle. The weights matter:
-    the sign's friction is wrong by an impulse at every reversal, which x_m integrates and
-    a_l does not, so the first weights lean on a_l, and x_m gains weight as the model's
-    friction comes right. A fitted force loop is held meanwhile at its start (the sign's
-    misfit would otherwise trade it for the delay, down to a time constant of zero, where
-    nothing moves it again)."""
+    under weights from the residuals until they settle, then under weights brought down to
+    the outputs' ``noise``, then from the residuals again. The weights matter: the sign's
+    friction is wrong by an impulse at every reversal, which x_m integrates and a_l does
+    not, so the first weights lean on a_l; the model's friction then comes right with the
+    masses and k, but the split of the lag between the delay and a force loop, and B_m,
+    show in x_m, whose weight, left to its residuals, would stay low. A fitted force loop
+    is held at its start while the sign's friction is fitted (its misfit would trade the
+    loop for the delay, down to a time constant of zero, where nothing moves it again)."""
     space = fit.space
     held, x = space.holding_lag(x0)
     fit.space = held
@@ -240,7 +247,11 @@ def friction_first(fit: Fit, x0: Array, say: Callable[[str], None]) -> Array:
         sol = fit_with_friction(fit, least_squares(fit, x, 40, say), say, reweight=True)
     finally:
         fit.space = space
-    return space.releasing_lag(held, sol.x)
+    sol.x = space.releasing_lag(held, sol.x)
+    sol = fit_with_friction(fit, sol, say, toward=noise)
+    sol = fit_with_friction(fit, sol, say, reweight=True)
+    x1: Array = sol.x
+    return x1
 
 
 __all__ = ["RELAX", "ROUNDS", "SETTLED", "STEPS", "SUBSTEPS", "fit_with_friction", "friction_first",

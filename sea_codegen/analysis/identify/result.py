@@ -6,6 +6,7 @@ the result without importing each other.
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
@@ -157,8 +158,11 @@ class Identification:
                 f"the delay is {delay:.3g} s, longer than the log's sample time Ts = "
                 f"{self.Ts:g} s: the tools model a delay of up to one tick (docs/hardware.md); "
                 "a firmware that writes its force more than a tick late needs a shorter path")
+        bandwidth = value.get("force_bandwidth")
+        if bandwidth is not None and not math.isfinite(bandwidth):
+            bandwidth = None  # a time constant of zero: an ideal force source
         try:
-            return Hardware(delay=delay, force_bandwidth=value.get("force_bandwidth"),
+            return Hardware(delay=delay, force_bandwidth=bandwidth,
                             coulomb_m=max(value.get("coulomb_m", 0.0), 0.0))
         except ParameterError as exc:  # a force loop at 0 or infinite Hz
             raise IdentificationError(f"cannot write [hardware]: {exc}") from None
@@ -178,8 +182,8 @@ class Identification:
             "initial": {nm(n): v for n, v in self.initial.items()},
             "nuisance": {nm(n.removesuffix("_offset")) + "_offset": v
                          for n, v in self.nuisance.items()},
-            "hardware": {n: {"estimate": v, "stderr": self.bench_stderr[n],
-                             "interval95": list(self.bench_interval[n]),
+            "hardware": {n: {"estimate": _finite(v), "stderr": _finite(self.bench_stderr[n]),
+                             "interval95": [_finite(b) for b in self.bench_interval[n]],
                              "unit": self.bench_unit(n)} for n, v in self.bench.items()},
             "given": dict(self.given),
             "correlation": self.correlation.tolist(), "fitted": [nm(n) for n in self.fitted],
@@ -221,6 +225,12 @@ class Identification:
         out = Path(path)
         out.write_text(self.to_toml(), encoding="utf-8")
         return out
+
+
+def _finite(value: float) -> float | None:
+    """``value``, or None (JSON's null) for an infinite one (a force loop's bandwidth of
+    a time constant that reaches zero)."""
+    return value if math.isfinite(value) else None
 
 
 __all__ = ["Z95", "Identification", "OutputFit"]

@@ -7,9 +7,10 @@ keys of a design) follow when they are estimated:
 
 * ``delay`` [s] -- always, unless given: :math:`x = \\tau/T_s` (any real value; a whole
   tick shifts the command, the rest splits the sample);
-* ``force_bandwidth`` [Hz] -- on request: :math:`x = \\ln(T_c/T_s)`, :math:`T_c =
-  1/(2\\pi f_c)` the force loop's time constant (its interval in Hz is the image of the
-  symmetric one in :math:`x`);
+* ``force_bandwidth`` [Hz] -- on request: :math:`x = T_c/T_s`, :math:`T_c =
+  1/(2\\pi f_c)` the force loop's time constant, taken as :math:`T_s |x|` (zero, an ideal
+  force source, is within reach, with a gradient on both sides); its interval in Hz is the
+  image of the symmetric one of :math:`T_c`, unbounded above where that reaches zero;
 * ``coulomb_m`` [N] -- on request: :math:`x = F_c/\\bar u`, :math:`\\bar u` the RMS of the
   logged force.
 
@@ -94,7 +95,8 @@ class Space:
     def lag(self, x: Array) -> float | None:
         """[s] the force loop's time constant of ``x`` (None: an ideal force source)."""
         if self.fit_lag:
-            return self.Ts * math.exp(float(x[self.index("force_bandwidth")]))
+            lag = self.Ts * abs(float(x[self.index("force_bandwidth")]))
+            return lag if lag > 0 else None
         if self.force_bandwidth is not None:
             return 1.0 / (2 * math.pi * self.force_bandwidth)
         return None
@@ -113,7 +115,7 @@ class Space:
         """The vector of ``theta`` and the bench's values (``lag`` [s] by default a tenth
         of a sample)."""
         extra = {"delay": delay / self.Ts,
-                 "force_bandwidth": math.log((0.1 * self.Ts if lag is None else lag) / self.Ts),
+                 "force_bandwidth": (0.1 * self.Ts if lag is None else lag) / self.Ts,
                  "coulomb_m": coulomb / self.u_scale}
         return np.concatenate([np.log(theta), [extra[n] for n in self.bench_names]])
 
@@ -123,9 +125,8 @@ class Space:
         if not self.fit_lag:
             return self, x
         lag = self.lag(x)
-        assert lag is not None
-        held = dataclasses.replace(self, fit_lag=False,
-                                   force_bandwidth=1.0 / (2 * math.pi * lag))
+        held = dataclasses.replace(self, fit_lag=False, force_bandwidth=None if lag is None
+                                   else 1.0 / (2 * math.pi * lag))
         return held, np.delete(x, self.index("force_bandwidth"))
 
     def releasing_lag(self, held: Space, x: Array) -> Array:
@@ -133,9 +134,7 @@ class Space:
         coordinate back at the value held."""
         if not self.fit_lag:
             return x
-        lag = held.lag(x)
-        assert lag is not None
-        return np.insert(x, self.index("force_bandwidth"), math.log(lag / self.Ts))
+        return np.insert(x, self.index("force_bandwidth"), (held.lag(x) or 0.0) / self.Ts)
 
     def values(self, x: Array) -> dict[str, float]:
         """Every fitted quantity of ``x`` in SI units (a force loop in Hz)."""
@@ -143,26 +142,40 @@ class Space:
         b = self.bench(x)
         for n in self.bench_names:
             out[n] = {"delay": b.delay, "coulomb_m": b.coulomb,
-                      "force_bandwidth": 1.0 / (2 * math.pi * (b.lag or math.inf))}[n]
+                      "force_bandwidth": math.inf if not b.lag else 1.0 / (2 * math.pi * b.lag)
+                      }[n]
         return out
 
     def stderr(self, x: Array, sd: Array) -> dict[str, float]:
-        """The standard errors in SI units of the coordinates' ``sd`` (the delta method)."""
+        """The standard errors in SI units of the coordinates' ``sd`` (the delta method;
+        a force loop's in Hz from its time constant's, infinite at zero)."""
         v = self.values(x)
         scale = {"delay": self.Ts, "coulomb_m": self.u_scale}
-        return {n: float(sd[i]) * (scale[n] if n in scale else abs(v[n]))
-                for i, n in enumerate(self.names)}
+        out = {n: float(sd[i]) * (scale[n] if n in scale else abs(v[n]))
+               for i, n in enumerate(self.names) if n != "force_bandwidth"}
+        if self.fit_lag:
+            lag = self.lag(x) or 0.0
+            se = self.Ts * float(sd[self.index("force_bandwidth")])
+            out["force_bandwidth"] = se / (2 * math.pi * lag**2) if lag else math.inf
+        return out
+
+    def lag_stderr(self, sd: Array) -> float:
+        """[s] the standard error of a fitted force loop's time constant."""
+        return self.Ts * float(sd[self.index("force_bandwidth")])
 
     def intervals(self, x: Array, sd: Array, z: float) -> dict[str, tuple[float, float]]:
         """``z``-sigma intervals in SI units: symmetric for all but the force loop, whose
-        interval is the image of the symmetric one in its logarithm."""
+        interval [Hz] is the image of its time constant's (unbounded above where that
+        reaches zero)."""
         v, se = self.values(x), self.stderr(x, sd)
-        out = {n: (v[n] - z * se[n], v[n] + z * se[n]) for n in self.names}
+        out = {n: (v[n] - z * se[n], v[n] + z * se[n]) for n in self.names
+               if n != "force_bandwidth"}
         if self.fit_lag:
-            s = float(sd[self.index("force_bandwidth")])
-            f = v["force_bandwidth"]
-            out["force_bandwidth"] = (f * math.exp(-z * s), f * math.exp(z * s))
-        return out
+            lag, s = self.lag(x) or 0.0, self.lag_stderr(sd)
+            hi = lag - z * s
+            out["force_bandwidth"] = (1.0 / (2 * math.pi * (lag + z * s)),
+                                      1.0 / (2 * math.pi * hi) if hi > 0 else math.inf)
+        return {n: out[n] for n in self.names}
 
 
 __all__ = ["BENCH_NAMES", "BENCH_UNITS", "OPTIONAL", "Space"]
