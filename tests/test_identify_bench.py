@@ -212,3 +212,128 @@ def test_a_fast_force_loop_is_taken_as_a_delay_or_fitted(
     assert abs(r.params.B_l / plant.B_l - 1) < 1e-3
     both = identify_file(path, estimate=("force_bandwidth",))
     assert all(inside(both, plant, hw).values()), (inside(both, plant, hw), both.bench)
+
+
+# ---------------------------------------------------------------------------------------
+# The command: --estimate, --delay, --force-bandwidth, the [hardware] it writes
+# ---------------------------------------------------------------------------------------
+def test_cli_fits_the_delay_and_writes_the_benchs_hardware(
+        capsys: pytest.CaptureFixture[str], logs: dict[str, tuple[Path, Hardware]],
+        tmp_path: Path) -> None:
+    """``identify --out`` writes [sea], [sampling] and [hardware] with the fitted delay;
+    ``load_design`` reads them back; the report has the delay's row; ``--delay`` gives the
+    delay instead (not fitted, "given"); bad options are one line each."""
+    path, _ = logs["delay"]
+    out = tmp_path / "identified.toml"
+    assert main(["identify", "--log", str(path), "--json", "--out", str(out)]) == 0
+    r = json.loads(capsys.readouterr().out)
+    delay = r["hardware"]["delay"]
+    assert delay["unit"] == "s" and delay["interval95"][0] < 0.4e-3 < delay["interval95"][1]
+    assert r["given"] == {} and r["fitted"] == [*NAMES, "delay"]
+    design = load_design(out)
+    assert design.Ts == 1e-3 and design.hardware == Hardware(delay=delay["estimate"])
+    assert design.sea.as_dict() == r["params"]
+    assert main(["identify", "--log", str(path), "--delay", "0.4ms"]) == 0
+    text = capsys.readouterr().out
+    assert "  delay = 0.0004 s given (not fitted)" in text
+    assert "  delay [s]" not in text and "with delay" not in text
+    assert main(["identify", "--log", str(path)]) == 0
+    text = capsys.readouterr().out
+    assert "\n  delay [s]   " in text and "(output-error fit of model (1) with delay in" in text
+    for argv, words in ((["--estimate", "mass"], "unknown 'mass'"),
+                        (["--estimate", "force_bandwidth", "--force-bandwidth", "1kHz"],
+                         "give one of the two")):
+        assert main(["identify", "--log", str(path), *argv]) == 2
+        err = capsys.readouterr().err
+        assert err.count("\n") == 1 and words in err, err
+
+
+def test_a_logged_u_out_of_step_by_a_row(capsys: pytest.CaptureFixture[str],
+                                         logs: dict[str, tuple[Path, Hardware]],
+                                         tmp_path: Path) -> None:
+    """u logged a row early (row k holds the command of tick k + 1): a delay of 1.4 ms,
+    fitted and reported, but longer than a tick, so ``--out`` refuses to write it; u
+    logged a row late: -0.6 ms, a warning, and the delay written as 0."""
+    path, _ = logs["delay"]
+    head, *rows = path.read_text(encoding="utf-8").splitlines()
+    col = head.split(",").index("u [N]")
+
+    def shifted(by: int) -> Path:
+        cells = [r.split(",") for r in rows]
+        u = [c[col] for c in cells]
+        for i, c in enumerate(cells):
+            c[col] = u[min(max(i + by, 0), len(u) - 1)]
+        p = tmp_path / f"shift{by}.csv"
+        p.write_text("\n".join([head, *(",".join(c) for c in cells)]) + "\n",
+                     encoding="utf-8")
+        return p
+
+    early = identify_file(shifted(1))
+    assert early.bench["delay"] == pytest.approx(1.4e-3, abs=1e-6)
+    assert main(["identify", "--log", str(shifted(1)), "--out",
+                 str(tmp_path / "x.toml")]) == 2
+    err = capsys.readouterr().err
+    assert "the delay is 0.0014 s, longer than the log's sample time" in err, err
+    assert not (tmp_path / "x.toml").exists()
+    late = identify_file(shifted(-1))
+    assert late.bench["delay"] == pytest.approx(-0.6e-3, abs=1e-6)
+    assert any("delay = -0.0006 s is below zero" in w and "shift u one row" in w
+               for w in late.warnings), late.warnings
+    assert late.hardware() == Hardware()
+
+
+def test_params_warns_that_it_reads_sea_only(capsys: pytest.CaptureFixture[str],
+                                            tmp_path: Path) -> None:
+    """``--params FILE`` takes FILE's [sea] alone: a [hardware] there (identify's file)
+    is not silently dropped, a warning names --design."""
+    f = tmp_path / "identified.toml"
+    f.write_text("[sea]\nM_m = 1.793\nB_m = 2.008\nM_l = 0.445\nB_l = 4.933\nk = 3858.0\n\n"
+                 "[hardware]\ndelay = 0.0002\n", encoding="utf-8")
+    assert main(["gains", "--params", str(f), "--k-des", "2k", "--P", "4000",
+                 "--D", "60"]) == 0
+    err = capsys.readouterr().err
+    assert f"--params {f} reads its [sea] only: its [hardware] is not taken" in err, err
+    assert "--design" in err
+
+
+# ---------------------------------------------------------------------------------------
+# Calibration over random benches
+# ---------------------------------------------------------------------------------------
+@pytest.mark.slow
+def test_intervals_are_calibrated_on_benches(capsys: pytest.CaptureFixture[str],
+                                             tmp_path: Path) -> None:
+    """Random actuators (as tests/test_identify.py's calibration) on random benches: a
+    delay of 0-1 ms and a force loop of 300-3000 Hz, both fitted (``--estimate
+    force_bandwidth``), and on every third Coulomb friction of 2-15 % of the excitation's
+    RMS, fitted too (``coulomb_m``); 8 s logs. At least 85 % of the true values of the
+    benches identified lie inside their 95 % intervals; a bench not identified is an
+    explicit refusal (the model does not fit), never an estimate without its truth."""
+    rng = np.random.default_rng(26)
+    inside_all, refused, count = [], [], 0
+    for i in range(CALIBRATION_BENCHES):
+        plant, guess = random_actuator(rng)
+        friction = i % 3 == 2
+        hw = Hardware(delay=float(rng.uniform(0.0, 1e-3)),
+                      force_bandwidth=float(np.exp(rng.uniform(np.log(300), np.log(3000)))),
+                      coulomb_m=float(rng.uniform(0.02, 0.15)) * 5.0 if friction else 0.0)
+        path = write_run(tmp_path / f"b{i}.csv", plant, guess=guess, seed=i, duration=8.0,
+                         hardware=hw)
+        try:
+            r = identify_file(path, estimate=("force_bandwidth",)
+                              + (("coulomb_m",) if friction else ()))
+        except IdentificationError as exc:
+            assert str(exc).startswith("the model"), exc  # the misfit's, not the data's
+            refused.append(i)
+            continue
+        ins = inside(r, plant, hw)
+        assert len(ins) == 7 + friction
+        inside_all += list(ins.values())
+        count += 1
+    with capsys.disabled():
+        print(f"\nbench calibration: {sum(inside_all)} of {len(inside_all)} true values inside "
+              f"their 95 % intervals ({count} benches identified; refused: {refused})")
+    assert count >= CALIBRATION_BENCHES - 2 and sum(inside_all) >= 0.85 * len(inside_all)
+
+
+CALIBRATION_BENCHES = 9
+"""The random benches of the calibration (three with friction)."""

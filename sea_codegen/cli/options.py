@@ -150,6 +150,8 @@ def design_from_args(args: argparse.Namespace) -> Design:
     from sea_codegen.designfile import load_design
 
     params_spec = args.params if args.params is not None else None
+    if params_spec is not None:
+        _warn_sea_only(params_spec)
     if args.design is not None:
         design = load_design(args.design)
         if params_spec is not None:
@@ -171,6 +173,23 @@ def design_from_args(args: argparse.Namespace) -> Design:
     for message in design.sea.plausibility(design.Ts):
         warn(message)
     return design
+
+
+def _warn_sea_only(spec: str) -> None:
+    """Warn when a ``--params`` file holds a ``[hardware]`` table (``identify --out``
+    writes one): ``--params`` takes the ``[sea]`` table alone."""
+    import tomllib
+
+    path = Path(spec)
+    if spec in preset_names() or not path.is_file():
+        return
+    try:
+        tables = tomllib.loads(path.read_text(encoding="utf-8"))
+    except (OSError, UnicodeDecodeError, tomllib.TOMLDecodeError):
+        return  # (SeaParams.load says what is wrong with it)
+    if "hardware" in tables:
+        warn(f"--params {spec} reads its [sea] only: its [hardware] is not taken (the "
+             f"bench's delay, force loop, friction); --design {spec} takes it")
 
 
 def hardware_options(args: argparse.Namespace) -> str:
