@@ -228,14 +228,16 @@ def instead(fit: Fit, x: Array | None, noise: Array, exc: IdentificationError,
             blames_data: bool, starts: tuple[Array, ...] = ()) -> IdentificationError:
     """The refusal to raise in place of ``exc`` (a refusal of the fit at ``x``; ``starts``:
     where the fit began): the friction's where the residuals carry its signature and it is
-    not fitted; where the refusal blames the excitation (``blames_data``), the misfit's,
-    with its evidence, when the residuals are not white; else ``exc`` itself."""
+    not fitted; where the refusal blames the excitation (``blames_data``) or the units
+    while the friction is fitted, the misfit's, with its evidence, when the residuals are
+    not white; else ``exc`` itself."""
     if x is None:
         return exc
     ev = evidence(fit, x, noise, starts)
     if ev.friction and not fit.space.fit_coulomb:
         return friction_refusal(ev)
-    if blames_data and not ev.fits:
+    if (blames_data or fit.space.fit_coulomb) and not ev.fits:  # (with the friction
+        # fitted a misfit is no longer a sign of units: the spectra's check has passed)
         look = ("the friction's fit may have stopped at a wrong friction (a weakly damped "
                 "actuator drifts far on a wrong stick), or friction that is not Coulomb's "
                 "(stiction, load-side), backlash, a further mode or a decimated log"
