@@ -10,6 +10,7 @@ from pathlib import Path
 import numpy as np
 import numpy.typing as npt
 
+from sea_codegen.analysis.identify.result import Identification
 from sea_codegen.analysis.traces import write_traces_csv
 from sea_codegen.design import Controller, Design, Hardware
 from sea_codegen.numeric.gains import default_tuning
@@ -66,6 +67,36 @@ def random_actuator(rng: np.random.Generator) -> tuple[SeaParams, SeaParams]:
         guess = p.scaled(**{n: float(rng.uniform(0.9, 1.1)) for n in FIELDS})
         if spectral_radius(identification_design(guess), p) < 0.999:
             return p, guess
+
+
+def random_bench(rng: np.random.Generator, friction: bool) -> Hardware:
+    """A random bench: a delay of 0-1 ms, a force loop of 300-3000 Hz (log-uniform) and,
+    if ``friction``, Coulomb friction on the motor of 2-15 % of the excitation's RMS."""
+    return Hardware(delay=float(rng.uniform(0.0, 1e-3)),
+                    force_bandwidth=float(np.exp(rng.uniform(np.log(300), np.log(3000)))),
+                    coulomb_m=float(rng.uniform(0.02, 0.15)) * RMS if friction else 0.0)
+
+
+def inside(r: Identification, plant: SeaParams, hw: Hardware) -> dict[str, bool]:
+    """Which true values lie in their 95 % intervals (the five and the fitted bench's)."""
+    return {n: miss(r, n, value(plant, hw, n)) == 0.0 for n in (*FIELDS, *r.bench)}
+
+
+def value(plant: SeaParams, hw: Hardware, name: str) -> float:
+    """The true value of ``name``: one of the five parameters or of the bench's."""
+    return float(getattr(plant if name in FIELDS else hw, name))
+
+
+def miss(r: Identification, name: str, true: float) -> float:
+    """How far ``true`` lies outside the 95 % interval of ``name``, in that interval's
+    half-widths on its side (0 inside; a half-width's distance from the estimate is 1, so
+    a miss by more than a few is a tight interval around a wrong value)."""
+    lo, hi = r.interval(name)
+    if lo <= true <= hi:
+        return 0.0
+    est = float(r.bench[name] if name in r.bench else getattr(r.params, name))
+    edge = hi if true > hi else lo
+    return abs(true - est) / abs(edge - est) if edge != est else math.inf
 
 
 def open_loop(plant: SeaParams, u: Array, Ts: float = 1e-3, seed: int = 0,

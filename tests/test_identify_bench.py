@@ -9,9 +9,13 @@ The ideal actuator's round trips and calibration are in tests/test_identify.py.
 
 from __future__ import annotations
 
+import importlib.util
 import json
 import math
+import sys
+import time
 from pathlib import Path
+from types import ModuleType
 
 import numpy as np
 import pytest
@@ -32,7 +36,7 @@ from sea_codegen.errors import IdentificationError
 from sea_codegen.params import SeaParams
 from sea_codegen.plant import actuated_over_sample
 from sea_codegen.sim.friction import SteppedPlant
-from tests._idlogs import SIM, excitation_run, random_actuator, write_run
+from tests._idlogs import SIM, excitation_run, inside, random_actuator, write_run
 
 NAMES = ("M_m", "B_m", "M_l", "B_l", "k")
 ACTUATOR = random_actuator(np.random.default_rng(1))
@@ -44,18 +48,6 @@ SECONDS = 10.0
 
 def theta(p: SeaParams) -> list[float]:
     return [getattr(p, n) for n in NAMES]
-
-
-def inside(r: object, plant: SeaParams, hw: Hardware) -> dict[str, bool]:
-    """Which true values lie in their 95 % intervals (the five and the fitted bench's)."""
-    out = {}
-    for n in NAMES:
-        lo, hi = r.interval(n)  # type: ignore[attr-defined]
-        out[n] = lo <= getattr(plant, n) <= hi
-    for n in r.bench:  # type: ignore[attr-defined]
-        lo, hi = r.bench_interval[n]  # type: ignore[attr-defined]
-        out[n] = lo <= getattr(hw, n) <= hi
-    return out
 
 
 # ---------------------------------------------------------------------------------------
@@ -299,41 +291,49 @@ def test_params_warns_that_it_reads_sea_only(capsys: pytest.CaptureFixture[str],
 # ---------------------------------------------------------------------------------------
 # Calibration over random benches
 # ---------------------------------------------------------------------------------------
+@pytest.fixture(scope="module")
+def bench() -> ModuleType:
+    """benchmarks/bench_identify.py, whose :func:`calibrate` this file runs small."""
+    spec = importlib.util.spec_from_file_location("bench_identify", BENCH)
+    assert spec is not None and spec.loader is not None
+    mod = importlib.util.module_from_spec(spec)
+    sys.modules[spec.name] = mod  # (its dataclass looks its module up)
+    spec.loader.exec_module(mod)
+    return mod
+
+
 @pytest.mark.slow
 def test_intervals_are_calibrated_on_benches(capsys: pytest.CaptureFixture[str],
-                                             tmp_path: Path) -> None:
+                                             tmp_path: Path, bench: ModuleType) -> None:
     """Random actuators (as tests/test_identify.py's calibration) on random benches: a
     delay of 0-1 ms and a force loop of 300-3000 Hz, both fitted (``--estimate
     force_bandwidth``), and on every third Coulomb friction of 2-15 % of the excitation's
-    RMS, fitted too (``coulomb_m``); 8 s logs. At least 85 % of the true values of the
-    benches identified lie inside their 95 % intervals; a bench not identified is an
-    explicit refusal (the model does not fit), never an estimate without its truth."""
-    rng = np.random.default_rng(26)
-    inside_all, refused, count = [], [], 0
-    for i in range(CALIBRATION_BENCHES):
-        plant, guess = random_actuator(rng)
-        friction = i % 3 == 2
-        hw = Hardware(delay=float(rng.uniform(0.0, 1e-3)),
-                      force_bandwidth=float(np.exp(rng.uniform(np.log(300), np.log(3000)))),
-                      coulomb_m=float(rng.uniform(0.02, 0.15)) * 5.0 if friction else 0.0)
-        path = write_run(tmp_path / f"b{i}.csv", plant, guess=guess, seed=i, duration=8.0,
-                         hardware=hw)
-        try:
-            r = identify_file(path, estimate=("force_bandwidth",)
-                              + (("coulomb_m",) if friction else ()))
-        except IdentificationError as exc:
-            assert str(exc).startswith("the model"), exc  # the misfit's, not the data's
-            refused.append(i)
-            continue
-        ins = inside(r, plant, hw)
-        assert len(ins) == 7 + friction
-        inside_all += list(ins.values())
-        count += 1
+    RMS, fitted too (``coulomb_m``); 8 s logs (benchmarks/bench_identify.py, small). At
+    least 85 % of the true values of the benches identified lie inside their 95 %
+    intervals, and no estimate wrong by more than WRONG has its truth more than MISS_MAX
+    half-widths outside its interval (never a tight interval around a wrong value: the
+    friction's interval of bench 8 is too narrow, its truth 4.2 half-widths out, around an
+    estimate right to 2.5e-5); a bench not identified is an explicit refusal (the model does
+    not fit), never an estimate without its truth."""
+    start = time.perf_counter()
+    cal = bench.calibrate(CALIBRATION_BENCHES, 8.0, tmp_path)
     with capsys.disabled():
-        print(f"\nbench calibration: {sum(inside_all)} of {len(inside_all)} true values inside "
-              f"their 95 % intervals ({count} benches identified; refused: {refused})")
-    assert count >= CALIBRATION_BENCHES - 2 and sum(inside_all) >= 0.85 * len(inside_all)
+        bench.print_calibration(cal, CALIBRATION_BENCHES, 8.0, time.perf_counter() - start)
+    for _, message in cal.refused:
+        assert message.startswith("the model"), message  # the misfit's, not the data's
+    inside, total = cal.coverage
+    assert cal.identified >= CALIBRATION_BENCHES - 2 and inside >= 0.85 * total
+    assert total == 7 * cal.identified + sum(1 for i in range(CALIBRATION_BENCHES)
+                                             if i % 3 == 2 and i not in dict(cal.refused))
+    assert cal.worst_wrong(WRONG) < MISS_MAX
 
 
 CALIBRATION_BENCHES = 9
 """The random benches of the calibration (three with friction)."""
+MISS_MAX = 3.0
+"""The farthest the truth of a wrong estimate may lie outside its 95 % interval, in its
+half-widths."""
+WRONG = 1e-3
+"""An estimate's relative error beyond which it is wrong (the issue's cases: B_l -94 %,
+-8.7 % with intervals of ±0.5 %)."""
+BENCH = Path(__file__).resolve().parent.parent / "benchmarks" / "bench_identify.py"
