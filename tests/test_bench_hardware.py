@@ -23,20 +23,25 @@ def bench() -> ModuleType:
     return mod
 
 
-def documented(name: str) -> list[str]:
-    """The cells of docs/hardware.md's row of bench ``name``."""
+def table(bench: ModuleType) -> str:
+    """docs/hardware.md from the script's table on."""
     text = (ROOT / "docs" / "hardware.md").read_text(encoding="utf-8")
-    rows = [line for line in text.splitlines() if line.startswith(f"| {name} |")]
+    assert bench.HEADER in text
+    return text[text.index(bench.HEADER):]
+
+
+def documented(bench: ModuleType, name: str) -> list[str]:
+    """The cells of the script's table's row of bench ``name`` in docs/hardware.md."""
+    rows = [line for line in table(bench).splitlines() if line.startswith(f"| {name} |")]
     assert len(rows) == 1, (name, rows)
     return [c.strip() for c in rows[0].strip("|").split("|")]
 
 
 def test_the_page_has_the_scripts_table(bench: ModuleType) -> None:
     """The table's head and one row per bench of the script, in its order."""
-    text = (ROOT / "docs" / "hardware.md").read_text(encoding="utf-8")
-    assert bench.HEADER in text
+    text = table(bench)
     at = [text.index(f"| {name} |") for name in bench.BENCHES]
-    assert at == sorted(at) and len(documented("ideal")) == 7
+    assert at == sorted(at) and len(documented(bench, "ideal")) == 7
 
 
 @pytest.mark.slow
@@ -46,7 +51,7 @@ def test_the_page_has_the_scripts_table(bench: ModuleType) -> None:
 def test_passive_limits_are_the_pages(bench: ModuleType, name: str) -> None:
     """Each bench's passive limits (BIC, BIC-AF, SEFF) as the page has them."""
     cells = bench.row(name, tune=False).strip("| ").split(" | ")
-    assert cells == documented(name)[:4]
+    assert cells == documented(bench, name)[:4]
 
 
 @pytest.mark.slow
@@ -54,4 +59,4 @@ def test_tune_on_half_a_tick_of_delay_is_the_pages(bench: ModuleType) -> None:
     """The row of half a tick of delay whole: tune's verdicts at k, 1.5k and 2k too (the
     rest of the table is the script's run; each tune takes a minute or more)."""
     cells = bench.row("delay 0.5 Ts").strip("| ").split(" | ")
-    assert cells == documented("delay 0.5 Ts")
+    assert cells == documented(bench, "delay 0.5 Ts")
