@@ -108,6 +108,8 @@ def test_passive_limit_on_the_bench(capsys: pytest.CaptureFixture[str]) -> None:
     (Hardware(force_bandwidth=300.0), 1.5), (Hardware(delay=2e-4, force_bandwidth=1000.0), 2.0),
 ])
 def test_what_the_bench_costs_in_passive_stiffness(hardware: Hardware, multiple: float) -> None:
-    """docs/hardware.md's passive-limit table (simulation preset, SEFF; ideal: 3k)."""
+    """What the bench costs SEFF in passive stiffness (simulation preset; ideal: 3k):
+    between and beyond the points of docs/hardware.md's table (benchmarks/bench_hardware.py,
+    held by tests/test_bench_hardware.py)."""
     k_max, _ = max_passive_kdes(Design(SIM, hardware=hardware), SEFF_SPRING)
     assert k_max == multiple * SIM.k
