@@ -4,26 +4,18 @@ a ramp of ``<prefix>_blend``, and what each does with the port's energy."""
 
 from __future__ import annotations
 
-import importlib.util
-import sys
-from pathlib import Path
 from types import ModuleType
 
 import pytest
 
 from sea_codegen.params import SeaParams
+from tests._bench import load_bench
 
-BENCH = Path(__file__).resolve().parent.parent / "benchmarks" / "bench_blend.py"
 K = SeaParams.preset("simulation").k
 
 
 def _bench() -> ModuleType:
-    spec = importlib.util.spec_from_file_location("bench_blend", BENCH)
-    assert spec is not None and spec.loader is not None
-    mod = importlib.util.module_from_spec(spec)
-    sys.modules.setdefault("bench_blend", mod)  # its dataclass looks its module up
-    spec.loader.exec_module(mod)
-    return mod
+    return load_bench("bench_blend")
 
 
 def test_a_ramp_removes_the_force_step_not_the_energy_a_stiffening_spring_makes() -> None:

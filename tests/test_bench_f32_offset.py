@@ -4,21 +4,15 @@ one-step bound at every offset."""
 
 from __future__ import annotations
 
-import importlib.util
-from pathlib import Path
 from types import ModuleType
 
 import numpy as np
 
-BENCH = Path(__file__).resolve().parent.parent / "benchmarks" / "bench_f32_offset.py"
+from tests._bench import load_bench
 
 
 def _bench() -> ModuleType:
-    spec = importlib.util.spec_from_file_location("bench_f32_offset", BENCH)
-    assert spec is not None and spec.loader is not None
-    mod = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(mod)
-    return mod
+    return load_bench("bench_f32_offset")
 
 
 def test_float32_error_grows_with_the_offset_within_the_bound() -> None:

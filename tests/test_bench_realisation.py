@@ -5,9 +5,6 @@ rest on."""
 
 from __future__ import annotations
 
-import importlib.util
-import sys
-from pathlib import Path
 from types import ModuleType
 
 import numpy as np
@@ -15,17 +12,11 @@ import pytest
 
 from sea_codegen.numeric.steps import design_step
 from sea_codegen.params import SeaParams
-
-BENCH = Path(__file__).resolve().parent.parent / "benchmarks" / "bench_realisation.py"
+from tests._bench import load_bench
 
 
 def _bench() -> ModuleType:
-    spec = importlib.util.spec_from_file_location("bench_realisation", BENCH)
-    assert spec is not None and spec.loader is not None
-    mod = importlib.util.module_from_spec(spec)
-    sys.modules[spec.name] = mod
-    spec.loader.exec_module(mod)
-    return mod
+    return load_bench("bench_realisation")
 
 
 @pytest.mark.parametrize("name", ["seff-spring", "seff-voigt"])

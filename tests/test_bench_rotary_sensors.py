@@ -3,23 +3,17 @@ held at their boundaries by tests/test_link.py; the whole run takes minutes)."""
 
 from __future__ import annotations
 
-import importlib.util
 import math
-from pathlib import Path
 from types import ModuleType
 
 import pytest
 
-BENCH = Path(__file__).resolve().parent.parent / "benchmarks" / "bench_rotary_sensors.py"
+from tests._bench import load_bench
 
 
 @pytest.fixture(scope="module")
 def bench() -> ModuleType:
-    spec = importlib.util.spec_from_file_location("bench_rotary_sensors", BENCH)
-    assert spec is not None and spec.loader is not None
-    mod = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(mod)
-    return mod
+    return load_bench("bench_rotary_sensors")
 
 
 def test_the_benchs_design_is_the_docs(bench: ModuleType) -> None:

@@ -4,21 +4,16 @@ and every part of a tick is timed."""
 
 from __future__ import annotations
 
-import importlib.util
 import sys
-from pathlib import Path
 
 import pytest
 
-BENCH = Path(__file__).resolve().parent.parent / "benchmarks" / "bench_simulate.py"
+from tests._bench import load_bench
 
 
 def test_the_benchmark_runs_and_its_c_paths_agree(monkeypatch: pytest.MonkeyPatch,
                                                   capsys: pytest.CaptureFixture[str]) -> None:
-    spec = importlib.util.spec_from_file_location("bench_simulate", BENCH)
-    assert spec is not None and spec.loader is not None
-    mod = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(mod)
+    mod = load_bench("bench_simulate")
     monkeypatch.setattr(sys, "argv", ["bench_simulate.py", "--repeat", "1"])
     assert mod.main() == 0
     out = capsys.readouterr().out
