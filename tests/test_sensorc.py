@@ -239,17 +239,20 @@ def test_the_double_check_can_fail() -> None:
     assert _double_insn(" 116:\ted2d 8b02 \tvmov\td8, r0, r1", arm=True)
 
 
-@pytest.mark.parametrize("key", ["ME+LE", "all"])
+@pytest.mark.parametrize("key", ["ME+LE", "all", "rotary:gyro", "rotary:mounted"])
 @pytest.mark.parametrize("compiler", ["arm-none-eabi-gcc", "gcc"])
-def test_the_float32_step_calls_nothing_and_has_no_double(folders: dict[str, Path],
-                                                          compiler: str, key: str,
-                                                          tmp_path: Path) -> None:
+def test_the_float32_step_calls_nothing_and_has_no_double(
+        folders: dict[str, Path], rotary_folders: dict[str, Path], compiler: str, key: str,
+        tmp_path: Path) -> None:
     """No symbol from outside the step's own files, no double-precision instruction
-    (Cortex-M4F: no __aeabi_d*, no VFP .f64 or d register; x86: no *sd)."""
+    (Cortex-M4F: no __aeabi_d*, no VFP .f64 or d register; x86: no *sd); also for issue
+    28's sets on the rotary joint (the gyroscope, the accelerometer at a radius)."""
     cc = COMPILERS[compiler]
     _need(cc[0])
     arm = "arm" in compiler
-    for src in sorted(folders[key].glob("seff_spring_f32*.c")):
+    folder = (rotary_folders[key.split(":")[1]] if key.startswith("rotary:")
+              else folders[key])
+    for src in sorted(folder.glob("seff_spring_f32*.c")):
         obj = tmp_path / (src.stem + ".o")
         _compile(cc, src, obj, "-std=c99", "-O2", "-ffp-contract=off", "-Wdouble-promotion",
                  "-Werror")
