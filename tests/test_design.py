@@ -325,16 +325,19 @@ def test_a_mounted_accelerometer_is_a_rotary_joints(tmp_path: Path) -> None:
     assert "accel_variance = 0.006           # rad^2/s^4" in plain
 
 
-def test_generate_refuses_a_mounted_accelerometer_until_its_c_exists() -> None:
-    """The paper's set with the accelerometer at a radius: its y[1] is a_t [m/s^2], which
-    the paper's templates do not document; refused like the other sets (issue 27 item 3)."""
+def test_generate_takes_a_compensated_mount_and_refuses_a_linearised_one() -> None:
+    """The paper's set with the accelerometer at a radius: compensated by the caller (the
+    default) its C renders (y[1] is a_t [m/s^2], documented by sensorc); linearised about an
+    operating angle it is refused, naming the set and why (no exact re-basing)."""
     from sea_codegen.codegen.emit import check_renderable
     from sea_codegen.errors import BuildError
 
     joint = SeaParams.rotary(J_l=0.25, b_l=2.0, k=2300.0,
                              drive=SeaParams.preset("walkman-2300").drive)
-    d = Design(joint, Controller("seff-spring", 4600.0, P=78824.7, D=148.611),
-               NoiseSpec(accel_radius=0.3))
+    ctrl = Controller("seff-spring", 4600.0, P=78824.7, D=148.611)
+    check_renderable(baked.seff_step(Design(joint, ctrl, NoiseSpec(accel_radius=0.3))))
+    d = Design(joint, ctrl, NoiseSpec(accel_radius=0.3, operating_angle=0.2))
     with pytest.raises(BuildError, match=r"y = \[theta_m_enc \[rad\] motor encoder, a_t "
-                       r"\[m/s\^2\] tangential load accelerometer at r = 0.3 m"):
+                       r"\[m/s\^2\] tangential load accelerometer at r = 0.3 m.*linearised "
+                       r"about an operating angle"):
         check_renderable(baked.seff_step(d))
