@@ -6,7 +6,6 @@ variant of the three steps."""
 
 from __future__ import annotations
 
-import functools
 import math
 from collections.abc import Callable
 from typing import Any
@@ -15,10 +14,6 @@ import numpy as np
 import pytest
 
 from sea_codegen.codegen.cbuild import load_bic_step, load_step
-from sea_codegen.design import Design
-from sea_codegen.numeric import baked
-from sea_codegen.numeric.steps import BicDesign, StepDesign
-from sea_codegen.params import SeaParams
 from sea_codegen.reference import (
     BAD_INPUT,
     BAD_RESULT,
@@ -30,19 +25,10 @@ from sea_codegen.reference import (
     BicReference,
     ReferenceStep,
 )
+from tests._designs import bic_design, seff_design
 
 SEFF = ["seff_spring", "seff_spring_f32", "seff_voigt", "seff_voigt_f32"]
 BIC = ["bic", "bic_f32"]
-
-
-@functools.cache
-def seff_design(name: str) -> StepDesign:
-    return baked.seff_step(Design(SeaParams.preset("simulation")), voigt="voigt" in name)
-
-
-@functools.cache
-def bic_design() -> BicDesign:
-    return baked.bic_step(Design(SeaParams.preset("simulation")))
 
 
 def _tuning(name: str) -> tuple[float, ...]:

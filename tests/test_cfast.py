@@ -13,7 +13,6 @@ and rejected ticks are both compared.
 
 from __future__ import annotations
 
-import functools
 import math
 from typing import Any
 
@@ -21,11 +20,9 @@ import numpy as np
 import pytest
 
 from sea_codegen.codegen.cbuild import CBicStep, CStep, load_bic_step, load_step
-from sea_codegen.design import Design
-from sea_codegen.numeric import baked
-from sea_codegen.numeric.steps import BicDesign, StepDesign
 from sea_codegen.params import SeaParams
 from sea_codegen.reference import REJECTED
+from tests._designs import bic_design, seff_design
 
 K_SPRING = SeaParams.preset("simulation").k
 SEFF = {"seff_spring": (2 * K_SPRING, 4000.0, 60.0),
@@ -55,17 +52,6 @@ def u_max_draw(rng: np.random.Generator) -> float:
 
 def seff_pair(name: str) -> tuple[CStep, CStep]:
     return load_step(name), load_step(name)
-
-
-@functools.cache
-def seff_design(name: str) -> StepDesign:
-    """The design of the generated step ``name`` (its C matrix and gate)."""
-    return baked.seff_step(Design(SeaParams.preset("simulation")), voigt="voigt" in name)
-
-
-@functools.cache
-def bic_design() -> BicDesign:
-    return baked.bic_step(Design(SeaParams.preset("simulation")))
 
 
 def near_prediction(rng: np.random.Generator, pred: np.ndarray, gate: np.ndarray
