@@ -254,15 +254,26 @@ def modal_source(text: str, r: Realisation, n_ref: int) -> str:
     return text.replace(store, modal_gains(r) + store, 1)
 
 
+def _replace(text: str, old: str, new: str, what: str) -> str:
+    """``text`` with its one ``old`` replaced by ``new``; a ``SystemExit`` naming
+    ``what`` if ``old`` is not there exactly once (a bench built from an unchanged copy
+    would measure the wrong thing, or fail in QEMU with no reason given)."""
+    if text.count(old) != 1:
+        raise SystemExit(f"fw_bench.c has changed: {what} not found once "
+                         f"(bench_realisation.py replaces {old.strip()!r})")
+    return text.replace(old, new)
+
+
 def bench_source(text: str, encoder: str, x_post: bool) -> str:
     """``fw_bench.c`` reading the encoder 1 um past ``encoder`` (a C expression of ``s``:
     the model's x_m in the state's basis), with ``x_post`` or NULL."""
-    text = text.replace("y[0] = s.x_pred[1] + 1e-6f;\n        st = P(step)",
-                        f"y[0] = {encoder} + 1e-6f;\n        st = P(step)")
+    text = _replace(text, "set_ref(r, NR, i);\n        y[0] = s.x_pred[1] + 1e-6f;\n",
+                    f"set_ref(r, NR, i);\n        y[0] = {encoder} + 1e-6f;\n",
+                    "the SEFF steps' encoder reading")
     if not x_post:
-        text = text.replace("st = P(step)(&s, y, r, K, 60.0f, &u, x_post);",
-                            "st = P(step)(&s, y, r, K, 60.0f, &u, (float *)0);\n"
-                            "        (void)x_post;")
+        text = _replace(text, "st = P(step)(&s, y, r, K, 60.0f, &u, x_post);",
+                        "st = P(step)(&s, y, r, K, 60.0f, &u, (float *)0);\n"
+                        "        (void)x_post;", "the SEFF steps' call")
     return text
 
 

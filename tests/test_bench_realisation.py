@@ -5,14 +5,16 @@ rest on."""
 
 from __future__ import annotations
 
+from pathlib import Path
 from types import ModuleType
 
 import numpy as np
 import pytest
 
+from sea_codegen.codegen import emulator
 from sea_codegen.numeric.steps import design_step
 from sea_codegen.params import SeaParams
-from tests._bench import load_bench
+from tests._bench import BENCHMARKS, load_bench
 
 
 def _bench() -> ModuleType:
@@ -84,3 +86,38 @@ def test_the_float32_error_of_the_realisations(name: str) -> None:
     assert lo > 1.2
     _, hi = bench.float32_error(d, bench.realise(d, "deflection"))
     assert hi < 1.0
+
+
+def test_the_bench_source_reads_the_encoder_in_the_realisations_basis() -> None:
+    """The SEFF steps' encoder reading of ``fw_bench.c`` is replaced by the modal basis's
+    x_m, and the call by one with ``x_post = NULL``; a ``fw_bench.c`` without the lines
+    replaced is refused with the reason (issue 27's sensor-set block between the reading
+    and the call had left the copy unchanged: the modal step ran on the physical basis's
+    reading, and QEMU exited 1 with no reason given)."""
+    bench = _bench()
+    text = (BENCHMARKS / "fw_bench.c").read_text(encoding="utf-8")
+    out = bench.bench_source(text, "ENC(s)", x_post=False)
+    seff = out.split("P(init)(&s);", 1)[1]
+    assert "y[0] = ENC(s) + 1e-6f;" in seff and "s.x_pred[1] + 1e-6f" not in seff
+    assert "&u, (float *)0);" in seff and "&u, x_post);" not in seff
+    assert out.split("P(init)(&s);", 1)[0] == text.split("P(init)(&s);", 1)[0]
+    with pytest.raises(SystemExit, match="encoder reading not found once"):
+        bench.bench_source(text.replace("set_ref(r, NR, i);\n", "set_ref(r, NR, i); "),
+                           "ENC(s)", x_post=True)
+
+
+@pytest.mark.embedded
+def test_the_modal_variant_runs_on_the_emulated_m4f(tmp_path: Path) -> None:
+    """The modal SEFF spring step (API 3's supervision kept, ``x_post = NULL``) builds and
+    runs in QEMU with every tick within the gate (``fw_bench.c`` exits with an error on a
+    rejected tick or a NaN force, and ``measure`` raises), and costs fewer cycles than the
+    generated step measured the same way (the point of the realisation: the modal
+    ``A`` has 5 multiplies where ``A_d`` has 20)."""
+    if not emulator.toolchain_available():
+        pytest.fail("arm-none-eabi-gcc / qemu-system-arm missing: `make toolchain`")
+    bench = _bench()
+    (tmp_path / "g").mkdir()
+    (tmp_path / "m").mkdir()
+    n_gen, c_gen = bench.measure("SEFF spring", "generated", False, tmp_path / "g")
+    n_mod, c_mod = bench.measure("SEFF spring", "modal", False, tmp_path / "m")
+    assert 0 < n_mod < n_gen and 0 < c_mod < c_gen
