@@ -129,10 +129,21 @@ IMPLS = {
                                        ("hand_step",), ("hand_no_ref",), "hand_state",
                                        str(HERE / "hand_seff_spring.h"),
                                        gains="seff_spring_f32_gains"),
+    "hand-written, API 3 checks": Impl("IMPL_HAND3",
+                                       (str(HERE / "hand_seff_spring_api3.c"), *SPRING),
+                                       ("hand3_step", "hand3_reject", "hand3_bad_tick",
+                                        "hand3_latch", "hand3_clamp"), ("hand3_no_ref",),
+                                       "seff_spring_f32_state", "seff_spring_f32_api.h",
+                                       gains="seff_spring_f32_gains"),
 }
-"""What is measured; ``SEFF spring`` and ``hand-written`` give the generated/hand ratio."""
+"""What is measured; ``SEFF spring`` and the two hand-written steps give the
+generated/hand ratios."""
 HAND = "hand-written (SEFF spring)"
-FUSED_CHECK = ("SEFF spring", "SEFF Voigt", HAND)
+"""The hand-written SEFF spring step with API 2's checks (``hand_seff_spring.c``)."""
+HAND3 = "hand-written, API 3 checks"
+"""The hand-written SEFF spring step with API 3's supervision, the generated step's
+contract (``hand_seff_spring_api3.c``, on the generated state struct)."""
+FUSED_CHECK = ("SEFF spring", "SEFF Voigt", HAND3, HAND)
 """Measured again with -ffp-contract=fast, to show the choice of CONTRACT."""
 
 
@@ -541,6 +552,31 @@ def _print_rows(rows: list[Row]) -> None:
               f"{r.state:6d} {opt(r.stack_step)} {opt(r.stack_gains)}")
 
 
+SIDE_BY_SIDE = (("SEFF spring", "generated (API 3)"),
+                (HAND3, "hand-written, API 3's checks"),
+                (HAND, "hand-written, API 2's checks"))
+"""The SEFF spring rows printed side by side, with their names there."""
+
+
+def _print_side_by_side(by: dict[str, Row]) -> None:
+    """The generated SEFF spring step next to the two hand-written ones (instructions and
+    cycles, r = 0 and moving), and the generated / hand-written ratios."""
+    print("\nSEFF spring side by side, per call: instructions and cycles (model), "
+          "r = 0 / r moving")
+    for label, name in SIDE_BY_SIDE:
+        r = by[label]
+        print(f"  {name:30s} {r.instructions[0]:6.1f} / {r.instructions[1]:6.1f} "
+              f"instructions  {r.cycles[0]:6.1f} / {r.cycles[1]:6.1f} cycles  "
+              f"{r.flash:5d} B flash")
+    g = by["SEFF spring"]
+    for label, name in SIDE_BY_SIDE[1:]:
+        h = by[label]
+        print(f"generated / {name}: {g.cycles[0] / h.cycles[0]:.2f} cycles (r = 0), "
+              f"{g.cycles[1] / h.cycles[1]:.2f} (r moving), "
+              f"{g.instructions[0] / h.instructions[0]:.2f} instructions (r = 0), "
+              f"{g.flash / h.flash:.2f} flash")
+
+
 def main(argv: list[str] | None = None) -> int:
     parser = _parser()
     args = parser.parse_args(argv)
@@ -558,7 +594,7 @@ def main(argv: list[str] | None = None) -> int:
         rows = [_measure_impl(label, work, gen, CONTRACT) for label in IMPLS]
         fused = [_measure_impl(label, work, gen, "fast") for label in FUSED_CHECK]
         split = [(label, sections(label, work, gen)) for label in
-                 ("SEFF spring", "SEFF Voigt", "BIC", HAND)] if args.sections else []
+                 ("SEFF spring", "SEFF Voigt", "BIC", HAND3, HAND)] if args.sections else []
         api = api_costs(work, gen) if args.api else {}
         for i, text in enumerate(args.sensors):
             (work / f"set{i}").mkdir()
@@ -571,11 +607,7 @@ def main(argv: list[str] | None = None) -> int:
     print("\nthe same with -ffp-contract=fast (VFMA: 3 cycles for a multiply and an add)")
     _print_rows(fused)
     by = {r.label: r for r in rows}
-    g, h = by["SEFF spring"], by[HAND]
-    print(f"\ngenerated / hand-written (SEFF spring): {g.cycles[0] / h.cycles[0]:.2f} cycles "
-          f"(r = 0), {g.cycles[1] / h.cycles[1]:.2f} (r moving), "
-          f"{g.instructions[0] / h.instructions[0]:.2f} instructions (r = 0), "
-          f"{g.flash / h.flash:.2f} flash")
+    _print_side_by_side(by)
     for label, goal in GOALS.items():
         r = by[label]
         ok = max(r.cycles) <= goal

@@ -271,8 +271,8 @@ def bench_source(text: str, encoder: str, x_post: bool) -> str:
                     f"set_ref(r, NR, i);\n        y[0] = {encoder} + 1e-6f;\n",
                     "the SEFF steps' encoder reading")
     if not x_post:
-        text = _replace(text, "st = P(step)(&s, y, r, K, 60.0f, &u, x_post);",
-                        "st = P(step)(&s, y, r, K, 60.0f, &u, (float *)0);\n"
+        text = _replace(text, "st = P_STEP(&s, y, r, K, 60.0f, &u, x_post);",
+                        "st = P_STEP(&s, y, r, K, 60.0f, &u, (float *)0);\n"
                         "        (void)x_post;", "the SEFF steps' call")
     return text
 

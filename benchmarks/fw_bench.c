@@ -3,7 +3,9 @@
  * every tick passes the innovation gate (API 3) and the good tick's path is measured; the
  * exit code is 2 if a tick was rejected (a status other than OK and SATURATED).
  * Compiled by benchmarks/bench_firmware.py with -DIMPL_SEFF_SPRING, -DIMPL_SEFF_VOIGT,
- * -DIMPL_BIC, -DIMPL_BASELINE or -DIMPL_HAND; instructions are counted from QEMU's
+ * -DIMPL_BIC, -DIMPL_BASELINE, -DIMPL_HAND or -DIMPL_HAND3 (the hand-written step with
+ * API 3's supervision, on the generated SEFF spring state, run as the generated step is:
+ * the same gains, reference and readings); instructions are counted from QEMU's
  * execution trace. With -DMOVING_REF=1 the reference moves every call (a ramp of x_lr with
  * its velocity and a changing acceleration), otherwise it stays at 0. */
 #include "semihost.h"
@@ -41,6 +43,8 @@ int baseline_step(real x_pred[BL_N], const real y[2], const real K[BL_N], real u
 #include "seff_voigt_f32_api.h"
 #elif defined(IMPL_BIC)
 #include "bic_f32_api.h"
+#elif defined(IMPL_HAND3)
+#include "hand_seff_spring_api3.h"
 #else
 #include "seff_spring_f32_api.h"
 #endif
@@ -119,6 +123,11 @@ int main(void) {
 #endif
     const float tuning[3] = {7716.0f, 4000.0f, 60.0f};
 #endif
+#if defined(IMPL_HAND3)
+#define P_STEP hand3_step
+#else
+#define P_STEP P(step)
+#endif
     float K[NG];
     float r[NR];
     float x_post[NS];
@@ -145,7 +154,7 @@ int main(void) {
             (void)j;
         }
 #endif
-        st = P(step)(&s, y, r, K, 60.0f, &u, x_post);
+        st = P_STEP(&s, y, r, K, 60.0f, &u, x_post);
         bad |= st != 0 && st != 16;
         acc += u;
     }

@@ -2,26 +2,22 @@
  * (item 2) for benchmarks/bench_firmware.py, next to the generated seff_spring_f32_step.
  *
  * What a careful engineer writes by hand for this model, with the same API and semantics
- * as the generated step (hand_seff_spring.h): one function, every loop unrolled, the state
- * read once into registers and written once, the constants of the design folded in (the
- * compiler reads BL_* of baseline_matrices.h, written by the benchmark from the same
- * StepDesign, as literals), and the model's structure used:
- *   - the encoder row of C is the unit vector on x_m: e0 = y0 - x_m;
- *   - the accelerometer row is c1 (x_m - x_l) + c2 xdot_l + c4 f_ext (c0 = 0, c3 = -c1):
- *     the spring deflection d = x_m - x_l is formed once;
- *   - rows 0 and 2 of A_d act on the deflection too (A01 = -A03, A21 = -A23 in float32);
- *   - f_ext is a random walk (row 4 of A_d is the unit vector, B_4 = 0): no arithmetic;
- *   - u = K_r r - K x_post with the run-time gains, limited to +-u_max;
+ * as the generated step had with API 2's checks (hand_seff_spring.h): one function, every
+ * loop unrolled, the state read once into registers and written once, the arithmetic of
+ * hand_seff_spring_tick.h (the design's constants folded in, the model's structure used);
+ *   - u limited to +-u_max;
  *   - the generated step's NULL checks of s, y, K and u (BAD_INPUT, nothing written);
  *   - one finiteness test on the good path (u before the limit and the next state); y
  *     and r are looked at only when it fails.
- * bench_firmware.py checks these structural facts on the design before it builds;
+ * hand_seff_spring_api3.c is the same arithmetic with API 3's supervision.
+ * bench_firmware.py checks the structural facts on the design before it builds;
  * tests/test_hand_baseline.py checks the outputs against the NumPy reference within the
  * float32 bound (sea_codegen.reference.step_error_bound). */
 #include <math.h>
 #include <stddef.h>
 
 #include "hand_seff_spring.h"
+#include "hand_seff_spring_tick.h"
 
 static const real hand_no_ref[HAND_N_REF] = {0};
 
@@ -40,67 +36,54 @@ int hand_step(hand_state *s, const real y[2], const real r[HAND_N_REF],
         r = hand_no_ref;
     }
     {
-        const real vm = s->x_pred[0], xm = s->x_pred[1], vl = s->x_pred[2];
-        const real xl = s->x_pred[3], f = s->x_pred[4];
-        /* innovation */
-        const real e0 = y[0] - xm;
-        const real e1 = y[1] - (BL_C[1][1] * (xm - xl) + BL_C[1][2] * vl + BL_C[1][4] * f);
-        /* measurement update */
-        const real hvm = vm + BL_M[0][0] * e0 + BL_M[0][1] * e1;
-        const real hxm = xm + BL_M[1][0] * e0 + BL_M[1][1] * e1;
-        const real hvl = vl + BL_M[2][0] * e0 + BL_M[2][1] * e1;
-        const real hxl = xl + BL_M[3][0] * e0 + BL_M[3][1] * e1;
-        const real hf = f + BL_M[4][0] * e0 + BL_M[4][1] * e1;
-        /* control */
-        const real u_raw = K[5] * r[0] + K[6] * r[1] + K[7] * r[2]
-                           - (K[0] * hvm + K[1] * hxm + K[2] * hvl + K[3] * hxl + K[4] * hf);
-        real ul = u_raw;
+        const real x[5] = {s->x_pred[0], s->x_pred[1], s->x_pred[2], s->x_pred[3],
+                           s->x_pred[4]};
+        real e[2];
+        real h[5];
+        real n[5];
+        real u_raw;
+        real ul;
+        hand_innovation(x, y, e);
+        hand_update(x, e, h);
+        u_raw = hand_control(h, r, K);
+        ul = u_raw;
         if (ul > u_max) {
             ul = u_max;
         } else if (ul < -u_max) {
             ul = -u_max;
         }
+        hand_predict(h, ul, n);
         {
-            /* time update: with the applied force */
-            const real hd = hxm - hxl;
-            const real nvm = BL_A[0][0] * hvm + BL_A[0][1] * hd + BL_A[0][2] * hvl
-                             + BL_A[0][4] * hf + BL_B[0] * ul;
-            const real nxm = BL_A[1][0] * hvm + BL_A[1][1] * hxm + BL_A[1][2] * hvl
-                             + BL_A[1][3] * hxl + BL_A[1][4] * hf + BL_B[1] * ul;
-            const real nvl = BL_A[2][0] * hvm + BL_A[2][1] * hd + BL_A[2][2] * hvl
-                             + BL_A[2][4] * hf + BL_B[2] * ul;
-            const real nxl = BL_A[3][0] * hvm + BL_A[3][1] * hxm + BL_A[3][2] * hvl
-                             + BL_A[3][3] * hxl + BL_A[3][4] * hf + BL_B[3] * ul;
             /* finiteness test */
-            if (!isfinite(u_raw + nvm + nxm + nvl + nxl + hf)) {
+            if (!isfinite(u_raw + n[0] + n[1] + n[2] + n[3] + n[4])) {
                 *u = 0;
                 if (!(isfinite(y[0]) && isfinite(y[1]))) {
                     return HAND_BAD_INPUT;
                 }
                 if (x_post != NULL) {
-                    x_post[0] = hvm;
-                    x_post[1] = hxm;
-                    x_post[2] = hvl;
-                    x_post[3] = hxl;
-                    x_post[4] = hf;
+                    x_post[0] = h[0];
+                    x_post[1] = h[1];
+                    x_post[2] = h[2];
+                    x_post[3] = h[3];
+                    x_post[4] = h[4];
                 }
                 return (isfinite(r[0]) && isfinite(r[1]) && isfinite(r[2]))
                            ? HAND_BAD_RESULT : HAND_BAD_INPUT;
             }
             /* outputs */
             if (x_post != NULL) {
-                x_post[0] = hvm;
-                x_post[1] = hxm;
-                x_post[2] = hvl;
-                x_post[3] = hxl;
-                x_post[4] = hf;
+                x_post[0] = h[0];
+                x_post[1] = h[1];
+                x_post[2] = h[2];
+                x_post[3] = h[3];
+                x_post[4] = h[4];
             }
             *u = ul;
-            s->x_pred[0] = nvm;
-            s->x_pred[1] = nxm;
-            s->x_pred[2] = nvl;
-            s->x_pred[3] = nxl;
-            s->x_pred[4] = hf;
+            s->x_pred[0] = n[0];
+            s->x_pred[1] = n[1];
+            s->x_pred[2] = n[2];
+            s->x_pred[3] = n[3];
+            s->x_pred[4] = n[4];
         }
     }
     return HAND_OK;

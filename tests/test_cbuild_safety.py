@@ -2,7 +2,9 @@
 against the NumPy reference: ``_applied`` (the force that acts, exact), ``_predict`` (a
 tick without a reading), the slew limit, the saturation and rejection counts, the latched
 fault and what clears it, a non-finite ``bic_init``; each for the double and the float32
-variant of the three steps."""
+variant of the three steps; and for the hand-written SEFF spring step with API 3's checks
+(``benchmarks/hand_seff_spring_api3.c``, the benchmark's like-for-like baseline: the same
+contract), in the float32 step's place."""
 
 from __future__ import annotations
 
@@ -26,9 +28,16 @@ from sea_codegen.reference import (
     ReferenceStep,
 )
 from tests._designs import bic_design, seff_design
+from tests._hand import load_hand3
 
-SEFF = ["seff_spring", "seff_spring_f32", "seff_voigt", "seff_voigt_f32"]
+HAND3 = "seff_spring_f32, hand-written step"
+"""The hand-written SEFF spring step with API 3's checks (tests/_hand.py)."""
+SEFF = ["seff_spring", "seff_spring_f32", "seff_voigt", "seff_voigt_f32", HAND3]
 BIC = ["bic", "bic_f32"]
+
+
+def _load(name: str) -> Any:
+    return load_hand3() if name == HAND3 else load_step(name)
 
 
 def _tuning(name: str) -> tuple[float, ...]:
@@ -69,7 +78,7 @@ def test_applied_is_the_time_update_with_the_applied_force(name: str) -> None:
     x_pred = A_d x_post + B_d u_a (exact: the update is linear in u), u_prev = u_a; it is
     the held force of a next rejected tick. Non-finite: BAD_INPUT, nothing changed."""
     d = seff_design(name)
-    c, ref = load_step(name), ReferenceStep(d)
+    c, ref = _load(name), ReferenceStep(d)
     K = ref.gains(_tuning(name))
     _good_ticks(c, ref, K, 20)
     y = d.C @ ref.x_pred + np.array([2e-7, 0.5])
@@ -96,9 +105,9 @@ def test_predict_counts_and_faults(name: str) -> None:
     the count; FAULT_TICKS in a row latch FAULT | REJECT_Y0 | REJECT_Y1; a good tick in
     between resets the count."""
     d = seff_design(name)
-    c, ref = load_step(name), ReferenceStep(d)
+    c, ref = _load(name), ReferenceStep(d)
     K = ref.gains(_tuning(name))
-    n_fault = getattr(c.lib, f"{name.upper()}_FAULT_TICKS")
+    n_fault = getattr(c.lib, f"{c.name.upper()}_FAULT_TICKS")
     assert n_fault == d.safety.fault_ticks == 10
     _good_ticks(c, ref, K, 5)
     x0 = ref.x_pred.copy()
@@ -122,7 +131,7 @@ def test_a_persistent_fault_latches_until_a_start(name: str) -> None:
     u = 0, nothing changes (also with good gains again), until _start, _reset or _init
     clear it, with the counts."""
     d = seff_design(name)
-    c, ref = load_step(name), ReferenceStep(d)
+    c, ref = _load(name), ReferenceStep(d)
     K = ref.gains(_tuning(name))
     bad = K.copy()
     bad[1] = math.nan
@@ -137,6 +146,7 @@ def test_a_persistent_fault_latches_until_a_start(name: str) -> None:
         assert sc == sr == (BAD_RESULT if i < 9 else FAULT | BAD_RESULT)
         assert ur == (held if i < 9 else 0.0) and uc == pytest.approx(ur, rel=1e-6)
     frozen = c.state()
+    y = d.C @ ref.x_pred  # within the gate: only the fault rejects the tick
     for stepper in (c, ref):
         status, u, x_post = stepper.step(y, K, 50.0)
         assert (status, u) == (FAULT | BAD_RESULT, 0.0) and np.all(np.isnan(x_post))
@@ -161,7 +171,7 @@ def test_slew_limit(name: str) -> None:
     time update corrected to it; the ticks it limits count as saturated; a setting kept by
     _start and _reset, cleared by _init; NaN or negative refused."""
     d = seff_design(name)
-    c, ref = load_step(name), ReferenceStep(d)
+    c, ref = _load(name), ReferenceStep(d)
     K = ref.gains(_tuning(name))
     for stepper in (c, ref):
         assert stepper.slew(0.05) == OK
@@ -192,9 +202,10 @@ def test_slew_limit(name: str) -> None:
     assert c.slew(math.inf) == OK and c.supervision()["du_max"] == 0.0  # inf: off
 
 
-def test_the_counts_saturate_and_the_status() -> None:
+@pytest.mark.parametrize("name", ["seff_spring_f32", HAND3])
+def test_the_counts_saturate_and_the_status(name: str) -> None:
     """n_sat stops at 2^32 - 1 (no wrap to 0: a SATURATED device stays SATURATED)."""
-    c = load_step("seff_spring_f32")
+    c = _load(name)
     ref = ReferenceStep(seff_design("seff_spring_f32"))
     K = ref.gains(_tuning("seff_spring"))
     c.init()

@@ -20,7 +20,19 @@ import pytest
 from sea_codegen.codegen.cbuild import STRICT_CFLAGS, load_step
 from sea_codegen.numeric.steps import StepDesign, design_step
 from sea_codegen.params import SeaParams
-from sea_codegen.reference import BAD_INPUT, BAD_RESULT, OK, REJECTED, ReferenceStep
+from sea_codegen.reference import (
+    BAD_INPUT,
+    BAD_RESULT,
+    FAULT,
+    OK,
+    REJECT_Y0,
+    REJECTED,
+    SATURATED,
+    U_F32,
+    ReferenceStep,
+    step_error_bound,
+)
+from tests._hand import load_hand3
 from tests.test_cbuild_reference import SEFF, check_one_tick
 
 REPO = Path(__file__).resolve().parent.parent
@@ -144,3 +156,125 @@ def test_hand_step_statuses_are_the_generated_steps(hand: Any) -> None:
             assert uh == pytest.approx(ug, rel=1e-5, abs=1e-6)
             assert np.allclose(xh, xg, rtol=1e-5, atol=1e-9)
             assert abs(uh) <= u_max
+
+
+# The hand-written step with API 3's checks (hand_seff_spring_api3.c, tests/_hand.py): the
+# generated step's contract. tests/test_cbuild_safety.py runs the generated step's
+# supervision tests (held force, counts, fault, slew limit, saturation) on it too.
+
+def test_hand3_step_matches_numpy_within_the_bound() -> None:
+    """Random states, readings within the gate, references, limits: u, x_post and the
+    next state within the generated float32 step's step_error_bound, status OK."""
+    d = design_step(PARAMS, "seff-spring")
+    worst = check_one_tick(load_hand3(), d, TUNING)
+    print("float32 hand step (API 3): u error / bound", worst)
+
+
+def test_hand3_step_passes_the_generated_self_test() -> None:
+    """The generated known-answer vector (nine ticks from a reset, the last rejected
+    with the held force, then _applied) on the hand step in the generated one's place."""
+    assert load_hand3().self_test() == OK
+
+
+def _fw_bench_inputs(K: np.ndarray, ticks: int = 64
+                     ) -> list[tuple[np.ndarray, np.ndarray]]:
+    """The readings and references of fw_bench.c's SEFF spring run (r moving:
+    set_ref's ramp; the encoder 1 um past the state's x_m, the accelerometer 0.1 m/s^2),
+    driven by the generated step: (x_pred before the tick, r) per tick."""
+    g = load_step("seff_spring_f32")
+    out = []
+    for i in range(ticks):
+        r = np.array([1e-5 * i, 1e-2, 0.05 * (i % 7) - 0.15], dtype=np.float32)
+        x = g.state()
+        out.append((x, r))
+        y = np.array([x[1] + np.float32(1e-6), 0.1], dtype=np.float32)
+        assert g.step(y, K, 60.0, r)[0] == OK
+    return out
+
+
+def test_hand3_step_computes_the_generated_steps_tick_on_the_benchs_inputs() -> None:
+    """On each tick of bench_firmware's run (fw_bench.c's readings and moving reference,
+    its tuning and u_max, from the generated step's state), the hand step with API 3's
+    checks, the generated step and the NumPy reference: the same status (OK), u, x_post
+    and the next state of both steps within the float32 step_error_bound of the
+    reference's."""
+    d = design_step(PARAMS, "seff-spring")
+    h, g, ref = load_hand3(), load_step("seff_spring_f32"), ReferenceStep(d)
+    K = g.all_gains((7716.0, 4000.0, 60.0))
+    K64 = K.astype(np.float64)
+    for x, r in _fw_bench_inputs(K):
+        y = np.array([x[1] + np.float32(1e-6), 0.1], dtype=np.float32)
+        x64, y64, r64 = (v.astype(np.float64) for v in (x, y, r))
+        assert ref.reset(x64) == OK
+        sr, ur, xr = ref.step(y64, K64, 60.0, r64)
+        u_raw = float(-(K64[:d.n] @ xr) + K64[d.n:] @ r64)
+        b = step_error_bound(d, x64, y64, K64, xr, u_raw, U_F32, r=r64)
+        for c in (h, g):
+            assert c.reset(x) == OK
+            sc, uc, xc = c.step(y, K, 60.0, r)
+            assert sc == sr == OK
+            assert abs(uc - ur) <= b.u
+            assert np.all(np.abs(xc - xr) <= b.x_post)
+            assert np.all(np.abs(c.state() - ref.x_pred) <= b.x_pred)
+
+
+def test_hand3_step_statuses_are_the_generated_steps() -> None:
+    """Bad y (each sensor outside the gate, NaN, infinite), r, u_max, an overflowing
+    state, a non-finite K: the hand step returns the generated step's status bits, the
+    same held force, the same state and supervision, x_post NaN; good ticks in between
+    agree within float32 rounding."""
+    d = design_step(PARAMS, "seff-spring")
+    h, g = load_hand3(), load_step("seff_spring_f32")
+    K = ReferenceStep(d).all_gains(TUNING)
+    bad_K = K.copy()
+    bad_K[2] = math.inf
+    good_y, good_r = [1e-6, 0.2], [1e-4, 1e-3, 0.0]  # within the gate from rest at 0
+    cases = [(good_y, good_r, 60.0, None, K), ([1e-3, 0.2], good_r, 60.0, None, K),
+             ([1e-6, 500.0], good_r, 60.0, None, K), ([1e-3, -500.0], good_r, 60.0, None, K),
+             ([math.nan, 0.2], good_r, 60.0, None, K), ([1e-6, math.inf], good_r, 60.0, None, K),
+             (good_y, [1e-4, math.nan, 0.0], 60.0, None, K), (good_y, good_r, 0.0, None, K),
+             (good_y, good_r, math.nan, None, K), (good_y, None, 60.0, None, K),
+             (good_y, good_r, 60.0, [1e37, 1e37, 0.0, 0.0, 0.0], K),
+             (good_y, good_r, 5.0, None, K), (good_y, good_r, 60.0, None, bad_K),
+             ([1e-3, 0.2], good_r, 2.0, None, K)]  # the held force 3 N limited to 2
+    for y, r, u_max, x0, gains in cases:
+        for st in (h, g):
+            st.reset(np.zeros(5) if x0 is None else x0)
+            st.set_supervision(u_prev=3.0)  # the held force of a rejected tick
+        sh, uh, xh = h.step(y, gains, u_max, r)
+        sg, ug, xg = g.step(y, gains, u_max, r)
+        assert sh == sg, (y, r, u_max, x0, sh, sg)
+        assert uh == pytest.approx(ug, rel=1e-5, abs=1e-6)
+        assert np.allclose(h.state(), g.state(), rtol=1e-5, atol=1e-9)
+        assert h.supervision() == pytest.approx(g.supervision(), rel=1e-6)
+        if sh & REJECTED:
+            assert np.all(np.isnan(xh)) and np.all(np.isnan(xg))
+        else:
+            assert np.allclose(xh, xg, rtol=1e-5, atol=1e-9)
+
+
+def test_hand3_step_counts_over_a_run_as_the_generated_step() -> None:
+    """A run of both steps from rest, no reset between the ticks: 55 ticks whose force is
+    limited (SATURATED from the 50th), one that is not (the count back to 0), 3 readings
+    outside the gate (the held force, counted), a good tick (the count back to 0), 10
+    rejected (the fault latched), then good readings (the fault returned): the same
+    status and supervision each tick, u and the state within float32 rounding."""
+    d = design_step(PARAMS, "seff-spring")
+    h, g = load_hand3(), load_step("seff_spring_f32")
+    K = ReferenceStep(d).all_gains(TUNING)
+    ticks = ([([2e-7, 50.0], 0.01)] * 55 + [([2e-7, 0.5], 1e6)] + [([1e-3, 0.5], 50.0)] * 3
+             + [([2e-7, 0.5], 50.0)] + [([1e-3, 0.5], 50.0)] * 10 + [([2e-7, 0.5], 50.0)])
+    statuses = []
+    for offset, u_max in ticks:
+        y = d.C @ g.state().astype(np.float64) + np.array(offset)
+        sh, uh, _ = h.step(y, K, u_max)
+        sg, ug, _ = g.step(y, K, u_max)
+        assert sh == sg
+        assert uh == pytest.approx(ug, rel=1e-4, abs=1e-6)
+        assert h.supervision() == pytest.approx(g.supervision(), rel=1e-4, abs=1e-6)
+        scale = np.abs(d.A_d) @ np.abs(g.state()) + 1e-9
+        assert np.all(np.abs(h.state() - g.state()) <= 1e-4 * scale)
+        statuses.append(sg)
+    assert statuses[48] == OK and statuses[49:55] == [SATURATED] * 6 and statuses[55] == OK
+    assert statuses[56:59] == [REJECT_Y0] * 3 and statuses[59] == OK
+    assert statuses[69] == statuses[70] == FAULT | REJECT_Y0
