@@ -46,6 +46,7 @@ int hand_step(hand_state *s, const real y[2], const real r[HAND_N_REF],
         hand_innovation(x, y, e);
         hand_update(x, e, h);
         u_raw = hand_control(h, r, K);
+        /* control: the limit */
         ul = u_raw;
         if (ul > u_max) {
             ul = u_max;

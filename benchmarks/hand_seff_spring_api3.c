@@ -129,14 +129,14 @@ int hand3_step(seff_spring_f32_state *s, const float y[2], const float r[3],
         hand_innovation(x, y, e);
         hand_update(x, e, h);
         u_raw = hand_control(h, r, K);
+        /* control: the limit, the slew limit (off: du_max 0), then the limit again */
         ul = hand3_clamp(u_raw, -u_max, u_max);
-        /* the slew limit (off: du_max 0), then the limit again */
         if (s->du_max > 0.0f) {
             ul = hand3_clamp(hand3_clamp(ul, s->u_prev - s->du_max, s->u_prev + s->du_max),
                              -u_max, u_max);
         }
         hand_predict(h, ul, n);
-        /* the gate, the finiteness test, the fault: one test */
+        /* the gate (and the finiteness test, the fault): one test */
         if (!(fabsf(e[0]) <= SEFF_SPRING_F32_GATE_X_M_ENC
               && fabsf(e[1]) <= SEFF_SPRING_F32_GATE_A_L
               && isfinite(u_raw + n[0] + n[1] + n[2] + n[3] + n[4]))

@@ -12,7 +12,8 @@
  *   - rows 0 and 2 of A_d act on the deflection too (A01 = -A03, A21 = -A23 in float32);
  *   - f_ext is a random walk (row 4 of A_d is the unit vector, B_4 = 0): no arithmetic;
  *   - u = K_r r - K x_post with the run-time gains.
- * State order: xdot_m, x_m, xdot_l, x_l, f_ext. */
+ * State order: xdot_m, x_m, xdot_l, x_l, f_ext. Each function's first line is the comment
+ * that names its section for bench_firmware.py --sections. */
 #ifndef HAND_SEFF_SPRING_TICK_H
 #define HAND_SEFF_SPRING_TICK_H
 
@@ -25,14 +26,14 @@
 #define HAND_TICK static inline
 #endif
 
-/* innovation: e = y - C x */
 HAND_TICK void hand_innovation(const real x[5], const real y[2], real e[2]) {
+    /* measurement update: the innovation e = y - C x */
     e[0] = y[0] - x[1];
     e[1] = y[1] - (BL_C[1][1] * (x[1] - x[3]) + BL_C[1][2] * x[2] + BL_C[1][4] * x[4]);
 }
 
-/* measurement update: h = x + M e */
 HAND_TICK void hand_update(const real x[5], const real e[2], real h[5]) {
+    /* measurement update: h = x + M e */
     h[0] = x[0] + BL_M[0][0] * e[0] + BL_M[0][1] * e[1];
     h[1] = x[1] + BL_M[1][0] * e[0] + BL_M[1][1] * e[1];
     h[2] = x[2] + BL_M[2][0] * e[0] + BL_M[2][1] * e[1];
@@ -40,14 +41,14 @@ HAND_TICK void hand_update(const real x[5], const real e[2], real h[5]) {
     h[4] = x[4] + BL_M[4][0] * e[0] + BL_M[4][1] * e[1];
 }
 
-/* control: u_raw = K_r r - K h (before the limit) */
 HAND_TICK real hand_control(const real h[5], const real r[3], const real K[8]) {
+    /* control: u_raw = K_r r - K h (before the limit) */
     return K[5] * r[0] + K[6] * r[1] + K[7] * r[2]
            - (K[0] * h[0] + K[1] * h[1] + K[2] * h[2] + K[3] * h[3] + K[4] * h[4]);
 }
 
-/* time update: n = A_d h + B_d u */
 HAND_TICK void hand_predict(const real h[5], real u, real n[5]) {
+    /* time update: n = A_d h + B_d u */
     const real hd = h[1] - h[3];
     n[0] = BL_A[0][0] * h[0] + BL_A[0][1] * hd + BL_A[0][2] * h[2] + BL_A[0][4] * h[4]
            + BL_B[0] * u;

@@ -1,6 +1,8 @@
 """``benchmarks/bench_firmware.py``'s command line: ``--help`` prints the options and
 measures nothing; ``--generated`` refuses a folder without the generated steps before it
-builds anything (the measurement itself, in QEMU, is not a test)."""
+builds anything; and the hand-written steps' figures of docs/embedding.md are what it
+measures in QEMU (the generated steps' measurement is not a test: their figures move
+with the generated C)."""
 
 from __future__ import annotations
 
@@ -9,6 +11,7 @@ from types import ModuleType
 
 import pytest
 
+from sea_codegen.codegen import emulator
 from tests._bench import load_bench
 
 BENCH = Path(__file__).resolve().parent.parent / "benchmarks" / "bench_firmware.py"
@@ -98,3 +101,37 @@ def test_the_kinds_of_instruction(mnemonic: str, operands: str, kind: int) -> No
     bench = _bench()
     insn = bench.m4cycles.Insn(0, 4, mnemonic, operands)
     assert bench._kind(insn) == bench.KINDS[kind]
+
+
+DOCS = BENCH.parent.parent / "docs" / "embedding.md"
+
+
+def _docs_row(start: str) -> list[str]:
+    """The cells after the first of the docs' table row that starts with ``start``."""
+    rows = [ln for ln in DOCS.read_text(encoding="utf-8").splitlines() if ln.startswith(start)]
+    assert len(rows) == 1, start
+    return [c.strip() for c in rows[0].strip("|").split("|")][1:]
+
+
+@pytest.mark.embedded
+def test_the_docs_hand_written_figures_are_the_benchs(tmp_path: Path) -> None:
+    """docs/embedding.md "Cost per tick": the two hand-written SEFF spring steps' rows of
+    the main table (instructions, cycles, r = 0 and moving, flash, state, stack) and of
+    the side-by-side table are what bench_firmware measures (the generated rows move with
+    the generated step and are not checked here)."""
+    if not emulator.toolchain_available():
+        pytest.fail("arm-none-eabi-gcc / qemu-system-arm missing: `make toolchain`")
+    bench = _bench()
+    design = bench.design_step(bench.SeaParams.preset("simulation"), "seff-spring")
+    (tmp_path / "baseline_matrices.h").write_text(bench._matrices_header(design, "float"))
+    rows = {label: bench._measure_impl(label, tmp_path, bench.GEN, bench.CONTRACT)
+            for label in (bench.HAND, bench.HAND3)}
+    main = {bench.HAND: "| hand-written step (SEFF spring, `benchmarks/hand_seff_spring.c`",
+            bench.HAND3: "| hand-written step with API 3's checks (SEFF spring,"}
+    side = {bench.HAND: "| hand-written, API 2's checks (`benchmarks/hand_seff_spring.c`)",
+            bench.HAND3: "| hand-written, API 3's checks (`benchmarks/hand_seff_spring_api3.c`)"}
+    for label, r in rows.items():
+        measured = [*(f"{v:.0f}" for v in r.instructions), *(f"{v:.0f}" for v in r.cycles),
+                    str(r.flash), str(r.state), str(r.stack_step)]
+        assert _docs_row(main[label])[:7] == measured, label
+        assert _docs_row(side[label]) == [measured[0], measured[2], measured[4], measured[6]]
