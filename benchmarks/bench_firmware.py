@@ -3,10 +3,12 @@
 options).
 
 For SEFF spring, SEFF Voigt, BIC and BIC-AF (float32 generated code), the old hand-written
-baseline ``benchmarks/baseline_seff_spring.c`` (dense loops, no reference, no checks) and
-the hand-written unrolled step ``benchmarks/hand_seff_spring.c`` (the API and semantics of
-the generated SEFF spring step: reference, run-time K, limit, finiteness checks), all
-compiled the same way (``-mcpu=cortex-m4 -mthumb -mfloat-abi=hard -mfpu=fpv4-sp-d16 -O2
+baseline ``benchmarks/baseline_seff_spring.c`` (dense loops, no reference, no checks), the
+hand-written unrolled step ``benchmarks/hand_seff_spring.c`` (the API of the generated
+SEFF spring step with API 2's checks: reference, run-time K, limit, finiteness) and the
+like-for-like one ``benchmarks/hand_seff_spring_api3.c`` (the same arithmetic with the
+generated step's contract, API 3's supervision, on its state struct), all compiled the
+same way (``-mcpu=cortex-m4 -mthumb -mfloat-abi=hard -mfpu=fpv4-sp-d16 -O2
 -ffp-contract=off``), in one run:
 
 * instructions per step, with the reference at 0 and moving (``fw_bench.c -DMOVING_REF``):
@@ -37,7 +39,8 @@ compiled the same way (``-mcpu=cortex-m4 -mthumb -mfloat-abi=hard -mfpu=fpv4-sp-
 
 Goals (issue 29): SEFF spring <= 150 cycles per call and Voigt <= 175, with run-time gains
 and the reference (at 0 and moving), the float32 error bound of the tests, and <= 1.5 KB
-of flash each; the generated step against the hand-written one as a ratio.
+of flash each; the generated step against the two hand-written ones, side by side and as
+ratios.
 ``bench_realisation.py`` measures what another realisation of the filter and the
 supervision's share give (docs/embedding.md, "The issue-29 goal").
 """

@@ -3,7 +3,10 @@ issue 15, item 2) computes the same step as the generated one: compiled on the h
 design's matrices in ``baseline_matrices.h``, as ``benchmarks/bench_firmware.py`` writes
 them), its outputs match the NumPy reference within the error bound the generated step is
 held to (:func:`~sea_codegen.reference.step_error_bound`: float32 and float64), and its
-status codes are the generated step's on bad inputs.
+status codes are the generated step's on bad inputs. The like-for-like one with API 3's
+checks (``benchmarks/hand_seff_spring_api3.c``, in the generated float32 step's place:
+``tests/_hand.py``) is held to the generated step's contract: its self-test, its
+statuses, counts and fault, and its tick on the benchmark's inputs.
 """
 
 from __future__ import annotations
@@ -32,6 +35,7 @@ from sea_codegen.reference import (
     ReferenceStep,
     step_error_bound,
 )
+from tests._bench import load_bench
 from tests._hand import load_hand3
 from tests.test_cbuild_reference import SEFF, check_one_tick
 
@@ -43,19 +47,8 @@ TUNING = SEFF["seff_spring"][1]
 
 def matrices_header(design: StepDesign, real: str) -> str:
     """``baseline_matrices.h`` as the benchmarks write it (bench_step._matrices_header)."""
-    f = "f" if real == "float" else ""
-
-    def arr(a: np.ndarray) -> str:
-        if a.ndim == 1:
-            return "{" + ", ".join(f"{v:.17e}{f}" for v in a) + "}"
-        return "{" + ", ".join(arr(r) for r in a) + "}"
-
-    n = design.n
-    return "\n".join([f"typedef {real} real;", f"#define BL_N {n}",
-                      f"static const real BL_A[{n}][{n}] = {arr(design.A_d)};",
-                      f"static const real BL_B[{n}] = {arr(design.B_d[:, 0])};",
-                      f"static const real BL_C[2][{n}] = {arr(design.C)};",
-                      f"static const real BL_M[{n}][2] = {arr(design.M)};", ""])
+    header: str = load_bench("bench_step")._matrices_header(design, real)
+    return header
 
 
 class HandStep:
