@@ -116,9 +116,10 @@ def _docs_row(start: str) -> list[str]:
 @pytest.mark.embedded
 def test_the_docs_hand_written_figures_are_the_benchs(tmp_path: Path) -> None:
     """docs/embedding.md "Cost per tick": the two hand-written SEFF spring steps' rows of
-    the main table (instructions, cycles, r = 0 and moving, flash, state, stack) and of
-    the side-by-side table are what bench_firmware measures (the generated rows move with
-    the generated step and are not checked here)."""
+    the main table (instructions, cycles, r = 0 and moving, flash, state, stack), of the
+    side-by-side table and of the -ffp-contract=fast table are what bench_firmware
+    measures (the generated rows move with the generated step and are not checked
+    here)."""
     if not emulator.toolchain_available():
         pytest.fail("arm-none-eabi-gcc / qemu-system-arm missing: `make toolchain`")
     bench = _bench()
@@ -130,8 +131,14 @@ def test_the_docs_hand_written_figures_are_the_benchs(tmp_path: Path) -> None:
             bench.HAND3: "| hand-written step with API 3's checks (SEFF spring,"}
     side = {bench.HAND: "| hand-written, API 2's checks (`benchmarks/hand_seff_spring.c`)",
             bench.HAND3: "| hand-written, API 3's checks (`benchmarks/hand_seff_spring_api3.c`)"}
+    fused = {bench.HAND: "| hand-written step, API 2's checks |",
+             bench.HAND3: "| hand-written step, API 3's checks |"}
     for label, r in rows.items():
         measured = [*(f"{v:.0f}" for v in r.instructions), *(f"{v:.0f}" for v in r.cycles),
                     str(r.flash), str(r.state), str(r.stack_step)]
         assert _docs_row(main[label])[:7] == measured, label
         assert _docs_row(side[label]) == [measured[0], measured[2], measured[4], measured[6]]
+        f = bench._measure_impl(label, tmp_path, bench.GEN, "fast")
+        assert [f.instructions[1], f.cycles[1]] == [f.instructions[0], f.cycles[0]]
+        assert _docs_row(fused[label]) == [f"{f.instructions[0]:.0f}", f"{f.cycles[0]:.0f}",
+                                           str(f.flash)], label
