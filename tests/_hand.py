@@ -13,6 +13,7 @@ definition renamed): :class:`~sea_codegen.codegen.cwrap.CStep`'s ``step``, ``run
 from __future__ import annotations
 
 import hashlib
+import re
 import shutil
 import tempfile
 from pathlib import Path
@@ -26,8 +27,9 @@ from tests._bench import BENCHMARKS, load_bench
 GENERATED = BENCHMARKS.parent / "generated"
 NAME = "seff_spring_f32"
 HAND_FILES = ("hand_seff_spring_api3.c", "hand_seff_spring_api3.h", "hand_seff_spring_tick.h")
-DEFINITION = f"int {NAME}_step({NAME}_state *s,"
-"""The first line of the generated step's definition, renamed in the copy."""
+DEFINITION = re.compile(rf"^(\w[\w ]*[ *]){NAME}_step\(", re.M)
+"""The start of the generated step's definition (at the start of a line: its calls are
+indented), renamed in the copy."""
 
 
 def hand3_sources(work: Path) -> Path:
@@ -42,8 +44,8 @@ def hand3_sources(work: Path) -> Path:
     (work / "baseline_matrices.h").write_text(header, encoding="utf-8")
     api = work / f"{NAME}_api.c"
     text = api.read_text(encoding="utf-8")
-    assert text.count(DEFINITION) == 1, "the generated step's definition has changed"
-    text = text.replace(DEFINITION, f"int {NAME}_generated_step({NAME}_state *s,")
+    text, n = DEFINITION.subn(rf"\g<1>{NAME}_generated_step(", text)
+    assert n == 1, f"not one definition of {NAME}_step at the start of a line: {n}"
     api.write_text(text + f"\n/* the hand-written step in the generated one's place */\n"
                    f"#define hand3_step {NAME}_step\n#include \"hand_seff_spring_api3.c\"\n",
                    encoding="utf-8")
