@@ -474,6 +474,9 @@ def test_float32_one_step_bound(name: str) -> None:
         ratio = max(ratio, float(np.max(e_xh / b.x_post)), e_u / b.u,
                     float(np.max(e_xn / b.x_pred)))
     print(name, "max observed error / bound", ratio)
+    # The bound is tight as well as safe: the worst of the 5000 ticks reaches 0.43-0.48 of
+    # it (SEFF spring, Voigt); a bound loosened by a factor of 2.5 would fail here.
+    assert ratio > 0.2, (name, ratio)
 
 
 @pytest.mark.slow
