@@ -548,6 +548,7 @@ def test_gains(name: str) -> None:
             ratio32 = max(ratio32, abs(K32[i] - K[i]) / bound)
     print(name, "double rel", worst64, "f32 error / bound", ratio32)
     assert worst64 < TOL
+    assert ratio32 > 0.3, (name, ratio32)  # tight too: 0.68-0.71 of the bound is reached
     with pytest.raises(GainError):
         c.gains([math.nan, *tunings[0][1:]])
 

@@ -332,6 +332,8 @@ def test_float32_one_step_bound() -> None:
     assert c.dtype == np.float32
     worst = one_step_errors(5_000, seed=5, c=c)  # asserts error <= bound on every draw
     print("bic_f32 max observed error / bound", worst)
+    # tight too: the worst draws reach 0.20 (u) and 0.74 (the state) of the bound
+    assert worst["u"] > 0.08 and worst["z"] > 0.3, worst
 
 
 @pytest.mark.parametrize("key", list(LOOP_TUNINGS))
