@@ -21,6 +21,7 @@ from functools import cache
 from typing import Literal
 
 import sympy as sp
+from sympy.polys.matrices import DomainMatrix
 
 from sea_codegen.sensors import PAPER_SENSORS, SENSOR_NAMES, sensor_named
 
@@ -418,7 +419,26 @@ def unobservable_directions(sensors: Iterable[str], force_order: ForceOrder = 0
     for _ in range(am.A_e.shape[0]):
         blocks.append(am.C_e * power)
         power = power * am.A_e
-    return [sp.simplify(v) for v in sp.Matrix.vstack(*blocks).nullspace(simplify=True)]
+    return [sp.simplify(v) for v in nullspace(sp.Matrix.vstack(*blocks))]
+
+
+def nullspace(mat: sp.Matrix) -> list[sp.Matrix]:
+    """The null space of ``mat`` as :meth:`sympy.Matrix.nullspace` gives it (one vector per
+    free column of the reduced row echelon form, in column order, 1 at its free column and
+    0 at the others), the reduction done exactly in the field of rational functions of the
+    entries' symbols (:class:`~sympy.polys.matrices.DomainMatrix`): a zero is a zero of
+    the field, not what ``simplify`` makes of it, and a 5-column observability matrix of
+    the model takes milliseconds instead of up to 2 s (``make derive`` asks for 31)."""
+    reduced, pivots = DomainMatrix.from_Matrix(mat).to_field().rref()
+    rows = reduced.to_Matrix()
+    basis = []
+    for free in (j for j in range(mat.shape[1]) if j not in pivots):
+        v = sp.zeros(mat.shape[1], 1)
+        v[free] = 1
+        for i, p in enumerate(pivots):
+            v[p] = -rows[i, free] / rows[i, p]
+        basis.append(v)
+    return basis
 
 
 def param_subs(values: dict[str, float]) -> dict[sp.Symbol, float]:

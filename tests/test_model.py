@@ -134,3 +134,30 @@ def test_the_mounted_row_is_the_reading_linearised(order: int) -> None:
     assert sp.simplify((linear - exact).diff(m.xl).subs(at)) == 0
     assert sp.simplify((exact - linear).diff(m.xl, 2).subs(at)
                        + m.g_a * sp.cos(m.theta_0 - m.theta_g)) == 0
+
+
+def test_nullspace_is_sympys_reduced_in_the_field_of_the_symbols() -> None:
+    a, b = sp.symbols("a b", positive=True)
+    hidden_zero = sp.expand((a + 1) ** 2) - a**2 - 2 * a - 1  # zero only once expanded
+    mats = [
+        sp.Matrix([[a, b, a + b], [2 * a, 2 * b, 2 * (a + b)], [0, 0, hidden_zero]]),
+        sp.Matrix([[0, b, 1 / (a + b), 0], [0, a * b, a / (a + b), 1]]),
+        sp.Matrix([[a, 1], [1, 1 / a]]),
+        sp.eye(3),
+    ]
+    for mat in mats:
+        got, want = m.nullspace(mat), mat.nullspace(simplify=True)
+        assert len(got) == len(want) == mat.shape[1] - mat.rank(simplify=True)
+        for v, w in zip(got, want, strict=True):
+            assert sp.simplify(v - w) == sp.zeros(mat.shape[1], 1)
+            assert mat * v == sp.zeros(mat.shape[0], 1) or sp.simplify(mat * v).is_zero_matrix
+
+
+def test_unobservable_directions_are_sympys_nullspace_simplified() -> None:
+    # the committed UNOBSERVABLE's printed basis was computed by Matrix.nullspace(simplify=True)
+    for sensors in (("load_accel",), ("load_gyro",), ("motor_encoder",)):
+        am = m.augmented_model(0, "load", "none", sensors=sensors)
+        O = sp.Matrix.vstack(*(am.C_e * am.A_e**i for i in range(am.A_e.shape[0])))
+        want = [sp.simplify(v) for v in O.nullspace(simplify=True)]
+        assert [str(list(v)) for v in m.unobservable_directions(sensors)] == [
+            str(list(v)) for v in want]
