@@ -407,6 +407,24 @@ def test_table2_text_has_a_stable_column(capsys: pytest.CaptureFixture[str],
     assert seen["bic_law"] == "ff_ref" and seen["seed"] == 0
 
 
+def test_table2_command_loads_no_sympy_or_casadi() -> None:
+    """`simulate --table2` around its rows (the arguments, the backend, the printing)
+    loads neither SymPy nor CasADi (about 1.2 s of imports in a fresh process; the rows
+    themselves: tests/test_formulas.py's test_a_table2_row_runs_without_sympy)."""
+    import subprocess
+    import sys
+
+    code = ("import sys\n"
+            "import sea_codegen.analysis.table2 as t2\n"
+            "from sea_codegen.cli import main\n"
+            "t2.table2 = lambda design, **kw: ([], {})\n"
+            "assert main(['simulate', '--table2']) == 0\n"
+            "print(sorted(m for m in ('sympy', 'casadi') if m in sys.modules))\n")
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
+                         check=True).stdout
+    assert out.strip().splitlines()[-1] == "[]", out
+
+
 # ---------------------------------------------------------------------------------------
 # SimResult.x_hat
 # ---------------------------------------------------------------------------------------

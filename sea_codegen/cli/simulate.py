@@ -202,14 +202,15 @@ def default_backend(args: argparse.Namespace) -> str:
     its C (all but one whose accelerometer at a radius is linearised about an operating
     angle: :func:`~sea_codegen.codegen.emit.c_generated`) and NumPy for that one, with a
     note on stderr."""
-    from sea_codegen.codegen.emit import c_generated
-    from sea_codegen.designfile import load_design
-
     if args.backend is not None:
         return str(args.backend)
     sensors = args.sensors
     if args.sec7 or (args.design is None and sensors is None):
         return "c"
+    # only here: emit imports SymPy and CasADi (about 1.2 s), which --table2 never needs
+    from sea_codegen.codegen.emit import c_generated
+    from sea_codegen.designfile import load_design
+
     if args.design is not None:  # the design's set, or --sensors with its mount
         estimator = load_design(args.design).estimator
         sensors = (estimator if sensors is None
