@@ -449,8 +449,9 @@ def test_derive_formulas_writes_the_gain_module(
 ) -> None:
     from sea_codegen.derive import formulas
 
-    def write_derivations(out_dir: Path, progress: Callable[[str], None]) -> list[Path]:
-        return []
+    def write_derivations(out_dir: Path, progress: Callable[[str], None],
+                          meanwhile: Callable[[], list[Path]]) -> list[Path]:
+        return meanwhile()  # the modules while the second process derives
 
     module = types.ModuleType("sea_codegen.errata.writer")
     module.write_derivations = write_derivations  # type: ignore[attr-defined]

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import difflib
+import os
 import shutil
 from pathlib import Path
 
@@ -22,8 +23,18 @@ GOLDEN = ("derivations.md", "errata.md", "expressions.json")
 @pytest.mark.slow
 def test_derivations_are_up_to_date(tmp_path: Path, update_golden: bool) -> None:
     """derivations/ regenerated (16 s; one test, so that the xdist workers do not each
-    derive it): each file byte for byte, the banners first, the expressions read back."""
-    report.write_derivations(tmp_path)
+    derive it): each file byte for byte, the banners first, the expressions read back;
+    ``meanwhile`` (what ``derive --formulas`` writes the formula modules by) runs once, in
+    this process, and its files come last."""
+    ran: list[int] = []
+
+    def meanwhile() -> list[Path]:
+        ran.append(os.getpid())
+        return [tmp_path / "elsewhere.py"]
+
+    written = report.write_derivations(tmp_path, meanwhile=meanwhile)
+    assert ran == [os.getpid()]
+    assert written == [tmp_path / name for name in GOLDEN] + [tmp_path / "elsewhere.py"]
     if update_golden:
         COMMITTED.mkdir(exist_ok=True)
         for name in GOLDEN:

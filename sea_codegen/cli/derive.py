@@ -15,7 +15,8 @@ to DIR (default: derivations/): Markdown + LaTeX, and JSON of the expressions. P
 are symbols there (M_m, M_l in kg; B_m, B_l in N s/m; k, k_des, P in N/m; D, b_des in
 N s/m). Progress goes to stderr; the written files and the elapsed time to stdout.
 Sections 4-6 (KF-SEFF, model errors, noise sensitivity) and their cross-checks run in a
-second process, alongside the rest (about 10 s in all on 2 quiet cores).
+second process, alongside the rest and the formula modules of --formulas (about 10 s in
+all on 2 quiet cores).
 
 --formulas DIR also writes the derived formulas the numeric code evaluates as Python
 modules into the subpackage gen/ of the package folder DIR, from the derivation this run
@@ -52,12 +53,16 @@ def run(args: argparse.Namespace) -> int:
                        "gen/ in it); give the sea_codegen source folder")
 
     def write(progress: Callable[[str], None]) -> list[Path]:
-        written = write_derivations(args.out, progress)
-        if args.formulas is not None:
-            from sea_codegen.derive import formulas
+        if args.formulas is None:
+            return write_derivations(args.out, progress)
+        package = args.formulas
+
+        def modules() -> list[Path]:  # from this process's derivation, while the second
+            from sea_codegen.derive import formulas  # process derives Sections 4-6
 
             progress("derive: the generated formula modules")
-            written += formulas.write_modules(args.formulas)
-        return written
+            return formulas.write_modules(package)
+
+        return write_derivations(args.out, progress, meanwhile=modules)
 
     return write_and_report(args.out, write)

@@ -422,7 +422,8 @@ def _write_second_part() -> _Part:
 
 
 def write_derivations(
-    out_dir: Path, progress: Callable[[str], None] | None = None
+    out_dir: Path, progress: Callable[[str], None] | None = None,
+    meanwhile: Callable[[], list[Path]] | None = None,
 ) -> list[Path]:
     """Derive everything and write ``derivations.md``, ``errata.md``, ``expressions.json``.
 
@@ -435,18 +436,25 @@ def write_derivations(
         Target folder (created if missing).
     progress : callable, optional
         Receives one line per step of this process (the CLI prints them to stderr).
+    meanwhile : callable, optional
+        More work for this process once its part is derived, done while the second
+        process finishes (with this process's derivations cached: ``derive --formulas``
+        writes the generated formula modules so); returns the files it wrote.
 
     Returns
     -------
     list of pathlib.Path
-        The files written.
+        The files written (``meanwhile``'s last).
     """
     say = progress if progress is not None else (lambda _msg: None)
+    more: list[Path] = []
     with ProcessPoolExecutor(1, mp_context=multiprocessing.get_context("spawn")) as pool:
         second = pool.submit(_write_second_part)
         say("derive: KF-SEFF, model errors, noise sensitivity and their cross-checks, in a "
             "second process")
         first = _write_part(False, say)
+        if meanwhile is not None:
+            more = meanwhile()
         say("derive: waiting for the second process")
         parts = (first, second.result())
     lines = [f"<!-- {BANNER_TEXT} -->", "", "# Derived equations",
@@ -473,7 +481,7 @@ def write_derivations(
         path = out_dir / name
         path.write_text(text, encoding="utf-8")
         written.append(path)
-    return written
+    return written + more
 
 
 def load_expressions(path: Path) -> dict[str, Any]:
