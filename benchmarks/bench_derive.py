@@ -8,7 +8,7 @@ Two figures per run, each a fresh interpreter (no state from earlier runs: "cold
   derive --out D --formulas F``, one process; before: ``sea-codegen derive`` and then
   ``python -m sea_codegen.derive.formulas F``, two; since the run-time formula modules,
   ``--formulas DIR`` writes three modules into a package folder), from process start to
-  exit;
+  exit, and the CPU time of all its processes (the steadier figure on a loaded machine);
 * **sections**: a process that imports :mod:`sea_codegen.errata.writer` and calls
   :func:`~sea_codegen.errata.writer.write_derivations` into a temporary folder; the
   progress lines it reports (one per section) are timestamped, so a section's time is the
@@ -33,6 +33,7 @@ import filecmp
 import itertools
 import json
 import os
+import resource
 import subprocess
 import sys
 import tempfile
@@ -76,8 +77,15 @@ def run_once(src: Path, out: Path) -> tuple[float, float, Sections]:
     return marks[-1][1], marks[-1][2] + children, sections
 
 
-def run_make_derive(src: Path, out: Path) -> float:
-    """Wall time [s] of what ``make derive`` runs in ``src``, writing into ``out``."""
+def _children_cpu() -> float:
+    """CPU time [s] of the waited-for child processes so far (theirs included)."""
+    usage = resource.getrusage(resource.RUSAGE_CHILDREN)
+    return usage.ru_utime + usage.ru_stime
+
+
+def run_make_derive(src: Path, out: Path) -> tuple[float, float]:
+    """(wall, CPU of all its processes) [s] of what ``make derive`` runs in ``src``,
+    writing into ``out``; the CPU time is the steadier figure on a loaded machine."""
     env = dict(os.environ, PYTHONPATH=str(src))
     cli = [sys.executable, "-m", "sea_codegen.cli", "derive", "--out", str(out)]
     formulas = out / "seff_formulas.py"
@@ -90,10 +98,10 @@ def run_make_derive(src: Path, out: Path) -> float:
         commands = [[*cli, "--formulas", str(formulas)]]
     else:
         commands = [cli, [sys.executable, "-m", "sea_codegen.derive.formulas", str(formulas)]]
-    start = time.perf_counter()
+    start, cpu = time.perf_counter(), _children_cpu()
     for command in commands:
         subprocess.run(command, cwd=src, env=env, check=True, capture_output=True)
-    return time.perf_counter() - start
+    return time.perf_counter() - start, _children_cpu() - cpu
 
 
 def identical(out: Path, ref: Path) -> bool:
@@ -119,6 +127,7 @@ def main() -> int:
                                     if args.compare else [])
     best: dict[str, tuple[float, float, Sections]] = {}
     whole: dict[str, float] = {}
+    whole_cpu: dict[str, float] = {}
     same: dict[str, bool] = {}
     with tempfile.TemporaryDirectory() as tmp:
         for i in range(args.repeat):
@@ -129,9 +138,10 @@ def main() -> int:
                 if label not in best or run[0] < best[label][0]:
                     best[label] = run
                 out = Path(tmp) / f"make-{label}{i}"
-                wall = run_make_derive(src, out)
+                wall, cpu = run_make_derive(src, out)
                 same[label] = same[label] and identical(out, ROOT / "derivations")
                 whole[label] = min(wall, whole.get(label, wall))
+                whole_cpu[label] = min(cpu, whole_cpu.get(label, cpu))
     labels = [label for label, _ in checkouts]
     names = list(best["this"][2])
     for label in labels[1:]:
@@ -148,6 +158,8 @@ def main() -> int:
           + "".join(f"{best[label][0]:9.2f} /{best[label][1]:5.2f}" for label in labels))
     print(f"  {'make derive (the whole command), wall':54s}"
           + "".join(f"{whole[label]:16.2f}" for label in labels))
+    print(f"  {'make derive, CPU of all its processes (best)':54s}"
+          + "".join(f"{whole_cpu[label]:16.2f}" for label in labels))
     for label in labels:
         total = whole[label]
         verdict = "ok (<= 15 s)" if total <= GOAL_S else f"OVER the {GOAL_S:g} s goal"
