@@ -9,7 +9,12 @@ and identification included, as ``sea-codegen simulate --table2``:
   sea_codegen.cli``), from start to exit: the goal's figure; in the environment as it is
   (this machine sets ``PYTHONDONTWRITEBYTECODE=1``: every process compiles sea_codegen's
   sources again, about 0.08 s) and with the bytecode cached, as on a usual installation
-  (``PYTHONPYCACHEPREFIX``, warmed by an untimed first run);
+  (``PYTHONPYCACHEPREFIX``, warmed by an untimed first run); the CPU time of all its
+  processes next to it (the steadier figure on a loaded machine). "Cold" is a fresh
+  process: the build cache of the compiled steps (``$SEA_CODEGEN_CACHE``, as the
+  environment sets it) is warmed by that untimed first run too, so no figure here
+  includes compiling the C but one: the command with an empty ``$SEA_CODEGEN_CACHE`` (a
+  fresh folder each run: the steps' C compiled in the run, as on a first use);
 * **cold, C**: a fresh interpreter (``sys.executable -c ...``) importing sea_codegen and
   running :func:`sea_codegen.analysis.table2.table2` once, with its default worker
   processes (:func:`~sea_codegen.analysis.table2.default_jobs`) and with ``jobs=1`` (all
@@ -41,6 +46,7 @@ from __future__ import annotations
 import argparse
 import json
 import os
+import resource
 import subprocess
 import sys
 import tempfile
@@ -81,18 +87,29 @@ print(json.dumps({{"rows": len(rows), "inside": total, "imports": t_import, **sp
 """
 
 
-def command(src: Path = ROOT, pycache: Path | None = None) -> float:
-    """Wall time [s] of ``sea-codegen simulate --table2`` run from ``src``, start to exit;
-    with ``pycache``, bytecode is cached there (``PYTHONPYCACHEPREFIX``, and
-    ``PYTHONDONTWRITEBYTECODE`` unset) as it is on a usual installation."""
+def _children_cpu() -> float:
+    """CPU time [s] of the waited-for child processes so far (theirs included)."""
+    usage = resource.getrusage(resource.RUSAGE_CHILDREN)
+    return usage.ru_utime + usage.ru_stime
+
+
+def command(src: Path = ROOT, pycache: Path | None = None,
+            build_cache: Path | None = None) -> tuple[float, float]:
+    """(wall, CPU of all its processes) [s] of ``sea-codegen simulate --table2`` run from
+    ``src``, start to exit; with ``pycache``, bytecode is cached there
+    (``PYTHONPYCACHEPREFIX``, and ``PYTHONDONTWRITEBYTECODE`` unset) as it is on a usual
+    installation; with ``build_cache``, ``$SEA_CODEGEN_CACHE`` is that folder (give an
+    empty one: the compiled steps are built in the run)."""
     env = dict(os.environ, PYTHONPATH=str(src))
+    if build_cache is not None:
+        env["SEA_CODEGEN_CACHE"] = str(build_cache)
     if pycache is not None:
         env.pop("PYTHONDONTWRITEBYTECODE", None)
         env["PYTHONPYCACHEPREFIX"] = str(pycache)
-    start = time.perf_counter()
+    start, cpu = time.perf_counter(), _children_cpu()
     subprocess.run([sys.executable, "-m", "sea_codegen.cli", "simulate", "--table2"],
                    cwd=src, env=env, check=True, capture_output=True)
-    return time.perf_counter() - start
+    return time.perf_counter() - start, _children_cpu() - cpu
 
 
 def cold(backend: str, src: Path = ROOT, jobs: int | None = None) -> dict[str, float]:
@@ -135,6 +152,8 @@ def main() -> int:
     best: dict[str, dict[str, float]] = {}
     one: dict[str, dict[str, float]] = {}
     whole: dict[str, float] = {}
+    whole_cpu: dict[str, float] = {}
+    empty: dict[str, float] = {}
     cached: dict[str, float] = {}
     with tempfile.TemporaryDirectory(prefix="bench_table2_pyc_") as tmp:
         caches = Path(tmp)
@@ -142,10 +161,14 @@ def main() -> int:
             command(src, caches / label)  # writes the bytecode cache (not timed)
         for _ in range(args.repeat):
             for label, src in checkouts:
-                wall = command(src)
+                wall, cpu = command(src)
                 whole[label] = min(wall, whole.get(label, wall))
-                wall = command(src, caches / label)
+                whole_cpu[label] = min(cpu, whole_cpu.get(label, cpu))
+                wall, _ = command(src, caches / label)
                 cached[label] = min(wall, cached.get(label, wall))
+                with tempfile.TemporaryDirectory(prefix="bench_table2_cache_") as build:
+                    wall, _ = command(src, build_cache=Path(build))
+                empty[label] = min(wall, empty.get(label, wall))
                 for table, jobs in ((best, None), (one, 1)):
                     res = cold("c", src, jobs)
                     if label not in table or res["wall"] < table[label]["wall"]:
@@ -156,6 +179,10 @@ def main() -> int:
     print(f"  {'':34s}" + "".join(f"{label:>10s}" for label in labels))
     print(f"  {'sea-codegen simulate --table2':34s}"
           + "".join(f"{whole[label]:10.2f}" for label in labels))
+    print(f"  {'  CPU time, all its processes':34s}"
+          + "".join(f"{whole_cpu[label]:10.2f}" for label in labels))
+    print(f"  {'  the same, empty build cache':34s}"
+          + "".join(f"{empty[label]:10.2f}" for label in labels))
     print(f"  {'  the same, bytecode cached':34s}"
           + "".join(f"{cached[label]:10.2f}" for label in labels))
     for key, name in (("wall", "table2(), default jobs, wall"),
