@@ -15,6 +15,7 @@ Conventions (SI units throughout):
 
 from __future__ import annotations
 
+import itertools
 from collections.abc import Iterable
 from dataclasses import dataclass
 from functools import cache
@@ -422,6 +423,39 @@ def unobservable_directions(sensors: Iterable[str], force_order: ForceOrder = 0
     return [sp.simplify(v) for v in nullspace(sp.Matrix.vstack(*blocks))]
 
 
+def unobservable_sets(names: tuple[str, ...] = SENSOR_NAMES, force_order: ForceOrder = 0
+                      ) -> dict[tuple[str, ...], list[sp.Matrix]]:
+    """:func:`unobservable_directions` of every non-empty subset of ``names`` (in the
+    order of :func:`itertools.combinations`; the same bases), the work shared: the model
+    with every sensor is built once and its observability matrix :math:`C_i A^j` put in
+    one field of rational functions once; a subset's matrix is its sensors' rows of it.
+    A subset that holds an observable one is observable (its observability matrix holds
+    the other's rows): its basis is empty without a reduction."""
+    every = augmented_model(force_order, "load", "none", sensors=names)
+    n, rows = every.A_e.shape[0], every.C_e.shape[0]
+    if rows != len(names):
+        raise ValueError(f"one row per sensor expected, got {rows} for {names}")
+    blocks, power = [], sp.eye(n)
+    for _ in range(n):
+        blocks.append(every.C_e * power)
+        power = power * every.A_e
+    field = DomainMatrix.from_Matrix(sp.Matrix.vstack(*blocks)).to_field()
+    out: dict[tuple[str, ...], list[sp.Matrix]] = {}
+    observable: list[set[str]] = []
+    for r in range(1, len(names) + 1):
+        for subset in itertools.combinations(range(len(names)), r):
+            key = tuple(names[i] for i in subset)
+            if any(seen <= set(key) for seen in observable):
+                out[key] = []
+                continue
+            picked = [j * rows + i for j in range(n) for i in subset]  # C_S A^j, j-major
+            basis = _nullspace_of(field.extract(picked, list(range(n))))
+            out[key] = [sp.simplify(v) for v in basis]
+            if not basis:
+                observable.append(set(key))
+    return out
+
+
 def nullspace(mat: sp.Matrix) -> list[sp.Matrix]:
     """The null space of ``mat`` as :meth:`sympy.Matrix.nullspace` gives it (one vector per
     free column of the reduced row echelon form, in column order, 1 at its free column and
@@ -429,7 +463,12 @@ def nullspace(mat: sp.Matrix) -> list[sp.Matrix]:
     entries' symbols (:class:`~sympy.polys.matrices.DomainMatrix`): a zero is a zero of
     the field, not what ``simplify`` makes of it, and a 5-column observability matrix of
     the model takes milliseconds instead of up to 2 s (``make derive`` asks for 31)."""
-    reduced, pivots = DomainMatrix.from_Matrix(mat).to_field().rref()
+    return _nullspace_of(DomainMatrix.from_Matrix(mat).to_field())
+
+
+def _nullspace_of(mat: DomainMatrix) -> list[sp.Matrix]:
+    """:func:`nullspace` of a matrix already in a field."""
+    reduced, pivots = mat.rref()
     rows = reduced.to_Matrix()
     basis = []
     for free in (j for j in range(mat.shape[1]) if j not in pivots):

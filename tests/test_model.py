@@ -161,3 +161,39 @@ def test_unobservable_directions_are_sympys_nullspace_simplified() -> None:
         want = [sp.simplify(v) for v in O.nullspace(simplify=True)]
         assert [str(list(v)) for v in m.unobservable_directions(sensors)] == [
             str(list(v)) for v in want]
+
+
+def test_unobservable_sets_are_each_sets_own_directions() -> None:
+    # the shared observability matrix, its rows picked per set, and the skip of a set that
+    # holds an observable one give each set's own unobservable_directions, in
+    # combinations' order
+    from itertools import combinations
+
+    from sea_codegen.sensors import SENSOR_NAMES
+
+    every = [c for r in range(1, len(SENSOR_NAMES) + 1)
+             for c in combinations(SENSOR_NAMES, r)]
+    sets = m.unobservable_sets()
+    assert list(sets) == every
+    for names in every:
+        assert [str(list(v)) for v in sets[names]] == [
+            str(list(v)) for v in m.unobservable_directions(names)], names
+    assert any(sets.values()) and not all(sets.values())
+    assert [str(list(v)) for v in m.unobservable_sets(("load_gyro",), 1)[("load_gyro",)]] == [
+        str(list(v)) for v in m.unobservable_directions(("load_gyro",), 1)]
+
+
+def test_unobservable_sets_reduce_no_set_that_holds_an_observable_one(
+        monkeypatch: pytest.MonkeyPatch) -> None:
+    # the motor and the load encoder each see the whole state: of the 31 sets only the 5
+    # singles and the 4 sets of the three others (the blind ones) are reduced
+    calls = []
+    reduce = m._nullspace_of
+
+    def counted(mat: object) -> list[sp.Matrix]:
+        calls.append(mat)
+        return reduce(mat)  # type: ignore[arg-type]
+
+    monkeypatch.setattr(m, "_nullspace_of", counted)
+    sets = m.unobservable_sets()
+    assert len(sets) == 31 and len(calls) == 5 + 4

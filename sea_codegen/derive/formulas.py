@@ -158,13 +158,8 @@ def _measurement_names() -> dict[tuple[int, str, str], tuple[tuple[str, ...], ..
 def _unobservable() -> dict[tuple[str, ...], tuple[tuple[str, ...], ...]]:
     """Every set of sensors that cannot see the whole state (force model (7), the load
     accelerometer, no gravity) -> a basis of what it misses, printed per state."""
-    out: dict[tuple[str, ...], tuple[tuple[str, ...], ...]] = {}
-    for r in range(1, len(SENSOR_NAMES) + 1):
-        for names in itertools.combinations(SENSOR_NAMES, r):
-            basis = m.unobservable_directions(names)
-            if basis:
-                out[names] = tuple(tuple(str(e) for e in v) for v in basis)
-    return out
+    return {names: tuple(tuple(str(e) for e in v) for v in basis)
+            for names, basis in m.unobservable_sets(SENSOR_NAMES).items() if basis}
 
 
 TANGENTIAL_ORDERS: tuple[int, ...] = (0, 1)
