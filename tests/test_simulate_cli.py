@@ -425,6 +425,33 @@ def test_table2_command_loads_no_sympy_or_casadi() -> None:
     assert out.strip().splitlines()[-1] == "[]", out
 
 
+def test_compare_takes_a_voigt_target_on_a_spring_design(
+        capsys: pytest.CaptureFixture[str], monkeypatch: pytest.MonkeyPatch,
+        tmp_path: Path) -> None:
+    """--compare --b-des on a seff-spring design (as tune --out writes one) compares at the
+    Voigt target; it was refused with "use --law seff-voigt", and --law is refused with
+    --compare: no way round but a new design file."""
+    import sea_codegen.analysis.table2 as t2
+
+    path = tmp_path / "spring.toml"
+    designfile.save(Design(SIM, Controller("seff-spring", SIM.k, P=P10, D=D10)), path)
+    seen: list[Any] = []
+
+    def stand_in(design: Design, **kw: Any) -> tuple[list[t2.Table2Row], dict[str, Any]]:
+        seen.extend(kw["cases"])
+        return [], {}
+
+    monkeypatch.setattr(t2, "table2", stand_in)
+    code, _, err = run_cli(capsys, ["simulate", "--compare", "--design", str(path),
+                                    "--k-des", "0.5k", "--b-des", "0.5Bl"])
+    assert code == 0, err
+    assert [(c[1], c[2], c[3]) for c in seen] == [(0.5, 0.5, kind)
+                                                  for kind in ("BIC", "BIC-AF", "SEFF")]
+    code, _, err = run_cli(capsys, ["simulate", "--compare", "--design", str(path)])
+    assert code == 0, err
+    assert [c[2] for c in seen[3:]] == [None] * 3  # without --b-des: the design's spring
+
+
 # ---------------------------------------------------------------------------------------
 # SimResult.x_hat
 # ---------------------------------------------------------------------------------------

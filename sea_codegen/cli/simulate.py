@@ -261,6 +261,19 @@ def run(args: argparse.Namespace) -> int:
     return run_one(args)
 
 
+def _compare_args(args: argparse.Namespace, design: Design) -> argparse.Namespace:
+    """``args`` for the target of ``--compare``, which runs its own laws: a ``--b-des`` on
+    a design whose law renders a pure spring (seff-spring) asks for a Voigt target, so the
+    target's law is seff-voigt (``--law``, which would say so, is refused with
+    ``--compare``)."""
+    from sea_codegen.laws import seff_law
+
+    c = design.controller
+    if args.b_des is None or c is None or c.law.b_des != "refused":
+        return args
+    return argparse.Namespace(**{**vars(args), "law": str(seff_law(True))})
+
+
 def run_table2(args: argparse.Namespace, compare: bool = False) -> int:
     """Run Table 2 and print it next to the paper's; ``compare``: the three controllers at
     the design's own target instead (:func:`~sea_codegen.analysis.table2.design_cases`)."""
@@ -271,7 +284,8 @@ def run_table2(args: argparse.Namespace, compare: bool = False) -> int:
     design = design_from_args(args)
     cases = None
     if compare:
-        ctrl, _ = controller_from_args(args, design, refuse_bic_above_k=False, retunes=True)
+        ctrl, _ = controller_from_args(_compare_args(args, design), design,
+                                       refuse_bic_above_k=False, retunes=True)
         design = design.with_controller(ctrl)
         cases = design_cases(design)
     start = time.perf_counter()
