@@ -286,6 +286,20 @@ def _estimator_lines(noise: NoiseSpec, unit_of: dict[str, str] = UNITS) -> list[
     return lines
 
 
+BANNER = "# A sea-codegen design"
+"""How the text of :func:`dumps` begins: a file that does is one sea-codegen wrote."""
+
+
+def written_here(path: str | Path) -> bool:
+    """Whether the file at ``path`` begins with :data:`BANNER` (a design :func:`save`
+    wrote, which a command's ``--out`` may replace; a file of the user's it may not)."""
+    try:
+        with Path(path).open(encoding="utf-8") as f:
+            return f.readline().startswith(BANNER)
+    except (OSError, UnicodeDecodeError):
+        return False
+
+
 _MOUNT = ("accel_gravity", "gravity_angle")
 """The mounted accelerometer's settings written only with its ``accel_radius``."""
 
@@ -294,7 +308,7 @@ def dumps(design: Design, made_by: str | None = None) -> str:
     """``design`` as TOML text that :func:`load_design` reads back to an equal
     design (floats written with ``repr``, exactly; each value commented with its
     unit); ``made_by`` (e.g. the command that wrote it) is added as a comment."""
-    lines = ["# A sea-codegen design, SI units: sea-codegen COMMAND --design FILE, or",
+    lines = [f"{BANNER}, SI units: sea-codegen COMMAND --design FILE, or",
              "# sea_codegen.load_design(FILE)."]
     lines += [("# Made by: " if i == 0 else "#   ") + line
               for i, line in enumerate((made_by or "").splitlines())]

@@ -203,6 +203,11 @@ CASES: list[tuple[list[str], str]] = [
     (["reproduce", "--seed", "1.5"], "is not an integer"),
     (["reproduce", "--jobs", "0"], "must be >= 1"),
     (["reproduce", "--jobs-of", "2"], "see 'sea-codegen reproduce --help'"),
+    # tune, robustness: --out never replaces a file of the user's (one not written by save)
+    (["tune", "--params", "simulation", "--k-des", "k", "--out", "{typo_key}"],
+     "exists and is not a design sea-codegen wrote"),
+    (["robustness", "--params", "simulation", "--k-des", "k", "--out", "{plain_file}"],
+     "exists and is not a design sea-codegen wrote"),
     # report
     (["report", "--out", "{dir}"], "is a folder; give a file name"),
     (["report", "--derivations", "{missing_dir}"], "run 'sea-codegen derive' first"),

@@ -63,6 +63,19 @@ def test_toml_round_trips_exactly(tmp_path: Path, seed: int) -> None:
     assert designfile.dumps(back) == designfile.dumps(design)
 
 
+def test_a_saved_design_is_known_as_written_here_and_a_users_file_is_not(
+        tmp_path: Path) -> None:
+    """written_here: what a command's --out may replace (a design save wrote) and what it
+    may not (the user's own files, a missing one)."""
+    path = designfile.save(Design(SIM), tmp_path / "d.toml")
+    assert designfile.written_here(path)
+    mine = tmp_path / "mine.toml"
+    mine.write_text("# my actuator\n" + path.read_text())
+    assert not designfile.written_here(mine)
+    assert not designfile.written_here(tmp_path / "missing.toml")
+    assert not designfile.written_here(tmp_path)
+
+
 def test_a_paper_sensor_file_is_written_as_before_and_another_names_its_sensors() -> None:
     paper = designfile.dumps(Design(SIM, estimator=NoiseSpec(torque_variance=0.0025)))
     assert "sensors" not in paper and "load_encoder_step" not in paper

@@ -299,6 +299,19 @@ def check_out_file(option: str, path: Path | None) -> None:
         raise CliError(f"{option} {str(path)!r} is a folder; give a file")
 
 
+def check_out_design(option: str, path: Path | None) -> None:
+    """:func:`check_out_file`, and refuse an existing file that is not a design
+    sea-codegen wrote (:func:`sea_codegen.designfile.written_here`): a parameter or design
+    file of the user's is never replaced."""
+    from sea_codegen.designfile import BANNER, written_here
+
+    check_out_file(option, path)
+    if path is not None and path.exists() and not written_here(path):
+        raise CliError(f"{option} {str(path)!r} exists and is not a design sea-codegen wrote "
+                       f"(it does not begin with {BANNER!r}): it would be replaced; give "
+                       "another path, or remove that file first")
+
+
 def check_plot_file(path: Path | None, option: str = "--plot") -> None:
     """:func:`check_out_file`, and refuse a figure file whose extension matplotlib cannot
     write (it would fail only after all the work, with a traceback). matplotlib is

@@ -11,7 +11,7 @@ import time
 from pathlib import Path
 from typing import Any
 
-from sea_codegen.cli.inputs import check_out_file
+from sea_codegen.cli.inputs import check_out_design
 from sea_codegen.cli.options import (
     PROG,
     add_design_options,
@@ -101,7 +101,7 @@ def register(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
                    help="task band of --band-tolerance in Hz (default 0.1,10)")
     p.add_argument("--out", metavar="FILE.toml", type=Path, default=None,
                    help="write the design found (the families whose step is generated: "
-                   f"{', '.join(GENERATED)})")
+                   f"{', '.join(GENERATED)}; an existing file only if sea-codegen wrote it)")
     add_json(p)
     p.set_defaults(handler=run)
 
@@ -132,7 +132,7 @@ def run(args: argparse.Namespace) -> int:
         if args.family not in GENERATED:
             raise CliError(f"--out: the {args.family} family is analysis only (its step "
                            f"is not generated); use --family {' or '.join(GENERATED)}")
-        check_out_file("--out", args.out)
+        check_out_design("--out", args.out)
     family = FAMILIES[args.family]
     progress = progress_printer(time.perf_counter(), quiet=args.json)
     fidelity = _fidelity(args, design.Ts)

@@ -11,7 +11,7 @@ import time
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
-from sea_codegen.cli.inputs import check_out_file, check_plot_file
+from sea_codegen.cli.inputs import check_out_design, check_plot_file
 from sea_codegen.cli.options import (
     PROG,
     add_controller_options,
@@ -114,7 +114,8 @@ def register(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
                    help="also draw the search region (PNG) with the design returned marked "
                    "(the free-gains fallback's too, labelled: its law is not in the plane)")
     p.add_argument("--out", metavar="FILE.toml", type=Path, default=None,
-                   help="write the tuned design (TOML) to this file")
+                   help="write the tuned design (TOML) to this file (an existing one only if "
+                   "sea-codegen wrote it: a file of yours is never replaced)")
     add_json(p)
     p.set_defaults(handler=run)
 
@@ -132,7 +133,7 @@ def run(args: argparse.Namespace) -> int:
     ctrl, _ = controller_from_args(args, design, refuse_bic_above_k=False, retunes=True)
     design = design.with_controller(ctrl)
     check_plot_file(args.plot)
-    check_out_file("--out", args.out)
+    check_out_design("--out", args.out)
     start = time.perf_counter()
     progress = progress_printer(start, quiet=args.json)
     options = TuneOptions(passive=args.passive, tune_force_psd=args.tune_force_psd,
