@@ -18,7 +18,7 @@ import numpy as np
 import pytest
 
 from sea_codegen import designfile, load_design
-from sea_codegen.analysis.traces import BIC_COLUMNS, SEFF_COLUMNS, read_traces
+from sea_codegen.analysis.traces import BIC_COLUMNS, SEFF_COLUMNS, is_trace_log, read_traces
 from sea_codegen.cli import main
 from sea_codegen.design import Controller, Design
 from sea_codegen.numeric import baked
@@ -106,6 +106,31 @@ def test_seff_csv_has_the_documented_columns_and_the_values_the_step_read(
     read = read_traces(path)
     assert list(read) == [n for n, _ in SEFF_COLUMNS]
     assert np.array_equal(read["a_l"], col["a_l"])
+
+
+def test_csv_replaces_its_own_log_and_never_a_users_file(
+        capsys: pytest.CaptureFixture[str], tmp_path: Path) -> None:
+    """--csv over a log simulate wrote (linear or rotary) replaces it; over a rig's log or
+    any other file it is refused in one line before the run (both were overwritten)."""
+    path = tmp_path / "run.csv"
+    for _ in range(2):
+        code, _, err = run_cli(capsys, [*SEFF_ARGS, "--csv", str(path)])
+        assert code == 0, err
+    assert is_trace_log(path)
+    rotary = tmp_path / "joint.csv"
+    rotary.write_text("t [s],tau_ext [N m],theta_m [rad],theta_l [rad],omega_l [rad/s],"
+                      "u [N m],theta_m_enc [rad],alpha_l [rad/s^2],tau_ext_hat [N m]\n")
+    assert is_trace_log(rotary)
+    rig = tmp_path / "rig.csv"
+    for text in ("t [s],u [N],x_m [m],a_l [m/s^2]\n0,0,0,0\n",
+                 "t [s],f_ext [N],x_m [m],x_l [m],xdot_l [m/s]\n", "notes\n"):
+        rig.write_text(text)
+        assert not is_trace_log(rig)
+        code, _, err = run_cli(capsys, [*SEFF_ARGS, "--csv", str(rig)])
+        assert code == 2
+        assert "exists and is not a log sea-codegen simulate wrote" in single_error_line(err)
+        assert rig.read_text() == text
+    assert not is_trace_log(tmp_path / "missing.csv")
 
 
 def test_bic_csv_has_the_load_encoder_and_no_estimate(

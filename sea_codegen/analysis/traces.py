@@ -31,6 +31,7 @@ from __future__ import annotations
 
 import csv
 import math
+from collections.abc import Sequence
 from pathlib import Path
 from typing import Any
 
@@ -38,7 +39,7 @@ import numpy as np
 import numpy.typing as npt
 
 from sea_codegen.design import Design
-from sea_codegen.kinds import LINEAR, ActuatorKind
+from sea_codegen.kinds import KINDS, LINEAR, ActuatorKind
 from sea_codegen.sensors import PAPER_SENSORS, SENSORS, TANGENTIAL
 from sea_codegen.sim.run import SimResult
 
@@ -94,13 +95,31 @@ def trace_columns(res: SimResult, design: Design) -> list[tuple[str, str, Array]
             for name, unit in names]
 
 
+def _header(cols: Sequence[tuple[str, str]]) -> str:
+    """The header line of a log of the columns (name, unit), without the line end."""
+    return ",".join(f"{name} [{unit}]" for name, unit in cols)
+
+
+def is_trace_log(path: str | Path) -> bool:
+    """Whether the file at ``path`` is a log :func:`write_traces_csv` wrote: its header
+    begins with the columns every log has (``t`` to ``u``, in the names of either actuator
+    kind). A rig's log (``t, u, x_m, a_l``, ...) or any other file is not."""
+    try:
+        with Path(path).open(encoding="utf-8") as fh:
+            first = fh.readline()
+    except (OSError, UnicodeDecodeError):
+        return False
+    return any(first.startswith(_header([(k.name_of(n), u) for n, u in columns(k, False)[:6]])
+                                + ",") for k in KINDS.values())
+
+
 def write_traces_csv(path: str | Path, res: SimResult, design: Design) -> Path:
     """Write the log of ``res`` (see the module) to ``path``; return the path."""
     out = Path(path)
     cols = trace_columns(res, design)
     data = np.column_stack([v for _, _, v in cols])
     with out.open("w", encoding="utf-8", newline="") as fh:
-        fh.write(",".join(f"{name} [{unit}]" for name, unit, _ in cols) + "\n")
+        fh.write(_header([(name, unit) for name, unit, _ in cols]) + "\n")
         for row in data:
             fh.write(",".join(repr(float(v)) for v in row) + "\n")
     return out

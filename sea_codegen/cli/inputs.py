@@ -312,6 +312,19 @@ def check_out_design(option: str, path: Path | None) -> None:
                        "another path, or remove that file first")
 
 
+def check_out_log(option: str, path: Path | None) -> None:
+    """:func:`check_out_file`, and refuse an existing file that is not a log simulate wrote
+    (:func:`sea_codegen.analysis.traces.is_trace_log`): a rig's log, or any other file of
+    the user's, is never replaced by a simulated one."""
+    from sea_codegen.analysis.traces import is_trace_log
+
+    check_out_file(option, path)
+    if path is not None and path.exists() and not is_trace_log(path):
+        raise CliError(f"{option} {str(path)!r} exists and is not a log sea-codegen simulate "
+                       "wrote (its header does not begin 't [s],f_ext [N],x_m [m],...'): it "
+                       "would be replaced; give another path, or remove that file first")
+
+
 def check_plot_file(path: Path | None, option: str = "--plot") -> None:
     """:func:`check_out_file`, and refuse a figure file whose extension matplotlib cannot
     write (it would fail only after all the work, with a traceback). matplotlib is

@@ -19,7 +19,7 @@ from sea_codegen.cli.inputs import (
     EXCITE_HELP,
     INPUT_HELP,
     InputSpec,
-    check_out_file,
+    check_out_log,
     check_plot_file,
     check_run,
     excite_signal,
@@ -190,7 +190,8 @@ def register(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
                    "host's C (SEFF; needs the ARM toolchain and QEMU); every sensor set has "
                    "its generated C")
     p.add_argument("--csv", metavar="FILE.csv", type=Path, default=None,
-                   help="write the traces at the controller ticks to this CSV file")
+                   help="write the traces at the controller ticks to this CSV file (an "
+                   "existing one only if simulate wrote it: a rig's log is never replaced)")
     p.add_argument("--plot", metavar="FILE.png", type=Path, default=None,
                    help="draw the time traces and the force-displacement loop (PNG)")
     add_json(p)
@@ -356,7 +357,7 @@ def run_one(args: argparse.Namespace) -> int:
 
     design, plant, source = _one_design(args)
     run = _one_run(args, design)
-    check_out_file("--csv", args.csv)
+    check_out_log("--csv", args.csv)
     check_plot_file(args.plot)
     start = time.perf_counter()
     progress = progress_printer(start, quiet=args.json)
