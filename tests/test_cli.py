@@ -726,3 +726,29 @@ def test_gains_of_a_rotary_joint_in_its_units(capsys: pytest.CaptureFixture[str]
     p = SeaParams.from_toml(joint)
     same = seff_gains(SeaParams(**p.as_dict()), p.k, 100.0, 10.0)
     assert r["K"] == [float(v) for v in same.K]
+
+
+def test_params_without_a_drive_says_the_drives_limit_is_dropped(
+        capsys: pytest.CaptureFixture[str], tmp_path: Path) -> None:
+    """--design JOINT (its [drive]: u_max = 72.48 N m) --params SEA_ONLY (an identified
+    joint): the drive and its torque limit go with the [sea] they replace; a warning says
+    so (it was silent: tune --out then wrote a design without u_max), none with --u-max
+    or when the new actuator has a drive."""
+    joint = Path(__file__).resolve().parent.parent / "examples" / "my_joint.toml"
+    sea = tmp_path / "identified.toml"
+    p = SeaParams.from_toml(joint)
+    sea.write_text('[sea]\nkind = "rotary"\n' + "".join(
+        f"{n} = {v!r}\n" for n, v in p.named().items()))
+    base = ["simulate", "--design", str(joint), "--k-des", "k", "--P", "100", "--D", "10",
+            "--duration", "0.05"]
+    assert main([*base, "--params", str(sea)]) == 0
+    captured = capsys.readouterr()
+    assert ("warning: --params replaces the design's [sea] and its [drive]: the drive's limit "
+            "u_max = 72.48 N m is dropped with it (no force limit now); give --u-max 72.48 "
+            "to keep it") in captured.err
+    assert "at the limit" not in captured.out
+    for quiet in ([*base, "--params", str(sea), "--u-max", "72.48"],
+                  [*base, "--params", str(joint)]):
+        assert main(quiet) == 0
+        captured = capsys.readouterr()
+        assert "[drive]" not in captured.err and "at the limit u_max = 72.48 N m" in captured.out

@@ -155,7 +155,8 @@ def design_from_args(args: argparse.Namespace) -> Design:
     if args.design is not None:
         design = load_design(args.design)
         if params_spec is not None:
-            design = _with_actuator(design, SeaParams.load(params_spec))
+            design = _with_actuator(design, SeaParams.load(params_spec),
+                                    getattr(args, "u_max", None) is not None)
     else:
         if params_spec is None:
             params_spec = args.params_default
@@ -360,14 +361,21 @@ K_DES_RATIO = 100.0
 """An absolute --k-des more than this factor away from the spring's k gets a warning."""
 
 
-def _with_actuator(design: Design, sea: SeaParams) -> Design:
+def _with_actuator(design: Design, sea: SeaParams, u_max_given: bool = False) -> Design:
     """``design`` with the ``--params`` actuator; its controller keeps its values, so a
     u_max above a new drive's limit is refused (:class:`~sea_codegen.design.Design`), and
-    one that was the old drive's own limit gives way to the new drive's."""
+    one that was the old drive's own limit gives way to the new drive's; an actuator
+    without a drive drops that limit, with a warning (unless ``u_max_given``: --u-max)."""
     c = design.controller
     old = design.sea.drive
     if c is not None and old is not None and c.u_max == old.u_max:
         design = design.with_controller(dataclasses.replace(c, u_max=math.inf))
+    if old is not None and sea.drive is None and math.isfinite(old.u_max) and (
+            c is None or c.u_max == old.u_max) and not u_max_given:
+        u = design.sea.kind
+        warn(f"--params replaces the design's [sea] and its [drive]: the drive's limit u_max "
+             f"= {old.u_max:g} {u.force} is dropped with it (no force limit now); give "
+             f"--u-max {old.u_max:g} to keep it")
     return design.replace(sea=sea)
 
 
