@@ -104,6 +104,19 @@ def test_refusal_in_text_is_one_error_line(monkeypatch: pytest.MonkeyPatch,
     assert captured.err == "sea-codegen: error: stable, but not passive: lower k_des\n"
 
 
+def test_the_report_begins_with_the_bench_it_tuned_for(
+        capsys: pytest.CaptureFixture[str]) -> None:
+    """A declared delay: the report's first line says the step predicts over it (as
+    robustness and passive-limit do; docs/hardware.md said tune's did, and it did not say
+    the delay at all); the ideal actuator's report begins with P, D as before."""
+    assert main(["tune", "--params", "simulation", "--k-des", "k", "--delay", "0.25Ts"]) == 0
+    lines = capsys.readouterr().out.splitlines()
+    assert lines[0] == "actuator: a delay of 0.25 ms the step predicts over"
+    assert lines[1].startswith("P = ")
+    assert main(["tune", "--params", "simulation", "--k-des", "k"]) == 0
+    assert capsys.readouterr().out.startswith("P = ")
+
+
 def test_the_command_does_not_change_its_arguments(monkeypatch: pytest.MonkeyPatch) -> None:
     """`tune`'s handler reads its Namespace and writes nothing into it (issue 25): the
     --band-tolerance default is a value passed on to the one library call, and the

@@ -195,6 +195,7 @@ def _report(args: argparse.Namespace, result: TuneResult, tolerance_given: bool)
     c = result.design.require_controller()
     budget = _budget(result.design) if result.passive else None
     u = c.actuator
+    _print_bench(result.design)
     print(f"P = {result.P:.6g} {u.stiffness}, D = {result.D:.6g} {u.damping} for {c.law}, "
           f"k_des = {result.k_des:g} {u.stiffness}"
           + ("" if c.b_des is None else f", b_des = {c.b_des:g} {u.damping}")
@@ -238,6 +239,18 @@ def _report(args: argparse.Namespace, result: TuneResult, tolerance_given: bool)
     return 0
 
 
+def _print_bench(design: Design) -> None:
+    """The line ``actuator: a delay of 0.3 ms the step predicts over`` of a design whose
+    bench is not the ideal actuator (none for it), as robustness and passive-limit begin:
+    the tuning is for that bench (docs/hardware.md)."""
+    from sea_codegen.analysis.tuning.outcome import bench_clause
+
+    c = design.require_controller()
+    bench = bench_clause(design.hardware, c.is_seff)
+    if bench:
+        print(f"actuator: {bench}")
+
+
 def _report_fallback(args: argparse.Namespace, result: TuneResult, found: Fallback) -> int:
     """Print (and with --out write) the free-gains design, or the refusal; the exit code."""
     from sea_codegen.analysis.tuning.fallback import CHECK_DRAWS, FAMILY
@@ -269,6 +282,7 @@ def _report_fallback(args: argparse.Namespace, result: TuneResult, found: Fallba
     if args.json:
         print(json.dumps(found.as_json_dict() | {"load_damping": _budget_json(budget)}))
         return 0
+    _print_bench(best)
     print(f"P = {P:.6g} {u.stiffness}, D = {D:.6g} {u.damping}, force_gain = "
           f"{cand.force_factor:.4g}, velocity_gain = {cand.velocity_offset:.4g} {u.damping} "
           f"for seff-spring, k_des = {c.k_des:g} {u.stiffness} (motor mode "
