@@ -395,6 +395,27 @@ def test_cli_reproduce_rejects_a_file_as_out(tmp_path: Path,
     assert len(err) == 1 and err[0].startswith("sea-codegen: error: --out")
 
 
+def test_cli_reproduce_never_replaces_a_users_table(tmp_path: Path,
+                                                   capsys: pytest.CaptureFixture[str]) -> None:
+    """--out DIR holding notes named table2.md (or a table2.json of another's) is refused in
+    one line before the run, the file as it was (it was overwritten silently); the files a
+    reproduction wrote are replaced."""
+    from sea_codegen.analysis import reproduce
+
+    (tmp_path / "table2.md").write_text(reproduce.TITLE + "\n\n| case |\n")
+    (tmp_path / "table2.json").write_text('{"rows": []}\n')
+    assert reproduce.foreign_files(tmp_path) == []
+    for name, text in (("table2.md", "my notes\n"), ("table2.json", '{"mine": 1}\n')):
+        keep = (tmp_path / name).read_text()
+        (tmp_path / name).write_text(text)
+        assert reproduce.foreign_files(tmp_path) == [tmp_path / name]
+        assert main(["reproduce", "--out", str(tmp_path)]) == 2
+        err = capsys.readouterr().err.strip().splitlines()
+        assert len(err) == 1 and f"holds {name}, which reproduce did not write" in err[0]
+        assert (tmp_path / name).read_text() == text
+        (tmp_path / name).write_text(keep)
+
+
 def test_cli_reproduce_help_has_units_and_an_example(
         capsys: pytest.CaptureFixture[str]) -> None:
     assert main(["reproduce", "--help"]) == 0

@@ -40,7 +40,7 @@ def table2_markdown(rows: Sequence[Table2Row], backend: str = "c") -> str:
     u = params.kind
     paper = paper_table2() if is_preset else {}
     lines = [
-        "# Table 2 reproduced (simulation, Sec. 6)",
+        TITLE,
         "",
         f"{actuator[0].upper()}{actuator[1:]}.",
         "",
@@ -70,6 +70,31 @@ def table2_markdown(rows: Sequence[Table2Row], backend: str = "c") -> str:
              for r in rows if not r.tuned]
     lines += ["", *notes] if notes else []
     return "\n".join(lines) + "\n"
+
+
+TITLE = "# Table 2 reproduced (simulation, Sec. 6)"
+"""The first line of ``table2.md``."""
+BEGINS = {"table2.md": TITLE, "table2.json": '{"rows": '}
+"""How the text files :func:`write_reproduction` writes begin (the figures are PNG)."""
+
+
+def foreign_files(out_dir: Path) -> list[Path]:
+    """The files in ``out_dir`` that :func:`write_reproduction` would replace but did not
+    write: a ``table2.md`` or ``table2.json`` that does not begin as its own do
+    (:data:`BEGINS`). A user's notes of that name are not overwritten by the caller."""
+    foreign = []
+    for name, start in BEGINS.items():
+        path = out_dir / name
+        if not path.exists():
+            continue
+        try:
+            with path.open(encoding="utf-8") as fh:
+                ours = fh.read(len(start)) == start
+        except (OSError, UnicodeDecodeError):
+            ours = False
+        if not ours:
+            foreign.append(path)
+    return foreign
 
 
 def write_reproduction(out_dir: Path, seed: int = 0, design: Design | None = None,

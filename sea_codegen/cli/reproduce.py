@@ -17,6 +17,7 @@ from sea_codegen.cli.options import (
     write_and_report,
 )
 from sea_codegen.cli.types import parse_jobs
+from sea_codegen.errors import CliError
 
 EPILOG = f"""\
 Runs Table 2 as 'simulate --table2' for the design's actuator, estimator and Ts (default:
@@ -54,9 +55,13 @@ def register(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
 
 def run(args: argparse.Namespace) -> int:
     """Run Table 2 and write the files."""
-    from sea_codegen.analysis.reproduce import write_reproduction
+    from sea_codegen.analysis.reproduce import foreign_files, write_reproduction
 
     design = design_from_args(args)
+    foreign = foreign_files(args.out) if args.out.is_dir() else []
+    if foreign:
+        raise CliError(f"--out {str(args.out)!r} holds {foreign[0].name}, which reproduce did "
+                       "not write and would replace: move it, or give another folder")
     return write_and_report(
         args.out, lambda progress: write_reproduction(args.out, seed=args.seed, design=design,
                                                       progress=progress, jobs=args.jobs))
