@@ -167,6 +167,11 @@ def test_robustness_command_finds_and_writes_a_design(tmp_path: Path,
                  "paper", "--resolution", "1%", "--json", "--out", str(out)]) == 0
     data = json.loads(capsys.readouterr().out)
     assert 0.01 <= data["delta"] < 0.05 and data["margin"] >= 0
+    # the file states the worst margin found, the dense check's when it is lower (here
+    # 2.331 against the search grid's 2.333 N s/m; a knee joint's 0.1734 against 0.2305,
+    # which impedance --uncertainty confirmed at a corner)
+    assert data["checked_margin"] < data["margin"]
+    assert f"worst-case margin {data['checked_margin']:.4g} N s/m" in out.read_text()
     d = load_design(out)
     c = d.require_controller()
     assert c.k_des == pytest.approx(KD) and c.P == pytest.approx(data["P"])

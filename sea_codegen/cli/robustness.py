@@ -142,9 +142,11 @@ def run(args: argparse.Namespace) -> int:
     out = res.as_json_dict(design.sea)
     found = res.design(design)
     if args.out is not None and found is not None and res.result is not None:
+        margins = [res.result.score.margin] + (
+            [] if res.checked is None else [res.checked.margin])
         write_design(found, args.out, args, f"family {args.family}: largest uncertainty "
                      f"±{100 * res.delta:g} %, worst-case margin "
-                     f"{res.result.score.margin:.4g} {u.damping}")
+                     f"{min(margins):.4g} {u.damping}")
     if args.json:
         print(json.dumps(out))
         return 0 if res.result is not None else 2
@@ -181,9 +183,9 @@ def _print_text(out: dict[str, Any], args: argparse.Namespace, k: float, free_ga
              u.words(f", f_ext gain x{out['force_factor']:.3g}, xdot_l gain "
                      f"{out['velocity_offset']:+.4g} {u.damping}")))
     where = ("without model error" if delta == 0 else
-             f"over the corners {'only' if args.draws == 0 else f'and {args.draws} draws'}, "
-             f"{out['checked_margin']:.4g} {u.damping} at "
-             "200 fresh draws")
+             f"over the corners {'only' if args.draws == 0 else f'and {args.draws} draws'} "
+             f"on the search's grids, {out['checked_margin']:.4g} {u.damping} on dense "
+             "grids at the corners and 200 fresh draws")
     print(f"worst-case margin min Re I = {out['margin']:.4g} {u.damping} {where}; "
           f"stiffness error {100 * out['stiffness_error']:.3g} %, largest spectral radius "
           f"{out['rho_max']:.5f}"
