@@ -370,6 +370,14 @@ def test_report_mentions_warnings_only_when_there_are_some() -> None:
     assert last == "(output-error fit of model (1) in 1.0 s; ± = 1.96 std err)"
     r["warnings"] = ["a_l is clipped"]
     assert format_report(r).splitlines()[-1].endswith("std err; 1 warning on stderr)")
+    # --out: the tables the file holds (it said "[sea] and [hardware]" of a [sea]-only file)
+    r["out"] = "id.toml"
+    (wrote,) = [line for line in format_report(r, written=("sea",)).splitlines()
+                if line.startswith("wrote:")]
+    assert wrote == ("wrote:    id.toml (--params id.toml for tune, gains, simulate, generate: "
+                     "its [sea]; no [hardware]: the fitted bench is the ideal actuator)")
+    assert "its [sea] and [hardware]" in format_report(
+        r, written=("sea", "sampling", "hardware"))
 
 
 def test_out_never_replaces_a_design(capsys: pytest.CaptureFixture[str], tmp_path: Path

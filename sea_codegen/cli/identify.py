@@ -8,6 +8,7 @@ import json
 import math
 import sys
 import time
+import tomllib
 from pathlib import Path
 from typing import Any
 
@@ -192,13 +193,16 @@ def run(args: argparse.Namespace) -> int:
     if args.json:
         print(json.dumps(report))
     else:
-        print(format_report(report, time.perf_counter() - start))
+        print(format_report(report, time.perf_counter() - start,
+                            written=tuple(tomllib.loads(result.to_toml()))))
     return 0
 
 
-def format_report(r: dict[str, Any], seconds: float | None = None) -> str:
+def format_report(r: dict[str, Any], seconds: float | None = None,
+                  written: tuple[str, ...] = ("sea", "sampling", "hardware")) -> str:
     """The text ``identify`` prints (``r`` is its ``--json`` object), in the units of the
-    actuator's kind (``r["kind"]``, linear without)."""
+    actuator's kind (``r["kind"]``, linear without); ``written``: the tables of the
+    ``--out`` file (``[sea]`` alone for an ideal bench)."""
     k = kind_named(r.get("kind", "linear"))
     nm = k.name_of
     fit = r["fit"]
@@ -244,9 +248,14 @@ def format_report(r: dict[str, Any], seconds: float | None = None) -> str:
     lines.append(f"nuisance: {nuisance} (fitted along: constant motor {k.force_word} "
                  f"[{k.force}], offsets)")
     if r["out"] is not None:
-        lines.append(f"wrote:    {r['out']} (--design {r['out']} for tune, simulate, "
-                     f"robustness, generate: its [sea] and [hardware]; --params reads [sea] "
-                     "only)")
+        if "hardware" in written:
+            lines.append(f"wrote:    {r['out']} (--design {r['out']} for tune, simulate, "
+                         f"robustness, generate: its [sea] and [hardware]; --params reads "
+                         "[sea] only)")
+        else:  # an ideal bench: [sea] alone
+            lines.append(f"wrote:    {r['out']} (--params {r['out']} for tune, gains, "
+                         "simulate, generate: its [sea]; no [hardware]: the fitted bench is "
+                         "the ideal actuator)")
     if r["plot"] is not None:
         lines.append(f"figure:   {r['plot']}")
     done = "" if seconds is None else f" in {seconds:.1f} s"
