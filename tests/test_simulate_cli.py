@@ -305,7 +305,6 @@ def test_plot_writes_a_png(capsys: pytest.CaptureFixture[str], tmp_path: Path) -
 @pytest.mark.parametrize(("argv", "words"), [
     (["--law", "seff-spring", "--k-des", "k", "--P=-1e9", "--D", "60"], "unstable"),
     (["--law", "bic-af", "--k-des", "k", "--P=-1e9", "--D", "60"], "unstable"),
-    (["--law", "bic", "--k-des", "2k", "--P", "4000", "--D", "60"], "passive"),
     (["--law", "seff-voigt", "--k-des", "k", "--P", "4000", "--D", "60"], "--b-des"),
     (["--law", "seff-spring", "--k-des", "k", "--b-des", "Bl", "--P", "4000", "--D", "60"],
      "pure spring"),
@@ -316,7 +315,7 @@ def test_plot_writes_a_png(capsys: pytest.CaptureFixture[str], tmp_path: Path) -
     (["--law", "seff-spring", "--k-des", "k", "--jobs", "2"], "--jobs sets the worker"),
     (["--table2", "--jobs", "0"], "must be >= 1"),
     (["--table2", "--jobs", "two"], "is not an integer"),
-], ids=["seff-unstable", "bic-af-unstable", "bic-above-k", "voigt-no-b", "spring-with-b",
+], ids=["seff-unstable", "bic-af-unstable", "voigt-no-b", "spring-with-b",
         "P-without-D", "no-controller", "no-k-des", "table2-and-one-design",
         "jobs-without-table2", "jobs-zero", "jobs-not-a-number"])
 def test_bad_designs_are_refused(capsys: pytest.CaptureFixture[str], argv: list[str],
@@ -325,6 +324,31 @@ def test_bad_designs_are_refused(capsys: pytest.CaptureFixture[str], argv: list[
     assert code == 2
     assert out == ""
     assert words in single_error_line(err)
+
+
+BIC_125K = ("--law", "bic", "--k-des", "1.25k", "--P", "21695.313798025243", "--D",
+            "854.1890954387477")  # passive-limit's tuning of BIC at 1.25k (min Re I 1.82)
+
+
+def test_bic_above_k_runs_with_a_warning_where_the_loop_is_passive(
+        capsys: pytest.CaptureFixture[str]) -> None:
+    """BIC above k: passive only through the load's damping (Sec. 3.1), which the loop's
+    analysis weighs: passive-limit finds it passive up to 1.25k on the simulation preset and
+    tune --law bic writes such designs, so simulate and impedance take them with a warning
+    (they refused any BIC above k as "active", a design tune had just written among them);
+    an unstable one is still refused as unstable."""
+    warning = ("sea-codegen: warning: BIC at k_des = 4822.5 N/m > k = 3858 N/m: above the "
+               "physical spring its port is passive only through the load's damping B_l")
+    code, out, err = run_cli(capsys, ["simulate", *BIC_125K, *FAST])
+    assert code == 0, err
+    assert err.startswith(warning) and "run:      stable" in out
+    code, out, err = run_cli(capsys, ["impedance", "--params", "simulation", *BIC_125K])
+    assert code == 0, err
+    assert err.startswith(warning) and "passive without model error" in out
+    code, out, err = run_cli(capsys, ["simulate", "--law", "bic", "--k-des", "2k", "--P",
+                                      "4000", "--D", "60", *FAST])
+    assert code == 2 and err.splitlines()[-1].startswith("sea-codegen: error: the loop of bic")
+    assert "is unstable" in err
 
 
 def test_bad_design_file_is_refused(capsys: pytest.CaptureFixture[str], tmp_path: Path

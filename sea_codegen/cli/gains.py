@@ -94,7 +94,7 @@ def run(args: argparse.Namespace) -> int:
     from sea_codegen.numeric.gains import seff_gains
 
     design = design_from_args(args)
-    c, _ = controller_from_args(args, design, refuse_bic_above_k=False)
+    c, _ = controller_from_args(args, design, note_bic_above_k=False)
     if not c.is_seff:
         raise CliError(f"the design's law is {c.law}: gains prints SEFF gains (law "
                        "seff-spring or seff-voigt)")

@@ -451,7 +451,7 @@ def _tuning_fields(args: argparse.Namespace, c: Controller | None,
 
 
 def controller_from_args(args: argparse.Namespace, design: Design,
-                         refuse_bic_above_k: bool = True, usage: str = "",
+                         note_bic_above_k: bool = True, usage: str = "",
                          retunes: bool = False) -> tuple[Controller, str | None]:
     """The controller ``--law``, ``--k-des``, ``--b-des``, ``--P``, ``--D``, ``--u-max`` and
     ``--bic-law`` (those the command has, :func:`add_controller_options`) make of the
@@ -463,15 +463,16 @@ def controller_from_args(args: argparse.Namespace, design: Design,
 
     Without ``--law`` the design's law is kept; without either, ``--k-des`` means SEFF:
     ``seff-voigt`` with ``--b-des``, else ``seff-spring``. ``b_des`` of the file is kept
-    unless ``--b-des`` replaces it or the law is ``seff-spring``.
+    unless ``--b-des`` replaces it or the law is ``seff-spring``. With ``note_bic_above_k``
+    BIC above k gets a warning: its port is passive there only through the load's damping
+    (Sec. 3.1), which the loop's own analysis (impedance, passive-limit, tune) weighs.
 
     Raises
     ------
     CliError
         Without a law or k_des; for seff-voigt without b_des, seff-spring with one, one of
-        P, D without the other (``--P`` without ``--D``), or (``refuse_bic_above_k``) BIC
-        above k (not passive, Sec. 3.1); for a new target with the design's free gains.
-        ``usage`` is appended to the first message.
+        P, D without the other (``--P`` without ``--D``); for a new target with the
+        design's free gains. ``usage`` is appended to the first message.
     """
     from sea_codegen.design import Controller
 
@@ -508,12 +509,12 @@ def controller_from_args(args: argparse.Namespace, design: Design,
     if law.b_des == "required" and b_des is None:
         raise CliError(f"--law {law} needs --b-des (the desired damping in {u.damping}, "
                        f"or a multiple of {u.name_of('B_l')} like 2Bl)")
-    if refuse_bic_above_k and law is BIC and k_des > sea.k:
-        raise CliError(f"BIC cannot render k_des = {k_des:g} {u.stiffness} > k = "
-                       f"{sea.k:g} {u.stiffness} "
-                       "passively: above the physical spring its port is active (Sec. 3.1; "
-                       "Table 2 runs BIC only for k_des <= k); use --law bic-af or "
-                       "seff-spring, or k_des <= k")
+    if note_bic_above_k and law is BIC and k_des > sea.k:
+        warn(f"BIC at k_des = {k_des:g} {u.stiffness} > k = {sea.k:g} {u.stiffness}: above "
+             "the physical spring its port is passive only through the load's damping "
+             f"{u.name_of('B_l')} (Sec. 3.1: active without it; Table 2 runs BIC only for "
+             f"k_des <= k); `{PROG} impedance` gives its Re I, `{PROG} passive-limit` the "
+             "largest k_des it renders passively")
     tuning, source = _tuning_fields(args, c, (law, k_des, b_des), retunes)
     fields: dict[str, Any] = {"law": law, "k_des": k_des, "b_des": b_des, **tuning}
     if getattr(args, "bic_law", None) is not None:

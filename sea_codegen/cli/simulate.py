@@ -286,7 +286,7 @@ def run_table2(args: argparse.Namespace, compare: bool = False) -> int:
     cases = None
     if compare:
         ctrl, _ = controller_from_args(_compare_args(args, design), design,
-                                       refuse_bic_above_k=False, retunes=True)
+                                       note_bic_above_k=False, retunes=True)
         design = design.with_controller(ctrl)
         cases = design_cases(design)
     start = time.perf_counter()

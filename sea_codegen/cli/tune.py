@@ -130,7 +130,7 @@ def run(args: argparse.Namespace) -> int:
     tolerance_given = args.band_tolerance is not None
     tolerance = ROBUST_BAND_TOLERANCE if args.band_tolerance is None else args.band_tolerance
     design = design_from_args(args)
-    ctrl, _ = controller_from_args(args, design, refuse_bic_above_k=False, retunes=True)
+    ctrl, _ = controller_from_args(args, design, note_bic_above_k=False, retunes=True)
     design = design.with_controller(ctrl)
     check_plot_file(args.plot)
     check_out_design("--out", args.out)
