@@ -238,6 +238,21 @@ def test_text_output_names_the_design_and_the_errors(capsys: pytest.CaptureFixtu
     assert out.count(" %") == 3
 
 
+def test_the_design_line_names_both_files_when_params_replaces_the_sea(
+        capsys: pytest.CaptureFixture[str], tmp_path: Path) -> None:
+    """--design D --params P: the report's design line names D and the [sea] of P (it
+    named P alone, as if P were the design the controller came from)."""
+    design = designfile.save(Design(SIM, Controller("seff-spring", 2 * SIM.k, P=P10, D=D10)),
+                             tmp_path / "d.toml")
+    sea = designfile.save(Design(SIM), tmp_path / "p.toml")
+    code, out, err = run_cli(capsys, ["simulate", "--design", str(design), "--params",
+                                      str(sea), *FAST])
+    assert code == 0, err
+    assert out.splitlines()[0].endswith(f"[{design}, [sea] of {sea}]")
+    code, out, err = run_cli(capsys, ["simulate", "--design", str(design), *FAST])
+    assert out.splitlines()[0].endswith(f"[{design}]")
+
+
 def test_default_tuning_is_tuned_design(capsys: pytest.CaptureFixture[str],
                                         monkeypatch: pytest.MonkeyPatch) -> None:
     import sea_codegen.analysis.tuning as tuning

@@ -246,7 +246,10 @@ def warn(message: str) -> None:
 
 
 def params_label(args: argparse.Namespace) -> str:
-    """Where the actuator came from (preset name or file), for headers."""
+    """Where the design came from (preset name or file; with ``--design`` and ``--params``
+    both: ``"DESIGN, [sea] of PARAMS"``), for headers."""
+    if args.params is not None and args.design is not None:
+        return f"{args.design}, [sea] of {args.params}"
     if args.params is not None:
         return str(args.params)
     if args.design is not None:
