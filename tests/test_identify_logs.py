@@ -244,6 +244,9 @@ def test_encoder_in_mm(tmp_path: Path, base: dict[str, Array]) -> None:
     message = refused(variant(tmp_path, base, mm, units={"x_m_enc": ""}), "a_l reads 0.001",
                       "check the units", fit=True)
     assert "x_m in mm gives 0.001" in message
+    # and the other cause seen (a knee joint under SEFF at 2k with a coarse load encoder:
+    # 2.42 at one seed, 1.64 at another, 1.006 with a fine encoder)
+    assert "a stiff closed loop that feeds back noisy sensors biases this ratio" in message
 
 
 def test_accelerometer_in_g(tmp_path: Path, base: dict[str, Array]) -> None:

@@ -235,7 +235,10 @@ def _check_units(sp: Spectra, good: npt.NDArray[np.bool_]) -> None:
             f"a_l reads {c:.3g} x the load acceleration x_m implies (the load equation of (1) "
             f"fitted to a_l/x_m over {sp.f[good][0]:.3g}-{sp.f[good][-1]:.3g} Hz; expected "
             "1): check the units of x_m [m] and a_l [m/s^2] (x_m in mm gives 0.001, a_l in g "
-            "about 0.1) and that a_l is the load's accelerometer")
+            "about 0.1) and that a_l is the load's accelerometer; with the units right, a "
+            "stiff closed loop that feeds back noisy sensors biases this ratio too (up to "
+            "2.4 seen): log the experiment under the recipe's gentle loop "
+            "(docs/identification.md)")
 
 
 def initial_guess(sp: Spectra, Ts: float, good: npt.NDArray[np.bool_]) -> Array:
