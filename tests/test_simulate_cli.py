@@ -123,7 +123,7 @@ def test_csv_replaces_its_own_log_and_never_a_users_file(
     assert is_trace_log(rotary)
     rig = tmp_path / "rig.csv"
     for text in ("t [s],u [N],x_m [m],a_l [m/s^2]\n0,0,0,0\n",
-                 "t [s],f_ext [N],x_m [m],x_l [m],xdot_l [m/s]\n", "notes\n"):
+                 "t [s],f_ext [N],x_m [m],x_l [m],xdot_l [m/s],a_l [m/s^2]\n", "notes\n"):
         rig.write_text(text)
         assert not is_trace_log(rig)
         code, _, err = run_cli(capsys, [*SEFF_ARGS, "--csv", str(rig)])
