@@ -579,7 +579,16 @@ def test_plant_option_runs_the_controller_on_another_actuator(
     own = simulate(d, Scenario(duration=0.5))
     assert out["u_rms"] != float(np.sqrt(np.mean(own.u ** 2)))
     assert main([*args, "--plant", str(f)]) == 0
-    assert "plant:    M_m = 1.9, B_m = 2.2, M_l = 0.6" in capsys.readouterr().out
+    captured = capsys.readouterr()
+    assert "plant:    M_m = 1.9, B_m = 2.2, M_l = 0.6" in captured.out
+    assert "warning" not in captured.err
+    # an identified bench's file (its [hardware]): the delay is not the plant's, and it
+    # says so (it was dropped silently; the run's bench is the design's)
+    bench = tmp_path / "bench.toml"
+    bench.write_text(f.read_text() + "\n[hardware]\ndelay = 0.0006\n")
+    assert main([*args, "--plant", str(bench)]) == 0
+    assert (f"warning: --plant {bench} reads its [sea] only: its [hardware] is not taken"
+            in capsys.readouterr().err)
     assert main(["simulate", "--table2", "--plant", str(f)]) == 2
     assert "--plant: option(s) of a one-design run" in capsys.readouterr().err
     unstable = tmp_path / "far.toml"

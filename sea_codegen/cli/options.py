@@ -151,7 +151,7 @@ def design_from_args(args: argparse.Namespace) -> Design:
 
     params_spec = args.params if args.params is not None else None
     if params_spec is not None:
-        _warn_sea_only(params_spec)
+        warn_sea_only(params_spec)
     if args.design is not None:
         design = load_design(args.design)
         if params_spec is not None:
@@ -176,9 +176,9 @@ def design_from_args(args: argparse.Namespace) -> Design:
     return design
 
 
-def _warn_sea_only(spec: str) -> None:
-    """Warn when a ``--params`` file holds a ``[hardware]`` table (``identify --out``
-    writes one): ``--params`` takes the ``[sea]`` table alone."""
+def warn_sea_only(spec: str, option: str = "--params") -> None:
+    """Warn when a ``--params`` (or ``--plant``: ``option``) file holds a ``[hardware]``
+    table (``identify --out`` writes one): the option takes the ``[sea]`` table alone."""
     import tomllib
 
     path = Path(spec)
@@ -188,7 +188,11 @@ def _warn_sea_only(spec: str) -> None:
         tables = tomllib.loads(path.read_text(encoding="utf-8"))
     except (OSError, UnicodeDecodeError, tomllib.TOMLDecodeError):
         return  # (SeaParams.load says what is wrong with it)
-    if "hardware" in tables:
+    if "hardware" in tables and option == "--plant":
+        warn(f"--plant {spec} reads its [sea] only: its [hardware] is not taken (the run's "
+             "bench is the design's: its delay, force loop and friction, or --delay, "
+             "--force-bandwidth)")
+    elif "hardware" in tables:
         warn(f"--params {spec} reads its [sea] only: its [hardware] is not taken (the "
              f"bench's delay, force loop, friction); --design {spec} takes it")
 

@@ -43,6 +43,7 @@ from sea_codegen.cli.options import (
     design_from_args,
     params_label,
     progress_printer,
+    warn_sea_only,
 )
 from sea_codegen.cli.simreport import (
     format_report,
@@ -414,6 +415,8 @@ def _one_design(args: argparse.Namespace) -> tuple[Design, SeaParams | None, str
     from sea_codegen.params import SeaParams
 
     design = design_from_args(args)
+    if args.plant is not None:
+        warn_sea_only(args.plant, "--plant")
     plant = None if args.plant is None else SeaParams.load(args.plant)
     if plant is not None:
         if plant.kind != design.sea.kind:
