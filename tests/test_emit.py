@@ -12,6 +12,7 @@ import shutil
 import subprocess
 from pathlib import Path
 
+import numpy as np
 import pytest
 
 from sea_codegen.codegen import emit
@@ -216,7 +217,15 @@ def test_a_declared_delay_is_in_the_step_and_its_header(delay: float, tmp_path: 
                     hardware=Hardware(delay=delay, force_bandwidth=800.0, coulomb_m=0.3))
     emit.write_generated(tmp_path, emit.step_designs(design), design=design)
     h = (tmp_path / "seff_spring_f32_api.h").read_text(encoding="utf-8")
-    assert f"#define SEFF_SPRING_F32_DELAY_S {delay!r} /* [s]" in h
+    # a float literal in the float32 header (a double one would promote the firmware's
+    # float arithmetic that uses the macro), a double in the double one
+    assert f"#define SEFF_SPRING_F32_DELAY_S {np.float32(delay)!s}f /* [s]" in h
+    h64 = (tmp_path / "seff_spring_api.h").read_text(encoding="utf-8")
+    assert f"#define SEFF_SPRING_DELAY_S {delay!r} /* [s]" in h64
+    for f32 in sorted(tmp_path.glob("*_f32*.h")):  # no macro of a float32 header a double
+        doubles = re.findall(r"^#define \w+ \(?(-?[0-9.]+(?:e[-+]?[0-9]+)?)(?![0-9.ef])",
+                             f32.read_text(encoding="utf-8"), flags=re.M)
+        assert [d for d in doubles if any(c in d for c in ".e")] == [], f32.name
     assert ("next sample (the PWM's preload register" in h) == (delay == 1e-3)
     assert "Not modelled by this step: a 800 Hz force loop, Coulomb friction" in h
     c = (tmp_path / "seff_spring_f32_api.c").read_text(encoding="utf-8")

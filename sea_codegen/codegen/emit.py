@@ -399,7 +399,7 @@ def render(design: StepDesign | BicDesign, source: str | None = None,
                 **supervision_fields(design, name, variant),
                 **_design_fields(design, variant),
             }
-            notes = timing_notes(design, name, hardware)
+            notes = timing_notes(design, name, hardware, variant.real)
             if notes:
                 fields["supervision_macros"] += "\n" + notes
             files[f"{name}_api.h"] = _template(f"{template}.h.in").substitute(fields)
@@ -408,11 +408,14 @@ def render(design: StepDesign | BicDesign, source: str | None = None,
 
 
 def timing_notes(design: StepDesign | BicDesign, prefix: str,
-                 hardware: Hardware | None = None) -> str:
+                 hardware: Hardware | None = None, real: str = "double") -> str:
     """The header's lines on the actuator the step assumes ("" for the paper's step on an
     ideal actuator, whose header is unchanged): a delay-aware SEFF step's
     ``<PREFIX>_DELAY_S`` and its timing contract (docs/embedding.md "Timing"); the
-    ``hardware`` the step does not model (a force loop, friction; a BIC step's delay)."""
+    ``hardware`` the step does not model (a force loop, friction; a BIC step's delay).
+    ``real`` is the C type of the variant: the delay's literal is one of it (a ``float``
+    header's macros hold no double literal, which would promote the firmware's float32
+    arithmetic that uses them to double)."""
     up, lines = prefix.upper(), []
     delayed = isinstance(design, StepDesign) and design.split is not None
     if isinstance(design, StepDesign) and delayed:
@@ -426,7 +429,8 @@ def timing_notes(design: StepDesign | BicDesign, prefix: str,
                     if design.full_tick else "Write *u so that it takes effect that long "
                     "after the sample, the same every tick."))
         lines += _comment(text)
-        lines.append(f"#define {up}_DELAY_S {design.delay!r} /* [s] from the sample to the "
+        lines.append(f"#define {up}_DELAY_S {identity.lit(design.delay, real)} /* [s] from the "
+                     "sample to the "
                      "force acting */")
     if hardware is not None:
         missing = [] if delayed or hardware.delay == 0.0 else [
