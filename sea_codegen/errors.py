@@ -18,6 +18,7 @@ class                  raised when
 ``BuildError``         the generated C cannot be compiled or loaded
 ``EmulatorError``      the firmware cannot be built or does not run to completion
 ``ReportError``        the derivations cannot be read or the HTML report not written
+``OverwriteError``     an output would replace a file the writer did not write (a user's)
 ``CliError``           a command line that cannot be run
 ``NumericalError``     a computation on accepted inputs fails numerically (non-finite
                        matrices, a singular system): the inputs are extreme together
@@ -70,6 +71,11 @@ class EmulatorError(SeaCodegenError, RuntimeError):
 
 class ReportError(SeaCodegenError):
     """The derivations folder cannot be read or the report cannot be written."""
+
+
+class OverwriteError(SeaCodegenError, FileExistsError):
+    """An output would replace a file its writer did not write (a file of the user's of
+    that name); nothing is written. The message names the file."""
 
 
 class CliError(SeaCodegenError):

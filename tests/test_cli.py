@@ -651,17 +651,19 @@ def test_generate_writes_files(
     assert "old */" not in (tmp_path / "bic.c").read_text()
 
 
-@pytest.mark.parametrize("name", ["sea_design.h", "bic.c", "seff_spring_f32_api.h"])
+@pytest.mark.parametrize("name", ["bic.c", "seff_spring_f32_api.h"])
 def test_generate_never_replaces_a_users_file(
     name: str, tmp_path: Path, capsys: pytest.CaptureFixture[str]
 ) -> None:
-    """A hand-written file of a name generate writes (sea_design.h, a step's file) is
-    refused in one line before anything is written (it was overwritten silently)."""
+    """A hand-written file of a name generate writes (a step's file; sea_design.h:
+    test_emit) is refused in one line before anything is written (it was overwritten
+    silently)."""
     mine = tmp_path / name
     mine.write_text("/* my own */\n")
     assert main(["generate", "--out", str(tmp_path)]) == 2
-    err = capsys.readouterr().err.strip()
-    assert len(err.splitlines()) == 1 and f"holds {name}, which generate did not write" in err
+    err = capsys.readouterr().err.strip().splitlines()  # the progress, then one line
+    assert [line for line in err if not line.startswith("[")] == err[-1:]
+    assert f"{name} exists and was not written by sea-codegen generate" in err[-1]
     assert mine.read_text() == "/* my own */\n"
     assert [p.name for p in tmp_path.iterdir()] == [name]
 
