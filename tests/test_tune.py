@@ -80,6 +80,22 @@ def test_cli_plot_and_bad_uncertainty(tmp_path: Path,
     assert "percentage" in capsys.readouterr().err
 
 
+def test_bic_where_passive_limit_finds_it_passive_is_tuned_passive() -> None:
+    """passive-limit finds BIC passive at 1.25k on the simulation preset (its grid's
+    tuning: min Re I 1.82 N s/m); tune refused it ("no tuning keeps Re I >= 0", best
+    -0.085): the dense check's frequencies made the first grid's neighbourhood
+    infeasible, and the local search never left it. With the grid run again, tune returns
+    a stable, passive BIC, and the sampled loop's impedance on a grid of its own (not the
+    tuner's) agrees: Re I >= 0 up to Nyquist."""
+    kd = passivity.max_passive_kdes(Design(P, Controller("bic", P.k)), "bic")[0]
+    assert kd == pytest.approx(1.25 * P.k)
+    r = tune.tune(Design(P, Controller("bic", kd)))
+    assert r.accepted and r.stable and r.passive, r.reason
+    w = 2 * np.pi * np.linspace(0.05, 0.5 / r.design.Ts, 20_001)
+    assert float(np.min(sampled_impedance(r.design, w).real)) >= 0.0
+    assert r.objective < 0.1  # within the default band tolerance
+
+
 def test_sampled_loop_limits_passivity_more_for_bic_af_than_seff() -> None:
     """In continuous time both are passive for every k_des; in the 1 kHz loop SEFF keeps
     passivity to a higher k_des than BIC-AF (simulation preset)."""

@@ -398,8 +398,25 @@ class Tuner:
 
     def run(self) -> TuneResult:
         """Solve the problem: the grid, then the local search and the dense check until the
-        check finds nothing the grids missed (at most ``_EXCHANGES`` searches again)."""
-        x = self.grid()
+        check finds nothing the grids missed (:meth:`refine`). Where that ends with no
+        feasible design after the check added frequencies, the grid runs again with them
+        and is refined in turn (the local search starts from the point the first grid
+        chose, which the added frequencies can make infeasible far from the feasible
+        region: BIC at 1.25k on the simulation preset was refused, best Re I -0.085 N s/m,
+        where ``passive-limit`` finds a passive tuning); the second is kept if it is
+        accepted, else the first refusal stands."""
+        first = self.result(*self.refine(self.grid()))
+        if not first.reason or not self.extra:
+            return first
+        self._progress("tune: the dense check refuses the design near the first grid's "
+                       "choice: the grid again, with the frequencies the check added")
+        again = self.result(*self.refine(self.grid()))
+        return first if again.reason else again
+
+    def refine(self, x: np.ndarray) -> tuple[np.ndarray, Evaluation, Design, Verified]:
+        """The local search from ``x`` and the dense check, again while the check finds
+        what the grids missed (at most ``_EXCHANGES`` times): (the point, its evaluation,
+        its design, its dense check)."""
         for exchange in range(_EXCHANGES + 1):
             x = self.local(x)
             # the grids can step over a narrow extreme: check densely; where the check
@@ -409,7 +426,7 @@ class Tuner:
             if not missed or exchange == _EXCHANGES or not math.isfinite(checked.error):
                 break
             self.widen(missed, ev, checked)
-        return self.result(x, ev, best, checked)
+        return x, ev, best, checked
 
     def result(self, x: np.ndarray, ev: Evaluation, best: Design, checked: Verified
                ) -> TuneResult:
