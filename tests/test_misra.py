@@ -53,8 +53,12 @@ def recorded(text: str) -> Counter[str]:
 
 @pytest.mark.slow
 @needs_cppcheck
-def test_the_findings_are_the_recorded_deviations() -> None:
-    found = findings(GENERATED)
+def test_the_findings_are_the_recorded_deviations(tmp_path: Path) -> None:
+    # on a copy: the addon writes its .dump and .ctu-info files beside the sources, which
+    # the tests reading generated/ at the same time (or an interrupted run) would find
+    work = tmp_path / "generated"
+    shutil.copytree(GENERATED, work)
+    found = findings(work)
     record = recorded(RECORD.read_text(encoding="utf-8"))
     new = {k: v - record[k] for k, v in found.items() if v > record[k]}
     gone = {k: v - found[k] for k, v in record.items() if v > found[k]}
