@@ -94,11 +94,13 @@ CASES: list[tuple[list[str], str]] = [
     (_with(GAINS, "--k-des", "0"), "must be > 0, got '0'"),
     (_with(GAINS, "--k-des", "-1"), "must be > 0, got '-1'"),
     (_with(GAINS, "--k-des", "0k"), "must be > 0"),
-    (_with(GAINS, "--k-des", "2 N/m"), "is not a number; write N/m like 7716"),
+    (_with(GAINS, "--k-des", "2 N/m"), "is not a number; write N/m like 7716 (N m/rad for a "
+                                       "rotary joint)"),
     (_with(GAINS, "--k-des", "1e308k"), "is too large"),
     ([*GAINS, "--b-des", "-1Bl"], "write a negative value with '='"),
     ([*GAINS, "--b-des=-1"], "must be >= 0"),
-    ([*GAINS, "--b-des", "2kg"], "is not a number; write N s/m"),
+    ([*GAINS, "--b-des", "2kg"], "is not a number; write N s/m like 9.866 (N m s/rad for a "
+                                 "rotary joint)"),
     # the message quotes what was typed, not the part before the suffix
     (_with(GAINS, "--k-des", "0.5kk"), "'0.5kk' is not a number"),
     (_with(GAINS, "--k-des", "nank"), "must be finite, got 'nank'"),

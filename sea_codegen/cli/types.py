@@ -36,8 +36,10 @@ MAX_DURATION = 600.0
 _MAX_TS = 0.1
 """[s]: the slowest sample time ``--Ts`` takes."""
 
-_STIFFNESS_HINT = "write N/m like 7716, or a multiple of the spring stiffness k like 2k, 0.5k, k"
-_DAMPING_HINT = "write N s/m like 9.866, or a multiple of the load damping B_l like 2Bl, 0.5Bl, Bl"
+_STIFFNESS_HINT = ("write N/m like 7716 (N m/rad for a rotary joint), or a multiple of the "
+                   "spring stiffness k like 2k, 0.5k, k")
+_DAMPING_HINT = ("write N s/m like 9.866 (N m s/rad for a rotary joint), or a multiple of the "
+                 "load damping B_l like 2Bl, 0.5Bl, Bl")
 _REAL_HINT = "write a finite number like 4000 (a negative one as --P=-100)"
 _TS_HINT = "write the sample time in seconds like 0.001 (1 kHz) or 0.0005"
 _EXCITE_HINT = "write multisine:RMS,F0-F1 or chirp:AMPLITUDE,F0-F1, e.g. multisine:5,0.5-50"
