@@ -125,6 +125,28 @@ def test_the_models_friction_is_simulates() -> None:
     assert np.max(np.abs(y_sign[1:, 0] - res.x[:, 1])) > 1e-6
 
 
+def test_stick_impulses_are_the_response_to_a_friction_at_their_sample() -> None:
+    """The stick episodes of a friction profile are the first sample of each run off
+    +-1 (runs closer than 4 samples one), and each impulse column is the model's response
+    to a unit friction mean over that sample alone (a shifted copy of one response)."""
+    from sea_codegen.analysis.identify.response import impulse_basis, stick_episodes
+
+    profile = np.column_stack([np.ones(40), np.zeros(40)])
+    profile[[5, 6, 9, 20, 30, 39], 0] = [0.3, -0.2, 0.0, -1.0 + 1e-6, 0.5, 0.1]
+    assert stick_episodes(profile).tolist() == [5, 20, 30, 39]
+    assert stick_episodes(profile, gap=2).tolist() == [5, 9, 20, 30, 39]
+    bench = Bench(delay=0.3e-3, lag=1 / (2 * math.pi * 1000.0))
+    at = stick_episodes(profile)
+    cols = impulse_basis(theta(SIM), 1e-3, ["x_m", "a_l"], 40, bench, at)
+    for c, j in enumerate(at):
+        one = np.zeros((40, 2))
+        one[j, 0] = 1.0
+        y, _ = response(theta(SIM), 1e-3, np.zeros(40), None, ["x_m", "a_l"], 40,
+                        Bench(bench.delay, bench.lag, coulomb=1.0, friction=one))
+        assert np.max(np.abs(cols[:, :, c] - y)) <= 1e-12 * np.max(np.abs(y)) + 1e-300, j
+    assert np.all(cols[:, :, -1] == 0.0)  # (an impulse over the last sample shows nowhere)
+
+
 def test_line_of_a_force_held_in_pieces() -> None:
     """The mean and slope of a force held in pieces: a step from -1 to +1 at mid-sample is
     the line 0 + 3 (t/Ts - 1/2) (least squares), a constant its own mean."""

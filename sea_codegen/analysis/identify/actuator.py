@@ -140,6 +140,7 @@ def identify_log(log: IdLog, holdout: float = HOLDOUT,
     fit = Fit(log, n_fit, space)
     if space.fit_coulomb:
         fit.friction = sign_profile(log.outputs["x_m"], log.Ts)
+        fit.impulses = True
     x = _output_error_fit(fit, space.start(guess, delay or 0.0), band, say)
     return _identification(log, fit, x, guess, band)
 

@@ -21,7 +21,12 @@ import numpy.typing as npt
 import scipy.optimize
 
 from sea_codegen.analysis.identify.log import IdLog
-from sea_codegen.analysis.identify.response import N_INITIAL, response
+from sea_codegen.analysis.identify.response import (
+    N_INITIAL,
+    impulse_basis,
+    response,
+    stick_episodes,
+)
 from sea_codegen.analysis.identify.space import Space
 from sea_codegen.errors import IdentificationError
 
@@ -49,6 +54,7 @@ class Fit:
         self.log, self.n = log, n_fit
         self.space = Space(log.Ts) if space is None else space
         self.friction: Array | None = None
+        self.impulses = False
         self.names = list(log.outputs)
         Y = np.column_stack([log.outputs[o][:n_fit] for o in self.names])
         self.valid = np.isfinite(Y)
@@ -56,9 +62,18 @@ class Fit:
         self.sigma = np.ones(len(self.names))
 
     def model(self, x: Array, n: int) -> tuple[Array, Array]:
-        """The model's response and nuisance basis over ``n`` samples at ``x``."""
-        return response(self.space.theta(x), self.log.Ts, self.log.u, self.log.f_ext,
-                        self.names, n, self.space.bench(x, self.friction))
+        """The model's response and nuisance basis over ``n`` samples at ``x`` (with
+        ``impulses`` and a friction: an impulse on the motor at each of its stick episodes
+        in the fitted part among the nuisances, :func:`~sea_codegen.analysis.identify.
+        response.impulse_basis`)."""
+        theta, bench = self.space.theta(x), self.space.bench(x, self.friction)
+        y, basis = response(theta, self.log.Ts, self.log.u, self.log.f_ext, self.names, n,
+                            bench)
+        if not self.impulses or self.friction is None:
+            return y, basis
+        at = stick_episodes(self.friction[:self.n])
+        return y, np.concatenate(
+            [basis, impulse_basis(theta, self.log.Ts, self.names, n, bench, at)], axis=2)
 
     def solve(self, x: Array, n: int | None = None) -> tuple[Array, Array, Array]:
         """(weighted residuals (n, n_out), zero where left out; beta; model outputs over

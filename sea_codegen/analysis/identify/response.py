@@ -287,6 +287,34 @@ def response(theta: Theta, Ts: float, u: Array, f: Array | None,
     return np.asarray(y, dtype=np.float64), basis
 
 
+def stick_episodes(friction: Array, gap: int = 3) -> npt.NDArray[np.intp]:
+    """The samples at which the motor's friction (``friction``, (n, 2) over its Coulomb
+    level, :data:`FRICTION_COLUMNS`) stops sliding: the first of each run of samples whose
+    mean is not :math:`\\pm 1` (a reversal or a stick), runs less than ``gap`` samples
+    apart taken as one."""
+    at = np.flatnonzero(np.abs(friction[:, 0]) < 1.0 - 1e-9)
+    if at.size == 0:
+        return at
+    first: npt.NDArray[np.intp] = at[np.concatenate([[True], np.diff(at) > gap])]
+    return first
+
+
+def impulse_basis(theta: Theta, Ts: float, outputs: Sequence[str], n: int, bench: Bench,
+                  at: npt.NDArray[np.intp]) -> Array:
+    """(n, n_out, len(at)) the outputs' responses to a unit impulse [N s / Ts] of force on
+    the motor over each sample of ``at`` (a unit friction mean over that sample), from
+    rest: the nuisances that let a fit take a stick the model's friction has wrong, which
+    the free rigid-body mode would otherwise integrate into a drift of x_m."""
+    first = np.zeros((n, 2))
+    first[0, 0] = 1.0
+    h, _ = response(theta, Ts, np.zeros(n), None, outputs, n,
+                    Bench(delay=bench.delay, lag=bench.lag, coulomb=1.0, friction=first))
+    out = np.zeros((n, len(outputs), len(at)))
+    for c, j in enumerate(at):
+        out[j:, :, c] = h[:n - j]
+    return out
+
+
 def states(theta: Theta, Ts: float, u: Array, f: Array | None, x0: Array, u0: float,
            n: int | None = None, bench: Bench = IDEAL) -> Array:
     """(n, n_state) the model's state at the samples from ``x0`` with a constant motor
@@ -356,5 +384,5 @@ def frequency_response(theta: Theta, Ts: float, f_hz: Array,
 
 
 __all__ = ["FRICTION_COLUMNS", "IDEAL", "NAMES", "N_INITIAL", "OUTPUT_UNITS", "SENSOR_OF", "Bench",
-           "Sampled", "continuous", "drive", "frequency_response", "plant_of", "response",
-           "sampled", "shifted", "states"]
+           "Sampled", "continuous", "drive", "frequency_response", "impulse_basis", "plant_of",
+           "response", "sampled", "shifted", "states", "stick_episodes"]
