@@ -15,7 +15,9 @@ multiples of their noise, the weights the fit starts from):
    acceleration over the nuisances (does the model fit the log at all?);
 2. the model's own friction (the fixed point) with M_m off by 1e-4 and 1e-3 (how narrow
    is the minimum?);
-3. rounds of the alternation itself from M_m 0.1 % and B_m 1 % off (does it come back?).
+3. rounds of the alternation itself from M_m 0.1 % and B_m 1 % off (does it come back?),
+   without and with an impulse on the motor at each stick episode among the nuisances
+   (:attr:`~sea_codegen.analysis.identify.fit.Fit.impulses`, as identify fits now).
 """
 
 from __future__ import annotations
@@ -121,18 +123,30 @@ def main(argv: list[str] | None = None) -> int:
         fit.friction = fixed
         anderson(fit, x, 12)
         print(f"  M_m off by {rel:g} (relative), the model's friction: {rms(fit, x)}")
+    for impulses in (False, True):
+        alternate(fit, truth, fixed, impulses)
+    return 0
+
+
+def alternate(fit: Fit, truth: Array, fixed: Array, impulses: bool) -> None:
+    """Print three rounds of the alternation from M_m 0.1 % and B_m 1 % off ``truth``,
+    from the friction ``fixed`` (with ``impulses``: among the nuisances, and the friction
+    by plain rounds, Anderson's nuisances changing in number)."""
     x = truth.copy()
     x[0] += 1e-3
     x[1] += 1e-2
-    fit.friction = fixed
+    fit.friction, fit.impulses = fixed, impulses
     for i in range(3):
-        anderson(fit, x, 12)
+        if impulses:
+            plain(fit, x, 3)
+        else:
+            anderson(fit, x, 12)
         x = least_squares(fit, x, 2 * (len(x) + 1)).x
         off = ", ".join(f"{n} {d:+.3g}" for n, d in
                         zip(fit.space.names, x - truth, strict=True))
-        print(f"  alternation round {i + 1} from M_m +0.1 %, B_m +1 %: {rms(fit, x)}; "
+        print(f"  alternation round {i + 1} from M_m +0.1 %, B_m +1 %"
+              f"{', impulses at the sticks' if impulses else ''}: {rms(fit, x)}; "
               f"off the truth (logs; delay, loop in Ts): {off}")
-    return 0
 
 
 if __name__ == "__main__":

@@ -5,7 +5,8 @@ standard errors, the fit quality and its checks.
 The residuals of output j at sample k are :math:`(y_{jk} - \\hat y_{jk}(\\theta, \\beta)) /
 \\sigma_j`, the model :math:`\\hat y` of :mod:`sea_codegen.analysis.identify.response` driven by the
 logged inputs, :math:`\\theta` the logarithms of the five parameters and :math:`\\beta`
-the linear nuisances (initial state, constant motor force, output offsets), solved for
+the linear nuisances (initial state, constant motor force, output offsets; with
+Coulomb friction, an impulse at each stick episode: :attr:`Fit.impulses`), solved for
 by least squares at every :math:`\\theta`; samples left out (NaN, clipped) count zero.
 """
 
@@ -48,7 +49,9 @@ class Fit:
     bench's fitted quantities, :class:`~sea_codegen.analysis.identify.space.Space`);
     ``friction`` is the motor friction per sample over its Coulomb level that the model
     takes while the Coulomb friction is fitted (set by
-    :func:`sea_codegen.analysis.identify.friction.fit_with_friction`)."""
+    :func:`sea_codegen.analysis.identify.friction.fit_with_friction`); ``impulses``: with a
+    friction, an impulse on the motor at each of its stick episodes among the nuisances
+    (set where the Coulomb friction is fitted, :meth:`model`)."""
 
     def __init__(self, log: IdLog, n_fit: int, space: Space | None = None) -> None:
         self.log, self.n = log, n_fit
