@@ -333,10 +333,11 @@ def test_intervals_are_calibrated_on_benches(capsys: pytest.CaptureFixture[str],
     RMS, fitted too (``coulomb_m``); 8 s logs (benchmarks/bench_identify.py, small). At
     least 85 % of the true values of the benches identified lie inside their 95 %
     intervals, and no estimate wrong by more than WRONG has its truth more than MISS_MAX
-    half-widths outside its interval (never a tight interval around a wrong value: the
-    friction's interval of bench 8 is too narrow, its truth 4.2 half-widths out, around an
-    estimate right to 2.5e-5); a bench not identified is an explicit refusal (the model does
-    not fit), never an estimate without its truth."""
+    half-widths outside its interval (never a tight interval around a wrong value; before
+    the stick impulses bench 8's friction interval was too narrow, its truth 4.2
+    half-widths out, around an estimate right to 2.5e-5); every bench is identified, the
+    three friction benches included (before the impulses benches 2 and 5 were refused as
+    misfits: docs/hardware.md); a refusal would have to be the misfit's."""
     start = time.perf_counter()
     cal = bench.calibrate(CALIBRATION_BENCHES, 8.0, tmp_path)
     with capsys.disabled():
@@ -344,7 +345,7 @@ def test_intervals_are_calibrated_on_benches(capsys: pytest.CaptureFixture[str],
     for _, message in cal.refused:
         assert message.startswith("the model"), message  # the misfit's, not the data's
     inside, total = cal.coverage
-    assert cal.identified >= CALIBRATION_BENCHES - 2 and inside >= 0.85 * total
+    assert cal.identified == CALIBRATION_BENCHES and inside >= 0.85 * total
     assert total == 7 * cal.identified + sum(1 for i in range(CALIBRATION_BENCHES)
                                              if i % 3 == 2 and i not in dict(cal.refused))
     assert cal.worst_wrong(WRONG) < MISS_MAX
